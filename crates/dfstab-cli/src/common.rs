@@ -1,0 +1,221 @@
+//! Pieces shared by every command: number lists, output formats, the vehicle option, atomic file
+//! writes and the mapping of errors to one line and exit status 2.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use dfstab::vehicle::Vehicle;
+
+/// Output format of a command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum Format {
+    /// Aligned, human-readable table.
+    #[default]
+    Table,
+    /// One JSON document.
+    Json,
+    /// Comma-separated values with a header row.
+    Csv,
+}
+
+/// The `--vehicle FILE` option, shared by the commands that use the plant.
+#[derive(Debug, Clone, clap::Args)]
+pub struct VehicleArg {
+    /// Vehicle coefficients from a TOML file (see `dfstab vehicle --template`); default: the
+    /// paper's Appendix B maximum-dynamic-pressure vehicle (`max-q`).
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
+}
+
+impl VehicleArg {
+    /// Loads the vehicle named by the option, or the default one.
+    pub fn load(&self) -> anyhow::Result<Vehicle> {
+        match &self.vehicle {
+            None => Ok(Vehicle::max_q()),
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("cannot read vehicle file {}", path.display()))?;
+                Vehicle::from_toml_str(&text)
+                    .with_context(|| format!("vehicle file {}", path.display()))
+            }
+        }
+    }
+}
+
+/// A list of numbers as typed on the command line: `a,b,c`, `start:stop:step`, or a mix
+/// (`1,2,5:10:1`). Every value must be finite.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NumList(pub Vec<f64>);
+
+impl std::str::FromStr for NumList {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let mut out = Vec::new();
+        for part in s.split(',') {
+            let part = part.trim();
+            if part.is_empty() {
+                return Err(format!("empty item in list `{s}`"));
+            }
+            if part.contains(':') {
+                let fields: Vec<&str> = part.split(':').collect();
+                if fields.len() != 3 {
+                    return Err(format!("range `{part}` must be start:stop:step"));
+                }
+                let num = |t: &str| -> Result<f64, String> {
+                    parse_num(t).map_err(|e| format!("in range `{part}`: {e}"))
+                };
+                let (a, b, h) = (num(fields[0])?, num(fields[1])?, num(fields[2])?);
+                if h <= 0.0 {
+                    return Err(format!("range `{part}`: step must be > 0"));
+                }
+                if b < a {
+                    return Err(format!("range `{part}`: stop must be >= start"));
+                }
+                let n = ((b - a) / h + 1e-9).floor() as usize;
+                if n > 1_000_000 {
+                    return Err(format!("range `{part}` has more than a million values"));
+                }
+                out.extend((0..=n).map(|i| a + i as f64 * h));
+            } else {
+                out.push(parse_num(part)?);
+            }
+        }
+        Ok(NumList(out))
+    }
+}
+
+fn parse_num(t: &str) -> Result<f64, String> {
+    let v: f64 = t
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{t}` is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("`{t}` is not a finite number"));
+    }
+    Ok(v)
+}
+
+/// Writes `text` to standard output; a closed pipe (`| head`) ends the program quietly.
+pub fn print(text: &str) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
+        Err(e) => Err(e).context("cannot write to standard output"),
+    }
+}
+
+/// Serializes `value` as pretty JSON followed by a newline.
+pub fn to_json<T: serde::Serialize>(value: &T) -> anyhow::Result<String> {
+    let mut s = serde_json::to_string_pretty(value).context("cannot serialize JSON")?;
+    s.push('\n');
+    Ok(s)
+}
+
+/// Builds CSV text from a header and rows of already formatted fields.
+pub fn to_csv(header: &[&str], rows: &[Vec<String>]) -> anyhow::Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header)?;
+    for r in rows {
+        w.write_record(r)?;
+    }
+    let bytes = w.into_inner().context("cannot finish CSV")?;
+    Ok(String::from_utf8(bytes)?)
+}
+
+/// Formats rows as an aligned text table (right-aligned columns).
+pub fn to_table(header: &[&str], rows: &[Vec<String>]) -> String {
+    let mut width: Vec<usize> = header.iter().map(|h| h.len()).collect();
+    for r in rows {
+        for (i, c) in r.iter().enumerate() {
+            if i < width.len() {
+                width[i] = width[i].max(c.len());
+            }
+        }
+    }
+    let mut s = String::new();
+    let line = |s: &mut String, cells: &mut dyn Iterator<Item = &str>| {
+        let parts: Vec<String> = cells
+            .zip(&width)
+            .map(|(c, w)| format!("{c:>w$}", w = *w))
+            .collect();
+        s.push_str(parts.join("  ").trim_end());
+        s.push('\n');
+    };
+    line(&mut s, &mut header.iter().copied());
+    line(
+        &mut s,
+        &mut width.iter().map(|w| "-".repeat(*w)).collect::<Vec<_>>().iter().map(|x| x.as_str()),
+    );
+    for r in rows {
+        line(&mut s, &mut r.iter().map(|x| x.as_str()));
+    }
+    s
+}
+
+/// Formats a float for tables and CSV: shortest representation that round-trips.
+pub fn num(x: f64) -> String {
+    format!("{x}")
+}
+
+/// Formats a float with `digits` significant digits for tables.
+pub fn sig(x: f64, digits: usize) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let mag = x.abs().log10().floor() as i32;
+    if (-4..8).contains(&mag) {
+        let dec = (digits as i32 - 1 - mag).max(0) as usize;
+        format!("{x:.dec$}")
+    } else {
+        format!("{x:.p$e}", p = digits.saturating_sub(1))
+    }
+}
+
+/// Writes a file whole or not at all: into a temporary file beside it, then renamed over it.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} is not a file path", path.display()))?;
+    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
+    let result = (|| -> anyhow::Result<()> {
+        let mut f = std::fs::File::create(&tmp)
+            .with_context(|| format!("cannot create {}", tmp.display()))?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+            .with_context(|| format!("cannot move {} into place", path.display()))?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Fails with a message naming `name` unless `list` has at least one value.
+pub fn non_empty<'a>(name: &str, list: &'a Option<NumList>, default: &'a [f64]) -> anyhow::Result<&'a [f64]> {
+    match list {
+        Some(l) if l.0.is_empty() => bail!("--{name}: the list is empty"),
+        Some(l) => Ok(&l.0),
+        None => Ok(default),
+    }
+}
+
+/// Prints `err` as one line on standard error and exits with status 2.
+pub fn exit_with(err: anyhow::Error) -> ! {
+    let mut msg = format!("{err}");
+    for cause in err.chain().skip(1) {
+        msg.push_str(": ");
+        msg.push_str(&cause.to_string());
+    }
+    let msg = msg.replace('\n', " ");
+    eprintln!("dfstab: error: {msg}");
+    std::process::exit(2);
+}

@@ -1,0 +1,46 @@
+//! `dfstab`: the command-line front end of the dfstab library.
+//!
+//! `main` stays thin: parse the arguments (clap), run one command, map any error to a single line on
+//! standard error and exit status 2.
+
+mod common;
+mod commands;
+
+use clap::{Parser, Subcommand};
+
+/// Describing-function stability analysis of a launch vehicle with a stop-limited, large-angle
+/// control engine (after Lester, NASA TN D-3035, 1965).
+///
+/// Units everywhere: time in seconds, frequencies in rad/s, angles in degrees, gains as in the paper
+/// (attitude gain a0 dimensionless, rate gain a1 in seconds, mu = a0/a1 in 1/s).
+#[derive(Debug, Parser)]
+#[command(name = "dfstab", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Show the vehicle coefficients in use, or print an editable TOML template.
+    Vehicle(commands::vehicle::Args),
+    /// Linear stability boundaries (paper figure 8): stable a1 and mu intervals per (xi, wn, a0).
+    Linear(commands::linear::Args),
+    /// Gain-phase data of G(jw) (paper figure 9) and the linear loop's margins.
+    GainPhase(commands::gain_phase::Args),
+    /// Closed-loop roots of the linear loop as the rate gain a1 varies.
+    RootLocus(commands::root_locus::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Vehicle(a) => commands::vehicle::run(a),
+        Command::Linear(a) => commands::linear::run(a),
+        Command::GainPhase(a) => commands::gain_phase::run(a),
+        Command::RootLocus(a) => commands::root_locus::run(a),
+    };
+    if let Err(err) = result {
+        common::exit_with(err);
+    }
+}

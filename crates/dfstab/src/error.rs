@@ -1,0 +1,130 @@
+//! Errors of the library.
+//!
+//! One [`Error`] type for the whole crate. Every variant carries the context a user needs to act on it:
+//! the parameter's name, the value it was given and what is allowed. Solvers that fail say which solver
+//! and why; they never return a quiet wrong answer.
+
+use thiserror::Error;
+
+/// Result alias used throughout the crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Every error the library can return.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum Error {
+    /// A numeric parameter is outside its allowed range (or not finite).
+    #[error("invalid parameter `{name}` = {value}: {allowed}")]
+    InvalidParameter {
+        /// Parameter name as the user knows it (CLI flag or file key without dashes).
+        name: String,
+        /// The value that was given.
+        value: f64,
+        /// What is allowed, in words (e.g. "must be in (0, 1)").
+        allowed: String,
+    },
+    /// A vehicle description (TOML) could not be used.
+    #[error("vehicle: {0}")]
+    Vehicle(#[from] VehicleError),
+    /// An iterative solver stopped without meeting its tolerance.
+    #[error("{solver} did not converge: {detail}")]
+    NoConvergence {
+        /// Which solver.
+        solver: &'static str,
+        /// What went wrong (iterations, residual reached, bracket lost, ...).
+        detail: String,
+    },
+    /// A computation met a case it cannot handle (e.g. a singular matrix); says which.
+    #[error("{what}: {detail}")]
+    Numerical {
+        /// The computation.
+        what: &'static str,
+        /// Why it failed.
+        detail: String,
+    },
+}
+
+/// Problems with a vehicle file.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum VehicleError {
+    /// The file is not valid TOML, or a key has the wrong type.
+    #[error("cannot parse vehicle TOML: {0}")]
+    Parse(String),
+    /// A required coefficient is missing.
+    #[error("missing key `{0}`")]
+    MissingKey(String),
+    /// An unknown key is present (probably a typo).
+    #[error("unknown key `{key}` (allowed keys: {allowed})")]
+    UnknownKey {
+        /// The offending key.
+        key: String,
+        /// The keys that are allowed.
+        allowed: String,
+    },
+    /// A coefficient is NaN or infinite.
+    #[error("key `{key}` = {value} is not finite")]
+    NotFinite {
+        /// The key.
+        key: String,
+        /// Its value.
+        value: f64,
+    },
+    /// The coefficients describe a degenerate vehicle (no control authority in pitch, say).
+    #[error("degenerate vehicle: {0}")]
+    Degenerate(String),
+}
+
+impl Error {
+    /// Shorthand for [`Error::InvalidParameter`].
+    pub fn invalid(name: impl Into<String>, value: f64, allowed: impl Into<String>) -> Self {
+        Error::InvalidParameter {
+            name: name.into(),
+            value,
+            allowed: allowed.into(),
+        }
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub fn require_positive(name: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, "must be a finite number > 0"))
+    }
+}
+
+/// Checks that `value` is finite and non-negative.
+pub fn require_non_negative(name: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, "must be a finite number >= 0"))
+    }
+}
+
+/// Checks that `value` is finite and lies in the open interval `(lo, hi)`.
+pub fn require_open(name: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
+    if value.is_finite() && value > lo && value < hi {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, format!("must be in ({lo}, {hi})")))
+    }
+}
+
+/// Checks that `value` is finite and lies in the half-open interval `(lo, hi]`.
+pub fn require_open_closed(name: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
+    if value.is_finite() && value > lo && value <= hi {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, format!("must be in ({lo}, {hi}]")))
+    }
+}
+
+/// Checks that `value` is finite.
+pub fn require_finite(name: &str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::invalid(name, value, "must be a finite number"))
+    }
+}

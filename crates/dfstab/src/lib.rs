@@ -1,0 +1,35 @@
+//! # dfstab: describing-function stability of launch vehicles with stop-limited thrust vectoring
+//!
+//! `dfstab` implements, and goes beyond, H. C. Lester, *A describing-function analysis of the stability
+//! of a launch vehicle with nonlinear thrust vectoring*, NASA TN D-3035 (1965). A guided tour, in the
+//! order the paper builds its argument:
+//!
+//! 1. [`vehicle`]: the rigid vehicle in the pitch plane, eqs. (1)-(2), with the Appendix B coefficients
+//!    as the default (`max-q`) vehicle; the plant `theta/gamma = A(s)/C(s)` of eqs. (20)-(21) is derived
+//!    from the 2x2 Laplace matrix.
+//! 2. [`poly`] and [`tf`]: real polynomials and rational transfer functions (evaluation at `s = jw`,
+//!    roots, cancellation of common factors).
+//! 3. [`linear`]: the linear loop (engine `wn^2/(s^2 + 2 xi wn s + wn^2)`, autopilot `a0 + a1 s`,
+//!    eqs. (5), (6), (22), (24)), exact linear stability boundaries (figure 8), gain-phase data
+//!    (figure 9), margins and root loci.
+//!
+//! Later modules add the control engine with hard stops (eqs. (3)-(4), Appendix A), its describing
+//! function (eqs. (7)-(17)), harmonic balance (eqs. (18)-(28)) and the time simulation of the closed loop.
+//!
+//! # Units
+//!
+//! Time in seconds, frequencies in rad/s, angles in radians inside the library unless a name ends in
+//! `_deg`. Lengths follow the paper (inches), so `control_force` is in in/s^2 per unit `sin(beta)`.
+//!
+//! # References
+//!
+//! H. C. Lester, "A describing-function analysis of the stability of a launch vehicle with nonlinear
+//! thrust vectoring", NASA Technical Note D-3035, Langley Research Center, 1965.
+
+pub mod error;
+pub mod linear;
+pub mod poly;
+pub mod tf;
+pub mod vehicle;
+
+pub use error::{Error, Result};
