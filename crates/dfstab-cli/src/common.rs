@@ -4,7 +4,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use dfstab::vehicle::Vehicle;
 
 /// Output format of a command.
@@ -147,7 +147,12 @@ pub fn to_table(header: &[&str], rows: &[Vec<String>]) -> String {
     line(&mut s, &mut header.iter().copied());
     line(
         &mut s,
-        &mut width.iter().map(|w| "-".repeat(*w)).collect::<Vec<_>>().iter().map(|x| x.as_str()),
+        &mut width
+            .iter()
+            .map(|w| "-".repeat(*w))
+            .collect::<Vec<_>>()
+            .iter()
+            .map(|x| x.as_str()),
     );
     for r in rows {
         line(&mut s, &mut r.iter().map(|x| x.as_str()));
@@ -175,6 +180,7 @@ pub fn sig(x: f64, digits: usize) -> String {
 }
 
 /// Writes a file whole or not at all: into a temporary file beside it, then renamed over it.
+#[allow(dead_code)] // for the commands that write files (simulate --csv, report)
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let dir = path
         .parent()
@@ -183,7 +189,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let name = path
         .file_name()
         .with_context(|| format!("{} is not a file path", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     let result = (|| -> anyhow::Result<()> {
         let mut f = std::fs::File::create(&tmp)
             .with_context(|| format!("cannot create {}", tmp.display()))?;
@@ -199,15 +209,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     result
 }
 
-/// Fails with a message naming `name` unless `list` has at least one value.
-pub fn non_empty<'a>(name: &str, list: &'a Option<NumList>, default: &'a [f64]) -> anyhow::Result<&'a [f64]> {
-    match list {
-        Some(l) if l.0.is_empty() => bail!("--{name}: the list is empty"),
-        Some(l) => Ok(&l.0),
-        None => Ok(default),
-    }
-}
-
 /// Prints `err` as one line on standard error and exits with status 2.
 pub fn exit_with(err: anyhow::Error) -> ! {
     let mut msg = format!("{err}");
@@ -218,4 +219,26 @@ pub fn exit_with(err: anyhow::Error) -> ! {
     let msg = msg.replace('\n', " ");
     eprintln!("dfstab: error: {msg}");
     std::process::exit(2);
+}
+
+/// Handles a clap error: help and version go to standard output as usual (status 0); a usage
+/// error becomes one line on standard error and exit status 2.
+pub fn exit_with_clap(e: clap::Error) -> ! {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+        _ => {
+            let text = e.render().to_string();
+            let first = text
+                .lines()
+                .find(|l| !l.trim().is_empty())
+                .unwrap_or("invalid arguments")
+                .trim()
+                .trim_start_matches("error: ");
+            eprintln!("dfstab: error: {first} (see --help)");
+            std::process::exit(2);
+        }
+    }
 }

@@ -3,8 +3,8 @@
 //! `main` stays thin: parse the arguments (clap), run one command, map any error to a single line on
 //! standard error and exit status 2.
 
-mod common;
 mod commands;
+mod common;
 
 use clap::{Parser, Subcommand};
 
@@ -33,7 +33,10 @@ enum Command {
 }
 
 fn main() {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => common::exit_with_clap(e),
+    };
     let result = match &cli.command {
         Command::Vehicle(a) => commands::vehicle::run(a),
         Command::Linear(a) => commands::linear::run(a),

@@ -1,0 +1,6 @@
+//! One module per subcommand: its arguments (`Args`) and `run`.
+
+pub mod gain_phase;
+pub mod linear;
+pub mod root_locus;
+pub mod vehicle;

@@ -1,0 +1,172 @@
+//! The command line: outputs parse, bad input exits with status 2 and one line naming the parameter.
+
+#![allow(clippy::float_cmp)] // exact zero coefficients and JSON values are intended
+
+use std::process::{Command, Output};
+
+fn dfstab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dfstab"))
+        .args(args)
+        .output()
+        .expect("run dfstab")
+}
+
+fn assert_bad(args: &[&str], needle: &str) {
+    let out = dfstab(args);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line: {err}"
+    );
+    assert!(
+        err.contains(needle),
+        "{args:?}: `{err}` does not name `{needle}`"
+    );
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+}
+
+#[test]
+fn linear_json_has_the_documented_shape() {
+    let out = dfstab(&[
+        "linear", "--xi", "0.7", "--wn", "2,3,4,5", "--a0", "10:50:10", "--format", "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 20);
+    let c = &cases[0];
+    assert_eq!(c["xi"], 0.7);
+    assert_eq!(c["wn"], 2.0);
+    assert_eq!(c["a0"], 10.0);
+    let mu = c["stable_mu"][0].as_array().unwrap();
+    assert!((mu[1].as_f64().unwrap() - 1.197).abs() < 1e-3);
+    assert_eq!(v["max_a0"].as_array().unwrap().len(), 4);
+    assert!(v["vehicle"]["control_moment"].as_f64().is_some());
+}
+
+#[test]
+fn linear_default_prints_the_figure_8_table() {
+    let out = dfstab(&["linear"]);
+    assert!(out.status.success());
+    let s = String::from_utf8(out.stdout).unwrap();
+    assert!(s.contains("figure 8") && s.contains("max a0"), "{s}");
+    assert_eq!(
+        s.lines()
+            .filter(|l| l.trim_start().starts_with("0.7"))
+            .count(),
+        20 + 4
+    );
+}
+
+#[test]
+fn gain_phase_csv_rows() {
+    let out = dfstab(&[
+        "gain-phase",
+        "--a0",
+        "20",
+        "--a1",
+        "12,35",
+        "--wn",
+        "2",
+        "--xi",
+        "0.4",
+        "--points",
+        "50",
+        "--format",
+        "csv",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let s = String::from_utf8(out.stdout).unwrap();
+    let mut lines = s.lines();
+    assert_eq!(lines.next().unwrap(), "a1,w,mag,mag_db,phase_deg");
+    assert_eq!(lines.count(), 100);
+}
+
+#[test]
+fn root_locus_json() {
+    let out = dfstab(&[
+        "root-locus",
+        "--a0",
+        "20",
+        "--wn",
+        "2",
+        "--xi",
+        "0.4",
+        "--a1-max",
+        "50",
+        "--points",
+        "11",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["a1"].as_array().unwrap().len(), 11);
+    assert_eq!(v["branches"].as_array().unwrap().len(), 5);
+}
+
+#[test]
+fn vehicle_template_round_trips_through_a_file() {
+    let out = dfstab(&["vehicle", "--template"]);
+    assert!(out.status.success());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("v.toml");
+    std::fs::write(&path, &out.stdout).unwrap();
+    let shown = dfstab(&[
+        "vehicle",
+        "--show",
+        "--vehicle",
+        path.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert!(shown.status.success(), "{shown:?}");
+    let v: serde_json::Value = serde_json::from_slice(&shown.stdout).unwrap();
+    assert_eq!(v["vehicle"]["pitch_stiffness"], -0.1992);
+    assert_eq!(v["plant"]["den"].as_array().unwrap().len(), 4);
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_parameter() {
+    assert_bad(&["linear", "--xi", "-1"], "xi");
+    assert_bad(&["linear", "--wn", "0"], "wn");
+    assert_bad(&["linear", "--a0", "nan"], "a0");
+    assert_bad(&["linear", "--a0", "1:0:1"], "a0");
+    assert_bad(&["gain-phase", "--a1", "-3"], "a1");
+    assert_bad(&["gain-phase", "--w-min", "0"], "w-min");
+    assert_bad(&["root-locus", "--a1-max", "0"], "a1-max");
+}
+
+#[test]
+fn bad_vehicle_files_name_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = String::from_utf8(dfstab(&["vehicle", "--template"]).stdout).unwrap();
+    let cases = [
+        (
+            "missing.toml",
+            template.replace("control_moment =", "# control_moment ="),
+            "control_moment",
+        ),
+        (
+            "unknown.toml",
+            format!("{template}\ncontrol_momnet = 1.0\n"),
+            "control_momnet",
+        ),
+        (
+            "nan.toml",
+            template.replace("pitch_damping = -2.655e-2", "pitch_damping = nan"),
+            "pitch_damping",
+        ),
+    ];
+    for (name, text, key) in cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        assert_bad(&["linear", "--vehicle", path.to_str().unwrap()], key);
+    }
+    assert_bad(
+        &["linear", "--vehicle", "/nonexistent/v.toml"],
+        "/nonexistent/v.toml",
+    );
+}
