@@ -27,7 +27,9 @@
 //! thrust vectoring", NASA Technical Note D-3035, Langley Research Center, 1965.
 
 pub mod error;
+pub mod hybrid;
 pub mod linear;
+pub mod ode;
 pub mod poly;
 pub mod tf;
 pub mod vehicle;
