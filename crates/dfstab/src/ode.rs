@@ -98,7 +98,11 @@ impl OdeSettings {
             return Err(Error::invalid("rtol", self.rtol, "must be in [1e-15, 1)"));
         }
         if !(self.atol.is_finite() && self.atol >= 0.0) {
-            return Err(Error::invalid("atol", self.atol, "must be a finite number >= 0"));
+            return Err(Error::invalid(
+                "atol",
+                self.atol,
+                "must be a finite number >= 0",
+            ));
         }
         if !(self.h_init.is_finite() && self.h_init >= 0.0) {
             return Err(Error::invalid(
@@ -108,10 +112,18 @@ impl OdeSettings {
             ));
         }
         if !(self.h_max > 0.0) || self.h_max.is_nan() {
-            return Err(Error::invalid("h_max", self.h_max, "must be > 0 (may be infinite)"));
+            return Err(Error::invalid(
+                "h_max",
+                self.h_max,
+                "must be > 0 (may be infinite)",
+            ));
         }
         if !(self.h_min.is_finite() && self.h_min >= 0.0 && self.h_min < self.h_max) {
-            return Err(Error::invalid("h_min", self.h_min, "must be finite, >= 0 and < h_max"));
+            return Err(Error::invalid(
+                "h_min",
+                self.h_min,
+                "must be finite, >= 0 and < h_max",
+            ));
         }
         if self.max_steps == 0 {
             return Err(Error::invalid("max_steps", 0.0, "must be >= 1"));
@@ -459,7 +471,11 @@ impl<const N: usize> Dop853<N> {
         }
         for (i, v) in y.iter().enumerate() {
             if !v.is_finite() {
-                return Err(Error::invalid(format!("y0[{i}]"), *v, "must be a finite number"));
+                return Err(Error::invalid(
+                    format!("y0[{i}]"),
+                    *v,
+                    "must be a finite number",
+                ));
             }
         }
         self.t = t;
@@ -520,7 +536,11 @@ impl<const N: usize> Dop853<N> {
         let scale = self.scale(&self.y, &self.y);
         let d0 = rms_norm(&self.y, &scale);
         let d1 = rms_norm(&self.f, &scale);
-        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
         h0 = h0.min(span).min(self.settings.h_max);
         let mut y1 = [0.0; N];
         for i in 0..N {
@@ -567,7 +587,10 @@ impl<const N: usize> Dop853<N> {
             if self.stats.accepted + self.stats.rejected >= self.settings.max_steps {
                 return Err(Error::NoConvergence {
                     solver: "dop853",
-                    detail: format!("max_steps = {} exceeded at t = {t}", self.settings.max_steps),
+                    detail: format!(
+                        "max_steps = {} exceeded at t = {t}",
+                        self.settings.max_steps
+                    ),
                 });
             }
             let min_step = (10.0 * (next_up(t.abs()) - t.abs())).max(self.settings.h_min);
@@ -605,7 +628,11 @@ impl<const N: usize> Dop853<N> {
                 y_new[i] += h * acc;
             }
             let finite = y_new.iter().all(|v| v.is_finite());
-            let f_new = if finite { sys.rhs(t_new, &y_new) } else { [f64::NAN; N] };
+            let f_new = if finite {
+                sys.rhs(t_new, &y_new)
+            } else {
+                [f64::NAN; N]
+            };
             self.stats.rhs_evals += 12;
             k[12] = f_new;
             let err = if finite && f_new.iter().all(|v| v.is_finite()) {

@@ -25,7 +25,9 @@ fn fixed_step_error(h: f64, t_end: f64) -> f64 {
     while ode.t() < t_end {
         ode.step(&oscillator, t_end).unwrap();
     }
-    (ode.y()[0] - t_end.sin()).abs().max((ode.y()[1] - t_end.cos()).abs())
+    (ode.y()[0] - t_end.sin())
+        .abs()
+        .max((ode.y()[1] - t_end.cos()).abs())
 }
 
 #[test]
@@ -88,7 +90,9 @@ fn dense_output_is_order_seven_between_steps() {
         for k in 1..20 {
             let t = st.t0 + st.h() * k as f64 / 20.0;
             let y = st.eval(t);
-            worst = worst.max((y[0] - t.sin()).abs()).max((y[1] - t.cos()).abs());
+            worst = worst
+                .max((y[0] - t.sin()).abs())
+                .max((y[1] - t.cos()).abs());
         }
         worst
     };
@@ -231,7 +235,10 @@ fn bouncing_ball_impact_times_closed_form() {
         .zip(&exact)
         .map(|(a, b)| (a - b).abs())
         .fold(0.0f64, f64::max);
-    println!("bouncing ball: {} impacts, worst time error {worst:e}", impacts.len());
+    println!(
+        "bouncing ball: {} impacts, worst time error {worst:e}",
+        impacts.len()
+    );
     assert!(worst < 1e-10, "worst impact-time error {worst:e}");
 }
 
@@ -260,9 +267,17 @@ fn zero_at_start_after_reset_neither_retriggers_nor_hides_next_crossing() {
     }
     assert_eq!(hits.len(), 2, "{hits:?}");
     assert_eq!(hits[0].crossing, Crossing::Falling);
-    assert!((hits[0].t - std::f64::consts::PI).abs() < 1e-12, "{:?}", hits[0]);
+    assert!(
+        (hits[0].t - std::f64::consts::PI).abs() < 1e-12,
+        "{:?}",
+        hits[0]
+    );
     assert_eq!(hits[1].crossing, Crossing::Rising);
-    assert!((hits[1].t - 2.0 * std::f64::consts::PI).abs() < 1e-12, "{:?}", hits[1]);
+    assert!(
+        (hits[1].t - 2.0 * std::f64::consts::PI).abs() < 1e-12,
+        "{:?}",
+        hits[1]
+    );
 }
 
 #[test]
@@ -310,7 +325,11 @@ fn grazing_dip_inside_one_step_is_found() {
     let hit = locate_first_event(&st, &[Direction::Either], |_, _, y| y[0] - 1e-12, &ev)
         .expect("grazing crossing");
     let exact = tc - 1e-6;
-    println!("graze root {} exact {exact} diff {:e}", hit.t, hit.t - exact);
+    println!(
+        "graze root {} exact {exact} diff {:e}",
+        hit.t,
+        hit.t - exact
+    );
     assert_eq!(hit.crossing, Crossing::Falling);
     // Ill-conditioned root (slope 2e-6): g rounding ~1e-17 gives a t error ~1e-11.
     assert!((hit.t - exact).abs() < 1e-9, "{hit:?} vs {exact}");
@@ -327,7 +346,9 @@ fn grazing_dip_inside_one_step_is_found() {
         grazing_search: false,
         ..ev
     };
-    assert!(locate_first_event(&st, &[Direction::Either], |_, _, y| y[0] - 1e-12, &plain).is_none());
+    assert!(
+        locate_first_event(&st, &[Direction::Either], |_, _, y| y[0] - 1e-12, &plain).is_none()
+    );
 }
 
 #[test]
