@@ -1,4 +1,6 @@
 //! One steady-state point of the open-loop engine by integration (`hybrid::engine_steady_state`).
+// criterion_group! generates an undocumented function.
+#![allow(missing_docs)]
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use dfstab::hybrid::{engine_steady_state, SteadyStateSettings};

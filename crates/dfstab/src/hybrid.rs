@@ -50,6 +50,10 @@
 //!
 //! H. C. Lester, NASA TN D-3035 (1965), eqs. (3)-(4) and Appendix A.
 
+// Exact comparisons with the stop angle are intended: resets put `beta` exactly on the stop, and a
+// state exactly on the stop is treated as resting there.
+#![allow(clippy::float_cmp)]
+
 use crate::error::{require_positive, Error, Result};
 use crate::ode::{
     locate_first_event, DenseStep, Direction, Dop853, EventSettings, OdeSettings, OdeStats,
@@ -401,7 +405,7 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
             let st = self.ode.step(&rhs, t_end)?;
             let sys = self.sys;
             // (time, new state, stop, kind of event) if the step is cut.
-            let mut cut: Option<(f64, [f64; N], Stop, bool)> = None;
+            let mut cut: Option<(f64, [f64; N], Stop, Cut)> = None;
             match self.mode {
                 Mode::Free => {
                     let b0 = st.y0[S::BETA];
@@ -414,7 +418,7 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                     };
                     if let Some(stop) = on_stop {
                         if leaves_outward::<S, N>(&st, stop, bl, ev_settings.samples) {
-                            cut = Some((st.t0, st.y0, stop, true));
+                            cut = Some((st.t0, st.y0, stop, Cut::OutwardFromRest));
                         }
                     }
                     if cut.is_none() {
@@ -436,7 +440,7 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                             } else {
                                 Stop::Lower
                             };
-                            cut = Some((h.t, st.eval(h.t), stop, true));
+                            cut = Some((h.t, st.eval(h.t), stop, Cut::Arrival));
                         }
                     }
                 }
@@ -453,7 +457,7 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                         &ev_settings,
                     );
                     if let Some(h) = hit {
-                        cut = Some((h.t, st.eval(h.t), stop, false));
+                        cut = Some((h.t, st.eval(h.t), stop, Cut::Release));
                     }
                 }
             }
@@ -470,7 +474,7 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
             } else {
                 Control::Continue
             };
-            if let Some((te, mut y, stop, arrival)) = cut {
+            if let Some((te, mut y, stop, what)) = cut {
                 self.events_total += 1;
                 if self.events_total > self.settings.max_events {
                     return Err(Error::NoConvergence {
@@ -493,9 +497,22 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                     same_time_events = 0;
                 }
                 last_event_t = te;
-                if arrival {
+                if what == Cut::Arrival {
                     let speed = y[S::BETA_DOT].abs();
                     self.arrive(te, &mut y, stop, speed);
+                } else if what == Cut::OutwardFromRest {
+                    // At rest on the stop with the engine moving outward just after: the drive
+                    // pushes outward (it was zero at the start and turned), so the engine dwells.
+                    self.mode = match stop {
+                        Stop::Upper => Mode::OnUpperStop,
+                        Stop::Lower => Mode::OnLowerStop,
+                    };
+                    self.counts.impacts += 1;
+                    self.events.push(HybridEvent {
+                        t: te,
+                        kind: EventKind::Impact { stop, speed: 0.0 },
+                        state: y,
+                    });
                 } else {
                     y[S::BETA] = match stop {
                         Stop::Upper => bl,
@@ -519,6 +536,17 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
         }
         Ok(RunEnd::ReachedEnd)
     }
+}
+
+/// Why a step was cut.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Cut {
+    /// The engine reached a stop.
+    Arrival,
+    /// The engine rests on a stop and would move outward at once.
+    OutwardFromRest,
+    /// The drive turned inward during a dwell.
+    Release,
 }
 
 /// Whether a free step that starts at rest on `stop` moves outward (beyond the stop) first.
@@ -728,12 +756,14 @@ impl IntegratedOrbit {
 }
 
 /// 8-point Gauss–Legendre nodes on `[-1, 1]` (positive half) and weights.
+#[allow(clippy::excessive_precision)]
 const GL_X: [f64; 4] = [
     0.183_434_642_495_649_8,
     0.525_532_409_916_329_0,
     0.796_666_477_413_626_7,
     0.960_289_856_497_536_3,
 ];
+#[allow(clippy::excessive_precision)]
 const GL_W: [f64; 4] = [
     0.362_683_783_378_362_0,
     0.313_706_645_877_887_3,

@@ -55,6 +55,12 @@
 //! 2nd ed., Springer 1993, section II.10 (the DOP853 coefficients and its dense output).
 //! R. P. Brent, *Algorithms for Minimization without Derivatives*, Prentice-Hall 1973, ch. 4 (zeroin).
 
+// Exact floating-point comparisons are intended here: an event function that is exactly zero at a
+// step start (after an exact reset) is treated differently from a tiny non-zero value.
+#![allow(clippy::float_cmp)]
+// The method coefficients keep the digits they were published with.
+#![allow(clippy::excessive_precision)]
+
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -111,7 +117,7 @@ impl OdeSettings {
                 "must be a finite number >= 0 (0 = automatic)",
             ));
         }
-        if !(self.h_max > 0.0) || self.h_max.is_nan() {
+        if self.h_max.is_nan() || self.h_max <= 0.0 {
             return Err(Error::invalid(
                 "h_max",
                 self.h_max,
@@ -542,10 +548,7 @@ impl<const N: usize> Dop853<N> {
             0.01 * d0 / d1
         };
         h0 = h0.min(span).min(self.settings.h_max);
-        let mut y1 = [0.0; N];
-        for i in 0..N {
-            y1[i] = self.y[i] + h0 * self.f[i];
-        }
+        let y1: [f64; N] = std::array::from_fn(|i| self.y[i] + h0 * self.f[i]);
         let f1 = sys.rhs(self.t + h0, &y1);
         self.stats.rhs_evals += 1;
         let mut df = [0.0; N];

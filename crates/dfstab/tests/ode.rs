@@ -1,5 +1,9 @@
 //! Tests of the DOP853 integrator and of event location (`dfstab::ode`).
 
+// Exact comparisons are what these tests check: steps land on t_end exactly, resets put the
+// engine exactly on the stop, and repeated runs must be bit-identical.
+#![allow(clippy::float_cmp)]
+
 use dfstab::ode::{
     locate_first_event, Crossing, DenseStep, Direction, Dop853, EventSettings, OdeSettings,
     OdeSystem,
@@ -407,7 +411,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(32))]
     /// Linear oscillator with any frequency and phase: the dense output matches the closed form.
     #[test]
-    fn oscillator_closed_form(w in 0.2f64..5.0, phase in 0.0f64..6.28) {
+    fn oscillator_closed_form(w in 0.2f64..5.0, phase in 0.0f64..std::f64::consts::TAU) {
         let f = move |_t: f64, y: &[f64; 2]| [y[1], -w * w * y[0]];
         let s = OdeSettings { rtol: 1e-11, atol: 1e-13, ..OdeSettings::default() };
         let mut ode = Dop853::new(&f, 0.0, [phase.sin(), w * phase.cos()], s).unwrap();
