@@ -938,18 +938,32 @@ fn newton_step(
 ///
 /// The period map `P` (state at `tau = 0` to state at `tau = 1`; the mode at `tau = 0` is always
 /// free, since `sin 0 = 0` lies strictly between the stops) is integrated with [`HybridDriver`].
-/// After `warmup_periods` plain periods, Newton's method solves `P(s) = s` with the 2x2 monodromy
-/// matrix from one-sided finite differences (two extra periods; reused while the residual falls
-/// fast, recomputed otherwise). After a dwell the map is locally constant (the Jacobian is ~0 and
-/// Newton's step equals a plain period); after a touch it has rank one. Each period starts afresh
-/// at `tau = 0` with a fixed first step, so `P` is a deterministic function of `s`. A Newton step
-/// that is singular or leaves the stop band falls back to a plain period. Converged means the
-/// cycle-to-cycle change is at most `periodic_tol`; the orbit's monodromy matrix is then checked:
-/// an orbit reached by Newton's method with spectral radius >= 1 (a saddle) is rejected, and the
-/// search starts again from the first transient state with plain periods only for a while. A final
-/// period from the converged state gives the events, the Fourier coefficients (8-point
-/// Gauss–Legendre on every free piece of every accepted step, exact integrals over dwells) and the
-/// pieces used by [`IntegratedOrbit::delta_at`].
+/// Each period starts afresh at `tau = 0` with a fixed first step, so `P` is a deterministic
+/// function of the state. The fixed point `P(s) = s` is found as follows:
+///
+/// 1. Transient periods use the looser `transient_rtol` (default 1e-9, about 2.4 times fewer steps);
+///    once the cycle-to-cycle change is below 1e-7 (or a dwell has occurred) the search switches to
+///    the tight tolerances of `hybrid.ode` for the rest.
+/// 2. A period containing a dwell collapses the map to a point (the engine leaves the stop from
+///    rest at a release time set by the forcing alone), so its Jacobian vanishes and a plain period
+///    is the Newton step. After a touch the map has rank one.
+/// 3. When the plain contraction per period is below 0.05 (measured from successive residuals, or
+///    from the spectral radius of the Jacobian) plain periods are used: they beat a chord iteration.
+/// 4. Otherwise Newton's method uses the 2x2 monodromy matrix from one-sided finite differences (two
+///    extra periods; perturbations point inward at a stop), reused while the residual falls by at
+///    least a factor 5 per iteration and recomputed otherwise. A singular or implausibly long
+///    Newton step falls back to a plain period; the start is clamped into the stop band.
+/// 5. Converged means a tight period with cycle-to-cycle change at most `periodic_tol` and the same
+///    mode at both ends. If it was reached by a Newton step and the monodromy matrix has spectral
+///    radius >= 1 (a saddle, which plain integration would leave), it is rejected and the search
+///    restarts from the first transient state with 40 plain periods before Newton is allowed again.
+///
+/// The converged period itself is the returned orbit: its events, its Fourier coefficients
+/// (8-point Gauss–Legendre on every free piece of every accepted step, exact to rounding for the
+/// dense-output polynomial times harmonics up to the 9th with `h_max <= 1/16`, and exact integrals
+/// over dwells) and its pieces, used by [`IntegratedOrbit::delta_at`]. The accuracy is that of the
+/// integration (`rtol` 1e-12 by default): amplitudes and phases agree with eqs. (A9)-(A11) to about
+/// 1e-12 in the linear mode.
 ///
 /// # Several steady states
 ///
@@ -1118,7 +1132,8 @@ pub fn engine_steady_state(
         return Err(Error::NoConvergence {
             solver: "engine_steady_state (Newton on the period map)",
             detail: format!(
-                "no periodic response within max_periods = {budget} \
+                "no period-1 response within max_periods = {budget} (the response may be \
+                 subharmonic or chaotic at light damping, or the budget too small) \
                  (xi = {xi}, Omega = {omega_ratio}, sigma = {sigma}); last state {s:?}"
             ),
         });

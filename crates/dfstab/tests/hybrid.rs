@@ -618,3 +618,113 @@ proptest! {
         }
     }
 }
+
+/// A miniature closed loop in the paper's layout: state `(y', theta, theta', beta, beta')`, pitch
+/// `theta'' = mu_a theta + mu_c sin(beta)` (statically unstable), drift `y'' = -f sin(beta)`,
+/// autopilot `beta_c = a0 (theta_p - theta) - a1 theta'` with `theta_p = 0`.
+struct MiniLoop {
+    mu_a: f64,
+    mu_c: f64,
+    a0: f64,
+    a1: f64,
+}
+
+impl EngineSystem<5> for MiniLoop {
+    const BETA: usize = 3;
+    const BETA_DOT: usize = 4;
+    fn wn(&self) -> f64 {
+        50.0
+    }
+    fn xi(&self) -> f64 {
+        0.5
+    }
+    fn beta_limit(&self) -> f64 {
+        0.1
+    }
+    fn beta_command(&self, _t: f64, y: &[f64; 5]) -> f64 {
+        -self.a0 * y[1] - self.a1 * y[2]
+    }
+    fn other_rhs(&self, _t: f64, y: &[f64; 5], dy: &mut [f64; 5]) {
+        let gamma = y[3].sin();
+        dy[0] = -3.0 * gamma;
+        dy[1] = y[2];
+        dy[2] = self.mu_a * y[1] + self.mu_c * gamma;
+    }
+}
+
+#[test]
+fn closed_loop_recovers_through_stop_dwells() {
+    // A large initial attitude saturates the engine on the lower stop (command -1 rad against a
+    // 0.1 rad stop); the state-dependent release is located on the dense output, the vehicle
+    // states keep integrating during the dwell, and the loop recovers.
+    let sys = MiniLoop {
+        mu_a: 1.0,
+        mu_c: 20.0,
+        a0: 2.0,
+        a1: 0.8,
+    };
+    let mut d = HybridDriver::new(
+        &sys,
+        0.0,
+        [0.0, 0.5, 0.0, 0.0, 0.0],
+        HybridSettings::default(),
+    )
+    .unwrap();
+    let mut worst_excess: f64 = f64::NEG_INFINITY;
+    let mut dwell_beta_spread: f64 = 0.0;
+    let mut theta_moves_in_dwell = false;
+    d.run(12.0, |p| {
+        let a = p.step.eval(p.t0);
+        for k in 0..=4 {
+            let t = p.t0 + (p.t1 - p.t0) * k as f64 / 4.0;
+            let y = p.step.eval(t);
+            worst_excess = worst_excess.max(y[3].abs() - 0.1);
+            if p.mode != Mode::Free {
+                dwell_beta_spread = dwell_beta_spread.max((y[3] - a[3]).abs());
+                theta_moves_in_dwell |= y[1] != a[1];
+            }
+        }
+        Control::Continue
+    })
+    .unwrap();
+    let ev = d.events();
+    let impacts = ev
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::Impact { .. }))
+        .count();
+    let releases = ev
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::Release { .. }))
+        .count();
+    println!(
+        "closed loop: {} events {:?}",
+        ev.len(),
+        ev.iter().map(|e| (e.t, e.kind)).collect::<Vec<_>>()
+    );
+    assert!(impacts >= 1 && releases >= 1, "{ev:?}");
+    assert!(matches!(
+        ev[0].kind,
+        EventKind::Impact {
+            stop: Stop::Lower,
+            ..
+        }
+    ));
+    // At each release the drive is zero: beta_c = -+beta_l.
+    for e in ev
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::Release { .. }))
+    {
+        let bc = sys.beta_command(e.t, &e.state);
+        assert!((bc.abs() - 0.1).abs() < 1e-12, "drive at release {bc}");
+    }
+    // Up to rounding of the dense output (a few ulps of beta_l) just after the release.
+    assert!(worst_excess <= 1e-15, "stop exceeded by {worst_excess:e}");
+    assert_eq!(dwell_beta_spread, 0.0);
+    assert!(theta_moves_in_dwell);
+    let y = d.state();
+    assert!(
+        y[1].abs() < 1e-3 && y[2].abs() < 1e-2,
+        "not recovered: {y:?}"
+    );
+    assert_eq!(d.mode(), Mode::Free);
+}
