@@ -803,7 +803,9 @@ impl Default for EventSettings {
 }
 
 /// Brent's bracketed root finder (zeroin) for `f` on `[a, b]` with `f(a) = fa`, `f(b) = fb` of opposite
-/// signs (or one of them zero). Returns a point within a few ulps of a root.
+/// signs (or one of them zero). Returns a point within a few ulps of a root, on the side of `b`: the
+/// value there is zero or has the sign of `fb`. (For events this means the returned time lies just
+/// after the crossing, so a driver that restarts there sees the new sign.)
 pub fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64) -> f64 {
     if fa == 0.0 {
         return a;
@@ -811,6 +813,7 @@ pub fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f6
     if fb == 0.0 {
         return b;
     }
+    let right_positive = fb > 0.0;
     let (mut a, mut b, mut fa, mut fb) = (a, b, fa, fb);
     let mut c = a;
     let mut fc = fa;
@@ -833,8 +836,12 @@ pub fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f6
         }
         let tol = 2.0 * f64::EPSILON * b.abs() + 1e-300;
         let m = 0.5 * (c - b);
-        if m.abs() <= tol || fb == 0.0 {
+        if fb == 0.0 || (m.abs() <= tol && (fb > 0.0) == right_positive) {
             return b;
+        }
+        if m.abs() <= tol {
+            // Converged with b on the left side: c is on the right side, within 2 tol.
+            return c;
         }
         if e.abs() >= tol && fa.abs() > fb.abs() {
             let s = fb / fa;
