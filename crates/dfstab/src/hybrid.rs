@@ -239,6 +239,21 @@ impl<S: EngineSystem<N>, const N: usize> OdeSystem<N> for ModeRhs<'_, S> {
 }
 
 /// Event-driven integrator of an [`EngineSystem`] (see the module docs).
+///
+/// ```
+/// use dfstab::hybrid::{Control, EventKind, HybridDriver, HybridSettings, SinusoidalEngine};
+/// // The engine forced open loop: wn = 10 rad/s, xi = 0.3, stops at 0.2 rad, command 0.5 sin(8 t).
+/// let engine = SinusoidalEngine { wn: 10.0, xi: 0.3, beta_limit: 0.2, beta0: 0.5, omega: 8.0 };
+/// let mut driver = HybridDriver::new(&engine, 0.0, [0.0, 0.0], HybridSettings::default())?;
+/// let mut peak: f64 = 0.0;
+/// driver.run(5.0, |piece| {
+///     peak = peak.max(piece.step.eval(0.5 * (piece.t0 + piece.t1))[0].abs());
+///     Control::Continue
+/// })?;
+/// assert!(peak <= 0.2);
+/// assert!(driver.events().iter().any(|e| matches!(e.kind, EventKind::Release { .. })));
+/// # Ok::<(), dfstab::Error>(())
+/// ```
 pub struct HybridDriver<'s, S, const N: usize> {
     sys: &'s S,
     ode: Dop853<N>,
@@ -972,6 +987,23 @@ fn newton_step(
 /// near grazing (see the reading notes). This function returns the attracting orbit that the
 /// (Newton-accelerated) iteration from `start` reaches; another `start` may give another orbit.
 /// Use [`IntegratedOrbit::kind`], `gamma_mean` and the events to tell them apart.
+///
+/// # Example
+///
+/// ```
+/// use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
+/// // Figure 4(a) of the paper: xi = 0.4, Omega = 1.2, sigma = 2 (a 45-degree stop).
+/// let orbit = engine_steady_state(
+///     0.4, 1.2, 2.0, std::f64::consts::FRAC_PI_4, [0.0, 0.0], &SteadyStateSettings::default(),
+/// )?;
+/// assert_eq!(orbit.kind, ResponseKind::Dwelling);
+/// assert!(orbit.periodicity_residual <= 1e-12);
+/// // Released where sin(2 pi tau) falls through 1/sigma, at tau = 5/12.
+/// assert!((orbit.events[1].tau - 5.0 / 12.0).abs() < 1e-12);
+/// let g1 = orbit.gamma_fundamental; // amplitude and phase of gamma = sin(beta)
+/// assert!(g1.amplitude > 0.0 && g1.phase < 0.0); // the engine lags
+/// # Ok::<(), dfstab::Error>(())
+/// ```
 ///
 /// # Errors
 ///

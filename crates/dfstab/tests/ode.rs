@@ -429,12 +429,23 @@ proptest! {
 fn brent_returns_the_point_after_the_crossing() {
     use dfstab::ode::brent_root;
     // Rising and falling functions with roots that are not representable.
-    for &(root, up) in &[(0.1f64, true), (1.0 / 3.0, false), (std::f64::consts::E, true)] {
+    for &(root, up) in &[
+        (0.1f64, true),
+        (1.0 / 3.0, false),
+        (std::f64::consts::E, true),
+    ] {
         let f = |t: f64| if up { t - root } else { root - t };
         let (a, b) = (root - 0.7, root + 0.9);
         let t = brent_root(f, a, b, f(a), f(b));
-        assert!((t - root).abs() <= 4.0 * f64::EPSILON * root, "{t} vs {root}");
-        assert!(f(t) == 0.0 || (f(t) > 0.0) == (f(b) > 0.0), "wrong side: f({t}) = {}", f(t));
+        assert!(
+            (t - root).abs() <= 4.0 * f64::EPSILON * root,
+            "{t} vs {root}"
+        );
+        assert!(
+            f(t) == 0.0 || (f(t) > 0.0) == (f(b) > 0.0),
+            "wrong side: f({t}) = {}",
+            f(t)
+        );
     }
     // Cubic with a flat root.
     let f = |t: f64| (t - 0.3).powi(3);
