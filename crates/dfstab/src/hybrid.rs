@@ -728,8 +728,10 @@ pub struct IntegratedOrbit {
     /// Cycle-to-cycle change of the state at `tau = 0` on the returned orbit (see
     /// [`SteadyStateSettings::periodic_tol`]).
     pub periodicity_residual: f64,
-    /// Spectral radius of the monodromy matrix (finite differences), when it was computed: `< 1` for an
-    /// attracting orbit.
+    /// Spectral radius of the monodromy matrix used last by the search, when there is one that
+    /// describes this orbit: exact for a non-impacting orbit, `0` after a dwell, else from finite
+    /// differences at (or, reused, near) the orbit. `< 1` for an attracting orbit; `None` when the
+    /// search converged by plain periods without computing one.
     pub monodromy_radius: Option<f64>,
     /// Periods integrated in all.
     pub periods: usize,
@@ -902,6 +904,8 @@ const PLAIN_RATIO: f64 = 0.05;
 struct Search {
     loose: bool,
     jac: Option<[[f64; 2]; 2]>,
+    /// `jac` is the exact matrix of the free engine (valid only for non-impacting periods).
+    jac_linear: bool,
     last_norm: f64,
     newton_last: bool,
     plain_until: usize,
@@ -912,6 +916,7 @@ impl Search {
         Self {
             loose,
             jac: None,
+            jac_linear: false,
             last_norm: f64::INFINITY,
             newton_last: false,
             plain_until: 0,
@@ -1059,6 +1064,9 @@ pub fn engine_steady_state(
         beta0: 1.0,
         omega: 2.0 * PI,
     };
+    let linear_amplitude = 1.0
+        / (4.0 * xi * xi * omega_ratio * omega_ratio + (1.0 - omega_ratio * omega_ratio).powi(2))
+            .sqrt();
     let tight = settings.hybrid;
     let mut loose = tight;
     loose.ode.rtol = settings.transient_rtol.max(tight.ode.rtol);
@@ -1101,11 +1109,15 @@ pub fn engine_steady_state(
             .events()
             .iter()
             .any(|e| matches!(e.kind, EventKind::Impact { .. }));
+        let free_period = d.events().is_empty();
         let r = [p[0] - s[0], p[1] - s[1]];
         let nr = scaled_norm(r);
         if !state.loose && nr <= settings.periodic_tol && m0 == m1 {
+            // The exact linear matrix describes the orbit only if it is non-impacting too.
             let radius = if dwelt {
                 Some(0.0)
+            } else if state.jac_linear && !free_period {
+                None
             } else {
                 state.jac.map(spectral_radius)
             };
@@ -1127,13 +1139,32 @@ pub fn engine_steady_state(
         let q = nr / state.last_norm;
         state.last_norm = nr;
         state.newton_last = false;
+        if free_period && periods >= state.plain_until {
+            // The period never reached a stop: the map is affine there, with the exact monodromy
+            // matrix exp(A) of eq. (A6). One Newton step lands on the linear fixed point; if that
+            // orbit fits inside the stops (sigma A < 1, eq. (A10)), the transient is over.
+            let j = linear_monodromy(xi, 2.0 * PI / omega_ratio);
+            state.jac = Some(j);
+            state.jac_linear = true;
+            if let Some(next) = newton_step(j, s, p, r, lim) {
+                s = next;
+                state.newton_last = true;
+                if state.loose && sigma * linear_amplitude < 1.0 {
+                    state.loose = false;
+                    state.last_norm = f64::INFINITY;
+                }
+            } else {
+                s = p;
+            }
+            continue;
+        }
         // A dwell collapses the map to a point (Jacobian zero), and a fast plain contraction needs no
         // Newton step: take a plain period.
         if dwelt || periods < state.plain_until || (q < PLAIN_RATIO && state.jac.is_none()) {
             s = p;
             continue;
         }
-        if state.jac.is_none() || q > 0.2 {
+        if state.jac.is_none() || state.jac_linear || q > 0.2 {
             if periods + 2 > budget {
                 break;
             }
@@ -1145,6 +1176,7 @@ pub fn engine_steady_state(
             let j = fd_jacobian(d, s, p, lim, h0, &mut steps)?;
             periods += 2;
             state.jac = Some(j);
+            state.jac_linear = false;
             if spectral_radius(j) < PLAIN_RATIO {
                 // Plain periods converge faster than a chord iteration.
                 s = p;
@@ -1259,6 +1291,29 @@ fn fd_jacobian(
     Ok(j)
 }
 
+/// Exact monodromy matrix `exp(A)` over one period of the free engine `delta'' + 2 xi k delta' +
+/// k^2 delta = forcing` (`k = 2 pi / Omega`), with `A = [[0, 1], [-k^2, -2 xi k]]`.
+fn linear_monodromy(xi: f64, k: f64) -> [[f64; 2]; 2] {
+    // A = mu I + B with mu = -xi k and B^2 = d I, d = (xi^2 - 1) k^2.
+    let mu = -xi * k;
+    let d = (xi * xi - 1.0) * k * k;
+    let (c, sn) = if d < 0.0 {
+        let w = (-d).sqrt();
+        (w.cos(), w.sin() / w)
+    } else if d > 0.0 {
+        let w = d.sqrt();
+        (w.cosh(), w.sinh() / w)
+    } else {
+        (1.0, 1.0)
+    };
+    let e = mu.exp();
+    let b = [[xi * k, 1.0], [-k * k, -xi * k]];
+    [
+        [e * (c + sn * b[0][0]), e * sn * b[0][1]],
+        [e * sn * b[1][0], e * (c + sn * b[1][1])],
+    ]
+}
+
 fn spectral_radius(j: [[f64; 2]; 2]) -> f64 {
     let tr = j[0][0] + j[1][1];
     let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
@@ -1313,6 +1368,43 @@ mod tests {
             assert!((a.dc[k] - b.dc[k]).abs() < 1e-14, "k {k}");
             assert!((a.ds[k] - b.ds[k]).abs() < 1e-14, "k {k}");
             assert!((a.gs[k] - b.gs[k]).abs() < 1e-14, "k {k}");
+        }
+    }
+
+    #[test]
+    fn linear_monodromy_matches_finite_differences_of_the_map() {
+        for &(xi, om) in &[(0.2, 0.6), (0.7, 2.0), (1.0, 1.0), (1.5, 0.8)] {
+            let k = 2.0 * PI / om;
+            let j = linear_monodromy(xi, k);
+            // Far-away stops: the engine is linear.
+            let sys = SinusoidalEngine {
+                wn: k,
+                xi,
+                beta_limit: 1e6,
+                beta0: 1.0,
+                omega: 2.0 * PI,
+            };
+            let mut d =
+                HybridDriver::new(&sys, 0.0, [0.0, 0.0], HybridSettings::default()).unwrap();
+            let mut steps = 0;
+            let p0 = period(&mut d, [0.0, 0.0], 0.01, &mut steps, |_| Control::Continue)
+                .unwrap()
+                .0;
+            for col in 0..2 {
+                let mut s = [0.0, 0.0];
+                s[col] = 1.0;
+                let p = period(&mut d, s, 0.01, &mut steps, |_| Control::Continue)
+                    .unwrap()
+                    .0;
+                for row in 0..2 {
+                    let fd = p[row] - p0[row];
+                    assert!(
+                        (fd - j[row][col]).abs() < 1e-9 * (1.0 + j[row][col].abs()),
+                        "xi {xi} om {om} ({row},{col}): {fd} vs {}",
+                        j[row][col]
+                    );
+                }
+            }
         }
     }
 

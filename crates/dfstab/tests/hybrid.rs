@@ -130,6 +130,56 @@ fn impacting_orbit_coexists_with_the_linear_one_far_above_resonance() {
 }
 
 #[test]
+fn asymmetric_one_sided_orbit_near_grazing() {
+    // Reading notes: for xi = 0.4, Omega 0.5-0.9 and 1 < sigma A < 1.01 the attractor touches one
+    // stop per period, so gamma has a mean and even harmonics (against the paper's remark under
+    // eq. (8)). At Omega = 0.7, sigma A = 1.005, from rest:
+    let (xi, om) = (0.4, 0.7);
+    let (a, _) = linear_response(xi, om);
+    let o = steady(xi, om, 1.005 / a, 0.8);
+    println!(
+        "asymmetric: events {:?} gamma mean {:e} second {:?}",
+        o.events, o.gamma_mean, o.gamma_harmonics[0]
+    );
+    assert_eq!(o.kind, ResponseKind::Touching);
+    assert_eq!(o.events.len(), 1, "{:?}", o.events);
+    assert!(o.gamma_mean.abs() > 1e-3, "mean {}", o.gamma_mean);
+    assert!(o.gamma_harmonics[0].amplitude > 1e-3);
+    assert!(o.periodicity_residual <= 1e-12);
+    let broken = o
+        .sample_delta(16)
+        .iter()
+        .map(|&(t, d)| (o.delta_at(t + 0.5) + d).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        broken > 1e-3,
+        "half-wave antisymmetry should be broken ({broken})"
+    );
+    // Just past the band the symmetric touching orbit is back.
+    let o = steady(xi, om, 1.02 / a, 0.8);
+    assert_eq!(o.events.len(), 2);
+    assert!(o.gamma_mean.abs() < 1e-11);
+}
+
+#[test]
+fn subharmonic_response_is_reported_not_hidden() {
+    // Light damping, xi = 0.05, Omega = 0.72, sigma = 0.5: the engine settles on a period-3
+    // response (integration shows the Poincare points cycling through three values), so no
+    // period-1 orbit is reached: an error, not a quiet wrong answer.
+    match engine_steady_state(
+        0.05,
+        0.72,
+        0.5,
+        0.8,
+        [0.0, 0.0],
+        &SteadyStateSettings::default(),
+    ) {
+        Err(Error::NoConvergence { detail, .. }) => assert!(detail.contains("period-1")),
+        other => panic!("expected NoConvergence, got {other:?}"),
+    }
+}
+
+#[test]
 fn dwell_orbit_paper_figure_4a() {
     // xi = 0.4, Omega = 1.2, sigma = 2 (figure 4(a)): dwells on both stops, released where the
     // forcing sin(2 pi tau) falls through 1/sigma: tau = 5/12 (upper) and 11/12 (lower).
