@@ -967,13 +967,16 @@ fn newton_step(
 /// 2. A period containing a dwell collapses the map to a point (the engine leaves the stop from
 ///    rest at a release time set by the forcing alone), so its Jacobian vanishes and a plain period
 ///    is the Newton step. After a touch the map has rank one.
-/// 3. When the plain contraction per period is below 0.05 (measured from successive residuals, or
+/// 3. A period that never reaches a stop is affine in the state, with the exact monodromy matrix
+///    `exp(A)` of the free engine (eq. (A6)): one Newton step lands on the linear fixed point (and,
+///    if `sigma A < 1` by eq. (A10), the search goes straight to the tight tolerances).
+/// 4. When the plain contraction per period is below 0.05 (measured from successive residuals, or
 ///    from the spectral radius of the Jacobian) plain periods are used: they beat a chord iteration.
-/// 4. Otherwise Newton's method uses the 2x2 monodromy matrix from one-sided finite differences (two
+/// 5. Otherwise Newton's method uses the 2x2 monodromy matrix from one-sided finite differences (two
 ///    extra periods; perturbations point inward at a stop), reused while the residual falls by at
 ///    least a factor 5 per iteration and recomputed otherwise. A singular or implausibly long
 ///    Newton step falls back to a plain period; the start is clamped into the stop band.
-/// 5. Converged means a tight period with cycle-to-cycle change at most `periodic_tol` and the same
+/// 6. Converged means a tight period with cycle-to-cycle change at most `periodic_tol` and the same
 ///    mode at both ends. If it was reached by a Newton step and the monodromy matrix has spectral
 ///    radius >= 1 (a saddle, which plain integration would leave), it is rejected and the search
 ///    restarts from the first transient state with 40 plain periods before Newton is allowed again.

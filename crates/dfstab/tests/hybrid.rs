@@ -778,3 +778,30 @@ fn closed_loop_recovers_through_stop_dwells() {
     );
     assert_eq!(d.mode(), Mode::Free);
 }
+
+#[test]
+fn fourier_coefficients_are_converged_in_the_tolerance() {
+    // Self-convergence for impacting orbits (no closed form in this module): tightening rtol from
+    // 1e-12 to 1e-14 changes the fundamentals and the third harmonic of gamma by far less than 1e-10.
+    let mut fine = SteadyStateSettings::default();
+    fine.hybrid.ode.rtol = 1e-14;
+    fine.hybrid.ode.atol = 1e-16;
+    fine.periodic_tol = 1e-13;
+    let mut worst: f64 = 0.0;
+    for &(xi, om, sigma) in &[(0.4, 1.2, 2.0), (0.2, 0.6, 1.0), (0.2, 1.0, 0.5)] {
+        let a = steady(xi, om, sigma, PI / 4.0);
+        let b = engine_steady_state(xi, om, sigma, PI / 4.0, [0.0, 0.0], &fine).unwrap();
+        let d = [
+            a.delta_fundamental.amplitude - b.delta_fundamental.amplitude,
+            wrap(a.delta_fundamental.phase - b.delta_fundamental.phase),
+            a.gamma_fundamental.amplitude - b.gamma_fundamental.amplitude,
+            wrap(a.gamma_fundamental.phase - b.gamma_fundamental.phase),
+            a.gamma_harmonics[1].amplitude - b.gamma_harmonics[1].amplitude,
+        ]
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+        worst = worst.max(d);
+        assert!(d < 1e-10, "xi {xi} Om {om} sigma {sigma}: change {d:e}");
+    }
+    println!("Fourier self-convergence: worst change {worst:e}");
+}
