@@ -585,7 +585,6 @@ impl<const N: usize> Dop853<N> {
         let y = self.y;
         let mut k = [[0.0; N]; 16];
         k[0] = self.f;
-        let exponent = -1.0 / 8.0;
         loop {
             if self.stats.accepted + self.stats.rejected >= self.settings.max_steps {
                 return Err(Error::NoConvergence {
@@ -666,7 +665,7 @@ impl<const N: usize> Dop853<N> {
                 let mut factor = if err == 0.0 {
                     10.0
                 } else {
-                    (self.settings.safety * err.powf(exponent)).min(10.0)
+                    (self.settings.safety * inv_eighth_root(err)).min(10.0)
                 };
                 if self.last_rejected {
                     factor = factor.min(1.0);
@@ -721,13 +720,18 @@ impl<const N: usize> Dop853<N> {
             self.stats.rejected += 1;
             self.last_rejected = true;
             let factor = if err.is_finite() {
-                (self.settings.safety * err.powf(exponent)).max(0.2)
+                (self.settings.safety * inv_eighth_root(err)).max(0.2)
             } else {
                 0.2
             };
             h_abs = h * factor;
         }
     }
+}
+
+/// `x^(-1/8)` (the step-size exponent of an order-7 error estimate), by three square roots.
+fn inv_eighth_root(x: f64) -> f64 {
+    1.0 / x.sqrt().sqrt().sqrt()
 }
 
 fn next_up(x: f64) -> f64 {
@@ -784,10 +788,13 @@ pub struct EventHit {
     pub crossing: Crossing,
 }
 
+/// Largest number of sub-intervals per step for the event search.
+pub const MAX_SAMPLES: usize = 32;
+
 /// How events are searched for inside a step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EventSettings {
-    /// Number of sub-intervals each step is sampled on (>= 1; 8 by default).
+    /// Number of sub-intervals each step is sampled on (1 to [`MAX_SAMPLES`]; 8 by default).
     pub samples: usize,
     /// Search for grazing dips between samples (see the module docs). On by default.
     pub grazing_search: bool,
@@ -938,13 +945,20 @@ pub fn locate_first_event<const N: usize, G>(
 where
     G: FnMut(usize, f64, &[f64; N]) -> f64,
 {
-    let m = settings.samples.max(1);
+    let m = settings.samples.clamp(1, MAX_SAMPLES);
     let (t0, t1) = (step.t0, step.t1);
     let h = t1 - t0;
+    // The states at the samples, shared by all event functions.
+    let mut ys = [[0.0; N]; MAX_SAMPLES + 1];
+    ys[0] = step.y0;
+    for (j, y) in ys.iter_mut().enumerate().take(m).skip(1) {
+        *y = step.eval(t0 + h * (j as f64) / (m as f64));
+    }
+    ys[m] = step.y1;
     let mut best: Option<EventHit> = None;
     for (idx, &dir) in directions.iter().enumerate() {
         let t_limit = best.map_or(t1, |b| b.t);
-        if let Some(hit) = first_crossing(step, idx, dir, &mut g, m, t_limit, h, settings) {
+        if let Some(hit) = first_crossing(step, &ys, idx, dir, &mut g, m, t_limit, h, settings) {
             match best {
                 Some(b) if b.t <= hit.t => {}
                 _ => best = Some(hit),
@@ -957,6 +971,7 @@ where
 #[allow(clippy::too_many_arguments)]
 fn first_crossing<const N: usize, G>(
     step: &DenseStep<N>,
+    ys: &[[f64; N]],
     idx: usize,
     dir: Direction,
     g: &mut G,
@@ -999,7 +1014,7 @@ where
             let mut found = false;
             while j <= m {
                 let t = sample_t(j);
-                let gv = ge(t, g);
+                let gv = g(idx, t, &ys[j]);
                 j += 1;
                 if gv != 0.0 {
                     hist[0] = (t, gv);
@@ -1025,12 +1040,13 @@ where
     };
     while j <= m {
         let t = sample_t(j);
+        let gv_sample = j;
         j += 1;
         if hist[nhist - 1].0 >= t_limit {
             // An earlier crossing of another function is already known.
             return None;
         }
-        let gv = ge(t, g);
+        let gv = g(idx, t, &ys[gv_sample]);
         let (ta, ga) = hist[nhist - 1];
         if gv == 0.0 || (gv > 0.0) != (ga > 0.0) {
             let c = crossing_of(ga);
