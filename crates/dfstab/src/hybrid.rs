@@ -667,8 +667,8 @@ pub struct OrbitEvent {
 /// Settings of [`engine_steady_state`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SteadyStateSettings {
-    /// Driver settings (tolerances apply in the nondimensional units; `h_max` at most `1/16` keeps the
-    /// 8-point Gauss–Legendre quadrature of the 9th harmonic exact to rounding).
+    /// Driver settings (tolerances apply in the nondimensional units; `h_max` is capped at `1/16`,
+    /// which keeps the 8-point Gauss–Legendre quadrature of the 9th harmonic exact to rounding).
     pub hybrid: HybridSettings,
     /// Required cycle-to-cycle change of the state at `tau = 0` (max of `|d delta|` and
     /// `|d delta'| / (2 pi)`).
@@ -1070,7 +1070,9 @@ pub fn engine_steady_state(
     let linear_amplitude = 1.0
         / (4.0 * xi * xi * omega_ratio * omega_ratio + (1.0 - omega_ratio * omega_ratio).powi(2))
             .sqrt();
-    let tight = settings.hybrid;
+    let mut tight = settings.hybrid;
+    // Keeps the 8-point Gauss–Legendre quadrature of the 9th harmonic exact to rounding.
+    tight.ode.h_max = tight.ode.h_max.min(1.0 / 16.0);
     let mut loose = tight;
     loose.ode.rtol = settings.transient_rtol.max(tight.ode.rtol);
     loose.ode.atol = tight.ode.atol * (loose.ode.rtol / tight.ode.rtol);
