@@ -437,24 +437,39 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                         }
                     }
                     if cut.is_none() {
-                        let hit = locate_first_event(
-                            &st,
-                            &[Direction::Rising, Direction::Falling],
-                            |i, _t, y: &[f64; N]| {
-                                if i == 0 {
-                                    y[S::BETA] - bl
-                                } else {
-                                    y[S::BETA] + bl
-                                }
-                            },
-                            &ev_settings,
-                        );
-                        if let Some(h) = hit {
-                            let stop = if h.index == 0 {
-                                Stop::Upper
-                            } else {
-                                Stop::Lower
+                        // A rigorous bound of beta over the step's interpolant excludes most steps
+                        // from the event search; only stops within reach are searched.
+                        let (lo, hi) = st.component_range(S::BETA);
+                        let margin = 4.0 * f64::EPSILON * bl;
+                        let stops: &[(Stop, Direction)] =
+                            match (hi >= bl - margin, lo <= -bl + margin) {
+                                (true, true) => &[
+                                    (Stop::Upper, Direction::Rising),
+                                    (Stop::Lower, Direction::Falling),
+                                ],
+                                (true, false) => &[(Stop::Upper, Direction::Rising)],
+                                (false, true) => &[(Stop::Lower, Direction::Falling)],
+                                (false, false) => &[],
                             };
+                        let dirs: [Direction; 2] = [
+                            stops.first().map_or(Direction::Either, |s| s.1),
+                            stops.get(1).map_or(Direction::Either, |s| s.1),
+                        ];
+                        let hit = if stops.is_empty() {
+                            None
+                        } else {
+                            locate_first_event(
+                                &st,
+                                &dirs[..stops.len()],
+                                |i, _t, y: &[f64; N]| match stops[i].0 {
+                                    Stop::Upper => y[S::BETA] - bl,
+                                    Stop::Lower => y[S::BETA] + bl,
+                                },
+                                &ev_settings,
+                            )
+                        };
+                        if let Some(h) = hit {
+                            let stop = stops[h.index].0;
                             cut = Some((h.t, st.eval(h.t), stop, Cut::Arrival));
                         }
                     }

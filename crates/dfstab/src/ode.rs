@@ -213,6 +213,18 @@ impl<const N: usize> DenseStep<N> {
         y
     }
 
+    /// A rigorous enclosure `(lo, hi)` of component `i` of the interpolant over the step (and of the
+    /// step-end state `y1`), up to rounding: with `x` and `1 - x` in `[0, 1]` the nested form is
+    /// bounded by the sum of the coefficients' magnitudes. Cheap; used to skip event searches on
+    /// steps that cannot reach an event surface.
+    pub fn component_range(&self, i: usize) -> (f64, f64) {
+        let r: f64 = self.coef.iter().map(|c| c[i].abs()).sum();
+        let r = r * (1.0 + 8.0 * f64::EPSILON);
+        let y0 = self.y0[i];
+        let (lo, hi) = (y0 - r, y0 + r);
+        (lo.min(self.y1[i]), hi.max(self.y1[i]))
+    }
+
     /// One component of the interpolated state at `t` (cheaper than [`DenseStep::eval`]).
     pub fn eval_component(&self, t: f64, i: usize) -> f64 {
         let h = self.t1 - self.t0;

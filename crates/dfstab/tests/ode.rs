@@ -452,3 +452,27 @@ fn brent_returns_the_point_after_the_crossing() {
     let t = brent_root(f, 0.0, 1.0, f(0.0), f(1.0));
     assert!((t - 0.3).abs() < 1e-5 && f(t) >= 0.0, "{t}");
 }
+
+#[test]
+fn component_range_encloses_the_interpolant() {
+    let f = |t: f64, y: &[f64; 2]| [y[1], -4.0 * y[0] + (3.0 * t).sin()];
+    let s = OdeSettings {
+        rtol: 1e-6,
+        ..OdeSettings::default()
+    };
+    let mut ode = Dop853::new(&f, 0.0, [0.3, -1.0], s).unwrap();
+    while ode.t() < 10.0 {
+        let st = ode.step(&f, 10.0).unwrap();
+        for i in 0..2 {
+            let (lo, hi) = st.component_range(i);
+            for k in 0..=64 {
+                let v = st.eval_component(st.t0 + st.h() * k as f64 / 64.0, i);
+                assert!(
+                    lo <= v && v <= hi,
+                    "component {i}: {v} outside [{lo}, {hi}]"
+                );
+            }
+            assert!(lo <= st.y1[i] && st.y1[i] <= hi);
+        }
+    }
+}
