@@ -1151,8 +1151,10 @@ pub fn engine_steady_state(
             converged = Some((nr, radius));
             break;
         }
-        if state.loose && (nr <= SWITCH_TOL || dwelt) {
-            // Close to the loose map's fixed point: continue with the tight map.
+        let stalled = nr < 1e-5 && nr > 0.5 * state.last_norm;
+        if state.loose && (nr <= SWITCH_TOL || dwelt || stalled) {
+            // Close to the loose map's fixed point (or no longer approaching it at the loose
+            // tolerance's resolution): continue with the tight map.
             state.loose = false;
             state.last_norm = f64::INFINITY;
         }
