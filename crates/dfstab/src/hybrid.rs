@@ -768,6 +768,11 @@ impl IntegratedOrbit {
         }
     }
 
+    /// `gamma(tau) = sin(beta_l sigma delta(tau))` on the orbit.
+    pub fn gamma_at(&self, tau: f64) -> f64 {
+        (self.beta_limit_rad * self.sigma * self.delta_at(tau)).sin()
+    }
+
     /// `(tau, delta(tau))` at `n` equally spaced phases `tau = k / n`, `k = 0..n`.
     pub fn sample_delta(&self, n: usize) -> Vec<(f64, f64)> {
         (0..n)
@@ -940,13 +945,7 @@ impl Search {
 }
 
 /// Newton step `s - (J - I)^-1 r` for `P(s) = s`, or `None` if singular or implausibly long.
-fn newton_step(
-    j: [[f64; 2]; 2],
-    s: [f64; 2],
-    _p: [f64; 2],
-    r: [f64; 2],
-    lim: f64,
-) -> Option<[f64; 2]> {
+fn newton_step(j: [[f64; 2]; 2], s: [f64; 2], r: [f64; 2], lim: f64) -> Option<[f64; 2]> {
     let a = [[j[0][0] - 1.0, j[0][1]], [j[1][0], j[1][1] - 1.0]];
     let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
     if !(det.is_finite() && det.abs() > 1e-12) {
@@ -1168,7 +1167,7 @@ pub fn engine_steady_state(
             let j = linear_monodromy(xi, 2.0 * PI / omega_ratio);
             state.jac = Some(j);
             state.jac_linear = true;
-            if let Some(next) = newton_step(j, s, p, r, lim) {
+            if let Some(next) = newton_step(j, s, r, lim) {
                 s = next;
                 state.newton_last = true;
                 if state.loose && sigma * linear_amplitude < 1.0 {
@@ -1206,7 +1205,7 @@ pub fn engine_steady_state(
             }
         }
         let j = state.jac.unwrap_or([[0.0; 2]; 2]);
-        s = match newton_step(j, s, p, r, lim) {
+        s = match newton_step(j, s, r, lim) {
             Some(next) => {
                 state.newton_last = true;
                 next

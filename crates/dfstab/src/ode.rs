@@ -26,7 +26,9 @@
 //! [`locate_first_event`] looks for sign changes of event functions `g_i(t, y)` inside one step. Each
 //! function is sampled at the step ends (with the exact step-end states) and at `samples - 1` interior
 //! points of the dense output. A sign change between two samples is refined by Brent's bracketed root
-//! finder on the dense output to a few units in the last place of `t` (no unguarded Newton). A
+//! finder on the dense output to a few units in the last place of `t` (no unguarded Newton); the
+//! returned time lies on the far side of the crossing, so a driver restarting there sees the new
+//! sign. A
 //! direction filter ([`Direction`]) keeps only rising, only falling or both kinds of crossing, and the
 //! earliest crossing of all functions wins (ties: the lowest index).
 //!

@@ -107,6 +107,8 @@ fn linear_mode_matches_eqs_a9_to_a11() {
         for (tau, d) in o.sample_delta(7) {
             let exact = a * (2.0 * PI * tau - phi2).sin();
             assert!((d - exact).abs() < 1e-10, "tau {tau}: {d} vs {exact}");
+            let g = (bl * sigma * exact).sin();
+            assert!((o.gamma_at(tau + 3.0) - g).abs() < 1e-10);
         }
     }
     println!("linear mode: worst amplitude/phase error {worst:e}");
