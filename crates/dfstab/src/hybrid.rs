@@ -929,6 +929,7 @@ struct Search {
     last_norm: f64,
     newton_last: bool,
     plain_until: usize,
+    next_plain_block: usize,
 }
 
 impl Search {
@@ -940,11 +941,13 @@ impl Search {
             last_norm: f64::INFINITY,
             newton_last: false,
             plain_until: 0,
+            next_plain_block: 40,
         }
     }
 }
 
-/// Newton step `s - (J - I)^-1 r` for `P(s) = s`, or `None` if singular or implausibly long.
+/// Newton step `s - (J - I)^-1 r` for `P(s) = s`, or `None` if singular, implausibly long or
+/// beyond the stops.
 fn newton_step(j: [[f64; 2]; 2], s: [f64; 2], r: [f64; 2], lim: f64) -> Option<[f64; 2]> {
     let a = [[j[0][0] - 1.0, j[0][1]], [j[1][0], j[1][1] - 1.0]];
     let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
@@ -957,7 +960,12 @@ fn newton_step(j: [[f64; 2]; 2], s: [f64; 2], r: [f64; 2], lim: f64) -> Option<[
     if !(ds0.is_finite() && ds1.is_finite() && ds0.abs() <= big && ds1.abs() <= 2.0 * PI * big) {
         return None;
     }
-    Some(clamp_start([s[0] + ds0, s[1] + ds1], lim))
+    let next = [s[0] + ds0, s[1] + ds1];
+    // A step beyond the stops is not trusted (near grazing the map is not smooth).
+    if next[0].abs() > lim {
+        return None;
+    }
+    Some(next)
 }
 
 /// The settled periodic response of the open-loop engine, by integration (the oracle for the
@@ -981,19 +989,24 @@ fn newton_step(j: [[f64; 2]; 2], s: [f64; 2], r: [f64; 2], lim: f64) -> Option<[
 /// 2. A period containing a dwell collapses the map to a point (the engine leaves the stop from
 ///    rest at a release time set by the forcing alone), so its Jacobian vanishes and a plain period
 ///    is the Newton step. After a touch the map has rank one.
-/// 3. A period that never reaches a stop is affine in the state, with the exact monodromy matrix
-///    `exp(A)` of the free engine (eq. (A6)): one Newton step lands on the linear fixed point (and,
-///    if `sigma A < 1` by eq. (A10), the search goes straight to the tight tolerances).
+/// 3. If the linear orbit fits inside the stops (`sigma A < 1`, eq. (A10)), a period that never
+///    reaches a stop is affine in the state, with the exact monodromy matrix `exp(A)` of the free
+///    engine (eq. (A6)): one Newton step lands on the linear fixed point, and the search goes
+///    straight to the tight tolerances.
 /// 4. When the plain contraction per period is below 0.05 (measured from successive residuals, or
 ///    from the spectral radius of the Jacobian) plain periods are used: they beat a chord iteration.
 /// 5. Otherwise Newton's method uses the 2x2 monodromy matrix from one-sided finite differences (two
 ///    extra periods; perturbations point inward at a stop), reused while the residual falls by at
 ///    least a factor 5 per iteration and recomputed otherwise. A singular or implausibly long
-///    Newton step falls back to a plain period; the start is clamped into the stop band.
+///    Newton step, or one that lands beyond the stops, falls back to a plain period; a Newton step
+///    that increases the residual is followed by four plain periods and a fresh Jacobian.
 /// 6. Converged means a tight period with cycle-to-cycle change at most `periodic_tol` and the same
 ///    mode at both ends. If it was reached by a Newton step and the monodromy matrix has spectral
 ///    radius >= 1 (a saddle, which plain integration would leave), it is rejected and the search
 ///    restarts from the first transient state with 40 plain periods before Newton is allowed again.
+///    As a safeguard against accelerated steps that cycle (near grazing the map has a square-root
+///    singularity), after 40 periods without convergence, and every 80 after that, a block of 20
+///    plain periods is inserted.
 ///
 /// The converged period itself is the returned orbit: its events, its Fourier coefficients
 /// (8-point Gauss–Legendre on every free piece of every accepted step, exact to rounding for the
@@ -1145,6 +1158,7 @@ pub fn engine_steady_state(
                 s = first_transient;
                 state = Search::new(use_loose);
                 state.plain_until = periods + 40;
+                state.next_plain_block = periods + 120;
                 continue;
             }
             converged = Some((nr, radius));
@@ -1159,18 +1173,31 @@ pub fn engine_steady_state(
         }
         let q = nr / state.last_norm;
         state.last_norm = nr;
+        if state.newton_last && q > 1.0 {
+            // The last Newton step made things worse (a change of impact structure, or a map that
+            // is not smooth here): a few plain periods, then a fresh Jacobian.
+            state.plain_until = state.plain_until.max(periods + 4);
+            state.jac = None;
+        }
         state.newton_last = false;
-        if free_period && periods >= state.plain_until {
+        if periods >= state.next_plain_block {
+            // Safeguard against accelerated steps that cycle (e.g. near grazing, where the map has a
+            // square-root singularity): a block of plain periods, the physical dynamics.
+            state.plain_until = periods + 20;
+            state.next_plain_block = periods + 80;
+            state.jac = None;
+        }
+        if free_period && periods >= state.plain_until && sigma * linear_amplitude < 1.0 {
             // The period never reached a stop: the map is affine there, with the exact monodromy
-            // matrix exp(A) of eq. (A6). One Newton step lands on the linear fixed point; if that
-            // orbit fits inside the stops (sigma A < 1, eq. (A10)), the transient is over.
+            // matrix exp(A) of eq. (A6). One Newton step lands on the linear fixed point, which is
+            // a valid orbit because it fits inside the stops (sigma A < 1, eq. (A10)).
             let j = linear_monodromy(xi, 2.0 * PI / omega_ratio);
             state.jac = Some(j);
             state.jac_linear = true;
             if let Some(next) = newton_step(j, s, r, lim) {
                 s = next;
                 state.newton_last = true;
-                if state.loose && sigma * linear_amplitude < 1.0 {
+                if state.loose {
                     state.loose = false;
                     state.last_norm = f64::INFINITY;
                 }

@@ -164,6 +164,31 @@ fn asymmetric_one_sided_orbit_near_grazing() {
 }
 
 #[test]
+fn grazing_start_converges() {
+    // Regression: started on the linear orbit with sigma A = 1, 1 + 1e-9 (the orbit grazes the
+    // stops), Newton steps on the square-root-singular map once cycled with the start clamped to
+    // the stop until the period budget ran out. Now steps beyond the stops and steps that raise the
+    // residual give way to plain periods.
+    for &(xi, om) in &[(0.7, 1.0), (0.2, 0.6), (0.4, 1.2)] {
+        let (a, _) = linear_response(xi, om);
+        for f in [1.0, 1.0 + 1e-9, 1.0 - 1e-9] {
+            let o = steady_from_linear(xi, om, f / a, 0.8);
+            assert!(o.periodicity_residual <= 1e-12);
+            assert!(
+                o.periods < 60,
+                "xi {xi} Om {om} sigma A {f}: {} periods",
+                o.periods
+            );
+            if f < 1.0 {
+                assert_eq!(o.kind, ResponseKind::NonImpacting);
+            } else {
+                assert_eq!(o.kind, ResponseKind::Touching);
+            }
+        }
+    }
+}
+
+#[test]
 fn subharmonic_response_is_reported_not_hidden() {
     // Light damping, xi = 0.05, Omega = 0.72, sigma = 0.5: the engine settles on a period-3
     // response (integration shows the Poincare points cycling through three values), so no
