@@ -304,7 +304,8 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
     }
 
     /// Restarts at `(t, y)` (same checks and settling as [`HybridDriver::new`]); clears the event list
-    /// and the counters; keeps the step-size proposal.
+    /// and the counters (so the `max_steps` and `max_events` budgets start again); keeps the
+    /// step-size proposal.
     pub fn reset(&mut self, t: f64, y: [f64; N]) -> Result<()> {
         let bl = self.sys.beta_limit();
         let b = y[S::BETA];
