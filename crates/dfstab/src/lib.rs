@@ -31,6 +31,7 @@ pub mod hybrid;
 pub mod linear;
 pub mod ode;
 pub mod poly;
+pub mod simulate;
 pub mod tf;
 pub mod vehicle;
 

@@ -1,0 +1,1232 @@
+//! The analog computer: time simulation of the nonlinear closed loop, and measurement of the settled
+//! oscillation.
+//!
+//! # The model
+//!
+//! State `(y', theta, theta', beta, beta')` (in/s, rad, rad/s, rad, rad/s):
+//!
+//! ```text
+//! y''     = normal_damping y' + normal_attitude theta + normal_attitude_rate theta' - control_force gamma   (1)
+//! theta'' = pitch_normal_rate y' - pitch_stiffness theta + pitch_damping theta' + control_moment gamma
+//!           + m(t)                                                                                      (2)
+//! beta''  + 2 xi wn beta' + wn^2 beta = wn^2 beta_c,   |beta| <= beta_l,  beta' = 0 on a stop            (3), (4)
+//! beta_c  = a0 (theta_p(t) - theta) - a1 theta'                                                         (5), (6)
+//! gamma   = sin(beta)
+//! ```
+//!
+//! `m(t)` is an optional external pitching-moment pulse (a gust stand-in, an added angular
+//! acceleration in rad/s^2) and `theta_p(t)` the programmed attitude (zero, a step or a pulse); see
+//! [`Disturbance`]. The stops of eq. (4) (inelastic impact, dwell while the drive pushes outward,
+//! release when it turns) are handled by [`crate::hybrid::HybridDriver`], with [`LoopSystem`] as its
+//! [`EngineSystem`]; the integration is DOP853 at relative tolerance 1e-10 by default
+//! ([`SimSettings`]). A disturbance that ends at time `T` splits the run into segments, and the
+//! integrator restarts exactly at `T`, so no step straddles the discontinuity.
+//!
+//! [`simulate`] runs one [`SimConfig`] and returns a [`Simulation`]: a [`SimResult`] (the outcome and
+//! the measured oscillation, serde with the field names used by the CLI) and, if asked for, a sampled
+//! time history with every event. [`simulate_many`] runs several configurations on the rayon pool,
+//! [`near_cycle_initial`] gives an initial state on the linearised limit cycle of a harmonic-balance
+//! prediction, and [`bisect_threshold`] finds the disturbance size at which the outcome changes.
+//!
+//! # Outcome detection ([`Outcome`])
+//!
+//! The analysis window is the last `window_fraction` (default one half) of the run, and never starts
+//! before the disturbance has ended. The Poincaré section is `theta' = 0` falling (a maximum of the
+//! attitude); it is crossed once per cycle by every oscillation met here, also by one-sided ones
+//! whose `beta_c` never changes sign (a `beta_c = 0` section would miss those). In this order:
+//!
+//! 1. **Diverged**: `|theta| > theta_limit_deg` (default 45 deg) or `|beta_c| > beta_c_limit`
+//!    (default 100 `beta_l`) at any step end; the run stops there.
+//! 2. **Equilibrium**: half the peak-to-peak variation of `beta_c` over the window is at most
+//!    `equilibrium_tol * beta_l` (default 1e-6), or the oscillation is decaying: the per-cycle
+//!    amplitude falls monotonically over the last cycles of the window and the last is below half
+//!    the first (or, without cycles, the variation of the window's second half is below half that of
+//!    its first half).
+//! 3. **Limit cycle**: at least [`MIN_CYCLES`] whole cycles in the window and a cycle-to-cycle change
+//!    at most `cycle_tol` (default 1e-6) over each of the last three pairs of section crossings. The
+//!    change of a pair is the largest of `|d theta| / theta_amp`, `|d beta| / beta_l`,
+//!    `|d beta'| / (w beta_l)` and `|d period| / period` (relative measures; `y'` is left out because
+//!    the lateral drift decays on its own slow time scale of about 100 s and is not part of the
+//!    cycle).
+//! 4. **Oscillation**: anything else that stays bounded (sustained but not periodic to `cycle_tol`).
+//!
+//! # Measurement
+//!
+//! Over the whole cycles of the window (from its first section crossing to its last, `K` cycles):
+//! `w = 2 pi K / (t_K - t_0)`; the fundamental of `beta_c` by 8-point Gauss–Legendre quadrature on
+//! the dense output of every step (exact to rounding for the step polynomials times the harmonic at
+//! these step sizes), `sigma = |fundamental| / beta_l`, `beta0_deg = |fundamental|` in degrees (this is
+//! the quantity the describing function assumes, eq. (7)); the mean of `beta_c` (`mean_deg`, a bias for
+//! one-sided cycles); `sigma_peak = (max beta_c - min beta_c) / (2 beta_l)`; the fraction of the
+//! window spent on the stops; `theta_amp_deg` (half the peak-to-peak of `theta`). `steadiness` is the
+//! spread `(max - min) / mean` of the per-cycle half peak-to-peak amplitudes of `beta_c` (peaks are
+//! refined by golden-section search on the dense output), `cycle_change` the largest cycle-to-cycle
+//! change of the last three pairs (see above).
+//!
+//! # What the worked example does (`a0 = 20`, `wn = 2`, `xi = 0.4`, Appendix B vehicle)
+//!
+//! No `a1` stabilises the linear loop at `a0 = 20`, `wn = 2` (see [`crate::linear`]), so the
+//! equilibrium is always unstable and small disturbances grow.
+//!
+//! - `a1 = 35`, `beta_l = 45 deg`, `theta0 = 5 deg`, 600 s: a clean symmetric limit cycle,
+//!   `sigma = 0.876`, `w = 1.941 rad/s`, `mean_deg = 0`, stop fraction 0.00 (the engine only touches),
+//!   `cycle_change < 1e-6`. Harmonic balance predicts `sigma ~ 0.9`, `w ~ 2` (paper, figure 10(a)).
+//! - `a1 = 35`, `beta_l = 90 deg`: see the numbers recorded in the tests (`tests/simulate.rs`,
+//!   `worked_example_*`); the run settles to a bounded oscillation whose character is given by
+//!   `steadiness` and `mean_deg`.
+//! - `a1 = 12`: the equilibrium is linearly unstable; small attitude disturbances grow into a small
+//!   stable cycle, large ones diverge; [`bisect_threshold`] finds the initial attitude between them
+//!   (numbers in the tests).
+//!
+//! # Numerical hazards
+//!
+//! - **Slow transients.** The lateral drift `y'` has a closed-loop time constant of order 100 s and
+//!   feeds back on the attitude through `pitch_normal_rate`; a cycle therefore reaches
+//!   `cycle_tol = 1e-6` only after several hundred seconds. A short `t_end` reports an
+//!   [`Outcome::Oscillation`] with a small `cycle_change`: look at the number, not only the label.
+//! - **The flat top of `sin`.** With `beta_l = 90 deg`, `sin(beta)` is flat at the stops: while the
+//!   engine dwells there the control moment barely changes, the unstable rigid-body mode is barely
+//!   controlled, and the loop need not settle (reading notes, "The closed loop need not settle").
+//!   Mirror-image one-sided oscillations (non-zero `mean_deg`) can coexist with the symmetric one.
+//! - **Thresholds are fractal-free but sharp.** Near the threshold of [`bisect_threshold`] the run
+//!   passes close to an unstable cycle and lingers there; a longer `t_end` is needed to decide.
+//! - **Sampling of peaks.** `sigma_peak` and the per-cycle amplitudes come from samples of the dense
+//!   output refined by golden-section search (to about 1e-10 relative), not from a closed form.
+//!
+//! # References
+//!
+//! H. C. Lester, NASA TN D-3035 (1965), eqs. (1)-(7) and the analog-computer section.
+
+use crate::error::{require_positive, Error, Result};
+use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, Piece};
+use crate::ode::{brent_root, DenseStep, OdeSettings};
+use crate::vehicle::Vehicle;
+use num_complex::Complex64;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Fewest whole cycles in the window for a limit cycle or for a fundamental to be measured.
+pub const MIN_CYCLES: usize = 4;
+
+/// The closed loop as an [`EngineSystem`]: state `[y', theta, theta', beta, beta']`, eqs. (1)-(6),
+/// with a constant programmed attitude and a constant added pitch acceleration (one segment of a
+/// run).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopSystem {
+    /// The eight coefficients of eqs. (1)-(2), in [`Vehicle::values`] order.
+    pub coef: [f64; 8],
+    /// Engine damping ratio `xi` (eq. 3).
+    pub xi: f64,
+    /// Engine natural frequency `wn`, rad/s (eq. 3).
+    pub wn: f64,
+    /// Stop angle `beta_l`, rad (eq. 4).
+    pub beta_limit: f64,
+    /// Attitude gain `a0` (eq. 6).
+    pub a0: f64,
+    /// Rate gain `a1`, s (eq. 6).
+    pub a1: f64,
+    /// Programmed attitude `theta_p`, rad.
+    pub theta_p: f64,
+    /// Added pitch acceleration (external moment / inertia), rad/s^2.
+    pub moment: f64,
+}
+
+impl LoopSystem {
+    /// The command `beta_c = a0 (theta_p - theta) - a1 theta'` (eqs. 5-6).
+    #[inline]
+    pub fn command(&self, y: &[f64; 5]) -> f64 {
+        self.a0 * (self.theta_p - y[1]) - self.a1 * y[2]
+    }
+}
+
+impl EngineSystem<5> for LoopSystem {
+    const BETA: usize = 3;
+    const BETA_DOT: usize = 4;
+    fn wn(&self) -> f64 {
+        self.wn
+    }
+    fn xi(&self) -> f64 {
+        self.xi
+    }
+    fn beta_limit(&self) -> f64 {
+        self.beta_limit
+    }
+    #[inline]
+    fn beta_command(&self, _t: f64, y: &[f64; 5]) -> f64 {
+        self.command(y)
+    }
+    #[inline]
+    fn other_rhs(&self, _t: f64, y: &[f64; 5], dy: &mut [f64; 5]) {
+        let c = &self.coef;
+        let gamma = y[3].sin();
+        dy[0] = c[0] * y[0] + c[1] * y[1] + c[2] * y[2] - c[3] * gamma;
+        dy[1] = y[2];
+        dy[2] = c[4] * y[0] - c[5] * y[1] + c[6] * y[2] + c[7] * gamma + self.moment;
+    }
+}
+
+/// Initial state of the loop, in engineering units.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct InitialState {
+    /// Normal velocity `y'`, in/s.
+    pub y_dot: f64,
+    /// Attitude `theta`, degrees.
+    pub theta_deg: f64,
+    /// Pitch rate `theta'`, deg/s.
+    pub theta_dot_deg_s: f64,
+    /// Engine angle `beta`, degrees (`|beta| <= beta_l`).
+    pub beta_deg: f64,
+    /// Engine rate `beta'`, deg/s.
+    pub beta_dot_deg_s: f64,
+}
+
+impl InitialState {
+    /// The state vector `[y', theta, theta', beta, beta']` in in/s and radians.
+    pub fn to_state(&self) -> [f64; 5] {
+        [
+            self.y_dot,
+            self.theta_deg.to_radians(),
+            self.theta_dot_deg_s.to_radians(),
+            self.beta_deg.to_radians(),
+            self.beta_dot_deg_s.to_radians(),
+        ]
+    }
+
+    /// Multiplies every component by `k` (a disturbance of the same shape, scaled).
+    pub fn scaled(&self, k: f64) -> Self {
+        Self {
+            y_dot: k * self.y_dot,
+            theta_deg: k * self.theta_deg,
+            theta_dot_deg_s: k * self.theta_dot_deg_s,
+            beta_deg: k * self.beta_deg,
+            beta_dot_deg_s: k * self.beta_dot_deg_s,
+        }
+    }
+}
+
+/// An external disturbance starting at `t = 0`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Disturbance {
+    /// None (the initial state is the only excitation).
+    #[default]
+    None,
+    /// Programmed attitude `theta_p = deg` for all `t >= 0` (eq. 5's reference input).
+    AttitudeStep {
+        /// Step size, degrees.
+        deg: f64,
+    },
+    /// Programmed attitude `theta_p = deg` for `0 <= t < seconds`, then 0.
+    AttitudePulse {
+        /// Pulse height, degrees.
+        deg: f64,
+        /// Pulse length, s (> 0).
+        seconds: f64,
+    },
+    /// External pitching moment: `rad_s2` added to `theta''` in eq. (2) for `0 <= t < seconds`.
+    MomentPulse {
+        /// Added angular acceleration, rad/s^2.
+        rad_s2: f64,
+        /// Pulse length, s (> 0).
+        seconds: f64,
+    },
+}
+
+impl Disturbance {
+    /// The same disturbance with its size (degrees or rad/s^2) multiplied by `k`.
+    pub fn scaled(&self, k: f64) -> Self {
+        match *self {
+            Disturbance::None => Disturbance::None,
+            Disturbance::AttitudeStep { deg } => Disturbance::AttitudeStep { deg: k * deg },
+            Disturbance::AttitudePulse { deg, seconds } => Disturbance::AttitudePulse {
+                deg: k * deg,
+                seconds,
+            },
+            Disturbance::MomentPulse { rad_s2, seconds } => Disturbance::MomentPulse {
+                rad_s2: k * rad_s2,
+                seconds,
+            },
+        }
+    }
+
+    /// The segments `(t_start, t_stop, theta_p, moment)` of a run to `t_end`.
+    fn segments(&self, t_end: f64) -> Vec<(f64, f64, f64, f64)> {
+        match *self {
+            Disturbance::None => vec![(0.0, t_end, 0.0, 0.0)],
+            Disturbance::AttitudeStep { deg } => vec![(0.0, t_end, deg.to_radians(), 0.0)],
+            Disturbance::AttitudePulse { deg, seconds } => {
+                let mut v = vec![(0.0, seconds.min(t_end), deg.to_radians(), 0.0)];
+                if seconds < t_end {
+                    v.push((seconds, t_end, 0.0, 0.0));
+                }
+                v
+            }
+            Disturbance::MomentPulse { rad_s2, seconds } => {
+                let mut v = vec![(0.0, seconds.min(t_end), 0.0, rad_s2)];
+                if seconds < t_end {
+                    v.push((seconds, t_end, 0.0, 0.0));
+                }
+                v
+            }
+        }
+    }
+
+    /// Time at which the disturbance has ended (0 for none or a step).
+    fn end(&self) -> f64 {
+        match *self {
+            Disturbance::None | Disturbance::AttitudeStep { .. } => 0.0,
+            Disturbance::AttitudePulse { seconds, .. }
+            | Disturbance::MomentPulse { seconds, .. } => seconds,
+        }
+    }
+}
+
+/// Tolerances, bounds and output options of a simulation, in one place.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SimSettings {
+    /// Relative tolerance of the integration (default 1e-10).
+    pub rtol: f64,
+    /// Absolute tolerance (default 1e-12; states are in in/s and rad).
+    pub atol: f64,
+    /// Largest step, s (default 0.25, a fraction of the fastest period of interest).
+    pub h_max: f64,
+    /// Largest number of integration steps (default 10 million).
+    pub max_steps: usize,
+    /// Fraction of the run, at its end, used for the analysis (in (0, 1], default 0.5).
+    pub window_fraction: f64,
+    /// Equilibrium: half the peak-to-peak of `beta_c` over the window at most this times `beta_l`
+    /// (default 1e-6).
+    pub equilibrium_tol: f64,
+    /// Limit cycle: largest relative cycle-to-cycle change of the section state (default 1e-6).
+    pub cycle_tol: f64,
+    /// Divergence bound on `|theta|`, degrees (default 45).
+    pub theta_limit_deg: f64,
+    /// Divergence bound on `|beta_c|` in multiples of `beta_l` (default 100).
+    pub beta_c_limit: f64,
+    /// Sample interval of the recorded time history, s; `None` records none (default).
+    pub sample_dt: Option<f64>,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-10,
+            atol: 1e-12,
+            h_max: 0.25,
+            max_steps: 10_000_000,
+            window_fraction: 0.5,
+            equilibrium_tol: 1e-6,
+            cycle_tol: 1e-6,
+            theta_limit_deg: 45.0,
+            beta_c_limit: 100.0,
+            sample_dt: None,
+        }
+    }
+}
+
+/// One simulation: loop, initial state, disturbance, duration and settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimConfig {
+    /// The vehicle (eqs. 1-2).
+    pub vehicle: Vehicle,
+    /// Engine damping ratio `xi` (finite, >= 0).
+    pub xi: f64,
+    /// Engine natural frequency `wn`, rad/s (> 0).
+    pub wn: f64,
+    /// Stop angle `beta_l`, degrees, in (0, 90].
+    pub beta_limit_deg: f64,
+    /// Attitude gain `a0` (finite).
+    pub a0: f64,
+    /// Rate gain `a1`, s (finite).
+    pub a1: f64,
+    /// Initial state.
+    pub initial: InitialState,
+    /// External disturbance.
+    pub disturbance: Disturbance,
+    /// Duration, s (> 0).
+    pub t_end: f64,
+    /// Tolerances and options.
+    pub settings: SimSettings,
+}
+
+impl SimConfig {
+    /// A configuration with the default vehicle, `beta_l = 90 deg`, zero initial state, no
+    /// disturbance, `t_end = 300 s` and default settings.
+    pub fn new(xi: f64, wn: f64, a0: f64, a1: f64) -> Self {
+        Self {
+            vehicle: Vehicle::max_q(),
+            xi,
+            wn,
+            beta_limit_deg: 90.0,
+            a0,
+            a1,
+            initial: InitialState::default(),
+            disturbance: Disturbance::None,
+            t_end: 300.0,
+            settings: SimSettings::default(),
+        }
+    }
+
+    /// Checks every field; the error names the parameter.
+    pub fn validate(&self) -> Result<()> {
+        self.vehicle.validate()?;
+        if !(self.xi.is_finite() && self.xi >= 0.0) {
+            return Err(Error::invalid(
+                "xi",
+                self.xi,
+                "must be a finite number >= 0",
+            ));
+        }
+        require_positive("wn", self.wn)?;
+        let bl = self.beta_limit_deg;
+        if !(bl.is_finite() && bl > 0.0 && bl <= 90.0) {
+            return Err(Error::invalid("beta_limit_deg", bl, "must be in (0, 90]"));
+        }
+        for (name, v) in [("a0", self.a0), ("a1", self.a1)] {
+            if !v.is_finite() {
+                return Err(Error::invalid(name, v, "must be a finite number"));
+            }
+        }
+        require_positive("t_end", self.t_end)?;
+        let i = &self.initial;
+        for (name, v) in [
+            ("y_dot0", i.y_dot),
+            ("theta0_deg", i.theta_deg),
+            ("theta_dot0_deg_s", i.theta_dot_deg_s),
+            ("beta_init_deg", i.beta_deg),
+            ("beta_dot0_deg_s", i.beta_dot_deg_s),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::invalid(name, v, "must be a finite number"));
+            }
+        }
+        if i.beta_deg.abs() > bl {
+            return Err(Error::invalid(
+                "beta_init_deg",
+                i.beta_deg,
+                format!("must satisfy |beta| <= beta_limit_deg = {bl}"),
+            ));
+        }
+        if i.theta_deg.abs() > self.settings.theta_limit_deg {
+            return Err(Error::invalid(
+                "theta0_deg",
+                i.theta_deg,
+                format!(
+                    "must satisfy |theta0| <= theta_limit_deg = {}",
+                    self.settings.theta_limit_deg
+                ),
+            ));
+        }
+        match self.disturbance {
+            Disturbance::None => {}
+            Disturbance::AttitudeStep { deg } => {
+                if !deg.is_finite() {
+                    return Err(Error::invalid(
+                        "attitude-step degrees",
+                        deg,
+                        "must be a finite number",
+                    ));
+                }
+            }
+            Disturbance::AttitudePulse { deg, seconds } => {
+                if !deg.is_finite() {
+                    return Err(Error::invalid(
+                        "attitude-pulse degrees",
+                        deg,
+                        "must be a finite number",
+                    ));
+                }
+                require_positive("attitude-pulse seconds", seconds)?;
+            }
+            Disturbance::MomentPulse { rad_s2, seconds } => {
+                if !rad_s2.is_finite() {
+                    return Err(Error::invalid(
+                        "moment-pulse rad/s^2",
+                        rad_s2,
+                        "must be a finite number",
+                    ));
+                }
+                require_positive("moment-pulse seconds", seconds)?;
+            }
+        }
+        let s = &self.settings;
+        if !(s.rtol.is_finite() && (1e-14..1e-2).contains(&s.rtol)) {
+            return Err(Error::invalid("rtol", s.rtol, "must be in [1e-14, 1e-2)"));
+        }
+        if !(s.atol.is_finite() && s.atol > 0.0) {
+            return Err(Error::invalid(
+                "atol",
+                s.atol,
+                "must be a finite number > 0",
+            ));
+        }
+        require_positive("h_max", s.h_max)?;
+        if s.max_steps == 0 {
+            return Err(Error::invalid("max_steps", 0.0, "must be >= 1"));
+        }
+        if !(s.window_fraction.is_finite() && s.window_fraction > 0.0 && s.window_fraction <= 1.0) {
+            return Err(Error::invalid(
+                "window_fraction",
+                s.window_fraction,
+                "must be in (0, 1]",
+            ));
+        }
+        require_positive("equilibrium_tol", s.equilibrium_tol)?;
+        require_positive("cycle_tol", s.cycle_tol)?;
+        require_positive("theta_limit_deg", s.theta_limit_deg)?;
+        require_positive("beta_c_limit", s.beta_c_limit)?;
+        if let Some(dt) = s.sample_dt {
+            require_positive("sample_dt", dt)?;
+            if self.t_end / dt > 1e7 {
+                return Err(Error::invalid(
+                    "sample_dt",
+                    dt,
+                    format!("gives more than 1e7 samples for t_end = {}", self.t_end),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What the closed loop does (see the module docs for the rules).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The state settles (or visibly decays) to an equilibrium.
+    Equilibrium,
+    /// A periodic oscillation, periodic to `cycle_tol`.
+    LimitCycle,
+    /// A sustained, bounded oscillation that is not periodic to `cycle_tol`.
+    Oscillation,
+    /// `|theta|` or `|beta_c|` beyond its bound.
+    Diverged,
+}
+
+/// The outcome and the measured oscillation (see the module docs). Quantities that could not be
+/// measured (a diverged run, too few cycles) are `None` (JSON `null`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimResult {
+    /// What the loop does.
+    pub outcome: Outcome,
+    /// Fundamental amplitude of `beta_c` over whole cycles divided by `beta_l` (eq. 7's `beta0 /
+    /// beta_l`).
+    pub sigma: Option<f64>,
+    /// Half the peak-to-peak of `beta_c` over the window, divided by `beta_l`.
+    pub sigma_peak: Option<f64>,
+    /// Fundamental amplitude of `beta_c`, degrees.
+    pub beta0_deg: Option<f64>,
+    /// Frequency of the oscillation, rad/s.
+    pub w: Option<f64>,
+    /// Period, s.
+    pub period: Option<f64>,
+    /// Mean of `beta_c` over the measured cycles (or the window), degrees.
+    pub mean_deg: Option<f64>,
+    /// Fraction of the measured time the engine dwells on a stop.
+    pub stop_fraction: Option<f64>,
+    /// Half the peak-to-peak of `theta` over the window, degrees.
+    pub theta_amp_deg: Option<f64>,
+    /// Number of events (impacts, touches, releases) over the run.
+    pub events: usize,
+    /// Accepted integration steps over the run.
+    pub steps: usize,
+    /// Spread `(max - min) / mean` of the per-cycle amplitudes of `beta_c` in the window.
+    pub steadiness: Option<f64>,
+    /// Largest relative cycle-to-cycle change of the section state over the last three pairs.
+    pub cycle_change: Option<f64>,
+    /// Whole cycles measured.
+    pub cycles: usize,
+    /// Impacts (arrivals followed by a dwell).
+    pub impacts: usize,
+    /// Touches (arrivals followed by immediate departure).
+    pub touches: usize,
+    /// Releases from a dwell.
+    pub releases: usize,
+    /// Time the run ended, s (`t_end`, or the time of divergence).
+    pub t_final: f64,
+    /// Start of the analysis window, s.
+    pub window_start: f64,
+}
+
+/// A sample of the time history.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// State `[y', theta, theta', beta, beta']` (in/s, rad, rad/s, rad, rad/s).
+    pub state: [f64; 5],
+    /// Command `beta_c`, rad.
+    pub beta_c: f64,
+    /// Whether the engine rests on a stop.
+    pub on_stop: bool,
+}
+
+/// The result of [`simulate`]: the summary and, if `sample_dt` was set, the time history (samples
+/// every `sample_dt`, plus the states just before and just after every event, and the end state).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Simulation {
+    /// The summary.
+    pub result: SimResult,
+    /// The sampled time history (empty unless `sample_dt` was set).
+    pub history: Vec<Sample>,
+    /// Final state `[y', theta, theta', beta, beta']`.
+    pub final_state: [f64; 5],
+}
+
+/// A stored piece of the window.
+struct Stored {
+    t0: f64,
+    t1: f64,
+    on_stop: bool,
+    theta_p: f64,
+    step: DenseStep<5>,
+}
+
+impl Stored {
+    fn command(&self, sys: &LoopSystem, t: f64) -> f64 {
+        let th = self.step.eval_component(t, 1);
+        let thd = self.step.eval_component(t, 2);
+        sys.a0 * (self.theta_p - th) - sys.a1 * thd
+    }
+}
+
+/// A section crossing: time and state.
+#[derive(Debug, Clone, Copy)]
+struct SectionCrossing {
+    t: f64,
+    y: [f64; 5],
+}
+
+/// What the observer collects while the run goes on.
+struct Recorder {
+    sample_dt: Option<f64>,
+    next_sample: usize,
+    history: Vec<Sample>,
+    window_start: f64,
+    pieces: Vec<Stored>,
+    crossings: Vec<SectionCrossing>,
+    theta_limit: f64,
+    beta_c_limit: f64,
+    diverged: Option<f64>,
+    prev_cut: bool,
+}
+
+/// Sub-intervals per piece for the section search.
+const SECTION_SAMPLES: usize = 4;
+
+impl Recorder {
+    fn piece(&mut self, p: &Piece<5>, sys: &LoopSystem) -> Control {
+        let st = p.step;
+        let on_stop = p.mode != Mode::Free;
+        let cut = p.t1 < st.t1;
+        let y1 = if cut { st.eval(p.t1) } else { st.y1 };
+        if let Some(dt) = self.sample_dt {
+            if self.prev_cut || self.history.is_empty() {
+                // The state just after an event (or the start).
+                self.history.push(Sample {
+                    t: p.t0,
+                    state: st.y0,
+                    beta_c: sys.command(&st.y0),
+                    on_stop,
+                });
+                if self.history.len() == 1 {
+                    self.next_sample = 1;
+                }
+            }
+            loop {
+                let ts = self.next_sample as f64 * dt;
+                if ts >= p.t1 {
+                    break;
+                }
+                if ts > p.t0 {
+                    let y = st.eval(ts);
+                    self.history.push(Sample {
+                        t: ts,
+                        state: y,
+                        beta_c: sys.command(&y),
+                        on_stop,
+                    });
+                }
+                self.next_sample += 1;
+            }
+            if cut {
+                // The state just before the event.
+                self.history.push(Sample {
+                    t: p.t1,
+                    state: y1,
+                    beta_c: sys.command(&y1),
+                    on_stop,
+                });
+            }
+        }
+        self.prev_cut = cut;
+        // Section theta' = 0, falling.
+        let m = SECTION_SAMPLES;
+        let mut ta = p.t0;
+        let mut ga = st.eval_component(ta, 2);
+        for k in 1..=m {
+            let tb = if k == m {
+                p.t1
+            } else {
+                p.t0 + (p.t1 - p.t0) * k as f64 / m as f64
+            };
+            let gb = if k == m && !cut {
+                st.y1[2]
+            } else {
+                st.eval_component(tb, 2)
+            };
+            if ga > 0.0 && gb <= 0.0 {
+                let tc = brent_root(|t| st.eval_component(t, 2), ta, tb, ga, gb);
+                let mut y = st.eval(tc);
+                y[2] = 0.0;
+                self.crossings.push(SectionCrossing { t: tc, y });
+            }
+            ta = tb;
+            ga = gb;
+        }
+        if p.t1 > self.window_start {
+            self.pieces.push(Stored {
+                t0: p.t0,
+                t1: p.t1,
+                on_stop,
+                theta_p: sys.theta_p,
+                step: *st,
+            });
+        }
+        if !(y1[1].abs() <= self.theta_limit && sys.command(&y1).abs() <= self.beta_c_limit) {
+            self.diverged = Some(p.t1);
+            return Control::Stop;
+        }
+        Control::Continue
+    }
+}
+
+/// Runs one closed-loop simulation (see the module docs).
+///
+/// ```
+/// use dfstab::simulate::{simulate, InitialState, Outcome, SimConfig};
+/// // The paper's worked example with a 45-degree stop: a0 = 20, a1 = 35, wn = 2, xi = 0.4.
+/// let mut cfg = SimConfig::new(0.4, 2.0, 20.0, 35.0);
+/// cfg.beta_limit_deg = 45.0;
+/// cfg.initial = InitialState { theta_deg: 5.0, ..Default::default() };
+/// cfg.t_end = 100.0;
+/// let r = simulate(&cfg)?.result;
+/// assert_ne!(r.outcome, Outcome::Diverged);
+/// assert!((r.w.unwrap() - 2.0).abs() < 0.2);
+/// # Ok::<(), dfstab::Error>(())
+/// ```
+///
+/// # Errors
+///
+/// Invalid configurations ([`SimConfig::validate`]) are [`Error::InvalidParameter`] naming the
+/// parameter; integrator failures (step budget, chattering) are passed on.
+pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
+    cfg.validate()?;
+    let bl = cfg.beta_limit_deg.to_radians();
+    let s = &cfg.settings;
+    let hs = HybridSettings {
+        ode: OdeSettings {
+            rtol: s.rtol,
+            atol: s.atol,
+            h_max: s.h_max,
+            max_steps: s.max_steps,
+            ..OdeSettings::default()
+        },
+        ..HybridSettings::default()
+    };
+    let window_start = (cfg.t_end * (1.0 - s.window_fraction)).max(cfg.disturbance.end());
+    let mut rec = Recorder {
+        sample_dt: s.sample_dt,
+        next_sample: 0,
+        history: Vec::new(),
+        window_start,
+        pieces: Vec::new(),
+        crossings: Vec::new(),
+        theta_limit: s.theta_limit_deg.to_radians(),
+        beta_c_limit: s.beta_c_limit * bl,
+        diverged: None,
+        prev_cut: false,
+    };
+    let mut y = cfg.initial.to_state();
+    // The rounding of a degree conversion must not put the engine beyond the stop.
+    y[3] = y[3].clamp(-bl, bl);
+    let mut counts = (0usize, 0usize, 0usize, 0usize);
+    let mut last_sys = None;
+    let mut t_final = 0.0;
+    for (t0, t1, theta_p, moment) in cfg.disturbance.segments(cfg.t_end) {
+        let sys = LoopSystem {
+            coef: cfg.vehicle.values(),
+            xi: cfg.xi,
+            wn: cfg.wn,
+            beta_limit: bl,
+            a0: cfg.a0,
+            a1: cfg.a1,
+            theta_p,
+            moment,
+        };
+        let mut d = HybridDriver::new(&sys, t0, y, hs)?;
+        d.run(t1, |p| rec.piece(p, &sys))?;
+        y = d.state();
+        t_final = d.t();
+        let c = d.counts();
+        counts.0 += c.ode.accepted;
+        counts.1 += c.impacts;
+        counts.2 += c.touches;
+        counts.3 += c.releases;
+        last_sys = Some(sys);
+        if rec.diverged.is_some() {
+            break;
+        }
+    }
+    let Some(sys) = last_sys else {
+        return Err(Error::Numerical {
+            what: "simulate",
+            detail: "no segment to integrate".into(),
+        });
+    };
+    if rec.sample_dt.is_some() {
+        let on_stop = y[3].abs() == bl && y[4] == 0.0 && {
+            let bc = sys.command(&y);
+            (y[3] > 0.0 && bc > bl) || (y[3] < 0.0 && bc < -bl)
+        };
+        if rec.history.last().is_none_or(|h| h.t < t_final) {
+            rec.history.push(Sample {
+                t: t_final,
+                state: y,
+                beta_c: sys.command(&y),
+                on_stop,
+            });
+        }
+    }
+    let mut result = analyse(&rec, &sys, cfg, t_final);
+    result.steps = counts.0;
+    result.impacts = counts.1;
+    result.touches = counts.2;
+    result.releases = counts.3;
+    result.events = counts.1 + counts.2 + counts.3;
+    Ok(Simulation {
+        result,
+        history: rec.history,
+        final_state: y,
+    })
+}
+
+/// Runs several simulations on the rayon pool; results in input order, each bit-identical to a
+/// serial [`simulate`] of the same configuration.
+pub fn simulate_many(cfgs: &[SimConfig]) -> Vec<Result<Simulation>> {
+    cfgs.par_iter().map(simulate).collect()
+}
+
+/// 8-point Gauss–Legendre nodes (positive half) and weights on `[-1, 1]`.
+#[allow(clippy::excessive_precision)]
+const GL_X: [f64; 4] = [
+    0.183_434_642_495_649_8,
+    0.525_532_409_916_329_0,
+    0.796_666_477_413_626_7,
+    0.960_289_856_497_536_3,
+];
+#[allow(clippy::excessive_precision)]
+const GL_W: [f64; 4] = [
+    0.362_683_783_378_362_0,
+    0.313_706_645_877_887_3,
+    0.222_381_034_453_374_5,
+    0.101_228_536_290_376_3,
+];
+
+/// Maximum of `f` on `[a, b]` near the sample maximum, by golden-section search.
+fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (a, b);
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..60 {
+        if fc > fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = f(d);
+        }
+        if (b - a).abs() <= 1e-12 * b.abs().max(1.0) {
+            break;
+        }
+    }
+    fc.max(fd).max(f(a)).max(f(b))
+}
+
+/// Extremes `(max, min)` of component `comp` (or of `beta_c` if `comp` is `None`) over the stored
+/// pieces within `[ta, tb]`, refined by golden-section search around the best samples.
+fn extremes(
+    pieces: &[Stored],
+    sys: &LoopSystem,
+    comp: Option<usize>,
+    ta: f64,
+    tb: f64,
+) -> Option<(f64, f64)> {
+    const M: usize = 8;
+    let val = |p: &Stored, t: f64| match comp {
+        Some(i) => p.step.eval_component(t, i),
+        None => p.command(sys, t),
+    };
+    // (value, piece index, sample time lo, hi)
+    let mut best_max: Option<(f64, usize, f64, f64)> = None;
+    let mut best_min: Option<(f64, usize, f64, f64)> = None;
+    for (i, p) in pieces.iter().enumerate() {
+        let a = p.t0.max(ta);
+        let b = p.t1.min(tb);
+        if b < a {
+            continue;
+        }
+        let h = (b - a) / M as f64;
+        for k in 0..=M {
+            let t = if k == M { b } else { a + h * k as f64 };
+            let v = val(p, t);
+            let lo = (t - h).max(a);
+            let hi = (t + h).min(b);
+            if best_max.is_none_or(|m| v > m.0) {
+                best_max = Some((v, i, lo, hi));
+            }
+            if best_min.is_none_or(|m| v < m.0) {
+                best_min = Some((v, i, lo, hi));
+            }
+        }
+    }
+    let (mx, imx, amx, bmx) = best_max?;
+    let (mn, imn, amn, bmn) = best_min?;
+    let pmx = &pieces[imx];
+    let pmn = &pieces[imn];
+    let mx = mx.max(golden_max(|t| val(pmx, t), amx, bmx));
+    let mn = mn.min(-golden_max(|t| -val(pmn, t), amn, bmn));
+    Some((mx, mn))
+}
+
+fn analyse(rec: &Recorder, sys: &LoopSystem, cfg: &SimConfig, t_final: f64) -> SimResult {
+    let bl = sys.beta_limit;
+    let s = &cfg.settings;
+    let mut r = SimResult {
+        outcome: Outcome::Diverged,
+        sigma: None,
+        sigma_peak: None,
+        beta0_deg: None,
+        w: None,
+        period: None,
+        mean_deg: None,
+        stop_fraction: None,
+        theta_amp_deg: None,
+        events: 0,
+        steps: 0,
+        steadiness: None,
+        cycle_change: None,
+        cycles: 0,
+        impacts: 0,
+        touches: 0,
+        releases: 0,
+        t_final,
+        window_start: rec.window_start,
+    };
+    if rec.diverged.is_some() {
+        return r;
+    }
+    let ws = rec.window_start;
+    let pieces = &rec.pieces;
+    let Some((bmax, bmin)) = extremes(pieces, sys, None, ws, t_final) else {
+        r.outcome = Outcome::Equilibrium;
+        return r;
+    };
+    let half_pp = 0.5 * (bmax - bmin);
+    r.sigma_peak = Some(half_pp / bl);
+    if let Some((tmax, tmin)) = extremes(pieces, sys, Some(1), ws, t_final) {
+        r.theta_amp_deg = Some((0.5 * (tmax - tmin)).to_degrees());
+    }
+    let cs: Vec<SectionCrossing> = rec
+        .crossings
+        .iter()
+        .copied()
+        .filter(|c| c.t >= ws)
+        .collect();
+    let cycles = cs.len().saturating_sub(1);
+    // Mean (and stop fraction) over [ta, tb].
+    let quad = |ta: f64, tb: f64, w: f64| -> (f64, f64, f64, f64) {
+        let (mut i0, mut ic, mut is, mut stop) = (0.0, 0.0, 0.0, 0.0);
+        for p in pieces {
+            let a = p.t0.max(ta);
+            let b = p.t1.min(tb);
+            if b <= a {
+                continue;
+            }
+            if p.on_stop {
+                stop += b - a;
+            }
+            let m = 0.5 * (a + b);
+            let h = 0.5 * (b - a);
+            for q in 0..4 {
+                for sg in [-1.0, 1.0] {
+                    let t = m + sg * h * GL_X[q];
+                    let wt = h * GL_W[q];
+                    let v = p.command(sys, t);
+                    let (sn, cn) = (w * (t - ta)).sin_cos();
+                    i0 += wt * v;
+                    ic += wt * v * cn;
+                    is += wt * v * sn;
+                }
+            }
+        }
+        (i0, ic, is, stop)
+    };
+    if half_pp <= s.equilibrium_tol * bl {
+        r.outcome = Outcome::Equilibrium;
+        let (i0, _, _, stop) = quad(ws, t_final, 0.0);
+        let span = t_final - ws;
+        if span > 0.0 {
+            r.mean_deg = Some((i0 / span).to_degrees());
+            r.stop_fraction = Some(stop / span);
+        }
+        return r;
+    }
+    if cycles < MIN_CYCLES {
+        // Too few cycles to measure: decaying or a slow drift?
+        let mid = 0.5 * (ws + t_final);
+        let first = extremes(pieces, sys, None, ws, mid).map(|(a, b)| a - b);
+        let second = extremes(pieces, sys, None, mid, t_final).map(|(a, b)| a - b);
+        r.outcome = match (first, second) {
+            (Some(f), Some(g)) if g < 0.5 * f => Outcome::Equilibrium,
+            _ => Outcome::Oscillation,
+        };
+        let (i0, _, _, stop) = quad(ws, t_final, 0.0);
+        let span = t_final - ws;
+        r.mean_deg = Some((i0 / span).to_degrees());
+        r.stop_fraction = Some(stop / span);
+        return r;
+    }
+    let ta = cs[0].t;
+    let tb = cs[cycles].t;
+    let span = tb - ta;
+    let w = 2.0 * PI * cycles as f64 / span;
+    let (i0, ic, is, stop) = quad(ta, tb, w);
+    let amp = (2.0 / span) * ic.hypot(is);
+    r.cycles = cycles;
+    r.w = Some(w);
+    r.period = Some(span / cycles as f64);
+    r.sigma = Some(amp / bl);
+    r.beta0_deg = Some(amp.to_degrees());
+    r.mean_deg = Some((i0 / span).to_degrees());
+    r.stop_fraction = Some(stop / span);
+    // Per-cycle amplitudes.
+    let amps: Vec<f64> = cs
+        .windows(2)
+        .filter_map(|p| extremes(pieces, sys, None, p[0].t, p[1].t).map(|(a, b)| 0.5 * (a - b)))
+        .collect();
+    let (amax, amin, asum) = amps.iter().fold((f64::MIN, f64::MAX, 0.0), |acc, &a| {
+        (acc.0.max(a), acc.1.min(a), acc.2 + a)
+    });
+    let amean = asum / amps.len() as f64;
+    r.steadiness = Some(if amean > 0.0 {
+        (amax - amin) / amean
+    } else {
+        0.0
+    });
+    // Cycle-to-cycle change of the section state over the last three pairs.
+    let theta_amp = r.theta_amp_deg.unwrap_or(0.0).to_radians().max(1e-300);
+    let period = span / cycles as f64;
+    let mut change: f64 = 0.0;
+    let n = cs.len();
+    for k in n.saturating_sub(3)..n {
+        if k < 2 {
+            continue;
+        }
+        let (a, b, c) = (&cs[k - 2], &cs[k - 1], &cs[k]);
+        let dp = ((c.t - b.t) - (b.t - a.t)).abs() / period;
+        let dth = (c.y[1] - b.y[1]).abs() / theta_amp;
+        let db = (c.y[3] - b.y[3]).abs() / bl;
+        let dbd = (c.y[4] - b.y[4]).abs() / (w * bl);
+        change = change.max(dp).max(dth).max(db).max(dbd);
+    }
+    r.cycle_change = Some(change);
+    // Decaying: the last few per-cycle amplitudes fall monotonically, and the last is below half
+    // the first of the window.
+    let tail = &amps[amps.len().saturating_sub(MIN_CYCLES)..];
+    let falling = tail.windows(2).all(|p| p[1] < p[0]);
+    let decaying = falling && amps.last().copied().unwrap_or(0.0) < 0.5 * amps[0];
+    r.outcome = if decaying {
+        Outcome::Equilibrium
+    } else if change <= s.cycle_tol {
+        Outcome::LimitCycle
+    } else {
+        Outcome::Oscillation
+    };
+    r
+}
+
+/// An initial state on the linearised limit cycle predicted by harmonic balance (eq. 28), for the
+/// loop, vehicle and stop angle of `cfg` (its initial state and disturbance are not used).
+///
+/// With `beta_c = beta0 sin(w t)`, `beta0 = sigma beta_l` (eq. 7) and `theta_p = 0`, eqs. (5)-(6)
+/// give the attitude phasor `Theta = -beta0 / (a0 + j a1 w)`; eqs. (1)-(2) then give the normal
+/// velocity phasor `Y' = [(na + nar s) - (cf/cm)(s^2 - pd s + ps)] Theta / (s - nd - cf pnr / cm)` at
+/// `s = j w` (eliminating `gamma`, in the coefficient names of [`crate::vehicle`]); the engine takes the
+/// linear response `wn^2/(wn^2 - w^2 + 2 j xi wn w) beta0`, put on the stop (at rest) if it lies
+/// beyond it. The state returned is the value of these sinusoids at `t = 0`, where `beta_c` crosses
+/// zero upwards.
+///
+/// # Errors
+///
+/// `sigma`, `w` not finite and positive; `xi`, `wn`, `beta_limit_deg` out of range; a vehicle with
+/// `control_moment = 0` or a singular `y'` relation.
+pub fn near_cycle_initial(cfg: &SimConfig, sigma: f64, w: f64) -> Result<InitialState> {
+    let (vehicle, xi, wn, beta_limit_deg, a0, a1) = (
+        &cfg.vehicle,
+        cfg.xi,
+        cfg.wn,
+        cfg.beta_limit_deg,
+        cfg.a0,
+        cfg.a1,
+    );
+    require_positive("sigma", sigma)?;
+    require_positive("w", w)?;
+    require_positive("wn", wn)?;
+    if !(xi.is_finite() && xi >= 0.0) {
+        return Err(Error::invalid("xi", xi, "must be a finite number >= 0"));
+    }
+    if !(beta_limit_deg.is_finite() && beta_limit_deg > 0.0 && beta_limit_deg <= 90.0) {
+        return Err(Error::invalid(
+            "beta_limit_deg",
+            beta_limit_deg,
+            "must be in (0, 90]",
+        ));
+    }
+    let c = vehicle.values();
+    let (nd, na, nar, cf, pnr, ps, pd, cm) = (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]);
+    if !(cm.is_finite() && cm != 0.0) {
+        return Err(Error::invalid(
+            "control_moment",
+            cm,
+            "must be non-zero for a cycle start",
+        ));
+    }
+    let bl = beta_limit_deg.to_radians();
+    let beta0 = sigma * bl;
+    let s = Complex64::new(0.0, w);
+    let auto = Complex64::new(a0, a1 * w);
+    if auto.norm() == 0.0 {
+        return Err(Error::invalid("a0", a0, "a0 + j a1 w must be non-zero"));
+    }
+    let theta = -beta0 / auto;
+    let den = s - nd - cf * pnr / cm;
+    if den.norm() == 0.0 {
+        return Err(Error::Numerical {
+            what: "near_cycle_initial",
+            detail: "singular normal-velocity relation at this frequency".into(),
+        });
+    }
+    let ydot = ((na + nar * s) - (cf / cm) * (s * s - pd * s + ps)) * theta / den;
+    let e = Complex64::new(wn * wn, 0.0) / Complex64::new(wn * wn - w * w, 2.0 * xi * wn * w);
+    let beta = e * beta0;
+    let (mut b, mut bd) = (beta.im, (s * beta).im);
+    if b.abs() >= bl {
+        b = bl.copysign(b);
+        bd = 0.0;
+    }
+    Ok(InitialState {
+        y_dot: ydot.im,
+        theta_deg: theta.im.to_degrees(),
+        theta_dot_deg_s: (s * theta).im.to_degrees(),
+        beta_deg: b.to_degrees().clamp(-beta_limit_deg, beta_limit_deg),
+        beta_dot_deg_s: bd.to_degrees(),
+    })
+}
+
+/// The result of [`bisect_threshold`]: a bracket `[lower, upper]` of the disturbance size at which
+/// the outcome changes from `below` to `above`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Threshold {
+    /// Largest size seen with outcome `below`.
+    pub lower: f64,
+    /// Smallest size seen with an outcome other than `below`.
+    pub upper: f64,
+    /// Outcome at `lower`.
+    pub below: Outcome,
+    /// Outcome at `upper`.
+    pub above: Outcome,
+    /// Simulations run.
+    pub runs: usize,
+    /// Summary at `lower`.
+    pub at_lower: SimResult,
+    /// Summary at `upper`.
+    pub at_upper: SimResult,
+}
+
+/// Finds, by bisection on the size `k` of a disturbance, the threshold between two outcomes.
+///
+/// `make(k)` builds the configuration for size `k` (for example an initial attitude of `k` degrees,
+/// or [`Disturbance::scaled`]). The outcomes at `lo` and `hi` must differ; every size whose outcome
+/// equals the one at `lo` moves the lower end, any other outcome the upper end. Stops when
+/// `upper - lower <= rel_tol * upper` or after `max_runs` simulations in all.
+///
+/// # Errors
+///
+/// `lo`, `hi` not finite with `lo < hi`; `rel_tol` not in (0, 1); the same outcome at both ends
+/// ([`Error::NoConvergence`], with the outcome); errors of `make` or [`simulate`].
+pub fn bisect_threshold<F>(
+    make: F,
+    lo: f64,
+    hi: f64,
+    rel_tol: f64,
+    max_runs: usize,
+) -> Result<Threshold>
+where
+    F: Fn(f64) -> Result<SimConfig>,
+{
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(Error::invalid(
+            "lo",
+            lo,
+            format!("must be finite and < hi = {hi}"),
+        ));
+    }
+    if !(rel_tol > 0.0 && rel_tol < 1.0) {
+        return Err(Error::invalid("rel_tol", rel_tol, "must be in (0, 1)"));
+    }
+    let run = |k: f64| -> Result<SimResult> { Ok(simulate(&make(k)?)?.result) };
+    let (mut a, mut b) = (lo, hi);
+    let mut ra = run(a)?;
+    let mut rb = run(b)?;
+    let mut runs = 2;
+    if ra.outcome == rb.outcome {
+        return Err(Error::NoConvergence {
+            solver: "bisect_threshold",
+            detail: format!(
+                "the same outcome {:?} at both ends of [{lo}, {hi}]",
+                ra.outcome
+            ),
+        });
+    }
+    while b - a > rel_tol * b.abs() && runs < max_runs.max(2) {
+        let m = 0.5 * (a + b);
+        let rm = run(m)?;
+        runs += 1;
+        if rm.outcome == ra.outcome {
+            a = m;
+            ra = rm;
+        } else {
+            b = m;
+            rb = rm;
+        }
+    }
+    Ok(Threshold {
+        lower: a,
+        upper: b,
+        below: ra.outcome,
+        above: rb.outcome,
+        runs,
+        at_lower: ra,
+        at_upper: rb,
+    })
+}
