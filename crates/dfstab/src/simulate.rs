@@ -615,6 +615,19 @@ struct Recorder {
 /// Sub-intervals per piece for the section search.
 const SECTION_SAMPLES: usize = 4;
 
+/// A history sample; `beta` is clamped to the stops (the interpolant can exceed them by rounding
+/// just before an arrival, since located events lie just past the crossing).
+fn sample(sys: &LoopSystem, t: f64, y: &[f64; 5], on_stop: bool) -> Sample {
+    let mut state = *y;
+    state[3] = state[3].clamp(-sys.beta_limit, sys.beta_limit);
+    Sample {
+        t,
+        state,
+        beta_c: sys.command(y),
+        on_stop,
+    }
+}
+
 impl Recorder {
     fn piece(&mut self, p: &Piece<5>, sys: &LoopSystem) -> Control {
         let st = p.step;
@@ -624,12 +637,7 @@ impl Recorder {
         if let Some(dt) = self.sample_dt {
             if self.prev_cut || self.history.is_empty() {
                 // The state just after an event (or the start).
-                self.history.push(Sample {
-                    t: p.t0,
-                    state: st.y0,
-                    beta_c: sys.command(&st.y0),
-                    on_stop,
-                });
+                self.history.push(sample(sys, p.t0, &st.y0, on_stop));
                 if self.history.len() == 1 {
                     self.next_sample = 1;
                 }
@@ -641,23 +649,13 @@ impl Recorder {
                 }
                 if ts > p.t0 {
                     let y = st.eval(ts);
-                    self.history.push(Sample {
-                        t: ts,
-                        state: y,
-                        beta_c: sys.command(&y),
-                        on_stop,
-                    });
+                    self.history.push(sample(sys, ts, &y, on_stop));
                 }
                 self.next_sample += 1;
             }
             if cut {
                 // The state just before the event.
-                self.history.push(Sample {
-                    t: p.t1,
-                    state: y1,
-                    beta_c: sys.command(&y1),
-                    on_stop,
-                });
+                self.history.push(sample(sys, p.t1, &y1, on_stop));
             }
         }
         self.prev_cut = cut;
@@ -791,12 +789,7 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
             (y[3] > 0.0 && bc > bl) || (y[3] < 0.0 && bc < -bl)
         };
         if rec.history.last().is_none_or(|h| h.t < t_final) {
-            rec.history.push(Sample {
-                t: t_final,
-                state: y,
-                beta_c: sys.command(&y),
-                on_stop,
-            });
+            rec.history.push(sample(&sys, t_final, &y, on_stop));
         }
     }
     let mut result = analyse(&rec, &sys, cfg, t_final);

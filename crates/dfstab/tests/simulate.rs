@@ -1,0 +1,504 @@
+//! Closed-loop simulation (`dfstab::simulate`): validation of the integration path against the
+//! open-loop steady state, invariants, grazing, exact resets, determinism, and the paper's worked
+//! example (`a0 = 20`, `wn = 2`, `xi = 0.4`).
+
+// Exact comparisons are what some of these tests check: resets put the engine exactly on the stop,
+// and repeated runs must be bit-identical.
+#![allow(clippy::float_cmp)]
+
+use dfstab::hybrid::{
+    engine_steady_state, Control, EngineSystem, EventKind, HybridDriver, HybridSettings, Mode,
+    SinusoidalEngine, SteadyStateSettings,
+};
+use dfstab::ode::OdeSettings;
+use dfstab::simulate::{
+    bisect_threshold, near_cycle_initial, simulate, simulate_many, Disturbance, InitialState,
+    LoopSystem, Outcome, SimConfig, SimResult,
+};
+use dfstab::vehicle::Vehicle;
+use dfstab::Error;
+use std::f64::consts::PI;
+
+/// The driver settings `simulate` uses by default (rtol 1e-10).
+fn sim_settings() -> HybridSettings {
+    HybridSettings {
+        ode: OdeSettings {
+            rtol: 1e-10,
+            atol: 1e-12,
+            h_max: 0.25,
+            ..OdeSettings::default()
+        },
+        ..HybridSettings::default()
+    }
+}
+
+/// Integrates the open-loop engine (nondimensional form of `engine_steady_state`) for `periods`
+/// periods from rest and returns `delta` at `n` phases of the last period.
+fn open_loop_last_period(xi: f64, om: f64, sigma: f64, periods: usize, n: usize) -> Vec<f64> {
+    let sys = SinusoidalEngine {
+        wn: 2.0 * PI / om,
+        xi,
+        beta_limit: 1.0 / sigma,
+        beta0: 1.0,
+        omega: 2.0 * PI,
+    };
+    let mut settings = sim_settings();
+    settings.ode.h_max = 1.0 / 16.0;
+    let mut d = HybridDriver::new(&sys, 0.0, [0.0, 0.0], settings).unwrap();
+    let t_last = (periods - 1) as f64;
+    let mut out = vec![f64::NAN; n];
+    d.run(periods as f64, |p| {
+        if p.t1 >= t_last {
+            for (k, o) in out.iter_mut().enumerate() {
+                let t = t_last + k as f64 / n as f64;
+                if t >= p.t0 && t <= p.t1 {
+                    *o = p.step.eval_component(t, 0);
+                }
+            }
+        }
+        Control::Continue
+    })
+    .unwrap();
+    out
+}
+
+fn open_loop_error(xi: f64, om: f64, sigma: f64) -> f64 {
+    let orbit = engine_steady_state(
+        xi,
+        om,
+        sigma,
+        PI / 4.0,
+        [0.0, 0.0],
+        &SteadyStateSettings::default(),
+    )
+    .unwrap();
+    // Enough periods for the transient to decay far below 1e-12 (rate exp(-2 pi xi / Omega)).
+    let periods = (30.0 / (2.0 * PI * xi / om)).ceil() as usize + 5;
+    let n = 32;
+    let sim = open_loop_last_period(xi, om, sigma, periods, n);
+    let mut worst: f64 = 0.0;
+    for (k, d) in sim.iter().enumerate() {
+        let e = (d - orbit.delta_at(k as f64 / n as f64)).abs();
+        assert!(
+            e.is_finite(),
+            "xi {xi} Om {om} sigma {sigma}: sample {k} missing"
+        );
+        worst = worst.max(e);
+    }
+    worst
+}
+
+#[test]
+fn open_loop_engine_reproduces_the_integrated_steady_state_on_figure_4() {
+    // The paper's figure 4 cases: (a) dwell, (b) touch at sigma = 1, (c) cusped at resonance.
+    // Measured: worst |delta| difference about 1e-10 (rtol 1e-10 against the 1e-12 oracle).
+    for (xi, om, sigma) in [(0.4, 1.2, 2.0), (0.2, 0.6, 1.0), (0.2, 1.0, 0.5)] {
+        let e = open_loop_error(xi, om, sigma);
+        println!("figure 4 xi {xi} Om {om} sigma {sigma}: max |d delta| = {e:.2e}");
+        assert!(e < 1e-8, "xi {xi} Om {om} sigma {sigma}: {e:e}");
+    }
+}
+
+#[test]
+fn open_loop_engine_reproduces_the_integrated_steady_state_on_a_grid() {
+    // Away from the jump band of the reading notes (above resonance, sigma just below 1/A), where
+    // two responses attract and the two integrations could legitimately pick different ones.
+    let mut worst: f64 = 0.0;
+    for xi in [0.2, 0.4, 0.7] {
+        for om in [0.5, 0.8, 1.5] {
+            for sigma in [0.3, 1.5, 3.0] {
+                worst = worst.max(open_loop_error(xi, om, sigma));
+            }
+        }
+    }
+    println!("grid: max |d delta| = {worst:.2e}");
+    assert!(worst < 1e-8, "{worst:e}");
+}
+
+#[test]
+fn free_undamped_engine_conserves_its_energy() {
+    // xi = 0, a0 = a1 = 0: beta_c = 0, so beta'^2 + wn^2 beta^2 is an invariant of eq. (3); the stops
+    // (90 deg) are not reached from beta = 30 deg. Through the full closed-loop path of `simulate`,
+    // with the vehicle made statically stable so that the open loop stays bounded.
+    let mut cfg = SimConfig::new(0.0, 2.0, 0.0, 0.0);
+    cfg.vehicle.pitch_stiffness = 0.1992;
+    cfg.initial = InitialState {
+        beta_deg: 30.0,
+        ..Default::default()
+    };
+    cfg.t_end = 100.0;
+    cfg.settings.sample_dt = Some(0.1);
+    cfg.settings.theta_limit_deg = 1e9;
+    cfg.settings.beta_c_limit = 1e9;
+    let sim = simulate(&cfg).unwrap();
+    let wn = 2.0;
+    let e0 = (wn * 30f64.to_radians()).powi(2);
+    let worst = sim
+        .history
+        .iter()
+        .map(|s| ((s.state[4].powi(2) + (wn * s.state[3]).powi(2)) / e0 - 1.0).abs())
+        .fold(0.0, f64::max);
+    println!("undamped engine: relative energy drift {worst:.2e} over 100 s");
+    assert_eq!(sim.result.t_final, 100.0);
+    assert!(sim.history.len() >= 1000, "{}", sim.history.len());
+    assert_eq!(sim.result.events, 0);
+    assert!(worst < 1e-8, "{worst:e}");
+}
+
+/// The engine alone, unforced and undamped, started at `beta = 0` with speed `v0`.
+fn grazing_run(amplitude_ratio: f64) -> (f64, f64, usize) {
+    let wn = 3.0;
+    let bl = 0.5;
+    let sys = SinusoidalEngine {
+        wn,
+        xi: 0.0,
+        beta_limit: bl,
+        beta0: 0.0,
+        omega: 1.0,
+    };
+    let v0 = amplitude_ratio * bl * wn;
+    let mut d = HybridDriver::new(&sys, 0.0, [0.0, v0], sim_settings()).unwrap();
+    let mut peak: f64 = 0.0;
+    d.run(20.0, |p| {
+        for k in 0..=16 {
+            let t = p.t0 + (p.t1 - p.t0) * k as f64 / 16.0;
+            peak = peak.max(p.step.eval_component(t, 0).abs());
+        }
+        Control::Continue
+    })
+    .unwrap();
+    let y = d.state();
+    let energy = (y[1].powi(2) + (wn * y[0]).powi(2)).sqrt() / (wn * bl);
+    (peak / bl, energy, d.events().len())
+}
+
+#[test]
+fn grazing_touch_with_almost_zero_speed() {
+    // Amplitude 1 + 1e-10 of the stop: the engine reaches the stop with speed ~ wn bl sqrt(2e-10)
+    // and is stopped there (a touch, beta_c = 0 pushes inward); afterwards it oscillates with
+    // amplitude exactly the stop. Just inside (1 - 1e-10) nothing happens. Either way the stop is
+    // never exceeded and the motion is continuous in the amplitude.
+    let (peak_in, energy_in, ev_in) = grazing_run(1.0 - 1e-10);
+    let (peak_out, energy_out, ev_out) = grazing_run(1.0 + 1e-10);
+    println!("grazing: inside peak {peak_in} energy {energy_in} events {ev_in}; outside peak {peak_out} energy {energy_out} events {ev_out}");
+    assert!(peak_in <= 1.0 && peak_out <= 1.0 + 1e-15);
+    assert!((energy_in - (1.0 - 1e-10)).abs() < 1e-9);
+    assert!((energy_out - 1.0).abs() < 1e-9, "{energy_out}");
+    assert!(ev_out >= 1, "the grazing touch was missed");
+    assert!(ev_in <= ev_out);
+}
+
+#[test]
+fn resets_leave_the_event_function_exactly_zero() {
+    // A dwelling closed loop (a1 = 12, beta_l = 45 deg diverges through repeated dwells): after
+    // every impact, touch and release the engine sits exactly on the stop with zero speed, and at
+    // every release the drive beta_c - beta_l is zero to rounding.
+    let v = Vehicle::max_q();
+    let bl = 45f64.to_radians();
+    let sys = LoopSystem {
+        coef: v.values(),
+        xi: 0.4,
+        wn: 2.0,
+        beta_limit: bl,
+        a0: 20.0,
+        a1: 12.0,
+        theta_p: 0.0,
+        moment: 0.0,
+    };
+    let mut d = HybridDriver::new(
+        &sys,
+        0.0,
+        [0.0, 2f64.to_radians(), 0.0, 0.0, 0.0],
+        sim_settings(),
+    )
+    .unwrap();
+    let mut dwell_pieces = 0;
+    d.run(40.0, |p| {
+        if p.mode != Mode::Free {
+            dwell_pieces += 1;
+            assert_eq!(p.step.y0[3].abs(), bl);
+        }
+        Control::Continue
+    })
+    .unwrap();
+    let ev = d.events();
+    assert!(ev.len() >= 4 && dwell_pieces >= 2, "{ev:?}");
+    let mut worst_release: f64 = 0.0;
+    for e in ev {
+        assert_eq!(e.state[3].abs(), bl, "{e:?}");
+        assert_eq!(e.state[4], 0.0, "{e:?}");
+        if let EventKind::Release { .. } = e.kind {
+            let g = sys.beta_command(e.t, &e.state).abs() - bl;
+            worst_release = worst_release.max(g.abs());
+        }
+    }
+    println!(
+        "{} events, worst |beta_c - beta_l| at release {worst_release:.1e}",
+        ev.len()
+    );
+    assert!(worst_release < 1e-12);
+}
+
+fn worked(a1: f64, bl: f64, theta0: f64, t_end: f64) -> SimConfig {
+    let mut cfg = SimConfig::new(0.4, 2.0, 20.0, a1);
+    cfg.beta_limit_deg = bl;
+    cfg.initial.theta_deg = theta0;
+    cfg.t_end = t_end;
+    cfg
+}
+
+fn bits(r: &SimResult, y: &[f64; 5]) -> Vec<u64> {
+    let mut v: Vec<u64> = [
+        r.sigma,
+        r.sigma_peak,
+        r.w,
+        r.mean_deg,
+        r.steadiness,
+        r.cycle_change,
+    ]
+    .iter()
+    .map(|x| x.unwrap_or(f64::NAN).to_bits())
+    .collect();
+    v.extend(y.iter().map(|x| x.to_bits()));
+    v.push(r.steps as u64);
+    v.push(r.events as u64);
+    v
+}
+
+#[test]
+fn runs_are_bit_identical_on_one_and_two_threads() {
+    let cfgs: Vec<SimConfig> = [(35.0, 45.0), (35.0, 90.0), (12.0, 90.0), (12.0, 45.0)]
+        .iter()
+        .map(|&(a1, bl)| worked(a1, bl, 2.0, 100.0))
+        .collect();
+    let serial: Vec<Vec<u64>> = cfgs
+        .iter()
+        .map(|c| {
+            let s = simulate(c).unwrap();
+            bits(&s.result, &s.final_state)
+        })
+        .collect();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let par: Vec<Vec<u64>> = pool.install(|| {
+            simulate_many(&cfgs)
+                .into_iter()
+                .map(|s| {
+                    let s = s.unwrap();
+                    bits(&s.result, &s.final_state)
+                })
+                .collect()
+        });
+        assert_eq!(par, serial, "{threads} threads");
+    }
+    // And again serially.
+    let again = simulate(&cfgs[1]).unwrap();
+    assert_eq!(bits(&again.result, &again.final_state), serial[1]);
+}
+
+#[test]
+fn worked_example_a1_35_with_a_45_degree_stop_is_a_clean_limit_cycle() {
+    // Measured (600 s, theta0 = 5 deg): sigma 1.0674, w 2.1585 rad/s, period 2.911 s, touching
+    // only (stop fraction 0), cycle change ~1e-14. Harmonic balance predicts sigma ~ 0.9, w ~ 2
+    // (paper, figure 10(a)); the cross-check within 10% waits for balance.rs.
+    let r = simulate(&worked(35.0, 45.0, 5.0, 600.0)).unwrap().result;
+    println!("a1 35, 45 deg: {r:?}");
+    assert_eq!(r.outcome, Outcome::LimitCycle);
+    let (sigma, w) = (r.sigma.unwrap(), r.w.unwrap());
+    assert!(
+        (sigma - 0.9).abs() < 0.25 && (w - 2.0).abs() < 0.25,
+        "{sigma} {w}"
+    );
+    assert!(r.mean_deg.unwrap().abs() < 1e-6);
+    assert!(r.steadiness.unwrap() < 1e-6);
+    assert!((r.beta0_deg.unwrap() - 45.0 * sigma).abs() < 1e-9);
+    assert!((r.period.unwrap() * w - 2.0 * PI).abs() < 1e-12);
+    // Started on the linearised cycle of that prediction, the loop settles to the same cycle.
+    let mut cfg = worked(35.0, 45.0, 0.0, 600.0);
+    cfg.initial = near_cycle_initial(&cfg, sigma, w).unwrap();
+    let r2 = simulate(&cfg).unwrap().result;
+    assert_eq!(r2.outcome, Outcome::LimitCycle);
+    assert!((r2.sigma.unwrap() - sigma).abs() < 1e-7 * sigma, "{r2:?}");
+    assert!((r2.w.unwrap() - w).abs() < 1e-7 * w);
+}
+
+#[test]
+fn worked_example_a1_35_with_a_90_degree_stop_does_not_settle() {
+    // Measured (600 s, theta0 = 5 deg): a bounded oscillation with sigma 0.923, w 1.931 rad/s, but
+    // per-cycle amplitudes spread by about 10% and a cycle-to-cycle change of 1e-2 to 1e-1: it
+    // wanders between mirror-image one-sided oscillations (the mean of beta_c over the window is
+    // a fraction of a degree and changes sign from start to start). With 45 degrees the same gains
+    // give the clean cycle above.
+    let r = simulate(&worked(35.0, 90.0, 5.0, 600.0)).unwrap().result;
+    println!("a1 35, 90 deg: {r:?}");
+    assert_eq!(r.outcome, Outcome::Oscillation);
+    let (sigma, w) = (r.sigma.unwrap(), r.w.unwrap());
+    assert!(
+        (sigma - 0.9).abs() < 0.2 && (w - 2.0).abs() < 0.25,
+        "{sigma} {w}"
+    );
+    assert!(r.steadiness.unwrap() > 0.01 && r.cycle_change.unwrap() > 1e-3);
+}
+
+#[test]
+fn worked_example_a1_12_threshold_between_a_small_cycle_and_divergence() {
+    // a1 = 12 is linearly unstable at a0 = 20, wn = 2 (no stable a1 exists). With beta_l = 90 deg
+    // small initial attitudes grow into a bounded oscillation (sigma ~0.80, w ~1.18 rad/s, not
+    // quite periodic: steadiness ~0.02) and large ones diverge; measured threshold (300 s runs):
+    // theta0 = 3.119 deg. With beta_l = 45 deg every start diverges (checked down to 0.001 deg).
+    let make = |k: f64| Ok(worked(12.0, 90.0, k, 300.0));
+    let th = bisect_threshold(make, 0.01, 5.0, 1e-3, 40).unwrap();
+    println!(
+        "a1 12, 90 deg: threshold theta0 in [{}, {}] deg, {:?} -> {:?}, {} runs; below: {:?}",
+        th.lower, th.upper, th.below, th.above, th.runs, th.at_lower
+    );
+    assert_eq!(th.above, Outcome::Diverged);
+    assert!(matches!(
+        th.below,
+        Outcome::Oscillation | Outcome::LimitCycle
+    ));
+    assert!(th.lower > 2.5 && th.upper < 4.0, "{th:?}");
+    assert!(th.upper - th.lower <= 1e-3 * th.upper);
+    let small = simulate(&worked(12.0, 90.0, 0.1, 300.0)).unwrap().result;
+    assert!((small.sigma.unwrap() - 0.8).abs() < 0.1 && (small.w.unwrap() - 1.18).abs() < 0.1);
+    for theta0 in [0.001, 1.0] {
+        let r = simulate(&worked(12.0, 45.0, theta0, 300.0)).unwrap().result;
+        assert_eq!(r.outcome, Outcome::Diverged, "theta0 {theta0}");
+        assert!(r.t_final < 300.0 && r.sigma.is_none());
+    }
+}
+
+#[test]
+fn a_linearly_stable_loop_returns_to_equilibrium_after_disturbances() {
+    // a0 = 10, wn = 2, xi = 0.7 is linearly stable for 0.35 <= mu <= 1.2 (paper, figure 8(a));
+    // mu = 0.7 gives a1 = 14.29. Small disturbances of every kind die out.
+    let base = SimConfig::new(0.7, 2.0, 10.0, 10.0 / 0.7);
+    for dist in [
+        Disturbance::AttitudePulse {
+            deg: 1.0,
+            seconds: 2.0,
+        },
+        Disturbance::MomentPulse {
+            rad_s2: 0.01,
+            seconds: 1.0,
+        },
+    ] {
+        let mut cfg = base.clone();
+        cfg.disturbance = dist;
+        let r = simulate(&cfg).unwrap().result;
+        assert_eq!(r.outcome, Outcome::Equilibrium, "{dist:?}: {r:?}");
+    }
+    let mut cfg = base.clone();
+    cfg.initial.theta_deg = 1.0;
+    let r = simulate(&cfg).unwrap().result;
+    assert_eq!(r.outcome, Outcome::Equilibrium, "{r:?}");
+    // A programmed attitude step settles too (to a biased equilibrium).
+    let mut cfg = base;
+    cfg.disturbance = Disturbance::AttitudeStep { deg: 1.0 };
+    let r = simulate(&cfg).unwrap().result;
+    assert_eq!(r.outcome, Outcome::Equilibrium, "{r:?}");
+    assert!(r.mean_deg.unwrap().abs() > 1e-3);
+}
+
+#[test]
+fn time_history_has_samples_and_both_sides_of_every_event() {
+    let mut cfg = worked(35.0, 45.0, 5.0, 30.0);
+    cfg.settings.sample_dt = Some(0.05);
+    let sim = simulate(&cfg).unwrap();
+    let h = &sim.history;
+    assert!(h.windows(2).all(|p| p[1].t >= p[0].t));
+    assert_eq!(h.first().unwrap().t, 0.0);
+    assert_eq!(h.last().unwrap().t, 30.0);
+    // 601 regular samples plus two per event.
+    assert_eq!(
+        h.len(),
+        601 + 2 * sim.result.events,
+        "{}",
+        sim.result.events
+    );
+    let bl = 45f64.to_radians();
+    assert!(h.iter().all(|s| s.state[3].abs() <= bl));
+}
+
+#[test]
+fn outcome_names_and_result_fields_in_json() {
+    let r = simulate(&worked(35.0, 45.0, 5.0, 60.0)).unwrap().result;
+    let v = serde_json::to_value(&r).unwrap();
+    for key in [
+        "outcome",
+        "sigma",
+        "sigma_peak",
+        "beta0_deg",
+        "w",
+        "period",
+        "mean_deg",
+        "stop_fraction",
+        "theta_amp_deg",
+        "events",
+        "steps",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing: {v}");
+    }
+    for (o, name) in [
+        (Outcome::Equilibrium, "equilibrium"),
+        (Outcome::LimitCycle, "limit_cycle"),
+        (Outcome::Oscillation, "oscillation"),
+        (Outcome::Diverged, "diverged"),
+    ] {
+        assert_eq!(serde_json::to_value(o).unwrap(), name);
+    }
+}
+
+fn invalid_name(cfg: &SimConfig) -> String {
+    match simulate(cfg) {
+        Err(Error::InvalidParameter { name, .. }) => name,
+        other => panic!("expected an invalid parameter, got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_input_is_a_typed_error_naming_the_parameter() {
+    let base = worked(35.0, 90.0, 5.0, 10.0);
+    let mut c = base.clone();
+    c.beta_limit_deg = 91.0;
+    assert_eq!(invalid_name(&c), "beta_limit_deg");
+    c.beta_limit_deg = 0.0;
+    assert_eq!(invalid_name(&c), "beta_limit_deg");
+    let mut c = base.clone();
+    c.wn = -1.0;
+    assert_eq!(invalid_name(&c), "wn");
+    let mut c = base.clone();
+    c.xi = f64::NAN;
+    assert_eq!(invalid_name(&c), "xi");
+    let mut c = base.clone();
+    c.a1 = f64::INFINITY;
+    assert_eq!(invalid_name(&c), "a1");
+    let mut c = base.clone();
+    c.t_end = 0.0;
+    assert_eq!(invalid_name(&c), "t_end");
+    let mut c = base.clone();
+    c.initial.beta_deg = 95.0;
+    assert_eq!(invalid_name(&c), "beta_init_deg");
+    let mut c = base.clone();
+    c.disturbance = Disturbance::MomentPulse {
+        rad_s2: 1.0,
+        seconds: -1.0,
+    };
+    assert_eq!(invalid_name(&c), "moment-pulse seconds");
+    let mut c = base.clone();
+    c.settings.rtol = 0.0;
+    assert_eq!(invalid_name(&c), "rtol");
+    let mut c = base.clone();
+    c.settings.sample_dt = Some(0.0);
+    assert_eq!(invalid_name(&c), "sample_dt");
+    assert!(matches!(
+        near_cycle_initial(&base, -1.0, 2.0),
+        Err(Error::InvalidParameter { name, .. }) if name == "sigma"
+    ));
+    // The same outcome at both ends of a bisection is reported, not guessed.
+    let same = bisect_threshold(|k| Ok(worked(12.0, 45.0, k, 100.0)), 0.5, 1.0, 1e-2, 10);
+    assert!(matches!(same, Err(Error::NoConvergence { .. })), "{same:?}");
+}
