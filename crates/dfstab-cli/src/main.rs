@@ -14,7 +14,7 @@ use clap::{Parser, Subcommand};
 /// Units everywhere: time in seconds, frequencies in rad/s, angles in degrees, gains as in the paper
 /// (attitude gain a0 dimensionless, rate gain a1 in seconds, mu = a0/a1 in 1/s).
 #[derive(Debug, Parser)]
-#[command(name = "dfstab", version, about, long_about = None, propagate_version = true)]
+#[command(name = "dfstab", version, propagate_version = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

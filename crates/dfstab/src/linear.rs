@@ -210,12 +210,15 @@ pub fn crossings(plant: &Tf, p: &LoopParams) -> Vec<Crossing> {
     let (p0, p1) = char_poly_parts(plant, p);
     let (r0, i0) = split_jw(&p0);
     let (r1, i1) = split_jw(&p1);
+    // F(w) = Im(P0(jw) conj P1(jw)) is odd in w (even times odd parts), F(w) = w g(w^2):
+    // solving g(x) = 0 for x = w^2 > 0 halves the degree and removes the +-w root symmetry that
+    // slows the companion-matrix QR iteration.
     let f = &(&i0 * &r1) - &(&r0 * &i1);
+    let g = in_square(&f, 1);
     let mut out = Vec::new();
-    // Roots at w > 0 (the polynomial is odd in w; scale-free positivity threshold).
     let scale = p.wn.max(1.0);
-    for w in f.real_roots_in(1e-12 * scale, f64::INFINITY) {
-        let w = polish_real_root(&f, w);
+    for x in g.real_roots_in(1e-24 * scale * scale, f64::INFINITY) {
+        let w = polish_real_root(&f, x.sqrt());
         let q0 = p0.eval_jw(w);
         let q1 = p1.eval_jw(w);
         if q1.norm() == 0.0 {
@@ -248,6 +251,13 @@ pub fn crossings(plant: &Tf, p: &LoopParams) -> Vec<Crossing> {
     out.sort_by(|a, b| a.a1.total_cmp(&b.a1));
     out.dedup_by(|a, b| (a.a1 - b.a1).abs() <= 1e-13 * b.a1);
     out
+}
+
+/// For a polynomial with only even (`parity = 0`) or only odd (`parity = 1`) powers,
+/// `f(w) = w^parity h(w^2)`: returns `h`. Coefficients of the other parity are ignored (they are
+/// exact zeros by construction where this is used).
+fn in_square(f: &Poly, parity: usize) -> Poly {
+    Poly::new(f.coeffs().iter().skip(parity).step_by(2).copied().collect())
 }
 
 fn polish_real_root(f: &Poly, mut x: f64) -> f64 {
@@ -361,14 +371,16 @@ pub fn max_stable_a0(plant: &Tf, xi: f64, wn: f64) -> Result<Option<f64>> {
     let (ra, ia) = split_jw(&plant.num);
     let n = (&(&rc * &ra) + &(&ic * &ia)).scale(-1.0);
     let d = (&(&ra * &ra) + &(&ia * &ia)).scale(wn * wn);
-    let stat = &(&n.derivative() * &d) - &(&n * &d.derivative());
+    // N and D are even in w: with x = w^2, stationary points of n(x)/d(x) for x > 0.
+    let (nx, dx) = (in_square(&n, 0), in_square(&d, 0));
+    let stat = &(&nx.derivative() * &dx) - &(&nx * &dx.derivative());
     let mut cands: Vec<f64> = stat
-        .real_roots_in(1e-12, f64::INFINITY)
+        .real_roots_in(1e-24, f64::INFINITY)
         .into_iter()
-        .map(|w| polish_real_root(&stat, w))
-        .filter_map(|w| {
-            let dv = d.eval(w);
-            (dv != 0.0).then(|| n.eval(w) / dv)
+        .map(|x| polish_real_root(&stat, x))
+        .filter_map(|x| {
+            let dv = dx.eval(x);
+            (dv != 0.0).then(|| nx.eval(x) / dv)
         })
         .filter(|a0| *a0 > 0.0 && a0.is_finite())
         .collect();
