@@ -12,6 +12,8 @@
 //! 3. [`linear`]: the linear loop (engine `wn^2/(s^2 + 2 xi wn s + wn^2)`, autopilot `a0 + a1 s`,
 //!    eqs. (5), (6), (22), (24)), exact linear stability boundaries (figure 8), gain-phase data
 //!    (figure 9), margins and root loci.
+//! 4. [`statics`]: describing functions of static nonlinearities (saturation, dead zone, relays,
+//!    backlash, `sin x`) in closed form after Gelb & Vander Velde (1968), with a quadrature oracle.
 //!
 //! Later modules add the control engine with hard stops (eqs. (3)-(4), Appendix A), its describing
 //! function (eqs. (7)-(17)), harmonic balance (eqs. (18)-(28)) and the time simulation of the closed loop.
@@ -29,6 +31,7 @@
 pub mod error;
 pub mod linear;
 pub mod poly;
+pub mod statics;
 pub mod tf;
 pub mod vehicle;
 

@@ -1,0 +1,236 @@
+//! The numerical oracle: the fundamental of a static nonlinearity's output by quadrature.
+//!
+//! Slow and obviously correct, kept to test the closed forms of [`super`]. It knows only the
+//! element's time-domain curve ([`StaticNonlinearity::output`]), the state of its periodic steady
+//! state at the top of the input, and where the output has kinks or jumps. Over one period
+//! `theta in [pi/2, 5 pi/2]` of `x = A sin(theta)` it integrates
+//!
+//! ```text
+//! b1 = (1/pi) int y(theta) sin(theta) dtheta,   a1 = (1/pi) int y(theta) cos(theta) dtheta
+//! ```
+//!
+//! by composite Gauss–Legendre quadrature ([`GAUSS_POINTS`] nodes per panel), with the pieces split at
+//! the turning point `theta = 3 pi/2` and at every phase where the output has a kink or a jump, so
+//! that the integrand is smooth (analytic) on every panel and the error is at the level of rounding
+//! (about `1e-15` relative). Hysteretic elements are run sample after sample from their steady state
+//! at `theta = pi/2`, in increasing `theta`, stepping also through every piece boundary (the turning
+//! point in particular), so the memory is exact at every node.
+//!
+//! # References
+//!
+//! G. H. Golub and J. H. Welsch, "Calculation of Gauss quadrature rules", Math. Comp. 23 (1969) for
+//! the rule; the nodes here come from Newton's method on the Legendre recurrence (A&S 22.7.10,
+//! 25.4.29).
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use num_complex::Complex64;
+
+use super::StaticNonlinearity;
+use crate::error::{require_positive, Error, Result};
+
+/// Gauss–Legendre nodes per panel. The rule is exact for polynomials of degree `2 * 20 - 1`.
+pub const GAUSS_POINTS: usize = 20;
+
+/// Widest panel, in radians of `theta`, for the non-oscillating integrands.
+const MAX_PANEL: f64 = 0.5;
+
+/// The fundamental harmonic of the output, `b1 sin(theta) + a1 cos(theta)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fundamental {
+    /// In-phase (sine) coefficient.
+    pub b1: f64,
+    /// Quadrature (cosine) coefficient; negative for a lagging fundamental.
+    pub a1: f64,
+}
+
+impl Fundamental {
+    /// The describing function `(b1 + j a1) / A` for input amplitude `amplitude`.
+    pub fn describing_function(&self, amplitude: f64) -> Complex64 {
+        Complex64::new(self.b1, self.a1) / amplitude
+    }
+}
+
+/// Nodes (ascending) and weights of the `n`-point Gauss–Legendre rule on `[-1, 1]`, by Newton's
+/// method on the three-term recurrence of the Legendre polynomials.
+///
+/// # Errors
+///
+/// [`Error::InvalidParameter`] naming `points` if `n == 0`; [`Error::NoConvergence`] if Newton's
+/// method fails (not seen for `n <= 200`).
+pub fn gauss_legendre(n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
+    if n == 0 {
+        return Err(Error::invalid("points", 0.0, "must be at least 1"));
+    }
+    let nf = n as f64;
+    let mut nodes = vec![0.0; n];
+    let mut weights = vec![0.0; n];
+    for i in 0..n.div_ceil(2) {
+        // Tricomi's first guess for the i-th largest root.
+        let mut t = (PI * (i as f64 + 0.75) / (nf + 0.5)).cos();
+        let mut deriv = 0.0;
+        let mut converged = false;
+        for _ in 0..100 {
+            let (p, dp) = legendre_with_derivative(n, t);
+            deriv = dp;
+            let dt = p / dp;
+            t -= dt;
+            if dt.abs() <= 1e-16 * t.abs().max(1.0) {
+                let (_, dp) = legendre_with_derivative(n, t);
+                deriv = dp;
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            return Err(Error::NoConvergence {
+                solver: "Gauss-Legendre nodes (Newton)",
+                detail: format!("root {i} of P_{n}"),
+            });
+        }
+        let w = 2.0 / ((1.0 - t * t) * deriv * deriv);
+        nodes[i] = -t;
+        nodes[n - 1 - i] = t;
+        weights[i] = w;
+        weights[n - 1 - i] = w;
+    }
+    if n % 2 == 1 {
+        nodes[n / 2] = 0.0;
+    }
+    Ok((nodes, weights))
+}
+
+/// `P_n(t)` and `P_n'(t)` by the recurrence `(k+1) P_(k+1) = (2k+1) t P_k - k P_(k-1)`.
+fn legendre_with_derivative(n: usize, t: f64) -> (f64, f64) {
+    let mut p0 = 1.0;
+    let mut p1 = t;
+    for k in 1..n {
+        let kf = k as f64;
+        let p2 = ((2.0 * kf + 1.0) * t * p1 - kf * p0) / (kf + 1.0);
+        p0 = p1;
+        p1 = p2;
+    }
+    let p = if n == 0 { 1.0 } else { p1 };
+    // P_n' = n (t P_n - P_(n-1)) / (t^2 - 1)
+    let dp = (n as f64) * (t * p - p0) / (t * t - 1.0);
+    (p, dp)
+}
+
+/// Phases in `(pi/2, 5 pi/2)` where the output of `nl` driven by `A sin(theta)` (in its periodic
+/// steady state) has a kink or a jump, from the element's definition alone.
+fn phase_breaks(nl: &StaticNonlinearity, a: f64) -> Vec<f64> {
+    // Where A sin(theta) = +-level on the period starting at pi/2.
+    let crossings = |level: f64| -> Vec<f64> {
+        if level.abs() >= a {
+            return Vec::new();
+        }
+        let s = (level / a).asin();
+        vec![PI - s, 2.0 * PI + s]
+    };
+    match *nl {
+        StaticNonlinearity::Saturation { breakpoint, .. } => {
+            let mut v = crossings(breakpoint);
+            v.extend(crossings(-breakpoint));
+            v
+        }
+        StaticNonlinearity::DeadZone { half_width, .. } => {
+            let mut v = crossings(half_width);
+            v.extend(crossings(-half_width));
+            v
+        }
+        StaticNonlinearity::Relay { .. } => crossings(0.0),
+        // Switches to -M falling through -h, to +M rising through +h.
+        StaticNonlinearity::RelayHysteresis { half_width, .. } => {
+            if half_width >= a {
+                Vec::new()
+            } else {
+                let s = (half_width / a).asin();
+                vec![PI + s, 2.0 * PI + s]
+            }
+        }
+        // Falling from the top, the output is held at k (A - b) until x = A - 2b; rising from the
+        // bottom, held at -k (A - b) until x = -A + 2b.
+        StaticNonlinearity::Backlash { half_gap, .. } => {
+            if half_gap >= a {
+                Vec::new()
+            } else {
+                let s = ((a - 2.0 * half_gap) / a).asin();
+                vec![PI - s, 2.0 * PI - s]
+            }
+        }
+        StaticNonlinearity::Sine => Vec::new(),
+    }
+}
+
+/// The fundamental of the steady-state output of `nl` for the input `x = amplitude * sin(theta)`,
+/// by composite Gauss–Legendre quadrature split at the breakpoints (see the module documentation).
+///
+/// # Errors
+///
+/// [`Error::InvalidParameter`] for bad parameters or amplitude, and for a relay with hysteresis with
+/// `A <= h` (no periodic switching: undefined, as for the closed form).
+pub fn fundamental(nl: &StaticNonlinearity, amplitude: f64) -> Result<Fundamental> {
+    nl.validate()?;
+    let a = require_positive("amplitude", amplitude)?;
+    let (nodes, weights) = gauss_legendre(GAUSS_POINTS)?;
+    // The sine element oscillates about A/pi times per radian at most: keep A * width <= 4.
+    let max_width = match nl {
+        StaticNonlinearity::Sine => MAX_PANEL.min(4.0 / a),
+        _ => MAX_PANEL,
+    };
+    let start = FRAC_PI_2;
+    let end = start + 2.0 * PI;
+    let mut edges = vec![start, 3.0 * FRAC_PI_2, end];
+    edges.extend(
+        phase_breaks(nl, a)
+            .into_iter()
+            .filter(|t| *t > start && *t < end),
+    );
+    edges.sort_by(f64::total_cmp);
+    edges.dedup();
+
+    let mut y = nl.steady_state_at_top(a)?;
+    let (mut b1, mut a1) = (0.0, 0.0);
+    for piece in edges.windows(2) {
+        let (lo, hi) = (piece[0], piece[1]);
+        // Step the memory through the piece's start (the turning point in particular).
+        y = nl.step(a * lo.sin(), y);
+        let panels = ((hi - lo) / max_width).ceil().max(1.0) as usize;
+        let width = (hi - lo) / panels as f64;
+        for p in 0..panels {
+            let mid = lo + (p as f64 + 0.5) * width;
+            let half = 0.5 * width;
+            let (mut sb, mut sa) = (0.0, 0.0);
+            for (t, w) in nodes.iter().zip(&weights) {
+                let theta = mid + half * t;
+                let (s, c) = theta.sin_cos();
+                y = nl.step(a * s, y);
+                sb += w * y * s;
+                sa += w * y * c;
+            }
+            b1 += half * sb;
+            a1 += half * sa;
+        }
+    }
+    Ok(Fundamental {
+        b1: b1 / PI,
+        a1: a1 / PI,
+    })
+}
+
+/// The describing function `N(A) = (b1 + j a1)/A` by quadrature: [`fundamental`] divided by `A`.
+///
+/// # Errors
+///
+/// As [`fundamental`].
+///
+/// ```
+/// use dfstab::statics::{quadrature, StaticNonlinearity};
+/// let sat = StaticNonlinearity::Saturation { slope: 1.0, breakpoint: 1.0 };
+/// let slow = quadrature::describing_function(&sat, 3.0).unwrap();
+/// let fast = sat.describing_function(3.0).unwrap();
+/// assert!((slow - fast).norm() < 1e-13);
+/// ```
+pub fn describing_function(nl: &StaticNonlinearity, amplitude: f64) -> Result<Complex64> {
+    Ok(fundamental(nl, amplitude)?.describing_function(amplitude))
+}
