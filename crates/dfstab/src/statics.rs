@@ -715,6 +715,64 @@ impl StaticNonlinearity {
     }
 }
 
+/// The describing function at one amplitude, in the forms a table or a plot wants.
+///
+/// `inv_*` describe the inverse `1/N`; the critical locus `-1/N` of the describing-function
+/// stability test has the same magnitude and the phase `inv_phase_deg - 180` (mod 360). They are
+/// `None` where `N = 0` (dead zone and backlash below the breakpoint, `sin x` at the zeros of `J1`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DescribingPoint {
+    /// Input amplitude `A`.
+    pub amplitude: f64,
+    /// `Re N`.
+    pub n_re: f64,
+    /// `Im N` (negative for a lag).
+    pub n_im: f64,
+    /// `|N|`.
+    pub n_mag: f64,
+    /// `arg N` in degrees, in `(-180, 180]`.
+    pub n_phase_deg: f64,
+    /// `|1/N| = 1/|N|`, `None` where `N = 0`.
+    pub inv_mag: Option<f64>,
+    /// `arg(1/N) = -arg N` in degrees, `None` where `N = 0`.
+    pub inv_phase_deg: Option<f64>,
+}
+
+impl DescribingPoint {
+    /// The point for amplitude `amplitude` and describing function `n`.
+    pub fn new(amplitude: f64, n: Complex64) -> Self {
+        let n_mag = n.norm();
+        let n_phase_deg = n.arg().to_degrees();
+        let nonzero = n_mag > 0.0;
+        DescribingPoint {
+            amplitude,
+            n_re: n.re,
+            n_im: n.im,
+            n_mag,
+            n_phase_deg,
+            inv_mag: nonzero.then(|| 1.0 / n_mag),
+            // `+ 0.0` turns -0 into +0 for the real describing functions.
+            inv_phase_deg: nonzero.then(|| -n_phase_deg + 0.0),
+        }
+    }
+}
+
+impl StaticNonlinearity {
+    /// The describing function at each of `amplitudes`, in order.
+    ///
+    /// # Errors
+    ///
+    /// The first error of [`StaticNonlinearity::describing_function`] (bad parameters, an amplitude
+    /// that is not finite and `> 0`, or `A <= h` for the relay with hysteresis), naming `amplitude`
+    /// and its value.
+    pub fn sweep(&self, amplitudes: &[f64]) -> Result<Vec<DescribingPoint>> {
+        amplitudes
+            .iter()
+            .map(|&a| Ok(DescribingPoint::new(a, self.describing_function(a)?)))
+            .collect()
+    }
+}
+
 /// One point of a periodic response: phase, input and output.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ResponsePoint {
