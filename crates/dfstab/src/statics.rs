@@ -267,11 +267,24 @@ pub fn dead_zone(slope: f64, half_width: f64, amplitude: f64) -> Result<Complex6
 ///
 /// # Errors
 ///
-/// [`Error::InvalidParameter`] naming `level` or `amplitude` unless finite and `> 0`.
+/// [`Error::InvalidParameter`] naming `level` or `amplitude` unless finite and `> 0`;
+/// [`Error::Numerical`] if `4M/(pi A)` overflows.
 pub fn relay(level: f64, amplitude: f64) -> Result<Complex64> {
     let m = require_positive("level", level)?;
     let a = require_positive("amplitude", amplitude)?;
-    Ok(Complex64::new(4.0 * m / (PI * a), 0.0))
+    finite_relay(Complex64::new(4.0 * m / (PI * a), 0.0))
+}
+
+/// `4M/(pi A)` overflows for extreme `M/A`; say so instead of returning infinity.
+fn finite_relay(n: Complex64) -> Result<Complex64> {
+    if n.re.is_finite() && n.im.is_finite() {
+        Ok(n)
+    } else {
+        Err(Error::Numerical {
+            what: "relay describing function",
+            detail: "4M/(pi A) overflows: level / amplitude is too large".to_string(),
+        })
+    }
 }
 
 /// Describing function of the relay with hysteresis: output `+-M` (`level`), switching to `+M` when
@@ -299,7 +312,7 @@ pub fn relay_hysteresis(level: f64, half_width: f64, amplitude: f64) -> Result<C
     let r = h / a;
     let e = (a - h) / a; // 1 - r without cancellation
     let root = (e * (1.0 + r)).sqrt(); // sqrt(1 - r^2)
-    Ok(Complex64::new(root, -r) * (4.0 * m / (PI * a)))
+    finite_relay(Complex64::new(root, -r) * (4.0 * m / (PI * a)))
 }
 
 /// The relay with hysteresis switches only for `A > h`.
@@ -329,8 +342,8 @@ fn require_switching(h: f64, a: f64) -> Result<()> {
 /// Im N = -(4 k/pi) d (1 - d)
 /// ```
 ///
-/// (Gelb & Vander Velde (1968), ch. 2 and appendix B, written there with the half-gap `b` as here),
-/// evaluated as `Re N = (2k/pi)[asin(sqrt(1-d)) + (1-2d) sqrt(d (1-d))]`, the same by
+/// (Gelb & Vander Velde (1968), ch. 2 and appendix B; when comparing with other tables, check
+/// whether their `b` is the half-gap, as here, or the total gap), evaluated as `Re N = (2k/pi)[asin(sqrt(1-d)) + (1-2d) sqrt(d (1-d))]`, the same by
 /// `pi/2 + asin(1-2d) = 2 asin(sqrt(1-d))`, which does not cancel near `A = b`. `N = 0` for
 /// `A <= b`. The phase is negative (a lag).
 ///
@@ -357,8 +370,8 @@ pub fn backlash(slope: f64, half_gap: f64, amplitude: f64) -> Result<Complex64> 
 /// `A -> 0`.
 ///
 /// From the Jacobi–Anger expansion `sin(A sin theta) = 2 sum_k J_(2k+1)(A) sin((2k+1) theta)`
-/// (A&S 9.1.43, DLMF 10.12.3), whose fundamental is `2 J1(A) sin theta`. Gelb & Vander Velde (1968)
-/// treat the harmonic nonlinearity in the same way. Below `A = 1e-4` the series `1 - A^2/8` is used
+/// (A&S 9.1.43, DLMF 10.12.3), whose fundamental is `2 J1(A) sin theta`; the describing function
+/// is defined as in Gelb & Vander Velde (1968), ch. 2. Below `A = 1e-4` the series `1 - A^2/8` is used
 /// (its error is below `1e-18`).
 ///
 /// # Errors

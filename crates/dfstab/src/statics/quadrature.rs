@@ -35,6 +35,10 @@ pub const GAUSS_POINTS: usize = 20;
 /// Widest panel, in radians of `theta`, for the non-oscillating integrands.
 const MAX_PANEL: f64 = 0.5;
 
+/// Largest amplitude the oracle accepts for the sine element, whose integrand oscillates `A/pi`
+/// times per radian: the number of panels grows like `A`.
+pub const MAX_SINE_AMPLITUDE: f64 = 1e5;
+
 /// The fundamental harmonic of the output, `b1 sin(theta) + a1 cos(theta)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fundamental {
@@ -168,10 +172,21 @@ fn phase_breaks(nl: &StaticNonlinearity, a: f64) -> Vec<f64> {
 /// # Errors
 ///
 /// [`Error::InvalidParameter`] for bad parameters or amplitude, and for a relay with hysteresis with
-/// `A <= h` (no periodic switching: undefined, as for the closed form).
+/// `A <= h` (no periodic switching: undefined, as for the closed form), and for the sine element
+/// with `A > MAX_SINE_AMPLITUDE`.
 pub fn fundamental(nl: &StaticNonlinearity, amplitude: f64) -> Result<Fundamental> {
     nl.validate()?;
     let a = require_positive("amplitude", amplitude)?;
+    if matches!(nl, StaticNonlinearity::Sine) && a > MAX_SINE_AMPLITUDE {
+        return Err(Error::invalid(
+            "amplitude",
+            a,
+            format!(
+                "the quadrature of the sine element is limited to A <= {MAX_SINE_AMPLITUDE} \
+                 (its cost grows like A)"
+            ),
+        ));
+    }
     let (nodes, weights) = gauss_legendre(GAUSS_POINTS)?;
     // The sine element oscillates about A/pi times per radian at most: keep A * width <= 4.
     let max_width = match nl {

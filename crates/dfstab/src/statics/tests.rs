@@ -455,6 +455,17 @@ fn bad_input_is_a_typed_error_naming_the_parameter() {
     };
     assert_invalid(quadrature::describing_function(&rh, 0.4), "amplitude");
     assert!(rh.periodic_response(0.4, 8).is_err());
+    // Overflow of 4M/(pi A) is reported, not returned as infinity.
+    assert!(matches!(relay(1e308, 1e-10), Err(Error::Numerical { .. })));
+    assert!(matches!(
+        relay_hysteresis(1e308, 1e-12, 1e-10),
+        Err(Error::Numerical { .. })
+    ));
+    // The oracle refuses sine amplitudes whose cost would be unbounded.
+    assert_invalid(
+        quadrature::describing_function(&StaticNonlinearity::Sine, 1e12),
+        "amplitude",
+    );
     // Through the enum, the builder and the time-domain curve.
     let bad_sat = StaticNonlinearity::Saturation {
         slope: 1.0,
