@@ -438,12 +438,13 @@ impl std::fmt::Display for StaticKind {
 }
 
 /// A static nonlinearity with its parameters. Serialized with a `kind` tag in kebab-case, e.g.
-/// `{"kind": "saturation", "slope": 1.0, "breakpoint": 0.5}` or `kind = "sine"` in TOML.
+/// `{"kind": "saturation", "slope": 1.0, "breakpoint": 0.5}` or `kind = "sine"` in TOML. Unknown
+/// keys are refused (serde cannot check them for the parameterless `sine`, which ignores them).
 ///
 /// The describing-function convention (`x = A sin theta`, `N = (b1 + j a1)/A`, a lag is a negative
 /// phase) and the formulas are in the [module documentation](self).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum StaticNonlinearity {
     /// Ideal saturation, see [`saturation`].
     Saturation {

@@ -589,6 +589,13 @@ fn serde_uses_kebab_case_kinds() {
         }
     );
     assert!(serde_json::from_str::<StaticNonlinearity>("{\"kind\":\"deadzone\"}").is_err());
+    // A misspelt or foreign key is an error, not silently ignored.
+    let typo = "{\"kind\":\"relay\",\"level\":1.0,\"half_widht\":0.1}";
+    assert!(serde_json::from_str::<StaticNonlinearity>(typo).is_err());
+    assert!(toml::from_str::<StaticNonlinearity>(
+        "kind = \"backlash\"\nslope = 2.0\nhalf_gap = 0.1\nlimit = 1.0\n"
+    )
+    .is_err());
 }
 
 #[test]
