@@ -29,7 +29,9 @@
 //! thrust vectoring", NASA Technical Note D-3035, Langley Research Center, 1965.
 
 pub mod error;
+pub mod hybrid;
 pub mod linear;
+pub mod ode;
 pub mod poly;
 pub mod statics;
 pub mod tf;
