@@ -411,6 +411,44 @@ mod tests {
     }
 
     #[test]
+    fn aberth_fallback_finds_the_roots() {
+        // The fallback used when the Schur iteration fails: check it on its own, including a
+        // spectrum symmetric about the origin (the case that stalls unshifted QR).
+        let cases: Vec<Vec<Complex64>> = vec![
+            vec![
+                Complex64::new(1.0, 0.0),
+                Complex64::new(-1.0, 0.0),
+                Complex64::new(2.0, 0.0),
+                Complex64::new(-2.0, 0.0),
+            ],
+            vec![
+                Complex64::new(-0.5, 1.5),
+                Complex64::new(-0.5, -1.5),
+                Complex64::new(0.3, 0.0),
+            ],
+            vec![
+                Complex64::new(3.0, 0.0),
+                Complex64::new(-0.2, 0.0),
+                Complex64::new(0.0, 1.0),
+                Complex64::new(0.0, -1.0),
+                Complex64::new(-4.0, 0.0),
+            ],
+        ];
+        for roots in cases {
+            let p = Poly::from_roots(&roots);
+            let q: Vec<f64> = p.coeffs().to_vec();
+            let found = aberth_roots(&q);
+            for r in &roots {
+                let best = found
+                    .iter()
+                    .map(|z| (z - r).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(best < 1e-10, "root {r} missed: {found:?}");
+            }
+        }
+    }
+
+    #[test]
     fn display_descending() {
         let p = Poly::new(vec![0.0, 1.06974e-3, 0.0729]);
         assert_eq!(p.to_string(), "0.0729 s^2 + 0.00106974 s");
