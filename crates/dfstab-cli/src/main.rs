@@ -30,6 +30,9 @@ enum Command {
     GainPhase(commands::gain_phase::Args),
     /// Closed-loop roots of the linear loop as the rate gain a1 varies.
     RootLocus(commands::root_locus::Args),
+    /// Time simulation of the nonlinear closed loop (the paper's analog computer): outcome and
+    /// measured oscillation (sigma, w, bias, time on the stops); optionally the time history.
+    Simulate(commands::simulate::Args),
 }
 
 fn main() {
@@ -42,6 +45,7 @@ fn main() {
         Command::Linear(a) => commands::linear::run(a),
         Command::GainPhase(a) => commands::gain_phase::run(a),
         Command::RootLocus(a) => commands::root_locus::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
     };
     if let Err(err) = result {
         common::exit_with(err);

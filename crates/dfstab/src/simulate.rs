@@ -97,6 +97,9 @@
 //!
 //! H. C. Lester, NASA TN D-3035 (1965), eqs. (1)-(7) and the analog-computer section.
 
+// Exact comparisons with the stop angle are intended: resets put `beta` exactly on the stop.
+#![allow(clippy::float_cmp)]
+
 use crate::error::{require_positive, Error, Result};
 use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, Piece};
 use crate::ode::{brent_root, DenseStep, OdeSettings};
@@ -537,6 +540,13 @@ pub struct SimResult {
     pub cycle_change: Option<f64>,
     /// Whole cycles measured.
     pub cycles: usize,
+    /// Largest `|mean of beta_c|` over a single cycle of the window, degrees: large for one-sided
+    /// cycles even when they alternate and `mean_deg` averages out.
+    pub cycle_bias_deg: Option<f64>,
+    /// Sign changes of the per-cycle mean of `beta_c` within the window (cycles whose mean is
+    /// below 1e-3 of `beta_l` are not counted): the switches between mirror-image one-sided
+    /// oscillations.
+    pub bias_switches: usize,
     /// Impacts (arrivals followed by a dwell).
     pub impacts: usize,
     /// Touches (arrivals followed by immediate departure).
@@ -919,6 +929,8 @@ fn analyse(rec: &Recorder, sys: &LoopSystem, cfg: &SimConfig, t_final: f64) -> S
         steadiness: None,
         cycle_change: None,
         cycles: 0,
+        cycle_bias_deg: None,
+        bias_switches: 0,
         impacts: 0,
         touches: 0,
         releases: 0,
@@ -1026,6 +1038,27 @@ fn analyse(rec: &Recorder, sys: &LoopSystem, cfg: &SimConfig, t_final: f64) -> S
     } else {
         0.0
     });
+    // Per-cycle bias and its sign changes.
+    let means: Vec<f64> = cs
+        .windows(2)
+        .map(|p| quad(p[0].t, p[1].t, 0.0).0 / (p[1].t - p[0].t))
+        .collect();
+    r.cycle_bias_deg = Some(
+        means
+            .iter()
+            .fold(0.0f64, |m, x| m.max(x.abs()))
+            .to_degrees(),
+    );
+    let mut last_positive: Option<bool> = None;
+    for m in &means {
+        if m.abs() > 1e-3 * bl {
+            let positive = *m > 0.0;
+            if last_positive.is_some_and(|p| p != positive) {
+                r.bias_switches += 1;
+            }
+            last_positive = Some(positive);
+        }
+    }
     // Cycle-to-cycle change of the section state over the last three pairs.
     let theta_amp = r.theta_amp_deg.unwrap_or(0.0).to_radians().max(1e-300);
     let period = span / cycles as f64;

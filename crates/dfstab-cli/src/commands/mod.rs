@@ -3,6 +3,7 @@
 pub mod gain_phase;
 pub mod linear;
 pub mod root_locus;
+pub mod simulate;
 // Not yet wired into main.rs: the `df` command will use it.
 #[allow(dead_code)]
 pub mod static_df;

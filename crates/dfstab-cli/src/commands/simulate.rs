@@ -1,0 +1,298 @@
+//! `dfstab simulate`: time simulation of the nonlinear closed loop (the paper's analog computer),
+//! with the outcome and the measured oscillation; optionally the time history as CSV.
+
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use anyhow::Context;
+use dfstab::simulate::{
+    near_cycle_initial, simulate, Disturbance, InitialState, SimConfig, SimResult, SimSettings,
+};
+
+use crate::common::{self, Format, VehicleArg};
+
+/// The `--disturbance` value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DisturbanceArg(pub Disturbance);
+
+impl FromStr for DisturbanceArg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let parts: Vec<&str> = s.split(':').map(str::trim).collect();
+        let num = |t: &str, what: &str| -> Result<f64, String> {
+            let v: f64 = t
+                .parse()
+                .map_err(|_| format!("{what} `{t}` is not a number"))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(format!("{what} `{t}` is not finite"))
+            }
+        };
+        let pos = |t: &str, what: &str| -> Result<f64, String> {
+            let v = num(t, what)?;
+            if v > 0.0 {
+                Ok(v)
+            } else {
+                Err(format!("{what} `{t}` must be > 0"))
+            }
+        };
+        let d = match parts.as_slice() {
+            ["none"] => Disturbance::None,
+            ["attitude-step", deg] => Disturbance::AttitudeStep {
+                deg: num(deg, "attitude-step DEG")?,
+            },
+            ["attitude-pulse", deg, sec] => Disturbance::AttitudePulse {
+                deg: num(deg, "attitude-pulse DEG")?,
+                seconds: pos(sec, "attitude-pulse SECONDS")?,
+            },
+            ["moment-pulse", acc, sec] => Disturbance::MomentPulse {
+                rad_s2: num(acc, "moment-pulse RAD_S2")?,
+                seconds: pos(sec, "moment-pulse SECONDS")?,
+            },
+            _ => {
+                return Err(format!(
+                    "`{s}`: expected none, attitude-step:DEG, attitude-pulse:DEG:SECONDS or \
+                     moment-pulse:RAD_S2:SECONDS"
+                ))
+            }
+        };
+        Ok(DisturbanceArg(d))
+    }
+}
+
+/// The `--near-cycle SIGMA:W` value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleArg {
+    sigma: f64,
+    w: f64,
+}
+
+impl FromStr for CycleArg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (a, b) = s
+            .split_once(':')
+            .ok_or_else(|| format!("`{s}`: expected SIGMA:W"))?;
+        let parse = |t: &str, what: &str| -> Result<f64, String> {
+            match t.trim().parse::<f64>() {
+                Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+                _ => Err(format!("{what} `{t}` must be a finite number > 0")),
+            }
+        };
+        Ok(CycleArg {
+            sigma: parse(a, "SIGMA")?,
+            w: parse(b, "W")?,
+        })
+    }
+}
+
+/// Arguments of `dfstab simulate`.
+///
+/// Integrates eqs. (1)-(6) with gamma = sin(beta) and the engine stops of eq. (4) (impact, dwell,
+/// release) at relative tolerance 1e-10, then classifies the end of the run as equilibrium, limit
+/// cycle, (non-periodic) oscillation or divergence and measures the oscillation over the last
+/// half of the run: sigma = fundamental of beta_c / beta_l, its frequency w, the bias of beta_c,
+/// the time on the stops and the attitude amplitude.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Attitude gain a0 (dimensionless).
+    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
+    a0: f64,
+    /// Rate gain a1, s.
+    #[arg(long, default_value_t = 35.0, allow_hyphen_values = true)]
+    a1: f64,
+    /// Engine natural frequency wn, rad/s.
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
+    wn: f64,
+    /// Engine damping ratio xi.
+    #[arg(long, default_value_t = 0.4, allow_hyphen_values = true)]
+    xi: f64,
+    /// Engine stop angle beta_l, degrees, in (0, 90].
+    #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
+    beta_limit: f64,
+    /// Initial attitude theta, degrees.
+    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
+    theta0_deg: f64,
+    /// Initial pitch rate theta', deg/s.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    theta_dot0_deg_s: f64,
+    /// Initial engine angle beta, degrees (|beta| <= beta_l).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    beta_init_deg: f64,
+    /// Initial engine rate beta', deg/s.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    beta_dot0_deg_s: f64,
+    /// Initial normal velocity y', in/s.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    y_dot0: f64,
+    /// Start on the linearised limit cycle of a harmonic-balance prediction instead of the initial
+    /// state above: SIGMA:W (amplitude ratio beta0/beta_l, frequency in rad/s).
+    #[arg(long, value_name = "SIGMA:W")]
+    near_cycle: Option<CycleArg>,
+    /// External disturbance from t = 0: `none`; `attitude-step:DEG` (programmed attitude theta_p,
+    /// degrees); `attitude-pulse:DEG:SECONDS` (theta_p = DEG for SECONDS, then 0);
+    /// `moment-pulse:RAD_S2:SECONDS` (external pitching moment, as an added pitch acceleration in
+    /// rad/s^2, for SECONDS; a gust stand-in).
+    #[arg(long, default_value = "none", allow_hyphen_values = true)]
+    disturbance: DisturbanceArg,
+    /// Simulated time, s.
+    #[arg(long, default_value_t = 300.0, allow_hyphen_values = true)]
+    t_end: f64,
+    /// Relative tolerance of the integration.
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
+    rtol: f64,
+    /// Limit cycle when the relative cycle-to-cycle change is at most this.
+    #[arg(long, default_value_t = 1e-6, allow_hyphen_values = true)]
+    cycle_tol: f64,
+    /// Fraction of the run, at its end, used for the analysis, in (0, 1].
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+    window_fraction: f64,
+    /// Write the time history to FILE as CSV: t [s], y_dot [in/s], theta [rad], theta_dot [rad/s],
+    /// beta [rad], beta_dot [rad/s], beta_c [rad], on_stop (0/1); samples every --sample-dt plus
+    /// the states just before and after every event.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// Sample interval of the --csv time history, s.
+    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
+    sample_dt: f64,
+    #[command(flatten)]
+    vehicle: VehicleArg,
+    /// Output format of the summary.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+}
+
+const HISTORY_HEADER: [&str; 8] = [
+    "t",
+    "y_dot",
+    "theta",
+    "theta_dot",
+    "beta",
+    "beta_dot",
+    "beta_c",
+    "on_stop",
+];
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or_else(|| "-".into(), |v| common::sig(v, 6))
+}
+
+fn summary_rows(r: &SimResult) -> Vec<(&'static str, String, &'static str)> {
+    vec![
+        (
+            "outcome",
+            serde_json::to_value(r.outcome)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default(),
+            "",
+        ),
+        ("sigma", opt(r.sigma), "fundamental of beta_c / beta_l"),
+        (
+            "sigma_peak",
+            opt(r.sigma_peak),
+            "half peak-to-peak / beta_l",
+        ),
+        ("beta0_deg", opt(r.beta0_deg), "deg, fundamental of beta_c"),
+        ("w", opt(r.w), "rad/s"),
+        ("period", opt(r.period), "s"),
+        ("mean_deg", opt(r.mean_deg), "deg, mean of beta_c"),
+        ("stop_fraction", opt(r.stop_fraction), "time on the stops"),
+        ("theta_amp_deg", opt(r.theta_amp_deg), "deg"),
+        (
+            "steadiness",
+            opt(r.steadiness),
+            "spread of cycle amplitudes",
+        ),
+        ("cycle_change", opt(r.cycle_change), "relative, last cycles"),
+        ("cycles", r.cycles.to_string(), "measured"),
+        (
+            "events",
+            r.events.to_string(),
+            "impacts + touches + releases",
+        ),
+        ("steps", r.steps.to_string(), "accepted"),
+        ("t_final", common::sig(r.t_final, 6), "s"),
+    ]
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let vehicle = args.vehicle.load()?;
+    let mut cfg = SimConfig::new(args.xi, args.wn, args.a0, args.a1);
+    cfg.vehicle = vehicle;
+    cfg.beta_limit_deg = args.beta_limit;
+    cfg.t_end = args.t_end;
+    cfg.disturbance = args.disturbance.0;
+    cfg.settings = SimSettings {
+        rtol: args.rtol,
+        cycle_tol: args.cycle_tol,
+        window_fraction: args.window_fraction,
+        sample_dt: args.csv.as_ref().map(|_| args.sample_dt),
+        ..SimSettings::default()
+    };
+    cfg.initial = match args.near_cycle {
+        Some(c) => near_cycle_initial(&cfg, c.sigma, c.w)?,
+        None => InitialState {
+            y_dot: args.y_dot0,
+            theta_deg: args.theta0_deg,
+            theta_dot_deg_s: args.theta_dot0_deg_s,
+            beta_deg: args.beta_init_deg,
+            beta_dot_deg_s: args.beta_dot0_deg_s,
+        },
+    };
+    if args.csv.is_some() {
+        dfstab::error::require_positive("sample_dt", args.sample_dt)?;
+    }
+    let sim = simulate(&cfg)?;
+    if let Some(path) = &args.csv {
+        let rows: Vec<Vec<String>> = sim
+            .history
+            .iter()
+            .map(|s| {
+                let mut row: Vec<String> = std::iter::once(s.t)
+                    .chain(s.state)
+                    .chain(std::iter::once(s.beta_c))
+                    .map(common::num)
+                    .collect();
+                row.push(if s.on_stop { "1" } else { "0" }.into());
+                row
+            })
+            .collect();
+        let text = common::to_csv(&HISTORY_HEADER, &rows)?;
+        common::write_atomic(path, text.as_bytes())
+            .with_context(|| format!("cannot write --csv {}", path.display()))?;
+    }
+    let r = &sim.result;
+    match args.format {
+        Format::Json => common::print(&common::to_json(r)?),
+        Format::Csv => {
+            let rows = summary_rows(r);
+            let header: Vec<&str> = rows.iter().map(|x| x.0).collect();
+            let values: Vec<String> = rows.into_iter().map(|x| x.1).collect();
+            common::print(&common::to_csv(&header, &[values])?)
+        }
+        Format::Table => {
+            let mut s = format!(
+                "Closed loop a0 = {}, a1 = {} s, wn = {} rad/s, xi = {}, beta_l = {} deg, {} s \
+                 (analysis from t = {} s)\n\n",
+                args.a0,
+                args.a1,
+                args.wn,
+                args.xi,
+                args.beta_limit,
+                args.t_end,
+                common::sig(r.window_start, 6)
+            );
+            let rows: Vec<Vec<String>> = summary_rows(r)
+                .into_iter()
+                .map(|(k, v, u)| vec![k.to_string(), v, u.to_string()])
+                .collect();
+            s.push_str(&common::to_table(&["quantity", "value", "meaning"], &rows));
+            common::print(&s)
+        }
+    }
+}

@@ -1,0 +1,170 @@
+//! `dfstab simulate`: JSON summary fields, the CSV time history, and bad input (exit status 2 with
+//! one line naming the parameter).
+
+use std::process::{Command, Output};
+
+fn dfstab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dfstab"))
+        .args(args)
+        .output()
+        .expect("run dfstab")
+}
+
+fn assert_bad(args: &[&str], needle: &str) {
+    let out = dfstab(args);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line: {err}"
+    );
+    assert!(
+        err.contains(needle),
+        "{args:?}: `{err}` does not name `{needle}`"
+    );
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+}
+
+#[test]
+fn json_summary_has_every_documented_field() {
+    let out = dfstab(&[
+        "simulate",
+        "--a0",
+        "20",
+        "--a1",
+        "35",
+        "--wn",
+        "2",
+        "--xi",
+        "0.4",
+        "--beta-limit",
+        "45",
+        "--t-end",
+        "200",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "outcome",
+        "sigma",
+        "sigma_peak",
+        "beta0_deg",
+        "w",
+        "period",
+        "mean_deg",
+        "stop_fraction",
+        "theta_amp_deg",
+        "events",
+        "steps",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing: {v}");
+    }
+    assert_eq!(v["outcome"], "limit_cycle");
+    let sigma = v["sigma"].as_f64().unwrap();
+    let w = v["w"].as_f64().unwrap();
+    assert!(
+        (sigma - 1.0674).abs() < 1e-3 && (w - 2.1585).abs() < 1e-3,
+        "{v}"
+    );
+    assert!(v["steps"].as_u64().unwrap() > 100);
+}
+
+#[test]
+fn csv_history_is_written_whole_with_its_header() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("history.csv");
+    let p = path.to_str().unwrap();
+    let out = dfstab(&[
+        "simulate",
+        "--t-end",
+        "20",
+        "--disturbance",
+        "moment-pulse:0.05:1",
+        "--theta0-deg",
+        "0",
+        "--csv",
+        p,
+        "--sample-dt",
+        "0.1",
+        "--format",
+        "csv",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,y_dot,theta,theta_dot,beta,beta_dot,beta_c,on_stop"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() >= 201, "{}", rows.len());
+    assert!(rows.iter().all(|r| r.len() == 8));
+    assert_eq!(rows.last().unwrap()[0], 20.0);
+    // The summary as CSV: a header and one row.
+    let summary = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(summary.lines().count(), 2);
+    assert!(summary.starts_with("outcome,sigma,"));
+    // No temporary file is left beside it.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn table_output_names_the_outcome() {
+    let out = dfstab(&["simulate", "--t-end", "50", "--beta-limit", "45"]);
+    assert!(out.status.success(), "{out:?}");
+    let s = String::from_utf8(out.stdout).unwrap();
+    assert!(s.contains("outcome") && s.contains("sigma"), "{s}");
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line_naming_the_parameter() {
+    assert_bad(&["simulate", "--beta-limit", "95"], "beta_limit");
+    assert_bad(&["simulate", "--wn", "0"], "wn");
+    assert_bad(&["simulate", "--t-end", "-1"], "t_end");
+    assert_bad(&["simulate", "--xi", "nan"], "xi");
+    assert_bad(&["simulate", "--beta-init-deg", "100"], "beta_init_deg");
+    assert_bad(&["simulate", "--disturbance", "gust:3"], "--disturbance");
+    assert_bad(
+        &["simulate", "--disturbance", "attitude-pulse:2:0"],
+        "SECONDS",
+    );
+    assert_bad(&["simulate", "--near-cycle", "0.9"], "--near-cycle");
+    assert_bad(
+        &["simulate", "--csv", "/tmp/x.csv", "--sample-dt", "0"],
+        "sample_dt",
+    );
+    assert_bad(
+        &[
+            "simulate",
+            "--csv",
+            "/nonexistent-dir/h.csv",
+            "--t-end",
+            "1",
+        ],
+        "--csv",
+    );
+}
+
+#[test]
+fn near_cycle_start_reaches_the_same_cycle() {
+    let out = dfstab(&[
+        "simulate",
+        "--beta-limit",
+        "45",
+        "--near-cycle",
+        "1.0674:2.1585",
+        "--t-end",
+        "200",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["outcome"], "limit_cycle");
+    assert!((v["sigma"].as_f64().unwrap() - 1.0674).abs() < 1e-3);
+}
