@@ -1,6 +1,8 @@
 //! `dfstab simulate`: JSON summary fields, the CSV time history, and bad input (exit status 2 with
 //! one line naming the parameter).
 
+#![allow(clippy::float_cmp)] // the last sample lands exactly on t_end
+
 use std::process::{Command, Output};
 
 fn dfstab(args: &[&str]) -> Output {

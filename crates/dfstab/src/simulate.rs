@@ -66,17 +66,34 @@
 //! # What the worked example does (`a0 = 20`, `wn = 2`, `xi = 0.4`, Appendix B vehicle)
 //!
 //! No `a1` stabilises the linear loop at `a0 = 20`, `wn = 2` (see [`crate::linear`]), so the
-//! equilibrium is always unstable and small disturbances grow.
+//! equilibrium is always unstable and small disturbances grow. Numbers from `dfstab simulate`
+//! (rtol 1e-10, `theta0 = 5 deg` unless said, analysis over the second half of the run):
 //!
-//! - `a1 = 35`, `beta_l = 45 deg`, `theta0 = 5 deg`, 600 s: a clean symmetric limit cycle,
-//!   `sigma = 0.876`, `w = 1.941 rad/s`, `mean_deg = 0`, stop fraction 0.00 (the engine only touches),
-//!   `cycle_change < 1e-6`. Harmonic balance predicts `sigma ~ 0.9`, `w ~ 2` (paper, figure 10(a)).
-//! - `a1 = 35`, `beta_l = 90 deg`: see the numbers recorded in the tests (`tests/simulate.rs`,
-//!   `worked_example_*`); the run settles to a bounded oscillation whose character is given by
-//!   `steadiness` and `mean_deg`.
-//! - `a1 = 12`: the equilibrium is linearly unstable; small attitude disturbances grow into a small
-//!   stable cycle, large ones diverge; [`bisect_threshold`] finds the initial attitude between them
-//!   (numbers in the tests).
+//! | `a1` | `beta_l` | outcome | `sigma` | `w` rad/s | per-cycle bias | what happens |
+//! |------|----------|---------|---------|-----------|----------------|--------------|
+//! | 35 | 45 deg | limit cycle | 1.0674 | 2.1585 | 0 | clean symmetric cycle, touches only (stop fraction 0), cycle change ~1e-12 after 300 s |
+//! | 35 | 90 deg | oscillation | 0.921-0.925 | 1.932 | up to 19.8 deg | slow switching between mirror-image one-sided oscillations |
+//! | 12 | 90 deg | oscillation | 0.801 | 1.184 | up to 2.0 deg | small disturbances: bounded, slowly switching; `theta0 > 3.12 deg` diverges |
+//! | 12 | 45 deg | diverged | - | - | - | every start diverges (checked from 0.001 deg) |
+//!
+//! - `a1 = 35`, `beta_l = 90 deg` in detail (3000 s run): after the transient the loop spends about
+//!   12 cycles (period 3.26-3.38 s) in a one-sided oscillation whose per-cycle mean of `beta_c` decays
+//!   from +20.5 to +10.7 deg (peaks of `beta_c` +110 / -66 deg), then crosses over in two cycles to
+//!   the mirror image (mean -20.2 deg, peaks +68 / -110 deg), and so on: the pattern repeats every
+//!   25 cycles (81.3 s), 25 bias switches per 1000 s. The window mean of `beta_c` averages out to a
+//!   fraction of a degree, which is why [`SimResult::cycle_bias_deg`] and
+//!   [`SimResult::bias_switches`] are reported; the per-cycle amplitudes spread by 10 %
+//!   (`steadiness` 0.103). The fundamental over the window, `sigma = 0.92`, `w = 1.93`, is an
+//!   average over both halves. The engine touches the stops but never dwells in the settled motion.
+//! - `a1 = 35`, `beta_l = 45 deg`: the same gains give the clean cycle, `sigma = 1.0674`,
+//!   `w = 2.1585 rad/s` (period 2.911 s), also reached from the linearised cycle of
+//!   [`near_cycle_initial`]. Harmonic balance predicts `sigma ~ 0.9`, `w ~ 2` (paper, figure 10(a),
+//!   for an unstated `beta_l`); the cross-check against this crate's harmonic balance is left to
+//!   `verify`.
+//! - `a1 = 12`, `beta_l = 90 deg`: small attitudes (0.001 to 3 deg) grow into a bounded oscillation
+//!   of `sigma = 0.80`, `w = 1.18 rad/s` with a small alternating bias; [`bisect_threshold`] on the
+//!   initial attitude (300 s runs) puts the threshold to divergence at `theta0 = 3.117-3.119 deg`.
+//!   With `beta_l = 45 deg` there is no bounded motion at all.
 //!
 //! # Numerical hazards
 //!
@@ -88,8 +105,12 @@
 //!   engine dwells there the control moment barely changes, the unstable rigid-body mode is barely
 //!   controlled, and the loop need not settle (reading notes, "The closed loop need not settle").
 //!   Mirror-image one-sided oscillations (non-zero `mean_deg`) can coexist with the symmetric one.
-//! - **Thresholds are fractal-free but sharp.** Near the threshold of [`bisect_threshold`] the run
-//!   passes close to an unstable cycle and lingers there; a longer `t_end` is needed to decide.
+//! - **Thresholds depend on the run length.** Near the threshold of [`bisect_threshold`] the run
+//!   passes close to an unstable motion and can linger there; a run that has not diverged by
+//!   `t_end` counts as bounded, so a longer `t_end` can move the threshold. The bisection assumes
+//!   one threshold in `[lo, hi]`; with several it finds one of them.
+//! - **Coexisting attractors.** Which motion a run reaches depends on the start; with `beta_l =
+//!   90 deg` the one-sided oscillations come in mirror-image pairs.
 //! - **Sampling of peaks.** `sigma_peak` and the per-cycle amplitudes come from samples of the dense
 //!   output refined by golden-section search (to about 1e-10 relative), not from a closed form.
 //!
@@ -865,6 +886,13 @@ fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     fc.max(fd).max(f(a)).max(f(b))
 }
 
+/// The stored pieces (in time order) that overlap `[ta, tb]`.
+fn overlapping(pieces: &[Stored], ta: f64, tb: f64) -> &[Stored] {
+    let i0 = pieces.partition_point(|p| p.t1 < ta);
+    let i1 = pieces.partition_point(|p| p.t0 <= tb);
+    &pieces[i0..i1.max(i0)]
+}
+
 /// Extremes `(max, min)` of component `comp` (or of `beta_c` if `comp` is `None`) over the stored
 /// pieces within `[ta, tb]`, refined by golden-section search around the best samples.
 fn extremes(
@@ -882,6 +910,7 @@ fn extremes(
     // (value, piece index, sample time lo, hi)
     let mut best_max: Option<(f64, usize, f64, f64)> = None;
     let mut best_min: Option<(f64, usize, f64, f64)> = None;
+    let pieces = overlapping(pieces, ta, tb);
     for (i, p) in pieces.iter().enumerate() {
         let a = p.t0.max(ta);
         let b = p.t1.min(tb);
@@ -961,7 +990,7 @@ fn analyse(rec: &Recorder, sys: &LoopSystem, cfg: &SimConfig, t_final: f64) -> S
     // Mean (and stop fraction) over [ta, tb].
     let quad = |ta: f64, tb: f64, w: f64| -> (f64, f64, f64, f64) {
         let (mut i0, mut ic, mut is, mut stop) = (0.0, 0.0, 0.0, 0.0);
-        for p in pieces {
+        for p in overlapping(pieces, ta, tb) {
             let a = p.t0.max(ta);
             let b = p.t1.min(tb);
             if b <= a {
@@ -977,10 +1006,12 @@ fn analyse(rec: &Recorder, sys: &LoopSystem, cfg: &SimConfig, t_final: f64) -> S
                     let t = m + sg * h * GL_X[q];
                     let wt = h * GL_W[q];
                     let v = p.command(sys, t);
-                    let (sn, cn) = (w * (t - ta)).sin_cos();
                     i0 += wt * v;
-                    ic += wt * v * cn;
-                    is += wt * v * sn;
+                    if w != 0.0 {
+                        let (sn, cn) = (w * (t - ta)).sin_cos();
+                        ic += wt * v * cn;
+                        is += wt * v * sn;
+                    }
                 }
             }
         }

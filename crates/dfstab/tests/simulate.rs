@@ -329,9 +329,9 @@ fn worked_example_a1_35_with_a_45_degree_stop_is_a_clean_limit_cycle() {
 fn worked_example_a1_35_with_a_90_degree_stop_does_not_settle() {
     // Measured (600 s, theta0 = 5 deg): a bounded oscillation with sigma 0.923, w 1.931 rad/s, but
     // per-cycle amplitudes spread by about 10% and a cycle-to-cycle change of 1e-2 to 1e-1: it
-    // wanders between mirror-image one-sided oscillations (the mean of beta_c over the window is
-    // a fraction of a degree and changes sign from start to start). With 45 degrees the same gains
-    // give the clean cycle above.
+    // switches between mirror-image one-sided oscillations (per-cycle mean of beta_c up to
+    // +-19.8 deg, about 25 switches per 1000 s), so the window mean is only a fraction of a degree.
+    // With 45 degrees the same gains give the clean cycle above.
     let r = simulate(&worked(35.0, 90.0, 5.0, 600.0)).unwrap().result;
     println!("a1 35, 90 deg: {r:?}");
     assert_eq!(r.outcome, Outcome::Oscillation);
@@ -341,6 +341,12 @@ fn worked_example_a1_35_with_a_90_degree_stop_does_not_settle() {
         "{sigma} {w}"
     );
     assert!(r.steadiness.unwrap() > 0.01 && r.cycle_change.unwrap() > 1e-3);
+    assert!(r.cycle_bias_deg.unwrap() > 10.0, "{r:?}");
+    assert!(r.bias_switches >= 3, "{r:?}");
+    assert!(r.mean_deg.unwrap().abs() < 0.5 * r.cycle_bias_deg.unwrap());
+    // The clean cycle has neither.
+    let clean = simulate(&worked(35.0, 45.0, 5.0, 600.0)).unwrap().result;
+    assert!(clean.cycle_bias_deg.unwrap() < 1e-6 && clean.bias_switches == 0);
 }
 
 #[test]
