@@ -107,7 +107,11 @@ pub fn require_open(name: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
     if value.is_finite() && value > lo && value < hi {
         Ok(value)
     } else {
-        Err(Error::invalid(name, value, format!("must be in ({lo}, {hi})")))
+        Err(Error::invalid(
+            name,
+            value,
+            format!("must be in ({lo}, {hi})"),
+        ))
     }
 }
 
@@ -116,7 +120,11 @@ pub fn require_open_closed(name: &str, value: f64, lo: f64, hi: f64) -> Result<f
     if value.is_finite() && value > lo && value <= hi {
         Ok(value)
     } else {
-        Err(Error::invalid(name, value, format!("must be in ({lo}, {hi}]")))
+        Err(Error::invalid(
+            name,
+            value,
+            format!("must be in ({lo}, {hi}]"),
+        ))
     }
 }
 

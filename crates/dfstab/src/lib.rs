@@ -26,9 +26,12 @@
 //! H. C. Lester, "A describing-function analysis of the stability of a launch vehicle with nonlinear
 //! thrust vectoring", NASA Technical Note D-3035, Langley Research Center, 1965.
 
+pub mod actuator;
+pub mod describing;
 pub mod error;
 pub mod linear;
 pub mod poly;
+pub mod roots;
 pub mod tf;
 pub mod vehicle;
 

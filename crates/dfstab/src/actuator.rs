@@ -1,0 +1,1281 @@
+//! The control engine with hard stops under a sinusoidal command: every periodic steady state in
+//! closed form (Lester 1965, Appendix A, eqs. (A1)-(A26)).
+//!
+//! # The problem
+//!
+//! The engine obeys `beta'' + 2 xi wn beta' + wn^2 beta = wn^2 beta0 sin(w t)` (eq. (A1)) with
+//! `|beta| <= beta_l` and `beta' = 0` on a stop (eqs. (A2)-(A3)). With `tau = w t / (2 pi)`,
+//! `Omega = w/wn`, `Omega_d = Omega / sqrt(1 - xi^2)`, `sigma = beta0/beta_l` and `delta = beta/beta0`
+//! (eq. (A4)) it becomes eqs. (A6)-(A8):
+//! `delta_tautau + 2 xi (2 pi/Omega) delta_tau + (2 pi/Omega)^2 delta = (2 pi/Omega)^2 sin(2 pi tau)`,
+//! `|delta| <= L = 1/sigma`, `delta_tau = 0` on a stop.
+//!
+//! Internally the module works in the forcing phase `theta = 2 pi tau` (radians). Then
+//! `delta'' + 2 a delta' + (1/Omega^2) delta = sin(theta)/Omega^2` with decay rate `a = xi/Omega`
+//! and damped frequency `w_d = sqrt(1 - xi^2)/Omega = 1/Omega_d`; public results are in `tau`.
+//!
+//! # Derivation (checked against the OCR of the paper)
+//!
+//! * **Linear mode** (eqs. (A9)-(A11)). The particular solution is `delta_p = A sin(theta - phi_2)` with
+//!   `A e^{-j phi_2} = 1/(1 - Omega^2 + 2 j xi Omega)`, i.e. `A = 1/sqrt(4 xi^2 Omega^2 + (1-Omega^2)^2)`
+//!   and `phi_2 = atan2(2 xi Omega, 1 - Omega^2)` in `(0, pi)`. The OCR's `tan^-1(2 xi Omega/(1-Omega^2))`
+//!   must be read as this two-argument angle, or the phase jumps by 180 degrees at resonance. It is a
+//!   steady state exactly when `A <= 1/sigma`, and it always attracts (Floquet multipliers of modulus
+//!   `exp(-2 pi xi / Omega)`).
+//! * **Free flight after leaving a stop** (eq. (A14)). Leaving stop `s L` (s = +-1) at rest at phase
+//!   `theta_0`, the motion is `delta = delta_p(theta) + e^{-a t'}(c_1 cos w_d t' + c_2 sin w_d t')`,
+//!   `t' = theta - theta_0`, with `c_1 = s L - A sin(theta_0 - phi_2)` and
+//!   `c_2 = (a c_1 - A cos(theta_0 - phi_2)) / w_d`. In the paper's form `B e^{-a t'} sin(w_d t' + phi_0)`
+//!   this is `B sin phi_0 = c_1 = 1/sigma - A sin phi_1` and
+//!   `B cos phi_0 = c_2 = xi (Omega_d/Omega)(1/sigma - A sin phi_1) - Omega_d A cos phi_1` with
+//!   `phi_1 = theta_0 - phi_2` (eq. (A15)). The OCR of eq. (14c)/(A15) lost the left-hand side
+//!   `phi_0 =` and prints a fraction without its numerator in (A15); the two components above are what
+//!   the initial conditions (A12) give, and they avoid the quadrant ambiguity of `tan^-1`. We never form
+//!   `B` and `phi_0`; `c_1, c_2` are the same numbers without a division by `sin phi_0` (which vanishes
+//!   when the engine leaves the stop with `A sin phi_1 = 1/sigma`).
+//! * **Rest on a stop** (eqs. (A17), (A19), (A23), (A24)). On the upper stop at rest the acceleration is
+//!   `(sin theta - L)/Omega^2`; the stop holds the engine while this is positive, so for `sigma > 1` an
+//!   engine that arrives with `sin theta > L` rests until `sin theta` falls through `L`, at
+//!   `theta_2 = pi - asin(L)`, i.e. `tau_2 = 1/2 - tau_0`, `tau_0 = asin(1/sigma)/(2 pi)` (eq. (14e) is
+//!   `tau_0`, not `tau_3` as the OCR prints). An engine that arrives with `sin theta <= L` (always the
+//!   case for `sigma <= 1`) leaves at once: a *touch* (the paper's cusp).
+//! * **Switching times.** Eq. (A25) is "the free flight from the release reaches `-L`"; eq. (A26)
+//!   `tau_3 - tau_2 = 1/2` is the half-period symmetry of a touching orbit. The paper's rule, dwell for
+//!   `sigma > 1` and touch for `sigma <= 1`, is incomplete; see *Traps* below.
+//!
+//! # How every steady state is found
+//!
+//! Between events the motion is the exact closed form above, so the response is an exact event map.
+//! After every contact the state is `(+-L, 0)`, so an impacting orbit is determined by one contact
+//! phase: the map is one-dimensional.
+//!
+//! 1. *Linear*: exists iff `A <= L` ([`EngineParams::linear_amplitude`]).
+//! 2. *Orbits with a rest*: every such orbit passes through the release state `(theta_2, +L, 0)` or its
+//!    mirror, so one event chain from the release decides everything: if its first rest is on the lower
+//!    stop the orbit is the symmetric dwell orbit (touches on the way are allowed: hit-leave-hit-again);
+//!    if it is on the upper stop one period later, a pair of one-sided dwelling orbits; otherwise no
+//!    period-one orbit with a rest exists. The rest makes the map constant: multiplier 0 (superstable).
+//! 3. *Touch-only orbits*: starting from an upper touch at phase `u` (all phases allowed by
+//!    `sin u <= L`), the event chain gives contact times `t_k(u)`. A symmetric orbit with `k` contacts
+//!    per half period solves `t_k(u) = u + pi` with contact `k` on the lower stop; an orbit of the full
+//!    period solves `t_k(u) = u + 2 pi` with contact `k` on the upper stop. Each is scanned on a grid
+//!    of `u`, cells where the contact sequence changes (grazing) are bisected, and sign changes are
+//!    solved by Brent's method ([`crate::roots::brent`]); roots are verified (residual, sequence) and
+//!    duplicates merged. Up to [`MAX_CONTACTS_PER_PERIOD`] contacts per half period (symmetric) or per
+//!    period are searched; orbits of longer period (subharmonics) are not.
+//! 4. *Stability*: the derivative of the contact-to-contact map is
+//!    `dt_{i+1}/dt_i = Phi_12(t_{i+1} - t_i) f_i / v_{i+1}`, with `Phi_12(t) = e^{-a t} sin(w_d t)/w_d`,
+//!    `f_i` the acceleration just after leaving contact `i` and `v_{i+1}` the arrival velocity
+//!    (it is 0 after a rest). The Floquet multiplier is the product over one period; the orbit attracts
+//!    iff its modulus is below 1.
+//!
+//! # Traps (all covered by tests)
+//!
+//! * A dwell that is not: `xi = 0.7, Omega = 1, sigma = 1.5` has no root of (A25) with `tau_3 <= tau_4`;
+//!   the true response touches and leaves although `sigma > 1`.
+//! * Hit, leave, hit again: for `sigma` just above 1 at low `Omega`, four contacts a period.
+//! * Jump: above resonance, the linear response and an impacting one both attract for `sigma` just
+//!   below `1/A` (band opens near `Omega` 0.91-0.92 for `xi = 0.4`; `0.99 < sigma < 1.056` at
+//!   `Omega = 1.2`), with an unstable touching orbit between them.
+//! * Symmetry breaking: `xi = 0.4`, `Omega` about 0.5-0.9, `1 < sigma A < 1.01`: the symmetric touching
+//!   orbit exists but its half-period multiplier is below -1; the attractor hits one stop per period.
+//!
+//! # Numerical hazards
+//!
+//! Contacts are located by sampling the closed form at steps of at most 1/10 of the shorter of the
+//! forcing and damped periods and bracketing sign changes of `delta -+ L` and, for a tangential
+//! approach, of the velocity (local extrema). Two extrema inside one step, or a return to the stop
+//! just left within `1e-10` of a step, can be missed; both only happen at grazing, where orbits are
+//! born or die. Right after leaving a stop, `delta - L` is computed in a cancellation-free form.
+//! Orbits near a saddle-node (where two roots merge) may be missed by the grid scan; the default
+//! solver ([`steady_state`]) does not depend on the scan unless the paper's branch fails.
+//!
+//! # References
+//!
+//! H. C. Lester, NASA TN D-3035 (1965), Appendix A.
+
+use std::f64::consts::{PI, TAU};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{require_open, require_positive, Error, Result};
+use crate::roots::brent;
+
+/// Most contacts searched per half period (symmetric orbits) or per period (other orbits).
+pub const MAX_CONTACTS_PER_PERIOD: usize = 4;
+
+/// Grid of contact phases scanned for touch-only orbits in [`all_steady_states`].
+const SCAN_POINTS: usize = 192;
+/// Longest event chain before the integration gives up (chattering).
+const MAX_CHAIN: usize = 48;
+/// Root tolerance in phase (radians).
+const PHASE_TOL: f64 = 1e-14;
+/// Largest residual accepted for a fixed point (radians of phase).
+const FIXED_POINT_RESIDUAL: f64 = 1e-9;
+
+/// The three nondimensional parameters of eqs. (A4)-(A8).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EngineParams {
+    /// Damping ratio `xi`, in (0, 1) for the closed form.
+    pub xi: f64,
+    /// Frequency ratio `Omega = w/wn` (> 0).
+    pub omega_ratio: f64,
+    /// Amplitude ratio `sigma = beta0/beta_l` (> 0).
+    pub sigma: f64,
+}
+
+impl EngineParams {
+    /// Validated parameters; errors name the parameter (`xi`, `omega-ratio`, `sigma`).
+    pub fn new(xi: f64, omega_ratio: f64, sigma: f64) -> Result<Self> {
+        let p = Self {
+            xi,
+            omega_ratio,
+            sigma,
+        };
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Checks `xi` in (0, 1), `Omega > 0`, `sigma > 0`, all finite.
+    pub fn validate(&self) -> Result<()> {
+        require_open("xi", self.xi, 0.0, 1.0)?;
+        require_positive("omega-ratio", self.omega_ratio)?;
+        require_positive("sigma", self.sigma)?;
+        Ok(())
+    }
+
+    /// `Omega_d = Omega / sqrt(1 - xi^2)` (eq. (A4)).
+    pub fn omega_d(&self) -> f64 {
+        self.omega_ratio / (1.0 - self.xi * self.xi).sqrt()
+    }
+
+    /// Linear amplitude ratio `A` of eq. (A10).
+    pub fn linear_amplitude(&self) -> f64 {
+        let w = self.omega_ratio;
+        1.0 / (4.0 * self.xi * self.xi * w * w + (1.0 - w * w).powi(2)).sqrt()
+    }
+
+    /// Linear phase lag `phi_2` of eq. (A11), radians in (0, pi) (two-argument arctangent).
+    pub fn linear_phase(&self) -> f64 {
+        let w = self.omega_ratio;
+        (2.0 * self.xi * w).atan2(1.0 - w * w)
+    }
+
+    /// Stop position `L = 1/sigma` in units of `delta` (eq. (A7)).
+    pub fn limit(&self) -> f64 {
+        1.0 / self.sigma
+    }
+
+    /// `tau_0 = asin(1/sigma)/(2 pi)` (eq. (A23)); `None` for `sigma <= 1`.
+    pub fn tau0(&self) -> Option<f64> {
+        (self.sigma > 1.0).then(|| self.limit().asin() / TAU)
+    }
+
+    /// Release time from the upper stop `tau_2 = 1/2 - tau_0` (eq. (A24)); `None` for `sigma <= 1`.
+    pub fn release_tau(&self) -> Option<f64> {
+        self.tau0().map(|t0| 0.5 - t0)
+    }
+}
+
+/// One of the two stops, `delta = +1/sigma` (upper) or `-1/sigma` (lower).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stop {
+    /// `delta = +1/sigma`.
+    Upper,
+    /// `delta = -1/sigma`.
+    Lower,
+}
+
+impl Stop {
+    /// +1 for the upper stop, -1 for the lower.
+    pub fn sign(self) -> f64 {
+        match self {
+            Stop::Upper => 1.0,
+            Stop::Lower => -1.0,
+        }
+    }
+
+    /// The other stop.
+    pub fn opposite(self) -> Stop {
+        match self {
+            Stop::Upper => Stop::Lower,
+            Stop::Lower => Stop::Upper,
+        }
+    }
+}
+
+/// Kind of steady state (serde names `linear`, `touch`, `dwell`, `one-sided`, `multi-impact`,
+/// `asymmetric`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// Never reaches a stop: eq. (A9).
+    Linear,
+    /// Symmetric, one touch (arrive and leave at once) per stop per period: the paper's cusp,
+    /// eqs. (A25)-(A26).
+    Touch,
+    /// Symmetric, rests on each stop until the drive turns inward: eqs. (A16)-(A25); may include extra
+    /// touches before the rest (hit-leave-hit-again).
+    Dwell,
+    /// Reaches only one of the two stops (with or without a rest); its mirror image is a separate orbit.
+    OneSided,
+    /// Symmetric, more than one touch per stop per period, no rest.
+    MultiImpact,
+    /// Reaches both stops but is not half-wave antisymmetric.
+    Asymmetric,
+}
+
+/// What happens at a switching time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EventKind {
+    /// Arrives at the stop and leaves at once (the drive already points inward).
+    Touch,
+    /// Arrives at the stop and rests on it (paper's `tau_1`, `tau_3`).
+    Arrive,
+    /// Leaves the stop after a rest (paper's `tau_2`, `tau_4`).
+    Release,
+}
+
+/// A switching time of a steady state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Time in periods, in [0, 1).
+    pub tau: f64,
+    /// Which stop.
+    pub stop: Stop,
+    /// What happens.
+    pub kind: EventKind,
+}
+
+/// Local stability of a steady state from its Floquet multiplier.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stability {
+    /// All multipliers strictly inside the unit circle: nearby motions settle on it.
+    Attracting,
+    /// A multiplier on the unit circle (to 1e-9): a bifurcation point.
+    Marginal,
+    /// A multiplier outside the unit circle: it exists but is not observed.
+    Unstable,
+}
+
+/// One piece of the waveform `delta(tau)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Piece {
+    /// `delta = A sin(2 pi tau - phi_2)` (eq. (A9)).
+    Linear {
+        /// Start, periods.
+        tau_start: f64,
+        /// End, periods.
+        tau_end: f64,
+    },
+    /// Free flight that left stop `from` at rest at `tau_start` (eq. (A14)).
+    Free {
+        /// Start, periods.
+        tau_start: f64,
+        /// End, periods.
+        tau_end: f64,
+        /// The stop left at `tau_start`.
+        from: Stop,
+    },
+    /// Resting on a stop (eqs. (A17), (A19)).
+    Rest {
+        /// Start, periods.
+        tau_start: f64,
+        /// End, periods.
+        tau_end: f64,
+        /// The stop.
+        stop: Stop,
+    },
+}
+
+impl Piece {
+    /// `(tau_start, tau_end)`.
+    pub fn span(&self) -> (f64, f64) {
+        match *self {
+            Piece::Linear { tau_start, tau_end }
+            | Piece::Free {
+                tau_start, tau_end, ..
+            }
+            | Piece::Rest {
+                tau_start, tau_end, ..
+            } => (tau_start, tau_end),
+        }
+    }
+}
+
+/// A periodic steady state of the engine with stops.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SteadyState {
+    /// The parameters it belongs to.
+    pub params: EngineParams,
+    /// Its kind.
+    pub mode: Mode,
+    /// Which of the coexisting branches this is, e.g. `touch`, `one-sided-upper`, `dwell`.
+    pub branch: String,
+    /// Half-wave antisymmetric, `delta(tau + 1/2) = -delta(tau)` (then `gamma` has odd harmonics only).
+    pub symmetric: bool,
+    /// Local stability.
+    pub stability: Stability,
+    /// The nontrivial Floquet multiplier of the one-period map: product of contact-map derivatives
+    /// for impacting orbits (0 with a rest: superstable), `exp(-2 pi xi/Omega)` (modulus) for linear.
+    pub floquet_multiplier: f64,
+    /// For symmetric impacting orbits, the multiplier of the half-period map composed with the mirror
+    /// `delta -> -delta` (its square is `floquet_multiplier`); below -1 means symmetry breaking.
+    pub half_period_multiplier: Option<f64>,
+    /// Whether this is the response the paper's rule describes (linear if `A <= 1/sigma`, else the
+    /// symmetric dwell for `sigma > 1`, the symmetric touch for `sigma <= 1`).
+    pub paper_branch: bool,
+    /// Contacts per period.
+    pub contacts_per_period: usize,
+    /// Switching times over one period, sorted by `tau` in [0, 1).
+    pub events: Vec<Event>,
+    /// Waveform pieces covering exactly one period `[tau_ref, tau_ref + 1]` (`tau_ref` in [0, 1)).
+    pub pieces: Vec<Piece>,
+}
+
+impl SteadyState {
+    /// Whether it attracts.
+    pub fn attracting(&self) -> bool {
+        self.stability == Stability::Attracting
+    }
+
+    /// `delta(tau)` for any `tau` (periodic extension), by the closed form of its piece.
+    pub fn delta(&self, tau: f64) -> f64 {
+        self.delta_and_rate(tau).0
+    }
+
+    /// `(delta, d delta / d tau)` at `tau`.
+    pub fn delta_and_rate(&self, tau: f64) -> (f64, f64) {
+        let d = Dyn::new(&self.params);
+        let t0 = self.pieces[0].span().0;
+        let t = t0 + (tau - t0).rem_euclid(1.0);
+        let piece = self
+            .pieces
+            .iter()
+            .find(|p| t <= p.span().1)
+            .unwrap_or(&self.pieces[self.pieces.len() - 1]);
+        let (x, v) = d.piece_xv(piece, t * TAU);
+        (x, v * TAU)
+    }
+
+    /// Samples `delta` at `n` equally spaced times `tau = k/n`, `k = 0..n`.
+    pub fn sample(&self, n: usize) -> Vec<(f64, f64)> {
+        (0..n)
+            .map(|k| {
+                let tau = k as f64 / n as f64;
+                (tau, self.delta(tau))
+            })
+            .collect()
+    }
+
+    /// The paper's switching times `(tau_1, tau_2, tau_3, tau_4)` (eqs. (A21)-(A24)) for a symmetric
+    /// orbit: arrival at and departure from the upper stop, then the lower. For a touch
+    /// `tau_1 = tau_2`. `None` for other orbits.
+    pub fn paper_times(&self) -> Option<[f64; 4]> {
+        if !matches!(self.mode, Mode::Touch | Mode::Dwell) {
+            return None;
+        }
+        let upper = |kind: EventKind| {
+            self.events
+                .iter()
+                .find(|e| e.stop == Stop::Upper && e.kind == kind)
+                .map(|e| e.tau)
+        };
+        let (t1, t2) = match self.mode {
+            Mode::Dwell => (upper(EventKind::Arrive)?, upper(EventKind::Release)?),
+            _ => {
+                let t = upper(EventKind::Touch)?;
+                (t, t)
+            }
+        };
+        Some([t1, t2, (t1 + 0.5) % 1.0, (t2 + 0.5) % 1.0])
+    }
+}
+
+// ----------------------------------------------------------------------------------------------
+// Closed-form dynamics in the phase theta = 2 pi tau.
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Dyn {
+    lim: f64,
+    a: f64,
+    wd: f64,
+    inv_w2: f64,
+    amp: f64,
+    phi2: f64,
+    /// asin(L) when L < 1 (sigma > 1): the drive can hold the engine on a stop.
+    asin_lim: Option<f64>,
+    /// Sampling step for contact detection.
+    step: f64,
+}
+
+/// A free flight from a stop: `x = p(theta) + e^{-a s}(c1 cos wd s + c2 sin wd s)`, `s = theta - t0`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Flight {
+    pub(crate) t0: f64,
+    pub(crate) c1: f64,
+    pub(crate) c2: f64,
+}
+
+/// One contact of an event chain.
+#[derive(Debug, Clone, Copy)]
+struct Contact {
+    t: f64,
+    stop: Stop,
+    velocity: f64,
+    /// Release phase if the engine rests.
+    release: Option<f64>,
+}
+
+impl Dyn {
+    pub(crate) fn new(p: &EngineParams) -> Self {
+        let lim = p.limit();
+        let wd = (1.0 - p.xi * p.xi).sqrt() / p.omega_ratio;
+        Self {
+            lim,
+            a: p.xi / p.omega_ratio,
+            wd,
+            inv_w2: 1.0 / (p.omega_ratio * p.omega_ratio),
+            amp: p.linear_amplitude(),
+            phi2: p.linear_phase(),
+            asin_lim: (lim < 1.0).then(|| lim.asin()),
+            step: (TAU / 10.0).min(TAU / wd / 10.0),
+        }
+    }
+
+    #[inline]
+    fn particular(&self, t: f64) -> (f64, f64) {
+        let (s, c) = (t - self.phi2).sin_cos();
+        (self.amp * s, self.amp * c)
+    }
+
+    #[inline]
+    pub(crate) fn depart(&self, t0: f64, stop: Stop) -> Flight {
+        let (p, dp) = self.particular(t0);
+        let c1 = stop.sign() * self.lim - p;
+        let c2 = (self.a * c1 - dp) / self.wd;
+        Flight { t0, c1, c2 }
+    }
+
+    /// Position and velocity (per radian of phase) of a flight.
+    #[inline]
+    pub(crate) fn xv(&self, f: &Flight, t: f64) -> (f64, f64) {
+        let s = t - f.t0;
+        let e = (-self.a * s).exp();
+        let (sn, cs) = (self.wd * s).sin_cos();
+        let (p, dp) = self.particular(t);
+        let x = p + e * (f.c1 * cs + f.c2 * sn);
+        let v = dp
+            + e * ((self.wd * f.c2 - self.a * f.c1) * cs - (self.a * f.c2 + self.wd * f.c1) * sn);
+        (x, v)
+    }
+
+    /// `x(t) - x(t0)` without cancellation for a flight that left a stop at rest, where the acceleration
+    /// was `f0`. For `t - t0` below `1e-2` of the fastest time scale a sixth-order Taylor series from
+    /// the ODE is used (it resolves the `s^2` and `s^3` behaviour near a release, where the direct form
+    /// drowns in round-off); otherwise a form free of the `O(1)` cancellation.
+    #[inline]
+    fn dx_from_start(&self, f: &Flight, f0: f64, t: f64) -> f64 {
+        let s = t - f.t0;
+        let w2 = self.inv_w2;
+        let scale = 1.0f64.max(w2.sqrt()).max(self.a);
+        if s * scale < 1e-2 {
+            let (sn, cs) = f.t0.sin_cos();
+            let x2 = f0;
+            let x3 = -2.0 * self.a * x2 + w2 * cs;
+            let x4 = -2.0 * self.a * x3 - w2 * x2 - w2 * sn;
+            let x5 = -2.0 * self.a * x4 - w2 * x3 - w2 * cs;
+            let x6 = -2.0 * self.a * x5 - w2 * x4 + w2 * sn;
+            return s
+                * s
+                * (x2 / 2.0
+                    + s * (x3 / 6.0 + s * (x4 / 24.0 + s * (x5 / 120.0 + s * x6 / 720.0))));
+        }
+        let dp = 2.0 * self.amp * (0.5 * (t + f.t0) - self.phi2).cos() * (0.5 * s).sin();
+        let em1 = (-self.a * s).exp_m1();
+        let (sn, cs) = (self.wd * s).sin_cos();
+        let half = (0.5 * self.wd * s).sin();
+        let cm1 = -2.0 * half * half;
+        dp + f.c1 * (em1 * cs + cm1) + f.c2 * (1.0 + em1) * sn
+    }
+
+    fn piece_xv(&self, piece: &Piece, t: f64) -> (f64, f64) {
+        match *piece {
+            Piece::Linear { .. } => self.particular(t),
+            Piece::Rest { stop, .. } => (stop.sign() * self.lim, 0.0),
+            Piece::Free {
+                tau_start, from, ..
+            } => {
+                let f = self.depart(tau_start * TAU, from);
+                self.xv(&f, t)
+            }
+        }
+    }
+
+    /// Acceleration at rest on `stop` at phase `t` (positive = outward for the upper stop).
+    #[inline]
+    fn rest_accel(&self, t: f64, stop: Stop) -> f64 {
+        (t.sin() - stop.sign() * self.lim) * self.inv_w2
+    }
+
+    /// If an engine arriving on `stop` at `t` is held there, the release phase (> t).
+    fn release_after(&self, t: f64, stop: Stop) -> Option<f64> {
+        let asl = self.asin_lim?;
+        if stop.sign() * t.sin() - self.lim <= 0.0 {
+            return None;
+        }
+        let (lo, rel) = match stop {
+            Stop::Upper => (asl, PI - asl),
+            Stop::Lower => (PI + asl, TAU - asl),
+        };
+        let k = ((t - lo) / TAU).floor();
+        Some(rel + TAU * k)
+    }
+
+    /// The first contact after leaving `from` at rest (flight `f`), up to phase `t_max`.
+    fn next_contact(&self, f: &Flight, from: Stop, t_max: f64) -> Result<Option<(f64, Stop, f64)>> {
+        let lim = self.lim;
+        // Acceleration on leaving; exactly zero at a release (sin t0 = +-L to round-off).
+        let f0 = {
+            let g = f.t0.sin() - from.sign() * lim;
+            if g.abs() < 8.0 * f64::EPSILON {
+                0.0
+            } else {
+                g * self.inv_w2
+            }
+        };
+        // Signed distance to each stop, negative inside: g_up = x - L, g_lo = -x - L.
+        let near = 0.25 * self.step;
+        let dist = |t: f64| -> (f64, f64, f64) {
+            let (x, v) = self.xv(f, t);
+            let d0 = if t - f.t0 < near {
+                self.dx_from_start(f, f0, t)
+            } else {
+                x - from.sign() * lim
+            };
+            match from {
+                Stop::Upper => (d0, -x - lim, v),
+                Stop::Lower => (x - lim, -d0, v),
+            }
+        };
+        let first = (1e-10 * self.step).max(1e-300);
+        let mut ta = f.t0 + first;
+        if ta >= t_max {
+            return Ok(None);
+        }
+        let (mut ua, mut la, mut va) = dist(ta);
+        // A return within `first` of leaving is below resolution: the engine is taken to have left.
+        match from {
+            Stop::Upper => ua = ua.min(-f64::MIN_POSITIVE),
+            Stop::Lower => la = la.min(-f64::MIN_POSITIVE),
+        }
+        let mut k = 0u32;
+        loop {
+            // geometric steps first (resolve quick returns), then uniform
+            let tb = if k < 10 {
+                f.t0 + self.step * 10f64.powi(k as i32 - 9)
+            } else {
+                ta + self.step
+            }
+            .min(t_max);
+            k += 1;
+            let (ub, lb, vb) = dist(tb);
+            let mut best: Option<(f64, Stop)> = None;
+            // upper: crossing or tangential maximum
+            for (stop, ga, gb, sa, sb) in [
+                (Stop::Upper, ua, ub, va, vb),
+                (Stop::Lower, la, lb, -va, -vb),
+            ] {
+                let gfun = |t: f64| {
+                    let (u, l, _) = dist(t);
+                    if stop == Stop::Upper {
+                        u
+                    } else {
+                        l
+                    }
+                };
+                let hit = if gb >= 0.0 {
+                    Some(brent(gfun, ta, tb, ga, gb, PHASE_TOL)?)
+                } else if sa > 0.0 && sb < 0.0 {
+                    let vf = |t: f64| dist(t).2 * stop.sign();
+                    let tm = brent(vf, ta, tb, sa, sb, PHASE_TOL)?;
+                    let gm = gfun(tm);
+                    if gm >= 0.0 {
+                        Some(brent(gfun, ta, tm, ga, gm, PHASE_TOL)?)
+                    } else {
+                        None
+                    }
+                } else {
+                    None
+                };
+                if let Some(th) = hit {
+                    if best.is_none_or(|(tb0, _)| th < tb0) {
+                        best = Some((th, stop));
+                    }
+                }
+            }
+            if let Some((th, stop)) = best {
+                let (_, v) = self.xv(f, th);
+                return Ok(Some((th, stop, v)));
+            }
+            if tb >= t_max {
+                return Ok(None);
+            }
+            ta = tb;
+            ua = ub;
+            la = lb;
+            va = vb;
+        }
+    }
+
+    /// Event chain from leaving `stop` at rest at phase `t`, up to phase `t_end`.
+    fn chain(&self, stop: Stop, t: f64, t_end: f64, stop_at_rest: bool) -> Result<Vec<Contact>> {
+        let (mut t, mut stop) = (t, stop);
+        let mut out = Vec::new();
+        for _ in 0..MAX_CHAIN {
+            let f = self.depart(t, stop);
+            match self.next_contact(&f, stop, t_end)? {
+                None => return Ok(out),
+                Some((tc, sc, vc)) => {
+                    let release = self.release_after(tc, sc);
+                    out.push(Contact {
+                        t: tc,
+                        stop: sc,
+                        velocity: vc,
+                        release,
+                    });
+                    if release.is_some() && stop_at_rest {
+                        return Ok(out);
+                    }
+                    t = release.unwrap_or(tc);
+                    stop = sc;
+                }
+            }
+        }
+        Err(Error::NoConvergence {
+            solver: "impact chain",
+            detail: format!("more than {MAX_CHAIN} contacts in one period (chattering)"),
+        })
+    }
+
+    /// Derivative of the next contact time with respect to the departure time, for a departure by
+    /// touch at `t_dep` from `stop` and arrival at `t_arr` with velocity `v_arr`.
+    fn map_derivative(&self, t_dep: f64, stop: Stop, t_arr: f64, v_arr: f64) -> f64 {
+        let s = t_arr - t_dep;
+        let phi12 = (-self.a * s).exp() * (self.wd * s).sin() / self.wd;
+        phi12 * self.rest_accel(t_dep, stop) / v_arr
+    }
+}
+
+// ----------------------------------------------------------------------------------------------
+// Orbit assembly.
+
+fn stability_of(mu: f64) -> Stability {
+    let m = mu.abs();
+    if m < 1.0 - 1e-9 {
+        Stability::Attracting
+    } else if m <= 1.0 + 1e-9 {
+        Stability::Marginal
+    } else {
+        Stability::Unstable
+    }
+}
+
+fn linear_state(p: &EngineParams) -> SteadyState {
+    SteadyState {
+        params: *p,
+        mode: Mode::Linear,
+        branch: "linear".into(),
+        symmetric: true,
+        stability: Stability::Attracting,
+        floquet_multiplier: (-TAU * p.xi / p.omega_ratio).exp(),
+        half_period_multiplier: None,
+        paper_branch: true,
+        contacts_per_period: 0,
+        events: Vec::new(),
+        pieces: vec![Piece::Linear {
+            tau_start: 0.0,
+            tau_end: 1.0,
+        }],
+    }
+}
+
+/// Builds a steady state from the contacts of one full period (reference contact first).
+fn assemble(
+    p: &EngineParams,
+    full: &[(f64, Stop, Option<f64>)],
+    multiplier: f64,
+    half_multiplier: Option<f64>,
+    symmetric: bool,
+) -> SteadyState {
+    let t_ref = full[0].0;
+    let mut pieces = Vec::new();
+    let mut events = Vec::new();
+    let n = full.len();
+    for (i, &(t, stop, rel)) in full.iter().enumerate() {
+        let t_next = if i + 1 < n {
+            full[i + 1].0
+        } else {
+            t_ref + TAU
+        };
+        let dep = match rel {
+            Some(r) => {
+                pieces.push(Piece::Rest {
+                    tau_start: t / TAU,
+                    tau_end: r / TAU,
+                    stop,
+                });
+                events.push(Event {
+                    tau: (t / TAU).rem_euclid(1.0),
+                    stop,
+                    kind: EventKind::Arrive,
+                });
+                events.push(Event {
+                    tau: (r / TAU).rem_euclid(1.0),
+                    stop,
+                    kind: EventKind::Release,
+                });
+                r
+            }
+            None => {
+                events.push(Event {
+                    tau: (t / TAU).rem_euclid(1.0),
+                    stop,
+                    kind: EventKind::Touch,
+                });
+                t
+            }
+        };
+        pieces.push(Piece::Free {
+            tau_start: dep / TAU,
+            tau_end: t_next / TAU,
+            from: stop,
+        });
+    }
+    // shift so that the first piece starts in [0, 1)
+    let shift = (t_ref / TAU).floor();
+    for pc in &mut pieces {
+        match pc {
+            Piece::Linear { tau_start, tau_end }
+            | Piece::Free {
+                tau_start, tau_end, ..
+            }
+            | Piece::Rest {
+                tau_start, tau_end, ..
+            } => {
+                *tau_start -= shift;
+                *tau_end -= shift;
+            }
+        }
+    }
+    events.sort_by(|a, b| a.tau.total_cmp(&b.tau));
+    let any_rest = full.iter().any(|c| c.2.is_some());
+    let one_side = full.iter().all(|c| c.1 == full[0].1);
+    let (mode, branch) = if symmetric {
+        if any_rest {
+            (Mode::Dwell, "dwell".to_string())
+        } else if n == 2 {
+            (Mode::Touch, "touch".to_string())
+        } else {
+            (Mode::MultiImpact, format!("multi-impact-{n}"))
+        }
+    } else if one_side {
+        let side = match full[0].1 {
+            Stop::Upper => "upper",
+            Stop::Lower => "lower",
+        };
+        (Mode::OneSided, format!("one-sided-{side}"))
+    } else {
+        (Mode::Asymmetric, format!("asymmetric-{n}"))
+    };
+    let stability = if any_rest {
+        Stability::Attracting
+    } else {
+        stability_of(multiplier)
+    };
+    let a = p.linear_amplitude();
+    let linear = a <= p.limit();
+    let paper_branch = !linear
+        && ((p.sigma > 1.0 && mode == Mode::Dwell) || (p.sigma <= 1.0 && mode == Mode::Touch));
+    SteadyState {
+        params: *p,
+        mode,
+        branch,
+        symmetric,
+        stability,
+        floquet_multiplier: multiplier,
+        half_period_multiplier: half_multiplier,
+        paper_branch,
+        contacts_per_period: n,
+        events,
+        pieces,
+    }
+}
+
+/// Full period of a symmetric cycle given its half (reference upper contact first).
+fn mirror_full(half: &[(f64, Stop, Option<f64>)]) -> Vec<(f64, Stop, Option<f64>)> {
+    let mut full = half.to_vec();
+    full.extend(
+        half.iter()
+            .map(|&(t, s, r)| (t + PI, s.opposite(), r.map(|r| r + PI))),
+    );
+    full
+}
+
+/// Orbits with a rest (step 2 of the module docs).
+fn dwell_orbits(p: &EngineParams, d: &Dyn) -> Result<Vec<SteadyState>> {
+    let Some(asl) = d.asin_lim else {
+        return Ok(Vec::new());
+    };
+    let t_rel = PI - asl;
+    let chain = d.chain(Stop::Upper, t_rel, t_rel + TAU + 0.5, true)?;
+    let Some(last) = chain.last() else {
+        return Ok(Vec::new());
+    };
+    let Some(rel) = last.release else {
+        return Ok(Vec::new());
+    };
+    // Contacts of the cycle, starting at the rest on the upper stop (written as arrival = the
+    // previous one, so the reference contact is the final rest moved back by its period).
+    let mut contacts: Vec<(f64, Stop, Option<f64>)> = Vec::new();
+    let symmetric = match last.stop {
+        Stop::Lower if (rel - (t_rel + PI)).abs() < 1e-9 => true,
+        Stop::Upper if (rel - (t_rel + TAU)).abs() < 1e-9 => false,
+        _ => return Ok(Vec::new()),
+    };
+    let period = if symmetric { PI } else { TAU };
+    // reference: the rest that ends at t_rel, arrival = last.t - period
+    contacts.push((last.t - period, Stop::Upper, Some(t_rel)));
+    contacts.extend(chain[..chain.len() - 1].iter().map(|c| (c.t, c.stop, None)));
+    let full = if symmetric {
+        mirror_full(&contacts)
+    } else {
+        contacts
+    };
+    let st = assemble(p, &full, 0.0, symmetric.then_some(0.0), symmetric);
+    let mut out = vec![st];
+    if !symmetric {
+        out.push(mirror_state(p, &full, 0.0));
+    }
+    Ok(out)
+}
+
+fn mirror_state(p: &EngineParams, full: &[(f64, Stop, Option<f64>)], mu: f64) -> SteadyState {
+    let m: Vec<_> = full
+        .iter()
+        .map(|&(t, s, r)| (t + PI, s.opposite(), r.map(|r| r + PI)))
+        .collect();
+    assemble(p, &m, mu, None, false)
+}
+
+/// Evaluation of the touch chain from an upper touch at `u`.
+struct ChainEval {
+    u: f64,
+    contacts: Vec<Contact>,
+}
+
+/// Target of the fixed-point search: `k` contacts, ending on the lower stop after half a period
+/// (symmetric) or on the upper stop after a period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Target {
+    k: usize,
+    symmetric: bool,
+}
+
+impl ChainEval {
+    fn new(d: &Dyn, u: f64) -> Result<Self> {
+        let contacts = d.chain(Stop::Upper, u, u + TAU + 0.5, true)?;
+        Ok(Self { u, contacts })
+    }
+
+    /// `t_k - u - T`, if the chain has the shape the target asks for.
+    fn residual(&self, tg: Target) -> Option<f64> {
+        if self.contacts.len() < tg.k {
+            return None;
+        }
+        if self.contacts[..tg.k - 1]
+            .iter()
+            .any(|c| c.release.is_some())
+        {
+            return None;
+        }
+        let c = self.contacts[tg.k - 1];
+        let (want, span) = if tg.symmetric {
+            (Stop::Lower, PI)
+        } else {
+            (Stop::Upper, TAU)
+        };
+        (c.stop == want).then(|| c.t - self.u - span)
+    }
+
+    fn same_shape(&self, other: &ChainEval, k: usize) -> bool {
+        let a = &self.contacts;
+        let b = &other.contacts;
+        if a.len().min(k) != b.len().min(k) {
+            return false;
+        }
+        a.iter()
+            .zip(b.iter())
+            .take(k)
+            .enumerate()
+            .all(|(i, (x, y))| {
+                x.stop == y.stop && (i + 1 == k || x.release.is_some() == y.release.is_some())
+            })
+    }
+}
+
+fn targets() -> Vec<Target> {
+    let mut v = Vec::new();
+    for k in 1..=MAX_CONTACTS_PER_PERIOD {
+        v.push(Target { k, symmetric: true });
+        v.push(Target {
+            k,
+            symmetric: false,
+        });
+    }
+    v
+}
+
+/// Touch-only orbits (step 3 of the module docs): fixed points `u` with their target.
+fn touch_fixed_points(d: &Dyn) -> Result<Vec<(f64, Target)>> {
+    let (lo, hi) = match d.asin_lim {
+        Some(asl) => (PI - asl, TAU + asl),
+        None => (0.0, TAU),
+    };
+    let evals: Vec<ChainEval> = (0..=SCAN_POINTS)
+        .map(|j| ChainEval::new(d, lo + (hi - lo) * j as f64 / SCAN_POINTS as f64))
+        .collect::<Result<_>>()?;
+    let mut roots = Vec::new();
+    let all = targets();
+    for w in evals.windows(2) {
+        search_cell(d, &w[0], &w[1], &all, 22, &mut roots)?;
+    }
+    Ok(roots)
+}
+
+fn search_cell(
+    d: &Dyn,
+    a: &ChainEval,
+    b: &ChainEval,
+    tgs: &[Target],
+    depth: u32,
+    out: &mut Vec<(f64, Target)>,
+) -> Result<()> {
+    let mut split = Vec::new();
+    for &tg in tgs {
+        if a.same_shape(b, tg.k) {
+            if let (Some(ra), Some(rb)) = (a.residual(tg), b.residual(tg)) {
+                if ra.signum() != rb.signum() || ra == 0.0 || rb == 0.0 {
+                    if let Some(u) = solve_cell(d, a.u, b.u, ra, rb, tg, depth)? {
+                        out.push((u, tg));
+                    }
+                }
+            }
+        } else {
+            split.push(tg);
+        }
+    }
+    if !split.is_empty() && depth > 0 {
+        let m = ChainEval::new(d, 0.5 * (a.u + b.u))?;
+        search_cell(d, a, &m, &split, depth - 1, out)?;
+        search_cell(d, &m, b, &split, depth - 1, out)?;
+    }
+    Ok(())
+}
+
+fn solve_cell(
+    d: &Dyn,
+    ua: f64,
+    ub: f64,
+    ra: f64,
+    rb: f64,
+    tg: Target,
+    depth: u32,
+) -> Result<Option<f64>> {
+    let mut shape_lost = false;
+    let u = brent(
+        |u| match ChainEval::new(d, u).ok().and_then(|e| e.residual(tg)) {
+            Some(r) => r,
+            None => {
+                shape_lost = true;
+                f64::NAN
+            }
+        },
+        ua,
+        ub,
+        ra,
+        rb,
+        PHASE_TOL,
+    );
+    let u = match u {
+        Ok(u) => u,
+        Err(e) => {
+            if shape_lost {
+                // A grazing inside the cell: split and try both halves.
+                if depth == 0 {
+                    return Ok(None);
+                }
+                let m = 0.5 * (ua + ub);
+                let em = ChainEval::new(d, m)?;
+                if let Some(rm) = em.residual(tg) {
+                    if rm.signum() != ra.signum() {
+                        return solve_cell(d, ua, m, ra, rm, tg, depth - 1);
+                    }
+                    return solve_cell(d, m, ub, rm, rb, tg, depth - 1);
+                }
+                return Ok(None);
+            }
+            return Err(e);
+        }
+    };
+    let e = ChainEval::new(d, u)?;
+    match e.residual(tg) {
+        Some(r) if r.abs() <= FIXED_POINT_RESIDUAL => Ok(Some(u)),
+        // a jump of the residual through zero (discontinuity), not a fixed point
+        _ => Ok(None),
+    }
+}
+
+/// Builds the steady state of a touch-only fixed point.
+fn touch_state(p: &EngineParams, d: &Dyn, u: f64, tg: Target) -> Result<Option<SteadyState>> {
+    let e = ChainEval::new(d, u)?;
+    let cs = &e.contacts[..tg.k];
+    // every contact is a touch (the last one arrives at phase u + span, itself a touch phase; allow
+    // round-off at the rest boundary)
+    if cs[..tg.k - 1].iter().any(|c| c.release.is_some()) {
+        return Ok(None);
+    }
+    let mut mu = 1.0;
+    let (mut td, mut sd) = (u, Stop::Upper);
+    for c in cs {
+        mu *= d.map_derivative(td, sd, c.t, c.velocity);
+        td = c.t;
+        sd = c.stop;
+    }
+    let mut half: Vec<(f64, Stop, Option<f64>)> = vec![(u, Stop::Upper, None)];
+    half.extend(cs[..tg.k - 1].iter().map(|c| (c.t, c.stop, None)));
+    let st = if tg.symmetric {
+        assemble(p, &mirror_full(&half), mu * mu, Some(mu), true)
+    } else {
+        // a full-period cycle of a symmetric orbit is found by its symmetric target
+        if is_symmetric(&half) {
+            return Ok(None);
+        }
+        assemble(p, &half, mu, None, false)
+    };
+    Ok(Some(st))
+}
+
+fn is_symmetric(full: &[(f64, Stop, Option<f64>)]) -> bool {
+    let key = cycle_key(full);
+    let m: Vec<_> = full
+        .iter()
+        .map(|&(t, s, r)| (t + PI, s.opposite(), r))
+        .collect();
+    keys_equal(&key, &cycle_key(&m))
+}
+
+fn cycle_key(full: &[(f64, Stop, Option<f64>)]) -> Vec<(f64, Stop)> {
+    let mut k: Vec<(f64, Stop)> = full
+        .iter()
+        .map(|&(t, s, _)| (t.rem_euclid(TAU), s))
+        .collect();
+    k.sort_by(|a, b| a.0.total_cmp(&b.0));
+    k
+}
+
+fn keys_equal(a: &[(f64, Stop)], b: &[(f64, Stop)]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            let dt = (x.0 - y.0).abs();
+            x.1 == y.1 && (dt < 1e-7 || (TAU - dt) < 1e-7)
+        })
+}
+
+fn state_key(st: &SteadyState) -> Vec<(f64, Stop)> {
+    let mut k: Vec<(f64, Stop)> = st
+        .events
+        .iter()
+        .filter(|e| e.kind != EventKind::Release)
+        .map(|e| (e.tau * TAU, e.stop))
+        .collect();
+    k.sort_by(|a, b| a.0.total_cmp(&b.0));
+    k
+}
+
+/// Every period-one steady state at `p`: linear (if `A <= 1/sigma`), the orbits with a rest, and every
+/// touch-only orbit with up to [`MAX_CONTACTS_PER_PERIOD`] contacts per half period (symmetric) or
+/// period, with their stability. Mirror images of non-symmetric orbits are listed separately.
+/// See the module docs for the method. Cost: about a millisecond.
+pub fn all_steady_states(p: &EngineParams) -> Result<Vec<SteadyState>> {
+    p.validate()?;
+    let d = Dyn::new(p);
+    let mut out = Vec::new();
+    if p.linear_amplitude() <= p.limit() {
+        out.push(linear_state(p));
+    }
+    out.extend(dwell_orbits(p, &d)?);
+    for (u, tg) in touch_fixed_points(&d)? {
+        if let Some(st) = touch_state(p, &d, u, tg)? {
+            push_unique(&mut out, st, p);
+        }
+    }
+    Ok(out)
+}
+
+fn push_unique(out: &mut Vec<SteadyState>, st: SteadyState, p: &EngineParams) {
+    let key = state_key(&st);
+    if out.iter().any(|o| keys_equal(&state_key(o), &key)) {
+        return;
+    }
+    let mirror = (!st.symmetric).then(|| {
+        let full: Vec<_> = st
+            .events
+            .iter()
+            .filter(|e| e.kind == EventKind::Touch)
+            .map(|e| (e.tau * TAU, e.stop, None))
+            .collect();
+        (full, st.floquet_multiplier)
+    });
+    out.push(st);
+    if let Some((full, mu)) = mirror {
+        if full.len() == out.last().map_or(0, |s| s.contacts_per_period) {
+            let m = mirror_state(p, &full, mu);
+            let mk = state_key(&m);
+            if !out.iter().any(|o| keys_equal(&state_key(o), &mk)) {
+                out.push(m);
+            }
+        }
+    }
+}
+
+/// Single-contact touch orbits in closed form: for `symmetric`, the roots `u` of eqs. (A25)-(A26),
+/// `delta_free(u + pi; leave the upper stop at u) = -1/sigma`; otherwise the one-sided orbits,
+/// `delta_free(u + 2 pi; leave the upper stop at u) = +1/sigma` (with their mirror images). Every root
+/// is validated by event detection (no earlier contact, no rest).
+fn single_touch_orbits(p: &EngineParams, d: &Dyn, symmetric: bool) -> Result<Vec<SteadyState>> {
+    let (lo, hi) = match d.asin_lim {
+        Some(asl) => (PI - asl, TAU + asl),
+        None => (0.0, TAU),
+    };
+    let (span, target) = if symmetric {
+        (PI, Stop::Lower)
+    } else {
+        (TAU, Stop::Upper)
+    };
+    let h = |u: f64| {
+        let f = d.depart(u, Stop::Upper);
+        d.xv(&f, u + span).0 - target.sign() * d.lim
+    };
+    const N: usize = 32;
+    let mut out = Vec::new();
+    let mut ua = lo;
+    let mut ha = h(ua);
+    for j in 1..=N {
+        let ub = lo + (hi - lo) * j as f64 / N as f64;
+        let hb = h(ub);
+        if ha.signum() != hb.signum() && hb != 0.0 {
+            let u = brent(h, ua, ub, ha, hb, PHASE_TOL)?;
+            let f = d.depart(u, Stop::Upper);
+            if let Some((tc, sc, vc)) = d.next_contact(&f, Stop::Upper, u + span + 1e-7)? {
+                if sc == target && (tc - u - span).abs() < 1e-8 && d.release_after(tc, sc).is_none()
+                {
+                    let mu = d.map_derivative(u, Stop::Upper, tc, vc);
+                    let half = [(u, Stop::Upper, None)];
+                    if symmetric {
+                        out.push(assemble(p, &mirror_full(&half), mu * mu, Some(mu), true));
+                    } else {
+                        out.push(assemble(p, &half, mu, None, false));
+                        out.push(mirror_state(p, &half, mu));
+                    }
+                }
+            }
+        }
+        ua = ub;
+        ha = hb;
+    }
+    Ok(out)
+}
+
+/// The steady state the engine settles on, for describing-function work (fast path).
+///
+/// Tie-break when several attract: the paper's rule first. In order:
+/// 1. `A <= 1/sigma`: the linear response (eq. (A9)); it always attracts. Above resonance an impacting
+///    response may attract as well (the jump band); only [`all_steady_states`] shows it.
+/// 2. `sigma > 1`: the orbit with a rest, if the event chain from the release `tau_2` closes
+///    (symmetric dwell, eqs. (A16)-(A25), possibly with extra touches; else one-sided with a rest). It
+///    is superstable.
+/// 3. The attracting symmetric touch orbit (eqs. (A25)-(A26)); of several, the smallest multiplier.
+/// 4. The attracting one-sided single-touch orbit (upper stop first; its mirror image has the same
+///    describing function).
+/// 5. Otherwise the full search of [`all_steady_states`], preferring dwell, touch, multi-impact,
+///    one-sided (upper first), asymmetric, then the smallest multiplier.
+///
+/// Returns [`Error::NoConvergence`] if no attracting period-one steady state exists (the response
+/// is then subharmonic or not periodic). Never returns an orbit that does not exist.
+pub fn steady_state(p: &EngineParams) -> Result<SteadyState> {
+    p.validate()?;
+    if p.linear_amplitude() <= p.limit() {
+        return Ok(linear_state(p));
+    }
+    let d = Dyn::new(p);
+    if let Some(st) = dwell_orbits(p, &d)?.into_iter().next() {
+        return Ok(st);
+    }
+    if let Some(st) = pick_attracting(single_touch_orbits(p, &d, true)?) {
+        return Ok(st);
+    }
+    if let Some(st) = pick_attracting(single_touch_orbits(p, &d, false)?) {
+        return Ok(st);
+    }
+    pick_attracting(all_steady_states(p)?).ok_or_else(|| Error::NoConvergence {
+        solver: "actuator steady state",
+        detail: format!(
+            "no attracting period-one steady state at xi = {}, omega-ratio = {}, sigma = {}",
+            p.xi, p.omega_ratio, p.sigma
+        ),
+    })
+}
+
+/// Chooses the attracting state by the tie-break order of [`steady_state`].
+pub fn pick_attracting(states: Vec<SteadyState>) -> Option<SteadyState> {
+    let rank = |s: &SteadyState| match s.mode {
+        Mode::Linear => 0,
+        Mode::Dwell => 1,
+        Mode::Touch => 2,
+        Mode::MultiImpact => 3,
+        Mode::OneSided => 4,
+        Mode::Asymmetric => 5,
+    };
+    states
+        .into_iter()
+        .filter(SteadyState::attracting)
+        .min_by(|a, b| {
+            rank(a).cmp(&rank(b)).then(
+                a.floquet_multiplier
+                    .abs()
+                    .total_cmp(&b.floquet_multiplier.abs()),
+            )
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dx_from_start_matches_direct() {
+        let p = EngineParams::new(0.4, 1.2, 2.0).unwrap();
+        let d = Dyn::new(&p);
+        let f = d.depart(1.0, Stop::Upper);
+        for s in [1e-4, 1e-3, 0.1, 1.0] {
+            let direct = d.xv(&f, 1.0 + s).0 - d.lim;
+            let f0 = d.rest_accel(1.0, Stop::Upper);
+            assert!((direct - d.dx_from_start(&f, f0, 1.0 + s)).abs() < 1e-13);
+        }
+    }
+}

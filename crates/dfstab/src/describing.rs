@@ -1,0 +1,436 @@
+//! Describing function of the total nonlinearity: the engine with stops followed by `gamma = sin(beta)`
+//! (Lester 1965, eqs. (7)-(9), (16)-(17)).
+//!
+//! # Definition and conventions
+//!
+//! The command is `beta_c = beta0 sin(w t)` (eq. (7)); the engine's steady state `delta(tau)` comes from
+//! [`crate::actuator`]; the output is `gamma = sin(beta) = sin(beta_l sigma delta)` (eqs. (16)-(17)).
+//! Its fundamental is written `gamma_1 sin(w t + psi_1)` (eq. (8)), so a lag is a negative `psi_1`, and
+//! `N(beta0, w) = (gamma_1/beta0) e^{j psi_1}` (eq. (9)) with `beta0 = sigma beta_l` **in radians**.
+//! In Fourier terms, with `theta = w t`, `a_1 = (1/pi) int gamma sin theta`,
+//! `b_1 = (1/pi) int gamma cos theta`, `N = (a_1 + j b_1)/beta0`.
+//! The inverse form used in figure 5 and eq. (28) is reported as `inv_mag = 1/|N|` and
+//! `inv_phase_deg = 180 - psi_1` (degrees, in [0, 360) when `psi_1` is in (-180, 180]).
+//!
+//! **`N` depends on `beta_l` itself, not only on `sigma`**: `sin(beta)` is not homogeneous, so two
+//! engines with the same `sigma` but different stop angles have different `N`. `beta_l` is therefore
+//! an explicit parameter, in degrees in (0, 90], default [`DEFAULT_BETA_LIMIT_DEG`] = 90.
+//! As `sigma -> 0`, `sin(beta) -> beta` and `N -> 1/(1 - Omega^2 + 2 j xi Omega)`, the engine's transfer
+//! function (tested).
+//!
+//! # Quadrature
+//!
+//! * Linear mode: exact, `a_1 + j b_1 = 2 J_1(beta_l sigma A) e^{-j phi_2}` (the Jacobi-Anger expansion
+//!   of `sin(c sin x)`), with `J_1` summed from its power series (`c <= pi/2`, 14 terms, below 1e-16).
+//! * Rests: exact, `gamma = +-sin(beta_l)` is constant.
+//! * Free flights: Gauss-Legendre with [`Quadrature::nodes`] nodes on subintervals no longer than
+//!   [`Quadrature::max_subinterval`] radians of phase and no longer than a quarter of the damped
+//!   period. The integrand is analytic on every piece (the kinks at contacts are piece ends), so the
+//!   error falls exponentially; the default (16 nodes, `pi/3`) is below 1e-12 against a doubled rule
+//!   (tested on a grid, required: 1e-10).
+//! * Symmetric orbits integrate half a period and double it (half-wave antisymmetry).
+//!
+//! # Branches
+//!
+//! [`describing_function`] evaluates the default steady state of [`crate::actuator::steady_state`]
+//! (the paper's branch where it exists and attracts, see its tie-break rule); [`all_branches`]
+//! returns one value per coexisting steady state, each labelled, with `attracting` set.
+//! One-sided orbits and their mirror images have the same `N`; they differ in the sign of the mean.
+//!
+//! # References
+//!
+//! H. C. Lester, NASA TN D-3035 (1965), eqs. (7)-(17) and figure 5.
+
+use std::f64::consts::{PI, TAU};
+use std::sync::OnceLock;
+
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+use crate::actuator::{self, EngineParams, Mode, Piece, SteadyState};
+use crate::error::{require_open_closed, require_positive, Result};
+
+/// Default stop angle `beta_l`, degrees (the paper allows up to 90).
+pub const DEFAULT_BETA_LIMIT_DEG: f64 = 90.0;
+
+/// Quadrature settings for free-flight pieces (one place for the accuracy knobs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quadrature {
+    /// Gauss-Legendre nodes per subinterval (2..=64).
+    pub nodes: usize,
+    /// Longest subinterval, radians of phase.
+    pub max_subinterval: f64,
+}
+
+impl Default for Quadrature {
+    fn default() -> Self {
+        Self {
+            nodes: 16,
+            max_subinterval: PI / 3.0,
+        }
+    }
+}
+
+impl Quadrature {
+    /// A rule twice as fine in both knobs, used to check the error by refinement.
+    pub fn refined(&self) -> Self {
+        Self {
+            nodes: (2 * self.nodes).min(64),
+            max_subinterval: 0.5 * self.max_subinterval,
+        }
+    }
+}
+
+/// One describing-function value (eq. (9)) with the branch it belongs to. Serializes to the row
+/// `xi, omega_ratio, sigma, beta_limit_deg, mode, branch, attracting, paper_branch, n_mag, n_phase_deg,
+/// inv_mag, inv_phase_deg`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DescribingFunction {
+    /// Damping ratio `xi`.
+    pub xi: f64,
+    /// Frequency ratio `Omega = w/wn`.
+    pub omega_ratio: f64,
+    /// Amplitude ratio `sigma = beta0/beta_l`.
+    pub sigma: f64,
+    /// Stop angle `beta_l`, degrees.
+    pub beta_limit_deg: f64,
+    /// Kind of steady state.
+    pub mode: Mode,
+    /// Branch label (see [`SteadyState::branch`]).
+    pub branch: String,
+    /// Whether that steady state attracts.
+    pub attracting: bool,
+    /// Whether it is the paper's branch.
+    pub paper_branch: bool,
+    /// `|N| = gamma_1/beta0` (per radian).
+    pub n_mag: f64,
+    /// `psi_1`, degrees in (-180, 180] (negative = lag).
+    pub n_phase_deg: f64,
+    /// `1/|N|`.
+    pub inv_mag: f64,
+    /// `180 - psi_1`, degrees.
+    pub inv_phase_deg: f64,
+}
+
+impl DescribingFunction {
+    /// `N` as a complex number.
+    pub fn n(&self) -> Complex64 {
+        Complex64::from_polar(self.n_mag, self.n_phase_deg.to_radians())
+    }
+}
+
+/// Harmonic content of `gamma` for a steady state (for the filter hypothesis, eq. (8)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HarmonicContent {
+    /// Mean of `gamma` (nonzero only for non-symmetric orbits).
+    pub mean: f64,
+    /// Amplitudes `gamma_k`, `k = 1..=k_max` (index 0 is `k = 1`).
+    pub amplitudes: Vec<f64>,
+    /// Largest `gamma_k` with `k >= 2`, and its `k`.
+    pub largest_higher: (usize, f64),
+    /// Largest even harmonic `gamma_k` (`k` even), and its `k`; zero for symmetric orbits.
+    pub largest_even: (usize, f64),
+}
+
+fn validate_beta_limit(beta_limit_deg: f64) -> Result<f64> {
+    require_open_closed("beta-limit", beta_limit_deg, 0.0, 90.0)
+}
+
+/// `J_1(c)` by its power series (accurate to round-off for `|c| <= 4`).
+pub fn bessel_j1(c: f64) -> f64 {
+    let h = 0.5 * c;
+    let h2 = h * h;
+    let mut term = h;
+    let mut sum = term;
+    for m in 1..30 {
+        term *= -h2 / (m as f64 * (m as f64 + 1.0));
+        sum += term;
+        if term.abs() < 1e-18 * sum.abs() {
+            break;
+        }
+    }
+    sum
+}
+
+fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            let pn = if n == 1 { x } else { p1 };
+            let pnm1 = if n == 1 { 1.0 } else { p0 };
+            dp = n as f64 * (x * pn - pnm1) / (x * x - 1.0);
+            let dx = pn / dp;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        out.push((x, 2.0 / ((1.0 - x * x) * dp * dp)));
+    }
+    out
+}
+
+fn nodes(n: usize) -> std::borrow::Cow<'static, [(f64, f64)]> {
+    static DEFAULT: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
+    if n == 16 {
+        std::borrow::Cow::Borrowed(DEFAULT.get_or_init(|| gauss_legendre(16)).as_slice())
+    } else {
+        std::borrow::Cow::Owned(gauss_legendre(n))
+    }
+}
+
+/// Visits `(theta, weight, gamma)` at quadrature nodes of every free piece in `pieces`, and rests as
+/// `(start, end, gamma)`.
+fn integrate_pieces(
+    st: &SteadyState,
+    pieces: &[Piece],
+    beta_l: f64,
+    q: Quadrature,
+    mut node: impl FnMut(f64, f64, f64),
+    mut rest: impl FnMut(f64, f64, f64),
+) {
+    let p = &st.params;
+    let c = beta_l * p.sigma;
+    let xi = p.xi;
+    let om = p.omega_ratio;
+    let a = xi / om;
+    let wd = (1.0 - xi * xi).sqrt() / om;
+    let amp = p.linear_amplitude();
+    let (sp2, cp2) = p.linear_phase().sin_cos();
+    let lim = p.limit();
+    let gl = nodes(q.nodes.clamp(2, 64));
+    let hmax = q.max_subinterval.min(0.25 * TAU / wd);
+    for piece in pieces {
+        match *piece {
+            Piece::Rest {
+                tau_start,
+                tau_end,
+                stop,
+            } => rest(tau_start * TAU, tau_end * TAU, (stop.sign() * beta_l).sin()),
+            Piece::Free {
+                tau_start,
+                tau_end,
+                from,
+            } => {
+                let t0 = tau_start * TAU;
+                let t1 = tau_end * TAU;
+                let (s0, c0) = t0.sin_cos();
+                let p0 = amp * (s0 * cp2 - c0 * sp2);
+                let dp0 = amp * (c0 * cp2 + s0 * sp2);
+                let c1 = from.sign() * lim - p0;
+                let c2 = (a * c1 - dp0) / wd;
+                let m = ((t1 - t0) / hmax).ceil().max(1.0) as usize;
+                let h = (t1 - t0) / m as f64;
+                for j in 0..m {
+                    let mid = t0 + (j as f64 + 0.5) * h;
+                    for &(x, w) in gl.iter() {
+                        let t = mid + 0.5 * h * x;
+                        let s = t - t0;
+                        let (st_, ct) = t.sin_cos();
+                        let (sw, cw) = (wd * s).sin_cos();
+                        let delta =
+                            amp * (st_ * cp2 - ct * sp2) + (-a * s).exp() * (c1 * cw + c2 * sw);
+                        node(t, 0.5 * h * w, (c * delta).sin());
+                    }
+                }
+            }
+            Piece::Linear { .. } => {}
+        }
+    }
+}
+
+/// Pieces to integrate and the factor: half a period doubled for symmetric impacting orbits.
+fn pieces_for(st: &SteadyState) -> (&[Piece], f64) {
+    let n = st.pieces.len();
+    if st.symmetric && n >= 2 && n % 2 == 0 && st.mode != Mode::Linear {
+        (&st.pieces[..n / 2], 2.0)
+    } else {
+        (&st.pieces[..], 1.0)
+    }
+}
+
+/// `a_1 + j b_1` of `gamma = sin(beta_l sigma delta)` (so `N = (a_1 + j b_1)/(sigma beta_l)`),
+/// `beta_l` in radians.
+pub fn fundamental(st: &SteadyState, beta_l_rad: f64, q: Quadrature) -> Complex64 {
+    let p = &st.params;
+    if st.mode == Mode::Linear {
+        let c = beta_l_rad * p.sigma * p.linear_amplitude();
+        return Complex64::from_polar(2.0 * bessel_j1(c), -p.linear_phase());
+    }
+    let (pieces, factor) = pieces_for(st);
+    let (mut sa, mut sb) = (0.0, 0.0);
+    let (mut ra, mut rb) = (0.0, 0.0);
+    integrate_pieces(
+        st,
+        pieces,
+        beta_l_rad,
+        q,
+        |t, w, g| {
+            let (s, c) = t.sin_cos();
+            sa += w * g * s;
+            sb += w * g * c;
+        },
+        |t0, t1, g| {
+            ra += g * (t0.cos() - t1.cos());
+            rb += g * (t1.sin() - t0.sin());
+        },
+    );
+    Complex64::new(sa + ra, sb + rb) * (factor / PI)
+}
+
+/// The describing function of a given steady state (eq. (9)), `beta_l` in degrees.
+pub fn of_state(st: &SteadyState, beta_limit_deg: f64) -> Result<DescribingFunction> {
+    let bl = validate_beta_limit(beta_limit_deg)?;
+    Ok(from_fundamental(
+        st,
+        bl,
+        fundamental(st, bl.to_radians(), Quadrature::default()),
+    ))
+}
+
+fn from_fundamental(st: &SteadyState, beta_limit_deg: f64, f: Complex64) -> DescribingFunction {
+    let p = &st.params;
+    let beta0 = p.sigma * beta_limit_deg.to_radians();
+    let n = f / beta0;
+    let psi = n.arg().to_degrees();
+    let mag = n.norm();
+    DescribingFunction {
+        xi: p.xi,
+        omega_ratio: p.omega_ratio,
+        sigma: p.sigma,
+        beta_limit_deg,
+        mode: st.mode,
+        branch: st.branch.clone(),
+        attracting: st.attracting(),
+        paper_branch: st.paper_branch,
+        n_mag: mag,
+        n_phase_deg: psi,
+        inv_mag: 1.0 / mag,
+        inv_phase_deg: 180.0 - psi,
+    }
+}
+
+/// The describing function `N(sigma, Omega)` of the default (attracting) steady state, nondimensional
+/// form: `xi` in (0, 1), `omega_ratio > 0`, `sigma > 0`, `beta_limit_deg` in (0, 90].
+pub fn describing_function(
+    xi: f64,
+    omega_ratio: f64,
+    sigma: f64,
+    beta_limit_deg: f64,
+) -> Result<DescribingFunction> {
+    validate_beta_limit(beta_limit_deg)?;
+    let p = EngineParams::new(xi, omega_ratio, sigma)?;
+    let st = actuator::steady_state(&p)?;
+    of_state(&st, beta_limit_deg)
+}
+
+/// The same in dimensioned form: engine natural frequency `wn_rad_s`, command amplitude `beta0_deg`,
+/// command frequency `w_rad_s` (eq. (7)); `sigma = beta0/beta_l`, `Omega = w/wn` (eq. (10)).
+pub fn describing_function_dimensioned(
+    wn_rad_s: f64,
+    xi: f64,
+    beta0_deg: f64,
+    w_rad_s: f64,
+    beta_limit_deg: f64,
+) -> Result<DescribingFunction> {
+    require_positive("wn", wn_rad_s)?;
+    require_positive("beta0", beta0_deg)?;
+    require_positive("w", w_rad_s)?;
+    let bl = validate_beta_limit(beta_limit_deg)?;
+    describing_function(xi, w_rad_s / wn_rad_s, beta0_deg / bl, bl)
+}
+
+/// One describing-function value per coexisting periodic steady state (see
+/// [`actuator::all_steady_states`]), attracting or not, each labelled.
+pub fn all_branches(
+    xi: f64,
+    omega_ratio: f64,
+    sigma: f64,
+    beta_limit_deg: f64,
+) -> Result<Vec<DescribingFunction>> {
+    validate_beta_limit(beta_limit_deg)?;
+    let p = EngineParams::new(xi, omega_ratio, sigma)?;
+    actuator::all_steady_states(&p)?
+        .iter()
+        .map(|st| of_state(st, beta_limit_deg))
+        .collect()
+}
+
+/// Harmonic content of `gamma` up to `k_max` (>= 2) for a steady state: mean, `gamma_k`, the largest
+/// higher harmonic and the largest even one (eq. (8); even ones vanish only on symmetric orbits).
+pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<HarmonicContent> {
+    let bl = validate_beta_limit(beta_limit_deg)?.to_radians();
+    let k_max = k_max.max(2);
+    let mut a = vec![0.0; k_max + 1];
+    let mut b = vec![0.0; k_max + 1];
+    if st.mode == Mode::Linear {
+        // the linear waveform is not a flight from a stop: integrate it directly
+        let p = &st.params;
+        let (amp, phi2) = (p.linear_amplitude(), p.linear_phase());
+        let gl = nodes(32);
+        let m = 16;
+        let h = TAU / m as f64;
+        for j in 0..m {
+            let mid = (j as f64 + 0.5) * h;
+            for &(x, w) in gl.iter() {
+                let t = mid + 0.5 * h * x;
+                let g = (bl * p.sigma * amp * (t - phi2).sin()).sin();
+                accumulate(&mut a, &mut b, t, 0.5 * h * w * g);
+            }
+        }
+    } else {
+        let mut rests = Vec::new();
+        integrate_pieces(
+            st,
+            &st.pieces,
+            bl,
+            Quadrature::default(),
+            |t, w, g| accumulate(&mut a, &mut b, t, w * g),
+            |t0, t1, g| rests.push((t0, t1, g)),
+        );
+        for (t0, t1, g) in rests {
+            a[0] += g * (t1 - t0);
+            for k in 1..=k_max {
+                let kf = k as f64;
+                a[k] += g * ((kf * t0).cos() - (kf * t1).cos()) / kf;
+                b[k] += g * ((kf * t1).sin() - (kf * t0).sin()) / kf;
+            }
+        }
+    }
+    let mean = a[0] / TAU;
+    let amplitudes: Vec<f64> = (1..=k_max).map(|k| a[k].hypot(b[k]) / PI).collect();
+    let largest = |even: bool| {
+        (2..=k_max)
+            .filter(|k| !even || k % 2 == 0)
+            .map(|k| (k, amplitudes[k - 1]))
+            .fold((0, 0.0), |acc, x| if x.1 > acc.1 { x } else { acc })
+    };
+    Ok(HarmonicContent {
+        mean,
+        largest_higher: largest(false),
+        largest_even: largest(true),
+        amplitudes,
+    })
+}
+
+fn accumulate(a: &mut [f64], b: &mut [f64], t: f64, wg: f64) {
+    // a[0] holds the integral of gamma; a[k], b[k] those of gamma sin k t, gamma cos k t
+    a[0] += wg;
+    let (s1, c1) = t.sin_cos();
+    let (mut s, mut c) = (s1, c1);
+    for k in 1..a.len() {
+        a[k] += wg * s;
+        b[k] += wg * c;
+        let s_next = s * c1 + c * s1;
+        c = c * c1 - s * s1;
+        s = s_next;
+    }
+}
