@@ -26,8 +26,9 @@
 //! * Free flights: Gauss-Legendre with [`Quadrature::nodes`] nodes on subintervals no longer than
 //!   [`Quadrature::max_subinterval`] radians of phase and no longer than a quarter of the damped
 //!   period. The integrand is analytic on every piece (the kinks at contacts are piece ends), so the
-//!   error falls exponentially; the default (16 nodes, `pi/3`) is below 1e-12 against a doubled rule
-//!   (tested on a grid, required: 1e-10).
+//!   error falls exponentially; the default (12 nodes, `pi/2`) is about 1e-12 against a 32-node rule on
+//!   0.5 rad (measured on a grid of xi in {0.2, 0.4, 0.7}, Omega in [0.1, 3], sigma in [0.05, 5];
+//!   required: 1e-10; 10 nodes would give 4e-10).
 //! * Symmetric orbits integrate half a period and double it (half-wave antisymmetry).
 //!
 //! # Branches
@@ -65,8 +66,8 @@ pub struct Quadrature {
 impl Default for Quadrature {
     fn default() -> Self {
         Self {
-            nodes: 16,
-            max_subinterval: PI / 3.0,
+            nodes: 12,
+            max_subinterval: PI / 2.0,
         }
     }
 }
@@ -180,8 +181,8 @@ fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 
 fn nodes(n: usize) -> std::borrow::Cow<'static, [(f64, f64)]> {
     static DEFAULT: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
-    if n == 16 {
-        std::borrow::Cow::Borrowed(DEFAULT.get_or_init(|| gauss_legendre(16)).as_slice())
+    if n == 12 {
+        std::borrow::Cow::Borrowed(DEFAULT.get_or_init(|| gauss_legendre(12)).as_slice())
     } else {
         std::borrow::Cow::Owned(gauss_legendre(n))
     }
@@ -194,7 +195,7 @@ fn integrate_pieces(
     pieces: &[Piece],
     beta_l: f64,
     q: Quadrature,
-    mut node: impl FnMut(f64, f64, f64),
+    mut node: impl FnMut(f64, f64, f64, f64),
     mut rest: impl FnMut(f64, f64, f64),
 ) {
     let p = &st.params;
@@ -238,7 +239,7 @@ fn integrate_pieces(
                         let (sw, cw) = (wd * s).sin_cos();
                         let delta =
                             amp * (st_ * cp2 - ct * sp2) + (-a * s).exp() * (c1 * cw + c2 * sw);
-                        node(t, 0.5 * h * w, (c * delta).sin());
+                        node(st_, ct, 0.5 * h * w, (c * delta).sin());
                     }
                 }
             }
@@ -273,8 +274,7 @@ pub fn fundamental(st: &SteadyState, beta_l_rad: f64, q: Quadrature) -> Complex6
         pieces,
         beta_l_rad,
         q,
-        |t, w, g| {
-            let (s, c) = t.sin_cos();
+        |s, c, w, g| {
             sa += w * g * s;
             sb += w * g * c;
         },
@@ -383,7 +383,8 @@ pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<
             for &(x, w) in gl.iter() {
                 let t = mid + 0.5 * h * x;
                 let g = (bl * p.sigma * amp * (t - phi2).sin()).sin();
-                accumulate(&mut a, &mut b, t, 0.5 * h * w * g);
+                let (s, c) = t.sin_cos();
+                accumulate(&mut a, &mut b, s, c, 0.5 * h * w * g);
             }
         }
     } else {
@@ -393,7 +394,7 @@ pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<
             &st.pieces,
             bl,
             Quadrature::default(),
-            |t, w, g| accumulate(&mut a, &mut b, t, w * g),
+            |s, c, w, g| accumulate(&mut a, &mut b, s, c, w * g),
             |t0, t1, g| rests.push((t0, t1, g)),
         );
         for (t0, t1, g) in rests {
@@ -421,10 +422,9 @@ pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<
     })
 }
 
-fn accumulate(a: &mut [f64], b: &mut [f64], t: f64, wg: f64) {
+fn accumulate(a: &mut [f64], b: &mut [f64], s1: f64, c1: f64, wg: f64) {
     // a[0] holds the integral of gamma; a[k], b[k] those of gamma sin k t, gamma cos k t
     a[0] += wg;
-    let (s1, c1) = t.sin_cos();
     let (mut s, mut c) = (s1, c1);
     for k in 1..a.len() {
         a[k] += wg * s;
@@ -433,4 +433,235 @@ fn accumulate(a: &mut [f64], b: &mut [f64], t: f64, wg: f64) {
         c = c * c1 - s * s1;
         s = s_next;
     }
+}
+
+/// A line of figure 5: the inverse describing function along constant `sigma` or constant `Omega`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Figure5Line {
+    /// The value held constant (`sigma` for [`Figure5::constant_sigma`], `Omega` otherwise).
+    pub constant: f64,
+    /// Default-branch values along the line, in the order of the varying parameter.
+    pub points: Vec<DescribingFunction>,
+    /// Other attracting branches met along the line (the jump region), from [`all_branches`].
+    pub other_attracting: Vec<DescribingFunction>,
+}
+
+/// Data of figure 5 for one damping ratio: `1/|N|` against `180 - psi_1` (no plotting here).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Figure5 {
+    /// Damping ratio.
+    pub xi: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// Lines of constant `sigma` (varying `Omega`).
+    pub constant_sigma: Vec<Figure5Line>,
+    /// Lines of constant `Omega` (varying `sigma`).
+    pub constant_omega: Vec<Figure5Line>,
+}
+
+fn figure5_line(
+    xi: f64,
+    beta_limit_deg: f64,
+    constant: f64,
+    varying: &[f64],
+    sigma_constant: bool,
+) -> Result<Figure5Line> {
+    use rayon::prelude::*;
+    let rows: Vec<(DescribingFunction, Vec<DescribingFunction>)> = varying
+        .par_iter()
+        .map(|&v| {
+            let (om, sg) = if sigma_constant {
+                (v, constant)
+            } else {
+                (constant, v)
+            };
+            let main = describing_function(xi, om, sg, beta_limit_deg)?;
+            let others: Vec<DescribingFunction> = all_branches(xi, om, sg, beta_limit_deg)?
+                .into_iter()
+                .filter(|b| b.attracting && (b.n() - main.n()).norm() > 1e-9)
+                .collect();
+            Ok((main, others))
+        })
+        .collect::<Result<_>>()?;
+    let mut points = Vec::new();
+    let mut other_attracting = Vec::new();
+    for (m, o) in rows {
+        points.push(m);
+        other_attracting.extend(o);
+    }
+    Ok(Figure5Line {
+        constant,
+        points,
+        other_attracting,
+    })
+}
+
+/// Figure 5 data: for each `sigma` in `sigmas` a line over `omegas`, and for each `Omega` in `omegas_const`
+/// a line over `sigmas_fine`. The paper draws `xi = 0.4` and `0.7`.
+pub fn figure5(
+    xi: f64,
+    beta_limit_deg: f64,
+    sigmas: &[f64],
+    omegas: &[f64],
+    omegas_const: &[f64],
+    sigmas_fine: &[f64],
+) -> Result<Figure5> {
+    let constant_sigma = sigmas
+        .iter()
+        .map(|&s| figure5_line(xi, beta_limit_deg, s, omegas, true))
+        .collect::<Result<_>>()?;
+    let constant_omega = omegas_const
+        .iter()
+        .map(|&o| figure5_line(xi, beta_limit_deg, o, sigmas_fine, false))
+        .collect::<Result<_>>()?;
+    Ok(Figure5 {
+        xi,
+        beta_limit_deg,
+        constant_sigma,
+        constant_omega,
+    })
+}
+
+/// What coexists at one `(Omega, sigma)` point (from [`all_branches`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BranchPoint {
+    /// Frequency ratio.
+    pub omega_ratio: f64,
+    /// Amplitude ratio.
+    pub sigma: f64,
+    /// Modes of the attracting steady states (mirror pairs of one-sided orbits counted once).
+    pub attracting: Vec<Mode>,
+    /// Number of steady states found, attracting or not (mirror images counted separately).
+    pub steady_states: usize,
+    /// The linear response and an impacting one both attract (the jump band).
+    pub coexistence: bool,
+    /// A symmetric impacting orbit exists but none attracts, while a non-symmetric one does.
+    pub symmetry_breaking: bool,
+    /// Largest `|N_i - N_j|` between attracting branches (0 if only one).
+    pub jump: f64,
+    /// `|N|` of the default branch minus `|N|` of the paper's branch, when both exist (else 0).
+    pub paper_error: f64,
+}
+
+/// A contiguous range of `sigma` at one `Omega` where a phenomenon occurs (grid resolution).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Band {
+    /// `coexistence` or `symmetry-breaking`.
+    pub kind: String,
+    /// Frequency ratio.
+    pub omega_ratio: f64,
+    /// First grid `sigma` of the range.
+    pub sigma_lo: f64,
+    /// Last grid `sigma` of the range.
+    pub sigma_hi: f64,
+}
+
+/// Map of coexisting steady states over an `(Omega, sigma)` grid for one `xi`, with the bands of
+/// coexistence (jump) and symmetry breaking summarized per `Omega` (data for a later report).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BranchMap {
+    /// Damping ratio.
+    pub xi: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// Every grid point, `Omega` outer, `sigma` inner.
+    pub points: Vec<BranchPoint>,
+    /// The bands.
+    pub bands: Vec<Band>,
+}
+
+/// Computes a [`BranchMap`] (parallel over the grid; about a millisecond a point).
+pub fn branch_map(
+    xi: f64,
+    beta_limit_deg: f64,
+    omegas: &[f64],
+    sigmas: &[f64],
+) -> Result<BranchMap> {
+    use rayon::prelude::*;
+    let grid: Vec<(f64, f64)> = omegas
+        .iter()
+        .flat_map(|&o| sigmas.iter().map(move |&s| (o, s)))
+        .collect();
+    let points: Vec<BranchPoint> = grid
+        .par_iter()
+        .map(|&(om, sg)| {
+            let all = all_branches(xi, om, sg, beta_limit_deg)?;
+            let att: Vec<&DescribingFunction> = all
+                .iter()
+                .filter(|b| b.attracting && !b.branch.ends_with("-lower"))
+                .collect();
+            let lin = att.iter().any(|b| b.mode == Mode::Linear);
+            let imp = att.iter().any(|b| b.mode != Mode::Linear);
+            let sym_exists = all
+                .iter()
+                .any(|b| matches!(b.mode, Mode::Touch | Mode::Dwell | Mode::MultiImpact));
+            let sym_att = att
+                .iter()
+                .any(|b| matches!(b.mode, Mode::Touch | Mode::Dwell | Mode::MultiImpact));
+            let asym_att = att
+                .iter()
+                .any(|b| matches!(b.mode, Mode::OneSided | Mode::Asymmetric));
+            let mut jump: f64 = 0.0;
+            for i in 0..att.len() {
+                for j in i + 1..att.len() {
+                    jump = jump.max((att[i].n() - att[j].n()).norm());
+                }
+            }
+            let default = describing_function(xi, om, sg, beta_limit_deg)?;
+            let paper_error = all
+                .iter()
+                .find(|b| b.paper_branch)
+                .map_or(0.0, |pb| default.n_mag - pb.n_mag);
+            Ok(BranchPoint {
+                omega_ratio: om,
+                sigma: sg,
+                attracting: att.iter().map(|b| b.mode).collect(),
+                steady_states: all.len(),
+                coexistence: lin && imp,
+                symmetry_breaking: sym_exists && !sym_att && asym_att,
+                jump,
+                paper_error,
+            })
+        })
+        .collect::<Result<_>>()?;
+    let mut bands = Vec::new();
+    for (kind, pick) in [
+        (
+            "coexistence",
+            (|p: &BranchPoint| p.coexistence) as fn(&BranchPoint) -> bool,
+        ),
+        ("symmetry-breaking", |p: &BranchPoint| p.symmetry_breaking),
+    ] {
+        for col in points.chunks(sigmas.len().max(1)) {
+            let mut start: Option<f64> = None;
+            let mut last = 0.0;
+            for p in col {
+                if pick(p) {
+                    start.get_or_insert(p.sigma);
+                    last = p.sigma;
+                } else if let Some(lo) = start.take() {
+                    bands.push(Band {
+                        kind: kind.into(),
+                        omega_ratio: p.omega_ratio,
+                        sigma_lo: lo,
+                        sigma_hi: last,
+                    });
+                }
+            }
+            if let Some(lo) = start {
+                bands.push(Band {
+                    kind: kind.into(),
+                    omega_ratio: col[0].omega_ratio,
+                    sigma_lo: lo,
+                    sigma_hi: last,
+                });
+            }
+        }
+    }
+    Ok(BranchMap {
+        xi,
+        beta_limit_deg,
+        points,
+        bands,
+    })
 }
