@@ -563,6 +563,15 @@ impl Dyn {
             }
         };
         let first = (1e-10 * self.step).max(1e-300);
+        // Quick return to the stop just left: x - sL ~ g2 s^2/2 + g3 s^3/6 (signs toward the stop).
+        // It returns at s ~ -3 g2/g3 only if g3 > 0; sample geometrically from a fraction of that.
+        let g2 = from.sign() * f0;
+        let g3 = from.sign() * (-2.0 * self.a * f0 + self.inv_w2 * f.t0.cos());
+        let mut geometric = if g3 > 0.0 {
+            Some((0.3 * 3.0 * (-g2).max(0.0) / g3).clamp(first, self.step))
+        } else {
+            None
+        };
         let mut ta = f.t0 + first;
         if ta >= t_max {
             return Ok(None);
@@ -573,16 +582,16 @@ impl Dyn {
             Stop::Upper => ua = ua.min(-f64::MIN_POSITIVE),
             Stop::Lower => la = la.min(-f64::MIN_POSITIVE),
         }
-        let mut k = 0u32;
         loop {
-            // geometric steps first (resolve quick returns), then uniform
-            let tb = if k < 10 {
-                f.t0 + self.step * 10f64.powi(k as i32 - 9)
-            } else {
-                ta + self.step
+            // geometric steps first where a quick return is possible, then uniform
+            let tb = match geometric {
+                Some(s) if s < self.step => {
+                    geometric = Some(4.0 * s);
+                    f.t0 + s
+                }
+                _ => ta + self.step,
             }
             .min(t_max);
-            k += 1;
             let (ub, lb, vb) = dist(tb);
             let mut best: Option<(f64, Stop)> = None;
             // upper: crossing or tangential maximum
