@@ -1,6 +1,9 @@
 //! Benchmarks of the closed-form describing function: one point (default, attracting branch) and a
 //! 100 x 100 (Omega, sigma) grid in parallel (rayon). Quoted as criterion medians.
 
+// criterion_group! generates an undocumented public function
+#![allow(missing_docs)]
+
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use dfstab::describing::{all_branches, describing_function};
 use rayon::prelude::*;

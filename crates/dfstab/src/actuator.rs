@@ -80,6 +80,24 @@
 //! * Symmetry breaking: `xi = 0.4`, `Omega` about 0.5-0.9, `1 < sigma A < 1.01`: the symmetric touching
 //!   orbit exists but its half-period multiplier is below -1; the attractor hits one stop per period.
 //!
+//! # Bands found (`band_edges`; relative to grazing `sigma A = 1`, `beta_l`-independent)
+//!
+//! | xi  | Omega       | phenomenon | extent in `sigma A - 1` |
+//! |-----|-------------|------------|--------------------------|
+//! | 0.4 | 0.92 - 2+   | jump: linear and impacting both attract | `-7.6e-6` (0.92), `-3.2e-3` (0.98), `-4.7e-2` (1.16), `-6.9e-2` (1.22), `-0.24` (1.94) up to 0 |
+//! | 0.4 | 0.2 - 0.56  | thin jump slivers (saddle-node just below grazing) | up to `-1e-4` (0.38) |
+//! | 0.4 | 0.5 - 0.86  | symmetry breaking: one-sided attractors | from `1e-6`..`1.3e-3` up to `6e-4` (0.5), `1.5e-2` (0.68), `1.6e-2` (0.74), `4.6e-3` (0.86) |
+//! | 0.4 | 0.62 - 0.86 | no period-one attractor (between grazing and symmetry breaking) | up to `1.3e-3` (0.80) |
+//! | 0.7 | 0.74 - 2+   | jump | `-1.3e-5` (0.74), `-1.2e-3` (0.86), `-1.0e-2` (1.04), `-0.13` (1.94) up to 0 |
+//! | 0.7 | 0.38 - 0.68 | symmetry breaking | up to `2e-4` |
+//! | 0.7 | 0.50 - 0.68 | no period-one attractor | up to `5e-7` |
+//!
+//! At `xi = 0.4, Omega = 1.2` the jump band is `0.99 < sigma < 1.056`: the paper's rule (linear for
+//! `A <= 1/sigma`) misses the impacting attractor there and its `N` jumps by up to 0.29 (`beta_l = 90`).
+//! Near grazing a plastic impact makes the contact-map derivative scale like 1/(arrival velocity), so
+//! grazing orbits are saddles and impacting attractors are never born continuously from the linear
+//! response: `N` jumps by about 1e-3 at `sigma A = 1` even where the bands are thin.
+//!
 //! # Numerical hazards
 //!
 //! Contacts are located by sampling the closed form at steps of at most 1/10 of the shorter of the
@@ -622,7 +640,7 @@ impl Dyn {
                     None
                 };
                 if let Some(th) = hit {
-                    if best.is_none_or(|(tb0, _)| th < tb0) {
+                    if best.map_or(true, |(tb0, _)| th < tb0) {
                         best = Some((th, stop));
                     }
                 }
@@ -918,7 +936,7 @@ impl ChainEval {
         } else {
             (Stop::Upper, TAU)
         };
-        (c.stop == want).then(|| c.t - self.u - span)
+        (c.stop == want).then_some(c.t - self.u - span)
     }
 
     fn same_shape(&self, other: &ChainEval, k: usize) -> bool {
@@ -1180,7 +1198,7 @@ fn single_touch_orbits(p: &EngineParams, d: &Dyn, symmetric: bool) -> Result<Vec
         let f = d.depart(u, Stop::Upper);
         d.xv(&f, u + span).0 - target.sign() * d.lim
     };
-    const N: usize = 32;
+    const N: usize = 24;
     let mut out = Vec::new();
     let mut ua = lo;
     let mut ha = h(ua);
@@ -1386,6 +1404,109 @@ pub fn figure4(n: usize) -> Result<Vec<WaveformPanel>> {
         .iter()
         .map(|&(xi, om, sg)| waveform(&EngineParams::new(xi, om, sg)?, n))
         .collect()
+}
+
+/// Edges, in `sigma`, of the parameter bands where the paper's rule is incomplete, at one
+/// `(xi, Omega)`, found by [`all_steady_states`] and bisection (relative resolution about 1e-6 of
+/// `1/A`). `None` when the band is not found (narrower than `1e-9/A`, or absent).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BandEdges {
+    /// Damping ratio.
+    pub xi: f64,
+    /// Frequency ratio.
+    pub omega_ratio: f64,
+    /// `1/A`: grazing, where the linear response reaches the stops.
+    pub sigma_grazing: f64,
+    /// Jump band `(sigma_lo, sigma_hi)`, below `1/A`: the linear response and an impacting one both
+    /// attract.
+    pub coexistence: Option<(f64, f64)>,
+    /// Above `1/A`: a symmetric impacting orbit exists, none attracts, a non-symmetric one does.
+    pub symmetry_breaking: Option<(f64, f64)>,
+    /// Above `1/A`: no period-one steady state attracts (the response has a longer period).
+    pub no_period_one_attractor: Option<(f64, f64)>,
+}
+
+#[derive(Clone, Copy)]
+struct Flags {
+    coexist: bool,
+    breaking: bool,
+    none: bool,
+}
+
+fn flags(p: &EngineParams) -> Result<Flags> {
+    let all = all_steady_states(p)?;
+    let att = |f: &dyn Fn(&SteadyState) -> bool| all.iter().any(|s| s.attracting() && f(s));
+    let lin = att(&|s| s.mode == Mode::Linear);
+    let imp = att(&|s| s.mode != Mode::Linear);
+    let sym_exists = all.iter().any(|s| s.symmetric && s.mode != Mode::Linear);
+    Ok(Flags {
+        coexist: lin && imp,
+        breaking: sym_exists && !att(&|s| s.symmetric) && att(&|s| !s.symmetric),
+        none: !all.iter().any(SteadyState::attracting),
+    })
+}
+
+/// See [`BandEdges`]. About 0.1 s per call.
+pub fn band_edges(xi: f64, omega_ratio: f64) -> Result<BandEdges> {
+    let base = EngineParams::new(xi, omega_ratio, 1.0)?;
+    let s0 = 1.0 / base.linear_amplitude();
+    let at = |rel: f64| EngineParams::new(xi, omega_ratio, s0 * rel);
+    // geometric grid of relative distances from grazing, on both sides
+    let deltas: Vec<f64> = (0..48).map(|k| 1e-9 * 1.6f64.powi(k)).collect();
+    let below: Vec<Flags> = deltas
+        .iter()
+        .filter(|d| **d < 0.9)
+        .map(|d| flags(&at(1.0 - d)?))
+        .collect::<Result<_>>()?;
+    let above: Vec<Flags> = deltas
+        .iter()
+        .map(|d| flags(&at(1.0 + d)?))
+        .collect::<Result<_>>()?;
+    // refine an edge between grid deltas d_in (flag true) and d_out (false) by bisection in log d
+    let refine = |d_in: f64, d_out: f64, side: f64, pick: fn(&Flags) -> bool| -> Result<f64> {
+        let (mut a, mut b) = (d_in.ln(), d_out.ln());
+        for _ in 0..20 {
+            let m = 0.5 * (a + b);
+            if pick(&flags(&at(1.0 + side * m.exp())?)?) {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        Ok(1.0 + side * a.exp())
+    };
+    let band = |fl: &[Flags], side: f64, pick: fn(&Flags) -> bool| -> Result<Option<(f64, f64)>> {
+        let Some(first) = fl.iter().position(pick) else {
+            return Ok(None);
+        };
+        let last = fl.iter().rposition(pick).unwrap_or(first);
+        let near = if first == 0 {
+            1.0 + side * deltas[0]
+        } else {
+            refine(deltas[first], deltas[first - 1], side, pick)?
+        };
+        let far = if last + 1 >= fl.len() {
+            1.0 + side * deltas[last]
+        } else {
+            refine(deltas[last], deltas[last + 1], side, pick)?
+        };
+        let (lo, hi) = if side < 0.0 { (far, near) } else { (near, far) };
+        Ok(Some((s0 * lo, s0 * hi)))
+    };
+    Ok(BandEdges {
+        xi,
+        omega_ratio,
+        sigma_grazing: s0,
+        coexistence: band(&below, -1.0, |f| f.coexist)?,
+        symmetry_breaking: band(&above, 1.0, |f| f.breaking)?,
+        no_period_one_attractor: band(&above, 1.0, |f| f.none)?,
+    })
+}
+
+/// [`band_edges`] for each `Omega` in `omegas` (parallel), for plotting the bands in `(Omega, sigma)`.
+pub fn band_table(xi: f64, omegas: &[f64]) -> Result<Vec<BandEdges>> {
+    use rayon::prelude::*;
+    omegas.par_iter().map(|&o| band_edges(xi, o)).collect()
 }
 
 #[cfg(test)]

@@ -73,7 +73,10 @@ pub fn brent<F: FnMut(f64) -> f64>(
         if e.abs() >= tol1 && fa.abs() > fb.abs() {
             let s = fb / fa;
             let (mut p, mut q);
-            if a == c {
+            // exact identity test: `c` was copied from `a` (secant step), not a tolerance question
+            #[allow(clippy::float_cmp)]
+            let secant = a == c;
+            if secant {
                 p = 2.0 * xm * s;
                 q = 1.0 - s;
             } else {

@@ -360,7 +360,7 @@ fn check_invariants(st: &SteadyState) -> Result<(), TestCaseError> {
         } = *pc
         {
             let (x, v) = st.delta_and_rate(0.5 * (tau_start + tau_end));
-            prop_assert!(x == stop.sign() * l && v == 0.0);
+            prop_assert!((x - stop.sign() * l).abs() < 1e-15 && v.abs() < 1e-15);
         }
     }
     for k in 0..200 {
@@ -387,4 +387,22 @@ proptest! {
             check_invariants(&st)?;
         }
     }
+}
+
+#[test]
+fn band_edges_at_xi_04_omega_12() {
+    // NOTES: jump band about 0.99 < sigma < 1.056 at xi = 0.4, Omega = 1.2
+    let b = dfstab::actuator::band_edges(0.4, 1.2).unwrap();
+    let (lo, hi) = b.coexistence.unwrap();
+    assert!(lo > 0.98 && lo < 1.0, "{lo}");
+    assert!((hi - b.sigma_grazing).abs() < 1e-8 && (hi - 1.056).abs() < 1e-3);
+    assert!(b.symmetry_breaking.is_none());
+    // symmetry breaking at Omega = 0.7 extends to about sigma A = 1.01
+    let b = dfstab::actuator::band_edges(0.4, 0.7).unwrap();
+    let (lo, hi) = b.symmetry_breaking.unwrap();
+    assert!(
+        lo > b.sigma_grazing
+            && hi / b.sigma_grazing - 1.0 > 5e-3
+            && hi / b.sigma_grazing - 1.0 < 3e-2
+    );
 }

@@ -88,7 +88,7 @@ fn dimensioned_form_matches() {
     let a = describing_function(0.4, 1.2, 2.0, 45.0).unwrap();
     let b = describing_function_dimensioned(30.0, 0.4, 90.0, 36.0, 45.0).unwrap();
     assert!((a.n() - b.n()).norm() < 1e-14);
-    assert_eq!(DEFAULT_BETA_LIMIT_DEG, 90.0);
+    assert!((DEFAULT_BETA_LIMIT_DEG - 90.0).abs() < 1e-15);
 }
 
 #[test]
@@ -183,11 +183,11 @@ fn branch_map_finds_the_bands() {
     assert!(m
         .bands
         .iter()
-        .any(|b| b.kind == "coexistence" && b.omega_ratio == 1.2));
+        .any(|b| b.kind == "coexistence" && (b.omega_ratio - 1.2).abs() < 1e-15));
     let sb = m
         .points
         .iter()
-        .find(|p| p.omega_ratio == 0.7 && (p.sigma - 0.745).abs() < 1e-12);
+        .find(|p| (p.omega_ratio - 0.7).abs() < 1e-15 && (p.sigma - 0.745).abs() < 1e-12);
     assert!(sb.is_some());
 }
 
