@@ -30,6 +30,10 @@ enum Command {
     GainPhase(commands::gain_phase::Args),
     /// Closed-loop roots of the linear loop as the rate gain a1 varies.
     RootLocus(commands::root_locus::Args),
+    /// Describing function of the engine with stops plus sin(beta) (paper eqs. 9, 16, 17; figure 5).
+    Df(commands::df::Args),
+    /// Steady-state waveforms of the engine with stops, every branch labelled (Appendix A; figure 4).
+    Actuator(commands::actuator::Args),
 }
 
 fn main() {
@@ -39,6 +43,8 @@ fn main() {
         Command::Linear(a) => commands::linear::run(a),
         Command::GainPhase(a) => commands::gain_phase::run(a),
         Command::RootLocus(a) => commands::root_locus::run(a),
+        Command::Df(a) => commands::df::run(a),
+        Command::Actuator(a) => commands::actuator::run(a),
     };
     if let Err(err) = result {
         common::exit_with(err);

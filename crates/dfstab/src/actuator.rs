@@ -332,7 +332,8 @@ pub struct SteadyState {
     pub params: EngineParams,
     /// Its kind.
     pub mode: Mode,
-    /// Which of the coexisting branches this is, e.g. `touch`, `one-sided-upper`, `dwell`.
+    /// Which of the coexisting branches this is, e.g. `touch`, `one-sided-upper`, `dwell`,
+    /// `touch-unstable` (unique within one [`all_steady_states`] result).
     pub branch: String,
     /// Half-wave antisymmetric, `delta(tau + 1/2) = -delta(tau)` (then `gamma` has odd harmonics only).
     pub symmetric: bool,
@@ -1151,7 +1152,31 @@ pub fn all_steady_states(p: &EngineParams) -> Result<Vec<SteadyState>> {
             push_unique(&mut out, st, p);
         }
     }
+    label_branches(&mut out);
     Ok(out)
+}
+
+/// Makes branch labels unique: non-attracting orbits get `-unstable` (or `-marginal`), and further
+/// duplicates `-2`, `-3`, ... in the order found. An attracting orbit alone of its kind keeps the
+/// plain label, which is what [`steady_state`] reports.
+fn label_branches(states: &mut [SteadyState]) {
+    for s in states.iter_mut() {
+        match s.stability {
+            Stability::Attracting => {}
+            Stability::Marginal => s.branch.push_str("-marginal"),
+            Stability::Unstable => s.branch.push_str("-unstable"),
+        }
+    }
+    for i in 0..states.len() {
+        let mut k = 1;
+        for j in i + 1..states.len() {
+            if states[j].branch == states[i].branch {
+                k += 1;
+                let b = format!("{}-{k}", states[j].branch);
+                states[j].branch = b;
+            }
+        }
+    }
 }
 
 fn push_unique(out: &mut Vec<SteadyState>, st: SteadyState, p: &EngineParams) {

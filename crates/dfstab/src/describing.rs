@@ -364,6 +364,39 @@ pub fn all_branches(
         .collect()
 }
 
+/// Describing functions on a grid (parallel, rayon): every combination of `xis`, `omegas`, `sigmas`
+/// in that nesting order (xi outer, sigma inner); one value per point from [`describing_function`],
+/// or one per steady state from [`all_branches`] if `every_branch`.
+pub fn grid(
+    xis: &[f64],
+    omegas: &[f64],
+    sigmas: &[f64],
+    beta_limit_deg: f64,
+    every_branch: bool,
+) -> Result<Vec<DescribingFunction>> {
+    use rayon::prelude::*;
+    validate_beta_limit(beta_limit_deg)?;
+    let pts: Vec<(f64, f64, f64)> = xis
+        .iter()
+        .flat_map(|&x| {
+            omegas
+                .iter()
+                .flat_map(move |&o| sigmas.iter().map(move |&s| (x, o, s)))
+        })
+        .collect();
+    let rows: Vec<Vec<DescribingFunction>> = pts
+        .par_iter()
+        .map(|&(x, o, s)| {
+            if every_branch {
+                all_branches(x, o, s, beta_limit_deg)
+            } else {
+                describing_function(x, o, s, beta_limit_deg).map(|d| vec![d])
+            }
+        })
+        .collect::<Result<_>>()?;
+    Ok(rows.into_iter().flatten().collect())
+}
+
 /// Harmonic content of `gamma` up to `k_max` (>= 2) for a steady state: mean, `gamma_k`, the largest
 /// higher harmonic and the largest even one (eq. (8); even ones vanish only on symmetric orbits).
 pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<HarmonicContent> {

@@ -1,0 +1,110 @@
+//! `dfstab df`: the describing function of the engine with stops followed by `sin(beta)`
+//! (paper eqs. (9), (16), (17); figure 5), on a grid of frequency and amplitude ratios.
+
+use anyhow::Result;
+use dfstab::describing::{self, DescribingFunction, DEFAULT_BETA_LIMIT_DEG};
+
+use crate::common::{self, Format, NumList};
+
+/// Describing function N of engine-with-stops plus sin(beta) (eqs. 9, 16, 17; figure 5).
+///
+/// One row per (xi, omega-ratio, sigma) point, or per coexisting steady state with --all-branches.
+/// Frequency and amplitude ratios are nondimensional; angles are in degrees. |N| is per radian of
+/// command amplitude; n_phase_deg is psi_1 (negative = lag); inv_mag = 1/|N| and
+/// inv_phase_deg = 180 - psi_1 are the coordinates of figure 5.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Engine damping ratio xi, in (0, 1); a list `a,b,c` or `start:stop:step`.
+    #[arg(long, value_name = "LIST", default_value = "0.4")]
+    pub xi: NumList,
+    /// Frequency ratio Omega = w/wn (nondimensional, > 0); a list `a,b,c` or `start:stop:step`.
+    #[arg(long = "omega-ratio", value_name = "LIST")]
+    pub omega_ratio: NumList,
+    /// Amplitude ratio sigma = beta0/beta_l (nondimensional, > 0); a list.
+    #[arg(long, value_name = "LIST")]
+    pub sigma: NumList,
+    /// Stop angle beta_l in degrees, in (0, 90]. N depends on it, not only on sigma.
+    #[arg(long = "beta-limit", value_name = "DEG", default_value_t = DEFAULT_BETA_LIMIT_DEG)]
+    pub beta_limit: f64,
+    /// Report every coexisting periodic steady state (attracting or not), not only the default
+    /// attracting one (the paper's branch where it attracts). Slower: about 1 ms a point.
+    #[arg(long)]
+    pub all_branches: bool,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+}
+
+#[derive(serde::Serialize)]
+struct Output<'a> {
+    points: &'a [DescribingFunction],
+}
+
+const HEADER: [&str; 11] = [
+    "xi",
+    "omega_ratio",
+    "sigma",
+    "beta_limit_deg",
+    "mode",
+    "branch",
+    "attracting",
+    "n_mag",
+    "n_phase_deg",
+    "inv_mag",
+    "inv_phase_deg",
+];
+
+fn mode_name(d: &DescribingFunction) -> String {
+    serde_json::to_value(d.mode)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> Result<()> {
+    let pts = describing::grid(
+        &args.xi.0,
+        &args.omega_ratio.0,
+        &args.sigma.0,
+        args.beta_limit,
+        args.all_branches,
+    )?;
+    let text = match args.format {
+        Format::Json => common::to_json(&Output { points: &pts })?,
+        Format::Csv | Format::Table => {
+            let full = args.format == Format::Csv;
+            let f = |x: f64| {
+                if full {
+                    common::num(x)
+                } else {
+                    common::sig(x, 6)
+                }
+            };
+            let rows: Vec<Vec<String>> = pts
+                .iter()
+                .map(|d| {
+                    vec![
+                        common::num(d.xi),
+                        common::num(d.omega_ratio),
+                        common::num(d.sigma),
+                        common::num(d.beta_limit_deg),
+                        mode_name(d),
+                        d.branch.clone(),
+                        d.attracting.to_string(),
+                        f(d.n_mag),
+                        f(d.n_phase_deg),
+                        f(d.inv_mag),
+                        f(d.inv_phase_deg),
+                    ]
+                })
+                .collect();
+            if full {
+                common::to_csv(&HEADER, &rows)?
+            } else {
+                common::to_table(&HEADER, &rows)
+            }
+        }
+    };
+    common::print(&text)
+}
