@@ -69,6 +69,22 @@
 //!    (it is 0 after a rest). The Floquet multiplier is the product over one period; the orbit attracts
 //!    iff its modulus is below 1.
 //!
+//! # Example
+//!
+//! ```
+//! use dfstab::actuator::{all_steady_states, steady_state, EngineParams, Mode};
+//! // Figure 4(a): xi = 0.4, Omega = 1.2, sigma = 2 rests on the stops; released at tau_2 = 5/12.
+//! let p = EngineParams::new(0.4, 1.2, 2.0)?;
+//! let st = steady_state(&p)?;
+//! assert_eq!(st.mode, Mode::Dwell);
+//! let [_, tau2, _, _] = st.paper_times().unwrap();
+//! assert!((tau2 - 5.0 / 12.0).abs() < 1e-12);
+//! // In the jump band both the linear and an impacting response attract.
+//! let all = all_steady_states(&EngineParams::new(0.4, 1.2, 1.02)?)?;
+//! assert_eq!(all.iter().filter(|s| s.attracting()).count(), 2);
+//! # Ok::<(), dfstab::Error>(())
+//! ```
+//!
 //! # Traps (all covered by tests)
 //!
 //! * A dwell that is not: `xi = 0.7, Omega = 1, sigma = 1.5` has no root of (A25) with `tau_3 <= tau_4`;

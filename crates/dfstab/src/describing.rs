@@ -18,6 +18,23 @@
 //! As `sigma -> 0`, `sin(beta) -> beta` and `N -> 1/(1 - Omega^2 + 2 j xi Omega)`, the engine's transfer
 //! function (tested).
 //!
+//! # Example
+//!
+//! ```
+//! use dfstab::describing::{all_branches, describing_function};
+//! // xi = 0.4, Omega = 1.2, sigma = 2, 90-degree stops: the dwelling engine lags by about 78 degrees.
+//! let n = describing_function(0.4, 1.2, 2.0, 90.0)?;
+//! assert_eq!(n.branch, "dwell");
+//! assert!((n.n_phase_deg + 77.68).abs() < 0.01 && (n.inv_phase_deg - 257.68).abs() < 0.01);
+//! // Tiny sigma: N is the engine's transfer function 1/(1 - Omega^2 + 2 j xi Omega).
+//! let lin = describing_function(0.4, 1.2, 1e-6, 90.0)?;
+//! assert!((lin.n_mag - 1.0 / (0.1936f64 + 0.9216).sqrt()).abs() < 1e-9);
+//! // Every coexisting steady state, labelled: linear, touch, touch-unstable.
+//! let b = all_branches(0.4, 1.2, 1.02, 90.0)?;
+//! assert_eq!(b.len(), 3);
+//! # Ok::<(), dfstab::Error>(())
+//! ```
+//!
 //! # Quadrature
 //!
 //! * Linear mode: exact, `a_1 + j b_1 = 2 J_1(beta_l sigma A) e^{-j phi_2}` (the Jacobi-Anger expansion

@@ -228,3 +228,16 @@ fn bad_input_names_the_parameter() {
         "w"
     );
 }
+
+#[test]
+fn figure5_lines_have_the_jump() {
+    // constant sigma = 1.02 across resonance (xi = 0.4): the default is linear at Omega = 1.2 and
+    // the coexisting impacting branch is listed as another attractor
+    let f =
+        dfstab::describing::figure5(0.4, 90.0, &[1.02], &[0.8, 1.2], &[1.2], &[0.5, 2.0]).unwrap();
+    let line = &f.constant_sigma[0];
+    assert_eq!(line.points.len(), 2);
+    assert_eq!(line.points[1].mode, Mode::Linear);
+    assert!(line.other_attracting.iter().any(|d| d.mode == Mode::Touch));
+    assert_eq!(f.constant_omega[0].points[1].mode, Mode::Dwell);
+}
