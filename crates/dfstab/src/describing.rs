@@ -572,6 +572,29 @@ pub fn figure5(
     })
 }
 
+/// Figure 5 on default grids for the paper's two damping ratios, `xi = 0.4` and `0.7`: lines of
+/// constant `sigma` in {0.25, 0.5, ..., 3} over `Omega` = 0.2..2 (step 0.05), and lines of constant
+/// `Omega` in {0.4, 0.6, ..., 2} over `sigma` = 0.25..3 (step 0.05).
+pub fn figure5_paper(beta_limit_deg: f64) -> Result<Vec<Figure5>> {
+    let sigmas: Vec<f64> = (1..=12).map(|k| 0.25 * k as f64).collect();
+    let omegas: Vec<f64> = (0..=36).map(|k| 0.2 + 0.05 * k as f64).collect();
+    let omegas_const: Vec<f64> = (0..=8).map(|k| 0.4 + 0.2 * k as f64).collect();
+    let sigmas_fine: Vec<f64> = (0..=55).map(|k| 0.25 + 0.05 * k as f64).collect();
+    [0.4, 0.7]
+        .iter()
+        .map(|&xi| {
+            figure5(
+                xi,
+                beta_limit_deg,
+                &sigmas,
+                &omegas,
+                &omegas_const,
+                &sigmas_fine,
+            )
+        })
+        .collect()
+}
+
 /// What coexists at one `(Omega, sigma)` point (from [`all_branches`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BranchPoint {

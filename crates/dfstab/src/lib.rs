@@ -13,8 +13,14 @@
 //!    eqs. (5), (6), (22), (24)), exact linear stability boundaries (figure 8), gain-phase data
 //!    (figure 9), margins and root loci.
 //!
-//! Later modules add the control engine with hard stops (eqs. (3)-(4), Appendix A), its describing
-//! function (eqs. (7)-(17)), harmonic balance (eqs. (18)-(28)) and the time simulation of the closed loop.
+//! 4. [`actuator`]: the control engine with hard stops under `beta0 sin(w t)` (eqs. (3)-(4),
+//!    Appendix A) in closed form: every periodic steady state (linear, touch, dwell, one-sided, ...)
+//!    with its Floquet multiplier, from an exact event-to-event map; the bands where the paper's
+//!    mode rule is incomplete (jump, symmetry breaking). [`roots`] holds the bracketed root finder.
+//! 5. [`describing`]: the describing function of engine-with-stops plus `sin(beta)` (eqs. (7)-(17),
+//!    figure 5), per branch, with the harmonic content of the output.
+//!
+//! Later modules add harmonic balance (eqs. (18)-(28)) and the time simulation of the closed loop.
 //!
 //! # Units
 //!
