@@ -1,6 +1,6 @@
 //! Errors of the library.
 //!
-//! One [`Error`] type for the whole crate. Every variant carries the context a user needs to act on it:
+//! One [`enum@Error`] type for the whole crate. Every variant carries the context a user needs to act on it:
 //! the parameter's name, the value it was given and what is allowed. Solvers that fail say which solver
 //! and why; they never return a quiet wrong answer.
 

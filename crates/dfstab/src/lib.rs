@@ -35,7 +35,9 @@
 pub mod actuator;
 pub mod describing;
 pub mod error;
+pub mod hybrid;
 pub mod linear;
+pub mod ode;
 pub mod poly;
 pub mod roots;
 pub mod tf;

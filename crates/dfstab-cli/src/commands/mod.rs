@@ -1,4 +1,8 @@
-//! One module per subcommand.
+//! One module per subcommand: its arguments (`Args`) and `run`.
 
 pub mod actuator;
 pub mod df;
+pub mod gain_phase;
+pub mod linear;
+pub mod root_locus;
+pub mod vehicle;
