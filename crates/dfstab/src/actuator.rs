@@ -657,7 +657,7 @@ impl Dyn {
                     None
                 };
                 if let Some(th) = hit {
-                    if best.map_or(true, |(tb0, _)| th < tb0) {
+                    if !matches!(best, Some((tb0, _)) if tb0 <= th) {
                         best = Some((th, stop));
                     }
                 }

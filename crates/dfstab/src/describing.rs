@@ -54,6 +54,8 @@
 //! (the paper's branch where it exists and attracts, see its tie-break rule); [`all_branches`]
 //! returns one value per coexisting steady state, each labelled, with `attracting` set.
 //! One-sided orbits and their mirror images have the same `N`; they differ in the sign of the mean.
+//! [`by_integration`] computes the same values from the event-driven integrator of
+//! [`crate::hybrid`] (the slow oracle; agreement about 1e-12, see `tests/actuator_cross_checks.rs`).
 //!
 //! # References
 //!
@@ -391,6 +393,36 @@ pub fn grid(
     beta_limit_deg: f64,
     every_branch: bool,
 ) -> Result<Vec<DescribingFunction>> {
+    grid_with(
+        xis,
+        omegas,
+        sigmas,
+        beta_limit_deg,
+        every_branch,
+        Method::ClosedForm,
+    )
+}
+
+/// How a describing-function value is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// The closed form of Appendix A with Gauss-Legendre quadrature (fast).
+    ClosedForm,
+    /// Event-driven numerical integration ([`by_integration`]; slow, attracting branches only).
+    Integrate,
+}
+
+/// [`grid`] with a choice of [`Method`]. With [`Method::Integrate`] and `every_branch`, only the
+/// attracting branches are reported (integration cannot settle on an unstable orbit).
+pub fn grid_with(
+    xis: &[f64],
+    omegas: &[f64],
+    sigmas: &[f64],
+    beta_limit_deg: f64,
+    every_branch: bool,
+    method: Method,
+) -> Result<Vec<DescribingFunction>> {
     use rayon::prelude::*;
     validate_beta_limit(beta_limit_deg)?;
     let pts: Vec<(f64, f64, f64)> = xis
@@ -403,12 +435,10 @@ pub fn grid(
         .collect();
     let rows: Vec<Vec<DescribingFunction>> = pts
         .par_iter()
-        .map(|&(x, o, s)| {
-            if every_branch {
-                all_branches(x, o, s, beta_limit_deg)
-            } else {
-                describing_function(x, o, s, beta_limit_deg).map(|d| vec![d])
-            }
+        .map(|&(x, o, s)| match method {
+            Method::Integrate => by_integration(x, o, s, beta_limit_deg, every_branch),
+            Method::ClosedForm if every_branch => all_branches(x, o, s, beta_limit_deg),
+            Method::ClosedForm => describing_function(x, o, s, beta_limit_deg).map(|d| vec![d]),
         })
         .collect::<Result<_>>()?;
     Ok(rows.into_iter().flatten().collect())
@@ -737,4 +767,62 @@ pub fn branch_map(
         points,
         bands,
     })
+}
+
+/// The describing function by event-driven numerical integration ([`crate::hybrid::engine_steady_state`],
+/// the slow oracle), branch by branch: for each attracting closed-form steady state (only the default
+/// one unless `every_branch`), the integration is started on that orbit's state at `tau = 0`, so it
+/// settles on the same branch; the fundamental of `gamma` comes from the integrated orbit. Unstable
+/// orbits cannot be reached by integration and are not reported. The mode and branch label are the
+/// closed form's, after checking that the integrated orbit meets the stops the same way (rest, touch
+/// or none) and has the same symmetry (mean of `gamma` zero or not).
+pub fn by_integration(
+    xi: f64,
+    omega_ratio: f64,
+    sigma: f64,
+    beta_limit_deg: f64,
+    every_branch: bool,
+) -> Result<Vec<DescribingFunction>> {
+    use crate::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
+    let bl = validate_beta_limit(beta_limit_deg)?;
+    let p = EngineParams::new(xi, omega_ratio, sigma)?;
+    let states = if every_branch {
+        actuator::all_steady_states(&p)?
+            .into_iter()
+            .filter(SteadyState::attracting)
+            .collect()
+    } else {
+        vec![actuator::steady_state(&p)?]
+    };
+    let settings = SteadyStateSettings::default();
+    let mut out = Vec::with_capacity(states.len());
+    for st in &states {
+        let (x0, v0) = st.delta_and_rate(0.0);
+        let orbit =
+            engine_steady_state(xi, omega_ratio, sigma, bl.to_radians(), [x0, v0], &settings)?;
+        let rests = st
+            .events
+            .iter()
+            .any(|e| e.kind == actuator::EventKind::Arrive);
+        let expect = match st.mode {
+            Mode::Linear => ResponseKind::NonImpacting,
+            _ if rests => ResponseKind::Dwelling,
+            _ => ResponseKind::Touching,
+        };
+        let same_symmetry = (orbit.gamma_mean.abs() < 1e-9) == st.symmetric;
+        if orbit.kind != expect || !same_symmetry {
+            return Err(crate::Error::Numerical {
+                what: "describing function by integration",
+                detail: format!(
+                    "started on branch `{}` at xi = {xi}, omega-ratio = {omega_ratio}, sigma = {sigma}, \
+                     the integration settled on a {:?} orbit (gamma mean {:e})",
+                    st.branch, orbit.kind, orbit.gamma_mean
+                ),
+            });
+        }
+        let g = orbit.gamma_fundamental;
+        let f = Complex64::from_polar(g.amplitude, g.phase);
+        out.push(from_fundamental(st, bl, f));
+    }
+    Ok(out)
 }

@@ -2,7 +2,7 @@
 //! (paper eqs. (9), (16), (17); figure 5), on a grid of frequency and amplitude ratios.
 
 use anyhow::Result;
-use dfstab::describing::{self, DescribingFunction, DEFAULT_BETA_LIMIT_DEG};
+use dfstab::describing::{self, DescribingFunction, Method, DEFAULT_BETA_LIMIT_DEG};
 
 use crate::common::{self, Format, NumList};
 
@@ -30,9 +30,22 @@ pub struct Args {
     /// attracting one (the paper's branch where it attracts). Slower: about 1 ms a point.
     #[arg(long)]
     pub all_branches: bool,
+    /// How N is computed: `closed-form` (Appendix A, fast) or `integrate` (event-driven numerical
+    /// integration started on each closed-form orbit; slow, attracting branches only).
+    #[arg(long, value_enum, default_value_t = MethodArg::ClosedForm)]
+    pub method: MethodArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+}
+
+/// `--method` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Closed form of Appendix A with Gauss-Legendre quadrature.
+    ClosedForm,
+    /// Event-driven numerical integration (the oracle).
+    Integrate,
 }
 
 #[derive(serde::Serialize)]
@@ -63,12 +76,17 @@ fn mode_name(d: &DescribingFunction) -> String {
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
-    let pts = describing::grid(
+    let method = match args.method {
+        MethodArg::ClosedForm => Method::ClosedForm,
+        MethodArg::Integrate => Method::Integrate,
+    };
+    let pts = describing::grid_with(
         &args.xi.0,
         &args.omega_ratio.0,
         &args.sigma.0,
         args.beta_limit,
         args.all_branches,
+        method,
     )?;
     let text = match args.format {
         Format::Json => common::to_json(&Output { points: &pts })?,
