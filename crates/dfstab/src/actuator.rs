@@ -1235,9 +1235,18 @@ fn single_touch_orbits(p: &EngineParams, d: &Dyn, symmetric: bool) -> Result<Vec
     } else {
         (TAU, Stop::Upper)
     };
+    // delta_free(u + span) in closed form with the span fixed: the particular solution is
+    // pi-antiperiodic, and the homogeneous factors e^{-a span}, cos/sin(w_d span) are constants, so one
+    // sin_cos per evaluation.
+    let e = (-d.a * span).exp();
+    let (sw, cw) = (d.wd * span).sin_cos();
+    let p_sign = if symmetric { -1.0 } else { 1.0 };
     let h = |u: f64| {
-        let f = d.depart(u, Stop::Upper);
-        d.xv(&f, u + span).0 - target.sign() * d.lim
+        let (s, c) = (u - d.phi2).sin_cos();
+        let (pu, dpu) = (d.amp * s, d.amp * c);
+        let c1 = d.lim - pu;
+        let c2 = (d.a * c1 - dpu) / d.wd;
+        p_sign * pu + e * (c1 * cw + c2 * sw) - target.sign() * d.lim
     };
     const N: usize = 24;
     let mut out = Vec::new();
@@ -1249,17 +1258,21 @@ fn single_touch_orbits(p: &EngineParams, d: &Dyn, symmetric: bool) -> Result<Vec
         if ha.signum() != hb.signum() && hb != 0.0 {
             let u = brent(h, ua, ub, ha, hb, PHASE_TOL)?;
             let f = d.depart(u, Stop::Upper);
-            if let Some((tc, sc, vc)) = d.next_contact(&f, Stop::Upper, u + span + 1e-7)? {
-                if sc == target && (tc - u - span).abs() < 1e-8 && d.release_after(tc, sc).is_none()
-                {
-                    let mu = d.map_derivative(u, Stop::Upper, tc, vc);
-                    let half = [(u, Stop::Upper, None)];
-                    if symmetric {
-                        out.push(assemble(p, &mirror_full(&half), mu * mu, Some(mu), true));
-                    } else {
-                        out.push(assemble(p, &half, mu, None, false));
-                        out.push(mirror_state(p, &half, mu));
-                    }
+            let t_end = u + span;
+            // valid if nothing is reached before t_end (a contact within 1e-8 is t_end itself)
+            let clear = match d.next_contact(&f, Stop::Upper, t_end - 1e-9)? {
+                None => true,
+                Some((tc, sc, _)) => sc == target && t_end - tc < 1e-8,
+            };
+            let vc = d.xv(&f, t_end).1;
+            if clear && target.sign() * vc >= 0.0 && d.release_after(t_end, target).is_none() {
+                let mu = d.map_derivative(u, Stop::Upper, t_end, vc);
+                let half = [(u, Stop::Upper, None)];
+                if symmetric {
+                    out.push(assemble(p, &mirror_full(&half), mu * mu, Some(mu), true));
+                } else {
+                    out.push(assemble(p, &half, mu, None, false));
+                    out.push(mirror_state(p, &half, mu));
                 }
             }
         }
