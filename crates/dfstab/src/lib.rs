@@ -12,12 +12,13 @@
 //! 3. [`linear`]: the linear loop (engine `wn^2/(s^2 + 2 xi wn s + wn^2)`, autopilot `a0 + a1 s`,
 //!    eqs. (5), (6), (22), (24)), exact linear stability boundaries (figure 8), gain-phase data
 //!    (figure 9), margins and root loci.
-//!
-//! 4. [`actuator`]: the control engine with hard stops under `beta0 sin(w t)` (eqs. (3)-(4),
+//! 4. [`statics`]: describing functions of static nonlinearities (saturation, dead zone, relays,
+//!    backlash, `sin x`) in closed form after Gelb & Vander Velde (1968), with a quadrature oracle.
+//! 5. [`actuator`]: the control engine with hard stops under `beta0 sin(w t)` (eqs. (3)-(4),
 //!    Appendix A) in closed form: every periodic steady state (linear, touch, dwell, one-sided, ...)
 //!    with its Floquet multiplier, from an exact event-to-event map; the bands where the paper's
 //!    mode rule is incomplete (jump, symmetry breaking). [`roots`] holds the bracketed root finder.
-//! 5. [`describing`]: the describing function of engine-with-stops plus `sin(beta)` (eqs. (7)-(17),
+//! 6. [`describing`]: the describing function of engine-with-stops plus `sin(beta)` (eqs. (7)-(17),
 //!    figure 5), per branch, with the harmonic content of the output.
 //!
 //! Later modules add harmonic balance (eqs. (18)-(28)) and the time simulation of the closed loop.
@@ -40,6 +41,7 @@ pub mod linear;
 pub mod ode;
 pub mod poly;
 pub mod roots;
+pub mod statics;
 pub mod tf;
 pub mod vehicle;
 
