@@ -108,11 +108,12 @@
 //! | 0.7 | 0.38 - 0.68 | symmetry breaking | up to `2e-4` |
 //! | 0.7 | 0.50 - 0.68 | no period-one attractor | up to `5e-7` |
 //!
-//! At `xi = 0.4, Omega = 1.2` the jump band is `0.99 < sigma < 1.056`: the paper's rule (linear for
+//! At `xi = 0.4, Omega = 1.2` the jump band is `0.9913 < sigma < 1.0560`: the paper's rule (linear for
 //! `A <= 1/sigma`) misses the impacting attractor there and its `N` jumps by up to 0.29 (`beta_l = 90`).
 //! Near grazing a plastic impact makes the contact-map derivative scale like 1/(arrival velocity), so
-//! grazing orbits are saddles and impacting attractors are never born continuously from the linear
-//! response: `N` jumps by about 1e-3 at `sigma A = 1` even where the bands are thin.
+//! grazing orbits are saddles and impacting attractors are generically not born continuously from the
+//! linear response: `N` jumps (by about 1e-3 at `xi = 0.4, Omega = 0.4`) at `sigma A = 1` even where
+//! the bands are thin.
 //!
 //! # Numerical hazards
 //!
@@ -120,7 +121,8 @@
 //! forcing and damped periods and bracketing sign changes of `delta -+ L` and, for a tangential
 //! approach, of the velocity (local extrema). Two extrema inside one step, or a return to the stop
 //! just left within `1e-10` of a step, can be missed; both only happen at grazing, where orbits are
-//! born or die. Right after leaving a stop, `delta - L` is computed in a cancellation-free form.
+//! born or die. Right after leaving a stop, `delta - L` is computed without cancellation (a
+//! sixth-order Taylor series for the first instants, which resolves the `s^3` start after a release).
 //! Orbits near a saddle-node (where two roots merge) may be missed by the grid scan; the default
 //! solver ([`steady_state`]) does not depend on the scan unless the paper's branch fails.
 //!
