@@ -31,6 +31,16 @@ fn closed_form_matches_integration_branch_by_branch() {
         (0.7, 1.0, 1.5),
         (0.2, 0.3, 1.05),
     ]);
+    // light damping: symmetric orbits with two touches per stop, asymmetric two-sided orbits
+    for (om, sg) in [
+        (0.12, 1.005),
+        (0.15, 1.005),
+        (0.16, 1.01),
+        (0.13, 1.0),
+        (0.15, 1.0),
+    ] {
+        points.push((0.02, om, sg));
+    }
     let (mut worst_amp, mut worst_phase, mut compared) = (0.0f64, 0.0f64, 0usize);
     let mut kinds = std::collections::BTreeSet::new();
     for (xi, om, sg) in points {
@@ -76,7 +86,14 @@ fn closed_form_matches_integration_branch_by_branch() {
     }
     eprintln!("compared {compared} branches {kinds:?}: max |d amp| {worst_amp:e}, max |d phase| {worst_phase:e} rad");
     assert!(compared > 300);
-    for k in ["Linear", "Touch", "Dwell", "OneSided"] {
+    for k in [
+        "Linear",
+        "Touch",
+        "Dwell",
+        "OneSided",
+        "MultiImpact",
+        "Asymmetric",
+    ] {
         assert!(kinds.contains(k), "{k} not compared");
     }
 }
