@@ -915,7 +915,12 @@ fn mirror_state(p: &EngineParams, full: &[(f64, Stop, Option<f64>)], mu: f64) ->
         .iter()
         .map(|&(t, s, r)| (t + PI, s.opposite(), r.map(|r| r + PI)))
         .collect();
-    assemble(p, &m, mu, None, false)
+    let mut st = assemble(p, &m, mu, None, false);
+    // one-sided images are told apart by their stop; two-sided asymmetric ones by this suffix
+    if st.mode == Mode::Asymmetric {
+        st.branch.push_str("-mirror");
+    }
+    st
 }
 
 /// Evaluation of the touch chain from an upper touch at `u`.
