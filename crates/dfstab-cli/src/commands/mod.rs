@@ -1,5 +1,7 @@
 //! One module per subcommand: its arguments (`Args`) and `run`.
 
+pub mod actuator;
+pub mod df;
 pub mod gain_phase;
 pub mod linear;
 pub mod root_locus;
