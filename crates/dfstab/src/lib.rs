@@ -21,7 +21,13 @@
 //! 6. [`describing`]: the describing function of engine-with-stops plus `sin(beta)` (eqs. (7)-(17),
 //!    figure 5), per branch, with the harmonic content of the output.
 //!
-//! Later modules add harmonic balance (eqs. (18)-(28)) and the time simulation of the closed loop.
+//! 7. [`simulate`]: the analog computer, a time simulation of the nonlinear closed loop (eqs. (1)-(6)
+//!    with `gamma = sin(beta)` and the stops of eq. (4), through [`hybrid`]'s event-driven DOP853
+//!    driver of [`ode`]), with outcome detection (equilibrium, limit cycle, non-periodic
+//!    oscillation, divergence), the measured fundamental `sigma`, `w` of the engine command, a start
+//!    near a predicted cycle and a threshold bisection.
+//!
+//! Later modules add harmonic balance (eqs. (18)-(28)).
 //!
 //! # Units
 //!

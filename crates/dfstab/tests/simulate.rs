@@ -6,6 +6,7 @@
 // and repeated runs must be bit-identical.
 #![allow(clippy::float_cmp)]
 
+use dfstab::actuator::{all_steady_states, EngineParams};
 use dfstab::hybrid::{
     engine_steady_state, Control, EngineSystem, EventKind, HybridDriver, HybridSettings, Mode,
     SinusoidalEngine, SteadyStateSettings,
@@ -60,6 +61,56 @@ fn open_loop_last_period(xi: f64, om: f64, sigma: f64, periods: usize, n: usize)
     })
     .unwrap();
     out
+}
+
+/// Worst difference of the driver's settled response (from rest) from the closed form of
+/// Appendix A, over 32 phases of the last period: against the nearest of the attracting steady
+/// states of `actuator::all_steady_states` (several attract in the jump band), and which it was.
+fn closed_form_error(xi: f64, om: f64, sigma: f64) -> (f64, String) {
+    let states = all_steady_states(&EngineParams::new(xi, om, sigma).unwrap()).unwrap();
+    let periods = (30.0 / (2.0 * PI * xi / om)).ceil() as usize + 5;
+    let n = 32;
+    let sim = open_loop_last_period(xi, om, sigma, periods, n);
+    states
+        .iter()
+        .filter(|st| st.attracting())
+        .map(|st| {
+            let e = sim
+                .iter()
+                .enumerate()
+                .map(|(k, d)| (d - st.delta(k as f64 / n as f64)).abs())
+                .fold(0.0, f64::max);
+            (e, st.branch.clone())
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap_or((f64::INFINITY, String::new()))
+}
+
+#[test]
+fn open_loop_engine_reproduces_the_closed_form_of_appendix_a() {
+    // Measured: worst |delta| difference 2.5e-10 on figure 4 and on the grid. At xi = 0.4,
+    // Omega = 1.5, sigma = 1.5 (sigma A = 0.87, the jump band of the reading notes) the start from
+    // rest overshoots onto the impacting response, not the linear one of the paper's rule: the
+    // driver is compared with whichever attracting closed-form state it settles on.
+    let mut worst: f64 = 0.0;
+    for (xi, om, sigma) in [(0.4, 1.2, 2.0), (0.2, 0.6, 1.0), (0.2, 1.0, 0.5)] {
+        let (e, branch) = closed_form_error(xi, om, sigma);
+        println!("closed form, figure 4 xi {xi} Om {om} sigma {sigma}: {e:.2e} ({branch})");
+        worst = worst.max(e);
+    }
+    for xi in [0.2, 0.4, 0.7] {
+        for om in [0.5, 0.8, 1.5] {
+            for sigma in [0.3, 1.5, 3.0] {
+                let (e, branch) = closed_form_error(xi, om, sigma);
+                if (xi, om, sigma) == (0.4, 1.5, 1.5) {
+                    assert!(branch != "linear", "{branch}");
+                }
+                worst = worst.max(e);
+            }
+        }
+    }
+    println!("closed form: max |d delta| = {worst:.2e}");
+    assert!(worst < 1e-8, "{worst:e}");
 }
 
 fn open_loop_error(xi: f64, om: f64, sigma: f64) -> f64 {
