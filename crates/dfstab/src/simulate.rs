@@ -87,9 +87,11 @@
 //!   average over both halves. The engine touches the stops but never dwells in the settled motion.
 //! - `a1 = 35`, `beta_l = 45 deg`: the same gains give the clean cycle, `sigma = 1.0674`,
 //!   `w = 2.1585 rad/s` (period 2.911 s), also reached from the linearised cycle of
-//!   [`near_cycle_initial`]. Harmonic balance predicts `sigma ~ 0.9`, `w ~ 2` (paper, figure 10(a),
-//!   for an unstated `beta_l`); the cross-check against this crate's harmonic balance is left to
-//!   `verify`.
+//!   [`near_cycle_initial`]. Harmonic balance with the describing function of
+//!   [`crate::describing`] (eq. 28, solved by Newton in the tests) gives `sigma = 1.0713`,
+//!   `w = 2.1566` at 45 deg: 0.4 % and 0.1 % from the simulation. At 90 deg it gives
+//!   `sigma = 0.8918`, `w = 2.0164`, the paper's "sigma ~ 0.9, w ~ 2" (figure 10(a) is drawn for
+//!   `beta_l = 90 deg`), which the switching motion only matches on average (3 % and 4 %).
 //! - `a1 = 12`, `beta_l = 90 deg`: small attitudes (0.001 to 3 deg) grow into a bounded oscillation
 //!   of `sigma = 0.80`, `w = 1.18 rad/s` with a small alternating bias; [`bisect_threshold`] on the
 //!   initial attitude (300 s runs) puts the threshold to divergence at `theta0 = 3.117-3.119 deg`.

@@ -559,3 +559,61 @@ fn bad_input_is_a_typed_error_naming_the_parameter() {
     let same = bisect_threshold(|k| Ok(worked(12.0, 45.0, k, 100.0)), 0.5, 1.0, 1e-2, 10);
     assert!(matches!(same, Err(Error::NoConvergence { .. })), "{same:?}");
 }
+
+/// Harmonic balance `G(jw) N(sigma, w/wn) = -1` (eq. 28) solved by Newton's method with
+/// finite differences from `(sigma, w)`, with the describing function of `describing` (a small
+/// test-local oracle until `balance` lands).
+fn balance_near(cfg: &SimConfig, sigma: f64, w: f64) -> Option<(f64, f64)> {
+    use dfstab::describing::describing_function;
+    use dfstab::linear::open_loop_g;
+    let g = open_loop_g(&cfg.vehicle.plant().ok()?, cfg.a0, cfg.a1);
+    let f = |s: f64, w: f64| -> Option<num_complex::Complex64> {
+        let n = describing_function(cfg.xi, w / cfg.wn, s, cfg.beta_limit_deg).ok()?;
+        Some(g.eval_jw(w) * n.n() + 1.0)
+    };
+    let (mut s, mut w) = (sigma, w);
+    for _ in 0..40 {
+        let r = f(s, w)?;
+        if r.norm() < 1e-10 {
+            return Some((s, w));
+        }
+        let (hs, hw) = (1e-6 * s, 1e-6 * w);
+        let ds = (f(s + hs, w)? - r) / hs;
+        let dw = (f(s, w + hw)? - r) / hw;
+        // Solve [ds dw] [x y]^T = -r (2x2 real).
+        let det = ds.re * dw.im - ds.im * dw.re;
+        if det == 0.0 {
+            return None;
+        }
+        let x = (-r.re * dw.im + r.im * dw.re) / det;
+        let y = (-ds.re * r.im + ds.im * r.re) / det;
+        s += x.clamp(-0.2 * s, 0.2 * s);
+        w += y.clamp(-0.2 * w, 0.2 * w);
+    }
+    None
+}
+
+#[test]
+fn worked_example_cycles_against_harmonic_balance() {
+    // Measured: beta_l = 45 deg, simulated sigma 1.0674, w 2.1585; harmonic balance 1.0713, 2.1566
+    // (0.4 % and 0.1 %). beta_l = 90 deg: harmonic balance 0.8918, 2.0164, the paper's "sigma ~0.9,
+    // w ~2" (so the paper's figure 10 is drawn for 90 degrees); the simulated (switching) motion's
+    // fundamental over the window is 0.9225, 1.9312 (3 % and 4 % off).
+    let mut found = Vec::new();
+    for bl in [45.0, 90.0] {
+        let cfg = worked(35.0, bl, 5.0, 600.0);
+        let r = simulate(&cfg).unwrap().result;
+        let (s, w) = (r.sigma.unwrap(), r.w.unwrap());
+        let (hs, hw) = balance_near(&cfg, s, w).expect("harmonic balance");
+        println!("beta_l {bl}: simulated sigma {s:.4} w {w:.4}; harmonic balance {hs:.4} {hw:.4}");
+        found.push((s, w, hs, hw));
+    }
+    let (s, w, hs, hw) = found[0];
+    assert!((s / hs - 1.0).abs() < 0.01 && (w / hw - 1.0).abs() < 0.01);
+    let (s, w, hs, hw) = found[1];
+    assert!(
+        (hs - 0.9).abs() < 0.05 && (hw - 2.0).abs() < 0.05,
+        "{hs} {hw}"
+    );
+    assert!((s / hs - 1.0).abs() < 0.1 && (w / hw - 1.0).abs() < 0.1);
+}
