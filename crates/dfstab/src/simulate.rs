@@ -26,7 +26,9 @@
 //! the measured oscillation, serde with the field names used by the CLI) and, if asked for, a sampled
 //! time history with every event. [`simulate_many`] runs several configurations on the rayon pool,
 //! [`near_cycle_initial`] gives an initial state on the linearised limit cycle of a harmonic-balance
-//! prediction, and [`bisect_threshold`] finds the disturbance size at which the outcome changes.
+//! prediction, [`bisect_threshold`] finds the disturbance size at which the outcome changes, and
+//! [`verify`] checks a list of predicted cycles (stable: simulate from the linearised cycle and
+//! compare `sigma`, `w`; unstable: bisect on the start amplitude for the basin boundary).
 //!
 //! # Outcome detection ([`Outcome`])
 //!
@@ -95,7 +97,10 @@
 //! - `a1 = 12`, `beta_l = 90 deg`: small attitudes (0.001 to 3 deg) grow into a bounded oscillation
 //!   of `sigma = 0.80`, `w = 1.18 rad/s` with a small alternating bias; [`bisect_threshold`] on the
 //!   initial attitude (300 s runs) puts the threshold to divergence at `theta0 = 3.117-3.119 deg`.
-//!   With `beta_l = 45 deg` there is no bounded motion at all.
+//!   With `beta_l = 45 deg` there is no bounded motion at all. The paper's unstable intersection
+//!   at `a1 = 12` (`sigma = 1.5`, `w = 0.8`, figure 10(b)): [`verify`], bisecting on the amplitude
+//!   of a start on that linearised cycle, finds the boundary between the bounded oscillation and
+//!   divergence at `sigma = 1.528` (90 deg).
 //!
 //! # Numerical hazards
 //!
@@ -1288,4 +1293,179 @@ where
         at_lower: ra,
         at_upper: rb,
     })
+}
+
+/// A limit cycle predicted by harmonic balance (eq. 28), to be checked by simulation with
+/// [`verify`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PredictedCycle {
+    /// Rate gain `a1`, s, of the loop the prediction belongs to.
+    pub a1: f64,
+    /// Predicted amplitude ratio `sigma = beta0 / beta_l`.
+    pub sigma: f64,
+    /// Predicted frequency, rad/s.
+    pub w: f64,
+    /// Whether harmonic balance classifies the cycle as stable.
+    pub stable: bool,
+}
+
+/// Verdict of [`verify`] on one predicted cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Stable prediction: the run from the linearised cycle settles to a limit cycle (or
+    /// oscillation) with `sigma` and `w` within the tolerance.
+    Confirmed,
+    /// Stable prediction: the run settles to an oscillation, but `sigma` or `w` is off by more than
+    /// the tolerance.
+    Mismatch,
+    /// Stable prediction: the run goes to equilibrium or diverges.
+    NotSustained,
+    /// Unstable prediction: a threshold between two outcomes was found by bisection on the start
+    /// amplitude (reported as `threshold_sigma`).
+    ThresholdFound,
+    /// Unstable prediction: the same outcome on both sides (no threshold in the bracket).
+    NoThreshold,
+}
+
+/// Settings of [`verify`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct VerifySettings {
+    /// Relative tolerance on `sigma` and `w` for [`Verdict::Confirmed`] (default 0.1).
+    pub rel_tol: f64,
+    /// Bracket of the start amplitude for unstable cycles, as multiples of the predicted `sigma`
+    /// (default `(0.25, 2.0)`).
+    pub bracket: (f64, f64),
+    /// Relative width at which the bisection stops (default 1e-3).
+    pub bisection_tol: f64,
+    /// Largest number of simulations per bisection (default 30).
+    pub max_runs: usize,
+}
+
+impl Default for VerifySettings {
+    fn default() -> Self {
+        Self {
+            rel_tol: 0.1,
+            bracket: (0.25, 2.0),
+            bisection_tol: 1e-3,
+            max_runs: 30,
+        }
+    }
+}
+
+/// One row of the predicted-versus-simulated table of [`verify`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VerifyRow {
+    /// The prediction.
+    pub predicted: PredictedCycle,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Stable predictions: the simulation started on the linearised cycle.
+    pub simulated: Option<SimResult>,
+    /// Stable predictions: `sigma_simulated / sigma_predicted - 1`.
+    pub sigma_error: Option<f64>,
+    /// Stable predictions: `w_simulated / w_predicted - 1`.
+    pub w_error: Option<f64>,
+    /// Unstable predictions: the start amplitude (as `sigma`) at which the outcome changes.
+    pub threshold_sigma: Option<f64>,
+    /// Unstable predictions: the outcomes below and above the threshold.
+    pub threshold_outcomes: Option<(Outcome, Outcome)>,
+}
+
+/// Checks predicted limit cycles by simulation (the paper's analog-computer checkpoints).
+///
+/// For each prediction, the loop of `base` with `a1` replaced by the prediction's:
+///
+/// - **stable** cycles: start on the linearised cycle ([`near_cycle_initial`]), simulate for
+///   `base.t_end`, and compare the measured `sigma` and `w` with the prediction;
+/// - **unstable** cycles: bisect ([`bisect_threshold`]) on the amplitude of the linearised-cycle
+///   start, `k sigma` for `k` in `settings.bracket`, for the size at which the outcome changes; an
+///   unstable cycle separates two basins, so the threshold should lie near the predicted `sigma`.
+///
+/// Predictions run in parallel on the rayon pool; rows come back in input order and do not depend
+/// on the number of threads.
+///
+/// # Errors
+///
+/// An invalid `base` or prediction ([`Error::InvalidParameter`]), or a failed simulation.
+pub fn verify(
+    base: &SimConfig,
+    cycles: &[PredictedCycle],
+    settings: &VerifySettings,
+) -> Result<Vec<VerifyRow>> {
+    base.validate()?;
+    require_positive("rel_tol", settings.rel_tol)?;
+    let (k_lo, k_hi) = settings.bracket;
+    if !(k_lo.is_finite() && k_hi.is_finite() && 0.0 < k_lo && k_lo < k_hi) {
+        return Err(Error::invalid(
+            "bracket",
+            k_lo,
+            format!("must satisfy 0 < lo < hi (hi = {k_hi})"),
+        ));
+    }
+    cycles
+        .par_iter()
+        .map(|c| verify_one(base, c, settings))
+        .collect()
+}
+
+fn verify_one(base: &SimConfig, c: &PredictedCycle, vs: &VerifySettings) -> Result<VerifyRow> {
+    require_positive("sigma", c.sigma)?;
+    require_positive("w", c.w)?;
+    if !c.a1.is_finite() {
+        return Err(Error::invalid("a1", c.a1, "must be a finite number"));
+    }
+    let mut cfg = base.clone();
+    cfg.a1 = c.a1;
+    cfg.disturbance = Disturbance::None;
+    let mut row = VerifyRow {
+        predicted: *c,
+        verdict: Verdict::NoThreshold,
+        simulated: None,
+        sigma_error: None,
+        w_error: None,
+        threshold_sigma: None,
+        threshold_outcomes: None,
+    };
+    if c.stable {
+        cfg.initial = near_cycle_initial(&cfg, c.sigma, c.w)?;
+        let r = simulate(&cfg)?.result;
+        row.verdict = match (r.outcome, r.sigma, r.w) {
+            (Outcome::LimitCycle | Outcome::Oscillation, Some(s), Some(w)) => {
+                let es = s / c.sigma - 1.0;
+                let ew = w / c.w - 1.0;
+                row.sigma_error = Some(es);
+                row.w_error = Some(ew);
+                if es.abs() <= vs.rel_tol && ew.abs() <= vs.rel_tol {
+                    Verdict::Confirmed
+                } else {
+                    Verdict::Mismatch
+                }
+            }
+            _ => Verdict::NotSustained,
+        };
+        row.simulated = Some(r);
+    } else {
+        let make = |k: f64| -> Result<SimConfig> {
+            let mut x = cfg.clone();
+            x.initial = near_cycle_initial(&cfg, k * c.sigma, c.w)?;
+            Ok(x)
+        };
+        match bisect_threshold(
+            make,
+            vs.bracket.0,
+            vs.bracket.1,
+            vs.bisection_tol,
+            vs.max_runs,
+        ) {
+            Ok(t) => {
+                row.verdict = Verdict::ThresholdFound;
+                row.threshold_sigma = Some(0.5 * (t.lower + t.upper) * c.sigma);
+                row.threshold_outcomes = Some((t.below, t.above));
+            }
+            Err(Error::NoConvergence { .. }) => row.verdict = Verdict::NoThreshold,
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(row)
 }

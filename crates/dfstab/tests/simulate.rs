@@ -617,3 +617,35 @@ fn worked_example_cycles_against_harmonic_balance() {
     );
     assert!((s / hs - 1.0).abs() < 0.1 && (w / hw - 1.0).abs() < 0.1);
 }
+
+#[test]
+fn verify_confirms_a_stable_cycle_and_brackets_an_unstable_one() {
+    use dfstab::simulate::{verify, PredictedCycle, Verdict, VerifySettings};
+    // Stable: the 45-degree cycle of a1 = 35 as harmonic balance predicts it (sigma 1.0713,
+    // w 2.1566). Unstable: the paper's a1 = 12 intersection (sigma ~1.5, w ~0.8, figure 10(b)),
+    // here with beta_l = 90 deg, where small motions stay bounded and large ones diverge.
+    let mut base = worked(35.0, 45.0, 0.0, 300.0);
+    let cycles = [PredictedCycle {
+        a1: 35.0,
+        sigma: 1.0713,
+        w: 2.1566,
+        stable: true,
+    }];
+    let rows = verify(&base, &cycles, &VerifySettings::default()).unwrap();
+    println!("{:?}", rows[0]);
+    assert_eq!(rows[0].verdict, Verdict::Confirmed);
+    assert!(rows[0].sigma_error.unwrap().abs() < 0.01);
+    base.beta_limit_deg = 90.0;
+    let unstable = [PredictedCycle {
+        a1: 12.0,
+        sigma: 1.5,
+        w: 0.8,
+        stable: false,
+    }];
+    let rows = verify(&base, &unstable, &VerifySettings::default()).unwrap();
+    println!("{:?}", rows[0]);
+    assert_eq!(rows[0].verdict, Verdict::ThresholdFound);
+    let (below, above) = rows[0].threshold_outcomes.unwrap();
+    assert_ne!(below, above);
+    assert_eq!(above, Outcome::Diverged);
+}
