@@ -33,6 +33,9 @@ enum Command {
     /// Time simulation of the nonlinear closed loop (the paper's analog computer): outcome and
     /// measured oscillation (sigma, w, bias, time on the stops); optionally the time history.
     Simulate(commands::simulate::Args),
+    /// Predicted limit cycles checked by simulation: stable ones from their linearised cycle,
+    /// unstable ones by bisection on the start amplitude (the analog-computer checkpoints).
+    Verify(commands::verify::Args),
     /// Describing function of the engine with stops plus sin(beta) (paper eqs. 9, 16, 17; figure 5).
     Df(commands::df::Args),
     /// Steady-state waveforms of the engine with stops, every branch labelled (Appendix A; figure 4).
@@ -50,6 +53,7 @@ fn main() {
         Command::GainPhase(a) => commands::gain_phase::run(a),
         Command::RootLocus(a) => commands::root_locus::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
+        Command::Verify(a) => commands::verify::run(a),
         Command::Df(a) => commands::df::run(a),
         Command::Actuator(a) => commands::actuator::run(a),
     };

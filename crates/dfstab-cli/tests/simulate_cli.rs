@@ -170,3 +170,26 @@ fn near_cycle_start_reaches_the_same_cycle() {
     assert_eq!(v["outcome"], "limit_cycle");
     assert!((v["sigma"].as_f64().unwrap() - 1.0674).abs() < 1e-3);
 }
+
+#[test]
+fn verify_tables_predicted_against_simulated() {
+    let out = dfstab(&[
+        "verify",
+        "--beta-limit",
+        "45",
+        "--cycle",
+        "35:1.0713:2.1566:stable",
+        "--t-end",
+        "200",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let row = &v[0];
+    assert_eq!(row["verdict"], "confirmed");
+    assert_eq!(row["simulated"]["outcome"], "limit_cycle");
+    assert!(row["sigma_error"].as_f64().unwrap().abs() < 0.01);
+    assert_bad(&["verify", "--cycle", "35:1:2"], "--cycle");
+    assert_bad(&["verify", "--cycle", "35:-1:2:stable"], "sigma");
+}

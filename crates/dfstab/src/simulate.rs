@@ -1313,9 +1313,12 @@ pub struct PredictedCycle {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
-    /// Stable prediction: the run from the linearised cycle settles to a limit cycle (or
-    /// oscillation) with `sigma` and `w` within the tolerance.
+    /// Stable prediction: the run from the linearised cycle settles to a limit cycle with `sigma`
+    /// and `w` within the tolerance.
     Confirmed,
+    /// Stable prediction: the run settles to a sustained oscillation that is not periodic (e.g. the
+    /// switching of `beta_l = 90 deg`) whose fundamental over the window is within the tolerance.
+    ConfirmedNotPeriodic,
     /// Stable prediction: the run settles to an oscillation, but `sigma` or `w` is off by more than
     /// the tolerance.
     Mismatch,
@@ -1431,15 +1434,17 @@ fn verify_one(base: &SimConfig, c: &PredictedCycle, vs: &VerifySettings) -> Resu
         cfg.initial = near_cycle_initial(&cfg, c.sigma, c.w)?;
         let r = simulate(&cfg)?.result;
         row.verdict = match (r.outcome, r.sigma, r.w) {
-            (Outcome::LimitCycle | Outcome::Oscillation, Some(s), Some(w)) => {
+            (o @ (Outcome::LimitCycle | Outcome::Oscillation), Some(s), Some(w)) => {
                 let es = s / c.sigma - 1.0;
                 let ew = w / c.w - 1.0;
                 row.sigma_error = Some(es);
                 row.w_error = Some(ew);
-                if es.abs() <= vs.rel_tol && ew.abs() <= vs.rel_tol {
+                if es.abs() > vs.rel_tol || ew.abs() > vs.rel_tol {
+                    Verdict::Mismatch
+                } else if o == Outcome::LimitCycle {
                     Verdict::Confirmed
                 } else {
-                    Verdict::Mismatch
+                    Verdict::ConfirmedNotPeriodic
                 }
             }
             _ => Verdict::NotSustained,

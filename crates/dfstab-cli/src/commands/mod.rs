@@ -10,3 +10,4 @@ pub mod simulate;
 #[allow(dead_code)]
 pub mod static_df;
 pub mod vehicle;
+pub mod verify;
