@@ -33,7 +33,7 @@
 //! # Outcome detection ([`Outcome`])
 //!
 //! The analysis window is the last `window_fraction` (default one half) of the run, and never starts
-//! before the disturbance has ended. The Poincaré section is `theta' = 0` falling (a maximum of the
+//! before the disturbance has ended (unless it lasts the whole run). The Poincaré section is `theta' = 0` falling (a maximum of the
 //! attitude); it is crossed once per cycle by every oscillation met here, also by one-sided ones
 //! whose `beta_c` never changes sign (a `beta_c = 0` section would miss those). In this order:
 //!
@@ -118,6 +118,9 @@
 //!   one threshold in `[lo, hi]`; with several it finds one of them.
 //! - **Coexisting attractors.** Which motion a run reaches depends on the start; with `beta_l =
 //!   90 deg` the one-sided oscillations come in mirror-image pairs.
+//! - **Memory.** The dense output of every step in the analysis window is kept for the quadratures
+//!   (about 400 bytes per step, some 8 steps per simulated second here): a window of 10^4 s takes
+//!   about 30 MB.
 //! - **Sampling of peaks.** `sigma_peak` and the per-cycle amplitudes come from samples of the dense
 //!   output refined by golden-section search (to about 1e-10 relative), not from a closed form.
 //!
@@ -771,7 +774,14 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
         },
         ..HybridSettings::default()
     };
-    let window_start = (cfg.t_end * (1.0 - s.window_fraction)).max(cfg.disturbance.end());
+    // The window starts after the disturbance has ended, unless it lasts the whole run.
+    let default_start = cfg.t_end * (1.0 - s.window_fraction);
+    let dist_end = cfg.disturbance.end();
+    let window_start = if dist_end < cfg.t_end {
+        default_start.max(dist_end)
+    } else {
+        default_start
+    };
     let mut rec = Recorder {
         sample_dt: s.sample_dt,
         next_sample: 0,
