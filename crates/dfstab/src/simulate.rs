@@ -919,7 +919,7 @@ fn extremes(
     ta: f64,
     tb: f64,
 ) -> Option<(f64, f64)> {
-    const M: usize = 8;
+    const M: usize = 4;
     let val = |p: &Stored, t: f64| match comp {
         Some(i) => p.step.eval_component(t, i),
         None => p.command(sys, t),
