@@ -47,9 +47,9 @@
 //! 3. **Limit cycle**: at least [`MIN_CYCLES`] whole cycles in the window and a cycle-to-cycle change
 //!    at most `cycle_tol` (default 1e-6) over each of the last three pairs of section crossings. The
 //!    change of a pair is the largest of `|d theta| / theta_amp`, `|d beta| / beta_l`,
-//!    `|d beta'| / (w beta_l)` and `|d period| / period` (relative measures; `y'` is left out because
-//!    the lateral drift decays on its own slow time scale of about 100 s and is not part of the
-//!    cycle).
+//!    `|d beta'| / (w beta_l)` and `|d period| / period` (relative measures; `y'` is left out: the lateral
+//!    velocity acts on the attitude only through the tiny `pitch_normal_rate`, and its own slow
+//!    drift is not part of the cycle).
 //! 4. **Oscillation**: anything else that stays bounded (sustained but not periodic to `cycle_tol`).
 //!
 //! # Measurement
@@ -104,10 +104,11 @@
 //!
 //! # Numerical hazards
 //!
-//! - **Slow transients.** The lateral drift `y'` has a closed-loop time constant of order 100 s and
-//!   feeds back on the attitude through `pitch_normal_rate`; a cycle therefore reaches
-//!   `cycle_tol = 1e-6` only after several hundred seconds. A short `t_end` reports an
-//!   [`Outcome::Oscillation`] with a small `cycle_change`: look at the number, not only the label.
+//! - **Slow transients.** A cycle whose Floquet multipliers are close to the unit circle is
+//!   approached slowly; a `t_end` too short for it reports an [`Outcome::Oscillation`] with a small
+//!   `cycle_change`: look at the number, not only the label. (The 45-degree worked example is
+//!   periodic to about 1e-11 by 300 s, with a per-cycle amplitude spread of 1e-7 over the window
+//!   150-300 s, still settling at its start.)
 //! - **The flat top of `sin`.** With `beta_l = 90 deg`, `sin(beta)` is flat at the stops: while the
 //!   engine dwells there the control moment barely changes, the unstable rigid-body mode is barely
 //!   controlled, and the loop need not settle (reading notes, "The closed loop need not settle").
