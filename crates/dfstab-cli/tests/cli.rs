@@ -170,3 +170,42 @@ fn bad_vehicle_files_name_the_key() {
         "/nonexistent/v.toml",
     );
 }
+
+#[test]
+fn df_static_nonlinearity_matches_the_closed_form() {
+    // Ideal relay, M = 1: N = 4/(pi A).
+    let out = dfstab(&[
+        "df",
+        "--nonlinearity",
+        "relay",
+        "--amplitude",
+        "0.5,2",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 2);
+    for p in pts {
+        let a = p["amplitude"].as_f64().unwrap();
+        let n = p["n_mag"].as_f64().unwrap();
+        assert!((n - 4.0 / (std::f64::consts::PI * a)).abs() < 1e-12);
+    }
+    assert_bad(
+        &["df", "--nonlinearity", "saturation", "--amplitude", "1"],
+        "limit",
+    );
+    assert_bad(
+        &[
+            "df",
+            "--nonlinearity",
+            "relay",
+            "--amplitude",
+            "1",
+            "--sigma",
+            "1",
+        ],
+        "sigma",
+    );
+}

@@ -4,6 +4,7 @@
 use anyhow::Result;
 use dfstab::describing::{self, DescribingFunction, Method, DEFAULT_BETA_LIMIT_DEG};
 
+use super::static_df::{self, NonlinearityKind, StaticArgs};
 use crate::common::{self, Format, NumList};
 
 /// Describing function N of engine-with-stops plus sin(beta) (eqs. 9, 16, 17; figure 5).
@@ -18,11 +19,15 @@ pub struct Args {
     #[arg(long, value_name = "LIST", default_value = "0.4")]
     pub xi: NumList,
     /// Frequency ratio Omega = w/wn (nondimensional, > 0); a list `a,b,c` or `start:stop:step`.
-    #[arg(long = "omega-ratio", value_name = "LIST")]
-    pub omega_ratio: NumList,
+    #[arg(
+        long = "omega-ratio",
+        value_name = "LIST",
+        required_unless_present = "nonlinearity"
+    )]
+    pub omega_ratio: Option<NumList>,
     /// Amplitude ratio sigma = beta0/beta_l (nondimensional, > 0); a list.
-    #[arg(long, value_name = "LIST")]
-    pub sigma: NumList,
+    #[arg(long, value_name = "LIST", required_unless_present = "nonlinearity")]
+    pub sigma: Option<NumList>,
     /// Stop angle beta_l in degrees, in (0, 90]. N depends on it, not only on sigma.
     #[arg(long = "beta-limit", value_name = "DEG", default_value_t = DEFAULT_BETA_LIMIT_DEG)]
     pub beta_limit: f64,
@@ -37,6 +42,45 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+    /// Instead of the engine: the closed-form describing function of a static nonlinearity
+    /// (rows nonlinearity, amplitude, n_re, n_im, n_mag, n_phase_deg, inv_mag, inv_phase_deg).
+    #[arg(long, value_enum, value_name = "KIND", requires = "amplitude",
+          conflicts_with_all = ["omega_ratio", "sigma", "all_branches"],
+          help_heading = "Static nonlinearities")]
+    pub nonlinearity: Option<NonlinearityKind>,
+    /// Input amplitudes A of x = A sin(wt) for --nonlinearity: a list, each > 0.
+    #[arg(
+        long,
+        value_name = "LIST",
+        requires = "nonlinearity",
+        allow_hyphen_values = true,
+        help_heading = "Static nonlinearities"
+    )]
+    pub amplitude: Option<NumList>,
+    /// Slope k of saturation, dead-zone and backlash.
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        allow_negative_numbers = true,
+        help_heading = "Static nonlinearities"
+    )]
+    pub slope: f64,
+    /// Saturation breakpoint, dead-zone half-width, hysteresis half-width (switching at +-limit)
+    /// or backlash half-gap (total gap 2*limit), in the input's units. Required by those four.
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        help_heading = "Static nonlinearities"
+    )]
+    pub limit: Option<f64>,
+    /// Output level M of relay and relay-hysteresis.
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        allow_negative_numbers = true,
+        help_heading = "Static nonlinearities"
+    )]
+    pub level: f64,
 }
 
 /// `--method` values.
@@ -76,14 +120,29 @@ fn mode_name(d: &DescribingFunction) -> String {
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
+    if let Some(kind) = args.nonlinearity {
+        let statics = StaticArgs {
+            nonlinearity: kind,
+            amplitude: args.amplitude.clone().unwrap_or(NumList(Vec::new())),
+            slope: args.slope,
+            limit: args.limit,
+            level: args.level,
+        };
+        return static_df::run(&statics, args.format);
+    }
+    let (Some(omega_ratio), Some(sigma)) = (&args.omega_ratio, &args.sigma) else {
+        anyhow::bail!(
+            "--omega-ratio and --sigma are required (or --nonlinearity with --amplitude)"
+        );
+    };
     let method = match args.method {
         MethodArg::ClosedForm => Method::ClosedForm,
         MethodArg::Integrate => Method::Integrate,
     };
     let pts = describing::grid_with(
         &args.xi.0,
-        &args.omega_ratio.0,
-        &args.sigma.0,
+        &omega_ratio.0,
+        &sigma.0,
         args.beta_limit,
         args.all_branches,
         method,

@@ -5,7 +5,5 @@ pub mod df;
 pub mod gain_phase;
 pub mod linear;
 pub mod root_locus;
-// Not yet wired into main.rs: the `df` command will use it.
-#[allow(dead_code)]
 pub mod static_df;
 pub mod vehicle;
