@@ -180,7 +180,6 @@ pub fn sig(x: f64, digits: usize) -> String {
 }
 
 /// Writes a file whole or not at all: into a temporary file beside it, then renamed over it.
-#[allow(dead_code)] // for the commands that write files (simulate --csv, report)
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let dir = path
         .parent()

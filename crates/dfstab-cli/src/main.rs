@@ -5,6 +5,9 @@
 
 mod commands;
 mod common;
+mod plots;
+mod report;
+mod report_html;
 
 use clap::{Parser, Subcommand};
 
@@ -30,6 +33,9 @@ enum Command {
     GainPhase(commands::gain_phase::Args),
     /// Closed-loop roots of the linear loop as the rate gain a1 varies.
     RootLocus(commands::root_locus::Args),
+    /// Reproduce the paper: every figure as SVG and PNG, the data as CSV, results.json and a
+    /// self-contained index.html with the comparison against the paper's numbers.
+    Report(commands::report::Args),
 }
 
 fn main() {
@@ -42,6 +48,7 @@ fn main() {
         Command::Linear(a) => commands::linear::run(a),
         Command::GainPhase(a) => commands::gain_phase::run(a),
         Command::RootLocus(a) => commands::root_locus::run(a),
+        Command::Report(a) => commands::report::run(a),
     };
     if let Err(err) = result {
         common::exit_with(err);

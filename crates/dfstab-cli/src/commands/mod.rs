@@ -2,5 +2,6 @@
 
 pub mod gain_phase;
 pub mod linear;
+pub mod report;
 pub mod root_locus;
 pub mod vehicle;

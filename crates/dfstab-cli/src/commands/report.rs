@@ -1,0 +1,83 @@
+//! `dfstab report`: one command that reproduces the paper's figures, writes the data behind them and
+//! an HTML page with the comparison against the numbers the paper states.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use crate::common::{self, VehicleArg};
+use crate::report::{self, results};
+
+/// Arguments of `dfstab report`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output directory (created if missing); existing report files in it are replaced.
+    #[arg(long, value_name = "DIR", default_value = "report")]
+    out: PathBuf,
+    #[command(flatten)]
+    vehicle: VehicleArg,
+    /// Stop angle beta_l of the control engine, degrees, in (0, 90].
+    #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
+    beta_limit: f64,
+    /// No progress bar and no summary line.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    // Stage 1: check what was typed, before any work.
+    dfstab::error::require_open_closed("beta-limit", args.beta_limit, 0.0, 90.0)?;
+    let vehicle = args.vehicle.load()?;
+    let params = results::Parameters::paper(args.beta_limit);
+    std::fs::create_dir_all(&args.out).map_err(|e| {
+        anyhow::anyhow!("cannot create output directory {}: {e}", args.out.display())
+    })?;
+
+    // Stage 2: compute, render, write.
+    let figures = crate::plots::registry().len() as u64;
+    let pb = if args.quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        let pb = ProgressBar::with_draw_target(
+            Some(results::ANALYSES + figures + 1),
+            ProgressDrawTarget::stderr(),
+        );
+        pb.set_style(
+            ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        pb
+    };
+    let tick = |msg: &str| {
+        pb.set_message(msg.to_string());
+        pb.inc(1);
+    };
+    let res = results::compute(&vehicle, &params, &tick)?;
+    let rendered = crate::plots::render_all(&res, &tick)?;
+    pb.set_message("writing files");
+    let index = report::write(&args.out, &res, &rendered)?;
+    pb.inc(1);
+    pb.finish_and_clear();
+    if !args.quiet {
+        let pass = res
+            .checks
+            .iter()
+            .filter(|c| c.status == report::checks::Status::Pass)
+            .count();
+        let fail = res
+            .checks
+            .iter()
+            .filter(|c| c.status == report::checks::Status::Fail)
+            .count();
+        common::print(&format!(
+            "wrote {} figures, results.json and {} ({pass} checks pass, {fail} fail, {} pending)\n",
+            rendered.len(),
+            index.display(),
+            res.checks.len() - pass - fail
+        ))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,609 @@
+//! The drawing and data functions of every figure. Each `fn name<DB>(results, area, ...)` draws one
+//! figure on any plotters backend; each `name_data` gives the figure's data as a [`Table`] or `None`
+//! when the analysis is missing. Axis ranges, labels and styling are chosen here; no analysis is run.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::font::FAMILY;
+use super::Table;
+use crate::common::num;
+use crate::report::results::Results;
+
+/// Result of a drawing function.
+pub type Draw = anyhow::Result<()>;
+
+/// Line colours (colour-blind friendly, from the Okabe–Ito palette), in curve order.
+pub const COLORS: [RGBColor; 6] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(86, 180, 233),
+    RGBColor(230, 159, 0),
+];
+
+const CAPTION: u32 = 26;
+const AXIS_DESC: u32 = 21;
+const TICKS: u32 = 17;
+const LEGEND: u32 = 17;
+const GRID: RGBColor = RGBColor(236, 236, 236);
+const GRID_BOLD: RGBColor = RGBColor(200, 200, 200);
+/// Width of data lines, pixels.
+const LINE: u32 = 2;
+
+/// Tick labels: the shortest form of the value rounded to 6 decimals (`100`, `0.5`, `-180`).
+fn tick(v: &f64) -> String {
+    let r = (v * 1e6).round() / 1e6;
+    if r == 0.0 {
+        "0".into()
+    } else {
+        format!("{r}")
+    }
+}
+
+fn color(i: usize) -> RGBColor {
+    COLORS[i % COLORS.len()]
+}
+
+fn font(size: u32) -> TextStyle<'static> {
+    (FAMILY, size).into_font().color(&BLACK)
+}
+
+/// The range `[lo, hi]` of `values`, widened by `pad` of its width on each side.
+fn padded(values: impl Iterator<Item = f64>, pad: f64) -> Option<(f64, f64)> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if lo > hi {
+        return None;
+    }
+    let w = if hi > lo { hi - lo } else { 1.0 };
+    Some((lo - pad * w, hi + pad * w))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figure 4: engine waveforms
+
+/// Data of figure 4, part `k`: `tau, delta`.
+pub fn fig4_data(r: &Results, k: usize) -> Option<Table> {
+    let w = r.fig4.get(k)?;
+    Some(Table {
+        header: vec!["tau", "delta_integrated"],
+        rows: w
+            .integrated
+            .iter()
+            .map(|(t, d)| vec![num(*t), num(*d)])
+            .collect(),
+    })
+}
+
+/// Figure 4, part `k`: `delta(tau)` over one period, with the forcing and the stops.
+pub fn fig4<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>, k: usize) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let Some(w) = r.fig4.get(k) else {
+        return Ok(());
+    };
+    let stop = 1.0 / w.sigma;
+    let ymax = 1.0f64.max(stop) * 1.25;
+    let title = format!(
+        "Engine response with stops: ξ = {}, Ω = {}, σ = {}  ({:?})",
+        w.xi, w.omega_ratio, w.sigma, w.kind
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, font(CAPTION))
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0f64..1.0, -ymax..ymax)?;
+    chart
+        .configure_mesh()
+        .x_desc("nondimensional time τ = ωt/2π")
+        .y_desc("δ = β/β₀")
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .draw()?;
+    let red = RGBColor(200, 30, 30);
+    chart
+        .draw_series(DashedLineSeries::new(
+            vec![(0.0, stop), (1.0, stop)],
+            10,
+            6,
+            red.stroke_width(2),
+        ))?
+        .label("stops δ = ±1/σ")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], red.stroke_width(2)));
+    chart.draw_series(DashedLineSeries::new(
+        vec![(0.0, -stop), (1.0, -stop)],
+        10,
+        6,
+        red.stroke_width(2),
+    ))?;
+    let n = 400;
+    let forcing: Vec<(f64, f64)> = (0..=n)
+        .map(|i| {
+            let t = i as f64 / n as f64;
+            (t, (2.0 * std::f64::consts::PI * t).sin())
+        })
+        .collect();
+    let grey = RGBColor(120, 120, 120);
+    chart
+        .draw_series(DashedLineSeries::new(forcing, 6, 5, grey.stroke_width(2)))?
+        .label("forcing β_c/β₀ = sin 2πτ")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(2)));
+    let c = color(0);
+    chart
+        .draw_series(LineSeries::new(w.integrated.iter().copied(), c.stroke_width(LINE)))?
+        .label("δ(τ), event-driven integration")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(LINE)));
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figure 8: linear stability boundaries
+
+/// Data of figure 8, part `k`: boundary points per `wn` and branch.
+pub fn fig8_data(r: &Results, k: usize) -> Option<Table> {
+    let part = r.fig8.get(k)?;
+    let mut rows = Vec::new();
+    for (bi, b) in part.branches.iter().enumerate() {
+        for p in &b.points {
+            rows.push(vec![
+                num(part.xi),
+                num(b.wn),
+                bi.to_string(),
+                num(p.w),
+                num(p.mu),
+                num(p.a0),
+                num(p.a1),
+            ]);
+        }
+    }
+    Some(Table {
+        header: vec![
+            "xi",
+            "wn_rad_s",
+            "branch",
+            "w_rad_s",
+            "mu_1_s",
+            "a0",
+            "a1_s",
+        ],
+        rows,
+    })
+}
+
+/// Figure 8, part `k`: boundaries in the `(mu, a0)` plane, one colour per `wn`.
+pub fn fig8<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>, k: usize) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let Some(part) = r.fig8.get(k) else {
+        return Ok(());
+    };
+    let a0_top = part
+        .max_a0
+        .iter()
+        .filter_map(|m| m.a0)
+        .fold(0.0f64, f64::max)
+        .max(10.0);
+    let y_max = (a0_top * 1.15 / 10.0).ceil() * 10.0;
+    let x_max = part
+        .branches
+        .iter()
+        .flat_map(|b| b.points.iter())
+        .filter(|p| p.a0 <= y_max)
+        .map(|p| p.mu)
+        .fold(0.0f64, f64::max);
+    let x_max = (x_max * 1.05).min(20.0).max(1.0);
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!("Linear stability boundaries, ξ = {}", part.xi),
+            font(CAPTION),
+        )
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0f64..x_max, 0.0f64..y_max)?;
+    chart
+        .configure_mesh()
+        .x_desc("μ = a₀/a₁  [1/s]")
+        .y_desc("attitude gain a₀")
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .draw()?;
+    let wns: Vec<f64> = part.max_a0.iter().map(|m| m.wn).collect();
+    for (i, &wn) in wns.iter().enumerate() {
+        let c = color(i);
+        let label = match part.max_a0[i].a0 {
+            Some(a0) => format!("ωₙ = {wn} rad/s (a₀ ≤ {a0:.1})"),
+            None => format!("ωn = {wn} rad/s"),
+        };
+        let mut first = true;
+        for b in part.branches.iter().filter(|b| b.wn == wn) {
+            let pts: Vec<(f64, f64)> = b
+                .points
+                .iter()
+                .filter(|p| p.a0 <= y_max * 1.5 && p.mu <= x_max * 1.5)
+                .map(|p| (p.mu, p.a0))
+                .collect();
+            let s = chart.draw_series(LineSeries::new(pts, c.stroke_width(LINE)))?;
+            if first {
+                s.label(label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(LINE))
+                });
+                first = false;
+            }
+        }
+    }
+    if !part.paper_points.is_empty() {
+        chart
+            .draw_series(
+                part.paper_points
+                    .iter()
+                    .map(|&(mu, a0)| Cross::new((mu, a0), 8, BLACK.stroke_width(2))),
+            )?
+            .label("paper (text of fig. 8(a))")
+            .legend(|(x, y)| Cross::new((x + 12, y), 6, BLACK.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figure 9 and the Nichols chart
+
+fn gain_phase_rows(curves: &[crate::report::results::GainPhaseCurve]) -> Vec<Vec<String>> {
+    curves
+        .iter()
+        .flat_map(|c| {
+            c.points.iter().map(move |p| {
+                vec![
+                    num(c.a1),
+                    num(p.w),
+                    num(p.mag),
+                    num(p.mag_db),
+                    num(p.phase_deg),
+                ]
+            })
+        })
+        .collect()
+}
+
+/// Data of figure 9.
+pub fn fig9_data(r: &Results) -> Option<Table> {
+    Some(Table {
+        header: vec!["a1_s", "w_rad_s", "mag", "mag_db", "phase_deg"],
+        rows: gain_phase_rows(&r.fig9.curves),
+    })
+}
+
+/// Frequencies marked along gain-phase curves, rad/s.
+const MARKED_W: [f64; 7] = [0.2, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0];
+
+/// The points of `pts` nearest to each marked frequency inside the curve's range.
+fn marked(pts: &[dfstab::linear::GainPhasePoint]) -> Vec<dfstab::linear::GainPhasePoint> {
+    let (Some(first), Some(last)) = (pts.first(), pts.last()) else {
+        return Vec::new();
+    };
+    MARKED_W
+        .iter()
+        .filter(|&&w| w >= first.w && w <= last.w)
+        .filter_map(|&w| {
+            pts.iter()
+                .min_by(|a, b| (a.w.ln() - w.ln()).abs().total_cmp(&(b.w.ln() - w.ln()).abs()))
+                .map(|p| dfstab::linear::GainPhasePoint { w, ..*p })
+        })
+        .collect()
+}
+
+fn w_label(w: f64) -> String {
+    format!("ω={w}")
+}
+
+/// Figure 9: `|G|` (log axis) against phase in degrees, frequencies marked along the curves.
+pub fn fig9<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let curves = &r.fig9.curves;
+    let all = || curves.iter().flat_map(|c| c.points.iter());
+    let (x0, x1) = padded(all().map(|p| p.phase_deg), 0.03).unwrap_or((-180.0, 180.0));
+    let (m0, m1) = all()
+        .map(|p| p.mag)
+        .filter(|m| *m > 0.0 && m.is_finite())
+        .fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(m), b.max(m)));
+    let (m0, m1) = if m0 < m1 {
+        (m0 / 1.5, m1 * 1.5)
+    } else {
+        (0.1, 10.0)
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!("Gain-phase plot of G(jω), a₀ = {}", r.fig9.a0),
+            font(CAPTION),
+        )
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x0..x1, (m0..m1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("phase of G  [deg]")
+        .y_desc("|G|  (log scale)")
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .draw()?;
+    for (i, c) in curves.iter().enumerate() {
+        let col = color(i);
+        chart
+            .draw_series(LineSeries::new(
+                c.points.iter().map(|p| (p.phase_deg, p.mag)),
+                col.stroke_width(LINE),
+            ))?
+            .label(format!("a₁ = {} s", c.a1))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE)));
+        let marks = marked(&c.points);
+        chart.draw_series(
+            marks
+                .iter()
+                .map(|p| Circle::new((p.phase_deg, p.mag), 5, col.filled())),
+        )?;
+        // Frequency labels on the first curve only (they fall at nearly the same place on the
+        // others), placed beside the dot.
+        if i == 0 {
+            chart.draw_series(marks.iter().map(|p| {
+                EmptyElement::at((p.phase_deg, p.mag))
+                    + Text::new(
+                        w_label(p.w),
+                        (7, -3),
+                        font(15).pos(Pos::new(HPos::Left, VPos::Bottom)),
+                    )
+            }))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
+
+/// Data of the Nichols chart.
+pub fn nichols_data(r: &Results) -> Option<Table> {
+    Some(Table {
+        header: vec!["a1_s", "w_rad_s", "mag", "mag_db", "phase_deg"],
+        rows: gain_phase_rows(&r.nichols.curves),
+    })
+}
+
+/// Nichols chart: dB against phase, with the critical points.
+pub fn nichols<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let n = &r.nichols;
+    let all = || n.curves.iter().flat_map(|c| c.points.iter());
+    let (x0, x1) = padded(all().map(|p| p.phase_deg), 0.03).unwrap_or((-360.0, 0.0));
+    let (y0, y1) = padded(all().map(|p| p.mag_db), 0.05).unwrap_or((-40.0, 40.0));
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!(
+                "Nichols chart of E(s)G(s): ξ = {}, ωn = {} rad/s, a₀ = {}",
+                n.params.xi, n.params.wn, n.params.a0
+            ),
+            font(CAPTION),
+        )
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("phase of E·G  [deg]")
+        .y_desc("gain of E·G  [dB]")
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .draw()?;
+    chart.draw_series(LineSeries::new(
+        vec![(x0, 0.0), (x1, 0.0)],
+        BLACK.stroke_width(1),
+    ))?;
+    let red = RGBColor(200, 30, 30);
+    let k0 = ((x0 + 180.0) / 360.0).ceil() as i64;
+    let k1 = ((x1 + 180.0) / 360.0).floor() as i64;
+    let crit: Vec<f64> = (k0..=k1).map(|k| -180.0 + 360.0 * k as f64).collect();
+    if !crit.is_empty() {
+        chart
+            .draw_series(
+                crit.iter()
+                    .map(|&x| Cross::new((x, 0.0), 10, red.stroke_width(LINE))),
+            )?
+            .label("critical point (0 dB, -180°)")
+            .legend(move |(x, y)| Cross::new((x + 12, y), 6, red.stroke_width(LINE)));
+    }
+    for (i, c) in n.curves.iter().enumerate() {
+        let col = color(i);
+        let stable = n
+            .margins
+            .get(i)
+            .map(|m| if m.closed_loop_stable { "stable" } else { "unstable" })
+            .unwrap_or("");
+        chart
+            .draw_series(LineSeries::new(
+                c.points.iter().map(|p| (p.phase_deg, p.mag_db)),
+                col.stroke_width(LINE),
+            ))?
+            .label(format!("a₁ = {} s (closed loop {stable})", c.a1))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE)));
+        let marks = marked(&c.points);
+        chart.draw_series(
+            marks
+                .iter()
+                .map(|p| Circle::new((p.phase_deg, p.mag_db), 5, col.filled())),
+        )?;
+        if i == 0 {
+            chart.draw_series(marks.iter().map(|p| {
+                EmptyElement::at((p.phase_deg, p.mag_db))
+                    + Text::new(
+                        w_label(p.w),
+                        (7, -3),
+                        font(15).pos(Pos::new(HPos::Left, VPos::Bottom)),
+                    )
+            }))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Root locus
+
+/// Data of the root locus: `a1, branch, re, im`.
+pub fn root_locus_data(r: &Results) -> Option<Table> {
+    let rl = &r.root_locus;
+    let mut rows = Vec::new();
+    for (k, b) in rl.branches.iter().enumerate() {
+        for (i, z) in b.iter().enumerate() {
+            rows.push(vec![
+                num(rl.a1[i]),
+                k.to_string(),
+                num(z.re),
+                num(z.im),
+            ]);
+        }
+    }
+    Some(Table {
+        header: vec!["a1_s", "branch", "re_1_s", "im_1_s"],
+        rows,
+    })
+}
+
+/// Root locus in the complex plane.
+pub fn root_locus<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let rl = &r.root_locus;
+    let pts = || {
+        rl.branches
+            .iter()
+            .flatten()
+            .chain(rl.start.iter())
+            .chain(rl.end.iter())
+    };
+    let (x0, x1) = padded(pts().map(|z| z.re), 0.08).unwrap_or((-5.0, 1.0));
+    let (y0, y1) = padded(pts().map(|z| z.im), 0.08).unwrap_or((-5.0, 5.0));
+    let ym = y0.abs().max(y1.abs());
+    let x1 = x1.max(0.5);
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!(
+                "Root locus: a₀ = {}, ωn = {} rad/s, ξ = {}, a₁ = 0 … {} s",
+                rl.params.a0,
+                rl.params.wn,
+                rl.params.xi,
+                rl.a1.last().copied().unwrap_or(0.0)
+            ),
+            font(CAPTION),
+        )
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, -ym..ym)?;
+    chart
+        .configure_mesh()
+        .x_desc("real part  [1/s]")
+        .y_desc("imaginary part  [rad/s]")
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .draw()?;
+    chart.draw_series(LineSeries::new(
+        vec![(0.0, -ym), (0.0, ym)],
+        BLACK.stroke_width(2),
+    ))?;
+    for (k, b) in rl.branches.iter().enumerate() {
+        let col = color(k);
+        chart.draw_series(LineSeries::new(
+            b.iter().map(|z| (z.re, z.im)),
+            col.stroke_width(LINE),
+        ))?;
+    }
+    let a1_max = rl.a1.last().copied().unwrap_or(0.0);
+    chart
+        .draw_series(rl.branches.iter().enumerate().filter_map(|(k, b)| {
+            b.last()
+                .map(|z| Circle::new((z.re, z.im), 6, color(k).filled()))
+        }))?
+        .label(format!("a₁ = {a1_max} s"))
+        .legend(|(x, y)| Circle::new((x + 12, y), 6, BLACK.filled()));
+    chart
+        .draw_series(rl.start.iter().map(|z| {
+            EmptyElement::at((z.re, z.im))
+                + Rectangle::new([(-6, -6), (6, 6)], BLACK.stroke_width(2))
+        }))?
+        .label("a₁ = 0")
+        .legend(|(x, y)| Rectangle::new([(x + 6, y - 6), (x + 18, y + 6)], BLACK.stroke_width(2)));
+    chart
+        .draw_series(rl.end.iter().map(|z| {
+            EmptyElement::at((z.re, z.im)) + Circle::new((0, 0), 9, BLACK.stroke_width(2))
+        }))?
+        .label("a₁ → ∞ (finite ends)")
+        .legend(|(x, y)| Circle::new((x + 12, y), 7, BLACK.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()?;
+    Ok(())
+}

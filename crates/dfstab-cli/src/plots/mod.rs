@@ -1,0 +1,221 @@
+//! Figures of the report, drawn with `plotters` from a [`Results`] (they compute nothing).
+//!
+//! Every figure is one entry of [`registry`]: an id (the file stem), a title, a caption, a function
+//! giving the data behind the figure as a CSV [`Table`] (or `None` when the analysis it needs is not
+//! in the results: the figure is then left out), and one generic drawing function, instantiated for
+//! the SVG and the bitmap backend by the [`figure!`] macro. [`render_all`] renders every available
+//! figure (in parallel) to SVG text, PNG bytes and CSV text.
+//!
+//! Text is drawn with the DejaVu Sans font compiled into the binary ([`font`]), so PNGs look the same
+//! on every machine. SVGs name the font family `DejaVu Sans, sans-serif`; text positions in them are
+//! laid out with the same font metrics.
+
+pub mod figures;
+pub mod font;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use rayon::prelude::*;
+
+use crate::report::results::Results;
+
+/// Pixel size of every figure.
+pub const SIZE: (u32, u32) = (1000, 700);
+
+/// The data behind a figure, as CSV columns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// Column names (with units).
+    pub header: Vec<&'static str>,
+    /// Rows of formatted values.
+    pub rows: Vec<Vec<String>>,
+}
+
+/// Drawing on an SVG canvas.
+pub type SvgArea<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+/// Drawing on an RGB bitmap.
+pub type PngArea<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// One figure of the report.
+pub struct Figure {
+    /// File stem (`fig08a` gives `fig08a.svg`, `fig08a.png`, `fig08a.csv`).
+    pub id: &'static str,
+    /// Title shown above the figure in the page.
+    pub title: &'static str,
+    /// What the figure shows and how it was computed.
+    pub caption: &'static str,
+    /// The data behind the figure; `None` when its analysis is not available.
+    pub data: fn(&Results) -> Option<Table>,
+    /// Draws the figure on an SVG canvas.
+    pub draw_svg: fn(&Results, &SvgArea<'_>) -> anyhow::Result<()>,
+    /// Draws the figure on a bitmap.
+    pub draw_png: fn(&Results, &PngArea<'_>) -> anyhow::Result<()>,
+}
+
+/// Builds a [`Figure`] from an id, a title, a caption, a data function and a generic drawing
+/// function, both named in [`figures`]; extra arguments in parentheses are passed after the results
+/// (and the canvas): `figure!("fig04a", "...", "...", fig4_data(0), fig4(0))`.
+macro_rules! figure {
+    ($id:expr, $title:expr, $caption:expr, $data:ident, $draw:ident) => {
+        figure!($id, $title, $caption, $data(), $draw())
+    };
+    ($id:expr, $title:expr, $caption:expr, $data:ident ( $($da:expr),* ), $draw:ident ( $($a:expr),* )) => {
+        Figure {
+            id: $id,
+            title: $title,
+            caption: $caption,
+            data: |r| figures::$data(r $(, $da)*),
+            draw_svg: |r, area| figures::$draw(r, area $(, $a)*),
+            draw_png: |r, area| figures::$draw(r, area $(, $a)*),
+        }
+    };
+}
+
+/// Every figure of the report, in page order. Add a figure here (and its two functions in
+/// [`figures`]) and the report, the files and the tests pick it up.
+pub fn registry() -> Vec<Figure> {
+    vec![
+        figure!(
+            "fig04a",
+            "Figure 4(a): engine response, ξ = 0.4, Ω = 1.2, σ = 2",
+            "Settled response δ = β/β₀ of the stop-limited engine to β_c = β₀ sin 2πτ, by event-driven \
+             integration of eqs. (A6)-(A8) (hybrid::engine_steady_state). The engine dwells on the stops.",
+            fig4_data(0),
+            fig4(0)
+        ),
+        figure!(
+            "fig04b",
+            "Figure 4(b): engine response, ξ = 0.2, Ω = 0.6, σ = 1",
+            "As figure 4(a), for ξ = 0.2, Ω = 0.6, σ = 1.",
+            fig4_data(1),
+            fig4(1)
+        ),
+        figure!(
+            "fig04c",
+            "Figure 4(c): engine response, ξ = 0.2, Ω = 1.0, σ = 0.5",
+            "As figure 4(a), for ξ = 0.2 at resonance with σ = 0.5: the response is cusped (touches the \
+             stops and leaves at once).",
+            fig4_data(2),
+            fig4(2)
+        ),
+        figure!(
+            "fig08a",
+            "Figure 8(a): linear stability boundaries, ξ = 0.7",
+            "Exact boundaries of linear stability in the (μ, a₀) plane, μ = a₀/a₁, for engine frequencies \
+             ωn = 2, 3, 4, 5 rad/s (linear::boundary_curve, parametrised by the crossing frequency). The \
+             loop is stable inside each closed curve. Crosses: the paper's values at a₀ = 10.",
+            fig8_data(0),
+            fig8(0)
+        ),
+        figure!(
+            "fig08b",
+            "Figure 8(b): linear stability boundaries, ξ = 0.4",
+            "As figure 8(a), for engine damping ξ = 0.4.",
+            fig8_data(1),
+            fig8(1)
+        ),
+        figure!(
+            "fig09",
+            "Figure 9: gain-phase plot of G(jω), a₀ = 20",
+            "|G(jω)| against its phase for G = (a₀ + a₁ s) A(s)/C(s) (eq. 24), a₀ = 20 and several rate \
+             gains a₁; dots mark frequencies ω in rad/s.",
+            fig9_data,
+            fig9
+        ),
+        figure!(
+            "nichols",
+            "Nichols chart of the linear loop E(s) G(s)",
+            "Gain in dB against phase of the open loop with the linear engine E = ωn²/(s² + 2ξωn s + ωn²), \
+             ξ = 0.4, ωn = 2 rad/s, a₀ = 20. Red crosses: the critical points (0 dB, -180° + k 360°).",
+            nichols_data,
+            nichols
+        ),
+        figure!(
+            "rootlocus",
+            "Root locus of the linear loop, a₁ from 0 to 100 s",
+            "Closed-loop roots as the rate gain a₁ grows from 0 (squares) to 100 s (dots), a₀ = 20, \
+             ωn = 2 rad/s, ξ = 0.4; circles: finite end points as a₁ → ∞.",
+            root_locus_data,
+            root_locus
+        ),
+    ]
+}
+
+/// A figure rendered to its three files.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    /// File stem.
+    pub id: &'static str,
+    /// Title.
+    pub title: &'static str,
+    /// Caption.
+    pub caption: &'static str,
+    /// SVG document.
+    pub svg: String,
+    /// PNG file.
+    pub png: Vec<u8>,
+    /// CSV of the data.
+    pub csv: String,
+}
+
+/// Renders one figure; `None` when its data are not in the results.
+pub fn render(fig: &Figure, r: &Results) -> Option<anyhow::Result<Rendered>> {
+    let table = (fig.data)(r)?;
+    Some((|| {
+        font::register()?;
+        let csv = crate::common::to_csv(&table.header, &table.rows)?;
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+            root.fill(&WHITE)?;
+            (fig.draw_svg)(r, &root)?;
+            root.present()?;
+        }
+        let svg = font::name_font_in_svg(&svg);
+        let mut rgb = vec![255u8; (SIZE.0 * SIZE.1 * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+            root.fill(&WHITE)?;
+            (fig.draw_png)(r, &root)?;
+            root.present()?;
+        }
+        let png = encode_png(&rgb, SIZE)?;
+        Ok(Rendered {
+            id: fig.id,
+            title: fig.title,
+            caption: fig.caption,
+            svg,
+            png,
+            csv,
+        })
+    })()
+    .map_err(|e: anyhow::Error| e.context(format!("figure {}", fig.id))))
+}
+
+/// Renders every available figure of [`registry`] in parallel, in registry order; `tick` is called
+/// once per figure.
+pub fn render_all(r: &Results, tick: &(dyn Fn(&str) + Sync)) -> anyhow::Result<Vec<Rendered>> {
+    registry()
+        .par_iter()
+        .filter_map(|f| {
+            let out = render(f, r);
+            tick(f.id);
+            out
+        })
+        .collect()
+}
+
+/// Encodes an RGB8 buffer as PNG.
+fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> anyhow::Result<Vec<u8>> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Default);
+        let mut writer = enc.write_header()?;
+        writer.write_image_data(rgb)?;
+        writer.finish()?;
+    }
+    Ok(out)
+}

@@ -1,0 +1,371 @@
+//! The report's result struct: every number a figure, a table or `results.json` shows, computed once
+//! from the library's analyses. Plots and the HTML page only read a [`Results`].
+//!
+//! Analyses that are not on main yet (the engine's describing function, harmonic balance, the
+//! closed-loop simulation) will become `Option` fields here; a figure or section whose field is
+//! `None` is left out of the report.
+
+use std::f64::consts::PI;
+
+use anyhow::Context;
+use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
+use dfstab::linear::{
+    boundary_curve, gain_phase, linear_open_loop, log_grid, margins, max_stable_a0, open_loop_g,
+    root_locus, stable_set, BoundaryPoint, GainPhasePoint, LoopParams, Margins, MaxA0, RootLocus,
+    StableSet,
+};
+use dfstab::vehicle::Vehicle;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::checks::{self, Check};
+
+/// What the report computes: every parameter of every analysis, in one place.
+#[derive(Debug, Clone, Serialize)]
+pub struct Parameters {
+    /// Stop angle `beta_l`, degrees (enters `gamma = sin(beta)`).
+    pub beta_limit_deg: f64,
+    /// Figure 8: engine damping ratios of parts (a) and (b).
+    pub fig8_xi: Vec<f64>,
+    /// Figure 8: engine natural frequencies, rad/s.
+    pub fig8_wn: Vec<f64>,
+    /// Figure 8: frequency range `[w_min, w_max]` (rad/s) and points of the boundary parametrisation.
+    pub fig8_w_range: (f64, f64, usize),
+    /// Figure 8: attitude gains at which the stable `mu` intervals are listed (the paper's text).
+    pub fig8_a0_checks: Vec<f64>,
+    /// Figure 9 and Nichols chart: attitude gain `a0`.
+    pub gain_phase_a0: f64,
+    /// Figure 9 and Nichols chart: rate gains `a1`, s.
+    pub gain_phase_a1: Vec<f64>,
+    /// Figure 9: frequency range `[w_min, w_max]` (rad/s) and points.
+    pub gain_phase_w_range: (f64, f64, usize),
+    /// Nichols chart and root locus: engine damping ratio `xi`.
+    pub loop_xi: f64,
+    /// Nichols chart and root locus: engine natural frequency `wn`, rad/s.
+    pub loop_wn: f64,
+    /// Root locus: largest `a1` (s) and number of `a1` values.
+    pub root_locus_a1: (f64, usize),
+    /// Figure 4: `(xi, Omega, sigma)` of parts (a), (b), (c).
+    pub fig4_cases: Vec<(f64, f64, f64)>,
+    /// Figure 4: samples per period.
+    pub fig4_samples: usize,
+}
+
+impl Parameters {
+    /// The paper's parameters, with stop angle `beta_limit_deg`.
+    pub fn paper(beta_limit_deg: f64) -> Self {
+        Parameters {
+            beta_limit_deg,
+            fig8_xi: vec![0.7, 0.4],
+            fig8_wn: vec![2.0, 3.0, 4.0, 5.0],
+            fig8_w_range: (0.01, 200.0, 1500),
+            fig8_a0_checks: vec![10.0, 20.0, 30.0, 40.0, 50.0],
+            gain_phase_a0: 20.0,
+            gain_phase_a1: vec![12.0, 20.0, 35.0, 50.0],
+            gain_phase_w_range: (0.1, 20.0, 300),
+            loop_xi: 0.4,
+            loop_wn: 2.0,
+            root_locus_a1: (100.0, 401),
+            fig4_cases: vec![(0.4, 1.2, 2.0), (0.2, 0.6, 1.0), (0.2, 1.0, 0.5)],
+            fig4_samples: 400,
+        }
+    }
+}
+
+/// One connected piece of a linear stability boundary, in the order of its crossing frequency.
+#[derive(Debug, Clone, Serialize)]
+pub struct BoundaryBranch {
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Points `(w, a0, a1, mu)` along the branch.
+    pub points: Vec<BoundaryPoint>,
+}
+
+/// Figure 8, one part: the linear stability boundaries for one damping ratio.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig8Part {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Boundary branches, all `wn`.
+    pub branches: Vec<BoundaryBranch>,
+    /// The largest stable `a0` per `wn`.
+    pub max_a0: Vec<MaxA0>,
+    /// Exact stable sets at the check gains `a0` (per `wn`, then `a0`).
+    pub sets: Vec<StableSet>,
+    /// Points `(mu, a0)` of the boundary that the paper's text states (for the plot).
+    pub paper_points: Vec<(f64, f64)>,
+}
+
+/// The boundary points the text of figure 8 states: `(xi, mu, a0)` (a0 = 10; wn = 2 and 4).
+pub const PAPER_FIG8_POINTS: [(f64, f64, f64); 4] =
+    [(0.7, 0.35, 10.0), (0.7, 1.2, 10.0), (0.7, 0.13, 10.0), (0.7, 2.7, 10.0)];
+
+/// One gain-phase curve.
+#[derive(Debug, Clone, Serialize)]
+pub struct GainPhaseCurve {
+    /// Rate gain `a1`, s.
+    pub a1: f64,
+    /// Points `(w, |.|, dB, phase)`.
+    pub points: Vec<GainPhasePoint>,
+}
+
+/// Figure 9: gain-phase curves of `G(jw) = (a0 + a1 s) A/C` (eq. 24).
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig9 {
+    /// Attitude gain.
+    pub a0: f64,
+    /// One curve per `a1`.
+    pub curves: Vec<GainPhaseCurve>,
+}
+
+/// The Nichols chart of the linear loop `E(s) G(s)` (engine without stops) with its margins.
+#[derive(Debug, Clone, Serialize)]
+pub struct Nichols {
+    /// Loop parameters (`xi`, `wn`, `a0`).
+    pub params: LoopParams,
+    /// One curve per `a1`.
+    pub curves: Vec<GainPhaseCurve>,
+    /// Margins per curve, same order.
+    pub margins: Vec<Margins>,
+}
+
+/// Figure 4, one part: the settled response `delta(tau)` of the engine with stops to
+/// `beta_c = beta0 sin(2 pi tau)`, by event-driven integration.
+#[derive(Debug, Clone, Serialize)]
+pub struct EngineWaveform {
+    /// Damping ratio.
+    pub xi: f64,
+    /// Frequency ratio `Omega = w/wn`.
+    pub omega_ratio: f64,
+    /// Amplitude ratio `sigma = beta0/beta_l`.
+    pub sigma: f64,
+    /// How the settled response meets the stops.
+    pub kind: ResponseKind,
+    /// `(tau, delta)` with `delta = beta/beta0`; the stops are at `+-1/sigma`.
+    pub integrated: Vec<(f64, f64)>,
+    /// Amplitude of the fundamental of `delta`.
+    pub delta_fundamental_amplitude: f64,
+    /// Phase of the fundamental of `delta`, degrees.
+    pub delta_fundamental_phase_deg: f64,
+}
+
+/// Everything the report shows.
+#[derive(Debug, Clone, Serialize)]
+pub struct Results {
+    /// Tool name and version that produced the results.
+    pub generator: String,
+    /// The vehicle used.
+    pub vehicle: Vehicle,
+    /// Parameters of every analysis.
+    pub parameters: Parameters,
+    /// Figure 8 (a) and (b).
+    pub fig8: Vec<Fig8Part>,
+    /// Figure 9.
+    pub fig9: Fig9,
+    /// Root locus of the linear loop as `a1` varies.
+    pub root_locus: RootLocus,
+    /// Nichols chart of the linear loop.
+    pub nichols: Nichols,
+    /// Figure 4 (a), (b), (c) from integration.
+    pub fig4: Vec<EngineWaveform>,
+    /// The comparison with the numbers the paper states, one row each.
+    pub checks: Vec<Check>,
+}
+
+/// Splits points sampled on a log grid of ratio `ratio` into runs of consecutive grid points.
+fn split_branches(wn: f64, points: Vec<BoundaryPoint>, ratio: f64) -> Vec<BoundaryBranch> {
+    let mut out: Vec<BoundaryBranch> = Vec::new();
+    let mut current: Vec<BoundaryPoint> = Vec::new();
+    for p in points {
+        if let Some(last) = current.last() {
+            if p.w / last.w > ratio * (1.0 + 1e-6) {
+                out.push(BoundaryBranch {
+                    wn,
+                    points: std::mem::take(&mut current),
+                });
+            }
+        }
+        current.push(p);
+    }
+    if current.len() > 1 {
+        out.push(BoundaryBranch {
+            wn,
+            points: current,
+        });
+    }
+    out.retain(|b| b.points.len() > 1);
+    out
+}
+
+fn fig8_part(plant: &dfstab::tf::Tf, par: &Parameters, xi: f64) -> anyhow::Result<Fig8Part> {
+    let (w0, w1, n) = par.fig8_w_range;
+    let ws = log_grid(w0, w1, n)?;
+    let ratio = ws[1] / ws[0];
+    let per_wn: Vec<(Vec<BoundaryBranch>, MaxA0, Vec<StableSet>)> = par
+        .fig8_wn
+        .par_iter()
+        .map(|&wn| -> anyhow::Result<_> {
+            let branches = split_branches(wn, boundary_curve(plant, xi, wn, &ws), ratio);
+            let a0 = max_stable_a0(plant, xi, wn)
+                .with_context(|| format!("largest stable a0 for xi = {xi}, wn = {wn}"))?;
+            let sets = par
+                .fig8_a0_checks
+                .iter()
+                .map(|&a0| Ok(stable_set(plant, &LoopParams::new(xi, wn, a0)?)))
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            Ok((branches, MaxA0 { xi, wn, a0 }, sets))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let mut part = Fig8Part {
+        xi,
+        branches: Vec::new(),
+        max_a0: Vec::new(),
+        sets: Vec::new(),
+        paper_points: PAPER_FIG8_POINTS
+            .iter()
+            .filter(|p| (p.0 - xi).abs() < 1e-12)
+            .map(|p| (p.1, p.2))
+            .collect(),
+    };
+    for (b, m, s) in per_wn {
+        part.branches.extend(b);
+        part.max_a0.push(m);
+        part.sets.extend(s);
+    }
+    Ok(part)
+}
+
+fn engine_waveform(
+    xi: f64,
+    omega_ratio: f64,
+    sigma: f64,
+    beta_limit_deg: f64,
+    samples: usize,
+) -> anyhow::Result<EngineWaveform> {
+    let orbit = engine_steady_state(
+        xi,
+        omega_ratio,
+        sigma,
+        beta_limit_deg.to_radians(),
+        [0.0, 0.0],
+        &SteadyStateSettings::default(),
+    )
+    .with_context(|| {
+        format!("engine steady state for xi = {xi}, Omega = {omega_ratio}, sigma = {sigma}")
+    })?;
+    Ok(EngineWaveform {
+        xi,
+        omega_ratio,
+        sigma,
+        kind: orbit.kind,
+        integrated: orbit.sample_delta(samples),
+        delta_fundamental_amplitude: orbit.delta_fundamental.amplitude,
+        delta_fundamental_phase_deg: orbit.delta_fundamental.phase * 180.0 / PI,
+    })
+}
+
+/// Runs every analysis of the report. `tick` is called once per finished analysis (for a progress
+/// bar); the number of calls is [`ANALYSES`].
+pub fn compute(
+    vehicle: &Vehicle,
+    par: &Parameters,
+    tick: &(dyn Fn(&str) + Sync),
+) -> anyhow::Result<Results> {
+    dfstab::error::require_open_closed("beta-limit", par.beta_limit_deg, 0.0, 90.0)?;
+    let plant = vehicle.plant()?;
+    let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
+
+    let ((fig8, fig4), (fig9, (nichols, rl))) = rayon::join(
+        || {
+            rayon::join(
+                || {
+                    let r = par
+                        .fig8_xi
+                        .par_iter()
+                        .map(|&xi| fig8_part(&plant, par, xi))
+                        .collect::<anyhow::Result<Vec<_>>>();
+                    tick("figure 8: linear stability boundaries");
+                    r
+                },
+                || {
+                    let r = par
+                        .fig4_cases
+                        .par_iter()
+                        .map(|&(xi, om, sg)| {
+                            engine_waveform(xi, om, sg, par.beta_limit_deg, par.fig4_samples)
+                        })
+                        .collect::<anyhow::Result<Vec<_>>>();
+                    tick("figure 4: engine waveforms");
+                    r
+                },
+            )
+        },
+        || {
+            rayon::join(
+                || -> anyhow::Result<Fig9> {
+                    let (w0, w1, n) = par.gain_phase_w_range;
+                    let ws = log_grid(w0, w1, n)?;
+                    let curves = par
+                        .gain_phase_a1
+                        .iter()
+                        .map(|&a1| GainPhaseCurve {
+                            a1,
+                            points: gain_phase(&open_loop_g(&plant, par.gain_phase_a0, a1), &ws),
+                        })
+                        .collect();
+                    tick("figure 9: gain-phase of G");
+                    Ok(Fig9 {
+                        a0: par.gain_phase_a0,
+                        curves,
+                    })
+                },
+                || {
+                    rayon::join(
+                        || -> anyhow::Result<Nichols> {
+                            let (w0, w1, n) = par.gain_phase_w_range;
+                            let ws = log_grid(w0, w1, n)?;
+                            let mut curves = Vec::new();
+                            let mut ms = Vec::new();
+                            for &a1 in &par.gain_phase_a1 {
+                                let eg = linear_open_loop(&plant, &loop_p, a1);
+                                curves.push(GainPhaseCurve {
+                                    a1,
+                                    points: gain_phase(&eg, &ws),
+                                });
+                                ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
+                            }
+                            tick("Nichols chart of E G");
+                            Ok(Nichols {
+                                params: loop_p,
+                                curves,
+                                margins: ms,
+                            })
+                        },
+                        || -> anyhow::Result<RootLocus> {
+                            let (a1_max, n) = par.root_locus_a1;
+                            let r = root_locus(&plant, &loop_p, a1_max, n)?;
+                            tick("root locus");
+                            Ok(r)
+                        },
+                    )
+                },
+            )
+        },
+    );
+    let mut results = Results {
+        generator: format!("dfstab {}", env!("CARGO_PKG_VERSION")),
+        vehicle: vehicle.clone(),
+        parameters: par.clone(),
+        fig8: fig8?,
+        fig9: fig9?,
+        root_locus: rl?,
+        nichols: nichols?,
+        fig4: fig4?,
+        checks: Vec::new(),
+    };
+    results.checks = checks::evaluate(&results);
+    Ok(results)
+}
+
+/// Number of `tick` calls [`compute`] makes.
+pub const ANALYSES: u64 = 5;
