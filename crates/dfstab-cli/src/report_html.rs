@@ -37,7 +37,7 @@ body { font-family: "DejaVu Sans", Verdana, sans-serif; margin: 0 auto; max-widt
        padding: 1em 2em 4em; color: #222; line-height: 1.45; }
 h1 { font-size: 1.7em; margin-bottom: 0.2em; }
 h2 { border-bottom: 2px solid #ddd; padding-bottom: 0.2em; margin-top: 2em; }
-nav ul { columns: 2; }
+nav li { margin: 0.1em 0; }
 table { border-collapse: collapse; margin: 0.5em 0 1em; font-size: 0.92em; }
 th, td { border: 1px solid #ccc; padding: 0.3em 0.6em; text-align: left; vertical-align: top; }
 th { background: #f2f2f2; }
@@ -91,6 +91,7 @@ fn comparison(r: &Results, o: &mut String) {
          <th>dfstab</th><th>difference</th><th>tolerance</th><th>result</th><th>source</th></tr></thead>\n<tbody>\n",
     );
     for c in &r.checks {
+        let tolerance = format!("{:.0} %", c.tolerance * 100.0);
         o.push_str(&format!(
             "<tr id=\"check-{}\" class=\"{}\"><td>{}</td><td>{}</td><td class=\"num\">{}</td>\
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
@@ -103,7 +104,7 @@ fn comparison(r: &Results, o: &mut String) {
             fmt_opt(c.dfstab),
             c.difference
                 .map_or_else(|| "—".into(), |d| format!("{:+.1} %", d * 100.0)),
-            format!("{:.0} %", c.tolerance * 100.0),
+            tolerance,
             c.status.as_str(),
             esc(&c.source),
         ));
@@ -222,7 +223,9 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
     o.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     o.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");
     o.push_str("<title>dfstab report: Lester (1965), NASA TN D-3035, reproduced</title>\n");
-    o.push_str(&format!("<script>{ERROR_HOOK}</script>\n<style>{STYLE}</style>\n</head>\n<body>\n"));
+    o.push_str(&format!(
+        "<script>{ERROR_HOOK}</script>\n<style>{STYLE}</style>\n</head>\n<body>\n"
+    ));
     o.push_str(&format!(
         "<header>\n<h1>Describing-function stability of a launch vehicle with a stop-limited control \
          engine</h1>\n<p>A reproduction of H. C. Lester, <i>A describing-function analysis of the \

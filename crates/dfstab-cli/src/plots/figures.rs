@@ -2,6 +2,7 @@
 //! figure on any plotters backend; each `name_data` gives the figure's data as a [`Table`] or `None`
 //! when the analysis is missing. Axis ranges, labels and styling are chosen here; no analysis is run.
 
+use dfstab::hybrid::ResponseKind;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -91,9 +92,14 @@ where
     };
     let stop = 1.0 / w.sigma;
     let ymax = 1.0f64.max(stop) * 1.25;
+    let kind = match w.kind {
+        ResponseKind::NonImpacting => "stops not reached",
+        ResponseKind::Touching => "touches the stops",
+        ResponseKind::Dwelling => "dwells on the stops",
+    };
     let title = format!(
-        "Engine response with stops: ξ = {}, Ω = {}, σ = {}  ({:?})",
-        w.xi, w.omega_ratio, w.sigma, w.kind
+        "Engine response: ξ = {}, Ω = {}, σ = {} ({kind})",
+        w.xi, w.omega_ratio, w.sigma
     );
     let mut chart = ChartBuilder::on(root)
         .caption(title, font(CAPTION))
@@ -142,7 +148,10 @@ where
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(2)));
     let c = color(0);
     chart
-        .draw_series(LineSeries::new(w.integrated.iter().copied(), c.stroke_width(LINE)))?
+        .draw_series(LineSeries::new(
+            w.integrated.iter().copied(),
+            c.stroke_width(LINE),
+        ))?
         .label("δ(τ), event-driven integration")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(LINE)));
     chart
@@ -177,13 +186,7 @@ pub fn fig8_data(r: &Results, k: usize) -> Option<Table> {
     }
     Some(Table {
         header: vec![
-            "xi",
-            "wn_rad_s",
-            "branch",
-            "w_rad_s",
-            "mu_1_s",
-            "a0",
-            "a1_s",
+            "xi", "wn_rad_s", "branch", "w_rad_s", "mu_1_s", "a0", "a1_s",
         ],
         rows,
     })
@@ -211,7 +214,7 @@ where
         .filter(|p| p.a0 <= y_max)
         .map(|p| p.mu)
         .fold(0.0f64, f64::max);
-    let x_max = (x_max * 1.05).min(20.0).max(1.0);
+    let x_max = (x_max * 1.05).clamp(1.0, 20.0);
     let mut chart = ChartBuilder::on(root)
         .caption(
             format!("Linear stability boundaries, ξ = {}", part.xi),
@@ -240,7 +243,7 @@ where
             None => format!("ωn = {wn} rad/s"),
         };
         let mut first = true;
-        for b in part.branches.iter().filter(|b| b.wn == wn) {
+        for b in part.branches.iter().filter(|b| (b.wn - wn).abs() < 1e-12) {
             let pts: Vec<(f64, f64)> = b
                 .points
                 .iter()
@@ -317,7 +320,11 @@ fn marked(pts: &[dfstab::linear::GainPhasePoint]) -> Vec<dfstab::linear::GainPha
         .filter(|&&w| w >= first.w && w <= last.w)
         .filter_map(|&w| {
             pts.iter()
-                .min_by(|a, b| (a.w.ln() - w.ln()).abs().total_cmp(&(b.w.ln() - w.ln()).abs()))
+                .min_by(|a, b| {
+                    (a.w.ln() - w.ln())
+                        .abs()
+                        .total_cmp(&(b.w.ln() - w.ln()).abs())
+                })
                 .map(|p| dfstab::linear::GainPhasePoint { w, ..*p })
         })
         .collect()
@@ -372,7 +379,9 @@ where
                 col.stroke_width(LINE),
             ))?
             .label(format!("a₁ = {} s", c.a1))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE))
+            });
         let marks = marked(&c.points);
         chart.draw_series(
             marks
@@ -464,7 +473,13 @@ where
         let stable = n
             .margins
             .get(i)
-            .map(|m| if m.closed_loop_stable { "stable" } else { "unstable" })
+            .map(|m| {
+                if m.closed_loop_stable {
+                    "stable"
+                } else {
+                    "unstable"
+                }
+            })
             .unwrap_or("");
         chart
             .draw_series(LineSeries::new(
@@ -472,7 +487,9 @@ where
                 col.stroke_width(LINE),
             ))?
             .label(format!("a₁ = {} s (closed loop {stable})", c.a1))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE))
+            });
         let marks = marked(&c.points);
         chart.draw_series(
             marks
@@ -509,12 +526,7 @@ pub fn root_locus_data(r: &Results) -> Option<Table> {
     let mut rows = Vec::new();
     for (k, b) in rl.branches.iter().enumerate() {
         for (i, z) in b.iter().enumerate() {
-            rows.push(vec![
-                num(rl.a1[i]),
-                k.to_string(),
-                num(z.re),
-                num(z.im),
-            ]);
+            rows.push(vec![num(rl.a1[i]), k.to_string(), num(z.re), num(z.im)]);
         }
     }
     Some(Table {

@@ -79,7 +79,7 @@ pub fn registry() -> Vec<Figure> {
             "fig04a",
             "Figure 4(a): engine response, ξ = 0.4, Ω = 1.2, σ = 2",
             "Settled response δ = β/β₀ of the stop-limited engine to β_c = β₀ sin 2πτ, by event-driven \
-             integration of eqs. (A6)-(A8) (hybrid::engine_steady_state). The engine dwells on the stops.",
+             integration of eqs. (A6)-(A8) (hybrid::engine_steady_state); the stops are at δ = ±1/σ.",
             fig4_data(0),
             fig4(0)
         ),
@@ -161,35 +161,37 @@ pub struct Rendered {
 /// Renders one figure; `None` when its data are not in the results.
 pub fn render(fig: &Figure, r: &Results) -> Option<anyhow::Result<Rendered>> {
     let table = (fig.data)(r)?;
-    Some((|| {
-        font::register()?;
-        let csv = crate::common::to_csv(&table.header, &table.rows)?;
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-            root.fill(&WHITE)?;
-            (fig.draw_svg)(r, &root)?;
-            root.present()?;
-        }
-        let svg = font::name_font_in_svg(&svg);
-        let mut rgb = vec![255u8; (SIZE.0 * SIZE.1 * 3) as usize];
-        {
-            let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
-            root.fill(&WHITE)?;
-            (fig.draw_png)(r, &root)?;
-            root.present()?;
-        }
-        let png = encode_png(&rgb, SIZE)?;
-        Ok(Rendered {
-            id: fig.id,
-            title: fig.title,
-            caption: fig.caption,
-            svg,
-            png,
-            csv,
-        })
-    })()
-    .map_err(|e: anyhow::Error| e.context(format!("figure {}", fig.id))))
+    Some(
+        (|| {
+            font::register()?;
+            let csv = crate::common::to_csv(&table.header, &table.rows)?;
+            let mut svg = String::new();
+            {
+                let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+                root.fill(&WHITE)?;
+                (fig.draw_svg)(r, &root)?;
+                root.present()?;
+            }
+            let svg = font::name_font_in_svg(&svg);
+            let mut rgb = vec![255u8; (SIZE.0 * SIZE.1 * 3) as usize];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+                root.fill(&WHITE)?;
+                (fig.draw_png)(r, &root)?;
+                root.present()?;
+            }
+            let png = encode_png(&rgb, SIZE)?;
+            Ok(Rendered {
+                id: fig.id,
+                title: fig.title,
+                caption: fig.caption,
+                svg,
+                png,
+                csv,
+            })
+        })()
+        .map_err(|e: anyhow::Error| e.context(format!("figure {}", fig.id))),
+    )
 }
 
 /// Renders every available figure of [`registry`] in parallel, in registry order; `tick` is called

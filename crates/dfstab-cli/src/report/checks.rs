@@ -78,9 +78,10 @@ pub struct Check {
 /// The stable `mu` interval at `(xi, wn, a0)` from the figure-8 results, if there is exactly one.
 fn mu_interval(r: &Results, xi: f64, wn: f64, a0: f64) -> Option<(f64, Option<f64>)> {
     let part = r.fig8.iter().find(|p| (p.xi - xi).abs() < 1e-12)?;
-    let set = part.sets.iter().find(|s| {
-        (s.params.wn - wn).abs() < 1e-12 && (s.params.a0 - a0).abs() < 1e-12
-    })?;
+    let set = part
+        .sets
+        .iter()
+        .find(|s| (s.params.wn - wn).abs() < 1e-12 && (s.params.a0 - a0).abs() < 1e-12)?;
     match set.stable_mu.as_slice() {
         [iv] => Some((iv.lo, iv.hi)),
         _ => None,
@@ -102,92 +103,94 @@ const GRAPH: f64 = 0.15;
 pub const SPECS: &[CheckSpec] = &[
     CheckSpec {
         id: "fig8a_wn2_a0_10_mu_lo",
-        quantity: "xi = 0.7, wn = 2 rad/s, a0 = 10: lowest stable mu",
+        quantity: "ξ = 0.7, ωₙ = 2 rad/s, a₀ = 10: lowest stable μ",
         unit: "1/s",
         paper: 0.35,
         tolerance: GRAPH,
-        source: "fig. 8(a), text: 0.35 <= mu <= 1.2",
+        source: "fig. 8(a), text: 0.35 ≤ μ ≤ 1.2",
         value: |r| mu_interval(r, 0.7, 2.0, 10.0).map(|m| m.0),
     },
     CheckSpec {
         id: "fig8a_wn2_a0_10_mu_hi",
-        quantity: "xi = 0.7, wn = 2 rad/s, a0 = 10: highest stable mu",
+        quantity: "ξ = 0.7, ωₙ = 2 rad/s, a₀ = 10: highest stable μ",
         unit: "1/s",
         paper: 1.2,
         tolerance: GRAPH,
-        source: "fig. 8(a), text: 0.35 <= mu <= 1.2",
+        source: "fig. 8(a), text: 0.35 ≤ μ ≤ 1.2",
         value: |r| mu_interval(r, 0.7, 2.0, 10.0).and_then(|m| m.1),
     },
     CheckSpec {
         id: "fig8a_wn4_a0_10_mu_lo",
-        quantity: "xi = 0.7, wn = 4 rad/s, a0 = 10: lowest stable mu",
+        quantity: "ξ = 0.7, ωₙ = 4 rad/s, a₀ = 10: lowest stable μ",
         unit: "1/s",
         paper: 0.13,
         tolerance: GRAPH,
-        source: "fig. 8(a), text: about 0.13 <= mu <= 2.7",
+        source: "fig. 8(a), text: about 0.13 ≤ μ ≤ 2.7",
         value: |r| mu_interval(r, 0.7, 4.0, 10.0).map(|m| m.0),
     },
     CheckSpec {
         id: "fig8a_wn4_a0_10_mu_hi",
-        quantity: "xi = 0.7, wn = 4 rad/s, a0 = 10: highest stable mu",
+        quantity: "ξ = 0.7, ωₙ = 4 rad/s, a₀ = 10: highest stable μ",
         unit: "1/s",
         paper: 2.7,
         tolerance: GRAPH,
-        source: "fig. 8(a), text: about 0.13 <= mu <= 2.7",
+        source: "fig. 8(a), text: about 0.13 ≤ μ ≤ 2.7",
         value: |r| mu_interval(r, 0.7, 4.0, 10.0).and_then(|m| m.1),
     },
     CheckSpec {
         id: "fig8a_wn3_max_a0",
-        quantity: "xi = 0.7, wn = 3 rad/s: largest stable a0",
+        quantity: "ξ = 0.7, ωₙ = 3 rad/s: largest stable a₀",
         unit: "",
         paper: 34.0,
         tolerance: GRAPH,
-        source: "fig. 8(a), text: a0 may only be increased to about 34",
+        source: "fig. 8(a), text: a₀ may only be increased to about 34",
         value: |r| max_a0(r, 0.7, 3.0),
     },
     CheckSpec {
         id: "fig10a_a1_35_sigma",
-        quantity: "a0 = 20, wn = 2, xi = 0.4, a1 = 35: stable limit cycle, amplitude ratio sigma",
+        quantity:
+            "a₀ = 20, ωₙ = 2 rad/s, ξ = 0.4, a₁ = 35 s: stable limit cycle, amplitude ratio σ",
         unit: "",
         paper: 0.9,
         tolerance: GRAPH,
-        source: "fig. 10(a), text: sigma about 0.9",
+        source: "fig. 10(a), text: σ about 0.9",
         value: |_| None,
     },
     CheckSpec {
         id: "fig10a_a1_35_w",
-        quantity: "a0 = 20, wn = 2, xi = 0.4, a1 = 35: stable limit cycle, frequency",
+        quantity: "a₀ = 20, ωₙ = 2 rad/s, ξ = 0.4, a₁ = 35 s: stable limit cycle, frequency ω",
         unit: "rad/s",
         paper: 2.0,
         tolerance: GRAPH,
-        source: "fig. 10(a), text: w = 2 rad/s",
+        source: "fig. 10(a), text: ω = 2 rad/s",
         value: |_| None,
     },
     CheckSpec {
         id: "fig10a_beta_l_45_beta0",
-        quantity: "same limit cycle with beta_l = 45 deg: input amplitude beta0",
+        quantity: "the same limit cycle with β_l = 45°: input amplitude β₀",
         unit: "deg",
         paper: 40.5,
         tolerance: GRAPH,
-        source: "text after fig. 10(a): beta0 about 40.5 deg",
+        source: "text after fig. 10(a): β₀ about 40.5°",
         value: |_| None,
     },
     CheckSpec {
         id: "fig10b_a1_12_sigma",
-        quantity: "a0 = 20, wn = 2, xi = 0.4, a1 = 12: unstable limit cycle, amplitude ratio sigma",
+        quantity:
+            "a₀ = 20, ωₙ = 2 rad/s, ξ = 0.4, a₁ = 12 s: unstable limit cycle, amplitude ratio σ",
         unit: "",
         paper: 1.5,
         tolerance: GRAPH,
-        source: "fig. 10(b), text: sigma = 1.5",
+        source: "fig. 10(b), text: σ = 1.5",
         value: |_| None,
     },
     CheckSpec {
         id: "fig10b_a1_12_w",
-        quantity: "a0 = 20, wn = 2, xi = 0.4, a1 = 12: unstable limit cycle, frequency",
+        quantity: "a₀ = 20, ωₙ = 2 rad/s, ξ = 0.4, a₁ = 12 s: unstable limit cycle, frequency ω",
         unit: "rad/s",
         paper: 0.8,
         tolerance: GRAPH,
-        source: "fig. 10(b), text: w = 0.8 rad/s",
+        source: "fig. 10(b), text: ω = 0.8 rad/s",
         value: |_| None,
     },
 ];

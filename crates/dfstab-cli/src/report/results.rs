@@ -97,8 +97,12 @@ pub struct Fig8Part {
 }
 
 /// The boundary points the text of figure 8 states: `(xi, mu, a0)` (a0 = 10; wn = 2 and 4).
-pub const PAPER_FIG8_POINTS: [(f64, f64, f64); 4] =
-    [(0.7, 0.35, 10.0), (0.7, 1.2, 10.0), (0.7, 0.13, 10.0), (0.7, 2.7, 10.0)];
+pub const PAPER_FIG8_POINTS: [(f64, f64, f64); 4] = [
+    (0.7, 0.35, 10.0),
+    (0.7, 1.2, 10.0),
+    (0.7, 0.13, 10.0),
+    (0.7, 2.7, 10.0),
+];
 
 /// One gain-phase curve.
 #[derive(Debug, Clone, Serialize)]

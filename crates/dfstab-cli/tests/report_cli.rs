@@ -1,0 +1,209 @@
+//! `dfstab report` end to end: every file the report lists exists and parses, `results.json` has the
+//! fields the page shows, the PNGs carry rendered text, and bad input exits 2 with one line.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn dfstab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dfstab"))
+        .args(args)
+        .output()
+        .expect("run dfstab")
+}
+
+fn run_report(dir: &Path) -> serde_json::Value {
+    let out = dfstab(&["report", "--out", dir.to_str().unwrap(), "--quiet"]);
+    assert!(out.status.success(), "{out:?}");
+    assert!(out.stdout.is_empty(), "--quiet printed {:?}", out.stdout);
+    assert!(out.stderr.is_empty(), "--quiet printed {:?}", out.stderr);
+    let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json");
+    serde_json::from_str(&text).expect("results.json parses")
+}
+
+/// The figures whose analyses are on main; later figures add to this list.
+const EXPECTED_FIGURES: [&str; 8] = [
+    "fig04a",
+    "fig04b",
+    "fig04c",
+    "fig08a",
+    "fig08b",
+    "fig09",
+    "nichols",
+    "rootlocus",
+];
+
+/// Decodes a PNG into (width, height, RGB rows).
+fn decode_png(bytes: &[u8]) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(bytes);
+    let mut reader = decoder.read_info().expect("PNG header");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("PNG data");
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+#[test]
+fn report_writes_every_listed_file_and_they_parse() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("out");
+    let doc = run_report(&dir);
+
+    // The fields index.html shows.
+    for key in [
+        "generator",
+        "vehicle",
+        "parameters",
+        "checks",
+        "figures",
+        "fig8",
+        "fig9",
+    ] {
+        assert!(doc.get(key).is_some(), "results.json lacks `{key}`");
+    }
+    assert_eq!(doc["parameters"]["beta_limit_deg"], 90.0);
+    assert_eq!(doc["vehicle"]["name"], "max-q");
+
+    let figures = doc["figures"].as_array().unwrap();
+    let ids: Vec<&str> = figures.iter().map(|f| f["id"].as_str().unwrap()).collect();
+    for id in EXPECTED_FIGURES {
+        assert!(ids.contains(&id), "figure {id} missing from {ids:?}");
+    }
+    assert!(dir.join("index.html").is_file());
+    for f in figures {
+        assert!(f["title"].as_str().is_some_and(|t| !t.is_empty()));
+        // SVG: well-formed XML with an <svg> root of the documented size, and text in it.
+        let svg = std::fs::read_to_string(dir.join(f["svg"].as_str().unwrap())).unwrap();
+        let xml = roxmltree::Document::parse(&svg)
+            .unwrap_or_else(|e| panic!("{}: SVG does not parse: {e}", f["id"]));
+        let root = xml.root_element();
+        assert_eq!(root.tag_name().name(), "svg");
+        assert_eq!(root.attribute("width"), Some("1000"));
+        assert!(
+            xml.descendants().any(|n| n.has_tag_name("text")),
+            "{}: SVG without text",
+            f["id"]
+        );
+        // PNG: 1000 x 700, with dark (text) pixels in the caption band at the top.
+        let png = std::fs::read(dir.join(f["png"].as_str().unwrap())).unwrap();
+        let (w, h, rgb) = decode_png(&png);
+        assert_eq!((w, h), (1000, 700), "{}", f["id"]);
+        let dark = rgb[..(w * 45 * 3) as usize]
+            .chunks(3)
+            .filter(|p| p.iter().all(|&c| c < 100))
+            .count();
+        assert!(
+            dark > 200,
+            "{}: caption text not rendered ({dark})",
+            f["id"]
+        );
+        // CSV: a header and data rows, every row as wide as the header.
+        let csv = std::fs::read_to_string(dir.join(f["csv"].as_str().unwrap())).unwrap();
+        let mut lines = csv.lines();
+        let width = lines.next().expect("CSV header").split(',').count();
+        let mut rows = 0;
+        for line in lines {
+            assert_eq!(line.split(',').count(), width, "{}: {line}", f["id"]);
+            rows += 1;
+        }
+        assert!(rows > 10, "{}: only {rows} rows", f["id"]);
+    }
+
+    // The comparison rows: every field shown, computed rows pass, the rest are pending.
+    let checks = doc["checks"].as_array().unwrap();
+    assert!(checks.len() >= 10);
+    for c in checks {
+        for key in [
+            "id",
+            "quantity",
+            "unit",
+            "paper",
+            "dfstab",
+            "difference",
+            "tolerance",
+            "status",
+            "source",
+        ] {
+            assert!(c.get(key).is_some(), "check lacks `{key}`: {c}");
+        }
+        let status = c["status"].as_str().unwrap();
+        assert!(status == "pass" || status == "pending", "{c}");
+        assert_eq!(status == "pending", c["dfstab"].is_null(), "{c}");
+    }
+    let passing = checks.iter().filter(|c| c["status"] == "pass").count();
+    assert!(passing >= 5, "the five figure-8 rows should pass");
+
+    // The page embeds every figure and needs nothing from the network.
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert_eq!(
+        html.matches("src=\"data:image/png;base64,").count(),
+        figures.len()
+    );
+    assert!(!html.contains("http://") && !html.contains("https://"));
+    assert_eq!(
+        html.matches("<tr id=\"check-").count(),
+        checks.len(),
+        "one table row per check"
+    );
+}
+
+#[test]
+fn report_is_deterministic() {
+    // Regression guard for the parallel rendering: the order and content of the files must not
+    // depend on which thread finishes first.
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    run_report(&a);
+    run_report(&b);
+    for name in ["results.json", "index.html", "fig08a.svg", "fig09.png"] {
+        assert_eq!(
+            std::fs::read(a.join(name)).unwrap(),
+            std::fs::read(b.join(name)).unwrap(),
+            "{name} differs between runs"
+        );
+    }
+}
+
+fn assert_bad(args: &[&str], needle: &str) {
+    let out = dfstab(args);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "`{err}` does not name `{needle}`");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn report_bad_input_exits_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    // An output "directory" below a regular file cannot be created.
+    let file = tmp.path().join("plain-file");
+    std::fs::write(&file, "x").unwrap();
+    let below = file.join("report");
+    assert_bad(
+        &["report", "--quiet", "--out", below.to_str().unwrap()],
+        "cannot create output directory",
+    );
+    let out = tmp.path().join("r");
+    let out = out.to_str().unwrap();
+    assert_bad(
+        &["report", "--quiet", "--out", out, "--beta-limit", "120"],
+        "beta-limit",
+    );
+    assert_bad(
+        &["report", "--quiet", "--out", out, "--beta-limit", "0"],
+        "beta-limit",
+    );
+    assert_bad(
+        &[
+            "report",
+            "--quiet",
+            "--out",
+            out,
+            "--vehicle",
+            "/nonexistent.toml",
+        ],
+        "vehicle file",
+    );
+    assert!(!Path::new(out).exists(), "nothing written on bad input");
+}
