@@ -166,7 +166,7 @@ fn parameters(r: &Results, o: &mut String) {
     let rows: Vec<(&str, String)> = vec![
         ("stop angle β_l", format!("{} deg", p.beta_limit_deg)),
         (
-            "figure 8: ξ; ωn [rad/s]",
+            "figure 8: ξ; ωₙ [rad/s]",
             format!("{}; {}", list(&p.fig8_xi), list(&p.fig8_wn)),
         ),
         (
@@ -188,7 +188,7 @@ fn parameters(r: &Results, o: &mut String) {
             ),
         ),
         (
-            "Nichols, root locus: ξ; ωn [rad/s]",
+            "Nichols, root locus: ξ; ωₙ [rad/s]",
             format!("{}; {}", p.loop_xi, p.loop_wn),
         ),
         (

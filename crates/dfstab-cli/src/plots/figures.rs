@@ -240,7 +240,7 @@ where
         let c = color(i);
         let label = match part.max_a0[i].a0 {
             Some(a0) => format!("ωₙ = {wn} rad/s (a₀ ≤ {a0:.1})"),
-            None => format!("ωn = {wn} rad/s"),
+            None => format!("ωₙ = {wn} rad/s"),
         };
         let mut first = true;
         for b in part.branches.iter().filter(|b| (b.wn - wn).abs() < 1e-12) {
@@ -388,26 +388,45 @@ where
                 .iter()
                 .map(|p| Circle::new((p.phase_deg, p.mag), 5, col.filled())),
         )?;
-        // Frequency labels on the first curve only (they fall at nearly the same place on the
-        // others), placed beside the dot.
+        // Frequency labels on the first (lowest) curve only, below and left of the dot, away
+        // from the other curves.
         if i == 0 {
             chart.draw_series(marks.iter().map(|p| {
                 EmptyElement::at((p.phase_deg, p.mag))
                     + Text::new(
                         w_label(p.w),
-                        (7, -3),
-                        font(15).pos(Pos::new(HPos::Left, VPos::Bottom)),
+                        (-7, 4),
+                        font(15).pos(Pos::new(HPos::Right, VPos::Top)),
                     )
             }))?;
         }
     }
+    marks_legend(&mut chart)?;
     chart
         .configure_series_labels()
         .label_font(font(LEGEND))
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
+        .position(SeriesLabelPosition::LowerLeft)
         .draw()?;
+    Ok(())
+}
+
+/// A legend entry explaining the frequency dots.
+fn marks_legend<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let grey = RGBColor(90, 90, 90);
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+        .label(format!(
+            "dots: ω = {} rad/s",
+            MARKED_W.map(|w| w.to_string()).join(", ")
+        ))
+        .legend(move |(x, y)| Circle::new((x + 12, y), 5, grey.filled()));
     Ok(())
 }
 
@@ -431,7 +450,7 @@ where
     let mut chart = ChartBuilder::on(root)
         .caption(
             format!(
-                "Nichols chart of E(s)G(s): ξ = {}, ωn = {} rad/s, a₀ = {}",
+                "Nichols chart of E(s)G(s): ξ = {}, ωₙ = {} rad/s, a₀ = {}",
                 n.params.xi, n.params.wn, n.params.a0
             ),
             font(CAPTION),
@@ -507,6 +526,7 @@ where
             }))?;
         }
     }
+    marks_legend(&mut chart)?;
     chart
         .configure_series_labels()
         .label_font(font(LEGEND))
@@ -555,7 +575,7 @@ where
     let mut chart = ChartBuilder::on(root)
         .caption(
             format!(
-                "Root locus: a₀ = {}, ωn = {} rad/s, ξ = {}, a₁ = 0 … {} s",
+                "Root locus: a₀ = {}, ωₙ = {} rad/s, ξ = {}, a₁ = 0 … {} s",
                 rl.params.a0,
                 rl.params.wn,
                 rl.params.xi,

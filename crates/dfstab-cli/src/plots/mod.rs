@@ -102,7 +102,7 @@ pub fn registry() -> Vec<Figure> {
             "fig08a",
             "Figure 8(a): linear stability boundaries, ξ = 0.7",
             "Exact boundaries of linear stability in the (μ, a₀) plane, μ = a₀/a₁, for engine frequencies \
-             ωn = 2, 3, 4, 5 rad/s (linear::boundary_curve, parametrised by the crossing frequency). The \
+             ωₙ = 2, 3, 4, 5 rad/s (linear::boundary_curve, parametrised by the crossing frequency). The \
              loop is stable inside each closed curve. Crosses: the paper's values at a₀ = 10.",
             fig8_data(0),
             fig8(0)
@@ -125,8 +125,8 @@ pub fn registry() -> Vec<Figure> {
         figure!(
             "nichols",
             "Nichols chart of the linear loop E(s) G(s)",
-            "Gain in dB against phase of the open loop with the linear engine E = ωn²/(s² + 2ξωn s + ωn²), \
-             ξ = 0.4, ωn = 2 rad/s, a₀ = 20. Red crosses: the critical points (0 dB, -180° + k 360°).",
+            "Gain in dB against phase of the open loop with the linear engine E = ωₙ²/(s² + 2ξωₙ s + ωₙ²), \
+             ξ = 0.4, ωₙ = 2 rad/s, a₀ = 20. Red crosses: the critical points (0 dB, -180° + k 360°).",
             nichols_data,
             nichols
         ),
@@ -134,7 +134,7 @@ pub fn registry() -> Vec<Figure> {
             "rootlocus",
             "Root locus of the linear loop, a₁ from 0 to 100 s",
             "Closed-loop roots as the rate gain a₁ grows from 0 (squares) to 100 s (dots), a₀ = 20, \
-             ωn = 2 rad/s, ξ = 0.4; circles: finite end points as a₁ → ∞.",
+             ωₙ = 2 rad/s, ξ = 0.4; circles: finite end points as a₁ → ∞.",
             root_locus_data,
             root_locus
         ),
