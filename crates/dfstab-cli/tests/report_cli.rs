@@ -207,3 +207,36 @@ fn report_bad_input_exits_2() {
     );
     assert!(!Path::new(out).exists(), "nothing written on bad input");
 }
+
+#[test]
+fn report_uses_the_vehicle_file_and_stop_angle() {
+    let tmp = tempfile::tempdir().unwrap();
+    let template = dfstab(&["vehicle", "--template"]);
+    assert!(template.status.success());
+    let text = String::from_utf8(template.stdout)
+        .unwrap()
+        .replace("max-q", "edited");
+    let file = tmp.path().join("v.toml");
+    std::fs::write(&file, text).unwrap();
+    let dir = tmp.path().join("out");
+    let out = dfstab(&[
+        "report",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+        "--vehicle",
+        file.to_str().unwrap(),
+        "--beta-limit",
+        "45",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    assert_eq!(doc["parameters"]["beta_limit_deg"], 45.0);
+    assert_eq!(doc["vehicle"]["name"], "edited");
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(
+        html.contains("β_l = 45 deg"),
+        "the page states the stop angle"
+    );
+}

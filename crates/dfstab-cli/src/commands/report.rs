@@ -52,7 +52,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         pb
     };
     let tick = |msg: &str| {
-        pb.set_message(msg.to_string());
+        pb.set_message(format!("done: {msg}"));
         pb.inc(1);
     };
     let res = results::compute(&vehicle, &params, &tick)?;

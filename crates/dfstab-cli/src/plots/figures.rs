@@ -72,14 +72,23 @@ fn padded(values: impl Iterator<Item = f64>, pad: f64) -> Option<(f64, f64)> {
 /// Data of figure 4, part `k`: `tau, delta`.
 pub fn fig4_data(r: &Results, k: usize) -> Option<Table> {
     let w = r.fig4.get(k)?;
-    Some(Table {
-        header: vec!["tau", "delta_integrated"],
-        rows: w
-            .integrated
-            .iter()
-            .map(|(t, d)| vec![num(*t), num(*d)])
-            .collect(),
-    })
+    let mut header = vec!["tau", "delta_integrated"];
+    if w.closed_form.is_some() {
+        header.push("delta_closed_form");
+    }
+    let rows = w
+        .integrated
+        .iter()
+        .enumerate()
+        .map(|(i, (t, d))| {
+            let mut row = vec![num(*t), num(*d)];
+            if let Some(cf) = &w.closed_form {
+                row.push(cf.get(i).map_or_else(String::new, |p| num(p.1)));
+            }
+            row
+        })
+        .collect();
+    Some(Table { header, rows })
 }
 
 /// Figure 4, part `k`: `delta(tau)` over one period, with the forcing and the stops.
@@ -154,6 +163,20 @@ where
         ))?
         .label("δ(τ), event-driven integration")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(LINE)));
+    if let Some(cf) = &w.closed_form {
+        let c2 = color(1);
+        chart
+            .draw_series(DashedLineSeries::new(
+                cf.iter().copied(),
+                8,
+                5,
+                c2.stroke_width(LINE),
+            ))?
+            .label("δ(τ), closed form (eqs. 13-15)")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], c2.stroke_width(LINE))
+            });
+    }
     chart
         .configure_series_labels()
         .label_font(font(LEGEND))

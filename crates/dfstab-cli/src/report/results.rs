@@ -147,6 +147,9 @@ pub struct EngineWaveform {
     pub kind: ResponseKind,
     /// `(tau, delta)` with `delta = beta/beta0`; the stops are at `+-1/sigma`.
     pub integrated: Vec<(f64, f64)>,
+    /// The closed form of Appendix A (eqs. (13)-(15)) at the same `tau`, when available; drawn over
+    /// the integrated response. `None` until the closed-form actuator lands.
+    pub closed_form: Option<Vec<(f64, f64)>>,
     /// Amplitude of the fundamental of `delta`.
     pub delta_fundamental_amplitude: f64,
     /// Phase of the fundamental of `delta`, degrees.
@@ -263,6 +266,7 @@ fn engine_waveform(
         sigma,
         kind: orbit.kind,
         integrated: orbit.sample_delta(samples),
+        closed_form: None,
         delta_fundamental_amplitude: orbit.delta_fundamental.amplitude,
         delta_fundamental_phase_deg: orbit.delta_fundamental.phase * 180.0 / PI,
     })
