@@ -136,6 +136,53 @@ fn figures(rendered: &[Rendered], o: &mut String) {
     o.push_str("</section>\n");
 }
 
+/// A polynomial from its coefficients (constant term first), highest power first.
+fn poly_text(c: &[f64]) -> String {
+    let mut terms = Vec::new();
+    for (k, &a) in c.iter().enumerate().rev() {
+        if a == 0.0 {
+            continue;
+        }
+        let mag = sig(a.abs(), 5);
+        let body = match k {
+            0 => mag,
+            1 => format!("{mag} s"),
+            _ => format!("{mag} s^{k}"),
+        };
+        let sign = if a < 0.0 { "−" } else { "+" };
+        if terms.is_empty() {
+            terms.push(if a < 0.0 { format!("−{body}") } else { body });
+        } else {
+            terms.push(format!("{sign} {body}"));
+        }
+    }
+    if terms.is_empty() {
+        "0".into()
+    } else {
+        terms.join(" ")
+    }
+}
+
+/// Complex roots as `a ± bj` pairs and reals.
+fn roots_text(roots: &[num_complex::Complex64]) -> String {
+    let parts: Vec<String> = roots
+        .iter()
+        .filter(|z| z.im >= 0.0)
+        .map(|z| {
+            if z.im.abs() < 1e-12 * z.norm().max(1.0) {
+                sig(z.re, 4)
+            } else {
+                format!("{} ± {}j", sig(z.re, 4), sig(z.im, 4))
+            }
+        })
+        .collect();
+    if parts.is_empty() {
+        "none".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
 fn parameters(r: &Results, o: &mut String) {
     let p = &r.parameters;
     o.push_str("<section id=\"parameters\">\n<h2>Parameters</h2>\n");
@@ -156,7 +203,17 @@ fn parameters(r: &Results, o: &mut String) {
             esc(meaning)
         ));
     }
-    o.push_str("</tbody></table>\n<h3>Analyses</h3>\n<table id=\"analysis-table\"><tbody>\n");
+    o.push_str("</tbody></table>\n");
+    let pl = &r.plant;
+    o.push_str(&format!(
+        "<p id=\"plant\">Plant θ/γ = A(s)/C(s) (eq. 21, common factors cancelled): A(s) = {}, \
+         C(s) = {}; zeros {}; poles {} (1/s).</p>\n",
+        esc(&poly_text(&pl.num)),
+        esc(&poly_text(&pl.den)),
+        esc(&roots_text(&pl.zeros)),
+        esc(&roots_text(&pl.poles)),
+    ));
+    o.push_str("<h3>Analyses</h3>\n<table id=\"analysis-table\"><tbody>\n");
     let list = |v: &[f64]| {
         v.iter()
             .map(|x| x.to_string())

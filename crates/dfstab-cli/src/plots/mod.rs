@@ -6,6 +6,23 @@
 //! the SVG and the bitmap backend by the [`figure!`] macro. [`render_all`] renders every available
 //! figure (in parallel) to SVG text, PNG bytes and CSV text.
 //!
+//! # Adding a figure (e.g. figure 5, 10-13)
+//!
+//! 1. Put the analysis result into [`Results`] as an `Option` field (`pub fig5: Option<Fig5>`), filled
+//!    by `report::results::compute` (inside its `rayon::join` tree; bump `ANALYSES` for the
+//!    progress bar). Plots must not run analyses.
+//! 2. In [`figures`], write `pub fn fig5_data(r: &Results) -> Option<Table>` (return `None` when the
+//!    field is `None`; the figure is then skipped everywhere) and
+//!    `pub fn fig5<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw where
+//!    DB::ErrorType: 'static` (copy `fig9` for a gain-phase plot: log axis, dots, labels). Extra
+//!    arguments (a part index) go after `root`.
+//! 3. Add one `figure!("fig05a", "title", "caption", fig5_data(0), fig5(0))` line to [`registry`] in
+//!    page order. The SVG/PNG/CSV files, `results.json`'s `figures` list, the page (with its
+//!    contents entry and self-check) and the tests (`tests/report_cli.rs` checks every listed file;
+//!    add the id to `EXPECTED_FIGURES` there) follow.
+//! 4. For a number the paper states, add a `CheckSpec` to `report::checks::SPECS` whose `value`
+//!    reads the new field (or replace the `|_| None` of a pending row).
+//!
 //! Text is drawn with the DejaVu Sans font compiled into the binary ([`font`]), so PNGs look the same
 //! on every machine. SVGs name the font family `DejaVu Sans, sans-serif`; text positions in them are
 //! laid out with the same font metrics.
@@ -220,4 +237,21 @@ fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> anyhow::Result<Vec<u8>> {
         writer.finish()?;
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn figure_ids_are_unique_file_stems() {
+        let figs = registry();
+        let mut ids: Vec<&str> = figs.iter().map(|f| f.id).collect();
+        assert!(ids
+            .iter()
+            .all(|id| !id.is_empty() && id.chars().all(|c| c.is_ascii_alphanumeric())));
+        ids.sort_unstable();
+        ids.dedup();
+        assert_eq!(ids.len(), figs.len());
+    }
 }

@@ -197,27 +197,55 @@ pub const SPECS: &[CheckSpec] = &[
 
 /// Evaluates every row of [`SPECS`] against the results.
 pub fn evaluate(r: &Results) -> Vec<Check> {
-    SPECS
-        .iter()
-        .map(|s| {
-            let v = (s.value)(r).filter(|v| v.is_finite());
-            let difference = v.map(|v| (v - s.paper) / s.paper.abs());
-            let status = match difference {
-                None => Status::Pending,
-                Some(d) if d.abs() <= s.tolerance => Status::Pass,
-                Some(_) => Status::Fail,
-            };
-            Check {
-                id: s.id.into(),
-                quantity: s.quantity.into(),
-                unit: s.unit.into(),
-                paper: s.paper,
-                dfstab: v,
-                difference,
-                tolerance: s.tolerance,
-                status,
-                source: s.source.into(),
-            }
-        })
-        .collect()
+    SPECS.iter().map(|s| row(s, (s.value)(r))).collect()
+}
+
+/// One row from its spec and dfstab's value (`None` or non-finite: pending).
+pub fn row(s: &CheckSpec, value: Option<f64>) -> Check {
+    let v = value.filter(|v| v.is_finite());
+    let difference = v.map(|v| (v - s.paper) / s.paper.abs());
+    let status = match difference {
+        None => Status::Pending,
+        Some(d) if d.abs() <= s.tolerance => Status::Pass,
+        Some(_) => Status::Fail,
+    };
+    Check {
+        id: s.id.into(),
+        quantity: s.quantity.into(),
+        unit: s.unit.into(),
+        paper: s.paper,
+        dfstab: v,
+        difference,
+        tolerance: s.tolerance,
+        status,
+        source: s.source.into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pass_fail_pending_at_the_tolerance_edges() {
+        let spec = &SPECS[0]; // paper 0.35, tolerance 15 %
+        assert_eq!(row(spec, Some(0.35)).status, Status::Pass);
+        assert_eq!(row(spec, Some(0.35 * 1.149)).status, Status::Pass);
+        assert_eq!(row(spec, Some(0.35 * 0.851)).status, Status::Pass);
+        assert_eq!(row(spec, Some(0.35 * 1.151)).status, Status::Fail);
+        assert_eq!(row(spec, Some(0.35 * 0.849)).status, Status::Fail);
+        assert_eq!(row(spec, None).status, Status::Pending);
+        assert_eq!(row(spec, Some(f64::NAN)).status, Status::Pending);
+        let r = row(spec, Some(0.28));
+        assert!((r.difference.unwrap() + 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn ids_are_unique_and_paper_values_nonzero() {
+        let mut ids: Vec<&str> = SPECS.iter().map(|s| s.id).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        assert_eq!(ids.len(), SPECS.len());
+        assert!(SPECS.iter().all(|s| s.paper != 0.0 && s.tolerance > 0.0));
+    }
 }

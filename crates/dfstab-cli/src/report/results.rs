@@ -156,6 +156,19 @@ pub struct EngineWaveform {
     pub delta_fundamental_phase_deg: f64,
 }
 
+/// The plant `theta/gamma = A(s)/C(s)` (eq. 21, common factors cancelled) of the vehicle used.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlantSummary {
+    /// Coefficients of `A(s)`, constant term first.
+    pub num: Vec<f64>,
+    /// Coefficients of `C(s)`, constant term first.
+    pub den: Vec<f64>,
+    /// Zeros, 1/s, as `[re, im]`.
+    pub zeros: Vec<num_complex::Complex64>,
+    /// Poles, 1/s, as `[re, im]`.
+    pub poles: Vec<num_complex::Complex64>,
+}
+
 /// Everything the report shows.
 #[derive(Debug, Clone, Serialize)]
 pub struct Results {
@@ -163,6 +176,8 @@ pub struct Results {
     pub generator: String,
     /// The vehicle used.
     pub vehicle: Vehicle,
+    /// Its plant transfer function.
+    pub plant: PlantSummary,
     /// Parameters of every analysis.
     pub parameters: Parameters,
     /// Figure 8 (a) and (b).
@@ -363,6 +378,12 @@ pub fn compute(
     let mut results = Results {
         generator: format!("dfstab {}", env!("CARGO_PKG_VERSION")),
         vehicle: vehicle.clone(),
+        plant: PlantSummary {
+            num: plant.num.coeffs().to_vec(),
+            den: plant.den.coeffs().to_vec(),
+            zeros: plant.zeros(),
+            poles: plant.poles(),
+        },
         parameters: par.clone(),
         fig8: fig8?,
         fig9: fig9?,
