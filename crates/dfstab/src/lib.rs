@@ -14,9 +14,14 @@
 //!    (figure 9), margins and root loci.
 //! 4. [`statics`]: describing functions of static nonlinearities (saturation, dead zone, relays,
 //!    backlash, `sin x`) in closed form after Gelb & Vander Velde (1968), with a quadrature oracle.
+//! 5. [`actuator`]: the control engine with hard stops under `beta0 sin(w t)` (eqs. (3)-(4),
+//!    Appendix A) in closed form: every periodic steady state (linear, touch, dwell, one-sided, ...)
+//!    with its Floquet multiplier, from an exact event-to-event map; the bands where the paper's
+//!    mode rule is incomplete (jump, symmetry breaking). [`roots`] holds the bracketed root finder.
+//! 6. [`describing`]: the describing function of engine-with-stops plus `sin(beta)` (eqs. (7)-(17),
+//!    figure 5), per branch, with the harmonic content of the output.
 //!
-//! Later modules add the control engine with hard stops (eqs. (3)-(4), Appendix A), its describing
-//! function (eqs. (7)-(17)), harmonic balance (eqs. (18)-(28)) and the time simulation of the closed loop.
+//! Later modules add harmonic balance (eqs. (18)-(28)) and the time simulation of the closed loop.
 //!
 //! # Units
 //!
@@ -28,11 +33,14 @@
 //! H. C. Lester, "A describing-function analysis of the stability of a launch vehicle with nonlinear
 //! thrust vectoring", NASA Technical Note D-3035, Langley Research Center, 1965.
 
+pub mod actuator;
+pub mod describing;
 pub mod error;
 pub mod hybrid;
 pub mod linear;
 pub mod ode;
 pub mod poly;
+pub mod roots;
 pub mod statics;
 pub mod tf;
 pub mod vehicle;
