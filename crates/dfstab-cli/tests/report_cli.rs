@@ -21,10 +21,12 @@ fn run_report(dir: &Path) -> serde_json::Value {
 }
 
 /// The figures whose analyses are on main; later figures add to this list.
-const EXPECTED_FIGURES: [&str; 8] = [
+const EXPECTED_FIGURES: [&str; 10] = [
     "fig04a",
     "fig04b",
     "fig04c",
+    "fig05a",
+    "fig05b",
     "fig08a",
     "fig08b",
     "fig09",
@@ -56,6 +58,8 @@ fn report_writes_every_listed_file_and_they_parse() {
         "parameters",
         "checks",
         "figures",
+        "fig4",
+        "fig5",
         "fig8",
         "fig9",
     ] {
@@ -63,6 +67,11 @@ fn report_writes_every_listed_file_and_they_parse() {
     }
     assert_eq!(doc["parameters"]["beta_limit_deg"], 90.0);
     assert_eq!(doc["vehicle"]["name"], "max-q");
+    // Figure 4: the integrated and the closed-form waveforms agree.
+    for w in doc["fig4"].as_array().unwrap() {
+        let d = w["max_difference"].as_f64().expect("closed form present");
+        assert!(d < 1e-8, "figure 4 waveforms differ by {d}");
+    }
 
     let figures = doc["figures"].as_array().unwrap();
     let ids: Vec<&str> = figures.iter().map(|f| f["id"].as_str().unwrap()).collect();

@@ -172,7 +172,10 @@ where
                 5,
                 c2.stroke_width(LINE),
             ))?
-            .label("δ(τ), closed form (eqs. 13-15)")
+            .label(match w.max_difference {
+                Some(d) => format!("δ(τ), closed form (eqs. 13-15); max |diff| = {d:.1e}"),
+                None => "δ(τ), closed form (eqs. 13-15)".to_string(),
+            })
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 24, y)], c2.stroke_width(LINE))
             });
@@ -183,6 +186,202 @@ where
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figure 5: inverse describing function
+
+/// Data of figure 5, part `k`: every point of every line, and the other attracting branches.
+pub fn fig5_data(r: &Results, k: usize) -> Option<Table> {
+    let f = r.fig5.get(k)?;
+    let mut rows = Vec::new();
+    let lines = f
+        .constant_sigma
+        .iter()
+        .map(|l| ("constant_sigma", l))
+        .chain(f.constant_omega.iter().map(|l| ("constant_omega", l)));
+    for (kind, line) in lines {
+        let pts = line.points.iter().map(|p| ("default", p)).chain(
+            line.other_attracting
+                .iter()
+                .map(|p| ("other_attracting", p)),
+        );
+        for (which, p) in pts {
+            rows.push(vec![
+                kind.to_string(),
+                num(line.constant),
+                which.to_string(),
+                num(p.xi),
+                num(p.omega_ratio),
+                num(p.sigma),
+                p.branch.clone(),
+                p.attracting.to_string(),
+                num(p.inv_mag),
+                num(p.inv_phase_deg),
+                num(p.n_mag),
+                num(p.n_phase_deg),
+            ]);
+        }
+    }
+    Some(Table {
+        header: vec![
+            "line",
+            "constant",
+            "point",
+            "xi",
+            "omega_ratio",
+            "sigma",
+            "branch",
+            "attracting",
+            "inv_mag",
+            "inv_phase_deg",
+            "n_mag",
+            "n_phase_deg",
+        ],
+        rows,
+    })
+}
+
+/// A colour from dark blue to orange for `t` in `[0, 1]` (lines of constant `sigma`).
+fn ramp(t: f64) -> RGBColor {
+    let t = t.clamp(0.0, 1.0);
+    let lerp = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
+    RGBColor(lerp(20.0, 230.0), lerp(60.0, 120.0), lerp(160.0, 20.0))
+}
+
+/// Figure 5, part `k`: `1/|N|` (log axis) against `180 - psi_1`, lines of constant `sigma` (solid,
+/// coloured, labelled at their low-`Omega` end) and of constant `Omega` (dashed grey, labelled at
+/// their low-`sigma` end); other attracting branches as open circles.
+pub fn fig5<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>, k: usize) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let Some(f) = r.fig5.get(k) else {
+        return Ok(());
+    };
+    let all = || {
+        f.constant_sigma
+            .iter()
+            .chain(f.constant_omega.iter())
+            .flat_map(|l| l.points.iter().chain(l.other_attracting.iter()))
+    };
+    let (x0, x1) = padded(all().map(|p| p.inv_phase_deg), 0.04).unwrap_or((180.0, 360.0));
+    let (m0, m1) = all()
+        .map(|p| p.inv_mag)
+        .filter(|m| *m > 0.0 && m.is_finite())
+        .fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(m), b.max(m)));
+    let (m0, m1) = if m0 < m1 {
+        // Head room above the lines for the legend.
+        (m0 / 1.3, m1 * 2.4)
+    } else {
+        (0.1, 10.0)
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!(
+                "Inverse describing function: ξ = {}, β_l = {}°",
+                f.xi, f.beta_limit_deg
+            ),
+            font(CAPTION),
+        )
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x0..x1, (m0..m1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("phase of 1/N: 180° − ψ₁  [deg]")
+        .y_desc("|1/N|  (log scale)")
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .draw()?;
+    let grey = RGBColor(130, 130, 130);
+    for (i, line) in f.constant_omega.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = line
+            .points
+            .iter()
+            .map(|p| (p.inv_phase_deg, p.inv_mag))
+            .collect();
+        let s = chart.draw_series(DashedLineSeries::new(
+            pts.clone(),
+            7,
+            5,
+            grey.stroke_width(1),
+        ))?;
+        if i == 0 {
+            s.label("constant Ω (dashed, labelled at small σ)")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(1))
+                });
+        }
+        if let Some(&(x, y)) = pts.first() {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((x, y))
+                    + Text::new(
+                        format!("Ω={}", tick(&line.constant)),
+                        (-5, 5),
+                        font(13)
+                            .color(&RGBColor(80, 80, 80))
+                            .pos(Pos::new(HPos::Right, VPos::Top)),
+                    ),
+            ))?;
+        }
+    }
+    let n = f.constant_sigma.len().max(2) - 1;
+    for (i, line) in f.constant_sigma.iter().enumerate() {
+        let c = ramp(i as f64 / n as f64);
+        let pts: Vec<(f64, f64)> = line
+            .points
+            .iter()
+            .map(|p| (p.inv_phase_deg, p.inv_mag))
+            .collect();
+        let s = chart.draw_series(LineSeries::new(pts.clone(), c.stroke_width(LINE)))?;
+        if i == 0 {
+            s.label("constant σ (solid, labelled at small Ω)")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(LINE))
+                });
+        }
+        if let Some(&(x, y)) = pts.first() {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((x, y))
+                    + Text::new(
+                        format!("σ={}", tick(&line.constant)),
+                        (2, -3),
+                        font(13).color(&c).pos(Pos::new(HPos::Left, VPos::Bottom)),
+                    ),
+            ))?;
+        }
+    }
+    let others: Vec<(f64, f64)> = f
+        .constant_sigma
+        .iter()
+        .chain(f.constant_omega.iter())
+        .flat_map(|l| l.other_attracting.iter())
+        .map(|p| (p.inv_phase_deg, p.inv_mag))
+        .collect();
+    if !others.is_empty() {
+        chart
+            .draw_series(
+                others
+                    .iter()
+                    .map(|&p| Circle::new(p, 4, BLACK.stroke_width(1))),
+            )?
+            .label("another attracting steady state (jump region)")
+            .legend(|(x, y)| Circle::new((x + 12, y), 4, BLACK.stroke_width(1)));
+    }
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
         .draw()?;
     Ok(())
 }

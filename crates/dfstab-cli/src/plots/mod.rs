@@ -96,7 +96,8 @@ pub fn registry() -> Vec<Figure> {
             "fig04a",
             "Figure 4(a): engine response, ξ = 0.4, Ω = 1.2, σ = 2",
             "Settled response δ = β/β₀ of the stop-limited engine to β_c = β₀ sin 2πτ, by event-driven \
-             integration of eqs. (A6)-(A8) (hybrid::engine_steady_state); the stops are at δ = ±1/σ.",
+             integration of eqs. (A6)-(A8) (hybrid::engine_steady_state), with the closed form of \
+             Appendix A (actuator::steady_state) dashed over it; the stops are at δ = ±1/σ.",
             fig4_data(0),
             fig4(0)
         ),
@@ -114,6 +115,24 @@ pub fn registry() -> Vec<Figure> {
              stops and leaves at once).",
             fig4_data(2),
             fig4(2)
+        ),
+        figure!(
+            "fig05a",
+            "Figure 5(a): inverse describing function, ξ = 0.4",
+            "1/|N| against its phase 180° − ψ₁ for the engine with stops followed by γ = sin β \
+             (eqs. 9, 16, 17; describing::figure5_paper, closed form of Appendix A with Gauss–Legendre \
+             quadrature), at the report's stop angle β_l. Lines of constant σ = β₀/β_l over \
+             Ω = ω/ωₙ = 0.2 … 2 and of constant Ω over σ = 0.25 … 3; each point is the default \
+             (attracting) steady state; open circles mark other attracting steady states.",
+            fig5_data(0),
+            fig5(0)
+        ),
+        figure!(
+            "fig05b",
+            "Figure 5(b): inverse describing function, ξ = 0.7",
+            "As figure 5(a), for engine damping ξ = 0.7.",
+            fig5_data(1),
+            fig5(1)
         ),
         figure!(
             "fig08a",

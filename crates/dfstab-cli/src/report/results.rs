@@ -8,6 +8,8 @@
 use std::f64::consts::PI;
 
 use anyhow::Context;
+use dfstab::actuator::{steady_state, EngineParams};
+use dfstab::describing::{figure5_paper, Figure5};
 use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
 use dfstab::linear::{
     boundary_curve, gain_phase, linear_open_loop, log_grid, margins, max_stable_a0, open_loop_g,
@@ -147,9 +149,13 @@ pub struct EngineWaveform {
     pub kind: ResponseKind,
     /// `(tau, delta)` with `delta = beta/beta0`; the stops are at `+-1/sigma`.
     pub integrated: Vec<(f64, f64)>,
-    /// The closed form of Appendix A (eqs. (13)-(15)) at the same `tau`, when available; drawn over
-    /// the integrated response. `None` until the closed-form actuator lands.
+    /// The closed form of Appendix A (eqs. (13)-(15), `actuator::steady_state`) at the same `tau`,
+    /// drawn over the integrated response.
     pub closed_form: Option<Vec<(f64, f64)>>,
+    /// Branch label of the closed-form steady state.
+    pub closed_form_branch: Option<String>,
+    /// Largest `|delta_integrated - delta_closed_form|` over the samples.
+    pub max_difference: Option<f64>,
     /// Amplitude of the fundamental of `delta`.
     pub delta_fundamental_amplitude: f64,
     /// Phase of the fundamental of `delta`, degrees.
@@ -188,8 +194,11 @@ pub struct Results {
     pub root_locus: RootLocus,
     /// Nichols chart of the linear loop.
     pub nichols: Nichols,
-    /// Figure 4 (a), (b), (c) from integration.
+    /// Figure 4 (a), (b), (c) from integration and in closed form.
     pub fig4: Vec<EngineWaveform>,
+    /// Figure 5 (a) `xi = 0.4` and (b) `xi = 0.7`: the inverse describing function
+    /// (`describing::figure5_paper` at the report's stop angle).
+    pub fig5: Vec<Figure5>,
     /// The comparison with the numbers the paper states, one row each.
     pub checks: Vec<Check>,
 }
@@ -275,13 +284,25 @@ fn engine_waveform(
     .with_context(|| {
         format!("engine steady state for xi = {xi}, Omega = {omega_ratio}, sigma = {sigma}")
     })?;
+    let st = steady_state(&EngineParams::new(xi, omega_ratio, sigma)?).with_context(|| {
+        format!("closed-form steady state for xi = {xi}, Omega = {omega_ratio}, sigma = {sigma}")
+    })?;
+    let integrated = orbit.sample_delta(samples);
+    let closed_form: Vec<(f64, f64)> = integrated.iter().map(|&(t, _)| (t, st.delta(t))).collect();
+    let max_difference = integrated
+        .iter()
+        .zip(&closed_form)
+        .map(|(a, b)| (a.1 - b.1).abs())
+        .fold(0.0, f64::max);
     Ok(EngineWaveform {
         xi,
         omega_ratio,
         sigma,
         kind: orbit.kind,
-        integrated: orbit.sample_delta(samples),
-        closed_form: None,
+        integrated,
+        closed_form: Some(closed_form),
+        closed_form_branch: Some(st.branch.clone()),
+        max_difference: Some(max_difference),
         delta_fundamental_amplitude: orbit.delta_fundamental.amplitude,
         delta_fundamental_phase_deg: orbit.delta_fundamental.phase * 180.0 / PI,
     })
@@ -298,7 +319,7 @@ pub fn compute(
     let plant = vehicle.plant()?;
     let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
 
-    let ((fig8, fig4), (fig9, (nichols, rl))) = rayon::join(
+    let ((fig8, (fig4, fig5)), (fig9, (nichols, rl))) = rayon::join(
         || {
             rayon::join(
                 || {
@@ -311,15 +332,31 @@ pub fn compute(
                     r
                 },
                 || {
-                    let r = par
-                        .fig4_cases
-                        .par_iter()
-                        .map(|&(xi, om, sg)| {
-                            engine_waveform(xi, om, sg, par.beta_limit_deg, par.fig4_samples)
-                        })
-                        .collect::<anyhow::Result<Vec<_>>>();
-                    tick("figure 4: engine waveforms");
-                    r
+                    rayon::join(
+                        || {
+                            let r = par
+                                .fig4_cases
+                                .par_iter()
+                                .map(|&(xi, om, sg)| {
+                                    engine_waveform(
+                                        xi,
+                                        om,
+                                        sg,
+                                        par.beta_limit_deg,
+                                        par.fig4_samples,
+                                    )
+                                })
+                                .collect::<anyhow::Result<Vec<_>>>();
+                            tick("figure 4: engine waveforms");
+                            r
+                        },
+                        || {
+                            let r = figure5_paper(par.beta_limit_deg)
+                                .context("figure 5: inverse describing function");
+                            tick("figure 5: inverse describing function");
+                            r
+                        },
+                    )
                 },
             )
         },
@@ -390,6 +427,7 @@ pub fn compute(
         root_locus: rl?,
         nichols: nichols?,
         fig4: fig4?,
+        fig5: fig5?,
         checks: Vec::new(),
     };
     results.checks = checks::evaluate(&results);
@@ -397,4 +435,4 @@ pub fn compute(
 }
 
 /// Number of `tick` calls [`compute`] makes.
-pub const ANALYSES: u64 = 5;
+pub const ANALYSES: u64 = 6;
