@@ -289,7 +289,9 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
          stability of a launch vehicle with nonlinear thrust vectoring</i>, NASA TN D-3035 (1965), \
          made by <code>{}</code> with <code>dfstab report</code> (vehicle <code>{}</code>, stop angle \
          β_l = {} deg). Every number below is computed; the data are in <a href=\"results.json\">\
-         results.json</a>.</p>\n</header>\n",
+         results.json</a>. To make it again: <code>cargo run --release -- report</code> in the \
+         repository (options: <code>--out DIR</code>, <code>--vehicle FILE</code>, \
+         <code>--beta-limit DEG</code>, <code>--quiet</code>).</p>\n</header>\n",
         esc(&r.generator),
         esc(&r.vehicle.name),
         r.parameters.beta_limit_deg
