@@ -5,6 +5,9 @@
 
 mod commands;
 mod common;
+mod plots;
+mod report;
+mod report_html;
 
 use clap::{Parser, Subcommand};
 
@@ -34,6 +37,9 @@ enum Command {
     Df(commands::df::Args),
     /// Steady-state waveforms of the engine with stops, every branch labelled (Appendix A; figure 4).
     Actuator(commands::actuator::Args),
+    /// Reproduce the paper: every figure as SVG and PNG, the data as CSV, results.json and a
+    /// self-contained index.html with the comparison against the paper's numbers.
+    Report(commands::report::Args),
 }
 
 fn main() {
@@ -48,6 +54,7 @@ fn main() {
         Command::RootLocus(a) => commands::root_locus::run(a),
         Command::Df(a) => commands::df::run(a),
         Command::Actuator(a) => commands::actuator::run(a),
+        Command::Report(a) => commands::report::run(a),
     };
     if let Err(err) = result {
         common::exit_with(err);
