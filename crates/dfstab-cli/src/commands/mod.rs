@@ -4,6 +4,7 @@ pub mod actuator;
 pub mod df;
 pub mod gain_phase;
 pub mod linear;
+pub mod report;
 pub mod root_locus;
 pub mod simulate;
 pub mod static_df;
