@@ -1266,13 +1266,21 @@ fn single_touch_orbits(p: &EngineParams, d: &Dyn, symmetric: bool) -> Result<Vec
             let u = brent(h, ua, ub, ha, hb, PHASE_TOL)?;
             let f = d.depart(u, Stop::Upper);
             let t_end = u + span;
+            // The cheap necessary conditions first (arrival moving into the stop, no rest there):
+            // a root that fails them (typically the one where the free flight has passed through the
+            // stop and comes back) costs no event search.
+            let vc = d.xv(&f, t_end).1;
+            if target.sign() * vc < 0.0 || d.release_after(t_end, target).is_some() {
+                ua = ub;
+                ha = hb;
+                continue;
+            }
             // valid if nothing is reached before t_end (a contact within 1e-8 is t_end itself)
             let clear = match d.next_contact(&f, Stop::Upper, t_end - 1e-9)? {
                 None => true,
                 Some((tc, sc, _)) => sc == target && t_end - tc < 1e-8,
             };
-            let vc = d.xv(&f, t_end).1;
-            if clear && target.sign() * vc >= 0.0 && d.release_after(t_end, target).is_none() {
+            if clear {
                 let mu = d.map_derivative(u, Stop::Upper, t_end, vc);
                 let half = [(u, Stop::Upper, None)];
                 if symmetric {
