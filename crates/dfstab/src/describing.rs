@@ -249,16 +249,30 @@ fn integrate_pieces(
                 let c2 = (a * c1 - dp0) / wd;
                 let m = ((t1 - t0) / hmax).ceil().max(1.0) as usize;
                 let h = (t1 - t0) / m as f64;
+                let hh = 0.5 * h;
+                // Every subinterval has the same offsets `hh x_k` of its nodes from its midpoint, so
+                // the node factors of `sin t`, `sin(w_d s)` and `e^{-a s}` are formed once per piece
+                // and combined with the midpoint's by the addition theorems (a few ulps, far below
+                // the 1e-10 quadrature budget): per node one `sin` (of `gamma`) is left instead of
+                // two `sin_cos`, an `exp` and a `sin`.
+                let mut off = [(0.0, 0.0, 0.0, 0.0, 0.0); 64];
+                for (o, &(x, _)) in off.iter_mut().zip(gl.iter()) {
+                    let (sx, cx) = (hh * x).sin_cos();
+                    let (swx, cwx) = (wd * hh * x).sin_cos();
+                    *o = (sx, cx, swx, cwx, (-a * hh * x).exp());
+                }
                 for j in 0..m {
                     let mid = t0 + (j as f64 + 0.5) * h;
-                    for &(x, w) in gl.iter() {
-                        let t = mid + 0.5 * h * x;
-                        let s = t - t0;
-                        let (st_, ct) = t.sin_cos();
-                        let (sw, cw) = (wd * s).sin_cos();
-                        let delta =
-                            amp * (st_ * cp2 - ct * sp2) + (-a * s).exp() * (c1 * cw + c2 * sw);
-                        node(st_, ct, 0.5 * h * w, (c * delta).sin());
+                    let (sm, cm) = mid.sin_cos();
+                    let (swm, cwm) = (wd * (mid - t0)).sin_cos();
+                    let em = (-a * (mid - t0)).exp();
+                    for (&(_, w), &(sx, cx, swx, cwx, ex)) in gl.iter().zip(off.iter()) {
+                        let st_ = sm * cx + cm * sx;
+                        let ct = cm * cx - sm * sx;
+                        let sw = swm * cwx + cwm * swx;
+                        let cw = cwm * cwx - swm * swx;
+                        let delta = amp * (st_ * cp2 - ct * sp2) + em * ex * (c1 * cw + c2 * sw);
+                        node(st_, ct, hh * w, (c * delta).sin());
                     }
                 }
             }
