@@ -826,78 +826,11 @@ impl Default for EventSettings {
 /// Brent's bracketed root finder (zeroin) for `f` on `[a, b]` with `f(a) = fa`, `f(b) = fb` of opposite
 /// signs (or one of them zero). Returns a point within a few ulps of a root, on the side of `b`: the
 /// value there is zero or has the sign of `fb`. (For events this means the returned time lies just
-/// after the crossing, so a driver that restarts there sees the new sign.)
-pub fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64) -> f64 {
-    if fa == 0.0 {
-        return a;
-    }
-    if fb == 0.0 {
-        return b;
-    }
-    let right_positive = fb > 0.0;
-    let (mut a, mut b, mut fa, mut fb) = (a, b, fa, fb);
-    let mut c = a;
-    let mut fc = fa;
-    let mut d = b - a;
-    let mut e = d;
-    for _ in 0..200 {
-        if (fb > 0.0) == (fc > 0.0) {
-            c = a;
-            fc = fa;
-            d = b - a;
-            e = d;
-        }
-        if fc.abs() < fb.abs() {
-            a = b;
-            b = c;
-            c = a;
-            fa = fb;
-            fb = fc;
-            fc = fa;
-        }
-        let tol = 2.0 * f64::EPSILON * b.abs() + 1e-300;
-        let m = 0.5 * (c - b);
-        if fb == 0.0 || (m.abs() <= tol && (fb > 0.0) == right_positive) {
-            return b;
-        }
-        if m.abs() <= tol {
-            // Converged with b on the left side: c is on the right side, within 2 tol.
-            return c;
-        }
-        if e.abs() >= tol && fa.abs() > fb.abs() {
-            let s = fb / fa;
-            let (mut p, mut q);
-            if a == c {
-                p = 2.0 * m * s;
-                q = 1.0 - s;
-            } else {
-                let qq = fa / fc;
-                let r = fb / fc;
-                p = s * (2.0 * m * qq * (qq - r) - (b - a) * (r - 1.0));
-                q = (qq - 1.0) * (r - 1.0) * (s - 1.0);
-            }
-            if p > 0.0 {
-                q = -q;
-            } else {
-                p = -p;
-            }
-            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
-                e = d;
-                d = p / q;
-            } else {
-                d = m;
-                e = m;
-            }
-        } else {
-            d = m;
-            e = m;
-        }
-        a = b;
-        fa = fb;
-        b += if d.abs() > tol { d } else { tol.copysign(m) };
-        fb = f(b);
-    }
-    b
+/// after the crossing, so a driver that restarts there sees the new sign.) A thin wrapper of
+/// [`crate::roots::brent_after_crossing`], which shares its iteration with [`crate::roots::brent`].
+#[inline]
+pub fn brent_root(f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64) -> f64 {
+    crate::roots::brent_after_crossing(f, a, b, fa, fb)
 }
 
 /// Searches `[a, c]` (with `s*g` at the interior point `b` below both ends) for a point where `s*g <= 0`,

@@ -3,8 +3,15 @@
 //!
 //! Brent's method combines bisection, the secant step and inverse quadratic interpolation and keeps a
 //! sign-changing bracket at every step, so it cannot wander off the way an unguarded Newton step can.
-//! A call without a sign change, or one that exhausts its iteration cap, returns
-//! [`Error::NoConvergence`]: the caller always learns that the root was not found.
+//! One iteration serves two entry points that differ only in tolerance and in which end of the final
+//! bracket they report:
+//!
+//! * [`brent`], for switching times and fixed points: a caller-given tolerance; a call without a sign
+//!   change, with a non-finite value, or that exhausts its iteration cap returns
+//!   [`Error::NoConvergence`], so the caller always learns that the root was not found.
+//! * [`brent_after_crossing`], for event location in [`crate::ode`]: a few ulps, and the point
+//!   returned lies just after the crossing (the sign of `f(b)`), so an integrator restarting there
+//!   sees the new sign. It never fails (see its docs for what it returns on a bad bracket).
 //!
 //! # References
 //!
@@ -12,41 +19,68 @@
 
 use crate::error::{Error, Result};
 
-/// Iteration cap of [`brent`]; bisection alone halves a bracket of width 10 to 1e-15 in about 54 steps.
+/// Iteration cap of [`brent`] and [`brent_after_crossing`]; bisection alone halves a bracket of width
+/// 10 to 1e-15 in about 54 steps.
 pub const MAX_ITERATIONS: usize = 200;
 
-/// Finds a root of `f` in `[a, b]`, given `fa = f(a)` and `fb = f(b)` of opposite signs (or one zero).
-///
-/// Stops when the bracket is narrower than `2 * (4 eps |x| + tol / 2)` or `f` is exactly zero.
-/// Returns [`Error::NoConvergence`] when the bracket holds no sign change, when `f` returns a
-/// non-finite value, or after [`MAX_ITERATIONS`] iterations.
-pub fn brent<F: FnMut(f64) -> f64>(
+/// Which end of the final bracket a converged root is reported at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    /// The best iterate (smallest `|f|` of the two bracket ends).
+    Best,
+    /// The end where `f` is zero or has the sign of `f(b)` at the start: for an event function, the
+    /// point just after the crossing.
+    SignOfB,
+}
+
+/// When the iteration stops and what it reports: converged when half the bracket is at most
+/// `rel_eps * |b| + abs_tol` (or `f(b) = 0`), reporting the end given by `side`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Stopping {
+    rel_eps: f64,
+    abs_tol: f64,
+    side: Side,
+}
+
+/// How one run of the Brent–Dekker iteration ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Zeroin {
+    /// A root to the requested tolerance.
+    Root(f64),
+    /// `f(a)` and `f(b)` have the same sign.
+    NoSignChange,
+    /// `f` returned a non-finite value at `x`; `fallback` is the last bracket end on the requested
+    /// side.
+    NonFinite { x: f64, fallback: f64 },
+    /// The iteration cap was reached; `last` is the latest iterate.
+    MaxIterations { last: f64 },
+}
+
+/// The Brent–Dekker iteration (zeroin) shared by [`brent`] and [`brent_after_crossing`].
+fn zeroin<F: FnMut(f64) -> f64>(
     mut f: F,
     a: f64,
     b: f64,
     fa: f64,
     fb: f64,
-    tol: f64,
-) -> Result<f64> {
+    stop: Stopping,
+) -> Zeroin {
+    let Stopping {
+        rel_eps,
+        abs_tol,
+        side,
+    } = stop;
     let (mut a, mut b, mut fa, mut fb) = (a, b, fa, fb);
-    if !(fa.is_finite() && fb.is_finite()) {
-        return Err(Error::NoConvergence {
-            solver: "brent",
-            detail: format!("non-finite function value at the bracket [{a}, {b}]"),
-        });
-    }
     if fa == 0.0 {
-        return Ok(a);
+        return Zeroin::Root(a);
     }
     if fb == 0.0 {
-        return Ok(b);
+        return Zeroin::Root(b);
     }
     if fa.signum() == fb.signum() {
-        return Err(Error::NoConvergence {
-            solver: "brent",
-            detail: format!("no sign change in [{a}, {b}] (f = {fa:e}, {fb:e})"),
-        });
+        return Zeroin::NoSignChange;
     }
+    let right_positive = fb > 0.0;
     let (mut c, mut fc) = (a, fa);
     let mut d = b - a;
     let mut e = d;
@@ -65,10 +99,17 @@ pub fn brent<F: FnMut(f64) -> f64>(
             fb = fc;
             fc = fa;
         }
-        let tol1 = 4.0 * f64::EPSILON * b.abs() + 0.5 * tol;
+        let tol1 = rel_eps * b.abs() + abs_tol;
         let xm = 0.5 * (c - b);
-        if xm.abs() <= tol1 || fb == 0.0 {
-            return Ok(b);
+        if fb == 0.0 {
+            return Zeroin::Root(b);
+        }
+        if xm.abs() <= tol1 {
+            // b and c bracket the root within 2 tol1; c is on the other side of it from b
+            return Zeroin::Root(match side {
+                Side::SignOfB if (fb > 0.0) != right_positive => c,
+                _ => b,
+            });
         }
         if e.abs() >= tol1 && fa.abs() > fb.abs() {
             let s = fb / fa;
@@ -107,16 +148,88 @@ pub fn brent<F: FnMut(f64) -> f64>(
         b += if d.abs() > tol1 { d } else { tol1.copysign(xm) };
         fb = f(b);
         if !fb.is_finite() {
-            return Err(Error::NoConvergence {
-                solver: "brent",
-                detail: format!("non-finite function value at x = {b}"),
-            });
+            // a (the previous iterate) and c bracket the root; report the one on the wanted side
+            let fallback = if (fa > 0.0) == right_positive { a } else { c };
+            return Zeroin::NonFinite { x: b, fallback };
         }
     }
-    Err(Error::NoConvergence {
-        solver: "brent",
-        detail: format!("{MAX_ITERATIONS} iterations without meeting tolerance {tol:e}"),
-    })
+    Zeroin::MaxIterations { last: b }
+}
+
+/// Finds a root of `f` in `[a, b]`, given `fa = f(a)` and `fb = f(b)` of opposite signs (or one zero).
+///
+/// Stops when the bracket is narrower than `2 * (4 eps |x| + tol / 2)` or `f` is exactly zero.
+/// Returns [`Error::NoConvergence`] when the bracket holds no sign change, when `f` returns a
+/// non-finite value, or after [`MAX_ITERATIONS`] iterations.
+pub fn brent<F: FnMut(f64) -> f64>(
+    f: F,
+    a: f64,
+    b: f64,
+    fa: f64,
+    fb: f64,
+    tol: f64,
+) -> Result<f64> {
+    if !(fa.is_finite() && fb.is_finite()) {
+        return Err(Error::NoConvergence {
+            solver: "brent",
+            detail: format!("non-finite function value at the bracket [{a}, {b}]"),
+        });
+    }
+    match zeroin(
+        f,
+        a,
+        b,
+        fa,
+        fb,
+        Stopping {
+            rel_eps: 4.0 * f64::EPSILON,
+            abs_tol: 0.5 * tol,
+            side: Side::Best,
+        },
+    ) {
+        Zeroin::Root(x) => Ok(x),
+        Zeroin::NoSignChange => Err(Error::NoConvergence {
+            solver: "brent",
+            detail: format!("no sign change in [{a}, {b}] (f = {fa:e}, {fb:e})"),
+        }),
+        Zeroin::NonFinite { x, .. } => Err(Error::NoConvergence {
+            solver: "brent",
+            detail: format!("non-finite function value at x = {x}"),
+        }),
+        Zeroin::MaxIterations { .. } => Err(Error::NoConvergence {
+            solver: "brent",
+            detail: format!("{MAX_ITERATIONS} iterations without meeting tolerance {tol:e}"),
+        }),
+    }
+}
+
+/// Brent's method for event location: a root of `f` on `[a, b]` with `f(a) = fa`, `f(b) = fb` of
+/// opposite signs (or one of them zero), to a few ulps (bracket half-width `2 eps |x| + 1e-300`).
+/// The returned point lies on the side of `b`: the value there is zero or has the sign of `fb`. For
+/// an event function this is the time just after the crossing, so a driver that restarts there sees
+/// the new sign.
+///
+/// Never fails, as an event locator on a bracket it has already checked needs: without a sign change
+/// it returns `b`; if `f` turns non-finite, the last bracket end on the side of `b`; after
+/// [`MAX_ITERATIONS`], the latest iterate.
+pub fn brent_after_crossing<F: FnMut(f64) -> f64>(f: F, a: f64, b: f64, fa: f64, fb: f64) -> f64 {
+    match zeroin(
+        f,
+        a,
+        b,
+        fa,
+        fb,
+        Stopping {
+            rel_eps: 2.0 * f64::EPSILON,
+            abs_tol: 1e-300,
+            side: Side::SignOfB,
+        },
+    ) {
+        Zeroin::Root(x) => x,
+        Zeroin::NoSignChange => b,
+        Zeroin::NonFinite { fallback, .. } => fallback,
+        Zeroin::MaxIterations { last } => last,
+    }
 }
 
 #[cfg(test)]
@@ -128,6 +241,20 @@ mod tests {
         let f = |x: f64| x * x * x - 2.0;
         let r = brent(f, 0.0, 2.0, f(0.0), f(2.0), 1e-15).unwrap();
         assert!((r - 2f64.cbrt()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn after_crossing_lands_on_the_side_of_b() {
+        // falling function: the point returned must have f <= 0 (the sign of f(b))
+        let f = |x: f64| 1.0 / 3.0 - x;
+        let t = brent_after_crossing(f, 0.0, 1.0, f(0.0), f(1.0));
+        assert!(
+            f(t) <= 0.0 && (t - 1.0 / 3.0).abs() <= 4.0 * f64::EPSILON,
+            "{t}"
+        );
+        // the same bracket through `brent` converges to within its tolerance
+        let r = brent(f, 0.0, 1.0, f(0.0), f(1.0), 1e-15).unwrap();
+        assert!((r - 1.0 / 3.0).abs() < 1e-15);
     }
 
     #[test]
