@@ -255,11 +255,17 @@ fn integrate_pieces(
                 // and combined with the midpoint's by the addition theorems (a few ulps, far below
                 // the 1e-10 quadrature budget): per node one `sin` (of `gamma`) is left instead of
                 // two `sin_cos`, an `exp` and a `sin`.
+                // The rule is symmetric (`x_{n-1-k} = -x_k` to round-off), so half the factors
+                // give the other half: sin odd, cos even, exp inverted.
+                let n = gl.len();
                 let mut off = [(0.0, 0.0, 0.0, 0.0, 0.0); 64];
-                for (o, &(x, _)) in off.iter_mut().zip(gl.iter()) {
-                    let (sx, cx) = (hh * x).sin_cos();
-                    let (swx, cwx) = (wd * hh * x).sin_cos();
-                    *o = (sx, cx, swx, cwx, (-a * hh * x).exp());
+                for k in 0..n.div_ceil(2) {
+                    let y = hh * gl[k].0;
+                    let (sx, cx) = y.sin_cos();
+                    let (swx, cwx) = (wd * y).sin_cos();
+                    let ex = (-a * y).exp();
+                    off[k] = (sx, cx, swx, cwx, ex);
+                    off[n - 1 - k] = (-sx, cx, -swx, cwx, 1.0 / ex);
                 }
                 for j in 0..m {
                     let mid = t0 + (j as f64 + 0.5) * h;
