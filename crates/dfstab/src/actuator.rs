@@ -878,7 +878,10 @@ fn dwell_orbits(p: &EngineParams, d: &Dyn) -> Result<Vec<SteadyState>> {
         return Ok(Vec::new());
     };
     let t_rel = PI - asl;
-    let chain = d.chain(Stop::Upper, t_rel, t_rel + TAU + 0.5, true)?;
+    // Only a rest that ends at t_rel + pi (lower) or t_rel + 2 pi (upper) closes an orbit, and both
+    // arrive before their release, so the chain need not be followed past t_rel + 2 pi (the 1e-6
+    // keeps an arrival at the release phase itself, to round-off, inside the window).
+    let chain = d.chain(Stop::Upper, t_rel, t_rel + TAU + 1e-6, true)?;
     let Some(last) = chain.last() else {
         return Ok(Vec::new());
     };
