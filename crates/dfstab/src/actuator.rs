@@ -1231,11 +1231,9 @@ fn push_unique(out: &mut Vec<SteadyState>, st: SteadyState, p: &EngineParams) {
     }
 }
 
-/// Single-contact touch orbits in closed form: for `symmetric`, the roots `u` of eqs. (A25)-(A26),
-/// `delta_free(u + pi; leave the upper stop at u) = -1/sigma`; otherwise the one-sided orbits,
-/// `delta_free(u + 2 pi; leave the upper stop at u) = +1/sigma` (with their mirror images). Every root
-/// is validated by event detection (no earlier contact, no rest).
-fn single_touch_orbits(p: &EngineParams, d: &Dyn, symmetric: bool) -> Result<Vec<SteadyState>> {
+/// The roots `u` in the touch range of the single-touch residual of [`single_touch_orbits`] (not yet
+/// validated), ascending: the closed form polished by Newton steps.
+fn single_touch_roots(d: &Dyn, symmetric: bool) -> Vec<f64> {
     let (lo, hi) = match d.asin_lim {
         Some(asl) => (PI - asl, TAU + asl),
         None => (0.0, TAU),
@@ -1245,9 +1243,6 @@ fn single_touch_orbits(p: &EngineParams, d: &Dyn, symmetric: bool) -> Result<Vec
     } else {
         (TAU, Stop::Upper)
     };
-    // delta_free(u + span) in closed form with the span fixed: the particular solution is
-    // pi-antiperiodic, and the homogeneous factors e^{-a span}, cos/sin(w_d span) are constants, so one
-    // sin_cos per evaluation.
     let e = (-d.a * span).exp();
     let (sw, cw) = (d.wd * span).sin_cos();
     let p_sign = if symmetric { -1.0 } else { 1.0 };
@@ -1258,44 +1253,90 @@ fn single_touch_orbits(p: &EngineParams, d: &Dyn, symmetric: bool) -> Result<Vec
         let c2 = (d.a * c1 - dpu) / d.wd;
         p_sign * pu + e * (c1 * cw + c2 * sw) - target.sign() * d.lim
     };
-    const N: usize = 24;
-    let mut out = Vec::new();
-    let mut ua = lo;
-    let mut ha = h(ua);
-    for j in 1..=N {
-        let ub = lo + (hi - lo) * j as f64 / N as f64;
-        let hb = h(ub);
-        if ha.signum() != hb.signum() && hb != 0.0 {
-            let u = brent(h, ua, ub, ha, hb, PHASE_TOL)?;
-            let f = d.depart(u, Stop::Upper);
-            let t_end = u + span;
-            // The cheap necessary conditions first (arrival moving into the stop, no rest there):
-            // a root that fails them (typically the one where the free flight has passed through the
-            // stop and comes back) costs no event search.
-            let vc = d.xv(&f, t_end).1;
-            if target.sign() * vc < 0.0 || d.release_after(t_end, target).is_some() {
-                ua = ub;
-                ha = hb;
-                continue;
-            }
-            // valid if nothing is reached before t_end (a contact within 1e-8 is t_end itself)
-            let clear = match d.next_contact(&f, Stop::Upper, t_end - 1e-9)? {
-                None => true,
-                Some((tc, sc, _)) => sc == target && t_end - tc < 1e-8,
-            };
-            if clear {
-                let mu = d.map_derivative(u, Stop::Upper, t_end, vc);
-                let half = [(u, Stop::Upper, None)];
-                if symmetric {
-                    out.push(assemble(p, &mirror_full(&half), mu * mu, Some(mu), true));
-                } else {
-                    out.push(assemble(p, &half, mu, None, false));
-                    out.push(mirror_state(p, &half, mu));
+    // h = P sin(theta) + Q cos(theta) + K with theta = u - phi_2 (the same h, expanded)
+    let esw = e * sw / d.wd;
+    let pp = d.amp * (p_sign - e * cw - esw * d.a);
+    let qq = -d.amp * esw;
+    let kk = d.lim * (e * cw + esw * d.a - target.sign());
+    let r = pp.hypot(qq);
+    let mut roots: Vec<f64> = Vec::with_capacity(2);
+    if r > 0.0 && kk.abs() <= r {
+        let psi = qq.atan2(pp);
+        let alpha = (-kk / r).asin();
+        for theta in [alpha - psi, PI - alpha - psi] {
+            let mut u = lo + (theta + d.phi2 - lo).rem_euclid(TAU);
+            // Newton on h itself (h' = P cos(theta) - Q sin(theta)); the closed form is already
+            // within a few ulps except next to a double root, where asin loses half the digits.
+            for _ in 0..3 {
+                let (s, c) = (u - d.phi2).sin_cos();
+                let dh = pp * c - qq * s;
+                let hu = h(u);
+                if hu == 0.0 || dh == 0.0 {
+                    break;
+                }
+                let step = hu / dh;
+                // also stops on a non-finite step
+                if step.is_nan() || step.abs() >= 1e-6 {
+                    break;
+                }
+                u -= step;
+                if step.abs() <= 4.0 * f64::EPSILON * u.abs() {
+                    break;
                 }
             }
+            // a double root (tangency) is one orbit, not two
+            if (lo..=hi).contains(&u) && !roots.iter().any(|&v| (v - u).abs() < 1e-12) {
+                roots.push(u);
+            }
         }
-        ua = ub;
-        ha = hb;
+    }
+    roots.sort_by(f64::total_cmp);
+    roots
+}
+
+/// Single-contact touch orbits in closed form: for `symmetric`, the roots `u` of eqs. (A25)-(A26),
+/// `delta_free(u + pi; leave the upper stop at u) = -1/sigma`; otherwise the one-sided orbits,
+/// `delta_free(u + 2 pi; leave the upper stop at u) = +1/sigma` (with their mirror images).
+///
+/// With the span fixed, the residual is `h(u) = P sin(u - phi_2) + Q cos(u - phi_2) + K`: the particular
+/// solution is pi-antiperiodic and the homogeneous coefficients `c_1, c_2` of eq. (A14) are linear in
+/// `sin, cos (u - phi_2)`, while `e^{-a span}`, `cos, sin (w_d span)` are constants. So its (at most two)
+/// roots per period are `asin(-K/R)` and its supplement, shifted by the phase of `P + jQ`
+/// (`R = |P + jQ|`), each polished by Newton steps on `h` to the last bits. Every root is then
+/// validated: arrival velocity into the stop and no rest there (cheap), then event detection (no
+/// earlier contact).
+fn single_touch_orbits(p: &EngineParams, d: &Dyn, symmetric: bool) -> Result<Vec<SteadyState>> {
+    let (span, target) = if symmetric {
+        (PI, Stop::Lower)
+    } else {
+        (TAU, Stop::Upper)
+    };
+    let mut out = Vec::new();
+    for u in single_touch_roots(d, symmetric) {
+        let f = d.depart(u, Stop::Upper);
+        let t_end = u + span;
+        // The cheap necessary conditions first (arrival moving into the stop, no rest there):
+        // a root that fails them (typically the one where the free flight has passed through the
+        // stop and comes back) costs no event search.
+        let vc = d.xv(&f, t_end).1;
+        if target.sign() * vc < 0.0 || d.release_after(t_end, target).is_some() {
+            continue;
+        }
+        // valid if nothing is reached before t_end (a contact within 1e-8 is t_end itself)
+        let clear = match d.next_contact(&f, Stop::Upper, t_end - 1e-9)? {
+            None => true,
+            Some((tc, sc, _)) => sc == target && t_end - tc < 1e-8,
+        };
+        if clear {
+            let mu = d.map_derivative(u, Stop::Upper, t_end, vc);
+            let half = [(u, Stop::Upper, None)];
+            if symmetric {
+                out.push(assemble(p, &mirror_full(&half), mu * mu, Some(mu), true));
+            } else {
+                out.push(assemble(p, &half, mu, None, false));
+                out.push(mirror_state(p, &half, mu));
+            }
+        }
     }
     Ok(out)
 }
@@ -1584,6 +1625,59 @@ pub fn band_table(xi: f64, omegas: &[f64]) -> Result<Vec<BandEdges>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The closed-form single-touch roots against the slow oracle: a dense scan of the residual
+    /// written directly as the free flight (`xv`), with Brent on every sign change. The closed form
+    /// replaced a 24-cell scan; this checks it finds every root a 1500-cell scan finds, and only roots.
+    #[test]
+    fn single_touch_roots_match_a_dense_scan() {
+        let mut checked = 0;
+        for &xi in &[0.1, 0.4, 0.7, 0.95] {
+            for i in 0..16 {
+                let om = 0.15 + 2.85 * i as f64 / 15.0;
+                for j in 0..16 {
+                    let sg = 0.3 + 4.7 * j as f64 / 15.0;
+                    let p = EngineParams::new(xi, om, sg).unwrap();
+                    let d = Dyn::new(&p);
+                    let (lo, hi) = match d.asin_lim {
+                        Some(asl) => (PI - asl, TAU + asl),
+                        None => (0.0, TAU),
+                    };
+                    for symmetric in [true, false] {
+                        let (span, target) = if symmetric {
+                            (PI, Stop::Lower)
+                        } else {
+                            (TAU, Stop::Upper)
+                        };
+                        let h = |u: f64| {
+                            d.xv(&d.depart(u, Stop::Upper), u + span).0 - target.sign() * d.lim
+                        };
+                        let fast = single_touch_roots(&d, symmetric);
+                        for &u in &fast {
+                            assert!((lo..=hi).contains(&u));
+                            assert!(h(u).abs() < 1e-12, "residual {:e} at {u}", h(u));
+                        }
+                        let n = 1500;
+                        let grid = |k: usize| lo + (hi - lo) * k as f64 / n as f64;
+                        for k in 0..n {
+                            let (ua, ub) = (grid(k), grid(k + 1));
+                            let (ha, hb) = (h(ua), h(ub));
+                            if ha.signum() != hb.signum() && hb != 0.0 {
+                                let u = brent(h, ua, ub, ha, hb, PHASE_TOL).unwrap();
+                                assert!(
+                                    fast.iter().any(|&v| (v - u).abs() < 1e-7),
+                                    "xi {xi} om {om} sg {sg} sym {symmetric}: root {u} missing \
+                                     from {fast:?}"
+                                );
+                                checked += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 1000, "only {checked} roots checked");
+    }
 
     #[test]
     fn dx_from_start_matches_direct() {
