@@ -1,5 +1,17 @@
 //! Benchmarks of the closed-form describing function: one point (default, attracting branch) and a
 //! 100 x 100 (Omega, sigma) grid in parallel (rayon). Quoted as criterion medians.
+//!
+//! Target: one point under 5 us. Medians on the shared 2-core machine (load about 5; wall time, so
+//! only comparisons taken back to back mean much), before and after the single-touch closed form,
+//! the cheaper validation order and the factored quadrature:
+//!
+//! | case                     | before   | after    |
+//! |--------------------------|----------|----------|
+//! | dwell xi 0.4 Om 1.2 s 2  | 2.60 us  | 2.07 us  |
+//! | touch xi 0.4 Om 1.2 s 1.1| 8.76 us  | 3.31 us  |
+//! | touch xi 0.4 Om 1.0 s 0.9| 6.14 us  | 1.68 us  |
+//! | linear xi 0.4 Om 1.2 s 0.5| 0.32 us | 0.24 us  |
+//! | all_branches s 1.02      | 1.19 ms  | 0.93 ms  |
 
 // criterion_group! generates an undocumented public function
 #![allow(missing_docs)]
