@@ -26,6 +26,7 @@
 //! H. C. Lester, "A describing-function analysis of the stability of a launch vehicle with nonlinear
 //! thrust vectoring", NASA Technical Note D-3035, Langley Research Center, 1965.
 
+pub mod balance;
 pub mod error;
 pub mod hybrid;
 pub mod linear;

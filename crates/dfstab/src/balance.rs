@@ -1,0 +1,816 @@
+//! Harmonic balance: limit cycles, their stability, and the nonlinear stability boundaries
+//! (Lester 1965, eqs. (25)-(28), figures 6, 7 and 10-13).
+//!
+//! # Tour
+//!
+//! 1. [`Nonlinearity`]: an amplitude- and frequency-dependent describing function `N(sigma, w)`
+//!    (eq. (9), (25)) that may have several coexisting branches, each a [`DfPoint`]. Test problems with
+//!    closed forms ship here: [`SaturatedEngine`] (ideal saturation of the command followed by the
+//!    linear engine) and [`Relay`] (with a frequency-independent `N = 4/(pi sigma)`).
+//! 2. [`DfTable`]: `N` tabulated once on the search grid (it does not depend on the gains).
+//! 3. [`limit_cycles`]: every solution `(sigma, w)` of `1 + N G(jw) = 0` (eq. (27)) in a [`SearchBox`],
+//!    on every branch, each classified [`Stability::Stable`] or [`Stability::Unstable`], with its
+//!    filter-hypothesis figure `harmonic_ratio`.
+//! 4. [`boundaries`]: the curves `sigma(a1)` of figures 12-13 by pseudo-arclength continuation.
+//! 5. [`verdict`] and [`region_map`]: the four regions of figure 11; [`overlay`]: figure-10 data.
+//!
+//! # The residual
+//!
+//! With `G(s) = (a0 + a1 s) A(s)/C(s)` (eq. (24)), eq. (27) is solved in the logarithmic form of
+//! eq. (28): `Q(sigma, w) = ln(N G(jw)) - j pi`, i.e.
+//! `Re Q = ln|G| + ln|N|` (`|G| = 1/|N|`) and `Im Q = arg G + psi_1 - 180 deg` (mod 360;
+//! `arg G = 180 deg - psi_1`). The log form is far better conditioned than `1 + N G`, whose parts vary
+//! over decades along the search box. The reported `residual` is `|1 + N G|`.
+//!
+//! # Global search
+//!
+//! `Q` is tabulated on a grid, log-spaced in `sigma` and `w` ([`SearchBox`]). A cell is a candidate
+//! for a branch when, over its four corners (branch values matched by label, or by the nearest `N`
+//! where the label changes), the range of `Re Q` contains 0 and the range of the unwrapped `Im Q`
+//! contains a multiple of `2 pi`, both ranges widened by [`SearchBox::margin`] of their width (so
+//! that roots in cells where a residual is not monotone are not lost). Newton's method in
+//! `(ln sigma, ln w)`, with finite-difference derivatives of `N`, runs from each candidate's centre to
+//! `|Q| < 1e-11`; roots are deduplicated. The test `brute_force_finds_nothing_more` runs Newton from
+//! every node of a grid three times denser on random parameter sets and finds no root the fast method
+//! missed.
+//!
+//! # Stability (sign convention)
+//!
+//! Perturb a limit cycle `(sigma0, w0)` to amplitude `sigma0 + d sigma`; the oscillation then has
+//! `s = j(w0 + d w) + eps` with growth rate `eps`. Continuing `N` analytically in `s`
+//! (`dN/ds = -j dN/dw`), linearising `H = 1 + N(sigma, s) G(s)` gives
+//! `H_sigma d sigma + H_w (d w - j eps) = 0`, hence `eps = Im(H_sigma/H_w) d sigma`. The limit cycle
+//! is stable when a larger amplitude decays, `eps/d sigma < 0`, i.e. `Im(H_sigma/H_w) < 0`, i.e.
+//! **the Jacobian determinant `det d(Re Q, Im Q)/d(sigma, w)` is positive** (for `Q`, `1 + N G` and
+//! `G + 1/N` alike: at a root they differ by nonzero complex factors that cancel in `H_sigma/H_w`).
+//! For a frequency-independent `N` this is Loeb's rule: the critical point `-1/N` moves, with growing
+//! amplitude, to the left of the Nyquist curve of `G` traversed with increasing `w`; in the
+//! gain-phase plane (phase on the abscissa, gain on the ordinate: axes swapped, orientation reversed)
+//! it is the paper's rule "V2 crosses V1 from left to right = stable". The paper's rule uses the
+//! constant-`w` tangent `V2` only; [`LimitCycle::paper_rule`] evaluates it as drawn and the
+//! Jacobian keeps the extra term `dN/dw` that the rule leaves out (they agree in the worked
+//! examples). The independent check [`growth_rate`] solves the perturbed balance at a finite
+//! `d sigma` for `(w, eps)`; for [`SaturatedEngine`] the tests also compare with the exact roots of the
+//! closed-loop polynomial with the gain scaled by the saturation's `N`.
+//!
+//! # Numerical hazards
+//!
+//! * **Filter hypothesis.** `N` keeps only the fundamental of `gamma`. Every limit cycle reports
+//!   `harmonic_ratio = max_k |gamma_k G(jkw)| / |gamma_1 G(jw)|` (k = 2..9); above about 0.2 the
+//!   prediction is doubtful. It is large at low `w` (where `G` barely attenuates the harmonics of a
+//!   dwelling engine) and for `sigma >> 1` (nearly square `gamma`).
+//! * **Coexisting branches.** Where the engine has several periodic steady states (the jump band
+//!   above resonance, symmetry breaking), each gives its own `N` and its own limit cycles; each
+//!   limit cycle names its branch and whether that engine steady state attracts. Mirror-image
+//!   one-sided orbits have the same `N` and give one reported limit cycle.
+//! * **Jumps of N.** A branch ends where its engine steady state disappears (a fold); the search
+//!   matches corners by label, and falls back to the nearest `N` only where labels change along a
+//!   continuous branch. A root lying exactly on a jump is not a root of either branch and is not
+//!   reported.
+//! * **Degenerate stability.** Where `det` vanishes (a fold of the limit-cycle curve in `a1`), the
+//!   classification is [`Stability::Indeterminate`].
+//! * **Search box.** Limit cycles with `sigma` below [`SearchBox::sigma_min`] (default 0.01) are only
+//!   found by continuation from the linear boundary, not by the grid.
+//!
+//! # References
+//!
+//! H. C. Lester, NASA TN D-3035 (1965), eqs. (24)-(28), figures 6-13. Loeb's criterion: J. M. Loeb,
+//! "Advances in nonlinear servo theory", in *Frequency Response*, ed. R. Oldenburger (1956); see also
+//! A. Gelb and W. E. Vander Velde, *Multiple-Input Describing Functions* (1968), ch. 2.
+
+use std::f64::consts::{FRAC_2_PI, PI, TAU};
+
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{require_finite, require_positive, Error, Result};
+use crate::linear;
+use crate::tf::Tf;
+
+/// One value of a describing function on one branch (eq. (9)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DfPoint {
+    /// `N = (gamma_1/beta0) e^{j psi_1}`, per radian of command amplitude.
+    pub n: Complex64,
+    /// Branch label, stable along a branch (e.g. `linear`, `touch`, `dwell`).
+    pub branch: String,
+    /// Whether the nonlinearity's steady state on this branch attracts.
+    pub attracting: bool,
+}
+
+/// An amplitude- and frequency-dependent describing function `N(beta0, w)` with branches (eq. (25)).
+///
+/// `sigma = beta0/beta_l` (eq. (10)), `w` in rad/s. The first branch returned is the default one
+/// (the attracting branch the paper uses); further entries are coexisting steady states.
+pub trait Nonlinearity: Sync {
+    /// Every branch of `N` at `(sigma, w)`; empty where none exists.
+    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>>;
+    /// Amplitudes `gamma_k`, `k = 1..=k_max`, of the output on `branch` (for the filter hypothesis);
+    /// `None` when the nonlinearity cannot give them.
+    fn harmonics(&self, sigma: f64, w: f64, branch: &str, k_max: usize)
+        -> Result<Option<Vec<f64>>>;
+    /// The stop (or saturation) angle `beta_l` in radians, to turn `sigma` into `beta0`.
+    fn beta_limit_rad(&self) -> f64;
+}
+
+/// `N/N(0)` of an ideal unit saturation at level `1/sigma` of a unit sine (closed form).
+pub fn saturation_gain(sigma: f64) -> f64 {
+    if sigma <= 1.0 {
+        1.0
+    } else {
+        let u = 1.0 / sigma;
+        FRAC_2_PI * (u.asin() + u * (1.0 - u * u).sqrt())
+    }
+}
+
+fn odd_harmonics_of(f: impl Fn(f64) -> f64, k_max: usize) -> Vec<f64> {
+    // Fourier sine/cosine amplitudes by the trapezoidal rule (exact for trigonometric polynomials,
+    // spectrally accurate for the piecewise-smooth waveforms used in the tests).
+    let m = 2048;
+    let mut out = vec![0.0; k_max];
+    for (k, o) in out.iter_mut().enumerate() {
+        let kf = (k + 1) as f64;
+        let (mut a, mut b) = (0.0, 0.0);
+        for i in 0..m {
+            let t = TAU * (i as f64 + 0.5) / m as f64;
+            let v = f(t);
+            a += v * (kf * t).sin();
+            b += v * (kf * t).cos();
+        }
+        *o = 2.0 * a.hypot(b) / m as f64;
+    }
+    out
+}
+
+/// Test nonlinearity: ideal saturation of the command at `beta_l` followed by the linear engine
+/// `wn^2/(s^2 + 2 xi wn s + wn^2)`: `N(sigma, w) = saturation_gain(sigma) E(jw)`.
+///
+/// Its limit cycles are known exactly: `w` is a phase crossover of the linear loop `E G` and
+/// `saturation_gain(sigma) = -1/(E G)(jw)`. As `sigma -> 0` `N` is the engine transfer function, as
+/// for the engine with stops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SaturatedEngine {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Saturation level, radians.
+    pub beta_limit_rad: f64,
+}
+
+impl Nonlinearity for SaturatedEngine {
+    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
+        let e = linear::engine_tf(self.xi, self.wn).eval_jw(w);
+        Ok(vec![DfPoint {
+            n: e * saturation_gain(sigma),
+            branch: if sigma <= 1.0 { "linear" } else { "saturated" }.into(),
+            attracting: true,
+        }])
+    }
+    fn harmonics(&self, sigma: f64, w: f64, _b: &str, k_max: usize) -> Result<Option<Vec<f64>>> {
+        let e = linear::engine_tf(self.xi, self.wn);
+        let lim = 1.0 / sigma;
+        let h = odd_harmonics_of(|t| t.sin().clamp(-lim, lim), k_max);
+        let b0 = sigma * self.beta_limit_rad;
+        Ok(Some(
+            h.iter()
+                .enumerate()
+                .map(|(k, a)| a * b0 * e.eval_jw((k + 1) as f64 * w).norm())
+                .collect(),
+        ))
+    }
+    fn beta_limit_rad(&self) -> f64 {
+        self.beta_limit_rad
+    }
+}
+
+/// Test nonlinearity: an ideal relay of output `+-1` driven by `beta0 sin(w t)`, `beta0 = sigma`
+/// (`beta_l = 1`): `N = 4/(pi sigma)`, frequency independent.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Relay;
+
+impl Nonlinearity for Relay {
+    fn branches(&self, sigma: f64, _w: f64) -> Result<Vec<DfPoint>> {
+        Ok(vec![DfPoint {
+            n: Complex64::new(4.0 / (PI * sigma), 0.0),
+            branch: "relay".into(),
+            attracting: true,
+        }])
+    }
+    fn harmonics(&self, _s: f64, _w: f64, _b: &str, k_max: usize) -> Result<Option<Vec<f64>>> {
+        Ok(Some(
+            (1..=k_max)
+                .map(|k| {
+                    if k % 2 == 1 {
+                        4.0 / (PI * k as f64)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        ))
+    }
+    fn beta_limit_rad(&self) -> f64 {
+        1.0
+    }
+}
+
+/// The search box and grid of the global limit-cycle search (one place for these knobs).
+///
+/// Defaults: `sigma` in `[0.01, 5]` (figures 12-13 reach about 4), `w` in `[0.05, 20]` rad/s (the
+/// rigid-body and engine modes of the paper's vehicle lie between 0.3 and 10 rad/s), 72 x 110
+/// log-spaced nodes, margin 0.25.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SearchBox {
+    /// Smallest tabulated amplitude ratio.
+    pub sigma_min: f64,
+    /// Largest amplitude ratio.
+    pub sigma_max: f64,
+    /// Lowest frequency, rad/s.
+    pub w_min: f64,
+    /// Highest frequency, rad/s.
+    pub w_max: f64,
+    /// Nodes in `sigma`.
+    pub n_sigma: usize,
+    /// Nodes in `w`.
+    pub n_w: usize,
+    /// Relative widening of the corner ranges in the cell test.
+    pub margin: f64,
+}
+
+impl Default for SearchBox {
+    fn default() -> Self {
+        SearchBox {
+            sigma_min: 0.01,
+            sigma_max: 5.0,
+            w_min: 0.05,
+            w_max: 20.0,
+            n_sigma: 72,
+            n_w: 110,
+            margin: 0.25,
+        }
+    }
+}
+
+impl SearchBox {
+    /// Checks the box.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("sigma-min", self.sigma_min)?;
+        require_positive("w-min", self.w_min)?;
+        if !(self.sigma_max > self.sigma_min && self.sigma_max.is_finite()) {
+            return Err(Error::invalid(
+                "sigma-max",
+                self.sigma_max,
+                "must be finite and > sigma-min",
+            ));
+        }
+        if !(self.w_max > self.w_min && self.w_max.is_finite()) {
+            return Err(Error::invalid(
+                "w-max",
+                self.w_max,
+                "must be finite and > w-min",
+            ));
+        }
+        if self.n_sigma < 2 || self.n_w < 2 {
+            return Err(Error::invalid(
+                "grid",
+                self.n_sigma.min(self.n_w) as f64,
+                "needs at least 2 nodes per axis",
+            ));
+        }
+        require_finite("margin", self.margin)?;
+        Ok(())
+    }
+    fn sigmas(&self) -> Vec<f64> {
+        log_space(self.sigma_min, self.sigma_max, self.n_sigma)
+    }
+    fn ws(&self) -> Vec<f64> {
+        log_space(self.w_min, self.w_max, self.n_w)
+    }
+    fn contains(&self, sigma: f64, w: f64) -> bool {
+        sigma > 0.0
+            && sigma <= self.sigma_max * (1.0 + 1e-12)
+            && w >= self.w_min * (1.0 - 1e-12)
+            && w <= self.w_max * (1.0 + 1e-12)
+    }
+}
+
+fn log_space(a: f64, b: f64, n: usize) -> Vec<f64> {
+    let (la, lb) = (a.ln(), b.ln());
+    (0..n)
+        .map(|i| (la + (lb - la) * i as f64 / (n - 1) as f64).exp())
+        .collect()
+}
+
+/// `N` tabulated on the grid of a [`SearchBox`] (independent of the gains, so reused across them).
+pub struct DfTable<'a, N: Nonlinearity + ?Sized> {
+    nl: &'a N,
+    bx: SearchBox,
+    sigmas: Vec<f64>,
+    ws: Vec<f64>,
+    /// `values[i * n_w + j]` = branches at `(sigmas[i], ws[j])`.
+    values: Vec<Vec<DfPoint>>,
+}
+
+impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
+    /// Tabulates `nl` on the grid of `bx` (in parallel).
+    pub fn new(nl: &'a N, bx: SearchBox) -> Result<Self> {
+        use rayon::prelude::*;
+        bx.validate()?;
+        let sigmas = bx.sigmas();
+        let ws = bx.ws();
+        let pts: Vec<(f64, f64)> = sigmas
+            .iter()
+            .flat_map(|&s| ws.iter().map(move |&w| (s, w)))
+            .collect();
+        let values = pts
+            .par_iter()
+            .map(|&(s, w)| nl.branches(s, w))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(DfTable {
+            nl,
+            bx,
+            sigmas,
+            ws,
+            values,
+        })
+    }
+    /// The search box.
+    pub fn search_box(&self) -> &SearchBox {
+        &self.bx
+    }
+    /// The nonlinearity.
+    pub fn nonlinearity(&self) -> &N {
+        self.nl
+    }
+}
+
+/// The linear part of the loop, `G(s) = (a0 + a1 s) P(s)` with `P = A/C` the plant (eq. (24)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearPart {
+    /// Plant `theta/gamma`.
+    pub plant: Tf,
+    /// Attitude gain `a0`.
+    pub a0: f64,
+    /// Rate gain `a1`, s.
+    pub a1: f64,
+}
+
+impl LinearPart {
+    /// `G(jw)`.
+    pub fn g(&self, w: f64) -> Complex64 {
+        Complex64::new(self.a0, self.a1 * w) * self.plant.eval_jw(w)
+    }
+    /// `G(s)` at a complex `s`.
+    pub fn g_c(&self, s: Complex64) -> Complex64 {
+        (self.a1 * s + self.a0) * self.plant.eval_c(s)
+    }
+}
+
+/// Limit-cycle stability (see the module docs for the sign convention).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stability {
+    /// Small amplitude perturbations decay: `det d(Re Q, Im Q)/d(sigma, w) > 0`.
+    Stable,
+    /// They grow: `det < 0`.
+    Unstable,
+    /// `det` vanishes to working accuracy (a fold).
+    Indeterminate,
+}
+
+/// One limit cycle: a solution of eq. (27)/(28).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LimitCycle {
+    /// Amplitude ratio `sigma = beta0/beta_l` of the engine command.
+    pub sigma: f64,
+    /// Frequency, rad/s.
+    pub w: f64,
+    /// Command amplitude `beta0 = sigma beta_l`, degrees.
+    pub beta0_deg: f64,
+    /// Classification by the Jacobian sign.
+    pub stability: Stability,
+    /// The paper's graphical rule as drawn (tangents `V1` of `G` and `V2` of `1/N` at constant `w`).
+    pub paper_rule: Stability,
+    /// Describing-function branch.
+    pub branch: String,
+    /// Whether the nonlinearity's steady state on that branch attracts.
+    pub df_attracting: bool,
+    /// `|1 + N G(jw)|`.
+    pub residual: f64,
+    /// `det d(Re Q, Im Q)/d(sigma, w)`, 1/(rad/s).
+    pub jacobian_det: f64,
+    /// `max_{k=2..9} |gamma_k G(jkw)| / |gamma_1 G(jw)|`, when the harmonics are known.
+    pub harmonic_ratio: Option<f64>,
+}
+
+/// Result of [`limit_cycles`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LimitCycles {
+    /// Every limit cycle found, ascending in `sigma`.
+    pub cycles: Vec<LimitCycle>,
+    /// Candidate cells tried.
+    pub candidates: usize,
+    /// Candidates whose Newton iteration did not converge or left the box (most are cells that
+    /// passed the widened range test without holding a root).
+    pub unconverged: usize,
+}
+
+const NEWTON_TOL: f64 = 1e-11;
+const MAX_NEWTON: usize = 40;
+const FD_LOG_STEP: f64 = 1e-6;
+
+fn pick<'p>(bs: &'p [DfPoint], label: &str, reference: Option<Complex64>) -> Option<&'p DfPoint> {
+    if let Some(b) = bs.iter().find(|b| b.branch == label) {
+        return Some(b);
+    }
+    let r = reference?;
+    bs.iter()
+        .min_by(|a, b| (a.n - r).norm().total_cmp(&(b.n - r).norm()))
+}
+
+/// `Q = ln(N G) - j pi`, imaginary part in (-pi, pi].
+fn q_of(n: Complex64, g: Complex64) -> Option<Complex64> {
+    let v = n * g;
+    if !(v.norm() > 0.0) || !v.re.is_finite() || !v.im.is_finite() {
+        return None;
+    }
+    let mut ph = v.arg() - PI;
+    if ph <= -PI {
+        ph += TAU;
+    }
+    Some(Complex64::new(v.norm().ln(), ph))
+}
+
+/// Evaluation of `Q` on a tracked branch.
+struct Tracker<'a, N: Nonlinearity + ?Sized> {
+    nl: &'a N,
+    label: String,
+    n_ref: Complex64,
+}
+
+impl<N: Nonlinearity + ?Sized> Tracker<'_, N> {
+    fn df(&self, sigma: f64, w: f64) -> Result<Option<DfPoint>> {
+        let bs = self.nl.branches(sigma, w)?;
+        Ok(pick(&bs, &self.label, Some(self.n_ref)).cloned())
+    }
+    /// Q at a point, updating the tracked label.
+    fn q(&mut self, lp: &LinearPart, sigma: f64, w: f64) -> Result<Option<Complex64>> {
+        let Some(d) = self.df(sigma, w)? else {
+            return Ok(None);
+        };
+        self.label = d.branch;
+        self.n_ref = d.n;
+        Ok(q_of(d.n, lp.g(w)))
+    }
+    /// Q without changing the tracked state (for derivatives).
+    fn q_peek(&self, lp: &LinearPart, sigma: f64, w: f64) -> Result<Option<Complex64>> {
+        Ok(self.df(sigma, w)?.and_then(|d| q_of(d.n, lp.g(w))))
+    }
+}
+
+fn wrap(x: f64) -> f64 {
+    (x + PI).rem_euclid(TAU) - PI
+}
+
+/// Central-difference derivatives of `Q` in `(ln sigma, ln w)` at a point.
+fn q_derivs<N: Nonlinearity + ?Sized>(
+    tr: &Tracker<'_, N>,
+    lp: &LinearPart,
+    sigma: f64,
+    w: f64,
+    h: f64,
+) -> Result<Option<(Complex64, Complex64)>> {
+    let e = h.exp();
+    let (Some(sp), Some(sm), Some(wp), Some(wm)) = (
+        tr.q_peek(lp, sigma * e, w)?,
+        tr.q_peek(lp, sigma / e, w)?,
+        tr.q_peek(lp, sigma, w * e)?,
+        tr.q_peek(lp, sigma, w / e)?,
+    ) else {
+        return Ok(None);
+    };
+    let d = |p: Complex64, m: Complex64| Complex64::new(p.re - m.re, wrap(p.im - m.im)) / (2.0 * h);
+    Ok(Some((d(sp, sm), d(wp, wm))))
+}
+
+/// Newton in `(ln sigma, ln w)` from a start on a labelled branch.
+fn newton<'n, N: Nonlinearity + ?Sized>(
+    nl: &'n N,
+    lp: &LinearPart,
+    bx: &SearchBox,
+    start: (f64, f64),
+    label: &str,
+    n_ref: Complex64,
+) -> Result<Option<(f64, f64, Tracker<'n, N>)>> {
+    let mut tr = Tracker {
+        nl,
+        label: label.to_string(),
+        n_ref,
+    };
+    let (mut u, mut v) = (start.0.ln(), start.1.ln());
+    let Some(mut q) = tr.q(lp, u.exp(), v.exp())? else {
+        return Ok(None);
+    };
+    for _ in 0..MAX_NEWTON {
+        if q.norm() < NEWTON_TOL {
+            return Ok(Some((u.exp(), v.exp(), tr)));
+        }
+        let Some((qs, qw)) = q_derivs(&tr, lp, u.exp(), v.exp(), FD_LOG_STEP)? else {
+            return Ok(None);
+        };
+        let det = qs.re * qw.im - qs.im * qw.re;
+        if !(det.abs() > 0.0) || !det.is_finite() {
+            return Ok(None);
+        }
+        let mut du = -(q.re * qw.im - q.im * qw.re) / det;
+        let mut dv = -(qs.re * q.im - qs.im * q.re) / det;
+        let step = du.abs().max(dv.abs());
+        if step > 0.5 {
+            du *= 0.5 / step;
+            dv *= 0.5 / step;
+        }
+        // backtracking on |Q|
+        let mut lam = 1.0;
+        let mut accepted = false;
+        for _ in 0..8 {
+            let (nu, nv) = (u + lam * du, v + lam * dv);
+            let (s, w) = (nu.exp(), nv.exp());
+            if s > 2.0 * bx.sigma_max || w < 0.5 * bx.w_min || w > 2.0 * bx.w_max || s < 1e-9 {
+                return Ok(None);
+            }
+            let saved = (tr.label.clone(), tr.n_ref);
+            if let Some(nq) = tr.q(lp, s, w)? {
+                if nq.norm() < q.norm() || lam < 0.05 {
+                    u = nu;
+                    v = nv;
+                    q = nq;
+                    accepted = true;
+                    break;
+                }
+            }
+            tr.label = saved.0;
+            tr.n_ref = saved.1;
+            lam *= 0.5;
+        }
+        if !accepted {
+            return Ok(None);
+        }
+    }
+    if q.norm() < NEWTON_TOL {
+        Ok(Some((u.exp(), v.exp(), tr)))
+    } else {
+        Ok(None)
+    }
+}
+
+fn classify(det: f64, scale: f64) -> Stability {
+    if det.abs() <= 1e-7 * scale {
+        Stability::Indeterminate
+    } else if det > 0.0 {
+        Stability::Stable
+    } else {
+        Stability::Unstable
+    }
+}
+
+/// Builds a [`LimitCycle`] at a converged root: stability, paper rule, harmonics.
+fn finish<N: Nonlinearity + ?Sized>(
+    tr: &Tracker<'_, N>,
+    lp: &LinearPart,
+    sigma: f64,
+    w: f64,
+) -> Result<Option<LimitCycle>> {
+    let Some(d) = tr.df(sigma, w)? else {
+        return Ok(None);
+    };
+    let g = lp.g(w);
+    let Some((qs, qw)) = q_derivs(tr, lp, sigma, w, 1e-5)? else {
+        return Ok(None);
+    };
+    // derivatives in (sigma, w): divide by sigma, w
+    let (qs, qw) = (qs / sigma, qw / w);
+    let det = qs.re * qw.im - qs.im * qw.re;
+    let stability = classify(det, qs.norm() * qw.norm());
+    // Paper's rule: V1 = d(ln G)/dw, V2 = d ln(-1/N)/d sigma = -d ln N/d sigma = -qs; in (ln|.|, arg)
+    // coordinates (conformal to the complex plane) stable iff V2 points to the left of V1.
+    let h = 1e-6 * w;
+    let v1 = (lp.g(w + h) / lp.g(w - h)).ln() / (2.0 * h);
+    let v2 = -qs;
+    let cross = v1.re * v2.im - v1.im * v2.re;
+    let paper_rule = classify(cross, v1.norm() * v2.norm());
+    let k_max = 9;
+    let harmonic_ratio = tr.nl.harmonics(sigma, w, &d.branch, k_max)?.and_then(|h| {
+        let f = h.first().copied()? * g.norm();
+        if !(f > 0.0) {
+            return None;
+        }
+        let hi = h
+            .iter()
+            .enumerate()
+            .skip(1)
+            .map(|(k, a)| a * lp.g((k + 1) as f64 * w).norm())
+            .fold(0.0, f64::max);
+        Some(hi / f)
+    });
+    Ok(Some(LimitCycle {
+        sigma,
+        w,
+        beta0_deg: (sigma * tr.nl.beta_limit_rad()).to_degrees(),
+        stability,
+        paper_rule,
+        branch: d.branch.clone(),
+        df_attracting: d.attracting,
+        residual: (Complex64::new(1.0, 0.0) + d.n * g).norm(),
+        jacobian_det: det,
+        harmonic_ratio,
+    }))
+}
+
+/// Every limit cycle of the loop `N(sigma, w) G(jw)` (eq. (27)) in the table's search box.
+///
+/// ```
+/// use dfstab::balance::{limit_cycles, DfTable, LinearPart, Relay, SearchBox, Stability};
+/// use dfstab::{poly::Poly, tf::Tf};
+/// // Relay + 1/(s (s+1) (s+2)): the textbook limit cycle at w = sqrt 2, amplitude 2/(3 pi).
+/// let plant = Tf::new(Poly::constant(1.0), Poly::new(vec![0.0, 2.0, 3.0, 1.0]))?;
+/// let table = DfTable::new(&Relay, SearchBox::default())?;
+/// let lc = limit_cycles(&table, &LinearPart { plant, a0: 1.0, a1: 0.0 })?;
+/// assert_eq!(lc.cycles.len(), 1);
+/// let c = &lc.cycles[0];
+/// assert!((c.w - 2f64.sqrt()).abs() < 1e-9 && (c.sigma - 2.0 / (3.0 * std::f64::consts::PI)).abs() < 1e-9);
+/// assert_eq!(c.stability, Stability::Stable);
+/// # Ok::<(), dfstab::Error>(())
+/// ```
+pub fn limit_cycles<N: Nonlinearity + ?Sized>(
+    table: &DfTable<'_, N>,
+    lp: &LinearPart,
+) -> Result<LimitCycles> {
+    let (ns, nw) = (table.sigmas.len(), table.ws.len());
+    let gs: Vec<Complex64> = table.ws.iter().map(|&w| lp.g(w)).collect();
+    let m = table.bx.margin;
+    let mut cands: Vec<(f64, f64, String, Complex64)> = Vec::new();
+    for i in 0..ns - 1 {
+        for j in 0..nw - 1 {
+            let corners = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
+            let mut labels: Vec<&str> = Vec::new();
+            for &(a, b) in &corners {
+                for d in &table.values[a * nw + b] {
+                    if !labels.contains(&d.branch.as_str()) {
+                        labels.push(&d.branch);
+                    }
+                }
+            }
+            for label in labels {
+                let mut reference = None;
+                let mut qs = Vec::with_capacity(4);
+                for &(a, b) in &corners {
+                    let Some(d) = pick(&table.values[a * nw + b], label, reference) else {
+                        break;
+                    };
+                    reference = Some(d.n);
+                    let Some(q) = q_of(d.n, gs[b]) else { break };
+                    qs.push(q);
+                }
+                if qs.len() < 4 {
+                    continue;
+                }
+                let q0 = qs[0].im;
+                let ims: Vec<f64> = qs.iter().map(|q| q0 + wrap(q.im - q0)).collect();
+                let (rlo, rhi) = min_max(qs.iter().map(|q| q.re));
+                let (ilo, ihi) = min_max(ims.iter().copied());
+                let (rw, iw) = (rhi - rlo, ihi - ilo);
+                if rlo - m * rw > 0.0 || rhi + m * rw < 0.0 {
+                    continue;
+                }
+                let (ilo, ihi) = (ilo - m * iw, ihi + m * iw);
+                if (ilo / TAU).ceil() > (ihi / TAU).floor() {
+                    continue;
+                }
+                let s = (table.sigmas[i] * table.sigmas[i + 1]).sqrt();
+                let w = (table.ws[j] * table.ws[j + 1]).sqrt();
+                let n_ref = reference.unwrap_or_default();
+                cands.push((s, w, label.to_string(), n_ref));
+            }
+        }
+    }
+    let mut cycles: Vec<LimitCycle> = Vec::new();
+    let mut unconverged = 0;
+    for (s, w, label, n_ref) in &cands {
+        match newton(table.nl, lp, &table.bx, (*s, *w), label, *n_ref)? {
+            Some((s, w, tr)) if table.bx.contains(s, w) => {
+                if let Some(lc) = finish(&tr, lp, s, w)? {
+                    let dup = cycles.iter().any(|c| {
+                        (c.sigma - lc.sigma).abs() <= 1e-7 * lc.sigma
+                            && (c.w - lc.w).abs() <= 1e-7 * lc.w
+                    });
+                    if !dup {
+                        cycles.push(lc);
+                    }
+                }
+            }
+            Some(_) => {}
+            None => unconverged += 1,
+        }
+    }
+    cycles.sort_by(|a, b| a.sigma.total_cmp(&b.sigma));
+    Ok(LimitCycles {
+        cycles,
+        candidates: cands.len(),
+        unconverged,
+    })
+}
+
+fn min_max(it: impl Iterator<Item = f64>) -> (f64, f64) {
+    it.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    })
+}
+
+/// Slow oracle for tests: Newton from every node of a grid `factor` times denser than the table's,
+/// on every branch present at the node. Returns the roots, deduplicated.
+pub fn brute_force_limit_cycles<N: Nonlinearity + ?Sized>(
+    nl: &N,
+    bx: &SearchBox,
+    lp: &LinearPart,
+    factor: usize,
+) -> Result<Vec<(f64, f64, String)>> {
+    let dense = SearchBox {
+        n_sigma: bx.n_sigma * factor,
+        n_w: bx.n_w * factor,
+        ..*bx
+    };
+    let mut out: Vec<(f64, f64, String)> = Vec::new();
+    for &s in &dense.sigmas() {
+        for &w in &dense.ws() {
+            for d in nl.branches(s, w)? {
+                if let Some((rs, rw, tr)) = newton(nl, lp, bx, (s, w), &d.branch, d.n)? {
+                    if bx.contains(rs, rw)
+                        && rs >= bx.sigma_min
+                        && !out
+                            .iter()
+                            .any(|o| (o.0 - rs).abs() <= 1e-7 * rs && (o.1 - rw).abs() <= 1e-7 * rw)
+                    {
+                        out.push((rs, rw, tr.label));
+                    }
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Independent stability check: growth rate `eps` of the oscillation at amplitude
+/// `lc.sigma + d_sigma`, from the perturbed balance `1 + N~(sigma, w, eps) G(jw + eps) = 0` solved
+/// for `(w, eps)` by Newton, with `N~ = N(sigma, w) - j eps dN/dw(sigma, w)` (first-order analytic
+/// continuation of `N` off the imaginary axis). A stable limit cycle has `eps < 0` for `d_sigma > 0`
+/// and `eps > 0` for `d_sigma < 0`.
+pub fn growth_rate<N: Nonlinearity + ?Sized>(
+    nl: &N,
+    lp: &LinearPart,
+    lc: &LimitCycle,
+    d_sigma: f64,
+) -> Result<f64> {
+    let sigma = lc.sigma + d_sigma;
+    let tr = Tracker {
+        nl,
+        label: lc.branch.clone(),
+        n_ref: Complex64::default(),
+    };
+    let n_at = |w: f64| -> Result<Complex64> {
+        tr.df(sigma, w)?.map(|d| d.n).ok_or(Error::Numerical {
+            what: "growth rate",
+            detail: format!("no describing-function branch at sigma = {sigma}, w = {w}"),
+        })
+    };
+    let h_of = |w: f64, eps: f64| -> Result<Complex64> {
+        let dw = 1e-6 * w;
+        let nw = (n_at(w + dw)? - n_at(w - dw)?) / (2.0 * dw);
+        let n = n_at(w)? - Complex64::i() * eps * nw;
+        Ok(Complex64::new(1.0, 0.0) + n * lp.g_c(Complex64::new(eps, w)))
+    };
+    let (mut w, mut eps) = (lc.w, 0.0);
+    for _ in 0..50 {
+        let h0 = h_of(w, eps)?;
+        if h0.norm() < 1e-12 {
+            return Ok(eps);
+        }
+        let d = 1e-7 * lc.w;
+        let hw = (h_of(w + d, eps)? - h_of(w - d, eps)?) / (2.0 * d);
+        let he = (h_of(w, eps + d)? - h_of(w, eps - d)?) / (2.0 * d);
+        let det = hw.re * he.im - hw.im * he.re;
+        if det == 0.0 || !det.is_finite() {
+            break;
+        }
+        w -= (h0.re * he.im - h0.im * he.re) / det;
+        eps -= (hw.re * h0.im - hw.im * h0.re) / det;
+    }
+    if h_of(w, eps)?.norm() < 1e-9 {
+        Ok(eps)
+    } else {
+        Err(Error::NoConvergence {
+            solver: "growth rate (perturbed harmonic balance)",
+            detail: format!("no root near w = {}, sigma = {sigma}", lc.w),
+        })
+    }
+}

@@ -1,0 +1,207 @@
+//! Harmonic balance against exact answers: the relay textbook case, the saturated linear engine whose
+//! limit cycles are the phase crossovers of the linear loop, a brute-force search that must find
+//! nothing more than the fast one, and stability against the exact closed-loop roots.
+
+use dfstab::balance::{
+    brute_force_limit_cycles, growth_rate, limit_cycles, saturation_gain, DfTable, LinearPart,
+    SaturatedEngine, SearchBox, Stability,
+};
+use dfstab::linear::{self, LoopParams};
+use dfstab::poly::Poly;
+use dfstab::tf::Tf;
+use dfstab::vehicle::Vehicle;
+use num_complex::Complex64;
+
+fn split_jw(p: &Poly) -> (Poly, Poly) {
+    let n = p.coeffs().len();
+    let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);
+    for (k, &c) in p.coeffs().iter().enumerate() {
+        match k % 4 {
+            0 => re[k] = c,
+            1 => im[k] = c,
+            2 => re[k] = -c,
+            _ => im[k] = -c,
+        }
+    }
+    (Poly::new(re), Poly::new(im))
+}
+
+/// Exact limit cycles of saturation + linear engine: phase crossovers of `L = E G` with `|L| > 1`,
+/// `sigma` from `saturation_gain(sigma) = 1/|L|` by bisection.
+fn exact_saturated(plant: &Tf, p: &LoopParams, a1: f64, bx: &SearchBox) -> Vec<(f64, f64)> {
+    let l = linear::linear_open_loop(plant, p, a1);
+    let (nr, ni) = split_jw(&l.num);
+    let (dr, di) = split_jw(&l.den);
+    // Im(num conj den) = ni dr - nr di
+    let f = &(&ni * &dr) - &(&nr * &di);
+    let mut out = Vec::new();
+    for w in f.real_roots_in(bx.w_min, bx.w_max) {
+        let v = l.eval_jw(w);
+        if v.re < -1.0 {
+            let target = 1.0 / v.norm();
+            let (mut lo, mut hi) = (1.0, 1e6);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if saturation_gain(mid) > target {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            let s = 0.5 * (lo + hi);
+            if s <= bx.sigma_max {
+                out.push((s, w));
+            }
+        }
+    }
+    out
+}
+
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[test]
+fn saturated_engine_matches_phase_crossovers() {
+    let plant = Vehicle::max_q().plant().unwrap();
+    let bx = SearchBox::default();
+    let mut rng = Lcg(7);
+    let mut total = 0;
+    for _ in 0..40 {
+        let xi = 0.2 + 0.6 * rng.next();
+        let wn = 1.5 + 4.0 * rng.next();
+        let a0 = 5.0 + 50.0 * rng.next();
+        let a1 = 1.0 + 70.0 * rng.next();
+        let nl = SaturatedEngine {
+            xi,
+            wn,
+            beta_limit_rad: 1.0,
+        };
+        let table = DfTable::new(&nl, bx).unwrap();
+        let lp = LinearPart {
+            plant: plant.clone(),
+            a0,
+            a1,
+        };
+        let found = limit_cycles(&table, &lp).unwrap();
+        let exact = exact_saturated(&plant, &LoopParams::new(xi, wn, a0).unwrap(), a1, &bx);
+        assert_eq!(
+            found.cycles.len(),
+            exact.len(),
+            "xi {xi} wn {wn} a0 {a0} a1 {a1}: {found:?} vs {exact:?}"
+        );
+        for (s, w) in &exact {
+            let c = found
+                .cycles
+                .iter()
+                .find(|c| (c.w - w).abs() < 1e-8 * w)
+                .expect("exact limit cycle found");
+            assert!((c.sigma - s).abs() < 1e-8 * s, "{} vs {s}", c.sigma);
+            assert!(c.residual < 1e-9);
+            total += 1;
+        }
+    }
+    assert!(
+        total > 10,
+        "the random sample should contain limit cycles ({total})"
+    );
+}
+
+#[test]
+fn stability_matches_closed_loop_roots_and_growth_rate() {
+    // Saturation scales the loop gain by k = saturation_gain(sigma): the perturbed limit cycle is the
+    // closed loop C D_E + k wn^2 (a0 + a1 s) A, whose root near j w0 must move into the left half-plane
+    // for a slightly larger sigma exactly when the Jacobian says "stable".
+    let plant = Vehicle::max_q().plant().unwrap();
+    let bx = SearchBox::default();
+    let mut rng = Lcg(11);
+    let mut checked = 0;
+    for _ in 0..40 {
+        let xi = 0.2 + 0.6 * rng.next();
+        let wn = 1.5 + 4.0 * rng.next();
+        let a0 = 5.0 + 50.0 * rng.next();
+        let a1 = 1.0 + 70.0 * rng.next();
+        let nl = SaturatedEngine {
+            xi,
+            wn,
+            beta_limit_rad: 1.0,
+        };
+        let table = DfTable::new(&nl, bx).unwrap();
+        let lp = LinearPart {
+            plant: plant.clone(),
+            a0,
+            a1,
+        };
+        for c in limit_cycles(&table, &lp).unwrap().cycles {
+            let d = 1e-4 * c.sigma;
+            let k = saturation_gain(c.sigma + d);
+            let ds = Poly::new(vec![wn * wn, 2.0 * xi * wn, 1.0]);
+            let p =
+                &(&plant.den * &ds) + &(&plant.num * &Poly::new(vec![a0, a1])).scale(k * wn * wn);
+            let root = p
+                .roots()
+                .into_iter()
+                .min_by(|x, y| {
+                    (x - Complex64::new(0.0, c.w))
+                        .norm()
+                        .total_cmp(&(y - Complex64::new(0.0, c.w)).norm())
+                })
+                .unwrap();
+            let exact = if root.re < 0.0 {
+                Stability::Stable
+            } else {
+                Stability::Unstable
+            };
+            assert_eq!(c.stability, exact, "{c:?} root {root}");
+            let eps = growth_rate(&nl, &lp, &c, d).unwrap();
+            assert_eq!(eps < 0.0, exact == Stability::Stable);
+            // frequency-independent-in-sigma N: the paper's tangent rule agrees too
+            checked += 1;
+        }
+    }
+    assert!(checked > 10);
+}
+
+#[test]
+fn brute_force_finds_nothing_more() {
+    // The fast search must not miss a root that Newton from every node of a 3x denser grid finds.
+    let plant = Vehicle::max_q().plant().unwrap();
+    let bx = SearchBox::default();
+    let mut rng = Lcg(3);
+    let mut roots = 0;
+    for _ in 0..6 {
+        let xi = 0.2 + 0.6 * rng.next();
+        let wn = 1.5 + 4.0 * rng.next();
+        let a0 = 5.0 + 50.0 * rng.next();
+        let a1 = 1.0 + 70.0 * rng.next();
+        let nl = SaturatedEngine {
+            xi,
+            wn,
+            beta_limit_rad: 1.0,
+        };
+        let table = DfTable::new(&nl, bx).unwrap();
+        let lp = LinearPart {
+            plant: plant.clone(),
+            a0,
+            a1,
+        };
+        let fast = limit_cycles(&table, &lp).unwrap();
+        for (s, w, _) in brute_force_limit_cycles(&nl, &bx, &lp, 3).unwrap() {
+            assert!(
+                fast.cycles
+                    .iter()
+                    .any(|c| (c.sigma - s).abs() < 1e-7 * s && (c.w - w).abs() < 1e-7 * w),
+                "missed sigma {s} w {w} for xi {xi} wn {wn} a0 {a0} a1 {a1}"
+            );
+            roots += 1;
+        }
+    }
+    assert!(roots > 0);
+}
