@@ -814,3 +814,786 @@ pub fn growth_rate<N: Nonlinearity + ?Sized>(
         })
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Regions (figure 11)
+// ---------------------------------------------------------------------------------------------
+
+/// What the loop does for given gains (figure 11). Only limit cycles on attracting
+/// describing-function branches with a definite stability count.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Verdict {
+    /// Linearly stable and no limit cycle: every disturbance in the search box decays.
+    Stable,
+    /// Linearly stable, but an unstable limit cycle at `sigma` bounds the region of attraction:
+    /// disturbances with `beta0/beta_l < sigma` decay, larger ones do not.
+    StableBelow {
+        /// Threshold amplitude ratio (the lowest unstable limit cycle).
+        sigma: f64,
+    },
+    /// Linearly unstable; the motion settles on the stable limit cycle `(sigma, w)`.
+    StableLimitCycle {
+        /// Amplitude ratio of the limit cycle.
+        sigma: f64,
+        /// Its frequency, rad/s.
+        w: f64,
+    },
+    /// Linearly unstable and no stable limit cycle: the motion grows out of the search box.
+    Divergent,
+}
+
+fn usable(lcs: &[LimitCycle]) -> Vec<&LimitCycle> {
+    let mut v: Vec<&LimitCycle> = lcs
+        .iter()
+        .filter(|c| c.df_attracting && c.stability != Stability::Indeterminate)
+        .collect();
+    v.sort_by(|a, b| a.sigma.total_cmp(&b.sigma));
+    v
+}
+
+/// The figure-11 verdict from the limit cycles and the linear (`sigma -> 0`) stability.
+pub fn verdict(lcs: &[LimitCycle], linearly_stable: bool) -> Verdict {
+    let v = usable(lcs);
+    if linearly_stable {
+        match v.iter().find(|c| c.stability == Stability::Unstable) {
+            Some(c) => Verdict::StableBelow { sigma: c.sigma },
+            None => Verdict::Stable,
+        }
+    } else {
+        match v.iter().find(|c| c.stability == Stability::Stable) {
+            Some(c) => Verdict::StableLimitCycle {
+                sigma: c.sigma,
+                w: c.w,
+            },
+            None => Verdict::Divergent,
+        }
+    }
+}
+
+/// Where a disturbance of amplitude ratio `sigma` goes, in the slowly-varying-amplitude picture.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Fate {
+    /// Decays to the equilibrium.
+    Decays,
+    /// Settles on the stable limit cycle of amplitude ratio `sigma`.
+    LimitCycle {
+        /// The limit cycle's amplitude ratio.
+        sigma: f64,
+    },
+    /// Grows out of the search box.
+    Diverges,
+}
+
+/// The fate of amplitude `sigma`: between consecutive limit cycles the amplitude moves monotonically,
+/// upward just above an unstable limit cycle (or above 0 when linearly unstable), downward otherwise.
+pub fn fate(lcs: &[LimitCycle], linearly_stable: bool, sigma: f64) -> Fate {
+    let v = usable(lcs);
+    let k = v.iter().take_while(|c| c.sigma < sigma).count();
+    let grows = if k == 0 {
+        !linearly_stable
+    } else {
+        v[k - 1].stability == Stability::Unstable
+    };
+    if grows {
+        match v.get(k) {
+            Some(c) if c.stability == Stability::Stable => Fate::LimitCycle { sigma: c.sigma },
+            _ => Fate::Diverges,
+        }
+    } else if k > 0 && v[k - 1].stability == Stability::Stable {
+        Fate::LimitCycle {
+            sigma: v[k - 1].sigma,
+        }
+    } else {
+        Fate::Decays
+    }
+}
+
+/// Limit cycles and verdict for one gain set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Case {
+    /// Attitude gain.
+    pub a0: f64,
+    /// Rate gain, s.
+    pub a1: f64,
+    /// Whether the linear loop (`sigma -> 0`, engine transfer function) is stable (linear.rs).
+    pub linearly_stable: bool,
+    /// The limit cycles.
+    pub limit_cycles: LimitCycles,
+    /// Figure-11 verdict.
+    pub verdict: Verdict,
+}
+
+/// Limit cycles and verdict of the loop with plant `plant`, gains `a0`, `a1`; the linear verdict is
+/// that of the loop with the linear engine `(xi, wn)` (the `sigma -> 0` limit of the engine's `N`).
+pub fn case<N: Nonlinearity + ?Sized>(
+    table: &DfTable<'_, N>,
+    plant: &Tf,
+    xi: f64,
+    wn: f64,
+    a0: f64,
+    a1: f64,
+) -> Result<Case> {
+    require_positive("a1", a1)?;
+    let set = linear::stable_set(plant, &linear::LoopParams::new(xi, wn, a0)?);
+    let linearly_stable = set.stable_a1.iter().any(|iv| iv.contains(a1));
+    let lp = LinearPart {
+        plant: plant.clone(),
+        a0,
+        a1,
+    };
+    let limit_cycles = limit_cycles(table, &lp)?;
+    let verdict = verdict(&limit_cycles.cycles, linearly_stable);
+    Ok(Case {
+        a0,
+        a1,
+        linearly_stable,
+        limit_cycles,
+        verdict,
+    })
+}
+
+/// The figure-11 map over `(a1, sigma)` for one `a0`: `fates[i][j]` for `a1s[i]`, `sigmas[j]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RegionMap {
+    /// Attitude gain.
+    pub a0: f64,
+    /// Rate gains (rows).
+    pub a1s: Vec<f64>,
+    /// Amplitude ratios (columns).
+    pub sigmas: Vec<f64>,
+    /// Fates.
+    pub fates: Vec<Vec<Fate>>,
+    /// Verdict per rate gain.
+    pub verdicts: Vec<Verdict>,
+}
+
+/// Computes a [`RegionMap`] (parallel over `a1s`).
+pub fn region_map<N: Nonlinearity + ?Sized>(
+    table: &DfTable<'_, N>,
+    plant: &Tf,
+    xi: f64,
+    wn: f64,
+    a0: f64,
+    a1s: &[f64],
+    sigmas: &[f64],
+) -> Result<RegionMap> {
+    use rayon::prelude::*;
+    let rows = a1s
+        .par_iter()
+        .map(|&a1| {
+            let c = case(table, plant, xi, wn, a0, a1)?;
+            let f: Vec<Fate> = sigmas
+                .iter()
+                .map(|&s| fate(&c.limit_cycles.cycles, c.linearly_stable, s))
+                .collect();
+            Ok((f, c.verdict))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let (fates, verdicts) = rows.into_iter().unzip();
+    Ok(RegionMap {
+        a0,
+        a1s: a1s.to_vec(),
+        sigmas: sigmas.to_vec(),
+        fates,
+        verdicts,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Gain-phase overlay (figure 10)
+// ---------------------------------------------------------------------------------------------
+
+/// A point of the gain-phase plane (figures 9, 10).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OverlayPoint {
+    /// Amplitude ratio (`None` on the `G` curve).
+    pub sigma: Option<f64>,
+    /// Frequency, rad/s.
+    pub w: f64,
+    /// Gain in dB: `20 log10 |G|` or `20 log10 (1/|N|)`.
+    pub mag_db: f64,
+    /// Phase in degrees: `arg G` (continuous in `w`), or `180 - psi_1` in [0, 360) (eq. (28)).
+    pub phase_deg: f64,
+}
+
+/// A constant-`sigma` or constant-`w` line of the dimensioned `1/N` plot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OverlayLine {
+    /// The constant value (`sigma`, or `w` in rad/s).
+    pub constant: f64,
+    /// Points (default branch of `N`).
+    pub points: Vec<OverlayPoint>,
+}
+
+/// Figure-10 data: `G(jw)` with the `1/N` curves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Overlay {
+    /// `G(jw)` at the given frequencies.
+    pub g: Vec<OverlayPoint>,
+    /// `1/N` at constant `w`, `sigma` varying.
+    pub constant_w: Vec<OverlayLine>,
+    /// `1/N` at constant `sigma`, `w` varying.
+    pub constant_sigma: Vec<OverlayLine>,
+}
+
+fn inv_point<N: Nonlinearity + ?Sized>(nl: &N, sigma: f64, w: f64) -> Result<Option<OverlayPoint>> {
+    let bs = nl.branches(sigma, w)?;
+    Ok(bs.first().map(|d| OverlayPoint {
+        sigma: Some(sigma),
+        w,
+        mag_db: -20.0 * d.n.norm().log10(),
+        phase_deg: (180.0 - d.n.arg().to_degrees()).rem_euclid(360.0),
+    }))
+}
+
+/// Gain-phase overlay of `G` (frequencies `ws`) and of `1/N` along `w in const_ws` (over `sigmas`) and
+/// `sigma in const_sigmas` (over `ws`).
+pub fn overlay<N: Nonlinearity + ?Sized>(
+    nl: &N,
+    lp: &LinearPart,
+    ws: &[f64],
+    sigmas: &[f64],
+    const_ws: &[f64],
+    const_sigmas: &[f64],
+) -> Result<Overlay> {
+    let f = Tf::new(
+        &crate::linear::autopilot(lp.a0, lp.a1) * &lp.plant.num,
+        lp.plant.den.clone(),
+    )?
+    .factored();
+    let g = ws
+        .iter()
+        .map(|&w| OverlayPoint {
+            sigma: None,
+            w,
+            mag_db: 20.0 * lp.g(w).norm().log10(),
+            phase_deg: f.phase(w).to_degrees(),
+        })
+        .collect();
+    let mut constant_w = Vec::new();
+    for &w in const_ws {
+        let mut pts = Vec::new();
+        for &s in sigmas {
+            pts.extend(inv_point(nl, s, w)?);
+        }
+        constant_w.push(OverlayLine {
+            constant: w,
+            points: pts,
+        });
+    }
+    let mut constant_sigma = Vec::new();
+    for &s in const_sigmas {
+        let mut pts = Vec::new();
+        for &w in ws {
+            pts.extend(inv_point(nl, s, w)?);
+        }
+        constant_sigma.push(OverlayLine {
+            constant: s,
+            points: pts,
+        });
+    }
+    Ok(Overlay {
+        g,
+        constant_w,
+        constant_sigma,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stability boundaries (figures 12, 13): pseudo-arclength continuation in (sigma, w, a1)
+// ---------------------------------------------------------------------------------------------
+
+/// Knobs of the boundary continuation (one place).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContinuationOptions {
+    /// Largest rate gain traced, s (figures 12-13 go to 80).
+    pub a1_max: f64,
+    /// Rate gains at which the global search seeds branches (uniform in `(0, a1_max]`), besides the
+    /// linear crossings.
+    pub n_seeds: usize,
+    /// Largest arclength step in `(ln sigma, ln w, a1/10)`.
+    pub h_max: f64,
+    /// Smallest step before a branch is declared stalled.
+    pub h_min: f64,
+    /// Points per branch before it is cut.
+    pub max_points: usize,
+    /// Below this `sigma` a branch is closed onto the linear boundary (`sigma -> 0`).
+    pub sigma_floor: f64,
+}
+
+impl Default for ContinuationOptions {
+    fn default() -> Self {
+        ContinuationOptions {
+            a1_max: 80.0,
+            n_seeds: 16,
+            h_max: 0.08,
+            h_min: 1e-7,
+            max_points: 3000,
+            sigma_floor: 2e-3,
+        }
+    }
+}
+
+/// One traced point of a boundary curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    /// Rate gain, s.
+    pub a1: f64,
+    /// Amplitude ratio.
+    pub sigma: f64,
+    /// Frequency, rad/s.
+    pub w: f64,
+    /// Limit-cycle stability at fixed `a1` (Jacobian sign).
+    pub stability: Stability,
+    /// Describing-function branch.
+    pub branch: String,
+    /// `|Q|` (log form of eq. (28)) at the point.
+    pub residual: f64,
+}
+
+/// How a traced branch ends.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum BranchEnd {
+    /// At `sigma -> 0`, on the linear boundary at rate gain `a1`.
+    Linear {
+        /// The rate gain reached.
+        a1: f64,
+    },
+    /// At the edge of the search box (`sigma_max`, `w` range, `a1` in `(0, a1_max]`).
+    SearchBox,
+    /// The branch closes on itself.
+    Closed,
+    /// The describing-function branch ends (its steady state disappears).
+    BranchLost,
+    /// The step size fell below `h_min` (reported, not hidden).
+    Stalled,
+    /// `max_points` reached.
+    MaxPoints,
+}
+
+/// A traced branch: points in order along the curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Branch {
+    /// The points.
+    pub points: Vec<CurvePoint>,
+    /// How the first point ends the branch.
+    pub start: BranchEnd,
+    /// How the last point ends it.
+    pub end: BranchEnd,
+}
+
+/// The curves of figures 12-13 for one `(xi, a0, wn)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoundaryCurves {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Attitude gain.
+    pub a0: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Traced branches.
+    pub branches: Vec<Branch>,
+    /// The linear crossings `a1` in `(0, a1_max]` (linear.rs), where curves meet `sigma = 0`.
+    pub linear_a1: Vec<f64>,
+}
+
+const A_SCALE: f64 = 10.0;
+
+/// `F(y)`, `y = (ln sigma, ln w, a1/A_SCALE)`, and its 2x3 Jacobian (forward differences in the first
+/// two, exact in `a1`).
+struct Cont<'a, N: Nonlinearity + ?Sized> {
+    tr: Tracker<'a, N>,
+    plant: &'a Tf,
+    a0: f64,
+}
+
+impl<N: Nonlinearity + ?Sized> Cont<'_, N> {
+    fn lp(&self, alpha: f64) -> LinearPart {
+        LinearPart {
+            plant: self.plant.clone(),
+            a0: self.a0,
+            a1: alpha * A_SCALE,
+        }
+    }
+    fn f(&mut self, y: [f64; 3]) -> Result<Option<Complex64>> {
+        let lp = self.lp(y[2]);
+        self.tr.q(&lp, y[0].exp(), y[1].exp())
+    }
+    fn jac(&self, y: [f64; 3], f0: Complex64) -> Result<Option<[Complex64; 3]>> {
+        let lp = self.lp(y[2]);
+        let (s, w) = (y[0].exp(), y[1].exp());
+        let h: f64 = 1e-7;
+        let (Some(qs), Some(qw)) = (
+            self.tr.q_peek(&lp, s * h.exp(), w)?,
+            self.tr.q_peek(&lp, s, w * h.exp())?,
+        ) else {
+            return Ok(None);
+        };
+        let d = |p: Complex64| Complex64::new(p.re - f0.re, wrap(p.im - f0.im)) / h;
+        let jw = Complex64::new(0.0, w);
+        let qa = jw / (jw * lp.a1 + self.a0) * A_SCALE;
+        Ok(Some([d(qs), d(qw), qa]))
+    }
+}
+
+fn tangent(j: &[Complex64; 3]) -> [f64; 3] {
+    let r1 = [j[0].re, j[1].re, j[2].re];
+    let r2 = [j[0].im, j[1].im, j[2].im];
+    let t = [
+        r1[1] * r2[2] - r1[2] * r2[1],
+        r1[2] * r2[0] - r1[0] * r2[2],
+        r1[0] * r2[1] - r1[1] * r2[0],
+    ];
+    let n = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+    [t[0] / n, t[1] / n, t[2] / n]
+}
+
+fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |m: &[[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(&m);
+    if !(d.abs() > 0.0) || !d.is_finite() {
+        return None;
+    }
+    let mut x = [0.0; 3];
+    for (k, xk) in x.iter_mut().enumerate() {
+        let mut mk = m;
+        for r in 0..3 {
+            mk[r][k] = b[r];
+        }
+        *xk = det(&mk) / d;
+    }
+    Some(x)
+}
+
+fn point_of(y: [f64; 3], j: &[Complex64; 3], label: &str, res: f64) -> CurvePoint {
+    let det = j[0].re * j[1].im - j[0].im * j[1].re;
+    CurvePoint {
+        a1: y[2] * A_SCALE,
+        sigma: y[0].exp(),
+        w: y[1].exp(),
+        stability: classify(det, j[0].norm() * j[1].norm()),
+        branch: label.to_string(),
+        residual: res,
+    }
+}
+
+/// Corrector: Newton on `[F(y); t . (y - yp)] = 0`, or with `fixed = Some(k)` on `F = 0` with `y_k`
+/// held. Returns the converged point, its Jacobian and iterations.
+fn correct<N: Nonlinearity + ?Sized>(
+    c: &mut Cont<'_, N>,
+    mut y: [f64; 3],
+    t: [f64; 3],
+    fixed: Option<usize>,
+) -> Result<Option<([f64; 3], [Complex64; 3], usize)>> {
+    let yp = y;
+    for it in 0..12 {
+        let Some(f) = c.f(y)? else { return Ok(None) };
+        let Some(j) = c.jac(y, f)? else {
+            return Ok(None);
+        };
+        if f.norm() < NEWTON_TOL {
+            return Ok(Some((y, j, it)));
+        }
+        let last = match fixed {
+            Some(k) => {
+                let mut e = [0.0; 3];
+                e[k] = 1.0;
+                (e, 0.0)
+            }
+            None => (
+                t,
+                t[0] * (y[0] - yp[0]) + t[1] * (y[1] - yp[1]) + t[2] * (y[2] - yp[2]),
+            ),
+        };
+        let m = [
+            [j[0].re, j[1].re, j[2].re],
+            [j[0].im, j[1].im, j[2].im],
+            last.0,
+        ];
+        let Some(dy) = solve3(m, [-f.re, -f.im, -last.1]) else {
+            return Ok(None);
+        };
+        for k in 0..3 {
+            y[k] += dy[k];
+        }
+        if dy.iter().map(|x| x.abs()).fold(0.0, f64::max) > 0.5 {
+            return Ok(None);
+        }
+    }
+    Ok(None)
+}
+
+struct TraceCtx<'a> {
+    bx: &'a SearchBox,
+    opts: &'a ContinuationOptions,
+}
+
+/// Traces one direction from a converged point; returns points (excluding the start) and the end.
+fn trace_dir<N: Nonlinearity + ?Sized>(
+    c: &mut Cont<'_, N>,
+    ctx: &TraceCtx<'_>,
+    y0: [f64; 3],
+    j0: [Complex64; 3],
+    dir: f64,
+    start_label: &str,
+) -> Result<(Vec<CurvePoint>, BranchEnd)> {
+    let mut out = Vec::new();
+    let (mut y, mut j) = (y0, j0);
+    let mut t = tangent(&j);
+    t = [t[0] * dir, t[1] * dir, t[2] * dir];
+    let mut h = ctx.opts.h_max * 0.25;
+    c.tr.label = start_label.to_string();
+    let a_max = ctx.opts.a1_max / A_SCALE;
+    loop {
+        if out.len() >= ctx.opts.max_points {
+            return Ok((out, BranchEnd::MaxPoints));
+        }
+        let saved = (c.tr.label.clone(), c.tr.n_ref);
+        let yp = [y[0] + h * t[0], y[1] + h * t[1], y[2] + h * t[2]];
+        let res = correct(c, yp, t, None)?;
+        let ok = res.filter(|(yn, _, _)| {
+            let d: f64 = (0..3).map(|k| (yn[k] - y[k]).powi(2)).sum::<f64>().sqrt();
+            d <= 2.0 * h
+        });
+        let Some((yn, jn, its)) = ok else {
+            c.tr.label = saved.0;
+            c.tr.n_ref = saved.1;
+            h *= 0.5;
+            if h < ctx.opts.h_min {
+                // distinguish a describing-function branch that ends from a stall
+                let lost = c.f(yp)?.is_none();
+                return Ok((
+                    out,
+                    if lost {
+                        BranchEnd::BranchLost
+                    } else {
+                        BranchEnd::Stalled
+                    },
+                ));
+            }
+            continue;
+        };
+        let (s, w, a) = (yn[0].exp(), yn[1].exp(), yn[2]);
+        if s > ctx.bx.sigma_max || w < ctx.bx.w_min || w > ctx.bx.w_max || a > a_max || a <= 0.0 {
+            return Ok((out, BranchEnd::SearchBox));
+        }
+        if s < ctx.opts.sigma_floor {
+            // close onto sigma -> 0: hold sigma at a tiny value, solve for (w, a1)
+            let yl = [(1e-9f64).ln(), yn[1], yn[2]];
+            if let Some((yl, jl, _)) = correct(c, yl, t, Some(0))? {
+                let f = c.f(yl)?.map_or(f64::NAN, |f| f.norm());
+                let label = c.tr.label.clone();
+                out.push(point_of(yn, &jn, &label, 0.0));
+                out.push(point_of(yl, &jl, &label, f));
+                return Ok((
+                    out,
+                    BranchEnd::Linear {
+                        a1: yl[2] * A_SCALE,
+                    },
+                ));
+            }
+            return Ok((out, BranchEnd::Stalled));
+        }
+        let f = c.f(yn)?.map_or(f64::NAN, |f| f.norm());
+        let label = c.tr.label.clone();
+        out.push(point_of(yn, &jn, &label, f));
+        let mut tn = tangent(&jn);
+        if tn[0] * t[0] + tn[1] * t[1] + tn[2] * t[2] < 0.0 {
+            tn = [-tn[0], -tn[1], -tn[2]];
+        }
+        y = yn;
+        j = jn;
+        t = tn;
+        if its <= 3 {
+            h = (h * 1.5).min(ctx.opts.h_max);
+        }
+        let d0: f64 = (0..3).map(|k| (y[k] - y0[k]).powi(2)).sum::<f64>().sqrt();
+        if out.len() > 8 && d0 < 1.5 * h {
+            return Ok((out, BranchEnd::Closed));
+        }
+        let _ = &j;
+    }
+}
+
+fn trace_both<N: Nonlinearity + ?Sized>(
+    c: &mut Cont<'_, N>,
+    ctx: &TraceCtx<'_>,
+    y0: [f64; 3],
+    j0: [Complex64; 3],
+) -> Result<Branch> {
+    let label = c.tr.label.clone();
+    let n_ref = c.tr.n_ref;
+    let f0 = c.f(y0)?.map_or(f64::NAN, |f| f.norm());
+    let p0 = point_of(y0, &j0, &label, f0);
+    let (fwd, end) = trace_dir(c, ctx, y0, j0, 1.0, &label)?;
+    if end == BranchEnd::Closed {
+        let mut pts = vec![p0];
+        pts.extend(fwd);
+        return Ok(Branch {
+            points: pts,
+            start: BranchEnd::Closed,
+            end,
+        });
+    }
+    c.tr.n_ref = n_ref;
+    let (bwd, start) = trace_dir(c, ctx, y0, j0, -1.0, &label)?;
+    let mut pts: Vec<CurvePoint> = bwd.into_iter().rev().collect();
+    pts.push(p0);
+    pts.extend(fwd);
+    Ok(Branch {
+        points: pts,
+        start,
+        end,
+    })
+}
+
+fn on_branch(b: &Branch, a1: f64, sigma: f64, w: f64) -> bool {
+    b.points.windows(2).any(|p| {
+        let (p0, p1) = (&p[0], &p[1]);
+        let (lo, hi) = (p0.a1.min(p1.a1), p0.a1.max(p1.a1));
+        if a1 < lo - 1e-9 || a1 > hi + 1e-9 {
+            return false;
+        }
+        let r = if hi > lo {
+            (a1 - p0.a1) / (p1.a1 - p0.a1)
+        } else {
+            0.5
+        };
+        let ls = p0.sigma.ln() + r * (p1.sigma.ln() - p0.sigma.ln());
+        let lw = p0.w.ln() + r * (p1.w.ln() - p0.w.ln());
+        (ls - sigma.ln()).abs() < 0.03 && (lw - w.ln()).abs() < 0.03
+    })
+}
+
+/// The boundary curves of figures 12-13 for one `(xi, a0, wn)` and the table of `N` for that `wn`.
+///
+/// Seeds: each linear crossing `a1` (continued from `sigma = sigma_floor`) and every limit cycle the
+/// global search finds at `n_seeds` rate gains that does not already lie on a traced branch. Each seed
+/// is traced both ways by pseudo-arclength continuation, which follows folds in `a1`.
+pub fn boundary_curves<N: Nonlinearity + ?Sized>(
+    table: &DfTable<'_, N>,
+    plant: &Tf,
+    xi: f64,
+    a0: f64,
+    wn: f64,
+    opts: &ContinuationOptions,
+) -> Result<BoundaryCurves> {
+    require_positive("a1-max", opts.a1_max)?;
+    let bx = *table.search_box();
+    let ctx = TraceCtx { bx: &bx, opts };
+    let cr = linear::crossings(plant, &linear::LoopParams::new(xi, wn, a0)?);
+    let linear_a1: Vec<f64> = cr
+        .iter()
+        .filter(|c| c.a1 <= opts.a1_max && c.w.is_finite() && c.w > 0.0)
+        .map(|c| c.a1)
+        .collect();
+    let mut branches: Vec<Branch> = Vec::new();
+    let mk = |label: &str, n_ref: Complex64| Cont {
+        tr: Tracker {
+            nl: table.nl,
+            label: label.to_string(),
+            n_ref,
+        },
+        plant,
+        a0,
+    };
+    // seeds on the linear boundary
+    for c in cr
+        .iter()
+        .filter(|c| c.a1 <= opts.a1_max && c.w >= bx.w_min && c.w <= bx.w_max)
+    {
+        let s0 = 2.0 * opts.sigma_floor;
+        let Some(d) = table.nl.branches(s0, c.w)?.into_iter().next() else {
+            continue;
+        };
+        if branches.iter().any(|b| {
+            matches!(b.start, BranchEnd::Linear{a1} if (a1 - c.a1).abs() < 1e-6 * c.a1)
+                || matches!(b.end, BranchEnd::Linear{a1} if (a1 - c.a1).abs() < 1e-6 * c.a1)
+        }) {
+            continue;
+        }
+        let mut cont = mk(&d.branch, d.n);
+        let y = [s0.ln(), c.w.ln(), c.a1 / A_SCALE];
+        if let Some((y, j, _)) = correct(&mut cont, y, [0.0; 3], Some(0))? {
+            branches.push(trace_both(&mut cont, &ctx, y, j)?);
+        }
+    }
+    // seeds from the global search
+    for k in 0..opts.n_seeds {
+        let a1 = opts.a1_max * (k as f64 + 0.5) / opts.n_seeds as f64;
+        let lp = LinearPart {
+            plant: plant.clone(),
+            a0,
+            a1,
+        };
+        for lc in limit_cycles(table, &lp)?.cycles {
+            if branches.iter().any(|b| on_branch(b, a1, lc.sigma, lc.w)) {
+                continue;
+            }
+            let n_ref = table
+                .nl
+                .branches(lc.sigma, lc.w)?
+                .into_iter()
+                .find(|d| d.branch == lc.branch)
+                .map_or(Complex64::default(), |d| d.n);
+            let mut cont = mk(&lc.branch, n_ref);
+            let y = [lc.sigma.ln(), lc.w.ln(), a1 / A_SCALE];
+            if let Some((y, j, _)) = correct(&mut cont, y, [0.0; 3], Some(2))? {
+                branches.push(trace_both(&mut cont, &ctx, y, j)?);
+            }
+        }
+    }
+    Ok(BoundaryCurves {
+        xi,
+        a0,
+        wn,
+        branches,
+        linear_a1,
+    })
+}
+
+/// Figures 12-13 for every `(a0, wn)`: one table of `N` per `wn` (built by `make_nl(wn)`), then the
+/// curves for each pair, in parallel (rayon); the result, ordered `wn` outer and `a0` inner, does
+/// not depend on the number of threads. `progress` is called once per finished pair.
+pub fn boundaries<N, F>(
+    make_nl: F,
+    plant: &Tf,
+    xi: f64,
+    a0s: &[f64],
+    wns: &[f64],
+    bx: SearchBox,
+    opts: &ContinuationOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<BoundaryCurves>>
+where
+    N: Nonlinearity + Send,
+    F: Fn(f64) -> Result<N> + Sync,
+{
+    use rayon::prelude::*;
+    let nls = wns
+        .iter()
+        .map(|&wn| make_nl(wn))
+        .collect::<Result<Vec<N>>>()?;
+    let tables = nls
+        .par_iter()
+        .map(|nl| DfTable::new(nl, bx))
+        .collect::<Result<Vec<_>>>()?;
+    let pairs: Vec<(usize, f64)> = (0..wns.len())
+        .flat_map(|i| a0s.iter().map(move |&a0| (i, a0)))
+        .collect();
+    pairs
+        .par_iter()
+        .map(|&(i, a0)| {
+            let r = boundary_curves(&tables[i], plant, xi, a0, wns[i], opts);
+            progress();
+            r
+        })
+        .collect()
+}

@@ -205,3 +205,93 @@ fn brute_force_finds_nothing_more() {
     }
     assert!(roots > 0);
 }
+
+fn check_curves(
+    cv: &dfstab::balance::BoundaryCurves,
+    opts: &dfstab::balance::ContinuationOptions,
+) -> usize {
+    use dfstab::balance::BranchEnd;
+    let mut linear_ends = 0;
+    for b in &cv.branches {
+        for p in &b.points {
+            assert!(p.residual < 1e-9, "residual {} at {p:?}", p.residual);
+        }
+        for w in b.points.windows(2) {
+            let d = ((w[0].sigma.ln() - w[1].sigma.ln()).powi(2)
+                + (w[0].w.ln() - w[1].w.ln()).powi(2)
+                + ((w[0].a1 - w[1].a1) / 10.0).powi(2))
+            .sqrt();
+            // the last step onto sigma -> 0 is a jump in ln sigma by design
+            if w[1].sigma > 1e-6 && w[0].sigma > 1e-6 {
+                assert!(
+                    d <= 2.0 * opts.h_max + 1e-12,
+                    "jump {d} between {:?} and {:?}",
+                    w[0],
+                    w[1]
+                );
+            }
+        }
+        for e in [b.start, b.end] {
+            if let BranchEnd::Linear { a1 } = e {
+                assert!(
+                    cv.linear_a1.iter().any(|l| (l - a1).abs() <= 1e-4 * l),
+                    "linear end {a1} vs {:?}",
+                    cv.linear_a1
+                );
+                linear_ends += 1;
+            }
+        }
+    }
+    linear_ends
+}
+
+#[test]
+fn saturated_engine_boundaries_reach_the_linear_crossings() {
+    use dfstab::balance::{boundaries, ContinuationOptions};
+    let plant = Vehicle::max_q().plant().unwrap();
+    let opts = ContinuationOptions::default();
+    let mk = |wn: f64| {
+        Ok(SaturatedEngine {
+            xi: 0.4,
+            wn,
+            beta_limit_rad: 1.0,
+        })
+    };
+    let run = || {
+        boundaries(
+            mk,
+            &plant,
+            0.4,
+            &[10.0, 20.0, 40.0],
+            &[2.0, 4.0],
+            SearchBox::default(),
+            &opts,
+            &|| {},
+        )
+        .unwrap()
+    };
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(run);
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+        .install(run);
+    assert_eq!(one, two, "results independent of the thread count");
+    let mut ends = 0;
+    for cv in &one {
+        eprintln!("a0 {} wn {} linear {:?}", cv.a0, cv.wn, cv.linear_a1);
+        for b in &cv.branches {
+            eprintln!("  {} pts {:?} -> {:?}", b.points.len(), b.start, b.end);
+        }
+        ends += check_curves(cv, &opts);
+        // every linear crossing is the end of a traced branch
+        for l in &cv.linear_a1 {
+            assert!(cv.branches.iter().any(|b| [b.start, b.end].iter().any(|e| matches!(e, dfstab::balance::BranchEnd::Linear{a1} if (a1 - l).abs() <= 1e-4 * l))), "crossing {l} not reached");
+        }
+    }
+    assert!(ends > 0);
+}
