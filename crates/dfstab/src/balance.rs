@@ -126,7 +126,7 @@ pub fn saturation_gain(sigma: f64) -> f64 {
 fn odd_harmonics_of(f: impl Fn(f64) -> f64, k_max: usize) -> Vec<f64> {
     // Fourier sine/cosine amplitudes by the trapezoidal rule (exact for trigonometric polynomials,
     // spectrally accurate for the piecewise-smooth waveforms used in the tests).
-    let m = 2048;
+    let m = 512;
     let mut out = vec![0.0; k_max];
     for (k, o) in out.iter_mut().enumerate() {
         let kf = (k + 1) as f64;
@@ -310,6 +310,9 @@ pub struct DfTable<'a, N: Nonlinearity + ?Sized> {
     ws: Vec<f64>,
     /// `values[i * n_w + j]` = branches at `(sigmas[i], ws[j])`.
     values: Vec<Vec<DfPoint>>,
+    /// Interned labels: `ids[i * n_w + j][k]` is the index in `labels` of `values[..][k].branch`.
+    ids: Vec<Vec<u32>>,
+    labels: Vec<String>,
 }
 
 impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
@@ -327,12 +330,32 @@ impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
             .par_iter()
             .map(|&(s, w)| nl.branches(s, w))
             .collect::<Result<Vec<_>>>()?;
+        let mut labels: Vec<String> = Vec::new();
+        let ids = values
+            .iter()
+            .map(|bs| {
+                bs.iter()
+                    .map(|d| {
+                        let k = labels
+                            .iter()
+                            .position(|l| *l == d.branch)
+                            .unwrap_or_else(|| {
+                                labels.push(d.branch.clone());
+                                labels.len() - 1
+                            });
+                        k as u32
+                    })
+                    .collect()
+            })
+            .collect();
         Ok(DfTable {
             nl,
             bx,
             sigmas,
             ws,
             values,
+            ids,
+            labels,
         })
     }
     /// The search box.
@@ -494,6 +517,23 @@ fn q_derivs<N: Nonlinearity + ?Sized>(
     Ok(Some((d(sp, sm), d(wp, wm))))
 }
 
+/// Forward-difference derivatives of `Q` in `(ln sigma, ln w)` given `q0 = Q(sigma, w)`.
+fn q_derivs_fwd<N: Nonlinearity + ?Sized>(
+    tr: &Tracker<'_, N>,
+    lp: &LinearPart,
+    sigma: f64,
+    w: f64,
+    q0: Complex64,
+    h: f64,
+) -> Result<Option<(Complex64, Complex64)>> {
+    let e = h.exp();
+    let (Some(sp), Some(wp)) = (tr.q_peek(lp, sigma * e, w)?, tr.q_peek(lp, sigma, w * e)?) else {
+        return Ok(None);
+    };
+    let d = |p: Complex64| Complex64::new(p.re - q0.re, wrap(p.im - q0.im)) / h;
+    Ok(Some((d(sp), d(wp))))
+}
+
 /// Newton in `(ln sigma, ln w)` from a start on a labelled branch.
 fn newton<'n, N: Nonlinearity + ?Sized>(
     nl: &'n N,
@@ -516,7 +556,7 @@ fn newton<'n, N: Nonlinearity + ?Sized>(
         if q.norm() < NEWTON_TOL {
             return Ok(Some((u.exp(), v.exp(), tr)));
         }
-        let Some((qs, qw)) = q_derivs(&tr, lp, u.exp(), v.exp(), FD_LOG_STEP)? else {
+        let Some((qs, qw)) = q_derivs_fwd(&tr, lp, u.exp(), v.exp(), q, FD_LOG_STEP)? else {
             return Ok(None);
         };
         let det = qs.re * qw.im - qs.im * qw.re;
@@ -646,79 +686,151 @@ pub fn limit_cycles<N: Nonlinearity + ?Sized>(
     table: &DfTable<'_, N>,
     lp: &LinearPart,
 ) -> Result<LimitCycles> {
+    let (roots, candidates, unconverged) = find_roots(table, lp)?;
+    let mut cycles = Vec::with_capacity(roots.len());
+    for (s, w, tr) in &roots {
+        cycles.extend(finish(tr, lp, *s, *w)?);
+    }
+    Ok(LimitCycles {
+        cycles,
+        candidates,
+        unconverged,
+    })
+}
+
+type Roots<'n, N> = (Vec<(f64, f64, Tracker<'n, N>)>, usize, usize);
+
+/// The global search without the per-root post-processing: roots ascending in `sigma`, candidate
+/// count, unconverged count.
+fn find_roots<'n, N: Nonlinearity + ?Sized>(
+    table: &DfTable<'n, N>,
+    lp: &LinearPart,
+) -> Result<Roots<'n, N>> {
     let (ns, nw) = (table.sigmas.len(), table.ws.len());
     let gs: Vec<Complex64> = table.ws.iter().map(|&w| lp.g(w)).collect();
+    // Q at every node and branch
+    let mut offs = Vec::with_capacity(table.values.len() + 1);
+    let mut qflat = Vec::with_capacity(table.values.len());
+    for (k, bs) in table.values.iter().enumerate() {
+        offs.push(qflat.len());
+        qflat.extend(bs.iter().map(|d| q_of(d.n, gs[k % nw])));
+    }
+    offs.push(qflat.len());
+    let qn = |c: usize, k: usize| qflat[offs[c] + k];
     let m = table.bx.margin;
-    let mut cands: Vec<(f64, f64, String, Complex64)> = Vec::new();
+    let mut cands: Vec<(f64, f64, u32, Complex64)> = Vec::new();
+    let mut labels: Vec<u32> = Vec::new();
     for i in 0..ns - 1 {
         for j in 0..nw - 1 {
-            let corners = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
-            let mut labels: Vec<&str> = Vec::new();
-            for &(a, b) in &corners {
-                for d in &table.values[a * nw + b] {
-                    if !labels.contains(&d.branch.as_str()) {
-                        labels.push(&d.branch);
+            let corners = [
+                i * nw + j,
+                (i + 1) * nw + j,
+                i * nw + j + 1,
+                (i + 1) * nw + j + 1,
+            ];
+            let single = corners.iter().all(|&c| table.ids[c].len() == 1)
+                && corners
+                    .iter()
+                    .all(|&c| table.ids[c][0] == table.ids[corners[0]][0]);
+            if single {
+                // fast path: one branch, same label at all corners
+                let mut qs = [Complex64::default(); 4];
+                let mut ok = true;
+                for (slot, &c) in corners.iter().enumerate() {
+                    match qn(c, 0) {
+                        Some(q) => qs[slot] = q,
+                        None => ok = false,
+                    }
+                }
+                if ok && cell_test(&qs, m) {
+                    let s = (table.sigmas[i] * table.sigmas[i + 1]).sqrt();
+                    let w = (table.ws[j] * table.ws[j + 1]).sqrt();
+                    cands.push((
+                        s,
+                        w,
+                        table.ids[corners[0]][0],
+                        table.values[corners[0]][0].n,
+                    ));
+                }
+                continue;
+            }
+            labels.clear();
+            for &c in &corners {
+                for &id in &table.ids[c] {
+                    if !labels.contains(&id) {
+                        labels.push(id);
                     }
                 }
             }
-            for label in labels {
-                let mut reference = None;
-                let mut qs = Vec::with_capacity(4);
-                for &(a, b) in &corners {
-                    let Some(d) = pick(&table.values[a * nw + b], label, reference) else {
+            for &label in &labels {
+                let mut reference: Option<Complex64> = None;
+                let mut qs = [Complex64::default(); 4];
+                let mut ok = true;
+                for (slot, &c) in corners.iter().enumerate() {
+                    let k = match table.ids[c].iter().position(|&id| id == label) {
+                        Some(k) => Some(k),
+                        None => reference.and_then(|r| {
+                            table.values[c]
+                                .iter()
+                                .enumerate()
+                                .min_by(|a, b| (a.1.n - r).norm().total_cmp(&(b.1.n - r).norm()))
+                                .map(|(k, _)| k)
+                        }),
+                    };
+                    let Some(q) = k.and_then(|k| {
+                        reference = Some(table.values[c][k].n);
+                        qn(c, k)
+                    }) else {
+                        ok = false;
                         break;
                     };
-                    reference = Some(d.n);
-                    let Some(q) = q_of(d.n, gs[b]) else { break };
-                    qs.push(q);
+                    qs[slot] = q;
                 }
-                if qs.len() < 4 {
+                if !ok {
                     continue;
                 }
-                let q0 = qs[0].im;
-                let ims: Vec<f64> = qs.iter().map(|q| q0 + wrap(q.im - q0)).collect();
-                let (rlo, rhi) = min_max(qs.iter().map(|q| q.re));
-                let (ilo, ihi) = min_max(ims.iter().copied());
-                let (rw, iw) = (rhi - rlo, ihi - ilo);
-                if rlo - m * rw > 0.0 || rhi + m * rw < 0.0 {
-                    continue;
-                }
-                let (ilo, ihi) = (ilo - m * iw, ihi + m * iw);
-                if (ilo / TAU).ceil() > (ihi / TAU).floor() {
+                if !cell_test(&qs, m) {
                     continue;
                 }
                 let s = (table.sigmas[i] * table.sigmas[i + 1]).sqrt();
                 let w = (table.ws[j] * table.ws[j + 1]).sqrt();
-                let n_ref = reference.unwrap_or_default();
-                cands.push((s, w, label.to_string(), n_ref));
+                cands.push((s, w, label, reference.unwrap_or_default()));
             }
         }
     }
-    let mut cycles: Vec<LimitCycle> = Vec::new();
+    let mut roots: Vec<(f64, f64, Tracker<'n, N>)> = Vec::new();
     let mut unconverged = 0;
     for (s, w, label, n_ref) in &cands {
+        let label = &table.labels[*label as usize];
         match newton(table.nl, lp, &table.bx, (*s, *w), label, *n_ref)? {
             Some((s, w, tr)) if table.bx.contains(s, w) => {
-                if let Some(lc) = finish(&tr, lp, s, w)? {
-                    let dup = cycles.iter().any(|c| {
-                        (c.sigma - lc.sigma).abs() <= 1e-7 * lc.sigma
-                            && (c.w - lc.w).abs() <= 1e-7 * lc.w
-                    });
-                    if !dup {
-                        cycles.push(lc);
-                    }
+                let dup = roots
+                    .iter()
+                    .any(|c| (c.0 - s).abs() <= 1e-7 * s && (c.1 - w).abs() <= 1e-7 * w);
+                if !dup {
+                    roots.push((s, w, tr));
                 }
             }
             Some(_) => {}
             None => unconverged += 1,
         }
     }
-    cycles.sort_by(|a, b| a.sigma.total_cmp(&b.sigma));
-    Ok(LimitCycles {
-        cycles,
-        candidates: cands.len(),
-        unconverged,
-    })
+    roots.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok((roots, cands.len(), unconverged))
+}
+
+/// The cell test: `Re Q` range contains 0 and unwrapped `Im Q` range a multiple of `2 pi`, both
+/// widened by `m` of their width.
+fn cell_test(qs: &[Complex64; 4], m: f64) -> bool {
+    let q0 = qs[0].im;
+    let (rlo, rhi) = min_max(qs.iter().map(|q| q.re));
+    let (ilo, ihi) = min_max(qs.iter().map(|q| q0 + wrap(q.im - q0)));
+    let (rw, iw) = (rhi - rlo, ihi - ilo);
+    if rlo - m * rw > 0.0 || rhi + m * rw < 0.0 {
+        return false;
+    }
+    let (ilo, ihi) = (ilo - m * iw, ihi + m * iw);
+    (ilo / TAU).ceil() <= (ihi / TAU).floor()
 }
 
 fn min_max(it: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -1533,18 +1645,12 @@ pub fn boundary_curves<N: Nonlinearity + ?Sized>(
             a0,
             a1,
         };
-        for lc in limit_cycles(table, &lp)?.cycles {
-            if branches.iter().any(|b| on_branch(b, a1, lc.sigma, lc.w)) {
+        for (sigma, w, tr) in find_roots(table, &lp)?.0 {
+            if branches.iter().any(|b| on_branch(b, a1, sigma, w)) {
                 continue;
             }
-            let n_ref = table
-                .nl
-                .branches(lc.sigma, lc.w)?
-                .into_iter()
-                .find(|d| d.branch == lc.branch)
-                .map_or(Complex64::default(), |d| d.n);
-            let mut cont = mk(&lc.branch, n_ref);
-            let y = [lc.sigma.ln(), lc.w.ln(), a1 / A_SCALE];
+            let mut cont = mk(&tr.label, tr.n_ref);
+            let y = [sigma.ln(), w.ln(), a1 / A_SCALE];
             if let Some((y, j, _)) = correct(&mut cont, y, [0.0; 3], Some(2))? {
                 branches.push(trace_both(&mut cont, &ctx, y, j)?);
             }

@@ -1,0 +1,60 @@
+//! Benchmark: harmonic balance. `limit_cycles_one_gain_set`: every limit cycle for one gain set
+//! (a0 = 20, a1 = 35, wn = 2, xi = 0.4; the table of N is built once per (xi, wn, beta_l) and reused,
+//! so it is not part of this measurement; `df_table_build` measures it). Target: median under 2 ms.
+//! `figure12_full`: the full figure-12 set (5 a0 x 4 wn, a1 up to 80, xi = 0.4), tables included.
+//! Target: under 1 s. Both use the saturated linear engine (`SaturatedEngine`) as the nonlinearity.
+#![allow(missing_docs)] // criterion_group! generates an undocumented function
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dfstab::balance::{
+    boundaries, limit_cycles, ContinuationOptions, DfTable, LinearPart, SaturatedEngine, SearchBox,
+};
+use dfstab::vehicle::Vehicle;
+
+fn bench(c: &mut Criterion) {
+    let plant = Vehicle::max_q().plant().unwrap();
+    let nl = SaturatedEngine {
+        xi: 0.4,
+        wn: 2.0,
+        beta_limit_rad: std::f64::consts::FRAC_PI_2,
+    };
+    let table = DfTable::new(&nl, SearchBox::default()).unwrap();
+    let lp = LinearPart {
+        plant: plant.clone(),
+        a0: 20.0,
+        a1: 35.0,
+    };
+    c.bench_function("limit_cycles_one_gain_set", |b| {
+        b.iter(|| limit_cycles(&table, &lp).unwrap())
+    });
+    c.bench_function("df_table_build", |b| {
+        b.iter(|| DfTable::new(&nl, SearchBox::default()).unwrap())
+    });
+    let mut g = c.benchmark_group("figure12");
+    g.sample_size(10);
+    g.bench_function("figure12_full", |b| {
+        b.iter(|| {
+            boundaries(
+                |wn| {
+                    Ok(SaturatedEngine {
+                        xi: 0.4,
+                        wn,
+                        beta_limit_rad: std::f64::consts::FRAC_PI_2,
+                    })
+                },
+                &plant,
+                0.4,
+                &[10.0, 20.0, 30.0, 40.0, 50.0],
+                &[2.0, 3.0, 4.0, 5.0],
+                SearchBox::default(),
+                &ContinuationOptions::default(),
+                &|| {},
+            )
+            .unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
