@@ -486,9 +486,38 @@ impl<N: Nonlinearity + ?Sized> Tracker<'_, N> {
         self.n_ref = d.n;
         Ok(q_of(d.n, lp.g(w)))
     }
-    /// Q without changing the tracked state (for derivatives).
-    fn q_peek(&self, lp: &LinearPart, sigma: f64, w: f64) -> Result<Option<Complex64>> {
-        Ok(self.df(sigma, w)?.and_then(|d| q_of(d.n, lp.g(w))))
+    /// Q at a perturbed point on the same labelled branch only (`None` elsewhere): difference
+    /// quotients never straddle a change of branch, where `N` may jump.
+    fn q_same(&self, lp: &LinearPart, sigma: f64, w: f64) -> Result<Option<Complex64>> {
+        let bs = self.nl.branches(sigma, w)?;
+        Ok(bs
+            .iter()
+            .find(|b| b.branch == self.label)
+            .and_then(|d| q_of(d.n, lp.g(w))))
+    }
+    /// One-sided difference quotient of Q in `ln sigma` (`k = 0`) or `ln w` (`k = 1`), forward if the
+    /// forward point is on the same branch, else backward; `None` if neither is.
+    fn dq(
+        &self,
+        lp: &LinearPart,
+        sigma: f64,
+        w: f64,
+        q0: Complex64,
+        k: usize,
+        h: f64,
+    ) -> Result<Option<Complex64>> {
+        for hs in [h, -h] {
+            let e = hs.exp();
+            let (s, ww) = if k == 0 {
+                (sigma * e, w)
+            } else {
+                (sigma, w * e)
+            };
+            if let Some(p) = self.q_same(lp, s, ww)? {
+                return Ok(Some(Complex64::new(p.re - q0.re, wrap(p.im - q0.im)) / hs));
+            }
+        }
+        Ok(None)
     }
 }
 
@@ -505,19 +534,28 @@ fn q_derivs<N: Nonlinearity + ?Sized>(
     h: f64,
 ) -> Result<Option<(Complex64, Complex64)>> {
     let e = h.exp();
-    let (Some(sp), Some(sm), Some(wp), Some(wm)) = (
-        tr.q_peek(lp, sigma * e, w)?,
-        tr.q_peek(lp, sigma / e, w)?,
-        tr.q_peek(lp, sigma, w * e)?,
-        tr.q_peek(lp, sigma, w / e)?,
-    ) else {
+    let Some(q0) = tr.q_same(lp, sigma, w)? else {
         return Ok(None);
     };
     let d = |p: Complex64, m: Complex64| Complex64::new(p.re - m.re, wrap(p.im - m.im)) / (2.0 * h);
-    Ok(Some((d(sp, sm), d(wp, wm))))
+    let mut out = [Complex64::default(); 2];
+    for (k, o) in out.iter_mut().enumerate() {
+        let (p, m) = if k == 0 {
+            (tr.q_same(lp, sigma * e, w)?, tr.q_same(lp, sigma / e, w)?)
+        } else {
+            (tr.q_same(lp, sigma, w * e)?, tr.q_same(lp, sigma, w / e)?)
+        };
+        *o = match (p, m) {
+            (Some(p), Some(m)) => d(p, m),
+            _ => match tr.dq(lp, sigma, w, q0, k, h)? {
+                Some(v) => v,
+                None => return Ok(None),
+            },
+        };
+    }
+    Ok(Some((out[0], out[1])))
 }
 
-/// Forward-difference derivatives of `Q` in `(ln sigma, ln w)` given `q0 = Q(sigma, w)`.
 fn q_derivs_fwd<N: Nonlinearity + ?Sized>(
     tr: &Tracker<'_, N>,
     lp: &LinearPart,
@@ -526,12 +564,13 @@ fn q_derivs_fwd<N: Nonlinearity + ?Sized>(
     q0: Complex64,
     h: f64,
 ) -> Result<Option<(Complex64, Complex64)>> {
-    let e = h.exp();
-    let (Some(sp), Some(wp)) = (tr.q_peek(lp, sigma * e, w)?, tr.q_peek(lp, sigma, w * e)?) else {
+    let (Some(a), Some(b)) = (
+        tr.dq(lp, sigma, w, q0, 0, h)?,
+        tr.dq(lp, sigma, w, q0, 1, h)?,
+    ) else {
         return Ok(None);
     };
-    let d = |p: Complex64| Complex64::new(p.re - q0.re, wrap(p.im - q0.im)) / h;
-    Ok(Some((d(sp), d(wp))))
+    Ok(Some((a, b)))
 }
 
 /// Newton in `(ln sigma, ln w)` from a start on a labelled branch.
@@ -814,6 +853,27 @@ fn find_roots<'n, N: Nonlinearity + ?Sized>(
             Some(_) => {}
             None => unconverged += 1,
         }
+    }
+    // Coexisting branches that are too thin for the grid (e.g. the one-sided orbits of the
+    // symmetry-breaking band, about 1 % wide in sigma): seed them from every root found.
+    let mut k = 0;
+    while k < roots.len() {
+        let (s0, w0) = (roots[k].0, roots[k].1);
+        let here = table.nl.branches(s0, w0)?;
+        for d in &here {
+            if d.branch == roots[k].2.label {
+                continue;
+            }
+            if let Some((s, w, tr)) = newton(table.nl, lp, &table.bx, (s0, w0), &d.branch, d.n)? {
+                let dup = roots
+                    .iter()
+                    .any(|c| (c.0 - s).abs() <= 1e-7 * s && (c.1 - w).abs() <= 1e-7 * w);
+                if !dup && table.bx.contains(s, w) {
+                    roots.push((s, w, tr));
+                }
+            }
+        }
+        k += 1;
     }
     roots.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok((roots, cands.len(), unconverged))
@@ -1280,6 +1340,9 @@ pub enum BranchEnd {
     Closed,
     /// The describing-function branch ends (its steady state disappears).
     BranchLost,
+    /// `N` jumps here (the default engine branch switches between coexisting steady states, see
+    /// the module docs); the continuation does not jump between solutions.
+    Jump,
     /// The step size fell below `h_min` (reported, not hidden).
     Stalled,
     /// `max_points` reached.
@@ -1339,15 +1402,14 @@ impl<N: Nonlinearity + ?Sized> Cont<'_, N> {
         let (s, w) = (y[0].exp(), y[1].exp());
         let h: f64 = 1e-7;
         let (Some(qs), Some(qw)) = (
-            self.tr.q_peek(&lp, s * h.exp(), w)?,
-            self.tr.q_peek(&lp, s, w * h.exp())?,
+            self.tr.dq(&lp, s, w, f0, 0, h)?,
+            self.tr.dq(&lp, s, w, f0, 1, h)?,
         ) else {
             return Ok(None);
         };
-        let d = |p: Complex64| Complex64::new(p.re - f0.re, wrap(p.im - f0.im)) / h;
         let jw = Complex64::new(0.0, w);
         let qa = jw / (jw * lp.a1 + self.a0) * A_SCALE;
-        Ok(Some([d(qs), d(qw), qa]))
+        Ok(Some([qs, qw, qa]))
     }
 }
 
@@ -1475,20 +1537,20 @@ fn trace_dir<N: Nonlinearity + ?Sized>(
             d <= 2.0 * h
         });
         let Some((yn, jn, its)) = ok else {
-            c.tr.label = saved.0;
+            c.tr.label = saved.0.clone();
             c.tr.n_ref = saved.1;
             h *= 0.5;
             if h < ctx.opts.h_min {
-                // distinguish a describing-function branch that ends from a stall
-                let lost = c.f(yp)?.is_none();
-                return Ok((
-                    out,
-                    if lost {
-                        BranchEnd::BranchLost
-                    } else {
-                        BranchEnd::Stalled
-                    },
-                ));
+                // distinguish a describing-function branch that ends, or jumps, from a stall
+                let d = 1e-5;
+                let yd = [y[0] + d * t[0], y[1] + d * t[1], y[2] + d * t[2]];
+                let jn = j.iter().map(|z| z.norm()).fold(0.0, f64::max);
+                let end = match c.f(yd)? {
+                    None => BranchEnd::BranchLost,
+                    Some(f) if f.norm() > 100.0 * d * jn => BranchEnd::Jump,
+                    Some(_) => BranchEnd::Stalled,
+                };
+                return Ok((out, end));
             }
             continue;
         };
@@ -1530,7 +1592,6 @@ fn trace_dir<N: Nonlinearity + ?Sized>(
         if out.len() > 8 && d0 < 1.5 * h {
             return Ok((out, BranchEnd::Closed));
         }
-        let _ = &j;
     }
 }
 
@@ -1702,4 +1763,115 @@ where
             r
         })
         .collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+// The engine with stops (describing.rs)
+// ---------------------------------------------------------------------------------------------
+
+/// The paper's nonlinearity: the control engine with stops followed by `gamma = sin(beta)`
+/// ([`crate::describing`], eqs. (7)-(17)), dimensioned by `wn` (`Omega = w/wn`, eq. (10)).
+///
+/// With `every_branch = false` (the default of [`EngineDf::new`]) only the default, attracting steady
+/// state of [`crate::describing::describing_function`] is used (about 4 us a value); with `true`
+/// every coexisting steady state ([`crate::describing::all_branches`], about 0.3 ms a value) is a
+/// branch, attracting ones first, mirror images (equal `N`) listed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineDf {
+    /// Engine damping ratio, in (0, 1).
+    pub xi: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Stop angle `beta_l`, degrees in (0, 90] (default 90).
+    pub beta_limit_deg: f64,
+    /// Use every coexisting steady state, not only the default one.
+    pub every_branch: bool,
+}
+
+impl EngineDf {
+    /// The default-branch engine describing function; checks the parameters.
+    pub fn new(xi: f64, wn: f64, beta_limit_deg: f64) -> Result<Self> {
+        crate::error::require_open("xi", xi, 0.0, 1.0)?;
+        require_positive("wn", wn)?;
+        crate::error::require_open_closed("beta-limit", beta_limit_deg, 0.0, 90.0)?;
+        Ok(EngineDf {
+            xi,
+            wn,
+            beta_limit_deg,
+            every_branch: false,
+        })
+    }
+    /// The same with every coexisting branch.
+    pub fn with_every_branch(self) -> Self {
+        EngineDf {
+            every_branch: true,
+            ..self
+        }
+    }
+    fn state(
+        &self,
+        sigma: f64,
+        w: f64,
+        branch: &str,
+    ) -> Result<Option<crate::actuator::SteadyState>> {
+        use crate::actuator::{all_steady_states, steady_state, EngineParams};
+        let p = EngineParams::new(self.xi, w / self.wn, sigma)?;
+        if self.every_branch {
+            Ok(all_steady_states(&p)?
+                .into_iter()
+                .find(|s| s.branch == branch))
+        } else {
+            Ok(Some(steady_state(&p)?))
+        }
+    }
+}
+
+impl Nonlinearity for EngineDf {
+    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
+        use crate::describing::{all_branches, describing_function};
+        let om = w / self.wn;
+        let to = |d: crate::describing::DescribingFunction| DfPoint {
+            n: d.n(),
+            branch: d.branch,
+            attracting: d.attracting,
+        };
+        if !self.every_branch {
+            return Ok(vec![to(describing_function(
+                self.xi,
+                om,
+                sigma,
+                self.beta_limit_deg,
+            )?)]);
+        }
+        let mut all = all_branches(self.xi, om, sigma, self.beta_limit_deg)?;
+        all.sort_by_key(|d| (!(d.attracting && d.paper_branch), !d.attracting));
+        let mut out: Vec<DfPoint> = Vec::with_capacity(all.len());
+        for d in all {
+            let p = to(d);
+            if !out
+                .iter()
+                .any(|o| (o.n - p.n).norm() <= 1e-12 * p.n.norm().max(1e-300))
+            {
+                out.push(p);
+            }
+        }
+        Ok(out)
+    }
+    fn harmonics(
+        &self,
+        sigma: f64,
+        w: f64,
+        branch: &str,
+        k_max: usize,
+    ) -> Result<Option<Vec<f64>>> {
+        match self.state(sigma, w, branch)? {
+            Some(st) => Ok(Some(
+                crate::describing::harmonics(&st, self.beta_limit_deg, k_max)?.amplitudes,
+            )),
+            None => Ok(None),
+        }
+    }
+    fn beta_limit_rad(&self) -> f64 {
+        self.beta_limit_deg.to_radians()
+    }
 }
