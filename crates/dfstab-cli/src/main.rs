@@ -34,6 +34,10 @@ enum Command {
     Df(commands::df::Args),
     /// Steady-state waveforms of the engine with stops, every branch labelled (Appendix A; figure 4).
     Actuator(commands::actuator::Args),
+    /// Limit cycles of 1 + N G = 0 (eqs. 27-28, figure 10): sigma, w, stability and verdict.
+    LimitCycles(commands::limit_cycles::Args),
+    /// Nonlinear stability boundaries (figures 12-13): limit-cycle sigma against a1 per (a0, wn).
+    Boundaries(commands::boundaries::Args),
 }
 
 fn main() {
@@ -48,6 +52,8 @@ fn main() {
         Command::RootLocus(a) => commands::root_locus::run(a),
         Command::Df(a) => commands::df::run(a),
         Command::Actuator(a) => commands::actuator::run(a),
+        Command::LimitCycles(a) => commands::limit_cycles::run(a),
+        Command::Boundaries(a) => commands::boundaries::run(a),
     };
     if let Err(err) = result {
         common::exit_with(err);

@@ -591,9 +591,18 @@ fn newton<'n, N: Nonlinearity + ?Sized>(
     let Some(mut q) = tr.q(lp, u.exp(), v.exp())? else {
         return Ok(None);
     };
-    for _ in 0..MAX_NEWTON {
+    let mut checkpoint = q.norm();
+    for it in 0..MAX_NEWTON {
         if q.norm() < NEWTON_TOL {
             return Ok(Some((u.exp(), v.exp(), tr)));
+        }
+        // give up on a stall (a cell that straddles a jump of N holds no root): every 6 iterations
+        // the residual must have fallen tenfold
+        if it > 0 && it % 6 == 0 {
+            if q.norm() > 0.1 * checkpoint {
+                return Ok(None);
+            }
+            checkpoint = q.norm();
         }
         let Some((qs, qw)) = q_derivs_fwd(&tr, lp, u.exp(), v.exp(), q, FD_LOG_STEP)? else {
             return Ok(None);
@@ -1299,9 +1308,9 @@ impl Default for ContinuationOptions {
     fn default() -> Self {
         ContinuationOptions {
             a1_max: 80.0,
-            n_seeds: 16,
-            h_max: 0.08,
-            h_min: 1e-7,
+            n_seeds: 10,
+            h_max: 0.1,
+            h_min: 1e-5,
             max_points: 3000,
             sigma_floor: 2e-3,
         }
@@ -1467,8 +1476,13 @@ fn correct<N: Nonlinearity + ?Sized>(
     fixed: Option<usize>,
 ) -> Result<Option<([f64; 3], [Complex64; 3], usize)>> {
     let yp = y;
-    for it in 0..12 {
+    let mut prev = f64::INFINITY;
+    for it in 0..10 {
         let Some(f) = c.f(y)? else { return Ok(None) };
+        if it >= 2 && f.norm() > 0.5 * prev {
+            return Ok(None); // not converging: let the caller shorten the step
+        }
+        prev = f.norm();
         let Some(j) = c.jac(y, f)? else {
             return Ok(None);
         };
@@ -1542,7 +1556,7 @@ fn trace_dir<N: Nonlinearity + ?Sized>(
             h *= 0.5;
             if h < ctx.opts.h_min {
                 // distinguish a describing-function branch that ends, or jumps, from a stall
-                let d = 1e-5;
+                let d = 10.0 * ctx.opts.h_min;
                 let yd = [y[0] + d * t[0], y[1] + d * t[1], y[2] + d * t[2]];
                 let jn = j.iter().map(|z| z.norm()).fold(0.0, f64::max);
                 let end = match c.f(yd)? {
