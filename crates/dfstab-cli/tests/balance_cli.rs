@@ -3,13 +3,32 @@
 use std::process::Command;
 
 fn dfstab(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_dfstab")).args(args).output().expect("runs")
+    Command::new(env!("CARGO_BIN_EXE_dfstab"))
+        .args(args)
+        .output()
+        .expect("runs")
 }
 
 #[test]
 fn limit_cycles_json_worked_example() {
-    let out = dfstab(&["limit-cycles", "--a0", "20", "--a1", "12,35", "--wn", "2", "--xi", "0.4", "--format", "json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = dfstab(&[
+        "limit-cycles",
+        "--a0",
+        "20",
+        "--a1",
+        "12,35",
+        "--wn",
+        "2",
+        "--xi",
+        "0.4",
+        "--format",
+        "json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let cases = v["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
@@ -27,7 +46,12 @@ fn limit_cycles_json_worked_example() {
     }
     assert_eq!(c35["verdict"]["kind"], "stable_limit_cycle");
     let c12 = &cases[0];
-    let un: Vec<_> = c12["limit_cycles"].as_array().unwrap().iter().filter(|l| l["stability"] == "unstable").collect();
+    let un: Vec<_> = c12["limit_cycles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|l| l["stability"] == "unstable")
+        .collect();
     assert_eq!(un.len(), 1);
     assert!((un[0]["sigma"].as_f64().unwrap() - 2.052).abs() < 1e-3);
 }
@@ -43,8 +67,22 @@ fn limit_cycles_bad_beta_limit_is_one_line_error() {
 
 #[test]
 fn boundaries_json_and_csv() {
-    let out = dfstab(&["boundaries", "--xi", "0.4", "--a0", "10", "--wn", "3", "--format", "json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = dfstab(&[
+        "boundaries",
+        "--xi",
+        "0.4",
+        "--a0",
+        "10",
+        "--wn",
+        "3",
+        "--format",
+        "json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // stderr is not a terminal here: no progress bar
     assert!(out.stderr.is_empty());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -52,7 +90,12 @@ fn boundaries_json_and_csv() {
     assert_eq!(c["a0"], 10.0);
     assert_eq!(c["wn"], 3.0);
     assert_eq!(c["xi"], 0.4);
-    let lin: Vec<f64> = c["linear_a1"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let lin: Vec<f64> = c["linear_a1"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     assert_eq!(lin.len(), 2);
     let branches = c["branches"].as_array().unwrap();
     assert!(!branches.is_empty());
@@ -64,10 +107,23 @@ fn boundaries_json_and_csv() {
     for l in lin {
         assert!(branches.iter().any(|b| {
             let b = b.as_array().unwrap();
-            [&b[0], &b[b.len() - 1]].iter().any(|p| p["sigma"].as_f64().unwrap() < 1e-6 && (p["a1"].as_f64().unwrap() - l).abs() < 1e-4 * l)
+            [&b[0], &b[b.len() - 1]].iter().any(|p| {
+                p["sigma"].as_f64().unwrap() < 1e-6
+                    && (p["a1"].as_f64().unwrap() - l).abs() < 1e-4 * l
+            })
         }));
     }
-    let out = dfstab(&["boundaries", "--a0", "10", "--wn", "3", "--a1-max", "20", "--format", "csv"]);
+    let out = dfstab(&[
+        "boundaries",
+        "--a0",
+        "10",
+        "--wn",
+        "3",
+        "--a1-max",
+        "20",
+        "--format",
+        "csv",
+    ]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.starts_with("xi,a0,wn,branch,a1,sigma,w,stability"));

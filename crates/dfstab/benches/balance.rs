@@ -2,12 +2,14 @@
 //! (a0 = 20, a1 = 35, wn = 2, xi = 0.4; the table of N is built once per (xi, wn, beta_l) and reused,
 //! so it is not part of this measurement; `df_table_build` measures it). Target: median under 2 ms.
 //! `figure12_full`: the full figure-12 set (5 a0 x 4 wn, a1 up to 80, xi = 0.4), tables included.
-//! Target: under 1 s. Both use the saturated linear engine (`SaturatedEngine`) as the nonlinearity.
+//! Target: under 1 s. All use the engine with stops (`EngineDf`, beta_l = 90 deg, default branch);
+//! `*_saturated` repeat them with the closed-form test nonlinearity `SaturatedEngine`.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dfstab::balance::{
-    boundaries, limit_cycles, ContinuationOptions, DfTable, LinearPart, SaturatedEngine, SearchBox,
+    boundaries, limit_cycles, ContinuationOptions, DfTable, EngineDf, LinearPart, SaturatedEngine,
+    SearchBox,
 };
 use dfstab::vehicle::Vehicle;
 
@@ -24,15 +26,35 @@ fn bench(c: &mut Criterion) {
         a0: 20.0,
         a1: 35.0,
     };
-    c.bench_function("limit_cycles_one_gain_set", |b| {
+    c.bench_function("limit_cycles_one_gain_set_saturated", |b| {
         b.iter(|| limit_cycles(&table, &lp).unwrap())
     });
+    let eng = EngineDf::new(0.4, 2.0, 90.0).unwrap();
+    let etable = DfTable::new(&eng, SearchBox::default()).unwrap();
+    c.bench_function("limit_cycles_one_gain_set", |b| {
+        b.iter(|| limit_cycles(&etable, &lp).unwrap())
+    });
     c.bench_function("df_table_build", |b| {
-        b.iter(|| DfTable::new(&nl, SearchBox::default()).unwrap())
+        b.iter(|| DfTable::new(&eng, SearchBox::default()).unwrap())
     });
     let mut g = c.benchmark_group("figure12");
     g.sample_size(10);
     g.bench_function("figure12_full", |b| {
+        b.iter(|| {
+            boundaries(
+                |wn| EngineDf::new(0.4, wn, 90.0),
+                &plant,
+                0.4,
+                &[10.0, 20.0, 30.0, 40.0, 50.0],
+                &[2.0, 3.0, 4.0, 5.0],
+                SearchBox::default(),
+                &ContinuationOptions::default(),
+                &|| {},
+            )
+            .unwrap()
+        })
+    });
+    g.bench_function("figure12_full_saturated", |b| {
         b.iter(|| {
             boundaries(
                 |wn| {

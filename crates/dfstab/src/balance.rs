@@ -53,6 +53,38 @@
 //! `d sigma` for `(w, eps)`; for [`SaturatedEngine`] the tests also compare with the exact roots of the
 //! closed-loop polynomial with the gain scaled by the saturation's `N`.
 //!
+//! # The worked example (a0 = 20, wn = 2, xi = 0.4; figure 10)
+//!
+//! No `a1` is linearly stable for this `a0`, `wn` ([`crate::linear`]). With [`EngineDf`]:
+//!
+//! | `beta_l` | `a1` | `sigma` | `w`, rad/s | `beta0`, deg | stability | branch |
+//! |---|---|---|---|---|---|---|
+//! | 90 | 35 | 0.8918 | 2.0164 | 80.26 | stable | touch |
+//! | 90 | 12 | 0.8045 | 1.1842 | 72.40 | stable | one-sided-upper |
+//! | 90 | 12 | 2.0520 | 0.6369 | 184.68 | unstable | dwell |
+//! | 45 | 35 | 1.0713 | 2.1566 | 48.21 | stable | touch |
+//! | 45 | 12 | none (the unstable branch folds back at `a1` just above 12) | | | | |
+//!
+//! The paper reads `sigma = 0.9`, `w = 2` for `a1 = 35` (and `beta0 = 0.9 x 45 = 40.5` deg for 45-degree
+//! stops, a rescaling that `sin(beta)` does not allow): `beta_l = 90` deg reproduces it within 1 %,
+//! `beta_l = 45` deg does not (19 % in `sigma`), so the figures were evidently drawn for 90 degrees.
+//! For `a1 = 12` the paper reads an unstable limit cycle at `sigma = 1.5`, `w = 0.8`; the exact
+//! intersection is `sigma = 2.052`, `w = 0.637` (residual 2e-13). The difference is a graphical
+//! reading error, not a different model: at low frequency the `G` curve and the `1/N` curves run
+//! almost parallel in the gain-phase plane (the Jacobian determinant is 0.04 against 1.6 for the
+//! `a1 = 35` cycle), and the paper's point `(1.5, 0.8)` misses eq. (28) by only 0.04 dB and 0.6 degrees,
+//! far below what can be read off figures 5 and 9. The paper also misses the stable limit cycle at
+//! `sigma = 0.80` on the one-sided (symmetry-breaking) branch, which the linear instability requires:
+//! small motions grow to it; motions above `sigma = 2.05` diverge.
+//!
+//! # The paper's tangent rule
+//!
+//! For a frequency-independent `N` (relay) the rule and the Jacobian agree exactly. For `N` that
+//! depends on `w` they can disagree, because the rule leaves out `dN/dw`: for [`SaturatedEngine`]
+//! (`N = saturation x E(jw)`) with a0 = 20, wn = 2, a1 = 12 or 35 the rule as drawn calls the stable
+//! cycles unstable, while the exact closed-loop roots confirm the Jacobian. For the engine with stops at the worked example both
+//! agree. [`LimitCycle::stability`] is the Jacobian's verdict.
+//!
 //! # Numerical hazards
 //!
 //! * **Filter hypothesis.** `N` keeps only the fundamental of `gamma`. Every limit cycle reports
@@ -67,6 +99,13 @@
 //!   matches corners by label, and falls back to the nearest `N` only where labels change along a
 //!   continuous branch. A root lying exactly on a jump is not a root of either branch and is not
 //!   reported.
+//! * **Jumps along the boundaries.** The default engine branch jumps (e.g. from the linear response
+//!   to the touching one at `sigma A = 1` inside the jump band above resonance). The continuation
+//!   uses difference quotients on one labelled branch only and ends a curve at a jump
+//!   ([`BranchEnd::Jump`]); a curve on the other side is traced from its own seed.
+//! * **Cost of N.** The engine's default `N` costs about 4 us a value, but near grazing it falls back
+//!   to the full steady-state search (about 0.3-1 ms); curves that follow `sigma A ~ 1` are dominated by
+//!   those evaluations.
 //! * **Degenerate stability.** Where `det` vanishes (a fold of the limit-cycle curve in `a1`), the
 //!   classification is [`Stability::Indeterminate`].
 //! * **Search box.** Limit cycles with `sigma` below [`SearchBox::sigma_min`] (default 0.01) are only
@@ -1789,7 +1828,10 @@ where
 /// With `every_branch = false` (the default of [`EngineDf::new`]) only the default, attracting steady
 /// state of [`crate::describing::describing_function`] is used (about 4 us a value); with `true`
 /// every coexisting steady state ([`crate::describing::all_branches`], about 0.3 ms a value) is a
-/// branch, attracting ones first, mirror images (equal `N`) listed once.
+/// branch, attracting ones first, mirror images (equal `N`) listed once. Where the engine has no
+/// period-one steady state (thin windows next to grazing; the actuator reports
+/// [`Error::NoConvergence`]) there is no describing function and no branch: continuation ends there
+/// with [`BranchEnd::BranchLost`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EngineDf {
     /// Engine damping ratio, in (0, 1).
@@ -1850,12 +1892,16 @@ impl Nonlinearity for EngineDf {
             attracting: d.attracting,
         };
         if !self.every_branch {
-            return Ok(vec![to(describing_function(
-                self.xi,
-                om,
-                sigma,
-                self.beta_limit_deg,
-            )?)]);
+            return match describing_function(self.xi, om, sigma, self.beta_limit_deg) {
+                Ok(d) => Ok(vec![to(d)]),
+                // No period-one steady state (thin windows next to grazing where the response has a
+                // longer period): the describing function does not exist there, which is "no branch".
+                Err(Error::NoConvergence {
+                    solver: "actuator steady state",
+                    ..
+                }) => Ok(Vec::new()),
+                Err(e) => Err(e),
+            };
         }
         let mut all = all_branches(self.xi, om, sigma, self.beta_limit_deg)?;
         all.sort_by_key(|d| (!(d.attracting && d.paper_branch), !d.attracting));
@@ -1878,11 +1924,12 @@ impl Nonlinearity for EngineDf {
         branch: &str,
         k_max: usize,
     ) -> Result<Option<Vec<f64>>> {
-        match self.state(sigma, w, branch)? {
-            Some(st) => Ok(Some(
+        match self.state(sigma, w, branch) {
+            Ok(Some(st)) => Ok(Some(
                 crate::describing::harmonics(&st, self.beta_limit_deg, k_max)?.amplitudes,
             )),
-            None => Ok(None),
+            Ok(None) | Err(Error::NoConvergence { .. }) => Ok(None),
+            Err(e) => Err(e),
         }
     }
     fn beta_limit_rad(&self) -> f64 {

@@ -21,7 +21,12 @@
 //! 6. [`describing`]: the describing function of engine-with-stops plus `sin(beta)` (eqs. (7)-(17),
 //!    figure 5), per branch, with the harmonic content of the output.
 //!
-//! Later modules add harmonic balance (eqs. (18)-(28)) and the time simulation of the closed loop.
+//! 7. [`balance`]: harmonic balance, eqs. (25)-(28): every limit cycle `1 + N G = 0` of a loop on
+//!    every describing-function branch, its stability (sign of the harmonic-balance Jacobian, the
+//!    paper's rule of figure 6), the verdicts and map of figure 11, the overlay of figure 10 and the
+//!    boundaries of figures 12-13 by pseudo-arclength continuation.
+//!
+//! A later module adds the time simulation of the closed loop.
 //!
 //! # Units
 //!

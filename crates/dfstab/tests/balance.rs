@@ -295,3 +295,68 @@ fn saturated_engine_boundaries_reach_the_linear_crossings() {
     }
     assert!(ends > 0);
 }
+
+#[test]
+fn verdicts_with_the_saturated_engine() {
+    use dfstab::balance::{case, Verdict};
+    // a0 = 10, wn = 2: linearly stable for 4.76 < a1 < 18.37; saturation adds an unstable limit cycle
+    // above which motions diverge (a conditionally stable loop).
+    let plant = Vehicle::max_q().plant().unwrap();
+    let nl = SaturatedEngine {
+        xi: 0.4,
+        wn: 2.0,
+        beta_limit_rad: 1.0,
+    };
+    let table = DfTable::new(&nl, SearchBox::default()).unwrap();
+    let c = case(&table, &plant, 0.4, 2.0, 10.0, 10.0).unwrap();
+    assert!(c.linearly_stable);
+    match c.verdict {
+        Verdict::StableBelow { sigma } => assert!(sigma > 1.0),
+        v => panic!("{v:?}"),
+    }
+    let c = case(&table, &plant, 0.4, 2.0, 10.0, 3.0).unwrap();
+    assert!(!c.linearly_stable);
+    assert!(matches!(
+        c.verdict,
+        Verdict::Divergent | Verdict::StableLimitCycle { .. }
+    ));
+}
+
+#[test]
+fn relay_paper_rule_equals_jacobian() {
+    // For a frequency-independent N the paper's tangent rule is exactly the Jacobian sign.
+    use dfstab::balance::Relay;
+    let mut rng = Lcg(5);
+    for _ in 0..20 {
+        let (p1, p2) = (0.2 + 3.0 * rng.next(), 0.2 + 3.0 * rng.next());
+        let amp = 0.01 * 1000f64.powf(rng.next());
+        let k = amp * std::f64::consts::PI * p1 * p2 * (p1 + p2) / 4.0;
+        let den =
+            &(&Poly::new(vec![0.0, 1.0]) * &Poly::new(vec![p1, 1.0])) * &Poly::new(vec![p2, 1.0]);
+        let plant = Tf::new(Poly::constant(k), den).unwrap();
+        let table = DfTable::new(
+            &Relay,
+            SearchBox {
+                sigma_min: 1e-3,
+                sigma_max: 50.0,
+                ..SearchBox::default()
+            },
+        )
+        .unwrap();
+        let lc = limit_cycles(
+            &table,
+            &LinearPart {
+                plant,
+                a0: 1.0,
+                a1: 0.0,
+            },
+        )
+        .unwrap()
+        .cycles;
+        assert_eq!(lc.len(), 1);
+        let w0 = (p1 * p2).sqrt();
+        assert!((lc[0].w - w0).abs() < 1e-9 * w0 && (lc[0].sigma - amp).abs() < 1e-9 * amp);
+        assert_eq!(lc[0].stability, Stability::Stable);
+        assert_eq!(lc[0].paper_rule, lc[0].stability);
+    }
+}

@@ -176,3 +176,41 @@ fn engine_boundaries_end_on_the_linear_boundary() {
         }
     }
 }
+
+#[test]
+fn figure_11_map_and_figure_10_overlay() {
+    use dfstab::balance::{overlay, region_map, Fate};
+    let plant = Vehicle::max_q().plant().unwrap();
+    let nl = EngineDf::new(0.4, 2.0, 90.0).unwrap();
+    let table = DfTable::new(&nl, SearchBox::default()).unwrap();
+    let map = region_map(
+        &table,
+        &plant,
+        0.4,
+        2.0,
+        20.0,
+        &[12.0, 35.0],
+        &[0.5, 1.0, 3.0],
+    )
+    .unwrap();
+    let lc = |f: &Fate| match f {
+        Fate::LimitCycle { sigma } => *sigma,
+        _ => f64::NAN,
+    };
+    // a1 = 12: small and medium motions settle on the sigma = 0.80 cycle, large ones diverge
+    assert!((lc(&map.fates[0][0]) - 0.8045).abs() < 1e-3);
+    assert!((lc(&map.fates[0][1]) - 0.8045).abs() < 1e-3);
+    assert_eq!(map.fates[0][2], Fate::Diverges);
+    // a1 = 35: everything settles on the sigma = 0.89 cycle
+    for f in &map.fates[1] {
+        assert!((lc(f) - 0.8918).abs() < 1e-3);
+    }
+    // figure 10(a): at the limit cycle, G and 1/N meet in the gain-phase plane (eq. (28))
+    let c = case(&table, &plant, 0.4, 2.0, 20.0, 35.0).unwrap();
+    let l = &c.limit_cycles.cycles[0];
+    let ov = overlay(&nl, &lp(35.0), &[l.w], &[l.sigma], &[l.w], &[l.sigma]).unwrap();
+    let (g, n) = (&ov.g[0], &ov.constant_w[0].points[0]);
+    assert!((g.mag_db - n.mag_db).abs() < 1e-8);
+    assert!(((g.phase_deg - n.phase_deg).rem_euclid(360.0) + 1e-8).rem_euclid(360.0) < 1e-6);
+    assert_eq!(ov.constant_sigma[0].points.len(), 1);
+}
