@@ -525,6 +525,11 @@ impl<N: Nonlinearity + ?Sized> Tracker<'_, N> {
         self.n_ref = d.n;
         Ok(q_of(d.n, lp.g(w)))
     }
+    /// Q at a point on the tracked branch, or the nearest `N` where the label is missing, without
+    /// changing the tracked state.
+    fn q_peek_any(&self, lp: &LinearPart, sigma: f64, w: f64) -> Result<Option<Complex64>> {
+        Ok(self.df(sigma, w)?.and_then(|d| q_of(d.n, lp.g(w))))
+    }
     /// Q at a perturbed point on the same labelled branch only (`None` elsewhere): difference
     /// quotients never straddle a change of branch, where `N` may jump.
     fn q_same(&self, lp: &LinearPart, sigma: f64, w: f64) -> Result<Option<Complex64>> {
@@ -1592,6 +1597,9 @@ fn trace_dir<N: Nonlinearity + ?Sized>(
         let Some((yn, jn, its)) = ok else {
             c.tr.label = saved.0.clone();
             c.tr.n_ref = saved.1;
+            if let Some(end) = label_end(c, y, t, h)? {
+                return Ok((out, end));
+            }
             h *= 0.5;
             if h < ctx.opts.h_min {
                 // distinguish a describing-function branch that ends, or jumps, from a stall
@@ -1646,6 +1654,51 @@ fn trace_dir<N: Nonlinearity + ?Sized>(
             return Ok((out, BranchEnd::Closed));
         }
     }
+}
+
+/// After a failed step of length `h` from `y` along `t`: if the tracked label is missing at the
+/// predictor, locate where it ends by bisection (to `h/2^14`) and, if `Q` jumps there, end the branch
+/// (`Jump`; `BranchLost` if nothing exists beyond). `None`: no label end, or a continuous seam.
+fn label_end<N: Nonlinearity + ?Sized>(
+    c: &mut Cont<'_, N>,
+    y: [f64; 3],
+    t: [f64; 3],
+    h: f64,
+) -> Result<Option<BranchEnd>> {
+    let at = |s: f64| [y[0] + s * t[0], y[1] + s * t[1], y[2] + s * t[2]];
+    let has = |c: &Cont<'_, N>, s: f64| -> Result<bool> {
+        let p = at(s);
+        Ok(c.tr
+            .nl
+            .branches(p[0].exp(), p[1].exp())?
+            .iter()
+            .any(|b| b.branch == c.tr.label))
+    };
+    if has(c, h)? {
+        return Ok(None);
+    }
+    let (mut lo, mut hi) = (0.0, h);
+    for _ in 0..14 {
+        let mid = 0.5 * (lo + hi);
+        if has(c, mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let (pl, ph) = (at(lo), at(hi));
+    let lp = c.lp(pl[2]);
+    let q_lo = c.tr.q_same(&lp, pl[0].exp(), pl[1].exp())?;
+    let lp = c.lp(ph[2]);
+    let q_hi = c.tr.q_peek_any(&lp, ph[0].exp(), ph[1].exp())?;
+    Ok(match (q_lo, q_hi) {
+        (_, None) => Some(BranchEnd::BranchLost),
+        (Some(a), Some(b)) => {
+            let d = Complex64::new(a.re - b.re, wrap(a.im - b.im)).norm();
+            (d > 1e-3).then_some(BranchEnd::Jump)
+        }
+        (None, Some(_)) => None,
+    })
 }
 
 fn trace_both<N: Nonlinearity + ?Sized>(
