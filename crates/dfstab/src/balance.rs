@@ -494,7 +494,7 @@ fn pick<'p>(bs: &'p [DfPoint], label: &str, reference: Option<Complex64>) -> Opt
 /// `Q = ln(N G) - j pi`, imaginary part in (-pi, pi].
 fn q_of(n: Complex64, g: Complex64) -> Option<Complex64> {
     let v = n * g;
-    if !(v.norm() > 0.0) || !v.re.is_finite() || !v.im.is_finite() {
+    if v.norm() <= 0.0 || !v.re.is_finite() || !v.im.is_finite() {
         return None;
     }
     let mut ph = v.arg() - PI;
@@ -652,7 +652,7 @@ fn newton<'n, N: Nonlinearity + ?Sized>(
             return Ok(None);
         };
         let det = qs.re * qw.im - qs.im * qw.re;
-        if !(det.abs() > 0.0) || !det.is_finite() {
+        if det == 0.0 || !det.is_finite() {
             return Ok(None);
         }
         let mut du = -(q.re * qw.im - q.im * qw.re) / det;
@@ -734,7 +734,7 @@ fn finish<N: Nonlinearity + ?Sized>(
     let k_max = 9;
     let harmonic_ratio = tr.nl.harmonics(sigma, w, &d.branch, k_max)?.and_then(|h| {
         let f = h.first().copied()? * g.norm();
-        if !(f > 0.0) {
+        if f <= 0.0 || f.is_nan() {
             return None;
         }
         let hi = h
@@ -1485,7 +1485,7 @@ fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
             + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
     };
     let d = det(&m);
-    if !(d.abs() > 0.0) || !d.is_finite() {
+    if d == 0.0 || !d.is_finite() {
         return None;
     }
     let mut x = [0.0; 3];
@@ -1511,6 +1511,9 @@ fn point_of(y: [f64; 3], j: &[Complex64; 3], label: &str, res: f64) -> CurvePoin
     }
 }
 
+/// A corrected point, its Jacobian and the iterations taken.
+type Corrected = ([f64; 3], [Complex64; 3], usize);
+
 /// Corrector: Newton on `[F(y); t . (y - yp)] = 0`, or with `fixed = Some(k)` on `F = 0` with `y_k`
 /// held. Returns the converged point, its Jacobian and iterations.
 fn correct<N: Nonlinearity + ?Sized>(
@@ -1518,7 +1521,7 @@ fn correct<N: Nonlinearity + ?Sized>(
     mut y: [f64; 3],
     t: [f64; 3],
     fixed: Option<usize>,
-) -> Result<Option<([f64; 3], [Complex64; 3], usize)>> {
+) -> Result<Option<Corrected>> {
     let yp = y;
     let mut prev = f64::INFINITY;
     for it in 0..10 {
@@ -1835,6 +1838,7 @@ pub fn boundary_curves<N: Nonlinearity + ?Sized>(
 /// Figures 12-13 for every `(a0, wn)`: one table of `N` per `wn` (built by `make_nl(wn)`), then the
 /// curves for each pair, in parallel (rayon); the result, ordered `wn` outer and `a0` inner, does
 /// not depend on the number of threads. `progress` is called once per finished pair.
+#[allow(clippy::too_many_arguments)] // the problem (nonlinearity, plant, xi, gains) and the knobs
 pub fn boundaries<N, F>(
     make_nl: F,
     plant: &Tf,

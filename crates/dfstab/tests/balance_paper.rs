@@ -168,7 +168,7 @@ fn engine_boundaries_end_on_the_linear_boundary() {
                 .any(|e| matches!(e, BranchEnd::Linear { a1 } if (a1 - l).abs() <= 1e-4 * l))));
         }
         // the traced curve through a1 = 35 (a0 = 20, wn = 2) passes the worked example's limit cycle
-        if a0 == 20.0 {
+        if (a0 - 20.0).abs() < 1e-12 {
             assert!(cv.branches.iter().any(|b| b
                 .points
                 .iter()
