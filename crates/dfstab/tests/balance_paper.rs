@@ -214,3 +214,47 @@ fn figure_11_map_and_figure_10_overlay() {
     assert!(((g.phase_deg - n.phase_deg).rem_euclid(360.0) + 1e-8).rem_euclid(360.0) < 1e-6);
     assert_eq!(ov.constant_sigma[0].points.len(), 1);
 }
+
+#[test]
+fn engine_brute_force_finds_nothing_more() {
+    // The fast search on the engine's describing function (jumps, seams, one-sided branches) must not
+    // miss a root that Newton from every node of a grid of 32 x 40 finds (smaller box and sample than
+    // the saturated-engine test in balance.rs: N is costlier).
+    use dfstab::balance::brute_force_limit_cycles;
+    let bx = SearchBox {
+        sigma_min: 0.3,
+        sigma_max: 4.0,
+        w_min: 0.3,
+        w_max: 5.0,
+        n_sigma: 16,
+        n_w: 20,
+        margin: 0.25,
+    };
+    let fast_bx = SearchBox {
+        n_sigma: 72,
+        n_w: 110,
+        ..bx
+    };
+    let mut roots = 0;
+    for (wn, a0, a1) in [(2.0, 20.0, 12.0)] {
+        let nl = EngineDf::new(0.4, wn, 90.0).unwrap();
+        let table = DfTable::new(&nl, fast_bx).unwrap();
+        let lpa = LinearPart {
+            plant: Vehicle::max_q().plant().unwrap(),
+            a0,
+            a1,
+        };
+        let fast = limit_cycles(&table, &lpa).unwrap();
+        for (s, w, b) in brute_force_limit_cycles(&nl, &bx, &lpa, 2).unwrap() {
+            assert!(
+                fast.cycles
+                    .iter()
+                    .any(|c| (c.sigma - s).abs() < 1e-6 * s && (c.w - w).abs() < 1e-6 * w),
+                "missed sigma {s} w {w} ({b}) for wn {wn} a0 {a0} a1 {a1}: {:?}",
+                fast.cycles
+            );
+            roots += 1;
+        }
+    }
+    assert!(roots >= 2);
+}
