@@ -218,7 +218,7 @@ fn figure_11_map_and_figure_10_overlay() {
 #[test]
 fn engine_brute_force_finds_nothing_more() {
     // The fast search on the engine's describing function (jumps, seams, one-sided branches) must not
-    // miss a root that Newton from every node of a grid of 32 x 40 finds (smaller box and sample than
+    // miss a root that Newton from every node of a grid of 24 x 28 finds (smaller box and sample than
     // the saturated-engine test in balance.rs: N is costlier).
     use dfstab::balance::brute_force_limit_cycles;
     let bx = SearchBox {
