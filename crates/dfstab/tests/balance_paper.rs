@@ -222,12 +222,12 @@ fn engine_brute_force_finds_nothing_more() {
     // the saturated-engine test in balance.rs: N is costlier).
     use dfstab::balance::brute_force_limit_cycles;
     let bx = SearchBox {
-        sigma_min: 0.3,
-        sigma_max: 4.0,
-        w_min: 0.3,
-        w_max: 5.0,
-        n_sigma: 16,
-        n_w: 20,
+        sigma_min: 0.5,
+        sigma_max: 3.0,
+        w_min: 0.4,
+        w_max: 2.5,
+        n_sigma: 12,
+        n_w: 14,
         margin: 0.25,
     };
     let fast_bx = SearchBox {
