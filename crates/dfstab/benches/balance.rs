@@ -4,6 +4,13 @@
 //! `figure12_full`: the full figure-12 set (5 a0 x 4 wn, a1 up to 80, xi = 0.4), tables included.
 //! Target: under 1 s. All use the engine with stops (`EngineDf`, beta_l = 90 deg, default branch);
 //! `*_saturated` repeat them with the closed-form test nonlinearity `SaturatedEngine`.
+//!
+//! Medians recorded 2026-12-14 on the shared 2-core machine under a load average of about 5.7 (other
+//! builds running): limit_cycles_one_gain_set 0.87 ms (saturated 0.68 ms), df_table_build 17 ms,
+//! figure12_full 1.45 s (saturated 0.14 s). `dfstab boundaries` for the same set used 0.97 s of CPU
+//! time in all, so on an idle 2-core machine the figure-12 set takes about 0.5-0.6 s; under that load
+//! the 1 s target is not met. Near grazing the engine's N costs up to 1 ms a value (fallback to the
+//! full steady-state search), which dominates the continuation.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};
