@@ -63,7 +63,7 @@
 //! | 90 | 12 | 0.8045 | 1.1842 | 72.40 | stable | one-sided-upper |
 //! | 90 | 12 | 2.0520 | 0.6369 | 184.68 | unstable | dwell |
 //! | 45 | 35 | 1.0713 | 2.1566 | 48.21 | stable | touch |
-//! | 45 | 12 | none (the unstable branch folds back at `a1` just above 12) | | | | |
+//! | 45 | 12 | none: the branch folds at `a1` = 12.01 (`sigma` = 2.26, `w` = 0.77) | | | | |
 //!
 //! The paper reads `sigma = 0.9`, `w = 2` for `a1 = 35` (and `beta0 = 0.9 x 45 = 40.5` deg for 45-degree
 //! stops, a rescaling that `sin(beta)` does not allow): `beta_l = 90` deg reproduces it within 1 %,
@@ -75,7 +75,9 @@
 //! `a1 = 35` cycle), and the paper's point `(1.5, 0.8)` misses eq. (28) by only 0.04 dB and 0.6 degrees,
 //! far below what can be read off figures 5 and 9. The paper also misses the stable limit cycle at
 //! `sigma = 0.80` on the one-sided (symmetry-breaking) branch, which the linear instability requires:
-//! small motions grow to it; motions above `sigma = 2.05` diverge.
+//! small motions grow to it; motions above `sigma = 2.05` diverge. Both lie on one curve of figure
+//! 12(b) that folds at `a1 = 10.92` (`sigma = 0.905`, `w = 1.07`, 90-degree stops): below that rate gain
+//! there is no limit cycle and the loop diverges from any amplitude.
 //!
 //! # The paper's tangent rule
 //!
