@@ -5,6 +5,9 @@
 
 mod commands;
 mod common;
+mod plots;
+mod report;
+mod report_html;
 
 use clap::{Parser, Subcommand};
 
@@ -38,6 +41,9 @@ enum Command {
     LimitCycles(commands::limit_cycles::Args),
     /// Nonlinear stability boundaries (figures 12-13): limit-cycle sigma against a1 per (a0, wn).
     Boundaries(commands::boundaries::Args),
+    /// Reproduce the paper: every figure as SVG and PNG, the data as CSV, results.json and a
+    /// self-contained index.html with the comparison against the paper's numbers.
+    Report(commands::report::Args),
 }
 
 fn main() {
@@ -54,6 +60,7 @@ fn main() {
         Command::Actuator(a) => commands::actuator::run(a),
         Command::LimitCycles(a) => commands::limit_cycles::run(a),
         Command::Boundaries(a) => commands::boundaries::run(a),
+        Command::Report(a) => commands::report::run(a),
     };
     if let Err(err) = result {
         common::exit_with(err);
