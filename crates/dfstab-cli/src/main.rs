@@ -37,6 +37,10 @@ enum Command {
     Df(commands::df::Args),
     /// Steady-state waveforms of the engine with stops, every branch labelled (Appendix A; figure 4).
     Actuator(commands::actuator::Args),
+    /// Limit cycles of 1 + N G = 0 (eqs. 27-28, figure 10): sigma, w, stability and verdict.
+    LimitCycles(commands::limit_cycles::Args),
+    /// Nonlinear stability boundaries (figures 12-13): limit-cycle sigma against a1 per (a0, wn).
+    Boundaries(commands::boundaries::Args),
     /// Reproduce the paper: every figure as SVG and PNG, the data as CSV, results.json and a
     /// self-contained index.html with the comparison against the paper's numbers.
     Report(commands::report::Args),
@@ -54,6 +58,8 @@ fn main() {
         Command::RootLocus(a) => commands::root_locus::run(a),
         Command::Df(a) => commands::df::run(a),
         Command::Actuator(a) => commands::actuator::run(a),
+        Command::LimitCycles(a) => commands::limit_cycles::run(a),
+        Command::Boundaries(a) => commands::boundaries::run(a),
         Command::Report(a) => commands::report::run(a),
     };
     if let Err(err) = result {

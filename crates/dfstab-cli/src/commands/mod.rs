@@ -1,8 +1,10 @@
 //! One module per subcommand: its arguments (`Args`) and `run`.
 
 pub mod actuator;
+pub mod boundaries;
 pub mod df;
 pub mod gain_phase;
+pub mod limit_cycles;
 pub mod linear;
 pub mod report;
 pub mod root_locus;
