@@ -21,13 +21,16 @@
 //! 6. [`describing`]: the describing function of engine-with-stops plus `sin(beta)` (eqs. (7)-(17),
 //!    figure 5), per branch, with the harmonic content of the output.
 //!
-//! 7. [`simulate`]: the analog computer, a time simulation of the nonlinear closed loop (eqs. (1)-(6)
+//! 7. [`balance`]: harmonic balance, eqs. (25)-(28): every limit cycle `1 + N G = 0` of a loop on
+//!    every describing-function branch, its stability (sign of the harmonic-balance Jacobian, the
+//!    paper's rule of figure 6), the verdicts and map of figure 11, the overlay of figure 10 and the
+//!    boundaries of figures 12-13 by pseudo-arclength continuation.
+//!
+//! 8. [`simulate`]: the analog computer, a time simulation of the nonlinear closed loop (eqs. (1)-(6)
 //!    with `gamma = sin(beta)` and the stops of eq. (4), through [`hybrid`]'s event-driven DOP853
 //!    driver of [`ode`]), with outcome detection (equilibrium, limit cycle, non-periodic
 //!    oscillation, divergence), the measured fundamental `sigma`, `w` of the engine command, a start
-//!    near a predicted cycle and a threshold bisection.
-//!
-//! Later modules add harmonic balance (eqs. (18)-(28)).
+//!    near a predicted cycle, a threshold bisection, and [`simulate::verify`] of predicted cycles.
 //!
 //! # Units
 //!
@@ -40,6 +43,7 @@
 //! thrust vectoring", NASA Technical Note D-3035, Langley Research Center, 1965.
 
 pub mod actuator;
+pub mod balance;
 pub mod describing;
 pub mod error;
 pub mod hybrid;
