@@ -191,5 +191,22 @@ fn verify_tables_predicted_against_simulated() {
     assert_eq!(row["simulated"]["outcome"], "limit_cycle");
     assert!(row["sigma_error"].as_f64().unwrap().abs() < 0.01);
     assert_bad(&["verify", "--cycle", "35:1:2"], "--cycle");
+    assert_bad(&["verify"], "required");
+    // Along the harmonic-balance predictions.
+    let out = dfstab(&[
+        "verify",
+        "--beta-limit",
+        "45",
+        "--a1",
+        "35",
+        "--t-end",
+        "200",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v[0]["branch"], "touch");
+    assert_eq!(v[0]["verdict"], "confirmed");
     assert_bad(&["verify", "--cycle", "35:-1:2:stable"], "sigma");
 }

@@ -97,7 +97,12 @@
 //! - `a1 = 12`, `beta_l = 90 deg`: small attitudes (0.001 to 3 deg) grow into a bounded oscillation
 //!   of `sigma = 0.80`, `w = 1.18 rad/s` with a small alternating bias; [`bisect_threshold`] on the
 //!   initial attitude (300 s runs) puts the threshold to divergence at `theta0 = 3.117-3.119 deg`.
-//!   With `beta_l = 45 deg` there is no bounded motion at all. The paper's unstable intersection
+//!   With `beta_l = 45 deg` there is no bounded motion at all. Harmonic balance
+//!   ([`crate::balance`], 90 deg) predicts a stable one-sided cycle at `sigma = 0.8045`,
+//!   `w = 1.1842`: the simulated oscillation's fundamental is within 0.5 % and 0.03 % of it
+//!   ([`verify_balance`]); its unstable dwell cycle at `sigma = 2.052`, `w = 0.637` separates the
+//!   basins: starts on that linearised cycle stay bounded below `sigma = 1.852` and diverge above.
+//!   The paper's unstable intersection
 //!   at `a1 = 12` (`sigma = 1.5`, `w = 0.8`, figure 10(b)): [`verify`], bisecting on the amplitude
 //!   of a start on that linearised cycle, finds the boundary between the bounded oscillation and
 //!   divergence at `sigma = 1.528` (90 deg).
@@ -1384,6 +1389,8 @@ pub struct VerifyRow {
     pub threshold_sigma: Option<f64>,
     /// Unstable predictions: the outcomes below and above the threshold.
     pub threshold_outcomes: Option<(Outcome, Outcome)>,
+    /// Describing-function branch of the prediction, when it came from [`verify_balance`].
+    pub branch: Option<String>,
 }
 
 /// Checks predicted limit cycles by simulation (the paper's analog-computer checkpoints).
@@ -1440,6 +1447,7 @@ fn verify_one(base: &SimConfig, c: &PredictedCycle, vs: &VerifySettings) -> Resu
         w_error: None,
         threshold_sigma: None,
         threshold_outcomes: None,
+        branch: None,
     };
     if c.stable {
         cfg.initial = near_cycle_initial(&cfg, c.sigma, c.w)?;
@@ -1484,4 +1492,57 @@ fn verify_one(base: &SimConfig, c: &PredictedCycle, vs: &VerifySettings) -> Resu
         }
     }
     Ok(row)
+}
+
+/// [`verify`] along the harmonic-balance predictions of [`crate::balance`]: for each rate gain in
+/// `a1s`, every limit cycle that [`crate::balance::limit_cycles`] finds for the engine describing
+/// function ([`crate::balance::EngineDf`], default branch) in the default search box, with the loop,
+/// vehicle and stop angle of `base`; cycles of indeterminate stability (folds) are skipped. Rows
+/// in the order of `a1s`, then ascending `sigma`, each naming its describing-function branch.
+///
+/// # Errors
+///
+/// Those of [`verify`], of the describing-function table (`xi` must lie in (0, 1) for it) and of
+/// the harmonic-balance search.
+pub fn verify_balance(
+    base: &SimConfig,
+    a1s: &[f64],
+    settings: &VerifySettings,
+) -> Result<Vec<VerifyRow>> {
+    use crate::balance::{limit_cycles, DfTable, EngineDf, LinearPart, SearchBox, Stability};
+    base.validate()?;
+    let engine = EngineDf::new(base.xi, base.wn, base.beta_limit_deg)?;
+    let table = DfTable::new(&engine, SearchBox::default())?;
+    let plant = base.vehicle.plant()?;
+    let mut predicted = Vec::new();
+    let mut branches = Vec::new();
+    for &a1 in a1s {
+        if !a1.is_finite() {
+            return Err(Error::invalid("a1", a1, "must be a finite number"));
+        }
+        let lp = LinearPart {
+            plant: plant.clone(),
+            a0: base.a0,
+            a1,
+        };
+        for c in limit_cycles(&table, &lp)?.cycles {
+            let stable = match c.stability {
+                Stability::Stable => true,
+                Stability::Unstable => false,
+                Stability::Indeterminate => continue,
+            };
+            predicted.push(PredictedCycle {
+                a1,
+                sigma: c.sigma,
+                w: c.w,
+                stable,
+            });
+            branches.push(c.branch);
+        }
+    }
+    let mut rows = verify(base, &predicted, settings)?;
+    for (row, b) in rows.iter_mut().zip(branches) {
+        row.branch = Some(b);
+    }
+    Ok(rows)
 }

@@ -649,3 +649,62 @@ fn verify_confirms_a_stable_cycle_and_brackets_an_unstable_one() {
     assert_ne!(below, above);
     assert_eq!(above, Outcome::Diverged);
 }
+
+#[test]
+fn verify_along_the_harmonic_balance_predictions_of_the_worked_example() {
+    use dfstab::simulate::{verify_balance, Verdict, VerifySettings};
+    // Measured (300 s runs): 45 deg, a1 = 35: predicted 1.0713 / 2.1566 (touch), simulated
+    // 1.0674 / 2.1585, confirmed (-0.4 %, +0.1 %). 90 deg, a1 = 35: predicted 0.8918 / 2.0164,
+    // the simulation only on average (switching oscillation, +3.4 % / -4.3 %); a1 = 12: stable
+    // one-sided 0.8045 / 1.1842 confirmed as a non-periodic oscillation, unstable dwell cycle
+    // 2.052 / 0.637 bracketed by bisection on the start amplitude: bounded below sigma = 1.852,
+    // divergence above (10 % below the prediction; the start is only the linearised cycle).
+    let rows = verify_balance(
+        &worked(35.0, 45.0, 0.0, 300.0),
+        &[35.0],
+        &VerifySettings::default(),
+    )
+    .unwrap();
+    for r in &rows {
+        println!(
+            "45 deg: {:?} {:?} {:?} {:?} {:?}",
+            r.predicted, r.branch, r.verdict, r.sigma_error, r.w_error
+        );
+    }
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0].verdict, Verdict::Confirmed);
+    assert!(rows[0].sigma_error.unwrap().abs() < 0.01 && rows[0].w_error.unwrap().abs() < 0.01);
+    let rows = verify_balance(
+        &worked(35.0, 90.0, 0.0, 300.0),
+        &[35.0, 12.0],
+        &VerifySettings::default(),
+    )
+    .unwrap();
+    for r in &rows {
+        println!(
+            "90 deg: {:?} {:?} {:?} sim {:?} err {:?} {:?} threshold {:?} {:?}",
+            r.predicted,
+            r.branch,
+            r.verdict,
+            r.simulated.as_ref().map(|s| (s.outcome, s.sigma, s.w)),
+            r.sigma_error,
+            r.w_error,
+            r.threshold_sigma,
+            r.threshold_outcomes
+        );
+    }
+    assert!(rows.len() >= 3);
+    for r in &rows {
+        if r.predicted.stable {
+            assert!(
+                matches!(
+                    r.verdict,
+                    Verdict::Confirmed | Verdict::ConfirmedNotPeriodic
+                ),
+                "{r:?}"
+            );
+        } else {
+            assert_eq!(r.verdict, Verdict::ThresholdFound, "{r:?}");
+        }
+    }
+}

@@ -4,9 +4,9 @@
 
 use std::str::FromStr;
 
-use dfstab::simulate::{verify, PredictedCycle, SimConfig, VerifySettings};
+use dfstab::simulate::{verify, verify_balance, PredictedCycle, SimConfig, VerifySettings};
 
-use crate::common::{self, Format, VehicleArg};
+use crate::common::{self, Format, NumList, VehicleArg};
 
 /// The `--cycle A1:SIGMA:W:stable|unstable` value.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,9 +55,13 @@ pub struct Args {
     /// Engine stop angle beta_l, degrees, in (0, 90].
     #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
     beta_limit: f64,
-    /// A predicted limit cycle A1:SIGMA:W:stable|unstable (rate gain a1 in s, amplitude ratio
-    /// beta0/beta_l, frequency in rad/s, harmonic-balance stability); repeatable.
-    #[arg(long, required = true, value_name = "A1:SIGMA:W:KIND")]
+    /// Rate gain(s) a1, s: verify every limit cycle that harmonic balance (`dfstab limit-cycles`)
+    /// predicts for them. Lists: `a,b,c` or `start:stop:step`.
+    #[arg(long, allow_hyphen_values = true, required_unless_present = "cycle")]
+    a1: Option<NumList>,
+    /// Instead of (or besides) --a1, a given prediction A1:SIGMA:W:stable|unstable (rate gain a1 in
+    /// s, amplitude ratio beta0/beta_l, frequency in rad/s, stability); repeatable.
+    #[arg(long, value_name = "A1:SIGMA:W:KIND")]
     cycle: Vec<CycleSpec>,
     /// Simulated time per run, s.
     #[arg(long, default_value_t = 300.0, allow_hyphen_values = true)]
@@ -93,13 +97,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         rel_tol: args.rel_tol,
         ..VerifySettings::default()
     };
+    let mut rows = match &args.a1 {
+        Some(a1s) => verify_balance(&base, &a1s.0, &settings)?,
+        None => Vec::new(),
+    };
     let cycles: Vec<PredictedCycle> = args.cycle.iter().map(|c| c.0).collect();
-    let rows = verify(&base, &cycles, &settings)?;
+    rows.extend(verify(&base, &cycles, &settings)?);
     if args.format == Format::Json {
         return common::print(&common::to_json(&rows)?);
     }
     let header = [
         "a1",
+        "branch",
         "predicted",
         "sigma_pred",
         "w_pred",
@@ -118,9 +127,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             let sim = r.simulated.as_ref();
             vec![
                 common::num(p.a1),
+                r.branch.clone().unwrap_or_else(|| "-".into()),
                 if p.stable { "stable" } else { "unstable" }.into(),
-                common::num(p.sigma),
-                common::num(p.w),
+                common::sig(p.sigma, 5),
+                common::sig(p.w, 5),
                 name(r.verdict),
                 sim.map_or_else(
                     || {
