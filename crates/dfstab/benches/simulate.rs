@@ -1,5 +1,9 @@
 //! 300 s of the closed loop for the paper's worked example (`a0 = 20`, `a1 = 35`, `wn = 2`,
 //! `xi = 0.4`) at relative tolerance 1e-10, with outcome detection and measurement.
+//!
+//! Recorded medians (2 shared cores, load average 4-5): `beta_l` 90 deg 3.48 ms, 45 deg 3.34 ms
+//! (about 2700 and 2450 accepted steps). Target: under 5 ms. CPU time per run measured without
+//! contention (user time over 800 runs): 2.35 ms.
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 
