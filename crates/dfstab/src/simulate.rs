@@ -1546,3 +1546,208 @@ pub fn verify_balance(
     }
     Ok(rows)
 }
+
+/// Settings of [`verify_boundaries`]: which boundary points are checked and how long each run is.
+///
+/// The defaults keep the whole figure-12 set (`xi = 0.4`, five `a0`, four `wn`, 47 branches, about
+/// 110 checked points) to a few seconds on two cores: stable points get one `stable_t_end = 150 s`
+/// run (the worked example's cycle change is about 1e-6 by then, so most settled cycles are
+/// labelled [`Outcome::LimitCycle`] and slower ones [`Outcome::Oscillation`] with the fundamental
+/// still measured); unstable points bisect with `threshold_t_end = 100 s` runs, to a relative
+/// width of 1e-2, at most 12 runs. A shorter threshold run counts more slowly diverging starts as
+/// bounded, so thresholds are biased upwards (see "Thresholds depend on the run length" in the
+/// module docs); lengthen both for a careful check of a single point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoundaryVerifySettings {
+    /// Largest rate gain traced, s (as `dfstab boundaries --a1-max`).
+    pub a1_max: f64,
+    /// Points checked per branch at most, evenly spaced in arclength (default 3).
+    pub points_per_branch: usize,
+    /// Points with `sigma` below this are skipped (the `sigma -> 0` end on the linear boundary,
+    /// where the cycle is tiny and its basin degenerate; default 0.05).
+    pub sigma_min: f64,
+    /// Simulated time of a stable-point run, s (default 150).
+    pub stable_t_end: f64,
+    /// Simulated time of each bisection run of an unstable point, s (default 100).
+    pub threshold_t_end: f64,
+    /// Tolerance, bracket and bisection limits (defaults: `rel_tol` 0.1, bracket `(0.25, 2)`,
+    /// `bisection_tol` 1e-2, `max_runs` 12).
+    pub verify: VerifySettings,
+}
+
+impl Default for BoundaryVerifySettings {
+    fn default() -> Self {
+        Self {
+            a1_max: 80.0,
+            points_per_branch: 3,
+            sigma_min: 0.05,
+            stable_t_end: 150.0,
+            threshold_t_end: 100.0,
+            verify: VerifySettings {
+                bisection_tol: 1e-2,
+                max_runs: 12,
+                ..VerifySettings::default()
+            },
+        }
+    }
+}
+
+/// One row of [`verify_boundaries`]: a boundary point with its `(a0, wn, branch)` context.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BoundaryVerifyRow {
+    /// Attitude gain of the curve.
+    pub a0: f64,
+    /// Engine natural frequency of the curve, rad/s.
+    pub wn: f64,
+    /// Index of the branch in [`crate::balance::BoundaryCurves::branches`].
+    pub branch_index: usize,
+    /// Index of the point along the branch.
+    pub point_index: usize,
+    /// Describing-function branch label of the point (`touch`, `dwell`, ...).
+    pub df_branch: String,
+    /// Unstable points: `threshold_sigma / sigma_predicted - 1` (the bisection's basin boundary
+    /// against the predicted saddle amplitude).
+    pub threshold_error: Option<f64>,
+    /// The check itself (prediction, verdict, simulated result, relative differences).
+    #[serde(flatten)]
+    pub row: VerifyRow,
+}
+
+/// Picks up to `n` indices of `pts` (eligible ones only), evenly spaced in arclength in
+/// `(sigma, ln w, a1 / 10)`, in order along the branch and without repeats.
+fn pick_points(pts: &[crate::balance::CurvePoint], sigma_min: f64, n: usize) -> Vec<usize> {
+    use crate::balance::Stability;
+    let ok: Vec<usize> = (0..pts.len())
+        .filter(|&i| {
+            let p = &pts[i];
+            p.sigma >= sigma_min
+                && p.stability != Stability::Indeterminate
+                && p.sigma.is_finite()
+                && p.w > 0.0
+        })
+        .collect();
+    if ok.is_empty() || n == 0 {
+        return Vec::new();
+    }
+    let mut s = vec![0.0; ok.len()];
+    for k in 1..ok.len() {
+        let (p, q) = (&pts[ok[k - 1]], &pts[ok[k]]);
+        let d = ((q.sigma - p.sigma).powi(2)
+            + (q.w.ln() - p.w.ln()).powi(2)
+            + ((q.a1 - p.a1) / 10.0).powi(2))
+        .sqrt();
+        s[k] = s[k - 1] + d;
+    }
+    let total = s[ok.len() - 1];
+    let mut out: Vec<usize> = Vec::new();
+    for j in 0..n {
+        let target = total * (j as f64 + 0.5) / n as f64;
+        let k = (0..ok.len())
+            .min_by(|&a, &b| (s[a] - target).abs().total_cmp(&(s[b] - target).abs()))
+            .unwrap_or(0);
+        if !out.contains(&ok[k]) {
+            out.push(ok[k]);
+        }
+    }
+    out
+}
+
+/// [`verify`] along the nonlinear stability boundaries of [`crate::balance::boundaries`] (figures
+/// 12-13): traces the boundary branches for `base.xi`, every `a0` in `a0s` and `wn` in `wns`
+/// (engine describing function [`crate::balance::EngineDf`] at `base.beta_limit_deg`, default
+/// search box, `settings.a1_max`), picks up to `settings.points_per_branch` points per branch
+/// ([`BoundaryVerifySettings`]: evenly in arclength, skipping `sigma < sigma_min` and points of
+/// indeterminate stability), and checks each with the loop and vehicle of `base` (its `a0`, `wn`,
+/// `a1` and `t_end` replaced): stable points by a run from the linearised cycle, unstable ones by
+/// bisection on the start amplitude.
+///
+/// All points run in parallel on the rayon pool; rows come back ordered by `wn`, then `a0` (the
+/// order of [`crate::balance::boundaries`]), branch and point, independent of the thread count.
+/// `progress(done, total)` is called once per checked point (from the worker threads).
+///
+/// # Errors
+///
+/// Those of [`verify`] and of [`crate::balance::boundaries`] (`xi` in (0, 1), positive `wn`, ...).
+pub fn verify_boundaries(
+    base: &SimConfig,
+    a0s: &[f64],
+    wns: &[f64],
+    settings: &BoundaryVerifySettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<BoundaryVerifyRow>> {
+    use crate::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox, Stability};
+    base.validate()?;
+    require_positive("stable_t_end", settings.stable_t_end)?;
+    require_positive("threshold_t_end", settings.threshold_t_end)?;
+    let vs = &settings.verify;
+    require_positive("rel_tol", vs.rel_tol)?;
+    let (k_lo, k_hi) = vs.bracket;
+    if !(k_lo.is_finite() && k_hi.is_finite() && 0.0 < k_lo && k_lo < k_hi) {
+        return Err(Error::invalid(
+            "bracket",
+            k_lo,
+            format!("must satisfy 0 < lo < hi (hi = {k_hi})"),
+        ));
+    }
+    let plant = base.vehicle.plant()?;
+    let opts = ContinuationOptions {
+        a1_max: settings.a1_max,
+        ..ContinuationOptions::default()
+    };
+    let (xi, bl) = (base.xi, base.beta_limit_deg);
+    let curves = boundaries(
+        |wn| EngineDf::new(xi, wn, bl),
+        &plant,
+        xi,
+        a0s,
+        wns,
+        SearchBox::default(),
+        &opts,
+        &|| {},
+    )?;
+    // (config, prediction, a0, wn, branch, point, df label)
+    let mut jobs = Vec::new();
+    for c in &curves {
+        for (bi, b) in c.branches.iter().enumerate() {
+            for pi in pick_points(&b.points, settings.sigma_min, settings.points_per_branch) {
+                let p = &b.points[pi];
+                let stable = p.stability == Stability::Stable;
+                let mut cfg = base.clone();
+                cfg.a0 = c.a0;
+                cfg.wn = c.wn;
+                cfg.t_end = if stable {
+                    settings.stable_t_end
+                } else {
+                    settings.threshold_t_end
+                };
+                let pred = PredictedCycle {
+                    a1: p.a1,
+                    sigma: p.sigma,
+                    w: p.w,
+                    stable,
+                };
+                jobs.push((cfg, pred, c.a0, c.wn, bi, pi, p.branch.clone()));
+            }
+        }
+    }
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = jobs.len();
+    jobs.par_iter()
+        .map(|(cfg, pred, a0, wn, bi, pi, label)| {
+            cfg.validate()?;
+            let mut row = verify_one(cfg, pred, vs)?;
+            row.branch = Some(label.clone());
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(k, total);
+            Ok(BoundaryVerifyRow {
+                a0: *a0,
+                wn: *wn,
+                branch_index: *bi,
+                point_index: *pi,
+                df_branch: label.clone(),
+                threshold_error: row.threshold_sigma.map(|t| t / pred.sigma - 1.0),
+                row,
+            })
+        })
+        .collect()
+}

@@ -708,3 +708,62 @@ fn verify_along_the_harmonic_balance_predictions_of_the_worked_example() {
         }
     }
 }
+
+#[test]
+fn boundary_driven_verify_checks_every_branch_of_the_worked_example() {
+    use dfstab::balance::boundaries;
+    use dfstab::simulate::{verify_boundaries, BoundaryVerifySettings, Verdict};
+    let mut base = SimConfig::new(0.4, 2.0, 20.0, 0.0);
+    base.beta_limit_deg = 45.0;
+    let settings = BoundaryVerifySettings::default();
+    let rows = verify_boundaries(&base, &[20.0], &[2.0], &settings, &|_, _| {}).unwrap();
+    let plant = base.vehicle.plant().unwrap();
+    let curves = boundaries(
+        |wn| dfstab::balance::EngineDf::new(0.4, wn, 45.0),
+        &plant,
+        0.4,
+        &[20.0],
+        &[2.0],
+        dfstab::balance::SearchBox::default(),
+        &dfstab::balance::ContinuationOptions::default(),
+        &|| {},
+    )
+    .unwrap();
+    for (bi, b) in curves[0].branches.iter().enumerate() {
+        if b.points.iter().any(|p| {
+            p.sigma >= settings.sigma_min
+                && p.stability != dfstab::balance::Stability::Indeterminate
+        }) {
+            assert!(
+                rows.iter().any(|r| r.branch_index == bi),
+                "no row for branch {bi}"
+            );
+        }
+    }
+    // Ordered by branch, then point; every row is on the requested curve.
+    for w in rows.windows(2) {
+        assert!((w[0].branch_index, w[0].point_index) < (w[1].branch_index, w[1].point_index));
+    }
+    assert!(rows.iter().all(|r| r.a0 == 20.0 && r.wn == 2.0));
+    // Stable points near a1 = 35 agree with the prediction.
+    let near: Vec<_> = rows
+        .iter()
+        .filter(|r| r.row.predicted.stable && (r.row.predicted.a1 - 35.0).abs() < 15.0)
+        .collect();
+    assert!(!near.is_empty(), "{rows:#?}");
+    for r in near {
+        assert!(
+            matches!(
+                r.row.verdict,
+                Verdict::Confirmed | Verdict::ConfirmedNotPeriodic
+            ),
+            "{r:#?}"
+        );
+        assert!(r.row.sigma_error.unwrap().abs() < 0.1, "{r:#?}");
+        assert!(r.row.w_error.unwrap().abs() < 0.1, "{r:#?}");
+    }
+    // Unstable rows: a threshold (or an honest NoThreshold), with the relative difference.
+    for r in rows.iter().filter(|r| !r.row.predicted.stable) {
+        assert_eq!(r.threshold_error.is_some(), r.row.threshold_sigma.is_some());
+    }
+}
