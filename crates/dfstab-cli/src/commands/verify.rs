@@ -1,10 +1,15 @@
 //! `dfstab verify`: predicted limit cycles checked by simulation (the paper's analog-computer
 //! checkpoints): stable ones simulated from their linearised cycle, unstable ones bracketed by
-//! bisection on the start amplitude.
+//! bisection on the start amplitude. By default along every branch of `dfstab boundaries` (same
+//! parameters); with `--a1` or `--cycle`, at the given gains or predictions.
 
+use std::io::IsTerminal;
 use std::str::FromStr;
 
-use dfstab::simulate::{verify, verify_balance, PredictedCycle, SimConfig, VerifySettings};
+use dfstab::simulate::{
+    verify, verify_balance, verify_boundaries, BoundaryVerifyRow, BoundaryVerifySettings,
+    PredictedCycle, SimConfig, VerifyRow, VerifySettings,
+};
 
 use crate::common::{self, Format, NumList, VehicleArg};
 
@@ -40,30 +45,51 @@ impl FromStr for CycleSpec {
     }
 }
 
-/// Arguments of `dfstab verify`.
+/// Predicted limit cycles checked by simulation.
+///
+/// Without --a1 and --cycle: traces the stability boundaries exactly as `dfstab boundaries` (same
+/// --xi, --a0, --wn, --a1-max, --beta-limit, --vehicle), picks up to --points-per-branch points
+/// along every branch (evenly in arclength, skipping sigma < 0.05 and points of indeterminate
+/// stability), runs each stable one from its linearised cycle (--stable-t-end s) and bisects each
+/// unstable one on the start amplitude (--threshold-t-end s per run, at most 12 runs, relative
+/// width 1e-2). With --a1 LIST: every limit cycle harmonic balance finds at those gains, for each
+/// (a0, wn), runs of --t-end s. With --cycle: the given predictions.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Attitude gain a0 (dimensionless).
-    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
-    a0: f64,
-    /// Engine natural frequency wn, rad/s.
-    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
-    wn: f64,
-    /// Engine damping ratio xi.
+    /// Attitude gain(s) a0 (dimensionless).
+    #[arg(long, default_value = "10,20,30,40,50", allow_hyphen_values = true)]
+    a0: NumList,
+    /// Engine natural frequency(ies) wn, rad/s.
+    #[arg(long, default_value = "2,3,4,5", allow_hyphen_values = true)]
+    wn: NumList,
+    /// Engine damping ratio xi, in (0, 1).
     #[arg(long, default_value_t = 0.4, allow_hyphen_values = true)]
     xi: f64,
     /// Engine stop angle beta_l, degrees, in (0, 90].
     #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
     beta_limit: f64,
+    /// Largest rate gain a1 of the traced boundaries, s.
+    #[arg(long = "a1-max", default_value_t = 80.0, allow_hyphen_values = true)]
+    a1_max: f64,
+    /// Boundary points checked per branch at most.
+    #[arg(long, default_value_t = 3)]
+    points_per_branch: usize,
+    /// Boundary mode: simulated time of a stable-point run, s.
+    #[arg(long, default_value_t = 150.0, allow_hyphen_values = true)]
+    stable_t_end: f64,
+    /// Boundary mode: simulated time of each bisection run, s.
+    #[arg(long, default_value_t = 100.0, allow_hyphen_values = true)]
+    threshold_t_end: f64,
     /// Rate gain(s) a1, s: verify every limit cycle that harmonic balance (`dfstab limit-cycles`)
-    /// predicts for them. Lists: `a,b,c` or `start:stop:step`.
-    #[arg(long, allow_hyphen_values = true, required_unless_present = "cycle")]
+    /// predicts for them, for each (a0, wn). Lists: `a,b,c` or `start:stop:step`.
+    #[arg(long, allow_hyphen_values = true)]
     a1: Option<NumList>,
     /// Instead of (or besides) --a1, a given prediction A1:SIGMA:W:stable|unstable (rate gain a1 in
-    /// s, amplitude ratio beta0/beta_l, frequency in rad/s, stability); repeatable.
+    /// s, amplitude ratio beta0/beta_l, frequency in rad/s, stability); repeatable; checked for
+    /// each (a0, wn).
     #[arg(long, value_name = "A1:SIGMA:W:KIND")]
     cycle: Vec<CycleSpec>,
-    /// Simulated time per run, s.
+    /// With --a1 or --cycle: simulated time per run, s.
     #[arg(long, default_value_t = 300.0, allow_hyphen_values = true)]
     t_end: f64,
     /// Relative tolerance on sigma and w for a confirmed stable cycle.
@@ -87,9 +113,57 @@ fn name<T: serde::Serialize>(v: T) -> String {
         .unwrap_or_default()
 }
 
+fn progress_bar() -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(0);
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    Some(b)
+}
+
+/// The rows of `--a1` / `--cycle` mode, with their (a0, wn) context.
+fn explicit_rows(
+    args: &Args,
+    base: &SimConfig,
+    settings: &VerifySettings,
+) -> anyhow::Result<Vec<BoundaryVerifyRow>> {
+    let cycles: Vec<PredictedCycle> = args.cycle.iter().map(|c| c.0).collect();
+    let mut out = Vec::new();
+    for &wn in &args.wn.0 {
+        for &a0 in &args.a0.0 {
+            let mut b = base.clone();
+            b.a0 = a0;
+            b.wn = wn;
+            let mut rows: Vec<VerifyRow> = match &args.a1 {
+                Some(a1s) => verify_balance(&b, &a1s.0, settings)?,
+                None => Vec::new(),
+            };
+            rows.extend(verify(&b, &cycles, settings)?);
+            out.extend(
+                rows.into_iter()
+                    .enumerate()
+                    .map(|(k, row)| BoundaryVerifyRow {
+                        a0,
+                        wn,
+                        branch_index: 0,
+                        point_index: k,
+                        df_branch: row.branch.clone().unwrap_or_default(),
+                        threshold_error: row.threshold_sigma.map(|t| t / row.predicted.sigma - 1.0),
+                        row,
+                    }),
+            );
+        }
+    }
+    Ok(out)
+}
+
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let mut base = SimConfig::new(args.xi, args.wn, args.a0, 0.0);
+    let mut base = SimConfig::new(args.xi, args.wn.0[0], args.a0.0[0], 0.0);
     base.vehicle = args.vehicle.load()?;
     base.beta_limit_deg = args.beta_limit;
     base.t_end = args.t_end;
@@ -97,18 +171,43 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         rel_tol: args.rel_tol,
         ..VerifySettings::default()
     };
-    let mut rows = match &args.a1 {
-        Some(a1s) => verify_balance(&base, &a1s.0, &settings)?,
-        None => Vec::new(),
+    let boundary_mode = args.a1.is_none() && args.cycle.is_empty();
+    let rows = if boundary_mode {
+        let bs = BoundaryVerifySettings {
+            a1_max: args.a1_max,
+            points_per_branch: args.points_per_branch,
+            stable_t_end: args.stable_t_end,
+            threshold_t_end: args.threshold_t_end,
+            verify: VerifySettings {
+                rel_tol: args.rel_tol,
+                ..BoundaryVerifySettings::default().verify
+            },
+            ..BoundaryVerifySettings::default()
+        };
+        let bar = progress_bar();
+        let tick = |done: usize, total: usize| {
+            if let Some(b) = &bar {
+                b.set_length(total as u64);
+                b.set_position(done as u64);
+            }
+        };
+        let rows = verify_boundaries(&base, &args.a0.0, &args.wn.0, &bs, &tick)?;
+        if let Some(b) = &bar {
+            b.finish_and_clear();
+        }
+        rows
+    } else {
+        explicit_rows(args, &base, &settings)?
     };
-    let cycles: Vec<PredictedCycle> = args.cycle.iter().map(|c| c.0).collect();
-    rows.extend(verify(&base, &cycles, &settings)?);
     if args.format == Format::Json {
         return common::print(&common::to_json(&rows)?);
     }
     let header = [
-        "a1",
+        "a0",
+        "wn",
         "branch",
+        "a1",
+        "df_branch",
         "predicted",
         "sigma_pred",
         "w_pred",
@@ -119,14 +218,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "sigma_err",
         "w_err",
         "threshold_sigma",
+        "threshold_err",
     ];
     let table: Vec<Vec<String>> = rows
         .iter()
-        .map(|r| {
+        .map(|br| {
+            let r = &br.row;
             let p = &r.predicted;
             let sim = r.simulated.as_ref();
             vec![
-                common::num(p.a1),
+                common::num(br.a0),
+                common::num(br.wn),
+                if boundary_mode {
+                    br.branch_index.to_string()
+                } else {
+                    "-".into()
+                },
+                common::sig(p.a1, 5),
                 r.branch.clone().unwrap_or_else(|| "-".into()),
                 if p.stable { "stable" } else { "unstable" }.into(),
                 common::sig(p.sigma, 5),
@@ -144,16 +252,24 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 opt(r.sigma_error),
                 opt(r.w_error),
                 opt(r.threshold_sigma),
+                opt(br.threshold_error),
             ]
         })
         .collect();
     if args.format == Format::Csv {
         return common::print(&common::to_csv(&header, &table)?);
     }
+    let runs = if boundary_mode {
+        format!(
+            "boundary points, {} s stable runs, {} s bisection runs",
+            args.stable_t_end, args.threshold_t_end
+        )
+    } else {
+        format!("{} s per run", args.t_end)
+    };
     let mut s = format!(
-        "Predicted limit cycles against simulation: a0 = {}, wn = {} rad/s, xi = {}, beta_l = {} \
-         deg, {} s per run\n\n",
-        args.a0, args.wn, args.xi, args.beta_limit, args.t_end
+        "Predicted limit cycles against simulation: xi = {}, beta_l = {} deg, {runs}\n\n",
+        args.xi, args.beta_limit
     );
     s.push_str(&common::to_table(&header, &table));
     common::print(&s)
