@@ -175,6 +175,10 @@ fn near_cycle_start_reaches_the_same_cycle() {
 fn verify_tables_predicted_against_simulated() {
     let out = dfstab(&[
         "verify",
+        "--a0",
+        "20",
+        "--wn",
+        "2",
         "--beta-limit",
         "45",
         "--cycle",
@@ -186,15 +190,22 @@ fn verify_tables_predicted_against_simulated() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v.as_array().unwrap().len(), 1);
     let row = &v[0];
     assert_eq!(row["verdict"], "confirmed");
     assert_eq!(row["simulated"]["outcome"], "limit_cycle");
     assert!(row["sigma_error"].as_f64().unwrap().abs() < 0.01);
     assert_bad(&["verify", "--cycle", "35:1:2"], "--cycle");
-    assert_bad(&["verify"], "required");
+    assert_bad(&["verify", "--a0", "20,x"], "--a0");
+    assert_bad(&["verify", "--xi", "1.5", "--a0", "20", "--wn", "2"], "xi");
+    assert_bad(&["verify", "--a0", "20", "--wn", "-2"], "wn");
     // Along the harmonic-balance predictions.
     let out = dfstab(&[
         "verify",
+        "--a0",
+        "20",
+        "--wn",
+        "2",
         "--beta-limit",
         "45",
         "--a1",
@@ -209,4 +220,69 @@ fn verify_tables_predicted_against_simulated() {
     assert_eq!(v[0]["branch"], "touch");
     assert_eq!(v[0]["verdict"], "confirmed");
     assert_bad(&["verify", "--cycle", "35:-1:2:stable"], "sigma");
+}
+
+#[test]
+fn verify_along_the_boundaries_has_rows_with_context() {
+    let out = dfstab(&[
+        "verify",
+        "--xi",
+        "0.4",
+        "--a0",
+        "20",
+        "--wn",
+        "2",
+        "--beta-limit",
+        "45",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    assert!(!rows.is_empty());
+    for r in rows {
+        for key in [
+            "a0",
+            "wn",
+            "branch_index",
+            "point_index",
+            "df_branch",
+            "predicted",
+            "verdict",
+            "simulated",
+            "sigma_error",
+            "w_error",
+            "threshold_sigma",
+            "threshold_outcomes",
+            "threshold_error",
+        ] {
+            assert!(r.get(key).is_some(), "missing `{key}` in {r}");
+        }
+        assert_eq!(r["a0"], 20.0);
+        for key in ["a1", "sigma", "w", "stable"] {
+            assert!(r["predicted"].get(key).is_some(), "missing predicted.{key}");
+        }
+    }
+    assert!(rows
+        .iter()
+        .any(|r| r["verdict"] == "confirmed" || r["verdict"] == "confirmed_not_periodic"));
+    let csv = dfstab(&[
+        "verify",
+        "--a0",
+        "20",
+        "--wn",
+        "2",
+        "--beta-limit",
+        "45",
+        "--format",
+        "csv",
+    ]);
+    assert!(csv.status.success(), "{csv:?}");
+    let text = String::from_utf8_lossy(&csv.stdout);
+    assert!(
+        text.lines().next().unwrap().starts_with("a0,wn,branch,a1"),
+        "{text}"
+    );
+    assert_eq!(text.lines().count(), rows.len() + 1);
 }

@@ -1549,13 +1549,14 @@ pub fn verify_balance(
 
 /// Settings of [`verify_boundaries`]: which boundary points are checked and how long each run is.
 ///
-/// The defaults keep the whole figure-12 set (`xi = 0.4`, five `a0`, four `wn`, 47 branches, about
-/// 110 checked points) to a few seconds on two cores: stable points get one `stable_t_end = 150 s`
-/// run (the worked example's cycle change is about 1e-6 by then, so most settled cycles are
-/// labelled [`Outcome::LimitCycle`] and slower ones [`Outcome::Oscillation`] with the fundamental
-/// still measured); unstable points bisect with `threshold_t_end = 100 s` runs, to a relative
-/// width of 1e-2, at most 12 runs. A shorter threshold run counts more slowly diverging starts as
-/// bounded, so thresholds are biased upwards (see "Thresholds depend on the run length" in the
+/// The defaults keep the whole figure-12 set (`xi = 0.4`, five `a0`, four `wn`, 47 branches, 141
+/// checked points at `beta_l = 90 deg`) to about 1.5 s on two cores: stable points get one
+/// `stable_t_end = 300 s` run (as `dfstab verify --t-end`; at 150 s more of the touch-branch
+/// cycles are still settling and are labelled [`Outcome::Oscillation`], 40 rather than 25 of 86
+/// stable points, with the fundamental within a few per cent either way); unstable points bisect
+/// with `threshold_t_end = 200 s` runs to a relative width of 1e-2, at most 12 runs (instead of
+/// 1e-3 and 30 of [`VerifySettings::default`]). A shorter threshold run counts slowly diverging
+/// starts as bounded, which moves thresholds (see "Thresholds depend on the run length" in the
 /// module docs); lengthen both for a careful check of a single point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BoundaryVerifySettings {
@@ -1566,9 +1567,9 @@ pub struct BoundaryVerifySettings {
     /// Points with `sigma` below this are skipped (the `sigma -> 0` end on the linear boundary,
     /// where the cycle is tiny and its basin degenerate; default 0.05).
     pub sigma_min: f64,
-    /// Simulated time of a stable-point run, s (default 150).
+    /// Simulated time of a stable-point run, s (default 300).
     pub stable_t_end: f64,
-    /// Simulated time of each bisection run of an unstable point, s (default 100).
+    /// Simulated time of each bisection run of an unstable point, s (default 200).
     pub threshold_t_end: f64,
     /// Tolerance, bracket and bisection limits (defaults: `rel_tol` 0.1, bracket `(0.25, 2)`,
     /// `bisection_tol` 1e-2, `max_runs` 12).
@@ -1581,8 +1582,8 @@ impl Default for BoundaryVerifySettings {
             a1_max: 80.0,
             points_per_branch: 3,
             sigma_min: 0.05,
-            stable_t_end: 150.0,
-            threshold_t_end: 100.0,
+            stable_t_end: 300.0,
+            threshold_t_end: 200.0,
             verify: VerifySettings {
                 bisection_tol: 1e-2,
                 max_runs: 12,

@@ -75,10 +75,10 @@ pub struct Args {
     #[arg(long, default_value_t = 3)]
     points_per_branch: usize,
     /// Boundary mode: simulated time of a stable-point run, s.
-    #[arg(long, default_value_t = 150.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 300.0, allow_hyphen_values = true)]
     stable_t_end: f64,
     /// Boundary mode: simulated time of each bisection run, s.
-    #[arg(long, default_value_t = 100.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 200.0, allow_hyphen_values = true)]
     threshold_t_end: f64,
     /// Rate gain(s) a1, s: verify every limit cycle that harmonic balance (`dfstab limit-cycles`)
     /// predicts for them, for each (a0, wn). Lists: `a,b,c` or `start:stop:step`.

@@ -1,0 +1,34 @@
+//! Criterion benchmark of [`dfstab::simulate::verify_boundaries`] over the full figure-12 set:
+//! `xi = 0.4`, `a0 = 10..50` step 10, `wn = 2..5`, `a1` up to 80, `beta_l = 90 deg`, default
+//! [`dfstab::simulate::BoundaryVerifySettings`] (up to 3 points per branch, 300 s stable runs,
+//! bisection with 200 s runs, relative width 1e-2, at most 12 runs). Target: under 10 s on two
+//! cores.
+//!
+//! Recorded median (2 shared cores, load average about 4.4): 1.36 s (10 samples, range of the
+//! estimate 1.13-1.38 s), 141 points.
+
+// criterion_group! generates an undocumented function.
+#![allow(missing_docs)]
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dfstab::simulate::{verify_boundaries, BoundaryVerifySettings, SimConfig};
+
+fn bench(c: &mut Criterion) {
+    let base = SimConfig::new(0.4, 2.0, 20.0, 0.0);
+    let settings = BoundaryVerifySettings::default();
+    let a0s = [10.0, 20.0, 30.0, 40.0, 50.0];
+    let wns = [2.0, 3.0, 4.0, 5.0];
+    let mut g = c.benchmark_group("verify figure 12");
+    g.sample_size(10);
+    g.bench_function("xi 0.4 a0 10-50 wn 2-5 a1 to 80", |b| {
+        b.iter(|| {
+            let rows = verify_boundaries(&base, &a0s, &wns, &settings, &|_, _| {}).unwrap();
+            assert!(!rows.is_empty());
+            rows
+        });
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
