@@ -28,7 +28,10 @@
 //! [`near_cycle_initial`] gives an initial state on the linearised limit cycle of a harmonic-balance
 //! prediction, [`bisect_threshold`] finds the disturbance size at which the outcome changes, and
 //! [`verify`] checks a list of predicted cycles (stable: simulate from the linearised cycle and
-//! compare `sigma`, `w`; unstable: bisect on the start amplitude for the basin boundary).
+//! compare `sigma`, `w`; unstable: bisect on the start amplitude for the basin boundary);
+//! [`verify_balance`] checks every harmonic-balance cycle at given gains, and
+//! [`verify_boundaries`] points along every branch of the stability boundaries of
+//! [`crate::balance::boundaries`].
 //!
 //! # Outcome detection ([`Outcome`])
 //!
@@ -106,6 +109,30 @@
 //!   at `a1 = 12` (`sigma = 1.5`, `w = 0.8`, figure 10(b)): [`verify`], bisecting on the amplitude
 //!   of a start on that linearised cycle, finds the boundary between the bounded oscillation and
 //!   divergence at `sigma = 1.528` (90 deg).
+//!
+//! ## `dfstab verify` on the worked example
+//!
+//! `dfstab verify --a0 20 --wn 2 --xi 0.4 --a1 12,35 --beta-limit 90` (then 45), 300 s runs,
+//! default [`VerifySettings`] (harmonic-balance predictions of [`verify_balance`]; errors are
+//! `simulated / predicted - 1`; for the unstable row the "simulated" value is the bisection
+//! threshold on the start amplitude, `threshold_err = threshold / sigma_pred - 1`):
+//!
+//! | `beta_l` | `a1` | DF branch | predicted | `sigma` pred | `w` pred | verdict | outcome | `sigma` sim | `w` sim | `sigma` err | `w` err |
+//! |----|----|-----------------|----------|--------|--------|--------------------------|----------------------|--------|--------|----------|----------|
+//! | 90 | 12 | one-sided-upper | stable   | 0.8045 | 1.1842 | `confirmed_not_periodic` | oscillation          | 0.8008 | 1.1839 | -0.46 %  | -0.02 %  |
+//! | 90 | 12 | dwell           | unstable | 2.0520 | 0.6369 | `threshold_found`        | oscillation/diverged | 1.8517 (threshold) | - | -9.8 % | - |
+//! | 90 | 35 | touch           | stable   | 0.8918 | 2.0164 | `confirmed_not_periodic` | oscillation          | 0.9271 | 1.9303 | +4.0 %   | -4.3 %   |
+//! | 45 | 35 | touch           | stable   | 1.0713 | 2.1566 | `confirmed`              | limit cycle          | 1.0674 | 2.1585 | -0.36 %  | +0.09 %  |
+//!
+//! At `a1 = 12`, `beta_l = 45 deg` harmonic balance finds no cycle (and every start diverges).
+//! Along the boundaries ([`verify_boundaries`], `dfstab verify --a0 20 --wn 2`, default
+//! [`BoundaryVerifySettings`]) the 90-degree curve has two branches: on the unstable dwell/touch
+//! branch 0 the bisection finds thresholds at `a1 = 20.6` (`sigma` 4.42 predicted, 6.88 found) and
+//! `a1 = 12.9` (2.77, 3.03) and none at `a1 = 10.9` (touch, `sigma = 0.90`); the stable touch
+//! branch 1 is confirmed at `a1 = 31.0, 50.7, 69.5` within 2.4 % in `sigma` and 2.8 % in `w`
+//! (the first not periodic). At 45 deg the single branch is confirmed at `a1 = 24.9` (1.0 %,
+//! 1.2 %) and `a1 = 61.2` (0.9 %, 0.3 %); its unstable dwell point at `a1 = 12.2` shows no
+//! threshold in the bracket `(0.25, 2) sigma` with 200 s runs.
 //!
 //! # Numerical hazards
 //!
