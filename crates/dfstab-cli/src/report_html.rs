@@ -45,6 +45,7 @@ td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: now
 tr.pass td.status { background: #d9f2dd; color: #145a1f; font-weight: bold; }
 tr.fail td.status { background: #f9d6d5; color: #8a1410; font-weight: bold; }
 tr.pending td.status { background: #f0f0f0; color: #666; }
+td.note { font-size: 0.85em; max-width: 28em; }
 figure { margin: 1.5em 0 2.5em; }
 figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: 0.92em; color: #444; margin-top: 0.4em; }
@@ -83,19 +84,29 @@ fn comparison(r: &Results, o: &mut String) {
     ));
     o.push_str(
         "<p>One row per number the paper states. Difference = (dfstab − paper)/|paper|; a row passes \
-         when its magnitude is within the tolerance. Values read off the paper's graphs carry a 15 % \
-         tolerance.</p>\n",
+         when its magnitude is within the tolerance. Values read off the paper's figure 8 carry a 15 % \
+         tolerance, those its text reads off the figure-10 construction 5 %; a stability must match \
+         exactly. Rows marked known discrepancy fail their tolerance for the reason in their note.</p>\n",
     );
     o.push_str(
         "<table id=\"comparison-table\">\n<thead><tr><th>quantity</th><th>unit</th><th>paper</th>\
-         <th>dfstab</th><th>difference</th><th>tolerance</th><th>result</th><th>source</th></tr></thead>\n<tbody>\n",
+         <th>dfstab</th><th>difference</th><th>tolerance</th><th>result</th><th>source</th><th>note</th></tr></thead>\n<tbody>\n",
     );
     for c in &r.checks {
-        let tolerance = format!("{:.0} %", c.tolerance * 100.0);
+        let tolerance = if c.tolerance < 1e-6 {
+            "exact".to_string()
+        } else {
+            format!("{:.0} %", c.tolerance * 100.0)
+        };
+        let status = if c.known_discrepancy && c.status == Status::Fail {
+            "fail (known discrepancy)"
+        } else {
+            c.status.as_str()
+        };
         o.push_str(&format!(
             "<tr id=\"check-{}\" class=\"{}\"><td>{}</td><td>{}</td><td class=\"num\">{}</td>\
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
-             <td class=\"status\">{}</td><td>{}</td></tr>\n",
+             <td class=\"status\">{}</td><td>{}</td><td class=\"note\">{}</td></tr>\n",
             esc(&c.id),
             c.status.as_str(),
             esc(&c.quantity),
@@ -105,8 +116,9 @@ fn comparison(r: &Results, o: &mut String) {
             c.difference
                 .map_or_else(|| "—".into(), |d| format!("{:+.1} %", d * 100.0)),
             tolerance,
-            c.status.as_str(),
+            status,
             esc(&c.source),
+            esc(&c.note),
         ));
     }
     o.push_str("</tbody>\n</table>\n</section>\n");

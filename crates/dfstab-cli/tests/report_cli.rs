@@ -132,15 +132,33 @@ fn report_writes_every_listed_file_and_they_parse() {
             "tolerance",
             "status",
             "source",
+            "known_discrepancy",
+            "note",
         ] {
             assert!(c.get(key).is_some(), "check lacks `{key}`: {c}");
         }
         let status = c["status"].as_str().unwrap();
-        assert!(status == "pass" || status == "pending", "{c}");
+        // A row may fail only as a known, explained discrepancy.
+        assert!(
+            status == "pass"
+                || status == "pending"
+                || (status == "fail"
+                    && c["known_discrepancy"] == true
+                    && !c["note"].as_str().unwrap().is_empty()),
+            "{c}"
+        );
         assert_eq!(status == "pending", c["dfstab"].is_null(), "{c}");
     }
     let passing = checks.iter().filter(|c| c["status"] == "pass").count();
-    assert!(passing >= 5, "the five figure-8 rows should pass");
+    assert!(
+        passing >= 8,
+        "the five figure-8 rows and the three a1 = 35 rows should pass"
+    );
+    let known = checks
+        .iter()
+        .filter(|c| c["known_discrepancy"] == true)
+        .count();
+    assert_eq!(known, 3, "beta_l = 45 and the a1 = 12 unstable limit cycle");
 
     // The page embeds every figure and needs nothing from the network.
     let html = std::fs::read_to_string(dir.join("index.html")).unwrap();

@@ -9,6 +9,8 @@
 
 use serde::Serialize;
 
+use dfstab::balance::{LimitCycle, Stability};
+
 use super::results::Results;
 
 /// Outcome of one comparison.
@@ -50,6 +52,11 @@ pub struct CheckSpec {
     pub source: &'static str,
     /// dfstab's value, from the results; `None` while the analysis is not available.
     pub value: fn(&Results) -> Option<f64>,
+    /// A known, explained discrepancy: the row is expected to fail its tolerance (the status still
+    /// says so), and [`CheckSpec::note`] says why.
+    pub known_discrepancy: bool,
+    /// Remarks shown with the row (how the value is read, why it differs); may be empty.
+    pub note: &'static str,
 }
 
 /// One row of the comparison table.
@@ -73,6 +80,10 @@ pub struct Check {
     pub status: Status,
     /// Where the paper states the value.
     pub source: String,
+    /// Whether the difference is known and explained in `note` (the row is expected to fail).
+    pub known_discrepancy: bool,
+    /// Remarks (may be empty).
+    pub note: String,
 }
 
 /// The stable `mu` interval at `(xi, wn, a0)` from the figure-8 results, if there is exactly one.
@@ -99,6 +110,56 @@ fn max_a0(r: &Results, xi: f64, wn: f64) -> Option<f64> {
 /// The figure-8 tolerance: values read off a small graph.
 const GRAPH: f64 = 0.15;
 
+/// The figure-10 tolerance: values the text reads off the gain-phase construction.
+const FIG10: f64 = 0.05;
+
+/// Tolerance of a comparison that must match exactly (a stability encoded as +1/-1).
+const EXACT: f64 = 1e-9;
+
+/// The limit cycle of the worked example `(beta_l, a1)` nearest (in `ln sigma`, `ln w`) to the
+/// paper's point `(sigma, w)`, among those with stability `only` if given.
+fn nearest_cycle(
+    r: &Results,
+    beta_l: f64,
+    a1: f64,
+    (sigma, w): (f64, f64),
+    only: Option<Stability>,
+) -> Option<&LimitCycle> {
+    let wc =
+        r.worked.as_ref()?.iter().find(|c| {
+            (c.beta_limit_deg - beta_l).abs() < 1e-12 && (c.case.a1 - a1).abs() < 1e-12
+        })?;
+    let d = |c: &LimitCycle| (c.sigma / sigma).ln().powi(2) + (c.w / w).ln().powi(2);
+    wc.case
+        .limit_cycles
+        .cycles
+        .iter()
+        .filter(|c| only.is_none_or(|s| c.stability == s))
+        .min_by(|a, b| d(a).total_cmp(&d(b)))
+}
+
+/// `+1` for a stable limit cycle, `-1` for an unstable one, `None` when indeterminate.
+fn stability_sign(c: &LimitCycle) -> Option<f64> {
+    match c.stability {
+        Stability::Stable => Some(1.0),
+        Stability::Unstable => Some(-1.0),
+        Stability::Indeterminate => None,
+    }
+}
+
+const NOTE_A1_35: &str =
+    "Harmonic balance (balance::case) with the engine's describing function at \
+     β_l = 90°, nearest limit cycle to the paper's point.";
+const NOTE_BETA45: &str =
+    "Known discrepancy. dfstab solves eq. (28) again with 45° stops (γ = sin β \
+     changes N): σ = 1.071, β₀ = σ·45°. The paper instead rescales the 90° result, β₀ = 0.9 × 45°, \
+     which sin β does not allow; its figures were evidently drawn for 90° stops.";
+const NOTE_A1_12: &str = "Known discrepancy (graph reading). At low frequency the G curve and the 1/N \
+     curves run almost parallel in the gain-phase plane (Jacobian determinant 0.04 against 1.6 at \
+     a₁ = 35): the paper's point (1.5, 0.8) misses eq. (28) by only 0.04 dB and 0.6°, so a sub-degree \
+     reading error moves the intersection far. dfstab's root has residual 2e-13; it also finds the \
+     stable one-sided limit cycle σ = 0.80, ω = 1.18 that the paper misses (see balance.rs).";
+
 /// Every number the paper states, in the order of the paper.
 pub const SPECS: &[CheckSpec] = &[
     CheckSpec {
@@ -109,6 +170,8 @@ pub const SPECS: &[CheckSpec] = &[
         tolerance: GRAPH,
         source: "fig. 8(a), text: 0.35 ≤ μ ≤ 1.2",
         value: |r| mu_interval(r, 0.7, 2.0, 10.0).map(|m| m.0),
+        known_discrepancy: false,
+        note: "",
     },
     CheckSpec {
         id: "fig8a_wn2_a0_10_mu_hi",
@@ -118,6 +181,8 @@ pub const SPECS: &[CheckSpec] = &[
         tolerance: GRAPH,
         source: "fig. 8(a), text: 0.35 ≤ μ ≤ 1.2",
         value: |r| mu_interval(r, 0.7, 2.0, 10.0).and_then(|m| m.1),
+        known_discrepancy: false,
+        note: "",
     },
     CheckSpec {
         id: "fig8a_wn4_a0_10_mu_lo",
@@ -127,6 +192,8 @@ pub const SPECS: &[CheckSpec] = &[
         tolerance: GRAPH,
         source: "fig. 8(a), text: about 0.13 ≤ μ ≤ 2.7",
         value: |r| mu_interval(r, 0.7, 4.0, 10.0).map(|m| m.0),
+        known_discrepancy: false,
+        note: "",
     },
     CheckSpec {
         id: "fig8a_wn4_a0_10_mu_hi",
@@ -136,6 +203,8 @@ pub const SPECS: &[CheckSpec] = &[
         tolerance: GRAPH,
         source: "fig. 8(a), text: about 0.13 ≤ μ ≤ 2.7",
         value: |r| mu_interval(r, 0.7, 4.0, 10.0).and_then(|m| m.1),
+        known_discrepancy: false,
+        note: "",
     },
     CheckSpec {
         id: "fig8a_wn3_max_a0",
@@ -145,6 +214,8 @@ pub const SPECS: &[CheckSpec] = &[
         tolerance: GRAPH,
         source: "fig. 8(a), text: a₀ may only be increased to about 34",
         value: |r| max_a0(r, 0.7, 3.0),
+        known_discrepancy: false,
+        note: "",
     },
     CheckSpec {
         id: "fig10a_a1_35_sigma",
@@ -152,27 +223,46 @@ pub const SPECS: &[CheckSpec] = &[
             "a₀ = 20, ωₙ = 2 rad/s, ξ = 0.4, a₁ = 35 s: stable limit cycle, amplitude ratio σ",
         unit: "",
         paper: 0.9,
-        tolerance: GRAPH,
+        tolerance: FIG10,
         source: "fig. 10(a), text: σ about 0.9",
-        value: |_| None,
+        value: |r| nearest_cycle(r, 90.0, 35.0, (0.9, 2.0), None).map(|c| c.sigma),
+        known_discrepancy: false,
+        note: NOTE_A1_35,
     },
     CheckSpec {
         id: "fig10a_a1_35_w",
         quantity: "a₀ = 20, ωₙ = 2 rad/s, ξ = 0.4, a₁ = 35 s: stable limit cycle, frequency ω",
         unit: "rad/s",
         paper: 2.0,
-        tolerance: GRAPH,
+        tolerance: FIG10,
         source: "fig. 10(a), text: ω = 2 rad/s",
-        value: |_| None,
+        value: |r| nearest_cycle(r, 90.0, 35.0, (0.9, 2.0), None).map(|c| c.w),
+        known_discrepancy: false,
+        note: NOTE_A1_35,
+    },
+    CheckSpec {
+        id: "fig10a_a1_35_stability",
+        quantity: "a₀ = 20, ωₙ = 2 rad/s, ξ = 0.4, a₁ = 35 s: stability of that limit cycle \
+                   (+1 stable, −1 unstable)",
+        unit: "",
+        paper: 1.0,
+        tolerance: EXACT,
+        source: "fig. 10(a), text: a stable limit cycle",
+        value: |r| nearest_cycle(r, 90.0, 35.0, (0.9, 2.0), None).and_then(stability_sign),
+        known_discrepancy: false,
+        note: "Exact: the sign of the harmonic-balance Jacobian (balance.rs, Stability), encoded \
+               +1 = stable, −1 = unstable.",
     },
     CheckSpec {
         id: "fig10a_beta_l_45_beta0",
         quantity: "the same limit cycle with β_l = 45°: input amplitude β₀",
         unit: "deg",
         paper: 40.5,
-        tolerance: GRAPH,
+        tolerance: FIG10,
         source: "text after fig. 10(a): β₀ about 40.5°",
-        value: |_| None,
+        value: |r| nearest_cycle(r, 45.0, 35.0, (0.9, 2.0), None).map(|c| c.beta0_deg),
+        known_discrepancy: true,
+        note: NOTE_BETA45,
     },
     CheckSpec {
         id: "fig10b_a1_12_sigma",
@@ -180,18 +270,24 @@ pub const SPECS: &[CheckSpec] = &[
             "a₀ = 20, ωₙ = 2 rad/s, ξ = 0.4, a₁ = 12 s: unstable limit cycle, amplitude ratio σ",
         unit: "",
         paper: 1.5,
-        tolerance: GRAPH,
+        tolerance: FIG10,
         source: "fig. 10(b), text: σ = 1.5",
-        value: |_| None,
+        value: |r| {
+            nearest_cycle(r, 90.0, 12.0, (1.5, 0.8), Some(Stability::Unstable)).map(|c| c.sigma)
+        },
+        known_discrepancy: true,
+        note: NOTE_A1_12,
     },
     CheckSpec {
         id: "fig10b_a1_12_w",
         quantity: "a₀ = 20, ωₙ = 2 rad/s, ξ = 0.4, a₁ = 12 s: unstable limit cycle, frequency ω",
         unit: "rad/s",
         paper: 0.8,
-        tolerance: GRAPH,
+        tolerance: FIG10,
         source: "fig. 10(b), text: ω = 0.8 rad/s",
-        value: |_| None,
+        value: |r| nearest_cycle(r, 90.0, 12.0, (1.5, 0.8), Some(Stability::Unstable)).map(|c| c.w),
+        known_discrepancy: true,
+        note: NOTE_A1_12,
     },
 ];
 
@@ -219,6 +315,8 @@ pub fn row(s: &CheckSpec, value: Option<f64>) -> Check {
         tolerance: s.tolerance,
         status,
         source: s.source.into(),
+        known_discrepancy: s.known_discrepancy,
+        note: s.note.into(),
     }
 }
 

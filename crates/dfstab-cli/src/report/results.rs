@@ -9,6 +9,7 @@ use std::f64::consts::PI;
 
 use anyhow::Context;
 use dfstab::actuator::{steady_state, EngineParams};
+use dfstab::balance::{case, Case, DfTable, EngineDf, SearchBox};
 use dfstab::describing::{figure5_paper, Figure5};
 use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
 use dfstab::linear::{
@@ -51,6 +52,10 @@ pub struct Parameters {
     pub fig4_cases: Vec<(f64, f64, f64)>,
     /// Figure 4: samples per period.
     pub fig4_samples: usize,
+    /// The worked example of figure 10 (harmonic balance at `a0 = gain_phase_a0`, `xi = loop_xi`,
+    /// `wn = loop_wn`): `(beta_l in degrees, a1)` of each case. The paper's stated numbers are for
+    /// these stop angles, whatever the report's `beta_limit_deg`.
+    pub worked_cases: Vec<(f64, f64)>,
 }
 
 impl Parameters {
@@ -70,6 +75,7 @@ impl Parameters {
             root_locus_a1: (100.0, 401),
             fig4_cases: vec![(0.4, 1.2, 2.0), (0.2, 0.6, 1.0), (0.2, 1.0, 0.5)],
             fig4_samples: 400,
+            worked_cases: vec![(90.0, 35.0), (90.0, 12.0), (45.0, 35.0)],
         }
     }
 }
@@ -175,6 +181,39 @@ pub struct PlantSummary {
     pub poles: Vec<num_complex::Complex64>,
 }
 
+/// One case of the worked example: every limit cycle of `1 + N G = 0` (eq. 27) and the verdict.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorkedCase {
+    /// Stop angle `beta_l`, degrees.
+    pub beta_limit_deg: f64,
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Gains, limit cycles and verdict (`balance::case`).
+    pub case: Case,
+}
+
+/// Harmonic balance at each `(beta_l, a1)` of `par.worked_cases` (one `N` table per stop angle).
+fn worked_cases(plant: &dfstab::tf::Tf, par: &Parameters) -> anyhow::Result<Vec<WorkedCase>> {
+    let (xi, wn, a0) = (par.loop_xi, par.loop_wn, par.gain_phase_a0);
+    par.worked_cases
+        .par_iter()
+        .map(|&(beta, a1)| {
+            let nl = EngineDf::new(xi, wn, beta)?;
+            let table = DfTable::new(&nl, SearchBox::default())?;
+            let c = case(&table, plant, xi, wn, a0, a1)
+                .with_context(|| format!("limit cycles for a1 = {a1}, beta_l = {beta}"))?;
+            Ok(WorkedCase {
+                beta_limit_deg: beta,
+                xi,
+                wn,
+                case: c,
+            })
+        })
+        .collect()
+}
+
 /// Everything the report shows.
 #[derive(Debug, Clone, Serialize)]
 pub struct Results {
@@ -199,6 +238,8 @@ pub struct Results {
     /// Figure 5 (a) `xi = 0.4` and (b) `xi = 0.7`: the inverse describing function
     /// (`describing::figure5_paper` at the report's stop angle).
     pub fig5: Vec<Figure5>,
+    /// The worked example of figure 10 (`par.worked_cases`): limit cycles by harmonic balance.
+    pub worked: Option<Vec<WorkedCase>>,
     /// The comparison with the numbers the paper states, one row each.
     pub checks: Vec<Check>,
 }
@@ -319,97 +360,109 @@ pub fn compute(
     let plant = vehicle.plant()?;
     let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
 
-    let ((fig8, (fig4, fig5)), (fig9, (nichols, rl))) = rayon::join(
+    let (((fig8, (fig4, fig5)), (fig9, (nichols, rl))), worked) = rayon::join(
         || {
             rayon::join(
-                || {
-                    let r = par
-                        .fig8_xi
-                        .par_iter()
-                        .map(|&xi| fig8_part(&plant, par, xi))
-                        .collect::<anyhow::Result<Vec<_>>>();
-                    tick("figure 8: linear stability boundaries");
-                    r
-                },
                 || {
                     rayon::join(
                         || {
                             let r = par
-                                .fig4_cases
+                                .fig8_xi
                                 .par_iter()
-                                .map(|&(xi, om, sg)| {
-                                    engine_waveform(
-                                        xi,
-                                        om,
-                                        sg,
-                                        par.beta_limit_deg,
-                                        par.fig4_samples,
-                                    )
-                                })
+                                .map(|&xi| fig8_part(&plant, par, xi))
                                 .collect::<anyhow::Result<Vec<_>>>();
-                            tick("figure 4: engine waveforms");
+                            tick("figure 8: linear stability boundaries");
                             r
                         },
                         || {
-                            let r = figure5_paper(par.beta_limit_deg)
-                                .context("figure 5: inverse describing function");
-                            tick("figure 5: inverse describing function");
-                            r
+                            rayon::join(
+                                || {
+                                    let r = par
+                                        .fig4_cases
+                                        .par_iter()
+                                        .map(|&(xi, om, sg)| {
+                                            engine_waveform(
+                                                xi,
+                                                om,
+                                                sg,
+                                                par.beta_limit_deg,
+                                                par.fig4_samples,
+                                            )
+                                        })
+                                        .collect::<anyhow::Result<Vec<_>>>();
+                                    tick("figure 4: engine waveforms");
+                                    r
+                                },
+                                || {
+                                    let r = figure5_paper(par.beta_limit_deg)
+                                        .context("figure 5: inverse describing function");
+                                    tick("figure 5: inverse describing function");
+                                    r
+                                },
+                            )
+                        },
+                    )
+                },
+                || {
+                    rayon::join(
+                        || -> anyhow::Result<Fig9> {
+                            let (w0, w1, n) = par.gain_phase_w_range;
+                            let ws = log_grid(w0, w1, n)?;
+                            let curves = par
+                                .gain_phase_a1
+                                .iter()
+                                .map(|&a1| GainPhaseCurve {
+                                    a1,
+                                    points: gain_phase(
+                                        &open_loop_g(&plant, par.gain_phase_a0, a1),
+                                        &ws,
+                                    ),
+                                })
+                                .collect();
+                            tick("figure 9: gain-phase of G");
+                            Ok(Fig9 {
+                                a0: par.gain_phase_a0,
+                                curves,
+                            })
+                        },
+                        || {
+                            rayon::join(
+                                || -> anyhow::Result<Nichols> {
+                                    let (w0, w1, n) = par.gain_phase_w_range;
+                                    let ws = log_grid(w0, w1, n)?;
+                                    let mut curves = Vec::new();
+                                    let mut ms = Vec::new();
+                                    for &a1 in &par.gain_phase_a1 {
+                                        let eg = linear_open_loop(&plant, &loop_p, a1);
+                                        curves.push(GainPhaseCurve {
+                                            a1,
+                                            points: gain_phase(&eg, &ws),
+                                        });
+                                        ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
+                                    }
+                                    tick("Nichols chart of E G");
+                                    Ok(Nichols {
+                                        params: loop_p,
+                                        curves,
+                                        margins: ms,
+                                    })
+                                },
+                                || -> anyhow::Result<RootLocus> {
+                                    let (a1_max, n) = par.root_locus_a1;
+                                    let r = root_locus(&plant, &loop_p, a1_max, n)?;
+                                    tick("root locus");
+                                    Ok(r)
+                                },
+                            )
                         },
                     )
                 },
             )
         },
         || {
-            rayon::join(
-                || -> anyhow::Result<Fig9> {
-                    let (w0, w1, n) = par.gain_phase_w_range;
-                    let ws = log_grid(w0, w1, n)?;
-                    let curves = par
-                        .gain_phase_a1
-                        .iter()
-                        .map(|&a1| GainPhaseCurve {
-                            a1,
-                            points: gain_phase(&open_loop_g(&plant, par.gain_phase_a0, a1), &ws),
-                        })
-                        .collect();
-                    tick("figure 9: gain-phase of G");
-                    Ok(Fig9 {
-                        a0: par.gain_phase_a0,
-                        curves,
-                    })
-                },
-                || {
-                    rayon::join(
-                        || -> anyhow::Result<Nichols> {
-                            let (w0, w1, n) = par.gain_phase_w_range;
-                            let ws = log_grid(w0, w1, n)?;
-                            let mut curves = Vec::new();
-                            let mut ms = Vec::new();
-                            for &a1 in &par.gain_phase_a1 {
-                                let eg = linear_open_loop(&plant, &loop_p, a1);
-                                curves.push(GainPhaseCurve {
-                                    a1,
-                                    points: gain_phase(&eg, &ws),
-                                });
-                                ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
-                            }
-                            tick("Nichols chart of E G");
-                            Ok(Nichols {
-                                params: loop_p,
-                                curves,
-                                margins: ms,
-                            })
-                        },
-                        || -> anyhow::Result<RootLocus> {
-                            let (a1_max, n) = par.root_locus_a1;
-                            let r = root_locus(&plant, &loop_p, a1_max, n)?;
-                            tick("root locus");
-                            Ok(r)
-                        },
-                    )
-                },
-            )
+            let r = worked_cases(&plant, par);
+            tick("harmonic balance: worked example");
+            r
         },
     );
     let mut results = Results {
@@ -428,6 +481,7 @@ pub fn compute(
         nichols: nichols?,
         fig4: fig4?,
         fig5: fig5?,
+        worked: Some(worked?),
         checks: Vec::new(),
     };
     results.checks = checks::evaluate(&results);
@@ -435,4 +489,4 @@ pub fn compute(
 }
 
 /// Number of `tick` calls [`compute`] makes.
-pub const ANALYSES: u64 = 6;
+pub const ANALYSES: u64 = 7;
