@@ -21,7 +21,7 @@ fn run_report(dir: &Path) -> serde_json::Value {
 }
 
 /// The figures whose analyses are on main; later figures add to this list.
-const EXPECTED_FIGURES: [&str; 10] = [
+const EXPECTED_FIGURES: [&str; 12] = [
     "fig04a",
     "fig04b",
     "fig04c",
@@ -30,6 +30,8 @@ const EXPECTED_FIGURES: [&str; 10] = [
     "fig08a",
     "fig08b",
     "fig09",
+    "fig10a",
+    "fig10b",
     "nichols",
     "rootlocus",
 ];

@@ -159,6 +159,27 @@ pub fn registry() -> Vec<Figure> {
             fig9
         ),
         figure!(
+            "fig10a",
+            "Figure 10(a): limit cycle by the gain-phase construction, a₁ = 35 s",
+            "G(jω) (eq. 24, black, frequency dots in rad/s) over the dimensioned inverse describing \
+             function 1/N of the engine with stops (ωₙ = 2 rad/s, ξ = 0.4; default branch of N; \
+             balance::overlay): dashed lines of constant ω, coloured lines of constant σ = β₀/β_l. A \
+             limit cycle is where G(jω) meets the 1/N line of the same ω (eq. 28); the marked points are \
+             the exact roots of balance::limit_cycles (filled: stable, open: unstable, by the sign of \
+             the harmonic-balance Jacobian), labelled with the engine steady-state branch.",
+            fig10_data(0),
+            fig10(0)
+        ),
+        figure!(
+            "fig10b",
+            "Figure 10(b): limit cycles by the gain-phase construction, a₁ = 12 s",
+            "As figure 10(a), for a₁ = 12 s. The stable cycle lies on the one-sided (symmetry-breaking) \
+             branch of N, not on the default-branch lines drawn; the unstable one is on the dwell \
+             branch, where G and the 1/N lines run nearly parallel (the paper reads σ = 1.5, ω = 0.8).",
+            fig10_data(1),
+            fig10(1)
+        ),
+        figure!(
             "nichols",
             "Nichols chart of the linear loop E(s) G(s)",
             "Gain in dB against phase of the open loop with the linear engine E = ωₙ²/(s² + 2ξωₙ s + ωₙ²), \

@@ -9,7 +9,9 @@ use std::f64::consts::PI;
 
 use anyhow::Context;
 use dfstab::actuator::{steady_state, EngineParams};
-use dfstab::balance::{case, Case, DfTable, EngineDf, SearchBox};
+use dfstab::balance::{
+    case, overlay, Case, DfTable, EngineDf, LinearPart, Overlay, SearchBox, Stability,
+};
 use dfstab::describing::{figure5_paper, Figure5};
 use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
 use dfstab::linear::{
@@ -56,6 +58,18 @@ pub struct Parameters {
     /// `wn = loop_wn`): `(beta_l in degrees, a1)` of each case. The paper's stated numbers are for
     /// these stop angles, whatever the report's `beta_limit_deg`.
     pub worked_cases: Vec<(f64, f64)>,
+    /// Figure 10: rate gains of parts (a) and (b), s (at `a0 = gain_phase_a0`, `xi = loop_xi`,
+    /// `wn = loop_wn`, the report's stop angle).
+    pub fig10_a1: Vec<f64>,
+    /// Figure 10: frequency range `[w_min, w_max]` (rad/s) and points of `G` and of the
+    /// constant-`sigma` lines.
+    pub fig10_w_range: (f64, f64, usize),
+    /// Figure 10: amplitude-ratio range and points of the constant-`w` lines.
+    pub fig10_sigma_range: (f64, f64, usize),
+    /// Figure 10: frequencies of the constant-`w` lines of `1/N`, rad/s.
+    pub fig10_const_w: Vec<f64>,
+    /// Figure 10: amplitude ratios of the constant-`sigma` lines of `1/N`.
+    pub fig10_const_sigma: Vec<f64>,
 }
 
 impl Parameters {
@@ -76,6 +90,11 @@ impl Parameters {
             fig4_cases: vec![(0.4, 1.2, 2.0), (0.2, 0.6, 1.0), (0.2, 1.0, 0.5)],
             fig4_samples: 400,
             worked_cases: vec![(90.0, 35.0), (90.0, 12.0), (45.0, 35.0)],
+            fig10_a1: vec![35.0, 12.0],
+            fig10_w_range: (0.3, 5.0, 160),
+            fig10_sigma_range: (0.3, 3.0, 100),
+            fig10_const_w: vec![0.6, 0.8, 1.0, 1.2, 1.6, 2.0, 2.5, 3.0],
+            fig10_const_sigma: vec![0.5, 0.7, 0.9, 1.2, 1.5, 2.0, 3.0],
         }
     }
 }
@@ -214,6 +233,105 @@ fn worked_cases(plant: &dfstab::tf::Tf, par: &Parameters) -> anyhow::Result<Vec<
         .collect()
 }
 
+/// A limit cycle as marked in figure 10: at the point `G(jw)` of the gain-phase plane.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig10Cycle {
+    /// Amplitude ratio `sigma = beta0/beta_l`.
+    pub sigma: f64,
+    /// Frequency, rad/s.
+    pub w: f64,
+    /// Stability (sign of the harmonic-balance Jacobian).
+    pub stability: Stability,
+    /// Branch of the engine's describing function.
+    pub branch: String,
+    /// `|G(jw)|`.
+    pub mag: f64,
+    /// Phase of `G(jw)`, degrees, on the same sheet as the drawn `G` curve.
+    pub phase_deg: f64,
+}
+
+/// Figure 10, one part: the graphical construction of the limit cycles in the gain-phase plane.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig10Part {
+    /// Attitude gain.
+    pub a0: f64,
+    /// Rate gain, s.
+    pub a1: f64,
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// `G(jw)` and the dimensioned `1/N` lines (`balance::overlay`, default branch of `N`).
+    pub overlay: Overlay,
+    /// The limit cycles (`balance::case`, every branch).
+    pub cycles: Vec<Fig10Cycle>,
+}
+
+fn fig10_part(plant: &dfstab::tf::Tf, par: &Parameters, a1: f64) -> anyhow::Result<Fig10Part> {
+    let (xi, wn, a0, beta) = (
+        par.loop_xi,
+        par.loop_wn,
+        par.gain_phase_a0,
+        par.beta_limit_deg,
+    );
+    let nl = EngineDf::new(xi, wn, beta)?;
+    let table = DfTable::new(&nl, SearchBox::default())?;
+    let c = case(&table, plant, xi, wn, a0, a1)
+        .with_context(|| format!("figure 10: limit cycles for a1 = {a1}"))?;
+    let lp = LinearPart {
+        plant: plant.clone(),
+        a0,
+        a1,
+    };
+    let (w0, w1, nw) = par.fig10_w_range;
+    let (s0, s1, ns) = par.fig10_sigma_range;
+    let ws = log_grid(w0, w1, nw)?;
+    let sigmas = log_grid(s0, s1, ns)?;
+    let ov = overlay(
+        &nl,
+        &lp,
+        &ws,
+        &sigmas,
+        &par.fig10_const_w,
+        &par.fig10_const_sigma,
+    )
+    .with_context(|| format!("figure 10: gain-phase overlay for a1 = {a1}"))?;
+    let cycles = c
+        .limit_cycles
+        .cycles
+        .iter()
+        .map(|l| {
+            let g = lp.g(l.w);
+            // The drawn curve's phase at the nearest frequency picks the sheet.
+            let near =
+                ov.g.iter()
+                    .min_by(|a, b| (a.w / l.w).ln().abs().total_cmp(&(b.w / l.w).ln().abs()))
+                    .map_or(0.0, |p| p.phase_deg);
+            let ph = g.arg().to_degrees();
+            let phase_deg = ph + 360.0 * ((near - ph) / 360.0).round();
+            Fig10Cycle {
+                sigma: l.sigma,
+                w: l.w,
+                stability: l.stability,
+                branch: l.branch.clone(),
+                mag: g.norm(),
+                phase_deg,
+            }
+        })
+        .collect();
+    Ok(Fig10Part {
+        a0,
+        a1,
+        xi,
+        wn,
+        beta_limit_deg: beta,
+        overlay: ov,
+        cycles,
+    })
+}
+
 /// Everything the report shows.
 #[derive(Debug, Clone, Serialize)]
 pub struct Results {
@@ -240,6 +358,8 @@ pub struct Results {
     pub fig5: Vec<Figure5>,
     /// The worked example of figure 10 (`par.worked_cases`): limit cycles by harmonic balance.
     pub worked: Option<Vec<WorkedCase>>,
+    /// Figure 10 (a) and (b): the gain-phase construction of the limit cycles.
+    pub fig10: Option<Vec<Fig10Part>>,
     /// The comparison with the numbers the paper states, one row each.
     pub checks: Vec<Check>,
 }
@@ -360,7 +480,7 @@ pub fn compute(
     let plant = vehicle.plant()?;
     let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
 
-    let (((fig8, (fig4, fig5)), (fig9, (nichols, rl))), worked) = rayon::join(
+    let (((fig8, (fig4, fig5)), (fig9, (nichols, rl))), (worked, fig10)) = rayon::join(
         || {
             rayon::join(
                 || {
@@ -460,9 +580,22 @@ pub fn compute(
             )
         },
         || {
-            let r = worked_cases(&plant, par);
-            tick("harmonic balance: worked example");
-            r
+            rayon::join(
+                || {
+                    let r = worked_cases(&plant, par);
+                    tick("harmonic balance: worked example");
+                    r
+                },
+                || {
+                    let r = par
+                        .fig10_a1
+                        .par_iter()
+                        .map(|&a1| fig10_part(&plant, par, a1))
+                        .collect::<anyhow::Result<Vec<_>>>();
+                    tick("figure 10: gain-phase construction");
+                    r
+                },
+            )
         },
     );
     let mut results = Results {
@@ -482,6 +615,7 @@ pub fn compute(
         fig4: fig4?,
         fig5: fig5?,
         worked: Some(worked?),
+        fig10: Some(fig10?),
         checks: Vec::new(),
     };
     results.checks = checks::evaluate(&results);
@@ -489,4 +623,4 @@ pub fn compute(
 }
 
 /// Number of `tick` calls [`compute`] makes.
-pub const ANALYSES: u64 = 7;
+pub const ANALYSES: u64 = 8;
