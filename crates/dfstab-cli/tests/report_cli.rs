@@ -21,7 +21,7 @@ fn run_report(dir: &Path) -> serde_json::Value {
 }
 
 /// The figures whose analyses are on main; later figures add to this list.
-const EXPECTED_FIGURES: [&str; 12] = [
+const EXPECTED_FIGURES: [&str; 22] = [
     "fig04a",
     "fig04b",
     "fig04c",
@@ -32,6 +32,16 @@ const EXPECTED_FIGURES: [&str; 12] = [
     "fig09",
     "fig10a",
     "fig10b",
+    "fig12a",
+    "fig12b",
+    "fig12c",
+    "fig12d",
+    "fig12e",
+    "fig13a",
+    "fig13b",
+    "fig13c",
+    "fig13d",
+    "fig13e",
     "nichols",
     "rootlocus",
 ];

@@ -2,6 +2,7 @@
 //! figure on any plotters backend; each `name_data` gives the figure's data as a [`Table`] or `None`
 //! when the analysis is missing. Axis ranges, labels and styling are chosen here; no analysis is run.
 
+use dfstab::balance::{BoundaryCurves, CurvePoint, Stability};
 use dfstab::hybrid::ResponseKind;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -1129,6 +1130,262 @@ where
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperLeft)
+        .draw()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figures 12 and 13: nonlinear stability boundaries
+
+/// The boundary curves of figure 12 (`k = 0`) or 13 (`k = 1`), part `j` (attitude gain index), in
+/// `wn` order.
+fn boundary_part(r: &Results, k: usize, j: usize) -> Option<(f64, Vec<&BoundaryCurves>)> {
+    let set = r.boundaries.as_ref()?.get(k)?;
+    let a0 = *r.parameters.boundary_a0.get(j)?;
+    let curves: Vec<&BoundaryCurves> = set
+        .curves
+        .iter()
+        .filter(|c| (c.a0 - a0).abs() < 1e-12)
+        .collect();
+    Some((a0, curves))
+}
+
+/// Data of figure 12/13 (`k`), part `j`: every traced point, then the linear crossings.
+pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
+    let (_, curves) = boundary_part(r, k, j)?;
+    let mut rows = Vec::new();
+    for c in &curves {
+        for (b, br) in c.branches.iter().enumerate() {
+            for p in &br.points {
+                rows.push(vec![
+                    num(c.xi),
+                    num(c.a0),
+                    num(c.wn),
+                    b.to_string(),
+                    num(p.a1),
+                    num(p.sigma),
+                    num(p.w),
+                    format!("{:?}", p.stability).to_lowercase(),
+                    p.branch.clone(),
+                ]);
+            }
+        }
+        for &a1 in &c.linear_a1 {
+            rows.push(vec![
+                num(c.xi),
+                num(c.a0),
+                num(c.wn),
+                "linear".into(),
+                num(a1),
+                "0".into(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ]);
+        }
+    }
+    Some(Table {
+        header: vec![
+            "xi",
+            "a0",
+            "wn_rad_s",
+            "branch",
+            "a1_s",
+            "sigma",
+            "w_rad_s",
+            "stability",
+            "df_branch",
+        ],
+        rows,
+    })
+}
+
+/// Runs of one stability along a branch; the point where it changes belongs to both runs.
+fn stability_runs(pts: &[CurvePoint]) -> Vec<(bool, Vec<(f64, f64)>)> {
+    let mut out: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
+    for p in pts {
+        let xy = (p.a1, p.sigma);
+        let stable = match p.stability {
+            Stability::Stable => true,
+            Stability::Unstable => false,
+            Stability::Indeterminate => out.last().is_none_or(|r| r.0),
+        };
+        match out.last_mut() {
+            Some(run) if run.0 == stable => run.1.push(xy),
+            Some(run) => {
+                let last = *run.1.last().expect("runs are non-empty");
+                out.push((stable, vec![last, xy]));
+            }
+            None => out.push((stable, vec![xy])),
+        }
+    }
+    out
+}
+
+/// Figure 12/13 (`k`), part `j`: limit-cycle amplitude ratio `sigma` against `a1` for every `wn`
+/// (stable solid, unstable dashed), frequencies labelled along the branches, the linear boundary
+/// marked on `sigma = 0`.
+pub fn boundary<DB: DrawingBackend>(
+    r: &Results,
+    root: &DrawingArea<DB, Shift>,
+    k: usize,
+    j: usize,
+) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let Some((a0, curves)) = boundary_part(r, k, j) else {
+        return Ok(());
+    };
+    let xi = r
+        .boundaries
+        .as_ref()
+        .and_then(|b| b.get(k))
+        .map_or(0.0, |b| b.xi);
+    let x1 = r.parameters.boundary_a1_max;
+    let s_max = curves
+        .iter()
+        .flat_map(|c| c.branches.iter().flat_map(|b| b.points.iter()))
+        .map(|p| p.sigma)
+        .fold(0.0f64, f64::max);
+    let y1 = (s_max * 1.35).clamp(1.0, 5.4);
+    // The legend goes in the upper corner with fewer curve points under it.
+    let under = |left: bool| {
+        curves
+            .iter()
+            .flat_map(|c| c.branches.iter().flat_map(|b| b.points.iter()))
+            .filter(|p| p.sigma > 0.68 * y1 && (p.a1 < 0.34 * x1) == left)
+            .filter(|p| left || p.a1 > 0.66 * x1)
+            .count()
+    };
+    let corner = if under(true) < under(false) {
+        SeriesLabelPosition::UpperLeft
+    } else {
+        SeriesLabelPosition::UpperRight
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!(
+                "Limit-cycle amplitude: ξ = {xi}, a₀ = {a0}, β_l = {}°",
+                r.parameters.beta_limit_deg
+            ),
+            font(CAPTION),
+        )
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..x1, -0.04 * y1..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("rate gain a₁  [s]")
+        .y_desc("amplitude ratio σ = β₀/β_l")
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .draw()?;
+    chart.draw_series(LineSeries::new(
+        [(0.0, 0.0), (x1, 0.0)],
+        BLACK.stroke_width(1),
+    ))?;
+    let mut labels: Vec<(i32, i32)> = Vec::new();
+    for (i, c) in curves.iter().enumerate() {
+        let col = color(i);
+        let mut first = true;
+        for br in &c.branches {
+            for (stable, run) in stability_runs(&br.points) {
+                if run.len() < 2 {
+                    continue;
+                }
+                let s = if stable {
+                    chart.draw_series(LineSeries::new(run, col.stroke_width(LINE)))?
+                } else {
+                    chart.draw_series(DashedLineSeries::new(run, 8, 6, col.stroke_width(LINE)))?
+                };
+                if first {
+                    s.label(format!("ωₙ = {} rad/s", c.wn))
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE))
+                        });
+                    first = false;
+                }
+            }
+            // Frequency labels at a third and two thirds of the branch length (in plot units),
+            // skipped where another label is already near.
+            let pts = &br.points;
+            let d = |a: &CurvePoint, b: &CurvePoint| {
+                ((b.a1 - a.a1) / x1).hypot((b.sigma - a.sigma) / y1)
+            };
+            let total: f64 = pts.windows(2).map(|w| d(&w[0], &w[1])).sum();
+            let fractions: &[f64] = if total > 0.6 {
+                &[1.0 / 3.0, 2.0 / 3.0]
+            } else if total > 0.08 {
+                &[0.5]
+            } else {
+                &[]
+            };
+            let mut acc = 0.0;
+            let mut next = fractions.iter().peekable();
+            for w in pts.windows(2) {
+                acc += d(&w[0], &w[1]);
+                let Some(&&f) = next.peek() else { break };
+                if acc >= f * total {
+                    next.next();
+                    let p = &w[1];
+                    if p.sigma > y1 || p.a1 > x1 {
+                        continue;
+                    }
+                    let px = chart.backend_coord(&(p.a1, p.sigma));
+                    if labels
+                        .iter()
+                        .any(|q| (q.0 - px.0).abs() < 60 && (q.1 - px.1).abs() < 18)
+                    {
+                        continue;
+                    }
+                    labels.push(px);
+                    chart.draw_series(std::iter::once(
+                        EmptyElement::at((p.a1, p.sigma))
+                            + Circle::new((0, 0), 3, col.filled())
+                            + Text::new(
+                                format!("ω={}", crate::common::sig(p.w, 2)),
+                                (5, -3),
+                                font(14).color(&col).pos(Pos::new(HPos::Left, VPos::Bottom)),
+                            ),
+                    ))?;
+                }
+            }
+        }
+        chart.draw_series(
+            c.linear_a1
+                .iter()
+                .map(|&a1| TriangleMarker::new((a1, 0.0), 8, col.filled())),
+        )?;
+    }
+    let grey = RGBColor(90, 90, 90);
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+        .label("solid: stable limit cycle")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(2)));
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+        .label("dashed: unstable limit cycle")
+        .legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (8, 0)], grey.stroke_width(2))
+                + PathElement::new(vec![(14, 0), (24, 0)], grey.stroke_width(2))
+        });
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+        .label("linear boundary (σ → 0)")
+        .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 7, grey.filled()));
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(corner)
         .draw()?;
     Ok(())
 }

@@ -180,6 +180,86 @@ pub fn registry() -> Vec<Figure> {
             fig10(1)
         ),
         figure!(
+            "fig12a",
+            "Figure 12(a): nonlinear stability boundaries, ξ = 0.4, a₀ = 10",
+            "Limit cycles of the loop with the engine with stops, traced by pseudo-arclength \
+             continuation in (σ, ω, a₁) (balance::boundaries), for ωₙ = 2, 3, 4, 5 rad/s: amplitude \
+             ratio σ = β₀/β_l against the rate gain. Solid: stable limit cycle, dashed: unstable (sign \
+             of the harmonic-balance Jacobian); dots: frequency ω in rad/s; triangles on σ = 0: the \
+             linear stability boundary (linear::crossings), where the curves start. Curves end at the \
+             search box (σ ≤ 5), at σ → 0, or at a jump of the describing function.",
+            boundary_data(0, 0),
+            boundary(0, 0)
+        ),
+        figure!(
+            "fig12b",
+            "Figure 12(b): nonlinear stability boundaries, ξ = 0.4, a₀ = 20",
+            "As figure 12(a), for a₀ = 20.",
+            boundary_data(0, 1),
+            boundary(0, 1)
+        ),
+        figure!(
+            "fig12c",
+            "Figure 12(c): nonlinear stability boundaries, ξ = 0.4, a₀ = 30",
+            "As figure 12(a), for a₀ = 30.",
+            boundary_data(0, 2),
+            boundary(0, 2)
+        ),
+        figure!(
+            "fig12d",
+            "Figure 12(d): nonlinear stability boundaries, ξ = 0.4, a₀ = 40",
+            "As figure 12(a), for a₀ = 40.",
+            boundary_data(0, 3),
+            boundary(0, 3)
+        ),
+        figure!(
+            "fig12e",
+            "Figure 12(e): nonlinear stability boundaries, ξ = 0.4, a₀ = 50",
+            "As figure 12(a), for a₀ = 50.",
+            boundary_data(0, 4),
+            boundary(0, 4)
+        ),
+        figure!(
+            "fig13a",
+            "Figure 13(a): nonlinear stability boundaries, ξ = 0.7, a₀ = 10",
+            "Limit cycles of the loop with the engine with stops, traced by pseudo-arclength \
+             continuation in (σ, ω, a₁) (balance::boundaries), for ωₙ = 2, 3, 4, 5 rad/s: amplitude \
+             ratio σ = β₀/β_l against the rate gain. Solid: stable limit cycle, dashed: unstable (sign \
+             of the harmonic-balance Jacobian); dots: frequency ω in rad/s; triangles on σ = 0: the \
+             linear stability boundary (linear::crossings), where the curves start. Curves end at the \
+             search box (σ ≤ 5), at σ → 0, or at a jump of the describing function.",
+            boundary_data(1, 0),
+            boundary(1, 0)
+        ),
+        figure!(
+            "fig13b",
+            "Figure 13(b): nonlinear stability boundaries, ξ = 0.7, a₀ = 20",
+            "As figure 13(a), for a₀ = 20.",
+            boundary_data(1, 1),
+            boundary(1, 1)
+        ),
+        figure!(
+            "fig13c",
+            "Figure 13(c): nonlinear stability boundaries, ξ = 0.7, a₀ = 30",
+            "As figure 13(a), for a₀ = 30.",
+            boundary_data(1, 2),
+            boundary(1, 2)
+        ),
+        figure!(
+            "fig13d",
+            "Figure 13(d): nonlinear stability boundaries, ξ = 0.7, a₀ = 40",
+            "As figure 13(a), for a₀ = 40.",
+            boundary_data(1, 3),
+            boundary(1, 3)
+        ),
+        figure!(
+            "fig13e",
+            "Figure 13(e): nonlinear stability boundaries, ξ = 0.7, a₀ = 50",
+            "As figure 13(a), for a₀ = 50.",
+            boundary_data(1, 4),
+            boundary(1, 4)
+        ),
+        figure!(
             "nichols",
             "Nichols chart of the linear loop E(s) G(s)",
             "Gain in dB against phase of the open loop with the linear engine E = ωₙ²/(s² + 2ξωₙ s + ωₙ²), \

@@ -10,7 +10,8 @@ use std::f64::consts::PI;
 use anyhow::Context;
 use dfstab::actuator::{steady_state, EngineParams};
 use dfstab::balance::{
-    case, overlay, Case, DfTable, EngineDf, LinearPart, Overlay, SearchBox, Stability,
+    boundaries, case, overlay, BoundaryCurves, Case, ContinuationOptions, DfTable, EngineDf,
+    LinearPart, Overlay, SearchBox, Stability,
 };
 use dfstab::describing::{figure5_paper, Figure5};
 use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
@@ -70,6 +71,14 @@ pub struct Parameters {
     pub fig10_const_w: Vec<f64>,
     /// Figure 10: amplitude ratios of the constant-`sigma` lines of `1/N`.
     pub fig10_const_sigma: Vec<f64>,
+    /// Figures 12 and 13: engine damping ratios (one figure each).
+    pub boundary_xi: Vec<f64>,
+    /// Figures 12 and 13: attitude gains (parts a-e).
+    pub boundary_a0: Vec<f64>,
+    /// Figures 12 and 13: engine natural frequencies, rad/s (one curve family each).
+    pub boundary_wn: Vec<f64>,
+    /// Figures 12 and 13: largest rate gain traced, s.
+    pub boundary_a1_max: f64,
 }
 
 impl Parameters {
@@ -95,6 +104,10 @@ impl Parameters {
             fig10_sigma_range: (0.3, 3.0, 100),
             fig10_const_w: vec![0.6, 0.8, 1.0, 1.2, 1.6, 2.0, 2.5, 3.0],
             fig10_const_sigma: vec![0.5, 0.7, 0.9, 1.2, 1.5, 2.0, 3.0],
+            boundary_xi: vec![0.4, 0.7],
+            boundary_a0: vec![10.0, 20.0, 30.0, 40.0, 50.0],
+            boundary_wn: vec![2.0, 3.0, 4.0, 5.0],
+            boundary_a1_max: 80.0,
         }
     }
 }
@@ -332,6 +345,41 @@ fn fig10_part(plant: &dfstab::tf::Tf, par: &Parameters, a1: f64) -> anyhow::Resu
     })
 }
 
+/// Figures 12 (`xi = 0.4`) and 13 (`xi = 0.7`): the limit-cycle amplitude against `a1`.
+#[derive(Debug, Clone, Serialize)]
+pub struct BoundarySet {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// One entry per `(wn, a0)`, `wn` outer (`balance::boundaries`).
+    pub curves: Vec<BoundaryCurves>,
+}
+
+fn boundary_set(plant: &dfstab::tf::Tf, par: &Parameters, xi: f64) -> anyhow::Result<BoundarySet> {
+    let beta = par.beta_limit_deg;
+    let opts = ContinuationOptions {
+        a1_max: par.boundary_a1_max,
+        ..ContinuationOptions::default()
+    };
+    let curves = boundaries(
+        |wn| EngineDf::new(xi, wn, beta),
+        plant,
+        xi,
+        &par.boundary_a0,
+        &par.boundary_wn,
+        SearchBox::default(),
+        &opts,
+        &|| {},
+    )
+    .with_context(|| format!("nonlinear stability boundaries for xi = {xi}"))?;
+    Ok(BoundarySet {
+        xi,
+        beta_limit_deg: beta,
+        curves,
+    })
+}
+
 /// Everything the report shows.
 #[derive(Debug, Clone, Serialize)]
 pub struct Results {
@@ -360,6 +408,8 @@ pub struct Results {
     pub worked: Option<Vec<WorkedCase>>,
     /// Figure 10 (a) and (b): the gain-phase construction of the limit cycles.
     pub fig10: Option<Vec<Fig10Part>>,
+    /// Figures 12 and 13, in the order of `par.boundary_xi`.
+    pub boundaries: Option<Vec<BoundarySet>>,
     /// The comparison with the numbers the paper states, one row each.
     pub checks: Vec<Check>,
 }
@@ -480,7 +530,7 @@ pub fn compute(
     let plant = vehicle.plant()?;
     let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
 
-    let (((fig8, (fig4, fig5)), (fig9, (nichols, rl))), (worked, fig10)) = rayon::join(
+    let (((fig8, (fig4, fig5)), (fig9, (nichols, rl))), ((worked, fig10), bounds)) = rayon::join(
         || {
             rayon::join(
                 || {
@@ -582,17 +632,30 @@ pub fn compute(
         || {
             rayon::join(
                 || {
-                    let r = worked_cases(&plant, par);
-                    tick("harmonic balance: worked example");
-                    r
+                    rayon::join(
+                        || {
+                            let r = worked_cases(&plant, par);
+                            tick("harmonic balance: worked example");
+                            r
+                        },
+                        || {
+                            let r = par
+                                .fig10_a1
+                                .par_iter()
+                                .map(|&a1| fig10_part(&plant, par, a1))
+                                .collect::<anyhow::Result<Vec<_>>>();
+                            tick("figure 10: gain-phase construction");
+                            r
+                        },
+                    )
                 },
                 || {
                     let r = par
-                        .fig10_a1
+                        .boundary_xi
                         .par_iter()
-                        .map(|&a1| fig10_part(&plant, par, a1))
+                        .map(|&xi| boundary_set(&plant, par, xi))
                         .collect::<anyhow::Result<Vec<_>>>();
-                    tick("figure 10: gain-phase construction");
+                    tick("figures 12-13: nonlinear stability boundaries");
                     r
                 },
             )
@@ -616,6 +679,7 @@ pub fn compute(
         fig5: fig5?,
         worked: Some(worked?),
         fig10: Some(fig10?),
+        boundaries: Some(bounds?),
         checks: Vec::new(),
     };
     results.checks = checks::evaluate(&results);
@@ -623,4 +687,4 @@ pub fn compute(
 }
 
 /// Number of `tick` calls [`compute`] makes.
-pub const ANALYSES: u64 = 8;
+pub const ANALYSES: u64 = 9;
