@@ -21,7 +21,7 @@ fn run_report(dir: &Path) -> serde_json::Value {
 }
 
 /// The figures whose analyses are on main; later figures add to this list.
-const EXPECTED_FIGURES: [&str; 22] = [
+const EXPECTED_FIGURES: [&str; 23] = [
     "fig04a",
     "fig04b",
     "fig04c",
@@ -32,6 +32,7 @@ const EXPECTED_FIGURES: [&str; 22] = [
     "fig09",
     "fig10a",
     "fig10b",
+    "fig11",
     "fig12a",
     "fig12b",
     "fig12c",

@@ -180,6 +180,22 @@ pub fn registry() -> Vec<Figure> {
             fig10(1)
         ),
         figure!(
+            "fig11",
+            "Figure 11: the four regions, ξ = 0.4, ωₙ = 3 rad/s, a₀ = 20",
+            "Where a disturbance of amplitude ratio σ goes, for each rate gain (balance::region_map, \
+             slowly-varying-amplitude picture: between consecutive limit cycles the amplitude moves \
+             monotonically). Bands of a₁ by verdict: divergent (linearly unstable, no stable limit \
+             cycle), stable below the unstable limit cycle (linearly stable; larger disturbances \
+             diverge), stable limit cycle (linearly unstable; every motion settles on it). With the \
+             limit-cycle curves of figure 12(b) for ωₙ = 3 rad/s and the linear boundary. a₀ = 20 with \
+             ωₙ = 2 rad/s (the worked example) has no linearly stable a₁, so ωₙ = 3 rad/s is shown. The \
+             narrow divergent strip near a₁ ≈ 41-44 s is where the stable limit cycle crosses the jump \
+             band of N (the gap in the curve of figure 12(b)): the default-branch search finds no \
+             root there, so it is probably an artefact of the jump, not a real divergence.",
+            fig11_data,
+            fig11
+        ),
+        figure!(
             "fig12a",
             "Figure 12(a): nonlinear stability boundaries, ξ = 0.4, a₀ = 10",
             "Limit cycles of the loop with the engine with stops, traced by pseudo-arclength \

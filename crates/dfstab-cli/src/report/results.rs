@@ -10,8 +10,8 @@ use std::f64::consts::PI;
 use anyhow::Context;
 use dfstab::actuator::{steady_state, EngineParams};
 use dfstab::balance::{
-    boundaries, case, overlay, BoundaryCurves, Case, ContinuationOptions, DfTable, EngineDf,
-    LinearPart, Overlay, SearchBox, Stability,
+    boundaries, case, overlay, region_map, BoundaryCurves, Case, ContinuationOptions, DfTable,
+    EngineDf, LinearPart, Overlay, RegionMap, SearchBox, Stability,
 };
 use dfstab::describing::{figure5_paper, Figure5};
 use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
@@ -79,6 +79,12 @@ pub struct Parameters {
     pub boundary_wn: Vec<f64>,
     /// Figures 12 and 13: largest rate gain traced, s.
     pub boundary_a1_max: f64,
+    /// Figure 11: `(xi, wn, a0)` of the region map (a case where all four regions appear).
+    pub fig11_case: (f64, f64, f64),
+    /// Figure 11: rate gains `(first, last, count)`, uniform, s.
+    pub fig11_a1: (f64, f64, usize),
+    /// Figure 11: amplitude ratios `(first, last, count)`, uniform.
+    pub fig11_sigma: (f64, f64, usize),
 }
 
 impl Parameters {
@@ -108,6 +114,9 @@ impl Parameters {
             boundary_a0: vec![10.0, 20.0, 30.0, 40.0, 50.0],
             boundary_wn: vec![2.0, 3.0, 4.0, 5.0],
             boundary_a1_max: 80.0,
+            fig11_case: (0.4, 3.0, 20.0),
+            fig11_a1: (0.5, 80.0, 160),
+            fig11_sigma: (0.025, 5.0, 200),
         }
     }
 }
@@ -380,6 +389,51 @@ fn boundary_set(plant: &dfstab::tf::Tf, par: &Parameters, xi: f64) -> anyhow::Re
     })
 }
 
+/// Figure 11: where a disturbance of each amplitude goes, over `(a1, sigma)`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig11 {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// Fates and verdicts (`balance::region_map`).
+    pub map: RegionMap,
+}
+
+fn uniform(first: f64, last: f64, n: usize) -> Vec<f64> {
+    let n = n.max(2);
+    (0..n)
+        .map(|i| first + (last - first) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+fn fig11(plant: &dfstab::tf::Tf, par: &Parameters) -> anyhow::Result<Fig11> {
+    let (xi, wn, a0) = par.fig11_case;
+    let beta = par.beta_limit_deg;
+    let nl = EngineDf::new(xi, wn, beta)?;
+    let table = DfTable::new(&nl, SearchBox::default())?;
+    let (a, b, n) = par.fig11_a1;
+    let (c, d, m) = par.fig11_sigma;
+    let map = region_map(
+        &table,
+        plant,
+        xi,
+        wn,
+        a0,
+        &uniform(a, b, n),
+        &uniform(c, d, m),
+    )
+    .context("figure 11: region map")?;
+    Ok(Fig11 {
+        xi,
+        wn,
+        beta_limit_deg: beta,
+        map,
+    })
+}
+
 /// Everything the report shows.
 #[derive(Debug, Clone, Serialize)]
 pub struct Results {
@@ -410,6 +464,8 @@ pub struct Results {
     pub fig10: Option<Vec<Fig10Part>>,
     /// Figures 12 and 13, in the order of `par.boundary_xi`.
     pub boundaries: Option<Vec<BoundarySet>>,
+    /// Figure 11: the four regions.
+    pub fig11: Option<Fig11>,
     /// The comparison with the numbers the paper states, one row each.
     pub checks: Vec<Check>,
 }
@@ -530,137 +586,147 @@ pub fn compute(
     let plant = vehicle.plant()?;
     let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
 
-    let (((fig8, (fig4, fig5)), (fig9, (nichols, rl))), ((worked, fig10), bounds)) = rayon::join(
-        || {
-            rayon::join(
-                || {
-                    rayon::join(
-                        || {
-                            let r = par
-                                .fig8_xi
-                                .par_iter()
-                                .map(|&xi| fig8_part(&plant, par, xi))
-                                .collect::<anyhow::Result<Vec<_>>>();
-                            tick("figure 8: linear stability boundaries");
-                            r
-                        },
-                        || {
-                            rayon::join(
-                                || {
-                                    let r = par
-                                        .fig4_cases
-                                        .par_iter()
-                                        .map(|&(xi, om, sg)| {
-                                            engine_waveform(
-                                                xi,
-                                                om,
-                                                sg,
-                                                par.beta_limit_deg,
-                                                par.fig4_samples,
-                                            )
-                                        })
-                                        .collect::<anyhow::Result<Vec<_>>>();
-                                    tick("figure 4: engine waveforms");
-                                    r
-                                },
-                                || {
-                                    let r = figure5_paper(par.beta_limit_deg)
-                                        .context("figure 5: inverse describing function");
-                                    tick("figure 5: inverse describing function");
-                                    r
-                                },
-                            )
-                        },
-                    )
-                },
-                || {
-                    rayon::join(
-                        || -> anyhow::Result<Fig9> {
-                            let (w0, w1, n) = par.gain_phase_w_range;
-                            let ws = log_grid(w0, w1, n)?;
-                            let curves = par
-                                .gain_phase_a1
-                                .iter()
-                                .map(|&a1| GainPhaseCurve {
-                                    a1,
-                                    points: gain_phase(
-                                        &open_loop_g(&plant, par.gain_phase_a0, a1),
-                                        &ws,
-                                    ),
-                                })
-                                .collect();
-                            tick("figure 9: gain-phase of G");
-                            Ok(Fig9 {
-                                a0: par.gain_phase_a0,
-                                curves,
-                            })
-                        },
-                        || {
-                            rayon::join(
-                                || -> anyhow::Result<Nichols> {
-                                    let (w0, w1, n) = par.gain_phase_w_range;
-                                    let ws = log_grid(w0, w1, n)?;
-                                    let mut curves = Vec::new();
-                                    let mut ms = Vec::new();
-                                    for &a1 in &par.gain_phase_a1 {
-                                        let eg = linear_open_loop(&plant, &loop_p, a1);
-                                        curves.push(GainPhaseCurve {
-                                            a1,
-                                            points: gain_phase(&eg, &ws),
-                                        });
-                                        ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
-                                    }
-                                    tick("Nichols chart of E G");
-                                    Ok(Nichols {
-                                        params: loop_p,
-                                        curves,
-                                        margins: ms,
+    let (((fig8, (fig4, fig5)), (fig9, (nichols, rl))), ((worked, fig10), (bounds, fig11))) =
+        rayon::join(
+            || {
+                rayon::join(
+                    || {
+                        rayon::join(
+                            || {
+                                let r = par
+                                    .fig8_xi
+                                    .par_iter()
+                                    .map(|&xi| fig8_part(&plant, par, xi))
+                                    .collect::<anyhow::Result<Vec<_>>>();
+                                tick("figure 8: linear stability boundaries");
+                                r
+                            },
+                            || {
+                                rayon::join(
+                                    || {
+                                        let r = par
+                                            .fig4_cases
+                                            .par_iter()
+                                            .map(|&(xi, om, sg)| {
+                                                engine_waveform(
+                                                    xi,
+                                                    om,
+                                                    sg,
+                                                    par.beta_limit_deg,
+                                                    par.fig4_samples,
+                                                )
+                                            })
+                                            .collect::<anyhow::Result<Vec<_>>>();
+                                        tick("figure 4: engine waveforms");
+                                        r
+                                    },
+                                    || {
+                                        let r = figure5_paper(par.beta_limit_deg)
+                                            .context("figure 5: inverse describing function");
+                                        tick("figure 5: inverse describing function");
+                                        r
+                                    },
+                                )
+                            },
+                        )
+                    },
+                    || {
+                        rayon::join(
+                            || -> anyhow::Result<Fig9> {
+                                let (w0, w1, n) = par.gain_phase_w_range;
+                                let ws = log_grid(w0, w1, n)?;
+                                let curves = par
+                                    .gain_phase_a1
+                                    .iter()
+                                    .map(|&a1| GainPhaseCurve {
+                                        a1,
+                                        points: gain_phase(
+                                            &open_loop_g(&plant, par.gain_phase_a0, a1),
+                                            &ws,
+                                        ),
                                     })
-                                },
-                                || -> anyhow::Result<RootLocus> {
-                                    let (a1_max, n) = par.root_locus_a1;
-                                    let r = root_locus(&plant, &loop_p, a1_max, n)?;
-                                    tick("root locus");
-                                    Ok(r)
-                                },
-                            )
-                        },
-                    )
-                },
-            )
-        },
-        || {
-            rayon::join(
-                || {
-                    rayon::join(
-                        || {
-                            let r = worked_cases(&plant, par);
-                            tick("harmonic balance: worked example");
-                            r
-                        },
-                        || {
-                            let r = par
-                                .fig10_a1
-                                .par_iter()
-                                .map(|&a1| fig10_part(&plant, par, a1))
-                                .collect::<anyhow::Result<Vec<_>>>();
-                            tick("figure 10: gain-phase construction");
-                            r
-                        },
-                    )
-                },
-                || {
-                    let r = par
-                        .boundary_xi
-                        .par_iter()
-                        .map(|&xi| boundary_set(&plant, par, xi))
-                        .collect::<anyhow::Result<Vec<_>>>();
-                    tick("figures 12-13: nonlinear stability boundaries");
-                    r
-                },
-            )
-        },
-    );
+                                    .collect();
+                                tick("figure 9: gain-phase of G");
+                                Ok(Fig9 {
+                                    a0: par.gain_phase_a0,
+                                    curves,
+                                })
+                            },
+                            || {
+                                rayon::join(
+                                    || -> anyhow::Result<Nichols> {
+                                        let (w0, w1, n) = par.gain_phase_w_range;
+                                        let ws = log_grid(w0, w1, n)?;
+                                        let mut curves = Vec::new();
+                                        let mut ms = Vec::new();
+                                        for &a1 in &par.gain_phase_a1 {
+                                            let eg = linear_open_loop(&plant, &loop_p, a1);
+                                            curves.push(GainPhaseCurve {
+                                                a1,
+                                                points: gain_phase(&eg, &ws),
+                                            });
+                                            ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
+                                        }
+                                        tick("Nichols chart of E G");
+                                        Ok(Nichols {
+                                            params: loop_p,
+                                            curves,
+                                            margins: ms,
+                                        })
+                                    },
+                                    || -> anyhow::Result<RootLocus> {
+                                        let (a1_max, n) = par.root_locus_a1;
+                                        let r = root_locus(&plant, &loop_p, a1_max, n)?;
+                                        tick("root locus");
+                                        Ok(r)
+                                    },
+                                )
+                            },
+                        )
+                    },
+                )
+            },
+            || {
+                rayon::join(
+                    || {
+                        rayon::join(
+                            || {
+                                let r = worked_cases(&plant, par);
+                                tick("harmonic balance: worked example");
+                                r
+                            },
+                            || {
+                                let r = par
+                                    .fig10_a1
+                                    .par_iter()
+                                    .map(|&a1| fig10_part(&plant, par, a1))
+                                    .collect::<anyhow::Result<Vec<_>>>();
+                                tick("figure 10: gain-phase construction");
+                                r
+                            },
+                        )
+                    },
+                    || {
+                        rayon::join(
+                            || {
+                                let r = par
+                                    .boundary_xi
+                                    .par_iter()
+                                    .map(|&xi| boundary_set(&plant, par, xi))
+                                    .collect::<anyhow::Result<Vec<_>>>();
+                                tick("figures 12-13: nonlinear stability boundaries");
+                                r
+                            },
+                            || {
+                                let r = fig11(&plant, par);
+                                tick("figure 11: regions");
+                                r
+                            },
+                        )
+                    },
+                )
+            },
+        );
     let mut results = Results {
         generator: format!("dfstab {}", env!("CARGO_PKG_VERSION")),
         vehicle: vehicle.clone(),
@@ -680,6 +746,7 @@ pub fn compute(
         worked: Some(worked?),
         fig10: Some(fig10?),
         boundaries: Some(bounds?),
+        fig11: Some(fig11?),
         checks: Vec::new(),
     };
     results.checks = checks::evaluate(&results);
@@ -687,4 +754,4 @@ pub fn compute(
 }
 
 /// Number of `tick` calls [`compute`] makes.
-pub const ANALYSES: u64 = 9;
+pub const ANALYSES: u64 = 10;
