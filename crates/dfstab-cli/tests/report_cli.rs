@@ -75,6 +75,10 @@ fn report_writes_every_listed_file_and_they_parse() {
         "fig5",
         "fig8",
         "fig9",
+        "worked",
+        "fig10",
+        "fig11",
+        "boundaries",
     ] {
         assert!(doc.get(key).is_some(), "results.json lacks `{key}`");
     }

@@ -6,7 +6,7 @@
 //! the SVG and the bitmap backend by the [`figure!`] macro. [`render_all`] renders every available
 //! figure (in parallel) to SVG text, PNG bytes and CSV text.
 //!
-//! # Adding a figure (e.g. figure 5, 10-13)
+//! # Adding a figure
 //!
 //! 1. Put the analysis result into [`Results`] as an `Option` field (`pub fig5: Option<Fig5>`), filled
 //!    by `report::results::compute` (inside its `rayon::join` tree; bump `ANALYSES` for the

@@ -1,9 +1,9 @@
 //! The report's result struct: every number a figure, a table or `results.json` shows, computed once
 //! from the library's analyses. Plots and the HTML page only read a [`Results`].
 //!
-//! Analyses that are not on main yet (the engine's describing function, harmonic balance, the
-//! closed-loop simulation) will become `Option` fields here; a figure or section whose field is
-//! `None` is left out of the report.
+//! Analyses are `Option` fields where they may be missing (harmonic balance: `worked`, `fig10`,
+//! `fig11`, `boundaries`; the closed-loop simulation, not on main yet, will be one too); a figure
+//! or section whose field is `None` is left out of the report.
 
 use std::f64::consts::PI;
 
@@ -11,7 +11,7 @@ use anyhow::Context;
 use dfstab::actuator::{steady_state, EngineParams};
 use dfstab::balance::{
     boundaries, case, overlay, region_map, BoundaryCurves, Case, ContinuationOptions, DfTable,
-    EngineDf, LinearPart, Overlay, RegionMap, SearchBox, Stability,
+    EngineDf, LinearPart, Overlay, RegionMap, SearchBox, Stability, Verdict,
 };
 use dfstab::describing::{figure5_paper, Figure5};
 use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
@@ -398,8 +398,14 @@ pub struct Fig11 {
     pub wn: f64,
     /// Stop angle, degrees.
     pub beta_limit_deg: f64,
-    /// Fates and verdicts (`balance::region_map`).
+    /// Fates and verdicts (`balance::region_map`). Not in `results.json` (the fate of every cell
+    /// is in `fig11.csv`); the verdict per rate gain is, as `verdicts`.
+    #[serde(skip)]
     pub map: RegionMap,
+    /// Rate gains of the map, s.
+    pub a1s: Vec<f64>,
+    /// The verdict per rate gain.
+    pub verdicts: Vec<Verdict>,
 }
 
 fn uniform(first: f64, last: f64, n: usize) -> Vec<f64> {
@@ -430,6 +436,8 @@ fn fig11(plant: &dfstab::tf::Tf, par: &Parameters) -> anyhow::Result<Fig11> {
         xi,
         wn,
         beta_limit_deg: beta,
+        a1s: map.a1s.clone(),
+        verdicts: map.verdicts.clone(),
         map,
     })
 }
