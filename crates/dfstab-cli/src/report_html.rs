@@ -45,7 +45,8 @@ td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: now
 tr.pass td.status { background: #d9f2dd; color: #145a1f; font-weight: bold; }
 tr.fail td.status { background: #f9d6d5; color: #8a1410; font-weight: bold; }
 tr.pending td.status { background: #f0f0f0; color: #666; }
-td.note { font-size: 0.85em; max-width: 28em; }
+td.note { font-size: 0.85em; min-width: 15em; }
+#comparison-table td:first-child { min-width: 11em; }
 figure { margin: 1.5em 0 2.5em; }
 figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: 0.92em; color: #444; margin-top: 0.4em; }
@@ -77,9 +78,14 @@ fn comparison(r: &Results, o: &mut String) {
     let count = |s: Status| r.checks.iter().filter(|c| c.status == s).count();
     o.push_str("<section id=\"comparison\">\n<h2>Comparison with the paper</h2>\n");
     o.push_str(&format!(
-        "<p class=\"summary\">{} pass, {} fail, {} pending (analysis not yet in dfstab).</p>\n",
+        "<p class=\"summary\">{} pass, {} fail ({} of them known discrepancies, explained in their \
+         note), {} pending (analysis not yet in dfstab).</p>\n",
         count(Status::Pass),
         count(Status::Fail),
+        r.checks
+            .iter()
+            .filter(|c| c.status == Status::Fail && c.known_discrepancy)
+            .count(),
         count(Status::Pending)
     ));
     o.push_str(

@@ -190,8 +190,10 @@ pub fn registry() -> Vec<Figure> {
              limit-cycle curves of figure 12(b) for ωₙ = 3 rad/s and the linear boundary. a₀ = 20 with \
              ωₙ = 2 rad/s (the worked example) has no linearly stable a₁, so ωₙ = 3 rad/s is shown. The \
              narrow divergent strip near a₁ ≈ 41-44 s is where the stable limit cycle crosses the jump \
-             band of N (the gap in the curve of figure 12(b)): the default-branch search finds no \
-             root there, so it is probably an artefact of the jump, not a real divergence.",
+             band of N (the gap in the curve of figure 12(b)): the search on the default branch of N \
+             finds no root there (dfstab limit-cycles --wn 3 --a1 41,42,43 agrees); a limit cycle on \
+             a coexisting engine steady state is not looked for, so the strip may be an artefact of \
+             the jump rather than a real divergence.",
             fig11_data,
             fig11
         ),
