@@ -21,7 +21,7 @@ fn run_report(dir: &Path) -> serde_json::Value {
 }
 
 /// The figures whose analyses are on main; later figures add to this list.
-const EXPECTED_FIGURES: [&str; 10] = [
+const EXPECTED_FIGURES: [&str; 23] = [
     "fig04a",
     "fig04b",
     "fig04c",
@@ -30,6 +30,19 @@ const EXPECTED_FIGURES: [&str; 10] = [
     "fig08a",
     "fig08b",
     "fig09",
+    "fig10a",
+    "fig10b",
+    "fig11",
+    "fig12a",
+    "fig12b",
+    "fig12c",
+    "fig12d",
+    "fig12e",
+    "fig13a",
+    "fig13b",
+    "fig13c",
+    "fig13d",
+    "fig13e",
     "nichols",
     "rootlocus",
 ];
@@ -62,6 +75,10 @@ fn report_writes_every_listed_file_and_they_parse() {
         "fig5",
         "fig8",
         "fig9",
+        "worked",
+        "fig10",
+        "fig11",
+        "boundaries",
     ] {
         assert!(doc.get(key).is_some(), "results.json lacks `{key}`");
     }
@@ -132,15 +149,33 @@ fn report_writes_every_listed_file_and_they_parse() {
             "tolerance",
             "status",
             "source",
+            "known_discrepancy",
+            "note",
         ] {
             assert!(c.get(key).is_some(), "check lacks `{key}`: {c}");
         }
         let status = c["status"].as_str().unwrap();
-        assert!(status == "pass" || status == "pending", "{c}");
+        // A row may fail only as a known, explained discrepancy.
+        assert!(
+            status == "pass"
+                || status == "pending"
+                || (status == "fail"
+                    && c["known_discrepancy"] == true
+                    && !c["note"].as_str().unwrap().is_empty()),
+            "{c}"
+        );
         assert_eq!(status == "pending", c["dfstab"].is_null(), "{c}");
     }
     let passing = checks.iter().filter(|c| c["status"] == "pass").count();
-    assert!(passing >= 5, "the five figure-8 rows should pass");
+    assert!(
+        passing >= 8,
+        "the five figure-8 rows and the three a1 = 35 rows should pass"
+    );
+    let known = checks
+        .iter()
+        .filter(|c| c["known_discrepancy"] == true)
+        .count();
+    assert_eq!(known, 3, "beta_l = 45 and the a1 = 12 unstable limit cycle");
 
     // The page embeds every figure and needs nothing from the network.
     let html = std::fs::read_to_string(dir.join("index.html")).unwrap();

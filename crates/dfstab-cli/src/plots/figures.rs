@@ -2,6 +2,7 @@
 //! figure on any plotters backend; each `name_data` gives the figure's data as a [`Table`] or `None`
 //! when the analysis is missing. Axis ranges, labels and styling are chosen here; no analysis is run.
 
+use dfstab::balance::{BoundaryCurves, CurvePoint, Fate, Stability, Verdict};
 use dfstab::hybrid::ResponseKind;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -858,6 +859,771 @@ where
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperLeft)
+        .draw()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figure 10: the gain-phase construction of the limit cycles
+
+/// Data of figure 10, part `k`: `G(jw)` and the `1/N` lines (one `kind` per curve family), then
+/// the limit cycles.
+pub fn fig10_data(r: &Results, k: usize) -> Option<Table> {
+    let f = r.fig10.as_ref()?.get(k)?;
+    let ov = &f.overlay;
+    let mut rows = Vec::new();
+    let mut push = |kind: &str, constant: String, p: &dfstab::balance::OverlayPoint| {
+        rows.push(vec![
+            kind.to_string(),
+            constant,
+            p.sigma.map_or_else(String::new, num),
+            num(p.w),
+            num(10f64.powf(p.mag_db / 20.0)),
+            num(p.phase_deg),
+            String::new(),
+        ]);
+    };
+    for p in &ov.g {
+        push("G", String::new(), p);
+    }
+    for l in &ov.constant_w {
+        for p in &l.points {
+            push("inv_N_constant_w", num(l.constant), p);
+        }
+    }
+    for l in &ov.constant_sigma {
+        for p in &l.points {
+            push("inv_N_constant_sigma", num(l.constant), p);
+        }
+    }
+    for c in &f.cycles {
+        rows.push(vec![
+            "limit_cycle".into(),
+            c.branch.clone(),
+            num(c.sigma),
+            num(c.w),
+            num(c.mag),
+            num(c.phase_deg),
+            format!("{:?}", c.stability).to_lowercase(),
+        ]);
+    }
+    Some(Table {
+        header: vec![
+            "kind",
+            "constant_or_branch",
+            "sigma",
+            "w_rad_s",
+            "mag",
+            "phase_deg",
+            "stability",
+        ],
+        rows,
+    })
+}
+
+/// Frequencies marked along the `G` curve of figure 10, rad/s.
+const FIG10_MARKED_W: [f64; 6] = [0.4, 0.6, 1.0, 1.5, 2.0, 3.0];
+
+/// Figure 10, part `k`: `|G|` and `|1/N|` (log axis) against phase; lines of constant `w` (dashed
+/// grey) and of constant `sigma` (solid, coloured); the limit cycles where `G` meets the `1/N` line
+/// of the same `w` and `sigma` (filled: stable, open: unstable).
+pub fn fig10<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>, k: usize) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let Some(f) = r.fig10.as_ref().and_then(|v| v.get(k)) else {
+        return Ok(());
+    };
+    let ov = &f.overlay;
+    let mag = |p: &dfstab::balance::OverlayPoint| 10f64.powf(p.mag_db / 20.0);
+    let (x0, x1) = padded(ov.g.iter().map(|p| p.phase_deg), 0.06).unwrap_or((-270.0, -90.0));
+    let xc = 0.5 * (x0 + x1);
+    // `1/N` phases (in [0, 360)) moved to the sheet of the G curve.
+    let sheet = |ph: f64| ph + 360.0 * ((xc - ph) / 360.0).round();
+    let (m0, m1) =
+        ov.g.iter()
+            .map(mag)
+            .chain(f.cycles.iter().map(|c| c.mag))
+            .filter(|m| *m > 0.0 && m.is_finite())
+            .fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(m), b.max(m)));
+    let (m0, m1) = if m0 < m1 {
+        (m0 / 1.4, m1 * 2.2)
+    } else {
+        (0.1, 10.0)
+    };
+    let inside = |(x, y): (f64, f64)| x >= x0 && x <= x1 && y >= m0 && y <= m1;
+    // Runs of consecutive points inside the plot (lines are cut at the frame, not drawn across it).
+    let runs = |pts: Vec<(f64, f64)>| -> Vec<Vec<(f64, f64)>> {
+        let mut out: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for p in pts {
+            if inside(p) {
+                out.last_mut().expect("non-empty").push(p);
+            } else if !out.last().expect("non-empty").is_empty() {
+                out.push(Vec::new());
+            }
+        }
+        out.retain(|r| r.len() > 1);
+        out
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!(
+                "Limit cycles: a₀ = {}, a₁ = {} s, ωₙ = {} rad/s, ξ = {}, β_l = {}°",
+                f.a0, f.a1, f.wn, f.xi, f.beta_limit_deg
+            ),
+            font(CAPTION - 2),
+        )
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x0..x1, (m0..m1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("phase of G, and of 1/N: 180° − ψ₁ − 360°  [deg]")
+        .y_desc("|G| and |1/N|  (log scale)")
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .draw()?;
+    let grey = RGBColor(120, 120, 120);
+    for (i, line) in ov.constant_w.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = line
+            .points
+            .iter()
+            .map(|p| (sheet(p.phase_deg), mag(p)))
+            .collect();
+        for (j, run) in runs(pts).into_iter().enumerate() {
+            let s = chart.draw_series(DashedLineSeries::new(
+                run.clone(),
+                7,
+                5,
+                grey.stroke_width(1),
+            ))?;
+            if i == 0 && j == 0 {
+                s.label("1/N at constant ω (dashed, rad/s)")
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(1))
+                    });
+            }
+            if j == 0 {
+                let &(x, y) = run.first().expect("run has points");
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at((x, y))
+                        + Text::new(
+                            format!("ω={}", tick(&line.constant)),
+                            (-4, 4),
+                            font(13)
+                                .color(&RGBColor(80, 80, 80))
+                                .pos(Pos::new(HPos::Right, VPos::Top)),
+                        ),
+                ))?;
+            }
+        }
+    }
+    let n = ov.constant_sigma.len().max(2) - 1;
+    for (i, line) in ov.constant_sigma.iter().enumerate() {
+        let c = ramp(i as f64 / n as f64);
+        let pts: Vec<(f64, f64)> = line
+            .points
+            .iter()
+            .map(|p| (sheet(p.phase_deg), mag(p)))
+            .collect();
+        for (j, run) in runs(pts).into_iter().enumerate() {
+            let s = chart.draw_series(LineSeries::new(run.clone(), c.stroke_width(1)))?;
+            if i == 0 && j == 0 {
+                s.label("1/N at constant σ (solid, coloured)")
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2))
+                    });
+            }
+            if j == 0 {
+                let &(x, y) = run.first().expect("run has points");
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at((x, y))
+                        + Text::new(
+                            format!("σ={}", tick(&line.constant)),
+                            (3, -2),
+                            font(13).color(&c).pos(Pos::new(HPos::Left, VPos::Bottom)),
+                        ),
+                ))?;
+            }
+        }
+    }
+    // G(jw), with frequency dots.
+    chart
+        .draw_series(LineSeries::new(
+            ov.g.iter().map(|p| (p.phase_deg, mag(p))),
+            BLACK.stroke_width(3),
+        ))?
+        .label(format!("G(jω), a₁ = {} s; dots: ω in rad/s", f.a1))
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
+    let near_cycle = |w: f64| f.cycles.iter().any(|c| (c.w / w).ln().abs() < 0.08);
+    let marks: Vec<(f64, f64, f64)> = FIG10_MARKED_W
+        .iter()
+        .filter(|&&w| !near_cycle(w))
+        .filter_map(|&w| {
+            ov.g.iter()
+                .min_by(|a, b| (a.w / w).ln().abs().total_cmp(&(b.w / w).ln().abs()))
+                .filter(|p| (p.w / w).ln().abs() < 0.05)
+                .map(|p| (w, p.phase_deg, mag(p)))
+        })
+        .collect();
+    chart.draw_series(marks.iter().map(|&(w, x, y)| {
+        EmptyElement::at((x, y))
+            + Circle::new((0, 0), 4, BLACK.filled())
+            + Text::new(
+                format!("{w}"),
+                (6, 6),
+                font(14).pos(Pos::new(HPos::Left, VPos::Top)),
+            )
+    }))?;
+    // The limit cycles.
+    let red = RGBColor(200, 20, 20);
+    for (i, c) in f.cycles.iter().enumerate() {
+        let stable = c.stability == dfstab::balance::Stability::Stable;
+        let label = format!(
+            "{}: σ = {}, ω = {} rad/s ({})",
+            if stable { "stable" } else { "unstable" },
+            crate::common::sig(c.sigma, 3),
+            crate::common::sig(c.w, 3),
+            c.branch
+        );
+        let style = if stable {
+            red.filled()
+        } else {
+            red.stroke_width(3)
+        };
+        chart.draw_series(std::iter::once(Circle::new((c.phase_deg, c.mag), 9, style)))?;
+        // Label on a white box, above-left of the point; a second cycle's label goes below-right.
+        let style = font(16).color(&red);
+        let (tw, th) = root.estimate_text_size(&label, &style)?;
+        let (tw, th) = (tw as i32, th as i32);
+        let (dx, dy) = if i % 2 == 0 {
+            (-14 - tw, -12 - th)
+        } else {
+            (14, 12)
+        };
+        let (px, py) = chart.backend_coord(&(c.phase_deg, c.mag));
+        root.draw(&Rectangle::new(
+            [
+                (px + dx - 3, py + dy - 2),
+                (px + dx + tw + 3, py + dy + th + 2),
+            ],
+            WHITE.filled(),
+        ))?;
+        root.draw(&Text::new(
+            label,
+            (px + dx, py + dy),
+            style.pos(Pos::new(HPos::Left, VPos::Top)),
+        ))?;
+    }
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+        .label("limit cycle: filled stable, open unstable")
+        .legend(move |(x, y)| Circle::new((x + 12, y), 6, red.filled()));
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figures 12 and 13: nonlinear stability boundaries
+
+/// The boundary curves of figure 12 (`k = 0`) or 13 (`k = 1`), part `j` (attitude gain index), in
+/// `wn` order.
+fn boundary_part(r: &Results, k: usize, j: usize) -> Option<(f64, Vec<&BoundaryCurves>)> {
+    let set = r.boundaries.as_ref()?.get(k)?;
+    let a0 = *r.parameters.boundary_a0.get(j)?;
+    let curves: Vec<&BoundaryCurves> = set
+        .curves
+        .iter()
+        .filter(|c| (c.a0 - a0).abs() < 1e-12)
+        .collect();
+    Some((a0, curves))
+}
+
+/// Data of figure 12/13 (`k`), part `j`: every traced point, then the linear crossings.
+pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
+    let (_, curves) = boundary_part(r, k, j)?;
+    let mut rows = Vec::new();
+    for c in &curves {
+        for (b, br) in c.branches.iter().enumerate() {
+            for p in &br.points {
+                rows.push(vec![
+                    num(c.xi),
+                    num(c.a0),
+                    num(c.wn),
+                    b.to_string(),
+                    num(p.a1),
+                    num(p.sigma),
+                    num(p.w),
+                    format!("{:?}", p.stability).to_lowercase(),
+                    p.branch.clone(),
+                ]);
+            }
+        }
+        for &a1 in &c.linear_a1 {
+            rows.push(vec![
+                num(c.xi),
+                num(c.a0),
+                num(c.wn),
+                "linear".into(),
+                num(a1),
+                "0".into(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ]);
+        }
+    }
+    Some(Table {
+        header: vec![
+            "xi",
+            "a0",
+            "wn_rad_s",
+            "branch",
+            "a1_s",
+            "sigma",
+            "w_rad_s",
+            "stability",
+            "df_branch",
+        ],
+        rows,
+    })
+}
+
+/// Runs of one stability along a branch; the point where it changes belongs to both runs.
+fn stability_runs(pts: &[CurvePoint]) -> Vec<(bool, Vec<(f64, f64)>)> {
+    let mut out: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
+    for p in pts {
+        let xy = (p.a1, p.sigma);
+        let stable = match p.stability {
+            Stability::Stable => true,
+            Stability::Unstable => false,
+            Stability::Indeterminate => out.last().is_none_or(|r| r.0),
+        };
+        match out.last_mut() {
+            Some(run) if run.0 == stable => run.1.push(xy),
+            Some(run) => {
+                let last = *run.1.last().expect("runs are non-empty");
+                out.push((stable, vec![last, xy]));
+            }
+            None => out.push((stable, vec![xy])),
+        }
+    }
+    out
+}
+
+/// Figure 12/13 (`k`), part `j`: limit-cycle amplitude ratio `sigma` against `a1` for every `wn`
+/// (stable solid, unstable dashed), frequencies labelled along the branches, the linear boundary
+/// marked on `sigma = 0`.
+pub fn boundary<DB: DrawingBackend>(
+    r: &Results,
+    root: &DrawingArea<DB, Shift>,
+    k: usize,
+    j: usize,
+) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let Some((a0, curves)) = boundary_part(r, k, j) else {
+        return Ok(());
+    };
+    let xi = r
+        .boundaries
+        .as_ref()
+        .and_then(|b| b.get(k))
+        .map_or(0.0, |b| b.xi);
+    let x1 = r.parameters.boundary_a1_max;
+    let s_max = curves
+        .iter()
+        .flat_map(|c| c.branches.iter().flat_map(|b| b.points.iter()))
+        .map(|p| p.sigma)
+        .fold(0.0f64, f64::max);
+    let y1 = (s_max * 1.35).clamp(1.0, 5.4);
+    // The legend goes in the upper corner with fewer curve points under it.
+    let under = |left: bool| {
+        curves
+            .iter()
+            .flat_map(|c| c.branches.iter().flat_map(|b| b.points.iter()))
+            .filter(|p| p.sigma > 0.68 * y1 && (p.a1 < 0.34 * x1) == left)
+            .filter(|p| left || p.a1 > 0.66 * x1)
+            .count()
+    };
+    let corner = if under(true) < under(false) {
+        SeriesLabelPosition::UpperLeft
+    } else {
+        SeriesLabelPosition::UpperRight
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!(
+                "Limit-cycle amplitude: ξ = {xi}, a₀ = {a0}, β_l = {}°",
+                r.parameters.beta_limit_deg
+            ),
+            font(CAPTION),
+        )
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..x1, -0.04 * y1..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("rate gain a₁  [s]")
+        .y_desc("amplitude ratio σ = β₀/β_l")
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .draw()?;
+    chart.draw_series(LineSeries::new(
+        [(0.0, 0.0), (x1, 0.0)],
+        BLACK.stroke_width(1),
+    ))?;
+    let mut labels: Vec<(i32, i32)> = Vec::new();
+    for (i, c) in curves.iter().enumerate() {
+        let col = color(i);
+        let mut first = true;
+        for br in &c.branches {
+            for (stable, run) in stability_runs(&br.points) {
+                if run.len() < 2 {
+                    continue;
+                }
+                let s = if stable {
+                    chart.draw_series(LineSeries::new(run, col.stroke_width(LINE)))?
+                } else {
+                    chart.draw_series(DashedLineSeries::new(run, 8, 6, col.stroke_width(LINE)))?
+                };
+                if first {
+                    s.label(format!("ωₙ = {} rad/s", c.wn))
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE))
+                        });
+                    first = false;
+                }
+            }
+            // Frequency labels at a third and two thirds of the branch length (in plot units),
+            // skipped where another label is already near.
+            let pts = &br.points;
+            let d = |a: &CurvePoint, b: &CurvePoint| {
+                ((b.a1 - a.a1) / x1).hypot((b.sigma - a.sigma) / y1)
+            };
+            let total: f64 = pts.windows(2).map(|w| d(&w[0], &w[1])).sum();
+            let fractions: &[f64] = if total > 0.6 {
+                &[1.0 / 3.0, 2.0 / 3.0]
+            } else if total > 0.08 {
+                &[0.5]
+            } else {
+                &[]
+            };
+            let mut acc = 0.0;
+            let mut next = fractions.iter().peekable();
+            for w in pts.windows(2) {
+                acc += d(&w[0], &w[1]);
+                let Some(&&f) = next.peek() else { break };
+                if acc >= f * total {
+                    next.next();
+                    let p = &w[1];
+                    if p.sigma > y1 || p.a1 > x1 {
+                        continue;
+                    }
+                    let px = chart.backend_coord(&(p.a1, p.sigma));
+                    if labels
+                        .iter()
+                        .any(|q| (q.0 - px.0).abs() < 60 && (q.1 - px.1).abs() < 18)
+                    {
+                        continue;
+                    }
+                    labels.push(px);
+                    chart.draw_series(std::iter::once(
+                        EmptyElement::at((p.a1, p.sigma))
+                            + Circle::new((0, 0), 3, col.filled())
+                            + Text::new(
+                                format!("ω={}", crate::common::sig(p.w, 2)),
+                                (5, -3),
+                                font(14).color(&col).pos(Pos::new(HPos::Left, VPos::Bottom)),
+                            ),
+                    ))?;
+                }
+            }
+        }
+        chart.draw_series(
+            c.linear_a1
+                .iter()
+                .map(|&a1| TriangleMarker::new((a1, 0.0), 8, col.filled())),
+        )?;
+    }
+    let grey = RGBColor(90, 90, 90);
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+        .label("solid: stable limit cycle")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(2)));
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+        .label("dashed: unstable limit cycle")
+        .legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (8, 0)], grey.stroke_width(2))
+                + PathElement::new(vec![(14, 0), (24, 0)], grey.stroke_width(2))
+        });
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+        .label("linear boundary (σ → 0)")
+        .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 7, grey.filled()));
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(corner)
+        .draw()?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figure 11: the four regions
+
+fn fate_name(f: &Fate) -> &'static str {
+    match f {
+        Fate::Decays => "decays",
+        Fate::LimitCycle { .. } => "limit_cycle",
+        Fate::Diverges => "diverges",
+    }
+}
+
+fn verdict_name(v: &Verdict) -> &'static str {
+    match v {
+        Verdict::Stable => "stable",
+        Verdict::StableBelow { .. } => "stable_below",
+        Verdict::StableLimitCycle { .. } => "stable_limit_cycle",
+        Verdict::Divergent => "divergent",
+    }
+}
+
+/// Data of figure 11: the fate of every `(a1, sigma)` of the grid and the verdict of its `a1`.
+pub fn fig11_data(r: &Results) -> Option<Table> {
+    let f = r.fig11.as_ref()?;
+    let m = &f.map;
+    let mut rows = Vec::new();
+    for (i, &a1) in m.a1s.iter().enumerate() {
+        for (j, &s) in m.sigmas.iter().enumerate() {
+            let fate = &m.fates[i][j];
+            rows.push(vec![
+                num(a1),
+                num(s),
+                fate_name(fate).into(),
+                match fate {
+                    Fate::LimitCycle { sigma } => num(*sigma),
+                    _ => String::new(),
+                },
+                verdict_name(&m.verdicts[i]).into(),
+            ]);
+        }
+    }
+    Some(Table {
+        header: vec!["a1_s", "sigma", "fate", "limit_cycle_sigma", "verdict"],
+        rows,
+    })
+}
+
+const DECAYS: RGBColor = RGBColor(198, 234, 198);
+const SETTLES: RGBColor = RGBColor(192, 218, 245);
+const DIVERGES: RGBColor = RGBColor(248, 204, 198);
+
+/// Figure 11: where a disturbance of amplitude ratio `sigma` goes, for each `a1` (filled cells),
+/// with the limit-cycle curves of figure 12 for the same `(xi, a0, wn)` (stable solid, unstable
+/// dashed) and the linear boundary; each band of `a1` named by its verdict.
+pub fn fig11<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw
+where
+    DB::ErrorType: 'static,
+{
+    let Some(f) = r.fig11.as_ref() else {
+        return Ok(());
+    };
+    let m = &f.map;
+    let (Some(&a_first), Some(&a_last), Some(&s_first), Some(&s_last)) = (
+        m.a1s.first(),
+        m.a1s.last(),
+        m.sigmas.first(),
+        m.sigmas.last(),
+    ) else {
+        return Ok(());
+    };
+    let da = (a_last - a_first) / (m.a1s.len().max(2) - 1) as f64;
+    let ds = (s_last - s_first) / (m.sigmas.len().max(2) - 1) as f64;
+    let (x0, x1) = ((a_first - da / 2.0).max(0.0), a_last + da / 2.0);
+    let (y0, y1) = ((s_first - ds / 2.0).max(0.0), s_last + ds / 2.0);
+    let y_top = y1 * 1.12; // room for the band names
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!(
+                "Regions: ξ = {}, ωₙ = {} rad/s, a₀ = {}, β_l = {}°",
+                f.xi, f.wn, m.a0, f.beta_limit_deg
+            ),
+            font(CAPTION),
+        )
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..x1, 0.0..y_top)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("rate gain a₁  [s]")
+        .y_desc("disturbance amplitude σ = β₀/β_l")
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .draw()?;
+    // Cells, merged along sigma where the fate's kind repeats.
+    let col = |f: &Fate| match f {
+        Fate::Decays => DECAYS,
+        Fate::LimitCycle { .. } => SETTLES,
+        Fate::Diverges => DIVERGES,
+    };
+    let mut rects = Vec::new();
+    for (i, &a1) in m.a1s.iter().enumerate() {
+        let xa = (a1 - da / 2.0).max(x0);
+        let xb = a1 + da / 2.0;
+        let mut j0 = 0;
+        for j in 1..=m.sigmas.len() {
+            if j == m.sigmas.len() || fate_name(&m.fates[i][j]) != fate_name(&m.fates[i][j0]) {
+                let ya = (m.sigmas[j0] - ds / 2.0).max(y0.min(0.0));
+                let yb = m.sigmas[j - 1] + ds / 2.0;
+                rects.push(Rectangle::new(
+                    [(xa, ya), (xb, yb)],
+                    col(&m.fates[i][j0]).filled(),
+                ));
+                j0 = j;
+            }
+        }
+    }
+    chart.draw_series(rects)?;
+    // Light grid over the cells.
+    chart
+        .configure_mesh()
+        .disable_x_axis()
+        .disable_y_axis()
+        .light_line_style(TRANSPARENT)
+        .bold_line_style(RGBColor(150, 150, 150).mix(0.35))
+        .draw()?;
+    for (c, label) in [
+        (DECAYS, "decays to equilibrium"),
+        (SETTLES, "settles on the stable limit cycle"),
+        (DIVERGES, "diverges"),
+    ] {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+            .label(label)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 24, y + 7)], c.filled()));
+    }
+    // The limit-cycle curves of the same case.
+    let curves = r
+        .boundaries
+        .as_ref()
+        .into_iter()
+        .flatten()
+        .filter(|b| (b.xi - f.xi).abs() < 1e-12)
+        .flat_map(|b| b.curves.iter())
+        .find(|c| (c.wn - f.wn).abs() < 1e-12 && (c.a0 - m.a0).abs() < 1e-12);
+    if let Some(c) = curves {
+        let mut first = [true, true];
+        for br in &c.branches {
+            for (stable, run) in stability_runs(&br.points) {
+                let run: Vec<(f64, f64)> = run.into_iter().filter(|p| p.1 <= y1).collect();
+                if run.len() < 2 {
+                    continue;
+                }
+                let s = if stable {
+                    chart.draw_series(LineSeries::new(run, BLACK.stroke_width(LINE)))?
+                } else {
+                    chart.draw_series(DashedLineSeries::new(run, 8, 6, BLACK.stroke_width(LINE)))?
+                };
+                let k = usize::from(!stable);
+                if first[k] {
+                    first[k] = false;
+                    s.label(if stable {
+                        "stable limit cycle (fig. 12)"
+                    } else {
+                        "unstable limit cycle (fig. 12)"
+                    })
+                    .legend(move |(x, y)| {
+                        if stable {
+                            PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(LINE))
+                        } else {
+                            PathElement::new(vec![(x, y), (x + 10, y)], BLACK.stroke_width(LINE))
+                        }
+                    });
+                }
+            }
+        }
+        chart
+            .draw_series(
+                c.linear_a1
+                    .iter()
+                    .map(|&a1| TriangleMarker::new((a1, 0.0), 9, BLACK.filled())),
+            )?
+            .label("linear stability boundary")
+            .legend(|(x, y)| TriangleMarker::new((x + 12, y), 7, BLACK.filled()));
+    }
+    // Band names: runs of one verdict kind along a1.
+    let mut i0 = 0;
+    for i in 1..=m.a1s.len() {
+        if i < m.a1s.len() && verdict_name(&m.verdicts[i]) == verdict_name(&m.verdicts[i0]) {
+            continue;
+        }
+        let xa = (m.a1s[i0] - da / 2.0).max(0.0);
+        let xb = m.a1s[i - 1] + da / 2.0;
+        let text = match m.verdicts[i0] {
+            Verdict::Stable => "stable",
+            Verdict::StableBelow { .. } => "stable below the unstable cycle",
+            Verdict::StableLimitCycle { .. } => "stable limit cycle",
+            Verdict::Divergent => "divergent",
+        };
+        let style = font(15);
+        let (tw, _) = root.estimate_text_size(text, &style)?;
+        let (pa, pb) = (
+            chart.backend_coord(&(xa, y1)),
+            chart.backend_coord(&(xb, y1)),
+        );
+        if (pb.0 - pa.0) as u32 > tw + 6 {
+            chart.draw_series(std::iter::once(Text::new(
+                text,
+                (0.5 * (xa + xb), 0.5 * (y1 + y_top)),
+                style.pos(Pos::new(HPos::Center, VPos::Center)),
+            )))?;
+        }
+        chart.draw_series(LineSeries::new(
+            [(xb, y1), (xb, y_top)],
+            BLACK.stroke_width(1),
+        ))?;
+        i0 = i;
+    }
+    chart.draw_series(LineSeries::new(
+        [(0.0, y1), (x1, y1)],
+        BLACK.stroke_width(1),
+    ))?;
+    let legend_at = (
+        chart.backend_coord(&(0.55 * x1, 0.0)).0 - root.get_base_pixel().0,
+        chart.backend_coord(&(0.0, 0.96 * y1)).1 - root.get_base_pixel().1,
+    );
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::Coordinate(legend_at.0, legend_at.1))
         .draw()?;
     Ok(())
 }

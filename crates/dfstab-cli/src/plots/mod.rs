@@ -6,7 +6,7 @@
 //! the SVG and the bitmap backend by the [`figure!`] macro. [`render_all`] renders every available
 //! figure (in parallel) to SVG text, PNG bytes and CSV text.
 //!
-//! # Adding a figure (e.g. figure 5, 10-13)
+//! # Adding a figure
 //!
 //! 1. Put the analysis result into [`Results`] as an `Option` field (`pub fig5: Option<Fig5>`), filled
 //!    by `report::results::compute` (inside its `rayon::join` tree; bump `ANALYSES` for the
@@ -157,6 +157,125 @@ pub fn registry() -> Vec<Figure> {
              gains a₁; dots mark frequencies ω in rad/s.",
             fig9_data,
             fig9
+        ),
+        figure!(
+            "fig10a",
+            "Figure 10(a): limit cycle by the gain-phase construction, a₁ = 35 s",
+            "G(jω) (eq. 24, black, frequency dots in rad/s) over the dimensioned inverse describing \
+             function 1/N of the engine with stops (ωₙ = 2 rad/s, ξ = 0.4; default branch of N; \
+             balance::overlay): dashed lines of constant ω, coloured lines of constant σ = β₀/β_l. A \
+             limit cycle is where G(jω) meets the 1/N line of the same ω (eq. 28); the marked points are \
+             the exact roots of balance::limit_cycles (filled: stable, open: unstable, by the sign of \
+             the harmonic-balance Jacobian), labelled with the engine steady-state branch.",
+            fig10_data(0),
+            fig10(0)
+        ),
+        figure!(
+            "fig10b",
+            "Figure 10(b): limit cycles by the gain-phase construction, a₁ = 12 s",
+            "As figure 10(a), for a₁ = 12 s. The stable cycle lies on the one-sided (symmetry-breaking) \
+             branch of N, not on the default-branch lines drawn; the unstable one is on the dwell \
+             branch, where G and the 1/N lines run nearly parallel (the paper reads σ = 1.5, ω = 0.8).",
+            fig10_data(1),
+            fig10(1)
+        ),
+        figure!(
+            "fig11",
+            "Figure 11: the four regions, ξ = 0.4, ωₙ = 3 rad/s, a₀ = 20",
+            "Where a disturbance of amplitude ratio σ goes, for each rate gain (balance::region_map, \
+             slowly-varying-amplitude picture: between consecutive limit cycles the amplitude moves \
+             monotonically). Bands of a₁ by verdict: divergent (linearly unstable, no stable limit \
+             cycle), stable below the unstable limit cycle (linearly stable; larger disturbances \
+             diverge), stable limit cycle (linearly unstable; every motion settles on it). With the \
+             limit-cycle curves of figure 12(b) for ωₙ = 3 rad/s and the linear boundary. a₀ = 20 with \
+             ωₙ = 2 rad/s (the worked example) has no linearly stable a₁, so ωₙ = 3 rad/s is shown. The \
+             narrow divergent strip near a₁ ≈ 41-44 s is where the stable limit cycle crosses the jump \
+             band of N (the gap in the curve of figure 12(b)): the search on the default branch of N \
+             finds no root there (dfstab limit-cycles --wn 3 --a1 41,42,43 agrees); a limit cycle on \
+             a coexisting engine steady state is not looked for, so the strip may be an artefact of \
+             the jump rather than a real divergence.",
+            fig11_data,
+            fig11
+        ),
+        figure!(
+            "fig12a",
+            "Figure 12(a): nonlinear stability boundaries, ξ = 0.4, a₀ = 10",
+            "Limit cycles of the loop with the engine with stops, traced by pseudo-arclength \
+             continuation in (σ, ω, a₁) (balance::boundaries), for ωₙ = 2, 3, 4, 5 rad/s: amplitude \
+             ratio σ = β₀/β_l against the rate gain. Solid: stable limit cycle, dashed: unstable (sign \
+             of the harmonic-balance Jacobian); dots: frequency ω in rad/s; triangles on σ = 0: the \
+             linear stability boundary (linear::crossings), where the curves start. Curves end at the \
+             search box (σ ≤ 5), at σ → 0, or at a jump of the describing function.",
+            boundary_data(0, 0),
+            boundary(0, 0)
+        ),
+        figure!(
+            "fig12b",
+            "Figure 12(b): nonlinear stability boundaries, ξ = 0.4, a₀ = 20",
+            "As figure 12(a), for a₀ = 20.",
+            boundary_data(0, 1),
+            boundary(0, 1)
+        ),
+        figure!(
+            "fig12c",
+            "Figure 12(c): nonlinear stability boundaries, ξ = 0.4, a₀ = 30",
+            "As figure 12(a), for a₀ = 30.",
+            boundary_data(0, 2),
+            boundary(0, 2)
+        ),
+        figure!(
+            "fig12d",
+            "Figure 12(d): nonlinear stability boundaries, ξ = 0.4, a₀ = 40",
+            "As figure 12(a), for a₀ = 40.",
+            boundary_data(0, 3),
+            boundary(0, 3)
+        ),
+        figure!(
+            "fig12e",
+            "Figure 12(e): nonlinear stability boundaries, ξ = 0.4, a₀ = 50",
+            "As figure 12(a), for a₀ = 50.",
+            boundary_data(0, 4),
+            boundary(0, 4)
+        ),
+        figure!(
+            "fig13a",
+            "Figure 13(a): nonlinear stability boundaries, ξ = 0.7, a₀ = 10",
+            "Limit cycles of the loop with the engine with stops, traced by pseudo-arclength \
+             continuation in (σ, ω, a₁) (balance::boundaries), for ωₙ = 2, 3, 4, 5 rad/s: amplitude \
+             ratio σ = β₀/β_l against the rate gain. Solid: stable limit cycle, dashed: unstable (sign \
+             of the harmonic-balance Jacobian); dots: frequency ω in rad/s; triangles on σ = 0: the \
+             linear stability boundary (linear::crossings), where the curves start. Curves end at the \
+             search box (σ ≤ 5), at σ → 0, or at a jump of the describing function.",
+            boundary_data(1, 0),
+            boundary(1, 0)
+        ),
+        figure!(
+            "fig13b",
+            "Figure 13(b): nonlinear stability boundaries, ξ = 0.7, a₀ = 20",
+            "As figure 13(a), for a₀ = 20.",
+            boundary_data(1, 1),
+            boundary(1, 1)
+        ),
+        figure!(
+            "fig13c",
+            "Figure 13(c): nonlinear stability boundaries, ξ = 0.7, a₀ = 30",
+            "As figure 13(a), for a₀ = 30.",
+            boundary_data(1, 2),
+            boundary(1, 2)
+        ),
+        figure!(
+            "fig13d",
+            "Figure 13(d): nonlinear stability boundaries, ξ = 0.7, a₀ = 40",
+            "As figure 13(a), for a₀ = 40.",
+            boundary_data(1, 3),
+            boundary(1, 3)
+        ),
+        figure!(
+            "fig13e",
+            "Figure 13(e): nonlinear stability boundaries, ξ = 0.7, a₀ = 50",
+            "As figure 13(a), for a₀ = 50.",
+            boundary_data(1, 4),
+            boundary(1, 4)
         ),
         figure!(
             "nichols",

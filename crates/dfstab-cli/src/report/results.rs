@@ -1,14 +1,18 @@
 //! The report's result struct: every number a figure, a table or `results.json` shows, computed once
 //! from the library's analyses. Plots and the HTML page only read a [`Results`].
 //!
-//! Analyses that are not on main yet (the engine's describing function, harmonic balance, the
-//! closed-loop simulation) will become `Option` fields here; a figure or section whose field is
-//! `None` is left out of the report.
+//! Analyses are `Option` fields where they may be missing (harmonic balance: `worked`, `fig10`,
+//! `fig11`, `boundaries`; the closed-loop simulation, not on main yet, will be one too); a figure
+//! or section whose field is `None` is left out of the report.
 
 use std::f64::consts::PI;
 
 use anyhow::Context;
 use dfstab::actuator::{steady_state, EngineParams};
+use dfstab::balance::{
+    boundaries, case, overlay, region_map, BoundaryCurves, Case, ContinuationOptions, DfTable,
+    EngineDf, LinearPart, Overlay, RegionMap, SearchBox, Stability, Verdict,
+};
 use dfstab::describing::{figure5_paper, Figure5};
 use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
 use dfstab::linear::{
@@ -51,6 +55,36 @@ pub struct Parameters {
     pub fig4_cases: Vec<(f64, f64, f64)>,
     /// Figure 4: samples per period.
     pub fig4_samples: usize,
+    /// The worked example of figure 10 (harmonic balance at `a0 = gain_phase_a0`, `xi = loop_xi`,
+    /// `wn = loop_wn`): `(beta_l in degrees, a1)` of each case. The paper's stated numbers are for
+    /// these stop angles, whatever the report's `beta_limit_deg`.
+    pub worked_cases: Vec<(f64, f64)>,
+    /// Figure 10: rate gains of parts (a) and (b), s (at `a0 = gain_phase_a0`, `xi = loop_xi`,
+    /// `wn = loop_wn`, the report's stop angle).
+    pub fig10_a1: Vec<f64>,
+    /// Figure 10: frequency range `[w_min, w_max]` (rad/s) and points of `G` and of the
+    /// constant-`sigma` lines.
+    pub fig10_w_range: (f64, f64, usize),
+    /// Figure 10: amplitude-ratio range and points of the constant-`w` lines.
+    pub fig10_sigma_range: (f64, f64, usize),
+    /// Figure 10: frequencies of the constant-`w` lines of `1/N`, rad/s.
+    pub fig10_const_w: Vec<f64>,
+    /// Figure 10: amplitude ratios of the constant-`sigma` lines of `1/N`.
+    pub fig10_const_sigma: Vec<f64>,
+    /// Figures 12 and 13: engine damping ratios (one figure each).
+    pub boundary_xi: Vec<f64>,
+    /// Figures 12 and 13: attitude gains (parts a-e).
+    pub boundary_a0: Vec<f64>,
+    /// Figures 12 and 13: engine natural frequencies, rad/s (one curve family each).
+    pub boundary_wn: Vec<f64>,
+    /// Figures 12 and 13: largest rate gain traced, s.
+    pub boundary_a1_max: f64,
+    /// Figure 11: `(xi, wn, a0)` of the region map (a case where all four regions appear).
+    pub fig11_case: (f64, f64, f64),
+    /// Figure 11: rate gains `(first, last, count)`, uniform, s.
+    pub fig11_a1: (f64, f64, usize),
+    /// Figure 11: amplitude ratios `(first, last, count)`, uniform.
+    pub fig11_sigma: (f64, f64, usize),
 }
 
 impl Parameters {
@@ -70,6 +104,19 @@ impl Parameters {
             root_locus_a1: (100.0, 401),
             fig4_cases: vec![(0.4, 1.2, 2.0), (0.2, 0.6, 1.0), (0.2, 1.0, 0.5)],
             fig4_samples: 400,
+            worked_cases: vec![(90.0, 35.0), (90.0, 12.0), (45.0, 35.0)],
+            fig10_a1: vec![35.0, 12.0],
+            fig10_w_range: (0.3, 5.0, 160),
+            fig10_sigma_range: (0.3, 3.0, 100),
+            fig10_const_w: vec![0.6, 0.8, 1.0, 1.2, 1.6, 2.0, 2.5, 3.0],
+            fig10_const_sigma: vec![0.5, 0.7, 0.9, 1.2, 1.5, 2.0, 3.0],
+            boundary_xi: vec![0.4, 0.7],
+            boundary_a0: vec![10.0, 20.0, 30.0, 40.0, 50.0],
+            boundary_wn: vec![2.0, 3.0, 4.0, 5.0],
+            boundary_a1_max: 80.0,
+            fig11_case: (0.4, 3.0, 20.0),
+            fig11_a1: (0.5, 80.0, 160),
+            fig11_sigma: (0.025, 5.0, 200),
         }
     }
 }
@@ -175,6 +222,226 @@ pub struct PlantSummary {
     pub poles: Vec<num_complex::Complex64>,
 }
 
+/// One case of the worked example: every limit cycle of `1 + N G = 0` (eq. 27) and the verdict.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorkedCase {
+    /// Stop angle `beta_l`, degrees.
+    pub beta_limit_deg: f64,
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Gains, limit cycles and verdict (`balance::case`).
+    pub case: Case,
+}
+
+/// Harmonic balance at each `(beta_l, a1)` of `par.worked_cases` (one `N` table per stop angle).
+fn worked_cases(plant: &dfstab::tf::Tf, par: &Parameters) -> anyhow::Result<Vec<WorkedCase>> {
+    let (xi, wn, a0) = (par.loop_xi, par.loop_wn, par.gain_phase_a0);
+    par.worked_cases
+        .par_iter()
+        .map(|&(beta, a1)| {
+            let nl = EngineDf::new(xi, wn, beta)?;
+            let table = DfTable::new(&nl, SearchBox::default())?;
+            let c = case(&table, plant, xi, wn, a0, a1)
+                .with_context(|| format!("limit cycles for a1 = {a1}, beta_l = {beta}"))?;
+            Ok(WorkedCase {
+                beta_limit_deg: beta,
+                xi,
+                wn,
+                case: c,
+            })
+        })
+        .collect()
+}
+
+/// A limit cycle as marked in figure 10: at the point `G(jw)` of the gain-phase plane.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig10Cycle {
+    /// Amplitude ratio `sigma = beta0/beta_l`.
+    pub sigma: f64,
+    /// Frequency, rad/s.
+    pub w: f64,
+    /// Stability (sign of the harmonic-balance Jacobian).
+    pub stability: Stability,
+    /// Branch of the engine's describing function.
+    pub branch: String,
+    /// `|G(jw)|`.
+    pub mag: f64,
+    /// Phase of `G(jw)`, degrees, on the same sheet as the drawn `G` curve.
+    pub phase_deg: f64,
+}
+
+/// Figure 10, one part: the graphical construction of the limit cycles in the gain-phase plane.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig10Part {
+    /// Attitude gain.
+    pub a0: f64,
+    /// Rate gain, s.
+    pub a1: f64,
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// `G(jw)` and the dimensioned `1/N` lines (`balance::overlay`, default branch of `N`).
+    pub overlay: Overlay,
+    /// The limit cycles (`balance::case`, every branch).
+    pub cycles: Vec<Fig10Cycle>,
+}
+
+fn fig10_part(plant: &dfstab::tf::Tf, par: &Parameters, a1: f64) -> anyhow::Result<Fig10Part> {
+    let (xi, wn, a0, beta) = (
+        par.loop_xi,
+        par.loop_wn,
+        par.gain_phase_a0,
+        par.beta_limit_deg,
+    );
+    let nl = EngineDf::new(xi, wn, beta)?;
+    let table = DfTable::new(&nl, SearchBox::default())?;
+    let c = case(&table, plant, xi, wn, a0, a1)
+        .with_context(|| format!("figure 10: limit cycles for a1 = {a1}"))?;
+    let lp = LinearPart {
+        plant: plant.clone(),
+        a0,
+        a1,
+    };
+    let (w0, w1, nw) = par.fig10_w_range;
+    let (s0, s1, ns) = par.fig10_sigma_range;
+    let ws = log_grid(w0, w1, nw)?;
+    let sigmas = log_grid(s0, s1, ns)?;
+    let ov = overlay(
+        &nl,
+        &lp,
+        &ws,
+        &sigmas,
+        &par.fig10_const_w,
+        &par.fig10_const_sigma,
+    )
+    .with_context(|| format!("figure 10: gain-phase overlay for a1 = {a1}"))?;
+    let cycles = c
+        .limit_cycles
+        .cycles
+        .iter()
+        .map(|l| {
+            let g = lp.g(l.w);
+            // The drawn curve's phase at the nearest frequency picks the sheet.
+            let near =
+                ov.g.iter()
+                    .min_by(|a, b| (a.w / l.w).ln().abs().total_cmp(&(b.w / l.w).ln().abs()))
+                    .map_or(0.0, |p| p.phase_deg);
+            let ph = g.arg().to_degrees();
+            let phase_deg = ph + 360.0 * ((near - ph) / 360.0).round();
+            Fig10Cycle {
+                sigma: l.sigma,
+                w: l.w,
+                stability: l.stability,
+                branch: l.branch.clone(),
+                mag: g.norm(),
+                phase_deg,
+            }
+        })
+        .collect();
+    Ok(Fig10Part {
+        a0,
+        a1,
+        xi,
+        wn,
+        beta_limit_deg: beta,
+        overlay: ov,
+        cycles,
+    })
+}
+
+/// Figures 12 (`xi = 0.4`) and 13 (`xi = 0.7`): the limit-cycle amplitude against `a1`.
+#[derive(Debug, Clone, Serialize)]
+pub struct BoundarySet {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// One entry per `(wn, a0)`, `wn` outer (`balance::boundaries`).
+    pub curves: Vec<BoundaryCurves>,
+}
+
+fn boundary_set(plant: &dfstab::tf::Tf, par: &Parameters, xi: f64) -> anyhow::Result<BoundarySet> {
+    let beta = par.beta_limit_deg;
+    let opts = ContinuationOptions {
+        a1_max: par.boundary_a1_max,
+        ..ContinuationOptions::default()
+    };
+    let curves = boundaries(
+        |wn| EngineDf::new(xi, wn, beta),
+        plant,
+        xi,
+        &par.boundary_a0,
+        &par.boundary_wn,
+        SearchBox::default(),
+        &opts,
+        &|| {},
+    )
+    .with_context(|| format!("nonlinear stability boundaries for xi = {xi}"))?;
+    Ok(BoundarySet {
+        xi,
+        beta_limit_deg: beta,
+        curves,
+    })
+}
+
+/// Figure 11: where a disturbance of each amplitude goes, over `(a1, sigma)`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig11 {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// Fates and verdicts (`balance::region_map`). Not in `results.json` (the fate of every cell
+    /// is in `fig11.csv`); the verdict per rate gain is, as `verdicts`.
+    #[serde(skip)]
+    pub map: RegionMap,
+    /// Rate gains of the map, s.
+    pub a1s: Vec<f64>,
+    /// The verdict per rate gain.
+    pub verdicts: Vec<Verdict>,
+}
+
+fn uniform(first: f64, last: f64, n: usize) -> Vec<f64> {
+    let n = n.max(2);
+    (0..n)
+        .map(|i| first + (last - first) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+fn fig11(plant: &dfstab::tf::Tf, par: &Parameters) -> anyhow::Result<Fig11> {
+    let (xi, wn, a0) = par.fig11_case;
+    let beta = par.beta_limit_deg;
+    let nl = EngineDf::new(xi, wn, beta)?;
+    let table = DfTable::new(&nl, SearchBox::default())?;
+    let (a, b, n) = par.fig11_a1;
+    let (c, d, m) = par.fig11_sigma;
+    let map = region_map(
+        &table,
+        plant,
+        xi,
+        wn,
+        a0,
+        &uniform(a, b, n),
+        &uniform(c, d, m),
+    )
+    .context("figure 11: region map")?;
+    Ok(Fig11 {
+        xi,
+        wn,
+        beta_limit_deg: beta,
+        a1s: map.a1s.clone(),
+        verdicts: map.verdicts.clone(),
+        map,
+    })
+}
+
 /// Everything the report shows.
 #[derive(Debug, Clone, Serialize)]
 pub struct Results {
@@ -199,6 +466,14 @@ pub struct Results {
     /// Figure 5 (a) `xi = 0.4` and (b) `xi = 0.7`: the inverse describing function
     /// (`describing::figure5_paper` at the report's stop angle).
     pub fig5: Vec<Figure5>,
+    /// The worked example of figure 10 (`par.worked_cases`): limit cycles by harmonic balance.
+    pub worked: Option<Vec<WorkedCase>>,
+    /// Figure 10 (a) and (b): the gain-phase construction of the limit cycles.
+    pub fig10: Option<Vec<Fig10Part>>,
+    /// Figures 12 and 13, in the order of `par.boundary_xi`.
+    pub boundaries: Option<Vec<BoundarySet>>,
+    /// Figure 11: the four regions.
+    pub fig11: Option<Fig11>,
     /// The comparison with the numbers the paper states, one row each.
     pub checks: Vec<Check>,
 }
@@ -319,99 +594,147 @@ pub fn compute(
     let plant = vehicle.plant()?;
     let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
 
-    let ((fig8, (fig4, fig5)), (fig9, (nichols, rl))) = rayon::join(
-        || {
-            rayon::join(
-                || {
-                    let r = par
-                        .fig8_xi
-                        .par_iter()
-                        .map(|&xi| fig8_part(&plant, par, xi))
-                        .collect::<anyhow::Result<Vec<_>>>();
-                    tick("figure 8: linear stability boundaries");
-                    r
-                },
-                || {
-                    rayon::join(
-                        || {
-                            let r = par
-                                .fig4_cases
-                                .par_iter()
-                                .map(|&(xi, om, sg)| {
-                                    engine_waveform(
-                                        xi,
-                                        om,
-                                        sg,
-                                        par.beta_limit_deg,
-                                        par.fig4_samples,
-                                    )
+    let (((fig8, (fig4, fig5)), (fig9, (nichols, rl))), ((worked, fig10), (bounds, fig11))) =
+        rayon::join(
+            || {
+                rayon::join(
+                    || {
+                        rayon::join(
+                            || {
+                                let r = par
+                                    .fig8_xi
+                                    .par_iter()
+                                    .map(|&xi| fig8_part(&plant, par, xi))
+                                    .collect::<anyhow::Result<Vec<_>>>();
+                                tick("figure 8: linear stability boundaries");
+                                r
+                            },
+                            || {
+                                rayon::join(
+                                    || {
+                                        let r = par
+                                            .fig4_cases
+                                            .par_iter()
+                                            .map(|&(xi, om, sg)| {
+                                                engine_waveform(
+                                                    xi,
+                                                    om,
+                                                    sg,
+                                                    par.beta_limit_deg,
+                                                    par.fig4_samples,
+                                                )
+                                            })
+                                            .collect::<anyhow::Result<Vec<_>>>();
+                                        tick("figure 4: engine waveforms");
+                                        r
+                                    },
+                                    || {
+                                        let r = figure5_paper(par.beta_limit_deg)
+                                            .context("figure 5: inverse describing function");
+                                        tick("figure 5: inverse describing function");
+                                        r
+                                    },
+                                )
+                            },
+                        )
+                    },
+                    || {
+                        rayon::join(
+                            || -> anyhow::Result<Fig9> {
+                                let (w0, w1, n) = par.gain_phase_w_range;
+                                let ws = log_grid(w0, w1, n)?;
+                                let curves = par
+                                    .gain_phase_a1
+                                    .iter()
+                                    .map(|&a1| GainPhaseCurve {
+                                        a1,
+                                        points: gain_phase(
+                                            &open_loop_g(&plant, par.gain_phase_a0, a1),
+                                            &ws,
+                                        ),
+                                    })
+                                    .collect();
+                                tick("figure 9: gain-phase of G");
+                                Ok(Fig9 {
+                                    a0: par.gain_phase_a0,
+                                    curves,
                                 })
-                                .collect::<anyhow::Result<Vec<_>>>();
-                            tick("figure 4: engine waveforms");
-                            r
-                        },
-                        || {
-                            let r = figure5_paper(par.beta_limit_deg)
-                                .context("figure 5: inverse describing function");
-                            tick("figure 5: inverse describing function");
-                            r
-                        },
-                    )
-                },
-            )
-        },
-        || {
-            rayon::join(
-                || -> anyhow::Result<Fig9> {
-                    let (w0, w1, n) = par.gain_phase_w_range;
-                    let ws = log_grid(w0, w1, n)?;
-                    let curves = par
-                        .gain_phase_a1
-                        .iter()
-                        .map(|&a1| GainPhaseCurve {
-                            a1,
-                            points: gain_phase(&open_loop_g(&plant, par.gain_phase_a0, a1), &ws),
-                        })
-                        .collect();
-                    tick("figure 9: gain-phase of G");
-                    Ok(Fig9 {
-                        a0: par.gain_phase_a0,
-                        curves,
-                    })
-                },
-                || {
-                    rayon::join(
-                        || -> anyhow::Result<Nichols> {
-                            let (w0, w1, n) = par.gain_phase_w_range;
-                            let ws = log_grid(w0, w1, n)?;
-                            let mut curves = Vec::new();
-                            let mut ms = Vec::new();
-                            for &a1 in &par.gain_phase_a1 {
-                                let eg = linear_open_loop(&plant, &loop_p, a1);
-                                curves.push(GainPhaseCurve {
-                                    a1,
-                                    points: gain_phase(&eg, &ws),
-                                });
-                                ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
-                            }
-                            tick("Nichols chart of E G");
-                            Ok(Nichols {
-                                params: loop_p,
-                                curves,
-                                margins: ms,
-                            })
-                        },
-                        || -> anyhow::Result<RootLocus> {
-                            let (a1_max, n) = par.root_locus_a1;
-                            let r = root_locus(&plant, &loop_p, a1_max, n)?;
-                            tick("root locus");
-                            Ok(r)
-                        },
-                    )
-                },
-            )
-        },
-    );
+                            },
+                            || {
+                                rayon::join(
+                                    || -> anyhow::Result<Nichols> {
+                                        let (w0, w1, n) = par.gain_phase_w_range;
+                                        let ws = log_grid(w0, w1, n)?;
+                                        let mut curves = Vec::new();
+                                        let mut ms = Vec::new();
+                                        for &a1 in &par.gain_phase_a1 {
+                                            let eg = linear_open_loop(&plant, &loop_p, a1);
+                                            curves.push(GainPhaseCurve {
+                                                a1,
+                                                points: gain_phase(&eg, &ws),
+                                            });
+                                            ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
+                                        }
+                                        tick("Nichols chart of E G");
+                                        Ok(Nichols {
+                                            params: loop_p,
+                                            curves,
+                                            margins: ms,
+                                        })
+                                    },
+                                    || -> anyhow::Result<RootLocus> {
+                                        let (a1_max, n) = par.root_locus_a1;
+                                        let r = root_locus(&plant, &loop_p, a1_max, n)?;
+                                        tick("root locus");
+                                        Ok(r)
+                                    },
+                                )
+                            },
+                        )
+                    },
+                )
+            },
+            || {
+                rayon::join(
+                    || {
+                        rayon::join(
+                            || {
+                                let r = worked_cases(&plant, par);
+                                tick("harmonic balance: worked example");
+                                r
+                            },
+                            || {
+                                let r = par
+                                    .fig10_a1
+                                    .par_iter()
+                                    .map(|&a1| fig10_part(&plant, par, a1))
+                                    .collect::<anyhow::Result<Vec<_>>>();
+                                tick("figure 10: gain-phase construction");
+                                r
+                            },
+                        )
+                    },
+                    || {
+                        rayon::join(
+                            || {
+                                let r = par
+                                    .boundary_xi
+                                    .par_iter()
+                                    .map(|&xi| boundary_set(&plant, par, xi))
+                                    .collect::<anyhow::Result<Vec<_>>>();
+                                tick("figures 12-13: nonlinear stability boundaries");
+                                r
+                            },
+                            || {
+                                let r = fig11(&plant, par);
+                                tick("figure 11: regions");
+                                r
+                            },
+                        )
+                    },
+                )
+            },
+        );
     let mut results = Results {
         generator: format!("dfstab {}", env!("CARGO_PKG_VERSION")),
         vehicle: vehicle.clone(),
@@ -428,6 +751,10 @@ pub fn compute(
         nichols: nichols?,
         fig4: fig4?,
         fig5: fig5?,
+        worked: Some(worked?),
+        fig10: Some(fig10?),
+        boundaries: Some(bounds?),
+        fig11: Some(fig11?),
         checks: Vec::new(),
     };
     results.checks = checks::evaluate(&results);
@@ -435,4 +762,4 @@ pub fn compute(
 }
 
 /// Number of `tick` calls [`compute`] makes.
-pub const ANALYSES: u64 = 6;
+pub const ANALYSES: u64 = 10;
