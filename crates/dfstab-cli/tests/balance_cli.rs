@@ -128,3 +128,44 @@ fn boundaries_json_and_csv() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.starts_with("xi,a0,wn,branch,a1,sigma,w,stability"));
 }
+
+/// Regression: at xi = 0.4, wn = 3, a0 = 20, a1 = 42 the default describing-function branch jumps
+/// and the default search finds no limit cycle (verdict "divergent", the strip in figure 11), while a
+/// stable cycle exists on the coexisting touching branch. `--all-branches` must find it.
+#[test]
+fn all_branches_finds_the_cycle_inside_the_jump_band() {
+    let args = [
+        "limit-cycles",
+        "--a0",
+        "20",
+        "--wn",
+        "3",
+        "--xi",
+        "0.4",
+        "--a1",
+        "42",
+        "--format",
+        "json",
+    ];
+    let out = dfstab(&args);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["cases"][0]["limit_cycles"].as_array().unwrap().len(), 0);
+    let mut all = args.to_vec();
+    all.push("--all-branches");
+    let out = dfstab(&all);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cycles = v["cases"][0]["limit_cycles"].as_array().unwrap();
+    let stable: Vec<_> = cycles
+        .iter()
+        .filter(|c| c["stability"] == "stable")
+        .collect();
+    assert_eq!(stable.len(), 1, "{cycles:?}");
+    let sigma = stable[0]["sigma"].as_f64().unwrap();
+    let w = stable[0]["w"].as_f64().unwrap();
+    assert!(
+        (sigma - 0.7655).abs() < 1e-3 && (w - 2.849).abs() < 1e-3,
+        "sigma {sigma}, w {w}"
+    );
+}

@@ -31,6 +31,11 @@ pub struct Args {
     /// Stop angle beta_l, degrees in (0, 90].
     #[arg(long = "beta-limit", value_name = "DEG", default_value_t = DEFAULT_BETA_LIMIT_DEG)]
     beta_limit: f64,
+    /// Search every coexisting describing-function branch (every periodic steady state of the
+    /// engine, attracting or not), not only the default attracting one. Slower (about 0.3 ms per
+    /// value of N instead of a few microseconds), but finds the cycles inside the jump bands.
+    #[arg(long)]
+    all_branches: bool,
     #[command(flatten)]
     vehicle: VehicleArg,
     /// Output format.
@@ -83,7 +88,15 @@ pub fn run(args: &Args) -> Result<()> {
         .wn
         .0
         .iter()
-        .map(|&wn| EngineDf::new(args.xi, wn, args.beta_limit))
+        .map(|&wn| {
+            EngineDf::new(args.xi, wn, args.beta_limit).map(|nl| {
+                if args.all_branches {
+                    nl.with_every_branch()
+                } else {
+                    nl
+                }
+            })
+        })
         .collect::<dfstab::Result<Vec<_>>>()?;
     let tables = nls
         .iter()
