@@ -241,3 +241,12 @@ pub fn exit_with_clap(e: clap::Error) -> ! {
         }
     }
 }
+
+/// The serde name of a unit enum variant (`Verdict::ConfirmedNotPeriodic` gives
+/// `confirmed_not_periodic`); empty when `v` does not serialize to a string.
+pub fn enum_name<T: serde::Serialize>(v: T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(String::from))
+        .unwrap_or_default()
+}

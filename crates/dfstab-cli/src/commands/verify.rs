@@ -107,10 +107,7 @@ fn opt(x: Option<f64>) -> String {
 }
 
 fn name<T: serde::Serialize>(v: T) -> String {
-    serde_json::to_value(v)
-        .ok()
-        .and_then(|v| v.as_str().map(String::from))
-        .unwrap_or_default()
+    common::enum_name(v)
 }
 
 fn progress_bar() -> Option<indicatif::ProgressBar> {

@@ -4,6 +4,7 @@
 
 use dfstab::balance::{BoundaryCurves, CurvePoint, Fate, Stability, Verdict};
 use dfstab::hybrid::ResponseKind;
+use dfstab::simulate::Verdict as SimVerdict;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -11,7 +12,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::font::FAMILY;
 use super::Table;
 use crate::common::num;
-use crate::report::results::Results;
+use crate::report::results::{Checkpoint, Results};
 
 /// Result of a drawing function.
 pub type Draw = anyhow::Result<()>;
@@ -1150,7 +1151,37 @@ fn boundary_part(r: &Results, k: usize, j: usize) -> Option<(f64, Vec<&BoundaryC
     Some((a0, curves))
 }
 
-/// Data of figure 12/13 (`k`), part `j`: every traced point, then the linear crossings.
+/// Whether a checkpoint's verdict confirms its stable prediction (filled circle).
+pub fn checkpoint_confirmed(c: &Checkpoint) -> bool {
+    matches!(
+        c.row.row.verdict,
+        SimVerdict::Confirmed | SimVerdict::ConfirmedNotPeriodic
+    )
+}
+
+/// The simulation checkpoints of figure 12/13 (`k`), part `j` that checked a stable prediction
+/// and measured an amplitude: `(checkpoint, simulated sigma, simulated w)`.
+fn boundary_checkpoints(r: &Results, k: usize, j: usize) -> Vec<(&Checkpoint, f64, Option<f64>)> {
+    let (Some(set), Some(&a0), Some(cps)) = (
+        r.boundaries.as_ref().and_then(|b| b.get(k)),
+        r.parameters.boundary_a0.get(j),
+        r.checkpoints.as_ref(),
+    ) else {
+        return Vec::new();
+    };
+    cps.iter()
+        .filter(|c| (c.xi - set.xi).abs() < 1e-12 && (c.row.a0 - a0).abs() < 1e-12)
+        .filter(|c| c.row.row.predicted.stable)
+        .filter_map(|c| {
+            let sim = c.row.row.simulated.as_ref()?;
+            Some((c, sim.sigma?, sim.w))
+        })
+        .collect()
+}
+
+/// Data of figure 12/13 (`k`), part `j`: every traced point, then the linear crossings, then the
+/// simulation checkpoints of stable predictions (`branch` = `checkpoint`, simulated `sigma` and
+/// `w`, the verdict in `stability`).
 pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
     let (_, curves) = boundary_part(r, k, j)?;
     let mut rows = Vec::new();
@@ -1183,6 +1214,19 @@ pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
                 String::new(),
             ]);
         }
+    }
+    for (c, sigma, w) in boundary_checkpoints(r, k, j) {
+        rows.push(vec![
+            num(c.xi),
+            num(c.row.a0),
+            num(c.row.wn),
+            "checkpoint".into(),
+            num(c.row.row.predicted.a1),
+            num(sigma),
+            w.map_or_else(String::new, num),
+            crate::common::enum_name(c.row.row.verdict),
+            c.row.df_branch.clone(),
+        ]);
     }
     Some(Table {
         header: vec![
@@ -1363,7 +1407,47 @@ where
                 .map(|&a1| TriangleMarker::new((a1, 0.0), 8, col.filled())),
         )?;
     }
+    // Simulation checkpoints of stable predictions at (a1, simulated sigma), coloured by wn.
+    let cps = boundary_checkpoints(r, k, j);
+    for (cp, sigma, _) in &cps {
+        let a1 = cp.row.row.predicted.a1;
+        if a1 > x1 || *sigma > y1 {
+            continue;
+        }
+        let col = curves
+            .iter()
+            .position(|c| (c.wn - cp.row.wn).abs() < 1e-12)
+            .map_or(BLACK, color);
+        let style = if checkpoint_confirmed(cp) {
+            col.filled()
+        } else {
+            col.stroke_width(2)
+        };
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((a1, *sigma))
+                + Circle::new((0, 0), 7, BLACK.stroke_width(1))
+                + Circle::new((0, 0), 6, style),
+        ))?;
+    }
     let grey = RGBColor(90, 90, 90);
+    if !cps.is_empty() {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+            .label("simulation: confirmed")
+            .legend(move |(x, y)| {
+                EmptyElement::at((x + 12, y))
+                    + Circle::new((0, 0), 7, BLACK.stroke_width(1))
+                    + Circle::new((0, 0), 6, grey.filled())
+            });
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+            .label("simulation: not confirmed")
+            .legend(move |(x, y)| {
+                EmptyElement::at((x + 12, y))
+                    + Circle::new((0, 0), 7, BLACK.stroke_width(1))
+                    + Circle::new((0, 0), 6, grey.stroke_width(2))
+            });
+    }
     chart
         .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
         .label("solid: stable limit cycle")

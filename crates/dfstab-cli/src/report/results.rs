@@ -2,8 +2,8 @@
 //! from the library's analyses. Plots and the HTML page only read a [`Results`].
 //!
 //! Analyses are `Option` fields where they may be missing (harmonic balance: `worked`, `fig10`,
-//! `fig11`, `boundaries`; the closed-loop simulation, not on main yet, will be one too); a figure
-//! or section whose field is `None` is left out of the report.
+//! `fig11`, `boundaries`; the closed-loop simulation checkpoints, `checkpoints`); a figure or
+//! section whose field is `None` is left out of the report.
 
 use std::f64::consts::PI;
 
@@ -20,6 +20,7 @@ use dfstab::linear::{
     root_locus, stable_set, BoundaryPoint, GainPhasePoint, LoopParams, Margins, MaxA0, RootLocus,
     StableSet,
 };
+use dfstab::simulate::{verify_boundaries, BoundaryVerifyRow, BoundaryVerifySettings, SimConfig};
 use dfstab::vehicle::Vehicle;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -79,6 +80,10 @@ pub struct Parameters {
     pub boundary_wn: Vec<f64>,
     /// Figures 12 and 13: largest rate gain traced, s.
     pub boundary_a1_max: f64,
+    /// Simulation checkpoints (`simulate::verify_boundaries`, default settings, along the
+    /// boundaries of figures 12-13 for the same `a0`, `wn` and `a1_max`): the damping ratios
+    /// checked, a subset of `boundary_xi` (kept small for the report's time budget).
+    pub checkpoint_xi: Vec<f64>,
     /// Figure 11: `(xi, wn, a0)` of the region map (a case where all four regions appear).
     pub fig11_case: (f64, f64, f64),
     /// Figure 11: rate gains `(first, last, count)`, uniform, s.
@@ -114,6 +119,7 @@ impl Parameters {
             boundary_a0: vec![10.0, 20.0, 30.0, 40.0, 50.0],
             boundary_wn: vec![2.0, 3.0, 4.0, 5.0],
             boundary_a1_max: 80.0,
+            checkpoint_xi: vec![0.4],
             fig11_case: (0.4, 3.0, 20.0),
             fig11_a1: (0.5, 80.0, 160),
             fig11_sigma: (0.025, 5.0, 200),
@@ -389,6 +395,46 @@ fn boundary_set(plant: &dfstab::tf::Tf, par: &Parameters, xi: f64) -> anyhow::Re
     })
 }
 
+/// One simulation checkpoint: a point of the boundaries of figure 12 or 13 checked by the
+/// closed-loop simulation (`simulate::verify_boundaries`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Checkpoint {
+    /// Engine damping ratio of the boundary set.
+    pub xi: f64,
+    /// The check: `(a0, wn, branch)`, prediction, verdict, simulated result, relative differences.
+    #[serde(flatten)]
+    pub row: BoundaryVerifyRow,
+}
+
+fn checkpoints(vehicle: &Vehicle, par: &Parameters) -> anyhow::Result<Vec<Checkpoint>> {
+    let sets = par
+        .checkpoint_xi
+        .par_iter()
+        .map(|&xi| -> anyhow::Result<Vec<Checkpoint>> {
+            let (Some(&wn), Some(&a0)) = (par.boundary_wn.first(), par.boundary_a0.first()) else {
+                return Ok(Vec::new());
+            };
+            let mut base = SimConfig::new(xi, wn, a0, 0.0);
+            base.vehicle = vehicle.clone();
+            base.beta_limit_deg = par.beta_limit_deg;
+            let settings = BoundaryVerifySettings {
+                a1_max: par.boundary_a1_max,
+                ..BoundaryVerifySettings::default()
+            };
+            let rows = verify_boundaries(
+                &base,
+                &par.boundary_a0,
+                &par.boundary_wn,
+                &settings,
+                &|_, _| {},
+            )
+            .with_context(|| format!("simulation checkpoints for xi = {xi}"))?;
+            Ok(rows.into_iter().map(|row| Checkpoint { xi, row }).collect())
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(sets.into_iter().flatten().collect())
+}
+
 /// Figure 11: where a disturbance of each amplitude goes, over `(a1, sigma)`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Fig11 {
@@ -474,6 +520,9 @@ pub struct Results {
     pub boundaries: Option<Vec<BoundarySet>>,
     /// Figure 11: the four regions.
     pub fig11: Option<Fig11>,
+    /// Simulation checkpoints along the boundaries of figures 12-13 (`par.checkpoint_xi`), in the
+    /// order of `checkpoint_xi`, then `wn`, `a0`, branch and point.
+    pub checkpoints: Option<Vec<Checkpoint>>,
     /// The comparison with the numbers the paper states, one row each.
     pub checks: Vec<Check>,
 }
@@ -594,147 +643,158 @@ pub fn compute(
     let plant = vehicle.plant()?;
     let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
 
-    let (((fig8, (fig4, fig5)), (fig9, (nichols, rl))), ((worked, fig10), (bounds, fig11))) =
-        rayon::join(
-            || {
-                rayon::join(
-                    || {
-                        rayon::join(
-                            || {
-                                let r = par
-                                    .fig8_xi
-                                    .par_iter()
-                                    .map(|&xi| fig8_part(&plant, par, xi))
-                                    .collect::<anyhow::Result<Vec<_>>>();
-                                tick("figure 8: linear stability boundaries");
-                                r
-                            },
-                            || {
-                                rayon::join(
-                                    || {
-                                        let r = par
-                                            .fig4_cases
-                                            .par_iter()
-                                            .map(|&(xi, om, sg)| {
-                                                engine_waveform(
-                                                    xi,
-                                                    om,
-                                                    sg,
-                                                    par.beta_limit_deg,
-                                                    par.fig4_samples,
-                                                )
-                                            })
-                                            .collect::<anyhow::Result<Vec<_>>>();
-                                        tick("figure 4: engine waveforms");
-                                        r
-                                    },
-                                    || {
-                                        let r = figure5_paper(par.beta_limit_deg)
-                                            .context("figure 5: inverse describing function");
-                                        tick("figure 5: inverse describing function");
-                                        r
-                                    },
-                                )
-                            },
-                        )
-                    },
-                    || {
-                        rayon::join(
-                            || -> anyhow::Result<Fig9> {
-                                let (w0, w1, n) = par.gain_phase_w_range;
-                                let ws = log_grid(w0, w1, n)?;
-                                let curves = par
-                                    .gain_phase_a1
-                                    .iter()
-                                    .map(|&a1| GainPhaseCurve {
-                                        a1,
-                                        points: gain_phase(
-                                            &open_loop_g(&plant, par.gain_phase_a0, a1),
-                                            &ws,
-                                        ),
-                                    })
-                                    .collect();
-                                tick("figure 9: gain-phase of G");
-                                Ok(Fig9 {
-                                    a0: par.gain_phase_a0,
-                                    curves,
-                                })
-                            },
-                            || {
-                                rayon::join(
-                                    || -> anyhow::Result<Nichols> {
-                                        let (w0, w1, n) = par.gain_phase_w_range;
-                                        let ws = log_grid(w0, w1, n)?;
-                                        let mut curves = Vec::new();
-                                        let mut ms = Vec::new();
-                                        for &a1 in &par.gain_phase_a1 {
-                                            let eg = linear_open_loop(&plant, &loop_p, a1);
-                                            curves.push(GainPhaseCurve {
-                                                a1,
-                                                points: gain_phase(&eg, &ws),
-                                            });
-                                            ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
-                                        }
-                                        tick("Nichols chart of E G");
-                                        Ok(Nichols {
-                                            params: loop_p,
-                                            curves,
-                                            margins: ms,
+    let (
+        ((fig8, (fig4, fig5)), (fig9, (nichols, rl))),
+        ((worked, fig10), (bounds, (fig11, ckpts))),
+    ) = rayon::join(
+        || {
+            rayon::join(
+                || {
+                    rayon::join(
+                        || {
+                            let r = par
+                                .fig8_xi
+                                .par_iter()
+                                .map(|&xi| fig8_part(&plant, par, xi))
+                                .collect::<anyhow::Result<Vec<_>>>();
+                            tick("figure 8: linear stability boundaries");
+                            r
+                        },
+                        || {
+                            rayon::join(
+                                || {
+                                    let r = par
+                                        .fig4_cases
+                                        .par_iter()
+                                        .map(|&(xi, om, sg)| {
+                                            engine_waveform(
+                                                xi,
+                                                om,
+                                                sg,
+                                                par.beta_limit_deg,
+                                                par.fig4_samples,
+                                            )
                                         })
-                                    },
-                                    || -> anyhow::Result<RootLocus> {
-                                        let (a1_max, n) = par.root_locus_a1;
-                                        let r = root_locus(&plant, &loop_p, a1_max, n)?;
-                                        tick("root locus");
-                                        Ok(r)
-                                    },
-                                )
-                            },
-                        )
-                    },
-                )
-            },
-            || {
-                rayon::join(
-                    || {
-                        rayon::join(
-                            || {
-                                let r = worked_cases(&plant, par);
-                                tick("harmonic balance: worked example");
-                                r
-                            },
-                            || {
-                                let r = par
-                                    .fig10_a1
-                                    .par_iter()
-                                    .map(|&a1| fig10_part(&plant, par, a1))
-                                    .collect::<anyhow::Result<Vec<_>>>();
-                                tick("figure 10: gain-phase construction");
-                                r
-                            },
-                        )
-                    },
-                    || {
-                        rayon::join(
-                            || {
-                                let r = par
-                                    .boundary_xi
-                                    .par_iter()
-                                    .map(|&xi| boundary_set(&plant, par, xi))
-                                    .collect::<anyhow::Result<Vec<_>>>();
-                                tick("figures 12-13: nonlinear stability boundaries");
-                                r
-                            },
-                            || {
-                                let r = fig11(&plant, par);
-                                tick("figure 11: regions");
-                                r
-                            },
-                        )
-                    },
-                )
-            },
-        );
+                                        .collect::<anyhow::Result<Vec<_>>>();
+                                    tick("figure 4: engine waveforms");
+                                    r
+                                },
+                                || {
+                                    let r = figure5_paper(par.beta_limit_deg)
+                                        .context("figure 5: inverse describing function");
+                                    tick("figure 5: inverse describing function");
+                                    r
+                                },
+                            )
+                        },
+                    )
+                },
+                || {
+                    rayon::join(
+                        || -> anyhow::Result<Fig9> {
+                            let (w0, w1, n) = par.gain_phase_w_range;
+                            let ws = log_grid(w0, w1, n)?;
+                            let curves = par
+                                .gain_phase_a1
+                                .iter()
+                                .map(|&a1| GainPhaseCurve {
+                                    a1,
+                                    points: gain_phase(
+                                        &open_loop_g(&plant, par.gain_phase_a0, a1),
+                                        &ws,
+                                    ),
+                                })
+                                .collect();
+                            tick("figure 9: gain-phase of G");
+                            Ok(Fig9 {
+                                a0: par.gain_phase_a0,
+                                curves,
+                            })
+                        },
+                        || {
+                            rayon::join(
+                                || -> anyhow::Result<Nichols> {
+                                    let (w0, w1, n) = par.gain_phase_w_range;
+                                    let ws = log_grid(w0, w1, n)?;
+                                    let mut curves = Vec::new();
+                                    let mut ms = Vec::new();
+                                    for &a1 in &par.gain_phase_a1 {
+                                        let eg = linear_open_loop(&plant, &loop_p, a1);
+                                        curves.push(GainPhaseCurve {
+                                            a1,
+                                            points: gain_phase(&eg, &ws),
+                                        });
+                                        ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
+                                    }
+                                    tick("Nichols chart of E G");
+                                    Ok(Nichols {
+                                        params: loop_p,
+                                        curves,
+                                        margins: ms,
+                                    })
+                                },
+                                || -> anyhow::Result<RootLocus> {
+                                    let (a1_max, n) = par.root_locus_a1;
+                                    let r = root_locus(&plant, &loop_p, a1_max, n)?;
+                                    tick("root locus");
+                                    Ok(r)
+                                },
+                            )
+                        },
+                    )
+                },
+            )
+        },
+        || {
+            rayon::join(
+                || {
+                    rayon::join(
+                        || {
+                            let r = worked_cases(&plant, par);
+                            tick("harmonic balance: worked example");
+                            r
+                        },
+                        || {
+                            let r = par
+                                .fig10_a1
+                                .par_iter()
+                                .map(|&a1| fig10_part(&plant, par, a1))
+                                .collect::<anyhow::Result<Vec<_>>>();
+                            tick("figure 10: gain-phase construction");
+                            r
+                        },
+                    )
+                },
+                || {
+                    rayon::join(
+                        || {
+                            let r = par
+                                .boundary_xi
+                                .par_iter()
+                                .map(|&xi| boundary_set(&plant, par, xi))
+                                .collect::<anyhow::Result<Vec<_>>>();
+                            tick("figures 12-13: nonlinear stability boundaries");
+                            r
+                        },
+                        || {
+                            rayon::join(
+                                || {
+                                    let r = fig11(&plant, par);
+                                    tick("figure 11: regions");
+                                    r
+                                },
+                                || {
+                                    let r = checkpoints(vehicle, par);
+                                    tick("simulation checkpoints");
+                                    r
+                                },
+                            )
+                        },
+                    )
+                },
+            )
+        },
+    );
     let mut results = Results {
         generator: format!("dfstab {}", env!("CARGO_PKG_VERSION")),
         vehicle: vehicle.clone(),
@@ -755,6 +815,7 @@ pub fn compute(
         fig10: Some(fig10?),
         boundaries: Some(bounds?),
         fig11: Some(fig11?),
+        checkpoints: Some(ckpts?),
         checks: Vec::new(),
     };
     results.checks = checks::evaluate(&results);
@@ -762,4 +823,4 @@ pub fn compute(
 }
 
 /// Number of `tick` calls [`compute`] makes.
-pub const ANALYSES: u64 = 10;
+pub const ANALYSES: u64 = 11;
