@@ -5,13 +5,13 @@
 //! A small inline script fills `<pre id="selfcheck">` on `load` with what the browser test checks:
 //! the natural width of every image, the number of comparison rows and any script errors.
 //!
-//! Sections appear only when their data exist. When the closed-loop simulation lands, its section
-//! ("where the describing-function predictions and the simulation disagree") goes after the
-//! comparison table, built from its own `Option` field of `Results`.
+//! Sections appear only when their data exist: the simulation checkpoints ("where the
+//! describing-function predictions and the simulation disagree", `Results::checkpoints`) follow the
+//! comparison table.
 
 use base64::Engine as _;
 
-use crate::common::sig;
+use crate::common::{enum_name, sig};
 use crate::plots::Rendered;
 use crate::report::checks::Status;
 use crate::report::results::Results;
@@ -66,7 +66,9 @@ const SELFCHECK: &str = r#"window.addEventListener('load', function () {
     return { id: im.id, naturalWidth: im.naturalWidth, naturalHeight: im.naturalHeight };
   });
   var rows = document.querySelectorAll('#comparison-table tbody tr').length;
-  var out = { loaded: true, images: imgs, comparisonRows: rows, errors: window.__dfstabErrors };
+  var cps = document.querySelectorAll('#checkpoint-table tbody tr').length;
+  var out = { loaded: true, images: imgs, comparisonRows: rows, checkpointRows: cps,
+              errors: window.__dfstabErrors };
   document.getElementById('selfcheck').textContent = JSON.stringify(out);
 });"#;
 
@@ -125,6 +127,171 @@ fn comparison(r: &Results, o: &mut String) {
             status,
             esc(&c.source),
             esc(&c.note),
+        ));
+    }
+    o.push_str("</tbody>\n</table>\n</section>\n");
+}
+
+/// Median and maximum of `|v|`; `None` for no values.
+fn median_max(mut v: Vec<f64>) -> Option<(f64, f64)> {
+    v.retain(|x| x.is_finite());
+    for x in &mut v {
+        *x = x.abs();
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let max = *v.last()?;
+    let med = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    };
+    Some((med, max))
+}
+
+fn pct(v: Option<f64>) -> String {
+    v.map_or_else(|| "—".into(), |d| format!("{:+.1} %", d * 100.0))
+}
+
+fn median_max_text(what: &str, v: Vec<f64>) -> String {
+    median_max(v).map_or_else(
+        || format!("no {what}"),
+        |(med, max)| {
+            format!(
+                "{what} median {:.1} %, max {:.1} %",
+                med * 100.0,
+                max * 100.0
+            )
+        },
+    )
+}
+
+/// The section on where the describing-function predictions and the simulation disagree.
+fn checkpoints(r: &Results, o: &mut String) {
+    use dfstab::simulate::Verdict as V;
+    let Some(cps) = r.checkpoints.as_ref() else {
+        return;
+    };
+    o.push_str(
+        "<section id=\"checkpoints\">\n<h2>Where the describing-function predictions and the \
+         simulation disagree</h2>\n",
+    );
+    let xis: Vec<String> = r
+        .parameters
+        .checkpoint_xi
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+    let count = |v: V| cps.iter().filter(|c| c.row.row.verdict == v).count();
+    let confirmed = |c: &&crate::report::results::Checkpoint| {
+        matches!(c.row.row.verdict, V::Confirmed | V::ConfirmedNotPeriodic)
+    };
+    let sigma_err: Vec<f64> = cps
+        .iter()
+        .filter(confirmed)
+        .filter_map(|c| c.row.row.sigma_error)
+        .collect();
+    let w_err: Vec<f64> = cps
+        .iter()
+        .filter(confirmed)
+        .filter_map(|c| c.row.row.w_error)
+        .collect();
+    let thr_err: Vec<f64> = cps
+        .iter()
+        .filter(|c| c.row.row.verdict == V::ThresholdFound)
+        .filter_map(|c| c.row.threshold_error)
+        .collect();
+    let verdicts = [
+        (V::Confirmed, "confirmed"),
+        (
+            V::ConfirmedNotPeriodic,
+            "confirmed (sustained, not periodic)",
+        ),
+        (
+            V::Mismatch,
+            "mismatch (oscillates, σ or ω off by more than the tolerance)",
+        ),
+        (V::NotSustained, "not sustained (decays or diverges)"),
+        (V::ThresholdFound, "threshold found"),
+        (V::NoThreshold, "no threshold"),
+    ];
+    let counts: Vec<String> = verdicts
+        .iter()
+        .map(|&(v, label)| format!("{} {label}", count(v)))
+        .collect();
+    let stable = cps.iter().filter(|c| c.row.row.predicted.stable).count();
+    o.push_str(&format!(
+        "<p class=\"summary\" id=\"checkpoint-summary\">{} checkpoints (ξ = {}; {} stable and {} \
+         unstable predicted limit cycles): {}. Confirmed stable cycles: {}; {}. Unstable cycles: \
+         threshold of the start amplitude against the predicted σ, {}.</p>\n",
+        cps.len(),
+        esc(&xis.join(", ")),
+        stable,
+        cps.len() - stable,
+        esc(&counts.join(", ")),
+        median_max_text("|Δσ|/σ", sigma_err),
+        median_max_text("|Δω|/ω", w_err),
+        median_max_text("|threshold error|", thr_err),
+    ));
+    o.push_str(
+        "<p>Points along every branch of the nonlinear stability boundaries of figures 12-13 \
+         (simulate::verify_boundaries, default settings: up to three points per branch, evenly in \
+         arclength, σ ≥ 0.05), each checked by the closed-loop time simulation with the \
+         stop-limited engine. A stable prediction is run for 300 s from its linearised cycle and \
+         the settled oscillation's σ and ω compared with the prediction (confirmed within 10 %); \
+         an unstable one is bracketed by bisection on the start amplitude (runs of 200 s, relative \
+         width 1 %), whose threshold should lie near the predicted σ. Relative difference = \
+         simulated/predicted − 1. The same rows are in <a href=\"checkpoints.csv\">checkpoints.csv\
+         </a> and in results.json (<code>checkpoints</code>).</p>\n",
+    );
+    o.push_str(
+        "<table id=\"checkpoint-table\">\n<thead><tr><th>ξ</th><th>a₀</th><th>ωₙ [rad/s]</th>\
+         <th>a₁ [s]</th><th>σ predicted</th><th>ω predicted [rad/s]</th><th>stability</th>\
+         <th>simulated outcome</th><th>σ simulated (threshold)</th><th>ω simulated [rad/s]</th>\
+         <th>Δσ/σ (threshold)</th><th>Δω/ω</th><th>verdict</th></tr></thead>\n<tbody>\n",
+    );
+    for c in cps {
+        let b = &c.row;
+        let v = &b.row;
+        let p = &v.predicted;
+        let sim = v.simulated.as_ref();
+        let outcome = sim.map_or_else(
+            || {
+                v.threshold_outcomes.map_or_else(
+                    || "—".into(),
+                    |(lo, hi)| format!("{} below / {} above", enum_name(lo), enum_name(hi)),
+                )
+            },
+            |s| enum_name(s.outcome),
+        );
+        let (sigma_sim, sigma_diff) = if p.stable {
+            (fmt_opt(sim.and_then(|s| s.sigma)), pct(v.sigma_error))
+        } else {
+            (fmt_opt(v.threshold_sigma), pct(b.threshold_error))
+        };
+        let class = match v.verdict {
+            V::Confirmed | V::ConfirmedNotPeriodic | V::ThresholdFound => "pass",
+            V::Mismatch | V::NotSustained | V::NoThreshold => "fail",
+        };
+        o.push_str(&format!(
+            "<tr class=\"{class}\"><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+             <td class=\"num\">{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td>\
+             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+             <td class=\"status\">{}</td></tr>\n",
+            sig(c.xi, 4),
+            sig(b.a0, 4),
+            sig(b.wn, 4),
+            sig(p.a1, 4),
+            sig(p.sigma, 4),
+            sig(p.w, 4),
+            if p.stable { "stable" } else { "unstable" },
+            esc(&outcome),
+            sigma_sim,
+            fmt_opt(sim.and_then(|s| s.w)),
+            sigma_diff,
+            pct(v.w_error),
+            esc(&enum_name(v.verdict).replace('_', " ")),
         ));
     }
     o.push_str("</tbody>\n</table>\n</section>\n");
@@ -315,6 +482,12 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
         r.parameters.beta_limit_deg
     ));
     o.push_str("<nav><h2>Contents</h2><ul>\n<li><a href=\"#comparison\">Comparison with the paper</a></li>\n");
+    if r.checkpoints.is_some() {
+        o.push_str(
+            "<li><a href=\"#checkpoints\">Where the describing-function predictions and the \
+             simulation disagree</a></li>\n",
+        );
+    }
     o.push_str("<li><a href=\"#figures\">Figures</a><ul>\n");
     for f in rendered {
         o.push_str(&format!(
@@ -325,6 +498,7 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
     }
     o.push_str("</ul></li>\n<li><a href=\"#parameters\">Parameters</a></li>\n</ul></nav>\n");
     comparison(r, &mut o);
+    checkpoints(r, &mut o);
     figures(rendered, &mut o);
     parameters(r, &mut o);
     o.push_str("<pre id=\"selfcheck\" hidden></pre>\n");

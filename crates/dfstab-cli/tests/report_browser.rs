@@ -145,6 +145,13 @@ fn report_page_loads_in_chromium_with_all_images_and_rows() {
         );
     }
     assert_eq!(check["comparisonRows"].as_u64(), Some(n_checks as u64));
+    let n_checkpoints = doc["checkpoints"].as_array().map_or(0, Vec::len);
+    assert!(n_checkpoints > 0, "results.json has no checkpoints");
+    assert_eq!(
+        check["checkpointRows"].as_u64(),
+        Some(n_checkpoints as u64),
+        "{check}"
+    );
     let errors = console_errors(&log);
     assert!(errors.is_empty(), "console errors: {errors:#?}");
 

@@ -79,6 +79,7 @@ fn report_writes_every_listed_file_and_they_parse() {
         "fig10",
         "fig11",
         "boundaries",
+        "checkpoints",
     ] {
         assert!(doc.get(key).is_some(), "results.json lacks `{key}`");
     }
@@ -188,6 +189,76 @@ fn report_writes_every_listed_file_and_they_parse() {
         html.matches("<tr id=\"check-").count(),
         checks.len(),
         "one table row per check"
+    );
+
+    // The simulation checkpoints (figure 12): every field of a row, in results.json, in
+    // checkpoints.csv and as one row each of the page's disagreement table.
+    let cps = doc["checkpoints"].as_array().expect("checkpoints array");
+    assert!(!cps.is_empty(), "no simulation checkpoints");
+    for c in cps {
+        for key in [
+            "xi",
+            "a0",
+            "wn",
+            "branch_index",
+            "point_index",
+            "df_branch",
+            "predicted",
+            "verdict",
+            "simulated",
+            "sigma_error",
+            "w_error",
+            "threshold_sigma",
+            "threshold_error",
+        ] {
+            assert!(c.get(key).is_some(), "checkpoint lacks `{key}`: {c}");
+        }
+        for key in ["a1", "sigma", "w", "stable"] {
+            assert!(
+                c["predicted"].get(key).is_some(),
+                "prediction lacks `{key}`: {c}"
+            );
+        }
+        // Stable predictions are simulated, unstable ones bisected for a threshold.
+        let stable = c["predicted"]["stable"].as_bool().unwrap();
+        if stable {
+            assert!(c["threshold_sigma"].is_null(), "{c}");
+        } else {
+            assert!(c["simulated"].is_null(), "{c}");
+        }
+        if c["verdict"] == "threshold_found" {
+            assert!(c["threshold_error"].is_f64(), "{c}");
+        }
+    }
+    assert!(
+        cps.iter().any(|c| c["verdict"] == "confirmed"),
+        "no stable prediction confirmed"
+    );
+    let csv = std::fs::read_to_string(dir.join("checkpoints.csv")).expect("checkpoints.csv");
+    assert_eq!(
+        csv.lines().count(),
+        cps.len() + 1,
+        "one CSV row per checkpoint"
+    );
+    let section = html
+        .split("<section id=\"checkpoints\">")
+        .nth(1)
+        .expect("disagreement section")
+        .split("</section>")
+        .next()
+        .unwrap();
+    assert!(section.contains("predictions and the simulation disagree"));
+    assert!(section.contains("id=\"checkpoint-summary\""));
+    assert!(section.contains("median"));
+    let body = section
+        .split("<tbody>")
+        .nth(1)
+        .and_then(|t| t.split("</tbody>").next())
+        .expect("checkpoint table body");
+    assert_eq!(
+        body.matches("<tr").count(),
+        cps.len(),
+        "one table row per checkpoint"
     );
 }
 

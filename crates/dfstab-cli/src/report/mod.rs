@@ -1,6 +1,7 @@
 //! `dfstab report`: compute every analysis once ([`results`]), compare with the paper ([`checks`]),
 //! draw the figures ([`crate::plots`]), and write the files ([`write`]): one SVG, PNG and CSV per
-//! figure, `results.json`, and `index.html` ([`crate::report_html`]).
+//! figure, `results.json`, `checkpoints.csv` (the simulation checkpoints, [`checkpoint_table`])
+//! and `index.html` ([`crate::report_html`]).
 
 pub mod checks;
 pub mod results;
@@ -10,7 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use serde::Serialize;
 
-use crate::common::write_atomic;
+use crate::common::{enum_name, num, write_atomic};
 use crate::plots::Rendered;
 use results::Results;
 
@@ -53,6 +54,75 @@ pub fn figure_files(rendered: &[Rendered]) -> Vec<FigureFiles> {
         .collect()
 }
 
+/// Columns of `checkpoints.csv`.
+pub const CHECKPOINT_HEADER: [&str; 18] = [
+    "xi",
+    "a0",
+    "wn_rad_s",
+    "branch",
+    "point",
+    "df_branch",
+    "a1_s",
+    "predicted",
+    "sigma_pred",
+    "w_pred_rad_s",
+    "outcome",
+    "sigma_sim",
+    "w_sim_rad_s",
+    "sigma_rel_diff",
+    "w_rel_diff",
+    "threshold_sigma",
+    "threshold_rel_diff",
+    "verdict",
+];
+
+/// The simulation checkpoints as CSV rows ([`CHECKPOINT_HEADER`]); `None` when they were not
+/// computed. The outcome of an unstable point is `below/above` its bisection threshold; empty
+/// fields are quantities that do not apply or could not be measured.
+pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
+    let opt = |v: Option<f64>| v.map_or_else(String::new, num);
+    Some(
+        r.checkpoints
+            .as_ref()?
+            .iter()
+            .map(|c| {
+                let b = &c.row;
+                let v = &b.row;
+                let p = &v.predicted;
+                let sim = v.simulated.as_ref();
+                let outcome = sim.map_or_else(
+                    || {
+                        v.threshold_outcomes.map_or_else(String::new, |(lo, hi)| {
+                            format!("{}/{}", enum_name(lo), enum_name(hi))
+                        })
+                    },
+                    |s| enum_name(s.outcome),
+                );
+                vec![
+                    num(c.xi),
+                    num(b.a0),
+                    num(b.wn),
+                    b.branch_index.to_string(),
+                    b.point_index.to_string(),
+                    b.df_branch.clone(),
+                    num(p.a1),
+                    if p.stable { "stable" } else { "unstable" }.into(),
+                    num(p.sigma),
+                    num(p.w),
+                    outcome,
+                    opt(sim.and_then(|s| s.sigma)),
+                    opt(sim.and_then(|s| s.w)),
+                    opt(v.sigma_error),
+                    opt(v.w_error),
+                    opt(v.threshold_sigma),
+                    opt(b.threshold_error),
+                    enum_name(v.verdict),
+                ]
+            })
+            .collect(),
+    )
+}
+
 /// Writes every file of the report into `dir` (created if missing), each atomically, `index.html`
 /// last. Returns the path of `index.html`.
 pub fn write(dir: &Path, results: &Results, rendered: &[Rendered]) -> anyhow::Result<PathBuf> {
@@ -63,6 +133,12 @@ pub fn write(dir: &Path, results: &Results, rendered: &[Rendered]) -> anyhow::Re
         write_atomic(&dir.join(&f.svg), r.svg.as_bytes())?;
         write_atomic(&dir.join(&f.png), &r.png)?;
         write_atomic(&dir.join(&f.csv), r.csv.as_bytes())?;
+    }
+    if let Some(rows) = checkpoint_table(results) {
+        write_atomic(
+            &dir.join("checkpoints.csv"),
+            crate::common::to_csv(&CHECKPOINT_HEADER, &rows)?.as_bytes(),
+        )?;
     }
     let doc = ResultsDoc {
         results,
