@@ -249,9 +249,11 @@ pub fn registry() -> Vec<Figure> {
              ratio σ = β₀/β_l against the rate gain. Solid: stable limit cycle, dashed: unstable (sign \
              of the harmonic-balance Jacobian); dots: frequency ω in rad/s; triangles on σ = 0: the \
              linear stability boundary (linear::crossings), where the curves start. Curves end at the \
-             search box (σ ≤ 5), at σ → 0, or at a jump of the describing function. No simulation \
-             checkpoints are drawn for ξ = 0.7: they would take the report past its time budget \
-             (dfstab verify --xi 0.7 computes them).",
+             search box (σ ≤ 5), at σ → 0, or at a jump of the describing function. Circles: \
+             simulation checkpoints of stable predicted cycles (simulate::verify_boundaries, 300 s \
+             runs from the linearised cycle) at (a₁, simulated σ), filled when the simulation \
+             confirms the cycle (σ and ω within 10 %), open otherwise; checks that decayed or \
+             diverged have no σ and are only in the disagreement table and checkpoints.csv.",
             boundary_data(1, 0),
             boundary(1, 0)
         ),

@@ -119,7 +119,7 @@ impl Parameters {
             boundary_a0: vec![10.0, 20.0, 30.0, 40.0, 50.0],
             boundary_wn: vec![2.0, 3.0, 4.0, 5.0],
             boundary_a1_max: 80.0,
-            checkpoint_xi: vec![0.4],
+            checkpoint_xi: vec![0.4, 0.7],
             fig11_case: (0.4, 3.0, 20.0),
             fig11_a1: (0.5, 80.0, 160),
             fig11_sigma: (0.025, 5.0, 200),
