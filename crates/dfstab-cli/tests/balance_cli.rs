@@ -1,13 +1,7 @@
 //! CLI tests of `limit-cycles` and `boundaries`.
 
-use std::process::Command;
-
-fn dfstab(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_dfstab"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+mod common;
+use common::dfstab;
 
 #[test]
 fn limit_cycles_json_worked_example() {

@@ -1,21 +1,7 @@
 //! The `df` and `actuator` commands: output shapes, branches, bad input exits 2 with one line.
 
-use std::process::{Command, Output};
-
-fn dfstab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dfstab"))
-        .args(args)
-        .output()
-        .expect("run dfstab")
-}
-
-fn assert_bad(args: &[&str], needle: &str) {
-    let out = dfstab(args);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-    assert!(err.contains(needle), "{args:?}: `{err}` lacks `{needle}`");
-}
+mod common;
+use common::{assert_bad, dfstab};
 
 #[test]
 fn df_json_rows_per_point_and_branch() {

@@ -1,15 +1,10 @@
 //! `dfstab report` end to end: every file the report lists exists and parses, `results.json` has the
 //! fields the page shows, the PNGs carry rendered text, and bad input exits 2 with one line.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
+use common::{assert_bad, dfstab};
 
-fn dfstab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dfstab"))
-        .args(args)
-        .output()
-        .expect("run dfstab")
-}
+use std::path::Path;
 
 fn run_report(dir: &Path) -> serde_json::Value {
     let out = dfstab(&["report", "--out", dir.to_str().unwrap(), "--quiet"]);
@@ -277,15 +272,6 @@ fn report_is_deterministic() {
             "{name} differs between runs"
         );
     }
-}
-
-fn assert_bad(args: &[&str], needle: &str) {
-    let out = dfstab(args);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    assert!(err.contains(needle), "`{err}` does not name `{needle}`");
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]

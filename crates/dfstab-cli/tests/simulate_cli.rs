@@ -3,30 +3,8 @@
 
 #![allow(clippy::float_cmp)] // the last sample lands exactly on t_end
 
-use std::process::{Command, Output};
-
-fn dfstab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dfstab"))
-        .args(args)
-        .output()
-        .expect("run dfstab")
-}
-
-fn assert_bad(args: &[&str], needle: &str) {
-    let out = dfstab(args);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{args:?}: not one line: {err}"
-    );
-    assert!(
-        err.contains(needle),
-        "{args:?}: `{err}` does not name `{needle}`"
-    );
-    assert!(!err.contains("panicked"), "{args:?}: {err}");
-}
+mod common;
+use common::{assert_bad, dfstab};
 
 #[test]
 fn json_summary_has_every_documented_field() {
