@@ -36,6 +36,9 @@ enum Command {
     /// Time simulation of the nonlinear closed loop (the paper's analog computer): outcome and
     /// measured oscillation (sigma, w, bias, time on the stops); optionally the time history.
     Simulate(commands::simulate::Args),
+    /// Exact periodic orbit of the nonlinear closed loop near a simulated motion, with its Floquet
+    /// multipliers and stability (Newton on the Poincaré return map).
+    Orbit(commands::orbit::Args),
     /// Predicted limit cycles checked by simulation: stable ones from their linearised cycle,
     /// unstable ones by bisection on the start amplitude (the analog-computer checkpoints).
     Verify(commands::verify::Args),
@@ -63,6 +66,7 @@ fn main() {
         Command::GainPhase(a) => commands::gain_phase::run(a),
         Command::RootLocus(a) => commands::root_locus::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
+        Command::Orbit(a) => commands::orbit::run(a),
         Command::Verify(a) => commands::verify::run(a),
         Command::Df(a) => commands::df::run(a),
         Command::Actuator(a) => commands::actuator::run(a),

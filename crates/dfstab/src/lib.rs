@@ -49,6 +49,7 @@ pub mod error;
 pub mod hybrid;
 pub mod linear;
 pub mod ode;
+pub mod orbit;
 pub mod poly;
 pub mod roots;
 pub mod simulate;

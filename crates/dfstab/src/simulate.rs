@@ -167,6 +167,7 @@
 use crate::error::{require_positive, Error, Result};
 use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, Piece};
 use crate::ode::{brent_root, DenseStep, OdeSettings};
+use crate::orbit::{orbit_from_run, saddle_between, OrbitSettings, OrbitStability, PeriodicOrbit};
 use crate::vehicle::Vehicle;
 use num_complex::Complex64;
 use rayon::prelude::*;
@@ -646,30 +647,37 @@ pub struct Simulation {
     pub history: Vec<Sample>,
     /// Final state `[y', theta, theta', beta, beta']`.
     pub final_state: [f64; 5],
+    /// Every crossing of the Poincaré section `theta' = 0` falling over the whole run, in time
+    /// order (the starting guesses of [`crate::orbit`]).
+    #[serde(skip)]
+    pub crossings: Vec<SectionCrossing>,
 }
 
 /// A stored piece of the window.
-struct Stored {
-    t0: f64,
-    t1: f64,
-    on_stop: bool,
-    theta_p: f64,
-    step: DenseStep<5>,
+pub(crate) struct Stored {
+    pub(crate) t0: f64,
+    pub(crate) t1: f64,
+    pub(crate) on_stop: bool,
+    pub(crate) theta_p: f64,
+    pub(crate) step: DenseStep<5>,
 }
 
 impl Stored {
-    fn command(&self, sys: &LoopSystem, t: f64) -> f64 {
+    pub(crate) fn command(&self, sys: &LoopSystem, t: f64) -> f64 {
         let th = self.step.eval_component(t, 1);
         let thd = self.step.eval_component(t, 2);
         sys.a0 * (self.theta_p - th) - sys.a1 * thd
     }
 }
 
-/// A section crossing: time and state.
-#[derive(Debug, Clone, Copy)]
-struct SectionCrossing {
-    t: f64,
-    y: [f64; 5],
+/// A crossing of the Poincaré section `theta' = 0` falling (a maximum of the attitude): time and
+/// state (`y[2] = 0` exactly).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SectionCrossing {
+    /// Time, s.
+    pub t: f64,
+    /// State `[y', theta, theta', beta, beta']` (in/s, rad, rad/s, rad, rad/s).
+    pub y: [f64; 5],
 }
 
 /// What the observer collects while the run goes on.
@@ -699,6 +707,36 @@ fn sample(sys: &LoopSystem, t: f64, y: &[f64; 5], on_stop: bool) -> Sample {
         state,
         beta_c: sys.command(y),
         on_stop,
+    }
+}
+
+/// Appends the crossings of the section `theta' = 0` falling within the piece `p` (the start of
+/// the piece excluded: a start on the section is not a crossing).
+pub(crate) fn section_crossings(p: &Piece<5>, out: &mut Vec<SectionCrossing>) {
+    let st = p.step;
+    let cut = p.t1 < st.t1;
+    let m = SECTION_SAMPLES;
+    let mut ta = p.t0;
+    let mut ga = st.eval_component(ta, 2);
+    for k in 1..=m {
+        let tb = if k == m {
+            p.t1
+        } else {
+            p.t0 + (p.t1 - p.t0) * k as f64 / m as f64
+        };
+        let gb = if k == m && !cut {
+            st.y1[2]
+        } else {
+            st.eval_component(tb, 2)
+        };
+        if ga > 0.0 && gb <= 0.0 {
+            let tc = brent_root(|t| st.eval_component(t, 2), ta, tb, ga, gb);
+            let mut y = st.eval(tc);
+            y[2] = 0.0;
+            out.push(SectionCrossing { t: tc, y });
+        }
+        ta = tb;
+        ga = gb;
     }
 }
 
@@ -733,30 +771,7 @@ impl Recorder {
             }
         }
         self.prev_cut = cut;
-        // Section theta' = 0, falling.
-        let m = SECTION_SAMPLES;
-        let mut ta = p.t0;
-        let mut ga = st.eval_component(ta, 2);
-        for k in 1..=m {
-            let tb = if k == m {
-                p.t1
-            } else {
-                p.t0 + (p.t1 - p.t0) * k as f64 / m as f64
-            };
-            let gb = if k == m && !cut {
-                st.y1[2]
-            } else {
-                st.eval_component(tb, 2)
-            };
-            if ga > 0.0 && gb <= 0.0 {
-                let tc = brent_root(|t| st.eval_component(t, 2), ta, tb, ga, gb);
-                let mut y = st.eval(tc);
-                y[2] = 0.0;
-                self.crossings.push(SectionCrossing { t: tc, y });
-            }
-            ta = tb;
-            ga = gb;
-        }
+        section_crossings(p, &mut self.crossings);
         if p.t1 > self.window_start {
             self.pieces.push(Stored {
                 t0: p.t0,
@@ -883,6 +898,7 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
         result,
         history: rec.history,
         final_state: y,
+        crossings: rec.crossings,
     })
 }
 
@@ -937,7 +953,7 @@ fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
 }
 
 /// The stored pieces (in time order) that overlap `[ta, tb]`.
-fn overlapping(pieces: &[Stored], ta: f64, tb: f64) -> &[Stored] {
+pub(crate) fn overlapping(pieces: &[Stored], ta: f64, tb: f64) -> &[Stored] {
     let i0 = pieces.partition_point(|p| p.t1 < ta);
     let i1 = pieces.partition_point(|p| p.t0 <= tb);
     &pieces[i0..i1.max(i0)]
@@ -945,7 +961,7 @@ fn overlapping(pieces: &[Stored], ta: f64, tb: f64) -> &[Stored] {
 
 /// Extremes `(max, min)` of component `comp` (or of `beta_c` if `comp` is `None`) over the stored
 /// pieces within `[ta, tb]`, refined by golden-section search around the best samples.
-fn extremes(
+pub(crate) fn extremes(
     pieces: &[Stored],
     sys: &LoopSystem,
     comp: Option<usize>,
@@ -988,6 +1004,45 @@ fn extremes(
     let mx = mx.max(golden_max(|t| val(pmx, t), amx, bmx));
     let mn = mn.min(-golden_max(|t| -val(pmn, t), amn, bmn));
     Some((mx, mn))
+}
+
+/// Integrals over `[ta, tb]` of the stored pieces: `(int beta_c, int beta_c cos(w (t - ta)),
+/// int beta_c sin(w (t - ta)), time on the stops)`, by 8-point Gauss–Legendre quadrature on each
+/// piece (the harmonic terms are skipped when `w = 0`).
+pub(crate) fn integrals(
+    pieces: &[Stored],
+    sys: &LoopSystem,
+    ta: f64,
+    tb: f64,
+    w: f64,
+) -> (f64, f64, f64, f64) {
+    let (mut i0, mut ic, mut is, mut stop) = (0.0, 0.0, 0.0, 0.0);
+    for p in overlapping(pieces, ta, tb) {
+        let a = p.t0.max(ta);
+        let b = p.t1.min(tb);
+        if b <= a {
+            continue;
+        }
+        if p.on_stop {
+            stop += b - a;
+        }
+        let m = 0.5 * (a + b);
+        let h = 0.5 * (b - a);
+        for q in 0..4 {
+            for sg in [-1.0, 1.0] {
+                let t = m + sg * h * GL_X[q];
+                let wt = h * GL_W[q];
+                let v = p.command(sys, t);
+                i0 += wt * v;
+                if w != 0.0 {
+                    let (sn, cn) = (w * (t - ta)).sin_cos();
+                    ic += wt * v * cn;
+                    is += wt * v * sn;
+                }
+            }
+        }
+    }
+    (i0, ic, is, stop)
 }
 
 fn analyse(rec: &Recorder, sys: &LoopSystem, cfg: &SimConfig, t_final: f64) -> SimResult {
@@ -1037,36 +1092,7 @@ fn analyse(rec: &Recorder, sys: &LoopSystem, cfg: &SimConfig, t_final: f64) -> S
         .filter(|c| c.t >= ws)
         .collect();
     let cycles = cs.len().saturating_sub(1);
-    // Mean (and stop fraction) over [ta, tb].
-    let quad = |ta: f64, tb: f64, w: f64| -> (f64, f64, f64, f64) {
-        let (mut i0, mut ic, mut is, mut stop) = (0.0, 0.0, 0.0, 0.0);
-        for p in overlapping(pieces, ta, tb) {
-            let a = p.t0.max(ta);
-            let b = p.t1.min(tb);
-            if b <= a {
-                continue;
-            }
-            if p.on_stop {
-                stop += b - a;
-            }
-            let m = 0.5 * (a + b);
-            let h = 0.5 * (b - a);
-            for q in 0..4 {
-                for sg in [-1.0, 1.0] {
-                    let t = m + sg * h * GL_X[q];
-                    let wt = h * GL_W[q];
-                    let v = p.command(sys, t);
-                    i0 += wt * v;
-                    if w != 0.0 {
-                        let (sn, cn) = (w * (t - ta)).sin_cos();
-                        ic += wt * v * cn;
-                        is += wt * v * sn;
-                    }
-                }
-            }
-        }
-        (i0, ic, is, stop)
-    };
+    let quad = |ta: f64, tb: f64, w: f64| integrals(pieces, sys, ta, tb, w);
     if half_pp <= s.equilibrium_tol * bl {
         r.outcome = Outcome::Equilibrium;
         let (i0, _, _, stop) = quad(ws, t_final, 0.0);
@@ -1374,6 +1400,9 @@ pub enum Verdict {
     NoThreshold,
 }
 
+/// Most runs of the refining bisection before a saddle search.
+const SADDLE_RUNS: usize = 40;
+
 /// Settings of [`verify`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct VerifySettings {
@@ -1386,6 +1415,14 @@ pub struct VerifySettings {
     pub bisection_tol: f64,
     /// Largest number of simulations per bisection (default 30).
     pub max_runs: usize,
+    /// Whether to find the exact periodic orbit of each row ([`crate::orbit`]; default true).
+    pub find_orbits: bool,
+    /// Unstable predictions with `find_orbits`: the bisection is continued to this relative width
+    /// (at most 40 more runs) before the saddle is looked for between the runs on either side
+    /// (default 1e-9).
+    pub saddle_bisection_tol: f64,
+    /// Settings of that search.
+    pub orbit: OrbitSettings,
 }
 
 impl Default for VerifySettings {
@@ -1395,6 +1432,9 @@ impl Default for VerifySettings {
             bracket: (0.25, 2.0),
             bisection_tol: 1e-3,
             max_runs: 30,
+            find_orbits: true,
+            saddle_bisection_tol: 1e-9,
+            orbit: OrbitSettings::default(),
         }
     }
 }
@@ -1408,9 +1448,10 @@ pub struct VerifyRow {
     pub verdict: Verdict,
     /// Stable predictions: the simulation started on the linearised cycle.
     pub simulated: Option<SimResult>,
-    /// Stable predictions: `sigma_simulated / sigma_predicted - 1`.
+    /// `sigma_simulated / sigma_predicted - 1`: for a stable prediction the settled run's
+    /// fundamental, for an unstable one the saddle cycle measured at the threshold ([`Self::orbit`]).
     pub sigma_error: Option<f64>,
-    /// Stable predictions: `w_simulated / w_predicted - 1`.
+    /// `w_simulated / w_predicted - 1`, as [`Self::sigma_error`].
     pub w_error: Option<f64>,
     /// Unstable predictions: the start amplitude (as `sigma`) at which the outcome changes.
     pub threshold_sigma: Option<f64>,
@@ -1418,6 +1459,21 @@ pub struct VerifyRow {
     pub threshold_outcomes: Option<(Outcome, Outcome)>,
     /// Describing-function branch of the prediction, when it came from [`verify_balance`].
     pub branch: Option<String>,
+    /// The exact periodic orbit of the simulated motion ([`crate::orbit`]), with its Floquet
+    /// multipliers: for a stable prediction the orbit near the end of the run (Newton from its
+    /// last section crossing; for a run that does not settle, the unstable orbit it wanders
+    /// around); for an unstable prediction the saddle cycle between the runs just below and just
+    /// above the threshold ([`crate::orbit::saddle_between`]).
+    pub orbit: Option<PeriodicOrbit>,
+    /// Why [`Self::orbit`] is absent, when it was looked for.
+    pub orbit_note: Option<String>,
+    /// `orbit.sigma / sigma_predicted - 1`.
+    pub orbit_sigma_error: Option<f64>,
+    /// `orbit.w / w_predicted - 1`.
+    pub orbit_w_error: Option<f64>,
+    /// Whether the Floquet stability of [`Self::orbit`] agrees with the predicted stability
+    /// (the harmonic-balance rule of figure 6 checked without the describing function).
+    pub stability_agrees: Option<bool>,
 }
 
 /// Checks predicted limit cycles by simulation (the paper's analog-computer checkpoints).
@@ -1475,10 +1531,19 @@ fn verify_one(base: &SimConfig, c: &PredictedCycle, vs: &VerifySettings) -> Resu
         threshold_sigma: None,
         threshold_outcomes: None,
         branch: None,
+        orbit: None,
+        orbit_note: None,
+        orbit_sigma_error: None,
+        orbit_w_error: None,
+        stability_agrees: None,
     };
     if c.stable {
         cfg.initial = near_cycle_initial(&cfg, c.sigma, c.w)?;
-        let r = simulate(&cfg)?.result;
+        let run = simulate(&cfg)?;
+        let r = run.result.clone();
+        if vs.find_orbits && matches!(r.outcome, Outcome::LimitCycle | Outcome::Oscillation) {
+            record_orbit(&mut row, orbit_from_run(&cfg, &run, &vs.orbit));
+        }
         row.verdict = match (r.outcome, r.sigma, r.w) {
             (o @ (Outcome::LimitCycle | Outcome::Oscillation), Some(s), Some(w)) => {
                 let es = s / c.sigma - 1.0;
@@ -1513,12 +1578,45 @@ fn verify_one(base: &SimConfig, c: &PredictedCycle, vs: &VerifySettings) -> Resu
                 row.verdict = Verdict::ThresholdFound;
                 row.threshold_sigma = Some(0.5 * (t.lower + t.upper) * c.sigma);
                 row.threshold_outcomes = Some((t.below, t.above));
+                if vs.find_orbits {
+                    // Closer to the threshold the runs follow the saddle for longer.
+                    let (lo, hi) = match bisect_threshold(
+                        make,
+                        t.lower,
+                        t.upper,
+                        vs.saddle_bisection_tol,
+                        SADDLE_RUNS,
+                    ) {
+                        Ok(f) => (f.lower, f.upper),
+                        Err(Error::NoConvergence { .. }) => (t.lower, t.upper),
+                        Err(e) => return Err(e),
+                    };
+                    let below = simulate(&make(lo)?)?;
+                    let above = simulate(&make(hi)?)?;
+                    record_orbit(&mut row, saddle_between(&cfg, &below, &above, &vs.orbit));
+                    row.sigma_error = row.orbit_sigma_error;
+                    row.w_error = row.orbit_w_error;
+                }
             }
             Err(Error::NoConvergence { .. }) => row.verdict = Verdict::NoThreshold,
             Err(e) => return Err(e),
         }
     }
     Ok(row)
+}
+
+/// Puts a found orbit (or the reason there is none) into `row`.
+fn record_orbit(row: &mut VerifyRow, found: Result<PeriodicOrbit>) {
+    match found {
+        Ok(o) => {
+            let p = &row.predicted;
+            row.orbit_sigma_error = Some(o.sigma / p.sigma - 1.0);
+            row.orbit_w_error = Some(o.w / p.w - 1.0);
+            row.stability_agrees = Some((o.stability == OrbitStability::Stable) == p.stable);
+            row.orbit = Some(o);
+        }
+        Err(e) => row.orbit_note = Some(e.to_string()),
+    }
 }
 
 /// [`verify`] along the harmonic-balance predictions of [`crate::balance`]: for each rate gain in

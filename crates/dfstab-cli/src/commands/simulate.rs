@@ -65,8 +65,10 @@ impl FromStr for DisturbanceArg {
 /// The `--near-cycle SIGMA:W` value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CycleArg {
-    sigma: f64,
-    w: f64,
+    /// Amplitude ratio `beta0 / beta_l`.
+    pub sigma: f64,
+    /// Frequency, rad/s.
+    pub w: f64,
 }
 
 impl FromStr for CycleArg {

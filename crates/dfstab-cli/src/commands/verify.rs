@@ -1,7 +1,9 @@
 //! `dfstab verify`: predicted limit cycles checked by simulation (the paper's analog-computer
 //! checkpoints): stable ones simulated from their linearised cycle, unstable ones bracketed by
-//! bisection on the start amplitude. By default along every branch of `dfstab boundaries` (same
-//! parameters); with `--a1` or `--cycle`, at the given gains or predictions.
+//! bisection on the start amplitude, with the saddle cycle measured there; every row with the
+//! exact periodic orbit of the simulated motion and its Floquet stability. By default along every
+//! branch of `dfstab boundaries` (same parameters); with `--a1` or `--cycle`, at the given gains or
+//! predictions.
 
 use std::io::IsTerminal;
 use std::str::FromStr;
@@ -12,6 +14,7 @@ use dfstab::simulate::{
 };
 
 use crate::common::{self, Format, NumList, VehicleArg};
+use dfstab::orbit::PeriodicOrbit;
 
 /// The `--cycle A1:SIGMA:W:stable|unstable` value.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -216,6 +219,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "w_err",
         "threshold_sigma",
         "threshold_err",
+        "orbit_sigma",
+        "orbit_w",
+        "orbit_stability",
+        "orbit_rho",
     ];
     let table: Vec<Vec<String>> = rows
         .iter()
@@ -223,6 +230,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             let r = &br.row;
             let p = &r.predicted;
             let sim = r.simulated.as_ref();
+            let orbit_if =
+                |cond: bool, f: fn(&PeriodicOrbit) -> f64| r.orbit.as_ref().filter(|_| cond).map(f);
             vec![
                 common::num(br.a0),
                 common::num(br.wn),
@@ -244,12 +253,21 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     },
                     |s| name(s.outcome),
                 ),
-                opt(sim.and_then(|s| s.sigma)),
-                opt(sim.and_then(|s| s.w)),
+                // Unstable rows: the saddle cycle measured at the threshold.
+                opt(sim
+                    .and_then(|s| s.sigma)
+                    .or(orbit_if(!p.stable, |o| o.sigma))),
+                opt(sim.and_then(|s| s.w).or(orbit_if(!p.stable, |o| o.w))),
                 opt(r.sigma_error),
                 opt(r.w_error),
                 opt(r.threshold_sigma),
                 opt(br.threshold_error),
+                opt(r.orbit.as_ref().map(|o| o.sigma)),
+                opt(r.orbit.as_ref().map(|o| o.w)),
+                r.orbit
+                    .as_ref()
+                    .map_or_else(|| "-".into(), |o| name(o.stability)),
+                opt(r.orbit.as_ref().map(|o| o.spectral_radius)),
             ]
         })
         .collect();
@@ -269,5 +287,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.xi, args.beta_limit
     );
     s.push_str(&common::to_table(&header, &table));
+    s.push_str(
+        "\nsigma_sim, w_sim: the settled run (stable predictions) or the saddle cycle measured at the \
+         threshold (unstable ones); *_err = simulated / predicted - 1. orbit_*: the exact periodic \
+         orbit of the simulated motion (Newton on the return map), its Floquet stability and \
+         spectral radius rho (stable when rho < 1).\n",
+    );
     common::print(&s)
 }
