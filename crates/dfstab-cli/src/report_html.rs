@@ -167,6 +167,88 @@ fn median_max_text(what: &str, v: Vec<f64>) -> String {
 }
 
 /// The section on where the describing-function predictions and the simulation disagree.
+fn worked_verify(r: &Results, o: &mut String) {
+    let Some(rows) = r.worked_verify.as_ref() else {
+        return;
+    };
+    let p = &r.parameters;
+    o.push_str(&format!(
+        "<section id=\"worked-verify\">\n<h2>The worked example against the simulation and the \
+         exact orbits</h2>\n<p>a₀ = {}, ωₙ = {} rad/s, ξ = {}: every limit cycle harmonic balance \
+         finds (simulate::verify_balance, 300 s runs). A stable prediction is run from its \
+         linearised cycle and its settled oscillation measured; an unstable one is bracketed by \
+         bisection on the start amplitude and the saddle cycle between the runs either side \
+         found exactly. The exact periodic orbit (Newton on the Poincaré return map, \
+         dfstab::orbit) gives σ, ω without the describing function, and its largest Floquet \
+         multiplier ρ the true stability (stable when ρ &lt; 1).</p>\n",
+        sig(p.gain_phase_a0, 4),
+        sig(p.loop_wn, 4),
+        sig(p.loop_xi, 4)
+    ));
+    o.push_str(
+        "<table id=\"worked-verify-table\">\n<thead><tr><th>β_l [deg]</th><th>a₁ [s]</th>\
+         <th>DF branch</th><th>predicted</th><th>σ predicted</th><th>ω predicted [rad/s]</th>\
+         <th>simulated outcome</th><th>σ simulated (saddle)</th><th>ω simulated [rad/s]</th>\
+         <th>Δσ/σ</th><th>Δω/ω</th><th>threshold σ</th><th>exact orbit σ, ω</th>\
+         <th>Floquet ρ</th><th>stability agrees</th></tr></thead>\n<tbody>\n",
+    );
+    for w in rows {
+        let v = &w.row;
+        let pr = &v.predicted;
+        let sim = v.simulated.as_ref();
+        let saddle = v.orbit.as_ref().filter(|_| !pr.stable);
+        let outcome = sim.map_or_else(
+            || {
+                v.threshold_outcomes.map_or_else(
+                    || "—".into(),
+                    |(lo, hi)| format!("{} below / {} above", enum_name(lo), enum_name(hi)),
+                )
+            },
+            |s| enum_name(s.outcome),
+        );
+        let (orbit_sw, rho) = v.orbit.as_ref().map_or_else(
+            || ("—".to_string(), "—".to_string()),
+            |o| {
+                (
+                    format!("{}, {}", sig(o.sigma, 4), sig(o.w, 4)),
+                    format!("{} ({})", sig(o.spectral_radius, 4), enum_name(o.stability)),
+                )
+            },
+        );
+        let agrees = v
+            .stability_agrees
+            .map_or("—", |a| if a { "yes" } else { "no" });
+        let class = if v.stability_agrees == Some(false) {
+            "fail"
+        } else {
+            "pass"
+        };
+        o.push_str(&format!(
+            "<tr class=\"{class}\"><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td>\
+             <td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td>\
+             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+             <td>{}</td><td class=\"status\">{}</td></tr>\n",
+            sig(w.beta_limit_deg, 4),
+            sig(pr.a1, 4),
+            esc(v.branch.as_deref().unwrap_or("—")),
+            if pr.stable { "stable" } else { "unstable" },
+            sig(pr.sigma, 4),
+            sig(pr.w, 4),
+            esc(&outcome),
+            fmt_opt(sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma))),
+            fmt_opt(sim.and_then(|s| s.w).or(saddle.map(|o| o.w))),
+            pct(v.sigma_error),
+            pct(v.w_error),
+            fmt_opt(v.threshold_sigma),
+            esc(&orbit_sw),
+            esc(&rho),
+            agrees,
+        ));
+    }
+    o.push_str("</tbody>\n</table>\n</section>\n");
+}
+
 fn checkpoints(r: &Results, o: &mut String) {
     use dfstab::simulate::Verdict as V;
     let Some(cps) = r.checkpoints.as_ref() else {
@@ -201,6 +283,25 @@ fn checkpoints(r: &Results, o: &mut String) {
         .filter(|c| c.row.row.verdict == V::ThresholdFound)
         .filter_map(|c| c.row.threshold_error)
         .collect();
+    let unstable: Vec<_> = cps.iter().filter(|c| !c.row.row.predicted.stable).collect();
+    let saddles: Vec<_> = unstable
+        .iter()
+        .filter(|c| c.row.row.orbit.is_some())
+        .collect();
+    let saddle_sigma: Vec<f64> = saddles
+        .iter()
+        .filter_map(|c| c.row.row.sigma_error)
+        .collect();
+    let saddle_w: Vec<f64> = saddles.iter().filter_map(|c| c.row.row.w_error).collect();
+    let with_orbit = cps.iter().filter(|c| c.row.row.orbit.is_some()).count();
+    let agree = cps
+        .iter()
+        .filter(|c| c.row.row.stability_agrees == Some(true))
+        .count();
+    let stable_but_unstable = cps
+        .iter()
+        .filter(|c| c.row.row.predicted.stable && c.row.row.stability_agrees == Some(false))
+        .count();
     let verdicts = [
         (V::Confirmed, "confirmed"),
         (
@@ -223,7 +324,10 @@ fn checkpoints(r: &Results, o: &mut String) {
     o.push_str(&format!(
         "<p class=\"summary\" id=\"checkpoint-summary\">{} checkpoints (ξ = {}; {} stable and {} \
          unstable predicted limit cycles): {}. Confirmed stable cycles: {}; {}. Unstable cycles: \
-         threshold of the start amplitude against the predicted σ, {}.</p>\n",
+         threshold of the start amplitude against the predicted σ, {}; saddle cycle measured at \
+         the threshold in {} of {}, {}; {}. Exact periodic orbits (Floquet multipliers) found for \
+         {} rows: their stability agrees with the harmonic-balance stability in {}; {} stable \
+         predictions are unstable orbits.</p>\n",
         cps.len(),
         esc(&xis.join(", ")),
         stable,
@@ -232,6 +336,13 @@ fn checkpoints(r: &Results, o: &mut String) {
         median_max_text("|Δσ|/σ", sigma_err),
         median_max_text("|Δω|/ω", w_err),
         median_max_text("|threshold error|", thr_err),
+        saddles.len(),
+        unstable.len(),
+        median_max_text("|Δσ|/σ", saddle_sigma),
+        median_max_text("|Δω|/ω", saddle_w),
+        with_orbit,
+        agree,
+        stable_but_unstable,
     ));
     o.push_str(
         "<p>Points along every branch of the nonlinear stability boundaries of figures 12-13 \
@@ -240,15 +351,21 @@ fn checkpoints(r: &Results, o: &mut String) {
          stop-limited engine. A stable prediction is run for 300 s from its linearised cycle and \
          the settled oscillation's σ and ω compared with the prediction (confirmed within 10 %); \
          an unstable one is bracketed by bisection on the start amplitude (runs of 200 s, relative \
-         width 1 %), whose threshold should lie near the predicted σ. Relative difference = \
+         width 1 %), whose threshold should lie near the predicted σ; the bisection is then \
+         continued to 1e-9 and the saddle cycle between the runs on either side found exactly (Newton \
+         on the Poincaré return map, dfstab::orbit), which is the simulated σ, ω of that row. Every \
+         row also gives the exact periodic orbit of its simulated motion with the largest |Floquet \
+         multiplier| ρ (stable when ρ &lt; 1): where a stable prediction oscillates without settling, \
+         it is the unstable orbit the motion wanders around. Relative difference = \
          simulated/predicted − 1. The same rows are in <a href=\"checkpoints.csv\">checkpoints.csv\
          </a> and in results.json (<code>checkpoints</code>).</p>\n",
     );
     o.push_str(
         "<table id=\"checkpoint-table\">\n<thead><tr><th>ξ</th><th>a₀</th><th>ωₙ [rad/s]</th>\
          <th>a₁ [s]</th><th>σ predicted</th><th>ω predicted [rad/s]</th><th>stability</th>\
-         <th>simulated outcome</th><th>σ simulated (threshold)</th><th>ω simulated [rad/s]</th>\
-         <th>Δσ/σ (threshold)</th><th>Δω/ω</th><th>verdict</th></tr></thead>\n<tbody>\n",
+         <th>simulated outcome</th><th>σ simulated (saddle)</th><th>ω simulated [rad/s]</th>\
+         <th>Δσ/σ</th><th>Δω/ω</th><th>threshold σ</th><th>Δ threshold/σ</th>\
+         <th>exact orbit σ, ω</th><th>Floquet ρ</th><th>verdict</th></tr></thead>\n<tbody>\n",
     );
     for c in cps {
         let b = &c.row;
@@ -264,11 +381,18 @@ fn checkpoints(r: &Results, o: &mut String) {
             },
             |s| enum_name(s.outcome),
         );
-        let (sigma_sim, sigma_diff) = if p.stable {
-            (fmt_opt(sim.and_then(|s| s.sigma)), pct(v.sigma_error))
-        } else {
-            (fmt_opt(v.threshold_sigma), pct(b.threshold_error))
-        };
+        let saddle = v.orbit.as_ref().filter(|_| !p.stable);
+        let sigma_sim = fmt_opt(sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma)));
+        let w_sim = fmt_opt(sim.and_then(|s| s.w).or(saddle.map(|o| o.w)));
+        let (orbit_sw, rho) = v.orbit.as_ref().map_or_else(
+            || ("—".to_string(), "—".to_string()),
+            |o| {
+                (
+                    format!("{}, {}", sig(o.sigma, 4), sig(o.w, 4)),
+                    format!("{} ({})", sig(o.spectral_radius, 4), enum_name(o.stability)),
+                )
+            },
+        );
         let class = match v.verdict {
             V::Confirmed | V::ConfirmedNotPeriodic | V::ThresholdFound => "pass",
             V::Mismatch | V::NotSustained | V::NoThreshold => "fail",
@@ -278,7 +402,8 @@ fn checkpoints(r: &Results, o: &mut String) {
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
              <td class=\"num\">{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td>\
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
-             <td class=\"status\">{}</td></tr>\n",
+             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+             <td>{}</td><td class=\"status\">{}</td></tr>\n",
             sig(c.xi, 4),
             sig(b.a0, 4),
             sig(b.wn, 4),
@@ -288,9 +413,13 @@ fn checkpoints(r: &Results, o: &mut String) {
             if p.stable { "stable" } else { "unstable" },
             esc(&outcome),
             sigma_sim,
-            fmt_opt(sim.and_then(|s| s.w)),
-            sigma_diff,
+            w_sim,
+            pct(v.sigma_error),
             pct(v.w_error),
+            fmt_opt(v.threshold_sigma),
+            pct(b.threshold_error),
+            esc(&orbit_sw),
+            esc(&rho),
             esc(&enum_name(v.verdict).replace('_', " ")),
         ));
     }
@@ -498,6 +627,7 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
     }
     o.push_str("</ul></li>\n<li><a href=\"#parameters\">Parameters</a></li>\n</ul></nav>\n");
     comparison(r, &mut o);
+    worked_verify(r, &mut o);
     checkpoints(r, &mut o);
     figures(rendered, &mut o);
     parameters(r, &mut o);

@@ -205,8 +205,33 @@ fn report_writes_every_listed_file_and_they_parse() {
             "w_error",
             "threshold_sigma",
             "threshold_error",
+            "orbit",
+            "orbit_note",
+            "orbit_sigma_error",
+            "orbit_w_error",
+            "stability_agrees",
         ] {
             assert!(c.get(key).is_some(), "checkpoint lacks `{key}`: {c}");
+        }
+        // An exact orbit has four multipliers and a stability that matches its spectral radius;
+        // without one, the reason is given.
+        if c["orbit"].is_null() {
+            assert!(
+                c["orbit_note"].is_string()
+                    || c["verdict"] == "not_sustained"
+                    || c["verdict"] == "no_threshold",
+                "{c}"
+            );
+        } else {
+            let o = &c["orbit"];
+            assert_eq!(o["multipliers"].as_array().unwrap().len(), 4, "{c}");
+            let rho = o["spectral_radius"].as_f64().unwrap();
+            assert_eq!(o["stability"] == "stable", rho < 1.0, "{c}");
+            assert_eq!(
+                c["stability_agrees"].as_bool().unwrap(),
+                (o["stability"] == "stable") == c["predicted"]["stable"].as_bool().unwrap(),
+                "{c}"
+            );
         }
         for key in ["a1", "sigma", "w", "stable"] {
             assert!(
@@ -224,17 +249,58 @@ fn report_writes_every_listed_file_and_they_parse() {
         if c["verdict"] == "threshold_found" {
             assert!(c["threshold_error"].is_f64(), "{c}");
         }
+        // An unstable row's simulated differences are those of the saddle measured there.
+        if !stable && !c["orbit"].is_null() {
+            assert_eq!(c["sigma_error"], c["orbit_sigma_error"], "{c}");
+            assert_eq!(c["orbit"]["stability"], "unstable", "{c}");
+        }
     }
+    assert!(
+        cps.iter()
+            .any(|c| !c["predicted"]["stable"].as_bool().unwrap() && !c["orbit"].is_null()),
+        "no saddle cycle measured"
+    );
     assert!(
         cps.iter().any(|c| c["verdict"] == "confirmed"),
         "no stable prediction confirmed"
     );
+    // The worked example by simulation: one row per harmonic-balance cycle of the three cases,
+    // the unstable one with its saddle, and one page row each.
+    let wv = doc["worked_verify"]
+        .as_array()
+        .expect("worked_verify array");
+    assert!(wv.len() >= 4, "{wv:?}");
+    assert!(wv
+        .iter()
+        .all(|w| w["beta_limit_deg"].is_f64() && w.get("orbit").is_some()));
+    let saddle = wv
+        .iter()
+        .find(|w| w["predicted"]["stable"] == false)
+        .expect("the unstable a1 = 12 prediction");
+    assert_eq!(saddle["orbit"]["stability"], "unstable", "{saddle}");
+    let wsec = html
+        .split("<section id=\"worked-verify\">")
+        .nth(1)
+        .expect("worked-example section")
+        .split("</section>")
+        .next()
+        .unwrap();
+    assert_eq!(wsec.matches("<tr class=").count(), wv.len());
     let csv = std::fs::read_to_string(dir.join("checkpoints.csv")).expect("checkpoints.csv");
     assert_eq!(
         csv.lines().count(),
         cps.len() + 1,
         "one CSV row per checkpoint"
     );
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    assert!(
+        header.iter().any(|h| h == "orbit_spectral_radius"),
+        "{header:?}"
+    );
+    for rec in reader.records() {
+        assert_eq!(rec.unwrap().len(), header.len());
+    }
     let section = html
         .split("<section id=\"checkpoints\">")
         .nth(1)

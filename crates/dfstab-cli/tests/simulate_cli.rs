@@ -264,3 +264,119 @@ fn verify_along_the_boundaries_has_rows_with_context() {
     );
     assert_eq!(text.lines().count(), rows.len() + 1);
 }
+
+#[test]
+fn verify_measures_the_saddle_and_the_exact_orbits_of_the_worked_example() {
+    // beta_l = 90 deg, a1 = 12 and 35 (the worked example): the unstable prediction gets the
+    // saddle cycle measured at its threshold (sigma_error is the saddle's), and every row the exact
+    // periodic orbit of its simulated motion with its Floquet stability.
+    let out = dfstab(&[
+        "verify", "--a0", "20", "--wn", "2", "--a1", "12,35", "--format", "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 3, "{v}");
+    let unstable: Vec<_> = rows
+        .iter()
+        .filter(|r| r["predicted"]["stable"] == false)
+        .collect();
+    assert_eq!(unstable.len(), 1);
+    let u = unstable[0];
+    assert_eq!(u["verdict"], "threshold_found");
+    assert_eq!(u["orbit"]["stability"], "unstable");
+    assert_eq!(u["stability_agrees"], true);
+    let saddle_sigma = u["orbit"]["sigma"].as_f64().unwrap();
+    let pred = u["predicted"]["sigma"].as_f64().unwrap();
+    let err = u["sigma_error"].as_f64().unwrap();
+    assert!((err - (saddle_sigma / pred - 1.0)).abs() < 1e-12, "{u}");
+    // The saddle lies inside the basin boundary the bisection found on the start amplitude.
+    assert!(saddle_sigma > 0.5 && saddle_sigma < u["threshold_sigma"].as_f64().unwrap());
+    // a1 = 35: the symmetric orbit harmonic balance predicts is there, within 1 %, but unstable.
+    let r35 = rows.iter().find(|r| r["predicted"]["a1"] == 35.0).unwrap();
+    assert_eq!(r35["orbit"]["stability"], "unstable");
+    assert_eq!(r35["stability_agrees"], false);
+    assert!(
+        r35["orbit_sigma_error"].as_f64().unwrap().abs() < 0.01,
+        "{r35}"
+    );
+    assert!(r35["orbit_w_error"].as_f64().unwrap().abs() < 0.01, "{r35}");
+    // The table shows the orbit columns.
+    let out = dfstab(&["verify", "--a0", "20", "--wn", "2", "--a1", "12"]);
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    for col in ["orbit_sigma", "orbit_stability", "orbit_rho"] {
+        assert!(text.contains(col), "{text}");
+    }
+}
+
+#[test]
+fn orbit_command_finds_the_cycle_and_its_multipliers() {
+    let out = dfstab(&[
+        "orbit",
+        "--a0",
+        "20",
+        "--a1",
+        "35",
+        "--wn",
+        "2",
+        "--xi",
+        "0.4",
+        "--beta-limit",
+        "45",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let o: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The same cycle as `simulate` measures (1.0674, 2.1585), stable.
+    let sim = dfstab(&[
+        "simulate",
+        "--a0",
+        "20",
+        "--a1",
+        "35",
+        "--wn",
+        "2",
+        "--xi",
+        "0.4",
+        "--beta-limit",
+        "45",
+        "--format",
+        "json",
+    ]);
+    let s: serde_json::Value = serde_json::from_slice(&sim.stdout).unwrap();
+    for key in ["sigma", "w", "period"] {
+        let (a, b) = (o[key].as_f64().unwrap(), s[key].as_f64().unwrap());
+        assert!((a / b - 1.0).abs() < 1e-7, "{key}: orbit {a} simulate {b}");
+    }
+    assert_eq!(o["stability"], "stable");
+    let m = o["multipliers"].as_array().unwrap();
+    assert_eq!(m.len(), 4);
+    assert!(m.iter().all(|x| x["abs"].as_f64().unwrap() < 1.0));
+    assert!(o["residual"].as_f64().unwrap() <= 1e-9);
+    // CSV: one header and one row, the multipliers as numbers.
+    let out = dfstab(&["orbit", "--beta-limit", "45", "--format", "csv"]);
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 2, "{text}");
+    assert!(lines[0].contains("multiplier_1_re"));
+    assert_eq!(lines[0].split(',').count(), lines[1].split(',').count());
+    // Bad input and a diverged warm-up run: one line, exit 2.
+    assert_bad(&["orbit", "--tol", "-1"], "tol");
+    assert_bad(&["orbit", "--beta-limit", "120"], "beta_limit");
+    assert_bad(&["orbit", "--near-cycle", "1"], "--near-cycle");
+    assert_bad(
+        &[
+            "orbit",
+            "--a1",
+            "12",
+            "--beta-limit",
+            "45",
+            "--t-end",
+            "100",
+        ],
+        "diverged",
+    );
+}

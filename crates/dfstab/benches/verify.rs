@@ -1,11 +1,12 @@
 //! Criterion benchmark of [`dfstab::simulate::verify_boundaries`] over the full figure-12 set:
 //! `xi = 0.4`, `a0 = 10..50` step 10, `wn = 2..5`, `a1` up to 80, `beta_l = 90 deg`, default
 //! [`dfstab::simulate::BoundaryVerifySettings`] (up to 3 points per branch, 300 s stable runs,
-//! bisection with 200 s runs, relative width 1e-2, at most 12 runs). Target: under 10 s on two
-//! cores.
+//! bisection with 200 s runs, relative width 1e-2, at most 12 runs; then, per threshold, the
+//! bisection continued to 1e-9 and the saddle cycle found, and the exact periodic orbit of every
+//! row). Target: under 10 s on two cores.
 //!
-//! Recorded median (2 shared cores, load average about 4.4): 1.36 s (10 samples, range of the
-//! estimate 1.13-1.38 s), 141 points.
+//! Recorded median (2 cores, load average about 1.3): 1.17 s (10 samples, estimate 1.15-1.19 s),
+//! 141 points; before the saddle and orbit searches were added it was 0.73 s.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

@@ -31,6 +31,9 @@
 //!    driver of [`ode`]), with outcome detection (equilibrium, limit cycle, non-periodic
 //!    oscillation, divergence), the measured fundamental `sigma`, `w` of the engine command, a start
 //!    near a predicted cycle, a threshold bisection, and [`simulate::verify`] of predicted cycles.
+//! 9. [`orbit`]: exact periodic orbits of the nonlinear closed loop (Newton on the Poincaré return
+//!    map) with their Floquet multipliers: how far the describing function is off, without it; the
+//!    saddle cycle that separates two basins at a threshold.
 //!
 //! # Units
 //!

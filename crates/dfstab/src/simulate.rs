@@ -28,7 +28,9 @@
 //! [`near_cycle_initial`] gives an initial state on the linearised limit cycle of a harmonic-balance
 //! prediction, [`bisect_threshold`] finds the disturbance size at which the outcome changes, and
 //! [`verify`] checks a list of predicted cycles (stable: simulate from the linearised cycle and
-//! compare `sigma`, `w`; unstable: bisect on the start amplitude for the basin boundary);
+//! compare `sigma`, `w`; unstable: bisect on the start amplitude for the basin boundary and measure
+//! the saddle cycle there; both: the exact periodic orbit with its Floquet multipliers, from
+//! [`crate::orbit`]);
 //! [`verify_balance`] checks every harmonic-balance cycle at given gains, and
 //! [`verify_boundaries`] points along every branch of the stability boundaries of
 //! [`crate::balance::boundaries`].
@@ -114,25 +116,42 @@
 //!
 //! `dfstab verify --a0 20 --wn 2 --xi 0.4 --a1 12,35 --beta-limit 90` (then 45), 300 s runs,
 //! default [`VerifySettings`] (harmonic-balance predictions of [`verify_balance`]; errors are
-//! `simulated / predicted - 1`; for the unstable row the "simulated" value is the bisection
-//! threshold on the start amplitude, `threshold_err = threshold / sigma_pred - 1`):
+//! `simulated / predicted - 1`). For the stable rows "simulated" is the settled run's fundamental;
+//! for the unstable row it is the saddle cycle measured at the threshold (bisection on the start
+//! amplitude on the linearised cycle, `threshold_err = threshold / sigma_pred - 1`, then continued
+//! to 1e-9 and the saddle found exactly between the runs either side, [`crate::orbit`]). The last
+//! columns are the exact periodic orbit of each row's motion and its largest Floquet multiplier
+//! `rho` (stable when `rho < 1`):
 //!
-//! | `beta_l` | `a1` | DF branch | predicted | `sigma` pred | `w` pred | verdict | outcome | `sigma` sim | `w` sim | `sigma` err | `w` err |
-//! |----|----|-----------------|----------|--------|--------|--------------------------|----------------------|--------|--------|----------|----------|
-//! | 90 | 12 | one-sided-upper | stable   | 0.8045 | 1.1842 | `confirmed_not_periodic` | oscillation          | 0.8008 | 1.1839 | -0.46 %  | -0.02 %  |
-//! | 90 | 12 | dwell           | unstable | 2.0520 | 0.6369 | `threshold_found`        | oscillation/diverged | 1.8517 (threshold) | - | -9.8 % | - |
-//! | 90 | 35 | touch           | stable   | 0.8918 | 2.0164 | `confirmed_not_periodic` | oscillation          | 0.9271 | 1.9303 | +4.0 %   | -4.3 %   |
-//! | 45 | 35 | touch           | stable   | 1.0713 | 2.1566 | `confirmed`              | limit cycle          | 1.0674 | 2.1585 | -0.36 %  | +0.09 %  |
+//! | `beta_l` | `a1` | DF branch | predicted | `sigma` pred | `w` pred | verdict | outcome | `sigma` sim | `w` sim | `sigma` err | `w` err | exact orbit `sigma`, `w` | `rho` |
+//! |----|----|-----------------|----------|--------|--------|--------------------------|----------------------|--------|--------|----------|----------|-----------------|--------------------|
+//! | 90 | 12 | one-sided-upper | stable   | 0.8045 | 1.1842 | `confirmed_not_periodic` | oscillation          | 0.8008 | 1.1839 | -0.46 %  | -0.02 %  | 0.8031, 1.1830 | 1.195 (flip, unstable) |
+//! | 90 | 12 | dwell           | unstable | 2.0520 | 0.6369 | `threshold_found` (threshold 1.8517, -9.8 %) | oscillation/diverged | 1.1680 (saddle) | 0.9483 | -43.1 % | +48.9 % | 1.1680, 0.9483 | 1.584 (unstable) |
+//! | 90 | 35 | touch           | stable   | 0.8918 | 2.0164 | `confirmed_not_periodic` | oscillation          | 0.9271 | 1.9303 | +4.0 %   | -4.3 %   | 0.8931, 2.0134 | 1.650 (unstable) |
+//! | 45 | 35 | touch           | stable   | 1.0713 | 2.1566 | `confirmed`              | limit cycle          | 1.0674 | 2.1585 | -0.36 %  | +0.09 %  | 1.0674, 2.1585 | 0.773 (stable) |
+//!
+//! What the exact orbits add: at 90 deg the describing function finds the right orbits (within
+//! 0.2 % at `a1 = 35`, 0.2 % at `a1 = 12`) but calls them stable, and both are unstable — the
+//! symmetric `a1 = 35` cycle with two multipliers outside the unit circle (1.650, 1.199), the
+//! one-sided `a1 = 12` cycle by a flip (multiplier -1.195, so its per-cycle bias alternates) —
+//! which is why neither run settles. The unstable `a1 = 12` dwell cycle is off by much more: the
+//! saddle that bounds the basin of the bounded motion has `sigma = 1.168` (a quarter of the
+//! period on the stops), `w = 0.948`, against 2.052 and 0.637 predicted (the paper read 1.5 and
+//! 0.8 off figure 10(b)).
 //!
 //! At `a1 = 12`, `beta_l = 45 deg` harmonic balance finds no cycle (and every start diverges).
 //! Along the boundaries ([`verify_boundaries`], `dfstab verify --a0 20 --wn 2`, default
 //! [`BoundaryVerifySettings`]) the 90-degree curve has two branches: on the unstable dwell/touch
-//! branch 0 the bisection finds thresholds at `a1 = 20.6` (`sigma` 4.42 predicted, 6.88 found) and
-//! `a1 = 12.9` (2.77, 3.03) and none at `a1 = 10.9` (touch, `sigma = 0.90`); the stable touch
-//! branch 1 is confirmed at `a1 = 31.0, 50.7, 69.5` within 2.4 % in `sigma` and 2.8 % in `w`
-//! (the first not periodic). At 45 deg the single branch is confirmed at `a1 = 24.9` (1.0 %,
-//! 1.2 %) and `a1 = 61.2` (0.9 %, 0.3 %); its unstable dwell point at `a1 = 12.2` shows no
-//! threshold in the bracket `(0.25, 2) sigma` with 200 s runs.
+//! branch 0 the bisection finds thresholds at `a1 = 20.6` (`sigma` 4.42 predicted, 6.88 found;
+//! the saddle there is `sigma = 4.529`, `w = 0.266`, +2.5 % and -4.7 % off the prediction, with
+//! `rho = 271`) and `a1 = 12.9` (2.77, 3.03; a threshold between two bounded motions, where Newton
+//! from the threshold runs finds only the stable cycle `sigma = 0.760`), and none at `a1 = 10.9`
+//! (touch, `sigma = 0.90`); the stable touch branch 1 is confirmed at `a1 = 31.0, 50.7, 69.5`
+//! within 2.4 % in `sigma` and 2.8 % in `w` (the first not periodic; the exact orbits of the other
+//! two are stable, `rho` 0.822 and 0.784). At 45 deg the single branch is confirmed at
+//! `a1 = 24.9` (1.0 %, 1.2 %; not periodic, its exact orbit unstable with `rho = 1.093`) and
+//! `a1 = 61.2` (0.9 %, 0.3 %; stable, `rho = 0.893`); its unstable dwell point at `a1 = 12.2`
+//! shows no threshold in the bracket `(0.25, 2) sigma` with 200 s runs.
 //!
 //! # Numerical hazards
 //!
@@ -1485,6 +1504,13 @@ pub struct VerifyRow {
 /// - **unstable** cycles: bisect ([`bisect_threshold`]) on the amplitude of the linearised-cycle
 ///   start, `k sigma` for `k` in `settings.bracket`, for the size at which the outcome changes; an
 ///   unstable cycle separates two basins, so the threshold should lie near the predicted `sigma`.
+///   With `settings.find_orbits` the bisection goes on to `saddle_bisection_tol` and the saddle
+///   cycle between the runs on either side is found ([`crate::orbit::saddle_between`]); its
+///   `sigma`, `w` give the row's `sigma_error`, `w_error`.
+///
+/// With `settings.find_orbits` (the default) every row also gets the exact periodic orbit of its
+/// motion ([`VerifyRow::orbit`], or the reason there is none in [`VerifyRow::orbit_note`]) and
+/// whether its Floquet stability agrees with the prediction.
 ///
 /// Predictions run in parallel on the rayon pool; rows come back in input order and do not depend
 /// on the number of threads.

@@ -241,3 +241,22 @@ fn bad_inputs_are_named_and_failures_are_reported() {
         other => panic!("expected a non-convergence, got {other:?}"),
     }
 }
+
+#[test]
+fn verify_rows_with_orbits_are_identical_on_one_and_two_threads() {
+    let base = worked(35.0, 90.0, 0.0, 200.0);
+    let run = |threads: usize| -> String {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let rows = pool
+            .install(|| verify_balance(&base, &[12.0, 35.0], &VerifySettings::default()))
+            .unwrap();
+        assert!(rows.iter().filter(|r| r.orbit.is_some()).count() >= 2);
+        serde_json::to_string(&rows).unwrap()
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(1));
+}

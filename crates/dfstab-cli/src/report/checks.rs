@@ -158,7 +158,9 @@ const NOTE_A1_12: &str = "Known discrepancy (graph reading). At low frequency th
      curves run almost parallel in the gain-phase plane (Jacobian determinant 0.04 against 1.6 at \
      a₁ = 35): the paper's point (1.5, 0.8) misses eq. (28) by only 0.04 dB and 0.6°, so a sub-degree \
      reading error moves the intersection far. dfstab's root has residual 2e-13; it also finds the \
-     stable one-sided limit cycle σ = 0.80, ω = 1.18 that the paper misses (see balance.rs).";
+     stable one-sided limit cycle σ = 0.80, ω = 1.18 that the paper misses (see balance.rs). The \
+     true saddle cycle of the nonlinear loop, found exactly at the simulated basin threshold, is \
+     in the section on the worked example against the simulation.";
 
 /// Every number the paper states, in the order of the paper.
 pub const SPECS: &[CheckSpec] = &[

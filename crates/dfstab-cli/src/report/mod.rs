@@ -55,7 +55,7 @@ pub fn figure_files(rendered: &[Rendered]) -> Vec<FigureFiles> {
 }
 
 /// Columns of `checkpoints.csv`.
-pub const CHECKPOINT_HEADER: [&str; 18] = [
+pub const CHECKPOINT_HEADER: [&str; 23] = [
     "xi",
     "a0",
     "wn_rad_s",
@@ -74,11 +74,18 @@ pub const CHECKPOINT_HEADER: [&str; 18] = [
     "threshold_sigma",
     "threshold_rel_diff",
     "verdict",
+    "orbit_sigma",
+    "orbit_w_rad_s",
+    "orbit_stability",
+    "orbit_spectral_radius",
+    "stability_agrees",
 ];
 
 /// The simulation checkpoints as CSV rows ([`CHECKPOINT_HEADER`]); `None` when they were not
-/// computed. The outcome of an unstable point is `below/above` its bisection threshold; empty
-/// fields are quantities that do not apply or could not be measured.
+/// computed. The outcome of an unstable point is `below/above` its bisection threshold, and its
+/// simulated `sigma`, `w` are the saddle cycle measured there; `orbit_*` is the exact periodic
+/// orbit of the row ([`dfstab::orbit`]); empty fields are quantities that do not apply or could
+/// not be measured.
 pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
     let opt = |v: Option<f64>| v.map_or_else(String::new, num);
     Some(
@@ -90,6 +97,7 @@ pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
                 let v = &b.row;
                 let p = &v.predicted;
                 let sim = v.simulated.as_ref();
+                let saddle = v.orbit.as_ref().filter(|_| !p.stable);
                 let outcome = sim.map_or_else(
                     || {
                         v.threshold_outcomes.map_or_else(String::new, |(lo, hi)| {
@@ -110,13 +118,21 @@ pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
                     num(p.sigma),
                     num(p.w),
                     outcome,
-                    opt(sim.and_then(|s| s.sigma)),
-                    opt(sim.and_then(|s| s.w)),
+                    opt(sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma))),
+                    opt(sim.and_then(|s| s.w).or(saddle.map(|o| o.w))),
                     opt(v.sigma_error),
                     opt(v.w_error),
                     opt(v.threshold_sigma),
                     opt(b.threshold_error),
                     enum_name(v.verdict),
+                    opt(v.orbit.as_ref().map(|o| o.sigma)),
+                    opt(v.orbit.as_ref().map(|o| o.w)),
+                    v.orbit
+                        .as_ref()
+                        .map_or_else(String::new, |o| enum_name(o.stability)),
+                    opt(v.orbit.as_ref().map(|o| o.spectral_radius)),
+                    v.stability_agrees
+                        .map_or_else(String::new, |a| a.to_string()),
                 ]
             })
             .collect(),

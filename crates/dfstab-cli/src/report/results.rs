@@ -20,7 +20,10 @@ use dfstab::linear::{
     root_locus, stable_set, BoundaryPoint, GainPhasePoint, LoopParams, Margins, MaxA0, RootLocus,
     StableSet,
 };
-use dfstab::simulate::{verify_boundaries, BoundaryVerifyRow, BoundaryVerifySettings, SimConfig};
+use dfstab::simulate::{
+    verify_balance, verify_boundaries, BoundaryVerifyRow, BoundaryVerifySettings, SimConfig,
+    VerifyRow, VerifySettings,
+};
 use dfstab::vehicle::Vehicle;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -435,6 +438,41 @@ fn checkpoints(vehicle: &Vehicle, par: &Parameters) -> anyhow::Result<Vec<Checkp
     Ok(sets.into_iter().flatten().collect())
 }
 
+/// One row of the worked example checked by simulation: a harmonic-balance cycle of
+/// `par.worked_cases` with its simulated motion, the saddle or exact orbit, and the differences
+/// (`simulate::verify_balance`, default settings, 300 s runs).
+#[derive(Debug, Clone, Serialize)]
+pub struct WorkedVerify {
+    /// Stop angle `beta_l`, degrees.
+    pub beta_limit_deg: f64,
+    /// The check.
+    #[serde(flatten)]
+    pub row: VerifyRow,
+}
+
+fn worked_verify(vehicle: &Vehicle, par: &Parameters) -> anyhow::Result<Vec<WorkedVerify>> {
+    let sets =
+        par.worked_cases
+            .par_iter()
+            .map(|&(bl, a1)| -> anyhow::Result<Vec<WorkedVerify>> {
+                let mut base = SimConfig::new(par.loop_xi, par.loop_wn, par.gain_phase_a0, a1);
+                base.vehicle = vehicle.clone();
+                base.beta_limit_deg = bl;
+                let rows = verify_balance(&base, &[a1], &VerifySettings::default()).with_context(
+                    || format!("worked example by simulation, a1 = {a1}, beta_l = {bl}"),
+                )?;
+                Ok(rows
+                    .into_iter()
+                    .map(|row| WorkedVerify {
+                        beta_limit_deg: bl,
+                        row,
+                    })
+                    .collect())
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(sets.into_iter().flatten().collect())
+}
+
 /// Figure 11: where a disturbance of each amplitude goes, over `(a1, sigma)`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Fig11 {
@@ -523,6 +561,9 @@ pub struct Results {
     /// Simulation checkpoints along the boundaries of figures 12-13 (`par.checkpoint_xi`), in the
     /// order of `checkpoint_xi`, then `wn`, `a0`, branch and point.
     pub checkpoints: Option<Vec<Checkpoint>>,
+    /// The worked example (`par.worked_cases`) checked by simulation, with the saddle cycle of the
+    /// unstable prediction and the exact orbit of every row.
+    pub worked_verify: Option<Vec<WorkedVerify>>,
     /// The comparison with the numbers the paper states, one row each.
     pub checks: Vec<Check>,
 }
@@ -784,7 +825,10 @@ pub fn compute(
                                     r
                                 },
                                 || {
-                                    let r = checkpoints(vehicle, par);
+                                    let r = rayon::join(
+                                        || checkpoints(vehicle, par),
+                                        || worked_verify(vehicle, par),
+                                    );
                                     tick("simulation checkpoints");
                                     r
                                 },
@@ -815,7 +859,8 @@ pub fn compute(
         fig10: Some(fig10?),
         boundaries: Some(bounds?),
         fig11: Some(fig11?),
-        checkpoints: Some(ckpts?),
+        checkpoints: Some(ckpts.0?),
+        worked_verify: Some(ckpts.1?),
         checks: Vec::new(),
     };
     results.checks = checks::evaluate(&results);
