@@ -47,6 +47,8 @@ tr.fail td.status { background: #f9d6d5; color: #8a1410; font-weight: bold; }
 tr.pending td.status { background: #f0f0f0; color: #666; }
 td.note { font-size: 0.85em; min-width: 15em; }
 #comparison-table td:first-child { min-width: 11em; }
+#worked-verify-table, #checkpoint-table { font-size: 0.8em; }
+.wide { overflow-x: auto; }
 figure { margin: 1.5em 0 2.5em; }
 figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: 0.92em; color: #444; margin-top: 0.4em; }
@@ -186,7 +188,7 @@ fn worked_verify(r: &Results, o: &mut String) {
         sig(p.loop_xi, 4)
     ));
     o.push_str(
-        "<table id=\"worked-verify-table\">\n<thead><tr><th>β_l [deg]</th><th>a₁ [s]</th>\
+        "<div class=\"wide\"><table id=\"worked-verify-table\">\n<thead><tr><th>β_l [deg]</th><th>a₁ [s]</th>\
          <th>DF branch</th><th>predicted</th><th>σ predicted</th><th>ω predicted [rad/s]</th>\
          <th>simulated outcome</th><th>σ simulated (saddle)</th><th>ω simulated [rad/s]</th>\
          <th>Δσ/σ</th><th>Δω/ω</th><th>threshold σ</th><th>exact orbit σ, ω</th>\
@@ -246,7 +248,7 @@ fn worked_verify(r: &Results, o: &mut String) {
             agrees,
         ));
     }
-    o.push_str("</tbody>\n</table>\n</section>\n");
+    o.push_str("</tbody>\n</table></div>\n</section>\n");
 }
 
 fn checkpoints(r: &Results, o: &mut String) {
@@ -361,7 +363,7 @@ fn checkpoints(r: &Results, o: &mut String) {
          </a> and in results.json (<code>checkpoints</code>).</p>\n",
     );
     o.push_str(
-        "<table id=\"checkpoint-table\">\n<thead><tr><th>ξ</th><th>a₀</th><th>ωₙ [rad/s]</th>\
+        "<div class=\"wide\"><table id=\"checkpoint-table\">\n<thead><tr><th>ξ</th><th>a₀</th><th>ωₙ [rad/s]</th>\
          <th>a₁ [s]</th><th>σ predicted</th><th>ω predicted [rad/s]</th><th>stability</th>\
          <th>simulated outcome</th><th>σ simulated (saddle)</th><th>ω simulated [rad/s]</th>\
          <th>Δσ/σ</th><th>Δω/ω</th><th>threshold σ</th><th>Δ threshold/σ</th>\
@@ -423,7 +425,7 @@ fn checkpoints(r: &Results, o: &mut String) {
             esc(&enum_name(v.verdict).replace('_', " ")),
         ));
     }
-    o.push_str("</tbody>\n</table>\n</section>\n");
+    o.push_str("</tbody>\n</table></div>\n</section>\n");
 }
 
 fn figures(rendered: &[Rendered], o: &mut String) {
