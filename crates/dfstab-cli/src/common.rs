@@ -19,6 +19,36 @@ pub enum Format {
     Csv,
 }
 
+/// The closed loop of one run (`simulate`, `orbit`): gains, engine and stop angle, with the
+/// worked example's values as defaults.
+#[derive(Debug, Clone, clap::Args)]
+pub struct LoopArgs {
+    /// Attitude gain a0 (dimensionless).
+    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
+    pub a0: f64,
+    /// Rate gain a1, s.
+    #[arg(long, default_value_t = 35.0, allow_hyphen_values = true)]
+    pub a1: f64,
+    /// Engine natural frequency wn, rad/s.
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
+    pub wn: f64,
+    /// Engine damping ratio xi.
+    #[arg(long, default_value_t = 0.4, allow_hyphen_values = true)]
+    pub xi: f64,
+    /// Engine stop angle beta_l, degrees, in (0, 90].
+    #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
+    pub beta_limit: f64,
+}
+
+impl LoopArgs {
+    /// A simulation configuration of this loop (built-in vehicle, default settings).
+    pub fn config(&self) -> dfstab::simulate::SimConfig {
+        let mut c = dfstab::simulate::SimConfig::new(self.xi, self.wn, self.a0, self.a1);
+        c.beta_limit_deg = self.beta_limit;
+        c
+    }
+}
+
 /// The `--vehicle FILE` option, shared by the commands that use the plant.
 #[derive(Debug, Clone, clap::Args)]
 pub struct VehicleArg {

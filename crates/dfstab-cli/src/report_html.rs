@@ -169,6 +169,32 @@ fn median_max_text(what: &str, v: Vec<f64>) -> String {
 }
 
 /// The section on where the describing-function predictions and the simulation disagree.
+/// The simulated outcome of a verification row: the run's, or `below / above` the threshold.
+fn outcome_text(v: &dfstab::simulate::VerifyRow) -> String {
+    v.simulated.as_ref().map_or_else(
+        || {
+            v.threshold_outcomes.map_or_else(
+                || "—".into(),
+                |(lo, hi)| format!("{} below / {} above", enum_name(lo), enum_name(hi)),
+            )
+        },
+        |s| enum_name(s.outcome),
+    )
+}
+
+/// The exact-orbit cells of a verification row: `"sigma, w"` and `"rho (stability)"`.
+fn orbit_cells(v: &dfstab::simulate::VerifyRow) -> (String, String) {
+    v.orbit.as_ref().map_or_else(
+        || ("—".to_string(), "—".to_string()),
+        |o| {
+            (
+                format!("{}, {}", sig(o.sigma, 4), sig(o.w, 4)),
+                format!("{} ({})", sig(o.spectral_radius, 4), enum_name(o.stability)),
+            )
+        },
+    )
+}
+
 fn worked_verify(r: &Results, o: &mut String) {
     let Some(rows) = r.worked_verify.as_ref() else {
         return;
@@ -199,24 +225,8 @@ fn worked_verify(r: &Results, o: &mut String) {
         let pr = &v.predicted;
         let sim = v.simulated.as_ref();
         let saddle = v.orbit.as_ref().filter(|_| !pr.stable);
-        let outcome = sim.map_or_else(
-            || {
-                v.threshold_outcomes.map_or_else(
-                    || "—".into(),
-                    |(lo, hi)| format!("{} below / {} above", enum_name(lo), enum_name(hi)),
-                )
-            },
-            |s| enum_name(s.outcome),
-        );
-        let (orbit_sw, rho) = v.orbit.as_ref().map_or_else(
-            || ("—".to_string(), "—".to_string()),
-            |o| {
-                (
-                    format!("{}, {}", sig(o.sigma, 4), sig(o.w, 4)),
-                    format!("{} ({})", sig(o.spectral_radius, 4), enum_name(o.stability)),
-                )
-            },
-        );
+        let outcome = outcome_text(v);
+        let (orbit_sw, rho) = orbit_cells(v);
         let agrees = v
             .stability_agrees
             .map_or("—", |a| if a { "yes" } else { "no" });
@@ -374,27 +384,11 @@ fn checkpoints(r: &Results, o: &mut String) {
         let v = &b.row;
         let p = &v.predicted;
         let sim = v.simulated.as_ref();
-        let outcome = sim.map_or_else(
-            || {
-                v.threshold_outcomes.map_or_else(
-                    || "—".into(),
-                    |(lo, hi)| format!("{} below / {} above", enum_name(lo), enum_name(hi)),
-                )
-            },
-            |s| enum_name(s.outcome),
-        );
+        let outcome = outcome_text(v);
         let saddle = v.orbit.as_ref().filter(|_| !p.stable);
         let sigma_sim = fmt_opt(sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma)));
         let w_sim = fmt_opt(sim.and_then(|s| s.w).or(saddle.map(|o| o.w)));
-        let (orbit_sw, rho) = v.orbit.as_ref().map_or_else(
-            || ("—".to_string(), "—".to_string()),
-            |o| {
-                (
-                    format!("{}, {}", sig(o.sigma, 4), sig(o.w, 4)),
-                    format!("{} ({})", sig(o.spectral_radius, 4), enum_name(o.stability)),
-                )
-            },
-        );
+        let (orbit_sw, rho) = orbit_cells(v);
         let class = match v.verdict {
             V::Confirmed | V::ConfirmedNotPeriodic | V::ThresholdFound => "pass",
             V::Mismatch | V::NotSustained | V::NoThreshold => "fail",

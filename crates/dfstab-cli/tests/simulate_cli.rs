@@ -312,40 +312,30 @@ fn verify_measures_the_saddle_and_the_exact_orbits_of_the_worked_example() {
 
 #[test]
 fn orbit_command_finds_the_cycle_and_its_multipliers() {
-    let out = dfstab(&[
-        "orbit",
-        "--a0",
-        "20",
-        "--a1",
-        "35",
-        "--wn",
-        "2",
-        "--xi",
-        "0.4",
-        "--beta-limit",
-        "45",
-        "--format",
-        "json",
-    ]);
-    assert!(out.status.success(), "{out:?}");
-    let o: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The same loop for both commands: the worked example with a 45-degree stop.
+    let json_of = |command: &str| -> serde_json::Value {
+        let mut args = vec![command];
+        args.extend([
+            "--a0",
+            "20",
+            "--a1",
+            "35",
+            "--wn",
+            "2",
+            "--xi",
+            "0.4",
+            "--beta-limit",
+            "45",
+            "--format",
+            "json",
+        ]);
+        let out = dfstab(&args);
+        assert!(out.status.success(), "{out:?}");
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let o = json_of("orbit");
     // The same cycle as `simulate` measures (1.0674, 2.1585), stable.
-    let sim = dfstab(&[
-        "simulate",
-        "--a0",
-        "20",
-        "--a1",
-        "35",
-        "--wn",
-        "2",
-        "--xi",
-        "0.4",
-        "--beta-limit",
-        "45",
-        "--format",
-        "json",
-    ]);
-    let s: serde_json::Value = serde_json::from_slice(&sim.stdout).unwrap();
+    let s = json_of("simulate");
     for key in ["sigma", "w", "period"] {
         let (a, b) = (o[key].as_f64().unwrap(), s[key].as_f64().unwrap());
         assert!((a / b - 1.0).abs() < 1e-7, "{key}: orbit {a} simulate {b}");

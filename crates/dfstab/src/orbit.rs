@@ -307,16 +307,7 @@ pub fn find_orbit(
         }
     }
     let bl = cfg.beta_limit_deg.to_radians();
-    let sys = LoopSystem {
-        coef: cfg.vehicle.values(),
-        xi: cfg.xi,
-        wn: cfg.wn,
-        beta_limit: bl,
-        a0: cfg.a0,
-        a1: cfg.a1,
-        theta_p: 0.0,
-        moment: 0.0,
-    };
+    let sys = cfg.loop_system(0.0, 0.0);
     let hs = HybridSettings {
         ode: OdeSettings {
             rtol: settings.rtol,

@@ -455,6 +455,21 @@ impl SimConfig {
         }
     }
 
+    /// The loop of this configuration as an [`EngineSystem`], with the programmed attitude
+    /// `theta_p` (rad) and added pitch acceleration `moment` (rad/s^2) held constant.
+    pub fn loop_system(&self, theta_p: f64, moment: f64) -> LoopSystem {
+        LoopSystem {
+            coef: self.vehicle.values(),
+            xi: self.xi,
+            wn: self.wn,
+            beta_limit: self.beta_limit_deg.to_radians(),
+            a0: self.a0,
+            a1: self.a1,
+            theta_p,
+            moment,
+        }
+    }
+
     /// Checks every field; the error names the parameter.
     pub fn validate(&self) -> Result<()> {
         self.vehicle.validate()?;
@@ -868,16 +883,7 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
     let mut last_sys = None;
     let mut t_final = 0.0;
     for (t0, t1, theta_p, moment) in cfg.disturbance.segments(cfg.t_end) {
-        let sys = LoopSystem {
-            coef: cfg.vehicle.values(),
-            xi: cfg.xi,
-            wn: cfg.wn,
-            beta_limit: bl,
-            a0: cfg.a0,
-            a1: cfg.a1,
-            theta_p,
-            moment,
-        };
+        let sys = cfg.loop_system(theta_p, moment);
         let mut d = HybridDriver::new(&sys, t0, y, hs)?;
         d.run(t1, |p| rec.piece(p, &sys))?;
         y = d.state();

@@ -3,10 +3,10 @@
 //! approximation).
 
 use dfstab::orbit::{orbit_from_run, OrbitSettings, PeriodicOrbit};
-use dfstab::simulate::{near_cycle_initial, simulate, InitialState, SimConfig};
+use dfstab::simulate::{near_cycle_initial, simulate, InitialState};
 
 use super::simulate::CycleArg;
-use crate::common::{self, Format, VehicleArg};
+use crate::common::{self, Format, LoopArgs, VehicleArg};
 
 /// Arguments of `dfstab orbit`.
 ///
@@ -18,21 +18,8 @@ use crate::common::{self, Format, VehicleArg};
 /// (e.g. beta_l = 90 deg, a1 = 35) wanders around an unstable orbit, which is then the one found.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Attitude gain a0 (dimensionless).
-    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
-    a0: f64,
-    /// Rate gain a1, s.
-    #[arg(long, default_value_t = 35.0, allow_hyphen_values = true)]
-    a1: f64,
-    /// Engine natural frequency wn, rad/s.
-    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
-    wn: f64,
-    /// Engine damping ratio xi.
-    #[arg(long, default_value_t = 0.4, allow_hyphen_values = true)]
-    xi: f64,
-    /// Engine stop angle beta_l, degrees, in (0, 90].
-    #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
-    beta_limit: f64,
+    #[command(flatten)]
+    lp: LoopArgs,
     /// Initial attitude theta of the warm-up run, degrees.
     #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
     theta0_deg: f64,
@@ -108,9 +95,8 @@ fn rows(o: &PeriodicOrbit) -> Vec<(String, String, &'static str)> {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let mut cfg = SimConfig::new(args.xi, args.wn, args.a0, args.a1);
+    let mut cfg = args.lp.config();
     cfg.vehicle = args.vehicle.load()?;
-    cfg.beta_limit_deg = args.beta_limit;
     cfg.t_end = args.t_end;
     cfg.initial = match args.near_cycle {
         Some(c) => near_cycle_initial(&cfg, c.sigma, c.w)?,
@@ -182,7 +168,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             let mut s = format!(
                 "Periodic orbit of the closed loop a0 = {}, a1 = {} s, wn = {} rad/s, xi = {}, \
                  beta_l = {} deg (Newton from the last section crossing of a {} s run)\n\n",
-                args.a0, args.a1, args.wn, args.xi, args.beta_limit, args.t_end
+                args.lp.a0, args.lp.a1, args.lp.wn, args.lp.xi, args.lp.beta_limit, args.t_end
             );
             let t: Vec<Vec<String>> = rows(&orbit)
                 .into_iter()

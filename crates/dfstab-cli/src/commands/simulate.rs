@@ -6,10 +6,10 @@ use std::str::FromStr;
 
 use anyhow::Context;
 use dfstab::simulate::{
-    near_cycle_initial, simulate, Disturbance, InitialState, SimConfig, SimResult, SimSettings,
+    near_cycle_initial, simulate, Disturbance, InitialState, SimResult, SimSettings,
 };
 
-use crate::common::{self, Format, VehicleArg};
+use crate::common::{self, Format, LoopArgs, VehicleArg};
 
 /// The `--disturbance` value.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -100,21 +100,8 @@ impl FromStr for CycleArg {
 /// the time on the stops and the attitude amplitude.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Attitude gain a0 (dimensionless).
-    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
-    a0: f64,
-    /// Rate gain a1, s.
-    #[arg(long, default_value_t = 35.0, allow_hyphen_values = true)]
-    a1: f64,
-    /// Engine natural frequency wn, rad/s.
-    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
-    wn: f64,
-    /// Engine damping ratio xi.
-    #[arg(long, default_value_t = 0.4, allow_hyphen_values = true)]
-    xi: f64,
-    /// Engine stop angle beta_l, degrees, in (0, 90].
-    #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
-    beta_limit: f64,
+    #[command(flatten)]
+    lp: LoopArgs,
     /// Initial attitude theta, degrees.
     #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
     theta0_deg: f64,
@@ -224,9 +211,8 @@ fn summary_rows(r: &SimResult) -> Vec<(&'static str, String, &'static str)> {
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let vehicle = args.vehicle.load()?;
-    let mut cfg = SimConfig::new(args.xi, args.wn, args.a0, args.a1);
+    let mut cfg = args.lp.config();
     cfg.vehicle = vehicle;
-    cfg.beta_limit_deg = args.beta_limit;
     cfg.t_end = args.t_end;
     cfg.disturbance = args.disturbance.0;
     cfg.settings = SimSettings {
@@ -281,11 +267,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             let mut s = format!(
                 "Closed loop a0 = {}, a1 = {} s, wn = {} rad/s, xi = {}, beta_l = {} deg, {} s \
                  (analysis from t = {} s)\n\n",
-                args.a0,
-                args.a1,
-                args.wn,
-                args.xi,
-                args.beta_limit,
+                args.lp.a0,
+                args.lp.a1,
+                args.lp.wn,
+                args.lp.xi,
+                args.lp.beta_limit,
                 args.t_end,
                 common::sig(r.window_start, 6)
             );
