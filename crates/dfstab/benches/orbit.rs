@@ -50,10 +50,8 @@ fn bench(c: &mut Criterion) {
         Ok(x)
     };
     let t = bisect_threshold(make, 0.25, 2.0, 1e-9, 60).unwrap();
-    let below = simulate(&make(t.lower).unwrap()).unwrap();
-    let above = simulate(&make(t.upper).unwrap()).unwrap();
     g.bench_function("a1 12 beta_l 90 saddle", |bch| {
-        bch.iter(|| saddle_between(&base, &below, &above, &s).unwrap());
+        bch.iter(|| saddle_between(&base, &t.lower_crossings, &t.upper_crossings, &s).unwrap());
     });
     g.finish();
 }

@@ -36,6 +36,24 @@
 //! opposite directions, so the crossing where the outward run changes least while the two runs are
 //! still together lies near the saddle.
 //!
+//! # What it finds (worked example, `a0 = 20`, `wn = 2`, `xi = 0.4`)
+//!
+//! | `beta_l` | `a1` | harmonic balance `sigma`, `w`, stability | exact orbit `sigma`, `w` | multipliers (largest first) | exact stability |
+//! |----|----|--------------------------|----------------|--------------------------|----------|
+//! | 45 | 35 | 1.0713, 2.1566, stable   | 1.0674, 2.1585 | 0.773, 0.376 (pair), 1e-7 | stable |
+//! | 90 | 35 | 0.8918, 2.0164, stable   | 0.8931, 2.0134 | 1.650, 1.199, 0.199, 2e-6 | unstable |
+//! | 90 | 12 | 0.8045, 1.1842, stable (one-sided) | 0.8031, 1.1830 | -1.195, 0.791, 0.026, -6e-7 | unstable (flip) |
+//! | 90 | 12 | 2.0520, 0.6369, unstable (dwell) | 1.1680, 0.9483 (saddle at the threshold) | 1.584, 0.779, 1e-6, 5e-9 | unstable |
+//!
+//! The leading multipliers are checked without finite differences in the tests: the deviation
+//! from the orbit along a simulated run shrinks by 0.77268 per cycle (45 deg) and grows by 1.6503
+//! per cycle (90 deg, `a1 = 35`), against 0.77267 and 1.65021 from the Jacobian; starts a relative
+//! 1e-6 either side of the saddle go to the bounded oscillation and to divergence. Along the
+//! boundaries of figure 12 ([`crate::simulate::verify_boundaries`], 141 points at 90 deg), Newton
+//! finds the saddle at 27 of the 42 thresholds; where it does not, the row says why (the runs
+//! either side part within a cycle, a strongly unstable or non-smooth return map, or only a stable
+//! orbit nearby).
+//!
 //! # Hazards
 //!
 //! - The return map is only piecewise smooth: a small change of the state can add or remove a
@@ -509,7 +527,8 @@ pub fn orbit_from_run(
 }
 
 /// The saddle cycle between two runs started just below and just above a threshold (see the module
-/// docs): candidates are the section crossings of `above` while it is still within a few per cent
+/// docs), given by their section crossings ([`Simulation::crossings`], or those of a
+/// [`crate::simulate::Threshold`]): candidates are the section crossings of `above` while it is still within a few per cent
 /// of `below` at the same crossing index (the first two always), taken in order of least
 /// cycle-to-cycle change; the first of at most six candidates from which Newton converges to an
 /// unstable orbit is returned.
@@ -520,13 +539,13 @@ pub fn orbit_from_run(
 /// attempt is given); invalid `cfg` or settings as in [`find_orbit`].
 pub fn saddle_between(
     cfg: &SimConfig,
-    below: &Simulation,
-    above: &Simulation,
+    below: &[SectionCrossing],
+    above: &[SectionCrossing],
     settings: &OrbitSettings,
 ) -> Result<PeriodicOrbit> {
     cfg.validate()?;
     let bl = cfg.beta_limit_deg.to_radians();
-    let (ca, cb) = (&above.crossings, &below.crossings);
+    let (ca, cb) = (above, below);
     let n = ca.len().min(cb.len());
     let mut cand: Vec<(f64, usize)> = Vec::new();
     for k in 0..n {

@@ -126,7 +126,7 @@
 //! | `beta_l` | `a1` | DF branch | predicted | `sigma` pred | `w` pred | verdict | outcome | `sigma` sim | `w` sim | `sigma` err | `w` err | exact orbit `sigma`, `w` | `rho` |
 //! |----|----|-----------------|----------|--------|--------|--------------------------|----------------------|--------|--------|----------|----------|-----------------|--------------------|
 //! | 90 | 12 | one-sided-upper | stable   | 0.8045 | 1.1842 | `confirmed_not_periodic` | oscillation          | 0.8008 | 1.1839 | -0.46 %  | -0.02 %  | 0.8031, 1.1830 | 1.195 (flip, unstable) |
-//! | 90 | 12 | dwell           | unstable | 2.0520 | 0.6369 | `threshold_found` (threshold 1.8517, -9.8 %) | oscillation/diverged | 1.1680 (saddle) | 0.9483 | -43.1 % | +48.9 % | 1.1680, 0.9483 | 1.584 (unstable) |
+//! | 90 | 12 | dwell           | unstable | 2.0520 | 0.6369 | `threshold_found` (threshold 1.8516, -9.8 %) | oscillation/diverged | 1.1680 (saddle) | 0.9483 | -43.1 % | +48.9 % | 1.1680, 0.9483 | 1.584 (unstable) |
 //! | 90 | 35 | touch           | stable   | 0.8918 | 2.0164 | `confirmed_not_periodic` | oscillation          | 0.9271 | 1.9303 | +4.0 %   | -4.3 %   | 0.8931, 2.0134 | 1.650 (unstable) |
 //! | 45 | 35 | touch           | stable   | 1.0713 | 2.1566 | `confirmed`              | limit cycle          | 1.0674 | 2.1585 | -0.36 %  | +0.09 %  | 1.0674, 2.1585 | 0.773 (stable) |
 //!
@@ -1319,6 +1319,12 @@ pub struct Threshold {
     pub at_lower: SimResult,
     /// Summary at `upper`.
     pub at_upper: SimResult,
+    /// Section crossings of the run at `lower` (for [`crate::orbit::saddle_between`]).
+    #[serde(skip)]
+    pub lower_crossings: Vec<SectionCrossing>,
+    /// Section crossings of the run at `upper`.
+    #[serde(skip)]
+    pub upper_crossings: Vec<SectionCrossing>,
 }
 
 /// Finds, by bisection on the size `k` of a disturbance, the threshold between two outcomes.
@@ -1352,10 +1358,13 @@ where
     if !(rel_tol > 0.0 && rel_tol < 1.0) {
         return Err(Error::invalid("rel_tol", rel_tol, "must be in (0, 1)"));
     }
-    let run = |k: f64| -> Result<SimResult> { Ok(simulate(&make(k)?)?.result) };
+    let run = |k: f64| -> Result<(SimResult, Vec<SectionCrossing>)> {
+        let s = simulate(&make(k)?)?;
+        Ok((s.result, s.crossings))
+    };
     let (mut a, mut b) = (lo, hi);
-    let mut ra = run(a)?;
-    let mut rb = run(b)?;
+    let (mut ra, mut ca) = run(a)?;
+    let (mut rb, mut cb) = run(b)?;
     let mut runs = 2;
     if ra.outcome == rb.outcome {
         return Err(Error::NoConvergence {
@@ -1368,14 +1377,16 @@ where
     }
     while b - a > rel_tol * b.abs() && runs < max_runs.max(2) {
         let m = 0.5 * (a + b);
-        let rm = run(m)?;
+        let (rm, cm) = run(m)?;
         runs += 1;
         if rm.outcome == ra.outcome {
             a = m;
             ra = rm;
+            ca = cm;
         } else {
             b = m;
             rb = rm;
+            cb = cm;
         }
     }
     Ok(Threshold {
@@ -1386,6 +1397,8 @@ where
         runs,
         at_lower: ra,
         at_upper: rb,
+        lower_crossings: ca,
+        upper_crossings: cb,
     })
 }
 
@@ -1425,7 +1438,7 @@ pub enum Verdict {
     NoThreshold,
 }
 
-/// Most runs of the refining bisection before a saddle search.
+/// Bisection runs allowed beyond `max_runs` when the saddle is to be found.
 const SADDLE_RUNS: usize = 40;
 
 /// Settings of [`verify`].
@@ -1442,9 +1455,9 @@ pub struct VerifySettings {
     pub max_runs: usize,
     /// Whether to find the exact periodic orbit of each row ([`crate::orbit`]; default true).
     pub find_orbits: bool,
-    /// Unstable predictions with `find_orbits`: the bisection is continued to this relative width
-    /// (at most 40 more runs) before the saddle is looked for between the runs on either side
-    /// (default 1e-9).
+    /// Unstable predictions with `find_orbits`: the bisection goes on to this relative width (at
+    /// most 40 more runs than `max_runs`) before the saddle is looked for between the runs on
+    /// either side (default 1e-9).
     pub saddle_bisection_tol: f64,
     /// Settings of that search.
     pub orbit: OrbitSettings,
@@ -1510,7 +1523,8 @@ pub struct VerifyRow {
 /// - **unstable** cycles: bisect ([`bisect_threshold`]) on the amplitude of the linearised-cycle
 ///   start, `k sigma` for `k` in `settings.bracket`, for the size at which the outcome changes; an
 ///   unstable cycle separates two basins, so the threshold should lie near the predicted `sigma`.
-///   With `settings.find_orbits` the bisection goes on to `saddle_bisection_tol` and the saddle
+///   With `settings.find_orbits` the bisection goes on to `saddle_bisection_tol` (so the
+///   threshold is known that much better) and the saddle
 ///   cycle between the runs on either side is found ([`crate::orbit::saddle_between`]); its
 ///   `sigma`, `w` give the row's `sigma_error`, `w_error`.
 ///
@@ -1599,33 +1613,25 @@ fn verify_one(base: &SimConfig, c: &PredictedCycle, vs: &VerifySettings) -> Resu
             x.initial = near_cycle_initial(&cfg, k * c.sigma, c.w)?;
             Ok(x)
         };
-        match bisect_threshold(
-            make,
-            vs.bracket.0,
-            vs.bracket.1,
-            vs.bisection_tol,
-            vs.max_runs,
-        ) {
+        // With the saddle search the bisection goes on to `saddle_bisection_tol`: closer to the
+        // threshold the runs either side follow the saddle for longer.
+        let (tol, runs) = if vs.find_orbits {
+            (
+                vs.bisection_tol.min(vs.saddle_bisection_tol),
+                vs.max_runs + SADDLE_RUNS,
+            )
+        } else {
+            (vs.bisection_tol, vs.max_runs)
+        };
+        match bisect_threshold(make, vs.bracket.0, vs.bracket.1, tol, runs) {
             Ok(t) => {
                 row.verdict = Verdict::ThresholdFound;
                 row.threshold_sigma = Some(0.5 * (t.lower + t.upper) * c.sigma);
                 row.threshold_outcomes = Some((t.below, t.above));
                 if vs.find_orbits {
-                    // Closer to the threshold the runs follow the saddle for longer.
-                    let (lo, hi) = match bisect_threshold(
-                        make,
-                        t.lower,
-                        t.upper,
-                        vs.saddle_bisection_tol,
-                        SADDLE_RUNS,
-                    ) {
-                        Ok(f) => (f.lower, f.upper),
-                        Err(Error::NoConvergence { .. }) => (t.lower, t.upper),
-                        Err(e) => return Err(e),
-                    };
-                    let below = simulate(&make(lo)?)?;
-                    let above = simulate(&make(hi)?)?;
-                    record_orbit(&mut row, saddle_between(&cfg, &below, &above, &vs.orbit));
+                    let found =
+                        saddle_between(&cfg, &t.lower_crossings, &t.upper_crossings, &vs.orbit);
+                    record_orbit(&mut row, found);
                     row.sigma_error = row.orbit_sigma_error;
                     row.w_error = row.orbit_w_error;
                 }
