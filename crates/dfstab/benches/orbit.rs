@@ -4,8 +4,8 @@
 //! unstable symmetric 90-degree cycle (two multipliers outside the unit circle); and the saddle
 //! between the two runs either side of the `a1 = 12`, 90-degree threshold.
 //!
-//! Recorded medians (2 cores, load average about 1.3): 475 us (stable, 45 deg), 1.04 ms
-//! (unstable, 90 deg), 846 us (the saddle).
+//! Recorded medians (2 cores, load average about 2): 482 us (stable, 45 deg), 1.05 ms
+//! (unstable, 90 deg), 833 us (the saddle).
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
