@@ -123,13 +123,55 @@ fn boundaries_json_and_csv() {
     assert!(text.starts_with("xi,a0,wn,branch,a1,sigma,w,stability"));
 }
 
-/// Regression: at xi = 0.4, wn = 3, a0 = 20, a1 = 42 the default describing-function branch jumps
-/// and the default search finds no limit cycle (verdict "divergent", the strip in figure 11), while a
-/// stable cycle exists on the coexisting touching branch. `--all-branches` must find it.
+/// Regression: at xi = 0.4, wn = 3, a0 = 20, a1 = 42 the engine's linear response coexists with an
+/// attracting touching one (the jump band just below grazing), and the stable limit cycle lies on the
+/// touching branch (sigma 0.7655, w 2.849). The default search once used the linear branch only and
+/// found nothing there (a spurious "divergent" strip in figure 11); it now includes the impacting
+/// attractors of the jump band, and `--all-branches` agrees. At a1 = 41 there is no cycle: `N`
+/// jumps between the branches across the would-be cycle (a gap of the describing function itself),
+/// while the simulation shows a sustained oscillation there.
 #[test]
-fn all_branches_finds_the_cycle_inside_the_jump_band() {
-    let args = [
-        "limit-cycles",
+fn the_cycle_inside_the_jump_band_is_found_by_default() {
+    let cycles_at = |a1: &str, every: bool| -> Vec<serde_json::Value> {
+        let mut args = vec![
+            "limit-cycles",
+            "--a0",
+            "20",
+            "--wn",
+            "3",
+            "--xi",
+            "0.4",
+            "--a1",
+            a1,
+            "--format",
+            "json",
+        ];
+        if every {
+            args.push("--all-branches");
+        }
+        let out = dfstab(&args);
+        assert!(out.status.success(), "{out:?}");
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["cases"][0]["limit_cycles"].as_array().unwrap().clone()
+    };
+    for every in [false, true] {
+        let cycles = cycles_at("42", every);
+        let stable: Vec<_> = cycles
+            .iter()
+            .filter(|c| c["stability"] == "stable")
+            .collect();
+        assert_eq!(stable.len(), 1, "{cycles:?}");
+        assert_eq!(stable[0]["branch"], "touch");
+        let sigma = stable[0]["sigma"].as_f64().unwrap();
+        let w = stable[0]["w"].as_f64().unwrap();
+        assert!(
+            (sigma - 0.7655).abs() < 1e-3 && (w - 2.849).abs() < 1e-3,
+            "sigma {sigma}, w {w}"
+        );
+    }
+    assert!(cycles_at("41", false).is_empty());
+    let out = dfstab(&[
+        "simulate",
         "--a0",
         "20",
         "--wn",
@@ -137,29 +179,14 @@ fn all_branches_finds_the_cycle_inside_the_jump_band() {
         "--xi",
         "0.4",
         "--a1",
-        "42",
+        "41",
+        "--theta0-deg",
+        "1",
         "--format",
         "json",
-    ];
-    let out = dfstab(&args);
+    ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["cases"][0]["limit_cycles"].as_array().unwrap().len(), 0);
-    let mut all = args.to_vec();
-    all.push("--all-branches");
-    let out = dfstab(&all);
-    assert!(out.status.success(), "{out:?}");
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let cycles = v["cases"][0]["limit_cycles"].as_array().unwrap();
-    let stable: Vec<_> = cycles
-        .iter()
-        .filter(|c| c["stability"] == "stable")
-        .collect();
-    assert_eq!(stable.len(), 1, "{cycles:?}");
-    let sigma = stable[0]["sigma"].as_f64().unwrap();
-    let w = stable[0]["w"].as_f64().unwrap();
-    assert!(
-        (sigma - 0.7655).abs() < 1e-3 && (w - 2.849).abs() < 1e-3,
-        "sigma {sigma}, w {w}"
-    );
+    assert_ne!(v["outcome"], "diverged", "{v}");
+    assert!((v["sigma"].as_f64().unwrap() - 0.75).abs() < 0.05, "{v}");
 }

@@ -5,8 +5,9 @@
 //! bisection continued to 1e-9 and the saddle cycle found, and the exact periodic orbit of every
 //! row). Target: under 10 s on two cores.
 //!
-//! Recorded median (2 cores, load average about 2): 1.07 s (10 samples, estimate 1.06-1.07 s),
-//! 141 points; before the saddle and orbit searches were added it was 0.73 s.
+//! Recorded median (2 cores, load average about 2): 1.10 s (10 samples, estimate 1.09-1.11 s),
+//! 150 points (141 before the jump-band branches were searched by default); before the saddle and
+//! orbit searches were added it was 0.73 s.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

@@ -1395,6 +1395,25 @@ pub fn steady_state(p: &EngineParams) -> Result<SteadyState> {
     })
 }
 
+/// The attracting dwell and single-touch steady states (symmetric and one-sided) at `p`, by the
+/// cheap searches [`steady_state`] tries first (microseconds, against about 0.3 ms for
+/// [`all_steady_states`]). Below grazing (`sigma A < 1`) these are the impacting responses that can
+/// coexist with the linear one (the jump band); multi-impact and asymmetric ones are not looked
+/// for.
+///
+/// # Errors
+///
+/// Invalid parameters.
+pub fn impacting_attractors(p: &EngineParams) -> Result<Vec<SteadyState>> {
+    p.validate()?;
+    let d = Dyn::new(p);
+    let mut out = dwell_orbits(p, &d)?;
+    out.extend(single_touch_orbits(p, &d, true)?);
+    out.extend(single_touch_orbits(p, &d, false)?);
+    out.retain(SteadyState::attracting);
+    Ok(out)
+}
+
 /// Chooses the attracting state by the tie-break order of [`steady_state`].
 pub fn pick_attracting(states: Vec<SteadyState>) -> Option<SteadyState> {
     let rank = |s: &SteadyState| match s.mode {

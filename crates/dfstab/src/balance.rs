@@ -102,7 +102,10 @@
 //!   continuous branch. A root lying exactly on a jump is not a root of either branch and is not
 //!   reported.
 //! * **Jumps along the boundaries.** The default engine branch jumps (e.g. from the linear response
-//!   to the touching one at `sigma A = 1` inside the jump band above resonance). The continuation
+//!   to the touching one at `sigma A = 1` inside the jump band above resonance; the coexisting
+//!   touching branch is searched too, see [`EngineDf`]). Between the two there can be a gap where
+//!   neither branch has a root (at `xi = 0.4`, `wn = 3`, `a0 = 20`: `a1` about 40.5-41.8, where the
+//!   simulation oscillates with `sigma` about 0.75). The continuation
 //!   uses difference quotients on one labelled branch only and ends a curve at a jump
 //!   ([`BranchEnd::Jump`]); a curve on the other side is traced from its own seed.
 //! * **Cost of N.** The engine's default `N` costs about 4 us a value, but near grazing it falls back
@@ -1881,11 +1884,19 @@ where
 // The engine with stops (describing.rs)
 // ---------------------------------------------------------------------------------------------
 
+/// Where the default engine branch is the linear response with `sigma A` at least this (`A` the
+/// engine's linear amplitude ratio, grazing at `sigma A = 1`), [`EngineDf`] also looks for the
+/// attracting impacting steady states that coexist with it in the jump band.
+pub const JUMP_SCAN: f64 = 0.85;
+
 /// The paper's nonlinearity: the control engine with stops followed by `gamma = sin(beta)`
 /// ([`crate::describing`], eqs. (7)-(17)), dimensioned by `wn` (`Omega = w/wn`, eq. (10)).
 ///
-/// With `every_branch = false` (the default of [`EngineDf::new`]) only the default, attracting steady
-/// state of [`crate::describing::describing_function`] is used (about 4 us a value); with `true`
+/// With `every_branch = false` (the default of [`EngineDf::new`]) the default, attracting steady
+/// state of [`crate::describing::describing_function`] is used (about 4 us a value), and, where that
+/// is the linear response with `sigma A >= JUMP_SCAN` ([`JUMP_SCAN`]), also the attracting dwell and
+/// single-touch states that coexist with it in the jump band ([`crate::actuator::impacting_attractors`],
+/// a few microseconds more); with `true`
 /// every coexisting steady state ([`crate::describing::all_branches`], about 0.3 ms a value) is a
 /// branch, attracting ones first, mirror images (equal `N`) listed once. Where the engine has no
 /// period-one steady state (thin windows next to grazing; the actuator reports
@@ -1931,19 +1942,24 @@ impl EngineDf {
     ) -> Result<Option<crate::actuator::SteadyState>> {
         use crate::actuator::{all_steady_states, steady_state, EngineParams};
         let p = EngineParams::new(self.xi, w / self.wn, sigma)?;
-        if self.every_branch {
-            Ok(all_steady_states(&p)?
-                .into_iter()
-                .find(|s| s.branch == branch))
+        let default = if self.every_branch {
+            None
         } else {
-            Ok(Some(steady_state(&p)?))
+            Some(steady_state(&p)?)
+        };
+        match default {
+            Some(st) if st.branch == branch => Ok(Some(st)),
+            _ => Ok(all_steady_states(&p)?
+                .into_iter()
+                .find(|s| s.branch == branch)),
         }
     }
 }
 
 impl Nonlinearity for EngineDf {
     fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
-        use crate::describing::{all_branches, describing_function};
+        use crate::actuator::{impacting_attractors, EngineParams};
+        use crate::describing::{all_branches, describing_function, of_state};
         let om = w / self.wn;
         let to = |d: crate::describing::DescribingFunction| DfPoint {
             n: d.n(),
@@ -1952,7 +1968,30 @@ impl Nonlinearity for EngineDf {
         };
         if !self.every_branch {
             return match describing_function(self.xi, om, sigma, self.beta_limit_deg) {
-                Ok(d) => Ok(vec![to(d)]),
+                Ok(d) => {
+                    let first = to(d);
+                    if first.branch != "linear"
+                        || sigma * EngineParams::new(self.xi, om, sigma)?.linear_amplitude()
+                            < JUMP_SCAN
+                    {
+                        return Ok(vec![first]);
+                    }
+                    // Close below grazing the linear response may coexist with an attracting
+                    // impacting one (the jump band): those are branches too.
+                    let mut out = vec![first];
+                    let ep = EngineParams::new(self.xi, om, sigma)?;
+                    for st in impacting_attractors(&ep)? {
+                        let p = to(of_state(&st, self.beta_limit_deg)?);
+                        if p.attracting
+                            && !out
+                                .iter()
+                                .any(|o| (o.n - p.n).norm() <= 1e-12 * p.n.norm().max(1e-300))
+                        {
+                            out.push(p);
+                        }
+                    }
+                    Ok(out)
+                }
                 // No period-one steady state (thin windows next to grazing where the response has a
                 // longer period): the describing function does not exist there, which is "no branch".
                 Err(Error::NoConvergence {

@@ -142,9 +142,9 @@
 //! At `a1 = 12`, `beta_l = 45 deg` harmonic balance finds no cycle (and every start diverges).
 //! Along the boundaries ([`verify_boundaries`], `dfstab verify --a0 20 --wn 2`, default
 //! [`BoundaryVerifySettings`]) the 90-degree curve has two branches: on the unstable dwell/touch
-//! branch 0 the bisection finds thresholds at `a1 = 20.6` (`sigma` 4.42 predicted, 6.88 found;
+//! branch 0 the bisection finds thresholds at `a1 = 20.6` (`sigma` 4.42 predicted, 6.89 found;
 //! the saddle there is `sigma = 4.529`, `w = 0.266`, +2.5 % and -4.7 % off the prediction, with
-//! `rho = 271`) and `a1 = 12.9` (2.77, 3.03; a threshold between two bounded motions, where Newton
+//! `rho = 271`) and `a1 = 12.9` (2.77, 3.04; a threshold between two bounded motions, where Newton
 //! from the threshold runs finds only the stable cycle `sigma = 0.760`), and none at `a1 = 10.9`
 //! (touch, `sigma = 0.90`); the stable touch branch 1 is confirmed at `a1 = 31.0, 50.7, 69.5`
 //! within 2.4 % in `sigma` and 2.8 % in `w` (the first not periodic; the exact orbits of the other
@@ -1712,10 +1712,10 @@ pub fn verify_balance(
 
 /// Settings of [`verify_boundaries`]: which boundary points are checked and how long each run is.
 ///
-/// The defaults keep the whole figure-12 set (`xi = 0.4`, five `a0`, four `wn`, 47 branches, 141
-/// checked points at `beta_l = 90 deg`) to about 1.5 s on two cores: stable points get one
+/// The defaults keep the whole figure-12 set (`xi = 0.4`, five `a0`, four `wn`, 50 branches, 150
+/// checked points at `beta_l = 90 deg`) to about 1.1 s on two cores: stable points get one
 /// `stable_t_end = 300 s` run (as `dfstab verify --t-end`; at 150 s more of the touch-branch
-/// cycles are still settling and are labelled [`Outcome::Oscillation`], 40 rather than 25 of 86
+/// cycles are still settling and are labelled [`Outcome::Oscillation`], 52 rather than 33 of 106
 /// stable points, with the fundamental within a few per cent either way); unstable points bisect
 /// with `threshold_t_end = 200 s` runs to a relative width of 1e-2, at most 12 runs (instead of
 /// 1e-3 and 30 of [`VerifySettings::default`]). A shorter threshold run counts slowly diverging

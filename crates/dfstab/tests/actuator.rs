@@ -406,3 +406,56 @@ fn band_edges_at_xi_04_omega_12() {
             && hi / b.sigma_grazing - 1.0 < 3e-2
     );
 }
+
+#[test]
+fn impacting_attractors_are_the_cheap_subset_of_the_full_search() {
+    use dfstab::actuator::impacting_attractors;
+    // Around grazing (0.61 <= sigma A <= 1.32) on a grid: every state the cheap search returns is
+    // an attracting state of the full search, with the same mode, branch label and multiplier.
+    let mut found_below_grazing = 0;
+    for xi in [0.2, 0.4, 0.7] {
+        for k in 0..12 {
+            let om = 0.4 + 0.15 * k as f64;
+            let a = params(xi, om, 1.0).linear_amplitude();
+            for j in 0..15 {
+                // Off grazing itself (sigma A = 1), where the orbit is degenerate.
+                let sa = 0.613 + 0.05 * j as f64;
+                let p = params(xi, om, sa / a);
+                let cheap = impacting_attractors(&p).unwrap();
+                let full = all_steady_states(&p).unwrap();
+                for st in &cheap {
+                    assert!(st.attracting());
+                    assert_ne!(st.mode, Mode::Linear);
+                    assert!(
+                        full.iter().any(|f| f.attracting()
+                            && f.mode == st.mode
+                            && f.branch == st.branch
+                            && (f.floquet_multiplier - st.floquet_multiplier).abs() < 1e-9),
+                        "xi {xi} om {om} sigma A {sa}: {} ({:?}, {}) not in the full search {:?}",
+                        st.branch,
+                        st.mode,
+                        st.floquet_multiplier,
+                        full.iter()
+                            .map(|f| (&f.branch, f.mode, f.floquet_multiplier, f.attracting()))
+                            .collect::<Vec<_>>()
+                    );
+                }
+                if sa < 1.0 && !cheap.is_empty() {
+                    found_below_grazing += 1;
+                }
+            }
+        }
+    }
+    // The jump band: at xi = 0.4, Omega = 1.2 it spans 0.9913 < sigma < 1.0560 (grazing), where
+    // a touching orbit attracts besides the linear response; below the band there is none.
+    let inside = impacting_attractors(&params(0.4, 1.2, 1.02)).unwrap();
+    assert!(
+        inside.iter().any(|s| s.mode == Mode::Touch),
+        "{:?}",
+        inside.iter().map(|s| &s.branch).collect::<Vec<_>>()
+    );
+    assert!(impacting_attractors(&params(0.4, 1.2, 0.95))
+        .unwrap()
+        .is_empty());
+    assert!(found_below_grazing > 0, "no coexistence found on the grid");
+}

@@ -360,3 +360,31 @@ fn relay_paper_rule_equals_jacobian() {
         assert_eq!(lc[0].paper_rule, lc[0].stability);
     }
 }
+
+#[test]
+fn the_default_engine_df_has_both_branches_inside_the_jump_band() {
+    use dfstab::balance::{EngineDf, Nonlinearity};
+    // xi = 0.4, Omega = 1.2 (wn = 3, w = 3.6): the jump band is 0.9913 < sigma < 1.0560
+    // (grazing). Inside it the linear response (the default, first) and the touching orbit both
+    // attract; below it only the linear one exists; above grazing only the touching one.
+    let nl = EngineDf::new(0.4, 3.0, 90.0).unwrap();
+    let labels = |sigma: f64| -> Vec<String> {
+        nl.branches(sigma, 3.6)
+            .unwrap()
+            .into_iter()
+            .map(|d| {
+                assert!(d.attracting);
+                d.branch
+            })
+            .collect()
+    };
+    assert_eq!(labels(1.02), ["linear", "touch"]);
+    assert_eq!(labels(0.95), ["linear"]);
+    assert_eq!(labels(1.1), ["touch"]);
+    // The touching branch agrees with the every-branch describing function there.
+    let every = nl.with_every_branch().branches(1.02, 3.6).unwrap();
+    let touch = &nl.branches(1.02, 3.6).unwrap()[1];
+    assert!(every
+        .iter()
+        .any(|d| d.branch == touch.branch && (d.n - touch.n).norm() < 1e-12 * touch.n.norm()));
+}

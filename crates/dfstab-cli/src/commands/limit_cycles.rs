@@ -32,8 +32,10 @@ pub struct Args {
     #[arg(long = "beta-limit", value_name = "DEG", default_value_t = DEFAULT_BETA_LIMIT_DEG)]
     beta_limit: f64,
     /// Search every coexisting describing-function branch (every periodic steady state of the
-    /// engine, attracting or not), not only the default attracting one. Slower (about 0.3 ms per
-    /// value of N instead of a few microseconds), but finds the cycles inside the jump bands.
+    /// engine, attracting or not: multi-impact, asymmetric, unstable ones too). Without it the
+    /// default attracting branch is searched, plus the dwell and touching branches that coexist
+    /// with the linear response just below grazing (the jump band). Slower (about 0.3 ms per value
+    /// of N instead of a few microseconds).
     #[arg(long)]
     all_branches: bool,
     #[command(flatten)]

@@ -189,11 +189,13 @@ pub fn registry() -> Vec<Figure> {
              diverge), stable limit cycle (linearly unstable; every motion settles on it). With the \
              limit-cycle curves of figure 12(b) for ωₙ = 3 rad/s and the linear boundary. a₀ = 20 with \
              ωₙ = 2 rad/s (the worked example) has no linearly stable a₁, so ωₙ = 3 rad/s is shown. The \
-             narrow divergent strip near a₁ ≈ 41-44 s is where the stable limit cycle crosses the jump \
-             band of N (the gap in the curve of figure 12(b)): the search on the default branch of N \
-             finds no root there (dfstab limit-cycles --wn 3 --a1 41,42,43 agrees); a limit cycle on \
-             a coexisting engine steady state is not looked for, so the strip may be an artefact of \
-             the jump rather than a real divergence.",
+             narrow divergent strip near a₁ ≈ 41 s is where the stable limit cycle crosses the jump \
+             band of N (the gap in the curve of figure 12(b)): the cycle leaves the engine's linear \
+             branch at grazing and the touching branch (searched too where the two coexist) starts \
+             only at a larger σ, so harmonic balance has no root there even on every engine branch \
+             (dfstab limit-cycles --wn 3 --a1 41 --all-branches). That is a gap of the describing \
+             function, not a divergence: the simulation there settles into a sustained oscillation \
+             (dfstab simulate --wn 3 --a1 41).",
             fig11_data,
             fig11
         ),
