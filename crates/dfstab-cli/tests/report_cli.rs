@@ -292,6 +292,24 @@ fn report_writes_every_listed_file_and_they_parse() {
         cps.len() + 1,
         "one CSV row per checkpoint"
     );
+    // Figures 12-13 mark the saddle cycles measured at the thresholds: one `saddle` row in their
+    // CSVs per unstable checkpoint with an exact orbit.
+    let mut saddle_rows = 0;
+    for part in ["a", "b", "c", "d", "e"] {
+        for fig in ["fig12", "fig13"] {
+            let text = std::fs::read_to_string(dir.join(format!("{fig}{part}.csv"))).unwrap();
+            saddle_rows += text
+                .lines()
+                .filter(|l| l.split(',').nth(3) == Some("saddle"))
+                .count();
+        }
+    }
+    let saddles = cps
+        .iter()
+        .filter(|c| c["predicted"]["stable"] == false && !c["orbit"].is_null())
+        .count();
+    assert!(saddles > 0);
+    assert_eq!(saddle_rows, saddles);
     let mut reader = csv::Reader::from_reader(csv.as_bytes());
     let header = reader.headers().unwrap().clone();
     assert!(

@@ -1179,9 +1179,30 @@ fn boundary_checkpoints(r: &Results, k: usize, j: usize) -> Vec<(&Checkpoint, f6
         .collect()
 }
 
+/// The simulation checkpoints of figure 12/13 (`k`), part `j` that checked an unstable prediction
+/// and found the saddle cycle at the threshold: `(checkpoint, saddle sigma, saddle w)`.
+fn boundary_saddles(r: &Results, k: usize, j: usize) -> Vec<(&Checkpoint, f64, f64)> {
+    let (Some(set), Some(&a0), Some(cps)) = (
+        r.boundaries.as_ref().and_then(|b| b.get(k)),
+        r.parameters.boundary_a0.get(j),
+        r.checkpoints.as_ref(),
+    ) else {
+        return Vec::new();
+    };
+    cps.iter()
+        .filter(|c| (c.xi - set.xi).abs() < 1e-12 && (c.row.a0 - a0).abs() < 1e-12)
+        .filter(|c| !c.row.row.predicted.stable)
+        .filter_map(|c| {
+            let o = c.row.row.orbit.as_ref()?;
+            Some((c, o.sigma, o.w))
+        })
+        .collect()
+}
+
 /// Data of figure 12/13 (`k`), part `j`: every traced point, then the linear crossings, then the
 /// simulation checkpoints of stable predictions (`branch` = `checkpoint`, simulated `sigma` and
-/// `w`, the verdict in `stability`).
+/// `w`, the verdict in `stability`), then the saddle cycles measured at the thresholds of unstable
+/// ones (`branch` = `saddle`, the exact orbit's `sigma` and `w`).
 pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
     let (_, curves) = boundary_part(r, k, j)?;
     let mut rows = Vec::new();
@@ -1225,6 +1246,19 @@ pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
             num(sigma),
             w.map_or_else(String::new, num),
             crate::common::enum_name(c.row.row.verdict),
+            c.row.df_branch.clone(),
+        ]);
+    }
+    for (c, sigma, w) in boundary_saddles(r, k, j) {
+        rows.push(vec![
+            num(c.xi),
+            num(c.row.a0),
+            num(c.row.wn),
+            "saddle".into(),
+            num(c.row.row.predicted.a1),
+            num(sigma),
+            num(w),
+            "unstable".into(),
             c.row.df_branch.clone(),
         ]);
     }
@@ -1429,7 +1463,34 @@ where
                 + Circle::new((0, 0), 6, style),
         ))?;
     }
+    // Saddle cycles found at the thresholds of unstable predictions, at (a1, saddle sigma).
+    let saddles = boundary_saddles(r, k, j);
+    for (cp, sigma, _) in &saddles {
+        let a1 = cp.row.row.predicted.a1;
+        if a1 > x1 || *sigma > y1 {
+            continue;
+        }
+        let col = curves
+            .iter()
+            .position(|c| (c.wn - cp.row.wn).abs() < 1e-12)
+            .map_or(BLACK, color);
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((a1, *sigma))
+                + Cross::new((0, 0), 7, BLACK.stroke_width(4))
+                + Cross::new((0, 0), 6, col.stroke_width(2)),
+        ))?;
+    }
     let grey = RGBColor(90, 90, 90);
+    if !saddles.is_empty() {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
+            .label("simulation: saddle cycle at the threshold")
+            .legend(move |(x, y)| {
+                EmptyElement::at((x + 12, y))
+                    + Cross::new((0, 0), 7, BLACK.stroke_width(4))
+                    + Cross::new((0, 0), 6, grey.stroke_width(2))
+            });
+    }
     if !cps.is_empty() {
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?

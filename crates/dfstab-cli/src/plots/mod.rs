@@ -72,6 +72,20 @@ pub struct Figure {
 /// Builds a [`Figure`] from an id, a title, a caption, a data function and a generic drawing
 /// function, both named in [`figures`]; extra arguments in parentheses are passed after the results
 /// (and the canvas): `figure!("fig04a", "...", "...", fig4_data(0), fig4(0))`.
+/// Caption of part (a) of figures 12 and 13 (the other parts refer to it).
+const BOUNDARY_CAPTION: &str = "Limit cycles of the loop with the engine with stops, traced by \
+     pseudo-arclength continuation in (σ, ω, a₁) (balance::boundaries), for ωₙ = 2, 3, 4, 5 rad/s: \
+     amplitude ratio σ = β₀/β_l against the rate gain. Solid: stable limit cycle, dashed: unstable \
+     (sign of the harmonic-balance Jacobian); dots: frequency ω in rad/s; triangles on σ = 0: the \
+     linear stability boundary (linear::crossings), where the curves start. Curves end at the search \
+     box (σ ≤ 5), at σ → 0, or at a jump of the describing function. Circles: simulation checkpoints \
+     of stable predicted cycles (simulate::verify_boundaries, 300 s runs from the linearised cycle) \
+     at (a₁, simulated σ), filled when the simulation confirms the cycle (σ and ω within 10 %), open \
+     otherwise; checks that decayed or diverged have no σ and are only in the disagreement table and \
+     checkpoints.csv. Crosses: the saddle cycle found exactly (dfstab::orbit) at the simulated basin \
+     threshold of an unstable predicted cycle, at (a₁, saddle σ): how far the dashed curve is from \
+     the true unstable cycle.";
+
 macro_rules! figure {
     ($id:expr, $title:expr, $caption:expr, $data:ident, $draw:ident) => {
         figure!($id, $title, $caption, $data(), $draw())
@@ -202,16 +216,7 @@ pub fn registry() -> Vec<Figure> {
         figure!(
             "fig12a",
             "Figure 12(a): nonlinear stability boundaries, ξ = 0.4, a₀ = 10",
-            "Limit cycles of the loop with the engine with stops, traced by pseudo-arclength \
-             continuation in (σ, ω, a₁) (balance::boundaries), for ωₙ = 2, 3, 4, 5 rad/s: amplitude \
-             ratio σ = β₀/β_l against the rate gain. Solid: stable limit cycle, dashed: unstable (sign \
-             of the harmonic-balance Jacobian); dots: frequency ω in rad/s; triangles on σ = 0: the \
-             linear stability boundary (linear::crossings), where the curves start. Curves end at the \
-             search box (σ ≤ 5), at σ → 0, or at a jump of the describing function. Circles: \
-             simulation checkpoints of stable predicted cycles (simulate::verify_boundaries, 300 s \
-             runs from the linearised cycle) at (a₁, simulated σ), filled when the simulation \
-             confirms the cycle (σ and ω within 10 %), open otherwise; checks that decayed or \
-             diverged have no σ and are only in the disagreement table and checkpoints.csv.",
+            BOUNDARY_CAPTION,
             boundary_data(0, 0),
             boundary(0, 0)
         ),
@@ -246,16 +251,7 @@ pub fn registry() -> Vec<Figure> {
         figure!(
             "fig13a",
             "Figure 13(a): nonlinear stability boundaries, ξ = 0.7, a₀ = 10",
-            "Limit cycles of the loop with the engine with stops, traced by pseudo-arclength \
-             continuation in (σ, ω, a₁) (balance::boundaries), for ωₙ = 2, 3, 4, 5 rad/s: amplitude \
-             ratio σ = β₀/β_l against the rate gain. Solid: stable limit cycle, dashed: unstable (sign \
-             of the harmonic-balance Jacobian); dots: frequency ω in rad/s; triangles on σ = 0: the \
-             linear stability boundary (linear::crossings), where the curves start. Curves end at the \
-             search box (σ ≤ 5), at σ → 0, or at a jump of the describing function. Circles: \
-             simulation checkpoints of stable predicted cycles (simulate::verify_boundaries, 300 s \
-             runs from the linearised cycle) at (a₁, simulated σ), filled when the simulation \
-             confirms the cycle (σ and ω within 10 %), open otherwise; checks that decayed or \
-             diverged have no σ and are only in the disagreement table and checkpoints.csv.",
+            BOUNDARY_CAPTION,
             boundary_data(1, 0),
             boundary(1, 0)
         ),
