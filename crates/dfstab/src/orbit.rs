@@ -59,6 +59,11 @@
 //! - The return map is only piecewise smooth: a small change of the state can add or remove a
 //!   touch, an impact or a dwell (grazing). Newton may then fail, and says so
 //!   ([`Error::NoConvergence`]); it never returns a point whose residual exceeds the tolerance.
+//! - The section counts maxima of the attitude. A motion with several maxima per period (a slow
+//!   dwell cycle with a faster ripple riding on it: the predicted cycles at `w` of about 0.1 rad/s
+//!   along figure 12(a)) has no period-one return: Newton then converges to a different orbit,
+//!   stalls, or the runs either side of a threshold part "within a cycle". Such rows are reported
+//!   without an orbit, with the reason.
 //! - A multiplier near `1` (a fold, or the slow drift of `y'`) makes `DP - I` nearly singular and the
 //!   orbit sensitive; the multipliers are reported so that this can be seen.
 //! - Finite differences of step `fd_step` on a map integrated to `rtol` give the multipliers to
