@@ -531,6 +531,34 @@ pub fn orbit_from_run(
     find_orbit(cfg, b.y, b.t - a.t, settings)
 }
 
+/// The periodic orbit near the start of a run (Newton from its first, then its second section
+/// crossing, with `period` the guessed period): for a run started on a predicted cycle that does
+/// not stay there (it decays or diverges), whether an exact orbit is nearby, and its stability.
+///
+/// # Errors
+///
+/// No crossing in the run, or no convergence from either crossing ([`Error::NoConvergence`], with
+/// the reason of the last attempt); invalid `cfg` or settings as in [`find_orbit`].
+pub fn orbit_near_start(
+    cfg: &SimConfig,
+    run: &Simulation,
+    period: f64,
+    settings: &OrbitSettings,
+) -> Result<PeriodicOrbit> {
+    let mut last = Error::NoConvergence {
+        solver: "periodic_orbit",
+        detail: "the run never crosses the section theta' = 0: no orbit to start from".into(),
+    };
+    for c in run.crossings.iter().take(2) {
+        match find_orbit(cfg, c.y, period, settings) {
+            Ok(o) => return Ok(o),
+            Err(e @ Error::NoConvergence { .. }) => last = e,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last)
+}
+
 /// The saddle cycle between two runs started just below and just above a threshold (see the module
 /// docs), given by their section crossings ([`Simulation::crossings`], or those of a
 /// [`crate::simulate::Threshold`]): candidates are the section crossings of `above` while it is still within a few per cent

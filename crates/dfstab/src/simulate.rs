@@ -186,7 +186,9 @@
 use crate::error::{require_positive, Error, Result};
 use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, Piece};
 use crate::ode::{brent_root, DenseStep, OdeSettings};
-use crate::orbit::{orbit_from_run, saddle_between, OrbitSettings, OrbitStability, PeriodicOrbit};
+use crate::orbit::{
+    orbit_from_run, orbit_near_start, saddle_between, OrbitSettings, OrbitStability, PeriodicOrbit,
+};
 use crate::vehicle::Vehicle;
 use num_complex::Complex64;
 use rayon::prelude::*;
@@ -1500,7 +1502,8 @@ pub struct VerifyRow {
     /// The exact periodic orbit of the simulated motion ([`crate::orbit`]), with its Floquet
     /// multipliers: for a stable prediction the orbit near the end of the run (Newton from its
     /// last section crossing; for a run that does not settle, the unstable orbit it wanders
-    /// around); for an unstable prediction the saddle cycle between the runs just below and just
+    /// around; for a run that decays or diverges, the orbit near its start, if any); for an
+    /// unstable prediction the saddle cycle between the runs just below and just
     /// above the threshold ([`crate::orbit::saddle_between`]).
     pub orbit: Option<PeriodicOrbit>,
     /// Why [`Self::orbit`] is absent, when it was looked for.
@@ -1587,8 +1590,14 @@ fn verify_one(base: &SimConfig, c: &PredictedCycle, vs: &VerifySettings) -> Resu
         cfg.initial = near_cycle_initial(&cfg, c.sigma, c.w)?;
         let run = simulate(&cfg)?;
         let r = run.result.clone();
-        if vs.find_orbits && matches!(r.outcome, Outcome::LimitCycle | Outcome::Oscillation) {
-            record_orbit(&mut row, orbit_from_run(&cfg, &run, &vs.orbit));
+        if vs.find_orbits {
+            let found = if matches!(r.outcome, Outcome::LimitCycle | Outcome::Oscillation) {
+                orbit_from_run(&cfg, &run, &vs.orbit)
+            } else {
+                // The run left the predicted cycle: is there an exact orbit near its start?
+                orbit_near_start(&cfg, &run, 2.0 * PI / c.w, &vs.orbit)
+            };
+            record_orbit(&mut row, found);
         }
         row.verdict = match (r.outcome, r.sigma, r.w) {
             (o @ (Outcome::LimitCycle | Outcome::Oscillation), Some(s), Some(w)) => {
