@@ -54,6 +54,54 @@ fn font(size: u32) -> TextStyle<'static> {
     (FAMILY, size).into_font().color(&BLACK)
 }
 
+/// The grid, ticks and axis descriptions every cartesian figure uses.
+fn standard_mesh<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    x_desc: impl Into<String>,
+    y_desc: impl Into<String>,
+) -> Draw
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .axis_desc_style(font(AXIS_DESC))
+        .label_style(font(TICKS))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .draw()?;
+    Ok(())
+}
+
+/// The legend box every figure uses, at `pos`.
+fn legend_box<'a, DB, CT>(chart: &mut ChartContext<'a, DB, CT>, pos: SeriesLabelPosition) -> Draw
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .label_font(font(LEGEND))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(pos)
+        .draw()?;
+    Ok(())
+}
+
+/// A legend key: a short line in `col`.
+fn line_key(col: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE))
+}
+
 /// The range `[lo, hi]` of `values`, widened by `pad` of its width on each side.
 fn padded(values: impl Iterator<Item = f64>, pad: f64) -> Option<(f64, f64)> {
     let (lo, hi) = values
@@ -118,17 +166,7 @@ where
         .x_label_area_size(60)
         .y_label_area_size(80)
         .build_cartesian_2d(0.0f64..1.0, -ymax..ymax)?;
-    chart
-        .configure_mesh()
-        .x_desc("nondimensional time τ = ωt/2π")
-        .y_desc("δ = β/β₀")
-        .axis_desc_style(font(AXIS_DESC))
-        .label_style(font(TICKS))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .light_line_style(GRID)
-        .bold_line_style(GRID_BOLD)
-        .draw()?;
+    standard_mesh(&mut chart, "nondimensional time τ = ωt/2π", "δ = β/β₀")?;
     let red = RGBColor(200, 30, 30);
     chart
         .draw_series(DashedLineSeries::new(
@@ -164,7 +202,7 @@ where
             c.stroke_width(LINE),
         ))?
         .label("δ(τ), event-driven integration")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(LINE)));
+        .legend(line_key(c));
     if let Some(cf) = &w.closed_form {
         let c2 = color(1);
         chart
@@ -182,13 +220,7 @@ where
                 PathElement::new(vec![(x, y), (x + 24, y)], c2.stroke_width(LINE))
             });
     }
-    chart
-        .configure_series_labels()
-        .label_font(font(LEGEND))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    legend_box(&mut chart, SeriesLabelPosition::UpperRight)?;
     Ok(())
 }
 
@@ -292,17 +324,11 @@ where
         .x_label_area_size(60)
         .y_label_area_size(90)
         .build_cartesian_2d(x0..x1, (m0..m1).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("phase of 1/N: 180° − ψ₁  [deg]")
-        .y_desc("|1/N|  (log scale)")
-        .axis_desc_style(font(AXIS_DESC))
-        .label_style(font(TICKS))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .light_line_style(GRID)
-        .bold_line_style(GRID_BOLD)
-        .draw()?;
+    standard_mesh(
+        &mut chart,
+        "phase of 1/N: 180° − ψ₁  [deg]",
+        "|1/N|  (log scale)",
+    )?;
     let grey = RGBColor(130, 130, 130);
     for (i, line) in f.constant_omega.iter().enumerate() {
         let pts: Vec<(f64, f64)> = line
@@ -346,9 +372,7 @@ where
         let s = chart.draw_series(LineSeries::new(pts.clone(), c.stroke_width(LINE)))?;
         if i == 0 {
             s.label("constant σ (solid, labelled at small Ω)")
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(LINE))
-                });
+                .legend(line_key(c));
         }
         if let Some(&(x, y)) = pts.first() {
             chart.draw_series(std::iter::once(
@@ -378,13 +402,7 @@ where
             .label("another attracting steady state (jump region)")
             .legend(|(x, y)| Circle::new((x + 12, y), 4, BLACK.stroke_width(1)));
     }
-    chart
-        .configure_series_labels()
-        .label_font(font(LEGEND))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()?;
+    legend_box(&mut chart, SeriesLabelPosition::UpperLeft)?;
     Ok(())
 }
 
@@ -448,17 +466,7 @@ where
         .x_label_area_size(60)
         .y_label_area_size(80)
         .build_cartesian_2d(0.0f64..x_max, 0.0f64..y_max)?;
-    chart
-        .configure_mesh()
-        .x_desc("μ = a₀/a₁  [1/s]")
-        .y_desc("attitude gain a₀")
-        .axis_desc_style(font(AXIS_DESC))
-        .label_style(font(TICKS))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .light_line_style(GRID)
-        .bold_line_style(GRID_BOLD)
-        .draw()?;
+    standard_mesh(&mut chart, "μ = a₀/a₁  [1/s]", "attitude gain a₀")?;
     let wns: Vec<f64> = part.max_a0.iter().map(|m| m.wn).collect();
     for (i, &wn) in wns.iter().enumerate() {
         let c = color(i);
@@ -476,9 +484,7 @@ where
                 .collect();
             let s = chart.draw_series(LineSeries::new(pts, c.stroke_width(LINE)))?;
             if first {
-                s.label(label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(LINE))
-                });
+                s.label(label.clone()).legend(line_key(c));
                 first = false;
             }
         }
@@ -493,13 +499,7 @@ where
             .label("paper (text of fig. 8(a))")
             .legend(|(x, y)| Cross::new((x + 12, y), 6, BLACK.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .label_font(font(LEGEND))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    legend_box(&mut chart, SeriesLabelPosition::UpperRight)?;
     Ok(())
 }
 
@@ -584,17 +584,7 @@ where
         .x_label_area_size(60)
         .y_label_area_size(90)
         .build_cartesian_2d(x0..x1, (m0..m1).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("phase of G  [deg]")
-        .y_desc("|G|  (log scale)")
-        .axis_desc_style(font(AXIS_DESC))
-        .label_style(font(TICKS))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .light_line_style(GRID)
-        .bold_line_style(GRID_BOLD)
-        .draw()?;
+    standard_mesh(&mut chart, "phase of G  [deg]", "|G|  (log scale)")?;
     for (i, c) in curves.iter().enumerate() {
         let col = color(i);
         chart
@@ -603,9 +593,7 @@ where
                 col.stroke_width(LINE),
             ))?
             .label(format!("a₁ = {} s", c.a1))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE))
-            });
+            .legend(line_key(col));
         let marks = marked(&c.points);
         chart.draw_series(
             marks
@@ -626,13 +614,7 @@ where
         }
     }
     marks_legend(&mut chart)?;
-    chart
-        .configure_series_labels()
-        .label_font(font(LEGEND))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerLeft)
-        .draw()?;
+    legend_box(&mut chart, SeriesLabelPosition::LowerLeft)?;
     Ok(())
 }
 
@@ -683,17 +665,7 @@ where
         .x_label_area_size(60)
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("phase of E·G  [deg]")
-        .y_desc("gain of E·G  [dB]")
-        .axis_desc_style(font(AXIS_DESC))
-        .label_style(font(TICKS))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .light_line_style(GRID)
-        .bold_line_style(GRID_BOLD)
-        .draw()?;
+    standard_mesh(&mut chart, "phase of E·G  [deg]", "gain of E·G  [dB]")?;
     chart.draw_series(LineSeries::new(
         vec![(x0, 0.0), (x1, 0.0)],
         BLACK.stroke_width(1),
@@ -730,9 +702,7 @@ where
                 col.stroke_width(LINE),
             ))?
             .label(format!("a₁ = {} s (closed loop {stable})", c.a1))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE))
-            });
+            .legend(line_key(col));
         let marks = marked(&c.points);
         chart.draw_series(
             marks
@@ -751,13 +721,7 @@ where
         }
     }
     marks_legend(&mut chart)?;
-    chart
-        .configure_series_labels()
-        .label_font(font(LEGEND))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()?;
+    legend_box(&mut chart, SeriesLabelPosition::LowerRight)?;
     Ok(())
 }
 
@@ -811,17 +775,7 @@ where
         .x_label_area_size(60)
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, -ym..ym)?;
-    chart
-        .configure_mesh()
-        .x_desc("real part  [1/s]")
-        .y_desc("imaginary part  [rad/s]")
-        .axis_desc_style(font(AXIS_DESC))
-        .label_style(font(TICKS))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .light_line_style(GRID)
-        .bold_line_style(GRID_BOLD)
-        .draw()?;
+    standard_mesh(&mut chart, "real part  [1/s]", "imaginary part  [rad/s]")?;
     chart.draw_series(LineSeries::new(
         vec![(0.0, -ym), (0.0, ym)],
         BLACK.stroke_width(2),
@@ -854,13 +808,7 @@ where
         }))?
         .label("a₁ → ∞ (finite ends)")
         .legend(|(x, y)| Circle::new((x + 12, y), 7, BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .label_font(font(LEGEND))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()?;
+    legend_box(&mut chart, SeriesLabelPosition::UpperLeft)?;
     Ok(())
 }
 
@@ -978,17 +926,11 @@ where
         .x_label_area_size(60)
         .y_label_area_size(90)
         .build_cartesian_2d(x0..x1, (m0..m1).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("phase of G, and of 1/N: 180° − ψ₁ − 360°  [deg]")
-        .y_desc("|G| and |1/N|  (log scale)")
-        .axis_desc_style(font(AXIS_DESC))
-        .label_style(font(TICKS))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .light_line_style(GRID)
-        .bold_line_style(GRID_BOLD)
-        .draw()?;
+    standard_mesh(
+        &mut chart,
+        "phase of G, and of 1/N: 180° − ψ₁ − 360°  [deg]",
+        "|G| and |1/N|  (log scale)",
+    )?;
     let grey = RGBColor(120, 120, 120);
     for (i, line) in ov.constant_w.iter().enumerate() {
         let pts: Vec<(f64, f64)> = line
@@ -1125,13 +1067,7 @@ where
         .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
         .label("limit cycle: filled stable, open unstable")
         .legend(move |(x, y)| Circle::new((x + 12, y), 6, red.filled()));
-    chart
-        .configure_series_labels()
-        .label_font(font(LEGEND))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()?;
+    legend_box(&mut chart, SeriesLabelPosition::UpperLeft)?;
     Ok(())
 }
 
@@ -1353,17 +1289,11 @@ where
         .x_label_area_size(60)
         .y_label_area_size(80)
         .build_cartesian_2d(0.0..x1, -0.04 * y1..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("rate gain a₁  [s]")
-        .y_desc("amplitude ratio σ = β₀/β_l")
-        .axis_desc_style(font(AXIS_DESC))
-        .label_style(font(TICKS))
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .light_line_style(GRID)
-        .bold_line_style(GRID_BOLD)
-        .draw()?;
+    standard_mesh(
+        &mut chart,
+        "rate gain a₁  [s]",
+        "amplitude ratio σ = β₀/β_l",
+    )?;
     chart.draw_series(LineSeries::new(
         [(0.0, 0.0), (x1, 0.0)],
         BLACK.stroke_width(1),
@@ -1384,9 +1314,7 @@ where
                 };
                 if first {
                     s.label(format!("ωₙ = {} rad/s", c.wn))
-                        .legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE))
-                        });
+                        .legend(line_key(col));
                     first = false;
                 }
             }
@@ -1525,13 +1453,7 @@ where
         .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
         .label("linear boundary (σ → 0)")
         .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 7, grey.filled()));
-    chart
-        .configure_series_labels()
-        .label_font(font(LEGEND))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(corner)
-        .draw()?;
+    legend_box(&mut chart, corner)?;
     Ok(())
 }
 
@@ -1763,12 +1685,9 @@ where
         chart.backend_coord(&(0.55 * x1, 0.0)).0 - root.get_base_pixel().0,
         chart.backend_coord(&(0.0, 0.96 * y1)).1 - root.get_base_pixel().1,
     );
-    chart
-        .configure_series_labels()
-        .label_font(font(LEGEND))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::Coordinate(legend_at.0, legend_at.1))
-        .draw()?;
+    legend_box(
+        &mut chart,
+        SeriesLabelPosition::Coordinate(legend_at.0, legend_at.1),
+    )?;
     Ok(())
 }
