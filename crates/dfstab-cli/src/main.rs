@@ -39,8 +39,9 @@ enum Command {
     /// Exact periodic orbit of the nonlinear closed loop near a simulated motion, with its Floquet
     /// multipliers and stability (Newton on the Poincaré return map).
     Orbit(commands::orbit::Args),
-    /// Predicted limit cycles checked by simulation: stable ones from their linearised cycle,
-    /// unstable ones by bisection on the start amplitude (the analog-computer checkpoints).
+    /// Predicted limit cycles checked by simulation (the analog-computer checkpoints): stable ones
+    /// from their linearised cycle, unstable ones by bisection on the start amplitude with the
+    /// saddle cycle measured there; each with its exact periodic orbit and Floquet stability.
     Verify(commands::verify::Args),
     /// Describing function of the engine with stops plus sin(beta) (paper eqs. 9, 16, 17; figure 5).
     Df(commands::df::Args),
