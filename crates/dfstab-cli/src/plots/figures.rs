@@ -1095,18 +1095,24 @@ pub fn checkpoint_confirmed(c: &Checkpoint) -> bool {
     )
 }
 
+/// The simulation checkpoints of figure 12/13 (`k`), part `j` (attitude gain index).
+fn part_checkpoints(r: &Results, k: usize, j: usize) -> impl Iterator<Item = &Checkpoint> {
+    let set = r.boundaries.as_ref().and_then(|b| b.get(k));
+    let a0 = r.parameters.boundary_a0.get(j).copied();
+    let cps = match (set, a0) {
+        (Some(_), Some(_)) => r.checkpoints.as_deref().unwrap_or(&[]),
+        _ => &[],
+    };
+    let xi = set.map_or(f64::NAN, |s| s.xi);
+    let a0 = a0.unwrap_or(f64::NAN);
+    cps.iter()
+        .filter(move |c| (c.xi - xi).abs() < 1e-12 && (c.row.a0 - a0).abs() < 1e-12)
+}
+
 /// The simulation checkpoints of figure 12/13 (`k`), part `j` that checked a stable prediction
 /// and measured an amplitude: `(checkpoint, simulated sigma, simulated w)`.
 fn boundary_checkpoints(r: &Results, k: usize, j: usize) -> Vec<(&Checkpoint, f64, Option<f64>)> {
-    let (Some(set), Some(&a0), Some(cps)) = (
-        r.boundaries.as_ref().and_then(|b| b.get(k)),
-        r.parameters.boundary_a0.get(j),
-        r.checkpoints.as_ref(),
-    ) else {
-        return Vec::new();
-    };
-    cps.iter()
-        .filter(|c| (c.xi - set.xi).abs() < 1e-12 && (c.row.a0 - a0).abs() < 1e-12)
+    part_checkpoints(r, k, j)
         .filter(|c| c.row.row.predicted.stable)
         .filter_map(|c| {
             let sim = c.row.row.simulated.as_ref()?;
@@ -1118,21 +1124,21 @@ fn boundary_checkpoints(r: &Results, k: usize, j: usize) -> Vec<(&Checkpoint, f6
 /// The simulation checkpoints of figure 12/13 (`k`), part `j` that checked an unstable prediction
 /// and found the saddle cycle at the threshold: `(checkpoint, saddle sigma, saddle w)`.
 fn boundary_saddles(r: &Results, k: usize, j: usize) -> Vec<(&Checkpoint, f64, f64)> {
-    let (Some(set), Some(&a0), Some(cps)) = (
-        r.boundaries.as_ref().and_then(|b| b.get(k)),
-        r.parameters.boundary_a0.get(j),
-        r.checkpoints.as_ref(),
-    ) else {
-        return Vec::new();
-    };
-    cps.iter()
-        .filter(|c| (c.xi - set.xi).abs() < 1e-12 && (c.row.a0 - a0).abs() < 1e-12)
+    part_checkpoints(r, k, j)
         .filter(|c| !c.row.row.predicted.stable)
         .filter_map(|c| {
             let o = c.row.row.orbit.as_ref()?;
             Some((c, o.sigma, o.w))
         })
         .collect()
+}
+
+/// The colour of the curve of natural frequency `wn` among `curves` (black if none).
+fn wn_color(curves: &[&BoundaryCurves], wn: f64) -> RGBColor {
+    curves
+        .iter()
+        .position(|c| (c.wn - wn).abs() < 1e-12)
+        .map_or(BLACK, color)
 }
 
 /// Data of figure 12/13 (`k`), part `j`: every traced point, then the linear crossings, then the
@@ -1376,10 +1382,7 @@ where
         if a1 > x1 || *sigma > y1 {
             continue;
         }
-        let col = curves
-            .iter()
-            .position(|c| (c.wn - cp.row.wn).abs() < 1e-12)
-            .map_or(BLACK, color);
+        let col = wn_color(&curves, cp.row.wn);
         let style = if checkpoint_confirmed(cp) {
             col.filled()
         } else {
@@ -1398,10 +1401,7 @@ where
         if a1 > x1 || *sigma > y1 {
             continue;
         }
-        let col = curves
-            .iter()
-            .position(|c| (c.wn - cp.row.wn).abs() < 1e-12)
-            .map_or(BLACK, color);
+        let col = wn_color(&curves, cp.row.wn);
         chart.draw_series(std::iter::once(
             EmptyElement::at((a1, *sigma))
                 + Cross::new((0, 0), 7, BLACK.stroke_width(4))
