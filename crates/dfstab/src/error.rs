@@ -13,7 +13,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 #[derive(Debug, Clone, Error, PartialEq)]
 pub enum Error {
     /// A numeric parameter is outside its allowed range (or not finite).
-    #[error("invalid parameter `{name}` = {value}: {allowed}")]
+    #[error("invalid parameter `{name}` = {}: {allowed}", show(*.value))]
     InvalidParameter {
         /// Parameter name as the user knows it (CLI flag or file key without dashes).
         name: String,
@@ -41,6 +41,17 @@ pub enum Error {
         /// Why it failed.
         detail: String,
     },
+}
+
+/// A value as a user reads it: plain for everyday magnitudes, in exponent form for very large or
+/// very small ones (so `1e300` is not printed with 300 digits).
+fn show(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// Problems with a vehicle file.
@@ -134,5 +145,28 @@ pub fn require_finite(name: &str, value: f64) -> Result<f64> {
         Ok(value)
     } else {
         Err(Error::invalid(name, value, "must be a finite number"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Error;
+
+    #[test]
+    fn values_are_shown_readably() {
+        let msg = |v: f64| Error::invalid("x", v, "must be small").to_string();
+        assert_eq!(msg(-1.0), "invalid parameter `x` = -1: must be small");
+        assert_eq!(msg(0.25), "invalid parameter `x` = 0.25: must be small");
+        assert_eq!(msg(0.0), "invalid parameter `x` = 0: must be small");
+        assert_eq!(msg(1e300), "invalid parameter `x` = 1e300: must be small");
+        assert_eq!(
+            msg(-2.5e-30),
+            "invalid parameter `x` = -2.5e-30: must be small"
+        );
+        assert_eq!(msg(f64::NAN), "invalid parameter `x` = NaN: must be small");
+        assert_eq!(
+            msg(f64::INFINITY),
+            "invalid parameter `x` = inf: must be small"
+        );
     }
 }

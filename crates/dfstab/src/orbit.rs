@@ -502,7 +502,7 @@ fn eigenvalues(m: Matrix4<f64>) -> Option<Vec<Multiplier>> {
 ///
 /// # Errors
 ///
-/// A diverged run, or fewer than two crossings in the run ([`Error::NoConvergence`]: nothing periodic to start from),
+/// A diverged run, a run that settles to the equilibrium, or fewer than two crossings in the run ([`Error::NoConvergence`]: nothing periodic to start from),
 /// and those of [`find_orbit`].
 pub fn orbit_from_run(
     cfg: &SimConfig,
@@ -517,6 +517,12 @@ pub fn orbit_from_run(
                 "the run diverged at t = {:.4} s: no orbit near its end (start closer to the cycle)",
                 run.result.t_final
             ),
+        });
+    }
+    if run.result.outcome == Outcome::Equilibrium {
+        return Err(Error::NoConvergence {
+            solver: "periodic_orbit",
+            detail: "the run settles to the equilibrium: no oscillation to follow".into(),
         });
     }
     if c.len() < 2 {
