@@ -310,6 +310,22 @@ fn report_writes_every_listed_file_and_they_parse() {
         .count();
     assert!(saddles > 0);
     assert_eq!(saddle_rows, saddles);
+    // The DF-error figure: one row per checkpoint with an exact orbit, each of a known kind.
+    let dfe = std::fs::read_to_string(dir.join("dferror.csv")).expect("dferror.csv");
+    let with_orbit = cps.iter().filter(|c| !c["orbit"].is_null()).count();
+    let mut dfe_reader = csv::Reader::from_reader(dfe.as_bytes());
+    let kinds: Vec<String> = dfe_reader
+        .records()
+        .map(|r| r.unwrap().get(11).unwrap().to_string())
+        .collect();
+    assert_eq!(kinds.len(), with_orbit);
+    assert!(kinds.iter().all(|k| [
+        "stable_confirmed",
+        "stable_predicted_orbit_unstable",
+        "saddle"
+    ]
+    .contains(&k.as_str())));
+    assert_eq!(kinds.iter().filter(|k| *k == "saddle").count(), saddles);
     let mut reader = csv::Reader::from_reader(csv.as_bytes());
     let header = reader.headers().unwrap().clone();
     assert!(

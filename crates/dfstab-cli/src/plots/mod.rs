@@ -284,6 +284,20 @@ pub fn registry() -> Vec<Figure> {
             boundary(1, 4)
         ),
         figure!(
+            "dferror",
+            "How far the describing function is off: predicted against exact orbits",
+            "Every simulation checkpoint of figures 12-13 for which the exact periodic orbit was \
+             found (dfstab::orbit: Newton on the Poincaré return map of the nonlinear closed loop, \
+             with its Floquet multipliers): its amplitude ratio σ (left) and frequency ω (right) \
+             against the harmonic-balance prediction, log axes; on the diagonal the describing \
+             function is exact. Filled green: a stable prediction whose exact orbit is stable; open \
+             red: a stable prediction whose exact orbit is unstable (the motion wanders instead of \
+             settling); blue crosses: an unstable prediction and the saddle cycle found at the \
+             simulated basin threshold.",
+            df_error_data,
+            df_error
+        ),
+        figure!(
             "nichols",
             "Nichols chart of the linear loop E(s) G(s)",
             "Gain in dB against phase of the open loop with the linear engine E = ωₙ²/(s² + 2ξωₙ s + ωₙ²), \
