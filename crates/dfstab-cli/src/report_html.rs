@@ -607,6 +607,12 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
         r.parameters.beta_limit_deg
     ));
     o.push_str("<nav><h2>Contents</h2><ul>\n<li><a href=\"#comparison\">Comparison with the paper</a></li>\n");
+    if r.worked_verify.is_some() {
+        o.push_str(
+            "<li><a href=\"#worked-verify\">The worked example against the simulation and the \
+             exact orbits</a></li>\n",
+        );
+    }
     if r.checkpoints.is_some() {
         o.push_str(
             "<li><a href=\"#checkpoints\">Where the describing-function predictions and the \
