@@ -286,7 +286,10 @@ fn report_writes_every_listed_file_and_they_parse() {
         .next()
         .unwrap();
     assert_eq!(wsec.matches("<tr class=").count(), wv.len());
-    assert!(html.contains("href=\"#worked-verify\""), "no contents entry");
+    assert!(
+        html.contains("href=\"#worked-verify\""),
+        "no contents entry"
+    );
     let csv = std::fs::read_to_string(dir.join("checkpoints.csv")).expect("checkpoints.csv");
     assert_eq!(
         csv.lines().count(),
