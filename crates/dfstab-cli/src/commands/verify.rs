@@ -54,9 +54,11 @@ impl FromStr for CycleSpec {
 /// --xi, --a0, --wn, --a1-max, --beta-limit, --vehicle), picks up to --points-per-branch points
 /// along every branch (evenly in arclength, skipping sigma < 0.05 and points of indeterminate
 /// stability), runs each stable one from its linearised cycle (--stable-t-end s) and bisects each
-/// unstable one on the start amplitude (--threshold-t-end s per run, at most 12 runs, relative
-/// width 1e-2). With --a1 LIST: every limit cycle harmonic balance finds at those gains, for each
-/// (a0, wn), runs of --t-end s. With --cycle: the given predictions.
+/// unstable one on the start amplitude (--threshold-t-end s per run, to a relative width of 1e-9
+/// in at most 52 runs) and finds the saddle cycle between the runs either side. Every row also
+/// gets the exact periodic orbit of its motion and its Floquet multipliers (Newton on the
+/// Poincaré return map; `dfstab orbit`). With --a1 LIST: every limit cycle harmonic balance finds
+/// at those gains, for each (a0, wn), runs of --t-end s. With --cycle: the given predictions.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Attitude gain(s) a0 (dimensionless).
