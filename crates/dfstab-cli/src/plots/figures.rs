@@ -558,6 +558,44 @@ fn w_label(w: f64) -> String {
     format!("ω={w}")
 }
 
+/// One gain-phase curve (phase in degrees against `y` of each point) in `col`, with a legend entry,
+/// dots at the marked frequencies and, if `labels` gives their offset and anchor, their values.
+fn gain_phase_curve<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    points: &[dfstab::linear::GainPhasePoint],
+    y: fn(&dfstab::linear::GainPhasePoint) -> f64,
+    col: RGBColor,
+    label: String,
+    labels: Option<((i32, i32), Pos)>,
+) -> Draw
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    chart
+        .draw_series(LineSeries::new(
+            points.iter().map(|p| (p.phase_deg, y(p))),
+            col.stroke_width(LINE),
+        ))?
+        .label(label)
+        .legend(line_key(col));
+    let marks = marked(points);
+    chart.draw_series(
+        marks
+            .iter()
+            .map(|p| Circle::new((p.phase_deg, y(p)), 5, col.filled())),
+    )?;
+    if let Some((offset, pos)) = labels {
+        chart.draw_series(marks.iter().map(|p| {
+            EmptyElement::at((p.phase_deg, y(p)))
+                + Text::new(w_label(p.w), offset, font(15).pos(pos))
+        }))?;
+    }
+    Ok(())
+}
+
 /// Figure 9: `|G|` (log axis) against phase in degrees, frequencies marked along the curves.
 pub fn fig9<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw
 where
@@ -587,31 +625,17 @@ where
     standard_mesh(&mut chart, "phase of G  [deg]", "|G|  (log scale)")?;
     for (i, c) in curves.iter().enumerate() {
         let col = color(i);
-        chart
-            .draw_series(LineSeries::new(
-                c.points.iter().map(|p| (p.phase_deg, p.mag)),
-                col.stroke_width(LINE),
-            ))?
-            .label(format!("a₁ = {} s", c.a1))
-            .legend(line_key(col));
-        let marks = marked(&c.points);
-        chart.draw_series(
-            marks
-                .iter()
-                .map(|p| Circle::new((p.phase_deg, p.mag), 5, col.filled())),
-        )?;
         // Frequency labels on the first (lowest) curve only, below and left of the dot, away
         // from the other curves.
-        if i == 0 {
-            chart.draw_series(marks.iter().map(|p| {
-                EmptyElement::at((p.phase_deg, p.mag))
-                    + Text::new(
-                        w_label(p.w),
-                        (-7, 4),
-                        font(15).pos(Pos::new(HPos::Right, VPos::Top)),
-                    )
-            }))?;
-        }
+        let labels = (i == 0).then_some(((-7, 4), Pos::new(HPos::Right, VPos::Top)));
+        gain_phase_curve(
+            &mut chart,
+            &c.points,
+            |p| p.mag,
+            col,
+            format!("a₁ = {} s", c.a1),
+            labels,
+        )?;
     }
     marks_legend(&mut chart)?;
     legend_box(&mut chart, SeriesLabelPosition::LowerLeft)?;
@@ -696,29 +720,15 @@ where
                 }
             })
             .unwrap_or("");
-        chart
-            .draw_series(LineSeries::new(
-                c.points.iter().map(|p| (p.phase_deg, p.mag_db)),
-                col.stroke_width(LINE),
-            ))?
-            .label(format!("a₁ = {} s (closed loop {stable})", c.a1))
-            .legend(line_key(col));
-        let marks = marked(&c.points);
-        chart.draw_series(
-            marks
-                .iter()
-                .map(|p| Circle::new((p.phase_deg, p.mag_db), 5, col.filled())),
+        let labels = (i == 0).then_some(((7, -3), Pos::new(HPos::Left, VPos::Bottom)));
+        gain_phase_curve(
+            &mut chart,
+            &c.points,
+            |p| p.mag_db,
+            col,
+            format!("a₁ = {} s (closed loop {stable})", c.a1),
+            labels,
         )?;
-        if i == 0 {
-            chart.draw_series(marks.iter().map(|p| {
-                EmptyElement::at((p.phase_deg, p.mag_db))
-                    + Text::new(
-                        w_label(p.w),
-                        (7, -3),
-                        font(15).pos(Pos::new(HPos::Left, VPos::Bottom)),
-                    )
-            }))?;
-        }
     }
     marks_legend(&mut chart)?;
     legend_box(&mut chart, SeriesLabelPosition::LowerRight)?;
