@@ -68,6 +68,26 @@ impl Lcg {
     }
 }
 
+/// A random loop with the saturated engine: `xi` in [0.2, 0.8], `wn` in [1.5, 5.5] rad/s, `a0` in
+/// [5, 55], `a1` in [1, 71] s (drawn in that order).
+fn random_saturated_loop(rng: &mut Lcg, plant: &Tf) -> (SaturatedEngine, LinearPart) {
+    let xi = 0.2 + 0.6 * rng.next();
+    let wn = 1.5 + 4.0 * rng.next();
+    let a0 = 5.0 + 50.0 * rng.next();
+    let a1 = 1.0 + 70.0 * rng.next();
+    let nl = SaturatedEngine {
+        xi,
+        wn,
+        beta_limit_rad: 1.0,
+    };
+    let lp = LinearPart {
+        plant: plant.clone(),
+        a0,
+        a1,
+    };
+    (nl, lp)
+}
+
 #[test]
 fn saturated_engine_matches_phase_crossovers() {
     let plant = Vehicle::max_q().plant().unwrap();
@@ -75,21 +95,9 @@ fn saturated_engine_matches_phase_crossovers() {
     let mut rng = Lcg(7);
     let mut total = 0;
     for _ in 0..40 {
-        let xi = 0.2 + 0.6 * rng.next();
-        let wn = 1.5 + 4.0 * rng.next();
-        let a0 = 5.0 + 50.0 * rng.next();
-        let a1 = 1.0 + 70.0 * rng.next();
-        let nl = SaturatedEngine {
-            xi,
-            wn,
-            beta_limit_rad: 1.0,
-        };
+        let (nl, lp) = random_saturated_loop(&mut rng, &plant);
+        let (xi, wn, a0, a1) = (nl.xi, nl.wn, lp.a0, lp.a1);
         let table = DfTable::new(&nl, bx).unwrap();
-        let lp = LinearPart {
-            plant: plant.clone(),
-            a0,
-            a1,
-        };
         let found = limit_cycles(&table, &lp).unwrap();
         let exact = exact_saturated(&plant, &LoopParams::new(xi, wn, a0).unwrap(), a1, &bx);
         assert_eq!(
@@ -124,21 +132,9 @@ fn stability_matches_closed_loop_roots_and_growth_rate() {
     let mut rng = Lcg(11);
     let mut checked = 0;
     for _ in 0..40 {
-        let xi = 0.2 + 0.6 * rng.next();
-        let wn = 1.5 + 4.0 * rng.next();
-        let a0 = 5.0 + 50.0 * rng.next();
-        let a1 = 1.0 + 70.0 * rng.next();
-        let nl = SaturatedEngine {
-            xi,
-            wn,
-            beta_limit_rad: 1.0,
-        };
+        let (nl, lp) = random_saturated_loop(&mut rng, &plant);
+        let (xi, wn, a0, a1) = (nl.xi, nl.wn, lp.a0, lp.a1);
         let table = DfTable::new(&nl, bx).unwrap();
-        let lp = LinearPart {
-            plant: plant.clone(),
-            a0,
-            a1,
-        };
         for c in limit_cycles(&table, &lp).unwrap().cycles {
             let d = 1e-4 * c.sigma;
             let k = saturation_gain(c.sigma + d);
@@ -177,21 +173,9 @@ fn brute_force_finds_nothing_more() {
     let mut rng = Lcg(3);
     let mut roots = 0;
     for _ in 0..6 {
-        let xi = 0.2 + 0.6 * rng.next();
-        let wn = 1.5 + 4.0 * rng.next();
-        let a0 = 5.0 + 50.0 * rng.next();
-        let a1 = 1.0 + 70.0 * rng.next();
-        let nl = SaturatedEngine {
-            xi,
-            wn,
-            beta_limit_rad: 1.0,
-        };
+        let (nl, lp) = random_saturated_loop(&mut rng, &plant);
+        let (xi, wn, a0, a1) = (nl.xi, nl.wn, lp.a0, lp.a1);
         let table = DfTable::new(&nl, bx).unwrap();
-        let lp = LinearPart {
-            plant: plant.clone(),
-            a0,
-            a1,
-        };
         let fast = limit_cycles(&table, &lp).unwrap();
         for (s, w, _) in brute_force_limit_cycles(&nl, &bx, &lp, 3).unwrap() {
             assert!(
