@@ -51,6 +51,8 @@ pub mod describing;
 pub mod error;
 pub mod hybrid;
 pub mod linear;
+pub mod lti;
+pub mod nonlinearity;
 pub mod ode;
 pub mod orbit;
 pub mod poly;

@@ -1,0 +1,91 @@
+//! One nonlinearity abstraction for every loop: the element between the linear part's output `e`
+//! and its input `u`.
+//!
+//! [`Element`] names every nonlinearity dfstab knows: the static ones of [`crate::statics`]
+//! (saturation, dead zone, relay, relay with hysteresis, backlash, `sin x`), the ideal rate limiter,
+//! and the paper's control engine with hard stops followed by its thrust coupling (eqs. (3)-(4),
+//! `gamma = sin(beta)`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{require_open, require_open_closed, require_positive, Result};
+use crate::statics::StaticNonlinearity;
+
+/// How the engine angle `beta` becomes the control input `u` of the linear part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Coupling {
+    /// `u = sin(beta)`: the thrust of a swivelling engine (the paper's model, eq. (1)-(2)).
+    Sine,
+    /// `u = beta`: the small-angle form.
+    Identity,
+}
+
+/// The nonlinear element of a loop, with its parameters (units of the element's input unless said).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Element {
+    /// A memoryless or hysteretic static element.
+    Static {
+        /// The element.
+        element: StaticNonlinearity,
+    },
+    /// The ideal rate limiter: the output follows the input with `|du/dt| <= rate`.
+    RateLimit {
+        /// Largest output rate, input units per second (> 0).
+        rate: f64,
+    },
+    /// The control engine with hard stops (eqs. (3)-(4)) followed by its coupling.
+    Engine {
+        /// Damping ratio, in (0, 1).
+        xi: f64,
+        /// Natural frequency, rad/s (> 0).
+        wn: f64,
+        /// Stop angle, degrees in (0, 90].
+        beta_limit_deg: f64,
+        /// `sin(beta)` (the paper) or `beta`.
+        coupling: Coupling,
+    },
+}
+
+impl Element {
+    /// The paper's engine: stops at `beta_limit_deg`, `u = sin(beta)`.
+    pub fn engine(xi: f64, wn: f64, beta_limit_deg: f64) -> Result<Self> {
+        let e = Element::Engine {
+            xi,
+            wn,
+            beta_limit_deg,
+            coupling: Coupling::Sine,
+        };
+        e.validate()?;
+        Ok(e)
+    }
+
+    /// Checks the parameters; the error names the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        match *self {
+            Element::Static { element } => element.validate(),
+            Element::RateLimit { rate } => require_positive("rate", rate).map(|_| ()),
+            Element::Engine {
+                xi,
+                wn,
+                beta_limit_deg,
+                ..
+            } => {
+                require_open("xi", xi, 0.0, 1.0)?;
+                require_positive("wn", wn)?;
+                require_open_closed("beta_limit_deg", beta_limit_deg, 0.0, 90.0)?;
+                Ok(())
+            }
+        }
+    }
+
+    /// The kebab-case name of the element's kind (`saturation`, ..., `rate-limit`, `engine`).
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Element::Static { element } => element.kind().name(),
+            Element::RateLimit { .. } => "rate-limit",
+            Element::Engine { .. } => "engine",
+        }
+    }
+}
