@@ -28,11 +28,7 @@ fn bench(c: &mut Criterion) {
         beta_limit_rad: std::f64::consts::FRAC_PI_2,
     };
     let table = DfTable::new(&nl, SearchBox::default()).unwrap();
-    let lp = LinearPart {
-        plant: plant.clone(),
-        a0: 20.0,
-        a1: 35.0,
-    };
+    let lp = LinearPart::paper(&plant, 20.0, 35.0);
     c.bench_function("limit_cycles_one_gain_set_saturated", |b| {
         b.iter(|| limit_cycles(&table, &lp).unwrap())
     });

@@ -129,6 +129,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_finite, require_positive, Error, Result};
 use crate::linear;
+use crate::poly::Poly;
 use crate::tf::Tf;
 
 /// One value of a describing function on one branch (eq. (9)).
@@ -412,25 +413,73 @@ impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
     }
 }
 
-/// The linear part of the loop, `G(s) = (a0 + a1 s) P(s)` with `P = A/C` the plant (eq. (24)).
+/// The linear part of the loop between the nonlinearity's output and its input, affine in the loop
+/// gain `k`: `G(s) = (p0(s) + k p1(s)) F(s)` (negative feedback, limit cycles where `1 + N G = 0`).
+///
+/// The paper's loop (eq. (24)) is `G = (a0 + a1 s) A(s)/C(s)`: `p0 = a0`, `p1 = s`, `F = A/C`, gain
+/// `k = a1` ([`LinearPart::paper`]). Any loop `L = (n0 + k n1)/d` of [`crate::lti::AffineTf`] is
+/// `p0 = n0`, `p1 = n1`, `F = 1/d` ([`LinearPart::affine`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearPart {
-    /// Plant `theta/gamma`.
-    pub plant: Tf,
-    /// Attitude gain `a0`.
-    pub a0: f64,
-    /// Rate gain `a1`, s.
-    pub a1: f64,
+    /// Gain-independent part of the gain polynomial.
+    pub p0: Poly,
+    /// Part of the gain polynomial multiplied by the gain.
+    pub p1: Poly,
+    /// The fixed factor `F(s)`.
+    pub tf: Tf,
+    /// The loop gain `k` (`a1`, s, for vehicle loops).
+    pub k: f64,
 }
 
 impl LinearPart {
+    /// The paper's `G(s) = (a0 + a1 s) P(s)`, `P = A/C` the plant (eq. (24)); the gain is `a1`.
+    pub fn paper(plant: &Tf, a0: f64, a1: f64) -> Self {
+        LinearPart {
+            p0: Poly::constant(a0),
+            p1: Poly::monomial(1.0, 1),
+            tf: plant.clone(),
+            k: a1,
+        }
+    }
+    /// `L = (n0 + k n1)/d` at gain `k`.
+    pub fn affine(l: &crate::lti::AffineTf, k: f64) -> Self {
+        LinearPart {
+            p0: l.n0.clone(),
+            p1: l.n1.clone(),
+            tf: Tf {
+                num: Poly::constant(1.0),
+                den: l.d.clone(),
+            },
+            k,
+        }
+    }
+    /// The same linear part at another gain.
+    pub fn with_gain(&self, k: f64) -> Self {
+        LinearPart { k, ..self.clone() }
+    }
     /// `G(jw)`.
     pub fn g(&self, w: f64) -> Complex64 {
-        Complex64::new(self.a0, self.a1 * w) * self.plant.eval_jw(w)
+        self.g_at(self.k, w)
+    }
+    /// `G(jw)` at gain `k`.
+    pub fn g_at(&self, k: f64, w: f64) -> Complex64 {
+        (self.p0.eval_jw(w) + self.p1.eval_jw(w) * k) * self.tf.eval_jw(w)
     }
     /// `G(s)` at a complex `s`.
     pub fn g_c(&self, s: Complex64) -> Complex64 {
-        (self.a1 * s + self.a0) * self.plant.eval_c(s)
+        (self.p1.eval_c(s) * self.k + self.p0.eval_c(s)) * self.tf.eval_c(s)
+    }
+    /// `d ln G / dk` at `s = jw` and gain `k`: `p1/(p0 + k p1)`.
+    pub fn dlng_dk(&self, k: f64, w: f64) -> Complex64 {
+        let p1 = self.p1.eval_jw(w);
+        p1 / (p1 * k + self.p0.eval_jw(w))
+    }
+    /// `G` as one transfer function.
+    pub fn transfer_function(&self) -> Tf {
+        Tf {
+            num: &(&self.p0 + &self.p1.scale(self.k)) * &self.tf.num,
+            den: self.tf.den.clone(),
+        }
     }
 }
 
@@ -772,7 +821,7 @@ fn finish<N: Nonlinearity + ?Sized>(
 /// // Relay + 1/(s (s+1) (s+2)): the textbook limit cycle at w = sqrt 2, amplitude 2/(3 pi).
 /// let plant = Tf::new(Poly::constant(1.0), Poly::new(vec![0.0, 2.0, 3.0, 1.0]))?;
 /// let table = DfTable::new(&Relay, SearchBox::default())?;
-/// let lc = limit_cycles(&table, &LinearPart { plant, a0: 1.0, a1: 0.0 })?;
+/// let lc = limit_cycles(&table, &LinearPart::paper(&plant, 1.0, 0.0))?;
 /// assert_eq!(lc.cycles.len(), 1);
 /// let c = &lc.cycles[0];
 /// assert!((c.w - 2f64.sqrt()).abs() < 1e-9 && (c.sigma - 2.0 / (3.0 * std::f64::consts::PI)).abs() < 1e-9);
@@ -1168,11 +1217,7 @@ pub fn case<N: Nonlinearity + ?Sized>(
     require_positive("a1", a1)?;
     let set = linear::stable_set(plant, &linear::LoopParams::new(xi, wn, a0)?);
     let linearly_stable = set.stable_a1.iter().any(|iv| iv.contains(a1));
-    let lp = LinearPart {
-        plant: plant.clone(),
-        a0,
-        a1,
-    };
+    let lp = LinearPart::paper(plant, a0, a1);
     let limit_cycles = limit_cycles(table, &lp)?;
     let verdict = verdict(&limit_cycles.cycles, linearly_stable);
     Ok(Case {
@@ -1288,11 +1333,9 @@ pub fn overlay<N: Nonlinearity + ?Sized>(
     const_ws: &[f64],
     const_sigmas: &[f64],
 ) -> Result<Overlay> {
-    let f = Tf::new(
-        &crate::linear::autopilot(lp.a0, lp.a1) * &lp.plant.num,
-        lp.plant.den.clone(),
-    )?
-    .factored();
+    let f = lp.transfer_function();
+    Tf::new(f.num.clone(), f.den.clone())?;
+    let f = f.factored();
     let g = ws
         .iter()
         .map(|&w| OverlayPoint {
@@ -1439,17 +1482,12 @@ const A_SCALE: f64 = 10.0;
 /// two, exact in `a1`).
 struct Cont<'a, N: Nonlinearity + ?Sized> {
     tr: Tracker<'a, N>,
-    plant: &'a Tf,
-    a0: f64,
+    base: &'a LinearPart,
 }
 
 impl<N: Nonlinearity + ?Sized> Cont<'_, N> {
     fn lp(&self, alpha: f64) -> LinearPart {
-        LinearPart {
-            plant: self.plant.clone(),
-            a0: self.a0,
-            a1: alpha * A_SCALE,
-        }
+        self.base.with_gain(alpha * A_SCALE)
     }
     fn f(&mut self, y: [f64; 3]) -> Result<Option<Complex64>> {
         let lp = self.lp(y[2]);
@@ -1465,8 +1503,7 @@ impl<N: Nonlinearity + ?Sized> Cont<'_, N> {
         ) else {
             return Ok(None);
         };
-        let jw = Complex64::new(0.0, w);
-        let qa = jw / (jw * lp.a1 + self.a0) * A_SCALE;
+        let qa = lp.dlng_dk(lp.k, w) * A_SCALE;
         Ok(Some([qs, qw, qa]))
     }
 }
@@ -1773,9 +1810,33 @@ pub fn boundary_curves<N: Nonlinearity + ?Sized>(
     opts: &ContinuationOptions,
 ) -> Result<BoundaryCurves> {
     require_positive("a1-max", opts.a1_max)?;
+    let cr = linear::crossings(plant, &linear::LoopParams::new(xi, wn, a0)?);
+    let (branches, linear_a1) =
+        boundary_branches(table, &LinearPart::paper(plant, a0, 0.0), &cr, opts)?;
+    Ok(BoundaryCurves {
+        xi,
+        a0,
+        wn,
+        branches,
+        linear_a1,
+    })
+}
+
+/// The boundary branches `sigma(k)` of any loop along its gain `k` (`base` at any gain; `opts.a1_max`
+/// is the largest gain traced): seeds at the linear crossings `cr` of the loop with the
+/// nonlinearity's small-signal linearisation (continued from `sigma = sigma_floor`), and every limit
+/// cycle the global search finds at `n_seeds` gains that does not already lie on a traced branch;
+/// each traced both ways by pseudo-arclength continuation. Returns the branches and the crossing
+/// gains in `(0, a1_max]`.
+pub fn boundary_branches<N: Nonlinearity + ?Sized>(
+    table: &DfTable<'_, N>,
+    base: &LinearPart,
+    cr: &[linear::Crossing],
+    opts: &ContinuationOptions,
+) -> Result<(Vec<Branch>, Vec<f64>)> {
+    require_positive("a1-max", opts.a1_max)?;
     let bx = *table.search_box();
     let ctx = TraceCtx { bx: &bx, opts };
-    let cr = linear::crossings(plant, &linear::LoopParams::new(xi, wn, a0)?);
     let linear_a1: Vec<f64> = cr
         .iter()
         .filter(|c| c.a1 <= opts.a1_max && c.w.is_finite() && c.w > 0.0)
@@ -1788,8 +1849,7 @@ pub fn boundary_curves<N: Nonlinearity + ?Sized>(
             label: label.to_string(),
             n_ref,
         },
-        plant,
-        a0,
+        base,
     };
     // seeds on the linear boundary
     for c in cr
@@ -1815,11 +1875,7 @@ pub fn boundary_curves<N: Nonlinearity + ?Sized>(
     // seeds from the global search
     for k in 0..opts.n_seeds {
         let a1 = opts.a1_max * (k as f64 + 0.5) / opts.n_seeds as f64;
-        let lp = LinearPart {
-            plant: plant.clone(),
-            a0,
-            a1,
-        };
+        let lp = base.with_gain(a1);
         for (sigma, w, tr) in find_roots(table, &lp)?.0 {
             if branches.iter().any(|b| on_branch(b, a1, sigma, w)) {
                 continue;
@@ -1831,13 +1887,7 @@ pub fn boundary_curves<N: Nonlinearity + ?Sized>(
             }
         }
     }
-    Ok(BoundaryCurves {
-        xi,
-        a0,
-        wn,
-        branches,
-        linear_a1,
-    })
+    Ok((branches, linear_a1))
 }
 
 /// Figures 12-13 for every `(a0, wn)`: one table of `N` per `wn` (built by `make_nl(wn)`), then the

@@ -1692,11 +1692,7 @@ pub fn verify_balance(
         if !a1.is_finite() {
             return Err(Error::invalid("a1", a1, "must be a finite number"));
         }
-        let lp = LinearPart {
-            plant: plant.clone(),
-            a0: base.a0,
-            a1,
-        };
+        let lp = LinearPart::paper(&plant, base.a0, a1);
         for c in limit_cycles(&table, &lp)?.cycles {
             let stable = match c.stability {
                 Stability::Stable => true,

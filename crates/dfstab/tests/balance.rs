@@ -80,11 +80,7 @@ fn random_saturated_loop(rng: &mut Lcg, plant: &Tf) -> (SaturatedEngine, LinearP
         wn,
         beta_limit_rad: 1.0,
     };
-    let lp = LinearPart {
-        plant: plant.clone(),
-        a0,
-        a1,
-    };
+    let lp = LinearPart::paper(&plant, a0, a1);
     (nl, lp)
 }
 
@@ -96,7 +92,7 @@ fn saturated_engine_matches_phase_crossovers() {
     let mut total = 0;
     for _ in 0..40 {
         let (nl, lp) = random_saturated_loop(&mut rng, &plant);
-        let (xi, wn, a0, a1) = (nl.xi, nl.wn, lp.a0, lp.a1);
+        let (xi, wn, a0, a1) = (nl.xi, nl.wn, lp.p0.coeff(0), lp.k);
         let table = DfTable::new(&nl, bx).unwrap();
         let found = limit_cycles(&table, &lp).unwrap();
         let exact = exact_saturated(&plant, &LoopParams::new(xi, wn, a0).unwrap(), a1, &bx);
@@ -133,7 +129,7 @@ fn stability_matches_closed_loop_roots_and_growth_rate() {
     let mut checked = 0;
     for _ in 0..40 {
         let (nl, lp) = random_saturated_loop(&mut rng, &plant);
-        let (xi, wn, a0, a1) = (nl.xi, nl.wn, lp.a0, lp.a1);
+        let (xi, wn, a0, a1) = (nl.xi, nl.wn, lp.p0.coeff(0), lp.k);
         let table = DfTable::new(&nl, bx).unwrap();
         for c in limit_cycles(&table, &lp).unwrap().cycles {
             let d = 1e-4 * c.sigma;
@@ -174,7 +170,7 @@ fn brute_force_finds_nothing_more() {
     let mut roots = 0;
     for _ in 0..6 {
         let (nl, lp) = random_saturated_loop(&mut rng, &plant);
-        let (xi, wn, a0, a1) = (nl.xi, nl.wn, lp.a0, lp.a1);
+        let (xi, wn, a0, a1) = (nl.xi, nl.wn, lp.p0.coeff(0), lp.k);
         let table = DfTable::new(&nl, bx).unwrap();
         let fast = limit_cycles(&table, &lp).unwrap();
         for (s, w, _) in brute_force_limit_cycles(&nl, &bx, &lp, 3).unwrap() {
@@ -327,16 +323,9 @@ fn relay_paper_rule_equals_jacobian() {
             },
         )
         .unwrap();
-        let lc = limit_cycles(
-            &table,
-            &LinearPart {
-                plant,
-                a0: 1.0,
-                a1: 0.0,
-            },
-        )
-        .unwrap()
-        .cycles;
+        let lc = limit_cycles(&table, &LinearPart::paper(&plant, 1.0, 0.0))
+            .unwrap()
+            .cycles;
         assert_eq!(lc.len(), 1);
         let w0 = (p1 * p2).sqrt();
         assert!((lc[0].w - w0).abs() < 1e-9 * w0 && (lc[0].sigma - amp).abs() < 1e-9 * amp);

@@ -8,11 +8,7 @@ use dfstab::balance::{
 use dfstab::vehicle::Vehicle;
 
 fn lp(a1: f64) -> LinearPart {
-    LinearPart {
-        plant: Vehicle::max_q().plant().unwrap(),
-        a0: 20.0,
-        a1,
-    }
+    LinearPart::paper(&Vehicle::max_q().plant().unwrap(), 20.0, a1)
 }
 
 #[test]
@@ -239,11 +235,7 @@ fn engine_brute_force_finds_nothing_more() {
     for (wn, a0, a1) in [(2.0, 20.0, 12.0)] {
         let nl = EngineDf::new(0.4, wn, 90.0).unwrap();
         let table = DfTable::new(&nl, fast_bx).unwrap();
-        let lpa = LinearPart {
-            plant: Vehicle::max_q().plant().unwrap(),
-            a0,
-            a1,
-        };
+        let lpa = LinearPart::paper(&Vehicle::max_q().plant().unwrap(), a0, a1);
         let fast = limit_cycles(&table, &lpa).unwrap();
         for (s, w, b) in brute_force_limit_cycles(&nl, &bx, &lpa, 2).unwrap() {
             assert!(
