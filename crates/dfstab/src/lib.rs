@@ -49,6 +49,7 @@ pub mod actuator;
 pub mod balance;
 pub mod describing;
 pub mod error;
+pub mod feedback;
 pub mod hybrid;
 pub mod linear;
 pub mod lti;

@@ -1,0 +1,422 @@
+//! The loop: a linear part, a nonlinearity and a gain path, the one path every analysis takes.
+//!
+//! # The loop
+//!
+//! ```text
+//!   u = N(e)            the nonlinearity (an [`Element`]): engine with stops + sin, saturation, relay, ...
+//!   e = -L(s) u         the linear part, L = (p0(s) + k p1(s)) F(s), affine in the gain k
+//! ```
+//!
+//! The gain path names the parameter `k` that sweeps and continuations run along: `a1` (s) for
+//! vehicle loops, any named gain (`k` by default) for a transfer function given by the user. The
+//! closed loop with the nonlinearity's small-signal linearisation `Nlin(s)` ([`Loop::linearisation`])
+//! has the characteristic polynomial `P = P0 + k P1`, affine in `k`, so the exact crossing method of
+//! [`crate::linear`] gives the stable gains. Harmonic balance (`1 + N G = 0`, [`crate::balance`])
+//! runs on [`Loop::describing`], the element's describing function with its branches; the time
+//! domain on a state-space realisation of `L` ([`Loop::state_space`]).
+//!
+//! Constructors: [`Loop::lester`] (the paper's loop, eqs. (1)-(6), `L = (a0 + a1 s) A/C`) and
+//! [`Loop::siso`] (`L = k num/den` with any element).
+//!
+//! # Amplitude
+//!
+//! Describing functions and limit cycles use an amplitude ratio `sigma = amplitude / scale` where
+//! `scale` is [`Nonlinearity::beta_limit_rad`]: the stop angle `beta_l` (rad) for the engine, as in
+//! the paper, and 1 for every other element, whose `amplitude` is in the input's own units.
+
+use std::f64::consts::TAU;
+
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+use crate::balance::{DfPoint, EngineDf, LinearPart, Nonlinearity};
+use crate::error::{require_finite, Error, Result};
+use crate::lti::{AffineTf, StateSpace};
+use crate::nonlinearity::{Coupling, Element};
+use crate::poly::Poly;
+use crate::statics::StaticNonlinearity;
+use crate::tf::Tf;
+use crate::vehicle::Vehicle;
+
+/// The parameter a loop sweeps and continues along.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GainPath {
+    /// Its name (`a1` for vehicle loops, `k` by default otherwise).
+    pub name: String,
+    /// Its value in the loop as built.
+    pub value: f64,
+}
+
+/// A feedback loop `e = -L(s) u`, `u = N(e)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loop {
+    /// The linear part at the gain [`Loop::gain`].
+    pub linear: LinearPart,
+    /// The nonlinearity.
+    pub element: Element,
+    /// The gain path.
+    pub gain: GainPath,
+    /// For vehicle loops, the attitude gain `a0` (kept for reports; the gain path is `a1`).
+    pub a0: Option<f64>,
+}
+
+impl Loop {
+    /// A loop from its parts; checks the element, the gain and that `L` is proper.
+    pub fn new(linear: LinearPart, element: Element, gain_name: &str) -> Result<Self> {
+        element.validate()?;
+        require_finite(gain_name, linear.k)?;
+        let tf = linear.transfer_function();
+        if tf.den.is_zero() {
+            return Err(Error::invalid(
+                "den",
+                0.0,
+                "must not be the zero polynomial",
+            ));
+        }
+        let (dn, dd) = (tf.num.degree(), tf.den.degree().unwrap_or(0));
+        if dn.is_some_and(|d| d > dd) {
+            return Err(Error::invalid(
+                "num",
+                dn.unwrap_or(0) as f64,
+                format!("numerator degree must not exceed the denominator degree {dd} (improper transfer function)"),
+            ));
+        }
+        Ok(Loop {
+            gain: GainPath {
+                name: gain_name.to_string(),
+                value: linear.k,
+            },
+            linear,
+            element,
+            a0: None,
+        })
+    }
+
+    /// The paper's loop (eqs. (1)-(6)): the vehicle's plant `theta/gamma = A/C`, the autopilot
+    /// `a0 + a1 s`, the engine with stops at `beta_limit_deg` and `gamma = sin(beta)`; the gain path
+    /// is `a1`.
+    pub fn lester(
+        vehicle: &Vehicle,
+        a0: f64,
+        a1: f64,
+        xi: f64,
+        wn: f64,
+        beta_limit_deg: f64,
+    ) -> Result<Self> {
+        require_finite("a0", a0)?;
+        let plant = vehicle.plant()?;
+        let mut l = Loop::new(
+            LinearPart::paper(&plant, a0, a1),
+            Element::engine(xi, wn, beta_limit_deg)?,
+            "a1",
+        )?;
+        l.a0 = Some(a0);
+        Ok(l)
+    }
+
+    /// `L = k num/den` with the element `element`; the gain path is `gain_name` at `k`.
+    pub fn siso(tf: &Tf, element: Element, gain_name: &str, k: f64) -> Result<Self> {
+        Loop::new(
+            LinearPart::affine(&AffineTf::gain_times(tf)?, k),
+            element,
+            gain_name,
+        )
+    }
+
+    /// The same loop at another value of its gain.
+    pub fn with_gain(&self, k: f64) -> Self {
+        let mut l = self.clone();
+        l.linear.k = k;
+        l.gain.value = k;
+        l
+    }
+
+    /// `L(s) = (n0 + k n1)/d` in one common denominator.
+    pub fn affine(&self) -> AffineTf {
+        let lp = &self.linear;
+        AffineTf {
+            n0: &lp.p0 * &lp.tf.num,
+            n1: &lp.p1 * &lp.tf.num,
+            d: lp.tf.den.clone(),
+        }
+    }
+
+    /// The small-signal linearisation `Nlin(s)` of the element (its describing function as the
+    /// amplitude tends to zero): the engine's `wn^2/(s^2 + 2 xi wn s + wn^2)` (times `cos 0 = 1` for
+    /// `sin`), the slope of saturation and backlash without gap, 0 for a dead zone or a backlash with
+    /// a gap (the loop is open for small signals), 1 for `sin x` and the rate limiter.
+    ///
+    /// # Errors
+    ///
+    /// The relays have no small-signal gain (infinite at zero amplitude): linear stability is not
+    /// defined for them.
+    pub fn linearisation(&self) -> Result<Tf> {
+        let k = |g: f64| Tf {
+            num: Poly::constant(g),
+            den: Poly::constant(1.0),
+        };
+        Ok(match self.element {
+            Element::Engine { xi, wn, .. } => crate::linear::engine_tf(xi, wn),
+            Element::RateLimit { .. } => k(1.0),
+            Element::Static { element } => match element {
+                StaticNonlinearity::Saturation { slope, .. } => k(slope),
+                StaticNonlinearity::DeadZone { slope, half_width } => {
+                    k(if half_width > 0.0 { 0.0 } else { slope })
+                }
+                StaticNonlinearity::Backlash { slope, half_gap } => {
+                    k(if half_gap > 0.0 { 0.0 } else { slope })
+                }
+                StaticNonlinearity::Sine => k(1.0),
+                StaticNonlinearity::Relay { .. } | StaticNonlinearity::RelayHysteresis { .. } => {
+                    return Err(Error::invalid(
+                        "nonlinearity",
+                        f64::INFINITY,
+                        format!(
+                            "a {} has no small-signal gain, so the linear loop is not defined",
+                            self.element.kind_name()
+                        ),
+                    ))
+                }
+            },
+        })
+    }
+
+    /// The characteristic polynomial `P = P0 + k P1` of the loop closed through
+    /// [`Loop::linearisation`].
+    pub fn char_poly_parts(&self) -> Result<(Poly, Poly)> {
+        Ok(self.affine().char_poly_parts(&self.linearisation()?))
+    }
+
+    /// The describing function of the element, as harmonic balance takes it; `every_branch` asks for
+    /// every coexisting steady state of the engine.
+    pub fn describing(&self, every_branch: bool) -> Result<ElementDf> {
+        ElementDf::new(self.element, every_branch)
+    }
+
+    /// A state-space realisation of `L` at the loop's gain, from the nonlinearity's output `u` to
+    /// `y = L u` (so `e = -y`), controllable canonical form of the common-denominator transfer function.
+    pub fn state_space(&self) -> Result<StateSpace> {
+        StateSpace::from_tf(&self.linear.transfer_function())
+    }
+}
+
+/// The describing function of an [`Element`] (see the module docs for the amplitude scale).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElementDf {
+    element: Element,
+    engine: Option<EngineDf>,
+}
+
+impl ElementDf {
+    /// The describing function of `element`; `every_branch` asks for every coexisting steady state
+    /// of the engine (the other elements have one branch).
+    pub fn new(element: Element, every_branch: bool) -> Result<Self> {
+        element.validate()?;
+        let engine = match element {
+            Element::Engine {
+                xi,
+                wn,
+                beta_limit_deg,
+                coupling,
+            } => {
+                if coupling != Coupling::Sine {
+                    return Err(Error::invalid(
+                        "coupling",
+                        f64::NAN,
+                        "the engine's describing function is available for `sine` coupling only",
+                    ));
+                }
+                let e = EngineDf::new(xi, wn, beta_limit_deg)?;
+                Some(if every_branch {
+                    e.with_every_branch()
+                } else {
+                    e
+                })
+            }
+            _ => None,
+        };
+        Ok(ElementDf { element, engine })
+    }
+
+    /// The element.
+    pub fn element(&self) -> &Element {
+        &self.element
+    }
+}
+
+/// Harmonic amplitudes `k = 1..=k_max` of a periodic waveform sampled on `samples` equal steps of
+/// one period (trapezoidal rule, spectrally accurate for smooth periodic signals).
+fn harmonic_amplitudes(values: &[f64], k_max: usize) -> Vec<f64> {
+    let m = values.len() as f64;
+    (1..=k_max)
+        .map(|k| {
+            let (mut a, mut b) = (0.0, 0.0);
+            for (i, v) in values.iter().enumerate() {
+                let t = TAU * k as f64 * i as f64 / m;
+                a += v * t.sin();
+                b += v * t.cos();
+            }
+            2.0 * a.hypot(b) / m
+        })
+        .collect()
+}
+
+impl Nonlinearity for ElementDf {
+    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
+        if let Some(e) = &self.engine {
+            return e.branches(sigma, w);
+        }
+        match self.element {
+            Element::Static { element } => {
+                if let StaticNonlinearity::RelayHysteresis { half_width, .. } = element {
+                    if sigma <= half_width {
+                        // The relay never switches: no describing function, no branch.
+                        return Ok(Vec::new());
+                    }
+                }
+                Ok(vec![DfPoint {
+                    n: element.describing_function(sigma)?,
+                    branch: element.kind().name().to_string(),
+                    attracting: true,
+                }])
+            }
+            Element::RateLimit { .. } => Err(Error::invalid(
+                "nonlinearity",
+                f64::NAN,
+                "the rate limiter's describing function is not available yet",
+            )),
+            Element::Engine { .. } => Err(Error::Numerical {
+                what: "engine describing function",
+                detail: "built without its engine table".into(),
+            }),
+        }
+    }
+
+    fn harmonics(
+        &self,
+        sigma: f64,
+        w: f64,
+        branch: &str,
+        k_max: usize,
+    ) -> Result<Option<Vec<f64>>> {
+        if let Some(e) = &self.engine {
+            return e.harmonics(sigma, w, branch, k_max);
+        }
+        match self.element {
+            Element::Static { element } => {
+                if matches!(element, StaticNonlinearity::RelayHysteresis { half_width, .. } if sigma <= half_width)
+                {
+                    return Ok(None);
+                }
+                let pts = element.periodic_response(sigma, 2048)?;
+                let ys: Vec<f64> = pts[..pts.len() - 1].iter().map(|p| p.y).collect();
+                Ok(Some(harmonic_amplitudes(&ys, k_max)))
+            }
+            _ => Ok(None),
+        }
+    }
+
+    fn beta_limit_rad(&self) -> f64 {
+        match &self.engine {
+            Some(e) => e.beta_limit_rad(),
+            None => 1.0,
+        }
+    }
+}
+
+/// The loop at one gain with a linear verdict: what [`crate::balance::case`] gives for the paper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoopCase {
+    /// The gain.
+    pub gain: f64,
+    /// Whether the linearised loop is stable (`None` where the element has no linearisation).
+    pub linearly_stable: Option<bool>,
+    /// The limit cycles.
+    pub limit_cycles: crate::balance::LimitCycles,
+    /// The figure-11 verdict (with an undefined linear verdict taken as unstable).
+    pub verdict: crate::balance::Verdict,
+}
+
+impl Loop {
+    /// The limit cycles of the loop at its gain in the search box `bx` (every branch of the engine
+    /// with `every_branch`), with the linear verdict when the element has a linearisation.
+    pub fn case(&self, bx: crate::balance::SearchBox, every_branch: bool) -> Result<LoopCase> {
+        let df = self.describing(every_branch)?;
+        let table = crate::balance::DfTable::new(&df, bx)?;
+        let limit_cycles = crate::balance::limit_cycles(&table, &self.linear)?;
+        let linearly_stable = match self.char_poly_parts() {
+            Ok((p0, p1)) => Some(crate::linear::is_hurwitz(&(&p0 + &p1.scale(self.linear.k)))),
+            Err(_) => None,
+        };
+        let verdict =
+            crate::balance::verdict(&limit_cycles.cycles, linearly_stable.unwrap_or(false));
+        Ok(LoopCase {
+            gain: self.linear.k,
+            linearly_stable,
+            limit_cycles,
+            verdict,
+        })
+    }
+
+    /// A search box that fits the loop: the engine keeps the paper's box
+    /// ([`crate::balance::SearchBox::default`]); other elements search amplitudes over eight decades
+    /// around their own scale (breakpoint, half-width, level or gap) and frequencies from a tenth of
+    /// the smallest to ten times the largest non-zero pole or zero magnitude of `L` (0.01-100 rad/s
+    /// when there is none), clamped to `[1e-6, 1e6]` rad/s.
+    pub fn search_box(&self) -> crate::balance::SearchBox {
+        use crate::balance::SearchBox;
+        let a_ref = match self.element {
+            Element::Engine { .. } => return SearchBox::default(),
+            Element::RateLimit { .. } => 1.0,
+            Element::Static { element } => match element {
+                StaticNonlinearity::Saturation { breakpoint, .. } => breakpoint,
+                StaticNonlinearity::DeadZone { half_width, .. } => {
+                    if half_width > 0.0 {
+                        half_width
+                    } else {
+                        1.0
+                    }
+                }
+                StaticNonlinearity::Relay { level } => level,
+                StaticNonlinearity::RelayHysteresis { level, half_width } => half_width.max(level),
+                StaticNonlinearity::Backlash { half_gap, .. } => {
+                    if half_gap > 0.0 {
+                        half_gap
+                    } else {
+                        1.0
+                    }
+                }
+                StaticNonlinearity::Sine => 1.0,
+            },
+        };
+        let tf = self.linear.transfer_function();
+        let mags: Vec<f64> = tf
+            .poles()
+            .into_iter()
+            .chain(tf.zeros())
+            .map(|r| r.norm())
+            .filter(|m| m.is_finite() && *m > 1e-9)
+            .collect();
+        let (lo, hi) = if mags.is_empty() {
+            (0.01, 100.0)
+        } else {
+            let lo = mags.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = mags.iter().copied().fold(0.0, f64::max);
+            (0.1 * lo, 10.0 * hi)
+        };
+        SearchBox {
+            sigma_min: 1e-4 * a_ref,
+            sigma_max: 1e4 * a_ref,
+            w_min: lo.clamp(1e-6, 1e6),
+            w_max: hi.clamp(1e-6, 1e6).max(10.0 * lo.clamp(1e-6, 1e6)),
+            n_sigma: 97,
+            n_w: 110,
+            margin: 0.25,
+        }
+    }
+
+    /// `L(jw)` at the loop's gain.
+    pub fn l_jw(&self, w: f64) -> Complex64 {
+        self.linear.g(w)
+    }
+}
