@@ -58,6 +58,9 @@ pub struct Loop {
     pub gain: GainPath,
     /// For vehicle loops, the attitude gain `a0` (kept for reports; the gain path is `a1`).
     pub a0: Option<f64>,
+    /// For vehicle loops built from a loop file, the vehicle with its modes and filters (its
+    /// physical state-space realisation serves the time domain).
+    pub plant: Option<crate::plant::VehicleLoop>,
 }
 
 impl Loop {
@@ -89,6 +92,7 @@ impl Loop {
             linear,
             element,
             a0: None,
+            plant: None,
         })
     }
 

@@ -52,6 +52,7 @@ pub mod error;
 pub mod feedback;
 pub mod hybrid;
 pub mod linear;
+pub mod loopfile;
 pub mod lti;
 pub mod nonlinearity;
 pub mod ode;

@@ -1,0 +1,760 @@
+//! Loop files (TOML): a general SISO loop or a launch vehicle, read into a [`LoopSpec`] that builds
+//! the [`Loop`] every analysis takes.
+//!
+//! Two forms (see [`TEMPLATE_GENERAL`] and [`TEMPLATE_VEHICLE`], printed by `dfstab loop --template`):
+//!
+//! ```toml
+//! # a general SISO loop: L(s) from the nonlinearity's output to its input, e = -k L(s) u
+//! [linear]
+//! num = [10.0]                 # highest power first, as python-control and MATLAB
+//! den = [1.0, 3.0, 2.0, 0.0]   # or: a = [[..], ..], b = [..], c = [..], d = 0.0
+//! gain = 1.0                   # the loop gain k (default 1), the parameter sweeps run along
+//! [nonlinearity]
+//! kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | rate-limit | engine
+//! limit = 1.0                  # parameters named as in `dfstab df --nonlinearity`
+//! ```
+//!
+//! ```toml
+//! # a launch vehicle: rigid body, bending and slosh modes, autopilot filters, engine with stops
+//! [vehicle]
+//! preset = "max-q"             # or the eight coefficients of `dfstab vehicle --template`
+//! [[vehicle.bending]]
+//! frequency = 8.0
+//! damping = 0.01
+//! gain = 0.5
+//! slope = 0.1
+//! [autopilot]
+//! a0 = 20.0
+//! a1 = 12.0
+//! [engine]
+//! xi = 0.4
+//! wn = 3.0
+//! beta_limit_deg = 90.0
+//! ```
+//!
+//! Every error names the key, and the line where the file shows it: unknown keys, missing keys,
+//! wrong types, improper transfer functions, non-finite numbers.
+
+use crate::balance::LinearPart;
+use crate::error::{Error, Result, VehicleError};
+use crate::feedback::Loop;
+use crate::lti::{AffineTf, StateSpace};
+use crate::nonlinearity::{Coupling, Element};
+use crate::plant::VehicleLoop;
+use crate::poly::Poly;
+use crate::statics::StaticNonlinearity;
+use crate::tf::Tf;
+
+/// Largest loop file read, bytes.
+pub const MAX_FILE_BYTES: usize = 1 << 20;
+
+/// A commented general-loop file.
+pub const TEMPLATE_GENERAL: &str = r#"# dfstab loop file: a general SISO loop.
+# The linear part L(s) runs from the nonlinearity's output u to its input e, with negative
+# feedback e = -k L(s) u; k is the loop gain that `linear` and `boundaries` sweep.
+[linear]
+num = [10.0]                 # numerator, highest power first (as python-control and MATLAB)
+den = [1.0, 3.0, 2.0, 0.0]   # denominator, highest power first; L must be proper
+# Or a state-space form instead of num/den (one input, one output):
+# a = [[0.0, 1.0], [-2.0, -3.0]]
+# b = [0.0, 1.0]
+# c = [10.0, 0.0]
+# d = 0.0
+gain = 1.0                   # loop gain k (default 1)
+# gain_name = "k"            # how tables and files call it
+
+[nonlinearity]
+kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | rate-limit
+limit = 1.0                  # saturation breakpoint, dead-zone half-width, hysteresis half-width, backlash half-gap
+# slope = 1.0                # saturation, dead-zone, backlash (default 1)
+# level = 1.0                # relay, relay-hysteresis output level (default 1)
+# rate = 1.0                 # rate-limit: largest output rate, input units per second
+"#;
+
+/// A commented launch-vehicle loop file.
+pub const TEMPLATE_VEHICLE: &str = r#"# dfstab loop file: a launch vehicle in the pitch plane.
+# Loop: gamma = sin(beta) drives the vehicle (eqs. 1-2) and its bending and slosh modes; the gyros
+# sense theta + slope_attitude q and theta' + slope_rate q'; the autopilot commands
+# beta_c = -F(s) (a0 theta_sensed + a1 theta'_sensed) through the filters F; the engine follows
+# beta_c with stops (eqs. 3-4). The gain path is a1 (s).
+[vehicle]
+preset = "max-q"             # the Appendix B vehicle; or the eight coefficients of `dfstab vehicle --template`
+
+# Any number of bending modes: q'' + 2 damping frequency q' + frequency^2 q = gain * gamma.
+[[vehicle.bending]]
+frequency = 8.0              # rad/s
+damping = 0.01
+gain = 0.5                   # generalised force per unit gamma (q units per s^2)
+slope = 0.1                  # mode slope at the gyros, rad per unit q (or slope_attitude, slope_rate)
+
+# Slosh modes (spring-mass) need the mass properties:
+# [vehicle.mass]
+# gyration_radius = 300.0    # sqrt(I/m), inches
+# axial_acceleration = 500.0 # in/s^2
+# [[vehicle.slosh]]
+# mass_ratio = 0.05          # slosh mass / vehicle mass
+# station = 200.0            # inches forward of the c.g.
+# frequency = 3.0            # rad/s
+# damping = 0.02
+
+[autopilot]
+a0 = 20.0                    # attitude gain
+a1 = 12.0                    # rate gain, s
+# Any number of cascaded filters, coefficients highest power first:
+# [[autopilot.filter]]
+# num = [400.0]
+# den = [1.0, 28.0, 400.0]
+
+[engine]
+xi = 0.4                     # damping ratio, (0, 1)
+wn = 3.0                     # natural frequency, rad/s
+beta_limit_deg = 90.0        # stop angle, degrees in (0, 90]
+"#;
+
+/// A loop file read and checked, before the loop is built.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LoopSpec {
+    /// A general SISO loop.
+    General {
+        /// `L(s)` (without the gain).
+        tf: Tf,
+        /// The element.
+        element: Element,
+        /// The gain's name.
+        gain_name: String,
+        /// The gain.
+        gain: f64,
+    },
+    /// A launch vehicle with its engine.
+    Vehicle {
+        /// Rigid body, modes and filters.
+        plant: VehicleLoop,
+        /// Attitude gain.
+        a0: f64,
+        /// Rate gain, s.
+        a1: f64,
+        /// Engine damping ratio.
+        xi: f64,
+        /// Engine natural frequency, rad/s.
+        wn: f64,
+        /// Stop angle, degrees.
+        beta_limit_deg: f64,
+    },
+}
+
+/// Overrides of a vehicle loop's values from the command line.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Overrides {
+    /// `a0`.
+    pub a0: Option<f64>,
+    /// `a1`, s.
+    pub a1: Option<f64>,
+    /// Engine `xi`.
+    pub xi: Option<f64>,
+    /// Engine `wn`, rad/s.
+    pub wn: Option<f64>,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: Option<f64>,
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+/// The first line where `key` is assigned (`key =`), or the header `[key]` / `[[...key]]`.
+fn key_line(text: &str, key: &str) -> Option<usize> {
+    text.lines().position(|l| {
+        let t = l.trim_start();
+        let assign = t
+            .strip_prefix(key)
+            .is_some_and(|r| r.trim_start().starts_with('='));
+        let header = t.starts_with('[') && t.trim_end_matches(']').ends_with(key);
+        assign || header
+    })
+    .map(|i| i + 1)
+}
+
+fn parse_err(text: &str, key: Option<&str>, msg: impl Into<String>) -> Error {
+    let msg = msg.into();
+    let at = key.and_then(|k| key_line(text, k));
+    Error::Vehicle(VehicleError::Parse(match at {
+        Some(l) => format!("loop file line {l}: {msg}"),
+        None => format!("loop file: {msg}"),
+    }))
+}
+
+fn located(text: &str, key: &str, e: Error) -> Error {
+    match e {
+        Error::InvalidParameter {
+            name,
+            value,
+            allowed,
+        } => {
+            let line = key_line(text, &name).or_else(|| key_line(text, key));
+            Error::InvalidParameter {
+                name: match line {
+                    Some(l) => format!("{name} (loop file line {l})"),
+                    None => name,
+                },
+                value,
+                allowed,
+            }
+        }
+        other => other,
+    }
+}
+
+type Table = toml::Table;
+
+fn take_table(text: &str, t: &mut Table, key: &str) -> Result<Option<Table>> {
+    match t.remove(key) {
+        None => Ok(None),
+        Some(toml::Value::Table(x)) => Ok(Some(x)),
+        Some(_) => Err(parse_err(text, Some(key), format!("`{key}` must be a table"))),
+    }
+}
+
+fn number(text: &str, t: &mut Table, key: &str) -> Result<Option<f64>> {
+    let v = match t.remove(key) {
+        None => return Ok(None),
+        Some(toml::Value::Float(f)) => f,
+        Some(toml::Value::Integer(i)) => i as f64,
+        Some(_) => return Err(parse_err(text, Some(key), format!("`{key}` must be a number"))),
+    };
+    if !v.is_finite() {
+        return Err(parse_err(
+            text,
+            Some(key),
+            format!("`{key}` = {v} must be a finite number"),
+        ));
+    }
+    Ok(Some(v))
+}
+
+fn required(text: &str, t: &mut Table, section: &str, key: &str) -> Result<f64> {
+    number(text, t, key)?.ok_or_else(|| {
+        parse_err(
+            text,
+            Some(section),
+            format!("missing key `{key}` in [{section}]"),
+        )
+    })
+}
+
+fn numbers(text: &str, t: &mut Table, key: &str) -> Result<Option<Vec<f64>>> {
+    let Some(v) = t.remove(key) else {
+        return Ok(None);
+    };
+    let toml::Value::Array(a) = v else {
+        return Err(parse_err(
+            text,
+            Some(key),
+            format!("`{key}` must be an array of numbers"),
+        ));
+    };
+    let mut out = Vec::with_capacity(a.len());
+    for x in a {
+        let f = match x {
+            toml::Value::Float(f) => f,
+            toml::Value::Integer(i) => i as f64,
+            _ => {
+                return Err(parse_err(
+                    text,
+                    Some(key),
+                    format!("`{key}` must be an array of numbers"),
+                ))
+            }
+        };
+        if !f.is_finite() {
+            return Err(parse_err(
+                text,
+                Some(key),
+                format!("`{key}` has the non-finite entry {f}"),
+            ));
+        }
+        out.push(f);
+    }
+    Ok(Some(out))
+}
+
+fn no_more(text: &str, t: &Table, section: &str, allowed: &str) -> Result<()> {
+    match t.keys().next() {
+        Some(k) => Err(parse_err(
+            text,
+            Some(k),
+            format!("unknown key `{k}` in [{section}] (allowed: {allowed})"),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Highest power first (the file's order) to the ascending [`Poly`].
+fn poly_desc(text: &str, key: &str, c: &[f64]) -> Result<Poly> {
+    if c.is_empty() {
+        return Err(parse_err(text, Some(key), format!("`{key}` is empty")));
+    }
+    Ok(Poly::new(c.iter().rev().copied().collect()))
+}
+
+fn matrix(text: &str, t: &mut Table, key: &str) -> Result<Option<Vec<Vec<f64>>>> {
+    let Some(v) = t.remove(key) else {
+        return Ok(None);
+    };
+    let bad = || {
+        parse_err(
+            text,
+            Some(key),
+            format!("`{key}` must be an array of rows of numbers"),
+        )
+    };
+    let toml::Value::Array(rows) = v else {
+        return Err(bad());
+    };
+    let mut out = Vec::new();
+    for r in rows {
+        let toml::Value::Array(r) = r else {
+            return Err(bad());
+        };
+        let mut row = Vec::new();
+        for x in r {
+            let f = match x {
+                toml::Value::Float(f) => f,
+                toml::Value::Integer(i) => i as f64,
+                _ => return Err(bad()),
+            };
+            if !f.is_finite() {
+                return Err(parse_err(
+                    text,
+                    Some(key),
+                    format!("`{key}` has the non-finite entry {f}"),
+                ));
+            }
+            row.push(f);
+        }
+        out.push(row);
+    }
+    Ok(Some(out))
+}
+
+fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64)> {
+    let gain = number(text, &mut t, "gain")?.unwrap_or(1.0);
+    let gain_name = match t.remove("gain_name") {
+        None => "k".to_string(),
+        Some(toml::Value::String(s)) if !s.is_empty() => s,
+        Some(_) => {
+            return Err(parse_err(
+                text,
+                Some("gain_name"),
+                "`gain_name` must be a non-empty string",
+            ))
+        }
+    };
+    let num = numbers(text, &mut t, "num")?;
+    let den = numbers(text, &mut t, "den")?;
+    let a = matrix(text, &mut t, "a")?;
+    let b = numbers(text, &mut t, "b")?;
+    let c = numbers(text, &mut t, "c")?;
+    let d = number(text, &mut t, "d")?;
+    no_more(text, &t, "linear", "num, den, a, b, c, d, gain, gain_name")?;
+    let tf = match (num, den, a) {
+        (Some(num), Some(den), None) => {
+            if b.is_some() || c.is_some() || d.is_some() {
+                return Err(parse_err(
+                    text,
+                    Some("b"),
+                    "give either num/den or a/b/c/d in [linear], not both",
+                ));
+            }
+            let n = poly_desc(text, "num", &num)?;
+            let dd = poly_desc(text, "den", &den)?;
+            if dd.is_zero() {
+                return Err(parse_err(text, Some("den"), "`den` is the zero polynomial"));
+            }
+            if n.degree().unwrap_or(0) > dd.degree().unwrap_or(0) {
+                return Err(parse_err(
+                    text,
+                    Some("num"),
+                    format!(
+                        "improper transfer function: numerator degree {} exceeds denominator degree {}",
+                        n.degree().unwrap_or(0),
+                        dd.degree().unwrap_or(0)
+                    ),
+                ));
+            }
+            Tf::new(n, dd)?
+        }
+        (None, None, Some(a)) => {
+            let n = a.len();
+            if n == 0 || a.iter().any(|r| r.len() != n) {
+                return Err(parse_err(text, Some("a"), "`a` must be a non-empty square matrix"));
+            }
+            let (Some(b), Some(c)) = (b, c) else {
+                return Err(parse_err(
+                    text,
+                    Some("a"),
+                    "the state-space form needs `a`, `b` and `c` (and optionally `d`)",
+                ));
+            };
+            if b.len() != n || c.len() != n {
+                return Err(parse_err(
+                    text,
+                    Some(if b.len() != n { "b" } else { "c" }),
+                    format!("`b` and `c` must have {n} entries, one per row of `a`"),
+                ));
+            }
+            let ss = StateSpace::new(
+                nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]),
+                nalgebra::DVector::from_vec(b),
+                nalgebra::DVector::from_vec(c),
+                d.unwrap_or(0.0),
+            )?;
+            ss.transfer_function()
+        }
+        (None, None, None) => {
+            return Err(parse_err(
+                text,
+                Some("linear"),
+                "[linear] needs `num` and `den`, or `a`, `b` and `c`",
+            ))
+        }
+        _ => {
+            return Err(parse_err(
+                text,
+                Some("linear"),
+                "[linear] needs both `num` and `den` (or `a`, `b`, `c`), and not both forms",
+            ))
+        }
+    };
+    Ok((tf, gain_name, gain))
+}
+
+fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
+    let kind = match t.remove("kind") {
+        Some(toml::Value::String(s)) => s,
+        Some(_) => return Err(parse_err(text, Some("kind"), "`kind` must be a string")),
+        None => {
+            return Err(parse_err(
+                text,
+                Some("nonlinearity"),
+                "missing key `kind` in [nonlinearity]",
+            ))
+        }
+    };
+    let sec = "nonlinearity";
+    let e = match kind.as_str() {
+        "saturation" => {
+            let slope = number(text, &mut t, "slope")?.unwrap_or(1.0);
+            let breakpoint = required(text, &mut t, sec, "limit")?;
+            no_more(text, &t, sec, "kind, limit, slope")?;
+            Element::Static {
+                element: StaticNonlinearity::Saturation { slope, breakpoint },
+            }
+        }
+        "dead-zone" => {
+            let slope = number(text, &mut t, "slope")?.unwrap_or(1.0);
+            let half_width = required(text, &mut t, sec, "limit")?;
+            no_more(text, &t, sec, "kind, limit, slope")?;
+            Element::Static {
+                element: StaticNonlinearity::DeadZone { slope, half_width },
+            }
+        }
+        "relay" => {
+            let level = number(text, &mut t, "level")?.unwrap_or(1.0);
+            no_more(text, &t, sec, "kind, level")?;
+            Element::Static {
+                element: StaticNonlinearity::Relay { level },
+            }
+        }
+        "relay-hysteresis" => {
+            let level = number(text, &mut t, "level")?.unwrap_or(1.0);
+            let half_width = required(text, &mut t, sec, "limit")?;
+            no_more(text, &t, sec, "kind, level, limit")?;
+            Element::Static {
+                element: StaticNonlinearity::RelayHysteresis { level, half_width },
+            }
+        }
+        "backlash" => {
+            let slope = number(text, &mut t, "slope")?.unwrap_or(1.0);
+            let half_gap = required(text, &mut t, sec, "limit")?;
+            no_more(text, &t, sec, "kind, limit, slope")?;
+            Element::Static {
+                element: StaticNonlinearity::Backlash { slope, half_gap },
+            }
+        }
+        "sine" => {
+            no_more(text, &t, sec, "kind")?;
+            Element::Static {
+                element: StaticNonlinearity::Sine,
+            }
+        }
+        "rate-limit" => {
+            let rate = required(text, &mut t, sec, "rate")?;
+            no_more(text, &t, sec, "kind, rate")?;
+            Element::RateLimit { rate }
+        }
+        "engine" => {
+            let xi = required(text, &mut t, sec, "xi")?;
+            let wn = required(text, &mut t, sec, "wn")?;
+            let beta_limit_deg = number(text, &mut t, "beta_limit_deg")?.unwrap_or(90.0);
+            no_more(text, &t, sec, "kind, xi, wn, beta_limit_deg")?;
+            Element::Engine {
+                xi,
+                wn,
+                beta_limit_deg,
+                coupling: Coupling::Sine,
+            }
+        }
+        other => {
+            return Err(parse_err(
+                text,
+                Some("kind"),
+                format!("unknown nonlinearity kind `{other}` (allowed: saturation, dead-zone, relay, relay-hysteresis, backlash, sine, rate-limit, engine)"),
+            ))
+        }
+    };
+    e.validate().map_err(|err| located(text, "kind", err))?;
+    Ok(e)
+}
+
+/// Reads a loop file from its text (see the module docs).
+pub fn parse(text: &str) -> Result<LoopSpec> {
+    if text.len() > MAX_FILE_BYTES {
+        return Err(parse_err(
+            text,
+            None,
+            format!(
+                "the file has {} bytes, more than the limit {MAX_FILE_BYTES}",
+                text.len()
+            ),
+        ));
+    }
+    let mut top: Table = toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|s| line_of(text, s.start));
+        let msg = e.message().replace('\n', " ");
+        Error::Vehicle(VehicleError::Parse(match line {
+            Some(l) => format!("loop file line {l}: {msg}"),
+            None => format!("loop file: {msg}"),
+        }))
+    })?;
+    let linear = take_table(text, &mut top, "linear")?;
+    let nonlinearity = take_table(text, &mut top, "nonlinearity")?;
+    let vehicle = take_table(text, &mut top, "vehicle")?;
+    let autopilot = take_table(text, &mut top, "autopilot")?;
+    let engine = take_table(text, &mut top, "engine")?;
+    no_more(
+        text,
+        &top,
+        "top level",
+        "[linear] and [nonlinearity], or [vehicle], [autopilot] and [engine]",
+    )?;
+    match (linear, nonlinearity, vehicle) {
+        (Some(l), Some(n), None) => {
+            if autopilot.is_some() || engine.is_some() {
+                return Err(parse_err(
+                    text,
+                    Some(if autopilot.is_some() { "autopilot" } else { "engine" }),
+                    "[autopilot] and [engine] belong to a vehicle loop, not to a [linear] one",
+                ));
+            }
+            let (tf, gain_name, gain) = linear_section(text, l)?;
+            let element = nonlinearity_section(text, n)?;
+            Ok(LoopSpec::General {
+                tf,
+                element,
+                gain_name,
+                gain,
+            })
+        }
+        (None, None, Some(mut v)) => {
+            let mut a = autopilot.ok_or_else(|| {
+                parse_err(text, Some("vehicle"), "a vehicle loop needs an [autopilot] table (a0, a1)")
+            })?;
+            let mut e = engine.ok_or_else(|| {
+                parse_err(
+                    text,
+                    Some("vehicle"),
+                    "a vehicle loop needs an [engine] table (xi, wn, beta_limit_deg)",
+                )
+            })?;
+            let a0 = required(text, &mut a, "autopilot", "a0")?;
+            let a1 = required(text, &mut a, "autopilot", "a1")?;
+            let filters = a.remove("filter");
+            no_more(text, &a, "autopilot", "a0, a1, filter")?;
+            let xi = required(text, &mut e, "engine", "xi")?;
+            let wn = required(text, &mut e, "engine", "wn")?;
+            let beta_limit_deg = number(text, &mut e, "beta_limit_deg")?.unwrap_or(90.0);
+            no_more(text, &e, "engine", "xi, wn, beta_limit_deg")?;
+            // The builder's own shape: the rigid body apart from modes, slosh and mass.
+            let mut shaped = Table::new();
+            for key in ["bending", "slosh", "mass"] {
+                if let Some(x) = v.remove(key) {
+                    shaped.insert(key.into(), x);
+                }
+            }
+            shaped.insert("vehicle".into(), toml::Value::Table(v));
+            if let Some(f) = filters {
+                shaped.insert("filters".into(), f);
+            }
+            let shaped_text = toml::to_string(&shaped).map_err(|e| {
+                parse_err(text, Some("vehicle"), format!("vehicle: {e}"))
+            })?;
+            let plant = VehicleLoop::from_toml_str(&shaped_text).map_err(|err| match err {
+                Error::Vehicle(VehicleError::Parse(m)) => {
+                    // The builder's message names the key; point at the user's line.
+                    let key = m.split('`').nth(1).unwrap_or("vehicle").to_string();
+                    let first = m.lines().last().unwrap_or(&m).trim().to_string();
+                    parse_err(text, Some(&key), first.replace("TOML parse error", "vehicle"))
+                }
+                other => located(text, "vehicle", other),
+            })?;
+            let spec = LoopSpec::Vehicle {
+                plant,
+                a0,
+                a1,
+                xi,
+                wn,
+                beta_limit_deg,
+            };
+            spec.build().map_err(|err| located(text, "engine", err))?;
+            Ok(spec)
+        }
+        (Some(_), None, _) => Err(parse_err(
+            text,
+            Some("linear"),
+            "a [linear] loop needs a [nonlinearity] table",
+        )),
+        (None, Some(_), _) => Err(parse_err(
+            text,
+            Some("nonlinearity"),
+            "a [nonlinearity] table needs a [linear] table (or use [vehicle] with [engine])",
+        )),
+        (Some(_), Some(_), Some(_)) => Err(parse_err(
+            text,
+            Some("vehicle"),
+            "a loop file is either [linear] + [nonlinearity] or [vehicle] + [autopilot] + [engine], not both",
+        )),
+        (None, None, None) => Err(parse_err(
+            text,
+            None,
+            "no loop: give [linear] and [nonlinearity], or [vehicle], [autopilot] and [engine]",
+        )),
+    }
+}
+
+impl LoopSpec {
+    /// Applies command-line overrides (vehicle loops only: `a0`, `a1`, `xi`, `wn`, `beta_limit`).
+    ///
+    /// # Errors
+    ///
+    /// An override given for a general loop, which has none of these parameters.
+    pub fn with_overrides(mut self, o: &Overrides) -> Result<Self> {
+        match &mut self {
+            LoopSpec::Vehicle {
+                a0,
+                a1,
+                xi,
+                wn,
+                beta_limit_deg,
+                ..
+            } => {
+                *a0 = o.a0.unwrap_or(*a0);
+                *a1 = o.a1.unwrap_or(*a1);
+                *xi = o.xi.unwrap_or(*xi);
+                *wn = o.wn.unwrap_or(*wn);
+                *beta_limit_deg = o.beta_limit_deg.unwrap_or(*beta_limit_deg);
+            }
+            LoopSpec::General { .. } => {
+                for (name, v) in [
+                    ("a0", o.a0),
+                    ("a1", o.a1),
+                    ("xi", o.xi),
+                    ("wn", o.wn),
+                    ("beta-limit", o.beta_limit_deg),
+                ] {
+                    if let Some(v) = v {
+                        return Err(Error::invalid(
+                            name,
+                            v,
+                            "applies to vehicle loop files only; a [linear] loop has its own gain",
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(self)
+    }
+
+    /// Builds the loop. A vehicle without modes, slosh or filters is exactly the paper's loop
+    /// ([`Loop::lester`]).
+    pub fn build(&self) -> Result<Loop> {
+        match self {
+            LoopSpec::General {
+                tf,
+                element,
+                gain_name,
+                gain,
+            } => Loop::siso(tf, *element, gain_name, *gain),
+            LoopSpec::Vehicle {
+                plant,
+                a0,
+                a1,
+                xi,
+                wn,
+                beta_limit_deg,
+            } => {
+                if plant.bending.is_empty() && plant.slosh.is_empty() && plant.filters.is_empty() {
+                    let mut l = Loop::lester(&plant.vehicle, *a0, *a1, *xi, *wn, *beta_limit_deg)?;
+                    l.plant = Some(plant.clone());
+                    return Ok(l);
+                }
+                crate::error::require_finite("a0", *a0)?;
+                let lin: AffineTf = plant.linear_part(*a0)?;
+                let mut l = Loop::new(
+                    LinearPart::affine(&lin, *a1),
+                    Element::engine(*xi, *wn, *beta_limit_deg)?,
+                    "a1",
+                )?;
+                l.a0 = Some(*a0);
+                l.plant = Some(plant.clone());
+                Ok(l)
+            }
+        }
+    }
+}
+
+/// Reads and builds a loop file from disk: at most [`MAX_FILE_BYTES`] are read; the error names
+/// the file.
+pub fn read(path: &std::path::Path) -> Result<LoopSpec> {
+    use std::io::Read;
+    let io = |e: std::io::Error| {
+        Error::Vehicle(VehicleError::Parse(format!(
+            "cannot read loop file {}: {e}",
+            path.display()
+        )))
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if meta.is_dir() {
+        return Err(Error::Vehicle(VehicleError::Parse(format!(
+            "loop file {} is a directory",
+            path.display()
+        ))));
+    }
+    let f = std::fs::File::open(path).map_err(io)?;
+    let mut buf = Vec::new();
+    f.take(MAX_FILE_BYTES as u64 + 1)
+        .read_to_end(&mut buf)
+        .map_err(io)?;
+    if buf.len() > MAX_FILE_BYTES {
+        return Err(Error::Vehicle(VehicleError::Parse(format!(
+            "loop file {} is larger than the limit of {MAX_FILE_BYTES} bytes",
+            path.display()
+        ))));
+    }
+    let text = String::from_utf8(buf).map_err(|_| {
+        Error::Vehicle(VehicleError::Parse(format!(
+            "loop file {} is not UTF-8 text",
+            path.display()
+        )))
+    })?;
+    parse(&text)
+}
