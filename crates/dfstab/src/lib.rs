@@ -55,6 +55,7 @@ pub mod lti;
 pub mod nonlinearity;
 pub mod ode;
 pub mod orbit;
+pub mod plant;
 pub mod poly;
 pub mod roots;
 pub mod simulate;

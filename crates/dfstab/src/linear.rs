@@ -205,18 +205,36 @@ fn split_jw(p: &Poly) -> (Poly, Poly) {
     (Poly::new(re), Poly::new(im))
 }
 
-/// Every `a1 > 0` at which a closed-loop root is on the imaginary axis, ascending.
+/// Every `a1 > 0` at which a closed-loop root is on the imaginary axis, ascending
+/// ([`crossings_affine`] of [`char_poly_parts`] with the frequency scale `max(wn, 1)`).
 pub fn crossings(plant: &Tf, p: &LoopParams) -> Vec<Crossing> {
     let (p0, p1) = char_poly_parts(plant, p);
-    let (r0, i0) = split_jw(&p0);
-    let (r1, i1) = split_jw(&p1);
+    crossings_affine(&p0, &p1, p.wn.max(1.0))
+}
+
+/// Every gain `k > 0` at which a root of `P = P0 + k P1` lies on the imaginary axis, ascending
+/// (the [`Crossing::a1`] field holds `k`): the real roots `w > 0` of `Im(P0(jw) conj P1(jw)) = 0`
+/// with `k = -Re(P0(jw)/P1(jw)) > 0`, the root through the origin (`w = 0`) and the degree drop
+/// (`w` infinite); see the module docs.
+///
+/// `scale` is a frequency scale of the loop, rad/s (`max(wn, 1)` for the paper's loop): a root
+/// `w^2 < 1e-24 scale^2` of the crossing equation is taken as the root at the origin.
+///
+/// # Numerical hazards
+///
+/// The crossing polynomial has degree `2 deg P - 1` in `w`; its roots are found in `x = w^2`
+/// from the coefficients and polished by Newton steps on the polynomial in `w`. For high-order
+/// loops (bending modes, filters) the coefficients span many decades, and the attainable accuracy
+/// of `k` is set by how well the expanded `P0`, `P1` represent the loop.
+pub fn crossings_affine(p0: &Poly, p1: &Poly, scale: f64) -> Vec<Crossing> {
+    let (r0, i0) = split_jw(p0);
+    let (r1, i1) = split_jw(p1);
     // F(w) = Im(P0(jw) conj P1(jw)) is odd in w (even times odd parts), F(w) = w g(w^2):
     // solving g(x) = 0 for x = w^2 > 0 halves the degree and removes the +-w root symmetry that
     // slows the companion-matrix QR iteration.
     let f = &(&i0 * &r1) - &(&r0 * &i1);
     let g = in_square(&f, 1);
     let mut out = Vec::new();
-    let scale = p.wn.max(1.0);
     for x in g.real_roots_in(1e-24 * scale * scale, f64::INFINITY) {
         let w = polish_real_root(&f, x.sqrt());
         let q0 = p0.eval_jw(w);
@@ -253,6 +271,67 @@ pub fn crossings(plant: &Tf, p: &LoopParams) -> Vec<Crossing> {
     out
 }
 
+/// The stable gains `k > 0` of `P = P0 + k P1` (disjoint open intervals, ascending) and every
+/// crossing, with the frequency scale of [`crossings_affine`] taken from `P0`
+/// ([`frequency_scale`]).
+///
+/// Between consecutive crossings the number of unstable roots is constant, so one Routh-Hurwitz
+/// test at the midpoint (at `2 k + 1` past the last crossing) decides each interval exactly.
+///
+/// ```
+/// use dfstab::linear::stable_gain_intervals;
+/// use dfstab::poly::Poly;
+/// // s^2 + (k - 1) s + 1: stable exactly for k > 1.
+/// let (p0, p1) = (Poly::new(vec![1.0, -1.0, 1.0]), Poly::new(vec![0.0, 1.0]));
+/// let (stable, crossings) = stable_gain_intervals(&p0, &p1);
+/// assert_eq!(stable.len(), 1);
+/// assert!((stable[0].lo - 1.0).abs() < 1e-12 && stable[0].hi.is_none());
+/// assert!((crossings[0].w - 1.0).abs() < 1e-12);
+/// ```
+pub fn stable_gain_intervals(p0: &Poly, p1: &Poly) -> (Vec<Interval>, Vec<Crossing>) {
+    stable_gain_intervals_scaled(p0, p1, frequency_scale(p0))
+}
+
+/// [`stable_gain_intervals`] with an explicit frequency scale (see [`crossings_affine`]).
+pub fn stable_gain_intervals_scaled(
+    p0: &Poly,
+    p1: &Poly,
+    scale: f64,
+) -> (Vec<Interval>, Vec<Crossing>) {
+    let cr = crossings_affine(p0, p1, scale);
+    let stable_at = |k: f64| is_hurwitz(&(p0 + &p1.scale(k)));
+    let mut edges: Vec<f64> = vec![0.0];
+    edges.extend(cr.iter().map(|c| c.a1));
+    let mut intervals = Vec::new();
+    for (i, &lo) in edges.iter().enumerate() {
+        let hi = edges.get(i + 1).copied();
+        let probe = match hi {
+            Some(h) => 0.5 * (lo + h),
+            None => 2.0 * lo + 1.0,
+        };
+        if stable_at(probe) {
+            intervals.push(Interval { lo, hi });
+        }
+    }
+    (intervals, cr)
+}
+
+/// A frequency scale of a polynomial, rad/s: the geometric mean of the magnitudes of its non-zero
+/// roots, `|c_z / c_n|^(1/(n - z))` with `z` exact zero roots, and at least 1.
+pub fn frequency_scale(p: &Poly) -> f64 {
+    let z = p.zero_root_multiplicity();
+    let Some(n) = p.degree() else { return 1.0 };
+    if n <= z {
+        return 1.0;
+    }
+    let r = (p.coeff(z) / p.leading()).abs().powf(1.0 / (n - z) as f64);
+    if r.is_finite() {
+        r.max(1.0)
+    } else {
+        1.0
+    }
+}
+
 /// For a polynomial with only even (`parity = 0`) or only odd (`parity = 1`) powers,
 /// `f(w) = w^parity h(w^2)`: returns `h`. Coefficients of the other parity are ignored (they are
 /// exact zeros by construction where this is used).
@@ -287,22 +366,8 @@ fn polish_real_root(f: &Poly, mut x: f64) -> f64 {
 /// assert!((mu_hi - 1.197).abs() < 1e-3);
 /// ```
 pub fn stable_set(plant: &Tf, p: &LoopParams) -> StableSet {
-    let cr = crossings(plant, p);
     let (p0, p1) = char_poly_parts(plant, p);
-    let stable_at = |a1: f64| is_hurwitz(&(&p0 + &p1.scale(a1)));
-    let mut edges: Vec<f64> = vec![0.0];
-    edges.extend(cr.iter().map(|c| c.a1));
-    let mut intervals = Vec::new();
-    for (i, &lo) in edges.iter().enumerate() {
-        let hi = edges.get(i + 1).copied();
-        let probe = match hi {
-            Some(h) => 0.5 * (lo + h),
-            None => 2.0 * lo + 1.0,
-        };
-        if stable_at(probe) {
-            intervals.push(Interval { lo, hi });
-        }
-    }
+    let (intervals, cr) = stable_gain_intervals_scaled(&p0, &p1, p.wn.max(1.0));
     let stable_mu = intervals
         .iter()
         .rev()

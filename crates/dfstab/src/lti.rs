@@ -12,7 +12,28 @@
 //!
 //! # State space
 //!
-//! [`StateSpace`] is `x' = A x + B u`, `y = C x + D u` for one input and one output.
+//! [`StateSpace`] is `x' = A x + B u`, `y = C x + D u` for one input and one output, with
+//! [`StateSpace::transfer_function`] (exact coefficients of `C (sI - A)^-1 B + D`),
+//! [`StateSpace::poles`], [`StateSpace::series`] and [`StateSpace::closed_loop_with_gain`].
+//!
+//! # From state space to a transfer function
+//!
+//! [`StateSpace::transfer_function`] reduces `(A, B, C)` by orthogonal similarity to the
+//! controller-Hessenberg form (Householder reflections: `Q^T B = beta e1`, `H = Q^T A Q` upper
+//! Hessenberg), then reads both polynomials off `H` by the Hessenberg determinant recurrence:
+//! the denominator is `det(sI - H)` and, because `B` is a multiple of `e1`, the numerator is
+//! `beta sum_i c~_i (h21 h32 ... h(i,i-1)) det(sI - H[i+1.., i+1..])` plus `D det(sI - H)`. The
+//! orthogonal reduction does not amplify errors and the recurrence is the method recommended over
+//! Faddeev-LeVerrier, whose error grows quickly with the order, and over expanding computed
+//! eigenvalues, which loses accuracy at defective or clustered eigenvalues (a companion matrix
+//! with a repeated root has eigenvalues accurate only to `sqrt(eps)` while its coefficients are
+//! exact).
+//!
+//! # References
+//!
+//! P. Misra, E. Quintana, P. M. Van Dooren, "Numerically reliable computation of characteristic
+//! polynomials", Proc. American Control Conference, 1995. P. Misra, R. V. Patel, "Computation of
+//! transfer function matrices of linear multivariable systems", Automatica 23(5), 1987.
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
@@ -212,4 +233,186 @@ impl StateSpace {
         let y: Complex64 = self.c.iter().zip(x.iter()).map(|(c, x)| x * *c).sum();
         Some(y + self.d)
     }
+
+    /// The transfer function `C (sI - A)^-1 B + D` with the denominator `det(sI - A)` (monic, of
+    /// degree [`StateSpace::order`]); common factors (uncontrollable or unobservable modes) are
+    /// kept, use [`Tf::cancel`] to remove them. Controller-Hessenberg reduction and the Hessenberg
+    /// determinant recurrence (module docs).
+    ///
+    /// ```
+    /// use dfstab::{lti::StateSpace, poly::Poly, tf::Tf};
+    /// let tf = Tf::new(Poly::new(vec![1.0, 2.0]), Poly::new(vec![6.0, 5.0, 1.0])).unwrap();
+    /// let back = StateSpace::from_tf(&tf).unwrap().transfer_function();
+    /// assert!((back.num.coeff(1) - 2.0).abs() < 1e-14 && (back.den.coeff(0) - 6.0).abs() < 1e-14);
+    /// ```
+    pub fn transfer_function(&self) -> Tf {
+        let n = self.order();
+        let (h, b1, c) = self.controller_hessenberg();
+        // Trailing char polys t_i = det(sI - H[i.., i..]), i = 0..=n, from the leading recurrence
+        // on the reversed matrix Hr = (J H J)^T, whose leading k-block has the char poly of the
+        // trailing k-block of H.
+        let hr = DMatrix::from_fn(n, n, |i, j| h[(n - 1 - j, n - 1 - i)]);
+        let lead = hessenberg_leading_char_polys(&hr);
+        let trailing = |i: usize| &lead[n - i];
+        let den = trailing(0).clone();
+        let mut num = den.scale(self.d);
+        let mut sub = b1;
+        for i in 0..n {
+            if i > 0 {
+                sub *= h[(i, i - 1)];
+            }
+            num = &num + &trailing(i + 1).scale(c[i] * sub);
+        }
+        Tf { num, den }
+    }
+
+    /// The orthogonal controller-Hessenberg form: `(H, beta, Q^T C)` with `Q^T B = beta e1`,
+    /// `H = Q^T A Q` upper Hessenberg.
+    fn controller_hessenberg(&self) -> (DMatrix<f64>, f64, DVector<f64>) {
+        let n = self.order();
+        let mut a = self.a.clone();
+        let mut c = self.c.clone();
+        let bn = self.b.norm();
+        if n == 0 || bn == 0.0 {
+            return (a, 0.0, c);
+        }
+        // Reflector P0 = I - 2 v v^T / v^T v with P0 b = beta e1, beta = -sign(b1) |b|.
+        let sign = if self.b[0] >= 0.0 { 1.0 } else { -1.0 };
+        let mut v = self.b.clone();
+        v[0] += sign * bn;
+        let beta = -sign * bn;
+        reflect(&mut a, &mut c, &v, 0);
+        // Householder reduction of the remaining columns; each reflector acts on rows/columns
+        // k+1.. and so keeps e1 (and with it Q^T B) fixed.
+        for k in 0..n.saturating_sub(2) {
+            let x = a.view((k + 1, k), (n - k - 1, 1)).clone_owned();
+            let xn = x.norm();
+            if xn == 0.0 {
+                continue;
+            }
+            let sign = if x[0] >= 0.0 { 1.0 } else { -1.0 };
+            let mut v = DVector::zeros(n);
+            for i in 0..n - k - 1 {
+                v[k + 1 + i] = x[i];
+            }
+            v[k + 1] += sign * xn;
+            reflect(&mut a, &mut c, &v, k + 1);
+            for i in k + 2..n {
+                a[(i, k)] = 0.0;
+            }
+        }
+        (a, beta, c)
+    }
+
+    /// The poles: eigenvalues of `A` (real Schur form), sorted by real then imaginary part.
+    /// Errors when the Schur iteration does not converge.
+    pub fn poles(&self) -> Result<Vec<Complex64>> {
+        eigenvalues(&self.a)
+    }
+
+    /// The series connection `other * self`: `u -> self -> other -> y`, states `[x_self; x_other]`.
+    pub fn series(&self, other: &StateSpace) -> StateSpace {
+        let (n1, n2) = (self.order(), other.order());
+        let n = n1 + n2;
+        let mut a = DMatrix::zeros(n, n);
+        a.view_mut((0, 0), (n1, n1)).copy_from(&self.a);
+        a.view_mut((n1, n1), (n2, n2)).copy_from(&other.a);
+        // x2' = A2 x2 + B2 (C1 x1 + D1 u)
+        a.view_mut((n1, 0), (n2, n1))
+            .copy_from(&(&other.b * self.c.transpose()));
+        let mut b = DVector::zeros(n);
+        b.rows_mut(0, n1).copy_from(&self.b);
+        b.rows_mut(n1, n2).copy_from(&(&other.b * self.d));
+        // y = C2 x2 + D2 (C1 x1 + D1 u)
+        let mut c = DVector::zeros(n);
+        c.rows_mut(0, n1).copy_from(&(&self.c * other.d));
+        c.rows_mut(n1, n2).copy_from(&other.c);
+        StateSpace {
+            a,
+            b,
+            c,
+            d: other.d * self.d,
+        }
+    }
+
+    /// The loop closed through a static gain in negative feedback, `u = r - k y`, as the system
+    /// from `r` to `y`: with `g = 1/(1 + k D)`, `A - g k B C^T`, `g B`, `g C`, `g D`. Errors when
+    /// `1 + k D = 0` (an algebraic loop without solution) or `k` is not finite.
+    pub fn closed_loop_with_gain(&self, k: f64) -> Result<StateSpace> {
+        let den = 1.0 + k * self.d;
+        if !k.is_finite() || den == 0.0 || !den.is_finite() {
+            return Err(Error::invalid(
+                "k",
+                k,
+                "must be finite with 1 + k D != 0 (well-posed feedback)",
+            ));
+        }
+        let g = 1.0 / den;
+        let a = &self.a - (&self.b * self.c.transpose()) * (g * k);
+        Self::new(a, &self.b * g, &self.c * g, self.d * g)
+    }
+}
+
+/// Applies the reflector `P = I - 2 v v^T / v^T v` (non-zero only from index `from`) as the
+/// similarity `A <- P A P` and to the output vector `c <- P c`.
+fn reflect(a: &mut DMatrix<f64>, c: &mut DVector<f64>, v: &DVector<f64>, from: usize) {
+    let n = a.nrows();
+    let vv = v.norm_squared();
+    if vv == 0.0 {
+        return;
+    }
+    let tau = 2.0 / vv;
+    let vs = v.rows(from, n - from).clone_owned();
+    // Rows: A[from.., :] -= tau v (v^T A[from.., :])
+    let w = vs.transpose() * a.rows(from, n - from);
+    let upd = &vs * w * tau;
+    let mut rows = a.rows_mut(from, n - from);
+    rows -= upd;
+    // Columns: A[:, from..] -= tau (A[:, from..] v) v^T
+    let w = a.columns(from, n - from) * &vs;
+    let upd = w * vs.transpose() * tau;
+    let mut cols = a.columns_mut(from, n - from);
+    cols -= upd;
+    let cv = vs.dot(&c.rows(from, n - from)) * tau;
+    let mut cr = c.rows_mut(from, n - from);
+    cr -= &vs * cv;
+}
+
+/// `det(sI - H[..k, ..k])` for `k = 0..=n` of an upper Hessenberg `H`, by the recurrence
+/// `p_k = (s - h_kk) p_(k-1) - sum_(i<k) h_ik (h_(i+1,i) ... h_(k,k-1)) p_(i-1)` (1-based).
+fn hessenberg_leading_char_polys(h: &DMatrix<f64>) -> Vec<Poly> {
+    let n = h.nrows();
+    let mut p = Vec::with_capacity(n + 1);
+    p.push(Poly::constant(1.0));
+    for k in 1..=n {
+        let j = k - 1;
+        let mut next = &Poly::new(vec![-h[(j, j)], 1.0]) * &p[j];
+        let mut prod = 1.0;
+        for i in (0..j).rev() {
+            prod *= h[(i + 1, i)];
+            if prod == 0.0 {
+                break;
+            }
+            next = &next - &p[i].scale(h[(i, j)] * prod);
+        }
+        p.push(next);
+    }
+    p
+}
+
+/// Eigenvalues of a real square matrix (real Schur form), sorted by real then imaginary part.
+pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
+    let n = a.nrows();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let schur = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, 1000 * n).ok_or_else(|| {
+        Error::Numerical {
+            what: "eigenvalues",
+            detail: format!("the real Schur iteration did not converge ({n} x {n} matrix)"),
+        }
+    })?;
+    let mut v: Vec<Complex64> = schur.complex_eigenvalues().iter().copied().collect();
+    v.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+    Ok(v)
 }
