@@ -18,7 +18,8 @@
 //!
 //! # From state space to a transfer function
 //!
-//! [`StateSpace::transfer_function`] reduces `(A, B, C)` by orthogonal similarity to the
+//! [`StateSpace::transfer_function`] balances `A` (a diagonal similarity by powers of 2,
+//! Parlett-Reinsch, exact in floating point), then reduces `(A, B, C)` by orthogonal similarity to the
 //! controller-Hessenberg form (Householder reflections: `Q^T B = beta e1`, `H = Q^T A Q` upper
 //! Hessenberg), then reads both polynomials off `H` by the Hessenberg determinant recurrence:
 //! the denominator is `det(sI - H)` and, because `B` is a multiple of `e1`, the numerator is
@@ -266,19 +267,28 @@ impl StateSpace {
         Tf { num, den }
     }
 
-    /// The orthogonal controller-Hessenberg form: `(H, beta, Q^T C)` with `Q^T B = beta e1`,
-    /// `H = Q^T A Q` upper Hessenberg.
+    /// The controller-Hessenberg form of the balanced system: `(H, beta, Q^T D C)` with
+    /// `Q^T D^-1 B = beta e1`, `H = Q^T D^-1 A D Q` upper Hessenberg (`D` diagonal, powers of 2;
+    /// `Q` orthogonal).
     fn controller_hessenberg(&self) -> (DMatrix<f64>, f64, DVector<f64>) {
         let n = self.order();
         let mut a = self.a.clone();
-        let mut c = self.c.clone();
-        let bn = self.b.norm();
-        if n == 0 || bn == 0.0 {
+        if n == 0 {
+            return (a, 0.0, self.c.clone());
+        }
+        // Balancing first (Parlett-Reinsch, powers of 2, so exact): x = D x~ gives
+        // (D^-1 A D, D^-1 B, C D) with the same transfer function and entries of like size, which
+        // physical models (inches and radians side by side) need.
+        let dscale = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
+        let b = self.b.component_div(&dscale);
+        let mut c = self.c.component_mul(&dscale);
+        let bn = b.norm();
+        if bn == 0.0 {
             return (a, 0.0, c);
         }
         // Reflector P0 = I - 2 v v^T / v^T v with P0 b = beta e1, beta = -sign(b1) |b|.
-        let sign = if self.b[0] >= 0.0 { 1.0 } else { -1.0 };
-        let mut v = self.b.clone();
+        let sign = if b[0] >= 0.0 { 1.0 } else { -1.0 };
+        let mut v = b;
         v[0] += sign * bn;
         let beta = -sign * bn;
         reflect(&mut a, &mut c, &v, 0);
