@@ -25,6 +25,14 @@ pub enum Error {
     /// A vehicle description (TOML) could not be used.
     #[error("vehicle: {0}")]
     Vehicle(#[from] VehicleError),
+    /// A loop file could not be used: what is wrong, and the line where the file shows it.
+    #[error("loop file{}: {detail}", line.map(|l| format!(" line {l}")).unwrap_or_default())]
+    LoopFile {
+        /// 1-based line of the offending key or table, when known.
+        line: Option<usize>,
+        /// What is wrong, naming the key.
+        detail: String,
+    },
     /// An iterative solver stopped without meeting its tolerance.
     #[error("{solver} did not converge: {detail}")]
     NoConvergence {

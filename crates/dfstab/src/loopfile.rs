@@ -163,24 +163,23 @@ fn line_of(text: &str, offset: usize) -> usize {
 
 /// The first line where `key` is assigned (`key =`), or the header `[key]` / `[[...key]]`.
 fn key_line(text: &str, key: &str) -> Option<usize> {
-    text.lines().position(|l| {
-        let t = l.trim_start();
-        let assign = t
-            .strip_prefix(key)
-            .is_some_and(|r| r.trim_start().starts_with('='));
-        let header = t.starts_with('[') && t.trim_end_matches(']').ends_with(key);
-        assign || header
-    })
-    .map(|i| i + 1)
+    text.lines()
+        .position(|l| {
+            let t = l.trim_start();
+            let assign = t
+                .strip_prefix(key)
+                .is_some_and(|r| r.trim_start().starts_with('='));
+            let header = t.starts_with('[') && t.trim_end_matches(']').ends_with(key);
+            assign || header
+        })
+        .map(|i| i + 1)
 }
 
 fn parse_err(text: &str, key: Option<&str>, msg: impl Into<String>) -> Error {
-    let msg = msg.into();
-    let at = key.and_then(|k| key_line(text, k));
-    Error::Vehicle(VehicleError::Parse(match at {
-        Some(l) => format!("loop file line {l}: {msg}"),
-        None => format!("loop file: {msg}"),
-    }))
+    Error::LoopFile {
+        line: key.and_then(|k| key_line(text, k)),
+        detail: msg.into(),
+    }
 }
 
 fn located(text: &str, key: &str, e: Error) -> Error {
@@ -210,7 +209,11 @@ fn take_table(text: &str, t: &mut Table, key: &str) -> Result<Option<Table>> {
     match t.remove(key) {
         None => Ok(None),
         Some(toml::Value::Table(x)) => Ok(Some(x)),
-        Some(_) => Err(parse_err(text, Some(key), format!("`{key}` must be a table"))),
+        Some(_) => Err(parse_err(
+            text,
+            Some(key),
+            format!("`{key}` must be a table"),
+        )),
     }
 }
 
@@ -219,7 +222,13 @@ fn number(text: &str, t: &mut Table, key: &str) -> Result<Option<f64>> {
         None => return Ok(None),
         Some(toml::Value::Float(f)) => f,
         Some(toml::Value::Integer(i)) => i as f64,
-        Some(_) => return Err(parse_err(text, Some(key), format!("`{key}` must be a number"))),
+        Some(_) => {
+            return Err(parse_err(
+                text,
+                Some(key),
+                format!("`{key}` must be a number"),
+            ))
+        }
     };
     if !v.is_finite() {
         return Err(parse_err(
@@ -386,7 +395,11 @@ fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64)> {
         (None, None, Some(a)) => {
             let n = a.len();
             if n == 0 || a.iter().any(|r| r.len() != n) {
-                return Err(parse_err(text, Some("a"), "`a` must be a non-empty square matrix"));
+                return Err(parse_err(
+                    text,
+                    Some("a"),
+                    "`a` must be a non-empty square matrix",
+                ));
             }
             let (Some(b), Some(c)) = (b, c) else {
                 return Err(parse_err(
@@ -441,6 +454,28 @@ fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
         }
     };
     let sec = "nonlinearity";
+    let allowed: &[&str] = match kind.as_str() {
+        "saturation" | "dead-zone" | "backlash" => &["limit", "slope"],
+        "relay" => &["level"],
+        "relay-hysteresis" => &["level", "limit"],
+        "sine" => &[],
+        "rate-limit" => &["rate"],
+        "engine" => &["xi", "wn", "beta_limit_deg"],
+        _ => &[],
+    };
+    if let Some(k) = t.keys().find(|k| !allowed.contains(&k.as_str())) {
+        if !allowed.is_empty() || kind == "sine" {
+            let list = std::iter::once("kind")
+                .chain(allowed.iter().copied())
+                .collect::<Vec<_>>()
+                .join(", ");
+            return Err(parse_err(
+                text,
+                Some(k),
+                format!("unknown key `{k}` in [nonlinearity] for kind `{kind}` (allowed: {list})"),
+            ));
+        }
+    }
     let e = match kind.as_str() {
         "saturation" => {
             let slope = number(text, &mut t, "slope")?.unwrap_or(1.0);
@@ -516,6 +551,47 @@ fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
     Ok(e)
 }
 
+/// Every leaf of a vehicle table is a finite number (or a list of them), except `preset` and `name`:
+/// checked here so that the message names the key and its line.
+fn check_numbers(text: &str, path: &str, v: &toml::Value) -> Result<()> {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, x) in t {
+                if k == "preset" || k == "name" {
+                    continue;
+                }
+                check_numbers(text, &format!("{path}.{k}"), x)?;
+            }
+            Ok(())
+        }
+        toml::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                check_numbers(text, &format!("{path}[{i}]"), x)?;
+            }
+            Ok(())
+        }
+        toml::Value::Float(f) if !f.is_finite() => {
+            let key = path.rsplit('.').next().unwrap_or(path);
+            let key = key.split('[').next().unwrap_or(key);
+            Err(parse_err(
+                text,
+                Some(key),
+                format!("`{path}` = {f} must be a finite number"),
+            ))
+        }
+        toml::Value::Float(_) | toml::Value::Integer(_) => Ok(()),
+        _ => {
+            let key = path.rsplit('.').next().unwrap_or(path);
+            let key = key.split('[').next().unwrap_or(key);
+            Err(parse_err(
+                text,
+                Some(key),
+                format!("`{path}` must be a number"),
+            ))
+        }
+    }
+}
+
 /// Reads a loop file from its text (see the module docs).
 pub fn parse(text: &str) -> Result<LoopSpec> {
     if text.len() > MAX_FILE_BYTES {
@@ -528,13 +604,9 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
             ),
         ));
     }
-    let mut top: Table = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| line_of(text, s.start));
-        let msg = e.message().replace('\n', " ");
-        Error::Vehicle(VehicleError::Parse(match line {
-            Some(l) => format!("loop file line {l}: {msg}"),
-            None => format!("loop file: {msg}"),
-        }))
+    let mut top: Table = toml::from_str(text).map_err(|e| Error::LoopFile {
+        line: e.span().map(|s| line_of(text, s.start)),
+        detail: e.message().trim().replace('\n', " "),
     })?;
     let linear = take_table(text, &mut top, "linear")?;
     let nonlinearity = take_table(text, &mut top, "nonlinearity")?;
@@ -584,6 +656,10 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
             let wn = required(text, &mut e, "engine", "wn")?;
             let beta_limit_deg = number(text, &mut e, "beta_limit_deg")?.unwrap_or(90.0);
             no_more(text, &e, "engine", "xi, wn, beta_limit_deg")?;
+            check_numbers(text, "vehicle", &toml::Value::Table(v.clone()))?;
+            if let Some(f) = &filters {
+                check_numbers(text, "autopilot.filter", f)?;
+            }
             // The builder's own shape: the rigid body apart from modes, slosh and mass.
             let mut shaped = Table::new();
             for key in ["bending", "slosh", "mass"] {
@@ -602,8 +678,8 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
                 Error::Vehicle(VehicleError::Parse(m)) => {
                     // The builder's message names the key; point at the user's line.
                     let key = m.split('`').nth(1).unwrap_or("vehicle").to_string();
-                    let first = m.lines().last().unwrap_or(&m).trim().to_string();
-                    parse_err(text, Some(&key), first.replace("TOML parse error", "vehicle"))
+                    let last = m.lines().last().unwrap_or(&m).trim().to_string();
+                    parse_err(text, Some(&key), format!("[vehicle]: {last}"))
                 }
                 other => located(text, "vehicle", other),
             })?;
@@ -726,18 +802,16 @@ impl LoopSpec {
 /// the file.
 pub fn read(path: &std::path::Path) -> Result<LoopSpec> {
     use std::io::Read;
-    let io = |e: std::io::Error| {
-        Error::Vehicle(VehicleError::Parse(format!(
-            "cannot read loop file {}: {e}",
-            path.display()
-        )))
+    let io = |e: std::io::Error| Error::LoopFile {
+        line: None,
+        detail: format!("cannot read {}: {e}", path.display()),
     };
     let meta = std::fs::metadata(path).map_err(io)?;
     if meta.is_dir() {
-        return Err(Error::Vehicle(VehicleError::Parse(format!(
-            "loop file {} is a directory",
-            path.display()
-        ))));
+        return Err(Error::LoopFile {
+            line: None,
+            detail: format!("{} is a directory", path.display()),
+        });
     }
     let f = std::fs::File::open(path).map_err(io)?;
     let mut buf = Vec::new();
@@ -745,16 +819,17 @@ pub fn read(path: &std::path::Path) -> Result<LoopSpec> {
         .read_to_end(&mut buf)
         .map_err(io)?;
     if buf.len() > MAX_FILE_BYTES {
-        return Err(Error::Vehicle(VehicleError::Parse(format!(
-            "loop file {} is larger than the limit of {MAX_FILE_BYTES} bytes",
-            path.display()
-        ))));
+        return Err(Error::LoopFile {
+            line: None,
+            detail: format!(
+                "{} is larger than the limit of {MAX_FILE_BYTES} bytes",
+                path.display()
+            ),
+        });
     }
-    let text = String::from_utf8(buf).map_err(|_| {
-        Error::Vehicle(VehicleError::Parse(format!(
-            "loop file {} is not UTF-8 text",
-            path.display()
-        )))
+    let text = String::from_utf8(buf).map_err(|_| Error::LoopFile {
+        line: None,
+        detail: format!("{} is not UTF-8 text", path.display()),
     })?;
     parse(&text)
 }
