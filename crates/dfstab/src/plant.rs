@@ -71,9 +71,11 @@
 //! # Numerical hazards
 //!
 //! The linear part is held in coefficient form. For the 12th-order example ([`example_12th_order`])
-//! the closed-loop polynomial has degree 14 and its coefficients span many decades; the crossing
-//! gains of [`crate::linear::stable_gain_intervals`] are then accurate to roughly 1e-11 relative
-//! (see the tests for the figures). Enter high-order filters as cascades of first- and second-order
+//! the closed-loop polynomial has degree 14 and its coefficients span many decades. The crossing
+//! gains of [`crate::linear::stable_gain_intervals`] still put an eigenvalue of the closed-loop
+//! state matrix within 4e-14 (relative to `max(w, 1)`) of `+-jw` in the tests, but the margin
+//! shrinks with the order and with the spread of the mode frequencies. Eigenvalues of these
+//! physically scaled matrices need balancing ([`crate::lti::eigenvalues`] does it). Enter high-order filters as cascades of first- and second-order
 //! sections: each filter is realised on its own, in a frequency-scaled companion form, so no
 //! high-order companion matrix is formed in the state space.
 //!

@@ -2,6 +2,7 @@
 //! gains put closed-loop eigenvalues (computed independently, from the physical state matrix) on
 //! the imaginary axis, the two routes (polynomial algebra and physical state space) agree, and bad
 //! input is rejected with the field named.
+#![allow(clippy::float_cmp)] // exact values are intended: inert parts must reproduce the bits
 
 use dfstab::error::Error;
 use dfstab::linear::{
@@ -43,7 +44,8 @@ fn inert_variants() -> Vec<(&'static str, VehicleLoop)> {
     bend.bending.push(BendingMode::new(8.0, 0.01, 0.0, 0.02));
     let slosh = with_slosh(rigid(), 0.0, 2.5);
     let mut filt = rigid();
-    filt.filters.push(Filter::new(vec![0.1, 1.0], vec![0.1, 1.0]));
+    filt.filters
+        .push(Filter::new(vec![0.1, 1.0], vec![0.1, 1.0]));
     let mut all = with_slosh(rigid(), 0.0, 2.5);
     all.bending.push(BendingMode::new(8.0, 0.01, 0.0, 0.02));
     all.bending.push(BendingMode {
@@ -131,18 +133,27 @@ fn inert_parts_reproduce_the_rigid_results_exactly() {
             let b = l.linear_part(p.a0).unwrap();
             assert_eq!(a, b, "{what}: linear part at a0 = {}", p.a0);
             let lin = engine_tf(p.xi, p.wn);
-            let (ra, ca) = stable_gain_intervals(&a.char_poly_parts(&lin).0, &a.char_poly_parts(&lin).1);
-            let (rb, cb) = stable_gain_intervals(&b.char_poly_parts(&lin).0, &b.char_poly_parts(&lin).1);
+            let (ra, ca) =
+                stable_gain_intervals(&a.char_poly_parts(&lin).0, &a.char_poly_parts(&lin).1);
+            let (rb, cb) =
+                stable_gain_intervals(&b.char_poly_parts(&lin).0, &b.char_poly_parts(&lin).1);
             assert_eq!(ra, rb, "{what}: {p:?}");
             assert_eq!(ca, cb, "{what}: {p:?}");
         }
         let (a0, a1) = (20.0, 12.0);
         let ss = l.state_space(a0, a1).unwrap();
         let rigid_l = base.linear_part(a0).unwrap();
-        for s in [Complex64::new(0.0, 0.5), Complex64::new(-0.2, 3.0), Complex64::new(0.1, 8.0)] {
+        for s in [
+            Complex64::new(0.0, 0.5),
+            Complex64::new(-0.2, 3.0),
+            Complex64::new(0.1, 8.0),
+        ] {
             let x = ss.eval_c(s).unwrap();
             let y = rigid_l.eval_c(a1, s);
-            assert!((x - y).norm() <= 1e-12 * y.norm(), "{what} at {s}: {x} vs {y}");
+            assert!(
+                (x - y).norm() <= 1e-12 * y.norm(),
+                "{what} at {s}: {x} vs {y}"
+            );
         }
     }
 }
@@ -158,7 +169,10 @@ fn flexible_loops() -> Vec<(&'static str, VehicleLoop)> {
     }
     vec![
         ("12th order", example_12th_order()),
-        ("12th order + slosh", with_slosh(example_12th_order(), 0.08, 2.5)),
+        (
+            "12th order + slosh",
+            with_slosh(example_12th_order(), 0.08, 2.5),
+        ),
         ("three modes, lead filter", hard),
     ]
 }
@@ -180,7 +194,11 @@ fn crossings_put_a_closed_loop_eigenvalue_on_the_imaginary_axis() {
             for a0 in [2.0, 10.0, 20.0, 40.0] {
                 let lp = l.linear_part(a0).unwrap();
                 let (p0, p1) = lp.char_poly_parts(&engine_tf(xi, wn));
-                assert_eq!(p0.degree(), Some(l.order() + 2), "{what}: P has the loop's order");
+                assert_eq!(
+                    p0.degree(),
+                    Some(l.order() + 2),
+                    "{what}: P has the loop's order"
+                );
                 let (_, cr) = stable_gain_intervals(&p0, &p1);
                 for c in cr.iter().filter(|c| c.w.is_finite()) {
                     let m = l.closed_loop_matrix(a0, c.a1, xi, wn).unwrap();
@@ -211,7 +229,10 @@ fn crossings_put_a_closed_loop_eigenvalue_on_the_imaginary_axis() {
     println!(
         "{count} crossings ({above_8} above 8.5 rad/s): max |Re lambda|/max(w,1) = {worst_re:e}, max |Im lambda - w|/max(w,1) = {worst_im:e}"
     );
-    assert!(count >= 100 && above_8 >= 10, "{count} crossings, {above_8} above 8.5 rad/s");
+    assert!(
+        count >= 100 && above_8 >= 10,
+        "{count} crossings, {above_8} above 8.5 rad/s"
+    );
 }
 
 fn inside(iv: &[Interval], x: f64) -> bool {
@@ -234,7 +255,9 @@ fn hurwitz_verdicts_equal_eigenvalue_verdicts() {
                 let lp = l.linear_part(a0).unwrap();
                 let (p0, p1) = lp.char_poly_parts(&engine_tf(xi, wn));
                 let (iv, cr) = stable_gain_intervals(&p0, &p1);
-                let mut samples: Vec<f64> = (0..120).map(|i| 1e-2 * 10f64.powf(i as f64 / 20.0)).collect();
+                let mut samples: Vec<f64> = (0..120)
+                    .map(|i| 1e-2 * 10f64.powf(i as f64 / 20.0))
+                    .collect();
                 for w in cr.windows(2) {
                     samples.push(0.5 * (w[0].a1 + w[1].a1));
                 }
@@ -315,8 +338,14 @@ fn slosh_mode_freezes_when_stiff_and_conserves_momentum() {
     for w in [0.5, 1.0, 2.0, 5.0] {
         let s = Complex64::new(0.0, w);
         let r = rigid_l.eval_c(a1, s);
-        assert!((stiff.eval_c(a1, s) - r).norm() <= 1e-5 * r.norm(), "stiff at {w}");
-        assert!((soft.eval_c(a1, s) - r).norm() >= 1e-3 * r.norm(), "soft at {w}");
+        assert!(
+            (stiff.eval_c(a1, s) - r).norm() <= 1e-5 * r.norm(),
+            "stiff at {w}"
+        );
+        assert!(
+            (soft.eval_c(a1, s) - r).norm() >= 1e-3 * r.norm(),
+            "soft at {w}"
+        );
     }
     let mut free = Vehicle::max_q();
     free.normal_damping = 0.0;
@@ -386,7 +415,10 @@ fn loop_files_roundtrip_and_read_presets_and_slopes() {
     assert_eq!(l.vehicle, Vehicle::max_q());
     assert_eq!(l.bending[0].slope_attitude, 0.1);
     assert_eq!(l.bending[0].slope_rate, 0.1);
-    assert_eq!((l.bending[1].slope_attitude, l.bending[1].slope_rate), (0.02, -0.03));
+    assert_eq!(
+        (l.bending[1].slope_attitude, l.bending[1].slope_rate),
+        (0.02, -0.03)
+    );
     assert_eq!(l.order(), 9);
 }
 
@@ -401,22 +433,74 @@ fn field_of(e: Error) -> String {
 /// entry point (no panics).
 #[test]
 fn bad_input_is_rejected_with_the_field_named() {
-    let cases: Vec<(&str, Box<dyn Fn(&mut VehicleLoop)>)> = vec![
-        ("bending[1].frequency", Box::new(|l| l.bending[1].frequency = -19.0)),
-        ("bending[0].damping", Box::new(|l| l.bending[0].damping = f64::NAN)),
-        ("bending[2].gain", Box::new(|l| l.bending[2].gain = f64::INFINITY)),
-        ("bending[0].slope_rate", Box::new(|l| l.bending[0].slope_rate = f64::NAN)),
-        ("filters[1].num", Box::new(|l| l.filters[1] = Filter::new(vec![1.0, 0.0, 0.0], vec![1.0, 50.0]))),
-        ("filters[0].den[0]", Box::new(|l| l.filters[0] = Filter::new(vec![324.0], vec![0.0, 18.0, 324.0]))),
-        ("filters[0].num[0]", Box::new(|l| l.filters[0].num[0] = f64::NAN)),
+    type Edit = Box<dyn Fn(&mut VehicleLoop)>;
+    let cases: Vec<(&str, Edit)> = vec![
+        (
+            "bending[1].frequency",
+            Box::new(|l| l.bending[1].frequency = -19.0),
+        ),
+        (
+            "bending[0].damping",
+            Box::new(|l| l.bending[0].damping = f64::NAN),
+        ),
+        (
+            "bending[2].gain",
+            Box::new(|l| l.bending[2].gain = f64::INFINITY),
+        ),
+        (
+            "bending[0].slope_rate",
+            Box::new(|l| l.bending[0].slope_rate = f64::NAN),
+        ),
+        (
+            "filters[1].num",
+            Box::new(|l| l.filters[1] = Filter::new(vec![1.0, 0.0, 0.0], vec![1.0, 50.0])),
+        ),
+        (
+            "filters[0].den[0]",
+            Box::new(|l| l.filters[0] = Filter::new(vec![324.0], vec![0.0, 18.0, 324.0])),
+        ),
+        (
+            "filters[0].num[0]",
+            Box::new(|l| l.filters[0].num[0] = f64::NAN),
+        ),
         ("filters[1].den", Box::new(|l| l.filters[1].den.clear())),
         ("filters[1].num", Box::new(|l| l.filters[1].num = vec![0.0])),
-        ("slosh[0].mass_ratio", Box::new(|l| *l = with_slosh(l.clone(), 1.5, 2.5))),
-        ("slosh[0].frequency", Box::new(|l| *l = with_slosh(l.clone(), 0.05, -1.0))),
-        ("mass", Box::new(|l| { *l = with_slosh(l.clone(), 0.05, 2.5); l.mass = None; })),
-        ("mass.gyration_radius", Box::new(|l| { *l = with_slosh(l.clone(), 0.05, 2.5); l.mass = Some(MassProperties { gyration_radius: 0.0, axial_acceleration: 600.0 }); })),
+        (
+            "slosh[0].mass_ratio",
+            Box::new(|l| *l = with_slosh(l.clone(), 1.5, 2.5)),
+        ),
+        (
+            "slosh[0].frequency",
+            Box::new(|l| *l = with_slosh(l.clone(), 0.05, -1.0)),
+        ),
+        (
+            "mass",
+            Box::new(|l| {
+                *l = with_slosh(l.clone(), 0.05, 2.5);
+                l.mass = None;
+            }),
+        ),
+        (
+            "mass.gyration_radius",
+            Box::new(|l| {
+                *l = with_slosh(l.clone(), 0.05, 2.5);
+                l.mass = Some(MassProperties {
+                    gyration_radius: 0.0,
+                    axial_acceleration: 600.0,
+                });
+            }),
+        ),
         // 60 % of the mass 300 in forward of the c.g. of a vehicle with r = 600 in: no inertia left.
-        ("slosh", Box::new(|l| { *l = with_slosh(l.clone(), 0.6, 2.5); l.mass = Some(MassProperties { gyration_radius: 200.0, axial_acceleration: 600.0 }); })),
+        (
+            "slosh",
+            Box::new(|l| {
+                *l = with_slosh(l.clone(), 0.6, 2.5);
+                l.mass = Some(MassProperties {
+                    gyration_radius: 200.0,
+                    axial_acceleration: 600.0,
+                });
+            }),
+        ),
     ];
     for (field, edit) in cases {
         let mut l = example_12th_order();
@@ -424,12 +508,18 @@ fn bad_input_is_rejected_with_the_field_named() {
         assert_eq!(field_of(l.validate().unwrap_err()), field);
         assert_eq!(field_of(l.linear_part(20.0).unwrap_err()), field);
         assert_eq!(field_of(l.state_space(20.0, 12.0).unwrap_err()), field);
-        assert_eq!(field_of(l.closed_loop_matrix(20.0, 12.0, 0.4, 3.0).unwrap_err()), field);
+        assert_eq!(
+            field_of(l.closed_loop_matrix(20.0, 12.0, 0.4, 3.0).unwrap_err()),
+            field
+        );
     }
     let l = example_12th_order();
     assert_eq!(field_of(l.linear_part(f64::NAN).unwrap_err()), "a0");
     assert_eq!(field_of(l.state_space(20.0, f64::NAN).unwrap_err()), "a1");
-    assert_eq!(field_of(l.closed_loop_matrix(20.0, 12.0, 0.4, -3.0).unwrap_err()), "wn");
+    assert_eq!(
+        field_of(l.closed_loop_matrix(20.0, 12.0, 0.4, -3.0).unwrap_err()),
+        "wn"
+    );
     let mut bad = l.clone();
     bad.vehicle.control_moment = f64::NAN;
     assert!(matches!(bad.validate(), Err(Error::Vehicle(_))));
