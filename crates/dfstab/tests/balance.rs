@@ -80,7 +80,7 @@ fn random_saturated_loop(rng: &mut Lcg, plant: &Tf) -> (SaturatedEngine, LinearP
         wn,
         beta_limit_rad: 1.0,
     };
-    let lp = LinearPart::paper(&plant, a0, a1);
+    let lp = LinearPart::paper(plant, a0, a1);
     (nl, lp)
 }
 

@@ -2,6 +2,7 @@
 //! gains put closed-loop eigenvalues (computed independently, from the physical state matrix) on
 //! the imaginary axis, the two routes (polynomial algebra and physical state space) agree, and bad
 //! input is rejected with the field named.
+#![allow(clippy::float_cmp)] // exact values are intended: inert parts must reproduce the bits
 
 use dfstab::error::Error;
 use dfstab::linear::{
@@ -432,7 +433,8 @@ fn field_of(e: Error) -> String {
 /// entry point (no panics).
 #[test]
 fn bad_input_is_rejected_with_the_field_named() {
-    let cases: Vec<(&str, Box<dyn Fn(&mut VehicleLoop)>)> = vec![
+    type Edit = Box<dyn Fn(&mut VehicleLoop)>;
+    let cases: Vec<(&str, Edit)> = vec![
         (
             "bending[1].frequency",
             Box::new(|l| l.bending[1].frequency = -19.0),
