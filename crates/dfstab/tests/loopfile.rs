@@ -1,7 +1,7 @@
 //! Loop files: both templates build, a vehicle without modes is the paper's loop exactly, and bad
+//! files are refused with the key and line (issue 10).
 
 #![allow(clippy::float_cmp)] // values read from a file are compared exactly
-//! files are refused with the key and line (issue 10).
 
 use dfstab::feedback::Loop;
 use dfstab::loopfile::{parse, LoopSpec, Overrides, TEMPLATE_GENERAL, TEMPLATE_VEHICLE};
