@@ -60,6 +60,7 @@ pub mod roots;
 pub mod simulate;
 pub mod statics;
 pub mod tf;
+pub mod time;
 pub mod vehicle;
 
 pub use error::{Error, Result};

@@ -186,7 +186,7 @@ pub struct DenseStep<const N: usize> {
     /// State at `t1` (as computed by the step, not by the interpolant).
     pub y1: [f64; N],
     /// Interpolation coefficients (the `F` rows of the DOP853 dense output).
-    coef: [[f64; N]; 7],
+    pub(crate) coef: [[f64; N]; 7],
 }
 
 impl<const N: usize> DenseStep<N> {

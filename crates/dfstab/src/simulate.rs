@@ -937,14 +937,14 @@ pub fn simulate_many(cfgs: &[SimConfig]) -> Vec<Result<Simulation>> {
 
 /// 8-point Gauss–Legendre nodes (positive half) and weights on `[-1, 1]`.
 #[allow(clippy::excessive_precision)]
-const GL_X: [f64; 4] = [
+pub(crate) const GL_X: [f64; 4] = [
     0.183_434_642_495_649_8,
     0.525_532_409_916_329_0,
     0.796_666_477_413_626_7,
     0.960_289_856_497_536_3,
 ];
 #[allow(clippy::excessive_precision)]
-const GL_W: [f64; 4] = [
+pub(crate) const GL_W: [f64; 4] = [
     0.362_683_783_378_362_0,
     0.313_706_645_877_887_3,
     0.222_381_034_453_374_5,
@@ -952,7 +952,7 @@ const GL_W: [f64; 4] = [
 ];
 
 /// Maximum of `f` on `[a, b]` near the sample maximum, by golden-section search.
-fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+pub(crate) fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     let g = 0.5 * (5f64.sqrt() - 1.0);
     let (mut a, mut b) = (a, b);
     let mut c = b - g * (b - a);

@@ -1,0 +1,633 @@
+//! Time-domain models of every [`Element`], and the event-driven driver of the general loop.
+//!
+//! # Modes, events and resets
+//!
+//! Within a mode the right-hand side is smooth; a mode ends at an event located on the dense
+//! output ([`crate::ode::locate_first_event`], Brent-refined), where the state is reset and the
+//! integrator restarted. With `e = -C x`, `e' = -C (A x + B u)`:
+//!
+//! - **Saturation** `u = k clamp(e, -d, d)`: `Inner` (`u = k e`) to `Upper` (`u = k d`) when `e - d`
+//!   rises through 0, back when it falls; `Lower` likewise at `e = -d`. **Dead zone**
+//!   `u = k (e - clamp(e, -w, w))` has the same modes. **Sine** `u = sin e` is smooth (one mode).
+//! - **Relay** `u = M sign e`: `High` to `Low` when `e` falls through 0, back when it rises. If
+//!   after a switch `e'` (with the new level) points back across `e = 0`, the motion would slide
+//!   along the switching surface (infinitely many switches in finite time): an
+//!   [`Error::Numerical`] rather than chattering.
+//! - **Relay with hysteresis** (state: the level `+-M`): `High` to `Low` when `e` falls through
+//!   `-h`; `Low` to `High` when `e` rises through `+h`.
+//! - **Backlash** (state `u`): `EngagedUp` (`u = k (e - b)`, the state follows with `u' = k e'`)
+//!   to `Free` (`u' = 0`) when `e'` falls through 0; `EngagedDown` (`u = k (e + b)`) to `Free` when
+//!   `e'` rises through 0; `Free` to `EngagedUp` when `k (e - b) - u` rises through 0, to
+//!   `EngagedDown` when `k (e + b) - u` falls through 0. Entering a mode sets the state to the
+//!   current output exactly (`u` is continuous), so the next event function starts at exactly 0.
+//! - **Rate limiter** (state `u`): `Tracking` (`u = e`) to `SlewUp` (`u' = +rate`) when `e'` rises
+//!   through `rate`, to `SlewDown` when it falls through `-rate`; `SlewUp` (`SlewDown`) back to
+//!   `Tracking` when `e - u` falls (rises) through 0. On entering `Tracking` with `|e'| > rate`
+//!   the limiter slews at once.
+//! - **Engine**: eqs. (3)-(4) with inelastic impact, dwell and release, exactly as
+//!   [`crate::hybrid`] (whose driver is used unchanged; command `beta_c = e`, `u = sin(beta)` or
+//!   `beta`).
+//!
+//! # The mode from the state
+//!
+//! [`ElementMode`] is derived from the state when a run starts (so a section point of an orbit
+//! is a state vector alone): the piece of saturation and dead zone from `e`; the relay's level
+//! from the sign of `e` (at `e = 0`: the level that moves `e` away from 0); the hysteresis level
+//! from the sign of its state; backlash: `u` is first clamped into `[k (e - b), k (e + b)]`, and it
+//! is engaged if on an edge with `e'` moving it along, else free; rate limiter: tracking if
+//! `u = e` (slewing at once if `|e'| > rate`), else slewing towards `e`.
+//!
+//! # Hazards
+//!
+//! - A backlash reversal (`EngagedUp` to `Free`) happens exactly at a maximum of `e`, which is the
+//!   Poincaré section of [`crate::time::orbit`]: the return map is not smooth there in every
+//!   direction, and Newton may stall (it then says so).
+//! - Sliding on a relay surface is reported, not regularised: there is no Filippov solution here.
+
+// Exact comparisons are intended: resets put the state exactly on the event surfaces.
+#![allow(clippy::float_cmp)]
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, RunEnd};
+use crate::nonlinearity::{Coupling, Element};
+use crate::ode::{locate_first_event, DenseStep, Direction, Dop853, OdeSystem};
+use crate::statics::StaticNonlinearity;
+use crate::time::TimeLoop;
+
+/// The regime of the element (see the module docs for which element uses which).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ElementMode {
+    /// Saturation or dead zone between the breakpoints; the sine element always.
+    Inner,
+    /// Saturation or dead zone above the upper breakpoint.
+    Upper,
+    /// Saturation or dead zone below the lower breakpoint.
+    Lower,
+    /// Relay (with or without hysteresis) at `+M`.
+    High,
+    /// Relay (with or without hysteresis) at `-M`.
+    Low,
+    /// Backlash driven by the upper side of the gap, `u = k (e - b)`.
+    EngagedUp,
+    /// Backlash driven by the lower side of the gap, `u = k (e + b)`.
+    EngagedDown,
+    /// Backlash inside the gap, `u` held.
+    Free,
+    /// Rate limiter following its input, `u = e`.
+    Tracking,
+    /// Rate limiter slewing up at `+rate`.
+    SlewUp,
+    /// Rate limiter slewing down at `-rate`.
+    SlewDown,
+    /// The engine in the given regime of [`crate::hybrid`].
+    Engine(Mode),
+}
+
+/// An event function of a mode.
+#[derive(Debug, Clone, Copy)]
+enum Ev {
+    /// `e - level`.
+    E(f64),
+    /// `e' - level`.
+    EDot(f64),
+    /// `k (e - offset) - s`.
+    Edge(f64, f64),
+    /// `e - s`.
+    CatchUp,
+}
+
+/// The loop on a state of capacity `N`: linear states `0..n`, element states at `N - 2`, `N - 1`.
+pub(crate) struct Model<const N: usize> {
+    pub(crate) n: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    pub(crate) element: Element,
+    /// The engine's stop angle, rad (0 for other elements).
+    pub(crate) beta_limit: f64,
+    /// How many element states are in use (0, 1 or 2).
+    pub(crate) m: usize,
+}
+
+impl<const N: usize> Model<N> {
+    pub(crate) fn new(lp: &TimeLoop) -> Self {
+        let n = lp.order();
+        let l = &lp.linear;
+        let a = (0..n * n).map(|k| l.a[(k / n, k % n)]).collect();
+        let beta_limit = match lp.element {
+            Element::Engine { beta_limit_deg, .. } => beta_limit_deg.to_radians(),
+            _ => 0.0,
+        };
+        Self {
+            n,
+            a,
+            b: l.b.iter().copied().collect(),
+            c: l.c.iter().copied().collect(),
+            element: lp.element,
+            beta_limit,
+            m: lp.element_states(),
+        }
+    }
+
+    /// The indices of the active state entries (linear states, then element states).
+    pub(crate) fn active(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.n).chain((0..self.m).map(|k| N - 2 + k))
+    }
+
+    /// A capacity-`N` state from a state vector of `n + m` entries.
+    pub(crate) fn pack(&self, v: &[f64]) -> [f64; N] {
+        let mut y = [0.0; N];
+        for (i, k) in self.active().enumerate() {
+            y[k] = v[i];
+        }
+        y
+    }
+
+    /// The state vector of `n + m` entries of a capacity-`N` state.
+    pub(crate) fn unpack(&self, y: &[f64; N]) -> Vec<f64> {
+        self.active().map(|k| y[k]).collect()
+    }
+
+    /// `e = -C x`.
+    #[inline]
+    pub(crate) fn e(&self, y: &[f64; N]) -> f64 {
+        let mut s = 0.0;
+        for i in 0..self.n {
+            s -= self.c[i] * y[i];
+        }
+        s
+    }
+
+    /// The element output `u` in `mode` from `e` and the first element state.
+    #[inline]
+    pub(crate) fn output_of(&self, mode: ElementMode, e: f64, s: f64) -> f64 {
+        use ElementMode as M;
+        match (self.element, mode) {
+            (Element::Static { element }, mode) => match (element, mode) {
+                (StaticNonlinearity::Saturation { slope, .. }, M::Inner) => slope * e,
+                (StaticNonlinearity::Saturation { slope, breakpoint }, M::Upper) => {
+                    slope * breakpoint
+                }
+                (StaticNonlinearity::Saturation { slope, breakpoint }, _) => -slope * breakpoint,
+                (StaticNonlinearity::DeadZone { slope, half_width }, M::Upper) => {
+                    slope * (e - half_width)
+                }
+                (StaticNonlinearity::DeadZone { slope, half_width }, M::Lower) => {
+                    slope * (e + half_width)
+                }
+                (StaticNonlinearity::DeadZone { .. }, _) => 0.0,
+                (StaticNonlinearity::Relay { level }, M::High)
+                | (StaticNonlinearity::RelayHysteresis { level, .. }, M::High) => level,
+                (StaticNonlinearity::Relay { level }, _)
+                | (StaticNonlinearity::RelayHysteresis { level, .. }, _) => -level,
+                (StaticNonlinearity::Backlash { slope, half_gap }, M::EngagedUp) => {
+                    slope * (e - half_gap)
+                }
+                (StaticNonlinearity::Backlash { slope, half_gap }, M::EngagedDown) => {
+                    slope * (e + half_gap)
+                }
+                (StaticNonlinearity::Backlash { .. }, _) => s,
+                (StaticNonlinearity::Sine, _) => e.sin(),
+            },
+            (Element::RateLimit { .. }, M::Tracking) => e,
+            (Element::RateLimit { .. }, _) => s,
+            (Element::Engine { coupling, .. }, _) => match coupling {
+                Coupling::Sine => s.sin(),
+                Coupling::Identity => s,
+            },
+        }
+    }
+
+    /// The element output `u` of a state in `mode`.
+    #[inline]
+    pub(crate) fn output(&self, mode: ElementMode, y: &[f64; N]) -> f64 {
+        self.output_of(mode, self.e(y), y[N - 2])
+    }
+
+    /// Writes `A x + B u` into `dy[0..n]` and returns `e' = -C (A x + B u)`.
+    #[inline]
+    fn linear_rhs(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
+        let n = self.n;
+        let mut ed = 0.0;
+        for i in 0..n {
+            let row = &self.a[i * n..(i + 1) * n];
+            let mut v = self.b[i] * u;
+            for j in 0..n {
+                v += row[j] * y[j];
+            }
+            dy[i] = v;
+            ed -= self.c[i] * v;
+        }
+        ed
+    }
+
+    /// `e'` of a state in `mode`.
+    pub(crate) fn e_dot(&self, mode: ElementMode, y: &[f64; N]) -> f64 {
+        let mut dy = [0.0; N];
+        self.linear_rhs(y, self.output(mode, y), &mut dy)
+    }
+
+    /// The right-hand side of the non-engine elements in `mode`.
+    fn rhs_mode(&self, mode: ElementMode, y: &[f64; N]) -> [f64; N] {
+        let mut dy = [0.0; N];
+        let ed = self.linear_rhs(y, self.output(mode, y), &mut dy);
+        dy[N - 2] = match (self.element, mode) {
+            (Element::Static { element }, ElementMode::EngagedUp | ElementMode::EngagedDown) => {
+                match element {
+                    StaticNonlinearity::Backlash { slope, .. } => slope * ed,
+                    _ => 0.0,
+                }
+            }
+            (Element::RateLimit { .. }, ElementMode::Tracking) => ed,
+            (Element::RateLimit { rate }, ElementMode::SlewUp) => rate,
+            (Element::RateLimit { rate }, ElementMode::SlewDown) => -rate,
+            _ => 0.0,
+        };
+        dy
+    }
+
+    /// The events that end `mode`: (function, direction, next mode); at most two.
+    fn transitions(&self, mode: ElementMode) -> ([(Ev, Direction, ElementMode); 2], usize) {
+        use Direction::{Falling as F, Rising as R};
+        use ElementMode as M;
+        let none = (Ev::E(0.0), F, M::Inner);
+        let one = |a| ([a, none], 1);
+        let two = |a, b| ([a, b], 2);
+        match self.element {
+            Element::Static { element } => match element {
+                StaticNonlinearity::Saturation {
+                    breakpoint: d,
+                    ..
+                }
+                | StaticNonlinearity::DeadZone { half_width: d, .. } => match mode {
+                    M::Upper => one((Ev::E(d), F, M::Inner)),
+                    M::Lower => one((Ev::E(-d), R, M::Inner)),
+                    _ => two((Ev::E(d), R, M::Upper), (Ev::E(-d), F, M::Lower)),
+                },
+                StaticNonlinearity::Relay { .. } => match mode {
+                    M::High => one((Ev::E(0.0), F, M::Low)),
+                    _ => one((Ev::E(0.0), R, M::High)),
+                },
+                StaticNonlinearity::RelayHysteresis { half_width: h, .. } => match mode {
+                    M::High => one((Ev::E(-h), F, M::Low)),
+                    _ => one((Ev::E(h), R, M::High)),
+                },
+                StaticNonlinearity::Backlash { slope, half_gap } => match mode {
+                    M::EngagedUp => one((Ev::EDot(0.0), F, M::Free)),
+                    M::EngagedDown => one((Ev::EDot(0.0), R, M::Free)),
+                    _ => two(
+                        (Ev::Edge(slope, half_gap), R, M::EngagedUp),
+                        (Ev::Edge(slope, -half_gap), F, M::EngagedDown),
+                    ),
+                },
+                StaticNonlinearity::Sine => ([none, none], 0),
+            },
+            Element::RateLimit { rate } => match mode {
+                M::SlewUp => one((Ev::CatchUp, F, M::Tracking)),
+                M::SlewDown => one((Ev::CatchUp, R, M::Tracking)),
+                _ => two(
+                    (Ev::EDot(rate), R, M::SlewUp),
+                    (Ev::EDot(-rate), F, M::SlewDown),
+                ),
+            },
+            Element::Engine { .. } => ([none, none], 0),
+        }
+    }
+
+    fn event_value(&self, ev: Ev, mode: ElementMode, y: &[f64; N]) -> f64 {
+        match ev {
+            Ev::E(l) => self.e(y) - l,
+            Ev::EDot(l) => self.e_dot(mode, y) - l,
+            Ev::Edge(k, b) => k * (self.e(y) - b) - y[N - 2],
+            Ev::CatchUp => self.e(y) - y[N - 2],
+        }
+    }
+
+    /// Enters `to` from `from` at state `y`: resets the element state and applies the entry rules
+    /// (the rate limiter slews at once if `|e'| > rate`; a relay that would slide is an error).
+    fn enter(&self, from: ElementMode, to: ElementMode, y: &mut [f64; N], t: f64) -> Result<ElementMode> {
+        use ElementMode as M;
+        match self.element {
+            Element::Static { element } => match element {
+                StaticNonlinearity::RelayHysteresis { level, .. } => {
+                    y[N - 2] = if to == M::High { level } else { -level };
+                }
+                StaticNonlinearity::Backlash { .. } => y[N - 2] = self.output(from, y),
+                StaticNonlinearity::Relay { .. } => {
+                    let ed = self.e_dot(to, y);
+                    let back = if to == M::High { ed < 0.0 } else { ed > 0.0 };
+                    if back {
+                        return Err(Error::Numerical {
+                            what: "relay loop",
+                            detail: format!(
+                                "sliding mode at t = {t}: after the switch e' = {ed:.3e} points back across e = 0 \
+                                 (infinitely fast switching, Zeno); the relay loop has no ordinary solution here"
+                            ),
+                        });
+                    }
+                }
+                _ => {}
+            },
+            Element::RateLimit { rate } => {
+                y[N - 2] = self.output(from, y);
+                if to == M::Tracking {
+                    let ed = self.e_dot(M::Tracking, y);
+                    return Ok(if ed > rate {
+                        M::SlewUp
+                    } else if ed < -rate {
+                        M::SlewDown
+                    } else {
+                        M::Tracking
+                    });
+                }
+            }
+            Element::Engine { .. } => {}
+        }
+        Ok(to)
+    }
+
+    /// The mode a run starts in (see the module docs); may adjust the element state (clamping,
+    /// exact levels).
+    pub(crate) fn initial_mode(&self, y: &mut [f64; N]) -> Result<ElementMode> {
+        use ElementMode as M;
+        let e = self.e(y);
+        Ok(match self.element {
+            Element::Static { element } => match element {
+                StaticNonlinearity::Saturation { breakpoint: d, .. }
+                | StaticNonlinearity::DeadZone { half_width: d, .. } => {
+                    if e > d {
+                        M::Upper
+                    } else if e < -d {
+                        M::Lower
+                    } else {
+                        M::Inner
+                    }
+                }
+                StaticNonlinearity::Sine => M::Inner,
+                StaticNonlinearity::Relay { .. } => {
+                    if e > 0.0 {
+                        M::High
+                    } else if e < 0.0 {
+                        M::Low
+                    } else if self.e_dot(M::High, y) >= 0.0 {
+                        M::High
+                    } else {
+                        self.enter(M::High, M::Low, y, 0.0)?
+                    }
+                }
+                StaticNonlinearity::RelayHysteresis { level, half_width } => {
+                    let high = if e >= half_width {
+                        true
+                    } else if e <= -half_width {
+                        false
+                    } else {
+                        y[N - 2] >= 0.0
+                    };
+                    y[N - 2] = if high { level } else { -level };
+                    if high {
+                        M::High
+                    } else {
+                        M::Low
+                    }
+                }
+                StaticNonlinearity::Backlash { slope, half_gap } => {
+                    let (lo, hi) = (slope * (e - half_gap), slope * (e + half_gap));
+                    let u = y[N - 2].max(lo).min(hi);
+                    y[N - 2] = u;
+                    if u == lo && self.e_dot(M::EngagedUp, y) > 0.0 {
+                        M::EngagedUp
+                    } else if u == hi && self.e_dot(M::EngagedDown, y) < 0.0 {
+                        M::EngagedDown
+                    } else {
+                        M::Free
+                    }
+                }
+            },
+            Element::RateLimit { .. } => {
+                let u = y[N - 2];
+                if u == e {
+                    self.enter(M::Tracking, M::Tracking, y, 0.0)?
+                } else if u < e {
+                    M::SlewUp
+                } else {
+                    M::SlewDown
+                }
+            }
+            Element::Engine { .. } => M::Engine(Mode::Free),
+        })
+    }
+}
+
+impl<const N: usize> EngineSystem<N> for Model<N> {
+    const BETA: usize = N - 2;
+    const BETA_DOT: usize = N - 1;
+    fn wn(&self) -> f64 {
+        match self.element {
+            Element::Engine { wn, .. } => wn,
+            _ => 1.0,
+        }
+    }
+    fn xi(&self) -> f64 {
+        match self.element {
+            Element::Engine { xi, .. } => xi,
+            _ => 0.0,
+        }
+    }
+    fn beta_limit(&self) -> f64 {
+        self.beta_limit
+    }
+    fn beta_command(&self, _t: f64, y: &[f64; N]) -> f64 {
+        self.e(y)
+    }
+    fn other_rhs(&self, _t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        let u = self.output(ElementMode::Engine(Mode::Free), y);
+        self.linear_rhs(y, u, dy);
+    }
+}
+
+/// The right-hand side of a non-engine loop in one mode.
+struct ModeRhs<'a, const N: usize> {
+    model: &'a Model<N>,
+    mode: ElementMode,
+}
+
+impl<const N: usize> OdeSystem<N> for ModeRhs<'_, N> {
+    #[inline]
+    fn rhs(&self, _t: f64, y: &[f64; N]) -> [f64; N] {
+        self.model.rhs_mode(self.mode, y)
+    }
+}
+
+/// One accepted step, or its part before an event, as shown to an observer.
+pub(crate) struct Seg<'a, const N: usize> {
+    pub(crate) t0: f64,
+    pub(crate) t1: f64,
+    pub(crate) mode: ElementMode,
+    pub(crate) step: &'a DenseStep<N>,
+}
+
+/// The driver of the non-engine elements.
+pub(crate) struct ModeDriver<'a, const N: usize> {
+    model: &'a Model<N>,
+    ode: Dop853<N>,
+    mode: ElementMode,
+    settings: HybridSettings,
+    event_times: Vec<f64>,
+}
+
+/// The driver of a loop: [`HybridDriver`] for the engine, [`ModeDriver`] for the others.
+pub(crate) enum Runner<'a, const N: usize> {
+    Engine(HybridDriver<'a, Model<N>, N>),
+    Modes(ModeDriver<'a, N>),
+}
+
+impl<'a, const N: usize> Runner<'a, N> {
+    /// A driver at `(t0, y0)`; the mode follows from the state.
+    pub(crate) fn new(model: &'a Model<N>, t0: f64, y0: [f64; N], settings: HybridSettings) -> Result<Self> {
+        if let Element::Engine { .. } = model.element {
+            return Ok(Runner::Engine(HybridDriver::new(model, t0, y0, settings)?));
+        }
+        if settings.max_events == 0 {
+            return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
+        }
+        let mut y = y0;
+        let mode = model.initial_mode(&mut y)?;
+        let ode = Dop853::new(&ModeRhs { model, mode }, t0, y, settings.ode)?;
+        Ok(Runner::Modes(ModeDriver {
+            model,
+            ode,
+            mode,
+            settings,
+            event_times: Vec::new(),
+        }))
+    }
+
+    /// Current state.
+    pub(crate) fn state(&self) -> [f64; N] {
+        match self {
+            Runner::Engine(d) => d.state(),
+            Runner::Modes(d) => *d.ode.y(),
+        }
+    }
+
+    /// Current time.
+    pub(crate) fn t(&self) -> f64 {
+        match self {
+            Runner::Engine(d) => d.t(),
+            Runner::Modes(d) => d.ode.t(),
+        }
+    }
+
+    /// Accepted steps so far.
+    pub(crate) fn steps(&self) -> usize {
+        match self {
+            Runner::Engine(d) => d.counts().ode.accepted,
+            Runner::Modes(d) => d.ode.stats().accepted,
+        }
+    }
+
+    /// Times of every event so far.
+    pub(crate) fn event_times(&self) -> Vec<f64> {
+        match self {
+            Runner::Engine(d) => d.events().iter().map(|e| e.t).collect(),
+            Runner::Modes(d) => d.event_times.clone(),
+        }
+    }
+
+    /// Integrates to `t_end`, showing every piece to `observer` (which may stop the run).
+    pub(crate) fn run<O>(&mut self, t_end: f64, mut observer: O) -> Result<RunEnd>
+    where
+        O: FnMut(&Seg<N>) -> Control,
+    {
+        match self {
+            Runner::Engine(d) => d.run(t_end, |p| {
+                observer(&Seg {
+                    t0: p.t0,
+                    t1: p.t1,
+                    mode: ElementMode::Engine(p.mode),
+                    step: p.step,
+                })
+            }),
+            Runner::Modes(d) => d.run(t_end, observer),
+        }
+    }
+}
+
+impl<const N: usize> ModeDriver<'_, N> {
+    fn run<O>(&mut self, t_end: f64, mut observer: O) -> Result<RunEnd>
+    where
+        O: FnMut(&Seg<N>) -> Control,
+    {
+        let model = self.model;
+        let mut same_time = 0usize;
+        let mut last_event = f64::NEG_INFINITY;
+        while self.ode.t() < t_end {
+            let mode = self.mode;
+            let st = self.ode.step(&ModeRhs { model, mode }, t_end)?;
+            let (tr, k) = model.transitions(mode);
+            let hit = if k == 0 {
+                None
+            } else {
+                let dirs = [tr[0].1, tr[1].1];
+                locate_first_event(
+                    &st,
+                    &dirs[..k],
+                    |i, _t, y: &[f64; N]| model.event_value(tr[i].0, mode, y),
+                    &self.settings.events,
+                )
+            };
+            let t1 = hit.map_or(st.t1, |h| h.t);
+            let control = if t1 > st.t0 {
+                observer(&Seg {
+                    t0: st.t0,
+                    t1,
+                    mode,
+                    step: &st,
+                })
+            } else {
+                Control::Continue
+            };
+            if let Some(h) = hit {
+                if self.event_times.len() >= self.settings.max_events {
+                    return Err(Error::NoConvergence {
+                        solver: "loop driver",
+                        detail: format!(
+                            "more than max_events = {} events by t = {}",
+                            self.settings.max_events, h.t
+                        ),
+                    });
+                }
+                if h.t - last_event <= 8.0 * f64::EPSILON * h.t.abs().max(1.0) {
+                    same_time += 1;
+                    if same_time > 16 {
+                        return Err(Error::Numerical {
+                            what: "loop driver",
+                            detail: format!("chattering: more than 16 events at t = {}", h.t),
+                        });
+                    }
+                } else {
+                    same_time = 0;
+                }
+                last_event = h.t;
+                self.event_times.push(h.t);
+                let mut y = st.eval(h.t);
+                self.mode = model.enter(mode, tr[h.index].2, &mut y, h.t)?;
+                self.ode.restart(
+                    &ModeRhs {
+                        model,
+                        mode: self.mode,
+                    },
+                    h.t,
+                    y,
+                )?;
+            }
+            if control == Control::Stop {
+                return Ok(RunEnd::StoppedByObserver);
+            }
+        }
+        Ok(RunEnd::ReachedEnd)
+    }
+}

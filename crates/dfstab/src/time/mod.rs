@@ -1,0 +1,228 @@
+//! The time domain of the general loop: any strictly proper linear part in state space closed
+//! around any [`Element`], simulated event-exactly, with its exact periodic orbits.
+//!
+//! # The loop
+//!
+//! [`TimeLoop`] is `x' = A x + B u`, `e = -C x` (negative feedback, `D = 0`), `u = N(e)` with `N`
+//! one of the elements of [`crate::nonlinearity`]. The state of the loop is `[x; s]`: the `n`
+//! states of the linear part followed by the element's continuous states `s`
+//! ([`TimeLoop::element_states`]):
+//!
+//! | element | `s` | modes ([`ElementMode`]) | events |
+//! |---------|-----|-------------------------|--------|
+//! | saturation, dead zone | none | `Inner`, `Upper`, `Lower` | `e = +-breakpoint` (each piece is smooth) |
+//! | sine | none | `Inner` | none |
+//! | relay | none | `High`, `Low` | `e = 0`; sliding (Zeno) is an error |
+//! | relay with hysteresis | the level `+-M` | `High`, `Low` | `e = -h` falling, `e = +h` rising |
+//! | backlash | `u` | `EngagedUp`, `EngagedDown`, `Free` | `e' = 0` (engaged to free), `k (e -+ b) = u` (free to engaged) |
+//! | rate limiter | `u` | `Tracking`, `SlewUp`, `SlewDown` | `e' = +-rate` (tracking to slewing), `u = e` (back) |
+//! | engine | `beta, beta'` | `Engine(Free / OnUpperStop / OnLowerStop)` | stops of eq. (4), by [`crate::hybrid`] |
+//!
+//! `e' = -C (A x + B u)` is available in every mode because `D = 0`. The mode is never an input:
+//! it follows from the state ([`element`] documents the rule), so a state vector alone fixes the
+//! motion and is what [`orbit`] solves for.
+//!
+//! # Modules
+//!
+//! - [`element`]: the time-domain model of every element (right-hand side, events, resets) and the
+//!   event-driven driver (the engine uses [`crate::hybrid::HybridDriver`] unchanged).
+//! - [`sim`]: [`sim::simulate`], outcome detection ([`crate::simulate::Outcome`]) and the measured
+//!   fundamental of `e` (and of `u`), period, bias, events per period.
+//! - [`orbit`]: [`orbit::find_orbit`], the exact periodic orbit by Newton on the Poincaré return map
+//!   `e' = 0` falling, with its Floquet multipliers.
+//!
+//! # Capacity
+//!
+//! [`crate::ode::Dop853`] works on fixed-size arrays. The loop is integrated in a state of
+//! capacity 8, 16 or 32 (the smallest with `n + 2` entries; the last two slots hold the element
+//! states); unused slots have derivative zero and are left out of everything reported. The
+//! integrator's error norm averages over the whole capacity, so padding loosens the effective
+//! tolerance by at most `sqrt(capacity / (n + 2))` (at most 1.6 at `n = 1`): immaterial at the
+//! default `rtol` of 1e-10. Linear parts of more than 30 states are rejected.
+//!
+//! # References
+//!
+//! H. C. Lester, NASA TN D-3035 (1965), eqs. (3)-(4) (the engine). Ya. Z. Tsypkin, *Relay Control
+//! Systems*, Cambridge University Press 1984 (the exact relay oscillation used in the tests).
+
+pub mod element;
+pub mod orbit;
+pub mod sim;
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{Error, Result};
+use crate::lti::StateSpace;
+use crate::nonlinearity::Element;
+use crate::statics::StaticNonlinearity;
+
+pub use element::ElementMode;
+
+/// Largest order of the linear part.
+pub const MAX_ORDER: usize = 30;
+
+/// A closed loop for the time domain: `x' = A x + B u`, `e = -C x`, `u = element(e)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeLoop {
+    /// The linear part from `u` to `y = C x` (strictly proper: `D = 0`).
+    pub linear: StateSpace,
+    /// The nonlinear element from `e = -y` to `u`.
+    pub element: Element,
+}
+
+impl TimeLoop {
+    /// Checks the parts: a valid element, a linear part with finite entries, `D = 0` and order
+    /// `1..=`[`MAX_ORDER`].
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] naming `d`, `order` or the element's parameter.
+    pub fn new(linear: StateSpace, element: Element) -> Result<Self> {
+        element.validate()?;
+        let linear = StateSpace::new(linear.a, linear.b, linear.c, linear.d)?;
+        if linear.d != 0.0 {
+            return Err(Error::invalid(
+                "d",
+                linear.d,
+                "must be 0: the time domain needs a strictly proper linear part (no direct feedthrough)",
+            ));
+        }
+        let n = linear.order();
+        if n == 0 || n > MAX_ORDER {
+            return Err(Error::invalid(
+                "order",
+                n as f64,
+                format!("the linear part must have 1 to {MAX_ORDER} states"),
+            ));
+        }
+        Ok(Self { linear, element })
+    }
+
+    /// Order `n` of the linear part.
+    pub fn order(&self) -> usize {
+        self.linear.order()
+    }
+
+    /// Number of continuous element states after the `n` linear states (see the module docs):
+    /// 0 for saturation, dead zone, sine and relay; 1 for relay with hysteresis (its level),
+    /// backlash and rate limiter (their output `u`); 2 for the engine (`beta`, `beta'`).
+    pub fn element_states(&self) -> usize {
+        match self.element {
+            Element::Static { element } => match element {
+                StaticNonlinearity::RelayHysteresis { .. } | StaticNonlinearity::Backlash { .. } => 1,
+                _ => 0,
+            },
+            Element::RateLimit { .. } => 1,
+            Element::Engine { .. } => 2,
+        }
+    }
+
+    /// Length of a state vector of this loop: `order() + element_states()`.
+    pub fn state_len(&self) -> usize {
+        self.order() + self.element_states()
+    }
+
+    /// `e = -C x` of a state vector (`x` its first `n` entries).
+    pub fn error_signal(&self, state: &[f64]) -> f64 {
+        -self
+            .linear
+            .c
+            .iter()
+            .zip(state)
+            .map(|(c, x)| c * x)
+            .sum::<f64>()
+    }
+
+    /// A state vector with linear state `x` and element states `s` (checked lengths).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] when a length is wrong.
+    pub fn state(&self, x: &[f64], s: &[f64]) -> Result<Vec<f64>> {
+        if x.len() != self.order() {
+            return Err(Error::invalid(
+                "x",
+                x.len() as f64,
+                format!("must have {} entries", self.order()),
+            ));
+        }
+        if s.len() != self.element_states() {
+            return Err(Error::invalid(
+                "element state",
+                s.len() as f64,
+                format!("must have {} entries", self.element_states()),
+            ));
+        }
+        Ok(x.iter().chain(s).copied().collect())
+    }
+}
+
+/// The cascade `u -> first -> second -> y` of two single-input single-output systems (the output
+/// of `first` drives `second`): `A = [[A1, 0], [B2 C1, A2]]`, `B = [B1; B2 D1]`, `C = [D2 C1, C2]`,
+/// `D = D2 D1`. Keeps a well-conditioned realisation of a long chain (a product of transfer
+/// functions in controllable canonical form would not be).
+///
+/// # Errors
+///
+/// Those of [`StateSpace::new`] (never for valid parts).
+pub fn series(first: &StateSpace, second: &StateSpace) -> Result<StateSpace> {
+    let (n1, n2) = (first.order(), second.order());
+    let n = n1 + n2;
+    let mut a = DMatrix::zeros(n, n);
+    a.view_mut((0, 0), (n1, n1)).copy_from(&first.a);
+    a.view_mut((n1, n1), (n2, n2)).copy_from(&second.a);
+    a.view_mut((n1, 0), (n2, n1))
+        .copy_from(&(&second.b * first.c.transpose()));
+    let mut b = DVector::zeros(n);
+    b.rows_mut(0, n1).copy_from(&first.b);
+    b.rows_mut(n1, n2).copy_from(&(&second.b * first.d));
+    let mut c = DVector::zeros(n);
+    c.rows_mut(0, n1).copy_from(&(&first.c * second.d));
+    c.rows_mut(n1, n2).copy_from(&second.c);
+    StateSpace::new(a, b, c, first.d * second.d)
+}
+
+/// The integration capacity for `n` linear states (see the module docs).
+pub(crate) fn capacity(n: usize) -> Result<usize> {
+    match n + 2 {
+        k if k <= 8 => Ok(8),
+        k if k <= 16 => Ok(16),
+        k if k <= 32 => Ok(32),
+        _ => Err(Error::invalid(
+            "order",
+            n as f64,
+            format!("the linear part must have at most {MAX_ORDER} states"),
+        )),
+    }
+}
+
+/// Calls the const-generic function `$f::<N>` with the capacity chosen for `$order`.
+macro_rules! dispatch {
+    ($order:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
+        match $crate::time::capacity($order)? {
+            8 => $f::<8>($($arg),*),
+            16 => $f::<16>($($arg),*),
+            _ => $f::<32>($($arg),*),
+        }
+    };
+}
+pub(crate) use dispatch;
+
+/// Checks that every entry is finite and the length is `len`.
+pub(crate) fn check_state(name: &str, v: &[f64], len: usize) -> Result<()> {
+    if v.len() != len {
+        return Err(Error::invalid(
+            name,
+            v.len() as f64,
+            format!("must have {len} entries (linear states, then element states)"),
+        ));
+    }
+    if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(Error::invalid(
+            format!("{name}[{i}]"),
+            *x,
+            "must be a finite number",
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,445 @@
+//! Exact periodic orbits of the general loop, with their Floquet multipliers.
+//!
+//! # Method
+//!
+//! The Poincaré section is the one of [`crate::time::sim`]: `e' = 0` falling, a maximum of the
+//! element's input. The return map `P(y)` integrates the loop (events included) from a state
+//! vector `y` (linear states and continuous element states; a relay level with hysteresis is held
+//! as it is at the guess) to the first crossing of the section after half the guessed period (so a
+//! start just off the section does not return at once). A periodic orbit is a fixed point
+//! `P(y) = y`, found by Newton's method on all `k` state entries with the Jacobian `DP` from
+//! one-sided finite differences (step `fd_step` times the component's largest magnitude over the
+//! period; an engine on a stop is perturbed inward) and a halving line search. Newton works in the
+//! full state rather than in section coordinates: `DP` maps every state onto the section, so it
+//! has the eigenvalue 0 along the flow, `DP - I` stays regular, and the fixed point is the section
+//! point of the orbit.
+//!
+//! The multipliers are those of `DP` restricted to the section's tangent space `g^T v = 0`, with
+//! `g` the gradient of `e'` (central differences at the fixed point): with `Q` an orthonormal
+//! basis of that space (a Householder reflector), the `k - 1` eigenvalues of `Q^T DP Q` are the
+//! non-trivial Floquet multipliers (the trivial 1 of the flow direction is removed exactly, not
+//! picked out numerically). Stable when all lie inside the unit circle.
+//!
+//! The scaled residual is the largest `|P(y)_i - y_i| / r_i`, `r_i` the largest `|y_i|` over the
+//! period; Newton stops at [`OrbitSettings::tol`]. Over one period of the converged orbit the
+//! fundamentals, bias and peak are measured as in [`crate::time::sim`].
+//!
+//! # Hazards
+//!
+//! Those of [`crate::orbit`]: a piecewise-smooth map (grazing, a new event), several maxima of
+//! `e` per period (then the first after half the guessed period is taken), multipliers near 1;
+//! finite differences give the multipliers to about `rtol / fd_step`. A backlash reverses exactly
+//! on the section (see [`crate::time::element`]).
+
+// Exact comparisons with the stop angle are intended: the driver puts `beta` exactly on the stop.
+#![allow(clippy::float_cmp)]
+
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{require_positive, Error, Result};
+use crate::hybrid::{Control, HybridSettings};
+use crate::nonlinearity::Element;
+use crate::ode::OdeSettings;
+use crate::orbit::{Multiplier, OrbitSettings, OrbitStability};
+use crate::simulate::Outcome;
+use crate::statics::StaticNonlinearity;
+use crate::time::element::{ElementMode, Model, Runner};
+use crate::time::sim::{e_range, measure, section_crossings, start_state, TimeSimulation, Track};
+use crate::time::{dispatch, TimeLoop};
+
+/// An exact periodic orbit of the general loop (see the module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoopOrbit {
+    /// The section point: the state vector (linear states, then element states) at a maximum of `e`.
+    pub state: Vec<f64>,
+    /// The element's mode there.
+    pub mode: ElementMode,
+    /// Period, s.
+    pub period: f64,
+    /// Frequency `2 pi / period`, rad/s.
+    pub w: f64,
+    /// Fundamental amplitude of `e`, input units.
+    pub amplitude: f64,
+    /// Half the peak-to-peak of `e`.
+    pub peak: f64,
+    /// Mean of `e` over the period.
+    pub bias: f64,
+    /// Fundamental amplitude of `u`.
+    pub output_amplitude: f64,
+    /// Phase of the fundamental of `u` relative to that of `e`, rad.
+    pub output_phase: f64,
+    /// Events in one period.
+    pub events: usize,
+    /// The non-trivial Floquet multipliers, largest modulus first.
+    pub multipliers: Vec<Multiplier>,
+    /// Largest modulus of the multipliers.
+    pub spectral_radius: f64,
+    /// Stable or unstable, from the multipliers.
+    pub stability: OrbitStability,
+    /// Scaled residual at the returned point.
+    pub residual: f64,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// Return-map evaluations.
+    pub map_evaluations: usize,
+}
+
+struct ReturnMap<'a, const N: usize> {
+    model: &'a Model<N>,
+    hs: HybridSettings,
+    t_min: f64,
+    max_time: f64,
+    evals: usize,
+}
+
+struct Ret<const N: usize> {
+    t: f64,
+    end: [f64; N],
+    tracks: Vec<Track>,
+    events: usize,
+    range: [f64; N],
+}
+
+impl<const N: usize> ReturnMap<'_, N> {
+    fn run(&mut self, y0: [f64; N], keep: bool) -> Result<Ret<N>> {
+        self.evals += 1;
+        let model = self.model;
+        let mut r = Runner::new(model, 0.0, y0, self.hs)?;
+        let mut found: Vec<(f64, [f64; N])> = Vec::new();
+        let mut tracks = Vec::new();
+        let mut prev = None;
+        let mut range = [0.0f64; N];
+        let mut bad = false;
+        let t_min = self.t_min;
+        r.run(self.max_time, |seg| {
+            section_crossings(model, seg, &mut prev, &mut found);
+            found.retain(|c| c.0 >= t_min);
+            let end = found.first().map_or(seg.t1, |c| c.0);
+            if keep {
+                tracks.push(Track::of(model, seg));
+                if let Some(t) = tracks.last_mut() {
+                    t.t1 = end;
+                }
+            }
+            for k in model.active() {
+                range[k] = range[k].max(seg.step.y1[k].abs());
+                bad |= !seg.step.y1[k].is_finite();
+            }
+            if bad || !found.is_empty() {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        })?;
+        let Some(&(t, end)) = found.first() else {
+            return Err(Error::NoConvergence {
+                solver: "loop periodic orbit",
+                detail: if bad {
+                    "the motion diverged before returning to the section e' = 0".into()
+                } else {
+                    format!("no return to the section e' = 0 within {:.3} s", self.max_time)
+                },
+            });
+        };
+        let events = r.event_times().iter().filter(|&&te| te < t).count();
+        Ok(Ret {
+            t,
+            end,
+            tracks,
+            events,
+            range,
+        })
+    }
+}
+
+/// The orbit of the loop through the section point nearest `guess` (a state vector near a
+/// maximum of `e`, e.g. a crossing of [`TimeSimulation::crossings`]), with `period` the guessed
+/// period. Uses `tol`, `max_iter`, `fd_step`, `max_return` and `rtol` of `settings`.
+///
+/// # Errors
+///
+/// Bad `guess`, `period` or settings ([`Error::InvalidParameter`]); no convergence, a stalled line
+/// search, a map that diverges or does not return, a singular `DP - I`, or convergence to the
+/// equilibrium ([`Error::NoConvergence`]).
+pub fn find_orbit(
+    lp: &TimeLoop,
+    guess: &[f64],
+    period: f64,
+    settings: &OrbitSettings,
+) -> Result<LoopOrbit> {
+    require_positive("period", period)?;
+    require_positive("tol", settings.tol)?;
+    require_positive("fd_step", settings.fd_step)?;
+    if !(settings.rtol.is_finite() && (1e-14..1e-2).contains(&settings.rtol)) {
+        return Err(Error::invalid(
+            "rtol",
+            settings.rtol,
+            "must be in [1e-14, 1e-2)",
+        ));
+    }
+    if settings.max_iter == 0 || settings.max_iter > 1000 {
+        return Err(Error::invalid(
+            "max_iter",
+            settings.max_iter as f64,
+            "must be in [1, 1000]",
+        ));
+    }
+    if !(settings.max_return.is_finite() && settings.max_return > 1.0) {
+        return Err(Error::invalid(
+            "max_return",
+            settings.max_return,
+            "must be a finite number > 1",
+        ));
+    }
+    dispatch!(lp.order(), find_n(lp, guess, period, settings))
+}
+
+/// The indices of the Newton variables: linear states and continuous element states.
+fn variables<const N: usize>(model: &Model<N>) -> Vec<usize> {
+    let cont = match model.element {
+        Element::Static {
+            element: StaticNonlinearity::RelayHysteresis { .. },
+        } => 0,
+        _ => model.m,
+    };
+    (0..model.n).chain((0..cont).map(|k| N - 2 + k)).collect()
+}
+
+fn find_n<const N: usize>(
+    lp: &TimeLoop,
+    guess: &[f64],
+    period: f64,
+    settings: &OrbitSettings,
+) -> Result<LoopOrbit> {
+    let model = Model::<N>::new(lp);
+    let y0 = start_state(&model, lp, guess)?;
+    let bl = model.beta_limit;
+    let valid = |mut y: [f64; N]| -> [f64; N] {
+        if bl > 0.0 {
+            y[N - 2] = y[N - 2].clamp(-bl, bl);
+            if y[N - 2].abs() == bl && y[N - 1] * y[N - 2] > 0.0 {
+                y[N - 1] = 0.0;
+            }
+        }
+        y
+    };
+    let mut map = ReturnMap {
+        model: &model,
+        hs: HybridSettings {
+            ode: OdeSettings {
+                rtol: settings.rtol,
+                atol: settings.rtol * 1e-3,
+                h_max: 0.25,
+                ..OdeSettings::default()
+            },
+            ..HybridSettings::default()
+        },
+        t_min: 0.5 * period,
+        max_time: settings.max_return * period,
+        evals: 0,
+    };
+    let no_conv = |detail: String| Error::NoConvergence {
+        solver: "loop periodic orbit",
+        detail,
+    };
+    let vars = variables(&model);
+    let k = vars.len();
+    let mut y = valid(y0);
+    let mut ret = map.run(y, false)?;
+    let big = vars.iter().fold(0.0f64, |m, &i| m.max(ret.range[i]));
+    let scale: Vec<f64> = vars
+        .iter()
+        .map(|&i| ret.range[i].max(1e-9 * big).max(f64::MIN_POSITIVE))
+        .collect();
+    let resid = |y: &[f64; N], p: &[f64; N]| -> DVector<f64> {
+        DVector::from_iterator(k, vars.iter().map(|&i| p[i] - y[i]))
+    };
+    let norm = |r: &DVector<f64>| -> f64 {
+        r.iter()
+            .zip(&scale)
+            .fold(0.0f64, |m, (x, s)| m.max((x / s).abs()))
+    };
+    let mut r = resid(&y, &ret.end);
+    let mut rn = norm(&r);
+    let mut iterations = 0;
+    let jacobian = |map: &mut ReturnMap<N>, y: &[f64; N], p: &[f64; N]| -> Result<DMatrix<f64>> {
+        let mut m = DMatrix::zeros(k, k);
+        for (j, &vj) in vars.iter().enumerate() {
+            let mut h = settings.fd_step * scale[j];
+            if bl > 0.0 && y[N - 2].abs() == bl && (vj == N - 2 || vj == N - 1) {
+                h = -h.copysign(y[N - 2]);
+            }
+            let mut v = *y;
+            v[vj] += h;
+            let pv = map.run(valid(v), false)?.end;
+            for (i, &vi) in vars.iter().enumerate() {
+                m[(i, j)] = (pv[vi] - p[vi]) / h;
+            }
+        }
+        Ok(m)
+    };
+    while rn > settings.tol {
+        if iterations >= settings.max_iter {
+            return Err(no_conv(format!(
+                "no periodic orbit within {} Newton iterations (scaled residual {rn:.2e})",
+                settings.max_iter
+            )));
+        }
+        iterations += 1;
+        let dp = jacobian(&mut map, &y, &ret.end)?;
+        let a = dp - DMatrix::identity(k, k);
+        let Some(step) = a.lu().solve(&(-&r)) else {
+            return Err(no_conv(
+                "singular Newton matrix DP - I (a multiplier at 1)".into(),
+            ));
+        };
+        let mut lambda = 1.0;
+        let mut accepted = false;
+        for _ in 0..8 {
+            let mut trial = y;
+            for (j, &vj) in vars.iter().enumerate() {
+                trial[vj] += lambda * step[j];
+            }
+            let trial = valid(trial);
+            if let Ok(tr) = map.run(trial, false) {
+                let trr = resid(&trial, &tr.end);
+                let tn = norm(&trr);
+                if tn < rn {
+                    (y, ret, r, rn, accepted) = (trial, tr, trr, tn, true);
+                    break;
+                }
+            }
+            lambda *= 0.5;
+        }
+        if !accepted {
+            return Err(no_conv(format!(
+                "Newton's method stalled at scaled residual {rn:.2e} (a non-smooth return map?)"
+            )));
+        }
+    }
+    // Multipliers: DP on the tangent space of the section.
+    let dp = jacobian(&mut map, &y, &ret.end)?;
+    let mut ys = y;
+    let mode = model.initial_mode(&mut ys)?;
+    let multipliers = section_multipliers(&model, &vars, &scale, mode, &ys, &dp)
+        .ok_or_else(|| no_conv("the eigenvalues of the return-map Jacobian did not converge".into()))?;
+    let spectral_radius = multipliers.first().map_or(0.0, |m| m.abs);
+    let stability = if spectral_radius < 1.0 {
+        OrbitStability::Stable
+    } else {
+        OrbitStability::Unstable
+    };
+    let last = map.run(y, true)?;
+    let t = last.t;
+    let (w, amplitude, bias, output_amplitude, output_phase) =
+        measure(&model, &last.tracks, 0.0, t, 1);
+    let (emax, emin) = e_range(&last.tracks, 0.0, t).unwrap_or((0.0, 0.0));
+    if amplitude <= 1e-9 * big || emax - emin <= 0.0 {
+        return Err(no_conv(format!(
+            "Newton's method converged to the equilibrium (amplitude {amplitude:.1e}), not to an oscillation"
+        )));
+    }
+    Ok(LoopOrbit {
+        state: model.unpack(&y),
+        mode,
+        period: t,
+        w,
+        amplitude,
+        peak: 0.5 * (emax - emin),
+        bias,
+        output_amplitude,
+        output_phase,
+        events: last.events,
+        multipliers,
+        spectral_radius,
+        stability,
+        residual: rn,
+        iterations,
+        map_evaluations: map.evals,
+    })
+}
+
+/// The eigenvalues of `Q^T DP Q`, `Q` an orthonormal basis of `g^T v = 0` (see the module docs),
+/// largest modulus first.
+fn section_multipliers<const N: usize>(
+    model: &Model<N>,
+    vars: &[usize],
+    scale: &[f64],
+    mode: ElementMode,
+    y: &[f64; N],
+    dp: &DMatrix<f64>,
+) -> Option<Vec<Multiplier>> {
+    let k = vars.len();
+    if k < 2 {
+        return Some(Vec::new());
+    }
+    let g = DVector::from_iterator(
+        k,
+        vars.iter().zip(scale).map(|(&i, &s)| {
+            let h = 1e-6 * s;
+            let (mut a, mut b) = (*y, *y);
+            a[i] += h;
+            b[i] -= h;
+            (model.e_dot(mode, &a) - model.e_dot(mode, &b)) / (2.0 * h)
+        }),
+    );
+    let gn = g.norm();
+    if gn.is_nan() || gn == 0.0 {
+        return None;
+    }
+    // Householder reflector H = I - 2 v v^T / v^T v mapping g / |g| to -sign(g0) e_0; its columns
+    // 1..k span g^perp.
+    let mut v = &g / gn;
+    v[0] += if v[0] >= 0.0 { 1.0 } else { -1.0 };
+    let vv = v.dot(&v);
+    let h = DMatrix::identity(k, k) - (&v * v.transpose()) * (2.0 / vv);
+    let q = h.columns(1, k - 1).into_owned();
+    let m = q.transpose() * dp * &q;
+    let schur = nalgebra::Schur::try_new(m, f64::EPSILON, 2000)?;
+    let mut ev: Vec<Complex64> = schur.complex_eigenvalues().iter().copied().collect();
+    ev.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+    Some(
+        ev.into_iter()
+            .map(|z| Multiplier {
+                re: z.re,
+                im: z.im,
+                abs: z.norm(),
+            })
+            .collect(),
+    )
+}
+
+/// The orbit near the end of a run: Newton from its last section crossing, with the interval
+/// between its last two crossings as the period guess.
+///
+/// # Errors
+///
+/// A diverged run, one that settles to the equilibrium, or fewer than two crossings
+/// ([`Error::NoConvergence`]); those of [`find_orbit`].
+pub fn orbit_from_run(
+    lp: &TimeLoop,
+    run: &TimeSimulation,
+    settings: &OrbitSettings,
+) -> Result<LoopOrbit> {
+    let no = |detail: &str| Error::NoConvergence {
+        solver: "loop periodic orbit",
+        detail: detail.into(),
+    };
+    match run.result.outcome {
+        Outcome::Diverged => return Err(no("the run diverged: no orbit near its end")),
+        Outcome::Equilibrium => {
+            return Err(no("the run settles to the equilibrium: no oscillation to follow"))
+        }
+        _ => {}
+    }
+    let c = &run.crossings;
+    if c.len() < 2 {
+        return Err(no(
+            "the run crosses the section e' = 0 fewer than twice: no orbit to start from",
+        ));
+    }
+    let (a, b) = (&c[c.len() - 2], &c[c.len() - 1]);
+    find_orbit(lp, &b.state, b.t - a.t, settings)
+}
