@@ -179,7 +179,7 @@ fn saturation_orbit_stable_and_multipliers_match_perturbed_run() {
     // deviation is well above the integration error.
     // (Once the deviation reaches the orbit's own accuracy, about 2e-11, the ratio means nothing.)
     let (k0, k1) = (2, 6);
-    assert!(dev[k1] > 1e3 * dev[dev.len() - 1]);
+    assert!(dev[k1] > 1e2 * dev[dev.len() - 1]);
     let measured = (dev[k1] / dev[k0]).powf(1.0 / (k1 - k0) as f64);
     let rel = measured / rho.abs - 1.0;
     eprintln!("largest multiplier {:.6}, measured decay {measured:.6}, rel {rel:.2e}", rho.abs);

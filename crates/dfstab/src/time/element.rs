@@ -105,6 +105,9 @@ pub(crate) struct Model<const N: usize> {
     a: Vec<f64>,
     b: Vec<f64>,
     c: Vec<f64>,
+    /// `-C A` and `-C B`: `e' = -C A x - C B u`.
+    ca: Vec<f64>,
+    cb: f64,
     pub(crate) element: Element,
     /// The engine's stop angle, rad (0 for other elements).
     pub(crate) beta_limit: f64,
@@ -121,9 +124,15 @@ impl<const N: usize> Model<N> {
             Element::Engine { beta_limit_deg, .. } => beta_limit_deg.to_radians(),
             _ => 0.0,
         };
+        let ca = (0..n)
+            .map(|j| -(0..n).map(|i| l.c[i] * l.a[(i, j)]).sum::<f64>())
+            .collect();
+        let cb = -l.c.dot(&l.b);
         Self {
             n,
             a,
+            ca,
+            cb,
             b: l.b.iter().copied().collect(),
             c: l.c.iter().copied().collect(),
             element: lp.element,
@@ -154,11 +163,7 @@ impl<const N: usize> Model<N> {
     /// `e = -C x`.
     #[inline]
     pub(crate) fn e(&self, y: &[f64; N]) -> f64 {
-        let mut s = 0.0;
-        for i in 0..self.n {
-            s -= self.c[i] * y[i];
-        }
-        s
+        -self.c.iter().zip(y).map(|(c, x)| c * x).sum::<f64>()
     }
 
     /// The element output `u` in `mode` from `e` and the first element state.
@@ -211,13 +216,10 @@ impl<const N: usize> Model<N> {
     #[inline]
     fn linear_rhs(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
         let n = self.n;
+        let x = &y[..n];
         let mut ed = 0.0;
-        for i in 0..n {
-            let row = &self.a[i * n..(i + 1) * n];
-            let mut v = self.b[i] * u;
-            for j in 0..n {
-                v += row[j] * y[j];
-            }
+        for (i, row) in self.a.chunks_exact(n).enumerate() {
+            let v = self.b[i] * u + row.iter().zip(x).map(|(a, x)| a * x).sum::<f64>();
             dy[i] = v;
             ed -= self.c[i] * v;
         }
@@ -225,9 +227,21 @@ impl<const N: usize> Model<N> {
     }
 
     /// `e'` of a state in `mode`.
+    #[inline]
     pub(crate) fn e_dot(&self, mode: ElementMode, y: &[f64; N]) -> f64 {
-        let mut dy = [0.0; N];
-        self.linear_rhs(y, self.output(mode, y), &mut dy)
+        self.ca_x(y) + self.cb * self.output(mode, y)
+    }
+
+    /// `-C A x`.
+    #[inline]
+    pub(crate) fn ca_x(&self, y: &[f64; N]) -> f64 {
+        self.ca.iter().zip(y).map(|(a, x)| a * x).sum()
+    }
+
+    /// `e'` from `-C A x`, `e` and the first element state.
+    #[inline]
+    pub(crate) fn e_dot_of(&self, mode: ElementMode, ca_x: f64, e: f64, s: f64) -> f64 {
+        ca_x + self.cb * self.output_of(mode, e, s)
     }
 
     /// The right-hand side of the non-engine elements in `mode`.

@@ -18,7 +18,10 @@
 //! `g` the gradient of `e'` (central differences at the fixed point): with `Q` an orthonormal
 //! basis of that space (a Householder reflector), the `k - 1` eigenvalues of `Q^T DP Q` are the
 //! non-trivial Floquet multipliers (the trivial 1 of the flow direction is removed exactly, not
-//! picked out numerically). Stable when all lie inside the unit circle.
+//! picked out numerically). Stable when all lie inside the unit circle. When the last Newton step
+//! moved the point by at most 1e-6 (scaled), the Jacobian of that step is used: its error,
+//! `O(1e-6)`, is below the finite-difference error of the multipliers, and a Jacobian costs `k`
+//! periods of integration.
 //!
 //! The scaled residual is the largest `|P(y)_i - y_i| / r_i`, `r_i` the largest `|y_i|` over the
 //! period; Newton stops at [`OrbitSettings::tol`]. Over one period of the converged orbit the
@@ -86,6 +89,9 @@ pub struct LoopOrbit {
     pub map_evaluations: usize,
 }
 
+/// Largest scaled length of the last Newton step for which its Jacobian gives the multipliers.
+const REUSE_STEP: f64 = 1e-6;
+
 struct ReturnMap<'a, const N: usize> {
     model: &'a Model<N>,
     hs: HybridSettings,
@@ -114,14 +120,12 @@ impl<const N: usize> ReturnMap<'_, N> {
         let mut bad = false;
         let t_min = self.t_min;
         r.run(self.max_time, |seg| {
-            section_crossings(model, seg, &mut prev, &mut found);
+            let mut track = Track::of(model, seg);
+            section_crossings(model, seg, &track, &mut prev, &mut found);
             found.retain(|c| c.0 >= t_min);
-            let end = found.first().map_or(seg.t1, |c| c.0);
             if keep {
-                tracks.push(Track::of(model, seg));
-                if let Some(t) = tracks.last_mut() {
-                    t.t1 = end;
-                }
+                track.t1 = found.first().map_or(seg.t1, |c| c.0);
+                tracks.push(track);
             }
             for k in model.active() {
                 range[k] = range[k].max(seg.step.y1[k].abs());
@@ -280,6 +284,8 @@ fn find_n<const N: usize>(
         }
         Ok(m)
     };
+    // The Jacobian of the last iteration and the scaled length of its step.
+    let mut last_dp: Option<(DMatrix<f64>, f64)> = None;
     while rn > settings.tol {
         if iterations >= settings.max_iter {
             return Err(no_conv(format!(
@@ -289,7 +295,7 @@ fn find_n<const N: usize>(
         }
         iterations += 1;
         let dp = jacobian(&mut map, &y, &ret.end)?;
-        let a = dp - DMatrix::identity(k, k);
+        let a = &dp - DMatrix::identity(k, k);
         let Some(step) = a.lu().solve(&(-&r)) else {
             return Err(no_conv(
                 "singular Newton matrix DP - I (a multiplier at 1)".into(),
@@ -307,7 +313,12 @@ fn find_n<const N: usize>(
                 let trr = resid(&trial, &tr.end);
                 let tn = norm(&trr);
                 if tn < rn {
+                    let moved = step
+                        .iter()
+                        .zip(&scale)
+                        .fold(0.0f64, |m, (d, s)| m.max((lambda * d / s).abs()));
                     (y, ret, r, rn, accepted) = (trial, tr, trr, tn, true);
+                    last_dp = Some((dp.clone(), moved));
                     break;
                 }
             }
@@ -319,8 +330,12 @@ fn find_n<const N: usize>(
             )));
         }
     }
-    // Multipliers: DP on the tangent space of the section.
-    let dp = jacobian(&mut map, &y, &ret.end)?;
+    // Multipliers: DP on the tangent space of the section (the last iteration's DP if that step
+    // was below the finite-difference error of the multipliers, see the module docs).
+    let dp = match last_dp {
+        Some((dp, moved)) if moved <= REUSE_STEP => dp,
+        _ => jacobian(&mut map, &y, &ret.end)?,
+    };
     let mut ys = y;
     let mode = model.initial_mode(&mut ys)?;
     let multipliers = section_multipliers(&model, &vars, &scale, mode, &ys, &dp)

@@ -27,7 +27,7 @@
 //! its phase relative to `e`: the measured describing function is
 //! `output_amplitude / amplitude * exp(j output_phase)`), the mean of `e` (`bias`), and `peak`
 //! (half the peak-to-peak of `e`, extremes refined by golden-section search). Only the projections
-//! `e(t)` and the element states of each step are kept (29 numbers a step), so long runs of large
+//! `e(t)` and the element states of each step are kept (37 numbers a step), so long runs of large
 //! loops stay small.
 //!
 //! # Hazards
@@ -201,19 +201,19 @@ pub struct TimeSimulation {
     pub crossings: Vec<LoopCrossing>,
 }
 
-/// A kept piece: its mode and the projections `(e, s0, s1)` of its step.
+/// A kept piece: its mode and the projections `(e, -C A x, s0, s1)` of its step.
 pub(crate) struct Track {
     pub(crate) t0: f64,
     pub(crate) t1: f64,
     pub(crate) mode: ElementMode,
-    pub(crate) p: DenseStep<3>,
+    pub(crate) p: DenseStep<4>,
 }
 
 impl Track {
     pub(crate) fn of<const N: usize>(model: &Model<N>, s: &Seg<N>) -> Self {
         let st = s.step;
-        let proj = |y: &[f64; N]| [model.e(y), y[N - 2], y[N - 1]];
-        let mut coef = [[0.0; 3]; 7];
+        let proj = |y: &[f64; N]| [model.e(y), model.ca_x(y), y[N - 2], y[N - 1]];
+        let mut coef = [[0.0; 4]; 7];
         for (k, c) in coef.iter_mut().enumerate() {
             *c = proj(&st.coef[k]);
         }
@@ -233,6 +233,17 @@ impl Track {
 
     fn e(&self, t: f64) -> f64 {
         self.p.eval_component(t, 0)
+    }
+
+    /// `e'` at `t` (from the projections: no full state needed).
+    fn e_dot<const N: usize>(&self, model: &Model<N>, t: f64) -> f64 {
+        let p = &self.p;
+        model.e_dot_of(
+            self.mode,
+            p.eval_component(t, 1),
+            p.eval_component(t, 0),
+            p.eval_component(t, 2),
+        )
     }
 }
 
@@ -297,7 +308,7 @@ pub(crate) fn fundamentals<const N: usize>(
                 let e = p.e(t);
                 i0 += wt * e;
                 if w != 0.0 {
-                    let u = model.output_of(p.mode, e, p.p.eval_component(t, 1));
+                    let u = model.output_of(p.mode, e, p.p.eval_component(t, 2));
                     let (sn, cn) = (w * (t - ta)).sin_cos();
                     let z = Complex64::new(cn, -sn) * wt;
                     ie += z * e;
@@ -318,11 +329,12 @@ const SECTION_SAMPLES: usize = 4;
 pub(crate) fn section_crossings<const N: usize>(
     model: &Model<N>,
     s: &Seg<N>,
+    track: &Track,
     prev: &mut Option<f64>,
     out: &mut Vec<(f64, [f64; N])>,
 ) {
     let st = s.step;
-    let g = |t: f64| model.e_dot(s.mode, &st.eval(t));
+    let g = |t: f64| track.e_dot(model, t);
     let mut ta = s.t0;
     let mut ga = model.e_dot(s.mode, &st.y0);
     if s.t0 == st.t0 && prev.is_some_and(|p| p > 0.0) && ga <= 0.0 {
@@ -467,10 +479,11 @@ fn simulate_n<const N: usize>(
                 next_sample += 1;
             }
         }
-        section_crossings(&model, seg, &mut prev_g, &mut crossings);
+        let track = Track::of(&model, seg);
+        section_crossings(&model, seg, &track, &mut prev_g, &mut crossings);
         let y1 = if seg.t1 < st.t1 { st.eval(seg.t1) } else { st.y1 };
         if seg.t1 > window_start {
-            tracks.push(Track::of(&model, seg));
+            tracks.push(track);
             for k in model.active() {
                 range[k] = range[k].max(y1[k].abs());
             }
