@@ -96,7 +96,7 @@ fn relay_orbit_equals_tsypkin() {
     let mut half = None;
     for w in grid.windows(2) {
         if g(w[0]).signum() != g(w[1]).signum() {
-            let h = bisect(&g, w[0], w[1]);
+            let h = bisect(g, w[0], w[1]);
             let x0 = x0_of(h);
             // e = -C x must rise at t = 0 (e' = -C (A x0 + B M) > 0).
             if -c.dot(&(&a * &x0 + &b * m)) > 0.0 {
@@ -149,7 +149,10 @@ fn saturation_orbit_stable_and_multipliers_match_perturbed_run() {
     assert_eq!(orbit.stability, OrbitStability::Stable);
     assert_eq!(orbit.multipliers.len(), 2);
     let rho = orbit.multipliers[0];
-    eprintln!("saturation orbit: w {:.9}, amplitude {:.9}, multipliers {:?}", orbit.w, orbit.amplitude, orbit.multipliers);
+    eprintln!(
+        "saturation orbit: w {:.9}, amplitude {:.9}, multipliers {:?}",
+        orbit.w, orbit.amplitude, orbit.multipliers
+    );
     // Perturb the section state and follow the section crossings of a long run.
     let y = &orbit.state;
     let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -182,7 +185,10 @@ fn saturation_orbit_stable_and_multipliers_match_perturbed_run() {
     assert!(dev[k1] > 1e2 * dev[dev.len() - 1]);
     let measured = (dev[k1] / dev[k0]).powf(1.0 / (k1 - k0) as f64);
     let rel = measured / rho.abs - 1.0;
-    eprintln!("largest multiplier {:.6}, measured decay {measured:.6}, rel {rel:.2e}", rho.abs);
+    eprintln!(
+        "largest multiplier {:.6}, measured decay {measured:.6}, rel {rel:.2e}",
+        rho.abs
+    );
     assert!(rel.abs() < 1e-3, "measured {measured} vs {}", rho.abs);
 }
 
@@ -260,7 +266,10 @@ fn twelfth_order_engine_loop_matches_linear_closed_loop() {
         emax = emax.max(e.abs());
     }
     assert!(run.history.len() > 70);
-    eprintln!("12th order: max |e - e_linear| = {worst:.2e}, max |e| = {emax:.2e}, relative {:.2e}", worst / emax);
+    eprintln!(
+        "12th order: max |e - e_linear| = {worst:.2e}, max |e| = {emax:.2e}, relative {:.2e}",
+        worst / emax
+    );
     assert!(worst / emax < 1e-8, "relative error {}", worst / emax);
 }
 
@@ -291,11 +300,18 @@ fn rate_limiter_fundamental_matches_exact_waveform() {
     let t1 = (-rate / (amp * w)).acos() / w;
     let slew = |t: f64| amp * (w * t1).sin() - rate * (t - t1);
     let t2 = bisect(|t| amp * (w * t).sin() - slew(t), t1 + 1e-9, t1 + PI / w);
-    assert!(amp * w * (w * t2).cos() <= rate, "tracking after the catch-up");
+    assert!(
+        amp * w * (w * t2).cos() <= rate,
+        "tracking after the catch-up"
+    );
     let half = PI / w;
     let u = |t: f64| -> f64 {
         let tau = (t - t1).rem_euclid(2.0 * half);
-        let (sign, tau) = if tau < half { (1.0, tau) } else { (-1.0, tau - half) };
+        let (sign, tau) = if tau < half {
+            (1.0, tau)
+        } else {
+            (-1.0, tau - half)
+        };
         let t = t1 + tau;
         sign * if t < t2 { slew(t) } else { amp * (w * t).sin() }
     };

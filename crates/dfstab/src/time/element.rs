@@ -249,12 +249,12 @@ impl<const N: usize> Model<N> {
         let mut dy = [0.0; N];
         let ed = self.linear_rhs(y, self.output(mode, y), &mut dy);
         dy[N - 2] = match (self.element, mode) {
-            (Element::Static { element }, ElementMode::EngagedUp | ElementMode::EngagedDown) => {
-                match element {
-                    StaticNonlinearity::Backlash { slope, .. } => slope * ed,
-                    _ => 0.0,
-                }
-            }
+            (
+                Element::Static {
+                    element: StaticNonlinearity::Backlash { slope, .. },
+                },
+                ElementMode::EngagedUp | ElementMode::EngagedDown,
+            ) => slope * ed,
             (Element::RateLimit { .. }, ElementMode::Tracking) => ed,
             (Element::RateLimit { rate }, ElementMode::SlewUp) => rate,
             (Element::RateLimit { rate }, ElementMode::SlewDown) => -rate,
@@ -272,10 +272,7 @@ impl<const N: usize> Model<N> {
         let two = |a, b| ([a, b], 2);
         match self.element {
             Element::Static { element } => match element {
-                StaticNonlinearity::Saturation {
-                    breakpoint: d,
-                    ..
-                }
+                StaticNonlinearity::Saturation { breakpoint: d, .. }
                 | StaticNonlinearity::DeadZone { half_width: d, .. } => match mode {
                     M::Upper => one((Ev::E(d), F, M::Inner)),
                     M::Lower => one((Ev::E(-d), R, M::Inner)),
@@ -322,7 +319,13 @@ impl<const N: usize> Model<N> {
 
     /// Enters `to` from `from` at state `y`: resets the element state and applies the entry rules
     /// (the rate limiter slews at once if `|e'| > rate`; a relay that would slide is an error).
-    fn enter(&self, from: ElementMode, to: ElementMode, y: &mut [f64; N], t: f64) -> Result<ElementMode> {
+    fn enter(
+        &self,
+        from: ElementMode,
+        to: ElementMode,
+        y: &mut [f64; N],
+        t: f64,
+    ) -> Result<ElementMode> {
         use ElementMode as M;
         match self.element {
             Element::Static { element } => match element {
@@ -500,7 +503,12 @@ pub(crate) enum Runner<'a, const N: usize> {
 
 impl<'a, const N: usize> Runner<'a, N> {
     /// A driver at `(t0, y0)`; the mode follows from the state.
-    pub(crate) fn new(model: &'a Model<N>, t0: f64, y0: [f64; N], settings: HybridSettings) -> Result<Self> {
+    pub(crate) fn new(
+        model: &'a Model<N>,
+        t0: f64,
+        y0: [f64; N],
+        settings: HybridSettings,
+    ) -> Result<Self> {
         if let Element::Engine { .. } = model.element {
             return Ok(Runner::Engine(HybridDriver::new(model, t0, y0, settings)?));
         }

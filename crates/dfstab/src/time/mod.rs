@@ -109,7 +109,8 @@ impl TimeLoop {
     pub fn element_states(&self) -> usize {
         match self.element {
             Element::Static { element } => match element {
-                StaticNonlinearity::RelayHysteresis { .. } | StaticNonlinearity::Backlash { .. } => 1,
+                StaticNonlinearity::RelayHysteresis { .. }
+                | StaticNonlinearity::Backlash { .. } => 1,
                 _ => 0,
             },
             Element::RateLimit { .. } => 1,

@@ -143,7 +143,10 @@ impl<const N: usize> ReturnMap<'_, N> {
                 detail: if bad {
                     "the motion diverged before returning to the section e' = 0".into()
                 } else {
-                    format!("no return to the section e' = 0 within {:.3} s", self.max_time)
+                    format!(
+                        "no return to the section e' = 0 within {:.3} s",
+                        self.max_time
+                    )
                 },
             });
         };
@@ -338,8 +341,10 @@ fn find_n<const N: usize>(
     };
     let mut ys = y;
     let mode = model.initial_mode(&mut ys)?;
-    let multipliers = section_multipliers(&model, &vars, &scale, mode, &ys, &dp)
-        .ok_or_else(|| no_conv("the eigenvalues of the return-map Jacobian did not converge".into()))?;
+    let multipliers =
+        section_multipliers(&model, &vars, &scale, mode, &ys, &dp).ok_or_else(|| {
+            no_conv("the eigenvalues of the return-map Jacobian did not converge".into())
+        })?;
     let spectral_radius = multipliers.first().map_or(0.0, |m| m.abs);
     let stability = if spectral_radius < 1.0 {
         OrbitStability::Stable
@@ -445,7 +450,9 @@ pub fn orbit_from_run(
     match run.result.outcome {
         Outcome::Diverged => return Err(no("the run diverged: no orbit near its end")),
         Outcome::Equilibrium => {
-            return Err(no("the run settles to the equilibrium: no oscillation to follow"))
+            return Err(no(
+                "the run settles to the equilibrium: no oscillation to follow",
+            ))
         }
         _ => {}
     }

@@ -93,7 +93,11 @@ impl TimeSimSettings {
     /// Checks every field; the error names it.
     pub fn validate(&self) -> Result<()> {
         if !(self.rtol.is_finite() && (1e-14..1e-2).contains(&self.rtol)) {
-            return Err(Error::invalid("rtol", self.rtol, "must be in [1e-14, 1e-2)"));
+            return Err(Error::invalid(
+                "rtol",
+                self.rtol,
+                "must be in [1e-14, 1e-2)",
+            ));
         }
         require_positive("atol", self.atol)?;
         require_positive("h_max", self.h_max)?;
@@ -337,7 +341,10 @@ pub(crate) fn section_crossings<const N: usize>(
     let g = |t: f64| track.e_dot(model, t);
     let mut ta = s.t0;
     let mut ga = model.e_dot(s.mode, &st.y0);
-    if s.t0 == st.t0 && prev.is_some_and(|p| p > 0.0) && ga <= 0.0 {
+    // A piece that starts its step (not the rest of a cut step) follows an event or a step end.
+    #[allow(clippy::float_cmp)]
+    let starts_step = s.t0 == st.t0;
+    if starts_step && prev.is_some_and(|p| p > 0.0) && ga <= 0.0 {
         out.push((s.t0, st.y0));
     }
     let cut = s.t1 < st.t1;
@@ -376,7 +383,11 @@ pub(crate) fn hybrid_settings(s: &TimeSimSettings) -> HybridSettings {
 
 /// Checks a start state; for the engine, `|beta| <= beta_l` (a start a rounding beyond is put on
 /// the stop).
-pub(crate) fn start_state<const N: usize>(model: &Model<N>, lp: &TimeLoop, v: &[f64]) -> Result<[f64; N]> {
+pub(crate) fn start_state<const N: usize>(
+    model: &Model<N>,
+    lp: &TimeLoop,
+    v: &[f64],
+) -> Result<[f64; N]> {
     check_state("initial", v, lp.state_len())?;
     let mut y = model.pack(v);
     if model.beta_limit > 0.0 {
@@ -481,7 +492,11 @@ fn simulate_n<const N: usize>(
         }
         let track = Track::of(&model, seg);
         section_crossings(&model, seg, &track, &mut prev_g, &mut crossings);
-        let y1 = if seg.t1 < st.t1 { st.eval(seg.t1) } else { st.y1 };
+        let y1 = if seg.t1 < st.t1 {
+            st.eval(seg.t1)
+        } else {
+            st.y1
+        };
         if seg.t1 > window_start {
             tracks.push(track);
             for k in model.active() {
@@ -501,7 +516,17 @@ fn simulate_n<const N: usize>(
     let mut result = if diverged {
         blank(Outcome::Diverged, t_final, window_start)
     } else {
-        analyse(&model, &tracks, &crossings, &events, &range, s, e_scale, window_start, t_final)
+        analyse(
+            &model,
+            &tracks,
+            &crossings,
+            &events,
+            &range,
+            s,
+            e_scale,
+            window_start,
+            t_final,
+        )
     };
     result.steps = runner.steps();
     result.events = events.len();
@@ -553,7 +578,11 @@ pub(crate) fn measure<const N: usize>(
     let span = tb - ta;
     let w = 2.0 * PI * cycles as f64 / span;
     let (i0, ie, iu) = fundamentals(model, tracks, ta, tb, w);
-    let phase = if ie.norm() > 0.0 { (iu / ie).arg() } else { 0.0 };
+    let phase = if ie.norm() > 0.0 {
+        (iu / ie).arg()
+    } else {
+        0.0
+    };
     (
         w,
         2.0 / span * ie.norm(),
@@ -618,7 +647,11 @@ fn analyse<const N: usize>(
         (acc.0.max(a), acc.1.min(a), acc.2 + a)
     });
     let amean = asum / amps.len() as f64;
-    r.steadiness = Some(if amean > 0.0 { (amax - amin) / amean } else { 0.0 });
+    r.steadiness = Some(if amean > 0.0 {
+        (amax - amin) / amean
+    } else {
+        0.0
+    });
     // Cycle-to-cycle change of the section state, component by component relative to its
     // largest magnitude at the window's step ends.
     let mut change: f64 = 0.0;
