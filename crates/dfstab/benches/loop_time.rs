@@ -6,8 +6,13 @@
 //! the return map with its multipliers, from the last section crossing of that run; the run is
 //! outside the timing).
 //!
-//! Targets (issue 10): under 20 ms each. Recorded medians (2 cores shared with other jobs):
-//! see the commit message of this file's last change.
+//! Targets (issue 10): under 20 ms each. Recorded medians (2 cores, load average about 6 from
+//! other jobs): 300 s simulation 45.9 ms (10 051 steps, about 4.6 us a step for the 16-slot
+//! state), exact orbit 27.0 ms (1 Newton iteration, 31 periods of integration: two
+//! finite-difference Jacobians of 14 columns). Both miss the target on this loaded machine; the
+//! step count is set by the 80 and 100 rad/s filters (DOP853 at `rtol` 1e-10 takes about 33 steps
+//! a second). With filters at 15-30 rad/s the same loop takes 5 610 steps and the orbit 17 periods
+//! (the last Newton Jacobian reused for the multipliers).
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

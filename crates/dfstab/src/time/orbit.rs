@@ -417,18 +417,17 @@ fn section_multipliers<const N: usize>(
     let h = DMatrix::identity(k, k) - (&v * v.transpose()) * (2.0 / vv);
     let q = h.columns(1, k - 1).into_owned();
     let m = q.transpose() * dp * &q;
-    let schur = nalgebra::Schur::try_new(m, f64::EPSILON, 2000)?;
-    let mut ev: Vec<Complex64> = schur.complex_eigenvalues().iter().copied().collect();
-    ev.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
-    Some(
-        ev.into_iter()
-            .map(|z| Multiplier {
-                re: z.re,
-                im: z.im,
-                abs: z.norm(),
-            })
-            .collect(),
-    )
+    let eig = nalgebra::Schur::try_new(m, f64::EPSILON, 2000)?.complex_eigenvalues();
+    let mut out: Vec<Multiplier> = eig
+        .iter()
+        .map(|z: &Complex64| Multiplier {
+            re: z.re,
+            im: z.im,
+            abs: z.norm(),
+        })
+        .collect();
+    out.sort_by(|a, b| b.abs.total_cmp(&a.abs));
+    Some(out)
 }
 
 /// The orbit near the end of a run: Newton from its last section crossing, with the interval
