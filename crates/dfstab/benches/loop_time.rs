@@ -25,7 +25,7 @@ use dfstab::poly::Poly;
 use dfstab::tf::Tf;
 use dfstab::time::orbit::find_orbit;
 use dfstab::time::sim::{simulate, TimeSimSettings};
-use dfstab::time::{series, TimeLoop};
+use dfstab::time::TimeLoop;
 use dfstab::vehicle::Vehicle;
 
 fn filtered_paper_loop() -> TimeLoop {
@@ -37,10 +37,10 @@ fn filtered_paper_loop() -> TimeLoop {
     let mut ss = StateSpace::from_tf(&l).unwrap();
     for w in [40.0, 50.0, 60.0, 80.0] {
         let f = tf(vec![w * w], vec![w * w, 1.4 * w, 1.0]);
-        ss = series(&ss, &StateSpace::from_tf(&f).unwrap()).unwrap();
+        ss = ss.series(&StateSpace::from_tf(&f).unwrap());
     }
     let f = tf(vec![100.0], vec![100.0, 1.0]);
-    ss = series(&ss, &StateSpace::from_tf(&f).unwrap()).unwrap();
+    ss = ss.series(&StateSpace::from_tf(&f).unwrap());
     assert_eq!(ss.order(), 12);
     TimeLoop::new(ss, Element::engine(0.4, 2.0, 45.0).unwrap()).unwrap()
 }

@@ -115,6 +115,7 @@ impl Loop {
             "a1",
         )?;
         l.a0 = Some(a0);
+        l.plant = Some(crate::plant::VehicleLoop::rigid(vehicle.clone()));
         Ok(l)
     }
 
@@ -188,6 +189,18 @@ impl Loop {
     /// The characteristic polynomial `P = P0 + k P1` of the loop closed through
     /// [`Loop::linearisation`].
     pub fn char_poly_parts(&self) -> Result<(Poly, Poly)> {
+        let lp = &self.linear;
+        if let Element::Engine { xi, wn, .. } = self.element {
+            if lp.p1 == Poly::monomial(1.0, 1) && lp.p0.degree().unwrap_or(0) == 0 {
+                // The paper's form (a0 + a1 s) A/C: the same polynomials as `linear`, bit for bit.
+                let p = crate::linear::LoopParams {
+                    xi,
+                    wn,
+                    a0: lp.p0.coeff(0),
+                };
+                return Ok(crate::linear::char_poly_parts(&lp.tf, &p));
+            }
+        }
         Ok(self.affine().char_poly_parts(&self.linearisation()?))
     }
 
@@ -198,10 +211,66 @@ impl Loop {
     }
 
     /// A state-space realisation of `L` at the loop's gain, from the nonlinearity's output `u` to
-    /// `y = L u` (so `e = -y`), controllable canonical form of the common-denominator transfer function.
+    /// `y = L u` (so `e = -y`): the vehicle's physical states for vehicle loops
+    /// ([`crate::plant::VehicleLoop::state_space`]), otherwise the controllable canonical form of the
+    /// common-denominator transfer function.
     pub fn state_space(&self) -> Result<StateSpace> {
-        StateSpace::from_tf(&self.linear.transfer_function())
+        match (&self.plant, self.a0) {
+            (Some(p), Some(a0)) => p.state_space(a0, self.linear.k),
+            _ => StateSpace::from_tf(&self.linear.transfer_function()),
+        }
     }
+
+    /// The loop in the time domain ([`crate::time`]): [`Loop::state_space`] with the element.
+    pub fn time_loop(&self) -> Result<crate::time::TimeLoop> {
+        crate::time::TimeLoop::new(self.state_space()?, self.element)
+    }
+
+    /// The exact set of stable gains `k > 0` of the loop closed through its linearisation, with
+    /// every gain where a closed-loop root crosses the imaginary axis ([`crate::linear`]'s crossing
+    /// method on `P = P0 + k P1`). For the paper's loop this is [`crate::linear::stable_set`].
+    pub fn stable_gains(&self) -> Result<GainStability> {
+        let (p0, p1) = self.char_poly_parts()?;
+        let (stable, crossings) = match (self.element, self.a0) {
+            (Element::Engine { wn, .. }, Some(_)) => {
+                crate::linear::stable_gain_intervals_scaled(&p0, &p1, wn.max(1.0))
+            }
+            _ => crate::linear::stable_gain_intervals(&p0, &p1),
+        };
+        Ok(GainStability {
+            gain: self.gain.name.clone(),
+            stable,
+            crossings,
+        })
+    }
+
+    /// The boundary branches `amplitude(k)` (figures 12-13 for the paper's loop) along the gain up
+    /// to `opts.a1_max`, by pseudo-arclength continuation from the linear crossings and from the
+    /// limit cycles the global search finds ([`crate::balance::boundary_branches`]).
+    pub fn boundaries(
+        &self,
+        opts: &crate::balance::ContinuationOptions,
+        every_branch: bool,
+    ) -> Result<(Vec<crate::balance::Branch>, Vec<f64>)> {
+        let df = self.describing(every_branch)?;
+        let table = crate::balance::DfTable::new(&df, self.search_box())?;
+        let cr = match self.stable_gains() {
+            Ok(g) => g.crossings,
+            Err(_) => Vec::new(),
+        };
+        crate::balance::boundary_branches(&table, &self.linear, &cr, opts)
+    }
+}
+
+/// The stable gains of a loop: [`Loop::stable_gains`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GainStability {
+    /// The gain's name.
+    pub gain: String,
+    /// Stable intervals of the gain (`k > 0`).
+    pub stable: Vec<crate::linear::Interval>,
+    /// Gains where a closed-loop root is on the imaginary axis, ascending, with the frequency.
+    pub crossings: Vec<crate::linear::Crossing>,
 }
 
 /// The describing function of an [`Element`] (see the module docs for the amplitude scale).

@@ -141,3 +141,120 @@ fn improper_loops_and_bad_elements_are_refused() {
     let err = Loop::siso(&ok, e, "k", f64::NAN).unwrap_err().to_string();
     assert!(err.contains("`k`"), "{err}");
 }
+
+#[test]
+fn the_papers_stable_gains_are_linear_stable_set_exactly() {
+    let v = Vehicle::max_q();
+    let plant = v.plant().unwrap();
+    for (xi, wn, a0) in [
+        (0.7, 2.0, 10.0),
+        (0.4, 3.0, 20.0),
+        (0.7, 5.0, 40.0),
+        (0.4, 2.0, 20.0),
+    ] {
+        let l = Loop::lester(&v, a0, 1.0, xi, wn, 90.0).unwrap();
+        let g = l.stable_gains().unwrap();
+        let set = dfstab::linear::stable_set(
+            &plant,
+            &dfstab::linear::LoopParams::new(xi, wn, a0).unwrap(),
+        );
+        assert_eq!(g.stable, set.stable_a1, "xi {xi} wn {wn} a0 {a0}");
+        assert_eq!(g.crossings, set.crossings);
+        assert_eq!(g.gain, "a1");
+    }
+}
+
+/// The exact orbit of the paper's loop through the general time domain (physical states of the
+/// vehicle builder) equals the paper-loop orbit of `dfstab orbit` (README: 1.067400, 2.158456).
+#[test]
+fn the_papers_orbit_through_the_general_loop() {
+    use dfstab::orbit::OrbitSettings;
+    use dfstab::time::{orbit::orbit_from_run, sim::simulate, sim::TimeSimSettings};
+    let l = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 45.0).unwrap();
+    let tl = l.time_loop().unwrap();
+    let mut x0 = vec![0.0; tl.state_len()];
+    x0[tl.order()] = 0.05; // the engine angle, rad
+    let run = simulate(&tl, &x0, 300.0, &TimeSimSettings::default()).unwrap();
+    let o = orbit_from_run(&tl, &run, &OrbitSettings::default()).unwrap();
+    let sigma = o.amplitude / 45f64.to_radians();
+    assert!((sigma - 1.067400).abs() < 1e-6, "sigma {sigma}");
+    assert!((o.w - 2.158456).abs() < 1e-6, "w {}", o.w);
+    assert!(
+        (o.spectral_radius - 0.77268).abs() < 1e-4,
+        "rho {}",
+        o.spectral_radius
+    );
+}
+
+/// Bending modes: every crossing gain of the loop (its linearisation through the engine) puts an
+/// eigenvalue of the independently built closed-loop state matrix on the imaginary axis.
+#[test]
+fn vehicle_loop_crossings_are_closed_loop_eigenvalues() {
+    use dfstab::lti::eigenvalues;
+    let plant = dfstab::plant::example_12th_order();
+    for (a0, xi, wn) in [(20.0, 0.4, 3.0), (10.0, 0.7, 5.0), (30.0, 0.4, 8.0)] {
+        let spec = dfstab::loopfile::LoopSpec::Vehicle {
+            plant: plant.clone(),
+            a0,
+            a1: 1.0,
+            xi,
+            wn,
+            beta_limit_deg: 90.0,
+        };
+        let l = spec.build().unwrap();
+        let g = l.stable_gains().unwrap();
+        assert!(!g.crossings.is_empty());
+        for c in g.crossings.iter().filter(|c| c.w.is_finite()) {
+            let m = plant.closed_loop_matrix(a0, c.a1, xi, wn).unwrap();
+            let ev = eigenvalues(&m).unwrap();
+            let best = ev
+                .iter()
+                .map(|z| (z.re.abs() + (z.im.abs() - c.w).abs()) / c.w.max(1.0))
+                .fold(f64::INFINITY, f64::min);
+            assert!(best < 1e-9, "a0 {a0} a1 {} w {}: {best:e}", c.a1, c.w);
+        }
+    }
+}
+
+/// The 12th-order vehicle loop (rigid body, 3 bending modes, 2 filters): its exact orbit and its
+/// harmonic balance agree where the filter hypothesis holds, as for the rigid loop (README: -0.36 %,
+/// +0.09 % at 45 degrees).
+#[test]
+fn twelfth_order_orbit_and_harmonic_balance_agree() {
+    use dfstab::orbit::OrbitSettings;
+    use dfstab::time::{orbit::orbit_from_run, sim::simulate, sim::TimeSimSettings};
+    let spec = dfstab::loopfile::LoopSpec::Vehicle {
+        plant: dfstab::plant::example_12th_order(),
+        a0: 20.0,
+        a1: 35.0,
+        xi: 0.4,
+        wn: 2.0,
+        beta_limit_deg: 45.0,
+    };
+    let l = spec.build().unwrap();
+    let case = l.case(l.search_box(), false).unwrap();
+    let hb = case
+        .limit_cycles
+        .cycles
+        .iter()
+        .find(|c| c.stability == Stability::Stable)
+        .expect("a stable cycle");
+    assert!(hb.harmonic_ratio.unwrap() < 0.2, "{hb:?}");
+    let tl = l.time_loop().unwrap();
+    assert_eq!(tl.order(), 12);
+    let mut x0 = vec![0.0; tl.state_len()];
+    x0[tl.order()] = 0.05;
+    let run = simulate(&tl, &x0, 300.0, &TimeSimSettings::default()).unwrap();
+    let o = orbit_from_run(&tl, &run, &OrbitSettings::default()).unwrap();
+    let sigma = o.amplitude / 45f64.to_radians();
+    eprintln!(
+        "HB sigma {} w {}; orbit sigma {sigma} w {} rho {}",
+        hb.sigma, hb.w, o.w, o.spectral_radius
+    );
+    assert!(
+        (sigma / hb.sigma - 1.0).abs() < 0.02,
+        "sigma {sigma} vs {}",
+        hb.sigma
+    );
+    assert!((o.w / hb.w - 1.0).abs() < 0.01, "w {} vs {}", o.w, hb.w);
+}

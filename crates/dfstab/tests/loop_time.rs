@@ -12,7 +12,7 @@ use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
 use dfstab::time::orbit::{find_orbit, orbit_from_run};
 use dfstab::time::sim::{simulate, TimeSimSettings};
-use dfstab::time::{series, TimeLoop};
+use dfstab::time::TimeLoop;
 use dfstab::Error;
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
@@ -215,7 +215,7 @@ fn twelve() -> StateSpace {
     ];
     let mut ss = mode(modes[0].0, modes[0].1, modes[0].2);
     for &(w, z, g) in &modes[1..] {
-        ss = series(&ss, &mode(w, z, g)).unwrap();
+        ss = ss.series(&mode(w, z, g));
     }
     ss
 }

@@ -49,8 +49,6 @@ pub mod element;
 pub mod orbit;
 pub mod sim;
 
-use nalgebra::{DMatrix, DVector};
-
 use crate::error::{Error, Result};
 use crate::lti::StateSpace;
 use crate::nonlinearity::Element;
@@ -156,31 +154,6 @@ impl TimeLoop {
         }
         Ok(x.iter().chain(s).copied().collect())
     }
-}
-
-/// The cascade `u -> first -> second -> y` of two single-input single-output systems (the output
-/// of `first` drives `second`): `A = [[A1, 0], [B2 C1, A2]]`, `B = [B1; B2 D1]`, `C = [D2 C1, C2]`,
-/// `D = D2 D1`. Keeps a well-conditioned realisation of a long chain (a product of transfer
-/// functions in controllable canonical form would not be).
-///
-/// # Errors
-///
-/// Those of [`StateSpace::new`] (never for valid parts).
-pub fn series(first: &StateSpace, second: &StateSpace) -> Result<StateSpace> {
-    let (n1, n2) = (first.order(), second.order());
-    let n = n1 + n2;
-    let mut a = DMatrix::zeros(n, n);
-    a.view_mut((0, 0), (n1, n1)).copy_from(&first.a);
-    a.view_mut((n1, n1), (n2, n2)).copy_from(&second.a);
-    a.view_mut((n1, 0), (n2, n1))
-        .copy_from(&(&second.b * first.c.transpose()));
-    let mut b = DVector::zeros(n);
-    b.rows_mut(0, n1).copy_from(&first.b);
-    b.rows_mut(n1, n2).copy_from(&(&second.b * first.d));
-    let mut c = DVector::zeros(n);
-    c.rows_mut(0, n1).copy_from(&(&first.c * second.d));
-    c.rows_mut(n1, n2).copy_from(&second.c);
-    StateSpace::new(a, b, c, first.d * second.d)
 }
 
 /// The integration capacity for `n` linear states (see the module docs).
