@@ -5,6 +5,7 @@
 
 mod commands;
 mod common;
+mod general;
 mod plots;
 mod report;
 mod report_html;
@@ -27,6 +28,8 @@ struct Cli {
 enum Command {
     /// Show the vehicle coefficients in use, or print an editable TOML template.
     Vehicle(commands::vehicle::Args),
+    /// Loop files (--loop FILE): a commented template, or the loop a file builds.
+    Loop(commands::loop_file::Args),
     /// Linear stability boundaries (paper figure 8): stable a1 and mu intervals per (xi, wn, a0).
     Linear(commands::linear::Args),
     /// Gain-phase data of G(jw) (paper figure 9) and the linear loop's margins.
@@ -64,6 +67,7 @@ fn main() {
     let result = match &cli.command {
         Command::Vehicle(a) => commands::vehicle::run(a),
         Command::Linear(a) => commands::linear::run(a),
+        Command::Loop(a) => commands::loop_file::run(a),
         Command::GainPhase(a) => commands::gain_phase::run(a),
         Command::RootLocus(a) => commands::root_locus::run(a),
         Command::Simulate(a) => commands::simulate::run(a),

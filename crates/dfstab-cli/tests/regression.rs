@@ -50,7 +50,8 @@ fn compare(path: &str, want: &Value, got: &Value, errs: &mut Vec<String>) {
                 a.as_f64().unwrap_or(f64::NAN),
                 b.as_f64().unwrap_or(f64::NAN),
             );
-            if !((a - b).abs() <= REL * a.abs().max(b.abs()) + ABS) {
+            let close = (a - b).abs() <= REL * a.abs().max(b.abs()) + ABS;
+            if !close {
                 errs.push(format!("{path}: {a} -> {b}"));
             }
         }

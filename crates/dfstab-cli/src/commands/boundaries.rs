@@ -33,6 +33,8 @@ pub struct Args {
     beta_limit: f64,
     #[command(flatten)]
     vehicle: VehicleArg,
+    #[command(flatten)]
+    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -57,6 +59,15 @@ struct CurveOut {
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
+    if let Some(spec) = args.looparg.spec(dfstab::loopfile::Overrides {
+        a0: crate::general::single("--a0", &args.a0)?,
+        a1: None,
+        xi: crate::general::typed("--xi", args.xi),
+        wn: crate::general::single("--wn", &args.wn)?,
+        beta_limit_deg: crate::general::typed("--beta-limit", args.beta_limit),
+    })? {
+        return crate::general::boundaries(&spec, args.a1_max, args.format);
+    }
     let plant = args.vehicle.load()?.plant()?;
     let opts = ContinuationOptions {
         a1_max: args.a1_max,

@@ -30,6 +30,8 @@ pub struct Args {
     points: usize,
     #[command(flatten)]
     vehicle: VehicleArg,
+    #[command(flatten)]
+    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -37,6 +39,16 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(spec) = args.looparg.spec(dfstab::loopfile::Overrides {
+        a0: crate::general::typed("--a0", args.a0),
+        a1: None,
+        xi: crate::general::typed("--xi", args.xi),
+        wn: crate::general::typed("--wn", args.wn),
+        beta_limit_deg: None,
+    })? {
+        let ws = dfstab::linear::log_grid(args.w_min, args.w_max, args.points)?;
+        return crate::general::gain_phase(&spec, &args.looparg, Some(&args.a1), &ws, args.format);
+    }
     let vehicle = args.vehicle.load()?;
     let plant = vehicle.plant()?;
     let p = LoopParams::new(args.xi, args.wn, args.a0)?;

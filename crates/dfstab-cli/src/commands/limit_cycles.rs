@@ -40,6 +40,8 @@ pub struct Args {
     all_branches: bool,
     #[command(flatten)]
     vehicle: VehicleArg,
+    #[command(flatten)]
+    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -85,6 +87,21 @@ fn verdict_text(v: &Verdict) -> String {
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
+    if let Some(spec) = args.looparg.spec(dfstab::loopfile::Overrides {
+        a0: crate::general::single("--a0", &args.a0)?,
+        a1: None,
+        xi: crate::general::typed("--xi", args.xi),
+        wn: crate::general::single("--wn", &args.wn)?,
+        beta_limit_deg: crate::general::typed("--beta-limit", args.beta_limit),
+    })? {
+        return crate::general::limit_cycles(
+            &spec,
+            &args.looparg,
+            Some(&args.a1),
+            args.all_branches,
+            args.format,
+        );
+    }
     let plant = args.vehicle.load()?.plant()?;
     let nls = args
         .wn

@@ -18,6 +18,8 @@ pub struct Args {
     a0: NumList,
     #[command(flatten)]
     vehicle: VehicleArg,
+    #[command(flatten)]
+    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -51,6 +53,15 @@ fn csv_intervals(ivs: &[Interval]) -> String {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(spec) = args.looparg.spec(dfstab::loopfile::Overrides {
+        a0: crate::general::single("--a0", &args.a0)?,
+        a1: None,
+        xi: crate::general::single("--xi", &args.xi)?,
+        wn: crate::general::single("--wn", &args.wn)?,
+        beta_limit_deg: None,
+    })? {
+        return crate::general::linear(&spec, args.format);
+    }
     let vehicle = args.vehicle.load()?;
     let plant = vehicle.plant()?;
     let res = analyze(&plant, &args.xi.0, &args.wn.0, &args.a0.0)?;

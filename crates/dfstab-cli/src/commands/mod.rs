@@ -6,6 +6,7 @@ pub mod df;
 pub mod gain_phase;
 pub mod limit_cycles;
 pub mod linear;
+pub mod loop_file;
 pub mod orbit;
 pub mod report;
 pub mod root_locus;

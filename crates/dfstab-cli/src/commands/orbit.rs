@@ -38,6 +38,17 @@ pub struct Args {
     rtol: f64,
     #[command(flatten)]
     vehicle: VehicleArg,
+    /// With --loop: the initial state of the loop's linear part, one value per state (default:
+    /// 0.01 in the first state, 0 elsewhere; the element starts at rest).
+    #[arg(
+        long,
+        value_name = "LIST",
+        requires = "loop_file",
+        allow_hyphen_values = true
+    )]
+    x0: Option<crate::common::NumList>,
+    #[command(flatten)]
+    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -95,6 +106,18 @@ fn rows(o: &PeriodicOrbit) -> Vec<(String, String, &'static str)> {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(spec) = args
+        .looparg
+        .spec(crate::general::loop_overrides(&args.lp))?
+    {
+        return crate::general::orbit_loop(
+            &spec,
+            &args.looparg,
+            args.t_end,
+            args.x0.as_ref(),
+            args.format,
+        );
+    }
     let mut cfg = args.lp.config();
     cfg.vehicle = args.vehicle.load()?;
     cfg.t_end = args.t_end;

@@ -149,6 +149,17 @@ pub struct Args {
     sample_dt: f64,
     #[command(flatten)]
     vehicle: VehicleArg,
+    /// With --loop: the initial state of the loop's linear part, one value per state (default:
+    /// 0.01 in the first state, 0 elsewhere; the element starts at rest).
+    #[arg(
+        long,
+        value_name = "LIST",
+        requires = "loop_file",
+        allow_hyphen_values = true
+    )]
+    x0: Option<crate::common::NumList>,
+    #[command(flatten)]
+    looparg: crate::general::LoopFileArg,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -210,6 +221,18 @@ fn summary_rows(r: &SimResult) -> Vec<(&'static str, String, &'static str)> {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(spec) = args
+        .looparg
+        .spec(crate::general::loop_overrides(&args.lp))?
+    {
+        return crate::general::simulate_loop(
+            &spec,
+            &args.looparg,
+            args.t_end,
+            args.x0.as_ref(),
+            args.format,
+        );
+    }
     let vehicle = args.vehicle.load()?;
     let mut cfg = args.lp.config();
     cfg.vehicle = vehicle;

@@ -311,7 +311,7 @@ fn fig10_part(plant: &dfstab::tf::Tf, par: &Parameters, a1: f64) -> anyhow::Resu
     let table = DfTable::new(&nl, SearchBox::default())?;
     let c = case(&table, plant, xi, wn, a0, a1)
         .with_context(|| format!("figure 10: limit cycles for a1 = {a1}"))?;
-    let lp = LinearPart::paper(&plant, a0, a1);
+    let lp = LinearPart::paper(plant, a0, a1);
     let (w0, w1, nw) = par.fig10_w_range;
     let (s0, s1, ns) = par.fig10_sigma_range;
     let ws = log_grid(w0, w1, nw)?;

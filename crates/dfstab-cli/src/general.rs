@@ -1,0 +1,526 @@
+//! `--loop FILE`: the commands on a loop file (a general SISO loop, or a vehicle with bending and
+//! slosh modes and autopilot filters), through the library's one loop path ([`dfstab::feedback`]).
+//!
+//! On vehicle loops, `--a0`, `--a1`, `--xi`, `--wn` and `--beta-limit` typed on the command line
+//! override the file (a flag's default does not); the gain path is `a1`. On general loops the gain
+//! path is the file's `gain` (named by `gain_name`, `k` by default) and `--gain` lists its values.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use dfstab::feedback::Loop;
+use dfstab::loopfile::{LoopSpec, Overrides};
+use dfstab::orbit::OrbitSettings;
+use dfstab::time::{orbit::orbit_from_run, sim::simulate, sim::TimeSimSettings};
+
+use crate::common::{self, Format, NumList};
+
+/// The `--loop FILE` and `--gain` options.
+#[derive(Debug, Clone, clap::Args)]
+pub struct LoopFileArg {
+    /// Analyse the loop of a loop file (TOML, see `dfstab loop --template`) instead of the paper's
+    /// loop: a transfer function or state space with any nonlinearity, or a vehicle with bending
+    /// and slosh modes and autopilot filters. On vehicle loops --a0, --a1, --xi, --wn and
+    /// --beta-limit typed on the command line override the file.
+    #[arg(long = "loop", value_name = "FILE")]
+    pub loop_file: Option<PathBuf>,
+    /// With --loop: value(s) of the loop's gain path (`a1` for vehicle loops, where --a1 does the
+    /// same; the file's `gain` otherwise); default: the file's value. Lists: `a,b,c` or
+    /// `start:stop:step`.
+    #[arg(
+        long,
+        value_name = "LIST",
+        requires = "loop_file",
+        allow_hyphen_values = true
+    )]
+    pub gain: Option<NumList>,
+}
+
+/// Whether `flag` (e.g. `--a1`) was typed on the command line, as `--a1 V` or `--a1=V`.
+pub fn given(flag: &str) -> bool {
+    std::env::args_os().skip(1).any(|a| {
+        a.to_str().is_some_and(|s| {
+            s == flag
+                || s.strip_prefix(flag)
+                    .is_some_and(|rest| rest.starts_with('='))
+        })
+    })
+}
+
+/// The single value of a list flag typed with `--loop` (`None` when not typed).
+pub fn single(flag: &str, list: &NumList) -> Result<Option<f64>> {
+    if !given(flag) {
+        return Ok(None);
+    }
+    match list.0.as_slice() {
+        [v] => Ok(Some(*v)),
+        _ => bail!("with --loop, {flag} takes one value (got {})", list.0.len()),
+    }
+}
+
+/// The value of a scalar flag when typed.
+pub fn typed(flag: &str, v: f64) -> Option<f64> {
+    given(flag).then_some(v)
+}
+
+/// The overrides typed for a single-run command (`simulate`, `orbit`).
+pub fn loop_overrides(lp: &common::LoopArgs) -> Overrides {
+    Overrides {
+        a0: typed("--a0", lp.a0),
+        a1: typed("--a1", lp.a1),
+        xi: typed("--xi", lp.xi),
+        wn: typed("--wn", lp.wn),
+        beta_limit_deg: typed("--beta-limit", lp.beta_limit),
+    }
+}
+
+impl LoopFileArg {
+    /// The loop file read and checked, with the overrides applied; `None` without `--loop`.
+    pub fn spec(&self, o: Overrides) -> Result<Option<LoopSpec>> {
+        let Some(path) = &self.loop_file else {
+            return Ok(None);
+        };
+        let spec = dfstab::loopfile::read(path)?;
+        let spec = spec
+            .with_overrides(&o)
+            .with_context(|| format!("loop file {}", path.display()))?;
+        // Build once to check the whole loop before any work.
+        spec.build()?;
+        Ok(Some(spec))
+    }
+
+    /// The gains to analyse: `--gain`, else the loop's own.
+    pub fn gains(&self, l: &Loop, a1_list: Option<&NumList>) -> Vec<f64> {
+        if let Some(g) = &self.gain {
+            return g.0.clone();
+        }
+        if let (Some(_), Some(a1)) = (l.a0, a1_list) {
+            if given("--a1") {
+                return a1.0.clone();
+            }
+        }
+        vec![l.gain.value]
+    }
+}
+
+/// `beta_l` in radians for engine loops (so `sigma = amplitude / beta_l`), `None` otherwise.
+fn engine_scale(l: &Loop) -> Option<f64> {
+    match l.element {
+        dfstab::nonlinearity::Element::Engine { beta_limit_deg, .. } => {
+            Some(beta_limit_deg.to_radians())
+        }
+        _ => None,
+    }
+}
+
+fn describe(l: &Loop) -> serde_json::Value {
+    serde_json::json!({
+        "gain_name": l.gain.name,
+        "gain": l.gain.value,
+        "a0": l.a0,
+        "element": l.element,
+        "order": l.linear.transfer_function().den.degree(),
+    })
+}
+
+fn out_rows(fmt: Format, header: &[&str], rows: Vec<Vec<String>>) -> Result<()> {
+    if fmt == Format::Csv {
+        common::print(&common::to_csv(header, &rows)?)
+    } else {
+        common::print(&common::to_table(header, &rows))
+    }
+}
+
+fn f(fmt: Format, x: f64) -> String {
+    if fmt == Format::Csv {
+        common::num(x)
+    } else {
+        common::sig(x, 6)
+    }
+}
+
+/// `linear --loop`: the exact stable intervals of the gain and every crossing.
+pub fn linear(spec: &LoopSpec, fmt: Format) -> Result<()> {
+    let l = spec.build()?;
+    let g = l
+        .stable_gains()
+        .context("linear stability of the loop file")?;
+    match fmt {
+        Format::Json => common::print(&common::to_json(&serde_json::json!({
+            "loop": describe(&l),
+            "stable": g.stable,
+            "crossings": g.crossings.iter().map(|c| serde_json::json!({"gain": c.a1, "w": c.w})).collect::<Vec<_>>(),
+        }))?),
+        _ => {
+            let mut rows = Vec::new();
+            for iv in &g.stable {
+                rows.push(vec![
+                    "stable".into(),
+                    f(fmt, iv.lo),
+                    iv.hi.map_or("inf".into(), |h| f(fmt, h)),
+                    String::new(),
+                ]);
+            }
+            if g.stable.is_empty() {
+                rows.push(vec![
+                    "stable".into(),
+                    "none".into(),
+                    String::new(),
+                    String::new(),
+                ]);
+            }
+            for c in &g.crossings {
+                rows.push(vec![
+                    "crossing".into(),
+                    f(fmt, c.a1),
+                    String::new(),
+                    if c.w.is_finite() {
+                        f(fmt, c.w)
+                    } else {
+                        "inf".into()
+                    },
+                ]);
+            }
+            let lo = format!("{}_lo", g.gain);
+            let hi = format!("{}_hi", g.gain);
+            out_rows(fmt, &["row", &lo, &hi, "w_rad_s"], rows)
+        }
+    }
+}
+
+/// `gain-phase --loop`: `|L(jw)|`, dB and continuous phase at each gain.
+pub fn gain_phase(
+    spec: &LoopSpec,
+    arg: &LoopFileArg,
+    a1: Option<&NumList>,
+    ws: &[f64],
+    fmt: Format,
+) -> Result<()> {
+    let base = spec.build()?;
+    let gains = arg.gains(&base, a1);
+    let mut curves = Vec::new();
+    for &k in &gains {
+        let l = base.with_gain(k);
+        let tf = l.linear.transfer_function();
+        let pts = dfstab::linear::gain_phase(&tf, ws);
+        curves.push((k, pts));
+    }
+    match fmt {
+        Format::Json => common::print(&common::to_json(&serde_json::json!({
+            "loop": describe(&base),
+            "curves": curves.iter().map(|(k, p)| serde_json::json!({"gain": k, "points": p})).collect::<Vec<_>>(),
+        }))?),
+        _ => {
+            let mut rows = Vec::new();
+            for (k, pts) in &curves {
+                for p in pts {
+                    rows.push(vec![
+                        f(fmt, *k),
+                        f(fmt, p.w),
+                        f(fmt, p.mag),
+                        f(fmt, p.mag_db),
+                        f(fmt, p.phase_deg),
+                    ]);
+                }
+            }
+            let g = base.gain.name.clone();
+            out_rows(fmt, &[&g, "w_rad_s", "mag", "mag_db", "phase_deg"], rows)
+        }
+    }
+}
+
+/// `limit-cycles --loop`: every solution of `1 + N L = 0` at each gain, with its stability.
+pub fn limit_cycles(
+    spec: &LoopSpec,
+    arg: &LoopFileArg,
+    a1: Option<&NumList>,
+    all_branches: bool,
+    fmt: Format,
+) -> Result<()> {
+    let base = spec.build()?;
+    let gains = arg.gains(&base, a1);
+    let scale = base.describing(false)?;
+    let scale = dfstab::balance::Nonlinearity::beta_limit_rad(&scale);
+    let mut cases = Vec::new();
+    for &k in &gains {
+        let l = base.with_gain(k);
+        cases.push(l.case(l.search_box(), all_branches)?);
+    }
+    let engine = matches!(base.element, dfstab::nonlinearity::Element::Engine { .. });
+    match fmt {
+        Format::Json => {
+            let cs: Vec<_> = cases
+                .iter()
+                .map(|c| {
+                    serde_json::json!({
+                        "gain": c.gain,
+                        "linearly_stable": c.linearly_stable,
+                        "verdict": c.verdict,
+                        "limit_cycles": c.limit_cycles.cycles.iter().map(|l| serde_json::json!({
+                            "amplitude": l.sigma * scale,
+                            "sigma": engine.then_some(l.sigma),
+                            "beta0_deg": engine.then_some(l.beta0_deg),
+                            "w": l.w, "stability": l.stability, "branch": l.branch,
+                            "residual": l.residual, "harmonic_ratio": l.harmonic_ratio,
+                        })).collect::<Vec<_>>(),
+                    })
+                })
+                .collect();
+            common::print(&common::to_json(
+                &serde_json::json!({"loop": describe(&base), "cases": cs}),
+            )?)
+        }
+        _ => {
+            let mut rows = Vec::new();
+            for c in &cases {
+                let lin = c
+                    .linearly_stable
+                    .map_or("undefined".to_string(), |s| s.to_string());
+                if c.limit_cycles.cycles.is_empty() {
+                    rows.push(vec![
+                        f(fmt, c.gain),
+                        lin.clone(),
+                        "none".into(),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                    ]);
+                }
+                for l in &c.limit_cycles.cycles {
+                    rows.push(vec![
+                        f(fmt, c.gain),
+                        lin.clone(),
+                        f(fmt, l.sigma * scale),
+                        if engine {
+                            f(fmt, l.sigma)
+                        } else {
+                            String::new()
+                        },
+                        f(fmt, l.w),
+                        common::enum_name(l.stability),
+                        l.branch.clone(),
+                        l.harmonic_ratio.map_or(String::new(), |h| f(fmt, h)),
+                    ]);
+                }
+            }
+            let g = base.gain.name.clone();
+            out_rows(
+                fmt,
+                &[
+                    &g,
+                    "linearly_stable",
+                    "amplitude",
+                    "sigma",
+                    "w_rad_s",
+                    "stability",
+                    "branch",
+                    "harmonic_ratio",
+                ],
+                rows,
+            )
+        }
+    }
+}
+
+/// `boundaries --loop`: the boundary branches `amplitude(gain)` up to `gain_max`.
+pub fn boundaries(spec: &LoopSpec, gain_max: f64, fmt: Format) -> Result<()> {
+    let l = spec.build()?;
+    let opts = dfstab::balance::ContinuationOptions {
+        a1_max: gain_max,
+        ..Default::default()
+    };
+    let (branches, linear) = l.boundaries(&opts, false)?;
+    let scale = dfstab::balance::Nonlinearity::beta_limit_rad(&l.describing(false)?);
+    match fmt {
+        Format::Json => common::print(&common::to_json(&serde_json::json!({
+            "loop": describe(&l),
+            "linear_crossings": linear,
+            "branches": branches.iter().map(|b| serde_json::json!({
+                "start": b.start, "end": b.end,
+                "points": b.points.iter().map(|p| serde_json::json!({
+                    "gain": p.a1, "amplitude": p.sigma * scale, "sigma": p.sigma, "w": p.w,
+                    "stability": p.stability, "branch": p.branch,
+                })).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+        }))?),
+        _ => {
+            let mut rows = Vec::new();
+            for (i, b) in branches.iter().enumerate() {
+                for p in &b.points {
+                    rows.push(vec![
+                        i.to_string(),
+                        f(fmt, p.a1),
+                        f(fmt, p.sigma * scale),
+                        f(fmt, p.w),
+                        common::enum_name(p.stability),
+                        p.branch.clone(),
+                    ]);
+                }
+            }
+            let g = l.gain.name.clone();
+            out_rows(
+                fmt,
+                &[
+                    "branch",
+                    &g,
+                    "amplitude",
+                    "w_rad_s",
+                    "stability",
+                    "df_branch",
+                ],
+                rows,
+            )
+        }
+    }
+}
+
+/// The initial state of a loop run: `x0` for the linear states (default: 0.01 in the first), the
+/// element's states at rest.
+fn initial(tl: &dfstab::time::TimeLoop, x0: Option<&NumList>) -> Result<Vec<f64>> {
+    let mut init = vec![0.0; tl.state_len()];
+    match x0 {
+        None => init[0] = 0.01,
+        Some(v) => {
+            if v.0.len() != tl.order() {
+                bail!(
+                    "--x0 has {} values; the loop's linear part has {} states",
+                    v.0.len(),
+                    tl.order()
+                );
+            }
+            init[..tl.order()].copy_from_slice(&v.0);
+        }
+    }
+    Ok(init)
+}
+
+/// `simulate --loop`: one run of the loop, its outcome and measured oscillation.
+pub fn simulate_loop(
+    spec: &LoopSpec,
+    arg: &LoopFileArg,
+    t_end: f64,
+    x0: Option<&NumList>,
+    fmt: Format,
+) -> Result<()> {
+    let base = spec.build()?;
+    let gains = arg.gains(&base, None);
+    let mut out = Vec::new();
+    for &k in &gains {
+        let tl = base.with_gain(k).time_loop()?;
+        let init = initial(&tl, x0)?;
+        let run = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
+        out.push((k, run.result));
+    }
+    match fmt {
+        Format::Json => common::print(&common::to_json(&serde_json::json!({
+            "loop": describe(&base),
+            "runs": out.iter().map(|(k, r)| serde_json::json!({
+                "gain": k, "sigma": engine_scale(&base).and_then(|b| r.amplitude.map(|a| a / b)), "result": r,
+            })).collect::<Vec<_>>(),
+        }))?),
+        _ => {
+            let o = |x: Option<f64>| x.map_or(String::new(), |v| f(fmt, v));
+            let rows = out
+                .iter()
+                .map(|(k, r)| {
+                    vec![
+                        f(fmt, *k),
+                        common::enum_name(r.outcome),
+                        o(r.amplitude),
+                        o(engine_scale(&base).and_then(|b| r.amplitude.map(|a| a / b))),
+                        o(r.w),
+                        o(r.period),
+                        o(r.bias),
+                        o(r.events_per_period),
+                        o(r.cycle_change),
+                    ]
+                })
+                .collect();
+            let g = base.gain.name.clone();
+            out_rows(
+                fmt,
+                &[
+                    &g,
+                    "outcome",
+                    "amplitude",
+                    "sigma",
+                    "w_rad_s",
+                    "period_s",
+                    "bias",
+                    "events_per_period",
+                    "cycle_change",
+                ],
+                rows,
+            )
+        }
+    }
+}
+
+/// `orbit --loop`: the exact periodic orbit near a simulated motion, with its Floquet multipliers.
+pub fn orbit_loop(
+    spec: &LoopSpec,
+    arg: &LoopFileArg,
+    t_end: f64,
+    x0: Option<&NumList>,
+    fmt: Format,
+) -> Result<()> {
+    let base = spec.build()?;
+    let gains = arg.gains(&base, None);
+    let mut out = Vec::new();
+    for &k in &gains {
+        let tl = base.with_gain(k).time_loop()?;
+        let init = initial(&tl, x0)?;
+        let run = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
+        let o = orbit_from_run(&tl, &run, &OrbitSettings::default())
+            .with_context(|| format!("exact orbit at {} = {k}", base.gain.name))?;
+        out.push((k, o));
+    }
+    match fmt {
+        Format::Json => common::print(&common::to_json(&serde_json::json!({
+            "loop": describe(&base),
+            "orbits": out.iter().map(|(k, o)| serde_json::json!({
+                "gain": k, "amplitude": o.amplitude, "sigma": engine_scale(&base).map(|b| o.amplitude / b),
+                "w": o.w, "period": o.period, "bias": o.bias,
+                "events": o.events,
+                "multipliers": o.multipliers.iter().map(|m| [m.re, m.im]).collect::<Vec<_>>(),
+                "spectral_radius": o.spectral_radius, "stability": o.stability,
+            })).collect::<Vec<_>>(),
+        }))?),
+        _ => {
+            let rows = out
+                .iter()
+                .map(|(k, o)| {
+                    vec![
+                        f(fmt, *k),
+                        f(fmt, o.amplitude),
+                        engine_scale(&base).map_or(String::new(), |b| f(fmt, o.amplitude / b)),
+                        f(fmt, o.w),
+                        f(fmt, o.period),
+                        f(fmt, o.bias),
+                        o.events.to_string(),
+                        f(fmt, o.spectral_radius),
+                        common::enum_name(o.stability),
+                    ]
+                })
+                .collect();
+            let g = base.gain.name.clone();
+            out_rows(
+                fmt,
+                &[
+                    &g,
+                    "amplitude",
+                    "sigma",
+                    "w_rad_s",
+                    "period_s",
+                    "bias",
+                    "events",
+                    "largest_multiplier",
+                    "stability",
+                ],
+                rows,
+            )
+        }
+    }
+}

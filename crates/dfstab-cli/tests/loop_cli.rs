@@ -1,0 +1,200 @@
+//! `--loop FILE` on the commands, and `dfstab loop` (issue 10): numbers against the library, and
+//! bad loop files refused with one line and exit status 2.
+
+mod common;
+
+use common::{assert_bad, dfstab};
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = dfstab(args);
+    assert!(out.status.success(), "{args:?}: {out:?}");
+    serde_json::from_slice(&out.stdout).expect("json")
+}
+
+const SAT: &str = "[linear]\nnum = [1.0]\nden = [1.0, 3.0, 2.0, 0.0]\ngain = 12.0\n[nonlinearity]\nkind = \"saturation\"\nlimit = 1.0\n";
+
+#[test]
+fn templates_parse_and_show() {
+    let dir = tempfile::tempdir().unwrap();
+    for kind in ["general", "vehicle"] {
+        let out = dfstab(&["loop", "--template", kind]);
+        assert!(out.status.success());
+        let f = write(
+            dir.path(),
+            &format!("{kind}.toml"),
+            &String::from_utf8_lossy(&out.stdout),
+        );
+        let v = json(&["loop", "--show", &f, "--format", "json"]);
+        assert!(v["den"].as_array().unwrap().len() >= 4, "{v}");
+    }
+}
+
+#[test]
+fn saturation_loop_through_every_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "sat.toml", SAT);
+    // linear: k/(s(s+1)(s+2)) closed through the unit slope is stable for k < 6.
+    let v = json(&["linear", "--loop", &f, "--format", "json"]);
+    let hi = v["stable"][0][1].as_f64().unwrap();
+    assert_eq!(v["stable"][0][0].as_f64(), Some(0.0), "{v}");
+    assert!((hi - 6.0).abs() < 1e-9, "{v}");
+    // limit-cycles: w = sqrt 2, N_sat(A) = 6/12.
+    let v = json(&["limit-cycles", "--loop", &f, "--format", "json"]);
+    let c = &v["cases"][0]["limit_cycles"][0];
+    assert!((c["w"].as_f64().unwrap() - 2f64.sqrt()).abs() < 1e-9, "{c}");
+    assert_eq!(c["stability"], "stable");
+    let a = c["amplitude"].as_f64().unwrap();
+    let d: f64 = 1.0 / a;
+    let n = 2.0 / std::f64::consts::PI * (d.asin() + d * (1.0 - d * d).sqrt());
+    assert!((n - 0.5).abs() < 1e-9, "N(A) = {n}");
+    // gain-phase at w = 1: |L| = 12/|j(j+1)(j+2)| = 12/sqrt(10).
+    let v = json(&[
+        "gain-phase",
+        "--loop",
+        &f,
+        "--w-min",
+        "1",
+        "--w-max",
+        "2",
+        "--points",
+        "2",
+        "--format",
+        "json",
+    ]);
+    let m = v["curves"][0]["points"][0]["mag"].as_f64().unwrap();
+    assert!((m - 12.0 / 10f64.sqrt()).abs() < 1e-12, "{m}");
+    // simulate and orbit: the exact orbit is near the harmonic-balance cycle and stable.
+    let v = json(&["orbit", "--loop", &f, "--t-end", "200", "--format", "json"]);
+    let o = &v["orbits"][0];
+    assert_eq!(o["stability"], "stable", "{o}");
+    assert!(
+        (o["w"].as_f64().unwrap() / 2f64.sqrt() - 1.0).abs() < 0.05,
+        "{o}"
+    );
+    assert!(
+        (o["amplitude"].as_f64().unwrap() / a - 1.0).abs() < 0.1,
+        "{o} vs {a}"
+    );
+    let v = json(&[
+        "simulate", "--loop", &f, "--t-end", "200", "--gain", "12", "--format", "json",
+    ]);
+    assert_eq!(v["runs"][0]["result"]["outcome"], "limit_cycle", "{v}");
+    // boundaries: one branch from the linear crossing k = 6 upwards.
+    let v = json(&[
+        "boundaries",
+        "--loop",
+        &f,
+        "--a1-max",
+        "20",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(
+        v["linear_crossings"][0]
+            .as_f64()
+            .map(|k| (k - 6.0).abs() < 1e-9),
+        Some(true),
+        "{v}"
+    );
+    assert!(!v["branches"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn vehicle_loop_overrides_and_paper_agreement() {
+    // A vehicle loop file without modes is the paper's loop: limit-cycles --loop gives the
+    // worked example (README: sigma 1.0713, w 2.1566 at 45 degrees, a1 = 35).
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(
+        dir.path(),
+        "v.toml",
+        "[vehicle]\npreset = \"max-q\"\n[autopilot]\na0 = 20\na1 = 12\n[engine]\nxi = 0.4\nwn = 2\nbeta_limit_deg = 90\n",
+    );
+    let v = json(&[
+        "limit-cycles",
+        "--loop",
+        &f,
+        "--a1",
+        "35",
+        "--beta-limit",
+        "45",
+        "--format",
+        "json",
+    ]);
+    let c = &v["cases"][0]["limit_cycles"][0];
+    assert!((c["sigma"].as_f64().unwrap() - 1.0713).abs() < 1e-4, "{c}");
+    assert!((c["w"].as_f64().unwrap() - 2.1566).abs() < 1e-4, "{c}");
+    let old = json(&[
+        "limit-cycles",
+        "--a1",
+        "35",
+        "--beta-limit",
+        "45",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(
+        old["cases"][0]["limit_cycles"][0]["sigma"], c["sigma"],
+        "the loop file and the paper's path agree exactly"
+    );
+}
+
+#[test]
+fn bad_loop_files_are_one_line_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cases = [
+        (
+            SAT.replace("limit = 1.0", "limt = 1.0"),
+            "unknown key `limt`",
+        ),
+        (SAT.replace("limit = 1.0\n", ""), "missing key `limit`"),
+        (
+            SAT.replace("num = [1.0]", "num = [1.0, 0.0, 0.0, 0.0, 0.0]"),
+            "improper",
+        ),
+        (SAT.replace("limit = 1.0", "limit = nan"), "finite"),
+        (
+            SAT.replace("limit = 1.0", "limit = \"x\""),
+            "must be a number",
+        ),
+        ("not toml at all [".to_string(), "loop file line 1"),
+        (String::new(), "no loop"),
+    ];
+    for (i, (text, needle)) in cases.iter().enumerate() {
+        let f = write(d, &format!("bad{i}.toml"), text);
+        for cmd in [
+            "linear",
+            "limit-cycles",
+            "simulate",
+            "orbit",
+            "gain-phase",
+            "boundaries",
+        ] {
+            assert_bad(&[cmd, "--loop", &f], needle);
+        }
+    }
+    assert_bad(
+        &["linear", "--loop", "/nonexistent/loop.toml"],
+        "cannot read",
+    );
+    assert_bad(&["linear", "--loop", d.to_str().unwrap()], "directory");
+    let f = write(d, "sat.toml", SAT);
+    assert_bad(&["simulate", "--loop", &f, "--a1", "3"], "vehicle loop");
+    assert_bad(
+        &["simulate", "--loop", &f, "--x0", "1,2"],
+        "--x0 has 2 values",
+    );
+    assert_bad(&["linear", "--gain", "3"], "required");
+    let relay = write(
+        d,
+        "relay.toml",
+        &SAT.replace("\"saturation\"\nlimit = 1.0", "\"relay\""),
+    );
+    assert_bad(&["linear", "--loop", &relay], "small-signal");
+}
