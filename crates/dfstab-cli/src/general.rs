@@ -524,3 +524,108 @@ pub fn orbit_loop(
         }
     }
 }
+
+/// `root-locus --loop`: the closed-loop roots of the linearised loop from gain 0 to `gain_max`.
+pub fn root_locus(spec: &LoopSpec, gain_max: f64, points: usize, fmt: Format) -> Result<()> {
+    let l = spec.build()?;
+    let (p0, p1) = l.char_poly_parts().context("root locus of the loop file")?;
+    let rl = dfstab::linear::root_locus_affine(&p0, &p1, gain_max, points)?;
+    match fmt {
+        Format::Json => {
+            let c =
+                |v: &[num_complex::Complex64]| v.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>();
+            common::print(&common::to_json(&serde_json::json!({
+                "loop": describe(&l), "gains": rl.gains,
+                "branches": rl.branches.iter().map(|b| c(b)).collect::<Vec<_>>(),
+                "start": c(&rl.start), "end": c(&rl.end),
+            }))?)
+        }
+        _ => {
+            let mut rows = Vec::new();
+            for (i, k) in rl.gains.iter().enumerate() {
+                for (r, b) in rl.branches.iter().enumerate() {
+                    rows.push(vec![
+                        common::num(*k),
+                        r.to_string(),
+                        common::num(b[i].re),
+                        common::num(b[i].im),
+                    ]);
+                }
+            }
+            let g = l.gain.name.clone();
+            out_rows(fmt, &[&g, "branch", "re", "im"], rows)
+        }
+    }
+}
+
+/// `df --loop`: the loop element's describing function on the grid `amplitudes x ws`, every branch.
+pub fn element_df(
+    path: &std::path::Path,
+    amplitudes: Option<&NumList>,
+    ws: Option<&NumList>,
+    fmt: Format,
+) -> Result<()> {
+    use dfstab::balance::Nonlinearity;
+    let l = dfstab::loopfile::read(path)?.build()?;
+    let engine = engine_scale(&l).is_some();
+    let Some(amps) = amplitudes else {
+        bail!(
+            "df --loop needs {} (a list)",
+            if engine { "--sigma" } else { "--amplitude" }
+        );
+    };
+    let Some(ws) = ws else {
+        bail!("df --loop needs --w (frequencies in rad/s, a list)");
+    };
+    for (name, list) in [("--amplitude", amps), ("--w", ws)] {
+        if let Some(v) = list.0.iter().find(|v| **v <= 0.0) {
+            bail!("{name} values must be > 0 (got {v})");
+        }
+    }
+    let n = amps.0.len().saturating_mul(ws.0.len());
+    if n > 10_000_000 {
+        bail!("the grid has {n} points, more than the limit 10000000");
+    }
+    let df = l.describing(true)?;
+    let mut rows = Vec::new();
+    let mut pts = Vec::new();
+    for &a in &amps.0 {
+        for &w in &ws.0 {
+            for b in df.branches(a, w)? {
+                pts.push(serde_json::json!({
+                    "amplitude": if engine { a * df.beta_limit_rad() } else { a },
+                    "sigma": engine.then_some(a),
+                    "w": w, "n_re": b.n.re, "n_im": b.n.im, "n_mag": b.n.norm(),
+                    "n_phase_deg": b.n.arg().to_degrees(), "branch": b.branch, "attracting": b.attracting,
+                }));
+                rows.push(vec![
+                    f(fmt, if engine { a * df.beta_limit_rad() } else { a }),
+                    if engine { f(fmt, a) } else { String::new() },
+                    f(fmt, w),
+                    f(fmt, b.n.norm()),
+                    f(fmt, b.n.arg().to_degrees()),
+                    b.branch.clone(),
+                    b.attracting.to_string(),
+                ]);
+            }
+        }
+    }
+    match fmt {
+        Format::Json => common::print(&common::to_json(&serde_json::json!({
+            "element": l.element, "points": pts,
+        }))?),
+        _ => out_rows(
+            fmt,
+            &[
+                "amplitude",
+                "sigma",
+                "w_rad_s",
+                "n_mag",
+                "n_phase_deg",
+                "branch",
+                "attracting",
+            ],
+            rows,
+        ),
+    }
+}

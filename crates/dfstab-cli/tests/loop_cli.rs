@@ -106,6 +106,55 @@ fn saturation_loop_through_every_command() {
 }
 
 #[test]
+fn df_and_root_locus_on_a_loop_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "sat.toml", SAT);
+    // The saturation's N at A = 2 (closed form 2/pi (asin 1/2 + sqrt 3/4)), frequency independent.
+    let v = json(&[
+        "df",
+        "--loop",
+        &f,
+        "--amplitude",
+        "2",
+        "--w",
+        "1,5",
+        "--format",
+        "json",
+    ]);
+    let want = 2.0 / std::f64::consts::PI * ((0.5f64).asin() + 0.5 * 0.75f64.sqrt());
+    for p in v["points"].as_array().unwrap() {
+        assert!((p["n_mag"].as_f64().unwrap() - want).abs() < 1e-14, "{p}");
+    }
+    assert_bad(&["df", "--loop", &f, "--w", "1"], "--amplitude");
+    assert_bad(&["df", "--loop", &f, "--amplitude", "1"], "--w");
+    assert_bad(
+        &["df", "--loop", &f, "--amplitude", "-1", "--w", "1"],
+        "> 0",
+    );
+    // Root locus of k/(s(s+1)(s+2)) + 1: at k = 6 a pair crosses at +-j sqrt 2.
+    let v = json(&[
+        "root-locus",
+        "--loop",
+        &f,
+        "--a1-max",
+        "6",
+        "--points",
+        "2",
+        "--format",
+        "json",
+    ]);
+    let last: Vec<f64> = v["branches"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| {
+            b[1][0].as_f64().unwrap().abs() + (b[1][1].as_f64().unwrap().abs() - 2f64.sqrt()).abs()
+        })
+        .collect();
+    assert!(last.iter().filter(|d| **d < 1e-9).count() == 2, "{v}");
+}
+
+#[test]
 fn vehicle_loop_overrides_and_paper_agreement() {
     // A vehicle loop file without modes is the paper's loop: limit-cycles --loop gives the
     // worked example (README: sigma 1.0713, w 2.1566 at 45 degrees, a1 = 35).

@@ -613,14 +613,42 @@ pub struct RootLocus {
 /// assigns roots to the branch whose previous root is nearest (greedy, exact for well-separated roots).
 pub fn root_locus(plant: &Tf, p: &LoopParams, a1_max: f64, n: usize) -> Result<RootLocus> {
     require_positive("a1-max", a1_max)?;
+    let (p0, p1) = char_poly_parts(plant, p);
+    let g = root_locus_affine(&p0, &p1, a1_max, n)?;
+    Ok(RootLocus {
+        params: *p,
+        start: g.start,
+        end: g.end,
+        a1: g.gains,
+        branches: g.branches,
+    })
+}
+
+/// The root locus of any loop `P = P0 + k P1` for `k` in `[0, k_max]` ([`root_locus`] for the
+/// paper's loop).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GainLocus {
+    /// The gains, `n` values from 0 to `k_max`.
+    pub gains: Vec<f64>,
+    /// One continuous branch per root: `branches[r][i]` at `gains[i]`.
+    pub branches: Vec<Vec<Complex64>>,
+    /// Roots of `P0` (`k = 0`).
+    pub start: Vec<Complex64>,
+    /// Roots of `P1` (where finite roots go as `k -> infinity`).
+    pub end: Vec<Complex64>,
+}
+
+/// The closed-loop roots of `P0 + k P1` on `n >= 2` gains from 0 to `k_max`, matched into
+/// continuous branches (nearest root to each branch's last point).
+pub fn root_locus_affine(p0: &Poly, p1: &Poly, k_max: f64, n: usize) -> Result<GainLocus> {
+    require_positive("gain max", k_max)?;
     if n < 2 {
         return Err(Error::invalid("points", n as f64, "must be >= 2"));
     }
-    let (p0, p1) = char_poly_parts(plant, p);
-    let a1: Vec<f64> = (0..n).map(|i| a1_max * i as f64 / (n - 1) as f64).collect();
+    let gains: Vec<f64> = (0..n).map(|i| k_max * i as f64 / (n - 1) as f64).collect();
     let mut branches: Vec<Vec<Complex64>> = Vec::new();
-    for (i, &k) in a1.iter().enumerate() {
-        let roots = (&p0 + &p1.scale(k)).roots();
+    for (i, &k) in gains.iter().enumerate() {
+        let roots = (p0 + &p1.scale(k)).roots();
         if i == 0 {
             branches = roots.iter().map(|r| vec![*r]).collect();
             continue;
@@ -639,12 +667,11 @@ pub fn root_locus(plant: &Tf, p: &LoopParams, a1_max: f64, n: usize) -> Result<R
             }
         }
     }
-    Ok(RootLocus {
-        params: *p,
+    Ok(GainLocus {
+        gains,
+        branches,
         start: p0.roots(),
         end: p1.roots(),
-        a1,
-        branches,
     })
 }
 

@@ -22,11 +22,11 @@ pub struct Args {
     #[arg(
         long = "omega-ratio",
         value_name = "LIST",
-        required_unless_present = "nonlinearity"
+        required_unless_present_any = ["nonlinearity", "loop_file"]
     )]
     pub omega_ratio: Option<NumList>,
     /// Amplitude ratio sigma = beta0/beta_l (nondimensional, > 0); a list.
-    #[arg(long, value_name = "LIST", required_unless_present = "nonlinearity")]
+    #[arg(long, value_name = "LIST", required_unless_present_any = ["nonlinearity", "loop_file"])]
     pub sigma: Option<NumList>,
     /// Stop angle beta_l in degrees, in (0, 90]. N depends on it, not only on sigma.
     #[arg(long = "beta-limit", value_name = "DEG", default_value_t = DEFAULT_BETA_LIMIT_DEG)]
@@ -52,7 +52,6 @@ pub struct Args {
     #[arg(
         long,
         value_name = "LIST",
-        requires = "nonlinearity",
         allow_hyphen_values = true,
         help_heading = "Static nonlinearities"
     )]
@@ -81,6 +80,20 @@ pub struct Args {
         help_heading = "Static nonlinearities"
     )]
     pub level: f64,
+    /// The element of a loop file (`dfstab loop --template`): its describing function at every
+    /// (--amplitude, --w) pair (for the engine --sigma is the amplitude ratio and --amplitude is
+    /// not used), with every branch.
+    #[arg(long = "loop", value_name = "FILE", conflicts_with_all = ["nonlinearity", "omega_ratio"],
+          help_heading = "Loop files")]
+    pub loop_file: Option<std::path::PathBuf>,
+    /// With --loop: frequencies w, rad/s (the engine's and the rate limiter's N depend on them).
+    #[arg(
+        long,
+        value_name = "LIST",
+        requires = "loop_file",
+        help_heading = "Loop files"
+    )]
+    pub w: Option<NumList>,
 }
 
 /// `--method` values.
@@ -120,6 +133,17 @@ fn mode_name(d: &DescribingFunction) -> String {
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
+    if let Some(path) = &args.loop_file {
+        return crate::general::element_df(
+            path,
+            args.amplitude.as_ref().or(args.sigma.as_ref()),
+            args.w.as_ref(),
+            args.format,
+        );
+    }
+    if args.amplitude.is_some() && args.nonlinearity.is_none() {
+        anyhow::bail!("--amplitude needs --nonlinearity KIND (or --loop FILE)");
+    }
     if let Some(kind) = args.nonlinearity {
         let statics = StaticArgs {
             nonlinearity: kind,

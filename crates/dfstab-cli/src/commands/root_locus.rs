@@ -24,6 +24,8 @@ pub struct Args {
     points: usize,
     #[command(flatten)]
     vehicle: VehicleArg,
+    #[command(flatten)]
+    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -31,6 +33,15 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(spec) = args.looparg.spec(dfstab::loopfile::Overrides {
+        a0: crate::general::typed("--a0", args.a0),
+        a1: None,
+        xi: crate::general::typed("--xi", args.xi),
+        wn: crate::general::typed("--wn", args.wn),
+        beta_limit_deg: None,
+    })? {
+        return crate::general::root_locus(&spec, args.a1_max, args.points, args.format);
+    }
     let plant = args.vehicle.load()?.plant()?;
     let p = LoopParams::new(args.xi, args.wn, args.a0)?;
     let rl = root_locus(&plant, &p, args.a1_max, args.points)?;
