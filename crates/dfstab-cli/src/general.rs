@@ -239,12 +239,12 @@ pub fn limit_cycles(
 ) -> Result<()> {
     let base = spec.build()?;
     let gains = arg.gains(&base, a1);
-    let scale = base.describing(false)?;
-    let scale = dfstab::balance::Nonlinearity::beta_limit_rad(&scale);
+    let df = base.describing(all_branches)?;
+    let scale = dfstab::balance::Nonlinearity::beta_limit_rad(&df);
+    let table = dfstab::balance::DfTable::new(&df, base.search_box())?;
     let mut cases = Vec::new();
     for &k in &gains {
-        let l = base.with_gain(k);
-        cases.push(l.case(l.search_box(), all_branches)?);
+        cases.push(base.with_gain(k).case_in(&table)?);
     }
     let engine = matches!(base.element, dfstab::nonlinearity::Element::Engine { .. });
     match fmt {

@@ -416,7 +416,13 @@ impl Loop {
     pub fn case(&self, bx: crate::balance::SearchBox, every_branch: bool) -> Result<LoopCase> {
         let df = self.describing(every_branch)?;
         let table = crate::balance::DfTable::new(&df, bx)?;
-        let limit_cycles = crate::balance::limit_cycles(&table, &self.linear)?;
+        self.case_in(&table)
+    }
+
+    /// [`Loop::case`] on a table of the element's describing function built once (it does not
+    /// depend on the gain: sweeps build it once for every gain).
+    pub fn case_in(&self, table: &crate::balance::DfTable<'_, ElementDf>) -> Result<LoopCase> {
+        let limit_cycles = crate::balance::limit_cycles(table, &self.linear)?;
         let linearly_stable = match self.char_poly_parts() {
             Ok((p0, p1)) => Some(crate::linear::is_hurwitz(&(&p0 + &p1.scale(self.linear.k)))),
             Err(_) => None,
