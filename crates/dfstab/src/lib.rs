@@ -35,6 +35,22 @@
 //!    map) with their Floquet multipliers: how far the describing function is off, without it; the
 //!    saddle cycle that separates two basins at a threshold.
 //!
+//! # Any loop
+//!
+//! 10. [`feedback`]: the loop every analysis takes, a linear part affine in one named gain (the gain
+//!     path: `a1` for vehicles) with a nonlinearity ([`nonlinearity::Element`]: the engine with stops
+//!     and `sin(beta)`, the static elements of [`statics`], the rate limiter); its small-signal
+//!     linearisation for [`linear`]'s exact crossings, its describing function for [`balance`], its
+//!     state-space realisation for [`time`]. The paper's loop is [`feedback::Loop::lester`].
+//! 11. [`lti`]: transfer functions affine in the gain ([`lti::AffineTf`]) and state space
+//!     ([`lti::StateSpace`]: realisation, transfer function, poles, series connection).
+//! 12. [`plant`]: the launch vehicle beyond the rigid body: bending modes seen by the gyros, slosh
+//!     (spring-mass), autopilot filters; the linear part and a physical state-space realisation.
+//! 13. [`loopfile`]: loop files (TOML) for a general SISO loop or a vehicle, with errors that name
+//!     the key and line.
+//! 14. [`time`]: the general loop in the time domain: every element's modes, events and resets, the
+//!     simulation with outcome detection, and exact periodic orbits with Floquet multipliers.
+//!
 //! # Units
 //!
 //! Time in seconds, frequencies in rad/s, angles in radians inside the library unless a name ends in
