@@ -846,3 +846,161 @@ pub fn by_integration(
     }
     Ok(out)
 }
+
+// ---------------------------------------------------------------------------------------------
+// The engine as a harmonic-balance nonlinearity (crate::balance)
+// ---------------------------------------------------------------------------------------------
+
+use crate::balance::{DfPoint, Nonlinearity};
+use crate::error::Error;
+
+/// Where the default engine branch is the linear response with `sigma A` at least this (`A` the
+/// engine's linear amplitude ratio, grazing at `sigma A = 1`), [`EngineDf`] also looks for the
+/// attracting impacting steady states that coexist with it in the jump band.
+pub const JUMP_SCAN: f64 = 0.85;
+
+/// The paper's nonlinearity: the control engine with stops followed by `gamma = sin(beta)`
+/// ([`crate::describing`], eqs. (7)-(17)), dimensioned by `wn` (`Omega = w/wn`, eq. (10)).
+///
+/// With `every_branch = false` (the default of [`EngineDf::new`]) the default, attracting steady
+/// state of [`crate::describing::describing_function`] is used (about 4 us a value), and, where that
+/// is the linear response with `sigma A >= JUMP_SCAN` ([`JUMP_SCAN`]), also the attracting dwell and
+/// single-touch states that coexist with it in the jump band ([`crate::actuator::impacting_attractors`],
+/// a few microseconds more); with `true`
+/// every coexisting steady state ([`crate::describing::all_branches`], about 0.3 ms a value) is a
+/// branch, attracting ones first, mirror images (equal `N`) listed once. Where the engine has no
+/// period-one steady state (thin windows next to grazing; the actuator reports
+/// [`Error::NoConvergence`]) there is no describing function and no branch: continuation ends there
+/// with [`BranchEnd::BranchLost`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineDf {
+    /// Engine damping ratio, in (0, 1).
+    pub xi: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Stop angle `beta_l`, degrees in (0, 90] (default 90).
+    pub beta_limit_deg: f64,
+    /// Use every coexisting steady state, not only the default one.
+    pub every_branch: bool,
+}
+
+impl EngineDf {
+    /// The default-branch engine describing function; checks the parameters.
+    pub fn new(xi: f64, wn: f64, beta_limit_deg: f64) -> Result<Self> {
+        crate::error::require_open("xi", xi, 0.0, 1.0)?;
+        require_positive("wn", wn)?;
+        crate::error::require_open_closed("beta-limit", beta_limit_deg, 0.0, 90.0)?;
+        Ok(EngineDf {
+            xi,
+            wn,
+            beta_limit_deg,
+            every_branch: false,
+        })
+    }
+    /// The same with every coexisting branch.
+    pub fn with_every_branch(self) -> Self {
+        EngineDf {
+            every_branch: true,
+            ..self
+        }
+    }
+    fn state(
+        &self,
+        sigma: f64,
+        w: f64,
+        branch: &str,
+    ) -> Result<Option<crate::actuator::SteadyState>> {
+        use crate::actuator::{all_steady_states, steady_state, EngineParams};
+        let p = EngineParams::new(self.xi, w / self.wn, sigma)?;
+        let default = if self.every_branch {
+            None
+        } else {
+            Some(steady_state(&p)?)
+        };
+        match default {
+            Some(st) if st.branch == branch => Ok(Some(st)),
+            _ => Ok(all_steady_states(&p)?
+                .into_iter()
+                .find(|s| s.branch == branch)),
+        }
+    }
+}
+
+impl Nonlinearity for EngineDf {
+    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
+        use crate::actuator::{impacting_attractors, EngineParams};
+        use crate::describing::{all_branches, describing_function, of_state};
+        let om = w / self.wn;
+        let to = |d: crate::describing::DescribingFunction| DfPoint {
+            n: d.n(),
+            branch: d.branch,
+            attracting: d.attracting,
+        };
+        if !self.every_branch {
+            return match describing_function(self.xi, om, sigma, self.beta_limit_deg) {
+                Ok(d) => {
+                    let first = to(d);
+                    if first.branch != "linear"
+                        || sigma * EngineParams::new(self.xi, om, sigma)?.linear_amplitude()
+                            < JUMP_SCAN
+                    {
+                        return Ok(vec![first]);
+                    }
+                    // Close below grazing the linear response may coexist with an attracting
+                    // impacting one (the jump band): those are branches too.
+                    let mut out = vec![first];
+                    let ep = EngineParams::new(self.xi, om, sigma)?;
+                    for st in impacting_attractors(&ep)? {
+                        let p = to(of_state(&st, self.beta_limit_deg)?);
+                        if p.attracting
+                            && !out
+                                .iter()
+                                .any(|o| (o.n - p.n).norm() <= 1e-12 * p.n.norm().max(1e-300))
+                        {
+                            out.push(p);
+                        }
+                    }
+                    Ok(out)
+                }
+                // No period-one steady state (thin windows next to grazing where the response has a
+                // longer period): the describing function does not exist there, which is "no branch".
+                Err(Error::NoConvergence {
+                    solver: "actuator steady state",
+                    ..
+                }) => Ok(Vec::new()),
+                Err(e) => Err(e),
+            };
+        }
+        let mut all = all_branches(self.xi, om, sigma, self.beta_limit_deg)?;
+        all.sort_by_key(|d| (!(d.attracting && d.paper_branch), !d.attracting));
+        let mut out: Vec<DfPoint> = Vec::with_capacity(all.len());
+        for d in all {
+            let p = to(d);
+            if !out
+                .iter()
+                .any(|o| (o.n - p.n).norm() <= 1e-12 * p.n.norm().max(1e-300))
+            {
+                out.push(p);
+            }
+        }
+        Ok(out)
+    }
+    fn harmonics(
+        &self,
+        sigma: f64,
+        w: f64,
+        branch: &str,
+        k_max: usize,
+    ) -> Result<Option<Vec<f64>>> {
+        match self.state(sigma, w, branch) {
+            Ok(Some(st)) => Ok(Some(
+                crate::describing::harmonics(&st, self.beta_limit_deg, k_max)?.amplitudes,
+            )),
+            Ok(None) | Err(Error::NoConvergence { .. }) => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+    fn beta_limit_rad(&self) -> f64 {
+        self.beta_limit_deg.to_radians()
+    }
+}
