@@ -34,6 +34,8 @@
 //! 9. [`orbit`]: exact periodic orbits of the nonlinear closed loop (Newton on the Poincaré return
 //!    map) with their Floquet multipliers: how far the describing function is off, without it; the
 //!    saddle cycle that separates two basins at a threshold.
+//! 10. [`ratelimit`]: the ideal rate limiter, its describing function in closed form (it depends on
+//!     `R/(A w)` only), waveform and harmonics, checked against event-exact integration.
 //!
 //! # Units
 //!
@@ -56,6 +58,7 @@ pub mod nonlinearity;
 pub mod ode;
 pub mod orbit;
 pub mod poly;
+pub mod ratelimit;
 pub mod roots;
 pub mod simulate;
 pub mod statics;
