@@ -857,10 +857,18 @@ mod tests {
     }
 
     #[test]
-    fn x_minus_sin_series_matches_direct_form() {
-        for &x in &[0.999_999, 0.5, 0.1] {
-            let d: f64 = x - f64::sin(x);
-            assert!((x_minus_sin(x) - d).abs() < 1e-15 * d.max(1e-3), "{x}");
+    fn x_minus_sin_series_matches_high_precision_values() {
+        // references by mpmath at 40 digits (the direct form x - sin(x) cancels for small x)
+        for &(x, want) in &[
+            (0.999_999, 0.158_528_555_494_830_1),
+            (0.5, 0.020_574_461_395_796_998),
+            (0.1, 0.000_166_583_353_171_847_68),
+            (0.001, 1.666_666_583_333_335_2e-10),
+        ] {
+            assert!(
+                (x_minus_sin(x) - want).abs() <= 4.0 * f64::EPSILON * want,
+                "{x}"
+            );
         }
         // tiny argument: x^3/6 to full precision
         let x = 1e-6;
