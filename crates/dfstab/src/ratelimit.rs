@@ -84,7 +84,7 @@
 //!
 //! where the tracking arc has shrunk to nothing (`psi = pi - theta1`, `alpha = theta1`) and the two
 //! waveforms coincide, so `N` is continuous there:
-//! `N(rho_t) = 2 rho_t^2 (1 - 2j/pi) = 0.576797... - 0.367206... j`, `|N| = 0.68377...`, phase
+//! `N(rho_t) = 2 rho_t^2 (1 - 2j/pi) = 0.5768009 - 0.3672028 j`, `|N| = 0.6837669`, phase
 //! `-atan(2/pi) = -32.48` degrees.
 //!
 //! **Fourier coefficients.** By half-wave symmetry only odd harmonics appear and, for odd `k`,
