@@ -1,6 +1,16 @@
 //! Benchmarks of the rate limiter's closed-form describing function (`dfstab::ratelimit`) at a few
 //! `rho = R/(A w)`: the triangle wave (closed form only), partial tracking (one Brent solve of the
 //! catch-up phase plus the piece integrals) and tracking. Quoted as criterion medians.
+//!
+//! Medians on the shared 2-core machine (load about 5, `--warm-up-time 1 --measurement-time 3`):
+//!
+//! | case                  | median   |
+//! |-----------------------|----------|
+//! | triangle rho 0.1      | 43 ns    |
+//! | partial rho 0.6       | 0.50 us  |
+//! | partial rho 0.9       | 0.73 us  |
+//! | partial rho 0.999999  | 1.51 us  |
+//! | tracking rho 1.5      | 14 ns    |
 
 // criterion_group! generates an undocumented public function
 #![allow(missing_docs)]
