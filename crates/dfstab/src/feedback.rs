@@ -353,11 +353,14 @@ impl Nonlinearity for ElementDf {
                     attracting: true,
                 }])
             }
-            Element::RateLimit { .. } => Err(Error::invalid(
-                "nonlinearity",
-                f64::NAN,
-                "the rate limiter's describing function is not available yet",
-            )),
+            Element::RateLimit { rate } => {
+                let rl = crate::ratelimit::RateLimiter::new(rate)?;
+                Ok(vec![DfPoint {
+                    n: rl.describing_function(sigma, w)?,
+                    branch: "rate-limit".to_string(),
+                    attracting: true,
+                }])
+            }
             Element::Engine { .. } => Err(Error::Numerical {
                 what: "engine describing function",
                 detail: "built without its engine table".into(),
@@ -385,7 +388,10 @@ impl Nonlinearity for ElementDf {
                 let ys: Vec<f64> = pts[..pts.len() - 1].iter().map(|p| p.y).collect();
                 Ok(Some(harmonic_amplitudes(&ys, k_max)))
             }
-            _ => Ok(None),
+            Element::RateLimit { rate } => Ok(Some(
+                crate::ratelimit::RateLimiter::new(rate)?.harmonics(sigma, w, k_max)?,
+            )),
+            Element::Engine { .. } => Ok(None),
         }
     }
 

@@ -34,21 +34,23 @@
 //! 9. [`orbit`]: exact periodic orbits of the nonlinear closed loop (Newton on the Poincaré return
 //!    map) with their Floquet multipliers: how far the describing function is off, without it; the
 //!    saddle cycle that separates two basins at a threshold.
+//! 10. [`ratelimit`]: the ideal rate limiter, its describing function in closed form (it depends on
+//!     `R/(A w)` only), waveform and harmonics, checked against event-exact integration.
 //!
 //! # Any loop
 //!
-//! 10. [`feedback`]: the loop every analysis takes, a linear part affine in one named gain (the gain
+//! 11. [`feedback`]: the loop every analysis takes, a linear part affine in one named gain (the gain
 //!     path: `a1` for vehicles) with a nonlinearity ([`nonlinearity::Element`]: the engine with stops
 //!     and `sin(beta)`, the static elements of [`statics`], the rate limiter); its small-signal
 //!     linearisation for [`linear`]'s exact crossings, its describing function for [`balance`], its
 //!     state-space realisation for [`time`]. The paper's loop is [`feedback::Loop::lester`].
-//! 11. [`lti`]: transfer functions affine in the gain ([`lti::AffineTf`]) and state space
+//! 12. [`lti`]: transfer functions affine in the gain ([`lti::AffineTf`]) and state space
 //!     ([`lti::StateSpace`]: realisation, transfer function, poles, series connection).
-//! 12. [`plant`]: the launch vehicle beyond the rigid body: bending modes seen by the gyros, slosh
+//! 13. [`plant`]: the launch vehicle beyond the rigid body: bending modes seen by the gyros, slosh
 //!     (spring-mass), autopilot filters; the linear part and a physical state-space realisation.
-//! 13. [`loopfile`]: loop files (TOML) for a general SISO loop or a vehicle, with errors that name
+//! 14. [`loopfile`]: loop files (TOML) for a general SISO loop or a vehicle, with errors that name
 //!     the key and line.
-//! 14. [`time`]: the general loop in the time domain: every element's modes, events and resets, the
+//! 15. [`time`]: the general loop in the time domain: every element's modes, events and resets, the
 //!     simulation with outcome detection, and exact periodic orbits with Floquet multipliers.
 //!
 //! # Units
@@ -75,6 +77,7 @@ pub mod ode;
 pub mod orbit;
 pub mod plant;
 pub mod poly;
+pub mod ratelimit;
 pub mod roots;
 pub mod simulate;
 pub mod statics;

@@ -258,3 +258,36 @@ fn twelfth_order_orbit_and_harmonic_balance_agree() {
     );
     assert!((o.w / hb.w - 1.0).abs() < 0.01, "w {} vs {}", o.w, hb.w);
 }
+
+/// A rate limiter in a loop: harmonic balance on its closed-form describing function, checked by
+/// the exact orbit of the time-domain loop (rate limit before K/(s+1)^3: linearised it is stable
+/// for K < 8; at K = 16 the rate limit bounds the growing motion in a triangle-wave cycle).
+#[test]
+fn rate_limited_loop_balance_and_exact_orbit() {
+    use dfstab::orbit::OrbitSettings;
+    use dfstab::time::{orbit::orbit_from_run, sim::simulate, sim::TimeSimSettings};
+    let tf = Tf::new(Poly::constant(1.0), Poly::new(vec![1.0, 3.0, 3.0, 1.0])).unwrap();
+    let l = Loop::siso(&tf, Element::RateLimit { rate: 0.5 }, "k", 16.0).unwrap();
+    let g = l.stable_gains().unwrap();
+    assert!((g.stable[0].hi.unwrap() - 8.0).abs() < 1e-9, "{g:?}");
+    let case = l.case(l.search_box(), false).unwrap();
+    let hb = case
+        .limit_cycles
+        .cycles
+        .iter()
+        .find(|c| c.stability == Stability::Stable)
+        .expect("a stable cycle");
+    let tl = l.time_loop().unwrap();
+    let mut x0 = vec![0.0; tl.state_len()];
+    x0[0] = 0.1;
+    let run = simulate(&tl, &x0, 400.0, &TimeSimSettings::default()).unwrap();
+    let o = orbit_from_run(&tl, &run, &OrbitSettings::default()).unwrap();
+    assert!(
+        (o.amplitude / hb.sigma - 1.0).abs() < 0.05,
+        "A {} vs {}",
+        o.amplitude,
+        hb.sigma
+    );
+    assert!((o.w / hb.w - 1.0).abs() < 0.05, "w {} vs {}", o.w, hb.w);
+    assert!(o.spectral_radius < 1.0);
+}
