@@ -605,7 +605,9 @@ impl Dyn {
         let g2 = from.sign() * f0;
         let g3 = from.sign() * (-2.0 * self.a * f0 + self.inv_w2 * f.t0.cos());
         let mut geometric = if g3 > 0.0 {
-            Some((0.3 * 3.0 * (-g2).max(0.0) / g3).clamp(first, self.step))
+            // `step.max(first)`: at extreme frequency ratios (Omega ~ 1e-300) the step underflows
+            // below `first`, and `clamp` would panic on a reversed range.
+            Some((0.3 * 3.0 * (-g2).max(0.0) / g3).clamp(first, self.step.max(first)))
         } else {
             None
         };
@@ -1161,12 +1163,35 @@ fn state_key(st: &SteadyState) -> Vec<(f64, Stop)> {
     k
 }
 
+/// Smallest frequency ratio `Omega` at which the steady states are enumerated
+/// ([`all_steady_states`], [`impacting_attractors`]). The searches scan the free motion between
+/// contacts, about `1/Omega` engine periods per forcing period, so their cost grows as `1/Omega`:
+/// about 0.25 s at `1e-3`, 2 s at `1e-4`; below this they are refused rather than left to run.
+pub const MIN_ENUMERATION_OMEGA: f64 = 1e-3;
+
+/// Refuses frequency ratios below [`MIN_ENUMERATION_OMEGA`] (the enumeration would not finish in
+/// useful time).
+fn require_enumerable(p: &EngineParams) -> Result<()> {
+    if p.omega_ratio < MIN_ENUMERATION_OMEGA {
+        return Err(Error::invalid(
+            "omega-ratio",
+            p.omega_ratio,
+            format!(
+                "every steady state is enumerated for omega-ratio >= {MIN_ENUMERATION_OMEGA} \
+                 only (the cost grows as 1/omega-ratio)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Every period-one steady state at `p`: linear (if `A <= 1/sigma`), the orbits with a rest, and every
 /// touch-only orbit with up to [`MAX_CONTACTS_PER_PERIOD`] contacts per half period (symmetric) or
 /// period, with their stability. Mirror images of non-symmetric orbits are listed separately.
 /// See the module docs for the method. Cost: about a millisecond.
 pub fn all_steady_states(p: &EngineParams) -> Result<Vec<SteadyState>> {
     p.validate()?;
+    require_enumerable(p)?;
     let d = Dyn::new(p);
     let mut out = Vec::new();
     if p.linear_amplitude() <= p.limit() {
@@ -1406,6 +1431,7 @@ pub fn steady_state(p: &EngineParams) -> Result<SteadyState> {
 /// Invalid parameters.
 pub fn impacting_attractors(p: &EngineParams) -> Result<Vec<SteadyState>> {
     p.validate()?;
+    require_enumerable(p)?;
     let d = Dyn::new(p);
     let mut out = dwell_orbits(p, &d)?;
     out.extend(single_touch_orbits(p, &d, true)?);

@@ -33,9 +33,19 @@
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{require_open, require_positive, Error, Result};
+use crate::error::{require_open, require_open_closed, require_positive, Error, Result};
 use crate::poly::Poly;
 use crate::tf::Tf;
+
+/// Largest attitude gain `a0` the linear analyses accept (their polynomials stay well scaled).
+pub const MAX_A0: f64 = 1e12;
+
+/// Largest engine natural frequency `wn`, rad/s, the linear analyses accept.
+pub const MAX_WN: f64 = 1e6;
+
+/// Most points of a frequency grid ([`log_grid`]) or root locus ([`root_locus`]); larger counts
+/// are refused before anything is allocated.
+pub const MAX_GRID_POINTS: usize = 100_000_000;
 
 /// Engine and autopilot parameters of the linear loop.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -49,11 +59,15 @@ pub struct LoopParams {
 }
 
 impl LoopParams {
-    /// Validated parameters (xi in (0, 10), wn > 0, a0 > 0, all finite).
+    /// Validated parameters (xi in (0, 10), wn in (0, [`MAX_WN`]], a0 in (0, [`MAX_A0`]], all
+    /// finite).
     pub fn new(xi: f64, wn: f64, a0: f64) -> Result<Self> {
         require_open("xi", xi, 0.0, 10.0)?;
-        require_positive("wn", wn)?;
-        require_positive("a0", a0)?;
+        // Beyond these the closed-loop polynomial's coefficients (products of wn^2, a0 and the
+        // plant's) overflow or lose every digit: `a0 = 1e308` once gave the stable a1 set
+        // (0, inf) beside a largest stable a0 of 15.27.
+        require_open_closed("wn", wn, 0.0, MAX_WN)?;
+        require_open_closed("a0", a0, 0.0, MAX_A0)?;
         Ok(LoopParams { xi, wn, a0 })
     }
 }
@@ -434,8 +448,12 @@ pub fn log_grid(w_min: f64, w_max: f64, n: usize) -> Result<Vec<f64>> {
             format!("must be > w-min = {w_min}"),
         ));
     }
-    if n < 2 {
-        return Err(Error::invalid("points", n as f64, "must be >= 2"));
+    if !(2..=MAX_GRID_POINTS).contains(&n) {
+        return Err(Error::invalid(
+            "points",
+            n as f64,
+            format!("must be in [2, {MAX_GRID_POINTS}]"),
+        ));
     }
     let (l0, l1) = (w_min.ln(), w_max.ln());
     Ok((0..n)
@@ -548,8 +566,12 @@ pub struct RootLocus {
 /// assigns roots to the branch whose previous root is nearest (greedy, exact for well-separated roots).
 pub fn root_locus(plant: &Tf, p: &LoopParams, a1_max: f64, n: usize) -> Result<RootLocus> {
     require_positive("a1-max", a1_max)?;
-    if n < 2 {
-        return Err(Error::invalid("points", n as f64, "must be >= 2"));
+    if !(2..=MAX_GRID_POINTS).contains(&n) {
+        return Err(Error::invalid(
+            "points",
+            n as f64,
+            format!("must be in [2, {MAX_GRID_POINTS}]"),
+        ));
     }
     let (p0, p1) = char_poly_parts(plant, p);
     let a1: Vec<f64> = (0..n).map(|i| a1_max * i as f64 / (n - 1) as f64).collect();

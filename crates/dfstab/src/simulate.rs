@@ -194,6 +194,7 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+use std::ops::ControlFlow;
 
 /// Fewest whole cycles in the window for a limit cycle or for a fundamental to be measured.
 pub const MIN_CYCLES: usize = 4;
@@ -582,17 +583,14 @@ impl SimConfig {
         require_positive("beta_c_limit", s.beta_c_limit)?;
         if let Some(dt) = s.sample_dt {
             require_positive("sample_dt", dt)?;
-            if self.t_end / dt > 1e7 {
-                return Err(Error::invalid(
-                    "sample_dt",
-                    dt,
-                    format!("gives more than 1e7 samples for t_end = {}", self.t_end),
-                ));
-            }
         }
         Ok(())
     }
 }
+
+/// Most samples [`simulate`] collects in memory (`t_end / sample_dt`); [`simulate_observed`]
+/// streams them and has no such limit.
+pub const MAX_COLLECTED_SAMPLES: f64 = 1e7;
 
 /// What the closed loop does (see the module docs for the rules).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -717,10 +715,16 @@ pub struct SectionCrossing {
 }
 
 /// What the observer collects while the run goes on.
-struct Recorder {
+struct Recorder<'a> {
     sample_dt: Option<f64>,
     next_sample: usize,
-    history: Vec<Sample>,
+    /// Where every history sample goes ([`simulate_observed`]).
+    sink: &'a mut dyn FnMut(&Sample) -> ControlFlow<()>,
+    /// Samples passed to `sink` so far, and the time of the last one.
+    samples: usize,
+    last_sample_t: f64,
+    /// The sink asked to stop.
+    stopped: bool,
     window_start: f64,
     pieces: Vec<Stored>,
     crossings: Vec<SectionCrossing>,
@@ -776,17 +780,25 @@ pub(crate) fn section_crossings(p: &Piece<5>, out: &mut Vec<SectionCrossing>) {
     }
 }
 
-impl Recorder {
+impl Recorder<'_> {
+    fn emit(&mut self, s: Sample) {
+        self.samples += 1;
+        self.last_sample_t = s.t;
+        if !self.stopped && (self.sink)(&s).is_break() {
+            self.stopped = true;
+        }
+    }
+
     fn piece(&mut self, p: &Piece<5>, sys: &LoopSystem) -> Control {
         let st = p.step;
         let on_stop = p.mode != Mode::Free;
         let cut = p.t1 < st.t1;
         let y1 = if cut { st.eval(p.t1) } else { st.y1 };
         if let Some(dt) = self.sample_dt {
-            if self.prev_cut || self.history.is_empty() {
+            if self.prev_cut || self.samples == 0 {
                 // The state just after an event (or the start).
-                self.history.push(sample(sys, p.t0, &st.y0, on_stop));
-                if self.history.len() == 1 {
+                self.emit(sample(sys, p.t0, &st.y0, on_stop));
+                if self.samples == 1 {
                     self.next_sample = 1;
                 }
             }
@@ -797,13 +809,13 @@ impl Recorder {
                 }
                 if ts > p.t0 {
                     let y = st.eval(ts);
-                    self.history.push(sample(sys, ts, &y, on_stop));
+                    self.emit(sample(sys, ts, &y, on_stop));
                 }
                 self.next_sample += 1;
             }
             if cut {
                 // The state just before the event.
-                self.history.push(sample(sys, p.t1, &y1, on_stop));
+                self.emit(sample(sys, p.t1, &y1, on_stop));
             }
         }
         self.prev_cut = cut;
@@ -819,6 +831,9 @@ impl Recorder {
         }
         if !(y1[1].abs() <= self.theta_limit && sys.command(&y1).abs() <= self.beta_c_limit) {
             self.diverged = Some(p.t1);
+            return Control::Stop;
+        }
+        if self.stopped {
             return Control::Stop;
         }
         Control::Continue
@@ -846,6 +861,58 @@ impl Recorder {
 /// parameter; integrator failures (step budget, chattering) are passed on.
 pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
     cfg.validate()?;
+    if let Some(dt) = cfg.settings.sample_dt {
+        if cfg.t_end / dt > MAX_COLLECTED_SAMPLES {
+            return Err(Error::invalid(
+                "sample_dt",
+                dt,
+                format!(
+                    "gives more than {MAX_COLLECTED_SAMPLES:e} samples for t_end = {} \
+                     (stream them with simulate_observed)",
+                    cfg.t_end
+                ),
+            ));
+        }
+    }
+    let mut history = Vec::new();
+    let mut sim = simulate_observed(cfg, &mut |s: &Sample| {
+        history.push(*s);
+        ControlFlow::Continue(())
+    })?;
+    sim.history = history;
+    Ok(sim)
+}
+
+/// [`simulate`] with the time history passed to `on_sample` as it is produced instead of
+/// collected: memory does not grow with the number of samples, so a long history can be
+/// streamed to a file. The samples are those [`simulate`] returns in
+/// [`Simulation::history`] (which is left empty here), in the same order and bit for bit.
+/// `on_sample` returning [`ControlFlow::Break`] ends the run at the current step (to stop on a
+/// write error or an interrupt); the summary then describes the run up to that time.
+///
+/// ```
+/// use std::ops::ControlFlow;
+/// use dfstab::simulate::{simulate_observed, SimConfig};
+/// let mut cfg = SimConfig::new(0.4, 2.0, 20.0, 35.0);
+/// cfg.t_end = 20.0;
+/// cfg.settings.sample_dt = Some(0.5);
+/// let mut n = 0;
+/// let sim = simulate_observed(&cfg, &mut |_s| {
+///     n += 1;
+///     ControlFlow::Continue(())
+/// })?;
+/// assert!(n >= 41 && sim.history.is_empty());
+/// # Ok::<(), dfstab::Error>(())
+/// ```
+///
+/// # Errors
+///
+/// As [`simulate`], without its limit on the number of samples.
+pub fn simulate_observed(
+    cfg: &SimConfig,
+    on_sample: &mut dyn FnMut(&Sample) -> ControlFlow<()>,
+) -> Result<Simulation> {
+    cfg.validate()?;
     let bl = cfg.beta_limit_deg.to_radians();
     let s = &cfg.settings;
     let hs = HybridSettings {
@@ -869,7 +936,10 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
     let mut rec = Recorder {
         sample_dt: s.sample_dt,
         next_sample: 0,
-        history: Vec::new(),
+        sink: on_sample,
+        samples: 0,
+        last_sample_t: f64::NEG_INFINITY,
+        stopped: false,
         window_start,
         pieces: Vec::new(),
         crossings: Vec::new(),
@@ -896,7 +966,7 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
         counts.2 += c.touches;
         counts.3 += c.releases;
         last_sys = Some(sys);
-        if rec.diverged.is_some() {
+        if rec.diverged.is_some() || rec.stopped {
             break;
         }
     }
@@ -911,8 +981,8 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
             let bc = sys.command(&y);
             (y[3] > 0.0 && bc > bl) || (y[3] < 0.0 && bc < -bl)
         };
-        if rec.history.last().is_none_or(|h| h.t < t_final) {
-            rec.history.push(sample(&sys, t_final, &y, on_stop));
+        if rec.samples == 0 || rec.last_sample_t < t_final {
+            rec.emit(sample(&sys, t_final, &y, on_stop));
         }
     }
     let mut result = analyse(&rec, &sys, cfg, t_final);
@@ -923,7 +993,7 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
     result.events = counts.1 + counts.2 + counts.3;
     Ok(Simulation {
         result,
-        history: rec.history,
+        history: Vec::new(),
         final_state: y,
         crossings: rec.crossings,
     })
@@ -1294,13 +1364,32 @@ pub fn near_cycle_initial(cfg: &SimConfig, sigma: f64, w: f64) -> Result<Initial
         b = bl.copysign(b);
         bd = 0.0;
     }
-    Ok(InitialState {
+    let start = InitialState {
         y_dot: ydot.im,
         theta_deg: theta.im.to_degrees(),
         theta_dot_deg_s: (s * theta).im.to_degrees(),
         beta_deg: b.to_degrees().clamp(-beta_limit_deg, beta_limit_deg),
         beta_dot_deg_s: bd.to_degrees(),
-    })
+    };
+    // Regression: `--near-cycle 1e308:1e308` overflowed to a NaN start and was reported as an
+    // invalid `y_dot0`, a parameter the user never set. Name the cycle's own values instead.
+    let finite = [
+        start.y_dot,
+        start.theta_deg,
+        start.theta_dot_deg_s,
+        start.beta_deg,
+        start.beta_dot_deg_s,
+    ]
+    .iter()
+    .all(|x| x.is_finite());
+    if !finite {
+        return Err(Error::invalid(
+            "sigma",
+            sigma,
+            format!("with w = {w} rad/s the start on the linearised cycle overflows (not finite)"),
+        ));
+    }
+    Ok(start)
 }
 
 /// The result of [`bisect_threshold`]: a bracket `[lower, upper]` of the disturbance size at which

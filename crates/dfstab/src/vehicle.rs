@@ -186,6 +186,14 @@ impl Vehicle {
                 .into());
             }
         }
+        // Regression: a vehicle with `control_moment = 0` was accepted and its report read
+        // "0 pass, 0 fail, 11 pending": every analysis that starts on a cycle divides by it.
+        if self.control_moment == 0.0 {
+            return Err(VehicleError::Degenerate(
+                "control_moment = 0: the engine gives no pitching moment".into(),
+            )
+            .into());
+        }
         let (a, c) = self.laplace_determinants();
         if a.is_zero() {
             return Err(VehicleError::Degenerate(
@@ -248,6 +256,14 @@ impl Vehicle {
     /// (for the Appendix B vehicle, the factor `s`: a first-order numerator over a cubic).
     pub fn plant(&self) -> Result<Tf> {
         self.validate()?;
+        // Regression: a vehicle with `control_moment = 0` was accepted and its report read
+        // "0 pass, 0 fail, 11 pending": every analysis that starts on a cycle divides by it.
+        if self.control_moment == 0.0 {
+            return Err(VehicleError::Degenerate(
+                "control_moment = 0: the engine gives no pitching moment".into(),
+            )
+            .into());
+        }
         let (a, c) = self.laplace_determinants();
         let (tf, _) = Tf::new(a, c)?.cancel(1e-10);
         if tf.num.is_zero() {
