@@ -1,8 +1,8 @@
-//! Pieces shared by every command: number lists, output formats, the vehicle option, atomic file
-//! writes and the mapping of errors to one line and exit status 2.
+//! Pieces shared by every command: number lists, output formats, the vehicle option
+//! and the mapping of errors to one line and exit status 2 (files: [`crate::output`]).
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context;
 use dfstab::vehicle::Vehicle;
@@ -64,8 +64,7 @@ impl VehicleArg {
         match &self.vehicle {
             None => Ok(Vehicle::max_q()),
             Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("cannot read vehicle file {}", path.display()))?;
+                let text = crate::limits::read_input(path, "vehicle file")?;
                 Vehicle::from_toml_str(&text)
                     .with_context(|| format!("vehicle file {}", path.display()))
             }
@@ -103,13 +102,24 @@ impl std::str::FromStr for NumList {
                 if b < a {
                     return Err(format!("range `{part}`: stop must be >= start"));
                 }
-                let n = ((b - a) / h + 1e-9).floor() as usize;
-                if n > 1_000_000 {
-                    return Err(format!("range `{part}` has more than a million values"));
+                // Counted in f64 before anything is allocated: `0:1e300:1e-300` is refused here.
+                let n = ((b - a) / h + 1e-9).floor();
+                let max = crate::limits::POINTS.max as f64;
+                if !(n < max) {
+                    return Err(format!(
+                        "range `{part}` has {n:e} values, over the limit of {max:e} for one range"
+                    ));
                 }
+                let n = n as usize;
                 out.extend((0..=n).map(|i| a + i as f64 * h));
             } else {
                 out.push(parse_num(part)?);
+            }
+            if out.len() as u128 > crate::limits::POINTS.max {
+                return Err(format!(
+                    "list `{s}` has more than {} values",
+                    crate::limits::POINTS.max
+                ));
             }
         }
         Ok(NumList(out))
@@ -209,63 +219,68 @@ pub fn sig(x: f64, digits: usize) -> String {
     }
 }
 
-/// Writes a file whole or not at all: into a temporary file beside it, then renamed over it.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} is not a file path", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> anyhow::Result<()> {
-        let mut f = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-            .with_context(|| format!("cannot move {} into place", path.display()))?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
 /// Prints `err` as one line on standard error and exits with status 2.
 pub fn exit_with(err: anyhow::Error) -> ! {
     let mut msg = format!("{err}");
     for cause in err.chain().skip(1) {
-        msg.push_str(": ");
-        msg.push_str(&cause.to_string());
+        // A library error that wraps another shows its text already (`#[from]` is also the
+        // source): regression for vehicle-file errors that printed their text twice.
+        let text = cause.to_string();
+        if !msg.contains(&text) {
+            msg.push_str(": ");
+            msg.push_str(&text);
+        }
     }
     let msg = msg.replace('\n', " ");
     eprintln!("dfstab: error: {msg}");
     std::process::exit(2);
 }
 
-/// Handles a clap error: help and version go to standard output as usual (status 0); a usage
-/// error becomes one line on standard error and exit status 2.
+/// Lets every option that takes a value other than a path take one starting with `-`, so that
+/// `--sigma -inf` or `--a0 -1` reach the value's own check (and its message) instead of reading
+/// as an unknown flag `-i`. Paths keep clap's default: `--out --quiet` is a missing value.
+pub fn numeric_hyphen_values(cmd: clap::Command) -> clap::Command {
+    fn fix(cmd: clap::Command) -> clap::Command {
+        let cmd = cmd.mut_args(|a| {
+            let path = a.get_value_parser().type_id() == std::any::TypeId::of::<PathBuf>();
+            if a.get_action().takes_values() && !path && !a.is_positional() {
+                a.allow_hyphen_values(true)
+            } else {
+                a
+            }
+        });
+        cmd.mut_subcommands(fix)
+    }
+    fix(cmd)
+}
+
+/// Handles a clap error: help and version go to standard output (status 0), also the help shown
+/// when no command is given; a usage error becomes one line on standard error and exit status
+/// 2, with everything clap says before its usage text (so a missing argument is named).
 pub fn exit_with_clap(e: clap::Error) -> ! {
     use clap::error::ErrorKind;
     match e.kind() {
-        ErrorKind::DisplayHelp
-        | ErrorKind::DisplayVersion
-        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => e.exit(),
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let help = e.render().to_string();
+            // A closed pipe is not an error here either.
+            let _ = std::io::stdout().lock().write_all(help.as_bytes());
+            std::process::exit(0);
+        }
         _ => {
             let text = e.render().to_string();
-            let first = text
+            let first: Vec<&str> = text
                 .lines()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("invalid arguments")
-                .trim()
-                .trim_start_matches("error: ");
+                .skip_while(|l| l.trim().is_empty())
+                .take_while(|l| !l.trim().is_empty())
+                .map(str::trim)
+                .collect();
+            let first = if first.is_empty() {
+                "invalid arguments".to_string()
+            } else {
+                first.join(" ")
+            };
+            let first = first.trim_start_matches("error: ");
             eprintln!("dfstab: error: {first} (see --help)");
             std::process::exit(2);
         }

@@ -5,11 +5,14 @@
 
 mod commands;
 mod common;
+mod limits;
+mod output;
 mod plots;
+mod progress;
 mod report;
 mod report_html;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// Describing-function stability analysis of a launch vehicle with a stop-limited, large-angle
 /// control engine (after Lester, NASA TN D-3035, 1965).
@@ -21,6 +24,10 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Run work above the limits on counts, grids and run lengths (see `limits` in the docs:
+    /// 10^7 points, 10^5 slow points or engine periods, a quarter of the memory).
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -57,10 +64,17 @@ enum Command {
 }
 
 fn main() {
-    let cli = match Cli::try_parse() {
+    let cli = match common::numeric_hyphen_values(Cli::command())
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m))
+    {
         Ok(cli) => cli,
         Err(e) => common::exit_with_clap(e),
     };
+    limits::set_force(cli.force);
+    if let Err(err) = output::install_signal_handlers() {
+        common::exit_with(err);
+    }
     let result = match &cli.command {
         Command::Vehicle(a) => commands::vehicle::run(a),
         Command::Linear(a) => commands::linear::run(a),

@@ -45,7 +45,7 @@ pub enum Error {
 
 /// A value as a user reads it: plain for everyday magnitudes, in exponent form for very large or
 /// very small ones (so `1e300` is not printed with 300 digits).
-fn show(v: f64) -> String {
+pub(crate) fn show(v: f64) -> String {
     let a = v.abs();
     if a != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) {
         format!("{v:e}")

@@ -1386,7 +1386,10 @@ pub fn near_cycle_initial(cfg: &SimConfig, sigma: f64, w: f64) -> Result<Initial
         return Err(Error::invalid(
             "sigma",
             sigma,
-            format!("with w = {w} rad/s the start on the linearised cycle overflows (not finite)"),
+            format!(
+                "with w = {} rad/s the start on the linearised cycle overflows (not finite)",
+                crate::error::show(w)
+            ),
         ));
     }
     Ok(start)

@@ -1,13 +1,12 @@
 //! `dfstab boundaries`: the nonlinear stability boundaries of figures 12-13, traced by
 //! pseudo-arclength continuation of the limit cycles in (sigma, w, a1).
 
-use std::io::IsTerminal;
-
 use anyhow::Result;
 use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox, Stability};
 use dfstab::describing::DEFAULT_BETA_LIMIT_DEG;
 
 use crate::common::{self, Format, NumList, VehicleArg};
+use crate::{limits, progress};
 
 /// Nonlinear stability boundaries (figures 12-13): limit-cycle amplitude ratio sigma against a1.
 ///
@@ -58,28 +57,23 @@ struct CurveOut {
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
     let plant = args.vehicle.load()?.plant()?;
+    limits::check_engine_wn("wn", &args.wn.0)?;
+    let count = limits::product(&[args.a0.0.len(), args.wn.0.len()]);
+    limits::check(
+        &format!(
+            "boundaries a0 x wn = {} x {}",
+            args.a0.0.len(),
+            args.wn.0.len()
+        ),
+        count,
+        limits::CURVES,
+    )?;
     let opts = ContinuationOptions {
         a1_max: args.a1_max,
         ..ContinuationOptions::default()
     };
-    let total = (args.a0.0.len() * args.wn.0.len()) as u64;
-    let bar = if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(total);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} (a0, wn) pairs {elapsed}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        Some(b)
-    } else {
-        None
-    };
-    let tick = || {
-        if let Some(b) = &bar {
-            b.inc(1);
-        }
-    };
+    let bar = progress::bar(count as u64, "(a0, wn) pairs", false);
+    let tick = || bar.inc(1);
     let xi = args.xi;
     let bl = args.beta_limit;
     let curves = boundaries(
@@ -92,9 +86,7 @@ pub fn run(args: &Args) -> Result<()> {
         &opts,
         &tick,
     )?;
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
+    bar.finish_and_clear();
     let out: Vec<CurveOut> = curves
         .iter()
         .map(|c| CurveOut {

@@ -6,6 +6,7 @@ use dfstab::describing::{self, DescribingFunction, Method, DEFAULT_BETA_LIMIT_DE
 
 use super::static_df::{self, NonlinearityKind, StaticArgs};
 use crate::common::{self, Format, NumList};
+use crate::{limits, progress};
 
 /// Describing function N of engine-with-stops plus sin(beta) (eqs. 9, 16, 17; figure 5).
 ///
@@ -118,6 +119,56 @@ fn mode_name(d: &DescribingFunction) -> String {
         .unwrap_or_default()
 }
 
+/// Bytes of output per point, about (table row, JSON object): for the memory estimate.
+const BYTES_PER_POINT: u128 = 1_000;
+
+/// The grid, checked against the limits first and computed in blocks (progress, Ctrl-C).
+fn grid(
+    args: &Args,
+    omegas: &[f64],
+    sigmas: &[f64],
+    method: Method,
+) -> Result<Vec<DescribingFunction>> {
+    let xis = &args.xi.0;
+    let count = limits::product(&[xis.len(), omegas.len(), sigmas.len()]);
+    let what = format!(
+        "df grid xi x omega-ratio x sigma = {} x {} x {}",
+        xis.len(),
+        omegas.len(),
+        sigmas.len()
+    );
+    let slow = args.all_branches || method == Method::Integrate;
+    limits::check(
+        &what,
+        count,
+        if slow {
+            limits::SLOW_POINTS
+        } else {
+            limits::POINTS
+        },
+    )?;
+    limits::check_memory(&what, count, BYTES_PER_POINT)?;
+    // Blocks of whole omega rows, about 4096 points each, in the library's order.
+    let per_block = (4096 / sigmas.len().max(1)).max(1);
+    let bar = progress::bar(count as u64, "points", false);
+    let mut pts = Vec::new();
+    for &xi in xis {
+        for block in omegas.chunks(per_block) {
+            pts.extend(describing::grid_with(
+                &[xi],
+                block,
+                sigmas,
+                args.beta_limit,
+                args.all_branches,
+                method,
+            )?);
+            bar.inc((block.len() * sigmas.len()) as u64);
+        }
+    }
+    bar.finish_and_clear();
+    Ok(pts)
+}
+
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
     if let Some(kind) = args.nonlinearity {
@@ -139,14 +190,7 @@ pub fn run(args: &Args) -> Result<()> {
         MethodArg::ClosedForm => Method::ClosedForm,
         MethodArg::Integrate => Method::Integrate,
     };
-    let pts = describing::grid_with(
-        &args.xi.0,
-        &omega_ratio.0,
-        &sigma.0,
-        args.beta_limit,
-        args.all_branches,
-        method,
-    )?;
+    let pts = grid(args, &omega_ratio.0, &sigma.0, method)?;
     let text = match args.format {
         Format::Json => common::to_json(&Output { points: &pts })?,
         Format::Csv | Format::Table => {

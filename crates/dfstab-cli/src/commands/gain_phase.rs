@@ -3,6 +3,7 @@
 use dfstab::linear::{gain_phase, log_grid, margins, open_loop_g, LoopParams};
 
 use crate::common::{self, Format, NumList, VehicleArg};
+use crate::limits;
 
 /// Arguments of `dfstab gain-phase`.
 #[derive(Debug, clap::Args)]
@@ -40,6 +41,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let vehicle = args.vehicle.load()?;
     let plant = vehicle.plant()?;
     let p = LoopParams::new(args.xi, args.wn, args.a0)?;
+    let count = limits::product(&[args.points, args.a1.0.len()]);
+    let what = format!(
+        "gain-phase grid points x a1 = {} x {}",
+        args.points,
+        args.a1.0.len()
+    );
+    limits::check(&what, count, limits::POINTS)?;
+    limits::check_memory(&what, count, 500)?;
     let ws = log_grid(args.w_min, args.w_max, args.points)?;
     let mut curves = Vec::new();
     for &a1 in &args.a1.0 {

@@ -7,6 +7,7 @@ use dfstab::describing::DEFAULT_BETA_LIMIT_DEG;
 use rayon::prelude::*;
 
 use crate::common::{self, Format, NumList, VehicleArg};
+use crate::{limits, progress};
 
 /// Limit cycles of 1 + N G = 0 (eqs. 27-28): amplitude ratio sigma, frequency, stability, verdict.
 ///
@@ -86,6 +87,16 @@ fn verdict_text(v: &Verdict) -> String {
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
     let plant = args.vehicle.load()?.plant()?;
+    limits::check_engine_wn("wn", &args.wn.0)?;
+    let count = limits::product(&[args.a0.0.len(), args.a1.0.len(), args.wn.0.len()]);
+    let what = format!(
+        "limit-cycles cases a0 x a1 x wn = {} x {} x {}",
+        args.a0.0.len(),
+        args.a1.0.len(),
+        args.wn.0.len()
+    );
+    limits::check(&what, count, limits::SLOW_POINTS)?;
+    limits::check_memory(&what, count, 1_000)?;
     let nls = args
         .wn
         .0
@@ -112,9 +123,11 @@ pub fn run(args: &Args) -> Result<()> {
                 .flat_map(move |&a0| args.a1.0.iter().map(move |&a1| (i, a0, a1)))
         })
         .collect();
+    let bar = progress::bar(jobs.len() as u64, "cases", false);
     let cases = jobs
         .par_iter()
         .map(|&(i, a0, a1)| {
+            bar.inc(1);
             let wn = nls[i].wn;
             let c = case(&tables[i], &plant, args.xi, wn, a0, a1)?;
             Ok(CaseOut {
@@ -142,6 +155,7 @@ pub fn run(args: &Args) -> Result<()> {
             })
         })
         .collect::<dfstab::Result<Vec<_>>>()?;
+    bar.finish_and_clear();
     match args.format {
         Format::Json => common::print(&common::to_json(&serde_json::json!({ "cases": cases }))?),
         Format::Csv | Format::Table => {

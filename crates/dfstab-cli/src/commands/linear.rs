@@ -1,8 +1,9 @@
 //! `dfstab linear`: exact linear stability boundaries (paper figure 8).
 
-use dfstab::linear::{analyze, Interval};
+use dfstab::linear::{analyze, Interval, LinearAnalysis};
 
 use crate::common::{self, Format, NumList, VehicleArg};
+use crate::{limits, progress};
 
 /// Arguments of `dfstab linear`.
 #[derive(Debug, clap::Args)]
@@ -53,7 +54,31 @@ fn csv_intervals(ivs: &[Interval]) -> String {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let vehicle = args.vehicle.load()?;
     let plant = vehicle.plant()?;
-    let res = analyze(&plant, &args.xi.0, &args.wn.0, &args.a0.0)?;
+    let (xis, wns, a0s) = (&args.xi.0, &args.wn.0, &args.a0.0);
+    let count = limits::product(&[xis.len(), wns.len(), a0s.len()]);
+    let what = format!(
+        "linear grid xi x wn x a0 = {} x {} x {}",
+        xis.len(),
+        wns.len(),
+        a0s.len()
+    );
+    limits::check(&what, count, limits::POINTS)?;
+    limits::check_memory(&what, count, 500)?;
+    // One (xi, wn) pair at a time, in the library's order, for the progress bar.
+    let bar = progress::bar((xis.len() * wns.len()) as u64, "(xi, wn) pairs", false);
+    let mut res = LinearAnalysis {
+        cases: Vec::new(),
+        max_a0: Vec::new(),
+    };
+    for &xi in xis {
+        for &wn in wns {
+            let part = analyze(&plant, &[xi], &[wn], a0s)?;
+            res.cases.extend(part.cases);
+            res.max_a0.extend(part.max_a0);
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
     match args.format {
         Format::Json => {
             let doc = serde_json::json!({

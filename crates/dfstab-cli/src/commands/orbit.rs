@@ -7,6 +7,7 @@ use dfstab::simulate::{near_cycle_initial, simulate, InitialState};
 
 use super::simulate::CycleArg;
 use crate::common::{self, Format, LoopArgs, VehicleArg};
+use crate::limits;
 
 /// Arguments of `dfstab orbit`.
 ///
@@ -113,6 +114,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // Checked before the warm-up run, so that a bad value fails at once.
     dfstab::error::require_positive("tol", args.tol)?;
     dfstab::error::require_positive("rtol", args.rtol)?;
+    cfg.validate()?;
+    limits::check_run("t-end", args.t_end, args.lp.wn)?;
     let run = simulate(&cfg)?;
     let orbit = orbit_from_run(&cfg, &run, &settings)?;
     match args.format {

@@ -1,12 +1,11 @@
 //! `dfstab report`: one command that reproduces the paper's figures, writes the data behind them and
 //! an HTML page with the comparison against the numbers the paper states.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-
 use crate::common::{self, VehicleArg};
+use crate::output::StagedDir;
+use crate::progress;
 use crate::report::{self, results};
 
 /// Arguments of `dfstab report`.
@@ -31,26 +30,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     dfstab::error::require_open_closed("beta-limit", args.beta_limit, 0.0, 90.0)?;
     let vehicle = args.vehicle.load()?;
     let params = results::Parameters::paper(args.beta_limit);
-    std::fs::create_dir_all(&args.out).map_err(|e| {
-        anyhow::anyhow!("cannot create output directory {}: {e}", args.out.display())
-    })?;
+    // The staging folder beside the target is created now: an unwritable place fails before
+    // any computing, and the target is only ever replaced whole (crate::output).
+    let stage = StagedDir::create(&args.out, report::is_report_file)?;
 
-    // Stage 2: compute, render, write.
+    // Stage 2: compute, render, write into the staging folder, swap it in.
     let figures = crate::plots::registry().len() as u64;
-    let pb = if args.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let pb = ProgressBar::with_draw_target(
-            Some(results::ANALYSES + figures + 1),
-            ProgressDrawTarget::stderr(),
-        );
-        pb.set_style(
-            ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
-        );
-        pb
-    };
+    let pb = progress::bar(results::ANALYSES + figures + 1, "steps", args.quiet);
     let tick = |msg: &str| {
         pb.set_message(format!("done: {msg}"));
         pb.inc(1);
@@ -58,7 +44,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let res = results::compute(&vehicle, &params, &tick)?;
     let rendered = crate::plots::render_all(&res, &tick)?;
     pb.set_message("writing files");
-    let index = report::write(&args.out, &res, &rendered)?;
+    let index = report::write(&stage, &res, &rendered)?;
+    stage.commit()?;
     pb.inc(1);
     pb.finish_and_clear();
     if !args.quiet {

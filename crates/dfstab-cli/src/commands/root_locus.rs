@@ -3,6 +3,7 @@
 use dfstab::linear::{root_locus, LoopParams};
 
 use crate::common::{self, Format, VehicleArg};
+use crate::limits;
 
 /// Arguments of `dfstab root-locus`.
 #[derive(Debug, clap::Args)]
@@ -33,6 +34,9 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let plant = args.vehicle.load()?.plant()?;
     let p = LoopParams::new(args.xi, args.wn, args.a0)?;
+    let what = format!("root-locus --points {}", args.points);
+    limits::check(&what, args.points as u128, limits::POINTS)?;
+    limits::check_memory(&what, args.points as u128, 1_000)?;
     let rl = root_locus(&plant, &p, args.a1_max, args.points)?;
     let rows: Vec<Vec<String>> = rl
         .a1

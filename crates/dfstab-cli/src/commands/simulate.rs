@@ -5,11 +5,16 @@ use std::path::PathBuf;
 use std::str::FromStr;
 
 use anyhow::Context;
+use std::ops::ControlFlow;
+
 use dfstab::simulate::{
-    near_cycle_initial, simulate, Disturbance, InitialState, SimResult, SimSettings,
+    near_cycle_initial, simulate, simulate_observed, Disturbance, InitialState, SimResult,
+    SimSettings, Simulation,
 };
 
 use crate::common::{self, Format, LoopArgs, VehicleArg};
+use crate::limits;
+use crate::output::OutFile;
 
 /// The `--disturbance` value.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -208,6 +213,35 @@ fn summary_rows(r: &SimResult) -> Vec<(&'static str, String, &'static str)> {
     ]
 }
 
+/// Runs the simulation with its time history streamed into `file` as CSV (one row per sample,
+/// never the whole history in memory). A write error ends the run; [`OutFile::finish`] reports
+/// it.
+fn stream_history(
+    cfg: &dfstab::simulate::SimConfig,
+    file: &mut OutFile,
+) -> anyhow::Result<Simulation> {
+    let mut w = csv::Writer::from_writer(Vec::with_capacity(256));
+    w.write_record(HISTORY_HEADER)?;
+    let mut row = String::with_capacity(256);
+    let header = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+    file.write(&header);
+    let sim = simulate_observed(cfg, &mut |s| {
+        use std::fmt::Write as _;
+        row.clear();
+        let _ = write!(row, "{}", s.t);
+        for x in s.state.iter().chain(std::iter::once(&s.beta_c)) {
+            let _ = write!(row, ",{x}");
+        }
+        row.push_str(if s.on_stop { ",1\n" } else { ",0\n" });
+        if file.write(row.as_bytes()) {
+            ControlFlow::Continue(())
+        } else {
+            ControlFlow::Break(())
+        }
+    })?;
+    Ok(sim)
+}
+
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let vehicle = args.vehicle.load()?;
@@ -235,25 +269,35 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if args.csv.is_some() {
         dfstab::error::require_positive("sample_dt", args.sample_dt)?;
     }
-    let sim = simulate(&cfg)?;
-    if let Some(path) = &args.csv {
-        let rows: Vec<Vec<String>> = sim
-            .history
-            .iter()
-            .map(|s| {
-                let mut row: Vec<String> = std::iter::once(s.t)
-                    .chain(s.state)
-                    .chain(std::iter::once(s.beta_c))
-                    .map(common::num)
-                    .collect();
-                row.push(if s.on_stop { "1" } else { "0" }.into());
-                row
-            })
-            .collect();
-        let text = common::to_csv(&HISTORY_HEADER, &rows)?;
-        common::write_atomic(path, text.as_bytes())
-            .with_context(|| format!("cannot write --csv {}", path.display()))?;
-    }
+    // Stage 1: every check before any work; the output file is opened (so an unwritable path
+    // fails at once) only once the configuration is known to be valid.
+    cfg.validate()?;
+    limits::check_run("t-end", args.t_end, args.lp.wn)?;
+    let sim = match &args.csv {
+        None => simulate(&cfg)?,
+        Some(path) => {
+            let samples = args.t_end / args.sample_dt;
+            let count = if samples >= 1e30 {
+                u128::MAX
+            } else {
+                samples.ceil() as u128
+            };
+            limits::check(
+                &format!(
+                    "--csv history of --t-end {} s every --sample-dt {} s",
+                    limits::fnum(args.t_end),
+                    limits::fnum(args.sample_dt)
+                ),
+                count,
+                limits::SAMPLES,
+            )?;
+            let context = || "--csv";
+            let mut file = OutFile::create(path).with_context(context)?;
+            let sim = stream_history(&cfg, &mut file)?;
+            file.finish().with_context(context)?;
+            sim
+        }
+    };
     let r = &sim.result;
     match args.format {
         Format::Json => common::print(&common::to_json(r)?),

@@ -5,7 +5,6 @@
 //! branch of `dfstab boundaries` (same parameters); with `--a1` or `--cycle`, at the given gains or
 //! predictions.
 
-use std::io::IsTerminal;
 use std::str::FromStr;
 
 use dfstab::simulate::{
@@ -14,6 +13,7 @@ use dfstab::simulate::{
 };
 
 use crate::common::{self, Format, NumList, VehicleArg};
+use crate::{limits, progress};
 use dfstab::orbit::PeriodicOrbit;
 
 /// The `--cycle A1:SIGMA:W:stable|unstable` value.
@@ -115,18 +115,6 @@ fn name<T: serde::Serialize>(v: T) -> String {
     common::enum_name(v)
 }
 
-fn progress_bar() -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let b = indicatif::ProgressBar::new(0);
-    b.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points {elapsed}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    Some(b)
-}
-
 /// The rows of `--a1` / `--cycle` mode, with their (a0, wn) context.
 fn explicit_rows(
     args: &Args,
@@ -163,8 +151,56 @@ fn explicit_rows(
     Ok(out)
 }
 
+/// Stage 1: what the user typed, before any work. Regression: `--a1 0`, a negative `--a1` and
+/// `--points-per-branch 0` were accepted and gave an empty table.
+fn check_args(args: &Args) -> anyhow::Result<()> {
+    use dfstab::error::require_positive;
+    if let Some(a1s) = &args.a1 {
+        for &a1 in &a1s.0 {
+            require_positive("a1", a1)?;
+        }
+    }
+    for c in &args.cycle {
+        require_positive("cycle A1", c.0.a1)?;
+        require_positive("cycle SIGMA", c.0.sigma)?;
+        require_positive("cycle W", c.0.w)?;
+    }
+    if args.points_per_branch == 0 {
+        anyhow::bail!("invalid parameter `points-per-branch` = 0: must be >= 1");
+    }
+    require_positive("rel-tol", args.rel_tol)?;
+    let (n_a0, n_wn) = (args.a0.0.len(), args.wn.0.len());
+    let wn_max = args.wn.0.iter().copied().fold(0.0, f64::max);
+    if args.a1.is_none() && args.cycle.is_empty() {
+        limits::check_engine_wn("wn", &args.wn.0)?;
+        limits::check(
+            &format!("verify boundaries a0 x wn = {n_a0} x {n_wn}"),
+            limits::product(&[n_a0, n_wn]),
+            limits::CURVES,
+        )?;
+        require_positive("stable-t-end", args.stable_t_end)?;
+        require_positive("threshold-t-end", args.threshold_t_end)?;
+        limits::check_run("stable-t-end", args.stable_t_end, wn_max)?;
+        limits::check_run("threshold-t-end", args.threshold_t_end, wn_max)?;
+    } else {
+        if args.a1.is_some() {
+            limits::check_engine_wn("wn", &args.wn.0)?;
+        }
+        let per_pair = args.a1.as_ref().map_or(0, |l| l.0.len()) + args.cycle.len();
+        limits::check(
+            &format!("verify runs a0 x wn x (a1 + cycles) = {n_a0} x {n_wn} x {per_pair}"),
+            limits::product(&[n_a0, n_wn, per_pair]),
+            limits::CURVES,
+        )?;
+        require_positive("t-end", args.t_end)?;
+        limits::check_run("t-end", args.t_end, wn_max)?;
+    }
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    check_args(args)?;
     let mut base = SimConfig::new(args.xi, args.wn.0[0], args.a0.0[0], 0.0);
     base.vehicle = args.vehicle.load()?;
     base.beta_limit_deg = args.beta_limit;
@@ -186,17 +222,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             },
             ..BoundaryVerifySettings::default()
         };
-        let bar = progress_bar();
+        let bar = progress::bar(0, "points", false);
         let tick = |done: usize, total: usize| {
-            if let Some(b) = &bar {
-                b.set_length(total as u64);
-                b.set_position(done as u64);
-            }
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
         };
         let rows = verify_boundaries(&base, &args.a0.0, &args.wn.0, &bs, &tick)?;
-        if let Some(b) = &bar {
-            b.finish_and_clear();
-        }
+        bar.finish_and_clear();
         rows
     } else {
         explicit_rows(args, &base, &settings)?

@@ -6,12 +6,12 @@
 pub mod checks;
 pub mod results;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::Context;
 use serde::Serialize;
 
-use crate::common::{enum_name, num, write_atomic};
+use crate::common::{enum_name, num};
+use crate::output::StagedDir;
 use crate::plots::Rendered;
 use results::Results;
 
@@ -139,20 +139,32 @@ pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
     )
 }
 
-/// Writes every file of the report into `dir` (created if missing), each atomically, `index.html`
-/// last. Returns the path of `index.html`.
-pub fn write(dir: &Path, results: &Results, rendered: &[Rendered]) -> anyhow::Result<PathBuf> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+/// The files a report folder may hold: those [`write`] writes (every figure's SVG, PNG and CSV,
+/// `checkpoints.csv`, `results.json`, `index.html`). A folder holding anything else is not
+/// replaced by a new report.
+pub fn is_report_file(name: &str) -> bool {
+    if ["checkpoints.csv", "results.json", "index.html"].contains(&name) {
+        return true;
+    }
+    crate::plots::registry().iter().any(|f| {
+        ["svg", "png", "csv"]
+            .iter()
+            .any(|ext| name == format!("{}.{ext}", f.id))
+    })
+}
+
+/// Writes every file of the report into the staging folder `dir`, `index.html` last; the
+/// caller swaps it in ([`StagedDir::commit`]). Returns the path `index.html` will have.
+pub fn write(dir: &StagedDir, results: &Results, rendered: &[Rendered]) -> anyhow::Result<PathBuf> {
     let files = figure_files(rendered);
     for (r, f) in rendered.iter().zip(&files) {
-        write_atomic(&dir.join(&f.svg), r.svg.as_bytes())?;
-        write_atomic(&dir.join(&f.png), &r.png)?;
-        write_atomic(&dir.join(&f.csv), r.csv.as_bytes())?;
+        dir.write(&f.svg, r.svg.as_bytes())?;
+        dir.write(&f.png, &r.png)?;
+        dir.write(&f.csv, r.csv.as_bytes())?;
     }
     if let Some(rows) = checkpoint_table(results) {
-        write_atomic(
-            &dir.join("checkpoints.csv"),
+        dir.write(
+            "checkpoints.csv",
             crate::common::to_csv(&CHECKPOINT_HEADER, &rows)?.as_bytes(),
         )?;
     }
@@ -160,12 +172,8 @@ pub fn write(dir: &Path, results: &Results, rendered: &[Rendered]) -> anyhow::Re
         results,
         figures: files,
     };
-    write_atomic(
-        &dir.join("results.json"),
-        crate::common::to_json(&doc)?.as_bytes(),
-    )?;
+    dir.write("results.json", crate::common::to_json(&doc)?.as_bytes())?;
     let html = crate::report_html::page(results, rendered);
-    let index = dir.join("index.html");
-    write_atomic(&index, html.as_bytes())?;
-    Ok(index)
+    dir.write("index.html", html.as_bytes())?;
+    Ok(dir.target_path().join("index.html"))
 }

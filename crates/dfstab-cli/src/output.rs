@@ -1,0 +1,444 @@
+//! Output files written whole or not at all, and nothing left behind on SIGINT, SIGTERM or
+//! SIGHUP.
+//!
+//! What happens to an output path, by what it is now:
+//!
+//! - **Missing, or a regular file:** the output goes into a hidden temporary file beside it
+//!   (`.NAME.tmp-PID`), which is renamed over the path once complete. A reader sees the old file or
+//!   the new one, never a part.
+//! - **A symbolic link:** it is followed, and what it points to is treated by these rules (a
+//!   regular file is replaced as above, the link itself stays). A dangling link is refused.
+//! - **A FIFO, character device or socket** (`/dev/stdout`, `/dev/null`, a named pipe): never
+//!   replaced. The output is streamed into it (opened for appending); an interrupt can then
+//!   cut the stream short, which its reader sees as an early end. Paths under `/dev/` and
+//!   `/proc/` are always streamed this way, without following their links (`/dev/stdout`
+//!   redirected to a file appends to that file rather than replacing it under the shell).
+//! - **A directory, block device or anything else:** refused, before any work.
+//!
+//! Report folders ([`StagedDir`]) are written into a staging folder beside the target
+//! (`.NAME.staging-PID`) and swapped in when complete: atomically with `renameat2(RENAME_EXCHANGE)`
+//! where the file system has it, else by two renames done while signals wait. The old folder is
+//! then removed. A target folder holding anything that is not a report file is refused, so that
+//! nothing of the user's is removed with it.
+//!
+//! Every temporary path is registered here while it exists. [`install_signal_handlers`] starts a
+//! thread that, on SIGINT, SIGTERM or SIGHUP, removes them all, prints one line and exits with
+//! status 128 + the signal number. A rename that puts an output in place holds the same lock, so
+//! a signal during it waits for it to finish: the output is then as before or complete.
+//!
+//! Every I/O error names its file.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::os::unix::fs::FileTypeExt;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, MutexGuard};
+
+use anyhow::{bail, Context, Result};
+
+/// Temporary paths to remove on a signal.
+static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Set once a terminating signal has arrived.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+fn temps() -> MutexGuard<'static, Vec<PathBuf>> {
+    TEMPS.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Whether SIGINT, SIGTERM or SIGHUP has arrived (long loops may stop early on it).
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
+fn remove_path(p: &Path) {
+    // A directory may still be written into by the main thread: retry until it is gone.
+    for _ in 0..50 {
+        let r = match std::fs::symlink_metadata(p) {
+            Err(_) => return,
+            Ok(m) if m.is_dir() => std::fs::remove_dir_all(p),
+            Ok(_) => std::fs::remove_file(p),
+        };
+        if r.is_ok() {
+            return;
+        }
+    }
+}
+
+/// Starts the thread that cleans up and exits on SIGINT, SIGTERM and SIGHUP.
+pub fn install_signal_handlers() -> Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])
+        .context("cannot install signal handlers")?;
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            INTERRUPTED.store(true, Ordering::SeqCst);
+            // Waits for a rename in progress; the lock is never released again.
+            let list = temps();
+            for p in list.iter().rev() {
+                remove_path(p);
+            }
+            crate::progress::clear_for_exit();
+            let name = match sig {
+                SIGINT => "SIGINT",
+                SIGTERM => "SIGTERM",
+                _ => "SIGHUP",
+            };
+            eprintln!("dfstab: interrupted ({name}); unfinished output removed");
+            std::process::exit(128 + sig);
+        }
+    });
+    Ok(())
+}
+
+/// A registered temporary file or folder, removed when dropped unless put in place.
+struct Temp {
+    path: PathBuf,
+}
+
+impl Temp {
+    /// Registers `path`, created by `make` while signals wait (so a signal cannot slip in
+    /// between the creation and the registration).
+    fn create<T>(
+        path: PathBuf,
+        make: impl FnOnce(&Path) -> std::io::Result<T>,
+    ) -> Result<(Self, T)> {
+        let mut list = temps();
+        let t = make(&path)?;
+        list.push(path.clone());
+        Ok((Temp { path }, t))
+    }
+
+    fn forget(&self, list: &mut Vec<PathBuf>) {
+        if let Some(i) = list.iter().rposition(|p| p == &self.path) {
+            list.remove(i);
+        }
+    }
+}
+
+impl Drop for Temp {
+    fn drop(&mut self) {
+        let mut list = temps();
+        if list.contains(&self.path) {
+            remove_path(&self.path);
+            self.forget(&mut list);
+        }
+    }
+}
+
+/// How an output path is written (see the module docs).
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Target {
+    /// Written beside and renamed over this path (missing or a regular file).
+    Replace(PathBuf),
+    /// Opened and streamed into (FIFO, character device, socket).
+    Stream(PathBuf),
+}
+
+fn kind_refused(ft: std::fs::FileType) -> Option<&'static str> {
+    if ft.is_dir() {
+        Some("is a directory")
+    } else if ft.is_block_device() {
+        Some("is a block device, which is not replaced")
+    } else {
+        None
+    }
+}
+
+fn classify(path: &Path) -> Result<Target> {
+    let shown = path.display();
+    if path.as_os_str().is_empty() {
+        bail!("the output path is empty");
+    }
+    if path.starts_with("/dev") || path.starts_with("/proc") {
+        let m = std::fs::metadata(path).with_context(|| format!("cannot open {shown}"))?;
+        if let Some(why) = kind_refused(m.file_type()) {
+            bail!("{shown} {why}");
+        }
+        return Ok(Target::Stream(path.to_path_buf()));
+    }
+    let resolved = match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Ok(Target::Replace(path.into()))
+        }
+        Err(e) => return Err(e).with_context(|| format!("cannot inspect {shown}")),
+        Ok(m) if m.file_type().is_symlink() => std::fs::canonicalize(path)
+            .with_context(|| format!("{shown} is a symbolic link to nothing that exists"))?,
+        Ok(_) => path.to_path_buf(),
+    };
+    let m = std::fs::metadata(&resolved).with_context(|| format!("cannot inspect {shown}"))?;
+    let ft = m.file_type();
+    if ft.is_file() {
+        Ok(Target::Replace(resolved))
+    } else if ft.is_fifo() || ft.is_char_device() || ft.is_socket() {
+        Ok(Target::Stream(resolved))
+    } else {
+        bail!(
+            "{shown} {}",
+            kind_refused(ft).unwrap_or("is not a regular file")
+        )
+    }
+}
+
+/// The folder of `path` (`.` for a bare name) and its file name.
+fn split(path: &Path) -> Result<(PathBuf, std::ffi::OsString)> {
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} is not a file path", path.display()))?;
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    Ok((dir.to_path_buf(), name.to_os_string()))
+}
+
+/// An output file being written (see the module docs): created before the work, so that an
+/// unwritable path fails at once, and put in place by [`OutFile::finish`]. Dropped unfinished,
+/// it leaves the path as it was.
+pub struct OutFile {
+    /// The path as the user gave it (for messages).
+    shown: PathBuf,
+    /// Where the finished file goes (`None` when streaming).
+    dest: Option<PathBuf>,
+    temp: Option<Temp>,
+    w: BufWriter<File>,
+    /// The first write error, kept until [`OutFile::finish`].
+    error: Option<std::io::Error>,
+}
+
+impl OutFile {
+    /// Opens the output `path` for writing.
+    ///
+    /// # Errors
+    ///
+    /// A refused kind of file, or a folder that cannot be written; the message names the path.
+    pub fn create(path: &Path) -> Result<Self> {
+        let shown = path.to_path_buf();
+        match classify(path)? {
+            Target::Stream(p) => {
+                let f = OpenOptions::new()
+                    .append(true)
+                    .open(&p)
+                    .with_context(|| format!("cannot open {}", shown.display()))?;
+                Ok(OutFile {
+                    shown,
+                    dest: None,
+                    temp: None,
+                    w: BufWriter::with_capacity(1 << 16, f),
+                    error: None,
+                })
+            }
+            Target::Replace(dest) => {
+                let (dir, name) = split(&dest)?;
+                let tmp = dir.join(format!(
+                    ".{}.tmp-{}",
+                    name.to_string_lossy(),
+                    std::process::id()
+                ));
+                let (temp, f) = Temp::create(tmp, |p| {
+                    OpenOptions::new().write(true).create_new(true).open(p)
+                })
+                .with_context(|| format!("cannot write {}", shown.display()))?;
+                Ok(OutFile {
+                    shown,
+                    dest: Some(dest),
+                    temp: Some(temp),
+                    w: BufWriter::with_capacity(1 << 16, f),
+                    error: None,
+                })
+            }
+        }
+    }
+
+    /// Writes `bytes`; returns `false` (and keeps the error for [`OutFile::finish`]) once a write
+    /// has failed or a signal has arrived.
+    pub fn write(&mut self, bytes: &[u8]) -> bool {
+        if self.error.is_some() || interrupted() {
+            return false;
+        }
+        if let Err(e) = self.w.write_all(bytes) {
+            self.error = Some(e);
+            return false;
+        }
+        true
+    }
+
+    /// Flushes, syncs and puts the file in place.
+    ///
+    /// # Errors
+    ///
+    /// The first write error, or a failed flush or rename; each names the file.
+    pub fn finish(mut self) -> Result<()> {
+        let shown = self.shown.display().to_string();
+        if let Some(e) = self.error.take() {
+            return Err(e).with_context(|| format!("cannot write {shown}"));
+        }
+        self.w
+            .flush()
+            .with_context(|| format!("cannot write {shown}"))?;
+        let (Some(dest), Some(temp)) = (&self.dest, &self.temp) else {
+            return Ok(());
+        };
+        self.w
+            .get_ref()
+            .sync_all()
+            .with_context(|| format!("cannot write {shown}"))?;
+        let mut list = temps();
+        std::fs::rename(&temp.path, dest)
+            .with_context(|| format!("cannot move {shown} into place"))?;
+        temp.forget(&mut list);
+        Ok(())
+    }
+}
+
+/// A report folder being written: a staging folder beside the target, swapped in by
+/// [`StagedDir::commit`]. Dropped uncommitted, it is removed and the target stays as it was.
+pub struct StagedDir {
+    /// The target folder as the user gave it (for messages).
+    shown: PathBuf,
+    /// The target folder, symbolic links resolved.
+    target: PathBuf,
+    /// Whether the target existed when staging began.
+    existed: bool,
+    stage: Temp,
+}
+
+impl StagedDir {
+    /// Checks the target folder `dir` and creates the staging folder beside it (which also
+    /// checks that it can be written). `is_output(name)` says which file names the command
+    /// writes; a target holding anything else is refused.
+    ///
+    /// # Errors
+    ///
+    /// The target is not a folder, holds other files, or its parent cannot be created or
+    /// written; the message names the path.
+    pub fn create(dir: &Path, is_output: impl Fn(&str) -> bool) -> Result<Self> {
+        let shown = dir.to_path_buf();
+        let s = shown.display();
+        let (target, existed) = match std::fs::symlink_metadata(dir) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => (dir.to_path_buf(), false),
+            Err(e) => return Err(e).with_context(|| format!("cannot inspect {s}")),
+            Ok(m) => {
+                let t = if m.file_type().is_symlink() {
+                    std::fs::canonicalize(dir).with_context(|| {
+                        format!("output directory {s} is a symbolic link to nothing that exists")
+                    })?
+                } else {
+                    dir.to_path_buf()
+                };
+                if !std::fs::metadata(&t).is_ok_and(|m| m.is_dir()) {
+                    bail!("output directory {s} exists and is not a directory");
+                }
+                (t, true)
+            }
+        };
+        if existed {
+            let entries = std::fs::read_dir(&target).with_context(|| format!("cannot read {s}"))?;
+            for e in entries {
+                let e = e.with_context(|| format!("cannot read {s}"))?;
+                let name = e.file_name().to_string_lossy().into_owned();
+                let regular = e.file_type().is_ok_and(|t| t.is_file());
+                if !regular || !is_output(&name) {
+                    bail!(
+                        "output directory {s} holds `{name}`, which is not a report file; \
+                         use a new or empty directory"
+                    );
+                }
+            }
+        }
+        let (parent, name) = split(&target)?;
+        if target.file_name().is_none() || name == "." || name == ".." {
+            bail!("output directory {s} cannot be replaced; name a directory below it");
+        }
+        std::fs::create_dir_all(&parent)
+            .with_context(|| format!("cannot create output directory {s}"))?;
+        let stage = parent.join(format!(
+            ".{}.staging-{}",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        let (stage, ()) = Temp::create(stage, |p| std::fs::create_dir(p))
+            .with_context(|| format!("cannot create output directory {s}"))?;
+        Ok(StagedDir {
+            shown,
+            target,
+            existed,
+            stage,
+        })
+    }
+
+    /// The target folder as the user gave it.
+    pub fn target_path(&self) -> &Path {
+        &self.shown
+    }
+
+    /// Writes the file `name` into the staging folder.
+    ///
+    /// # Errors
+    ///
+    /// A failed write or an interrupt; the message names the file as it will be in the target.
+    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<()> {
+        let shown = self.shown.join(name);
+        if interrupted() {
+            bail!("interrupted before writing {}", shown.display());
+        }
+        let mut f = File::create(self.stage.path.join(name))
+            .with_context(|| format!("cannot write {}", shown.display()))?;
+        f.write_all(bytes)
+            .and_then(|()| f.sync_all())
+            .with_context(|| format!("cannot write {}", shown.display()))
+    }
+
+    /// Puts the staging folder in place of the target; the old target is removed.
+    ///
+    /// # Errors
+    ///
+    /// A failed rename (the target is then as it was); the message names the folder.
+    pub fn commit(self) -> Result<()> {
+        let s = self.shown.display().to_string();
+        let mut list = temps();
+        if !self.existed {
+            std::fs::rename(&self.stage.path, &self.target)
+                .with_context(|| format!("cannot move the report into {s}"))?;
+            self.stage.forget(&mut list);
+            return Ok(());
+        }
+        if exchange(&self.stage.path, &self.target).is_ok() {
+            // The staging path now holds the old folder: still registered, removed on drop.
+            drop(list);
+            return Ok(());
+        }
+        let (parent, name) = split(&self.target)?;
+        let old = parent.join(format!(
+            ".{}.old-{}",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        std::fs::rename(&self.target, &old)
+            .with_context(|| format!("cannot move the old {s} aside"))?;
+        list.push(old.clone());
+        if let Err(e) = std::fs::rename(&self.stage.path, &self.target) {
+            // Put the old folder back.
+            let _ = std::fs::rename(&old, &self.target);
+            list.retain(|p| p != &old);
+            return Err(e).with_context(|| format!("cannot move the report into {s}"));
+        }
+        self.stage.forget(&mut list);
+        drop(list);
+        let _old = Temp { path: old };
+        Ok(())
+    }
+}
+
+/// Swaps two paths atomically (Linux `renameat2` with `RENAME_EXCHANGE`).
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use rustix::fs::{renameat_with, RenameFlags, CWD};
+    renameat_with(CWD, a, CWD, b, RenameFlags::EXCHANGE).map_err(std::io::Error::from)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn exchange(_a: &Path, _b: &Path) -> std::io::Result<()> {
+    Err(std::io::Error::from(std::io::ErrorKind::Unsupported))
+}
