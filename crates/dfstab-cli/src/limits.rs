@@ -14,7 +14,7 @@
 //! | [`SLOW_POINTS`]        | 10^5             | `df --all-branches` or `--method integrate` points (~1 ms      |
 //! |                        |                  | each), `limit-cycles` cases a0 x a1 x wn (~3 ms each)          |
 //! | [`CURVES`]             | 10^3             | `boundaries` and boundary-mode `verify` (a0, wn) pairs, and    |
-//! |                        |                  | `verify --a1/--cycle` runs (each up to seconds)                |
+//! |                        |                  | x points-per-branch, `verify --a1/--cycle` runs (seconds each) |
 //! | [`SIM_PERIODS`]        | 10^5             | engine periods of one simulated run, `t_end max(wn, 1)/(2 pi)` |
 //! |                        |                  | (`simulate`, `orbit`, `verify` runs; ~3e5 s at wn = 2 rad/s)   |
 //! | [`SAMPLES`]            | 10^7             | rows of a `simulate --csv` time history, `t_end / sample_dt`   |

@@ -318,7 +318,7 @@ impl StagedDir {
         let s = shown.display();
         let (target, existed) = match std::fs::symlink_metadata(dir) {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => (dir.to_path_buf(), false),
-            Err(e) => return Err(e).with_context(|| format!("cannot inspect {s}")),
+            Err(e) => return Err(e).with_context(|| format!("cannot create output directory {s}")),
             Ok(m) => {
                 let t = if m.file_type().is_symlink() {
                     std::fs::canonicalize(dir).with_context(|| {

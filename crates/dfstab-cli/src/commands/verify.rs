@@ -173,9 +173,11 @@ fn check_args(args: &Args) -> anyhow::Result<()> {
     let wn_max = args.wn.0.iter().copied().fold(0.0, f64::max);
     if args.a1.is_none() && args.cycle.is_empty() {
         limits::check_engine_wn("wn", &args.wn.0)?;
+        // At least one branch per (a0, wn), each with up to points-per-branch verified points.
+        let ppb = args.points_per_branch;
         limits::check(
-            &format!("verify boundaries a0 x wn = {n_a0} x {n_wn}"),
-            limits::product(&[n_a0, n_wn]),
+            &format!("verify boundaries a0 x wn x points-per-branch = {n_a0} x {n_wn} x {ppb}"),
+            limits::product(&[n_a0, n_wn, ppb]),
             limits::CURVES,
         )?;
         require_positive("stable-t-end", args.stable_t_end)?;

@@ -1,0 +1,748 @@
+//! A corpus of bad invocations across every command (issue 14): wrong types, empty lists,
+//! reversed ranges, zero and negative steps, NaN, infinity, zero and negative values, huge counts
+//! and grids, malformed, binary, empty and huge vehicle files, directories, missing files and
+//! unwritable output paths. Each must exit 2 with exactly one line on standard error naming the
+//! problem, print nothing on standard output, leave no file behind and finish within 2 s; a
+//! panic (status 101 or "panicked") fails.
+//!
+//! Also the edges of the documented ranges (1e-12, 1e12, the largest integer): each command
+//! there either answers (status 0) or refuses with one line (status 2), without a panic and under
+//! a timeout.
+
+mod common;
+use common::dfstab_in;
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+const MAX: &str = "18446744073709551615";
+
+/// Every path below `dir`, recursively (hidden ones included).
+fn listing(dir: &Path) -> BTreeSet<PathBuf> {
+    let mut out = BTreeSet::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() && !p.is_symlink() {
+                stack.push(p.clone());
+            }
+            out.insert(p);
+        }
+    }
+    out
+}
+
+/// The fixtures: vehicle files good and bad, a directory, a regular file, a folder holding a
+/// foreign file.
+fn fixtures(dir: &Path) {
+    let template = String::from_utf8(common::dfstab(&["vehicle", "--template"]).stdout).unwrap();
+    let w = |name: &str, text: &[u8]| std::fs::write(dir.join(name), text).unwrap();
+    w("empty.toml", b"");
+    w("bad.toml", b"x = [\n");
+    w("bin.toml", b"\x00\x01\xff\xfe garbage \x7f");
+    let mut huge = template.clone();
+    while huge.len() <= (1 << 20) {
+        huge.push_str("# padding to make the file larger than the 1 MiB input limit\n");
+    }
+    w("huge.toml", huge.as_bytes());
+    w(
+        "nan.toml",
+        template
+            .replace("pitch_damping = -2.655e-2", "pitch_damping = nan")
+            .as_bytes(),
+    );
+    w(
+        "unknown.toml",
+        format!("{template}\ncontrol_momnet = 1.0\n").as_bytes(),
+    );
+    w(
+        "missing-key.toml",
+        template
+            .replace("control_moment =", "# control_moment =")
+            .as_bytes(),
+    );
+    let cm = template
+        .lines()
+        .map(|l| {
+            if l.starts_with("control_moment") {
+                "control_moment = 0.0".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    w("cm0.toml", cm.as_bytes());
+    w(
+        "string.toml",
+        template
+            .replace("pitch_damping = -2.655e-2", "pitch_damping = \"low\"")
+            .as_bytes(),
+    );
+    w("plain-file", b"not a folder");
+    std::fs::create_dir(dir.join("a-dir")).unwrap();
+    std::fs::create_dir(dir.join("foreign")).unwrap();
+    w("foreign/notes.txt", b"the user's own file");
+}
+
+/// The corpus: arguments (`@NAME` is the fixture NAME) and a word the message must contain.
+fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
+    let c: Vec<(&[&str], &str)> = vec![
+        // top level
+        (&["frobnicate"], "frobnicate"),
+        (&["--bogus"], "--bogus"),
+        // vehicle: the file
+        (&["vehicle", "--vehicle", "@missing.toml"], "missing.toml"),
+        (&["vehicle", "--vehicle", "@a-dir"], "directory"),
+        (&["vehicle", "--vehicle", "@empty.toml"], "missing key"),
+        (&["vehicle", "--vehicle", "@bad.toml"], "cannot parse"),
+        (&["vehicle", "--vehicle", "@bin.toml"], "UTF-8"),
+        (&["vehicle", "--vehicle", "@huge.toml"], "1 MiB"),
+        (&["vehicle", "--vehicle", "/dev/zero"], "1 MiB"),
+        (&["vehicle", "--vehicle", "@nan.toml"], "pitch_damping"),
+        (&["vehicle", "--vehicle", "@unknown.toml"], "control_momnet"),
+        (
+            &["vehicle", "--vehicle", "@missing-key.toml"],
+            "control_moment",
+        ),
+        (&["vehicle", "--vehicle", "@cm0.toml"], "control_moment"),
+        (&["vehicle", "--vehicle", "@string.toml"], "pitch_damping"),
+        (&["vehicle", "--vehicle"], "--vehicle"),
+        (&["vehicle", "--show", "--template"], "--template"),
+        (&["vehicle", "--show", "--format", "xml"], "xml"),
+        // linear: lists and values
+        (&["linear", "--xi", "abc"], "abc"),
+        (&["linear", "--xi", ""], "empty"),
+        (&["linear", "--xi", "0.4,"], "empty item"),
+        (&["linear", "--a0", "5:1:1"], "stop must be >= start"),
+        (&["linear", "--a0", "1:5:0"], "step must be > 0"),
+        (&["linear", "--a0", "1:5:-1"], "step must be > 0"),
+        (&["linear", "--a0", "1:2"], "start:stop:step"),
+        (&["linear", "--a0", "nan"], "nan"),
+        (&["linear", "--a0", "inf"], "inf"),
+        (&["linear", "--a0", "-inf"], "-inf"),
+        (&["linear", "--xi", "0"], "xi"),
+        (&["linear", "--xi", "-0.4"], "xi"),
+        (&["linear", "--wn", "0"], "wn"),
+        (&["linear", "--wn", "-2"], "wn"),
+        (&["linear", "--a0", "0"], "a0"),
+        (&["linear", "--a0", "1e308"], "a0"),
+        (&["linear", "--a0", "0:1e300:1e-300"], "limit"),
+        (
+            &["linear", "--xi", "0.1:0.9:1e-4", "--wn", "1:5:1e-3"],
+            "over the limit",
+        ),
+        (&["linear", "--vehicle", "@bad.toml"], "cannot parse"),
+        // gain-phase
+        (&["gain-phase", "--points", "0"], "points"),
+        (&["gain-phase", "--points", "1"], "points"),
+        (&["gain-phase", "--points", "-5"], "-5"),
+        (&["gain-phase", "--points", MAX], "over the limit"),
+        (
+            &["gain-phase", "--points", "18446744073709551616"],
+            "points",
+        ),
+        (&["gain-phase", "--points", "1e9"], "1e9"),
+        (&["gain-phase", "--w-min", "0"], "w-min"),
+        (&["gain-phase", "--w-min", "10", "--w-max", "1"], "w-max"),
+        (&["gain-phase", "--w-max", "inf"], "w-max"),
+        (&["gain-phase", "--a1", "-3"], "a1"),
+        (&["gain-phase", "--a1", "0"], "a1"),
+        (&["gain-phase", "--a0", "nan"], "a0"),
+        (
+            &["gain-phase", "--points", "10000000", "--a1", "1:100:1"],
+            "over the limit",
+        ),
+        (&["gain-phase", "--vehicle", "@empty.toml"], "missing key"),
+        // root-locus
+        (&["root-locus", "--points", "1"], "points"),
+        (&["root-locus", "--points", "0"], "points"),
+        (&["root-locus", "--points", MAX], "over the limit"),
+        (&["root-locus", "--a1-max", "0"], "a1-max"),
+        (&["root-locus", "--a1-max", "-inf"], "a1-max"),
+        (&["root-locus", "--a1-max", "nan"], "a1-max"),
+        (&["root-locus", "--xi", "10"], "xi"),
+        // simulate
+        (&["simulate", "--t-end", "0"], "t_end"),
+        (&["simulate", "--t-end", "-1"], "t_end"),
+        (&["simulate", "--t-end", "1e308"], "over the limit"),
+        (&["simulate", "--t-end", "inf"], "t_end"),
+        (&["simulate", "--t-end", "nan"], "t_end"),
+        (&["simulate", "--rtol", "0"], "rtol"),
+        (&["simulate", "--rtol", "-1e-10"], "rtol"),
+        (
+            &["simulate", "--csv", "@h.csv", "--sample-dt", "0"],
+            "sample_dt",
+        ),
+        (
+            &["simulate", "--csv", "@h.csv", "--sample-dt", "-0.01"],
+            "sample_dt",
+        ),
+        (
+            &["simulate", "--csv", "@h.csv", "--sample-dt", "1e-300"],
+            "over the limit",
+        ),
+        (&["simulate", "--near-cycle", "1e308:1e308"], "sigma"),
+        (&["simulate", "--near-cycle", "0:2"], "SIGMA"),
+        (&["simulate", "--near-cycle", "1"], "--near-cycle"),
+        (&["simulate", "--near-cycle", "1:nan"], "W"),
+        (&["simulate", "--disturbance", "gust:3"], "--disturbance"),
+        (
+            &["simulate", "--disturbance", "attitude-pulse:2:0"],
+            "SECONDS",
+        ),
+        (&["simulate", "--disturbance", "attitude-step:inf"], "DEG"),
+        (&["simulate", "--beta-limit", "0"], "beta_limit"),
+        (&["simulate", "--beta-limit", "95"], "beta_limit"),
+        (&["simulate", "--beta-limit", "-inf"], "beta_limit"),
+        (&["simulate", "--window-fraction", "0"], "window_fraction"),
+        (&["simulate", "--window-fraction", "1.5"], "window_fraction"),
+        (&["simulate", "--cycle-tol", "0"], "cycle_tol"),
+        (&["simulate", "--csv", "@a-dir"], "directory"),
+        (&["simulate", "--csv", "@plain-file/x.csv"], "--csv"),
+        (&["simulate", "--csv", ""], "--csv"),
+        (&["simulate", "--csv", "@no-such-dir/h.csv"], "--csv"),
+        (&["simulate", "--xi", "-0.1"], "xi"),
+        (&["simulate", "--a1", "nan"], "a1"),
+        (&["simulate", "--beta-init-deg", "100"], "beta_init_deg"),
+        (&["simulate", "--vehicle", "@cm0.toml"], "control_moment"),
+        (&["simulate", "--format", "yaml"], "yaml"),
+        (&["simulate", "--wn", "1e12"], "over the limit"),
+        // orbit
+        (&["orbit", "--tol", "0"], "tol"),
+        (&["orbit", "--rtol", "-1"], "rtol"),
+        (&["orbit", "--t-end", "0"], "t_end"),
+        (&["orbit", "--t-end", "1e12"], "over the limit"),
+        (&["orbit", "--near-cycle", "0:0"], "SIGMA"),
+        (&["orbit", "--wn", "0"], "wn"),
+        (&["orbit", "--a0", "-inf"], "a0"),
+        (&["orbit", "--vehicle", "@bin.toml"], "UTF-8"),
+        // verify
+        (&["verify", "--a1", "0"], "a1"),
+        (&["verify", "--a1", "-1"], "a1"),
+        (&["verify", "--points-per-branch", "0"], "points-per-branch"),
+        (&["verify", "--points-per-branch", "-1"], "-1"),
+        (&["verify", "--cycle", "35:1:2:maybe"], "stable or unstable"),
+        (&["verify", "--cycle", "35:1:2"], "A1:SIGMA:W"),
+        (&["verify", "--cycle", "0:1:2:stable"], "cycle A1"),
+        (&["verify", "--cycle", "35:-1:2:stable"], "cycle SIGMA"),
+        (&["verify", "--a1", "35", "--t-end", "0"], "t-end"),
+        (
+            &["verify", "--a1", "35", "--t-end", "1e12"],
+            "over the limit",
+        ),
+        (&["verify", "--stable-t-end", "0"], "stable-t-end"),
+        (&["verify", "--threshold-t-end", "-5"], "threshold-t-end"),
+        (&["verify", "--wn", "1e6"], "wn"),
+        (
+            &["verify", "--a0", "1:1000:1", "--wn", "1:10:0.1"],
+            "over the limit",
+        ),
+        (&["verify", "--a1", "1:10000:1"], "over the limit"),
+        (&["verify", "--rel-tol", "0"], "rel-tol"),
+        (&["verify", "--points-per-branch", MAX], "over the limit"),
+        (&["verify", "--a1", ""], "empty"),
+        // df
+        (&["df", "--omega-ratio", "1"], "--sigma"),
+        (&["df", "--sigma", "1"], "--omega-ratio"),
+        (&["df", "--omega-ratio", "0", "--sigma", "1"], "omega"),
+        (&["df", "--omega-ratio", "-1", "--sigma", "1"], "omega"),
+        (&["df", "--omega-ratio", "1", "--sigma", "0"], "sigma"),
+        (&["df", "--omega-ratio", "1", "--sigma", "-inf"], "-inf"),
+        (&["df", "--omega-ratio", "1", "--sigma", "nan"], "nan"),
+        (
+            &["df", "--omega-ratio", "0:1:1e-6", "--sigma", "0:1:1e-6"],
+            "over the limit",
+        ),
+        (
+            &[
+                "df",
+                "--omega-ratio",
+                "0.1:10:0.01",
+                "--sigma",
+                "0.1:10:0.01",
+                "--all-branches",
+            ],
+            "over the limit",
+        ),
+        (
+            &[
+                "df",
+                "--omega-ratio",
+                "1",
+                "--sigma",
+                "1",
+                "--beta-limit",
+                "0",
+            ],
+            "beta",
+        ),
+        (
+            &[
+                "df",
+                "--omega-ratio",
+                "1",
+                "--sigma",
+                "1",
+                "--beta-limit",
+                "91",
+            ],
+            "beta",
+        ),
+        (
+            &["df", "--omega-ratio", "1", "--sigma", "1", "--xi", "1"],
+            "xi",
+        ),
+        (
+            &[
+                "df",
+                "--omega-ratio",
+                "1e-12",
+                "--sigma",
+                "1",
+                "--all-branches",
+            ],
+            "omega-ratio",
+        ),
+        (
+            &[
+                "df",
+                "--omega-ratio",
+                "1",
+                "--sigma",
+                "1",
+                "--method",
+                "fast",
+            ],
+            "fast",
+        ),
+        (
+            &["df", "--nonlinearity", "saturation", "--amplitude", "1"],
+            "--limit",
+        ),
+        (
+            &[
+                "df",
+                "--nonlinearity",
+                "relay",
+                "--amplitude",
+                "1",
+                "--limit",
+                "1",
+            ],
+            "--limit",
+        ),
+        (
+            &[
+                "df",
+                "--nonlinearity",
+                "saturation",
+                "--amplitude",
+                "0",
+                "--limit",
+                "1",
+            ],
+            "amplitude",
+        ),
+        (
+            &[
+                "df",
+                "--nonlinearity",
+                "saturation",
+                "--amplitude",
+                "-1",
+                "--limit",
+                "1",
+            ],
+            "amplitude",
+        ),
+        (
+            &["df", "--nonlinearity", "warp", "--amplitude", "1"],
+            "warp",
+        ),
+        (&["df", "--nonlinearity", "sine"], "--amplitude"),
+        (
+            &[
+                "df",
+                "--nonlinearity",
+                "dead-zone",
+                "--amplitude",
+                "1",
+                "--limit",
+                "-1",
+            ],
+            "limit",
+        ),
+        // actuator
+        (
+            &[
+                "actuator",
+                "--omega-ratio",
+                "1",
+                "--sigma",
+                "1",
+                "--points",
+                "1",
+            ],
+            "points",
+        ),
+        (
+            &[
+                "actuator",
+                "--omega-ratio",
+                "1",
+                "--sigma",
+                "1",
+                "--points",
+                MAX,
+            ],
+            "points",
+        ),
+        (&["actuator", "--omega-ratio", "0", "--sigma", "1"], "omega"),
+        (
+            &["actuator", "--omega-ratio", "1e-300", "--sigma", "1"],
+            "omega-ratio",
+        ),
+        (
+            &["actuator", "--omega-ratio", "1", "--sigma", "inf"],
+            "sigma",
+        ),
+        (
+            &["actuator", "--omega-ratio", "1", "--sigma", "-1"],
+            "sigma",
+        ),
+        (
+            &[
+                "actuator",
+                "--omega-ratio",
+                "1",
+                "--xi",
+                "0",
+                "--sigma",
+                "1",
+            ],
+            "xi",
+        ),
+        (&["actuator", "--sigma", "1"], "--omega-ratio"),
+        (&["actuator", "--omega-ratio", "x", "--sigma", "1"], "x"),
+        // limit-cycles
+        (&["limit-cycles", "--wn", "1e6"], "wn"),
+        (
+            &["limit-cycles", "--a1", "1:100000:1", "--a0", "1:100:1"],
+            "over the limit",
+        ),
+        (&["limit-cycles", "--xi", "0"], "xi"),
+        (&["limit-cycles", "--beta-limit", "0"], "beta"),
+        (&["limit-cycles", "--a1", "-1"], "a1"),
+        (&["limit-cycles", "--wn", "0"], "wn"),
+        (&["limit-cycles", "--a0", ""], "empty"),
+        (&["limit-cycles", "--vehicle", "@nan.toml"], "pitch_damping"),
+        // boundaries
+        (&["boundaries", "--wn", "1e6"], "wn"),
+        (&["boundaries", "--a0", "1:10000:1"], "over the limit"),
+        (&["boundaries", "--a1-max", "0"], "a1"),
+        (&["boundaries", "--xi", "2"], "xi"),
+        (&["boundaries", "--beta-limit", "100"], "beta"),
+        // report: checked before any computing
+        (
+            &["report", "--quiet", "--out", "@plain-file/r"],
+            "cannot create output directory",
+        ),
+        (
+            &["report", "--quiet", "--out", "@plain-file"],
+            "not a directory",
+        ),
+        (
+            &["report", "--quiet", "--out", "@foreign"],
+            "not a report file",
+        ),
+        (
+            &["report", "--quiet", "--out", "@r", "--beta-limit", "120"],
+            "beta-limit",
+        ),
+        (
+            &["report", "--quiet", "--out", "@r", "--beta-limit", "nan"],
+            "beta-limit",
+        ),
+        (
+            &[
+                "report",
+                "--quiet",
+                "--out",
+                "@r",
+                "--vehicle",
+                "@missing.toml",
+            ],
+            "vehicle file",
+        ),
+        (
+            &["report", "--quiet", "--out", "@r", "--vehicle", "/dev/zero"],
+            "1 MiB",
+        ),
+        (
+            &["report", "--quiet", "--out", "/proc/dfstab-report"],
+            "cannot create",
+        ),
+        (&["report", "--quiet", "--out"], "--out"),
+    ];
+    c.into_iter().map(|(a, n)| (a.to_vec(), n)).collect()
+}
+
+#[test]
+fn every_bad_invocation_exits_2_with_one_line_and_leaves_nothing() {
+    let fix = tempfile::tempdir().unwrap();
+    fixtures(fix.path());
+    let cwd = tempfile::tempdir().unwrap();
+    let before = listing(fix.path());
+    let cases = corpus();
+    assert!(cases.len() >= 100, "{} cases", cases.len());
+    let mut failures = Vec::new();
+    let mut slowest = (Duration::ZERO, String::new());
+    for (args, needle) in &cases {
+        let args: Vec<String> = args
+            .iter()
+            .map(|a| match a.strip_prefix('@') {
+                Some(name) => fix.path().join(name).to_string_lossy().into_owned(),
+                None => a.to_string(),
+            })
+            .collect();
+        let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (out, took) = dfstab_in(cwd.path(), &argv, &[], Duration::from_secs(10));
+        let err = String::from_utf8_lossy(&out.stderr);
+        let shown = format!("{argv:?}");
+        if took > slowest.0 {
+            slowest = (took, shown.clone());
+        }
+        let mut why = Vec::new();
+        if out.status.code() != Some(2) {
+            why.push(format!("status {:?}", out.status.code()));
+        }
+        if err.contains("panicked") {
+            why.push("panicked".into());
+        }
+        if err.trim_end().lines().count() != 1 || !err.ends_with('\n') {
+            why.push("not exactly one line on stderr".into());
+        }
+        if !err.contains(needle) {
+            why.push(format!("does not name `{needle}`"));
+        }
+        if !out.stdout.is_empty() {
+            why.push(format!("{} bytes on stdout", out.stdout.len()));
+        }
+        // Wall time: a hang guard with a generous margin for loaded machines.
+        if took > Duration::from_secs(2) {
+            why.push(format!("took {took:?}"));
+        }
+        if std::fs::read_dir(cwd.path()).unwrap().count() != 0 || listing(fix.path()) != before {
+            why.push("left a file behind".into());
+        }
+        if !why.is_empty() {
+            failures.push(format!("{shown}: {}: {}", why.join(", "), err.trim_end()));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} bad invocations mishandled (slowest {:?} {}):\n{}",
+        failures.len(),
+        cases.len(),
+        slowest.0,
+        slowest.1,
+        failures.join("\n")
+    );
+}
+
+/// Regression: with no command, 34 lines of help went to stderr with status 2.
+#[test]
+fn no_command_prints_help_on_stdout_with_status_0() {
+    let out = common::dfstab(&[]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    assert!(out.stderr.is_empty());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Usage:"));
+}
+
+/// Every command at the edges of its documented ranges: answered (0) or refused with one line
+/// (2), never a panic, an abort or a hang.
+#[test]
+fn commands_at_the_edges_of_their_ranges_answer_or_refuse() {
+    let cwd = tempfile::tempdir().unwrap();
+    let cases: &[&[&str]] = &[
+        &["df", "--omega-ratio", "1e-12", "--sigma", "1"],
+        &["df", "--omega-ratio", "1e12", "--sigma", "1e12"],
+        &["df", "--omega-ratio", "1e-12", "--sigma", "1e-12"],
+        &[
+            "df",
+            "--omega-ratio",
+            "1e-3",
+            "--sigma",
+            "1",
+            "--all-branches",
+        ],
+        &[
+            "df",
+            "--omega-ratio",
+            "1e12",
+            "--sigma",
+            "1",
+            "--method",
+            "integrate",
+        ],
+        &[
+            "df",
+            "--omega-ratio",
+            "1e-12",
+            "--sigma",
+            "1",
+            "--method",
+            "integrate",
+        ],
+        &["df", "--omega-ratio", "1e-300", "--sigma", "1"],
+        &[
+            "actuator",
+            "--omega-ratio",
+            "1e-3",
+            "--sigma",
+            "1",
+            "--points",
+            "2",
+        ],
+        &[
+            "actuator",
+            "--omega-ratio",
+            "1e12",
+            "--sigma",
+            "1e12",
+            "--points",
+            "2",
+        ],
+        &[
+            "actuator",
+            "--omega-ratio",
+            "1",
+            "--sigma",
+            "1e-12",
+            "--points",
+            "2",
+        ],
+        &["actuator", "--omega-ratio", "1e-12", "--sigma", "1"],
+        &[
+            "actuator",
+            "--omega-ratio",
+            "1",
+            "--sigma",
+            "1",
+            "--points",
+            MAX,
+        ],
+        &["linear", "--a0", "1e12", "--xi", "0.4", "--wn", "2"],
+        &["linear", "--a0", "1e-12", "--xi", "1e-12", "--wn", "1e-12"],
+        &["linear", "--wn", "1e6", "--xi", "9.999", "--a0", "1"],
+        &["linear", "--wn", "1e12"],
+        &[
+            "gain-phase",
+            "--w-min",
+            "1e-12",
+            "--w-max",
+            "1e12",
+            "--points",
+            "2",
+        ],
+        &["gain-phase", "--a1", "1e12", "--a0", "1e12", "--wn", "1e6"],
+        &[
+            "gain-phase",
+            "--a1",
+            "1e-12",
+            "--a0",
+            "1e-12",
+            "--wn",
+            "1e-12",
+            "--xi",
+            "1e-12",
+        ],
+        &["gain-phase", "--points", MAX],
+        &["root-locus", "--a1-max", "1e12", "--points", "2"],
+        &[
+            "root-locus",
+            "--a1-max",
+            "1e-12",
+            "--a0",
+            "1e-12",
+            "--wn",
+            "1e-12",
+        ],
+        &["root-locus", "--points", MAX],
+        &["simulate", "--t-end", "1e-12"],
+        &["simulate", "--a1", "1e12"],
+        &["simulate", "--a1", "1e-12", "--a0", "1e-12"],
+        &["simulate", "--wn", "1e-12"],
+        &["simulate", "--wn", "1e12"],
+        &["simulate", "--theta0-deg", "1e12"],
+        &["simulate", "--t-end", "1e12"],
+        &["limit-cycles", "--a1", "1e-12"],
+        &["limit-cycles", "--a1", "1e12"],
+        &["limit-cycles", "--a0", "1e12"],
+        &["limit-cycles", "--wn", "50"],
+        &["limit-cycles", "--wn", "1e-12"],
+        &["limit-cycles", "--wn", "1e12"],
+        &[
+            "boundaries",
+            "--a0",
+            "1e12",
+            "--wn",
+            "2",
+            "--a1-max",
+            "1e-12",
+        ],
+        &[
+            "boundaries",
+            "--a0",
+            "1e-12",
+            "--wn",
+            "2",
+            "--a1-max",
+            "1e12",
+        ],
+        &[
+            "verify", "--a1", "1e12", "--a0", "20", "--wn", "2", "--t-end", "1",
+        ],
+        &[
+            "verify",
+            "--cycle",
+            "1e12:1e12:1e12:stable",
+            "--a0",
+            "20",
+            "--wn",
+            "2",
+            "--t-end",
+            "1",
+        ],
+        &[
+            "verify",
+            "--points-per-branch",
+            MAX,
+            "--a0",
+            "1e-12",
+            "--wn",
+            "2",
+        ],
+        &["orbit", "--t-end", "1e-12"],
+        &["orbit", "--a1", "1e12", "--t-end", "10"],
+        &["orbit", "--near-cycle", "1e-12:1e-12", "--t-end", "10"],
+    ];
+    let mut failures = Vec::new();
+    for args in cases {
+        let (out, took) = dfstab_in(cwd.path(), args, &[], Duration::from_secs(30));
+        let err = String::from_utf8_lossy(&out.stderr);
+        let code = out.status.code();
+        let ok = match code {
+            Some(0) => !err.contains("panicked"),
+            Some(2) => err.trim_end().lines().count() == 1 && out.stdout.is_empty(),
+            _ => false,
+        };
+        if !ok {
+            failures.push(format!("{args:?}: status {code:?} after {took:?}: {err}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
