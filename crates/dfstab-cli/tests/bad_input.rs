@@ -226,8 +226,8 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["verify", "--points-per-branch", "-1"], "-1"),
         (&["verify", "--cycle", "35:1:2:maybe"], "stable or unstable"),
         (&["verify", "--cycle", "35:1:2"], "A1:SIGMA:W"),
-        (&["verify", "--cycle", "0:1:2:stable"], "cycle A1"),
-        (&["verify", "--cycle", "35:-1:2:stable"], "cycle SIGMA"),
+        (&["verify", "--cycle", "0:1:2:stable"], "cycle a1"),
+        (&["verify", "--cycle", "35:-1:2:stable"], "cycle sigma"),
         (&["verify", "--a1", "35", "--t-end", "0"], "t-end"),
         (
             &["verify", "--a1", "35", "--t-end", "1e12"],

@@ -161,9 +161,9 @@ fn check_args(args: &Args) -> anyhow::Result<()> {
         }
     }
     for c in &args.cycle {
-        require_positive("cycle A1", c.0.a1)?;
-        require_positive("cycle SIGMA", c.0.sigma)?;
-        require_positive("cycle W", c.0.w)?;
+        require_positive("cycle a1", c.0.a1)?;
+        require_positive("cycle sigma", c.0.sigma)?;
+        require_positive("cycle w", c.0.w)?;
     }
     if args.points_per_branch == 0 {
         anyhow::bail!("invalid parameter `points-per-branch` = 0: must be >= 1");
