@@ -105,7 +105,7 @@ impl std::str::FromStr for NumList {
                 // Counted in f64 before anything is allocated: `0:1e300:1e-300` is refused here.
                 let n = ((b - a) / h + 1e-9).floor();
                 let max = crate::limits::POINTS.max as f64;
-                if !(n < max) {
+                if n >= max {
                     return Err(format!(
                         "range `{part}` has {n:e} values, over the limit of {max:e} for one range"
                     ));
