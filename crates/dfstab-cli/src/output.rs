@@ -254,7 +254,11 @@ impl OutFile {
     /// Writes `bytes`; returns `false` (and keeps the error for [`OutFile::finish`]) once a write
     /// has failed or a signal has arrived.
     pub fn write(&mut self, bytes: &[u8]) -> bool {
-        if self.error.is_some() || interrupted() {
+        if self.error.is_some() {
+            return false;
+        }
+        if interrupted() {
+            self.error = Some(std::io::Error::from(std::io::ErrorKind::Interrupted));
             return false;
         }
         if let Err(e) = self.w.write_all(bytes) {
@@ -285,6 +289,11 @@ impl OutFile {
             .sync_all()
             .with_context(|| format!("cannot write {shown}"))?;
         let mut list = temps();
+        // A signal that arrived before this lock was taken wins: the handler removes the
+        // temporary file once the lock is released.
+        if interrupted() {
+            bail!("interrupted before {shown} was complete");
+        }
         std::fs::rename(&temp.path, dest)
             .with_context(|| format!("cannot move {shown} into place"))?;
         temp.forget(&mut list);
@@ -398,6 +407,9 @@ impl StagedDir {
     pub fn commit(self) -> Result<()> {
         let s = self.shown.display().to_string();
         let mut list = temps();
+        if interrupted() {
+            bail!("interrupted before the report in {s} was complete");
+        }
         if !self.existed {
             std::fs::rename(&self.stage.path, &self.target)
                 .with_context(|| format!("cannot move the report into {s}"))?;

@@ -746,3 +746,14 @@ fn commands_at_the_edges_of_their_ranges_answer_or_refuse() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Regression: vehicle-file errors printed their text twice (the library error and its source).
+#[test]
+fn vehicle_file_errors_say_it_once() {
+    let fix = tempfile::tempdir().unwrap();
+    let bad = fix.path().join("bad.toml");
+    std::fs::write(&bad, "x = [\n").unwrap();
+    let out = common::dfstab(&["linear", "--vehicle", bad.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.matches("cannot parse vehicle TOML").count(), 1, "{err}");
+}

@@ -70,13 +70,12 @@ fn finish(mut child: Child) -> std::process::ExitStatus {
     }
 }
 
+/// Sends `sig`; a child that has already finished (and been reaped) is not an error.
 fn signal(child: &Child, sig: &str) {
-    let ok = Command::new("kill")
+    let _ = Command::new("kill")
         .args([sig, &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "kill {sig}");
+        .stderr(Stdio::null())
+        .status();
 }
 
 /// Waits until `cond` holds or the child has exited; returns whether `cond` held.
@@ -141,6 +140,9 @@ enum Moment {
     Files(usize),
     /// Once `index.html`, the last file, is in the staging folder (around the swap).
     Index,
+    /// Once the new `index.html` is in the target (just after the swap, while the old folder
+    /// is removed).
+    Swapped,
 }
 
 #[test]
@@ -162,6 +164,7 @@ fn interrupted_reports_leave_the_folder_as_before_or_complete() {
         (true, "-INT", Moment::After(Duration::from_millis(800))),
         (true, "-INT", Moment::Files(40)),
         (true, "-TERM", Moment::Index),
+        (true, "-INT", Moment::Swapped),
     ];
     let mut seen = Vec::new();
     for (with_previous, sig, moment) in cases {
@@ -188,6 +191,9 @@ fn interrupted_reports_leave_the_folder_as_before_or_complete() {
                 std::fs::read_dir(&stage).is_ok_and(|d| d.count() >= n)
             }),
             Moment::Index => wait_until(&mut child, || stage.join("index.html").exists()),
+            Moment::Swapped => wait_until(&mut child, || {
+                std::fs::read(out.join("index.html")).is_ok_and(|b| b == base["index.html"])
+            }),
         };
         signal(&child, sig);
         let status = finish(child);
@@ -266,4 +272,73 @@ fn interrupted_csv_history_leaves_no_temporary_file() {
             assert!(left.is_empty(), "{sig}: left {left:?}");
         }
     }
+}
+
+/// Regression: `simulate --csv` onto a FIFO, a symbolic link or `/dev/null` replaced it with a
+/// regular file. A FIFO and a device are streamed into, a link is followed (its target
+/// replaced whole, the link kept).
+#[test]
+fn csv_onto_a_fifo_a_symlink_or_a_device_keeps_what_it_is() {
+    use std::os::unix::fs::FileTypeExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let sim = |path: &Path| {
+        let (out, _) = common::dfstab_in(
+            tmp.path(),
+            &[
+                "simulate",
+                "--t-end",
+                "5",
+                "--sample-dt",
+                "0.5",
+                "--csv",
+                path.to_str().unwrap(),
+            ],
+            &[],
+            Duration::from_secs(60),
+        );
+        assert!(out.status.success(), "{out:?}");
+    };
+    // /dev/null stays a character device.
+    sim(Path::new("/dev/null"));
+    assert!(std::fs::metadata("/dev/null")
+        .unwrap()
+        .file_type()
+        .is_char_device());
+    // A symbolic link stays a link; the file it names gets the history.
+    let target = tmp.path().join("target.csv");
+    std::fs::write(&target, "old\n").unwrap();
+    let link = tmp.path().join("link.csv");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    sim(&link);
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    let text = std::fs::read_to_string(&target).unwrap();
+    assert!(text.starts_with("t,y_dot,theta"), "{text}");
+    // A FIFO stays a FIFO, and its reader gets the whole history.
+    let fifo = tmp.path().join("pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    sim(&fifo);
+    let streamed = reader.join().unwrap();
+    assert!(streamed.starts_with("t,y_dot,theta") && streamed.ends_with('\n'));
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+    let mut left = entries(tmp.path());
+    left.sort();
+    assert_eq!(
+        left,
+        ["link.csv", "pipe", "target.csv"],
+        "no temporary file"
+    );
 }
