@@ -175,9 +175,16 @@ pub fn check_memory(what: &str, count: u128, bytes_each: u128) -> Result<()> {
         (total / 4, "a quarter of the machine's memory")
     };
     if need > cap {
-        let gib = |b: u128| b as f64 / (1u128 << 30) as f64;
+        let gib = |b: u128| {
+            let g = b as f64 / (1u128 << 30) as f64;
+            if g < 1e4 {
+                format!("{g:.1}")
+            } else {
+                format!("{g:.1e}")
+            }
+        };
         bail!(
-            "{what}: needs about {:.3} GiB, more than {of} ({:.1} GiB){}",
+            "{what}: needs about {} GiB, more than {of} ({} GiB){}",
             gib(need),
             gib(cap),
             if forced() {

@@ -236,8 +236,14 @@ impl OutFile {
                     name.to_string_lossy(),
                     std::process::id()
                 ));
+                // Truncated if it exists: a temporary file of this process id can only be left
+                // by a killed earlier process.
                 let (temp, f) = Temp::create(tmp, |p| {
-                    OpenOptions::new().write(true).create_new(true).open(p)
+                    OpenOptions::new()
+                        .write(true)
+                        .create(true)
+                        .truncate(true)
+                        .open(p)
                 })
                 .with_context(|| format!("cannot write {}", shown.display()))?;
                 Ok(OutFile {
@@ -356,10 +362,10 @@ impl StagedDir {
                 }
             }
         }
-        let (parent, name) = split(&target)?;
-        if target.file_name().is_none() || name == "." || name == ".." {
+        if target.file_name().is_none() {
             bail!("output directory {s} cannot be replaced; name a directory below it");
         }
+        let (parent, name) = split(&target)?;
         std::fs::create_dir_all(&parent)
             .with_context(|| format!("cannot create output directory {s}"))?;
         let stage = parent.join(format!(
@@ -367,6 +373,8 @@ impl StagedDir {
             name.to_string_lossy(),
             std::process::id()
         ));
+        // A staging folder of this process id can only be left by a killed earlier process.
+        remove_path(&stage);
         let (stage, ()) = Temp::create(stage, |p| std::fs::create_dir(p))
             .with_context(|| format!("cannot create output directory {s}"))?;
         Ok(StagedDir {

@@ -486,6 +486,11 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             "cannot create",
         ),
         (&["report", "--quiet", "--out"], "--out"),
+        (&["report", "--quiet", "--out", "."], "cannot be replaced"),
+        (
+            &["report", "--quiet", "--out", "@a-dir/.."],
+            "not a report file",
+        ),
     ];
     c.into_iter().map(|(a, n)| (a.to_vec(), n)).collect()
 }
