@@ -172,6 +172,10 @@ fn render(rows: Vec<Row>, format: Format) -> anyhow::Result<String> {
 
 /// Prints the describing function of the chosen static nonlinearity at every amplitude.
 pub fn run(args: &StaticArgs, format: Format) -> anyhow::Result<()> {
+    let n = args.amplitude.0.len() as u128;
+    let what = format!("--amplitude list of {n} values");
+    crate::limits::check(&what, n, crate::limits::POINTS)?;
+    crate::limits::check_memory(&what, n, 500)?;
     let text = render(rows(args)?, format)?;
     common::print(&text)
 }
