@@ -547,6 +547,12 @@ fn every_bad_invocation_exits_2_with_one_line_and_leaves_nothing() {
             failures.push(format!("{shown}: {}: {}", why.join(", "), err.trim_end()));
         }
     }
+    eprintln!(
+        "{} bad invocations checked; slowest {:?}: {}",
+        cases.len(),
+        slowest.0,
+        slowest.1
+    );
     assert!(
         failures.is_empty(),
         "{} of {} bad invocations mishandled (slowest {:?} {}):\n{}",

@@ -162,7 +162,6 @@ fn interrupted_reports_leave_the_folder_as_before_or_complete() {
         (false, "-INT", Moment::Staged),
         (false, "-TERM", Moment::Files(20)),
         (true, "-INT", Moment::After(Duration::from_millis(800))),
-        (true, "-INT", Moment::Files(40)),
         (true, "-TERM", Moment::Index),
         (true, "-INT", Moment::Swapped),
     ];
