@@ -76,10 +76,11 @@ pub fn loop_overrides(lp: &common::LoopArgs) -> Overrides {
 
 impl LoopFileArg {
     /// The loop file read and checked, with the overrides applied; `None` without `--loop`.
-    pub fn spec(&self, o: Overrides) -> Result<Option<LoopSpec>> {
+    pub fn spec(&self, o: impl FnOnce() -> Result<Overrides>) -> Result<Option<LoopSpec>> {
         let Some(path) = &self.loop_file else {
             return Ok(None);
         };
+        let o = o()?;
         let spec = dfstab::loopfile::read(path)?;
         let spec = spec
             .with_overrides(&o)
@@ -100,6 +101,18 @@ impl LoopFileArg {
             }
         }
         vec![l.gain.value]
+    }
+
+    /// [`LoopFileArg::gains`], counted against `limit` (one case per gain) before any work.
+    pub fn checked_gains(
+        &self,
+        l: &Loop,
+        a1_list: Option<&NumList>,
+        limit: crate::limits::Limit,
+    ) -> Result<Vec<f64>> {
+        let g = self.gains(l, a1_list);
+        crate::limits::check(&format!("{} values", l.gain.name), g.len() as u128, limit)?;
+        Ok(g)
     }
 }
 
@@ -198,6 +211,11 @@ pub fn gain_phase(
 ) -> Result<()> {
     let base = spec.build()?;
     let gains = arg.gains(&base, a1);
+    crate::limits::check(
+        "gain-phase gains x frequencies",
+        crate::limits::product(&[gains.len(), ws.len()]),
+        crate::limits::POINTS,
+    )?;
     let mut curves = Vec::new();
     for &k in &gains {
         let l = base.with_gain(k);
@@ -238,7 +256,7 @@ pub fn limit_cycles(
     fmt: Format,
 ) -> Result<()> {
     let base = spec.build()?;
-    let gains = arg.gains(&base, a1);
+    let gains = arg.checked_gains(&base, a1, crate::limits::SLOW_POINTS)?;
     let df = base.describing(all_branches)?;
     let scale = dfstab::balance::Nonlinearity::beta_limit_rad(&df);
     let table = dfstab::balance::DfTable::new(&df, base.search_box())?;
@@ -405,7 +423,12 @@ pub fn simulate_loop(
     fmt: Format,
 ) -> Result<()> {
     let base = spec.build()?;
-    let gains = arg.gains(&base, None);
+    let gains = arg.checked_gains(&base, None, crate::limits::CURVES)?;
+    let wn = match base.element {
+        dfstab::nonlinearity::Element::Engine { wn, .. } => wn,
+        _ => 1.0,
+    };
+    crate::limits::check_run("t-end", t_end, wn)?;
     let mut out = Vec::new();
     for &k in &gains {
         let tl = base.with_gain(k).time_loop()?;
@@ -467,7 +490,12 @@ pub fn orbit_loop(
     fmt: Format,
 ) -> Result<()> {
     let base = spec.build()?;
-    let gains = arg.gains(&base, None);
+    let gains = arg.checked_gains(&base, None, crate::limits::CURVES)?;
+    let wn = match base.element {
+        dfstab::nonlinearity::Element::Engine { wn, .. } => wn,
+        _ => 1.0,
+    };
+    crate::limits::check_run("t-end", t_end, wn)?;
     let mut out = Vec::new();
     for &k in &gains {
         let tl = base.with_gain(k).time_loop()?;
@@ -582,10 +610,16 @@ pub fn element_df(
             bail!("{name} values must be > 0 (got {v})");
         }
     }
-    let n = amps.0.len().saturating_mul(ws.0.len());
-    if n > 10_000_000 {
-        bail!("the grid has {n} points, more than the limit 10000000");
-    }
+    let slow = engine || matches!(l.element, dfstab::nonlinearity::Element::Static { .. });
+    crate::limits::check(
+        "df --loop grid amplitudes x frequencies",
+        crate::limits::product(&[amps.0.len(), ws.0.len()]),
+        if slow {
+            crate::limits::SLOW_POINTS
+        } else {
+            crate::limits::POINTS
+        },
+    )?;
     let df = l.describing(true)?;
     let mut rows = Vec::new();
     let mut pts = Vec::new();

@@ -3,6 +3,7 @@
 use dfstab::linear::{gain_phase, log_grid, margins, open_loop_g, LoopParams};
 
 use crate::common::{self, Format, NumList, VehicleArg};
+use crate::limits;
 
 /// Arguments of `dfstab gain-phase`.
 #[derive(Debug, clap::Args)]
@@ -39,12 +40,14 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(spec) = args.looparg.spec(dfstab::loopfile::Overrides {
-        a0: crate::general::typed("--a0", args.a0),
-        a1: None,
-        xi: crate::general::typed("--xi", args.xi),
-        wn: crate::general::typed("--wn", args.wn),
-        beta_limit_deg: None,
+    if let Some(spec) = args.looparg.spec(|| {
+        Ok(dfstab::loopfile::Overrides {
+            a0: crate::general::typed("--a0", args.a0),
+            a1: None,
+            xi: crate::general::typed("--xi", args.xi),
+            wn: crate::general::typed("--wn", args.wn),
+            beta_limit_deg: None,
+        })
     })? {
         let ws = dfstab::linear::log_grid(args.w_min, args.w_max, args.points)?;
         return crate::general::gain_phase(&spec, &args.looparg, Some(&args.a1), &ws, args.format);
@@ -52,6 +55,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let vehicle = args.vehicle.load()?;
     let plant = vehicle.plant()?;
     let p = LoopParams::new(args.xi, args.wn, args.a0)?;
+    let count = limits::product(&[args.points, args.a1.0.len()]);
+    let what = format!(
+        "gain-phase grid points x a1 = {} x {}",
+        args.points,
+        args.a1.0.len()
+    );
+    limits::check(&what, count, limits::POINTS)?;
+    limits::check_memory(&what, count, 500)?;
     let ws = log_grid(args.w_min, args.w_max, args.points)?;
     let mut curves = Vec::new();
     for &a1 in &args.a1.0 {

@@ -7,6 +7,7 @@ use dfstab::describing::DEFAULT_BETA_LIMIT_DEG;
 use rayon::prelude::*;
 
 use crate::common::{self, Format, NumList, VehicleArg};
+use crate::{limits, progress};
 
 /// Limit cycles of 1 + N G = 0 (eqs. 27-28): amplitude ratio sigma, frequency, stability, verdict.
 ///
@@ -87,12 +88,14 @@ fn verdict_text(v: &Verdict) -> String {
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
-    if let Some(spec) = args.looparg.spec(dfstab::loopfile::Overrides {
-        a0: crate::general::single("--a0", &args.a0)?,
-        a1: None,
-        xi: crate::general::typed("--xi", args.xi),
-        wn: crate::general::single("--wn", &args.wn)?,
-        beta_limit_deg: crate::general::typed("--beta-limit", args.beta_limit),
+    if let Some(spec) = args.looparg.spec(|| {
+        Ok(dfstab::loopfile::Overrides {
+            a0: crate::general::single("--a0", &args.a0)?,
+            a1: None,
+            xi: crate::general::typed("--xi", args.xi),
+            wn: crate::general::single("--wn", &args.wn)?,
+            beta_limit_deg: crate::general::typed("--beta-limit", args.beta_limit),
+        })
     })? {
         return crate::general::limit_cycles(
             &spec,
@@ -103,6 +106,16 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     let plant = args.vehicle.load()?.plant()?;
+    limits::check_engine_wn("wn", &args.wn.0)?;
+    let count = limits::product(&[args.a0.0.len(), args.a1.0.len(), args.wn.0.len()]);
+    let what = format!(
+        "limit-cycles cases a0 x a1 x wn = {} x {} x {}",
+        args.a0.0.len(),
+        args.a1.0.len(),
+        args.wn.0.len()
+    );
+    limits::check(&what, count, limits::SLOW_POINTS)?;
+    limits::check_memory(&what, count, 1_000)?;
     let nls = args
         .wn
         .0
@@ -129,9 +142,11 @@ pub fn run(args: &Args) -> Result<()> {
                 .flat_map(move |&a0| args.a1.0.iter().map(move |&a1| (i, a0, a1)))
         })
         .collect();
+    let bar = progress::bar(jobs.len() as u64, "cases", false);
     let cases = jobs
         .par_iter()
         .map(|&(i, a0, a1)| {
+            bar.inc(1);
             let wn = nls[i].wn;
             let c = case(&tables[i], &plant, args.xi, wn, a0, a1)?;
             Ok(CaseOut {
@@ -159,6 +174,7 @@ pub fn run(args: &Args) -> Result<()> {
             })
         })
         .collect::<dfstab::Result<Vec<_>>>()?;
+    bar.finish_and_clear();
     match args.format {
         Format::Json => common::print(&common::to_json(&serde_json::json!({ "cases": cases }))?),
         Format::Csv | Format::Table => {

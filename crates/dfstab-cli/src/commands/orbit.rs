@@ -7,6 +7,7 @@ use dfstab::simulate::{near_cycle_initial, simulate, InitialState};
 
 use super::simulate::CycleArg;
 use crate::common::{self, Format, LoopArgs, VehicleArg};
+use crate::limits;
 
 /// Arguments of `dfstab orbit`.
 ///
@@ -108,7 +109,7 @@ fn rows(o: &PeriodicOrbit) -> Vec<(String, String, &'static str)> {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(spec) = args
         .looparg
-        .spec(crate::general::loop_overrides(&args.lp))?
+        .spec(|| Ok(crate::general::loop_overrides(&args.lp)))?
     {
         return crate::general::orbit_loop(
             &spec,
@@ -136,6 +137,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // Checked before the warm-up run, so that a bad value fails at once.
     dfstab::error::require_positive("tol", args.tol)?;
     dfstab::error::require_positive("rtol", args.rtol)?;
+    cfg.validate()?;
+    limits::check_run("t-end", args.t_end, args.lp.wn)?;
     let run = simulate(&cfg)?;
     let orbit = orbit_from_run(&cfg, &run, &settings)?;
     match args.format {

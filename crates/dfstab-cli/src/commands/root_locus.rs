@@ -3,6 +3,7 @@
 use dfstab::linear::{root_locus, LoopParams};
 
 use crate::common::{self, Format, VehicleArg};
+use crate::limits;
 
 /// Arguments of `dfstab root-locus`.
 #[derive(Debug, clap::Args)]
@@ -33,17 +34,22 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(spec) = args.looparg.spec(dfstab::loopfile::Overrides {
-        a0: crate::general::typed("--a0", args.a0),
-        a1: None,
-        xi: crate::general::typed("--xi", args.xi),
-        wn: crate::general::typed("--wn", args.wn),
-        beta_limit_deg: None,
+    if let Some(spec) = args.looparg.spec(|| {
+        Ok(dfstab::loopfile::Overrides {
+            a0: crate::general::typed("--a0", args.a0),
+            a1: None,
+            xi: crate::general::typed("--xi", args.xi),
+            wn: crate::general::typed("--wn", args.wn),
+            beta_limit_deg: None,
+        })
     })? {
         return crate::general::root_locus(&spec, args.a1_max, args.points, args.format);
     }
     let plant = args.vehicle.load()?.plant()?;
     let p = LoopParams::new(args.xi, args.wn, args.a0)?;
+    let what = format!("root-locus --points {}", args.points);
+    limits::check(&what, args.points as u128, limits::POINTS)?;
+    limits::check_memory(&what, args.points as u128, 1_000)?;
     let rl = root_locus(&plant, &p, args.a1_max, args.points)?;
     let rows: Vec<Vec<String>> = rl
         .a1
