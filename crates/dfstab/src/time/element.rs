@@ -102,12 +102,12 @@ enum Ev {
 /// The loop on a state of capacity `N`: linear states `0..n`, element states at `N - 2`, `N - 1`.
 pub(crate) struct Model<const N: usize> {
     pub(crate) n: usize,
-    a: Vec<f64>,
-    b: Vec<f64>,
-    c: Vec<f64>,
+    pub(crate) a: Vec<f64>,
+    pub(crate) b: Vec<f64>,
+    pub(crate) c: Vec<f64>,
     /// `-C A` and `-C B`: `e' = -C A x - C B u`.
-    ca: Vec<f64>,
-    cb: f64,
+    pub(crate) ca: Vec<f64>,
+    pub(crate) cb: f64,
     pub(crate) element: Element,
     /// The engine's stop angle, rad (0 for other elements).
     pub(crate) beta_limit: f64,
@@ -242,6 +242,23 @@ impl<const N: usize> Model<N> {
     #[inline]
     pub(crate) fn e_dot_of(&self, mode: ElementMode, ca_x: f64, e: f64, s: f64) -> f64 {
         ca_x + self.cb * self.output_of(mode, e, s)
+    }
+
+    /// The right-hand side in `mode` for every element (the engine's rows as in
+    /// [`crate::hybrid`]: eq. (3) when free, zero on a stop).
+    pub(crate) fn flow(&self, mode: ElementMode, y: &[f64; N]) -> [f64; N] {
+        match (self.element, mode) {
+            (Element::Engine { wn, xi, .. }, ElementMode::Engine(m)) => {
+                let mut dy = [0.0; N];
+                self.linear_rhs(y, self.output(mode, y), &mut dy);
+                if m == Mode::Free {
+                    dy[N - 2] = y[N - 1];
+                    dy[N - 1] = wn * wn * (self.e(y) - y[N - 2]) - 2.0 * xi * wn * y[N - 1];
+                }
+                dy
+            }
+            _ => self.rhs_mode(mode, y),
+        }
     }
 
     /// The right-hand side of the non-engine elements in `mode`.

@@ -49,6 +49,7 @@ use crate::orbit::{Multiplier, OrbitSettings, OrbitStability};
 use crate::simulate::Outcome;
 use crate::statics::StaticNonlinearity;
 use crate::time::element::{ElementMode, Model, Runner};
+use crate::time::monodromy::{return_jacobian, Rec};
 use crate::time::sim::{e_range, measure, section_crossings, start_state, TimeSimulation, Track};
 use crate::time::{dispatch, TimeLoop};
 
@@ -92,34 +93,48 @@ pub struct LoopOrbit {
 /// Largest scaled length of the last Newton step for which its Jacobian gives the multipliers.
 const REUSE_STEP: f64 = 1e-6;
 
-struct ReturnMap<'a, const N: usize> {
-    model: &'a Model<N>,
-    hs: HybridSettings,
-    t_min: f64,
-    max_time: f64,
-    evals: usize,
+pub(crate) struct ReturnMap<'a, const N: usize> {
+    pub(crate) model: &'a Model<N>,
+    pub(crate) hs: HybridSettings,
+    pub(crate) t_min: f64,
+    pub(crate) max_time: f64,
+    pub(crate) evals: usize,
+    /// Whether every run also computes the exact Jacobian ([`crate::time::monodromy`]).
+    pub(crate) exact: bool,
 }
 
-struct Ret<const N: usize> {
-    t: f64,
-    end: [f64; N],
-    tracks: Vec<Track>,
-    events: usize,
-    range: [f64; N],
+pub(crate) struct Ret<const N: usize> {
+    pub(crate) t: f64,
+    pub(crate) end: [f64; N],
+    pub(crate) tracks: Vec<Track>,
+    pub(crate) events: usize,
+    pub(crate) range: [f64; N],
+    /// The exact derivative of the return map in the active coordinates, when asked for.
+    pub(crate) jac: Option<DMatrix<f64>>,
 }
 
 impl<const N: usize> ReturnMap<'_, N> {
-    fn run(&mut self, y0: [f64; N], keep: bool) -> Result<Ret<N>> {
+    pub(crate) fn run(&mut self, y0: [f64; N], keep: bool) -> Result<Ret<N>> {
         self.evals += 1;
         let model = self.model;
         let mut r = Runner::new(model, 0.0, y0, self.hs)?;
         let mut found: Vec<(f64, [f64; N])> = Vec::new();
+        let mut recs: Vec<Rec<N>> = Vec::new();
+        let exact = self.exact;
         let mut tracks = Vec::new();
         let mut prev = None;
         let mut range = [0.0f64; N];
         let mut bad = false;
         let t_min = self.t_min;
         r.run(self.max_time, |seg| {
+            if exact {
+                recs.push(Rec {
+                    t0: seg.t0,
+                    t1: seg.t1,
+                    mode: seg.mode,
+                    step: *seg.step,
+                });
+            }
             let mut track = Track::of(model, seg);
             section_crossings(model, seg, &track, &mut prev, &mut found);
             found.retain(|c| c.0 >= t_min);
@@ -151,12 +166,18 @@ impl<const N: usize> ReturnMap<'_, N> {
             });
         };
         let events = r.event_times().iter().filter(|&&te| te < t).count();
+        let jac = if exact {
+            Some(return_jacobian(model, &recs, t, &end)?)
+        } else {
+            None
+        };
         Ok(Ret {
             t,
             end,
             tracks,
             events,
             range,
+            jac,
         })
     }
 }
@@ -176,7 +197,194 @@ pub fn find_orbit(
     period: f64,
     settings: &OrbitSettings,
 ) -> Result<LoopOrbit> {
+    find_orbit_with(lp, guess, period, settings, JacobianMethod::Exact)
+}
+
+/// How the derivative of the return map is obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum JacobianMethod {
+    /// Variational equations with saltation matrices ([`crate::time::monodromy`]): one run.
+    Exact,
+    /// One-sided finite differences (step `fd_step` scaled): `k + 1` runs; the oracle.
+    FiniteDifferences,
+    /// Central finite differences: `2 k + 1` runs; the oracle of the tests.
+    CentralDifferences,
+}
+
+/// [`find_orbit`] with the derivative of the return map taken by `method` (the
+/// finite-difference ones are the oracles of the exact one).
+///
+/// # Errors
+///
+/// Those of [`find_orbit`].
+pub fn find_orbit_with(
+    lp: &TimeLoop,
+    guess: &[f64],
+    period: f64,
+    settings: &OrbitSettings,
+    method: JacobianMethod,
+) -> Result<LoopOrbit> {
+    check_settings(settings)?;
     require_positive("period", period)?;
+    dispatch!(lp.order(), find_n(lp, guess, period, settings, method))
+}
+
+/// The return map at a state and its derivative (see [`return_map`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReturnMapValue {
+    /// `P(y)`: the state at the first crossing of the section after half the period guess.
+    pub end: Vec<f64>,
+    /// The return time, s.
+    pub time: f64,
+    /// `DP` on the Newton variables (every state entry but a hysteresis level), by the method asked.
+    pub jacobian: DMatrix<f64>,
+    /// Events before the return.
+    pub events: usize,
+}
+
+/// The return map of the loop at the state `y` (period guess `period`, as in [`find_orbit`])
+/// with its derivative by `method`.
+///
+/// # Errors
+///
+/// Bad input ([`Error::InvalidParameter`]); a run that does not return ([`Error::NoConvergence`]);
+/// a grazing event ([`Error::Numerical`], exact method).
+pub fn return_map(
+    lp: &TimeLoop,
+    y: &[f64],
+    period: f64,
+    settings: &OrbitSettings,
+    method: JacobianMethod,
+) -> Result<ReturnMapValue> {
+    check_settings(settings)?;
+    require_positive("period", period)?;
+    dispatch!(lp.order(), return_map_n(lp, y, period, settings, method))
+}
+
+fn return_map_n<const N: usize>(
+    lp: &TimeLoop,
+    y: &[f64],
+    period: f64,
+    settings: &OrbitSettings,
+    method: JacobianMethod,
+) -> Result<ReturnMapValue> {
+    let model = Model::<N>::new(lp);
+    let y0 = start_state(&model, lp, y)?;
+    let mut map = return_map_for(&model, period, settings, method);
+    let ret = map.run(y0, false)?;
+    let vars = variables(&model);
+    let big = vars.iter().fold(0.0f64, |m, &i| m.max(ret.range[i]));
+    let scale: Vec<f64> = vars
+        .iter()
+        .map(|&i| ret.range[i].max(1e-9 * big).max(f64::MIN_POSITIVE))
+        .collect();
+    let jacobian = map_jacobian(&mut map, &vars, &scale, settings.fd_step, method, &y0, &ret)?;
+    Ok(ReturnMapValue {
+        end: model.unpack(&ret.end),
+        time: ret.t,
+        jacobian,
+        events: ret.events,
+    })
+}
+
+/// The return map of a model with the integration settings of an orbit search.
+pub(crate) fn return_map_for<'a, const N: usize>(
+    model: &'a Model<N>,
+    period: f64,
+    settings: &OrbitSettings,
+    method: JacobianMethod,
+) -> ReturnMap<'a, N> {
+    ReturnMap {
+        model,
+        hs: HybridSettings {
+            ode: OdeSettings {
+                rtol: settings.rtol,
+                atol: settings.rtol * 1e-3,
+                h_max: 0.25,
+                ..OdeSettings::default()
+            },
+            ..HybridSettings::default()
+        },
+        t_min: 0.5 * period,
+        max_time: settings.max_return * period,
+        evals: 0,
+        exact: method == JacobianMethod::Exact,
+    }
+}
+
+/// Keeps an engine state admissible: `|beta| <= beta_l`, no outward speed on a stop.
+pub(crate) fn admissible<const N: usize>(model: &Model<N>, mut y: [f64; N]) -> [f64; N] {
+    let bl = model.beta_limit;
+    if bl > 0.0 {
+        y[N - 2] = y[N - 2].clamp(-bl, bl);
+        if y[N - 2].abs() == bl && y[N - 1] * y[N - 2] > 0.0 {
+            y[N - 1] = 0.0;
+        }
+    }
+    y
+}
+
+/// `DP` on `vars` at `y` (whose run is `ret`) by `method`.
+pub(crate) fn map_jacobian<const N: usize>(
+    map: &mut ReturnMap<N>,
+    vars: &[usize],
+    scale: &[f64],
+    fd_step: f64,
+    method: JacobianMethod,
+    y: &[f64; N],
+    ret: &Ret<N>,
+) -> Result<DMatrix<f64>> {
+    let model = map.model;
+    let k = vars.len();
+    let bl = model.beta_limit;
+    if method == JacobianMethod::Exact {
+        let Some(full) = &ret.jac else {
+            return Err(Error::Numerical {
+                what: "exact monodromy",
+                detail: "the run was made without the variational equations".into(),
+            });
+        };
+        let pos = |i: usize| {
+            if i < model.n {
+                i
+            } else {
+                model.n + i - (N - 2)
+            }
+        };
+        return Ok(DMatrix::from_fn(k, k, |r, c| {
+            full[(pos(vars[r]), pos(vars[c]))]
+        }));
+    }
+    let p = &ret.end;
+    let mut m = DMatrix::zeros(k, k);
+    for (j, &vj) in vars.iter().enumerate() {
+        let mut h = fd_step * scale[j];
+        let on_stop = bl > 0.0 && y[N - 2].abs() == bl && (vj == N - 2 || vj == N - 1);
+        if on_stop {
+            h = -h.copysign(y[N - 2]);
+        }
+        let mut v = *y;
+        v[vj] += h;
+        let pv = map.run(admissible(model, v), false)?.end;
+        if method == JacobianMethod::CentralDifferences && !on_stop {
+            let mut w = *y;
+            w[vj] -= h;
+            let pw = map.run(admissible(model, w), false)?.end;
+            for (i, &vi) in vars.iter().enumerate() {
+                m[(i, j)] = (pv[vi] - pw[vi]) / (2.0 * h);
+            }
+        } else {
+            for (i, &vi) in vars.iter().enumerate() {
+                m[(i, j)] = (pv[vi] - p[vi]) / h;
+            }
+        }
+    }
+    Ok(m)
+}
+
+/// Checks the settings used by the orbit search.
+pub(crate) fn check_settings(settings: &OrbitSettings) -> Result<()> {
     require_positive("tol", settings.tol)?;
     require_positive("fd_step", settings.fd_step)?;
     if !(settings.rtol.is_finite() && (1e-14..1e-2).contains(&settings.rtol)) {
@@ -200,11 +408,11 @@ pub fn find_orbit(
             "must be a finite number > 1",
         ));
     }
-    dispatch!(lp.order(), find_n(lp, guess, period, settings))
+    Ok(())
 }
 
 /// The indices of the Newton variables: linear states and continuous element states.
-fn variables<const N: usize>(model: &Model<N>) -> Vec<usize> {
+pub(crate) fn variables<const N: usize>(model: &Model<N>) -> Vec<usize> {
     let cont = match model.element {
         Element::Static {
             element: StaticNonlinearity::RelayHysteresis { .. },
@@ -219,41 +427,18 @@ fn find_n<const N: usize>(
     guess: &[f64],
     period: f64,
     settings: &OrbitSettings,
+    method: JacobianMethod,
 ) -> Result<LoopOrbit> {
     let model = Model::<N>::new(lp);
     let y0 = start_state(&model, lp, guess)?;
-    let bl = model.beta_limit;
-    let valid = |mut y: [f64; N]| -> [f64; N] {
-        if bl > 0.0 {
-            y[N - 2] = y[N - 2].clamp(-bl, bl);
-            if y[N - 2].abs() == bl && y[N - 1] * y[N - 2] > 0.0 {
-                y[N - 1] = 0.0;
-            }
-        }
-        y
-    };
-    let mut map = ReturnMap {
-        model: &model,
-        hs: HybridSettings {
-            ode: OdeSettings {
-                rtol: settings.rtol,
-                atol: settings.rtol * 1e-3,
-                h_max: 0.25,
-                ..OdeSettings::default()
-            },
-            ..HybridSettings::default()
-        },
-        t_min: 0.5 * period,
-        max_time: settings.max_return * period,
-        evals: 0,
-    };
+    let mut map = return_map_for(&model, period, settings, method);
     let no_conv = |detail: String| Error::NoConvergence {
         solver: "loop periodic orbit",
         detail,
     };
     let vars = variables(&model);
     let k = vars.len();
-    let mut y = valid(y0);
+    let mut y = admissible(&model, y0);
     let mut ret = map.run(y, false)?;
     let big = vars.iter().fold(0.0f64, |m, &i| m.max(ret.range[i]));
     let scale: Vec<f64> = vars
@@ -271,22 +456,6 @@ fn find_n<const N: usize>(
     let mut r = resid(&y, &ret.end);
     let mut rn = norm(&r);
     let mut iterations = 0;
-    let jacobian = |map: &mut ReturnMap<N>, y: &[f64; N], p: &[f64; N]| -> Result<DMatrix<f64>> {
-        let mut m = DMatrix::zeros(k, k);
-        for (j, &vj) in vars.iter().enumerate() {
-            let mut h = settings.fd_step * scale[j];
-            if bl > 0.0 && y[N - 2].abs() == bl && (vj == N - 2 || vj == N - 1) {
-                h = -h.copysign(y[N - 2]);
-            }
-            let mut v = *y;
-            v[vj] += h;
-            let pv = map.run(valid(v), false)?.end;
-            for (i, &vi) in vars.iter().enumerate() {
-                m[(i, j)] = (pv[vi] - p[vi]) / h;
-            }
-        }
-        Ok(m)
-    };
     // The Jacobian of the last iteration and the scaled length of its step.
     let mut last_dp: Option<(DMatrix<f64>, f64)> = None;
     while rn > settings.tol {
@@ -297,7 +466,7 @@ fn find_n<const N: usize>(
             )));
         }
         iterations += 1;
-        let dp = jacobian(&mut map, &y, &ret.end)?;
+        let dp = map_jacobian(&mut map, &vars, &scale, settings.fd_step, method, &y, &ret)?;
         let a = &dp - DMatrix::identity(k, k);
         let Some(step) = a.lu().solve(&(-&r)) else {
             return Err(no_conv(
@@ -311,7 +480,7 @@ fn find_n<const N: usize>(
             for (j, &vj) in vars.iter().enumerate() {
                 trial[vj] += lambda * step[j];
             }
-            let trial = valid(trial);
+            let trial = admissible(&model, trial);
             if let Ok(tr) = map.run(trial, false) {
                 let trr = resid(&trial, &tr.end);
                 let tn = norm(&trr);
@@ -333,28 +502,55 @@ fn find_n<const N: usize>(
             )));
         }
     }
-    // Multipliers: DP on the tangent space of the section (the last iteration's DP if that step
-    // was below the finite-difference error of the multipliers, see the module docs).
-    let dp = match last_dp {
-        Some((dp, moved)) if moved <= REUSE_STEP => dp,
-        _ => jacobian(&mut map, &y, &ret.end)?,
+    // Multipliers: DP on the tangent space of the section (exact at the converged point; with
+    // finite differences the last iteration's DP if that step was below their error, see the
+    // module docs).
+    let dp = match (method, last_dp) {
+        (JacobianMethod::Exact, _) => {
+            map_jacobian(&mut map, &vars, &scale, settings.fd_step, method, &y, &ret)?
+        }
+        (_, Some((dp, moved))) if moved <= REUSE_STEP => dp,
+        _ => map_jacobian(&mut map, &vars, &scale, settings.fd_step, method, &y, &ret)?,
+    };
+    finish(&model, &mut map, &vars, &scale, y, &dp, rn, iterations, big)
+}
+
+/// The orbit record at a converged section point `y` with return-map derivative `dp`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn finish<const N: usize>(
+    model: &Model<N>,
+    map: &mut ReturnMap<N>,
+    vars: &[usize],
+    scale: &[f64],
+    y: [f64; N],
+    dp: &DMatrix<f64>,
+    rn: f64,
+    iterations: usize,
+    big: f64,
+) -> Result<LoopOrbit> {
+    let no_conv = |detail: String| Error::NoConvergence {
+        solver: "loop periodic orbit",
+        detail,
     };
     let mut ys = y;
     let mode = model.initial_mode(&mut ys)?;
-    let multipliers =
-        section_multipliers(&model, &vars, &scale, mode, &ys, &dp).ok_or_else(|| {
-            no_conv("the eigenvalues of the return-map Jacobian did not converge".into())
-        })?;
+    let multipliers = section_multipliers(model, vars, scale, mode, &ys, dp).ok_or_else(|| {
+        no_conv("the eigenvalues of the return-map Jacobian did not converge".into())
+    })?;
     let spectral_radius = multipliers.first().map_or(0.0, |m| m.abs);
     let stability = if spectral_radius < 1.0 {
         OrbitStability::Stable
     } else {
         OrbitStability::Unstable
     };
-    let last = map.run(y, true)?;
+    let exact = map.exact;
+    map.exact = false;
+    let last = map.run(y, true);
+    map.exact = exact;
+    let last = last?;
     let t = last.t;
     let (w, amplitude, bias, output_amplitude, output_phase) =
-        measure(&model, &last.tracks, 0.0, t, 1);
+        measure(model, &last.tracks, 0.0, t, 1);
     let (emax, emin) = e_range(&last.tracks, 0.0, t).unwrap_or((0.0, 0.0));
     if amplitude <= 1e-9 * big || emax - emin <= 0.0 {
         return Err(no_conv(format!(

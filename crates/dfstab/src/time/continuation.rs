@@ -1,0 +1,1 @@
+//! Continuation of exact periodic orbits (in progress).
