@@ -8,6 +8,7 @@ pub mod limit_cycles;
 pub mod linear;
 pub mod loop_file;
 pub mod orbit;
+pub mod orbit_continue;
 pub mod report;
 pub mod root_locus;
 pub mod simulate;

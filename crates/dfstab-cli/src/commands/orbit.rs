@@ -49,6 +49,11 @@ pub struct Args {
     x0: Option<crate::common::NumList>,
     #[command(flatten)]
     looparg: crate::general::LoopFileArg,
+    /// Continue the exact orbit in the gain (a1, or the loop file's gain) over START:STOP by
+    /// pseudo-arclength from the orbit at --a1 (or the loop's gain), with its bifurcations
+    /// (fold, flip, Neimark-Sacker, grazing, symmetry breaking).
+    #[arg(long = "continue", value_name = "START:STOP")]
+    continue_range: Option<String>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -106,6 +111,24 @@ fn rows(o: &PeriodicOrbit) -> Vec<(String, String, &'static str)> {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(r) = &args.continue_range {
+        let range = super::orbit_continue::parse_range(r)?;
+        let spec = args
+            .looparg
+            .spec(crate::general::loop_overrides(&args.lp))?;
+        let l = match spec {
+            Some(spec) => spec.build()?,
+            None => dfstab::feedback::Loop::lester(
+                &args.vehicle.load()?,
+                args.lp.a0,
+                args.lp.a1,
+                args.lp.xi,
+                args.lp.wn,
+                args.lp.beta_limit,
+            )?,
+        };
+        return super::orbit_continue::run(&l, range, args.t_end, args.format);
+    }
     if let Some(spec) = args
         .looparg
         .spec(crate::general::loop_overrides(&args.lp))?

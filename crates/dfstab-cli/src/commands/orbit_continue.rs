@@ -1,0 +1,173 @@
+//! `dfstab orbit --continue START:STOP`: the exact periodic orbit continued in the loop's gain
+//! (`a1` for the paper's loop) by pseudo-arclength, with its bifurcations
+//! ([`dfstab::time::continuation`]).
+
+use anyhow::{bail, Context, Result};
+use dfstab::feedback::Loop;
+use dfstab::orbit::OrbitSettings;
+use dfstab::time::continuation::{continue_orbit, BranchPoint, Continuation, ContinuationSettings};
+use dfstab::time::orbit::orbit_from_run;
+use dfstab::time::sim::{simulate, TimeSimSettings};
+
+use crate::common::{self, Format};
+
+/// A gain range `START:STOP`.
+pub fn parse_range(s: &str) -> Result<(f64, f64)> {
+    let Some((a, b)) = s.split_once(':') else {
+        bail!("--continue expects START:STOP (e.g. 10:80), got `{s}`");
+    };
+    let a: f64 = a
+        .trim()
+        .parse()
+        .with_context(|| format!("--continue start `{a}`"))?;
+    let b: f64 = b
+        .trim()
+        .parse()
+        .with_context(|| format!("--continue stop `{b}`"))?;
+    if !(a.is_finite() && b.is_finite() && a < b) {
+        bail!("--continue START:STOP needs finite START < STOP, got {a}:{b}");
+    }
+    Ok((a, b))
+}
+
+fn point_json(name: &str, p: &BranchPoint) -> serde_json::Value {
+    let o = &p.orbit;
+    serde_json::json!({
+        name: p.gain,
+        "sigma": p.sigma,
+        "amplitude": o.amplitude,
+        "w": o.w,
+        "period": o.period,
+        "bias": o.bias,
+        "events": o.events,
+        "multipliers": o.multipliers.iter().map(|m| [m.re, m.im]).collect::<Vec<_>>(),
+        "spectral_radius": o.spectral_radius,
+        "stability": o.stability,
+    })
+}
+
+/// Runs the continuation of the loop `l` (at its gain) from the orbit a warm-up run of `t_end` s
+/// settles near, up to `stop` and down to `start`, and prints it in `fmt`.
+pub fn run(l: &Loop, range: (f64, f64), t_end: f64, fmt: Format) -> Result<()> {
+    let name = l.gain.name.clone();
+    let k0 = l.gain.value;
+    if !(range.0 <= k0 && k0 <= range.1) {
+        bail!(
+            "the start gain {name} = {k0} must lie in the --continue range {}:{}",
+            range.0,
+            range.1
+        );
+    }
+    let tl = l.time_loop()?;
+    let mut init = vec![0.0; tl.state_len()];
+    init[0] = 0.2;
+    let sim = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
+    let start = orbit_from_run(&tl, &sim, &OrbitSettings::default())
+        .with_context(|| format!("exact orbit at {name} = {k0} to start from"))?;
+    let settings = ContinuationSettings {
+        gain_min: range.0,
+        gain_max: range.1,
+        ..ContinuationSettings::default()
+    };
+    let mut all = Continuation {
+        branches: Vec::new(),
+        bifurcations: Vec::new(),
+    };
+    for dir in [1.0, -1.0] {
+        let c = continue_orbit(l, &start, dir, &settings)?;
+        let offset = all.branches.len();
+        all.branches.extend(c.branches);
+        all.bifurcations
+            .extend(c.bifurcations.into_iter().map(|mut b| {
+                b.branch += offset;
+                b
+            }));
+    }
+    match fmt {
+        Format::Json => common::print(&common::to_json(&serde_json::json!({
+            "gain_name": name,
+            "branches": all.branches.iter().map(|b| serde_json::json!({
+                "start": point_json(&name, &b.points[0]),
+                "end": b.end,
+                "detail": b.detail,
+                "points": b.points.iter().map(|p| point_json(&name, p)).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+            "bifurcations": all.bifurcations.iter().map(|b| serde_json::json!({
+                "kind": b.kind,
+                name.as_str(): b.point.gain,
+                "sigma": b.point.sigma,
+                "amplitude": b.point.orbit.amplitude,
+                "w": b.point.orbit.w,
+                "branch": b.branch,
+                "gain_bracket": b.gain_bracket,
+            })).collect::<Vec<_>>(),
+        }))?),
+        Format::Csv | Format::Table => {
+            let mut rows = Vec::new();
+            for (i, b) in all.branches.iter().enumerate() {
+                for p in &b.points {
+                    let o = &p.orbit;
+                    let mut r = vec![
+                        i.to_string(),
+                        common::num(p.gain),
+                        p.sigma.map_or(String::new(), common::num),
+                        common::num(o.amplitude),
+                        common::num(o.w),
+                        common::num(o.period),
+                        common::num(o.bias),
+                        o.events.to_string(),
+                        common::num(o.spectral_radius),
+                        common::enum_name(o.stability),
+                    ];
+                    let mu: Vec<String> = o
+                        .multipliers
+                        .iter()
+                        .map(|m| format!("{}{:+}j", common::num(m.re), m.im))
+                        .collect();
+                    r.push(mu.join(" "));
+                    rows.push(r);
+                }
+            }
+            let header = [
+                "branch",
+                name.as_str(),
+                "sigma",
+                "amplitude",
+                "w_rad_s",
+                "period_s",
+                "bias",
+                "events",
+                "spectral_radius",
+                "stability",
+                "multipliers",
+            ];
+            if fmt == Format::Csv {
+                return common::print(&common::to_csv(&header, &rows)?);
+            }
+            let mut s = format!(
+                "Exact periodic orbits continued in {name} over {}:{} from {name} = {k0}\n\n",
+                range.0, range.1
+            );
+            s.push_str(&common::to_table(&header, &rows));
+            s.push_str("\nBifurcations\n\n");
+            let brows: Vec<Vec<String>> = all
+                .bifurcations
+                .iter()
+                .map(|b| {
+                    vec![
+                        common::enum_name(b.kind),
+                        common::num(b.point.gain),
+                        b.point.sigma.map_or(String::new(), common::num),
+                        common::num(b.point.orbit.w),
+                        b.branch.to_string(),
+                    ]
+                })
+                .collect();
+            s.push_str(&common::to_table(
+                &["kind", name.as_str(), "sigma", "w_rad_s", "branch"],
+                &brows,
+            ));
+            common::print(&s)
+        }
+    }
+}
