@@ -175,22 +175,21 @@ fn output_partials<const N: usize>(
 
 /// Whether the Jacobian of `mode` is constant (the mode's field is affine).
 fn affine<const N: usize>(m: &Model<N>, mode: ElementMode) -> bool {
-    match (m.element, mode) {
+    !matches!(
+        (m.element, mode),
         (
             Element::Static {
                 element: StaticNonlinearity::Sine,
             },
             _,
-        ) => false,
-        (
+        ) | (
             Element::Engine {
                 coupling: Coupling::Sine,
                 ..
             },
             ElementMode::Engine(Mode::Free),
-        ) => false,
-        _ => true,
-    }
+        )
+    )
 }
 
 /// The Jacobian of the vector field of `mode` at `y`, in the active coordinates.
@@ -320,7 +319,7 @@ fn saltation(
 ) -> Result<(DMatrix<f64>, f64)> {
     let nf = nv.dot(fm);
     let scale = nv.norm() * fm.norm();
-    if !(nf.abs() > 1e-12 * scale) || !nf.is_finite() {
+    if nf.abs() <= 1e-12 * scale || !nf.is_finite() {
         return Err(Error::Numerical {
             what: "exact monodromy",
             detail: format!(
@@ -456,7 +455,7 @@ pub(crate) fn return_jacobian<const N: usize>(
     let f = c.vec(&model.flow(last_mode, end));
     let g = c.grad_edot(last_mode, end);
     let gf = g.dot(&f);
-    if !(gf.abs() > 1e-14 * g.norm() * f.norm()) || !gf.is_finite() {
+    if gf.abs() <= 1e-14 * g.norm() * f.norm() || !gf.is_finite() {
         return Err(Error::Numerical {
             what: "exact monodromy",
             detail: format!(
