@@ -1,1 +1,1068 @@
-from ._dfstab import *
+"""dfstab: describing-function stability of feedback loops with a hard nonlinearity.
+
+The Python face of the Rust library ``dfstab`` (H. C. Lester, *A describing-function analysis of
+the stability of a launch vehicle with nonlinear thrust vectoring*, NASA TN D-3035, 1965, and
+beyond it): the paper's launch-vehicle loop with its control engine against hard stops, or any
+SISO loop (a python-control ``TransferFunction``/``StateSpace``, ``(num, den)`` or
+``(A, B, C, D)``) with saturation, dead zone, relays, backlash, ``sin x``, a rate limiter or the
+engine. For every loop: limit cycles of ``1 + N G = 0`` with their stability and the verdict,
+nonlinear stability boundaries by continuation, exact linear stability, an event-exact time
+simulation, exact periodic orbits with Floquet multipliers, and the check of predictions by
+simulation.
+
+Examples (in the repository): ``examples/python/worked_example.py`` (the paper's worked example,
+figure 10, checked by simulation) and ``examples/python/your_own_loop.py`` (a python-control plant
+with saturation, compared with ``control.describing_function_response``).
+
+Units: time in s, frequencies in rad/s, angles in degrees where a name ends in ``_deg`` and in rad
+otherwise. For the engine, ``amplitude`` is ``sigma = beta0/beta_l`` as in the paper and the CLI;
+for the other elements it is the input amplitude in the input's units.
+
+Threads: every call that can take longer than a millisecond releases the GIL, so analyses run in
+parallel from Python threads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import shutil
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _dfstab
+from ._dfstab import ConvergenceError
+
+__version__: str = _dfstab.__version__
+
+__all__ = [
+    "ConvergenceError",
+    "Nonlinearity",
+    "Saturation",
+    "DeadZone",
+    "Relay",
+    "RelayHysteresis",
+    "Backlash",
+    "Sine",
+    "RateLimit",
+    "Engine",
+    "ControlNonlinearity",
+    "describing_function",
+    "Vehicle",
+    "Loop",
+    "LimitCycle",
+    "LimitCycles",
+    "BoundaryBranch",
+    "Boundaries",
+    "Crossing",
+    "LinearStability",
+    "Simulation",
+    "Orbit",
+    "VerifyRow",
+    "report",
+]
+
+FloatArray = npt.NDArray[np.float64]
+ComplexArray = npt.NDArray[np.complex128]
+ArrayLike = Union[float, Sequence[float], npt.NDArray[Any]]
+
+
+def _plain(v: Any) -> Any:
+    """``v`` as plain Python data (lists, dicts, floats, complex as ``[re, im]``)."""
+    if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        return {f.name: _plain(getattr(v, f.name)) for f in dataclasses.fields(v) if f.repr}
+    if isinstance(v, np.ndarray):
+        return _plain(v.tolist())
+    if isinstance(v, complex):
+        return [v.real, v.imag]
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, np.generic):
+        return _plain(v.item())
+    return v
+
+
+class _Result:
+    """Base of the result classes: ``to_dict()`` gives plain Python data (JSON-ready)."""
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The result as plain Python data: dicts, lists, floats, strings; arrays become lists and
+        complex numbers ``[re, im]``."""
+        out = _plain(self)
+        assert isinstance(out, dict)
+        return out
+
+
+# ------------------------------------------------------------------------------------------------
+# Nonlinear elements
+# ------------------------------------------------------------------------------------------------
+
+
+class Nonlinearity:
+    """A nonlinear element of dfstab. Every static one also has the methods python-control's
+    ``describing_function`` and ``describing_function_response`` call (``describing_function(A)``,
+    ``__call__(x)`` and ``_isstatic()``), so it can be passed to them directly."""
+
+    _kind: ClassVar[str] = ""
+    _native_cache: Any = None
+
+    def _spec(self) -> Dict[str, Any]:
+        raise NotImplementedError
+
+    @property
+    def _native(self) -> _dfstab.Element:
+        n = self.__dict__.get("_native_obj")
+        if n is None:
+            n = _dfstab.Element(json.dumps(self._spec()))
+            object.__setattr__(self, "_native_obj", n)
+        return n
+
+    # The library's parameter names that differ from the Python ones.
+    _renames: ClassVar[Dict[str, str]] = {}
+
+    def __post_init__(self) -> None:
+        # Checks the parameters at once (ValueError naming the bad one, by its Python name).
+        try:
+            _ = self._native
+        except ValueError as e:
+            msg = str(e)
+            for lib, py in self._renames.items():
+                msg = msg.replace(f"`{lib}`", f"`{py}`")
+            raise ValueError(msg) from None
+        object.__setattr__(self, "_memory", 0.0)
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The element as the library (and the loop file) describes it."""
+        return self._spec()
+
+    def describing_function(self, A: ArrayLike) -> Any:
+        """The describing function ``N(A)`` (complex, per input unit) at amplitude(s) ``A`` > 0 in
+        the input's units: a Python ``complex`` for a scalar, a complex ndarray otherwise. NaN where
+        it does not exist (a relay with hysteresis that never switches, ``A <= half_width``)."""
+        if isinstance(A, (float, int)):
+            return self._native.df(float(A), 1.0)
+        return describing_function(self, A)
+
+    def _isstatic(self) -> bool:
+        return True
+
+    def __call__(self, x: ArrayLike) -> Any:
+        """The element's output ``y(x)`` (static elements; hysteresis and backlash remember their
+        last output between calls, as python-control's elements do)."""
+        arr = np.atleast_1d(np.asarray(x, dtype=np.float64)).ravel()
+        y = self._native.output(np.ascontiguousarray(arr), float(self.__dict__.get("_memory", 0.0)))
+        if y.size:
+            object.__setattr__(self, "_memory", float(y[-1]))
+        if np.ndim(x) == 0:
+            return float(y[0])
+        return y.reshape(np.shape(x))
+
+
+@dataclass(frozen=True)
+class Saturation(Nonlinearity):
+    """Ideal saturation: ``y = slope * x`` for ``|x| <= limit``, ``+-slope * limit`` beyond.
+    ``limit`` is the input breakpoint (> 0, input units), as ``--limit`` of the CLI; with the
+    default ``slope = 1`` it is also the output limit, as python-control's
+    ``saturation_nonlinearity(limit)``."""
+
+    limit: float = 1.0
+    slope: float = 1.0
+    _renames: ClassVar[Dict[str, str]] = {"breakpoint": "limit"}
+
+    def _spec(self) -> Dict[str, Any]:
+        return {"kind": "static", "element": {"kind": "saturation", "slope": self.slope, "breakpoint": self.limit}}
+
+
+@dataclass(frozen=True)
+class DeadZone(Nonlinearity):
+    """Dead zone: 0 for ``|x| <= half_width``, ``slope * (x - half_width * sign x)`` beyond."""
+
+    half_width: float = 1.0
+    slope: float = 1.0
+
+    def _spec(self) -> Dict[str, Any]:
+        return {"kind": "static", "element": {"kind": "dead-zone", "slope": self.slope, "half_width": self.half_width}}
+
+
+@dataclass(frozen=True)
+class Relay(Nonlinearity):
+    """Ideal relay: ``y = level * sign(x)``."""
+
+    level: float = 1.0
+
+    def _spec(self) -> Dict[str, Any]:
+        return {"kind": "static", "element": {"kind": "relay", "level": self.level}}
+
+
+@dataclass(frozen=True)
+class RelayHysteresis(Nonlinearity):
+    """Relay with hysteresis: switches to ``+level`` at ``x = +half_width`` and to ``-level`` at
+    ``x = -half_width`` (has memory)."""
+
+    level: float = 1.0
+    half_width: float = 0.1
+
+    def _spec(self) -> Dict[str, Any]:
+        return {
+            "kind": "static",
+            "element": {"kind": "relay-hysteresis", "level": self.level, "half_width": self.half_width},
+        }
+
+    def _isstatic(self) -> bool:
+        return False
+
+
+@dataclass(frozen=True)
+class Backlash(Nonlinearity):
+    """Backlash with total gap ``2 * half_gap`` and slope ``slope`` (has memory)."""
+
+    half_gap: float = 0.1
+    slope: float = 1.0
+
+    def _spec(self) -> Dict[str, Any]:
+        return {"kind": "static", "element": {"kind": "backlash", "slope": self.slope, "half_gap": self.half_gap}}
+
+    def _isstatic(self) -> bool:
+        return False
+
+
+@dataclass(frozen=True)
+class Sine(Nonlinearity):
+    """The element ``y = sin(x)`` (x in rad)."""
+
+    def _spec(self) -> Dict[str, Any]:
+        return {"kind": "static", "element": {"kind": "sine"}}
+
+
+@dataclass(frozen=True)
+class RateLimit(Nonlinearity):
+    """The ideal rate limiter: the output follows the input with ``|du/dt| <= rate`` (input units
+    per second). Time domain only: its describing function is not available yet."""
+
+    rate: float = 1.0
+
+    def _spec(self) -> Dict[str, Any]:
+        return {"kind": "rate-limit", "rate": self.rate}
+
+    def _isstatic(self) -> bool:
+        return False
+
+
+@dataclass(frozen=True)
+class Engine(Nonlinearity):
+    """The paper's control engine with hard stops (eqs. (3)-(4)) followed by its thrust coupling
+    ``u = sin(beta)``: damping ratio ``xi`` in (0, 1), natural frequency ``wn`` rad/s, stops at
+    ``beta_limit_deg`` in (0, 90] degrees. Its describing function depends on the amplitude ratio
+    ``sigma = beta0/beta_l`` and the frequency ``w`` (rad/s): use
+    :func:`dfstab.describing_function` with ``w``."""
+
+    xi: float = 0.4
+    wn: float = 2.0
+    beta_limit_deg: float = 90.0
+    coupling: str = "sine"
+    _renames: ClassVar[Dict[str, str]] = {"beta-limit": "beta_limit_deg"}
+
+    def _spec(self) -> Dict[str, Any]:
+        return {
+            "kind": "engine",
+            "xi": self.xi,
+            "wn": self.wn,
+            "beta_limit_deg": self.beta_limit_deg,
+            "coupling": self.coupling,
+        }
+
+    def describing_function(self, A: ArrayLike, w: Optional[ArrayLike] = None) -> Any:
+        """``N(sigma, w)`` of the default (attracting) branch; ``A`` is ``sigma = beta0/beta_l``."""
+        if w is None:
+            raise ValueError("invalid parameter `w`: the engine's describing function needs the frequency w (rad/s)")
+        if isinstance(A, (float, int)) and isinstance(w, (float, int)):
+            return self._native.df(float(A), float(w))
+        return describing_function(self, A, w)
+
+    def branches(self, sigma: float, w: float) -> List[Dict[str, Any]]:
+        """Every coexisting steady state of the engine at ``(sigma, w)`` with its ``N`` (per rad),
+        branch label and whether it attracts (the CLI's ``df --all-branches``)."""
+        out: List[Dict[str, Any]] = json.loads(
+            _dfstab.engine_branches(self.xi, self.wn, self.beta_limit_deg, float(sigma), float(w))
+        )
+        for b in out:
+            b["n"] = complex(b["n"][0], b["n"][1])
+        return out
+
+    def _isstatic(self) -> bool:
+        return False
+
+    def __call__(self, x: ArrayLike) -> Any:
+        raise TypeError("the engine has dynamics: it has no static output map y(x)")
+
+
+class ControlNonlinearity:
+    """A python-control ``DescribingFunctionNonlinearity`` (or any object with a
+    ``describing_function(A)`` method) wrapped for dfstab's describing-function evaluation.
+
+    Restriction: the wrapped object is called back from Python on one thread at a time (dfstab
+    holds the GIL while it calls it), so it need not be thread-safe, and it gains nothing from
+    dfstab's parallelism. Harmonic balance of a loop needs one of dfstab's own elements; to analyse
+    a loop with a python-control nonlinearity, use the dfstab element with the same parameters
+    (``Saturation(limit=ub)`` for ``saturation_nonlinearity(ub)``)."""
+
+    def __init__(self, obj: Any) -> None:
+        if not hasattr(obj, "describing_function"):
+            raise ValueError("invalid parameter `nonlinearity`: it has no describing_function(A) method")
+        self.obj = obj
+
+    def describing_function(self, A: ArrayLike) -> Any:
+        a = np.asarray(A, dtype=np.float64)
+        out = np.vectorize(self.obj.describing_function, otypes=[complex])(a)
+        return out
+
+
+def _check_array(name: str, a: npt.NDArray[Any]) -> FloatArray:
+    try:
+        arr = np.asarray(a, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"invalid parameter `{name}`: not an array of real numbers ({e})") from None
+    if arr.size == 0:
+        raise ValueError(f"invalid parameter `{name}`: is empty")
+    return arr
+
+
+def describing_function(
+    nonlinearity: Any, amplitude: ArrayLike, w: Optional[ArrayLike] = None
+) -> ComplexArray:
+    """The describing function ``N`` of ``nonlinearity`` at ``amplitude`` (and ``w`` rad/s for the
+    engine), with numpy broadcasting: the result is a C-contiguous complex128 array of the
+    broadcast shape of ``amplitude`` and ``w`` (0-d for scalars).
+
+    For the :class:`Engine`, ``amplitude`` is ``sigma = beta0/beta_l`` and ``N`` is per radian of
+    ``beta``; for the other elements it is the input amplitude in the input's units. Every
+    amplitude and frequency must be finite and > 0 (``ValueError`` naming ``amplitude`` or ``w``).
+    NaN marks where ``N`` does not exist (no period-one steady state of the engine; a relay with
+    hysteresis that never switches). A python-control ``DescribingFunctionNonlinearity`` is
+    accepted too (evaluated by its own method, one call at a time)."""
+    a = _check_array("amplitude", np.asarray(amplitude))
+    if not isinstance(nonlinearity, Nonlinearity):
+        if w is not None:
+            raise ValueError("invalid parameter `w`: only dfstab.Engine has a frequency-dependent describing function")
+        if not np.all(np.isfinite(a)) or np.any(a <= 0):
+            raise ValueError("invalid parameter `amplitude`: every value must be a finite number > 0")
+        return np.ascontiguousarray(ControlNonlinearity(nonlinearity).describing_function(a), dtype=np.complex128)
+    if w is None:
+        if isinstance(nonlinearity, Engine):
+            raise ValueError("invalid parameter `w`: the engine's describing function needs the frequency w (rad/s)")
+        ab = np.ascontiguousarray(a.ravel())
+        out = nonlinearity._native.df_array(ab, np.ones_like(ab))
+        return out.reshape(a.shape)
+    ww = _check_array("w", np.asarray(w))
+    try:
+        ab, wb = np.broadcast_arrays(a, ww)
+    except ValueError:
+        raise ValueError(
+            f"invalid parameter `w`: shape {ww.shape} does not broadcast with amplitude's {a.shape}"
+        ) from None
+    out = nonlinearity._native.df_array(np.ascontiguousarray(ab).ravel(), np.ascontiguousarray(wb).ravel())
+    return out.reshape(ab.shape)
+
+
+# ------------------------------------------------------------------------------------------------
+# Vehicle
+# ------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Vehicle(_Result):
+    """Rigid-body pitch-plane coefficients of a launch vehicle (eqs. (1)-(2), the paper's units:
+    inches, seconds, radians). :meth:`max_q` is the paper's Appendix B vehicle."""
+
+    name: str
+    normal_damping: float
+    normal_attitude: float
+    normal_attitude_rate: float
+    control_force: float
+    pitch_normal_rate: float
+    pitch_stiffness: float
+    pitch_damping: float
+    control_moment: float
+
+    @classmethod
+    def max_q(cls) -> "Vehicle":
+        """The paper's Appendix B vehicle at maximum dynamic pressure (the default)."""
+        return cls(**json.loads(_dfstab.vehicle_max_q()))
+
+    @classmethod
+    def from_toml(cls, path: Union[str, os.PathLike[str]]) -> "Vehicle":
+        """A vehicle from a TOML file (``dfstab vehicle --template``); unknown, missing and
+        non-finite keys raise ``ValueError`` naming the key."""
+        text = Path(path).read_text()
+        return cls(**json.loads(_dfstab.vehicle_from_toml(text)))
+
+    def _json(self) -> str:
+        return json.dumps(dataclasses.asdict(self))
+
+    def plant(self) -> Tuple[List[float], List[float]]:
+        """The plant ``theta/gamma = A(s)/C(s)`` (eqs. (20)-(21)) as ``(num, den)``, descending
+        powers of ``s`` (python-control's order)."""
+        return _dfstab.vehicle_plant(self._json())
+
+
+# ------------------------------------------------------------------------------------------------
+# Results
+# ------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LimitCycle(_Result):
+    """One solution of ``1 + N G = 0``: the amplitude (rad of ``beta`` for the engine, input units
+    otherwise), ``sigma = amplitude/beta_l`` (engine loops; ``None`` otherwise), frequency ``w``
+    rad/s, ``stability`` (``stable``/``unstable``/``indeterminate``, the sign of the
+    harmonic-balance Jacobian), describing-function ``branch``, ``harmonic_ratio`` (the largest
+    higher harmonic through G relative to the fundamental: the filter hypothesis is weak when it
+    is not small)."""
+
+    amplitude: float
+    sigma: Optional[float]
+    w: float
+    stability: str
+    branch: str
+    harmonic_ratio: Optional[float]
+    beta0_deg: Optional[float]
+    residual: float
+    paper_rule: str
+    df_attracting: bool
+    jacobian_det: float
+
+
+@dataclass(frozen=True)
+class LimitCycles(_Result):
+    """The limit cycles of a loop at one gain (iterable, indexable: a list of :class:`LimitCycle`),
+    with the linear verdict and the figure-11 verdict (``{"kind": "stable" | "stable_below" |
+    "stable_limit_cycle" | "divergent", ...}``)."""
+
+    gain: float
+    linearly_stable: Optional[bool]
+    verdict: Dict[str, Any]
+    cycles: Tuple[LimitCycle, ...]
+    candidates: int
+    unconverged: int
+
+    def __iter__(self) -> Any:
+        return iter(self.cycles)
+
+    def __len__(self) -> int:
+        return len(self.cycles)
+
+    def __getitem__(self, i: int) -> LimitCycle:
+        return self.cycles[i]
+
+
+@dataclass(frozen=True)
+class BoundaryBranch(_Result):
+    """One branch of limit cycles along the gain: arrays ``gain`` (``a1`` for vehicle loops),
+    ``amplitude``, ``sigma`` (amplitude/scale), ``w`` rad/s, and per point ``stability`` and
+    describing-function ``df_branch``; how it starts and ends."""
+
+    gain: FloatArray = field(repr=False)
+    amplitude: FloatArray = field(repr=False)
+    sigma: FloatArray = field(repr=False)
+    w: FloatArray = field(repr=False)
+    stability: Tuple[str, ...] = field(repr=False)
+    df_branch: Tuple[str, ...] = field(repr=False)
+    start: Dict[str, Any]
+    end: Dict[str, Any]
+    points: int = 0
+
+    @property
+    def a1(self) -> FloatArray:
+        """The gain, under the paper's name."""
+        return self.gain
+
+    def to_dict(self) -> Dict[str, Any]:
+        d = super().to_dict()
+        d.update(
+            gain=self.gain.tolist(),
+            amplitude=self.amplitude.tolist(),
+            sigma=self.sigma.tolist(),
+            w=self.w.tolist(),
+            stability=list(self.stability),
+            df_branch=list(self.df_branch),
+        )
+        return d
+
+
+@dataclass(frozen=True)
+class Boundaries(_Result):
+    """Nonlinear stability boundaries (figures 12-13): every branch of limit cycles for gains in
+    ``(0, gain_max]`` by pseudo-arclength continuation, and the linear crossings
+    (``linear_gains``, where branches start at ``sigma -> 0``)."""
+
+    gain_name: str
+    gain_max: float
+    branches: Tuple[BoundaryBranch, ...]
+    linear_gains: Tuple[float, ...]
+
+    def __iter__(self) -> Any:
+        return iter(self.branches)
+
+    def __len__(self) -> int:
+        return len(self.branches)
+
+
+@dataclass(frozen=True)
+class Crossing(_Result):
+    """A gain where a closed-loop root of the linearised loop is on the imaginary axis, at ``w``
+    rad/s."""
+
+    gain: float
+    w: float
+
+
+@dataclass(frozen=True)
+class LinearStability(_Result):
+    """The exact stable gains of the loop closed through the element's small-signal
+    linearisation: intervals ``(lo, hi)`` (``hi = None``: unbounded) and every crossing."""
+
+    gain_name: str
+    stable: Tuple[Tuple[float, Optional[float]], ...]
+    crossings: Tuple[Crossing, ...]
+
+    def is_stable(self, gain: float) -> bool:
+        """Whether the linearised loop is stable at ``gain``."""
+        return any(lo < gain and (hi is None or gain < hi) for lo, hi in self.stable)
+
+
+@dataclass(frozen=True)
+class Simulation(_Result):
+    """A time simulation of the nonlinear closed loop: samples ``t`` (s) and ``states`` (one row
+    per sample; columns ``state_names``), extra ``signals`` (``beta_c`` rad and ``on_stop`` for the
+    paper's loop; ``e`` and ``u`` for other loops), the ``outcome`` (``equilibrium``,
+    ``limit_cycle``, ``oscillation``, ``diverged``) and the measured oscillation: ``sigma``
+    (fundamental of the engine command / beta_l, engine loops), ``amplitude``, ``w`` rad/s,
+    ``period`` s. ``result`` holds every measured quantity (the CLI's JSON)."""
+
+    outcome: str
+    sigma: Optional[float]
+    amplitude: Optional[float]
+    w: Optional[float]
+    period: Optional[float]
+    t: FloatArray = field(repr=False)
+    states: FloatArray = field(repr=False)
+    state_names: Tuple[str, ...] = field(repr=False)
+    signals: Dict[str, FloatArray] = field(repr=False)
+    result: Dict[str, Any] = field(repr=False)
+
+
+@dataclass(frozen=True)
+class Orbit(_Result):
+    """The exact periodic orbit of the nonlinear loop near a simulated motion (Newton on the
+    Poincaré return map): ``period`` s, ``w`` rad/s, ``amplitude`` (rad for the engine),
+    ``sigma`` (engine loops), the Floquet ``multipliers`` (complex ndarray), ``spectral_radius``
+    and the ``stability`` they give. ``result`` is the CLI's JSON."""
+
+    stability: str
+    period: float
+    w: float
+    amplitude: float
+    sigma: Optional[float]
+    spectral_radius: float
+    multipliers: ComplexArray = field(repr=False)
+    state: FloatArray = field(repr=False)
+    result: Dict[str, Any] = field(repr=False)
+
+
+@dataclass(frozen=True)
+class VerifyRow(_Result):
+    """One predicted limit cycle checked by simulation and its exact orbit (the CLI's ``verify``):
+    the prediction (``a1``, ``sigma``, ``w``, ``stable``), the ``verdict`` (``confirmed``,
+    ``confirmed_not_periodic``, ``mismatch``, ``not_sustained``, ``threshold_found``,
+    ``no_threshold``), the simulated ``sigma_sim``/``w_sim`` (stable predictions),
+    ``threshold_sigma`` (unstable ones), and the orbit's ``orbit_sigma``, ``orbit_w`` and
+    ``orbit_stability``. ``result`` is the whole row."""
+
+    a1: float
+    sigma: float
+    w: float
+    stable: bool
+    verdict: str
+    sigma_sim: Optional[float]
+    w_sim: Optional[float]
+    threshold_sigma: Optional[float]
+    orbit_sigma: Optional[float]
+    orbit_w: Optional[float]
+    orbit_stability: Optional[str]
+    result: Dict[str, Any] = field(repr=False)
+
+
+# ------------------------------------------------------------------------------------------------
+# The loop
+# ------------------------------------------------------------------------------------------------
+
+
+def _poly(name: str, c: Any) -> List[float]:
+    arr = np.atleast_1d(np.asarray(c, dtype=np.float64)).ravel()
+    if arr.size == 0:
+        raise ValueError(f"invalid parameter `{name}`: is empty")
+    return [float(x) for x in arr]
+
+
+def _ss_to_tf(A: Any, B: Any, C: Any, D: Any) -> Tuple[List[float], List[float]]:
+    """``C (sI - A)^-1 B + D`` as ``(num, den)`` (SISO), via the characteristic polynomial."""
+    a = np.atleast_2d(np.asarray(A, dtype=np.float64))
+    b = np.asarray(B, dtype=np.float64).reshape(-1, 1)
+    c = np.asarray(C, dtype=np.float64).reshape(1, -1)
+    d = float(np.asarray(D, dtype=np.float64).reshape(-1)[0]) if np.size(D) else 0.0
+    n = a.shape[0]
+    if a.shape != (n, n) or b.shape[0] != n or c.shape[1] != n:
+        raise ValueError("invalid parameter `plant`: A must be n x n, B n x 1, C 1 x n (SISO)")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and np.all(np.isfinite(c)) and math.isfinite(d)):
+        raise ValueError("invalid parameter `plant`: A, B, C, D must be finite")
+    den = np.poly(a) if n else np.array([1.0])
+    # num = det(sI - A + B C) - det(sI - A) + D det(sI - A)
+    num = (np.poly(a - b @ c) - den if n else np.array([0.0])) + d * den
+    return [float(x) for x in num], [float(x) for x in den]
+
+
+def _plant_tf(plant: Any) -> Tuple[List[float], List[float]]:
+    mod = type(plant).__module__ or ""
+    if mod.startswith("control"):
+        import control  # noqa: PLC0415 (optional dependency)
+
+        if isinstance(plant, control.StateSpace):
+            A, B, C, D = control.ssdata(plant)
+            return _ss_to_tf(A, B, C, D)
+        num, den = control.tfdata(plant)
+        return _poly("num", np.squeeze(num[0][0])), _poly("den", np.squeeze(den[0][0]))
+    if isinstance(plant, (tuple, list)):
+        if len(plant) == 2:
+            return _poly("num", plant[0]), _poly("den", plant[1])
+        if len(plant) == 4:
+            return _ss_to_tf(*plant)
+    raise ValueError(
+        "invalid parameter `plant`: expected a control.TransferFunction or control.StateSpace, "
+        "(num, den) or (A, B, C, D)"
+    )
+
+
+_LESTER_STATES = ("y_dot", "theta", "theta_dot", "beta", "beta_dot")
+
+
+class Loop:
+    """A feedback loop ``e = -L(s) u``, ``u = N(e)``: a linear part ``L`` affine in a gain and a
+    nonlinear element ``N``.
+
+    ``Loop(plant, nonlinearity, gain=1.0, gain_name="k")``: ``L = gain * plant`` with ``plant`` a
+    python-control ``TransferFunction`` or ``StateSpace`` (read with ``control.tfdata`` /
+    ``control.ssdata``; control is not a hard dependency), ``(num, den)`` (descending powers) or
+    ``(A, B, C, D)``. :meth:`lester` builds the paper's loop, :meth:`from_toml` the CLI's loop file.
+    """
+
+    def __init__(
+        self,
+        plant: Any,
+        nonlinearity: Nonlinearity,
+        gain: float = 1.0,
+        gain_name: str = "k",
+        *,
+        _core: Optional[_dfstab.Core] = None,
+    ) -> None:
+        if _core is not None:
+            self._core = _core
+        else:
+            if not isinstance(nonlinearity, Nonlinearity):
+                raise ValueError(
+                    "invalid parameter `nonlinearity`: a dfstab element is needed for harmonic balance "
+                    "(dfstab.Saturation(limit=ub) for control.saturation_nonlinearity(ub), ...)"
+                )
+            num, den = _plant_tf(plant)
+            self._core = _dfstab.Core.siso(num, den, nonlinearity._native, gain_name, float(gain))
+        self._info: Dict[str, Any] = json.loads(self._core.info())
+
+    @classmethod
+    def lester(
+        cls,
+        a0: float = 20.0,
+        a1: float = 35.0,
+        wn: float = 2.0,
+        xi: float = 0.4,
+        beta_limit_deg: float = 90.0,
+        vehicle: Optional[Vehicle] = None,
+    ) -> "Loop":
+        """The paper's loop (eqs. (1)-(6)): ``vehicle`` (default :meth:`Vehicle.max_q`), autopilot
+        ``a0 + a1 s`` (``a0`` dimensionless, ``a1`` in s), the engine ``(xi, wn rad/s)`` with stops
+        at ``beta_limit_deg`` and ``gamma = sin(beta)``. The gain path is ``a1``. Every analysis
+        takes the CLI's paper path, so its numbers equal ``dfstab ... --format json``."""
+        v = vehicle if vehicle is not None else Vehicle.max_q()
+        core = _dfstab.Core.lester(v._json(), float(a0), float(a1), float(xi), float(wn), float(beta_limit_deg))
+        return cls(None, Sine(), _core=core)
+
+    @classmethod
+    def from_toml(cls, path: Union[str, os.PathLike[str]]) -> "Loop":
+        """The loop of a CLI loop file (``dfstab loop --template``): a transfer function or state
+        space with any element, or a vehicle with bending and slosh modes and filters. Errors name
+        the key and the line."""
+        return cls(None, Sine(), _core=_dfstab.Core.from_toml(os.fspath(path)))
+
+    # -- what the loop is ------------------------------------------------------------------------
+
+    @property
+    def gain(self) -> float:
+        """The value of the loop's gain (``a1`` for vehicle loops)."""
+        return float(self._info["gain"])
+
+    @property
+    def gain_name(self) -> str:
+        """The name of the gain path (``a1`` for vehicle loops, ``k`` by default)."""
+        return str(self._info["gain_name"])
+
+    @property
+    def a0(self) -> Optional[float]:
+        """The attitude gain of vehicle loops."""
+        a0 = self._info["a0"]
+        return None if a0 is None else float(a0)
+
+    @property
+    def element(self) -> Dict[str, Any]:
+        """The nonlinear element, as the library describes it."""
+        e: Dict[str, Any] = self._info["element"]
+        return e
+
+    @property
+    def is_lester(self) -> bool:
+        """Whether this is the paper's loop built by :meth:`lester`."""
+        return self._info["lester"] is not None
+
+    @property
+    def _scale(self) -> float:
+        return float(self._info["scale"])
+
+    @property
+    def _engine(self) -> bool:
+        return self.element.get("kind") == "engine"
+
+    def __repr__(self) -> str:
+        if self.is_lester:
+            p = self._info["lester"]
+            return (
+                f"Loop.lester(a0={p['a0']!r}, a1={p['a1']!r}, wn={p['wn']!r}, xi={p['xi']!r}, "
+                f"beta_limit_deg={p['beta_limit_deg']!r})"
+            )
+        return f"Loop(order={self._info['order']}, element={self.element!r}, {self.gain_name}={self.gain!r})"
+
+    def to_dict(self) -> Dict[str, Any]:
+        """What the loop is: gain, element, order, and the paper's parameters for vehicle loops."""
+        return dict(self._info)
+
+    def with_gain(self, gain: float) -> "Loop":
+        """The same loop at another value of its gain."""
+        return Loop(None, Sine(), _core=self._core.with_gain(float(gain)))
+
+    def linear_part(self) -> Any:
+        """``L(s)`` at the loop's gain: a ``control.TransferFunction`` when python-control is
+        installed, else ``(num, den)`` in descending powers."""
+        num, den = self._core.linear_part()
+        try:
+            import control  # noqa: PLC0415
+        except ImportError:
+            return (num, den)
+        return control.tf(num, den)
+
+    def frequency_response(self, w: ArrayLike) -> ComplexArray:
+        """``L(jw)`` at ``w`` rad/s (> 0), with the shape of ``w``."""
+        ww = _check_array("w", np.asarray(w))
+        return self._core.l_jw(np.ascontiguousarray(ww.ravel())).reshape(ww.shape)
+
+    # -- analyses --------------------------------------------------------------------------------
+
+    def limit_cycles(self, every_branch: bool = False) -> LimitCycles:
+        """Every limit cycle ``1 + N G = 0`` at the loop's gain (eqs. (27)-(28)) with its stability,
+        branch and filter-hypothesis ratio, and the figure-11 verdict. ``every_branch``: search
+        every coexisting describing-function branch of the engine (slower)."""
+        d = json.loads(self._core.limit_cycles(bool(every_branch)))
+        s = self._scale
+        engine = self._engine
+        cycles = tuple(
+            LimitCycle(
+                amplitude=c["sigma"] * s,
+                sigma=c["sigma"] if engine else None,
+                w=c["w"],
+                stability=c["stability"],
+                branch=c["branch"],
+                harmonic_ratio=c["harmonic_ratio"],
+                beta0_deg=c["beta0_deg"] if engine else None,
+                residual=c["residual"],
+                paper_rule=c["paper_rule"],
+                df_attracting=c["df_attracting"],
+                jacobian_det=c["jacobian_det"],
+            )
+            for c in d["cycles"]
+        )
+        verdict = d["verdict"] if isinstance(d["verdict"], dict) else {"kind": d["verdict"]}
+        return LimitCycles(
+            gain=d["gain"],
+            linearly_stable=d["linearly_stable"],
+            verdict=verdict,
+            cycles=cycles,
+            candidates=d["candidates"],
+            unconverged=d["unconverged"],
+        )
+
+    def boundaries(
+        self,
+        a1: Optional[ArrayLike] = None,
+        *,
+        gain: Optional[ArrayLike] = None,
+        a1_max: Optional[float] = None,
+    ) -> Boundaries:
+        """Nonlinear stability boundaries (figures 12-13): every branch of limit cycles for gains in
+        ``(0, max]`` by pseudo-arclength continuation, where the largest gain is ``max(a1)`` (or
+        ``max(gain)``, or ``a1_max``; default 80). The branches carry their own continuation points
+        (they fold back, so they are not sampled at the given gains)."""
+        given = [x for x in (a1, gain, a1_max) if x is not None]
+        if len(given) > 1:
+            raise ValueError("invalid parameter `a1`: give one of a1, gain, a1_max")
+        name = "a1" if a1 is not None or a1_max is not None else ("gain" if gain is not None else "a1_max")
+        gmax = 80.0
+        if given:
+            arr = _check_array(name, np.asarray(given[0]))
+            if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+                raise ValueError(f"invalid parameter `{name}`: every value must be a finite number > 0")
+            gmax = float(np.max(arr))
+        d = json.loads(self._core.boundaries(gmax))
+        s = self._scale
+        branches = []
+        for b in d["branches"]:
+            pts = b["points"]
+            sig = np.array([p["sigma"] for p in pts], dtype=np.float64)
+            branches.append(
+                BoundaryBranch(
+                    gain=np.array([p["a1"] for p in pts], dtype=np.float64),
+                    amplitude=sig * s,
+                    sigma=sig,
+                    w=np.array([p["w"] for p in pts], dtype=np.float64),
+                    stability=tuple(p["stability"] for p in pts),
+                    df_branch=tuple(p["branch"] for p in pts),
+                    start=b["start"],
+                    end=b["end"],
+                    points=len(pts),
+                )
+            )
+        return Boundaries(
+            gain_name=self.gain_name,
+            gain_max=gmax,
+            branches=tuple(branches),
+            linear_gains=tuple(float(x) for x in d["linear"]),
+        )
+
+    def linear_stability(self) -> LinearStability:
+        """The exact stable gains of the loop closed through the element's small-signal
+        linearisation (``a1`` intervals for the paper's loop, figure 8), with every crossing.
+        Relays have no small-signal gain: ``ValueError``."""
+        d = json.loads(self._core.linear_stability())
+        return LinearStability(
+            gain_name=d["gain"],
+            stable=tuple((float(iv[0]), None if iv[1] is None else float(iv[1])) for iv in d["stable"]),
+            crossings=tuple(Crossing(gain=c["a1"], w=c["w"]) for c in d["crossings"]),
+        )
+
+    def simulate(
+        self,
+        t_end: float = 300.0,
+        theta0_deg: float = 5.0,
+        *,
+        theta_dot0_deg_s: float = 0.0,
+        beta0_deg: float = 0.0,
+        beta_dot0_deg_s: float = 0.0,
+        y_dot0: float = 0.0,
+        near_cycle: Optional[Tuple[float, float]] = None,
+        x0: Optional[Sequence[float]] = None,
+        sample_dt: Optional[float] = 0.01,
+    ) -> Simulation:
+        """An event-exact simulation of the nonlinear closed loop for ``t_end`` s, its outcome and
+        the oscillation measured over the last half of the run (the CLI's ``simulate``).
+
+        Paper's loop: the initial attitude ``theta0_deg`` (deg), rate ``theta_dot0_deg_s``, engine
+        angle ``beta0_deg`` and rate, normal velocity ``y_dot0`` (in/s), or ``near_cycle=(sigma,
+        w)`` to start on the linearised cycle of a prediction. Other loops: ``x0``, the linear
+        part's initial state (default 0.01 in the first state, as the CLI). Samples every
+        ``sample_dt`` s plus the states just before and after every event (``None``: no history)."""
+        if sample_dt is not None and not (math.isfinite(sample_dt) and sample_dt > 0):
+            raise ValueError(f"invalid parameter `sample_dt` = {sample_dt}: must be a finite number > 0")
+        if self.is_lester:
+            if x0 is not None:
+                raise ValueError("invalid parameter `x0`: the paper's loop starts from theta0_deg, ... or near_cycle")
+            js, t, states, extra = self._core.simulate_lester(
+                float(t_end),
+                float(theta0_deg),
+                float(theta_dot0_deg_s),
+                float(beta0_deg),
+                float(beta_dot0_deg_s),
+                float(y_dot0),
+                None if near_cycle is None else (float(near_cycle[0]), float(near_cycle[1])),
+                sample_dt,
+            )
+            r = json.loads(js)
+            sigma = r["sigma"]
+            return Simulation(
+                outcome=r["outcome"],
+                sigma=sigma,
+                amplitude=None if sigma is None else sigma * self._scale,
+                w=r["w"],
+                period=r["period"],
+                t=t,
+                states=states,
+                state_names=_LESTER_STATES,
+                signals={"beta_c": np.ascontiguousarray(extra[:, 0]), "on_stop": np.ascontiguousarray(extra[:, 1])},
+                result=r,
+            )
+        js, t, states, extra = self._core.simulate_general(
+            float(t_end), None if x0 is None else [float(x) for x in x0], sample_dt
+        )
+        r = json.loads(js)
+        amp = r["amplitude"]
+        n = states.shape[1]
+        return Simulation(
+            outcome=r["outcome"],
+            sigma=None if amp is None or not self._engine else amp / self._scale,
+            amplitude=amp,
+            w=r["w"],
+            period=r["period"],
+            t=t,
+            states=states,
+            state_names=tuple(f"x{i}" for i in range(n)),
+            signals={"e": np.ascontiguousarray(extra[:, 0]), "u": np.ascontiguousarray(extra[:, 1])},
+            result=r,
+        )
+
+    def orbit(
+        self,
+        t_end: float = 300.0,
+        theta0_deg: float = 5.0,
+        *,
+        near_cycle: Optional[Tuple[float, float]] = None,
+        x0: Optional[Sequence[float]] = None,
+        tol: float = 1e-9,
+        rtol: float = 1e-11,
+    ) -> Orbit:
+        """The exact periodic orbit near the end of a ``t_end`` s run (the CLI's ``orbit``): Newton
+        on the Poincaré return map from the run's last section crossing, with the Floquet
+        multipliers. A run that does not settle wanders around an unstable orbit, which is then the
+        one found. ``ConvergenceError`` when the run diverges or settles to the equilibrium."""
+        if self.is_lester:
+            r = json.loads(
+                self._core.orbit_lester(
+                    float(t_end),
+                    float(theta0_deg),
+                    None if near_cycle is None else (float(near_cycle[0]), float(near_cycle[1])),
+                    float(tol),
+                    float(rtol),
+                )
+            )
+            sigma = r["sigma"]
+            amp = sigma * self._scale
+        else:
+            r = json.loads(self._core.orbit_general(float(t_end), None if x0 is None else [float(x) for x in x0]))
+            amp = r["amplitude"]
+            sigma = amp / self._scale if self._engine else None
+        mult = np.array([complex(m["re"], m["im"]) for m in r["multipliers"]], dtype=np.complex128)
+        return Orbit(
+            stability=r["stability"],
+            period=r["period"],
+            w=r["w"],
+            amplitude=amp,
+            sigma=sigma,
+            spectral_radius=r["spectral_radius"],
+            multipliers=mult,
+            state=np.array(r["state"], dtype=np.float64),
+            result=r,
+        )
+
+    def verify(self, a1: Optional[ArrayLike] = None, t_end: float = 300.0) -> List[VerifyRow]:
+        """Every limit cycle harmonic balance predicts at the rate gains ``a1`` (default: the
+        loop's), checked by simulation (``t_end`` s runs): stable ones run from their linearised
+        cycle, unstable ones bisected for the basin threshold, each with its exact orbit (the CLI's
+        ``verify --a1``). The paper's loop only."""
+        gains = [self.gain] if a1 is None else [float(x) for x in np.atleast_1d(_check_array("a1", np.asarray(a1)))]
+        rows = json.loads(self._core.verify(gains, float(t_end)))
+        out = []
+        for r in rows:
+            p, sim, orb = r["predicted"], r["simulated"], r["orbit"]
+            out.append(
+                VerifyRow(
+                    a1=p["a1"],
+                    sigma=p["sigma"],
+                    w=p["w"],
+                    stable=p["stable"],
+                    verdict=r["verdict"],
+                    sigma_sim=None if sim is None else sim["sigma"],
+                    w_sim=None if sim is None else sim["w"],
+                    threshold_sigma=r["threshold_sigma"],
+                    orbit_sigma=None if orb is None else orb["sigma"],
+                    orbit_w=None if orb is None else orb["w"],
+                    orbit_stability=None if orb is None else orb["stability"],
+                    result=r,
+                )
+            )
+        return out
+
+    def describing(self) -> Nonlinearity:
+        """The loop's element as a dfstab :class:`Nonlinearity` (for plots and
+        :func:`describing_function`)."""
+        e = self.element
+        kind = e["kind"]
+        if kind == "engine":
+            return Engine(xi=e["xi"], wn=e["wn"], beta_limit_deg=e["beta_limit_deg"], coupling=e["coupling"])
+        if kind == "rate-limit":
+            return RateLimit(rate=e["rate"])
+        s = e["element"]
+        k = s["kind"]
+        if k == "saturation":
+            return Saturation(limit=s["breakpoint"], slope=s["slope"])
+        if k == "dead-zone":
+            return DeadZone(half_width=s["half_width"], slope=s["slope"])
+        if k == "relay":
+            return Relay(level=s["level"])
+        if k == "relay-hysteresis":
+            return RelayHysteresis(level=s["level"], half_width=s["half_width"])
+        if k == "backlash":
+            return Backlash(half_gap=s["half_gap"], slope=s["slope"])
+        return Sine()
+
+
+def _find_cli() -> str:
+    env = os.environ.get("DFSTAB_BIN")
+    if env:
+        return env
+    found = shutil.which("dfstab")
+    if found:
+        return found
+    # An editable install or a run from the repository: the workspace's release binary.
+    for parent in Path(__file__).resolve().parents:
+        cand = parent / "target" / "release" / "dfstab"
+        if cand.is_file():
+            return str(cand)
+    raise FileNotFoundError(
+        "dfstab.report needs the dfstab command-line tool: build it with "
+        "`cargo build --release -p dfstab-cli` and put it on PATH, or set DFSTAB_BIN"
+    )
+
+
+def report(out: Union[str, os.PathLike[str]] = "report/", quiet: bool = True) -> Path:
+    """The paper's report, the same files as ``dfstab report --out DIR`` (every figure as SVG, PNG
+    and CSV, ``results.json`` and ``index.html``), made by the ``dfstab`` command-line tool (found
+    through ``DFSTAB_BIN``, then ``PATH``, then the repository's ``target/release``). Returns the
+    path of ``index.html``. The report driver lives in the CLI today, so this runs it as a
+    subprocess; ``RuntimeError`` with its message if it fails."""
+    exe = _find_cli()
+    cmd = [exe, "report", "--out", os.fspath(out)] + (["--quiet"] if quiet else [])
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"dfstab report failed ({p.returncode}): {p.stderr.strip()}")
+    return Path(out) / "index.html"
