@@ -633,7 +633,7 @@ def _ss_to_tf(A: Any, B: Any, C: Any, D: Any) -> Tuple[List[float], List[float]]
 def _plant_tf(plant: Any) -> Tuple[List[float], List[float]]:
     mod = type(plant).__module__ or ""
     if mod.startswith("control"):
-        import control  # noqa: PLC0415 (optional dependency)
+        import control  # type: ignore[import-untyped]  # noqa: PLC0415 (optional dependency)
 
         if isinstance(plant, control.StateSpace):
             A, B, C, D = control.ssdata(plant)
@@ -1066,3 +1066,5 @@ def report(out: Union[str, os.PathLike[str]] = "report/", quiet: bool = True) ->
     if p.returncode != 0:
         raise RuntimeError(f"dfstab report failed ({p.returncode}): {p.stderr.strip()}")
     return Path(out) / "index.html"
+
+from . import plot  # noqa: E402 (needs the names above; matplotlib is imported only when drawing)
