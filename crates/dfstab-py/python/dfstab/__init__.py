@@ -131,6 +131,10 @@ class Nonlinearity:
 
     def __post_init__(self) -> None:
         # Checks the parameters at once (ValueError naming the bad one, by its Python name).
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            v = getattr(self, f.name)
+            if isinstance(v, (int, float)) and not math.isfinite(v):
+                raise ValueError(f"invalid parameter `{f.name}` = {v}: must be a finite number")
         try:
             _ = self._native
         except ValueError as e:
