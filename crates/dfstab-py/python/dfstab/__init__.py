@@ -77,7 +77,7 @@ ArrayLike = Union[float, Sequence[float], npt.NDArray[Any]]
 def _plain(v: Any) -> Any:
     """``v`` as plain Python data (lists, dicts, floats, complex as ``[re, im]``)."""
     if dataclasses.is_dataclass(v) and not isinstance(v, type):
-        return {f.name: _plain(getattr(v, f.name)) for f in dataclasses.fields(v) if f.repr}
+        return {f.name: _plain(getattr(v, f.name)) for f in dataclasses.fields(v)}
     if isinstance(v, np.ndarray):
         return _plain(v.tolist())
     if isinstance(v, complex):

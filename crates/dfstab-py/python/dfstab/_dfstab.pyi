@@ -1,15 +1,27 @@
 """Type stubs of the native module ``dfstab._dfstab`` (PyO3). Results cross as JSON strings (the
 library's serde structs) and numpy arrays; ``dfstab/__init__.py`` wraps them."""
 
-from typing import Optional, Tuple, List
+from typing import Optional, Tuple, List, final
 
 import numpy as np
 import numpy.typing as npt
+
+__all__ = [
+    "ConvergenceError",
+    "Element",
+    "Core",
+    "vehicle_max_q",
+    "vehicle_from_toml",
+    "vehicle_plant",
+    "engine_branches",
+    "__version__",
+]
 
 __version__: str
 
 class ConvergenceError(RuntimeError): ...
 
+@final
 class Element:
     def __new__(cls, spec: str) -> "Element": ...
     def spec(self) -> str: ...
@@ -23,6 +35,7 @@ class Element:
 
 _History = Tuple[str, npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]
 
+@final
 class Core:
     @staticmethod
     def lester(vehicle: str, a0: float, a1: float, xi: float, wn: float, beta_limit_deg: float) -> "Core": ...
