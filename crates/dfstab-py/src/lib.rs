@@ -67,7 +67,10 @@ fn positive_array(name: &str, v: &[f64]) -> PyResult<()> {
         .enumerate()
         .find(|(_, x)| !(x.is_finite() && **x > 0.0))
     {
-        return Err(bad(name, format!("[{i}] = {x}: must be a finite number > 0")));
+        return Err(bad(
+            name,
+            format!("[{i}] = {x}: must be a finite number > 0"),
+        ));
     }
     Ok(())
 }
@@ -103,8 +106,7 @@ fn df_value(el: &Element, amplitude: f64, w: f64) -> Result<Complex64, Error> {
     let nan = Complex64::new(f64::NAN, f64::NAN);
     match *el {
         Element::Static { element } => {
-            if let dfstab::statics::StaticNonlinearity::RelayHysteresis { half_width, .. } =
-                element
+            if let dfstab::statics::StaticNonlinearity::RelayHysteresis { half_width, .. } = element
             {
                 if amplitude > 0.0 && amplitude <= half_width {
                     return Ok(nan);
@@ -117,8 +119,7 @@ fn df_value(el: &Element, amplitude: f64, w: f64) -> Result<Complex64, Error> {
             wn,
             beta_limit_deg,
             ..
-        } => match dfstab::describing::describing_function(xi, w / wn, amplitude, beta_limit_deg)
-        {
+        } => match dfstab::describing::describing_function(xi, w / wn, amplitude, beta_limit_deg) {
             Ok(d) => Ok(d.n()),
             Err(Error::NoConvergence { .. }) => Ok(nan),
             Err(e) => Err(e),
@@ -223,6 +224,61 @@ impl PyElement {
     }
 }
 
+/// A describing function given by a Python object with a `describing_function(A)` method (a
+/// python-control `DescribingFunctionNonlinearity`): amplitude only, one branch. It is called with
+/// the GIL held, one call at a time (from whichever of dfstab's worker threads needs it), and its
+/// values are cached per amplitude, so the harmonic-balance grid calls it once per amplitude node.
+struct PyDf {
+    obj: Py<PyAny>,
+    cache: std::sync::Mutex<std::collections::HashMap<u64, Complex64>>,
+}
+
+impl Nonlinearity for PyDf {
+    fn branches(&self, sigma: f64, _w: f64) -> Result<Vec<balance::DfPoint>, Error> {
+        let key = sigma.to_bits();
+        if let Some(n) = self.cache.lock().ok().and_then(|c| c.get(&key).copied()) {
+            return Ok(vec![balance::DfPoint {
+                n,
+                branch: "python".into(),
+                attracting: true,
+            }]);
+        }
+        let n = Python::with_gil(|py| -> PyResult<Complex64> {
+            let r = self.obj.call_method1(py, "describing_function", (sigma,))?;
+            r.extract::<Complex64>(py)
+        })
+        .map_err(|e| Error::Numerical {
+            what: "python describing function",
+            detail: e.to_string(),
+        })?;
+        if let Ok(mut c) = self.cache.lock() {
+            c.insert(key, n);
+        }
+        if !(n.re.is_finite() && n.im.is_finite()) {
+            return Ok(Vec::new());
+        }
+        Ok(vec![balance::DfPoint {
+            n,
+            branch: "python".into(),
+            attracting: true,
+        }])
+    }
+
+    fn harmonics(
+        &self,
+        _sigma: f64,
+        _w: f64,
+        _branch: &str,
+        _k_max: usize,
+    ) -> Result<Option<Vec<f64>>, Error> {
+        Ok(None)
+    }
+
+    fn beta_limit_rad(&self) -> f64 {
+        1.0
+    }
+}
+
 // -------------------------------------------------------------------------------------------------
 // Vehicles
 // -------------------------------------------------------------------------------------------------
@@ -308,6 +364,8 @@ impl Lester {
 struct Core {
     lp: Loop,
     lester: Option<Lester>,
+    /// A Python describing function in place of the loop's element (harmonic balance only).
+    pydf: Option<std::sync::Arc<PyDf>>,
 }
 
 /// The initial state of a general-loop run: `x0` for the linear states (default 0.01 in the first,
@@ -383,6 +441,7 @@ impl Core {
         let lp = Loop::lester(&vehicle, a0, a1, xi, wn, beta_limit_deg).map_err(err)?;
         Ok(Core {
             lp,
+            pydf: None,
             lester: Some(Lester {
                 vehicle,
                 a0,
@@ -405,7 +464,44 @@ impl Core {
     ) -> PyResult<Self> {
         let tf = Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err)?;
         let lp = Loop::siso(&tf, element.el, gain_name, finite(gain_name, k)?).map_err(err)?;
-        Ok(Core { lp, lester: None })
+        Ok(Core {
+            lp,
+            lester: None,
+            pydf: None,
+        })
+    }
+
+    /// `L = k num/den` with a Python object's `describing_function(A)` as the nonlinearity
+    /// (harmonic balance and boundaries only; the search box is that of a unit saturation).
+    #[staticmethod]
+    fn siso_python(
+        num: Vec<f64>,
+        den: Vec<f64>,
+        obj: Py<PyAny>,
+        gain_name: &str,
+        k: f64,
+    ) -> PyResult<Self> {
+        let tf = Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err)?;
+        let placeholder = Element::Static {
+            element: dfstab::statics::StaticNonlinearity::Saturation {
+                slope: 1.0,
+                breakpoint: 1.0,
+            },
+        };
+        let lp = Loop::siso(&tf, placeholder, gain_name, finite(gain_name, k)?).map_err(err)?;
+        Ok(Core {
+            lp,
+            lester: None,
+            pydf: Some(std::sync::Arc::new(PyDf {
+                obj,
+                cache: Default::default(),
+            })),
+        })
+    }
+
+    /// Whether the nonlinearity is a Python object (harmonic balance only).
+    fn is_python(&self) -> bool {
+        self.pydf.is_some()
     }
 
     /// The loop of a loop file (the CLI's `--loop FILE`).
@@ -413,7 +509,11 @@ impl Core {
     fn from_toml(path: &str) -> PyResult<Self> {
         let spec = dfstab::loopfile::read(std::path::Path::new(path)).map_err(err)?;
         let lp = spec.build().map_err(err)?;
-        Ok(Core { lp, lester: None })
+        Ok(Core {
+            lp,
+            lester: None,
+            pydf: None,
+        })
     }
 
     /// The same loop at another value of its gain.
@@ -422,6 +522,7 @@ impl Core {
         Ok(Core {
             lp: self.lp.with_gain(k),
             lester: self.lester.clone().map(|l| Lester { a1: k, ..l }),
+            pydf: self.pydf.clone(),
         })
     }
 
@@ -460,8 +561,34 @@ impl Core {
         Ok(v.into_pyarray(py))
     }
 
-    /// Limit cycles and verdict at the loop's gain, as JSON.
-    fn limit_cycles(&self, py: Python<'_>, every_branch: bool) -> PyResult<String> {
+    /// Limit cycles and verdict at the loop's gain, as JSON. The search box is the loop's
+    /// ([`Loop::search_box`]; the paper's for the paper's loop) with any of `sigma_min`,
+    /// `sigma_max`, `n_sigma`, `w_min`, `w_max`, `n_w` replaced.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (every_branch, sigma_min=None, sigma_max=None, n_sigma=None, w_min=None, w_max=None, n_w=None))]
+    fn limit_cycles(
+        &self,
+        py: Python<'_>,
+        every_branch: bool,
+        sigma_min: Option<f64>,
+        sigma_max: Option<f64>,
+        n_sigma: Option<usize>,
+        w_min: Option<f64>,
+        w_max: Option<f64>,
+        n_w: Option<usize>,
+    ) -> PyResult<String> {
+        let mut bx = if self.lester.is_some() {
+            SearchBox::default()
+        } else {
+            self.lp.search_box()
+        };
+        bx.sigma_min = sigma_min.unwrap_or(bx.sigma_min);
+        bx.sigma_max = sigma_max.unwrap_or(bx.sigma_max);
+        bx.n_sigma = n_sigma.unwrap_or(bx.n_sigma);
+        bx.w_min = w_min.unwrap_or(bx.w_min);
+        bx.w_max = w_max.unwrap_or(bx.w_max);
+        bx.n_w = n_w.unwrap_or(bx.n_w);
+        bx.validate().map_err(err)?;
         let v: Value = py
             .allow_threads(|| -> Result<Value, Error> {
                 if let Some(p) = &self.lester {
@@ -471,7 +598,7 @@ impl Core {
                     if every_branch {
                         nl = nl.with_every_branch();
                     }
-                    let table = DfTable::new(&nl, SearchBox::default())?;
+                    let table = DfTable::new(&nl, bx)?;
                     let c = balance::case(&table, &plant, p.xi, p.wn, p.a0, p.a1)?;
                     Ok(json!({
                         "gain": c.a1,
@@ -481,8 +608,20 @@ impl Core {
                         "candidates": c.limit_cycles.candidates,
                         "unconverged": c.limit_cycles.unconverged,
                     }))
+                } else if let Some(nl) = &self.pydf {
+                    let table = DfTable::new(nl.as_ref(), bx)?;
+                    let lc = balance::limit_cycles(&table, &self.lp.linear)?;
+                    let verdict = balance::verdict(&lc.cycles, false);
+                    Ok(json!({
+                        "gain": self.lp.linear.k,
+                        "linearly_stable": Value::Null,
+                        "verdict": verdict,
+                        "cycles": lc.cycles,
+                        "candidates": lc.candidates,
+                        "unconverged": lc.unconverged,
+                    }))
                 } else {
-                    let c = self.lp.case(self.lp.search_box(), every_branch)?;
+                    let c = self.lp.case(bx, every_branch)?;
                     Ok(json!({
                         "gain": c.gain,
                         "linearly_stable": c.linearly_stable,
@@ -530,6 +669,11 @@ impl Core {
                         detail: "no curve".into(),
                     })?;
                     Ok(json!({"branches": c.branches, "linear": c.linear_a1}))
+                } else if let Some(nl) = &self.pydf {
+                    let table = DfTable::new(nl.as_ref(), self.lp.search_box())?;
+                    let (branches, linear) =
+                        balance::boundary_branches(&table, &self.lp.linear, &[], &opts)?;
+                    Ok(json!({"branches": branches, "linear": linear}))
                 } else {
                     let (branches, linear) = self.lp.boundaries(&opts, false)?;
                     Ok(json!({"branches": branches, "linear": linear}))
@@ -541,6 +685,7 @@ impl Core {
 
     /// The exact stable gains of the linearised loop, as JSON.
     fn linear_stability(&self, py: Python<'_>) -> PyResult<String> {
+        self.no_python("linear stability")?;
         let g = py.allow_threads(|| self.lp.stable_gains()).map_err(err)?;
         to_json(&g)
     }
@@ -605,6 +750,7 @@ impl Core {
         x0: Option<Vec<f64>>,
         sample_dt: Option<f64>,
     ) -> PyResult<History<'py>> {
+        self.no_python("the time domain")?;
         let tl = self.lp.time_loop().map_err(err)?;
         let init = general_initial(&tl, x0)?;
         let settings = dfstab::time::sim::TimeSimSettings {
@@ -660,6 +806,7 @@ impl Core {
     /// The exact periodic orbit near a run of a general loop (the CLI's `orbit --loop`), as JSON.
     #[pyo3(signature = (t_end, x0))]
     fn orbit_general(&self, py: Python<'_>, t_end: f64, x0: Option<Vec<f64>>) -> PyResult<String> {
+        self.no_python("the time domain")?;
         let tl = self.lp.time_loop().map_err(err)?;
         let init = general_initial(&tl, x0)?;
         let o = py
@@ -693,6 +840,16 @@ impl Core {
 }
 
 impl Core {
+    fn no_python(&self, what: &str) -> PyResult<()> {
+        if self.pydf.is_some() {
+            return Err(PyValueError::new_err(format!(
+                "invalid parameter `nonlinearity`: {what} needs a dfstab element (a Python \
+                 describing function serves harmonic balance only)"
+            )));
+        }
+        Ok(())
+    }
+
     fn lester_params(&self) -> PyResult<Lester> {
         self.lester.clone().ok_or_else(|| {
             PyValueError::new_err("this analysis needs the paper's loop (Loop.lester)")

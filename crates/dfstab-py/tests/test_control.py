@@ -66,8 +66,37 @@ def test_python_control_nonlinearity_is_evaluated_by_its_own_method() -> None:
     amp = np.linspace(0.5, 3, 7)
     got = dfstab.describing_function(ct.saturation_nonlinearity(1), amp)
     np.testing.assert_allclose(got, dfstab.describing_function(dfstab.Saturation(limit=1), amp), rtol=1e-12)
-    with pytest.raises(ValueError, match="nonlinearity"):
-        dfstab.Loop(PLANT, ct.saturation_nonlinearity(1))  # type: ignore[arg-type]
+
+
+
+def test_python_control_nonlinearity_in_harmonic_balance() -> None:
+    """A python-control DescribingFunctionNonlinearity drives dfstab's harmonic balance (called back
+    one call at a time): the same cycle as dfstab's own saturation, to the quadrature-free closed
+    forms of both (python-control's saturation DF is closed form too)."""
+    mine = dfstab.Loop(PLANT, dfstab.Saturation(limit=1)).limit_cycles()
+    theirs = dfstab.Loop(PLANT, ct.saturation_nonlinearity(1)).limit_cycles()
+    assert len(theirs) == 1 and theirs[0].stability == "stable" and theirs.linearly_stable is None
+    assert theirs[0].amplitude == pytest.approx(mine[0].amplitude, rel=1e-10)
+    assert theirs[0].w == pytest.approx(mine[0].w, rel=1e-10)
+    loop = dfstab.Loop(PLANT, ct.saturation_nonlinearity(1))
+    assert loop.element["kind"] == "python"
+    assert len(loop.boundaries(gain=[3.0]).branches) >= 1
+    for f in (loop.linear_stability, loop.simulate, loop.orbit):
+        with pytest.raises(ValueError, match="`nonlinearity`"):
+            f()
+    with pytest.raises(ValueError, match="`nonlinearity`"):
+        dfstab.Loop(PLANT, object())
+
+
+def test_limit_cycles_on_the_given_amplitudes_and_frequencies() -> None:
+    loop = dfstab.Loop(PLANT, dfstab.Saturation(limit=1))
+    full = loop.limit_cycles()[0]
+    same = loop.limit_cycles(amplitude=np.linspace(1, 5, 50), w=np.logspace(-1, 1, 400))
+    assert len(same) == 1 and same[0].amplitude == pytest.approx(full.amplitude, rel=1e-9)
+    assert len(loop.limit_cycles(amplitude=np.linspace(3, 5, 20))) == 0  # the cycle (2.03) is outside
+    for bad in ([1.0], [1.0, np.nan], [-1.0, 2.0]):
+        with pytest.raises(ValueError, match="`amplitude`"):
+            loop.limit_cycles(amplitude=bad)
 
 
 def test_plant_forms_give_the_same_loop() -> None:

@@ -311,13 +311,16 @@ class Engine(Nonlinearity):
 
 class ControlNonlinearity:
     """A python-control ``DescribingFunctionNonlinearity`` (or any object with a
-    ``describing_function(A)`` method) wrapped for dfstab's describing-function evaluation.
+    ``describing_function(A)`` method, amplitude only) for dfstab: :func:`describing_function`
+    evaluates it, and ``Loop(plant, nonlinearity)`` uses it in harmonic balance
+    (:meth:`Loop.limit_cycles`, :meth:`Loop.boundaries`).
 
-    Restriction: the wrapped object is called back from Python on one thread at a time (dfstab
-    holds the GIL while it calls it), so it need not be thread-safe, and it gains nothing from
-    dfstab's parallelism. Harmonic balance of a loop needs one of dfstab's own elements; to analyse
-    a loop with a python-control nonlinearity, use the dfstab element with the same parameters
-    (``Saturation(limit=ub)`` for ``saturation_nonlinearity(ub)``)."""
+    Restriction: it is called on one thread at a time, with the GIL held (dfstab's worker threads
+    take turns), so it need not be thread-safe but gains nothing from dfstab's parallelism; its
+    values are cached per amplitude for one loop. It has no small-signal linearisation and no time
+    domain: linear stability, simulation and orbits need a dfstab element (``Saturation(limit=ub)``
+    for ``saturation_nonlinearity(ub)``). The stability of its limit cycles comes from harmonic
+    balance alone and the verdict takes the linear loop as unstable."""
 
     def __init__(self, obj: Any) -> None:
         if not hasattr(obj, "describing_function"):
@@ -666,12 +669,19 @@ class Loop:
     python-control ``TransferFunction`` or ``StateSpace`` (read with ``control.tfdata`` /
     ``control.ssdata``; control is not a hard dependency), ``(num, den)`` (descending powers) or
     ``(A, B, C, D)``. :meth:`lester` builds the paper's loop, :meth:`from_toml` the CLI's loop file.
+
+    ``nonlinearity`` is a dfstab element, or a python-control ``DescribingFunctionNonlinearity``
+    (any object with ``describing_function(A)``): that one serves harmonic balance only
+    (:meth:`limit_cycles`, :meth:`boundaries`; no linear stability, no time domain), and is called
+    back with the GIL held, one call at a time (see :class:`ControlNonlinearity`).
     """
+
+    _python_nl: Optional["ControlNonlinearity"] = None
 
     def __init__(
         self,
         plant: Any,
-        nonlinearity: Nonlinearity,
+        nonlinearity: Union[Nonlinearity, "ControlNonlinearity", Any],
         gain: float = 1.0,
         gain_name: str = "k",
         *,
@@ -680,13 +690,18 @@ class Loop:
         if _core is not None:
             self._core = _core
         else:
-            if not isinstance(nonlinearity, Nonlinearity):
-                raise ValueError(
-                    "invalid parameter `nonlinearity`: a dfstab element is needed for harmonic balance "
-                    "(dfstab.Saturation(limit=ub) for control.saturation_nonlinearity(ub), ...)"
-                )
             num, den = _plant_tf(plant)
-            self._core = _dfstab.Core.siso(num, den, nonlinearity._native, gain_name, float(gain))
+            if isinstance(nonlinearity, Nonlinearity):
+                self._core = _dfstab.Core.siso(num, den, nonlinearity._native, gain_name, float(gain))
+            else:
+                obj = nonlinearity.obj if isinstance(nonlinearity, ControlNonlinearity) else nonlinearity
+                if not hasattr(obj, "describing_function"):
+                    raise ValueError(
+                        "invalid parameter `nonlinearity`: expected a dfstab element or an object with a "
+                        "describing_function(A) method (a python-control DescribingFunctionNonlinearity)"
+                    )
+                self._core = _dfstab.Core.siso_python(num, den, obj, gain_name, float(gain))
+                self._python_nl = ControlNonlinearity(obj)
         self._info: Dict[str, Any] = json.loads(self._core.info())
 
     @classmethod
@@ -734,7 +749,10 @@ class Loop:
 
     @property
     def element(self) -> Dict[str, Any]:
-        """The nonlinear element, as the library describes it."""
+        """The nonlinear element, as the library describes it (``{"kind": "python", ...}`` for a
+        python-control nonlinearity)."""
+        if self._python_nl is not None:
+            return {"kind": "python", "object": repr(self._python_nl.obj)}
         e: Dict[str, Any] = self._info["element"]
         return e
 
@@ -766,7 +784,9 @@ class Loop:
 
     def with_gain(self, gain: float) -> "Loop":
         """The same loop at another value of its gain."""
-        return Loop(None, Sine(), _core=self._core.with_gain(float(gain)))
+        new = Loop(None, Sine(), _core=self._core.with_gain(float(gain)))
+        new._python_nl = self._python_nl
+        return new
 
     def linear_part(self) -> Any:
         """``L(s)`` at the loop's gain: a ``control.TransferFunction`` when python-control is
@@ -785,11 +805,32 @@ class Loop:
 
     # -- analyses --------------------------------------------------------------------------------
 
-    def limit_cycles(self, every_branch: bool = False) -> LimitCycles:
+    def limit_cycles(
+        self,
+        every_branch: bool = False,
+        *,
+        amplitude: Optional[ArrayLike] = None,
+        w: Optional[ArrayLike] = None,
+    ) -> LimitCycles:
         """Every limit cycle ``1 + N G = 0`` at the loop's gain (eqs. (27)-(28)) with its stability,
         branch and filter-hypothesis ratio, and the figure-11 verdict. ``every_branch``: search
-        every coexisting describing-function branch of the engine (slower)."""
-        d = json.loads(self._core.limit_cycles(bool(every_branch)))
+        every coexisting describing-function branch of the engine (slower).
+
+        The search runs on a logarithmic grid, then Newton to round-off: by default the paper's box
+        for the paper's loop (``sigma`` in [0.01, 5], ``w`` in [0.05, 20] rad/s) and eight decades of
+        amplitude around the element's scale with the poles' and zeros' frequency range otherwise.
+        ``amplitude`` (``sigma`` for the engine) and ``w`` (rad/s) replace its range and number of
+        nodes by those of the given values (as python-control's amplitude list ``A``); cycles
+        outside the box are not found."""
+        box: Dict[str, Any] = {}
+        for name, vals, lo, hi, n in (("amplitude", amplitude, "sigma_min", "sigma_max", "n_sigma"), ("w", w, "w_min", "w_max", "n_w")):
+            if vals is None:
+                continue
+            arr = _check_array(name, np.asarray(vals))
+            if not np.all(np.isfinite(arr)) or np.any(arr <= 0) or arr.size < 2 or arr.min() == arr.max():
+                raise ValueError(f"invalid parameter `{name}`: needs at least two different finite values > 0")
+            box.update({lo: float(arr.min()), hi: float(arr.max()), n: int(arr.size)})
+        d = json.loads(self._core.limit_cycles(bool(every_branch), **box))
         s = self._scale
         engine = self._engine
         cycles = tuple(
@@ -1016,9 +1057,11 @@ class Loop:
             )
         return out
 
-    def describing(self) -> Nonlinearity:
-        """The loop's element as a dfstab :class:`Nonlinearity` (for plots and
-        :func:`describing_function`)."""
+    def describing(self) -> Union[Nonlinearity, "ControlNonlinearity"]:
+        """The loop's element as a dfstab :class:`Nonlinearity` (or the wrapped python-control
+        nonlinearity), for plots and :func:`describing_function`."""
+        if self._python_nl is not None:
+            return self._python_nl
         e = self.element
         kind = e["kind"]
         if kind == "engine":

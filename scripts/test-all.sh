@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# The single test command: the Rust tests of the workspace, then the Python package built as a
+# wheel, installed in a virtual environment and tested with pytest.
+#
+#   bash scripts/test-all.sh
+#
+# Needs a stable Rust toolchain and Python >= 3.9 (with venv; on Debian/Ubuntu the script installs
+# python3-venv itself when it runs as root with CI=true). The virtual environment is .venv at the
+# repository root (override with DFSTAB_VENV); the packages come from the package index: maturin,
+# numpy, pytest, control, matplotlib, mypy. Exit status: non-zero if any step fails, including a
+# pytest run that collects no test (pytest's exit status 5).
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+PY="${PYTHON:-python3}"
+VENV="${DFSTAB_VENV:-$ROOT/.venv}"
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "cargo fmt --all -- --check"
+cargo fmt --all -- --check
+
+step "cargo clippy -p dfstab-py --all-targets -- -D warnings"
+cargo clippy -p dfstab-py --all-targets -- -D warnings
+
+step "cargo test --workspace --release"
+cargo test --workspace --release
+
+step "cargo build --release -p dfstab-cli (the CLI the Python tests compare with)"
+cargo build --release -p dfstab-cli
+
+step "Python virtual environment: $VENV"
+if ! "$PY" -c 'import venv, ensurepip' >/dev/null 2>&1; then
+    if [ "$(id -u)" = "0" ] && [ "${CI:-}" = "true" ] && command -v apt-get >/dev/null 2>&1; then
+        apt-get update -qq
+        apt-get install -y -qq python3-venv python3-pip >/dev/null
+    else
+        echo "error: '$PY -m venv' is not available (on Debian/Ubuntu: apt-get install python3-venv)" >&2
+        exit 1
+    fi
+fi
+if [ ! -x "$VENV/bin/python" ]; then
+    "$PY" -m venv "$VENV"
+fi
+VPY="$VENV/bin/python"
+"$VPY" -m pip install --quiet --upgrade pip
+"$VPY" -m pip install --quiet maturin numpy pytest control matplotlib mypy
+
+step "build and install the wheel (maturin build --release)"
+WHEELS="$ROOT/target/wheels"
+rm -f "$WHEELS"/dfstab-*.whl
+"$VENV/bin/maturin" build --release --manifest-path crates/dfstab-py/Cargo.toml --out "$WHEELS" --interpreter "$VPY"
+"$VPY" -m pip install --quiet --force-reinstall --no-deps "$WHEELS"/dfstab-*.whl
+
+step "pytest crates/dfstab-py/tests"
+# Run from outside the source tree so that the installed wheel, not the sources, is imported.
+set +e
+(cd "$ROOT/crates/dfstab-py/tests" && DFSTAB_BIN="$ROOT/target/release/dfstab" MPLBACKEND=Agg \
+    "$VPY" -m pytest -q -p no:cacheprovider --rootdir "$ROOT/crates/dfstab-py/tests" .)
+status=$?
+set -e
+if [ "$status" -eq 5 ]; then
+    echo "error: pytest collected no tests" >&2
+    exit 1
+elif [ "$status" -ne 0 ]; then
+    echo "error: pytest failed (exit status $status)" >&2
+    exit "$status"
+fi
+echo
+echo "all tests passed"
