@@ -17,15 +17,22 @@ PY="${PYTHON:-python3}"
 VENV="${DFSTAB_VENV:-$ROOT/.venv}"
 
 step() { printf '\n==> %s\n' "$*"; }
+FAILED=()
+# A failing check is recorded and the later ones still run (so one run shows every failure); the
+# script exits non-zero at the end if any failed. Setup steps (venv, wheel) stop at once.
+check() {
+    local name="$1"
+    shift
+    step "$name"
+    if ! "$@"; then
+        FAILED+=("$name")
+        echo "FAILED: $name" >&2
+    fi
+}
 
-step "cargo fmt --all -- --check"
-cargo fmt --all -- --check
-
-step "cargo clippy -p dfstab-py --all-targets -- -D warnings"
-cargo clippy -p dfstab-py --all-targets -- -D warnings
-
-step "cargo test --workspace --release"
-cargo test --workspace --release
+check "cargo fmt --all -- --check" cargo fmt --all -- --check
+check "cargo clippy -p dfstab-py --all-targets -- -D warnings" cargo clippy -p dfstab-py --all-targets -- -D warnings
+check "cargo test --workspace --release" cargo test --workspace --release --no-fail-fast
 
 step "cargo build --release -p dfstab-cli (the CLI the Python tests compare with)"
 cargo build --release -p dfstab-cli
@@ -62,10 +69,13 @@ status=$?
 set -e
 if [ "$status" -eq 5 ]; then
     echo "error: pytest collected no tests" >&2
-    exit 1
+    FAILED+=("pytest (no tests collected)")
 elif [ "$status" -ne 0 ]; then
-    echo "error: pytest failed (exit status $status)" >&2
-    exit "$status"
+    FAILED+=("pytest (exit status $status)")
 fi
 echo
+if [ "${#FAILED[@]}" -ne 0 ]; then
+    printf 'FAILED: %s\n' "${FAILED[@]}" >&2
+    exit 1
+fi
 echo "all tests passed"
