@@ -171,9 +171,12 @@ def test_native_stub_agrees_with_the_native_module_stubtest(tmp_path: Path) -> N
     assert p.returncode == 0, p.stdout + p.stderr
 
 
-def test_report_uses_the_cli(root: Path) -> None:
-    # The report driver lives in the CLI; dfstab.report finds and runs it (the run itself, several
-    # seconds, is covered by the CLI's own tests). A bad DFSTAB_BIN is a clear error.
+def test_report_writes_the_cli_report(root: Path, tmp_path: Path) -> None:
+    # The report driver lives in the CLI; dfstab.report runs it: the same files as `dfstab report`.
+    index = dfstab.report(tmp_path / "report")
+    assert index == tmp_path / "report" / "index.html" and index.is_file()
+    assert (tmp_path / "report" / "results.json").is_file() and list((tmp_path / "report").glob("*.svg"))
+    # A bad DFSTAB_BIN is a clear error.
     old = os.environ.get("DFSTAB_BIN")
     os.environ["DFSTAB_BIN"] = str(root / "no-such-binary")
     try:
