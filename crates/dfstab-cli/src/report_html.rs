@@ -170,7 +170,7 @@ fn median_max_text(what: &str, v: Vec<f64>) -> String {
 
 /// The section on where the describing-function predictions and the simulation disagree.
 /// The simulated outcome of a verification row: the run's, or `below / above` the threshold.
-fn outcome_text(v: &dfstab::simulate::VerifyRow) -> String {
+fn outcome_text(v: &dfstab::verify::VerifyRow) -> String {
     v.simulated.as_ref().map_or_else(
         || {
             v.threshold_outcomes.map_or_else(
@@ -183,7 +183,7 @@ fn outcome_text(v: &dfstab::simulate::VerifyRow) -> String {
 }
 
 /// The exact-orbit cells of a verification row: `"sigma, w"` and `"rho (stability)"`.
-fn orbit_cells(v: &dfstab::simulate::VerifyRow) -> (String, String) {
+fn orbit_cells(v: &dfstab::verify::VerifyRow) -> (String, String) {
     v.orbit.as_ref().map_or_else(
         || ("—".to_string(), "—".to_string()),
         |o| {
@@ -203,7 +203,7 @@ fn worked_verify(r: &Results, o: &mut String) {
     o.push_str(&format!(
         "<section id=\"worked-verify\">\n<h2>The worked example against the simulation and the \
          exact orbits</h2>\n<p>a₀ = {}, ωₙ = {} rad/s, ξ = {}: every limit cycle harmonic balance \
-         finds (simulate::verify_balance, 300 s runs). A stable prediction is run from its \
+         finds (verify::verify_balance, 300 s runs). A stable prediction is run from its \
          linearised cycle and its settled oscillation measured; an unstable one is bracketed by \
          bisection on the start amplitude and the saddle cycle between the runs either side \
          found exactly. The exact periodic orbit (Newton on the Poincaré return map, \
@@ -262,7 +262,7 @@ fn worked_verify(r: &Results, o: &mut String) {
 }
 
 fn checkpoints(r: &Results, o: &mut String) {
-    use dfstab::simulate::Verdict as V;
+    use dfstab::verify::Agreement as V;
     let Some(cps) = r.checkpoints.as_ref() else {
         return;
     };
@@ -358,7 +358,7 @@ fn checkpoints(r: &Results, o: &mut String) {
     ));
     o.push_str(
         "<p>Points along every branch of the nonlinear stability boundaries of figures 12-13 \
-         (simulate::verify_boundaries, default settings: up to three points per branch, evenly in \
+         (verify::verify_boundaries, default settings: up to three points per branch, evenly in \
          arclength, σ ≥ 0.05), each checked by the closed-loop time simulation with the \
          stop-limited engine. A stable prediction is run for 300 s from its linearised cycle and \
          the settled oscillation's σ and ω compared with the prediction (confirmed within 10 %); \

@@ -21,6 +21,7 @@ use dfstab::poly::Poly;
 use dfstab::simulate::{self, InitialState, SimConfig, SimSettings};
 use dfstab::tf::Tf;
 use dfstab::vehicle::Vehicle;
+use dfstab::verify;
 use dfstab::Error;
 use numpy::ndarray::Array2;
 use numpy::{Complex64, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
@@ -124,11 +125,9 @@ fn df_value(el: &Element, amplitude: f64, w: f64) -> Result<Complex64, Error> {
             Err(Error::NoConvergence { .. }) => Ok(nan),
             Err(e) => Err(e),
         },
-        Element::RateLimit { .. } => Err(Error::invalid(
-            "nonlinearity",
-            f64::NAN,
-            "the rate limiter's describing function is not available yet",
-        )),
+        Element::RateLimit { rate } => {
+            dfstab::ratelimit::RateLimiter::new(rate)?.describing_function(amplitude, w)
+        }
     }
 }
 
@@ -832,7 +831,7 @@ impl Core {
             .allow_threads(|| {
                 let mut base = p.config(t_end);
                 base.a1 = 0.0;
-                simulate::verify_balance(&base, &a1s, &simulate::VerifySettings::default())
+                verify::verify_balance(&base, &a1s, &verify::VerifySettings::default())
             })
             .map_err(err)?;
         to_json(&rows)

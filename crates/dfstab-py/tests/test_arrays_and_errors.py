@@ -134,3 +134,17 @@ def test_convergence_error_is_its_own_exception() -> None:
     loop = dfstab.Loop(([1.0], [1.0, 2.0, 1.0]), dfstab.Saturation(limit=1))
     with pytest.raises(dfstab.ConvergenceError):
         loop.orbit(t_end=50)
+
+
+def test_rate_limiter_describing_function_closed_form():
+    """The rate limiter's N depends on rho = R/(A w) only: 1 for rho >= 1, and 2 rho^2 - j (4 rho/pi)
+    sqrt(1 - (rho pi/2)^2) in the triangle regime rho < 2/sqrt(4 + pi^2) (closed form)."""
+    import math
+    rl = dfstab.RateLimit(rate=0.5)
+    n = dfstab.describing_function(rl, amplitude=np.array([0.25, 5.0]), w=np.array([1.0, 1.0]))
+    assert n.dtype == np.complex128
+    assert abs(n[0] - 1.0) < 1e-15
+    rho = 0.5 / 5.0
+    y = rho * math.pi / 2
+    want = complex(2 * rho * rho, -(4 * rho / math.pi) * math.sqrt(1 - y * y))
+    assert abs(n[1] - want) < 1e-12

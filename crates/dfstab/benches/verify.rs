@@ -1,6 +1,6 @@
-//! Criterion benchmark of [`dfstab::simulate::verify_boundaries`] over the full figure-12 set:
+//! Criterion benchmark of [`dfstab::verify::verify_boundaries`] over the full figure-12 set:
 //! `xi = 0.4`, `a0 = 10..50` step 10, `wn = 2..5`, `a1` up to 80, `beta_l = 90 deg`, default
-//! [`dfstab::simulate::BoundaryVerifySettings`] (up to 3 points per branch, 300 s stable runs,
+//! [`dfstab::verify::BoundaryVerifySettings`] (up to 3 points per branch, 300 s stable runs,
 //! bisection with 200 s runs, relative width 1e-2, at most 12 runs; then, per threshold, the
 //! bisection continued to 1e-9 and the saddle cycle found, and the exact periodic orbit of every
 //! row). Target: under 10 s on two cores.
@@ -13,7 +13,8 @@
 #![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dfstab::simulate::{verify_boundaries, BoundaryVerifySettings, SimConfig};
+use dfstab::simulate::SimConfig;
+use dfstab::verify::{verify_boundaries, BoundaryVerifySettings};
 
 fn bench(c: &mut Criterion) {
     let base = SimConfig::new(0.4, 2.0, 20.0, 0.0);

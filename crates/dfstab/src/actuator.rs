@@ -63,7 +63,7 @@
 //!    solved by Brent's method ([`crate::roots::brent`]); roots are verified (residual, sequence) and
 //!    duplicates merged. Up to [`MAX_CONTACTS_PER_PERIOD`] contacts per half period (symmetric) or per
 //!    period are searched; orbits of longer period (subharmonics) are not.
-//! 4. *Stability*: the derivative of the contact-to-contact map is
+//! 4. *Attraction*: the derivative of the contact-to-contact map is
 //!    `dt_{i+1}/dt_i = Phi_12(t_{i+1} - t_i) f_i / v_{i+1}`, with `Phi_12(t) = e^{-a t} sin(w_d t)/w_d`,
 //!    `f_i` the acceleration just after leaving contact `i` and `v_{i+1}` the arrival velocity
 //!    (it is 0 after a rest). The Floquet multiplier is the product over one period; the orbit attracts
@@ -72,11 +72,11 @@
 //! # Example
 //!
 //! ```
-//! use dfstab::actuator::{all_steady_states, steady_state, EngineParams, Mode};
+//! use dfstab::actuator::{all_steady_states, steady_state, EngineParams, SteadyKind};
 //! // Figure 4(a): xi = 0.4, Omega = 1.2, sigma = 2 rests on the stops; released at tau_2 = 5/12.
 //! let p = EngineParams::new(0.4, 1.2, 2.0)?;
 //! let st = steady_state(&p)?;
-//! assert_eq!(st.mode, Mode::Dwell);
+//! assert_eq!(st.mode, SteadyKind::Dwell);
 //! let [_, tau2, _, _] = st.paper_times().unwrap();
 //! assert!((tau2 - 5.0 / 12.0).abs() < 1e-12);
 //! // In the jump band both the linear and an impacting response attract.
@@ -245,7 +245,7 @@ impl Stop {
 /// `asymmetric`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum Mode {
+pub enum SteadyKind {
     /// Never reaches a stop: eq. (A9).
     Linear,
     /// Symmetric, one touch (arrive and leave at once) per stop per period: the paper's cusp,
@@ -288,7 +288,7 @@ pub struct Event {
 /// Local stability of a steady state from its Floquet multiplier.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum Stability {
+pub enum Attraction {
     /// All multipliers strictly inside the unit circle: nearby motions settle on it.
     Attracting,
     /// A multiplier on the unit circle (to 1e-9): a bifurcation point.
@@ -349,14 +349,14 @@ pub struct SteadyState {
     /// The parameters it belongs to.
     pub params: EngineParams,
     /// Its kind.
-    pub mode: Mode,
+    pub mode: SteadyKind,
     /// Which of the coexisting branches this is, e.g. `touch`, `one-sided-upper`, `dwell`,
     /// `touch-unstable` (unique within one [`all_steady_states`] result).
     pub branch: String,
     /// Half-wave antisymmetric, `delta(tau + 1/2) = -delta(tau)` (then `gamma` has odd harmonics only).
     pub symmetric: bool,
     /// Local stability.
-    pub stability: Stability,
+    pub stability: Attraction,
     /// The nontrivial Floquet multiplier of the one-period map: product of contact-map derivatives
     /// for impacting orbits (0 with a rest: superstable), `exp(-2 pi xi/Omega)` (modulus) for linear.
     pub floquet_multiplier: f64,
@@ -377,7 +377,7 @@ pub struct SteadyState {
 impl SteadyState {
     /// Whether it attracts.
     pub fn attracting(&self) -> bool {
-        self.stability == Stability::Attracting
+        self.stability == Attraction::Attracting
     }
 
     /// `delta(tau)` for any `tau` (periodic extension), by the closed form of its piece.
@@ -413,7 +413,7 @@ impl SteadyState {
     /// orbit: arrival at and departure from the upper stop, then the lower. For a touch
     /// `tau_1 = tau_2`. `None` for other orbits.
     pub fn paper_times(&self) -> Option<[f64; 4]> {
-        if !matches!(self.mode, Mode::Touch | Mode::Dwell) {
+        if !matches!(self.mode, SteadyKind::Touch | SteadyKind::Dwell) {
             return None;
         }
         let upper = |kind: EventKind| {
@@ -423,7 +423,7 @@ impl SteadyState {
                 .map(|e| e.tau)
         };
         let (t1, t2) = match self.mode {
-            Mode::Dwell => (upper(EventKind::Arrive)?, upper(EventKind::Release)?),
+            SteadyKind::Dwell => (upper(EventKind::Arrive)?, upper(EventKind::Release)?),
             _ => {
                 let t = upper(EventKind::Touch)?;
                 (t, t)
@@ -722,24 +722,24 @@ impl Dyn {
 // ----------------------------------------------------------------------------------------------
 // Orbit assembly.
 
-fn stability_of(mu: f64) -> Stability {
+fn stability_of(mu: f64) -> Attraction {
     let m = mu.abs();
     if m < 1.0 - 1e-9 {
-        Stability::Attracting
+        Attraction::Attracting
     } else if m <= 1.0 + 1e-9 {
-        Stability::Marginal
+        Attraction::Marginal
     } else {
-        Stability::Unstable
+        Attraction::Unstable
     }
 }
 
 fn linear_state(p: &EngineParams) -> SteadyState {
     SteadyState {
         params: *p,
-        mode: Mode::Linear,
+        mode: SteadyKind::Linear,
         branch: "linear".into(),
         symmetric: true,
-        stability: Stability::Attracting,
+        stability: Attraction::Attracting,
         floquet_multiplier: (-TAU * p.xi / p.omega_ratio).exp(),
         half_period_multiplier: None,
         paper_branch: true,
@@ -825,30 +825,31 @@ fn assemble(
     let one_side = full.iter().all(|c| c.1 == full[0].1);
     let (mode, branch) = if symmetric {
         if any_rest {
-            (Mode::Dwell, "dwell".to_string())
+            (SteadyKind::Dwell, "dwell".to_string())
         } else if n == 2 {
-            (Mode::Touch, "touch".to_string())
+            (SteadyKind::Touch, "touch".to_string())
         } else {
-            (Mode::MultiImpact, format!("multi-impact-{n}"))
+            (SteadyKind::MultiImpact, format!("multi-impact-{n}"))
         }
     } else if one_side {
         let side = match full[0].1 {
             Stop::Upper => "upper",
             Stop::Lower => "lower",
         };
-        (Mode::OneSided, format!("one-sided-{side}"))
+        (SteadyKind::OneSided, format!("one-sided-{side}"))
     } else {
-        (Mode::Asymmetric, format!("asymmetric-{n}"))
+        (SteadyKind::Asymmetric, format!("asymmetric-{n}"))
     };
     let stability = if any_rest {
-        Stability::Attracting
+        Attraction::Attracting
     } else {
         stability_of(multiplier)
     };
     let a = p.linear_amplitude();
     let linear = a <= p.limit();
     let paper_branch = !linear
-        && ((p.sigma > 1.0 && mode == Mode::Dwell) || (p.sigma <= 1.0 && mode == Mode::Touch));
+        && ((p.sigma > 1.0 && mode == SteadyKind::Dwell)
+            || (p.sigma <= 1.0 && mode == SteadyKind::Touch));
     SteadyState {
         params: *p,
         mode,
@@ -922,7 +923,7 @@ fn mirror_state(p: &EngineParams, full: &[(f64, Stop, Option<f64>)], mu: f64) ->
         .collect();
     let mut st = assemble(p, &m, mu, None, false);
     // one-sided images are told apart by their stop; two-sided asymmetric ones by this suffix
-    if st.mode == Mode::Asymmetric {
+    if st.mode == SteadyKind::Asymmetric {
         st.branch.push_str("-mirror");
     }
     st
@@ -1213,9 +1214,9 @@ pub fn all_steady_states(p: &EngineParams) -> Result<Vec<SteadyState>> {
 fn label_branches(states: &mut [SteadyState]) {
     for s in states.iter_mut() {
         match s.stability {
-            Stability::Attracting => {}
-            Stability::Marginal => s.branch.push_str("-marginal"),
-            Stability::Unstable => s.branch.push_str("-unstable"),
+            Attraction::Attracting => {}
+            Attraction::Marginal => s.branch.push_str("-marginal"),
+            Attraction::Unstable => s.branch.push_str("-unstable"),
         }
     }
     for i in 0..states.len() {
@@ -1443,12 +1444,12 @@ pub fn impacting_attractors(p: &EngineParams) -> Result<Vec<SteadyState>> {
 /// Chooses the attracting state by the tie-break order of [`steady_state`].
 pub fn pick_attracting(states: Vec<SteadyState>) -> Option<SteadyState> {
     let rank = |s: &SteadyState| match s.mode {
-        Mode::Linear => 0,
-        Mode::Dwell => 1,
-        Mode::Touch => 2,
-        Mode::MultiImpact => 3,
-        Mode::OneSided => 4,
-        Mode::Asymmetric => 5,
+        SteadyKind::Linear => 0,
+        SteadyKind::Dwell => 1,
+        SteadyKind::Touch => 2,
+        SteadyKind::MultiImpact => 3,
+        SteadyKind::OneSided => 4,
+        SteadyKind::Asymmetric => 5,
     };
     states
         .into_iter()
@@ -1526,7 +1527,7 @@ pub struct WaveformPanel {
     /// Parameters of the panel.
     pub params: EngineParams,
     /// Kind of steady state shown (the default, attracting one).
-    pub mode: Mode,
+    pub mode: SteadyKind,
     /// Branch label.
     pub branch: String,
     /// `(tau, delta)` samples at `tau = k/n`.
@@ -1594,9 +1595,11 @@ struct Flags {
 fn flags(p: &EngineParams) -> Result<Flags> {
     let all = all_steady_states(p)?;
     let att = |f: &dyn Fn(&SteadyState) -> bool| all.iter().any(|s| s.attracting() && f(s));
-    let lin = att(&|s| s.mode == Mode::Linear);
-    let imp = att(&|s| s.mode != Mode::Linear);
-    let sym_exists = all.iter().any(|s| s.symmetric && s.mode != Mode::Linear);
+    let lin = att(&|s| s.mode == SteadyKind::Linear);
+    let imp = att(&|s| s.mode != SteadyKind::Linear);
+    let sym_exists = all
+        .iter()
+        .any(|s| s.symmetric && s.mode != SteadyKind::Linear);
     Ok(Flags {
         coexist: lin && imp,
         breaking: sym_exists && !att(&|s| s.symmetric) && att(&|s| !s.symmetric),

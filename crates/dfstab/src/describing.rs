@@ -67,7 +67,7 @@ use std::sync::OnceLock;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::actuator::{self, EngineParams, Mode, Piece, SteadyState};
+use crate::actuator::{self, EngineParams, Piece, SteadyKind, SteadyState};
 use crate::error::{require_open_closed, require_positive, Result};
 
 /// Default stop angle `beta_l`, degrees (the paper allows up to 90).
@@ -115,7 +115,7 @@ pub struct DescribingFunction {
     /// Stop angle `beta_l`, degrees.
     pub beta_limit_deg: f64,
     /// Kind of steady state.
-    pub mode: Mode,
+    pub mode: SteadyKind,
     /// Branch label (see [`SteadyState::branch`]).
     pub branch: String,
     /// Whether that steady state attracts.
@@ -290,7 +290,7 @@ fn integrate_pieces(
 /// Pieces to integrate and the factor: half a period doubled for symmetric impacting orbits.
 fn pieces_for(st: &SteadyState) -> (&[Piece], f64) {
     let n = st.pieces.len();
-    if st.symmetric && n >= 2 && n % 2 == 0 && st.mode != Mode::Linear {
+    if st.symmetric && n >= 2 && n % 2 == 0 && st.mode != SteadyKind::Linear {
         (&st.pieces[..n / 2], 2.0)
     } else {
         (&st.pieces[..], 1.0)
@@ -301,7 +301,7 @@ fn pieces_for(st: &SteadyState) -> (&[Piece], f64) {
 /// `beta_l` in radians.
 pub fn fundamental(st: &SteadyState, beta_l_rad: f64, q: Quadrature) -> Complex64 {
     let p = &st.params;
-    if st.mode == Mode::Linear {
+    if st.mode == SteadyKind::Linear {
         let c = beta_l_rad * p.sigma * p.linear_amplitude();
         return Complex64::from_polar(2.0 * bessel_j1(c), -p.linear_phase());
     }
@@ -471,7 +471,7 @@ pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<
     let k_max = k_max.max(2);
     let mut a = vec![0.0; k_max + 1];
     let mut b = vec![0.0; k_max + 1];
-    if st.mode == Mode::Linear {
+    if st.mode == SteadyKind::Linear {
         // the linear waveform is not a flight from a stop: integrate it directly
         let p = &st.params;
         let (amp, phi2) = (p.linear_amplitude(), p.linear_phase());
@@ -653,7 +653,7 @@ pub struct BranchPoint {
     /// Amplitude ratio.
     pub sigma: f64,
     /// Modes of the attracting steady states (mirror pairs of one-sided orbits counted once).
-    pub attracting: Vec<Mode>,
+    pub attracting: Vec<SteadyKind>,
     /// Number of steady states found, attracting or not (mirror images counted separately).
     pub steady_states: usize,
     /// The linear response and an impacting one both attract (the jump band).
@@ -713,17 +713,23 @@ pub fn branch_map(
                 .iter()
                 .filter(|b| b.attracting && !b.branch.ends_with("-lower"))
                 .collect();
-            let lin = att.iter().any(|b| b.mode == Mode::Linear);
-            let imp = att.iter().any(|b| b.mode != Mode::Linear);
-            let sym_exists = all
-                .iter()
-                .any(|b| matches!(b.mode, Mode::Touch | Mode::Dwell | Mode::MultiImpact));
-            let sym_att = att
-                .iter()
-                .any(|b| matches!(b.mode, Mode::Touch | Mode::Dwell | Mode::MultiImpact));
+            let lin = att.iter().any(|b| b.mode == SteadyKind::Linear);
+            let imp = att.iter().any(|b| b.mode != SteadyKind::Linear);
+            let sym_exists = all.iter().any(|b| {
+                matches!(
+                    b.mode,
+                    SteadyKind::Touch | SteadyKind::Dwell | SteadyKind::MultiImpact
+                )
+            });
+            let sym_att = att.iter().any(|b| {
+                matches!(
+                    b.mode,
+                    SteadyKind::Touch | SteadyKind::Dwell | SteadyKind::MultiImpact
+                )
+            });
             let asym_att = att
                 .iter()
-                .any(|b| matches!(b.mode, Mode::OneSided | Mode::Asymmetric));
+                .any(|b| matches!(b.mode, SteadyKind::OneSided | SteadyKind::Asymmetric));
             let mut jump: f64 = 0.0;
             for i in 0..att.len() {
                 for j in i + 1..att.len() {
@@ -825,7 +831,7 @@ pub fn by_integration(
             .iter()
             .any(|e| e.kind == actuator::EventKind::Arrive);
         let expect = match st.mode {
-            Mode::Linear => ResponseKind::NonImpacting,
+            SteadyKind::Linear => ResponseKind::NonImpacting,
             _ if rests => ResponseKind::Dwelling,
             _ => ResponseKind::Touching,
         };
@@ -871,7 +877,7 @@ pub const JUMP_SCAN: f64 = 0.85;
 /// branch, attracting ones first, mirror images (equal `N`) listed once. Where the engine has no
 /// period-one steady state (thin windows next to grazing; the actuator reports
 /// [`Error::NoConvergence`]) there is no describing function and no branch: continuation ends there
-/// with [`BranchEnd::BranchLost`].
+/// with [`crate::balance::BranchEnd::BranchLost`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EngineDf {
     /// Engine damping ratio, in (0, 1).

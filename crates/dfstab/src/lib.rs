@@ -30,7 +30,8 @@
 //!    with `gamma = sin(beta)` and the stops of eq. (4), through [`hybrid`]'s event-driven DOP853
 //!    driver of [`ode`]), with outcome detection (equilibrium, limit cycle, non-periodic
 //!    oscillation, divergence), the measured fundamental `sigma`, `w` of the engine command, a start
-//!    near a predicted cycle, a threshold bisection, and [`simulate::verify`] of predicted cycles.
+//!    near a predicted cycle and a threshold bisection; [`verify`] checks predicted cycles against
+//!    them.
 //! 9. [`orbit`]: exact periodic orbits of the nonlinear closed loop (Newton on the Poincaré return
 //!    map) with their Floquet multipliers: how far the describing function is off, without it; the
 //!    saddle cycle that separates two basins at a threshold.
@@ -84,5 +85,6 @@ pub mod statics;
 pub mod tf;
 pub mod time;
 pub mod vehicle;
+pub mod verify;
 
 pub use error::{Error, Result};

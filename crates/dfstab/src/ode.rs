@@ -773,7 +773,7 @@ pub enum Direction {
 
 /// The direction of a located crossing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Crossing {
+pub enum Sense {
     /// `g` went from negative to non-negative.
     Rising,
     /// `g` went from positive to non-positive.
@@ -781,12 +781,12 @@ pub enum Crossing {
 }
 
 impl Direction {
-    fn admits(self, c: Crossing) -> bool {
+    fn admits(self, c: Sense) -> bool {
         matches!(
             (self, c),
             (Direction::Either, _)
-                | (Direction::Rising, Crossing::Rising)
-                | (Direction::Falling, Crossing::Falling)
+                | (Direction::Rising, Sense::Rising)
+                | (Direction::Falling, Sense::Falling)
         )
     }
 }
@@ -799,7 +799,7 @@ pub struct EventHit {
     /// Time of the crossing (Brent-refined on the dense output).
     pub t: f64,
     /// Direction of the crossing.
-    pub crossing: Crossing,
+    pub crossing: Sense,
 }
 
 /// Largest number of sub-intervals per step for the event search.
@@ -980,9 +980,9 @@ where
     };
     let crossing_of = |ga: f64| {
         if ga < 0.0 {
-            Crossing::Rising
+            Sense::Rising
         } else {
-            Crossing::Falling
+            Sense::Falling
         }
     };
     while j <= m {
@@ -1073,8 +1073,8 @@ where
                     }
                     // The way back out of the dip is the opposite crossing.
                     let back = match cr {
-                        Crossing::Rising => Crossing::Falling,
-                        Crossing::Falling => Crossing::Rising,
+                        Sense::Rising => Sense::Falling,
+                        Sense::Falling => Sense::Rising,
                     };
                     if dir.admits(back) && gx != 0.0 {
                         let gc = ge(c, g);

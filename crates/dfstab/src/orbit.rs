@@ -49,7 +49,7 @@
 //! from the orbit along a simulated run shrinks by 0.77268 per cycle (45 deg) and grows by 1.6503
 //! per cycle (90 deg, `a1 = 35`), against 0.77267 and 1.65021 from the Jacobian; starts a relative
 //! 1e-6 either side of the saddle go to the bounded oscillation and to divergence. Along the
-//! boundaries of figure 12 ([`crate::simulate::verify_boundaries`], 150 points at 90 deg), Newton
+//! boundaries of figure 12 ([`crate::verify::verify_boundaries`], 150 points at 90 deg), Newton
 //! finds the saddle at 27 of the 42 thresholds; where it does not, the row says why (the runs
 //! either side part within a cycle, a strongly unstable or non-smooth return map, or only a stable
 //! orbit nearby).

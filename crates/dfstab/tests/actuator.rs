@@ -3,8 +3,8 @@
 use std::f64::consts::{PI, TAU};
 
 use dfstab::actuator::{
-    all_steady_states, integrate_from_stop, steady_state, EngineParams, EventKind, Mode, Piece,
-    Stability, SteadyState, Stop,
+    all_steady_states, integrate_from_stop, steady_state, Attraction, EngineParams, EventKind,
+    Piece, SteadyKind, SteadyState, Stop,
 };
 use dfstab::Error;
 use proptest::prelude::*;
@@ -101,7 +101,7 @@ fn max_diff_to_oracle(st: &SteadyState, periods: usize) -> f64 {
 fn linear_mode_equals_a9_to_a11() {
     let p = params(0.4, 1.2, 0.5);
     let st = steady_state(&p).unwrap();
-    assert_eq!(st.mode, Mode::Linear);
+    assert_eq!(st.mode, SteadyKind::Linear);
     let w: f64 = 1.2;
     let a = 1.0 / (4.0 * 0.16 * w * w + (1.0 - w * w).powi(2)).sqrt();
     let phi2 = PI - (2.0f64 * 0.4 * w / (w * w - 1.0)).atan(); // above resonance: angle in (pi/2, pi)
@@ -121,7 +121,7 @@ fn linear_mode_equals_a9_to_a11() {
 fn figure4_modes_and_switching_times() {
     // (a) xi = 0.4, Omega = 1.2, sigma = 2: dwell; tau_2 = 1/2 - tau_0 (eq. (A24)).
     let st = steady_state(&params(0.4, 1.2, 2.0)).unwrap();
-    assert_eq!(st.mode, Mode::Dwell);
+    assert_eq!(st.mode, SteadyKind::Dwell);
     assert!(st.paper_branch && st.attracting());
     let [t1, t2, t3, t4] = st.paper_times().unwrap();
     let tau0 = 0.5f64.asin() / TAU;
@@ -129,10 +129,10 @@ fn figure4_modes_and_switching_times() {
     assert!(t1 < t2 && (t3 - t1 - 0.5).abs() < 1e-14 && (t4 - t2 - 0.5).abs() < 1e-14);
     // (b) xi = 0.2, Omega = 0.6, sigma = 1: touch (sigma <= 1).
     let st = steady_state(&params(0.2, 0.6, 1.0)).unwrap();
-    assert_eq!(st.mode, Mode::Touch);
+    assert_eq!(st.mode, SteadyKind::Touch);
     // (c) xi = 0.2, Omega = 1, sigma = 0.5: cusped; tau_3 - tau_2 = 1/2 (eq. (A26)).
     let st = steady_state(&params(0.2, 1.0, 0.5)).unwrap();
-    assert_eq!(st.mode, Mode::Touch);
+    assert_eq!(st.mode, SteadyKind::Touch);
     let [_, t2, t3, _] = st.paper_times().unwrap();
     assert!((t3 - t2 - 0.5).abs() < 1e-14);
     let fig = dfstab::actuator::figure4(64).unwrap();
@@ -162,9 +162,9 @@ fn dwell_that_is_not() {
     // xi = 0.7, Omega = 1, sigma = 1.5: (A25) has no root with tau_3 <= tau_4; the engine touches.
     let p = params(0.7, 1.0, 1.5);
     let all = all_steady_states(&p).unwrap();
-    assert!(all.iter().all(|s| s.mode != Mode::Dwell));
+    assert!(all.iter().all(|s| s.mode != SteadyKind::Dwell));
     let st = steady_state(&p).unwrap();
-    assert_eq!(st.mode, Mode::Touch);
+    assert_eq!(st.mode, SteadyKind::Touch);
     assert!(st.attracting() && !st.paper_branch);
     // the touch happens outside the rest window: sin(2 pi tau) < 1/sigma at the upper touch
     let up = st
@@ -180,7 +180,7 @@ fn hit_leave_hit_again() {
     // sigma just above 1 at low Omega: touch the stop while the drive points inward, leave, come
     // back inside the rest window: 4 contacts a period, still the symmetric dwell orbit.
     let st = steady_state(&params(0.2, 0.3, 1.05)).unwrap();
-    assert_eq!(st.mode, Mode::Dwell);
+    assert_eq!(st.mode, SteadyKind::Dwell);
     assert_eq!(st.contacts_per_period, 4);
     let kinds: Vec<EventKind> = st
         .events
@@ -199,17 +199,21 @@ fn coexistence_band_at_xi_04_omega_12() {
     // Above resonance, linear and impacting responses both attract for sigma just below 1/A = 1.056.
     for sg in [0.995, 1.02, 1.05] {
         let all = all_steady_states(&params(0.4, 1.2, sg)).unwrap();
-        let lin = all.iter().any(|s| s.mode == Mode::Linear && s.attracting());
-        let imp = all.iter().any(|s| s.mode != Mode::Linear && s.attracting());
-        let saddle = all.iter().any(|s| s.stability == Stability::Unstable);
+        let lin = all
+            .iter()
+            .any(|s| s.mode == SteadyKind::Linear && s.attracting());
+        let imp = all
+            .iter()
+            .any(|s| s.mode != SteadyKind::Linear && s.attracting());
+        let saddle = all.iter().any(|s| s.stability == Attraction::Unstable);
         assert!(lin && imp && saddle, "sigma = {sg}");
     }
     // outside the band: only the linear response below, only an impacting one above 1/A
     let all = all_steady_states(&params(0.4, 1.2, 0.97)).unwrap();
     assert_eq!(all.iter().filter(|s| s.attracting()).count(), 1);
-    assert_eq!(all[0].mode, Mode::Linear);
+    assert_eq!(all[0].mode, SteadyKind::Linear);
     let all = all_steady_states(&params(0.4, 1.2, 1.06)).unwrap();
-    assert!(all.iter().all(|s| s.mode != Mode::Linear));
+    assert!(all.iter().all(|s| s.mode != SteadyKind::Linear));
     assert!(all.iter().any(SteadyState::attracting));
 }
 
@@ -221,14 +225,17 @@ fn symmetry_breaking() {
     let sg = 1.005 / p0.linear_amplitude();
     let p = params(0.4, 0.7, sg);
     let all = all_steady_states(&p).unwrap();
-    let touch = all.iter().find(|s| s.mode == Mode::Touch).unwrap();
-    assert_eq!(touch.stability, Stability::Unstable);
+    let touch = all.iter().find(|s| s.mode == SteadyKind::Touch).unwrap();
+    assert_eq!(touch.stability, Attraction::Unstable);
     assert!(touch.half_period_multiplier.unwrap() < -1.0);
-    let one: Vec<&SteadyState> = all.iter().filter(|s| s.mode == Mode::OneSided).collect();
+    let one: Vec<&SteadyState> = all
+        .iter()
+        .filter(|s| s.mode == SteadyKind::OneSided)
+        .collect();
     assert_eq!(one.len(), 2);
     assert!(one.iter().all(|s| s.attracting() && !s.symmetric));
     let st = steady_state(&p).unwrap();
-    assert_eq!(st.mode, Mode::OneSided);
+    assert_eq!(st.mode, SteadyKind::OneSided);
     // the one-sided orbit is a real attractor: the oracle started on it stays on it
     assert!(max_diff_to_oracle(&st, 12) < 2e-6);
 }
@@ -252,11 +259,11 @@ fn iterated_map_converges_to_attractor_and_leaves_saddle() {
     let all = all_steady_states(&p).unwrap();
     let att = all
         .iter()
-        .find(|s| s.mode == Mode::Touch && s.attracting())
+        .find(|s| s.mode == SteadyKind::Touch && s.attracting())
         .unwrap();
     let sad = all
         .iter()
-        .find(|s| s.stability == Stability::Unstable)
+        .find(|s| s.stability == Attraction::Unstable)
         .unwrap();
     let touch_tau = |s: &SteadyState| s.events.iter().find(|e| e.stop == Stop::Upper).unwrap().tau;
     // start 1e-3 periods off the attractor: after 20 periods the upper contacts are on it
@@ -425,7 +432,7 @@ fn impacting_attractors_are_the_cheap_subset_of_the_full_search() {
                 let full = all_steady_states(&p).unwrap();
                 for st in &cheap {
                     assert!(st.attracting());
-                    assert_ne!(st.mode, Mode::Linear);
+                    assert_ne!(st.mode, SteadyKind::Linear);
                     assert!(
                         full.iter().any(|f| f.attracting()
                             && f.mode == st.mode
@@ -450,7 +457,7 @@ fn impacting_attractors_are_the_cheap_subset_of_the_full_search() {
     // a touching orbit attracts besides the linear response; below the band there is none.
     let inside = impacting_attractors(&params(0.4, 1.2, 1.02)).unwrap();
     assert!(
-        inside.iter().any(|s| s.mode == Mode::Touch),
+        inside.iter().any(|s| s.mode == SteadyKind::Touch),
         "{:?}",
         inside.iter().map(|s| &s.branch).collect::<Vec<_>>()
     );

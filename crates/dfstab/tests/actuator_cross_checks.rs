@@ -3,7 +3,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use dfstab::actuator::{all_steady_states, EngineParams, Mode};
+use dfstab::actuator::{all_steady_states, EngineParams, SteadyKind};
 use dfstab::describing::{fundamental, Quadrature};
 use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
 
@@ -53,8 +53,8 @@ fn closed_form_matches_integration_branch_by_branch() {
             let orbit = engine_steady_state(xi, om, sg, FRAC_PI_2, [x0, v0], &settings)
                 .unwrap_or_else(|e| panic!("{xi} {om} {sg} {}: {e}", st.branch));
             let expect_kind = match st.mode {
-                Mode::Linear => ResponseKind::NonImpacting,
-                Mode::Dwell => ResponseKind::Dwelling,
+                SteadyKind::Linear => ResponseKind::NonImpacting,
+                SteadyKind::Dwell => ResponseKind::Dwelling,
                 _ if st
                     .events
                     .iter()

@@ -2,7 +2,7 @@
 
 use std::f64::consts::PI;
 
-use dfstab::actuator::{all_steady_states, steady_state, EngineParams, Mode};
+use dfstab::actuator::{all_steady_states, steady_state, EngineParams, SteadyKind};
 use dfstab::describing::{
     all_branches, bessel_j1, branch_map, describing_function, describing_function_dimensioned,
     fundamental, harmonics, of_state, Quadrature, DEFAULT_BETA_LIMIT_DEG,
@@ -42,7 +42,7 @@ fn linear_fundamental_matches_quadrature() {
     // the exact Bessel form against Gauss-Legendre over the linear waveform (harmonics())
     let p = EngineParams::new(0.4, 0.5, 0.3).unwrap();
     let st = steady_state(&p).unwrap();
-    assert_eq!(st.mode, Mode::Linear);
+    assert_eq!(st.mode, SteadyKind::Linear);
     let f = fundamental(&st, 1.0, Quadrature::default());
     let h = harmonics(&st, 1.0f64.to_degrees(), 7).unwrap();
     assert!((f.norm() - h.amplitudes[0]).abs() < 1e-13);
@@ -80,7 +80,7 @@ fn n_depends_on_beta_limit_not_only_sigma() {
     let c = describing_function(0.4, 1.2, 2.0, 1e-3).unwrap();
     let d = describing_function(0.4, 1.2, 2.0, 2e-3).unwrap();
     assert!((c.n() - d.n()).norm() < 1e-9);
-    assert_eq!(a.mode, Mode::Dwell);
+    assert_eq!(a.mode, SteadyKind::Dwell);
 }
 
 #[test]
@@ -126,8 +126,8 @@ fn thin_jump_at_the_onset_of_touching_below_resonance() {
     let s0 = 1.0 / p.linear_amplitude();
     let below = describing_function(0.4, 0.4, s0 * (1.0 - 1e-9), 90.0).unwrap();
     let above = describing_function(0.4, 0.4, s0 * (1.0 + 1e-9), 90.0).unwrap();
-    assert_eq!(below.mode, Mode::Linear);
-    assert_eq!(above.mode, Mode::Touch);
+    assert_eq!(below.mode, SteadyKind::Linear);
+    assert_eq!(above.mode, SteadyKind::Touch);
     let jump = (below.n() - above.n()).norm();
     assert!(jump > 5e-4 && jump < 2e-3, "{jump}");
     let inside = all_branches(0.4, 0.4, s0 * (1.0 - 1e-6), 90.0).unwrap();
@@ -146,7 +146,7 @@ fn jump_between_coexisting_branches() {
     assert!(jump > 0.1, "jump {jump}");
     // the default is the paper's (linear) branch
     let d = describing_function(0.4, 1.2, 1.05, 90.0).unwrap();
-    assert_eq!(d.mode, Mode::Linear);
+    assert_eq!(d.mode, SteadyKind::Linear);
     assert!(d.paper_branch);
 }
 
@@ -159,8 +159,8 @@ fn harmonics_even_terms_only_for_one_sided_orbits() {
     )
     .unwrap();
     let all = all_steady_states(&p).unwrap();
-    let one = all.iter().find(|s| s.mode == Mode::OneSided).unwrap();
-    let sym = all.iter().find(|s| s.mode == Mode::Touch).unwrap();
+    let one = all.iter().find(|s| s.mode == SteadyKind::OneSided).unwrap();
+    let sym = all.iter().find(|s| s.mode == SteadyKind::Touch).unwrap();
     let h1 = harmonics(one, 90.0, 9).unwrap();
     let hs = harmonics(sym, 90.0, 9).unwrap();
     assert!(h1.mean.abs() > 1e-3 && h1.largest_even.1 > 1e-3);
@@ -237,7 +237,10 @@ fn figure5_lines_have_the_jump() {
         dfstab::describing::figure5(0.4, 90.0, &[1.02], &[0.8, 1.2], &[1.2], &[0.5, 2.0]).unwrap();
     let line = &f.constant_sigma[0];
     assert_eq!(line.points.len(), 2);
-    assert_eq!(line.points[1].mode, Mode::Linear);
-    assert!(line.other_attracting.iter().any(|d| d.mode == Mode::Touch));
-    assert_eq!(f.constant_omega[0].points[1].mode, Mode::Dwell);
+    assert_eq!(line.points[1].mode, SteadyKind::Linear);
+    assert!(line
+        .other_attracting
+        .iter()
+        .any(|d| d.mode == SteadyKind::Touch));
+    assert_eq!(f.constant_omega[0].points[1].mode, SteadyKind::Dwell);
 }

@@ -5,8 +5,7 @@
 #![allow(clippy::float_cmp)]
 
 use dfstab::ode::{
-    locate_first_event, Crossing, DenseStep, Direction, Dop853, EventSettings, OdeSettings,
-    OdeSystem,
+    locate_first_event, DenseStep, Direction, Dop853, EventSettings, OdeSettings, OdeSystem, Sense,
 };
 use proptest::prelude::*;
 
@@ -216,7 +215,7 @@ fn bouncing_ball_impact_times_closed_form() {
     while ode.t() < t_end && impacts.len() < 12 {
         let st = ode.step(&ball, t_end).unwrap();
         if let Some(hit) = locate_first_event(&st, &[Direction::Falling], |_, _, y| y[0], &ev) {
-            assert_eq!(hit.crossing, Crossing::Falling);
+            assert_eq!(hit.crossing, Sense::Falling);
             let y = st.eval(hit.t);
             impacts.push(hit.t);
             // Reset exactly onto the surface: x = 0, the next step starts with g = 0.
@@ -270,13 +269,13 @@ fn zero_at_start_after_reset_neither_retriggers_nor_hides_next_crossing() {
         }
     }
     assert_eq!(hits.len(), 2, "{hits:?}");
-    assert_eq!(hits[0].crossing, Crossing::Falling);
+    assert_eq!(hits[0].crossing, Sense::Falling);
     assert!(
         (hits[0].t - std::f64::consts::PI).abs() < 1e-12,
         "{:?}",
         hits[0]
     );
-    assert_eq!(hits[1].crossing, Crossing::Rising);
+    assert_eq!(hits[1].crossing, Sense::Rising);
     assert!(
         (hits[1].t - 2.0 * std::f64::consts::PI).abs() < 1e-12,
         "{:?}",
@@ -334,13 +333,13 @@ fn grazing_dip_inside_one_step_is_found() {
         hit.t,
         hit.t - exact
     );
-    assert_eq!(hit.crossing, Crossing::Falling);
+    assert_eq!(hit.crossing, Sense::Falling);
     // Ill-conditioned root (slope 2e-6): g rounding ~1e-17 gives a t error ~1e-11.
     assert!((hit.t - exact).abs() < 1e-9, "{hit:?} vs {exact}");
     // Rising only: the rising root of the dip, tc + 1e-6.
     let hit = locate_first_event(&st, &[Direction::Rising], |_, _, y| y[0] - 1e-12, &ev);
     let h = hit.expect("rising root of the dip");
-    assert_eq!(h.crossing, Crossing::Rising);
+    assert_eq!(h.crossing, Sense::Rising);
     assert!((h.t - (tc + 1e-6)).abs() < 1e-9, "{h:?}");
     // A function that comes close but stays on one side is not an event.
     let none = locate_first_event(&st, &[Direction::Either], |_, _, y| y[0] + 1e-12, &ev);
@@ -385,7 +384,7 @@ fn earliest_of_several_events_wins() {
     // Only g1 (falling at 1.7) admitted.
     let dirs = [Direction::Falling, Direction::Falling, Direction::Falling];
     let hit = locate_first_event(&st, &dirs, g, &ev).unwrap();
-    assert_eq!((hit.index, hit.crossing), (1, Crossing::Falling));
+    assert_eq!((hit.index, hit.crossing), (1, Sense::Falling));
     assert!((hit.t - 1.7).abs() < 1e-14, "{hit:?}");
 }
 

@@ -3,9 +3,8 @@
 //! without finite differences), and the basin boundary a saddle must be.
 
 use dfstab::orbit::{find_orbit, orbit_from_run, OrbitSettings, OrbitStability, PeriodicOrbit};
-use dfstab::simulate::{
-    simulate, verify_balance, InitialState, Outcome, SimConfig, Simulation, VerifySettings,
-};
+use dfstab::simulate::{simulate, InitialState, Outcome, SimConfig, Simulation};
+use dfstab::verify::{verify_balance, VerifySettings};
 use dfstab::Error;
 
 /// The worked example (a0 = 20, wn = 2, xi = 0.4) with rate gain `a1` and stop `bl` degrees.

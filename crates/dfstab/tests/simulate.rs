@@ -620,7 +620,7 @@ fn worked_example_cycles_against_harmonic_balance() {
 
 #[test]
 fn verify_confirms_a_stable_cycle_and_brackets_an_unstable_one() {
-    use dfstab::simulate::{verify, PredictedCycle, Verdict, VerifySettings};
+    use dfstab::verify::{verify, Agreement as Verdict, PredictedCycle, VerifySettings};
     // Stable: the 45-degree cycle of a1 = 35 as harmonic balance predicts it (sigma 1.0713,
     // w 2.1566). Unstable: the paper's a1 = 12 intersection (sigma ~1.5, w ~0.8, figure 10(b)),
     // here with beta_l = 90 deg, where small motions stay bounded and large ones diverge.
@@ -652,7 +652,7 @@ fn verify_confirms_a_stable_cycle_and_brackets_an_unstable_one() {
 
 #[test]
 fn verify_along_the_harmonic_balance_predictions_of_the_worked_example() {
-    use dfstab::simulate::{verify_balance, Verdict, VerifySettings};
+    use dfstab::verify::{verify_balance, Agreement as Verdict, VerifySettings};
     // Measured (300 s runs): 45 deg, a1 = 35: predicted 1.0713 / 2.1566 (touch), simulated
     // 1.0674 / 2.1585, confirmed (-0.4 %, +0.1 %). 90 deg, a1 = 35: predicted 0.8918 / 2.0164,
     // the simulation only on average (switching oscillation, +3.4 % / -4.3 %); a1 = 12: stable
@@ -712,7 +712,7 @@ fn verify_along_the_harmonic_balance_predictions_of_the_worked_example() {
 #[test]
 fn boundary_driven_verify_checks_every_branch_of_the_worked_example() {
     use dfstab::balance::boundaries;
-    use dfstab::simulate::{verify_boundaries, BoundaryVerifySettings, Verdict};
+    use dfstab::verify::{verify_boundaries, Agreement as Verdict, BoundaryVerifySettings};
     let mut base = SimConfig::new(0.4, 2.0, 20.0, 0.0);
     base.beta_limit_deg = 45.0;
     let settings = BoundaryVerifySettings::default();

@@ -2,7 +2,7 @@
 //! (paper Appendix A, eqs. (A9)-(A26); figure 4), every coexisting periodic steady state labelled.
 
 use anyhow::{bail, Result};
-use dfstab::actuator::{self, EngineParams, Event, Mode, Stability, SteadyState};
+use dfstab::actuator::{self, Attraction, EngineParams, Event, SteadyKind, SteadyState};
 
 use crate::common::{self, Format};
 
@@ -34,8 +34,8 @@ pub struct Args {
 #[derive(serde::Serialize)]
 struct StateOut<'a> {
     branch: &'a str,
-    mode: Mode,
-    stability: Stability,
+    mode: SteadyKind,
+    stability: Attraction,
     attracting: bool,
     paper_branch: bool,
     floquet_multiplier: f64,

@@ -7,9 +7,10 @@
 
 use std::str::FromStr;
 
-use dfstab::simulate::{
+use dfstab::simulate::SimConfig;
+use dfstab::verify::{
     verify, verify_balance, verify_boundaries, BoundaryVerifyRow, BoundaryVerifySettings,
-    PredictedCycle, SimConfig, VerifyRow, VerifySettings,
+    PredictedCycle, VerifyRow, VerifySettings,
 };
 
 use crate::common::{self, Format, NumList, VehicleArg};

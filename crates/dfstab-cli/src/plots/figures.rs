@@ -4,7 +4,7 @@
 
 use dfstab::balance::{BoundaryCurves, CurvePoint, Fate, Stability, Verdict};
 use dfstab::hybrid::ResponseKind;
-use dfstab::simulate::Verdict as SimVerdict;
+use dfstab::verify::Agreement as SimVerdict;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};

@@ -79,7 +79,7 @@ const BOUNDARY_CAPTION: &str = "Limit cycles of the loop with the engine with st
      (sign of the harmonic-balance Jacobian); dots: frequency ω in rad/s; triangles on σ = 0: the \
      linear stability boundary (linear::crossings), where the curves start. Curves end at the search \
      box (σ ≤ 5), at σ → 0, or at a jump of the describing function. Circles: simulation checkpoints \
-     of stable predicted cycles (simulate::verify_boundaries, 300 s runs from the linearised cycle) \
+     of stable predicted cycles (verify::verify_boundaries, 300 s runs from the linearised cycle) \
      at (a₁, simulated σ), filled when the simulation confirms the cycle (σ and ω within 10 %), open \
      otherwise; checks that decayed or diverged have no σ and are only in the disagreement table and \
      checkpoints.csv. Crosses: the saddle cycle found exactly (dfstab::orbit) at the simulated basin \

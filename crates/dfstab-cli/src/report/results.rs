@@ -20,11 +20,12 @@ use dfstab::linear::{
     root_locus, stable_set, BoundaryPoint, GainPhasePoint, LoopParams, Margins, MaxA0, RootLocus,
     StableSet,
 };
-use dfstab::simulate::{
-    verify_balance, verify_boundaries, BoundaryVerifyRow, BoundaryVerifySettings, SimConfig,
-    VerifyRow, VerifySettings,
-};
+use dfstab::simulate::SimConfig;
 use dfstab::vehicle::Vehicle;
+use dfstab::verify::{
+    verify_balance, verify_boundaries, BoundaryVerifyRow, BoundaryVerifySettings, VerifyRow,
+    VerifySettings,
+};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -83,7 +84,7 @@ pub struct Parameters {
     pub boundary_wn: Vec<f64>,
     /// Figures 12 and 13: largest rate gain traced, s.
     pub boundary_a1_max: f64,
-    /// Simulation checkpoints (`simulate::verify_boundaries`, default settings, along the
+    /// Simulation checkpoints (`verify::verify_boundaries`, default settings, along the
     /// boundaries of figures 12-13 for the same `a0`, `wn` and `a1_max`): the damping ratios
     /// checked, a subset of `boundary_xi` (kept small for the report's time budget).
     pub checkpoint_xi: Vec<f64>,
@@ -395,7 +396,7 @@ fn boundary_set(plant: &dfstab::tf::Tf, par: &Parameters, xi: f64) -> anyhow::Re
 }
 
 /// One simulation checkpoint: a point of the boundaries of figure 12 or 13 checked by the
-/// closed-loop simulation (`simulate::verify_boundaries`).
+/// closed-loop simulation (`verify::verify_boundaries`).
 #[derive(Debug, Clone, Serialize)]
 pub struct Checkpoint {
     /// Engine damping ratio of the boundary set.
@@ -436,7 +437,7 @@ fn checkpoints(vehicle: &Vehicle, par: &Parameters) -> anyhow::Result<Vec<Checkp
 
 /// One row of the worked example checked by simulation: a harmonic-balance cycle of
 /// `par.worked_cases` with its simulated motion, the saddle or exact orbit, and the differences
-/// (`simulate::verify_balance`, default settings, 300 s runs).
+/// (`verify::verify_balance`, default settings, 300 s runs).
 #[derive(Debug, Clone, Serialize)]
 pub struct WorkedVerify {
     /// Stop angle `beta_l`, degrees.

@@ -1,0 +1,585 @@
+//! Predicted limit cycles checked against the simulation and the exact periodic orbits: the paper's
+//! analog-computer checkpoints.
+//!
+//! [`verify`] checks a list of predicted cycles (stable: simulate from the linearised cycle of
+//! [`crate::simulate::near_cycle_initial`] and compare `sigma`, `w`; unstable: bisect on the start
+//! amplitude for the basin boundary ([`crate::simulate::bisect_threshold`]) and measure the saddle
+//! cycle there; both: the exact periodic orbit with its Floquet multipliers, from [`crate::orbit`]);
+//! [`verify_balance`] checks every harmonic-balance cycle at given gains, and
+//! [`verify_boundaries`] points along every branch of the stability boundaries of
+//! [`crate::balance::boundaries`]. This module sits above [`crate::simulate`] and [`crate::orbit`]:
+//! neither imports it.
+//!
+//! # `dfstab verify` on the worked example
+//!
+//! `dfstab verify --a0 20 --wn 2 --xi 0.4 --a1 12,35 --beta-limit 90` (then 45), 300 s runs,
+//! default [`VerifySettings`] (harmonic-balance predictions of [`verify_balance`]; errors are
+//! `simulated / predicted - 1`). For the stable rows "simulated" is the settled run's fundamental;
+//! for the unstable row it is the saddle cycle measured at the threshold (bisection on the start
+//! amplitude on the linearised cycle, `threshold_err = threshold / sigma_pred - 1`, then continued
+//! to 1e-9 and the saddle found exactly between the runs either side, [`crate::orbit`]). The last
+//! columns are the exact periodic orbit of each row's motion and its largest Floquet multiplier
+//! `rho` (stable when `rho < 1`):
+//!
+//! | `beta_l` | `a1` | DF branch | predicted | `sigma` pred | `w` pred | verdict | outcome | `sigma` sim | `w` sim | `sigma` err | `w` err | exact orbit `sigma`, `w` | `rho` |
+//! |----|----|-----------------|----------|--------|--------|--------------------------|----------------------|--------|--------|----------|----------|-----------------|--------------------|
+//! | 90 | 12 | one-sided-upper | stable   | 0.8045 | 1.1842 | `confirmed_not_periodic` | oscillation          | 0.8008 | 1.1839 | -0.46 %  | -0.02 %  | 0.8031, 1.1830 | 1.195 (flip, unstable) |
+//! | 90 | 12 | dwell           | unstable | 2.0520 | 0.6369 | `threshold_found` (threshold 1.8516, -9.8 %) | oscillation/diverged | 1.1680 (saddle) | 0.9483 | -43.1 % | +48.9 % | 1.1680, 0.9483 | 1.584 (unstable) |
+//! | 90 | 35 | touch           | stable   | 0.8918 | 2.0164 | `confirmed_not_periodic` | oscillation          | 0.9271 | 1.9303 | +4.0 %   | -4.3 %   | 0.8931, 2.0134 | 1.650 (unstable) |
+//! | 45 | 35 | touch           | stable   | 1.0713 | 2.1566 | `confirmed`              | limit cycle          | 1.0674 | 2.1585 | -0.36 %  | +0.09 %  | 1.0674, 2.1585 | 0.773 (stable) |
+//!
+//! What the exact orbits add: at 90 deg the describing function finds the right orbits (within
+//! 0.2 % at `a1 = 35`, 0.2 % at `a1 = 12`) but calls them stable, and both are unstable — the
+//! symmetric `a1 = 35` cycle with two multipliers outside the unit circle (1.650, 1.199), the
+//! one-sided `a1 = 12` cycle by a flip (multiplier -1.195, so its per-cycle bias alternates) —
+//! which is why neither run settles. The unstable `a1 = 12` dwell cycle is off by much more: the
+//! saddle that bounds the basin of the bounded motion has `sigma = 1.168` (a quarter of the
+//! period on the stops), `w = 0.948`, against 2.052 and 0.637 predicted (the paper read 1.5 and
+//! 0.8 off figure 10(b)).
+//!
+//! At `a1 = 12`, `beta_l = 45 deg` harmonic balance finds no cycle (and every start diverges).
+//! Along the boundaries ([`verify_boundaries`], `dfstab verify --a0 20 --wn 2`, default
+//! [`BoundaryVerifySettings`]) the 90-degree curve has two branches: on the unstable dwell/touch
+//! branch 0 the bisection finds thresholds at `a1 = 20.6` (`sigma` 4.42 predicted, 6.89 found;
+//! the saddle there is `sigma = 4.529`, `w = 0.266`, +2.5 % and -4.7 % off the prediction, with
+//! `rho = 271`) and `a1 = 12.9` (2.77, 3.04; a threshold between two bounded motions, where Newton
+//! from the threshold runs finds only the stable cycle `sigma = 0.760`), and none at `a1 = 10.9`
+//! (touch, `sigma = 0.90`); the stable touch branch 1 is confirmed at `a1 = 31.0, 50.7, 69.5`
+//! within 2.4 % in `sigma` and 2.8 % in `w` (the first not periodic; the exact orbits of the other
+//! two are stable, `rho` 0.822 and 0.784). At 45 deg the single branch is confirmed at
+//! `a1 = 24.9` (1.0 %, 1.2 %; not periodic, its exact orbit unstable with `rho = 1.093`) and
+//! `a1 = 61.2` (0.9 %, 0.3 %; stable, `rho = 0.893`); its unstable dwell point at `a1 = 12.2`
+//! shows no threshold in the bracket `(0.25, 2) sigma` with 200 s runs.
+//!
+//! # References
+//!
+//! H. C. Lester, NASA TN D-3035 (1965), the analog-computer section and figures 10-13.
+
+// Exact comparisons with the stop angle are intended: resets put `beta` exactly on the stop.
+#![allow(clippy::float_cmp)]
+
+use crate::error::{require_positive, Error, Result};
+use crate::orbit::{
+    orbit_from_run, orbit_near_start, saddle_between, OrbitSettings, OrbitStability, PeriodicOrbit,
+};
+use crate::simulate::*;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// A limit cycle predicted by harmonic balance (eq. 28), to be checked by simulation with
+/// [`verify`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PredictedCycle {
+    /// Rate gain `a1`, s, of the loop the prediction belongs to.
+    pub a1: f64,
+    /// Predicted amplitude ratio `sigma = beta0 / beta_l`.
+    pub sigma: f64,
+    /// Predicted frequency, rad/s.
+    pub w: f64,
+    /// Whether harmonic balance classifies the cycle as stable.
+    pub stable: bool,
+}
+
+/// How a predicted cycle agrees with the simulation ([`verify`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Agreement {
+    /// Stable prediction: the run from the linearised cycle settles to a limit cycle with `sigma`
+    /// and `w` within the tolerance.
+    Confirmed,
+    /// Stable prediction: the run settles to a sustained oscillation that is not periodic (e.g. the
+    /// switching of `beta_l = 90 deg`) whose fundamental over the window is within the tolerance.
+    ConfirmedNotPeriodic,
+    /// Stable prediction: the run settles to an oscillation, but `sigma` or `w` is off by more than
+    /// the tolerance.
+    Mismatch,
+    /// Stable prediction: the run goes to equilibrium or diverges.
+    NotSustained,
+    /// Unstable prediction: a threshold between two outcomes was found by bisection on the start
+    /// amplitude (reported as `threshold_sigma`).
+    ThresholdFound,
+    /// Unstable prediction: the same outcome on both sides (no threshold in the bracket).
+    NoThreshold,
+}
+
+/// Bisection runs allowed beyond `max_runs` when the saddle is to be found.
+const SADDLE_RUNS: usize = 40;
+
+/// Settings of [`verify`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct VerifySettings {
+    /// Relative tolerance on `sigma` and `w` for [`Agreement::Confirmed`] (default 0.1).
+    pub rel_tol: f64,
+    /// Bracket of the start amplitude for unstable cycles, as multiples of the predicted `sigma`
+    /// (default `(0.25, 2.0)`).
+    pub bracket: (f64, f64),
+    /// Relative width at which the bisection stops (default 1e-3).
+    pub bisection_tol: f64,
+    /// Largest number of simulations per bisection (default 30).
+    pub max_runs: usize,
+    /// Whether to find the exact periodic orbit of each row ([`crate::orbit`]; default true).
+    pub find_orbits: bool,
+    /// Unstable predictions with `find_orbits`: the bisection goes on to this relative width (at
+    /// most 40 more runs than `max_runs`) before the saddle is looked for between the runs on
+    /// either side (default 1e-9).
+    pub saddle_bisection_tol: f64,
+    /// Settings of that search.
+    pub orbit: OrbitSettings,
+}
+
+impl Default for VerifySettings {
+    fn default() -> Self {
+        Self {
+            rel_tol: 0.1,
+            bracket: (0.25, 2.0),
+            bisection_tol: 1e-3,
+            max_runs: 30,
+            find_orbits: true,
+            saddle_bisection_tol: 1e-9,
+            orbit: OrbitSettings::default(),
+        }
+    }
+}
+
+/// One row of the predicted-versus-simulated table of [`verify`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VerifyRow {
+    /// The prediction.
+    pub predicted: PredictedCycle,
+    /// The verdict.
+    pub verdict: Agreement,
+    /// Stable predictions: the simulation started on the linearised cycle.
+    pub simulated: Option<SimResult>,
+    /// `sigma_simulated / sigma_predicted - 1`: for a stable prediction the settled run's
+    /// fundamental, for an unstable one the saddle cycle measured at the threshold ([`Self::orbit`]).
+    pub sigma_error: Option<f64>,
+    /// `w_simulated / w_predicted - 1`, as [`Self::sigma_error`].
+    pub w_error: Option<f64>,
+    /// Unstable predictions: the start amplitude (as `sigma`) at which the outcome changes.
+    pub threshold_sigma: Option<f64>,
+    /// Unstable predictions: the outcomes below and above the threshold.
+    pub threshold_outcomes: Option<(Outcome, Outcome)>,
+    /// Describing-function branch of the prediction, when it came from [`verify_balance`].
+    pub branch: Option<String>,
+    /// The exact periodic orbit of the simulated motion ([`crate::orbit`]), with its Floquet
+    /// multipliers: for a stable prediction the orbit near the end of the run (Newton from its
+    /// last section crossing; for a run that does not settle, the unstable orbit it wanders
+    /// around; for a run that decays or diverges, the orbit near its start, if any); for an
+    /// unstable prediction the saddle cycle between the runs just below and just
+    /// above the threshold ([`crate::orbit::saddle_between`]).
+    pub orbit: Option<PeriodicOrbit>,
+    /// Why [`Self::orbit`] is absent, when it was looked for.
+    pub orbit_note: Option<String>,
+    /// `orbit.sigma / sigma_predicted - 1`.
+    pub orbit_sigma_error: Option<f64>,
+    /// `orbit.w / w_predicted - 1`.
+    pub orbit_w_error: Option<f64>,
+    /// Whether the Floquet stability of [`Self::orbit`] agrees with the predicted stability
+    /// (the harmonic-balance rule of figure 6 checked without the describing function).
+    pub stability_agrees: Option<bool>,
+}
+
+/// Checks predicted limit cycles by simulation (the paper's analog-computer checkpoints).
+///
+/// For each prediction, the loop of `base` with `a1` replaced by the prediction's:
+///
+/// - **stable** cycles: start on the linearised cycle ([`near_cycle_initial`]), simulate for
+///   `base.t_end`, and compare the measured `sigma` and `w` with the prediction;
+/// - **unstable** cycles: bisect ([`bisect_threshold`]) on the amplitude of the linearised-cycle
+///   start, `k sigma` for `k` in `settings.bracket`, for the size at which the outcome changes; an
+///   unstable cycle separates two basins, so the threshold should lie near the predicted `sigma`.
+///   With `settings.find_orbits` the bisection goes on to `saddle_bisection_tol` (so the
+///   threshold is known that much better) and the saddle
+///   cycle between the runs on either side is found ([`crate::orbit::saddle_between`]); its
+///   `sigma`, `w` give the row's `sigma_error`, `w_error`.
+///
+/// With `settings.find_orbits` (the default) every row also gets the exact periodic orbit of its
+/// motion ([`VerifyRow::orbit`], or the reason there is none in [`VerifyRow::orbit_note`]) and
+/// whether its Floquet stability agrees with the prediction.
+///
+/// Predictions run in parallel on the rayon pool; rows come back in input order and do not depend
+/// on the number of threads.
+///
+/// # Errors
+///
+/// An invalid `base` or prediction ([`Error::InvalidParameter`]), or a failed simulation.
+pub fn verify(
+    base: &SimConfig,
+    cycles: &[PredictedCycle],
+    settings: &VerifySettings,
+) -> Result<Vec<VerifyRow>> {
+    base.validate()?;
+    require_positive("rel_tol", settings.rel_tol)?;
+    let (k_lo, k_hi) = settings.bracket;
+    if !(k_lo.is_finite() && k_hi.is_finite() && 0.0 < k_lo && k_lo < k_hi) {
+        return Err(Error::invalid(
+            "bracket",
+            k_lo,
+            format!("must satisfy 0 < lo < hi (hi = {k_hi})"),
+        ));
+    }
+    cycles
+        .par_iter()
+        .map(|c| verify_one(base, c, settings))
+        .collect()
+}
+
+fn verify_one(base: &SimConfig, c: &PredictedCycle, vs: &VerifySettings) -> Result<VerifyRow> {
+    require_positive("sigma", c.sigma)?;
+    require_positive("w", c.w)?;
+    if !c.a1.is_finite() {
+        return Err(Error::invalid("a1", c.a1, "must be a finite number"));
+    }
+    let mut cfg = base.clone();
+    cfg.a1 = c.a1;
+    cfg.disturbance = Disturbance::None;
+    let mut row = VerifyRow {
+        predicted: *c,
+        verdict: Agreement::NoThreshold,
+        simulated: None,
+        sigma_error: None,
+        w_error: None,
+        threshold_sigma: None,
+        threshold_outcomes: None,
+        branch: None,
+        orbit: None,
+        orbit_note: None,
+        orbit_sigma_error: None,
+        orbit_w_error: None,
+        stability_agrees: None,
+    };
+    if c.stable {
+        cfg.initial = near_cycle_initial(&cfg, c.sigma, c.w)?;
+        let run = simulate(&cfg)?;
+        let r = run.result.clone();
+        if vs.find_orbits {
+            let found = if matches!(r.outcome, Outcome::LimitCycle | Outcome::Oscillation) {
+                orbit_from_run(&cfg, &run, &vs.orbit)
+            } else {
+                // The run left the predicted cycle: is there an exact orbit near its start?
+                orbit_near_start(&cfg, &run, 2.0 * PI / c.w, &vs.orbit)
+            };
+            record_orbit(&mut row, found);
+        }
+        row.verdict = match (r.outcome, r.sigma, r.w) {
+            (o @ (Outcome::LimitCycle | Outcome::Oscillation), Some(s), Some(w)) => {
+                let es = s / c.sigma - 1.0;
+                let ew = w / c.w - 1.0;
+                row.sigma_error = Some(es);
+                row.w_error = Some(ew);
+                if es.abs() > vs.rel_tol || ew.abs() > vs.rel_tol {
+                    Agreement::Mismatch
+                } else if o == Outcome::LimitCycle {
+                    Agreement::Confirmed
+                } else {
+                    Agreement::ConfirmedNotPeriodic
+                }
+            }
+            _ => Agreement::NotSustained,
+        };
+        row.simulated = Some(r);
+    } else {
+        let make = |k: f64| -> Result<SimConfig> {
+            let mut x = cfg.clone();
+            x.initial = near_cycle_initial(&cfg, k * c.sigma, c.w)?;
+            Ok(x)
+        };
+        // With the saddle search the bisection goes on to `saddle_bisection_tol`: closer to the
+        // threshold the runs either side follow the saddle for longer.
+        let (tol, runs) = if vs.find_orbits {
+            (
+                vs.bisection_tol.min(vs.saddle_bisection_tol),
+                vs.max_runs + SADDLE_RUNS,
+            )
+        } else {
+            (vs.bisection_tol, vs.max_runs)
+        };
+        match bisect_threshold(make, vs.bracket.0, vs.bracket.1, tol, runs) {
+            Ok(t) => {
+                row.verdict = Agreement::ThresholdFound;
+                row.threshold_sigma = Some(0.5 * (t.lower + t.upper) * c.sigma);
+                row.threshold_outcomes = Some((t.below, t.above));
+                if vs.find_orbits {
+                    let found =
+                        saddle_between(&cfg, &t.lower_crossings, &t.upper_crossings, &vs.orbit);
+                    record_orbit(&mut row, found);
+                    row.sigma_error = row.orbit_sigma_error;
+                    row.w_error = row.orbit_w_error;
+                }
+            }
+            Err(Error::NoConvergence { .. }) => row.verdict = Agreement::NoThreshold,
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(row)
+}
+
+/// Puts a found orbit (or the reason there is none) into `row`.
+fn record_orbit(row: &mut VerifyRow, found: Result<PeriodicOrbit>) {
+    match found {
+        Ok(o) => {
+            let p = &row.predicted;
+            row.orbit_sigma_error = Some(o.sigma / p.sigma - 1.0);
+            row.orbit_w_error = Some(o.w / p.w - 1.0);
+            row.stability_agrees = Some((o.stability == OrbitStability::Stable) == p.stable);
+            row.orbit = Some(o);
+        }
+        Err(e) => row.orbit_note = Some(e.to_string()),
+    }
+}
+
+/// [`verify`] along the harmonic-balance predictions of [`crate::balance`]: for each rate gain in
+/// `a1s`, every limit cycle that [`crate::balance::limit_cycles`] finds for the engine describing
+/// function ([`crate::balance::EngineDf`], default branch) in the default search box, with the loop,
+/// vehicle and stop angle of `base`; cycles of indeterminate stability (folds) are skipped. Rows
+/// in the order of `a1s`, then ascending `sigma`, each naming its describing-function branch.
+///
+/// # Errors
+///
+/// Those of [`verify`], of the describing-function table (`xi` must lie in (0, 1) for it) and of
+/// the harmonic-balance search.
+pub fn verify_balance(
+    base: &SimConfig,
+    a1s: &[f64],
+    settings: &VerifySettings,
+) -> Result<Vec<VerifyRow>> {
+    use crate::balance::{limit_cycles, DfTable, EngineDf, LinearPart, SearchBox, Stability};
+    base.validate()?;
+    let engine = EngineDf::new(base.xi, base.wn, base.beta_limit_deg)?;
+    let table = DfTable::new(&engine, SearchBox::default())?;
+    let plant = base.vehicle.plant()?;
+    let mut predicted = Vec::new();
+    let mut branches = Vec::new();
+    for &a1 in a1s {
+        if !a1.is_finite() {
+            return Err(Error::invalid("a1", a1, "must be a finite number"));
+        }
+        let lp = LinearPart::paper(&plant, base.a0, a1);
+        for c in limit_cycles(&table, &lp)?.cycles {
+            let stable = match c.stability {
+                Stability::Stable => true,
+                Stability::Unstable => false,
+                Stability::Indeterminate => continue,
+            };
+            predicted.push(PredictedCycle {
+                a1,
+                sigma: c.sigma,
+                w: c.w,
+                stable,
+            });
+            branches.push(c.branch);
+        }
+    }
+    let mut rows = verify(base, &predicted, settings)?;
+    for (row, b) in rows.iter_mut().zip(branches) {
+        row.branch = Some(b);
+    }
+    Ok(rows)
+}
+
+/// Settings of [`verify_boundaries`]: which boundary points are checked and how long each run is.
+///
+/// The defaults keep the whole figure-12 set (`xi = 0.4`, five `a0`, four `wn`, 50 branches, 150
+/// checked points at `beta_l = 90 deg`) to about 1.1 s on two cores: stable points get one
+/// `stable_t_end = 300 s` run (as `dfstab verify --t-end`; at 150 s more of the touch-branch
+/// cycles are still settling and are labelled [`Outcome::Oscillation`], 52 rather than 33 of 106
+/// stable points, with the fundamental within a few per cent either way); unstable points bisect
+/// with `threshold_t_end = 200 s` runs to a relative width of 1e-2, at most 12 runs (instead of
+/// 1e-3 and 30 of [`VerifySettings::default`]). A shorter threshold run counts slowly diverging
+/// starts as bounded, which moves thresholds (see "Thresholds depend on the run length" in the
+/// module docs); lengthen both for a careful check of a single point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoundaryVerifySettings {
+    /// Largest rate gain traced, s (as `dfstab boundaries --a1-max`).
+    pub a1_max: f64,
+    /// Points checked per branch at most, evenly spaced in arclength (default 3).
+    pub points_per_branch: usize,
+    /// Points with `sigma` below this are skipped (the `sigma -> 0` end on the linear boundary,
+    /// where the cycle is tiny and its basin degenerate; default 0.05).
+    pub sigma_min: f64,
+    /// Simulated time of a stable-point run, s (default 300).
+    pub stable_t_end: f64,
+    /// Simulated time of each bisection run of an unstable point, s (default 200).
+    pub threshold_t_end: f64,
+    /// Tolerance, bracket and bisection limits (defaults: `rel_tol` 0.1, bracket `(0.25, 2)`,
+    /// `bisection_tol` 1e-2, `max_runs` 12).
+    pub verify: VerifySettings,
+}
+
+impl Default for BoundaryVerifySettings {
+    fn default() -> Self {
+        Self {
+            a1_max: 80.0,
+            points_per_branch: 3,
+            sigma_min: 0.05,
+            stable_t_end: 300.0,
+            threshold_t_end: 200.0,
+            verify: VerifySettings {
+                bisection_tol: 1e-2,
+                max_runs: 12,
+                ..VerifySettings::default()
+            },
+        }
+    }
+}
+
+/// One row of [`verify_boundaries`]: a boundary point with its `(a0, wn, branch)` context.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BoundaryVerifyRow {
+    /// Attitude gain of the curve.
+    pub a0: f64,
+    /// Engine natural frequency of the curve, rad/s.
+    pub wn: f64,
+    /// Index of the branch in [`crate::balance::BoundaryCurves::branches`].
+    pub branch_index: usize,
+    /// Index of the point along the branch.
+    pub point_index: usize,
+    /// Describing-function branch label of the point (`touch`, `dwell`, ...).
+    pub df_branch: String,
+    /// Unstable points: `threshold_sigma / sigma_predicted - 1` (the bisection's basin boundary
+    /// against the predicted saddle amplitude).
+    pub threshold_error: Option<f64>,
+    /// The check itself (prediction, verdict, simulated result, relative differences).
+    #[serde(flatten)]
+    pub row: VerifyRow,
+}
+
+/// Picks up to `n` indices of `pts` (eligible ones only), evenly spaced in arclength in
+/// `(sigma, ln w, a1 / 10)`, in order along the branch and without repeats.
+fn pick_points(pts: &[crate::balance::CurvePoint], sigma_min: f64, n: usize) -> Vec<usize> {
+    use crate::balance::Stability;
+    let ok: Vec<usize> = (0..pts.len())
+        .filter(|&i| {
+            let p = &pts[i];
+            p.sigma >= sigma_min
+                && p.stability != Stability::Indeterminate
+                && p.sigma.is_finite()
+                && p.w > 0.0
+        })
+        .collect();
+    if ok.is_empty() || n == 0 {
+        return Vec::new();
+    }
+    let mut s = vec![0.0; ok.len()];
+    for k in 1..ok.len() {
+        let (p, q) = (&pts[ok[k - 1]], &pts[ok[k]]);
+        let d = ((q.sigma - p.sigma).powi(2)
+            + (q.w.ln() - p.w.ln()).powi(2)
+            + ((q.a1 - p.a1) / 10.0).powi(2))
+        .sqrt();
+        s[k] = s[k - 1] + d;
+    }
+    let total = s[ok.len() - 1];
+    let mut out: Vec<usize> = Vec::new();
+    for j in 0..n {
+        let target = total * (j as f64 + 0.5) / n as f64;
+        let k = (0..ok.len())
+            .min_by(|&a, &b| (s[a] - target).abs().total_cmp(&(s[b] - target).abs()))
+            .unwrap_or(0);
+        if !out.contains(&ok[k]) {
+            out.push(ok[k]);
+        }
+    }
+    out
+}
+
+/// [`verify`] along the nonlinear stability boundaries of [`crate::balance::boundaries`] (figures
+/// 12-13): traces the boundary branches for `base.xi`, every `a0` in `a0s` and `wn` in `wns`
+/// (engine describing function [`crate::balance::EngineDf`] at `base.beta_limit_deg`, default
+/// search box, `settings.a1_max`), picks up to `settings.points_per_branch` points per branch
+/// ([`BoundaryVerifySettings`]: evenly in arclength, skipping `sigma < sigma_min` and points of
+/// indeterminate stability), and checks each with the loop and vehicle of `base` (its `a0`, `wn`,
+/// `a1` and `t_end` replaced): stable points by a run from the linearised cycle, unstable ones by
+/// bisection on the start amplitude.
+///
+/// All points run in parallel on the rayon pool; rows come back ordered by `wn`, then `a0` (the
+/// order of [`crate::balance::boundaries`]), branch and point, independent of the thread count.
+/// `progress(done, total)` is called once per checked point (from the worker threads).
+///
+/// # Errors
+///
+/// Those of [`verify`] and of [`crate::balance::boundaries`] (`xi` in (0, 1), positive `wn`, ...).
+pub fn verify_boundaries(
+    base: &SimConfig,
+    a0s: &[f64],
+    wns: &[f64],
+    settings: &BoundaryVerifySettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<BoundaryVerifyRow>> {
+    use crate::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox, Stability};
+    base.validate()?;
+    require_positive("stable_t_end", settings.stable_t_end)?;
+    require_positive("threshold_t_end", settings.threshold_t_end)?;
+    let vs = &settings.verify;
+    require_positive("rel_tol", vs.rel_tol)?;
+    let (k_lo, k_hi) = vs.bracket;
+    if !(k_lo.is_finite() && k_hi.is_finite() && 0.0 < k_lo && k_lo < k_hi) {
+        return Err(Error::invalid(
+            "bracket",
+            k_lo,
+            format!("must satisfy 0 < lo < hi (hi = {k_hi})"),
+        ));
+    }
+    let plant = base.vehicle.plant()?;
+    let opts = ContinuationOptions {
+        a1_max: settings.a1_max,
+        ..ContinuationOptions::default()
+    };
+    let (xi, bl) = (base.xi, base.beta_limit_deg);
+    let curves = boundaries(
+        |wn| EngineDf::new(xi, wn, bl),
+        &plant,
+        xi,
+        a0s,
+        wns,
+        SearchBox::default(),
+        &opts,
+        &|| {},
+    )?;
+    // (config, prediction, a0, wn, branch, point, df label)
+    let mut jobs = Vec::new();
+    for c in &curves {
+        for (bi, b) in c.branches.iter().enumerate() {
+            for pi in pick_points(&b.points, settings.sigma_min, settings.points_per_branch) {
+                let p = &b.points[pi];
+                let stable = p.stability == Stability::Stable;
+                let mut cfg = base.clone();
+                cfg.a0 = c.a0;
+                cfg.wn = c.wn;
+                cfg.t_end = if stable {
+                    settings.stable_t_end
+                } else {
+                    settings.threshold_t_end
+                };
+                let pred = PredictedCycle {
+                    a1: p.a1,
+                    sigma: p.sigma,
+                    w: p.w,
+                    stable,
+                };
+                jobs.push((cfg, pred, c.a0, c.wn, bi, pi, p.branch.clone()));
+            }
+        }
+    }
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = jobs.len();
+    jobs.par_iter()
+        .map(|(cfg, pred, a0, wn, bi, pi, label)| {
+            cfg.validate()?;
+            let mut row = verify_one(cfg, pred, vs)?;
+            row.branch = Some(label.clone());
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(k, total);
+            Ok(BoundaryVerifyRow {
+                a0: *a0,
+                wn: *wn,
+                branch_index: *bi,
+                point_index: *pi,
+                df_branch: label.clone(),
+                threshold_error: row.threshold_sigma.map(|t| t / pred.sigma - 1.0),
+                row,
+            })
+        })
+        .collect()
+}
