@@ -41,12 +41,17 @@ create_exception!(
 
 /// The library's error as the Python exception a user expects.
 fn err(e: Error) -> PyErr {
-    match e {
+    // The kind of the innermost error decides; the message keeps the context.
+    let mut inner = &e;
+    while let Error::Context { source, .. } = inner {
+        inner = source;
+    }
+    match inner {
         Error::InvalidParameter { .. } | Error::Vehicle(_) | Error::LoopFile { .. } => {
             PyValueError::new_err(e.to_string())
         }
         Error::NoConvergence { .. } => ConvergenceError::new_err(e.to_string()),
-        Error::Numerical { .. } => PyRuntimeError::new_err(e.to_string()),
+        Error::Numerical { .. } | Error::Context { .. } => PyRuntimeError::new_err(e.to_string()),
     }
 }
 

@@ -33,6 +33,14 @@ pub enum Error {
         /// What is wrong, naming the key.
         detail: String,
     },
+    /// An error with what was being computed when it happened.
+    #[error("{what}: {source}")]
+    Context {
+        /// What was being computed.
+        what: String,
+        /// The error.
+        source: Box<Error>,
+    },
     /// An iterative solver stopped without meeting its tolerance.
     #[error("{solver} did not converge: {detail}")]
     NoConvergence {

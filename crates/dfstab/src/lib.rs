@@ -54,6 +54,9 @@
 //! 15. [`time`]: the general loop in the time domain: every element's modes, events and resets, the
 //!     simulation with outcome detection, and exact periodic orbits with Floquet multipliers.
 //!
+//! [`paper`] is the reproduction driver behind `dfstab report`: every figure's data and the
+//! comparison with the numbers the paper states.
+//!
 //! # Units
 //!
 //! Time in seconds, frequencies in rad/s, angles in radians inside the library unless a name ends in
@@ -76,6 +79,7 @@ pub mod lti;
 pub mod nonlinearity;
 pub mod ode;
 pub mod orbit;
+pub mod paper;
 pub mod plant;
 pub mod poly;
 pub mod ratelimit;

@@ -3,8 +3,8 @@
 //! figure, `results.json`, `checkpoints.csv` (the simulation checkpoints, [`checkpoint_table`])
 //! and `index.html` ([`crate::report_html`]).
 
-pub mod checks;
-pub mod results;
+pub use dfstab::paper as results;
+pub use dfstab::paper::checks;
 
 use std::path::PathBuf;
 

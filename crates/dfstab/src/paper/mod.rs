@@ -1,5 +1,7 @@
-//! The report's result struct: every number a figure, a table or `results.json` shows, computed once
-//! from the library's analyses. Plots and the HTML page only read a [`Results`].
+//! The paper's reproduction driver: every number a figure, a table or `results.json` of
+//! `dfstab report` shows, computed once from the library's analyses ([`compute`]), and the
+//! comparison with the numbers the paper states ([`checks`]). The CLI's plots and HTML page, and the
+//! Python package, only read a [`Results`].
 //!
 //! Analyses are `Option` fields where they may be missing (harmonic balance: `worked`, `fig10`,
 //! `fig11`, `boundaries`; the closed-loop simulation checkpoints, `checkpoints`); a figure or
@@ -7,29 +9,31 @@
 
 use std::f64::consts::PI;
 
-use anyhow::Context;
-use dfstab::actuator::{steady_state, EngineParams};
-use dfstab::balance::{
+use crate::actuator::{steady_state, EngineParams};
+use crate::balance::{
     boundaries, case, overlay, region_map, BoundaryCurves, Case, ContinuationOptions, DfTable,
     EngineDf, LinearPart, Overlay, RegionMap, SearchBox, Stability, Verdict,
 };
-use dfstab::describing::{figure5_paper, Figure5};
-use dfstab::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
-use dfstab::linear::{
+use crate::describing::{figure5_paper, Figure5};
+use crate::error::{Error, Result};
+use crate::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
+use crate::linear::{
     boundary_curve, gain_phase, linear_open_loop, log_grid, margins, max_stable_a0, open_loop_g,
     root_locus, stable_set, BoundaryPoint, GainPhasePoint, LoopParams, Margins, MaxA0, RootLocus,
     StableSet,
 };
-use dfstab::simulate::SimConfig;
-use dfstab::vehicle::Vehicle;
-use dfstab::verify::{
+use crate::simulate::SimConfig;
+use crate::vehicle::Vehicle;
+use crate::verify::{
     verify_balance, verify_boundaries, BoundaryVerifyRow, BoundaryVerifySettings, VerifyRow,
     VerifySettings,
 };
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::checks::{self, Check};
+pub mod checks;
+
+use checks::Check;
 
 /// What the report computes: every parameter of every analysis, in one place.
 #[derive(Debug, Clone, Serialize)]
@@ -246,7 +250,7 @@ pub struct WorkedCase {
 }
 
 /// Harmonic balance at each `(beta_l, a1)` of `par.worked_cases` (one `N` table per stop angle).
-fn worked_cases(plant: &dfstab::tf::Tf, par: &Parameters) -> anyhow::Result<Vec<WorkedCase>> {
+fn worked_cases(plant: &crate::tf::Tf, par: &Parameters) -> Result<Vec<WorkedCase>> {
     let (xi, wn, a0) = (par.loop_xi, par.loop_wn, par.gain_phase_a0);
     par.worked_cases
         .par_iter()
@@ -301,7 +305,7 @@ pub struct Fig10Part {
     pub cycles: Vec<Fig10Cycle>,
 }
 
-fn fig10_part(plant: &dfstab::tf::Tf, par: &Parameters, a1: f64) -> anyhow::Result<Fig10Part> {
+fn fig10_part(plant: &crate::tf::Tf, par: &Parameters, a1: f64) -> Result<Fig10Part> {
     let (xi, wn, a0, beta) = (
         par.loop_xi,
         par.loop_wn,
@@ -371,7 +375,7 @@ pub struct BoundarySet {
     pub curves: Vec<BoundaryCurves>,
 }
 
-fn boundary_set(plant: &dfstab::tf::Tf, par: &Parameters, xi: f64) -> anyhow::Result<BoundarySet> {
+fn boundary_set(plant: &crate::tf::Tf, par: &Parameters, xi: f64) -> Result<BoundarySet> {
     let beta = par.beta_limit_deg;
     let opts = ContinuationOptions {
         a1_max: par.boundary_a1_max,
@@ -406,11 +410,11 @@ pub struct Checkpoint {
     pub row: BoundaryVerifyRow,
 }
 
-fn checkpoints(vehicle: &Vehicle, par: &Parameters) -> anyhow::Result<Vec<Checkpoint>> {
+fn checkpoints(vehicle: &Vehicle, par: &Parameters) -> Result<Vec<Checkpoint>> {
     let sets = par
         .checkpoint_xi
         .par_iter()
-        .map(|&xi| -> anyhow::Result<Vec<Checkpoint>> {
+        .map(|&xi| -> Result<Vec<Checkpoint>> {
             let (Some(&wn), Some(&a0)) = (par.boundary_wn.first(), par.boundary_a0.first()) else {
                 return Ok(Vec::new());
             };
@@ -431,7 +435,7 @@ fn checkpoints(vehicle: &Vehicle, par: &Parameters) -> anyhow::Result<Vec<Checkp
             .with_context(|| format!("simulation checkpoints for xi = {xi}"))?;
             Ok(rows.into_iter().map(|row| Checkpoint { xi, row }).collect())
         })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+        .collect::<Result<Vec<_>>>()?;
     Ok(sets.into_iter().flatten().collect())
 }
 
@@ -447,11 +451,11 @@ pub struct WorkedVerify {
     pub row: VerifyRow,
 }
 
-fn worked_verify(vehicle: &Vehicle, par: &Parameters) -> anyhow::Result<Vec<WorkedVerify>> {
+fn worked_verify(vehicle: &Vehicle, par: &Parameters) -> Result<Vec<WorkedVerify>> {
     let sets =
         par.worked_cases
             .par_iter()
-            .map(|&(bl, a1)| -> anyhow::Result<Vec<WorkedVerify>> {
+            .map(|&(bl, a1)| -> Result<Vec<WorkedVerify>> {
                 let mut base = SimConfig::new(par.loop_xi, par.loop_wn, par.gain_phase_a0, a1);
                 base.vehicle = vehicle.clone();
                 base.beta_limit_deg = bl;
@@ -466,7 +470,7 @@ fn worked_verify(vehicle: &Vehicle, par: &Parameters) -> anyhow::Result<Vec<Work
                     })
                     .collect())
             })
-            .collect::<anyhow::Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>>>()?;
     Ok(sets.into_iter().flatten().collect())
 }
 
@@ -496,7 +500,7 @@ fn uniform(first: f64, last: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-fn fig11(plant: &dfstab::tf::Tf, par: &Parameters) -> anyhow::Result<Fig11> {
+fn fig11(plant: &crate::tf::Tf, par: &Parameters) -> Result<Fig11> {
     let (xi, wn, a0) = par.fig11_case;
     let beta = par.beta_limit_deg;
     let nl = EngineDf::new(xi, wn, beta)?;
@@ -590,14 +594,14 @@ fn split_branches(wn: f64, points: Vec<BoundaryPoint>, ratio: f64) -> Vec<Bounda
     out
 }
 
-fn fig8_part(plant: &dfstab::tf::Tf, par: &Parameters, xi: f64) -> anyhow::Result<Fig8Part> {
+fn fig8_part(plant: &crate::tf::Tf, par: &Parameters, xi: f64) -> Result<Fig8Part> {
     let (w0, w1, n) = par.fig8_w_range;
     let ws = log_grid(w0, w1, n)?;
     let ratio = ws[1] / ws[0];
     let per_wn: Vec<(Vec<BoundaryBranch>, MaxA0, Vec<StableSet>)> = par
         .fig8_wn
         .par_iter()
-        .map(|&wn| -> anyhow::Result<_> {
+        .map(|&wn| -> Result<_> {
             let branches = split_branches(wn, boundary_curve(plant, xi, wn, &ws), ratio);
             let a0 = max_stable_a0(plant, xi, wn)
                 .with_context(|| format!("largest stable a0 for xi = {xi}, wn = {wn}"))?;
@@ -605,10 +609,10 @@ fn fig8_part(plant: &dfstab::tf::Tf, par: &Parameters, xi: f64) -> anyhow::Resul
                 .fig8_a0_checks
                 .iter()
                 .map(|&a0| Ok(stable_set(plant, &LoopParams::new(xi, wn, a0)?)))
-                .collect::<anyhow::Result<Vec<_>>>()?;
+                .collect::<Result<Vec<_>>>()?;
             Ok((branches, MaxA0 { xi, wn, a0 }, sets))
         })
-        .collect::<anyhow::Result<_>>()?;
+        .collect::<Result<_>>()?;
     let mut part = Fig8Part {
         xi,
         branches: Vec::new(),
@@ -634,7 +638,7 @@ fn engine_waveform(
     sigma: f64,
     beta_limit_deg: f64,
     samples: usize,
-) -> anyhow::Result<EngineWaveform> {
+) -> Result<EngineWaveform> {
     let orbit = engine_steady_state(
         xi,
         omega_ratio,
@@ -676,8 +680,8 @@ pub fn compute(
     vehicle: &Vehicle,
     par: &Parameters,
     tick: &(dyn Fn(&str) + Sync),
-) -> anyhow::Result<Results> {
-    dfstab::error::require_open_closed("beta-limit", par.beta_limit_deg, 0.0, 90.0)?;
+) -> Result<Results> {
+    crate::error::require_open_closed("beta-limit", par.beta_limit_deg, 0.0, 90.0)?;
     let plant = vehicle.plant()?;
     let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
 
@@ -694,7 +698,7 @@ pub fn compute(
                                 .fig8_xi
                                 .par_iter()
                                 .map(|&xi| fig8_part(&plant, par, xi))
-                                .collect::<anyhow::Result<Vec<_>>>();
+                                .collect::<Result<Vec<_>>>();
                             tick("figure 8: linear stability boundaries");
                             r
                         },
@@ -713,7 +717,7 @@ pub fn compute(
                                                 par.fig4_samples,
                                             )
                                         })
-                                        .collect::<anyhow::Result<Vec<_>>>();
+                                        .collect::<Result<Vec<_>>>();
                                     tick("figure 4: engine waveforms");
                                     r
                                 },
@@ -729,7 +733,7 @@ pub fn compute(
                 },
                 || {
                     rayon::join(
-                        || -> anyhow::Result<Fig9> {
+                        || -> Result<Fig9> {
                             let (w0, w1, n) = par.gain_phase_w_range;
                             let ws = log_grid(w0, w1, n)?;
                             let curves = par
@@ -751,7 +755,7 @@ pub fn compute(
                         },
                         || {
                             rayon::join(
-                                || -> anyhow::Result<Nichols> {
+                                || -> Result<Nichols> {
                                     let (w0, w1, n) = par.gain_phase_w_range;
                                     let ws = log_grid(w0, w1, n)?;
                                     let mut curves = Vec::new();
@@ -771,7 +775,7 @@ pub fn compute(
                                         margins: ms,
                                     })
                                 },
-                                || -> anyhow::Result<RootLocus> {
+                                || -> Result<RootLocus> {
                                     let (a1_max, n) = par.root_locus_a1;
                                     let r = root_locus(&plant, &loop_p, a1_max, n)?;
                                     tick("root locus");
@@ -797,7 +801,7 @@ pub fn compute(
                                 .fig10_a1
                                 .par_iter()
                                 .map(|&a1| fig10_part(&plant, par, a1))
-                                .collect::<anyhow::Result<Vec<_>>>();
+                                .collect::<Result<Vec<_>>>();
                             tick("figure 10: gain-phase construction");
                             r
                         },
@@ -810,7 +814,7 @@ pub fn compute(
                                 .boundary_xi
                                 .par_iter()
                                 .map(|&xi| boundary_set(&plant, par, xi))
-                                .collect::<anyhow::Result<Vec<_>>>();
+                                .collect::<Result<Vec<_>>>();
                             tick("figures 12-13: nonlinear stability boundaries");
                             r
                         },
@@ -866,3 +870,24 @@ pub fn compute(
 
 /// Number of `tick` calls [`compute`] makes.
 pub const ANALYSES: u64 = 11;
+
+/// Adds what was being computed to an error (the message the CLI prints).
+trait Context<T> {
+    fn context(self, what: &str) -> Result<T>;
+    fn with_context(self, what: impl FnOnce() -> String) -> Result<T>;
+}
+
+impl<T> Context<T> for Result<T> {
+    fn context(self, what: &str) -> Result<T> {
+        self.map_err(|e| Error::Context {
+            what: what.to_string(),
+            source: Box::new(e),
+        })
+    }
+    fn with_context(self, what: impl FnOnce() -> String) -> Result<T> {
+        self.map_err(|e| Error::Context {
+            what: what(),
+            source: Box::new(e),
+        })
+    }
+}

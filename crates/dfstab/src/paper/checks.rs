@@ -9,9 +9,9 @@
 
 use serde::Serialize;
 
-use dfstab::balance::{LimitCycle, Stability};
+use crate::balance::{LimitCycle, Stability};
 
-use super::results::Results;
+use super::Results;
 
 /// Outcome of one comparison.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
