@@ -3,7 +3,13 @@
 //! (issue 10 targets: stable `a1` intervals under 1 ms, harmonic balance at one gain under 5 ms, a
 //! 300 s simulation under 20 ms, an exact orbit under 20 ms).
 //!
-//! Medians: see the closing note of issue 10 (recorded there with the machine load at the time).
+//! Medians recorded 2026-12-15 on the shared 2-core machine (load average about 2.5-3, one other
+//! build running; `--warm-up-time 1 --measurement-time 4`): `loop12_stable_a1_intervals` 14.5 us,
+//! `loop12_harmonic_balance_one_gain` 0.43 ms (table of N built once), `loop12_simulate_300s`
+//! 50.4 ms (13 682 accepted DOP853 steps at rtol 1e-10, 173 events: about 3.7 us a step with the
+//! 16-slot state; the 20 ms target is missed, the step count is set by the accuracy on the 33 rad/s
+//! bending mode and the 50 rad/s filter), `loop12_exact_orbit_from_its_point` 6.9 ms (exact
+//! monodromy with saltation matrices).
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};
