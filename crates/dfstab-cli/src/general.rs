@@ -414,14 +414,19 @@ fn initial(tl: &dfstab::time::TimeLoop, x0: Option<&NumList>) -> Result<Vec<f64>
     Ok(init)
 }
 
-/// `simulate --loop`: one run of the loop, its outcome and measured oscillation.
-pub fn simulate_loop(
+/// The loop and one time-domain run per gain of `--gain` (counted against the limits first).
+type Runs = Vec<(
+    f64,
+    dfstab::time::TimeLoop,
+    dfstab::time::sim::TimeSimulation,
+)>;
+
+fn runs(
     spec: &LoopSpec,
     arg: &LoopFileArg,
     t_end: f64,
     x0: Option<&NumList>,
-    fmt: Format,
-) -> Result<()> {
+) -> Result<(Loop, Runs)> {
     let base = spec.build()?;
     let gains = arg.checked_gains(&base, None, crate::limits::CURVES)?;
     let wn = match base.element {
@@ -434,8 +439,24 @@ pub fn simulate_loop(
         let tl = base.with_gain(k).time_loop()?;
         let init = initial(&tl, x0)?;
         let run = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
-        out.push((k, run.result));
+        out.push((k, tl, run));
     }
+    Ok((base, out))
+}
+
+/// `simulate --loop`: one run of the loop, its outcome and measured oscillation.
+pub fn simulate_loop(
+    spec: &LoopSpec,
+    arg: &LoopFileArg,
+    t_end: f64,
+    x0: Option<&NumList>,
+    fmt: Format,
+) -> Result<()> {
+    let (base, runs) = runs(spec, arg, t_end, x0)?;
+    let out: Vec<_> = runs
+        .into_iter()
+        .map(|(k, _, run)| (k, run.result))
+        .collect();
     match fmt {
         Format::Json => common::print(&common::to_json(&serde_json::json!({
             "loop": describe(&base),
@@ -489,18 +510,9 @@ pub fn orbit_loop(
     x0: Option<&NumList>,
     fmt: Format,
 ) -> Result<()> {
-    let base = spec.build()?;
-    let gains = arg.checked_gains(&base, None, crate::limits::CURVES)?;
-    let wn = match base.element {
-        dfstab::nonlinearity::Element::Engine { wn, .. } => wn,
-        _ => 1.0,
-    };
-    crate::limits::check_run("t-end", t_end, wn)?;
+    let (base, runs) = runs(spec, arg, t_end, x0)?;
     let mut out = Vec::new();
-    for &k in &gains {
-        let tl = base.with_gain(k).time_loop()?;
-        let init = initial(&tl, x0)?;
-        let run = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
+    for (k, tl, run) in runs {
         let o = orbit_from_run(&tl, &run, &OrbitSettings::default())
             .with_context(|| format!("exact orbit at {} = {k}", base.gain.name))?;
         out.push((k, o));
