@@ -246,4 +246,23 @@ fn bad_loop_files_are_one_line_and_exit_2() {
         &SAT.replace("\"saturation\"\nlimit = 1.0", "\"relay\""),
     );
     assert_bad(&["linear", "--loop", &relay], "small-signal");
+    // Regression: a breakpoint of 1e-300 put the log-spaced search grid into underflow (an
+    // `amplitude = 0` message the user never typed), and a leading denominator coefficient of
+    // 1e-300 overflowed the realisation into a message about `c`.
+    let tiny = write(
+        d,
+        "tiny.toml",
+        &SAT.replace("limit = 1.0", "limit = 1e-300"),
+    );
+    assert_bad(&["limit-cycles", "--loop", &tiny], "amplitude range");
+    assert_bad(&["boundaries", "--loop", &tiny], "amplitude range");
+    let lead = write(
+        d,
+        "lead.toml",
+        &SAT.replace(
+            "den = [1.0, 3.0, 2.0, 0.0]",
+            "den = [1e-300, 3.0, 2.0, 0.0]",
+        ),
+    );
+    assert_bad(&["simulate", "--loop", &lead], "leading coefficient");
 }

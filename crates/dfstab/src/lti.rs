@@ -202,6 +202,13 @@ impl StateSpace {
         let lead = tf.den.leading();
         let a_c: Vec<f64> = (0..=n).map(|i| tf.den.coeff(i) / lead).collect();
         let b_c: Vec<f64> = (0..=n).map(|i| tf.num.coeff(i) / lead).collect();
+        if let Some(v) = a_c.iter().chain(&b_c).find(|v| !v.is_finite()) {
+            return Err(Error::invalid(
+                "den",
+                lead,
+                format!("leading coefficient too small against the others: the realisation overflows (a coefficient over it is {v})"),
+            ));
+        }
         let d = b_c[n];
         let mut a = DMatrix::zeros(n, n);
         for i in 0..n.saturating_sub(1) {

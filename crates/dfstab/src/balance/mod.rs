@@ -302,6 +302,21 @@ impl SearchBox {
     pub fn validate(&self) -> Result<()> {
         require_positive("sigma-min", self.sigma_min)?;
         require_positive("w-min", self.w_min)?;
+        // The grid is log-spaced: ends far from 1 underflow or overflow on the way.
+        for (name, v) in [
+            ("amplitude range (sigma-min)", self.sigma_min),
+            ("amplitude range (sigma-max)", self.sigma_max),
+            ("frequency range (w-min)", self.w_min),
+            ("frequency range (w-max)", self.w_max),
+        ] {
+            if !(1e-150..=1e150).contains(&v) {
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    "must be in [1e-150, 1e150] (for a loop file: the nonlinearity's limit, level or gap, or L's poles, are outside the supported range)",
+                ));
+            }
+        }
         if !(self.sigma_max > self.sigma_min && self.sigma_max.is_finite()) {
             return Err(Error::invalid(
                 "sigma-max",
