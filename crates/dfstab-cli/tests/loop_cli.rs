@@ -259,7 +259,7 @@ fn bad_loop_files_are_one_line_and_exit_2() {
     let lead = write(
         d,
         "lead.toml",
-        &SAT.replace(
+        &SAT.replace("num = [1.0]", "num = [1e300]").replace(
             "den = [1.0, 3.0, 2.0, 0.0]",
             "den = [1e-300, 3.0, 2.0, 0.0]",
         ),
