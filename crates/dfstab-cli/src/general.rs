@@ -675,3 +675,110 @@ pub fn element_df(
         ),
     }
 }
+
+/// `verify --loop`: every harmonic-balance cycle of the loop at each gain, checked in the time
+/// domain. A stable prediction is run from its linearised cycle ([`Loop::cycle_start`]) for
+/// `t_end` s and the settled motion's fundamental amplitude and frequency compared with it
+/// (`confirmed` within `rel_tol`), with the exact periodic orbit of the run and its Floquet
+/// stability. An unstable prediction (a basin threshold) is listed as `not_checked`: the threshold
+/// bisection runs on the paper's loop only.
+pub fn verify_loop(
+    spec: &LoopSpec,
+    arg: &LoopFileArg,
+    a1: Option<&NumList>,
+    t_end: f64,
+    rel_tol: f64,
+    fmt: Format,
+) -> Result<()> {
+    use dfstab::balance::Stability;
+    use dfstab::simulate::Outcome;
+    let base = spec.build()?;
+    if !(rel_tol.is_finite() && rel_tol > 0.0) {
+        bail!("--rel-tol must be a finite number > 0 (got {rel_tol})");
+    }
+    let gains = arg.checked_gains(&base, a1, crate::limits::CURVES)?;
+    let wn = match base.element {
+        dfstab::nonlinearity::Element::Engine { wn, .. } => wn,
+        _ => 1.0,
+    };
+    crate::limits::check_run("t-end", t_end, wn)?;
+    let df = base.describing(false)?;
+    let scale = dfstab::balance::Nonlinearity::beta_limit_rad(&df);
+    let table = dfstab::balance::DfTable::new(&df, base.search_box())?;
+    let mut rows = Vec::new();
+    for &k in &gains {
+        let l = base.with_gain(k);
+        let case = l.case_in(&table)?;
+        for c in &case.limit_cycles.cycles {
+            let pred_a = c.sigma * scale;
+            let mut row = serde_json::json!({
+                "gain": k, "predicted_amplitude": pred_a, "predicted_w": c.w,
+                "predicted_stability": c.stability, "branch": c.branch,
+            });
+            if c.stability != Stability::Stable {
+                row["verdict"] = "not_checked".into();
+                rows.push(row);
+                continue;
+            }
+            let tl = l.time_loop()?;
+            let init = l.cycle_start(c.sigma, c.w)?;
+            let run = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
+            let r = &run.result;
+            let (sa, sw) = (r.amplitude, r.w);
+            let agree = matches!(r.outcome, Outcome::LimitCycle | Outcome::Oscillation)
+                && sa.is_some_and(|a| (a / pred_a - 1.0).abs() <= rel_tol)
+                && sw.is_some_and(|w| (w / c.w - 1.0).abs() <= rel_tol);
+            row["outcome"] = serde_json::to_value(r.outcome)?;
+            row["simulated_amplitude"] = sa.into();
+            row["simulated_w"] = sw.into();
+            row["amplitude_error"] = sa.map(|a| a / pred_a - 1.0).into();
+            row["w_error"] = sw.map(|w| w / c.w - 1.0).into();
+            row["verdict"] = if agree { "confirmed" } else { "not_confirmed" }.into();
+            match orbit_from_run(&tl, &run, &OrbitSettings::default()) {
+                Ok(o) => {
+                    row["orbit_amplitude"] = o.amplitude.into();
+                    row["orbit_w"] = o.w.into();
+                    row["orbit_stability"] = serde_json::to_value(o.stability)?;
+                    row["orbit_rho"] = o.spectral_radius.into();
+                }
+                Err(e) => row["orbit_note"] = e.to_string().into(),
+            }
+            rows.push(row);
+        }
+    }
+    match fmt {
+        Format::Json => common::print(&common::to_json(
+            &serde_json::json!({"loop": describe(&base), "rows": rows}),
+        )?),
+        _ => {
+            let g = |r: &serde_json::Value, key: &str| match &r[key] {
+                serde_json::Value::Number(x) => f(fmt, x.as_f64().unwrap_or(f64::NAN)),
+                serde_json::Value::String(s) => s.clone(),
+                serde_json::Value::Null => String::new(),
+                other => other.to_string(),
+            };
+            let keys = [
+                "gain",
+                "predicted_stability",
+                "predicted_amplitude",
+                "predicted_w",
+                "verdict",
+                "outcome",
+                "simulated_amplitude",
+                "simulated_w",
+                "orbit_amplitude",
+                "orbit_w",
+                "orbit_stability",
+                "orbit_rho",
+            ];
+            let table: Vec<Vec<String>> = rows
+                .iter()
+                .map(|r| keys.iter().map(|k| g(r, k)).collect())
+                .collect();
+            let name = base.gain.name.clone();
+            let mut header: Vec<&str> = keys.to_vec();
+            header[0] = &name;
+            out_rows(fmt, &header, table)
+        }
+    }
+}

@@ -106,6 +106,21 @@ fn saturation_loop_through_every_command() {
 }
 
 #[test]
+fn verify_on_a_loop_file() {
+    // The stable saturation cycle (A 2.033, w sqrt 2 by harmonic balance at k = 12) is run from its
+    // linearised cycle: the settled motion is within 5 % and its exact orbit is stable.
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "sat.toml", SAT);
+    let v = json(&["verify", "--loop", &f, "--t-end", "200", "--format", "json"]);
+    let r = &v["rows"][0];
+    assert_eq!(r["verdict"], "confirmed", "{r}");
+    assert!(r["amplitude_error"].as_f64().unwrap().abs() < 0.05, "{r}");
+    assert!(r["w_error"].as_f64().unwrap().abs() < 0.05, "{r}");
+    assert_eq!(r["orbit_stability"], "stable", "{r}");
+    assert_bad(&["verify", "--loop", &f, "--rel-tol", "0"], "--rel-tol");
+}
+
+#[test]
 fn df_and_root_locus_on_a_loop_file() {
     let dir = tempfile::tempdir().unwrap();
     let f = write(dir.path(), "sat.toml", SAT);

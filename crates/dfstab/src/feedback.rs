@@ -505,3 +505,72 @@ impl Loop {
         self.linear.g(w)
     }
 }
+
+impl Loop {
+    /// A state of [`Loop::time_loop`] on the linearised limit cycle of a harmonic-balance
+    /// prediction (`amplitude` of `e` in the element's units, `sigma` for the engine, frequency
+    /// `w`), at the instant `e = 0` rising: `e(t) = A sin(w t)`, the element's output's fundamental
+    /// `u ~ Im(N A e^{jwt})`, the linear state `x(t) = Im((jwI - A)^-1 B N A e^{jwt})` (so that
+    /// `e = -C x` is the assumed sine where `1 + N L = 0`), and the element's own states from the
+    /// same harmonics (the engine's angle from its linear response `E(jw) A`, clipped to the stops;
+    /// a hysteretic relay below its upper switching point; backlash and rate limiter at `Im(N A)`).
+    ///
+    /// # Errors
+    ///
+    /// A frequency at a pole of the state matrix, no describing-function branch at the point, or
+    /// the errors of [`Loop::time_loop`].
+    pub fn cycle_start(&self, amplitude: f64, w: f64) -> Result<Vec<f64>> {
+        use crate::balance::Nonlinearity;
+        crate::error::require_positive("amplitude", amplitude)?;
+        crate::error::require_positive("w", w)?;
+        let tl = self.time_loop()?;
+        let df = self.describing(false)?;
+        let n = df
+            .branches(amplitude, w)?
+            .first()
+            .map(|b| b.n)
+            .ok_or_else(|| Error::Numerical {
+                what: "linearised cycle",
+                detail: format!("no describing-function branch at amplitude {amplitude}, w {w}"),
+            })?;
+        let a_e = amplitude * df.beta_limit_rad();
+        let ss = &tl.linear;
+        let k = ss.order();
+        let m = nalgebra::DMatrix::from_fn(k, k, |i, j| {
+            let v = Complex64::new(-ss.a[(i, j)], 0.0);
+            if i == j {
+                v + Complex64::new(0.0, w)
+            } else {
+                v
+            }
+        });
+        let u = n * a_e;
+        let rhs = nalgebra::DVector::from_iterator(k, ss.b.iter().map(|&b| u * b));
+        let x = m.lu().solve(&rhs).ok_or_else(|| Error::Numerical {
+            what: "linearised cycle",
+            detail: format!("jw I - A is singular at w = {w}"),
+        })?;
+        let xs: Vec<f64> = x.iter().map(|z| z.im).collect();
+        let s: Vec<f64> = match self.element {
+            Element::Engine {
+                xi,
+                wn,
+                beta_limit_deg,
+                ..
+            } => {
+                let bl = beta_limit_deg.to_radians();
+                let b = crate::linear::engine_tf(xi, wn).eval_jw(w) * a_e;
+                let beta = b.im.clamp(-bl, bl);
+                let beta_dot = if beta.abs() < bl { w * b.re } else { 0.0 };
+                vec![beta, beta_dot]
+            }
+            Element::RateLimit { .. } => vec![u.im],
+            Element::Static { element } => match element {
+                StaticNonlinearity::RelayHysteresis { level, .. } => vec![-level],
+                StaticNonlinearity::Backlash { .. } => vec![u.im],
+                _ => Vec::new(),
+            },
+        };
+        tl.state(&xs, &s)
+    }
+}

@@ -291,3 +291,36 @@ fn rate_limited_loop_balance_and_exact_orbit() {
     assert!((o.w / hb.w - 1.0).abs() < 0.05, "w {} vs {}", o.w, hb.w);
     assert!(o.spectral_radius < 1.0);
 }
+
+/// The linearised-cycle start of a prediction: `e = -C x` is zero there (the sine starts), and the
+/// rate `e' = -C (A x + B u)` is the sine's `A w` up to the describing function's approximation of
+/// `u` by its fundamental (exact here for the linear part's response to the fundamental).
+#[test]
+fn cycle_start_is_on_the_assumed_sine() {
+    let tf = Tf::new(Poly::constant(1.0), Poly::new(vec![0.0, 2.0, 3.0, 1.0])).unwrap();
+    let sat = Element::Static {
+        element: StaticNonlinearity::Saturation {
+            slope: 1.0,
+            breakpoint: 1.0,
+        },
+    };
+    let l = Loop::siso(&tf, sat, "k", 12.0).unwrap();
+    let c = l.case(l.search_box(), false).unwrap().limit_cycles.cycles[0].clone();
+    let x0 = l.cycle_start(c.sigma, c.w).unwrap();
+    let tl = l.time_loop().unwrap();
+    assert!(
+        tl.error_signal(&x0).abs() < 1e-12 * c.sigma,
+        "e(0) = {}",
+        tl.error_signal(&x0)
+    );
+    // e' = -C A x0 - C B u0; C B = 0 (relative degree 3) so e' = -C A x0.
+    let ss = &tl.linear;
+    let ax = &ss.a * nalgebra::DVector::from_column_slice(&x0);
+    let e_dot: f64 = -ss.c.dot(&ax);
+    assert!(
+        (e_dot / (c.sigma * c.w) - 1.0).abs() < 1e-9,
+        "e' = {e_dot} vs {}",
+        c.sigma * c.w
+    );
+    assert!(l.cycle_start(-1.0, 1.0).is_err());
+}

@@ -103,6 +103,8 @@ pub struct Args {
     rel_tol: f64,
     #[command(flatten)]
     vehicle: VehicleArg,
+    #[command(flatten)]
+    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -203,6 +205,24 @@ fn check_args(args: &Args) -> anyhow::Result<()> {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(spec) = args.looparg.spec(|| {
+        Ok(dfstab::loopfile::Overrides {
+            a0: crate::general::single("--a0", &args.a0)?,
+            a1: None,
+            xi: crate::general::typed("--xi", args.xi),
+            wn: crate::general::single("--wn", &args.wn)?,
+            beta_limit_deg: crate::general::typed("--beta-limit", args.beta_limit),
+        })
+    })? {
+        return crate::general::verify_loop(
+            &spec,
+            &args.looparg,
+            args.a1.as_ref(),
+            args.t_end,
+            args.rel_tol,
+            args.format,
+        );
+    }
     check_args(args)?;
     let mut base = SimConfig::new(args.xi, args.wn.0[0], args.a0.0[0], 0.0);
     base.vehicle = args.vehicle.load()?;
