@@ -81,6 +81,33 @@ fn fixtures(dir: &Path) {
             .replace("pitch_damping = -2.655e-2", "pitch_damping = \"low\"")
             .as_bytes(),
     );
+    // Loop files (issue 10's --loop): a good one to break, and broken ones.
+    let lp = "[linear]\nnum = [1.0]\nden = [1.0, 3.0, 2.0, 0.0]\ngain = 12.0\n[nonlinearity]\nkind = \"saturation\"\nlimit = 1.0\n";
+    w("loop.toml", lp.as_bytes());
+    w("loop-typo.toml", lp.replace("limit", "limt").as_bytes());
+    w(
+        "loop-improper.toml",
+        lp.replace("num = [1.0]", "num = [1.0, 0.0, 0.0, 0.0, 0.0]")
+            .as_bytes(),
+    );
+    w(
+        "loop-nan.toml",
+        lp.replace("limit = 1.0", "limit = nan").as_bytes(),
+    );
+    w(
+        "loop-kind.toml",
+        lp.replace("saturation", "saturator").as_bytes(),
+    );
+    w(
+        "loop-relay.toml",
+        lp.replace("\"saturation\"\nlimit = 1.0", "\"relay\"")
+            .as_bytes(),
+    );
+    let mut big = lp.to_string();
+    while big.len() <= (1 << 20) {
+        big.push_str("# padding to make the file larger than the 1 MiB input limit\n");
+    }
+    w("loop-huge.toml", big.as_bytes());
     w("plain-file", b"not a folder");
     std::fs::create_dir(dir.join("a-dir")).unwrap();
     std::fs::create_dir(dir.join("foreign")).unwrap();
@@ -486,6 +513,56 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             "cannot create",
         ),
         (&["report", "--quiet", "--out"], "--out"),
+        // --loop FILE
+        (
+            &["linear", "--loop", "@loop-typo.toml"],
+            "unknown key `limt`",
+        ),
+        (
+            &["limit-cycles", "--loop", "@loop-improper.toml"],
+            "improper",
+        ),
+        (&["simulate", "--loop", "@loop-nan.toml"], "finite"),
+        (
+            &["orbit", "--loop", "@loop-kind.toml"],
+            "unknown nonlinearity kind",
+        ),
+        (&["boundaries", "--loop", "@empty.toml"], "no loop"),
+        (&["gain-phase", "--loop", "@bin.toml"], "loop file"),
+        (&["verify", "--loop", "@bad.toml"], "loop file line"),
+        (
+            &["root-locus", "--loop", "@loop-huge.toml"],
+            "larger than the limit",
+        ),
+        (&["df", "--loop", "@loop.toml", "--amplitude", "1"], "--w"),
+        (&["linear", "--loop", "@loop-relay.toml"], "small-signal"),
+        (&["linear", "--loop", "@a-dir"], "directory"),
+        (&["linear", "--loop", "@no-such.toml"], "cannot read"),
+        (&["linear", "--loop", "/dev/zero"], "larger than the limit"),
+        (
+            &["simulate", "--loop", "@loop.toml", "--a1", "3"],
+            "vehicle loop",
+        ),
+        (&["simulate", "--loop", "@loop.toml", "--x0", "1"], "--x0"),
+        (
+            &["simulate", "--loop", "@loop.toml", "--t-end", "1e300"],
+            "t-end",
+        ),
+        (
+            &[
+                "limit-cycles",
+                "--loop",
+                "@loop.toml",
+                "--gain",
+                "0:1000000:1",
+            ],
+            "over the limit",
+        ),
+        (
+            &["verify", "--loop", "@loop.toml", "--rel-tol", "-1"],
+            "--rel-tol",
+        ),
+        (&["loop", "--show", "@loop-typo.toml"], "limt"),
         (&["report", "--quiet", "--out", "."], "cannot be replaced"),
         (
             &["report", "--quiet", "--out", "@a-dir/.."],
