@@ -156,6 +156,24 @@ fn validate_beta_limit(beta_limit_deg: f64) -> Result<f64> {
     require_open_closed("beta-limit", beta_limit_deg, 0.0, 90.0)
 }
 
+/// Checks that the command amplitude `beta0 = sigma beta_l` (radians) is finite: above that the
+/// quadrature's `sin(sigma beta_l delta)` is `sin(inf)` and the value NaN (found by fuzzing,
+/// `sigma = f64::MAX`, see `tests/fuzz_regressions.rs`).
+fn validate_beta0(sigma: f64, beta_l_rad: f64) -> Result<()> {
+    if (sigma * beta_l_rad).is_finite() {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "sigma",
+            sigma,
+            format!(
+                "must keep beta0 = sigma beta_l finite (sigma < {:e} at this beta_l)",
+                f64::MAX / beta_l_rad
+            ),
+        ))
+    }
+}
+
 /// `J_1(c)` by its power series (accurate to round-off for `|c| <= 4`).
 pub fn bessel_j1(c: f64) -> f64 {
     let h = 0.5 * c;
@@ -328,6 +346,7 @@ pub fn fundamental(st: &SteadyState, beta_l_rad: f64, q: Quadrature) -> Complex6
 /// The describing function of a given steady state (eq. (9)), `beta_l` in degrees.
 pub fn of_state(st: &SteadyState, beta_limit_deg: f64) -> Result<DescribingFunction> {
     let bl = validate_beta_limit(beta_limit_deg)?;
+    validate_beta0(st.params.sigma, bl.to_radians())?;
     Ok(from_fundamental(
         st,
         bl,
@@ -468,6 +487,7 @@ pub fn grid_with(
 /// higher harmonic and the largest even one (eq. (8); even ones vanish only on symmetric orbits).
 pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<HarmonicContent> {
     let bl = validate_beta_limit(beta_limit_deg)?.to_radians();
+    validate_beta0(st.params.sigma, bl)?;
     let k_max = k_max.max(2);
     let mut a = vec![0.0; k_max + 1];
     let mut b = vec![0.0; k_max + 1];
