@@ -126,6 +126,10 @@ impl AffineTf {
     }
 }
 
+/// Largest magnitude of a state-space entry [`StateSpace::new`] accepts: sums of squares of up to
+/// 1e8 such entries stay finite.
+pub const MAX_ENTRY: f64 = 1e150;
+
 /// A single-input single-output state-space system `x' = A x + B u`, `y = C x + D u`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateSpace {
@@ -172,6 +176,23 @@ impl StateSpace {
         ] {
             if let Some(v) = v {
                 return Err(Error::invalid(name, v, "entries must be finite"));
+            }
+        }
+        // Sums of squares of the entries must stay finite: the balancing, the reflections and
+        // the norms of `transfer_function` need them. With `|a_ij|` near 1e200 nalgebra's
+        // Parlett-Reinsch balancing never ended (found by fuzzing, `tests/fuzz_regressions.rs`).
+        for (name, v) in [
+            ("a", a.iter().copied().find(|v| v.abs() > MAX_ENTRY)),
+            ("b", b.iter().copied().find(|v| v.abs() > MAX_ENTRY)),
+            ("c", c.iter().copied().find(|v| v.abs() > MAX_ENTRY)),
+            ("d", Some(d).filter(|v| v.abs() > MAX_ENTRY)),
+        ] {
+            if let Some(v) = v {
+                return Err(Error::invalid(
+                    name,
+                    v,
+                    format!("entries must be at most {MAX_ENTRY:e} in magnitude"),
+                ));
             }
         }
         Ok(Self { a, b, c, d })
@@ -279,7 +300,13 @@ impl StateSpace {
         // Balancing first (Parlett-Reinsch, powers of 2, so exact): x = D x~ gives
         // (D^-1 A D, D^-1 B, C D) with the same transfer function and entries of like size, which
         // physical models (inches and radians side by side) need.
-        let dscale = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
+        // The balancing loops forever when a squared row or column norm overflows (`new` refuses
+        // such entries; `series` of two accepted systems can still reach them): skip it then.
+        let dscale = if a.norm_squared().is_finite() {
+            nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a)
+        } else {
+            DVector::from_element(n, 1.0)
+        };
         let b = self.b.component_div(&dscale);
         let mut c = self.c.component_mul(&dscale);
         let bn = b.norm();

@@ -16,3 +16,23 @@ fn engine_df_at_largest_sigma_is_refused_not_nan() {
     assert!(df.n_mag.is_finite() && df.n_phase_deg.is_finite());
     assert!((df.n_mag * 1e308 - 1.0610864).abs() < 1e-6, "{}", df.n_mag);
 }
+
+/// Target `loop_file`: a state-space loop file with `a = [[0.01e308, 1.0], [-2.0, -3.0]]` never
+/// finished parsing. `StateSpace::transfer_function` balances `A` first, and nalgebra's
+/// Parlett-Reinsch balancing loops forever once a squared column norm overflows to infinity
+/// (`inf >= 2 inf`). Entries above `lti::MAX_ENTRY` (1e150) are now refused with a typed error that
+/// names the matrix; 1e150 itself still parses.
+#[test]
+fn loop_file_with_huge_state_matrix_entry_is_refused_not_hung() {
+    let file = |a11: &str| {
+        format!(
+            "[linear]\na = [[{a11}, 1.0], [-2.0, -3.0]]\nb = [0.1, 1.0]\nc = [10.0, 0.0]\nd = 0.0\n\
+             [nonlinearity]\nkind = \"saturation\"\nlimit = 1.0\n"
+        )
+    };
+    let err = dfstab::loopfile::parse(&file("0.01e308")).unwrap_err();
+    assert!(err.to_string().contains('a'), "{err}");
+    assert!(dfstab::loopfile::parse(&file("1e200")).is_err());
+    let ok = dfstab::loopfile::parse(&file("1e150")).unwrap();
+    ok.build().unwrap();
+}

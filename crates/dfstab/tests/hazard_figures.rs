@@ -1,0 +1,192 @@
+//! The figures quoted on the numerical-hazards page (`src/hazards.md`). Ignored by default; run
+//! with `cargo test -p dfstab --release --test hazard_figures -- --ignored --nocapture` and read
+//! the printed lines. Each test also asserts the page's claim loosely, so a change that moves a
+//! figure far is noticed.
+
+use dfstab::actuator::{band_edges, EngineParams};
+use dfstab::balance::SearchBox;
+use dfstab::describing::{all_branches, by_integration, describing_function};
+use dfstab::feedback::Loop;
+use dfstab::linear::{char_poly, stable_set, LoopParams};
+use dfstab::nonlinearity::Element;
+use dfstab::poly::Poly;
+use dfstab::statics::StaticNonlinearity;
+use dfstab::tf::Tf;
+use dfstab::vehicle::Vehicle;
+use num_complex::Complex64;
+
+#[test]
+#[ignore]
+fn companion_roots_conditioning() {
+    // Roots 1..n rebuilt from the expanded polynomial (Wilkinson's example).
+    for n in [5usize, 10, 15, 20] {
+        let exact: Vec<Complex64> = (1..=n).map(|k| Complex64::new(k as f64, 0.0)).collect();
+        let p = Poly::from_roots(&exact);
+        let mut r = p.roots();
+        r.sort_by(|a, b| a.re.total_cmp(&b.re));
+        let err = r
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b).norm() / b.norm())
+            .fold(0.0, f64::max);
+        println!("wilkinson n = {n}: max relative root error {err:.1e}");
+    }
+}
+
+#[test]
+#[ignore]
+fn crossing_accuracy_paper_vehicle() {
+    let plant = Vehicle::max_q().plant().unwrap();
+    for (xi, wn, a0) in [(0.4, 2.0, 20.0), (0.4, 3.0, 20.0), (0.4, 10.0, 5.0)] {
+        let p = LoopParams::new(xi, wn, a0).unwrap();
+        let s = stable_set(&plant, &p);
+        for c in &s.crossings {
+            let cp = char_poly(&plant, &p, c.a1);
+            let max_re = cp.roots().iter().map(|z| z.re).fold(f64::MIN, f64::max);
+            let jw = Complex64::new(0.0, c.w);
+            let scale: f64 = cp
+                .coeffs()
+                .iter()
+                .enumerate()
+                .map(|(k, a)| a.abs() * c.w.powi(k as i32))
+                .sum();
+            println!(
+                "xi {xi} wn {wn} a0 {a0}: deg P = {}, crossing a1 = {:.6}, w = {:.6}: |P(jw)|/sum|p_k|w^k = {:.1e}, max Re(root) = {:.1e}",
+                cp.degree().unwrap(),
+                c.a1,
+                c.w,
+                cp.eval_c(jw).norm() / scale,
+                max_re
+            );
+        }
+        println!("  stable a1: {:?}", s.stable_a1);
+    }
+}
+
+#[test]
+#[ignore]
+fn harmonic_ratio_worked_example() {
+    let v = Vehicle::max_q();
+    for bl in [90.0, 45.0] {
+        for a1 in [35.0, 12.0] {
+            let lp = Loop::lester(&v, 20.0, a1, 0.4, 2.0, bl).unwrap();
+            let case = lp.case(SearchBox::default(), true).unwrap();
+            for c in &case.limit_cycles.cycles {
+                println!(
+                    "beta_l {bl} a1 {a1}: sigma {:.4} w {:.4} {:?} branch {} harmonic_ratio {:?} residual {:.1e}",
+                    c.sigma, c.w, c.stability, c.branch, c.harmonic_ratio, c.residual
+                );
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn harmonic_ratio_static_elements() {
+    // L = 1/(s+1)^3 with a relay and with a saturation, and L = 10/(s (s+1)(s+2)) with a relay.
+    let cubic = Tf::new(Poly::new(vec![1.0]), Poly::new(vec![1.0, 3.0, 3.0, 1.0])).unwrap();
+    let type1 = Tf::new(Poly::new(vec![10.0]), Poly::new(vec![0.0, 2.0, 3.0, 1.0])).unwrap();
+    let relay = Element::Static {
+        element: StaticNonlinearity::Relay { level: 1.0 },
+    };
+    let sat = Element::Static {
+        element: StaticNonlinearity::Saturation {
+            slope: 1.0,
+            breakpoint: 1.0,
+        },
+    };
+    for (name, tf, el, k) in [
+        ("1/(s+1)^3 relay", &cubic, relay, 1.0),
+        ("1/(s+1)^3 saturation k=20", &cubic, sat, 20.0),
+        ("10/(s(s+1)(s+2)) relay", &type1, relay, 1.0),
+        ("10/(s(s+1)(s+2)) saturation", &type1, sat, 1.0),
+    ] {
+        let lp = Loop::siso(tf, el, "k", k).unwrap();
+        let case = lp.case(lp.search_box(), false).unwrap();
+        for c in &case.limit_cycles.cycles {
+            println!(
+                "{name}: amplitude {:.4} w {:.4} {:?} harmonic_ratio {:?}",
+                c.sigma, c.w, c.stability, c.harmonic_ratio
+            );
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn coexistence_and_grazing() {
+    for (xi, om) in [(0.4, 1.2), (0.2, 1.0), (0.2, 1.5), (0.1, 1.5)] {
+        let b = band_edges(xi, om).unwrap();
+        println!(
+            "xi {xi} Omega {om}: 1/A = {:.5}, jump band {:?}, symmetry breaking {:?}, no period-one attractor {:?}",
+            b.sigma_grazing, b.coexistence, b.symmetry_breaking, b.no_period_one_attractor
+        );
+        // N just below and just above grazing, and every branch in the jump band.
+        for f in [0.999, 1.001] {
+            let s = f * b.sigma_grazing;
+            let d = describing_function(xi, om, s, 90.0).unwrap();
+            println!(
+                "  sigma = {f} / A: default branch {} |N| {:.5} psi {:.3} deg",
+                d.branch, d.n_mag, d.n_phase_deg
+            );
+        }
+        if let Some((lo, hi)) = b.coexistence {
+            let s = 0.5 * (lo + hi);
+            for d in all_branches(xi, om, s, 90.0).unwrap() {
+                println!(
+                    "  in the band, sigma {s:.5}: branch {} attracting {} |N| {:.5} psi {:.3} deg",
+                    d.branch, d.attracting, d.n_mag, d.n_phase_deg
+                );
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn closed_form_against_integration() {
+    // The closed form (Newton on the period map) against the event-driven integrator (DOP853,
+    // rtol 1e-10, located events), near and away from grazing.
+    for (xi, om, sg) in [
+        (0.4, 1.2, 2.0),
+        (0.2, 0.6, 1.0),
+        (0.2, 1.0, 0.5),
+        (0.4, 0.5, 3.0),
+    ] {
+        let cf = describing_function(xi, om, sg, 90.0).unwrap();
+        let p = EngineParams::new(xi, om, sg).unwrap();
+        let g = 1.0 / p.linear_amplitude();
+        match by_integration(xi, om, sg, 90.0, false) {
+            Ok(v) => {
+                for d in v.iter().filter(|d| d.branch == cf.branch) {
+                    println!(
+                        "xi {xi} Omega {om} sigma {sg} (1/A = {g:.4}) {}: |dN|/|N| = {:.1e}",
+                        cf.branch,
+                        (d.n() - cf.n()).norm() / cf.n_mag
+                    );
+                }
+            }
+            Err(e) => println!("xi {xi} Omega {om} sigma {sg}: integration: {e}"),
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn simulation_tolerance() {
+    use dfstab::simulate::{simulate, InitialState, SimConfig};
+    for rtol in [1e-8, 1e-10, 1e-12] {
+        let mut cfg = SimConfig::new(0.4, 2.0, 20.0, 35.0);
+        cfg.initial = InitialState {
+            theta_deg: 5.0,
+            ..InitialState::default()
+        };
+        cfg.settings.rtol = rtol;
+        let r = simulate(&cfg).unwrap().result;
+        println!(
+            "rtol {rtol:e}: {:?} sigma {:?} w {:?} steps {} events {} cycle_change {:?}",
+            r.outcome, r.sigma, r.w, r.steps, r.events, r.cycle_change
+        );
+    }
+}
