@@ -18,7 +18,11 @@ fuzz_target!(|data: &[u8]| {
     let Ok(lp) = spec.build() else {
         return;
     };
-    assert!(lp.gain.value.is_finite(), "built loop with gain {}", lp.gain.value);
+    assert!(
+        lp.gain.value.is_finite(),
+        "built loop with gain {}",
+        lp.gain.value
+    );
     let bx = lp.search_box();
     assert!(
         bx.sigma_min.is_finite()

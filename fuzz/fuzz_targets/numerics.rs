@@ -32,11 +32,25 @@ fn num(u: &mut Unstructured, lo: f64, hi: f64) -> f64 {
         }
         1 => {
             let e = -300.0 + 600.0 * frac(u);
-            let s = if u.arbitrary::<bool>().unwrap_or(false) { -1.0 } else { 1.0 };
+            let s = if u.arbitrary::<bool>().unwrap_or(false) {
+                -1.0
+            } else {
+                1.0
+            };
             s * 10f64.powf(e)
         }
-        2 => [0.0, -0.0, 1.0, -1.0, 1e-12, 1e12, f64::MIN_POSITIVE, f64::MAX, lo, hi]
-            [u.arbitrary::<u8>().unwrap_or(0) as usize % 10],
+        2 => [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            1e-12,
+            1e12,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            lo,
+            hi,
+        ][u.arbitrary::<u8>().unwrap_or(0) as usize % 10],
         _ => lo + (hi - lo) * frac(u),
     }
 }
@@ -102,7 +116,8 @@ fn check_engine_df(u: &mut Unstructured) {
     );
     debug(|| format!("engine df: {xi:e} {om:e} {sigma:e} {beta:e}"));
     if let Ok(df) = dfstab::describing::describing_function(xi, om, sigma, beta) {
-        let what = format!("engine describing_function({xi:e}, {om:e}, {sigma:e}, {beta:e}) = {df:?}");
+        let what =
+            format!("engine describing_function({xi:e}, {om:e}, {sigma:e}, {beta:e}) = {df:?}");
         no_nan(&what, df.n_mag);
         no_nan(&what, df.n_phase_deg);
         no_nan(&what, df.inv_mag);
@@ -123,8 +138,14 @@ fn check_rate_limiter(u: &mut Unstructured) {
     let (rate, a, w) = (num(u, 0.0, 10.0), num(u, 0.0, 10.0), num(u, 0.0, 20.0));
     if let Ok(rl) = RateLimiter::new(rate) {
         if let Ok(n) = rl.describing_function(a, w) {
-            no_nan(&format!("rate limiter {rate} at A = {a}, w = {w}: re"), n.re);
-            no_nan(&format!("rate limiter {rate} at A = {a}, w = {w}: im"), n.im);
+            no_nan(
+                &format!("rate limiter {rate} at A = {a}, w = {w}: re"),
+                n.re,
+            );
+            no_nan(
+                &format!("rate limiter {rate} at A = {a}, w = {w}: im"),
+                n.im,
+            );
         }
     }
 }

@@ -26,5 +26,9 @@ fuzz_target!(|data: &[u8]| {
     }
     let back = Vehicle::from_toml_str(&v.to_toml_template())
         .expect("the template of an accepted vehicle must read back");
-    assert_eq!(back.values(), values, "template round trip changed the vehicle");
+    assert_eq!(
+        back.values(),
+        values,
+        "template round trip changed the vehicle"
+    );
 });

@@ -69,6 +69,8 @@ pub mod balance;
 pub mod describing;
 pub mod error;
 pub mod feedback;
+#[doc = include_str!("hazards.md")]
+pub mod hazards {}
 pub mod hybrid;
 pub mod linear;
 pub mod loopfile;

@@ -224,7 +224,12 @@ impl Vehicle {
             "#   theta'' = pitch_normal_rate y' - pitch_stiffness theta + pitch_damping theta'\n",
         );
         s.push_str("#             + control_moment sin(beta)\n\n");
-        s.push_str(&format!("name = {:?}\n\n", self.name));
+        // A TOML string, not Rust's `{:?}`: `"\u{85}"` is not TOML and the template did not read
+        // back (found by fuzzing, `tests/fuzz_regressions.rs`).
+        s.push_str(&format!(
+            "name = {}\n\n",
+            toml::Value::String(self.name.clone())
+        ));
         for ((key, unit, what), x) in KEYS.iter().zip(self.values()) {
             s.push_str(&format!("# {what} [{unit}]\n{key} = {x:e}\n\n"));
         }

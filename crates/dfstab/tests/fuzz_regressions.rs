@@ -36,3 +36,25 @@ fn loop_file_with_huge_state_matrix_entry_is_refused_not_hung() {
     let ok = dfstab::loopfile::parse(&file("1e150")).unwrap();
     ok.build().unwrap();
 }
+
+/// Target `vehicle_file`: a vehicle named `"\u0085-q"` (a C1 control character, accepted by the
+/// TOML parser) wrote a template with Rust's debug escape `"\u{85}-q"`, which is not TOML, so
+/// `Vehicle::to_toml_template` did not read back ("invalid unicode 4-digit hex code"). The name is
+/// now written as a TOML string.
+#[test]
+fn vehicle_template_with_control_character_in_name_reads_back() {
+    use dfstab::vehicle::Vehicle;
+    let text = "name = \"\u{85}-q\"\nnormal_damping = -7.954e-2\nnormal_attitude = 1.03e36\n\
+                normal_attitude_rate = -6.92\ncontrol_force = 42.7\npitch_normal_rate = -2.64e-6\n\
+                pitch_stiffness = -5.1992\npitch_damping = 55e-2\ncontrol_moment = 7.29e-2\n";
+    let v = Vehicle::from_toml_str(text).unwrap();
+    let back = Vehicle::from_toml_str(&v.to_toml_template()).unwrap();
+    assert_eq!(back, v);
+    for name in ["max-q", "a \"quoted\" \\ name", "tab\there", "\u{7f}\u{1b}"] {
+        let v = Vehicle {
+            name: name.into(),
+            ..Vehicle::max_q()
+        };
+        assert_eq!(Vehicle::from_toml_str(&v.to_toml_template()).unwrap(), v);
+    }
+}
