@@ -1,0 +1,60 @@
+//! Inputs found by the fuzz targets in `fuzz/` (see `fuzz/README.md`), kept as regression tests.
+//! Each test names the target that found it and what failed.
+
+use dfstab::describing::describing_function;
+
+/// Target `numerics` (engine describing function): at `sigma = f64::MAX` the command amplitude
+/// `beta0 = sigma beta_l` overflowed to infinity, the quadrature took `sin(inf)`, and
+/// `describing_function` returned `Ok` with `n_mag = NaN`. It is now refused with a typed error; just
+/// below the overflow the value is still answered (`|N| ~ 1.06/sigma`, the dwell's square wave).
+#[test]
+fn engine_df_at_largest_sigma_is_refused_not_nan() {
+    let (xi, om, bl) = (0.3915976340397256, 1.0, 58.81994764293077);
+    let err = describing_function(xi, om, f64::MAX, bl).unwrap_err();
+    assert!(err.to_string().contains("sigma"), "{err}");
+    let df = describing_function(xi, om, 1e308, bl).unwrap();
+    assert!(df.n_mag.is_finite() && df.n_phase_deg.is_finite());
+    assert!((df.n_mag * 1e308 - 1.0610864).abs() < 1e-6, "{}", df.n_mag);
+}
+
+/// Target `loop_file`: a state-space loop file with `a = [[0.01e308, 1.0], [-2.0, -3.0]]` never
+/// finished parsing. `StateSpace::transfer_function` balances `A` first, and nalgebra's
+/// Parlett-Reinsch balancing loops forever once a squared column norm overflows to infinity
+/// (`inf >= 2 inf`). Entries above `lti::MAX_ENTRY` (1e150) are now refused with a typed error that
+/// names the matrix; 1e150 itself still parses.
+#[test]
+fn loop_file_with_huge_state_matrix_entry_is_refused_not_hung() {
+    let file = |a11: &str| {
+        format!(
+            "[linear]\na = [[{a11}, 1.0], [-2.0, -3.0]]\nb = [0.1, 1.0]\nc = [10.0, 0.0]\nd = 0.0\n\
+             [nonlinearity]\nkind = \"saturation\"\nlimit = 1.0\n"
+        )
+    };
+    let err = dfstab::loopfile::parse(&file("0.01e308")).unwrap_err();
+    assert!(err.to_string().contains('a'), "{err}");
+    assert!(dfstab::loopfile::parse(&file("1e200")).is_err());
+    let ok = dfstab::loopfile::parse(&file("1e150")).unwrap();
+    ok.build().unwrap();
+}
+
+/// Target `vehicle_file`: a vehicle named `"\u0085-q"` (a C1 control character, accepted by the
+/// TOML parser) wrote a template with Rust's debug escape `"\u{85}-q"`, which is not TOML, so
+/// `Vehicle::to_toml_template` did not read back ("invalid unicode 4-digit hex code"). The name is
+/// now written as a TOML string.
+#[test]
+fn vehicle_template_with_control_character_in_name_reads_back() {
+    use dfstab::vehicle::Vehicle;
+    let text = "name = \"\u{85}-q\"\nnormal_damping = -7.954e-2\nnormal_attitude = 1.03e36\n\
+                normal_attitude_rate = -6.92\ncontrol_force = 42.7\npitch_normal_rate = -2.64e-6\n\
+                pitch_stiffness = -5.1992\npitch_damping = 55e-2\ncontrol_moment = 7.29e-2\n";
+    let v = Vehicle::from_toml_str(text).unwrap();
+    let back = Vehicle::from_toml_str(&v.to_toml_template()).unwrap();
+    assert_eq!(back, v);
+    for name in ["max-q", "a \"quoted\" \\ name", "tab\there", "\u{7f}\u{1b}"] {
+        let v = Vehicle {
+            name: name.into(),
+            ..Vehicle::max_q()
+        };
+        assert_eq!(Vehicle::from_toml_str(&v.to_toml_template()).unwrap(), v);
+    }
+}
