@@ -63,6 +63,29 @@ pub fn typed(flag: &str, v: f64) -> Option<f64> {
     given(flag).then_some(v)
 }
 
+/// The overrides typed for a sweep command whose `--a0` and `--wn` are lists (one value each with
+/// `--loop`): `limit-cycles`, `boundaries`, `verify`.
+pub fn sweep_overrides(a0: &NumList, xi: f64, wn: &NumList, beta_limit: f64) -> Result<Overrides> {
+    Ok(Overrides {
+        a0: single("--a0", a0)?,
+        a1: None,
+        xi: typed("--xi", xi),
+        wn: single("--wn", wn)?,
+        beta_limit_deg: typed("--beta-limit", beta_limit),
+    })
+}
+
+/// The overrides typed for a command on the linear loop (`gain-phase`, `root-locus`).
+pub fn linear_overrides(a0: f64, xi: f64, wn: f64) -> Overrides {
+    Overrides {
+        a0: typed("--a0", a0),
+        a1: None,
+        xi: typed("--xi", xi),
+        wn: typed("--wn", wn),
+        beta_limit_deg: None,
+    }
+}
+
 /// The overrides typed for a single-run command (`simulate`, `orbit`).
 pub fn loop_overrides(lp: &common::LoopArgs) -> Overrides {
     Overrides {
@@ -85,8 +108,6 @@ impl LoopFileArg {
         let spec = spec
             .with_overrides(&o)
             .with_context(|| format!("loop file {}", path.display()))?;
-        // Build once to check the whole loop before any work.
-        spec.build()?;
         Ok(Some(spec))
     }
 

@@ -250,40 +250,46 @@ fn required(text: &str, t: &mut Table, section: &str, key: &str) -> Result<f64> 
     })
 }
 
-fn numbers(text: &str, t: &mut Table, key: &str) -> Result<Option<Vec<f64>>> {
-    let Some(v) = t.remove(key) else {
-        return Ok(None);
-    };
-    let toml::Value::Array(a) = v else {
-        return Err(parse_err(
-            text,
-            Some(key),
-            format!("`{key}` must be an array of numbers"),
-        ));
-    };
-    let mut out = Vec::with_capacity(a.len());
-    for x in a {
-        let f = match x {
-            toml::Value::Float(f) => f,
-            toml::Value::Integer(i) => i as f64,
-            _ => {
-                return Err(parse_err(
+/// The finite numbers of one TOML array; `what` says what `key` must be when an entry is not a
+/// number.
+fn finite_entries(text: &str, key: &str, a: Vec<toml::Value>, what: &str) -> Result<Vec<f64>> {
+    a.into_iter()
+        .map(|x| {
+            let f = match x {
+                toml::Value::Float(f) => f,
+                toml::Value::Integer(i) => i as f64,
+                _ => {
+                    return Err(parse_err(
+                        text,
+                        Some(key),
+                        format!("`{key}` must be {what}"),
+                    ))
+                }
+            };
+            if f.is_finite() {
+                Ok(f)
+            } else {
+                Err(parse_err(
                     text,
                     Some(key),
-                    format!("`{key}` must be an array of numbers"),
+                    format!("`{key}` has the non-finite entry {f}"),
                 ))
             }
-        };
-        if !f.is_finite() {
-            return Err(parse_err(
-                text,
-                Some(key),
-                format!("`{key}` has the non-finite entry {f}"),
-            ));
-        }
-        out.push(f);
+        })
+        .collect()
+}
+
+fn numbers(text: &str, t: &mut Table, key: &str) -> Result<Option<Vec<f64>>> {
+    const WHAT: &str = "an array of numbers";
+    match t.remove(key) {
+        None => Ok(None),
+        Some(toml::Value::Array(a)) => finite_entries(text, key, a, WHAT).map(Some),
+        Some(_) => Err(parse_err(
+            text,
+            Some(key),
+            format!("`{key}` must be {WHAT}"),
+        )),
     }
-    Ok(Some(out))
 }
 
 fn no_more(text: &str, t: &Table, section: &str, allowed: &str) -> Result<()> {
@@ -306,43 +312,21 @@ fn poly_desc(text: &str, key: &str, c: &[f64]) -> Result<Poly> {
 }
 
 fn matrix(text: &str, t: &mut Table, key: &str) -> Result<Option<Vec<Vec<f64>>>> {
+    const WHAT: &str = "an array of rows of numbers";
+    let bad = || parse_err(text, Some(key), format!("`{key}` must be {WHAT}"));
     let Some(v) = t.remove(key) else {
         return Ok(None);
-    };
-    let bad = || {
-        parse_err(
-            text,
-            Some(key),
-            format!("`{key}` must be an array of rows of numbers"),
-        )
     };
     let toml::Value::Array(rows) = v else {
         return Err(bad());
     };
-    let mut out = Vec::new();
-    for r in rows {
-        let toml::Value::Array(r) = r else {
-            return Err(bad());
-        };
-        let mut row = Vec::new();
-        for x in r {
-            let f = match x {
-                toml::Value::Float(f) => f,
-                toml::Value::Integer(i) => i as f64,
-                _ => return Err(bad()),
-            };
-            if !f.is_finite() {
-                return Err(parse_err(
-                    text,
-                    Some(key),
-                    format!("`{key}` has the non-finite entry {f}"),
-                ));
-            }
-            row.push(f);
-        }
-        out.push(row);
-    }
-    Ok(Some(out))
+    rows.into_iter()
+        .map(|r| match r {
+            toml::Value::Array(r) => finite_entries(text, key, r, WHAT),
+            _ => Err(bad()),
+        })
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
 }
 
 fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64)> {

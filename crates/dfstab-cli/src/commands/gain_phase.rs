@@ -40,15 +40,10 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(spec) = args.looparg.spec(|| {
-        Ok(dfstab::loopfile::Overrides {
-            a0: crate::general::typed("--a0", args.a0),
-            a1: None,
-            xi: crate::general::typed("--xi", args.xi),
-            wn: crate::general::typed("--wn", args.wn),
-            beta_limit_deg: None,
-        })
-    })? {
+    if let Some(spec) = args
+        .looparg
+        .spec(|| Ok(crate::general::linear_overrides(args.a0, args.xi, args.wn)))?
+    {
         let ws = dfstab::linear::log_grid(args.w_min, args.w_max, args.points)?;
         return crate::general::gain_phase(&spec, &args.looparg, Some(&args.a1), &ws, args.format);
     }

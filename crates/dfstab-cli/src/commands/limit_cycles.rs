@@ -88,15 +88,10 @@ fn verdict_text(v: &Verdict) -> String {
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
-    if let Some(spec) = args.looparg.spec(|| {
-        Ok(dfstab::loopfile::Overrides {
-            a0: crate::general::single("--a0", &args.a0)?,
-            a1: None,
-            xi: crate::general::typed("--xi", args.xi),
-            wn: crate::general::single("--wn", &args.wn)?,
-            beta_limit_deg: crate::general::typed("--beta-limit", args.beta_limit),
-        })
-    })? {
+    if let Some(spec) = args
+        .looparg
+        .spec(|| crate::general::sweep_overrides(&args.a0, args.xi, &args.wn, args.beta_limit))?
+    {
         return crate::general::limit_cycles(
             &spec,
             &args.looparg,

@@ -34,15 +34,10 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(spec) = args.looparg.spec(|| {
-        Ok(dfstab::loopfile::Overrides {
-            a0: crate::general::typed("--a0", args.a0),
-            a1: None,
-            xi: crate::general::typed("--xi", args.xi),
-            wn: crate::general::typed("--wn", args.wn),
-            beta_limit_deg: None,
-        })
-    })? {
+    if let Some(spec) = args
+        .looparg
+        .spec(|| Ok(crate::general::linear_overrides(args.a0, args.xi, args.wn)))?
+    {
         return crate::general::root_locus(&spec, args.a1_max, args.points, args.format);
     }
     let plant = args.vehicle.load()?.plant()?;
