@@ -156,15 +156,6 @@ fn check_balance(u: &mut Unstructured) {
     };
     let k = num(u, -100.0, 100.0);
     let every = u.arbitrary::<bool>().unwrap_or(false);
-    // Known slow zone, reported and not fuzzed here: with the engine's `wn` above about 1e3 rad/s the
-    // default search box (0.05-20 rad/s) puts `Omega = w/wn` between about 1e-8 and 1e-4, where one
-    // describing-function value costs O(1/Omega) quadrature subintervals (a box of 8 x 8 nodes took
-    // 20 s at wn = 1e6 in a debug build). See `fuzz/README.md`.
-    if let Element::Engine { wn, .. } = el {
-        if wn > 1e3 {
-            return;
-        }
-    }
     let Ok(lp) = Loop::siso(&tf, el, "k", k) else {
         return;
     };

@@ -686,6 +686,10 @@ fn commands_at_the_edges_of_their_ranges_answer_or_refuse() {
             "integrate",
         ],
         &["df", "--omega-ratio", "1e-300", "--sigma", "1"],
+        // once over a minute on one value (the contact scan of 1e8 engine periods)
+        &["df", "--omega-ratio", "1e-8", "--sigma", "1.001"],
+        &["df", "--omega-ratio", "1e-8", "--sigma", "5"],
+        &["actuator", "--omega-ratio", "1e-8", "--sigma", "1.001"],
         &[
             "actuator",
             "--omega-ratio",
@@ -844,4 +848,42 @@ fn vehicle_file_errors_say_it_once() {
     let out = common::dfstab(&["linear", "--vehicle", bad.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.matches("cannot parse vehicle TOML").count(), 1, "{err}");
+}
+
+/// Regression: `df` at a tiny frequency ratio answers by the quasi-static limit (the engine's lag
+/// `2 xi Omega`) instead of scanning for over a minute.
+#[test]
+fn df_at_a_tiny_frequency_ratio_answers() {
+    let cwd = tempfile::tempdir().unwrap();
+    let (out, _) = dfstab_in(
+        cwd.path(),
+        &[
+            "df",
+            "--omega-ratio",
+            "1e-8",
+            "--sigma",
+            "1.001",
+            "--xi",
+            "0.4",
+            "--format",
+            "json",
+        ],
+        &[],
+        Duration::from_secs(30),
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let row = &v["points"][0];
+    let phase = row["n_phase_deg"].as_f64().unwrap();
+    let want = -(0.8e-8_f64).to_degrees();
+    assert!(
+        (phase - want).abs() < 1e-6 * want.abs(),
+        "{phase} vs {want}"
+    );
+    assert_eq!(row["mode"], "dwell");
 }

@@ -1164,6 +1164,36 @@ fn state_key(st: &SteadyState) -> Vec<(f64, Stop)> {
     k
 }
 
+/// Most engine periods of free motion per forcing period that [`steady_state`] scans for contacts
+/// (about a second of work). The free motion lasts about `(2/pi) asin(1/sigma)` of the forcing period
+/// for `sigma > 1` (all of it below), i.e. that fraction over `Omega` engine periods.
+pub const MAX_FREE_PERIODS: f64 = 1e6;
+
+/// Refuses an impacting steady state whose contact scan would exceed [`MAX_FREE_PERIODS`]; the
+/// describing function there is the quasi-static limit ([`crate::quasistatic`]).
+fn require_affordable(p: &EngineParams) -> Result<()> {
+    let free = if p.sigma > 1.0 {
+        std::f64::consts::FRAC_2_PI * p.limit().asin()
+    } else {
+        1.0
+    };
+    let periods = free / p.omega_ratio;
+    if periods > MAX_FREE_PERIODS {
+        return Err(Error::invalid(
+            "omega-ratio",
+            p.omega_ratio,
+            format!(
+                "the impacting steady state at sigma = {} is computed for omega-ratio >= {:.3e} \
+                 ({periods:.2e} engine periods of free motion per forcing period here, limit \
+                 {MAX_FREE_PERIODS:e}); its describing function there is the quasi-static limit",
+                p.sigma,
+                free / MAX_FREE_PERIODS
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Smallest frequency ratio `Omega` at which the steady states are enumerated
 /// ([`all_steady_states`], [`impacting_attractors`]). The searches scan the free motion between
 /// contacts, about `1/Omega` engine periods per forcing period, so their cost grows as `1/Omega`:
@@ -1391,6 +1421,7 @@ pub fn steady_state(p: &EngineParams) -> Result<SteadyState> {
     if p.linear_amplitude() <= p.limit() {
         return Ok(linear_state(p));
     }
+    require_affordable(p)?;
     let d = Dyn::new(p);
     if let Some(st) = dwell_orbits(p, &d)?.into_iter().next() {
         return Ok(st);

@@ -386,8 +386,36 @@ pub fn describing_function(
 ) -> Result<DescribingFunction> {
     validate_beta_limit(beta_limit_deg)?;
     let p = EngineParams::new(xi, omega_ratio, sigma)?;
+    if crate::quasistatic::applies(&p) {
+        return quasi_static(&p, beta_limit_deg);
+    }
     let st = actuator::steady_state(&p)?;
     of_state(&st, beta_limit_deg)
+}
+
+/// The describing function in the engine's quasi-static limit ([`crate::quasistatic`]), used by
+/// [`describing_function`] where [`crate::quasistatic::applies`].
+fn quasi_static(p: &EngineParams, beta_limit_deg: f64) -> Result<DescribingFunction> {
+    let bl = validate_beta_limit(beta_limit_deg)?;
+    validate_beta0(p.sigma, bl.to_radians())?;
+    let n = crate::quasistatic::fundamental(p, bl.to_radians())? / (p.sigma * bl.to_radians());
+    let mode = crate::quasistatic::kind(p);
+    let psi = n.arg().to_degrees();
+    let mag = n.norm();
+    Ok(DescribingFunction {
+        xi: p.xi,
+        omega_ratio: p.omega_ratio,
+        sigma: p.sigma,
+        beta_limit_deg: bl,
+        mode,
+        branch: crate::quasistatic::branch_label(p).to_string(),
+        attracting: true,
+        paper_branch: true,
+        n_mag: mag,
+        n_phase_deg: psi,
+        inv_mag: 1.0 / mag,
+        inv_phase_deg: 180.0 - psi,
+    })
 }
 
 /// The same in dimensioned form: engine natural frequency `wn_rad_s`, command amplitude `beta0_deg`,
@@ -966,7 +994,11 @@ impl Nonlinearity for EngineDf {
             return match describing_function(self.xi, om, sigma, self.beta_limit_deg) {
                 Ok(d) => {
                     let first = to(d);
+                    // Below `MIN_ENUMERATION_OMEGA` the jump scan is refused for its cost; there
+                    // an impacting attractor can coexist with the linear response only within
+                    // O(Omega) of grazing (see `crate::quasistatic`).
                     if first.branch != "linear"
+                        || om < crate::actuator::MIN_ENUMERATION_OMEGA
                         || sigma * EngineParams::new(self.xi, om, sigma)?.linear_amplitude()
                             < JUMP_SCAN
                     {
@@ -1018,6 +1050,16 @@ impl Nonlinearity for EngineDf {
         branch: &str,
         k_max: usize,
     ) -> Result<Option<Vec<f64>>> {
+        let p = crate::actuator::EngineParams::new(self.xi, w / self.wn, sigma)?;
+        if !self.every_branch && crate::quasistatic::applies(&p) {
+            return Ok((branch == crate::quasistatic::branch_label(&p)).then_some(
+                crate::quasistatic::harmonic_amplitudes(
+                    &p,
+                    validate_beta_limit(self.beta_limit_deg)?.to_radians(),
+                    k_max.max(2),
+                )?,
+            ));
+        }
         match self.state(sigma, w, branch) {
             Ok(Some(st)) => Ok(Some(
                 crate::describing::harmonics(&st, self.beta_limit_deg, k_max)?.amplitudes,

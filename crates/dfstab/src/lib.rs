@@ -84,6 +84,7 @@ pub mod orbit;
 pub mod paper;
 pub mod plant;
 pub mod poly;
+pub mod quasistatic;
 pub mod ratelimit;
 pub mod roots;
 pub mod simulate;
