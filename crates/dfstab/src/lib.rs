@@ -19,7 +19,9 @@
 //!    with its Floquet multiplier, from an exact event-to-event map; the bands where the paper's
 //!    mode rule is incomplete (jump, symmetry breaking). [`roots`] holds the bracketed root finder.
 //! 6. [`describing`]: the describing function of engine-with-stops plus `sin(beta)` (eqs. (7)-(17),
-//!    figure 5), per branch, with the harmonic content of the output.
+//!    figure 5), per branch, with the harmonic content of the output; [`quasistatic`] is its limit for
+//!    commands slow against the engine (`Omega < 1e-4`), where the closed form's cost grows as
+//!    `1/Omega`.
 //!
 //! 7. [`balance`]: harmonic balance, eqs. (25)-(28): every limit cycle `1 + N G = 0` of a loop on
 //!    every describing-function branch, its stability (sign of the harmonic-balance Jacobian, the
