@@ -429,6 +429,18 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         ),
         (&["actuator", "--omega-ratio", "0", "--sigma", "1"], "omega"),
         (
+            &[
+                "actuator",
+                "--omega-ratio",
+                "1",
+                "--sigma",
+                "1.1",
+                "--xi",
+                "0.01",
+            ],
+            "`xi`",
+        ),
+        (
             &["actuator", "--omega-ratio", "1e-300", "--sigma", "1"],
             "omega-ratio",
         ),

@@ -1200,6 +1200,30 @@ fn require_affordable(p: &EngineParams) -> Result<()> {
 /// about 0.25 s at `1e-3`, 2 s at `1e-4`; below this they are refused rather than left to run.
 pub const MIN_ENUMERATION_OMEGA: f64 = 1e-3;
 
+/// Smallest damping ratio `xi` at which every steady state is enumerated ([`all_steady_states`]).
+/// With less damping the free motion between contacts hardly decays and
+/// the touch-only searches multiply: harmonic balance on every branch of a 16 x 16 table took 1 s at
+/// `xi = 0.4`, 4 s at `0.01` and 31 s at `2e-308` (found by the `numerics` fuzz target). The default
+/// branch ([`steady_state`]) is answered for any `xi` in (0, 1).
+pub const MIN_ENUMERATION_XI: f64 = 0.05;
+
+/// Refuses damping ratios below [`MIN_ENUMERATION_XI`] for the full enumeration, then as
+/// [`require_enumerable`].
+fn require_fully_enumerable(p: &EngineParams) -> Result<()> {
+    if p.xi < MIN_ENUMERATION_XI {
+        return Err(Error::invalid(
+            "xi",
+            p.xi,
+            format!(
+                "every steady state is enumerated for xi >= {MIN_ENUMERATION_XI} only (below, the \
+                 free motion hardly decays and the searches multiply); the default branch is \
+                 answered for any xi in (0, 1)"
+            ),
+        ));
+    }
+    require_enumerable(p)
+}
+
 /// Refuses frequency ratios below [`MIN_ENUMERATION_OMEGA`] (the enumeration would not finish in
 /// useful time).
 fn require_enumerable(p: &EngineParams) -> Result<()> {
@@ -1220,7 +1244,19 @@ fn require_enumerable(p: &EngineParams) -> Result<()> {
 /// touch-only orbit with up to [`MAX_CONTACTS_PER_PERIOD`] contacts per half period (symmetric) or
 /// period, with their stability. Mirror images of non-symmetric orbits are listed separately.
 /// See the module docs for the method. Cost: about a millisecond.
+///
+/// # Errors
+///
+/// Invalid parameters, and `xi` below [`MIN_ENUMERATION_XI`] or `Omega` below
+/// [`MIN_ENUMERATION_OMEGA`] (refused for their cost).
 pub fn all_steady_states(p: &EngineParams) -> Result<Vec<SteadyState>> {
+    require_fully_enumerable(p)?;
+    enumerate_steady_states(p)
+}
+
+/// [`all_steady_states`] without the damping floor (the last resort of [`steady_state`], which
+/// answers for any `xi`).
+fn enumerate_steady_states(p: &EngineParams) -> Result<Vec<SteadyState>> {
     p.validate()?;
     require_enumerable(p)?;
     let d = Dyn::new(p);
@@ -1432,7 +1468,7 @@ pub fn steady_state(p: &EngineParams) -> Result<SteadyState> {
     if let Some(st) = pick_attracting(single_touch_orbits(p, &d, false)?) {
         return Ok(st);
     }
-    let all = all_steady_states(p)?;
+    let all = enumerate_steady_states(p)?;
     if let Some(st) = pick_attracting(all.clone()) {
         return Ok(st);
     }

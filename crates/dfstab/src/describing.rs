@@ -973,7 +973,12 @@ impl EngineDf {
         };
         match default {
             Some(st) if st.branch == branch => Ok(Some(st)),
-            _ => Ok(all_steady_states(&p)?
+            // the default mode's other branches are the jump band's attractors (cheap searches,
+            // any damping)
+            Some(_) => Ok(crate::actuator::impacting_attractors(&p)?
+                .into_iter()
+                .find(|s| s.branch == branch)),
+            None => Ok(all_steady_states(&p)?
                 .into_iter()
                 .find(|s| s.branch == branch)),
         }

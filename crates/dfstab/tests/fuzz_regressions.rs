@@ -58,3 +58,39 @@ fn vehicle_template_with_control_character_in_name_reads_back() {
         assert_eq!(Vehicle::from_toml_str(&v.to_toml_template()).unwrap(), v);
     }
 }
+
+/// Target `numerics` (harmonic balance, timeout): an engine with `xi = 2.2e-308` (the smallest normal
+/// number) on every branch of a coarse 8 x 8 table took 9 s (31 s at 16 x 16): the free motion between
+/// contacts hardly decays and the touch-only searches multiply. The full enumeration is now refused
+/// below `actuator::MIN_ENUMERATION_XI` with a typed error naming `xi`; the default branch is still
+/// answered, and for the same loop.
+#[test]
+fn undamped_engine_on_every_branch_is_refused_not_slow() {
+    use dfstab::feedback::Loop;
+    use dfstab::nonlinearity::Element;
+    use dfstab::poly::Poly;
+    use dfstab::tf::Tf;
+    let tf = Tf::new(
+        Poly::new(vec![-6.406252388005669]),
+        Poly::new(vec![
+            10.0,
+            9.999897321686124,
+            8.046603085949691,
+            -7.130657661969462,
+            1.0,
+        ]),
+    )
+    .unwrap();
+    for xi in [f64::MIN_POSITIVE, 0.049] {
+        let el = Element::engine(xi, 7.162838235302558, 88.41912233001067).unwrap();
+        let lp = Loop::siso(&tf, el, "k", -88.11587779506013).unwrap();
+        let mut bx = lp.search_box();
+        bx.n_sigma = 8;
+        bx.n_w = 8;
+        let err = lp.case(bx, true).unwrap_err();
+        assert!(err.to_string().contains("`xi`"), "{err}");
+        lp.case(bx, false).unwrap();
+    }
+    let p = dfstab::actuator::EngineParams::new(0.05, 1.2, 1.02).unwrap();
+    assert!(dfstab::actuator::all_steady_states(&p).is_ok());
+}
