@@ -698,11 +698,12 @@ pub fn element_df(
 }
 
 /// `verify --loop`: every harmonic-balance cycle of the loop at each gain, checked in the time
-/// domain. A stable prediction is run from its linearised cycle ([`Loop::cycle_start`]) for
-/// `t_end` s and the settled motion's fundamental amplitude and frequency compared with it
-/// (`confirmed` within `rel_tol`), with the exact periodic orbit of the run and its Floquet
-/// stability. An unstable prediction (a basin threshold) is listed as `not_checked`: the threshold
-/// bisection runs on the paper's loop only.
+/// domain by the library ([`dfstab::verify::verify_loop`]): a stable prediction is run from its
+/// linearised cycle ([`Loop::cycle_start`]) for `t_end` s and the settled motion's fundamental
+/// amplitude and frequency compared with it (`confirmed` within `rel_tol`), with the exact
+/// periodic orbit of the run and its Floquet stability; an unstable prediction (a basin
+/// threshold) is bisected on the start amplitude (runs of `t_end` s) and the saddle cycle found
+/// exactly between the runs either side.
 pub fn verify_loop(
     spec: &LoopSpec,
     arg: &LoopFileArg,
@@ -711,8 +712,6 @@ pub fn verify_loop(
     rel_tol: f64,
     fmt: Format,
 ) -> Result<()> {
-    use dfstab::balance::Stability;
-    use dfstab::simulate::Outcome;
     let base = spec.build()?;
     if !(rel_tol.is_finite() && rel_tol > 0.0) {
         bail!("--rel-tol must be a finite number > 0 (got {rel_tol})");
@@ -723,50 +722,14 @@ pub fn verify_loop(
         _ => 1.0,
     };
     crate::limits::check_run("t-end", t_end, wn)?;
-    let df = base.describing(false)?;
-    let scale = dfstab::balance::Nonlinearity::beta_limit_rad(&df);
-    let table = dfstab::balance::DfTable::new(&df, base.search_box())?;
-    let mut rows = Vec::new();
-    for &k in &gains {
-        let l = base.with_gain(k);
-        let case = l.case_in(&table)?;
-        for c in &case.limit_cycles.cycles {
-            let pred_a = c.sigma * scale;
-            let mut row = serde_json::json!({
-                "gain": k, "predicted_amplitude": pred_a, "predicted_w": c.w,
-                "predicted_stability": c.stability, "branch": c.branch,
-            });
-            if c.stability != Stability::Stable {
-                row["verdict"] = "not_checked".into();
-                rows.push(row);
-                continue;
-            }
-            let tl = l.time_loop()?;
-            let init = l.cycle_start(c.sigma, c.w)?;
-            let run = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
-            let r = &run.result;
-            let (sa, sw) = (r.amplitude, r.w);
-            let agree = matches!(r.outcome, Outcome::LimitCycle | Outcome::Oscillation)
-                && sa.is_some_and(|a| (a / pred_a - 1.0).abs() <= rel_tol)
-                && sw.is_some_and(|w| (w / c.w - 1.0).abs() <= rel_tol);
-            row["outcome"] = serde_json::to_value(r.outcome)?;
-            row["simulated_amplitude"] = sa.into();
-            row["simulated_w"] = sw.into();
-            row["amplitude_error"] = sa.map(|a| a / pred_a - 1.0).into();
-            row["w_error"] = sw.map(|w| w / c.w - 1.0).into();
-            row["verdict"] = if agree { "confirmed" } else { "not_confirmed" }.into();
-            match orbit_from_run(&tl, &run, &OrbitSettings::default()) {
-                Ok(o) => {
-                    row["orbit_amplitude"] = o.amplitude.into();
-                    row["orbit_w"] = o.w.into();
-                    row["orbit_stability"] = serde_json::to_value(o.stability)?;
-                    row["orbit_rho"] = o.spectral_radius.into();
-                }
-                Err(e) => row["orbit_note"] = e.to_string().into(),
-            }
-            rows.push(row);
-        }
-    }
+    let mut settings = dfstab::verify::LoopVerifySettings {
+        t_end,
+        threshold_t_end: t_end,
+        ..Default::default()
+    };
+    settings.verify.rel_tol = rel_tol;
+    let found = dfstab::verify::verify_loop(&base, &gains, &settings)?;
+    let rows: Vec<serde_json::Value> = found.iter().map(loop_verify_json).collect::<Result<_>>()?;
     match fmt {
         Format::Json => common::print(&common::to_json(
             &serde_json::json!({"loop": describe(&base), "rows": rows}),
@@ -787,6 +750,7 @@ pub fn verify_loop(
                 "outcome",
                 "simulated_amplitude",
                 "simulated_w",
+                "threshold_amplitude",
                 "orbit_amplitude",
                 "orbit_w",
                 "orbit_stability",
@@ -802,4 +766,49 @@ pub fn verify_loop(
             out_rows(fmt, &header, table)
         }
     }
+}
+
+/// One row of `verify --loop` as JSON: the prediction, the verdict, the run (stable) or the
+/// threshold (unstable), and the exact orbit (the saddle for an unstable prediction).
+pub fn loop_verify_json(r: &dfstab::verify::LoopVerifyRow) -> Result<serde_json::Value> {
+    use dfstab::balance::Stability;
+    let stability = if r.predicted_stable {
+        Stability::Stable
+    } else {
+        Stability::Unstable
+    };
+    let mut row = serde_json::json!({
+        "gain": r.gain, "predicted_amplitude": r.predicted_amplitude, "predicted_w": r.predicted_w,
+        "predicted_stability": stability, "branch": r.branch,
+        "verdict": r.verdict,
+        "amplitude_error": r.amplitude_error, "w_error": r.w_error,
+    });
+    if let Some(s) = &r.simulated {
+        row["outcome"] = serde_json::to_value(s.outcome)?;
+        row["simulated_amplitude"] = s.amplitude.into();
+        row["simulated_w"] = s.w.into();
+    }
+    if let Some((lo, hi)) = r.threshold_outcomes {
+        row["outcome"] = format!("{}/{}", common::enum_name(lo), common::enum_name(hi)).into();
+        row["threshold_amplitude"] = r.threshold_amplitude.into();
+        row["threshold_error"] = r.threshold_error.into();
+        row["threshold_runs"] = r.threshold_runs.into();
+    }
+    if let Some(o) = &r.orbit {
+        row["orbit_amplitude"] = o.amplitude.into();
+        row["orbit_w"] = o.w.into();
+        row["orbit_stability"] = serde_json::to_value(o.stability)?;
+        row["orbit_rho"] = o.spectral_radius.into();
+        row["orbit_multipliers"] = o
+            .multipliers
+            .iter()
+            .map(|m| serde_json::json!([m.re, m.im]))
+            .collect::<Vec<_>>()
+            .into();
+        row["stability_agrees"] = r.stability_agrees.into();
+    }
+    if let Some(n) = &r.orbit_note {
+        row["orbit_note"] = n.clone().into();
+    }
+    Ok(row)
 }

@@ -583,3 +583,471 @@ pub fn verify_boundaries(
         })
         .collect()
 }
+
+// ---------------------------------------------------------------------------------------------
+// Any loop
+
+use crate::feedback::Loop;
+use crate::time::orbit::{find_orbit as find_loop_orbit, LoopOrbit};
+use crate::time::sim::{LoopCrossing, TimeSimResult, TimeSimSettings};
+use crate::time::TimeLoop;
+
+/// Settings of [`verify_loop`]: the run lengths, the simulation's tolerances and those of
+/// [`verify`] (tolerance, bracket, bisection and saddle search).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LoopVerifySettings {
+    /// Simulated time of the run of a stable prediction, s (default 300).
+    pub t_end: f64,
+    /// Simulated time of each bisection run of an unstable prediction, s (default 300).
+    pub threshold_t_end: f64,
+    /// The simulation's tolerances ([`TimeSimSettings::default`]).
+    pub sim: TimeSimSettings,
+    /// Tolerance, bracket, bisection limits and saddle search ([`VerifySettings::default`]).
+    pub verify: VerifySettings,
+}
+
+impl Default for LoopVerifySettings {
+    fn default() -> Self {
+        Self {
+            t_end: 300.0,
+            threshold_t_end: 300.0,
+            sim: TimeSimSettings::default(),
+            verify: VerifySettings::default(),
+        }
+    }
+}
+
+/// One row of [`verify_loop`]: a harmonic-balance cycle of a general loop checked in the time
+/// domain. Amplitudes are of the element's input `e`, in its units (`sigma * beta_l` for the
+/// engine).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LoopVerifyRow {
+    /// The gain of the loop.
+    pub gain: f64,
+    /// Predicted amplitude of `e`.
+    pub predicted_amplitude: f64,
+    /// Predicted amplitude ratio (amplitude over [`crate::balance::Nonlinearity::beta_limit_rad`]:
+    /// the engine's `sigma`, the amplitude itself for other elements).
+    pub predicted_sigma: f64,
+    /// Predicted frequency, rad/s.
+    pub predicted_w: f64,
+    /// Whether harmonic balance calls the cycle stable.
+    pub predicted_stable: bool,
+    /// Describing-function branch of the prediction.
+    pub branch: String,
+    /// The verdict (as [`verify`]'s).
+    pub verdict: Agreement,
+    /// Stable predictions: the run from the linearised cycle ([`Loop::cycle_start`]).
+    pub simulated: Option<TimeSimResult>,
+    /// `simulated / predicted - 1` of the amplitude: for a stable prediction the settled run's
+    /// fundamental, for an unstable one the saddle cycle found at the threshold.
+    pub amplitude_error: Option<f64>,
+    /// `simulated / predicted - 1` of the frequency, as [`Self::amplitude_error`].
+    pub w_error: Option<f64>,
+    /// Unstable predictions: the start amplitude (of `e`) at which the outcome changes.
+    pub threshold_amplitude: Option<f64>,
+    /// `threshold_amplitude / predicted_amplitude - 1`.
+    pub threshold_error: Option<f64>,
+    /// Unstable predictions: the outcomes below and above the threshold.
+    pub threshold_outcomes: Option<(Outcome, Outcome)>,
+    /// Bisection runs made for the threshold.
+    pub threshold_runs: Option<usize>,
+    /// The exact periodic orbit ([`crate::time::orbit`]): near the end of the run of a stable
+    /// prediction (near its start when the run decays or diverges), the saddle cycle between the
+    /// runs just below and above the threshold of an unstable one ([`loop_saddle_between`]).
+    pub orbit: Option<LoopOrbit>,
+    /// Why [`Self::orbit`] is absent, when it was looked for.
+    pub orbit_note: Option<String>,
+    /// Whether the Floquet stability of [`Self::orbit`] agrees with the predicted stability.
+    pub stability_agrees: Option<bool>,
+}
+
+/// A threshold of a general loop found by [`bisect_loop_threshold`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopThreshold {
+    /// Largest factor with the outcome of the lower end.
+    pub lower: f64,
+    /// Smallest factor with the outcome of the upper end.
+    pub upper: f64,
+    /// Outcome below the threshold.
+    pub below: Outcome,
+    /// Outcome above it.
+    pub above: Outcome,
+    /// Runs made.
+    pub runs: usize,
+    /// Section crossings of the run at [`Self::lower`].
+    pub lower_crossings: Vec<LoopCrossing>,
+    /// Section crossings of the run at [`Self::upper`].
+    pub upper_crossings: Vec<LoopCrossing>,
+}
+
+/// Bisection on a factor `k` in `[lo, hi]` of the start `start(k)` of runs of `tl` (length
+/// `t_end`) for the `k` at which the outcome changes: the general loop's
+/// [`crate::simulate::bisect_threshold`]. Stops when `upper - lower <= rel_tol * upper` or after
+/// `max_runs` runs (at least 2).
+///
+/// # Errors
+///
+/// A bad bracket or tolerance ([`Error::InvalidParameter`]); the same outcome at both ends
+/// ([`Error::NoConvergence`]); a failed run.
+#[allow(clippy::too_many_arguments)]
+pub fn bisect_loop_threshold<F>(
+    tl: &TimeLoop,
+    start: F,
+    lo: f64,
+    hi: f64,
+    rel_tol: f64,
+    max_runs: usize,
+    t_end: f64,
+    sim: &TimeSimSettings,
+) -> Result<LoopThreshold>
+where
+    F: Fn(f64) -> Result<Vec<f64>>,
+{
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(Error::invalid(
+            "lo",
+            lo,
+            format!("must be finite and < hi = {hi}"),
+        ));
+    }
+    if !(rel_tol > 0.0 && rel_tol < 1.0) {
+        return Err(Error::invalid("rel_tol", rel_tol, "must be in (0, 1)"));
+    }
+    let run = |k: f64| -> Result<(Outcome, Vec<LoopCrossing>)> {
+        let s = crate::time::sim::simulate(tl, &start(k)?, t_end, sim)?;
+        Ok((s.result.outcome, s.crossings))
+    };
+    let (mut a, mut b) = (lo, hi);
+    let (oa, mut ca) = run(a)?;
+    let (ob, mut cb) = run(b)?;
+    let mut runs = 2;
+    if oa == ob {
+        return Err(Error::NoConvergence {
+            solver: "bisect_loop_threshold",
+            detail: format!("the same outcome {oa:?} at both ends of [{lo}, {hi}]"),
+        });
+    }
+    while b - a > rel_tol * b.abs() && runs < max_runs.max(2) {
+        let m = 0.5 * (a + b);
+        let (om, cm) = run(m)?;
+        runs += 1;
+        if om == oa {
+            a = m;
+            ca = cm;
+        } else {
+            b = m;
+            cb = cm;
+        }
+    }
+    Ok(LoopThreshold {
+        lower: a,
+        upper: b,
+        below: oa,
+        above: ob,
+        runs,
+        lower_crossings: ca,
+        upper_crossings: cb,
+    })
+}
+
+/// Largest `|a_i - b_i| / s_i`, with `s_i` the larger magnitude of the two (floored at 1e-9 of
+/// the largest entry, so a component at zero does not dominate).
+fn scaled_apart(a: &[f64], b: &[f64]) -> f64 {
+    let big = a
+        .iter()
+        .chain(b)
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(1e-300);
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / x.abs().max(y.abs()).max(1e-9 * big))
+        .fold(0.0, f64::max)
+}
+
+/// The saddle cycle of a general loop between two runs started just below and just above a
+/// threshold, from their section crossings (those of a [`LoopThreshold`]): as
+/// [`crate::orbit::saddle_between`], the crossings of `above` while it is within 5 % (scaled) of
+/// `below` at the same index (the first two always) are candidates, in order of least
+/// cycle-to-cycle change; the first of at most six from which Newton
+/// ([`crate::time::orbit::find_orbit`], the period guessed from the next crossing) converges to an
+/// unstable orbit is returned.
+///
+/// # Errors
+///
+/// [`Error::NoConvergence`] when no candidate gives an unstable orbit (with the reason of the last
+/// attempt); bad settings as in [`crate::time::orbit::find_orbit`].
+pub fn loop_saddle_between(
+    tl: &TimeLoop,
+    below: &[LoopCrossing],
+    above: &[LoopCrossing],
+    settings: &OrbitSettings,
+) -> Result<LoopOrbit> {
+    let n = above.len().min(below.len());
+    let mut cand: Vec<(f64, usize)> = Vec::new();
+    for k in 0..n {
+        if k + 1 >= above.len() {
+            break;
+        }
+        let apart = scaled_apart(&above[k].state, &below[k].state);
+        if apart > 0.05 && k > 1 {
+            break;
+        }
+        cand.push((scaled_apart(&above[k].state, &above[k + 1].state), k));
+    }
+    cand.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut last = Error::NoConvergence {
+        solver: "loop_saddle_between",
+        detail: "the runs below and above the threshold part before a whole cycle".into(),
+    };
+    for &(_, k) in cand.iter().take(6) {
+        let period = above[k + 1].t - above[k].t;
+        match find_loop_orbit(tl, &above[k].state, period, settings) {
+            Ok(o) if o.stability == OrbitStability::Unstable => return Ok(o),
+            Ok(o) => {
+                last = Error::NoConvergence {
+                    solver: "loop_saddle_between",
+                    detail: format!(
+                        "Newton from the threshold runs found a stable orbit (amplitude {:.4}, \
+                         w {:.4}), not the saddle",
+                        o.amplitude, o.w
+                    ),
+                };
+            }
+            Err(e @ (Error::NoConvergence { .. } | Error::Numerical { .. })) => last = e,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last)
+}
+
+/// Every harmonic-balance cycle of a general loop at each gain of `gains`, checked in the time
+/// domain as [`verify`] does for the paper's loop:
+///
+/// - a **stable** prediction is run from its linearised cycle ([`Loop::cycle_start`]) for
+///   `settings.t_end` s and the settled fundamental amplitude and frequency of `e` are compared
+///   with it ([`Agreement::Confirmed`] within `rel_tol`, [`Agreement::ConfirmedNotPeriodic`] for a
+///   sustained oscillation that is not periodic, [`Agreement::Mismatch`],
+///   [`Agreement::NotSustained`]); its exact orbit is found from the end of the run (from its first
+///   crossings when the run decays or diverges);
+/// - an **unstable** prediction (a basin threshold) is bisected on the start amplitude on the
+///   linearised cycle (its linear states scaled by `k`, the element's states those at `k` times the
+///   amplitude) for `k` in `bracket`, with runs of
+///   `threshold_t_end` s ([`bisect_loop_threshold`]); with `find_orbits` the bisection goes on to
+///   `saddle_bisection_tol` and the saddle cycle is found exactly between the runs either side
+///   ([`loop_saddle_between`]), whose amplitude and frequency give the row's errors.
+///
+/// Cycles of indeterminate stability (folds) are skipped. Rows in the order of `gains`, then of
+/// [`crate::balance::limit_cycles`] (ascending amplitude); predictions run in parallel on the
+/// rayon pool, and the rows do not depend on the thread count.
+///
+/// # Errors
+///
+/// Bad settings ([`Error::InvalidParameter`]), the errors of the harmonic-balance search, of
+/// [`Loop::time_loop`] and [`Loop::cycle_start`], and a failed simulation.
+pub fn verify_loop(
+    l: &Loop,
+    gains: &[f64],
+    settings: &LoopVerifySettings,
+) -> Result<Vec<LoopVerifyRow>> {
+    use crate::balance::{DfTable, Nonlinearity, Stability};
+    let vs = &settings.verify;
+    require_positive("t_end", settings.t_end)?;
+    require_positive("threshold_t_end", settings.threshold_t_end)?;
+    require_positive("rel_tol", vs.rel_tol)?;
+    settings.sim.validate()?;
+    let (k_lo, k_hi) = vs.bracket;
+    if !(k_lo.is_finite() && k_hi.is_finite() && 0.0 < k_lo && k_lo < k_hi) {
+        return Err(Error::invalid(
+            "bracket",
+            k_lo,
+            format!("must satisfy 0 < lo < hi (hi = {k_hi})"),
+        ));
+    }
+    let df = l.describing(false)?;
+    let scale = df.beta_limit_rad();
+    let table = DfTable::new(&df, l.search_box())?;
+    let mut jobs = Vec::new();
+    for &k in gains {
+        if !k.is_finite() {
+            return Err(Error::invalid(&l.gain.name, k, "must be a finite number"));
+        }
+        let lk = l.with_gain(k);
+        for c in lk.case_in(&table)?.limit_cycles.cycles {
+            let stable = match c.stability {
+                Stability::Stable => true,
+                Stability::Unstable => false,
+                Stability::Indeterminate => continue,
+            };
+            jobs.push((k, c.sigma, c.w, stable, c.branch));
+        }
+    }
+    jobs.par_iter()
+        .map(|(k, sigma, w, stable, branch)| {
+            verify_loop_one(
+                &l.with_gain(*k),
+                (*sigma, *w, *stable),
+                branch,
+                scale,
+                settings,
+            )
+        })
+        .collect()
+}
+
+fn verify_loop_one(
+    l: &Loop,
+    (sigma, w, stable): (f64, f64, bool),
+    branch: &str,
+    scale: f64,
+    settings: &LoopVerifySettings,
+) -> Result<LoopVerifyRow> {
+    let vs = &settings.verify;
+    let tl = l.time_loop()?;
+    let pred_a = sigma * scale;
+    let mut row = LoopVerifyRow {
+        gain: l.gain.value,
+        predicted_amplitude: pred_a,
+        predicted_sigma: sigma,
+        predicted_w: w,
+        predicted_stable: stable,
+        branch: branch.to_string(),
+        verdict: Agreement::NoThreshold,
+        simulated: None,
+        amplitude_error: None,
+        w_error: None,
+        threshold_amplitude: None,
+        threshold_error: None,
+        threshold_outcomes: None,
+        threshold_runs: None,
+        orbit: None,
+        orbit_note: None,
+        stability_agrees: None,
+    };
+    let record = |row: &mut LoopVerifyRow, found: Result<LoopOrbit>| match found {
+        Ok(o) => {
+            row.stability_agrees = Some((o.stability == OrbitStability::Stable) == stable);
+            row.orbit = Some(o);
+        }
+        Err(e) => row.orbit_note = Some(e.to_string()),
+    };
+    if stable {
+        let init = l.cycle_start(sigma, w)?;
+        let run = crate::time::sim::simulate(&tl, &init, settings.t_end, &settings.sim)?;
+        let r = run.result.clone();
+        if vs.find_orbits {
+            let found = if matches!(r.outcome, Outcome::LimitCycle | Outcome::Oscillation) {
+                crate::time::orbit::orbit_from_run(&tl, &run, &vs.orbit)
+            } else {
+                near_start(&tl, &run.crossings, 2.0 * PI / w, &vs.orbit)
+            };
+            record(&mut row, found);
+        }
+        row.verdict = match (r.outcome, r.amplitude, r.w) {
+            (o @ (Outcome::LimitCycle | Outcome::Oscillation), Some(a), Some(sw)) => {
+                let ea = a / pred_a - 1.0;
+                let ew = sw / w - 1.0;
+                row.amplitude_error = Some(ea);
+                row.w_error = Some(ew);
+                if ea.abs() > vs.rel_tol || ew.abs() > vs.rel_tol {
+                    Agreement::Mismatch
+                } else if o == Outcome::LimitCycle {
+                    Agreement::Confirmed
+                } else {
+                    Agreement::ConfirmedNotPeriodic
+                }
+            }
+            _ => Agreement::NotSustained,
+        };
+        row.simulated = Some(r);
+    } else {
+        let (tol, runs) = if vs.find_orbits {
+            (
+                vs.bisection_tol.min(vs.saddle_bisection_tol),
+                vs.max_runs + SADDLE_RUNS,
+            )
+        } else {
+            (vs.bisection_tol, vs.max_runs)
+        };
+        let base = l.cycle_start(sigma, w)?;
+        let start = |k: f64| threshold_start(l, &base, tl.order(), sigma, w, k);
+        match bisect_loop_threshold(
+            &tl,
+            start,
+            vs.bracket.0,
+            vs.bracket.1,
+            tol,
+            runs,
+            settings.threshold_t_end,
+            &settings.sim,
+        ) {
+            Ok(t) => {
+                row.verdict = Agreement::ThresholdFound;
+                let ta = 0.5 * (t.lower + t.upper) * pred_a;
+                row.threshold_amplitude = Some(ta);
+                row.threshold_error = Some(ta / pred_a - 1.0);
+                row.threshold_outcomes = Some((t.below, t.above));
+                row.threshold_runs = Some(t.runs);
+                if vs.find_orbits {
+                    let found =
+                        loop_saddle_between(&tl, &t.lower_crossings, &t.upper_crossings, &vs.orbit);
+                    record(&mut row, found);
+                    if let Some(o) = &row.orbit {
+                        row.amplitude_error = Some(o.amplitude / pred_a - 1.0);
+                        row.w_error = Some(o.w / w - 1.0);
+                    }
+                }
+            }
+            Err(Error::NoConvergence { .. }) => row.verdict = Agreement::NoThreshold,
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(row)
+}
+
+/// The start `k` of the threshold bisection of a prediction `(sigma, w)`: the linearised cycle
+/// ([`Loop::cycle_start`], `base`) with its `order` linear states scaled by `k` (so `e` starts on
+/// `k` times the predicted sine), and the element's states of the linearised cycle at `k sigma`
+/// (the engine's linear response put on the stop when it lies beyond it, as
+/// [`crate::simulate::near_cycle_initial`] does for the paper's loop); the element's states of
+/// `base` where the element has no describing function at `k sigma`.
+fn threshold_start(
+    l: &Loop,
+    base: &[f64],
+    order: usize,
+    sigma: f64,
+    w: f64,
+    k: f64,
+) -> Result<Vec<f64>> {
+    let mut x = match l.cycle_start(k * sigma, w) {
+        Ok(x) => x,
+        Err(Error::Numerical { .. }) => base.to_vec(),
+        Err(e) => return Err(e),
+    };
+    for (xi, bi) in x.iter_mut().zip(base).take(order) {
+        *xi = k * bi;
+    }
+    Ok(x)
+}
+
+/// The exact orbit near the start of a run that left its predicted cycle: Newton from its first
+/// two section crossings.
+fn near_start(
+    tl: &TimeLoop,
+    crossings: &[LoopCrossing],
+    period: f64,
+    settings: &OrbitSettings,
+) -> Result<LoopOrbit> {
+    let mut last = Error::NoConvergence {
+        solver: "loop periodic orbit",
+        detail: "the run never crosses the section e' = 0: no orbit to start from".into(),
+    };
+    for c in crossings.iter().take(2) {
+        match find_loop_orbit(tl, &c.state, period, settings) {
+            Ok(o) => return Ok(o),
+            Err(e @ (Error::NoConvergence { .. } | Error::Numerical { .. })) => last = e,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last)
+}
