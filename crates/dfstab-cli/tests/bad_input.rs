@@ -538,6 +538,61 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["linear", "--loop", "@loop-relay.toml"], "small-signal"),
         (&["linear", "--loop", "@a-dir"], "directory"),
         (&["linear", "--loop", "@no-such.toml"], "cannot read"),
+        // report --loop FILE: checked before any computing, nothing left behind
+        (
+            &[
+                "report",
+                "--quiet",
+                "--out",
+                "@r",
+                "--loop",
+                "@loop-typo.toml",
+            ],
+            "unknown key `limt`",
+        ),
+        (
+            &[
+                "report",
+                "--quiet",
+                "--out",
+                "@r",
+                "--loop",
+                "@loop.toml",
+                "--gain-max",
+                "0",
+            ],
+            "gain-max",
+        ),
+        (
+            &[
+                "report",
+                "--quiet",
+                "--out",
+                "@r",
+                "--loop",
+                "@loop.toml",
+                "--gain",
+                "nan",
+            ],
+            "gain",
+        ),
+        (
+            &[
+                "report",
+                "--quiet",
+                "--out",
+                "@r",
+                "--loop",
+                "@loop.toml",
+                "--vehicle",
+                "@loop.toml",
+            ],
+            "cannot be used with",
+        ),
+        (
+            &["report", "--quiet", "--out", "@r", "--gain-max", "3"],
+            "--loop",
+        ),
         (&["linear", "--loop", "/dev/zero"], "larger than the limit"),
         (
             &["simulate", "--loop", "@loop.toml", "--a1", "3"],

@@ -56,6 +56,9 @@
 //!
 //! [`paper`] is the reproduction driver behind `dfstab report`: every figure's data and the
 //! comparison with the numbers the paper states.
+//! [`loop_report`] is its counterpart for any loop (`dfstab report --loop FILE`): linear stability
+//! and root locus in the gain, `L(jw)` with the `-1/N` loci, the describing function, the limit
+//! cycles and boundaries against the gain, and the time-domain checks with the exact orbits.
 //!
 //! # Units
 //!
@@ -76,6 +79,7 @@ pub mod feedback;
 pub mod hazards {}
 pub mod hybrid;
 pub mod linear;
+pub mod loop_report;
 pub mod loopfile;
 pub mod lti;
 pub mod nonlinearity;

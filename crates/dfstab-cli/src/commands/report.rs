@@ -22,12 +22,75 @@ pub struct Args {
     /// No progress bar and no summary line.
     #[arg(long)]
     quiet: bool,
+    /// The report for the loop of a loop file (TOML, see `dfstab loop --template`) instead of the
+    /// paper's: its linear stability and root locus in the gain, L(jw) with the -1/N loci, the
+    /// element's describing function, the limit cycles and boundaries against the gain, and a
+    /// predicted cycle simulated with its exact orbit. --beta-limit typed on the command line
+    /// overrides an engine's stop angle.
+    #[arg(long = "loop", value_name = "FILE", conflicts_with = "vehicle")]
+    loop_file: Option<PathBuf>,
+    /// With --loop: the gain of the loop's gain path (default: the file's).
+    #[arg(long, requires = "loop_file", allow_hyphen_values = true)]
+    gain: Option<f64>,
+    /// With --loop: the largest gain of the root locus, the sweep and the boundaries (default:
+    /// the larger of 4 times the loop's gain and 1.5 times its first linear crossing).
+    #[arg(long, requires = "loop_file", allow_hyphen_values = true)]
+    gain_max: Option<f64>,
+    /// Print the wall time of each analysis and figure on standard error (in the order they
+    /// finish).
+    #[arg(long)]
+    timings: bool,
+}
+
+/// A progress callback that also records when each step finished, for `--timings`.
+struct Steps {
+    start: std::time::Instant,
+    pb: indicatif::ProgressBar,
+    log: std::sync::Mutex<Vec<(String, f64)>>,
+}
+
+impl Steps {
+    fn new(total: u64, quiet: bool) -> Self {
+        Steps {
+            start: std::time::Instant::now(),
+            pb: progress::bar(total, "steps", quiet),
+            log: std::sync::Mutex::new(Vec::new()),
+        }
+    }
+    fn tick(&self, msg: &str) {
+        self.pb.set_message(format!("done: {msg}"));
+        self.pb.inc(1);
+        if let Ok(mut l) = self.log.lock() {
+            l.push((msg.to_string(), self.start.elapsed().as_secs_f64()));
+        }
+    }
+    /// Marks the end of a phase (not a progress step).
+    fn mark(&self, msg: &str) {
+        if let Ok(mut l) = self.log.lock() {
+            l.push((msg.to_string(), self.start.elapsed().as_secs_f64()));
+        }
+    }
+    fn print(&self) -> anyhow::Result<()> {
+        use std::io::Write;
+        let l = self
+            .log
+            .lock()
+            .map_err(|_| anyhow::anyhow!("timing log poisoned"))?;
+        let mut err = std::io::stderr().lock();
+        for (m, t) in l.iter() {
+            writeln!(err, "{t:8.3} s  {m}")?;
+        }
+        Ok(())
+    }
 }
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     // Stage 1: check what was typed, before any work.
     dfstab::error::require_open_closed("beta-limit", args.beta_limit, 0.0, 90.0)?;
+    if let Some(path) = &args.loop_file {
+        return run_loop(args, path);
+    }
     let vehicle = args.vehicle.load()?;
     let params = results::Parameters::paper(args.beta_limit);
     // The staging folder beside the target is created now: an unwritable place fails before
@@ -36,18 +99,21 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     // Stage 2: compute, render, write into the staging folder, swap it in.
     let figures = crate::plots::registry().len() as u64;
-    let pb = progress::bar(results::ANALYSES + figures + 1, "steps", args.quiet);
-    let tick = |msg: &str| {
-        pb.set_message(format!("done: {msg}"));
-        pb.inc(1);
-    };
+    let steps = Steps::new(results::ANALYSES + figures + 1, args.quiet);
+    let tick = |msg: &str| steps.tick(msg);
     let res = results::compute(&vehicle, &params, &tick)?;
-    let rendered = crate::plots::render_all(&res, &tick)?;
-    pb.set_message("writing files");
+    steps.mark("analyses done");
+    let rendered = crate::plots::render_all(&crate::plots::registry(), &res, &tick)?;
+    steps.mark("figures done");
+    steps.pb.set_message("writing files");
     let index = report::write(&stage, &res, &rendered)?;
     stage.commit()?;
-    pb.inc(1);
-    pb.finish_and_clear();
+    steps.pb.inc(1);
+    steps.mark("files written");
+    steps.pb.finish_and_clear();
+    if args.timings {
+        steps.print()?;
+    }
     if !args.quiet {
         let pass = res
             .checks
@@ -64,6 +130,60 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             rendered.len(),
             index.display(),
             res.checks.len() - pass - fail
+        ))?;
+    }
+    Ok(())
+}
+
+/// `report --loop FILE`: the loop report, through the same staged folder.
+fn run_loop(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
+    use anyhow::Context as _;
+    let o = dfstab::loopfile::Overrides {
+        beta_limit_deg: crate::general::typed("--beta-limit", args.beta_limit),
+        ..Default::default()
+    };
+    let spec = dfstab::loopfile::read(path)?
+        .with_overrides(&o)
+        .with_context(|| format!("loop file {}", path.display()))?;
+    let mut l = spec.build()?;
+    if let Some(k) = args.gain {
+        dfstab::error::require_finite("gain", k)?;
+        l = l.with_gain(k);
+    }
+    let mut params = dfstab::loop_report::LoopReportParameters::for_loop(&l);
+    if let Some(g) = args.gain_max {
+        dfstab::error::require_positive("gain-max", g)?;
+        params.gain_max = g;
+    }
+    let stage = StagedDir::create(&args.out, report::is_report_file)?;
+    let figs = crate::plots::loop_figures::registry();
+    let steps = Steps::new(
+        dfstab::loop_report::LOOP_ANALYSES + figs.len() as u64 + 1,
+        args.quiet,
+    );
+    let tick = |msg: &str| steps.tick(msg);
+    let rep = dfstab::loop_report::compute(&l, &params, &tick)?;
+    steps.mark("analyses done");
+    let rendered = crate::plots::render_all(&figs, &rep, &tick)?;
+    steps.mark("figures done");
+    steps.pb.set_message("writing files");
+    let index = report::write_loop(&stage, &rep, &rendered)?;
+    stage.commit()?;
+    steps.pb.inc(1);
+    steps.mark("files written");
+    steps.pb.finish_and_clear();
+    if args.timings {
+        steps.print()?;
+    }
+    if !args.quiet {
+        common::print(&format!(
+            "wrote {} figures, results.json and {} ({} limit cycles at {} = {}, {} checked in the time domain)\n",
+            rendered.len(),
+            index.display(),
+            rep.case.limit_cycles.cycles.len(),
+            rep.summary.gain_name,
+            common::sig(rep.summary.gain, 6),
+            rep.verify.len()
         ))?;
     }
     Ok(())

@@ -27,17 +27,17 @@ pub const COLORS: [RGBColor; 6] = [
     RGBColor(230, 159, 0),
 ];
 
-const CAPTION: u32 = 26;
-const AXIS_DESC: u32 = 21;
-const TICKS: u32 = 17;
-const LEGEND: u32 = 17;
-const GRID: RGBColor = RGBColor(236, 236, 236);
-const GRID_BOLD: RGBColor = RGBColor(200, 200, 200);
+pub(crate) const CAPTION: u32 = 26;
+pub(crate) const AXIS_DESC: u32 = 21;
+pub(crate) const TICKS: u32 = 17;
+pub(crate) const LEGEND: u32 = 17;
+pub(crate) const GRID: RGBColor = RGBColor(236, 236, 236);
+pub(crate) const GRID_BOLD: RGBColor = RGBColor(200, 200, 200);
 /// Width of data lines, pixels.
-const LINE: u32 = 2;
+pub(crate) const LINE: u32 = 2;
 
 /// Tick labels: the shortest form of the value rounded to 6 decimals (`100`, `0.5`, `-180`).
-fn tick(v: &f64) -> String {
+pub(crate) fn tick(v: &f64) -> String {
     let r = (v * 1e6).round() / 1e6;
     if r == 0.0 {
         "0".into()
@@ -46,16 +46,16 @@ fn tick(v: &f64) -> String {
     }
 }
 
-fn color(i: usize) -> RGBColor {
+pub(crate) fn color(i: usize) -> RGBColor {
     COLORS[i % COLORS.len()]
 }
 
-fn font(size: u32) -> TextStyle<'static> {
+pub(crate) fn font(size: u32) -> TextStyle<'static> {
     (FAMILY, size).into_font().color(&BLACK)
 }
 
 /// The grid, ticks and axis descriptions every cartesian figure uses.
-fn standard_mesh<DB, X, Y>(
+pub(crate) fn standard_mesh<DB, X, Y>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
     x_desc: impl Into<String>,
     y_desc: impl Into<String>,
@@ -81,7 +81,10 @@ where
 }
 
 /// The legend box every figure uses, at `pos`.
-fn legend_box<'a, DB, CT>(chart: &mut ChartContext<'a, DB, CT>, pos: SeriesLabelPosition) -> Draw
+pub(crate) fn legend_box<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    pos: SeriesLabelPosition,
+) -> Draw
 where
     DB: DrawingBackend + 'a,
     DB::ErrorType: 'static,
@@ -98,12 +101,12 @@ where
 }
 
 /// A legend key: a short line in `col`.
-fn line_key(col: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+pub(crate) fn line_key(col: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
     move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE))
 }
 
 /// The range `[lo, hi]` of `values`, widened by `pad` of its width on each side.
-fn padded(values: impl Iterator<Item = f64>, pad: f64) -> Option<(f64, f64)> {
+pub(crate) fn padded(values: impl Iterator<Item = f64>, pad: f64) -> Option<(f64, f64)> {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
@@ -279,7 +282,7 @@ pub fn fig5_data(r: &Results, k: usize) -> Option<Table> {
 }
 
 /// A colour from dark blue to orange for `t` in `[0, 1]` (lines of constant `sigma`).
-fn ramp(t: f64) -> RGBColor {
+pub(crate) fn ramp(t: f64) -> RGBColor {
     let t = t.clamp(0.0, 1.0);
     let lerp = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
     RGBColor(lerp(20.0, 230.0), lerp(60.0, 120.0), lerp(160.0, 20.0))

@@ -29,6 +29,7 @@
 
 pub mod figures;
 pub mod font;
+pub mod loop_figures;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -53,8 +54,9 @@ pub type SvgArea<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 /// Drawing on an RGB bitmap.
 pub type PngArea<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
-/// One figure of the report.
-pub struct Figure {
+/// One figure of a report, drawn from a result of type `R` (the paper's [`Results`] by default;
+/// [`loop_figures`] draws a [`dfstab::loop_report::LoopReport`]).
+pub struct Figure<R = Results> {
     /// File stem (`fig08a` gives `fig08a.svg`, `fig08a.png`, `fig08a.csv`).
     pub id: &'static str,
     /// Title shown above the figure in the page.
@@ -62,11 +64,11 @@ pub struct Figure {
     /// What the figure shows and how it was computed.
     pub caption: &'static str,
     /// The data behind the figure; `None` when its analysis is not available.
-    pub data: fn(&Results) -> Option<Table>,
+    pub data: fn(&R) -> Option<Table>,
     /// Draws the figure on an SVG canvas.
-    pub draw_svg: fn(&Results, &SvgArea<'_>) -> anyhow::Result<()>,
+    pub draw_svg: fn(&R, &SvgArea<'_>) -> anyhow::Result<()>,
     /// Draws the figure on a bitmap.
-    pub draw_png: fn(&Results, &PngArea<'_>) -> anyhow::Result<()>,
+    pub draw_png: fn(&R, &PngArea<'_>) -> anyhow::Result<()>,
 }
 
 /// Builds a [`Figure`] from an id, a title, a caption, a data function and a generic drawing
@@ -334,7 +336,7 @@ pub struct Rendered {
 }
 
 /// Renders one figure; `None` when its data are not in the results.
-pub fn render(fig: &Figure, r: &Results) -> Option<anyhow::Result<Rendered>> {
+pub fn render<R>(fig: &Figure<R>, r: &R) -> Option<anyhow::Result<Rendered>> {
     let table = (fig.data)(r)?;
     Some(
         (|| {
@@ -369,11 +371,14 @@ pub fn render(fig: &Figure, r: &Results) -> Option<anyhow::Result<Rendered>> {
     )
 }
 
-/// Renders every available figure of [`registry`] in parallel, in registry order; `tick` is called
-/// once per figure.
-pub fn render_all(r: &Results, tick: &(dyn Fn(&str) + Sync)) -> anyhow::Result<Vec<Rendered>> {
-    registry()
-        .par_iter()
+/// Renders every available figure of `figs` (the paper's [`registry`], or
+/// [`loop_figures::registry`]) in parallel, in registry order; `tick` is called once per figure.
+pub fn render_all<R: Sync>(
+    figs: &[Figure<R>],
+    r: &R,
+    tick: &(dyn Fn(&str) + Sync),
+) -> anyhow::Result<Vec<Rendered>> {
+    figs.par_iter()
         .filter_map(|f| {
             let out = render(f, r);
             tick(f.id);
@@ -411,5 +416,11 @@ mod tests {
         ids.sort_unstable();
         ids.dedup();
         assert_eq!(ids.len(), figs.len());
+        // The loop report's files live in the same kind of folder: no stem may be shared.
+        let loop_ids: Vec<&str> = loop_figures::registry().iter().map(|f| f.id).collect();
+        assert!(loop_ids
+            .iter()
+            .all(|id| !id.is_empty() && id.chars().all(|c| c.is_ascii_alphanumeric())));
+        assert!(loop_ids.iter().all(|id| !ids.contains(id)), "{loop_ids:?}");
     }
 }

@@ -146,11 +146,50 @@ pub fn is_report_file(name: &str) -> bool {
     if ["checkpoints.csv", "results.json", "index.html"].contains(&name) {
         return true;
     }
-    crate::plots::registry().iter().any(|f| {
+    let ids = crate::plots::registry()
+        .iter()
+        .map(|f| f.id)
+        .chain(crate::plots::loop_figures::registry().iter().map(|f| f.id))
+        .collect::<Vec<_>>();
+    ids.iter().any(|id| {
         ["svg", "png", "csv"]
             .iter()
-            .any(|ext| name == format!("{}.{ext}", f.id))
+            .any(|ext| name == format!("{id}.{ext}"))
     })
+}
+
+/// The document written as `results.json` by `report --loop`: the loop report plus the figure
+/// files.
+#[derive(Debug, Serialize)]
+pub struct LoopResultsDoc<'a> {
+    /// Every analysis of the loop.
+    #[serde(flatten)]
+    pub results: &'a dfstab::loop_report::LoopReport,
+    /// The figures in page order, with their files.
+    pub figures: Vec<FigureFiles>,
+}
+
+/// Writes the files of `report --loop` into the staging folder (figures, `results.json`,
+/// `index.html` last); returns the path `index.html` will have.
+pub fn write_loop(
+    dir: &StagedDir,
+    rep: &dfstab::loop_report::LoopReport,
+    rendered: &[Rendered],
+) -> anyhow::Result<PathBuf> {
+    let files = figure_files(rendered);
+    for (r, f) in rendered.iter().zip(&files) {
+        dir.write(&f.svg, r.svg.as_bytes())?;
+        dir.write(&f.png, &r.png)?;
+        dir.write(&f.csv, r.csv.as_bytes())?;
+    }
+    let doc = LoopResultsDoc {
+        results: rep,
+        figures: files,
+    };
+    dir.write("results.json", crate::common::to_json(&doc)?.as_bytes())?;
+    let html = crate::report_html::loop_page(rep, rendered);
+    dir.write("index.html", html.as_bytes())?;
+    Ok(dir.target_path().join("index.html"))
 }
 
 /// Writes every file of the report into the staging folder `dir`, `index.html` last; the
