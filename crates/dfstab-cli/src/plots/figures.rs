@@ -1,6 +1,10 @@
-//! The drawing and data functions of every figure. Each `fn name<DB>(results, area, ...)` draws one
-//! figure on any plotters backend; each `name_data` gives the figure's data as a [`Table`] or `None`
-//! when the analysis is missing. Axis ranges, labels and styling are chosen here; no analysis is run.
+//! The drawing and data functions of every figure of the paper's report. Each
+//! `fn name<DB>(result, area)` draws one figure on any plotters backend from the library result it
+//! shows (an engine waveform, a figure-5 set, linear boundaries, gain-phase curves, a root locus, a
+//! gain-phase overlay, boundary curves with their checkpoints, a region map, the checkpoints'
+//! orbits); each `name_data` gives the figure's data as a [`Table`]. The registry in
+//! [`super::registry`] adapts the whole [`crate::report::results::Results`] to them. Axis ranges,
+//! labels and styling are chosen here; no analysis is run.
 
 use dfstab::balance::{BoundaryCurves, CurvePoint, Fate, Stability, Verdict};
 use dfstab::hybrid::ResponseKind;
@@ -12,7 +16,11 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::font::FAMILY;
 use super::Table;
 use crate::common::num;
-use crate::report::results::{Checkpoint, Results};
+use crate::report::results::{
+    Checkpoint, EngineWaveform, Fig10Part, Fig11, Fig8Part, Fig9, GainPhaseCurve, Nichols,
+};
+use dfstab::describing::Figure5;
+use dfstab::linear::RootLocus;
 
 /// Result of a drawing function.
 pub type Draw = anyhow::Result<()>;
@@ -123,8 +131,7 @@ pub(crate) fn padded(values: impl Iterator<Item = f64>, pad: f64) -> Option<(f64
 // Figure 4: engine waveforms
 
 /// Data of figure 4, part `k`: `tau, delta`.
-pub fn fig4_data(r: &Results, k: usize) -> Option<Table> {
-    let w = r.fig4.get(k)?;
+pub fn fig4_data(w: &EngineWaveform) -> Option<Table> {
     let mut header = vec!["tau", "delta_integrated"];
     if w.closed_form.is_some() {
         header.push("delta_closed_form");
@@ -145,13 +152,10 @@ pub fn fig4_data(r: &Results, k: usize) -> Option<Table> {
 }
 
 /// Figure 4, part `k`: `delta(tau)` over one period, with the forcing and the stops.
-pub fn fig4<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>, k: usize) -> Draw
+pub fn fig4<DB: DrawingBackend>(w: &EngineWaveform, root: &DrawingArea<DB, Shift>) -> Draw
 where
     DB::ErrorType: 'static,
 {
-    let Some(w) = r.fig4.get(k) else {
-        return Ok(());
-    };
     let stop = 1.0 / w.sigma;
     let ymax = 1.0f64.max(stop) * 1.25;
     let kind = match w.kind {
@@ -231,8 +235,7 @@ where
 // Figure 5: inverse describing function
 
 /// Data of figure 5, part `k`: every point of every line, and the other attracting branches.
-pub fn fig5_data(r: &Results, k: usize) -> Option<Table> {
-    let f = r.fig5.get(k)?;
+pub fn fig5_data(f: &Figure5) -> Option<Table> {
     let mut rows = Vec::new();
     let lines = f
         .constant_sigma
@@ -291,13 +294,10 @@ pub(crate) fn ramp(t: f64) -> RGBColor {
 /// Figure 5, part `k`: `1/|N|` (log axis) against `180 - psi_1`, lines of constant `sigma` (solid,
 /// coloured, labelled at their low-`Omega` end) and of constant `Omega` (dashed grey, labelled at
 /// their low-`sigma` end); other attracting branches as open circles.
-pub fn fig5<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>, k: usize) -> Draw
+pub fn fig5<DB: DrawingBackend>(f: &Figure5, root: &DrawingArea<DB, Shift>) -> Draw
 where
     DB::ErrorType: 'static,
 {
-    let Some(f) = r.fig5.get(k) else {
-        return Ok(());
-    };
     let all = || {
         f.constant_sigma
             .iter()
@@ -413,8 +413,7 @@ where
 // Figure 8: linear stability boundaries
 
 /// Data of figure 8, part `k`: boundary points per `wn` and branch.
-pub fn fig8_data(r: &Results, k: usize) -> Option<Table> {
-    let part = r.fig8.get(k)?;
+pub fn fig8_data(part: &Fig8Part) -> Option<Table> {
     let mut rows = Vec::new();
     for (bi, b) in part.branches.iter().enumerate() {
         for p in &b.points {
@@ -438,13 +437,10 @@ pub fn fig8_data(r: &Results, k: usize) -> Option<Table> {
 }
 
 /// Figure 8, part `k`: boundaries in the `(mu, a0)` plane, one colour per `wn`.
-pub fn fig8<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>, k: usize) -> Draw
+pub fn fig8<DB: DrawingBackend>(part: &Fig8Part, root: &DrawingArea<DB, Shift>) -> Draw
 where
     DB::ErrorType: 'static,
 {
-    let Some(part) = r.fig8.get(k) else {
-        return Ok(());
-    };
     let a0_top = part
         .max_a0
         .iter()
@@ -527,10 +523,10 @@ fn gain_phase_rows(curves: &[crate::report::results::GainPhaseCurve]) -> Vec<Vec
 }
 
 /// Data of figure 9.
-pub fn fig9_data(r: &Results) -> Option<Table> {
+pub fn fig9_data(curves: &[GainPhaseCurve]) -> Option<Table> {
     Some(Table {
         header: vec!["a1_s", "w_rad_s", "mag", "mag_db", "phase_deg"],
-        rows: gain_phase_rows(&r.fig9.curves),
+        rows: gain_phase_rows(curves),
     })
 }
 
@@ -600,11 +596,11 @@ where
 }
 
 /// Figure 9: `|G|` (log axis) against phase in degrees, frequencies marked along the curves.
-pub fn fig9<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw
+pub fn fig9<DB: DrawingBackend>(fig: &Fig9, root: &DrawingArea<DB, Shift>) -> Draw
 where
     DB::ErrorType: 'static,
 {
-    let curves = &r.fig9.curves;
+    let curves = &fig.curves;
     let all = || curves.iter().flat_map(|c| c.points.iter());
     let (x0, x1) = padded(all().map(|p| p.phase_deg), 0.03).unwrap_or((-180.0, 180.0));
     let (m0, m1) = all()
@@ -618,7 +614,7 @@ where
     };
     let mut chart = ChartBuilder::on(root)
         .caption(
-            format!("Gain-phase plot of G(jω), a₀ = {}", r.fig9.a0),
+            format!("Gain-phase plot of G(jω), a₀ = {}", fig.a0),
             font(CAPTION),
         )
         .margin(20)
@@ -664,19 +660,18 @@ where
 }
 
 /// Data of the Nichols chart.
-pub fn nichols_data(r: &Results) -> Option<Table> {
+pub fn nichols_data(n: &Nichols) -> Option<Table> {
     Some(Table {
         header: vec!["a1_s", "w_rad_s", "mag", "mag_db", "phase_deg"],
-        rows: gain_phase_rows(&r.nichols.curves),
+        rows: gain_phase_rows(&n.curves),
     })
 }
 
 /// Nichols chart: dB against phase, with the critical points.
-pub fn nichols<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw
+pub fn nichols<DB: DrawingBackend>(n: &Nichols, root: &DrawingArea<DB, Shift>) -> Draw
 where
     DB::ErrorType: 'static,
 {
-    let n = &r.nichols;
     let all = || n.curves.iter().flat_map(|c| c.points.iter());
     let (x0, x1) = padded(all().map(|p| p.phase_deg), 0.03).unwrap_or((-360.0, 0.0));
     let (y0, y1) = padded(all().map(|p| p.mag_db), 0.05).unwrap_or((-40.0, 40.0));
@@ -742,8 +737,7 @@ where
 // Root locus
 
 /// Data of the root locus: `a1, branch, re, im`.
-pub fn root_locus_data(r: &Results) -> Option<Table> {
-    let rl = &r.root_locus;
+pub fn root_locus_data(rl: &RootLocus) -> Option<Table> {
     let mut rows = Vec::new();
     for (k, b) in rl.branches.iter().enumerate() {
         for (i, z) in b.iter().enumerate() {
@@ -757,11 +751,10 @@ pub fn root_locus_data(r: &Results) -> Option<Table> {
 }
 
 /// Root locus in the complex plane.
-pub fn root_locus<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw
+pub fn root_locus<DB: DrawingBackend>(rl: &RootLocus, root: &DrawingArea<DB, Shift>) -> Draw
 where
     DB::ErrorType: 'static,
 {
-    let rl = &r.root_locus;
     let pts = || {
         rl.branches
             .iter()
@@ -830,8 +823,7 @@ where
 
 /// Data of figure 10, part `k`: `G(jw)` and the `1/N` lines (one `kind` per curve family), then
 /// the limit cycles.
-pub fn fig10_data(r: &Results, k: usize) -> Option<Table> {
-    let f = r.fig10.as_ref()?.get(k)?;
+pub fn fig10_data(f: &Fig10Part) -> Option<Table> {
     let ov = &f.overlay;
     let mut rows = Vec::new();
     let mut push = |kind: &str, constant: String, p: &dfstab::balance::OverlayPoint| {
@@ -889,13 +881,10 @@ const FIG10_MARKED_W: [f64; 6] = [0.4, 0.6, 1.0, 1.5, 2.0, 3.0];
 /// Figure 10, part `k`: `|G|` and `|1/N|` (log axis) against phase; lines of constant `w` (dashed
 /// grey) and of constant `sigma` (solid, coloured); the limit cycles where `G` meets the `1/N` line
 /// of the same `w` and `sigma` (filled: stable, open: unstable).
-pub fn fig10<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>, k: usize) -> Draw
+pub fn fig10<DB: DrawingBackend>(f: &Fig10Part, root: &DrawingArea<DB, Shift>) -> Draw
 where
     DB::ErrorType: 'static,
 {
-    let Some(f) = r.fig10.as_ref().and_then(|v| v.get(k)) else {
-        return Ok(());
-    };
     let ov = &f.overlay;
     let mag = |p: &dfstab::balance::OverlayPoint| 10f64.powf(p.mag_db / 20.0);
     let (x0, x1) = padded(ov.g.iter().map(|p| p.phase_deg), 0.06).unwrap_or((-270.0, -90.0));
@@ -1087,17 +1076,22 @@ where
 // ---------------------------------------------------------------------------------------------
 // Figures 12 and 13: nonlinear stability boundaries
 
-/// The boundary curves of figure 12 (`k = 0`) or 13 (`k = 1`), part `j` (attitude gain index), in
-/// `wn` order.
-fn boundary_part(r: &Results, k: usize, j: usize) -> Option<(f64, Vec<&BoundaryCurves>)> {
-    let set = r.boundaries.as_ref()?.get(k)?;
-    let a0 = *r.parameters.boundary_a0.get(j)?;
-    let curves: Vec<&BoundaryCurves> = set
-        .curves
-        .iter()
-        .filter(|c| (c.a0 - a0).abs() < 1e-12)
-        .collect();
-    Some((a0, curves))
+/// One part of figure 12 or 13: the boundary curves of one `(xi, a0)` (every `wn`, in `wn` order,
+/// from [`dfstab::balance::boundaries`]) with the simulation checkpoints of that `(xi, a0)`
+/// ([`dfstab::verify::verify_boundaries`]).
+pub struct BoundaryPart<'a> {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Attitude gain.
+    pub a0: f64,
+    /// Largest rate gain traced, s (the x range).
+    pub a1_max: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// The curves, one per `wn`.
+    pub curves: Vec<&'a BoundaryCurves>,
+    /// The checkpoints of this `(xi, a0)`.
+    pub checkpoints: Vec<&'a Checkpoint>,
 }
 
 /// Whether a checkpoint's verdict confirms its stable prediction (filled circle).
@@ -1108,24 +1102,12 @@ pub fn checkpoint_confirmed(c: &Checkpoint) -> bool {
     )
 }
 
-/// The simulation checkpoints of figure 12/13 (`k`), part `j` (attitude gain index).
-fn part_checkpoints(r: &Results, k: usize, j: usize) -> impl Iterator<Item = &Checkpoint> {
-    let set = r.boundaries.as_ref().and_then(|b| b.get(k));
-    let a0 = r.parameters.boundary_a0.get(j).copied();
-    let cps = match (set, a0) {
-        (Some(_), Some(_)) => r.checkpoints.as_deref().unwrap_or(&[]),
-        _ => &[],
-    };
-    let xi = set.map_or(f64::NAN, |s| s.xi);
-    let a0 = a0.unwrap_or(f64::NAN);
-    cps.iter()
-        .filter(move |c| (c.xi - xi).abs() < 1e-12 && (c.row.a0 - a0).abs() < 1e-12)
-}
-
 /// The simulation checkpoints of figure 12/13 (`k`), part `j` that checked a stable prediction
 /// and measured an amplitude: `(checkpoint, simulated sigma, simulated w)`.
-fn boundary_checkpoints(r: &Results, k: usize, j: usize) -> Vec<(&Checkpoint, f64, Option<f64>)> {
-    part_checkpoints(r, k, j)
+fn boundary_checkpoints<'a>(p: &BoundaryPart<'a>) -> Vec<(&'a Checkpoint, f64, Option<f64>)> {
+    p.checkpoints
+        .iter()
+        .copied()
         .filter(|c| c.row.row.predicted.stable)
         .filter_map(|c| {
             let sim = c.row.row.simulated.as_ref()?;
@@ -1136,8 +1118,10 @@ fn boundary_checkpoints(r: &Results, k: usize, j: usize) -> Vec<(&Checkpoint, f6
 
 /// The simulation checkpoints of figure 12/13 (`k`), part `j` that checked an unstable prediction
 /// and found the saddle cycle at the threshold: `(checkpoint, saddle sigma, saddle w)`.
-fn boundary_saddles(r: &Results, k: usize, j: usize) -> Vec<(&Checkpoint, f64, f64)> {
-    part_checkpoints(r, k, j)
+fn boundary_saddles<'a>(p: &BoundaryPart<'a>) -> Vec<(&'a Checkpoint, f64, f64)> {
+    p.checkpoints
+        .iter()
+        .copied()
         .filter(|c| !c.row.row.predicted.stable)
         .filter_map(|c| {
             let o = c.row.row.orbit.as_ref()?;
@@ -1158,10 +1142,10 @@ fn wn_color(curves: &[&BoundaryCurves], wn: f64) -> RGBColor {
 /// simulation checkpoints of stable predictions (`branch` = `checkpoint`, simulated `sigma` and
 /// `w`, the verdict in `stability`), then the saddle cycles measured at the thresholds of unstable
 /// ones (`branch` = `saddle`, the exact orbit's `sigma` and `w`).
-pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
-    let (_, curves) = boundary_part(r, k, j)?;
+pub fn boundary_data(part: &BoundaryPart<'_>) -> Option<Table> {
+    let curves = &part.curves;
     let mut rows = Vec::new();
-    for c in &curves {
+    for c in curves.iter() {
         for (b, br) in c.branches.iter().enumerate() {
             for p in &br.points {
                 rows.push(vec![
@@ -1191,7 +1175,7 @@ pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
             ]);
         }
     }
-    for (c, sigma, w) in boundary_checkpoints(r, k, j) {
+    for (c, sigma, w) in boundary_checkpoints(part) {
         rows.push(vec![
             num(c.xi),
             num(c.row.a0),
@@ -1204,7 +1188,7 @@ pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
             c.row.df_branch.clone(),
         ]);
     }
-    for (c, sigma, w) in boundary_saddles(r, k, j) {
+    for (c, sigma, w) in boundary_saddles(part) {
         rows.push(vec![
             num(c.xi),
             num(c.row.a0),
@@ -1258,24 +1242,13 @@ fn stability_runs(pts: &[CurvePoint]) -> Vec<(bool, Vec<(f64, f64)>)> {
 /// Figure 12/13 (`k`), part `j`: limit-cycle amplitude ratio `sigma` against `a1` for every `wn`
 /// (stable solid, unstable dashed), frequencies labelled along the branches, the linear boundary
 /// marked on `sigma = 0`.
-pub fn boundary<DB: DrawingBackend>(
-    r: &Results,
-    root: &DrawingArea<DB, Shift>,
-    k: usize,
-    j: usize,
-) -> Draw
+pub fn boundary<DB: DrawingBackend>(part: &BoundaryPart<'_>, root: &DrawingArea<DB, Shift>) -> Draw
 where
     DB::ErrorType: 'static,
 {
-    let Some((a0, curves)) = boundary_part(r, k, j) else {
-        return Ok(());
-    };
-    let xi = r
-        .boundaries
-        .as_ref()
-        .and_then(|b| b.get(k))
-        .map_or(0.0, |b| b.xi);
-    let x1 = r.parameters.boundary_a1_max;
+    let (a0, curves) = (part.a0, &part.curves);
+    let xi = part.xi;
+    let x1 = part.a1_max;
     let s_max = curves
         .iter()
         .flat_map(|c| c.branches.iter().flat_map(|b| b.points.iter()))
@@ -1300,7 +1273,7 @@ where
         .caption(
             format!(
                 "Limit-cycle amplitude: ξ = {xi}, a₀ = {a0}, β_l = {}°",
-                r.parameters.beta_limit_deg
+                part.beta_limit_deg
             ),
             font(CAPTION),
         )
@@ -1389,7 +1362,7 @@ where
         )?;
     }
     // Simulation checkpoints of stable predictions at (a1, simulated sigma), coloured by wn.
-    let cps = boundary_checkpoints(r, k, j);
+    let cps = boundary_checkpoints(part);
     for (cp, sigma, _) in &cps {
         let a1 = cp.row.row.predicted.a1;
         if a1 > x1 || *sigma > y1 {
@@ -1408,7 +1381,7 @@ where
         ))?;
     }
     // Saddle cycles found at the thresholds of unstable predictions, at (a1, saddle sigma).
-    let saddles = boundary_saddles(r, k, j);
+    let saddles = boundary_saddles(part);
     for (cp, sigma, _) in &saddles {
         let a1 = cp.row.row.predicted.a1;
         if a1 > x1 || *sigma > y1 {
@@ -1491,8 +1464,7 @@ fn verdict_name(v: &Verdict) -> &'static str {
 }
 
 /// Data of figure 11: the fate of every `(a1, sigma)` of the grid and the verdict of its `a1`.
-pub fn fig11_data(r: &Results) -> Option<Table> {
-    let f = r.fig11.as_ref()?;
+pub fn fig11_data(f: &Fig11) -> Option<Table> {
     let m = &f.map;
     let mut rows = Vec::new();
     for (i, &a1) in m.a1s.iter().enumerate() {
@@ -1523,13 +1495,14 @@ const DIVERGES: RGBColor = RGBColor(248, 204, 198);
 /// Figure 11: where a disturbance of amplitude ratio `sigma` goes, for each `a1` (filled cells),
 /// with the limit-cycle curves of figure 12 for the same `(xi, a0, wn)` (stable solid, unstable
 /// dashed) and the linear boundary; each band of `a1` named by its verdict.
-pub fn fig11<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw
+pub fn fig11<DB: DrawingBackend>(
+    f: &Fig11,
+    curves: Option<&BoundaryCurves>,
+    root: &DrawingArea<DB, Shift>,
+) -> Draw
 where
     DB::ErrorType: 'static,
 {
-    let Some(f) = r.fig11.as_ref() else {
-        return Ok(());
-    };
     let m = &f.map;
     let (Some(&a_first), Some(&a_last), Some(&s_first), Some(&s_last)) = (
         m.a1s.first(),
@@ -1609,14 +1582,6 @@ where
             .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 24, y + 7)], c.filled()));
     }
     // The limit-cycle curves of the same case.
-    let curves = r
-        .boundaries
-        .as_ref()
-        .into_iter()
-        .flatten()
-        .filter(|b| (b.xi - f.xi).abs() < 1e-12)
-        .flat_map(|b| b.curves.iter())
-        .find(|c| (c.wn - f.wn).abs() < 1e-12 && (c.a0 - m.a0).abs() < 1e-12);
     if let Some(c) = curves {
         let mut first = [true, true];
         for br in &c.branches {
@@ -1709,11 +1674,8 @@ where
 // How far the describing function is off: predicted against exact orbits
 
 /// The checkpoints with an exact orbit: `(checkpoint, orbit)`.
-fn orbit_checkpoints(r: &Results) -> Vec<(&Checkpoint, &dfstab::orbit::PeriodicOrbit)> {
-    r.checkpoints
-        .as_deref()
-        .unwrap_or(&[])
-        .iter()
+fn orbit_checkpoints(cps: &[Checkpoint]) -> Vec<(&Checkpoint, &dfstab::orbit::PeriodicOrbit)> {
+    cps.iter()
         .filter_map(|c| Some((c, c.row.row.orbit.as_ref()?)))
         .collect()
 }
@@ -1730,9 +1692,8 @@ fn orbit_kind(c: &Checkpoint, o: &dfstab::orbit::PeriodicOrbit) -> &'static str 
 }
 
 /// Data of the DF-error figure: one row per checkpoint with an exact orbit.
-pub fn df_error_data(r: &Results) -> Option<Table> {
-    r.checkpoints.as_ref()?;
-    let rows = orbit_checkpoints(r)
+pub fn df_error_data(cps: &[Checkpoint]) -> Option<Table> {
+    let rows = orbit_checkpoints(cps)
         .into_iter()
         .map(|(c, o)| {
             let p = &c.row.row.predicted;
@@ -1789,11 +1750,11 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
 
 /// The DF-error figure: exact-orbit `sigma` (left) and `w` (right) against the harmonic-balance
 /// prediction, on log axes, with the diagonal.
-pub fn df_error<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw
+pub fn df_error<DB: DrawingBackend>(cps: &[Checkpoint], root: &DrawingArea<DB, Shift>) -> Draw
 where
     DB::ErrorType: 'static,
 {
-    let pts = orbit_checkpoints(r);
+    let pts = orbit_checkpoints(cps);
     let (left, right) = root.split_horizontally(root.dim_in_pixel().0 / 2);
     let green = RGBColor(30, 140, 60);
     let red = RGBColor(200, 40, 30);

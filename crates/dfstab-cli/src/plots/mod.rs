@@ -1,25 +1,31 @@
-//! Figures of the report, drawn with `plotters` from a [`Results`] (they compute nothing).
+//! Figures of the reports, drawn with `plotters` from library results (they compute nothing).
 //!
-//! Every figure is one entry of [`registry`]: an id (the file stem), a title, a caption, a function
+//! Every figure is one entry of a registry: an id (the file stem), a title, a caption, a function
 //! giving the data behind the figure as a CSV [`Table`] (or `None` when the analysis it needs is not
-//! in the results: the figure is then left out), and one generic drawing function, instantiated for
-//! the SVG and the bitmap backend by the [`figure!`] macro. [`render_all`] renders every available
-//! figure (in parallel) to SVG text, PNG bytes and CSV text.
+//! in the results: the figure is then left out), and a drawing function for the SVG and one for the
+//! bitmap backend. A [`Figure<R>`] reads a result of type `R`: [`registry`] holds the paper's
+//! figures, read from a [`Results`], [`loop_figures::registry`] those of `report --loop`, read from
+//! a [`dfstab::loop_report::LoopReport`]. The drawing functions themselves ([`figures`],
+//! [`loop_figures`]) take the library result they draw (an engine waveform, boundary curves with
+//! their checkpoints, a root locus, ...); the registry's closures adapt the whole result to them.
+//! [`render_all`] renders every available figure of a registry (in parallel) to SVG text, PNG bytes
+//! and CSV text.
 //!
 //! # Adding a figure
 //!
 //! 1. Put the analysis result into [`Results`] as an `Option` field (`pub fig5: Option<Fig5>`), filled
 //!    by `report::results::compute` (inside its `rayon::join` tree; bump `ANALYSES` for the
 //!    progress bar). Plots must not run analyses.
-//! 2. In [`figures`], write `pub fn fig5_data(r: &Results) -> Option<Table>` (return `None` when the
-//!    field is `None`; the figure is then skipped everywhere) and
-//!    `pub fn fig5<DB: DrawingBackend>(r: &Results, root: &DrawingArea<DB, Shift>) -> Draw where
-//!    DB::ErrorType: 'static` (copy `fig9` for a gain-phase plot: log axis, dots, labels). Extra
-//!    arguments (a part index) go after `root`.
-//! 3. Add one `figure!("fig05a", "title", "caption", fig5_data(0), fig5(0))` line to [`registry`] in
-//!    page order. The SVG/PNG/CSV files, `results.json`'s `figures` list, the page (with its
-//!    contents entry and self-check) and the tests (`tests/report_cli.rs` checks every listed file;
-//!    add the id to `EXPECTED_FIGURES` there) follow.
+//! 2. In [`figures`] (or a module of its own beside it), write `pub fn fig5_data(f: &Fig5) ->
+//!    Option<Table>` and `pub fn fig5<DB: DrawingBackend>(f: &Fig5, root: &DrawingArea<DB, Shift>)
+//!    -> Draw where DB::ErrorType: 'static` (copy `fig9` for a gain-phase plot: log axis, dots,
+//!    labels): they take the result they draw, not the whole report.
+//! 3. Add one `figure!("fig05a", "title", "caption", |r| figures::fig5_data(r.fig5.as_ref()?),
+//!    |r, a| part(r.fig5.as_ref(), a, figures::fig5))` entry to [`registry`] in page order (`part`
+//!    draws nothing when the field is `None`). The SVG/PNG/CSV files, `results.json`'s `figures`
+//!    list, the page (with its contents entry and self-check) and the tests
+//!    (`tests/report_cli.rs` checks every listed file; add the id to `EXPECTED_FIGURES` there)
+//!    follow.
 //! 4. For a number the paper states, add a `CheckSpec` to `report::checks::SPECS` whose `value`
 //!    reads the new field (or replace the `|_| None` of a pending row).
 //!
@@ -71,9 +77,6 @@ pub struct Figure<R = Results> {
     pub draw_png: fn(&R, &PngArea<'_>) -> anyhow::Result<()>,
 }
 
-/// Builds a [`Figure`] from an id, a title, a caption, a data function and a generic drawing
-/// function, both named in [`figures`]; extra arguments in parentheses are passed after the results
-/// (and the canvas): `figure!("fig04a", "...", "...", fig4_data(0), fig4(0))`.
 /// Caption of part (a) of figures 12 and 13 (the other parts refer to it).
 const BOUNDARY_CAPTION: &str = "Limit cycles of the loop with the engine with stops, traced by \
      pseudo-arclength continuation in (σ, ω, a₁) (balance::boundaries), for ωₙ = 2, 3, 4, 5 rad/s: \
@@ -88,20 +91,67 @@ const BOUNDARY_CAPTION: &str = "Limit cycles of the loop with the engine with st
      threshold of an unstable predicted cycle, at (a₁, saddle σ): how far the dashed curve is from \
      the true unstable cycle.";
 
+/// A [`Figure`] from an id, a title, a caption, a data closure `|r| ...` and a drawing closure
+/// `|r, area| ...` (used for both backends, so it must call a function generic in the backend).
 macro_rules! figure {
-    ($id:expr, $title:expr, $caption:expr, $data:ident, $draw:ident) => {
-        figure!($id, $title, $caption, $data(), $draw())
-    };
-    ($id:expr, $title:expr, $caption:expr, $data:ident ( $($da:expr),* ), $draw:ident ( $($a:expr),* )) => {
+    ($id:expr, $title:expr, $caption:expr, |$r:ident| $data:expr, |$r2:ident, $a:ident| $draw:expr) => {
         Figure {
             id: $id,
             title: $title,
             caption: $caption,
-            data: |r| figures::$data(r $(, $da)*),
-            draw_svg: |r, area| figures::$draw(r, area $(, $a)*),
-            draw_png: |r, area| figures::$draw(r, area $(, $a)*),
+            data: |$r| $data,
+            draw_svg: |$r2, $a| $draw,
+            draw_png: |$r2, $a| $draw,
         }
     };
+}
+
+/// Draws `f` on `area` when the part `part` is there (nothing otherwise).
+fn part<T, A>(
+    part: Option<&T>,
+    area: &A,
+    f: impl Fn(&T, &A) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    part.map_or(Ok(()), |p| f(p, area))
+}
+
+/// Part `j` (attitude gain index) of figure 12 (`k = 0`) or 13 (`k = 1`): the curves of that
+/// `(xi, a0)` and their checkpoints; `None` when the boundaries were not computed.
+fn boundary_part(r: &Results, k: usize, j: usize) -> Option<figures::BoundaryPart<'_>> {
+    let set = r.boundaries.as_ref()?.get(k)?;
+    let a0 = *r.parameters.boundary_a0.get(j)?;
+    let curves = set
+        .curves
+        .iter()
+        .filter(|c| (c.a0 - a0).abs() < 1e-12)
+        .collect();
+    let checkpoints = r
+        .checkpoints
+        .as_deref()
+        .unwrap_or(&[])
+        .iter()
+        .filter(|c| (c.xi - set.xi).abs() < 1e-12 && (c.row.a0 - a0).abs() < 1e-12)
+        .collect();
+    Some(figures::BoundaryPart {
+        xi: set.xi,
+        a0,
+        a1_max: r.parameters.boundary_a1_max,
+        beta_limit_deg: r.parameters.beta_limit_deg,
+        curves,
+        checkpoints,
+    })
+}
+
+/// The limit-cycle curves of the case of figure 11 (figure 12's, for its `(xi, wn, a0)`).
+fn fig11_curves(r: &Results) -> Option<&dfstab::balance::BoundaryCurves> {
+    let f = r.fig11.as_ref()?;
+    r.boundaries
+        .as_ref()
+        .into_iter()
+        .flatten()
+        .filter(|b| (b.xi - f.xi).abs() < 1e-12)
+        .flat_map(|b| b.curves.iter())
+        .find(|c| (c.wn - f.wn).abs() < 1e-12 && (c.a0 - f.map.a0).abs() < 1e-12)
 }
 
 /// Every figure of the report, in page order. Add a figure here (and its two functions in
@@ -114,23 +164,23 @@ pub fn registry() -> Vec<Figure> {
             "Settled response δ = β/β₀ of the stop-limited engine to β_c = β₀ sin 2πτ, by event-driven \
              integration of eqs. (A6)-(A8) (hybrid::engine_steady_state), with the closed form of \
              Appendix A (actuator::steady_state) dashed over it; the stops are at δ = ±1/σ.",
-            fig4_data(0),
-            fig4(0)
+            |r| figures::fig4_data(r.fig4.get(0)?),
+            |r, a| part(r.fig4.get(0), a, figures::fig4)
         ),
         figure!(
             "fig04b",
             "Figure 4(b): engine response, ξ = 0.2, Ω = 0.6, σ = 1",
             "As figure 4(a), for ξ = 0.2, Ω = 0.6, σ = 1.",
-            fig4_data(1),
-            fig4(1)
+            |r| figures::fig4_data(r.fig4.get(1)?),
+            |r, a| part(r.fig4.get(1), a, figures::fig4)
         ),
         figure!(
             "fig04c",
             "Figure 4(c): engine response, ξ = 0.2, Ω = 1.0, σ = 0.5",
             "As figure 4(a), for ξ = 0.2 at resonance with σ = 0.5: the response is cusped (touches the \
              stops and leaves at once).",
-            fig4_data(2),
-            fig4(2)
+            |r| figures::fig4_data(r.fig4.get(2)?),
+            |r, a| part(r.fig4.get(2), a, figures::fig4)
         ),
         figure!(
             "fig05a",
@@ -140,15 +190,15 @@ pub fn registry() -> Vec<Figure> {
              quadrature), at the report's stop angle β_l. Lines of constant σ = β₀/β_l over \
              Ω = ω/ωₙ = 0.2 … 2 and of constant Ω over σ = 0.25 … 3; each point is the default \
              (attracting) steady state; open circles mark other attracting steady states.",
-            fig5_data(0),
-            fig5(0)
+            |r| figures::fig5_data(r.fig5.get(0)?),
+            |r, a| part(r.fig5.get(0), a, figures::fig5)
         ),
         figure!(
             "fig05b",
             "Figure 5(b): inverse describing function, ξ = 0.7",
             "As figure 5(a), for engine damping ξ = 0.7.",
-            fig5_data(1),
-            fig5(1)
+            |r| figures::fig5_data(r.fig5.get(1)?),
+            |r, a| part(r.fig5.get(1), a, figures::fig5)
         ),
         figure!(
             "fig08a",
@@ -156,23 +206,23 @@ pub fn registry() -> Vec<Figure> {
             "Exact boundaries of linear stability in the (μ, a₀) plane, μ = a₀/a₁, for engine frequencies \
              ωₙ = 2, 3, 4, 5 rad/s (linear::boundary_curve, parametrised by the crossing frequency). The \
              loop is stable inside each closed curve. Crosses: the paper's values at a₀ = 10.",
-            fig8_data(0),
-            fig8(0)
+            |r| figures::fig8_data(r.fig8.get(0)?),
+            |r, a| part(r.fig8.get(0), a, figures::fig8)
         ),
         figure!(
             "fig08b",
             "Figure 8(b): linear stability boundaries, ξ = 0.4",
             "As figure 8(a), for engine damping ξ = 0.4.",
-            fig8_data(1),
-            fig8(1)
+            |r| figures::fig8_data(r.fig8.get(1)?),
+            |r, a| part(r.fig8.get(1), a, figures::fig8)
         ),
         figure!(
             "fig09",
             "Figure 9: gain-phase plot of G(jω), a₀ = 20",
             "|G(jω)| against its phase for G = (a₀ + a₁ s) A(s)/C(s) (eq. 24), a₀ = 20 and several rate \
              gains a₁; dots mark frequencies ω in rad/s.",
-            fig9_data,
-            fig9
+            |r| figures::fig9_data(&r.fig9.curves),
+            |r, a| figures::fig9(&r.fig9, a)
         ),
         figure!(
             "fig10a",
@@ -183,8 +233,8 @@ pub fn registry() -> Vec<Figure> {
              limit cycle is where G(jω) meets the 1/N line of the same ω (eq. 28); the marked points are \
              the exact roots of balance::limit_cycles (filled: stable, open: unstable, by the sign of \
              the harmonic-balance Jacobian), labelled with the engine steady-state branch.",
-            fig10_data(0),
-            fig10(0)
+            |r| figures::fig10_data(r.fig10.as_ref()?.get(0)?),
+            |r, a| part(r.fig10.as_ref().and_then(|v| v.get(0)), a, figures::fig10)
         ),
         figure!(
             "fig10b",
@@ -192,8 +242,8 @@ pub fn registry() -> Vec<Figure> {
             "As figure 10(a), for a₁ = 12 s. The stable cycle lies on the one-sided (symmetry-breaking) \
              branch of N, not on the default-branch lines drawn; the unstable one is on the dwell \
              branch, where G and the 1/N lines run nearly parallel (the paper reads σ = 1.5, ω = 0.8).",
-            fig10_data(1),
-            fig10(1)
+            |r| figures::fig10_data(r.fig10.as_ref()?.get(1)?),
+            |r, a| part(r.fig10.as_ref().and_then(|v| v.get(1)), a, figures::fig10)
         ),
         figure!(
             "fig11",
@@ -212,78 +262,78 @@ pub fn registry() -> Vec<Figure> {
              (dfstab limit-cycles --wn 3 --a1 41 --all-branches). That is a gap of the describing \
              function, not a divergence: the simulation there settles into a sustained oscillation \
              (dfstab simulate --wn 3 --a1 41).",
-            fig11_data,
-            fig11
+            |r| figures::fig11_data(r.fig11.as_ref()?),
+            |r, a| part(r.fig11.as_ref(), a, |f, a| figures::fig11(f, fig11_curves(r), a))
         ),
         figure!(
             "fig12a",
             "Figure 12(a): nonlinear stability boundaries, ξ = 0.4, a₀ = 10",
             BOUNDARY_CAPTION,
-            boundary_data(0, 0),
-            boundary(0, 0)
+            |r| figures::boundary_data(&boundary_part(r, 0, 0)?),
+            |r, a| part(boundary_part(r, 0, 0).as_ref(), a, figures::boundary)
         ),
         figure!(
             "fig12b",
             "Figure 12(b): nonlinear stability boundaries, ξ = 0.4, a₀ = 20",
             "As figure 12(a), for a₀ = 20.",
-            boundary_data(0, 1),
-            boundary(0, 1)
+            |r| figures::boundary_data(&boundary_part(r, 0, 1)?),
+            |r, a| part(boundary_part(r, 0, 1).as_ref(), a, figures::boundary)
         ),
         figure!(
             "fig12c",
             "Figure 12(c): nonlinear stability boundaries, ξ = 0.4, a₀ = 30",
             "As figure 12(a), for a₀ = 30.",
-            boundary_data(0, 2),
-            boundary(0, 2)
+            |r| figures::boundary_data(&boundary_part(r, 0, 2)?),
+            |r, a| part(boundary_part(r, 0, 2).as_ref(), a, figures::boundary)
         ),
         figure!(
             "fig12d",
             "Figure 12(d): nonlinear stability boundaries, ξ = 0.4, a₀ = 40",
             "As figure 12(a), for a₀ = 40.",
-            boundary_data(0, 3),
-            boundary(0, 3)
+            |r| figures::boundary_data(&boundary_part(r, 0, 3)?),
+            |r, a| part(boundary_part(r, 0, 3).as_ref(), a, figures::boundary)
         ),
         figure!(
             "fig12e",
             "Figure 12(e): nonlinear stability boundaries, ξ = 0.4, a₀ = 50",
             "As figure 12(a), for a₀ = 50.",
-            boundary_data(0, 4),
-            boundary(0, 4)
+            |r| figures::boundary_data(&boundary_part(r, 0, 4)?),
+            |r, a| part(boundary_part(r, 0, 4).as_ref(), a, figures::boundary)
         ),
         figure!(
             "fig13a",
             "Figure 13(a): nonlinear stability boundaries, ξ = 0.7, a₀ = 10",
             BOUNDARY_CAPTION,
-            boundary_data(1, 0),
-            boundary(1, 0)
+            |r| figures::boundary_data(&boundary_part(r, 1, 0)?),
+            |r, a| part(boundary_part(r, 1, 0).as_ref(), a, figures::boundary)
         ),
         figure!(
             "fig13b",
             "Figure 13(b): nonlinear stability boundaries, ξ = 0.7, a₀ = 20",
             "As figure 13(a), for a₀ = 20.",
-            boundary_data(1, 1),
-            boundary(1, 1)
+            |r| figures::boundary_data(&boundary_part(r, 1, 1)?),
+            |r, a| part(boundary_part(r, 1, 1).as_ref(), a, figures::boundary)
         ),
         figure!(
             "fig13c",
             "Figure 13(c): nonlinear stability boundaries, ξ = 0.7, a₀ = 30",
             "As figure 13(a), for a₀ = 30.",
-            boundary_data(1, 2),
-            boundary(1, 2)
+            |r| figures::boundary_data(&boundary_part(r, 1, 2)?),
+            |r, a| part(boundary_part(r, 1, 2).as_ref(), a, figures::boundary)
         ),
         figure!(
             "fig13d",
             "Figure 13(d): nonlinear stability boundaries, ξ = 0.7, a₀ = 40",
             "As figure 13(a), for a₀ = 40.",
-            boundary_data(1, 3),
-            boundary(1, 3)
+            |r| figures::boundary_data(&boundary_part(r, 1, 3)?),
+            |r, a| part(boundary_part(r, 1, 3).as_ref(), a, figures::boundary)
         ),
         figure!(
             "fig13e",
             "Figure 13(e): nonlinear stability boundaries, ξ = 0.7, a₀ = 50",
             "As figure 13(a), for a₀ = 50.",
-            boundary_data(1, 4),
-            boundary(1, 4)
+            |r| figures::boundary_data(&boundary_part(r, 1, 4)?),
+            |r, a| part(boundary_part(r, 1, 4).as_ref(), a, figures::boundary)
         ),
         figure!(
             "dferror",
@@ -296,24 +346,24 @@ pub fn registry() -> Vec<Figure> {
              red: a stable prediction whose exact orbit is unstable (the motion wanders instead of \
              settling); blue crosses: an unstable prediction and the saddle cycle found at the \
              simulated basin threshold.",
-            df_error_data,
-            df_error
+            |r| figures::df_error_data(r.checkpoints.as_deref()?),
+            |r, a| figures::df_error(r.checkpoints.as_deref().unwrap_or(&[]), a)
         ),
         figure!(
             "nichols",
             "Nichols chart of the linear loop E(s) G(s)",
             "Gain in dB against phase of the open loop with the linear engine E = ωₙ²/(s² + 2ξωₙ s + ωₙ²), \
              ξ = 0.4, ωₙ = 2 rad/s, a₀ = 20. Red crosses: the critical points (0 dB, -180° + k 360°).",
-            nichols_data,
-            nichols
+            |r| figures::nichols_data(&r.nichols),
+            |r, a| figures::nichols(&r.nichols, a)
         ),
         figure!(
             "rootlocus",
             "Root locus of the linear loop, a₁ from 0 to 100 s",
             "Closed-loop roots as the rate gain a₁ grows from 0 (squares) to 100 s (dots), a₀ = 20, \
              ωₙ = 2 rad/s, ξ = 0.4; circles: finite end points as a₁ → ∞.",
-            root_locus_data,
-            root_locus
+            |r| figures::root_locus_data(&r.root_locus),
+            |r, a| figures::root_locus(&r.root_locus, a)
         ),
     ]
 }
