@@ -507,20 +507,8 @@ pub fn verify_boundaries(
     settings: &BoundaryVerifySettings,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<BoundaryVerifyRow>> {
-    use crate::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox, Stability};
-    base.validate()?;
-    require_positive("stable_t_end", settings.stable_t_end)?;
-    require_positive("threshold_t_end", settings.threshold_t_end)?;
-    let vs = &settings.verify;
-    require_positive("rel_tol", vs.rel_tol)?;
-    let (k_lo, k_hi) = vs.bracket;
-    if !(k_lo.is_finite() && k_hi.is_finite() && 0.0 < k_lo && k_lo < k_hi) {
-        return Err(Error::invalid(
-            "bracket",
-            k_lo,
-            format!("must satisfy 0 < lo < hi (hi = {k_hi})"),
-        ));
-    }
+    use crate::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox};
+    check_boundary_settings(base, settings)?;
     let plant = base.vehicle.plant()?;
     let opts = ContinuationOptions {
         a1_max: settings.a1_max,
@@ -537,9 +525,46 @@ pub fn verify_boundaries(
         &opts,
         &|| {},
     )?;
+    verify_boundary_curves(base, &curves, settings, progress)
+}
+
+fn check_boundary_settings(base: &SimConfig, settings: &BoundaryVerifySettings) -> Result<()> {
+    base.validate()?;
+    require_positive("stable_t_end", settings.stable_t_end)?;
+    require_positive("threshold_t_end", settings.threshold_t_end)?;
+    let vs = &settings.verify;
+    require_positive("rel_tol", vs.rel_tol)?;
+    let (k_lo, k_hi) = vs.bracket;
+    if !(k_lo.is_finite() && k_hi.is_finite() && 0.0 < k_lo && k_lo < k_hi) {
+        return Err(Error::invalid(
+            "bracket",
+            k_lo,
+            format!("must satisfy 0 < lo < hi (hi = {k_hi})"),
+        ));
+    }
+    Ok(())
+}
+
+/// [`verify_boundaries`] on boundary curves already traced (by [`crate::balance::boundaries`] for
+/// `base.xi`, `base.beta_limit_deg` and `settings.a1_max`, in its order): the same points and
+/// rows, without tracing the curves again (the report traces them once for figures 12-13 and
+/// their checkpoints).
+///
+/// # Errors
+///
+/// Those of [`verify`].
+pub fn verify_boundary_curves(
+    base: &SimConfig,
+    curves: &[crate::balance::BoundaryCurves],
+    settings: &BoundaryVerifySettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<BoundaryVerifyRow>> {
+    use crate::balance::Stability;
+    check_boundary_settings(base, settings)?;
+    let vs = &settings.verify;
     // (config, prediction, a0, wn, branch, point, df label)
     let mut jobs = Vec::new();
-    for c in &curves {
+    for c in curves {
         for (bi, b) in c.branches.iter().enumerate() {
             for pi in pick_points(&b.points, settings.sigma_min, settings.points_per_branch) {
                 let p = &b.points[pi];

@@ -25,8 +25,8 @@ use crate::linear::{
 use crate::simulate::SimConfig;
 use crate::vehicle::Vehicle;
 use crate::verify::{
-    verify_balance, verify_boundaries, BoundaryVerifyRow, BoundaryVerifySettings, VerifyRow,
-    VerifySettings,
+    verify_balance, verify_boundaries, verify_boundary_curves, BoundaryVerifyRow,
+    BoundaryVerifySettings, VerifyRow, VerifySettings,
 };
 use rayon::prelude::*;
 use serde::Serialize;
@@ -410,7 +410,13 @@ pub struct Checkpoint {
     pub row: BoundaryVerifyRow,
 }
 
-fn checkpoints(vehicle: &Vehicle, par: &Parameters) -> Result<Vec<Checkpoint>> {
+/// The checkpoints along the boundaries of `sets` (figures 12-13, traced once): a damping ratio of
+/// `par.checkpoint_xi` without a set is traced again by `verify_boundaries`.
+fn checkpoints(
+    vehicle: &Vehicle,
+    par: &Parameters,
+    sets: &[BoundarySet],
+) -> Result<Vec<Checkpoint>> {
     let sets = par
         .checkpoint_xi
         .par_iter()
@@ -425,13 +431,17 @@ fn checkpoints(vehicle: &Vehicle, par: &Parameters) -> Result<Vec<Checkpoint>> {
                 a1_max: par.boundary_a1_max,
                 ..BoundaryVerifySettings::default()
             };
-            let rows = verify_boundaries(
-                &base,
-                &par.boundary_a0,
-                &par.boundary_wn,
-                &settings,
-                &|_, _| {},
-            )
+            let traced = sets.iter().find(|s| s.xi.to_bits() == xi.to_bits());
+            let rows = match traced {
+                Some(set) => verify_boundary_curves(&base, &set.curves, &settings, &|_, _| {}),
+                None => verify_boundaries(
+                    &base,
+                    &par.boundary_a0,
+                    &par.boundary_wn,
+                    &settings,
+                    &|_, _| {},
+                ),
+            }
             .with_context(|| format!("simulation checkpoints for xi = {xi}"))?;
             Ok(rows.into_iter().map(|row| Checkpoint { xi, row }).collect())
         })
@@ -687,7 +697,7 @@ pub fn compute(
 
     let (
         ((fig8, (fig4, fig5)), (fig9, (nichols, rl))),
-        ((worked, fig10), (bounds, (fig11, ckpts))),
+        ((worked, fig10), ((bounds, ckpts), (fig11, worked_ver))),
     ) = rayon::join(
         || {
             rayon::join(
@@ -816,7 +826,13 @@ pub fn compute(
                                 .map(|&xi| boundary_set(&plant, par, xi))
                                 .collect::<Result<Vec<_>>>();
                             tick("figures 12-13: nonlinear stability boundaries");
-                            r
+                            // The checkpoints lie on these curves: traced once, not again.
+                            let c = match &r {
+                                Ok(sets) => checkpoints(vehicle, par, sets),
+                                Err(_) => Ok(Vec::new()),
+                            };
+                            tick("simulation checkpoints");
+                            (r, c)
                         },
                         || {
                             rayon::join(
@@ -825,14 +841,7 @@ pub fn compute(
                                     tick("figure 11: regions");
                                     r
                                 },
-                                || {
-                                    let r = rayon::join(
-                                        || checkpoints(vehicle, par),
-                                        || worked_verify(vehicle, par),
-                                    );
-                                    tick("simulation checkpoints");
-                                    r
-                                },
+                                || worked_verify(vehicle, par),
                             )
                         },
                     )
@@ -860,8 +869,8 @@ pub fn compute(
         fig10: Some(fig10?),
         boundaries: Some(bounds?),
         fig11: Some(fig11?),
-        checkpoints: Some(ckpts.0?),
-        worked_verify: Some(ckpts.1?),
+        checkpoints: Some(ckpts?),
+        worked_verify: Some(worked_ver?),
         checks: Vec::new(),
     };
     results.checks = checks::evaluate(&results);
