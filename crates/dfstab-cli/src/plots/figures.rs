@@ -1368,7 +1368,7 @@ where
         if a1 > x1 || *sigma > y1 {
             continue;
         }
-        let col = wn_color(&curves, cp.row.wn);
+        let col = wn_color(curves, cp.row.wn);
         let style = if checkpoint_confirmed(cp) {
             col.filled()
         } else {
@@ -1387,7 +1387,7 @@ where
         if a1 > x1 || *sigma > y1 {
             continue;
         }
-        let col = wn_color(&curves, cp.row.wn);
+        let col = wn_color(curves, cp.row.wn);
         chart.draw_series(std::iter::once(
             EmptyElement::at((a1, *sigma))
                 + Cross::new((0, 0), 7, BLACK.stroke_width(4))

@@ -164,8 +164,8 @@ pub fn registry() -> Vec<Figure> {
             "Settled response δ = β/β₀ of the stop-limited engine to β_c = β₀ sin 2πτ, by event-driven \
              integration of eqs. (A6)-(A8) (hybrid::engine_steady_state), with the closed form of \
              Appendix A (actuator::steady_state) dashed over it; the stops are at δ = ±1/σ.",
-            |r| figures::fig4_data(r.fig4.get(0)?),
-            |r, a| part(r.fig4.get(0), a, figures::fig4)
+            |r| figures::fig4_data(r.fig4.first()?),
+            |r, a| part(r.fig4.first(), a, figures::fig4)
         ),
         figure!(
             "fig04b",
@@ -190,8 +190,8 @@ pub fn registry() -> Vec<Figure> {
              quadrature), at the report's stop angle β_l. Lines of constant σ = β₀/β_l over \
              Ω = ω/ωₙ = 0.2 … 2 and of constant Ω over σ = 0.25 … 3; each point is the default \
              (attracting) steady state; open circles mark other attracting steady states.",
-            |r| figures::fig5_data(r.fig5.get(0)?),
-            |r, a| part(r.fig5.get(0), a, figures::fig5)
+            |r| figures::fig5_data(r.fig5.first()?),
+            |r, a| part(r.fig5.first(), a, figures::fig5)
         ),
         figure!(
             "fig05b",
@@ -206,8 +206,8 @@ pub fn registry() -> Vec<Figure> {
             "Exact boundaries of linear stability in the (μ, a₀) plane, μ = a₀/a₁, for engine frequencies \
              ωₙ = 2, 3, 4, 5 rad/s (linear::boundary_curve, parametrised by the crossing frequency). The \
              loop is stable inside each closed curve. Crosses: the paper's values at a₀ = 10.",
-            |r| figures::fig8_data(r.fig8.get(0)?),
-            |r, a| part(r.fig8.get(0), a, figures::fig8)
+            |r| figures::fig8_data(r.fig8.first()?),
+            |r, a| part(r.fig8.first(), a, figures::fig8)
         ),
         figure!(
             "fig08b",
@@ -233,8 +233,8 @@ pub fn registry() -> Vec<Figure> {
              limit cycle is where G(jω) meets the 1/N line of the same ω (eq. 28); the marked points are \
              the exact roots of balance::limit_cycles (filled: stable, open: unstable, by the sign of \
              the harmonic-balance Jacobian), labelled with the engine steady-state branch.",
-            |r| figures::fig10_data(r.fig10.as_ref()?.get(0)?),
-            |r, a| part(r.fig10.as_ref().and_then(|v| v.get(0)), a, figures::fig10)
+            |r| figures::fig10_data(r.fig10.as_ref()?.first()?),
+            |r, a| part(r.fig10.as_ref().and_then(|v| v.first()), a, figures::fig10)
         ),
         figure!(
             "fig10b",
