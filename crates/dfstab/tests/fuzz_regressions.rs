@@ -94,3 +94,42 @@ fn undamped_engine_on_every_branch_is_refused_not_slow() {
     let p = dfstab::actuator::EngineParams::new(0.05, 1.2, 1.02).unwrap();
     assert!(dfstab::actuator::all_steady_states(&p).is_ok());
 }
+
+/// Target `numerics` (`time::sim::simulate`): with a gain of -5e-257 the motion is about 1e-262, the
+/// fundamentals' `|e_1|^2` underflows in the complex division, and `output_phase` came out NaN in an
+/// `Ok` result. The phase is now the difference of the arguments there.
+#[test]
+fn subnormal_motion_gives_a_finite_output_phase() {
+    use dfstab::feedback::Loop;
+    use dfstab::nonlinearity::Element;
+    use dfstab::poly::Poly;
+    use dfstab::statics::StaticNonlinearity;
+    use dfstab::tf::Tf;
+    use dfstab::time::sim::{simulate, TimeSimSettings};
+    let tf = Tf::new(
+        Poly::new(vec![-8.73582463216405, 9.999943235889063]),
+        Poly::new(vec![10.0, 2.1272381423337468, 1.0]),
+    )
+    .unwrap();
+    let el = Element::Static {
+        element: StaticNonlinearity::Sine,
+    };
+    let lp = Loop::siso(&tf, el, "k", -5.043357716423337e-257).unwrap();
+    let tl = lp.time_loop().unwrap();
+    let settings = TimeSimSettings {
+        max_steps: 200_000,
+        max_events: 20_000,
+        ..TimeSimSettings::default()
+    };
+    let r = simulate(
+        &tl,
+        &[3.665705976421289e-167, 0.1503385217279054],
+        19.936934267156044,
+        &settings,
+    )
+    .unwrap()
+    .result;
+    for v in [r.amplitude, r.output_amplitude, r.output_phase, r.w, r.bias] {
+        assert!(v.is_none_or(f64::is_finite), "{r:?}");
+    }
+}

@@ -579,7 +579,15 @@ pub(crate) fn measure<const N: usize>(
     let w = 2.0 * PI * cycles as f64 / span;
     let (i0, ie, iu) = fundamentals(model, tracks, ta, tb, w);
     let phase = if ie.norm() > 0.0 {
-        (iu / ie).arg()
+        let q = iu / ie;
+        if q.re.is_finite() && q.im.is_finite() {
+            q.arg()
+        } else {
+            // |ie|^2 underflows for subnormal amplitudes (fuzz target `numerics`): the difference of
+            // the arguments, wrapped to (-pi, pi], is the same angle without the division
+            let d = iu.arg() - ie.arg();
+            d.sin().atan2(d.cos())
+        }
     } else {
         0.0
     };
