@@ -169,10 +169,13 @@ fn paper_loop_branch_in_a1() {
     }
 }
 
-/// Tsypkin's exact relay oscillation of `L = K / (s + 1)^3` (level 1) at gain `K`: the half
-/// period from the switching condition `C x0 = 0`, `x0 = -(I + Phi)^-1 (Phi - I) A^-1 B`,
-/// `Phi = exp(A T/2)` (as in tests/loop_time.rs), returned as the period.
-fn tsypkin_period(k: f64) -> f64 {
+/// Tsypkin's exact oscillation of the relay with hysteresis (level 1, half-width `h`) in the loop
+/// `L = K / (s + 1)^3` at gain `K`. Over the half period after the switch to `u = +1` (when
+/// `e = -C x` rises through `+h`) the state goes from `x0` to `-x0`, so
+/// `x0 = -(I + Phi)^-1 (Phi - I) A^-1 B`, `Phi = exp(A T/2)`, and the switching condition is
+/// `-C x0 = h` with `e' = -C (A x0 + B) > 0`. Returns the period `T`. With `h = 0` the period
+/// does not depend on `K` at all (the relay is scale-free), which is why the test uses `h > 0`.
+fn tsypkin_period(k: f64, h: f64) -> f64 {
     let ss = StateSpace::from_tf(&tf(&[k], &[1.0, 3.0, 3.0, 1.0])).unwrap();
     let (a, b, c) = (ss.a.clone(), ss.b.clone(), ss.c.clone());
     let n = a.nrows();
@@ -182,7 +185,7 @@ fn tsypkin_period(k: f64) -> f64 {
         let lhs = DMatrix::identity(n, n) + &phi;
         -(lhs.try_inverse().unwrap() * (&phi - DMatrix::identity(n, n)) * &ainv_b)
     };
-    let g = |half: f64| c.dot(&x0_of(half));
+    let g = |half: f64| -c.dot(&x0_of(half)) - h;
     let grid: Vec<f64> = (1..600).map(|i| 0.01 * i as f64).collect();
     for w in grid.windows(2) {
         if g(w[0]).signum() != g(w[1]).signum() {
@@ -204,15 +207,25 @@ fn tsypkin_period(k: f64) -> f64 {
     panic!("no switching solution");
 }
 
-/// The relay loop continued in `K` from 2 to 6 agrees with Tsypkin's exact period at every
-/// point to 1e-7, and continuing back from K = 6 to K = 2 retraces the branch: the end state
-/// equals the start state to 1e-8 (scaled).
+/// The loop of a relay with hysteresis (level 1, half-width 0.1) and `K / (s + 1)^3`, continued
+/// in `K` from 2 to 6: every point agrees with Tsypkin's exact period to 1e-7, and continuing back
+/// from K = 6 to K = 2 retraces the branch: the end state equals the start state to 1e-8 (scaled).
+///
+/// Regression: the test once used the ideal relay, whose orbit in the state does not depend on
+/// `K` at all (the switching condition `C x = 0` is scale-free and `K` only scales the output
+/// map). Every point was then the same orbit, Tsypkin's period was the same number at every `K`,
+/// and the retrace difference was exactly 0.0 (the predictor moved the gain only). With
+/// hysteresis the period and the state change along the branch; the test checks that they do.
 #[test]
 fn relay_branch_matches_tsypkin_and_retraces() {
+    let h = 0.1;
     let plant = tf(&[1.0], &[1.0, 3.0, 3.0, 1.0]);
     let l = Loop::siso(
         &plant,
-        stat(StaticNonlinearity::Relay { level: 1.0 }),
+        stat(StaticNonlinearity::RelayHysteresis {
+            level: 1.0,
+            half_width: h,
+        }),
         "k",
         2.0,
     )
@@ -229,17 +242,32 @@ fn relay_branch_matches_tsypkin_and_retraces() {
     assert_eq!(b.end, BranchEnd::GainBound);
     let mut worst: f64 = 0.0;
     for p in &b.points {
-        let d = p.orbit.period / tsypkin_period(p.gain) - 1.0;
+        let d = p.orbit.period / tsypkin_period(p.gain, h) - 1.0;
         worst = worst.max(d.abs());
     }
+    let first = &b.points[0];
+    let last = b.points.last().unwrap();
+    let period_change = last.orbit.period / first.orbit.period - 1.0;
     eprintln!(
-        "relay: {} points to K = {}, worst relative period error vs Tsypkin {worst:.2e}",
+        "relay with hysteresis: {} points to K = {}, period {:.9} -> {:.9} ({period_change:+.3e}), \
+         worst relative period error vs Tsypkin {worst:.2e}",
         b.points.len(),
-        b.points.last().unwrap().gain
+        last.gain,
+        first.orbit.period,
+        last.orbit.period
     );
     assert!(worst < 1e-7);
-    let last = b.points.last().unwrap();
+    assert!(period_change.abs() > 1e-3, "the period must depend on K");
     assert!((last.gain - 6.0).abs() < 1e-12);
+    let scale = o.state.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let dist = |x: &[f64], y: &[f64]| {
+        x.iter()
+            .zip(y)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            / scale
+    };
+    let moved = dist(&last.orbit.state, &first.orbit.state);
+    assert!(moved > 1e-3, "the state must change along the branch ({moved:.2e})");
     let back = continue_orbit(
         &l.with_gain(last.gain),
         &last.orbit,
@@ -254,17 +282,173 @@ fn relay_branch_matches_tsypkin_and_retraces() {
     let bb = &back.branches[0];
     let end = bb.points.last().unwrap();
     assert!((end.gain - 2.0).abs() < 1e-12);
-    let scale = o.state.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let d = end
-        .orbit
-        .state
-        .iter()
-        .zip(&b.points[0].orbit.state)
-        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-        / scale;
+    let d = dist(&end.orbit.state, &first.orbit.state);
     eprintln!(
-        "relay retrace: {} points back, end-state difference {d:.2e} (scaled)",
+        "relay retrace: {} points back, the state moved {moved:.3e} along the branch, \
+         end-state difference {d:.2e} (scaled)",
         bb.points.len()
     );
     assert!(d < 1e-8);
+}
+
+use dfstab::actuator::{all_steady_states, EngineParams};
+use dfstab::orbit::OrbitStability;
+use dfstab::time::continuation::continue_forced_engine;
+
+/// The two folds of the jump band of the forced engine in closed form (Appendix A).
+///
+/// Upper fold: the linear response `x = sigma A sin(2 pi tau - phi_2)` (eq. (A9)) grazes the
+/// stops at `sigma = 1/A` (eq. (A10)); the unstable touching orbit is born there.
+///
+/// Lower fold: a symmetric orbit touching once per half period leaves the upper stop at rest at
+/// phase `u` and reaches the lower one at `u + pi`. With the free flight of eq. (A14), in
+/// `x = sigma delta`, `v = u - phi_2`, `E = exp(-a pi)`, `C = cos(w_d pi)`, `S = sin(w_d pi)`,
+/// `a = xi / Omega`, `w_d = sqrt(1 - xi^2) / Omega`:
+/// `x(u + pi) + 1 = alpha - sigma A (alpha sin v + Q cos v)`, `alpha = 1 + E (C + a S / w_d)`,
+/// `Q = E S / w_d`: affine in `sigma`, so the orbits are `sigma(v) = alpha / (A (alpha sin v +
+/// Q cos v))` and the saddle-node (two roots in `v` merging) is the least `sigma`:
+/// `sigma = alpha / (A sqrt(alpha^2 + Q^2))`.
+fn jump_band_folds(xi: f64, om: f64) -> (f64, f64) {
+    use std::f64::consts::PI;
+    let amp = EngineParams::new(xi, om, 1.0).unwrap().linear_amplitude();
+    let a = xi / om;
+    let wd = (1.0 - xi * xi).sqrt() / om;
+    let e = (-a * PI).exp();
+    let (c, s) = ((wd * PI).cos(), (wd * PI).sin());
+    let alpha = 1.0 + e * (c + a * s / wd);
+    let q = e * s / wd;
+    (alpha / (amp * alpha.hypot(q)), 1.0 / amp)
+}
+
+/// Prints a forced-engine branch and checks that every bifurcation is bracketed by a change of
+/// the multiplier configuration (or of the tangent's gain component for a fold, of the event
+/// count for a grazing) at the points either side; checks every point against the closed-form
+/// steady states of `actuator` at its sigma (state to `tol`, stability). Returns the worst state
+/// difference.
+fn check_forced_branch(
+    name: &str,
+    xi: f64,
+    om: f64,
+    c: &dfstab::time::continuation::Continuation<dfstab::time::continuation::ForcedPoint>,
+) -> f64 {
+    let b = &c.branches[0];
+    eprintln!("{name}: {} points, end {:?} ({:?})", b.points.len(), b.end, b.detail);
+    for p in &b.points {
+        eprintln!(
+            "  sigma {:.10} x0 {:+.10} x0' {:+.10} events {} rho {:.6} sym {} tau_p {:+.3}",
+            p.sigma, p.state[0], p.state[1], p.events, p.spectral_radius, p.symmetric, p.tangent_gain
+        );
+    }
+    for bf in &c.bifurcations {
+        let (a, z) = (&b.points[bf.after], &b.points[bf.after + 1]);
+        eprintln!(
+            "  {:?} at sigma {:.12} (bracket {:.1e}), between {:.8} and {:.8}",
+            bf.kind, bf.point.sigma, bf.gain_bracket, a.sigma, z.sigma
+        );
+        let outside = |p: &dfstab::time::continuation::ForcedPoint| {
+            p.multipliers.iter().filter(|m| m.abs > 1.0).count()
+        };
+        let changed = match bf.kind {
+            BifurcationKind::Grazing => a.events != z.events,
+            BifurcationKind::Fold => a.tangent_gain.signum() != z.tangent_gain.signum(),
+            _ => outside(a) != outside(z),
+        };
+        assert!(changed, "{:?} not bracketed", bf.kind);
+        assert!(bf.gain_bracket < 1e-8);
+    }
+    let mut worst: f64 = 0.0;
+    for p in &b.points {
+        let all = all_steady_states(&EngineParams::new(xi, om, p.sigma).unwrap()).unwrap();
+        let best = all
+            .iter()
+            .map(|st| {
+                let (d, dd) = st.delta_and_rate(p.phase);
+                let dist = (p.sigma * d - p.state[0])
+                    .abs()
+                    .max((p.sigma * dd - p.state[1]).abs() / std::f64::consts::TAU);
+                (dist, st)
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let Some((dist, st)) = best else {
+            panic!("no closed-form steady state at sigma {}", p.sigma);
+        };
+        let stable = p.stability == OrbitStability::Stable;
+        assert_eq!(stable, st.attracting(), "stability at sigma {}", p.sigma);
+        worst = worst.max(dist);
+    }
+    eprintln!("{name}: worst state difference vs the closed form {worst:.2e}");
+    worst
+}
+
+/// The forced engine alone (xi = 0.4, Omega = 1.2), continued in sigma (the period is the
+/// forcing's): both edges of the jump band at the closed form's sigma to 1e-8.
+///
+/// - From the attracting touching orbit at sigma = 0.999 downwards: the branch turns at the
+///   lower fold (a multiplier through +1, located to 1e-8 of the closed form) and comes back as
+///   the unstable touching orbit up to the bound sigma = 1.
+/// - From the linear response at sigma = 0.95 upwards: it ends where the linear response grazes
+///   the stops, `sigma = 1/A`, within 1e-8 (there the unstable touching orbit is born with an
+///   infinite multiplier; the corrector cannot cross the square-root singularity of the map,
+///   and the branch ends there: a non-smooth fold, the upper edge of the band).
+///
+/// Every point agrees with the closed-form steady states of `actuator` (Appendix A) to 1e-8 in
+/// the state, and in stability.
+#[test]
+fn forced_engine_folds_of_the_jump_band() {
+    let (xi, om) = (0.4, 1.2);
+    let (lo, hi) = jump_band_folds(xi, om);
+    eprintln!("closed form: folds at sigma {lo:.12} and {hi:.12}");
+    let settings = |gain_min: f64, gain_max: f64| ContinuationSettings {
+        orbit: OrbitSettings {
+            tol: 1e-11,
+            rtol: 1e-12,
+            max_iter: 12,
+            ..OrbitSettings::default()
+        },
+        gain_min,
+        gain_max,
+        ds_min: 1e-10,
+        max_points: 500,
+        ..ContinuationSettings::default()
+    };
+    // The touching branch through the lower fold.
+    let s0 = 0.999;
+    let touch = all_steady_states(&EngineParams::new(xi, om, s0).unwrap())
+        .unwrap()
+        .into_iter()
+        .find(|st| st.attracting() && st.contacts_per_period > 0)
+        .expect("an attracting touching orbit at sigma 0.999");
+    let (d, dd) = touch.delta_and_rate(0.0);
+    let c = continue_forced_engine(xi, om, s0, [s0 * d, s0 * dd], -1.0, &settings(0.9, 1.0))
+        .unwrap();
+    let worst_touch = check_forced_branch("touching", xi, om, &c);
+    let b = &c.branches[0];
+    assert_eq!(b.end, BranchEnd::GainBound);
+    let folds: Vec<f64> = c
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::Fold)
+        .map(|b| b.point.sigma)
+        .collect();
+    assert_eq!(folds.len(), 1, "folds {folds:?}");
+    let err_lo = (folds[0] - lo).abs();
+    // The branch comes back unstable.
+    assert_eq!(b.points.last().unwrap().stability, OrbitStability::Unstable);
+    // The linear branch up to grazing.
+    let p = EngineParams::new(xi, om, 1.0).unwrap();
+    let (amp, phi) = (p.linear_amplitude(), p.linear_phase());
+    let s1 = 0.95;
+    let start = [
+        -s1 * amp * phi.sin(),
+        std::f64::consts::TAU * s1 * amp * phi.cos(),
+    ];
+    let c = continue_forced_engine(xi, om, s1, start, 1.0, &settings(0.9, 1.2)).unwrap();
+    let worst_linear = check_forced_branch("linear", xi, om, &c);
+    let b = &c.branches[0];
+    assert_eq!(b.end, BranchEnd::CorrectorFailed);
+    assert!(b.points.iter().all(|p| p.events == 0));
+    let err_hi = (b.points.last().unwrap().sigma - hi).abs();
+    eprintln!("fold errors vs closed form: lower {err_lo:.2e}, upper (grazing end) {err_hi:.2e}");
+    assert!(err_lo < 1e-8 && err_hi < 1e-8);
+    assert!(worst_touch < 1e-8 && worst_linear < 1e-8);
 }

@@ -34,6 +34,23 @@
 //! | Neimark–Sacker (a complex pair through the unit circle) | the complex count changes | `prod_{i<j} (mu_i mu_j - 1)` |
 //! | grazing (the number of events per period changes) | the event count changes | bisection on the count |
 //!
+//! Across a grazing the branch is not smooth, so the smooth tests are not applied there; a turn
+//! of the gain across it (`tau_p` changes sign) is reported as a fold at the grazing point, both
+//! located by bisection on the event count. Trial points of the location lie on hyperplanes
+//! normal to the chord between the two points, which the branch crosses once even when it turns
+//! by more than 90 degrees at a corner; past such a corner the new tangent is oriented along the
+//! secant.
+//!
+//! # The forced engine
+//!
+//! [`continue_forced_engine`] runs the same core on the engine alone under a sinusoidal command
+//! (non-autonomous: the period is the forcing's, the map is the stroboscopic one-period map at a
+//! fixed forcing phase, the continuation parameter is `sigma`). Its tests check fold detection
+//! against the Appendix A closed form: at `xi = 0.4, Omega = 1.2` the lower edge of the jump band
+//! (a smooth fold of the touching orbits at `sigma = 0.991196429694`) to 1.3e-10, and the upper
+//! edge (the linear response grazes the stops at `sigma = 1/A = 1.056030302596`, where the branch
+//! ends: the map has a square-root singularity there) to 5e-11.
+//!
 //! with `M` the section matrix. A zero is located on the segment between the points by the
 //! Illinois variant of regula falsi in the arclength `s` (each trial point corrected onto the
 //! branch on the hyperplane through `z_j + s tau_j`), to [`ContinuationSettings::locate_tol`]
@@ -63,10 +80,13 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use std::f64::consts::TAU;
+
 use crate::error::{require_positive, Error, Result};
 use crate::feedback::Loop;
+use crate::hybrid::{Control, HybridDriver, HybridSettings, SinusoidalEngine};
 use crate::nonlinearity::Element;
-use crate::orbit::{Multiplier, OrbitSettings};
+use crate::orbit::{Multiplier, OrbitSettings, OrbitStability};
 use crate::time::element::Model;
 use crate::time::orbit::{
     admissible, check_settings, finish, map_jacobian, return_map_for, variables, JacobianMethod,
@@ -200,9 +220,10 @@ pub enum BifurcationKind {
     BranchPoint,
 }
 
-/// A located bifurcation.
+/// A located bifurcation (`P` the point record: [`BranchPoint`] for loops, [`ForcedPoint`] for
+/// the forced engine).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Bifurcation {
+pub struct Bifurcation<P = BranchPoint> {
     /// Its kind.
     pub kind: BifurcationKind,
     /// Which branch of the result.
@@ -210,7 +231,7 @@ pub struct Bifurcation {
     /// It lies between points `after` and `after + 1` of that branch.
     pub after: usize,
     /// The located point.
-    pub point: BranchPoint,
+    pub point: P,
     /// Width of the final bracket in the gain.
     pub gain_bracket: f64,
 }
@@ -231,9 +252,9 @@ pub enum BranchEnd {
 
 /// A continued branch.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Branch {
+pub struct Branch<P = BranchPoint> {
     /// The points in the order of continuation.
-    pub points: Vec<BranchPoint>,
+    pub points: Vec<P>,
     /// Why it ended.
     pub end: BranchEnd,
     /// What the last failure said, when it ended on one.
@@ -244,11 +265,11 @@ pub struct Branch {
 
 /// The branches and the bifurcations found on them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Continuation {
+pub struct Continuation<P = BranchPoint> {
     /// The branches.
-    pub branches: Vec<Branch>,
+    pub branches: Vec<Branch<P>>,
     /// The located bifurcations, in the order found.
-    pub bifurcations: Vec<Bifurcation>,
+    pub bifurcations: Vec<Bifurcation<P>>,
 }
 
 /// Continues the orbit `start` of `lp` (at the loop's gain `lp.gain.value`) in the gain, towards
@@ -265,6 +286,12 @@ pub fn continue_orbit(
     settings: &ContinuationSettings,
 ) -> Result<Continuation> {
     settings.validate()?;
+    check_direction(direction)?;
+    let tl = lp.time_loop()?;
+    dispatch!(tl.order(), continue_n(lp, &tl, start, direction, settings))
+}
+
+fn check_direction(direction: f64) -> Result<()> {
     if !(direction.is_finite() && direction != 0.0) {
         return Err(Error::invalid(
             "direction",
@@ -272,21 +299,435 @@ pub fn continue_orbit(
             "must be a non-zero finite number",
         ));
     }
-    let tl = lp.time_loop()?;
-    dispatch!(tl.order(), continue_n(lp, &tl, start, direction, settings))
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// The continuation core, shared by every problem: predictor, corrector, step control,
+// bifurcation detection and location.
+
+/// What the core reads of a point record.
+trait OnBranch: Clone {
+    fn gain(&self) -> f64;
+    fn set_gain(&mut self, g: f64);
+    fn events(&self) -> usize;
+    fn symmetric(&self) -> bool;
+    /// Reverses the recorded tangent (its gain component).
+    fn flip_tangent(&mut self);
+}
+
+impl OnBranch for BranchPoint {
+    fn gain(&self) -> f64 {
+        self.gain
+    }
+    fn set_gain(&mut self, g: f64) {
+        self.gain = g;
+    }
+    fn events(&self) -> usize {
+        self.orbit.events
+    }
+    fn symmetric(&self) -> bool {
+        self.symmetric
+    }
+    fn flip_tangent(&mut self) {
+        self.tangent_gain = -self.tangent_gain;
+    }
+}
+
+/// `F` at a point, its scaled Jacobian `[D_y F, D_p F]`, the scaled residual and what the
+/// problem keeps of the run.
+struct Eval<D> {
+    f: DVector<f64>,
+    jf: DMatrix<f64>,
+    resid: f64,
+    data: D,
+}
+
+/// A zero problem `F(z) = 0`, `z = (y / r, p / r_p)` in scaled coordinates.
+trait Problem {
+    type Data;
+    type Point: OnBranch;
+    fn settings(&self) -> &ContinuationSettings;
+    /// Number of state unknowns (`z` has one more, the gain).
+    fn k(&self) -> usize;
+    /// Scale of the gain.
+    fn rp(&self) -> f64;
+    fn eval(&self, z: &DVector<f64>) -> Result<Eval<Self::Data>>;
+    /// The point record at a converged `z` with unit tangent `tau`, the test values `det(M - I)`,
+    /// `det(M + I)`, the Neimark–Sacker product, and the counts outside the unit circle.
+    fn record(
+        &self,
+        z: &DVector<f64>,
+        ev: &Eval<Self::Data>,
+        tau: &DVector<f64>,
+    ) -> Result<(Self::Point, [f64; 3], [usize; 3])>;
+    /// Whether the point is the equilibrium (the branch ends there).
+    fn equilibrium(&self, p: &Self::Point) -> bool;
 }
 
 /// A converged point in the working coordinates.
 #[derive(Clone)]
-struct Pt {
+struct Pt<P> {
     z: DVector<f64>,
     tau: DVector<f64>,
-    point: BranchPoint,
+    point: P,
     /// Section matrix test values: `det(M - I)`, `det(M + I)`, the Neimark–Sacker product.
     tests: [f64; 3],
     /// Counts outside the unit circle: real positive, real negative, complex.
     config: [usize; 3],
 }
+
+/// Newton on `F = 0`, `tau^T (z - zp) = 0` from `zp`.
+fn correct<Q: Problem>(
+    pr: &Q,
+    zp: &DVector<f64>,
+    tau: &DVector<f64>,
+) -> Result<(DVector<f64>, Eval<Q::Data>, usize)> {
+    let k = pr.k();
+    let s = pr.settings();
+    let mut z = zp.clone();
+    for it in 0..=s.orbit.max_iter {
+        let ev = pr.eval(&z)?;
+        if !ev.resid.is_finite() {
+            break;
+        }
+        if ev.resid <= s.orbit.tol {
+            return Ok((z, ev, it));
+        }
+        if it == s.orbit.max_iter {
+            break;
+        }
+        let mut a = DMatrix::zeros(k + 1, k + 1);
+        a.view_mut((0, 0), (k, k + 1)).copy_from(&ev.jf);
+        a.view_mut((k, 0), (1, k + 1)).copy_from(&tau.transpose());
+        let mut rhs = DVector::zeros(k + 1);
+        rhs.rows_mut(0, k).copy_from(&(-&ev.f));
+        rhs[k] = -tau.dot(&(&z - zp));
+        let Some(dz) = a.lu().solve(&rhs) else {
+            break;
+        };
+        if !dz.iter().all(|x| x.is_finite()) || dz.amax() > 0.5 {
+            break;
+        }
+        z += dz;
+    }
+    Err(Error::NoConvergence {
+        solver: "orbit continuation corrector",
+        detail: format!("no convergence within {} iterations", s.orbit.max_iter),
+    })
+}
+
+/// The unit tangent at a point with `[D_y F, D_p F] = jf`, oriented along `prev`.
+fn tangent(k: usize, jf: &DMatrix<f64>, prev: &DVector<f64>) -> Result<DVector<f64>> {
+    let mut a = DMatrix::zeros(k + 1, k + 1);
+    a.view_mut((0, 0), (k, k + 1)).copy_from(jf);
+    a.view_mut((k, 0), (1, k + 1)).copy_from(&prev.transpose());
+    let mut rhs = DVector::zeros(k + 1);
+    rhs[k] = 1.0;
+    let t = a.lu().solve(&rhs).ok_or_else(|| Error::Numerical {
+        what: "orbit continuation",
+        detail: "singular extended Jacobian (a branch point)".into(),
+    })?;
+    let n = t.norm();
+    if !(n.is_finite() && n > 0.0) {
+        return Err(Error::Numerical {
+            what: "orbit continuation",
+            detail: "no tangent".into(),
+        });
+    }
+    Ok(t / n)
+}
+
+fn make<Q: Problem>(
+    pr: &Q,
+    z: DVector<f64>,
+    ev: Eval<Q::Data>,
+    prev_tau: &DVector<f64>,
+) -> Result<Pt<Q::Point>> {
+    let tau = tangent(pr.k(), &ev.jf, prev_tau)?;
+    let (point, tests, config) = pr.record(&z, &ev, &tau)?;
+    Ok(Pt {
+        z,
+        tau,
+        point,
+        tests,
+        config,
+    })
+}
+
+/// Follows the branch from `z0` (corrected at fixed gain first), the first step along `e_p`.
+fn trace<Q: Problem>(
+    pr: &Q,
+    z0: &DVector<f64>,
+    e_p: &DVector<f64>,
+) -> Result<Continuation<Q::Point>> {
+    let s = pr.settings();
+    let k = pr.k();
+    let (z, ev, _) = correct(pr, z0, e_p)?;
+    let first = make(pr, z, ev, e_p)?;
+    let mut pts = vec![first];
+    let mut bifs = Vec::new();
+    let mut ds = s.ds;
+    let mut end = BranchEnd::MaxPoints;
+    let mut detail = None;
+    while pts.len() < s.max_points {
+        let cur = pts.last().cloned().ok_or_else(|| Error::Numerical {
+            what: "orbit continuation",
+            detail: "empty branch".into(),
+        })?;
+        let zp = &cur.z + &cur.tau * ds;
+        let next = correct(pr, &zp, &cur.tau)
+            .and_then(|(z, ev, it)| make(pr, z, ev, &cur.tau).map(|p| (p, it)));
+        match next {
+            // A sharper turn is accepted at small steps: a corner of a piecewise-smooth branch.
+            Ok((mut p, it)) if p.tau.dot(&cur.tau) >= 0.866 || ds <= 1e-4 => {
+                if p.tau.dot(&cur.tau) < 0.866 && p.tau.dot(&(&p.z - &cur.z)) < 0.0 {
+                    // Past a corner (grazing) the branch may turn by more than 90 degrees: the
+                    // tangent is oriented along the secant, away from the corner.
+                    p.tau = -p.tau;
+                    p.point.flip_tangent();
+                }
+                let g = p.point.gain();
+                if pr.equilibrium(&p.point) {
+                    end = BranchEnd::Equilibrium;
+                    break;
+                }
+                if !(s.gain_min..=s.gain_max).contains(&g) {
+                    // The last point exactly on the bound: corrected at fixed gain from the
+                    // chord's crossing of the bound.
+                    let bound = if g > s.gain_max {
+                        s.gain_max
+                    } else {
+                        s.gain_min
+                    };
+                    let (g0, g1) = (cur.point.gain(), g);
+                    let frac = ((bound - g0) / (g1 - g0)).clamp(0.0, 1.0);
+                    let mut zb = &cur.z + (&p.z - &cur.z) * frac;
+                    zb[k] = bound / pr.rp();
+                    let mut e_b = DVector::zeros(k + 1);
+                    e_b[k] = 1.0;
+                    let last =
+                        correct(pr, &zb, &e_b).and_then(|(z, ev, _)| make(pr, z, ev, &cur.tau));
+                    if let Ok(mut last) = last {
+                        last.point.set_gain(bound);
+                        if s.detect {
+                            let mut found = Vec::new();
+                            locate_all(pr, &cur, &p, pts.len() - 1, &mut found);
+                            found.retain(|b| {
+                                (b.point.gain() - bound) * (b.point.gain() - g0) <= 0.0
+                            });
+                            bifs.extend(found);
+                        }
+                        pts.push(last);
+                    }
+                    end = BranchEnd::GainBound;
+                    break;
+                }
+                if s.detect {
+                    locate_all(pr, &cur, &p, pts.len() - 1, &mut bifs);
+                }
+                pts.push(p);
+                if it <= 3 {
+                    ds = (ds * 1.5).min(s.ds_max);
+                } else if it > 5 {
+                    ds *= 0.7;
+                }
+            }
+            other => {
+                if let Err(e) = other {
+                    detail = Some(e.to_string());
+                } else {
+                    detail = Some("the tangent turned by more than 30 degrees".into());
+                }
+                ds *= 0.5;
+                if ds < s.ds_min {
+                    end = BranchEnd::CorrectorFailed;
+                    break;
+                }
+            }
+        }
+    }
+    if matches!(end, BranchEnd::MaxPoints | BranchEnd::GainBound) {
+        detail = None;
+    }
+    Ok(Continuation {
+        branches: vec![Branch {
+            points: pts.into_iter().map(|p| p.point).collect(),
+            end,
+            detail,
+            returns: 1,
+        }],
+        bifurcations: bifs,
+    })
+}
+
+/// Detects the bifurcations between consecutive points `a` and `b` and locates each.
+fn locate_all<Q: Problem>(
+    pr: &Q,
+    a: &Pt<Q::Point>,
+    b: &Pt<Q::Point>,
+    after: usize,
+    out: &mut Vec<Bifurcation<Q::Point>>,
+) {
+    let k = pr.k();
+    let mut kinds: Vec<(BifurcationKind, usize)> = Vec::new();
+    let fold = a.tau[k].signum() != b.tau[k].signum();
+    if a.point.events() != b.point.events() {
+        // A grazing: the branch is not smooth there, so the smooth test functions do not apply
+        // across it; a turn of the gain across it is a fold at the grazing point (where an
+        // impacting orbit is born from a non-impacting one). Both are located by bisection on
+        // the event count.
+        if fold {
+            kinds.push((BifurcationKind::Fold, 4));
+        }
+        kinds.push((BifurcationKind::Grazing, 4));
+        for (kind, test) in kinds {
+            if let Some((point, bracket)) = locate(pr, a, b, test) {
+                out.push(Bifurcation {
+                    kind,
+                    branch: 0,
+                    after,
+                    point,
+                    gain_bracket: bracket,
+                });
+            }
+        }
+        return;
+    }
+    let out_a: usize = a.config.iter().sum();
+    let out_b: usize = b.config.iter().sum();
+    let flips = |t: usize| a.tests[t].signum() != b.tests[t].signum();
+    if fold {
+        kinds.push((BifurcationKind::Fold, 3));
+    } else if out_a != out_b && flips(0) {
+        let kind = if a.point.symmetric() {
+            BifurcationKind::SymmetryBreaking
+        } else {
+            BifurcationKind::BranchPoint
+        };
+        kinds.push((kind, 0));
+    }
+    if out_a != out_b && flips(1) {
+        kinds.push((BifurcationKind::Flip, 1));
+    }
+    if out_a != out_b && flips(2) && a.config[2] + b.config[2] > 0 {
+        kinds.push((BifurcationKind::NeimarkSacker, 2));
+    }
+    for (kind, test) in kinds {
+        if let Some((point, bracket)) = locate(pr, a, b, test) {
+            out.push(Bifurcation {
+                kind,
+                branch: 0,
+                after,
+                point,
+                gain_bracket: bracket,
+            });
+        }
+    }
+}
+
+/// Locates the zero of test `test` (0..3: the entries of [`Pt::tests`]; 3: `tau_p`; 4: the event
+/// count, by bisection) between `a` and `b` (see the module docs).
+fn locate<Q: Problem>(
+    pr: &Q,
+    a: &Pt<Q::Point>,
+    b: &Pt<Q::Point>,
+    test: usize,
+) -> Option<(Q::Point, f64)> {
+    let k = pr.k();
+    let s = pr.settings();
+    let value = |p: &Pt<Q::Point>| -> f64 {
+        match test {
+            0..=2 => p.tests[test],
+            3 => p.tau[k],
+            _ => p.point.events() as f64 - a.point.events() as f64 - 0.5,
+        }
+    };
+    // Trial points on hyperplanes normal to the chord from a to b: the branch crosses each once
+    // also when it turns by more than 90 degrees between them (a corner at a grazing).
+    let chord = &b.z - &a.z;
+    let len = chord.norm();
+    if !(len.is_finite() && len > 0.0) {
+        return None;
+    }
+    let dir = chord / len;
+    let at = |sv: f64| -> Option<Pt<Q::Point>> {
+        let zp = &a.z + &dir * sv;
+        let (z, ev, _) = correct(pr, &zp, &dir).ok()?;
+        make(pr, z, ev, &a.tau).ok()
+    };
+    let (mut sa, mut fa, mut ga) = (0.0, value(a), a.point.gain());
+    let (mut sb, mut fb, mut gb) = (len, value(b), b.point.gain());
+    let mut best = b.clone();
+    let mut side = 0i32;
+    for _ in 0..s.max_locate {
+        let tol = s.locate_tol * ga.abs().max(1.0);
+        if (gb - ga).abs() <= tol || (sb - sa).abs() <= 1e-14 {
+            break;
+        }
+        let sm = if test == 4 {
+            0.5 * (sa + sb)
+        } else {
+            let x = (sa * fb - sb * fa) / (fb - fa);
+            if x.is_finite() && x > sa && x < sb {
+                x
+            } else {
+                0.5 * (sa + sb)
+            }
+        };
+        // A trial that fails (the corrector near a grazing) ends the search with the bracket so far.
+        let Some(pm) = at(sm) else {
+            break;
+        };
+        let fm = value(&pm);
+        if fm.signum() == fa.signum() {
+            (sa, fa, ga) = (sm, fm, pm.point.gain());
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            (sb, fb, gb) = (sm, fm, pm.point.gain());
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+        best = pm;
+    }
+    Some((best.point, (gb - ga).abs()))
+}
+
+/// The test functions and the counts outside the unit circle of a multiplier set.
+fn tests_of(mu: &[Multiplier]) -> ([f64; 3], [usize; 3]) {
+    use num_complex::Complex64 as C;
+    let z: Vec<C> = mu.iter().map(|m| C::new(m.re, m.im)).collect();
+    let one = C::new(1.0, 0.0);
+    let fold = z.iter().fold(one, |a, &m| a * (m - one)).re;
+    let flip = z.iter().fold(one, |a, &m| a * (m + one)).re;
+    let mut ns = one;
+    for i in 0..z.len() {
+        for j in i + 1..z.len() {
+            ns *= z[i] * z[j] - one;
+        }
+    }
+    let mut config = [0usize; 3];
+    for m in mu {
+        if m.abs > 1.0 {
+            let real = m.im.abs() <= 1e-9 * m.abs.max(1e-300);
+            let slot = match (real, m.re > 0.0) {
+                (true, true) => 0,
+                (true, false) => 1,
+                _ => 2,
+            };
+            config[slot] += 1;
+        }
+    }
+    ([fold, flip, ns.re], config)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Exact orbits of the general loop.
 
 struct Ctx<'a, const N: usize> {
     lp: &'a Loop,
@@ -301,19 +742,9 @@ struct Ctx<'a, const N: usize> {
     beta_limit: Option<f64>,
 }
 
-struct Eval<const N: usize> {
-    f: DVector<f64>,
-    jf: DMatrix<f64>,
-    y: [f64; N],
-    resid: f64,
-}
-
 impl<const N: usize> Ctx<'_, N> {
-    fn k(&self) -> usize {
-        self.vars.len()
-    }
     fn gain(&self, z: &DVector<f64>) -> f64 {
-        z[self.k()] * self.rp
+        z[self.vars.len()] * self.rp
     }
     fn state(&self, z: &DVector<f64>) -> [f64; N] {
         let mut y = self.base;
@@ -325,9 +756,25 @@ impl<const N: usize> Ctx<'_, N> {
     fn time_loop(&self, p: f64) -> Result<TimeLoop> {
         self.lp.with_gain(p).time_loop()
     }
+}
+
+impl<const N: usize> Problem for Ctx<'_, N> {
+    /// The state at `z`.
+    type Data = [f64; N];
+    type Point = BranchPoint;
+
+    fn settings(&self) -> &ContinuationSettings {
+        self.s
+    }
+    fn k(&self) -> usize {
+        self.vars.len()
+    }
+    fn rp(&self) -> f64 {
+        self.rp
+    }
 
     /// `F` and `[D_y F, D_p F]` (scaled) at `z`.
-    fn eval(&self, z: &DVector<f64>) -> Result<Eval<N>> {
+    fn eval(&self, z: &DVector<f64>) -> Result<Eval<[f64; N]>> {
         let k = self.k();
         let p = self.gain(z);
         let tl = self.time_loop(p)?;
@@ -371,75 +818,18 @@ impl<const N: usize> Ctx<'_, N> {
             jf[(i, k)] = (end2[v] - ret.end[v]) / h * self.rp / self.r[i];
         }
         let resid = f.amax();
-        Ok(Eval { f, jf, y, resid })
-    }
-
-    /// Newton on `F = 0`, `tau^T (z - zp) = 0` from `zp`.
-    fn correct(
-        &self,
-        zp: &DVector<f64>,
-        tau: &DVector<f64>,
-    ) -> Result<(DVector<f64>, Eval<N>, usize)> {
-        let k = self.k();
-        let mut z = zp.clone();
-        for it in 0..=self.s.orbit.max_iter {
-            let ev = self.eval(&z)?;
-            if !ev.resid.is_finite() {
-                break;
-            }
-            if ev.resid <= self.s.orbit.tol {
-                return Ok((z, ev, it));
-            }
-            if it == self.s.orbit.max_iter {
-                break;
-            }
-            let mut a = DMatrix::zeros(k + 1, k + 1);
-            a.view_mut((0, 0), (k, k + 1)).copy_from(&ev.jf);
-            a.view_mut((k, 0), (1, k + 1)).copy_from(&tau.transpose());
-            let mut rhs = DVector::zeros(k + 1);
-            rhs.rows_mut(0, k).copy_from(&(-&ev.f));
-            rhs[k] = -tau.dot(&(&z - zp));
-            let Some(dz) = a.lu().solve(&rhs) else {
-                break;
-            };
-            if !dz.iter().all(|x| x.is_finite()) || dz.amax() > 0.5 {
-                break;
-            }
-            z += dz;
-        }
-        Err(Error::NoConvergence {
-            solver: "orbit continuation corrector",
-            detail: format!("no convergence within {} iterations", self.s.orbit.max_iter),
+        Ok(Eval {
+            f,
+            jf,
+            resid,
+            data: y,
         })
     }
 
-    /// The unit tangent at a point with `[D_y F, D_p F] = jf`, oriented along `prev`.
-    fn tangent(&self, jf: &DMatrix<f64>, prev: &DVector<f64>) -> Result<DVector<f64>> {
-        let k = self.k();
-        let mut a = DMatrix::zeros(k + 1, k + 1);
-        a.view_mut((0, 0), (k, k + 1)).copy_from(jf);
-        a.view_mut((k, 0), (1, k + 1)).copy_from(&prev.transpose());
-        let mut rhs = DVector::zeros(k + 1);
-        rhs[k] = 1.0;
-        let t = a.lu().solve(&rhs).ok_or_else(|| Error::Numerical {
-            what: "orbit continuation",
-            detail: "singular extended Jacobian (a branch point)".into(),
-        })?;
-        let n = t.norm();
-        if !(n.is_finite() && n > 0.0) {
-            return Err(Error::Numerical {
-                what: "orbit continuation",
-                detail: "no tangent".into(),
-            });
-        }
-        Ok(t / n)
-    }
-
-    /// The branch point record at a converged `z`.
-    fn point(
+    fn record(
         &self,
         z: &DVector<f64>,
-        ev: &Eval<N>,
+        ev: &Eval<[f64; N]>,
         tau: &DVector<f64>,
     ) -> Result<(BranchPoint, [f64; 3], [usize; 3])> {
         let k = self.k();
@@ -458,7 +848,7 @@ impl<const N: usize> Ctx<'_, N> {
         });
         let big = self.r.iter().fold(0.0f64, |m, &x| m.max(x));
         let orbit = finish(
-            &model, &mut map, &self.vars, &self.r, ev.y, &dp, ev.resid, 0, big,
+            &model, &mut map, &self.vars, &self.r, ev.data, &dp, ev.resid, 0, big,
         )?;
         let sigma = self.beta_limit.map(|bl| orbit.amplitude / bl);
         let symmetric = orbit.bias.abs() <= 1e-7 * orbit.amplitude;
@@ -476,45 +866,9 @@ impl<const N: usize> Ctx<'_, N> {
         ))
     }
 
-    fn make(&self, z: DVector<f64>, ev: Eval<N>, prev_tau: &DVector<f64>) -> Result<Pt> {
-        let tau = self.tangent(&ev.jf, prev_tau)?;
-        let (point, tests, config) = self.point(&z, &ev, &tau)?;
-        Ok(Pt {
-            z,
-            tau,
-            point,
-            tests,
-            config,
-        })
+    fn equilibrium(&self, p: &BranchPoint) -> bool {
+        p.orbit.amplitude <= 1e-7 * self.r.iter().fold(0.0f64, |m, &x| m.max(x))
     }
-}
-
-/// The test functions and the counts outside the unit circle of a multiplier set.
-fn tests_of(mu: &[Multiplier]) -> ([f64; 3], [usize; 3]) {
-    use num_complex::Complex64 as C;
-    let z: Vec<C> = mu.iter().map(|m| C::new(m.re, m.im)).collect();
-    let one = C::new(1.0, 0.0);
-    let fold = z.iter().fold(one, |a, &m| a * (m - one)).re;
-    let flip = z.iter().fold(one, |a, &m| a * (m + one)).re;
-    let mut ns = one;
-    for i in 0..z.len() {
-        for j in i + 1..z.len() {
-            ns *= z[i] * z[j] - one;
-        }
-    }
-    let mut config = [0usize; 3];
-    for m in mu {
-        if m.abs > 1.0 {
-            let real = m.im.abs() <= 1e-9 * m.abs.max(1e-300);
-            let slot = match (real, m.re > 0.0) {
-                (true, true) => 0,
-                (true, false) => 1,
-                _ => 2,
-            };
-            config[slot] += 1;
-        }
-    }
-    ([fold, flip, ns.re], config)
 }
 
 fn continue_n<const N: usize>(
@@ -563,205 +917,348 @@ fn continue_n<const N: usize>(
     z0[k] = p0 / ctx.rp;
     let mut e_p = DVector::zeros(k + 1);
     e_p[k] = direction.signum();
-    // The first point: corrected at fixed gain.
-    let (z, ev, _) = ctx.correct(&z0, &e_p)?;
-    let first = ctx.make(z, ev, &e_p)?;
-    let mut pts = vec![first];
-    let mut bifs = Vec::new();
-    let mut ds = s.ds;
-    let mut end = BranchEnd::MaxPoints;
-    let mut detail = None;
-    while pts.len() < s.max_points {
-        let cur = pts.last().cloned().ok_or_else(|| Error::Numerical {
-            what: "orbit continuation",
-            detail: "empty branch".into(),
-        })?;
-        let zp = &cur.z + &cur.tau * ds;
-        let next = ctx
-            .correct(&zp, &cur.tau)
-            .and_then(|(z, ev, it)| ctx.make(z, ev, &cur.tau).map(|p| (p, it)));
-        match next {
-            // A sharper turn is accepted at small steps: a corner of a piecewise-smooth branch.
-            Ok((p, it)) if p.tau.dot(&cur.tau) >= 0.866 || ds <= 1e-4 => {
-                let g = p.point.gain;
-                if p.point.orbit.amplitude <= 1e-7 * ctx.r.iter().fold(0.0f64, |m, &x| m.max(x)) {
-                    end = BranchEnd::Equilibrium;
-                    break;
-                }
-                if !(s.gain_min..=s.gain_max).contains(&g) {
-                    // The last point exactly on the bound: corrected at fixed gain from the
-                    // chord's crossing of the bound.
-                    let bound = if g > s.gain_max {
-                        s.gain_max
-                    } else {
-                        s.gain_min
-                    };
-                    let (g0, g1) = (cur.point.gain, g);
-                    let frac = ((bound - g0) / (g1 - g0)).clamp(0.0, 1.0);
-                    let mut zb = &cur.z + (&p.z - &cur.z) * frac;
-                    zb[k] = bound / ctx.rp;
-                    let last = ctx
-                        .correct(&zb, &e_p)
-                        .and_then(|(z, ev, _)| ctx.make(z, ev, &cur.tau));
-                    if let Ok(mut last) = last {
-                        last.point.gain = bound;
-                        if s.detect {
-                            let mut found = Vec::new();
-                            locate_all(&ctx, &cur, &p, ds, pts.len() - 1, &mut found);
-                            found.retain(|b| (b.point.gain - bound) * (b.point.gain - g0) <= 0.0);
-                            bifs.extend(found);
-                        }
-                        pts.push(last);
-                    }
-                    end = BranchEnd::GainBound;
-                    break;
-                }
-                if s.detect {
-                    locate_all(&ctx, &cur, &p, ds, pts.len() - 1, &mut bifs);
-                }
-                pts.push(p);
-                if it <= 3 {
-                    ds = (ds * 1.5).min(s.ds_max);
-                } else if it > 5 {
-                    ds *= 0.7;
-                }
-            }
-            other => {
-                if let Err(e) = other {
-                    detail = Some(e.to_string());
-                } else {
-                    detail = Some("the tangent turned by more than 30 degrees".into());
-                }
-                ds *= 0.5;
-                if ds < s.ds_min {
-                    end = BranchEnd::CorrectorFailed;
-                    break;
-                }
-            }
-        }
-    }
-    if end == BranchEnd::MaxPoints {
-        detail = None;
-    }
-    Ok(Continuation {
-        branches: vec![Branch {
-            points: pts.into_iter().map(|p| p.point).collect(),
-            end,
-            detail,
-            returns: 1,
-        }],
-        bifurcations: bifs,
-    })
+    trace(&ctx, &z0, &e_p)
 }
 
-/// Detects the bifurcations between `a` and `b` (`b` corrected from `a` with step `ds`) and
-/// locates each.
-fn locate_all<const N: usize>(
-    ctx: &Ctx<N>,
-    a: &Pt,
-    b: &Pt,
-    ds: f64,
-    after: usize,
-    out: &mut Vec<Bifurcation>,
-) {
-    let k = ctx.k();
-    let mut kinds: Vec<(BifurcationKind, usize)> = Vec::new();
-    let fold = a.tau[k].signum() != b.tau[k].signum();
-    let out_a: usize = a.config.iter().sum();
-    let out_b: usize = b.config.iter().sum();
-    let flips = |t: usize| a.tests[t].signum() != b.tests[t].signum();
-    if fold {
-        kinds.push((BifurcationKind::Fold, 3));
-    } else if out_a != out_b && flips(0) {
-        let kind = if a.point.symmetric {
-            BifurcationKind::SymmetryBreaking
-        } else {
-            BifurcationKind::BranchPoint
-        };
-        kinds.push((kind, 0));
+// ---------------------------------------------------------------------------------------------
+// The engine alone, forced (non-autonomous: the period is the forcing's).
+
+/// One point of a branch of periodic responses of the forced engine (see
+/// [`continue_forced_engine`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ForcedPoint {
+    /// The command amplitude ratio `sigma = beta0 / beta_l` (the continuation parameter).
+    pub sigma: f64,
+    /// The forcing phase `tau_s` (periods) of the section: where the start motion is farthest
+    /// from the stops (at a step end of its first period), the same for the whole branch.
+    pub phase: f64,
+    /// The state `[x, dx/dtau]` at `tau = tau_s`, `x = beta / beta_l = sigma delta`.
+    pub state: [f64; 2],
+    /// The state at `tau = tau_s + 1/2`.
+    pub half_state: [f64; 2],
+    /// Both Floquet multipliers (eigenvalues of the one-period map's Jacobian), largest modulus
+    /// first.
+    pub multipliers: Vec<Multiplier>,
+    /// Largest modulus of the multipliers.
+    pub spectral_radius: f64,
+    /// Stable or unstable, from the multipliers.
+    pub stability: OrbitStability,
+    /// Events (touches, impacts, releases) in one period.
+    pub events: usize,
+    /// Whether `x(tau + 1/2) = -x(tau)` (to 1e-7).
+    pub symmetric: bool,
+    /// The `sigma` component of the unit tangent (scaled coordinates); its sign change is a fold.
+    pub tangent_gain: f64,
+}
+
+impl OnBranch for ForcedPoint {
+    fn gain(&self) -> f64 {
+        self.sigma
     }
-    if out_a != out_b && flips(1) {
-        kinds.push((BifurcationKind::Flip, 1));
+    fn set_gain(&mut self, g: f64) {
+        self.sigma = g;
     }
-    if out_a != out_b && flips(2) && a.config[2] + b.config[2] > 0 {
-        kinds.push((BifurcationKind::NeimarkSacker, 2));
+    fn events(&self) -> usize {
+        self.events
     }
-    if a.point.orbit.events != b.point.orbit.events {
-        kinds.push((BifurcationKind::Grazing, 4));
+    fn symmetric(&self) -> bool {
+        self.symmetric
     }
-    for (kind, test) in kinds {
-        if let Some((point, bracket)) = locate(ctx, a, b, ds, test) {
-            out.push(Bifurcation {
-                kind,
-                branch: 0,
-                after,
-                point,
-                gain_bracket: bracket,
+    fn flip_tangent(&mut self) {
+        self.tangent_gain = -self.tangent_gain;
+    }
+}
+
+/// The forced engine in the units of [`ForcedPoint`]: `x'' + 2 xi (2 pi / Omega) x' +
+/// (2 pi / Omega)^2 x = (2 pi / Omega)^2 sigma sin(2 pi tau)`, `|x| <= 1` (eqs. (A6)-(A8) times
+/// `sigma`, so that the stops stay at `+-1` and `sigma` enters the forcing only).
+struct Forced<'a> {
+    xi: f64,
+    omega_ratio: f64,
+    s: &'a ContinuationSettings,
+    hs: HybridSettings,
+    /// Scales of `x` and `dx/dtau`.
+    r: [f64; 2],
+    rp: f64,
+    /// `exp(A)`, the exact one-period map's matrix of the free engine.
+    phi: DMatrix<f64>,
+    /// The forcing phase `tau_s` of the stroboscopic section.
+    phase: f64,
+}
+
+/// One period of the forced engine from `y`.
+struct ForcedRun {
+    y: [f64; 2],
+    end: [f64; 2],
+    half: [f64; 2],
+    events: usize,
+}
+
+impl Forced<'_> {
+    fn engine(&self, sigma: f64) -> SinusoidalEngine {
+        SinusoidalEngine {
+            wn: TAU / self.omega_ratio,
+            xi: self.xi,
+            beta_limit: 1.0,
+            beta0: sigma,
+            omega: TAU,
+        }
+    }
+
+    fn period(&self, sigma: f64, y: [f64; 2]) -> Result<ForcedRun> {
+        self.period_observed(sigma, y, |_, _| {})
+    }
+
+    /// One period from `y` at the section phase; `obs(tau, state)` sees the state at the end of
+    /// every step (`tau` from the section).
+    fn period_observed(
+        &self,
+        sigma: f64,
+        y: [f64; 2],
+        mut obs: impl FnMut(f64, [f64; 2]),
+    ) -> Result<ForcedRun> {
+        let sys = self.engine(sigma);
+        let t0 = self.phase;
+        let mut d = HybridDriver::new(&sys, t0, y, self.hs)?;
+        let mut half = None;
+        d.run(t0 + 1.0, |piece| {
+            if half.is_none() && piece.t0 <= t0 + 0.5 && t0 + 0.5 <= piece.t1 {
+                half = Some(piece.step.eval(t0 + 0.5));
+            }
+            obs(piece.t1 - t0, piece.step.eval(piece.t1));
+            Control::Continue
+        })?;
+        let end = d.state();
+        if !(end.iter().all(|x| x.is_finite()) && (d.t() - t0 - 1.0).abs() <= 1e-12) {
+            return Err(Error::NoConvergence {
+                solver: "forced engine period map",
+                detail: format!("the period from {y:?} did not end one period later"),
             });
         }
+        Ok(ForcedRun {
+            y,
+            end,
+            half: half.unwrap_or(end),
+            events: d.events().len(),
+        })
     }
 }
 
-/// Locates the zero of test `test` (0..3: the entries of [`Pt::tests`]; 3: `tau_p`; 4: the event
-/// count, by bisection) on the segment from `a` (see the module docs).
-fn locate<const N: usize>(
-    ctx: &Ctx<N>,
-    a: &Pt,
-    b: &Pt,
-    ds: f64,
-    test: usize,
-) -> Option<(BranchPoint, f64)> {
-    let k = ctx.k();
-    let value = |p: &Pt| -> f64 {
-        match test {
-            0..=2 => p.tests[test],
-            3 => p.tau[k],
-            _ => p.point.orbit.events as f64 - a.point.orbit.events as f64 - 0.5,
-        }
-    };
-    let at = |sv: f64| -> Option<Pt> {
-        let zp = &a.z + &a.tau * sv;
-        let (z, ev, _) = ctx.correct(&zp, &a.tau).ok()?;
-        ctx.make(z, ev, &a.tau).ok()
-    };
-    let (mut sa, mut fa, mut ga) = (0.0, value(a), a.point.gain);
-    let (mut sb, mut fb, mut gb) = (ds, value(b), b.point.gain);
-    let mut best = b.clone();
-    let mut side = 0i32;
-    for _ in 0..ctx.s.max_locate {
-        let tol = ctx.s.locate_tol * ga.abs().max(1.0);
-        if (gb - ga).abs() <= tol || (sb - sa).abs() <= 1e-14 {
-            break;
-        }
-        let sm = if test == 4 {
-            0.5 * (sa + sb)
-        } else {
-            let x = (sa * fb - sb * fa) / (fb - fa);
-            if x.is_finite() && x > sa && x < sb {
-                x
-            } else {
-                0.5 * (sa + sb)
-            }
-        };
-        // A trial that fails (the corrector near a grazing) ends the search with the bracket so far.
-        let Some(pm) = at(sm) else {
-            break;
-        };
-        let fm = value(&pm);
-        if fm.signum() == fa.signum() {
-            (sa, fa, ga) = (sm, fm, pm.point.gain);
-            if side == -1 {
-                fb *= 0.5;
-            }
-            side = -1;
-        } else {
-            (sb, fb, gb) = (sm, fm, pm.point.gain);
-            if side == 1 {
-                fa *= 0.5;
-            }
-            side = 1;
-        }
-        best = pm;
+impl Problem for Forced<'_> {
+    type Data = ForcedRun;
+    type Point = ForcedPoint;
+
+    fn settings(&self) -> &ContinuationSettings {
+        self.s
     }
-    Some((best.point, (gb - ga).abs()))
+    fn k(&self) -> usize {
+        2
+    }
+    fn rp(&self) -> f64 {
+        self.rp
+    }
+
+    /// `F = (P(y) - y) / r`. For a period without events the map is affine,
+    /// `P = exp(A) y + sigma b`, so `D_y P = exp(A)` and `D_sigma P = (P - exp(A) y) / sigma`
+    /// exactly (finite differences there would cross the grazing of an orbit just inside the
+    /// stops). Otherwise `D_y F` by central differences (step `fd_step` scaled; the engine on a
+    /// stop is perturbed inward only) and `D_sigma F` by a forward difference.
+    fn eval(&self, z: &DVector<f64>) -> Result<Eval<ForcedRun>> {
+        let sigma = z[2] * self.rp;
+        let mut y = [z[0] * self.r[0], z[1] * self.r[1]];
+        if y[0].abs() > 1.0 {
+            return Err(Error::Numerical {
+                what: "forced engine continuation",
+                detail: format!("x = {} beyond the stops", y[0]),
+            });
+        }
+        if y[0].abs() == 1.0 && y[0] * y[1] > 0.0 {
+            y[1] = 0.0;
+        }
+        let run = self.period(sigma, y)?;
+        let mut jf = DMatrix::zeros(2, 3);
+        let f = DVector::from_fn(2, |i, _| (run.end[i] - y[i]) / self.r[i]);
+        if run.events == 0 {
+            let py = &self.phi * DVector::from_column_slice(&y);
+            for i in 0..2 {
+                for j in 0..2 {
+                    jf[(i, j)] = self.phi[(i, j)] * self.r[j] / self.r[i]
+                        - if i == j { 1.0 } else { 0.0 };
+                }
+                jf[(i, 2)] = (run.end[i] - py[i]) / sigma * self.rp / self.r[i];
+            }
+            let resid = f.amax();
+            return Ok(Eval {
+                f,
+                jf,
+                resid,
+                data: run,
+            });
+        }
+        for j in 0..2 {
+            let h = self.s.orbit.fd_step * self.r[j];
+            let (mut a, mut b) = (y, y);
+            a[j] += h;
+            b[j] -= h;
+            let (pa, pb, den) = if a[0].abs() > 1.0 {
+                (run.end, self.period(sigma, b)?.end, h)
+            } else if b[0].abs() > 1.0 {
+                (self.period(sigma, a)?.end, run.end, h)
+            } else {
+                (
+                    self.period(sigma, a)?.end,
+                    self.period(sigma, b)?.end,
+                    2.0 * h,
+                )
+            };
+            for i in 0..2 {
+                jf[(i, j)] = (pa[i] - pb[i]) / den * self.r[j] / self.r[i]
+                    - if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        let hp = self.s.gain_step * sigma.abs().max(1.0);
+        let e2 = self.period(sigma + hp, y)?.end;
+        for i in 0..2 {
+            jf[(i, 2)] = (e2[i] - run.end[i]) / hp * self.rp / self.r[i];
+        }
+        let resid = f.amax();
+        Ok(Eval {
+            f,
+            jf,
+            resid,
+            data: run,
+        })
+    }
+
+    fn record(
+        &self,
+        z: &DVector<f64>,
+        ev: &Eval<ForcedRun>,
+        tau: &DVector<f64>,
+    ) -> Result<(ForcedPoint, [f64; 3], [usize; 3])> {
+        use num_complex::Complex64 as C;
+        let dp = |i: usize, j: usize| {
+            (ev.jf[(i, j)] + if i == j { 1.0 } else { 0.0 }) * self.r[i] / self.r[j]
+        };
+        // Eigenvalues of the 2x2 DP.
+        let tr = dp(0, 0) + dp(1, 1);
+        let det = dp(0, 0) * dp(1, 1) - dp(0, 1) * dp(1, 0);
+        let disc = C::new(0.25 * tr * tr - det, 0.0).sqrt();
+        let mut multipliers: Vec<Multiplier> = [0.5 * tr + disc, 0.5 * tr - disc]
+            .iter()
+            .map(|m| Multiplier {
+                re: m.re,
+                im: m.im,
+                abs: m.norm(),
+            })
+            .collect();
+        multipliers.sort_by(|a, b| b.abs.total_cmp(&a.abs));
+        if !multipliers.iter().all(|m| m.abs.is_finite()) {
+            return Err(Error::Numerical {
+                what: "forced engine continuation",
+                detail: "multipliers not finite".into(),
+            });
+        }
+        let spectral_radius = multipliers[0].abs;
+        let run = &ev.data;
+        let sym = (0..2).fold(0.0f64, |m, i| m.max((run.half[i] + run.y[i]).abs() / self.r[i]));
+        let (tests, config) = tests_of(&multipliers);
+        Ok((
+            ForcedPoint {
+                sigma: z[2] * self.rp,
+                phase: self.phase,
+                state: run.y,
+                half_state: run.half,
+                multipliers,
+                spectral_radius,
+                stability: if spectral_radius < 1.0 {
+                    OrbitStability::Stable
+                } else {
+                    OrbitStability::Unstable
+                },
+                events: run.events,
+                symmetric: sym <= 1e-7,
+                tangent_gain: tau[2],
+            },
+            tests,
+            config,
+        ))
+    }
+
+    fn equilibrium(&self, _p: &ForcedPoint) -> bool {
+        false
+    }
+}
+
+/// Continues the periodic response of the engine alone under `beta_c = sigma beta_l
+/// sin(2 pi tau)` (eqs. (A1)-(A8)) in `sigma`, from the state `start = [x, dx/dtau]` at `tau = 0`
+/// (`x = beta / beta_l`) at `sigma0`, towards increasing `sigma` if `direction > 0`, within the
+/// gain interval of `settings` (in `sigma`). The period is the forcing's, so the map is the
+/// one-period (stroboscopic) map; its Jacobian is taken by central differences (a 2x2 problem).
+/// The same predictor, corrector, step control and bifurcation tests as [`continue_orbit`]; the
+/// Appendix A closed form of [`crate::actuator`] is the oracle of the tests (the two folds of the
+/// jump band).
+///
+/// # Errors
+///
+/// Bad parameters or settings ([`Error::InvalidParameter`]); no orbit at the start
+/// ([`Error::NoConvergence`]).
+pub fn continue_forced_engine(
+    xi: f64,
+    omega_ratio: f64,
+    sigma0: f64,
+    start: [f64; 2],
+    direction: f64,
+    settings: &ContinuationSettings,
+) -> Result<Continuation<ForcedPoint>> {
+    settings.validate()?;
+    check_direction(direction)?;
+    require_positive("xi", xi)?;
+    require_positive("omega_ratio", omega_ratio)?;
+    require_positive("sigma0", sigma0)?;
+    for (i, v) in start.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(Error::invalid(
+                format!("start[{i}]"),
+                *v,
+                "must be a finite number",
+            ));
+        }
+    }
+    if start[0].abs() > 1.0 {
+        return Err(Error::invalid(
+            "start[0]",
+            start[0],
+            "must satisfy |beta / beta_l| <= 1",
+        ));
+    }
+    let mut hs = HybridSettings::default();
+    hs.ode.rtol = settings.orbit.rtol;
+    hs.ode.atol = settings.orbit.rtol * 1e-3;
+    hs.ode.h_max = 1.0 / 16.0;
+    let wn = TAU / omega_ratio;
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * xi * wn]);
+    let pr = Forced {
+        xi,
+        omega_ratio,
+        s: settings,
+        hs,
+        r: [1.0, TAU],
+        rp: sigma0.abs().max(1.0),
+        phi: a.exp(),
+        phase: 0.0,
+    };
+    // The section where the start motion is farthest from the stops (the map is not smooth
+    // where a contact crosses the section), with the state there.
+    let (mut best, mut phase, mut y0) = (f64::INFINITY, 0.0, start);
+    pr.period_observed(sigma0, start, |tau, y| {
+        if y[0].abs() < best && tau < 1.0 {
+            (best, phase, y0) = (y[0].abs(), tau, y);
+        }
+    })?;
+    let pr = Forced { phase, ..pr };
+    let z0 = DVector::from_vec(vec![y0[0] / pr.r[0], y0[1] / pr.r[1], sigma0 / pr.rp]);
+    let mut e_p = DVector::zeros(3);
+    e_p[2] = direction.signum();
+    trace(&pr, &z0, &e_p)
 }
