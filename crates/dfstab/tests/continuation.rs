@@ -452,3 +452,52 @@ fn forced_engine_folds_of_the_jump_band() {
     assert!(err_lo < 1e-8 && err_hi < 1e-8);
     assert!(worst_touch < 1e-8 && worst_linear < 1e-8);
 }
+
+/// `--from df`: the exact orbit nearest each harmonic-balance cycle of the worked example
+/// (a0 20, a1 35, wn 2, xi 0.4, beta_l 45). The stable prediction leads to the same orbit as
+/// the settled simulation: the README's `orbit` values (sigma 1.067400, w 2.158456) to 1e-6,
+/// and the continuation from it starts there too.
+#[test]
+fn df_start_reaches_the_worked_example_orbit() {
+    use dfstab::time::orbit::orbit_near_cycle;
+    let l = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 45.0).unwrap();
+    let case = l.case(l.search_box(), false).unwrap();
+    let bl = 45f64.to_radians();
+    let mut found = false;
+    for c in &case.limit_cycles.cycles {
+        let o = orbit_near_cycle(&l, c.sigma, c.w, &OrbitSettings::default());
+        match &o {
+            Ok(o) => eprintln!(
+                "df cycle sigma {:.6} w {:.6} {:?} -> exact orbit sigma {:.6} w {:.6} {:?} rho {:.4}",
+                c.sigma,
+                c.w,
+                c.stability,
+                o.amplitude / bl,
+                o.w,
+                o.stability,
+                o.spectral_radius
+            ),
+            Err(e) => eprintln!("df cycle sigma {:.6} w {:.6}: {e}", c.sigma, c.w),
+        }
+        if let Ok(o) = o {
+            if (o.amplitude / bl - 1.067400).abs() < 1e-6 && (o.w - 2.158456).abs() < 1e-6 {
+                found = true;
+                let cont = continue_orbit(
+                    &l,
+                    &o,
+                    1.0,
+                    &ContinuationSettings {
+                        gain_min: 30.0,
+                        gain_max: 40.0,
+                        ..ContinuationSettings::default()
+                    },
+                )
+                .unwrap();
+                let p0 = &cont.branches[0].points[0];
+                assert!((p0.sigma.unwrap() - 1.067400).abs() < 1e-6);
+                assert_eq!(cont.branches[0].end, BranchEnd::GainBound);
+            }
+        }
+    }
+    assert!(found, "no describing-function start reached the worked-example orbit");
+}

@@ -55,6 +55,12 @@ pub struct Args {
     /// (fold, flip, Neimark-Sacker, grazing, symmetry breaking).
     #[arg(long = "continue", value_name = "START:STOP")]
     continue_range: Option<String>,
+    /// With --continue: where the branches start. `simulation`: the orbit the warm-up run settles
+    /// near; `df`: every harmonic-balance limit cycle at the start gain (stable and unstable,
+    /// each brought onto the section by a three-period run from its linearised cycle, then
+    /// Newton), one pair of branches per cycle that converges.
+    #[arg(long, value_enum, default_value_t = super::orbit_continue::From::Simulation, requires = "continue_range")]
+    from: super::orbit_continue::From,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -128,7 +134,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 args.lp.beta_limit,
             )?,
         };
-        return super::orbit_continue::run(&l, range, args.t_end, args.format);
+        return super::orbit_continue::run(&l, range, args.t_end, args.from, args.format);
     }
     if let Some(spec) = args
         .looparg

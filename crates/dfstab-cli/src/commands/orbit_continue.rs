@@ -6,10 +6,19 @@ use anyhow::{bail, Context, Result};
 use dfstab::feedback::Loop;
 use dfstab::orbit::OrbitSettings;
 use dfstab::time::continuation::{continue_orbit, BranchPoint, Continuation, ContinuationSettings};
-use dfstab::time::orbit::orbit_from_run;
+use dfstab::time::orbit::{orbit_from_run, orbit_near_cycle, LoopOrbit};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 
 use crate::common::{self, Format};
+
+/// Where the continued branches start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum From {
+    /// The orbit a warm-up run settles near.
+    Simulation,
+    /// Every harmonic-balance limit cycle at the start gain.
+    Df,
+}
 
 /// A gain range `START:STOP`.
 pub fn parse_range(s: &str) -> Result<(f64, f64)> {
@@ -46,9 +55,64 @@ fn point_json(name: &str, p: &BranchPoint) -> serde_json::Value {
     })
 }
 
-/// Runs the continuation of the loop `l` (at its gain) from the orbit a warm-up run of `t_end` s
-/// settles near, up to `stop` and down to `start`, and prints it in `fmt`.
-pub fn run(l: &Loop, range: (f64, f64), t_end: f64, fmt: Format) -> Result<()> {
+/// The start orbits: the one a warm-up run of `t_end` s settles near, or the exact orbits nearest
+/// every harmonic-balance cycle at the loop's gain (with what each started from; cycles whose
+/// Newton fails are left out, with the reason).
+fn starts(
+    l: &Loop,
+    t_end: f64,
+    from: From,
+) -> Result<(Vec<(LoopOrbit, serde_json::Value)>, Vec<String>)> {
+    let name = &l.gain.name;
+    let k0 = l.gain.value;
+    let tl = l.time_loop()?;
+    match from {
+        From::Simulation => {
+            let mut init = vec![0.0; tl.state_len()];
+            init[0] = 0.2;
+            let sim = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
+            let start = orbit_from_run(&tl, &sim, &OrbitSettings::default())
+                .with_context(|| format!("exact orbit at {name} = {k0} to start from"))?;
+            Ok((
+                vec![(start, serde_json::json!({"from": "simulation", "t_end": t_end}))],
+                Vec::new(),
+            ))
+        }
+        From::Df => {
+            let case = l.case(l.search_box(), false)?;
+            let mut out = Vec::new();
+            let mut skipped = Vec::new();
+            for c in &case.limit_cycles.cycles {
+                let what = serde_json::json!({
+                    "from": "df", "df_sigma": c.sigma, "df_w": c.w,
+                    "df_stability": c.stability, "df_branch": c.branch,
+                });
+                match orbit_near_cycle(l, c.sigma, c.w, &OrbitSettings::default()) {
+                    Ok(o) => out.push((o, what)),
+                    Err(e) => skipped.push(format!(
+                        "describing-function cycle sigma {} w {}: {e}",
+                        c.sigma, c.w
+                    )),
+                }
+            }
+            if out.is_empty() {
+                bail!(
+                    "no exact orbit to start from at {name} = {k0}: {}",
+                    if skipped.is_empty() {
+                        "harmonic balance predicts no limit cycle".to_string()
+                    } else {
+                        skipped.join("; ")
+                    }
+                );
+            }
+            Ok((out, skipped))
+        }
+    }
+}
+
+/// Runs the continuation of the loop `l` (at its gain) from the start orbits of `from`, up to
+/// `stop` and down to `start`, and prints it in `fmt`.
+pub fn run(l: &Loop, range: (f64, f64), t_end: f64, from: From, fmt: Format) -> Result<()> {
     let name = l.gain.name.clone();
     let k0 = l.gain.value;
     if !(range.0 <= k0 && k0 <= range.1) {
@@ -58,12 +122,7 @@ pub fn run(l: &Loop, range: (f64, f64), t_end: f64, fmt: Format) -> Result<()> {
             range.1
         );
     }
-    let tl = l.time_loop()?;
-    let mut init = vec![0.0; tl.state_len()];
-    init[0] = 0.2;
-    let sim = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
-    let start = orbit_from_run(&tl, &sim, &OrbitSettings::default())
-        .with_context(|| format!("exact orbit at {name} = {k0} to start from"))?;
+    let (starts, skipped) = starts(l, t_end, from)?;
     let settings = ContinuationSettings {
         gain_min: range.0,
         gain_max: range.1,
@@ -73,20 +132,26 @@ pub fn run(l: &Loop, range: (f64, f64), t_end: f64, fmt: Format) -> Result<()> {
         branches: Vec::new(),
         bifurcations: Vec::new(),
     };
-    for dir in [1.0, -1.0] {
-        let c = continue_orbit(l, &start, dir, &settings)?;
-        let offset = all.branches.len();
-        all.branches.extend(c.branches);
-        all.bifurcations
-            .extend(c.bifurcations.into_iter().map(|mut b| {
-                b.branch += offset;
-                b
-            }));
+    let mut origin = Vec::new();
+    for (start, what) in &starts {
+        for dir in [1.0, -1.0] {
+            let c = continue_orbit(l, start, dir, &settings)?;
+            let offset = all.branches.len();
+            origin.extend(c.branches.iter().map(|_| what.clone()));
+            all.branches.extend(c.branches);
+            all.bifurcations
+                .extend(c.bifurcations.into_iter().map(|mut b| {
+                    b.branch += offset;
+                    b
+                }));
+        }
     }
     match fmt {
         Format::Json => common::print(&common::to_json(&serde_json::json!({
             "gain_name": name,
-            "branches": all.branches.iter().map(|b| serde_json::json!({
+            "skipped_starts": skipped,
+            "branches": all.branches.iter().zip(&origin).map(|(b, what)| serde_json::json!({
+                "started_from": what,
                 "start": point_json(&name, &b.points[0]),
                 "end": b.end,
                 "detail": b.detail,

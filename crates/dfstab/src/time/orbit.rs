@@ -660,3 +660,43 @@ pub fn orbit_from_run(
     let (a, b) = (&c[c.len() - 2], &c[c.len() - 1]);
     find_orbit(lp, &b.state, b.t - a.t, settings)
 }
+
+/// The exact orbit nearest a harmonic-balance prediction (`amplitude` of `e` in the element's
+/// units, `sigma` for the engine, frequency `w`) of the loop `lp` at its gain: a run of three
+/// predicted periods from the linearised cycle ([`crate::feedback::Loop::cycle_start`]), then
+/// Newton ([`find_orbit`]) from its last section crossing with the predicted period. The short
+/// run only brings the start onto the section: an unstable prediction (a saddle) is not left
+/// far in three periods, so Newton can converge to the saddle orbit too.
+///
+/// # Errors
+///
+/// Bad `amplitude` or `w` ([`Error::InvalidParameter`]); no crossing of the section in the run,
+/// or those of [`find_orbit`] ([`Error::NoConvergence`]).
+pub fn orbit_near_cycle(
+    lp: &crate::feedback::Loop,
+    amplitude: f64,
+    w: f64,
+    settings: &OrbitSettings,
+) -> Result<LoopOrbit> {
+    require_positive("amplitude", amplitude)?;
+    require_positive("w", w)?;
+    let tl = lp.time_loop()?;
+    let init = lp.cycle_start(amplitude, w)?;
+    let period = std::f64::consts::TAU / w;
+    let run = crate::time::sim::simulate(
+        &tl,
+        &init,
+        3.0 * period,
+        &crate::time::sim::TimeSimSettings::default(),
+    )?;
+    let Some(c) = run.crossings.last() else {
+        return Err(Error::NoConvergence {
+            solver: "loop periodic orbit",
+            detail: format!(
+                "the run from the predicted cycle (amplitude {amplitude}, w {w}) did not cross \
+                 the section e' = 0 in three periods"
+            ),
+        });
+    };
+    find_orbit(&tl, &c.state, period, settings)
+}
