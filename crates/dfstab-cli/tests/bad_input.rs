@@ -243,6 +243,11 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["orbit", "--t-end", "0"], "t_end"),
         (&["orbit", "--t-end", "1e12"], "over the limit"),
         (&["orbit", "--near-cycle", "0:0"], "SIGMA"),
+        (&["orbit", "--from", "df"], "--continue"),
+        (
+            &["orbit", "--continue", "30:40", "--from", "saddle"],
+            "saddle",
+        ),
         (&["orbit", "--wn", "0"], "wn"),
         (&["orbit", "--a0", "-inf"], "a0"),
         (&["orbit", "--vehicle", "@bin.toml"], "UTF-8"),

@@ -187,3 +187,37 @@ fn df_static_nonlinearity_matches_the_closed_form() {
         "sigma",
     );
 }
+
+/// `orbit --continue --from df` at the worked example (beta_l 45): the branches start from the
+/// exact orbit nearest the harmonic-balance cycle, the README's orbit (sigma 1.067400,
+/// w 2.158456) to 1e-6, and each names the cycle it started from.
+#[test]
+fn orbit_continue_from_df_starts_at_the_worked_example() {
+    let out = dfstab(&[
+        "orbit",
+        "--continue",
+        "34:36",
+        "--a1",
+        "35",
+        "--beta-limit",
+        "45",
+        "--from",
+        "df",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let br = v["branches"].as_array().unwrap();
+    assert_eq!(br.len(), 2);
+    for b in br {
+        assert_eq!(b["started_from"]["from"], "df");
+        assert_eq!(b["end"], "gain-bound");
+        let s = b["start"]["sigma"].as_f64().unwrap();
+        let w = b["start"]["w"].as_f64().unwrap();
+        assert!(
+            (s - 1.067400).abs() < 1e-6 && (w - 2.158456).abs() < 1e-6,
+            "{s} {w}"
+        );
+    }
+}

@@ -267,7 +267,10 @@ fn relay_branch_matches_tsypkin_and_retraces() {
             / scale
     };
     let moved = dist(&last.orbit.state, &first.orbit.state);
-    assert!(moved > 1e-3, "the state must change along the branch ({moved:.2e})");
+    assert!(
+        moved > 1e-3,
+        "the state must change along the branch ({moved:.2e})"
+    );
     let back = continue_orbit(
         &l.with_gain(last.gain),
         &last.orbit,
@@ -332,11 +335,22 @@ fn check_forced_branch(
     c: &dfstab::time::continuation::Continuation<dfstab::time::continuation::ForcedPoint>,
 ) -> f64 {
     let b = &c.branches[0];
-    eprintln!("{name}: {} points, end {:?} ({:?})", b.points.len(), b.end, b.detail);
+    eprintln!(
+        "{name}: {} points, end {:?} ({:?})",
+        b.points.len(),
+        b.end,
+        b.detail
+    );
     for p in &b.points {
         eprintln!(
             "  sigma {:.10} x0 {:+.10} x0' {:+.10} events {} rho {:.6} sym {} tau_p {:+.3}",
-            p.sigma, p.state[0], p.state[1], p.events, p.spectral_radius, p.symmetric, p.tangent_gain
+            p.sigma,
+            p.state[0],
+            p.state[1],
+            p.events,
+            p.spectral_radius,
+            p.symmetric,
+            p.tangent_gain
         );
     }
     for bf in &c.bifurcations {
@@ -419,8 +433,8 @@ fn forced_engine_folds_of_the_jump_band() {
         .find(|st| st.attracting() && st.contacts_per_period > 0)
         .expect("an attracting touching orbit at sigma 0.999");
     let (d, dd) = touch.delta_and_rate(0.0);
-    let c = continue_forced_engine(xi, om, s0, [s0 * d, s0 * dd], -1.0, &settings(0.9, 1.0))
-        .unwrap();
+    let c =
+        continue_forced_engine(xi, om, s0, [s0 * d, s0 * dd], -1.0, &settings(0.9, 1.0)).unwrap();
     let worst_touch = check_forced_branch("touching", xi, om, &c);
     let b = &c.branches[0];
     assert_eq!(b.end, BranchEnd::GainBound);
@@ -499,5 +513,8 @@ fn df_start_reaches_the_worked_example_orbit() {
             }
         }
     }
-    assert!(found, "no describing-function start reached the worked-example orbit");
+    assert!(
+        found,
+        "no describing-function start reached the worked-example orbit"
+    );
 }

@@ -74,7 +74,10 @@ fn starts(
             let start = orbit_from_run(&tl, &sim, &OrbitSettings::default())
                 .with_context(|| format!("exact orbit at {name} = {k0} to start from"))?;
             Ok((
-                vec![(start, serde_json::json!({"from": "simulation", "t_end": t_end}))],
+                vec![(
+                    start,
+                    serde_json::json!({"from": "simulation", "t_end": t_end}),
+                )],
                 Vec::new(),
             ))
         }

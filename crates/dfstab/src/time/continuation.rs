@@ -1082,8 +1082,8 @@ impl Problem for Forced<'_> {
             let py = &self.phi * DVector::from_column_slice(&y);
             for i in 0..2 {
                 for j in 0..2 {
-                    jf[(i, j)] = self.phi[(i, j)] * self.r[j] / self.r[i]
-                        - if i == j { 1.0 } else { 0.0 };
+                    jf[(i, j)] =
+                        self.phi[(i, j)] * self.r[j] / self.r[i] - if i == j { 1.0 } else { 0.0 };
                 }
                 jf[(i, 2)] = (run.end[i] - py[i]) / sigma * self.rp / self.r[i];
             }
@@ -1112,8 +1112,8 @@ impl Problem for Forced<'_> {
                 )
             };
             for i in 0..2 {
-                jf[(i, j)] = (pa[i] - pb[i]) / den * self.r[j] / self.r[i]
-                    - if i == j { 1.0 } else { 0.0 };
+                jf[(i, j)] =
+                    (pa[i] - pb[i]) / den * self.r[j] / self.r[i] - if i == j { 1.0 } else { 0.0 };
             }
         }
         let hp = self.s.gain_step * sigma.abs().max(1.0);
@@ -1161,7 +1161,9 @@ impl Problem for Forced<'_> {
         }
         let spectral_radius = multipliers[0].abs;
         let run = &ev.data;
-        let sym = (0..2).fold(0.0f64, |m, i| m.max((run.half[i] + run.y[i]).abs() / self.r[i]));
+        let sym = (0..2).fold(0.0f64, |m, i| {
+            m.max((run.half[i] + run.y[i]).abs() / self.r[i])
+        });
         let (tests, config) = tests_of(&multipliers);
         Ok((
             ForcedPoint {
