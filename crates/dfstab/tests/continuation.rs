@@ -162,9 +162,7 @@ fn paper_loop_branch_in_a1() {
                 _ => outside(a) != outside(z),
             };
             assert!(changed, "{:?} not bracketed", bf.kind);
-            if bf.kind != BifurcationKind::Fold {
-                assert!(bf.gain_bracket < 1e-8 * bf.point.gain.abs().max(1.0));
-            }
+            assert!(bf.gain_bracket < 1e-8 * bf.point.gain.abs().max(1.0));
         }
     }
 }
@@ -516,5 +514,147 @@ fn df_start_reaches_the_worked_example_orbit() {
     assert!(
         found,
         "no describing-function start reached the worked-example orbit"
+    );
+}
+
+/// The forced engine in the units of `continue_forced_engine` (stops at +-1, command
+/// `sigma sin(2 pi tau)`) integrated by plain event-driven simulation from `y` at forcing phase
+/// `phase` over `periods` forcing periods: the independent oracle of the period-doubled branch.
+fn forced_run(xi: f64, om: f64, sigma: f64, phase: f64, y: [f64; 2], periods: f64) -> [f64; 2] {
+    use dfstab::hybrid::{Control, HybridDriver, HybridSettings, SinusoidalEngine};
+    let sys = SinusoidalEngine {
+        wn: std::f64::consts::TAU / om,
+        xi,
+        beta_limit: 1.0,
+        beta0: sigma,
+        omega: std::f64::consts::TAU,
+    };
+    let mut hs = HybridSettings::default();
+    hs.ode.h_max = 1.0 / 16.0;
+    let mut d = HybridDriver::new(&sys, phase, y, hs).unwrap();
+    d.run(phase + periods, |_| Control::Continue).unwrap();
+    d.state()
+}
+
+/// The flip of the one-sided orbit of the forced engine (xi = 0.4, Omega = 0.8, just above
+/// grazing, where the actuator's closed form shows its multiplier passing through -1), the
+/// switch onto the period-doubled branch and its continuation.
+///
+/// - The flip is located at the closed form's sigma (bisection of the Appendix A multiplier of
+///   the one-sided orbit, `actuator::all_steady_states`, to 1e-13) to 1e-8, bracketed by the
+///   real negative multiplier crossing -1.
+/// - Every point of the period-doubled branch is a fixed point of the two-period map and not of
+///   the one-period map in a plain simulation (to 1e-8, and by more than 1e-4 away from the
+///   flip), and its stability from the multipliers is what a plain simulation from a point
+///   1e-6 off shows over 60 forcing periods.
+#[test]
+fn forced_engine_flip_and_period_doubled_branch() {
+    use dfstab::time::continuation::continue_period_doubled;
+    let (xi, om) = (0.4, 0.8);
+    let one_sided = |sigma: f64| {
+        all_steady_states(&EngineParams::new(xi, om, sigma).unwrap())
+            .unwrap()
+            .into_iter()
+            .find(|s| s.branch.starts_with("one-sided-upper"))
+            .expect("a one-sided orbit")
+    };
+    // The closed-form flip: the one-sided orbit's multiplier through -1.
+    let (mut lo, mut hi) = (0.735037, 0.736505);
+    assert!(one_sided(lo).floquet_multiplier < -1.0 && one_sided(hi).floquet_multiplier > -1.0);
+    while hi - lo > 1e-13 {
+        let m = 0.5 * (lo + hi);
+        if one_sided(m).floquet_multiplier < -1.0 {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    let sigma_flip = 0.5 * (lo + hi);
+    eprintln!("closed form: flip of the one-sided orbit at sigma {sigma_flip:.12}");
+    let settings = ContinuationSettings {
+        orbit: OrbitSettings {
+            tol: 1e-11,
+            rtol: 1e-12,
+            max_iter: 12,
+            ..OrbitSettings::default()
+        },
+        gain_min: 0.7346,
+        gain_max: 0.7400,
+        ds_min: 1e-9,
+        max_points: 300,
+        ..ContinuationSettings::default()
+    };
+    let s0 = 0.7365;
+    let st = one_sided(s0);
+    assert!(st.attracting());
+    let (d, dd) = st.delta_and_rate(0.0);
+    let c = continue_forced_engine(xi, om, s0, [s0 * d, s0 * dd], -1.0, &settings).unwrap();
+    check_forced_branch("one-sided", xi, om, &c);
+    let flips: Vec<_> = c
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::Flip)
+        .collect();
+    assert_eq!(flips.len(), 1);
+    let flip = flips[0];
+    let err = (flip.point.sigma - sigma_flip).abs();
+    eprintln!(
+        "flip at sigma {:.12}, error vs closed form {err:.2e}",
+        flip.point.sigma
+    );
+    assert!(err < 1e-8);
+    let b = &c.branches[0];
+    let (pa, pz) = (&b.points[flip.after], &b.points[flip.after + 1]);
+    let neg = |p: &dfstab::time::continuation::ForcedPoint| {
+        p.multipliers
+            .iter()
+            .filter(|m| m.im == 0.0 && m.re < -1.0)
+            .count()
+    };
+    assert_ne!(neg(pa), neg(pz));
+    // The period-doubled branch.
+    let pd = continue_period_doubled(xi, om, &flip.point, &settings).unwrap();
+    let b2 = &pd.branches[0];
+    eprintln!(
+        "period-doubled: {} points, end {:?} ({:?}), returns {}",
+        b2.points.len(),
+        b2.end,
+        b2.detail,
+        b2.returns
+    );
+    assert_eq!(b2.returns, 2);
+    assert!(b2.points.len() >= 5);
+    let mut far: f64 = 0.0;
+    for p in &b2.points {
+        assert_eq!(p.periods, 2);
+        let two = forced_run(xi, om, p.sigma, p.phase, p.state, 2.0);
+        let one = forced_run(xi, om, p.sigma, p.phase, p.state, 1.0);
+        let d2 = (two[0] - p.state[0])
+            .abs()
+            .max((two[1] - p.state[1]).abs() / std::f64::consts::TAU);
+        let d1 = (one[0] - p.state[0])
+            .abs()
+            .max((one[1] - p.state[1]).abs() / std::f64::consts::TAU);
+        far = far.max(d1);
+        // Stability by plain simulation: 60 forcing periods from 1e-6 off.
+        let off = [p.state[0] - 1e-6 * p.state[0].signum(), p.state[1]];
+        let after = forced_run(xi, om, p.sigma, p.phase, off, 60.0);
+        let dev = (after[0] - p.state[0])
+            .abs()
+            .max((after[1] - p.state[1]).abs() / std::f64::consts::TAU);
+        eprintln!(
+            "  sigma {:.10} |P2 y - y| {d2:.1e} |P y - y| {d1:.2e} rho {:.4} {:?}, \
+             deviation 1e-6 -> {dev:.1e} after 60 periods",
+            p.sigma, p.spectral_radius, p.stability
+        );
+        assert!(d2 < 1e-8);
+        if (p.spectral_radius - 1.0).abs() > 0.05 {
+            let settles = dev < 1e-7;
+            assert_eq!(settles, p.stability == OrbitStability::Stable);
+        }
+    }
+    assert!(
+        far > 1e-4,
+        "the period-doubled branch must leave the period-one orbit"
     );
 }

@@ -363,6 +363,10 @@ trait Problem {
     ) -> Result<(Self::Point, [f64; 3], [usize; 3])>;
     /// Whether the point is the equilibrium (the branch ends there).
     fn equilibrium(&self, p: &Self::Point) -> bool;
+    /// Returns to the section (or forcing periods) per period of the orbits.
+    fn returns(&self) -> usize {
+        1
+    }
 }
 
 /// A converged point in the working coordinates.
@@ -461,10 +465,15 @@ fn trace<Q: Problem>(
     z0: &DVector<f64>,
     e_p: &DVector<f64>,
 ) -> Result<Continuation<Q::Point>> {
-    let s = pr.settings();
-    let k = pr.k();
     let (z, ev, _) = correct(pr, z0, e_p)?;
     let first = make(pr, z, ev, e_p)?;
+    trace_from(pr, first)
+}
+
+/// Follows the branch from its first point `first` along its tangent.
+fn trace_from<Q: Problem>(pr: &Q, first: Pt<Q::Point>) -> Result<Continuation<Q::Point>> {
+    let s = pr.settings();
+    let k = pr.k();
     let mut pts = vec![first];
     let mut bifs = Vec::new();
     let mut ds = s.ds;
@@ -555,7 +564,7 @@ fn trace<Q: Problem>(
             points: pts.into_iter().map(|p| p.point).collect(),
             end,
             detail,
-            returns: 1,
+            returns: pr.returns(),
         }],
         bifurcations: bifs,
     })
@@ -934,6 +943,8 @@ pub struct ForcedPoint {
     pub phase: f64,
     /// The state `[x, dx/dtau]` at `tau = tau_s`, `x = beta / beta_l = sigma delta`.
     pub state: [f64; 2],
+    /// Forcing periods per period of the orbit (1; 2 on a period-doubled branch).
+    pub periods: usize,
     /// The state at `tau = tau_s + 1/2`.
     pub half_state: [f64; 2],
     /// Both Floquet multipliers (eigenvalues of the one-period map's Jacobian), largest modulus
@@ -984,6 +995,8 @@ struct Forced<'a> {
     phi: DMatrix<f64>,
     /// The forcing phase `tau_s` of the stroboscopic section.
     phase: f64,
+    /// Forcing periods per map (1; 2 on a period-doubled branch).
+    periods: usize,
 }
 
 /// One period of the forced engine from `y`.
@@ -1021,7 +1034,8 @@ impl Forced<'_> {
         let t0 = self.phase;
         let mut d = HybridDriver::new(&sys, t0, y, self.hs)?;
         let mut half = None;
-        d.run(t0 + 1.0, |piece| {
+        let t1 = t0 + self.periods as f64;
+        d.run(t1, |piece| {
             if half.is_none() && piece.t0 <= t0 + 0.5 && t0 + 0.5 <= piece.t1 {
                 half = Some(piece.step.eval(t0 + 0.5));
             }
@@ -1029,7 +1043,7 @@ impl Forced<'_> {
             Control::Continue
         })?;
         let end = d.state();
-        if !(end.iter().all(|x| x.is_finite()) && (d.t() - t0 - 1.0).abs() <= 1e-12) {
+        if !(end.iter().all(|x| x.is_finite()) && (d.t() - t1).abs() <= 1e-12) {
             return Err(Error::NoConvergence {
                 solver: "forced engine period map",
                 detail: format!("the period from {y:?} did not end one period later"),
@@ -1169,6 +1183,7 @@ impl Problem for Forced<'_> {
             ForcedPoint {
                 sigma: z[2] * self.rp,
                 phase: self.phase,
+                periods: self.periods,
                 state: run.y,
                 half_state: run.half,
                 multipliers,
@@ -1189,6 +1204,9 @@ impl Problem for Forced<'_> {
 
     fn equilibrium(&self, _p: &ForcedPoint) -> bool {
         false
+    }
+    fn returns(&self) -> usize {
+        self.periods
     }
 }
 
@@ -1249,6 +1267,7 @@ pub fn continue_forced_engine(
         rp: sigma0.abs().max(1.0),
         phi: a.exp(),
         phase: 0.0,
+        periods: 1,
     };
     // The section where the start motion is farthest from the stops (the map is not smooth
     // where a contact crosses the section), with the state there.
@@ -1263,4 +1282,104 @@ pub fn continue_forced_engine(
     let mut e_p = DVector::zeros(3);
     e_p[2] = direction.signum();
     trace(&pr, &z0, &e_p)
+}
+
+/// The period-doubled branch born at a flip of the forced engine's branch (`flip`, a located
+/// [`BifurcationKind::Flip`] point of [`continue_forced_engine`]), continued in `sigma` within the
+/// gain interval of `settings`. Branch switching: the eigenvector `v` of the one-period map's
+/// Jacobian for the multiplier at -1 is the direction of the new branch at the flip (it leaves
+/// perpendicular to the gain, `sigma - sigma_f ~ w^2` along `w v`), so the first point is
+/// corrected on the hyperplane `v^T (z - z_f) = eps` of the two-period map (`eps` 1e-3 scaled,
+/// then 1e-2 and 1e-4 if that fails; the hyperplane excludes the period-one orbit at the flip),
+/// and the continuation goes on from there away from the flip.
+///
+/// # Errors
+///
+/// Bad settings or a point that is not a period-one flip ([`Error::InvalidParameter`]); no
+/// period-two orbit near the flip ([`Error::NoConvergence`]).
+pub fn continue_period_doubled(
+    xi: f64,
+    omega_ratio: f64,
+    flip: &ForcedPoint,
+    settings: &ContinuationSettings,
+) -> Result<Continuation<ForcedPoint>> {
+    settings.validate()?;
+    require_positive("xi", xi)?;
+    require_positive("omega_ratio", omega_ratio)?;
+    if flip.periods != 1 {
+        return Err(Error::invalid(
+            "flip.periods",
+            flip.periods as f64,
+            "must be 1 (a flip of a period-one branch)",
+        ));
+    }
+    let near = flip
+        .multipliers
+        .iter()
+        .map(|m| ((m.re + 1.0).hypot(m.im), m))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    if !near.is_some_and(|(d, m)| d <= 1e-3 && m.im == 0.0) {
+        return Err(Error::invalid(
+            "flip.multipliers",
+            flip.spectral_radius,
+            "must include a real multiplier at -1 (to 1e-3)",
+        ));
+    }
+    let mut hs = HybridSettings::default();
+    hs.ode.rtol = settings.orbit.rtol;
+    hs.ode.atol = settings.orbit.rtol * 1e-3;
+    hs.ode.h_max = 1.0 / 16.0;
+    let wn = TAU / omega_ratio;
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * xi * wn]);
+    let one = Forced {
+        xi,
+        omega_ratio,
+        s: settings,
+        hs,
+        r: [1.0, TAU],
+        rp: flip.sigma.abs().max(1.0),
+        phi: a.exp(),
+        phase: flip.phase,
+        periods: 1,
+    };
+    let zf = DVector::from_vec(vec![
+        flip.state[0] / one.r[0],
+        flip.state[1] / one.r[1],
+        flip.sigma / one.rp,
+    ]);
+    // The null vector of DP + I (scaled) at the flip.
+    let ev = one.eval(&zf)?;
+    let m = DMatrix::from_fn(2, 2, |i, j| {
+        ev.jf[(i, j)] + 2.0 * f64::from(u8::from(i == j))
+    });
+    let (r0, r1) = (m.row(0).norm(), m.row(1).norm());
+    let row = if r0 >= r1 { m.row(0) } else { m.row(1) };
+    let v = DVector::from_vec(vec![row[1], -row[0]]);
+    let vn = v.norm();
+    if !(vn.is_finite() && vn > 0.0) {
+        return Err(Error::Numerical {
+            what: "period doubling",
+            detail: "no eigenvector for the multiplier -1".into(),
+        });
+    }
+    let mut dir = DVector::zeros(3);
+    dir[0] = v[0] / vn;
+    dir[1] = v[1] / vn;
+    let two = Forced {
+        periods: 2,
+        phi: (a * 2.0).exp(),
+        ..one
+    };
+    let mut last = None;
+    for eps in [1e-3, 1e-2, 1e-4] {
+        let zp = &zf + &dir * eps;
+        match correct(&two, &zp, &dir).and_then(|(z, ev, _)| make(&two, z, ev, &dir)) {
+            Ok(first) => return trace_from(&two, first),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.unwrap_or(Error::NoConvergence {
+        solver: "period doubling",
+        detail: "no period-two orbit near the flip".into(),
+    }))
 }
