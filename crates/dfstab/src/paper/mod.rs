@@ -32,6 +32,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 pub mod checks;
+pub mod exact;
 
 use checks::Check;
 

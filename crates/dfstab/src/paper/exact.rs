@@ -1,0 +1,266 @@
+//! The exact counterparts of figures 12 and 13: for every `(a0, wn)` curve of the
+//! describing-function boundaries ([`crate::balance::boundaries`]), the exact periodic orbits of
+//! the nonlinear closed loop continued in `a1` ([`crate::time::continuation`]), with their
+//! bifurcations and the describing function's relative error in `sigma` and `w` along them.
+//!
+//! # Method
+//!
+//! Each describing-function branch of a curve seeds exact branches: at every gain of
+//! [`ExactSettings::seed_gains`] the branch passes (its `sigma`, `w` interpolated there), or at
+//! its middle point when it passes none. A seed is brought onto the Poincaré section by a short
+//! run from its linearised cycle and Newton's method
+//! ([`crate::time::orbit::orbit_near_cycle`]); a seed whose orbit already lies on an exact
+//! branch of the curve (same gain bracket, `sigma` within 1e-3 relative) is dropped; the others
+//! are continued both ways in `a1` over `(0, a1_max]`. Seeds whose Newton fails are listed with
+//! the reason ([`ExactCurve::failed_seeds`]), not hidden.
+//!
+//! Curves are computed in parallel (rayon, one task per curve, each curve sequential), so the
+//! result does not depend on the number of threads (tested with 1 and 2).
+//!
+//! # Hazards
+//!
+//! Those of [`crate::time::continuation`]: branches end at grazing corners the corrector cannot
+//! turn, where orbits stop returning to the section, or at `max_points`; an exact branch that
+//! no describing-function branch comes near is not found.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::balance::{BoundaryCurves, CurvePoint};
+use crate::error::{require_positive, Result};
+use crate::feedback::Loop;
+use crate::orbit::OrbitSettings;
+use crate::time::continuation::{continue_orbit, Bifurcation, Branch, ContinuationSettings};
+use crate::time::orbit::orbit_near_cycle;
+use crate::vehicle::Vehicle;
+
+/// Knobs of the exact curves (one place).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExactSettings {
+    /// The continuation settings (the gain interval is set to `(0, a1_max]` per curve).
+    pub continuation: ContinuationSettings,
+    /// Gains at which describing-function branches seed exact ones (default `[35]`, the worked
+    /// example's).
+    pub seed_gains: Vec<f64>,
+    /// Largest rate gain, s (default 80, as figures 12-13).
+    pub a1_max: f64,
+}
+
+impl Default for ExactSettings {
+    fn default() -> Self {
+        Self {
+            continuation: ContinuationSettings {
+                max_points: 120,
+                ..ContinuationSettings::default()
+            },
+            seed_gains: vec![35.0],
+            a1_max: 80.0,
+        }
+    }
+}
+
+/// The describing function's relative error at one exact point: `sigma_df / sigma - 1` and
+/// `w_df / w - 1`, with the describing-function branch interpolated linearly in `a1`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DfError {
+    /// Rate gain, s.
+    pub a1: f64,
+    /// `sigma_df / sigma_exact - 1`.
+    pub sigma: f64,
+    /// `w_df / w_exact - 1`.
+    pub w: f64,
+}
+
+/// Where an exact branch was seeded.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Seed {
+    /// Index of the describing-function branch in [`BoundaryCurves::branches`].
+    pub df_branch: usize,
+    /// Rate gain, s.
+    pub a1: f64,
+    /// The describing function's `sigma` there.
+    pub df_sigma: f64,
+    /// The describing function's `w` there, rad/s.
+    pub df_w: f64,
+}
+
+/// One exact branch with its seed and the describing function's error along it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExactBranch {
+    /// Where it was seeded.
+    pub seed: Seed,
+    /// The continued branch (points in the order of continuation, from the seed).
+    pub branch: Branch,
+    /// The describing function's error at the points where its seeding branch covers the gain.
+    pub df_error: Vec<DfError>,
+}
+
+/// The exact curves of one `(xi, a0, wn)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExactCurve {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Attitude gain.
+    pub a0: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// The exact branches (two per kept seed: up and down in `a1`).
+    pub branches: Vec<ExactBranch>,
+    /// The bifurcations located on them (`branch` indexes [`ExactCurve::branches`]).
+    pub bifurcations: Vec<Bifurcation>,
+    /// Seeds whose exact orbit was not found, with the reason.
+    pub failed_seeds: Vec<String>,
+}
+
+/// `(sigma, w)` of a describing-function branch at `a1`, interpolated linearly between the
+/// first pair of consecutive points that brackets it.
+fn df_at(points: &[CurvePoint], a1: f64) -> Option<(f64, f64)> {
+    points.windows(2).find_map(|p| {
+        let (a, b) = (&p[0], &p[1]);
+        let (lo, hi) = if a.a1 <= b.a1 { (a, b) } else { (b, a) };
+        if lo.a1 <= a1 && a1 <= hi.a1 && hi.a1 > lo.a1 {
+            let t = (a1 - lo.a1) / (hi.a1 - lo.a1);
+            Some((
+                lo.sigma + t * (hi.sigma - lo.sigma),
+                lo.w + t * (hi.w - lo.w),
+            ))
+        } else {
+            None
+        }
+    })
+}
+
+/// The exact curves for one describing-function curve `df` of the paper's loop with `vehicle`
+/// and stop angle `beta_limit_deg` (see the module docs).
+///
+/// # Errors
+///
+/// Bad settings or loop parameters ([`crate::Error::InvalidParameter`]). Seeds that fail are
+/// listed, not errors.
+pub fn exact_curve(
+    vehicle: &Vehicle,
+    df: &BoundaryCurves,
+    beta_limit_deg: f64,
+    settings: &ExactSettings,
+) -> Result<ExactCurve> {
+    require_positive("a1_max", settings.a1_max)?;
+    let cs = ContinuationSettings {
+        gain_min: 1e-3 * settings.a1_max,
+        gain_max: settings.a1_max,
+        ..settings.continuation
+    };
+    cs.validate()?;
+    let bl = beta_limit_deg.to_radians();
+    let mut out = ExactCurve {
+        xi: df.xi,
+        a0: df.a0,
+        wn: df.wn,
+        beta_limit_deg,
+        branches: Vec::new(),
+        bifurcations: Vec::new(),
+        failed_seeds: Vec::new(),
+    };
+    for (bi, b) in df.branches.iter().enumerate() {
+        let mut seeds: Vec<Seed> = settings
+            .seed_gains
+            .iter()
+            .filter_map(|&g| {
+                df_at(&b.points, g).map(|(s, w)| Seed {
+                    df_branch: bi,
+                    a1: g,
+                    df_sigma: s,
+                    df_w: w,
+                })
+            })
+            .collect();
+        if seeds.is_empty() {
+            if let Some(p) = b.points.get(b.points.len() / 2) {
+                seeds.push(Seed {
+                    df_branch: bi,
+                    a1: p.a1,
+                    df_sigma: p.sigma,
+                    df_w: p.w,
+                });
+            }
+        }
+        for seed in seeds {
+            if !(seed.a1 > cs.gain_min && seed.a1 <= cs.gain_max) {
+                continue;
+            }
+            let l = Loop::lester(vehicle, df.a0, seed.a1, df.xi, df.wn, beta_limit_deg)?;
+            let orbit =
+                match orbit_near_cycle(&l, seed.df_sigma, seed.df_w, &OrbitSettings::default()) {
+                    Ok(o) => o,
+                    Err(e) => {
+                        out.failed_seeds.push(format!(
+                            "describing-function branch {bi} at a1 = {}: {e}",
+                            seed.a1
+                        ));
+                        continue;
+                    }
+                };
+            let sigma = orbit.amplitude / bl;
+            let known = out.branches.iter().any(|eb| {
+                eb.branch.points.windows(2).any(|p| {
+                    let (a, z) = (&p[0], &p[1]);
+                    let (lo, hi) = (a.gain.min(z.gain), a.gain.max(z.gain));
+                    let (sa, sz) = (a.sigma.unwrap_or(0.0), z.sigma.unwrap_or(0.0));
+                    lo <= seed.a1
+                        && seed.a1 <= hi
+                        && (sa.min(sz) * (1.0 - 1e-3)..=sa.max(sz) * (1.0 + 1e-3)).contains(&sigma)
+                })
+            });
+            if known {
+                continue;
+            }
+            for dir in [1.0, -1.0] {
+                let c = continue_orbit(&l, &orbit, dir, &cs)?;
+                let offset = out.branches.len();
+                for br in c.branches {
+                    let df_error = br
+                        .points
+                        .iter()
+                        .filter_map(|p| {
+                            let (s, w) = df_at(&b.points, p.gain)?;
+                            let se = p.sigma?;
+                            Some(DfError {
+                                a1: p.gain,
+                                sigma: s / se - 1.0,
+                                w: w / p.orbit.w - 1.0,
+                            })
+                        })
+                        .collect();
+                    out.branches.push(ExactBranch {
+                        seed,
+                        branch: br,
+                        df_error,
+                    });
+                }
+                out.bifurcations
+                    .extend(c.bifurcations.into_iter().map(|mut bf| {
+                        bf.branch += offset;
+                        bf
+                    }));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// [`exact_curve`] for every curve of `df` (figures 12 or 13), in parallel, in the order of `df`.
+///
+/// # Errors
+///
+/// Those of [`exact_curve`].
+pub fn exact_curves(
+    vehicle: &Vehicle,
+    df: &[BoundaryCurves],
+    beta_limit_deg: f64,
+    settings: &ExactSettings,
+) -> Result<Vec<ExactCurve>> {
+    df.par_iter()
+        .map(|c| exact_curve(vehicle, c, beta_limit_deg, settings))
+        .collect()
+}

@@ -1,0 +1,120 @@
+//! The exact figure-12 curves (issue 11): exact orbits continued in `a1` from every
+//! describing-function branch, against the `orbit` values of the worked example and across
+//! thread counts.
+
+use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox};
+use dfstab::feedback::Loop;
+use dfstab::orbit::OrbitSettings;
+use dfstab::paper::exact::{exact_curve, exact_curves, ExactSettings};
+use dfstab::time::orbit::orbit_from_run;
+use dfstab::time::sim::{simulate, TimeSimSettings};
+use dfstab::vehicle::Vehicle;
+
+fn df_curves(a0s: &[f64], wns: &[f64], bl: f64) -> Vec<dfstab::balance::BoundaryCurves> {
+    let plant = Vehicle::max_q().plant().unwrap();
+    boundaries(
+        |wn| EngineDf::new(0.4, wn, bl),
+        &plant,
+        0.4,
+        a0s,
+        wns,
+        SearchBox::default(),
+        &ContinuationOptions::default(),
+        &|| {},
+    )
+    .unwrap()
+}
+
+/// At the worked example (a0 20, wn 2, xi 0.4, beta_l 90) the exact branch seeded at a1 = 35
+/// starts at the orbit `dfstab orbit` finds from a simulated motion (to 1e-6 in sigma and w),
+/// which is the README's 0.8931, 2.0134 (to its 4 digits); every exact point the
+/// describing-function branch covers has its error recorded.
+#[test]
+fn worked_example_matches_the_orbit_command() {
+    let bl = 90.0;
+    let df = df_curves(&[20.0], &[2.0], bl);
+    let v = Vehicle::max_q();
+    let c = exact_curve(&v, &df[0], bl, &ExactSettings::default()).unwrap();
+    eprintln!(
+        "{} describing-function branches -> {} exact branches, {} bifurcations, failed seeds {:?}",
+        df[0].branches.len(),
+        c.branches.len(),
+        c.bifurcations.len(),
+        c.failed_seeds
+    );
+    for (i, b) in c.branches.iter().enumerate() {
+        let p0 = &b.branch.points[0];
+        let pl = b.branch.points.last().unwrap();
+        let worst = b.df_error.iter().fold((0.0f64, 0.0f64), |m, e| {
+            (m.0.max(e.sigma.abs()), m.1.max(e.w.abs()))
+        });
+        eprintln!(
+            "  {i}: seed a1 {} (df {:.4}, {:.4}) -> {} points, a1 {:.3}..{:.3}, end {:?}; sigma {:.6} w {:.6} {:?}; worst df error sigma {:.1}% w {:.1}%",
+            b.seed.a1,
+            b.seed.df_sigma,
+            b.seed.df_w,
+            b.branch.points.len(),
+            p0.gain,
+            pl.gain,
+            b.branch.end,
+            p0.sigma.unwrap(),
+            p0.orbit.w,
+            p0.orbit.stability,
+            100.0 * worst.0,
+            100.0 * worst.1
+        );
+    }
+    for bf in &c.bifurcations {
+        eprintln!(
+            "  {:?} at a1 {:.8} sigma {:.5} (branch {})",
+            bf.kind,
+            bf.point.gain,
+            bf.point.sigma.unwrap(),
+            bf.branch
+        );
+    }
+    // `dfstab orbit --a0 20 --wn 2 --xi 0.4 --a1 35`: Newton from a simulated motion.
+    let l = Loop::lester(&v, 20.0, 35.0, 0.4, 2.0, bl).unwrap();
+    let tl = l.time_loop().unwrap();
+    let mut init = vec![0.0; tl.state_len()];
+    init[0] = 0.2;
+    let run = simulate(&tl, &init, 300.0, &TimeSimSettings::default()).unwrap();
+    let o = orbit_from_run(&tl, &run, &OrbitSettings::default()).unwrap();
+    let (so, wo) = (o.amplitude / bl.to_radians(), o.w);
+    eprintln!("orbit command: sigma {so:.8} w {wo:.8}");
+    assert!((so - 0.8931).abs() < 5e-5 && (wo - 2.0134).abs() < 5e-5);
+    let at35: Vec<_> = c
+        .branches
+        .iter()
+        .filter(|b| b.seed.a1 == 35.0)
+        .map(|b| &b.branch.points[0])
+        .collect();
+    assert!(!at35.is_empty());
+    let best = at35
+        .iter()
+        .map(|p| (p.sigma.unwrap() - so).abs().max((p.orbit.w - wo).abs()))
+        .fold(f64::INFINITY, f64::min);
+    eprintln!("exact curve at a1 = 35 vs the orbit command: {best:.2e}");
+    assert!(best < 1e-6);
+    assert!(c.branches.iter().all(|b| !b.df_error.is_empty()));
+}
+
+/// The exact curves of two (a0, wn) pairs are the same, bit for bit, on 1 and on 2 threads.
+#[test]
+fn exact_curves_do_not_depend_on_the_thread_count() {
+    let bl = 90.0;
+    let df = df_curves(&[20.0, 40.0], &[3.0], bl);
+    let v = Vehicle::max_q();
+    let settings = ExactSettings::default();
+    let on = |n: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap();
+        pool.install(|| exact_curves(&v, &df, bl, &settings).unwrap())
+    };
+    let one = serde_json::to_string(&on(1)).unwrap();
+    let two = serde_json::to_string(&on(2)).unwrap();
+    eprintln!("{} bytes of exact curves", one.len());
+    assert_eq!(one, two);
+}
