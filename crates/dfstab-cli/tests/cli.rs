@@ -221,3 +221,61 @@ fn orbit_continue_from_df_starts_at_the_worked_example() {
         );
     }
 }
+
+/// `boundaries --exact` at the worked example (a0 20, wn 2, beta_l 90): the exact branch seeded
+/// at a1 = 35 starts at the exact orbit of `orbit --a1 35` (sigma 0.8931, w 2.0134 in the
+/// README; 0.89308239, 2.01337562 from the library test) and every exact point is in the CSV
+/// beside the describing-function rows.
+#[test]
+fn boundaries_exact_adds_the_exact_branches() {
+    let out = dfstab(&[
+        "boundaries",
+        "--a0",
+        "20",
+        "--wn",
+        "2",
+        "--exact",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ex = v["exact"].as_array().unwrap();
+    assert_eq!(ex.len(), 1);
+    let branches = ex[0]["branches"].as_array().unwrap();
+    let at35: Vec<_> = branches
+        .iter()
+        .filter(|b| b["seed"]["a1"] == 35.0)
+        .collect();
+    assert_eq!(at35.len(), 2);
+    for b in &at35 {
+        let p = &b["points"][0];
+        let (s, w) = (p["sigma"].as_f64().unwrap(), p["w"].as_f64().unwrap());
+        assert!(
+            (s - 0.89308239).abs() < 1e-6 && (w - 2.01337562).abs() < 1e-6,
+            "{s} {w}"
+        );
+    }
+    let n_exact: usize = branches
+        .iter()
+        .map(|b| b["points"].as_array().unwrap().len())
+        .sum();
+    let csv = dfstab(&[
+        "boundaries",
+        "--a0",
+        "20",
+        "--wn",
+        "2",
+        "--exact",
+        "--format",
+        "csv",
+    ]);
+    assert!(csv.status.success());
+    let text = String::from_utf8(csv.stdout).unwrap();
+    assert!(text.lines().next().unwrap().ends_with(",source"));
+    assert_eq!(
+        text.lines().filter(|l| l.ends_with(",exact")).count(),
+        n_exact
+    );
+    assert!(text.lines().any(|l| l.ends_with(",df")));
+}

@@ -34,6 +34,13 @@ pub struct Args {
     vehicle: VehicleArg,
     #[command(flatten)]
     looparg: crate::general::LoopFileArg,
+    /// Add the exact branches beside the describing-function ones (the paper's loop only): exact
+    /// periodic orbits of the nonlinear loop seeded on every describing-function branch (at
+    /// a1 = 35 where it passes, else mid-branch) and continued in a1, with their stability from
+    /// the Floquet multipliers, their bifurcations (fold, flip, Neimark-Sacker, grazing, symmetry
+    /// breaking) and the describing function's relative error in sigma and w along them.
+    #[arg(long)]
+    exact: bool,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -62,6 +69,9 @@ pub fn run(args: &Args) -> Result<()> {
         .looparg
         .spec(|| crate::general::sweep_overrides(&args.a0, args.xi, &args.wn, args.beta_limit))?
     {
+        if args.exact {
+            anyhow::bail!("--exact works on the paper's loop only, not with --loop");
+        }
         return crate::general::boundaries(&spec, args.a1_max, args.format);
     }
     let plant = args.vehicle.load()?.plant()?;
@@ -95,6 +105,20 @@ pub fn run(args: &Args) -> Result<()> {
         &tick,
     )?;
     bar.finish_and_clear();
+    let exact = if args.exact {
+        let settings = dfstab::paper::exact::ExactSettings {
+            a1_max: args.a1_max,
+            ..Default::default()
+        };
+        Some(dfstab::paper::exact::exact_curves(
+            &args.vehicle.load()?,
+            &curves,
+            bl,
+            &settings,
+        )?)
+    } else {
+        None
+    };
     let out: Vec<CurveOut> = curves
         .iter()
         .map(|c| CurveOut {
@@ -120,9 +144,18 @@ pub fn run(args: &Args) -> Result<()> {
         })
         .collect();
     match args.format {
-        Format::Json => common::print(&common::to_json(&serde_json::json!({ "curves": out }))?),
+        Format::Json => {
+            let mut v = serde_json::json!({ "curves": out });
+            if let Some(ex) = &exact {
+                v["exact"] = ex.iter().map(exact_json).collect();
+            }
+            common::print(&common::to_json(&v)?)
+        }
         Format::Csv | Format::Table => {
-            let header = ["xi", "a0", "wn", "branch", "a1", "sigma", "w", "stability"];
+            let mut header = vec!["xi", "a0", "wn", "branch", "a1", "sigma", "w", "stability"];
+            if exact.is_some() {
+                header.push("source");
+            }
             let csv = args.format == Format::Csv;
             let f = |x: f64| {
                 if csv {
@@ -145,6 +178,26 @@ pub fn run(args: &Args) -> Result<()> {
                             f(p.w),
                             format!("{:?}", p.stability).to_lowercase(),
                         ]);
+                        if let (Some(_), Some(r)) = (&exact, rows.last_mut()) {
+                            r.push("df".into());
+                        }
+                    }
+                }
+            }
+            for c in exact.iter().flatten() {
+                for (k, b) in c.branches.iter().enumerate() {
+                    for p in &b.branch.points {
+                        rows.push(vec![
+                            f(c.xi),
+                            f(c.a0),
+                            f(c.wn),
+                            k.to_string(),
+                            f(p.gain),
+                            p.sigma.map_or(String::new(), f),
+                            f(p.orbit.w),
+                            common::enum_name(p.orbit.stability),
+                            "exact".into(),
+                        ]);
                     }
                 }
             }
@@ -155,4 +208,29 @@ pub fn run(args: &Args) -> Result<()> {
             }
         }
     }
+}
+
+/// The JSON of one exact curve: branches (points with `a1`, `sigma`, `w`, period, stability,
+/// spectral radius, events; the seed; the end; the describing function's error), bifurcations
+/// and failed seeds.
+fn exact_json(c: &dfstab::paper::exact::ExactCurve) -> serde_json::Value {
+    serde_json::json!({
+        "xi": c.xi, "a0": c.a0, "wn": c.wn, "beta_limit_deg": c.beta_limit_deg,
+        "branches": c.branches.iter().map(|b| serde_json::json!({
+            "seed": b.seed,
+            "end": b.branch.end,
+            "detail": b.branch.detail,
+            "points": b.branch.points.iter().map(|p| serde_json::json!({
+                "a1": p.gain, "sigma": p.sigma, "w": p.orbit.w, "period": p.orbit.period,
+                "stability": p.orbit.stability, "spectral_radius": p.orbit.spectral_radius,
+                "events": p.orbit.events,
+            })).collect::<Vec<_>>(),
+            "df_error": b.df_error,
+        })).collect::<Vec<_>>(),
+        "bifurcations": c.bifurcations.iter().map(|b| serde_json::json!({
+            "kind": b.kind, "a1": b.point.gain, "sigma": b.point.sigma, "w": b.point.orbit.w,
+            "branch": b.branch, "gain_bracket": b.gain_bracket,
+        })).collect::<Vec<_>>(),
+        "failed_seeds": c.failed_seeds,
+    })
 }
