@@ -245,8 +245,8 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["orbit", "--near-cycle", "0:0"], "SIGMA"),
         (&["orbit", "--from", "df"], "--continue"),
         (
-            &["orbit", "--continue", "30:40", "--from", "saddle"],
-            "saddle",
+            &["orbit", "--continue", "30:40", "--from", "bogus"],
+            "bogus",
         ),
         (&["orbit", "--wn", "0"], "wn"),
         (&["orbit", "--a0", "-inf"], "a0"),

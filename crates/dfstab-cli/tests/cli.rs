@@ -279,3 +279,41 @@ fn boundaries_exact_adds_the_exact_branches() {
     );
     assert!(text.lines().any(|l| l.ends_with(",df")));
 }
+
+/// `orbit --continue --from saddle` at a1 = 12 (a0 20, wn 2, beta_l 90): `verify` finds the saddle
+/// that bounds the basin (README: sigma 1.1680, w 0.9483) with the paper-loop orbit code; the
+/// general loop's Newton from it converges to the same orbit (the command checks 1e-4; here to
+/// 1e-6, and against the README's 4 digits) and the branches start there.
+#[test]
+fn orbit_continue_from_saddle_starts_at_the_verify_saddle() {
+    let out = dfstab(&[
+        "orbit",
+        "--continue",
+        "11.5:12.5",
+        "--a1",
+        "12",
+        "--from",
+        "saddle",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let br = v["branches"].as_array().unwrap();
+    assert!(!br.is_empty());
+    for b in br {
+        assert_eq!(b["started_from"]["from"], "saddle");
+        let s = b["start"]["sigma"].as_f64().unwrap();
+        let w = b["start"]["w"].as_f64().unwrap();
+        let (ss, sw) = (
+            b["started_from"]["saddle_sigma"].as_f64().unwrap(),
+            b["started_from"]["saddle_w"].as_f64().unwrap(),
+        );
+        eprintln!("start sigma {s} w {w}; verify's saddle {ss} {sw}");
+        assert!(
+            (s - 1.1680).abs() < 5e-5 && (w - 0.9483).abs() < 5e-5,
+            "{s} {w}"
+        );
+        assert!((s / ss - 1.0).abs() < 1e-6 && (w / sw - 1.0).abs() < 1e-6);
+    }
+}

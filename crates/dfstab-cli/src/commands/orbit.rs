@@ -57,8 +57,10 @@ pub struct Args {
     continue_range: Option<String>,
     /// With --continue: where the branches start. `simulation`: the orbit the warm-up run settles
     /// near; `df`: every harmonic-balance limit cycle at the start gain (stable and unstable,
-    /// each brought onto the section by a three-period run from its linearised cycle, then
-    /// Newton), one pair of branches per cycle that converges.
+    /// each brought onto the section by a run from its linearised cycle to its first maximum, then
+    /// Newton), one pair of branches per cycle that converges; `saddle`: every saddle cycle that
+    /// `verify` finds at the start gain (threshold bisection, then the saddle between the runs
+    /// either side; the paper's loop only).
     #[arg(long, value_enum, default_value_t = super::orbit_continue::From::Simulation, requires = "continue_range")]
     from: super::orbit_continue::From,
     /// Output format.
@@ -123,18 +125,34 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let spec = args
             .looparg
             .spec(|| Ok(crate::general::loop_overrides(&args.lp)))?;
-        let l = match spec {
-            Some(spec) => spec.build()?,
-            None => dfstab::feedback::Loop::lester(
-                &args.vehicle.load()?,
-                args.lp.a0,
-                args.lp.a1,
-                args.lp.xi,
-                args.lp.wn,
-                args.lp.beta_limit,
-            )?,
+        let (l, paper) = match spec {
+            Some(spec) => (spec.build()?, None),
+            None => {
+                let vehicle = args.vehicle.load()?;
+                let mut cfg = dfstab::simulate::SimConfig::new(
+                    args.lp.xi, args.lp.wn, args.lp.a0, args.lp.a1,
+                );
+                cfg.vehicle = vehicle.clone();
+                cfg.beta_limit_deg = args.lp.beta_limit;
+                let l = dfstab::feedback::Loop::lester(
+                    &vehicle,
+                    args.lp.a0,
+                    args.lp.a1,
+                    args.lp.xi,
+                    args.lp.wn,
+                    args.lp.beta_limit,
+                )?;
+                (l, Some(cfg))
+            }
         };
-        return super::orbit_continue::run(&l, range, args.t_end, args.from, args.format);
+        return super::orbit_continue::run(
+            &l,
+            paper.as_ref(),
+            range,
+            args.t_end,
+            args.from,
+            args.format,
+        );
     }
     if let Some(spec) = args
         .looparg

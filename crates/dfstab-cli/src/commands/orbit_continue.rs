@@ -18,6 +18,8 @@ pub enum From {
     Simulation,
     /// Every harmonic-balance limit cycle at the start gain.
     Df,
+    /// Every saddle cycle `verify` finds at the start gain (the paper's loop only).
+    Saddle,
 }
 
 /// A gain range `START:STOP`.
@@ -62,6 +64,7 @@ fn starts(
     l: &Loop,
     t_end: f64,
     from: From,
+    paper: Option<&dfstab::simulate::SimConfig>,
 ) -> Result<(Vec<(LoopOrbit, serde_json::Value)>, Vec<String>)> {
     let name = &l.gain.name;
     let k0 = l.gain.value;
@@ -110,12 +113,76 @@ fn starts(
             }
             Ok((out, skipped))
         }
+        From::Saddle => {
+            let Some(cfg) = paper else {
+                bail!("--from saddle works on the paper's loop only, not with --loop");
+            };
+            let rows = dfstab::verify::verify_balance(
+                cfg,
+                &[k0],
+                &dfstab::verify::VerifySettings::default(),
+            )?;
+            let bl = cfg.beta_limit_deg.to_radians();
+            let mut out = Vec::new();
+            let mut skipped = Vec::new();
+            for r in rows.iter().filter(|r| !r.predicted.stable) {
+                let Some(s) = &r.orbit else {
+                    skipped.push(format!(
+                        "unstable prediction sigma {}: no saddle ({})",
+                        r.predicted.sigma,
+                        r.orbit_note.as_deref().unwrap_or("none found")
+                    ));
+                    continue;
+                };
+                // The saddle of the paper-loop orbit code seeds the general loop's Newton; the
+                // orbit it converges to must be that saddle.
+                let what = serde_json::json!({
+                    "from": "saddle", "saddle_sigma": s.sigma, "saddle_w": s.w,
+                    "saddle_spectral_radius": s.spectral_radius,
+                    "df_sigma": r.predicted.sigma, "df_w": r.predicted.w,
+                });
+                match orbit_near_cycle(l, s.sigma, s.w, &OrbitSettings::default()) {
+                    Ok(o)
+                        if (o.amplitude / bl / s.sigma - 1.0).abs() <= 1e-4
+                            && (o.w / s.w - 1.0).abs() <= 1e-4 =>
+                    {
+                        out.push((o, what))
+                    }
+                    Ok(o) => skipped.push(format!(
+                        "saddle sigma {} w {}: Newton went to another orbit (sigma {}, w {})",
+                        s.sigma,
+                        s.w,
+                        o.amplitude / bl,
+                        o.w
+                    )),
+                    Err(e) => skipped.push(format!("saddle sigma {} w {}: {e}", s.sigma, s.w)),
+                }
+            }
+            if out.is_empty() {
+                bail!(
+                    "no saddle to start from at {name} = {k0}: {}",
+                    if skipped.is_empty() {
+                        "harmonic balance predicts no unstable cycle".to_string()
+                    } else {
+                        skipped.join("; ")
+                    }
+                );
+            }
+            Ok((out, skipped))
+        }
     }
 }
 
 /// Runs the continuation of the loop `l` (at its gain) from the start orbits of `from`, up to
 /// `stop` and down to `start`, and prints it in `fmt`.
-pub fn run(l: &Loop, range: (f64, f64), t_end: f64, from: From, fmt: Format) -> Result<()> {
+pub fn run(
+    l: &Loop,
+    paper: Option<&dfstab::simulate::SimConfig>,
+    range: (f64, f64),
+    t_end: f64,
+    from: From,
+    fmt: Format,
+) -> Result<()> {
     let name = l.gain.name.clone();
     let k0 = l.gain.value;
     if !(range.0 <= k0 && k0 <= range.1) {
@@ -125,7 +192,7 @@ pub fn run(l: &Loop, range: (f64, f64), t_end: f64, from: From, fmt: Format) -> 
             range.1
         );
     }
-    let (starts, skipped) = starts(l, t_end, from)?;
+    let (starts, skipped) = starts(l, t_end, from, paper)?;
     let settings = ContinuationSettings {
         gain_min: range.0,
         gain_max: range.1,

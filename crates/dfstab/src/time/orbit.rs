@@ -662,11 +662,11 @@ pub fn orbit_from_run(
 }
 
 /// The exact orbit nearest a harmonic-balance prediction (`amplitude` of `e` in the element's
-/// units, `sigma` for the engine, frequency `w`) of the loop `lp` at its gain: a run of three
-/// predicted periods from the linearised cycle ([`crate::feedback::Loop::cycle_start`]), then
-/// Newton ([`find_orbit`]) from its last section crossing with the predicted period. The short
-/// run only brings the start onto the section: an unstable prediction (a saddle) is not left
-/// far in three periods, so Newton can converge to the saddle orbit too.
+/// units, `sigma` for the engine, frequency `w`) of the loop `lp` at its gain: a run from the
+/// linearised cycle ([`crate::feedback::Loop::cycle_start`]) to its first section crossing
+/// (within 1.5 predicted periods), then Newton ([`find_orbit`]) from there with the predicted
+/// period. The short run only brings the start onto the section: an unstable prediction (a
+/// saddle) is hardly left in a quarter period, so Newton can converge to the saddle orbit too.
 ///
 /// # Errors
 ///
@@ -686,15 +686,15 @@ pub fn orbit_near_cycle(
     let run = crate::time::sim::simulate(
         &tl,
         &init,
-        3.0 * period,
+        1.5 * period,
         &crate::time::sim::TimeSimSettings::default(),
     )?;
-    let Some(c) = run.crossings.last() else {
+    let Some(c) = run.crossings.first() else {
         return Err(Error::NoConvergence {
             solver: "loop periodic orbit",
             detail: format!(
                 "the run from the predicted cycle (amplitude {amplitude}, w {w}) did not cross \
-                 the section e' = 0 in three periods"
+                 the section e' = 0 in 1.5 periods"
             ),
         });
     };
