@@ -658,3 +658,86 @@ fn forced_engine_flip_and_period_doubled_branch() {
         "the period-doubled branch must leave the period-one orbit"
     );
 }
+
+/// Symmetry breaking on the paper's loop at beta_l = 90 (a0 20, wn 2, xi 0.4): the symmetric
+/// orbit of the worked example (a1 = 35, two real multipliers outside the unit circle) continued
+/// down in a1 has a multiplier through +1 (located to 1e-8 in a1, bracketed by the count of
+/// multipliers outside the unit circle); `switch_branch` moves onto the crossing branch, whose
+/// orbits are one-sided: their bias is non-zero, and the mirror image of each (the state
+/// negated) is a periodic orbit too, with the opposite bias (Newton from the mirror orbit's
+/// section point, to 1e-8 of the amplitude), as the symmetry of the loop requires.
+#[test]
+fn symmetry_breaking_switches_to_one_sided_orbits() {
+    use dfstab::time::continuation::switch_branch;
+    use dfstab::time::orbit::find_orbit;
+    let l = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 90.0).unwrap();
+    let lp = l.time_loop().unwrap();
+    let o = settled(&lp, 300.0);
+    assert!(o.bias.abs() <= 1e-7 * o.amplitude);
+    let s = ContinuationSettings {
+        gain_min: 20.0,
+        gain_max: 35.0,
+        ..ContinuationSettings::default()
+    };
+    let c = continue_orbit(&l, &o, -1.0, &s).unwrap();
+    let sb: Vec<_> = c
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::SymmetryBreaking)
+        .collect();
+    assert!(!sb.is_empty());
+    let bf = sb[0];
+    let b = &c.branches[0];
+    let outside = |p: &dfstab::time::continuation::BranchPoint| {
+        p.orbit.multipliers.iter().filter(|m| m.abs > 1.0).count()
+    };
+    assert_ne!(
+        outside(&b.points[bf.after]),
+        outside(&b.points[bf.after + 1])
+    );
+    assert!(bf.gain_bracket < 1e-8 * bf.point.gain);
+    eprintln!(
+        "symmetry breaking at a1 = {:.10} (bracket {:.1e}), sigma {:.6}",
+        bf.point.gain,
+        bf.gain_bracket,
+        bf.point.sigma.unwrap()
+    );
+    let sw = switch_branch(&l, bf, &s).unwrap();
+    let br = &sw.branches[0];
+    eprintln!(
+        "one-sided branch: {} points, a1 {:.5}..{:.5}, end {:?}",
+        br.points.len(),
+        br.points[0].gain,
+        br.points.last().unwrap().gain,
+        br.end
+    );
+    assert!(br.points.len() >= 10);
+    let mut checked = 0;
+    for p in br.points.iter().step_by(10) {
+        let po = &p.orbit;
+        assert!(!p.symmetric && po.bias.abs() > 1e-6 * po.amplitude);
+        let tl = l.with_gain(p.gain).time_loop().unwrap();
+        // The negated section point is a minimum of e on the mirror orbit: a short run takes it
+        // to the mirror orbit's next maximum, the section.
+        let mirror: Vec<f64> = po.state.iter().map(|x| -x).collect();
+        let run = simulate(&tl, &mirror, 0.9 * po.period, &TimeSimSettings::default()).unwrap();
+        let guess = &run.crossings.first().unwrap().state;
+        let m = find_orbit(&tl, guess, po.period, &OrbitSettings::default()).unwrap();
+        let d = (m.bias + po.bias)
+            .abs()
+            .max((m.amplitude - po.amplitude).abs())
+            / po.amplitude;
+        eprintln!(
+            "  a1 {:.5}: sigma {:.6} bias/beta_l {:+.6} w {:.6} rho {:.4}; mirror bias/beta_l {:+.6} (difference {d:.1e})",
+            p.gain,
+            p.sigma.unwrap(),
+            po.bias / 90f64.to_radians(),
+            po.w,
+            po.spectral_radius,
+            m.bias / 90f64.to_radians()
+        );
+        assert!(d < 1e-8);
+        checked += 1;
+    }
+    assert!(checked >= 2);
+}

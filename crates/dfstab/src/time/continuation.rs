@@ -41,6 +41,14 @@
 //! by more than 90 degrees at a corner; past such a corner the new tangent is oriented along the
 //! secant.
 //!
+//! # Branch switching
+//!
+//! At a located symmetry breaking or branch point, [`switch_branch`] moves onto the crossing
+//! branch (the null vector of `DP - I`); at a flip of the forced engine,
+//! [`continue_period_doubled`] moves onto the period-doubled branch (the eigenvector of the
+//! multiplier -1, two forcing periods per map). A flip of a loop branch is reported, but the
+//! two-return continuation of loops is not implemented.
+//!
 //! # The forced engine
 //!
 //! [`continue_forced_engine`] runs the same core on the engine alone under a sinusoidal command
@@ -880,13 +888,14 @@ impl<const N: usize> Problem for Ctx<'_, N> {
     }
 }
 
-fn continue_n<const N: usize>(
-    lp: &Loop,
+/// The working context of a loop continuation from `start` (scales from its period) and its
+/// scaled start point.
+fn loop_ctx<'a, const N: usize>(
+    lp: &'a Loop,
     tl: &TimeLoop,
     start: &LoopOrbit,
-    direction: f64,
-    s: &ContinuationSettings,
-) -> Result<Continuation> {
+    s: &'a ContinuationSettings,
+) -> Result<(Ctx<'a, N>, DVector<f64>)> {
     let model = Model::<N>::new(tl);
     let y0 = start_state(&model, tl, &start.state)?;
     let vars = variables(&model);
@@ -924,9 +933,105 @@ fn continue_n<const N: usize>(
         z0[j] = y0[ctx.vars[j]] / ctx.r[j];
     }
     z0[k] = p0 / ctx.rp;
-    let mut e_p = DVector::zeros(k + 1);
-    e_p[k] = direction.signum();
+    Ok((ctx, z0))
+}
+
+fn continue_n<const N: usize>(
+    lp: &Loop,
+    tl: &TimeLoop,
+    start: &LoopOrbit,
+    direction: f64,
+    s: &ContinuationSettings,
+) -> Result<Continuation> {
+    let (ctx, z0) = loop_ctx::<N>(lp, tl, start, s)?;
+    let mut e_p = DVector::zeros(z0.len());
+    e_p[z0.len() - 1] = direction.signum();
     trace(&ctx, &z0, &e_p)
+}
+
+/// Switches at a located symmetry breaking (or branch point) `bif` of a loop branch onto the
+/// branch that crosses there, and continues it (within the gain interval of `settings`): the
+/// new branch leaves along the null vector `v` of `DP - I` (scaled; the multiplier +1), so its
+/// first point is corrected on the hyperplane `v^T (z - z_b) = eps` (`eps` 1e-3 scaled, then
+/// 1e-2 and 1e-4, each sign), which excludes the old branch near the point; a first point that
+/// is still half-wave symmetric is rejected at a symmetry breaking. At a symmetry breaking the
+/// new branch is one of the pair of mirror-image one-sided orbits.
+///
+/// # Errors
+///
+/// Bad settings, or `bif` not a symmetry breaking or branch point ([`Error::InvalidParameter`]);
+/// no crossing branch found ([`Error::NoConvergence`]).
+pub fn switch_branch(
+    lp: &Loop,
+    bif: &Bifurcation,
+    settings: &ContinuationSettings,
+) -> Result<Continuation> {
+    settings.validate()?;
+    if !matches!(
+        bif.kind,
+        BifurcationKind::SymmetryBreaking | BifurcationKind::BranchPoint
+    ) {
+        return Err(Error::invalid(
+            "bif.kind",
+            0.0,
+            "must be a symmetry breaking or a branch point",
+        ));
+    }
+    let l = lp.with_gain(bif.point.gain);
+    let tl = l.time_loop()?;
+    dispatch!(tl.order(), switch_n(&l, &tl, bif, settings))
+}
+
+fn switch_n<const N: usize>(
+    lp: &Loop,
+    tl: &TimeLoop,
+    bif: &Bifurcation,
+    s: &ContinuationSettings,
+) -> Result<Continuation> {
+    let (ctx, zb) = loop_ctx::<N>(lp, tl, &bif.point.orbit, s)?;
+    let k = ctx.k();
+    let ev = ctx.eval(&zb)?;
+    let m = ev.jf.columns(0, k).into_owned();
+    let svd = m.svd(false, true);
+    let vt = svd.v_t.ok_or_else(|| Error::Numerical {
+        what: "branch switching",
+        detail: "no singular vectors".into(),
+    })?;
+    let (imin, _) = svd
+        .singular_values
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .ok_or_else(|| Error::Numerical {
+            what: "branch switching",
+            detail: "empty Jacobian".into(),
+        })?;
+    let mut dir = DVector::zeros(k + 1);
+    for j in 0..k {
+        dir[j] = vt[(imin, j)];
+    }
+    let want_asym = bif.kind == BifurcationKind::SymmetryBreaking;
+    let mut last = None;
+    for eps in [1e-3f64, -1e-3, 1e-2, -1e-2, 1e-4, -1e-4] {
+        let d = &dir * eps.signum();
+        let zp = &zb + &dir * eps;
+        match correct(&ctx, &zp, &d).and_then(|(z, ev, _)| make(&ctx, z, ev, &d)) {
+            Ok(first) if !(want_asym && first.point.symmetric) => {
+                return trace_from(&ctx, first);
+            }
+            Ok(_) => {
+                last = Some(Error::NoConvergence {
+                    solver: "branch switching",
+                    detail: "the corrector returned to a symmetric orbit".into(),
+                })
+            }
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.unwrap_or(Error::NoConvergence {
+        solver: "branch switching",
+        detail: "no crossing branch".into(),
+    }))
 }
 
 // ---------------------------------------------------------------------------------------------
