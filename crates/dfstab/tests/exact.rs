@@ -86,7 +86,7 @@ fn worked_example_matches_the_orbit_command() {
     let at35: Vec<_> = c
         .branches
         .iter()
-        .filter(|b| b.seed.a1 == 35.0)
+        .filter(|b| (b.seed.a1 - 35.0).abs() < 1e-12)
         .map(|b| &b.branch.points[0])
         .collect();
     assert!(!at35.is_empty());

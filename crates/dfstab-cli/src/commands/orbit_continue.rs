@@ -57,6 +57,9 @@ fn point_json(name: &str, p: &BranchPoint) -> serde_json::Value {
     })
 }
 
+/// The start orbits, each with what it started from (JSON), and the starts left out with why.
+type Starts = (Vec<(LoopOrbit, serde_json::Value)>, Vec<String>);
+
 /// The start orbits: the one a warm-up run of `t_end` s settles near, or the exact orbits nearest
 /// every harmonic-balance cycle at the loop's gain (with what each started from; cycles whose
 /// Newton fails are left out, with the reason).
@@ -65,7 +68,7 @@ fn starts(
     t_end: f64,
     from: From,
     paper: Option<&dfstab::simulate::SimConfig>,
-) -> Result<(Vec<(LoopOrbit, serde_json::Value)>, Vec<String>)> {
+) -> Result<Starts> {
     let name = &l.gain.name;
     let k0 = l.gain.value;
     let tl = l.time_loop()?;
