@@ -3,7 +3,9 @@
 //! perturbed), and a continued branch of 200 points (bifurcation detection off, no gain bound).
 //! Targets: under 1 ms and under 0.3 s. Recorded medians (2 cores shared with other builds):
 //! exact orbit 1.26 ms (2 Newton iterations, 4 return-map runs); branch 123 ms, but it ends
-//! after 118 points (corrector failure near a1 = 403), not 200.
+//! after 118 points (corrector failure near a1 = 403), not 200. After the generic continuation
+//! core (issue 11, second part), at load average 5-7 on the 2 cores: exact orbit 1.85 ms (its
+//! code is unchanged, so the difference is the load), branch 177 ms (still 118 points).
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

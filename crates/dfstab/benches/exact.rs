@@ -1,0 +1,43 @@
+//! Criterion benchmark of issue 11: the exact curves of all 20 `(a0, wn)` pairs of figure 12
+//! (`xi = 0.4`, `beta_l = 90`, `a0` 10..50, `wn` 2..5; [`dfstab::paper::exact::exact_curves`]
+//! with the default settings, the describing-function curves computed once outside the timing).
+//! Target: under 10 s on the 2-core machine. Recorded median: 13.98 s (10 samples, range
+//! 12.0-16.4 s; load average 4-5 on the 2 cores shared with other builds): not met.
+
+// criterion_group! generates an undocumented function.
+#![allow(missing_docs)]
+
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox};
+use dfstab::paper::exact::{exact_curves, ExactSettings};
+use dfstab::vehicle::Vehicle;
+
+fn bench(c: &mut Criterion) {
+    let v = Vehicle::max_q();
+    let plant = v.plant().unwrap();
+    let df = boundaries(
+        |wn| EngineDf::new(0.4, wn, 90.0),
+        &plant,
+        0.4,
+        &[10.0, 20.0, 30.0, 40.0, 50.0],
+        &[2.0, 3.0, 4.0, 5.0],
+        SearchBox::default(),
+        &ContinuationOptions::default(),
+        &|| {},
+    )
+    .unwrap();
+    let s = ExactSettings::default();
+    let mut g = c.benchmark_group("exact");
+    g.sample_size(10);
+    g.warm_up_time(Duration::from_millis(1));
+    g.measurement_time(Duration::from_secs(60));
+    g.bench_function("figure 12: exact curves of 20 (a0, wn) pairs", |b| {
+        b.iter(|| exact_curves(&v, &df, 90.0, &s).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
