@@ -533,6 +533,10 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             "unknown nonlinearity kind",
         ),
         (&["boundaries", "--loop", "@empty.toml"], "no loop"),
+        (
+            &["boundaries", "--loop", "@loop.toml", "--exact"],
+            "paper's loop only",
+        ),
         (&["gain-phase", "--loop", "@bin.toml"], "loop file"),
         (&["verify", "--loop", "@bad.toml"], "loop file line"),
         (
