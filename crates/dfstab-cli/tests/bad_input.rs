@@ -243,6 +243,11 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["orbit", "--t-end", "0"], "t_end"),
         (&["orbit", "--t-end", "1e12"], "over the limit"),
         (&["orbit", "--near-cycle", "0:0"], "SIGMA"),
+        (&["orbit", "--from", "df"], "--continue"),
+        (
+            &["orbit", "--continue", "30:40", "--from", "bogus"],
+            "bogus",
+        ),
         (&["orbit", "--wn", "0"], "wn"),
         (&["orbit", "--a0", "-inf"], "a0"),
         (&["orbit", "--vehicle", "@bin.toml"], "UTF-8"),
@@ -540,6 +545,10 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             "unknown nonlinearity kind",
         ),
         (&["boundaries", "--loop", "@empty.toml"], "no loop"),
+        (
+            &["boundaries", "--loop", "@loop.toml", "--exact"],
+            "paper's loop only",
+        ),
         (&["gain-phase", "--loop", "@bin.toml"], "loop file"),
         (&["verify", "--loop", "@bad.toml"], "loop file line"),
         (

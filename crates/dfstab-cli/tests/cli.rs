@@ -187,3 +187,133 @@ fn df_static_nonlinearity_matches_the_closed_form() {
         "sigma",
     );
 }
+
+/// `orbit --continue --from df` at the worked example (beta_l 45): the branches start from the
+/// exact orbit nearest the harmonic-balance cycle, the README's orbit (sigma 1.067400,
+/// w 2.158456) to 1e-6, and each names the cycle it started from.
+#[test]
+fn orbit_continue_from_df_starts_at_the_worked_example() {
+    let out = dfstab(&[
+        "orbit",
+        "--continue",
+        "34:36",
+        "--a1",
+        "35",
+        "--beta-limit",
+        "45",
+        "--from",
+        "df",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let br = v["branches"].as_array().unwrap();
+    assert_eq!(br.len(), 2);
+    for b in br {
+        assert_eq!(b["started_from"]["from"], "df");
+        assert_eq!(b["end"], "gain-bound");
+        let s = b["start"]["sigma"].as_f64().unwrap();
+        let w = b["start"]["w"].as_f64().unwrap();
+        assert!(
+            (s - 1.067400).abs() < 1e-6 && (w - 2.158456).abs() < 1e-6,
+            "{s} {w}"
+        );
+    }
+}
+
+/// `boundaries --exact` at the worked example (a0 20, wn 2, beta_l 90): the exact branch seeded
+/// at a1 = 35 starts at the exact orbit of `orbit --a1 35` (sigma 0.8931, w 2.0134 in the
+/// README; 0.89308239, 2.01337562 from the library test) and every exact point is in the CSV
+/// beside the describing-function rows.
+#[test]
+fn boundaries_exact_adds_the_exact_branches() {
+    let out = dfstab(&[
+        "boundaries",
+        "--a0",
+        "20",
+        "--wn",
+        "2",
+        "--exact",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ex = v["exact"].as_array().unwrap();
+    assert_eq!(ex.len(), 1);
+    let branches = ex[0]["branches"].as_array().unwrap();
+    let at35: Vec<_> = branches
+        .iter()
+        .filter(|b| b["seed"]["a1"] == 35.0)
+        .collect();
+    assert_eq!(at35.len(), 2);
+    for b in &at35 {
+        let p = &b["points"][0];
+        let (s, w) = (p["sigma"].as_f64().unwrap(), p["w"].as_f64().unwrap());
+        assert!(
+            (s - 0.89308239).abs() < 1e-6 && (w - 2.01337562).abs() < 1e-6,
+            "{s} {w}"
+        );
+    }
+    let n_exact: usize = branches
+        .iter()
+        .map(|b| b["points"].as_array().unwrap().len())
+        .sum();
+    let csv = dfstab(&[
+        "boundaries",
+        "--a0",
+        "20",
+        "--wn",
+        "2",
+        "--exact",
+        "--format",
+        "csv",
+    ]);
+    assert!(csv.status.success());
+    let text = String::from_utf8(csv.stdout).unwrap();
+    assert!(text.lines().next().unwrap().ends_with(",source"));
+    assert_eq!(
+        text.lines().filter(|l| l.ends_with(",exact")).count(),
+        n_exact
+    );
+    assert!(text.lines().any(|l| l.ends_with(",df")));
+}
+
+/// `orbit --continue --from saddle` at a1 = 12 (a0 20, wn 2, beta_l 90): `verify` finds the saddle
+/// that bounds the basin (README: sigma 1.1680, w 0.9483) with the paper-loop orbit code; the
+/// general loop's Newton from it converges to the same orbit (the command checks 1e-4; here to
+/// 1e-6, and against the README's 4 digits) and the branches start there.
+#[test]
+fn orbit_continue_from_saddle_starts_at_the_verify_saddle() {
+    let out = dfstab(&[
+        "orbit",
+        "--continue",
+        "11.5:12.5",
+        "--a1",
+        "12",
+        "--from",
+        "saddle",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let br = v["branches"].as_array().unwrap();
+    assert!(!br.is_empty());
+    for b in br {
+        assert_eq!(b["started_from"]["from"], "saddle");
+        let s = b["start"]["sigma"].as_f64().unwrap();
+        let w = b["start"]["w"].as_f64().unwrap();
+        let (ss, sw) = (
+            b["started_from"]["saddle_sigma"].as_f64().unwrap(),
+            b["started_from"]["saddle_w"].as_f64().unwrap(),
+        );
+        eprintln!("start sigma {s} w {w}; verify's saddle {ss} {sw}");
+        assert!(
+            (s - 1.1680).abs() < 5e-5 && (w - 0.9483).abs() < 5e-5,
+            "{s} {w}"
+        );
+        assert!((s / ss - 1.0).abs() < 1e-6 && (w / sw - 1.0).abs() < 1e-6);
+    }
+}
