@@ -172,9 +172,19 @@ impl EngineParams {
         Ok(p)
     }
 
-    /// Checks `xi` in (0, 1), `Omega > 0`, `sigma > 0`, all finite.
+    /// Checks `xi` in [`MIN_XI`, 1), `Omega > 0`, `sigma > 0`, all finite.
     pub fn validate(&self) -> Result<()> {
         require_open("xi", self.xi, 0.0, 1.0)?;
+        if self.xi < MIN_XI {
+            return Err(Error::invalid(
+                "xi",
+                self.xi,
+                format!(
+                    "must be in [{MIN_XI:e}, 1) for the engine's steady state (below, the free \
+                     motion does not decay and the contact searches do not finish)"
+                ),
+            ));
+        }
         require_positive("omega-ratio", self.omega_ratio)?;
         require_positive("sigma", self.sigma)?;
         Ok(())
@@ -1163,6 +1173,11 @@ fn state_key(st: &SteadyState) -> Vec<(f64, Stop)> {
     k.sort_by(|a, b| a.0.total_cmp(&b.0));
     k
 }
+
+/// Smallest engine damping ratio of the closed-form steady state (and so of the describing
+/// function). Found by the `numerics` fuzz target: at `xi` of 1e-15 and below one harmonic-balance
+/// search of a coarse table did not finish in 100 s, while 1e-10 took 3 ms.
+pub const MIN_XI: f64 = 1e-6;
 
 /// Most engine periods of free motion per forcing period that [`steady_state`] scans for contacts
 /// (about a second of work). The free motion lasts about `(2/pi) asin(1/sigma)` of the forcing period

@@ -81,7 +81,7 @@ fn undamped_engine_on_every_branch_is_refused_not_slow() {
         ]),
     )
     .unwrap();
-    for xi in [f64::MIN_POSITIVE, 0.049] {
+    for xi in [f64::MIN_POSITIVE, 1e-6, 0.049] {
         let el = Element::engine(xi, 7.162838235302558, 88.41912233001067).unwrap();
         let lp = Loop::siso(&tf, el, "k", -88.11587779506013).unwrap();
         let mut bx = lp.search_box();
@@ -89,7 +89,12 @@ fn undamped_engine_on_every_branch_is_refused_not_slow() {
         bx.n_w = 8;
         let err = lp.case(bx, true).unwrap_err();
         assert!(err.to_string().contains("`xi`"), "{err}");
-        lp.case(bx, false).unwrap();
+        // the default branch: answered down to actuator::MIN_XI, refused below (next test)
+        if xi >= dfstab::actuator::MIN_XI {
+            lp.case(bx, false).unwrap();
+        } else {
+            assert!(lp.case(bx, false).unwrap_err().to_string().contains("`xi`"));
+        }
     }
     let p = dfstab::actuator::EngineParams::new(0.05, 1.2, 1.02).unwrap();
     assert!(dfstab::actuator::all_steady_states(&p).is_ok());
@@ -131,5 +136,45 @@ fn subnormal_motion_gives_a_finite_output_phase() {
     .result;
     for v in [r.amplitude, r.output_amplitude, r.output_phase, r.w, r.bias] {
         assert!(v.is_none_or(f64::is_finite), "{r:?}");
+    }
+}
+
+/// Target `numerics` (harmonic balance, timeout): `xi = 1.66e-49` with `wn = 20` on the default
+/// branch of an 8 x 8 table ran for 145 s (no finish within 100 s for any `xi` up to 1e-15; 3 ms at
+/// 1e-10). The engine's closed form now requires `xi >= actuator::MIN_XI` (1e-6) and says so.
+#[test]
+fn nearly_undamped_engine_is_refused_with_its_range() {
+    use dfstab::feedback::Loop;
+    use dfstab::nonlinearity::Element;
+    use dfstab::poly::Poly;
+    use dfstab::tf::Tf;
+    let tf = Tf::new(
+        Poly::new(vec![10.0]),
+        Poly::new(vec![
+            4.922791718254516,
+            -7.820394350639637,
+            -4.833811236273919,
+            -9.17194880991521,
+            1.0,
+        ]),
+    )
+    .unwrap();
+    for (xi, ok) in [
+        (1.6602903663720844e-49, false),
+        (1e-10, false),
+        (1e-6, true),
+    ] {
+        let el = Element::engine(xi, 20.0, 13.346468192373045).unwrap();
+        let lp = Loop::siso(&tf, el, "k", 1.053934536701446e95).unwrap();
+        let mut bx = lp.search_box();
+        bx.n_sigma = 8;
+        bx.n_w = 8;
+        match lp.case(bx, false) {
+            Ok(_) => assert!(ok, "xi {xi} was answered"),
+            Err(e) => {
+                assert!(!ok, "xi {xi}: {e}");
+                assert!(e.to_string().contains("[1e-6, 1)"), "{e}");
+            }
+        }
     }
 }
