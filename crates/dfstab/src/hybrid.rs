@@ -82,6 +82,15 @@ pub trait EngineSystem<const N: usize> {
     /// Writes the derivatives of every component other than `BETA` and `BETA_DOT` into `dy` (those two
     /// entries are overwritten by the driver). `y[BETA]` is exactly `+-beta_l` during a dwell.
     fn other_rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]);
+    /// [`EngineSystem::other_rhs`] and then [`EngineSystem::beta_command`] at the same point, as
+    /// the driver needs them while the engine is free. A system that can compute both in one pass
+    /// (the general loop: `beta_c = -C x` beside `A x`) overrides it; the results must be those of
+    /// the two calls.
+    #[inline]
+    fn other_rhs_and_command(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) -> f64 {
+        self.other_rhs(t, y, dy);
+        self.beta_command(t, y)
+    }
 }
 
 /// Which regime the engine is in.
@@ -220,16 +229,16 @@ impl<S: EngineSystem<N>, const N: usize> OdeSystem<N> for ModeRhs<'_, S> {
     #[inline]
     fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N] {
         let mut dy = [0.0; N];
-        self.sys.other_rhs(t, y, &mut dy);
         match self.mode {
             Mode::Free => {
+                let bc = self.sys.other_rhs_and_command(t, y, &mut dy);
                 let wn = self.sys.wn();
-                let bc = self.sys.beta_command(t, y);
                 dy[S::BETA] = y[S::BETA_DOT];
                 dy[S::BETA_DOT] =
                     wn * wn * (bc - y[S::BETA]) - 2.0 * self.sys.xi() * wn * y[S::BETA_DOT];
             }
             Mode::OnUpperStop | Mode::OnLowerStop => {
+                self.sys.other_rhs(t, y, &mut dy);
                 dy[S::BETA] = 0.0;
                 dy[S::BETA_DOT] = 0.0;
             }

@@ -625,24 +625,10 @@ impl<const N: usize> Dop853<N> {
             let h = t_new - t;
             // Stages 1..=11.
             for s in 1..12 {
-                let mut ys = y;
-                for i in 0..N {
-                    let mut acc = 0.0;
-                    for (j, kj) in k.iter().enumerate().take(s) {
-                        acc += A[s][j] * kj[i];
-                    }
-                    ys[i] += h * acc;
-                }
+                let ys = advance(&y, h, &combine(&A[s][..s], &k[..s]));
                 k[s] = sys.rhs(t + C[s] * h, &ys);
             }
-            let mut y_new = y;
-            for i in 0..N {
-                let mut acc = 0.0;
-                for (j, kj) in k.iter().enumerate().take(12) {
-                    acc += A[12][j] * kj[i];
-                }
-                y_new[i] += h * acc;
-            }
+            let y_new = advance(&y, h, &combine(&A[12][..12], &k[..12]));
             let finite = y_new.iter().all(|v| v.is_finite());
             let f_new = if finite {
                 sys.rhs(t_new, &y_new)
@@ -653,17 +639,13 @@ impl<const N: usize> Dop853<N> {
             k[12] = f_new;
             let err = if finite && f_new.iter().all(|v| v.is_finite()) {
                 let scale = self.scale(&y, &y_new);
+                let a5 = combine(&E5, &k[..13]);
+                let a3 = combine(&E3, &k[..13]);
                 let mut e5 = 0.0;
                 let mut e3 = 0.0;
                 for i in 0..N {
-                    let mut a5 = 0.0;
-                    let mut a3 = 0.0;
-                    for j in 0..13 {
-                        a5 += E5[j] * k[j][i];
-                        a3 += E3[j] * k[j][i];
-                    }
-                    let r5 = a5 / scale[i];
-                    let r3 = a3 / scale[i];
+                    let r5 = a5[i] / scale[i];
+                    let r3 = a3[i] / scale[i];
                     e5 += r5 * r5;
                     e3 += r3 * r3;
                 }
@@ -688,14 +670,7 @@ impl<const N: usize> Dop853<N> {
                 self.last_rejected = false;
                 // Dense output: three extra stages.
                 for s in 13..16 {
-                    let mut ys = y;
-                    for i in 0..N {
-                        let mut acc = 0.0;
-                        for (j, kj) in k.iter().enumerate().take(s) {
-                            acc += A[s][j] * kj[i];
-                        }
-                        ys[i] += h * acc;
-                    }
+                    let ys = advance(&y, h, &combine(&A[s][..s], &k[..s]));
                     k[s] = sys.rhs(t + C[s] * h, &ys);
                 }
                 self.stats.rhs_evals += 3;
@@ -705,12 +680,11 @@ impl<const N: usize> Dop853<N> {
                     coef[0][i] = dy;
                     coef[1][i] = h * k[0][i] - dy;
                     coef[2][i] = 2.0 * dy - h * (f_new[i] + k[0][i]);
-                    for r in 0..4 {
-                        let mut acc = 0.0;
-                        for (j, kj) in k.iter().enumerate() {
-                            acc += D[r][j] * kj[i];
-                        }
-                        coef[3 + r][i] = h * acc;
+                }
+                for r in 0..4 {
+                    let acc = combine(&D[r], &k);
+                    for i in 0..N {
+                        coef[3 + r][i] = h * acc[i];
                     }
                 }
                 // Keep the proposal from a step shortened only to land on t_end.
@@ -741,6 +715,38 @@ impl<const N: usize> Dop853<N> {
             h_abs = h * factor;
         }
     }
+}
+
+/// `sum_j w[j] k[j]`, component by component, the terms added in the order of `j` from `0.0`.
+///
+/// This is the stage combination of every Runge–Kutta sum of [`Dop853::step`]. The loop over the
+/// components is innermost, so it runs over contiguous memory and vectorises; each component still
+/// sees the same operations in the same order as a dot product over `j`, so the result is the same
+/// to the bit. Terms with a zero weight are skipped: the sum starts at `+0.0` and is never `-0.0`
+/// (a sum is `-0.0` only when both terms are), so adding `0 * k = +-0` leaves it unchanged for finite
+/// `k` (a non-finite stage makes the step non-finite either way, through the non-zero weights of the
+/// later stages).
+#[inline(always)]
+fn combine<const N: usize>(w: &[f64], k: &[[f64; N]]) -> [f64; N] {
+    let mut acc = [0.0; N];
+    for (&wj, kj) in w.iter().zip(k) {
+        if wj != 0.0 {
+            for i in 0..N {
+                acc[i] += wj * kj[i];
+            }
+        }
+    }
+    acc
+}
+
+/// `y + h * d`, component by component.
+#[inline(always)]
+fn advance<const N: usize>(y: &[f64; N], h: f64, d: &[f64; N]) -> [f64; N] {
+    let mut out = *y;
+    for i in 0..N {
+        out[i] += h * d[i];
+    }
+    out
 }
 
 /// `x^(-1/8)` (the step-size exponent of an order-7 error estimate), by three square roots.
@@ -1092,4 +1098,51 @@ where
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`combine`] (components innermost, zero weights skipped) gives the same bits as the
+    /// per-component dot product over all weights that it replaced in [`Dop853::step`], for every
+    /// row of the method's tables (the paper's report and its regression digest depend on every
+    /// bit of the integrator).
+    #[test]
+    fn combine_matches_per_component_dot_products_bit_for_bit() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let rows: Vec<&[f64]> = (1..16)
+            .map(|s| &A[s][..s])
+            .chain([&E5[..], &E3[..]])
+            .chain(D.iter().map(|r| &r[..]))
+            .collect();
+        for trial in 0..100 {
+            let mut k = [[0.0; 5]; 16];
+            for (j, kj) in k.iter_mut().enumerate() {
+                for (i, v) in kj.iter_mut().enumerate() {
+                    *v = if (trial + i + j) % 11 == 0 {
+                        0.0
+                    } else {
+                        next() * 10f64.powi(((i + j) % 7) as i32 - 3)
+                    };
+                }
+            }
+            for w in &rows {
+                let fast = combine(w, &k[..w.len()]);
+                for (i, f) in fast.iter().enumerate() {
+                    let mut acc = 0.0;
+                    for (j, kj) in k.iter().enumerate().take(w.len()) {
+                        acc += w[j] * kj[i];
+                    }
+                    assert_eq!(f.to_bits(), acc.to_bits(), "trial {trial} component {i}");
+                }
+            }
+        }
+    }
 }

@@ -271,6 +271,103 @@ fn twelfth_order_engine_loop_matches_linear_closed_loop() {
         worst / emax
     );
     assert!(worst / emax < 1e-8, "relative error {}", worst / emax);
+    // The default tolerances (rtol 1e-10, atol 1e-10) in the small-signal range (|e| about 1e-3,
+    // where atol, not rtol, sets the local error): still the matrix exponential's answer.
+    let s = TimeSimSettings {
+        sample_dt: Some(0.25),
+        ..TimeSimSettings::default()
+    };
+    let run = simulate(&lp, &x0, 20.0, &s).unwrap();
+    let mut worst_default: f64 = 0.0;
+    for smp in &run.history {
+        let x = (&acl * smp.t).exp() * &x0v;
+        let e = -ss.c.dot(&x.rows(0, n).into_owned());
+        worst_default = worst_default.max((smp.e - e).abs());
+    }
+    eprintln!(
+        "12th order, default tolerances: relative {:.2e} in {} steps",
+        worst_default / emax,
+        run.result.steps
+    );
+    assert!(
+        worst_default / emax < 1e-7,
+        "relative error {}",
+        worst_default / emax
+    );
+}
+
+/// The default tolerances of `TimeSimSettings` (rtol 1e-10, atol 1e-10; atol was 1e-12 until the
+/// 12th-order simulation had to run in under 20 ms: 11 123 instead of 18 583 steps) against a
+/// reference at rtol 1e-13, atol 1e-15 (42 691 steps) on the loop of `benches/feedback.rs`: the
+/// 12th-order vehicle (3 bending modes, 2 filters) with the engine on 45-degree stops, 300 s.
+/// Everything the run reports agrees to far better than it is printed or than `cycle_tol`
+/// (measured: 4e-12 relative in amplitude, 6e-13 in w, 6.5e-10 of the largest final state).
+#[test]
+fn twelfth_order_default_tolerances_match_a_tight_reference() {
+    let l = dfstab::loopfile::LoopSpec::Vehicle {
+        plant: dfstab::plant::example_12th_order(),
+        a0: 20.0,
+        a1: 35.0,
+        xi: 0.4,
+        wn: 2.0,
+        beta_limit_deg: 45.0,
+    }
+    .build()
+    .unwrap();
+    let tl = l.time_loop().unwrap();
+    let mut x0 = vec![0.0; tl.state_len()];
+    x0[tl.order()] = 0.05;
+    let run = simulate(&tl, &x0, 300.0, &TimeSimSettings::default()).unwrap();
+    let tight = TimeSimSettings {
+        rtol: 1e-13,
+        atol: 1e-15,
+        ..TimeSimSettings::default()
+    };
+    let reference = simulate(&tl, &x0, 300.0, &tight).unwrap();
+    let (r, q) = (&run.result, &reference.result);
+    assert_eq!(r.outcome, q.outcome);
+    assert_eq!(r.events, q.events);
+    assert_eq!(r.cycles, q.cycles);
+    let rel = |a: Option<f64>, b: Option<f64>| (a.unwrap() / b.unwrap() - 1.0).abs();
+    let checks = [
+        ("amplitude", rel(r.amplitude, q.amplitude)),
+        ("w", rel(r.w, q.w)),
+        (
+            "output_amplitude",
+            rel(r.output_amplitude, q.output_amplitude),
+        ),
+        (
+            "output_phase",
+            (r.output_phase.unwrap() - q.output_phase.unwrap()).abs(),
+        ),
+        (
+            "bias",
+            (r.bias.unwrap() - q.bias.unwrap()).abs() / q.amplitude.unwrap(),
+        ),
+    ];
+    let scale = reference
+        .final_state
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let final_diff = run
+        .final_state
+        .iter()
+        .zip(&reference.final_state)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+        / scale;
+    eprintln!(
+        "default {} steps, reference {} steps: {checks:?}, final state {final_diff:.2e}",
+        r.steps, q.steps
+    );
+    for (name, d) in checks {
+        assert!(d < 1e-9, "{name}: {d:e}");
+    }
+    assert!(final_diff < 1e-7, "final state {final_diff:e}");
+    // `peak` is the largest sampled-and-refined maximum over the window; this oscillation still
+    // grows by about 1e-5 a cycle (outcome `Oscillation`), so which cycle's maximum wins depends on
+    // where the samples fall, not on the integration (measured 1.4e-6).
+    let peak = rel(r.peak, q.peak);
+    assert!(peak < 1e-5, "peak {peak:e}");
 }
 
 /// The rate limiter (rate 0.8) forced open loop by `e = sin t`: the linear part is an autonomous

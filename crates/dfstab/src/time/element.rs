@@ -105,6 +105,10 @@ pub(crate) struct Model<const N: usize> {
     pub(crate) a: Vec<f64>,
     pub(crate) b: Vec<f64>,
     pub(crate) c: Vec<f64>,
+    /// The columns of `A`, each padded with zeros to `N` entries, and with `-c_j` in the last
+    /// entry (row `N - 1` of `A x` is unused: it is the engine rate's slot): `A x` and `e = -C x`
+    /// are then one sum of columns over contiguous, fixed-size memory (see [`Model::linear_rhs`]).
+    a_cols: Vec<[f64; N]>,
     /// `-C A` and `-C B`: `e' = -C A x - C B u`.
     pub(crate) ca: Vec<f64>,
     pub(crate) cb: f64,
@@ -128,9 +132,23 @@ impl<const N: usize> Model<N> {
             .map(|j| -(0..n).map(|i| l.c[i] * l.a[(i, j)]).sum::<f64>())
             .collect();
         let cb = -l.c.dot(&l.b);
+        let a_cols = (0..n)
+            .map(|j| {
+                std::array::from_fn(|i| {
+                    if i < n {
+                        l.a[(i, j)]
+                    } else if i == N - 1 {
+                        -l.c[j]
+                    } else {
+                        0.0
+                    }
+                })
+            })
+            .collect();
         Self {
             n,
             a,
+            a_cols,
             ca,
             cb,
             b: l.b.iter().copied().collect(),
@@ -200,7 +218,7 @@ impl<const N: usize> Model<N> {
             (Element::RateLimit { .. }, M::Tracking) => e,
             (Element::RateLimit { .. }, _) => s,
             (Element::Engine { coupling, .. }, _) => match coupling {
-                Coupling::Sine => s.sin(),
+                Coupling::Sine => sin_engine(s),
                 Coupling::Identity => s,
             },
         }
@@ -213,8 +231,46 @@ impl<const N: usize> Model<N> {
     }
 
     /// Writes `A x + B u` into `dy[0..n]` and returns `e' = -C (A x + B u)`.
-    #[inline]
+    ///
+    /// `A x` is summed column by column (`sum_j A[., j] x_j`, the innermost loop over the `N`
+    /// padded rows: contiguous, fixed length, vectorised), each row from `-0.0` in the order of
+    /// `j`: the same operations in the same order as the row-by-row dot product
+    /// `row.iter().zip(x).map(|(a, x)| a * x).sum()` it replaces, so the same bits
+    /// ([`Model::linear_rhs_by_rows`], kept as the test oracle), but without its chain of dependent
+    /// additions per row.
+    #[inline(always)]
     fn linear_rhs(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
+        self.linear_rhs_only(y, u, dy);
+        let mut ed = 0.0;
+        for (c, v) in self.c.iter().zip(&dy[..self.n]) {
+            ed -= c * v;
+        }
+        ed
+    }
+
+    /// [`Model::linear_rhs`] without `e'` (the engine's right-hand side does not need it);
+    /// returns `e = -C x` instead, from the same pass over the columns: `sum_j (-c_j) x_j` from
+    /// `-0.0` in the order of `j` is [`Model::e`] to the bit (rounding is symmetric in sign), up to
+    /// the sign of an exactly zero sum.
+    #[inline(always)]
+    fn linear_rhs_only(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
+        let n = self.n;
+        let mut ax = [-0.0f64; N];
+        for (col, &xj) in self.a_cols.iter().zip(&y[..n]) {
+            for i in 0..N {
+                ax[i] += col[i] * xj;
+            }
+        }
+        for ((d, b), a) in dy[..n].iter_mut().zip(&self.b).zip(&ax) {
+            *d = b * u + a;
+        }
+        ax[N - 1]
+    }
+
+    /// [`Model::linear_rhs`] as row-by-row dot products: the obvious form, kept to test the fast
+    /// one against (bit for bit).
+    #[cfg(test)]
+    fn linear_rhs_by_rows(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
         let n = self.n;
         let x = &y[..n];
         let mut ed = 0.0;
@@ -473,12 +529,64 @@ impl<const N: usize> EngineSystem<N> for Model<N> {
     fn beta_limit(&self) -> f64 {
         self.beta_limit
     }
+    #[inline]
     fn beta_command(&self, _t: f64, y: &[f64; N]) -> f64 {
         self.e(y)
     }
-    fn other_rhs(&self, _t: f64, y: &[f64; N], dy: &mut [f64; N]) {
-        let u = self.output(ElementMode::Engine(Mode::Free), y);
-        self.linear_rhs(y, u, dy);
+    #[inline]
+    fn other_rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        self.other_rhs_and_command(t, y, dy);
+    }
+    #[inline]
+    fn other_rhs_and_command(&self, _t: f64, y: &[f64; N], dy: &mut [f64; N]) -> f64 {
+        // The engine's output needs beta only (not e): `output` without computing `e = -C x`,
+        // which comes out of the pass over the columns of `A` (row `N - 1`).
+        let beta = y[N - 2];
+        let u = match self.element {
+            Element::Engine {
+                coupling: Coupling::Sine,
+                ..
+            } => sin_engine(beta),
+            Element::Engine {
+                coupling: Coupling::Identity,
+                ..
+            } => beta,
+            _ => self.output(ElementMode::Engine(Mode::Free), y),
+        };
+        self.linear_rhs_only(y, u, dy)
+    }
+}
+
+/// `sin x` for the engine's coupling `u = sin(beta)`, evaluated on every right-hand side.
+///
+/// On `|x| <= pi/4` (the engine between stops of up to 45 degrees, where it spends its time) it
+/// is the odd minimax polynomial of fdlibm's `__kernel_sin` (error below one unit in the last
+/// place; about a third of the cost of a general `sin`, which must first reduce its argument);
+/// elsewhere it is [`f64::sin`]. The test `sin_engine_is_within_one_ulp_of_libm` holds it to
+/// within one unit in the last place of [`f64::sin`] on a dense grid of `[-pi/4, pi/4]`.
+///
+/// # References
+///
+/// Sun Microsystems, fdlibm 5.3, `k_sin.c` (the coefficients `S1`..`S6`).
+#[inline]
+fn sin_engine(x: f64) -> f64 {
+    const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    let a = x.abs();
+    if a < 7.450_580_596_923_828e-9 {
+        // |x| < 2^-27: sin x = x to rounding (and the sign of a zero is kept).
+        x
+    } else if a <= std::f64::consts::FRAC_PI_4 {
+        let z = x * x;
+        let v = z * x;
+        let r = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+        x + v * (S1 + z * r)
+    } else {
+        x.sin()
     }
 }
 
@@ -668,5 +776,123 @@ impl<const N: usize> ModeDriver<'_, N> {
             }
         }
         Ok(RunEnd::ReachedEnd)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lti::StateSpace;
+
+    /// The polynomial of [`sin_engine`] against the library's `sin`: within one unit in the last
+    /// place on 2 000 001 points of `[-pi/4, pi/4]` (and the tiny and boundary arguments), and the
+    /// library's value outside.
+    #[test]
+    fn sin_engine_is_within_one_ulp_of_libm() {
+        let q = std::f64::consts::FRAC_PI_4;
+        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).abs();
+        let mut worst = 0;
+        let m = 1_000_000;
+        for k in -m..=m {
+            let x = q * k as f64 / m as f64;
+            let d = ulps(sin_engine(x), x.sin());
+            worst = worst.max(d);
+        }
+        for x in [
+            1e-300,
+            -1e-300,
+            1e-8,
+            0.0,
+            -0.0,
+            q,
+            -q,
+            f64::from_bits(q.to_bits() - 1),
+        ] {
+            assert!(ulps(sin_engine(x), x.sin()) <= 1, "x = {x:e}");
+        }
+        assert!(worst <= 1, "worst {worst} ulps");
+        for x in [f64::from_bits(q.to_bits() + 1), 1.0, -1.5, 3.0, 100.0] {
+            assert_eq!(sin_engine(x).to_bits(), x.sin().to_bits());
+        }
+    }
+
+    /// The column-wise `A x` of [`Model::linear_rhs`] gives the same bits as the row-by-row dot
+    /// products it replaced (the paper's report and the regression digest depend on every bit), on
+    /// the 12th-order vehicle loop (a dense 12 x 12 `A`) and a 3-state loop, at states with entries
+    /// of mixed signs and magnitudes, zeros included.
+    #[test]
+    fn column_sum_matches_row_dot_products_bit_for_bit() {
+        fn check<const N: usize>(lp: &TimeLoop) {
+            let model = Model::<N>::new(lp);
+            let mut seed = 0x2545_f491_4f6c_dd1du64;
+            let mut next = || {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            for trial in 0..200 {
+                let mut y = [0.0; N];
+                for (k, v) in y.iter_mut().enumerate() {
+                    let r = next();
+                    *v = if (trial + k) % 7 == 0 {
+                        0.0
+                    } else {
+                        r * 10f64.powi((k % 5) as i32 - 2)
+                    };
+                }
+                let u = next();
+                let (mut d1, mut d2) = ([0.0; N], [0.0; N]);
+                let e1 = model.linear_rhs(&y, u, &mut d1);
+                let e2 = model.linear_rhs_by_rows(&y, u, &mut d2);
+                assert_eq!(e1.to_bits(), e2.to_bits(), "trial {trial}");
+                for i in 0..N {
+                    assert_eq!(d1[i].to_bits(), d2[i].to_bits(), "trial {trial} row {i}");
+                }
+                // The fused pass gives `e = -C x` as the serial dot product does (`==`: the
+                // sign of an exactly zero sum may differ).
+                let mut d3 = [0.0; N];
+                let e = model.linear_rhs_only(&y, u, &mut d3);
+                assert!(
+                    e == model.e(&y),
+                    "trial {trial}: {e:e} vs {:e}",
+                    model.e(&y)
+                );
+                assert_eq!(
+                    e.abs().to_bits(),
+                    model.e(&y).abs().to_bits(),
+                    "trial {trial}"
+                );
+            }
+        }
+        let twelfth = crate::loopfile::LoopSpec::Vehicle {
+            plant: crate::plant::example_12th_order(),
+            a0: 20.0,
+            a1: 35.0,
+            xi: 0.4,
+            wn: 2.0,
+            beta_limit_deg: 45.0,
+        }
+        .build()
+        .unwrap()
+        .time_loop()
+        .unwrap();
+        assert_eq!(twelfth.order(), 12);
+        check::<16>(&twelfth);
+        let tf = crate::tf::Tf::new(
+            crate::poly::Poly::new(vec![10.0]),
+            crate::poly::Poly::new(vec![0.0, 2.0, 3.0, 1.0]),
+        )
+        .unwrap();
+        let sat = StaticNonlinearity::Saturation {
+            slope: 1.0,
+            breakpoint: 1.0,
+        };
+        let small = TimeLoop::new(
+            StateSpace::from_tf(&tf).unwrap(),
+            Element::Static { element: sat },
+        )
+        .unwrap();
+        check::<8>(&small);
     }
 }

@@ -52,7 +52,10 @@ use crate::time::{check_state, dispatch, TimeLoop};
 pub struct TimeSimSettings {
     /// Relative tolerance of the integration (default 1e-10).
     pub rtol: f64,
-    /// Absolute tolerance (default 1e-12).
+    /// Absolute tolerance (default 1e-10: the states of a loop are of order 1e-3 and more in any
+    /// motion worth measuring; the test `twelfth_order_default_tolerances_match_a_tight_reference`
+    /// shows the 12th-order loop's measured oscillation unchanged to 4e-12 against rtol 1e-13,
+    /// atol 1e-15, in 40 % fewer steps than with atol 1e-12).
     pub atol: f64,
     /// Largest step, s (default 0.25).
     pub h_max: f64,
@@ -76,7 +79,7 @@ impl Default for TimeSimSettings {
     fn default() -> Self {
         Self {
             rtol: 1e-10,
-            atol: 1e-12,
+            atol: 1e-10,
             h_max: 0.25,
             max_steps: 10_000_000,
             max_events: 1_000_000,
