@@ -339,7 +339,7 @@ pub fn limit_cycles(
                         },
                         f(fmt, l.w),
                         common::enum_name(l.stability),
-                        l.branch.clone(),
+                        l.branch.to_string(),
                         l.harmonic_ratio.map_or(String::new(), |h| f(fmt, h)),
                     ]);
                 }
@@ -394,7 +394,7 @@ pub fn boundaries(spec: &LoopSpec, gain_max: f64, fmt: Format) -> Result<()> {
                         f(fmt, p.sigma * scale),
                         f(fmt, p.w),
                         common::enum_name(p.stability),
-                        p.branch.clone(),
+                        p.branch.to_string(),
                     ]);
                 }
             }
@@ -671,7 +671,7 @@ pub fn element_df(
                     f(fmt, w),
                     f(fmt, b.n.norm()),
                     f(fmt, b.n.arg().to_degrees()),
-                    b.branch.clone(),
+                    b.branch.to_string(),
                     b.attracting.to_string(),
                 ]);
             }

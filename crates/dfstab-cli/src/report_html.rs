@@ -243,7 +243,7 @@ fn worked_verify(r: &Results, o: &mut String) {
              <td>{}</td><td class=\"status\">{}</td></tr>\n",
             sig(w.beta_limit_deg, 4),
             sig(pr.a1, 4),
-            esc(v.branch.as_deref().unwrap_or("—")),
+            esc(&v.branch.map_or_else(|| "—".to_string(), |b| b.to_string())),
             if pr.stable { "stable" } else { "unstable" },
             sig(pr.sigma, 4),
             sig(pr.w, 4),

@@ -15,6 +15,7 @@
 //! `dfstab.ConvergenceError` (a `RuntimeError`), other numerical failures `RuntimeError`.
 
 use dfstab::balance::{self, ContinuationOptions, DfTable, EngineDf, Nonlinearity, SearchBox};
+use dfstab::branch::{BranchKind, BranchLabel};
 use dfstab::feedback::Loop;
 use dfstab::nonlinearity::Element;
 use dfstab::poly::Poly;
@@ -47,9 +48,10 @@ fn err(e: Error) -> PyErr {
         inner = source;
     }
     match inner {
-        Error::InvalidParameter { .. } | Error::Vehicle(_) | Error::LoopFile { .. } => {
-            PyValueError::new_err(e.to_string())
-        }
+        Error::InvalidParameter { .. }
+        | Error::InvalidLabel { .. }
+        | Error::Vehicle(_)
+        | Error::LoopFile { .. } => PyValueError::new_err(e.to_string()),
         Error::NoConvergence { .. } => ConvergenceError::new_err(e.to_string()),
         Error::Numerical { .. } | Error::Context { .. } => PyRuntimeError::new_err(e.to_string()),
     }
@@ -243,7 +245,7 @@ impl Nonlinearity for PyDf {
         if let Some(n) = self.cache.lock().ok().and_then(|c| c.get(&key).copied()) {
             return Ok(vec![balance::DfPoint {
                 n,
-                branch: "python".into(),
+                branch: BranchLabel::of(BranchKind::Python),
                 attracting: true,
             }]);
         }
@@ -263,7 +265,7 @@ impl Nonlinearity for PyDf {
         }
         Ok(vec![balance::DfPoint {
             n,
-            branch: "python".into(),
+            branch: BranchLabel::of(BranchKind::Python),
             attracting: true,
         }])
     }
@@ -272,7 +274,7 @@ impl Nonlinearity for PyDf {
         &self,
         _sigma: f64,
         _w: f64,
-        _branch: &str,
+        _branch: &BranchLabel,
         _k_max: usize,
     ) -> Result<Option<Vec<f64>>, Error> {
         Ok(None)

@@ -130,6 +130,7 @@
 //!
 //! H. C. Lester, NASA TN D-3035 (1965), Appendix A.
 
+use crate::branch::{BranchKind, BranchLabel};
 use std::f64::consts::{PI, TAU};
 
 use serde::{Deserialize, Serialize};
@@ -352,7 +353,7 @@ pub struct SteadyState {
     pub mode: SteadyKind,
     /// Which of the coexisting branches this is, e.g. `touch`, `one-sided-upper`, `dwell`,
     /// `touch-unstable` (unique within one [`all_steady_states`] result).
-    pub branch: String,
+    pub branch: BranchLabel,
     /// Half-wave antisymmetric, `delta(tau + 1/2) = -delta(tau)` (then `gamma` has odd harmonics only).
     pub symmetric: bool,
     /// Local stability.
@@ -737,7 +738,7 @@ fn linear_state(p: &EngineParams) -> SteadyState {
     SteadyState {
         params: *p,
         mode: SteadyKind::Linear,
-        branch: "linear".into(),
+        branch: BranchLabel::of(BranchKind::Linear),
         symmetric: true,
         stability: Attraction::Attracting,
         floquet_multiplier: (-TAU * p.xi / p.omega_ratio).exp(),
@@ -825,20 +826,28 @@ fn assemble(
     let one_side = full.iter().all(|c| c.1 == full[0].1);
     let (mode, branch) = if symmetric {
         if any_rest {
-            (SteadyKind::Dwell, "dwell".to_string())
+            (SteadyKind::Dwell, BranchLabel::of(BranchKind::Dwell))
         } else if n == 2 {
-            (SteadyKind::Touch, "touch".to_string())
+            (SteadyKind::Touch, BranchLabel::of(BranchKind::Touch))
         } else {
-            (SteadyKind::MultiImpact, format!("multi-impact-{n}"))
+            (
+                SteadyKind::MultiImpact,
+                BranchLabel::of(BranchKind::MultiImpact { contacts: n }),
+            )
         }
     } else if one_side {
-        let side = match full[0].1 {
-            Stop::Upper => "upper",
-            Stop::Lower => "lower",
-        };
-        (SteadyKind::OneSided, format!("one-sided-{side}"))
+        (
+            SteadyKind::OneSided,
+            BranchLabel {
+                side: Some(full[0].1),
+                ..BranchLabel::of(BranchKind::OneSided)
+            },
+        )
     } else {
-        (SteadyKind::Asymmetric, format!("asymmetric-{n}"))
+        (
+            SteadyKind::Asymmetric,
+            BranchLabel::of(BranchKind::Asymmetric { contacts: n }),
+        )
     };
     let stability = if any_rest {
         Attraction::Attracting
@@ -924,7 +933,7 @@ fn mirror_state(p: &EngineParams, full: &[(f64, Stop, Option<f64>)], mu: f64) ->
     let mut st = assemble(p, &m, mu, None, false);
     // one-sided images are told apart by their stop; two-sided asymmetric ones by this suffix
     if st.mode == SteadyKind::Asymmetric {
-        st.branch.push_str("-mirror");
+        st.branch.mirror = true;
     }
     st
 }
@@ -1213,19 +1222,14 @@ pub fn all_steady_states(p: &EngineParams) -> Result<Vec<SteadyState>> {
 /// plain label, which is what [`steady_state`] reports.
 fn label_branches(states: &mut [SteadyState]) {
     for s in states.iter_mut() {
-        match s.stability {
-            Attraction::Attracting => {}
-            Attraction::Marginal => s.branch.push_str("-marginal"),
-            Attraction::Unstable => s.branch.push_str("-unstable"),
-        }
+        s.branch.attraction = s.stability;
     }
     for i in 0..states.len() {
         let mut k = 1;
         for j in i + 1..states.len() {
             if states[j].branch == states[i].branch {
                 k += 1;
-                let b = format!("{}-{k}", states[j].branch);
-                states[j].branch = b;
+                states[j].branch.index = k;
             }
         }
     }
@@ -1529,7 +1533,7 @@ pub struct WaveformPanel {
     /// Kind of steady state shown (the default, attracting one).
     pub mode: SteadyKind,
     /// Branch label.
-    pub branch: String,
+    pub branch: BranchLabel,
     /// `(tau, delta)` samples at `tau = k/n`.
     pub samples: Vec<(f64, f64)>,
     /// Switching times.
@@ -1549,7 +1553,7 @@ pub fn waveform_of(st: &SteadyState, n: usize) -> WaveformPanel {
     WaveformPanel {
         params: st.params,
         mode: st.mode,
-        branch: st.branch.clone(),
+        branch: st.branch,
         samples: st.sample(n.max(2)),
         events: st.events.clone(),
         paper_times: st.paper_times(),

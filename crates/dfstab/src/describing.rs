@@ -24,7 +24,7 @@
 //! use dfstab::describing::{all_branches, describing_function};
 //! // xi = 0.4, Omega = 1.2, sigma = 2, 90-degree stops: the dwelling engine lags by about 78 degrees.
 //! let n = describing_function(0.4, 1.2, 2.0, 90.0)?;
-//! assert_eq!(n.branch, "dwell");
+//! assert_eq!(n.branch.to_string(), "dwell");
 //! assert!((n.n_phase_deg + 77.68).abs() < 0.01 && (n.inv_phase_deg - 257.68).abs() < 0.01);
 //! // Tiny sigma: N is the engine's transfer function 1/(1 - Omega^2 + 2 j xi Omega).
 //! let lin = describing_function(0.4, 1.2, 1e-6, 90.0)?;
@@ -117,7 +117,7 @@ pub struct DescribingFunction {
     /// Kind of steady state.
     pub mode: SteadyKind,
     /// Branch label (see [`SteadyState::branch`]).
-    pub branch: String,
+    pub branch: crate::branch::BranchLabel,
     /// Whether that steady state attracts.
     pub attracting: bool,
     /// Whether it is the paper's branch.
@@ -366,7 +366,7 @@ fn from_fundamental(st: &SteadyState, beta_limit_deg: f64, f: Complex64) -> Desc
         sigma: p.sigma,
         beta_limit_deg,
         mode: st.mode,
-        branch: st.branch.clone(),
+        branch: st.branch,
         attracting: st.attracting(),
         paper_branch: st.paper_branch,
         n_mag: mag,
@@ -731,7 +731,7 @@ pub fn branch_map(
             let all = all_branches(xi, om, sg, beta_limit_deg)?;
             let att: Vec<&DescribingFunction> = all
                 .iter()
-                .filter(|b| b.attracting && !b.branch.ends_with("-lower"))
+                .filter(|b| b.attracting && b.branch.side != Some(crate::actuator::Stop::Lower))
                 .collect();
             let lin = att.iter().any(|b| b.mode == SteadyKind::Linear);
             let imp = att.iter().any(|b| b.mode != SteadyKind::Linear);
@@ -934,7 +934,7 @@ impl EngineDf {
         &self,
         sigma: f64,
         w: f64,
-        branch: &str,
+        branch: &crate::branch::BranchLabel,
     ) -> Result<Option<crate::actuator::SteadyState>> {
         use crate::actuator::{all_steady_states, steady_state, EngineParams};
         let p = EngineParams::new(self.xi, w / self.wn, sigma)?;
@@ -944,10 +944,10 @@ impl EngineDf {
             Some(steady_state(&p)?)
         };
         match default {
-            Some(st) if st.branch == branch => Ok(Some(st)),
+            Some(st) if st.branch == *branch => Ok(Some(st)),
             _ => Ok(all_steady_states(&p)?
                 .into_iter()
-                .find(|s| s.branch == branch)),
+                .find(|s| s.branch == *branch)),
         }
     }
 }
@@ -966,7 +966,8 @@ impl Nonlinearity for EngineDf {
             return match describing_function(self.xi, om, sigma, self.beta_limit_deg) {
                 Ok(d) => {
                     let first = to(d);
-                    if first.branch != "linear"
+                    if first.branch
+                        != crate::branch::BranchLabel::of(crate::branch::BranchKind::Linear)
                         || sigma * EngineParams::new(self.xi, om, sigma)?.linear_amplitude()
                             < JUMP_SCAN
                     {
@@ -1015,7 +1016,7 @@ impl Nonlinearity for EngineDf {
         &self,
         sigma: f64,
         w: f64,
-        branch: &str,
+        branch: &crate::branch::BranchLabel,
         k_max: usize,
     ) -> Result<Option<Vec<f64>>> {
         match self.state(sigma, w, branch) {

@@ -22,6 +22,16 @@ pub enum Error {
         /// What is allowed, in words (e.g. "must be in (0, 1)").
         allowed: String,
     },
+    /// A label (text naming one of a fixed set of things, e.g. a branch) that is not one.
+    #[error("invalid {name} `{label}`: {allowed}")]
+    InvalidLabel {
+        /// What the label names.
+        name: &'static str,
+        /// The label that was given.
+        label: String,
+        /// What is allowed, in words.
+        allowed: String,
+    },
     /// A vehicle description (TOML) could not be used.
     #[error("vehicle: {0}")]
     Vehicle(#[from] VehicleError),

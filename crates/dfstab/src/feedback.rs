@@ -30,6 +30,7 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 use crate::balance::{DfPoint, EngineDf, LinearPart, Nonlinearity};
+use crate::branch::{BranchKind, BranchLabel};
 use crate::error::{require_finite, Error, Result};
 use crate::lti::{AffineTf, StateSpace};
 use crate::nonlinearity::{Coupling, Element};
@@ -349,7 +350,7 @@ impl Nonlinearity for ElementDf {
                 }
                 Ok(vec![DfPoint {
                     n: element.describing_function(sigma)?,
-                    branch: element.kind().name().to_string(),
+                    branch: BranchLabel::of(BranchKind::Static(element.kind())),
                     attracting: true,
                 }])
             }
@@ -357,7 +358,7 @@ impl Nonlinearity for ElementDf {
                 let rl = crate::ratelimit::RateLimiter::new(rate)?;
                 Ok(vec![DfPoint {
                     n: rl.describing_function(sigma, w)?,
-                    branch: "rate-limit".to_string(),
+                    branch: BranchLabel::of(BranchKind::RateLimit),
                     attracting: true,
                 }])
             }
@@ -372,7 +373,7 @@ impl Nonlinearity for ElementDf {
         &self,
         sigma: f64,
         w: f64,
-        branch: &str,
+        branch: &BranchLabel,
         k_max: usize,
     ) -> Result<Option<Vec<f64>>> {
         if let Some(e) = &self.engine {

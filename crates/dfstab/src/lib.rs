@@ -69,6 +69,7 @@
 
 pub mod actuator;
 pub mod balance;
+pub mod branch;
 pub mod describing;
 pub mod error;
 pub mod feedback;

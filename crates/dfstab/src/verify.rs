@@ -161,7 +161,7 @@ pub struct VerifyRow {
     /// Unstable predictions: the outcomes below and above the threshold.
     pub threshold_outcomes: Option<(Outcome, Outcome)>,
     /// Describing-function branch of the prediction, when it came from [`verify_balance`].
-    pub branch: Option<String>,
+    pub branch: Option<crate::branch::BranchLabel>,
     /// The exact periodic orbit of the simulated motion ([`crate::orbit`]), with its Floquet
     /// multipliers: for a stable prediction the orbit near the end of the run (Newton from its
     /// last section crossing; for a run that does not settle, the unstable orbit it wanders
@@ -435,8 +435,10 @@ pub struct BoundaryVerifyRow {
     pub branch_index: usize,
     /// Index of the point along the branch.
     pub point_index: usize,
-    /// Describing-function branch label of the point (`touch`, `dwell`, ...).
-    pub df_branch: String,
+    /// Describing-function branch label of the point (`touch`, `dwell`, ...); `None` (written as
+    /// an empty string) for a prediction given by hand.
+    #[serde(serialize_with = "crate::branch::serialize_or_empty")]
+    pub df_branch: Option<crate::branch::BranchLabel>,
     /// Unstable points: `threshold_sigma / sigma_predicted - 1` (the bisection's basin boundary
     /// against the predicted saddle amplitude).
     pub threshold_error: Option<f64>,
@@ -576,7 +578,7 @@ pub fn verify_boundaries(
                 wn: *wn,
                 branch_index: *bi,
                 point_index: *pi,
-                df_branch: label.clone(),
+                df_branch: Some(*label),
                 threshold_error: row.threshold_sigma.map(|t| t / pred.sigma - 1.0),
                 row,
             })

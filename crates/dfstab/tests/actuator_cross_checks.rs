@@ -46,7 +46,7 @@ fn closed_form_matches_integration_branch_by_branch() {
     for (xi, om, sg) in points {
         let p = EngineParams::new(xi, om, sg).unwrap();
         for st in all_steady_states(&p).unwrap() {
-            if !st.attracting() || st.branch.ends_with("-lower") {
+            if !st.attracting() || st.branch.side == Some(dfstab::actuator::Stop::Lower) {
                 continue;
             }
             let (x0, v0) = st.delta_and_rate(0.0);

@@ -347,7 +347,7 @@ fn the_default_engine_df_has_both_branches_inside_the_jump_band() {
             .into_iter()
             .map(|d| {
                 assert!(d.attracting);
-                d.branch
+                d.branch.to_string()
             })
             .collect()
     };

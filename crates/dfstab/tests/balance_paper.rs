@@ -50,7 +50,7 @@ fn worked_example_beta_limit_90() {
         un[0]
     );
     assert_eq!(un[0].paper_rule, Stability::Unstable);
-    assert_eq!(un[0].branch, "dwell");
+    assert_eq!(un[0].branch.to_string(), "dwell");
     let g = (nl_n(&nl, 1.5, 0.8) * lp(12.0).g(0.8)).to_polar();
     assert!((20.0 * g.0.log10()).abs() < 0.05 && (g.1.to_degrees().abs() - 180.0).abs() < 1.0);
     // Below it, a stable limit cycle on the one-sided (symmetry-breaking) branch at sigma = 0.80.
@@ -95,16 +95,16 @@ fn a1_12_every_branch() {
     };
     let table = DfTable::new(&nl, bx).unwrap();
     let lc = limit_cycles(&table, &lp(12.0)).unwrap().cycles;
-    let got: Vec<(&str, Stability, bool)> = lc
+    let got: Vec<(String, Stability, bool)> = lc
         .iter()
-        .map(|l| (l.branch.as_str(), l.stability, l.df_attracting))
+        .map(|l| (l.branch.to_string(), l.stability, l.df_attracting))
         .collect();
     assert_eq!(
         got,
         vec![
-            ("one-sided-upper", Stability::Stable, true),
-            ("touch-unstable", Stability::Stable, false),
-            ("dwell", Stability::Unstable, true),
+            ("one-sided-upper".to_string(), Stability::Stable, true),
+            ("touch-unstable".to_string(), Stability::Stable, false),
+            ("dwell".to_string(), Stability::Unstable, true),
         ]
     );
 }

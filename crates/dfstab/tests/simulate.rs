@@ -80,7 +80,7 @@ fn closed_form_error(xi: f64, om: f64, sigma: f64) -> (f64, String) {
                 .enumerate()
                 .map(|(k, d)| (d - st.delta(k as f64 / n as f64)).abs())
                 .fold(0.0, f64::max);
-            (e, st.branch.clone())
+            (e, st.branch.to_string())
         })
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .unwrap_or((f64::INFINITY, String::new()))

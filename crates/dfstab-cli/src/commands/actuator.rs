@@ -33,7 +33,7 @@ pub struct Args {
 
 #[derive(serde::Serialize)]
 struct StateOut<'a> {
-    branch: &'a str,
+    branch: &'a dfstab::branch::BranchLabel,
     mode: SteadyKind,
     stability: Attraction,
     attracting: bool,

@@ -235,7 +235,7 @@ pub fn run(args: &Args) -> Result<()> {
                         common::num(d.sigma),
                         common::num(d.beta_limit_deg),
                         mode_name(d),
-                        d.branch.clone(),
+                        d.branch.to_string(),
                         d.attracting.to_string(),
                         f(d.n_mag),
                         f(d.n_phase_deg),

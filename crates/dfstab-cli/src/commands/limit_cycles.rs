@@ -54,7 +54,7 @@ struct CycleOut {
     w: f64,
     beta0_deg: f64,
     stability: Stability,
-    branch: String,
+    branch: dfstab::branch::BranchLabel,
     residual: f64,
     harmonic_ratio: Option<f64>,
 }
@@ -221,7 +221,7 @@ pub fn run(args: &Args) -> Result<()> {
                         f(l.w),
                         f(l.beta0_deg),
                         format!("{:?}", l.stability).to_lowercase(),
-                        l.branch.clone(),
+                        l.branch.to_string(),
                         format!("{:.1e}", l.residual),
                         l.harmonic_ratio.map_or(String::new(), f),
                         v.clone(),

@@ -144,7 +144,7 @@ fn explicit_rows(
                         wn,
                         branch_index: 0,
                         point_index: k,
-                        df_branch: row.branch.clone().unwrap_or_default(),
+                        df_branch: row.branch,
                         threshold_error: row.threshold_sigma.map(|t| t / row.predicted.sigma - 1.0),
                         row,
                     }),
@@ -293,7 +293,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                     "-".into()
                 },
                 common::sig(p.a1, 5),
-                r.branch.clone().unwrap_or_else(|| "-".into()),
+                r.branch.map_or_else(|| "-".into(), |b| b.to_string()),
                 if p.stable { "stable" } else { "unstable" }.into(),
                 common::sig(p.sigma, 5),
                 common::sig(p.w, 5),

@@ -250,7 +250,7 @@ pub fn fig5_data(r: &Results, k: usize) -> Option<Table> {
                 num(p.xi),
                 num(p.omega_ratio),
                 num(p.sigma),
-                p.branch.clone(),
+                p.branch.to_string(),
                 p.attracting.to_string(),
                 num(p.inv_mag),
                 num(p.inv_phase_deg),
@@ -858,7 +858,7 @@ pub fn fig10_data(r: &Results, k: usize) -> Option<Table> {
     for c in &f.cycles {
         rows.push(vec![
             "limit_cycle".into(),
-            c.branch.clone(),
+            c.branch.to_string(),
             num(c.sigma),
             num(c.w),
             num(c.mag),
@@ -1170,7 +1170,7 @@ pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
                     num(p.sigma),
                     num(p.w),
                     format!("{:?}", p.stability).to_lowercase(),
-                    p.branch.clone(),
+                    p.branch.to_string(),
                 ]);
             }
         }
@@ -1198,7 +1198,7 @@ pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
             num(sigma),
             w.map_or_else(String::new, num),
             crate::common::enum_name(c.row.row.verdict),
-            c.row.df_branch.clone(),
+            c.row.df_branch.map(|b| b.to_string()).unwrap_or_default(),
         ]);
     }
     for (c, sigma, w) in boundary_saddles(r, k, j) {
@@ -1211,7 +1211,7 @@ pub fn boundary_data(r: &Results, k: usize, j: usize) -> Option<Table> {
             num(sigma),
             num(w),
             "unstable".into(),
-            c.row.df_branch.clone(),
+            c.row.df_branch.map(|b| b.to_string()).unwrap_or_default(),
         ]);
     }
     Some(Table {

@@ -112,7 +112,7 @@ pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
                     num(b.wn),
                     b.branch_index.to_string(),
                     b.point_index.to_string(),
-                    b.df_branch.clone(),
+                    b.df_branch.map(|b| b.to_string()).unwrap_or_default(),
                     num(p.a1),
                     if p.stable { "stable" } else { "unstable" }.into(),
                     num(p.sigma),

@@ -46,7 +46,7 @@ pub struct CurvePoint {
     /// Limit-cycle stability at fixed `a1` (Jacobian sign).
     pub stability: Stability,
     /// Describing-function branch.
-    pub branch: String,
+    pub branch: BranchLabel,
     /// `|Q|` (log form of eq. (28)) at the point.
     pub residual: f64,
 }
@@ -166,14 +166,19 @@ pub(super) fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
     Some(x)
 }
 
-pub(super) fn point_of(y: [f64; 3], j: &[Complex64; 3], label: &str, res: f64) -> CurvePoint {
+pub(super) fn point_of(
+    y: [f64; 3],
+    j: &[Complex64; 3],
+    label: &BranchLabel,
+    res: f64,
+) -> CurvePoint {
     let det = j[0].re * j[1].im - j[0].im * j[1].re;
     CurvePoint {
         a1: y[2] * A_SCALE,
         sigma: y[0].exp(),
         w: y[1].exp(),
         stability: classify(det, j[0].norm() * j[1].norm()),
-        branch: label.to_string(),
+        branch: *label,
         residual: res,
     }
 }
@@ -244,14 +249,14 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
     y0: [f64; 3],
     j0: [Complex64; 3],
     dir: f64,
-    start_label: &str,
+    start_label: &BranchLabel,
 ) -> Result<(Vec<CurvePoint>, BranchEnd)> {
     let mut out = Vec::new();
     let (mut y, mut j) = (y0, j0);
     let mut t = tangent(&j);
     t = [t[0] * dir, t[1] * dir, t[2] * dir];
     let mut h = ctx.opts.h_max * 0.25;
-    c.tr.label = start_label.to_string();
+    c.tr.label = *start_label;
     let a_max = ctx.opts.a1_max / A_SCALE;
     loop {
         if out.len() >= ctx.opts.max_points {
@@ -468,10 +473,10 @@ pub fn boundary_branches<N: Nonlinearity + ?Sized>(
         .map(|c| c.a1)
         .collect();
     let mut branches: Vec<Branch> = Vec::new();
-    let mk = |label: &str, n_ref: Complex64| Cont {
+    let mk = |label: &BranchLabel, n_ref: Complex64| Cont {
         tr: Tracker {
             nl: table.nl,
-            label: label.to_string(),
+            label: *label,
             n_ref,
         },
         base,

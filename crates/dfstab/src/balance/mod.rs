@@ -127,6 +127,7 @@ use std::f64::consts::{FRAC_2_PI, PI, TAU};
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
+use crate::branch::{BranchKind, BranchLabel};
 use crate::error::{require_finite, require_positive, Error, Result};
 use crate::linear;
 use crate::poly::Poly;
@@ -138,7 +139,7 @@ pub struct DfPoint {
     /// `N = (gamma_1/beta0) e^{j psi_1}`, per radian of command amplitude.
     pub n: Complex64,
     /// Branch label, stable along a branch (e.g. `linear`, `touch`, `dwell`).
-    pub branch: String,
+    pub branch: BranchLabel,
     /// Whether the nonlinearity's steady state on this branch attracts.
     pub attracting: bool,
 }
@@ -152,8 +153,13 @@ pub trait Nonlinearity: Sync {
     fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>>;
     /// Amplitudes `gamma_k`, `k = 1..=k_max`, of the output on `branch` (for the filter hypothesis);
     /// `None` when the nonlinearity cannot give them.
-    fn harmonics(&self, sigma: f64, w: f64, branch: &str, k_max: usize)
-        -> Result<Option<Vec<f64>>>;
+    fn harmonics(
+        &self,
+        sigma: f64,
+        w: f64,
+        branch: &BranchLabel,
+        k_max: usize,
+    ) -> Result<Option<Vec<f64>>>;
     /// The stop (or saturation) angle `beta_l` in radians, to turn `sigma` into `beta0`.
     fn beta_limit_rad(&self) -> f64;
 }
@@ -208,11 +214,21 @@ impl Nonlinearity for SaturatedEngine {
         let e = linear::engine_tf(self.xi, self.wn).eval_jw(w);
         Ok(vec![DfPoint {
             n: e * saturation_gain(sigma),
-            branch: if sigma <= 1.0 { "linear" } else { "saturated" }.into(),
+            branch: BranchLabel::of(if sigma <= 1.0 {
+                BranchKind::Linear
+            } else {
+                BranchKind::Saturated
+            }),
             attracting: true,
         }])
     }
-    fn harmonics(&self, sigma: f64, w: f64, _b: &str, k_max: usize) -> Result<Option<Vec<f64>>> {
+    fn harmonics(
+        &self,
+        sigma: f64,
+        w: f64,
+        _b: &BranchLabel,
+        k_max: usize,
+    ) -> Result<Option<Vec<f64>>> {
         let e = linear::engine_tf(self.xi, self.wn);
         let lim = 1.0 / sigma;
         let h = odd_harmonics_of(|t| t.sin().clamp(-lim, lim), k_max);
@@ -238,11 +254,17 @@ impl Nonlinearity for Relay {
     fn branches(&self, sigma: f64, _w: f64) -> Result<Vec<DfPoint>> {
         Ok(vec![DfPoint {
             n: Complex64::new(4.0 / (PI * sigma), 0.0),
-            branch: "relay".into(),
+            branch: BranchLabel::of(BranchKind::Static(crate::statics::StaticKind::Relay)),
             attracting: true,
         }])
     }
-    fn harmonics(&self, _s: f64, _w: f64, _b: &str, k_max: usize) -> Result<Option<Vec<f64>>> {
+    fn harmonics(
+        &self,
+        _s: f64,
+        _w: f64,
+        _b: &BranchLabel,
+        k_max: usize,
+    ) -> Result<Option<Vec<f64>>> {
         Ok(Some(
             (1..=k_max)
                 .map(|k| {
@@ -372,7 +394,7 @@ pub struct DfTable<'a, N: Nonlinearity + ?Sized> {
     values: Vec<Vec<DfPoint>>,
     /// Interned labels: `ids[i * n_w + j][k]` is the index in `labels` of `values[..][k].branch`.
     ids: Vec<Vec<u32>>,
-    labels: Vec<String>,
+    labels: Vec<BranchLabel>,
 }
 
 impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
@@ -390,7 +412,7 @@ impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
             .par_iter()
             .map(|&(s, w)| nl.branches(s, w))
             .collect::<Result<Vec<_>>>()?;
-        let mut labels: Vec<String> = Vec::new();
+        let mut labels: Vec<BranchLabel> = Vec::new();
         let ids = values
             .iter()
             .map(|bs| {
@@ -400,7 +422,7 @@ impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
                             .iter()
                             .position(|l| *l == d.branch)
                             .unwrap_or_else(|| {
-                                labels.push(d.branch.clone());
+                                labels.push(d.branch);
                                 labels.len() - 1
                             });
                         k as u32
@@ -524,7 +546,7 @@ pub struct LimitCycle {
     /// The paper's graphical rule as drawn (tangents `V1` of `G` and `V2` of `1/N` at constant `w`).
     pub paper_rule: Stability,
     /// Describing-function branch.
-    pub branch: String,
+    pub branch: BranchLabel,
     /// Whether the nonlinearity's steady state on that branch attracts.
     pub df_attracting: bool,
     /// `|1 + N G(jw)|`.

@@ -10,10 +10,10 @@ pub(super) const FD_LOG_STEP: f64 = 1e-6;
 
 pub(super) fn pick<'p>(
     bs: &'p [DfPoint],
-    label: &str,
+    label: &BranchLabel,
     reference: Option<Complex64>,
 ) -> Option<&'p DfPoint> {
-    if let Some(b) = bs.iter().find(|b| b.branch == label) {
+    if let Some(b) = bs.iter().find(|b| b.branch == *label) {
         return Some(b);
     }
     let r = reference?;
@@ -37,7 +37,7 @@ pub(super) fn q_of(n: Complex64, g: Complex64) -> Option<Complex64> {
 /// Evaluation of `Q` on a tracked branch.
 pub(super) struct Tracker<'a, N: Nonlinearity + ?Sized> {
     pub(super) nl: &'a N,
-    pub(super) label: String,
+    pub(super) label: BranchLabel,
     pub(super) n_ref: Complex64,
 }
 
@@ -158,12 +158,12 @@ pub(super) fn newton<'n, N: Nonlinearity + ?Sized>(
     lp: &LinearPart,
     bx: &SearchBox,
     start: (f64, f64),
-    label: &str,
+    label: &BranchLabel,
     n_ref: Complex64,
 ) -> Result<Option<(f64, f64, Tracker<'n, N>)>> {
     let mut tr = Tracker {
         nl,
-        label: label.to_string(),
+        label: *label,
         n_ref,
     };
     let (mut u, mut v) = (start.0.ln(), start.1.ln());
@@ -431,13 +431,13 @@ pub fn brute_force_limit_cycles<N: Nonlinearity + ?Sized>(
     bx: &SearchBox,
     lp: &LinearPart,
     factor: usize,
-) -> Result<Vec<(f64, f64, String)>> {
+) -> Result<Vec<(f64, f64, BranchLabel)>> {
     let dense = SearchBox {
         n_sigma: bx.n_sigma * factor,
         n_w: bx.n_w * factor,
         ..*bx
     };
-    let mut out: Vec<(f64, f64, String)> = Vec::new();
+    let mut out: Vec<(f64, f64, BranchLabel)> = Vec::new();
     for &s in &dense.sigmas() {
         for &w in &dense.ws() {
             for d in nl.branches(s, w)? {

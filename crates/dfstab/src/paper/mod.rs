@@ -214,7 +214,7 @@ pub struct EngineWaveform {
     /// drawn over the integrated response.
     pub closed_form: Option<Vec<(f64, f64)>>,
     /// Branch label of the closed-form steady state.
-    pub closed_form_branch: Option<String>,
+    pub closed_form_branch: Option<crate::branch::BranchLabel>,
     /// Largest `|delta_integrated - delta_closed_form|` over the samples.
     pub max_difference: Option<f64>,
     /// Amplitude of the fundamental of `delta`.
@@ -279,7 +279,7 @@ pub struct Fig10Cycle {
     /// Stability (sign of the harmonic-balance Jacobian).
     pub stability: Stability,
     /// Branch of the engine's describing function.
-    pub branch: String,
+    pub branch: crate::branch::BranchLabel,
     /// `|G(jw)|`.
     pub mag: f64,
     /// Phase of `G(jw)`, degrees, on the same sheet as the drawn `G` curve.
@@ -347,7 +347,7 @@ fn fig10_part(plant: &crate::tf::Tf, par: &Parameters, a1: f64) -> Result<Fig10P
                 sigma: l.sigma,
                 w: l.w,
                 stability: l.stability,
-                branch: l.branch.clone(),
+                branch: l.branch,
                 mag: g.norm(),
                 phase_deg,
             }
@@ -667,7 +667,7 @@ fn engine_waveform(
         kind: orbit.kind,
         integrated,
         closed_form: Some(closed_form),
-        closed_form_branch: Some(st.branch.clone()),
+        closed_form_branch: Some(st.branch),
         max_difference: Some(max_difference),
         delta_fundamental_amplitude: orbit.delta_fundamental.amplitude,
         delta_fundamental_phase_deg: orbit.delta_fundamental.phase * 180.0 / PI,
