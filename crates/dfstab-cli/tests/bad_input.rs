@@ -103,6 +103,15 @@ fn fixtures(dir: &Path) {
         lp.replace("\"saturation\"\nlimit = 1.0", "\"relay\"")
             .as_bytes(),
     );
+    // An engine with a coupling that does not exist (the key takes "sine" or "identity").
+    w(
+        "loop-coupling.toml",
+        lp.replace(
+            "\"saturation\"\nlimit = 1.0",
+            "\"engine\"\nxi = 0.4\nwn = 2.0\ncoupling = \"cosine\"",
+        )
+        .as_bytes(),
+    );
     let mut big = lp.to_string();
     while big.len() <= (1 << 20) {
         big.push_str("# padding to make the file larger than the 1 MiB input limit\n");
@@ -535,6 +544,10 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             "larger than the limit",
         ),
         (&["df", "--loop", "@loop.toml", "--amplitude", "1"], "--w"),
+        (
+            &["limit-cycles", "--loop", "@loop-coupling.toml"],
+            "coupling",
+        ),
         (&["linear", "--loop", "@loop-relay.toml"], "small-signal"),
         (&["linear", "--loop", "@a-dir"], "directory"),
         (&["linear", "--loop", "@no-such.toml"], "cannot read"),

@@ -226,12 +226,14 @@ fn nodes(n: usize) -> std::borrow::Cow<'static, [(f64, f64)]> {
 }
 
 /// Visits `(theta, weight, gamma)` at quadrature nodes of every free piece in `pieces`, and rests as
-/// `(start, end, gamma)`.
+/// `(start, end, gamma)`, with `gamma = coupling(beta)` (`sin` for the paper's engine, the identity
+/// for the fundamental of `beta` itself).
 fn integrate_pieces(
     st: &SteadyState,
     pieces: &[Piece],
     beta_l: f64,
     q: Quadrature,
+    coupling: impl Fn(f64) -> f64,
     mut node: impl FnMut(f64, f64, f64, f64),
     mut rest: impl FnMut(f64, f64, f64),
 ) {
@@ -252,7 +254,11 @@ fn integrate_pieces(
                 tau_start,
                 tau_end,
                 stop,
-            } => rest(tau_start * TAU, tau_end * TAU, (stop.sign() * beta_l).sin()),
+            } => rest(
+                tau_start * TAU,
+                tau_end * TAU,
+                coupling(stop.sign() * beta_l),
+            ),
             Piece::Free {
                 tau_start,
                 tau_end,
@@ -296,7 +302,7 @@ fn integrate_pieces(
                         let sw = swm * cwx + cwm * swx;
                         let cw = cwm * cwx - swm * swx;
                         let delta = amp * (st_ * cp2 - ct * sp2) + em * ex * (c1 * cw + c2 * sw);
-                        node(st_, ct, hh * w, (c * delta).sin());
+                        node(st_, ct, hh * w, coupling(c * delta));
                     }
                 }
             }
@@ -323,6 +329,29 @@ pub fn fundamental(st: &SteadyState, beta_l_rad: f64, q: Quadrature) -> Complex6
         let c = beta_l_rad * p.sigma * p.linear_amplitude();
         return Complex64::from_polar(2.0 * bessel_j1(c), -p.linear_phase());
     }
+    fundamental_of_pieces(st, beta_l_rad, q, f64::sin)
+}
+
+/// `a_1 + j b_1` of `beta = beta_l sigma delta` itself: the engine's describing function with the
+/// identity coupling ([`crate::nonlinearity::Coupling::Identity`]) is this over `beta0 =
+/// sigma beta_l`, which depends on `sigma` and `Omega` only (`beta` is homogeneous in the stop
+/// angle). On the linear branch it is `beta0 A e^{-j phi}` with `A e^{-j phi}` the engine's
+/// response (eq. (A9)): `N` is then the engine's transfer function, exactly.
+pub fn fundamental_of_beta(st: &SteadyState, beta_l_rad: f64, q: Quadrature) -> Complex64 {
+    let p = &st.params;
+    if st.mode == SteadyKind::Linear {
+        let c = beta_l_rad * p.sigma * p.linear_amplitude();
+        return Complex64::from_polar(c, -p.linear_phase());
+    }
+    fundamental_of_pieces(st, beta_l_rad, q, |b| b)
+}
+
+fn fundamental_of_pieces(
+    st: &SteadyState,
+    beta_l_rad: f64,
+    q: Quadrature,
+    coupling: impl Fn(f64) -> f64,
+) -> Complex64 {
     let (pieces, factor) = pieces_for(st);
     let (mut sa, mut sb) = (0.0, 0.0);
     let (mut ra, mut rb) = (0.0, 0.0);
@@ -331,6 +360,7 @@ pub fn fundamental(st: &SteadyState, beta_l_rad: f64, q: Quadrature) -> Complex6
         pieces,
         beta_l_rad,
         q,
+        coupling,
         |s, c, w, g| {
             sa += w * g * s;
             sb += w * g * c;
@@ -486,6 +516,25 @@ pub fn grid_with(
 /// Harmonic content of `gamma` up to `k_max` (>= 2) for a steady state: mean, `gamma_k`, the largest
 /// higher harmonic and the largest even one (eq. (8); even ones vanish only on symmetric orbits).
 pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<HarmonicContent> {
+    harmonics_with(st, beta_limit_deg, k_max, f64::sin)
+}
+
+/// [`harmonics`] of `beta` itself (the identity coupling): `gamma_k` are then the harmonic
+/// amplitudes of the engine angle, rad.
+pub fn harmonics_of_beta(
+    st: &SteadyState,
+    beta_limit_deg: f64,
+    k_max: usize,
+) -> Result<HarmonicContent> {
+    harmonics_with(st, beta_limit_deg, k_max, |b| b)
+}
+
+fn harmonics_with(
+    st: &SteadyState,
+    beta_limit_deg: f64,
+    k_max: usize,
+    coupling: impl Fn(f64) -> f64 + Copy,
+) -> Result<HarmonicContent> {
     let bl = validate_beta_limit(beta_limit_deg)?.to_radians();
     validate_beta0(st.params.sigma, bl)?;
     let k_max = k_max.max(2);
@@ -502,7 +551,7 @@ pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<
             let mid = (j as f64 + 0.5) * h;
             for &(x, w) in gl.iter() {
                 let t = mid + 0.5 * h * x;
-                let g = (bl * p.sigma * amp * (t - phi2).sin()).sin();
+                let g = coupling(bl * p.sigma * amp * (t - phi2).sin());
                 let (s, c) = t.sin_cos();
                 accumulate(&mut a, &mut b, s, c, 0.5 * h * w * g);
             }
@@ -514,6 +563,7 @@ pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<
             &st.pieces,
             bl,
             Quadrature::default(),
+            coupling,
             |s, c, w, g| accumulate(&mut a, &mut b, s, c, w * g),
             |t0, t1, g| rests.push((t0, t1, g)),
         );
@@ -908,6 +958,10 @@ pub struct EngineDf {
     pub beta_limit_deg: f64,
     /// Use every coexisting steady state, not only the default one.
     pub every_branch: bool,
+    /// What the engine drives: `gamma = sin(beta)` (the paper's, [`EngineDf::new`]) or `beta`
+    /// itself ([`EngineDf::with_coupling`]; then `N` is the fundamental of `beta` over `beta0`,
+    /// [`fundamental_of_beta`], on the same steady states and branches).
+    pub coupling: crate::nonlinearity::Coupling,
 }
 
 impl EngineDf {
@@ -921,7 +975,66 @@ impl EngineDf {
             wn,
             beta_limit_deg,
             every_branch: false,
+            coupling: crate::nonlinearity::Coupling::Sine,
         })
+    }
+    /// The same with another coupling.
+    pub fn with_coupling(self, coupling: crate::nonlinearity::Coupling) -> Self {
+        EngineDf { coupling, ..self }
+    }
+
+    /// [`Nonlinearity::branches`] with the identity coupling: the steady states and their order
+    /// are those of the sine coupling's branches (the default state, with the attracting impacting
+    /// states of the jump band; or every state, attracting paper branch first, equal `N` once),
+    /// and `N = fundamental_of_beta / beta0`.
+    fn identity_branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
+        use crate::actuator::{
+            all_steady_states, impacting_attractors, steady_state, EngineParams,
+        };
+        let bl = self.beta_limit_deg.to_radians();
+        let p = EngineParams::new(self.xi, w / self.wn, sigma)?;
+        let to = |st: &crate::actuator::SteadyState| DfPoint {
+            n: fundamental_of_beta(st, bl, Quadrature::default()) / (sigma * bl),
+            branch: st.branch,
+            attracting: st.attracting(),
+        };
+        let states = if self.every_branch {
+            let mut all = all_steady_states(&p)?;
+            all.sort_by_key(|d| (!(d.attracting() && d.paper_branch), !d.attracting()));
+            all
+        } else {
+            match steady_state(&p) {
+                Ok(st) => {
+                    let jump =
+                        st.mode == SteadyKind::Linear && sigma * p.linear_amplitude() >= JUMP_SCAN;
+                    let mut v = vec![st];
+                    if jump {
+                        v.extend(
+                            impacting_attractors(&p)?
+                                .into_iter()
+                                .filter(|s| s.attracting()),
+                        );
+                    }
+                    v
+                }
+                Err(Error::NoConvergence {
+                    solver: "actuator steady state",
+                    ..
+                }) => Vec::new(),
+                Err(e) => return Err(e),
+            }
+        };
+        let mut out: Vec<DfPoint> = Vec::with_capacity(states.len());
+        for st in &states {
+            let d = to(st);
+            if !out
+                .iter()
+                .any(|o| (o.n - d.n).norm() <= 1e-12 * d.n.norm().max(1e-300))
+            {
+                out.push(d);
+            }
+        }
+        Ok(out)
     }
     /// The same with every coexisting branch.
     pub fn with_every_branch(self) -> Self {
@@ -955,6 +1068,9 @@ impl EngineDf {
 impl Nonlinearity for EngineDf {
     fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
         use crate::actuator::{impacting_attractors, EngineParams};
+        if self.coupling == crate::nonlinearity::Coupling::Identity {
+            return self.identity_branches(sigma, w);
+        }
         use crate::describing::{all_branches, describing_function, of_state};
         let om = w / self.wn;
         let to = |d: crate::describing::DescribingFunction| DfPoint {
@@ -1020,9 +1136,14 @@ impl Nonlinearity for EngineDf {
         k_max: usize,
     ) -> Result<Option<Vec<f64>>> {
         match self.state(sigma, w, branch) {
-            Ok(Some(st)) => Ok(Some(
-                crate::describing::harmonics(&st, self.beta_limit_deg, k_max)?.amplitudes,
-            )),
+            Ok(Some(st)) => Ok(Some(match self.coupling {
+                crate::nonlinearity::Coupling::Sine => {
+                    crate::describing::harmonics(&st, self.beta_limit_deg, k_max)?.amplitudes
+                }
+                crate::nonlinearity::Coupling::Identity => {
+                    harmonics_of_beta(&st, self.beta_limit_deg, k_max)?.amplitudes
+                }
+            })),
             Ok(None) | Err(Error::NoConvergence { .. }) => Ok(None),
             Err(e) => Err(e),
         }

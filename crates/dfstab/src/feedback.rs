@@ -33,7 +33,7 @@ use crate::balance::{DfPoint, EngineDf, LinearPart, Nonlinearity};
 use crate::branch::{BranchKind, BranchLabel};
 use crate::error::{require_finite, Error, Result};
 use crate::lti::{AffineTf, StateSpace};
-use crate::nonlinearity::{Coupling, Element};
+use crate::nonlinearity::Element;
 use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
@@ -293,14 +293,7 @@ impl ElementDf {
                 beta_limit_deg,
                 coupling,
             } => {
-                if coupling != Coupling::Sine {
-                    return Err(Error::invalid(
-                        "coupling",
-                        f64::NAN,
-                        "the engine's describing function is available for `sine` coupling only",
-                    ));
-                }
-                let e = EngineDf::new(xi, wn, beta_limit_deg)?;
+                let e = EngineDf::new(xi, wn, beta_limit_deg)?.with_coupling(coupling);
                 Some(if every_branch {
                     e.with_every_branch()
                 } else {

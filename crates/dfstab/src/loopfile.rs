@@ -64,11 +64,13 @@ gain = 1.0                   # loop gain k (default 1)
 # gain_name = "k"            # how tables and files call it
 
 [nonlinearity]
-kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | rate-limit
+kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | rate-limit | engine
 limit = 1.0                  # saturation breakpoint, dead-zone half-width, hysteresis half-width, backlash half-gap
 # slope = 1.0                # saturation, dead-zone, backlash (default 1)
 # level = 1.0                # relay, relay-hysteresis output level (default 1)
 # rate = 1.0                 # rate-limit: largest output rate, input units per second
+# engine (kind = "engine"): xi, wn (rad/s), beta_limit_deg (default 90) and
+# coupling = "sine"          # u = sin(beta) (default), or "identity": u = beta
 "#;
 
 /// A commented launch-vehicle loop file.
@@ -444,7 +446,7 @@ fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
         "relay-hysteresis" => &["level", "limit"],
         "sine" => &[],
         "rate-limit" => &["rate"],
-        "engine" => &["xi", "wn", "beta_limit_deg"],
+        "engine" => &["xi", "wn", "beta_limit_deg", "coupling"],
         _ => &[],
     };
     if let Some(k) = t.keys().find(|k| !allowed.contains(&k.as_str())) {
@@ -515,12 +517,24 @@ fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
             let xi = required(text, &mut t, sec, "xi")?;
             let wn = required(text, &mut t, sec, "wn")?;
             let beta_limit_deg = number(text, &mut t, "beta_limit_deg")?.unwrap_or(90.0);
-            no_more(text, &t, sec, "kind, xi, wn, beta_limit_deg")?;
+            let coupling = match t.remove("coupling") {
+                None => Coupling::Sine,
+                Some(toml::Value::String(c)) if c == "sine" => Coupling::Sine,
+                Some(toml::Value::String(c)) if c == "identity" => Coupling::Identity,
+                Some(_) => {
+                    return Err(parse_err(
+                        text,
+                        Some("coupling"),
+                        "`coupling` must be \"sine\" (u = sin(beta), the default) or \"identity\" (u = beta)",
+                    ))
+                }
+            };
+            no_more(text, &t, sec, "kind, xi, wn, beta_limit_deg, coupling")?;
             Element::Engine {
                 xi,
                 wn,
                 beta_limit_deg,
-                coupling: Coupling::Sine,
+                coupling,
             }
         }
         other => {

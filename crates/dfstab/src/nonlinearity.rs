@@ -17,7 +17,9 @@ use crate::statics::StaticNonlinearity;
 pub enum Coupling {
     /// `u = sin(beta)`: the thrust of a swivelling engine (the paper's model, eq. (1)-(2)).
     Sine,
-    /// `u = beta`: the small-angle form.
+    /// `u = beta`: the small-angle form (the engine with stops alone; its describing function is
+    /// the fundamental of `beta` over `beta0`, [`crate::describing::fundamental_of_beta`]; loop
+    /// file key `coupling = "identity"`).
     Identity,
 }
 

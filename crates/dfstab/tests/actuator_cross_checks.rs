@@ -149,3 +149,80 @@ fn describing_by_integration_matches_closed_form() {
         }
     }
 }
+
+/// The engine with the identity coupling (`u = beta`, `nonlinearity::Coupling::Identity`): its
+/// describing function, the fundamental of `beta` itself over `beta0`
+/// (`describing::fundamental_of_beta`), against the fundamental of `delta = beta/beta0` of the
+/// event-exact integration, every attracting branch of a grid over all kinds of steady state, to
+/// 1e-8 in amplitude and phase; on the linear branch it is the engine's transfer function
+/// `1/(1 - Omega^2 + 2 j xi Omega)` to rounding, whatever `sigma` and the stop angle.
+#[test]
+fn identity_coupling_df_matches_integration_branch_by_branch() {
+    use dfstab::describing::fundamental_of_beta;
+    let settings = SteadyStateSettings::default();
+    let mut points = Vec::new();
+    for &xi in &[0.2, 0.4, 0.7] {
+        for &om in &[0.3, 0.7, 1.0, 1.2, 2.0] {
+            for &sg in &[0.3, 0.95, 1.02, 1.3, 2.0, 5.0] {
+                points.push((xi, om, sg));
+            }
+        }
+    }
+    // traps of the closed-form test: jump band, symmetry breaking (one-sided), light damping
+    points.extend([
+        (0.4, 1.2, 1.03),
+        (0.4, 0.7, 0.7600),
+        (0.7, 1.0, 1.5),
+        (0.2, 0.3, 1.05),
+        (0.02, 0.12, 1.005),
+        (0.02, 0.15, 1.005),
+        (0.02, 0.16, 1.01),
+        (0.02, 0.13, 1.0),
+        (0.02, 0.15, 1.0),
+    ]);
+    let (mut worst, mut compared) = (0.0f64, 0usize);
+    let mut kinds = std::collections::BTreeSet::new();
+    for (xi, om, sg) in points {
+        let p = EngineParams::new(xi, om, sg).unwrap();
+        for st in all_steady_states(&p).unwrap() {
+            if !st.attracting() || st.branch.side == Some(dfstab::actuator::Stop::Lower) {
+                continue;
+            }
+            let n = fundamental_of_beta(&st, FRAC_PI_2, Quadrature::default()) / (sg * FRAC_PI_2);
+            if st.mode == SteadyKind::Linear {
+                let g = num_complex::Complex64::new(1.0 - om * om, 2.0 * xi * om).inv();
+                for bl in [0.1, 0.7, FRAC_PI_2] {
+                    let nb = fundamental_of_beta(&st, bl, Quadrature::default()) / (sg * bl);
+                    assert!(
+                        (nb - g).norm() < 1e-13 * g.norm(),
+                        "{xi} {om} {sg}: {nb} vs {g}"
+                    );
+                }
+            }
+            let (x0, v0) = st.delta_and_rate(0.0);
+            let orbit = engine_steady_state(xi, om, sg, FRAC_PI_2, [x0, v0], &settings)
+                .unwrap_or_else(|e| panic!("{xi} {om} {sg} {}: {e}", st.branch));
+            let d = orbit.delta_fundamental;
+            let da = (d.amplitude - n.norm()).abs();
+            let mut dp = (d.phase - n.arg()).abs();
+            dp = dp.min(std::f64::consts::TAU - dp);
+            assert!(
+                da < 1e-8 && dp < 1e-8,
+                "{xi} {om} {sg} {}: |N| {} vs {}, arg {} vs {}",
+                st.branch,
+                n.norm(),
+                d.amplitude,
+                n.arg(),
+                d.phase
+            );
+            worst = worst.max(da).max(dp);
+            compared += 1;
+            kinds.insert(format!("{:?}", st.mode));
+        }
+    }
+    eprintln!("identity coupling: compared {compared} branches {kinds:?}: worst {worst:e}");
+    assert!(compared > 60);
+    for k in ["Linear", "Touch", "Dwell", "MultiImpact", "OneSided"] {
+        assert!(kinds.contains(k), "{k} not compared");
+    }
+}

@@ -324,3 +324,66 @@ fn cycle_start_is_on_the_assumed_sine() {
     );
     assert!(l.cycle_start(-1.0, 1.0).is_err());
 }
+
+/// The engine with the identity coupling (`u = beta`) in a loop file (`coupling = "identity"`):
+/// harmonic balance on its describing function (the fundamental of `beta`) and the exact orbit of
+/// the time-domain loop agree where the filter hypothesis holds, as for the sine coupling (the
+/// paper's vehicle at `a0 = 20`, `a1 = 35`, `xi = 0.4`, `wn = 2`, 45-degree stops); a bad
+/// `coupling` value is refused naming the key.
+#[test]
+fn identity_coupling_loop_balance_and_exact_orbit_agree() {
+    use dfstab::nonlinearity::Coupling;
+    use dfstab::orbit::OrbitSettings;
+    use dfstab::time::{orbit::orbit_from_run, sim::simulate, sim::TimeSimSettings};
+    let plant = Vehicle::max_q().plant().unwrap();
+    let l = plant.mul(&Tf::new(Poly::new(vec![20.0, 35.0]), Poly::constant(1.0)).unwrap());
+    let fmt = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let rev = |p: &Poly| p.coeffs().iter().rev().copied().collect::<Vec<f64>>();
+    let text = format!(
+        "[linear]\nnum = [{}]\nden = [{}]\n[nonlinearity]\nkind = \"engine\"\nxi = 0.4\nwn = 2.0\n\
+         beta_limit_deg = 45.0\ncoupling = \"identity\"\n",
+        fmt(&rev(&l.num)),
+        fmt(&rev(&l.den))
+    );
+    let spec = dfstab::loopfile::parse(&text).unwrap();
+    let lp = spec.build().unwrap();
+    assert!(matches!(
+        lp.element,
+        Element::Engine {
+            coupling: Coupling::Identity,
+            ..
+        }
+    ));
+    let case = lp.case(lp.search_box(), false).unwrap();
+    let hb = case
+        .limit_cycles
+        .cycles
+        .iter()
+        .find(|c| c.stability == Stability::Stable)
+        .expect("a stable cycle");
+    let tl = lp.time_loop().unwrap();
+    let mut x0 = vec![0.0; tl.state_len()];
+    x0[0] = 1e-3;
+    let run = simulate(&tl, &x0, 300.0, &TimeSimSettings::default()).unwrap();
+    let o = orbit_from_run(&tl, &run, &OrbitSettings::default()).unwrap();
+    let sigma = o.amplitude / 45f64.to_radians();
+    eprintln!(
+        "identity coupling: HB sigma {} w {}; orbit sigma {sigma} w {} rho {}",
+        hb.sigma, hb.w, o.w, o.spectral_radius
+    );
+    assert!(
+        (sigma / hb.sigma - 1.0).abs() < 0.02,
+        "sigma {sigma} vs {}",
+        hb.sigma
+    );
+    assert!((o.w / hb.w - 1.0).abs() < 0.01, "w {} vs {}", o.w, hb.w);
+    assert!(o.spectral_radius < 1.0);
+    let bad = text.replace("\"identity\"", "\"cosine\"");
+    let err = dfstab::loopfile::parse(&bad).unwrap_err().to_string();
+    assert!(err.contains("coupling"), "{err}");
+}
