@@ -560,7 +560,7 @@ pub fn verify_boundaries(
                     w: p.w,
                     stable,
                 };
-                jobs.push((cfg, pred, c.a0, c.wn, bi, pi, p.branch.clone()));
+                jobs.push((cfg, pred, c.a0, c.wn, bi, pi, p.branch));
             }
         }
     }
@@ -570,7 +570,7 @@ pub fn verify_boundaries(
         .map(|(cfg, pred, a0, wn, bi, pi, label)| {
             cfg.validate()?;
             let mut row = verify_one(cfg, pred, vs)?;
-            row.branch = Some(label.clone());
+            row.branch = Some(*label);
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(k, total);
             Ok(BoundaryVerifyRow {

@@ -262,7 +262,7 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
         if out.len() >= ctx.opts.max_points {
             return Ok((out, BranchEnd::MaxPoints));
         }
-        let saved = (c.tr.label.clone(), c.tr.n_ref);
+        let saved = (c.tr.label, c.tr.n_ref);
         let yp = [y[0] + h * t[0], y[1] + h * t[1], y[2] + h * t[2]];
         let res = correct(c, yp, t, None)?;
         let ok = res.filter(|(yn, _, _)| {
@@ -270,7 +270,7 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
             d <= 2.0 * h
         });
         let Some((yn, jn, its)) = ok else {
-            c.tr.label = saved.0.clone();
+            c.tr.label = saved.0;
             c.tr.n_ref = saved.1;
             if let Some(end) = label_end(c, y, t, h)? {
                 return Ok((out, end));
@@ -299,7 +299,7 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
             let yl = [(1e-9f64).ln(), yn[1], yn[2]];
             if let Some((yl, jl, _)) = correct(c, yl, t, Some(0))? {
                 let f = c.f(yl)?.map_or(f64::NAN, |f| f.norm());
-                let label = c.tr.label.clone();
+                let label = c.tr.label;
                 out.push(point_of(yn, &jn, &label, 0.0));
                 out.push(point_of(yl, &jl, &label, f));
                 return Ok((
@@ -312,7 +312,7 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
             return Ok((out, BranchEnd::Stalled));
         }
         let f = c.f(yn)?.map_or(f64::NAN, |f| f.norm());
-        let label = c.tr.label.clone();
+        let label = c.tr.label;
         out.push(point_of(yn, &jn, &label, f));
         let mut tn = tangent(&jn);
         if tn[0] * t[0] + tn[1] * t[1] + tn[2] * t[2] < 0.0 {
@@ -382,7 +382,7 @@ pub(super) fn trace_both<N: Nonlinearity + ?Sized>(
     y0: [f64; 3],
     j0: [Complex64; 3],
 ) -> Result<Branch> {
-    let label = c.tr.label.clone();
+    let label = c.tr.label;
     let n_ref = c.tr.n_ref;
     let f0 = c.f(y0)?.map_or(f64::NAN, |f| f.norm());
     let p0 = point_of(y0, &j0, &label, f0);

@@ -206,7 +206,7 @@ pub(super) fn newton<'n, N: Nonlinearity + ?Sized>(
             if s > 2.0 * bx.sigma_max || w < 0.5 * bx.w_min || w > 2.0 * bx.w_max || s < 1e-9 {
                 return Ok(None);
             }
-            let saved = (tr.label.clone(), tr.n_ref);
+            let saved = (tr.label, tr.n_ref);
             if let Some(nq) = tr.q(lp, s, w)? {
                 if nq.norm() < q.norm() || lam < 0.05 {
                     u = nu;

@@ -59,7 +59,7 @@ pub(super) fn finish<N: Nonlinearity + ?Sized>(
         beta0_deg: (sigma * tr.nl.beta_limit_rad()).to_degrees(),
         stability,
         paper_rule,
-        branch: d.branch.clone(),
+        branch: d.branch,
         df_attracting: d.attracting,
         residual: (Complex64::new(1.0, 0.0) + d.n * g).norm(),
         jacobian_det: det,
@@ -81,7 +81,7 @@ pub fn growth_rate<N: Nonlinearity + ?Sized>(
     let sigma = lc.sigma + d_sigma;
     let tr = Tracker {
         nl,
-        label: lc.branch.clone(),
+        label: lc.branch,
         n_ref: Complex64::default(),
     };
     let n_at = |w: f64| -> Result<Complex64> {

@@ -569,6 +569,7 @@ impl<const N: usize> EngineSystem<N> for Model<N> {
 ///
 /// Sun Microsystems, fdlibm 5.3, `k_sin.c` (the coefficients `S1`..`S6`).
 #[inline]
+#[allow(clippy::excessive_precision)] // the coefficients keep the digits they were published with
 fn sin_engine(x: f64) -> f64 {
     const S1: f64 = -1.666_666_666_666_663_243_48e-1;
     const S2: f64 = 8.333_333_333_322_489_461_24e-3;
