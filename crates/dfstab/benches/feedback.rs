@@ -6,10 +6,19 @@
 //! Medians recorded 2026-12-15 on the shared 2-core machine (load average about 2.5-3, one other
 //! build running; `--warm-up-time 1 --measurement-time 4`): `loop12_stable_a1_intervals` 14.5 us,
 //! `loop12_harmonic_balance_one_gain` 0.43 ms (table of N built once), `loop12_simulate_300s`
-//! 50.4 ms (13 682 accepted DOP853 steps at rtol 1e-10, 173 events: about 3.7 us a step with the
-//! 16-slot state; the 20 ms target is missed, the step count is set by the accuracy on the 33 rad/s
-//! bending mode and the 50 rad/s filter), `loop12_exact_orbit_from_its_point` 6.9 ms (exact
-//! monodromy with saltation matrices).
+//! 50.4 ms, `loop12_exact_orbit_from_its_point` 6.9 ms (exact monodromy with saltation matrices).
+//!
+//! `loop12_simulate_300s` after the speed work of issue 10 (DOP853 stage sums vectorised over the
+//! components, `A x` and `e = -C x` in one pass over padded columns, a polynomial `sin` on
+//! `|beta| <= pi/4`, `TimeSimSettings::atol` 1e-10 instead of 1e-12: 11 123 accepted steps instead
+//! of 18 583, 364 events), the old and the new binary run alternately at load average 3.9-4.8
+//! (two other engineers building; `--warm-up-time 2 --measurement-time 8`): old 70.8, 73.5,
+//! 66.8 ms, new 24.6, 23.2, 17.1 ms in three rounds (ratios 0.35, 0.32, 0.26; at the 50.4 ms of
+//! the quieter record they put it at 13-18 ms). In two earlier rounds of every bench (load
+//! 3.5-7.5, `--measurement-time 4`): `loop12_stable_a1_intervals` 22.3 / 16.5 us old, 20.7 / 27.3 us new;
+//! `loop12_harmonic_balance_one_gain` 0.65 / 0.45 ms old, 0.60 / 0.77 ms new (untouched code:
+//! the spread is the load); `loop12_exact_orbit_from_its_point` 10.2 / 9.7 ms old, 9.0 / 7.7 ms
+//! new.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};
