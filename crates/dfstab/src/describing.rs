@@ -24,7 +24,7 @@
 //! use dfstab::describing::{all_branches, describing_function};
 //! // xi = 0.4, Omega = 1.2, sigma = 2, 90-degree stops: the dwelling engine lags by about 78 degrees.
 //! let n = describing_function(0.4, 1.2, 2.0, 90.0)?;
-//! assert_eq!(n.branch, "dwell");
+//! assert_eq!(n.branch.to_string(), "dwell");
 //! assert!((n.n_phase_deg + 77.68).abs() < 0.01 && (n.inv_phase_deg - 257.68).abs() < 0.01);
 //! // Tiny sigma: N is the engine's transfer function 1/(1 - Omega^2 + 2 j xi Omega).
 //! let lin = describing_function(0.4, 1.2, 1e-6, 90.0)?;
@@ -117,7 +117,7 @@ pub struct DescribingFunction {
     /// Kind of steady state.
     pub mode: SteadyKind,
     /// Branch label (see [`SteadyState::branch`]).
-    pub branch: String,
+    pub branch: crate::branch::BranchLabel,
     /// Whether that steady state attracts.
     pub attracting: bool,
     /// Whether it is the paper's branch.
@@ -226,12 +226,14 @@ fn nodes(n: usize) -> std::borrow::Cow<'static, [(f64, f64)]> {
 }
 
 /// Visits `(theta, weight, gamma)` at quadrature nodes of every free piece in `pieces`, and rests as
-/// `(start, end, gamma)`.
+/// `(start, end, gamma)`, with `gamma = coupling(beta)` (`sin` for the paper's engine, the identity
+/// for the fundamental of `beta` itself).
 fn integrate_pieces(
     st: &SteadyState,
     pieces: &[Piece],
     beta_l: f64,
     q: Quadrature,
+    coupling: impl Fn(f64) -> f64,
     mut node: impl FnMut(f64, f64, f64, f64),
     mut rest: impl FnMut(f64, f64, f64),
 ) {
@@ -252,7 +254,11 @@ fn integrate_pieces(
                 tau_start,
                 tau_end,
                 stop,
-            } => rest(tau_start * TAU, tau_end * TAU, (stop.sign() * beta_l).sin()),
+            } => rest(
+                tau_start * TAU,
+                tau_end * TAU,
+                coupling(stop.sign() * beta_l),
+            ),
             Piece::Free {
                 tau_start,
                 tau_end,
@@ -296,7 +302,7 @@ fn integrate_pieces(
                         let sw = swm * cwx + cwm * swx;
                         let cw = cwm * cwx - swm * swx;
                         let delta = amp * (st_ * cp2 - ct * sp2) + em * ex * (c1 * cw + c2 * sw);
-                        node(st_, ct, hh * w, (c * delta).sin());
+                        node(st_, ct, hh * w, coupling(c * delta));
                     }
                 }
             }
@@ -323,6 +329,29 @@ pub fn fundamental(st: &SteadyState, beta_l_rad: f64, q: Quadrature) -> Complex6
         let c = beta_l_rad * p.sigma * p.linear_amplitude();
         return Complex64::from_polar(2.0 * bessel_j1(c), -p.linear_phase());
     }
+    fundamental_of_pieces(st, beta_l_rad, q, f64::sin)
+}
+
+/// `a_1 + j b_1` of `beta = beta_l sigma delta` itself: the engine's describing function with the
+/// identity coupling ([`crate::nonlinearity::Coupling::Identity`]) is this over `beta0 =
+/// sigma beta_l`, which depends on `sigma` and `Omega` only (`beta` is homogeneous in the stop
+/// angle). On the linear branch it is `beta0 A e^{-j phi}` with `A e^{-j phi}` the engine's
+/// response (eq. (A9)): `N` is then the engine's transfer function, exactly.
+pub fn fundamental_of_beta(st: &SteadyState, beta_l_rad: f64, q: Quadrature) -> Complex64 {
+    let p = &st.params;
+    if st.mode == SteadyKind::Linear {
+        let c = beta_l_rad * p.sigma * p.linear_amplitude();
+        return Complex64::from_polar(c, -p.linear_phase());
+    }
+    fundamental_of_pieces(st, beta_l_rad, q, |b| b)
+}
+
+fn fundamental_of_pieces(
+    st: &SteadyState,
+    beta_l_rad: f64,
+    q: Quadrature,
+    coupling: impl Fn(f64) -> f64,
+) -> Complex64 {
     let (pieces, factor) = pieces_for(st);
     let (mut sa, mut sb) = (0.0, 0.0);
     let (mut ra, mut rb) = (0.0, 0.0);
@@ -331,6 +360,7 @@ pub fn fundamental(st: &SteadyState, beta_l_rad: f64, q: Quadrature) -> Complex6
         pieces,
         beta_l_rad,
         q,
+        coupling,
         |s, c, w, g| {
             sa += w * g * s;
             sb += w * g * c;
@@ -366,7 +396,7 @@ fn from_fundamental(st: &SteadyState, beta_limit_deg: f64, f: Complex64) -> Desc
         sigma: p.sigma,
         beta_limit_deg,
         mode: st.mode,
-        branch: st.branch.clone(),
+        branch: st.branch,
         attracting: st.attracting(),
         paper_branch: st.paper_branch,
         n_mag: mag,
@@ -408,7 +438,7 @@ fn quasi_static(p: &EngineParams, beta_limit_deg: f64) -> Result<DescribingFunct
         sigma: p.sigma,
         beta_limit_deg: bl,
         mode,
-        branch: crate::quasistatic::branch_label(p).to_string(),
+        branch: crate::quasistatic::branch_label(p),
         attracting: true,
         paper_branch: true,
         n_mag: mag,
@@ -514,6 +544,25 @@ pub fn grid_with(
 /// Harmonic content of `gamma` up to `k_max` (>= 2) for a steady state: mean, `gamma_k`, the largest
 /// higher harmonic and the largest even one (eq. (8); even ones vanish only on symmetric orbits).
 pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<HarmonicContent> {
+    harmonics_with(st, beta_limit_deg, k_max, f64::sin)
+}
+
+/// [`harmonics`] of `beta` itself (the identity coupling): `gamma_k` are then the harmonic
+/// amplitudes of the engine angle, rad.
+pub fn harmonics_of_beta(
+    st: &SteadyState,
+    beta_limit_deg: f64,
+    k_max: usize,
+) -> Result<HarmonicContent> {
+    harmonics_with(st, beta_limit_deg, k_max, |b| b)
+}
+
+fn harmonics_with(
+    st: &SteadyState,
+    beta_limit_deg: f64,
+    k_max: usize,
+    coupling: impl Fn(f64) -> f64 + Copy,
+) -> Result<HarmonicContent> {
     let bl = validate_beta_limit(beta_limit_deg)?.to_radians();
     validate_beta0(st.params.sigma, bl)?;
     let k_max = k_max.max(2);
@@ -530,7 +579,7 @@ pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<
             let mid = (j as f64 + 0.5) * h;
             for &(x, w) in gl.iter() {
                 let t = mid + 0.5 * h * x;
-                let g = (bl * p.sigma * amp * (t - phi2).sin()).sin();
+                let g = coupling(bl * p.sigma * amp * (t - phi2).sin());
                 let (s, c) = t.sin_cos();
                 accumulate(&mut a, &mut b, s, c, 0.5 * h * w * g);
             }
@@ -542,6 +591,7 @@ pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<
             &st.pieces,
             bl,
             Quadrature::default(),
+            coupling,
             |s, c, w, g| accumulate(&mut a, &mut b, s, c, w * g),
             |t0, t1, g| rests.push((t0, t1, g)),
         );
@@ -759,7 +809,7 @@ pub fn branch_map(
             let all = all_branches(xi, om, sg, beta_limit_deg)?;
             let att: Vec<&DescribingFunction> = all
                 .iter()
-                .filter(|b| b.attracting && !b.branch.ends_with("-lower"))
+                .filter(|b| b.attracting && b.branch.side != Some(crate::actuator::Stop::Lower))
                 .collect();
             let lin = att.iter().any(|b| b.mode == SteadyKind::Linear);
             let imp = att.iter().any(|b| b.mode != SteadyKind::Linear);
@@ -936,6 +986,10 @@ pub struct EngineDf {
     pub beta_limit_deg: f64,
     /// Use every coexisting steady state, not only the default one.
     pub every_branch: bool,
+    /// What the engine drives: `gamma = sin(beta)` (the paper's, [`EngineDf::new`]) or `beta`
+    /// itself ([`EngineDf::with_coupling`]; then `N` is the fundamental of `beta` over `beta0`,
+    /// [`fundamental_of_beta`], on the same steady states and branches).
+    pub coupling: crate::nonlinearity::Coupling,
 }
 
 impl EngineDf {
@@ -949,7 +1003,66 @@ impl EngineDf {
             wn,
             beta_limit_deg,
             every_branch: false,
+            coupling: crate::nonlinearity::Coupling::Sine,
         })
+    }
+    /// The same with another coupling.
+    pub fn with_coupling(self, coupling: crate::nonlinearity::Coupling) -> Self {
+        EngineDf { coupling, ..self }
+    }
+
+    /// [`Nonlinearity::branches`] with the identity coupling: the steady states and their order
+    /// are those of the sine coupling's branches (the default state, with the attracting impacting
+    /// states of the jump band; or every state, attracting paper branch first, equal `N` once),
+    /// and `N = fundamental_of_beta / beta0`.
+    fn identity_branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
+        use crate::actuator::{
+            all_steady_states, impacting_attractors, steady_state, EngineParams,
+        };
+        let bl = self.beta_limit_deg.to_radians();
+        let p = EngineParams::new(self.xi, w / self.wn, sigma)?;
+        let to = |st: &crate::actuator::SteadyState| DfPoint {
+            n: fundamental_of_beta(st, bl, Quadrature::default()) / (sigma * bl),
+            branch: st.branch,
+            attracting: st.attracting(),
+        };
+        let states = if self.every_branch {
+            let mut all = all_steady_states(&p)?;
+            all.sort_by_key(|d| (!(d.attracting() && d.paper_branch), !d.attracting()));
+            all
+        } else {
+            match steady_state(&p) {
+                Ok(st) => {
+                    let jump =
+                        st.mode == SteadyKind::Linear && sigma * p.linear_amplitude() >= JUMP_SCAN;
+                    let mut v = vec![st];
+                    if jump {
+                        v.extend(
+                            impacting_attractors(&p)?
+                                .into_iter()
+                                .filter(|s| s.attracting()),
+                        );
+                    }
+                    v
+                }
+                Err(Error::NoConvergence {
+                    solver: "actuator steady state",
+                    ..
+                }) => Vec::new(),
+                Err(e) => return Err(e),
+            }
+        };
+        let mut out: Vec<DfPoint> = Vec::with_capacity(states.len());
+        for st in &states {
+            let d = to(st);
+            if !out
+                .iter()
+                .any(|o| (o.n - d.n).norm() <= 1e-12 * d.n.norm().max(1e-300))
+            {
+                out.push(d);
+            }
+        }
+        Ok(out)
     }
     /// The same with every coexisting branch.
     pub fn with_every_branch(self) -> Self {
@@ -962,7 +1075,7 @@ impl EngineDf {
         &self,
         sigma: f64,
         w: f64,
-        branch: &str,
+        branch: &crate::branch::BranchLabel,
     ) -> Result<Option<crate::actuator::SteadyState>> {
         use crate::actuator::{all_steady_states, steady_state, EngineParams};
         let p = EngineParams::new(self.xi, w / self.wn, sigma)?;
@@ -972,15 +1085,15 @@ impl EngineDf {
             Some(steady_state(&p)?)
         };
         match default {
-            Some(st) if st.branch == branch => Ok(Some(st)),
+            Some(st) if st.branch == *branch => Ok(Some(st)),
             // the default mode's other branches are the jump band's attractors (cheap searches,
             // any damping)
             Some(_) => Ok(crate::actuator::impacting_attractors(&p)?
                 .into_iter()
-                .find(|s| s.branch == branch)),
+                .find(|s| s.branch == *branch)),
             None => Ok(all_steady_states(&p)?
                 .into_iter()
-                .find(|s| s.branch == branch)),
+                .find(|s| s.branch == *branch)),
         }
     }
 }
@@ -988,6 +1101,9 @@ impl EngineDf {
 impl Nonlinearity for EngineDf {
     fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
         use crate::actuator::{impacting_attractors, EngineParams};
+        if self.coupling == crate::nonlinearity::Coupling::Identity {
+            return self.identity_branches(sigma, w);
+        }
         use crate::describing::{all_branches, describing_function, of_state};
         let om = w / self.wn;
         let to = |d: crate::describing::DescribingFunction| DfPoint {
@@ -1002,7 +1118,8 @@ impl Nonlinearity for EngineDf {
                     // Below `MIN_ENUMERATION_OMEGA` the jump scan is refused for its cost; there
                     // an impacting attractor can coexist with the linear response only within
                     // O(Omega) of grazing (see `crate::quasistatic`).
-                    if first.branch != "linear"
+                    if first.branch
+                        != crate::branch::BranchLabel::of(crate::branch::BranchKind::Linear)
                         || om < crate::actuator::MIN_ENUMERATION_OMEGA
                         || sigma * EngineParams::new(self.xi, om, sigma)?.linear_amplitude()
                             < JUMP_SCAN
@@ -1052,12 +1169,12 @@ impl Nonlinearity for EngineDf {
         &self,
         sigma: f64,
         w: f64,
-        branch: &str,
+        branch: &crate::branch::BranchLabel,
         k_max: usize,
     ) -> Result<Option<Vec<f64>>> {
         let p = crate::actuator::EngineParams::new(self.xi, w / self.wn, sigma)?;
         if !self.every_branch && crate::quasistatic::applies(&p) {
-            return Ok((branch == crate::quasistatic::branch_label(&p)).then_some(
+            return Ok((*branch == crate::quasistatic::branch_label(&p)).then_some(
                 crate::quasistatic::harmonic_amplitudes(
                     &p,
                     validate_beta_limit(self.beta_limit_deg)?.to_radians(),
@@ -1066,9 +1183,14 @@ impl Nonlinearity for EngineDf {
             ));
         }
         match self.state(sigma, w, branch) {
-            Ok(Some(st)) => Ok(Some(
-                crate::describing::harmonics(&st, self.beta_limit_deg, k_max)?.amplitudes,
-            )),
+            Ok(Some(st)) => Ok(Some(match self.coupling {
+                crate::nonlinearity::Coupling::Sine => {
+                    crate::describing::harmonics(&st, self.beta_limit_deg, k_max)?.amplitudes
+                }
+                crate::nonlinearity::Coupling::Identity => {
+                    harmonics_of_beta(&st, self.beta_limit_deg, k_max)?.amplitudes
+                }
+            })),
             Ok(None) | Err(Error::NoConvergence { .. }) => Ok(None),
             Err(e) => Err(e),
         }

@@ -30,9 +30,10 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 use crate::balance::{DfPoint, EngineDf, LinearPart, Nonlinearity};
+use crate::branch::{BranchKind, BranchLabel};
 use crate::error::{require_finite, Error, Result};
 use crate::lti::{AffineTf, StateSpace};
-use crate::nonlinearity::{Coupling, Element};
+use crate::nonlinearity::Element;
 use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
@@ -292,14 +293,7 @@ impl ElementDf {
                 beta_limit_deg,
                 coupling,
             } => {
-                if coupling != Coupling::Sine {
-                    return Err(Error::invalid(
-                        "coupling",
-                        f64::NAN,
-                        "the engine's describing function is available for `sine` coupling only",
-                    ));
-                }
-                let e = EngineDf::new(xi, wn, beta_limit_deg)?;
+                let e = EngineDf::new(xi, wn, beta_limit_deg)?.with_coupling(coupling);
                 Some(if every_branch {
                     e.with_every_branch()
                 } else {
@@ -349,7 +343,7 @@ impl Nonlinearity for ElementDf {
                 }
                 Ok(vec![DfPoint {
                     n: element.describing_function(sigma)?,
-                    branch: element.kind().name().to_string(),
+                    branch: BranchLabel::of(BranchKind::Static(element.kind())),
                     attracting: true,
                 }])
             }
@@ -357,7 +351,7 @@ impl Nonlinearity for ElementDf {
                 let rl = crate::ratelimit::RateLimiter::new(rate)?;
                 Ok(vec![DfPoint {
                     n: rl.describing_function(sigma, w)?,
-                    branch: "rate-limit".to_string(),
+                    branch: BranchLabel::of(BranchKind::RateLimit),
                     attracting: true,
                 }])
             }
@@ -372,7 +366,7 @@ impl Nonlinearity for ElementDf {
         &self,
         sigma: f64,
         w: f64,
-        branch: &str,
+        branch: &BranchLabel,
         k_max: usize,
     ) -> Result<Option<Vec<f64>>> {
         if let Some(e) = &self.engine {

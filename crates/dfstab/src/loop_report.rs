@@ -161,7 +161,7 @@ pub struct DfSample {
     /// Phase of `-1/N`, degrees in `(-360, 0]`.
     pub inv_phase_deg: f64,
     /// Branch label.
-    pub branch: String,
+    pub branch: crate::branch::BranchLabel,
     /// Whether the steady state is attracting.
     pub attracting: bool,
 }
@@ -217,7 +217,7 @@ pub struct CyclePoint {
     /// Stability by harmonic balance.
     pub stability: Stability,
     /// Describing-function branch.
-    pub branch: String,
+    pub branch: crate::branch::BranchLabel,
     /// `|L(jw)|`.
     pub mag: f64,
     /// Phase of `L(jw)`, degrees, on the sheet of the drawn curve at the loop's gain.

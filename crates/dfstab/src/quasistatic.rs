@@ -45,6 +45,7 @@
 //! thrust vectoring", NASA TN, 1965: eqs. (3), (4), (9) and Appendix A, eqs. (A9)-(A11).
 
 use crate::actuator::{EngineParams, SteadyKind};
+use crate::branch::{BranchKind, BranchLabel};
 use crate::error::Result;
 use num_complex::Complex64;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -74,11 +75,11 @@ pub fn kind(p: &EngineParams) -> SteadyKind {
 }
 
 /// The branch label of the limit's steady state (as [`crate::actuator::SteadyState::branch`]).
-pub fn branch_label(p: &EngineParams) -> &'static str {
-    match kind(p) {
-        SteadyKind::Dwell => "dwell",
-        _ => "touch",
-    }
+pub fn branch_label(p: &EngineParams) -> BranchLabel {
+    BranchLabel::of(match kind(p) {
+        SteadyKind::Dwell => BranchKind::Dwell,
+        _ => BranchKind::Touch,
+    })
 }
 
 /// Sine coefficients `b_k`, `k = 1..=k_max`, of `g(u) = sin(beta_l sat(y sin u))` over one period

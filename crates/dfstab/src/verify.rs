@@ -161,7 +161,7 @@ pub struct VerifyRow {
     /// Unstable predictions: the outcomes below and above the threshold.
     pub threshold_outcomes: Option<(Outcome, Outcome)>,
     /// Describing-function branch of the prediction, when it came from [`verify_balance`].
-    pub branch: Option<String>,
+    pub branch: Option<crate::branch::BranchLabel>,
     /// The exact periodic orbit of the simulated motion ([`crate::orbit`]), with its Floquet
     /// multipliers: for a stable prediction the orbit near the end of the run (Newton from its
     /// last section crossing; for a run that does not settle, the unstable orbit it wanders
@@ -435,8 +435,10 @@ pub struct BoundaryVerifyRow {
     pub branch_index: usize,
     /// Index of the point along the branch.
     pub point_index: usize,
-    /// Describing-function branch label of the point (`touch`, `dwell`, ...).
-    pub df_branch: String,
+    /// Describing-function branch label of the point (`touch`, `dwell`, ...); `None` (written as
+    /// an empty string) for a prediction given by hand.
+    #[serde(serialize_with = "crate::branch::serialize_or_empty")]
+    pub df_branch: Option<crate::branch::BranchLabel>,
     /// Unstable points: `threshold_sigma / sigma_predicted - 1` (the bisection's basin boundary
     /// against the predicted saddle amplitude).
     pub threshold_error: Option<f64>,
@@ -583,7 +585,7 @@ pub fn verify_boundary_curves(
                     w: p.w,
                     stable,
                 };
-                jobs.push((cfg, pred, c.a0, c.wn, bi, pi, p.branch.clone()));
+                jobs.push((cfg, pred, c.a0, c.wn, bi, pi, p.branch));
             }
         }
     }
@@ -593,7 +595,7 @@ pub fn verify_boundary_curves(
         .map(|(cfg, pred, a0, wn, bi, pi, label)| {
             cfg.validate()?;
             let mut row = verify_one(cfg, pred, vs)?;
-            row.branch = Some(label.clone());
+            row.branch = Some(*label);
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(k, total);
             Ok(BoundaryVerifyRow {
@@ -601,7 +603,7 @@ pub fn verify_boundary_curves(
                 wn: *wn,
                 branch_index: *bi,
                 point_index: *pi,
-                df_branch: label.clone(),
+                df_branch: Some(*label),
                 threshold_error: row.threshold_sigma.map(|t| t / pred.sigma - 1.0),
                 row,
             })
@@ -659,7 +661,7 @@ pub struct LoopVerifyRow {
     /// Whether harmonic balance calls the cycle stable.
     pub predicted_stable: bool,
     /// Describing-function branch of the prediction.
-    pub branch: String,
+    pub branch: crate::branch::BranchLabel,
     /// The verdict (as [`verify`]'s).
     pub verdict: Agreement,
     /// Stable predictions: the run from the linearised cycle ([`Loop::cycle_start`]).
@@ -923,7 +925,7 @@ pub fn verify_loop(
 fn verify_loop_one(
     l: &Loop,
     (sigma, w, stable): (f64, f64, bool),
-    branch: &str,
+    branch: &crate::branch::BranchLabel,
     scale: f64,
     settings: &LoopVerifySettings,
 ) -> Result<LoopVerifyRow> {
@@ -936,7 +938,7 @@ fn verify_loop_one(
         predicted_sigma: sigma,
         predicted_w: w,
         predicted_stable: stable,
-        branch: branch.to_string(),
+        branch: *branch,
         verdict: Agreement::NoThreshold,
         simulated: None,
         amplitude_error: None,

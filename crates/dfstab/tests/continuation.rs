@@ -555,7 +555,10 @@ fn forced_engine_flip_and_period_doubled_branch() {
         all_steady_states(&EngineParams::new(xi, om, sigma).unwrap())
             .unwrap()
             .into_iter()
-            .find(|s| s.branch.starts_with("one-sided-upper"))
+            .find(|s| {
+                s.branch.kind == dfstab::branch::BranchKind::OneSided
+                    && s.branch.side == Some(dfstab::actuator::Stop::Upper)
+            })
             .expect("a one-sided orbit")
     };
     // The closed-form flip: the one-sided orbit's multiplier through -1.

@@ -168,7 +168,7 @@ fn engine_nonlinearity_answers_for_a_very_fast_engine() {
     // near grazing the linear default has no jump scan below the enumeration floor
     let lin = e.branches(0.99, 1.0).unwrap();
     assert_eq!(lin.len(), 1);
-    assert_eq!(lin[0].branch, "linear");
+    assert_eq!(lin[0].branch.to_string(), "linear");
 }
 
 fn bessel_j1(x: f64) -> f64 {

@@ -322,7 +322,7 @@ pub fn gain_phase_data(
                 num(p.amplitude),
                 num(p.inv_mag),
                 num(p.inv_phase_deg),
-                p.branch.clone(),
+                p.branch.to_string(),
             ]);
         }
     }
@@ -576,7 +576,7 @@ pub fn df_data(dfl: &[DfLine]) -> Option<Table> {
                     num(p.w),
                     num(p.amplitude),
                     num(p.sigma),
-                    p.branch.clone(),
+                    p.branch.to_string(),
                     p.attracting.to_string(),
                     num(p.n.re),
                     num(p.n.im),
@@ -692,7 +692,7 @@ pub fn cycles_data(
                 num(l.sigma * scale),
                 num(l.w),
                 enum_name(l.stability),
-                l.branch.clone(),
+                l.branch.to_string(),
             ]);
         }
     }
@@ -705,7 +705,7 @@ pub fn cycles_data(
                     num(p.sigma * scale),
                     num(p.w),
                     enum_name(p.stability),
-                    p.branch.clone(),
+                    p.branch.to_string(),
                 ]);
             }
         }

@@ -46,7 +46,7 @@ pub struct CurvePoint {
     /// Limit-cycle stability at fixed `a1` (Jacobian sign).
     pub stability: Stability,
     /// Describing-function branch.
-    pub branch: String,
+    pub branch: BranchLabel,
     /// `|Q|` (log form of eq. (28)) at the point.
     pub residual: f64,
 }
@@ -166,14 +166,19 @@ pub(super) fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
     Some(x)
 }
 
-pub(super) fn point_of(y: [f64; 3], j: &[Complex64; 3], label: &str, res: f64) -> CurvePoint {
+pub(super) fn point_of(
+    y: [f64; 3],
+    j: &[Complex64; 3],
+    label: &BranchLabel,
+    res: f64,
+) -> CurvePoint {
     let det = j[0].re * j[1].im - j[0].im * j[1].re;
     CurvePoint {
         a1: y[2] * A_SCALE,
         sigma: y[0].exp(),
         w: y[1].exp(),
         stability: classify(det, j[0].norm() * j[1].norm()),
-        branch: label.to_string(),
+        branch: *label,
         residual: res,
     }
 }
@@ -244,20 +249,20 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
     y0: [f64; 3],
     j0: [Complex64; 3],
     dir: f64,
-    start_label: &str,
+    start_label: &BranchLabel,
 ) -> Result<(Vec<CurvePoint>, BranchEnd)> {
     let mut out = Vec::new();
     let (mut y, mut j) = (y0, j0);
     let mut t = tangent(&j);
     t = [t[0] * dir, t[1] * dir, t[2] * dir];
     let mut h = ctx.opts.h_max * 0.25;
-    c.tr.label = start_label.to_string();
+    c.tr.label = *start_label;
     let a_max = ctx.opts.a1_max / A_SCALE;
     loop {
         if out.len() >= ctx.opts.max_points {
             return Ok((out, BranchEnd::MaxPoints));
         }
-        let saved = (c.tr.label.clone(), c.tr.n_ref);
+        let saved = (c.tr.label, c.tr.n_ref);
         let yp = [y[0] + h * t[0], y[1] + h * t[1], y[2] + h * t[2]];
         let res = correct(c, yp, t, None)?;
         let ok = res.filter(|(yn, _, _)| {
@@ -265,7 +270,7 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
             d <= 2.0 * h
         });
         let Some((yn, jn, its)) = ok else {
-            c.tr.label = saved.0.clone();
+            c.tr.label = saved.0;
             c.tr.n_ref = saved.1;
             if let Some(end) = label_end(c, y, t, h)? {
                 return Ok((out, end));
@@ -294,7 +299,7 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
             let yl = [(1e-9f64).ln(), yn[1], yn[2]];
             if let Some((yl, jl, _)) = correct(c, yl, t, Some(0))? {
                 let f = c.f(yl)?.map_or(f64::NAN, |f| f.norm());
-                let label = c.tr.label.clone();
+                let label = c.tr.label;
                 out.push(point_of(yn, &jn, &label, 0.0));
                 out.push(point_of(yl, &jl, &label, f));
                 return Ok((
@@ -307,7 +312,7 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
             return Ok((out, BranchEnd::Stalled));
         }
         let f = c.f(yn)?.map_or(f64::NAN, |f| f.norm());
-        let label = c.tr.label.clone();
+        let label = c.tr.label;
         out.push(point_of(yn, &jn, &label, f));
         let mut tn = tangent(&jn);
         if tn[0] * t[0] + tn[1] * t[1] + tn[2] * t[2] < 0.0 {
@@ -377,7 +382,7 @@ pub(super) fn trace_both<N: Nonlinearity + ?Sized>(
     y0: [f64; 3],
     j0: [Complex64; 3],
 ) -> Result<Branch> {
-    let label = c.tr.label.clone();
+    let label = c.tr.label;
     let n_ref = c.tr.n_ref;
     let f0 = c.f(y0)?.map_or(f64::NAN, |f| f.norm());
     let p0 = point_of(y0, &j0, &label, f0);
@@ -468,10 +473,10 @@ pub fn boundary_branches<N: Nonlinearity + ?Sized>(
         .map(|c| c.a1)
         .collect();
     let mut branches: Vec<Branch> = Vec::new();
-    let mk = |label: &str, n_ref: Complex64| Cont {
+    let mk = |label: &BranchLabel, n_ref: Complex64| Cont {
         tr: Tracker {
             nl: table.nl,
-            label: label.to_string(),
+            label: *label,
             n_ref,
         },
         base,
