@@ -47,7 +47,10 @@ fn err(e: Error) -> PyErr {
         inner = source;
     }
     match inner {
-        Error::InvalidParameter { .. } | Error::Vehicle(_) | Error::LoopFile { .. } => {
+        Error::InvalidParameter { .. }
+        | Error::Vehicle(_)
+        | Error::LoopFile { .. }
+        | Error::InputFile { .. } => {
             PyValueError::new_err(e.to_string())
         }
         Error::NoConvergence { .. } => ConvergenceError::new_err(e.to_string()),

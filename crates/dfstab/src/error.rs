@@ -33,6 +33,18 @@ pub enum Error {
         /// What is wrong, naming the key.
         detail: String,
     },
+    /// An input file (physical data, a study file, a table of flight conditions) could not be
+    /// used: what it is, the line where the file shows the problem, and what is wrong (naming the
+    /// key).
+    #[error("{what}{}: {detail}", line.map(|l| format!(" line {l}")).unwrap_or_default())]
+    InputFile {
+        /// Which kind of file (`study file`, `physical data`, `flight conditions`).
+        what: &'static str,
+        /// 1-based line of the offending key or table, when known.
+        line: Option<usize>,
+        /// What is wrong, naming the key.
+        detail: String,
+    },
     /// An error with what was being computed when it happened.
     #[error("{what}: {source}")]
     Context {

@@ -82,6 +82,7 @@ pub mod nonlinearity;
 pub mod ode;
 pub mod orbit;
 pub mod paper;
+pub mod physical;
 pub mod plant;
 pub mod poly;
 pub mod ratelimit;
