@@ -64,6 +64,12 @@ enum Command {
     /// Reproduce the paper: every figure as SVG and PNG, the data as CSV, results.json and a
     /// self-contained index.html with the comparison against the paper's numbers.
     Report(commands::report::Args),
+    /// Trade study over flight conditions, dispersions and a gain grid (a study file): tidy rows
+    /// (CSV, Parquet), summary, region figures and a page; --shard K/N (or a Slurm array) for one
+    /// share of the cases.
+    Study(commands::study::Args),
+    /// Combine the shards of a study (DIR/shards/) into the files of an unsharded run.
+    Merge(commands::merge::Args),
 }
 
 fn main() {
@@ -92,6 +98,8 @@ fn main() {
         Command::LimitCycles(a) => commands::limit_cycles::run(a),
         Command::Boundaries(a) => commands::boundaries::run(a),
         Command::Report(a) => commands::report::run(a),
+        Command::Study(a) => commands::study::run(a),
+        Command::Merge(a) => commands::merge::run(a),
     };
     if let Err(err) = result {
         common::exit_with(err);

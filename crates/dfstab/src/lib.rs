@@ -54,6 +54,14 @@
 //! 15. [`time`]: the general loop in the time domain: every element's modes, events and resets, the
 //!     simulation with outcome detection, and exact periodic orbits with Floquet multipliers.
 //!
+//! # Real vehicles and trade studies
+//!
+//! 16. [`physical`]: the eight coefficients from physical data (mass, inertia, speed, density,
+//!     thrust, drag, c.g. and gimbal stations, and the body's slender-body cross-section `S(x)`).
+//! 17. [`study`]: flight conditions along a trajectory, dispersions (Monte Carlo with a fixed seed,
+//!     or corners), a gain grid and the analyses of every case, each reproducible from its index;
+//!     deterministic shards for clusters (`dfstab study`, `dfstab merge`).
+//!
 //! [`paper`] is the reproduction driver behind `dfstab report`: every figure's data and the
 //! comparison with the numbers the paper states.
 //!
@@ -89,6 +97,7 @@ pub mod ratelimit;
 pub mod roots;
 pub mod simulate;
 pub mod statics;
+pub mod study;
 pub mod tf;
 pub mod time;
 pub mod vehicle;

@@ -13,6 +13,11 @@ pub struct Args {
     template: bool,
     #[command(flatten)]
     vehicle: VehicleArg,
+    /// Compute the coefficients from physical data (TOML: mass, pitch_inertia, velocity,
+    /// density, thrust, drag, control_thrust, cg_station, gimbal_station, stations, radii; SI
+    /// units; see examples/studies/max-q-physical.toml) and show them.
+    #[arg(long, value_name = "FILE", conflicts_with = "vehicle")]
+    from_physical: Option<std::path::PathBuf>,
     /// Output format for --show.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -20,7 +25,16 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let v = args.vehicle.load()?;
+    let v = match &args.from_physical {
+        Some(path) => {
+            use anyhow::Context;
+            let text = crate::limits::read_input(path, "physical data")?;
+            dfstab::physical::PhysicalData::from_toml_str(&text)
+                .and_then(|p| p.vehicle())
+                .with_context(|| format!("physical data {}", path.display()))?
+        }
+        None => args.vehicle.load()?,
+    };
     if args.template {
         return common::print(&v.to_toml_template());
     }

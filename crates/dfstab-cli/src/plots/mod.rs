@@ -29,6 +29,7 @@
 
 pub mod figures;
 pub mod font;
+pub mod study;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -383,7 +384,7 @@ pub fn render_all(r: &Results, tick: &(dyn Fn(&str) + Sync)) -> anyhow::Result<V
 }
 
 /// Encodes an RGB8 buffer as PNG.
-fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> anyhow::Result<Vec<u8>> {
+pub(crate) fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> anyhow::Result<Vec<u8>> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, w, h);
