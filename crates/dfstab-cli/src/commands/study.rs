@@ -559,31 +559,54 @@ fn summary_text(s: &Summary, files: &[PathBuf]) -> String {
         s.samples,
         s.conditions.first().map_or(0, |c| c.gains.len())
     );
+    let axis = match s.axis {
+        dfstab::study::GainAxis::A0 => "a0",
+        dfstab::study::GainAxis::Mu => "mu",
+    };
+    let nx = s.a1_values.len();
     for c in &s.conditions {
-        let region: Vec<String> = c
-            .gains
-            .iter()
-            .filter(|g| g.in_region)
-            .map(|g| format!("({}, {})", fnum(g.a0), fnum(g.a1)))
-            .collect();
         t.push_str(&format!(
-            "  {} (t = {} s): {} of {} gain sets cycle-free up to sigma = {} in every sample{}{}\n",
+            "  {} (t = {} s): {} of {} gain sets cycle-free up to sigma = {} in every sample{}\n",
             c.name,
             c.time,
             c.gains_in_region,
             c.gains.len(),
             s.amplitude,
-            if region.is_empty() {
-                String::new()
-            } else {
-                format!(" (a0, a1): {}", region.join(" "))
-            },
             if c.errors > 0 {
-                format!("; {} cases failed", c.errors)
+                format!(" ({} cases failed)", c.errors)
             } else {
                 String::new()
             }
         ));
+        for (i, v) in s.axis_values.iter().enumerate() {
+            // Runs of consecutive a1 values in the region.
+            let row = &c.gains[i * nx..(i + 1) * nx];
+            let mut runs = Vec::new();
+            let mut j = 0;
+            while j < nx {
+                if row[j].in_region {
+                    let k0 = j;
+                    while j + 1 < nx && row[j + 1].in_region {
+                        j += 1;
+                    }
+                    runs.push(if k0 == j {
+                        fnum(s.a1_values[k0])
+                    } else {
+                        format!("{}-{}", fnum(s.a1_values[k0]), fnum(s.a1_values[j]))
+                    });
+                }
+                j += 1;
+            }
+            t.push_str(&format!(
+                "    {axis} = {}: a1 {}\n",
+                fnum(*v),
+                if runs.is_empty() {
+                    "none".to_string()
+                } else {
+                    runs.join(", ")
+                }
+            ));
+        }
     }
     t.push_str("wrote");
     for f in files {

@@ -50,28 +50,31 @@ where
         .margin(16)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(0f64..nx as f64, 0f64..ny as f64)?;
+        .build_cartesian_2d(-0.5f64..nx as f64 - 0.5, -0.5f64..ny as f64 - 0.5)?;
     let a1 = s.a1_values.clone();
     let ax = s.axis_values.clone();
     let fmt = |v: f64| {
         let t = format!("{v:.3}");
         t.trim_end_matches('0').trim_end_matches('.').to_string()
     };
+    // Cells are centred on their grid index; label only the indices.
+    let at = |v: &[f64], x: f64| {
+        let i = x.round();
+        if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < v.len() {
+            fmt(v[i as usize])
+        } else {
+            String::new()
+        }
+    };
     chart
         .configure_mesh()
         .disable_mesh()
         .x_desc("rate gain a1, s")
         .y_desc(ylabel)
-        .x_labels(nx.min(12))
-        .y_labels(ny.min(12))
-        .x_label_formatter(&|x| {
-            let i = (x.floor() as usize).min(nx.saturating_sub(1));
-            fmt(a1[i])
-        })
-        .y_label_formatter(&|y| {
-            let i = (y.floor() as usize).min(ny.saturating_sub(1));
-            fmt(ax[i])
-        })
+        .x_labels(nx.min(12) + 1)
+        .y_labels(ny.min(12) + 1)
+        .x_label_formatter(&|x| at(&a1, *x))
+        .y_label_formatter(&|y| at(&ax, *y))
         .label_style((FAMILY, 14))
         .axis_desc_style((FAMILY, 16))
         .draw()?;
@@ -83,14 +86,14 @@ where
             0.0
         };
         Rectangle::new(
-            [(j as f64, i as f64), (j as f64 + 1.0, i as f64 + 1.0)],
+            [(j as f64 - 0.5, i as f64 - 0.5), (j as f64 + 0.5, i as f64 + 0.5)],
             colour(share, gs.in_region).filled(),
         )
     }))?;
     chart.draw_series(c.gains.iter().enumerate().map(|(g, _)| {
         let (i, j) = (g / nx, g % nx);
         Rectangle::new(
-            [(j as f64, i as f64), (j as f64 + 1.0, i as f64 + 1.0)],
+            [(j as f64 - 0.5, i as f64 - 0.5), (j as f64 + 0.5, i as f64 + 0.5)],
             WHITE.stroke_width(1),
         )
     }))?;
