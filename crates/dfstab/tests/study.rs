@@ -1,0 +1,238 @@
+//! Studies (`dfstab::study`): every case reproducible from its index alone (any chunking, any
+//! thread count), shards that partition the cases, dispersions that draw what they say, study
+//! files whose errors name the key and line, and case rows that agree with the analyses run
+//! directly.
+
+use dfstab::study::dispersion::{deviations, Method};
+use dfstab::study::run::{evaluate_case, run_cases, CaseRow, Summary};
+use dfstab::study::Study;
+
+const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/studies");
+
+fn reader(p: &str) -> dfstab::Result<String> {
+    std::fs::read_to_string(format!("{DIR}/{p}")).map_err(|e| dfstab::Error::InputFile {
+        what: "test",
+        line: None,
+        detail: e.to_string(),
+    })
+}
+
+fn small() -> Study {
+    Study::parse(&std::fs::read_to_string(format!("{DIR}/small.toml")).unwrap(), &reader).unwrap()
+}
+
+fn rows(study: &Study, range: std::ops::Range<u64>, chunk: u64) -> Vec<CaseRow> {
+    let mut out = Vec::new();
+    run_cases(study, range, chunk, &mut |r| {
+        out.extend(r);
+        Ok(true)
+    })
+    .unwrap();
+    out
+}
+
+/// Rows compared bit for bit (NaN-safe through `Debug`, which prints the exact float).
+fn same(a: &[CaseRow], b: &[CaseRow]) -> bool {
+    format!("{a:?}") == format!("{b:?}")
+}
+
+#[test]
+fn every_case_is_reproducible_from_its_index_alone() {
+    let s = small();
+    assert_eq!(s.total_cases(), 60);
+    let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+    let one = pool(1).install(|| rows(&s, 0..60, 256));
+    let two = pool(2).install(|| rows(&s, 0..60, 7));
+    assert!(same(&one, &two));
+    for c in [0u64, 13, 29, 30, 59] {
+        let alone = evaluate_case(&s, c).unwrap();
+        assert!(same(&[alone], &one[c as usize..c as usize + 1]), "case {c}");
+    }
+    // Shards of any count partition the cases in order.
+    for n in [1u64, 2, 7, 60, 61] {
+        let mut all = Vec::new();
+        for k in 1..=n {
+            all.extend(rows(&s, s.shard(k, n).unwrap(), 5));
+        }
+        assert!(same(&all, &one), "{n} shards");
+    }
+    assert!(s.shard(0, 3).is_err() && s.shard(4, 3).is_err());
+}
+
+#[test]
+fn nominal_rows_agree_with_the_analyses_run_directly() {
+    use dfstab::balance::{SearchBox, Verdict};
+    use dfstab::feedback::Loop;
+    let s = small();
+    let all = rows(&s, 0..s.total_cases(), 64);
+    let mut checked = 0;
+    for r in all.iter().filter(|r| r.sample == 0) {
+        let c = &s.conditions[r.condition as usize];
+        let v = match &c.base {
+            dfstab::study::Base::Coefficients(v) => v.clone(),
+            dfstab::study::Base::Physical(p) => p.vehicle().unwrap(),
+        };
+        let e = s.engine;
+        // Linear: the exact stable set of the paper's loop (linear::stable_set).
+        let set = dfstab::linear::stable_set(
+            &v.plant().unwrap(),
+            &dfstab::linear::LoopParams::new(e.xi, e.wn, r.a0).unwrap(),
+        );
+        let iv = set.stable_a1.iter().find(|iv| iv.contains(r.a1));
+        assert_eq!(r.a1_low, iv.map(|iv| iv.lo), "{r:?}");
+        // Limit cycles: a fresh table and search per case.
+        let l = Loop::lester(&v, r.a0, r.a1, e.xi, e.wn, e.beta_limit_deg).unwrap();
+        let case = l.case(SearchBox::default(), false).unwrap();
+        let name = match case.verdict {
+            Verdict::Stable => "stable",
+            Verdict::StableBelow { .. } => "stable_below",
+            Verdict::StableLimitCycle { .. } => "stable_limit_cycle",
+            Verdict::Divergent => "divergent",
+        };
+        assert_eq!(r.verdict.as_deref(), Some(name), "{r:?}");
+        assert_eq!(r.cycles, Some(case.limit_cycles.cycles.len() as u32));
+        assert_eq!(r.linear_stable, case.linearly_stable);
+        checked += 1;
+    }
+    assert_eq!(checked, 12);
+}
+
+#[test]
+fn corners_take_every_corner_once_and_sample_zero_is_nominal() {
+    let s = small();
+    assert_eq!(s.samples(), 5);
+    let mut seen: Vec<Vec<f64>> = (1..5)
+        .map(|k| deviations(&s.dispersions, s.method, s.seed, k).unwrap())
+        .collect();
+    seen.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    assert_eq!(
+        seen,
+        vec![vec![-0.2, -0.1], vec![-0.2, 0.1], vec![0.2, -0.1], vec![0.2, 0.1]]
+    );
+    assert_eq!(deviations(&s.dispersions, s.method, s.seed, 0).unwrap(), vec![0.0, 0.0]);
+    // The dispersed values in the rows are the nominal ones scaled (relative mode).
+    let r = evaluate_case(&s, 6).unwrap(); // condition 0, sample 1, gain 0
+    let nominal = match &s.conditions[0].base {
+        dfstab::study::Base::Physical(p) => p.vehicle().unwrap(),
+        _ => unreachable!(),
+    };
+    let d = deviations(&s.dispersions, s.method, s.seed, 1).unwrap();
+    assert_eq!(r.values[0], nominal.pitch_stiffness * (1.0 + d[0]));
+    assert_eq!(r.values[1], nominal.control_moment * (1.0 + d[1]));
+}
+
+#[test]
+fn monte_carlo_samples_stay_in_bounds_and_repeat_exactly() {
+    let text = std::fs::read_to_string(format!("{DIR}/ascent.toml")).unwrap();
+    let s = Study::parse(&text, &reader).unwrap();
+    assert_eq!(s.method, Method::MonteCarlo { cases: 16 });
+    assert_eq!(s.total_cases(), 3 * 17 * 40);
+    for k in 1..=16 {
+        let d = deviations(&s.dispersions, s.method, s.seed, k).unwrap();
+        assert_eq!(d, deviations(&s.dispersions, s.method, s.seed, k).unwrap());
+        for (x, disp) in d.iter().zip(&s.dispersions) {
+            let (lo, hi) = disp.distribution.bounds();
+            assert!((lo..=hi).contains(x), "{x} outside [{lo}, {hi}]");
+        }
+    }
+    let other_seed = deviations(&s.dispersions, s.method, s.seed + 1, 1).unwrap();
+    assert_ne!(other_seed, deviations(&s.dispersions, s.method, s.seed, 1).unwrap());
+}
+
+#[test]
+fn the_summary_region_is_the_set_of_gains_whose_every_case_is_cycle_free() {
+    let s = small();
+    let all = rows(&s, 0..s.total_cases(), 64);
+    let mut sum = Summary::new(&s);
+    for r in all.iter().rev() {
+        sum.add(&s, r); // in reverse: the summary does not depend on the order
+    }
+    sum.finish();
+    let mut fwd = Summary::new(&s);
+    for r in &all {
+        fwd.add(&s, r);
+    }
+    fwd.finish();
+    assert_eq!(sum, fwd);
+    for (ci, c) in sum.conditions.iter().enumerate() {
+        for (g, gs) in c.gains.iter().enumerate() {
+            let mine: Vec<&CaseRow> = all
+                .iter()
+                .filter(|r| {
+                    let k = s.case_key(r.case);
+                    k.condition == ci && k.gain == g
+                })
+                .collect();
+            assert_eq!(mine.len(), 5);
+            assert_eq!(gs.in_region, mine.iter().all(|r| r.cycle_free));
+            let w = gs.worst.as_ref().unwrap();
+            assert!(mine.iter().any(|r| r.case == w.case));
+            if mine.iter().any(|r| r.verdict.as_deref() == Some("divergent")) {
+                assert_eq!(w.outcome, "divergent");
+            }
+        }
+    }
+}
+
+fn err_of(text: &str) -> String {
+    Study::parse(text, &reader).unwrap_err().to_string()
+}
+
+#[test]
+fn study_file_errors_name_the_key_and_line() {
+    let base = std::fs::read_to_string(format!("{DIR}/small.toml")).unwrap();
+    // Unknown key (line of the key).
+    let e = err_of(&base.replace("wn = 3.0", "wn = 3.0\nwm = 3.0"));
+    assert!(e.contains("wm") && e.contains("line 9"), "{e}");
+    let e = err_of(&base.replace("amplitude = 1.0", "amplitude = 1.0\nlinera = true"));
+    assert!(e.contains("linera"), "{e}");
+    // Empty ranges.
+    let e = err_of(&base.replace("a1 = [6.0, 20.0, 40.0]", "a1 = { from = 6.0, to = 40.0, count = 0 }"));
+    assert!(e.contains("`a1`") && e.contains("empty range") && e.contains("line 13"), "{e}");
+    let e = err_of(&base.replace("a1 = [6.0, 20.0, 40.0]", "a1 = { from = 40.0, to = 6.0, count = 3 }"));
+    assert!(e.contains("`a1`") && e.contains("empty range"), "{e}");
+    let e = err_of(&base.replace("a0 = [5.0, 20.0]", "a0 = []"));
+    assert!(e.contains("`a0`") && e.contains("empty"), "{e}");
+    let e = err_of(&base.replace("low = -0.1\nhigh = 0.1", "low = 0.1\nhigh = 0.1"));
+    assert!(e.contains("control_moment") && e.contains("empty range"), "{e}");
+    // Dispersions without bounds.
+    let e = err_of(&base.replacen("low = -0.2\n", "", 1));
+    assert!(e.contains("dispersion[0]") && e.contains("`low`") && e.contains("line 21"), "{e}");
+    let e = err_of(&base.replacen("high = 0.1\n", "", 1));
+    assert!(e.contains("dispersion[1]") && e.contains("`high`"), "{e}");
+    let e = err_of(&base.replacen("\"uniform\"", "\"normal\"", 1));
+    assert!(e.contains("`sd`"), "{e}");
+    // Unknown parameter, method, both a0 and mu.
+    let e = err_of(&base.replace("\"control_moment\"", "\"control_momnet\""));
+    assert!(e.contains("control_momnet"), "{e}");
+    let e = err_of(&base.replace("\"corners\"", "\"latin-hypercube\""));
+    assert!(e.contains("method") && e.contains("latin-hypercube"), "{e}");
+    let e = err_of(&base.replace("a0 = [5.0, 20.0]", "a0 = [5.0]\nmu = [1.0]"));
+    assert!(e.contains("mu"), "{e}");
+    // A condition without data, with both.
+    let e = err_of(&base.replace("physical_file = \"max-q-physical.toml\"", ""));
+    assert!(e.contains("condition[0]") && e.contains("line 33"), "{e}");
+}
+
+#[test]
+fn conditions_from_a_csv_table() {
+    let csv = "# t, the eight coefficients\n\
+               time,name,normal_damping,normal_attitude,normal_attitude_rate,control_force,pitch_normal_rate,pitch_stiffness,pitch_damping,control_moment\n\
+               62,max-q,-8.955e-3,1036,-6.92,42.7,-9.764e-6,-0.1992,-2.655e-2,7.29e-2\n\
+               140,burnout,-1.5e-3,2150,-1.9,105,-2.6e-6,-0.052,-7.5e-3,0.185\n";
+    let c = dfstab::study::parse_conditions_csv(csv, None).unwrap();
+    assert_eq!(c.len(), 2);
+    assert_eq!(c[1].name, "burnout");
+    match &c[0].base {
+        dfstab::study::Base::Coefficients(v) => {
+            assert_eq!(v.values(), dfstab::vehicle::Vehicle::max_q().values())
+        }
+        _ => panic!(),
+    }
+    let e = dfstab::study::parse_conditions_csv(&csv.replace("140,burnout,", "140,burnout,x"), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 4") && e.contains("normal_damping"), "{e}");
+    let e = dfstab::study::parse_conditions_csv("time,mass\n1,2\n", None).unwrap_err().to_string();
+    assert!(e.contains("missing column"), "{e}");
+}
