@@ -111,19 +111,51 @@ fn fixtures(dir: &Path) {
     // Study files (issue 13): a good one to break.
     let st = "name = \"s\"\n[engine]\nxi = 0.4\nwn = 3.0\nbeta_limit_deg = 45.0\n[gains]\na0 = [5.0]\na1 = [6.0, 20.0]\n[dispersions]\nmethod = \"corners\"\n[[dispersion]]\nparameter = \"pitch_stiffness\"\ndistribution = \"uniform\"\nlow = -0.2\nhigh = 0.2\n[[condition]]\ntime = 1.0\nvehicle = { normal_damping = -8.955e-3, normal_attitude = 1036.0, normal_attitude_rate = -6.92, control_force = 42.7, pitch_normal_rate = -9.764e-6, pitch_stiffness = -0.1992, pitch_damping = -2.655e-2, control_moment = 7.29e-2 }\n";
     w("study.toml", st.as_bytes());
-    w("study-typo.toml", st.replace("wn = 3.0", "wn = 3.0\nwm = 3.0").as_bytes());
+    w(
+        "study-typo.toml",
+        st.replace("wn = 3.0", "wn = 3.0\nwm = 3.0").as_bytes(),
+    );
     w(
         "study-empty-range.toml",
-        st.replace("a1 = [6.0, 20.0]", "a1 = { from = 6.0, to = 20.0, count = 0 }")
+        st.replace(
+            "a1 = [6.0, 20.0]",
+            "a1 = { from = 6.0, to = 20.0, count = 0 }",
+        )
+        .as_bytes(),
+    );
+    w(
+        "study-empty-list.toml",
+        st.replace("a0 = [5.0]", "a0 = []").as_bytes(),
+    );
+    w(
+        "study-no-bounds.toml",
+        st.replace("low = -0.2\n", "").as_bytes(),
+    );
+    w(
+        "study-bad-param.toml",
+        st.replace("\"pitch_stiffness\"", "\"pitch_stifness\"")
             .as_bytes(),
     );
-    w("study-empty-list.toml", st.replace("a0 = [5.0]", "a0 = []").as_bytes());
-    w("study-no-bounds.toml", st.replace("low = -0.2\n", "").as_bytes());
-    w("study-bad-param.toml", st.replace("\"pitch_stiffness\"", "\"pitch_stifness\"").as_bytes());
-    w("study-physical-param.toml", st.replace("\"pitch_stiffness\"", "\"mass\"").as_bytes());
-    w("study-no-condition.toml", st.split("[[condition]]").next().unwrap().as_bytes());
-    w("study-missing-csv.toml", st.replace("[[condition]]", "conditions = \"nowhere.csv\"\n[[condition]]").as_bytes());
-    w("study-nan.toml", st.replace("xi = 0.4", "xi = nan").as_bytes());
+    w(
+        "study-physical-param.toml",
+        st.replace("\"pitch_stiffness\"", "\"mass\"").as_bytes(),
+    );
+    w(
+        "study-no-condition.toml",
+        st.split("[[condition]]").next().unwrap().as_bytes(),
+    );
+    w(
+        "study-missing-csv.toml",
+        st.replace(
+            "[[condition]]",
+            "conditions = \"nowhere.csv\"\n[[condition]]",
+        )
+        .as_bytes(),
+    );
+    w(
+        "study-nan.toml",
+        st.replace("xi = 0.4", "xi = nan").as_bytes(),
+    );
     w("plain-file", b"not a folder");
     std::fs::create_dir(dir.join("a-dir")).unwrap();
     std::fs::create_dir(dir.join("foreign")).unwrap();
@@ -584,20 +616,50 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["study", "@study-empty-range.toml", "--out", "o"], "a1"),
         (&["study", "@study-empty-list.toml", "--out", "o"], "a0"),
         (&["study", "@study-no-bounds.toml", "--out", "o"], "low"),
-        (&["study", "@study-bad-param.toml", "--out", "o"], "pitch_stifness"),
-        (&["study", "@study-physical-param.toml", "--out", "o"], "mass"),
-        (&["study", "@study-no-condition.toml", "--out", "o"], "flight conditions"),
-        (&["study", "@study-missing-csv.toml", "--out", "o"], "nowhere.csv"),
+        (
+            &["study", "@study-bad-param.toml", "--out", "o"],
+            "pitch_stifness",
+        ),
+        (
+            &["study", "@study-physical-param.toml", "--out", "o"],
+            "mass",
+        ),
+        (
+            &["study", "@study-no-condition.toml", "--out", "o"],
+            "flight conditions",
+        ),
+        (
+            &["study", "@study-missing-csv.toml", "--out", "o"],
+            "nowhere.csv",
+        ),
         (&["study", "@study-nan.toml", "--out", "o"], "xi"),
         (&["study", "@missing.toml", "--out", "o"], "missing.toml"),
         (&["study", "@a-dir", "--out", "o"], "directory"),
-        (&["study", "@study.toml", "--out", "o", "--shard", "0/3"], "--shard"),
-        (&["study", "@study.toml", "--out", "o", "--shard", "4/3"], "--shard"),
-        (&["study", "@study.toml", "--out", "o", "--shard", "x"], "--shard"),
-        (&["study", "@study.toml", "--out", "@plain-file"], "plain-file"),
+        (
+            &["study", "@study.toml", "--out", "o", "--shard", "0/3"],
+            "--shard",
+        ),
+        (
+            &["study", "@study.toml", "--out", "o", "--shard", "4/3"],
+            "--shard",
+        ),
+        (
+            &["study", "@study.toml", "--out", "o", "--shard", "x"],
+            "--shard",
+        ),
+        (
+            &["study", "@study.toml", "--out", "@plain-file"],
+            "plain-file",
+        ),
         (&["merge", "@a-dir"], "shards"),
-        (&["vehicle", "--from-physical", "@missing.toml"], "missing.toml"),
-        (&["vehicle", "--from-physical", "@study.toml"], "physical data"),
+        (
+            &["vehicle", "--from-physical", "@missing.toml"],
+            "missing.toml",
+        ),
+        (
+            &["vehicle", "--from-physical", "@study.toml"],
+            "physical data",
+        ),
         (&["report", "--quiet", "--out", "."], "cannot be replaced"),
         (
             &["report", "--quiet", "--out", "@a-dir/.."],

@@ -49,15 +49,29 @@ const FILES: [&str; 8] = [
 
 fn assert_same(a: &Path, b: &Path) {
     for f in FILES {
-        let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap());
-        assert!(x == y, "{f} differs between {} and {}", a.display(), b.display());
+        let (x, y) = (
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+        );
+        assert!(
+            x == y,
+            "{f} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
     }
 }
 
 fn run_unsharded(dir: &Path, threads: &str) {
     let s = study_file();
     ok(
-        &["study", s.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--quiet"],
+        &[
+            "study",
+            s.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ],
         &[("RAYON_NUM_THREADS", threads)],
     );
 }
@@ -99,7 +113,9 @@ fn sharded_and_unsharded_runs_are_byte_identical_on_1_and_2_threads() {
     let csv = std::fs::read_to_string(base.join("cases.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 61);
-    assert!(lines[0].starts_with("case,condition,time,sample,a0,a1,pitch_stiffness,control_moment,"));
+    assert!(
+        lines[0].starts_with("case,condition,time,sample,a0,a1,pitch_stiffness,control_moment,")
+    );
     for (i, l) in lines[1..].iter().enumerate() {
         assert!(l.starts_with(&format!("{i},")), "{l}");
     }
@@ -185,10 +201,18 @@ fn a_resubmitted_array_redoes_only_the_missing_shards() {
             ],
         ));
     }
-    assert!(said[0].contains("shard 1/3: complete") && said[0].contains("skipped"), "{}", said[0]);
+    assert!(
+        said[0].contains("shard 1/3: complete") && said[0].contains("skipped"),
+        "{}",
+        said[0]
+    );
     assert!(said[1].contains("shard 2/3: cases"), "{}", said[1]);
     assert!(said[2].contains("shard 3/3: complete"), "{}", said[2]);
-    assert_eq!((stamp(1), stamp(3)), (t1, t3), "complete shards were rewritten");
+    assert_eq!(
+        (stamp(1), stamp(3)),
+        (t1, t3),
+        "complete shards were rewritten"
+    );
     ok(&["merge", d.to_str().unwrap()], &[]);
     let whole = t.path().join("whole");
     run_unsharded(&whole, "2");
@@ -202,7 +226,11 @@ fn slurm_variables_that_do_not_fit_are_refused() {
     let d = t.path().join("out");
     let out = dfstab(
         &["study", s.to_str().unwrap(), "--out", d.to_str().unwrap()],
-        &[("SLURM_ARRAY_TASK_ID", "5"), ("SLURM_ARRAY_TASK_MIN", "0"), ("SLURM_ARRAY_TASK_COUNT", "4")],
+        &[
+            ("SLURM_ARRAY_TASK_ID", "5"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ],
     );
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
@@ -226,12 +254,20 @@ fn parquet_reads_back_with_the_csv_values() {
     let header: Vec<String> = rdr.headers().unwrap().iter().map(str::to_string).collect();
     let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
     let f = std::fs::File::open(d.join("cases.parquet")).unwrap();
-    let reader = ParquetRecordBatchReaderBuilder::try_new(f).unwrap().build().unwrap();
+    let reader = ParquetRecordBatchReaderBuilder::try_new(f)
+        .unwrap()
+        .build()
+        .unwrap();
     let mut n = 0usize;
     let mut checked = 0usize;
     for batch in reader {
         let batch = batch.unwrap();
-        let names: Vec<String> = batch.schema().fields().iter().map(|f| f.name().clone()).collect();
+        let names: Vec<String> = batch
+            .schema()
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect();
         assert_eq!(names, header);
         for i in 0..batch.num_rows() {
             let row = &rows[n + i];
@@ -245,7 +281,13 @@ fn parquet_reads_back_with_the_csv_values() {
                 }
                 if let Some(a) = any.downcast_ref::<Float64Array>() {
                     let want: f64 = cell.parse().unwrap();
-                    assert_eq!(a.value(i).to_bits(), want.to_bits(), "{} {}", header[j], cell);
+                    assert_eq!(
+                        a.value(i).to_bits(),
+                        want.to_bits(),
+                        "{} {}",
+                        header[j],
+                        cell
+                    );
                 } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
                     assert_eq!(a.value(i).to_string(), cell);
                 } else if let Some(a) = any.downcast_ref::<UInt32Array>() {

@@ -50,9 +50,7 @@ fn err(e: Error) -> PyErr {
         Error::InvalidParameter { .. }
         | Error::Vehicle(_)
         | Error::LoopFile { .. }
-        | Error::InputFile { .. } => {
-            PyValueError::new_err(e.to_string())
-        }
+        | Error::InputFile { .. } => PyValueError::new_err(e.to_string()),
         Error::NoConvergence { .. } => ConvergenceError::new_err(e.to_string()),
         Error::Numerical { .. } | Error::Context { .. } => PyRuntimeError::new_err(e.to_string()),
     }

@@ -62,12 +62,20 @@ pub const INCH: f64 = 0.0254;
 /// disperses).
 pub const PARAMS: [(&str, &str, &str); 9] = [
     ("mass", "kg", "vehicle mass m"),
-    ("pitch_inertia", "kg m^2", "pitch moment of inertia I about the c.g."),
+    (
+        "pitch_inertia",
+        "kg m^2",
+        "pitch moment of inertia I about the c.g.",
+    ),
     ("velocity", "m/s", "flight speed V"),
     ("density", "kg/m^3", "air density rho"),
     ("thrust", "N", "thrust T_b that is not vectored"),
     ("drag", "N", "drag D"),
-    ("control_thrust", "N", "thrust T_c of the swivelling control engine"),
+    (
+        "control_thrust",
+        "N",
+        "thrust T_c of the swivelling control engine",
+    ),
     ("cg_station", "m", "centre-of-gravity station"),
     ("gimbal_station", "m", "engine gimbal station"),
 ];
@@ -165,10 +173,7 @@ fn check_body(stations: &[f64], radii: &[f64]) -> Result<()> {
         return Err(Error::invalid(
             "radii",
             radii.len() as f64,
-            format!(
-                "needs one radius per station ({} stations)",
-                stations.len()
-            ),
+            format!("needs one radius per station ({} stations)", stations.len()),
         ));
     }
     for (i, &x) in stations.iter().enumerate() {

@@ -18,7 +18,11 @@ fn reader(p: &str) -> dfstab::Result<String> {
 }
 
 fn small() -> Study {
-    Study::parse(&std::fs::read_to_string(format!("{DIR}/small.toml")).unwrap(), &reader).unwrap()
+    Study::parse(
+        &std::fs::read_to_string(format!("{DIR}/small.toml")).unwrap(),
+        &reader,
+    )
+    .unwrap()
 }
 
 fn rows(study: &Study, range: std::ops::Range<u64>, chunk: u64) -> Vec<CaseRow> {
@@ -40,7 +44,12 @@ fn same(a: &[CaseRow], b: &[CaseRow]) -> bool {
 fn every_case_is_reproducible_from_its_index_alone() {
     let s = small();
     assert_eq!(s.total_cases(), 60);
-    let pool = |n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
     let one = pool(1).install(|| rows(&s, 0..60, 256));
     let two = pool(2).install(|| rows(&s, 0..60, 7));
     assert!(same(&one, &two));
@@ -107,9 +116,17 @@ fn corners_take_every_corner_once_and_sample_zero_is_nominal() {
     seen.sort_by(|a, b| a.partial_cmp(b).unwrap());
     assert_eq!(
         seen,
-        vec![vec![-0.2, -0.1], vec![-0.2, 0.1], vec![0.2, -0.1], vec![0.2, 0.1]]
+        vec![
+            vec![-0.2, -0.1],
+            vec![-0.2, 0.1],
+            vec![0.2, -0.1],
+            vec![0.2, 0.1]
+        ]
     );
-    assert_eq!(deviations(&s.dispersions, s.method, s.seed, 0).unwrap(), vec![0.0, 0.0]);
+    assert_eq!(
+        deviations(&s.dispersions, s.method, s.seed, 0).unwrap(),
+        vec![0.0, 0.0]
+    );
     // The dispersed values in the rows are the nominal ones scaled (relative mode).
     let r = evaluate_case(&s, 6).unwrap(); // condition 0, sample 1, gain 0
     let nominal = match &s.conditions[0].base {
@@ -136,7 +153,10 @@ fn monte_carlo_samples_stay_in_bounds_and_repeat_exactly() {
         }
     }
     let other_seed = deviations(&s.dispersions, s.method, s.seed + 1, 1).unwrap();
-    assert_ne!(other_seed, deviations(&s.dispersions, s.method, s.seed, 1).unwrap());
+    assert_ne!(
+        other_seed,
+        deviations(&s.dispersions, s.method, s.seed, 1).unwrap()
+    );
 }
 
 #[test]
@@ -167,7 +187,10 @@ fn the_summary_region_is_the_set_of_gains_whose_every_case_is_cycle_free() {
             assert_eq!(gs.in_region, mine.iter().all(|r| r.cycle_free));
             let w = gs.worst.as_ref().unwrap();
             assert!(mine.iter().any(|r| r.case == w.case));
-            if mine.iter().any(|r| r.verdict.as_deref() == Some("divergent")) {
+            if mine
+                .iter()
+                .any(|r| r.verdict.as_deref() == Some("divergent"))
+            {
                 assert_eq!(w.outcome, "divergent");
             }
         }
@@ -187,17 +210,32 @@ fn study_file_errors_name_the_key_and_line() {
     let e = err_of(&base.replace("amplitude = 1.0", "amplitude = 1.0\nlinera = true"));
     assert!(e.contains("linera"), "{e}");
     // Empty ranges.
-    let e = err_of(&base.replace("a1 = [6.0, 20.0, 40.0]", "a1 = { from = 6.0, to = 40.0, count = 0 }"));
-    assert!(e.contains("`a1`") && e.contains("empty range") && e.contains("line 13"), "{e}");
-    let e = err_of(&base.replace("a1 = [6.0, 20.0, 40.0]", "a1 = { from = 40.0, to = 6.0, count = 3 }"));
+    let e = err_of(&base.replace(
+        "a1 = [6.0, 20.0, 40.0]",
+        "a1 = { from = 6.0, to = 40.0, count = 0 }",
+    ));
+    assert!(
+        e.contains("`a1`") && e.contains("empty range") && e.contains("line 13"),
+        "{e}"
+    );
+    let e = err_of(&base.replace(
+        "a1 = [6.0, 20.0, 40.0]",
+        "a1 = { from = 40.0, to = 6.0, count = 3 }",
+    ));
     assert!(e.contains("`a1`") && e.contains("empty range"), "{e}");
     let e = err_of(&base.replace("a0 = [5.0, 20.0]", "a0 = []"));
     assert!(e.contains("`a0`") && e.contains("empty"), "{e}");
     let e = err_of(&base.replace("low = -0.1\nhigh = 0.1", "low = 0.1\nhigh = 0.1"));
-    assert!(e.contains("control_moment") && e.contains("empty range"), "{e}");
+    assert!(
+        e.contains("control_moment") && e.contains("empty range"),
+        "{e}"
+    );
     // Dispersions without bounds.
     let e = err_of(&base.replacen("low = -0.2\n", "", 1));
-    assert!(e.contains("dispersion[0]") && e.contains("`low`") && e.contains("line 21"), "{e}");
+    assert!(
+        e.contains("dispersion[0]") && e.contains("`low`") && e.contains("line 21"),
+        "{e}"
+    );
     let e = err_of(&base.replacen("high = 0.1\n", "", 1));
     assert!(e.contains("dispersion[1]") && e.contains("`high`"), "{e}");
     let e = err_of(&base.replacen("\"uniform\"", "\"normal\"", 1));
@@ -229,10 +267,13 @@ fn conditions_from_a_csv_table() {
         }
         _ => panic!(),
     }
-    let e = dfstab::study::parse_conditions_csv(&csv.replace("140,burnout,", "140,burnout,x"), None)
+    let e =
+        dfstab::study::parse_conditions_csv(&csv.replace("140,burnout,", "140,burnout,x"), None)
+            .unwrap_err()
+            .to_string();
+    assert!(e.contains("line 4") && e.contains("normal_damping"), "{e}");
+    let e = dfstab::study::parse_conditions_csv("time,mass\n1,2\n", None)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("line 4") && e.contains("normal_damping"), "{e}");
-    let e = dfstab::study::parse_conditions_csv("time,mass\n1,2\n", None).unwrap_err().to_string();
     assert!(e.contains("missing column"), "{e}");
 }

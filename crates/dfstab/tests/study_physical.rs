@@ -84,7 +84,10 @@ fn appendix_b_from_physical_data_to_the_printed_digits() {
         "/../../examples/studies/max-q-physical.toml"
     ))
     .unwrap();
-    let v = PhysicalData::from_toml_str(&text).unwrap().vehicle().unwrap();
+    let v = PhysicalData::from_toml_str(&text)
+        .unwrap()
+        .vehicle()
+        .unwrap();
     let paper = Vehicle::max_q();
     for (k, ((g, w), h)) in v
         .values()
@@ -108,13 +111,21 @@ fn physical_files_name_bad_keys_and_lines() {
                 stations = [0.0, 2.0]\nradii = [1.0, 0.0]\nmas = 3.0\n";
     let e = PhysicalData::from_toml_str(text).unwrap_err().to_string();
     assert!(e.contains("line 12") && e.contains("mas"), "{e}");
-    let e = PhysicalData::from_toml_str(&text.replace("mas = 3.0\n", "").replace("mass = 1.0", "mass = -1.0"))
-        .unwrap_err()
-        .to_string();
+    let e = PhysicalData::from_toml_str(
+        &text
+            .replace("mas = 3.0\n", "")
+            .replace("mass = 1.0", "mass = -1.0"),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("`mass`"), "{e}");
-    let e = PhysicalData::from_toml_str(&text.replace("mas = 3.0\n", "").replace("gimbal_station = 0.0", "gimbal_station = 1.0"))
-        .unwrap_err()
-        .to_string();
+    let e = PhysicalData::from_toml_str(
+        &text
+            .replace("mas = 3.0\n", "")
+            .replace("gimbal_station = 0.0", "gimbal_station = 1.0"),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("gimbal_station"), "{e}");
 }
 

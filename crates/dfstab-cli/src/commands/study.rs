@@ -16,7 +16,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
-use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
+use arrow_array::{
+    ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
+};
 use arrow_schema::{DataType, Field, Schema};
 use dfstab::study::run::{run_cases, CaseRow, Summary};
 use dfstab::study::Study;
@@ -86,11 +88,14 @@ impl Sources {
     fn study(&self) -> Result<Study> {
         let files = self.files.clone();
         Ok(Study::parse(&self.study, &|p: &str| {
-            files.get(p).cloned().ok_or_else(|| dfstab::Error::InputFile {
-                what: "study file",
-                line: None,
-                detail: format!("file `{p}` is not among the shard's recorded sources"),
-            })
+            files
+                .get(p)
+                .cloned()
+                .ok_or_else(|| dfstab::Error::InputFile {
+                    what: "study file",
+                    line: None,
+                    detail: format!("file `{p}` is not among the shard's recorded sources"),
+                })
         })?)
     }
 }
@@ -360,7 +365,9 @@ fn batch(schema: &Arc<Schema>, rows: &[CaseRow], n_values: usize) -> Result<Reco
     };
     let mut cols: Vec<ArrayRef> = vec![
         Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.case))),
-        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.condition))),
+        Arc::new(UInt32Array::from_iter_values(
+            rows.iter().map(|r| r.condition),
+        )),
         f64s(&|r| r.time),
         Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.sample))),
         f64s(&|r| r.a0),
@@ -370,14 +377,22 @@ fn batch(schema: &Arc<Schema>, rows: &[CaseRow], n_values: usize) -> Result<Reco
         cols.push(f64s(&|r| r.values[k]));
     }
     cols.extend([
-        Arc::new(rows.iter().map(|r| r.linear_stable).collect::<BooleanArray>()) as ArrayRef,
+        Arc::new(
+            rows.iter()
+                .map(|r| r.linear_stable)
+                .collect::<BooleanArray>(),
+        ) as ArrayRef,
         of64(&|r| r.a1_low),
         of64(&|r| r.a1_high),
         Arc::new(rows.iter().map(|r| r.cycles).collect::<UInt32Array>()) as ArrayRef,
         strs(&|r| r.verdict.clone()),
         of64(&|r| r.verdict_sigma),
         of64(&|r| r.verdict_w),
-        Arc::new(rows.iter().map(|r| Some(r.cycle_free)).collect::<BooleanArray>()) as ArrayRef,
+        Arc::new(
+            rows.iter()
+                .map(|r| Some(r.cycle_free))
+                .collect::<BooleanArray>(),
+        ) as ArrayRef,
         strs(&|r| r.verify.clone()),
         strs(&|r| r.error.clone()),
     ]);
@@ -440,7 +455,9 @@ impl<'a> Final<'a> {
             self.pending.push(r);
             if self.pending.len() == PARQUET_BATCH {
                 let b = batch(&self.schema, &self.pending, n)?;
-                self.parquet.write(&b).context("cannot write cases.parquet")?;
+                self.parquet
+                    .write(&b)
+                    .context("cannot write cases.parquet")?;
                 self.pending.clear();
             }
         }
@@ -459,7 +476,9 @@ impl<'a> Final<'a> {
         }
         if !self.pending.is_empty() {
             let b = batch(&self.schema, &self.pending, self.study.dispersions.len())?;
-            self.parquet.write(&b).context("cannot write cases.parquet")?;
+            self.parquet
+                .write(&b)
+                .context("cannot write cases.parquet")?;
         }
         let sink = self
             .parquet
@@ -648,7 +667,11 @@ fn read_manifest(path: &Path) -> Result<Manifest> {
     let m: Manifest = serde_json::from_str(&text)
         .with_context(|| format!("shard manifest {} is not valid", path.display()))?;
     if m.format != FORMAT {
-        bail!("shard manifest {}: unknown format `{}`", path.display(), m.format);
+        bail!(
+            "shard manifest {}: unknown format `{}`",
+            path.display(),
+            m.format
+        );
     }
     Ok(m)
 }
@@ -694,7 +717,9 @@ pub fn run(args: &Args) -> Result<()> {
             study.conditions.len(),
             study.samples(),
             study.gains.len(),
-            shard.map(|(k, n)| format!(" (shard {k}/{n})")).unwrap_or_default()
+            shard
+                .map(|(k, n)| format!(" (shard {k}/{n})"))
+                .unwrap_or_default()
         ),
         (range.end - range.start) as u128,
         crate::limits::SLOW_POINTS,
@@ -778,7 +803,10 @@ pub fn run(args: &Args) -> Result<()> {
                 digest,
                 sources,
             };
-            write_whole(&man_path, (serde_json::to_string_pretty(&m)? + "\n").as_bytes())?;
+            write_whole(
+                &man_path,
+                (serde_json::to_string_pretty(&m)? + "\n").as_bytes(),
+            )?;
             crate::common::print(&format!(
                 "shard {k}/{n}: cases {}..{} of {total} written to {}\n",
                 range.start,
@@ -793,18 +821,23 @@ pub fn run(args: &Args) -> Result<()> {
 /// duplicated, every row file complete) and writes the files of an unsharded run.
 pub fn merge(args: &MergeArgs) -> Result<()> {
     let sdir = args.dir.join("shards");
-    let entries = std::fs::read_dir(&sdir)
-        .with_context(|| format!("cannot read {}", sdir.display()))?;
+    let entries =
+        std::fs::read_dir(&sdir).with_context(|| format!("cannot read {}", sdir.display()))?;
     let mut manifests: Vec<(PathBuf, Manifest)> = Vec::new();
     for e in entries {
-        let p = e.with_context(|| format!("cannot read {}", sdir.display()))?.path();
+        let p = e
+            .with_context(|| format!("cannot read {}", sdir.display()))?
+            .path();
         if p.extension().is_some_and(|x| x == "json") {
             let m = read_manifest(&p)?;
             manifests.push((p, m));
         }
     }
     if manifests.is_empty() {
-        bail!("no shard manifests (shard-K-of-N.json) in {}", sdir.display());
+        bail!(
+            "no shard manifests (shard-K-of-N.json) in {}",
+            sdir.display()
+        );
     }
     manifests.sort_by(|a, b| (a.1.shard, &a.0).cmp(&(b.1.shard, &b.0)));
     let (d0, n) = (manifests[0].1.digest.clone(), manifests[0].1.of);
@@ -835,7 +868,10 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     if !dup.is_empty() {
         bail!(
             "duplicated shard(s) {} of {n} in {} (one manifest each is expected)",
-            dup.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
+            dup.iter()
+                .map(|k| k.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
             sdir.display()
         );
     }
@@ -853,7 +889,10 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     for (p, m) in &manifests {
         let r = study.shard(m.shard, n)?;
         if (m.first, m.end) != (r.start, r.end) || m.rows != r.end - r.start {
-            bail!("shard manifest {} does not match the study's split", p.display());
+            bail!(
+                "shard manifest {} does not match the study's split",
+                p.display()
+            );
         }
         let (csv, _) = shard_paths(&args.dir, m.shard, n);
         let len = std::fs::metadata(&csv).map(|md| md.len()).ok();

@@ -86,14 +86,20 @@ where
             0.0
         };
         Rectangle::new(
-            [(j as f64 - 0.5, i as f64 - 0.5), (j as f64 + 0.5, i as f64 + 0.5)],
+            [
+                (j as f64 - 0.5, i as f64 - 0.5),
+                (j as f64 + 0.5, i as f64 + 0.5),
+            ],
             colour(share, gs.in_region).filled(),
         )
     }))?;
     chart.draw_series(c.gains.iter().enumerate().map(|(g, _)| {
         let (i, j) = (g / nx, g % nx);
         Rectangle::new(
-            [(j as f64 - 0.5, i as f64 - 0.5), (j as f64 + 0.5, i as f64 + 0.5)],
+            [
+                (j as f64 - 0.5, i as f64 - 0.5),
+                (j as f64 + 0.5, i as f64 + 0.5),
+            ],
             WHITE.stroke_width(1),
         )
     }))?;

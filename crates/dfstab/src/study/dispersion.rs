@@ -151,8 +151,16 @@ impl Dispersion {
         };
         let (low, high) = match (low, high) {
             (Some(l), Some(h)) => (l, h),
-            (None, _) => return Err(at("missing key `low`: a dispersion needs its bounds `low` and `high`".into())),
-            (_, None) => return Err(at("missing key `high`: a dispersion needs its bounds `low` and `high`".into())),
+            (None, _) => {
+                return Err(at(
+                    "missing key `low`: a dispersion needs its bounds `low` and `high`".into(),
+                ))
+            }
+            (_, None) => {
+                return Err(at(
+                    "missing key `high`: a dispersion needs its bounds `low` and `high`".into(),
+                ))
+            }
         };
         if !(low.is_finite() && high.is_finite() && low < high) {
             return Err(at(format!(
@@ -243,7 +251,11 @@ pub fn deviations(
             Method::None => Ok(0.0),
             Method::Corners => {
                 let (low, high) = d.distribution.bounds();
-                Ok(if (sample - 1) >> p & 1 == 1 { high } else { low })
+                Ok(if (sample - 1) >> p & 1 == 1 {
+                    high
+                } else {
+                    low
+                })
             }
             Method::MonteCarlo { .. } => draw(d, seed, sample, p as u64),
         })
@@ -302,9 +314,7 @@ mod tests {
         let d = Dispersion::from_file(0, "xi", "normal", None, Some(-0.5), Some(0.5), Some(0.1))
             .unwrap();
         let n = 20_000u64;
-        let xs: Vec<f64> = (1..=n)
-            .map(|s| draw(&d, 11, s, 0).unwrap())
-            .collect();
+        let xs: Vec<f64> = (1..=n).map(|s| draw(&d, 11, s, 0).unwrap()).collect();
         let mean = xs.iter().sum::<f64>() / n as f64;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
         // Standard error of the mean 7e-4, of the sd about 5e-4.

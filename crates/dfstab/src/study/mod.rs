@@ -300,13 +300,14 @@ pub struct CaseKey {
 
 /// The 1-based line of the first assignment `key =` or table header naming `key`.
 fn key_line(text: &str, key: &str) -> Option<usize> {
-    text.lines().position(|l| {
-        let t = l.trim_start();
-        (t.starts_with(key) && t[key.len()..].trim_start().starts_with('='))
-            || t == format!("[{key}]")
-            || t == format!("[[{key}]]")
-    })
-    .map(|i| i + 1)
+    text.lines()
+        .position(|l| {
+            let t = l.trim_start();
+            (t.starts_with(key) && t[key.len()..].trim_start().starts_with('='))
+                || t == format!("[{key}]")
+                || t == format!("[[{key}]]")
+        })
+        .map(|i| i + 1)
 }
 
 /// The 1-based line of the `n`-th (0-based) `[[table]]` header.
@@ -489,7 +490,10 @@ impl Study {
             if let Base::Physical(p) = &base {
                 if !p.bending.is_empty() {
                     if !bending.is_empty() {
-                        return Err(at("bending modes given both in the condition and in its physical data".into()));
+                        return Err(at(
+                            "bending modes given both in the condition and in its physical data"
+                                .into(),
+                        ));
                     }
                     bending = p.bending.clone();
                 }
@@ -510,8 +514,9 @@ impl Study {
                 ));
             }
             let t = read(&path).map_err(|e| file_err(line, format!("conditions {path}: {e}")))?;
-            conditions = parse_conditions_csv(&t, body.as_ref().map(|b| (&b.stations[..], &b.radii[..])))
-                .map_err(|e| file_err(line, format!("conditions {path}: {e}")))?;
+            conditions =
+                parse_conditions_csv(&t, body.as_ref().map(|b| (&b.stations[..], &b.radii[..])))
+                    .map_err(|e| file_err(line, format!("conditions {path}: {e}")))?;
         }
         if conditions.is_empty() {
             return Err(file_err(
@@ -530,9 +535,9 @@ impl Study {
                 filters: vec![],
                 mass: None,
             };
-            plant.validate().map_err(|e| {
-                file_err(key_line(text, "bending"), format!("{}: {e}", c.name))
-            })?;
+            plant
+                .validate()
+                .map_err(|e| file_err(key_line(text, "bending"), format!("{}: {e}", c.name)))?;
         }
 
         // Dispersions.
@@ -565,10 +570,16 @@ impl Study {
                     ));
                 }
             }
-            if dispersions.iter().any(|o: &Dispersion| o.parameter == disp.parameter) {
+            if dispersions
+                .iter()
+                .any(|o: &Dispersion| o.parameter == disp.parameter)
+            {
                 return Err(file_err(
                     line,
-                    format!("dispersion[{i}]: `parameter` = \"{}\" is dispersed twice", d.parameter),
+                    format!(
+                        "dispersion[{i}]: `parameter` = \"{}\" is dispersed twice",
+                        d.parameter
+                    ),
                 ));
             }
             dispersions.push(disp);
@@ -741,7 +752,12 @@ pub fn parse_conditions_csv(text: &str, body: Option<(&[f64], &[f64])>) -> Resul
         if *c != "time" && *c != "name" && !coef.contains(c) && !phys.contains(c) {
             return Err(err(
                 hline,
-                format!("unknown column `{c}` (column {}; allowed: time, name, and either {} or {})", j + 1, coef.join(", "), phys.join(", ")),
+                format!(
+                    "unknown column `{c}` (column {}; allowed: time, name, and either {} or {})",
+                    j + 1,
+                    coef.join(", "),
+                    phys.join(", ")
+                ),
             ));
         }
         if cols[..j].contains(c) {
@@ -759,7 +775,8 @@ pub fn parse_conditions_csv(text: &str, body: Option<(&[f64], &[f64])>) -> Resul
         _ => {
             return Err(err(
                 hline,
-                "give either the eight coefficient columns or the nine physical-data columns".into(),
+                "give either the eight coefficient columns or the nine physical-data columns"
+                    .into(),
             ))
         }
     };

@@ -100,10 +100,7 @@ fn set_coefficient(v: &mut Vehicle, i: usize, x: f64) {
 
 /// The element's describing function for an engine.
 fn engine_df(study: &Study, xi: f64, wn: f64, bl: f64) -> Result<ElementDf> {
-    ElementDf::new(
-        Element::engine(xi, wn, bl)?,
-        study.analyses.every_branch,
-    )
+    ElementDf::new(Element::engine(xi, wn, bl)?, study.analyses.every_branch)
 }
 
 /// Evaluates the cases `range` of `study` in chunks of `chunk` cases (in parallel within a
@@ -149,12 +146,11 @@ pub fn run_cases(
         let dfs: Vec<(u64, Result<ElementDf>)> = samples
             .par_iter()
             .map(|&s| {
-                let df = deviations(&study.dispersions, study.method, study.seed, s).and_then(
-                    |devs| {
+                let df =
+                    deviations(&study.dispersions, study.method, study.seed, s).and_then(|devs| {
                         let (xi, wn, bl) = engine_of(study, &devs);
                         engine_df(study, xi, wn, bl)
-                    },
-                );
+                    });
                 (s, df)
             })
             .collect();
