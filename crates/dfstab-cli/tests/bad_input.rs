@@ -146,9 +146,9 @@ fn fixtures(dir: &Path) {
     );
     w(
         "study-missing-csv.toml",
-        st.replace(
-            "[[condition]]",
-            "conditions = \"nowhere.csv\"\n[[condition]]",
+        format!(
+            "conditions = \"nowhere.csv\"\n{}",
+            st.split("[[condition]]").next().unwrap()
         )
         .as_bytes(),
     );

@@ -127,6 +127,7 @@ fn default_name() -> String {
 ///
 /// Fewer than two stations, tables of different lengths, a station that decreases, a negative or
 /// non-finite radius, or a body of zero length; each names `stations` or `radii`.
+#[allow(clippy::float_cmp)] // a station listed twice is an exact repeat: a step
 pub fn body_integrals(stations: &[f64], radii: &[f64], cg_station: f64) -> Result<[f64; 3]> {
     check_body(stations, radii)?;
     // Three-point Gauss-Legendre nodes and weights on [-1, 1]: exact for degree <= 5.
@@ -161,6 +162,7 @@ pub fn body_integrals(stations: &[f64], radii: &[f64], cg_station: f64) -> Resul
     Ok(j)
 }
 
+#[allow(clippy::float_cmp)] // exact repeats of a station are steps
 fn check_body(stations: &[f64], radii: &[f64]) -> Result<()> {
     if stations.len() < 2 {
         return Err(Error::invalid(
@@ -281,7 +283,9 @@ impl PhysicalData {
         require_positive("control_thrust", self.control_thrust)?;
         require_finite("cg_station", self.cg_station)?;
         require_finite("gimbal_station", self.gimbal_station)?;
-        if self.cg_station == self.gimbal_station {
+        #[allow(clippy::float_cmp)] // exactly zero moment arm is the degenerate case
+        let no_arm = self.cg_station == self.gimbal_station;
+        if no_arm {
             return Err(Error::invalid(
                 "gimbal_station",
                 self.gimbal_station,

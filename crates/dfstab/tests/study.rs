@@ -2,6 +2,7 @@
 //! thread count), shards that partition the cases, dispersions that draw what they say, study
 //! files whose errors name the key and line, and case rows that agree with the analyses run
 //! directly.
+#![allow(clippy::float_cmp)] // rows are compared exactly: each case is reproducible bit for bit
 
 use dfstab::study::dispersion::{deviations, Method};
 use dfstab::study::run::{evaluate_case, run_cases, CaseRow, Summary};
@@ -276,4 +277,37 @@ fn conditions_from_a_csv_table() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("missing column"), "{e}");
+}
+
+#[test]
+fn verification_by_simulation_confirms_the_worked_example_cycle() {
+    // The paper's worked example with 45-degree stops (a0 = 20, a1 = 35, wn = 2, xi = 0.4): a
+    // stable limit cycle at sigma = 1.0713 that the simulation confirms (balance docs).
+    let text = r#"
+[engine]
+xi = 0.4
+wn = 2.0
+beta_limit_deg = 45.0
+[gains]
+a0 = [20.0]
+a1 = [35.0, 12.0]
+[analyses]
+verify = true
+[[condition]]
+time = 62.0
+vehicle = { normal_damping = -8.955e-3, normal_attitude = 1036.0, normal_attitude_rate = -6.92, control_force = 42.7, pitch_normal_rate = -9.764e-6, pitch_stiffness = -0.1992, pitch_damping = -2.655e-2, control_moment = 7.29e-2 }
+"#;
+    let s = Study::parse(text, &reader).unwrap();
+    let r = evaluate_case(&s, 0).unwrap();
+    assert_eq!(r.verdict.as_deref(), Some("stable_limit_cycle"), "{r:?}");
+    assert!((r.verdict_sigma.unwrap() - 1.0713).abs() < 5e-4, "{r:?}");
+    assert_eq!(r.verify.as_deref(), Some("confirmed"), "{r:?}");
+    assert_eq!(r.linear_stable, Some(false));
+    assert!(!r.cycle_free);
+    // No stable cycle to check at a1 = 12 (the branch folds at 12.01 for 45-degree stops).
+    let r = evaluate_case(&s, 1).unwrap();
+    assert!(
+        r.verify.as_deref().unwrap().starts_with("not_checked"),
+        "{r:?}"
+    );
 }

@@ -301,7 +301,7 @@ fn csv_bytes(rows: &[CaseRow], header: Option<&[String]>) -> Result<Vec<u8>> {
     for r in rows {
         w.write_record(record(r))?;
     }
-    Ok(w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)
+    w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 // ---------------------------------------------------------------------------------------------
