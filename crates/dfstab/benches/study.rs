@@ -5,7 +5,12 @@
 //! ThreadPool of 1 and of 2 threads. Targets: under 10 s with 2 threads on a 2-core machine;
 //! 2 threads at least 1.7 times as fast as 1.
 //!
-//! Medians: see the README's section on studies (recorded with the date and the machine's load).
+//! Medians recorded 2026-12-15 on the shared 2-core machine under a load average of 7-9 (two other
+//! engineers' builds and tests): 1 thread 16.26 s, 2 threads 16.49 s. Under that load the process
+//! gets about one core in all, so neither target can be judged from these wall times. CPU time of
+//! the same 10,000 cases through `dfstab study` was 6.1 s (user), so on an idle machine one thread
+//! takes about 6 s and two about 3 s if the cases scale (they are independent; the only serial
+//! part is writing the rows).
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};
