@@ -311,3 +311,119 @@ vehicle = { normal_damping = -8.955e-3, normal_attitude = 1036.0, normal_attitud
         "{r:?}"
     );
 }
+
+#[test]
+fn a_dispersed_engine_gets_its_own_table_per_sample() {
+    // wn and beta_limit_deg dispersed on corners: each sample has its own describing-function
+    // table, built per chunk; rows do not depend on the chunking and match cases run alone.
+    let base = std::fs::read_to_string(format!("{DIR}/small.toml")).unwrap();
+    let text = base
+        .replace("\"pitch_stiffness\"", "\"wn\"")
+        .replace("\"control_moment\"", "\"beta_limit_deg\"");
+    let s = Study::parse(&text, &reader).unwrap();
+    assert!(s.engine_dispersed());
+    let a = rows(&s, 0..s.total_cases(), 256);
+    let b = rows(&s, 0..s.total_cases(), 4);
+    assert!(same(&a, &b));
+    assert!(a.iter().all(|r| r.error.is_none()), "{a:?}");
+    for c in [7u64, 44] {
+        assert!(same(
+            &[evaluate_case(&s, c).unwrap()],
+            &a[c as usize..c as usize + 1]
+        ));
+    }
+    // The engine values in the rows are the corners of the bounds.
+    let r = &a[6]; // condition 0, sample 1 (corner 0: both low), gain 0
+    assert_eq!(r.values, vec![3.0 * 0.8, 45.0 * 0.9]);
+    // And agree with the loop analysed directly with that engine.
+    let v = match &s.conditions[0].base {
+        dfstab::study::Base::Physical(p) => p.vehicle().unwrap(),
+        _ => unreachable!(),
+    };
+    let l = dfstab::feedback::Loop::lester(&v, r.a0, r.a1, 0.4, 2.4, 40.5).unwrap();
+    let case = l
+        .case(dfstab::balance::SearchBox::default(), false)
+        .unwrap();
+    assert_eq!(r.cycles, Some(case.limit_cycles.cycles.len() as u32));
+}
+
+#[test]
+fn bending_modes_and_csv_tables_of_physical_data() {
+    // A condition with a bending mode: the row is the loop built from a loop file's vehicle.
+    let text = r#"
+[engine]
+xi = 0.4
+wn = 3.0
+beta_limit_deg = 45.0
+[gains]
+a0 = [5.0]
+a1 = [6.0, 20.0]
+[[condition]]
+time = 62.0
+vehicle = { normal_damping = -8.955e-3, normal_attitude = 1036.0, normal_attitude_rate = -6.92, control_force = 42.7, pitch_normal_rate = -9.764e-6, pitch_stiffness = -0.1992, pitch_damping = -2.655e-2, control_moment = 7.29e-2 }
+bending = [{ frequency = 18.0, damping = 0.01, gain = 2.0, slope = -0.05 }]
+"#;
+    let s = Study::parse(text, &reader).unwrap();
+    assert_eq!(s.conditions[0].bending.len(), 1);
+    let all = rows(&s, 0..2, 8);
+    for r in &all {
+        assert!(r.error.is_none(), "{r:?}");
+        let spec = dfstab::loopfile::LoopSpec::Vehicle {
+            plant: dfstab::plant::VehicleLoop {
+                vehicle: dfstab::vehicle::Vehicle::max_q(),
+                bending: s.conditions[0].bending.clone(),
+                slosh: vec![],
+                filters: vec![],
+                mass: None,
+            },
+            a0: r.a0,
+            a1: r.a1,
+            xi: 0.4,
+            wn: 3.0,
+            beta_limit_deg: 45.0,
+        };
+        let l = spec.build().unwrap();
+        let case = l
+            .case(dfstab::balance::SearchBox::default(), false)
+            .unwrap();
+        assert_eq!(r.cycles, Some(case.limit_cycles.cycles.len() as u32));
+        assert_eq!(r.linear_stable, case.linearly_stable);
+    }
+    // Physical data in a CSV table, the body from the study file's [body].
+    let phys = PhysicalTable::new();
+    let s = Study::parse(&phys.study, &|p| phys.read(p)).unwrap();
+    assert_eq!(s.conditions.len(), 2);
+    match &s.conditions[1].base {
+        dfstab::study::Base::Physical(p) => {
+            let v = p.vehicle().unwrap();
+            let paper = dfstab::vehicle::Vehicle::max_q();
+            assert!((v.pitch_stiffness / paper.pitch_stiffness - 1.0).abs() < 1e-3);
+        }
+        _ => panic!("not physical"),
+    }
+}
+
+struct PhysicalTable {
+    study: String,
+    csv: String,
+}
+
+impl PhysicalTable {
+    fn new() -> Self {
+        let study = "[engine]\nxi = 0.4\nwn = 3.0\nbeta_limit_deg = 45.0\n[gains]\na0 = [5.0]\na1 = [6.0]\nconditions = \"t.csv\"\n[body]\nstations = [0.0, 6.0, 66.6750, 78.6750]\nradii = [2.39007, 2.0, 2.0, 0.0]\n";
+        // `conditions` must sit at the top level: put it before the tables.
+        let study = format!(
+            "conditions = \"t.csv\"\n{}",
+            study.replace("conditions = \"t.csv\"\n", "")
+        );
+        let csv = "time,mass,pitch_inertia,velocity,density,thrust,drag,control_thrust,cg_station,gimbal_station\n\
+                   50,2.1e5,9.3e7,480,0.25,4.8e6,4.5e5,216916,30.2,0\n\
+                   62,2.0e5,9.14483e7,518.197,0.192589,4.83479e6,5.0e5,216916,30.7335,0\n"
+            .to_string();
+        PhysicalTable { study, csv }
+    }
+    fn read(&self, p: &str) -> dfstab::Result<String> {
+        assert_eq!(p, "t.csv");
+        Ok(self.csv.clone())
+    }
+}
