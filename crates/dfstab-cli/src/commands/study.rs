@@ -694,9 +694,15 @@ fn progress(total: u64, quiet: bool) -> indicatif::ProgressBar {
     let b = crate::progress::bar(total, "cases", quiet);
     b.set_style(
         indicatif::ProgressStyle::with_template(
-            "{spinner} [{bar:30}] {pos}/{len} cases  {per_sec}  ETA {eta}  {msg}",
+            "{spinner} [{bar:30}] {pos}/{len} cases  {rate}  ETA {eta}  {msg}",
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .with_key(
+            "rate",
+            |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = write!(w, "{:.0} cases/s", s.per_sec());
+            },
+        )
         .progress_chars("=> "),
     );
     b
