@@ -23,6 +23,21 @@
 //! 4. [`run::Summary`]: per flight condition and gain, how many dispersed cases are linearly stable
 //!    and free of limit cycles up to the study's amplitude, and the worst dispersed case.
 //!
+//! # Hazards
+//!
+//! * The region rests on harmonic balance: a case counts as free of limit cycles when no cycle on
+//!   an attracting describing-function branch lies at or below the study's `amplitude`. Where the
+//!   filter hypothesis is weak (see [`crate::balance`]: low frequencies, `sigma >> 1`) or the
+//!   engine has coexisting steady states, the verdict is a prediction to check; `verify = true`
+//!   runs the simulation for every predicted stable limit cycle (rigid vehicles only; cases with
+//!   bending say `not_checked`). Unstable cycles (thresholds) are not simulated.
+//! * Dispersed values are not clipped to physical ranges beyond the bounds given: a relative
+//!   deviation keeps the sign of the nominal value (`low > -1`), an absolute one can cross zero.
+//!   A dispersed vehicle or engine that is degenerate gives a row with its error, counted as the
+//!   worst outcome of its gain set.
+//! * With a dispersed engine, each sample builds its own describing-function table (about 20 ms
+//!   per sample on top of about 0.6 ms per case).
+//!
 //! The library reads no files: [`Study::parse`] takes a function that returns the text of a file
 //! the study names (a CSV table, physical data).
 
