@@ -51,7 +51,8 @@ fn err(e: Error) -> PyErr {
         Error::InvalidParameter { .. }
         | Error::InvalidLabel { .. }
         | Error::Vehicle(_)
-        | Error::LoopFile { .. } => PyValueError::new_err(e.to_string()),
+        | Error::LoopFile { .. }
+        | Error::InputFile { .. } => PyValueError::new_err(e.to_string()),
         Error::NoConvergence { .. } => ConvergenceError::new_err(e.to_string()),
         Error::Numerical { .. } | Error::Context { .. } => PyRuntimeError::new_err(e.to_string()),
     }

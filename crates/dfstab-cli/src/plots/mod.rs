@@ -36,6 +36,7 @@
 pub mod figures;
 pub mod font;
 pub mod loop_figures;
+pub mod study;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -438,7 +439,7 @@ pub fn render_all<R: Sync>(
 }
 
 /// Encodes an RGB8 buffer as PNG.
-fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> anyhow::Result<Vec<u8>> {
+pub(crate) fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> anyhow::Result<Vec<u8>> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, w, h);
