@@ -1227,9 +1227,10 @@ pub const MIN_ENUMERATION_OMEGA: f64 = 1e-3;
 /// Smallest damping ratio `xi` at which every steady state is enumerated ([`all_steady_states`]).
 /// With less damping the free motion between contacts hardly decays and
 /// the touch-only searches multiply: harmonic balance on every branch of a 16 x 16 table took 1 s at
-/// `xi = 0.4`, 4 s at `0.01` and 31 s at `2e-308` (found by the `numerics` fuzz target). The default
+/// `xi = 0.4`, 2 s at `0.05`, 4 s at `0.01` and 31 s at `2e-308` on a loaded machine (found by the
+/// `numerics` fuzz target). The default
 /// branch ([`steady_state`]) is answered for any `xi` in (0, 1).
-pub const MIN_ENUMERATION_XI: f64 = 0.05;
+pub const MIN_ENUMERATION_XI: f64 = 0.01;
 
 /// Refuses damping ratios below [`MIN_ENUMERATION_XI`] for the full enumeration, then as
 /// [`require_enumerable`].

@@ -153,14 +153,36 @@ pub struct HarmonicContent {
 }
 
 fn validate_beta_limit(beta_limit_deg: f64) -> Result<f64> {
-    require_open_closed("beta-limit", beta_limit_deg, 0.0, 90.0)
+    let bl = require_open_closed("beta-limit", beta_limit_deg, 0.0, 90.0)?;
+    if bl < 1e-300 {
+        return Err(Error::invalid(
+            "beta-limit",
+            bl,
+            "must be in [1e-300, 90] degrees for the describing function",
+        ));
+    }
+    Ok(bl)
 }
 
 /// Checks that the command amplitude `beta0 = sigma beta_l` (radians) is finite: above that the
 /// quadrature's `sin(sigma beta_l delta)` is `sin(inf)` and the value NaN (found by fuzzing,
 /// `sigma = f64::MAX`, see `tests/fuzz_regressions.rs`).
 fn validate_beta0(sigma: f64, beta_l_rad: f64) -> Result<()> {
-    if (sigma * beta_l_rad).is_finite() {
+    let beta0 = sigma * beta_l_rad;
+    if beta0.is_finite() && beta0 < f64::MIN_POSITIVE {
+        // subnormal: N = gamma_1/beta0 loses every digit and 0/0 gave NaN (fuzz target `numerics`)
+        return Err(Error::invalid(
+            "sigma",
+            sigma,
+            format!(
+                "must keep beta0 = sigma beta_l a normal number, at least {:e} rad (sigma >= \
+                 {:e} at this beta_l)",
+                f64::MIN_POSITIVE,
+                f64::MIN_POSITIVE / beta_l_rad
+            ),
+        ));
+    }
+    if beta0.is_finite() {
         Ok(())
     } else {
         Err(Error::invalid(

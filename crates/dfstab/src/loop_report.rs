@@ -287,7 +287,7 @@ fn df_lines(l: &Loop, par: &LoopReportParameters) -> Result<Vec<DfLine>> {
                         n_phase_deg: b.n.arg().to_degrees(),
                         inv_mag: inv.norm(),
                         inv_phase_deg: ph,
-                        branch: b.branch.clone(),
+                        branch: b.branch,
                         attracting: b.attracting,
                     });
                 }
@@ -547,7 +547,7 @@ pub fn compute(
                 amplitude: c.sigma * scale,
                 w: c.w,
                 stability: c.stability,
-                branch: c.branch.clone(),
+                branch: c.branch,
                 mag: g.norm(),
                 phase_deg: ph + 360.0 * ((near - ph) / 360.0).round(),
             }

@@ -81,7 +81,7 @@ fn undamped_engine_on_every_branch_is_refused_not_slow() {
         ]),
     )
     .unwrap();
-    for xi in [f64::MIN_POSITIVE, 1e-6, 0.049] {
+    for xi in [f64::MIN_POSITIVE, 1e-6, 0.0099] {
         let el = Element::engine(xi, 7.162838235302558, 88.41912233001067).unwrap();
         let lp = Loop::siso(&tf, el, "k", -88.11587779506013).unwrap();
         let mut bx = lp.search_box();
@@ -96,7 +96,7 @@ fn undamped_engine_on_every_branch_is_refused_not_slow() {
             assert!(lp.case(bx, false).unwrap_err().to_string().contains("`xi`"));
         }
     }
-    let p = dfstab::actuator::EngineParams::new(0.05, 1.2, 1.02).unwrap();
+    let p = dfstab::actuator::EngineParams::new(0.01, 1.2, 1.02).unwrap();
     assert!(dfstab::actuator::all_steady_states(&p).is_ok());
 }
 
@@ -177,4 +177,25 @@ fn nearly_undamped_engine_is_refused_with_its_range() {
             }
         }
     }
+}
+
+/// Target `numerics` (engine describing function): at `sigma = 2.2e-315` and `beta_l = 4.2e-314`
+/// degrees the command amplitude `beta0` is subnormal (zero, here) and `N = gamma_1/beta0` came out
+/// NaN in an `Ok` result. A subnormal `beta0` and a stop angle below 1e-300 degrees are now refused,
+/// naming the parameter; the smallest normal `beta0` is still answered (the linear value `A`).
+#[test]
+fn subnormal_command_amplitude_is_refused_not_nan() {
+    let (xi, om) = (0.44985765159359614, 4.069964905285734);
+    let err = describing_function(xi, om, 2.187769517e-315, 4.243959203e-314).unwrap_err();
+    assert!(err.to_string().contains("beta-limit"), "{err}");
+    let err = describing_function(xi, om, 1e-310, 1.0).unwrap_err();
+    assert!(err.to_string().contains("`sigma`"), "{err}");
+    let sigma = 2.0 * f64::MIN_POSITIVE / 1f64.to_radians();
+    let df = describing_function(xi, om, sigma, 1.0).unwrap();
+    let p = dfstab::actuator::EngineParams::new(xi, om, sigma).unwrap();
+    assert!(
+        (df.n_mag - p.linear_amplitude()).abs() < 1e-12,
+        "{}",
+        df.n_mag
+    );
 }
