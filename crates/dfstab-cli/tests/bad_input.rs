@@ -498,7 +498,7 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
                 "--sigma",
                 "1.1",
                 "--xi",
-                "0.01",
+                "0.005",
             ],
             "`xi`",
         ),
