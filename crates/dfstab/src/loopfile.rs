@@ -45,6 +45,11 @@ use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
 
+/// Largest order of a general loop file's `L(s)` (degree of `den`, or size of `a`). Found by the
+/// `loop_file` fuzz target: a `den` of degree 163 with entries near 1e90 took 2.7 s to read
+/// back in a release build (`dfstab loop --show`); launch-vehicle loops are of order 10-30.
+pub const MAX_ORDER: usize = 60;
+
 /// Largest loop file read, bytes.
 pub const MAX_FILE_BYTES: usize = 1 << 20;
 
@@ -365,6 +370,16 @@ fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64)> {
             if dd.is_zero() {
                 return Err(parse_err(text, Some("den"), "`den` is the zero polynomial"));
             }
+            if dd.degree().unwrap_or(0) > MAX_ORDER {
+                return Err(parse_err(
+                    text,
+                    Some("den"),
+                    format!(
+                        "`den` has degree {}, above the largest order of L(s), {MAX_ORDER}",
+                        dd.degree().unwrap_or(0)
+                    ),
+                ));
+            }
             if n.degree().unwrap_or(0) > dd.degree().unwrap_or(0) {
                 return Err(parse_err(
                     text,
@@ -380,6 +395,13 @@ fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64)> {
         }
         (None, None, Some(a)) => {
             let n = a.len();
+            if n > MAX_ORDER {
+                return Err(parse_err(
+                    text,
+                    Some("a"),
+                    format!("`a` is {n} x {n}, above the largest order of L(s), {MAX_ORDER}"),
+                ));
+            }
             if n == 0 || a.iter().any(|r| r.len() != n) {
                 return Err(parse_err(
                     text,

@@ -199,3 +199,24 @@ fn subnormal_command_amplitude_is_refused_not_nan() {
         df.n_mag
     );
 }
+
+/// Target `loop_file` (near-timeout): a `den` of degree 163 with entries near 1e90 took 2.7 s to read
+/// back in a release build. The order of a general loop's `L(s)` is now capped at
+/// `loopfile::MAX_ORDER` (60), with an error naming the key and line; order 60 still reads.
+#[test]
+fn loop_file_of_very_high_order_is_refused_naming_the_key() {
+    let file = |order: usize| {
+        let den: Vec<String> = (0..=order).map(|i| format!("{}.0", 1 + i % 3)).collect();
+        format!(
+            "[linear]\nnum = [1.0]\nden = [{}]\n[nonlinearity]\nkind = \"saturation\"\nlimit = 1.0\n",
+            den.join(", ")
+        )
+    };
+    let err = dfstab::loopfile::parse(&file(dfstab::loopfile::MAX_ORDER + 1)).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("den") && msg.contains("line 3"), "{msg}");
+    dfstab::loopfile::parse(&file(dfstab::loopfile::MAX_ORDER))
+        .unwrap()
+        .build()
+        .unwrap();
+}
