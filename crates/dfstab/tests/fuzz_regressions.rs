@@ -220,3 +220,26 @@ fn loop_file_of_very_high_order_is_refused_naming_the_key() {
         .build()
         .unwrap();
 }
+
+/// Target `loop_file`: a relay with hysteresis of half-width 1e308 gave the default search box
+/// `sigma_max = inf`. The box's amplitude scale is now clamped to [1e-146, 1e146], so it stays
+/// finite, ordered and inside the range `SearchBox` accepts.
+#[test]
+fn extreme_element_parameters_give_a_finite_search_box() {
+    for hw in ["1e308", "1e-308", "1.0"] {
+        let text = format!(
+            "[linear]\nnum = [1.0]\nden = [1.0, 3.0, 2.0, 0.0]\n[nonlinearity]\n\
+             kind = \"relay-hysteresis\"\nlevel = 1.0\nlimit = {hw}\n"
+        );
+        let lp = dfstab::loopfile::parse(&text).unwrap().build().unwrap();
+        let bx = lp.search_box();
+        assert!(
+            bx.sigma_min.is_finite()
+                && bx.sigma_max.is_finite()
+                && 0.0 < bx.sigma_min
+                && bx.sigma_min < bx.sigma_max
+                && bx.sigma_max <= 1e150,
+            "{hw}: {bx:?}"
+        );
+    }
+}
