@@ -468,10 +468,10 @@ impl Loop {
                 StaticNonlinearity::Sine => 1.0,
             },
         };
-        // Keep the amplitude range finite and inside `SearchBox`'s [1e-150, 1e150] for extreme
-        // element parameters (fuzz target `loop_file`: a hysteresis half-width of 1e308 gave
-        // `sigma_max = inf`); cycles of such a loop lie outside the box and are not found.
-        let a_ref = a_ref.clamp(1e-146, 1e146);
+        // Keep the amplitude range finite for extreme element parameters (fuzz target `loop_file`:
+        // a hysteresis half-width of 1e308 gave `sigma_max = inf`); the analyses then refuse the
+        // box by `SearchBox`'s own range check, naming the amplitude range.
+        let a_ref = a_ref.min(1e300);
         let tf = self.linear.transfer_function();
         let mags: Vec<f64> = tf
             .poles()

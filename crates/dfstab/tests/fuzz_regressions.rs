@@ -222,11 +222,11 @@ fn loop_file_of_very_high_order_is_refused_naming_the_key() {
 }
 
 /// Target `loop_file`: a relay with hysteresis of half-width 1e308 gave the default search box
-/// `sigma_max = inf`. The box's amplitude scale is now clamped to [1e-146, 1e146], so it stays
-/// finite, ordered and inside the range `SearchBox` accepts.
+/// `sigma_max = inf`. The box's amplitude scale is now capped at 1e300, so it stays finite and
+/// ordered, and harmonic balance refuses it by the box's range check instead of answering.
 #[test]
 fn extreme_element_parameters_give_a_finite_search_box() {
-    for hw in ["1e308", "1e-308", "1.0"] {
+    for (hw, usable) in [("1e308", false), ("1e-308", true), ("1.0", true)] {
         let text = format!(
             "[linear]\nnum = [1.0]\nden = [1.0, 3.0, 2.0, 0.0]\n[nonlinearity]\n\
              kind = \"relay-hysteresis\"\nlevel = 1.0\nlimit = {hw}\n"
@@ -237,9 +237,15 @@ fn extreme_element_parameters_give_a_finite_search_box() {
             bx.sigma_min.is_finite()
                 && bx.sigma_max.is_finite()
                 && 0.0 < bx.sigma_min
-                && bx.sigma_min < bx.sigma_max
-                && bx.sigma_max <= 1e150,
+                && bx.sigma_min < bx.sigma_max,
             "{hw}: {bx:?}"
         );
+        let case = lp.case(bx, false);
+        if usable {
+            case.unwrap();
+        } else {
+            let err = case.unwrap_err().to_string();
+            assert!(err.contains("amplitude"), "{hw}: {err}");
+        }
     }
 }
