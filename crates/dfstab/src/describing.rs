@@ -409,7 +409,22 @@ pub fn of_state(st: &SteadyState, beta_limit_deg: f64) -> Result<DescribingFunct
 fn from_fundamental(st: &SteadyState, beta_limit_deg: f64, f: Complex64) -> DescribingFunction {
     let p = &st.params;
     let beta0 = p.sigma * beta_limit_deg.to_radians();
-    let n = f / beta0;
+    value(
+        p,
+        beta_limit_deg,
+        (st.mode, st.branch, st.attracting(), st.paper_branch),
+        f / beta0,
+    )
+}
+
+/// The row of one value `n` of `N` at `p`, with its steady state's kind, label, attraction and
+/// whether it is the paper's branch.
+fn value(
+    p: &EngineParams,
+    beta_limit_deg: f64,
+    (mode, branch, attracting, paper_branch): (SteadyKind, crate::branch::BranchLabel, bool, bool),
+    n: Complex64,
+) -> DescribingFunction {
     let psi = n.arg().to_degrees();
     let mag = n.norm();
     DescribingFunction {
@@ -417,10 +432,10 @@ fn from_fundamental(st: &SteadyState, beta_limit_deg: f64, f: Complex64) -> Desc
         omega_ratio: p.omega_ratio,
         sigma: p.sigma,
         beta_limit_deg,
-        mode: st.mode,
-        branch: st.branch,
-        attracting: st.attracting(),
-        paper_branch: st.paper_branch,
+        mode,
+        branch,
+        attracting,
+        paper_branch,
         n_mag: mag,
         n_phase_deg: psi,
         inv_mag: 1.0 / mag,
@@ -451,23 +466,13 @@ fn quasi_static(p: &EngineParams, beta_limit_deg: f64) -> Result<DescribingFunct
     let bl = validate_beta_limit(beta_limit_deg)?;
     validate_beta0(p.sigma, bl.to_radians())?;
     let n = crate::quasistatic::fundamental(p, bl.to_radians())? / (p.sigma * bl.to_radians());
-    let mode = crate::quasistatic::kind(p);
-    let psi = n.arg().to_degrees();
-    let mag = n.norm();
-    Ok(DescribingFunction {
-        xi: p.xi,
-        omega_ratio: p.omega_ratio,
-        sigma: p.sigma,
-        beta_limit_deg: bl,
-        mode,
-        branch: crate::quasistatic::branch_label(p),
-        attracting: true,
-        paper_branch: true,
-        n_mag: mag,
-        n_phase_deg: psi,
-        inv_mag: 1.0 / mag,
-        inv_phase_deg: 180.0 - psi,
-    })
+    let label = crate::quasistatic::branch_label(p);
+    Ok(value(
+        p,
+        bl,
+        (crate::quasistatic::kind(p), label, true, true),
+        n,
+    ))
 }
 
 /// The same in dimensioned form: engine natural frequency `wn_rad_s`, command amplitude `beta0_deg`,

@@ -1112,7 +1112,40 @@ struct ForcedRun {
     events: usize,
 }
 
-impl Forced<'_> {
+/// The free engine's matrix over one forcing period in `tau`: `x'' + 2 xi wn x' + wn^2 x = 0`,
+/// `wn = 2 pi / Omega`.
+fn free_matrix(xi: f64, omega_ratio: f64) -> DMatrix<f64> {
+    let wn = TAU / omega_ratio;
+    DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * xi * wn])
+}
+
+impl<'a> Forced<'a> {
+    /// The one-period problem of the free engine at `(xi, Omega)`, with the amplitude scale `rp`
+    /// and the section at forcing phase `phase`.
+    fn new(
+        xi: f64,
+        omega_ratio: f64,
+        settings: &'a ContinuationSettings,
+        rp: f64,
+        phase: f64,
+    ) -> Self {
+        let mut hs = HybridSettings::default();
+        hs.ode.rtol = settings.orbit.rtol;
+        hs.ode.atol = settings.orbit.rtol * 1e-3;
+        hs.ode.h_max = 1.0 / 16.0;
+        Forced {
+            xi,
+            omega_ratio,
+            s: settings,
+            hs,
+            r: [1.0, TAU],
+            rp,
+            phi: free_matrix(xi, omega_ratio).exp(),
+            phase,
+            periods: 1,
+        }
+    }
+
     fn engine(&self, sigma: f64) -> SinusoidalEngine {
         SinusoidalEngine {
             wn: TAU / self.omega_ratio,
@@ -1357,23 +1390,7 @@ pub fn continue_forced_engine(
             "must satisfy |beta / beta_l| <= 1",
         ));
     }
-    let mut hs = HybridSettings::default();
-    hs.ode.rtol = settings.orbit.rtol;
-    hs.ode.atol = settings.orbit.rtol * 1e-3;
-    hs.ode.h_max = 1.0 / 16.0;
-    let wn = TAU / omega_ratio;
-    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * xi * wn]);
-    let pr = Forced {
-        xi,
-        omega_ratio,
-        s: settings,
-        hs,
-        r: [1.0, TAU],
-        rp: sigma0.abs().max(1.0),
-        phi: a.exp(),
-        phase: 0.0,
-        periods: 1,
-    };
+    let pr = Forced::new(xi, omega_ratio, settings, sigma0.abs().max(1.0), 0.0);
     // The section where the start motion is farthest from the stops (the map is not smooth
     // where a contact crosses the section), with the state there.
     let (mut best, mut phase, mut y0) = (f64::INFINITY, 0.0, start);
@@ -1430,23 +1447,13 @@ pub fn continue_period_doubled(
             "must include a real multiplier at -1 (to 1e-3)",
         ));
     }
-    let mut hs = HybridSettings::default();
-    hs.ode.rtol = settings.orbit.rtol;
-    hs.ode.atol = settings.orbit.rtol * 1e-3;
-    hs.ode.h_max = 1.0 / 16.0;
-    let wn = TAU / omega_ratio;
-    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * xi * wn]);
-    let one = Forced {
+    let one = Forced::new(
         xi,
         omega_ratio,
-        s: settings,
-        hs,
-        r: [1.0, TAU],
-        rp: flip.sigma.abs().max(1.0),
-        phi: a.exp(),
-        phase: flip.phase,
-        periods: 1,
-    };
+        settings,
+        flip.sigma.abs().max(1.0),
+        flip.phase,
+    );
     let zf = DVector::from_vec(vec![
         flip.state[0] / one.r[0],
         flip.state[1] / one.r[1],
@@ -1472,7 +1479,7 @@ pub fn continue_period_doubled(
     dir[1] = v[1] / vn;
     let two = Forced {
         periods: 2,
-        phi: (a * 2.0).exp(),
+        phi: (free_matrix(xi, omega_ratio) * 2.0).exp(),
         ..one
     };
     let mut last = None;
