@@ -52,7 +52,7 @@ fn grid(c: &mut Criterion) {
     g.bench_function("grid_100x100_xi0.4_parallel", |b| {
         b.iter(|| {
             pts.par_iter()
-                .map(|&(o, s)| describing_function(0.4, o, s, 90.0).unwrap().n_mag)
+                .map(|&(o, s)| describing_function(0.4, o, s, 90.0).unwrap().value.n_mag())
                 .sum::<f64>()
         })
     });

@@ -24,11 +24,12 @@
 //! use dfstab::describing::{all_branches, describing_function};
 //! // xi = 0.4, Omega = 1.2, sigma = 2, 90-degree stops: the dwelling engine lags by about 78 degrees.
 //! let n = describing_function(0.4, 1.2, 2.0, 90.0)?;
-//! assert_eq!(n.branch.to_string(), "dwell");
-//! assert!((n.n_phase_deg + 77.68).abs() < 0.01 && (n.inv_phase_deg - 257.68).abs() < 0.01);
+//! assert_eq!(n.value.branch.to_string(), "dwell");
+//! assert!((n.value.n_phase_deg() + 77.68).abs() < 0.01);
+//! assert!((n.value.critical_phase_deg() - 257.68).abs() < 0.01);
 //! // Tiny sigma: N is the engine's transfer function 1/(1 - Omega^2 + 2 j xi Omega).
 //! let lin = describing_function(0.4, 1.2, 1e-6, 90.0)?;
-//! assert!((lin.n_mag - 1.0 / (0.1936f64 + 0.9216).sqrt()).abs() < 1e-9);
+//! assert!((lin.value.n_mag() - 1.0 / (0.1936f64 + 0.9216).sqrt()).abs() < 1e-9);
 //! // Every coexisting steady state, labelled: linear, touch, touch-unstable.
 //! let b = all_branches(0.4, 1.2, 1.02, 90.0)?;
 //! assert_eq!(b.len(), 3);
@@ -69,6 +70,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuator::{self, EngineParams, Piece, SteadyKind, SteadyState};
 use crate::error::{require_open_closed, require_positive, Result};
+use crate::nonlinearity::DfPoint;
 
 /// Default stop angle `beta_l`, degrees (the paper allows up to 90).
 pub const DEFAULT_BETA_LIMIT_DEG: f64 = 90.0;
@@ -101,10 +103,12 @@ impl Quadrature {
     }
 }
 
-/// One describing-function value (eq. (9)) with the branch it belongs to. Serializes to the row
-/// `xi, omega_ratio, sigma, beta_limit_deg, mode, branch, attracting, paper_branch, n_mag, n_phase_deg,
-/// inv_mag, inv_phase_deg`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The engine's describing function at one point `(xi, Omega, sigma)` of a table: the value
+/// [`DfPoint`] (eq. (9)) with the steady state it comes from. Serializes to the row `xi,
+/// omega_ratio, sigma, beta_limit_deg, mode, branch, attracting, paper_branch, n_mag, n_phase_deg,
+/// inv_mag, inv_phase_deg`, where `inv_mag = 1/|N|` and `inv_phase_deg = 180 - psi_1` are the
+/// magnitude and phase of `-1/N` as figure 5 draws them ([`DfPoint::critical_phase_deg`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct DescribingFunction {
     /// Damping ratio `xi`.
     pub xi: f64,
@@ -116,26 +120,63 @@ pub struct DescribingFunction {
     pub beta_limit_deg: f64,
     /// Kind of steady state.
     pub mode: SteadyKind,
-    /// Branch label (see [`SteadyState::branch`]).
-    pub branch: crate::branch::BranchLabel,
-    /// Whether that steady state attracts.
-    pub attracting: bool,
     /// Whether it is the paper's branch.
     pub paper_branch: bool,
-    /// `|N| = gamma_1/beta0` (per radian).
-    pub n_mag: f64,
-    /// `psi_1`, degrees in (-180, 180] (negative = lag).
-    pub n_phase_deg: f64,
-    /// `1/|N|`.
-    pub inv_mag: f64,
-    /// `180 - psi_1`, degrees.
-    pub inv_phase_deg: f64,
+    /// `N` (per radian of command), its branch label (see [`SteadyState::branch`]) and whether
+    /// that steady state attracts.
+    pub value: DfPoint,
 }
 
 impl DescribingFunction {
     /// `N` as a complex number.
     pub fn n(&self) -> Complex64 {
-        Complex64::from_polar(self.n_mag, self.n_phase_deg.to_radians())
+        self.value.n
+    }
+    /// `1/|N|`, the magnitude of `-1/N` (figure 5's ordinate; the engine's `N` is never zero).
+    pub fn inv_mag(&self) -> f64 {
+        1.0 / self.value.n_mag()
+    }
+    /// `180 - psi_1`, degrees in `[0, 360)`: the phase of `-1/N` as figure 5 draws it.
+    pub fn inv_phase_deg(&self) -> f64 {
+        self.value.critical_phase_deg()
+    }
+}
+
+/// The serialized row of [`DescribingFunction`].
+#[derive(Serialize)]
+struct EngineRow {
+    xi: f64,
+    omega_ratio: f64,
+    sigma: f64,
+    beta_limit_deg: f64,
+    mode: SteadyKind,
+    branch: crate::branch::BranchLabel,
+    attracting: bool,
+    paper_branch: bool,
+    n_mag: f64,
+    n_phase_deg: f64,
+    inv_mag: f64,
+    inv_phase_deg: f64,
+}
+
+impl Serialize for DescribingFunction {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        let v = &self.value;
+        EngineRow {
+            xi: self.xi,
+            omega_ratio: self.omega_ratio,
+            sigma: self.sigma,
+            beta_limit_deg: self.beta_limit_deg,
+            mode: self.mode,
+            branch: v.branch,
+            attracting: v.attracting,
+            paper_branch: self.paper_branch,
+            n_mag: v.n_mag(),
+            n_phase_deg: v.n_phase_deg(),
+            inv_mag: self.inv_mag(),
+            inv_phase_deg: self.inv_phase_deg(),
+        }
+        .serialize(s)
     }
 }
 
@@ -425,21 +466,18 @@ fn value(
     (mode, branch, attracting, paper_branch): (SteadyKind, crate::branch::BranchLabel, bool, bool),
     n: Complex64,
 ) -> DescribingFunction {
-    let psi = n.arg().to_degrees();
-    let mag = n.norm();
     DescribingFunction {
         xi: p.xi,
         omega_ratio: p.omega_ratio,
         sigma: p.sigma,
         beta_limit_deg,
         mode,
-        branch,
-        attracting,
         paper_branch,
-        n_mag: mag,
-        n_phase_deg: psi,
-        inv_mag: 1.0 / mag,
-        inv_phase_deg: 180.0 - psi,
+        value: DfPoint {
+            n,
+            branch,
+            attracting,
+        },
     }
 }
 
@@ -703,7 +741,7 @@ fn figure5_line(
             let main = describing_function(xi, om, sg, beta_limit_deg)?;
             let others: Vec<DescribingFunction> = all_branches(xi, om, sg, beta_limit_deg)?
                 .into_iter()
-                .filter(|b| b.attracting && (b.n() - main.n()).norm() > 1e-9)
+                .filter(|b| b.value.attracting && (b.n() - main.n()).norm() > 1e-9)
                 .collect();
             Ok((main, others))
         })
@@ -836,7 +874,9 @@ pub fn branch_map(
             let all = all_branches(xi, om, sg, beta_limit_deg)?;
             let att: Vec<&DescribingFunction> = all
                 .iter()
-                .filter(|b| b.attracting && b.branch.side != Some(crate::actuator::Stop::Lower))
+                .filter(|b| {
+                    b.value.attracting && b.value.branch.side != Some(crate::actuator::Stop::Lower)
+                })
                 .collect();
             let lin = att.iter().any(|b| b.mode == SteadyKind::Linear);
             let imp = att.iter().any(|b| b.mode != SteadyKind::Linear);
@@ -865,7 +905,7 @@ pub fn branch_map(
             let paper_error = all
                 .iter()
                 .find(|b| b.paper_branch)
-                .map_or(0.0, |pb| default.n_mag - pb.n_mag);
+                .map_or(0.0, |pb| default.value.n_mag() - pb.value.n_mag());
             Ok(BranchPoint {
                 omega_ratio: om,
                 sigma: sg,
@@ -982,7 +1022,7 @@ pub fn by_integration(
 // The engine as a harmonic-balance nonlinearity (crate::balance)
 // ---------------------------------------------------------------------------------------------
 
-use crate::balance::{DfPoint, Nonlinearity};
+use crate::balance::Nonlinearity;
 use crate::error::Error;
 
 /// Where the default engine branch is the linear response with `sigma A` at least this (`A` the
@@ -1125,6 +1165,24 @@ impl EngineDf {
     }
 }
 
+/// `N` rebuilt from `|N|` and its phase in degrees, as harmonic balance has always received the
+/// engine's value (the closed form's table rows stored it so before [`DfPoint`] held `N` itself).
+///
+/// The change is a perturbation of `N` by about one unit in the last place, but the paper's
+/// boundaries and checkpoints are not that robust: with `N` passed directly, the continuation of
+/// one figure-12 curve (`xi = 0.4, a0 = 30, wn = 3`) takes another path (one branch of 125
+/// points instead of a lost branch of 75 and a restart), the stability of a few points next to
+/// the linear crossings, where `sigma -> 0` and the Loeb determinant is round-off, flips between
+/// `stable`, `unstable` and `indeterminate`, and the checkpoints' finite-difference Floquet
+/// multipliers move by up to 2e-4 (measured; `hazards.md`). So the report's digest
+/// (`dfstab-cli/tests/regression.rs`) is kept by keeping this path.
+fn via_polar_degrees(v: DfPoint) -> DfPoint {
+    DfPoint {
+        n: Complex64::from_polar(v.n_mag(), v.n_phase_deg().to_radians()),
+        ..v
+    }
+}
+
 impl Nonlinearity for EngineDf {
     fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
         use crate::actuator::{impacting_attractors, EngineParams};
@@ -1133,11 +1191,7 @@ impl Nonlinearity for EngineDf {
         }
         use crate::describing::{all_branches, describing_function, of_state};
         let om = w / self.wn;
-        let to = |d: crate::describing::DescribingFunction| DfPoint {
-            n: d.n(),
-            branch: d.branch,
-            attracting: d.attracting,
-        };
+        let to = |d: crate::describing::DescribingFunction| via_polar_degrees(d.value);
         if !self.every_branch {
             return match describing_function(self.xi, om, sigma, self.beta_limit_deg) {
                 Ok(d) => {
@@ -1179,7 +1233,7 @@ impl Nonlinearity for EngineDf {
             };
         }
         let mut all = all_branches(self.xi, om, sigma, self.beta_limit_deg)?;
-        all.sort_by_key(|d| (!(d.attracting && d.paper_branch), !d.attracting));
+        all.sort_by_key(|d| (!(d.value.attracting && d.paper_branch), !d.value.attracting));
         let mut out: Vec<DfPoint> = Vec::with_capacity(all.len());
         for d in all {
             let p = to(d);

@@ -341,11 +341,7 @@ impl Nonlinearity for ElementDf {
                         return Ok(Vec::new());
                     }
                 }
-                Ok(vec![DfPoint {
-                    n: element.describing_function(sigma)?,
-                    branch: BranchLabel::of(BranchKind::Static(element.kind())),
-                    attracting: true,
-                }])
+                Ok(vec![element.df_point(sigma)?])
             }
             Element::RateLimit { rate } => {
                 let rl = crate::ratelimit::RateLimiter::new(rate)?;

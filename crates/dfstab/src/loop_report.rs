@@ -29,7 +29,7 @@ use crate::balance::{Branch, DfTable, Nonlinearity, Stability};
 use crate::error::{Error, Result};
 use crate::feedback::{GainStability, Loop, LoopCase};
 use crate::linear::{gain_phase, log_grid, GainLocus, GainPhasePoint};
-use crate::nonlinearity::Element;
+use crate::nonlinearity::{DfPoint, Element};
 use crate::time::orbit::LoopOrbit;
 use crate::time::sim::TimeSimSettings;
 use crate::verify::{verify_loop, LoopVerifyRow, LoopVerifySettings};
@@ -141,8 +141,11 @@ pub struct LoopGainPhase {
     pub points: Vec<GainPhasePoint>,
 }
 
-/// One point of the describing function.
-#[derive(Debug, Clone, Serialize)]
+/// One point of the describing function: the value [`DfPoint`] at `(sigma, w)`. Serializes to
+/// `sigma, amplitude, w, n, n_mag, n_phase_deg, inv_mag, inv_phase_deg, branch, attracting`, where
+/// `inv_*` are the magnitude and phase of `-1/N` (phase in degrees in `(-360, 0]`, the sheet the
+/// gain-phase figure draws), `null` where `N = 0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DfSample {
     /// Amplitude ratio (amplitude over [`Nonlinearity::beta_limit_rad`]).
     pub sigma: f64,
@@ -150,20 +153,55 @@ pub struct DfSample {
     pub amplitude: f64,
     /// Frequency, rad/s.
     pub w: f64,
-    /// `N`.
-    pub n: Complex64,
-    /// `|N|`.
-    pub n_mag: f64,
-    /// Phase of `N`, degrees.
-    pub n_phase_deg: f64,
-    /// `|-1/N|`.
-    pub inv_mag: f64,
-    /// Phase of `-1/N`, degrees in `(-360, 0]`.
-    pub inv_phase_deg: f64,
-    /// Branch label.
-    pub branch: crate::branch::BranchLabel,
-    /// Whether the steady state is attracting.
-    pub attracting: bool,
+    /// `N` with its branch label and whether the steady state attracts.
+    pub value: DfPoint,
+}
+
+impl DfSample {
+    /// `|-1/N|` and the phase of `-1/N` in degrees in `(-360, 0]`; `None` where `N = 0`.
+    pub fn critical(&self) -> Option<(f64, f64)> {
+        let inv = self.value.inv_mag()?;
+        let mut ph = self.value.critical_phase_deg();
+        if ph > 0.0 {
+            ph -= 360.0;
+        }
+        Some((inv, ph))
+    }
+}
+
+/// The serialized row of [`DfSample`].
+#[derive(Serialize)]
+struct SampleRow {
+    sigma: f64,
+    amplitude: f64,
+    w: f64,
+    n: Complex64,
+    n_mag: f64,
+    n_phase_deg: f64,
+    inv_mag: Option<f64>,
+    inv_phase_deg: Option<f64>,
+    branch: crate::branch::BranchLabel,
+    attracting: bool,
+}
+
+impl Serialize for DfSample {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        let v = &self.value;
+        let c = self.critical();
+        SampleRow {
+            sigma: self.sigma,
+            amplitude: self.amplitude,
+            w: self.w,
+            n: v.n,
+            n_mag: v.n_mag(),
+            n_phase_deg: v.n_phase_deg(),
+            inv_mag: c.map(|c| c.0),
+            inv_phase_deg: c.map(|c| c.1),
+            branch: v.branch,
+            attracting: v.attracting,
+        }
+        .serialize(s)
+    }
 }
 
 /// The describing function at one frequency over the amplitude grid.
@@ -272,23 +310,12 @@ fn df_lines(l: &Loop, par: &LoopReportParameters) -> Result<Vec<DfLine>> {
         .map(|&w| {
             let mut points = Vec::new();
             for &s in &sigmas {
-                for b in df.branches(s, w)? {
-                    let inv = -1.0 / b.n;
-                    let mut ph = inv.arg().to_degrees();
-                    if ph > 0.0 {
-                        ph -= 360.0;
-                    }
+                for value in df.branches(s, w)? {
                     points.push(DfSample {
                         sigma: s,
                         amplitude: s * scale,
                         w,
-                        n: b.n,
-                        n_mag: b.n.norm(),
-                        n_phase_deg: b.n.arg().to_degrees(),
-                        inv_mag: inv.norm(),
-                        inv_phase_deg: ph,
-                        branch: b.branch,
-                        attracting: b.attracting,
+                        value,
                     });
                 }
             }

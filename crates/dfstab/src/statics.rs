@@ -73,7 +73,9 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
+use crate::branch::{BranchKind, BranchLabel};
 use crate::error::{require_finite, require_non_negative, require_positive, Error, Result};
+use crate::nonlinearity::DfPoint;
 
 /// Arguments up to this use the ascending power series of `J1` (A&S 9.1.10). The largest term at
 /// `x = 4` is about 3, so the cancellation costs at most a few units of `1e-16` absolutely.
@@ -729,49 +731,65 @@ impl StaticNonlinearity {
     }
 }
 
-/// The describing function at one amplitude, in the forms a table or a plot wants.
+/// A static element's describing function at one amplitude: the value [`DfPoint`] with the
+/// amplitude. Serializes to the row `amplitude, n_re, n_im, n_mag, n_phase_deg, inv_mag,
+/// inv_phase_deg`.
 ///
-/// `inv_*` describe the inverse `1/N`; the critical locus `-1/N` of the describing-function
-/// stability test has the same magnitude and the phase `inv_phase_deg - 180` (mod 360). They are
-/// `None` where `N = 0` (dead zone and backlash below the breakpoint, `sin x` at the zeros of `J1`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// `inv_*` describe the inverse `1/N` ([`DfPoint::inv_mag`], [`DfPoint::inv_phase_deg`]); the
+/// critical locus `-1/N` of the describing-function stability test has the same magnitude and the
+/// phase `inv_phase_deg - 180` (mod 360). They are `None` where `N = 0` (dead zone and backlash
+/// below the breakpoint, `sin x` at the zeros of `J1`).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DescribingPoint {
     /// Input amplitude `A`.
     pub amplitude: f64,
-    /// `Re N`.
-    pub n_re: f64,
-    /// `Im N` (negative for a lag).
-    pub n_im: f64,
-    /// `|N|`.
-    pub n_mag: f64,
-    /// `arg N` in degrees, in `(-180, 180]`.
-    pub n_phase_deg: f64,
-    /// `|1/N| = 1/|N|`, `None` where `N = 0`.
-    pub inv_mag: Option<f64>,
-    /// `arg(1/N) = -arg N` in degrees, `None` where `N = 0`.
-    pub inv_phase_deg: Option<f64>,
+    /// `N`, with the element's branch label (`static:KIND`, one attracting branch).
+    pub value: DfPoint,
 }
 
-impl DescribingPoint {
-    /// The point for amplitude `amplitude` and describing function `n`.
-    pub fn new(amplitude: f64, n: Complex64) -> Self {
-        let n_mag = n.norm();
-        let n_phase_deg = n.arg().to_degrees();
-        let nonzero = n_mag > 0.0;
-        DescribingPoint {
-            amplitude,
-            n_re: n.re,
-            n_im: n.im,
-            n_mag,
-            n_phase_deg,
-            inv_mag: nonzero.then(|| 1.0 / n_mag),
-            // `+ 0.0` turns -0 into +0 for the real describing functions.
-            inv_phase_deg: nonzero.then(|| -n_phase_deg + 0.0),
+/// The serialized row of [`DescribingPoint`].
+#[derive(Serialize)]
+struct StaticRow {
+    amplitude: f64,
+    n_re: f64,
+    n_im: f64,
+    n_mag: f64,
+    n_phase_deg: f64,
+    inv_mag: Option<f64>,
+    inv_phase_deg: Option<f64>,
+}
+
+impl Serialize for DescribingPoint {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        let v = &self.value;
+        StaticRow {
+            amplitude: self.amplitude,
+            n_re: v.n.re,
+            n_im: v.n.im,
+            n_mag: v.n_mag(),
+            n_phase_deg: v.n_phase_deg(),
+            inv_mag: v.inv_mag(),
+            inv_phase_deg: v.inv_phase_deg(),
         }
+        .serialize(s)
     }
 }
 
 impl StaticNonlinearity {
+    /// The describing function at `amplitude` as the library's value: `N` on the element's one
+    /// branch (`static:KIND`), attracting.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`StaticNonlinearity::describing_function`].
+    pub fn df_point(&self, amplitude: f64) -> Result<DfPoint> {
+        Ok(DfPoint {
+            n: self.describing_function(amplitude)?,
+            branch: BranchLabel::of(BranchKind::Static(self.kind())),
+            attracting: true,
+        })
+    }
+
     /// The describing function at each of `amplitudes`, in order.
     ///
     /// # Errors
@@ -782,7 +800,12 @@ impl StaticNonlinearity {
     pub fn sweep(&self, amplitudes: &[f64]) -> Result<Vec<DescribingPoint>> {
         amplitudes
             .iter()
-            .map(|&a| Ok(DescribingPoint::new(a, self.describing_function(a)?)))
+            .map(|&amplitude| {
+                Ok(DescribingPoint {
+                    amplitude,
+                    value: self.df_point(amplitude)?,
+                })
+            })
             .collect()
     }
 }

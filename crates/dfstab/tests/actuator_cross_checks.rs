@@ -144,8 +144,12 @@ fn describing_by_integration_matches_closed_form() {
         let a = dfstab::describing::all_branches(0.4, om, sg, 90.0).unwrap();
         let b = dfstab::describing::by_integration(0.4, om, sg, 90.0, true).unwrap();
         for d in &b {
-            let c = a.iter().find(|x| x.branch == d.branch).unwrap();
-            assert!((c.n() - d.n()).norm() < 1e-8, "{om} {sg} {}", d.branch);
+            let c = a.iter().find(|x| x.value.branch == d.value.branch).unwrap();
+            assert!(
+                (c.n() - d.n()).norm() < 1e-8,
+                "{om} {sg} {}",
+                d.value.branch
+            );
         }
     }
 }

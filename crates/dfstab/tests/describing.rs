@@ -74,7 +74,7 @@ fn quadrature_error_below_1e10_by_refinement() {
 fn n_depends_on_beta_limit_not_only_sigma() {
     let a = describing_function(0.4, 1.2, 2.0, 90.0).unwrap();
     let b = describing_function(0.4, 1.2, 2.0, 45.0).unwrap();
-    assert!((a.n_mag - b.n_mag).abs() > 1e-2);
+    assert!((a.value.n_mag() - b.value.n_mag()).abs() > 1e-2);
     // tiny beta_l: sin(beta) ~ beta, so N is the engine-with-stops describing function of delta:
     // the dwell phase is the same (to O(beta_l^2))
     let c = describing_function(0.4, 1.2, 2.0, 1e-3).unwrap();
@@ -94,9 +94,9 @@ fn dimensioned_form_matches() {
 #[test]
 fn inverse_form_and_serde_fields() {
     let d = describing_function(0.4, 1.2, 2.0, 90.0).unwrap();
-    assert!((d.inv_mag * d.n_mag - 1.0).abs() < 1e-15);
-    assert!((d.inv_phase_deg - (180.0 - d.n_phase_deg)).abs() < 1e-12);
-    assert!(d.n_phase_deg < 0.0, "the engine lags");
+    assert!((d.inv_mag() * d.value.n_mag() - 1.0).abs() < 1e-15);
+    assert!((d.inv_phase_deg() - (180.0 - d.value.n_phase_deg())).abs() < 1e-12);
+    assert!(d.value.n_phase_deg() < 0.0, "the engine lags");
     let v = serde_json::to_value(&d).unwrap();
     for key in [
         "xi",
@@ -131,7 +131,7 @@ fn thin_jump_at_the_onset_of_touching_below_resonance() {
     let jump = (below.n() - above.n()).norm();
     assert!(jump > 5e-4 && jump < 2e-3, "{jump}");
     let inside = all_branches(0.4, 0.4, s0 * (1.0 - 1e-6), 90.0).unwrap();
-    assert_eq!(inside.iter().filter(|d| d.attracting).count(), 2);
+    assert_eq!(inside.iter().filter(|d| d.value.attracting).count(), 2);
     let outside = all_branches(0.4, 0.4, s0 * (1.0 - 1e-3), 90.0).unwrap();
     assert_eq!(outside.len(), 1);
 }
@@ -140,7 +140,7 @@ fn thin_jump_at_the_onset_of_touching_below_resonance() {
 fn jump_between_coexisting_branches() {
     // xi = 0.4, Omega = 1.2: both the linear and an impacting response attract; N differs
     let b = all_branches(0.4, 1.2, 1.05, 90.0).unwrap();
-    let att: Vec<_> = b.iter().filter(|d| d.attracting).collect();
+    let att: Vec<_> = b.iter().filter(|d| d.value.attracting).collect();
     assert_eq!(att.len(), 2);
     let jump = (att[0].n() - att[1].n()).norm();
     assert!(jump > 0.1, "jump {jump}");
@@ -169,10 +169,10 @@ fn harmonics_even_terms_only_for_one_sided_orbits() {
     // the fundamental agrees with the describing function's
     let d = of_state(one, 90.0).unwrap();
     let beta0 = p.sigma * PI / 2.0;
-    assert!((h1.amplitudes[0] / beta0 - d.n_mag).abs() < 1e-12);
+    assert!((h1.amplitudes[0] / beta0 - d.value.n_mag()).abs() < 1e-12);
     // symmetry breaking changes N only slightly (about 1e-3)
     let ds = of_state(sym, 90.0).unwrap();
-    assert!((d.n_mag - ds.n_mag).abs() < 5e-3);
+    assert!((d.value.n_mag() - ds.value.n_mag()).abs() < 5e-3);
 }
 
 #[test]

@@ -13,8 +13,12 @@ fn engine_df_at_largest_sigma_is_refused_not_nan() {
     let err = describing_function(xi, om, f64::MAX, bl).unwrap_err();
     assert!(err.to_string().contains("sigma"), "{err}");
     let df = describing_function(xi, om, 1e308, bl).unwrap();
-    assert!(df.n_mag.is_finite() && df.n_phase_deg.is_finite());
-    assert!((df.n_mag * 1e308 - 1.0610864).abs() < 1e-6, "{}", df.n_mag);
+    assert!(df.value.n_mag().is_finite() && df.value.n_phase_deg().is_finite());
+    assert!(
+        (df.value.n_mag() * 1e308 - 1.0610864).abs() < 1e-6,
+        "{}",
+        df.value.n_mag()
+    );
 }
 
 /// Target `loop_file`: a state-space loop file with `a = [[0.01e308, 1.0], [-2.0, -3.0]]` never
@@ -194,9 +198,9 @@ fn subnormal_command_amplitude_is_refused_not_nan() {
     let df = describing_function(xi, om, sigma, 1.0).unwrap();
     let p = dfstab::actuator::EngineParams::new(xi, om, sigma).unwrap();
     assert!(
-        (df.n_mag - p.linear_amplitude()).abs() < 1e-12,
+        (df.value.n_mag() - p.linear_amplitude()).abs() < 1e-12,
         "{}",
-        df.n_mag
+        df.value.n_mag()
     );
 }
 

@@ -149,10 +149,12 @@ fn coexistence_and_grazing() {
         for f in [0.999, 1.001] {
             let s = f * b.sigma_grazing;
             let d = describing_function(xi, om, s, 90.0).unwrap();
-            phases.push(d.n_phase_deg);
+            phases.push(d.value.n_phase_deg());
             println!(
                 "  sigma = {f} / A: default branch {} |N| {:.5} psi {:.3} deg",
-                d.branch, d.n_mag, d.n_phase_deg
+                d.value.branch,
+                d.value.n_mag(),
+                d.value.n_phase_deg()
             );
         }
         // The page: N jumps at grazing (-114.62 to -91.63 deg at xi 0.4, Omega 1.2).
@@ -168,13 +170,16 @@ fn coexistence_and_grazing() {
             let s = 0.5 * (lo + hi);
             let all = all_branches(xi, om, s, 90.0).unwrap();
             assert!(
-                all.iter().filter(|d| d.attracting).count() >= 2,
+                all.iter().filter(|d| d.value.attracting).count() >= 2,
                 "two attractors in the band"
             );
             for d in all {
                 println!(
                     "  in the band, sigma {s:.5}: branch {} attracting {} |N| {:.5} psi {:.3} deg",
-                    d.branch, d.attracting, d.n_mag, d.n_phase_deg
+                    d.value.branch,
+                    d.value.attracting,
+                    d.value.n_mag(),
+                    d.value.n_phase_deg()
                 );
             }
         }
@@ -196,14 +201,18 @@ fn closed_form_against_integration() {
         let g = 1.0 / p.linear_amplitude();
         match by_integration(xi, om, sg, 90.0, false) {
             Ok(v) => {
-                assert!(v.iter().any(|d| d.branch == cf.branch), "{}", cf.branch);
-                for d in v.iter().filter(|d| d.branch == cf.branch) {
+                assert!(
+                    v.iter().any(|d| d.value.branch == cf.value.branch),
+                    "{}",
+                    cf.value.branch
+                );
+                for d in v.iter().filter(|d| d.value.branch == cf.value.branch) {
                     // The page: 8.3e-15 to 5.6e-13.
-                    assert!((d.n() - cf.n()).norm() / cf.n_mag < 1e-11);
+                    assert!((d.n() - cf.n()).norm() / cf.value.n_mag() < 1e-11);
                     println!(
                         "xi {xi} Omega {om} sigma {sg} (1/A = {g:.4}) {}: |dN|/|N| = {:.1e}",
-                        cf.branch,
-                        (d.n() - cf.n()).norm() / cf.n_mag
+                        cf.value.branch,
+                        (d.n() - cf.n()).norm() / cf.value.n_mag()
                     );
                 }
             }

@@ -116,16 +116,16 @@ fn describing_function_is_continuous_and_fast_at_tiny_omega() {
             below.n()
         );
         assert_eq!(above.mode, below.mode);
-        assert_eq!(above.branch, below.branch);
+        assert_eq!(above.value.branch, below.value.branch);
         assert_eq!(below.mode, SteadyKind::Dwell);
     }
     let t = std::time::Instant::now();
     for om in [1e-6, 1e-8, 1e-12, 1e-100, 1e-300] {
         for sigma in [0.9999, 1.0, 1.001, 5.0] {
             let d = describing_function(0.4, om, sigma, BETA_L).unwrap();
-            assert!(d.n_mag.is_finite() && d.n_phase_deg.is_finite());
+            assert!(d.value.n_mag().is_finite() && d.value.n_phase_deg().is_finite());
             // the lag tends to the linear one, 2 xi Omega
-            let lag = -d.n_phase_deg.to_radians();
+            let lag = -d.value.n_phase_deg().to_radians();
             assert!(
                 (lag - 0.8 * om).abs() <= 1e-6 * 0.8 * om,
                 "lag {lag} at {om}"

@@ -235,12 +235,12 @@ pub fn run(args: &Args) -> Result<()> {
                         common::num(d.sigma),
                         common::num(d.beta_limit_deg),
                         mode_name(d),
-                        d.branch.to_string(),
-                        d.attracting.to_string(),
-                        f(d.n_mag),
-                        f(d.n_phase_deg),
-                        f(d.inv_mag),
-                        f(d.inv_phase_deg),
+                        d.value.branch.to_string(),
+                        d.value.attracting.to_string(),
+                        f(d.value.n_mag()),
+                        f(d.value.n_phase_deg()),
+                        f(d.inv_mag()),
+                        f(d.inv_phase_deg()),
                     ]
                 })
                 .collect();

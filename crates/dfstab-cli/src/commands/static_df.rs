@@ -150,12 +150,12 @@ fn render(rows: Vec<Row>, format: Format) -> anyhow::Result<String> {
                 vec![
                     r.nonlinearity.to_string(),
                     num(p.amplitude),
-                    num(p.n_re),
-                    num(p.n_im),
-                    num(p.n_mag),
-                    num(p.n_phase_deg),
-                    opt(p.inv_mag),
-                    opt(p.inv_phase_deg),
+                    num(p.value.n.re),
+                    num(p.value.n.im),
+                    num(p.value.n_mag()),
+                    num(p.value.n_phase_deg()),
+                    opt(p.value.inv_mag()),
+                    opt(p.value.inv_phase_deg()),
                 ]
             })
             .collect()

@@ -256,12 +256,12 @@ pub fn fig5_data(f: &Figure5) -> Option<Table> {
                 num(p.xi),
                 num(p.omega_ratio),
                 num(p.sigma),
-                p.branch.to_string(),
-                p.attracting.to_string(),
-                num(p.inv_mag),
-                num(p.inv_phase_deg),
-                num(p.n_mag),
-                num(p.n_phase_deg),
+                p.value.branch.to_string(),
+                p.value.attracting.to_string(),
+                num(p.inv_mag()),
+                num(p.inv_phase_deg()),
+                num(p.value.n_mag()),
+                num(p.value.n_phase_deg()),
             ]);
         }
     }
@@ -304,9 +304,9 @@ where
             .chain(f.constant_omega.iter())
             .flat_map(|l| l.points.iter().chain(l.other_attracting.iter()))
     };
-    let (x0, x1) = padded(all().map(|p| p.inv_phase_deg), 0.04).unwrap_or((180.0, 360.0));
+    let (x0, x1) = padded(all().map(|p| p.inv_phase_deg()), 0.04).unwrap_or((180.0, 360.0));
     let (m0, m1) = all()
-        .map(|p| p.inv_mag)
+        .map(|p| p.inv_mag())
         .filter(|m| *m > 0.0 && m.is_finite())
         .fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(m), b.max(m)));
     let (m0, m1) = if m0 < m1 {
@@ -337,7 +337,7 @@ where
         let pts: Vec<(f64, f64)> = line
             .points
             .iter()
-            .map(|p| (p.inv_phase_deg, p.inv_mag))
+            .map(|p| (p.inv_phase_deg(), p.inv_mag()))
             .collect();
         let s = chart.draw_series(DashedLineSeries::new(
             pts.clone(),
@@ -370,7 +370,7 @@ where
         let pts: Vec<(f64, f64)> = line
             .points
             .iter()
-            .map(|p| (p.inv_phase_deg, p.inv_mag))
+            .map(|p| (p.inv_phase_deg(), p.inv_mag()))
             .collect();
         let s = chart.draw_series(LineSeries::new(pts.clone(), c.stroke_width(LINE)))?;
         if i == 0 {
@@ -393,7 +393,7 @@ where
         .iter()
         .chain(f.constant_omega.iter())
         .flat_map(|l| l.other_attracting.iter())
-        .map(|p| (p.inv_phase_deg, p.inv_mag))
+        .map(|p| (p.inv_phase_deg(), p.inv_mag()))
         .collect();
     if !others.is_empty() {
         chart

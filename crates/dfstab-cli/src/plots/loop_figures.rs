@@ -314,15 +314,18 @@ pub fn gain_phase_data(
         }
     }
     for l in dfl {
-        for p in &l.points {
+        // N = 0 (a dead zone below its breakpoint) has no -1/N
+        for (p, (inv_mag, inv_phase_deg)) in
+            l.points.iter().filter_map(|p| Some((p, p.critical()?)))
+        {
             rows.push(vec![
                 "minus_inv_N".into(),
                 String::new(),
                 num(l.w),
                 num(p.amplitude),
-                num(p.inv_mag),
-                num(p.inv_phase_deg),
-                p.branch.to_string(),
+                num(inv_mag),
+                num(inv_phase_deg),
+                p.value.branch.to_string(),
             ]);
         }
     }
@@ -381,7 +384,7 @@ where
     // Magnitudes: the -1/N loci and the cycles set the range, widened to a decade of L.
     let mags: Vec<f64> = dfl
         .iter()
-        .flat_map(|l| l.points.iter().map(|p| p.inv_mag))
+        .flat_map(|l| l.points.iter().filter_map(|p| Some(p.critical()?.0)))
         .chain(cycles.iter().map(|c| c.mag))
         .filter(|m| ok(*m))
         .collect();
@@ -427,7 +430,8 @@ where
         let pts: Vec<(f64, f64)> = l
             .points
             .iter()
-            .map(|p| (sheet(p.inv_phase_deg), p.inv_mag))
+            .filter_map(|p| p.critical())
+            .map(|(m, ph)| (sheet(ph), m))
             .collect();
         let inside_pts: Vec<(f64, f64)> = pts.iter().copied().filter(|p| inside(*p)).collect();
         let s = chart.draw_series(inside_pts.iter().map(|&p| Circle::new(p, 2, col.filled())))?;
@@ -576,12 +580,12 @@ pub fn df_data(dfl: &[DfLine]) -> Option<Table> {
                     num(p.w),
                     num(p.amplitude),
                     num(p.sigma),
-                    p.branch.to_string(),
-                    p.attracting.to_string(),
-                    num(p.n.re),
-                    num(p.n.im),
-                    num(p.n_mag),
-                    num(p.n_phase_deg),
+                    p.value.branch.to_string(),
+                    p.value.attracting.to_string(),
+                    num(p.value.n.re),
+                    num(p.value.n.im),
+                    num(p.value.n_mag()),
+                    num(p.value.n_phase_deg()),
                 ]
             })
         })
@@ -617,7 +621,13 @@ where
     }
     let (top, bottom) = root.split_vertically(root.dim_in_pixel().1 / 2);
     for (k, area) in [top, bottom].iter().enumerate() {
-        let y = |p: &dfstab::loop_report::DfSample| if k == 0 { p.n_mag } else { p.n_phase_deg };
+        let y = |p: &dfstab::loop_report::DfSample| {
+            if k == 0 {
+                p.value.n_mag()
+            } else {
+                p.value.n_phase_deg()
+            }
+        };
         let (y0, y1) = padded(all().map(y), 0.06).unwrap_or((-1.0, 1.0));
         let mut chart = ChartBuilder::on(area)
             .caption(

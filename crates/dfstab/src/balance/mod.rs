@@ -133,16 +133,7 @@ use crate::linear;
 use crate::poly::Poly;
 use crate::tf::Tf;
 
-/// One value of a describing function on one branch (eq. (9)).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DfPoint {
-    /// `N = (gamma_1/beta0) e^{j psi_1}`, per radian of command amplitude.
-    pub n: Complex64,
-    /// Branch label, stable along a branch (e.g. `linear`, `touch`, `dwell`).
-    pub branch: BranchLabel,
-    /// Whether the nonlinearity's steady state on this branch attracts.
-    pub attracting: bool,
-}
+pub use crate::nonlinearity::DfPoint;
 
 /// An amplitude- and frequency-dependent describing function `N(beta0, w)` with branches (eq. (25)).
 ///

@@ -607,20 +607,20 @@ fn sweep_reports_inverse_and_zero() {
     let pts = rh.sweep(&[1.0, 2.0]).unwrap();
     assert_eq!(pts.len(), 2);
     let n = relay_hysteresis(1.0, 0.5, 1.0).unwrap();
-    assert!((pts[0].n_mag - n.norm()).abs() < 1e-15);
+    assert!((pts[0].value.n_mag() - n.norm()).abs() < 1e-15);
     assert!(
-        (pts[0].n_phase_deg + 30.0).abs() < 1e-12,
+        (pts[0].value.n_phase_deg() + 30.0).abs() < 1e-12,
         "{}",
-        pts[0].n_phase_deg
+        pts[0].value.n_phase_deg()
     );
-    assert!((pts[0].inv_phase_deg.unwrap() - 30.0).abs() < 1e-12);
-    assert!((pts[0].inv_mag.unwrap() * n.norm() - 1.0).abs() < 1e-15);
+    assert!((pts[0].value.inv_phase_deg().unwrap() - 30.0).abs() < 1e-12);
+    assert!((pts[0].value.inv_mag().unwrap() * n.norm() - 1.0).abs() < 1e-15);
     // N = 0 inside the dead zone: no inverse.
     let dz = StaticNonlinearity::DeadZone {
         slope: 1.0,
         half_width: 1.0,
     };
     let p = dz.sweep(&[0.5]).unwrap()[0];
-    assert!(p.inv_mag.is_none() && p.inv_phase_deg.is_none());
+    assert!(p.value.inv_mag().is_none() && p.value.inv_phase_deg().is_none());
     assert!(rh.sweep(&[1.0, 0.2]).is_err());
 }
