@@ -45,6 +45,7 @@
 //! H. C. Lester, NASA TN D-3035 (1965), eqs. (3)-(4) (the engine). Ya. Z. Tsypkin, *Relay Control
 //! Systems*, Cambridge University Press 1984 (the exact relay oscillation used in the tests).
 
+pub mod attractor;
 pub mod continuation;
 pub mod element;
 pub mod monodromy;
