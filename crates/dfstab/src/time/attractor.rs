@@ -991,3 +991,46 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
         returns: n,
     })
 }
+
+/// The one-sided orbits of a symmetric loop, by continuation: the symmetric orbit `symmetric`
+/// of `lp` continued in the gain towards `toward` ([`crate::time::continuation::continue_orbit`])
+/// to its first symmetry breaking, the switch onto the one-sided branch born there
+/// ([`crate::time::continuation::switch_branch`]) and that branch continued as far as it goes
+/// (within the gain interval between `toward` and the loop's gain). The mirror image of every
+/// orbit on it is an orbit too (the loop is symmetric): [`orbits_at`] finds both from a run.
+///
+/// # Errors
+///
+/// Those of the continuation; no symmetry breaking on the way ([`Error::NoConvergence`]).
+pub fn one_sided_branch(
+    lp: &Loop,
+    symmetric: &LoopOrbit,
+    toward: f64,
+) -> Result<crate::time::continuation::Continuation> {
+    use crate::time::continuation::{
+        continue_orbit, switch_branch, BifurcationKind, ContinuationSettings,
+    };
+    require_positive("toward", toward.abs())?;
+    let g = lp.gain.value;
+    let s = ContinuationSettings {
+        gain_min: g.min(toward),
+        gain_max: g.max(toward),
+        ..ContinuationSettings::default()
+    };
+    let c = continue_orbit(lp, symmetric, toward - g, &s)?;
+    let Some(bf) = c
+        .bifurcations
+        .iter()
+        .find(|b| b.kind == BifurcationKind::SymmetryBreaking)
+    else {
+        return Err(Error::NoConvergence {
+            solver: "one-sided orbits",
+            detail: format!(
+                "no symmetry breaking on the symmetric branch between the gains {g} and {toward}"
+            ),
+        });
+    };
+    let mut out = switch_branch(lp, bf, &s)?;
+    out.bifurcations.insert(0, bf.clone());
+    Ok(out)
+}
