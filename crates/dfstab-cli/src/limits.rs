@@ -17,6 +17,8 @@
 //! |                        |                  | x points-per-branch, `verify --a1/--cycle` runs (seconds each) |
 //! | [`SIM_PERIODS`]        | 10^5             | engine periods of one simulated run, `t_end max(wn, 1)/(2 pi)` |
 //! |                        |                  | (`simulate`, `orbit`, `verify` runs; ~3e5 s at wn = 2 rad/s)   |
+//! | [`ATTRACTOR_PERIODS`]  | 3 x 10^4         | engine periods of an `attractor` study, `(transient + time)    |
+//! |                        |                  | max(wn, 1) / (2 pi)` (~9.4e4 s at wn = 2 rad/s)               |
 //! | [`SAMPLES`]            | 10^7             | rows of a `simulate --csv` time history, `t_end / sample_dt`   |
 //! | memory                 | 1/4 of the RAM   | an estimate of the bytes the output needs (with `--force`:     |
 //! |                        |                  | all of the RAM)                                                |
@@ -59,6 +61,12 @@ pub const CURVES: Limit = Limit {
 /// Engine periods of one simulated run.
 pub const SIM_PERIODS: Limit = Limit {
     max: 100_000,
+    unit: "engine periods",
+};
+/// Engine periods of an `attractor` study (its run is integrated about three times: the long
+/// run and the two Lyapunov chains).
+pub const ATTRACTOR_PERIODS: Limit = Limit {
+    max: 30_000,
     unit: "engine periods",
 };
 /// Rows of a time history written to a file.
@@ -145,6 +153,34 @@ pub fn check_run(name: &str, t_end: f64, wn: f64) -> Result<()> {
         &format!("--{name} {} s at wn = {} rad/s", fnum(t_end), fnum(wn)),
         count,
         SIM_PERIODS,
+    )
+}
+
+/// The length of an `attractor` study in engine periods, checked against [`ATTRACTOR_PERIODS`].
+///
+/// # Errors
+///
+/// Over the limit without `--force`.
+pub fn check_attractor(time: f64, transient: f64, wn: f64) -> Result<()> {
+    let t = time + transient;
+    if !(t.is_finite() && wn.is_finite()) {
+        return Ok(()); // the library names the bad value
+    }
+    let periods = t.max(0.0) * wn.max(1.0) / std::f64::consts::TAU;
+    let count = if periods >= 1e30 {
+        u128::MAX
+    } else {
+        periods.ceil() as u128
+    };
+    check(
+        &format!(
+            "--time {} s + --transient {} s at wn = {} rad/s",
+            fnum(time),
+            fnum(transient),
+            fnum(wn)
+        ),
+        count,
+        ATTRACTOR_PERIODS,
     )
 }
 

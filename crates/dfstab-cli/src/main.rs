@@ -49,6 +49,10 @@ enum Command {
     /// Exact periodic orbit of the nonlinear closed loop near a simulated motion, with its Floquet
     /// multipliers and stability (Newton on the Poincaré return map).
     Orbit(commands::orbit::Args),
+    /// What the long motion settles on (a periodic orbit, a heteroclinic cycle, a torus, a chaotic
+    /// set): return map, residence times, Lyapunov exponent by two methods, the orbits with their
+    /// multipliers, and the amplitude band to design against.
+    Attractor(commands::attractor::Args),
     /// Predicted limit cycles checked by simulation (the analog-computer checkpoints): stable ones
     /// from their linearised cycle, unstable ones by bisection on the start amplitude with the
     /// saddle cycle measured there; each with its exact periodic orbit and Floquet stability.
@@ -92,6 +96,7 @@ fn main() {
         Command::RootLocus(a) => commands::root_locus::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Orbit(a) => commands::orbit::run(a),
+        Command::Attractor(a) => commands::attractor::run(a),
         Command::Verify(a) => commands::verify::run(a),
         Command::Df(a) => commands::df::run(a),
         Command::Actuator(a) => commands::actuator::run(a),

@@ -308,6 +308,27 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["orbit", "--wn", "0"], "wn"),
         (&["orbit", "--a0", "-inf"], "a0"),
         (&["orbit", "--vehicle", "@bin.toml"], "UTF-8"),
+        // attractor
+        (&["attractor", "--time", "0"], "time"),
+        (&["attractor", "--time", "nan"], "time"),
+        (&["attractor", "--transient", "-1"], "transient"),
+        (&["attractor", "--rtol", "1"], "rtol"),
+        (&["attractor", "--time", "1e9"], "over the limit"),
+        (&["attractor", "--theta0-deg", "inf"], "theta0-deg"),
+        (&["attractor", "--beta-limit", "100"], "beta_limit"),
+        (&["attractor", "--wn", "0"], "wn"),
+        (&["attractor", "--format", "yaml"], "yaml"),
+        (&["attractor", "--vehicle", "@bin.toml"], "UTF-8"),
+        (
+            &[
+                "attractor",
+                "--time",
+                "10",
+                "--return-map",
+                "@no-such-dir/r.csv",
+            ],
+            "--return-map",
+        ),
         // verify
         (&["verify", "--a1", "0"], "a1"),
         (&["verify", "--a1", "-1"], "a1"),

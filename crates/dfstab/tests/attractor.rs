@@ -100,9 +100,12 @@ fn orbits_are_mirror_images() {
     let mirror: Vec<f64> = o.state.iter().map(|x| -x).collect();
     let run = simulate(&tl, &mirror, 2.0, &TimeSimSettings::default()).unwrap();
     let guess = &run.crossings.first().unwrap().state;
-    let m = find_multi_return_orbit(&l, guess, o.period / 25.0, 25, &OrbitSettings::default())
-        .unwrap();
-    eprintln!("orbit {} s rho {}; mirror {} s rho {}", o.period, o.spectral_radius, m.period, m.spectral_radius);
+    let m =
+        find_multi_return_orbit(&l, guess, o.period / 25.0, 25, &OrbitSettings::default()).unwrap();
+    eprintln!(
+        "orbit {} s rho {}; mirror {} s rho {}",
+        o.period, o.spectral_radius, m.period, m.spectral_radius
+    );
     assert!((m.period - o.period).abs() <= 1e-8 * o.period);
     assert!((m.spectral_radius - o.spectral_radius).abs() <= 1e-6);
     // The symmetric period-one orbit found from the run: bias zero, the known multipliers.

@@ -1,6 +1,7 @@
 //! One module per subcommand: its arguments (`Args`) and `run`.
 
 pub mod actuator;
+pub mod attractor;
 pub mod boundaries;
 pub mod df;
 pub mod gain_phase;

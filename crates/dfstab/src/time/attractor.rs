@@ -129,7 +129,11 @@ impl AttractorSettings {
             ));
         }
         if !(self.rtol.is_finite() && (1e-13..1e-4).contains(&self.rtol)) {
-            return Err(Error::invalid("rtol", self.rtol, "must be in [1e-13, 1e-4)"));
+            return Err(Error::invalid(
+                "rtol",
+                self.rtol,
+                "must be in [1e-13, 1e-4)",
+            ));
         }
         if !(self.separation.is_finite() && (1e-12..=1e-3).contains(&self.separation)) {
             return Err(Error::invalid(
@@ -396,7 +400,15 @@ fn lyapunov_n<const N: usize>(
     while t < time {
         let ret = exact.run(y, false)?;
         // Tangent propagation with the exact derivative (scaled coordinates).
-        let dp = map_jacobian(&mut exact, &vars, &r, os.fd_step, JacobianMethod::Exact, &y, &ret)?;
+        let dp = map_jacobian(
+            &mut exact,
+            &vars,
+            &r,
+            os.fd_step,
+            JacobianMethod::Exact,
+            &y,
+            &ret,
+        )?;
         let mut nv: Vec<f64> = (0..k)
             .map(|i| (0..k).map(|j| dp[(i, j)] * r[j] * v[j]).sum::<f64>() / r[i])
             .collect();
@@ -491,10 +503,7 @@ pub fn find_multi_return_orbit(
     }
     crate::time::orbit::check_settings(settings)?;
     let tl = lp.time_loop()?;
-    dispatch!(
-        tl.order(),
-        multi_n(&tl, guess, period, returns, settings)
-    )
+    dispatch!(tl.order(), multi_n(&tl, guess, period, returns, settings))
 }
 
 /// `P^K(y)`, `DP^K(y)` on the variables, and the total time.
@@ -860,7 +869,13 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
         _ => 1.0,
     };
     let mean_return = run.returns.iter().map(|r| r.duration).sum::<f64>() / n as f64;
-    let lyap = lyapunov(lp, &run.section_points[0], mean_return, settings.time, settings)?;
+    let lyap = lyapunov(
+        lp,
+        &run.section_points[0],
+        mean_return,
+        settings.time,
+        settings,
+    )?;
     let (symmetric, one_sided) = orbits_at(lp, &run, settings)?;
     let k = repeat_period(&run.section_points, 200, 1e-6);
     let settled = match k {
@@ -888,7 +903,10 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
     let delta = lyap.uncertainty;
     let (kind, reason) = if run.diverged {
         (AttractorKind::Diverged, "the motion diverged".to_string())
-    } else if let Some(o) = settled.as_ref().filter(|o| o.spectral_radius < 1.0 && lam < 0.0) {
+    } else if let Some(o) = settled
+        .as_ref()
+        .filter(|o| o.spectral_radius < 1.0 && lam < 0.0)
+    {
         (
             AttractorKind::Periodic,
             format!(
@@ -906,8 +924,8 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
                 lyap.benettin
             ),
         )
-    } else if let Some([a, b]) = residence_means
-        .filter(|m| done.len() >= MIN_RESIDENCES && m[1] > 2.0 * m[0])
+    } else if let Some([a, b]) =
+        residence_means.filter(|m| done.len() >= MIN_RESIDENCES && m[1] > 2.0 * m[0])
     {
         (
             AttractorKind::HeteroclinicCycle,
