@@ -140,14 +140,8 @@ pub fn check(what: &str, count: u128, limit: Limit) -> Result<()> {
 ///
 /// Over the limit without `--force`, or a run so long it could never finish.
 pub fn check_run(name: &str, t_end: f64, wn: f64) -> Result<()> {
-    if !(t_end.is_finite() && wn.is_finite()) {
+    let Some(count) = engine_periods(t_end, wn) else {
         return Ok(()); // the library names the bad value
-    }
-    let periods = t_end.max(0.0) * wn.max(1.0) / std::f64::consts::TAU;
-    let count = if periods >= 1e30 {
-        u128::MAX
-    } else {
-        periods.ceil() as u128
     };
     check(
         &format!("--{name} {} s at wn = {} rad/s", fnum(t_end), fnum(wn)),
@@ -156,21 +150,27 @@ pub fn check_run(name: &str, t_end: f64, wn: f64) -> Result<()> {
     )
 }
 
+/// Engine periods in `t` s, `t max(wn, 1) / (2 pi)` rounded up (`None` when not finite).
+fn engine_periods(t: f64, wn: f64) -> Option<u128> {
+    if !(t.is_finite() && wn.is_finite()) {
+        return None;
+    }
+    let periods = t.max(0.0) * wn.max(1.0) / std::f64::consts::TAU;
+    Some(if periods >= 1e30 {
+        u128::MAX
+    } else {
+        periods.ceil() as u128
+    })
+}
+
 /// The length of an `attractor` study in engine periods, checked against [`ATTRACTOR_PERIODS`].
 ///
 /// # Errors
 ///
 /// Over the limit without `--force`.
 pub fn check_attractor(time: f64, transient: f64, wn: f64) -> Result<()> {
-    let t = time + transient;
-    if !(t.is_finite() && wn.is_finite()) {
+    let Some(count) = engine_periods(time + transient, wn) else {
         return Ok(()); // the library names the bad value
-    }
-    let periods = t.max(0.0) * wn.max(1.0) / std::f64::consts::TAU;
-    let count = if periods >= 1e30 {
-        u128::MAX
-    } else {
-        periods.ceil() as u128
     };
     check(
         &format!(

@@ -85,7 +85,8 @@ use crate::orbit::OrbitSettings;
 use crate::simulate::golden_max;
 use crate::time::element::{Model, Runner};
 use crate::time::orbit::{
-    admissible, find_orbit, map_jacobian, return_map_for, variables, JacobianMethod, LoopOrbit,
+    admissible, find_orbit, map_jacobian, return_map_for, scaled_max, section_scales, variables,
+    JacobianMethod, LoopOrbit,
 };
 use crate::time::sim::{e_range, fundamentals, section_crossings, start_state, Track};
 use crate::time::{dispatch, TimeLoop};
@@ -379,12 +380,7 @@ fn lyapunov_n<const N: usize>(
     let vars = variables(&model);
     let k = vars.len();
     let mut y = admissible(&model, start_state(&model, tl, start)?);
-    let first = plain.run(y, false)?;
-    let big = vars.iter().fold(0.0f64, |m, &i| m.max(first.range[i]));
-    let r: Vec<f64> = vars
-        .iter()
-        .map(|&i| first.range[i].max(1e-9 * big).max(f64::MIN_POSITIVE))
-        .collect();
+    let (_, r) = section_scales(&vars, &plain.run(y, false)?.range);
     let d0 = s.separation;
     let unit = |v: &mut Vec<f64>| -> f64 {
         let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -542,20 +538,11 @@ fn multi_n<const N: usize>(
     let mut map = return_map_for(&model, period, s, JacobianMethod::Exact);
     let vars = variables(&model);
     let k = vars.len();
-    let first = map.run(y, false)?;
-    let big = vars.iter().fold(0.0f64, |m, &i| m.max(first.range[i]));
-    let scale: Vec<f64> = vars
-        .iter()
-        .map(|&i| first.range[i].max(1e-9 * big).max(f64::MIN_POSITIVE))
-        .collect();
+    let (_, scale) = section_scales(&vars, &map.run(y, false)?.range);
     let resid = |y: &[f64; N], p: &[f64; N]| -> DVector<f64> {
         DVector::from_iterator(k, vars.iter().map(|&i| p[i] - y[i]))
     };
-    let norm = |r: &DVector<f64>| -> f64 {
-        r.iter()
-            .zip(&scale)
-            .fold(0.0f64, |m, (x, s)| m.max((x / s).abs()))
-    };
+    let norm = |r: &DVector<f64>| scaled_max(r, &scale);
     let no_conv = |detail: String| Error::NoConvergence {
         solver: "multi-return periodic orbit",
         detail,

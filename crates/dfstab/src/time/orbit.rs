@@ -274,11 +274,7 @@ fn return_map_n<const N: usize>(
     let mut map = return_map_for(&model, period, settings, method);
     let ret = map.run(y0, false)?;
     let vars = variables(&model);
-    let big = vars.iter().fold(0.0f64, |m, &i| m.max(ret.range[i]));
-    let scale: Vec<f64> = vars
-        .iter()
-        .map(|&i| ret.range[i].max(1e-9 * big).max(f64::MIN_POSITIVE))
-        .collect();
+    let (big, scale) = section_scales(&vars, &ret.range);
     let jacobian = map_jacobian(&mut map, &vars, &scale, settings.fd_step, method, &y0, &ret)?;
     Ok(ReturnMapValue {
         end: model.unpack(&ret.end),
@@ -311,6 +307,24 @@ pub(crate) fn return_map_for<'a, const N: usize>(
         evals: 0,
         exact: method == JacobianMethod::Exact,
     }
+}
+
+/// The scales of the Newton variables `vars`: the largest magnitude of each over a return
+/// (`range`), at least 1e-9 of the largest of them; with that largest.
+pub(crate) fn section_scales<const N: usize>(vars: &[usize], range: &[f64; N]) -> (f64, Vec<f64>) {
+    let big = vars.iter().fold(0.0f64, |m, &i| m.max(range[i]));
+    let scale = vars
+        .iter()
+        .map(|&i| range[i].max(1e-9 * big).max(f64::MIN_POSITIVE))
+        .collect();
+    (big, scale)
+}
+
+/// The scaled residual: the largest `|r_i| / scale_i`.
+pub(crate) fn scaled_max(r: &DVector<f64>, scale: &[f64]) -> f64 {
+    r.iter()
+        .zip(scale)
+        .fold(0.0f64, |m, (x, s)| m.max((x / s).abs()))
 }
 
 /// Keeps an engine state admissible: `|beta| <= beta_l`, no outward speed on a stop.
@@ -440,19 +454,11 @@ fn find_n<const N: usize>(
     let k = vars.len();
     let mut y = admissible(&model, y0);
     let mut ret = map.run(y, false)?;
-    let big = vars.iter().fold(0.0f64, |m, &i| m.max(ret.range[i]));
-    let scale: Vec<f64> = vars
-        .iter()
-        .map(|&i| ret.range[i].max(1e-9 * big).max(f64::MIN_POSITIVE))
-        .collect();
+    let (big, scale) = section_scales(&vars, &ret.range);
     let resid = |y: &[f64; N], p: &[f64; N]| -> DVector<f64> {
         DVector::from_iterator(k, vars.iter().map(|&i| p[i] - y[i]))
     };
-    let norm = |r: &DVector<f64>| -> f64 {
-        r.iter()
-            .zip(&scale)
-            .fold(0.0f64, |m, (x, s)| m.max((x / s).abs()))
-    };
+    let norm = |r: &DVector<f64>| scaled_max(r, &scale);
     let mut r = resid(&y, &ret.end);
     let mut rn = norm(&r);
     let mut iterations = 0;
