@@ -46,8 +46,13 @@
 //! At a located symmetry breaking or branch point, [`switch_branch`] moves onto the crossing
 //! branch (the null vector of `DP - I`); at a flip of the forced engine,
 //! [`continue_period_doubled`] moves onto the period-doubled branch (the eigenvector of the
-//! multiplier -1, two forcing periods per map). A flip of a loop branch is reported, but the
-//! two-return continuation of loops is not implemented.
+//! multiplier -1, two forcing periods per map); at a flip of a loop branch,
+//! [`continue_period_doubled_loop`] does the same on the two-return map `P^2` (its derivative the
+//! product of the two returns' exact monodromies), and the new branch's bifurcations are
+//! detected as on any other. On the paper's loop at `beta_l = 90` (a0 20, wn 2, xi 0.4) the
+//! settled orbit's multiplier passes -1 at `a1 = 11.96998`; the period-two branch leaves it
+//! towards larger `a1`, stable (supercritical), and ends at `a1 = 11.97167` where its corrector
+//! fails.
 //!
 //! # The forced engine
 //!
@@ -1487,6 +1492,246 @@ pub fn continue_period_doubled(
         let zp = &zf + &dir * eps;
         match correct(&two, &zp, &dir).and_then(|(z, ev, _)| make(&two, z, ev, &dir)) {
             Ok(first) => return trace_from(&two, first),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.unwrap_or(Error::NoConvergence {
+        solver: "period doubling",
+        detail: "no period-two orbit near the flip".into(),
+    }))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Period doubling of loop orbits: the two-return map.
+
+/// The two-return problem of a loop: `F(y, p) = P(P(y; p); p) - y` in the scaled coordinates of
+/// the period-one context `one`, with `D_y F = DP(y_1) DP(y_0) - I` from the exact monodromy
+/// of each return and `D_p F` by a forward difference over both returns.
+struct Ctx2<'a, const N: usize> {
+    one: Ctx<'a, N>,
+}
+
+impl<const N: usize> Ctx2<'_, N> {
+    /// The state, both return times, the end state, `DP^2` and the events of both returns at
+    /// `z`.
+    fn two_returns(
+        &self,
+        z: &DVector<f64>,
+    ) -> Result<([f64; N], [f64; N], [f64; 2], DMatrix<f64>, usize)> {
+        let c = &self.one;
+        let tl = c.time_loop(c.gain(z))?;
+        let model = Model::<N>::new(&tl);
+        let mut map = return_map_for(&model, c.period, &c.s.orbit, JacobianMethod::Exact);
+        let y = admissible(&model, c.state(z));
+        let fd = c.s.orbit.fd_step;
+        let r1 = map.run(y, false)?;
+        let d1 = map_jacobian(&mut map, &c.vars, &c.r, fd, JacobianMethod::Exact, &y, &r1)?;
+        let y1 = admissible(&model, r1.end);
+        let r2 = map.run(y1, false)?;
+        let d2 = map_jacobian(&mut map, &c.vars, &c.r, fd, JacobianMethod::Exact, &y1, &r2)?;
+        Ok((y, r2.end, [r1.t, r2.t], d2 * d1, r1.events + r2.events))
+    }
+}
+
+impl<const N: usize> Problem for Ctx2<'_, N> {
+    type Data = ([f64; N], [f64; 2], usize);
+    type Point = BranchPoint;
+
+    fn settings(&self) -> &ContinuationSettings {
+        self.one.s
+    }
+    fn k(&self) -> usize {
+        self.one.vars.len()
+    }
+    fn rp(&self) -> f64 {
+        self.one.rp
+    }
+
+    fn eval(&self, z: &DVector<f64>) -> Result<Eval<Self::Data>> {
+        let c = &self.one;
+        let k = c.k();
+        let p = c.gain(z);
+        let (y, end, times, dp, events) = self.two_returns(z)?;
+        let h = c.s.gain_step * p.abs().max(1.0);
+        let tl2 = c.time_loop(p + h)?;
+        let model2 = Model::<N>::new(&tl2);
+        let mut map2 = return_map_for(
+            &model2,
+            c.period,
+            &c.s.orbit,
+            JacobianMethod::FiniteDifferences,
+        );
+        let e1 = map2.run(y, false)?.end;
+        let end2 = map2.run(admissible(&model2, e1), false)?.end;
+        let f = DVector::from_iterator(
+            k,
+            c.vars.iter().zip(&c.r).map(|(&v, r)| (end[v] - y[v]) / r),
+        );
+        let mut jf = DMatrix::zeros(k, k + 1);
+        for i in 0..k {
+            for j in 0..k {
+                jf[(i, j)] = dp[(i, j)] * c.r[j] / c.r[i] - if i == j { 1.0 } else { 0.0 };
+            }
+            let v = c.vars[i];
+            jf[(i, k)] = (end2[v] - end[v]) / h * c.rp / c.r[i];
+        }
+        let resid = f.amax();
+        Ok(Eval {
+            f,
+            jf,
+            resid,
+            data: (y, times, events),
+        })
+    }
+
+    /// The point record: the orbit's multipliers are those of `DP^2`; its period and frequency
+    /// are of the two returns, its events the sum over both; the fundamental, bias and peak are
+    /// measured over the first return.
+    fn record(
+        &self,
+        z: &DVector<f64>,
+        ev: &Eval<Self::Data>,
+        tau: &DVector<f64>,
+    ) -> Result<(BranchPoint, [f64; 3], [usize; 3])> {
+        let c = &self.one;
+        let k = c.k();
+        let p = c.gain(z);
+        let tl = c.time_loop(p)?;
+        let model = Model::<N>::new(&tl);
+        let mut map = return_map_for(
+            &model,
+            c.period,
+            &c.s.orbit,
+            JacobianMethod::FiniteDifferences,
+        );
+        let dp = DMatrix::from_fn(k, k, |i, j| {
+            (ev.jf[(i, j)] + if i == j { 1.0 } else { 0.0 }) * c.r[i] / c.r[j]
+        });
+        let big = c.r.iter().fold(0.0f64, |m, &x| m.max(x));
+        let (y, times, events) = ev.data;
+        let mut orbit = finish(&model, &mut map, &c.vars, &c.r, y, &dp, ev.resid, 0, big)?;
+        orbit.period = times[0] + times[1];
+        orbit.w = TAU / orbit.period;
+        orbit.events = events;
+        let sigma = c.beta_limit.map(|bl| orbit.amplitude / bl);
+        let (tests, config) = tests_of(&orbit.multipliers);
+        Ok((
+            BranchPoint {
+                gain: p,
+                sigma,
+                symmetric: false,
+                tangent_gain: tau[k],
+                orbit,
+            },
+            tests,
+            config,
+        ))
+    }
+
+    fn equilibrium(&self, p: &BranchPoint) -> bool {
+        self.one.equilibrium(p)
+    }
+    fn returns(&self) -> usize {
+        2
+    }
+}
+
+/// The scaled distance `|P(y) - y|` of the first return of a two-return point: zero on the
+/// period-one orbit, the separation of the two returns on the period-doubled one.
+fn return_gap<const N: usize>(two: &Ctx2<N>, z: &DVector<f64>) -> Result<f64> {
+    let c = &two.one;
+    let tl = c.time_loop(c.gain(z))?;
+    let model = Model::<N>::new(&tl);
+    let mut map = return_map_for(
+        &model,
+        c.period,
+        &c.s.orbit,
+        JacobianMethod::FiniteDifferences,
+    );
+    let y = admissible(&model, c.state(z));
+    let end = map.run(y, false)?.end;
+    Ok(c.vars
+        .iter()
+        .zip(&c.r)
+        .fold(0.0f64, |m, (&v, r)| m.max(((end[v] - y[v]) / r).abs())))
+}
+
+/// The period-doubled branch born at a flip `flip` of a loop branch (a located
+/// [`BifurcationKind::Flip`] of [`continue_orbit`]), continued in the gain within the interval of
+/// `settings` on the two-return map `P^2` (the branch's [`Branch::returns`] is 2). Branch
+/// switching as in [`continue_period_doubled`]: the null vector `v` of `DP + I` (scaled, the
+/// multiplier -1) is the direction of the new branch at the flip, so the first point is
+/// corrected on the hyperplane `v^T (z - z_f) = eps` of `P^2 - I` (`eps` 1e-3 scaled, each sign,
+/// then 1e-2 and 1e-4); a first point whose two returns coincide (scaled gap below 1e-6) is the
+/// period-one orbit and is rejected. Each point's orbit has the multipliers of `DP^2` and the
+/// period of both returns; its fundamental and bias are those of the first return.
+///
+/// # Errors
+///
+/// Bad settings, `flip` not a flip ([`Error::InvalidParameter`]); no period-two orbit near it
+/// ([`Error::NoConvergence`]).
+pub fn continue_period_doubled_loop(
+    lp: &Loop,
+    flip: &Bifurcation,
+    settings: &ContinuationSettings,
+) -> Result<Continuation> {
+    settings.validate()?;
+    if flip.kind != BifurcationKind::Flip {
+        return Err(Error::invalid("flip.kind", 0.0, "must be a flip"));
+    }
+    let l = lp.with_gain(flip.point.gain);
+    let tl = l.time_loop()?;
+    dispatch!(tl.order(), doubled_n(&l, &tl, flip, settings))
+}
+
+fn doubled_n<const N: usize>(
+    lp: &Loop,
+    tl: &TimeLoop,
+    flip: &Bifurcation,
+    s: &ContinuationSettings,
+) -> Result<Continuation> {
+    let (ctx, zf) = loop_ctx::<N>(lp, tl, &flip.point.orbit, s)?;
+    let k = ctx.k();
+    let ev = ctx.eval(&zf)?;
+    // DP + I (scaled) = D_y F + 2 I; its null vector is the eigenvector of the multiplier -1.
+    let m = DMatrix::from_fn(k, k, |i, j| {
+        ev.jf[(i, j)] + 2.0 * f64::from(u8::from(i == j))
+    });
+    let svd = m.svd(false, true);
+    let vt = svd.v_t.ok_or_else(|| Error::Numerical {
+        what: "period doubling",
+        detail: "no singular vectors".into(),
+    })?;
+    let (imin, _) = svd
+        .singular_values
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .ok_or_else(|| Error::Numerical {
+            what: "period doubling",
+            detail: "empty Jacobian".into(),
+        })?;
+    let mut dir = DVector::zeros(k + 1);
+    for j in 0..k {
+        dir[j] = vt[(imin, j)];
+    }
+    let two = Ctx2 { one: ctx };
+    let mut last = None;
+    for eps in [1e-3f64, -1e-3, 1e-2, -1e-2, 1e-4, -1e-4] {
+        let d = &dir * eps.signum();
+        let zp = &zf + &dir * eps;
+        let first = correct(&two, &zp, &d).and_then(|(z, ev, _)| {
+            let gap = return_gap(&two, &z)?;
+            Ok((make(&two, z, ev, &d)?, gap))
+        });
+        match first {
+            Ok((first, gap)) if gap > 1e-6 => return trace_from(&two, first),
+            Ok(_) => {
+                last = Some(Error::NoConvergence {
+                    solver: "period doubling",
+                    detail: "the corrector returned to the period-one orbit".into(),
+                })
+            }
             Err(e) => last = Some(e),
         }
     }

@@ -274,7 +274,7 @@ fn return_map_n<const N: usize>(
     let mut map = return_map_for(&model, period, settings, method);
     let ret = map.run(y0, false)?;
     let vars = variables(&model);
-    let (big, scale) = section_scales(&vars, &ret.range);
+    let (_, scale) = section_scales(&vars, &ret.range);
     let jacobian = map_jacobian(&mut map, &vars, &scale, settings.fd_step, method, &y0, &ret)?;
     Ok(ReturnMapValue {
         end: model.unpack(&ret.end),
