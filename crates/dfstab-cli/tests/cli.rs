@@ -317,3 +317,39 @@ fn orbit_continue_from_saddle_starts_at_the_verify_saddle() {
         assert!((s / ss - 1.0).abs() < 1e-6 && (w / sw - 1.0).abs() < 1e-6);
     }
 }
+
+/// `orbit --continue` at beta_l = 90, a1 = 12 (the settled orbit has the multiplier -1.195): the
+/// flip below a1 = 12 is followed by the period-doubled branch, reported among the branches with
+/// `returns` 2 and started from the flip, its period about twice the period-one orbit's there.
+#[test]
+fn orbit_continue_follows_the_period_doubled_branch() {
+    let out = dfstab(&[
+        "orbit",
+        "--continue",
+        "11.5:12.5",
+        "--a1",
+        "12",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let br = v["branches"].as_array().unwrap();
+    let flip = v["bifurcations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["kind"] == "flip")
+        .expect("a flip");
+    let doubled: Vec<_> = br.iter().filter(|b| b["returns"] == 2).collect();
+    assert_eq!(doubled.len(), 1);
+    let d = doubled[0];
+    assert_eq!(d["started_from"]["from"], "flip");
+    assert_eq!(d["started_from"]["a1"], flip["a1"]);
+    let p2 = d["start"]["period"].as_f64().unwrap();
+    let p1 = 2.0 * std::f64::consts::PI / flip["w"].as_f64().unwrap();
+    assert!(
+        (p2 / (2.0 * p1) - 1.0).abs() < 1e-3,
+        "{p2} against 2 x {p1}"
+    );
+}

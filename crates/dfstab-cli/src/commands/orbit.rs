@@ -52,7 +52,8 @@ pub struct Args {
     looparg: crate::general::LoopFileArg,
     /// Continue the exact orbit in the gain (a1, or the loop file's gain) over START:STOP by
     /// pseudo-arclength from the orbit at --a1 (or the loop's gain), with its bifurcations
-    /// (fold, flip, Neimark-Sacker, grazing, symmetry breaking).
+    /// (fold, flip, Neimark-Sacker, grazing, symmetry breaking). At every flip the period-doubled
+    /// branch is switched onto and continued on the two-return map (its `returns` is 2).
     #[arg(long = "continue", value_name = "START:STOP")]
     continue_range: Option<String>,
     /// With --continue: where the branches start. `simulation`: the orbit the warm-up run settles

@@ -5,7 +5,10 @@
 use anyhow::{bail, Context, Result};
 use dfstab::feedback::Loop;
 use dfstab::orbit::OrbitSettings;
-use dfstab::time::continuation::{continue_orbit, BranchPoint, Continuation, ContinuationSettings};
+use dfstab::time::continuation::{
+    continue_orbit, continue_period_doubled_loop, BifurcationKind, BranchPoint, Continuation,
+    ContinuationSettings,
+};
 use dfstab::time::orbit::{orbit_from_run, orbit_near_cycle, LoopOrbit};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 
@@ -206,28 +209,52 @@ pub fn run(
         bifurcations: Vec::new(),
     };
     let mut origin = Vec::new();
+    let mut add = |c: Continuation, what: &serde_json::Value, all: &mut Continuation| {
+        let offset = all.branches.len();
+        origin.extend(c.branches.iter().map(|_| what.clone()));
+        all.branches.extend(c.branches);
+        all.bifurcations
+            .extend(c.bifurcations.into_iter().map(|mut b| {
+                b.branch += offset;
+                b
+            }));
+    };
     for (start, what) in &starts {
         for dir in [1.0, -1.0] {
-            let c = continue_orbit(l, start, dir, &settings)?;
-            let offset = all.branches.len();
-            origin.extend(c.branches.iter().map(|_| what.clone()));
-            all.branches.extend(c.branches);
-            all.bifurcations
-                .extend(c.bifurcations.into_iter().map(|mut b| {
-                    b.branch += offset;
-                    b
-                }));
+            add(continue_orbit(l, start, dir, &settings)?, what, &mut all);
+        }
+    }
+    // Every flip of a period-one branch: the period-doubled branch, switched onto and continued
+    // on the two-return map (a failed switch is reported with the flip, not an error).
+    let flips: Vec<_> = all
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::Flip && all.branches[b.branch].returns == 1)
+        .cloned()
+        .collect();
+    let mut switch_notes = Vec::new();
+    for f in &flips {
+        let what =
+            serde_json::json!({"from": "flip", name.as_str(): f.point.gain, "branch": f.branch});
+        match continue_period_doubled_loop(l, f, &settings) {
+            Ok(c) => add(c, &what, &mut all),
+            Err(e) => switch_notes.push(format!(
+                "flip at {name} = {}: no period-doubled branch ({e})",
+                f.point.gain
+            )),
         }
     }
     match fmt {
         Format::Json => common::print(&common::to_json(&serde_json::json!({
             "gain_name": name,
             "skipped_starts": skipped,
+            "period_doubling_notes": switch_notes,
             "branches": all.branches.iter().zip(&origin).map(|(b, what)| serde_json::json!({
                 "started_from": what,
                 "start": point_json(&name, &b.points[0]),
                 "end": b.end,
                 "detail": b.detail,
+                "returns": b.returns,
                 "points": b.points.iter().map(|p| point_json(&name, p)).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
             "bifurcations": all.bifurcations.iter().map(|b| serde_json::json!({
@@ -268,6 +295,7 @@ pub fn run(
             }
             let header = [
                 "branch",
+                "returns",
                 name.as_str(),
                 "sigma",
                 "amplitude",
