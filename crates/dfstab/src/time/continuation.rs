@@ -996,10 +996,24 @@ fn switch_n<const N: usize>(
     let (ctx, zb) = loop_ctx::<N>(lp, tl, &bif.point.orbit, s)?;
     let k = ctx.k();
     let ev = ctx.eval(&zb)?;
-    let m = ev.jf.columns(0, k).into_owned();
+    let dir = null_direction(ev.jf.columns(0, k).into_owned(), "branch switching")?;
+    let want_asym = bif.kind == BifurcationKind::SymmetryBreaking;
+    switch_onto(&ctx, &zb, &dir, "branch switching", |first| {
+        if want_asym && first.point.symmetric {
+            Some("the corrector returned to a symmetric orbit")
+        } else {
+            None
+        }
+    })
+}
+
+/// The unit right singular vector of the smallest singular value of the square `m`, padded
+/// with a zero gain component: the direction of a crossing branch.
+fn null_direction(m: DMatrix<f64>, what: &'static str) -> Result<DVector<f64>> {
+    let k = m.ncols();
     let svd = m.svd(false, true);
     let vt = svd.v_t.ok_or_else(|| Error::Numerical {
-        what: "branch switching",
+        what,
         detail: "no singular vectors".into(),
     })?;
     let (imin, _) = svd
@@ -1008,33 +1022,45 @@ fn switch_n<const N: usize>(
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))
         .ok_or_else(|| Error::Numerical {
-            what: "branch switching",
+            what,
             detail: "empty Jacobian".into(),
         })?;
     let mut dir = DVector::zeros(k + 1);
     for j in 0..k {
         dir[j] = vt[(imin, j)];
     }
-    let want_asym = bif.kind == BifurcationKind::SymmetryBreaking;
+    Ok(dir)
+}
+
+/// Moves from `zb` onto the branch leaving along `dir`: the first point corrected on the
+/// hyperplane `dir^T (z - zb) = eps` (`eps` 1e-3 scaled, then 1e-2 and 1e-4, each sign) and not
+/// rejected by `reject` (which says why), then the branch traced from it.
+fn switch_onto<Q: Problem>(
+    pr: &Q,
+    zb: &DVector<f64>,
+    dir: &DVector<f64>,
+    solver: &'static str,
+    reject: impl Fn(&Pt<Q::Point>) -> Option<&'static str>,
+) -> Result<Continuation<Q::Point>> {
     let mut last = None;
     for eps in [1e-3f64, -1e-3, 1e-2, -1e-2, 1e-4, -1e-4] {
-        let d = &dir * eps.signum();
-        let zp = &zb + &dir * eps;
-        match correct(&ctx, &zp, &d).and_then(|(z, ev, _)| make(&ctx, z, ev, &d)) {
-            Ok(first) if !(want_asym && first.point.symmetric) => {
-                return trace_from(&ctx, first);
-            }
-            Ok(_) => {
-                last = Some(Error::NoConvergence {
-                    solver: "branch switching",
-                    detail: "the corrector returned to a symmetric orbit".into(),
-                })
-            }
+        let d = dir * eps.signum();
+        let zp = zb + dir * eps;
+        match correct(pr, &zp, &d).and_then(|(z, ev, _)| make(pr, z, ev, &d)) {
+            Ok(first) => match reject(&first) {
+                None => return trace_from(pr, first),
+                Some(why) => {
+                    last = Some(Error::NoConvergence {
+                        solver,
+                        detail: why.into(),
+                    })
+                }
+            },
             Err(e) => last = Some(e),
         }
     }
     Err(last.unwrap_or(Error::NoConvergence {
-        solver: "branch switching",
+        solver,
         detail: "no crossing branch".into(),
     }))
 }
@@ -1511,13 +1537,23 @@ struct Ctx2<'a, const N: usize> {
     one: Ctx<'a, N>,
 }
 
+/// Two returns from a state.
+struct TwoReturns<const N: usize> {
+    /// The (admissible) start state.
+    y: [f64; N],
+    /// The state after both returns.
+    end: [f64; N],
+    /// The two return times.
+    times: [f64; 2],
+    /// `DP(y_1) DP(y_0)` on the variables.
+    dp: DMatrix<f64>,
+    /// Events over both returns.
+    events: usize,
+}
+
 impl<const N: usize> Ctx2<'_, N> {
-    /// The state, both return times, the end state, `DP^2` and the events of both returns at
-    /// `z`.
-    fn two_returns(
-        &self,
-        z: &DVector<f64>,
-    ) -> Result<([f64; N], [f64; N], [f64; 2], DMatrix<f64>, usize)> {
+    /// Both returns from the state at `z`, with the derivative of the two-return map.
+    fn two_returns(&self, z: &DVector<f64>) -> Result<TwoReturns<N>> {
         let c = &self.one;
         let tl = c.time_loop(c.gain(z))?;
         let model = Model::<N>::new(&tl);
@@ -1529,7 +1565,13 @@ impl<const N: usize> Ctx2<'_, N> {
         let y1 = admissible(&model, r1.end);
         let r2 = map.run(y1, false)?;
         let d2 = map_jacobian(&mut map, &c.vars, &c.r, fd, JacobianMethod::Exact, &y1, &r2)?;
-        Ok((y, r2.end, [r1.t, r2.t], d2 * d1, r1.events + r2.events))
+        Ok(TwoReturns {
+            y,
+            end: r2.end,
+            times: [r1.t, r2.t],
+            dp: d2 * d1,
+            events: r1.events + r2.events,
+        })
     }
 }
 
@@ -1551,7 +1593,13 @@ impl<const N: usize> Problem for Ctx2<'_, N> {
         let c = &self.one;
         let k = c.k();
         let p = c.gain(z);
-        let (y, end, times, dp, events) = self.two_returns(z)?;
+        let TwoReturns {
+            y,
+            end,
+            times,
+            dp,
+            events,
+        } = self.two_returns(z)?;
         let h = c.s.gain_step * p.abs().max(1.0);
         let tl2 = c.time_loop(p + h)?;
         let model2 = Model::<N>::new(&tl2);
@@ -1697,46 +1745,11 @@ fn doubled_n<const N: usize>(
     let m = DMatrix::from_fn(k, k, |i, j| {
         ev.jf[(i, j)] + 2.0 * f64::from(u8::from(i == j))
     });
-    let svd = m.svd(false, true);
-    let vt = svd.v_t.ok_or_else(|| Error::Numerical {
-        what: "period doubling",
-        detail: "no singular vectors".into(),
-    })?;
-    let (imin, _) = svd
-        .singular_values
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.total_cmp(b.1))
-        .ok_or_else(|| Error::Numerical {
-            what: "period doubling",
-            detail: "empty Jacobian".into(),
-        })?;
-    let mut dir = DVector::zeros(k + 1);
-    for j in 0..k {
-        dir[j] = vt[(imin, j)];
-    }
+    let dir = null_direction(m, "period doubling")?;
     let two = Ctx2 { one: ctx };
-    let mut last = None;
-    for eps in [1e-3f64, -1e-3, 1e-2, -1e-2, 1e-4, -1e-4] {
-        let d = &dir * eps.signum();
-        let zp = &zf + &dir * eps;
-        let first = correct(&two, &zp, &d).and_then(|(z, ev, _)| {
-            let gap = return_gap(&two, &z)?;
-            Ok((make(&two, z, ev, &d)?, gap))
-        });
-        match first {
-            Ok((first, gap)) if gap > 1e-6 => return trace_from(&two, first),
-            Ok(_) => {
-                last = Some(Error::NoConvergence {
-                    solver: "period doubling",
-                    detail: "the corrector returned to the period-one orbit".into(),
-                })
-            }
-            Err(e) => last = Some(e),
-        }
-    }
-    Err(last.unwrap_or(Error::NoConvergence {
-        solver: "period doubling",
-        detail: "no period-two orbit near the flip".into(),
-    }))
+    // A first point whose two returns coincide is the period-one orbit.
+    switch_onto(&two, &zf, &dir, "period doubling", |first| {
+        let gap = return_gap(&two, &first.z).unwrap_or(0.0);
+        (gap <= 1e-6).then_some("the corrector returned to the period-one orbit")
+    })
 }
