@@ -63,8 +63,9 @@
 //!   square-root singularity there, Nordmark 1991); `|n^T f-|` below `1e-12` of its scale is an
 //!   [`Error::Numerical`] naming the event.
 //! - **Sliding** is not handled (the drivers refuse it).
-//! - The exponential of `J dt` is computed by scaling and squaring; the modes here have
-//!   `|J| dt` of order 10 at most, well within its accuracy.
+//! - The exponential of `J dt` is computed by scaling and squaring with a Padé approximant
+//!   (Higham 2005), backward stable to unit roundoff; the modes here have `|J| dt` of order 10 at
+//!   most, well within its accuracy.
 //! - The accuracy of `Phi` is that of the dense output (about `rtol`) in the piecewise-linear
 //!   modes, plus the Magnus error (about `1e-10` at the default sub-step) in the smooth ones.
 //!
@@ -76,13 +77,15 @@
 //!   Systems*, Springer 2008, sec. 2.5 and ch. 6.
 //! - A. Iserles, S. P. Nørsett, On the solution of linear differential equations in Lie groups,
 //!   Phil. Trans. R. Soc. A 357 (1999) (the fourth-order Magnus method).
+//! - N. J. Higham, The scaling and squaring method for the matrix exponential revisited, SIAM
+//!   J. Matrix Anal. Appl. 26 (2005) (the exponential).
 //! - A. B. Nordmark, Non-periodic motion caused by grazing incidence in an impact oscillator,
 //!   J. Sound Vib. 145 (1991).
 
 // Exact comparisons are intended: the drivers put states exactly on stops and surfaces.
 #![allow(clippy::float_cmp)]
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
 use crate::hybrid::Mode;
@@ -103,6 +106,184 @@ pub(crate) struct Rec<const N: usize> {
     pub(crate) step: DenseStep<N>,
 }
 
+/// A vector of the active coordinates in the first `k` entries of a capacity-`N` array (the rest
+/// zero).
+type Vect<const N: usize> = [f64; N];
+
+/// A `k x k` matrix (`k <= N`) on the stack, in the active coordinates: the monodromy is a product
+/// of some hundred small matrices per return, and heap matrices spent most of their time in the
+/// allocator. Column-major (`col[j][i]` is row `i`, column `j`); every entry outside the leading
+/// `k x k` block is zero, so the innermost loops may run over the whole fixed-length column
+/// (vectorised) without changing the result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Mat<const N: usize> {
+    k: usize,
+    col: [[f64; N]; N],
+}
+
+impl<const N: usize> Mat<N> {
+    pub(crate) fn zeros(k: usize) -> Self {
+        Self {
+            k,
+            col: [[0.0; N]; N],
+        }
+    }
+
+    pub(crate) fn identity(k: usize) -> Self {
+        let mut m = Self::zeros(k);
+        for i in 0..k {
+            m.col[i][i] = 1.0;
+        }
+        m
+    }
+
+    #[inline]
+    #[cfg(test)]
+    pub(crate) fn get(&self, i: usize, j: usize) -> f64 {
+        self.col[j][i]
+    }
+
+    #[inline]
+    pub(crate) fn set(&mut self, i: usize, j: usize, v: f64) {
+        self.col[j][i] = v;
+    }
+
+    /// `self * b`.
+    pub(crate) fn mul(&self, b: &Self) -> Self {
+        let mut out = Self::zeros(self.k);
+        for (oc, bc) in out.col.iter_mut().zip(&b.col).take(self.k) {
+            for (ac, &s) in self.col.iter().zip(bc).take(self.k) {
+                for i in 0..N {
+                    oc[i] += ac[i] * s;
+                }
+            }
+        }
+        out
+    }
+
+    /// `self * s`.
+    pub(crate) fn scaled(&self, s: f64) -> Self {
+        let mut out = *self;
+        for c in out.col.iter_mut().take(self.k) {
+            for x in c.iter_mut() {
+                *x *= s;
+            }
+        }
+        out
+    }
+
+    /// `self += s * b`.
+    pub(crate) fn axpy(&mut self, s: f64, b: &Self) {
+        for (c, d) in self.col.iter_mut().zip(&b.col).take(self.k) {
+            for i in 0..N {
+                c[i] += s * d[i];
+            }
+        }
+    }
+
+    /// `self += s I`.
+    fn add_identity(&mut self, s: f64) {
+        for i in 0..self.k {
+            self.col[i][i] += s;
+        }
+    }
+
+    /// The 1-norm (largest column sum of magnitudes).
+    pub(crate) fn norm1(&self) -> f64 {
+        self.col
+            .iter()
+            .take(self.k)
+            .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    }
+
+    /// `self * v`.
+    fn mul_vec(&self, v: &Vect<N>) -> Vect<N> {
+        let mut out = [0.0; N];
+        for (c, &s) in self.col.iter().zip(v).take(self.k) {
+            for i in 0..N {
+                out[i] += c[i] * s;
+            }
+        }
+        out
+    }
+
+    /// `v^T self` (as a vector).
+    fn vec_mul(&self, v: &Vect<N>) -> Vect<N> {
+        let mut out = [0.0; N];
+        for (o, c) in out.iter_mut().zip(&self.col).take(self.k) {
+            *o = dot(c, v);
+        }
+        out
+    }
+
+    /// `self += s u v^T`.
+    fn add_outer(&mut self, s: f64, u: &Vect<N>, v: &Vect<N>) {
+        for (c, &vj) in self.col.iter_mut().zip(v).take(self.k) {
+            let f = s * vj;
+            for i in 0..N {
+                c[i] += u[i] * f;
+            }
+        }
+    }
+
+    /// `X` with `self X = b`, by Gaussian elimination with partial pivoting on the `k x k`
+    /// block; `None` when a pivot is zero or not finite.
+    fn solve(&self, b: &Self) -> Option<Self> {
+        let k = self.k;
+        let (mut a, mut x) = (*self, *b);
+        for p in 0..k {
+            let (piv, big) = (p..k)
+                .map(|r| (r, a.col[p][r].abs()))
+                .fold((p, -1.0), |m, c| if c.1 > m.1 { c } else { m });
+            if !(big.is_finite() && big > 0.0) {
+                return None;
+            }
+            if piv != p {
+                for c in 0..k {
+                    a.col[c].swap(p, piv);
+                    x.col[c].swap(p, piv);
+                }
+            }
+            let d = a.col[p][p];
+            for r in p + 1..k {
+                let f = a.col[p][r] / d;
+                if f != 0.0 {
+                    for c in p..k {
+                        a.col[c][r] -= f * a.col[c][p];
+                    }
+                    for c in 0..k {
+                        x.col[c][r] -= f * x.col[c][p];
+                    }
+                }
+            }
+        }
+        for c in 0..k {
+            for r in (0..k).rev() {
+                let mut v = x.col[c][r];
+                for q in r + 1..k {
+                    v -= a.col[q][r] * x.col[c][q];
+                }
+                x.col[c][r] = v / a.col[r][r];
+            }
+        }
+        Some(x)
+    }
+
+    fn to_dmatrix(self) -> DMatrix<f64> {
+        DMatrix::from_fn(self.k, self.k, |i, j| self.col[j][i])
+    }
+}
+
+#[inline]
+fn dot<const N: usize>(a: &Vect<N>, b: &Vect<N>) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn norm<const N: usize>(a: &Vect<N>) -> f64 {
+    dot(a, a).sqrt()
+}
+
 /// The active coordinates of a capacity-`N` state: `n` linear states, then `m` element states.
 struct Coords<'a, const N: usize> {
     model: &'a Model<N>,
@@ -116,22 +297,26 @@ impl<'a, const N: usize> Coords<'a, N> {
             k: model.n + model.m,
         }
     }
-    fn vec(&self, y: &[f64; N]) -> DVector<f64> {
-        DVector::from_iterator(self.k, self.model.active().map(|i| y[i]))
+    fn vec(&self, y: &[f64; N]) -> Vect<N> {
+        let mut v = [0.0; N];
+        for (d, i) in v.iter_mut().zip(self.model.active()) {
+            *d = y[i];
+        }
+        v
     }
     /// `-C` in the active coordinates (the gradient of `e`).
-    fn grad_e(&self) -> DVector<f64> {
-        let mut g = DVector::zeros(self.k);
+    fn grad_e(&self) -> Vect<N> {
+        let mut g = [0.0; N];
         for i in 0..self.model.n {
             g[i] = -self.model.c[i];
         }
         g
     }
     /// The gradient of `e' = -C A x - C B u` in `mode`.
-    fn grad_edot(&self, mode: ElementMode, y: &[f64; N]) -> DVector<f64> {
+    fn grad_edot(&self, mode: ElementMode, y: &[f64; N]) -> Vect<N> {
         let m = self.model;
         let (ue, us) = output_partials(m, mode, y);
-        let mut g = DVector::zeros(self.k);
+        let mut g = [0.0; N];
         for i in 0..m.n {
             g[i] = m.ca[i] - m.cb * ue * m.c[i];
         }
@@ -141,7 +326,6 @@ impl<'a, const N: usize> Coords<'a, N> {
         g
     }
 }
-
 /// `(du/de, [du/ds0, du/ds1])` of the element output in `mode`.
 fn output_partials<const N: usize>(
     m: &Model<N>,
@@ -193,26 +377,26 @@ fn affine<const N: usize>(m: &Model<N>, mode: ElementMode) -> bool {
 }
 
 /// The Jacobian of the vector field of `mode` at `y`, in the active coordinates.
-fn jacobian<const N: usize>(m: &Model<N>, mode: ElementMode, y: &[f64; N]) -> DMatrix<f64> {
+fn jacobian<const N: usize>(m: &Model<N>, mode: ElementMode, y: &[f64; N]) -> Mat<N> {
     let (n, k) = (m.n, m.n + m.m);
-    let mut j = DMatrix::zeros(k, k);
+    let mut j = Mat::zeros(k);
     let (ue, us) = output_partials(m, mode, y);
     // Linear rows: A x + B u(e, s).
     for r in 0..n {
         for c in 0..n {
-            j[(r, c)] = m.a[r * n + c] - m.b[r] * ue * m.c[c];
+            j.set(r, c, m.a[r * n + c] - m.b[r] * ue * m.c[c]);
         }
         for (q, d) in us.iter().enumerate().take(m.m) {
-            j[(r, n + q)] = m.b[r] * d;
+            j.set(r, n + q, m.b[r] * d);
         }
     }
     // The gradient of e' in this mode (row vector over x and s).
-    let edot = |j: &mut DMatrix<f64>, row: usize, scale: f64| {
+    let edot = |j: &mut Mat<N>, row: usize, scale: f64| {
         for c in 0..n {
-            j[(row, c)] = scale * (m.ca[c] - m.cb * ue * m.c[c]);
+            j.set(row, c, scale * (m.ca[c] - m.cb * ue * m.c[c]));
         }
         for (q, d) in us.iter().enumerate().take(m.m) {
-            j[(row, n + q)] = scale * m.cb * d;
+            j.set(row, n + q, scale * m.cb * d);
         }
     };
     match (m.element, mode) {
@@ -224,12 +408,12 @@ fn jacobian<const N: usize>(m: &Model<N>, mode: ElementMode, y: &[f64; N]) -> DM
         ) => edot(&mut j, n, slope),
         (Element::RateLimit { .. }, ElementMode::Tracking) => edot(&mut j, n, 1.0),
         (Element::Engine { wn, xi, .. }, ElementMode::Engine(Mode::Free)) => {
-            j[(n, n + 1)] = 1.0;
+            j.set(n, n + 1, 1.0);
             for c in 0..n {
-                j[(n + 1, c)] = -wn * wn * m.c[c];
+                j.set(n + 1, c, -wn * wn * m.c[c]);
             }
-            j[(n + 1, n)] = -wn * wn;
-            j[(n + 1, n + 1)] = -2.0 * xi * wn;
+            j.set(n + 1, n, -wn * wn);
+            j.set(n + 1, n + 1, -2.0 * xi * wn);
         }
         _ => {}
     }
@@ -243,11 +427,11 @@ fn event<const N: usize>(
     from: ElementMode,
     to: ElementMode,
     ym: &[f64; N],
-) -> Option<(DVector<f64>, DMatrix<f64>)> {
+) -> Option<(Vect<N>, Mat<N>)> {
     use ElementMode as M;
     let m = c.model;
     let (n, k) = (m.n, c.k);
-    let id = DMatrix::identity(k, k);
+    let id = Mat::identity(k);
     match m.element {
         Element::Engine { .. } => match (from, to) {
             (M::Engine(Mode::Free), M::Engine(_)) => {
@@ -255,11 +439,11 @@ fn event<const N: usize>(
                     // A dwell from rest (the drive turned outward): the fields agree.
                     return None;
                 }
-                let mut nv = DVector::zeros(k);
+                let mut nv = [0.0; N];
                 nv[n] = 1.0;
                 let mut r = id;
-                r[(n, n)] = 0.0;
-                r[(n + 1, n + 1)] = 0.0;
+                r.set(n, n, 0.0);
+                r.set(n + 1, n + 1, 0.0);
                 Some((nv, r))
             }
             _ => None,
@@ -270,20 +454,23 @@ fn event<const N: usize>(
             | StaticNonlinearity::Relay { .. } => Some((c.grad_e(), id)),
             StaticNonlinearity::RelayHysteresis { .. } => {
                 let mut r = id;
-                r[(n, n)] = 0.0;
+                r.set(n, n, 0.0);
                 Some((c.grad_e(), r))
             }
             StaticNonlinearity::Backlash { slope, .. } => match from {
                 M::EngagedUp | M::EngagedDown => {
                     let mut r = id;
-                    r[(n, n)] = 0.0;
+                    r.set(n, n, 0.0);
                     for q in 0..n {
-                        r[(n, q)] = -slope * m.c[q];
+                        r.set(n, q, -slope * m.c[q]);
                     }
                     Some((c.grad_edot(from, ym), r))
                 }
                 _ => {
-                    let mut nv = c.grad_e() * slope;
+                    let mut nv = c.grad_e();
+                    for x in nv.iter_mut() {
+                        *x *= slope;
+                    }
                     nv[n] = -1.0;
                     Some((nv, id))
                 }
@@ -293,9 +480,9 @@ fn event<const N: usize>(
         Element::RateLimit { .. } => match from {
             M::Tracking => {
                 let mut r = id;
-                r[(n, n)] = 0.0;
+                r.set(n, n, 0.0);
                 for q in 0..n {
-                    r[(n, q)] = -m.c[q];
+                    r.set(n, q, -m.c[q]);
                 }
                 Some((c.grad_edot(from, ym), r))
             }
@@ -310,15 +497,15 @@ fn event<const N: usize>(
 
 /// The saltation matrix `S = R_y + (f+ - R_y f-) n^T / (n^T f-)` (see the module docs), with
 /// `n^T f-` returned for the event-map derivative.
-fn saltation(
-    nv: &DVector<f64>,
-    r: &DMatrix<f64>,
-    fm: &DVector<f64>,
-    fp: &DVector<f64>,
+fn saltation<const N: usize>(
+    nv: &Vect<N>,
+    r: &Mat<N>,
+    fm: &Vect<N>,
+    fp: &Vect<N>,
     t: f64,
-) -> Result<(DMatrix<f64>, f64)> {
-    let nf = nv.dot(fm);
-    let scale = nv.norm() * fm.norm();
+) -> Result<(Mat<N>, f64)> {
+    let nf = dot(nv, fm);
+    let scale = norm(nv) * norm(fm);
     if nf.abs() <= 1e-12 * scale || !nf.is_finite() {
         return Err(Error::Numerical {
             what: "exact monodromy",
@@ -328,29 +515,146 @@ fn saltation(
             ),
         });
     }
-    let d = fp - r * fm;
-    Ok((r + (d * nv.transpose()) / nf, nf))
+    let rf = r.mul_vec(fm);
+    let d: Vect<N> = std::array::from_fn(|i| fp[i] - rf[i]);
+    let mut s = *r;
+    s.add_outer(1.0 / nf, &d, nv);
+    Ok((s, nf))
 }
 
-/// The matrix exponential by scaling and squaring of a Taylor polynomial of degree 16
-/// (`|A| / 2^s <= 1/2`: truncation below `1e-19` relative).
-pub(crate) fn expm(a: &DMatrix<f64>) -> DMatrix<f64> {
-    let k = a.nrows();
-    let norm = a.iter().fold(0.0f64, |m, x| m.max(x.abs())) * k as f64;
-    let mut s = 0i32;
-    if norm > 0.5 {
-        s = (norm / 0.5).log2().ceil() as i32;
+/// The coefficients `b_0..b_m` of the diagonal Padé approximants `r_m = q_m(-A)^-1 q_m(A)` of
+/// `exp` used by [`expm`] (Higham 2005, eq. (2.2) and table 2.3).
+const PADE3: [f64; 4] = [120.0, 60.0, 12.0, 1.0];
+const PADE5: [f64; 6] = [30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0];
+const PADE7: [f64; 8] = [
+    17_297_280.0,
+    8_648_640.0,
+    1_995_840.0,
+    277_200.0,
+    25_200.0,
+    1_512.0,
+    56.0,
+    1.0,
+];
+const PADE9: [f64; 10] = [
+    17_643_225_600.0,
+    8_821_612_800.0,
+    2_075_673_600.0,
+    302_702_400.0,
+    30_270_240.0,
+    2_162_160.0,
+    110_880.0,
+    3_960.0,
+    90.0,
+    1.0,
+];
+const PADE13: [f64; 14] = [
+    64_764_752_532_480_000.0,
+    32_382_376_266_240_000.0,
+    7_771_770_303_897_600.0,
+    1_187_353_796_428_800.0,
+    129_060_195_264_000.0,
+    10_559_470_521_600.0,
+    670_442_572_800.0,
+    33_522_128_640.0,
+    1_323_241_920.0,
+    40_840_800.0,
+    960_960.0,
+    16_380.0,
+    182.0,
+    1.0,
+];
+
+/// The largest 1-norms for which the Padé approximants of degree 3, 5, 7, 9 and 13 give `exp` to
+/// unit roundoff in backward error (Higham 2005, table 2.3, `theta_m`).
+const THETA: [f64; 5] = [
+    1.495_585_217_958_292e-2,
+    2.539_398_330_063_23e-1,
+    9.504_178_996_162_932e-1,
+    2.097_847_961_257_068,
+    5.371_920_351_148_152,
+];
+
+/// The matrix exponential by scaling and squaring with a diagonal Padé approximant of degree 3,
+/// 5, 7, 9 or 13 chosen by the 1-norm (Higham 2005, algorithm 2.3, as in MATLAB's and SciPy's
+/// `expm`): backward error at unit roundoff. A Magnus step needs degree 5 or 7 (three or four
+/// matrix products and one solve), where the Taylor polynomial of degree 16 it replaces
+/// (`expm_taylor` in the tests, kept as the oracle) took sixteen products and a few squarings.
+///
+/// # References
+///
+/// N. J. Higham, The scaling and squaring method for the matrix exponential revisited, SIAM J.
+/// Matrix Anal. Appl. 26 (2005) 1179-1193.
+pub(crate) fn expm<const N: usize>(a: &Mat<N>) -> Mat<N> {
+    let norm = a.norm1();
+    let k = a.k;
+    // q_m(+-A) = V +- U with U the odd and V the even part; r_m = (V - U)^-1 (V + U).
+    let pade = |u: Mat<N>, v: Mat<N>| -> Mat<N> {
+        let mut num = v;
+        num.axpy(1.0, &u);
+        let mut den = v;
+        den.axpy(-1.0, &u);
+        // The denominator is regular for these norms (its eigenvalues are near b_0 > 0); a
+        // non-finite input gives a non-finite result, which the callers' checks catch.
+        den.solve(&num).unwrap_or_else(|| {
+            let mut m = Mat::zeros(k);
+            for c in m.col.iter_mut().take(k) {
+                c[..k].fill(f64::NAN);
+            }
+            m
+        })
+    };
+    // Degrees 3 to 9: U = A sum b_{2i+1} A^{2i}, V = sum b_{2i} A^{2i}.
+    let low = |b: &[f64], a: &Mat<N>| -> Mat<N> {
+        let a2 = a.mul(a);
+        let mut pw = Mat::identity(k);
+        let (mut u, mut v) = (Mat::zeros(k), Mat::zeros(k));
+        for i in 0..b.len() / 2 {
+            if i > 0 {
+                pw = pw.mul(&a2);
+            }
+            u.axpy(b[2 * i + 1], &pw);
+            v.axpy(b[2 * i], &pw);
+        }
+        pade(a.mul(&u), v)
+    };
+    for (&theta, b) in THETA.iter().zip([&PADE3[..], &PADE5, &PADE7, &PADE9]) {
+        if norm <= theta {
+            return low(b, a);
+        }
     }
-    let a = a / 2f64.powi(s);
-    // Horner: I + A (I + A/2 (I + A/3 (...))).
-    let mut p = DMatrix::identity(k, k);
-    for j in (1..=16).rev() {
-        p = DMatrix::identity(k, k) + (&a * p) / j as f64;
-    }
+    let s = if norm > THETA[4] {
+        (norm / THETA[4]).log2().ceil().max(0.0) as i32
+    } else {
+        0
+    };
+    let a = a.scaled(2f64.powi(-s));
+    let b = &PADE13;
+    let a2 = a.mul(&a);
+    let a4 = a2.mul(&a2);
+    let a6 = a4.mul(&a2);
+    let mut inner = a6.scaled(b[13]);
+    inner.axpy(b[11], &a4);
+    inner.axpy(b[9], &a2);
+    let mut u = a6.mul(&inner);
+    u.axpy(b[7], &a6);
+    u.axpy(b[5], &a4);
+    u.axpy(b[3], &a2);
+    u.add_identity(b[1]);
+    let u = a.mul(&u);
+    let mut inner = a6.scaled(b[12]);
+    inner.axpy(b[10], &a4);
+    inner.axpy(b[8], &a2);
+    let mut v = a6.mul(&inner);
+    v.axpy(b[6], &a6);
+    v.axpy(b[4], &a4);
+    v.axpy(b[2], &a2);
+    v.add_identity(b[0]);
+    let mut r = pade(u, v);
     for _ in 0..s {
-        p = &p * &p;
+        r = r.mul(&r);
     }
-    p
+    r
 }
 
 /// The exact derivative of the return map over the recorded `pieces` of a run from their first
@@ -365,7 +669,7 @@ pub(crate) fn return_jacobian<const N: usize>(
     let c = Coords::new(model);
     let k = c.k;
     let n = model.n;
-    let mut phi = DMatrix::identity(k, k);
+    let mut phi = Mat::<N>::identity(k);
     let Some(first) = pieces.first() else {
         return Err(Error::Numerical {
             what: "exact monodromy",
@@ -377,23 +681,23 @@ pub(crate) fn return_jacobian<const N: usize>(
         ElementMode::Engine(Mode::OnUpperStop | Mode::OnLowerStop)
     ) {
         for r in 0..k {
-            phi[(r, n)] = 0.0;
-            phi[(r, n + 1)] = 0.0;
+            phi.set(r, n, 0.0);
+            phi.set(r, n + 1, 0.0);
         }
     }
     // Time accumulated in the current affine mode, not yet applied.
     let mut pending = 0.0;
-    let mut pending_j: Option<DMatrix<f64>> = None;
-    let flush = |phi: &mut DMatrix<f64>, pending: &mut f64, pj: &mut Option<DMatrix<f64>>| {
+    let mut pending_j: Option<Mat<N>> = None;
+    let flush = |phi: &mut Mat<N>, pending: &mut f64, pj: &mut Option<Mat<N>>| {
         if let Some(j) = pj.take() {
             if *pending > 0.0 {
-                *phi = expm(&(j * *pending)) * &*phi;
+                *phi = expm(&j.scaled(*pending)).mul(phi);
             }
         }
         *pending = 0.0;
     };
-    // The last event: (time, n, n^T f-, Phi before it).
-    let mut last_event: Option<(f64, DVector<f64>, f64, DMatrix<f64>)> = None;
+    // The last event: (time, n, n^T f-, n^T Phi before it).
+    let mut last_event: Option<(f64, f64, Vect<N>)> = None;
     let mut prev: Option<&Rec<N>> = None;
     for p in pieces {
         if p.t0 >= t {
@@ -412,9 +716,8 @@ pub(crate) fn return_jacobian<const N: usize>(
                     let fm = c.vec(&model.flow(q.mode, &ym));
                     let fp = c.vec(&model.flow(p.mode, &yp));
                     let (s, nf) = saltation(&nv, &r, &fm, &fp, p.t0)?;
-                    let before = phi.clone();
-                    phi = s * phi;
-                    last_event = Some((p.t0, nv, nf, before));
+                    last_event = Some((p.t0, nf, phi.vec_mul(&nv)));
+                    phi = s.mul(&phi);
                 }
             }
         }
@@ -437,25 +740,29 @@ pub(crate) fn return_jacobian<const N: usize>(
                 let ta = p.t0 + q as f64 * h;
                 let j1 = jacobian(model, p.mode, &p.step.eval(ta + (0.5 - r3 / 6.0) * h));
                 let j2 = jacobian(model, p.mode, &p.step.eval(ta + (0.5 + r3 / 6.0) * h));
-                let comm = &j2 * &j1 - &j1 * &j2;
-                let omega = (&j1 + &j2) * (0.5 * h) + comm * (r3 / 12.0 * h * h);
-                phi = expm(&omega) * phi;
+                let mut omega = j1.scaled(0.5 * h);
+                omega.axpy(0.5 * h, &j2);
+                let w = r3 / 12.0 * h * h;
+                omega.axpy(w, &j2.mul(&j1));
+                omega.axpy(-w, &j1.mul(&j2));
+                phi = expm(&omega).mul(&phi);
             }
         }
     }
     flush(&mut phi, &mut pending, &mut pending_j);
     let last_mode = prev.map_or(first.mode, |p| p.mode);
     // The crossing is a jump of e' at an event: the return time is the event's.
-    if let Some((te, nv, nf, before)) = &last_event {
+    if let Some((te, nf, n_phi)) = &last_event {
         if *te == t {
             let fp = c.vec(&model.flow(last_mode, end));
-            return Ok(&phi - fp * (nv.transpose() * before) / *nf);
+            phi.add_outer(-1.0 / *nf, &fp, n_phi);
+            return Ok(phi.to_dmatrix());
         }
     }
     let f = c.vec(&model.flow(last_mode, end));
     let g = c.grad_edot(last_mode, end);
-    let gf = g.dot(&f);
-    if gf.abs() <= 1e-14 * g.norm() * f.norm() || !gf.is_finite() {
+    let gf = dot(&g, &f);
+    if gf.abs() <= 1e-14 * norm(&g) * norm(&f) || !gf.is_finite() {
         return Err(Error::Numerical {
             what: "exact monodromy",
             detail: format!(
@@ -463,21 +770,101 @@ pub(crate) fn return_jacobian<const N: usize>(
             ),
         });
     }
-    Ok(&phi - (f * (g.transpose() * &phi)) / gf)
+    let g_phi = phi.vec_mul(&g);
+    phi.add_outer(-1.0 / gf, &f, &g_phi);
+    Ok(phi.to_dmatrix())
 }
 
 #[cfg(test)]
 mod tests {
-    use super::expm;
+    use super::{expm, Mat};
     use nalgebra::DMatrix;
+
+    /// The matrix exponential by scaling and squaring of a Taylor polynomial of degree 16
+    /// (`|A| / 2^s <= 1/2`: truncation below `1e-19` relative): the slow, obvious form that
+    /// [`expm`] replaced, kept as its oracle.
+    pub(super) fn expm_taylor(a: &DMatrix<f64>) -> DMatrix<f64> {
+        let k = a.nrows();
+        let norm = a.iter().fold(0.0f64, |m, x| m.max(x.abs())) * k as f64;
+        let mut s = 0i32;
+        if norm > 0.5 {
+            s = (norm / 0.5).log2().ceil() as i32;
+        }
+        let a = a / 2f64.powi(s);
+        // Horner: I + A (I + A/2 (I + A/3 (...))).
+        let mut p = DMatrix::identity(k, k);
+        for j in (1..=16).rev() {
+            p = DMatrix::identity(k, k) + (&a * p) / j as f64;
+        }
+        for _ in 0..s {
+            p = &p * &p;
+        }
+        p
+    }
+
+    fn mat<const N: usize>(a: &DMatrix<f64>) -> Mat<N> {
+        let mut m = Mat::zeros(a.nrows());
+        for i in 0..a.nrows() {
+            for j in 0..a.ncols() {
+                m.set(i, j, a[(i, j)]);
+            }
+        }
+        m
+    }
 
     /// The exponential of a rotation generator is the rotation (checks the scaling and squaring).
     #[test]
     fn expm_of_a_rotation() {
         let w = 7.3;
         let a = DMatrix::from_row_slice(2, 2, &[0.0, w, -w, 0.0]);
-        let e = expm(&a);
+        let e = expm(&mat::<8>(&a)).to_dmatrix();
         let r = DMatrix::from_row_slice(2, 2, &[w.cos(), w.sin(), -w.sin(), w.cos()]);
         assert!((e - r).amax() < 1e-13);
+    }
+
+    /// The Padé exponential against the Taylor oracle on random 5 x 5 and 14 x 14 matrices whose
+    /// 1-norms span every degree (3, 5, 7, 9, 13) and the scaling (up to 80): agreement to 1e-13
+    /// relative to the largest entry of the exponential. The padding of the capacity stays zero.
+    #[test]
+    fn pade_expm_matches_taylor() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut worst = 0.0f64;
+        for (k, target) in [5usize, 14]
+            .iter()
+            .flat_map(|&k| [1e-3, 1e-2, 0.2, 0.8, 2.0, 5.0, 20.0, 80.0].map(|t| (k, t)))
+        {
+            let a = DMatrix::from_fn(k, k, |_, _| next());
+            let n1 = a.column_iter().map(|c| c.abs().sum()).fold(0.0, f64::max);
+            let a = a * (target / n1);
+            let want = expm_taylor(&a);
+            let got = expm(&mat::<16>(&a));
+            let err = (got.to_dmatrix() - &want).amax() / want.amax();
+            worst = worst.max(err);
+            assert!(err < 1e-13, "k {k}, norm {target}: {err:e}");
+            for j in 0..16 {
+                for i in 0..16 {
+                    if i >= k || j >= k {
+                        assert_eq!(got.get(i, j), 0.0);
+                    }
+                }
+            }
+        }
+        eprintln!("Padé vs Taylor expm: worst relative difference {worst:.2e}");
+    }
+
+    /// The stack solve against nalgebra's LU.
+    #[test]
+    fn stack_solve_matches_lu() {
+        let a = DMatrix::from_fn(6, 6, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * j as f64);
+        let b = DMatrix::from_fn(6, 6, |i, j| (i as f64 - j as f64).sin());
+        let want = a.clone().lu().solve(&b).unwrap();
+        let got = mat::<8>(&a).solve(&mat::<8>(&b)).unwrap().to_dmatrix();
+        assert!((got - want).amax() < 1e-12);
     }
 }
