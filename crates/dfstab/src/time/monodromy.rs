@@ -64,8 +64,10 @@
 //!   [`Error::Numerical`] naming the event.
 //! - **Sliding** is not handled (the drivers refuse it).
 //! - The exponential of `J dt` is computed by scaling and squaring with a Padé approximant
-//!   (Higham 2005), backward stable to unit roundoff; the modes here have `|J| dt` of order 10 at
-//!   most, well within its accuracy.
+//!   (Higham 2005), backward stable to unit roundoff, in coordinates scaled by the ranges of the
+//!   states over the run (a diagonal similarity by powers of two, exact): there the Magnus
+//!   exponents of the paper's loop have 1-norms of 0.1 to 0.2 (about 20 unscaled); the modes here
+//!   have `|J| dt` of order 10 at most, well within its accuracy.
 //! - The accuracy of `Phi` is that of the dense output (about `rtol`) in the piecewise-linear
 //!   modes, plus the Magnus error (about `1e-10` at the default sub-step) in the smooth ones.
 //!
@@ -657,6 +659,46 @@ pub(crate) fn expm<const N: usize>(a: &Mat<N>) -> Mat<N> {
     r
 }
 
+/// Diagonal similarity scales `d` of the active coordinates: the largest magnitude of each over
+/// the recorded run, rounded to a power of two (so that scaling by them is exact), 1 for a
+/// coordinate that stays 0.
+fn balance<const N: usize>(model: &Model<N>, pieces: &[Rec<N>]) -> Vect<N> {
+    let mut d = [0.0f64; N];
+    for p in pieces {
+        for (dj, i) in d.iter_mut().zip(model.active()) {
+            *dj = dj.max(p.step.y0[i].abs()).max(p.step.y1[i].abs());
+        }
+    }
+    for x in d.iter_mut() {
+        *x = if x.is_finite() && *x > 1e-250 && *x < 1e250 {
+            2f64.powi(x.log2().round() as i32)
+        } else {
+            1.0
+        };
+    }
+    d
+}
+
+/// `exp(A) = D exp(D^-1 A D) D^-1` with `D = diag(d)` (powers of two, exact): in coordinates
+/// scaled by their ranges the Magnus exponents of the paper's loop have 1-norms of about 1 instead
+/// of 20, which takes a lower Padé degree, no squarings, and less rounding.
+fn expm_balanced<const N: usize>(a: &Mat<N>, d: &Vect<N>) -> Mat<N> {
+    let k = a.k;
+    let mut b = *a;
+    for j in 0..k {
+        for i in 0..k {
+            b.col[j][i] *= d[j] / d[i];
+        }
+    }
+    let mut e = expm(&b);
+    for j in 0..k {
+        for i in 0..k {
+            e.col[j][i] *= d[i] / d[j];
+        }
+    }
+    e
+}
+
 /// The exact derivative of the return map over the recorded `pieces` of a run from their first
 /// start to the section crossing at time `t` (state `end` there), in the active coordinates
 /// (`n + m` square; see the module docs).
@@ -670,6 +712,7 @@ pub(crate) fn return_jacobian<const N: usize>(
     let k = c.k;
     let n = model.n;
     let mut phi = Mat::<N>::identity(k);
+    let d = balance(model, pieces);
     let Some(first) = pieces.first() else {
         return Err(Error::Numerical {
             what: "exact monodromy",
@@ -691,7 +734,7 @@ pub(crate) fn return_jacobian<const N: usize>(
     let flush = |phi: &mut Mat<N>, pending: &mut f64, pj: &mut Option<Mat<N>>| {
         if let Some(j) = pj.take() {
             if *pending > 0.0 {
-                *phi = expm(&j.scaled(*pending)).mul(phi);
+                *phi = expm_balanced(&j.scaled(*pending), &d).mul(phi);
             }
         }
         *pending = 0.0;
@@ -745,7 +788,7 @@ pub(crate) fn return_jacobian<const N: usize>(
                 let w = r3 / 12.0 * h * h;
                 omega.axpy(w, &j2.mul(&j1));
                 omega.axpy(-w, &j1.mul(&j2));
-                phi = expm(&omega).mul(&phi);
+                phi = expm_balanced(&omega, &d).mul(&phi);
             }
         }
     }
