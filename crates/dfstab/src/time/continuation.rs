@@ -755,7 +755,12 @@ struct Ctx<'a, const N: usize> {
     rp: f64,
     /// A full state for the non-variable entries.
     base: [f64; N],
-    period: f64,
+    /// The period of the last recorded point: the return map looks for the section crossing
+    /// after half of it. A fixed start period failed once the period had halved along the
+    /// branch (the paper's loop at `beta_l = 45` from `a1 = 35` up: the period falls from 2.91 s
+    /// to 1.456 s at `a1 = 403`, where the crossing after one period met the bound `t_min` and
+    /// the corrector failed).
+    period: std::cell::Cell<f64>,
     beta_limit: Option<f64>,
 }
 
@@ -796,7 +801,12 @@ impl<const N: usize> Problem for Ctx<'_, N> {
         let p = self.gain(z);
         let tl = self.time_loop(p)?;
         let model = Model::<N>::new(&tl);
-        let mut map = return_map_for(&model, self.period, &self.s.orbit, JacobianMethod::Exact);
+        let mut map = return_map_for(
+            &model,
+            self.period.get(),
+            &self.s.orbit,
+            JacobianMethod::Exact,
+        );
         let y = admissible(&model, self.state(z));
         let ret = map.run(y, false)?;
         let dp = map_jacobian(
@@ -821,7 +831,7 @@ impl<const N: usize> Problem for Ctx<'_, N> {
         let model2 = Model::<N>::new(&tl2);
         let mut map2 = return_map_for(
             &model2,
-            self.period,
+            self.period.get(),
             &self.s.orbit,
             JacobianMethod::FiniteDifferences,
         );
@@ -855,7 +865,7 @@ impl<const N: usize> Problem for Ctx<'_, N> {
         let model = Model::<N>::new(&tl);
         let mut map = return_map_for(
             &model,
-            self.period,
+            self.period.get(),
             &self.s.orbit,
             JacobianMethod::FiniteDifferences,
         );
@@ -867,6 +877,7 @@ impl<const N: usize> Problem for Ctx<'_, N> {
         let orbit = finish(
             &model, &mut map, &self.vars, &self.r, ev.data, &dp, ev.resid, 0, big,
         )?;
+        self.period.set(orbit.period);
         let sigma = self.beta_limit.map(|bl| orbit.amplitude / bl);
         let symmetric = orbit.bias.abs() <= 1e-7 * orbit.amplitude;
         let (tests, config) = tests_of(&orbit.multipliers);
@@ -925,7 +936,7 @@ fn loop_ctx<'a, const N: usize>(
         r,
         rp: p0.abs().max(1.0),
         base: y0,
-        period: start.period,
+        period: std::cell::Cell::new(start.period),
         beta_limit,
     };
     let mut z0 = DVector::zeros(k + 1);
