@@ -153,8 +153,16 @@ impl<const N: usize> Mat<N> {
     /// `self * b`.
     pub(crate) fn mul(&self, b: &Self) -> Self {
         let mut out = Self::zeros(self.k);
+        // Zero columns of `self` (and zero entries of `b`) contribute nothing: skipped.
+        let mut live = [false; N];
+        for (l, c) in live.iter_mut().zip(&self.col).take(self.k) {
+            *l = c.iter().any(|&x| x != 0.0);
+        }
         for (oc, bc) in out.col.iter_mut().zip(&b.col).take(self.k) {
-            for (ac, &s) in self.col.iter().zip(bc).take(self.k) {
+            for ((ac, &s), &l) in self.col.iter().zip(bc).zip(&live).take(self.k) {
+                if !l || s == 0.0 {
+                    continue;
+                }
                 for i in 0..N {
                     oc[i] += ac[i] * s;
                 }
@@ -230,7 +238,8 @@ impl<const N: usize> Mat<N> {
     }
 
     /// `X` with `self X = b`, by Gaussian elimination with partial pivoting on the `k x k`
-    /// block; `None` when a pivot is zero or not finite.
+    /// block (column-oriented: every inner loop runs down a contiguous column); `None` when a
+    /// pivot is zero or not finite.
     fn solve(&self, b: &Self) -> Option<Self> {
         let k = self.k;
         let (mut a, mut x) = (*self, *b);
@@ -247,26 +256,29 @@ impl<const N: usize> Mat<N> {
                     x.col[c].swap(p, piv);
                 }
             }
-            let d = a.col[p][p];
+            // The multipliers l_r = a_rp / a_pp, kept in column p below the pivot.
+            let inv = 1.0 / a.col[p][p];
+            let mut l = [0.0; N];
             for r in p + 1..k {
-                let f = a.col[p][r] / d;
+                l[r] = a.col[p][r] * inv;
+            }
+            for c in a.col[p + 1..k].iter_mut().chain(x.col[..k].iter_mut()) {
+                let f = c[p];
                 if f != 0.0 {
-                    for c in p..k {
-                        a.col[c][r] -= f * a.col[c][p];
-                    }
-                    for c in 0..k {
-                        x.col[c][r] -= f * x.col[c][p];
+                    for r in p + 1..k {
+                        c[r] -= l[r] * f;
                     }
                 }
             }
         }
-        for c in 0..k {
+        for c in x.col[..k].iter_mut() {
             for r in (0..k).rev() {
-                let mut v = x.col[c][r];
-                for q in r + 1..k {
-                    v -= a.col[q][r] * x.col[c][q];
+                let v = c[r] / a.col[r][r];
+                c[r] = v;
+                let u = &a.col[r];
+                for q in 0..r {
+                    c[q] -= u[q] * v;
                 }
-                x.col[c][r] = v / a.col[r][r];
             }
         }
         Some(x)
@@ -609,12 +621,12 @@ pub(crate) fn expm<const N: usize>(a: &Mat<N>) -> Mat<N> {
     // Degrees 3 to 9: U = A sum b_{2i+1} A^{2i}, V = sum b_{2i} A^{2i}.
     let low = |b: &[f64], a: &Mat<N>| -> Mat<N> {
         let a2 = a.mul(a);
-        let mut pw = Mat::identity(k);
+        let mut pw = a2;
         let (mut u, mut v) = (Mat::zeros(k), Mat::zeros(k));
-        for i in 0..b.len() / 2 {
-            if i > 0 {
-                pw = pw.mul(&a2);
-            }
+        u.add_identity(b[1]);
+        v.add_identity(b[0]);
+        for i in 1..b.len() / 2 {
+            pw = if i == 1 { a2 } else { pw.mul(&a2) };
             u.axpy(b[2 * i + 1], &pw);
             v.axpy(b[2 * i], &pw);
         }
@@ -679,24 +691,46 @@ fn balance<const N: usize>(model: &Model<N>, pieces: &[Rec<N>]) -> Vect<N> {
     d
 }
 
-/// `exp(A) = D exp(D^-1 A D) D^-1` with `D = diag(d)` (powers of two, exact): in coordinates
-/// scaled by their ranges the Magnus exponents of the paper's loop have 1-norms of about 1 instead
-/// of 20, which takes a lower Padé degree, no squarings, and less rounding.
-fn expm_balanced<const N: usize>(a: &Mat<N>, d: &Vect<N>) -> Mat<N> {
-    let k = a.k;
-    let mut b = *a;
-    for j in 0..k {
-        for i in 0..k {
-            b.col[j][i] *= d[j] / d[i];
+/// The entrywise factors of a diagonal similarity `D = diag(d)`: `to[j][i] = d_j / d_i` (for
+/// `D^-1 A D`) and `from[j][i] = d_i / d_j` (back); exact, the `d_i` being powers of two.
+struct Balance<const N: usize> {
+    to: [[f64; N]; N],
+    from: [[f64; N]; N],
+}
+
+impl<const N: usize> Balance<N> {
+    fn new(d: &Vect<N>, k: usize) -> Self {
+        let mut b = Self {
+            to: [[0.0; N]; N],
+            from: [[0.0; N]; N],
+        };
+        for j in 0..k {
+            for i in 0..k {
+                b.to[j][i] = d[j] / d[i];
+                b.from[j][i] = d[i] / d[j];
+            }
         }
+        b
     }
-    let mut e = expm(&b);
-    for j in 0..k {
-        for i in 0..k {
-            e.col[j][i] *= d[i] / d[j];
+
+    /// `exp(A) = D exp(D^-1 A D) D^-1`: in coordinates scaled by their ranges the Magnus
+    /// exponents of the paper's loop have 1-norms of 0.1 to 0.2 instead of about 20, which takes a
+    /// lower Padé degree, no squarings, and less rounding.
+    fn expm(&self, a: &Mat<N>) -> Mat<N> {
+        let mut b = *a;
+        for (c, f) in b.col.iter_mut().zip(&self.to).take(a.k) {
+            for i in 0..N {
+                c[i] *= f[i];
+            }
         }
+        let mut e = expm(&b);
+        for (c, f) in e.col.iter_mut().zip(&self.from).take(a.k) {
+            for i in 0..N {
+                c[i] *= f[i];
+            }
+        }
+        e
     }
-    e
 }
 
 /// The exact derivative of the return map over the recorded `pieces` of a run from their first
@@ -712,7 +746,7 @@ pub(crate) fn return_jacobian<const N: usize>(
     let k = c.k;
     let n = model.n;
     let mut phi = Mat::<N>::identity(k);
-    let d = balance(model, pieces);
+    let bal = Balance::new(&balance(model, pieces), k);
     let Some(first) = pieces.first() else {
         return Err(Error::Numerical {
             what: "exact monodromy",
@@ -734,7 +768,7 @@ pub(crate) fn return_jacobian<const N: usize>(
     let flush = |phi: &mut Mat<N>, pending: &mut f64, pj: &mut Option<Mat<N>>| {
         if let Some(j) = pj.take() {
             if *pending > 0.0 {
-                *phi = expm_balanced(&j.scaled(*pending), &d).mul(phi);
+                *phi = bal.expm(&j.scaled(*pending)).mul(phi);
             }
         }
         *pending = 0.0;
@@ -785,10 +819,14 @@ pub(crate) fn return_jacobian<const N: usize>(
                 let j2 = jacobian(model, p.mode, &p.step.eval(ta + (0.5 + r3 / 6.0) * h));
                 let mut omega = j1.scaled(0.5 * h);
                 omega.axpy(0.5 * h, &j2);
+                // [J2, J1] = [J2 - J1, J1]; the difference is sparse for the engine (one column:
+                // only cos(beta) varies), so both products skip most of their work.
+                let mut dj = j2;
+                dj.axpy(-1.0, &j1);
                 let w = r3 / 12.0 * h * h;
-                omega.axpy(w, &j2.mul(&j1));
-                omega.axpy(-w, &j1.mul(&j2));
-                phi = expm_balanced(&omega, &d).mul(&phi);
+                omega.axpy(w, &dj.mul(&j1));
+                omega.axpy(-w, &j1.mul(&dj));
+                phi = bal.expm(&omega).mul(&phi);
             }
         }
     }
