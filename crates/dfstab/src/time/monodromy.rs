@@ -942,7 +942,9 @@ mod tests {
     /// The stack solve against nalgebra's LU.
     #[test]
     fn stack_solve_matches_lu() {
-        let a = DMatrix::from_fn(6, 6, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * j as f64);
+        let a = DMatrix::from_fn(6, 6, |i, j| {
+            ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * j as f64
+        });
         let b = DMatrix::from_fn(6, 6, |i, j| (i as f64 - j as f64).sin());
         let want = a.clone().lu().solve(&b).unwrap();
         let got = mat::<8>(&a).solve(&mat::<8>(&b)).unwrap().to_dmatrix();
