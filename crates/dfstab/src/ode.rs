@@ -1100,6 +1100,18 @@ where
     None
 }
 
+/// A reproducible sequence of uniform numbers in `[-0.5, 0.5)` from `seed` (xorshift64), for the
+/// tests' random cases.
+#[cfg(test)]
+pub(crate) fn uniform_sequence(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1110,13 +1122,7 @@ mod tests {
     /// bit of the integrator).
     #[test]
     fn combine_matches_per_component_dot_products_bit_for_bit() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = uniform_sequence(0x9e37_79b9_7f4a_7c15);
         let rows: Vec<&[f64]> = (1..16)
             .map(|s| &A[s][..s])
             .chain([&E5[..], &E3[..]])

@@ -825,13 +825,7 @@ mod tests {
     fn column_sum_matches_row_dot_products_bit_for_bit() {
         fn check<const N: usize>(lp: &TimeLoop) {
             let model = Model::<N>::new(lp);
-            let mut seed = 0x2545_f491_4f6c_dd1du64;
-            let mut next = || {
-                seed ^= seed << 13;
-                seed ^= seed >> 7;
-                seed ^= seed << 17;
-                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            };
+            let mut next = crate::ode::uniform_sequence(0x2545_f491_4f6c_dd1d);
             for trial in 0..200 {
                 let mut y = [0.0; N];
                 for (k, v) in y.iter_mut().enumerate() {

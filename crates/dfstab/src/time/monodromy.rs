@@ -191,6 +191,15 @@ impl<const N: usize> Mat<N> {
         }
     }
 
+    /// `self_ij *= f[j][i]` (entrywise).
+    fn scale_entries(&mut self, f: &[[f64; N]; N]) {
+        for (c, g) in self.col.iter_mut().zip(f).take(self.k) {
+            for i in 0..N {
+                c[i] *= g[i];
+            }
+        }
+    }
+
     /// `self += s I`.
     fn add_identity(&mut self, s: f64) {
         for i in 0..self.k {
@@ -256,11 +265,11 @@ impl<const N: usize> Mat<N> {
                     x.col[c].swap(p, piv);
                 }
             }
-            // The multipliers l_r = a_rp / a_pp, kept in column p below the pivot.
+            // The multipliers l_r = a_rp / a_pp of the rows below the pivot.
             let inv = 1.0 / a.col[p][p];
             let mut l = [0.0; N];
-            for r in p + 1..k {
-                l[r] = a.col[p][r] * inv;
+            for (lr, &ar) in l.iter_mut().zip(&a.col[p]).take(k).skip(p + 1) {
+                *lr = ar * inv;
             }
             for c in a.col[p + 1..k].iter_mut().chain(x.col[..k].iter_mut()) {
                 let f = c[p];
@@ -321,8 +330,8 @@ impl<'a, const N: usize> Coords<'a, N> {
     /// `-C` in the active coordinates (the gradient of `e`).
     fn grad_e(&self) -> Vect<N> {
         let mut g = [0.0; N];
-        for i in 0..self.model.n {
-            g[i] = -self.model.c[i];
+        for (gi, ci) in g.iter_mut().zip(&self.model.c) {
+            *gi = -ci;
         }
         g
     }
@@ -331,8 +340,8 @@ impl<'a, const N: usize> Coords<'a, N> {
         let m = self.model;
         let (ue, us) = output_partials(m, mode, y);
         let mut g = [0.0; N];
-        for i in 0..m.n {
-            g[i] = m.ca[i] - m.cb * ue * m.c[i];
+        for ((gi, ca), c) in g.iter_mut().zip(&m.ca).zip(&m.c) {
+            *gi = ca - m.cb * ue * c;
         }
         for (j, d) in us.iter().enumerate().take(m.m) {
             g[m.n + j] = m.cb * d;
@@ -647,24 +656,21 @@ pub(crate) fn expm<const N: usize>(a: &Mat<N>) -> Mat<N> {
     let a2 = a.mul(&a);
     let a4 = a2.mul(&a2);
     let a6 = a4.mul(&a2);
-    let mut inner = a6.scaled(b[13]);
-    inner.axpy(b[11], &a4);
-    inner.axpy(b[9], &a2);
-    let mut u = a6.mul(&inner);
-    u.axpy(b[7], &a6);
-    u.axpy(b[5], &a4);
-    u.axpy(b[3], &a2);
-    u.add_identity(b[1]);
-    let u = a.mul(&u);
-    let mut inner = a6.scaled(b[12]);
-    inner.axpy(b[10], &a4);
-    inner.axpy(b[8], &a2);
-    let mut v = a6.mul(&inner);
-    v.axpy(b[6], &a6);
-    v.axpy(b[4], &a4);
-    v.axpy(b[2], &a2);
-    v.add_identity(b[0]);
-    let mut r = pade(u, v);
+    // Higham's evaluation of the degree-13 parts, odd (j = 1; U is A times it) and even (j = 0):
+    // A6 (b[12+j] A6 + b[10+j] A4 + b[8+j] A2) + b[6+j] A6 + b[4+j] A4 + b[2+j] A2 + b[j] I.
+    let part = |j: usize| -> Mat<N> {
+        let mut inner = a6.scaled(b[12 + j]);
+        inner.axpy(b[10 + j], &a4);
+        inner.axpy(b[8 + j], &a2);
+        let mut p = a6.mul(&inner);
+        p.axpy(b[6 + j], &a6);
+        p.axpy(b[4 + j], &a4);
+        p.axpy(b[2 + j], &a2);
+        p.add_identity(b[j]);
+        p
+    };
+    let u = a.mul(&part(1));
+    let mut r = pade(u, part(0));
     for _ in 0..s {
         r = r.mul(&r);
     }
@@ -718,17 +724,9 @@ impl<const N: usize> Balance<N> {
     /// lower Padé degree, no squarings, and less rounding.
     fn expm(&self, a: &Mat<N>) -> Mat<N> {
         let mut b = *a;
-        for (c, f) in b.col.iter_mut().zip(&self.to).take(a.k) {
-            for i in 0..N {
-                c[i] *= f[i];
-            }
-        }
+        b.scale_entries(&self.to);
         let mut e = expm(&b);
-        for (c, f) in e.col.iter_mut().zip(&self.from).take(a.k) {
-            for i in 0..N {
-                c[i] *= f[i];
-            }
-        }
+        e.scale_entries(&self.from);
         e
     }
 }
@@ -908,13 +906,7 @@ mod tests {
     /// relative to the largest entry of the exponential. The padding of the capacity stays zero.
     #[test]
     fn pade_expm_matches_taylor() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = crate::ode::uniform_sequence(0x9e37_79b9_7f4a_7c15);
         let mut worst = 0.0f64;
         for (k, target) in [5usize, 14]
             .iter()
