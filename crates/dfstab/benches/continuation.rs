@@ -1,11 +1,20 @@
 //! Criterion benchmarks of issue 11: one exact orbit with its exact monodromy for the worked
-//! example (a0 20, a1 35, wn 2, xi 0.4, beta_l 45; Newton from its own section point slightly
-//! perturbed), and a continued branch of 200 points (bifurcation detection off, no gain bound).
-//! Targets: under 1 ms and under 0.3 s. Recorded medians (2 cores shared with other builds):
-//! exact orbit 1.26 ms (2 Newton iterations, 4 return-map runs); branch 123 ms, but it ends
-//! after 118 points (corrector failure near a1 = 403), not 200. After the generic continuation
-//! core (issue 11, second part), at load average 5-7 on the 2 cores: exact orbit 1.85 ms (its
-//! code is unchanged, so the difference is the load), branch 177 ms (still 118 points).
+//! example (a0 20, a1 35, wn 2, xi 0.4; Newton from its own section point slightly perturbed) at
+//! beta_l 45 (stable) and beta_l 90 (the unstable symmetric cycle), and a continued branch of 200
+//! points (beta_l 45 from a1 = 35 up, bifurcation detection off, no gain bound; the bench asserts
+//! that it has 200 points). Targets: under 1 ms and under 0.3 s.
+//!
+//! Recorded medians (2 cores shared with other builds): exact orbit 1.26 ms (2 Newton iterations,
+//! 4 return-map runs); branch 123 ms, but it ended after 118 points (corrector failure near
+//! a1 = 403), not 200. After the generic continuation core (issue 11, second part), at load average
+//! 5-7: exact orbit 1.85 ms, branch 177 ms (still 118 points).
+//!
+//! Before the speed work, at load average 7: exact orbit 3.05 ms, branch 228 ms (118 points).
+//! After it (exact monodromy on stack matrices with the balanced Padé exponential; the return-map
+//! bound following the branch's period), at load average 7-9: exact orbit 1.13 ms (beta_l 45),
+//! 1.34 ms (beta_l 90; both 2 iterations, 4 runs), branch 172 ms with 200 points (to a1 = 712).
+//! The 1 ms target is not shown met at this load; whether it holds on a quieter machine was not
+//! measured (the old code's 1.26 ms and 3.05 ms above differ by 2.4 times in load alone).
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
@@ -14,36 +23,57 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use dfstab::feedback::Loop;
 use dfstab::orbit::OrbitSettings;
 use dfstab::time::continuation::{continue_orbit, ContinuationSettings};
-use dfstab::time::orbit::{find_orbit, orbit_from_run};
+use dfstab::time::orbit::{find_orbit, orbit_from_run, LoopOrbit};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::vehicle::Vehicle;
 
-fn bench(c: &mut Criterion) {
-    let l = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 45.0).unwrap();
+/// The worked example at `beta_l`: the loop and its orbit from the end of a 200 s run.
+fn worked(beta_l: f64) -> (Loop, dfstab::time::TimeLoop, LoopOrbit) {
+    let l = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, beta_l).unwrap();
     let lp = l.time_loop().unwrap();
     let mut init = vec![0.0; lp.state_len()];
     init[0] = 0.2;
     let run = simulate(&lp, &init, 200.0, &TimeSimSettings::default()).unwrap();
+    let o = orbit_from_run(&lp, &run, &OrbitSettings::default()).unwrap();
+    (l, lp, o)
+}
+
+fn bench(c: &mut Criterion) {
     let os = OrbitSettings::default();
-    let o = orbit_from_run(&lp, &run, &os).unwrap();
-    let guess: Vec<f64> = o.state.iter().map(|x| x * (1.0 + 1e-4)).collect();
-    let g = find_orbit(&lp, &guess, o.period, &os).unwrap();
-    eprintln!(
-        "worked example: sigma {:.6}, w {:.6}, {} iterations, {} maps",
-        g.amplitude / 45f64.to_radians(),
-        g.w,
-        g.iterations,
-        g.map_evaluations
-    );
-    c.bench_function("exact orbit with exact monodromy (worked example)", |b| {
-        b.iter(|| find_orbit(&lp, &guess, o.period, &os).unwrap())
-    });
+    let mut keep = None;
+    for (label, bl) in [
+        ("exact orbit with exact monodromy (worked example)", 45.0),
+        (
+            "exact orbit with exact monodromy (worked example, beta_l 90, unstable)",
+            90.0,
+        ),
+    ] {
+        let (l, lp, o) = worked(bl);
+        let guess: Vec<f64> = o.state.iter().map(|x| x * (1.0 + 1e-4)).collect();
+        let g = find_orbit(&lp, &guess, o.period, &os).unwrap();
+        eprintln!(
+            "worked example, beta_l {bl}: sigma {:.6}, w {:.6}, {:?}, {} iterations, {} maps",
+            g.amplitude / f64::to_radians(bl),
+            g.w,
+            g.stability,
+            g.iterations,
+            g.map_evaluations
+        );
+        c.bench_function(label, |b| {
+            b.iter(|| find_orbit(&lp, &guess, o.period, &os).unwrap())
+        });
+        if keep.is_none() {
+            keep = Some((l, o));
+        }
+    }
+    let (l, o) = keep.unwrap();
     let s = ContinuationSettings {
         max_points: 200,
         detect: false,
         ..ContinuationSettings::default()
     };
     let br = continue_orbit(&l, &o, 1.0, &s).unwrap();
+    assert_eq!(br.branches[0].points.len(), 200, "{:?}", br.branches[0].end);
     eprintln!(
         "branch: {} points to a1 = {:.2} ({:?})",
         br.branches[0].points.len(),

@@ -3,6 +3,15 @@
 //! with the default settings, the describing-function curves computed once outside the timing).
 //! Target: under 10 s on the 2-core machine. Recorded median: 13.98 s (10 samples, range
 //! 12.0-16.4 s; load average 4-5 on the 2 cores shared with other builds): not met.
+//!
+//! After the faster exact monodromy (stack matrices, balanced Padé exponential) and the
+//! continuation's return-map bound following the branch's period: 17.0 s (10 samples, range
+//! 15.3-18.7 s, load average 5-7): still not met, and not comparable to the figure above. The
+//! fix lets four branches (`wn = 2`, `a0 = 20..50`) that used to stop with `CorrectorFailed` once
+//! their period passed three times the seed's run on to 120 points (5001 points in all instead of
+//! 4769), through the large unstable cycles of period up to 15 s, whose points cost about five
+//! times an ordinary one. Single runs of the same code at the same load: 9.96 s with the old
+//! bound, 13.9 s with the new one.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
