@@ -8,7 +8,7 @@ use dfstab::orbit::OrbitSettings;
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
-use dfstab::time::orbit::{orbit_from_run, return_map, JacobianMethod, LoopOrbit};
+use dfstab::time::orbit::{find_orbit, orbit_from_run, return_map, JacobianMethod, LoopOrbit};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::time::TimeLoop;
 use dfstab::vehicle::Vehicle;
@@ -165,6 +165,47 @@ fn paper_loop_branch_in_a1() {
             assert!(bf.gain_bracket < 1e-8 * bf.point.gain.abs().max(1.0));
         }
     }
+}
+
+/// Regression (the period along a branch): the continuation's return map looked for the section
+/// crossing after half the period of the *start* orbit. From `a1 = 35` upward (`beta_l = 45`,
+/// period 2.91 s) the period halves by `a1 = 403`, where the crossing met that bound: the branch
+/// ended there with `CorrectorFailed` after 118 points. Now the bound follows the last point's
+/// period and the branch runs to 200 points, past half the start period. The last point is
+/// checked against an independent Newton solve at its fixed gain from a perturbed start
+/// (`find_orbit`, state and period off by 1e-3): `sigma` and `w` to 1e-8.
+#[test]
+fn paper_loop_branch_through_half_the_start_period() {
+    let l = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 45.0).unwrap();
+    let lp = l.time_loop().unwrap();
+    let o = settled(&lp, 200.0);
+    let s = ContinuationSettings {
+        max_points: 200,
+        detect: false,
+        ..ContinuationSettings::default()
+    };
+    let c = continue_orbit(&l, &o, 1.0, &s).unwrap();
+    let b = &c.branches[0];
+    assert_eq!(b.points.len(), 200, "{:?}: {:?}", b.end, b.detail);
+    let last = b.points.last().unwrap();
+    assert!(last.orbit.period < 0.5 * o.period, "{}", last.orbit.period);
+    let lq = Loop::lester(&Vehicle::max_q(), 20.0, last.gain, 0.4, 2.0, 45.0).unwrap();
+    let tq = lq.time_loop().unwrap();
+    let guess: Vec<f64> = last.orbit.state.iter().map(|x| x * (1.0 + 1e-3)).collect();
+    let q = find_orbit(
+        &tq,
+        &guess,
+        last.orbit.period * (1.0 + 1e-3),
+        &OrbitSettings::default(),
+    )
+    .unwrap();
+    let ds = (q.amplitude / 45f64.to_radians() / last.sigma.unwrap() - 1.0).abs();
+    let dw = (q.w / last.orbit.w - 1.0).abs();
+    eprintln!(
+        "last point a1 {:.4}: period {:.6} (start {:.6}); independent Newton: sigma {ds:.1e}, w {dw:.1e}",
+        last.gain, last.orbit.period, o.period
+    );
+    assert!(ds < 1e-8 && dw < 1e-8, "{ds:e} {dw:e}");
 }
 
 /// Tsypkin's exact oscillation of the relay with hysteresis (level 1, half-width `h`) in the loop
