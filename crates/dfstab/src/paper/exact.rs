@@ -17,6 +17,39 @@
 //! Curves are computed in parallel (rayon, one task per curve, each curve sequential), so the
 //! result does not depend on the number of threads (tested with 1 and 2).
 //!
+//! # Where the describing function's verdict is wrong
+//!
+//! [`verdict_comparison`] compares, per rate gain, the figure-11 verdict
+//! ([`crate::balance::Verdict`], the rule of [`crate::balance::verdict`]) given by the
+//! describing-function branches of a curve with the one given by its exact branches. At a gain
+//! `a1` the cycles are where the branches cross the line `a1 = const` (linear interpolation
+//! between points), with their stability (harmonic-balance Jacobian sign, or Floquet
+//! multipliers); the linear (`sigma -> 0`) stability is the exact one of [`crate::linear`], the
+//! same for both. The verdict is then:
+//!
+//! - linearly stable, no unstable cycle: `stable` (every disturbance decays);
+//! - linearly stable, an unstable cycle: `stable_below` the lowest one (smaller disturbances
+//!   decay, larger ones do not);
+//! - linearly unstable, a stable cycle: `stable_limit_cycle` (the motion settles on the lowest
+//!   stable cycle);
+//! - linearly unstable, no stable cycle: `divergent`.
+//!
+//! The describing function is *wrong* on a gain interval where the two verdicts are of
+//! different kinds (its amplitudes being off is what [`DfError`] measures). Only the presence
+//! of a stable or an unstable cycle matters for the kind, so the kind can change only at a
+//! linear crossing, at an end or turn of a branch, or where a branch changes stability: those
+//! are the candidate edges ([`Edge`]), each with its resolution in `a1` (how far the true edge
+//! may be from the stated one): 0 for a linear crossing (a polynomial root) and for the ends of
+//! the gain range; the final bracket of a located bifurcation
+//! ([`crate::time::continuation::Bifurcation::gain_bracket`], about 1e-8 relative); the
+//! distance to the farther neighbour of a stability change interpolated between two points
+//! (spectral radius 1 linearly between the exact points, the midpoint between
+//! describing-function samples); the larger `a1` step of the two adjacent segments for an end
+//! or turn of a branch at a sample point (the true end or fold lies within about a step of the
+//! sample). An interval edged by an exact branch that stopped short (corrector failure, point
+//! limit) is flagged ([`VerdictPiece::exact_branch_stopped`]): there the exact picture may be
+//! incomplete rather than the describing function wrong.
+//!
 //! # Hazards
 //!
 //! Those of [`crate::time::continuation`]: branches end at grazing corners the corrector cannot
@@ -26,11 +59,14 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::balance::{BoundaryCurves, CurvePoint};
+use crate::balance::{BoundaryCurves, CurvePoint, Stability, Verdict};
 use crate::error::{require_positive, Result};
 use crate::feedback::Loop;
-use crate::orbit::OrbitSettings;
-use crate::time::continuation::{continue_orbit, Bifurcation, Branch, ContinuationSettings};
+use crate::linear::Interval;
+use crate::orbit::{OrbitSettings, OrbitStability};
+use crate::time::continuation::{
+    continue_orbit, Bifurcation, BifurcationKind, Branch, BranchEnd, ContinuationSettings,
+};
 use crate::time::orbit::orbit_near_cycle;
 use crate::vehicle::Vehicle;
 
@@ -263,4 +299,557 @@ pub fn exact_curves(
     df.par_iter()
         .map(|c| exact_curve(vehicle, c, beta_limit_deg, settings))
         .collect()
+}
+
+/// What makes an edge of a verdict interval (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum EdgeSource {
+    /// An end of the gain range compared.
+    RangeEnd,
+    /// A crossing of the linear stability boundary ([`crate::linear::stable_set`]).
+    LinearCrossing,
+    /// An end or turn of a describing-function branch, at a sample point.
+    DfBranch,
+    /// A change of the describing-function stability between two samples (their midpoint).
+    DfStabilityChange,
+    /// An end or turn of an exact branch, at a continuation point; `end` says why the branch
+    /// ended when it is its last point.
+    ExactBranch {
+        /// Why the branch ended (its last point only).
+        end: Option<BranchEnd>,
+    },
+    /// A change of the exact stability between two points with no bifurcation located between
+    /// them (spectral radius 1, interpolated linearly).
+    ExactStabilityChange,
+    /// A located bifurcation of an exact branch.
+    Bifurcation {
+        /// Its kind.
+        bifurcation: BifurcationKind,
+    },
+}
+
+/// An edge of a verdict interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Edge {
+    /// Rate gain, s.
+    pub a1: f64,
+    /// How far the true edge may be from `a1`, s (see the module docs).
+    pub resolution: f64,
+    /// What makes it.
+    pub source: EdgeSource,
+}
+
+/// One gain interval of constant verdict kinds ([`verdict_comparison`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct VerdictPiece {
+    /// Lower edge.
+    pub lo: Edge,
+    /// Upper edge.
+    pub hi: Edge,
+    /// The gain at which the two verdicts (their amplitudes) are given, s: the middle of the
+    /// widest stretch between candidate edges inside the interval.
+    pub a1_sample: f64,
+    /// The describing function's verdict there.
+    pub df: Verdict,
+    /// The exact branches' verdict there.
+    pub exact: Verdict,
+    /// Whether the two verdicts are of the same kind.
+    pub agrees: bool,
+    /// Whether an edge is the last point of an exact branch that stopped short (corrector
+    /// failure or point limit): the exact picture may be incomplete there.
+    pub exact_branch_stopped: bool,
+}
+
+/// One point of a branch as the verdict comparison sees it: gain, cycle, stability (`None` at
+/// a point where it changes, a located bifurcation or an indeterminate harmonic-balance point)
+/// and, for exact points, the spectral radius of the multipliers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackPoint {
+    /// Rate gain, s.
+    pub a1: f64,
+    /// Amplitude ratio.
+    pub sigma: f64,
+    /// Frequency, rad/s.
+    pub w: f64,
+    /// Stable (`Some(true)`), unstable (`Some(false)`) or changing here (`None`).
+    pub stable: Option<bool>,
+    /// Spectral radius of the Floquet multipliers (exact points only).
+    pub rho: Option<f64>,
+    /// What this point is as an edge.
+    pub source: EdgeSource,
+    /// Its resolution; `None`: the larger `a1` step of the adjacent segments.
+    pub resolution: Option<f64>,
+}
+
+/// The describing-function branches of `df` as tracks.
+pub fn df_tracks(df: &BoundaryCurves) -> Vec<Vec<TrackPoint>> {
+    df.branches
+        .iter()
+        .map(|b| {
+            b.points
+                .iter()
+                .map(|p| TrackPoint {
+                    a1: p.a1,
+                    sigma: p.sigma,
+                    w: p.w,
+                    stable: match p.stability {
+                        Stability::Stable => Some(true),
+                        Stability::Unstable => Some(false),
+                        Stability::Indeterminate => None,
+                    },
+                    rho: None,
+                    source: EdgeSource::DfBranch,
+                    resolution: None,
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The exact branches of `ex` as tracks, with their located bifurcations inserted between the
+/// points they lie between (points without `sigma` are left out).
+pub fn exact_tracks(ex: &ExactCurve) -> Vec<Vec<TrackPoint>> {
+    ex.branches
+        .iter()
+        .enumerate()
+        .map(|(bi, b)| {
+            let n = b.branch.points.len();
+            let mut out = Vec::with_capacity(n);
+            for (i, p) in b.branch.points.iter().enumerate() {
+                if let Some(sigma) = p.sigma {
+                    out.push(TrackPoint {
+                        a1: p.gain,
+                        sigma,
+                        w: p.orbit.w,
+                        stable: Some(p.orbit.stability == OrbitStability::Stable),
+                        rho: Some(p.orbit.spectral_radius),
+                        source: EdgeSource::ExactBranch {
+                            end: (i + 1 == n).then_some(b.branch.end),
+                        },
+                        resolution: None,
+                    });
+                }
+                for bf in ex
+                    .bifurcations
+                    .iter()
+                    .filter(|bf| bf.branch == bi && bf.after == i && i + 1 < n)
+                {
+                    if let Some(sigma) = bf.point.sigma {
+                        out.push(TrackPoint {
+                            a1: bf.point.gain,
+                            sigma,
+                            w: bf.point.orbit.w,
+                            stable: None,
+                            rho: Some(bf.point.orbit.spectral_radius),
+                            source: EdgeSource::Bifurcation {
+                                bifurcation: bf.kind,
+                            },
+                            resolution: Some(bf.gain_bracket),
+                        });
+                    }
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+/// A straight piece of a branch with one stability.
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    a: (f64, f64, f64),
+    b: (f64, f64, f64),
+    stable: bool,
+}
+
+impl Segment {
+    /// `(sigma, w)` where the segment crosses `a1`, if it does.
+    fn at(&self, a1: f64) -> Option<(f64, f64)> {
+        let (lo, hi) = if self.a.0 <= self.b.0 {
+            (self.a, self.b)
+        } else {
+            (self.b, self.a)
+        };
+        if !(lo.0 <= a1 && a1 <= hi.0) {
+            return None;
+        }
+        if hi.0 == lo.0 {
+            return Some((lo.1.min(hi.1), if lo.1 <= hi.1 { lo.2 } else { hi.2 }));
+        }
+        let t = (a1 - lo.0) / (hi.0 - lo.0);
+        Some((lo.1 + t * (hi.1 - lo.1), lo.2 + t * (hi.2 - lo.2)))
+    }
+}
+
+/// Splits tracks into segments of one stability; pushes every candidate edge.
+fn segments(tracks: &[Vec<TrackPoint>], exact: bool, edges: &mut Vec<Edge>) -> Vec<Segment> {
+    let mut segs = Vec::new();
+    for t in tracks {
+        for (i, p) in t.iter().enumerate() {
+            let step = |j: Option<usize>| {
+                j.and_then(|j| t.get(j))
+                    .map_or(0.0, |q| (q.a1 - p.a1).abs())
+            };
+            edges.push(Edge {
+                a1: p.a1,
+                resolution: p
+                    .resolution
+                    .unwrap_or_else(|| step(i.checked_sub(1)).max(step(Some(i + 1)))),
+                source: p.source,
+            });
+        }
+        for w in t.windows(2) {
+            let (p, q) = (&w[0], &w[1]);
+            let (Some(sp), Some(sq)) = (p.stable.or(q.stable), q.stable.or(p.stable)) else {
+                continue;
+            };
+            let (pa, qa) = ((p.a1, p.sigma, p.w), (q.a1, q.sigma, q.w));
+            if sp == sq {
+                segs.push(Segment {
+                    a: pa,
+                    b: qa,
+                    stable: sp,
+                });
+                continue;
+            }
+            let s = match (p.rho, q.rho) {
+                (Some(rp), Some(rq)) if exact && rq != rp => {
+                    ((1.0 - rp) / (rq - rp)).clamp(0.0, 1.0)
+                }
+                _ => 0.5,
+            };
+            let m = (
+                p.a1 + s * (q.a1 - p.a1),
+                p.sigma + s * (q.sigma - p.sigma),
+                p.w + s * (q.w - p.w),
+            );
+            edges.push(Edge {
+                a1: m.0,
+                resolution: (m.0 - p.a1).abs().max((q.a1 - m.0).abs()),
+                source: if exact {
+                    EdgeSource::ExactStabilityChange
+                } else {
+                    EdgeSource::DfStabilityChange
+                },
+            });
+            segs.push(Segment {
+                a: pa,
+                b: m,
+                stable: sp,
+            });
+            segs.push(Segment {
+                a: m,
+                b: qa,
+                stable: sq,
+            });
+        }
+    }
+    segs
+}
+
+/// The figure-11 verdict at `a1` from the cycles of `segs` and the linear stability (the rule
+/// of [`crate::balance::verdict`]: the lowest unstable cycle bounds the region of attraction of
+/// a linearly stable loop, the lowest stable cycle is where a linearly unstable one settles).
+fn verdict_at(segs: &[Segment], linearly_stable: bool, a1: f64) -> Verdict {
+    let lowest = |stable: bool| {
+        segs.iter()
+            .filter(|s| s.stable == stable)
+            .filter_map(|s| s.at(a1))
+            .min_by(|x, y| x.0.total_cmp(&y.0))
+    };
+    if linearly_stable {
+        lowest(false).map_or(Verdict::Stable, |(sigma, _)| Verdict::StableBelow { sigma })
+    } else {
+        lowest(true).map_or(Verdict::Divergent, |(sigma, w)| Verdict::StableLimitCycle {
+            sigma,
+            w,
+        })
+    }
+}
+
+fn same_kind(a: &Verdict, b: &Verdict) -> bool {
+    std::mem::discriminant(a) == std::mem::discriminant(b)
+}
+
+/// The verdict comparison over the gain range `[a1_lo, a1_hi]` (see the module docs) from
+/// describing-function and exact tracks and the linearly stable `a1` intervals: the range cut
+/// into intervals of constant verdict kinds, ascending, each with both verdicts and its edges.
+/// A pure function of its inputs (no solver runs).
+pub fn compare_tracks(
+    df: &[Vec<TrackPoint>],
+    exact: &[Vec<TrackPoint>],
+    stable_a1: &[Interval],
+    (a1_lo, a1_hi): (f64, f64),
+) -> Vec<VerdictPiece> {
+    if !(a1_lo < a1_hi) {
+        return Vec::new();
+    }
+    let mut edges = vec![
+        Edge {
+            a1: a1_lo,
+            resolution: 0.0,
+            source: EdgeSource::RangeEnd,
+        },
+        Edge {
+            a1: a1_hi,
+            resolution: 0.0,
+            source: EdgeSource::RangeEnd,
+        },
+    ];
+    for iv in stable_a1 {
+        for a1 in std::iter::once(iv.lo).chain(iv.hi) {
+            edges.push(Edge {
+                a1,
+                resolution: 0.0,
+                source: EdgeSource::LinearCrossing,
+            });
+        }
+    }
+    let ds = segments(df, false, &mut edges);
+    let es = segments(exact, true, &mut edges);
+    edges.retain(|e| e.a1.is_finite() && a1_lo <= e.a1 && e.a1 <= a1_hi);
+    // Ascending; of edges at the same gain the best resolved first, and only it kept.
+    edges.sort_by(|x, y| {
+        x.a1.total_cmp(&y.a1)
+            .then(x.resolution.total_cmp(&y.resolution))
+    });
+    edges.dedup_by(|later, kept| later.a1 - kept.a1 <= 1e-12 * kept.a1.abs().max(1.0));
+    let linear = |a1: f64| stable_a1.iter().any(|iv| iv.contains(a1));
+    let stopped = |e: &Edge| {
+        matches!(
+            e.source,
+            EdgeSource::ExactBranch {
+                end: Some(BranchEnd::CorrectorFailed | BranchEnd::MaxPoints)
+            }
+        )
+    };
+    let mut out: Vec<(VerdictPiece, f64)> = Vec::new();
+    for w in edges.windows(2) {
+        let (lo, hi) = (w[0], w[1]);
+        let mid = 0.5 * (lo.a1 + hi.a1);
+        let ls = linear(mid);
+        let (d, x) = (verdict_at(&ds, ls, mid), verdict_at(&es, ls, mid));
+        let width = hi.a1 - lo.a1;
+        match out.last_mut() {
+            Some((last, widest)) if same_kind(&last.df, &d) && same_kind(&last.exact, &x) => {
+                last.hi = hi;
+                if width > *widest {
+                    *widest = width;
+                    last.a1_sample = mid;
+                    last.df = d;
+                    last.exact = x;
+                }
+            }
+            _ => out.push((
+                VerdictPiece {
+                    lo,
+                    hi,
+                    a1_sample: mid,
+                    df: d,
+                    exact: x,
+                    agrees: same_kind(&d, &x),
+                    exact_branch_stopped: false,
+                },
+                width,
+            )),
+        }
+    }
+    out.into_iter()
+        .map(|(mut p, _)| {
+            p.exact_branch_stopped = stopped(&p.lo) || stopped(&p.hi);
+            p
+        })
+        .collect()
+}
+
+/// [`compare_tracks`] for a describing-function curve and its exact curve, with the linearly
+/// stable rate gains `stable_a1` of the same `(xi, wn, a0)`, over `[a1_lo, a1_hi]`.
+pub fn verdict_comparison(
+    df: &BoundaryCurves,
+    exact: &ExactCurve,
+    stable_a1: &[Interval],
+    range: (f64, f64),
+) -> Vec<VerdictPiece> {
+    compare_tracks(&df_tracks(df), &exact_tracks(exact), stable_a1, range)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A track of sample points `(a1, sigma, stable)` (`w = 1`), exact (with spectral radii
+    /// 0.5 / 1.5) or describing-function.
+    fn track(pts: &[(f64, f64, Option<bool>)], exact: bool) -> Vec<TrackPoint> {
+        let n = pts.len();
+        pts.iter()
+            .enumerate()
+            .map(|(i, &(a1, sigma, stable))| TrackPoint {
+                a1,
+                sigma,
+                w: 1.0,
+                stable,
+                rho: exact.then(|| if stable == Some(true) { 0.5 } else { 1.5 }),
+                source: if exact {
+                    EdgeSource::ExactBranch {
+                        end: (i + 1 == n).then_some(BranchEnd::GainBound),
+                    }
+                } else {
+                    EdgeSource::DfBranch
+                },
+                resolution: None,
+            })
+            .collect()
+    }
+
+    /// The stable-cycle verdict's `sigma`, `w` to 1e-12.
+    fn assert_cycle(v: Verdict, sigma: f64, w: f64) {
+        let Verdict::StableLimitCycle { sigma: s, w: x } = v else {
+            panic!("{v:?}")
+        };
+        assert!((s - sigma).abs() < 1e-12 && (x - w).abs() < 1e-12, "{v:?}");
+    }
+
+    fn kinds(p: &[VerdictPiece]) -> Vec<(f64, f64, bool)> {
+        p.iter().map(|p| (p.lo.a1, p.hi.a1, p.agrees)).collect()
+    }
+
+    /// Linearly unstable everywhere; the describing function's stable cycle covers [2, 8], the
+    /// exact one [3, 10]: wrong on [2, 3] (a stable cycle predicted, none exact: divergent) and
+    /// on [8, 10] (divergence predicted, a stable exact cycle). Edges from the branch ends with
+    /// the adjacent steps as resolution.
+    #[test]
+    fn shifted_stable_branches_give_two_wrong_intervals() {
+        let df = [track(
+            &[
+                (2.0, 1.0, Some(true)),
+                (5.0, 1.2, Some(true)),
+                (8.0, 1.4, Some(true)),
+            ],
+            false,
+        )];
+        let ex = [track(
+            &[
+                (3.0, 0.9, Some(true)),
+                (6.0, 1.1, Some(true)),
+                (10.0, 1.3, Some(true)),
+            ],
+            true,
+        )];
+        let p = compare_tracks(&df, &ex, &[], (1.0, 10.0));
+        assert_eq!(
+            kinds(&p),
+            [
+                (1.0, 2.0, true),
+                (2.0, 3.0, false),
+                (3.0, 8.0, true),
+                (8.0, 10.0, false)
+            ]
+        );
+        // The widest stretch of [2, 3] is all of it: the middle, 2.5.
+        assert_cycle(p[1].df, 1.0 + 0.2 * 0.5 / 3.0, 1.0);
+        assert_eq!(p[1].exact, Verdict::Divergent);
+        assert_eq!(p[1].lo.source, EdgeSource::DfBranch);
+        assert_eq!(p[1].lo.resolution, 3.0);
+        assert_eq!(p[1].hi.resolution, 3.0);
+        assert_eq!(p[3].df, Verdict::Divergent);
+        assert!(matches!(p[3].exact, Verdict::StableLimitCycle { .. }));
+        // The exact branch's last point is at the range end: the range end (resolution 0) wins.
+        assert_eq!(p[3].hi.source, EdgeSource::RangeEnd);
+        assert!(p.iter().all(|p| !p.exact_branch_stopped));
+    }
+
+    /// Linearly stable everywhere; the describing function has an unstable cycle throughout
+    /// (stable below it), the exact branch is stable up to a1 = 5 (spectral radius 0.5 at 4,
+    /// 1.5 at 6: 1 at 5 by interpolation) and unstable above: wrong on [1, 5] (no exact
+    /// threshold there: every disturbance decays), right on [5, 9], edge at 5 to within 1.
+    #[test]
+    fn interpolated_stability_change_is_an_edge() {
+        let df = [track(
+            &[(1.0, 2.0, Some(false)), (9.0, 2.0, Some(false))],
+            false,
+        )];
+        let ex = [track(
+            &[
+                (1.0, 1.0, Some(true)),
+                (4.0, 1.0, Some(true)),
+                (6.0, 1.0, Some(false)),
+                (9.0, 1.0, Some(false)),
+            ],
+            true,
+        )];
+        let stable = [Interval { lo: 0.0, hi: None }];
+        let p = compare_tracks(&df, &ex, &stable, (1.0, 9.0));
+        assert_eq!(kinds(&p), [(1.0, 5.0, false), (5.0, 9.0, true)]);
+        assert_eq!(p[0].df, Verdict::StableBelow { sigma: 2.0 });
+        assert_eq!(p[0].exact, Verdict::Stable);
+        assert_eq!(p[0].hi.source, EdgeSource::ExactStabilityChange);
+        assert_eq!(p[0].hi.resolution, 1.0);
+        assert_eq!(p[1].exact, Verdict::StableBelow { sigma: 1.0 });
+    }
+
+    /// A fold of the exact branch located at a1 = 8 (bracket 1e-9): the stable and unstable
+    /// cycles exist below it, none above. Linearly unstable: the exact verdict is a stable
+    /// cycle below 8 and divergence above; the describing function's stable cycle reaches 10.
+    /// Wrong on [8, 10], edged by the fold to 1e-9, and flagged when the upper exact end had
+    /// stopped short.
+    #[test]
+    fn located_fold_is_an_edge_with_its_bracket() {
+        let df = [track(
+            &[(0.0, 1.0, Some(true)), (10.0, 1.0, Some(true))],
+            false,
+        )];
+        let mut ex = track(
+            &[
+                (2.0, 1.0, Some(true)),
+                (6.0, 1.2, Some(true)),
+                (8.0, 1.5, None),
+                (6.0, 1.8, Some(false)),
+                (7.0, 2.5, Some(false)),
+            ],
+            true,
+        );
+        ex[2].source = EdgeSource::Bifurcation {
+            bifurcation: BifurcationKind::Fold,
+        };
+        ex[2].resolution = Some(1e-9);
+        let p = compare_tracks(&df, &[ex], &[], (2.0, 10.0));
+        assert_eq!(kinds(&p), [(2.0, 8.0, true), (8.0, 10.0, false)]);
+        assert_eq!(p[1].lo.resolution, 1e-9);
+        assert_eq!(
+            p[1].lo.source,
+            EdgeSource::Bifurcation {
+                bifurcation: BifurcationKind::Fold
+            }
+        );
+        assert_eq!(p[1].exact, Verdict::Divergent);
+        // Candidate edges in [2, 8] at 2, 6, 7, 8: the verdict is given at 4, the middle of the
+        // widest stretch, on the lowest (stable) exact cycle there.
+        assert_eq!(p[0].a1_sample, 4.0);
+        assert_cycle(p[0].exact, 1.1, 1.0);
+        // An exact branch that stopped on a corrector failure at 6 edges a wrong interval
+        // [6, 10] that may be an artefact: flagged (as is the piece below it).
+        let mut short = track(&[(2.0, 1.0, Some(true)), (6.0, 1.2, Some(true))], true);
+        short[1].source = EdgeSource::ExactBranch {
+            end: Some(BranchEnd::CorrectorFailed),
+        };
+        let q = compare_tracks(&df, &[short], &[], (2.0, 10.0));
+        assert_eq!(kinds(&q), [(2.0, 6.0, true), (6.0, 10.0, false)]);
+        assert!(q[1].exact_branch_stopped && q[0].exact_branch_stopped);
+        assert!(p.iter().all(|p| !p.exact_branch_stopped));
+    }
+
+    /// No cycles at all; linearly stable above a1 = 5 only: both verdicts are divergent below
+    /// and stable above; they agree everywhere, and the cut is the linear crossing (exact).
+    #[test]
+    fn linear_crossing_cuts_without_disagreement() {
+        let stable = [Interval { lo: 5.0, hi: None }];
+        let p = compare_tracks(&[], &[], &stable, (1.0, 9.0));
+        assert_eq!(kinds(&p), [(1.0, 5.0, true), (5.0, 9.0, true)]);
+        assert_eq!(p[0].df, Verdict::Divergent);
+        assert_eq!(p[1].exact, Verdict::Stable);
+        assert_eq!(p[0].hi.source, EdgeSource::LinearCrossing);
+        assert_eq!(p[0].hi.resolution, 0.0);
+        assert!(compare_tracks(&[], &[], &stable, (3.0, 3.0)).is_empty());
+    }
 }
