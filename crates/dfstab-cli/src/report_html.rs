@@ -422,26 +422,198 @@ fn checkpoints(r: &Results, o: &mut String) {
     o.push_str("</tbody>\n</table></div>\n</section>\n");
 }
 
+/// Whether a figure is one of the exact figures (shown in their own section).
+fn is_exact_figure(f: &Rendered) -> bool {
+    f.id.starts_with("exact")
+}
+
+/// One figure with its caption and file links.
+fn figure_html(f: &Rendered, o: &mut String) {
+    let b64 = base64::engine::general_purpose::STANDARD;
+    o.push_str(&format!(
+        "<figure id=\"fig-{id}\">\n<h3>{title}</h3>\n<img id=\"img-{id}\" alt=\"{title}\" \
+         width=\"{w}\" height=\"{h}\" src=\"data:image/png;base64,{data}\">\n<figcaption>{cap} \
+         Files: <a href=\"{id}.svg\">{id}.svg</a>, <a href=\"{id}.png\">{id}.png</a>, \
+         <a href=\"{id}.csv\">{id}.csv</a>.</figcaption>\n</figure>\n",
+        id = esc(f.id),
+        title = esc(f.title),
+        cap = esc(f.caption),
+        w = crate::plots::SIZE.0,
+        h = crate::plots::SIZE.1,
+        data = b64.encode(&f.png),
+    ));
+}
+
 fn figures(rendered: &[Rendered], o: &mut String) {
     o.push_str("<section id=\"figures\">\n<h2>Figures</h2>\n");
     o.push_str(
         "<p>Every figure is also written beside this page as SVG and PNG, with the data behind it as \
          CSV.</p>\n",
     );
-    let b64 = base64::engine::general_purpose::STANDARD;
-    for f in rendered {
+    for f in rendered.iter().filter(|f| !is_exact_figure(f)) {
+        figure_html(f, o);
+    }
+    o.push_str("</section>\n");
+}
+
+/// The section of `report --exact`: what the exact figures show, the wrong-verdict table and
+/// the exact figures.
+fn exact(r: &Results, rendered: &[Rendered], o: &mut String) {
+    use dfstab::paper::ExactFigure;
+    let figs: Vec<&ExactFigure> = r.exact_fig12.iter().chain(&r.exact_fig13).collect();
+    let (Some(errors), false) = (r.verdict_errors.as_ref(), figs.is_empty()) else {
+        return;
+    };
+    o.push_str(
+        "<section id=\"exact\">\n<h2>The exact figures 12-13: where the describing function is \
+         wrong</h2>\n",
+    );
+    let curves: Vec<_> = figs.iter().flat_map(|f| f.curves.iter()).collect();
+    let branches: usize = curves.iter().map(|c| c.branches.len()).sum();
+    let failed: usize = curves.iter().map(|c| c.failed_seeds.len()).sum();
+    let mut kinds: Vec<(String, usize)> = Vec::new();
+    for b in curves.iter().flat_map(|c| c.bifurcations.iter()) {
+        let k = enum_name(b.kind);
+        match kinds.iter_mut().find(|(n, _)| *n == k) {
+            Some((_, c)) => *c += 1,
+            None => kinds.push((k, 1)),
+        }
+    }
+    let kinds_text = if kinds.is_empty() {
+        "none".to_string()
+    } else {
+        kinds
+            .iter()
+            .map(|(k, c)| format!("{c} {k}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let errs = || {
+        curves
+            .iter()
+            .flat_map(|c| c.branches.iter().flat_map(|b| b.df_error.iter()))
+    };
+    let sigma_err: Vec<f64> = errs().map(|e| e.sigma).collect();
+    let w_err: Vec<f64> = errs().map(|e| e.w).collect();
+    let range: f64 = figs
+        .iter()
+        .map(|f| (f.verdict_range.1 - f.verdict_range.0) * f.curves.len() as f64)
+        .sum();
+    let wrong: f64 = errors.iter().map(|e| e.piece.hi.a1 - e.piece.lo.a1).sum();
+    let stopped = errors
+        .iter()
+        .filter(|e| e.piece.exact_branch_stopped)
+        .count();
+    let settings = &figs[0].settings;
+    o.push_str(&format!(
+        "<p class=\"summary\" id=\"exact-summary\">{} curves (ξ = {}; every (a₀, ωₙ) of figures \
+         12-13): {} exact branches, bifurcations located: {}; {} seeds without an exact orbit. \
+         Describing-function error along the exact branches: {}; {}. Its verdict is wrong in {} \
+         gain intervals covering {:.1} % of the a₁ range compared ({} of them edged by an exact \
+         branch that stopped short).</p>\n",
+        curves.len(),
+        esc(&figs
+            .iter()
+            .map(|f| f.xi.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")),
+        branches,
+        esc(&kinds_text),
+        failed,
+        median_max_text("|σ_DF/σ − 1|", sigma_err),
+        median_max_text("|ω_DF/ω − 1|", w_err),
+        errors.len(),
+        if range > 0.0 {
+            100.0 * wrong / range
+        } else {
+            0.0
+        },
+        stopped,
+    ));
+    o.push_str(&format!(
+        "<p>The paper draws figures 12-13 from the describing function alone and checks a few of \
+         their points on the analog computer. Here every curve has its exact counterpart: the \
+         periodic orbits of the nonlinear closed loop (the engine with its stops, no \
+         describing-function approximation), seeded on each describing-function branch (at \
+         a₁ = {} s where it passes, else mid-branch), continued in a₁ over ({}, {}] s \
+         (pseudo-arclength, up to {} points a branch), with their Floquet stability and the \
+         bifurcations where cycles appear, merge or change stability. The summary above says \
+         what they show: how far the describing function's amplitudes and frequencies are off \
+         along the true branches, and where its verdict changes what an engineer would conclude.\
+         </p>\n",
+        esc(&settings
+            .seed_gains
+            .iter()
+            .map(|g| sig(*g, 4))
+            .collect::<Vec<_>>()
+            .join(", ")),
+        sig(figs[0].verdict_range.0, 3),
+        sig(figs[0].verdict_range.1, 3),
+        settings.continuation.max_points,
+    ));
+    o.push_str(
+        "<p><b>The verdict</b> is figure 11's, per rate gain: from the exact linear stability \
+         (σ → 0) and the cycles on the line a₁ = const — <i>stable</i> (linearly stable, no \
+         unstable cycle: every disturbance decays), <i>stable below</i> the lowest unstable cycle \
+         (smaller disturbances decay, larger ones do not), <i>stable limit cycle</i> (linearly \
+         unstable, the motion settles on the lowest stable cycle), <i>divergent</i> (linearly \
+         unstable, no stable cycle). The describing function's verdict uses its branches with \
+         the harmonic-balance stability, the exact verdict the exact branches with their Floquet \
+         stability; it is wrong where the two verdicts are of different kinds \
+         (paper::exact::verdict_comparison). Interval edges are linear crossings (exact), \
+         located bifurcations (to their bracket, about 1e-8 relative), interpolated stability \
+         changes (to the farther neighbouring point) or branch ends and turns at a sample point \
+         (to the a₁ step there); the resolution column gives that bound. Exact cycles that no \
+         describing-function branch comes near are not found, so an exact verdict can miss a \
+         cycle; an interval edged by an exact branch that stopped short (corrector failure) may \
+         be an artefact and is marked. The same rows are in <a href=\"verdict_errors.csv\">\
+         verdict_errors.csv</a> and in results.json (<code>verdict_errors</code>).</p>\n",
+    );
+    o.push_str(
+        "<div class=\"wide\"><table id=\"verdict-table\">\n<thead><tr><th>ξ</th><th>a₀</th>\
+         <th>ωₙ [rad/s]</th><th>a₁ from [s]</th><th>± [s]</th><th>edge</th><th>a₁ to [s]</th>\
+         <th>± [s]</th><th>edge</th><th>describing function (σ at a₁ sample)</th>\
+         <th>exact (σ)</th><th>a₁ sample [s]</th><th>exact branch stopped</th></tr></thead>\n\
+         <tbody>\n",
+    );
+    for e in errors {
+        let p = &e.piece;
+        let cell = |v: &dfstab::balance::Verdict| {
+            let (k, s, _) = crate::report::verdict_cells(v);
+            let k = k.replace('_', " ");
+            match s.parse::<f64>() {
+                Ok(x) => format!("{k} ({})", sig(x, 4)),
+                Err(_) => k,
+            }
+        };
         o.push_str(&format!(
-            "<figure id=\"fig-{id}\">\n<h3>{title}</h3>\n<img id=\"img-{id}\" alt=\"{title}\" \
-             width=\"{w}\" height=\"{h}\" src=\"data:image/png;base64,{data}\">\n<figcaption>{cap} \
-             Files: <a href=\"{id}.svg\">{id}.svg</a>, <a href=\"{id}.png\">{id}.png</a>, \
-             <a href=\"{id}.csv\">{id}.csv</a>.</figcaption>\n</figure>\n",
-            id = esc(f.id),
-            title = esc(f.title),
-            cap = esc(f.caption),
-            w = crate::plots::SIZE.0,
-            h = crate::plots::SIZE.1,
-            data = b64.encode(&f.png),
+            "<tr class=\"{}\"><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td>\
+             <td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td class=\"num\">{}</td><td class=\"status\">{}</td></tr>\n",
+            if p.exact_branch_stopped {
+                "pending"
+            } else {
+                "fail"
+            },
+            sig(e.xi, 4),
+            sig(e.a0, 4),
+            sig(e.wn, 4),
+            sig(p.lo.a1, 5),
+            sig(p.lo.resolution, 2),
+            esc(&crate::report::edge_name(&p.lo).replace('_', " ")),
+            sig(p.hi.a1, 5),
+            sig(p.hi.resolution, 2),
+            esc(&crate::report::edge_name(&p.hi).replace('_', " ")),
+            esc(&cell(&p.df)),
+            esc(&cell(&p.exact)),
+            sig(p.a1_sample, 4),
+            if p.exact_branch_stopped { "yes" } else { "no" },
         ));
+    }
+    o.push_str("</tbody>\n</table></div>\n");
+    for f in rendered.iter().filter(|f| is_exact_figure(f)) {
+        figure_html(f, o);
     }
     o.push_str("</section>\n");
 }
@@ -619,8 +791,22 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
              simulation disagree</a></li>\n",
         );
     }
+    if r.verdict_errors.is_some() {
+        o.push_str(
+            "<li><a href=\"#exact\">The exact figures 12-13: where the describing function is \
+             wrong</a><ul>\n",
+        );
+        for f in rendered.iter().filter(|f| is_exact_figure(f)) {
+            o.push_str(&format!(
+                "<li><a href=\"#fig-{}\">{}</a></li>\n",
+                esc(f.id),
+                esc(f.title)
+            ));
+        }
+        o.push_str("</ul></li>\n");
+    }
     o.push_str("<li><a href=\"#figures\">Figures</a><ul>\n");
-    for f in rendered {
+    for f in rendered.iter().filter(|f| !is_exact_figure(f)) {
         o.push_str(&format!(
             "<li><a href=\"#fig-{}\">{}</a></li>\n",
             esc(f.id),
@@ -631,6 +817,7 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
     comparison(r, &mut o);
     worked_verify(r, &mut o);
     checkpoints(r, &mut o);
+    exact(r, rendered, &mut o);
     figures(rendered, &mut o);
     parameters(r, &mut o);
     o.push_str("<pre id=\"selfcheck\" hidden></pre>\n");

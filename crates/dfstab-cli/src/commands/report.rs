@@ -36,6 +36,15 @@ pub struct Args {
     /// the larger of 4 times the loop's gain and 1.5 times its first linear crossing).
     #[arg(long, requires = "loop_file", allow_hyphen_values = true)]
     gain_max: Option<f64>,
+    /// Add the exact figures 12-13 (the paper's loop only): for every (a0, wn) curve, the exact
+    /// periodic orbits of the nonlinear loop continued in a1 from its describing-function
+    /// branches, with their stability and bifurcations (figures exact12a-e, exact13a-e), the
+    /// describing function's relative error in sigma and w along them (exacterr12, exacterr13),
+    /// and the gain intervals where its verdict (decays, stable cycle, diverges) is wrong
+    /// (verdict_errors.csv; results.json keys exact_fig12, exact_fig13, verdict_errors). Slower
+    /// (tens of seconds).
+    #[arg(long, conflicts_with = "loop_file")]
+    exact: bool,
     /// Print the wall time of each analysis and figure on standard error (in the order they
     /// finish).
     #[arg(long)]
@@ -98,10 +107,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let stage = StagedDir::create(&args.out, report::is_report_file)?;
 
     // Stage 2: compute, render, write into the staging folder, swap it in.
+    let extras = results::Extras {
+        exact: args.exact.then(results::exact::ExactSettings::default),
+    };
     let figures = crate::plots::registry().len() as u64;
-    let steps = Steps::new(results::ANALYSES + figures + 1, args.quiet);
+    let steps = Steps::new(
+        results::analyses(&params, &extras) + figures + 1,
+        args.quiet,
+    );
     let tick = |msg: &str| steps.tick(msg);
-    let res = results::compute(&vehicle, &params, &tick)?;
+    let res = results::compute_with(&vehicle, &params, &extras, &tick)?;
     steps.mark("analyses done");
     let rendered = crate::plots::render_all(&crate::plots::registry(), &res, &tick)?;
     steps.mark("figures done");

@@ -1219,14 +1219,24 @@ pub fn boundary_data(part: &BoundaryPart<'_>) -> Option<Table> {
 
 /// Runs of one stability along a branch; the point where it changes belongs to both runs.
 fn stability_runs(pts: &[CurvePoint]) -> Vec<(bool, Vec<(f64, f64)>)> {
-    let mut out: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
-    for p in pts {
-        let xy = (p.a1, p.sigma);
+    runs(pts.iter().map(|p| {
         let stable = match p.stability {
-            Stability::Stable => true,
-            Stability::Unstable => false,
-            Stability::Indeterminate => out.last().is_none_or(|r| r.0),
+            Stability::Stable => Some(true),
+            Stability::Unstable => Some(false),
+            Stability::Indeterminate => None,
         };
+        ((p.a1, p.sigma), stable)
+    }))
+}
+
+/// Runs of one stability along a polyline of `(point, stable)`; a point of unknown stability
+/// (`None`) continues the run it is in; the point where it changes belongs to both runs.
+pub(crate) fn runs(
+    pts: impl IntoIterator<Item = ((f64, f64), Option<bool>)>,
+) -> Vec<(bool, Vec<(f64, f64)>)> {
+    let mut out: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
+    for (xy, st) in pts {
+        let stable = st.unwrap_or_else(|| out.last().is_none_or(|r| r.0));
         match out.last_mut() {
             Some(run) if run.0 == stable => run.1.push(xy),
             Some(run) => {

@@ -33,6 +33,7 @@
 //! on every machine. SVGs name the font family `DejaVu Sans, sans-serif`; text positions in them are
 //! laid out with the same font metrics.
 
+pub mod exact;
 pub mod figures;
 pub mod font;
 pub mod loop_figures;
@@ -141,6 +142,36 @@ fn boundary_part(r: &Results, k: usize, j: usize) -> Option<figures::BoundaryPar
         curves,
         checkpoints,
     })
+}
+
+/// Caption of the exact figures (`report --exact`).
+const EXACT_CAPTION: &str = "The exact counterpart of the figure-12/13 part of the same a₀ \
+     (report --exact; dfstab::paper::exact): thin lines are the describing-function branches of \
+     that figure, thick lines the exact periodic orbits of the nonlinear closed loop continued in \
+     a₁ (pseudo-arclength on the Poincaré return map with the exact monodromy, \
+     time::continuation), seeded on every describing-function branch at a₁ = 35 s where it \
+     passes, else mid-branch; one colour per ωₙ. Solid: stable (every Floquet multiplier inside \
+     the unit circle; for the thin lines, the harmonic-balance Jacobian), dashed: unstable. \
+     Markers: the bifurcations located on the exact branches (to 1e-10 relative in a₁): filled \
+     square fold, triangle flip, cross Neimark–Sacker, open circle grazing (the events per period \
+     change), filled circle symmetry breaking, open square other branch point. Triangles on \
+     σ = 0: the linear stability boundary. An exact branch ends at the gain range, where the \
+     orbit shrinks to the equilibrium, or where the corrector fails (a grazing corner it cannot \
+     turn); exact cycles that no describing-function branch comes near are not found.";
+
+/// The exact figure of figure 12 (`k = 0`) or 13 (`k = 1`).
+fn exact_fig(r: &Results, k: usize) -> Option<&dfstab::paper::ExactFigure> {
+    match k {
+        0 => r.exact_fig12.as_ref(),
+        _ => r.exact_fig13.as_ref(),
+    }
+}
+
+/// Part `j` (attitude gain index) of the exact figure 12 (`k = 0`) or 13 (`k = 1`).
+fn exact_part(r: &Results, k: usize, j: usize) -> Option<exact::ExactPart<'_>> {
+    let df = &r.boundaries.as_ref()?.get(k)?.curves;
+    let a0 = *r.parameters.boundary_a0.get(j)?;
+    exact::part(exact_fig(r, k)?, df, a0, r.parameters.boundary_a1_max)
 }
 
 /// The limit-cycle curves of the case of figure 11 (figure 12's, for its `(xi, wn, a0)`).
@@ -349,6 +380,108 @@ pub fn registry() -> Vec<Figure> {
              simulated basin threshold.",
             |r| figures::df_error_data(r.checkpoints.as_deref()?),
             |r, a| figures::df_error(r.checkpoints.as_deref().unwrap_or(&[]), a)
+        ),
+        figure!(
+            "exact12a",
+            "Exact figure 12(a): exact and describing-function cycles, ξ = 0.4, a₀ = 10",
+            EXACT_CAPTION,
+            |r| exact::exact_data(&exact_part(r, 0, 0)?),
+            |r, a| part(exact_part(r, 0, 0).as_ref(), a, exact::exact)
+        ),
+        figure!(
+            "exact12b",
+            "Exact figure 12(b): exact and describing-function cycles, ξ = 0.4, a₀ = 20",
+            "As the exact figure 12(a), for a₀ = 20.",
+            |r| exact::exact_data(&exact_part(r, 0, 1)?),
+            |r, a| part(exact_part(r, 0, 1).as_ref(), a, exact::exact)
+        ),
+        figure!(
+            "exact12c",
+            "Exact figure 12(c): exact and describing-function cycles, ξ = 0.4, a₀ = 30",
+            "As the exact figure 12(a), for a₀ = 30.",
+            |r| exact::exact_data(&exact_part(r, 0, 2)?),
+            |r, a| part(exact_part(r, 0, 2).as_ref(), a, exact::exact)
+        ),
+        figure!(
+            "exact12d",
+            "Exact figure 12(d): exact and describing-function cycles, ξ = 0.4, a₀ = 40",
+            "As the exact figure 12(a), for a₀ = 40.",
+            |r| exact::exact_data(&exact_part(r, 0, 3)?),
+            |r, a| part(exact_part(r, 0, 3).as_ref(), a, exact::exact)
+        ),
+        figure!(
+            "exact12e",
+            "Exact figure 12(e): exact and describing-function cycles, ξ = 0.4, a₀ = 50",
+            "As the exact figure 12(a), for a₀ = 50.",
+            |r| exact::exact_data(&exact_part(r, 0, 4)?),
+            |r, a| part(exact_part(r, 0, 4).as_ref(), a, exact::exact)
+        ),
+        figure!(
+            "exacterr12",
+            "Exact figure 12: the describing function's error along the exact branches, ξ = 0.4",
+            "Relative error of the describing function along every exact branch of the exact \
+             figure 12 against a₁: σ_DF/σ − 1 (top) and ω_DF/ω − 1 (bottom) in per cent, one \
+             column per a₀, one colour per ωₙ (the describing-function branch that seeded the exact \
+             branch, interpolated linearly in a₁ where it covers the exact point; paper::exact::DfError). \
+             Errors beyond ±100 % are drawn at the edge; the values are in the CSV.",
+            |r| exact::error_data(exact_fig(r, 0)?),
+            |r, a| part(exact_fig(r, 0), a, |f, a| exact::error(
+                f,
+                &r.parameters.boundary_a0,
+                r.parameters.boundary_a1_max,
+                a
+            ))
+        ),
+        figure!(
+            "exact13a",
+            "Exact figure 13(a): exact and describing-function cycles, ξ = 0.7, a₀ = 10",
+            EXACT_CAPTION,
+            |r| exact::exact_data(&exact_part(r, 1, 0)?),
+            |r, a| part(exact_part(r, 1, 0).as_ref(), a, exact::exact)
+        ),
+        figure!(
+            "exact13b",
+            "Exact figure 13(b): exact and describing-function cycles, ξ = 0.7, a₀ = 20",
+            "As the exact figure 13(a), for a₀ = 20.",
+            |r| exact::exact_data(&exact_part(r, 1, 1)?),
+            |r, a| part(exact_part(r, 1, 1).as_ref(), a, exact::exact)
+        ),
+        figure!(
+            "exact13c",
+            "Exact figure 13(c): exact and describing-function cycles, ξ = 0.7, a₀ = 30",
+            "As the exact figure 13(a), for a₀ = 30.",
+            |r| exact::exact_data(&exact_part(r, 1, 2)?),
+            |r, a| part(exact_part(r, 1, 2).as_ref(), a, exact::exact)
+        ),
+        figure!(
+            "exact13d",
+            "Exact figure 13(d): exact and describing-function cycles, ξ = 0.7, a₀ = 40",
+            "As the exact figure 13(a), for a₀ = 40.",
+            |r| exact::exact_data(&exact_part(r, 1, 3)?),
+            |r, a| part(exact_part(r, 1, 3).as_ref(), a, exact::exact)
+        ),
+        figure!(
+            "exact13e",
+            "Exact figure 13(e): exact and describing-function cycles, ξ = 0.7, a₀ = 50",
+            "As the exact figure 13(a), for a₀ = 50.",
+            |r| exact::exact_data(&exact_part(r, 1, 4)?),
+            |r, a| part(exact_part(r, 1, 4).as_ref(), a, exact::exact)
+        ),
+        figure!(
+            "exacterr13",
+            "Exact figure 13: the describing function's error along the exact branches, ξ = 0.7",
+            "Relative error of the describing function along every exact branch of the exact \
+             figure 13 against a₁: σ_DF/σ − 1 (top) and ω_DF/ω − 1 (bottom) in per cent, one \
+             column per a₀, one colour per ωₙ (the describing-function branch that seeded the exact \
+             branch, interpolated linearly in a₁ where it covers the exact point; paper::exact::DfError). \
+             Errors beyond ±100 % are drawn at the edge; the values are in the CSV.",
+            |r| exact::error_data(exact_fig(r, 1)?),
+            |r, a| part(exact_fig(r, 1), a, |f, a| exact::error(
+                f,
+                &r.parameters.boundary_a0,
+                r.parameters.boundary_a1_max,
+                a
+            ))
         ),
         figure!(
             "nichols",

@@ -1,7 +1,8 @@
 //! `dfstab report`: compute every analysis once ([`results`]), compare with the paper ([`checks`]),
 //! draw the figures ([`crate::plots`]), and write the files ([`write`]): one SVG, PNG and CSV per
-//! figure, `results.json`, `checkpoints.csv` (the simulation checkpoints, [`checkpoint_table`])
-//! and `index.html` ([`crate::report_html`]).
+//! figure, `results.json`, `checkpoints.csv` (the simulation checkpoints, [`checkpoint_table`]),
+//! with `--exact` `verdict_errors.csv` (where the describing function's verdict is wrong,
+//! [`verdict_table`]), and `index.html` ([`crate::report_html`]).
 
 pub use dfstab::paper as results;
 pub use dfstab::paper::checks;
@@ -139,11 +140,99 @@ pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
     )
 }
 
+/// Columns of `verdict_errors.csv`.
+pub const VERDICT_HEADER: [&str; 16] = [
+    "xi",
+    "a0",
+    "wn_rad_s",
+    "a1_lo_s",
+    "a1_lo_resolution_s",
+    "a1_lo_edge",
+    "a1_hi_s",
+    "a1_hi_resolution_s",
+    "a1_hi_edge",
+    "a1_sample_s",
+    "df_verdict",
+    "df_sigma",
+    "exact_verdict",
+    "exact_sigma",
+    "exact_w_rad_s",
+    "exact_branch_stopped",
+];
+
+/// The name of an edge's source (with the bifurcation kind or the branch end).
+pub fn edge_name(e: &results::exact::Edge) -> String {
+    use results::exact::EdgeSource as S;
+    match e.source {
+        S::Bifurcation { bifurcation } => enum_name(bifurcation),
+        S::ExactBranch { end: Some(end) } => format!("exact_branch_end_{}", enum_name(end)),
+        S::ExactBranch { end: None } => "exact_branch_turn".into(),
+        s => serde_json::to_value(s)
+            .ok()
+            .and_then(|v| v.get("kind")?.as_str().map(String::from))
+            .unwrap_or_default(),
+    }
+}
+
+/// The kind of a verdict and its amplitude ratio and frequency (empty when it has none).
+pub fn verdict_cells(v: &dfstab::balance::Verdict) -> (String, String, String) {
+    use dfstab::balance::Verdict as V;
+    let kind = serde_json::to_value(v)
+        .ok()
+        .and_then(|j| j.get("kind")?.as_str().map(String::from))
+        .unwrap_or_default();
+    match *v {
+        V::StableBelow { sigma } => (kind, num(sigma), String::new()),
+        V::StableLimitCycle { sigma, w } => (kind, num(sigma), num(w)),
+        V::Stable | V::Divergent => (kind, String::new(), String::new()),
+    }
+}
+
+/// The wrong-verdict intervals as CSV rows ([`VERDICT_HEADER`]); `None` without `--exact`.
+pub fn verdict_table(r: &Results) -> Option<Vec<Vec<String>>> {
+    Some(
+        r.verdict_errors
+            .as_ref()?
+            .iter()
+            .map(|e| {
+                let p = &e.piece;
+                let (dk, ds, _) = verdict_cells(&p.df);
+                let (xk, xs, xw) = verdict_cells(&p.exact);
+                vec![
+                    num(e.xi),
+                    num(e.a0),
+                    num(e.wn),
+                    num(p.lo.a1),
+                    num(p.lo.resolution),
+                    edge_name(&p.lo),
+                    num(p.hi.a1),
+                    num(p.hi.resolution),
+                    edge_name(&p.hi),
+                    num(p.a1_sample),
+                    dk,
+                    ds,
+                    xk,
+                    xs,
+                    xw,
+                    p.exact_branch_stopped.to_string(),
+                ]
+            })
+            .collect(),
+    )
+}
+
 /// The files a report folder may hold: those [`write`] writes (every figure's SVG, PNG and CSV,
-/// `checkpoints.csv`, `results.json`, `index.html`). A folder holding anything else is not
-/// replaced by a new report.
+/// `checkpoints.csv`, `verdict_errors.csv`, `results.json`, `index.html`). A folder holding
+/// anything else is not replaced by a new report.
 pub fn is_report_file(name: &str) -> bool {
-    if ["checkpoints.csv", "results.json", "index.html"].contains(&name) {
+    if [
+        "checkpoints.csv",
+        "verdict_errors.csv",
+        "results.json",
+        "index.html",
+    ]
+    .contains(&name)
+    {
         return true;
     }
     let ids = crate::plots::registry()
@@ -205,6 +294,12 @@ pub fn write(dir: &StagedDir, results: &Results, rendered: &[Rendered]) -> anyho
         dir.write(
             "checkpoints.csv",
             crate::common::to_csv(&CHECKPOINT_HEADER, &rows)?.as_bytes(),
+        )?;
+    }
+    if let Some(rows) = verdict_table(results) {
+        dir.write(
+            "verdict_errors.csv",
+            crate::common::to_csv(&VERDICT_HEADER, &rows)?.as_bytes(),
         )?;
     }
     let doc = ResultsDoc {

@@ -35,6 +35,7 @@ pub mod checks;
 pub mod exact;
 
 use checks::Check;
+use exact::{exact_curve, verdict_comparison, ExactCurve, ExactSettings, VerdictPiece};
 
 /// What the report computes: every parameter of every analysis, in one place.
 #[derive(Debug, Clone, Serialize)]
@@ -578,6 +579,134 @@ pub struct Results {
     pub worked_verify: Option<Vec<WorkedVerify>>,
     /// The comparison with the numbers the paper states, one row each.
     pub checks: Vec<Check>,
+    /// The exact figure 12 (`report --exact` only; absent from `results.json` otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exact_fig12: Option<ExactFigure>,
+    /// The exact figure 13 (`report --exact` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exact_fig13: Option<ExactFigure>,
+    /// The gain intervals where the describing function's verdict is wrong, over both exact
+    /// figures (`report --exact` only; [`exact::verdict_comparison`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub verdict_errors: Option<Vec<VerdictError>>,
+}
+
+/// The exact counterpart of figure 12 or 13 ([`exact`]): for every describing-function curve
+/// of the boundary set of the same `xi`, its exact curve and the verdict comparison.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExactFigure {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Stop angle, degrees.
+    pub beta_limit_deg: f64,
+    /// The settings of the exact curves.
+    pub settings: ExactSettings,
+    /// The gain range of the verdict comparison `[a1_lo, a1_hi]`, s (that of the exact
+    /// continuation: `(1e-3 a1_max, a1_max)`).
+    pub verdict_range: (f64, f64),
+    /// One per curve of the boundary set, same order (`wn` outer, then `a0`).
+    pub curves: Vec<ExactCurve>,
+    /// The verdict comparison per curve, same order: the gain range cut into intervals of
+    /// constant verdict kinds.
+    pub verdicts: Vec<Vec<VerdictPiece>>,
+}
+
+/// A gain interval where the describing function's verdict is wrong, with its curve.
+#[derive(Debug, Clone, Serialize)]
+pub struct VerdictError {
+    /// Engine damping ratio.
+    pub xi: f64,
+    /// Attitude gain.
+    pub a0: f64,
+    /// Engine natural frequency, rad/s.
+    pub wn: f64,
+    /// The interval, its edges and both verdicts.
+    #[serde(flatten)]
+    pub piece: VerdictPiece,
+}
+
+/// The exact figures of the boundary sets `sets` (in their order): every curve's exact curve
+/// ([`exact::exact_curve`], in parallel over all curves of all sets, `tick` once per curve),
+/// then the verdict comparison against the exact linear stability.
+fn exact_figures(
+    vehicle: &Vehicle,
+    par: &Parameters,
+    sets: &[BoundarySet],
+    settings: &ExactSettings,
+    tick: &(dyn Fn(&str) + Sync),
+) -> Result<Vec<ExactFigure>> {
+    let plant = vehicle.plant()?;
+    let settings = ExactSettings {
+        a1_max: par.boundary_a1_max,
+        ..settings.clone()
+    };
+    let range = (1e-3 * settings.a1_max, settings.a1_max);
+    let jobs: Vec<(usize, &BoundaryCurves)> = sets
+        .iter()
+        .enumerate()
+        .flat_map(|(k, s)| s.curves.iter().map(move |c| (k, c)))
+        .collect();
+    let done = jobs
+        .par_iter()
+        .map(
+            |&(k, c)| -> Result<(usize, ExactCurve, Vec<VerdictPiece>)> {
+                let e =
+                    exact_curve(vehicle, c, par.beta_limit_deg, &settings).with_context(|| {
+                        format!(
+                            "exact curve for xi = {}, a0 = {}, wn = {}",
+                            c.xi, c.a0, c.wn
+                        )
+                    })?;
+                let lin = stable_set(&plant, &LoopParams::new(c.xi, c.wn, c.a0)?);
+                let v = verdict_comparison(c, &e, &lin.stable_a1, range);
+                tick(&format!(
+                    "exact curve xi = {}, a0 = {}, wn = {}",
+                    c.xi, c.a0, c.wn
+                ));
+                Ok((k, e, v))
+            },
+        )
+        .collect::<Result<Vec<_>>>()?;
+    let mut figs: Vec<ExactFigure> = sets
+        .iter()
+        .map(|s| ExactFigure {
+            xi: s.xi,
+            beta_limit_deg: s.beta_limit_deg,
+            settings: settings.clone(),
+            verdict_range: range,
+            curves: Vec::new(),
+            verdicts: Vec::new(),
+        })
+        .collect();
+    for (k, e, v) in done {
+        figs[k].curves.push(e);
+        figs[k].verdicts.push(v);
+    }
+    Ok(figs)
+}
+
+/// The wrong-verdict intervals of `figs`, in their order (figure, curve, gain).
+pub fn verdict_errors(figs: &[&ExactFigure]) -> Vec<VerdictError> {
+    figs.iter()
+        .flat_map(|f| {
+            f.curves.iter().zip(&f.verdicts).flat_map(|(c, v)| {
+                v.iter().filter(|p| !p.agrees).map(|p| VerdictError {
+                    xi: c.xi,
+                    a0: c.a0,
+                    wn: c.wn,
+                    piece: *p,
+                })
+            })
+        })
+        .collect()
+}
+
+/// What a report computes beyond the paper's analyses.
+#[derive(Debug, Clone, Default)]
+pub struct Extras {
+    /// The exact figures 12-13 with these settings (`report --exact`); their `a1_max` is the
+    /// report's `boundary_a1_max`.
+    pub exact: Option<ExactSettings>,
 }
 
 /// Splits points sampled on a log grid of ratio `ratio` into runs of consecutive grid points.
@@ -692,13 +821,36 @@ pub fn compute(
     par: &Parameters,
     tick: &(dyn Fn(&str) + Sync),
 ) -> Result<Results> {
+    compute_with(vehicle, par, &Extras::default(), tick)
+}
+
+/// Number of `tick` calls [`compute_with`] makes: [`ANALYSES`], plus one per exact curve (every
+/// `(xi, a0, wn)` of figures 12-13) with `extras.exact`.
+pub fn analyses(par: &Parameters, extras: &Extras) -> u64 {
+    let exact = if extras.exact.is_some() {
+        par.boundary_xi.len() * par.boundary_a0.len() * par.boundary_wn.len()
+    } else {
+        0
+    };
+    ANALYSES + exact as u64
+}
+
+/// [`compute`] with the [`Extras`]: with `extras.exact`, the exact figures 12-13 (computed
+/// beside the simulation checkpoints, from the same traced boundaries) and the wrong-verdict
+/// intervals. The paper's analyses are the same as [`compute`]'s, bit for bit.
+pub fn compute_with(
+    vehicle: &Vehicle,
+    par: &Parameters,
+    extras: &Extras,
+    tick: &(dyn Fn(&str) + Sync),
+) -> Result<Results> {
     crate::error::require_open_closed("beta-limit", par.beta_limit_deg, 0.0, 90.0)?;
     let plant = vehicle.plant()?;
     let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
 
     let (
         ((fig8, (fig4, fig5)), (fig9, (nichols, rl))),
-        ((worked, fig10), ((bounds, ckpts), (fig11, worked_ver))),
+        ((worked, fig10), (((bounds, exact), ckpts), (fig11, worked_ver))),
     ) = rayon::join(
         || {
             rayon::join(
@@ -827,13 +979,28 @@ pub fn compute(
                                 .map(|&xi| boundary_set(&plant, par, xi))
                                 .collect::<Result<Vec<_>>>();
                             tick("figures 12-13: nonlinear stability boundaries");
-                            // The checkpoints lie on these curves: traced once, not again.
-                            let c = match &r {
-                                Ok(sets) => checkpoints(vehicle, par, sets),
-                                Err(_) => Ok(Vec::new()),
+                            // The checkpoints and the exact curves start from these curves:
+                            // traced once, not again.
+                            let (c, e) = match &r {
+                                Ok(sets) => rayon::join(
+                                    || {
+                                        let c = checkpoints(vehicle, par, sets);
+                                        tick("simulation checkpoints");
+                                        c
+                                    },
+                                    || {
+                                        extras
+                                            .exact
+                                            .as_ref()
+                                            .map(|s| exact_figures(vehicle, par, sets, s, tick))
+                                    },
+                                ),
+                                Err(_) => {
+                                    tick("simulation checkpoints");
+                                    (Ok(Vec::new()), None)
+                                }
                             };
-                            tick("simulation checkpoints");
-                            (r, c)
+                            ((r, e), c)
                         },
                         || {
                             rayon::join(
@@ -873,7 +1040,21 @@ pub fn compute(
         checkpoints: Some(ckpts?),
         worked_verify: Some(worked_ver?),
         checks: Vec::new(),
+        exact_fig12: None,
+        exact_fig13: None,
+        verdict_errors: None,
     };
+    if let Some(figs) = exact.transpose()? {
+        let mut figs = figs.into_iter();
+        results.exact_fig12 = figs.next();
+        results.exact_fig13 = figs.next();
+        let both: Vec<&ExactFigure> = results
+            .exact_fig12
+            .iter()
+            .chain(&results.exact_fig13)
+            .collect();
+        results.verdict_errors = Some(verdict_errors(&both));
+    }
     results.checks = checks::evaluate(&results);
     Ok(results)
 }
