@@ -504,13 +504,25 @@ fn exact(r: &Results, rendered: &[Rendered], o: &mut String) {
         .iter()
         .filter(|e| e.piece.exact_branch_stopped)
         .count();
+    let unresolved = errors.iter().filter(|e| !e.piece.resolved).count();
+    let unmatched = errors
+        .iter()
+        .filter(|e| e.piece.df_branch_unmatched)
+        .count();
+    let established: Vec<_> = errors.iter().filter(|e| e.piece.established()).collect();
+    let est_len: f64 = established
+        .iter()
+        .map(|e| e.piece.hi.a1 - e.piece.lo.a1)
+        .sum();
     let settings = &figs[0].settings;
     o.push_str(&format!(
         "<p class=\"summary\" id=\"exact-summary\">{} curves (ξ = {}; every (a₀, ωₙ) of figures \
          12-13): {} exact branches, bifurcations located: {}; {} seeds without an exact orbit. \
          Describing-function error along the exact branches: {}; {}. Its verdict is wrong in {} \
          gain intervals covering {:.1} % of the a₁ range compared ({} of them edged by an exact \
-         branch that stopped short).</p>\n",
+         branch that stopped short, {} narrower than the resolution of their edges, {} holding a \
+         describing-function cycle whose branch seeded no exact branch); established (none of \
+         these): {} intervals, {:.1} % of the range.</p>\n",
         curves.len(),
         esc(&figs
             .iter()
@@ -529,6 +541,14 @@ fn exact(r: &Results, rendered: &[Rendered], o: &mut String) {
             0.0
         },
         stopped,
+        unresolved,
+        unmatched,
+        established.len(),
+        if range > 0.0 {
+            100.0 * est_len / range
+        } else {
+            0.0
+        },
     ));
     o.push_str(&format!(
         "<p>The paper draws figures 12-13 from the describing function alone and checks a few of \
@@ -565,15 +585,18 @@ fn exact(r: &Results, rendered: &[Rendered], o: &mut String) {
          changes (to the farther neighbouring point) or branch ends and turns at a sample point \
          (to the a₁ step there); the resolution column gives that bound. Exact cycles that no \
          describing-function branch comes near are not found, so an exact verdict can miss a \
-         cycle; an interval edged by an exact branch that stopped short (corrector failure) may \
-         be an artefact and is marked. The same rows are in <a href=\"verdict_errors.csv\">\
+         cycle; an interval edged by an exact branch that stopped short (corrector failure or the \
+         point limit) may be an artefact and is marked, as is one narrower than the sum of its \
+         edges' resolutions (plus 1e-6 relative) and one holding a describing-function cycle \
+         whose branch seeded no exact branch (its exact counterpart was not found); rows with \
+         none of these marks are established (red), the others grey. The same rows are in <a href=\"verdict_errors.csv\">\
          verdict_errors.csv</a> and in results.json (<code>verdict_errors</code>).</p>\n",
     );
     o.push_str(
         "<div class=\"wide\"><table id=\"verdict-table\">\n<thead><tr><th>ξ</th><th>a₀</th>\
          <th>ωₙ [rad/s]</th><th>a₁ from [s]</th><th>± [s]</th><th>edge</th><th>a₁ to [s]</th>\
          <th>± [s]</th><th>edge</th><th>describing function (σ at a₁ sample)</th>\
-         <th>exact (σ)</th><th>a₁ sample [s]</th><th>exact branch stopped</th></tr></thead>\n\
+         <th>exact (σ)</th><th>a₁ sample [s]</th><th>exact branch stopped</th><th>resolved</th><th>DF branch unmatched</th><th>established</th></tr></thead>\n\
          <tbody>\n",
     );
     for e in errors {
@@ -590,7 +613,7 @@ fn exact(r: &Results, rendered: &[Rendered], o: &mut String) {
             "<tr class=\"{}\"><td class=\"num\">{}</td><td class=\"num\">{}</td>\
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td>\
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td>{}</td><td>{}</td>\
-             <td class=\"num\">{}</td><td class=\"status\">{}</td></tr>\n",
+             <td class=\"num\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"status\">{}</td></tr>\n",
             if p.exact_branch_stopped {
                 "pending"
             } else {
@@ -609,6 +632,9 @@ fn exact(r: &Results, rendered: &[Rendered], o: &mut String) {
             esc(&cell(&p.exact)),
             sig(p.a1_sample, 4),
             if p.exact_branch_stopped { "yes" } else { "no" },
+            if p.resolved { "yes" } else { "no" },
+            if p.df_branch_unmatched { "yes" } else { "no" },
+            if p.established() { "yes" } else { "no" },
         ));
     }
     o.push_str("</tbody>\n</table></div>\n");

@@ -141,7 +141,7 @@ pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
 }
 
 /// Columns of `verdict_errors.csv`.
-pub const VERDICT_HEADER: [&str; 16] = [
+pub const VERDICT_HEADER: [&str; 19] = [
     "xi",
     "a0",
     "wn_rad_s",
@@ -158,6 +158,9 @@ pub const VERDICT_HEADER: [&str; 16] = [
     "exact_sigma",
     "exact_w_rad_s",
     "exact_branch_stopped",
+    "resolved",
+    "df_branch_unmatched",
+    "established",
 ];
 
 /// The name of an edge's source (with the bifurcation kind or the branch end).
@@ -215,6 +218,9 @@ pub fn verdict_table(r: &Results) -> Option<Vec<Vec<String>>> {
                     xs,
                     xw,
                     p.exact_branch_stopped.to_string(),
+                    p.resolved.to_string(),
+                    p.df_branch_unmatched.to_string(),
+                    p.established().to_string(),
                 ]
             })
             .collect(),

@@ -47,8 +47,12 @@
 //! describing-function samples); the larger `a1` step of the two adjacent segments for an end
 //! or turn of a branch at a sample point (the true end or fold lies within about a step of the
 //! sample). An interval edged by an exact branch that stopped short (corrector failure, point
-//! limit) is flagged ([`VerdictPiece::exact_branch_stopped`]): there the exact picture may be
-//! incomplete rather than the describing function wrong.
+//! limit) is flagged ([`VerdictPiece::exact_branch_stopped`]), as is one inside which a
+//! describing-function branch that seeded no exact branch has a cycle
+//! ([`VerdictPiece::df_branch_unmatched`]) and one narrower than its edges' resolution
+//! ([`VerdictPiece::resolved`]): there the exact picture may be incomplete rather than the
+//! describing function wrong. [`VerdictPiece::established`] is a wrong interval with none of
+//! these flags.
 //!
 //! # Hazards
 //!
@@ -359,6 +363,24 @@ pub struct VerdictPiece {
     /// Whether an edge is the last point of an exact branch that stopped short (corrector
     /// failure or point limit): the exact picture may be incomplete there.
     pub exact_branch_stopped: bool,
+    /// Whether the interval is wider than the sum of its edges' resolutions plus 1e-6 relative
+    /// (else it may be an artefact of where the branches were sampled, or of where they meet
+    /// the linear boundary, whose gains agree only to about that).
+    pub resolved: bool,
+    /// Whether a describing-function branch that seeded no exact branch (its seed failed, or
+    /// converged onto an exact branch already found from another one) has a cycle inside the
+    /// interval: the exact counterpart of that cycle was not found, so the exact verdict may
+    /// miss it.
+    pub df_branch_unmatched: bool,
+}
+
+impl VerdictPiece {
+    /// Whether the describing function is shown wrong here beyond doubt: the verdicts differ,
+    /// the interval is resolved, no exact branch stopped short at its edges and every
+    /// describing-function cycle in it has an exact branch seeded from its branch.
+    pub fn established(&self) -> bool {
+        !self.agrees && self.resolved && !self.exact_branch_stopped && !self.df_branch_unmatched
+    }
 }
 
 /// One point of a branch as the verdict comparison sees it: gain, cycle, stability (`None` at
@@ -548,6 +570,40 @@ fn segments(tracks: &[Vec<TrackPoint>], exact: bool, edges: &mut Vec<Edge>) -> V
     segs
 }
 
+/// A track whose exact branch ended shrinking to the equilibrium (its orbit `sigma -> 0`),
+/// closed at the linear crossing nearest to its last point when that lies within the last
+/// step (or 1e-3 relative): the branch is born there (a Hopf point: the loop is linear at small
+/// amplitude), and without the closing point the sliver between its last point and the crossing
+/// would read as a gain without the cycle.
+fn close_at_crossing(t: &[TrackPoint], crossings: &[f64]) -> Vec<TrackPoint> {
+    let mut out = t.to_vec();
+    let (Some(last), Some(prev)) = (t.last(), t.len().checked_sub(2).map(|i| &t[i])) else {
+        return out;
+    };
+    if last.source
+        != (EdgeSource::ExactBranch {
+            end: Some(BranchEnd::Equilibrium),
+        })
+    {
+        return out;
+    }
+    let reach = (last.a1 - prev.a1).abs().max(1e-3 * last.a1.abs());
+    let near = crossings
+        .iter()
+        .copied()
+        .min_by(|a, b| (a - last.a1).abs().total_cmp(&(b - last.a1).abs()));
+    if let Some(c) = near.filter(|c| (c - last.a1).abs() <= reach) {
+        out.push(TrackPoint {
+            a1: c,
+            sigma: 0.0,
+            source: EdgeSource::LinearCrossing,
+            resolution: Some(0.0),
+            ..*last
+        });
+    }
+    out
+}
+
 /// The figure-11 verdict at `a1` from the cycles of `segs` and the linear stability (the rule
 /// of [`crate::balance::verdict`]: the lowest unstable cycle bounds the region of attraction of
 /// a linearly stable loop, the lowest stable cycle is where a linearly unstable one settles).
@@ -576,8 +632,12 @@ fn same_kind(a: &Verdict, b: &Verdict) -> bool {
 /// describing-function and exact tracks and the linearly stable `a1` intervals: the range cut
 /// into intervals of constant verdict kinds, ascending, each with both verdicts and its edges.
 /// A pure function of its inputs (no solver runs).
+///
+/// `df_unmatched[i]` says that describing-function track `i` seeded no exact branch (missing
+/// entries: it did).
 pub fn compare_tracks(
     df: &[Vec<TrackPoint>],
+    df_unmatched: &[bool],
     exact: &[Vec<TrackPoint>],
     stable_a1: &[Interval],
     (a1_lo, a1_hi): (f64, f64),
@@ -606,9 +666,26 @@ pub fn compare_tracks(
             });
         }
     }
+    let crossings: Vec<f64> = stable_a1
+        .iter()
+        .flat_map(|iv| std::iter::once(iv.lo).chain(iv.hi))
+        .filter(|a| *a > 0.0 && a.is_finite())
+        .collect();
+    let exact: Vec<Vec<TrackPoint>> = exact
+        .iter()
+        .map(|t| close_at_crossing(t, &crossings))
+        .collect();
     let ds = segments(df, false, &mut edges);
-    let es = segments(exact, true, &mut edges);
+    let es = segments(&exact, true, &mut edges);
+    let unmatched: Vec<Vec<TrackPoint>> = df
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| df_unmatched.get(*i).copied().unwrap_or(false))
+        .map(|(_, t)| t.clone())
+        .collect();
+    let us = segments(&unmatched, false, &mut Vec::new());
     edges.retain(|e| e.a1.is_finite() && a1_lo <= e.a1 && e.a1 <= a1_hi);
+    // At a gain both a linear crossing and a branch end (a branch born there), the crossing.
     // Ascending; of edges at the same gain the best resolved first, and only it kept.
     edges.sort_by(|x, y| {
         x.a1.total_cmp(&y.a1)
@@ -631,9 +708,11 @@ pub fn compare_tracks(
         let ls = linear(mid);
         let (d, x) = (verdict_at(&ds, ls, mid), verdict_at(&es, ls, mid));
         let width = hi.a1 - lo.a1;
+        let um = us.iter().any(|s| s.at(mid).is_some());
         match out.last_mut() {
             Some((last, widest)) if same_kind(&last.df, &d) && same_kind(&last.exact, &x) => {
                 last.hi = hi;
+                last.df_branch_unmatched |= um;
                 if width > *widest {
                     *widest = width;
                     last.a1_sample = mid;
@@ -650,6 +729,8 @@ pub fn compare_tracks(
                     exact: x,
                     agrees: same_kind(&d, &x),
                     exact_branch_stopped: false,
+                    resolved: false,
+                    df_branch_unmatched: um,
                 },
                 width,
             )),
@@ -658,12 +739,15 @@ pub fn compare_tracks(
     out.into_iter()
         .map(|(mut p, _)| {
             p.exact_branch_stopped = stopped(&p.lo) || stopped(&p.hi);
+            p.resolved = p.hi.a1 - p.lo.a1
+                > p.lo.resolution + p.hi.resolution + 1e-6 * p.hi.a1.abs().max(1.0);
             p
         })
         .collect()
 }
 
-/// [`compare_tracks`] for a describing-function curve and its exact curve, with the linearly
+/// [`compare_tracks`] for a describing-function curve and its exact curve (a branch of `df`
+/// is unmatched when no exact branch has it as its seed's branch), with the linearly
 /// stable rate gains `stable_a1` of the same `(xi, wn, a0)`, over `[a1_lo, a1_hi]`.
 pub fn verdict_comparison(
     df: &BoundaryCurves,
@@ -671,7 +755,16 @@ pub fn verdict_comparison(
     stable_a1: &[Interval],
     range: (f64, f64),
 ) -> Vec<VerdictPiece> {
-    compare_tracks(&df_tracks(df), &exact_tracks(exact), stable_a1, range)
+    let unmatched: Vec<bool> = (0..df.branches.len())
+        .map(|i| !exact.branches.iter().any(|b| b.seed.df_branch == i))
+        .collect();
+    compare_tracks(
+        &df_tracks(df),
+        &unmatched,
+        &exact_tracks(exact),
+        stable_a1,
+        range,
+    )
 }
 
 #[cfg(test)]
@@ -736,7 +829,7 @@ mod tests {
             ],
             true,
         )];
-        let p = compare_tracks(&df, &ex, &[], (1.0, 10.0));
+        let p = compare_tracks(&df, &[], &ex, &[], (1.0, 10.0));
         assert_eq!(
             kinds(&p),
             [
@@ -757,6 +850,9 @@ mod tests {
         // The exact branch's last point is at the range end: the range end (resolution 0) wins.
         assert_eq!(p[3].hi.source, EdgeSource::RangeEnd);
         assert!(p.iter().all(|p| !p.exact_branch_stopped));
+        // Both wrong intervals are narrower than their edges' resolutions (the samples are 3
+        // apart): not resolved, not established.
+        assert!(!p[1].resolved && !p[3].resolved && !p[1].established());
     }
 
     /// Linearly stable everywhere; the describing function has an unstable cycle throughout
@@ -779,7 +875,7 @@ mod tests {
             true,
         )];
         let stable = [Interval { lo: 0.0, hi: None }];
-        let p = compare_tracks(&df, &ex, &stable, (1.0, 9.0));
+        let p = compare_tracks(&df, &[], &ex, &stable, (1.0, 9.0));
         assert_eq!(kinds(&p), [(1.0, 5.0, false), (5.0, 9.0, true)]);
         assert_eq!(p[0].df, Verdict::StableBelow { sigma: 2.0 });
         assert_eq!(p[0].exact, Verdict::Stable);
@@ -813,7 +909,7 @@ mod tests {
             bifurcation: BifurcationKind::Fold,
         };
         ex[2].resolution = Some(1e-9);
-        let p = compare_tracks(&df, &[ex], &[], (2.0, 10.0));
+        let p = compare_tracks(&df, &[], &[ex], &[], (2.0, 10.0));
         assert_eq!(kinds(&p), [(2.0, 8.0, true), (8.0, 10.0, false)]);
         assert_eq!(p[1].lo.resolution, 1e-9);
         assert_eq!(
@@ -833,10 +929,94 @@ mod tests {
         short[1].source = EdgeSource::ExactBranch {
             end: Some(BranchEnd::CorrectorFailed),
         };
-        let q = compare_tracks(&df, &[short], &[], (2.0, 10.0));
+        let q = compare_tracks(&df, &[], &[short], &[], (2.0, 10.0));
         assert_eq!(kinds(&q), [(2.0, 6.0, true), (6.0, 10.0, false)]);
         assert!(q[1].exact_branch_stopped && q[0].exact_branch_stopped);
         assert!(p.iter().all(|p| !p.exact_branch_stopped));
+    }
+
+    /// A stable exact branch that shrinks to the equilibrium at a1 = 4.9999 beside the linear
+    /// crossing at 5 (linearly unstable above 5, the cycle born there) is closed at the
+    /// crossing: no sliver [4.9999, 5] without the cycle; the describing function's branch
+    /// reaches the crossing too, so the two agree on the whole range. Far from any crossing
+    /// (the crossing at 3) the branch is not closed and the gap is a (resolved) wrong interval.
+    #[test]
+    fn branch_shrinking_to_the_equilibrium_closes_at_the_crossing() {
+        let stable = [Interval {
+            lo: 0.0,
+            hi: Some(5.0),
+        }];
+        let df = [track(
+            &[(5.0, 0.0, Some(true)), (9.0, 1.0, Some(true))],
+            false,
+        )];
+        let mut ex = track(
+            &[
+                (9.0, 1.1, Some(true)),
+                (7.0, 0.5, Some(true)),
+                (5.0001, 1e-6, Some(true)),
+            ],
+            true,
+        );
+        ex[2].source = EdgeSource::ExactBranch {
+            end: Some(BranchEnd::Equilibrium),
+        };
+        let p = compare_tracks(&df, &[], &[ex.clone()], &stable, (1.0, 9.0));
+        assert_eq!(kinds(&p), [(1.0, 5.0, true), (5.0, 9.0, true)]);
+        assert!(p.iter().all(|p| p.resolved));
+        let stable3 = [Interval {
+            lo: 0.0,
+            hi: Some(3.0),
+        }];
+        let df3 = [track(
+            &[(3.0, 0.0, Some(true)), (9.0, 1.0, Some(true))],
+            false,
+        )];
+        let q = compare_tracks(&df3, &[], &[ex], &stable3, (1.0, 9.0));
+        assert_eq!(
+            kinds(&q),
+            [(1.0, 3.0, true), (3.0, 5.0001, false), (5.0001, 9.0, true)]
+        );
+        assert!(q[1].resolved);
+    }
+
+    /// An unstable describing-function branch that seeded no exact branch (unmatched) makes the
+    /// describing function's verdict `stable_below` where the exact one is `stable`: wrong,
+    /// but not established (the exact saddle may just not have been found); the same branch
+    /// marked as matched gives an established wrong interval. The 1e-6 relative floor makes a
+    /// 1e-7 wide interval unresolved.
+    #[test]
+    fn unmatched_branches_and_slivers_are_not_established() {
+        let stable = [Interval { lo: 0.0, hi: None }];
+        let df = [track(
+            &[
+                (2.0, 4.0, Some(false)),
+                (2.1, 4.1, Some(false)),
+                (5.9, 4.4, Some(false)),
+                (6.0, 4.5, Some(false)),
+            ],
+            false,
+        )];
+        let p = compare_tracks(&df, &[true], &[], &stable, (1.0, 9.0));
+        assert_eq!(
+            kinds(&p),
+            [(1.0, 2.0, true), (2.0, 6.0, false), (6.0, 9.0, true)]
+        );
+        assert!(
+            p[1].df_branch_unmatched && p[1].resolved && !p[1].established(),
+            "{:?}",
+            p[1]
+        );
+        assert!(!p[0].df_branch_unmatched && !p[2].df_branch_unmatched);
+        let q = compare_tracks(&df, &[false], &[], &stable, (1.0, 9.0));
+        assert!(q[1].established());
+        let sliver = [track(
+            &[(5.0, 4.0, Some(false)), (5.0 + 1e-7, 4.0, Some(false))],
+            false,
+        )];
+        let r = compare_tracks(&sliver, &[], &[], &stable, (1.0, 9.0));
+        assert_eq!(r.len(), 3);
+        assert!(!r[1].agrees && !r[1].resolved && !r[1].established());
     }
 
     /// No cycles at all; linearly stable above a1 = 5 only: both verdicts are divergent below
@@ -844,12 +1024,12 @@ mod tests {
     #[test]
     fn linear_crossing_cuts_without_disagreement() {
         let stable = [Interval { lo: 5.0, hi: None }];
-        let p = compare_tracks(&[], &[], &stable, (1.0, 9.0));
+        let p = compare_tracks(&[], &[], &[], &stable, (1.0, 9.0));
         assert_eq!(kinds(&p), [(1.0, 5.0, true), (5.0, 9.0, true)]);
         assert_eq!(p[0].df, Verdict::Divergent);
         assert_eq!(p[1].exact, Verdict::Stable);
         assert_eq!(p[0].hi.source, EdgeSource::LinearCrossing);
         assert_eq!(p[0].hi.resolution, 0.0);
-        assert!(compare_tracks(&[], &[], &stable, (3.0, 3.0)).is_empty());
+        assert!(compare_tracks(&[], &[], &[], &stable, (3.0, 3.0)).is_empty());
     }
 }
