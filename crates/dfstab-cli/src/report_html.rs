@@ -614,11 +614,7 @@ fn exact(r: &Results, rendered: &[Rendered], o: &mut String) {
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td>\
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td>{}</td><td>{}</td>\
              <td class=\"num\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"status\">{}</td></tr>\n",
-            if p.exact_branch_stopped {
-                "pending"
-            } else {
-                "fail"
-            },
+            if p.established() { "fail" } else { "pending" },
             sig(e.xi, 4),
             sig(e.a0, 4),
             sig(e.wn, 4),

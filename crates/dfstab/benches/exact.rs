@@ -3,6 +3,11 @@
 //! with the default settings, the describing-function curves computed once outside the timing).
 //! Target: under 10 s on the 2-core machine. Recorded median: 13.98 s (10 samples, range
 //! 12.0-16.4 s; load average 4-5 on the 2 cores shared with other builds): not met.
+//!
+//! And the exact part of `dfstab report --exact` ([`dfstab::paper::exact_figures`]): the exact
+//! curves of all 40 `(xi, a0, wn)` curves of figures 12 and 13 with the verdict comparison,
+//! the boundary sets traced once outside the timing. Target (the whole `report --exact`):
+//! under 10 s. Recorded median: see the end of this comment.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
@@ -36,6 +41,33 @@ fn bench(c: &mut Criterion) {
     g.bench_function("figure 12: exact curves of 20 (a0, wn) pairs", |b| {
         b.iter(|| exact_curves(&v, &df, 90.0, &s).unwrap())
     });
+    let par = dfstab::paper::Parameters::paper(90.0);
+    let sets: Vec<dfstab::paper::BoundarySet> = par
+        .boundary_xi
+        .iter()
+        .map(|&xi| dfstab::paper::BoundarySet {
+            xi,
+            beta_limit_deg: 90.0,
+            curves: boundaries(
+                |wn| EngineDf::new(xi, wn, 90.0),
+                &plant,
+                xi,
+                &par.boundary_a0,
+                &par.boundary_wn,
+                SearchBox::default(),
+                &ContinuationOptions {
+                    a1_max: par.boundary_a1_max,
+                    ..ContinuationOptions::default()
+                },
+                &|| {},
+            )
+            .unwrap(),
+        })
+        .collect();
+    g.bench_function(
+        "report --exact: exact figures 12-13 and verdicts (40 curves)",
+        |b| b.iter(|| dfstab::paper::exact_figures(&v, &par, &sets, &s, &|_| {}).unwrap()),
+    );
     g.finish();
 }
 

@@ -14,7 +14,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figures::{
-    color, font, legend_box, line_key, runs, standard_mesh, Draw, AXIS_DESC, CAPTION, LINE, TICKS,
+    color, font, legend_box, line_key, runs, sigma_a1_chart, Draw, AXIS_DESC, CAPTION, LINE, TICKS,
 };
 use super::Table;
 use crate::common::{enum_name, num};
@@ -237,27 +237,15 @@ where
         .filter_map(|q| q.sigma);
     let s_max = df_s.chain(ex_s).fold(0.0f64, f64::max);
     let y1 = (s_max * 1.3).clamp(1.0, 5.4);
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!(
-                "Exact and describing-function cycles: ξ = {}, a₀ = {}, β_l = {}°",
-                p.xi, p.a0, p.beta_limit_deg
-            ),
-            font(CAPTION),
-        )
-        .margin(20)
-        .x_label_area_size(60)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..x1, -0.04 * y1..y1)?;
-    standard_mesh(
-        &mut chart,
-        "rate gain a₁  [s]",
-        "amplitude ratio σ = β₀/β_l",
+    let mut chart = sigma_a1_chart(
+        root,
+        format!(
+            "Exact and describing-function cycles: ξ = {}, a₀ = {}, β_l = {}°",
+            p.xi, p.a0, p.beta_limit_deg
+        ),
+        x1,
+        y1,
     )?;
-    chart.draw_series(LineSeries::new(
-        [(0.0, 0.0), (x1, 0.0)],
-        BLACK.stroke_width(1),
-    ))?;
     let in_view = |xy: &(f64, f64)| xy.0 >= 0.0 && xy.0 <= x1 && xy.1 <= y1 * 1.2;
     for (i, c) in p.df.iter().enumerate() {
         let col = color(i).mix(0.6);

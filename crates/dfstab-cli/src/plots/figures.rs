@@ -9,6 +9,7 @@
 use dfstab::balance::{BoundaryCurves, CurvePoint, Fate, Stability, Verdict};
 use dfstab::hybrid::ResponseKind;
 use dfstab::verify::Agreement as SimVerdict;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -1249,6 +1250,35 @@ pub(crate) fn runs(
     out
 }
 
+/// The axes of figures 12-13 and of their exact counterparts: `sigma` in `[-0.04 y1, y1]`
+/// against `a1` in `[0, x1]`, with the `sigma = 0` line.
+pub(crate) fn sigma_a1_chart<'a, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    caption: String,
+    x1: f64,
+    y1: f64,
+) -> anyhow::Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>>
+where
+    DB::ErrorType: 'static,
+{
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, font(CAPTION))
+        .margin(20)
+        .x_label_area_size(60)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..x1, -0.04 * y1..y1)?;
+    standard_mesh(
+        &mut chart,
+        "rate gain a₁  [s]",
+        "amplitude ratio σ = β₀/β_l",
+    )?;
+    chart.draw_series(LineSeries::new(
+        [(0.0, 0.0), (x1, 0.0)],
+        BLACK.stroke_width(1),
+    ))?;
+    Ok(chart)
+}
+
 /// Figure 12/13 (`k`), part `j`: limit-cycle amplitude ratio `sigma` against `a1` for every `wn`
 /// (stable solid, unstable dashed), frequencies labelled along the branches, the linear boundary
 /// marked on `sigma = 0`.
@@ -1279,27 +1309,15 @@ where
     } else {
         SeriesLabelPosition::UpperRight
     };
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!(
-                "Limit-cycle amplitude: ξ = {xi}, a₀ = {a0}, β_l = {}°",
-                part.beta_limit_deg
-            ),
-            font(CAPTION),
-        )
-        .margin(20)
-        .x_label_area_size(60)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..x1, -0.04 * y1..y1)?;
-    standard_mesh(
-        &mut chart,
-        "rate gain a₁  [s]",
-        "amplitude ratio σ = β₀/β_l",
+    let mut chart = sigma_a1_chart(
+        root,
+        format!(
+            "Limit-cycle amplitude: ξ = {xi}, a₀ = {a0}, β_l = {}°",
+            part.beta_limit_deg
+        ),
+        x1,
+        y1,
     )?;
-    chart.draw_series(LineSeries::new(
-        [(0.0, 0.0), (x1, 0.0)],
-        BLACK.stroke_width(1),
-    ))?;
     let mut labels: Vec<(i32, i32)> = Vec::new();
     for (i, c) in curves.iter().enumerate() {
         let col = color(i);

@@ -367,10 +367,10 @@ pub struct VerdictPiece {
     /// (else it may be an artefact of where the branches were sampled, or of where they meet
     /// the linear boundary, whose gains agree only to about that).
     pub resolved: bool,
-    /// Whether a describing-function branch that seeded no exact branch (its seed failed, or
-    /// converged onto an exact branch already found from another one) has a cycle inside the
-    /// interval: the exact counterpart of that cycle was not found, so the exact verdict may
-    /// miss it.
+    /// Whether a describing-function cycle inside the interval lies at a gain that no exact
+    /// branch seeded from its branch reaches (the seed failed, converged onto a branch already
+    /// found, or its branch stopped before): the exact counterpart of that cycle was not
+    /// followed there, so the exact verdict may miss it.
     pub df_branch_unmatched: bool,
 }
 
@@ -633,11 +633,12 @@ fn same_kind(a: &Verdict, b: &Verdict) -> bool {
 /// into intervals of constant verdict kinds, ascending, each with both verdicts and its edges.
 /// A pure function of its inputs (no solver runs).
 ///
-/// `df_unmatched[i]` says that describing-function track `i` seeded no exact branch (missing
-/// entries: it did).
+/// `seeded[i]` lists the exact tracks seeded from describing-function track `i` (a missing
+/// entry: none); a describing-function cycle at a gain none of them reaches is unmatched there
+/// ([`VerdictPiece::df_branch_unmatched`]).
 pub fn compare_tracks(
     df: &[Vec<TrackPoint>],
-    df_unmatched: &[bool],
+    seeded: &[Vec<usize>],
     exact: &[Vec<TrackPoint>],
     stable_a1: &[Interval],
     (a1_lo, a1_hi): (f64, f64),
@@ -677,13 +678,24 @@ pub fn compare_tracks(
         .collect();
     let ds = segments(df, false, &mut edges);
     let es = segments(&exact, true, &mut edges);
-    let unmatched: Vec<Vec<TrackPoint>> = df
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| df_unmatched.get(*i).copied().unwrap_or(false))
-        .map(|(_, t)| t.clone())
-        .collect();
-    let us = segments(&unmatched, false, &mut Vec::new());
+    let per_track = |tracks: &[Vec<TrackPoint>], exact: bool| -> Vec<Vec<Segment>> {
+        tracks
+            .iter()
+            .map(|t| segments(std::slice::from_ref(t), exact, &mut Vec::new()))
+            .collect()
+    };
+    let (dft, ext) = (per_track(df, false), per_track(&exact, true));
+    let covers = |segs: &[Segment], a1: f64| segs.iter().any(|s| s.at(a1).is_some());
+    let unmatched_at = |a1: f64| {
+        dft.iter().enumerate().any(|(i, d)| {
+            covers(d, a1)
+                && !seeded
+                    .get(i)
+                    .into_iter()
+                    .flatten()
+                    .any(|&j| ext.get(j).is_some_and(|e| covers(e, a1)))
+        })
+    };
     edges.retain(|e| e.a1.is_finite() && a1_lo <= e.a1 && e.a1 <= a1_hi);
     // At a gain both a linear crossing and a branch end (a branch born there), the crossing.
     // Ascending; of edges at the same gain the best resolved first, and only it kept.
@@ -708,7 +720,7 @@ pub fn compare_tracks(
         let ls = linear(mid);
         let (d, x) = (verdict_at(&ds, ls, mid), verdict_at(&es, ls, mid));
         let width = hi.a1 - lo.a1;
-        let um = us.iter().any(|s| s.at(mid).is_some());
+        let um = unmatched_at(mid);
         match out.last_mut() {
             Some((last, widest)) if same_kind(&last.df, &d) && same_kind(&last.exact, &x) => {
                 last.hi = hi;
@@ -746,8 +758,8 @@ pub fn compare_tracks(
         .collect()
 }
 
-/// [`compare_tracks`] for a describing-function curve and its exact curve (a branch of `df`
-/// is unmatched when no exact branch has it as its seed's branch), with the linearly
+/// [`compare_tracks`] for a describing-function curve and its exact curve (the exact branches
+/// seeded from a branch of `df` are those whose seed names it), with the linearly
 /// stable rate gains `stable_a1` of the same `(xi, wn, a0)`, over `[a1_lo, a1_hi]`.
 pub fn verdict_comparison(
     df: &BoundaryCurves,
@@ -755,12 +767,16 @@ pub fn verdict_comparison(
     stable_a1: &[Interval],
     range: (f64, f64),
 ) -> Vec<VerdictPiece> {
-    let unmatched: Vec<bool> = (0..df.branches.len())
-        .map(|i| !exact.branches.iter().any(|b| b.seed.df_branch == i))
+    let seeded: Vec<Vec<usize>> = (0..df.branches.len())
+        .map(|i| {
+            (0..exact.branches.len())
+                .filter(|&j| exact.branches[j].seed.df_branch == i)
+                .collect()
+        })
         .collect();
     compare_tracks(
         &df_tracks(df),
-        &unmatched,
+        &seeded,
         &exact_tracks(exact),
         stable_a1,
         range,
@@ -982,8 +998,8 @@ mod tests {
 
     /// An unstable describing-function branch that seeded no exact branch (unmatched) makes the
     /// describing function's verdict `stable_below` where the exact one is `stable`: wrong,
-    /// but not established (the exact saddle may just not have been found); the same branch
-    /// marked as matched gives an established wrong interval. The 1e-6 relative floor makes a
+    /// but not established (the exact saddle may just not have been found); with an exact
+    /// branch seeded from it over the same gains, the wrong interval is established. The 1e-6 relative floor makes a
     /// 1e-7 wide interval unresolved.
     #[test]
     fn unmatched_branches_and_slivers_are_not_established() {
@@ -997,7 +1013,7 @@ mod tests {
             ],
             false,
         )];
-        let p = compare_tracks(&df, &[true], &[], &stable, (1.0, 9.0));
+        let p = compare_tracks(&df, &[], &[], &stable, (1.0, 9.0));
         assert_eq!(
             kinds(&p),
             [(1.0, 2.0, true), (2.0, 6.0, false), (6.0, 9.0, true)]
@@ -1008,13 +1024,28 @@ mod tests {
             p[1]
         );
         assert!(!p[0].df_branch_unmatched && !p[2].df_branch_unmatched);
-        let q = compare_tracks(&df, &[false], &[], &stable, (1.0, 9.0));
-        assert!(q[1].established());
+        // Seeded an exact branch that is stable (no threshold) over the same gains: matched.
+        let ex = [track(
+            &[(1.5, 1.0, Some(true)), (6.5, 1.0, Some(true))],
+            true,
+        )];
+        let q = compare_tracks(&df, &[vec![0]], &ex, &stable, (1.0, 9.0));
+        assert!(q[1].established(), "{:?}", q[1]);
+        // The same exact branch stopping at 4 (range end at its last point is a gain bound):
+        // its part [4, 6] is unmatched, so the wrong interval [2, 6] is not established.
+        let ex4 = [track(
+            &[(1.5, 1.0, Some(true)), (4.0, 1.0, Some(true))],
+            true,
+        )];
+        let r4 = compare_tracks(&df, &[vec![0]], &ex4, &stable, (1.0, 9.0));
+        assert_eq!(kinds(&r4), kinds(&q));
+        assert!(r4[1].df_branch_unmatched && !r4[1].established());
         let sliver = [track(
             &[(5.0, 4.0, Some(false)), (5.0 + 1e-7, 4.0, Some(false))],
             false,
         )];
         let r = compare_tracks(&sliver, &[], &[], &stable, (1.0, 9.0));
+        assert!(r[1].df_branch_unmatched);
         assert_eq!(r.len(), 3);
         assert!(!r[1].agrees && !r[1].resolved && !r[1].established());
     }

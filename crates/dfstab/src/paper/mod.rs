@@ -627,8 +627,13 @@ pub struct VerdictError {
 
 /// The exact figures of the boundary sets `sets` (in their order): every curve's exact curve
 /// ([`exact::exact_curve`], in parallel over all curves of all sets, `tick` once per curve),
-/// then the verdict comparison against the exact linear stability.
-fn exact_figures(
+/// then the verdict comparison against the exact linear stability. The exact part of
+/// [`compute_with`] (`settings.a1_max` is replaced by `par.boundary_a1_max`).
+///
+/// # Errors
+///
+/// Those of [`exact::exact_curve`] and of the loop parameters.
+pub fn exact_figures(
     vehicle: &Vehicle,
     par: &Parameters,
     sets: &[BoundarySet],
