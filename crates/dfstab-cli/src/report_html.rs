@@ -579,7 +579,10 @@ fn exact(r: &Results, rendered: &[Rendered], o: &mut String) {
          unstable, the motion settles on the lowest stable cycle), <i>divergent</i> (linearly \
          unstable, no stable cycle). The describing function's verdict uses its branches with \
          the harmonic-balance stability, the exact verdict the exact branches with their Floquet \
-         stability; it is wrong where the two verdicts are of different kinds \
+         stability (for them <i>divergent</i> means no stable periodic orbit among those found: \
+         the motion does not settle on a cycle, but may stay bounded, wandering on a torus or a \
+         chaotic set, as at the worked example); it is wrong where the two verdicts are of \
+         different kinds \
          (paper::exact::verdict_comparison). Interval edges are linear crossings (exact), \
          located bifurcations (to their bracket, about 1e-8 relative), interpolated stability \
          changes (to the farther neighbouring point) or branch ends and turns at a sample point \

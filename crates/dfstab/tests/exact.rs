@@ -118,3 +118,71 @@ fn exact_curves_do_not_depend_on_the_thread_count() {
     eprintln!("{} bytes of exact curves", one.len());
     assert_eq!(one, two);
 }
+
+/// The verdict comparison on the worked example's curve (a0 20, wn 2, xi 0.4, beta_l 90):
+/// the pieces tile the compared range in order, each edge shared by its neighbours, `agrees`
+/// is the kind comparison, and at a1 = 35 the describing function's verdict is its stable
+/// cycle (sigma 0.8918, w 2.0164 in the README's harmonic-balance column, to 2e-3) while the
+/// exact verdict finds no stable periodic orbit: the exact orbit there is unstable (largest
+/// multiplier 1.650 in the README), so the describing function is wrong at the worked example.
+#[test]
+fn verdict_comparison_at_the_worked_example() {
+    use dfstab::balance::Verdict;
+    use dfstab::linear::{stable_set, LoopParams};
+    use dfstab::paper::exact::verdict_comparison;
+    let bl = 90.0;
+    let df = df_curves(&[20.0], &[2.0], bl);
+    let v = Vehicle::max_q();
+    let c = exact_curve(&v, &df[0], bl, &ExactSettings::default()).unwrap();
+    let lin = stable_set(
+        &v.plant().unwrap(),
+        &LoopParams::new(0.4, 2.0, 20.0).unwrap(),
+    );
+    let range = (0.08, 80.0);
+    let p = verdict_comparison(&df[0], &c, &lin.stable_a1, range);
+    assert!(!p.is_empty());
+    assert_eq!(p[0].lo.a1, range.0);
+    assert_eq!(p.last().unwrap().hi.a1, range.1);
+    for w in p.windows(2) {
+        assert_eq!(w[0].hi, w[1].lo);
+        assert!(w[0].lo.a1 < w[0].hi.a1);
+    }
+    for q in &p {
+        assert_eq!(
+            q.agrees,
+            std::mem::discriminant(&q.df) == std::mem::discriminant(&q.exact)
+        );
+        assert!(q.lo.a1 <= q.a1_sample && q.a1_sample <= q.hi.a1);
+        eprintln!(
+            "[{:.4} ({:?}, ±{:.1e}), {:.4} ({:?}, ±{:.1e})]: df {:?}, exact {:?}, agrees {}, established {}",
+            q.lo.a1, q.lo.source, q.lo.resolution, q.hi.a1, q.hi.source, q.hi.resolution,
+            q.df, q.exact, q.agrees, q.established()
+        );
+    }
+    let at = p.iter().find(|q| q.lo.a1 < 35.0 && 35.0 < q.hi.a1).unwrap();
+    assert!(!at.agrees);
+    assert_eq!(at.exact, Verdict::Divergent);
+    // The describing function's cycle at 35 itself (the sample is elsewhere in the interval).
+    assert!(matches!(at.df, Verdict::StableLimitCycle { .. }));
+    let one = verdict_comparison(&df[0], &c, &lin.stable_a1, (34.999, 35.001));
+    let Verdict::StableLimitCycle { sigma, w } = one[0].df else {
+        panic!("{:?}", one[0].df)
+    };
+    assert!(
+        (sigma - 0.8918).abs() < 2e-3 && (w - 2.0164).abs() < 2e-3,
+        "{sigma} {w}"
+    );
+    let o = c
+        .branches
+        .iter()
+        .filter(|b| (b.seed.a1 - 35.0).abs() < 1e-12)
+        .map(|b| &b.branch.points[0].orbit)
+        .next()
+        .unwrap();
+    assert_eq!(o.stability, dfstab::orbit::OrbitStability::Unstable);
+    assert!(
+        (o.spectral_radius - 1.650).abs() < 1e-3,
+        "{}",
+        o.spectral_radius
+    );
+}

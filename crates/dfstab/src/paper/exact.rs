@@ -34,6 +34,11 @@
 //!   stable cycle);
 //! - linearly unstable, no stable cycle: `divergent`.
 //!
+//! For the exact branches `divergent` means *no stable periodic orbit among those found*: the
+//! motion does not settle on a cycle, but it need not grow without bound (it can wander on a
+//! torus or a chaotic set, as at the worked example, `a1 = 35`, `beta_l = 90`, between the
+//! one-sided orbits, which are not continued unless a seed lands on them).
+//!
 //! The describing function is *wrong* on a gain interval where the two verdicts are of
 //! different kinds (its amplitudes being off is what [`DfError`] measures). Only the presence
 //! of a stable or an unstable cycle matters for the kind, so the kind can change only at a
