@@ -7,7 +7,11 @@
 //! And the exact part of `dfstab report --exact` ([`dfstab::paper::exact_figures`]): the exact
 //! curves of all 40 `(xi, a0, wn)` curves of figures 12 and 13 with the verdict comparison,
 //! the boundary sets traced once outside the timing. Target (the whole `report --exact`):
-//! under 10 s. Recorded median: see the end of this comment.
+//! under 10 s. Recorded median: 57.9 s (10 samples, range 30.7-102.5 s; load average 7-9 on
+//! the 2 cores, shared with other helpers' builds and one of this branch's): not met. The
+//! whole `dfstab report --exact` took 54-67 s wall (`/usr/bin/time -v`, load average 6-8),
+//! the exact curves running beside the simulation checkpoints; the plain report took 14 s
+//! under the same load.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
