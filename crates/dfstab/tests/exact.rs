@@ -141,8 +141,8 @@ fn verdict_comparison_at_the_worked_example() {
     let range = (0.08, 80.0);
     let p = verdict_comparison(&df[0], &c, &lin.stable_a1, range);
     assert!(!p.is_empty());
-    assert_eq!(p[0].lo.a1, range.0);
-    assert_eq!(p.last().unwrap().hi.a1, range.1);
+    assert_eq!(p[0].lo.a1.to_bits(), range.0.to_bits());
+    assert_eq!(p.last().unwrap().hi.a1.to_bits(), range.1.to_bits());
     for w in p.windows(2) {
         assert_eq!(w[0].hi, w[1].lo);
         assert!(w[0].lo.a1 < w[0].hi.a1);
