@@ -12,6 +12,15 @@
 //! 4769), through the large unstable cycles of period up to 15 s, whose points cost about five
 //! times an ordinary one. Single runs of the same code at the same load: 9.96 s with the old
 //! bound, 13.9 s with the new one.
+//!
+//! And the exact part of `dfstab report --exact` ([`dfstab::paper::exact_figures`]): the exact
+//! curves of all 40 `(xi, a0, wn)` curves of figures 12 and 13 with the verdict comparison,
+//! the boundary sets traced once outside the timing. Target (the whole `report --exact`):
+//! under 10 s. Recorded median: 57.9 s (10 samples, range 30.7-102.5 s; load average 7-9 on
+//! the 2 cores, shared with other helpers' builds and one of this branch's): not met. The
+//! whole `dfstab report --exact` took 54-67 s wall (`/usr/bin/time -v`, load average 6-8),
+//! the exact curves running beside the simulation checkpoints; the plain report took 14 s
+//! under the same load.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
@@ -45,6 +54,33 @@ fn bench(c: &mut Criterion) {
     g.bench_function("figure 12: exact curves of 20 (a0, wn) pairs", |b| {
         b.iter(|| exact_curves(&v, &df, 90.0, &s).unwrap())
     });
+    let par = dfstab::paper::Parameters::paper(90.0);
+    let sets: Vec<dfstab::paper::BoundarySet> = par
+        .boundary_xi
+        .iter()
+        .map(|&xi| dfstab::paper::BoundarySet {
+            xi,
+            beta_limit_deg: 90.0,
+            curves: boundaries(
+                |wn| EngineDf::new(xi, wn, 90.0),
+                &plant,
+                xi,
+                &par.boundary_a0,
+                &par.boundary_wn,
+                SearchBox::default(),
+                &ContinuationOptions {
+                    a1_max: par.boundary_a1_max,
+                    ..ContinuationOptions::default()
+                },
+                &|| {},
+            )
+            .unwrap(),
+        })
+        .collect();
+    g.bench_function(
+        "report --exact: exact figures 12-13 and verdicts (40 curves)",
+        |b| b.iter(|| dfstab::paper::exact_figures(&v, &par, &sets, &s, &|_| {}).unwrap()),
+    );
     g.finish();
 }
 
