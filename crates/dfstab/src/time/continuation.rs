@@ -1568,7 +1568,7 @@ impl<const N: usize> Ctx2<'_, N> {
         let c = &self.one;
         let tl = c.time_loop(c.gain(z))?;
         let model = Model::<N>::new(&tl);
-        let mut map = return_map_for(&model, c.period, &c.s.orbit, JacobianMethod::Exact);
+        let mut map = return_map_for(&model, c.period.get(), &c.s.orbit, JacobianMethod::Exact);
         let y = admissible(&model, c.state(z));
         let fd = c.s.orbit.fd_step;
         let r1 = map.run(y, false)?;
@@ -1616,7 +1616,7 @@ impl<const N: usize> Problem for Ctx2<'_, N> {
         let model2 = Model::<N>::new(&tl2);
         let mut map2 = return_map_for(
             &model2,
-            c.period,
+            c.period.get(),
             &c.s.orbit,
             JacobianMethod::FiniteDifferences,
         );
@@ -1659,7 +1659,7 @@ impl<const N: usize> Problem for Ctx2<'_, N> {
         let model = Model::<N>::new(&tl);
         let mut map = return_map_for(
             &model,
-            c.period,
+            c.period.get(),
             &c.s.orbit,
             JacobianMethod::FiniteDifferences,
         );
@@ -1703,7 +1703,7 @@ fn return_gap<const N: usize>(two: &Ctx2<N>, z: &DVector<f64>) -> Result<f64> {
     let model = Model::<N>::new(&tl);
     let mut map = return_map_for(
         &model,
-        c.period,
+        c.period.get(),
         &c.s.orbit,
         JacobianMethod::FiniteDifferences,
     );
