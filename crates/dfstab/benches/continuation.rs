@@ -15,6 +15,11 @@
 //! 1.34 ms (beta_l 90; both 2 iterations, 4 runs), branch 172 ms with 200 points (to a1 = 712).
 //! The 1 ms target is not shown met at this load; whether it holds on a quieter machine was not
 //! measured (the old code's 1.26 ms and 3.05 ms above differ by 2.4 times in load alone).
+//!
+//! On the quiet machine (no other work, load average 1.4-2.1 from the bench itself), after the
+//! merge of the speed work with the period-doubling continuation: exact orbit 0.798 ms (beta_l 45,
+//! estimate 0.775-0.823 ms) and 0.929 ms (beta_l 90, 0.899-0.966 ms); branch of 200 points 98.0 ms
+//! (96.9-99.4 ms). All three targets met.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

@@ -21,6 +21,12 @@
 //! whole `dfstab report --exact` took 54-67 s wall (`/usr/bin/time -v`, load average 6-8),
 //! the exact curves running beside the simulation checkpoints; the plain report took 14 s
 //! under the same load.
+//!
+//! On the quiet machine (no other work), after merging the speed work: the 20 figure-12 curves
+//! 4.530 s (10 samples, estimate 4.258-4.948 s): met. The whole `dfstab report --exact`
+//! (`/usr/bin/time`, three runs): 10.28, 10.47 and 10.84 s wall, 19.9-21.0 s CPU (both cores
+//! busy to the end: the 40 exact curves finish at 9.65-10.20 s, the simulation checkpoints at
+//! 4.6-5.0 s, the drawing and files take 0.6 s): just above the 10 s target, not met.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

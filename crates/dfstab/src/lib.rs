@@ -47,6 +47,8 @@
 //!     and `sin(beta)`, the static elements of [`statics`], the rate limiter); its small-signal
 //!     linearisation for [`linear`]'s exact crossings, its describing function for [`balance`], its
 //!     state-space realisation for [`time`]. The paper's loop is [`feedback::Loop::lester`].
+//!     Every describing function gives one value type, [`nonlinearity::DfPoint`] (`N`, its branch
+//!     label, whether it attracts); the tables wrap it with their coordinates.
 //! 12. [`lti`]: transfer functions affine in the gain ([`lti::AffineTf`]) and state space
 //!     ([`lti::StateSpace`]: realisation, transfer function, poles, series connection).
 //! 13. [`plant`]: the launch vehicle beyond the rigid body: bending modes seen by the gyros, slosh
@@ -54,7 +56,10 @@
 //! 14. [`loopfile`]: loop files (TOML) for a general SISO loop or a vehicle, with errors that name
 //!     the key and line.
 //! 15. [`time`]: the general loop in the time domain: every element's modes, events and resets, the
-//!     simulation with outcome detection, and exact periodic orbits with Floquet multipliers.
+//!     simulation with outcome detection, exact periodic orbits with their exact monodromy
+//!     ([`time::monodromy`]), their continuation in the gain with bifurcations and period doubling
+//!     ([`time::continuation`]), and what a long motion settles on ([`time::attractor`]: Lyapunov
+//!     exponent, return map, residences, amplitude band).
 //!
 //! # Real vehicles and trade studies
 //!
