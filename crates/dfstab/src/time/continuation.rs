@@ -783,6 +783,65 @@ impl<const N: usize> Ctx<'_, N> {
     fn time_loop(&self, p: f64) -> Result<TimeLoop> {
         self.lp.with_gain(p).time_loop()
     }
+    /// The return map of `model` from the last recorded period, its derivative by `method`.
+    fn map_for<'m>(
+        &self,
+        model: &'m Model<N>,
+        method: JacobianMethod,
+    ) -> crate::time::orbit::ReturnMap<'m, N> {
+        return_map_for(model, self.period.get(), &self.s.orbit, method)
+    }
+    /// The scaled residual `F = (end - y) / r`, its derivative `[D_y F, D_p F]` from the
+    /// unscaled map derivative `dp` and the end `end_h` of a run at the gain `p + h`, and the
+    /// residual's largest entry.
+    fn scaled_system(
+        &self,
+        y: &[f64; N],
+        end: &[f64; N],
+        dp: &DMatrix<f64>,
+        end_h: &[f64; N],
+        h: f64,
+    ) -> (DVector<f64>, DMatrix<f64>, f64) {
+        let k = self.k();
+        let f = DVector::from_iterator(
+            k,
+            self.vars
+                .iter()
+                .zip(&self.r)
+                .map(|(&v, r)| (end[v] - y[v]) / r),
+        );
+        let mut jf = DMatrix::zeros(k, k + 1);
+        for i in 0..k {
+            for j in 0..k {
+                jf[(i, j)] = dp[(i, j)] * self.r[j] / self.r[i] - if i == j { 1.0 } else { 0.0 };
+            }
+            let v = self.vars[i];
+            jf[(i, k)] = (end_h[v] - end[v]) / h * self.rp / self.r[i];
+        }
+        let resid = f.amax();
+        (f, jf, resid)
+    }
+    /// The forward-difference step in the gain at `p`.
+    fn gain_h(&self, p: f64) -> f64 {
+        self.s.gain_step * p.abs().max(1.0)
+    }
+    /// The orbit of a corrected point: the unscaled map derivative from the scaled `D_y F` of
+    /// `jf`, the orbit's measures and multipliers by [`finish`] from the state `y`.
+    fn orbit_of(
+        &self,
+        model: &Model<N>,
+        jf: &DMatrix<f64>,
+        y: [f64; N],
+        resid: f64,
+    ) -> Result<LoopOrbit> {
+        let k = self.k();
+        let mut map = self.map_for(model, JacobianMethod::FiniteDifferences);
+        let dp = DMatrix::from_fn(k, k, |i, j| {
+            (jf[(i, j)] + if i == j { 1.0 } else { 0.0 }) * self.r[i] / self.r[j]
+        });
+        let big = self.r.iter().fold(0.0f64, |m, &x| m.max(x));
+        finish(model, &mut map, &self.vars, &self.r, y, &dp, resid, 0, big)
+    }
 }
 
 impl<const N: usize> Problem for Ctx<'_, N> {
@@ -802,16 +861,10 @@ impl<const N: usize> Problem for Ctx<'_, N> {
 
     /// `F` and `[D_y F, D_p F]` (scaled) at `z`.
     fn eval(&self, z: &DVector<f64>) -> Result<Eval<[f64; N]>> {
-        let k = self.k();
         let p = self.gain(z);
         let tl = self.time_loop(p)?;
         let model = Model::<N>::new(&tl);
-        let mut map = return_map_for(
-            &model,
-            self.period.get(),
-            &self.s.orbit,
-            JacobianMethod::Exact,
-        );
+        let mut map = self.map_for(&model, JacobianMethod::Exact);
         let y = admissible(&model, self.state(z));
         let ret = map.run(y, false)?;
         let dp = map_jacobian(
@@ -823,33 +876,15 @@ impl<const N: usize> Problem for Ctx<'_, N> {
             &y,
             &ret,
         )?;
-        let f = DVector::from_iterator(
-            k,
-            self.vars
-                .iter()
-                .zip(&self.r)
-                .map(|(&v, r)| (ret.end[v] - y[v]) / r),
-        );
         // D_p F by a forward difference in the gain.
-        let h = self.s.gain_step * p.abs().max(1.0);
+        let h = self.gain_h(p);
         let tl2 = self.time_loop(p + h)?;
         let model2 = Model::<N>::new(&tl2);
-        let mut map2 = return_map_for(
-            &model2,
-            self.period.get(),
-            &self.s.orbit,
-            JacobianMethod::FiniteDifferences,
-        );
-        let end2 = map2.run(y, false)?.end;
-        let mut jf = DMatrix::zeros(k, k + 1);
-        for i in 0..k {
-            for j in 0..k {
-                jf[(i, j)] = dp[(i, j)] * self.r[j] / self.r[i] - if i == j { 1.0 } else { 0.0 };
-            }
-            let v = self.vars[i];
-            jf[(i, k)] = (end2[v] - ret.end[v]) / h * self.rp / self.r[i];
-        }
-        let resid = f.amax();
+        let end2 = self
+            .map_for(&model2, JacobianMethod::FiniteDifferences)
+            .run(y, false)?
+            .end;
+        let (f, jf, resid) = self.scaled_system(&y, &ret.end, &dp, &end2, h);
         Ok(Eval {
             f,
             jf,
@@ -868,20 +903,7 @@ impl<const N: usize> Problem for Ctx<'_, N> {
         let p = self.gain(z);
         let tl = self.time_loop(p)?;
         let model = Model::<N>::new(&tl);
-        let mut map = return_map_for(
-            &model,
-            self.period.get(),
-            &self.s.orbit,
-            JacobianMethod::FiniteDifferences,
-        );
-        // Unscaled DP from the scaled D_y F.
-        let dp = DMatrix::from_fn(k, k, |i, j| {
-            (ev.jf[(i, j)] + if i == j { 1.0 } else { 0.0 }) * self.r[i] / self.r[j]
-        });
-        let big = self.r.iter().fold(0.0f64, |m, &x| m.max(x));
-        let orbit = finish(
-            &model, &mut map, &self.vars, &self.r, ev.data, &dp, ev.resid, 0, big,
-        )?;
+        let orbit = self.orbit_of(&model, &ev.jf, ev.data, ev.resid)?;
         self.period.set(orbit.period);
         let sigma = self.beta_limit.map(|bl| orbit.amplitude / bl);
         let symmetric = orbit.bias.abs() <= 1e-7 * orbit.amplitude;
@@ -1568,7 +1590,7 @@ impl<const N: usize> Ctx2<'_, N> {
         let c = &self.one;
         let tl = c.time_loop(c.gain(z))?;
         let model = Model::<N>::new(&tl);
-        let mut map = return_map_for(&model, c.period.get(), &c.s.orbit, JacobianMethod::Exact);
+        let mut map = c.map_for(&model, JacobianMethod::Exact);
         let y = admissible(&model, c.state(z));
         let fd = c.s.orbit.fd_step;
         let r1 = map.run(y, false)?;
@@ -1602,7 +1624,6 @@ impl<const N: usize> Problem for Ctx2<'_, N> {
 
     fn eval(&self, z: &DVector<f64>) -> Result<Eval<Self::Data>> {
         let c = &self.one;
-        let k = c.k();
         let p = c.gain(z);
         let TwoReturns {
             y,
@@ -1611,30 +1632,13 @@ impl<const N: usize> Problem for Ctx2<'_, N> {
             dp,
             events,
         } = self.two_returns(z)?;
-        let h = c.s.gain_step * p.abs().max(1.0);
+        let h = c.gain_h(p);
         let tl2 = c.time_loop(p + h)?;
         let model2 = Model::<N>::new(&tl2);
-        let mut map2 = return_map_for(
-            &model2,
-            c.period.get(),
-            &c.s.orbit,
-            JacobianMethod::FiniteDifferences,
-        );
+        let mut map2 = c.map_for(&model2, JacobianMethod::FiniteDifferences);
         let e1 = map2.run(y, false)?.end;
         let end2 = map2.run(admissible(&model2, e1), false)?.end;
-        let f = DVector::from_iterator(
-            k,
-            c.vars.iter().zip(&c.r).map(|(&v, r)| (end[v] - y[v]) / r),
-        );
-        let mut jf = DMatrix::zeros(k, k + 1);
-        for i in 0..k {
-            for j in 0..k {
-                jf[(i, j)] = dp[(i, j)] * c.r[j] / c.r[i] - if i == j { 1.0 } else { 0.0 };
-            }
-            let v = c.vars[i];
-            jf[(i, k)] = (end2[v] - end[v]) / h * c.rp / c.r[i];
-        }
-        let resid = f.amax();
+        let (f, jf, resid) = c.scaled_system(&y, &end, &dp, &end2, h);
         Ok(Eval {
             f,
             jf,
@@ -1657,18 +1661,8 @@ impl<const N: usize> Problem for Ctx2<'_, N> {
         let p = c.gain(z);
         let tl = c.time_loop(p)?;
         let model = Model::<N>::new(&tl);
-        let mut map = return_map_for(
-            &model,
-            c.period.get(),
-            &c.s.orbit,
-            JacobianMethod::FiniteDifferences,
-        );
-        let dp = DMatrix::from_fn(k, k, |i, j| {
-            (ev.jf[(i, j)] + if i == j { 1.0 } else { 0.0 }) * c.r[i] / c.r[j]
-        });
-        let big = c.r.iter().fold(0.0f64, |m, &x| m.max(x));
         let (y, times, events) = ev.data;
-        let mut orbit = finish(&model, &mut map, &c.vars, &c.r, y, &dp, ev.resid, 0, big)?;
+        let mut orbit = c.orbit_of(&model, &ev.jf, y, ev.resid)?;
         orbit.period = times[0] + times[1];
         orbit.w = TAU / orbit.period;
         orbit.events = events;
@@ -1701,12 +1695,7 @@ fn return_gap<const N: usize>(two: &Ctx2<N>, z: &DVector<f64>) -> Result<f64> {
     let c = &two.one;
     let tl = c.time_loop(c.gain(z))?;
     let model = Model::<N>::new(&tl);
-    let mut map = return_map_for(
-        &model,
-        c.period.get(),
-        &c.s.orbit,
-        JacobianMethod::FiniteDifferences,
-    );
+    let mut map = c.map_for(&model, JacobianMethod::FiniteDifferences);
     let y = admissible(&model, c.state(z));
     let end = map.run(y, false)?.end;
     Ok(c.vars
