@@ -164,8 +164,8 @@ pub struct VerifyRow {
     pub branch: Option<crate::branch::BranchLabel>,
     /// The exact periodic orbit of the simulated motion ([`crate::orbit`]), with its Floquet
     /// multipliers: for a stable prediction the orbit near the end of the run (Newton from its
-    /// last section crossing; for a run that does not settle, the unstable orbit it wanders
-    /// around; for a run that decays or diverges, the orbit near its start, if any); for an
+    /// last section crossing; for a run that has not settled, the unstable orbit it passes
+    /// near; for a run that decays or diverges, the orbit near its start, if any); for an
     /// unstable prediction the saddle cycle between the runs just below and just
     /// above the threshold ([`crate::orbit::saddle_between`]).
     pub orbit: Option<PeriodicOrbit>,

@@ -15,8 +15,10 @@ use crate::limits;
 /// the periodic orbit through the run's last crossing of the Poincaré section theta' = 0 by
 /// Newton's method on the return map, and reports it: sigma (fundamental of beta_c / beta_l), w,
 /// period, mean, time on the stops, events per period, and the four Floquet multipliers with the
-/// stability they give (stable when all lie inside the unit circle). A run that does not settle
-/// (e.g. beta_l = 90 deg, a1 = 35) wanders around an unstable orbit, which is then the one found.
+/// stability they give (stable when all lie inside the unit circle). A run that has not settled
+/// gives the unstable orbit it passes near: at beta_l = 90 deg, a1 = 35 the symmetric orbit
+/// (multipliers 1.65, 1.20, 0.20), while the motion settles only later, on a stable 25-return
+/// orbit (`dfstab attractor`).
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]

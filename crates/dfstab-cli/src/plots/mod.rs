@@ -375,8 +375,8 @@ pub fn registry() -> Vec<Figure> {
              with its Floquet multipliers): its amplitude ratio σ (left) and frequency ω (right) \
              against the harmonic-balance prediction, log axes; on the diagonal the describing \
              function is exact. Filled green: a stable prediction whose exact orbit is stable; open \
-             red: a stable prediction whose exact orbit is unstable (the motion wanders instead of \
-             settling); blue crosses: an unstable prediction and the saddle cycle found at the \
+             red: a stable prediction whose exact orbit is unstable (the motion does not settle \
+             on it); blue crosses: an unstable prediction and the saddle cycle found at the \
              simulated basin threshold.",
             |r| figures::df_error_data(r.checkpoints.as_deref()?),
             |r, a| figures::df_error(r.checkpoints.as_deref().unwrap_or(&[]), a)
