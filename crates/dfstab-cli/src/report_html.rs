@@ -363,9 +363,10 @@ fn checkpoints(r: &Results, o: &mut String) {
          stop-limited engine. A stable prediction is run for 300 s from its linearised cycle and \
          the settled oscillation's σ and ω compared with the prediction (confirmed within 10 %); \
          an unstable one is bracketed by bisection on the start amplitude (runs of 200 s, relative \
-         width 1 %), whose threshold should lie near the predicted σ; the bisection is then \
-         continued to 1e-9 and the saddle cycle between the runs on either side found exactly (Newton \
-         on the Poincaré return map, dfstab::orbit), which is the simulated σ, ω of that row. Every \
+         width 1 %), whose threshold should lie near the predicted σ; the saddle cycle between the \
+         runs on either side is then found exactly (Newton on the Poincaré return map, \
+         dfstab::orbit; where it is not, the bisection goes on in stages towards 1e-9 and it is \
+         tried again), which is the simulated σ, ω of that row. Every \
          row also gives the exact periodic orbit of its simulated motion with the largest |Floquet \
          multiplier| ρ (stable when ρ &lt; 1): where a stable prediction oscillates without settling, \
          it is the unstable orbit the motion wanders around. Relative difference = \

@@ -50,7 +50,10 @@
 //! per cycle (90 deg, `a1 = 35`), against 0.77267 and 1.65021 from the Jacobian; starts a relative
 //! 1e-6 either side of the saddle go to the bounded oscillation and to divergence. Along the
 //! boundaries of figure 12 ([`crate::verify::verify_boundaries`], 150 points at 90 deg), Newton
-//! finds the saddle at 27 of the 42 thresholds; where it does not, the row says why (the runs
+//! finds the saddle at 30 of the 42 thresholds (27 when it was looked for only once the bisection
+//! had reached 1e-9: three saddles are found from the wider brackets of the staged search and lost
+//! again closer in; every saddle found both ways agrees to 1e-10 in `sigma` and `w`); where it
+//! does not, the row says why (the runs
 //! either side part within a cycle, a strongly unstable or non-smooth return map, or only a stable
 //! orbit nearby).
 //!

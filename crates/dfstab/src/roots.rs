@@ -232,6 +232,106 @@ pub fn brent_after_crossing<F: FnMut(f64) -> f64>(f: F, a: f64, b: f64, fa: f64,
     }
 }
 
+/// A bisection on a size `k` for the point where a discrete outcome changes (the basin boundary
+/// between two outcomes of a simulation, say), that can be taken further in stages.
+///
+/// [`Bisection::start`] evaluates both ends of the bracket, [`Bisection::refine`] halves it until
+/// it is narrow enough. The midpoints depend only on the bracket, so refining to `1e-2`, then to
+/// `1e-9`, visits the same sizes and ends on the same bracket as refining to `1e-9` at once: a
+/// caller can stop as soon as the bracket is good enough for what it needs (see
+/// [`crate::verify`]'s saddle search). Every size whose outcome equals the one at the lower end
+/// moves the lower end, any other outcome the upper end; `P` is whatever else an evaluation gives
+/// that the caller wants kept at the two ends.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bisection<O, P> {
+    /// Largest size seen with outcome [`Self::below`].
+    pub lower: f64,
+    /// Smallest size seen with another outcome.
+    pub upper: f64,
+    /// Outcome at [`Self::lower`] (that of the start's lower end).
+    pub below: O,
+    /// Outcome at [`Self::upper`].
+    pub above: O,
+    /// What the evaluation at [`Self::lower`] gave besides the outcome.
+    pub at_lower: P,
+    /// What the evaluation at [`Self::upper`] gave besides the outcome.
+    pub at_upper: P,
+    /// Evaluations made.
+    pub runs: usize,
+}
+
+impl<O: PartialEq + std::fmt::Debug, P> Bisection<O, P> {
+    /// Evaluates `eval` at both ends of `[lo, hi]` (two runs).
+    ///
+    /// # Errors
+    ///
+    /// `lo`, `hi` not finite with `lo < hi` ([`Error::InvalidParameter`]); the same outcome at
+    /// both ends ([`Error::NoConvergence`] from `solver`, naming the outcome); errors of `eval`.
+    pub fn start<F>(solver: &'static str, eval: &mut F, lo: f64, hi: f64) -> Result<Self>
+    where
+        F: FnMut(f64) -> Result<(O, P)>,
+    {
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(Error::invalid(
+                "lo",
+                lo,
+                format!("must be finite and < hi = {hi}"),
+            ));
+        }
+        let (below, at_lower) = eval(lo)?;
+        let (above, at_upper) = eval(hi)?;
+        if below == above {
+            return Err(Error::NoConvergence {
+                solver,
+                detail: format!("the same outcome {below:?} at both ends of [{lo}, {hi}]"),
+            });
+        }
+        Ok(Self {
+            lower: lo,
+            upper: hi,
+            below,
+            above,
+            at_lower,
+            at_upper,
+            runs: 2,
+        })
+    }
+
+    /// Halves the bracket until `upper - lower <= rel_tol * |upper|` or `max_runs` evaluations
+    /// have been made in all (counting those of [`Self::start`] and of earlier refinements).
+    ///
+    /// # Errors
+    ///
+    /// `rel_tol` not in (0, 1) ([`Error::InvalidParameter`]); errors of `eval`.
+    pub fn refine<F>(&mut self, eval: &mut F, rel_tol: f64, max_runs: usize) -> Result<()>
+    where
+        F: FnMut(f64) -> Result<(O, P)>,
+    {
+        if !(rel_tol > 0.0 && rel_tol < 1.0) {
+            return Err(Error::invalid("rel_tol", rel_tol, "must be in (0, 1)"));
+        }
+        while !self.is_within(rel_tol) && self.runs < max_runs.max(2) {
+            let m = 0.5 * (self.lower + self.upper);
+            let (o, p) = eval(m)?;
+            self.runs += 1;
+            if o == self.below {
+                self.lower = m;
+                self.at_lower = p;
+            } else {
+                self.upper = m;
+                self.above = o;
+                self.at_upper = p;
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the bracket is at most `rel_tol` wide, relative to its upper end.
+    pub fn is_within(&self, rel_tol: f64) -> bool {
+        self.upper - self.lower <= rel_tol * self.upper.abs()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -261,5 +361,77 @@ mod tests {
     fn refuses_bracket_without_sign_change() {
         let f = |x: f64| x * x + 1.0;
         assert!(brent(f, -1.0, 1.0, f(-1.0), f(1.0), 1e-12).is_err());
+    }
+
+    /// The outcome of `x`: below or above `t`.
+    fn side(t: f64) -> impl FnMut(f64) -> Result<(bool, f64)> {
+        move |x| Ok((x >= t, x))
+    }
+
+    #[test]
+    fn bisection_brackets_the_change_of_outcome() {
+        let t = 0.7312345;
+        let mut eval = side(t);
+        let mut b = Bisection::start("test", &mut eval, 0.25, 2.0).unwrap();
+        b.refine(&mut eval, 1e-9, 100).unwrap();
+        assert!(b.lower < t && t <= b.upper, "{} {}", b.lower, b.upper);
+        assert!(b.upper - b.lower <= 1e-9 * b.upper);
+        assert_eq!((b.below, b.above), (false, true));
+        assert_eq!((b.at_lower, b.at_upper), (b.lower, b.upper));
+        // Halving 1.75 to 1e-9 of 0.73 takes 32 midpoints: 1.75 / 2^31 = 8.1e-10 is still
+        // wider than 7.3e-10, 1.75 / 2^32 = 4.1e-10 is not.
+        assert_eq!(b.runs, 34);
+    }
+
+    #[test]
+    fn staged_bisection_ends_where_one_refinement_ends() {
+        let t = 1.2345678;
+        let mut eval = side(t);
+        let mut once = Bisection::start("test", &mut eval, 0.25, 2.0).unwrap();
+        once.refine(&mut eval, 1e-9, 50).unwrap();
+        let mut staged = Bisection::start("test", &mut eval, 0.25, 2.0).unwrap();
+        for tol in [1e-2, 1e-5, 1e-8, 1e-9] {
+            staged.refine(&mut eval, tol, 50).unwrap();
+            assert!(staged.is_within(tol));
+        }
+        assert_eq!(once, staged);
+        // The run budget counts every stage: 12 runs in all, whatever the tolerance.
+        let mut capped = Bisection::start("test", &mut eval, 0.25, 2.0).unwrap();
+        capped.refine(&mut eval, 1e-2, 6).unwrap();
+        capped.refine(&mut eval, 1e-9, 12).unwrap();
+        assert_eq!(capped.runs, 12);
+        assert!(!capped.is_within(1e-3));
+    }
+
+    #[test]
+    fn bisection_refuses_bad_brackets_and_tolerances() {
+        let mut eval = side(0.5);
+        assert!(matches!(
+            Bisection::start("test", &mut eval, 0.6, 2.0),
+            Err(Error::NoConvergence { solver: "test", .. })
+        ));
+        assert!(Bisection::start("test", &mut eval, 2.0, 0.6).is_err());
+        assert!(Bisection::start("test", &mut eval, f64::NAN, 0.6).is_err());
+        let mut b = Bisection::start("test", &mut eval, 0.1, 2.0).unwrap();
+        assert!(b.refine(&mut eval, 0.0, 10).is_err());
+        assert!(b.refine(&mut eval, 1.0, 10).is_err());
+        // A third outcome moves the upper end and is reported there.
+        let mut three = |x: f64| {
+            Ok((
+                if x < 0.5 {
+                    0
+                } else if x < 1.0 {
+                    1
+                } else {
+                    2
+                },
+                (),
+            ))
+        };
+        let mut b = Bisection::start("test", &mut three, 0.1, 2.0).unwrap();
+        assert_eq!(b.above, 2);
+        b.refine(&mut three, 1e-6, 100).unwrap();
+        assert_eq!((b.below, b.above), (0, 1));
+        assert!((b.upper - 0.5).abs() < 1e-6);
     }
 }

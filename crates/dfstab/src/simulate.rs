@@ -140,6 +140,7 @@
 use crate::error::{require_positive, Error, Result};
 use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, Piece};
 use crate::ode::{brent_root, DenseStep, OdeSettings};
+use crate::roots::Bisection;
 use crate::vehicle::Vehicle;
 use num_complex::Complex64;
 use rayon::prelude::*;
@@ -1393,56 +1394,43 @@ pub fn bisect_threshold<F>(
 where
     F: Fn(f64) -> Result<SimConfig>,
 {
-    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-        return Err(Error::invalid(
-            "lo",
-            lo,
-            format!("must be finite and < hi = {hi}"),
-        ));
-    }
     if !(rel_tol > 0.0 && rel_tol < 1.0) {
         return Err(Error::invalid("rel_tol", rel_tol, "must be in (0, 1)"));
     }
-    let run = |k: f64| -> Result<(SimResult, Vec<SectionCrossing>)> {
+    let mut eval = threshold_eval(make);
+    let mut b = Bisection::start("bisect_threshold", &mut eval, lo, hi)?;
+    b.refine(&mut eval, rel_tol, max_runs)?;
+    Ok(Threshold::from(b))
+}
+
+/// What one run of a threshold bisection keeps: its summary and its section crossings.
+pub(crate) type ThresholdRun = (SimResult, Vec<SectionCrossing>);
+
+/// The evaluation of a threshold bisection ([`crate::roots::Bisection`]): the run of `make(k)`,
+/// its outcome, summary and section crossings.
+pub(crate) fn threshold_eval<F>(make: F) -> impl FnMut(f64) -> Result<(Outcome, ThresholdRun)>
+where
+    F: Fn(f64) -> Result<SimConfig>,
+{
+    move |k| {
         let s = simulate(&make(k)?)?;
-        Ok((s.result, s.crossings))
-    };
-    let (mut a, mut b) = (lo, hi);
-    let (mut ra, mut ca) = run(a)?;
-    let (mut rb, mut cb) = run(b)?;
-    let mut runs = 2;
-    if ra.outcome == rb.outcome {
-        return Err(Error::NoConvergence {
-            solver: "bisect_threshold",
-            detail: format!(
-                "the same outcome {:?} at both ends of [{lo}, {hi}]",
-                ra.outcome
-            ),
-        });
+        Ok((s.result.outcome, (s.result, s.crossings)))
     }
-    while b - a > rel_tol * b.abs() && runs < max_runs.max(2) {
-        let m = 0.5 * (a + b);
-        let (rm, cm) = run(m)?;
-        runs += 1;
-        if rm.outcome == ra.outcome {
-            a = m;
-            ra = rm;
-            ca = cm;
-        } else {
-            b = m;
-            rb = rm;
-            cb = cm;
+}
+
+impl From<Bisection<Outcome, ThresholdRun>> for Threshold {
+    fn from(b: Bisection<Outcome, ThresholdRun>) -> Self {
+        let ((at_lower, lower_crossings), (at_upper, upper_crossings)) = (b.at_lower, b.at_upper);
+        Self {
+            lower: b.lower,
+            upper: b.upper,
+            below: b.below,
+            above: b.above,
+            runs: b.runs,
+            at_lower,
+            at_upper,
+            lower_crossings,
+            upper_crossings,
         }
     }
-    Ok(Threshold {
-        lower: a,
-        upper: b,
-        below: ra.outcome,
-        above: rb.outcome,
-        runs,
-        at_lower: ra,
-        at_upper: rb,
-        lower_crossings: ca,
-        upper_crossings: cb,
-    })
 }

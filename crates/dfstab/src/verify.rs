@@ -16,15 +16,16 @@
 //! default [`VerifySettings`] (harmonic-balance predictions of [`verify_balance`]; errors are
 //! `simulated / predicted - 1`). For the stable rows "simulated" is the settled run's fundamental;
 //! for the unstable row it is the saddle cycle measured at the threshold (bisection on the start
-//! amplitude on the linearised cycle, `threshold_err = threshold / sigma_pred - 1`, then continued
-//! to 1e-9 and the saddle found exactly between the runs either side, [`crate::orbit`]). The last
+//! amplitude on the linearised cycle, `threshold_err = threshold / sigma_pred - 1`, and the saddle
+//! found exactly between the runs either side, [`crate::orbit`], the bisection continued in stages
+//! towards 1e-9 while it is not). The last
 //! columns are the exact periodic orbit of each row's motion and its largest Floquet multiplier
 //! `rho` (stable when `rho < 1`):
 //!
 //! | `beta_l` | `a1` | DF branch | predicted | `sigma` pred | `w` pred | verdict | outcome | `sigma` sim | `w` sim | `sigma` err | `w` err | exact orbit `sigma`, `w` | `rho` |
 //! |----|----|-----------------|----------|--------|--------|--------------------------|----------------------|--------|--------|----------|----------|-----------------|--------------------|
 //! | 90 | 12 | one-sided-upper | stable   | 0.8045 | 1.1842 | `confirmed_not_periodic` | oscillation          | 0.8008 | 1.1839 | -0.46 %  | -0.02 %  | 0.8031, 1.1830 | 1.195 (flip, unstable) |
-//! | 90 | 12 | dwell           | unstable | 2.0520 | 0.6369 | `threshold_found` (threshold 1.8516, -9.8 %) | oscillation/diverged | 1.1680 (saddle) | 0.9483 | -43.1 % | +48.9 % | 1.1680, 0.9483 | 1.584 (unstable) |
+//! | 90 | 12 | dwell           | unstable | 2.0520 | 0.6369 | `threshold_found` (threshold 1.8517, -9.8 %) | oscillation/diverged | 1.1680 (saddle) | 0.9483 | -43.1 % | +48.9 % | 1.1680, 0.9483 | 1.584 (unstable) |
 //! | 90 | 35 | touch           | stable   | 0.8918 | 2.0164 | `confirmed_not_periodic` | oscillation          | 0.9271 | 1.9303 | +4.0 %   | -4.3 %   | 0.8931, 2.0134 | 1.650 (unstable) |
 //! | 45 | 35 | touch           | stable   | 1.0713 | 2.1566 | `confirmed`              | limit cycle          | 1.0674 | 2.1585 | -0.36 %  | +0.09 %  | 1.0674, 2.1585 | 0.773 (stable) |
 //!
@@ -62,6 +63,7 @@ use crate::error::{require_positive, Error, Result};
 use crate::orbit::{
     orbit_from_run, orbit_near_start, saddle_between, OrbitSettings, OrbitStability, PeriodicOrbit,
 };
+use crate::roots::Bisection;
 use crate::simulate::*;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -120,9 +122,10 @@ pub struct VerifySettings {
     pub max_runs: usize,
     /// Whether to find the exact periodic orbit of each row ([`crate::orbit`]; default true).
     pub find_orbits: bool,
-    /// Unstable predictions with `find_orbits`: the bisection goes on to this relative width (at
-    /// most 40 more runs than `max_runs`) before the saddle is looked for between the runs on
-    /// either side (default 1e-9).
+    /// Unstable predictions with `find_orbits`: the saddle is looked for between the runs on
+    /// either side of the threshold once the bisection reaches `bisection_tol`; while it is not
+    /// found, the bisection goes on in stages of 1e-3 down to this relative width (at most 40 more
+    /// runs than `max_runs`), trying again after each (default 1e-9).
     pub saddle_bisection_tol: f64,
     /// Settings of that search.
     pub orbit: OrbitSettings,
@@ -189,9 +192,9 @@ pub struct VerifyRow {
 /// - **unstable** cycles: bisect ([`bisect_threshold`]) on the amplitude of the linearised-cycle
 ///   start, `k sigma` for `k` in `settings.bracket`, for the size at which the outcome changes; an
 ///   unstable cycle separates two basins, so the threshold should lie near the predicted `sigma`.
-///   With `settings.find_orbits` the bisection goes on to `saddle_bisection_tol` (so the
-///   threshold is known that much better) and the saddle
-///   cycle between the runs on either side is found ([`crate::orbit::saddle_between`]); its
+///   With `settings.find_orbits` the saddle cycle between the runs on either side is found
+///   ([`crate::orbit::saddle_between`]), the bisection going on towards `saddle_bisection_tol`
+///   while it is not (closer to the threshold the runs follow the saddle for longer); its
 ///   `sigma`, `w` give the row's `sigma_error`, `w_error`.
 ///
 /// With `settings.find_orbits` (the default) every row also gets the exact periodic orbit of its
@@ -285,24 +288,20 @@ fn verify_one(base: &SimConfig, c: &PredictedCycle, vs: &VerifySettings) -> Resu
             x.initial = near_cycle_initial(&cfg, k * c.sigma, c.w)?;
             Ok(x)
         };
-        // With the saddle search the bisection goes on to `saddle_bisection_tol`: closer to the
-        // threshold the runs either side follow the saddle for longer.
-        let (tol, runs) = if vs.find_orbits {
-            (
-                vs.bisection_tol.min(vs.saddle_bisection_tol),
-                vs.max_runs + SADDLE_RUNS,
-            )
-        } else {
-            (vs.bisection_tol, vs.max_runs)
-        };
-        match bisect_threshold(make, vs.bracket.0, vs.bracket.1, tol, runs) {
-            Ok(t) => {
+        let mut eval = threshold_eval(make);
+        match threshold_and_saddle(
+            "bisect_threshold",
+            &mut eval,
+            vs,
+            |b: &Bisection<Outcome, ThresholdRun>| {
+                saddle_between(&cfg, &b.at_lower.1, &b.at_upper.1, &vs.orbit)
+            },
+        ) {
+            Ok((b, saddle)) => {
                 row.verdict = Agreement::ThresholdFound;
-                row.threshold_sigma = Some(0.5 * (t.lower + t.upper) * c.sigma);
-                row.threshold_outcomes = Some((t.below, t.above));
-                if vs.find_orbits {
-                    let found =
-                        saddle_between(&cfg, &t.lower_crossings, &t.upper_crossings, &vs.orbit);
+                row.threshold_sigma = Some(0.5 * (b.lower + b.upper) * c.sigma);
+                row.threshold_outcomes = Some((b.below, b.above));
+                if let Some(found) = saddle {
                     record_orbit(&mut row, found);
                     row.sigma_error = row.orbit_sigma_error;
                     row.w_error = row.orbit_w_error;
@@ -326,6 +325,50 @@ fn record_orbit(row: &mut VerifyRow, found: Result<PeriodicOrbit>) {
             row.orbit = Some(o);
         }
         Err(e) => row.orbit_note = Some(e.to_string()),
+    }
+}
+
+/// Each stage of the saddle search narrows the threshold's bracket by this factor.
+const SADDLE_STAGE: f64 = 1e-3;
+
+/// The threshold of an unstable prediction and, with `vs.find_orbits`, the saddle cycle there.
+///
+/// The bisection ([`Bisection`], bracket `vs.bracket`) goes to `vs.bisection_tol` within
+/// `vs.max_runs` runs. With `vs.find_orbits` the saddle is then looked for between the runs on
+/// either side (`saddle`); while it is not found, the bracket is narrowed by [`SADDLE_STAGE`]
+/// (closer to the threshold the runs follow the saddle for longer, so the crossings near it are
+/// better guesses) and the search tried again, down to `vs.saddle_bisection_tol` and at most
+/// [`SADDLE_RUNS`] runs more. A saddle found early ends the bisection there; one never found ends
+/// it on the same bracket as a bisection straight to `saddle_bisection_tol`.
+///
+/// # Errors
+///
+/// Those of [`Bisection`]: the same outcome at both ends is [`Error::NoConvergence`].
+fn threshold_and_saddle<O, P, F, S>(
+    solver: &'static str,
+    eval: &mut F,
+    vs: &VerifySettings,
+    saddle: impl Fn(&Bisection<O, P>) -> Result<S>,
+) -> Result<(Bisection<O, P>, Option<Result<S>>)>
+where
+    O: PartialEq + std::fmt::Debug,
+    F: FnMut(f64) -> Result<(O, P)>,
+{
+    let mut b = Bisection::start(solver, eval, vs.bracket.0, vs.bracket.1)?;
+    b.refine(eval, vs.bisection_tol, vs.max_runs)?;
+    if !vs.find_orbits {
+        return Ok((b, None));
+    }
+    let finest = vs.bisection_tol.min(vs.saddle_bisection_tol);
+    let budget = vs.max_runs + SADDLE_RUNS;
+    let mut tol = vs.bisection_tol;
+    loop {
+        let found = saddle(&b);
+        if found.is_ok() || b.is_within(finest) || b.runs >= budget {
+            return Ok((b, Some(found)));
+        }
+        tol = (tol * SADDLE_STAGE).max(finest);
+        b.refine(eval, tol, budget)?;
     }
 }
 
@@ -731,51 +774,44 @@ pub fn bisect_loop_threshold<F>(
 where
     F: Fn(f64) -> Result<Vec<f64>>,
 {
-    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-        return Err(Error::invalid(
-            "lo",
-            lo,
-            format!("must be finite and < hi = {hi}"),
-        ));
-    }
     if !(rel_tol > 0.0 && rel_tol < 1.0) {
         return Err(Error::invalid("rel_tol", rel_tol, "must be in (0, 1)"));
     }
-    let run = |k: f64| -> Result<(Outcome, Vec<LoopCrossing>)> {
+    let mut eval = loop_threshold_eval(tl, start, t_end, sim);
+    let mut b = Bisection::start("bisect_loop_threshold", &mut eval, lo, hi)?;
+    b.refine(&mut eval, rel_tol, max_runs)?;
+    Ok(LoopThreshold::from(b))
+}
+
+/// The evaluation of a general loop's threshold bisection: the run of `tl` from `start(k)`, its
+/// outcome and section crossings.
+fn loop_threshold_eval<'a, F>(
+    tl: &'a TimeLoop,
+    start: F,
+    t_end: f64,
+    sim: &'a TimeSimSettings,
+) -> impl FnMut(f64) -> Result<(Outcome, Vec<LoopCrossing>)> + 'a
+where
+    F: Fn(f64) -> Result<Vec<f64>> + 'a,
+{
+    move |k| {
         let s = crate::time::sim::simulate(tl, &start(k)?, t_end, sim)?;
         Ok((s.result.outcome, s.crossings))
-    };
-    let (mut a, mut b) = (lo, hi);
-    let (oa, mut ca) = run(a)?;
-    let (ob, mut cb) = run(b)?;
-    let mut runs = 2;
-    if oa == ob {
-        return Err(Error::NoConvergence {
-            solver: "bisect_loop_threshold",
-            detail: format!("the same outcome {oa:?} at both ends of [{lo}, {hi}]"),
-        });
     }
-    while b - a > rel_tol * b.abs() && runs < max_runs.max(2) {
-        let m = 0.5 * (a + b);
-        let (om, cm) = run(m)?;
-        runs += 1;
-        if om == oa {
-            a = m;
-            ca = cm;
-        } else {
-            b = m;
-            cb = cm;
+}
+
+impl From<Bisection<Outcome, Vec<LoopCrossing>>> for LoopThreshold {
+    fn from(b: Bisection<Outcome, Vec<LoopCrossing>>) -> Self {
+        Self {
+            lower: b.lower,
+            upper: b.upper,
+            below: b.below,
+            above: b.above,
+            runs: b.runs,
+            lower_crossings: b.at_lower,
+            upper_crossings: b.at_upper,
         }
     }
-    Ok(LoopThreshold {
-        lower: a,
-        upper: b,
-        below: oa,
-        above: ob,
-        runs,
-        lower_crossings: ca,
-        upper_crossings: cb,
-    })
 }
 
 /// Largest `|a_i - b_i| / s_i`, with `s_i` the larger magnitude of the two (floored at 1e-9 of
@@ -860,9 +896,9 @@ pub fn loop_saddle_between(
 /// - an **unstable** prediction (a basin threshold) is bisected on the start amplitude on the
 ///   linearised cycle (its linear states scaled by `k`, the element's states those at `k` times the
 ///   amplitude) for `k` in `bracket`, with runs of
-///   `threshold_t_end` s ([`bisect_loop_threshold`]); with `find_orbits` the bisection goes on to
-///   `saddle_bisection_tol` and the saddle cycle is found exactly between the runs either side
-///   ([`loop_saddle_between`]), whose amplitude and frequency give the row's errors.
+///   `threshold_t_end` s ([`bisect_loop_threshold`]); with `find_orbits` the saddle cycle is found
+///   exactly between the runs either side ([`loop_saddle_between`]; the bisection goes on towards
+///   `saddle_bisection_tol` while it is not), whose amplitude and frequency give the row's errors.
 ///
 /// Cycles of indeterminate stability (folds) are skipped. Rows in the order of `gains`, then of
 /// [`crate::balance::limit_cycles`] (ascending amplitude); predictions run in parallel on the
@@ -988,36 +1024,25 @@ fn verify_loop_one(
         };
         row.simulated = Some(r);
     } else {
-        let (tol, runs) = if vs.find_orbits {
-            (
-                vs.bisection_tol.min(vs.saddle_bisection_tol),
-                vs.max_runs + SADDLE_RUNS,
-            )
-        } else {
-            (vs.bisection_tol, vs.max_runs)
-        };
         let base = l.cycle_start(sigma, w)?;
         let start = |k: f64| threshold_start(l, &base, tl.order(), sigma, w, k);
-        match bisect_loop_threshold(
-            &tl,
-            start,
-            vs.bracket.0,
-            vs.bracket.1,
-            tol,
-            runs,
-            settings.threshold_t_end,
-            &settings.sim,
+        let mut eval = loop_threshold_eval(&tl, start, settings.threshold_t_end, &settings.sim);
+        match threshold_and_saddle(
+            "bisect_loop_threshold",
+            &mut eval,
+            vs,
+            |b: &Bisection<Outcome, Vec<LoopCrossing>>| {
+                loop_saddle_between(&tl, &b.at_lower, &b.at_upper, &vs.orbit)
+            },
         ) {
-            Ok(t) => {
+            Ok((t, saddle)) => {
                 row.verdict = Agreement::ThresholdFound;
                 let ta = 0.5 * (t.lower + t.upper) * pred_a;
                 row.threshold_amplitude = Some(ta);
                 row.threshold_error = Some(ta / pred_a - 1.0);
                 row.threshold_outcomes = Some((t.below, t.above));
                 row.threshold_runs = Some(t.runs);
-                if vs.find_orbits {
-                    let found =
-                        loop_saddle_between(&tl, &t.lower_crossings, &t.upper_crossings, &vs.orbit);
+                if let Some(found) = saddle {
                     record(&mut row, found);
                     if let Some(o) = &row.orbit {
                         row.amplitude_error = Some(o.amplitude / pred_a - 1.0);
