@@ -328,6 +328,9 @@ fn record_orbit(row: &mut VerifyRow, found: Result<PeriodicOrbit>) {
     }
 }
 
+/// A threshold's final bracket and, when it was looked for, the saddle search's result.
+type ThresholdSaddle<O, P, S> = (Bisection<O, P>, Option<Result<S>>);
+
 /// Each stage of the saddle search narrows the threshold's bracket by this factor.
 const SADDLE_STAGE: f64 = 1e-3;
 
@@ -349,7 +352,7 @@ fn threshold_and_saddle<O, P, F, S>(
     eval: &mut F,
     vs: &VerifySettings,
     saddle: impl Fn(&Bisection<O, P>) -> Result<S>,
-) -> Result<(Bisection<O, P>, Option<Result<S>>)>
+) -> Result<ThresholdSaddle<O, P, S>>
 where
     O: PartialEq + std::fmt::Debug,
     F: FnMut(f64) -> Result<(O, P)>,
