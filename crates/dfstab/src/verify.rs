@@ -735,24 +735,10 @@ pub struct LoopVerifyRow {
     pub stability_agrees: Option<bool>,
 }
 
-/// A threshold of a general loop found by [`bisect_loop_threshold`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct LoopThreshold {
-    /// Largest factor with the outcome of the lower end.
-    pub lower: f64,
-    /// Smallest factor with the outcome of the upper end.
-    pub upper: f64,
-    /// Outcome below the threshold.
-    pub below: Outcome,
-    /// Outcome above it.
-    pub above: Outcome,
-    /// Runs made.
-    pub runs: usize,
-    /// Section crossings of the run at [`Self::lower`].
-    pub lower_crossings: Vec<LoopCrossing>,
-    /// Section crossings of the run at [`Self::upper`].
-    pub upper_crossings: Vec<LoopCrossing>,
-}
+/// A threshold of a general loop found by [`bisect_loop_threshold`]: the final bracket, its
+/// outcomes, and (as [`Bisection::at_lower`], [`Bisection::at_upper`]) the section crossings of
+/// the runs at its two ends.
+pub type LoopThreshold = Bisection<Outcome, Vec<LoopCrossing>>;
 
 /// Bisection on a factor `k` in `[lo, hi]` of the start `start(k)` of runs of `tl` (length
 /// `t_end`) for the `k` at which the outcome changes: the general loop's
@@ -783,7 +769,7 @@ where
     let mut eval = loop_threshold_eval(tl, start, t_end, sim);
     let mut b = Bisection::start("bisect_loop_threshold", &mut eval, lo, hi)?;
     b.refine(&mut eval, rel_tol, max_runs)?;
-    Ok(LoopThreshold::from(b))
+    Ok(b)
 }
 
 /// The evaluation of a general loop's threshold bisection: the run of `tl` from `start(k)`, its
@@ -800,20 +786,6 @@ where
     move |k| {
         let s = crate::time::sim::simulate(tl, &start(k)?, t_end, sim)?;
         Ok((s.result.outcome, s.crossings))
-    }
-}
-
-impl From<Bisection<Outcome, Vec<LoopCrossing>>> for LoopThreshold {
-    fn from(b: Bisection<Outcome, Vec<LoopCrossing>>) -> Self {
-        Self {
-            lower: b.lower,
-            upper: b.upper,
-            below: b.below,
-            above: b.above,
-            runs: b.runs,
-            lower_crossings: b.at_lower,
-            upper_crossings: b.at_upper,
-        }
     }
 }
 

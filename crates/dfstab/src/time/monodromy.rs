@@ -15,7 +15,7 @@
 //! - **Smooth nonlinear modes** (`u = sin(beta)` with the engine free, the sine element): the
 //!   sixth-order Magnus step of Blanes, Casas & Ros on each dense-output step (and sub-steps of
 //!   at most [`MAGNUS_STEP`] s), with `J` at the three Gauss–Legendre nodes taken on the
-//!   interpolant and `Phi <- exp(Omega) Phi` (`Omega` in [`magnus6`]). It is exact when `J` is
+//!   interpolant and `Phi <- exp(Omega) Phi` (`Omega` as in `magnus6`). It is exact when `J` is
 //!   constant and of order `h^7` per step otherwise.
 //!
 //! At an event with surface `h(y) = 0` (gradient `n`), reset `y+ = R(y-)` (Jacobian `R_y`),
@@ -100,7 +100,7 @@ use crate::ode::DenseStep;
 use crate::statics::StaticNonlinearity;
 use crate::time::element::{ElementMode, Model};
 
-/// Largest Magnus sub-step in the smooth nonlinear modes, s (sixth order, [`magnus6`]).
+/// Largest Magnus sub-step in the smooth nonlinear modes, s (the sixth-order step of the module docs).
 ///
 /// Measured on the 40 exact curves of `dfstab report --exact` against a fourth-order run with
 /// 0.01 s sub-steps (whose own error is about 1e-9 in the gain): every flip and Neimark–Sacker
