@@ -365,7 +365,7 @@ fn checkpoints(r: &Results, o: &mut String) {
          an unstable one is bracketed by bisection on the start amplitude (runs of 200 s, relative \
          width 1 %), whose threshold should lie near the predicted σ; the saddle cycle between the \
          runs on either side is then found exactly (Newton on the Poincaré return map, \
-         dfstab::orbit; where it is not, the bisection goes on in stages towards 1e-9 and it is \
+         dfstab::orbit; where it is not, the bisection goes on in stages towards 1e-8 and it is \
          tried again), which is the simulated σ, ω of that row. Every \
          row also gives the exact periodic orbit of its simulated motion with the largest |Floquet \
          multiplier| ρ (stable when ρ &lt; 1): where a stable prediction oscillates without settling, \

@@ -18,7 +18,7 @@
 //! for the unstable row it is the saddle cycle measured at the threshold (bisection on the start
 //! amplitude on the linearised cycle, `threshold_err = threshold / sigma_pred - 1`, and the saddle
 //! found exactly between the runs either side, [`crate::orbit`], the bisection continued in stages
-//! towards 1e-9 while it is not). The last
+//! towards 1e-8 while it is not). The last
 //! columns are the exact periodic orbit of each row's motion and its largest Floquet multiplier
 //! `rho` (stable when `rho < 1`):
 //!
@@ -125,7 +125,8 @@ pub struct VerifySettings {
     /// Unstable predictions with `find_orbits`: the saddle is looked for between the runs on
     /// either side of the threshold once the bisection reaches `bisection_tol`; while it is not
     /// found, the bisection goes on in stages of 1e-3 down to this relative width (at most 40 more
-    /// runs than `max_runs`), trying again after each (default 1e-9).
+    /// runs than `max_runs`), trying again after each (default 1e-8: along figures 12-13 no
+    /// saddle missed at 1e-8 was found by going on to 1e-9).
     pub saddle_bisection_tol: f64,
     /// Settings of that search.
     pub orbit: OrbitSettings,
@@ -139,7 +140,7 @@ impl Default for VerifySettings {
             bisection_tol: 1e-3,
             max_runs: 30,
             find_orbits: true,
-            saddle_bisection_tol: 1e-9,
+            saddle_bisection_tol: 1e-8,
             orbit: OrbitSettings::default(),
         }
     }
