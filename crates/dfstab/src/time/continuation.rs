@@ -394,26 +394,51 @@ struct Pt<P> {
     config: [usize; 3],
 }
 
-/// Newton on `F = 0`, `tau^T (z - zp) = 0` from `zp`.
+/// Newton on `F = 0`, `tau^T (z - zp) = 0` from `zp`, for at most `max_iter` iterations.
 fn correct<Q: Problem>(
     pr: &Q,
     zp: &DVector<f64>,
     tau: &DVector<f64>,
 ) -> Result<(DVector<f64>, Eval<Q::Data>, usize)> {
+    correct_with(pr, zp, tau, false)
+}
+
+/// [`correct`], giving up early when `stop_on_stall` and the corrector has [`stalled`]: for a
+/// continuation step, which is then retried with half the step (a closer predictor). Locating a
+/// bifurcation keeps every iteration: next to a branch point `DF` is nearly singular and Newton
+/// converges only linearly.
+fn correct_with<Q: Problem>(
+    pr: &Q,
+    zp: &DVector<f64>,
+    tau: &DVector<f64>,
+    stop_on_stall: bool,
+) -> Result<(DVector<f64>, Eval<Q::Data>, usize)> {
     let k = pr.k();
     let s = pr.settings();
     let mut z = zp.clone();
-    for it in 0..=s.orbit.max_iter {
+    let mut resids: Vec<f64> = Vec::new();
+    let why = loop {
+        let it = resids.len();
         let ev = pr.eval(&z)?;
         if !ev.resid.is_finite() {
-            break;
+            break "a residual that is not finite".to_string();
         }
         if ev.resid <= s.orbit.tol {
             return Ok((z, ev, it));
         }
         if it == s.orbit.max_iter {
-            break;
+            break format!(
+                "no convergence within {} iterations (scaled residual {:.1e})",
+                s.orbit.max_iter, ev.resid
+            );
         }
+        if stop_on_stall && stalled(&resids, ev.resid) {
+            break format!(
+                "stalled at scaled residual {:.1e} after {it} iterations",
+                ev.resid
+            );
+        }
+        resids.push(ev.resid);
         let mut a = DMatrix::zeros(k + 1, k + 1);
         a.view_mut((0, 0), (k, k + 1)).copy_from(&ev.jf);
         a.view_mut((k, 0), (1, k + 1)).copy_from(&tau.transpose());
@@ -421,17 +446,30 @@ fn correct<Q: Problem>(
         rhs.rows_mut(0, k).copy_from(&(-&ev.f));
         rhs[k] = -tau.dot(&(&z - zp));
         let Some(dz) = a.lu().solve(&rhs) else {
-            break;
+            break "a singular extended Jacobian".to_string();
         };
         if !dz.iter().all(|x| x.is_finite()) || dz.amax() > 0.5 {
-            break;
+            break format!(
+                "a Newton step of {:.2} (scaled) after {it} iterations",
+                dz.amax()
+            );
         }
         z += dz;
-    }
+    };
     Err(Error::NoConvergence {
         solver: "orbit continuation corrector",
-        detail: format!("no convergence within {} iterations", s.orbit.max_iter),
+        detail: why,
     })
+}
+
+/// Whether a corrector whose earlier residuals were `prev` has stalled at `resid`: after three
+/// iterations it has not halved the least of the last three residuals. Newton with the exact
+/// Jacobian converges quadratically on a smooth stretch; a corrector that cycles, stagnates or
+/// creeps (at a corner of the piecewise-smooth map) would otherwise spend every iteration of
+/// `max_iter` before the step is halved anyway.
+fn stalled(prev: &[f64], resid: f64) -> bool {
+    let n = prev.len();
+    n >= 3 && resid > 0.5 * prev[n - 3..].iter().fold(f64::INFINITY, |m, &r| m.min(r))
 }
 
 /// The unit tangent at a point with `[D_y F, D_p F] = jf`, oriented along `prev`.
@@ -498,7 +536,7 @@ fn trace_from<Q: Problem>(pr: &Q, first: Pt<Q::Point>) -> Result<Continuation<Q:
             detail: "empty branch".into(),
         })?;
         let zp = &cur.z + &cur.tau * ds;
-        let next = correct(pr, &zp, &cur.tau)
+        let next = correct_with(pr, &zp, &cur.tau, true)
             .and_then(|(z, ev, it)| make(pr, z, ev, &cur.tau).map(|p| (p, it)));
         match next {
             // A sharper turn is accepted at small steps: a corner of a piecewise-smooth branch.
@@ -1752,4 +1790,31 @@ fn doubled_n<const N: usize>(
         let gap = return_gap(&two, &first.z).unwrap_or(0.0);
         (gap <= 1e-6).then_some("the corrector returned to the period-one orbit")
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::stalled;
+
+    /// The residual histories of the report's exact curves: quadratic and fast linear
+    /// convergence go on; a corrector cycling between two points, stagnating or creeping by less
+    /// than half over three iterations gives up.
+    #[test]
+    fn a_corrector_stalls_only_without_progress() {
+        let go_on = |h: &[f64]| (1..h.len()).all(|n| !stalled(&h[..n], h[n]));
+        assert!(go_on(&[1e-2, 3e-4, 3e-5, 3e-6, 7e-9, 3e-12]));
+        assert!(go_on(&[4e-3, 5e-5, 7e-5, 2e-5, 5e-7, 1e-11]));
+        assert!(go_on(&[2e-4, 7e-5, 3e-5, 1e-5, 4e-6, 2e-6, 6e-7]));
+        // Cycling, stagnating, creeping: stalled at the fourth residual.
+        for h in [
+            [1e-1, 4e-3, 1e-1, 4e-3],
+            [6e-7, 6e-7, 6e-7, 6e-7],
+            [1e-4, 9e-5, 6e-5, 4e-5],
+        ] {
+            assert!(go_on(&h[..3]), "{h:?}");
+            assert!(stalled(&h[..3], h[3]), "{h:?}");
+        }
+        // Never before three iterations.
+        assert!(!stalled(&[1e-3, 1e-3], 1e-3));
+    }
 }
