@@ -623,11 +623,16 @@ impl<const N: usize> Dop853<N> {
                 t_new = t_end;
             }
             let h = t_new - t;
-            // Stages 1..=11.
-            for s in 1..12 {
-                let ys = advance(&y, h, &combine(&A[s][..s], &k[..s]));
-                k[s] = sys.rhs(t + C[s] * h, &ys);
+            // Stages 1..=11, written out one by one: with constant indices the zero weights of
+            // `A` are known when compiling, so `combine` is straight-line code (the same operations
+            // in the same order as a loop over the stages).
+            macro_rules! stage {
+                ($($s:literal)+) => {$(
+                    let ys = advance(&y, h, &combine(&A[$s][..$s], &k[..$s]));
+                    k[$s] = sys.rhs(t + C[$s] * h, &ys);
+                )+};
             }
+            stage!(1 2 3 4 5 6 7 8 9 10 11);
             let y_new = advance(&y, h, &combine(&A[12][..12], &k[..12]));
             let finite = y_new.iter().all(|v| v.is_finite());
             let f_new = if finite {
@@ -669,10 +674,7 @@ impl<const N: usize> Dop853<N> {
                 self.stats.accepted += 1;
                 self.last_rejected = false;
                 // Dense output: three extra stages.
-                for s in 13..16 {
-                    let ys = advance(&y, h, &combine(&A[s][..s], &k[..s]));
-                    k[s] = sys.rhs(t + C[s] * h, &ys);
-                }
+                stage!(13 14 15);
                 self.stats.rhs_evals += 3;
                 let mut coef = [[0.0; N]; 7];
                 for i in 0..N {
