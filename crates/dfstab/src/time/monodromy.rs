@@ -316,39 +316,40 @@ fn norm<const N: usize>(a: &Vect<N>) -> f64 {
     dot(a, a).sqrt()
 }
 
-/// The active coordinates of a capacity-`N` state: `n` linear states, then `m` element states.
-struct Coords<'a, const N: usize> {
+/// The active coordinates of a capacity-`N` state: `n` linear states, then `m` element states,
+/// as vectors and matrices of capacity `M >= n + m` (see [`return_jacobian`]).
+struct Coords<'a, const N: usize, const M: usize> {
     model: &'a Model<N>,
     k: usize,
 }
 
-impl<'a, const N: usize> Coords<'a, N> {
+impl<'a, const N: usize, const M: usize> Coords<'a, N, M> {
     fn new(model: &'a Model<N>) -> Self {
         Self {
             model,
             k: model.n + model.m,
         }
     }
-    fn vec(&self, y: &[f64; N]) -> Vect<N> {
-        let mut v = [0.0; N];
+    fn vec(&self, y: &[f64; N]) -> Vect<M> {
+        let mut v = [0.0; M];
         for (d, i) in v.iter_mut().zip(self.model.active()) {
             *d = y[i];
         }
         v
     }
     /// `-C` in the active coordinates (the gradient of `e`).
-    fn grad_e(&self) -> Vect<N> {
-        let mut g = [0.0; N];
+    fn grad_e(&self) -> Vect<M> {
+        let mut g = [0.0; M];
         for (gi, ci) in g.iter_mut().zip(&self.model.c) {
             *gi = -ci;
         }
         g
     }
     /// The gradient of `e' = -C A x - C B u` in `mode`.
-    fn grad_edot(&self, mode: ElementMode, y: &[f64; N]) -> Vect<N> {
+    fn grad_edot(&self, mode: ElementMode, y: &[f64; N]) -> Vect<M> {
         let m = self.model;
         let (ue, us) = output_partials(m, mode, y);
-        let mut g = [0.0; N];
+        let mut g = [0.0; M];
         for ((gi, ca), c) in g.iter_mut().zip(&m.ca).zip(&m.c) {
             *gi = ca - m.cb * ue * c;
         }
@@ -409,7 +410,11 @@ fn affine<const N: usize>(m: &Model<N>, mode: ElementMode) -> bool {
 }
 
 /// The Jacobian of the vector field of `mode` at `y`, in the active coordinates.
-fn jacobian<const N: usize>(m: &Model<N>, mode: ElementMode, y: &[f64; N]) -> Mat<N> {
+fn jacobian<const N: usize, const M: usize>(
+    m: &Model<N>,
+    mode: ElementMode,
+    y: &[f64; N],
+) -> Mat<M> {
     let (n, k) = (m.n, m.n + m.m);
     let mut j = Mat::zeros(k);
     let (ue, us) = output_partials(m, mode, y);
@@ -423,7 +428,7 @@ fn jacobian<const N: usize>(m: &Model<N>, mode: ElementMode, y: &[f64; N]) -> Ma
         }
     }
     // The gradient of e' in this mode (row vector over x and s).
-    let edot = |j: &mut Mat<N>, row: usize, scale: f64| {
+    let edot = |j: &mut Mat<M>, row: usize, scale: f64| {
         for c in 0..n {
             j.set(row, c, scale * (m.ca[c] - m.cb * ue * m.c[c]));
         }
@@ -454,24 +459,24 @@ fn jacobian<const N: usize>(m: &Model<N>, mode: ElementMode, y: &[f64; N]) -> Ma
 
 /// The surface normal and reset Jacobian of the event from `from` to `to` at `y-`, or `None`
 /// when the two fields agree there (the saltation matrix is `I`).
-fn event<const N: usize>(
-    c: &Coords<N>,
+fn event<const N: usize, const M: usize>(
+    c: &Coords<N, M>,
     from: ElementMode,
     to: ElementMode,
     ym: &[f64; N],
-) -> Option<(Vect<N>, Mat<N>)> {
-    use ElementMode as M;
+) -> Option<(Vect<M>, Mat<M>)> {
+    use ElementMode as Em;
     let m = c.model;
     let (n, k) = (m.n, c.k);
     let id = Mat::identity(k);
     match m.element {
         Element::Engine { .. } => match (from, to) {
-            (M::Engine(Mode::Free), M::Engine(_)) => {
+            (Em::Engine(Mode::Free), Em::Engine(_)) => {
                 if ym[N - 1] == 0.0 {
                     // A dwell from rest (the drive turned outward): the fields agree.
                     return None;
                 }
-                let mut nv = [0.0; N];
+                let mut nv = [0.0; M];
                 nv[n] = 1.0;
                 let mut r = id;
                 r.set(n, n, 0.0);
@@ -490,7 +495,7 @@ fn event<const N: usize>(
                 Some((c.grad_e(), r))
             }
             StaticNonlinearity::Backlash { slope, .. } => match from {
-                M::EngagedUp | M::EngagedDown => {
+                Em::EngagedUp | Em::EngagedDown => {
                     let mut r = id;
                     r.set(n, n, 0.0);
                     for q in 0..n {
@@ -510,7 +515,7 @@ fn event<const N: usize>(
             StaticNonlinearity::Sine => None,
         },
         Element::RateLimit { .. } => match from {
-            M::Tracking => {
+            Em::Tracking => {
                 let mut r = id;
                 r.set(n, n, 0.0);
                 for q in 0..n {
@@ -737,8 +742,8 @@ pub(crate) fn expm<const N: usize>(a: &Mat<N>) -> Mat<N> {
 /// Diagonal similarity scales `d` of the active coordinates: the largest magnitude of each over
 /// the recorded run, rounded to a power of two (so that scaling by them is exact), 1 for a
 /// coordinate that stays 0.
-fn balance<const N: usize>(model: &Model<N>, pieces: &[Rec<N>]) -> Vect<N> {
-    let mut d = [0.0f64; N];
+fn balance<const N: usize, const M: usize>(model: &Model<N>, pieces: &[Rec<N>]) -> Vect<M> {
+    let mut d = [0.0f64; M];
     for p in pieces {
         for (dj, i) in d.iter_mut().zip(model.active()) {
             *dj = dj.max(p.step.y0[i].abs()).max(p.step.y1[i].abs());
@@ -791,17 +796,36 @@ impl<const N: usize> Balance<N> {
 /// The exact derivative of the return map over the recorded `pieces` of a run from their first
 /// start to the section crossing at time `t` (state `end` there), in the active coordinates
 /// (`n + m` square; see the module docs).
+///
+/// The matrices are held at the smallest capacity of 5, 8 or `N` that has the `n + m` active
+/// coordinates, not at the state's capacity `N`: the paper's loop (`n + m = 5` in a capacity-8
+/// state) then multiplies 5-entry columns and copies 25-entry matrices instead of 64. The entries
+/// beyond the active block are zero at every capacity, so the result is the same to the bit.
 pub(crate) fn return_jacobian<const N: usize>(
     model: &Model<N>,
     pieces: &[Rec<N>],
     t: f64,
     end: &[f64; N],
 ) -> Result<DMatrix<f64>> {
-    let c = Coords::new(model);
+    match model.n + model.m {
+        k if k <= 5 && N > 5 => return_jacobian_in::<N, 5>(model, pieces, t, end),
+        k if k <= 8 && N > 8 => return_jacobian_in::<N, 8>(model, pieces, t, end),
+        _ => return_jacobian_in::<N, N>(model, pieces, t, end),
+    }
+}
+
+/// [`return_jacobian`] with matrices of capacity `M >= n + m`.
+fn return_jacobian_in<const N: usize, const M: usize>(
+    model: &Model<N>,
+    pieces: &[Rec<N>],
+    t: f64,
+    end: &[f64; N],
+) -> Result<DMatrix<f64>> {
+    let c = Coords::<N, M>::new(model);
     let k = c.k;
     let n = model.n;
-    let mut phi = Mat::<N>::identity(k);
-    let bal = Balance::new(&balance(model, pieces), k);
+    let mut phi = Mat::<M>::identity(k);
+    let bal = Balance::new(&balance::<N, M>(model, pieces), k);
     let Some(first) = pieces.first() else {
         return Err(Error::Numerical {
             what: "exact monodromy",
@@ -819,8 +843,8 @@ pub(crate) fn return_jacobian<const N: usize>(
     }
     // Time accumulated in the current affine mode, not yet applied.
     let mut pending = 0.0;
-    let mut pending_j: Option<Mat<N>> = None;
-    let flush = |phi: &mut Mat<N>, pending: &mut f64, pj: &mut Option<Mat<N>>| {
+    let mut pending_j: Option<Mat<M>> = None;
+    let flush = |phi: &mut Mat<M>, pending: &mut f64, pj: &mut Option<Mat<M>>| {
         if let Some(j) = pj.take() {
             if *pending > 0.0 {
                 *phi = bal.expm(&j.scaled(*pending)).mul(phi);
@@ -829,7 +853,7 @@ pub(crate) fn return_jacobian<const N: usize>(
         *pending = 0.0;
     };
     // The last event: (time, n, n^T f-, n^T Phi before it).
-    let mut last_event: Option<(f64, f64, Vect<N>)> = None;
+    let mut last_event: Option<(f64, f64, Vect<M>)> = None;
     let mut prev: Option<&Rec<N>> = None;
     for p in pieces {
         if p.t0 >= t {
@@ -902,8 +926,83 @@ pub(crate) fn return_jacobian<const N: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::{expm, magnus6, Mat};
+    use super::{expm, magnus6, return_jacobian_in, Mat, Rec};
+    use crate::time::element::{Model, Runner};
+    use crate::time::TimeLoop;
     use nalgebra::DMatrix;
+
+    /// The capacity of the monodromy's matrices does not change a bit of the result: the
+    /// paper's engine loop (5 active coordinates in a capacity-8 state, 10 s with stop events at
+    /// `beta_l = 45`) and a 3-state saturation loop, at matrix capacities 5, 6 and 8.
+    #[test]
+    fn matrix_capacity_leaves_every_bit() {
+        fn pieces<const N: usize>(model: &Model<N>, y0: [f64; N], t_end: f64) -> Vec<Rec<N>> {
+            let mut r = Runner::new(model, 0.0, y0, Default::default()).unwrap();
+            let mut recs = Vec::new();
+            r.run(t_end, |seg| {
+                recs.push(Rec {
+                    t0: seg.t0,
+                    t1: seg.t1,
+                    mode: seg.mode,
+                    step: *seg.step,
+                });
+                crate::hybrid::Control::Continue
+            })
+            .unwrap();
+            recs
+        }
+        fn check<const N: usize>(lp: &TimeLoop, y0: &[f64], events: bool) {
+            let model = Model::<N>::new(lp);
+            let recs = pieces(&model, model.pack(y0), 10.0);
+            if events {
+                assert!(recs.windows(2).any(|w| w[0].mode != w[1].mode), "no event");
+            }
+            let last = recs.last().unwrap();
+            let (t, end) = (last.t1, last.step.y1);
+            let m8 = return_jacobian_in::<N, 8>(&model, &recs, t, &end).unwrap();
+            for m in [
+                return_jacobian_in::<N, 5>(&model, &recs, t, &end).unwrap(),
+                return_jacobian_in::<N, 6>(&model, &recs, t, &end).unwrap(),
+            ] {
+                assert_eq!(m.shape(), m8.shape());
+                for (a, b) in m.iter().zip(m8.iter()) {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{a:e} vs {b:e}");
+                }
+            }
+            assert!(m8.iter().all(|x| x.is_finite()) && m8.norm() > 0.0);
+        }
+        let paper = crate::loopfile::LoopSpec::Vehicle {
+            plant: crate::plant::VehicleLoop::rigid(crate::vehicle::Vehicle::max_q()),
+            a0: 20.0,
+            a1: 35.0,
+            xi: 0.4,
+            wn: 2.0,
+            beta_limit_deg: 45.0,
+        }
+        .build()
+        .unwrap()
+        .time_loop()
+        .unwrap();
+        assert_eq!(paper.order() + paper.element_states(), 5);
+        // The engine just short of the 45-degree stop and swinging onto it.
+        check::<8>(&paper, &[0.0, 0.0, 0.0, 0.78, 1.0], true);
+        let tf = crate::tf::Tf::new(
+            crate::poly::Poly::new(vec![10.0]),
+            crate::poly::Poly::new(vec![0.0, 2.0, 3.0, 1.0]),
+        )
+        .unwrap();
+        let sat = TimeLoop::new(
+            crate::lti::StateSpace::from_tf(&tf).unwrap(),
+            crate::nonlinearity::Element::Static {
+                element: crate::statics::StaticNonlinearity::Saturation {
+                    slope: 1.0,
+                    breakpoint: 1.0,
+                },
+            },
+        )
+        .unwrap();
+        check::<8>(&sat, &[3.0, 0.0, 0.0], true);
+    }
 
     /// The matrix exponential by scaling and squaring of a Taylor polynomial of degree 16
     /// (`|A| / 2^s <= 1/2`: truncation below `1e-19` relative): the slow, obvious form that
