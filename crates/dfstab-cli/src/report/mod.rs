@@ -289,13 +289,35 @@ pub fn write_loop(
 
 /// Writes every file of the report into the staging folder `dir`, `index.html` last; the
 /// caller swaps it in ([`StagedDir::commit`]). Returns the path `index.html` will have.
+///
+/// The figures' files are written in parallel, and `results.json` and `index.html` are put
+/// together meanwhile (each file is still synced before the folder is swapped in).
 pub fn write(dir: &StagedDir, results: &Results, rendered: &[Rendered]) -> anyhow::Result<PathBuf> {
+    use rayon::prelude::*;
     let files = figure_files(rendered);
-    for (r, f) in rendered.iter().zip(&files) {
-        dir.write(&f.svg, r.svg.as_bytes())?;
-        dir.write(&f.png, &r.png)?;
-        dir.write(&f.csv, r.csv.as_bytes())?;
-    }
+    let doc = ResultsDoc {
+        results,
+        figures: files.clone(),
+    };
+    let (written, (json, html)) = rayon::join(
+        || {
+            rendered
+                .par_iter()
+                .zip(&files)
+                .try_for_each(|(r, f)| -> anyhow::Result<()> {
+                    dir.write(&f.svg, r.svg.as_bytes())?;
+                    dir.write(&f.png, &r.png)?;
+                    dir.write(&f.csv, r.csv.as_bytes())
+                })
+        },
+        || {
+            rayon::join(
+                || crate::common::to_json(&doc),
+                || crate::report_html::page(results, rendered),
+            )
+        },
+    );
+    written?;
     if let Some(rows) = checkpoint_table(results) {
         dir.write(
             "checkpoints.csv",
@@ -308,12 +330,7 @@ pub fn write(dir: &StagedDir, results: &Results, rendered: &[Rendered]) -> anyho
             crate::common::to_csv(&VERDICT_HEADER, &rows)?.as_bytes(),
         )?;
     }
-    let doc = ResultsDoc {
-        results,
-        figures: files,
-    };
-    dir.write("results.json", crate::common::to_json(&doc)?.as_bytes())?;
-    let html = crate::report_html::page(results, rendered);
+    dir.write("results.json", json?.as_bytes())?;
     dir.write("index.html", html.as_bytes())?;
     Ok(dir.target_path().join("index.html"))
 }
