@@ -20,6 +20,13 @@
 //! merge of the speed work with the period-doubling continuation: exact orbit 0.798 ms (beta_l 45,
 //! estimate 0.775-0.823 ms) and 0.929 ms (beta_l 90, 0.899-0.966 ms); branch of 200 points 98.0 ms
 //! (96.9-99.4 ms). All three targets met.
+//!
+//! Session 7 (sixth-order Magnus steps of 0.05 s; the stalled-corrector rule): exact orbit 1.048 ms
+//! (beta_l 45, estimate 1.044-1.051 ms; over the 1 ms target) and 0.744 ms (beta_l 90). Then with
+//! the monodromy's matrices at the capacity of the active coordinates (5 instead of 8 for this
+//! loop; bit-identical): **0.561 ms** (beta_l 45, 0.543-0.584 ms) and **0.632 ms** (beta_l 90,
+//! 0.608-0.662 ms); branch of 200 points **109.0 ms** (92.4-133.9 ms; the machine's speed varied by
+//! a third between runs). All three targets met.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

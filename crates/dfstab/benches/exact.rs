@@ -27,6 +27,14 @@
 //! (`/usr/bin/time`, three runs): 10.28, 10.47 and 10.84 s wall, 19.9-21.0 s CPU (both cores
 //! busy to the end: the 40 exact curves finish at 9.65-10.20 s, the simulation checkpoints at
 //! 4.6-5.0 s, the drawing and files take 0.6 s): just above the 10 s target, not met.
+//!
+//! Session 7, after the sixth-order Magnus step, the stalled-corrector rule and the monodromy's
+//! matrices at the capacity of the active coordinates: the 20 figure-12 curves **3.123 s** (10
+//! samples, estimate 2.922-3.351 s); the exact part of `report --exact` **5.536 s** (5.407-5.678
+//! s). The whole `dfstab report --exact` (`/usr/bin/time`, five runs in a row): 7.95, 8.29, 8.76,
+//! 8.80 and 9.26 s wall (median 8.76 s), 15.3-17.9 s CPU: under the 10 s target. This machine's
+//! speed varies by a third from one minute to the next (the same binary's plain report took
+//! 2.4 s and, half an hour later, 4.2 s), so compare figures taken back to back only.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

@@ -4,6 +4,10 @@
 //! Recorded medians (2 shared cores, load average 4-5): `beta_l` 90 deg 3.48 ms, 45 deg 3.34 ms
 //! (about 2700 and 2450 accepted steps). Target: under 5 ms. CPU time per run measured without
 //! contention (user time over 800 runs): 2.35 ms.
+//!
+//! Session 7, with the Runge-Kutta stages written out one by one (bit-identical): 2.977 ms
+//! (`beta_l` 90, estimate 2.926-3.039 ms; 3.100 ms just before the change, back to back) and
+//! 2.654 ms (45 deg).
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 

@@ -8,6 +8,11 @@
 //! Recorded median (2 cores, load average about 2): 1.10 s (10 samples, estimate 1.09-1.11 s),
 //! 150 points (141 before the jump-band branches were searched by default); before the saddle and
 //! orbit searches were added it was 0.73 s.
+//!
+//! Session 7 (the saddle search staged from the 1e-2 bracket in steps of 1e-3 down to 1e-8; the
+//! machine's speed varied by a third from one minute to the next): 1.196 s (10 samples, estimate
+//! 1.149-1.250 s). The bisection the paragraph above describes went on to 1e-9 for every
+//! threshold; it now stops as soon as the saddle is found.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
