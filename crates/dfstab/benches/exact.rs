@@ -32,7 +32,8 @@
 //! matrices at the capacity of the active coordinates: the 20 figure-12 curves **3.123 s** (10
 //! samples, estimate 2.922-3.351 s); the exact part of `report --exact` **5.536 s** (5.407-5.678
 //! s). The whole `dfstab report --exact` (`/usr/bin/time`, five runs in a row): 7.95, 8.29, 8.76,
-//! 8.80 and 9.26 s wall (median 8.76 s), 15.3-17.9 s CPU: under the 10 s target. This machine's
+//! 8.80 and 9.26 s wall (median 8.76 s), 15.3-17.9 s CPU; forty minutes later, five more:
+//! 6.99-7.53 s (median 7.26 s, 13.5-14.6 s CPU): under the 10 s target. This machine's
 //! speed varies by a third from one minute to the next (the same binary's plain report took
 //! 2.4 s and, half an hour later, 4.2 s), so compare figures taken back to back only.
 

@@ -19,6 +19,16 @@
 //! `loop12_harmonic_balance_one_gain` 0.65 / 0.45 ms old, 0.60 / 0.77 ms new (untouched code:
 //! the spread is the load); `loop12_exact_orbit_from_its_point` 10.2 / 9.7 ms old, 9.0 / 7.7 ms
 //! new.
+//!
+//! Session 7, measured (not extrapolated) in a fast spell of the machine, when the report bench
+//! ran at 2.30 s (`--warm-up-time 2 --measurement-time 6`): `loop12_stable_a1_intervals` 20.0 us,
+//! `loop12_harmonic_balance_one_gain` 0.774 ms, `loop12_simulate_300s` **27.45 ms**,
+//! `loop12_exact_orbit_from_its_point` 6.15 ms. Eight alternating runs of the binaries with and
+//! without session 7's written-out Runge-Kutta stages gave 27.0-27.5 and 26.5-28.4 ms: the same.
+//! **The 300 s simulation misses its 20 ms target**: the 13-18 ms above was inferred from
+//! ratios, never measured on a quiet machine. About 2.4 us a step (11 123 steps): DOP853's stage
+//! sums 41 %, the right-hand side (`A x` over 12 padded columns of 16) 33 %, the observers (tracks,
+//! fundamentals, section crossings) 15 %.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};

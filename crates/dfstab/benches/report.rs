@@ -12,6 +12,20 @@
 //! checkpoints (249 runs from predicted cycles, basin bisections, saddles and the
 //! finite-difference Floquet multipliers of [`dfstab::orbit`]) end at 3.30 s and are the critical
 //! path; the 40 figures are drawn in 0.06 s and the files written in 0.09 s after that.
+//!
+//! Session 7 (the staged saddle search of session 6; this machine's speed varied by a third from
+//! one minute to the next, so only figures taken back to back compare): **2.300 s** (10 samples,
+//! estimate 2.192-2.423 s) in a fast spell; 2.848 s and 3.414 s in two slower ones the same
+//! morning. `dfstab report` itself (`/usr/bin/time`, nine runs in a row): 2.50-2.89 s wall, median
+//! 2.66 s (4.8-5.6 s CPU), and 2.31-2.69 s in five more: under the 3 s target. Where the time goes
+//! (`--timings`): figures 12-13 done at 0.92 s, figure 5 at 1.07 s, figure 11 at 1.24 s, the
+//! simulation checkpoints at 2.63 s (still the critical path), the figures drawn by 2.77 s, the
+//! files at 2.90 s. By CPU (perf): the checkpoints 48 % (their threshold bisections 22 %, the
+//! saddles' and orbits' Newton with finite-difference Jacobians 12 %), the describing-function
+//! boundaries 16 %, figure 5 12 %, drawing 4 % (PNG deflate at level 1 now); `sin` of the engine
+//! coupling alone is 15 %. The 1.5 s aim needs about a third less CPU: the checkpoints' orbits on
+//! the exact monodromy (their multipliers would move by about 1e-4, so the digest is re-blessed)
+//! and fewer bisection runs.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

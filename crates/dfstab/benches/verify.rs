@@ -11,8 +11,8 @@
 //!
 //! Session 7 (the saddle search staged from the 1e-2 bracket in steps of 1e-3 down to 1e-8; the
 //! machine's speed varied by a third from one minute to the next): 1.196 s (10 samples, estimate
-//! 1.149-1.250 s). The bisection the paragraph above describes went on to 1e-9 for every
-//! threshold; it now stops as soon as the saddle is found.
+//! 1.149-1.250 s), against 1.788 s at the head of session 5. The bisection the paragraph above
+//! describes went on to 1e-9 for every threshold; it now stops as soon as the saddle is found.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
