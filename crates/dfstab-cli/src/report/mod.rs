@@ -271,45 +271,46 @@ pub fn write_loop(
     rep: &dfstab::loop_report::LoopReport,
     rendered: &[Rendered],
 ) -> anyhow::Result<PathBuf> {
-    let files = figure_files(rendered);
-    for (r, f) in rendered.iter().zip(&files) {
-        dir.write(&f.svg, r.svg.as_bytes())?;
-        dir.write(&f.png, &r.png)?;
-        dir.write(&f.csv, r.csv.as_bytes())?;
-    }
     let doc = LoopResultsDoc {
         results: rep,
-        figures: files,
+        figures: figure_files(rendered),
     };
+    write_figures(dir, rendered, &doc.figures)?;
     dir.write("results.json", crate::common::to_json(&doc)?.as_bytes())?;
     let html = crate::report_html::loop_page(rep, rendered);
     dir.write("index.html", html.as_bytes())?;
     Ok(dir.target_path().join("index.html"))
 }
 
+/// Writes the SVG, PNG and CSV file of every figure into the staging folder, in parallel.
+fn write_figures(
+    dir: &StagedDir,
+    rendered: &[Rendered],
+    files: &[FigureFiles],
+) -> anyhow::Result<()> {
+    use rayon::prelude::*;
+    rendered
+        .par_iter()
+        .zip(files)
+        .try_for_each(|(r, f)| -> anyhow::Result<()> {
+            dir.write(&f.svg, r.svg.as_bytes())?;
+            dir.write(&f.png, &r.png)?;
+            dir.write(&f.csv, r.csv.as_bytes())
+        })
+}
+
 /// Writes every file of the report into the staging folder `dir`, `index.html` last; the
 /// caller swaps it in ([`StagedDir::commit`]). Returns the path `index.html` will have.
 ///
-/// The figures' files are written in parallel, and `results.json` and `index.html` are put
-/// together meanwhile (each file is still synced before the folder is swapped in).
+/// `results.json` and `index.html` are put together while the figures' files are written (each
+/// file is still synced before the folder is swapped in).
 pub fn write(dir: &StagedDir, results: &Results, rendered: &[Rendered]) -> anyhow::Result<PathBuf> {
-    use rayon::prelude::*;
-    let files = figure_files(rendered);
     let doc = ResultsDoc {
         results,
-        figures: files.clone(),
+        figures: figure_files(rendered),
     };
     let (written, (json, html)) = rayon::join(
-        || {
-            rendered
-                .par_iter()
-                .zip(&files)
-                .try_for_each(|(r, f)| -> anyhow::Result<()> {
-                    dir.write(&f.svg, r.svg.as_bytes())?;
-                    dir.write(&f.png, &r.png)?;
-                    dir.write(&f.csv, r.csv.as_bytes())
-                })
-        },
+        || write_figures(dir, rendered, &doc.figures),
         || {
             rayon::join(
                 || crate::common::to_json(&doc),

@@ -927,6 +927,11 @@ fn return_jacobian_in<const N: usize, const M: usize>(
 #[cfg(test)]
 mod tests {
     use super::{expm, magnus6, return_jacobian_in, Mat, Rec};
+    use crate::feedback::Loop;
+    use crate::nonlinearity::Element;
+    use crate::poly::Poly;
+    use crate::statics::StaticNonlinearity;
+    use crate::tf::Tf;
     use crate::time::element::{Model, Runner};
     use crate::time::TimeLoop;
     use nalgebra::DMatrix;
@@ -951,12 +956,10 @@ mod tests {
             .unwrap();
             recs
         }
-        fn check<const N: usize>(lp: &TimeLoop, y0: &[f64], events: bool) {
+        fn check<const N: usize>(lp: &TimeLoop, y0: &[f64]) {
             let model = Model::<N>::new(lp);
             let recs = pieces(&model, model.pack(y0), 10.0);
-            if events {
-                assert!(recs.windows(2).any(|w| w[0].mode != w[1].mode), "no event");
-            }
+            assert!(recs.windows(2).any(|w| w[0].mode != w[1].mode), "no event");
             let last = recs.last().unwrap();
             let (t, end) = (last.t1, last.step.y1);
             let m8 = return_jacobian_in::<N, 8>(&model, &recs, t, &end).unwrap();
@@ -971,37 +974,23 @@ mod tests {
             }
             assert!(m8.iter().all(|x| x.is_finite()) && m8.norm() > 0.0);
         }
-        let paper = crate::loopfile::LoopSpec::Vehicle {
-            plant: crate::plant::VehicleLoop::rigid(crate::vehicle::Vehicle::max_q()),
-            a0: 20.0,
-            a1: 35.0,
-            xi: 0.4,
-            wn: 2.0,
-            beta_limit_deg: 45.0,
-        }
-        .build()
-        .unwrap()
-        .time_loop()
-        .unwrap();
+        let vehicle = crate::vehicle::Vehicle::max_q();
+        let paper = Loop::lester(&vehicle, 20.0, 35.0, 0.4, 2.0, 45.0)
+            .unwrap()
+            .time_loop()
+            .unwrap();
         assert_eq!(paper.order() + paper.element_states(), 5);
         // The engine just short of the 45-degree stop and swinging onto it.
-        check::<8>(&paper, &[0.0, 0.0, 0.0, 0.78, 1.0], true);
-        let tf = crate::tf::Tf::new(
-            crate::poly::Poly::new(vec![10.0]),
-            crate::poly::Poly::new(vec![0.0, 2.0, 3.0, 1.0]),
-        )
-        .unwrap();
-        let sat = TimeLoop::new(
-            crate::lti::StateSpace::from_tf(&tf).unwrap(),
-            crate::nonlinearity::Element::Static {
-                element: crate::statics::StaticNonlinearity::Saturation {
-                    slope: 1.0,
-                    breakpoint: 1.0,
-                },
+        check::<8>(&paper, &[0.0, 0.0, 0.0, 0.78, 1.0]);
+        let tf = Tf::new(Poly::new(vec![10.0]), Poly::new(vec![0.0, 2.0, 3.0, 1.0])).unwrap();
+        let sat = Element::Static {
+            element: StaticNonlinearity::Saturation {
+                slope: 1.0,
+                breakpoint: 1.0,
             },
-        )
-        .unwrap();
-        check::<8>(&sat, &[3.0, 0.0, 0.0], true);
+        };
+        let sat = Loop::siso(&tf, sat, "k", 1.0).unwrap().time_loop().unwrap();
+        check::<8>(&sat, &[3.0, 0.0, 0.0]);
     }
 
     /// The matrix exponential by scaling and squaring of a Taylor polynomial of degree 16
