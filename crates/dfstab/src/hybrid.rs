@@ -229,21 +229,27 @@ impl<S: EngineSystem<N>, const N: usize> OdeSystem<N> for ModeRhs<'_, S> {
     #[inline]
     fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N] {
         let mut dy = [0.0; N];
+        self.rhs_into(t, y, &mut dy);
+        dy
+    }
+
+    #[inline]
+    fn rhs_into(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        *dy = [0.0; N];
         match self.mode {
             Mode::Free => {
-                let bc = self.sys.other_rhs_and_command(t, y, &mut dy);
+                let bc = self.sys.other_rhs_and_command(t, y, dy);
                 let wn = self.sys.wn();
                 dy[S::BETA] = y[S::BETA_DOT];
                 dy[S::BETA_DOT] =
                     wn * wn * (bc - y[S::BETA]) - 2.0 * self.sys.xi() * wn * y[S::BETA_DOT];
             }
             Mode::OnUpperStop | Mode::OnLowerStop => {
-                self.sys.other_rhs(t, y, &mut dy);
+                self.sys.other_rhs(t, y, dy);
                 dy[S::BETA] = 0.0;
                 dy[S::BETA_DOT] = 0.0;
             }
         }
-        dy
     }
 }
 
@@ -425,9 +431,12 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
         let ev_settings = self.settings.events;
         let mut same_time_events = 0usize;
         let mut last_event_t = f64::NEG_INFINITY;
+        // One interpolant, refilled by every step (no copy of a returned one).
+        let mut step = DenseStep::zeroed();
         while self.ode.t() < t_end {
             let rhs = self.rhs();
-            let st = self.ode.step(&rhs, t_end)?;
+            self.ode.step_into(&rhs, t_end, &mut step)?;
+            let st = &step;
             let sys = self.sys;
             // (time, new state, stop, kind of event) if the step is cut.
             let mut cut: Option<(f64, [f64; N], Stop, Cut)> = None;
@@ -442,7 +451,7 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                         None
                     };
                     if let Some(stop) = on_stop {
-                        if leaves_outward::<S, N>(&st, stop, bl, ev_settings.samples) {
+                        if leaves_outward::<S, N>(st, stop, bl, ev_settings.samples) {
                             cut = Some((st.t0, st.y0, stop, Cut::OutwardFromRest));
                         }
                     }
@@ -469,7 +478,7 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                             None
                         } else {
                             locate_first_event(
-                                &st,
+                                st,
                                 &dirs[..stops.len()],
                                 |i, _t, y: &[f64; N]| match stops[i].0 {
                                     Stop::Upper => y[S::BETA] - bl,
@@ -491,7 +500,7 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                         (Direction::Rising, Stop::Lower, 1.0)
                     };
                     let hit = locate_first_event(
-                        &st,
+                        st,
                         &[dir],
                         |_, t, y: &[f64; N]| sys.beta_command(t, y) + sign * bl,
                         &ev_settings,
@@ -509,7 +518,7 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                     t0: st.t0,
                     t1,
                     mode: mode_before,
-                    step: &st,
+                    step: st,
                 })
             } else {
                 Control::Continue

@@ -16,8 +16,8 @@
 //!
 //! Step-size control (all in [`OdeSettings`]): the error of a step is measured in the weighted RMS norm
 //! with weights `atol + rtol * max(|y_old|, |y_new|)`; a step is accepted when that norm is at most 1,
-//! and the next step is scaled by `safety * err^(-1/8)` clamped to `[0.2, 10]` (no growth right after
-//! a rejection). The step never exceeds `h_max`; a step smaller than `h_min` (or than ten units in the
+//! and the next step is scaled by `safety * err^(-1/8)` clamped to `[0.2, max_growth]` (10 by default;
+//! no growth right after a rejection). The step never exceeds `h_max`; a step smaller than `h_min` (or than ten units in the
 //! last place of `t`) is an error, and so is exceeding `max_steps`. Non-finite trial states are
 //! treated as rejected steps.
 //!
@@ -83,6 +83,13 @@ pub struct OdeSettings {
     pub max_steps: usize,
     /// Safety factor of the step-size controller, in `(0, 1)`.
     pub safety: f64,
+    /// Largest factor by which a step may exceed the last accepted one, `> 1` (default 10).
+    #[serde(default = "default_max_growth")]
+    pub max_growth: f64,
+}
+
+fn default_max_growth() -> f64 {
+    10.0
 }
 
 impl Default for OdeSettings {
@@ -95,6 +102,7 @@ impl Default for OdeSettings {
             h_min: 0.0,
             max_steps: 1_000_000,
             safety: 0.9,
+            max_growth: default_max_growth(),
         }
     }
 }
@@ -139,6 +147,13 @@ impl OdeSettings {
         if !(self.safety > 0.0 && self.safety < 1.0) {
             return Err(Error::invalid("safety", self.safety, "must be in (0, 1)"));
         }
+        if !(self.max_growth.is_finite() && self.max_growth > 1.0) {
+            return Err(Error::invalid(
+                "max_growth",
+                self.max_growth,
+                "must be a finite number > 1",
+            ));
+        }
         Ok(())
     }
 }
@@ -149,6 +164,13 @@ impl OdeSettings {
 pub trait OdeSystem<const N: usize> {
     /// The derivative of the state at time `t`.
     fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N];
+
+    /// [`OdeSystem::rhs`] written into `out` (what [`Dop853`] calls: a system that can fill its
+    /// stage in place saves the copies of a returned array).
+    #[inline]
+    fn rhs_into(&self, t: f64, y: &[f64; N], out: &mut [f64; N]) {
+        *out = self.rhs(t, y);
+    }
 }
 
 impl<F, const N: usize> OdeSystem<N> for F
@@ -190,6 +212,17 @@ pub struct DenseStep<const N: usize> {
 }
 
 impl<const N: usize> DenseStep<N> {
+    /// An empty step (all zeros) for [`Dop853::step_into`] to fill.
+    pub(crate) fn zeroed() -> Self {
+        DenseStep {
+            t0: 0.0,
+            t1: 0.0,
+            y0: [0.0; N],
+            y1: [0.0; N],
+            coef: [[0.0; N]; 7],
+        }
+    }
+
     /// Step length `t1 - t0`.
     pub fn h(&self) -> f64 {
         self.t1 - self.t0
@@ -583,6 +616,19 @@ impl<const N: usize> Dop853<N> {
     ///
     /// Errors: `t_end <= t`, step size below `h_min`, or `max_steps` exceeded.
     pub fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_end: f64) -> Result<DenseStep<N>> {
+        let mut out = DenseStep::zeroed();
+        self.step_into(sys, t_end, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Dop853::step`] with the interpolant written into `out` (a driver that keeps one saves
+    /// the copies of a returned step, `7 N + 2 N + 2` numbers). On an error `out` is unspecified.
+    pub fn step_into<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        t_end: f64,
+        out: &mut DenseStep<N>,
+    ) -> Result<()> {
         if t_end.is_nan() || t_end <= self.t {
             return Err(Error::invalid(
                 "t_end",
@@ -629,7 +675,7 @@ impl<const N: usize> Dop853<N> {
             macro_rules! stage {
                 ($($s:literal)+) => {$(
                     let ys = advance(&y, h, &combine(&A[$s][..$s], &k[..$s]));
-                    k[$s] = sys.rhs(t + C[$s] * h, &ys);
+                    sys.rhs_into(t + C[$s] * h, &ys, &mut k[$s]);
                 )+};
             }
             stage!(1 2 3 4 5 6 7 8 9 10 11);
@@ -664,9 +710,9 @@ impl<const N: usize> Dop853<N> {
             };
             if err <= 1.0 {
                 let mut factor = if err == 0.0 {
-                    10.0
+                    self.settings.max_growth
                 } else {
-                    (self.settings.safety * inv_eighth_root(err)).min(10.0)
+                    (self.settings.safety * inv_eighth_root(err)).min(self.settings.max_growth)
                 };
                 if self.last_rejected {
                     factor = factor.min(1.0);
@@ -676,7 +722,7 @@ impl<const N: usize> Dop853<N> {
                 // Dense output: three extra stages.
                 stage!(13 14 15);
                 self.stats.rhs_evals += 3;
-                let mut coef = [[0.0; N]; 7];
+                let coef = &mut out.coef;
                 for i in 0..N {
                     let dy = y_new[i] - y[i];
                     coef[0][i] = dy;
@@ -699,13 +745,11 @@ impl<const N: usize> Dop853<N> {
                 self.t = t_new;
                 self.y = y_new;
                 self.f = f_new;
-                return Ok(DenseStep {
-                    t0: t,
-                    t1: t_new,
-                    y0: y,
-                    y1: y_new,
-                    coef,
-                });
+                out.t0 = t;
+                out.t1 = t_new;
+                out.y0 = y;
+                out.y1 = y_new;
+                return Ok(());
             }
             self.stats.rejected += 1;
             self.last_rejected = true;
@@ -903,13 +947,14 @@ where
     let m = settings.samples.clamp(1, MAX_SAMPLES);
     let (t0, t1) = (step.t0, step.t1);
     let h = t1 - t0;
-    // The states at the samples, shared by all event functions.
-    let mut ys = [[0.0; N]; MAX_SAMPLES + 1];
-    ys[0] = step.y0;
-    for (j, y) in ys.iter_mut().enumerate().take(m).skip(1) {
-        *y = step.eval(t0 + h * (j as f64) / (m as f64));
+    // The states at the samples, shared by all event functions (only the `m + 1` in use are
+    // written: a fixed array of `MAX_SAMPLES + 1` would be zeroed whole on every call).
+    let mut ys: Vec<[f64; N]> = Vec::with_capacity(m + 1);
+    ys.push(step.y0);
+    for j in 1..m {
+        ys.push(step.eval(t0 + h * (j as f64) / (m as f64)));
     }
-    ys[m] = step.y1;
+    ys.push(step.y1);
     let mut best: Option<EventHit> = None;
     for (idx, &dir) in directions.iter().enumerate() {
         let t_limit = best.map_or(t1, |b| b.t);

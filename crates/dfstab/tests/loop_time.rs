@@ -272,7 +272,8 @@ fn twelfth_order_engine_loop_matches_linear_closed_loop() {
     );
     assert!(worst / emax < 1e-8, "relative error {}", worst / emax);
     // The default tolerances (rtol 1e-10, atol 1e-10) in the small-signal range (|e| about 1e-3,
-    // where atol, not rtol, sets the local error): still the matrix exponential's answer.
+    // where atol, not rtol, sets the local error): still the matrix exponential's answer
+    // (measured 9.0e-9 relative).
     let s = TimeSimSettings {
         sample_dt: Some(0.25),
         ..TimeSimSettings::default()
@@ -296,12 +297,14 @@ fn twelfth_order_engine_loop_matches_linear_closed_loop() {
     );
 }
 
-/// The default tolerances of `TimeSimSettings` (rtol 1e-10, atol 1e-10; atol was 1e-12 until the
-/// 12th-order simulation had to run in under 20 ms: 11 123 instead of 18 583 steps) against a
-/// reference at rtol 1e-13, atol 1e-15 (42 691 steps) on the loop of `benches/feedback.rs`: the
-/// 12th-order vehicle (3 bending modes, 2 filters) with the engine on 45-degree stops, 300 s.
-/// Everything the run reports agrees to far better than it is printed or than `cycle_tol`
-/// (measured: 4e-12 relative in amplitude, 6e-13 in w, 6.5e-10 of the largest final state).
+/// The default settings of `TimeSimSettings` (rtol 1e-10, atol 1e-10, a step at most 1.05 times
+/// the last; atol was 1e-12 until the 12th-order simulation had to run in under 20 ms: 11 123
+/// instead of 18 583 steps) against a reference at rtol 1e-13, atol 1e-15 (42 728 steps) on the
+/// loop of `benches/feedback.rs`: the 12th-order vehicle (3 bending modes, 2 filters) with the
+/// engine on 45-degree stops, 300 s. Everything the run reports agrees to far better than it is
+/// printed or than `cycle_tol` (measured with the step growth at 1.05: 5.4e-13 relative in
+/// amplitude, 5.1e-13 in w, 9.3e-10 of the largest final state, in 11 129 steps; at the old limit
+/// of 10: 3.9e-12, 5.8e-13 and 6.5e-10, in 11 123 steps and 3 230 rejections).
 #[test]
 fn twelfth_order_default_tolerances_match_a_tight_reference() {
     let l = dfstab::loopfile::LoopSpec::Vehicle {
@@ -620,6 +623,18 @@ fn bad_input_is_a_typed_error() {
     ));
     let tiny = TimeSimSettings { max_steps: 3, ..st };
     assert!(simulate(&lp, &[1.0], 1000.0, &tiny).is_err());
+    for g in [1.0, 0.0, f64::NAN, f64::INFINITY] {
+        let bad = TimeSimSettings {
+            max_step_growth: g,
+            ..st
+        };
+        let e = simulate(&lp, &[1.0], 10.0, &bad).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { .. })
+                && e.to_string().contains("max_step_growth"),
+            "{g}: {e}"
+        );
+    }
     let samples = TimeSimSettings {
         sample_dt: Some(1e-9),
         ..st

@@ -162,10 +162,59 @@ fn bad_settings_are_errors_naming_the_field() {
     };
     let e = Dop853::new(&oscillator, 0.0, [0.0, 1.0], bad).unwrap_err();
     assert!(e.to_string().contains("safety"), "{e}");
+    for g in [1.0, 0.5, f64::NAN, f64::INFINITY] {
+        let bad = OdeSettings {
+            max_growth: g,
+            ..OdeSettings::default()
+        };
+        let e = Dop853::new(&oscillator, 0.0, [0.0, 1.0], bad).unwrap_err();
+        assert!(e.to_string().contains("max_growth"), "{g}: {e}");
+    }
     let e = Dop853::new(&oscillator, 0.0, [f64::NAN, 1.0], OdeSettings::default()).unwrap_err();
     assert!(e.to_string().contains("y0[0]"), "{e}");
     let mut ode = Dop853::new(&oscillator, 1.0, [0.0, 1.0], OdeSettings::default()).unwrap();
     assert!(ode.step(&oscillator, 0.5).is_err());
+}
+
+/// `max_growth` bounds every accepted step by that factor times the one before (here from a
+/// tiny first step, so the limit is what binds), and a looser limit grows the steps faster.
+#[test]
+fn max_growth_bounds_the_ratio_of_successive_steps() {
+    let lambda = -0.5;
+    let f = move |_t: f64, y: &[f64; 1]| [lambda * y[0]];
+    let run = |g: f64| {
+        let s = OdeSettings {
+            h_init: 1e-6,
+            max_growth: g,
+            ..OdeSettings::default()
+        };
+        let mut ode = Dop853::new(&f, 0.0, [1.0], s).unwrap();
+        let mut hs = Vec::new();
+        while ode.t() < 10.0 {
+            hs.push(ode.step(&f, 10.0).unwrap().h());
+        }
+        (hs, ode.y()[0])
+    };
+    let (tight, y_tight) = run(1.05);
+    // The last step lands on t_end and may be shortened; every other one grows by at most 1.05.
+    let worst = tight[..tight.len() - 1]
+        .windows(2)
+        .map(|w| w[1] / w[0])
+        .fold(0.0f64, f64::max);
+    assert!(worst <= 1.05 * (1.0 + 1e-12), "largest ratio {worst}");
+    assert!(worst > 1.04, "the limit never bound: largest ratio {worst}");
+    let (loose, y_loose) = run(10.0);
+    assert!(
+        loose.len() < tight.len(),
+        "{} vs {}",
+        loose.len(),
+        tight.len()
+    );
+    // Both reach the closed form.
+    let exact = (lambda * 10.0f64).exp();
+    for y in [y_tight, y_loose] {
+        assert!((y - exact).abs() < 1e-9 * exact, "{y} vs {exact}");
+    }
 }
 
 #[test]

@@ -105,12 +105,15 @@ pub(crate) struct Model<const N: usize> {
     pub(crate) a: Vec<f64>,
     pub(crate) b: Vec<f64>,
     pub(crate) c: Vec<f64>,
-    /// The columns of `A`, each padded with zeros to `N` entries, and with `-c_j` in the last
-    /// entry (row `N - 1` of `A x` is unused: it is the engine rate's slot): `A x` and `e = -C x`
-    /// are then one sum of columns over contiguous, fixed-size memory (see [`Model::linear_rhs`]).
-    a_cols: Vec<[f64; N]>,
+    /// How `A x` is summed ([`Model::linear_rhs_only`]): over the nonzero entries, or over
+    /// padded columns when `A` is dense.
+    ax: AxForm<N>,
+    /// The nonzero entries `(j, c_j)` of `C`, in the order of `j`.
+    c_nz: Vec<(usize, f64)>,
     /// `-C A` and `-C B`: `e' = -C A x - C B u`.
     pub(crate) ca: Vec<f64>,
+    /// The nonzero entries `(j, (-C A)_j)`, in the order of `j`.
+    ca_nz: Vec<(usize, f64)>,
     pub(crate) cb: f64,
     pub(crate) element: Element,
     /// The engine's stop angle, rad (0 for other elements).
@@ -128,28 +131,54 @@ impl<const N: usize> Model<N> {
             Element::Engine { beta_limit_deg, .. } => beta_limit_deg.to_radians(),
             _ => 0.0,
         };
-        let ca = (0..n)
+        let ca: Vec<f64> = (0..n)
             .map(|j| -(0..n).map(|i| l.c[i] * l.a[(i, j)]).sum::<f64>())
             .collect();
         let cb = -l.c.dot(&l.b);
-        let a_cols = (0..n)
-            .map(|j| {
-                std::array::from_fn(|i| {
-                    if i < n {
-                        l.a[(i, j)]
-                    } else if i == N - 1 {
-                        -l.c[j]
-                    } else {
-                        0.0
-                    }
-                })
-            })
+        let nonzero = |v: &mut dyn Iterator<Item = f64>| -> Vec<(usize, f64)> {
+            v.enumerate().filter(|&(_, x)| x != 0.0).collect()
+        };
+        let c_nz = nonzero(&mut l.c.iter().copied());
+        let ca_nz = nonzero(&mut ca.iter().copied());
+        let rows: Vec<Vec<(usize, f64)>> = (0..n)
+            .map(|i| nonzero(&mut (0..n).map(|j| l.a[(i, j)])))
+            .chain(std::iter::once(nonzero(&mut l.c.iter().map(|c| -c))))
             .collect();
+        let nnz: usize = rows.iter().map(Vec::len).sum();
+        // One scalar multiply-add per nonzero entry against `n N / 2` two-wide vector ones
+        // over the padded columns.
+        let ax = if 2 * nnz <= n * N {
+            let mut ends = Vec::with_capacity(n + 1);
+            let mut entries = Vec::with_capacity(nnz);
+            for r in rows {
+                entries.extend(r);
+                ends.push(entries.len());
+            }
+            AxForm::Sparse { entries, ends }
+        } else {
+            AxForm::Columns(
+                (0..n)
+                    .map(|j| {
+                        std::array::from_fn(|i| {
+                            if i < n {
+                                l.a[(i, j)]
+                            } else if i == N - 1 {
+                                -l.c[j]
+                            } else {
+                                0.0
+                            }
+                        })
+                    })
+                    .collect(),
+            )
+        };
         Self {
             n,
             a,
-            a_cols,
+            ax,
+            c_nz,
             ca,
+            ca_nz,
             cb,
             b: l.b.iter().copied().collect(),
             c: l.c.iter().copied().collect(),
@@ -178,10 +207,10 @@ impl<const N: usize> Model<N> {
         self.active().map(|k| y[k]).collect()
     }
 
-    /// `e = -C x`.
+    /// `e = -C x` (the sum over the nonzero entries of `C`, in the order of `j`).
     #[inline]
     pub(crate) fn e(&self, y: &[f64; N]) -> f64 {
-        -self.c.iter().zip(y).map(|(c, x)| c * x).sum::<f64>()
+        -sparse_dot(&self.c_nz, y)
     }
 
     /// The element output `u` in `mode` from `e` and the first element state.
@@ -231,40 +260,61 @@ impl<const N: usize> Model<N> {
     }
 
     /// Writes `A x + B u` into `dy[0..n]` and returns `e' = -C (A x + B u)`.
-    ///
-    /// `A x` is summed column by column (`sum_j A[., j] x_j`, the innermost loop over the `N`
-    /// padded rows: contiguous, fixed length, vectorised), each row from `-0.0` in the order of
-    /// `j`: the same operations in the same order as the row-by-row dot product
-    /// `row.iter().zip(x).map(|(a, x)| a * x).sum()` it replaces, so the same bits
-    /// ([`Model::linear_rhs_by_rows`], kept as the test oracle), but without its chain of dependent
-    /// additions per row.
     #[inline(always)]
     fn linear_rhs(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
         self.linear_rhs_only(y, u, dy);
         let mut ed = 0.0;
-        for (c, v) in self.c.iter().zip(&dy[..self.n]) {
-            ed -= c * v;
+        for &(j, c) in &self.c_nz {
+            ed -= c * dy[j];
         }
         ed
     }
 
     /// [`Model::linear_rhs`] without `e'` (the engine's right-hand side does not need it);
-    /// returns `e = -C x` instead, from the same pass over the columns: `sum_j (-c_j) x_j` from
-    /// `-0.0` in the order of `j` is [`Model::e`] to the bit (rounding is symmetric in sign), up to
-    /// the sign of an exactly zero sum.
+    /// returns `e = -C x` instead, from the same pass over `A` (as its row `n`, `-C`).
+    ///
+    /// Every row `i` of `A x` is summed from `-0.0` in the order of `j`, as the row-by-row dot
+    /// product `row.iter().zip(x).map(|(a, x)| a * x).sum()` ([`Model::linear_rhs_by_rows`], kept
+    /// as the test oracle), in one of two forms chosen by [`Model::new`]:
+    ///
+    /// - **Sparse** (at most `n N / 2` nonzero entries, as in vehicle loops, whose `A` is a few
+    ///   coupled blocks, and in companion forms): the nonzero entries only. A skipped term is
+    ///   `0 x_j = +-0`, which leaves a sum unchanged for finite `x_j`, except for the sign of an
+    ///   exactly zero sum. Its cost grows with the nonzero entries, the column form's with `n N`:
+    ///   on the 12th-order vehicle loop (29 entries, `n N = 192`) the sparse form makes the
+    ///   300 s simulation about 1 % faster.
+    /// - **Columns** (a dense `A`): `sum_j A[., j] x_j` with the innermost loop over the `N` padded
+    ///   rows of column `j` (contiguous, fixed length, vectorised), `-c_j` in its last entry (row
+    ///   `N - 1` of `A x` is unused: it is the engine rate's slot), the same operations in the same
+    ///   order per row, without a chain of dependent additions per row.
+    ///
+    /// The returned `sum_j (-c_j) x_j` is [`Model::e`] (rounding is symmetric in sign), up to the
+    /// sign of an exactly zero sum.
     #[inline(always)]
     fn linear_rhs_only(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
         let n = self.n;
-        let mut ax = [-0.0f64; N];
-        for (col, &xj) in self.a_cols.iter().zip(&y[..n]) {
-            for i in 0..N {
-                ax[i] += col[i] * xj;
+        match &self.ax {
+            AxForm::Sparse { entries, ends } => {
+                let mut start = 0;
+                for ((d, b), &end) in dy[..n].iter_mut().zip(&self.b).zip(ends) {
+                    *d = b * u + sparse_dot(&entries[start..end], y);
+                    start = end;
+                }
+                sparse_dot(&entries[start..], y)
+            }
+            AxForm::Columns(cols) => {
+                let mut ax = [-0.0f64; N];
+                for (col, &xj) in cols.iter().zip(&y[..n]) {
+                    for i in 0..N {
+                        ax[i] += col[i] * xj;
+                    }
+                }
+                for ((d, b), a) in dy[..n].iter_mut().zip(&self.b).zip(&ax) {
+                    *d = b * u + a;
+                }
+                ax[N - 1]
             }
         }
-        for ((d, b), a) in dy[..n].iter_mut().zip(&self.b).zip(&ax) {
-            *d = b * u + a;
-        }
-        ax[N - 1]
     }
 
     /// [`Model::linear_rhs`] as row-by-row dot products: the obvious form, kept to test the fast
@@ -291,7 +341,7 @@ impl<const N: usize> Model<N> {
     /// `-C A x`.
     #[inline]
     pub(crate) fn ca_x(&self, y: &[f64; N]) -> f64 {
-        self.ca.iter().zip(y).map(|(a, x)| a * x).sum()
+        sparse_dot(&self.ca_nz, y)
     }
 
     /// `e'` from `-C A x`, `e` and the first element state.
@@ -557,6 +607,30 @@ impl<const N: usize> EngineSystem<N> for Model<N> {
     }
 }
 
+/// The two forms of `A x` of [`Model::linear_rhs_only`].
+enum AxForm<const N: usize> {
+    /// The nonzero entries `(j, a_ij)` of the rows of `A`, then of `-C`, each row in the order
+    /// of `j`; row `i` ends before `ends[i]`.
+    Sparse {
+        entries: Vec<(usize, f64)>,
+        ends: Vec<usize>,
+    },
+    /// The columns of `A`, padded with zeros to `N` entries, with `-c_j` in the last one.
+    Columns(Vec<[f64; N]>),
+}
+
+/// `sum (a x_j)` over the entries `(j, a)` (every `j < N`), from `-0.0` in their order.
+#[inline(always)]
+fn sparse_dot<const N: usize>(entries: &[(usize, f64)], y: &[f64; N]) -> f64 {
+    let mut s = -0.0;
+    for &(j, a) in entries {
+        // `j % N == j`; written so that the index needs no bounds check (`N` is a power of two:
+        // a mask).
+        s += a * y[j % N];
+    }
+    s
+}
+
 /// `sin x` for the engine's coupling `u = sin(beta)`, evaluated on every right-hand side.
 ///
 /// On `|x| <= pi/4` (the engine between stops of up to 45 degrees, where it spends its time) it
@@ -817,14 +891,18 @@ mod tests {
         }
     }
 
-    /// The column-wise `A x` of [`Model::linear_rhs`] gives the same bits as the row-by-row dot
-    /// products it replaced (the paper's report and the regression digest depend on every bit), on
-    /// the 12th-order vehicle loop (a dense 12 x 12 `A`) and a 3-state loop, at states with entries
-    /// of mixed signs and magnitudes, zeros included.
+    /// Both forms of `A x` of [`Model::linear_rhs`] give the bits of the row-by-row dot products
+    /// they replaced (the paper's report and the regression digest depend on every bit), up to
+    /// the sign of an exactly zero sum, on the 12th-order vehicle loop (29 nonzero entries in its
+    /// 12 x 12 `A`: sparse), a 3-state loop (sparse), and a dense 12-state loop (columns), at states
+    /// with entries of mixed signs and magnitudes, zeros included.
     #[test]
-    fn column_sum_matches_row_dot_products_bit_for_bit() {
-        fn check<const N: usize>(lp: &TimeLoop) {
+    fn sparse_and_column_sums_match_row_dot_products_bit_for_bit() {
+        fn check<const N: usize>(lp: &TimeLoop, sparse: bool) {
             let model = Model::<N>::new(lp);
+            assert_eq!(matches!(model.ax, AxForm::Sparse { .. }), sparse);
+            // Equal values, and equal bits but for the sign of a zero.
+            let same = |a: f64, b: f64| a == b && a.abs().to_bits() == b.abs().to_bits();
             let mut next = crate::ode::uniform_sequence(0x2545_f491_4f6c_dd1d);
             for trial in 0..200 {
                 let mut y = [0.0; N];
@@ -840,24 +918,19 @@ mod tests {
                 let (mut d1, mut d2) = ([0.0; N], [0.0; N]);
                 let e1 = model.linear_rhs(&y, u, &mut d1);
                 let e2 = model.linear_rhs_by_rows(&y, u, &mut d2);
-                assert_eq!(e1.to_bits(), e2.to_bits(), "trial {trial}");
+                assert!(same(e1, e2), "trial {trial}: {e1:e} vs {e2:e}");
                 for i in 0..N {
-                    assert_eq!(d1[i].to_bits(), d2[i].to_bits(), "trial {trial} row {i}");
+                    assert!(same(d1[i], d2[i]), "trial {trial} row {i}");
                 }
-                // The fused pass gives `e = -C x` as the serial dot product does (`==`: the
-                // sign of an exactly zero sum may differ).
+                // The fused pass gives `e = -C x` as the serial dot product does, and `e` and
+                // `-C A x` over the nonzero entries are the dense dot products.
                 let mut d3 = [0.0; N];
                 let e = model.linear_rhs_only(&y, u, &mut d3);
-                assert!(
-                    e == model.e(&y),
-                    "trial {trial}: {e:e} vs {:e}",
-                    model.e(&y)
-                );
-                assert_eq!(
-                    e.abs().to_bits(),
-                    model.e(&y).abs().to_bits(),
-                    "trial {trial}"
-                );
+                let e_dense = -model.c.iter().zip(&y).map(|(c, x)| c * x).sum::<f64>();
+                let ca_dense: f64 = model.ca.iter().zip(&y).map(|(a, x)| a * x).sum();
+                assert!(same(e, model.e(&y)), "trial {trial}");
+                assert!(same(e, e_dense), "trial {trial}: {e:e} vs {e_dense:e}");
+                assert!(same(model.ca_x(&y), ca_dense), "trial {trial}");
             }
         }
         let twelfth = crate::loopfile::LoopSpec::Vehicle {
@@ -873,7 +946,15 @@ mod tests {
         .time_loop()
         .unwrap();
         assert_eq!(twelfth.order(), 12);
-        check::<16>(&twelfth);
+        check::<16>(&twelfth, true);
+        // A dense `A` (every entry nonzero) of the same order: the column form.
+        let dense = {
+            let mut next = crate::ode::uniform_sequence(0x9e37_79b9_7f4a_7c15);
+            let mut ss = twelfth.linear.clone();
+            ss.a = ss.a.map(|_| next());
+            TimeLoop::new(ss, twelfth.element).unwrap()
+        };
+        check::<16>(&dense, false);
         let tf = crate::tf::Tf::new(
             crate::poly::Poly::new(vec![10.0]),
             crate::poly::Poly::new(vec![0.0, 2.0, 3.0, 1.0]),
@@ -888,6 +969,6 @@ mod tests {
             Element::Static { element: sat },
         )
         .unwrap();
-        check::<8>(&small);
+        check::<8>(&small, true);
     }
 }

@@ -673,6 +673,11 @@ pub fn orbit_from_run(
 /// (within 1.5 predicted periods), then Newton ([`find_orbit`]) from there with the predicted
 /// period. The short run only brings the start onto the section: an unstable prediction (a
 /// saddle) is hardly left in a quarter period, so Newton can converge to the saddle orbit too.
+/// It lets a step grow by up to 10 times (not [`TimeSimSettings`]'s 1.05, which pays off only
+/// over long runs): its section point, and so every exact curve of `dfstab report --exact` that
+/// is continued from it, stays what it was before that default.
+///
+/// [`TimeSimSettings`]: crate::time::sim::TimeSimSettings
 ///
 /// # Errors
 ///
@@ -693,7 +698,10 @@ pub fn orbit_near_cycle(
         &tl,
         &init,
         1.5 * period,
-        &crate::time::sim::TimeSimSettings::default(),
+        &crate::time::sim::TimeSimSettings {
+            max_step_growth: 10.0,
+            ..crate::time::sim::TimeSimSettings::default()
+        },
     )?;
     let Some(c) = run.crossings.first() else {
         return Err(Error::NoConvergence {
