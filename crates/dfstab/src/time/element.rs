@@ -148,13 +148,7 @@ impl<const N: usize> Model<N> {
         // One scalar multiply-add per nonzero entry against `n N / 2` two-wide vector ones
         // over the padded columns.
         let ax = if 2 * nnz <= n * N {
-            let mut ends = Vec::with_capacity(n + 1);
-            let mut entries = Vec::with_capacity(nnz);
-            for r in rows {
-                entries.extend(r);
-                ends.push(entries.len());
-            }
-            AxForm::Sparse { entries, ends }
+            AxForm::Sparse(SparseRows::new(rows))
         } else {
             AxForm::Columns(
                 (0..n)
@@ -278,11 +272,12 @@ impl<const N: usize> Model<N> {
     /// as the test oracle), in one of two forms chosen by [`Model::new`]:
     ///
     /// - **Sparse** (at most `n N / 2` nonzero entries, as in vehicle loops, whose `A` is a few
-    ///   coupled blocks, and in companion forms): the nonzero entries only. A skipped term is
-    ///   `0 x_j = +-0`, which leaves a sum unchanged for finite `x_j`, except for the sign of an
-    ///   exactly zero sum. Its cost grows with the nonzero entries, the column form's with `n N`:
-    ///   on the 12th-order vehicle loop (29 entries, `n N = 192`) the sparse form makes the
-    ///   300 s simulation about 1 % faster.
+    ///   coupled blocks, and in companion forms): the nonzero entries only, the rows grouped by
+    ///   their number of entries ([`SparseRows`]). A skipped term is `0 x_j = +-0`, which leaves
+    ///   a sum unchanged for finite `x_j`, except for the sign of an exactly zero sum. On the
+    ///   12th-order vehicle loop (29 entries, `n N = 192`) the 300 s simulation takes 8-10 % less
+    ///   time than with the columns; summed row after row in one loop (a branch on each row's
+    ///   length) the same entries gained only 1 %.
     /// - **Columns** (a dense `A`): `sum_j A[., j] x_j` with the innermost loop over the `N` padded
     ///   rows of column `j` (contiguous, fixed length, vectorised), `-c_j` in its last entry (row
     ///   `N - 1` of `A x` is unused: it is the engine rate's slot), the same operations in the same
@@ -294,13 +289,16 @@ impl<const N: usize> Model<N> {
     fn linear_rhs_only(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
         let n = self.n;
         match &self.ax {
-            AxForm::Sparse { entries, ends } => {
-                let mut start = 0;
-                for ((d, b), &end) in dy[..n].iter_mut().zip(&self.b).zip(ends) {
-                    *d = b * u + sparse_dot(&entries[start..end], y);
-                    start = end;
+            AxForm::Sparse(rows) => {
+                rows.fixed(&rows.r0, y, &self.b, u, dy);
+                rows.fixed(&rows.r1, y, &self.b, u, dy);
+                rows.fixed(&rows.r2, y, &self.b, u, dy);
+                rows.fixed(&rows.r3, y, &self.b, u, dy);
+                rows.fixed(&rows.r4, y, &self.b, u, dy);
+                for (i, r) in &rows.long {
+                    dy[i % N] = self.b[*i] * u + sparse_dot(r, y);
                 }
-                sparse_dot(&entries[start..], y)
+                sparse_dot(&rows.e, y)
             }
             AxForm::Columns(cols) => {
                 let mut ax = [-0.0f64; N];
@@ -609,14 +607,74 @@ impl<const N: usize> EngineSystem<N> for Model<N> {
 
 /// The two forms of `A x` of [`Model::linear_rhs_only`].
 enum AxForm<const N: usize> {
-    /// The nonzero entries `(j, a_ij)` of the rows of `A`, then of `-C`, each row in the order
-    /// of `j`; row `i` ends before `ends[i]`.
-    Sparse {
-        entries: Vec<(usize, f64)>,
-        ends: Vec<usize>,
-    },
+    /// The nonzero entries of the rows of `A` and of `-C`.
+    Sparse(SparseRows),
     /// The columns of `A`, padded with zeros to `N` entries, with `-c_j` in the last one.
     Columns(Vec<[f64; N]>),
+}
+
+/// A row `i` with its `K` nonzero entries `(j, a_ij)`.
+type Row<const K: usize> = (usize, [(usize, f64); K]);
+
+/// The nonzero entries `(j, a_ij)` of the rows of `A`, each row in the order of `j`, grouped by
+/// how many they are: the rows of up to four entries (nearly all of a vehicle loop's: the modes'
+/// `q' = q'`, their accelerations, the rigid body) are summed by loops of fixed length, with no
+/// branch that depends on the row. Rows are independent, so the order of the rows is free; the
+/// order within a row is what fixes the bits.
+struct SparseRows {
+    r0: Vec<Row<0>>,
+    r1: Vec<Row<1>>,
+    r2: Vec<Row<2>>,
+    r3: Vec<Row<3>>,
+    r4: Vec<Row<4>>,
+    long: Vec<(usize, Vec<(usize, f64)>)>,
+    /// The nonzero entries of `-C`.
+    e: Vec<(usize, f64)>,
+}
+
+impl SparseRows {
+    /// From the nonzero entries of the `n` rows of `A`, then of `-C`.
+    fn new(mut rows: Vec<Vec<(usize, f64)>>) -> Self {
+        let e = rows.pop().unwrap_or_default();
+        let mut s = SparseRows {
+            r0: Vec::new(),
+            r1: Vec::new(),
+            r2: Vec::new(),
+            r3: Vec::new(),
+            r4: Vec::new(),
+            long: Vec::new(),
+            e,
+        };
+        fn take<const K: usize>(i: usize, r: &[(usize, f64)]) -> Row<K> {
+            (i, std::array::from_fn(|k| r[k]))
+        }
+        for (i, r) in rows.into_iter().enumerate() {
+            match r.len() {
+                0 => s.r0.push(take(i, &r)),
+                1 => s.r1.push(take(i, &r)),
+                2 => s.r2.push(take(i, &r)),
+                3 => s.r3.push(take(i, &r)),
+                4 => s.r4.push(take(i, &r)),
+                _ => s.long.push((i, r)),
+            }
+        }
+        s
+    }
+
+    /// `dy_i = b_i u + sum_j a_ij y_j` for the rows of `K` entries.
+    #[inline(always)]
+    fn fixed<const K: usize, const N: usize>(
+        &self,
+        rows: &[Row<K>],
+        y: &[f64; N],
+        b: &[f64],
+        u: f64,
+        dy: &mut [f64; N],
+    ) {
+        for (i, r) in rows {
+            dy[i % N] = b[*i] * u + sparse_dot(r, y);
+        }
+    }
 }
 
 /// `sum (a x_j)` over the entries `(j, a)` (every `j < N`), from `-0.0` in their order.
@@ -894,13 +952,14 @@ mod tests {
     /// Both forms of `A x` of [`Model::linear_rhs`] give the bits of the row-by-row dot products
     /// they replaced (the paper's report and the regression digest depend on every bit), up to
     /// the sign of an exactly zero sum, on the 12th-order vehicle loop (29 nonzero entries in its
-    /// 12 x 12 `A`: sparse), a 3-state loop (sparse), and a dense 12-state loop (columns), at states
-    /// with entries of mixed signs and magnitudes, zeros included.
+    /// 12 x 12 `A`: sparse), a 3-state loop (sparse), a dense 12-state loop (columns) and an
+    /// 8-state loop with rows of 0 to 7 entries (every group of the sparse form), at states with
+    /// entries of mixed signs and magnitudes, zeros included.
     #[test]
     fn sparse_and_column_sums_match_row_dot_products_bit_for_bit() {
         fn check<const N: usize>(lp: &TimeLoop, sparse: bool) {
             let model = Model::<N>::new(lp);
-            assert_eq!(matches!(model.ax, AxForm::Sparse { .. }), sparse);
+            assert_eq!(matches!(model.ax, AxForm::Sparse(_)), sparse);
             // Equal values, and equal bits but for the sign of a zero.
             let same = |a: f64, b: f64| a == b && a.abs().to_bits() == b.abs().to_bits();
             let mut next = crate::ode::uniform_sequence(0x2545_f491_4f6c_dd1d);
@@ -955,6 +1014,24 @@ mod tests {
             TimeLoop::new(ss, twelfth.element).unwrap()
         };
         check::<16>(&dense, false);
+        // Rows of every length from 0 to 7 (row i has i entries): each group of
+        // `SparseRows`, the long rows included.
+        let staircase = {
+            let mut next = crate::ode::uniform_sequence(0x1234_5678_9abc_def1);
+            let a = nalgebra::DMatrix::from_fn(8, 8, |i, j| if j < i { next() } else { 0.0 });
+            let b = nalgebra::DVector::from_fn(8, |_, _| next());
+            let c = nalgebra::DVector::from_fn(8, |i, _| if i % 3 == 0 { next() } else { 0.0 });
+            TimeLoop::new(StateSpace::new(a, b, c, 0.0).unwrap(), twelfth.element).unwrap()
+        };
+        let model = Model::<16>::new(&staircase);
+        match &model.ax {
+            AxForm::Sparse(r) => {
+                let groups = [r.r0.len(), r.r1.len(), r.r2.len(), r.r3.len(), r.r4.len()];
+                assert_eq!((groups, r.long.len(), r.e.len()), ([1; 5], 3, 3));
+            }
+            AxForm::Columns(_) => panic!("the staircase is sparse"),
+        }
+        check::<16>(&staircase, true);
         let tf = crate::tf::Tf::new(
             crate::poly::Poly::new(vec![10.0]),
             crate::poly::Poly::new(vec![0.0, 2.0, 3.0, 1.0]),
