@@ -16,10 +16,10 @@
 //!
 //! Step-size control (all in [`OdeSettings`]): the error of a step is measured in the weighted RMS norm
 //! with weights `atol + rtol * max(|y_old|, |y_new|)`; a step is accepted when that norm is at most 1,
-//! and the next step is scaled by `safety * err^(-1/8)` clamped to `[0.2, max_growth]` (10 by default;
-//! no growth right after a rejection). The step never exceeds `h_max`; a step smaller than `h_min` (or than ten units in the
-//! last place of `t`) is an error, and so is exceeding `max_steps`. Non-finite trial states are
-//! treated as rejected steps.
+//! and the next step is scaled by `safety * err^(-1/8)` clamped to `[0.2, max_growth]` (10 by
+//! default; no growth right after a rejection). The step never exceeds `h_max`; a step smaller than
+//! `h_min` (or than ten units in the last place of `t`) is an error, and so is exceeding
+//! `max_steps`. Non-finite trial states are treated as rejected steps.
 //!
 //! # Events
 //!

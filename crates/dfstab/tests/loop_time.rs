@@ -273,7 +273,7 @@ fn twelfth_order_engine_loop_matches_linear_closed_loop() {
     assert!(worst / emax < 1e-8, "relative error {}", worst / emax);
     // The default tolerances (rtol 1e-10, atol 1e-10) in the small-signal range (|e| about 1e-3,
     // where atol, not rtol, sets the local error): still the matrix exponential's answer
-    // (measured 9.0e-9 relative).
+    // (measured 1.8e-8 relative).
     let s = TimeSimSettings {
         sample_dt: Some(0.25),
         ..TimeSimSettings::default()
@@ -297,14 +297,14 @@ fn twelfth_order_engine_loop_matches_linear_closed_loop() {
     );
 }
 
-/// The default settings of `TimeSimSettings` (rtol 1e-10, atol 1e-10, a step at most 1.05 times
+/// The default settings of `TimeSimSettings` (rtol 1e-10, atol 1e-10, a step at most 1.1 times
 /// the last; atol was 1e-12 until the 12th-order simulation had to run in under 20 ms: 11 123
-/// instead of 18 583 steps) against a reference at rtol 1e-13, atol 1e-15 (42 728 steps) on the
+/// instead of 18 583 steps) against a reference at rtol 1e-13, atol 1e-15 (42 711 steps) on the
 /// loop of `benches/feedback.rs`: the 12th-order vehicle (3 bending modes, 2 filters) with the
 /// engine on 45-degree stops, 300 s. Everything the run reports agrees to far better than it is
-/// printed or than `cycle_tol` (measured with the step growth at 1.05: 5.4e-13 relative in
-/// amplitude, 5.1e-13 in w, 9.3e-10 of the largest final state, in 11 129 steps; at the old limit
-/// of 10: 3.9e-12, 5.8e-13 and 6.5e-10, in 11 123 steps and 3 230 rejections).
+/// printed or than `cycle_tol` (measured: 2.7e-12 relative in amplitude, 1.2e-12 in w, 1.4e-9 of
+/// the largest final state, in 11 117 steps; with the step growth limit at 10: 3.9e-12, 5.8e-13
+/// and 6.5e-10, in 11 123 steps and 3 230 rejections).
 #[test]
 fn twelfth_order_default_tolerances_match_a_tight_reference() {
     let l = dfstab::loopfile::LoopSpec::Vehicle {

@@ -135,14 +135,11 @@ impl<const N: usize> Model<N> {
             .map(|j| -(0..n).map(|i| l.c[i] * l.a[(i, j)]).sum::<f64>())
             .collect();
         let cb = -l.c.dot(&l.b);
-        let nonzero = |v: &mut dyn Iterator<Item = f64>| -> Vec<(usize, f64)> {
-            v.enumerate().filter(|&(_, x)| x != 0.0).collect()
-        };
-        let c_nz = nonzero(&mut l.c.iter().copied());
-        let ca_nz = nonzero(&mut ca.iter().copied());
+        let c_nz = nonzero(l.c.iter().copied());
+        let ca_nz = nonzero(ca.iter().copied());
         let rows: Vec<Vec<(usize, f64)>> = (0..n)
-            .map(|i| nonzero(&mut (0..n).map(|j| l.a[(i, j)])))
-            .chain(std::iter::once(nonzero(&mut l.c.iter().map(|c| -c))))
+            .map(|i| nonzero((0..n).map(|j| l.a[(i, j)])))
+            .chain(std::iter::once(nonzero(l.c.iter().map(|c| -c))))
             .collect();
         let nnz: usize = rows.iter().map(Vec::len).sum();
         // One scalar multiply-add per nonzero entry against `n N / 2` two-wide vector ones
@@ -290,11 +287,12 @@ impl<const N: usize> Model<N> {
         let n = self.n;
         match &self.ax {
             AxForm::Sparse(rows) => {
-                rows.fixed(&rows.r0, y, &self.b, u, dy);
-                rows.fixed(&rows.r1, y, &self.b, u, dy);
-                rows.fixed(&rows.r2, y, &self.b, u, dy);
-                rows.fixed(&rows.r3, y, &self.b, u, dy);
-                rows.fixed(&rows.r4, y, &self.b, u, dy);
+                let b = &self.b;
+                sum_rows(&rows.r0, y, b, u, dy);
+                sum_rows(&rows.r1, y, b, u, dy);
+                sum_rows(&rows.r2, y, b, u, dy);
+                sum_rows(&rows.r3, y, b, u, dy);
+                sum_rows(&rows.r4, y, b, u, dy);
                 for (i, r) in &rows.long {
                     dy[i % N] = self.b[*i] * u + sparse_dot(r, y);
                 }
@@ -660,21 +658,25 @@ impl SparseRows {
         }
         s
     }
+}
 
-    /// `dy_i = b_i u + sum_j a_ij y_j` for the rows of `K` entries.
-    #[inline(always)]
-    fn fixed<const K: usize, const N: usize>(
-        &self,
-        rows: &[Row<K>],
-        y: &[f64; N],
-        b: &[f64],
-        u: f64,
-        dy: &mut [f64; N],
-    ) {
-        for (i, r) in rows {
-            dy[i % N] = b[*i] * u + sparse_dot(r, y);
-        }
+/// `dy_i = b_i u + sum_j a_ij y_j` for rows of `K` entries (a loop of fixed length per row).
+#[inline(always)]
+fn sum_rows<const K: usize, const N: usize>(
+    rows: &[Row<K>],
+    y: &[f64; N],
+    b: &[f64],
+    u: f64,
+    dy: &mut [f64; N],
+) {
+    for (i, r) in rows {
+        dy[i % N] = b[*i] * u + sparse_dot(r, y);
     }
+}
+
+/// The nonzero entries `(j, v_j)` of a sequence, in its order.
+fn nonzero(v: impl Iterator<Item = f64>) -> Vec<(usize, f64)> {
+    v.enumerate().filter(|&(_, x)| x != 0.0).collect()
 }
 
 /// `sum (a x_j)` over the entries `(j, a)` (every `j < N`), from `-0.0` in their order.

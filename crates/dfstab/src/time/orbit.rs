@@ -673,7 +673,7 @@ pub fn orbit_from_run(
 /// (within 1.5 predicted periods), then Newton ([`find_orbit`]) from there with the predicted
 /// period. The short run only brings the start onto the section: an unstable prediction (a
 /// saddle) is hardly left in a quarter period, so Newton can converge to the saddle orbit too.
-/// It lets a step grow by up to 10 times (not [`TimeSimSettings`]'s 1.05, which pays off only
+/// It lets a step grow by up to 10 times (not [`TimeSimSettings`]'s 1.1, which pays off only
 /// over long runs): its section point, and so every exact curve of `dfstab report --exact` that
 /// is continued from it, stays what it was before that default.
 ///

@@ -59,16 +59,19 @@ pub struct TimeSimSettings {
     pub atol: f64,
     /// Largest step, s (default 0.25).
     pub h_max: f64,
-    /// Largest factor by which a step may exceed the last accepted one, `> 1` (default 1.05).
+    /// Largest factor by which a step may exceed the last accepted one, `> 1` (default 1.1).
     ///
     /// Lightly damped fast modes (bending) make the error estimate of a step swing with the phase
     /// of their oscillation inside it. With the integrator's usual limit of 10, a step after a low
     /// estimate grows by 20-40 % and is then rejected: on the 12th-order vehicle loop of
-    /// `benches/feedback.rs`, 3 230 rejected steps against 11 123 accepted ones. At 1.05 the same
-    /// run has 193 rejections and needs 18 % fewer evaluations of the right-hand side, with the
-    /// same accuracy (the test `twelfth_order_default_tolerances_match_a_tight_reference`). At
-    /// 1.1, loops without such modes (the paper's loop, a saturation and a relay loop) took
-    /// within 1 % of the steps they took at 10. A step grows by 10 times in 48 steps.
+    /// `benches/feedback.rs` (300 s), 3 230 rejected steps against 11 123 accepted ones. At 1.1
+    /// the same run has 700 rejections and needs 15 % fewer evaluations of the right-hand side
+    /// (175 521 against 205 971), with the same accuracy (the test
+    /// `twelfth_order_default_tolerances_match_a_tight_reference`). Loops without such modes
+    /// hardly change: the paper's loop at `beta_l` 90 deg (300 s) needs 2.9 % fewer evaluations,
+    /// a saturation and a relay loop (200 s) 0.6 % and 0.8 % more. (At 1.05 the 12th-order run
+    /// is 1-3 % faster still, but the saturation loop takes 8 % more steps.) A step grows by 10
+    /// times in 25 steps.
     #[serde(default = "default_max_step_growth")]
     pub max_step_growth: f64,
     /// Largest number of integration steps (default 10 million).
@@ -106,7 +109,7 @@ impl Default for TimeSimSettings {
 }
 
 fn default_max_step_growth() -> f64 {
-    1.05
+    1.1
 }
 
 impl TimeSimSettings {
