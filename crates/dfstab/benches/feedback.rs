@@ -29,6 +29,20 @@
 //! ratios, never measured on a quiet machine. About 2.4 us a step (11 123 steps): DOP853's stage
 //! sums 41 %, the right-hand side (`A x` over 12 padded columns of 16) 33 %, the observers (tracks,
 //! fundamentals, section crossings) 15 %.
+//!
+//! Session 8 (2026-12-22), the commits of that day (`fbe19e03`..) against the binary of session 7
+//! (`c956e445`), run back to back in one spell (`--warm-up-time 1 --measurement-time 4`):
+//! `loop12_simulate_300s` **18.15-20.08 ms** over six runs (median of the medians 18.6 ms: 18.15,
+//! 18.37, 18.51, 18.65, 19.23, 20.08), against 24.65-27.39 ms for the old binary in the same
+//! minutes; `loop12_stable_a1_intervals` 19.3-20.3 us, `loop12_harmonic_balance_one_gain`
+//! 0.64-0.72 ms, `loop12_exact_orbit_from_its_point` 5.72-6.11 ms (old: 19.4 us, 0.66 ms,
+//! 6.39 ms). What changed: the general loop's simulation limits the growth of a step to 1.1
+//! (`TimeSimSettings::max_step_growth`: 700 rejected steps instead of 3 230, 15 % fewer
+//! evaluations of the right-hand side), `A x` over the nonzero entries of `A` grouped by row
+//! length (8-10 %), stages and interpolants filled in place, and the event search no longer
+//! zeroes 33 state vectors a call. The machine's speed still varies by a third from minute to
+//! minute (the old binary took 27-46 ms in the slow spells of the same morning), so only figures
+//! taken together compare.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -13,6 +13,10 @@
 //! step count is set by the 80 and 100 rad/s filters (DOP853 at `rtol` 1e-10 takes about 33 steps
 //! a second). With filters at 15-30 rad/s the same loop takes 5 610 steps and the orbit 17 periods
 //! (the last Newton Jacobian reused for the multipliers).
+//!
+//! Session 8 (2026-12-22), against the binary of session 7 in the same minutes: 300 s simulation
+//! 10.66-11.31 ms (old 14.62-15.62 ms; the step growth limit of 1.1 and the sparse `A x`), exact
+//! orbit 8.22-8.47 ms (old 8.27-8.32 ms).
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
@@ -50,7 +54,15 @@ fn bench(c: &mut Criterion) {
     let mut init = vec![0.0; lp.state_len()];
     init[0] = 1e-3;
     let s = TimeSimSettings::default();
-    let run = simulate(&lp, &init, 300.0, &s).unwrap();
+    // The orbit starts from the last crossing of a run with the step growth limited to 10, as it
+    // did before the default became 1.1: the run has not settled (outcome `Oscillation`), and from
+    // the crossing of a run at 1.1 Newton needs 2 iterations instead of 1 (4 maps, 11.0 ms against
+    // 3 maps, 7.8 ms): a different start, not slower orbit code.
+    let seed = TimeSimSettings {
+        max_step_growth: 10.0,
+        ..s
+    };
+    let run = simulate(&lp, &init, 300.0, &seed).unwrap();
     let os = OrbitSettings::default();
     let n = run.crossings.len();
     let (a, b) = (&run.crossings[n - 2], &run.crossings[n - 1]);
