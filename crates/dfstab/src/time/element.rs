@@ -366,7 +366,15 @@ impl<const N: usize> Model<N> {
     /// The right-hand side of the non-engine elements in `mode`.
     fn rhs_mode(&self, mode: ElementMode, y: &[f64; N]) -> [f64; N] {
         let mut dy = [0.0; N];
-        let ed = self.linear_rhs(y, self.output(mode, y), &mut dy);
+        self.rhs_mode_into(mode, y, &mut dy);
+        dy
+    }
+
+    /// [`Model::rhs_mode`] written into `dy` (every entry: the unused slots are zeroed).
+    #[inline]
+    fn rhs_mode_into(&self, mode: ElementMode, y: &[f64; N], dy: &mut [f64; N]) {
+        *dy = [0.0; N];
+        let ed = self.linear_rhs(y, self.output(mode, y), dy);
         dy[N - 2] = match (self.element, mode) {
             (
                 Element::Static {
@@ -379,7 +387,6 @@ impl<const N: usize> Model<N> {
             (Element::RateLimit { rate }, ElementMode::SlewDown) => -rate,
             _ => 0.0,
         };
-        dy
     }
 
     /// The events that end `mode`: (function, direction, next mode); at most two.
@@ -736,6 +743,11 @@ impl<const N: usize> OdeSystem<N> for ModeRhs<'_, N> {
     fn rhs(&self, _t: f64, y: &[f64; N]) -> [f64; N] {
         self.model.rhs_mode(self.mode, y)
     }
+
+    #[inline]
+    fn rhs_into(&self, _t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        self.model.rhs_mode_into(self.mode, y, dy);
+    }
 }
 
 /// One accepted step, or its part before an event, as shown to an observer.
@@ -846,16 +858,20 @@ impl<const N: usize> ModeDriver<'_, N> {
         let model = self.model;
         let mut same_time = 0usize;
         let mut last_event = f64::NEG_INFINITY;
+        // One interpolant, refilled by every step (as in `HybridDriver::run`).
+        let mut step = DenseStep::zeroed();
         while self.ode.t() < t_end {
             let mode = self.mode;
-            let st = self.ode.step(&ModeRhs { model, mode }, t_end)?;
+            self.ode
+                .step_into(&ModeRhs { model, mode }, t_end, &mut step)?;
+            let st = &step;
             let (tr, k) = model.transitions(mode);
             let hit = if k == 0 {
                 None
             } else {
                 let dirs = [tr[0].1, tr[1].1];
                 locate_first_event(
-                    &st,
+                    st,
                     &dirs[..k],
                     |i, _t, y: &[f64; N]| model.event_value(tr[i].0, mode, y),
                     &self.settings.events,
@@ -867,7 +883,7 @@ impl<const N: usize> ModeDriver<'_, N> {
                     t0: st.t0,
                     t1,
                     mode,
-                    step: &st,
+                    step: st,
                 })
             } else {
                 Control::Continue
