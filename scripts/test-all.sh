@@ -4,11 +4,14 @@
 #
 #   bash scripts/test-all.sh
 #
-# Needs a stable Rust toolchain and Python >= 3.9 (with venv; on Debian/Ubuntu the script installs
-# python3-venv itself when it runs as root with CI=true). The virtual environment is .venv at the
-# repository root (override with DFSTAB_VENV); the packages come from the package index: maturin,
-# numpy, pytest, control, matplotlib, mypy. Exit status: non-zero if any step fails, including a
-# pytest run that collects no test (pytest's exit status 5).
+# Needs a stable Rust toolchain, Python >= 3.9 with venv, and Chromium for the browser tests of the
+# HTML pages: scripts/setup.sh checks both before anything is built, installs what is missing with
+# apt-get when run as root, and otherwise stops at once with one line saying what to install. The
+# virtual environment is .venv at the repository root (override with DFSTAB_VENV); the packages come
+# from the package index: maturin, numpy, pytest, control, matplotlib, mypy. The workspace is built
+# once (the tests' build also makes target/release/dfstab, which the Python tests compare with).
+# Exit status: non-zero if any step fails, including a pytest run that collects no test (pytest's
+# exit status 5).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,7 +19,8 @@ cd "$ROOT"
 PY="${PYTHON:-python3}"
 VENV="${DFSTAB_VENV:-$ROOT/.venv}"
 
-step() { printf '\n==> %s\n' "$*"; }
+START=$SECONDS
+step() { printf '\n==> [%dm%02ds] %s\n' $(((SECONDS - START) / 60)) $(((SECONDS - START) % 60)) "$*"; }
 FAILED=()
 # A failing check is recorded and the later ones still run (so one run shows every failure); the
 # script exits non-zero at the end if any failed. Setup steps (venv, wheel) stop at once.
@@ -30,23 +34,15 @@ check() {
     fi
 }
 
+step "what the tests need besides Rust (scripts/setup.sh: Python venv, Chromium)"
+PYTHON="$PY" bash scripts/setup.sh
+check "scripts/tests/setup-test.sh (setup.sh on a PATH without Chromium)" bash scripts/tests/setup-test.sh
+
 check "cargo fmt --all -- --check" cargo fmt --all -- --check
 check "cargo clippy -p dfstab-py --all-targets -- -D warnings" cargo clippy -p dfstab-py --all-targets -- -D warnings
 check "cargo test --workspace --release" cargo test --workspace --release --no-fail-fast
 
-step "cargo build --release -p dfstab-cli (the CLI the Python tests compare with)"
-cargo build --release -p dfstab-cli
-
 step "Python virtual environment: $VENV"
-if ! "$PY" -c 'import venv, ensurepip' >/dev/null 2>&1; then
-    if [ "$(id -u)" = "0" ] && [ "${CI:-}" = "true" ] && command -v apt-get >/dev/null 2>&1; then
-        apt-get update -qq
-        apt-get install -y -qq python3-venv python3-pip >/dev/null
-    else
-        echo "error: '$PY -m venv' is not available (on Debian/Ubuntu: apt-get install python3-venv)" >&2
-        exit 1
-    fi
-fi
 if [ ! -x "$VENV/bin/python" ]; then
     "$PY" -m venv "$VENV"
 fi
@@ -78,4 +74,4 @@ if [ "${#FAILED[@]}" -ne 0 ]; then
     printf 'FAILED: %s\n' "${FAILED[@]}" >&2
     exit 1
 fi
-echo "all tests passed"
+echo "all tests passed in $(((SECONDS - START) / 60)) min $(((SECONDS - START) % 60)) s"
