@@ -12,7 +12,8 @@ use dfstab::feedback::Loop;
 use dfstab::nonlinearity::Element;
 use dfstab::poly::Poly;
 use dfstab::ratelimit::RateLimiter;
-use dfstab::statics::{StaticKind, StaticNonlinearity};
+use dfstab::statics::StaticNonlinearity;
+use dfstab::labels::StaticKind;
 use dfstab::tf::Tf;
 use libfuzzer_sys::fuzz_target;
 

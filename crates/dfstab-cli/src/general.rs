@@ -279,7 +279,7 @@ pub fn limit_cycles(
     let base = spec.build()?;
     let gains = arg.checked_gains(&base, a1, crate::limits::SLOW_POINTS)?;
     let df = base.describing(all_branches)?;
-    let scale = dfstab::balance::Nonlinearity::beta_limit_rad(&df);
+    let scale = dfstab::nonlinearity::Nonlinearity::beta_limit_rad(&df);
     let table = dfstab::balance::DfTable::new(&df, base.search_box())?;
     let mut cases = Vec::new();
     for &k in &gains {
@@ -371,7 +371,7 @@ pub fn boundaries(spec: &LoopSpec, gain_max: f64, fmt: Format) -> Result<()> {
         ..Default::default()
     };
     let (branches, linear) = l.boundaries(&opts, false)?;
-    let scale = dfstab::balance::Nonlinearity::beta_limit_rad(&l.describing(false)?);
+    let scale = dfstab::nonlinearity::Nonlinearity::beta_limit_rad(&l.describing(false)?);
     match fmt {
         Format::Json => common::print(&common::to_json(&serde_json::json!({
             "loop": describe(&l),
@@ -626,7 +626,7 @@ pub fn element_df(
     ws: Option<&NumList>,
     fmt: Format,
 ) -> Result<()> {
-    use dfstab::balance::Nonlinearity;
+    use dfstab::nonlinearity::Nonlinearity;
     let l = dfstab::loopfile::read(path)?.build()?;
     let engine = engine_scale(&l).is_some();
     let Some(amps) = amplitudes else {

@@ -14,10 +14,12 @@
 //! (the message names the parameter), [`dfstab::Error::NoConvergence`] becomes
 //! `dfstab.ConvergenceError` (a `RuntimeError`), other numerical failures `RuntimeError`.
 
-use dfstab::balance::{self, ContinuationOptions, DfTable, EngineDf, Nonlinearity, SearchBox};
-use dfstab::branch::{BranchKind, BranchLabel};
+use dfstab::balance::{self, ContinuationOptions, DfTable, SearchBox};
+use dfstab::describing::EngineDf;
 use dfstab::feedback::Loop;
+use dfstab::labels::{BranchKind, BranchLabel, DfPoint};
 use dfstab::nonlinearity::Element;
+use dfstab::nonlinearity::Nonlinearity;
 use dfstab::poly::Poly;
 use dfstab::simulate::{self, InitialState, SimConfig, SimSettings};
 use dfstab::tf::Tf;
@@ -241,10 +243,10 @@ struct PyDf {
 }
 
 impl Nonlinearity for PyDf {
-    fn branches(&self, sigma: f64, _w: f64) -> Result<Vec<balance::DfPoint>, Error> {
+    fn branches(&self, sigma: f64, _w: f64) -> Result<Vec<DfPoint>, Error> {
         let key = sigma.to_bits();
         if let Some(n) = self.cache.lock().ok().and_then(|c| c.get(&key).copied()) {
-            return Ok(vec![balance::DfPoint {
+            return Ok(vec![DfPoint {
                 n,
                 branch: BranchLabel::of(BranchKind::Python),
                 attracting: true,
@@ -264,7 +266,7 @@ impl Nonlinearity for PyDf {
         if !(n.re.is_finite() && n.im.is_finite()) {
             return Ok(Vec::new());
         }
-        Ok(vec![balance::DfPoint {
+        Ok(vec![DfPoint {
             n,
             branch: BranchLabel::of(BranchKind::Python),
             attracting: true,

@@ -15,9 +15,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dfstab::balance::{
-    boundaries, limit_cycles, ContinuationOptions, DfTable, EngineDf, LinearPart, SaturatedEngine,
-    SearchBox,
+    boundaries, limit_cycles, ContinuationOptions, DfTable, LinearPart, SaturatedEngine, SearchBox,
 };
+use dfstab::describing::EngineDf;
 use dfstab::vehicle::Vehicle;
 
 fn bench(c: &mut Criterion) {

@@ -43,7 +43,8 @@
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox};
+use dfstab::balance::{boundaries, ContinuationOptions, SearchBox};
+use dfstab::describing::EngineDf;
 use dfstab::paper::exact::{exact_curves, ExactSettings};
 use dfstab::vehicle::Vehicle;
 

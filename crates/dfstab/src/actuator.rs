@@ -130,12 +130,12 @@
 //!
 //! H. C. Lester, NASA TN D-3035 (1965), Appendix A.
 
-use crate::branch::{BranchKind, BranchLabel};
 use std::f64::consts::{PI, TAU};
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_open, require_positive, Error, Result};
+use crate::labels::{Attraction, BranchKind, BranchLabel, EventKind, Stop};
 use crate::roots::brent;
 
 /// Most contacts searched per half period (symmetric orbits) or per period (other orbits).
@@ -224,34 +224,6 @@ impl EngineParams {
     }
 }
 
-/// One of the two stops, `delta = +1/sigma` (upper) or `-1/sigma` (lower).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Stop {
-    /// `delta = +1/sigma`.
-    Upper,
-    /// `delta = -1/sigma`.
-    Lower,
-}
-
-impl Stop {
-    /// +1 for the upper stop, -1 for the lower.
-    pub fn sign(self) -> f64 {
-        match self {
-            Stop::Upper => 1.0,
-            Stop::Lower => -1.0,
-        }
-    }
-
-    /// The other stop.
-    pub fn opposite(self) -> Stop {
-        match self {
-            Stop::Upper => Stop::Lower,
-            Stop::Lower => Stop::Upper,
-        }
-    }
-}
-
 /// Kind of steady state (serde names `linear`, `touch`, `dwell`, `one-sided`, `multi-impact`,
 /// `asymmetric`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -273,18 +245,6 @@ pub enum SteadyKind {
     Asymmetric,
 }
 
-/// What happens at a switching time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum EventKind {
-    /// Arrives at the stop and leaves at once (the drive already points inward).
-    Touch,
-    /// Arrives at the stop and rests on it (paper's `tau_1`, `tau_3`).
-    Arrive,
-    /// Leaves the stop after a rest (paper's `tau_2`, `tau_4`).
-    Release,
-}
-
 /// A switching time of a steady state.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Event {
@@ -294,18 +254,6 @@ pub struct Event {
     pub stop: Stop,
     /// What happens.
     pub kind: EventKind,
-}
-
-/// Local stability of a steady state from its Floquet multiplier.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Attraction {
-    /// All multipliers strictly inside the unit circle: nearby motions settle on it.
-    Attracting,
-    /// A multiplier on the unit circle (to 1e-9): a bifurcation point.
-    Marginal,
-    /// A multiplier outside the unit circle: it exists but is not observed.
-    Unstable,
 }
 
 /// One piece of the waveform `delta(tau)`.

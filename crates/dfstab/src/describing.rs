@@ -70,7 +70,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuator::{self, EngineParams, Piece, SteadyKind, SteadyState};
 use crate::error::{require_open_closed, require_positive, Result};
-use crate::nonlinearity::DfPoint;
+use crate::labels::DfPoint;
 
 /// Default stop angle `beta_l`, degrees (the paper allows up to 90).
 pub const DEFAULT_BETA_LIMIT_DEG: f64 = 90.0;
@@ -150,7 +150,7 @@ struct EngineRow {
     sigma: f64,
     beta_limit_deg: f64,
     mode: SteadyKind,
-    branch: crate::branch::BranchLabel,
+    branch: crate::labels::BranchLabel,
     attracting: bool,
     paper_branch: bool,
     n_mag: f64,
@@ -463,7 +463,7 @@ fn from_fundamental(st: &SteadyState, beta_limit_deg: f64, f: Complex64) -> Desc
 fn value(
     p: &EngineParams,
     beta_limit_deg: f64,
-    (mode, branch, attracting, paper_branch): (SteadyKind, crate::branch::BranchLabel, bool, bool),
+    (mode, branch, attracting, paper_branch): (SteadyKind, crate::labels::BranchLabel, bool, bool),
     n: Complex64,
 ) -> DescribingFunction {
     DescribingFunction {
@@ -875,7 +875,7 @@ pub fn branch_map(
             let att: Vec<&DescribingFunction> = all
                 .iter()
                 .filter(|b| {
-                    b.value.attracting && b.value.branch.side != Some(crate::actuator::Stop::Lower)
+                    b.value.attracting && b.value.branch.side != Some(crate::labels::Stop::Lower)
                 })
                 .collect();
             let lin = att.iter().any(|b| b.mode == SteadyKind::Linear);
@@ -994,7 +994,7 @@ pub fn by_integration(
         let rests = st
             .events
             .iter()
-            .any(|e| e.kind == actuator::EventKind::Arrive);
+            .any(|e| e.kind == crate::labels::EventKind::Arrive);
         let expect = match st.mode {
             SteadyKind::Linear => ResponseKind::NonImpacting,
             _ if rests => ResponseKind::Dwelling,
@@ -1022,8 +1022,8 @@ pub fn by_integration(
 // The engine as a harmonic-balance nonlinearity (crate::balance)
 // ---------------------------------------------------------------------------------------------
 
-use crate::balance::Nonlinearity;
 use crate::error::Error;
+use crate::nonlinearity::Nonlinearity;
 
 /// Where the default engine branch is the linear response with `sigma A` at least this (`A` the
 /// engine's linear amplitude ratio, grazing at `sigma A = 1`), [`EngineDf`] also looks for the
@@ -1142,7 +1142,7 @@ impl EngineDf {
         &self,
         sigma: f64,
         w: f64,
-        branch: &crate::branch::BranchLabel,
+        branch: &crate::labels::BranchLabel,
     ) -> Result<Option<crate::actuator::SteadyState>> {
         use crate::actuator::{all_steady_states, steady_state, EngineParams};
         let p = EngineParams::new(self.xi, w / self.wn, sigma)?;
@@ -1200,7 +1200,7 @@ impl Nonlinearity for EngineDf {
                     // an impacting attractor can coexist with the linear response only within
                     // O(Omega) of grazing (see `crate::quasistatic`).
                     if first.branch
-                        != crate::branch::BranchLabel::of(crate::branch::BranchKind::Linear)
+                        != crate::labels::BranchLabel::of(crate::labels::BranchKind::Linear)
                         || om < crate::actuator::MIN_ENUMERATION_OMEGA
                         || sigma * EngineParams::new(self.xi, om, sigma)?.linear_amplitude()
                             < JUMP_SCAN
@@ -1250,7 +1250,7 @@ impl Nonlinearity for EngineDf {
         &self,
         sigma: f64,
         w: f64,
-        branch: &crate::branch::BranchLabel,
+        branch: &crate::labels::BranchLabel,
         k_max: usize,
     ) -> Result<Option<Vec<f64>>> {
         let p = crate::actuator::EngineParams::new(self.xi, w / self.wn, sigma)?;

@@ -29,11 +29,12 @@ use std::f64::consts::TAU;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::balance::{DfPoint, EngineDf, LinearPart, Nonlinearity};
-use crate::branch::{BranchKind, BranchLabel};
+use crate::balance::LinearPart;
+use crate::describing::EngineDf;
 use crate::error::{require_finite, Error, Result};
+use crate::labels::{BranchKind, BranchLabel, DfPoint};
 use crate::lti::{AffineTf, StateSpace};
-use crate::nonlinearity::Element;
+use crate::nonlinearity::{Element, Nonlinearity};
 use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
@@ -179,7 +180,7 @@ impl Loop {
                         f64::INFINITY,
                         format!(
                             "a {} has no small-signal gain, so the linear loop is not defined",
-                            self.element.kind_name()
+                            self.element.kind().name()
                         ),
                     ))
                 }
@@ -514,7 +515,6 @@ impl Loop {
     /// A frequency at a pole of the state matrix, no describing-function branch at the point, or
     /// the errors of [`Loop::time_loop`].
     pub fn cycle_start(&self, amplitude: f64, w: f64) -> Result<Vec<f64>> {
-        use crate::balance::Nonlinearity;
         crate::error::require_positive("amplitude", amplitude)?;
         crate::error::require_positive("w", w)?;
         let tl = self.time_loop()?;

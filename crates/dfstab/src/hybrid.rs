@@ -10,7 +10,7 @@
 //! - **Arrival** at a stop (`beta` reaches `+-beta_l`): the velocity is set to zero (an inelastic
 //!   impact, no buffer). If the drive `wn^2 (beta_c - beta_l)` then pushes outward (for the upper
 //!   stop; `beta_c + beta_l < 0` for the lower one) the engine **dwells** on the stop
-//!   ([`EventKind::Impact`]); otherwise it leaves at once ([`EventKind::Touch`]).
+//!   ([`EventKind::Arrive`]); otherwise it leaves at once ([`EventKind::Touch`]).
 //! - **Dwell**: `beta` stays at the stop, `beta' = 0`, while the rest of the state keeps integrating;
 //!   the engine is **released** when the drive changes sign ([`EventKind::Release`], the event
 //!   function `beta_c - beta_l` falling through zero).
@@ -55,6 +55,7 @@
 #![allow(clippy::float_cmp)]
 
 use crate::error::{require_positive, Error, Result};
+use crate::labels::{EventKind, Stop};
 use crate::ode::{
     locate_first_event, DenseStep, Direction, Dop853, EventSettings, OdeSettings, OdeStats,
     OdeSystem,
@@ -104,48 +105,18 @@ pub enum Mode {
     OnLowerStop,
 }
 
-/// One of the two stops.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Stop {
-    /// `beta = +beta_l`.
-    Upper,
-    /// `beta = -beta_l`.
-    Lower,
-}
-
-/// What happened at an event.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum EventKind {
-    /// Arrival at a stop with the drive pushing outward: the velocity (of magnitude `speed` just
-    /// before) is set to zero and the engine dwells.
-    Impact {
-        /// Which stop.
-        stop: Stop,
-        /// `|beta'|` just before the impact.
-        speed: f64,
-    },
-    /// Arrival at a stop with the drive pushing inward: the velocity is set to zero and the engine
-    /// leaves at once.
-    Touch {
-        /// Which stop.
-        stop: Stop,
-        /// `|beta'|` just before the touch.
-        speed: f64,
-    },
-    /// End of a dwell: the drive changed sign and the engine leaves the stop.
-    Release {
-        /// Which stop.
-        stop: Stop,
-    },
-}
-
 /// A recorded event: its time, kind and the state after the reset.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HybridEvent<const N: usize> {
     /// Time of the event.
     pub t: f64,
-    /// What happened.
+    /// What happened: a touch, an arrival with a rest (the drive pushing outward: the engine
+    /// dwells), or the release at the end of a dwell.
     pub kind: EventKind,
+    /// Which stop.
+    pub stop: Stop,
+    /// `|beta'|` just before a touch or an arrival (0 for a release).
+    pub speed: f64,
     /// State just after the event (velocity reset, `beta` exactly on the stop).
     pub state: [f64; N],
 }
@@ -256,7 +227,8 @@ impl<S: EngineSystem<N>, const N: usize> OdeSystem<N> for ModeRhs<'_, S> {
 /// Event-driven integrator of an [`EngineSystem`] (see the module docs).
 ///
 /// ```
-/// use dfstab::hybrid::{Control, EventKind, HybridDriver, HybridSettings, SinusoidalEngine};
+/// use dfstab::hybrid::{Control, HybridDriver, HybridSettings, SinusoidalEngine};
+/// use dfstab::labels::EventKind;
 /// // The engine forced open loop: wn = 10 rad/s, xi = 0.3, stops at 0.2 rad, command 0.5 sin(8 t).
 /// let engine = SinusoidalEngine { wn: 10.0, xi: 0.3, beta_limit: 0.2, beta0: 0.5, omega: 8.0 };
 /// let mut driver = HybridDriver::new(&engine, 0.0, [0.0, 0.0], HybridSettings::default())?;
@@ -266,7 +238,7 @@ impl<S: EngineSystem<N>, const N: usize> OdeSystem<N> for ModeRhs<'_, S> {
 ///     Control::Continue
 /// })?;
 /// assert!(peak <= 0.2);
-/// assert!(driver.events().iter().any(|e| matches!(e.kind, EventKind::Release { .. })));
+/// assert!(driver.events().iter().any(|e| e.kind == EventKind::Release));
 /// # Ok::<(), dfstab::Error>(())
 /// ```
 pub struct HybridDriver<'s, S, const N: usize> {
@@ -379,12 +351,18 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
         self.mode = self.settle_mode(t, y, stop);
         let kind = if self.mode == Mode::Free {
             self.counts.touches += 1;
-            EventKind::Touch { stop, speed }
+            EventKind::Touch
         } else {
             self.counts.impacts += 1;
-            EventKind::Impact { stop, speed }
+            EventKind::Arrive
         };
-        self.events.push(HybridEvent { t, kind, state: *y });
+        self.events.push(HybridEvent {
+            t,
+            kind,
+            stop,
+            speed,
+            state: *y,
+        });
     }
 
     /// Current time.
@@ -559,7 +537,9 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                     self.counts.impacts += 1;
                     self.events.push(HybridEvent {
                         t: te,
-                        kind: EventKind::Impact { stop, speed: 0.0 },
+                        kind: EventKind::Arrive,
+                        stop,
+                        speed: 0.0,
                         state: y,
                     });
                 } else {
@@ -572,7 +552,9 @@ impl<'s, S: EngineSystem<N>, const N: usize> HybridDriver<'s, S, N> {
                     self.counts.releases += 1;
                     self.events.push(HybridEvent {
                         t: te,
-                        kind: EventKind::Release { stop },
+                        kind: EventKind::Release,
+                        stop,
+                        speed: 0.0,
                         state: y,
                     });
                 }
@@ -696,6 +678,10 @@ pub struct OrbitEvent {
     pub tau: f64,
     /// What happened.
     pub kind: EventKind,
+    /// Which stop.
+    pub stop: Stop,
+    /// `|beta'|` just before a touch or an arrival (0 for a release), nondimensional.
+    pub speed: f64,
 }
 
 /// Settings of [`engine_steady_state`].
@@ -1156,10 +1142,7 @@ pub fn engine_steady_state(
             Control::Continue
         })?;
         periods += 1;
-        let dwelt = d
-            .events()
-            .iter()
-            .any(|e| matches!(e.kind, EventKind::Impact { .. }));
+        let dwelt = d.events().iter().any(|e| e.kind == EventKind::Arrive);
         let free_period = d.events().is_empty();
         let r = [p[0] - s[0], p[1] - s[1]];
         let nr = scaled_norm(r);
@@ -1286,12 +1269,11 @@ pub fn engine_steady_state(
         .map(|e| OrbitEvent {
             tau: e.t.rem_euclid(1.0),
             kind: e.kind,
+            stop: e.stop,
+            speed: e.speed,
         })
         .collect();
-    let kind = if events
-        .iter()
-        .any(|e| matches!(e.kind, EventKind::Impact { .. }))
-    {
+    let kind = if events.iter().any(|e| e.kind == EventKind::Arrive) {
         ResponseKind::Dwelling
     } else if events.is_empty() {
         ResponseKind::NonImpacting

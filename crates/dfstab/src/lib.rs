@@ -47,7 +47,7 @@
 //!     and `sin(beta)`, the static elements of [`statics`], the rate limiter); its small-signal
 //!     linearisation for [`linear`]'s exact crossings, its describing function for [`balance`], its
 //!     state-space realisation for [`time`]. The paper's loop is [`feedback::Loop::lester`].
-//!     Every describing function gives one value type, [`nonlinearity::DfPoint`] (`N`, its branch
+//!     Every describing function gives one value type, [`labels::DfPoint`] (`N`, its branch
 //!     label, whether it attracts); the tables wrap it with their coordinates.
 //! 12. [`lti`]: transfer functions affine in the gain ([`lti::AffineTf`]) and state space
 //!     ([`lti::StateSpace`]: realisation, transfer function, poles, series connection).
@@ -87,13 +87,13 @@
 
 pub mod actuator;
 pub mod balance;
-pub mod branch;
 pub mod describing;
 pub mod error;
 pub mod feedback;
 #[doc = include_str!("hazards.md")]
 pub mod hazards {}
 pub mod hybrid;
+pub mod labels;
 pub mod linear;
 pub mod loop_report;
 pub mod loopfile;

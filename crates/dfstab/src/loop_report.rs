@@ -25,11 +25,12 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::balance::{Branch, DfTable, Nonlinearity, Stability};
+use crate::balance::{Branch, DfTable, Stability};
 use crate::error::{Error, Result};
 use crate::feedback::{GainStability, Loop, LoopCase};
+use crate::labels::DfPoint;
 use crate::linear::{gain_phase, log_grid, GainLocus, GainPhasePoint};
-use crate::nonlinearity::{DfPoint, Element};
+use crate::nonlinearity::{Element, Nonlinearity};
 use crate::time::orbit::LoopOrbit;
 use crate::time::sim::TimeSimSettings;
 use crate::verify::{verify_loop, LoopVerifyRow, LoopVerifySettings};
@@ -180,7 +181,7 @@ struct SampleRow {
     n_phase_deg: f64,
     inv_mag: Option<f64>,
     inv_phase_deg: Option<f64>,
-    branch: crate::branch::BranchLabel,
+    branch: crate::labels::BranchLabel,
     attracting: bool,
 }
 
@@ -255,7 +256,7 @@ pub struct CyclePoint {
     /// Stability by harmonic balance.
     pub stability: Stability,
     /// Describing-function branch.
-    pub branch: crate::branch::BranchLabel,
+    pub branch: crate::labels::BranchLabel,
     /// `|L(jw)|`.
     pub mag: f64,
     /// Phase of `L(jw)`, degrees, on the sheet of the drawn curve at the loop's gain.
@@ -422,7 +423,7 @@ fn summary(l: &Loop) -> Result<LoopSummary> {
         gain: l.gain.value,
         a0: l.a0,
         element: l.element,
-        kind: l.element.kind_name().to_string(),
+        kind: l.element.kind().name().to_string(),
         vehicle: l.plant.is_some(),
         modes: l
             .plant

@@ -6,62 +6,33 @@
 //! and the paper's control engine with hard stops followed by its thrust coupling (eqs. (3)-(4),
 //! `gamma = sin(beta)`).
 //!
-//! [`DfPoint`] is the one describing-function value of the library: `N` with its branch and
-//! whether the element's steady state on that branch attracts. Every describing function returns
-//! it ([`crate::balance::Nonlinearity::branches`]); the sampled tables wrap it with their
-//! coordinates ([`crate::describing::DescribingFunction`] for the engine's `(xi, Omega, sigma)`,
-//! [`crate::statics::DescribingPoint`] for a static element's amplitude,
-//! [`crate::loop_report::DfSample`] for a loop's `(sigma, w)`), and their magnitude and phase
-//! columns are computed from it by the methods below, in one place.
+//! [`Nonlinearity`] is what harmonic balance asks of an element: its describing function with
+//! every branch, each a [`DfPoint`] ([`crate::labels`]), at an amplitude and a frequency.
 
-use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::branch::BranchLabel;
 use crate::error::{require_open, require_open_closed, require_positive, Result};
+use crate::labels::{BranchLabel, DfPoint, ElementKind};
 use crate::statics::StaticNonlinearity;
 
-/// One value of a describing function on one branch (eq. (9)).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct DfPoint {
-    /// `N`: the fundamental of the output over the input amplitude (per radian of command for the
-    /// engine, `gamma_1/beta0 e^{j psi_1}`).
-    pub n: Complex64,
-    /// Branch label, stable along a branch (e.g. `linear`, `touch`, `dwell`).
-    pub branch: BranchLabel,
-    /// Whether the nonlinearity's steady state on this branch attracts.
-    pub attracting: bool,
-}
-
-impl DfPoint {
-    /// `|N|`.
-    pub fn n_mag(&self) -> f64 {
-        self.n.norm()
-    }
-    /// `arg N`, degrees in `(-180, 180]` (negative = lag; `psi_1` of the paper).
-    pub fn n_phase_deg(&self) -> f64 {
-        self.n.arg().to_degrees()
-    }
-    /// `|1/N| = |-1/N|`; `None` where `N = 0` (dead zone and backlash below the breakpoint).
-    pub fn inv_mag(&self) -> Option<f64> {
-        let m = self.n_mag();
-        (m > 0.0).then(|| 1.0 / m)
-    }
-    /// `arg(1/N) = -arg N`, degrees in `[-180, 180)`; `None` where `N = 0`.
-    pub fn inv_phase_deg(&self) -> Option<f64> {
-        // `+ 0.0` turns -0 into +0 for the real describing functions.
-        (self.n_mag() > 0.0).then(|| -self.n_phase_deg() + 0.0)
-    }
-    /// `-1/N`, the critical locus of the describing-function stability test (`1 + N G = 0` where
-    /// `G = -1/N`); `None` where `N = 0`.
-    pub fn critical(&self) -> Option<Complex64> {
-        (self.n_mag() > 0.0).then(|| -self.n.inv())
-    }
-    /// The phase of `-1/N` as the paper's figure 5 draws it: `180 - psi_1`, degrees in
-    /// `[0, 360)`.
-    pub fn critical_phase_deg(&self) -> f64 {
-        180.0 - self.n_phase_deg()
-    }
+/// An amplitude- and frequency-dependent describing function `N(beta0, w)` with branches (eq. (25)).
+///
+/// `sigma = beta0/beta_l` (eq. (10)), `w` in rad/s. The first branch returned is the default one
+/// (the attracting branch the paper uses); further entries are coexisting steady states.
+pub trait Nonlinearity: Sync {
+    /// Every branch of `N` at `(sigma, w)`; empty where none exists.
+    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>>;
+    /// Amplitudes `gamma_k`, `k = 1..=k_max`, of the output on `branch` (for the filter hypothesis);
+    /// `None` when the nonlinearity cannot give them.
+    fn harmonics(
+        &self,
+        sigma: f64,
+        w: f64,
+        branch: &BranchLabel,
+        k_max: usize,
+    ) -> Result<Option<Vec<f64>>>;
+    /// The stop (or saturation) angle `beta_l` in radians, to turn `sigma` into `beta0`.
+    fn beta_limit_rad(&self) -> f64;
 }
 
 /// How the engine angle `beta` becomes the control input `u` of the linear part.
@@ -135,12 +106,13 @@ impl Element {
         }
     }
 
-    /// The kebab-case name of the element's kind (`saturation`, ..., `rate-limit`, `engine`).
-    pub fn kind_name(&self) -> &'static str {
+    /// The element's kind, without its parameters (printed `saturation`, ..., `rate-limit`,
+    /// `engine`).
+    pub fn kind(&self) -> ElementKind {
         match self {
-            Element::Static { element } => element.kind().name(),
-            Element::RateLimit { .. } => "rate-limit",
-            Element::Engine { .. } => "engine",
+            Element::Static { element } => ElementKind::Static(element.kind()),
+            Element::RateLimit { .. } => ElementKind::RateLimit,
+            Element::Engine { .. } => ElementKind::Engine,
         }
     }
 }

@@ -45,8 +45,8 @@
 //! thrust vectoring", NASA TN, 1965: eqs. (3), (4), (9) and Appendix A, eqs. (A9)-(A11).
 
 use crate::actuator::{EngineParams, SteadyKind};
-use crate::branch::{BranchKind, BranchLabel};
 use crate::error::Result;
+use crate::labels::{BranchKind, BranchLabel};
 use num_complex::Complex64;
 use std::f64::consts::{FRAC_PI_2, PI};
 

@@ -73,9 +73,8 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::branch::{BranchKind, BranchLabel};
 use crate::error::{require_finite, require_non_negative, require_positive, Error, Result};
-use crate::nonlinearity::DfPoint;
+use crate::labels::{BranchKind, BranchLabel, DfPoint, StaticKind};
 
 /// Arguments up to this use the ascending power series of `J1` (A&S 9.1.10). The largest term at
 /// `x = 4` is about 3, so the cancellation costs at most a few units of `1e-16` absolutely.
@@ -387,56 +386,6 @@ pub fn sine(amplitude: f64) -> Result<Complex64> {
         2.0 * bessel_j1(a) / a
     };
     Ok(Complex64::new(n, 0.0))
-}
-
-/// The kind of a static nonlinearity, without its parameters (kebab-case names as in files and on
-/// the command line).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum StaticKind {
-    /// Ideal saturation.
-    Saturation,
-    /// Dead zone.
-    DeadZone,
-    /// Ideal relay.
-    Relay,
-    /// Relay with hysteresis.
-    RelayHysteresis,
-    /// Backlash (play).
-    Backlash,
-    /// The element `y = sin(x)`.
-    Sine,
-}
-
-impl StaticKind {
-    /// Every kind, in the order of the module's table.
-    pub const ALL: [StaticKind; 6] = [
-        StaticKind::Saturation,
-        StaticKind::DeadZone,
-        StaticKind::Relay,
-        StaticKind::RelayHysteresis,
-        StaticKind::Backlash,
-        StaticKind::Sine,
-    ];
-
-    /// The kebab-case name (`saturation`, `dead-zone`, `relay`, `relay-hysteresis`, `backlash`,
-    /// `sine`).
-    pub fn name(self) -> &'static str {
-        match self {
-            StaticKind::Saturation => "saturation",
-            StaticKind::DeadZone => "dead-zone",
-            StaticKind::Relay => "relay",
-            StaticKind::RelayHysteresis => "relay-hysteresis",
-            StaticKind::Backlash => "backlash",
-            StaticKind::Sine => "sine",
-        }
-    }
-}
-
-impl std::fmt::Display for StaticKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
 }
 
 /// A static nonlinearity with its parameters. Serialized with a `kind` tag in kebab-case, e.g.

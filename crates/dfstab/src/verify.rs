@@ -165,7 +165,7 @@ pub struct VerifyRow {
     /// Unstable predictions: the outcomes below and above the threshold.
     pub threshold_outcomes: Option<(Outcome, Outcome)>,
     /// Describing-function branch of the prediction, when it came from [`verify_balance`].
-    pub branch: Option<crate::branch::BranchLabel>,
+    pub branch: Option<crate::labels::BranchLabel>,
     /// The exact periodic orbit of the simulated motion ([`crate::orbit`]), with its Floquet
     /// multipliers: for a stable prediction the orbit near the end of the run (Newton from its
     /// last section crossing; for a run that has not settled, the unstable orbit it passes
@@ -378,7 +378,7 @@ where
 
 /// [`verify`] along the harmonic-balance predictions of [`crate::balance`]: for each rate gain in
 /// `a1s`, every limit cycle that [`crate::balance::limit_cycles`] finds for the engine describing
-/// function ([`crate::balance::EngineDf`], default branch) in the default search box, with the loop,
+/// function ([`crate::describing::EngineDf`], default branch) in the default search box, with the loop,
 /// vehicle and stop angle of `base`; cycles of indeterminate stability (folds) are skipped. Rows
 /// in the order of `a1s`, then ascending `sigma`, each naming its describing-function branch.
 ///
@@ -391,7 +391,8 @@ pub fn verify_balance(
     a1s: &[f64],
     settings: &VerifySettings,
 ) -> Result<Vec<VerifyRow>> {
-    use crate::balance::{limit_cycles, DfTable, EngineDf, LinearPart, SearchBox, Stability};
+    use crate::balance::{limit_cycles, DfTable, LinearPart, SearchBox, Stability};
+    use crate::describing::EngineDf;
     base.validate()?;
     let engine = EngineDf::new(base.xi, base.wn, base.beta_limit_deg)?;
     let table = DfTable::new(&engine, SearchBox::default())?;
@@ -484,8 +485,8 @@ pub struct BoundaryVerifyRow {
     pub point_index: usize,
     /// Describing-function branch label of the point (`touch`, `dwell`, ...); `None` (written as
     /// an empty string) for a prediction given by hand.
-    #[serde(serialize_with = "crate::branch::serialize_or_empty")]
-    pub df_branch: Option<crate::branch::BranchLabel>,
+    #[serde(serialize_with = "crate::labels::serialize_or_empty")]
+    pub df_branch: Option<crate::labels::BranchLabel>,
     /// Unstable points: `threshold_sigma / sigma_predicted - 1` (the bisection's basin boundary
     /// against the predicted saddle amplitude).
     pub threshold_error: Option<f64>,
@@ -535,7 +536,7 @@ fn pick_points(pts: &[crate::balance::CurvePoint], sigma_min: f64, n: usize) -> 
 
 /// [`verify`] along the nonlinear stability boundaries of [`crate::balance::boundaries`] (figures
 /// 12-13): traces the boundary branches for `base.xi`, every `a0` in `a0s` and `wn` in `wns`
-/// (engine describing function [`crate::balance::EngineDf`] at `base.beta_limit_deg`, default
+/// (engine describing function [`crate::describing::EngineDf`] at `base.beta_limit_deg`, default
 /// search box, `settings.a1_max`), picks up to `settings.points_per_branch` points per branch
 /// ([`BoundaryVerifySettings`]: evenly in arclength, skipping `sigma < sigma_min` and points of
 /// indeterminate stability), and checks each with the loop and vehicle of `base` (its `a0`, `wn`,
@@ -556,7 +557,8 @@ pub fn verify_boundaries(
     settings: &BoundaryVerifySettings,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<BoundaryVerifyRow>> {
-    use crate::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox};
+    use crate::balance::{boundaries, ContinuationOptions, SearchBox};
+    use crate::describing::EngineDf;
     check_boundary_settings(base, settings)?;
     let plant = base.vehicle.plant()?;
     let opts = ContinuationOptions {
@@ -700,7 +702,7 @@ pub struct LoopVerifyRow {
     pub gain: f64,
     /// Predicted amplitude of `e`.
     pub predicted_amplitude: f64,
-    /// Predicted amplitude ratio (amplitude over [`crate::balance::Nonlinearity::beta_limit_rad`]:
+    /// Predicted amplitude ratio (amplitude over [`crate::nonlinearity::Nonlinearity::beta_limit_rad`]:
     /// the engine's `sigma`, the amplitude itself for other elements).
     pub predicted_sigma: f64,
     /// Predicted frequency, rad/s.
@@ -708,7 +710,7 @@ pub struct LoopVerifyRow {
     /// Whether harmonic balance calls the cycle stable.
     pub predicted_stable: bool,
     /// Describing-function branch of the prediction.
-    pub branch: crate::branch::BranchLabel,
+    pub branch: crate::labels::BranchLabel,
     /// The verdict (as [`verify`]'s).
     pub verdict: Agreement,
     /// Stable predictions: the run from the linearised cycle ([`Loop::cycle_start`]).
@@ -889,7 +891,8 @@ pub fn verify_loop(
     gains: &[f64],
     settings: &LoopVerifySettings,
 ) -> Result<Vec<LoopVerifyRow>> {
-    use crate::balance::{DfTable, Nonlinearity, Stability};
+    use crate::balance::{DfTable, Stability};
+    use crate::nonlinearity::Nonlinearity;
     let vs = &settings.verify;
     require_positive("t_end", settings.t_end)?;
     require_positive("threshold_t_end", settings.threshold_t_end)?;
@@ -937,7 +940,7 @@ pub fn verify_loop(
 fn verify_loop_one(
     l: &Loop,
     (sigma, w, stable): (f64, f64, bool),
-    branch: &crate::branch::BranchLabel,
+    branch: &crate::labels::BranchLabel,
     scale: f64,
     settings: &LoopVerifySettings,
 ) -> Result<LoopVerifyRow> {

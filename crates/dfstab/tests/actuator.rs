@@ -3,9 +3,10 @@
 use std::f64::consts::{PI, TAU};
 
 use dfstab::actuator::{
-    all_steady_states, integrate_from_stop, steady_state, Attraction, EngineParams, EventKind,
-    Piece, SteadyKind, SteadyState, Stop,
+    all_steady_states, integrate_from_stop, steady_state, EngineParams, Piece, SteadyKind,
+    SteadyState,
 };
+use dfstab::labels::{Attraction, EventKind, Stop};
 use dfstab::Error;
 use proptest::prelude::*;
 

@@ -46,7 +46,7 @@ fn closed_form_matches_integration_branch_by_branch() {
     for (xi, om, sg) in points {
         let p = EngineParams::new(xi, om, sg).unwrap();
         for st in all_steady_states(&p).unwrap() {
-            if !st.attracting() || st.branch.side == Some(dfstab::actuator::Stop::Lower) {
+            if !st.attracting() || st.branch.side == Some(dfstab::labels::Stop::Lower) {
                 continue;
             }
             let (x0, v0) = st.delta_and_rate(0.0);
@@ -58,7 +58,7 @@ fn closed_form_matches_integration_branch_by_branch() {
                 _ if st
                     .events
                     .iter()
-                    .any(|e| e.kind == dfstab::actuator::EventKind::Arrive) =>
+                    .any(|e| e.kind == dfstab::labels::EventKind::Arrive) =>
                 {
                     ResponseKind::Dwelling
                 }
@@ -189,7 +189,7 @@ fn identity_coupling_df_matches_integration_branch_by_branch() {
     for (xi, om, sg) in points {
         let p = EngineParams::new(xi, om, sg).unwrap();
         for st in all_steady_states(&p).unwrap() {
-            if !st.attracting() || st.branch.side == Some(dfstab::actuator::Stop::Lower) {
+            if !st.attracting() || st.branch.side == Some(dfstab::labels::Stop::Lower) {
                 continue;
             }
             let n = fundamental_of_beta(&st, FRAC_PI_2, Quadrature::default()) / (sg * FRAC_PI_2);

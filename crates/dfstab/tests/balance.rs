@@ -336,7 +336,8 @@ fn relay_paper_rule_equals_jacobian() {
 
 #[test]
 fn the_default_engine_df_has_both_branches_inside_the_jump_band() {
-    use dfstab::balance::{EngineDf, Nonlinearity};
+    use dfstab::describing::EngineDf;
+    use dfstab::nonlinearity::Nonlinearity;
     // xi = 0.4, Omega = 1.2 (wn = 3, w = 3.6): the jump band is 0.9913 < sigma < 1.0560
     // (grazing). Inside it the linear response (the default, first) and the touching orbit both
     // attract; below it only the linear one exists; above grazing only the touching one.

@@ -3,8 +3,9 @@
 
 use dfstab::balance::{
     boundary_curves, case, growth_rate, limit_cycles, BranchEnd, ContinuationOptions, DfTable,
-    EngineDf, LinearPart, SearchBox, Stability, Verdict,
+    LinearPart, SearchBox, Stability, Verdict,
 };
+use dfstab::describing::EngineDf;
 use dfstab::vehicle::Vehicle;
 
 fn lp(a1: f64) -> LinearPart {
@@ -76,7 +77,7 @@ fn worked_example_beta_limit_90() {
 }
 
 fn nl_n(nl: &EngineDf, s: f64, w: f64) -> num_complex::Complex64 {
-    use dfstab::balance::Nonlinearity;
+    use dfstab::nonlinearity::Nonlinearity;
     nl.branches(s, w).unwrap()[0].n
 }
 

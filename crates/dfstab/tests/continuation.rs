@@ -597,8 +597,8 @@ fn forced_engine_flip_and_period_doubled_branch() {
             .unwrap()
             .into_iter()
             .find(|s| {
-                s.branch.kind == dfstab::branch::BranchKind::OneSided
-                    && s.branch.side == Some(dfstab::actuator::Stop::Upper)
+                s.branch.kind == dfstab::labels::BranchKind::OneSided
+                    && s.branch.side == Some(dfstab::labels::Stop::Upper)
             })
             .expect("a one-sided orbit")
     };

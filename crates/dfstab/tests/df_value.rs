@@ -1,15 +1,16 @@
-//! The one describing-function value ([`dfstab::nonlinearity::DfPoint`]): its derived forms, and
+//! The one describing-function value ([`dfstab::labels::DfPoint`]): its derived forms, and
 //! the table rows that wrap it (engine, static element, loop report) serialize the columns they
 //! always had, computed from it.
 
 // The rows are computed by the same methods: exact equality is the claim.
 #![allow(clippy::float_cmp)]
 
-use dfstab::balance::{EngineDf, Nonlinearity};
-use dfstab::branch::{BranchKind, BranchLabel};
 use dfstab::describing::describing_function;
+use dfstab::describing::EngineDf;
+use dfstab::labels::DfPoint;
+use dfstab::labels::{BranchKind, BranchLabel};
 use dfstab::loop_report::DfSample;
-use dfstab::nonlinearity::DfPoint;
+use dfstab::nonlinearity::Nonlinearity;
 use dfstab::statics::StaticNonlinearity;
 use num_complex::Complex64;
 

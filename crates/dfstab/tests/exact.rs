@@ -2,7 +2,8 @@
 //! describing-function branch, against the `orbit` values of the worked example and across
 //! thread counts.
 
-use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox};
+use dfstab::balance::{boundaries, ContinuationOptions, SearchBox};
+use dfstab::describing::EngineDf;
 use dfstab::feedback::Loop;
 use dfstab::orbit::OrbitSettings;
 use dfstab::paper::exact::{exact_curve, exact_curves, ExactSettings};

@@ -36,7 +36,7 @@ fn the_papers_loop_is_one_constructor_of_the_general_loop() {
     for (a1, bl) in [(35.0, 90.0), (12.0, 90.0), (35.0, 45.0)] {
         let l = Loop::lester(&v, 20.0, a1, 0.4, 2.0, bl).unwrap();
         let case = l.case(l.search_box(), false).unwrap();
-        let nl = balance::EngineDf::new(0.4, 2.0, bl).unwrap();
+        let nl = dfstab::describing::EngineDf::new(0.4, 2.0, bl).unwrap();
         let table = DfTable::new(&nl, balance::SearchBox::default()).unwrap();
         let old = balance::case(&table, &plant, 0.4, 2.0, 20.0, a1).unwrap();
         assert_eq!(

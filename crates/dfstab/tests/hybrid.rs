@@ -6,9 +6,10 @@
 //! (`dfstab::hybrid`).
 
 use dfstab::hybrid::{
-    engine_steady_state, Control, EngineSystem, EventKind, HybridDriver, HybridSettings,
-    IntegratedOrbit, Mode, ResponseKind, RunEnd, SinusoidalEngine, SteadyStateSettings, Stop,
+    engine_steady_state, Control, EngineSystem, HybridDriver, HybridSettings, IntegratedOrbit,
+    Mode, ResponseKind, RunEnd, SinusoidalEngine, SteadyStateSettings,
 };
+use dfstab::labels::{EventKind, Stop};
 use dfstab::Error;
 use proptest::prelude::*;
 use std::f64::consts::PI;
@@ -213,23 +214,16 @@ fn dwell_orbit_paper_figure_4a() {
     let o = steady(0.4, 1.2, 2.0, PI / 4.0);
     assert_eq!(o.kind, ResponseKind::Dwelling);
     assert_eq!(o.events.len(), 4, "{:?}", o.events);
-    let kinds: Vec<_> = o.events.iter().map(|e| e.kind).collect();
-    assert!(matches!(
-        kinds[0],
-        EventKind::Impact {
-            stop: Stop::Upper,
-            ..
-        }
-    ));
-    assert!(matches!(kinds[1], EventKind::Release { stop: Stop::Upper }));
-    assert!(matches!(
-        kinds[2],
-        EventKind::Impact {
-            stop: Stop::Lower,
-            ..
-        }
-    ));
-    assert!(matches!(kinds[3], EventKind::Release { stop: Stop::Lower }));
+    let kinds: Vec<_> = o.events.iter().map(|e| (e.kind, e.stop)).collect();
+    assert_eq!(
+        kinds,
+        [
+            (EventKind::Arrive, Stop::Upper),
+            (EventKind::Release, Stop::Upper),
+            (EventKind::Arrive, Stop::Lower),
+            (EventKind::Release, Stop::Lower)
+        ]
+    );
     assert!(
         (o.events[1].tau - 5.0 / 12.0).abs() < 1e-13,
         "{:?}",
@@ -242,11 +236,8 @@ fn dwell_orbit_paper_figure_4a() {
     );
     // Half-wave antisymmetry: impacts half a period apart with equal speeds.
     assert!((o.events[2].tau - o.events[0].tau - 0.5).abs() < 1e-11);
-    if let (EventKind::Impact { speed: s1, .. }, EventKind::Impact { speed: s2, .. }) =
-        (kinds[0], kinds[2])
-    {
-        assert!((s1 - s2).abs() < 1e-9 * s1, "{s1} {s2}");
-    }
+    let (s1, s2) = (o.events[0].speed, o.events[2].speed);
+    assert!((s1 - s2).abs() < 1e-9 * s1, "{s1} {s2}");
     // On the stop during the dwell, and symmetric waveform.
     let mid = 0.5 * (o.events[0].tau + o.events[1].tau);
     assert_eq!(o.delta_at(mid), 0.5);
@@ -274,10 +265,7 @@ fn touching_orbit_paper_figure_4b() {
     let o = steady(0.2, 0.6, 1.0, PI / 4.0);
     assert_eq!(o.kind, ResponseKind::Touching, "{:?}", o.events);
     assert_eq!(o.events.len(), 2);
-    assert!(o
-        .events
-        .iter()
-        .all(|e| matches!(e.kind, EventKind::Touch { .. })));
+    assert!(o.events.iter().all(|e| e.kind == EventKind::Touch));
     assert!((o.events[1].tau - o.events[0].tau - 0.5).abs() < 1e-11);
     let max = o
         .sample_delta(2000)
@@ -434,22 +422,16 @@ fn undamped_engine_conserves_energy_between_impacts() {
     let ev = d.events();
     assert!(!ev.is_empty());
     assert!((ev[0].t - t1).abs() < 1e-12, "first arrival at {}", ev[0].t);
-    match ev[0].kind {
-        EventKind::Touch { stop, speed } => {
-            assert_eq!(stop, Stop::Upper);
-            assert!(
-                (speed - 3f64.sqrt() * 3.0 * 0.4).abs() < 1e-10,
-                "speed {speed}"
-            );
-        }
-        k => panic!("expected a touch, got {k:?}"),
-    }
+    assert_eq!((ev[0].kind, ev[0].stop), (EventKind::Touch, Stop::Upper));
+    let speed = ev[0].speed;
+    assert!(
+        (speed - 3f64.sqrt() * 3.0 * 0.4).abs() < 1e-10,
+        "speed {speed}"
+    );
     // Later arrivals (grazing touches, if detected at all) have ~zero speed.
     for e in &ev[1..] {
-        match e.kind {
-            EventKind::Touch { speed, .. } => assert!(speed < 1e-5, "{e:?}"),
-            k => panic!("unexpected {k:?}"),
-        }
+        assert_eq!(e.kind, EventKind::Touch, "{e:?}");
+        assert!(e.speed < 1e-5, "{e:?}");
     }
     println!(
         "undamped: {} events, worst relative energy drift {worst_drift:e}, worst excess {worst_excess:e}",
@@ -495,13 +477,7 @@ fn dwell_keeps_the_rest_of_the_state_integrating_and_releases() {
     d.run(1.5, |_| Control::Continue).unwrap();
     let ev = d.events().to_vec();
     assert_eq!(ev.len(), 1, "{ev:?}");
-    assert!(matches!(
-        ev[0].kind,
-        EventKind::Impact {
-            stop: Stop::Upper,
-            ..
-        }
-    ));
+    assert_eq!((ev[0].kind, ev[0].stop), (EventKind::Arrive, Stop::Upper));
     assert_eq!(d.mode(), Mode::OnUpperStop);
     let x_imp = ev[0].state[0];
     let y = d.state();
@@ -513,22 +489,10 @@ fn dwell_keeps_the_rest_of_the_state_integrating_and_releases() {
     d.run(2.0, |_| Control::Continue).unwrap();
     d.run(4.0, |_| Control::Continue).unwrap();
     let ev = d.events();
-    let kinds: Vec<_> = ev.iter().map(|e| e.kind).collect();
-    assert!(
-        matches!(kinds[1], EventKind::Release { stop: Stop::Upper }),
-        "{kinds:?}"
-    );
+    let kinds: Vec<_> = ev.iter().map(|e| (e.kind, e.stop)).collect();
+    assert_eq!(kinds[1], (EventKind::Release, Stop::Upper), "{kinds:?}");
     assert!((ev[1].t - 2.0).abs() < 1e-12, "release at {}", ev[1].t);
-    assert!(
-        matches!(
-            kinds[2],
-            EventKind::Impact {
-                stop: Stop::Lower,
-                ..
-            }
-        ),
-        "{kinds:?}"
-    );
+    assert_eq!(kinds[2], (EventKind::Arrive, Stop::Lower), "{kinds:?}");
     assert_eq!(d.mode(), Mode::OnLowerStop);
     let c = d.counts();
     assert_eq!((c.impacts, c.releases, c.touches), (2, 1, 0));
@@ -580,7 +544,10 @@ fn zero_drive_at_rest_on_the_stop_turning_outward_dwells() {
     let ev = d.events();
     assert_eq!(ev.len(), 1, "{ev:?}");
     assert_eq!(ev[0].t, 0.0);
-    assert!(matches!(ev[0].kind, EventKind::Impact { stop: Stop::Upper, speed } if speed == 0.0));
+    assert_eq!(
+        (ev[0].kind, ev[0].stop, ev[0].speed),
+        (EventKind::Arrive, Stop::Upper, 0.0)
+    );
     // Turning inward instead: the engine leaves without any event, and no re-trigger at t = 0.
     let sys = Ramp { rate: -1.0 };
     let mut d = HybridDriver::new(&sys, 0.0, [0.3, 0.0], HybridSettings::default()).unwrap();
@@ -606,20 +573,17 @@ fn start_states_on_the_stop() {
     // Moving outward at the stop: an impact at t0 with that speed.
     let d = HybridDriver::new(&eng, 1.0, [0.5, 2.0], hs).unwrap();
     assert_eq!(d.mode(), Mode::OnUpperStop);
-    assert!(
-        matches!(d.events()[0].kind, EventKind::Impact { stop: Stop::Upper, speed } if speed == 2.0)
+    let e = d.events()[0];
+    assert_eq!(
+        (e.kind, e.stop, e.speed),
+        (EventKind::Arrive, Stop::Upper, 2.0)
     );
     assert_eq!(d.state()[1], 0.0);
     // At t = 0 the command is 0: drive inward -> free; moving outward there is a touch.
     let d = HybridDriver::new(&eng, 0.0, [-0.5, -1.0], hs).unwrap();
     assert_eq!(d.mode(), Mode::Free);
-    assert!(matches!(
-        d.events()[0].kind,
-        EventKind::Touch {
-            stop: Stop::Lower,
-            ..
-        }
-    ));
+    let e = d.events()[0];
+    assert_eq!((e.kind, e.stop), (EventKind::Touch, Stop::Lower));
     // Outside the stops: an error naming beta.
     match HybridDriver::new(&eng, 0.0, [0.5000001, 0.0], hs) {
         Err(Error::InvalidParameter { name, .. }) => assert!(name.contains("beta")),
@@ -765,32 +729,17 @@ fn closed_loop_recovers_through_stop_dwells() {
     })
     .unwrap();
     let ev = d.events();
-    let impacts = ev
-        .iter()
-        .filter(|e| matches!(e.kind, EventKind::Impact { .. }))
-        .count();
-    let releases = ev
-        .iter()
-        .filter(|e| matches!(e.kind, EventKind::Release { .. }))
-        .count();
+    let impacts = ev.iter().filter(|e| e.kind == EventKind::Arrive).count();
+    let releases = ev.iter().filter(|e| e.kind == EventKind::Release).count();
     println!(
         "closed loop: {} events {:?}",
         ev.len(),
         ev.iter().map(|e| (e.t, e.kind)).collect::<Vec<_>>()
     );
     assert!(impacts >= 1 && releases >= 1, "{ev:?}");
-    assert!(matches!(
-        ev[0].kind,
-        EventKind::Impact {
-            stop: Stop::Lower,
-            ..
-        }
-    ));
+    assert_eq!((ev[0].kind, ev[0].stop), (EventKind::Arrive, Stop::Lower));
     // At each release the drive is zero: beta_c = -+beta_l.
-    for e in ev
-        .iter()
-        .filter(|e| matches!(e.kind, EventKind::Release { .. }))
-    {
+    for e in ev.iter().filter(|e| e.kind == EventKind::Release) {
         let bc = sys.beta_command(e.t, &e.state);
         assert!((bc.abs() - 0.1).abs() < 1e-12, "drive at release {bc}");
     }

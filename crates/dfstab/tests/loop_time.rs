@@ -512,7 +512,7 @@ fn every_element_runs_and_paper_loop_matches() {
         let r = &run.result;
         eprintln!(
             "{:>16}: {:?}, amplitude {:?}, w {:?}, events/period {:?}, change {:?}",
-            el.kind_name(),
+            el.kind().name(),
             r.outcome,
             r.amplitude,
             r.w,

@@ -3,9 +3,9 @@
 //! use it (no slow zone, no hang at tiny `Omega`).
 
 use dfstab::actuator::{steady_state, EngineParams, SteadyKind};
-use dfstab::balance::Nonlinearity;
 use dfstab::describing::{describing_function, of_state, EngineDf};
 use dfstab::error::Error;
+use dfstab::nonlinearity::Nonlinearity;
 use dfstab::quasistatic;
 use num_complex::Complex64;
 use std::f64::consts::PI;

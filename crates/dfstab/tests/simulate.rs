@@ -8,9 +8,10 @@
 
 use dfstab::actuator::{all_steady_states, EngineParams};
 use dfstab::hybrid::{
-    engine_steady_state, Control, EngineSystem, EventKind, HybridDriver, HybridSettings, Mode,
+    engine_steady_state, Control, EngineSystem, HybridDriver, HybridSettings, Mode,
     SinusoidalEngine, SteadyStateSettings,
 };
+use dfstab::labels::EventKind;
 use dfstab::ode::OdeSettings;
 use dfstab::simulate::{
     bisect_threshold, near_cycle_initial, simulate, simulate_many, Disturbance, InitialState,
@@ -278,7 +279,7 @@ fn resets_leave_the_event_function_exactly_zero() {
     for e in ev {
         assert_eq!(e.state[3].abs(), bl, "{e:?}");
         assert_eq!(e.state[4], 0.0, "{e:?}");
-        if let EventKind::Release { .. } = e.kind {
+        if e.kind == EventKind::Release {
             let g = sys.beta_command(e.t, &e.state).abs() - bl;
             worst_release = worst_release.max(g.abs());
         }
@@ -719,7 +720,7 @@ fn boundary_driven_verify_checks_every_branch_of_the_worked_example() {
     let rows = verify_boundaries(&base, &[20.0], &[2.0], &settings, &|_, _| {}).unwrap();
     let plant = base.vehicle.plant().unwrap();
     let curves = boundaries(
-        |wn| dfstab::balance::EngineDf::new(0.4, wn, 45.0),
+        |wn| dfstab::describing::EngineDf::new(0.4, wn, 45.0),
         &plant,
         0.4,
         &[20.0],

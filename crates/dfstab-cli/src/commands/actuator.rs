@@ -2,7 +2,8 @@
 //! (paper Appendix A, eqs. (A9)-(A26); figure 4), every coexisting periodic steady state labelled.
 
 use anyhow::{bail, Result};
-use dfstab::actuator::{self, Attraction, EngineParams, Event, SteadyKind, SteadyState};
+use dfstab::actuator::{self, EngineParams, Event, SteadyKind, SteadyState};
+use dfstab::labels::Attraction;
 
 use crate::common::{self, Format};
 
@@ -33,7 +34,7 @@ pub struct Args {
 
 #[derive(serde::Serialize)]
 struct StateOut<'a> {
-    branch: &'a dfstab::branch::BranchLabel,
+    branch: &'a dfstab::labels::BranchLabel,
     mode: SteadyKind,
     stability: Attraction,
     attracting: bool,

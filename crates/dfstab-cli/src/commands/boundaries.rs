@@ -2,7 +2,8 @@
 //! pseudo-arclength continuation of the limit cycles in (sigma, w, a1).
 
 use anyhow::Result;
-use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox, Stability};
+use dfstab::balance::{boundaries, ContinuationOptions, SearchBox, Stability};
+use dfstab::describing::EngineDf;
 use dfstab::describing::DEFAULT_BETA_LIMIT_DEG;
 
 use crate::common::{self, Format, NumList, VehicleArg};

@@ -2,7 +2,8 @@
 //! figure 10), its stability and the figure-11 verdict, for each rate gain.
 
 use anyhow::Result;
-use dfstab::balance::{case, DfTable, EngineDf, SearchBox, Stability, Verdict};
+use dfstab::balance::{case, DfTable, SearchBox, Stability, Verdict};
+use dfstab::describing::EngineDf;
 use dfstab::describing::DEFAULT_BETA_LIMIT_DEG;
 use rayon::prelude::*;
 
@@ -54,7 +55,7 @@ struct CycleOut {
     w: f64,
     beta0_deg: f64,
     stability: Stability,
-    branch: dfstab::branch::BranchLabel,
+    branch: dfstab::labels::BranchLabel,
     residual: f64,
     harmonic_ratio: Option<f64>,
 }

@@ -7,7 +7,8 @@
 //! empty (CSV), `-` (table) or `null` (JSON) where `N = 0`.
 
 use anyhow::{bail, Context};
-use dfstab::statics::{DescribingPoint, StaticKind, StaticNonlinearity};
+use dfstab::labels::StaticKind;
+use dfstab::statics::{DescribingPoint, StaticNonlinearity};
 use serde::Serialize;
 
 use crate::common::{self, Format, NumList};

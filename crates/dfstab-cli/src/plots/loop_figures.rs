@@ -54,7 +54,7 @@ pub fn registry() -> Vec<Figure<LoopReport>> {
             title: "Gain-phase plot of L(jω) with the −1/N loci",
             caption: "|L(jω)| (log axis) against its phase (continuous in ω) at the loop's gain \
                       (black) and at half and twice it (grey), with the loci of −1/N of the \
-                      element (balance::Nonlinearity, every branch; one locus per frequency for \
+                      element (nonlinearity::Nonlinearity, every branch; one locus per frequency for \
                       a frequency-dependent element, coloured) over the report's amplitude grid. \
                       A limit cycle is where L(jω) = −1/N at the same ω and amplitude (eq. 27): \
                       the red marks are the exact roots of harmonic balance at the loop's gain \

@@ -55,7 +55,7 @@
 //!
 //! # The worked example (a0 = 20, wn = 2, xi = 0.4; figure 10)
 //!
-//! No `a1` is linearly stable for this `a0`, `wn` ([`crate::linear`]). With [`EngineDf`]:
+//! No `a1` is linearly stable for this `a0`, `wn` ([`crate::linear`]). With [`crate::describing::EngineDf`]:
 //!
 //! | `beta_l` | `a1` | `sigma` | `w`, rad/s | `beta0`, deg | stability | branch |
 //! |---|---|---|---|---|---|---|
@@ -103,7 +103,7 @@
 //!   reported.
 //! * **Jumps along the boundaries.** The default engine branch jumps (e.g. from the linear response
 //!   to the touching one at `sigma A = 1` inside the jump band above resonance; the coexisting
-//!   touching branch is searched too, see [`EngineDf`]). Between the two there can be a gap where
+//!   touching branch is searched too, see [`crate::describing::EngineDf`]). Between the two there can be a gap where
 //!   neither branch has a root (at `xi = 0.4`, `wn = 3`, `a0 = 20`: `a1` about 40.5-41.8, where the
 //!   simulation oscillates with `sigma` about 0.75). The continuation
 //!   uses difference quotients on one labelled branch only and ends a curve at a jump
@@ -127,33 +127,12 @@ use std::f64::consts::{FRAC_2_PI, PI, TAU};
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::branch::{BranchKind, BranchLabel};
 use crate::error::{require_finite, require_positive, Error, Result};
+use crate::labels::{BranchKind, BranchLabel, DfPoint};
 use crate::linear;
+use crate::nonlinearity::Nonlinearity;
 use crate::poly::Poly;
 use crate::tf::Tf;
-
-pub use crate::nonlinearity::DfPoint;
-
-/// An amplitude- and frequency-dependent describing function `N(beta0, w)` with branches (eq. (25)).
-///
-/// `sigma = beta0/beta_l` (eq. (10)), `w` in rad/s. The first branch returned is the default one
-/// (the attracting branch the paper uses); further entries are coexisting steady states.
-pub trait Nonlinearity: Sync {
-    /// Every branch of `N` at `(sigma, w)`; empty where none exists.
-    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>>;
-    /// Amplitudes `gamma_k`, `k = 1..=k_max`, of the output on `branch` (for the filter hypothesis);
-    /// `None` when the nonlinearity cannot give them.
-    fn harmonics(
-        &self,
-        sigma: f64,
-        w: f64,
-        branch: &BranchLabel,
-        k_max: usize,
-    ) -> Result<Option<Vec<f64>>>;
-    /// The stop (or saturation) angle `beta_l` in radians, to turn `sigma` into `beta0`.
-    fn beta_limit_rad(&self) -> f64;
-}
 
 /// `N/N(0)` of an ideal unit saturation at level `1/sigma` of a unit sine (closed form).
 pub fn saturation_gain(sigma: f64) -> f64 {
@@ -245,7 +224,7 @@ impl Nonlinearity for Relay {
     fn branches(&self, sigma: f64, _w: f64) -> Result<Vec<DfPoint>> {
         Ok(vec![DfPoint {
             n: Complex64::new(4.0 / (PI * sigma), 0.0),
-            branch: BranchLabel::of(BranchKind::Static(crate::statics::StaticKind::Relay)),
+            branch: BranchLabel::of(BranchKind::Static(crate::labels::StaticKind::Relay)),
             attracting: true,
         }])
     }
@@ -566,7 +545,6 @@ mod regions;
 mod search;
 mod stability;
 
-pub use crate::describing::{EngineDf, JUMP_SCAN};
 pub use continuation::{
     boundaries, boundary_branches, boundary_curves, BoundaryCurves, Branch, BranchEnd,
     ContinuationOptions, CurvePoint,

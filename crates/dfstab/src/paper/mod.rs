@@ -12,9 +12,9 @@ use std::f64::consts::PI;
 use crate::actuator::{steady_state, EngineParams};
 use crate::balance::{
     boundaries, case, overlay, region_map, BoundaryCurves, Case, ContinuationOptions, DfTable,
-    EngineDf, LinearPart, Overlay, RegionMap, SearchBox, Stability, Verdict,
+    LinearPart, Overlay, RegionMap, SearchBox, Stability, Verdict,
 };
-use crate::describing::{figure5_paper, Figure5};
+use crate::describing::{figure5_paper, EngineDf, Figure5};
 use crate::error::{Error, Result};
 use crate::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
 use crate::linear::{
@@ -216,7 +216,7 @@ pub struct EngineWaveform {
     /// drawn over the integrated response.
     pub closed_form: Option<Vec<(f64, f64)>>,
     /// Branch label of the closed-form steady state.
-    pub closed_form_branch: Option<crate::branch::BranchLabel>,
+    pub closed_form_branch: Option<crate::labels::BranchLabel>,
     /// Largest `|delta_integrated - delta_closed_form|` over the samples.
     pub max_difference: Option<f64>,
     /// Amplitude of the fundamental of `delta`.
@@ -281,7 +281,7 @@ pub struct Fig10Cycle {
     /// Stability (sign of the harmonic-balance Jacobian).
     pub stability: Stability,
     /// Branch of the engine's describing function.
-    pub branch: crate::branch::BranchLabel,
+    pub branch: crate::labels::BranchLabel,
     /// `|G(jw)|`.
     pub mag: f64,
     /// Phase of `G(jw)`, degrees, on the same sheet as the drawn `G` curve.

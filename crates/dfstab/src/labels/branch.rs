@@ -1,39 +1,13 @@
-//! BranchLabel labels: which of several coexisting steady states (or describing-function branches) a
-//! value belongs to, as a typed value rather than a string.
-//!
-//! A [`BranchLabel`] is built where the steady states are found ([`crate::actuator::all_steady_states`]
-//! labels the engine's orbits; every other nonlinearity has one branch named after it) and compared
-//! field by field. Its [`Display`](std::fmt::Display) form, which is also its serde form, is the
-//! label printed in tables, JSON and CSV:
-//!
-//! ```text
-//! base ["-mirror"] ["-marginal" | "-unstable"] ["-" index, index >= 2]
-//! base = linear | touch | dwell | multi-impact-N | one-sided-upper | one-sided-lower
-//!      | asymmetric-N | saturated | saturation | dead-zone | relay | relay-hysteresis
-//!      | backlash | sine | rate-limit | python
-//! ```
-//!
-//! e.g. `touch`, `dwell`, `one-sided-upper`, `asymmetric-4-mirror`, `touch-unstable-2` (the second
-//! unstable touching orbit). [`std::str::FromStr`] reads the same form back.
-//!
-//! ```
-//! use dfstab::actuator::{Attraction, Stop};
-//! use dfstab::branch::{BranchLabel, BranchKind};
-//! let b = BranchLabel { attraction: Attraction::Unstable, index: 2, ..BranchLabel::of(BranchKind::Touch) };
-//! assert_eq!(b.to_string(), "touch-unstable-2");
-//! assert_eq!("touch-unstable-2".parse::<BranchLabel>().unwrap(), b);
-//! let side = BranchLabel { side: Some(Stop::Lower), ..BranchLabel::of(BranchKind::OneSided) };
-//! assert_eq!(side.to_string(), "one-sided-lower");
-//! ```
+//! The branch label: which of several coexisting steady states (or describing-function branches)
+//! a value belongs to, its printed form and its parser (see [the module tour](super)).
 
 use std::fmt;
 use std::str::FromStr;
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::actuator::{Attraction, Stop};
+use super::{Attraction, StaticKind, Stop};
 use crate::error::{Error, Result};
-use crate::statics::StaticKind;
 
 /// What kind of steady state (or which nonlinearity's single branch) a [`BranchLabel`] is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
