@@ -143,7 +143,7 @@ pub fn require_positive(name: &str, value: f64) -> Result<f64> {
 }
 
 /// Checks that `value` is finite and non-negative.
-pub fn require_non_negative(name: &str, value: f64) -> Result<f64> {
+pub(crate) fn require_non_negative(name: &str, value: f64) -> Result<f64> {
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {
@@ -152,7 +152,7 @@ pub fn require_non_negative(name: &str, value: f64) -> Result<f64> {
 }
 
 /// Checks that `value` is finite and lies in the open interval `(lo, hi)`.
-pub fn require_open(name: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
+pub(crate) fn require_open(name: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
     if value.is_finite() && value > lo && value < hi {
         Ok(value)
     } else {

@@ -307,7 +307,7 @@ pub fn stable_gain_intervals(p0: &Poly, p1: &Poly) -> (Vec<Interval>, Vec<Crossi
 }
 
 /// [`stable_gain_intervals`] with an explicit frequency scale (see [`crossings_affine`]).
-pub fn stable_gain_intervals_scaled(
+pub(crate) fn stable_gain_intervals_scaled(
     p0: &Poly,
     p1: &Poly,
     scale: f64,

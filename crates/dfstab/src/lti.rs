@@ -87,7 +87,7 @@ impl AffineTf {
     }
 
     /// A fixed transfer function scaled by the gain: `L = k num/den` (`n0 = 0`, `n1 = num`).
-    pub fn gain_times(tf: &Tf) -> Result<Self> {
+    pub(crate) fn gain_times(tf: &Tf) -> Result<Self> {
         Self::new(Poly::default(), tf.num.clone(), tf.den.clone())
     }
 

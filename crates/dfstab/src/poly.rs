@@ -46,14 +46,14 @@ impl Poly {
     }
 
     /// The monomial `k s^n`.
-    pub fn monomial(k: f64, n: usize) -> Self {
+    pub(crate) fn monomial(k: f64, n: usize) -> Self {
         let mut c = vec![0.0; n + 1];
         c[n] = k;
         Poly::new(c)
     }
 
     /// The polynomial `s - r` for a real root `r`.
-    pub fn linear_factor(r: f64) -> Self {
+    pub(crate) fn linear_factor(r: f64) -> Self {
         Poly::new(vec![-r, 1.0])
     }
 
@@ -146,7 +146,7 @@ impl Poly {
     }
 
     /// Polynomial division `self = q * d + r`; returns `(q, r)`, or `None` if `d` is zero.
-    pub fn div_rem(&self, d: &Poly) -> Option<(Poly, Poly)> {
+    pub(crate) fn div_rem(&self, d: &Poly) -> Option<(Poly, Poly)> {
         let dd = d.degree()?;
         let mut r = self.c.clone();
         let Some(nd) = self.degree() else {
@@ -170,12 +170,12 @@ impl Poly {
     }
 
     /// Number of exact zero roots (trailing zero coefficients in ascending order).
-    pub fn zero_root_multiplicity(&self) -> usize {
+    pub(crate) fn zero_root_multiplicity(&self) -> usize {
         self.c.iter().take_while(|&&k| k == 0.0).count()
     }
 
     /// Divides out `s^k`; `k` must not exceed [`Poly::zero_root_multiplicity`] (extra is ignored).
-    pub fn deflate_zero_roots(&self, k: usize) -> Poly {
+    pub(crate) fn deflate_zero_roots(&self, k: usize) -> Poly {
         let k = k.min(self.zero_root_multiplicity());
         Poly::new(self.c[k..].to_vec())
     }

@@ -52,7 +52,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Below this frequency ratio `Omega`, and with `sigma Omega` below it too, the engine's describing
 /// function is the quasi-static limit of this module (see [`applies`]).
-pub const OMEGA_LIMIT: f64 = 1e-4;
+pub(crate) const OMEGA_LIMIT: f64 = 1e-4;
 
 /// Gauss-Legendre nodes per subinterval of the integrals.
 const NODES: usize = 16;
@@ -75,7 +75,7 @@ pub fn kind(p: &EngineParams) -> SteadyKind {
 }
 
 /// The branch label of the limit's steady state (as [`crate::actuator::SteadyState::branch`]).
-pub fn branch_label(p: &EngineParams) -> BranchLabel {
+pub(crate) fn branch_label(p: &EngineParams) -> BranchLabel {
     BranchLabel::of(match kind(p) {
         SteadyKind::Dwell => BranchKind::Dwell,
         _ => BranchKind::Touch,
@@ -137,7 +137,11 @@ pub fn fundamental(p: &EngineParams, beta_l_rad: f64) -> Result<Complex64> {
 /// # Errors
 ///
 /// As [`clipped_sine_harmonics`].
-pub fn harmonic_amplitudes(p: &EngineParams, beta_l_rad: f64, k_max: usize) -> Result<Vec<f64>> {
+pub(crate) fn harmonic_amplitudes(
+    p: &EngineParams,
+    beta_l_rad: f64,
+    k_max: usize,
+) -> Result<Vec<f64>> {
     let y = p.sigma * p.linear_amplitude();
     Ok(clipped_sine_harmonics(y, beta_l_rad, k_max)?
         .into_iter()

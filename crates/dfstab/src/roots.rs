@@ -327,7 +327,7 @@ impl<O: PartialEq + std::fmt::Debug, P> Bisection<O, P> {
     }
 
     /// Whether the bracket is at most `rel_tol` wide, relative to its upper end.
-    pub fn is_within(&self, rel_tol: f64) -> bool {
+    pub(crate) fn is_within(&self, rel_tol: f64) -> bool {
         self.upper - self.lower <= rel_tol * self.upper.abs()
     }
 }

@@ -102,9 +102,3 @@ pub fn band_edges(xi: f64, omega_ratio: f64) -> Result<BandEdges> {
         no_period_one_attractor: band(&above, 1.0, |f| f.none)?,
     })
 }
-
-/// [`band_edges`] for each `Omega` in `omegas` (parallel), for plotting the bands in `(Omega, sigma)`.
-pub fn band_table(xi: f64, omegas: &[f64]) -> Result<Vec<BandEdges>> {
-    use rayon::prelude::*;
-    omegas.par_iter().map(|&o| band_edges(xi, o)).collect()
-}

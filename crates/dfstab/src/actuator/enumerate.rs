@@ -240,7 +240,7 @@ pub fn impacting_attractors(p: &EngineParams) -> Result<Vec<SteadyState>> {
 }
 
 /// Chooses the attracting state by the tie-break order of [`steady_state`].
-pub fn pick_attracting(states: Vec<SteadyState>) -> Option<SteadyState> {
+fn pick_attracting(states: Vec<SteadyState>) -> Option<SteadyState> {
     let rank = |s: &SteadyState| match s.mode {
         SteadyKind::Linear => 0,
         SteadyKind::Dwell => 1,

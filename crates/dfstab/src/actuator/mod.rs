@@ -153,12 +153,12 @@ mod enumerate;
 mod touch;
 mod waveform;
 
-pub use bands::{band_edges, band_table, BandEdges};
+pub use bands::{band_edges, BandEdges};
 pub use enumerate::{
-    all_steady_states, impacting_attractors, pick_attracting, steady_state, MAX_FREE_PERIODS,
-    MIN_ENUMERATION_OMEGA, MIN_ENUMERATION_XI, MIN_XI,
+    all_steady_states, impacting_attractors, steady_state, MAX_FREE_PERIODS, MIN_ENUMERATION_OMEGA,
+    MIN_ENUMERATION_XI, MIN_XI,
 };
-pub use waveform::{figure4, integrate_from_stop, waveform, waveform_of, WaveformPanel};
+pub use waveform::{figure4, integrate_from_stop, waveform, WaveformPanel};
 
 #[allow(unused_imports)]
 use {assemble::*, closed_form::*, enumerate::*, touch::*};

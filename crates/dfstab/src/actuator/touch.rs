@@ -325,8 +325,6 @@ pub(super) fn single_touch_orbits(
 mod tests {
     use super::*;
 
-    use super::*;
-
     /// The closed-form single-touch roots against the slow oracle: a dense scan of the residual
     /// written directly as the free flight (`xv`), with Brent on every sign change. The closed form
     /// replaced a 24-cell scan; this checks it finds every root a 1500-cell scan finds, and only roots.

@@ -85,7 +85,7 @@ pub fn waveform(p: &EngineParams, n: usize) -> Result<WaveformPanel> {
 }
 
 /// Waveform of a given steady state, sampled at `n` points.
-pub fn waveform_of(st: &SteadyState, n: usize) -> WaveformPanel {
+fn waveform_of(st: &SteadyState, n: usize) -> WaveformPanel {
     WaveformPanel {
         params: st.params,
         mode: st.mode,

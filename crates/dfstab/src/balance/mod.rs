@@ -469,15 +469,15 @@ impl LinearPart {
         self.g_at(self.k, w)
     }
     /// `G(jw)` at gain `k`.
-    pub fn g_at(&self, k: f64, w: f64) -> Complex64 {
+    pub(crate) fn g_at(&self, k: f64, w: f64) -> Complex64 {
         (self.p0.eval_jw(w) + self.p1.eval_jw(w) * k) * self.tf.eval_jw(w)
     }
     /// `G(s)` at a complex `s`.
-    pub fn g_c(&self, s: Complex64) -> Complex64 {
+    pub(crate) fn g_c(&self, s: Complex64) -> Complex64 {
         (self.p1.eval_c(s) * self.k + self.p0.eval_c(s)) * self.tf.eval_c(s)
     }
     /// `d ln G / dk` at `s = jw` and gain `k`: `p1/(p0 + k p1)`.
-    pub fn dlng_dk(&self, k: f64, w: f64) -> Complex64 {
+    pub(crate) fn dlng_dk(&self, k: f64, w: f64) -> Complex64 {
         let p1 = self.p1.eval_jw(w);
         p1 / (p1 * k + self.p0.eval_jw(w))
     }

@@ -211,7 +211,7 @@ pub fn harmonics(st: &SteadyState, beta_limit_deg: f64, k_max: usize) -> Result<
 
 /// [`harmonics`] of `beta` itself (the identity coupling): `gamma_k` are then the harmonic
 /// amplitudes of the engine angle, rad.
-pub fn harmonics_of_beta(
+pub(crate) fn harmonics_of_beta(
     st: &SteadyState,
     beta_limit_deg: f64,
     k_max: usize,

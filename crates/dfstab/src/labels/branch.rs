@@ -222,7 +222,7 @@ impl<'de> Deserialize<'de> for BranchLabel {
 
 /// Serializes an optional label as the label, or as the empty string when there is none (for
 /// rows whose `df_branch` column has always been empty for a prediction given by hand).
-pub fn serialize_or_empty<S: Serializer>(
+pub(crate) fn serialize_or_empty<S: Serializer>(
     b: &Option<BranchLabel>,
     serializer: S,
 ) -> std::result::Result<S::Ok, S::Error> {

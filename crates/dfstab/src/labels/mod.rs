@@ -49,7 +49,8 @@ use serde::{Deserialize, Serialize};
 
 mod branch;
 
-pub use branch::{serialize_or_empty, BranchKind, BranchLabel};
+pub(crate) use branch::serialize_or_empty;
+pub use branch::{BranchKind, BranchLabel};
 
 /// One value of a describing function on one branch (eq. (9)).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

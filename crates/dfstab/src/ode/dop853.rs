@@ -265,13 +265,8 @@ impl<const N: usize> Dop853<N> {
     }
 
     /// Sets the next step-size proposal (`0` = choose automatically at the next step).
-    pub fn set_step_proposal(&mut self, h: f64) {
+    pub(crate) fn set_step_proposal(&mut self, h: f64) {
         self.h_abs = if h.is_finite() && h > 0.0 { h } else { 0.0 };
-    }
-
-    /// The current step-size proposal.
-    pub fn step_proposal(&self) -> f64 {
-        self.h_abs
     }
 
     /// Current time.
@@ -348,7 +343,7 @@ impl<const N: usize> Dop853<N> {
 
     /// [`Dop853::step`] with the interpolant written into `out` (a driver that keeps one saves
     /// the copies of a returned step, `7 N + 2 N + 2` numbers). On an error `out` is unspecified.
-    pub fn step_into<S: OdeSystem<N>>(
+    pub(crate) fn step_into<S: OdeSystem<N>>(
         &mut self,
         sys: &S,
         t_end: f64,

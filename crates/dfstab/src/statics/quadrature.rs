@@ -62,7 +62,7 @@ impl Fundamental {
 ///
 /// [`Error::InvalidParameter`] naming `points` if `n == 0`; [`Error::NoConvergence`] if Newton's
 /// method fails (not seen for `n <= 200`).
-pub fn gauss_legendre(n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
+pub(crate) fn gauss_legendre(n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
     if n == 0 {
         return Err(Error::invalid("points", 0.0, "must be at least 1"));
     }
