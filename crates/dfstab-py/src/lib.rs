@@ -119,7 +119,7 @@ fn df_value(el: &Element, amplitude: f64, w: f64) -> Result<Complex64, Error> {
         Element::Static { element } => {
             if let dfstab::statics::StaticNonlinearity::RelayHysteresis { half_width, .. } = element
             {
-                if amplitude > 0.0 && amplitude <= half_width {
+                if amplitude > 0.0 && amplitude < half_width {
                     return Ok(nan);
                 }
             }

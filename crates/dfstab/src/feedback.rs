@@ -337,7 +337,7 @@ impl Nonlinearity for ElementDf {
         match self.element {
             Element::Static { element } => {
                 if let StaticNonlinearity::RelayHysteresis { half_width, .. } = element {
-                    if sigma <= half_width {
+                    if sigma < half_width {
                         // The relay never switches: no describing function, no branch.
                         return Ok(Vec::new());
                     }
@@ -371,7 +371,7 @@ impl Nonlinearity for ElementDf {
         }
         match self.element {
             Element::Static { element } => {
-                if matches!(element, StaticNonlinearity::RelayHysteresis { half_width, .. } if sigma <= half_width)
+                if matches!(element, StaticNonlinearity::RelayHysteresis { half_width, .. } if sigma < half_width)
                 {
                     return Ok(None);
                 }
@@ -392,6 +392,10 @@ impl Nonlinearity for ElementDf {
             None => 1.0,
         }
     }
+
+    fn domain_edge(&self) -> Option<f64> {
+        self.element.domain_edge()
+    }
 }
 
 /// The loop at one gain with a linear verdict: what [`crate::balance::case`] gives for the paper.
@@ -399,7 +403,9 @@ impl Nonlinearity for ElementDf {
 pub struct LoopCase {
     /// The gain.
     pub gain: f64,
-    /// Whether the linearised loop is stable (`None` where the element has no linearisation).
+    /// Whether the linearised loop is stable (`None` where the element has no linearisation); for
+    /// an element with a dead band, whether small motions come to rest
+    /// ([`crate::linear::small_motions_rest`]).
     pub linearly_stable: Option<bool>,
     /// The limit cycles.
     pub limit_cycles: crate::balance::LimitCycles,
@@ -421,7 +427,10 @@ impl Loop {
     pub fn case_in(&self, table: &crate::balance::DfTable<'_, ElementDf>) -> Result<LoopCase> {
         let limit_cycles = crate::balance::limit_cycles(table, &self.linear)?;
         let linearly_stable = match self.char_poly_parts() {
-            Ok((p0, p1)) => Some(crate::linear::is_hurwitz(&(&p0 + &p1.scale(self.linear.k)))),
+            Ok((p0, p1)) => Some(crate::linear::small_motions_rest(
+                &(&p0 + &p1.scale(self.linear.k)),
+                self.element.has_dead_band(),
+            )),
             Err(_) => None,
         };
         let verdict =

@@ -116,6 +116,32 @@ pub fn char_poly(plant: &Tf, p: &LoopParams, a1: f64) -> Poly {
     &p0 + &p1.scale(a1)
 }
 
+/// Whether small motions of a loop come to rest, from its characteristic polynomial `p` closed
+/// through the element's small-signal gain ([`crate::feedback::Loop::char_poly_parts`]).
+///
+/// Without a dead band that is [`is_hurwitz`]: small motions decay. With one (`dead_band`: the
+/// element's small-signal gain is zero, a dead zone or a backlash with a gap) the loop is open for
+/// motions inside the band and `p` is the linear part's own denominator. Those motions come to
+/// rest when every root of `p` has a negative real part except at most a simple root at `s = 0`
+/// (an integrator holds a constant inside the band: the loop is at rest there, not diverging). A
+/// double root at 0 drifts out of the band, and a root on the rest of the imaginary axis keeps
+/// oscillating: neither comes to rest.
+pub fn small_motions_rest(p: &Poly, dead_band: bool) -> bool {
+    if !dead_band {
+        return is_hurwitz(p);
+    }
+    let zeros = p.zero_root_multiplicity();
+    if zeros > 1 {
+        return false;
+    }
+    let q = p.deflate_zero_roots(zeros);
+    match q.degree() {
+        None => false,
+        Some(0) => true,
+        Some(_) => is_hurwitz(&q),
+    }
+}
+
 /// Routh-Hurwitz test: true when every root of `p` has a strictly negative real part.
 ///
 /// A zero in the first column (a root on the imaginary axis, or a degenerate table) counts as not

@@ -33,6 +33,15 @@ pub trait Nonlinearity: Sync {
     ) -> Result<Option<Vec<f64>>>;
     /// The stop (or saturation) angle `beta_l` in radians, to turn `sigma` into `beta0`.
     fn beta_limit_rad(&self) -> f64;
+    /// The lower edge of the amplitudes where `N` is defined, when `N` is defined and nonzero on the
+    /// edge itself (the relay with hysteresis: `A = h`, below which it never switches); `None`
+    /// (the default) when `N` is defined down to zero amplitude. Harmonic balance can have its
+    /// solution exactly on such an edge, where the grid search and Newton's method (whose steps
+    /// would leave the domain) cannot reach it: [`crate::balance::limit_cycles`] solves the balance
+    /// on the edge as well.
+    fn domain_edge(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// How the engine angle `beta` becomes the control input `u` of the linear part.
@@ -104,6 +113,32 @@ impl Element {
                 Ok(())
             }
         }
+    }
+
+    /// The lower edge of the element's describing-function domain where `N` is nonzero on the
+    /// edge ([`Nonlinearity::domain_edge`]): `h` for a relay with hysteresis of half-width
+    /// `h > 0`, `None` for every other element.
+    pub fn domain_edge(&self) -> Option<f64> {
+        match self {
+            Element::Static { element } => element.domain_edge(),
+            Element::RateLimit { .. } | Element::Engine { .. } => None,
+        }
+    }
+
+    /// Whether the element's small-signal gain is zero (a dead zone of half-width `> 0`, a backlash
+    /// with a gap): small motions inside the band leave the loop open
+    /// ([`crate::linear::small_motions_rest`]).
+    pub fn has_dead_band(&self) -> bool {
+        matches!(
+            self,
+            Element::Static {
+                element: StaticNonlinearity::DeadZone { half_width, .. }
+                    | StaticNonlinearity::Backlash {
+                        half_gap: half_width,
+                        ..
+                    }
+            } if *half_width > 0.0
+        )
     }
 
     /// The element's kind, without its parameters (printed `saturation`, ..., `rate-limit`,

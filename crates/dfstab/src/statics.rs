@@ -34,7 +34,7 @@
 //! | `saturation` | slope `k`, breakpoint `delta` (output limit `k delta`) | `k` for `A <= delta`, else `(2k/pi)[asin d + d sqrt(1-d^2)]`, `d = delta/A` |
 //! | `dead-zone` | slope `k`, half-width `delta` | `0` for `A <= delta`, else `k - N_sat` |
 //! | `relay` | output level `M` | `4M/(pi A)` |
-//! | `relay-hysteresis` | level `M`, half-width `h` of the loop (switches at `x = +-h`) | `4M/(pi A) (sqrt(1-(h/A)^2) - j h/A)`, `A > h` only |
+//! | `relay-hysteresis` | level `M`, half-width `h` of the loop (switches at `x = +-h`) | `4M/(pi A) (sqrt(1-(h/A)^2) - j h/A)`, `A >= h` only |
 //! | `backlash` | slope `k`, **half-gap** `b` (total gap `2b`) | see [`backlash`], `0` for `A <= b` |
 //! | `sine` | none | `2 J1(A)/A` |
 //!
@@ -44,9 +44,13 @@
 //!   linear part filters the harmonics (the filter hypothesis); it is weakest for the relays (square
 //!   waves, third harmonic one third of the fundamental) and for the sine element at large `A`, whose
 //!   output is rich in harmonics.
-//! * Relay with hysteresis: for `A <= h` the relay never switches, its output is a constant whose sign
+//! * Relay with hysteresis: for `A < h` the relay never switches, its output is a constant whose sign
 //!   depends on the history, and the describing function is **undefined**; it is reported as an
-//!   [`Error::InvalidParameter`] on `amplitude`. Near `A = h` the phase tends to `-90` degrees.
+//!   [`Error::InvalidParameter`] on `amplitude`. At `A = h`, the edge of the domain, the input just
+//!   reaches the switching points at its peaks and `N = -j 4M/(pi h)` (phase `-90` degrees, the
+//!   limit from above; `dN/dA` is infinite there). Harmonic balance can have its solution exactly
+//!   on this edge (around an integrator, where the exact motion is a triangle wave of peak `h`):
+//!   [`crate::nonlinearity::Nonlinearity::domain_edge`] tells the search where to look.
 //! * Backlash: for `A <= b` the input never takes up the gap and `N = 0` (the output stays where it
 //!   was; the periodic response is drawn with the output centred at 0).
 //! * Dead zone just above the breakpoint: `N = k - N_sat` is computed as a difference and is accurate
@@ -291,19 +295,23 @@ fn finite_relay(n: Complex64) -> Result<Complex64> {
 /// Describing function of the relay with hysteresis: output `+-M` (`level`), switching to `+M` when
 /// `x` rises to `+h` and to `-M` when `x` falls to `-h` (`h` = `half_width`, the loop is `2h` wide).
 ///
-/// For `A > h`: `N = 4M/(pi A) (sqrt(1 - (h/A)^2) - j h/A)`; the fundamental lags the input by
-/// `asin(h/A)`. Gelb & Vander Velde (1968), ch. 2 and appendix B.
+/// For `A >= h`: `N = 4M/(pi A) (sqrt(1 - (h/A)^2) - j h/A)`; the fundamental lags the input by
+/// `asin(h/A)` (90 degrees at `A = h`, where the input just reaches the switching points at its
+/// peaks). Gelb & Vander Velde (1968), ch. 2 and appendix B.
 ///
 /// # Errors
 ///
 /// [`Error::InvalidParameter`] naming `level` or `amplitude` unless finite and `> 0`, `half_width`
-/// unless finite and `>= 0`, and `amplitude` when `A <= h`: the relay then never switches and the
+/// unless finite and `>= 0`, and `amplitude` when `A < h`: the relay then never switches and the
 /// describing function is undefined.
 ///
 /// ```
 /// let n = dfstab::statics::relay_hysteresis(1.0, 0.5, 1.0).unwrap();
 /// assert!(n.im < 0.0); // a lag is a negative phase
-/// assert!(dfstab::statics::relay_hysteresis(1.0, 0.5, 0.5).is_err());
+/// assert!(dfstab::statics::relay_hysteresis(1.0, 0.5, 0.4).is_err());
+/// // At the edge of the domain, A = h: N = -j 4M/(pi h).
+/// let edge = dfstab::statics::relay_hysteresis(1.0, 0.5, 0.5).unwrap();
+/// assert!(edge.re == 0.0 && (edge.im + 8.0 / std::f64::consts::PI).abs() < 1e-15);
 /// ```
 pub fn relay_hysteresis(level: f64, half_width: f64, amplitude: f64) -> Result<Complex64> {
     let m = require_positive("level", level)?;
@@ -316,16 +324,16 @@ pub fn relay_hysteresis(level: f64, half_width: f64, amplitude: f64) -> Result<C
     finite_relay(Complex64::new(root, -r) * (4.0 * m / (PI * a)))
 }
 
-/// The relay with hysteresis switches only for `A > h`.
+/// The relay with hysteresis switches only for `A >= h`.
 fn require_switching(h: f64, a: f64) -> Result<()> {
-    if a > h {
+    if a >= h {
         Ok(())
     } else {
         Err(Error::invalid(
             "amplitude",
             a,
             format!(
-                "must exceed the hysteresis half-width h = {h}: for A <= h the relay never \
+                "must be at least the hysteresis half-width h = {h}: for A < h the relay never \
                  switches and its describing function is undefined"
             ),
         ))
@@ -524,13 +532,26 @@ impl StaticNonlinearity {
         Ok(())
     }
 
+    /// The lower edge of the describing function's domain where `N` is nonzero on the edge:
+    /// `h` for the relay with hysteresis (`h > 0`), below which it never switches; `None` for the
+    /// other elements, whose `N` is defined for every amplitude (dead zone and backlash have
+    /// `N = 0` below their breakpoint, where `1 + N G = 0` has no solution).
+    pub fn domain_edge(&self) -> Option<f64> {
+        match *self {
+            StaticNonlinearity::RelayHysteresis { half_width, .. } if half_width > 0.0 => {
+                Some(half_width)
+            }
+            _ => None,
+        }
+    }
+
     /// The describing function `N(A)` in closed form (see the module documentation for the
     /// convention and the free functions for each formula and its reference).
     ///
     /// # Errors
     ///
     /// [`Error::InvalidParameter`] for bad parameters or amplitude, and for a relay with hysteresis
-    /// with `A <= h` (undefined).
+    /// with `A < h` (undefined).
     ///
     /// ```
     /// use dfstab::statics::StaticNonlinearity;
@@ -625,7 +646,7 @@ impl StaticNonlinearity {
 
     /// The output of the periodic steady state at the top of the input, `theta = pi/2`, `x = A`:
     /// the state from which one period of memory is run. `M` for the relay with hysteresis (which
-    /// requires `A > h`); `k (A - b)` for backlash when `A > b`, else 0 (the output centred in the
+    /// requires `A >= h`); `k (A - b)` for backlash when `A > b`, else 0 (the output centred in the
     /// gap); `y(A)` for memoryless elements.
     pub(crate) fn steady_state_at_top(&self, amplitude: f64) -> Result<f64> {
         match *self {
@@ -650,7 +671,7 @@ impl StaticNonlinearity {
     /// # Errors
     ///
     /// [`Error::InvalidParameter`] for bad parameters or amplitude, for `samples == 0`, and for a
-    /// relay with hysteresis with `A <= h` (no periodic switching).
+    /// relay with hysteresis with `A < h` (no periodic switching).
     pub fn periodic_response(&self, amplitude: f64, samples: usize) -> Result<Vec<ResponsePoint>> {
         self.validate()?;
         let a = require_positive("amplitude", amplitude)?;
@@ -744,7 +765,7 @@ impl StaticNonlinearity {
     /// # Errors
     ///
     /// The first error of [`StaticNonlinearity::describing_function`] (bad parameters, an amplitude
-    /// that is not finite and `> 0`, or `A <= h` for the relay with hysteresis), naming `amplitude`
+    /// that is not finite and `> 0`, or `A < h` for the relay with hysteresis), naming `amplitude`
     /// and its value.
     pub fn sweep(&self, amplitudes: &[f64]) -> Result<Vec<DescribingPoint>> {
         amplitudes

@@ -8,9 +8,15 @@ use super::*;
 pub struct ContinuationOptions {
     /// Largest rate gain traced, s (figures 12-13 go to 80).
     pub a1_max: f64,
-    /// Rate gains at which the global search seeds branches (uniform in `(0, a1_max]`), besides the
-    /// linear crossings.
+    /// Rate gains at which the global search seeds branches per range (uniform in `(0, a1_max]`,
+    /// and, for `a1_max` above [`ContinuationOptions::seed_range`], in every range of
+    /// [`seed_gains`]), besides the linear crossings.
     pub n_seeds: usize,
+    /// The smallest seeding range: above it, the seeds of `(0, seed_range]` and of every tenth of
+    /// `a1_max` down to it are kept, so that a larger `a1_max` seeds every gain a smaller one does
+    /// (figures 12-13 go to 80).
+    #[serde(default = "default_seed_range")]
+    pub seed_range: f64,
     /// Largest arclength step in `(ln sigma, ln w, a1/10)`.
     pub h_max: f64,
     /// Smallest step before a branch is declared stalled.
@@ -26,12 +32,54 @@ impl Default for ContinuationOptions {
         ContinuationOptions {
             a1_max: 80.0,
             n_seeds: 10,
+            seed_range: default_seed_range(),
             h_max: 0.1,
             h_min: 1e-5,
             max_points: 3000,
             sigma_floor: 2e-3,
         }
     }
+}
+
+fn default_seed_range() -> f64 {
+    80.0
+}
+
+/// The gains at which [`boundary_branches`] seeds the global search, in the order searched:
+/// `n_seeds` uniform in `(0, a1_max]` when `a1_max <= seed_range`; above it, the same uniform
+/// seeds in `(0, seed_range]`, then in `(0, a1_max / 10^j]` for every `j` with
+/// `a1_max / 10^j > seed_range` (from the smallest such range up), then in `(0, a1_max]`.
+///
+/// Why: `boundaries --a0 20 --wn 2` found two branches with `--a1-max 80`, one from 1000 to 6500
+/// and none from 7000 up, because ten seeds uniform over `(0, 7000]` all lie far above the rate
+/// gains (10-80) where its limit cycles are. With these seeds every `a1_max >= seed_range` seeds
+/// the gains of `seed_range` and of each decade in between, so a larger range finds what a smaller
+/// one finds (`tests/balance_regressions.rs`).
+pub fn seed_gains(opts: &ContinuationOptions) -> Vec<f64> {
+    let n = opts.n_seeds;
+    let uniform = |r: f64| (0..n).map(move |k| r * (k as f64 + 0.5) / n as f64);
+    let top = opts.a1_max;
+    let above = opts.seed_range.is_finite() && opts.seed_range > 0.0 && top > opts.seed_range;
+    if !above {
+        return uniform(top).collect();
+    }
+    let mut ranges = vec![top];
+    let mut r = top / 10.0;
+    while r > opts.seed_range {
+        ranges.push(r);
+        r /= 10.0;
+    }
+    ranges.push(opts.seed_range);
+    ranges.reverse();
+    let mut out: Vec<f64> = Vec::with_capacity(ranges.len() * n);
+    for r in ranges {
+        for g in uniform(r) {
+            if g.is_finite() && g > 0.0 && !out.contains(&g) {
+                out.push(g);
+            }
+        }
+    }
+    out
 }
 
 /// One traced point of a boundary curve.
@@ -429,7 +477,8 @@ pub(super) fn on_branch(b: &Branch, a1: f64, sigma: f64, w: f64) -> bool {
 /// The boundary curves of figures 12-13 for one `(xi, a0, wn)` and the table of `N` for that `wn`.
 ///
 /// Seeds: each linear crossing `a1` (continued from `sigma = sigma_floor`) and every limit cycle the
-/// global search finds at `n_seeds` rate gains that does not already lie on a traced branch. Each seed
+/// global search finds at the rate gains of [`seed_gains`] that does not already lie on a traced
+/// branch. Each seed
 /// is traced both ways by pseudo-arclength continuation, which follows folds in `a1`.
 pub fn boundary_curves<N: Nonlinearity + ?Sized>(
     table: &DfTable<'_, N>,
@@ -455,7 +504,8 @@ pub fn boundary_curves<N: Nonlinearity + ?Sized>(
 /// The boundary branches `sigma(k)` of any loop along its gain `k` (`base` at any gain; `opts.a1_max`
 /// is the largest gain traced): seeds at the linear crossings `cr` of the loop with the
 /// nonlinearity's small-signal linearisation (continued from `sigma = sigma_floor`), and every limit
-/// cycle the global search finds at `n_seeds` gains that does not already lie on a traced branch;
+/// cycle the global search finds at the gains of [`seed_gains`] that does not already lie on a
+/// traced branch;
 /// each traced both ways by pseudo-arclength continuation. Returns the branches and the crossing
 /// gains in `(0, a1_max]`.
 pub fn boundary_branches<N: Nonlinearity + ?Sized>(
@@ -503,8 +553,7 @@ pub fn boundary_branches<N: Nonlinearity + ?Sized>(
         }
     }
     // seeds from the global search
-    for k in 0..opts.n_seeds {
-        let a1 = opts.a1_max * (k as f64 + 0.5) / opts.n_seeds as f64;
+    for a1 in seed_gains(opts) {
         let lp = base.with_gain(a1);
         for (sigma, w, tr) in find_roots(table, &lp)?.0 {
             if branches.iter().any(|b| on_branch(b, a1, sigma, w)) {

@@ -113,6 +113,16 @@
 //!   those evaluations.
 //! * **Degenerate stability.** Where `det` vanishes (a fold of the limit-cycle curve in `a1`), the
 //!   classification is [`Stability::Indeterminate`].
+//! * **Domain edges.** Where `N` is defined only from an amplitude up (the relay with hysteresis:
+//!   `A >= h`, [`crate::nonlinearity::Nonlinearity::domain_edge`]), the balance can have its
+//!   solution on the edge itself (around an integrator: `A = h` exactly, with `dN/dA` infinite
+//!   there). The grid has no cell below the edge and Newton's steps would leave the domain, so the
+//!   search also solves the balance along the edge; the Jacobian's `sigma` derivative there is
+//!   one-sided.
+//! * **Zero small-signal gain.** For a dead zone or a backlash with a gap, small motions leave the
+//!   loop open: the linear verdict is whether they come to rest
+//!   ([`crate::linear::small_motions_rest`]: a simple integrator holds them at rest), so such a
+//!   loop with an unstable cycle is [`Verdict::StableBelow`] it.
 //! * **Search box.** Limit cycles with `sigma` below [`SearchBox::sigma_min`] (default 0.01) are only
 //!   found by continuation from the linear boundary, not by the grid.
 //!
@@ -546,7 +556,7 @@ mod search;
 mod stability;
 
 pub use continuation::{
-    boundaries, boundary_branches, boundary_curves, BoundaryCurves, Branch, BranchEnd,
+    boundaries, boundary_branches, boundary_curves, seed_gains, BoundaryCurves, Branch, BranchEnd,
     ContinuationOptions, CurvePoint,
 };
 pub use overlay::{overlay, Overlay, OverlayLine, OverlayPoint};

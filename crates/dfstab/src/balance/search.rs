@@ -379,6 +379,14 @@ pub(super) fn find_roots<'n, N: Nonlinearity + ?Sized>(
             None => unconverged += 1,
         }
     }
+    for (s, w, tr) in edge_roots(table, lp)? {
+        let dup = roots
+            .iter()
+            .any(|c| (c.0 - s).abs() <= 1e-7 * s && (c.1 - w).abs() <= 1e-7 * w);
+        if !dup {
+            roots.push((s, w, tr));
+        }
+    }
     // Coexisting branches that are too thin for the grid (e.g. the one-sided orbits of the
     // symmetry-breaking band, about 1 % wide in sigma): seed them from every root found.
     let mut k = 0;
@@ -402,6 +410,75 @@ pub(super) fn find_roots<'n, N: Nonlinearity + ?Sized>(
     }
     roots.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok((roots, cands.len(), unconverged))
+}
+
+/// The limit cycles on the edge of the describing function's domain
+/// ([`Nonlinearity::domain_edge`], `sigma_e`): the grid has no cell below the edge and Newton's
+/// steps would leave the domain, so the balance is solved on the edge itself. Along
+/// `sigma = sigma_e` every sign change of `Re Q` between nodes of the table's frequency grid is
+/// refined by Brent's method in `ln w`; it is a root when `|Q| < NEWTON_TOL` there (the edge
+/// balance is two equations in one unknown: only where `Im Q` vanishes too, as for the relay with
+/// hysteresis around an integrator, is the edge point a solution).
+pub(super) fn edge_roots<'n, N: Nonlinearity + ?Sized>(
+    table: &DfTable<'n, N>,
+    lp: &LinearPart,
+) -> Result<Vec<(f64, f64, Tracker<'n, N>)>> {
+    let Some(se) = table.nl.domain_edge() else {
+        return Ok(Vec::new());
+    };
+    if !(se >= table.bx.sigma_min && se <= table.bx.sigma_max) {
+        return Ok(Vec::new());
+    }
+    let ws = &table.ws;
+    let vals: Vec<Vec<DfPoint>> = ws
+        .iter()
+        .map(|&w| table.nl.branches(se, w))
+        .collect::<Result<_>>()?;
+    let mut out: Vec<(f64, f64, Tracker<'n, N>)> = Vec::new();
+    for j in 0..ws.len().saturating_sub(1) {
+        for d in &vals[j] {
+            let Some(d1) = vals[j + 1].iter().find(|b| b.branch == d.branch) else {
+                continue;
+            };
+            let (Some(q0), Some(q1)) = (q_of(d.n, lp.g(ws[j])), q_of(d1.n, lp.g(ws[j + 1]))) else {
+                continue;
+            };
+            if (q0.re > 0.0) == (q1.re > 0.0) && q0.re != 0.0 && q1.re != 0.0 {
+                continue;
+            }
+            let tr = Tracker {
+                nl: table.nl,
+                label: d.branch,
+                n_ref: d.n,
+            };
+            let mut failed: Option<Error> = None;
+            let re_q = |lnw: f64| match tr.q_same(lp, se, lnw.exp()) {
+                Ok(Some(q)) => q.re,
+                Ok(None) => f64::NAN,
+                Err(e) => {
+                    failed.get_or_insert(e);
+                    f64::NAN
+                }
+            };
+            let root = crate::roots::brent(re_q, ws[j].ln(), ws[j + 1].ln(), q0.re, q1.re, 1e-15);
+            if let Some(e) = failed {
+                return Err(e);
+            }
+            let Ok(lnw) = root else {
+                continue;
+            };
+            let w = lnw.exp();
+            let Some(q) = tr.q_same(lp, se, w)? else {
+                continue;
+            };
+            let q = Complex64::new(q.re, wrap(q.im));
+            let dup = out.iter().any(|c| (c.1 - w).abs() <= 1e-7 * w);
+            if q.norm() < NEWTON_TOL && table.bx.contains(se, w) && !dup {
+                out.push((se, w, tr));
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// The cell test: `Re Q` range contains 0 and unwrapped `Im Q` range a multiple of `2 pi`, both

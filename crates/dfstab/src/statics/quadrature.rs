@@ -145,7 +145,7 @@ fn phase_breaks(nl: &StaticNonlinearity, a: f64) -> Vec<f64> {
         StaticNonlinearity::Relay { .. } => crossings(0.0),
         // Switches to -M falling through -h, to +M rising through +h.
         StaticNonlinearity::RelayHysteresis { half_width, .. } => {
-            if half_width >= a {
+            if half_width > a {
                 Vec::new()
             } else {
                 let s = (half_width / a).asin();
@@ -172,7 +172,7 @@ fn phase_breaks(nl: &StaticNonlinearity, a: f64) -> Vec<f64> {
 /// # Errors
 ///
 /// [`Error::InvalidParameter`] for bad parameters or amplitude, and for a relay with hysteresis with
-/// `A <= h` (no periodic switching: undefined, as for the closed form), and for the sine element
+/// `A < h` (no periodic switching: undefined, as for the closed form), and for the sine element
 /// with `A > MAX_SINE_AMPLITUDE`.
 pub fn fundamental(nl: &StaticNonlinearity, amplitude: f64) -> Result<Fundamental> {
     nl.validate()?;

@@ -192,7 +192,7 @@ fn closed_forms_match_quadrature_on_a_scan() {
         let mut worst: f64 = 0.0;
         for i in 0..=240 {
             let a = 0.8 * 10f64.powf(-3.0 + 6.0 * f64::from(i) / 240.0);
-            if kind == StaticKind::RelayHysteresis && a <= 0.8 {
+            if kind == StaticKind::RelayHysteresis && a < 0.8 {
                 continue;
             }
             if kind == StaticKind::Sine && a > 200.0 {
@@ -447,7 +447,7 @@ fn bad_input_is_a_typed_error_naming_the_parameter() {
         assert_invalid(backlash(1.0, bad, 1.0), "half_gap");
     }
     // A relay with hysteresis that never switches has no describing function.
-    assert_invalid(relay_hysteresis(1.0, 0.5, 0.5), "amplitude");
+    assert_invalid(relay_hysteresis(1.0, 0.5, 0.4999999), "amplitude");
     assert_invalid(relay_hysteresis(1.0, 0.5, 0.1), "amplitude");
     let rh = StaticNonlinearity::RelayHysteresis {
         level: 1.0,
