@@ -88,6 +88,7 @@
 pub mod actuator;
 pub mod balance;
 pub mod branch;
+pub mod delay;
 pub mod describing;
 pub mod error;
 pub mod feedback;
