@@ -389,6 +389,32 @@ fn frequency_response_carries_the_delays_whole_phase() {
 }
 
 #[test]
+fn phase_stays_continuous_through_an_unstable_complex_pole() {
+    // L = (s + 2) e^{-0.2 s}/((s - 0.5)^2 + 4): the pole 0.5 + 2j makes the principal argument of
+    // its factor jump by 2 pi at w = 2. Reference: the argument of L(jw) unwrapped along a grid
+    // fine enough that no step changes it by more than 0.1 rad, from the same start.
+    let tf = Tf::new(Poly::new(vec![2.0, 1.0]), Poly::new(vec![4.25, -1.0, 1.0])).unwrap();
+    let d = DelayedTf::new(tf, 0.2).unwrap();
+    let f = d.factored();
+    let n = 40_000;
+    let mut unwrapped = f.phase(0.0);
+    let mut prev = d.eval_jw(0.0);
+    for i in 1..=n {
+        let w = 10.0 * i as f64 / n as f64;
+        let v = d.eval_jw(w);
+        let step = (v / prev).arg();
+        assert!(step.abs() < 0.1);
+        unwrapped += step;
+        prev = v;
+        assert!(
+            (f.phase(w) - unwrapped).abs() < 1e-9,
+            "w {w}: {} vs {unwrapped}",
+            f.phase(w)
+        );
+    }
+}
+
+#[test]
 fn bad_input_is_refused_with_the_parameter_named() {
     let name_of = |e: Error| match e {
         Error::InvalidParameter { name, .. } => name,

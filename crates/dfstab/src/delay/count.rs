@@ -148,11 +148,12 @@ impl DelayLoop {
             Complex64::new(0.0, wt),
             MAX_ARG_STEPS,
         )?;
-        let f = &self.a_factored;
-        let a_inf = n as f64 * PI / 2.0 + if f.gain < 0.0 { PI } else { 0.0 };
+        // Delta arg A on [w_t, inf): each factor j w - r sweeps the angle from (-Re r, w_t - Im r)
+        // to the upward direction, less than pi, so its principal value is the change.
+        let a_tail: f64 = self.a_roots.iter().map(|r| (-r.re).atan2(wt - r.im)).sum();
         let jw = Complex64::new(0.0, wt);
         let beta = b.eval_c(jw) * (-jw * self.tau).exp() / self.a.eval_c(jw);
-        let tail = a_inf - f.phase(wt) - (1.0 + beta).arg();
+        let tail = a_tail - (1.0 + beta).arg();
         let z = n as f64 / 2.0 - (body + tail) / PI;
         let zr = z.round();
         if (z - zr).abs() > 0.01 || zr < 0.0 || !z.is_finite() {

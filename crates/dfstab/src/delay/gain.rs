@@ -56,7 +56,8 @@ pub struct GainSweep {
     /// The proven frequency bound: no crossing with `|k| <= max(|k_min|, |k_max|)` lies above
     /// it, rad/s.
     pub w_max: f64,
-    /// Every crossing with `k_min < k < k_max`, ascending in `k` (then `w`).
+    /// Every crossing with `k_min < k < k_max` (farther than `1e-13 max(|k_min|, |k_max|)` from
+    /// the ends), ascending in `k` (then `w`).
     pub crossings: Vec<GainCrossing>,
     /// The intervals between crossings, ascending, covering `[k_min, k_max]`.
     pub segments: Vec<GainSegment>,
@@ -177,7 +178,11 @@ impl DelayLoop {
     /// As [`DelayLoop::gain_sweep`].
     pub fn gain_crossings(&self, k_min: f64, k_max: f64) -> Result<(Vec<GainCrossing>, f64)> {
         check_range(k_min, k_max)?;
-        let w_max = self.frequency_bound(k_min.abs().max(k_max.abs()))?;
+        let k_bound = k_min.abs().max(k_max.abs());
+        let w_max = self.frequency_bound(k_bound)?;
+        // A crossing within rounding of an end of the range is at that end, not inside.
+        let floor = gain_floor(k_min, k_max);
+        let inside = |k: f64| k > k_min + floor && k < k_max - floor;
         if self.tau * w_max > MAX_PERIODS * std::f64::consts::TAU {
             return Err(Error::invalid(
                 "gain-max",
@@ -202,7 +207,7 @@ impl DelayLoop {
         // The real root through the origin.
         if m == 0 {
             let k = -p0 / self.b1.coeff(0);
-            if k > k_min && k < k_max {
+            if inside(k) {
                 out.push(self.classify(k, 0.0));
             }
         }
@@ -212,12 +217,14 @@ impl DelayLoop {
             let (a, b0, b1) = (self.a.eval_c(s), self.b0.eval_c(s), self.b1.eval_c(s));
             let kc = -(a / e + b0) / b1;
             let k = kc.re;
-            if !(k.is_finite() && k > k_min && k < k_max) {
+            if !(k.is_finite() && inside(k)) {
                 continue;
             }
-            // A root of F at a zero of B1'(jw) is no crossing: P(jw; k) must vanish.
+            // A root of F at a zero of B1'(jw) is no crossing: P(jw; k) must vanish, against
+            // the size of its terms for the gains of the range (with the size at k alone, a
+            // crossing at k = 0 through a root of A on the axis was once dropped).
             let residual = (a + (b0 + b1 * k) * e).norm();
-            if residual > 1e-8 * (a.norm() + b0.norm() + (b1 * k).norm()) {
+            if residual > 1e-8 * (a.norm() + b0.norm() + b1.norm() * k_bound) {
                 continue;
             }
             out.push(self.classify(k, w));
@@ -276,12 +283,14 @@ impl DelayLoop {
     /// [`DelayLoop::rhp_roots`]; counts that disagree with the crossings ([`Error::Numerical`]).
     pub fn gain_sweep(&self, k_min: f64, k_max: f64) -> Result<GainSweep> {
         let (crossings, w_max) = self.gain_crossings(k_min, k_max)?;
-        // Group crossings at the same gain (several roots on the axis at once).
+        // Group crossings at the same gain (several roots on the axis at once), to 1e-10
+        // relative and 1e-13 of the range (a gain computed as 1e-18 for an exact 0).
+        let floor = gain_floor(k_min, k_max);
         let mut groups: Vec<(f64, i32)> = Vec::new();
         for c in &crossings {
             let k = c.crossing.a1;
             match groups.last_mut() {
-                Some((g, change)) if (k - *g).abs() <= 1e-10 * k.abs().max(g.abs()) => {
+                Some((g, change)) if (k - *g).abs() <= 1e-10 * k.abs().max(g.abs()) + floor => {
                     *change += c.count_change;
                 }
                 _ => groups.push((k, c.count_change)),
@@ -328,6 +337,13 @@ impl DelayLoop {
             stable,
         })
     }
+}
+
+/// Gains closer than this are one gain for the sweep: `1e-13` of the range's largest `|k|` (a
+/// crossing at `k = 0` through a root of `A` on the axis is computed as `6e-17` or `-0`, and a
+/// probe between it and `0` would have a root within rounding of the axis).
+fn gain_floor(k_min: f64, k_max: f64) -> f64 {
+    1e-13 * k_min.abs().max(k_max.abs())
 }
 
 fn check_range(k_min: f64, k_max: f64) -> Result<()> {

@@ -82,8 +82,11 @@
 //! when no root lies on the axis. **Tail.** With `x_t` from the frequency bound applied to
 //! `|A|^2 - 4|B|^2`, every `w >= w_t = sqrt(x_t)` has `|B(jw)/A(jw)| < 1/2`: there
 //! `P = A (1 + beta)`, `|beta| < 1/2`, so `1 + beta` stays in the disk of radius 1/2 about 1 and
-//! does not wind; the tail contributes `Delta arg A` over `[w_t, inf)` (from the roots of `A`, to
-//! `n pi/2`) minus the principal `arg(1 + beta(w_t))` (`beta -> 0` at infinity). **Body.** On
+//! does not wind; the tail contributes `Delta arg A` over `[w_t, inf)` minus the principal
+//! `arg(1 + beta(w_t))` (`beta -> 0` at infinity). Each factor `jw - r` of `A` turns from the
+//! direction `(-Re r, w_t - Im r)` to straight up as `w -> inf`, by less than `pi`, so its share
+//! is exactly `atan2(-Re r, w_t - Im r)` (a principal-value phase of `jw - r` would jump by
+//! `2 pi` at `w = Im r` for a root with `Re r > 0`, `Im r > 0`). **Body.** On
 //! `[0, w_t]` a step `w -> w + h` is taken only when `M1 h <= 0.9 |P(jw)|` with
 //! `M1 >= |dP/dw| = |A'(jw) + (B'(jw) - j tau B(jw)) e^{-j w tau}|` bounded on the step: then `P`
 //! stays in a disk about `P(jw)` that excludes the origin, and the step's change of the argument
@@ -108,10 +111,12 @@
 //! so `|s| <= rho` with `rho` the positive root of
 //! `|a_n| r^n - sum_{i<n} |a_i| r^i - e^{tau max(0, -sigma_min)} sum |b_i| r^i`: all of them lie in
 //! the box `[sigma_min, rho] x [-rho, rho]`. The argument principle on the box's boundary (steps
-//! certified as on the axis) counts them; Newton's method on `P` from a grid of starts in the box
-//! finds them, the grid refined until the roots found match the count. Each root's accuracy is its
-//! last Newton step `|P/P'|` (quadratic convergence: the error is about the square of the step
-//! before).
+//! certified as on the axis) counts them. Newton's method on `P` from a grid of starts over the
+//! box's upper half (about 16 per root counted; conjugates added) finds them; where roots are still
+//! missing, the box is split in two, each half counted by the argument principle and searched with
+//! a local grid of starts, recursively, until every part holds as many roots found as counted.
+//! Each root is polished until its Newton steps stop shrinking; its accuracy is its last step
+//! `|P/P'|` (quadratic convergence: about the square of the step before), typically `1e-16 |s|`.
 //!
 //! # Numerical hazards
 //!
@@ -151,7 +156,7 @@ use crate::error::{require_finite, require_non_negative, Error, Result};
 use crate::linear::LoopParams;
 use crate::lti::AffineTf;
 use crate::poly::Poly;
-use crate::tf::{Factored, Tf};
+use crate::tf::Tf;
 
 /// How the count of right-half-plane roots changes at a crossing as the swept parameter grows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -187,7 +192,7 @@ pub struct DelayLoop {
     b1: Poly,
     tau: f64,
     scale: f64,
-    a_factored: Factored,
+    a_roots: Vec<Complex64>,
 }
 
 impl DelayLoop {
@@ -278,18 +283,14 @@ impl DelayLoop {
                 ));
             }
         }
-        let a_factored = Tf {
-            num: a.clone(),
-            den: Poly::constant(1.0),
-        }
-        .factored();
+        let a_roots = a.roots();
         Ok(DelayLoop {
             a,
             b0,
             b1,
             tau,
             scale,
-            a_factored,
+            a_roots,
         })
     }
 

@@ -1,10 +1,18 @@
 //! The frequency response of a transfer function followed by an exact delay, `L(jw) e^{-j w tau}`.
 //!
 //! The gain is `|L(jw)|` (the delay has unit gain) and the phase is continuous in `w`:
-//! `arg L(jw) - w tau`, with `arg L` summed factor by factor over the zeros and poles
-//! ([`crate::tf::Factored::phase`]), so it never jumps by 360 degrees and carries the delay's
-//! whole lag. With `tau = 0` every value is that of [`crate::tf::Tf`] and
+//! `arg L(jw) - w tau`, with `arg L` summed factor by factor over the zeros and poles as
+//! [`crate::tf::Factored::phase`] sums it, so it never jumps by 360 degrees and carries the
+//! delay's whole lag.
+//!
+//! One correction: the factor `jw - r` of a root with `Re r > 0` and `Im r > 0` crosses the
+//! negative real axis at `w = Im r`, where its principal argument jumps from `-pi` to `pi`;
+//! [`DelayedFactored::phase`] takes `2 pi` off it from there on, so the sum stays continuous.
+//! [`crate::tf::Factored::phase`] has no such correction (it jumps by 360 degrees there). For
+//! every other loop, with `tau = 0`, every value is that of [`crate::tf::Tf`] and
 //! [`crate::linear::gain_phase`], bit for bit.
+
+use std::f64::consts::{PI, TAU};
 
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -100,9 +108,20 @@ pub struct DelayedFactored {
 }
 
 impl DelayedFactored {
-    /// Continuous phase at `s = jw`, radians: [`Factored::phase`] minus `w tau`.
+    /// Continuous phase at `s = jw`, radians: the factors' arguments as in [`Factored::phase`]
+    /// (with the correction of the module docs for roots with `Re r > 0`, `Im r > 0`) minus
+    /// `w tau`.
     pub fn phase(&self, w: f64) -> f64 {
-        self.factored.phase(w) - w * self.tau
+        let jw = Complex64::new(0.0, w);
+        let f = &self.factored;
+        let mut ph = if f.gain < 0.0 { PI } else { 0.0 };
+        for z in &f.zeros {
+            ph += factor_phase(jw, *z);
+        }
+        for p in &f.poles {
+            ph -= factor_phase(jw, *p);
+        }
+        ph - w * self.tau
     }
 
     /// Value at `s = jw` from the factors.
@@ -113,5 +132,16 @@ impl DelayedFactored {
         } else {
             v * Complex64::from_polar(1.0, -w * self.tau)
         }
+    }
+}
+
+/// The continuous argument of `jw - r` for `w >= 0`: the principal value, less `2 pi` once
+/// `w >= Im r` for a root with `Re r > 0`, `Im r > 0` (where the principal value jumps).
+fn factor_phase(jw: Complex64, r: Complex64) -> f64 {
+    let a = (jw - r).arg();
+    if r.re > 0.0 && r.im > 0.0 && jw.im >= r.im {
+        a - TAU
+    } else {
+        a
     }
 }

@@ -6,7 +6,7 @@
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use super::count::MAX_ARG_STEPS;
+use super::count::{QuasiParts, MAX_ARG_STEPS};
 use super::DelayLoop;
 use crate::error::{require_finite, Error, Result};
 use crate::poly::Poly;
@@ -17,9 +17,6 @@ pub const MAX_BOX_ROOTS: usize = 2_000;
 
 /// Newton iterations from one start.
 const NEWTON_ITERATIONS: usize = 60;
-
-/// Grid refinements (each doubles the density in both directions) before giving up.
-const REFINEMENTS: usize = 5;
 
 /// A root of the quasi-polynomial.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -91,63 +88,51 @@ impl DelayLoop {
     ///
     /// A non-finite `k` (`gain`) or `sigma_min` (`sigma-min`), a box with more than
     /// [`MAX_BOX_ROOTS`] roots (`sigma-min`), the errors of the argument-principle walk
-    /// ([`Error::NoConvergence`]), and a grid that does not find as many roots as the count
+    /// ([`Error::NoConvergence`]), and a search that does not find as many roots as the count
     /// ([`Error::NoConvergence`], e.g. for a multiple root).
     pub fn rightmost_roots(&self, k: f64, sigma_min: f64) -> Result<RightmostRoots> {
         require_finite("gain", k)?;
         require_finite("sigma-min", sigma_min)?;
         self.require_strictly_proper()?;
         let b = self.b_at(k);
-        let parts = self.parts_at(k);
+        let mut search = Search {
+            q: self,
+            k,
+            parts: self.parts_at(k),
+            outer: Rect::default(),
+            found: Vec::new(),
+            walks: 0,
+        };
         let mut sigma = sigma_min;
         let mut last_err = None;
         let mut counted = None;
         for attempt in 0..6 {
             let rho = self.root_radius(&b, sigma)?;
-            let left = sigma.max(-rho);
-            let corners = [
-                Complex64::new(left, -rho),
-                Complex64::new(rho, -rho),
-                Complex64::new(rho, rho),
-                Complex64::new(left, rho),
-            ];
-            let mut delta = 0.0;
-            let mut failed = None;
-            for i in 0..4 {
-                match parts.walk(corners[i], corners[(i + 1) % 4], MAX_ARG_STEPS) {
-                    Ok(d) => delta += d,
-                    Err(e) => {
-                        failed = Some(e);
-                        break;
-                    }
-                }
-            }
-            match failed {
-                None => {
-                    counted = Some((left, rho, delta / std::f64::consts::TAU));
+            let outer = Rect {
+                re0: sigma.max(-rho),
+                re1: rho,
+                im0: -rho,
+                im1: rho,
+            };
+            match search.count(outer) {
+                Ok(n) => {
+                    counted = Some((outer, n));
                     break;
                 }
-                Some(e) => {
+                Err(e) => {
                     // A root on the left edge (the others hold none): move it left.
                     last_err = Some(e);
                     sigma -= 1e-3 * (1.0 + sigma.abs()) * 4f64.powi(attempt);
                 }
             }
         }
-        let Some((left, rho, turns)) = counted else {
+        let Some((outer, count)) = counted else {
             return Err(last_err.unwrap_or(Error::Numerical {
                 what: "rightmost roots",
                 detail: "no root-free box edge found".into(),
             }));
         };
-        let count = turns.round();
-        if (turns - count).abs() > 0.01 || count < 0.0 {
-            return Err(Error::Numerical {
-                what: "rightmost roots",
-                detail: format!("the argument principle on the box gave {turns} roots"),
-            });
-        }
-        if count > MAX_BOX_ROOTS as f64 {
+        if count > MAX_BOX_ROOTS {
             return Err(Error::invalid(
                 "sigma-min",
                 sigma_min,
@@ -156,104 +141,67 @@ impl DelayLoop {
                 ),
             ));
         }
-        let count = count as usize;
-        let roots = self.newton_roots(k, left, rho, count)?;
+        search.outer = outer;
+        // A grid of starts over the upper half of the box, about 16 per root counted.
+        let upper = Rect { im0: 0.0, ..outer };
+        let starts = (16 * count + 64).min(MAX_STARTS) as f64;
+        let h = (upper.width() * upper.height() / starts).sqrt();
+        let nx = ((upper.width() / h).ceil() as usize).max(2);
+        let ny = ((upper.height() / h).ceil() as usize).max(2);
+        search.grid(upper, nx, ny);
+        // Where roots are still missing, split the box and count the parts.
+        search.hunt(outer, count, 0)?;
+        let mut roots: Vec<QuasiRoot> = Vec::with_capacity(count);
+        for &(s, error) in &search.found {
+            roots.push(QuasiRoot { s, error });
+            if s.im != 0.0 {
+                roots.push(QuasiRoot { s: s.conj(), error });
+            }
+        }
+        roots.sort_by(|x, y| y.s.re.total_cmp(&x.s.re).then(y.s.im.total_cmp(&x.s.im)));
         Ok(RightmostRoots {
             k,
-            sigma_min: left,
-            rho,
+            sigma_min: outer.re0,
+            rho: outer.re1,
             count,
             roots,
         })
     }
 
-    /// Newton's method from grids of starts in `[left, rho] x [0, rho]`, refined until the roots
-    /// found (with their conjugates) number `count`.
-    fn newton_roots(&self, k: f64, left: f64, rho: f64, count: usize) -> Result<Vec<QuasiRoot>> {
-        let mut found: Vec<Complex64> = Vec::new();
-        let total = |f: &[Complex64]| {
-            f.iter()
-                .map(|z| if z.im == 0.0 { 1 } else { 2 })
-                .sum::<usize>()
-        };
-        let width = rho - left;
-        // Starting density: about 4 starts per expected root and per 1/tau of height, at least
-        // a 12 x 12 grid.
-        let mut ny = 12usize.max((2.0 * (count as f64).sqrt()).ceil() as usize);
-        if self.tau > 0.0 {
-            ny = ny.max((4.0 * rho * self.tau).ceil() as usize);
-        }
-        for _ in 0..=REFINEMENTS {
-            if total(&found) >= count {
-                break;
-            }
-            let nx = ((ny as f64 * width / rho).ceil() as usize).max(8);
-            for i in 0..=nx {
-                for j in 0..=ny {
-                    let z0 = Complex64::new(
-                        left + width * i as f64 / nx as f64,
-                        rho * j as f64 / ny as f64,
-                    );
-                    let Some(z) = self.newton(k, z0, left, rho) else {
-                        continue;
-                    };
-                    let tol = 1e-7 * (1.0 + z.norm());
-                    if !found.iter().any(|r| (r - z).norm() <= tol) {
-                        found.push(z);
-                    }
-                }
-            }
-            ny *= 2;
-        }
-        let n_found = total(&found);
-        if n_found != count {
-            return Err(Error::NoConvergence {
-                solver: "rightmost roots",
-                detail: format!(
-                    "Newton's method found {n_found} roots right of Re s = {left} where the argument principle counts {count} (a multiple root?)"
-                ),
-            });
-        }
-        let mut roots: Vec<QuasiRoot> = Vec::with_capacity(count);
-        for z in found {
-            let (p, dp) = self.eval_with_derivative(k, z);
-            let error = (p / dp).norm();
-            roots.push(QuasiRoot { s: z, error });
-            if z.im != 0.0 {
-                roots.push(QuasiRoot { s: z.conj(), error });
-            }
-        }
-        roots.sort_by(|x, y| y.s.re.total_cmp(&x.s.re).then(y.s.im.total_cmp(&x.s.im)));
-        Ok(roots)
-    }
-
-    /// Newton from `z0`; the root with `Im >= 0` (real roots snapped to the axis) if it converges
-    /// inside the box `[left, rho] x [-rho, rho]`.
-    fn newton(&self, k: f64, z0: Complex64, left: f64, rho: f64) -> Option<Complex64> {
+    /// Newton from `z0`, polished while the steps shrink: the root with `Im >= 0` (real roots
+    /// snapped to the axis) and its last step `|P/P'|`, if it converges inside `outer`.
+    fn newton(&self, k: f64, z0: Complex64, outer: &Rect) -> Option<(Complex64, f64)> {
+        let far = 4.0 * (outer.re1 + outer.re0.abs());
         let mut z = z0;
+        let mut last = f64::INFINITY;
+        let mut settled = 0;
         for _ in 0..NEWTON_ITERATIONS {
             let (p, dp) = self.eval_with_derivative(k, z);
             if dp.norm() == 0.0 || !p.re.is_finite() || !p.im.is_finite() {
                 return None;
             }
             let step = p / dp;
+            let size = step.norm();
+            // Past convergence the steps stop shrinking (rounding): a few more, then stop.
+            if size >= last && size <= 1e-10 * (1.0 + z.norm()) {
+                settled += 1;
+                if settled > 2 {
+                    break;
+                }
+            }
             z -= step;
-            if !(z.re.is_finite() && z.im.is_finite()) || z.norm() > 4.0 * rho + 4.0 * left.abs() {
+            last = last.min(size);
+            if !(z.re.is_finite() && z.im.is_finite()) || z.norm() > far {
                 return None;
             }
-            if step.norm() <= 4.0 * f64::EPSILON * z.norm().max(1e-300) {
+            if size == 0.0 {
                 break;
             }
-        }
-        let (p, dp) = self.eval_with_derivative(k, z);
-        let err = (p / dp).norm();
-        if !(err <= 1e-9 * (1.0 + z.norm())) {
-            return None;
         }
         if z.im.abs() <= 1e-10 * (1.0 + z.norm()) {
             z.im = 0.0;
             // Polish on the real axis (real arithmetic keeps it there).
-            for _ in 0..3 {
+            for _ in 0..4 {
                 let (p, dp) = self.eval_with_derivative(k, z);
                 if dp.re == 0.0 {
                     break;
@@ -261,8 +209,197 @@ impl DelayLoop {
                 z = Complex64::new(z.re - p.re / dp.re, 0.0);
             }
         }
+        let (p, dp) = self.eval_with_derivative(k, z);
+        let err = (p / dp).norm();
+        if !(err <= 1e-10 * (1.0 + z.norm())) {
+            return None;
+        }
         let z = if z.im < 0.0 { z.conj() } else { z };
-        let inside = z.re >= left && z.re <= rho && z.im <= rho;
-        inside.then_some(z)
+        outer.contains(z).then_some((z, err))
+    }
+}
+
+/// Most Newton starts of the first grid.
+const MAX_STARTS: usize = 40_000;
+
+/// Most contour walks of one search.
+const MAX_WALKS: usize = 20_000;
+
+/// Deepest splitting of the box.
+const MAX_DEPTH: usize = 60;
+
+/// A closed rectangle `[re0, re1] x [im0, im1]` of the `s` plane.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Rect {
+    re0: f64,
+    re1: f64,
+    im0: f64,
+    im1: f64,
+}
+
+impl Rect {
+    fn width(&self) -> f64 {
+        self.re1 - self.re0
+    }
+
+    fn height(&self) -> f64 {
+        self.im1 - self.im0
+    }
+
+    fn contains(&self, z: Complex64) -> bool {
+        z.re >= self.re0 && z.re <= self.re1 && z.im >= self.im0 && z.im <= self.im1
+    }
+
+    /// The two halves across the longer side, split at the fraction `t`.
+    fn split(&self, t: f64) -> (Rect, Rect) {
+        if self.width() >= self.height() {
+            let m = self.re0 + t * self.width();
+            (Rect { re1: m, ..*self }, Rect { re0: m, ..*self })
+        } else {
+            let m = self.im0 + t * self.height();
+            (Rect { im1: m, ..*self }, Rect { im0: m, ..*self })
+        }
+    }
+}
+
+/// The roots found so far (the one with `Im >= 0` of each pair, with its accuracy) and the
+/// machinery to find more.
+struct Search<'a> {
+    q: &'a DelayLoop,
+    k: f64,
+    parts: QuasiParts,
+    outer: Rect,
+    found: Vec<(Complex64, f64)>,
+    walks: usize,
+}
+
+impl Search<'_> {
+    /// The roots in `r` by the argument principle on its boundary.
+    fn count(&mut self, r: Rect) -> Result<usize> {
+        let c = [
+            Complex64::new(r.re0, r.im0),
+            Complex64::new(r.re1, r.im0),
+            Complex64::new(r.re1, r.im1),
+            Complex64::new(r.re0, r.im1),
+        ];
+        let mut delta = 0.0;
+        for i in 0..4 {
+            self.walks += 1;
+            if self.walks > MAX_WALKS {
+                return Err(Error::NoConvergence {
+                    solver: "rightmost roots",
+                    detail: format!("{MAX_WALKS} contour walks without finding every root"),
+                });
+            }
+            delta += self.parts.walk(c[i], c[(i + 1) % 4], MAX_ARG_STEPS)?;
+        }
+        let turns = delta / std::f64::consts::TAU;
+        let n = turns.round();
+        if (turns - n).abs() > 0.01 || n < 0.0 {
+            return Err(Error::Numerical {
+                what: "rightmost roots",
+                detail: format!("the argument principle on a box gave {turns} roots"),
+            });
+        }
+        Ok(n as usize)
+    }
+
+    /// The roots found in `r`, counting conjugates.
+    fn inside(&self, r: &Rect) -> usize {
+        self.found
+            .iter()
+            .map(|(z, _)| {
+                usize::from(r.contains(*z)) + usize::from(z.im != 0.0 && r.contains(z.conj()))
+            })
+            .sum()
+    }
+
+    /// Newton from every point of an `nx` by `ny` grid over `r` (its mirror image if `r` lies
+    /// below the real axis); a root already found is kept in its more accurate copy.
+    fn grid(&mut self, r: Rect, nx: usize, ny: usize) {
+        let r = if r.im1 <= 0.0 {
+            Rect {
+                im0: -r.im1,
+                im1: -r.im0,
+                ..r
+            }
+        } else {
+            r
+        };
+        for i in 0..=nx {
+            for j in 0..=ny {
+                let z0 = Complex64::new(
+                    r.re0 + r.width() * i as f64 / nx as f64,
+                    r.im0.max(0.0) + (r.im1 - r.im0.max(0.0)) * j as f64 / ny as f64,
+                );
+                let Some((z, err)) = self.q.newton(self.k, z0, &self.outer) else {
+                    continue;
+                };
+                let tol = 1e-7 * (1.0 + z.norm());
+                match self.found.iter_mut().find(|(f, _)| (*f - z).norm() <= tol) {
+                    Some(f) if err < f.1 => *f = (z, err),
+                    Some(_) => {}
+                    None => self.found.push((z, err)),
+                }
+            }
+        }
+    }
+
+    /// Makes the roots found in `r` as many as `count` (its argument-principle count): a local
+    /// grid of starts, then the two halves of `r`, each counted and searched in turn.
+    fn hunt(&mut self, r: Rect, count: usize, depth: usize) -> Result<()> {
+        let missing = |s: &Self| count as i64 - s.inside(&r) as i64;
+        if missing(self) == 0 {
+            return Ok(());
+        }
+        if depth > 0 {
+            self.grid(r, 6, 6);
+        }
+        match missing(self) {
+            0 => return Ok(()),
+            m if m < 0 => {
+                return Err(Error::Numerical {
+                    what: "rightmost roots",
+                    detail: format!("more roots found than counted in a box ({count})"),
+                })
+            }
+            _ => {}
+        }
+        if depth >= MAX_DEPTH {
+            return Err(Error::NoConvergence {
+                solver: "rightmost roots",
+                detail: format!(
+                    "Newton's method found {} of the {count} roots counted near s = {} (a multiple root?)",
+                    self.inside(&r),
+                    Complex64::new(0.5 * (r.re0 + r.re1), 0.5 * (r.im0 + r.im1))
+                ),
+            });
+        }
+        // Split off the centre (the real axis of the first box), retrying where a root lies on
+        // the new edge.
+        let mut last = None;
+        for t in [0.5123, 0.4877, 0.5371, 0.4629, 0.5617, 0.4383] {
+            let (r1, r2) = r.split(t);
+            let counted = self
+                .count(r1)
+                .and_then(|c1| self.count(r2).map(|c2| (c1, c2)));
+            match counted {
+                Ok((c1, c2)) => {
+                    if c1 + c2 != count {
+                        return Err(Error::Numerical {
+                            what: "rightmost roots",
+                            detail: format!("box counts {c1} + {c2} do not add up to {count}"),
+                        });
+                    }
+                    self.hunt(r1, c1, depth + 1)?;
+                    return self.hunt(r2, c2, depth + 1);
+                }
+                Err(e) => last = Some(e),
+            }
+        }
+        Err(last.unwrap_or(Error::Numerical {
+            what: "rightmost roots",
+            detail: "no root-free split of a box".into(),
+        }))
     }
 }
