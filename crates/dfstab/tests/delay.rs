@@ -1,10 +1,11 @@
 //! The exact linear numerics of a delay (issue 23) against closed forms derived here, against the
 //! exact polynomial path at `tau = 0` (bit for bit where the two compute the same thing), and the
 //! refusal of bad input.
+#![allow(clippy::float_cmp)] // exact values are intended: bit-for-bit identity with the undelayed path
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use dfstab::delay::{DelayLoop, DelayMargin, DelayedTf, Direction};
+use dfstab::delay::{DelayLoop, DelayMargin, DelayedTf, Direction, GainSweep};
 use dfstab::feedback::Loop;
 use dfstab::linear::{self, LoopParams};
 use dfstab::nonlinearity::Element;
@@ -52,6 +53,11 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
         }
     }
     0.5 * (a + b)
+}
+
+/// The right-half-plane count of every segment of a sweep.
+fn counts(sweep: &GainSweep) -> Vec<usize> {
+    sweep.segments.iter().map(|s| s.rhp_roots).collect()
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -115,14 +121,7 @@ fn integrator_with_delay_has_the_closed_form_boundary_and_delay_margin() {
             .crossings
             .iter()
             .all(|c| c.direction == Direction::Entering));
-        assert_eq!(
-            sweep
-                .segments
-                .iter()
-                .map(|s| s.rhp_roots)
-                .collect::<Vec<_>>(),
-            vec![0, 2, 4]
-        );
+        assert_eq!(counts(&sweep), vec![0, 2, 4]);
     }
     for (k, tau0) in [(2.0, 0.0), (0.5, 0.0), (3.0, 0.1), (1.0, 1.2)] {
         let m = integrator(tau0).delay_margin(k).unwrap();
@@ -488,4 +487,73 @@ fn a_root_on_the_axis_makes_the_count_an_error_not_a_number() {
     assert!(q.rhp_roots(k_star).is_err());
     assert_eq!(q.rhp_roots(k_star * (1.0 - 1e-9)).unwrap(), 0);
     assert_eq!(q.rhp_roots(k_star * (1.0 + 1e-9)).unwrap(), 2);
+}
+
+/// Regressions found by `tests/delay_properties.rs` (each once failed, the reason beside it).
+#[test]
+fn regressions_from_the_property_tests() {
+    // A with unstable complex roots (0.907 +- 1.303j): the tail's arg A was taken from
+    // `Factored::phase`, which jumps by 2 pi at w = Im r for such a root: counts of 0 where the
+    // polynomial has 2 unstable roots.
+    let a = Poly::new(vec![
+        8.911704634378221,
+        12.906786073014974,
+        2.131897906136833,
+        1.1945341277576196,
+        3.1425573459707117,
+        1.0,
+    ]);
+    let b1 = Poly::new(vec![
+        -1.961459440149126,
+        0.045395293393670696,
+        0.7617359838185352,
+    ]);
+    let q = DelayLoop::new(a.clone(), Poly::default(), b1.clone(), 0.0).unwrap();
+    for k in [0.0, 1.0, 4.0, 4.6, 10.0] {
+        let p = &a + &b1.scale(k);
+        let want = p.roots().iter().filter(|r| r.re > 0.0).count();
+        assert_eq!(q.rhp_roots(k).unwrap(), want, "k {k}");
+    }
+    assert!(q.gain_sweep(0.0, 19.85).is_ok());
+    // A = s (s^2 + 0.04): at k = 0 a real root and a pair are on the axis together; the pair's
+    // gain came out as 1e-18 (not grouped with the real root's -0) or was dropped by a residual
+    // test scaled by the vanishing terms at k = 0.
+    let q = DelayLoop::new(
+        Poly::new(vec![0.0, 0.04, 0.0, 1.0]),
+        Poly::default(),
+        Poly::constant(1.6317771846041962),
+        0.0,
+    )
+    .unwrap();
+    let sweep = q.gain_sweep(-14.24445823281819, 14.24445823281819).unwrap();
+    assert_eq!(sweep.crossings.len(), 2, "{sweep:?}");
+    assert_eq!(counts(&sweep), vec![1, 2]);
+    // The same pair on the axis at k = 0, with the range starting at 0: the crossing at 6e-17 is
+    // at the range's end (a probe at 3e-17 had a root within rounding of the axis).
+    let q = DelayLoop::new(
+        &Poly::new(vec![2.239104430654599, 1.0]) * &Poly::new(vec![0.04, 0.0, 1.0]),
+        Poly::default(),
+        Poly::new(vec![0.0, -0.43151600976773924]),
+        0.0,
+    )
+    .unwrap();
+    let sweep = q.gain_sweep(0.0, 19.851232992926914).unwrap();
+    assert!(sweep.crossings.is_empty(), "{sweep:?}");
+    assert_eq!(sweep.segments[0].rhp_roots, 2);
+    // s + 2.93 - 9.0 e^{-1.97 s}: 40 roots right of Re s = -1; the grid refinement once took
+    // minutes and kept a copy of a root accurate to only 4e-9.
+    let q = DelayLoop::new(
+        Poly::new(vec![2.9288560692413212, 1.0]),
+        Poly::default(),
+        Poly::constant(-1.102090111538098),
+        1.966234279039048,
+    )
+    .unwrap();
+    let r = q.rightmost_roots(-8.174702946645892, -1.0).unwrap();
+    assert_eq!(r.roots.len(), r.count);
+    assert!(r.count >= 30);
+    assert!(r
+        .roots
+        .iter()
+        .all(|x| x.error <= 1e-13 * x.s.norm().max(1.0)));
 }

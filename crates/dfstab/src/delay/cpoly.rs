@@ -242,7 +242,7 @@ mod tests {
         // (x - 1)(x - 4)(x + 2) = x^3 - 3 x^2 - 6 x + 8: positive beyond 4.
         let h = Poly::new(vec![8.0, -6.0, -3.0, 1.0]);
         let x0 = positive_beyond(&h).unwrap();
-        assert!(x0 >= 4.0 && x0 < 10.0, "{x0}");
+        assert!((4.0..10.0).contains(&x0), "{x0}");
         assert_eq!(positive_beyond(&Poly::new(vec![1.0, 2.0, 1.0])), Some(0.0));
         assert_eq!(positive_beyond(&Poly::new(vec![1.0, -1.0])), None);
     }

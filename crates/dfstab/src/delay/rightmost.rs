@@ -211,7 +211,7 @@ impl DelayLoop {
         }
         let (p, dp) = self.eval_with_derivative(k, z);
         let err = (p / dp).norm();
-        if !(err <= 1e-10 * (1.0 + z.norm())) {
+        if err.is_nan() || err > 1e-10 * (1.0 + z.norm()) {
             return None;
         }
         let z = if z.im < 0.0 { z.conj() } else { z };
