@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use dfstab::vehicle::Vehicle;
+pub use dfstab_report::format::{enum_name, num, sig};
 
 /// Output format of a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -147,22 +148,15 @@ pub fn print(text: &str) -> anyhow::Result<()> {
     }
 }
 
-/// Serializes `value` as pretty JSON followed by a newline.
+/// Serializes `value` as pretty JSON followed by a newline ([`dfstab_report::format::to_json`]).
 pub fn to_json<T: serde::Serialize>(value: &T) -> anyhow::Result<String> {
-    let mut s = serde_json::to_string_pretty(value).context("cannot serialize JSON")?;
-    s.push('\n');
-    Ok(s)
+    Ok(dfstab_report::format::to_json(value)?)
 }
 
-/// Builds CSV text from a header and rows of already formatted fields.
+/// Builds CSV text from a header and rows of already formatted fields
+/// ([`dfstab_report::format::to_csv`]).
 pub fn to_csv(header: &[&str], rows: &[Vec<String>]) -> anyhow::Result<String> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(header)?;
-    for r in rows {
-        w.write_record(r)?;
-    }
-    let bytes = w.into_inner().context("cannot finish CSV")?;
-    Ok(String::from_utf8(bytes)?)
+    Ok(dfstab_report::format::to_csv(header, rows)?)
 }
 
 /// Formats rows as an aligned text table (right-aligned columns).
@@ -198,25 +192,6 @@ pub fn to_table(header: &[&str], rows: &[Vec<String>]) -> String {
         line(&mut s, &mut r.iter().map(|x| x.as_str()));
     }
     s
-}
-
-/// Formats a float for tables and CSV: shortest representation that round-trips.
-pub fn num(x: f64) -> String {
-    format!("{x}")
-}
-
-/// Formats a float with `digits` significant digits for tables.
-pub fn sig(x: f64, digits: usize) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return format!("{x}");
-    }
-    let mag = x.abs().log10().floor() as i32;
-    if (-4..8).contains(&mag) {
-        let dec = (digits as i32 - 1 - mag).max(0) as usize;
-        format!("{x:.dec$}")
-    } else {
-        format!("{x:.p$e}", p = digits.saturating_sub(1))
-    }
 }
 
 /// Prints `err` as one line on standard error and exits with status 2.
@@ -285,13 +260,4 @@ pub fn exit_with_clap(e: clap::Error) -> ! {
             std::process::exit(2);
         }
     }
-}
-
-/// The serde name of a unit enum variant (`Verdict::ConfirmedNotPeriodic` gives
-/// `confirmed_not_periodic`); empty when `v` does not serialize to a string.
-pub fn enum_name<T: serde::Serialize>(v: T) -> String {
-    serde_json::to_value(v)
-        .ok()
-        .and_then(|v| v.as_str().map(String::from))
-        .unwrap_or_default()
 }

@@ -8,10 +8,7 @@ mod common;
 mod general;
 mod limits;
 mod output;
-mod plots;
 mod progress;
-mod report;
-mod report_html;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 

@@ -1,12 +1,16 @@
 //! `dfstab report`: one command that reproduces the paper's figures, writes the data behind them and
-//! an HTML page with the comparison against the numbers the paper states.
+//! an HTML page with the comparison against the numbers the paper states. The arguments, the
+//! progress bar and the signals are the CLI's; the report itself is written by
+//! [`dfstab_report::write`].
 
 use std::path::PathBuf;
 
+use dfstab::paper as results;
+use dfstab::paper::checks::Status;
+use dfstab_report::write::{self, PaperInputs};
+
 use crate::common::{self, VehicleArg};
-use crate::output::StagedDir;
 use crate::progress;
-use crate::report::{self, results};
 
 /// Arguments of `dfstab report`.
 #[derive(Debug, clap::Args)]
@@ -51,7 +55,7 @@ pub struct Args {
     timings: bool,
 }
 
-/// A progress callback that also records when each step finished, for `--timings`.
+/// A progress bar that also records when each step finished, for `--timings`.
 struct Steps {
     start: std::time::Instant,
     pb: indicatif::ProgressBar,
@@ -66,21 +70,18 @@ impl Steps {
             log: std::sync::Mutex::new(Vec::new()),
         }
     }
-    fn tick(&self, msg: &str) {
-        self.pb.set_message(format!("done: {msg}"));
-        self.pb.inc(1);
+    fn record(&self, msg: &str) {
         if let Ok(mut l) = self.log.lock() {
             l.push((msg.to_string(), self.start.elapsed().as_secs_f64()));
         }
     }
-    /// Marks the end of a phase (not a progress step).
-    fn mark(&self, msg: &str) {
-        if let Ok(mut l) = self.log.lock() {
-            l.push((msg.to_string(), self.start.elapsed().as_secs_f64()));
-        }
-    }
-    fn print(&self) -> anyhow::Result<()> {
+    /// Clears the bar and prints the log with `--timings`.
+    fn finish(&self, timings: bool) -> anyhow::Result<()> {
         use std::io::Write;
+        self.pb.finish_and_clear();
+        if !timings {
+            return Ok(());
+        }
         let l = self
             .log
             .lock()
@@ -93,6 +94,20 @@ impl Steps {
     }
 }
 
+impl write::Progress for Steps {
+    fn step(&self, what: &str) {
+        self.pb.set_message(format!("done: {what}"));
+        self.pb.inc(1);
+        self.record(what);
+    }
+    fn phase(&self, what: &str) {
+        if what == "figures done" {
+            self.pb.set_message("writing files");
+        }
+        self.record(what);
+    }
+}
+
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     // Stage 1: check what was typed, before any work.
@@ -100,50 +115,34 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(path) = &args.loop_file {
         return run_loop(args, path);
     }
-    let vehicle = args.vehicle.load()?;
-    let params = results::Parameters::paper(args.beta_limit);
-    // The staging folder beside the target is created now: an unwritable place fails before
-    // any computing, and the target is only ever replaced whole (crate::output).
-    let stage = StagedDir::create(&args.out, report::is_report_file)?;
-
-    // Stage 2: compute, render, write into the staging folder, swap it in.
-    let extras = results::Extras {
-        exact: args.exact.then(results::exact::ExactSettings::default),
+    let inputs = PaperInputs {
+        vehicle: args.vehicle.load()?,
+        params: results::Parameters::paper(args.beta_limit),
+        extras: results::Extras {
+            exact: args.exact.then(results::exact::ExactSettings::default),
+        },
     };
-    let figures = crate::plots::registry().len() as u64;
-    let steps = Steps::new(
-        results::analyses(&params, &extras) + figures + 1,
-        args.quiet,
-    );
-    let tick = |msg: &str| steps.tick(msg);
-    let res = results::compute_with(&vehicle, &params, &extras, &tick)?;
-    steps.mark("analyses done");
-    let rendered = crate::plots::render_all(&crate::plots::registry(), &res, &tick)?;
-    steps.mark("figures done");
-    steps.pb.set_message("writing files");
-    let index = report::write(&stage, &res, &rendered)?;
-    stage.commit()?;
-    steps.pb.inc(1);
-    steps.mark("files written");
-    steps.pb.finish_and_clear();
-    if args.timings {
-        steps.print()?;
-    }
+    // Stage 2: compute, render, write into a staging folder beside the target (created before
+    // any computing, so that an unwritable place fails at once), swap it in.
+    let steps = Steps::new(inputs.steps(), args.quiet);
+    let done = write::paper_report(&args.out, &inputs, &steps, None)?;
+    steps.finish(args.timings)?;
     if !args.quiet {
+        let res = &done.results;
         let pass = res
             .checks
             .iter()
-            .filter(|c| c.status == report::checks::Status::Pass)
+            .filter(|c| c.status == Status::Pass)
             .count();
         let fail = res
             .checks
             .iter()
-            .filter(|c| c.status == report::checks::Status::Fail)
+            .filter(|c| c.status == Status::Fail)
             .count();
         common::print(&format!(
             "wrote {} figures, results.json and {} ({pass} checks pass, {fail} fail, {} pending)\n",
-            rendered.len(),
-            index.display(),
+            done.figures.len(),
+            done.index.display(),
             res.checks.len() - pass - fail
         ))?;
     }
@@ -170,31 +169,15 @@ fn run_loop(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
         dfstab::error::require_positive("gain-max", g)?;
         params.gain_max = g;
     }
-    let stage = StagedDir::create(&args.out, report::is_report_file)?;
-    let figs = crate::plots::loop_figures::registry();
-    let steps = Steps::new(
-        dfstab::loop_report::LOOP_ANALYSES + figs.len() as u64 + 1,
-        args.quiet,
-    );
-    let tick = |msg: &str| steps.tick(msg);
-    let rep = dfstab::loop_report::compute(&l, &params, &tick)?;
-    steps.mark("analyses done");
-    let rendered = crate::plots::render_all(&figs, &rep, &tick)?;
-    steps.mark("figures done");
-    steps.pb.set_message("writing files");
-    let index = report::write_loop(&stage, &rep, &rendered)?;
-    stage.commit()?;
-    steps.pb.inc(1);
-    steps.mark("files written");
-    steps.pb.finish_and_clear();
-    if args.timings {
-        steps.print()?;
-    }
+    let steps = Steps::new(write::loop_steps(), args.quiet);
+    let done = write::loop_report(&args.out, &l, &params, &steps, None)?;
+    steps.finish(args.timings)?;
+    let rep = &done.results;
     if !args.quiet {
         common::print(&format!(
             "wrote {} figures, results.json and {} ({} limit cycles at {} = {}, {} checked in the time domain)\n",
-            rendered.len(),
-            index.display(),
+            done.figures.len(),
+            done.index.display(),
             rep.case.limit_cycles.cycles.len(),
             rep.summary.gain_name,
             common::sig(rep.summary.gain, 6),

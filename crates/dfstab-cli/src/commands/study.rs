@@ -176,14 +176,7 @@ fn shard_of(arg: Option<&str>) -> Result<Option<(u64, u64)>> {
 // Rows as CSV
 
 /// A float as written: shortest round-trip digits, exponent form outside [1e-5, 1e16).
-fn fnum(x: f64) -> String {
-    let a = x.abs();
-    if x.is_finite() && a != 0.0 && !(1e-5..1e16).contains(&a) {
-        format!("{x:e}")
-    } else {
-        format!("{x}")
-    }
-}
+use dfstab_report::format::num_sci as fnum;
 
 fn header(study: &Study) -> Vec<String> {
     let mut h: Vec<String> = ["case", "condition", "time", "sample", "a0", "a1"]
@@ -495,7 +488,7 @@ impl<'a> Final<'a> {
         files.push(p);
         let mut figures = Vec::new();
         for c in &summary.conditions {
-            let (svg, png) = crate::plots::study::render(&summary, c)?;
+            let (svg, png) = dfstab_report::plots::study::render(&summary, c)?;
             for (ext, bytes) in [("svg", svg.as_bytes()), ("png", &png[..])] {
                 let p = self.dir.join(format!("region-{}.{ext}", c.index));
                 write_whole(&p, bytes)?;
@@ -504,7 +497,10 @@ impl<'a> Final<'a> {
             figures.push(format!("region-{}", c.index));
         }
         let p = self.dir.join("index.html");
-        write_whole(&p, page(&summary, &figures).as_bytes())?;
+        write_whole(
+            &p,
+            dfstab_report::pages::study::page(&summary, &figures).as_bytes(),
+        )?;
         files.push(p);
         Ok((summary, files))
     }
@@ -513,59 +509,7 @@ impl<'a> Final<'a> {
 fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
     let mut f = OutFile::create(path)?;
     f.write(bytes);
-    f.finish()
-}
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
-/// The HTML page: the summary per flight condition with its figure.
-fn page(s: &Summary, figures: &[String]) -> String {
-    let mut h = String::new();
-    h.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">");
-    h.push_str(&format!("<title>{}</title>", esc(&s.study)));
-    h.push_str("<style>body{font-family:sans-serif;max-width:960px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}</style></head><body>\n");
-    h.push_str(&format!(
-        "<h1>{}</h1>\n<p>{} cases: {} flight conditions x {} dispersion samples (nominal included) x {} gain sets. A gain set is in the region when every sample is linearly stable and free of limit cycles up to &sigma; = {}. Rows: <a href=\"cases.csv\">cases.csv</a>, <a href=\"cases.parquet\">cases.parquet</a>; summary: <a href=\"summary.json\">summary.json</a>.</p>\n",
-        esc(&s.study),
-        s.total_cases,
-        s.conditions.len(),
-        s.samples,
-        s.conditions.first().map_or(0, |c| c.gains.len()),
-        s.amplitude
-    ));
-    for (c, fig) in s.conditions.iter().zip(figures) {
-        h.push_str(&format!(
-            "<h2>{} (t = {} s)</h2>\n<p>{} of {} gain sets in the region; {} failed cases.</p>\n<img src=\"{fig}.svg\" alt=\"region of {}\" width=\"900\">\n",
-            esc(&c.name),
-            c.time,
-            c.gains_in_region,
-            c.gains.len(),
-            c.errors,
-            esc(&c.name)
-        ));
-        h.push_str("<table><tr><th>a0</th><th>a1</th><th>cycle-free</th><th>worst case</th><th>worst outcome</th><th>sigma</th></tr>\n");
-        for g in &c.gains {
-            let w = g.worst.as_ref();
-            h.push_str(&format!(
-                "<tr><td>{}</td><td>{}</td><td>{}/{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                fnum(g.a0),
-                fnum(g.a1),
-                g.cycle_free,
-                g.cases,
-                w.map(|w| w.case.to_string()).unwrap_or_default(),
-                w.map(|w| esc(&w.outcome)).unwrap_or_default(),
-                w.and_then(|w| w.sigma).map(fnum).unwrap_or_default()
-            ));
-        }
-        h.push_str("</table>\n");
-    }
-    h.push_str("</body></html>\n");
-    h
+    Ok(f.finish()?)
 }
 
 /// The lines `study` and `merge` print.

@@ -13,11 +13,12 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::figures::{
-    color, font, legend_box, line_key, runs, sigma_a1_chart, Draw, AXIS_DESC, CAPTION, LINE, TICKS,
+use super::boundary::{runs, sigma_a1_chart};
+use crate::format::{enum_name, num};
+use crate::plots::style::{
+    color, font, legend_box, line_key, tick, Draw, AXIS_DESC, CAPTION, GRID, GRID_BOLD, LINE, TICKS,
 };
-use super::Table;
-use crate::common::{enum_name, num};
+use crate::plots::Table;
 
 /// One exact figure: the describing-function curves of one `(xi, a0)` (one per `wn`) and their
 /// exact curves, in the same order.
@@ -442,9 +443,9 @@ where
             .axis_desc_style(font(AXIS_DESC - 6))
             .x_labels(4)
             .y_labels(5)
-            .light_line_style(super::figures::GRID)
-            .bold_line_style(super::figures::GRID_BOLD)
-            .x_label_formatter(&super::figures::tick)
+            .light_line_style(GRID)
+            .bold_line_style(GRID_BOLD)
+            .x_label_formatter(&tick)
             .y_label_formatter(&|v| format!("{v:.0}"));
         if row == 1 {
             mesh.x_desc("a₁  [s]");

@@ -12,14 +12,17 @@ static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 pub const FAMILY: &str = "sans-serif";
 
 /// Registers the embedded font once (further calls return the first outcome).
-pub fn register() -> anyhow::Result<()> {
+///
+/// # Errors
+///
+/// The font cannot be loaded (a message saying so).
+pub fn register() -> Result<(), String> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
     DONE.get_or_init(|| {
         plotters::style::register_font(FAMILY, FontStyle::Normal, DEJAVU_SANS)
             .map_err(|_| "the embedded font DejaVu Sans cannot be loaded".to_string())
     })
     .clone()
-    .map_err(anyhow::Error::msg)
 }
 
 /// Names the embedded font in an SVG's text elements, so a viewer uses the same face (with the generic

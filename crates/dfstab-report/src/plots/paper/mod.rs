@@ -1,83 +1,20 @@
-//! Figures of the reports, drawn with `plotters` from library results (they compute nothing).
-//!
-//! Every figure is one entry of a registry: an id (the file stem), a title, a caption, a function
-//! giving the data behind the figure as a CSV [`Table`] (or `None` when the analysis it needs is not
-//! in the results: the figure is then left out), and a drawing function for the SVG and one for the
-//! bitmap backend. A [`Figure<R>`] reads a result of type `R`: [`registry`] holds the paper's
-//! figures, read from a [`Results`], [`loop_figures::registry`] those of `report --loop`, read from
-//! a [`dfstab::loop_report::LoopReport`]. The drawing functions themselves ([`figures`],
-//! [`loop_figures`]) take the library result they draw (an engine waveform, boundary curves with
-//! their checkpoints, a root locus, ...); the registry's closures adapt the whole result to them.
-//! [`render_all`] renders every available figure of a registry (in parallel) to SVG text, PNG bytes
-//! and CSV text.
-//!
-//! # Adding a figure
-//!
-//! 1. Put the analysis result into [`Results`] as an `Option` field (`pub fig5: Option<Fig5>`), filled
-//!    by `report::results::compute` (inside its `rayon::join` tree; bump `ANALYSES` for the
-//!    progress bar). Plots must not run analyses.
-//! 2. In [`figures`] (or a module of its own beside it), write `pub fn fig5_data(f: &Fig5) ->
-//!    Option<Table>` and `pub fn fig5<DB: DrawingBackend>(f: &Fig5, root: &DrawingArea<DB, Shift>)
-//!    -> Draw where DB::ErrorType: 'static` (copy `fig9` for a gain-phase plot: log axis, dots,
-//!    labels): they take the result they draw, not the whole report.
-//! 3. Add one `figure!("fig05a", "title", "caption", |r| figures::fig5_data(r.fig5.as_ref()?),
-//!    |r, a| part(r.fig5.as_ref(), a, figures::fig5))` entry to [`registry`] in page order (`part`
-//!    draws nothing when the field is `None`). The SVG/PNG/CSV files, `results.json`'s `figures`
-//!    list, the page (with its contents entry and self-check) and the tests
-//!    (`tests/report_cli.rs` checks every listed file; add the id to `EXPECTED_FIGURES` there)
-//!    follow.
-//! 4. For a number the paper states, add a `CheckSpec` to `report::checks::SPECS` whose `value`
-//!    reads the new field (or replace the `|_| None` of a pending row).
-//!
-//! Text is drawn with the DejaVu Sans font compiled into the binary ([`font`]), so PNGs look the same
-//! on every machine. SVGs name the font family `DejaVu Sans, sans-serif`; text positions in them are
-//! laid out with the same font metrics.
+//! The figures of the paper's report, read from a [`Results`]: [`registry`] lists them in page
+//! order, with their titles and captions; the modules draw them by kind ([`engine`]: figures 4-5,
+//! [`linear`]: figures 8-9, the Nichols chart and the root locus, [`overlay`]: figure 10,
+//! [`regions`]: figure 11, [`boundary`]: figures 12-13, [`df_error`]: the describing function
+//! against the exact orbits, [`exact`]: the exact figures of `report --exact`).
 
+pub mod boundary;
+pub mod df_error;
+pub mod engine;
 pub mod exact;
-pub mod figures;
-pub mod font;
-pub mod loop_figures;
-pub mod study;
+pub mod linear;
+pub mod overlay;
+pub mod regions;
 
-use plotters::coord::Shift;
-use plotters::prelude::*;
-use rayon::prelude::*;
+use dfstab::paper::Results;
 
-use crate::report::results::Results;
-
-/// Pixel size of every figure.
-pub const SIZE: (u32, u32) = (1000, 700);
-
-/// The data behind a figure, as CSV columns.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Table {
-    /// Column names (with units).
-    pub header: Vec<&'static str>,
-    /// Rows of formatted values.
-    pub rows: Vec<Vec<String>>,
-}
-
-/// Drawing on an SVG canvas.
-pub type SvgArea<'a> = DrawingArea<SVGBackend<'a>, Shift>;
-/// Drawing on an RGB bitmap.
-pub type PngArea<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
-
-/// One figure of a report, drawn from a result of type `R` (the paper's [`Results`] by default;
-/// [`loop_figures`] draws a [`dfstab::loop_report::LoopReport`]).
-pub struct Figure<R = Results> {
-    /// File stem (`fig08a` gives `fig08a.svg`, `fig08a.png`, `fig08a.csv`).
-    pub id: &'static str,
-    /// Title shown above the figure in the page.
-    pub title: &'static str,
-    /// What the figure shows and how it was computed.
-    pub caption: &'static str,
-    /// The data behind the figure; `None` when its analysis is not available.
-    pub data: fn(&R) -> Option<Table>,
-    /// Draws the figure on an SVG canvas.
-    pub draw_svg: fn(&R, &SvgArea<'_>) -> anyhow::Result<()>,
-    /// Draws the figure on a bitmap.
-    pub draw_png: fn(&R, &PngArea<'_>) -> anyhow::Result<()>,
-}
+use super::{part, Figure};
 
 /// Caption of part (a) of figures 12 and 13 (the other parts refer to it).
 const BOUNDARY_CAPTION: &str = "Limit cycles of the loop with the engine with stops, traced by \
@@ -93,33 +30,9 @@ const BOUNDARY_CAPTION: &str = "Limit cycles of the loop with the engine with st
      threshold of an unstable predicted cycle, at (a₁, saddle σ): how far the dashed curve is from \
      the true unstable cycle.";
 
-/// A [`Figure`] from an id, a title, a caption, a data closure `|r| ...` and a drawing closure
-/// `|r, area| ...` (used for both backends, so it must call a function generic in the backend).
-macro_rules! figure {
-    ($id:expr, $title:expr, $caption:expr, |$r:ident| $data:expr, |$r2:ident, $a:ident| $draw:expr) => {
-        Figure {
-            id: $id,
-            title: $title,
-            caption: $caption,
-            data: |$r| $data,
-            draw_svg: |$r2, $a| $draw,
-            draw_png: |$r2, $a| $draw,
-        }
-    };
-}
-
-/// Draws `f` on `area` when the part `part` is there (nothing otherwise).
-fn part<T, A>(
-    part: Option<&T>,
-    area: &A,
-    f: impl Fn(&T, &A) -> anyhow::Result<()>,
-) -> anyhow::Result<()> {
-    part.map_or(Ok(()), |p| f(p, area))
-}
-
 /// Part `j` (attitude gain index) of figure 12 (`k = 0`) or 13 (`k = 1`): the curves of that
 /// `(xi, a0)` and their checkpoints; `None` when the boundaries were not computed.
-fn boundary_part(r: &Results, k: usize, j: usize) -> Option<figures::BoundaryPart<'_>> {
+fn boundary_part(r: &Results, k: usize, j: usize) -> Option<boundary::BoundaryPart<'_>> {
     let set = r.boundaries.as_ref()?.get(k)?;
     let a0 = *r.parameters.boundary_a0.get(j)?;
     let curves = set
@@ -134,7 +47,7 @@ fn boundary_part(r: &Results, k: usize, j: usize) -> Option<figures::BoundaryPar
         .iter()
         .filter(|c| (c.xi - set.xi).abs() < 1e-12 && (c.row.a0 - a0).abs() < 1e-12)
         .collect();
-    Some(figures::BoundaryPart {
+    Some(boundary::BoundaryPart {
         xi: set.xi,
         a0,
         a1_max: r.parameters.boundary_a1_max,
@@ -186,9 +99,9 @@ fn fig11_curves(r: &Results) -> Option<&dfstab::balance::BoundaryCurves> {
         .find(|c| (c.wn - f.wn).abs() < 1e-12 && (c.a0 - f.map.a0).abs() < 1e-12)
 }
 
-/// Every figure of the report, in page order. Add a figure here (and its two functions in
-/// [`figures`]) and the report, the files and the tests pick it up.
-pub fn registry() -> Vec<Figure> {
+/// Every figure of the report, in page order. Add a figure here (and its two functions in a
+/// module of this one) and the report, the files and the tests pick it up.
+pub fn registry() -> Vec<Figure<Results>> {
     vec![
         figure!(
             "fig04a",
@@ -196,23 +109,23 @@ pub fn registry() -> Vec<Figure> {
             "Settled response δ = β/β₀ of the stop-limited engine to β_c = β₀ sin 2πτ, by event-driven \
              integration of eqs. (A6)-(A8) (hybrid::engine_steady_state), with the closed form of \
              Appendix A (actuator::steady_state) dashed over it; the stops are at δ = ±1/σ.",
-            |r| figures::fig4_data(r.fig4.first()?),
-            |r, a| part(r.fig4.first(), a, figures::fig4)
+            |r| engine::fig4_data(r.fig4.first()?),
+            |r, a| part(r.fig4.first(), a, engine::fig4)
         ),
         figure!(
             "fig04b",
             "Figure 4(b): engine response, ξ = 0.2, Ω = 0.6, σ = 1",
             "As figure 4(a), for ξ = 0.2, Ω = 0.6, σ = 1.",
-            |r| figures::fig4_data(r.fig4.get(1)?),
-            |r, a| part(r.fig4.get(1), a, figures::fig4)
+            |r| engine::fig4_data(r.fig4.get(1)?),
+            |r, a| part(r.fig4.get(1), a, engine::fig4)
         ),
         figure!(
             "fig04c",
             "Figure 4(c): engine response, ξ = 0.2, Ω = 1.0, σ = 0.5",
             "As figure 4(a), for ξ = 0.2 at resonance with σ = 0.5: the response is cusped (touches the \
              stops and leaves at once).",
-            |r| figures::fig4_data(r.fig4.get(2)?),
-            |r, a| part(r.fig4.get(2), a, figures::fig4)
+            |r| engine::fig4_data(r.fig4.get(2)?),
+            |r, a| part(r.fig4.get(2), a, engine::fig4)
         ),
         figure!(
             "fig05a",
@@ -222,15 +135,15 @@ pub fn registry() -> Vec<Figure> {
              quadrature), at the report's stop angle β_l. Lines of constant σ = β₀/β_l over \
              Ω = ω/ωₙ = 0.2 … 2 and of constant Ω over σ = 0.25 … 3; each point is the default \
              (attracting) steady state; open circles mark other attracting steady states.",
-            |r| figures::fig5_data(r.fig5.first()?),
-            |r, a| part(r.fig5.first(), a, figures::fig5)
+            |r| engine::fig5_data(r.fig5.first()?),
+            |r, a| part(r.fig5.first(), a, engine::fig5)
         ),
         figure!(
             "fig05b",
             "Figure 5(b): inverse describing function, ξ = 0.7",
             "As figure 5(a), for engine damping ξ = 0.7.",
-            |r| figures::fig5_data(r.fig5.get(1)?),
-            |r, a| part(r.fig5.get(1), a, figures::fig5)
+            |r| engine::fig5_data(r.fig5.get(1)?),
+            |r, a| part(r.fig5.get(1), a, engine::fig5)
         ),
         figure!(
             "fig08a",
@@ -238,23 +151,23 @@ pub fn registry() -> Vec<Figure> {
             "Exact boundaries of linear stability in the (μ, a₀) plane, μ = a₀/a₁, for engine frequencies \
              ωₙ = 2, 3, 4, 5 rad/s (linear::boundary_curve, parametrised by the crossing frequency). The \
              loop is stable inside each closed curve. Crosses: the paper's values at a₀ = 10.",
-            |r| figures::fig8_data(r.fig8.first()?),
-            |r, a| part(r.fig8.first(), a, figures::fig8)
+            |r| linear::fig8_data(r.fig8.first()?),
+            |r, a| part(r.fig8.first(), a, linear::fig8)
         ),
         figure!(
             "fig08b",
             "Figure 8(b): linear stability boundaries, ξ = 0.4",
             "As figure 8(a), for engine damping ξ = 0.4.",
-            |r| figures::fig8_data(r.fig8.get(1)?),
-            |r, a| part(r.fig8.get(1), a, figures::fig8)
+            |r| linear::fig8_data(r.fig8.get(1)?),
+            |r, a| part(r.fig8.get(1), a, linear::fig8)
         ),
         figure!(
             "fig09",
             "Figure 9: gain-phase plot of G(jω), a₀ = 20",
             "|G(jω)| against its phase for G = (a₀ + a₁ s) A(s)/C(s) (eq. 24), a₀ = 20 and several rate \
              gains a₁; dots mark frequencies ω in rad/s.",
-            |r| figures::fig9_data(&r.fig9.curves),
-            |r, a| figures::fig9(&r.fig9, a)
+            |r| linear::fig9_data(&r.fig9.curves),
+            |r, a| linear::fig9(&r.fig9, a)
         ),
         figure!(
             "fig10a",
@@ -265,8 +178,8 @@ pub fn registry() -> Vec<Figure> {
              limit cycle is where G(jω) meets the 1/N line of the same ω (eq. 28); the marked points are \
              the exact roots of balance::limit_cycles (filled: stable, open: unstable, by the sign of \
              the harmonic-balance Jacobian), labelled with the engine steady-state branch.",
-            |r| figures::fig10_data(r.fig10.as_ref()?.first()?),
-            |r, a| part(r.fig10.as_ref().and_then(|v| v.first()), a, figures::fig10)
+            |r| overlay::fig10_data(r.fig10.as_ref()?.first()?),
+            |r, a| part(r.fig10.as_ref().and_then(|v| v.first()), a, overlay::fig10)
         ),
         figure!(
             "fig10b",
@@ -274,8 +187,8 @@ pub fn registry() -> Vec<Figure> {
             "As figure 10(a), for a₁ = 12 s. The stable cycle lies on the one-sided (symmetry-breaking) \
              branch of N, not on the default-branch lines drawn; the unstable one is on the dwell \
              branch, where G and the 1/N lines run nearly parallel (the paper reads σ = 1.5, ω = 0.8).",
-            |r| figures::fig10_data(r.fig10.as_ref()?.get(1)?),
-            |r, a| part(r.fig10.as_ref().and_then(|v| v.get(1)), a, figures::fig10)
+            |r| overlay::fig10_data(r.fig10.as_ref()?.get(1)?),
+            |r, a| part(r.fig10.as_ref().and_then(|v| v.get(1)), a, overlay::fig10)
         ),
         figure!(
             "fig11",
@@ -294,78 +207,78 @@ pub fn registry() -> Vec<Figure> {
              (dfstab limit-cycles --wn 3 --a1 41 --all-branches). That is a gap of the describing \
              function, not a divergence: the simulation there settles into a sustained oscillation \
              (dfstab simulate --wn 3 --a1 41).",
-            |r| figures::fig11_data(r.fig11.as_ref()?),
-            |r, a| part(r.fig11.as_ref(), a, |f, a| figures::fig11(f, fig11_curves(r), a))
+            |r| regions::fig11_data(r.fig11.as_ref()?),
+            |r, a| part(r.fig11.as_ref(), a, |f, a| regions::fig11(f, fig11_curves(r), a))
         ),
         figure!(
             "fig12a",
             "Figure 12(a): nonlinear stability boundaries, ξ = 0.4, a₀ = 10",
             BOUNDARY_CAPTION,
-            |r| figures::boundary_data(&boundary_part(r, 0, 0)?),
-            |r, a| part(boundary_part(r, 0, 0).as_ref(), a, figures::boundary)
+            |r| boundary::boundary_data(&boundary_part(r, 0, 0)?),
+            |r, a| part(boundary_part(r, 0, 0).as_ref(), a, boundary::boundary)
         ),
         figure!(
             "fig12b",
             "Figure 12(b): nonlinear stability boundaries, ξ = 0.4, a₀ = 20",
             "As figure 12(a), for a₀ = 20.",
-            |r| figures::boundary_data(&boundary_part(r, 0, 1)?),
-            |r, a| part(boundary_part(r, 0, 1).as_ref(), a, figures::boundary)
+            |r| boundary::boundary_data(&boundary_part(r, 0, 1)?),
+            |r, a| part(boundary_part(r, 0, 1).as_ref(), a, boundary::boundary)
         ),
         figure!(
             "fig12c",
             "Figure 12(c): nonlinear stability boundaries, ξ = 0.4, a₀ = 30",
             "As figure 12(a), for a₀ = 30.",
-            |r| figures::boundary_data(&boundary_part(r, 0, 2)?),
-            |r, a| part(boundary_part(r, 0, 2).as_ref(), a, figures::boundary)
+            |r| boundary::boundary_data(&boundary_part(r, 0, 2)?),
+            |r, a| part(boundary_part(r, 0, 2).as_ref(), a, boundary::boundary)
         ),
         figure!(
             "fig12d",
             "Figure 12(d): nonlinear stability boundaries, ξ = 0.4, a₀ = 40",
             "As figure 12(a), for a₀ = 40.",
-            |r| figures::boundary_data(&boundary_part(r, 0, 3)?),
-            |r, a| part(boundary_part(r, 0, 3).as_ref(), a, figures::boundary)
+            |r| boundary::boundary_data(&boundary_part(r, 0, 3)?),
+            |r, a| part(boundary_part(r, 0, 3).as_ref(), a, boundary::boundary)
         ),
         figure!(
             "fig12e",
             "Figure 12(e): nonlinear stability boundaries, ξ = 0.4, a₀ = 50",
             "As figure 12(a), for a₀ = 50.",
-            |r| figures::boundary_data(&boundary_part(r, 0, 4)?),
-            |r, a| part(boundary_part(r, 0, 4).as_ref(), a, figures::boundary)
+            |r| boundary::boundary_data(&boundary_part(r, 0, 4)?),
+            |r, a| part(boundary_part(r, 0, 4).as_ref(), a, boundary::boundary)
         ),
         figure!(
             "fig13a",
             "Figure 13(a): nonlinear stability boundaries, ξ = 0.7, a₀ = 10",
             BOUNDARY_CAPTION,
-            |r| figures::boundary_data(&boundary_part(r, 1, 0)?),
-            |r, a| part(boundary_part(r, 1, 0).as_ref(), a, figures::boundary)
+            |r| boundary::boundary_data(&boundary_part(r, 1, 0)?),
+            |r, a| part(boundary_part(r, 1, 0).as_ref(), a, boundary::boundary)
         ),
         figure!(
             "fig13b",
             "Figure 13(b): nonlinear stability boundaries, ξ = 0.7, a₀ = 20",
             "As figure 13(a), for a₀ = 20.",
-            |r| figures::boundary_data(&boundary_part(r, 1, 1)?),
-            |r, a| part(boundary_part(r, 1, 1).as_ref(), a, figures::boundary)
+            |r| boundary::boundary_data(&boundary_part(r, 1, 1)?),
+            |r, a| part(boundary_part(r, 1, 1).as_ref(), a, boundary::boundary)
         ),
         figure!(
             "fig13c",
             "Figure 13(c): nonlinear stability boundaries, ξ = 0.7, a₀ = 30",
             "As figure 13(a), for a₀ = 30.",
-            |r| figures::boundary_data(&boundary_part(r, 1, 2)?),
-            |r, a| part(boundary_part(r, 1, 2).as_ref(), a, figures::boundary)
+            |r| boundary::boundary_data(&boundary_part(r, 1, 2)?),
+            |r, a| part(boundary_part(r, 1, 2).as_ref(), a, boundary::boundary)
         ),
         figure!(
             "fig13d",
             "Figure 13(d): nonlinear stability boundaries, ξ = 0.7, a₀ = 40",
             "As figure 13(a), for a₀ = 40.",
-            |r| figures::boundary_data(&boundary_part(r, 1, 3)?),
-            |r, a| part(boundary_part(r, 1, 3).as_ref(), a, figures::boundary)
+            |r| boundary::boundary_data(&boundary_part(r, 1, 3)?),
+            |r, a| part(boundary_part(r, 1, 3).as_ref(), a, boundary::boundary)
         ),
         figure!(
             "fig13e",
             "Figure 13(e): nonlinear stability boundaries, ξ = 0.7, a₀ = 50",
             "As figure 13(a), for a₀ = 50.",
-            |r| figures::boundary_data(&boundary_part(r, 1, 4)?),
-            |r, a| part(boundary_part(r, 1, 4).as_ref(), a, figures::boundary)
+            |r| boundary::boundary_data(&boundary_part(r, 1, 4)?),
+            |r, a| part(boundary_part(r, 1, 4).as_ref(), a, boundary::boundary)
         ),
         figure!(
             "dferror",
@@ -378,8 +291,8 @@ pub fn registry() -> Vec<Figure> {
              red: a stable prediction whose exact orbit is unstable (the motion does not settle \
              on it); blue crosses: an unstable prediction and the saddle cycle found at the \
              simulated basin threshold.",
-            |r| figures::df_error_data(r.checkpoints.as_deref()?),
-            |r, a| figures::df_error(r.checkpoints.as_deref().unwrap_or(&[]), a)
+            |r| df_error::df_error_data(r.checkpoints.as_deref()?),
+            |r, a| df_error::df_error(r.checkpoints.as_deref().unwrap_or(&[]), a)
         ),
         figure!(
             "exact12a",
@@ -488,127 +401,16 @@ pub fn registry() -> Vec<Figure> {
             "Nichols chart of the linear loop E(s) G(s)",
             "Gain in dB against phase of the open loop with the linear engine E = ωₙ²/(s² + 2ξωₙ s + ωₙ²), \
              ξ = 0.4, ωₙ = 2 rad/s, a₀ = 20. Red crosses: the critical points (0 dB, -180° + k 360°).",
-            |r| figures::nichols_data(&r.nichols),
-            |r, a| figures::nichols(&r.nichols, a)
+            |r| linear::nichols_data(&r.nichols),
+            |r, a| linear::nichols(&r.nichols, a)
         ),
         figure!(
             "rootlocus",
             "Root locus of the linear loop, a₁ from 0 to 100 s",
             "Closed-loop roots as the rate gain a₁ grows from 0 (squares) to 100 s (dots), a₀ = 20, \
              ωₙ = 2 rad/s, ξ = 0.4; circles: finite end points as a₁ → ∞.",
-            |r| figures::root_locus_data(&r.root_locus),
-            |r, a| figures::root_locus(&r.root_locus, a)
+            |r| linear::root_locus_data(&r.root_locus),
+            |r, a| linear::root_locus(&r.root_locus, a)
         ),
     ]
-}
-
-/// A figure rendered to its three files.
-#[derive(Debug, Clone)]
-pub struct Rendered {
-    /// File stem.
-    pub id: &'static str,
-    /// Title.
-    pub title: &'static str,
-    /// Caption.
-    pub caption: &'static str,
-    /// SVG document.
-    pub svg: String,
-    /// PNG file.
-    pub png: Vec<u8>,
-    /// CSV of the data.
-    pub csv: String,
-}
-
-/// Renders one figure; `None` when its data are not in the results.
-pub fn render<R>(fig: &Figure<R>, r: &R) -> Option<anyhow::Result<Rendered>> {
-    let table = (fig.data)(r)?;
-    Some(
-        (|| {
-            font::register()?;
-            let csv = crate::common::to_csv(&table.header, &table.rows)?;
-            let mut svg = String::new();
-            {
-                let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-                root.fill(&WHITE)?;
-                (fig.draw_svg)(r, &root)?;
-                root.present()?;
-            }
-            let svg = font::name_font_in_svg(&svg);
-            let mut rgb = vec![255u8; (SIZE.0 * SIZE.1 * 3) as usize];
-            {
-                let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
-                root.fill(&WHITE)?;
-                (fig.draw_png)(r, &root)?;
-                root.present()?;
-            }
-            let png = encode_png(&rgb, SIZE)?;
-            Ok(Rendered {
-                id: fig.id,
-                title: fig.title,
-                caption: fig.caption,
-                svg,
-                png,
-                csv,
-            })
-        })()
-        .map_err(|e: anyhow::Error| e.context(format!("figure {}", fig.id))),
-    )
-}
-
-/// Renders every available figure of `figs` (the paper's [`registry`], or
-/// [`loop_figures::registry`]) in parallel, in registry order; `tick` is called once per figure.
-pub fn render_all<R: Sync>(
-    figs: &[Figure<R>],
-    r: &R,
-    tick: &(dyn Fn(&str) + Sync),
-) -> anyhow::Result<Vec<Rendered>> {
-    figs.par_iter()
-        .filter_map(|f| {
-            let out = render(f, r);
-            tick(f.id);
-            out
-        })
-        .collect()
-}
-
-/// Encodes an RGB8 buffer as PNG: adaptive filtering (per row, the filter with the smallest
-/// output) and deflate level 1. On the report's 24 figures this encodes in a quarter of the time
-/// of the default level 6 with the fixed `Sub` filter (87 ms against 394 ms on one core here) for
-/// files 16 % larger (2.07 MB against 1.78 MB in all).
-pub(crate) fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> anyhow::Result<Vec<u8>> {
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, w, h);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        enc.set_filter(png::Filter::Adaptive);
-        enc.set_deflate_compression(png::DeflateCompression::Level(1));
-        let mut writer = enc.write_header()?;
-        writer.write_image_data(rgb)?;
-        writer.finish()?;
-    }
-    Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn figure_ids_are_unique_file_stems() {
-        let figs = registry();
-        let mut ids: Vec<&str> = figs.iter().map(|f| f.id).collect();
-        assert!(ids
-            .iter()
-            .all(|id| !id.is_empty() && id.chars().all(|c| c.is_ascii_alphanumeric())));
-        ids.sort_unstable();
-        ids.dedup();
-        assert_eq!(ids.len(), figs.len());
-        // The loop report's files live in the same kind of folder: no stem may be shared.
-        let loop_ids: Vec<&str> = loop_figures::registry().iter().map(|f| f.id).collect();
-        assert!(loop_ids
-            .iter()
-            .all(|id| !id.is_empty() && id.chars().all(|c| c.is_ascii_alphanumeric())));
-        assert!(loop_ids.iter().all(|id| !ids.contains(id)), "{loop_ids:?}");
-    }
 }

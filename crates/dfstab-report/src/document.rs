@@ -1,18 +1,13 @@
-//! `dfstab report`: compute every analysis once ([`results`]), compare with the paper ([`checks`]),
-//! draw the figures ([`crate::plots`]), and write the files ([`write`]): one SVG, PNG and CSV per
-//! figure, `results.json`, `checkpoints.csv` (the simulation checkpoints, [`checkpoint_table`]),
-//! with `--exact` `verdict_errors.csv` (where the describing function's verdict is wrong,
-//! [`verdict_table`]), and `index.html` ([`crate::report_html`]).
+//! The documents of a report folder, besides the figures and the page: `results.json` (the
+//! results with the list of figure files, [`ResultsDoc`], [`LoopResultsDoc`]), `checkpoints.csv`
+//! (the simulation checkpoints, [`checkpoint_table`]) and, with `--exact`, `verdict_errors.csv`
+//! (where the describing function's verdict is wrong, [`verdict_table`]); and which file names a
+//! report folder may hold ([`is_report_file`]).
 
-pub use dfstab::paper as results;
-pub use dfstab::paper::checks;
-
-use std::path::PathBuf;
-
+use dfstab::paper as results;
 use serde::Serialize;
 
-use crate::common::{enum_name, num};
-use crate::output::StagedDir;
+use crate::format::{enum_name, num};
 use crate::plots::Rendered;
 use results::Results;
 
@@ -227,7 +222,7 @@ pub fn verdict_table(r: &Results) -> Option<Vec<Vec<String>>> {
     )
 }
 
-/// The files a report folder may hold: those [`write`] writes (every figure's SVG, PNG and CSV,
+/// The files a report folder may hold: those [`crate::write`] writes (every figure's SVG, PNG and CSV,
 /// `checkpoints.csv`, `verdict_errors.csv`, `results.json`, `index.html`). A folder holding
 /// anything else is not replaced by a new report.
 pub fn is_report_file(name: &str) -> bool {
@@ -241,10 +236,10 @@ pub fn is_report_file(name: &str) -> bool {
     {
         return true;
     }
-    let ids = crate::plots::registry()
+    let ids = crate::plots::paper::registry()
         .iter()
         .map(|f| f.id)
-        .chain(crate::plots::loop_figures::registry().iter().map(|f| f.id))
+        .chain(crate::plots::loops::registry().iter().map(|f| f.id))
         .collect::<Vec<_>>();
     ids.iter().any(|id| {
         ["svg", "png", "csv"]
@@ -262,76 +257,4 @@ pub struct LoopResultsDoc<'a> {
     pub results: &'a dfstab::loop_report::LoopReport,
     /// The figures in page order, with their files.
     pub figures: Vec<FigureFiles>,
-}
-
-/// Writes the files of `report --loop` into the staging folder (figures, `results.json`,
-/// `index.html` last); returns the path `index.html` will have.
-pub fn write_loop(
-    dir: &StagedDir,
-    rep: &dfstab::loop_report::LoopReport,
-    rendered: &[Rendered],
-) -> anyhow::Result<PathBuf> {
-    let doc = LoopResultsDoc {
-        results: rep,
-        figures: figure_files(rendered),
-    };
-    write_figures(dir, rendered, &doc.figures)?;
-    dir.write("results.json", crate::common::to_json(&doc)?.as_bytes())?;
-    let html = crate::report_html::loop_page(rep, rendered);
-    dir.write("index.html", html.as_bytes())?;
-    Ok(dir.target_path().join("index.html"))
-}
-
-/// Writes the SVG, PNG and CSV file of every figure into the staging folder, in parallel.
-fn write_figures(
-    dir: &StagedDir,
-    rendered: &[Rendered],
-    files: &[FigureFiles],
-) -> anyhow::Result<()> {
-    use rayon::prelude::*;
-    rendered
-        .par_iter()
-        .zip(files)
-        .try_for_each(|(r, f)| -> anyhow::Result<()> {
-            dir.write(&f.svg, r.svg.as_bytes())?;
-            dir.write(&f.png, &r.png)?;
-            dir.write(&f.csv, r.csv.as_bytes())
-        })
-}
-
-/// Writes every file of the report into the staging folder `dir`, `index.html` last; the
-/// caller swaps it in ([`StagedDir::commit`]). Returns the path `index.html` will have.
-///
-/// `results.json` and `index.html` are put together while the figures' files are written (each
-/// file is still synced before the folder is swapped in).
-pub fn write(dir: &StagedDir, results: &Results, rendered: &[Rendered]) -> anyhow::Result<PathBuf> {
-    let doc = ResultsDoc {
-        results,
-        figures: figure_files(rendered),
-    };
-    let (written, (json, html)) = rayon::join(
-        || write_figures(dir, rendered, &doc.figures),
-        || {
-            rayon::join(
-                || crate::common::to_json(&doc),
-                || crate::report_html::page(results, rendered),
-            )
-        },
-    );
-    written?;
-    if let Some(rows) = checkpoint_table(results) {
-        dir.write(
-            "checkpoints.csv",
-            crate::common::to_csv(&CHECKPOINT_HEADER, &rows)?.as_bytes(),
-        )?;
-    }
-    if let Some(rows) = verdict_table(results) {
-        dir.write(
-            "verdict_errors.csv",
-            crate::common::to_csv(&VERDICT_HEADER, &rows)?.as_bytes(),
-        )?;
-    }
-    dir.write("results.json", json?.as_bytes())?;
-    dir.write("index.html", html.as_bytes())?;
-    Ok(dir.target_path().join("index.html"))
 }

@@ -10,6 +10,8 @@ use dfstab::study::run::ConditionSummary;
 use dfstab::study::{GainAxis, Summary};
 
 use super::font::FAMILY;
+use super::Draw;
+use crate::error::{Error, Result};
 
 /// Pixel size of a region figure.
 pub const SIZE: (u32, u32) = (900, 620);
@@ -32,7 +34,7 @@ pub fn region<DB: DrawingBackend>(
     s: &Summary,
     c: &ConditionSummary,
     root: &DrawingArea<DB, Shift>,
-) -> anyhow::Result<()>
+) -> Draw
 where
     DB::ErrorType: 'static,
 {
@@ -124,22 +126,15 @@ where
 }
 
 /// The region figure of condition `c` as SVG text and PNG bytes.
-pub fn render(s: &Summary, c: &ConditionSummary) -> anyhow::Result<(String, Vec<u8>)> {
-    super::font::register()?;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        root.fill(&WHITE)?;
-        region(s, c, &root)?;
-        root.present()?;
-    }
-    let svg = super::font::name_font_in_svg(&svg);
-    let mut rgb = vec![255u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
-        root.fill(&WHITE)?;
-        region(s, c, &root)?;
-        root.present()?;
-    }
-    Ok((svg, super::encode_png(&rgb, SIZE)?))
+///
+/// # Errors
+///
+/// [`Error::Figure`] (`region-I`) when it cannot be drawn or encoded.
+pub fn render(s: &Summary, c: &ConditionSummary) -> Result<(String, Vec<u8>)> {
+    super::svg_and_png(SIZE, |a| region(s, c, a), |a| region(s, c, a)).map_err(|message| {
+        Error::Figure {
+            figure: format!("region-{}", c.index),
+            message,
+        }
+    })
 }

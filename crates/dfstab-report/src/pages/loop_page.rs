@@ -1,0 +1,169 @@
+//! The page of a loop's report (`report --loop`): the loop, its linear stability, the limit cycles
+//! at its gain with their time-domain checks, and every figure.
+
+use dfstab::loop_report::LoopReport;
+
+use super::{figures, head, opt_sig, pct, poly_text, roots_text, tail};
+use crate::format::{enum_name, esc, sig};
+use crate::plots::Rendered;
+
+/// The page of `report --loop`: the loop, its linear stability, the limit cycles at its gain with
+/// their time-domain checks, and every figure.
+pub fn page(r: &LoopReport, rendered: &[Rendered]) -> String {
+    let s = &r.summary;
+    let mut o = head("dfstab report: your loop", 2_000_000);
+    o.push_str(&format!(
+        "<header>\n<h1>Describing-function stability of your loop</h1>\n<p>Made by <code>{}</code> \
+         with <code>dfstab report --loop FILE</code>. The loop is <code>e = −L(s) u</code>, \
+         <code>u = N(e)</code>, with the {} as N, gain path <code>{}</code> = {}{}. Every number \
+         below is computed; the data are in <a href=\"results.json\">results.json</a>.</p>\n</header>\n",
+        esc(&r.generator),
+        esc(&s.kind),
+        esc(&s.gain_name),
+        sig(s.gain, 6),
+        s.a0.map_or_else(String::new, |a0| format!(", a0 = {}", sig(a0, 6))),
+    ));
+    o.push_str("<nav><h2>Contents</h2><ul>\n<li><a href=\"#loop\">The loop</a></li>\n");
+    o.push_str("<li><a href=\"#cycles\">Limit cycles and their checks</a></li>\n");
+    o.push_str("<li><a href=\"#figures\">Figures</a><ul>\n");
+    for f in rendered {
+        o.push_str(&format!(
+            "<li><a href=\"#fig-{}\">{}</a></li>\n",
+            esc(f.id),
+            esc(f.title)
+        ));
+    }
+    o.push_str("</ul></li>\n</ul></nav>\n");
+    // The loop.
+    o.push_str("<section id=\"loop\">\n<h2>The loop</h2>\n<table>\n<tbody>\n");
+    let row = |o: &mut String, k: &str, v: String| {
+        o.push_str(&format!(
+            "<tr><th>{}</th><td>{}</td></tr>\n",
+            esc(k),
+            esc(&v)
+        ));
+    };
+    row(&mut o, "L(s) numerator", poly_text(&s.num));
+    row(&mut o, "L(s) denominator", poly_text(&s.den));
+    row(&mut o, "poles of L", roots_text(&s.poles));
+    row(&mut o, "zeros of L", roots_text(&s.zeros));
+    row(&mut o, "order of the realisation", s.order.to_string());
+    if let Some((b, sl, f)) = s.modes {
+        row(
+            &mut o,
+            "vehicle",
+            format!("{b} bending modes, {sl} slosh modes, {f} filters"),
+        );
+    }
+    row(
+        &mut o,
+        "element",
+        serde_json::to_string(&s.element).unwrap_or_default(),
+    );
+    match (&r.linear, &r.linear_note) {
+        (Some(g), _) => {
+            let iv = if g.stable.is_empty() {
+                "none".to_string()
+            } else {
+                g.stable
+                    .iter()
+                    .map(|i| match i.hi {
+                        Some(h) => format!("({}, {})", sig(i.lo, 6), sig(h, 6)),
+                        None => format!("({}, ∞)", sig(i.lo, 6)),
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            row(&mut o, &format!("stable {} (linearised loop)", g.gain), iv);
+            row(
+                &mut o,
+                "imaginary-axis crossings",
+                g.crossings
+                    .iter()
+                    .map(|c| format!("{} = {} (ω = {})", g.gain, sig(c.a1, 6), sig(c.w, 6)))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            );
+        }
+        (None, Some(n)) => row(&mut o, "linear stability", n.clone()),
+        (None, None) => {}
+    }
+    if let Some(n) = &r.boundaries_note {
+        row(&mut o, "boundaries", n.clone());
+    }
+    o.push_str("</tbody>\n</table>\n</section>\n");
+    // Cycles.
+    o.push_str(&format!(
+        "<section id=\"cycles\">\n<h2>Limit cycles and their checks</h2>\n<p>Harmonic balance at \
+         {} = {} (linearly {}; verdict <code>{}</code>), every cycle checked in the time domain: a \
+         stable one by a run from its linearised cycle, an unstable one by bisection of the basin \
+         threshold and the saddle cycle found exactly between the runs either side. Errors are \
+         <code>simulated / predicted − 1</code>; the exact orbit is that of the run (stable) or the \
+         saddle (unstable), with its largest Floquet multiplier |μ|.</p>\n",
+        esc(&s.gain_name),
+        sig(s.gain, 6),
+        match r.case.linearly_stable {
+            Some(true) => "stable",
+            Some(false) => "unstable",
+            None => "undefined",
+        },
+        esc(&enum_name(r.case.verdict)),
+    ));
+    o.push_str(
+        "<div class=\"wide\"><table id=\"loop-verify-table\">\n<thead><tr><th>predicted</th>\
+         <th>amplitude</th><th>ω</th><th>branch</th><th>verdict</th><th>outcome</th>\
+         <th>threshold</th><th>amplitude err</th><th>ω err</th><th>exact orbit amplitude, ω</th>\
+         <th>|μ|</th><th>orbit</th></tr></thead>\n<tbody>\n",
+    );
+    for v in &r.verify {
+        let outcome = match (&v.simulated, v.threshold_outcomes) {
+            (Some(sim), _) => enum_name(sim.outcome),
+            (None, Some((a, b))) => format!("{}/{}", enum_name(a), enum_name(b)),
+            _ => "–".into(),
+        };
+        let orbit = v.orbit.as_ref().map_or_else(
+            || {
+                (
+                    v.orbit_note.clone().unwrap_or_else(|| "–".into()),
+                    "–".into(),
+                    "–".into(),
+                )
+            },
+            |ob| {
+                (
+                    format!("{}, {}", sig(ob.amplitude, 5), sig(ob.w, 5)),
+                    sig(ob.spectral_radius, 4),
+                    enum_name(ob.stability),
+                )
+            },
+        );
+        o.push_str(&format!(
+            "<tr><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+             <td class=\"num\">{}</td><td>{}</td><td class=\"num\">{}</td><td>{}</td></tr>\n",
+            if v.predicted_stable {
+                "stable"
+            } else {
+                "unstable"
+            },
+            sig(v.predicted_amplitude, 5),
+            sig(v.predicted_w, 5),
+            esc(&v.branch.to_string()),
+            esc(&enum_name(v.verdict)),
+            esc(&outcome),
+            opt_sig(v.threshold_amplitude, 5),
+            pct(v.amplitude_error),
+            pct(v.w_error),
+            esc(&orbit.0),
+            orbit.1,
+            esc(&orbit.2),
+        ));
+    }
+    if r.verify.is_empty() {
+        o.push_str("<tr><td colspan=\"12\">no limit cycle at this gain</td></tr>\n");
+    }
+    o.push_str("</tbody>\n</table></div>\n</section>\n");
+    figures(rendered, &mut o);
+    tail(&mut o);
+    o
+}
