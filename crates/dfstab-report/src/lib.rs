@@ -27,7 +27,7 @@
 //! use dfstab_report::write::{paper_report, PaperInputs};
 //!
 //! let done = paper_report("report".as_ref(), &PaperInputs::paper(), &(), None)?;
-//! println!("{} figures in {}", done.figures, done.index.display());
+//! println!("{} figures in {}", done.figures.len(), done.index.display());
 //! # Ok(())
 //! # }
 //! ```
