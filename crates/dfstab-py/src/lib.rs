@@ -1,11 +1,10 @@
 //! `dfstab._dfstab`: the native half of the Python package `dfstab` (PyO3 wrappers only).
 //!
-//! Every function here is a thin call into the library [`dfstab`]; the Python package
-//! (`python/dfstab/__init__.py`) turns what they return into frozen dataclasses. Results cross the
-//! boundary as the library's own serde structs, serialised to JSON (so a field of a Python result
-//! is the same `f64` as the CLI's `--format json` prints, bit for bit: `serde_json` writes the
-//! shortest round-tripping decimal and Python's `json` reads it back exactly), and time histories,
-//! grids and describing-function values as numpy arrays.
+//! Every function here is a thin call into the library [`dfstab`] (and [`dfstab_report`] for the
+//! reports). Results cross the boundary as Python objects built in Rust from the library's own
+//! serde structs ([`bridge`]: one record class per struct, numpy arrays for numeric sequences, no
+//! JSON on the way), so a field of a Python result is the same `f64` as the CLI's `--format json`
+//! prints, bit for bit; time histories, grids and describing-function values are numpy arrays.
 //!
 //! The GIL is released ([`Python::allow_threads`]) around every call that can take longer than a
 //! millisecond: harmonic balance, continuation, simulations, orbits and array evaluations.
@@ -14,9 +13,12 @@
 //! (the message names the parameter), [`dfstab::Error::NoConvergence`] becomes
 //! `dfstab.ConvergenceError` (a `RuntimeError`), other numerical failures `RuntimeError`.
 
+mod bridge;
+
+use bridge::to_py;
 use dfstab::balance::{self, ContinuationOptions, DfTable, EngineDf, Nonlinearity, SearchBox};
 use dfstab::branch::{BranchKind, BranchLabel};
-use dfstab::feedback::Loop;
+use dfstab::feedback::{Loop, LoopCase};
 use dfstab::nonlinearity::Element;
 use dfstab::poly::Poly;
 use dfstab::simulate::{self, InitialState, SimConfig, SimSettings};
@@ -31,7 +33,9 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
-use serde_json::{json, Value};
+use serde_json::json;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 create_exception!(
     _dfstab,
@@ -56,10 +60,6 @@ fn err(e: Error) -> PyErr {
         Error::NoConvergence { .. } => ConvergenceError::new_err(e.to_string()),
         Error::Numerical { .. } | Error::Context { .. } => PyRuntimeError::new_err(e.to_string()),
     }
-}
-
-fn to_json<T: Serialize>(v: &T) -> PyResult<String> {
-    serde_json::to_string(v).map_err(|e| PyRuntimeError::new_err(format!("serialisation: {e}")))
 }
 
 fn bad(name: &str, detail: impl std::fmt::Display) -> PyErr {
@@ -149,9 +149,9 @@ impl PyElement {
         Ok(PyElement { el })
     }
 
-    /// The element as JSON.
-    fn spec(&self) -> PyResult<String> {
-        to_json(&self.el)
+    /// The element as the library describes it (a dict-like record).
+    fn spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.el)
     }
 
     /// Whether the describing function depends on the frequency (the engine).
@@ -287,19 +287,137 @@ impl Nonlinearity for PyDf {
 }
 
 // -------------------------------------------------------------------------------------------------
+// Reports
+// -------------------------------------------------------------------------------------------------
+
+/// The report writer's error as the Python exception a user expects.
+fn report_err(e: dfstab_report::Error) -> PyErr {
+    use dfstab_report::Error as E;
+    match e {
+        E::Analysis(e) => err(e),
+        E::Refused(m) => PyValueError::new_err(m),
+        e @ E::Io { .. } => pyo3::exceptions::PyOSError::new_err(error_chain(&e)),
+        e => PyRuntimeError::new_err(error_chain(&e)),
+    }
+}
+
+/// An error's message with its causes (`cannot write X: No space left on device`).
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut msg = e.to_string();
+    let mut src = e.source();
+    while let Some(s) = src {
+        msg.push_str(": ");
+        msg.push_str(&s.to_string());
+        src = s.source();
+    }
+    msg
+}
+
+/// Runs the report writer `f` on a thread of its own, without the GIL, while this thread checks
+/// for `Ctrl-C` (and other Python signals) every 50 ms: on one, `f`'s stop flag is set, the
+/// writer stops at its next file (its staging folder removed, the target as it was) and the
+/// signal's exception is raised once it has.
+fn write_in_process<R: Send>(
+    py: Python<'_>,
+    f: impl FnOnce(Arc<AtomicBool>) -> dfstab_report::Result<R> + Send,
+) -> PyResult<R> {
+    use std::sync::mpsc::{channel, RecvTimeoutError};
+    let stop = Arc::new(AtomicBool::new(false));
+    let (tx, rx) = channel();
+    // Shared with the waits below, which run without the GIL (a receiver is not `Sync`).
+    let rx = std::sync::Mutex::new(rx);
+    let wait = |timeout: Option<std::time::Duration>| {
+        let rx = rx.lock().unwrap_or_else(|e| e.into_inner());
+        match timeout {
+            Some(t) => rx.recv_timeout(t),
+            None => rx.recv().map_err(|_| RecvTimeoutError::Disconnected),
+        }
+    };
+    std::thread::scope(|scope| {
+        let flag = stop.clone();
+        scope.spawn(move || {
+            // The receiver waits for this; a closed one only means nobody is listening.
+            let _ = tx.send(f(flag));
+        });
+        loop {
+            match py.allow_threads(|| wait(Some(std::time::Duration::from_millis(50)))) {
+                Ok(r) => return r.map_err(report_err),
+                Err(RecvTimeoutError::Timeout) => {
+                    if let Err(e) = py.check_signals() {
+                        stop.store(true, Ordering::SeqCst);
+                        // Let the writer remove its staging folder before the exception.
+                        let _ = py.allow_threads(|| wait(None));
+                        return Err(e);
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(PyRuntimeError::new_err("the report writer stopped"))
+                }
+            }
+        }
+    })
+}
+
+/// Writes the paper's report into the folder `out` (the CLI's `dfstab report`), in-process:
+/// every figure as SVG, PNG and CSV, `results.json`, `checkpoints.csv` (with `exact`, the exact
+/// figures and `verdict_errors.csv`) and `index.html`. `vehicle` is a vehicle's JSON (default
+/// the paper's). Returns the path of `index.html`.
+#[pyfunction]
+#[pyo3(signature = (out, beta_limit_deg=90.0, exact=false, vehicle=None))]
+fn report(
+    py: Python<'_>,
+    out: std::path::PathBuf,
+    beta_limit_deg: f64,
+    exact: bool,
+    vehicle: Option<&str>,
+) -> PyResult<String> {
+    dfstab::error::require_open_closed("beta_limit_deg", beta_limit_deg, 0.0, 90.0).map_err(err)?;
+    let inputs = dfstab_report::write::PaperInputs {
+        vehicle: match vehicle {
+            Some(v) => parse_vehicle(v)?,
+            None => Vehicle::max_q(),
+        },
+        params: dfstab::paper::Parameters::paper(beta_limit_deg),
+        extras: dfstab::paper::Extras {
+            exact: exact.then(dfstab::paper::exact::ExactSettings::default),
+        },
+    };
+    let done = write_in_process(py, move |stop| {
+        dfstab_report::write::paper_report(&out, &inputs, &(), Some(stop))
+    })?;
+    Ok(done.index.display().to_string())
+}
+
+/// The boundaries of a loop as Python sees them: every branch of limit cycles along the gain up
+/// to `gain_max`, the linear crossings, and the amplitude scale of `sigma`.
+#[derive(Serialize)]
+struct Boundaries {
+    /// The gain path's name.
+    gain_name: String,
+    /// The largest gain traced.
+    gain_max: f64,
+    /// `beta_l` (rad) for engine loops, 1 otherwise: amplitude = `sigma * scale`.
+    scale: f64,
+    /// The branches.
+    branches: Vec<balance::Branch>,
+    /// The gains of the linear crossings in `(0, gain_max]`.
+    linear_gains: Vec<f64>,
+}
+
+// -------------------------------------------------------------------------------------------------
 // Vehicles
 // -------------------------------------------------------------------------------------------------
 
-/// The paper's Appendix B vehicle (`max-q`) as JSON.
+/// The paper's Appendix B vehicle (`max-q`).
 #[pyfunction]
-fn vehicle_max_q() -> PyResult<String> {
-    to_json(&Vehicle::max_q())
+fn vehicle_max_q(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    to_py(py, &Vehicle::max_q())
 }
 
-/// A vehicle from the text of a vehicle TOML file, as JSON (checked).
+/// A vehicle from the text of a vehicle TOML file (checked).
 #[pyfunction]
-fn vehicle_from_toml(text: &str) -> PyResult<String> {
-    to_json(&Vehicle::from_toml_str(text).map_err(err)?)
+fn vehicle_from_toml<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    to_py(py, &Vehicle::from_toml_str(text).map_err(err)?)
 }
 
 /// A vehicle's plant `theta/gamma = A/C` as (num, den), descending powers.
@@ -425,7 +543,7 @@ fn rows_2d(rows: Vec<Vec<f64>>, width: usize) -> PyResult<Array2<f64>> {
 }
 
 type History<'py> = (
-    String,
+    Bound<'py, PyAny>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<f64>>,
@@ -471,6 +589,53 @@ impl Core {
     ) -> PyResult<Self> {
         let tf = Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err)?;
         let lp = Loop::siso(&tf, element.el, gain_name, finite(gain_name, k)?).map_err(err)?;
+        Ok(Core {
+            lp,
+            lester: None,
+            pydf: None,
+        })
+    }
+
+    /// `L = k (C (sI - A)^-1 B + D)` with `element`: the time domain runs on the states of
+    /// `(A, B, C, D)` (`a` by rows), so `x0` is in the user's coordinates.
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    fn state_space(
+        a: Vec<Vec<f64>>,
+        b: Vec<f64>,
+        c: Vec<f64>,
+        d: f64,
+        element: &PyElement,
+        gain_name: &str,
+        k: f64,
+    ) -> PyResult<Self> {
+        let n = a.len();
+        if let Some((i, r)) = a.iter().enumerate().find(|(_, r)| r.len() != n) {
+            return Err(bad(
+                "a",
+                format!("row {i} has {} entries; a must be {n} x {n}", r.len()),
+            ));
+        }
+        for (name, v) in [("b", &b), ("c", &c)] {
+            if v.len() != n {
+                return Err(bad(
+                    name,
+                    format!(
+                        "has {} entries; it must have {n}, one per row of a",
+                        v.len()
+                    ),
+                ));
+            }
+        }
+        let ss = dfstab::lti::StateSpace::new(
+            nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]),
+            nalgebra::DVector::from_vec(b),
+            nalgebra::DVector::from_vec(c),
+            finite("d", d)?,
+        )
+        .map_err(err)?;
+        let lp = Loop::from_state_space(&ss, element.el, gain_name, finite(gain_name, k)?)
+            .map_err(err)?;
         Ok(Core {
             lp,
             lester: None,
@@ -533,22 +698,25 @@ impl Core {
         })
     }
 
-    /// What the loop is, as JSON.
-    fn info(&self) -> PyResult<String> {
+    /// What the loop is (a dict).
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let l = &self.lp;
         let df = l.describing(false).ok();
-        to_json(&json!({
-            "gain_name": l.gain.name,
-            "gain": l.gain.value,
-            "a0": l.a0,
-            "element": l.element,
-            "order": l.linear.transfer_function().den.degree(),
-            "scale": df.map_or(1.0, |d| d.beta_limit_rad()),
-            "lester": self.lester.as_ref().map(|p| json!({
-                "vehicle": p.vehicle, "a0": p.a0, "a1": p.a1, "xi": p.xi, "wn": p.wn,
-                "beta_limit_deg": p.beta_limit_deg,
-            })),
-        }))
+        to_py(
+            py,
+            &json!({
+                "gain_name": l.gain.name,
+                "gain": l.gain.value,
+                "a0": l.a0,
+                "element": l.element,
+                "order": l.linear.transfer_function().den.degree(),
+                "scale": df.map_or(1.0, |d| d.beta_limit_rad()),
+                "lester": self.lester.as_ref().map(|p| json!({
+                    "vehicle": p.vehicle, "a0": p.a0, "a1": p.a1, "xi": p.xi, "wn": p.wn,
+                    "beta_limit_deg": p.beta_limit_deg,
+                })),
+            }),
+        )
     }
 
     /// The linear part `L(s)` at the loop's gain as (num, den), descending powers.
@@ -568,14 +736,14 @@ impl Core {
         Ok(v.into_pyarray(py))
     }
 
-    /// Limit cycles and verdict at the loop's gain, as JSON. The search box is the loop's
+    /// Limit cycles and verdict at the loop's gain (a `LoopCase`). The search box is the loop's
     /// ([`Loop::search_box`]; the paper's for the paper's loop) with any of `sigma_min`,
     /// `sigma_max`, `n_sigma`, `w_min`, `w_max`, `n_w` replaced.
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (every_branch, sigma_min=None, sigma_max=None, n_sigma=None, w_min=None, w_max=None, n_w=None))]
-    fn limit_cycles(
+    fn limit_cycles<'py>(
         &self,
-        py: Python<'_>,
+        py: Python<'py>,
         every_branch: bool,
         sigma_min: Option<f64>,
         sigma_max: Option<f64>,
@@ -583,7 +751,7 @@ impl Core {
         w_min: Option<f64>,
         w_max: Option<f64>,
         n_w: Option<usize>,
-    ) -> PyResult<String> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let mut bx = if self.lester.is_some() {
             SearchBox::default()
         } else {
@@ -596,8 +764,8 @@ impl Core {
         bx.w_max = w_max.unwrap_or(bx.w_max);
         bx.n_w = n_w.unwrap_or(bx.n_w);
         bx.validate().map_err(err)?;
-        let v: Value = py
-            .allow_threads(|| -> Result<Value, Error> {
+        let case = py
+            .allow_threads(|| -> Result<LoopCase, Error> {
                 if let Some(p) = &self.lester {
                     // The CLI's `limit-cycles` path, to the bit.
                     let plant = p.vehicle.plant()?;
@@ -607,44 +775,32 @@ impl Core {
                     }
                     let table = DfTable::new(&nl, bx)?;
                     let c = balance::case(&table, &plant, p.xi, p.wn, p.a0, p.a1)?;
-                    Ok(json!({
-                        "gain": c.a1,
-                        "linearly_stable": c.linearly_stable,
-                        "verdict": c.verdict,
-                        "cycles": c.limit_cycles.cycles,
-                        "candidates": c.limit_cycles.candidates,
-                        "unconverged": c.limit_cycles.unconverged,
-                    }))
+                    Ok(LoopCase {
+                        gain: c.a1,
+                        linearly_stable: Some(c.linearly_stable),
+                        limit_cycles: c.limit_cycles,
+                        verdict: c.verdict,
+                    })
                 } else if let Some(nl) = &self.pydf {
                     let table = DfTable::new(nl.as_ref(), bx)?;
                     let lc = balance::limit_cycles(&table, &self.lp.linear)?;
                     let verdict = balance::verdict(&lc.cycles, false);
-                    Ok(json!({
-                        "gain": self.lp.linear.k,
-                        "linearly_stable": Value::Null,
-                        "verdict": verdict,
-                        "cycles": lc.cycles,
-                        "candidates": lc.candidates,
-                        "unconverged": lc.unconverged,
-                    }))
+                    Ok(LoopCase {
+                        gain: self.lp.linear.k,
+                        linearly_stable: None,
+                        limit_cycles: lc,
+                        verdict,
+                    })
                 } else {
-                    let c = self.lp.case(bx, every_branch)?;
-                    Ok(json!({
-                        "gain": c.gain,
-                        "linearly_stable": c.linearly_stable,
-                        "verdict": c.verdict,
-                        "cycles": c.limit_cycles.cycles,
-                        "candidates": c.limit_cycles.candidates,
-                        "unconverged": c.limit_cycles.unconverged,
-                    }))
+                    self.lp.case(bx, every_branch)
                 }
             })
             .map_err(err)?;
-        to_json(&v)
+        to_py(py, &case)
     }
 
-    /// The boundary branches along the gain up to `gain_max`, as JSON.
-    fn boundaries(&self, py: Python<'_>, gain_max: f64) -> PyResult<String> {
+    /// The boundary branches along the gain up to `gain_max` (a `Boundaries`).
+    fn boundaries<'py>(&self, py: Python<'py>, gain_max: f64) -> PyResult<Bound<'py, PyAny>> {
         if !(gain_max.is_finite() && gain_max > 0.0) {
             return Err(bad(
                 &self.lp.gain.name,
@@ -655,8 +811,8 @@ impl Core {
             a1_max: gain_max,
             ..ContinuationOptions::default()
         };
-        let v: Value = py
-            .allow_threads(|| -> Result<Value, Error> {
+        let (branches, linear_gains) = py
+            .allow_threads(|| -> Result<_, Error> {
                 if let Some(p) = &self.lester {
                     // The CLI's `boundaries` path.
                     let plant = p.vehicle.plant()?;
@@ -675,26 +831,32 @@ impl Core {
                         what: "boundaries",
                         detail: "no curve".into(),
                     })?;
-                    Ok(json!({"branches": c.branches, "linear": c.linear_a1}))
+                    Ok((c.branches, c.linear_a1))
                 } else if let Some(nl) = &self.pydf {
                     let table = DfTable::new(nl.as_ref(), self.lp.search_box())?;
-                    let (branches, linear) =
-                        balance::boundary_branches(&table, &self.lp.linear, &[], &opts)?;
-                    Ok(json!({"branches": branches, "linear": linear}))
+                    balance::boundary_branches(&table, &self.lp.linear, &[], &opts)
                 } else {
-                    let (branches, linear) = self.lp.boundaries(&opts, false)?;
-                    Ok(json!({"branches": branches, "linear": linear}))
+                    self.lp.boundaries(&opts, false)
                 }
             })
             .map_err(err)?;
-        to_json(&v)
+        to_py(
+            py,
+            &Boundaries {
+                gain_name: self.lp.gain.name.clone(),
+                gain_max,
+                scale: self.scale(),
+                branches,
+                linear_gains,
+            },
+        )
     }
 
-    /// The exact stable gains of the linearised loop, as JSON.
-    fn linear_stability(&self, py: Python<'_>) -> PyResult<String> {
+    /// The exact stable gains of the linearised loop (a `GainStability`).
+    fn linear_stability<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("linear stability")?;
         let g = py.allow_threads(|| self.lp.stable_gains()).map_err(err)?;
-        to_json(&g)
+        to_py(py, &g)
     }
 
     /// One run of the paper's loop: (result JSON, t, states [y', theta, theta', beta, beta'],
@@ -741,7 +903,7 @@ impl Core {
             .map(|s| vec![s.beta_c, if s.on_stop { 1.0 } else { 0.0 }])
             .collect();
         Ok((
-            to_json(&sim.result)?,
+            to_py(py, &sim.result)?,
             t.into_pyarray(py),
             rows_2d(states, 5)?.into_pyarray(py),
             rows_2d(extra, 2)?.into_pyarray(py),
@@ -772,24 +934,24 @@ impl Core {
         let states: Vec<Vec<f64>> = run.history.iter().map(|s| s.state.clone()).collect();
         let extra: Vec<Vec<f64>> = run.history.iter().map(|s| vec![s.e, s.u]).collect();
         Ok((
-            to_json(&run.result)?,
+            to_py(py, &run.result)?,
             t.into_pyarray(py),
             rows_2d(states, width)?.into_pyarray(py),
             rows_2d(extra, 2)?.into_pyarray(py),
         ))
     }
 
-    /// The exact periodic orbit near a run of the paper's loop (the CLI's `orbit`), as JSON.
+    /// The exact periodic orbit near a run of the paper's loop (the CLI's `orbit`).
     #[pyo3(signature = (t_end, theta0_deg, near_cycle, tol, rtol))]
-    fn orbit_lester(
+    fn orbit_lester<'py>(
         &self,
-        py: Python<'_>,
+        py: Python<'py>,
         t_end: f64,
         theta0_deg: f64,
         near_cycle: Option<(f64, f64)>,
         tol: f64,
         rtol: f64,
-    ) -> PyResult<String> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let p = self.lester_params()?;
         let start = self.start(theta0_deg, 0.0, 0.0, 0.0, 0.0, near_cycle)?;
         dfstab::error::require_positive("tol", tol).map_err(err)?;
@@ -807,12 +969,17 @@ impl Core {
                 dfstab::orbit::orbit_from_run(&cfg, &run, &settings)
             })
             .map_err(err)?;
-        to_json(&o)
+        to_py(py, &o)
     }
 
-    /// The exact periodic orbit near a run of a general loop (the CLI's `orbit --loop`), as JSON.
+    /// The exact periodic orbit near a run of a general loop (the CLI's `orbit --loop`).
     #[pyo3(signature = (t_end, x0))]
-    fn orbit_general(&self, py: Python<'_>, t_end: f64, x0: Option<Vec<f64>>) -> PyResult<String> {
+    fn orbit_general<'py>(
+        &self,
+        py: Python<'py>,
+        t_end: f64,
+        x0: Option<Vec<f64>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("the time domain")?;
         let tl = self.lp.time_loop().map_err(err)?;
         let init = general_initial(&tl, x0)?;
@@ -827,22 +994,63 @@ impl Core {
                 )
             })
             .map_err(err)?;
-        to_json(&o)
+        to_py(py, &o)
     }
 
-    /// Every limit cycle harmonic balance predicts at the rate gains `a1s`, checked by simulation
-    /// and exact orbits (the CLI's `verify --a1`), as JSON rows.
-    fn verify(&self, py: Python<'_>, a1s: Vec<f64>, t_end: f64) -> PyResult<String> {
-        let p = self.lester_params()?;
-        positive_array("a1", &a1s)?;
+    /// Every limit cycle harmonic balance predicts at the gains `gains`, checked in the time
+    /// domain with its exact orbit: the paper's loop by the CLI's `verify --a1` path (rows
+    /// `VerifyRow`), any other loop by [`verify::verify_loop`] (the CLI's `verify --loop`, rows
+    /// `LoopVerifyRow`).
+    fn verify<'py>(
+        &self,
+        py: Python<'py>,
+        gains: Vec<f64>,
+        t_end: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.no_python("the time domain")?;
+        positive_array(&self.lp.gain.name, &gains)?;
+        dfstab::error::require_positive("t_end", t_end).map_err(err)?;
+        if let Some(p) = &self.lester {
+            let rows = py
+                .allow_threads(|| {
+                    let mut base = p.config(t_end);
+                    base.a1 = 0.0;
+                    verify::verify_balance(&base, &gains, &verify::VerifySettings::default())
+                })
+                .map_err(err)?;
+            return to_py(py, &rows);
+        }
+        let settings = verify::LoopVerifySettings {
+            t_end,
+            threshold_t_end: t_end,
+            ..Default::default()
+        };
         let rows = py
-            .allow_threads(|| {
-                let mut base = p.config(t_end);
-                base.a1 = 0.0;
-                verify::verify_balance(&base, &a1s, &verify::VerifySettings::default())
-            })
+            .allow_threads(|| verify::verify_loop(&self.lp, &gains, &settings))
             .map_err(err)?;
-        to_json(&rows)
+        to_py(py, &rows)
+    }
+
+    /// Writes the loop's report into the folder `out` (the CLI's `report --loop`), in-process;
+    /// `gain_max` replaces the largest gain of its sweeps. Returns the path of `index.html`.
+    #[pyo3(signature = (out, gain_max=None))]
+    fn report(
+        &self,
+        py: Python<'_>,
+        out: std::path::PathBuf,
+        gain_max: Option<f64>,
+    ) -> PyResult<String> {
+        self.no_python("the report")?;
+        let mut params = dfstab::loop_report::LoopReportParameters::for_loop(&self.lp);
+        if let Some(g) = gain_max {
+            dfstab::error::require_positive("gain_max", g).map_err(err)?;
+            params.gain_max = g;
+        }
+        let l = self.lp.clone();
+        let done = write_in_process(py, move |stop| {
+            dfstab_report::write::loop_report(&out, &l, &params, &(), Some(stop))
+        })?;
+        Ok(done.index.display().to_string())
     }
 }
 
@@ -855,6 +1063,16 @@ impl Core {
             )));
         }
         Ok(())
+    }
+
+    /// The amplitude scale: `beta_l` in rad for engine loops, 1 otherwise.
+    fn scale(&self) -> f64 {
+        match self.lp.element {
+            Element::Engine { beta_limit_deg, .. } if self.pydf.is_none() => {
+                beta_limit_deg.to_radians()
+            }
+            _ => 1.0,
+        }
     }
 
     fn lester_params(&self) -> PyResult<Lester> {
@@ -893,24 +1111,24 @@ impl Core {
     }
 }
 
-/// The describing function of the paper's engine (every coexisting branch, JSON) at one point:
+/// The describing function of the paper's engine (every coexisting branch) at one point:
 /// `sigma`, `w` rad/s.
 #[pyfunction]
-fn engine_branches(
-    py: Python<'_>,
+fn engine_branches<'py>(
+    py: Python<'py>,
     xi: f64,
     wn: f64,
     beta_limit_deg: f64,
     sigma: f64,
     w: f64,
-) -> PyResult<String> {
+) -> PyResult<Bound<'py, PyAny>> {
     let nl = EngineDf::new(xi, wn, beta_limit_deg)
         .map_err(err)?
         .with_every_branch();
     positive_array("amplitude", &[sigma])?;
     positive_array("w", &[w])?;
     let b = py.allow_threads(|| nl.branches(sigma, w)).map_err(err)?;
-    to_json(&b)
+    to_py(py, &b)
 }
 
 /// The native module.
@@ -923,6 +1141,7 @@ fn _dfstab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(vehicle_from_toml, m)?)?;
     m.add_function(wrap_pyfunction!(vehicle_plant, m)?)?;
     m.add_function(wrap_pyfunction!(engine_branches, m)?)?;
+    m.add_function(wrap_pyfunction!(report, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

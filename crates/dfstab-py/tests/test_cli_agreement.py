@@ -1,7 +1,9 @@
-"""Python and the CLI's JSON agree to 1e-12 on the paper's worked example (a0 = 20, wn = 2,
-xi = 0.4, a1 in {12, 35}, beta_l in {90, 45}): limit cycles, boundaries at one (a0, wn), simulate,
-orbit, verify, linear stability and a loop file. Both call the same library path, so the numbers are
-in fact identical; 1e-12 is the issue's bound."""
+"""Python and the CLI's JSON agree on the paper's worked example (a0 = 20, wn = 2, xi = 0.4, a1 in
+{12, 35}, beta_l in {90, 45}): limit cycles, boundaries at one (a0, wn), simulate, orbit, verify,
+linear stability, and on loop files (limit cycles, linear stability, simulate, orbit, verify).
+Both call the same library path and Python's results are built from the library's f64s directly
+(no JSON on the way), so the numbers are identical to the last bit: the comparisons are exact
+(`close(..., tol=0.0)`), except where noted."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ import pytest
 
 import dfstab
 from conftest import close
+from dfstab._record import plain
 
 CASES = [(12.0, 90.0), (35.0, 90.0), (12.0, 45.0), (35.0, 45.0)]
 WORKED = ["--a0", "20", "--wn", "2", "--xi", "0.4"]
@@ -23,12 +26,11 @@ def test_limit_cycles_match_cli(cli: Callable[..., Any], a1: float, bl: float) -
     want = cli("limit-cycles", *WORKED, "--a1", str(a1), "--beta-limit", str(bl))["cases"][0]
     got = dfstab.Loop.lester(a0=20, a1=a1, wn=2, xi=0.4, beta_limit_deg=bl).limit_cycles()
     assert got.linearly_stable == want["linearly_stable"]
-    assert not close(got.verdict, want["verdict"])
+    assert not close(plain(got.verdict), want["verdict"], tol=0.0)
     assert len(got) == len(want["limit_cycles"])
     for c, w in zip(got, want["limit_cycles"]):
-        assert not close(
-            {k: getattr(c, k) for k in ("sigma", "w", "beta0_deg", "stability", "branch", "residual", "harmonic_ratio")}, w
-        )
+        keys = ("sigma", "w", "beta0_deg", "stability", "branch", "residual", "harmonic_ratio")
+        assert not close({k: plain(getattr(c, k)) for k in keys}, {k: w[k] for k in keys}, tol=0.0)
         assert c.amplitude == pytest.approx(c.sigma * np.radians(bl), rel=1e-15)
 
 
@@ -37,11 +39,13 @@ def test_boundaries_match_cli(cli: Callable[..., Any], bl: float) -> None:
     want = cli("boundaries", "--xi", "0.4", "--a0", "20", "--wn", "2", "--a1-max", "80", "--beta-limit", str(bl))["curves"][0]
     got = dfstab.Loop.lester(a0=20, a1=35, wn=2, xi=0.4, beta_limit_deg=bl).boundaries(a1=np.arange(1, 81))
     assert got.gain_max == 80.0
-    assert not close(list(got.linear_gains), want["linear_a1"])
+    assert not close(plain(got.linear_gains), want["linear_a1"], tol=0.0)
     assert len(got.branches) == len(want["branches"]) >= 1
     for b, wb in zip(got.branches, want["branches"]):
-        mine = [{"a1": a, "sigma": s, "w": w, "stability": st} for a, s, w, st in zip(b.gain, b.sigma, b.w, b.stability)]
-        assert not close(mine, wb)
+        mine = [{"a1": float(a), "sigma": float(s), "w": float(w), "stability": st} for a, s, w, st in zip(b.gain, b.sigma, b.w, b.stability)]
+        assert not close(mine, wb, tol=0.0)
+        # The CLI prints each point's a1, sigma, w and stability of the library's branch.
+        assert not close([{k: p[k] for k in wp} for p, wp in zip(b.to_dict()["points"], wb)], wb, tol=0.0)
 
 
 @pytest.mark.parametrize("a1,bl", CASES)
@@ -50,7 +54,7 @@ def test_simulate_matches_cli(cli: Callable[..., Any], a1: float, bl: float) -> 
     # With and without the sampled history: sampling must not change the run.
     for dt in (None, 0.01):
         sim = dfstab.Loop.lester(a0=20, a1=a1, wn=2, xi=0.4, beta_limit_deg=bl).simulate(t_end=300, theta0_deg=5, sample_dt=dt)
-        assert not close(sim.result, want), dt
+        assert not close(sim.result.to_dict(), want, tol=0.0), dt
         assert sim.outcome == want["outcome"] and sim.sigma == want["sigma"] and sim.w == want["w"]
     assert sim.states.shape == (sim.t.size, 5) and sim.t[0] == 0.0 and sim.t[-1] == pytest.approx(want["t_final"])
     assert sim.states[0, 1] == pytest.approx(np.radians(5.0))
@@ -65,10 +69,10 @@ def test_orbit_matches_cli(cli: Callable[..., Any], a1: float, bl: float) -> Non
     nc = f"{stable.sigma!r}:{stable.w!r}"
     want = cli("orbit", *WORKED, "--a1", str(a1), "--beta-limit", str(bl), "--near-cycle", nc)
     got = loop.orbit(near_cycle=(stable.sigma, stable.w))
-    assert not close(got.result, want)
+    assert not close(got.to_dict(), want, tol=0.0)
     assert got.stability == want["stability"] and got.period == want["period"]
-    assert got.multipliers.dtype == np.complex128 and got.multipliers.flags.c_contiguous
-    assert np.max(np.abs(got.multipliers)) == pytest.approx(want["spectral_radius"], rel=1e-12)
+    assert got.floquet.dtype == np.complex128 and got.floquet.flags.c_contiguous
+    assert np.max(np.abs(got.floquet)) == pytest.approx(want["spectral_radius"], rel=1e-12)
 
 
 def test_orbit_from_a_diverging_run_is_a_convergence_error_as_in_the_cli(cli: Callable[..., Any]) -> None:
@@ -92,7 +96,8 @@ def test_verify_matches_cli(cli: Callable[..., Any]) -> None:
     assert len(got) == len(want) == 3
     for g, w in zip(got, want):
         # The CLI's rows carry their (a0, wn) context beside the library's row (serde flatten).
-        assert not close(g.result, {k: w[k] for k in g.result})
+        d = g.to_dict()
+        assert not close(d, {k: w[k] for k in d}, tol=0.0)
     assert [g.verdict for g in got] == ["confirmed_not_periodic", "threshold_found", "confirmed_not_periodic"]
 
 
@@ -100,8 +105,8 @@ def test_linear_stability_matches_cli(cli: Callable[..., Any]) -> None:
     want = cli("linear", "--xi", "0.4", "--wn", "4", "--a0", "10")["cases"][0]
     got = dfstab.Loop.lester(a0=10, a1=5, wn=4, xi=0.4).linear_stability()
     assert got.gain_name == "a1" and len(got.stable) >= 1
-    assert not close([list(iv) for iv in got.stable], want["stable_a1"])
-    assert not close([{"a1": c.gain, "w": c.w} for c in got.crossings], want["crossings"])
+    assert not close([list(iv) for iv in got.stable], want["stable_a1"], tol=0.0)
+    assert not close([{"a1": c.a1, "w": c.w} for c in got.crossings], want["crossings"], tol=0.0)
     lo, hi = got.stable[0]
     assert got.is_stable(lo + 0.5 * ((hi or lo + 2.0) - lo)) and not got.is_stable(lo * 0.5)
 
@@ -117,7 +122,95 @@ def test_loop_file_matches_cli(cli: Callable[..., Any], tmp_path: Path) -> None:
     assert not close(
         {"amplitude": got[0].amplitude, "w": got[0].w, "stability": got[0].stability},
         {k: want["limit_cycles"][0][k] for k in ("amplitude", "w", "stability")},
+        tol=0.0,
     )
     sim_want = cli("simulate", "--loop", str(f), "--t-end", "100")["runs"][0]["result"]
     sim = dfstab.Loop.from_toml(f).simulate(t_end=100)
-    assert not close(sim.result, sim_want)
+    assert not close(sim.result.to_dict(), sim_want, tol=0.0)
+
+
+SAT = '[linear]\nnum = [1.0]\nden = [1.0, 3.0, 2.0, 0.0]\ngain = 12.0\n\n[nonlinearity]\nkind = "saturation"\nlimit = 1.0\n'
+BENDING = (
+    '[vehicle]\npreset = "max-q"\n[[vehicle.bending]]\nfrequency = 8.0\ndamping = 0.01\ngain = 0.5\nslope = 0.1\n'
+    "[autopilot]\na0 = 20.0\na1 = 12.0\n[engine]\nxi = 0.4\nwn = 2.0\nbeta_limit_deg = 90.0\n"
+)
+
+
+def _verify_json(r: Any) -> dict[str, Any]:
+    """A library `LoopVerifyRow` in the layout of the CLI's `verify --loop` rows."""
+    d = {
+        "gain": r.gain,
+        "predicted_amplitude": r.predicted_amplitude,
+        "predicted_w": r.predicted_w,
+        "predicted_stability": "stable" if r.predicted_stable else "unstable",
+        "branch": r.branch,
+        "verdict": r.verdict,
+        "amplitude_error": r.amplitude_error,
+        "w_error": r.w_error,
+    }
+    if r.simulated is not None:
+        d.update(outcome=r.simulated.outcome, simulated_amplitude=r.simulated.amplitude, simulated_w=r.simulated.w)
+    if r.threshold_outcomes is not None:
+        lo, hi = r.threshold_outcomes
+        d.update(
+            outcome=f"{lo}/{hi}",
+            threshold_amplitude=r.threshold_amplitude,
+            threshold_error=r.threshold_error,
+            threshold_runs=r.threshold_runs,
+        )
+    if r.orbit is not None:
+        o = r.orbit
+        d.update(
+            orbit_amplitude=o.amplitude,
+            orbit_w=o.w,
+            orbit_stability=o.stability,
+            orbit_rho=o.spectral_radius,
+            orbit_multipliers=[[m.re, m.im] for m in o.multipliers],
+            stability_agrees=r.stability_agrees,
+        )
+    if r.orbit_note is not None:
+        d["orbit_note"] = r.orbit_note
+    return d
+
+
+@pytest.mark.parametrize("text", [SAT, BENDING], ids=["saturation", "bending"])
+def test_loop_file_verify_and_linear_match_cli_to_the_bit(cli: Callable[..., Any], tmp_path: Path, text: str) -> None:
+    # verify works for every loop: the library's verify_loop, as `verify --loop`.
+    f = tmp_path / "loop.toml"
+    f.write_text(text)
+    loop = dfstab.Loop.from_toml(f)
+    want = cli("verify", "--loop", str(f))["rows"]
+    got = loop.verify()
+    assert len(got) == len(want) >= 1
+    for g, w in zip(got, want):
+        assert not close(plain(_verify_json(g)), w, tol=0.0)
+    lin_want = cli("linear", "--loop", str(f))
+    lin = loop.linear_stability()
+    assert not close([list(iv) for iv in lin.stable], lin_want["stable"], tol=0.0)
+    assert not close([{"gain": c.a1, "w": c.w} for c in lin.crossings], lin_want["crossings"], tol=0.0)
+
+
+def test_state_space_plant_keeps_the_users_states() -> None:
+    # A loop from (A, B, C, D) runs on those states: x0 is in the user's coordinates, and while the
+    # saturation stays linear the run is the closed-form solution x(t) = expm((A - k B C) t) x0.
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, -2.0, -3.0]])
+    T = np.array([[1.0, 0.5, 0.0], [0.0, 2.0, -1.0], [0.3, 0.0, 1.0]])  # not a canonical form
+    Ti = np.linalg.inv(T)
+    A2, B2, C2 = T @ A @ Ti, T @ np.array([[0.0], [0.0], [1.0]]), np.array([[1.0, 0.0, 0.0]]) @ Ti
+    k = 0.5
+    loop = dfstab.Loop((A2, B2, C2, 0.0), dfstab.Saturation(limit=1e6), gain=k)
+    x0 = [0.01, -0.02, 0.03]
+    sim = loop.simulate(t_end=5.0, x0=x0, sample_dt=0.5)
+    assert sim.states.shape[1] == 3 and list(sim.states[0]) == x0
+    acl = A2 - k * B2 @ C2
+    lam, V = np.linalg.eig(acl)
+    Vi = np.linalg.inv(V)
+    for t, x in zip(sim.t, sim.states):
+        want = (V @ np.diag(np.exp(lam * t)) @ Vi @ np.array(x0)).real
+        assert np.allclose(x, want, rtol=1e-7, atol=1e-12), (t, x, want)
+    # The same plant as a transfer function gives the same limit cycles (the same L(s)).
+    tf_loop = dfstab.Loop((A2, B2, C2, 0.0), dfstab.Saturation(limit=1.0), gain=12.0)
+    num, den = [1.0], [1.0, 3.0, 2.0, 0.0]
+    ref = dfstab.Loop((num, den), dfstab.Saturation(limit=1.0), gain=12.0).limit_cycles()
+    mine = tf_loop.limit_cycles()
+    assert len(mine) == len(ref) == 1 and mine[0].w == pytest.approx(ref[0].w, rel=1e-9)

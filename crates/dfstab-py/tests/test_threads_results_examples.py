@@ -94,9 +94,16 @@ def test_results_have_repr_and_to_dict() -> None:
         d = r.to_dict()
         assert isinstance(d, dict)
         json.dumps(d)  # plain data only
-    assert "LimitCycle(amplitude=" in repr(cycles)
+    assert "LimitCycle(sigma=" in repr(cycles[0]) and "amplitude=" in repr(cycles[0])
     assert sim.to_dict()["t"][0] == 0.0 and len(sim.to_dict()["states"][0]) == 5
-    assert orb.to_dict()["multipliers"][0] == [orb.multipliers[0].real, orb.multipliers[0].imag]
+    assert orb.floquet.dtype == np.complex128 and orb.floquet.size == len(orb.multipliers)
+    # Records are read-only, and numeric sequences are float arrays.
+    with pytest.raises(AttributeError):
+        cycles[0].w = 1.0  # type: ignore[misc]
+    gains = dfstab.Loop.lester(a0=10, a1=5, wn=4).boundaries(a1_max=50).linear_gains
+    assert isinstance(gains, np.ndarray) and gains.dtype == np.float64 and gains.size == 2
+    assert gains.tolist() == [lo_hi for iv in lin.stable for lo_hi in iv]  # the same crossings
+    assert isinstance(orb.state, tuple)  # a fixed-size array ([f64; 5]) is a tuple, as serde has it
     assert repr(LOOP) == "Loop.lester(a0=20.0, a1=35.0, wn=2.0, xi=0.4, beta_limit_deg=90.0)"
     assert LOOP.to_dict()["gain_name"] == "a1"
     assert dfstab.Saturation(limit=2).to_dict()["element"] == {"kind": "saturation", "slope": 1.0, "breakpoint": 2}
@@ -171,19 +178,41 @@ def test_native_stub_agrees_with_the_native_module_stubtest(tmp_path: Path) -> N
     assert p.returncode == 0, p.stdout + p.stderr
 
 
-def test_report_writes_the_cli_report(root: Path, tmp_path: Path) -> None:
-    # The report driver lives in the CLI; dfstab.report runs it: the same files as `dfstab report`.
-    index = dfstab.report(tmp_path / "report")
-    assert index == tmp_path / "report" / "index.html" and index.is_file()
-    assert (tmp_path / "report" / "results.json").is_file() and list((tmp_path / "report").glob("*.svg"))
-    # A bad DFSTAB_BIN is a clear error.
-    old = os.environ.get("DFSTAB_BIN")
-    os.environ["DFSTAB_BIN"] = str(root / "no-such-binary")
+def test_report_writes_the_cli_report_in_process(cli: Any, root: Path, tmp_path: Path) -> None:
+    # dfstab.report runs the CLI's report writer (dfstab-report) in-process: the same files as
+    # `dfstab report`, results.json byte for byte, with no binary anywhere.
+    old = os.environ.pop("DFSTAB_BIN", None)
     try:
-        with pytest.raises(FileNotFoundError):
-            dfstab.report("unused")
+        index = dfstab.report(tmp_path / "report")
     finally:
-        if old is None:
-            del os.environ["DFSTAB_BIN"]
-        else:
+        if old is not None:
             os.environ["DFSTAB_BIN"] = old
+    out = tmp_path / "report"
+    assert index == out / "index.html" and index.is_file()
+    exe = os.environ.get("DFSTAB_BIN") or str(root / "target" / "release" / "dfstab")
+    p = _run([exe, "report", "--quiet", "--out", str(tmp_path / "cli")], tmp_path)
+    assert p.returncode == 0, p.stderr
+    mine = sorted(f.name for f in out.iterdir())
+    assert mine == sorted(f.name for f in (tmp_path / "cli").iterdir())
+    for name in ("results.json", "checkpoints.csv", "fig10a.csv", "fig10a.svg", "index.html"):
+        assert (out / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    # A folder holding other files is refused, before any work, and left as it was.
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    with pytest.raises(ValueError, match="not a report file"):
+        dfstab.report(other)
+    assert [f.name for f in other.iterdir()] == ["notes.txt"]
+    assert not [f for f in tmp_path.iterdir() if f.name.startswith(".")]
+
+
+def test_loop_report_is_the_cli_loop_report(root: Path, tmp_path: Path) -> None:
+    f = tmp_path / "sat.toml"
+    f.write_text('[linear]\nnum = [1.0]\nden = [1.0, 3.0, 2.0, 0.0]\ngain = 12.0\n[nonlinearity]\nkind = "saturation"\nlimit = 1.0\n')
+    index = dfstab.Loop.from_toml(f).report(tmp_path / "mine")
+    assert index == tmp_path / "mine" / "index.html" and index.is_file()
+    exe = os.environ.get("DFSTAB_BIN") or str(root / "target" / "release" / "dfstab")
+    p = _run([exe, "report", "--quiet", "--loop", str(f), "--out", str(tmp_path / "cli")], tmp_path)
+    assert p.returncode == 0, p.stderr
+    for name in ("results.json", "loopcycles.csv", "loopsim.svg", "index.html"):
+        assert (tmp_path / "mine" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name

@@ -62,6 +62,9 @@ pub struct Loop {
     /// For vehicle loops built from a loop file, the vehicle with its modes and filters (its
     /// physical state-space realisation serves the time domain).
     pub plant: Option<crate::plant::VehicleLoop>,
+    /// For loops built from a state space ([`Loop::from_state_space`]), that realisation of `L/k`:
+    /// the time domain runs on its states, so initial states are the user's.
+    pub realisation: Option<StateSpace>,
 }
 
 impl Loop {
@@ -94,6 +97,7 @@ impl Loop {
             element,
             a0: None,
             plant: None,
+            realisation: None,
         })
     }
 
@@ -127,6 +131,20 @@ impl Loop {
             element,
             gain_name,
         )
+    }
+
+    /// `L = k (C (sI - A)^-1 B + D)` with the element `element`; the gain path is `gain_name` at
+    /// `k`. Harmonic balance and linear stability use the transfer function of `ss`; the time
+    /// domain runs on the states of `ss` (an initial state is in its coordinates).
+    pub fn from_state_space(
+        ss: &StateSpace,
+        element: Element,
+        gain_name: &str,
+        k: f64,
+    ) -> Result<Self> {
+        let mut l = Loop::siso(&ss.transfer_function(), element, gain_name, k)?;
+        l.realisation = Some(ss.clone());
+        Ok(l)
     }
 
     /// The same loop at another value of its gain.
@@ -213,11 +231,16 @@ impl Loop {
 
     /// A state-space realisation of `L` at the loop's gain, from the nonlinearity's output `u` to
     /// `y = L u` (so `e = -y`): the vehicle's physical states for vehicle loops
-    /// ([`crate::plant::VehicleLoop::state_space`]), otherwise the controllable canonical form of the
-    /// common-denominator transfer function.
+    /// ([`crate::plant::VehicleLoop::state_space`]), the user's realisation times the gain for loops
+    /// from a state space ([`Loop::from_state_space`]), otherwise the controllable canonical form of
+    /// the common-denominator transfer function.
     pub fn state_space(&self) -> Result<StateSpace> {
-        match (&self.plant, self.a0) {
-            (Some(p), Some(a0)) => p.state_space(a0, self.linear.k),
+        match (&self.plant, self.a0, &self.realisation) {
+            (Some(p), Some(a0), _) => p.state_space(a0, self.linear.k),
+            (_, _, Some(ss)) => {
+                let k = self.linear.k;
+                StateSpace::new(ss.a.clone(), ss.b.clone(), &ss.c * k, ss.d * k)
+            }
             _ => StateSpace::from_tf(&self.linear.transfer_function()),
         }
     }

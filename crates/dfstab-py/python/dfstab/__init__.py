@@ -28,17 +28,16 @@ import dataclasses
 import json
 import math
 import os
-import shutil
-import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, ClassVar, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 from . import _dfstab
 from ._dfstab import ConvergenceError
+from ._record import Record, plain
 
 __version__: str = _dfstab.__version__
 
@@ -57,15 +56,15 @@ __all__ = [
     "describing_function",
     "Vehicle",
     "Loop",
-    "LimitCycle",
+    "Record",
+    "LoopCase",
     "LimitCycles",
-    "BoundaryBranch",
+    "Branch",
     "Boundaries",
-    "Crossing",
+    "GainStability",
     "LinearStability",
     "Simulation",
-    "Orbit",
-    "VerifyRow",
+    "PeriodicOrbit",
     "report",
 ]
 
@@ -74,32 +73,12 @@ ComplexArray = npt.NDArray[np.complex128]
 ArrayLike = Union[float, Sequence[float], npt.NDArray[Any]]
 
 
-def _plain(v: Any) -> Any:
-    """``v`` as plain Python data (lists, dicts, floats, complex as ``[re, im]``)."""
-    if dataclasses.is_dataclass(v) and not isinstance(v, type):
-        return {f.name: _plain(getattr(v, f.name)) for f in dataclasses.fields(v)}
-    if isinstance(v, np.ndarray):
-        return _plain(v.tolist())
-    if isinstance(v, complex):
-        return [v.real, v.imag]
-    if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
-    if isinstance(v, dict):
-        return {k: _plain(x) for k, x in v.items()}
-    if isinstance(v, np.generic):
-        return _plain(v.item())
-    return v
-
-
 class _Result:
-    """Base of the result classes: ``to_dict()`` gives plain Python data (JSON-ready)."""
+    """Base of the input classes (vehicles): ``to_dict()`` gives plain Python data."""
 
     def to_dict(self) -> Dict[str, Any]:
-        """The result as plain Python data: dicts, lists, floats, strings; arrays become lists and
-        complex numbers ``[re, im]``."""
-        out = _plain(self)
-        assert isinstance(out, dict)
-        return out
+        """The value as plain Python data: dicts, lists, floats, strings."""
+        return {k: plain(v) for k, v in vars(self).items() if not k.startswith("_")}
 
 
 # ------------------------------------------------------------------------------------------------
@@ -295,11 +274,11 @@ class Engine(Nonlinearity):
     def branches(self, sigma: float, w: float) -> List[Dict[str, Any]]:
         """Every coexisting steady state of the engine at ``(sigma, w)`` with its ``N`` (per rad),
         branch label and whether it attracts (the CLI's ``df --all-branches``)."""
-        out: List[Dict[str, Any]] = json.loads(
-            _dfstab.engine_branches(self.xi, self.wn, self.beta_limit_deg, float(sigma), float(w))
-        )
-        for b in out:
-            b["n"] = complex(b["n"][0], b["n"][1])
+        out: List[Dict[str, Any]] = []
+        for b in _dfstab.engine_branches(self.xi, self.wn, self.beta_limit_deg, float(sigma), float(w)):
+            d = b.to_dict()
+            d["n"] = complex(d["n"][0], d["n"][1])
+            out.append(d)
         return out
 
     def _isstatic(self) -> bool:
@@ -403,14 +382,14 @@ class Vehicle(_Result):
     @classmethod
     def max_q(cls) -> "Vehicle":
         """The paper's Appendix B vehicle at maximum dynamic pressure (the default)."""
-        return cls(**json.loads(_dfstab.vehicle_max_q()))
+        return cls(**_dfstab.vehicle_max_q().to_dict())
 
     @classmethod
     def from_toml(cls, path: Union[str, os.PathLike[str]]) -> "Vehicle":
         """A vehicle from a TOML file (``dfstab vehicle --template``); unknown, missing and
         non-finite keys raise ``ValueError`` naming the key."""
         text = Path(path).read_text()
-        return cls(**json.loads(_dfstab.vehicle_from_toml(text)))
+        return cls(**_dfstab.vehicle_from_toml(text).to_dict())
 
     def _json(self) -> str:
         return json.dumps(dataclasses.asdict(self))
@@ -422,190 +401,191 @@ class Vehicle(_Result):
 
 
 # ------------------------------------------------------------------------------------------------
-# Results
+# Results: records built by the native module from the library's structs (see ``_record``); the
+# classes here add what a Python user expects (iteration, a stability test) to some of them.
 # ------------------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class LimitCycle(_Result):
-    """One solution of ``1 + N G = 0``: the amplitude (rad of ``beta`` for the engine, input units
-    otherwise), ``sigma = amplitude/beta_l`` (engine loops; ``None`` otherwise), frequency ``w``
-    rad/s, ``stability`` (``stable``/``unstable``/``indeterminate``, the sign of the
-    harmonic-balance Jacobian), describing-function ``branch``, ``harmonic_ratio`` (the largest
-    higher harmonic through G relative to the fundamental: the filter hypothesis is weak when it
-    is not small)."""
+class LimitCycles(Record):
+    """The limit cycles found at one gain (``cycles``, a list of ``LimitCycle`` records with
+    ``sigma``, ``amplitude``, ``w``, ``stability``, ``branch``, ``harmonic_ratio``, ...), with the
+    number of ``candidates`` of the grid search and of ``unconverged`` ones. Iterable and
+    indexable as the list of cycles."""
 
-    amplitude: float
-    sigma: Optional[float]
-    w: float
-    stability: str
-    branch: str
-    harmonic_ratio: Optional[float]
-    beta0_deg: Optional[float]
-    residual: float
-    paper_rule: str
-    df_attracting: bool
-    jacobian_det: float
-
-
-@dataclass(frozen=True)
-class LimitCycles(_Result):
-    """The limit cycles of a loop at one gain (iterable, indexable: a list of :class:`LimitCycle`),
-    with the linear verdict and the figure-11 verdict (``{"kind": "stable" | "stable_below" |
-    "stable_limit_cycle" | "divergent", ...}``)."""
-
-    gain: float
-    linearly_stable: Optional[bool]
-    verdict: Dict[str, Any]
-    cycles: Tuple[LimitCycle, ...]
-    candidates: int
-    unconverged: int
-
-    def __iter__(self) -> Any:
-        return iter(self.cycles)
+    def __iter__(self) -> Iterator[Record]:
+        it: Iterator[Record] = iter(self.cycles)
+        return it
 
     def __len__(self) -> int:
         return len(self.cycles)
 
-    def __getitem__(self, i: int) -> LimitCycle:
-        return self.cycles[i]
+    def __getitem__(self, i: int) -> Record:
+        c: Record = self.cycles[i]
+        return c
 
 
-@dataclass(frozen=True)
-class BoundaryBranch(_Result):
-    """One branch of limit cycles along the gain: arrays ``gain`` (``a1`` for vehicle loops),
-    ``amplitude``, ``sigma`` (amplitude/scale), ``w`` rad/s, and per point ``stability`` and
-    describing-function ``df_branch``; how it starts and ends."""
-
-    gain: FloatArray = field(repr=False)
-    amplitude: FloatArray = field(repr=False)
-    sigma: FloatArray = field(repr=False)
-    w: FloatArray = field(repr=False)
-    stability: Tuple[str, ...] = field(repr=False)
-    df_branch: Tuple[str, ...] = field(repr=False)
-    start: Dict[str, Any]
-    end: Dict[str, Any]
-    points: int = 0
+class LoopCase(Record):
+    """Harmonic balance at one gain (the library's ``LoopCase``): ``gain``, ``linearly_stable``
+    (``None`` where the element has no linearisation), the figure-11 ``verdict`` (a record with its
+    ``kind``: ``stable``, ``stable_below``, ``stable_limit_cycle``, ``divergent``) and
+    ``limit_cycles`` (:class:`LimitCycles`). Iterable and indexable as the list of cycles."""
 
     @property
-    def a1(self) -> FloatArray:
-        """The gain, under the paper's name."""
-        return self.gain
+    def cycles(self) -> List[Record]:
+        """The limit cycles (``LimitCycle`` records)."""
+        c: List[Record] = list(self.limit_cycles.cycles)
+        return c
 
-    def to_dict(self) -> Dict[str, Any]:
-        d = super().to_dict()
-        d.update(
-            gain=self.gain.tolist(),
-            amplitude=self.amplitude.tolist(),
-            sigma=self.sigma.tolist(),
-            w=self.w.tolist(),
-            stability=list(self.stability),
-            df_branch=list(self.df_branch),
-        )
-        return d
+    def __iter__(self) -> Iterator[Record]:
+        it: Iterator[Record] = iter(self.limit_cycles.cycles)
+        return it
+
+    def __len__(self) -> int:
+        return len(self.limit_cycles.cycles)
+
+    def __getitem__(self, i: int) -> Record:
+        c: Record = self.limit_cycles.cycles[i]
+        return c
 
 
-@dataclass(frozen=True)
-class Boundaries(_Result):
-    """Nonlinear stability boundaries (figures 12-13): every branch of limit cycles for gains in
-    ``(0, gain_max]`` by pseudo-arclength continuation, and the linear crossings
-    (``linear_gains``, where branches start at ``sigma -> 0``)."""
+class Branch(Record):
+    """One branch of limit cycles along the gain (the library's ``Branch``): its continuation
+    ``points`` (records with ``a1`` = the gain, ``sigma``, ``w``, ``stability``, ``branch``) and how
+    it ``start``s and ``end``s; the columns as arrays through the properties."""
 
-    gain_name: str
-    gain_max: float
-    branches: Tuple[BoundaryBranch, ...]
-    linear_gains: Tuple[float, ...]
+    @property
+    def gain(self) -> FloatArray:
+        """The gain of every point (``a1`` for vehicle loops)."""
+        return np.array([p.a1 for p in self.points], dtype=np.float64)
 
-    def __iter__(self) -> Any:
-        return iter(self.branches)
+    a1 = gain
+
+    @property
+    def sigma(self) -> FloatArray:
+        """``sigma = amplitude/scale`` of every point."""
+        return np.array([p.sigma for p in self.points], dtype=np.float64)
+
+    @property
+    def w(self) -> FloatArray:
+        """The frequency of every point, rad/s."""
+        return np.array([p.w for p in self.points], dtype=np.float64)
+
+    @property
+    def stability(self) -> Tuple[str, ...]:
+        """The stability of every point."""
+        return tuple(p.stability for p in self.points)
+
+
+class Boundaries(Record):
+    """Nonlinear stability boundaries (figures 12-13): every :class:`Branch` of limit cycles for
+    gains in ``(0, gain_max]`` by pseudo-arclength continuation, the linear crossings
+    ``linear_gains`` (where branches start at ``sigma -> 0``) and the amplitude ``scale``
+    (amplitude = ``sigma * scale``). Iterable as the branches."""
+
+    def __iter__(self) -> Iterator[Branch]:
+        it: Iterator[Branch] = iter(self.branches)
+        return it
 
     def __len__(self) -> int:
         return len(self.branches)
 
 
-@dataclass(frozen=True)
-class Crossing(_Result):
-    """A gain where a closed-loop root of the linearised loop is on the imaginary axis, at ``w``
-    rad/s."""
-
-    gain: float
-    w: float
-
-
-@dataclass(frozen=True)
-class LinearStability(_Result):
+class GainStability(Record):
     """The exact stable gains of the loop closed through the element's small-signal
-    linearisation: intervals ``(lo, hi)`` (``hi = None``: unbounded) and every crossing."""
+    linearisation (the library's ``GainStability``): ``stable`` intervals ``(lo, hi)`` (``hi =
+    None``: unbounded) and every crossing (``crossings``) of a root over the imaginary axis."""
 
-    gain_name: str
-    stable: Tuple[Tuple[float, Optional[float]], ...]
-    crossings: Tuple[Crossing, ...]
+    @property
+    def gain_name(self) -> str:
+        """The gain's name (the library's field ``gain``)."""
+        return str(self.gain)
 
     def is_stable(self, gain: float) -> bool:
         """Whether the linearised loop is stable at ``gain``."""
         return any(lo < gain and (hi is None or gain < hi) for lo, hi in self.stable)
 
 
+# The names of the previous releases.
+LinearStability = GainStability
+
+
 @dataclass(frozen=True)
-class Simulation(_Result):
+class Simulation:
     """A time simulation of the nonlinear closed loop: samples ``t`` (s) and ``states`` (one row
     per sample; columns ``state_names``), extra ``signals`` (``beta_c`` rad and ``on_stop`` for the
-    paper's loop; ``e`` and ``u`` for other loops), the ``outcome`` (``equilibrium``,
-    ``limit_cycle``, ``oscillation``, ``diverged``) and the measured oscillation: ``sigma``
-    (fundamental of the engine command / beta_l, engine loops), ``amplitude``, ``w`` rad/s,
-    ``period`` s. ``result`` holds every measured quantity (the CLI's JSON)."""
+    paper's loop; ``e`` and ``u`` for other loops), and ``result``, the library's record of the run
+    (``outcome``: ``equilibrium``, ``limit_cycle``, ``oscillation``, ``diverged``, and the measured
+    oscillation; the CLI's JSON). ``outcome``, ``sigma``, ``amplitude``, ``w`` and ``period`` are
+    read from it."""
 
-    outcome: str
-    sigma: Optional[float]
-    amplitude: Optional[float]
-    w: Optional[float]
-    period: Optional[float]
+    result: Record
     t: FloatArray = field(repr=False)
     states: FloatArray = field(repr=False)
     state_names: Tuple[str, ...] = field(repr=False)
     signals: Dict[str, FloatArray] = field(repr=False)
-    result: Dict[str, Any] = field(repr=False)
+    scale: float = field(repr=False, default=1.0)
+    engine: bool = field(repr=False, default=False)
+
+    @property
+    def outcome(self) -> str:
+        """How the run ended."""
+        return str(self.result.outcome)
+
+    @property
+    def w(self) -> Optional[float]:
+        """The measured frequency, rad/s."""
+        w: Optional[float] = self.result.w
+        return w
+
+    @property
+    def period(self) -> Optional[float]:
+        """The measured period, s."""
+        p: Optional[float] = self.result.period
+        return p
+
+    @property
+    def amplitude(self) -> Optional[float]:
+        """The measured amplitude of the element's input (rad of ``beta_c`` for the engine)."""
+        r = self.result
+        if "amplitude" in r.field_names():
+            a: Optional[float] = r.amplitude
+            return a
+        s = r.sigma
+        return None if s is None else s * self.scale
+
+    @property
+    def sigma(self) -> Optional[float]:
+        """``amplitude/beta_l`` (engine loops; ``None`` otherwise)."""
+        r = self.result
+        if "sigma" in r.field_names():
+            s: Optional[float] = r.sigma
+            return s
+        a = r.amplitude
+        return None if a is None or not self.engine else a / self.scale
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The run as plain data (the history as lists)."""
+        return {
+            "result": self.result.to_dict(),
+            "t": self.t.tolist(),
+            "states": self.states.tolist(),
+            "state_names": list(self.state_names),
+            "signals": {k: v.tolist() for k, v in self.signals.items()},
+        }
 
 
-@dataclass(frozen=True)
-class Orbit(_Result):
-    """The exact periodic orbit of the nonlinear loop near a simulated motion (Newton on the
-    Poincaré return map): ``period`` s, ``w`` rad/s, ``amplitude`` (rad for the engine),
-    ``sigma`` (engine loops), the Floquet ``multipliers`` (complex ndarray), ``spectral_radius``
-    and the ``stability`` they give. ``result`` is the CLI's JSON."""
+class PeriodicOrbit(Record):
+    """An exact periodic orbit of the nonlinear loop (the library's ``PeriodicOrbit``): ``period``
+    s, ``w`` rad/s, the amplitude, the Floquet ``multipliers``, ``spectral_radius`` and the
+    ``stability`` they give."""
 
-    stability: str
-    period: float
-    w: float
-    amplitude: float
-    sigma: Optional[float]
-    spectral_radius: float
-    multipliers: ComplexArray = field(repr=False)
-    state: FloatArray = field(repr=False)
-    result: Dict[str, Any] = field(repr=False)
-
-
-@dataclass(frozen=True)
-class VerifyRow(_Result):
-    """One predicted limit cycle checked by simulation and its exact orbit (the CLI's ``verify``):
-    the prediction (``a1``, ``sigma``, ``w``, ``stable``), the ``verdict`` (``confirmed``,
-    ``confirmed_not_periodic``, ``mismatch``, ``not_sustained``, ``threshold_found``,
-    ``no_threshold``), the simulated ``sigma_sim``/``w_sim`` (stable predictions),
-    ``threshold_sigma`` (unstable ones), and the orbit's ``orbit_sigma``, ``orbit_w`` and
-    ``orbit_stability``. ``result`` is the whole row."""
-
-    a1: float
-    sigma: float
-    w: float
-    stable: bool
-    verdict: str
-    sigma_sim: Optional[float]
-    w_sim: Optional[float]
-    threshold_sigma: Optional[float]
-    orbit_sigma: Optional[float]
-    orbit_w: Optional[float]
-    orbit_stability: Optional[str]
-    result: Dict[str, Any] = field(repr=False)
+    @property
+    def floquet(self) -> ComplexArray:
+        """The Floquet multipliers as a complex array."""
+        m = self.multipliers
+        if isinstance(m, np.ndarray) and m.ndim == 2:
+            return np.ascontiguousarray(m[:, 0] + 1j * m[:, 1])
+        return np.array([complex(x.re, x.im) if isinstance(x, Record) else complex(x["re"], x["im"]) for x in m], dtype=np.complex128)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -620,8 +600,8 @@ def _poly(name: str, c: Any) -> List[float]:
     return [float(x) for x in arr]
 
 
-def _ss_to_tf(A: Any, B: Any, C: Any, D: Any) -> Tuple[List[float], List[float]]:
-    """``C (sI - A)^-1 B + D`` as ``(num, den)`` (SISO), via the characteristic polynomial."""
+def _ss_data(A: Any, B: Any, C: Any, D: Any) -> Tuple[Any, Any, Any, float]:
+    """``(A, B, C, D)`` checked (SISO, finite) as arrays and a float."""
     a = np.atleast_2d(np.asarray(A, dtype=np.float64))
     b = np.asarray(B, dtype=np.float64).reshape(-1, 1)
     c = np.asarray(C, dtype=np.float64).reshape(1, -1)
@@ -631,27 +611,36 @@ def _ss_to_tf(A: Any, B: Any, C: Any, D: Any) -> Tuple[List[float], List[float]]
         raise ValueError("invalid parameter `plant`: A must be n x n, B n x 1, C 1 x n (SISO)")
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and np.all(np.isfinite(c)) and math.isfinite(d)):
         raise ValueError("invalid parameter `plant`: A, B, C, D must be finite")
+    return a, b, c, d
+
+
+def _ss_to_tf(a: Any, b: Any, c: Any, d: float) -> Tuple[List[float], List[float]]:
+    """``C (sI - A)^-1 B + D`` as ``(num, den)`` via the characteristic polynomial (for a Python
+    describing function only, which serves harmonic balance on the transfer function; every other
+    loop keeps its state space)."""
+    n = a.shape[0]
     den = np.poly(a) if n else np.array([1.0])
     # num = det(sI - A + B C) - det(sI - A) + D det(sI - A)
     num = (np.poly(a - b @ c) - den if n else np.array([0.0])) + d * den
     return [float(x) for x in num], [float(x) for x in den]
 
 
-def _plant_tf(plant: Any) -> Tuple[List[float], List[float]]:
+def _plant(plant: Any) -> Tuple[Any, ...]:
+    """``("tf", num, den)`` or ``("ss", A, B, C, D)`` of a plant."""
     mod = type(plant).__module__ or ""
     if mod.startswith("control"):
         import control  # type: ignore[import-untyped]  # noqa: PLC0415 (optional dependency)
 
         if isinstance(plant, control.StateSpace):
             A, B, C, D = control.ssdata(plant)
-            return _ss_to_tf(A, B, C, D)
+            return ("ss", *_ss_data(A, B, C, D))
         num, den = control.tfdata(plant)
-        return _poly("num", np.squeeze(num[0][0])), _poly("den", np.squeeze(den[0][0]))
+        return ("tf", _poly("num", np.squeeze(num[0][0])), _poly("den", np.squeeze(den[0][0])))
     if isinstance(plant, (tuple, list)):
         if len(plant) == 2:
-            return _poly("num", plant[0]), _poly("den", plant[1])
+            return ("tf", _poly("num", plant[0]), _poly("den", plant[1]))
         if len(plant) == 4:
-            return _ss_to_tf(*plant)
+            return ("ss", *_ss_data(*plant))
     raise ValueError(
         "invalid parameter `plant`: expected a control.TransferFunction or control.StateSpace, "
         "(num, den) or (A, B, C, D)"
@@ -668,7 +657,9 @@ class Loop:
     ``Loop(plant, nonlinearity, gain=1.0, gain_name="k")``: ``L = gain * plant`` with ``plant`` a
     python-control ``TransferFunction`` or ``StateSpace`` (read with ``control.tfdata`` /
     ``control.ssdata``; control is not a hard dependency), ``(num, den)`` (descending powers) or
-    ``(A, B, C, D)``. :meth:`lester` builds the paper's loop, :meth:`from_toml` the CLI's loop file.
+    ``(A, B, C, D)``. A state space keeps its states: the time domain (:meth:`simulate`,
+    :meth:`orbit`) runs on them, so ``x0`` and the columns of ``states`` are the user's. :meth:`lester`
+    builds the paper's loop, :meth:`from_toml` the CLI's loop file.
 
     ``nonlinearity`` is a dfstab element, or a python-control ``DescribingFunctionNonlinearity``
     (any object with ``describing_function(A)``): that one serves harmonic balance only
@@ -690,10 +681,23 @@ class Loop:
         if _core is not None:
             self._core = _core
         else:
-            num, den = _plant_tf(plant)
+            p = _plant(plant)
             if isinstance(nonlinearity, Nonlinearity):
-                self._core = _dfstab.Core.siso(num, den, nonlinearity._native, gain_name, float(gain))
+                if p[0] == "ss":
+                    _, a, b, c, d = p
+                    self._core = _dfstab.Core.state_space(
+                        [[float(x) for x in row] for row in a],
+                        [float(x) for x in b.ravel()],
+                        [float(x) for x in c.ravel()],
+                        float(d),
+                        nonlinearity._native,
+                        gain_name,
+                        float(gain),
+                    )
+                else:
+                    self._core = _dfstab.Core.siso(p[1], p[2], nonlinearity._native, gain_name, float(gain))
             else:
+                num, den = _ss_to_tf(*p[1:]) if p[0] == "ss" else (p[1], p[2])
                 obj = nonlinearity.obj if isinstance(nonlinearity, ControlNonlinearity) else nonlinearity
                 if not hasattr(obj, "describing_function"):
                     raise ValueError(
@@ -702,7 +706,7 @@ class Loop:
                     )
                 self._core = _dfstab.Core.siso_python(num, den, obj, gain_name, float(gain))
                 self._python_nl = ControlNonlinearity(obj)
-        self._info: Dict[str, Any] = json.loads(self._core.info())
+        self._info: Dict[str, Any] = self._core.info()
 
     @classmethod
     def lester(
@@ -717,7 +721,8 @@ class Loop:
         """The paper's loop (eqs. (1)-(6)): ``vehicle`` (default :meth:`Vehicle.max_q`), autopilot
         ``a0 + a1 s`` (``a0`` dimensionless, ``a1`` in s), the engine ``(xi, wn rad/s)`` with stops
         at ``beta_limit_deg`` and ``gamma = sin(beta)``. The gain path is ``a1``. Every analysis
-        takes the CLI's paper path, so its numbers equal ``dfstab ... --format json``."""
+        takes the CLI's path for the paper's flags, so its numbers equal ``dfstab ... --format
+        json``."""
         v = vehicle if vehicle is not None else Vehicle.max_q()
         core = _dfstab.Core.lester(v._json(), float(a0), float(a1), float(xi), float(wn), float(beta_limit_deg))
         return cls(None, Sine(), _core=core)
@@ -811,10 +816,12 @@ class Loop:
         *,
         amplitude: Optional[ArrayLike] = None,
         w: Optional[ArrayLike] = None,
-    ) -> LimitCycles:
+    ) -> LoopCase:
         """Every limit cycle ``1 + N G = 0`` at the loop's gain (eqs. (27)-(28)) with its stability,
-        branch and filter-hypothesis ratio, and the figure-11 verdict. ``every_branch``: search
-        every coexisting describing-function branch of the engine (slower).
+        branch and filter-hypothesis ratio, and the figure-11 verdict: a :class:`LoopCase`
+        (iterable as its ``LimitCycle`` records, each with ``sigma``, ``amplitude`` = ``sigma *
+        scale`` in the element input's units, ``w``, ``stability``, ``branch``, ...).
+        ``every_branch``: search every coexisting describing-function branch of the engine (slower).
 
         The search runs on a logarithmic grid, then Newton to round-off: by default the paper's box
         for the paper's loop (``sigma`` in [0.01, 5], ``w`` in [0.05, 20] rad/s) and eight decades of
@@ -830,34 +837,12 @@ class Loop:
             if not np.all(np.isfinite(arr)) or np.any(arr <= 0) or arr.size < 2 or arr.min() == arr.max():
                 raise ValueError(f"invalid parameter `{name}`: needs at least two different finite values > 0")
             box.update({lo: float(arr.min()), hi: float(arr.max()), n: int(arr.size)})
-        d = json.loads(self._core.limit_cycles(bool(every_branch), **box))
+        case: LoopCase = self._core.limit_cycles(bool(every_branch), **box)
         s = self._scale
-        engine = self._engine
-        cycles = tuple(
-            LimitCycle(
-                amplitude=c["sigma"] * s,
-                sigma=c["sigma"] if engine else None,
-                w=c["w"],
-                stability=c["stability"],
-                branch=c["branch"],
-                harmonic_ratio=c["harmonic_ratio"],
-                beta0_deg=c["beta0_deg"] if engine else None,
-                residual=c["residual"],
-                paper_rule=c["paper_rule"],
-                df_attracting=c["df_attracting"],
-                jacobian_det=c["jacobian_det"],
-            )
-            for c in d["cycles"]
-        )
-        verdict = d["verdict"] if isinstance(d["verdict"], dict) else {"kind": d["verdict"]}
-        return LimitCycles(
-            gain=d["gain"],
-            linearly_stable=d["linearly_stable"],
-            verdict=verdict,
-            cycles=cycles,
-            candidates=d["candidates"],
-            unconverged=d["unconverged"],
-        )
+        for c in case.limit_cycles.cycles:
+            # The amplitude in the element input's units, beside the library's sigma.
+            c._fields["amplitude"] = c.sigma * s
+        return case
 
     def boundaries(
         self,
@@ -880,42 +865,15 @@ class Loop:
             if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
                 raise ValueError(f"invalid parameter `{name}`: every value must be a finite number > 0")
             gmax = float(np.max(arr))
-        d = json.loads(self._core.boundaries(gmax))
-        s = self._scale
-        branches = []
-        for b in d["branches"]:
-            pts = b["points"]
-            sig = np.array([p["sigma"] for p in pts], dtype=np.float64)
-            branches.append(
-                BoundaryBranch(
-                    gain=np.array([p["a1"] for p in pts], dtype=np.float64),
-                    amplitude=sig * s,
-                    sigma=sig,
-                    w=np.array([p["w"] for p in pts], dtype=np.float64),
-                    stability=tuple(p["stability"] for p in pts),
-                    df_branch=tuple(p["branch"] for p in pts),
-                    start=b["start"],
-                    end=b["end"],
-                    points=len(pts),
-                )
-            )
-        return Boundaries(
-            gain_name=self.gain_name,
-            gain_max=gmax,
-            branches=tuple(branches),
-            linear_gains=tuple(float(x) for x in d["linear"]),
-        )
+        b: Boundaries = self._core.boundaries(gmax)
+        return b
 
-    def linear_stability(self) -> LinearStability:
+    def linear_stability(self) -> GainStability:
         """The exact stable gains of the loop closed through the element's small-signal
         linearisation (``a1`` intervals for the paper's loop, figure 8), with every crossing.
         Relays have no small-signal gain: ``ValueError``."""
-        d = json.loads(self._core.linear_stability())
-        return LinearStability(
-            gain_name=d["gain"],
-            stable=tuple((float(iv[0]), None if iv[1] is None else float(iv[1])) for iv in d["stable"]),
-            crossings=tuple(Crossing(gain=c["a1"], w=c["w"]) for c in d["crossings"]),
-        )
+        g: GainStability = self._core.linear_stability()
+        return g
 
     def simulate(
         self,
@@ -936,14 +894,15 @@ class Loop:
         Paper's loop: the initial attitude ``theta0_deg`` (deg), rate ``theta_dot0_deg_s``, engine
         angle ``beta0_deg`` and rate, normal velocity ``y_dot0`` (in/s), or ``near_cycle=(sigma,
         w)`` to start on the linearised cycle of a prediction. Other loops: ``x0``, the linear
-        part's initial state (default 0.01 in the first state, as the CLI). Samples every
-        ``sample_dt`` s plus the states just before and after every event (``None``: no history)."""
+        part's initial state (the user's states for a state-space plant; default 0.01 in the first
+        state, as the CLI). Samples every ``sample_dt`` s plus the states just before and after
+        every event (``None``: no history)."""
         if sample_dt is not None and not (math.isfinite(sample_dt) and sample_dt > 0):
             raise ValueError(f"invalid parameter `sample_dt` = {sample_dt}: must be a finite number > 0")
         if self.is_lester:
             if x0 is not None:
                 raise ValueError("invalid parameter `x0`: the paper's loop starts from theta0_deg, ... or near_cycle")
-            js, t, states, extra = self._core.simulate_lester(
+            result, t, states, extra = self._core.simulate_lester(
                 float(t_end),
                 float(theta0_deg),
                 float(theta_dot0_deg_s),
@@ -953,37 +912,26 @@ class Loop:
                 None if near_cycle is None else (float(near_cycle[0]), float(near_cycle[1])),
                 sample_dt,
             )
-            r = json.loads(js)
-            sigma = r["sigma"]
             return Simulation(
-                outcome=r["outcome"],
-                sigma=sigma,
-                amplitude=None if sigma is None else sigma * self._scale,
-                w=r["w"],
-                period=r["period"],
+                result=result,
                 t=t,
                 states=states,
                 state_names=_LESTER_STATES,
                 signals={"beta_c": np.ascontiguousarray(extra[:, 0]), "on_stop": np.ascontiguousarray(extra[:, 1])},
-                result=r,
+                scale=self._scale,
+                engine=True,
             )
-        js, t, states, extra = self._core.simulate_general(
+        result, t, states, extra = self._core.simulate_general(
             float(t_end), None if x0 is None else [float(x) for x in x0], sample_dt
         )
-        r = json.loads(js)
-        amp = r["amplitude"]
-        n = states.shape[1]
         return Simulation(
-            outcome=r["outcome"],
-            sigma=None if amp is None or not self._engine else amp / self._scale,
-            amplitude=amp,
-            w=r["w"],
-            period=r["period"],
+            result=result,
             t=t,
             states=states,
-            state_names=tuple(f"x{i}" for i in range(n)),
+            state_names=tuple(f"x{i}" for i in range(states.shape[1])),
             signals={"e": np.ascontiguousarray(extra[:, 0]), "u": np.ascontiguousarray(extra[:, 1])},
-            result=r,
+            scale=self._scale,
+            engine=self._engine,
         )
 
     def orbit(
@@ -995,67 +943,46 @@ class Loop:
         x0: Optional[Sequence[float]] = None,
         tol: float = 1e-9,
         rtol: float = 1e-11,
-    ) -> Orbit:
+    ) -> PeriodicOrbit:
         """The exact periodic orbit near the end of a ``t_end`` s run (the CLI's ``orbit``): Newton
         on the Poincaré return map from the run's last section crossing, with the Floquet
-        multipliers. A run that does not settle wanders around an unstable orbit, which is then the
-        one found. ``ConvergenceError`` when the run diverges or settles to the equilibrium."""
+        multipliers (a :class:`PeriodicOrbit`; ``floquet`` gives them as a complex array). A run
+        that does not settle wanders around an unstable orbit, which is then the one found.
+        ``ConvergenceError`` when the run diverges or settles to the equilibrium."""
         if self.is_lester:
-            r = json.loads(
-                self._core.orbit_lester(
-                    float(t_end),
-                    float(theta0_deg),
-                    None if near_cycle is None else (float(near_cycle[0]), float(near_cycle[1])),
-                    float(tol),
-                    float(rtol),
-                )
+            o: PeriodicOrbit = self._core.orbit_lester(
+                float(t_end),
+                float(theta0_deg),
+                None if near_cycle is None else (float(near_cycle[0]), float(near_cycle[1])),
+                float(tol),
+                float(rtol),
             )
-            sigma = r["sigma"]
-            amp = sigma * self._scale
-        else:
-            r = json.loads(self._core.orbit_general(float(t_end), None if x0 is None else [float(x) for x in x0]))
-            amp = r["amplitude"]
-            sigma = amp / self._scale if self._engine else None
-        mult = np.array([complex(m["re"], m["im"]) for m in r["multipliers"]], dtype=np.complex128)
-        return Orbit(
-            stability=r["stability"],
-            period=r["period"],
-            w=r["w"],
-            amplitude=amp,
-            sigma=sigma,
-            spectral_radius=r["spectral_radius"],
-            multipliers=mult,
-            state=np.array(r["state"], dtype=np.float64),
-            result=r,
-        )
+            return o
+        og: PeriodicOrbit = self._core.orbit_general(float(t_end), None if x0 is None else [float(x) for x in x0])
+        return og
 
-    def verify(self, a1: Optional[ArrayLike] = None, t_end: float = 300.0) -> List[VerifyRow]:
-        """Every limit cycle harmonic balance predicts at the rate gains ``a1`` (default: the
-        loop's), checked by simulation (``t_end`` s runs): stable ones run from their linearised
-        cycle, unstable ones bisected for the basin threshold, each with its exact orbit (the CLI's
-        ``verify --a1``). The paper's loop only."""
-        gains = [self.gain] if a1 is None else [float(x) for x in np.atleast_1d(_check_array("a1", np.asarray(a1)))]
-        rows = json.loads(self._core.verify(gains, float(t_end)))
-        out = []
-        for r in rows:
-            p, sim, orb = r["predicted"], r["simulated"], r["orbit"]
-            out.append(
-                VerifyRow(
-                    a1=p["a1"],
-                    sigma=p["sigma"],
-                    w=p["w"],
-                    stable=p["stable"],
-                    verdict=r["verdict"],
-                    sigma_sim=None if sim is None else sim["sigma"],
-                    w_sim=None if sim is None else sim["w"],
-                    threshold_sigma=r["threshold_sigma"],
-                    orbit_sigma=None if orb is None else orb["sigma"],
-                    orbit_w=None if orb is None else orb["w"],
-                    orbit_stability=None if orb is None else orb["stability"],
-                    result=r,
-                )
-            )
-        return out
+    def verify(self, gains: Optional[ArrayLike] = None, t_end: float = 300.0, *, a1: Optional[ArrayLike] = None) -> List[Record]:
+        """Every limit cycle harmonic balance predicts at ``gains`` (``a1`` for vehicle loops;
+        default: the loop's gain), checked in the time domain (``t_end`` s runs): stable ones run
+        from their linearised cycle, unstable ones bisected for the basin threshold, each with its
+        exact orbit. The paper's loop takes the CLI's ``verify --a1`` path (``VerifyRow`` records),
+        any other loop the CLI's ``verify --loop`` (``LoopVerifyRow`` records)."""
+        if gains is not None and a1 is not None:
+            raise ValueError("invalid parameter `a1`: give one of gains, a1")
+        g = a1 if a1 is not None else gains
+        vals = [self.gain] if g is None else [float(x) for x in np.atleast_1d(_check_array(self.gain_name, np.asarray(g)))]
+        rows: List[Record] = list(self._core.verify(vals, float(t_end)))
+        return rows
+
+    def report(self, out: Union[str, os.PathLike[str]] = "report/", *, gain_max: Optional[float] = None) -> Path:
+        """The loop's report, the same files as ``dfstab report --loop FILE --out DIR``: its linear
+        stability and root locus in the gain, ``L(jw)`` with the ``-1/N`` loci, the element's
+        describing function, the limit cycles and boundaries against the gain, and a predicted
+        cycle simulated with its exact orbit, every figure as SVG, PNG and CSV, ``results.json``
+        and ``index.html``. Written in-process (no ``dfstab`` binary), into a staging folder beside
+        ``out`` that replaces it whole once complete (a folder holding other files is refused:
+        ``ValueError``); ``Ctrl-C`` leaves ``out`` as it was. Returns the path of ``index.html``."""
+        return Path(self._core.report(os.fspath(out), None if gain_max is None else float(gain_max)))
 
     def describing(self) -> Union[Nonlinearity, "ControlNonlinearity"]:
         """The loop's element as a dfstab :class:`Nonlinearity` (or the wrapped python-control
@@ -1083,35 +1010,22 @@ class Loop:
         return Sine()
 
 
-def _find_cli() -> str:
-    env = os.environ.get("DFSTAB_BIN")
-    if env:
-        return env
-    found = shutil.which("dfstab")
-    if found:
-        return found
-    # An editable install or a run from the repository: the workspace's release binary.
-    for parent in Path(__file__).resolve().parents:
-        cand = parent / "target" / "release" / "dfstab"
-        if cand.is_file():
-            return str(cand)
-    raise FileNotFoundError(
-        "dfstab.report needs the dfstab command-line tool: build it with "
-        "`cargo build --release -p dfstab-cli` and put it on PATH, or set DFSTAB_BIN"
-    )
-
-
-def report(out: Union[str, os.PathLike[str]] = "report/", quiet: bool = True) -> Path:
+def report(
+    out: Union[str, os.PathLike[str]] = "report/",
+    *,
+    beta_limit_deg: float = 90.0,
+    exact: bool = False,
+    vehicle: Optional[Vehicle] = None,
+) -> Path:
     """The paper's report, the same files as ``dfstab report --out DIR`` (every figure as SVG, PNG
-    and CSV, ``results.json`` and ``index.html``), made by the ``dfstab`` command-line tool (found
-    through ``DFSTAB_BIN``, then ``PATH``, then the repository's ``target/release``). Returns the
-    path of ``index.html``. The report driver lives in the CLI today, so this runs it as a
-    subprocess; ``RuntimeError`` with its message if it fails."""
-    exe = _find_cli()
-    cmd = [exe, "report", "--out", os.fspath(out)] + (["--quiet"] if quiet else [])
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    if p.returncode != 0:
-        raise RuntimeError(f"dfstab report failed ({p.returncode}): {p.stderr.strip()}")
-    return Path(out) / "index.html"
+    and CSV, ``results.json``, ``checkpoints.csv`` and ``index.html``; with ``exact``, the exact
+    figures 12-13 and ``verdict_errors.csv`` as ``--exact``), written in-process by the report
+    writer the CLI uses (no ``dfstab`` binary is needed), into a staging folder beside ``out``
+    that replaces it whole once complete: a folder holding other files is refused
+    (``ValueError``), and ``Ctrl-C`` leaves ``out`` as it was. Returns the path of
+    ``index.html``."""
+    v = None if vehicle is None else vehicle._json()
+    return Path(_dfstab.report(os.fspath(out), float(beta_limit_deg), bool(exact), v))
+
 
 from . import plot  # noqa: E402 (needs the names above; matplotlib is imported only when drawing)

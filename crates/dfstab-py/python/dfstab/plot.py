@@ -16,7 +16,7 @@ from typing import Any, Optional, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from . import Boundaries, Engine, LimitCycles, Loop, Nonlinearity, describing_function
+from . import Boundaries, Engine, LoopCase, Loop, Nonlinearity, describing_function
 
 __all__ = ["boundaries", "nichols", "inverse_df"]
 
@@ -74,7 +74,7 @@ def _db_phase(
 def nichols(
     loop: Loop,
     w: Optional[Sequence[float]] = None,
-    cycles: Optional[LimitCycles] = None,
+    cycles: Optional[LoopCase] = None,
     sigma: Optional[Sequence[float]] = None,
     ax: Optional[Any] = None,
 ) -> Any:
