@@ -13,9 +13,9 @@
 //! - [`document`]: the documents of a report folder (`results.json` and the CSV tables).
 //! - [`output`]: files and folders written whole or not at all (a staging folder swapped in when
 //!   complete), with nothing left behind when an error or an interrupt stops the work.
-//! - [`write`]: a whole report, from its inputs to its folder ([`write::paper_report`],
+//! - [`write`](mod@write): a whole report, from its inputs to its folder ([`write::paper_report`],
 //!   [`write::loop_report`]).
-//! - [`format`]: numbers, enum names, JSON, CSV and HTML text.
+//! - [`format`](mod@format): numbers, enum names, JSON, CSV and HTML text.
 //!
 //! Dependencies flow one way: `error` and `format` import nothing of this crate but each other;
 //! `output` imports `error`; `plots` imports `format`; `pages` and `document` import `plots` (the

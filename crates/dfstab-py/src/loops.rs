@@ -1,0 +1,688 @@
+//! The loop (`Core`): the paper's loop or any SISO loop, and every analysis of it, each
+//! returning the library's result as records ([`crate::bridge`]).
+
+use dfstab::balance::{self, ContinuationOptions, DfTable, EngineDf, Nonlinearity, SearchBox};
+use dfstab::feedback::{Loop, LoopCase};
+use dfstab::nonlinearity::Element;
+use dfstab::simulate::{self, InitialState, SimConfig, SimSettings};
+use dfstab::tf::Tf;
+use dfstab::vehicle::Vehicle;
+use dfstab::verify;
+use dfstab::Error;
+use numpy::ndarray::Array2;
+use numpy::{Complex64, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use serde::Serialize;
+use serde_json::json;
+
+use crate::bridge::to_py;
+use crate::{ascending, bad, descending, err, finite, parse_vehicle, positive_array, readonly_vec};
+
+use crate::element::{PyDf, PyElement};
+use crate::reports::write_in_process;
+
+/// The boundaries of a loop as Python sees them: every branch of limit cycles along the gain up
+/// to `gain_max`, the linear crossings, and the amplitude scale of `sigma`.
+#[derive(Serialize)]
+struct Boundaries {
+    /// The gain path's name.
+    gain_name: String,
+    /// The largest gain traced.
+    gain_max: f64,
+    /// `beta_l` (rad) for engine loops, 1 otherwise: amplitude = `sigma * scale`.
+    scale: f64,
+    /// The branches.
+    branches: Vec<balance::Branch>,
+    /// The gains of the linear crossings in `(0, gain_max]`.
+    linear_gains: Vec<f64>,
+}
+
+/// The paper's loop with its parameters, analysed exactly as the CLI does without `--loop`.
+#[derive(Clone)]
+struct Lester {
+    vehicle: Vehicle,
+    a0: f64,
+    a1: f64,
+    xi: f64,
+    wn: f64,
+    beta_limit_deg: f64,
+}
+
+impl Lester {
+    fn config(&self, t_end: f64) -> SimConfig {
+        let mut c = SimConfig::new(self.xi, self.wn, self.a0, self.a1);
+        c.vehicle = self.vehicle.clone();
+        c.beta_limit_deg = self.beta_limit_deg;
+        c.t_end = t_end;
+        c
+    }
+}
+
+/// A feedback loop (the library's [`Loop`]); for [`Loop::lester`] loops also the paper's
+/// parameters, so that every analysis takes the CLI's paper path and its numbers equal the CLI's.
+#[pyclass(frozen, module = "dfstab._dfstab", name = "Core")]
+pub(crate) struct Core {
+    lp: Loop,
+    lester: Option<Lester>,
+    /// A Python describing function in place of the loop's element (harmonic balance only).
+    pydf: Option<std::sync::Arc<PyDf>>,
+}
+
+/// The initial state of a general-loop run: `x0` for the linear states (default 0.01 in the first,
+/// as the CLI), the element's states at rest.
+fn general_initial(tl: &dfstab::time::TimeLoop, x0: Option<Vec<f64>>) -> PyResult<Vec<f64>> {
+    let mut init = vec![0.0; tl.state_len()];
+    match x0 {
+        None => init[0] = 0.01,
+        Some(v) => {
+            if v.len() != tl.order() {
+                return Err(bad(
+                    "x0",
+                    format!(
+                        "has {} values; the loop's linear part has {} states",
+                        v.len(),
+                        tl.order()
+                    ),
+                ));
+            }
+            for (i, x) in v.iter().enumerate() {
+                finite(&format!("x0[{i}]"), *x)?;
+            }
+            init[..tl.order()].copy_from_slice(&v);
+        }
+    }
+    Ok(init)
+}
+
+/// The start of a paper-loop run.
+#[derive(Clone, Copy)]
+struct Start {
+    initial: InitialState,
+    near_cycle: Option<(f64, f64)>,
+}
+
+impl Start {
+    fn initial(&self, cfg: &SimConfig) -> Result<InitialState, Error> {
+        match self.near_cycle {
+            Some((s, w)) => simulate::near_cycle_initial(cfg, s, w),
+            None => Ok(self.initial),
+        }
+    }
+}
+
+fn rows_2d(rows: Vec<Vec<f64>>, width: usize) -> PyResult<Array2<f64>> {
+    let n = rows.len();
+    let flat: Vec<f64> = rows.into_iter().flatten().collect();
+    Array2::from_shape_vec((n, width), flat)
+        .map_err(|e| PyRuntimeError::new_err(format!("history shape: {e}")))
+}
+
+type History<'py> = (
+    Bound<'py, PyAny>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+);
+
+#[pymethods]
+impl Core {
+    /// The paper's loop (eqs. (1)-(6)).
+    #[staticmethod]
+    fn lester(
+        vehicle: &str,
+        a0: f64,
+        a1: f64,
+        xi: f64,
+        wn: f64,
+        beta_limit_deg: f64,
+    ) -> PyResult<Self> {
+        let vehicle = parse_vehicle(vehicle)?;
+        finite("a1", a1)?;
+        let lp = Loop::lester(&vehicle, a0, a1, xi, wn, beta_limit_deg).map_err(err)?;
+        Ok(Core {
+            lp,
+            pydf: None,
+            lester: Some(Lester {
+                vehicle,
+                a0,
+                a1,
+                xi,
+                wn,
+                beta_limit_deg,
+            }),
+        })
+    }
+
+    /// `L = k num/den` (descending coefficients) with `element`.
+    #[staticmethod]
+    fn siso(
+        num: Vec<f64>,
+        den: Vec<f64>,
+        element: &PyElement,
+        gain_name: &str,
+        k: f64,
+    ) -> PyResult<Self> {
+        let tf = Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err)?;
+        let lp = Loop::siso(&tf, element.el, gain_name, finite(gain_name, k)?).map_err(err)?;
+        Ok(Core {
+            lp,
+            lester: None,
+            pydf: None,
+        })
+    }
+
+    /// `L = k (C (sI - A)^-1 B + D)` with `element`: the time domain runs on the states of
+    /// `(A, B, C, D)` (`a` by rows), so `x0` is in the user's coordinates.
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    fn state_space(
+        a: Vec<Vec<f64>>,
+        b: Vec<f64>,
+        c: Vec<f64>,
+        d: f64,
+        element: &PyElement,
+        gain_name: &str,
+        k: f64,
+    ) -> PyResult<Self> {
+        let n = a.len();
+        if let Some((i, r)) = a.iter().enumerate().find(|(_, r)| r.len() != n) {
+            return Err(bad(
+                "a",
+                format!("row {i} has {} entries; a must be {n} x {n}", r.len()),
+            ));
+        }
+        for (name, v) in [("b", &b), ("c", &c)] {
+            if v.len() != n {
+                return Err(bad(
+                    name,
+                    format!(
+                        "has {} entries; it must have {n}, one per row of a",
+                        v.len()
+                    ),
+                ));
+            }
+        }
+        let ss = dfstab::lti::StateSpace::new(
+            nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]),
+            nalgebra::DVector::from_vec(b),
+            nalgebra::DVector::from_vec(c),
+            finite("d", d)?,
+        )
+        .map_err(err)?;
+        let lp = Loop::from_state_space(&ss, element.el, gain_name, finite(gain_name, k)?)
+            .map_err(err)?;
+        Ok(Core {
+            lp,
+            lester: None,
+            pydf: None,
+        })
+    }
+
+    /// `L = k num/den` with a Python object's `describing_function(A)` as the nonlinearity
+    /// (harmonic balance and boundaries only; the search box is that of a unit saturation).
+    #[staticmethod]
+    fn siso_python(
+        num: Vec<f64>,
+        den: Vec<f64>,
+        obj: Py<PyAny>,
+        gain_name: &str,
+        k: f64,
+    ) -> PyResult<Self> {
+        let tf = Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err)?;
+        let placeholder = Element::Static {
+            element: dfstab::statics::StaticNonlinearity::Saturation {
+                slope: 1.0,
+                breakpoint: 1.0,
+            },
+        };
+        let lp = Loop::siso(&tf, placeholder, gain_name, finite(gain_name, k)?).map_err(err)?;
+        Ok(Core {
+            lp,
+            lester: None,
+            pydf: Some(std::sync::Arc::new(PyDf {
+                obj,
+                cache: Default::default(),
+            })),
+        })
+    }
+
+    /// Whether the nonlinearity is a Python object (harmonic balance only).
+    fn is_python(&self) -> bool {
+        self.pydf.is_some()
+    }
+
+    /// The loop of a loop file (the CLI's `--loop FILE`).
+    #[staticmethod]
+    fn from_toml(path: &str) -> PyResult<Self> {
+        let spec = dfstab::loopfile::read(std::path::Path::new(path)).map_err(err)?;
+        let lp = spec.build().map_err(err)?;
+        Ok(Core {
+            lp,
+            lester: None,
+            pydf: None,
+        })
+    }
+
+    /// The same loop at another value of its gain.
+    fn with_gain(&self, k: f64) -> PyResult<Self> {
+        let k = finite(&self.lp.gain.name, k)?;
+        Ok(Core {
+            lp: self.lp.with_gain(k),
+            lester: self.lester.clone().map(|l| Lester { a1: k, ..l }),
+            pydf: self.pydf.clone(),
+        })
+    }
+
+    /// What the loop is (a dict).
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let l = &self.lp;
+        let df = l.describing(false).ok();
+        to_py(
+            py,
+            &json!({
+                "gain_name": l.gain.name,
+                "gain": l.gain.value,
+                "a0": l.a0,
+                "element": l.element,
+                "order": l.linear.transfer_function().den.degree(),
+                "scale": df.map_or(1.0, |d| d.beta_limit_rad()),
+                "lester": self.lester.as_ref().map(|p| json!({
+                    "vehicle": p.vehicle, "a0": p.a0, "a1": p.a1, "xi": p.xi, "wn": p.wn,
+                    "beta_limit_deg": p.beta_limit_deg,
+                })),
+            }),
+        )
+    }
+
+    /// The linear part `L(s)` at the loop's gain as (num, den), descending powers.
+    fn linear_part(&self) -> (Vec<f64>, Vec<f64>) {
+        let tf = self.lp.linear.transfer_function();
+        (descending(&tf.num), descending(&tf.den))
+    }
+
+    /// `L(jw)` at the loop's gain.
+    fn l_jw<'py>(
+        &self,
+        py: Python<'py>,
+        w: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        let w = readonly_vec("w", &w)?;
+        let v: Vec<Complex64> = w.iter().map(|&x| self.lp.l_jw(x)).collect();
+        Ok(v.into_pyarray(py))
+    }
+
+    /// Limit cycles and verdict at the loop's gain (a `LoopCase`). The search box is the loop's
+    /// ([`Loop::search_box`]; the paper's for the paper's loop) with any of `sigma_min`,
+    /// `sigma_max`, `n_sigma`, `w_min`, `w_max`, `n_w` replaced.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (every_branch, sigma_min=None, sigma_max=None, n_sigma=None, w_min=None, w_max=None, n_w=None))]
+    fn limit_cycles<'py>(
+        &self,
+        py: Python<'py>,
+        every_branch: bool,
+        sigma_min: Option<f64>,
+        sigma_max: Option<f64>,
+        n_sigma: Option<usize>,
+        w_min: Option<f64>,
+        w_max: Option<f64>,
+        n_w: Option<usize>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let mut bx = if self.lester.is_some() {
+            SearchBox::default()
+        } else {
+            self.lp.search_box()
+        };
+        bx.sigma_min = sigma_min.unwrap_or(bx.sigma_min);
+        bx.sigma_max = sigma_max.unwrap_or(bx.sigma_max);
+        bx.n_sigma = n_sigma.unwrap_or(bx.n_sigma);
+        bx.w_min = w_min.unwrap_or(bx.w_min);
+        bx.w_max = w_max.unwrap_or(bx.w_max);
+        bx.n_w = n_w.unwrap_or(bx.n_w);
+        bx.validate().map_err(err)?;
+        let case = py
+            .allow_threads(|| -> Result<LoopCase, Error> {
+                if let Some(p) = &self.lester {
+                    // The CLI's `limit-cycles` path, to the bit.
+                    let plant = p.vehicle.plant()?;
+                    let mut nl = EngineDf::new(p.xi, p.wn, p.beta_limit_deg)?;
+                    if every_branch {
+                        nl = nl.with_every_branch();
+                    }
+                    let table = DfTable::new(&nl, bx)?;
+                    let c = balance::case(&table, &plant, p.xi, p.wn, p.a0, p.a1)?;
+                    Ok(LoopCase {
+                        gain: c.a1,
+                        linearly_stable: Some(c.linearly_stable),
+                        limit_cycles: c.limit_cycles,
+                        verdict: c.verdict,
+                    })
+                } else if let Some(nl) = &self.pydf {
+                    let table = DfTable::new(nl.as_ref(), bx)?;
+                    let lc = balance::limit_cycles(&table, &self.lp.linear)?;
+                    let verdict = balance::verdict(&lc.cycles, false);
+                    Ok(LoopCase {
+                        gain: self.lp.linear.k,
+                        linearly_stable: None,
+                        limit_cycles: lc,
+                        verdict,
+                    })
+                } else {
+                    self.lp.case(bx, every_branch)
+                }
+            })
+            .map_err(err)?;
+        to_py(py, &case)
+    }
+
+    /// The boundary branches along the gain up to `gain_max` (a `Boundaries`).
+    fn boundaries<'py>(&self, py: Python<'py>, gain_max: f64) -> PyResult<Bound<'py, PyAny>> {
+        if !(gain_max.is_finite() && gain_max > 0.0) {
+            return Err(bad(
+                &self.lp.gain.name,
+                format!("largest value {gain_max}: must be a finite number > 0"),
+            ));
+        }
+        let opts = ContinuationOptions {
+            a1_max: gain_max,
+            ..ContinuationOptions::default()
+        };
+        let (branches, linear_gains) = py
+            .allow_threads(|| -> Result<_, Error> {
+                if let Some(p) = &self.lester {
+                    // The CLI's `boundaries` path.
+                    let plant = p.vehicle.plant()?;
+                    let (xi, bl) = (p.xi, p.beta_limit_deg);
+                    let curves = balance::boundaries(
+                        |wn| EngineDf::new(xi, wn, bl),
+                        &plant,
+                        xi,
+                        &[p.a0],
+                        &[p.wn],
+                        SearchBox::default(),
+                        &opts,
+                        &|| {},
+                    )?;
+                    let c = curves.into_iter().next().ok_or(Error::Numerical {
+                        what: "boundaries",
+                        detail: "no curve".into(),
+                    })?;
+                    Ok((c.branches, c.linear_a1))
+                } else if let Some(nl) = &self.pydf {
+                    let table = DfTable::new(nl.as_ref(), self.lp.search_box())?;
+                    balance::boundary_branches(&table, &self.lp.linear, &[], &opts)
+                } else {
+                    self.lp.boundaries(&opts, false)
+                }
+            })
+            .map_err(err)?;
+        to_py(
+            py,
+            &Boundaries {
+                gain_name: self.lp.gain.name.clone(),
+                gain_max,
+                scale: self.scale(),
+                branches,
+                linear_gains,
+            },
+        )
+    }
+
+    /// The exact stable gains of the linearised loop (a `GainStability`).
+    fn linear_stability<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.no_python("linear stability")?;
+        let g = py.allow_threads(|| self.lp.stable_gains()).map_err(err)?;
+        to_py(py, &g)
+    }
+
+    /// One run of the paper's loop: (result JSON, t, states [y', theta, theta', beta, beta'],
+    /// extra [beta_c, on_stop]).
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (t_end, theta0_deg, theta_dot0_deg_s, beta0_deg, beta_dot0_deg_s, y_dot0, near_cycle, sample_dt))]
+    fn simulate_lester<'py>(
+        &self,
+        py: Python<'py>,
+        t_end: f64,
+        theta0_deg: f64,
+        theta_dot0_deg_s: f64,
+        beta0_deg: f64,
+        beta_dot0_deg_s: f64,
+        y_dot0: f64,
+        near_cycle: Option<(f64, f64)>,
+        sample_dt: Option<f64>,
+    ) -> PyResult<History<'py>> {
+        let p = self.lester_params()?;
+        let start = self.start(
+            theta0_deg,
+            theta_dot0_deg_s,
+            beta0_deg,
+            beta_dot0_deg_s,
+            y_dot0,
+            near_cycle,
+        )?;
+        let sim = py
+            .allow_threads(|| -> Result<_, Error> {
+                let mut cfg = p.config(t_end);
+                cfg.settings = SimSettings {
+                    sample_dt,
+                    ..SimSettings::default()
+                };
+                cfg.initial = start.initial(&cfg)?;
+                simulate::simulate(&cfg)
+            })
+            .map_err(err)?;
+        let t: Vec<f64> = sim.history.iter().map(|s| s.t).collect();
+        let states: Vec<Vec<f64>> = sim.history.iter().map(|s| s.state.to_vec()).collect();
+        let extra: Vec<Vec<f64>> = sim
+            .history
+            .iter()
+            .map(|s| vec![s.beta_c, if s.on_stop { 1.0 } else { 0.0 }])
+            .collect();
+        Ok((
+            to_py(py, &sim.result)?,
+            t.into_pyarray(py),
+            rows_2d(states, 5)?.into_pyarray(py),
+            rows_2d(extra, 2)?.into_pyarray(py),
+        ))
+    }
+
+    /// One run of a general loop: (result JSON, t, states, extra [e, u]).
+    #[pyo3(signature = (t_end, x0, sample_dt))]
+    fn simulate_general<'py>(
+        &self,
+        py: Python<'py>,
+        t_end: f64,
+        x0: Option<Vec<f64>>,
+        sample_dt: Option<f64>,
+    ) -> PyResult<History<'py>> {
+        self.no_python("the time domain")?;
+        let tl = self.lp.time_loop().map_err(err)?;
+        let init = general_initial(&tl, x0)?;
+        let settings = dfstab::time::sim::TimeSimSettings {
+            sample_dt,
+            ..Default::default()
+        };
+        let run = py
+            .allow_threads(|| dfstab::time::sim::simulate(&tl, &init, t_end, &settings))
+            .map_err(err)?;
+        let width = tl.state_len();
+        let t: Vec<f64> = run.history.iter().map(|s| s.t).collect();
+        let states: Vec<Vec<f64>> = run.history.iter().map(|s| s.state.clone()).collect();
+        let extra: Vec<Vec<f64>> = run.history.iter().map(|s| vec![s.e, s.u]).collect();
+        Ok((
+            to_py(py, &run.result)?,
+            t.into_pyarray(py),
+            rows_2d(states, width)?.into_pyarray(py),
+            rows_2d(extra, 2)?.into_pyarray(py),
+        ))
+    }
+
+    /// The exact periodic orbit near a run of the paper's loop (the CLI's `orbit`).
+    #[pyo3(signature = (t_end, theta0_deg, near_cycle, tol, rtol))]
+    fn orbit_lester<'py>(
+        &self,
+        py: Python<'py>,
+        t_end: f64,
+        theta0_deg: f64,
+        near_cycle: Option<(f64, f64)>,
+        tol: f64,
+        rtol: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let p = self.lester_params()?;
+        let start = self.start(theta0_deg, 0.0, 0.0, 0.0, 0.0, near_cycle)?;
+        dfstab::error::require_positive("tol", tol).map_err(err)?;
+        dfstab::error::require_positive("rtol", rtol).map_err(err)?;
+        let o = py
+            .allow_threads(|| -> Result<_, Error> {
+                let mut cfg = p.config(t_end);
+                cfg.initial = start.initial(&cfg)?;
+                let run = simulate::simulate(&cfg)?;
+                let settings = dfstab::orbit::OrbitSettings {
+                    tol,
+                    rtol,
+                    ..Default::default()
+                };
+                dfstab::orbit::orbit_from_run(&cfg, &run, &settings)
+            })
+            .map_err(err)?;
+        to_py(py, &o)
+    }
+
+    /// The exact periodic orbit near a run of a general loop (the CLI's `orbit --loop`).
+    #[pyo3(signature = (t_end, x0))]
+    fn orbit_general<'py>(
+        &self,
+        py: Python<'py>,
+        t_end: f64,
+        x0: Option<Vec<f64>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.no_python("the time domain")?;
+        let tl = self.lp.time_loop().map_err(err)?;
+        let init = general_initial(&tl, x0)?;
+        let o = py
+            .allow_threads(|| -> Result<_, Error> {
+                let settings = dfstab::time::sim::TimeSimSettings::default();
+                let run = dfstab::time::sim::simulate(&tl, &init, t_end, &settings)?;
+                dfstab::time::orbit::orbit_from_run(
+                    &tl,
+                    &run,
+                    &dfstab::orbit::OrbitSettings::default(),
+                )
+            })
+            .map_err(err)?;
+        to_py(py, &o)
+    }
+
+    /// Every limit cycle harmonic balance predicts at the gains `gains`, checked in the time
+    /// domain with its exact orbit: the paper's loop by the CLI's `verify --a1` path (rows
+    /// `VerifyRow`), any other loop by [`verify::verify_loop`] (the CLI's `verify --loop`, rows
+    /// `LoopVerifyRow`).
+    fn verify<'py>(
+        &self,
+        py: Python<'py>,
+        gains: Vec<f64>,
+        t_end: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.no_python("the time domain")?;
+        positive_array(&self.lp.gain.name, &gains)?;
+        dfstab::error::require_positive("t_end", t_end).map_err(err)?;
+        if let Some(p) = &self.lester {
+            let rows = py
+                .allow_threads(|| {
+                    let mut base = p.config(t_end);
+                    base.a1 = 0.0;
+                    verify::verify_balance(&base, &gains, &verify::VerifySettings::default())
+                })
+                .map_err(err)?;
+            return to_py(py, &rows);
+        }
+        let settings = verify::LoopVerifySettings {
+            t_end,
+            threshold_t_end: t_end,
+            ..Default::default()
+        };
+        let rows = py
+            .allow_threads(|| verify::verify_loop(&self.lp, &gains, &settings))
+            .map_err(err)?;
+        to_py(py, &rows)
+    }
+
+    /// Writes the loop's report into the folder `out` (the CLI's `report --loop`), in-process;
+    /// `gain_max` replaces the largest gain of its sweeps. Returns the path of `index.html`.
+    #[pyo3(signature = (out, gain_max=None))]
+    fn report(
+        &self,
+        py: Python<'_>,
+        out: std::path::PathBuf,
+        gain_max: Option<f64>,
+    ) -> PyResult<String> {
+        self.no_python("the report")?;
+        let mut params = dfstab::loop_report::LoopReportParameters::for_loop(&self.lp);
+        if let Some(g) = gain_max {
+            dfstab::error::require_positive("gain_max", g).map_err(err)?;
+            params.gain_max = g;
+        }
+        let l = self.lp.clone();
+        let done = write_in_process(py, move |stop| {
+            dfstab_report::write::loop_report(&out, &l, &params, &(), Some(stop))
+        })?;
+        Ok(done.index.display().to_string())
+    }
+}
+
+impl Core {
+    fn no_python(&self, what: &str) -> PyResult<()> {
+        if self.pydf.is_some() {
+            return Err(PyValueError::new_err(format!(
+                "invalid parameter `nonlinearity`: {what} needs a dfstab element (a Python \
+                 describing function serves harmonic balance only)"
+            )));
+        }
+        Ok(())
+    }
+
+    /// The amplitude scale: `beta_l` in rad for engine loops, 1 otherwise.
+    fn scale(&self) -> f64 {
+        match self.lp.element {
+            Element::Engine { beta_limit_deg, .. } if self.pydf.is_none() => {
+                beta_limit_deg.to_radians()
+            }
+            _ => 1.0,
+        }
+    }
+
+    fn lester_params(&self) -> PyResult<Lester> {
+        self.lester.clone().ok_or_else(|| {
+            PyValueError::new_err("this analysis needs the paper's loop (Loop.lester)")
+        })
+    }
+
+    fn start(
+        &self,
+        theta0_deg: f64,
+        theta_dot0_deg_s: f64,
+        beta0_deg: f64,
+        beta_dot0_deg_s: f64,
+        y_dot0: f64,
+        near_cycle: Option<(f64, f64)>,
+    ) -> PyResult<Start> {
+        if let Some((s, w)) = near_cycle {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(bad("near_cycle", format!("sigma = {s}: must be > 0")));
+            }
+            if !(w.is_finite() && w > 0.0) {
+                return Err(bad("near_cycle", format!("w = {w}: must be > 0")));
+            }
+        }
+        Ok(Start {
+            initial: InitialState {
+                y_dot: finite("y_dot0", y_dot0)?,
+                theta_deg: finite("theta0_deg", theta0_deg)?,
+                theta_dot_deg_s: finite("theta_dot0_deg_s", theta_dot0_deg_s)?,
+                beta_deg: finite("beta0_deg", beta0_deg)?,
+                beta_dot_deg_s: finite("beta_dot0_deg_s", beta_dot0_deg_s)?,
+            },
+            near_cycle,
+        })
+    }
+}
