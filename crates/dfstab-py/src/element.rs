@@ -1,9 +1,10 @@
 //! The nonlinear elements ([`Element`]) and their describing functions, a Python object's
 //! describing function as a [`Nonlinearity`], and the engine's coexisting branches at one point.
 
-use dfstab::balance::{self, EngineDf, Nonlinearity};
-use dfstab::branch::{BranchKind, BranchLabel};
+use dfstab::describing::EngineDf;
+use dfstab::labels::{BranchKind, BranchLabel, DfPoint};
 use dfstab::nonlinearity::Element;
+use dfstab::nonlinearity::Nonlinearity;
 use dfstab::Error;
 use numpy::{Complex64, IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
@@ -152,10 +153,10 @@ pub(crate) struct PyDf {
 }
 
 impl Nonlinearity for PyDf {
-    fn branches(&self, sigma: f64, _w: f64) -> Result<Vec<balance::DfPoint>, Error> {
+    fn branches(&self, sigma: f64, _w: f64) -> Result<Vec<DfPoint>, Error> {
         let key = sigma.to_bits();
         if let Some(n) = self.cache.lock().ok().and_then(|c| c.get(&key).copied()) {
-            return Ok(vec![balance::DfPoint {
+            return Ok(vec![DfPoint {
                 n,
                 branch: BranchLabel::of(BranchKind::Python),
                 attracting: true,
@@ -175,7 +176,7 @@ impl Nonlinearity for PyDf {
         if !(n.re.is_finite() && n.im.is_finite()) {
             return Ok(Vec::new());
         }
-        Ok(vec![balance::DfPoint {
+        Ok(vec![DfPoint {
             n,
             branch: BranchLabel::of(BranchKind::Python),
             attracting: true,

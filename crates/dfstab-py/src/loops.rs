@@ -1,9 +1,11 @@
 //! The loop (`Core`): the paper's loop or any SISO loop, and every analysis of it, each
 //! returning the library's result as records ([`crate::bridge`]).
 
-use dfstab::balance::{self, ContinuationOptions, DfTable, EngineDf, Nonlinearity, SearchBox};
+use dfstab::balance::{self, ContinuationOptions, DfTable, SearchBox};
+use dfstab::describing::EngineDf;
 use dfstab::feedback::{Loop, LoopCase};
 use dfstab::nonlinearity::Element;
+use dfstab::nonlinearity::Nonlinearity;
 use dfstab::simulate::{self, InitialState, SimConfig, SimSettings};
 use dfstab::tf::Tf;
 use dfstab::vehicle::Vehicle;
