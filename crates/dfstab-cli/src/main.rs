@@ -10,8 +10,10 @@ mod limits;
 mod output;
 mod plots;
 mod progress;
+mod render;
 mod report;
 mod report_html;
+mod resolve;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 

@@ -24,11 +24,12 @@ fn limit_cycles_json_worked_example() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let cases = v["cases"].as_array().unwrap();
+    let l = &v["loops"][0];
+    assert_eq!(l["loop"]["element"]["beta_limit_deg"], 90.0);
+    let cases = l["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
     let c35 = &cases[1];
-    assert_eq!(c35["a1"], 35.0);
-    assert_eq!(c35["beta_limit_deg"], 90.0);
+    assert_eq!(c35["gain"], 35.0);
     let lc = &c35["limit_cycles"][0];
     assert_eq!(lc["stability"], "stable");
     assert!((lc["sigma"].as_f64().unwrap() - 0.8918).abs() < 1e-3);
@@ -38,6 +39,9 @@ fn limit_cycles_json_worked_example() {
     for k in ["branch", "beta0_deg"] {
         assert!(lc.get(k).is_some(), "{k}");
     }
+    // The amplitude is in the element input's units: sigma beta_l, beta_l = 90 deg.
+    let amp = lc["amplitude"].as_f64().unwrap();
+    assert!((amp - lc["sigma"].as_f64().unwrap() * std::f64::consts::FRAC_PI_2).abs() < 1e-15);
     assert_eq!(c35["verdict"]["kind"], "stable_limit_cycle");
     let c12 = &cases[0];
     let un: Vec<_> = c12["limit_cycles"]
@@ -80,11 +84,11 @@ fn boundaries_json_and_csv() {
     // stderr is not a terminal here: no progress bar
     assert!(out.stderr.is_empty());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let c = &v["curves"][0];
-    assert_eq!(c["a0"], 10.0);
-    assert_eq!(c["wn"], 3.0);
-    assert_eq!(c["xi"], 0.4);
-    let lin: Vec<f64> = c["linear_a1"]
+    let c = &v["loops"][0];
+    assert_eq!(c["loop"]["a0"], 10.0);
+    assert_eq!(c["loop"]["element"]["wn"], 3.0);
+    assert_eq!(c["loop"]["element"]["xi"], 0.4);
+    let lin: Vec<f64> = c["linear_crossings"]
         .as_array()
         .unwrap()
         .iter()
@@ -93,17 +97,17 @@ fn boundaries_json_and_csv() {
     assert_eq!(lin.len(), 2);
     let branches = c["branches"].as_array().unwrap();
     assert!(!branches.is_empty());
-    let p = &branches[0][0];
-    for k in ["a1", "sigma", "w", "stability"] {
+    let p = &branches[0]["points"][0];
+    for k in ["gain", "amplitude", "sigma", "w", "stability"] {
         assert!(p.get(k).is_some(), "{k}");
     }
     // a branch ends on each linear crossing (sigma -> 0)
     for l in lin {
         assert!(branches.iter().any(|b| {
-            let b = b.as_array().unwrap();
+            let b = b["points"].as_array().unwrap();
             [&b[0], &b[b.len() - 1]].iter().any(|p| {
                 p["sigma"].as_f64().unwrap() < 1e-6
-                    && (p["a1"].as_f64().unwrap() - l).abs() < 1e-4 * l
+                    && (p["gain"].as_f64().unwrap() - l).abs() < 1e-4 * l
             })
         }));
     }
@@ -120,7 +124,10 @@ fn boundaries_json_and_csv() {
     ]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.starts_with("xi,a0,wn,branch,a1,sigma,w,stability"));
+    assert!(
+        text.starts_with("loop,branch,gain,amplitude,sigma,w,stability,df_branch\n"),
+        "{text}"
+    );
 }
 
 /// Regression: at xi = 0.4, wn = 3, a0 = 20, a1 = 42 the engine's linear response coexists with an
@@ -152,7 +159,10 @@ fn the_cycle_inside_the_jump_band_is_found_by_default() {
         let out = dfstab(&args);
         assert!(out.status.success(), "{out:?}");
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        v["cases"][0]["limit_cycles"].as_array().unwrap().clone()
+        v["loops"][0]["cases"][0]["limit_cycles"]
+            .as_array()
+            .unwrap()
+            .clone()
     };
     for every in [false, true] {
         let cycles = cycles_at("42", every);

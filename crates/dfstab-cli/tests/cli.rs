@@ -12,16 +12,26 @@ fn linear_json_has_the_documented_shape() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let cases = v["cases"].as_array().unwrap();
-    assert_eq!(cases.len(), 20);
-    let c = &cases[0];
-    assert_eq!(c["xi"], 0.7);
-    assert_eq!(c["wn"], 2.0);
-    assert_eq!(c["a0"], 10.0);
+    let loops = v["loops"].as_array().unwrap();
+    assert_eq!(loops.len(), 20);
+    let c = &loops[0];
+    assert_eq!(c["loop"]["element"]["xi"], 0.7);
+    assert_eq!(c["loop"]["element"]["wn"], 2.0);
+    assert_eq!(c["loop"]["a0"], 10.0);
+    // mu = a0/a1 (figure 8's axis): 1.197 at the lower end of a1 (library doctest of stable_set).
     let mu = c["stable_mu"][0].as_array().unwrap();
     assert!((mu[1].as_f64().unwrap() - 1.197).abs() < 1e-3);
-    assert_eq!(v["max_a0"].as_array().unwrap().len(), 4);
-    assert!(v["vehicle"]["control_moment"].as_f64().is_some());
+    let a1 = c["stable"][0][0].as_f64().unwrap();
+    assert!((mu[1].as_f64().unwrap() - 10.0 / a1).abs() < 1e-12);
+    // The largest stable a0 is a property of (xi, wn): the same for every a0 of one pair.
+    let top: Vec<f64> = loops
+        .iter()
+        .map(|l| l["max_a0"].as_f64().unwrap())
+        .collect();
+    assert!(top[..5].iter().all(|t| *t == top[0]) && top[5] != top[0]);
+    assert!(c["loop"]["plant"]["vehicle"]["control_moment"]
+        .as_f64()
+        .is_some());
 }
 
 #[test]
@@ -29,13 +39,19 @@ fn linear_default_prints_the_figure_8_table() {
     let out = dfstab(&["linear"]);
     assert!(out.status.success());
     let s = String::from_utf8(out.stdout).unwrap();
-    assert!(s.contains("figure 8") && s.contains("max a0"), "{s}");
-    assert_eq!(
-        s.lines()
-            .filter(|l| l.trim_start().starts_with("0.7"))
-            .count(),
-        20 + 4
-    );
+    let head = s.lines().next().unwrap();
+    for col in [
+        "loop", "xi", "wn", "a0", "row", "gain_lo", "mu_hi", "max_a0",
+    ] {
+        assert!(head.split_whitespace().any(|c| c == col), "{head}");
+    }
+    // 2 xi x 4 wn x 5 a0 loops, each with at least one row.
+    let loops: std::collections::BTreeSet<&str> = s
+        .lines()
+        .skip(2)
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert_eq!(loops.len(), 40);
 }
 
 #[test]
@@ -58,7 +74,7 @@ fn gain_phase_csv_rows() {
     assert!(out.status.success(), "{out:?}");
     let s = String::from_utf8(out.stdout).unwrap();
     let mut lines = s.lines();
-    assert_eq!(lines.next().unwrap(), "a1,w,mag,mag_db,phase_deg");
+    assert_eq!(lines.next().unwrap(), "loop,gain,w,mag,mag_db,phase_deg");
     assert_eq!(lines.count(), 100);
 }
 
@@ -81,8 +97,18 @@ fn root_locus_json() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["a1"].as_array().unwrap().len(), 11);
-    assert_eq!(v["branches"].as_array().unwrap().len(), 5);
+    let branches = v["loops"][0]["branches"].as_array().unwrap();
+    assert_eq!(branches.len(), 5);
+    for b in branches {
+        let gains: Vec<f64> = b
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["gain"].as_f64().unwrap())
+            .collect();
+        assert_eq!(gains.len(), 11);
+        assert_eq!((gains[0], gains[10]), (0.0, 50.0));
+    }
 }
 
 #[test]
@@ -240,12 +266,11 @@ fn boundaries_exact_adds_the_exact_branches() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let ex = v["exact"].as_array().unwrap();
-    assert_eq!(ex.len(), 1);
-    let branches = ex[0]["branches"].as_array().unwrap();
+    let ex = &v["loops"][0]["exact"];
+    let branches = ex["branches"].as_array().unwrap();
     let at35: Vec<_> = branches
         .iter()
-        .filter(|b| b["seed"]["a1"] == 35.0)
+        .filter(|b| b["seed"]["gain"] == 35.0)
         .collect();
     assert_eq!(at35.len(), 2);
     for b in &at35 {

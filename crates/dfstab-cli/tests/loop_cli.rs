@@ -31,7 +31,7 @@ fn templates_parse_and_show() {
             &String::from_utf8_lossy(&out.stdout),
         );
         let v = json(&["loop", "--show", &f, "--format", "json"]);
-        assert!(v["den"].as_array().unwrap().len() >= 4, "{v}");
+        assert!(v["loops"][0]["den"].as_array().unwrap().len() >= 4, "{v}");
     }
 }
 
@@ -41,12 +41,17 @@ fn saturation_loop_through_every_command() {
     let f = write(dir.path(), "sat.toml", SAT);
     // linear: k/(s(s+1)(s+2)) closed through the unit slope is stable for k < 6.
     let v = json(&["linear", "--loop", &f, "--format", "json"]);
+    let v = &v["loops"][0];
     let hi = v["stable"][0][1].as_f64().unwrap();
     assert_eq!(v["stable"][0][0].as_f64(), Some(0.0), "{v}");
     assert!((hi - 6.0).abs() < 1e-9, "{v}");
     // limit-cycles: w = sqrt 2, N_sat(A) = 6/12.
     let v = json(&["limit-cycles", "--loop", &f, "--format", "json"]);
-    let c = &v["cases"][0]["limit_cycles"][0];
+    let c = &v["loops"][0]["cases"][0]["limit_cycles"][0];
+    assert!(
+        c.get("sigma").is_none(),
+        "no sigma on a saturation loop: {c}"
+    );
     assert!((c["w"].as_f64().unwrap() - 2f64.sqrt()).abs() < 1e-9, "{c}");
     assert_eq!(c["stability"], "stable");
     let a = c["amplitude"].as_f64().unwrap();
@@ -67,7 +72,9 @@ fn saturation_loop_through_every_command() {
         "--format",
         "json",
     ]);
-    let m = v["curves"][0]["points"][0]["mag"].as_f64().unwrap();
+    let m = v["loops"][0]["curves"][0]["points"][0]["mag"]
+        .as_f64()
+        .unwrap();
     assert!((m - 12.0 / 10f64.sqrt()).abs() < 1e-12, "{m}");
     // simulate and orbit: the exact orbit is near the harmonic-balance cycle and stable.
     let v = json(&["orbit", "--loop", &f, "--t-end", "200", "--format", "json"]);
@@ -95,6 +102,7 @@ fn saturation_loop_through_every_command() {
         "--format",
         "json",
     ]);
+    let v = &v["loops"][0];
     assert_eq!(
         v["linear_crossings"][0]
             .as_f64()
@@ -137,7 +145,7 @@ fn df_and_root_locus_on_a_loop_file() {
         "json",
     ]);
     let want = 2.0 / std::f64::consts::PI * ((0.5f64).asin() + 0.5 * 0.75f64.sqrt());
-    for p in v["points"].as_array().unwrap() {
+    for p in v["loops"][0]["points"].as_array().unwrap() {
         assert!((p["n_mag"].as_f64().unwrap() - want).abs() < 1e-14, "{p}");
     }
     assert_bad(&["df", "--loop", &f, "--w", "1"], "--amplitude");
@@ -158,12 +166,14 @@ fn df_and_root_locus_on_a_loop_file() {
         "--format",
         "json",
     ]);
-    let last: Vec<f64> = v["branches"]
+    let last: Vec<f64> = v["loops"][0]["branches"]
         .as_array()
         .unwrap()
         .iter()
         .map(|b| {
-            b[1][0].as_f64().unwrap().abs() + (b[1][1].as_f64().unwrap().abs() - 2f64.sqrt()).abs()
+            assert_eq!(b[1]["gain"], 6.0);
+            b[1]["re"].as_f64().unwrap().abs()
+                + (b[1]["im"].as_f64().unwrap().abs() - 2f64.sqrt()).abs()
         })
         .collect();
     assert!(last.iter().filter(|d| **d < 1e-9).count() == 2, "{v}");
@@ -190,7 +200,7 @@ fn vehicle_loop_overrides_and_paper_agreement() {
         "--format",
         "json",
     ]);
-    let c = &v["cases"][0]["limit_cycles"][0];
+    let c = &v["loops"][0]["cases"][0]["limit_cycles"][0];
     assert!((c["sigma"].as_f64().unwrap() - 1.0713).abs() < 1e-4, "{c}");
     assert!((c["w"].as_f64().unwrap() - 2.1566).abs() < 1e-4, "{c}");
     let old = json(&[
@@ -203,7 +213,7 @@ fn vehicle_loop_overrides_and_paper_agreement() {
         "json",
     ]);
     assert_eq!(
-        old["cases"][0]["limit_cycles"][0]["sigma"], c["sigma"],
+        old["loops"][0]["cases"][0]["limit_cycles"][0]["sigma"], c["sigma"],
         "the loop file and the paper's path agree exactly"
     );
 }

@@ -92,6 +92,7 @@ fn check_report(dir: &Path, name: &str, text: &str, scale: f64) -> BTreeMap<Stri
     assert_eq!(all.len(), 3 * FIGURES.len() + 2, "{name}: {:?}", all.keys());
     // Linear stability: `linear --loop`.
     let lin = json(&["linear", "--loop", f, "--format", "json"]);
+    let lin = &lin["loops"][0];
     assert_eq!(r["linear"]["stable"], lin["stable"], "{name}");
     let (a, b) = (
         r["linear"]["crossings"].as_array().unwrap(),
@@ -105,6 +106,7 @@ fn check_report(dir: &Path, name: &str, text: &str, scale: f64) -> BTreeMap<Stri
     }
     // Harmonic balance at the loop's gain: `limit-cycles --loop`.
     let lc = json(&["limit-cycles", "--loop", f, "--format", "json"]);
+    let lc = &lc["loops"][0];
     let (a, b) = (
         r["case"]["limit_cycles"]["cycles"].as_array().unwrap(),
         lc["cases"][0]["limit_cycles"].as_array().unwrap(),
@@ -120,7 +122,18 @@ fn check_report(dir: &Path, name: &str, text: &str, scale: f64) -> BTreeMap<Stri
         close(f64_of(&x["w"]), f64_of(&y["w"]), "w");
         assert_eq!(x["stability"], y["stability"]);
     }
-    assert_eq!(r["case"]["verdict"], lc["cases"][0]["verdict"], "{name}");
+    // The command gives the verdict's amplitude in the element's units (the library's `sigma`
+    // times the scale).
+    let (rv, cv) = (&r["case"]["verdict"], &lc["cases"][0]["verdict"]);
+    assert_eq!(rv["kind"], cv["kind"], "{name}");
+    if !rv["sigma"].is_null() {
+        close(
+            f64_of(&rv["sigma"]) * scale,
+            f64_of(&cv["amplitude"]),
+            "verdict amplitude",
+        );
+    }
+    assert_eq!(rv["w"], cv["w"], "{name}");
     // The time-domain checks: `verify --loop`.
     let ver = json(&["verify", "--loop", f, "--format", "json"]);
     let (a, b) = (

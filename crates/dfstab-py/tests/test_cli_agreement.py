@@ -20,10 +20,11 @@ WORKED = ["--a0", "20", "--wn", "2", "--xi", "0.4"]
 
 @pytest.mark.parametrize("a1,bl", CASES)
 def test_limit_cycles_match_cli(cli: Callable[..., Any], a1: float, bl: float) -> None:
-    want = cli("limit-cycles", *WORKED, "--a1", str(a1), "--beta-limit", str(bl))["cases"][0]
+    want = cli("limit-cycles", *WORKED, "--a1", str(a1), "--beta-limit", str(bl))["loops"][0]["cases"][0]
     got = dfstab.Loop.lester(a0=20, a1=a1, wn=2, xi=0.4, beta_limit_deg=bl).limit_cycles()
     assert got.linearly_stable == want["linearly_stable"]
-    assert not close(got.verdict, want["verdict"])
+    # The CLI's verdict adds the amplitude (sigma beta_l) beside the library's keys.
+    assert not close(got.verdict, {k: want["verdict"][k] for k in got.verdict})
     assert len(got) == len(want["limit_cycles"])
     for c, w in zip(got, want["limit_cycles"]):
         assert not close(
@@ -34,14 +35,14 @@ def test_limit_cycles_match_cli(cli: Callable[..., Any], a1: float, bl: float) -
 
 @pytest.mark.parametrize("bl", [90.0, 45.0])
 def test_boundaries_match_cli(cli: Callable[..., Any], bl: float) -> None:
-    want = cli("boundaries", "--xi", "0.4", "--a0", "20", "--wn", "2", "--a1-max", "80", "--beta-limit", str(bl))["curves"][0]
+    want = cli("boundaries", "--xi", "0.4", "--a0", "20", "--wn", "2", "--a1-max", "80", "--beta-limit", str(bl))["loops"][0]
     got = dfstab.Loop.lester(a0=20, a1=35, wn=2, xi=0.4, beta_limit_deg=bl).boundaries(a1=np.arange(1, 81))
     assert got.gain_max == 80.0
-    assert not close(list(got.linear_gains), want["linear_a1"])
+    assert not close(list(got.linear_gains), want["linear_crossings"])
     assert len(got.branches) == len(want["branches"]) >= 1
     for b, wb in zip(got.branches, want["branches"]):
-        mine = [{"a1": a, "sigma": s, "w": w, "stability": st} for a, s, w, st in zip(b.gain, b.sigma, b.w, b.stability)]
-        assert not close(mine, wb)
+        mine = [{"gain": a, "sigma": s, "w": w, "stability": st} for a, s, w, st in zip(b.gain, b.sigma, b.w, b.stability)]
+        assert not close(mine, [{k: p[k] for k in ("gain", "sigma", "w", "stability")} for p in wb["points"]])
 
 
 @pytest.mark.parametrize("a1,bl", CASES)
@@ -97,11 +98,11 @@ def test_verify_matches_cli(cli: Callable[..., Any]) -> None:
 
 
 def test_linear_stability_matches_cli(cli: Callable[..., Any]) -> None:
-    want = cli("linear", "--xi", "0.4", "--wn", "4", "--a0", "10")["cases"][0]
+    want = cli("linear", "--xi", "0.4", "--wn", "4", "--a0", "10")["loops"][0]
     got = dfstab.Loop.lester(a0=10, a1=5, wn=4, xi=0.4).linear_stability()
     assert got.gain_name == "a1" and len(got.stable) >= 1
-    assert not close([list(iv) for iv in got.stable], want["stable_a1"])
-    assert not close([{"a1": c.gain, "w": c.w} for c in got.crossings], want["crossings"])
+    assert not close([list(iv) for iv in got.stable], want["stable"])
+    assert not close([{"gain": c.gain, "w": c.w} for c in got.crossings], want["crossings"])
     lo, hi = got.stable[0]
     assert got.is_stable(lo + 0.5 * ((hi or lo + 2.0) - lo)) and not got.is_stable(lo * 0.5)
 
@@ -111,7 +112,7 @@ def test_loop_file_matches_cli(cli: Callable[..., Any], tmp_path: Path) -> None:
     f.write_text(
         '[linear]\nnum = [10.0]\nden = [1.0, 3.0, 2.0, 0.0]\ngain = 1.0\n\n[nonlinearity]\nkind = "saturation"\nlimit = 1.0\n'
     )
-    want = cli("limit-cycles", "--loop", str(f))["cases"][0]
+    want = cli("limit-cycles", "--loop", str(f))["loops"][0]["cases"][0]
     got = dfstab.Loop.from_toml(f).limit_cycles()
     assert len(got) == len(want["limit_cycles"]) == 1
     assert not close(

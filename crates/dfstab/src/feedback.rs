@@ -108,7 +108,7 @@ impl Loop {
         wn: f64,
         beta_limit_deg: f64,
     ) -> Result<Self> {
-        require_finite("a0", a0)?;
+        crate::plant::check_gains(a0, a1)?;
         let plant = vehicle.plant()?;
         let mut l = Loop::new(
             LinearPart::paper(&plant, a0, a1),

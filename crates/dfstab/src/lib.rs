@@ -94,6 +94,7 @@ pub mod feedback;
 #[doc = include_str!("hazards.md")]
 pub mod hazards {}
 pub mod hybrid;
+pub mod limits;
 pub mod linear;
 pub mod loop_report;
 pub mod loopfile;

@@ -382,24 +382,26 @@ fn polish_real_root(f: &Poly, mut x: f64) -> f64 {
 pub fn stable_set(plant: &Tf, p: &LoopParams) -> StableSet {
     let (p0, p1) = char_poly_parts(plant, p);
     let (intervals, cr) = stable_gain_intervals_scaled(&p0, &p1, p.wn.max(1.0));
-    let stable_mu = intervals
-        .iter()
-        .rev()
-        .map(|iv| Interval {
-            lo: iv.hi.map_or(0.0, |h| p.a0 / h),
-            hi: if iv.lo > 0.0 {
-                Some(p.a0 / iv.lo)
-            } else {
-                None
-            },
-        })
-        .collect();
+    let stable_mu = mu_intervals(p.a0, &intervals);
     StableSet {
         params: *p,
         stable_a1: intervals,
         stable_mu,
         crossings: cr,
     }
+}
+
+/// The stable rate gains `a1` as `mu = a0/a1` (1/s): each interval `(lo, hi)` becomes
+/// `(a0/hi, a0/lo)`, ascending in `mu` (`hi = None` where `a1 -> 0`, `lo = 0` where `a1` is
+/// unbounded).
+pub fn mu_intervals(a0: f64, a1: &[Interval]) -> Vec<Interval> {
+    a1.iter()
+        .rev()
+        .map(|iv| Interval {
+            lo: iv.hi.map_or(0.0, |h| a0 / h),
+            hi: if iv.lo > 0.0 { Some(a0 / iv.lo) } else { None },
+        })
+        .collect()
 }
 
 /// A point of the linear stability boundary in the `(a0, a1)` plane, parametrised by the frequency
@@ -560,6 +562,13 @@ pub struct Margins {
 pub fn margins(plant: &Tf, p: &LoopParams, a1: f64, w_min: f64, w_max: f64) -> Result<Margins> {
     require_positive("a1", a1)?;
     let l = linear_open_loop(plant, p, a1);
+    margins_of(&l, is_hurwitz(&char_poly(plant, p, a1)), w_min, w_max)
+}
+
+/// [`margins`] of any linear open loop `l` (for a loop, its linearisation times `L`), searched over
+/// `[w_min, w_max]`; `closed_loop_stable` is the verdict of the closed loop's characteristic
+/// polynomial, which the margins alone cannot give.
+pub fn margins_of(l: &Tf, closed_loop_stable: bool, w_min: f64, w_max: f64) -> Result<Margins> {
     let f = l.factored();
     let ws = log_grid(w_min, w_max, 4000)?;
     let lmag = |w: f64| f.eval_jw(w).norm().ln();
@@ -592,7 +601,7 @@ pub fn margins(plant: &Tf, p: &LoopParams, a1: f64, w_min: f64, w_max: f64) -> R
     Ok(Margins {
         phase_margins: pm,
         gain_margins: gm,
-        closed_loop_stable: is_hurwitz(&char_poly(plant, p, a1)),
+        closed_loop_stable,
     })
 }
 

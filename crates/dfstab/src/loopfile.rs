@@ -780,6 +780,19 @@ impl LoopSpec {
         Ok(self)
     }
 
+    /// Checks one value `k` of the loop's gain path before a loop is built at it: the rate gain
+    /// `a1` of a vehicle loop must be > 0, the gain of a general loop finite.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] naming the gain (`a1`, or the file's `gain_name`).
+    pub fn check_gain(&self, k: f64) -> Result<f64> {
+        match self {
+            LoopSpec::Vehicle { .. } => crate::error::require_positive("a1", k),
+            LoopSpec::General { gain_name, .. } => crate::error::require_finite(gain_name, k),
+        }
+    }
+
     /// Builds the loop. A vehicle without modes, slosh or filters is exactly the paper's loop
     /// ([`Loop::lester`]).
     pub fn build(&self) -> Result<Loop> {
@@ -798,12 +811,12 @@ impl LoopSpec {
                 wn,
                 beta_limit_deg,
             } => {
-                if plant.bending.is_empty() && plant.slosh.is_empty() && plant.filters.is_empty() {
+                if plant.is_rigid() {
                     let mut l = Loop::lester(&plant.vehicle, *a0, *a1, *xi, *wn, *beta_limit_deg)?;
                     l.plant = Some(plant.clone());
                     return Ok(l);
                 }
-                crate::error::require_finite("a0", *a0)?;
+                crate::plant::check_gains(*a0, *a1)?;
                 let lin: AffineTf = plant.linear_part(*a0)?;
                 let mut l = Loop::new(
                     LinearPart::affine(&lin, *a1),

@@ -128,7 +128,16 @@ impl Element {
                 ..
             } => {
                 require_open("xi", xi, 0.0, 1.0)?;
-                require_positive("wn", wn)?;
+                if !(wn > 0.0 && wn <= crate::limits::MAX_ENGINE_WN) {
+                    return Err(crate::error::Error::invalid(
+                        "wn",
+                        wn,
+                        format!(
+                            "must be in (0, {}] rad/s (the engine's describing function, see dfstab::limits)",
+                            crate::limits::MAX_ENGINE_WN
+                        ),
+                    ));
+                }
                 require_open_closed("beta_limit_deg", beta_limit_deg, 0.0, 90.0)?;
                 Ok(())
             }

@@ -395,6 +395,19 @@ struct RigidTf {
     den: Poly,
 }
 
+/// Checks the autopilot gains of a vehicle loop, the same at every entry point (flags, loop files,
+/// studies, Python): `a0` in `(0, 1e12]` ([`crate::linear::MAX_A0`], beyond which the closed-loop
+/// polynomial loses every digit) and the rate gain `a1 > 0`, both finite.
+///
+/// # Errors
+///
+/// [`Error::InvalidParameter`] naming `a0` or `a1`.
+pub fn check_gains(a0: f64, a1: f64) -> Result<()> {
+    crate::error::require_open_closed("a0", a0, 0.0, crate::linear::MAX_A0)?;
+    crate::error::require_positive("a1", a1)?;
+    Ok(())
+}
+
 impl VehicleLoop {
     /// The rigid vehicle alone: no modes, no filters.
     pub fn rigid(vehicle: Vehicle) -> Self {
@@ -405,6 +418,12 @@ impl VehicleLoop {
             filters: Vec::new(),
             mass: None,
         }
+    }
+
+    /// Whether this is the rigid vehicle alone (no bending or slosh modes, no filters): the
+    /// paper's loop, [`crate::feedback::Loop::lester`].
+    pub fn is_rigid(&self) -> bool {
+        self.bending.is_empty() && self.slosh.is_empty() && self.filters.is_empty()
     }
 
     /// Reads a loop from TOML (the keys of [`VehicleLoop`]) and validates it. Unknown keys,

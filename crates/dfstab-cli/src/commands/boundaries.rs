@@ -1,39 +1,30 @@
-//! `dfstab boundaries`: the nonlinear stability boundaries of figures 12-13, traced by
-//! pseudo-arclength continuation of the limit cycles in (sigma, w, a1).
+//! `dfstab boundaries`: the nonlinear stability boundaries of each loop (figures 12-13 for the
+//! paper's loop), traced by pseudo-arclength continuation of the limit cycles along the gain.
 
-use anyhow::Result;
-use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox, Stability};
-use dfstab::describing::DEFAULT_BETA_LIMIT_DEG;
+use anyhow::{bail, Result};
+use dfstab::balance::{BoundaryCurves, BranchEnd, ContinuationOptions, Nonlinearity};
+use rayon::prelude::*;
+use serde_json::Value;
 
-use crate::common::{self, Format, NumList, VehicleArg};
+use crate::common::Format;
+use crate::render::{self, Cell, LoopOutput};
+use crate::resolve::{self, Defaults, Gains, LoopInputs, Work};
 use crate::{limits, progress};
 
-/// Nonlinear stability boundaries (figures 12-13): limit-cycle amplitude ratio sigma against a1.
+/// Nonlinear stability boundaries (figures 12-13): limit-cycle amplitude against the gain.
 ///
-/// For each (a0, wn), every branch of limit cycles with a1 in (0, a1-max], each point with its
-/// frequency and stability. Branches end at the search box (sigma <= 5, 0.05 <= w <= 20 rad/s), at
-/// sigma -> 0 on the linear boundary (`linear_a1`), at a jump of the describing function, or close.
+/// For each loop, every branch of limit cycles with the gain in (0, a1-max], each point with its
+/// frequency and stability. Branches end at the search box (for the paper's loop sigma <= 5,
+/// 0.05 <= w <= 20 rad/s), at amplitude -> 0 on the linear boundary (`linear_crossings`), at a
+/// jump of the describing function, or close. Defaults of the paper's flags: --xi 0.4
+/// --a0 10,20,30,40,50 --wn 2,3,4,5 --beta-limit 90.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Engine damping ratio xi, in (0, 1).
-    #[arg(long, default_value_t = 0.4)]
-    xi: f64,
-    /// Attitude gain(s) a0.
-    #[arg(long, default_value = "10,20,30,40,50")]
-    a0: NumList,
-    /// Engine natural frequency(ies) wn, rad/s.
-    #[arg(long, default_value = "2,3,4,5")]
-    wn: NumList,
-    /// Largest rate gain a1, s.
+    #[command(flatten)]
+    inputs: LoopInputs,
+    /// Largest gain (a1 in s for vehicle loops).
     #[arg(long = "a1-max", default_value_t = 80.0)]
     a1_max: f64,
-    /// Stop angle beta_l, degrees in (0, 90].
-    #[arg(long = "beta-limit", value_name = "DEG", default_value_t = DEFAULT_BETA_LIMIT_DEG)]
-    beta_limit: f64,
-    #[command(flatten)]
-    vehicle: VehicleArg,
-    #[command(flatten)]
-    looparg: crate::general::LoopFileArg,
     /// Add the exact branches beside the describing-function ones (the paper's loop only): exact
     /// periodic orbits of the nonlinear loop seeded on every describing-function branch (at
     /// a1 = 35 where it passes, else mid-branch) and continued in a1, with their stability from
@@ -46,189 +37,189 @@ pub struct Args {
     format: Format,
 }
 
-#[derive(serde::Serialize)]
-struct PointOut {
-    a1: f64,
-    sigma: f64,
-    w: f64,
-    stability: Stability,
+const DEFAULTS: Defaults = Defaults {
+    a0: &[10.0, 20.0, 30.0, 40.0, 50.0],
+    xi: &[0.4],
+    wn: &[2.0, 3.0, 4.0, 5.0],
+    beta_limit_deg: &[90.0],
+    a1: &[resolve::PAPER_A1],
+};
+
+/// The row fields of `boundaries` (docs/output.md).
+fn header(engine: bool, exact: bool) -> Vec<&'static str> {
+    let mut h = vec!["branch", "gain", "amplitude"];
+    if engine {
+        h.push("sigma");
+    }
+    h.extend(["w", "stability", "df_branch"]);
+    if exact {
+        h.push("source");
+    }
+    h
 }
 
-#[derive(serde::Serialize)]
-struct CurveOut {
-    xi: f64,
-    a0: f64,
-    wn: f64,
-    branches: Vec<Vec<PointOut>>,
-    linear_a1: Vec<f64>,
+/// A branch end with its gain named `gain` (the library's `a1`).
+pub fn end_json(e: &BranchEnd) -> Value {
+    match *e {
+        BranchEnd::Linear { a1 } => serde_json::json!({"kind": "linear", "gain": a1}),
+        other => serde_json::to_value(other).unwrap_or(Value::Null),
+    }
 }
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
-    if let Some(spec) = args
-        .looparg
-        .spec(|| crate::general::sweep_overrides(&args.a0, args.xi, &args.wn, args.beta_limit))?
-    {
-        if args.exact {
-            anyhow::bail!("--exact works on the paper's loop only, not with --loop");
-        }
-        return crate::general::boundaries(&spec, args.a1_max, args.format);
-    }
-    let plant = args.vehicle.load()?.plant()?;
-    limits::check_engine_wn("wn", &args.wn.0)?;
-    let count = limits::product(&[args.a0.0.len(), args.wn.0.len()]);
-    limits::check(
-        &format!(
-            "boundaries a0 x wn = {} x {}",
-            args.a0.0.len(),
-            args.wn.0.len()
-        ),
-        count,
-        limits::CURVES,
+    let loops = args.inputs.resolve(
+        Gains::Swept,
+        &DEFAULTS,
+        &Work::new("boundaries", limits::CURVES, 100_000),
     )?;
+    if args.exact && !resolve::is_paper_loop(&loops.items[0].lp) {
+        bail!(
+            "--exact works on the paper's loop only (the rigid vehicle with the engine, no modes \
+             or filters), not on this loop"
+        );
+    }
     let opts = ContinuationOptions {
         a1_max: args.a1_max,
         ..ContinuationOptions::default()
     };
-    let bar = progress::bar(count as u64, "(a0, wn) pairs", false);
-    let tick = || bar.inc(1);
-    let xi = args.xi;
-    let bl = args.beta_limit;
-    let curves = boundaries(
-        |wn| EngineDf::new(xi, wn, bl),
-        &plant,
-        xi,
-        &args.a0.0,
-        &args.wn.0,
-        SearchBox::default(),
-        &opts,
-        &tick,
-    )?;
+    let engine = loops.engine();
+    let bar = progress::bar(loops.items.len() as u64, "loops", false);
+    let traced = loops
+        .items
+        .par_iter()
+        .map(|item| {
+            let l = &item.lp;
+            let (branches, crossings) = l.boundaries(&opts, false)?;
+            let scale = l.describing(false)?.beta_limit_rad();
+            bar.inc(1);
+            Ok((branches, crossings, scale))
+        })
+        .collect::<dfstab::Result<Vec<_>>>()?;
     bar.finish_and_clear();
     let exact = if args.exact {
         let settings = dfstab::paper::exact::ExactSettings {
             a1_max: args.a1_max,
             ..Default::default()
         };
-        Some(dfstab::paper::exact::exact_curves(
-            &args.vehicle.load()?,
-            &curves,
-            bl,
-            &settings,
-        )?)
+        let mut all = Vec::new();
+        for (item, (branches, crossings, _)) in loops.items.iter().zip(&traced) {
+            let l = &item.lp;
+            let (
+                dfstab::nonlinearity::Element::Engine {
+                    xi,
+                    wn,
+                    beta_limit_deg,
+                    ..
+                },
+                Some(a0),
+                Some(plant),
+            ) = (l.element, l.a0, &l.plant)
+            else {
+                bail!("--exact works on the paper's loop only");
+            };
+            let curve = BoundaryCurves {
+                xi,
+                a0,
+                wn,
+                branches: branches.clone(),
+                linear_a1: crossings.clone(),
+            };
+            let mut found = dfstab::paper::exact::exact_curves(
+                &plant.vehicle,
+                &[curve],
+                beta_limit_deg,
+                &settings,
+            )?;
+            all.push(found.pop());
+        }
+        Some(all)
     } else {
         None
     };
-    let out: Vec<CurveOut> = curves
-        .iter()
-        .map(|c| CurveOut {
-            xi: c.xi,
-            a0: c.a0,
-            wn: c.wn,
-            branches: c
-                .branches
-                .iter()
-                .map(|b| {
-                    b.points
-                        .iter()
-                        .map(|p| PointOut {
-                            a1: p.a1,
-                            sigma: p.sigma,
-                            w: p.w,
-                            stability: p.stability,
-                        })
-                        .collect()
-                })
-                .collect(),
-            linear_a1: c.linear_a1.clone(),
-        })
-        .collect();
-    match args.format {
-        Format::Json => {
-            let mut v = serde_json::json!({ "curves": out });
-            if let Some(ex) = &exact {
-                v["exact"] = ex.iter().map(exact_json).collect();
-            }
-            common::print(&common::to_json(&v)?)
-        }
-        Format::Csv | Format::Table => {
-            let mut header = vec!["xi", "a0", "wn", "branch", "a1", "sigma", "w", "stability"];
-            if exact.is_some() {
-                header.push("source");
-            }
-            let csv = args.format == Format::Csv;
-            let f = |x: f64| {
-                if csv {
-                    common::num(x)
-                } else {
-                    common::sig(x, 5)
-                }
-            };
-            let mut rows = Vec::new();
-            for c in &out {
-                for (k, b) in c.branches.iter().enumerate() {
-                    for p in b {
-                        rows.push(vec![
-                            f(c.xi),
-                            f(c.a0),
-                            f(c.wn),
-                            k.to_string(),
-                            f(p.a1),
-                            f(p.sigma),
-                            f(p.w),
-                            format!("{:?}", p.stability).to_lowercase(),
-                        ]);
-                        if let (Some(_), Some(r)) = (&exact, rows.last_mut()) {
-                            r.push("df".into());
+    let mut outs = Vec::new();
+    for (i, (branches, crossings, scale)) in traced.iter().enumerate() {
+        let mut out = LoopOutput::default();
+        out.key("linear_crossings", crossings)?;
+        let json: Vec<Value> = branches
+            .iter()
+            .map(|b| {
+                serde_json::json!({
+                    "start": end_json(&b.start), "end": end_json(&b.end),
+                    "points": b.points.iter().map(|p| {
+                        let mut j = serde_json::json!({
+                            "gain": p.a1, "amplitude": p.sigma * scale, "w": p.w,
+                            "stability": p.stability, "branch": p.branch,
+                        });
+                        if engine {
+                            j["sigma"] = p.sigma.into();
                         }
-                    }
+                        j
+                    }).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        out.key("branches", json)?;
+        for (k, b) in branches.iter().enumerate() {
+            for p in &b.points {
+                let mut row = vec![Cell::Int(k), Cell::Num(p.a1), Cell::Num(p.sigma * scale)];
+                if engine {
+                    row.push(Cell::Num(p.sigma));
                 }
-            }
-            for c in exact.iter().flatten() {
-                for (k, b) in c.branches.iter().enumerate() {
-                    for p in &b.branch.points {
-                        rows.push(vec![
-                            f(c.xi),
-                            f(c.a0),
-                            f(c.wn),
-                            k.to_string(),
-                            f(p.gain),
-                            p.sigma.map_or(String::new(), f),
-                            f(p.orbit.w),
-                            common::enum_name(p.orbit.stability),
-                            "exact".into(),
-                        ]);
-                    }
+                row.extend([
+                    Cell::Num(p.w),
+                    Cell::name(p.stability),
+                    Cell::text(p.branch.to_string()),
+                ]);
+                if args.exact {
+                    row.push(Cell::text("df"));
                 }
-            }
-            if csv {
-                common::print(&common::to_csv(&header, &rows)?)
-            } else {
-                common::print(&common::to_table(&header, &rows))
+                out.rows.push(row);
             }
         }
+        if let Some(ex) = exact.as_ref().and_then(|e| e[i].as_ref()) {
+            out.key("exact", exact_json(ex, *scale))?;
+            for (k, b) in ex.branches.iter().enumerate() {
+                for p in &b.branch.points {
+                    out.rows.push(vec![
+                        Cell::Int(k),
+                        Cell::Num(p.gain),
+                        Cell::Opt(p.sigma.map(|s| s * scale)),
+                        Cell::Opt(p.sigma),
+                        Cell::Num(p.orbit.w),
+                        Cell::name(p.orbit.stability),
+                        Cell::Empty,
+                        Cell::text("exact"),
+                    ]);
+                }
+            }
+        }
+        outs.push(out);
     }
+    render::print(args.format, &loops, &header(engine, args.exact), outs)
 }
 
-/// The JSON of one exact curve: branches (points with `a1`, `sigma`, `w`, period, stability,
-/// spectral radius, events; the seed; the end; the describing function's error), bifurcations
-/// and failed seeds.
-fn exact_json(c: &dfstab::paper::exact::ExactCurve) -> serde_json::Value {
+/// The JSON of one loop's exact curve: branches (points with `gain`, `amplitude`, `sigma`, `w`,
+/// period, stability, spectral radius, events; the seed; the end; the describing function's
+/// error), bifurcations and failed seeds.
+fn exact_json(c: &dfstab::paper::exact::ExactCurve, scale: f64) -> Value {
     serde_json::json!({
-        "xi": c.xi, "a0": c.a0, "wn": c.wn, "beta_limit_deg": c.beta_limit_deg,
         "branches": c.branches.iter().map(|b| serde_json::json!({
-            "seed": b.seed,
+            "seed": {"df_branch": b.seed.df_branch, "gain": b.seed.a1,
+                     "df_amplitude": b.seed.df_sigma * scale, "df_sigma": b.seed.df_sigma,
+                     "df_w": b.seed.df_w},
             "end": b.branch.end,
             "detail": b.branch.detail,
             "points": b.branch.points.iter().map(|p| serde_json::json!({
-                "a1": p.gain, "sigma": p.sigma, "w": p.orbit.w, "period": p.orbit.period,
+                "gain": p.gain, "amplitude": p.sigma.map(|s| s * scale), "sigma": p.sigma,
+                "w": p.orbit.w, "period": p.orbit.period,
                 "stability": p.orbit.stability, "spectral_radius": p.orbit.spectral_radius,
                 "events": p.orbit.events,
             })).collect::<Vec<_>>(),
             "df_error": b.df_error,
         })).collect::<Vec<_>>(),
         "bifurcations": c.bifurcations.iter().map(|b| serde_json::json!({
-            "kind": b.kind, "a1": b.point.gain, "sigma": b.point.sigma, "w": b.point.orbit.w,
+            "kind": b.kind, "gain": b.point.gain, "sigma": b.point.sigma, "w": b.point.orbit.w,
             "branch": b.branch, "gain_bracket": b.gain_bracket,
         })).collect::<Vec<_>>(),
         "failed_seeds": c.failed_seeds,

@@ -8,30 +8,37 @@ use super::static_df::{self, NonlinearityKind, StaticArgs};
 use crate::common::{self, Format, NumList};
 use crate::{limits, progress};
 
-/// Describing function N of engine-with-stops plus sin(beta) (eqs. 9, 16, 17; figure 5).
+/// Describing function N of engine-with-stops plus sin(beta) (eqs. 9, 16, 17; figure 5), of a
+/// static nonlinearity, or of a loop's element.
 ///
-/// One row per (xi, omega-ratio, sigma) point, or per coexisting steady state with --all-branches.
-/// Frequency and amplitude ratios are nondimensional; angles are in degrees. |N| is per radian of
-/// command amplitude; n_phase_deg is psi_1 (negative = lag); inv_mag = 1/|N| and
-/// inv_phase_deg = 180 - psi_1 are the coordinates of figure 5.
+/// Three forms. `--omega-ratio` and `--sigma`: the engine on the nondimensional grid of figure 5,
+/// one row per (xi, omega-ratio, sigma) point, or per coexisting steady state with --all-branches;
+/// |N| is per radian of command amplitude, n_phase_deg is psi_1 (negative = lag); inv_mag = 1/|N|
+/// and inv_phase_deg = 180 - psi_1 are the coordinates of figure 5. `--nonlinearity KIND` with
+/// `--amplitude`: a static element's closed form. `--w` (frequencies, rad/s) with `--loop FILE` or
+/// the paper's flags (--xi, --wn, --beta-limit; defaults 0.4, 2, 90): the element of each loop at
+/// every (amplitude, w), every branch, in the loops layout of the other loop commands
+/// (`--sigma` or `--amplitude` in radians for the engine, `--amplitude` for the other elements).
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Engine damping ratio xi, in (0, 1); a list `a,b,c` or `start:stop:step`.
-    #[arg(long, value_name = "LIST", default_value = "0.4")]
-    pub xi: NumList,
+    /// Engine damping ratio xi, in (0, 1); a list `a,b,c` or `start:stop:step` (default 0.4).
+    #[arg(long, value_name = "LIST")]
+    pub xi: Option<NumList>,
     /// Frequency ratio Omega = w/wn (nondimensional, > 0); a list `a,b,c` or `start:stop:step`.
     #[arg(
         long = "omega-ratio",
         value_name = "LIST",
-        required_unless_present_any = ["nonlinearity", "loop_file"]
+        required_unless_present_any = ["nonlinearity", "loop_file", "w"],
+        conflicts_with = "w"
     )]
     pub omega_ratio: Option<NumList>,
     /// Amplitude ratio sigma = beta0/beta_l (nondimensional, > 0); a list.
-    #[arg(long, value_name = "LIST", required_unless_present_any = ["nonlinearity", "loop_file"])]
+    #[arg(long, value_name = "LIST", required_unless_present_any = ["nonlinearity", "loop_file", "w"])]
     pub sigma: Option<NumList>,
-    /// Stop angle beta_l in degrees, in (0, 90]. N depends on it, not only on sigma.
-    #[arg(long = "beta-limit", value_name = "DEG", default_value_t = DEFAULT_BETA_LIMIT_DEG)]
-    pub beta_limit: f64,
+    /// Stop angle(s) beta_l in degrees, in (0, 90] (default 90). N depends on it, not only on
+    /// sigma.
+    #[arg(long = "beta-limit", value_name = "DEG")]
+    pub beta_limit: Option<NumList>,
     /// Report every coexisting periodic steady state (attracting or not), not only the default
     /// attracting one (the paper's branch where it attracts). Slower: about 1 ms a point.
     #[arg(long)]
@@ -46,10 +53,10 @@ pub struct Args {
     /// Instead of the engine: the closed-form describing function of a static nonlinearity
     /// (rows nonlinearity, amplitude, n_re, n_im, n_mag, n_phase_deg, inv_mag, inv_phase_deg).
     #[arg(long, value_enum, value_name = "KIND", requires = "amplitude",
-          conflicts_with_all = ["omega_ratio", "sigma", "all_branches"],
+          conflicts_with_all = ["omega_ratio", "sigma", "all_branches", "w"],
           help_heading = "Static nonlinearities")]
     pub nonlinearity: Option<NonlinearityKind>,
-    /// Input amplitudes A of x = A sin(wt) for --nonlinearity: a list, each > 0.
+    /// Input amplitudes A of x = A sin(wt) for --nonlinearity, --loop or --w: a list, each > 0.
     #[arg(
         long,
         value_name = "LIST",
@@ -82,18 +89,21 @@ pub struct Args {
     )]
     pub level: f64,
     /// The element of a loop file (`dfstab loop --template`): its describing function at every
-    /// (--amplitude, --w) pair (for the engine --sigma is the amplitude ratio and --amplitude is
-    /// not used), with every branch.
+    /// (--amplitude or --sigma, --w) pair, with every branch.
     #[arg(long = "loop", value_name = "FILE", conflicts_with_all = ["nonlinearity", "omega_ratio"],
-          help_heading = "Loop files")]
+          help_heading = "Loops")]
     pub loop_file: Option<std::path::PathBuf>,
-    /// With --loop: frequencies w, rad/s (the engine's and the rate limiter's N depend on them).
+    /// Engine natural frequency(ies) wn, rad/s, of the paper's loop (with --w; default 2), or
+    /// overriding a vehicle loop file's.
     #[arg(
         long,
         value_name = "LIST",
-        requires = "loop_file",
-        help_heading = "Loop files"
+        conflicts_with = "omega_ratio",
+        help_heading = "Loops"
     )]
+    pub wn: Option<NumList>,
+    /// Frequencies w, rad/s, of the element of a loop (--loop FILE, or the paper's engine).
+    #[arg(long, value_name = "LIST", help_heading = "Loops")]
     pub w: Option<NumList>,
 }
 
@@ -142,11 +152,16 @@ fn grid(
     sigmas: &[f64],
     method: Method,
 ) -> Result<Vec<DescribingFunction>> {
-    let xis = &args.xi.0;
-    let count = limits::product(&[xis.len(), omegas.len(), sigmas.len()]);
+    let xis = args.xi.as_ref().map_or(&[0.4][..], |l| &l.0[..]);
+    let bls = args
+        .beta_limit
+        .as_ref()
+        .map_or(&[DEFAULT_BETA_LIMIT_DEG][..], |l| &l.0[..]);
+    let count = limits::product(&[xis.len(), bls.len(), omegas.len(), sigmas.len()]);
     let what = format!(
-        "df grid xi x omega-ratio x sigma = {} x {} x {}",
+        "df grid xi x beta-limit x omega-ratio x sigma = {} x {} x {} x {}",
         xis.len(),
+        bls.len(),
         omegas.len(),
         sigmas.len()
     );
@@ -166,16 +181,18 @@ fn grid(
     let bar = progress::bar(count as u64, "points", false);
     let mut pts = Vec::new();
     for &xi in xis {
-        for block in omegas.chunks(per_block) {
-            pts.extend(describing::grid_with(
-                &[xi],
-                block,
-                sigmas,
-                args.beta_limit,
-                args.all_branches,
-                method,
-            )?);
-            bar.inc((block.len() * sigmas.len()) as u64);
+        for &bl in bls {
+            for block in omegas.chunks(per_block) {
+                pts.extend(describing::grid_with(
+                    &[xi],
+                    block,
+                    sigmas,
+                    bl,
+                    args.all_branches,
+                    method,
+                )?);
+                bar.inc((block.len() * sigmas.len()) as u64);
+            }
         }
     }
     bar.finish_and_clear();
@@ -184,16 +201,16 @@ fn grid(
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
-    if let Some(path) = &args.loop_file {
-        return crate::general::element_df(
-            path,
-            args.amplitude.as_ref().or(args.sigma.as_ref()),
-            args.w.as_ref(),
-            args.format,
+    if args.loop_file.is_some() || args.w.is_some() {
+        return super::element_df::run(args);
+    }
+    if args.wn.is_some() {
+        anyhow::bail!(
+            "--wn needs --w (frequencies in rad/s): the figure-5 grid uses --omega-ratio"
         );
     }
     if args.amplitude.is_some() && args.nonlinearity.is_none() {
-        anyhow::bail!("--amplitude needs --nonlinearity KIND (or --loop FILE)");
+        anyhow::bail!("--amplitude needs --nonlinearity KIND (or --loop FILE, or --w)");
     }
     if let Some(kind) = args.nonlinearity {
         let statics = StaticArgs {

@@ -1,25 +1,27 @@
-//! `dfstab gain-phase`: `|G(jw)|` and phase (paper figure 9), and margins of the linear loop.
+//! `dfstab gain-phase`: `|L(jw)|` and phase of each loop's linear part at each gain (paper figure
+//! 9, `G = (a0 + a1 s) A/C`, for the paper's loop), and the margins of the loop closed through the
+//! element's small-signal linearisation.
 
-use dfstab::linear::{gain_phase, log_grid, margins, open_loop_g, LoopParams};
+use anyhow::Result;
+use dfstab::linear::{gain_phase, is_hurwitz, log_grid, margins_of, Margins};
+use rayon::prelude::*;
 
-use crate::common::{self, Format, NumList, VehicleArg};
+use crate::common::{Format, NumList};
 use crate::limits;
+use crate::render::{self, Cell, LoopOutput};
+use crate::resolve::{Defaults, Gains, LoopInputs, Work};
 
-/// Arguments of `dfstab gain-phase`.
+/// Gain-phase data of L(jw) (figure 9) and the margins of the linear loop Nlin(s) L(s) (the
+/// engine's E(s) G(s) for the paper's loop; none for relays, which have no small-signal gain).
+/// Defaults of the paper's flags: --a0 20 --a1 12,35 --xi 0.4 --wn 2 --beta-limit 90.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Attitude gain a0 (dimensionless).
-    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
-    a0: f64,
-    /// Rate gain(s) a1, s. Lists: `a,b,c` or `start:stop:step`.
-    #[arg(long, default_value = "12,35", allow_hyphen_values = true)]
-    a1: NumList,
-    /// Engine natural frequency wn, rad/s (for the margins of the linear loop E G).
-    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
-    wn: f64,
-    /// Engine damping ratio xi (for the margins).
-    #[arg(long, default_value_t = 0.4, allow_hyphen_values = true)]
-    xi: f64,
+    #[command(flatten)]
+    inputs: LoopInputs,
+    /// Rate gain(s) a1, s (the gains analysed; vehicle loops). Lists: `a,b,c` or
+    /// `start:stop:step`.
+    #[arg(long, value_name = "LIST")]
+    a1: Option<NumList>,
     /// Lowest frequency, rad/s.
     #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
     w_min: f64,
@@ -29,115 +31,111 @@ pub struct Args {
     /// Number of log-spaced frequencies.
     #[arg(long, default_value_t = 400)]
     points: usize,
-    #[command(flatten)]
-    vehicle: VehicleArg,
-    #[command(flatten)]
-    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
 }
 
-/// Runs the command.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(spec) = args
-        .looparg
-        .spec(|| Ok(crate::general::linear_overrides(args.a0, args.xi, args.wn)))?
-    {
-        let ws = dfstab::linear::log_grid(args.w_min, args.w_max, args.points)?;
-        return crate::general::gain_phase(&spec, &args.looparg, Some(&args.a1), &ws, args.format);
-    }
-    let vehicle = args.vehicle.load()?;
-    let plant = vehicle.plant()?;
-    let p = LoopParams::new(args.xi, args.wn, args.a0)?;
-    let count = limits::product(&[args.points, args.a1.0.len()]);
-    let what = format!(
-        "gain-phase grid points x a1 = {} x {}",
-        args.points,
-        args.a1.0.len()
-    );
-    limits::check(&what, count, limits::POINTS)?;
-    limits::check_memory(&what, count, 500)?;
-    let ws = log_grid(args.w_min, args.w_max, args.points)?;
-    let mut curves = Vec::new();
-    for &a1 in &args.a1.0 {
-        dfstab::error::require_positive("a1", a1)?;
-        let g = open_loop_g(&plant, args.a0, a1);
-        let pts = gain_phase(&g, &ws);
-        let m = margins(&plant, &p, a1, args.w_min, args.w_max)?;
-        curves.push((a1, pts, m));
-    }
-    match args.format {
-        Format::Json => {
-            let doc = serde_json::json!({
-                "vehicle": vehicle.name, "a0": args.a0, "wn": args.wn, "xi": args.xi,
-                "curves": curves.iter().map(|(a1, pts, m)| serde_json::json!({
-                    "a1": a1, "points": pts, "margins": m})).collect::<Vec<_>>(),
-            });
-            common::print(&common::to_json(&doc)?)
+const DEFAULTS: Defaults = Defaults::worked(&[12.0, 35.0]);
+
+const HEADER: [&str; 5] = ["gain", "w", "mag", "mag_db", "phase_deg"];
+
+/// The margins as JSON (docs/output.md).
+fn margins_json(m: &Margins) -> serde_json::Value {
+    serde_json::json!({
+        "phase_margins": m.phase_margins.iter().map(|(w, pm)| serde_json::json!({"w": w, "margin_deg": pm})).collect::<Vec<_>>(),
+        "gain_margins": m.gain_margins.iter().map(|(w, gm)| serde_json::json!({"w": w, "margin_db": gm})).collect::<Vec<_>>(),
+        "closed_loop_stable": m.closed_loop_stable,
+    })
+}
+
+/// One line of the table's footer.
+fn margins_note(name: &str, k: f64, m: &Margins) -> String {
+    let list = |v: Vec<String>| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
         }
-        Format::Csv | Format::Table => {
-            let rows: Vec<Vec<String>> = curves
+    };
+    format!(
+        "{name} = {k}: closed loop {}; phase margins: {}; gain margins: {}",
+        if m.closed_loop_stable {
+            "stable"
+        } else {
+            "unstable"
+        },
+        list(
+            m.phase_margins
                 .iter()
-                .flat_map(|(a1, pts, _)| {
-                    pts.iter().map(move |q| {
-                        vec![
-                            common::num(*a1),
-                            common::num(q.w),
-                            common::num(q.mag),
-                            common::num(q.mag_db),
-                            common::num(q.phase_deg),
-                        ]
-                    })
-                })
-                .collect();
-            let header = ["a1", "w", "mag", "mag_db", "phase_deg"];
-            if args.format == Format::Csv {
-                return common::print(&common::to_csv(&header, &rows)?);
+                .map(|(w, pm)| format!("{pm:.2} deg at {w:.4} rad/s"))
+                .collect()
+        ),
+        list(
+            m.gain_margins
+                .iter()
+                .map(|(w, gm)| format!("{gm:.2} dB at {w:.4} rad/s"))
+                .collect()
+        ),
+    )
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> Result<()> {
+    let points = args.points as u128;
+    let loops = args.inputs.resolve(
+        Gains::Listed {
+            a1: args.a1.as_ref(),
+        },
+        &DEFAULTS,
+        &Work::new("gain-phase", limits::POINTS, 500).each(points),
+    )?;
+    let ws = log_grid(args.w_min, args.w_max, args.points)?;
+    let jobs: Vec<(usize, f64)> = (0..loops.items.len())
+        .flat_map(|i| loops.gains.iter().map(move |&k| (i, k)))
+        .collect();
+    let curves = jobs
+        .par_iter()
+        .map(|&(i, k)| {
+            let l = loops.items[i].lp.with_gain(k);
+            let tf = l.linear.transfer_function();
+            let pts = gain_phase(&tf, &ws);
+            let m = match l.linearisation() {
+                Ok(lin) => {
+                    let (p0, p1) = l.char_poly_parts()?;
+                    let stable = is_hurwitz(&(&p0 + &p1.scale(k)));
+                    Some(margins_of(&lin.mul(&tf), stable, args.w_min, args.w_max)?)
+                }
+                Err(_) => None,
+            };
+            Ok((k, pts, m))
+        })
+        .collect::<dfstab::Result<Vec<_>>>()?;
+    let per = loops.gains.len().max(1);
+    let mut outs = Vec::new();
+    for (item, cs) in loops.items.iter().zip(curves.chunks(per)) {
+        let mut out = LoopOutput::default();
+        let name = &item.lp.gain.name;
+        let mut json = Vec::new();
+        for (k, pts, m) in cs {
+            let mut j = serde_json::json!({"gain": k, "points": pts});
+            if let Some(m) = m {
+                j["margins"] = margins_json(m);
+                out.notes.push(margins_note(name, *k, m));
             }
-            let mut s = format!(
-                "G(jw) = (a0 + a1 s) A(s)/C(s) (eq. 24), a0 = {}; w in rad/s, phase in degrees\n\n",
-                args.a0
-            );
-            s.push_str(&common::to_table(
-                &["a1 [s]", "w [rad/s]", "|G|", "|G| [dB]", "phase [deg]"],
-                &rows,
-            ));
-            s.push_str(&format!(
-                "\nMargins of the linear loop E(s) G(s) (xi = {}, wn = {} rad/s):\n",
-                args.xi, args.wn
-            ));
-            for (a1, _, m) in &curves {
-                let pm: Vec<String> = m
-                    .phase_margins
-                    .iter()
-                    .map(|(w, pm)| format!("{pm:.2} deg at {w:.4} rad/s"))
-                    .collect();
-                let gm: Vec<String> = m
-                    .gain_margins
-                    .iter()
-                    .map(|(w, gm)| format!("{gm:.2} dB at {w:.4} rad/s"))
-                    .collect();
-                s.push_str(&format!(
-                    "  a1 = {a1}: closed loop {}; phase margins: {}; gain margins: {}\n",
-                    if m.closed_loop_stable {
-                        "stable"
-                    } else {
-                        "unstable"
-                    },
-                    if pm.is_empty() {
-                        "none".into()
-                    } else {
-                        pm.join(", ")
-                    },
-                    if gm.is_empty() {
-                        "none".into()
-                    } else {
-                        gm.join(", ")
-                    },
-                ));
+            json.push(j);
+            for p in pts {
+                out.rows.push(vec![
+                    Cell::Num(*k),
+                    Cell::Num(p.w),
+                    Cell::Num(p.mag),
+                    Cell::Num(p.mag_db),
+                    Cell::Num(p.phase_deg),
+                ]);
             }
-            common::print(&s)
         }
+        out.key("curves", json)?;
+        outs.push(out);
     }
+    render::print(args.format, &loops, &HEADER, outs)
 }

@@ -1,37 +1,33 @@
-//! `dfstab limit-cycles`: every limit cycle of the loop with the engine with stops (eqs. (27)-(28),
-//! figure 10), its stability and the figure-11 verdict, for each rate gain.
+//! `dfstab limit-cycles`: every limit cycle of `1 + N L = 0` of each loop at each gain (eqs.
+//! (27)-(28), figure 10 for the paper's loop), its stability and the figure-11 verdict.
 
 use anyhow::Result;
-use dfstab::balance::{case, DfTable, EngineDf, SearchBox, Stability, Verdict};
-use dfstab::describing::DEFAULT_BETA_LIMIT_DEG;
+use dfstab::balance::{DfTable, Nonlinearity, Verdict};
+use dfstab::feedback::ElementDf;
 use rayon::prelude::*;
+use serde_json::Value;
 
-use crate::common::{self, Format, NumList, VehicleArg};
+use crate::common::{Format, NumList};
+use crate::render::{self, Cell, LoopOutput};
+use crate::resolve::{Defaults, Gains, LoopInputs, Work};
 use crate::{limits, progress};
 
-/// Limit cycles of 1 + N G = 0 (eqs. 27-28): amplitude ratio sigma, frequency, stability, verdict.
+/// Limit cycles of 1 + N L = 0 (eqs. 27-28): amplitude, frequency, stability, verdict.
 ///
-/// Searches sigma in [0.01, 5] and w in [0.05, 20] rad/s on the default (attracting) branch of the
-/// engine's describing function, plus coexisting branches met at the roots. `stability` is the sign
-/// of the harmonic-balance Jacobian (stable: larger amplitudes decay); `harmonic_ratio` is the largest
-/// higher harmonic of gamma passed through G relative to the fundamental (filter hypothesis).
+/// The paper's loop searches sigma in [0.01, 5] and w in [0.05, 20] rad/s on the default
+/// (attracting) branch of the engine's describing function, plus coexisting branches met at the
+/// roots; other loops search a box fitted to the element and L(s). `stability` is the sign of the
+/// harmonic-balance Jacobian (stable: larger amplitudes decay); `harmonic_ratio` is the largest
+/// higher harmonic of the element's output passed through L relative to the fundamental (filter
+/// hypothesis). Defaults of the paper's flags: --a0 20 --a1 12,35 --xi 0.4 --wn 2 --beta-limit 90.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Attitude gain a0 (dimensionless).
-    #[arg(long, default_value = "20")]
-    a0: NumList,
-    /// Rate gain(s) a1, s; a list `a,b,c` or `start:stop:step`.
-    #[arg(long, default_value = "12,35")]
-    a1: NumList,
-    /// Engine natural frequency wn, rad/s.
-    #[arg(long, default_value = "2")]
-    wn: NumList,
-    /// Engine damping ratio xi, in (0, 1).
-    #[arg(long, default_value_t = 0.4)]
-    xi: f64,
-    /// Stop angle beta_l, degrees in (0, 90].
-    #[arg(long = "beta-limit", value_name = "DEG", default_value_t = DEFAULT_BETA_LIMIT_DEG)]
-    beta_limit: f64,
+    #[command(flatten)]
+    inputs: LoopInputs,
+    /// Rate gain(s) a1, s (the gains analysed; vehicle loops); a list `a,b,c` or
+    /// `start:stop:step`.
+    #[arg(long, value_name = "LIST")]
+    a1: Option<NumList>,
     /// Search every coexisting describing-function branch (every periodic steady state of the
     /// engine, attracting or not: multi-impact, asymmetric, unstable ones too). Without it the
     /// default attracting branch is searched, plus the dwell and touching branches that coexist
@@ -39,201 +35,170 @@ pub struct Args {
     /// of N instead of a few microseconds).
     #[arg(long)]
     all_branches: bool,
-    #[command(flatten)]
-    vehicle: VehicleArg,
-    #[command(flatten)]
-    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
 }
 
-#[derive(serde::Serialize)]
-struct CycleOut {
-    sigma: f64,
-    w: f64,
-    beta0_deg: f64,
-    stability: Stability,
-    branch: dfstab::branch::BranchLabel,
-    residual: f64,
-    harmonic_ratio: Option<f64>,
+const DEFAULTS: Defaults = Defaults::worked(&[12.0, 35.0]);
+
+/// The row fields of `limit-cycles` (docs/output.md).
+fn header(engine: bool) -> Vec<&'static str> {
+    let mut h = vec!["gain", "linearly_stable", "verdict", "amplitude"];
+    if engine {
+        h.push("sigma");
+    }
+    h.push("w");
+    if engine {
+        h.push("beta0_deg");
+    }
+    h.extend(["stability", "branch", "residual", "harmonic_ratio"]);
+    h
 }
 
-#[derive(serde::Serialize)]
-struct CaseOut {
-    a0: f64,
-    a1: f64,
-    wn: f64,
-    xi: f64,
-    beta_limit_deg: f64,
-    linearly_stable: bool,
-    limit_cycles: Vec<CycleOut>,
-    verdict: Verdict,
-}
-
-fn verdict_text(v: &Verdict) -> String {
-    match v {
-        Verdict::Stable => "stable".into(),
-        Verdict::StableBelow { sigma } => {
-            format!("stable below sigma = {}", common::sig(*sigma, 4))
+/// The verdict with its amplitude in the element's units (and `sigma` for engine loops).
+pub fn verdict_json(v: &Verdict, scale: f64, engine: bool) -> Value {
+    let mut j = serde_json::json!({ "kind": verdict_kind(v) });
+    let (sigma, w) = match *v {
+        Verdict::StableBelow { sigma } => (Some(sigma), None),
+        Verdict::StableLimitCycle { sigma, w } => (Some(sigma), Some(w)),
+        Verdict::Stable | Verdict::Divergent => (None, None),
+    };
+    if let Some(s) = sigma {
+        j["amplitude"] = (s * scale).into();
+        if engine {
+            j["sigma"] = s.into();
         }
-        Verdict::StableLimitCycle { sigma, w } => format!(
-            "stable limit cycle sigma = {}, w = {}",
-            common::sig(*sigma, 4),
-            common::sig(*w, 4)
-        ),
-        Verdict::Divergent => "divergent".into(),
+    }
+    if let Some(w) = w {
+        j["w"] = w.into();
+    }
+    j
+}
+
+/// The verdict's name (its JSON `kind`).
+pub fn verdict_kind(v: &Verdict) -> &'static str {
+    match v {
+        Verdict::Stable => "stable",
+        Verdict::StableBelow { .. } => "stable_below",
+        Verdict::StableLimitCycle { .. } => "stable_limit_cycle",
+        Verdict::Divergent => "divergent",
     }
 }
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
-    if let Some(spec) = args
-        .looparg
-        .spec(|| crate::general::sweep_overrides(&args.a0, args.xi, &args.wn, args.beta_limit))?
-    {
-        return crate::general::limit_cycles(
-            &spec,
-            &args.looparg,
-            Some(&args.a1),
-            args.all_branches,
-            args.format,
-        );
+    let loops = args.inputs.resolve(
+        Gains::Listed {
+            a1: args.a1.as_ref(),
+        },
+        &DEFAULTS,
+        &Work::new("limit-cycles", limits::SLOW_POINTS, 1_000),
+    )?;
+    let engine = loops.engine();
+    // One describing-function table per distinct (element, search box): it does not depend on
+    // the gain or on a0.
+    let mut keys: Vec<(dfstab::nonlinearity::Element, dfstab::balance::SearchBox)> = Vec::new();
+    let mut which = Vec::with_capacity(loops.items.len());
+    for item in &loops.items {
+        let k = (item.lp.element, item.lp.search_box());
+        let i = keys.iter().position(|x| *x == k).unwrap_or_else(|| {
+            keys.push(k);
+            keys.len() - 1
+        });
+        which.push(i);
     }
-    let plant = args.vehicle.load()?.plant()?;
-    limits::check_engine_wn("wn", &args.wn.0)?;
-    let count = limits::product(&[args.a0.0.len(), args.a1.0.len(), args.wn.0.len()]);
-    let what = format!(
-        "limit-cycles cases a0 x a1 x wn = {} x {} x {}",
-        args.a0.0.len(),
-        args.a1.0.len(),
-        args.wn.0.len()
-    );
-    limits::check(&what, count, limits::SLOW_POINTS)?;
-    limits::check_memory(&what, count, 1_000)?;
-    let nls = args
-        .wn
-        .0
+    let dfs = keys
         .iter()
-        .map(|&wn| {
-            EngineDf::new(args.xi, wn, args.beta_limit).map(|nl| {
-                if args.all_branches {
-                    nl.with_every_branch()
-                } else {
-                    nl
-                }
-            })
-        })
+        .map(|(e, _)| ElementDf::new(*e, args.all_branches))
         .collect::<dfstab::Result<Vec<_>>>()?;
-    let tables = nls
-        .iter()
-        .map(|nl| DfTable::new(nl, SearchBox::default()))
+    let tables = dfs
+        .par_iter()
+        .zip(&keys)
+        .map(|(df, (_, bx))| DfTable::new(df, *bx))
         .collect::<dfstab::Result<Vec<_>>>()?;
-    let jobs: Vec<(usize, f64, f64)> = (0..nls.len())
-        .flat_map(|i| {
-            args.a0
-                .0
-                .iter()
-                .flat_map(move |&a0| args.a1.0.iter().map(move |&a1| (i, a0, a1)))
-        })
+    let jobs: Vec<(usize, f64)> = (0..loops.items.len())
+        .flat_map(|i| loops.gains.iter().map(move |&k| (i, k)))
         .collect();
     let bar = progress::bar(jobs.len() as u64, "cases", false);
     let cases = jobs
         .par_iter()
-        .map(|&(i, a0, a1)| {
+        .map(|&(i, k)| {
+            let c = loops.items[i].lp.with_gain(k).case_in(&tables[which[i]]);
             bar.inc(1);
-            let wn = nls[i].wn;
-            let c = case(&tables[i], &plant, args.xi, wn, a0, a1)?;
-            Ok(CaseOut {
-                a0,
-                a1,
-                wn,
-                xi: args.xi,
-                beta_limit_deg: args.beta_limit,
-                linearly_stable: c.linearly_stable,
-                limit_cycles: c
-                    .limit_cycles
-                    .cycles
-                    .into_iter()
-                    .map(|l| CycleOut {
-                        sigma: l.sigma,
-                        w: l.w,
-                        beta0_deg: l.beta0_deg,
-                        stability: l.stability,
-                        branch: l.branch,
-                        residual: l.residual,
-                        harmonic_ratio: l.harmonic_ratio,
-                    })
-                    .collect(),
-                verdict: c.verdict,
-            })
+            c
         })
         .collect::<dfstab::Result<Vec<_>>>()?;
     bar.finish_and_clear();
-    match args.format {
-        Format::Json => common::print(&common::to_json(&serde_json::json!({ "cases": cases }))?),
-        Format::Csv | Format::Table => {
-            let header = [
-                "a0",
-                "a1",
-                "wn",
-                "xi",
-                "beta_limit_deg",
-                "sigma",
-                "w",
-                "beta0_deg",
-                "stability",
-                "branch",
-                "residual",
-                "harmonic_ratio",
-                "verdict",
-            ];
-            let csv = args.format == Format::Csv;
-            let f = |x: f64| {
-                if csv {
-                    common::num(x)
-                } else {
-                    common::sig(x, 5)
+    let per_loop = loops.gains.len();
+    let outs = loops
+        .items
+        .iter()
+        .zip(cases.chunks(per_loop.max(1)))
+        .zip(&which)
+        .map(|((_, cs), &t)| loop_output(cs, dfs[t].beta_limit_rad(), engine))
+        .collect::<Result<Vec<_>>>()?;
+    render::print(args.format, &loops, &header(engine), outs)
+}
+
+fn loop_output(
+    cases: &[dfstab::feedback::LoopCase],
+    scale: f64,
+    engine: bool,
+) -> Result<LoopOutput> {
+    let mut out = LoopOutput::default();
+    let mut json = Vec::new();
+    for c in cases {
+        let cycles: Vec<Value> = c
+            .limit_cycles
+            .cycles
+            .iter()
+            .map(|l| {
+                let mut j = serde_json::json!({
+                    "amplitude": l.sigma * scale, "w": l.w, "stability": l.stability,
+                    "branch": l.branch, "residual": l.residual, "harmonic_ratio": l.harmonic_ratio,
+                });
+                if engine {
+                    j["sigma"] = l.sigma.into();
+                    j["beta0_deg"] = l.beta0_deg.into();
                 }
-            };
-            let mut rows = Vec::new();
-            for c in &cases {
-                let head = vec![f(c.a0), f(c.a1), f(c.wn), f(c.xi), f(c.beta_limit_deg)];
-                let v = verdict_text(&c.verdict);
-                if c.limit_cycles.is_empty() {
-                    let mut r = head.clone();
-                    r.extend([
-                        "".into(),
-                        "".into(),
-                        "".into(),
-                        "none".into(),
-                        "".into(),
-                        "".into(),
-                        "".into(),
-                        v.clone(),
-                    ]);
-                    rows.push(r);
-                }
-                for l in &c.limit_cycles {
-                    let mut r = head.clone();
-                    r.extend([
-                        f(l.sigma),
-                        f(l.w),
-                        f(l.beta0_deg),
-                        format!("{:?}", l.stability).to_lowercase(),
-                        l.branch.to_string(),
-                        format!("{:.1e}", l.residual),
-                        l.harmonic_ratio.map_or(String::new(), f),
-                        v.clone(),
-                    ]);
-                    rows.push(r);
-                }
+                j
+            })
+            .collect();
+        json.push(serde_json::json!({
+            "gain": c.gain, "linearly_stable": c.linearly_stable,
+            "verdict": verdict_json(&c.verdict, scale, engine), "limit_cycles": cycles,
+        }));
+        let lin = c
+            .linearly_stable
+            .map_or(Cell::text("undefined"), Cell::Bool);
+        let verdict = Cell::text(verdict_kind(&c.verdict));
+        let head = || vec![Cell::Num(c.gain), lin.clone(), verdict.clone()];
+        if c.limit_cycles.cycles.is_empty() {
+            let mut row = head();
+            let blanks = if engine { 8 } else { 6 };
+            row.extend(std::iter::repeat_n(Cell::Empty, blanks));
+            out.rows.push(row);
+        }
+        for l in &c.limit_cycles.cycles {
+            let mut row = head();
+            row.push(Cell::Num(l.sigma * scale));
+            if engine {
+                row.push(Cell::Num(l.sigma));
             }
-            if csv {
-                common::print(&common::to_csv(&header, &rows)?)
-            } else {
-                common::print(&common::to_table(&header, &rows))
+            row.push(Cell::Num(l.w));
+            if engine {
+                row.push(Cell::Num(l.beta0_deg));
             }
+            row.extend([
+                Cell::name(l.stability),
+                Cell::text(l.branch.to_string()),
+                Cell::Num(l.residual),
+                Cell::Opt(l.harmonic_ratio),
+            ]);
+            out.rows.push(row);
         }
     }
+    out.key("cases", json)?;
+    Ok(out)
 }

@@ -1,165 +1,162 @@
-//! `dfstab linear`: exact linear stability boundaries (paper figure 8).
+//! `dfstab linear`: the exact stable gains of each loop closed through its element's small-signal
+//! linearisation, with every crossing of the imaginary axis (paper figure 8 for the paper's loop).
 
-use dfstab::linear::{analyze, Interval, LinearAnalysis};
+use std::collections::HashMap;
 
-use crate::common::{self, Format, NumList, VehicleArg};
-use crate::{limits, progress};
+use anyhow::Result;
+use dfstab::linear::{max_stable_a0, mu_intervals};
+use rayon::prelude::*;
 
-/// Arguments of `dfstab linear`.
+use crate::common::Format;
+use crate::limits;
+use crate::render::{self, Cell, LoopOutput};
+use crate::resolve::{self, Defaults, Gains, LoopInputs, Work};
+
+/// Linear stability (figure 8): the stable intervals of the gain path (a1 for vehicle loops) and
+/// every gain where a closed-loop root crosses the imaginary axis.
+///
+/// Vehicle loops add the same intervals in mu = a0/a1 (1/s); the paper's (rigid) vehicle loop also
+/// the largest a0 with any stable a1 for its (xi, wn). Defaults of the paper's flags: --xi 0.7,0.4
+/// --wn 2,3,4,5 --a0 10,20,30,40,50 --beta-limit 90 (the loop is shown at a1 = 35 s).
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Engine damping ratio(s) xi (dimensionless, > 0). Lists: `a,b,c` or `start:stop:step`.
-    #[arg(long, default_value = "0.7,0.4", allow_hyphen_values = true)]
-    xi: NumList,
-    /// Engine natural frequency wn, rad/s.
-    #[arg(long, default_value = "2,3,4,5", allow_hyphen_values = true)]
-    wn: NumList,
-    /// Attitude gain a0 (dimensionless).
-    #[arg(long, default_value = "10,20,30,40,50", allow_hyphen_values = true)]
-    a0: NumList,
     #[command(flatten)]
-    vehicle: VehicleArg,
-    #[command(flatten)]
-    looparg: crate::general::LoopFileArg,
+    inputs: LoopInputs,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
 }
 
-fn fmt_intervals(ivs: &[Interval], digits: usize) -> String {
-    if ivs.is_empty() {
-        return "none".into();
-    }
-    ivs.iter()
-        .map(|iv| {
-            let hi = iv.hi.map_or("inf".to_string(), |h| common::sig(h, digits));
-            format!("({}, {})", common::sig(iv.lo, digits), hi)
-        })
-        .collect::<Vec<_>>()
-        .join(" u ")
-}
+const DEFAULTS: Defaults = Defaults {
+    a0: &[10.0, 20.0, 30.0, 40.0, 50.0],
+    xi: &[0.7, 0.4],
+    wn: &[2.0, 3.0, 4.0, 5.0],
+    beta_limit_deg: &[90.0],
+    a1: &[resolve::PAPER_A1],
+};
 
-fn csv_intervals(ivs: &[Interval]) -> String {
-    ivs.iter()
-        .map(|iv| {
-            format!(
-                "{}:{}",
-                iv.lo,
-                iv.hi.map_or("inf".to_string(), |h| h.to_string())
-            )
-        })
-        .collect::<Vec<_>>()
-        .join(";")
+/// The row fields of `linear` (docs/output.md).
+fn header(vehicle: bool, paper: bool) -> Vec<&'static str> {
+    let mut h = vec!["row", "gain_lo", "gain_hi", "w"];
+    if vehicle {
+        h.extend(["mu_lo", "mu_hi"]);
+    }
+    if paper {
+        h.push("max_a0");
+    }
+    h
 }
 
 /// Runs the command.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(spec) = args.looparg.spec(|| {
-        Ok(dfstab::loopfile::Overrides {
-            a0: crate::general::single("--a0", &args.a0)?,
-            a1: None,
-            xi: crate::general::single("--xi", &args.xi)?,
-            wn: crate::general::single("--wn", &args.wn)?,
-            beta_limit_deg: None,
+pub fn run(args: &Args) -> Result<()> {
+    let loops = args.inputs.resolve(
+        Gains::Swept,
+        &DEFAULTS,
+        &Work::new("linear", limits::POINTS, 500),
+    )?;
+    let first = &loops.items[0].lp;
+    let vehicle = first.a0.is_some();
+    let paper = resolve::is_paper_loop(first);
+    // The largest stable a0 depends on (vehicle, xi, wn) only: once per pair.
+    let mut max_a0: HashMap<(u64, u64), Option<f64>> = HashMap::new();
+    if paper {
+        let plant = first
+            .plant
+            .as_ref()
+            .map(|p| p.vehicle.plant())
+            .transpose()?;
+        let pairs: Vec<(f64, f64)> = loops
+            .items
+            .iter()
+            .filter_map(|i| match i.lp.element {
+                dfstab::nonlinearity::Element::Engine { xi, wn, .. } => Some((xi, wn)),
+                _ => None,
+            })
+            .collect();
+        let mut distinct: Vec<(f64, f64)> = Vec::new();
+        for p in pairs {
+            if !distinct.contains(&p) {
+                distinct.push(p);
+            }
+        }
+        if let Some(plant) = plant {
+            let found = distinct
+                .par_iter()
+                .map(|&(xi, wn)| max_stable_a0(&plant, xi, wn).map(|a| ((xi, wn), a)))
+                .collect::<dfstab::Result<Vec<_>>>()?;
+            for ((xi, wn), a) in found {
+                max_a0.insert((xi.to_bits(), wn.to_bits()), a);
+            }
+        }
+    }
+    let outs = loops
+        .items
+        .par_iter()
+        .map(|item| {
+            let l = &item.lp;
+            let g = l.stable_gains()?;
+            let mut out = LoopOutput::default();
+            out.key("stable", &g.stable)?;
+            out.key(
+                "crossings",
+                g.crossings
+                    .iter()
+                    .map(|c| serde_json::json!({"gain": c.a1, "w": c.w}))
+                    .collect::<Vec<_>>(),
+            )?;
+            let mu = l.a0.map(|a0| mu_intervals(a0, &g.stable));
+            if let Some(mu) = &mu {
+                out.key("stable_mu", mu)?;
+            }
+            let top = match l.element {
+                dfstab::nonlinearity::Element::Engine { xi, wn, .. } if paper => {
+                    max_a0.get(&(xi.to_bits(), wn.to_bits())).copied()
+                }
+                _ => None,
+            };
+            if let Some(a) = top {
+                out.key("max_a0", a)?;
+            }
+            let tail = |row: &mut Vec<Cell>, mu_iv: Option<&dfstab::linear::Interval>| {
+                if vehicle {
+                    row.push(mu_iv.map_or(Cell::Empty, |m| Cell::Num(m.lo)));
+                    row.push(
+                        mu_iv.map_or(Cell::Empty, |m| Cell::Num(m.hi.unwrap_or(f64::INFINITY))),
+                    );
+                }
+                if let Some(a) = top {
+                    row.push(a.map_or(Cell::text("none"), Cell::Num));
+                }
+            };
+            let n = g.stable.len();
+            for (k, iv) in g.stable.iter().enumerate() {
+                let mut row = vec![
+                    Cell::text("stable"),
+                    Cell::Num(iv.lo),
+                    Cell::Num(iv.hi.unwrap_or(f64::INFINITY)),
+                    Cell::Empty,
+                ];
+                // mu_intervals lists the intervals in the reverse order.
+                tail(&mut row, mu.as_ref().map(|m| &m[n - 1 - k]));
+                out.rows.push(row);
+            }
+            if g.stable.is_empty() {
+                let mut row = vec![Cell::text("none"), Cell::Empty, Cell::Empty, Cell::Empty];
+                tail(&mut row, None);
+                out.rows.push(row);
+            }
+            for c in &g.crossings {
+                let mut row = vec![
+                    Cell::text("crossing"),
+                    Cell::Num(c.a1),
+                    Cell::Num(c.a1),
+                    Cell::Num(c.w),
+                ];
+                tail(&mut row, None);
+                out.rows.push(row);
+            }
+            Ok(out)
         })
-    })? {
-        return crate::general::linear(&spec, args.format);
-    }
-    let vehicle = args.vehicle.load()?;
-    let plant = vehicle.plant()?;
-    let (xis, wns, a0s) = (&args.xi.0, &args.wn.0, &args.a0.0);
-    let count = limits::product(&[xis.len(), wns.len(), a0s.len()]);
-    let what = format!(
-        "linear grid xi x wn x a0 = {} x {} x {}",
-        xis.len(),
-        wns.len(),
-        a0s.len()
-    );
-    limits::check(&what, count, limits::POINTS)?;
-    limits::check_memory(&what, count, 500)?;
-    // One (xi, wn) pair at a time, in the library's order, for the progress bar.
-    let bar = progress::bar((xis.len() * wns.len()) as u64, "(xi, wn) pairs", false);
-    let mut res = LinearAnalysis {
-        cases: Vec::new(),
-        max_a0: Vec::new(),
-    };
-    for &xi in xis {
-        for &wn in wns {
-            let part = analyze(&plant, &[xi], &[wn], a0s)?;
-            res.cases.extend(part.cases);
-            res.max_a0.extend(part.max_a0);
-            bar.inc(1);
-        }
-    }
-    bar.finish_and_clear();
-    match args.format {
-        Format::Json => {
-            let doc = serde_json::json!({
-                "vehicle": vehicle,
-                "cases": res.cases.iter().map(|c| serde_json::json!({
-                    "xi": c.params.xi, "wn": c.params.wn, "a0": c.params.a0,
-                    "stable_a1": c.stable_a1, "stable_mu": c.stable_mu,
-                    "crossings": c.crossings,
-                })).collect::<Vec<_>>(),
-                "max_a0": res.max_a0,
-            });
-            common::print(&common::to_json(&doc)?)
-        }
-        Format::Csv => {
-            let rows: Vec<Vec<String>> = res
-                .cases
-                .iter()
-                .map(|c| {
-                    vec![
-                        common::num(c.params.xi),
-                        common::num(c.params.wn),
-                        common::num(c.params.a0),
-                        csv_intervals(&c.stable_a1),
-                        csv_intervals(&c.stable_mu),
-                    ]
-                })
-                .collect();
-            common::print(&common::to_csv(
-                &["xi", "wn", "a0", "stable_a1", "stable_mu"],
-                &rows,
-            )?)
-        }
-        Format::Table => {
-            let rows: Vec<Vec<String>> = res
-                .cases
-                .iter()
-                .map(|c| {
-                    vec![
-                        common::num(c.params.xi),
-                        common::num(c.params.wn),
-                        common::num(c.params.a0),
-                        fmt_intervals(&c.stable_a1, 5),
-                        fmt_intervals(&c.stable_mu, 5),
-                    ]
-                })
-                .collect();
-            let mut s = format!(
-                "Linear stability boundaries (figure 8), vehicle `{}`: stable rate gains a1 [s] and mu = a0/a1 [1/s]\n\n",
-                vehicle.name
-            );
-            s.push_str(&common::to_table(
-                &["xi", "wn [rad/s]", "a0", "stable a1 [s]", "stable mu [1/s]"],
-                &rows,
-            ));
-            s.push_str("\nLargest attitude gain a0 with any stable a1:\n\n");
-            let rows: Vec<Vec<String>> = res
-                .max_a0
-                .iter()
-                .map(|m| {
-                    vec![
-                        common::num(m.xi),
-                        common::num(m.wn),
-                        m.a0.map_or("none".into(), |a| common::sig(a, 6)),
-                    ]
-                })
-                .collect();
-            s.push_str(&common::to_table(&["xi", "wn [rad/s]", "max a0"], &rows));
-            common::print(&s)
-        }
-    }
+        .collect::<Result<Vec<_>>>()?;
+    render::print(args.format, &loops, &header(vehicle, paper), outs)
 }

@@ -4,6 +4,7 @@ pub mod actuator;
 pub mod attractor;
 pub mod boundaries;
 pub mod df;
+pub mod element_df;
 pub mod gain_phase;
 pub mod limit_cycles;
 pub mod linear;

@@ -1,85 +1,86 @@
-//! `dfstab root-locus`: closed-loop roots of the linear loop as the rate gain varies.
+//! `dfstab root-locus`: the closed-loop roots of each loop's linearisation as the gain varies.
 
-use dfstab::linear::{root_locus, LoopParams};
+use anyhow::Result;
+use dfstab::linear::root_locus_affine;
+use rayon::prelude::*;
 
-use crate::common::{self, Format, VehicleArg};
+use crate::common::Format;
 use crate::limits;
+use crate::render::{self, complex, Cell, LoopOutput};
+use crate::resolve::{self, Defaults, Gains, LoopInputs, Work};
 
-/// Arguments of `dfstab root-locus`.
+/// Closed-loop roots of the loop closed through the element's small-signal linearisation, on
+/// `--points` gains from 0 to `--a1-max` (a1 for vehicle loops), matched into continuous branches.
+/// Defaults of the paper's flags: --a0 20 --xi 0.4 --wn 2 --beta-limit 90.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Attitude gain a0 (dimensionless).
-    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
-    a0: f64,
-    /// Engine natural frequency wn, rad/s.
-    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
-    wn: f64,
-    /// Engine damping ratio xi.
-    #[arg(long, default_value_t = 0.4, allow_hyphen_values = true)]
-    xi: f64,
-    /// Largest rate gain a1, s.
+    #[command(flatten)]
+    inputs: LoopInputs,
+    /// Largest gain (a1 in s for vehicle loops).
     #[arg(long, default_value_t = 100.0, allow_hyphen_values = true)]
     a1_max: f64,
-    /// Number of a1 values from 0 to a1-max.
+    /// Number of gains from 0 to a1-max.
     #[arg(long, default_value_t = 201)]
     points: usize,
-    #[command(flatten)]
-    vehicle: VehicleArg,
-    #[command(flatten)]
-    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
 }
 
+const DEFAULTS: Defaults = Defaults::worked(&[resolve::PAPER_A1]);
+
+const HEADER: [&str; 4] = ["gain", "branch", "re", "im"];
+
 /// Runs the command.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(spec) = args
-        .looparg
-        .spec(|| Ok(crate::general::linear_overrides(args.a0, args.xi, args.wn)))?
-    {
-        return crate::general::root_locus(&spec, args.a1_max, args.points, args.format);
-    }
-    let plant = args.vehicle.load()?.plant()?;
-    let p = LoopParams::new(args.xi, args.wn, args.a0)?;
-    let what = format!("root-locus --points {}", args.points);
-    limits::check(&what, args.points as u128, limits::POINTS)?;
-    limits::check_memory(&what, args.points as u128, 1_000)?;
-    let rl = root_locus(&plant, &p, args.a1_max, args.points)?;
-    let rows: Vec<Vec<String>> = rl
-        .a1
-        .iter()
-        .enumerate()
-        .flat_map(|(i, a1)| {
-            rl.branches.iter().enumerate().map(move |(k, b)| {
-                vec![
-                    common::num(*a1),
-                    k.to_string(),
-                    common::num(b[i].re),
-                    common::num(b[i].im),
-                ]
-            })
+pub fn run(args: &Args) -> Result<()> {
+    dfstab::error::require_positive("a1-max", args.a1_max)?;
+    let points = args.points as u128;
+    let loops = args.inputs.resolve(
+        Gains::Swept,
+        &DEFAULTS,
+        &Work::new("root-locus", limits::POINTS, 1_000).each(points),
+    )?;
+    let loci = loops
+        .items
+        .par_iter()
+        .map(|item| {
+            let (p0, p1) = item.lp.char_poly_parts()?;
+            root_locus_affine(&p0, &p1, args.a1_max, args.points)
         })
-        .collect();
-    match args.format {
-        Format::Json => {
-            let cplx =
-                |v: &[num_complex::Complex64]| v.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>();
-            let doc = serde_json::json!({
-                "xi": p.xi, "wn": p.wn, "a0": p.a0, "a1": rl.a1,
-                "branches": rl.branches.iter().map(|b| cplx(b)).collect::<Vec<_>>(),
-                "start": cplx(&rl.start), "end": cplx(&rl.end),
-            });
-            common::print(&common::to_json(&doc)?)
+        .collect::<dfstab::Result<Vec<_>>>()?;
+    let mut outs = Vec::new();
+    for rl in &loci {
+        let mut out = LoopOutput::default();
+        let branches: Vec<Vec<serde_json::Value>> = rl
+            .branches
+            .iter()
+            .map(|b| {
+                b.iter()
+                    .zip(&rl.gains)
+                    .map(|(z, k)| serde_json::json!({"gain": k, "re": z.re, "im": z.im}))
+                    .collect()
+            })
+            .collect();
+        out.key("branches", branches)?;
+        out.key(
+            "start",
+            rl.start.iter().map(|z| complex(*z)).collect::<Vec<_>>(),
+        )?;
+        out.key(
+            "end",
+            rl.end.iter().map(|z| complex(*z)).collect::<Vec<_>>(),
+        )?;
+        for (i, k) in rl.gains.iter().enumerate() {
+            for (r, b) in rl.branches.iter().enumerate() {
+                out.rows.push(vec![
+                    Cell::Num(*k),
+                    Cell::Int(r),
+                    Cell::Num(b[i].re),
+                    Cell::Num(b[i].im),
+                ]);
+            }
         }
-        Format::Csv => common::print(&common::to_csv(&["a1", "branch", "re", "im"], &rows)?),
-        Format::Table => {
-            let mut s = format!(
-                "Closed-loop roots [1/s] for a0 = {}, wn = {} rad/s, xi = {}, a1 from 0 to {} s\n\n",
-                p.a0, p.wn, p.xi, args.a1_max
-            );
-            s.push_str(&common::to_table(&["a1 [s]", "branch", "re", "im"], &rows));
-            common::print(&s)
-        }
+        outs.push(out);
     }
+    render::print(args.format, &loops, &HEADER, outs)
 }
