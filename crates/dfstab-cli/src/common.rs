@@ -295,3 +295,97 @@ pub fn enum_name<T: serde::Serialize>(v: T) -> String {
         .and_then(|v| v.as_str().map(String::from))
         .unwrap_or_default()
 }
+
+/// `--vehicle FILE` and `--loop FILE` exclude each other on every command that takes both: clap
+/// refuses the pair with one line before anything is read (issue 22 item 8: `--vehicle` was
+/// silently ignored beside `--loop`, even a file that does not exist).
+pub fn vehicle_excludes_loop(cmd: clap::Command) -> clap::Command {
+    cmd.mut_subcommands(|sc| {
+        let has = |id: &str| sc.get_arguments().any(|a| a.get_id() == id);
+        if has("vehicle") && has("loop_file") {
+            sc.mut_arg("vehicle", |a| a.conflicts_with("loop_file"))
+        } else {
+            sc
+        }
+    })
+}
+
+/// Whether `dir` (an existing folder) is a mount point: its filesystem differs from its parent's,
+/// or `/proc/self/mountinfo` lists it (a bind mount of the same filesystem).
+pub fn is_mount_point(dir: &std::path::Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let Ok(real) = std::fs::canonicalize(dir) else {
+        return false;
+    };
+    let Some(parent) = real.parent() else {
+        return true; // the root
+    };
+    if let (Ok(a), Ok(b)) = (std::fs::metadata(&real), std::fs::metadata(parent)) {
+        if a.dev() != b.dev() {
+            return true;
+        }
+    }
+    // Octal escapes (`\040` for a space) as the kernel writes them.
+    let unescape = |s: &str| -> String {
+        let b = s.as_bytes();
+        let mut out = Vec::with_capacity(b.len());
+        let mut i = 0;
+        while i < b.len() {
+            if b[i] == b'\\' && i + 3 < b.len() && b[i + 1..i + 4].iter().all(u8::is_ascii_digit) {
+                let v = (b[i + 1] - b'0') * 64 + (b[i + 2] - b'0') * 8 + (b[i + 3] - b'0');
+                out.push(v);
+                i += 4;
+            } else {
+                out.push(b[i]);
+                i += 1;
+            }
+        }
+        String::from_utf8_lossy(&out).into_owned()
+    };
+    std::fs::read_to_string("/proc/self/mountinfo").is_ok_and(|m| {
+        m.lines()
+            .filter_map(|l| l.split(' ').nth(4))
+            .any(|p| std::path::Path::new(&unescape(p)) == real)
+    })
+}
+
+/// Refuses an output folder that a command replaces whole (a staging folder beside it renamed
+/// into place, [`crate::output::StagedDir`]) when it is a mount point, where the rename can only
+/// fail: checked before any computing (issue 22 item 16: `report --out` on a mount point failed
+/// after 8 s of work).
+///
+/// # Errors
+///
+/// One line naming the folder.
+pub fn check_replaceable(dir: &std::path::Path) -> anyhow::Result<()> {
+    if dir.is_dir() && is_mount_point(dir) {
+        anyhow::bail!(
+            "output directory {} is a mount point, which cannot be replaced; name a directory \
+             inside it",
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mount_points_are_found_and_refused_as_output_folders() {
+        let tmp = std::env::temp_dir().join(format!("dfstab-mount-test-{}", std::process::id()));
+        std::fs::create_dir_all(&tmp).unwrap();
+        assert!(!is_mount_point(&tmp));
+        assert!(check_replaceable(&tmp).is_ok());
+        std::fs::remove_dir(&tmp).unwrap();
+        // The root is one everywhere; /proc where it is mounted.
+        assert!(is_mount_point(std::path::Path::new("/")));
+        let proc = std::path::Path::new("/proc");
+        if std::fs::read_to_string("/proc/self/mountinfo").is_ok_and(|m| m.contains(" /proc ")) {
+            assert!(is_mount_point(proc));
+            let e = check_replaceable(proc).unwrap_err().to_string();
+            assert!(e.contains("mount point"), "{e}");
+        }
+    }
+}

@@ -79,7 +79,7 @@ enum Command {
 }
 
 fn main() {
-    let cli = match common::numeric_hyphen_values(Cli::command())
+    let cli = match common::vehicle_excludes_loop(common::numeric_hyphen_values(Cli::command()))
         .try_get_matches()
         .and_then(|m| Cli::from_arg_matches(&m))
     {

@@ -349,6 +349,7 @@ impl StagedDir {
             }
         };
         if existed {
+            crate::common::check_replaceable(&target)?;
             let entries = std::fs::read_dir(&target).with_context(|| format!("cannot read {s}"))?;
             for e in entries {
                 let e = e.with_context(|| format!("cannot read {s}"))?;

@@ -165,6 +165,47 @@ fn fixtures(dir: &Path) {
         "study-nan.toml",
         st.replace("xi = 0.4", "xi = nan").as_bytes(),
     );
+    // Issue 22 items 9 and 16: the same limits at every entry point, with the key and line.
+    w(
+        "loop-engine-wn.toml",
+        lp.replace(
+            "\"saturation\"\nlimit = 1.0",
+            "\"engine\"\nxi = 0.4\nwn = 1e6",
+        )
+        .as_bytes(),
+    );
+    w(
+        "loop-neg-limit.toml",
+        lp.replace("limit = 1.0", "limit = -1.0").as_bytes(),
+    );
+    let vl = "[vehicle]\npreset = \"max-q\"\n[autopilot]\na0 = 20.0\na1 = 12.0\n[engine]\nxi = 0.4\nwn = 2.0\n";
+    w("vehicle-loop.toml", vl.as_bytes());
+    w(
+        "vehicle-a0.toml",
+        vl.replace("a0 = 20.0", "a0 = -20.0").as_bytes(),
+    );
+    w(
+        "vehicle-a1.toml",
+        vl.replace("a1 = 12.0", "a1 = 0").as_bytes(),
+    );
+    w(
+        "vehicle-wn.toml",
+        vl.replace("wn = 2.0", "wn = 1000.0").as_bytes(),
+    );
+    let modes = "[[vehicle.bending]]\nfrequency = 8.0\ndamping = 0.01\ngain = 0.5\nslope = 0.1\n";
+    w(
+        "vehicle-401.toml",
+        vl.replace("[autopilot]", &format!("{}[autopilot]", modes.repeat(401)))
+            .as_bytes(),
+    );
+    w(
+        "study-wn.toml",
+        st.replace("wn = 3.0", "wn = 1000.0").as_bytes(),
+    );
+    w(
+        "study-a0.toml",
+        st.replace("a0 = [5.0]", "a0 = [-20.0]").as_bytes(),
+    );
     w("plain-file", b"not a folder");
     std::fs::create_dir(dir.join("a-dir")).unwrap();
     std::fs::create_dir(dir.join("foreign")).unwrap();
@@ -771,6 +812,149 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             "physical data",
         ),
         (&["report", "--quiet", "--out", "."], "cannot be replaced"),
+        // Issue 22 item 8: --vehicle beside --loop is refused (before the vehicle file is read,
+        // even one that does not exist), on every command that takes both.
+        (
+            &[
+                "linear",
+                "--loop",
+                "@loop.toml",
+                "--vehicle",
+                "@missing.toml",
+            ],
+            "cannot be used with",
+        ),
+        (
+            &[
+                "limit-cycles",
+                "--vehicle",
+                "@missing.toml",
+                "--loop",
+                "@loop.toml",
+            ],
+            "cannot be used with",
+        ),
+        (
+            &[
+                "boundaries",
+                "--vehicle",
+                "@study.toml",
+                "--loop",
+                "@loop.toml",
+            ],
+            "cannot be used with",
+        ),
+        (
+            &[
+                "gain-phase",
+                "--vehicle",
+                "@missing.toml",
+                "--loop",
+                "@loop.toml",
+            ],
+            "cannot be used with",
+        ),
+        (
+            &[
+                "root-locus",
+                "--vehicle",
+                "@missing.toml",
+                "--loop",
+                "@loop.toml",
+            ],
+            "cannot be used with",
+        ),
+        (
+            &[
+                "simulate",
+                "--vehicle",
+                "@missing.toml",
+                "--loop",
+                "@loop.toml",
+            ],
+            "cannot be used with",
+        ),
+        (
+            &[
+                "orbit",
+                "--vehicle",
+                "@missing.toml",
+                "--loop",
+                "@loop.toml",
+            ],
+            "cannot be used with",
+        ),
+        (
+            &[
+                "verify",
+                "--vehicle",
+                "@missing.toml",
+                "--loop",
+                "@loop.toml",
+            ],
+            "cannot be used with",
+        ),
+        // Issue 22 item 9: the engine's wn <= 50 rad/s, a0 > 0 and a1 > 0 at every entry point:
+        // flags,
+        (&["linear", "--wn", "100"], "(0, 50]"),
+        (&["gain-phase", "--wn", "51"], "wn"),
+        (&["root-locus", "--a0", "-20"], "a0"),
+        (&["linear", "--a0", "-20"], "a0"),
+        (&["limit-cycles", "--a1", "0"], "a1"),
+        (&["loop", "--show", "--wn", "1000"], "wn"),
+        (&["df", "--w", "1", "--sigma", "1", "--wn", "1000"], "wn"),
+        // loop files (with the key's line),
+        (
+            &["limit-cycles", "--loop", "@loop-engine-wn.toml"],
+            "wn (loop file line 8)",
+        ),
+        (
+            &["simulate", "--loop", "@loop-engine-wn.toml"],
+            "wn (loop file line 8)",
+        ),
+        (
+            &["linear", "--loop", "@vehicle-a0.toml"],
+            "a0 (loop file line 4)",
+        ),
+        (
+            &["boundaries", "--loop", "@vehicle-a1.toml"],
+            "a1 (loop file line 5)",
+        ),
+        (
+            &["orbit", "--loop", "@vehicle-wn.toml"],
+            "wn (loop file line 8)",
+        ),
+        (
+            &["linear", "--loop", "@vehicle-loop.toml", "--a0", "0"],
+            "a0",
+        ),
+        (
+            &["linear", "--loop", "@loop.toml", "--wn", "2"],
+            "vehicle loops only",
+        ),
+        (
+            &["limit-cycles", "--loop", "@loop.toml", "--gain", "nan"],
+            "nan",
+        ),
+        // studies (with the key's line).
+        (
+            &["study", "@study-wn.toml", "--out", "o"],
+            "study file line 4",
+        ),
+        (
+            &["study", "@study-a0.toml", "--out", "o"],
+            "study file line 7",
+        ),
+        // Issue 22 item 16: a negative saturation `limit` under its own name and line; a vehicle
+        // with 401 bending modes refused for its order at the first mode, not as `num = inf`.
+        (
+            &["limit-cycles", "--loop", "@loop-neg-limit.toml"],
+            "limit (loop file line 7)",
+        ),
+        (
+            &["loop", "--show", "@vehicle-401.toml"],
+            "bending (loop file line 3)",
+        ),
         (
             &["report", "--quiet", "--out", "@a-dir/.."],
             "not a report file",
@@ -846,6 +1030,49 @@ fn every_bad_invocation_exits_2_with_one_line_and_leaves_nothing() {
         slowest.1,
         failures.join("\n")
     );
+}
+
+/// Issue 22 item 16: `report --out` on a mount point failed only after 8 s of computing (the
+/// swap of the staging folder into place cannot rename a mount point). It is refused before any
+/// work, naming it. Needs an empty directory that is a mount point and whose parent can be
+/// written (as `/dev/shm` for root); skipped without one.
+#[test]
+fn report_on_a_mount_point_is_refused_before_computing() {
+    let Ok(info) = std::fs::read_to_string("/proc/self/mountinfo") else {
+        return;
+    };
+    let writable = |p: &Path| {
+        let probe = p.join(format!(".dfstab-probe-{}", std::process::id()));
+        let ok = std::fs::create_dir(&probe).is_ok();
+        let _ = std::fs::remove_dir(&probe);
+        ok
+    };
+    let Some(mount) = info
+        .lines()
+        .filter_map(|l| l.split(' ').nth(4))
+        .map(PathBuf::from)
+        .find(|m| {
+            m.is_dir()
+                && std::fs::read_dir(m).is_ok_and(|mut d| d.next().is_none())
+                && m.parent().is_some_and(writable)
+        })
+    else {
+        eprintln!("no empty, replaceable-looking mount point here: skipped");
+        return;
+    };
+    let cwd = tempfile::tempdir().unwrap();
+    let out = mount.to_string_lossy().into_owned();
+    let (o, _) = dfstab_in(
+        cwd.path(),
+        &["report", "--quiet", "--out", &out],
+        &[],
+        Duration::from_secs(60),
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("is a mount point"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(std::fs::read_dir(&mount).unwrap().next().is_none());
 }
 
 /// Regression: with no command, 34 lines of help went to stderr with status 2.

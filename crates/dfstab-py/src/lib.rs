@@ -52,7 +52,9 @@ fn err(e: Error) -> PyErr {
         | Error::InvalidLabel { .. }
         | Error::Vehicle(_)
         | Error::LoopFile { .. }
-        | Error::InputFile { .. } => PyValueError::new_err(e.to_string()),
+        | Error::InputFile { .. }
+        | Error::OverLimit { .. }
+        | Error::OverMemory { .. } => PyValueError::new_err(e.to_string()),
         Error::NoConvergence { .. } => ConvergenceError::new_err(e.to_string()),
         Error::Numerical { .. } | Error::Context { .. } => PyRuntimeError::new_err(e.to_string()),
     }

@@ -71,6 +71,31 @@ pub enum Error {
         /// What went wrong (iterations, residual reached, bracket lost, ...).
         detail: String,
     },
+    /// Work counted before it starts is above its limit ([`crate::limits`]); the caller may force
+    /// it.
+    #[error("{what}: {} {unit} is over the limit of {} {unit}", show_count(*.count), show_count(*.max))]
+    OverLimit {
+        /// The work (`linear grid xi x wn x a0 = 1 x 1000 x 1000`).
+        what: String,
+        /// Its count.
+        count: u128,
+        /// The limit.
+        max: u128,
+        /// What is counted, plural.
+        unit: &'static str,
+    },
+    /// The estimated memory of an output is above what may be used ([`crate::limits`]).
+    #[error("{what}: needs about {} GiB, more than {of} ({} GiB)", gib(*.need), gib(*.cap))]
+    OverMemory {
+        /// The work.
+        what: String,
+        /// Bytes needed, about.
+        need: u128,
+        /// Bytes allowed.
+        cap: u128,
+        /// What the allowance is (`a quarter of the machine's memory`).
+        of: &'static str,
+    },
     /// A computation met a case it cannot handle (e.g. a singular matrix); says which.
     #[error("{what}: {detail}")]
     Numerical {
@@ -89,6 +114,25 @@ pub(crate) fn show(v: f64) -> String {
         format!("{v:e}")
     } else {
         format!("{v}")
+    }
+}
+
+/// A count as a user reads it (`1.000e12` style from a million up).
+fn show_count(n: u128) -> String {
+    if n < 1_000_000 {
+        n.to_string()
+    } else {
+        format!("{:.3e}", n as f64)
+    }
+}
+
+/// Bytes in GiB, one decimal (exponent form from 10^4 GiB up).
+fn gib(b: u128) -> String {
+    let g = b as f64 / (1u128 << 30) as f64;
+    if g < 1e4 {
+        format!("{g:.1}")
+    } else {
+        format!("{g:.1e}")
     }
 }
 

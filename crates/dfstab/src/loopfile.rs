@@ -45,13 +45,12 @@ use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
 
-/// Largest order of a general loop file's `L(s)` (degree of `den`, or size of `a`). Found by the
-/// `loop_file` fuzz target: a `den` of degree 163 with entries near 1e90 took 2.7 s to read
-/// back in a release build (`dfstab loop --show`); launch-vehicle loops are of order 10-30.
-pub const MAX_ORDER: usize = 60;
+/// Largest order of a loop file's `L(s)` (degree of `den`, size of `a`, or a vehicle loop's
+/// states): [`crate::limits::MAX_LOOP_ORDER`].
+pub const MAX_ORDER: usize = crate::limits::MAX_LOOP_ORDER;
 
-/// Largest loop file read, bytes.
-pub const MAX_FILE_BYTES: usize = 1 << 20;
+/// Largest loop file read, bytes ([`crate::limits::MAX_INPUT_BYTES`]).
+pub const MAX_FILE_BYTES: usize = crate::limits::MAX_INPUT_BYTES as usize;
 
 /// A commented general-loop file.
 pub const TEMPLATE_GENERAL: &str = r#"# dfstab loop file: a general SISO loop.
@@ -567,8 +566,35 @@ fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
             ))
         }
     };
-    e.validate().map_err(|err| located(text, "kind", err))?;
+    e.validate()
+        .map_err(|err| located(text, "kind", file_key(err, &kind)))?;
     Ok(e)
+}
+
+/// An element's error under the loop file's key: the library's `breakpoint`, `half_width` and
+/// `half_gap` are the file's `limit` (regression, issue 22 item 16: a negative saturation `limit`
+/// was reported as `breakpoint` on the line of `kind`).
+fn file_key(err: Error, kind: &str) -> Error {
+    match err {
+        Error::InvalidParameter {
+            name,
+            value,
+            allowed,
+        } if matches!(name.as_str(), "breakpoint" | "half_width" | "half_gap") => {
+            let what = match name.as_str() {
+                "breakpoint" => "breakpoint",
+                "half_width" if kind == "dead-zone" => "half-width",
+                "half_width" => "hysteresis half-width",
+                _ => "half-gap",
+            };
+            Error::InvalidParameter {
+                name: "limit".into(),
+                value,
+                allowed: format!("{allowed} (the {kind}'s {what})"),
+            }
+        }
+        other => other,
+    }
 }
 
 /// Every leaf of a vehicle table is a finite number (or a list of them), except `preset` and `name`:

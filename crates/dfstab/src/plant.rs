@@ -444,9 +444,38 @@ impl VehicleLoop {
             + self.filters.iter().map(Filter::order).sum::<usize>()
     }
 
-    /// Checks every parameter; errors name the field, e.g. `bending[1].frequency`.
+    /// Checks every parameter; errors name the field, e.g. `bending[1].frequency`, and the loop's
+    /// order is at most [`crate::limits::MAX_LOOP_ORDER`].
     pub fn validate(&self) -> Result<()> {
         self.vehicle.validate()?;
+        let n = self.order();
+        if n > crate::limits::MAX_LOOP_ORDER {
+            // Regression (issue 22 item 16): 401 bending modes expanded L(s) into infinite
+            // coefficients, refused as `num` = inf at an unrelated line.
+            let filters: usize = self.filters.iter().map(Filter::order).sum();
+            let parts = [
+                ("bending", 2 * self.bending.len(), self.bending.len()),
+                ("slosh", 2 * self.slosh.len(), self.slosh.len()),
+                ("filter", filters, self.filters.len()),
+            ];
+            let (name, _, count) = parts
+                .iter()
+                .copied()
+                .max_by_key(|p| p.1)
+                .unwrap_or(parts[0]);
+            return Err(Error::invalid(
+                name,
+                count as f64,
+                format!(
+                    "{} bending modes, {} slosh modes and filters of order {} make L(s) of order \
+                     {n}, above the largest order {}",
+                    self.bending.len(),
+                    self.slosh.len(),
+                    filters,
+                    crate::limits::MAX_LOOP_ORDER
+                ),
+            ));
+        }
         for (i, m) in self.bending.iter().enumerate() {
             let p = format!("bending[{i}]");
             positive(&format!("{p}.frequency"), m.frequency)?;

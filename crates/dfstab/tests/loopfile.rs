@@ -183,3 +183,93 @@ fn a_vehicle_spec_is_built_with_its_modes() {
     assert_eq!(plant.bending[0].slope_attitude, 0.1);
     assert_eq!(plant.bending[0].slope_rate, 0.1);
 }
+
+/// Issue 22 item 9: the engine's `wn <= 50` rad/s, `a0 > 0` and `a1 > 0` held only on the command
+/// line; a loop file with `wn = 1e6` returned a cycle and `a0 = -20` or `a1 = 0` in a vehicle loop
+/// file got answers. The library refuses them at every entry point, naming the key and its line.
+#[test]
+fn the_same_limits_at_every_entry_point() {
+    let refused = |text: &str, needle: &str| {
+        let e = parse(text).unwrap_err().to_string();
+        assert!(e.contains(needle), "`{e}` does not name `{needle}`");
+    };
+    let vl = "[vehicle]\npreset = \"max-q\"\n[autopilot]\na0 = 20.0\na1 = 12.0\n[engine]\nxi = 0.4\nwn = 2.0\n";
+    assert!(parse(vl).is_ok());
+    refused(
+        &vl.replace("a0 = 20.0", "a0 = -20.0"),
+        "a0 (loop file line 4)",
+    );
+    refused(&vl.replace("a1 = 12.0", "a1 = 0"), "a1 (loop file line 5)");
+    refused(
+        &vl.replace("wn = 2.0", "wn = 1000.0"),
+        "wn (loop file line 8)",
+    );
+    let general = "[linear]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\n[nonlinearity]\nkind = \"engine\"\nxi = 0.4\nwn = 1e6\n";
+    refused(general, "wn (loop file line 7)");
+    assert!(parse(&general.replace("1e6", "50")).is_ok());
+    // The constructors: Loop::lester (the paper's flags and Python) and the engine element.
+    let v = Vehicle::max_q();
+    for (a0, a1, wn, name) in [
+        (0.0, 12.0, 2.0, "a0"),
+        (-20.0, 12.0, 2.0, "a0"),
+        (2e12, 12.0, 2.0, "a0"),
+        (20.0, 0.0, 2.0, "a1"),
+        (20.0, -1.0, 2.0, "a1"),
+        (20.0, 12.0, 50.5, "wn"),
+    ] {
+        let e = Loop::lester(&v, a0, a1, 0.4, wn, 90.0).unwrap_err();
+        assert!(
+            matches!(&e, dfstab::Error::InvalidParameter { name: n, .. } if n == name),
+            "{e}"
+        );
+    }
+    assert!(Element::engine(0.4, 50.0, 90.0).is_ok());
+    assert!(Element::engine(0.4, 50.000001, 90.0).is_err());
+    // The overrides go through the same checks.
+    let spec = parse(vl).unwrap();
+    let o = Overrides {
+        wn: Some(60.0),
+        ..Default::default()
+    };
+    assert!(spec.with_overrides(&o).unwrap().build().is_err());
+    assert!(parse(vl).unwrap().check_gain(-1.0).is_err());
+}
+
+/// Issue 22 item 16: a negative saturation `limit` was reported under the library's name
+/// `breakpoint` at the line of `kind`; a vehicle file with 401 bending modes was refused as
+/// "`num` = inf" at an unrelated line. Now: `limit` at its own line, and the order of the loop at
+/// the first `[[vehicle.bending]]`.
+#[test]
+fn element_keys_and_the_loop_order_are_refused_by_their_own_names() {
+    let sat = "[linear]\nnum = [1.0]\nden = [1.0, 3.0, 2.0, 0.0]\n[nonlinearity]\nkind = \"saturation\"\nlimit = -1.0\n";
+    let e = parse(sat).unwrap_err().to_string();
+    assert!(e.contains("`limit (loop file line 6)` = -1"), "{e}");
+    for (kind, extra) in [
+        ("dead-zone", ""),
+        ("backlash", ""),
+        ("relay-hysteresis", ""),
+    ] {
+        let t = sat.replace("saturation", kind) + extra;
+        let e = parse(&t).unwrap_err().to_string();
+        assert!(e.contains("limit (loop file line 6)"), "{kind}: {e}");
+    }
+    let mode = "[[vehicle.bending]]\nfrequency = 8.0\ndamping = 0.01\ngain = 0.5\nslope = 0.1\n";
+    let v = |n: usize| {
+        format!(
+            "[vehicle]\npreset = \"max-q\"\n{}[autopilot]\na0 = 20.0\na1 = 12.0\n[engine]\nxi = 0.4\nwn = 2.0\n",
+            mode.repeat(n)
+        )
+    };
+    // 3 rigid states + 2 per mode: 28 modes are order 59, 29 modes order 61.
+    assert!(parse(&v(28)).is_ok());
+    let e = parse(&v(29)).unwrap_err().to_string();
+    assert!(
+        e.contains("bending (loop file line 3)") && e.contains("order 61"),
+        "{e}"
+    );
+    let e = parse(&v(401)).unwrap_err().to_string();
+    assert!(
+        e.contains("bending (loop file line 3)") && !e.contains("inf"),
+        "{e}"
+    );
+}

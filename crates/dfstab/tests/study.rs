@@ -427,3 +427,41 @@ impl PhysicalTable {
         Ok(self.csv.clone())
     }
 }
+
+/// Issue 22 item 9: a study with `wn = 1000` called every gain set cycle-free, and a negative
+/// `a0` was accepted. Both are refused by the same checks as flags and loop files, at the key's
+/// line.
+#[test]
+fn study_files_get_the_same_limits_as_flags_and_loop_files() {
+    let text = std::fs::read_to_string(format!("{DIR}/small.toml")).unwrap();
+    let err = |t: &str| Study::parse(t, &reader).unwrap_err().to_string();
+    let line_of = |t: &str, key: &str| {
+        t.lines()
+            .position(|l| l.trim_start().starts_with(key))
+            .map(|i| i + 1)
+            .unwrap()
+    };
+    let wn = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("wn"))
+        .unwrap()
+        .to_string();
+    let bad = text.replace(&wn, "wn = 1000.0");
+    let e = err(&bad);
+    assert!(
+        e.contains(&format!("line {}", line_of(&bad, "wn ="))) && e.contains("(0, 50]"),
+        "{e}"
+    );
+    let a0 = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("a0"))
+        .map(str::to_string);
+    if let Some(a0) = a0 {
+        let bad = text.replace(&a0, "a0 = [-20.0]");
+        let e = err(&bad);
+        assert!(
+            e.contains(&format!("line {}", line_of(&bad, "a0 ="))) && e.contains("a0"),
+            "{e}"
+        );
+    }
+}

@@ -393,8 +393,21 @@ impl Study {
             wn: f.engine.wn,
             beta_limit_deg: f.engine.beta_limit_deg,
         };
-        crate::nonlinearity::Element::engine(engine.xi, engine.wn, engine.beta_limit_deg)
-            .map_err(|e| file_err(key_line(text, "engine"), format!("[engine]: {e}")))?;
+        // The engine element's own limits (wn <= 50 rad/s, ...), as for flags and loop files,
+        // at the line of the offending key (issue 22 item 9: a study with wn = 1000 called every
+        // gain set cycle-free).
+        crate::nonlinearity::Element::engine(engine.xi, engine.wn, engine.beta_limit_deg).map_err(
+            |e| {
+                let line = match &e {
+                    Error::InvalidParameter { name, .. } => key_line(text, name),
+                    _ => None,
+                };
+                file_err(
+                    line.or_else(|| key_line(text, "engine")),
+                    format!("[engine]: {e}"),
+                )
+            },
+        )?;
 
         let a1 = range(text, "a1", f.gains.a1)?;
         if let Some(x) = a1.iter().find(|x| **x <= 0.0) {
@@ -413,6 +426,19 @@ impl Study {
                 ))
             }
         };
+        // The vehicle loop's gains as every entry point checks them: a0 in (0, 1e12] (mu > 0
+        // likewise), a1 > 0 (issue 22 item 9).
+        let (key, limit, allowed) = match axis {
+            GainAxis::A0 => ("a0", crate::linear::MAX_A0, "must be in (0, 1e12]"),
+            GainAxis::Mu => ("mu", f64::MAX, "must be > 0"),
+        };
+        // Finite already (`range`).
+        if let Some(x) = second.iter().find(|x| **x <= 0.0 || **x > limit) {
+            return Err(file_err(
+                key_line(text, key),
+                format!("`{key}`: value {x} {allowed}"),
+            ));
+        }
         let gains = Gains { axis, second, a1 };
 
         let a = f.analyses;
