@@ -2,7 +2,8 @@
 //! paper's loop), traced by pseudo-arclength continuation of the limit cycles along the gain.
 
 use anyhow::{bail, Result};
-use dfstab::balance::{BoundaryCurves, BranchEnd, ContinuationOptions, Nonlinearity};
+use dfstab::balance::{BoundaryCurves, BranchEnd, ContinuationOptions};
+use dfstab::nonlinearity::Nonlinearity;
 use rayon::prelude::*;
 use serde_json::Value;
 

@@ -2,8 +2,8 @@
 //! every (amplitude, frequency) pair, every branch, in the loops layout (docs/output.md).
 
 use anyhow::{bail, Result};
-use dfstab::balance::Nonlinearity;
 use dfstab::nonlinearity::Element;
+use dfstab::nonlinearity::Nonlinearity;
 
 use super::df::Args;
 use crate::common::{NumList, VehicleArg};
@@ -96,7 +96,7 @@ pub fn run(args: &Args) -> Result<()> {
     if args.sigma.is_some() && !engine {
         bail!(
             "--sigma is the engine's amplitude ratio; the {} of this loop takes --amplitude",
-            first.element.kind_name()
+            first.element.kind().name()
         );
     }
     // The engine's and the static elements' branches cost about a millisecond a point.

@@ -2,8 +2,9 @@
 //! (27)-(28), figure 10 for the paper's loop), its stability and the figure-11 verdict.
 
 use anyhow::Result;
-use dfstab::balance::{DfTable, Nonlinearity, Verdict};
+use dfstab::balance::{DfTable, Verdict};
 use dfstab::feedback::ElementDf;
+use dfstab::nonlinearity::Nonlinearity;
 use rayon::prelude::*;
 use serde_json::Value;
 
