@@ -53,7 +53,8 @@ impl LoopArgs {
 #[derive(Debug, Clone, clap::Args)]
 pub struct VehicleArg {
     /// Vehicle coefficients from a TOML file (see `dfstab vehicle --template`); default: the
-    /// paper's Appendix B maximum-dynamic-pressure vehicle (`max-q`).
+    /// paper's Appendix B maximum-dynamic-pressure vehicle (`max-q`). Not with --loop (a loop
+    /// file names its own vehicle).
     #[arg(long, value_name = "FILE")]
     pub vehicle: Option<PathBuf>,
 }

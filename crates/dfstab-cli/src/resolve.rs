@@ -70,7 +70,7 @@ pub struct PaperArgs {
     #[arg(long, value_name = "LIST")]
     pub wn: Option<NumList>,
     /// Engine stop angle(s) beta_l, degrees in (0, 90]; a list.
-    #[arg(long = "beta-limit", value_name = "DEG")]
+    #[arg(long = "beta-limit", value_name = "LIST")]
     pub beta_limit: Option<NumList>,
 }
 
