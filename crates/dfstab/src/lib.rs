@@ -87,6 +87,7 @@
 
 pub mod actuator;
 pub mod balance;
+pub mod delay;
 pub mod describing;
 pub mod error;
 pub mod feedback;
