@@ -54,7 +54,8 @@ impl LoopArgs {
 #[derive(Debug, Clone, clap::Args)]
 pub struct VehicleArg {
     /// Vehicle coefficients from a TOML file (see `dfstab vehicle --template`); default: the
-    /// paper's Appendix B maximum-dynamic-pressure vehicle (`max-q`).
+    /// paper's Appendix B maximum-dynamic-pressure vehicle (`max-q`). Not with --loop (a loop
+    /// file names its own vehicle).
     #[arg(long, value_name = "FILE")]
     pub vehicle: Option<PathBuf>,
 }
@@ -260,4 +261,18 @@ pub fn exit_with_clap(e: clap::Error) -> ! {
             std::process::exit(2);
         }
     }
+}
+
+/// `--vehicle FILE` and `--loop FILE` exclude each other on every command that takes both: clap
+/// refuses the pair with one line before anything is read (issue 22 item 8: `--vehicle` was
+/// silently ignored beside `--loop`, even a file that does not exist).
+pub fn vehicle_excludes_loop(cmd: clap::Command) -> clap::Command {
+    cmd.mut_subcommands(|sc| {
+        let has = |id: &str| sc.get_arguments().any(|a| a.get_id() == id);
+        if has("vehicle") && has("loop_file") {
+            sc.mut_arg("vehicle", |a| a.conflicts_with("loop_file"))
+        } else {
+            sc
+        }
+    })
 }

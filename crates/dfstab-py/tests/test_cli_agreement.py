@@ -23,10 +23,12 @@ WORKED = ["--a0", "20", "--wn", "2", "--xi", "0.4"]
 
 @pytest.mark.parametrize("a1,bl", CASES)
 def test_limit_cycles_match_cli(cli: Callable[..., Any], a1: float, bl: float) -> None:
-    want = cli("limit-cycles", *WORKED, "--a1", str(a1), "--beta-limit", str(bl))["cases"][0]
+    want = cli("limit-cycles", *WORKED, "--a1", str(a1), "--beta-limit", str(bl))["loops"][0]["cases"][0]
     got = dfstab.Loop.lester(a0=20, a1=a1, wn=2, xi=0.4, beta_limit_deg=bl).limit_cycles()
     assert got.linearly_stable == want["linearly_stable"]
-    assert not close(plain(got.verdict), want["verdict"], tol=0.0)
+    # The CLI's verdict adds the amplitude (sigma beta_l) beside the library's keys.
+    verdict = plain(got.verdict)
+    assert not close(verdict, {k: want["verdict"][k] for k in verdict}, tol=0.0)
     assert len(got) == len(want["limit_cycles"])
     for c, w in zip(got, want["limit_cycles"]):
         keys = ("sigma", "w", "beta0_deg", "stability", "branch", "residual", "harmonic_ratio")
@@ -36,16 +38,15 @@ def test_limit_cycles_match_cli(cli: Callable[..., Any], a1: float, bl: float) -
 
 @pytest.mark.parametrize("bl", [90.0, 45.0])
 def test_boundaries_match_cli(cli: Callable[..., Any], bl: float) -> None:
-    want = cli("boundaries", "--xi", "0.4", "--a0", "20", "--wn", "2", "--a1-max", "80", "--beta-limit", str(bl))["curves"][0]
+    want = cli("boundaries", "--xi", "0.4", "--a0", "20", "--wn", "2", "--a1-max", "80", "--beta-limit", str(bl))["loops"][0]
     got = dfstab.Loop.lester(a0=20, a1=35, wn=2, xi=0.4, beta_limit_deg=bl).boundaries(a1=np.arange(1, 81))
     assert got.gain_max == 80.0
-    assert not close(plain(got.linear_gains), want["linear_a1"], tol=0.0)
+    assert not close(plain(got.linear_gains), want["linear_crossings"], tol=0.0)
     assert len(got.branches) == len(want["branches"]) >= 1
     for b, wb in zip(got.branches, want["branches"]):
-        mine = [{"a1": float(a), "sigma": float(s), "w": float(w), "stability": st} for a, s, w, st in zip(b.gain, b.sigma, b.w, b.stability)]
-        assert not close(mine, wb, tol=0.0)
-        # The CLI prints each point's a1, sigma, w and stability of the library's branch.
-        assert not close([{k: p[k] for k in wp} for p, wp in zip(b.to_dict()["points"], wb)], wb, tol=0.0)
+        keys = ("gain", "sigma", "w", "stability")
+        mine = [{"gain": float(a), "sigma": float(s), "w": float(w), "stability": st} for a, s, w, st in zip(b.gain, b.sigma, b.w, b.stability)]
+        assert not close(mine, [{k: p[k] for k in keys} for p in wb["points"]], tol=0.0)
 
 
 @pytest.mark.parametrize("a1,bl", CASES)
@@ -102,11 +103,11 @@ def test_verify_matches_cli(cli: Callable[..., Any]) -> None:
 
 
 def test_linear_stability_matches_cli(cli: Callable[..., Any]) -> None:
-    want = cli("linear", "--xi", "0.4", "--wn", "4", "--a0", "10")["cases"][0]
+    want = cli("linear", "--xi", "0.4", "--wn", "4", "--a0", "10")["loops"][0]
     got = dfstab.Loop.lester(a0=10, a1=5, wn=4, xi=0.4).linear_stability()
     assert got.gain_name == "a1" and len(got.stable) >= 1
-    assert not close([list(iv) for iv in got.stable], want["stable_a1"], tol=0.0)
-    assert not close([{"a1": c.a1, "w": c.w} for c in got.crossings], want["crossings"], tol=0.0)
+    assert not close([list(iv) for iv in got.stable], want["stable"], tol=0.0)
+    assert not close([{"gain": c.a1, "w": c.w} for c in got.crossings], want["crossings"], tol=0.0)
     lo, hi = got.stable[0]
     assert got.is_stable(lo + 0.5 * ((hi or lo + 2.0) - lo)) and not got.is_stable(lo * 0.5)
 
@@ -116,7 +117,7 @@ def test_loop_file_matches_cli(cli: Callable[..., Any], tmp_path: Path) -> None:
     f.write_text(
         '[linear]\nnum = [10.0]\nden = [1.0, 3.0, 2.0, 0.0]\ngain = 1.0\n\n[nonlinearity]\nkind = "saturation"\nlimit = 1.0\n'
     )
-    want = cli("limit-cycles", "--loop", str(f))["cases"][0]
+    want = cli("limit-cycles", "--loop", str(f))["loops"][0]["cases"][0]
     got = dfstab.Loop.from_toml(f).limit_cycles()
     assert len(got) == len(want["limit_cycles"]) == 1
     assert not close(
@@ -184,7 +185,7 @@ def test_loop_file_verify_and_linear_match_cli_to_the_bit(cli: Callable[..., Any
     assert len(got) == len(want) >= 1
     for g, w in zip(got, want):
         assert not close(plain(_verify_json(g)), w, tol=0.0)
-    lin_want = cli("linear", "--loop", str(f))
+    lin_want = cli("linear", "--loop", str(f))["loops"][0]
     lin = loop.linear_stability()
     assert not close([list(iv) for iv in lin.stable], lin_want["stable"], tol=0.0)
     assert not close([{"gain": c.a1, "w": c.w} for c in lin.crossings], lin_want["crossings"], tol=0.0)

@@ -359,6 +359,14 @@ impl StagedDir {
             }
         };
         if existed {
+            // A mount point can only fail the final rename: refused before any work (issue 22
+            // item 16: `report --out` on a mount point failed after 8 s of compute).
+            if is_mount_point(&target) {
+                return Err(Error::Refused(format!(
+                    "output directory {s} is a mount point, which cannot be replaced; name a \
+                     directory inside it"
+                )));
+            }
             let entries = std::fs::read_dir(&target).io_err(|| format!("cannot read {s}"))?;
             for e in entries {
                 let e = e.io_err(|| format!("cannot read {s}"))?;
@@ -493,6 +501,46 @@ fn exchange(_a: &Path, _b: &Path) -> std::io::Result<()> {
     Err(std::io::Error::from(std::io::ErrorKind::Unsupported))
 }
 
+/// Whether `dir` (an existing folder) is a mount point: its filesystem differs from its parent's,
+/// or `/proc/self/mountinfo` lists it (a bind mount of the same filesystem).
+pub(crate) fn is_mount_point(dir: &std::path::Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let Ok(real) = std::fs::canonicalize(dir) else {
+        return false;
+    };
+    let Some(parent) = real.parent() else {
+        return true; // the root
+    };
+    if let (Ok(a), Ok(b)) = (std::fs::metadata(&real), std::fs::metadata(parent)) {
+        if a.dev() != b.dev() {
+            return true;
+        }
+    }
+    // Octal escapes (`\040` for a space) as the kernel writes them.
+    let unescape = |s: &str| -> String {
+        let b = s.as_bytes();
+        let mut out = Vec::with_capacity(b.len());
+        let mut i = 0;
+        while i < b.len() {
+            if b[i] == b'\\' && i + 3 < b.len() && b[i + 1..i + 4].iter().all(u8::is_ascii_digit) {
+                let v = (b[i + 1] - b'0') * 64 + (b[i + 2] - b'0') * 8 + (b[i + 3] - b'0');
+                out.push(v);
+                i += 4;
+            } else {
+                out.push(b[i]);
+                i += 1;
+            }
+        }
+        String::from_utf8_lossy(&out).into_owned()
+    };
+    std::fs::read_to_string("/proc/self/mountinfo").is_ok_and(|m| {
+        m.lines()
+            .filter_map(|l| l.split(' ').nth(4))
+            .any(|p| std::path::Path::new(&unescape(p)) == real)
+    })
+}
+
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -565,5 +613,22 @@ mod tests {
         f.finish().unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"whole");
         assert_eq!(names(tmp.path()), ["x.csv"]);
+    }
+
+    #[test]
+    fn mount_points_are_found_and_refused_as_output_folders() {
+        let tmp = std::env::temp_dir().join(format!("dfstab-mount-test-{}", std::process::id()));
+        std::fs::create_dir_all(&tmp).unwrap();
+        assert!(!is_mount_point(&tmp));
+        assert!(StagedDir::create(&tmp, |_| true).is_ok());
+        std::fs::remove_dir(&tmp).unwrap();
+        // The root is one everywhere; /proc where it is mounted.
+        assert!(is_mount_point(std::path::Path::new("/")));
+        let proc = std::path::Path::new("/proc");
+        if std::fs::read_to_string("/proc/self/mountinfo").is_ok_and(|m| m.contains(" /proc ")) {
+            assert!(is_mount_point(proc));
+            let e = StagedDir::create(proc, |_| true).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(e.contains("mount point"), "{e}");
+        }
     }
 }

@@ -95,6 +95,7 @@ pub mod feedback;
 pub mod hazards {}
 pub mod hybrid;
 pub mod labels;
+pub mod limits;
 pub mod linear;
 pub mod loop_report;
 pub mod loopfile;

@@ -395,6 +395,19 @@ struct RigidTf {
     den: Poly,
 }
 
+/// Checks the autopilot gains of a vehicle loop, the same at every entry point (flags, loop files,
+/// studies, Python): `a0` in `(0, 1e12]` ([`crate::linear::MAX_A0`], beyond which the closed-loop
+/// polynomial loses every digit) and the rate gain `a1 > 0`, both finite.
+///
+/// # Errors
+///
+/// [`Error::InvalidParameter`] naming `a0` or `a1`.
+pub fn check_gains(a0: f64, a1: f64) -> Result<()> {
+    crate::error::require_open_closed("a0", a0, 0.0, crate::linear::MAX_A0)?;
+    crate::error::require_positive("a1", a1)?;
+    Ok(())
+}
+
 impl VehicleLoop {
     /// The rigid vehicle alone: no modes, no filters.
     pub fn rigid(vehicle: Vehicle) -> Self {
@@ -405,6 +418,12 @@ impl VehicleLoop {
             filters: Vec::new(),
             mass: None,
         }
+    }
+
+    /// Whether this is the rigid vehicle alone (no bending or slosh modes, no filters): the
+    /// paper's loop, [`crate::feedback::Loop::lester`].
+    pub fn is_rigid(&self) -> bool {
+        self.bending.is_empty() && self.slosh.is_empty() && self.filters.is_empty()
     }
 
     /// Reads a loop from TOML (the keys of [`VehicleLoop`]) and validates it. Unknown keys,
@@ -425,9 +444,38 @@ impl VehicleLoop {
             + self.filters.iter().map(Filter::order).sum::<usize>()
     }
 
-    /// Checks every parameter; errors name the field, e.g. `bending[1].frequency`.
+    /// Checks every parameter; errors name the field, e.g. `bending[1].frequency`, and the loop's
+    /// order is at most [`crate::limits::MAX_LOOP_ORDER`].
     pub fn validate(&self) -> Result<()> {
         self.vehicle.validate()?;
+        let n = self.order();
+        if n > crate::limits::MAX_LOOP_ORDER {
+            // Regression (issue 22 item 16): 401 bending modes expanded L(s) into infinite
+            // coefficients, refused as `num` = inf at an unrelated line.
+            let filters: usize = self.filters.iter().map(Filter::order).sum();
+            let parts = [
+                ("bending", 2 * self.bending.len(), self.bending.len()),
+                ("slosh", 2 * self.slosh.len(), self.slosh.len()),
+                ("filter", filters, self.filters.len()),
+            ];
+            let (name, _, count) = parts
+                .iter()
+                .copied()
+                .max_by_key(|p| p.1)
+                .unwrap_or(parts[0]);
+            return Err(Error::invalid(
+                name,
+                count as f64,
+                format!(
+                    "{} bending modes, {} slosh modes and filters of order {} make L(s) of order \
+                     {n}, above the largest order {}",
+                    self.bending.len(),
+                    self.slosh.len(),
+                    filters,
+                    crate::limits::MAX_LOOP_ORDER
+                ),
+            ));
+        }
         for (i, m) in self.bending.iter().enumerate() {
             let p = format!("bending[{i}]");
             positive(&format!("{p}.frequency"), m.frequency)?;
