@@ -540,7 +540,6 @@ pub(crate) fn is_mount_point(dir: &std::path::Path) -> bool {
     })
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -627,7 +626,10 @@ mod tests {
         let proc = std::path::Path::new("/proc");
         if std::fs::read_to_string("/proc/self/mountinfo").is_ok_and(|m| m.contains(" /proc ")) {
             assert!(is_mount_point(proc));
-            let e = StagedDir::create(proc, |_| true).err().map(|e| e.to_string()).unwrap_or_default();
+            let e = StagedDir::create(proc, |_| true)
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
             assert!(e.contains("mount point"), "{e}");
         }
     }

@@ -392,7 +392,7 @@ impl DelayLoop {
     /// The exact stable gains `k > 0` and every crossing, in the form of
     /// [`crate::linear::stable_gain_intervals`].
     ///
-    /// With `tau = 0` this is [`crate::linear::stable_gain_intervals_scaled`] of
+    /// With `tau = 0` this is `linear::stable_gain_intervals_scaled` of
     /// [`DelayLoop::undelayed_parts`] with [`DelayLoop::scale`], bit for bit (every `k > 0`;
     /// `k_max` is not used). With `tau > 0`, the intervals of `(0, k_max]` from
     /// [`DelayLoop::gain_sweep`]: a last interval that reaches `k_max` ends there (`hi =
