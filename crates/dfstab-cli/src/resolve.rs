@@ -63,10 +63,12 @@ pub struct PaperArgs {
     /// --loop: overrides the vehicle loop file's value.
     #[arg(long, value_name = "LIST")]
     pub a0: Option<NumList>,
-    /// Engine damping ratio(s) xi, in (0, 1); a list.
+    /// Engine damping ratio(s) xi; a list. The describing-function analyses take (0, 1), the
+    /// linear analyses and simulations [0, 10).
     #[arg(long, value_name = "LIST")]
     pub xi: Option<NumList>,
-    /// Engine natural frequency(ies) wn, rad/s, in (0, 50]; a list.
+    /// Engine natural frequency(ies) wn, rad/s; a list. The describing-function analyses take
+    /// (0, 50], the linear analyses and simulations (0, 1e6].
     #[arg(long, value_name = "LIST")]
     pub wn: Option<NumList>,
     /// Engine stop angle(s) beta_l, degrees in (0, 90]; a list.

@@ -33,7 +33,7 @@
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{require_open, require_open_closed, require_positive, Error, Result};
+use crate::error::{require_open_closed, require_positive, Error, Result};
 use crate::poly::Poly;
 use crate::tf::Tf;
 
@@ -59,16 +59,26 @@ pub struct LoopParams {
 }
 
 impl LoopParams {
-    /// Validated parameters (xi in (0, 10), wn in (0, [`MAX_WN`]], a0 in (0, [`MAX_A0`]], all
+    /// Validated parameters (xi in [0, 10), wn in (0, [`MAX_WN`]], a0 in (0, [`MAX_A0`]], all
     /// finite).
     pub fn new(xi: f64, wn: f64, a0: f64) -> Result<Self> {
-        require_open("xi", xi, 0.0, 10.0)?;
+        require_engine_xi(xi)?;
         // Beyond these the closed-loop polynomial's coefficients (products of wn^2, a0 and the
         // plant's) overflow or lose every digit: `a0 = 1e308` once gave the stable a1 set
         // (0, inf) beside a largest stable a0 of 15.27.
         require_open_closed("wn", wn, 0.0, MAX_WN)?;
         require_open_closed("a0", a0, 0.0, MAX_A0)?;
         Ok(LoopParams { xi, wn, a0 })
+    }
+}
+
+/// The engine's damping ratio for the linear analyses: `0 <= xi < 10` (an undamped engine is a
+/// model the linear loop and the time domain take; the describing function needs `0 < xi < 1`).
+pub(crate) fn require_engine_xi(xi: f64) -> Result<f64> {
+    if xi.is_finite() && (0.0..10.0).contains(&xi) {
+        Ok(xi)
+    } else {
+        Err(Error::invalid("xi", xi, "must be in [0, 10)"))
     }
 }
 
@@ -470,7 +480,7 @@ pub fn boundary_curve(plant: &Tf, xi: f64, wn: f64, ws: &[f64]) -> Vec<BoundaryP
 /// below it and none just above. Returns `Ok(None)` when no `a0 > 0` is stable at all, and an error
 /// when stable gains exist above every candidate (no upper limit found).
 pub fn max_stable_a0(plant: &Tf, xi: f64, wn: f64) -> Result<Option<f64>> {
-    require_open("xi", xi, 0.0, 10.0)?;
+    require_engine_xi(xi)?;
     require_positive("wn", wn)?;
     // Re Q(w) = -Re(C D conj(A)) / (wn^2 |A|^2) = N(w)/D(w) as polynomials in w.
     let cd = &plant.den * &engine_den(xi, wn);

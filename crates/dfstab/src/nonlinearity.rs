@@ -11,7 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{require_open, require_open_closed, require_positive, Result};
+use crate::error::{require_open_closed, require_positive, Result};
 use crate::labels::{BranchLabel, DfPoint, ElementKind};
 use crate::statics::StaticNonlinearity;
 
@@ -107,13 +107,19 @@ impl Element {
                 beta_limit_deg,
                 ..
             } => {
-                require_open("xi", xi, 0.0, 1.0)?;
-                if !(wn > 0.0 && wn <= crate::limits::MAX_ENGINE_WN) {
+                // The element's own domain: what its model (eqs. (3)-(4)) and the linear analyses
+                // take. The describing function's searches take less (0 < xi < 1,
+                // wn <= MAX_ENGINE_WN): `EngineDf::new` refuses the rest, so harmonic balance,
+                // boundaries, verification and studies refuse it at every entry point, while
+                // the linear analyses and the time domain keep the wider range.
+                crate::linear::require_engine_xi(xi)?;
+                if !(wn > 0.0 && wn <= crate::linear::MAX_WN) {
                     return Err(crate::error::Error::invalid(
                         "wn",
                         wn,
                         format!(
-                            "must be in (0, {}] rad/s (the engine's describing function, see dfstab::limits)",
+                            "must be in (0, {:e}] rad/s (the describing function needs wn <= {} rad/s, see dfstab::limits)",
+                            crate::linear::MAX_WN,
                             crate::limits::MAX_ENGINE_WN
                         ),
                     ));

@@ -200,13 +200,11 @@ fn the_same_limits_at_every_entry_point() {
         "a0 (loop file line 4)",
     );
     refused(&vl.replace("a1 = 12.0", "a1 = 0"), "a1 (loop file line 5)");
-    refused(
-        &vl.replace("wn = 2.0", "wn = 1000.0"),
-        "wn (loop file line 8)",
-    );
-    let general = "[linear]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\n[nonlinearity]\nkind = \"engine\"\nxi = 0.4\nwn = 1e6\n";
+    // The element's own range (the linear analyses' wn <= 1e6 rad/s) at the key's line ...
+    refused(&vl.replace("wn = 2.0", "wn = 2e6"), "wn (loop file line 8)");
+    let general = "[linear]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\n[nonlinearity]\nkind = \"engine\"\nxi = 0.4\nwn = 2e6\n";
     refused(general, "wn (loop file line 7)");
-    assert!(parse(&general.replace("1e6", "50")).is_ok());
+    assert!(parse(&general.replace("2e6", "1000")).is_ok());
     // The constructors: Loop::lester (the paper's flags and Python) and the engine element.
     let v = Vehicle::max_q();
     for (a0, a1, wn, name) in [
@@ -215,7 +213,7 @@ fn the_same_limits_at_every_entry_point() {
         (2e12, 12.0, 2.0, "a0"),
         (20.0, 0.0, 2.0, "a1"),
         (20.0, -1.0, 2.0, "a1"),
-        (20.0, 12.0, 50.5, "wn"),
+        (20.0, 12.0, 2e6, "wn"),
     ] {
         let e = Loop::lester(&v, a0, a1, 0.4, wn, 90.0).unwrap_err();
         assert!(
@@ -223,12 +221,23 @@ fn the_same_limits_at_every_entry_point() {
             "{e}"
         );
     }
-    assert!(Element::engine(0.4, 50.0, 90.0).is_ok());
-    assert!(Element::engine(0.4, 50.000001, 90.0).is_err());
+    // ... and the describing function's wn <= 50 rad/s for every analysis built on it, while the
+    // linear analyses keep the element's range (a real actuator's wn is often above 50 rad/s).
+    let fast = Loop::lester(&v, 20.0, 12.0, 0.4, 1000.0, 90.0).unwrap();
+    assert!(fast.stable_gains().is_ok());
+    let e = fast.describing(false).unwrap_err();
+    assert!(
+        matches!(&e, dfstab::Error::InvalidParameter { name, .. } if name == "wn")
+            && e.to_string().contains("(0, 50]"),
+        "{e}"
+    );
+    assert!(Element::engine(0.4, 50.000001, 90.0).is_ok());
+    assert!(Element::engine(0.4, 1e6, 90.0).is_ok());
+    assert!(Element::engine(0.4, 1.000001e6, 90.0).is_err());
     // The overrides go through the same checks.
     let spec = parse(vl).unwrap();
     let o = Overrides {
-        wn: Some(60.0),
+        wn: Some(2e6),
         ..Default::default()
     };
     assert!(spec.with_overrides(&o).unwrap().build().is_err());

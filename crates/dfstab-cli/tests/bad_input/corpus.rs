@@ -142,7 +142,7 @@ pub fn fixtures(dir: &Path) {
         "loop-engine-wn.toml",
         lp.replace(
             "\"saturation\"\nlimit = 1.0",
-            "\"engine\"\nxi = 0.4\nwn = 1e6",
+            "\"engine\"\nxi = 0.4\nwn = 2e6",
         )
         .as_bytes(),
     );
@@ -162,7 +162,7 @@ pub fn fixtures(dir: &Path) {
     );
     w(
         "vehicle-wn.toml",
-        vl.replace("wn = 2.0", "wn = 1000.0").as_bytes(),
+        vl.replace("wn = 2.0", "wn = 2e6").as_bytes(),
     );
     let modes = "[[vehicle.bending]]\nfrequency = 8.0\ndamping = 0.01\ngain = 0.5\nslope = 0.1\n";
     w(
@@ -868,12 +868,13 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         ),
         // Issue 22 item 9: the engine's wn <= 50 rad/s, a0 > 0 and a1 > 0 at every entry point:
         // flags,
-        (&["linear", "--wn", "100"], "(0, 50]"),
-        (&["gain-phase", "--wn", "51"], "wn"),
+        (&["limit-cycles", "--wn", "100"], "(0, 50]"),
+        (&["linear", "--wn", "2e6"], "wn"),
+        (&["gain-phase", "--wn", "2e6"], "wn"),
         (&["root-locus", "--a0", "-20"], "a0"),
         (&["linear", "--a0", "-20"], "a0"),
         (&["limit-cycles", "--a1", "0"], "a1"),
-        (&["loop", "--show", "--wn", "1000"], "wn"),
+        (&["loop", "--show", "--wn", "2e6"], "wn"),
         (&["df", "--w", "1", "--sigma", "1", "--wn", "1000"], "wn"),
         // loop files (with the key's line),
         (

@@ -37,11 +37,34 @@ pub struct EngineDf {
     pub coupling: crate::nonlinearity::Coupling,
 }
 
+/// The parameters the engine's describing function takes: `0 < xi < 1` (the closed form of
+/// Appendix A is for an underdamped engine) and `0 < wn <= `[`crate::limits::MAX_ENGINE_WN`] rad/s
+/// (the searches reach `w = 0.05` rad/s and the steady states are enumerated for `w/wn >= 1e-3`).
+/// The engine element itself takes more ([`crate::nonlinearity::Element::validate`]): every
+/// analysis built on the describing function refuses the rest through this check.
+///
+/// # Errors
+///
+/// [`crate::Error::InvalidParameter`] naming `xi` or `wn`.
+pub fn check_domain(xi: f64, wn: f64) -> Result<()> {
+    crate::error::require_open("xi", xi, 0.0, 1.0)?;
+    if !(wn > 0.0 && wn <= crate::limits::MAX_ENGINE_WN) {
+        return Err(crate::error::Error::invalid(
+            "wn",
+            wn,
+            format!(
+                "must be in (0, {}] rad/s for the engine's describing function (see dfstab::limits)",
+                crate::limits::MAX_ENGINE_WN
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl EngineDf {
-    /// The default-branch engine describing function; checks the parameters.
+    /// The default-branch engine describing function; checks the parameters ([`check_domain`]).
     pub fn new(xi: f64, wn: f64, beta_limit_deg: f64) -> Result<Self> {
-        crate::error::require_open("xi", xi, 0.0, 1.0)?;
-        require_positive("wn", wn)?;
+        check_domain(xi, wn)?;
         crate::error::require_open_closed("beta-limit", beta_limit_deg, 0.0, 90.0)?;
         Ok(EngineDf {
             xi,

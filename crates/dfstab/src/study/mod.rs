@@ -393,11 +393,13 @@ impl Study {
             wn: f.engine.wn,
             beta_limit_deg: f.engine.beta_limit_deg,
         };
-        // The engine element's own limits (wn <= 50 rad/s, ...), as for flags and loop files,
-        // at the line of the offending key (issue 22 item 9: a study with wn = 1000 called every
+        // The engine's limits (the element's, and the describing function's wn <= 50 rad/s and
+        // 0 < xi < 1 that every study's cycle-free test needs), as for flags and loop files, at
+        // the line of the offending key (issue 22 item 9: a study with wn = 1000 called every
         // gain set cycle-free).
-        crate::nonlinearity::Element::engine(engine.xi, engine.wn, engine.beta_limit_deg).map_err(
-            |e| {
+        crate::nonlinearity::Element::engine(engine.xi, engine.wn, engine.beta_limit_deg)
+            .and_then(|_| crate::describing::check_domain(engine.xi, engine.wn))
+            .map_err(|e| {
                 let line = match &e {
                     Error::InvalidParameter { name, .. } => key_line(text, name),
                     _ => None,
@@ -406,8 +408,7 @@ impl Study {
                     line.or_else(|| key_line(text, "engine")),
                     format!("[engine]: {e}"),
                 )
-            },
-        )?;
+            })?;
 
         let a1 = range(text, "a1", f.gains.a1)?;
         if let Some(x) = a1.iter().find(|x| **x <= 0.0) {
