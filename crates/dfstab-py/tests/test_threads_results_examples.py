@@ -144,7 +144,8 @@ def test_plots_return_axes(tmp_path: Path) -> None:
     matplotlib.use("Agg")
     import dfstab.plot
 
-    ax1 = dfstab.plot.boundaries(LOOP.boundaries(a1_max=80))
+    curves = LOOP.boundaries(a1_max=80)
+    ax1 = dfstab.plot.boundaries(curves)
     ax2 = dfstab.plot.nichols(LOOP)
     ax3 = dfstab.plot.inverse_df(dfstab.Engine(xi=0.4, wn=2))
     ax4 = dfstab.plot.inverse_df(dfstab.Saturation(limit=1))
@@ -152,6 +153,16 @@ def test_plots_return_axes(tmp_path: Path) -> None:
     for ax in (ax1, ax2, ax3, ax4, ax5):
         assert type(ax).__name__ == "Axes" and ax.lines
     ax1.figure.savefig(tmp_path / "b.png")
+    # Issue 25: the gain axis has its unit and the legend says what solid and dashed mean.
+    assert ax1.get_xlabel() == "a1 (s)" and "beta_l = 90 deg" in ax1.get_ylabel()
+    keys = [t.get_text() for t in ax1.get_legend().get_texts()]
+    assert "stable cycle" in keys and "unstable cycle" in keys, keys
+    assert ("linear crossing" in keys) == bool(curves.linear_gains), keys
+    styles = {h.get_linestyle() for h in ax1.get_legend().legend_handles}
+    assert {"-", "--"} <= styles, styles
+    general = dfstab.Loop(([10.0], [1.0, 3.0, 2.0, 0.0]), dfstab.Saturation()).boundaries(gain=[5.0])
+    ax6 = dfstab.plot.boundaries(general)
+    assert ax6.get_xlabel().endswith("(loop gain)") and ax6.get_ylabel() == "amplitude (input units)"
 
 
 def _run(args: List[str], cwd: Path) -> subprocess.CompletedProcess[str]:

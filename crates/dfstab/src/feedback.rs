@@ -317,6 +317,7 @@ impl ElementDf {
                 beta_limit_deg,
                 coupling,
             } => {
+                crate::describing::check_domain(xi, wn)?;
                 let e = EngineDf::new(xi, wn, beta_limit_deg)?.with_coupling(coupling);
                 Some(if every_branch {
                     e.with_every_branch()

@@ -109,7 +109,7 @@ impl Element {
             } => {
                 // The element's own domain: what its model (eqs. (3)-(4)) and the linear analyses
                 // take. The describing function's searches take less (0 < xi < 1,
-                // wn <= MAX_ENGINE_WN): `EngineDf::new` refuses the rest, so harmonic balance,
+                // wn <= MAX_ENGINE_WN): `ElementDf::new` refuses the rest, so harmonic balance,
                 // boundaries, verification and studies refuse it at every entry point, while
                 // the linear analyses and the time domain keep the wider range.
                 crate::linear::require_engine_xi(xi)?;

@@ -232,6 +232,17 @@ fn the_same_limits_at_every_entry_point() {
         "{e}"
     );
     assert!(Element::engine(0.4, 50.000001, 90.0).is_ok());
+    // An undamped engine is a model the linear loop takes; harmonic balance needs 0 < xi < 1.
+    let undamped = Loop::lester(&v, 20.0, 12.0, 0.0, 2.0, 90.0).unwrap();
+    assert!(undamped.stable_gains().is_ok());
+    let e = undamped.describing(false).unwrap_err();
+    assert!(
+        matches!(&e, dfstab::Error::InvalidParameter { name, .. } if name == "xi"),
+        "{e}"
+    );
+    assert!(
+        Element::engine(-1e-9, 2.0, 90.0).is_err() && Element::engine(10.0, 2.0, 90.0).is_err()
+    );
     assert!(Element::engine(0.4, 1e6, 90.0).is_ok());
     assert!(Element::engine(0.4, 1.000001e6, 90.0).is_err());
     // The overrides go through the same checks.

@@ -220,7 +220,7 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["linear", "--a0", "nan"], "nan"),
         (&["linear", "--a0", "inf"], "inf"),
         (&["linear", "--a0", "-inf"], "-inf"),
-        (&["linear", "--xi", "0"], "xi"),
+        (&["linear", "--xi", "-1e-9"], "xi"),
         (&["linear", "--xi", "-0.4"], "xi"),
         (&["linear", "--wn", "0"], "wn"),
         (&["linear", "--wn", "-2"], "wn"),

@@ -38,11 +38,29 @@ def _style(ax: Any, xlabel: str, ylabel: str, title: Optional[str]) -> None:
         ax.set_title(title)
 
 
+def _gain_label(name: str) -> str:
+    """The gain axis's label with its unit: the vehicle loop's rate gain ``a1`` is in seconds, a
+    general loop's gain is dimensionless (the gain of ``L(s)``)."""
+    return {"a1": "a1 (s)", "a0": "a0 (dimensionless)", "mu": "mu = a0/a1 (1/s)"}.get(name, f"{name} (loop gain)")
+
+
+def _amplitude_label(scale: float) -> str:
+    """The amplitude axis's label: ``sigma`` for the engine (amplitude over its stop angle),
+    the input's own units otherwise (``scale = 1``). ``scale`` is ``beta_l`` in radians."""
+    if scale != 1.0:
+        return f"sigma = amplitude / beta_l (beta_l = {np.degrees(scale):g} deg)"
+    return "amplitude (input units)"
+
+
 def boundaries(curves: Boundaries, ax: Optional[Any] = None, label: Optional[str] = None, color: str = "C0") -> Any:
     """Draws every branch of ``curves`` as ``sigma`` against the gain: stable segments solid,
-    unstable dashed; linear crossings as ticks on ``sigma = 0``. Returns the ``Axes``."""
+    unstable dashed; linear crossings as ticks on ``sigma = 0``; the axes with their units and a
+    legend saying what solid, dashed and the ticks mean. Returns the ``Axes``."""
+    from matplotlib.lines import Line2D  # noqa: PLC0415 (optional dependency)
+
     ax = _axes(ax)
     first = True
+    styles: set[str] = set()
     for b in curves.branches:
         st = np.array([s == "stable" for s in b.stability])
         for want, ls in ((True, "-"), (False, "--")):
@@ -50,11 +68,21 @@ def boundaries(curves: Boundaries, ax: Optional[Any] = None, label: Optional[str
             if np.all(np.isnan(y)):
                 continue
             ax.plot(b.gain, y, ls, color=color, linewidth=1.4, label=label if first else None)
+            styles.add(ls)
             first = False
     if curves.linear_gains:
         ax.plot(curves.linear_gains, np.zeros(len(curves.linear_gains)), "|", color=color, markersize=12)
-    _style(ax, f"{curves.gain_name}", "sigma = amplitude / scale", "Nonlinear stability boundaries")
+    _style(ax, _gain_label(str(curves.gain_name)), _amplitude_label(float(curves.scale)), "Nonlinear stability boundaries")
     ax.set_ylim(bottom=0.0)
+    keys: list[Any] = list(ax.get_legend_handles_labels()[0])
+    if "-" in styles:
+        keys.append(Line2D([], [], color="0.3", linestyle="-", label="stable cycle"))
+    if "--" in styles:
+        keys.append(Line2D([], [], color="0.3", linestyle="--", label="unstable cycle"))
+    if curves.linear_gains:
+        keys.append(Line2D([], [], color="0.3", linestyle="none", marker="|", markersize=10, label="linear crossing"))
+    if keys:
+        ax.legend(handles=keys, loc="best", fontsize="small")
     return ax
 
 

@@ -40,8 +40,10 @@ pub struct EngineDf {
 /// The parameters the engine's describing function takes: `0 < xi < 1` (the closed form of
 /// Appendix A is for an underdamped engine) and `0 < wn <= `[`crate::limits::MAX_ENGINE_WN`] rad/s
 /// (the searches reach `w = 0.05` rad/s and the steady states are enumerated for `w/wn >= 1e-3`).
-/// The engine element itself takes more ([`crate::nonlinearity::Element::validate`]): every
-/// analysis built on the describing function refuses the rest through this check.
+/// The engine element itself takes more ([`crate::nonlinearity::Element::validate`]), and so does
+/// the describing function alone ([`EngineDf::new`]: `wn > 0`, with the quasi-static limit below
+/// the enumeration floor); every analysis that searches for cycles with it refuses the rest through
+/// this check ([`crate::feedback::ElementDf::new`], studies, the CLI's paper flags).
 ///
 /// # Errors
 ///
@@ -62,9 +64,11 @@ pub fn check_domain(xi: f64, wn: f64) -> Result<()> {
 }
 
 impl EngineDf {
-    /// The default-branch engine describing function; checks the parameters ([`check_domain`]).
+    /// The default-branch engine describing function; checks the parameters (`0 < xi < 1`,
+    /// `wn > 0`; the searches built on it take less: [`check_domain`]).
     pub fn new(xi: f64, wn: f64, beta_limit_deg: f64) -> Result<Self> {
-        check_domain(xi, wn)?;
+        crate::error::require_open("xi", xi, 0.0, 1.0)?;
+        require_positive("wn", wn)?;
         crate::error::require_open_closed("beta-limit", beta_limit_deg, 0.0, 90.0)?;
         Ok(EngineDf {
             xi,
