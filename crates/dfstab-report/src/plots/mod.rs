@@ -9,8 +9,15 @@
 //! modules of [`paper`] and [`loops`]) take the library result they draw (an engine waveform,
 //! boundary curves with their checkpoints, a root locus, ...); the registry's closures adapt the
 //! whole result to them. [`render_all`] renders every available figure of a registry (in
-//! parallel) to SVG text, PNG bytes and CSV text. [`study`] draws a study's region figure;
-//! [`style`] is the look they share.
+//! parallel) to SVG text, PNG bytes and CSV text, with where its parts went ([`Layout`]).
+//! [`study`] draws a study's region figure; [`style`] is the look they share, [`marks`] the
+//! markers and line styles (each legend key is drawn in the style of its data), [`legend`] the
+//! legend box, and [`layout`] puts the legend and the text labels of every panel where they cover
+//! no data: a panel's *body* (the axes and the data, generic in the backend) is drawn first on a
+//! backend that only records ink, then the labels and the legend are placed on what is free (with
+//! more head room above the data, in further attempts, where the legend does not fit), and the
+//! body, the labels and the legend are drawn for real (the `panel!` macro). The tests of
+//! `checks` hold every figure to that, pixel by pixel.
 //!
 //! # Adding a figure
 //!
@@ -19,9 +26,12 @@
 //!    tree; bump `ANALYSES` for the progress bar). Plots must not run analyses.
 //! 2. In a module of [`paper`] (or one of its own beside them), write `pub fn fig5_data(f: &Fig5)
 //!    -> Option<Table>` and `pub fn fig5<DB: DrawingBackend>(f: &Fig5, root: &DrawingArea<DB,
-//!    Shift>) -> Draw where DB::ErrorType: 'static` (copy `fig9` in [`paper::linear`] for a
+//!    Shift>) -> Drawn where DB::ErrorType: 'static` (copy `fig9` in [`paper::linear`] for a
 //!    gain-phase plot: log axis, dots, labels): they take the result they draw, not the whole
-//!    report.
+//!    report. `fig5` builds its [`legend::Legend`] (keys from the same [`marks`] styles the data
+//!    use) and returns `Ok(Layout::one(panel!(root, &legend, HEAD.len(), |a, i| fig5_body(f, a,
+//!    HEAD[i]))))`, where `fig5_body` draws the axes and the data with head room `HEAD[i]` and
+//!    returns a [`layout::Body`] (the plot area, the labels it asks for).
 //! 3. Add one `figure!("fig05a", "title", "caption", |r| engine::fig5_data(r.fig5.as_ref()?),
 //!    |r, a| part(r.fig5.as_ref(), a, engine::fig5))` entry to [`paper::registry`] in page order
 //!    (`part` draws nothing when the field is `None`). The SVG/PNG/CSV files, `results.json`'s
@@ -57,11 +67,37 @@ macro_rules! figure {
     };
 }
 
+/// Lays out and draws one panel: `panel!(area, &legend, attempts, |a, i| body(..., a, i))` draws
+/// the body (a function generic in the backend, returning a [`layout::Body`]) in attempt `i` on
+/// an ink-recording backend until the legend fits ([`layout::fit`]), then on `area` in the attempt
+/// taken, and draws the labels and the legend there ([`layout::finish`]); the value is the
+/// [`layout::Panel`] (or the error, returned with `?` from the enclosing function).
+macro_rules! panel {
+    ($area:expr, $legend:expr, $attempts:expr, |$a:ident, $i:ident| $body:expr) => {{
+        let area = $area;
+        let legend = $legend;
+        let fit = $crate::plots::layout::fit(area, legend, $attempts, |$a, $i| $body)?;
+        let body = {
+            let $a = area;
+            let $i = fit.attempt;
+            $body
+        }?;
+        $crate::plots::layout::finish(area, &fit, legend, &body)?
+    }};
+}
+
+#[cfg(test)]
+pub(crate) mod checks;
 pub mod font;
+pub mod layout;
+pub mod legend;
 pub mod loops;
+pub mod marks;
 pub mod paper;
 pub mod study;
 pub mod style;
+
+pub use layout::Layout;
 
 /// Pixel size of every figure of the reports.
 pub const SIZE: (u32, u32) = (1000, 700);
@@ -98,8 +134,11 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for DrawE
     }
 }
 
-/// Result of a drawing function.
+/// Result of a drawing step.
 pub type Draw = std::result::Result<(), DrawError>;
+
+/// Result of drawing a whole figure: where its parts went.
+pub type Drawn = std::result::Result<Layout, DrawError>;
 
 /// One figure of a report, drawn from a result of type `R` (the paper's
 /// [`dfstab::paper::Results`] for [`paper::registry`], a [`dfstab::loop_report::LoopReport`] for
@@ -114,14 +153,14 @@ pub struct Figure<R> {
     /// The data behind the figure; `None` when its analysis is not available.
     pub data: fn(&R) -> Option<Table>,
     /// Draws the figure on an SVG canvas.
-    pub draw_svg: fn(&R, &SvgArea<'_>) -> Draw,
+    pub draw_svg: fn(&R, &SvgArea<'_>) -> Drawn,
     /// Draws the figure on a bitmap.
-    pub draw_png: fn(&R, &PngArea<'_>) -> Draw,
+    pub draw_png: fn(&R, &PngArea<'_>) -> Drawn,
 }
 
 /// Draws `f` on `area` when the part `part` is there (nothing otherwise).
-fn part<T, A>(part: Option<&T>, area: &A, f: impl Fn(&T, &A) -> Draw) -> Draw {
-    part.map_or(Ok(()), |p| f(p, area))
+fn part<T, A>(part: Option<&T>, area: &A, f: impl Fn(&T, &A) -> Drawn) -> Drawn {
+    part.map_or(Ok(Layout::default()), |p| f(p, area))
 }
 
 /// A figure rendered to its three files.
@@ -139,19 +178,21 @@ pub struct Rendered {
     pub png: Vec<u8>,
     /// CSV of the data.
     pub csv: String,
+    /// Where the figure's parts went (plot areas, legends, labels), in pixels of the PNG.
+    pub layout: Layout,
 }
 
 /// Draws a figure of `size` pixels on an SVG canvas and on a bitmap, and encodes the bitmap:
-/// the SVG text (naming the embedded font) and the PNG bytes.
+/// the SVG text (naming the embedded font), the PNG bytes and where the figure's parts went.
 ///
 /// # Errors
 ///
 /// The drawing backend's or the encoder's message.
 pub fn svg_and_png(
     size: (u32, u32),
-    draw_svg: impl FnOnce(&SvgArea<'_>) -> Draw,
-    draw_png: impl FnOnce(&PngArea<'_>) -> Draw,
-) -> std::result::Result<(String, Vec<u8>), String> {
+    draw_svg: impl FnOnce(&SvgArea<'_>) -> Drawn,
+    draw_png: impl FnOnce(&PngArea<'_>) -> Drawn,
+) -> std::result::Result<(String, Vec<u8>, Layout), String> {
     font::register()?;
     let mut svg = String::new();
     {
@@ -161,15 +202,31 @@ pub fn svg_and_png(
         root.present().map_err(|e| e.to_string())?;
     }
     let svg = font::name_font_in_svg(&svg);
+    let (rgb, layout) = bitmap(size, draw_png)?;
+    let png = encode_png(&rgb, size).map_err(|e| e.to_string())?;
+    Ok((svg, png, layout))
+}
+
+/// Draws a figure of `size` pixels on a white RGB8 bitmap: the pixels, and where the figure's
+/// parts went.
+///
+/// # Errors
+///
+/// The drawing backend's message.
+pub fn bitmap(
+    size: (u32, u32),
+    draw: impl FnOnce(&PngArea<'_>) -> Drawn,
+) -> std::result::Result<(Vec<u8>, Layout), String> {
+    font::register()?;
     let mut rgb = vec![255u8; (size.0 * size.1 * 3) as usize];
-    {
+    let layout = {
         let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        draw_png(&root).map_err(|e| e.0)?;
+        let layout = draw(&root).map_err(|e| e.0)?;
         root.present().map_err(|e| e.to_string())?;
-    }
-    let png = encode_png(&rgb, size).map_err(|e| e.to_string())?;
-    Ok((svg, png))
+        layout
+    };
+    Ok((rgb, layout))
 }
 
 /// Renders one figure; `None` when its data are not in the results.
@@ -181,7 +238,8 @@ pub fn render<R>(fig: &Figure<R>, r: &R) -> Option<Result<Rendered>> {
     let table = (fig.data)(r)?;
     let draw = || -> std::result::Result<Rendered, String> {
         let csv = crate::format::to_csv(&table.header, &table.rows).map_err(|e| e.to_string())?;
-        let (svg, png) = svg_and_png(SIZE, |a| (fig.draw_svg)(r, a), |a| (fig.draw_png)(r, a))?;
+        let (svg, png, layout) =
+            svg_and_png(SIZE, |a| (fig.draw_svg)(r, a), |a| (fig.draw_png)(r, a))?;
         Ok(Rendered {
             id: fig.id,
             title: fig.title,
@@ -189,6 +247,7 @@ pub fn render<R>(fig: &Figure<R>, r: &R) -> Option<Result<Rendered>> {
             svg,
             png,
             csv,
+            layout,
         })
     };
     Some(draw().map_err(|message| Error::Figure {

@@ -1,40 +1,59 @@
 //! The region figure of a study, one per flight condition (`dfstab study`): every gain set of the
-//! grid as a cell coloured by the share of its dispersed cases that are linearly stable and free of
-//! limit cycles up to the study's amplitude. Drawn from a [`dfstab::study::Summary`]; computes
+//! grid as a cell coloured by the class of the share of its dispersed cases that are linearly
+//! stable and free of limit cycles up to the study's amplitude (every one, more than half, half or
+//! fewer, none), with that count. Drawn from a [`dfstab::study::Summary`]; computes
 //! nothing.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use dfstab::study::run::ConditionSummary;
 use dfstab::study::{GainAxis, Summary};
 
 use super::font::FAMILY;
-use super::Draw;
+use super::layout::{pixel, plot_rect, Body, Layout};
+use super::legend::{Key, Legend};
+use super::style::font;
+use super::{DrawError, Drawn};
 use crate::error::{Error, Result};
 
 /// Pixel size of a region figure.
 pub const SIZE: (u32, u32) = (900, 620);
 
-/// The colour of a cell with `share` of its cases cycle-free: green for all, red for none,
-/// orange shades between.
-fn colour(share: f64, all: bool) -> RGBColor {
-    if all {
-        RGBColor(46, 160, 67)
-    } else if share <= 0.0 {
-        RGBColor(207, 34, 46)
+/// The classes of a cell by the share of its dispersed cases that are cycle-free, each with its
+/// colour and its legend text, from best to worst.
+pub const CLASSES: [(RGBColor, &str); 4] = [
+    (RGBColor(46, 160, 67), "every sample cycle-free"),
+    (RGBColor(236, 200, 60), "more than half"),
+    (RGBColor(240, 140, 60), "half or fewer"),
+    (RGBColor(207, 34, 46), "none"),
+];
+
+/// The class ([`CLASSES`] index) of a gain set with `cycle_free` of its `cases` cycle-free
+/// (`in_region`: all of them).
+pub fn class(cycle_free: u64, cases: u64, in_region: bool) -> usize {
+    if in_region {
+        0
+    } else if cycle_free == 0 || cases == 0 {
+        3
+    } else if 2 * cycle_free > cases {
+        1
     } else {
-        let t = share.clamp(0.0, 1.0);
-        RGBColor(240, (120.0 + 100.0 * t) as u8, 60)
+        2
     }
 }
 
-/// Draws the region of condition `c` of `s`.
-pub fn region<DB: DrawingBackend>(
+/// The head room above the grid of each attempt, in cells (the legend goes there).
+const HEAD: [f64; 5] = [0.55, 0.75, 1.0, 1.3, 1.7];
+
+/// The region figure without its legend, `head` cells of room above the grid.
+fn region_body<DB: DrawingBackend>(
     s: &Summary,
     c: &ConditionSummary,
     root: &DrawingArea<DB, Shift>,
-) -> Draw
+    head: f64,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -52,7 +71,7 @@ where
         .margin(16)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(-0.5f64..nx as f64 - 0.5, -0.5f64..ny as f64 - 0.5)?;
+        .build_cartesian_2d(-0.5f64..nx as f64 - 0.5, -0.5f64..ny as f64 - 0.5 + head)?;
     let a1 = s.a1_values.clone();
     let ax = s.axis_values.clone();
     let fmt = |v: f64| {
@@ -80,49 +99,69 @@ where
         .label_style((FAMILY, 14))
         .axis_desc_style((FAMILY, 16))
         .draw()?;
+    let cell = |g: usize| {
+        let (i, j) = (g / nx.max(1), g % nx.max(1));
+        [
+            (j as f64 - 0.5, i as f64 - 0.5),
+            (j as f64 + 0.5, i as f64 + 0.5),
+        ]
+    };
     chart.draw_series(c.gains.iter().enumerate().map(|(g, gs)| {
-        let (i, j) = (g / nx, g % nx);
-        let share = if gs.cases > 0 {
-            gs.cycle_free as f64 / gs.cases as f64
-        } else {
-            0.0
-        };
-        Rectangle::new(
-            [
-                (j as f64 - 0.5, i as f64 - 0.5),
-                (j as f64 + 0.5, i as f64 + 0.5),
-            ],
-            colour(share, gs.in_region).filled(),
-        )
+        let k = class(gs.cycle_free, gs.cases, gs.in_region);
+        Rectangle::new(cell(g), CLASSES[k].0.filled())
     }))?;
-    chart.draw_series(c.gains.iter().enumerate().map(|(g, _)| {
-        let (i, j) = (g / nx, g % nx);
-        Rectangle::new(
-            [
-                (j as f64 - 0.5, i as f64 - 0.5),
-                (j as f64 + 0.5, i as f64 + 0.5),
-            ],
-            WHITE.stroke_width(1),
-        )
-    }))?;
-    for (label, col) in [
-        ("every sample cycle-free", colour(1.0, true)),
-        ("some samples", colour(0.5, false)),
-        ("none", colour(0.0, false)),
-    ] {
-        chart
-            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
-            .label(label)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], col.filled()));
+    chart.draw_series(
+        c.gains
+            .iter()
+            .enumerate()
+            .map(|(g, _)| Rectangle::new(cell(g), WHITE.stroke_width(1))),
+    )?;
+    // The count of cycle-free cases in every cell wide enough for it.
+    let (p0, p1) = (
+        pixel(&chart, root, (0.0, 0.0)),
+        pixel(&chart, root, (1.0, 1.0)),
+    );
+    let (cw, ch) = ((p1.0 - p0.0).abs(), (p0.1 - p1.1).abs());
+    let style = font(13);
+    for (g, gs) in c.gains.iter().enumerate() {
+        let text = format!("{}/{}", gs.cycle_free, gs.cases);
+        let (tw, th) = root.estimate_text_size(&text, &style)?;
+        if (tw as i32) + 6 > cw || (th as i32) + 4 > ch {
+            continue;
+        }
+        let k = class(gs.cycle_free, gs.cases, gs.in_region);
+        let ink = if k == 1 { BLACK } else { WHITE };
+        let (i, j) = (g / nx.max(1), g % nx.max(1));
+        let p = pixel(&chart, root, (j as f64, i as f64));
+        root.draw(&Text::new(
+            text,
+            p,
+            style
+                .clone()
+                .color(&ink)
+                .pos(Pos::new(HPos::Center, VPos::Center)),
+        ))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FAMILY, 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
-    Ok(())
+    Ok(Body::new(plot_rect(&chart, root)))
+}
+
+/// Draws the region of condition `c` of `s`: every gain set a cell coloured by its class
+/// ([`CLASSES`]) with its count of cycle-free cases; the legend in a row above the grid.
+pub fn region<DB: DrawingBackend>(
+    s: &Summary,
+    c: &ConditionSummary,
+    root: &DrawingArea<DB, Shift>,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let mut legend = Legend::new().columns(&[4, 2]).text_size(14);
+    for (col, text) in CLASSES {
+        legend.add(Key::Patch(col), text);
+    }
+    Ok(Layout::one(panel!(root, &legend, HEAD.len(), |a, i| {
+        region_body(s, c, a, HEAD[i])
+    })))
 }
 
 /// The region figure of condition `c` as SVG text and PNG bytes.
@@ -131,10 +170,25 @@ where
 ///
 /// [`Error::Figure`] (`region-I`) when it cannot be drawn or encoded.
 pub fn render(s: &Summary, c: &ConditionSummary) -> Result<(String, Vec<u8>)> {
-    super::svg_and_png(SIZE, |a| region(s, c, a), |a| region(s, c, a)).map_err(|message| {
-        Error::Figure {
+    super::svg_and_png(SIZE, |a| region(s, c, a), |a| region(s, c, a))
+        .map(|(svg, png, _)| (svg, png))
+        .map_err(|message| Error::Figure {
             figure: format!("region-{}", c.index),
             message,
-        }
-    })
+        })
+}
+
+/// Where the parts of the region figure of condition `c` go (the figure drawn on a bitmap that is
+/// thrown away), as [`render`] draws it.
+///
+/// # Errors
+///
+/// [`Error::Figure`] (`region-I`) when it cannot be drawn.
+pub fn layout(s: &Summary, c: &ConditionSummary) -> Result<Layout> {
+    super::bitmap(SIZE, |a| region(s, c, a))
+        .map(|(_, l)| l)
+        .map_err(|message| Error::Figure {
+            figure: format!("region-{}", c.index),
+            message,
+        })
 }

@@ -1,11 +1,13 @@
 //! The house style of every figure: the palette, text sizes, grid colours, tick labels, the
-//! standard mesh, the legend box and keys, and padded axis ranges. The paper's figures
+//! standard mesh, the styles of limit-cycle branches, linear boundaries and root loci, and padded
+//! axis ranges. The paper's figures
 //! ([`super::paper`]), the loop report's ([`super::loops`]) and the study's region figure draw with
 //! these, so that all figures look alike.
 
 use plotters::prelude::*;
 
 use super::font::FAMILY;
+use super::marks::{Mark, Shape, Stroke};
 
 pub use super::Draw;
 
@@ -72,29 +74,28 @@ where
     Ok(())
 }
 
-/// The legend box every figure uses, at `pos`.
-pub(crate) fn legend_box<'a, DB, CT>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    pos: SeriesLabelPosition,
-) -> Draw
-where
-    DB: DrawingBackend + 'a,
-    DB::ErrorType: 'static,
-    CT: CoordTranslate,
-{
-    chart
-        .configure_series_labels()
-        .label_font(font(LEGEND))
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .position(pos)
-        .draw()?;
-    Ok(())
+/// The line style of a limit-cycle branch of colour `col`: solid when stable, dashed when not.
+pub(crate) fn branch_stroke(col: RGBColor, stable: bool) -> Stroke {
+    if stable {
+        Stroke::solid(col, LINE)
+    } else {
+        Stroke::dashed(col, LINE, 8, 6)
+    }
 }
 
-/// A legend key: a short line in `col`.
-pub(crate) fn line_key(col: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
-    move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(LINE))
+/// The marker of a linear stability boundary (or crossing) on the zero-amplitude axis.
+pub(crate) fn linear_mark(col: RGBColor) -> Mark {
+    Mark::filled(Shape::Triangle, 8, col)
+}
+
+/// The markers of a root locus: the roots at the largest gain (in the branch's colour `col`),
+/// at zero gain, and the finite ends as the gain grows without bound.
+pub(crate) fn locus_marks(col: RGBColor) -> [Mark; 3] {
+    [
+        Mark::filled(Shape::Circle, 6, col),
+        Mark::open(Shape::Square, 6, BLACK, 2),
+        Mark::open(Shape::Circle, 9, BLACK, 2),
+    ]
 }
 
 /// The range `[lo, hi]` of `values`, widened by `pad` of its width on each side.

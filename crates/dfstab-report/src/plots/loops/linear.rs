@@ -8,13 +8,13 @@ use dfstab::linear::GainLocus;
 use dfstab::loop_report::{CyclePoint, DfLine, LoopGainPhase};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::format::{enum_name, num, sig};
-use crate::plots::style::{
-    color, font, legend_box, line_key, padded, standard_mesh, Draw, CAPTION, LINE,
-};
-use crate::plots::Table;
+use crate::plots::layout::{pixel, plot_rect, Body, Label, Layout};
+use crate::plots::legend::{Key, Legend};
+use crate::plots::marks::{Mark, Shape, Stroke};
+use crate::plots::style::{color, font, locus_marks, padded, standard_mesh, CAPTION, LINE};
+use crate::plots::{DrawError, Drawn, Table};
 
 // ---------------------------------------------------------------------------------------------
 // Root locus
@@ -48,17 +48,17 @@ fn intervals_text(g: &GainStability) -> String {
         .join(", ")
 }
 
-/// Root locus in the complex plane, the stable intervals of the gain in the title.
-pub fn root_locus<DB: DrawingBackend>(
-    rl: Option<&GainLocus>,
+/// The root locus without its legend, `head` room (a share of the height) above the roots.
+fn root_locus_body<DB: DrawingBackend>(
+    rl: &GainLocus,
     lin: Option<&GainStability>,
     gain_name: &str,
     root: &DrawingArea<DB, Shift>,
-) -> Draw
+    head: f64,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let Some(rl) = rl else { return Ok(()) };
     let pts = || {
         rl.branches
             .iter()
@@ -69,7 +69,7 @@ where
     };
     let (x0, x1) = padded(pts().map(|z| z.re), 0.08).unwrap_or((-5.0, 1.0));
     let (y0, y1) = padded(pts().map(|z| z.im), 0.08).unwrap_or((-5.0, 5.0));
-    let ym = y0.abs().max(y1.abs()).max(1e-3);
+    let ym = y0.abs().max(y1.abs()).max(1e-3) * (1.0 + head);
     let x1 = x1.max(0.05 * (x1 - x0));
     let k_max = rl.gains.last().copied().unwrap_or(0.0);
     let stable = lin.map_or_else(|| "-".into(), intervals_text);
@@ -86,30 +86,41 @@ where
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, -ym..ym)?;
     standard_mesh(&mut chart, "real part  [1/s]", "imaginary part  [rad/s]")?;
-    chart.draw_series(LineSeries::new(
-        vec![(0.0, -ym), (0.0, ym)],
-        BLACK.stroke_width(2),
-    ))?;
+    Stroke::solid(BLACK, 2).draw(&mut chart, vec![(0.0, -ym), (0.0, ym)])?;
     for (k, b) in rl.branches.iter().enumerate() {
-        chart.draw_series(LineSeries::new(
-            b.iter().map(|z| (z.re, z.im)),
-            color(k).stroke_width(LINE),
-        ))?;
+        Stroke::solid(color(k), LINE).draw(&mut chart, b.iter().map(|z| (z.re, z.im)).collect())?;
     }
-    chart
-        .draw_series(rl.branches.iter().enumerate().filter_map(|(k, b)| {
-            b.last()
-                .map(|z| Circle::new((z.re, z.im), 6, color(k).filled()))
-        }))?
-        .label(format!("{gain_name} = {}", sig(k_max, 4)))
-        .legend(|(x, y)| Circle::new((x + 12, y), 6, BLACK.filled()));
-    chart
-        .draw_series(rl.start.iter().map(|z| {
-            EmptyElement::at((z.re, z.im))
-                + Rectangle::new([(-6, -6), (6, 6)], BLACK.stroke_width(2))
-        }))?
-        .label(format!("{gain_name} = 0"))
-        .legend(|(x, y)| Rectangle::new([(x + 6, y - 6), (x + 18, y + 6)], BLACK.stroke_width(2)));
+    chart.draw_series(
+        rl.branches
+            .iter()
+            .enumerate()
+            .filter_map(|(k, b)| b.last().map(|z| locus_marks(color(k))[0].at((z.re, z.im)))),
+    )?;
+    let [_, start, _] = locus_marks(BLACK);
+    chart.draw_series(rl.start.iter().map(|z| start.at((z.re, z.im))))?;
+    Ok(Body::new(plot_rect(&chart, root)))
+}
+
+/// Root locus in the complex plane, the stable intervals of the gain in the title, the
+/// imaginary-axis crossings in the legend.
+pub fn root_locus<DB: DrawingBackend>(
+    rl: Option<&GainLocus>,
+    lin: Option<&GainStability>,
+    gain_name: &str,
+    root: &DrawingArea<DB, Shift>,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let Some(rl) = rl else {
+        return Ok(Layout::default());
+    };
+    let k_max = rl.gains.last().copied().unwrap_or(0.0);
+    let [last, start, _] = locus_marks(BLACK);
+    let mut legend = Legend::new();
+    legend
+        .add(Key::Mark(last), format!("{gain_name} = {}", sig(k_max, 4)))
+        .add(Key::Mark(start), format!("{gain_name} = 0"));
     if let Some(g) = lin {
         let text = g
             .crossings
@@ -117,21 +128,18 @@ where
             .map(|c| format!("{} (ω = {})", sig(c.a1, 4), sig(c.w, 4)))
             .collect::<Vec<_>>()
             .join(", ");
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-            .label(format!(
-                "crossings at {gain_name} = {}",
+        legend.add(
+            Key::Line(Stroke::solid(BLACK, 2)),
+            format!(
+                "imaginary axis; crossed at {gain_name} = {}",
                 if text.is_empty() { "none".into() } else { text }
-            ))
-            .legend(|(x, y)| {
-                PathElement::new(
-                    vec![(x + 12, y - 7), (x + 12, y + 7)],
-                    BLACK.stroke_width(2),
-                )
-            });
+            ),
+        );
     }
-    legend_box(&mut chart, SeriesLabelPosition::UpperLeft)?;
-    Ok(())
+    const HEAD: [f64; 4] = [0.0, 0.15, 0.3, 0.5];
+    Ok(Layout::one(panel!(root, &legend, HEAD.len(), |a, i| {
+        root_locus_body(rl, lin, gain_name, a, HEAD[i])
+    })))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -198,22 +206,41 @@ pub fn gain_phase_data(
     })
 }
 
-/// `|L|` and `|1/N|` (log axis) against phase; `-1/N` moved to the sheet of the drawn `L`.
-pub fn gain_phase<DB: DrawingBackend>(
+const CYCLE_RED: RGBColor = RGBColor(200, 20, 20);
+
+/// The marker of a limit cycle (filled stable, open otherwise).
+fn cycle_mark(stable: bool) -> Mark {
+    if stable {
+        Mark::filled(Shape::Circle, 9, CYCLE_RED)
+    } else {
+        Mark::open(Shape::Circle, 9, CYCLE_RED, 3)
+    }
+}
+
+/// The marker of a point of the `-1/N` locus of colour `col`.
+fn locus_point(col: RGBColor) -> Mark {
+    Mark::filled(Shape::Circle, 2, col)
+}
+
+/// The gain-phase curve drawn black: the one at the loop's gain.
+fn main_curve(gp: &[LoopGainPhase], gain: f64) -> Option<&LoopGainPhase> {
+    gp.iter()
+        .min_by(|a, b| (a.gain - gain).abs().total_cmp(&(b.gain - gain).abs()))
+}
+
+/// The gain-phase plot without its legend, `head` room (a factor on the log axis) above.
+fn gain_phase_body<DB: DrawingBackend>(
     gp: &[LoopGainPhase],
     dfl: &[DfLine],
     cycles: &[CyclePoint],
-    gain: f64,
-    gain_name: &str,
+    main: &LoopGainPhase,
+    (gain, gain_name): (f64, &str),
     root: &DrawingArea<DB, Shift>,
-) -> Draw
+    head: f64,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let main = gp
-        .iter()
-        .min_by(|a, b| (a.gain - gain).abs().total_cmp(&(b.gain - gain).abs()));
-    let Some(main) = main else { return Ok(()) };
     let ok = |m: f64| m > 0.0 && m.is_finite();
     let (x0, x1) = padded(
         main.points
@@ -236,7 +263,7 @@ where
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &m| (a.min(m), b.max(m)));
     let (m0, m1) = if lo < hi {
-        ((lo / 10.0).max(hi * 1e-8), hi * 10.0)
+        ((lo / 10.0).max(hi * 1e-8), hi * 10.0 * head)
     } else {
         (1e-3, 1e3)
     };
@@ -266,65 +293,87 @@ where
     let grey = RGBColor(150, 150, 150);
     for c in gp.iter().filter(|c| !std::ptr::eq(*c, main)) {
         for run in runs(c.points.iter().map(|p| (p.phase_deg, p.mag)).collect()) {
-            chart.draw_series(LineSeries::new(run, grey.stroke_width(1)))?;
+            Stroke::solid(grey, 1).draw(&mut chart, run)?;
         }
     }
     for (i, l) in dfl.iter().enumerate() {
-        let col = color(i + 1);
-        let pts: Vec<(f64, f64)> = l
-            .points
-            .iter()
-            .filter_map(|p| p.critical())
-            .map(|(m, ph)| (sheet(ph), m))
-            .collect();
-        let inside_pts: Vec<(f64, f64)> = pts.iter().copied().filter(|p| inside(*p)).collect();
-        let s = chart.draw_series(inside_pts.iter().map(|&p| Circle::new(p, 2, col.filled())))?;
-        s.label(if dfl.len() > 1 {
-            format!("−1/N at ω = {} rad/s", sig(l.w, 3))
-        } else {
-            "−1/N (independent of ω)".to_string()
-        })
-        .legend(move |(x, y)| Circle::new((x + 12, y), 3, col.filled()));
+        let m = locus_point(color(i + 1));
+        chart.draw_series(
+            l.points
+                .iter()
+                .filter_map(|p| p.critical())
+                .map(|(mag, ph)| (sheet(ph), mag))
+                .filter(|p| inside(*p))
+                .map(|p| m.at(p)),
+        )?;
     }
-    let mut first = true;
     for run in runs(main.points.iter().map(|p| (p.phase_deg, p.mag)).collect()) {
-        let s = chart.draw_series(LineSeries::new(run, BLACK.stroke_width(3)))?;
-        if first {
-            first = false;
-            s.label(format!(
-                "L(jω), {gain_name} = {} (grey: ×0.5, ×2)",
-                sig(gain, 5)
-            ))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
-        }
+        Stroke::solid(BLACK, 3).draw(&mut chart, run)?;
     }
-    let red = RGBColor(200, 20, 20);
+    let mut labels = Vec::new();
     for c in cycles {
         if !inside((c.phase_deg, c.mag)) {
             continue;
         }
-        let stable = c.stability == Stability::Stable;
-        let style = if stable {
-            red.filled()
-        } else {
-            red.stroke_width(3)
-        };
         chart.draw_series(std::iter::once(
-            EmptyElement::at((c.phase_deg, c.mag))
-                + Circle::new((0, 0), 9, style)
-                + Text::new(
-                    format!("A = {}, ω = {}", sig(c.amplitude, 3), sig(c.w, 3)),
-                    (12, -4),
-                    font(16).color(&red).pos(Pos::new(HPos::Left, VPos::Bottom)),
-                ),
+            cycle_mark(c.stability == Stability::Stable).at((c.phase_deg, c.mag)),
         ))?;
+        let mut l = Label::new(
+            format!("A = {}, ω = {}", sig(c.amplitude, 3), sig(c.w, 3)),
+            16,
+            CYCLE_RED,
+            vec![pixel(&chart, root, (c.phase_deg, c.mag))],
+        );
+        l.gap = 12;
+        labels.push(l.far());
     }
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-        .label("limit cycle: filled stable, open unstable")
-        .legend(move |(x, y)| Circle::new((x + 12, y), 6, red.filled()));
-    legend_box(&mut chart, SeriesLabelPosition::UpperLeft)?;
-    Ok(())
+    Ok(Body {
+        labels,
+        ..Body::new(plot_rect(&chart, root))
+    })
+}
+
+/// `|L|` and `|1/N|` (log axis) against phase; `-1/N` moved to the sheet of the drawn `L`; the
+/// cycles marked and labelled; labels and legend where they cover no data.
+pub fn gain_phase<DB: DrawingBackend>(
+    gp: &[LoopGainPhase],
+    dfl: &[DfLine],
+    cycles: &[CyclePoint],
+    gain: f64,
+    gain_name: &str,
+    root: &DrawingArea<DB, Shift>,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let Some(main) = main_curve(gp, gain) else {
+        return Ok(Layout::default());
+    };
+    let mut legend = Legend::new();
+    for (i, l) in dfl.iter().enumerate() {
+        legend.add(
+            Key::Mark(locus_point(color(i + 1)).with_size(3)),
+            if dfl.len() > 1 {
+                format!("−1/N at ω = {} rad/s", sig(l.w, 3))
+            } else {
+                "−1/N (independent of ω)".to_string()
+            },
+        );
+    }
+    legend.add(
+        Key::Line(Stroke::solid(BLACK, 3)),
+        format!("L(jω), {gain_name} = {} (grey: ×0.5, ×2)", sig(gain, 5)),
+    );
+    if cycles.iter().any(|c| c.stability == Stability::Stable) {
+        legend.add(Key::Mark(cycle_mark(true)), "stable limit cycle");
+    }
+    if cycles.iter().any(|c| c.stability != Stability::Stable) {
+        legend.add(Key::Mark(cycle_mark(false)), "unstable limit cycle");
+    }
+    const HEAD: [f64; 4] = [1.0, 1.6, 2.5, 4.0];
+    Ok(Layout::one(panel!(root, &legend, HEAD.len(), |a, i| {
+        gain_phase_body(gp, dfl, cycles, main, (gain, gain_name), a, HEAD[i])
+    })))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -352,61 +401,90 @@ pub fn bode_data(gp: &[LoopGainPhase]) -> Option<Table> {
     })
 }
 
-/// Gain (dB, top) and phase (bottom) against `w` (log axis), one colour per gain.
+/// One panel of the Bode plot (`k` 0: gain, 1: phase), `head` room (a share of the range)
+/// above the curves.
+fn bode_body<DB: DrawingBackend>(
+    gp: &[LoopGainPhase],
+    (w0, w1): (f64, f64),
+    k: usize,
+    area: &DrawingArea<DB, Shift>,
+    head: f64,
+) -> Result<Body, DrawError>
+where
+    DB::ErrorType: 'static,
+{
+    let y = |p: &dfstab::linear::GainPhasePoint| if k == 0 { p.mag_db } else { p.phase_deg };
+    let (y0, y1) =
+        padded(gp.iter().flat_map(|c| c.points.iter()).map(y), 0.05).unwrap_or((-1.0, 1.0));
+    let y1 = y1 + head * (y1 - y0);
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            if k == 0 {
+                "Bode plot of L(jω): gain"
+            } else {
+                "phase"
+            },
+            font(CAPTION - 4),
+        )
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d((w0..w1).log_scale(), y0..y1)?;
+    standard_mesh(
+        &mut chart,
+        "frequency ω  [rad/s]",
+        if k == 0 { "gain  [dB]" } else { "phase  [deg]" },
+    )?;
+    for (i, c) in gp.iter().enumerate() {
+        Stroke::solid(color(i), LINE).draw(
+            &mut chart,
+            c.points
+                .iter()
+                .filter(|p| y(p).is_finite())
+                .map(|p| (p.w, y(p)))
+                .collect(),
+        )?;
+    }
+    Ok(Body::new(plot_rect(&chart, area)))
+}
+
+/// Gain (dB, top) and phase (bottom) against `w` (log axis), one colour per gain; the legend in
+/// the gain panel, where it covers no curve.
 pub fn bode<DB: DrawingBackend>(
     gp: &[LoopGainPhase],
     gain_name: &str,
     root: &DrawingArea<DB, Shift>,
-) -> Draw
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
-    let all = || gp.iter().flat_map(|c| c.points.iter());
-    let (w0, w1) = all()
+    let (w0, w1) = gp
+        .iter()
+        .flat_map(|c| c.points.iter())
         .map(|p| p.w)
         .fold((f64::INFINITY, 0.0f64), |(a, b), w| (a.min(w), b.max(w)));
     if w0.is_nan() || w1.is_nan() || w0 >= w1 {
-        return Ok(());
+        return Ok(Layout::default());
     }
     let (top, bottom) = root.split_vertically(root.dim_in_pixel().1 / 2);
-    for (k, area) in [top, bottom].iter().enumerate() {
-        let y = |p: &dfstab::linear::GainPhasePoint| if k == 0 { p.mag_db } else { p.phase_deg };
-        let (y0, y1) = padded(all().map(y), 0.05).unwrap_or((-1.0, 1.0));
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                if k == 0 {
-                    "Bode plot of L(jω): gain"
-                } else {
-                    "phase"
-                },
-                font(CAPTION - 4),
-            )
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(80)
-            .build_cartesian_2d((w0..w1).log_scale(), y0..y1)?;
-        standard_mesh(
-            &mut chart,
-            "frequency ω  [rad/s]",
-            if k == 0 { "gain  [dB]" } else { "phase  [deg]" },
-        )?;
-        for (i, c) in gp.iter().enumerate() {
-            let col = color(i);
-            let s = chart.draw_series(LineSeries::new(
-                c.points
-                    .iter()
-                    .filter(|p| y(p).is_finite())
-                    .map(|p| (p.w, y(p))),
-                col.stroke_width(LINE),
-            ))?;
-            if k == 0 {
-                s.label(format!("{gain_name} = {}", sig(c.gain, 4)))
-                    .legend(line_key(col));
-            }
-        }
-        if k == 0 {
-            legend_box(&mut chart, SeriesLabelPosition::UpperRight)?;
-        }
+    let mut legend = Legend::new();
+    for (i, c) in gp.iter().enumerate() {
+        legend.add(
+            Key::Line(Stroke::solid(color(i), LINE)),
+            format!("{gain_name} = {}", sig(c.gain, 4)),
+        );
     }
-    Ok(())
+    let none = Legend::new();
+    const HEAD: [f64; 5] = [0.0, 0.15, 0.3, 0.5, 0.8];
+    let a = panel!(&top, &legend, HEAD.len(), |a, i| {
+        bode_body(gp, (w0, w1), 0, a, HEAD[i])
+    });
+    let b = panel!(&bottom, &none, 1, |a, _i| bode_body(
+        gp,
+        (w0, w1),
+        1,
+        a,
+        0.0
+    ));
+    Ok(Layout { panels: vec![a, b] })
 }

@@ -1,7 +1,7 @@
 //! The figures of a loop's report (`dfstab report --loop FILE`, `Loop.report` in Python), drawn
 //! from a [`LoopReport`] (computed by [`dfstab::loop_report::compute`]; nothing is computed here).
 //! Each drawing function takes the library result it draws ([`linear`]: a root locus, gain-phase
-//! curves; [`cycles`]: describing-function lines, harmonic balance cases and boundary branches, a
+//! curves; [`cycles`](mod@cycles): describing-function lines, harmonic balance cases and boundary branches, a
 //! run with its exact orbit); [`registry`] adapts the report to them, in page order, as
 //! [`super::paper::registry`] does for the paper.
 

@@ -6,11 +6,13 @@
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::format::num;
-use crate::plots::style::{color, font, legend_box, line_key, standard_mesh, Draw, CAPTION, LINE};
-use crate::plots::{DrawError, Table};
+use crate::plots::layout::{pixel, plot_rect, Body, Label, Layout};
+use crate::plots::legend::{Key, Legend};
+use crate::plots::marks::{Mark, Shape, Stroke};
+use crate::plots::style::{branch_stroke, color, font, linear_mark, standard_mesh, CAPTION, LINE};
+use crate::plots::{DrawError, Drawn, Table};
 use dfstab::balance::{BoundaryCurves, CurvePoint, Stability};
 use dfstab::paper::Checkpoint;
 use dfstab::verify::Agreement as SimVerdict;
@@ -213,17 +215,95 @@ where
         "rate gain a₁  [s]",
         "amplitude ratio σ = β₀/β_l",
     )?;
-    chart.draw_series(LineSeries::new(
-        [(0.0, 0.0), (x1, 0.0)],
-        BLACK.stroke_width(1),
-    ))?;
+    Stroke::solid(BLACK, 1).draw(&mut chart, vec![(0.0, 0.0), (x1, 0.0)])?;
     Ok(chart)
 }
 
-/// Figure 12/13 (`k`), part `j`: limit-cycle amplitude ratio `sigma` against `a1` for every `wn`
-/// (stable solid, unstable dashed), frequencies labelled along the branches, the linear boundary
-/// marked on `sigma = 0`.
-pub fn boundary<DB: DrawingBackend>(part: &BoundaryPart<'_>, root: &DrawingArea<DB, Shift>) -> Draw
+/// The top of the `sigma` axis of figures 12-13 (and the exact ones) for curves up to `s_max`,
+/// with head room `head` (a factor) for the legend.
+pub(crate) fn sigma_top(s_max: f64, head: f64) -> f64 {
+    (s_max * head).clamp(1.0, 5.4 * head / 1.35)
+}
+
+/// The head room of each attempt of figures 12-13 and the exact ones.
+pub(crate) const SIGMA_HEAD: [f64; 5] = [1.35, 1.55, 1.8, 2.1, 2.5];
+
+const KEY_GREY: RGBColor = RGBColor(90, 90, 90);
+
+/// The markers of the simulation checkpoints: confirmed, not confirmed, and the saddle found at
+/// the threshold of an unstable prediction.
+fn checkpoint_marks(col: RGBColor) -> [Mark; 3] {
+    [
+        Mark::filled(Shape::Circle, 6, col).outlined(BLACK),
+        Mark::open(Shape::Circle, 6, col, 2).outlined(BLACK),
+        Mark::open(Shape::Cross, 6, col, 2).outlined(BLACK),
+    ]
+}
+
+/// Anchors for a label at `fraction` of a polyline's length (in plot units `x1`, `y1`): the
+/// indices of the points within a tenth of the length of it, nearest first.
+pub(crate) fn anchors_at(pts: &[(f64, f64)], x1: f64, y1: f64, fraction: f64) -> Vec<usize> {
+    let d = |a: (f64, f64), b: (f64, f64)| ((b.0 - a.0) / x1).hypot((b.1 - a.1) / y1);
+    let mut acc = vec![0.0];
+    for w in pts.windows(2) {
+        acc.push(acc.last().copied().unwrap_or(0.0) + d(w[0], w[1]));
+    }
+    let total = acc.last().copied().unwrap_or(0.0);
+    let target = fraction * total;
+    let mut near: Vec<(f64, usize)> = acc
+        .iter()
+        .enumerate()
+        .filter(|(_, &s)| (s - target).abs() <= 0.1 * total)
+        .map(|(i, &s)| ((s - target).abs(), i))
+        .collect();
+    near.sort_by(|a, b| a.0.total_cmp(&b.0));
+    near.into_iter().map(|(_, i)| i).collect()
+}
+
+/// The legend of figures 12-13.
+fn boundary_legend(part: &BoundaryPart<'_>) -> Legend {
+    let mut legend = Legend::new().columns(&[1, 2, 3]);
+    for (i, c) in part.curves.iter().enumerate() {
+        legend.add(
+            Key::Line(Stroke::solid(color(i), LINE)),
+            format!("ωₙ = {} rad/s", c.wn),
+        );
+    }
+    let [confirmed, not_confirmed, saddle] = checkpoint_marks(KEY_GREY);
+    if !boundary_saddles(part).is_empty() {
+        legend.add(
+            Key::Mark(saddle),
+            "simulation: saddle cycle at the threshold",
+        );
+    }
+    if !boundary_checkpoints(part).is_empty() {
+        legend.add(Key::Mark(confirmed), "simulation: confirmed");
+        legend.add(Key::Mark(not_confirmed), "simulation: not confirmed");
+    }
+    legend
+        .add(
+            Key::Line(branch_stroke(KEY_GREY, true)),
+            "solid: stable limit cycle",
+        )
+        .add(
+            Key::Line(branch_stroke(KEY_GREY, false)),
+            "dashed: unstable limit cycle",
+        )
+        .add(
+            Key::Mark(Mark::filled(Shape::Circle, 3, KEY_GREY)),
+            "ω = …: frequency in rad/s",
+        )
+        .add(Key::Mark(linear_mark(KEY_GREY)), "linear boundary (σ → 0)");
+    legend
+}
+
+/// Figures 12-13 without the legend, in attempt `attempt` of [`SIGMA_HEAD`]; asks for the
+/// frequency labels along the branches.
+fn boundary_body<DB: DrawingBackend>(
+    part: &BoundaryPart<'_>,
+    root: &DrawingArea<DB, Shift>,
+    attempt: usize,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -235,21 +315,7 @@ where
         .flat_map(|c| c.branches.iter().flat_map(|b| b.points.iter()))
         .map(|p| p.sigma)
         .fold(0.0f64, f64::max);
-    let y1 = (s_max * 1.35).clamp(1.0, 5.4);
-    // The legend goes in the upper corner with fewer curve points under it.
-    let under = |left: bool| {
-        curves
-            .iter()
-            .flat_map(|c| c.branches.iter().flat_map(|b| b.points.iter()))
-            .filter(|p| p.sigma > 0.68 * y1 && (p.a1 < 0.34 * x1) == left)
-            .filter(|p| left || p.a1 > 0.66 * x1)
-            .count()
-    };
-    let corner = if under(true) < under(false) {
-        SeriesLabelPosition::UpperLeft
-    } else {
-        SeriesLabelPosition::UpperRight
-    };
+    let y1 = sigma_top(s_max, SIGMA_HEAD[attempt]);
     let mut chart = sigma_a1_chart(
         root,
         format!(
@@ -259,33 +325,23 @@ where
         x1,
         y1,
     )?;
-    let mut labels: Vec<(i32, i32)> = Vec::new();
+    let mut labels = Vec::new();
     for (i, c) in curves.iter().enumerate() {
         let col = color(i);
-        let mut first = true;
         for br in &c.branches {
             for (stable, run) in stability_runs(&br.points) {
-                if run.len() < 2 {
-                    continue;
-                }
-                let s = if stable {
-                    chart.draw_series(LineSeries::new(run, col.stroke_width(LINE)))?
-                } else {
-                    chart.draw_series(DashedLineSeries::new(run, 8, 6, col.stroke_width(LINE)))?
-                };
-                if first {
-                    s.label(format!("ωₙ = {} rad/s", c.wn))
-                        .legend(line_key(col));
-                    first = false;
-                }
+                branch_stroke(col, stable).draw(&mut chart, run)?;
             }
             // Frequency labels at a third and two thirds of the branch length (in plot units),
-            // skipped where another label is already near.
-            let pts = &br.points;
-            let d = |a: &CurvePoint, b: &CurvePoint| {
-                ((b.a1 - a.a1) / x1).hypot((b.sigma - a.sigma) / y1)
-            };
-            let total: f64 = pts.windows(2).map(|w| d(&w[0], &w[1])).sum();
+            // or at its middle for a short branch.
+            let shown: Vec<&CurvePoint> = br
+                .points
+                .iter()
+                .filter(|p| p.sigma <= y1 && p.a1 <= x1)
+                .collect();
+            let pts: Vec<(f64, f64)> = shown.iter().map(|p| (p.a1, p.sigma)).collect();
+            let d = |a: (f64, f64), b: (f64, f64)| ((b.0 - a.0) / x1).hypot((b.1 - a.1) / y1);
+            let total: f64 = pts.windows(2).map(|w| d(w[0], w[1])).sum();
             let fractions: &[f64] = if total > 0.6 {
                 &[1.0 / 3.0, 2.0 / 3.0]
             } else if total > 0.08 {
@@ -293,121 +349,82 @@ where
             } else {
                 &[]
             };
-            let mut acc = 0.0;
-            let mut next = fractions.iter().peekable();
-            for w in pts.windows(2) {
-                acc += d(&w[0], &w[1]);
-                let Some(&&f) = next.peek() else { break };
-                if acc >= f * total {
-                    next.next();
-                    let p = &w[1];
-                    if p.sigma > y1 || p.a1 > x1 {
-                        continue;
-                    }
-                    let px = chart.backend_coord(&(p.a1, p.sigma));
-                    if labels
-                        .iter()
-                        .any(|q| (q.0 - px.0).abs() < 60 && (q.1 - px.1).abs() < 18)
-                    {
-                        continue;
-                    }
-                    labels.push(px);
-                    chart.draw_series(std::iter::once(
-                        EmptyElement::at((p.a1, p.sigma))
-                            + Circle::new((0, 0), 3, col.filled())
-                            + Text::new(
-                                format!("ω={}", crate::format::sig(p.w, 2)),
-                                (5, -3),
-                                font(14).color(&col).pos(Pos::new(HPos::Left, VPos::Bottom)),
-                            ),
-                    ))?;
+            for &f in fractions {
+                let anchors = anchors_at(&pts, x1, y1, f);
+                let w_text = |i: usize| format!("ω={}", crate::format::sig(shown[i].w, 2));
+                // The label names the frequency at its anchor: only the anchors where it rounds
+                // to the same two digits as at the preferred one may take it.
+                let Some(&first) = anchors.first() else {
+                    continue;
+                };
+                let text = w_text(first);
+                let same: Vec<(i32, i32)> = anchors
+                    .iter()
+                    .filter(|&&i| w_text(i) == text)
+                    .map(|&i| pixel(&chart, root, pts[i]))
+                    .collect();
+                // Branches that run together have the same frequency there: one label will do.
+                let near_same = labels.iter().any(|l: &Label| {
+                    l.text == text
+                        && l.anchors
+                            .first()
+                            .zip(same.first())
+                            .is_some_and(|(a, b)| (a.0 - b.0).abs() < 90 && (a.1 - b.1).abs() < 30)
+                });
+                if near_same {
+                    continue;
                 }
+                labels.push(Label::new(text, 14, col, same).marked(Mark::filled(
+                    Shape::Circle,
+                    3,
+                    col,
+                )));
             }
         }
-        chart.draw_series(
-            c.linear_a1
-                .iter()
-                .map(|&a1| TriangleMarker::new((a1, 0.0), 8, col.filled())),
-        )?;
+        chart.draw_series(c.linear_a1.iter().map(|&a1| linear_mark(col).at((a1, 0.0))))?;
     }
     // Simulation checkpoints of stable predictions at (a1, simulated sigma), coloured by wn.
-    let cps = boundary_checkpoints(part);
-    for (cp, sigma, _) in &cps {
+    for (cp, sigma, _) in &boundary_checkpoints(part) {
         let a1 = cp.row.row.predicted.a1;
         if a1 > x1 || *sigma > y1 {
             continue;
         }
-        let col = wn_color(curves, cp.row.wn);
-        let style = if checkpoint_confirmed(cp) {
-            col.filled()
+        let [confirmed, not_confirmed, _] = checkpoint_marks(wn_color(curves, cp.row.wn));
+        let m = if checkpoint_confirmed(cp) {
+            confirmed
         } else {
-            col.stroke_width(2)
+            not_confirmed
         };
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((a1, *sigma))
-                + Circle::new((0, 0), 7, BLACK.stroke_width(1))
-                + Circle::new((0, 0), 6, style),
-        ))?;
+        chart.draw_series(std::iter::once(m.at((a1, *sigma))))?;
     }
     // Saddle cycles found at the thresholds of unstable predictions, at (a1, saddle sigma).
-    let saddles = boundary_saddles(part);
-    for (cp, sigma, _) in &saddles {
+    for (cp, sigma, _) in &boundary_saddles(part) {
         let a1 = cp.row.row.predicted.a1;
         if a1 > x1 || *sigma > y1 {
             continue;
         }
-        let col = wn_color(curves, cp.row.wn);
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((a1, *sigma))
-                + Cross::new((0, 0), 7, BLACK.stroke_width(4))
-                + Cross::new((0, 0), 6, col.stroke_width(2)),
-        ))?;
+        let [_, _, saddle] = checkpoint_marks(wn_color(curves, cp.row.wn));
+        chart.draw_series(std::iter::once(saddle.at((a1, *sigma))))?;
     }
-    let grey = RGBColor(90, 90, 90);
-    if !saddles.is_empty() {
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-            .label("simulation: saddle cycle at the threshold")
-            .legend(move |(x, y)| {
-                EmptyElement::at((x + 12, y))
-                    + Cross::new((0, 0), 7, BLACK.stroke_width(4))
-                    + Cross::new((0, 0), 6, grey.stroke_width(2))
-            });
-    }
-    if !cps.is_empty() {
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-            .label("simulation: confirmed")
-            .legend(move |(x, y)| {
-                EmptyElement::at((x + 12, y))
-                    + Circle::new((0, 0), 7, BLACK.stroke_width(1))
-                    + Circle::new((0, 0), 6, grey.filled())
-            });
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-            .label("simulation: not confirmed")
-            .legend(move |(x, y)| {
-                EmptyElement::at((x + 12, y))
-                    + Circle::new((0, 0), 7, BLACK.stroke_width(1))
-                    + Circle::new((0, 0), 6, grey.stroke_width(2))
-            });
-    }
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-        .label("solid: stable limit cycle")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(2)));
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-        .label("dashed: unstable limit cycle")
-        .legend(move |(x, y)| {
-            EmptyElement::at((x, y))
-                + PathElement::new(vec![(0, 0), (8, 0)], grey.stroke_width(2))
-                + PathElement::new(vec![(14, 0), (24, 0)], grey.stroke_width(2))
-        });
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-        .label("linear boundary (σ → 0)")
-        .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 7, grey.filled()));
-    legend_box(&mut chart, corner)?;
-    Ok(())
+    Ok(Body {
+        labels,
+        ..Body::new(plot_rect(&chart, root))
+    })
+}
+
+/// Figure 12/13 (`k`), part `j`: limit-cycle amplitude ratio `sigma` against `a1` for every `wn`
+/// (stable solid, unstable dashed), frequencies labelled along the branches, the linear boundary
+/// marked on `sigma = 0`, the simulation checkpoints over them; the legend where it covers no
+/// data (with more head room above the curves, or in more columns, where it must).
+pub fn boundary<DB: DrawingBackend>(part: &BoundaryPart<'_>, root: &DrawingArea<DB, Shift>) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let legend = boundary_legend(part);
+    Ok(Layout::one(panel!(
+        root,
+        &legend,
+        SIGMA_HEAD.len(),
+        |a, i| boundary_body(part, a, i)
+    )))
 }

@@ -6,13 +6,13 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::format::num;
-use crate::plots::style::{
-    color, font, legend_box, line_key, padded, ramp, standard_mesh, tick, Draw, CAPTION, LINE,
-};
-use crate::plots::Table;
+use crate::plots::layout::{pixel, plot_rect, Body, Label, Layout, Side};
+use crate::plots::legend::{Key, Legend};
+use crate::plots::marks::{Mark, Shape, Stroke};
+use crate::plots::style::{color, font, padded, ramp, standard_mesh, tick, CAPTION, LINE};
+use crate::plots::{DrawError, Drawn, Table};
 use dfstab::describing::Figure5;
 use dfstab::hybrid::ResponseKind;
 use dfstab::paper::EngineWaveform;
@@ -41,13 +41,53 @@ pub fn fig4_data(w: &EngineWaveform) -> Option<Table> {
     Some(Table { header, rows })
 }
 
-/// Figure 4, part `k`: `delta(tau)` over one period, with the forcing and the stops.
-pub fn fig4<DB: DrawingBackend>(w: &EngineWaveform, root: &DrawingArea<DB, Shift>) -> Draw
+/// The head room above the forcing's peak of each attempt of figure 4 (the y range is
+/// `+-max(1, 1/sigma)` times it).
+const FIG4_HEAD: [f64; 5] = [1.25, 1.4, 1.6, 1.85, 2.2];
+
+const STOP_RED: RGBColor = RGBColor(200, 30, 30);
+const FORCING_GREY: RGBColor = RGBColor(120, 120, 120);
+
+/// The styles of figure 4: the stops, the forcing, the integrated and the closed-form response.
+fn fig4_strokes() -> [Stroke; 4] {
+    [
+        Stroke::dashed(STOP_RED, 2, 10, 6),
+        Stroke::dashed(FORCING_GREY, 2, 6, 5),
+        Stroke::solid(color(0), LINE),
+        Stroke::dashed(color(1), LINE, 8, 5),
+    ]
+}
+
+/// The legend of figure 4, each key in the style its line is drawn in.
+fn fig4_legend(w: &EngineWaveform) -> Legend {
+    let [stops, forcing, integrated, closed] = fig4_strokes();
+    let mut l = Legend::new();
+    l.add(Key::Line(stops), "stops δ = ±1/σ")
+        .add(Key::Line(forcing), "forcing β_c/β₀ = sin 2πτ")
+        .add(Key::Line(integrated), "δ(τ), event-driven integration");
+    if w.closed_form.is_some() {
+        l.add(
+            Key::Line(closed),
+            match w.max_difference {
+                Some(d) => format!("δ(τ), closed form (eqs. 13-15); max |diff| = {d:.1e}"),
+                None => "δ(τ), closed form (eqs. 13-15)".to_string(),
+            },
+        );
+    }
+    l
+}
+
+/// Figure 4 without its legend, with `head` room above the forcing's peak.
+fn fig4_body<DB: DrawingBackend>(
+    w: &EngineWaveform,
+    root: &DrawingArea<DB, Shift>,
+    head: f64,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
     let stop = 1.0 / w.sigma;
-    let ymax = 1.0f64.max(stop) * 1.25;
+    let ymax = 1.0f64.max(stop) * head;
     let kind = match w.kind {
         ResponseKind::NonImpacting => "stops not reached",
         ResponseKind::Touching => "touches the stops",
@@ -64,22 +104,10 @@ where
         .y_label_area_size(80)
         .build_cartesian_2d(0.0f64..1.0, -ymax..ymax)?;
     standard_mesh(&mut chart, "nondimensional time τ = ωt/2π", "δ = β/β₀")?;
-    let red = RGBColor(200, 30, 30);
-    chart
-        .draw_series(DashedLineSeries::new(
-            vec![(0.0, stop), (1.0, stop)],
-            10,
-            6,
-            red.stroke_width(2),
-        ))?
-        .label("stops δ = ±1/σ")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], red.stroke_width(2)));
-    chart.draw_series(DashedLineSeries::new(
-        vec![(0.0, -stop), (1.0, -stop)],
-        10,
-        6,
-        red.stroke_width(2),
-    ))?;
+    let [stops, forcing_s, integrated, closed] = fig4_strokes();
+    for s in [stop, -stop] {
+        stops.draw(&mut chart, vec![(0.0, s), (1.0, s)])?;
+    }
     let n = 400;
     let forcing: Vec<(f64, f64)> = (0..=n)
         .map(|i| {
@@ -87,38 +115,27 @@ where
             (t, (2.0 * std::f64::consts::PI * t).sin())
         })
         .collect();
-    let grey = RGBColor(120, 120, 120);
-    chart
-        .draw_series(DashedLineSeries::new(forcing, 6, 5, grey.stroke_width(2)))?
-        .label("forcing β_c/β₀ = sin 2πτ")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(2)));
-    let c = color(0);
-    chart
-        .draw_series(LineSeries::new(
-            w.integrated.iter().copied(),
-            c.stroke_width(LINE),
-        ))?
-        .label("δ(τ), event-driven integration")
-        .legend(line_key(c));
+    forcing_s.draw(&mut chart, forcing)?;
+    integrated.draw(&mut chart, w.integrated.clone())?;
     if let Some(cf) = &w.closed_form {
-        let c2 = color(1);
-        chart
-            .draw_series(DashedLineSeries::new(
-                cf.iter().copied(),
-                8,
-                5,
-                c2.stroke_width(LINE),
-            ))?
-            .label(match w.max_difference {
-                Some(d) => format!("δ(τ), closed form (eqs. 13-15); max |diff| = {d:.1e}"),
-                None => "δ(τ), closed form (eqs. 13-15)".to_string(),
-            })
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], c2.stroke_width(LINE))
-            });
+        closed.draw(&mut chart, cf.clone())?;
     }
-    legend_box(&mut chart, SeriesLabelPosition::UpperRight)?;
-    Ok(())
+    Ok(Body::new(plot_rect(&chart, root)))
+}
+
+/// Figure 4, part `k`: `delta(tau)` over one period, with the forcing and the stops; the legend
+/// where it covers no line.
+pub fn fig4<DB: DrawingBackend>(w: &EngineWaveform, root: &DrawingArea<DB, Shift>) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let legend = fig4_legend(w);
+    Ok(Layout::one(panel!(
+        root,
+        &legend,
+        FIG4_HEAD.len(),
+        |a, i| fig4_body(w, a, FIG4_HEAD[i])
+    )))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -174,10 +191,56 @@ pub fn fig5_data(f: &Figure5) -> Option<Table> {
     })
 }
 
-/// Figure 5, part `k`: `1/|N|` (log axis) against `180 - psi_1`, lines of constant `sigma` (solid,
-/// coloured, labelled at their low-`Omega` end) and of constant `Omega` (dashed grey, labelled at
-/// their low-`sigma` end); other attracting branches as open circles.
-pub fn fig5<DB: DrawingBackend>(f: &Figure5, root: &DrawingArea<DB, Shift>) -> Draw
+/// The head room above the highest line of each attempt of figure 5 (a factor on the log axis).
+const FIG5_HEAD: [f64; 6] = [1.12, 1.3, 1.5, 1.8, 2.2, 2.8];
+
+const OMEGA_GREY: RGBColor = RGBColor(130, 130, 130);
+
+/// The style of the lines of constant `Omega`.
+fn omega_stroke() -> Stroke {
+    Stroke::dashed(OMEGA_GREY, 1, 7, 5)
+}
+
+/// The colour of the line of constant `sigma` number `i` of `n`.
+fn sigma_color(i: usize, n: usize) -> RGBColor {
+    ramp(i as f64 / (n.max(2) - 1) as f64)
+}
+
+/// The marker of another attracting steady state.
+fn other_mark() -> Mark {
+    Mark::open(Shape::Circle, 4, BLACK, 1)
+}
+
+/// The legend of figure 5.
+fn fig5_legend(f: &Figure5) -> Legend {
+    let n = f.constant_sigma.len();
+    let mut l = Legend::new();
+    l.add(Key::Line(omega_stroke()), "constant Ω = ω/ωₙ (dashed grey)");
+    l.add(
+        Key::Line(Stroke::solid(sigma_color(0, n), LINE)),
+        "constant σ = β₀/β_l (solid, dark blue to orange as σ grows)",
+    );
+    if f.constant_sigma
+        .iter()
+        .chain(f.constant_omega.iter())
+        .any(|l| !l.other_attracting.is_empty())
+    {
+        l.add(
+            Key::Mark(other_mark()),
+            "another attracting steady state (jump region)",
+        );
+    }
+    l
+}
+
+/// Figure 5 without its legend and labels, `head` room above the highest line; asks for a label
+/// on every line (near the low-`Omega` end of a line of constant `sigma`, the low-`sigma` end of
+/// one of constant `Omega`, where it covers no line).
+fn fig5_body<DB: DrawingBackend>(
+    f: &Figure5,
+    root: &DrawingArea<DB, Shift>,
+    head: f64,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -193,8 +256,7 @@ where
         .filter(|m| *m > 0.0 && m.is_finite())
         .fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(m), b.max(m)));
     let (m0, m1) = if m0 < m1 {
-        // Head room above the lines for the legend.
-        (m0 / 1.3, m1 * 2.4)
+        (m0 / 1.3, m1 * head)
     } else {
         (0.1, 10.0)
     };
@@ -215,61 +277,64 @@ where
         "phase of 1/N: 180° − ψ₁  [deg]",
         "|1/N|  (log scale)",
     )?;
-    let grey = RGBColor(130, 130, 130);
-    for (i, line) in f.constant_omega.iter().enumerate() {
+    let mut labels = Vec::new();
+    let first_part = |pts: &[(f64, f64)], share: f64| -> Vec<(f64, f64)> {
+        let k = ((pts.len() as f64 * share).ceil() as usize).clamp(1, pts.len());
+        pts[..k].to_vec()
+    };
+    for line in &f.constant_omega {
         let pts: Vec<(f64, f64)> = line
             .points
             .iter()
             .map(|p| (p.inv_phase_deg(), p.inv_mag()))
             .collect();
-        let s = chart.draw_series(DashedLineSeries::new(
-            pts.clone(),
-            7,
-            5,
-            grey.stroke_width(1),
-        ))?;
-        if i == 0 {
-            s.label("constant Ω (dashed, labelled at small σ)")
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(1))
-                });
+        omega_stroke().draw(&mut chart, pts.clone())?;
+        if pts.is_empty() {
+            continue;
         }
-        if let Some(&(x, y)) = pts.first() {
-            chart.draw_series(std::iter::once(
-                EmptyElement::at((x, y))
-                    + Text::new(
-                        format!("Ω={}", tick(&line.constant)),
-                        (-5, 5),
-                        font(13)
-                            .color(&RGBColor(80, 80, 80))
-                            .pos(Pos::new(HPos::Right, VPos::Top)),
-                    ),
-            ))?;
-        }
+        labels.push(
+            Label::new(
+                format!("Ω={}", tick(&line.constant)),
+                13,
+                RGBColor(80, 80, 80),
+                first_part(&pts, 0.5)
+                    .into_iter()
+                    .map(|p| pixel(&chart, root, p))
+                    .collect(),
+            )
+            .on(&[
+                Side::Down,
+                Side::DownLeft,
+                Side::DownRight,
+                Side::Left,
+                Side::Right,
+            ]),
+        );
     }
-    let n = f.constant_sigma.len().max(2) - 1;
+    let n = f.constant_sigma.len();
     for (i, line) in f.constant_sigma.iter().enumerate() {
-        let c = ramp(i as f64 / n as f64);
+        let c = sigma_color(i, n);
         let pts: Vec<(f64, f64)> = line
             .points
             .iter()
             .map(|p| (p.inv_phase_deg(), p.inv_mag()))
             .collect();
-        let s = chart.draw_series(LineSeries::new(pts.clone(), c.stroke_width(LINE)))?;
-        if i == 0 {
-            s.label("constant σ (solid, labelled at small Ω)")
-                .legend(line_key(c));
+        Stroke::solid(c, LINE).draw(&mut chart, pts.clone())?;
+        if pts.is_empty() {
+            continue;
         }
-        if let Some(&(x, y)) = pts.first() {
-            chart.draw_series(std::iter::once(
-                EmptyElement::at((x, y))
-                    + Text::new(
-                        format!("σ={}", tick(&line.constant)),
-                        (2, -3),
-                        font(13).color(&c).pos(Pos::new(HPos::Left, VPos::Bottom)),
-                    ),
-            ))?;
-        }
+        labels.push(
+            Label::new(
+                format!("σ={}", tick(&line.constant)),
+                13,
+                c,
+                first_part(&pts, 0.6)
+                    .into_iter()
+                    .map(|p| pixel(&chart, root, p))
+                    .collect(),
+            )
+            .on(&[Side::UpLeft, Side::Up, Side::UpRight, Side::Left]),
+        );
     }
     let others: Vec<(f64, f64)> = f
         .constant_sigma
@@ -278,16 +343,25 @@ where
         .flat_map(|l| l.other_attracting.iter())
         .map(|p| (p.inv_phase_deg(), p.inv_mag()))
         .collect();
-    if !others.is_empty() {
-        chart
-            .draw_series(
-                others
-                    .iter()
-                    .map(|&p| Circle::new(p, 4, BLACK.stroke_width(1))),
-            )?
-            .label("another attracting steady state (jump region)")
-            .legend(|(x, y)| Circle::new((x + 12, y), 4, BLACK.stroke_width(1)));
-    }
-    legend_box(&mut chart, SeriesLabelPosition::UpperLeft)?;
-    Ok(())
+    chart.draw_series(others.iter().map(|&p| other_mark().at(p)))?;
+    Ok(Body {
+        labels,
+        ..Body::new(plot_rect(&chart, root))
+    })
+}
+
+/// Figure 5, part `k`: `1/|N|` (log axis) against `180 - psi_1`, lines of constant `sigma` (solid,
+/// coloured) and of constant `Omega` (dashed grey), each labelled where its label covers no line;
+/// other attracting branches as open circles; the legend where it covers no data.
+pub fn fig5<DB: DrawingBackend>(f: &Figure5, root: &DrawingArea<DB, Shift>) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let legend = fig5_legend(f);
+    Ok(Layout::one(panel!(
+        root,
+        &legend,
+        FIG5_HEAD.len(),
+        |a, i| fig5_body(f, a, FIG5_HEAD[i])
+    )))
 }

@@ -9,16 +9,18 @@ use dfstab::orbit::OrbitStability;
 use dfstab::paper::exact::ExactCurve;
 use dfstab::paper::ExactFigure;
 use dfstab::time::continuation::BifurcationKind;
-use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::boundary::{runs, sigma_a1_chart};
+use super::boundary::{runs, sigma_a1_chart, sigma_top, SIGMA_HEAD};
 use crate::format::{enum_name, num};
+use crate::plots::layout::{plot_rect, Body, Layout};
+use crate::plots::legend::{Key, Legend};
+use crate::plots::marks::{Mark, Shape, Stroke};
 use crate::plots::style::{
-    color, font, legend_box, line_key, tick, Draw, AXIS_DESC, CAPTION, GRID, GRID_BOLD, LINE, TICKS,
+    color, font, linear_mark, tick, AXIS_DESC, CAPTION, GRID, GRID_BOLD, LINE, TICKS,
 };
-use crate::plots::Table;
+use crate::plots::{DrawError, Drawn, Table};
 
 /// One exact figure: the describing-function curves of one `(xi, a0)` (one per `wn`) and their
 /// exact curves, in the same order.
@@ -80,45 +82,18 @@ const KINDS: [(BifurcationKind, &str); 6] = [
     (BifurcationKind::BranchPoint, "branch point"),
 ];
 
-type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-
-/// Draws the marker of `kind` at data point `at`; with `label`, as an empty series with a
-/// legend entry instead.
-fn draw_marker<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    kind: BifurcationKind,
-    at: (f64, f64),
-    label: Option<&str>,
-) -> Draw
-where
-    DB::ErrorType: 'static,
-{
-    macro_rules! mark {
-        ($el:expr) => {{
-            match label {
-                None => {
-                    chart.draw_series(std::iter::once(EmptyElement::at(at) + $el))?;
-                }
-                Some(l) => {
-                    chart
-                        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-                        .label(l)
-                        .legend(move |(x, y)| EmptyElement::at((x + 12, y)) + $el);
-                }
-            }
-        }};
-    }
+/// The marker of a bifurcation of `kind`: filled square fold, filled diamond flip, cross
+/// Neimark–Sacker, open circle grazing, filled circle symmetry breaking, open square branch
+/// point (the linear boundary has the triangle).
+pub fn bifurcation_mark(kind: BifurcationKind) -> Mark {
     match kind {
-        BifurcationKind::Fold => mark!(Rectangle::new([(-5, -5), (5, 5)], BLACK.filled())),
-        BifurcationKind::Flip => mark!(TriangleMarker::new((0, 0), 8, BLACK.filled())),
-        BifurcationKind::NeimarkSacker => mark!(Cross::new((0, 0), 6, BLACK.stroke_width(3))),
-        BifurcationKind::Grazing => mark!(Circle::new((0, 0), 6, BLACK.stroke_width(2))),
-        BifurcationKind::SymmetryBreaking => mark!(Circle::new((0, 0), 6, BLACK.filled())),
-        BifurcationKind::BranchPoint => {
-            mark!(Rectangle::new([(-5, -5), (5, 5)], BLACK.stroke_width(2)))
-        }
+        BifurcationKind::Fold => Mark::filled(Shape::Square, 5, BLACK),
+        BifurcationKind::Flip => Mark::filled(Shape::Diamond, 7, BLACK),
+        BifurcationKind::NeimarkSacker => Mark::open(Shape::Cross, 6, BLACK, 3),
+        BifurcationKind::Grazing => Mark::open(Shape::Circle, 6, BLACK, 2),
+        BifurcationKind::SymmetryBreaking => Mark::filled(Shape::Circle, 6, BLACK),
+        BifurcationKind::BranchPoint => Mark::open(Shape::Square, 5, BLACK, 2),
     }
-    Ok(())
 }
 
 /// Data of an exact figure: every describing-function point (`source` = `df`), every exact
@@ -218,10 +193,50 @@ pub fn exact_data(p: &ExactPart<'_>) -> Option<Table> {
     })
 }
 
-/// An exact figure: `sigma` against `a1` for every `wn` (one colour each): the
-/// describing-function branches thin, the exact branches thick, stable solid and unstable
-/// dashed; bifurcations marked by kind; the linear boundary on `sigma = 0`.
-pub fn exact<DB: DrawingBackend>(p: &ExactPart<'_>, root: &DrawingArea<DB, Shift>) -> Draw
+/// The line styles of the exact figures: a describing-function branch (thin, faded) and an exact
+/// branch (thick) of colour `col`, stable or not.
+fn exact_strokes(col: RGBColor, stable: bool) -> (Stroke, Stroke) {
+    let faded = col.mix(0.6).to_rgba();
+    let faded = RGBColor(
+        blend(faded.0, faded.3),
+        blend(faded.1, faded.3),
+        blend(faded.2, faded.3),
+    );
+    if stable {
+        (Stroke::solid(faded, 1), Stroke::solid(col, LINE + 1))
+    } else {
+        (
+            Stroke::dashed(faded, 1, 5, 4),
+            Stroke::dashed(col, LINE + 1, 9, 6),
+        )
+    }
+}
+
+/// A colour channel `c` of opacity `a` over white.
+fn blend(c: u8, a: f64) -> u8 {
+    (f64::from(c) * a + 255.0 * (1.0 - a)).round() as u8
+}
+
+/// The bifurcation kinds marked in `p`, in legend order.
+fn kinds_in(p: &ExactPart<'_>) -> Vec<BifurcationKind> {
+    KINDS
+        .iter()
+        .map(|&(k, _)| k)
+        .filter(|k| {
+            p.exact
+                .iter()
+                .flat_map(|c| c.bifurcations.iter())
+                .any(|b| b.kind == *k && b.point.sigma.is_some())
+        })
+        .collect()
+}
+
+/// An exact figure without its legend, in attempt `attempt` of [`SIGMA_HEAD`].
+fn exact_body<DB: DrawingBackend>(
+    p: &ExactPart<'_>,
+    root: &DrawingArea<DB, Shift>,
+    attempt: usize,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -237,7 +252,7 @@ where
         .filter(|q| q.gain <= x1)
         .filter_map(|q| q.sigma);
     let s_max = df_s.chain(ex_s).fold(0.0f64, f64::max);
-    let y1 = (s_max * 1.3).clamp(1.0, 5.4);
+    let y1 = sigma_top(s_max, SIGMA_HEAD[attempt]);
     let mut chart = sigma_a1_chart(
         root,
         format!(
@@ -249,7 +264,6 @@ where
     )?;
     let in_view = |xy: &(f64, f64)| xy.0 >= 0.0 && xy.0 <= x1 && xy.1 <= y1 * 1.2;
     for (i, c) in p.df.iter().enumerate() {
-        let col = color(i).mix(0.6);
         for br in &c.branches {
             let pts = br.points.iter().map(|q| {
                 let st = match q.stability {
@@ -260,23 +274,16 @@ where
                 ((q.a1, q.sigma), st)
             });
             for (stable, run) in runs(pts) {
-                if stable {
-                    chart.draw_series(LineSeries::new(run, col.stroke_width(1)))?;
-                } else {
-                    chart.draw_series(DashedLineSeries::new(run, 5, 4, col.stroke_width(1)))?;
-                }
+                exact_strokes(color(i), stable).0.draw(&mut chart, run)?;
             }
         }
         chart.draw_series(
             c.linear_a1
                 .iter()
-                .map(|&a1| TriangleMarker::new((a1, 0.0), 8, color(i).filled())),
+                .map(|&a1| linear_mark(color(i)).at((a1, 0.0))),
         )?;
     }
-    let mut kinds = Vec::new();
     for (i, c) in p.exact.iter().enumerate() {
-        let col = color(i);
-        let mut first = true;
         for eb in &c.branches {
             let pts = eb.branch.points.iter().filter_map(|q| {
                 Some((
@@ -286,66 +293,56 @@ where
             });
             for (stable, run) in runs(pts) {
                 let run: Vec<(f64, f64)> = run.into_iter().filter(in_view).collect();
-                if run.len() < 2 {
-                    continue;
-                }
-                let s = if stable {
-                    chart.draw_series(LineSeries::new(run, col.stroke_width(LINE + 1)))?
-                } else {
-                    chart.draw_series(DashedLineSeries::new(
-                        run,
-                        9,
-                        6,
-                        col.stroke_width(LINE + 1),
-                    ))?
-                };
-                if first {
-                    s.label(format!("ωₙ = {} rad/s", c.wn))
-                        .legend(line_key(col));
-                    first = false;
-                }
+                exact_strokes(color(i), stable).1.draw(&mut chart, run)?;
             }
         }
         for bf in &c.bifurcations {
             let Some(s) = bf.point.sigma else { continue };
-            if !in_view(&(bf.point.gain, s)) {
-                continue;
-            }
-            draw_marker(&mut chart, bf.kind, (bf.point.gain, s), None)?;
-            if !kinds.contains(&bf.kind) {
-                kinds.push(bf.kind);
+            if in_view(&(bf.point.gain, s)) {
+                chart.draw_series(std::iter::once(
+                    bifurcation_mark(bf.kind).at((bf.point.gain, s)),
+                ))?;
             }
         }
     }
+    Ok(Body::new(plot_rect(&chart, root)))
+}
+
+/// An exact figure: `sigma` against `a1` for every `wn` (one colour each): the
+/// describing-function branches thin, the exact branches thick, stable solid and unstable
+/// dashed; bifurcations marked by kind; the linear boundary on `sigma = 0`; the legend where it
+/// covers no data.
+pub fn exact<DB: DrawingBackend>(p: &ExactPart<'_>, root: &DrawingArea<DB, Shift>) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
     let grey = RGBColor(90, 90, 90);
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-        .label("thick: exact orbit, thin: describing function")
-        .legend(move |(x, y)| {
-            EmptyElement::at((x, y))
-                + PathElement::new(vec![(0, -3), (24, -3)], grey.stroke_width(LINE + 1))
-                + PathElement::new(vec![(0, 3), (24, 3)], grey.mix(0.6).stroke_width(1))
-        });
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-        .label("solid: stable, dashed: unstable")
-        .legend(move |(x, y)| {
-            EmptyElement::at((x, y))
-                + PathElement::new(vec![(0, 0), (10, 0)], grey.stroke_width(2))
-                + PathElement::new(vec![(16, -4), (24, -4)], grey.stroke_width(2))
-                + PathElement::new(vec![(16, 4), (24, 4)], grey.stroke_width(2))
-        });
-    for (k, name) in KINDS {
-        if kinds.contains(&k) {
-            draw_marker(&mut chart, k, (0.0, 0.0), Some(name))?;
-        }
+    let mut legend = Legend::new().columns(&[1, 2, 3]);
+    for (i, c) in p.exact.iter().enumerate() {
+        legend.add(
+            Key::Line(Stroke::solid(color(i), LINE + 1)),
+            format!("ωₙ = {} rad/s", c.wn),
+        );
     }
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-        .label("linear boundary (σ → 0)")
-        .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 7, grey.filled()));
-    legend_box(&mut chart, SeriesLabelPosition::UpperRight)?;
-    Ok(())
+    let (thin, thick) = exact_strokes(grey, true);
+    legend
+        .add(
+            Key::Pair(thick, thin),
+            "thick: exact orbit, thin: describing function",
+        )
+        .add(Key::Line(thick), "solid: stable")
+        .add(Key::Line(exact_strokes(grey, false).1), "dashed: unstable");
+    for k in kinds_in(p) {
+        let name = KINDS.iter().find(|(q, _)| *q == k).map_or("", |(_, n)| n);
+        legend.add(Key::Mark(bifurcation_mark(k)), name);
+    }
+    legend.add(Key::Mark(linear_mark(grey)), "linear boundary (σ → 0)");
+    Ok(Layout::one(panel!(
+        root,
+        &legend,
+        SIGMA_HEAD.len(),
+        |a, i| exact_body(p, a, i)
+    )))
 }
 
 /// Data of an error figure: per exact point covered by its seeding describing-function branch,
@@ -386,14 +383,104 @@ pub fn error_data(f: &ExactFigure) -> Option<Table> {
 /// Largest |relative error| drawn, as a fraction (points beyond are drawn at the edge).
 const ERROR_CAP: f64 = 1.0;
 
+/// The natural frequencies of the curves of `f`, in order of first appearance.
+fn wns_of(f: &ExactFigure) -> Vec<f64> {
+    let mut wns: Vec<f64> = Vec::new();
+    for c in &f.curves {
+        if !wns.iter().any(|w| (w - c.wn).abs() < 1e-12) {
+            wns.push(c.wn);
+        }
+    }
+    wns
+}
+
+/// One panel of the error figure (`row` 0: `sigma`, 1: `w`; column `j`, attitude gain `a0`), its
+/// y range `head` times the largest error.
+#[allow(clippy::too_many_arguments)]
+fn error_body<DB: DrawingBackend>(
+    f: &ExactFigure,
+    wns: &[f64],
+    a0: f64,
+    a1_max: f64,
+    row: usize,
+    j: usize,
+    area: &DrawingArea<DB, Shift>,
+    head: f64,
+) -> Result<Body, DrawError>
+where
+    DB::ErrorType: 'static,
+{
+    let clip = |v: f64| 100.0 * v.clamp(-ERROR_CAP, ERROR_CAP);
+    let val = |e: &dfstab::paper::exact::DfError| if row == 0 { e.sigma } else { e.w };
+    let curves: Vec<&ExactCurve> = f
+        .curves
+        .iter()
+        .filter(|c| (c.a0 - a0).abs() < 1e-12)
+        .collect();
+    let m = curves
+        .iter()
+        .flat_map(|c| c.branches.iter().flat_map(|b| b.df_error.iter()))
+        .filter(|e| e.a1 <= a1_max)
+        .map(|e| clip(val(e)).abs())
+        .fold(0.0f64, f64::max);
+    let y = (m * 1.1).max(5.0) * head;
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            format!("a₀ = {a0}: {}", if row == 0 { "σ" } else { "ω" }),
+            font(TICKS + 1),
+        )
+        .margin(6)
+        .x_label_area_size(if row == 1 { 40 } else { 22 })
+        .y_label_area_size(if j == 0 { 58 } else { 40 })
+        .build_cartesian_2d(0.0..a1_max, -y..y)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.label_style(font(TICKS - 3))
+        .axis_desc_style(font(AXIS_DESC - 6))
+        .x_labels(4)
+        .y_labels(5)
+        .light_line_style(GRID)
+        .bold_line_style(GRID_BOLD)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&|v| format!("{v:.0}"));
+    if row == 1 {
+        mesh.x_desc("a₁  [s]");
+    }
+    if j == 0 {
+        mesh.y_desc(if row == 0 {
+            "σ_DF/σ − 1  [%]"
+        } else {
+            "ω_DF/ω − 1  [%]"
+        });
+    }
+    mesh.draw()?;
+    Stroke::solid(BLACK, 1).draw(&mut chart, vec![(0.0, 0.0), (a1_max, 0.0)])?;
+    for c in &curves {
+        let ci = wns
+            .iter()
+            .position(|w| (w - c.wn).abs() < 1e-12)
+            .unwrap_or(0);
+        for eb in &c.branches {
+            let pts: Vec<(f64, f64)> = eb
+                .df_error
+                .iter()
+                .filter(|e| e.a1 <= a1_max)
+                .map(|e| (e.a1, clip(val(e))))
+                .collect();
+            Stroke::solid(color(ci), LINE).draw(&mut chart, pts)?;
+        }
+    }
+    Ok(Body::new(plot_rect(&chart, area)))
+}
+
 /// The error figure: one column per `a0` (`a0s`), `sigma` error above and `w` error below, in
-/// per cent against `a1`, one colour per `wn` (the order of the curves).
+/// per cent against `a1`, one colour per `wn` (the order of the curves); the legend in the first
+/// panel, where it covers no data.
 pub fn error<DB: DrawingBackend>(
     f: &ExactFigure,
     a0s: &[f64],
     a1_max: f64,
     root: &DrawingArea<DB, Shift>,
-) -> Draw
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
@@ -406,93 +493,24 @@ where
     )?;
     let cols = a0s.len().max(1);
     let areas = root.split_evenly((2, cols));
-    let mut wns: Vec<f64> = Vec::new();
-    for c in &f.curves {
-        if !wns.iter().any(|w| (w - c.wn).abs() < 1e-12) {
-            wns.push(c.wn);
-        }
+    let wns = wns_of(f);
+    let mut legend = Legend::new().text_size(TICKS - 3);
+    for (i, wn) in wns.iter().enumerate() {
+        legend.add(
+            Key::Line(Stroke::solid(color(i), LINE)),
+            format!("ωₙ = {wn}"),
+        );
     }
-    let clip = |v: f64| 100.0 * v.clamp(-ERROR_CAP, ERROR_CAP);
+    let none = Legend::new();
+    const HEAD: [f64; 4] = [1.0, 1.25, 1.5, 2.0];
+    let mut panels = Vec::new();
     for (k, area) in areas.iter().enumerate() {
         let (row, j) = (k / cols, k % cols);
         let Some(&a0) = a0s.get(j) else { continue };
-        let val = |e: &dfstab::paper::exact::DfError| if row == 0 { e.sigma } else { e.w };
-        let curves: Vec<&ExactCurve> = f
-            .curves
-            .iter()
-            .filter(|c| (c.a0 - a0).abs() < 1e-12)
-            .collect();
-        let m = curves
-            .iter()
-            .flat_map(|c| c.branches.iter().flat_map(|b| b.df_error.iter()))
-            .filter(|e| e.a1 <= a1_max)
-            .map(|e| clip(val(e)).abs())
-            .fold(0.0f64, f64::max);
-        let y = (m * 1.1).max(5.0);
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("a₀ = {a0}: {}", if row == 0 { "σ" } else { "ω" }),
-                font(TICKS + 1),
-            )
-            .margin(6)
-            .x_label_area_size(if row == 1 { 40 } else { 22 })
-            .y_label_area_size(if j == 0 { 58 } else { 40 })
-            .build_cartesian_2d(0.0..a1_max, -y..y)?;
-        let mut mesh = chart.configure_mesh();
-        mesh.label_style(font(TICKS - 3))
-            .axis_desc_style(font(AXIS_DESC - 6))
-            .x_labels(4)
-            .y_labels(5)
-            .light_line_style(GRID)
-            .bold_line_style(GRID_BOLD)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&|v| format!("{v:.0}"));
-        if row == 1 {
-            mesh.x_desc("a₁  [s]");
-        }
-        if j == 0 {
-            mesh.y_desc(if row == 0 {
-                "σ_DF/σ − 1  [%]"
-            } else {
-                "ω_DF/ω − 1  [%]"
-            });
-        }
-        mesh.draw()?;
-        chart.draw_series(LineSeries::new(
-            [(0.0, 0.0), (a1_max, 0.0)],
-            BLACK.stroke_width(1),
-        ))?;
-        for c in &curves {
-            let ci = wns
-                .iter()
-                .position(|w| (w - c.wn).abs() < 1e-12)
-                .unwrap_or(0);
-            let col = color(ci);
-            for eb in &c.branches {
-                let pts: Vec<(f64, f64)> = eb
-                    .df_error
-                    .iter()
-                    .filter(|e| e.a1 <= a1_max)
-                    .map(|e| (e.a1, clip(val(e))))
-                    .collect();
-                chart.draw_series(LineSeries::new(pts, col.stroke_width(LINE)))?;
-            }
-        }
-        if k == 0 {
-            for (i, wn) in wns.iter().enumerate() {
-                chart
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-                    .label(format!("ωₙ = {wn}"))
-                    .legend(line_key(color(i)));
-            }
-            chart
-                .configure_series_labels()
-                .label_font(font(TICKS - 3))
-                .background_style(WHITE.mix(0.9))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperLeft)
-                .draw()?;
-        }
+        let l = if k == 0 { &legend } else { &none };
+        panels.push(panel!(area, l, HEAD.len(), |a, i| {
+            error_body(f, &wns, a0, a1_max, row, j, a, HEAD[i])
+        }));
     }
-    Ok(())
+    Ok(Layout { panels })
 }

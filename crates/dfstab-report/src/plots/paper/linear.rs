@@ -4,13 +4,13 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::format::num;
-use crate::plots::style::{
-    color, font, legend_box, line_key, padded, standard_mesh, Draw, CAPTION, LINE,
-};
-use crate::plots::Table;
+use crate::plots::layout::{pixel, plot_rect, Body, Label, Layout, Side};
+use crate::plots::legend::{Key, Legend};
+use crate::plots::marks::{Mark, Shape, Stroke};
+use crate::plots::style::{color, font, locus_marks, padded, standard_mesh, CAPTION, LINE};
+use crate::plots::{DrawError, Drawn, Table};
 use dfstab::linear::RootLocus;
 use dfstab::paper::{Fig8Part, Fig9, GainPhaseCurve, Nichols};
 
@@ -41,8 +41,12 @@ pub fn fig8_data(part: &Fig8Part) -> Option<Table> {
     })
 }
 
-/// Figure 8, part `k`: boundaries in the `(mu, a0)` plane, one colour per `wn`.
-pub fn fig8<DB: DrawingBackend>(part: &Fig8Part, root: &DrawingArea<DB, Shift>) -> Draw
+/// Figure 8 without its legend, the y range `head` times the highest `a0` bound.
+fn fig8_body<DB: DrawingBackend>(
+    part: &Fig8Part,
+    root: &DrawingArea<DB, Shift>,
+    head: f64,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -52,7 +56,7 @@ where
         .filter_map(|m| m.a0)
         .fold(0.0f64, f64::max)
         .max(10.0);
-    let y_max = (a0_top * 1.15 / 10.0).ceil() * 10.0;
+    let y_max = (a0_top * head / 10.0).ceil() * 10.0;
     let x_max = part
         .branches
         .iter()
@@ -71,40 +75,46 @@ where
         .y_label_area_size(80)
         .build_cartesian_2d(0.0f64..x_max, 0.0f64..y_max)?;
     standard_mesh(&mut chart, "μ = a₀/a₁  [1/s]", "attitude gain a₀")?;
-    let wns: Vec<f64> = part.max_a0.iter().map(|m| m.wn).collect();
-    for (i, &wn) in wns.iter().enumerate() {
-        let c = color(i);
-        let label = match part.max_a0[i].a0 {
-            Some(a0) => format!("ωₙ = {wn} rad/s (a₀ ≤ {a0:.1})"),
-            None => format!("ωₙ = {wn} rad/s"),
-        };
-        let mut first = true;
-        for b in part.branches.iter().filter(|b| (b.wn - wn).abs() < 1e-12) {
+    for (i, m) in part.max_a0.iter().enumerate() {
+        for b in part.branches.iter().filter(|b| (b.wn - m.wn).abs() < 1e-12) {
             let pts: Vec<(f64, f64)> = b
                 .points
                 .iter()
                 .filter(|p| p.a0 <= y_max * 1.5 && p.mu <= x_max * 1.5)
                 .map(|p| (p.mu, p.a0))
                 .collect();
-            let s = chart.draw_series(LineSeries::new(pts, c.stroke_width(LINE)))?;
-            if first {
-                s.label(label.clone()).legend(line_key(c));
-                first = false;
-            }
+            Stroke::solid(color(i), LINE).draw(&mut chart, pts)?;
         }
     }
-    if !part.paper_points.is_empty() {
-        chart
-            .draw_series(
-                part.paper_points
-                    .iter()
-                    .map(|&(mu, a0)| Cross::new((mu, a0), 8, BLACK.stroke_width(2))),
-            )?
-            .label("paper (text of fig. 8(a))")
-            .legend(|(x, y)| Cross::new((x + 12, y), 6, BLACK.stroke_width(2)));
+    chart.draw_series(part.paper_points.iter().map(|&p| paper_mark().at(p)))?;
+    Ok(Body::new(plot_rect(&chart, root)))
+}
+
+/// The marker of the paper's values in figure 8.
+fn paper_mark() -> Mark {
+    Mark::open(Shape::Cross, 7, BLACK, 2)
+}
+
+/// Figure 8, part `k`: boundaries in the `(mu, a0)` plane, one colour per `wn`.
+pub fn fig8<DB: DrawingBackend>(part: &Fig8Part, root: &DrawingArea<DB, Shift>) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let mut legend = Legend::new();
+    for (i, m) in part.max_a0.iter().enumerate() {
+        let label = match m.a0 {
+            Some(a0) => format!("ωₙ = {} rad/s (a₀ ≤ {a0:.1})", m.wn),
+            None => format!("ωₙ = {} rad/s", m.wn),
+        };
+        legend.add(Key::Line(Stroke::solid(color(i), LINE)), label);
     }
-    legend_box(&mut chart, SeriesLabelPosition::UpperRight)?;
-    Ok(())
+    if !part.paper_points.is_empty() {
+        legend.add(Key::Mark(paper_mark()), "paper (text of fig. 8(a))");
+    }
+    const HEAD: [f64; 4] = [1.15, 1.3, 1.5, 1.8];
+    Ok(Layout::one(panel!(root, &legend, HEAD.len(), |a, i| {
+        fig8_body(part, a, HEAD[i])
+    })))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -162,46 +172,70 @@ fn w_label(w: f64) -> String {
     format!("ω={w}")
 }
 
-/// One gain-phase curve (phase in degrees against `y` of each point) in `col`, with a legend entry,
-/// dots at the marked frequencies and, if `labels` gives their offset and anchor, their values.
+/// The dot marking a frequency on a gain-phase curve of colour `col`.
+fn w_mark(col: RGBColor) -> Mark {
+    Mark::filled(Shape::Circle, 5, col)
+}
+
+/// One gain-phase curve (phase in degrees against `y` of each point) in `col`, with dots at the
+/// marked frequencies; with `labels`, asks for their values beside the dots (on the preferred
+/// `sides`).
 fn gain_phase_curve<DB, X, Y>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    root: &DrawingArea<DB, Shift>,
     points: &[dfstab::linear::GainPhasePoint],
     y: fn(&dfstab::linear::GainPhasePoint) -> f64,
     col: RGBColor,
-    label: String,
-    labels: Option<((i32, i32), Pos)>,
-) -> Draw
+    labels: Option<&[Side]>,
+) -> Result<Vec<Label>, DrawError>
 where
     DB: DrawingBackend,
     DB::ErrorType: 'static,
     X: Ranged<ValueType = f64>,
     Y: Ranged<ValueType = f64>,
 {
-    chart
-        .draw_series(LineSeries::new(
-            points.iter().map(|p| (p.phase_deg, y(p))),
-            col.stroke_width(LINE),
-        ))?
-        .label(label)
-        .legend(line_key(col));
+    Stroke::solid(col, LINE).draw(chart, points.iter().map(|p| (p.phase_deg, y(p))).collect())?;
     let marks = marked(points);
-    chart.draw_series(
-        marks
+    chart.draw_series(marks.iter().map(|p| w_mark(col).at((p.phase_deg, y(p)))))?;
+    Ok(match labels {
+        Some(sides) => marks
             .iter()
-            .map(|p| Circle::new((p.phase_deg, y(p)), 5, col.filled())),
-    )?;
-    if let Some((offset, pos)) = labels {
-        chart.draw_series(marks.iter().map(|p| {
-            EmptyElement::at((p.phase_deg, y(p)))
-                + Text::new(w_label(p.w), offset, font(15).pos(pos))
-        }))?;
-    }
-    Ok(())
+            .map(|p| {
+                Label::new(
+                    w_label(p.w),
+                    15,
+                    BLACK,
+                    vec![pixel(chart, root, (p.phase_deg, y(p)))],
+                )
+                .on(sides)
+            })
+            .collect(),
+        None => Vec::new(),
+    })
 }
 
-/// Figure 9: `|G|` (log axis) against phase in degrees, frequencies marked along the curves.
-pub fn fig9<DB: DrawingBackend>(fig: &Fig9, root: &DrawingArea<DB, Shift>) -> Draw
+/// The legend of a gain-phase figure: one line per curve (`text` of its rate gain) and the dots.
+fn gain_phase_legend(n: usize, text: impl Fn(usize) -> String) -> Legend {
+    let mut legend = Legend::new();
+    for i in 0..n {
+        legend.add(Key::Line(Stroke::solid(color(i), LINE)), text(i));
+    }
+    legend.add(
+        Key::Mark(w_mark(RGBColor(90, 90, 90))),
+        format!(
+            "dots: ω = {} rad/s",
+            MARKED_W.map(|w| w.to_string()).join(", ")
+        ),
+    );
+    legend
+}
+
+/// Figure 9 without its legend, `head` room (a factor) above and below the curves.
+fn fig9_body<DB: DrawingBackend>(
+    fig: &Fig9,
+    root: &DrawingArea<DB, Shift>,
+    head: f64,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -213,7 +247,7 @@ where
         .filter(|m| *m > 0.0 && m.is_finite())
         .fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(m), b.max(m)));
     let (m0, m1) = if m0 < m1 {
-        (m0 / 1.5, m1 * 1.5)
+        (m0 / head, m1 * 1.5)
     } else {
         (0.1, 10.0)
     };
@@ -227,41 +261,36 @@ where
         .y_label_area_size(90)
         .build_cartesian_2d(x0..x1, (m0..m1).log_scale())?;
     standard_mesh(&mut chart, "phase of G  [deg]", "|G|  (log scale)")?;
+    let mut labels = Vec::new();
     for (i, c) in curves.iter().enumerate() {
-        let col = color(i);
-        // Frequency labels on the first (lowest) curve only, below and left of the dot, away
+        // Frequency labels on the first (lowest) curve only, below and left of the dots, away
         // from the other curves.
-        let labels = (i == 0).then_some(((-7, 4), Pos::new(HPos::Right, VPos::Top)));
-        gain_phase_curve(
+        let sides = [Side::DownLeft, Side::Left, Side::Down, Side::DownRight];
+        labels.extend(gain_phase_curve(
             &mut chart,
+            root,
             &c.points,
             |p| p.mag,
-            col,
-            format!("a₁ = {} s", c.a1),
-            labels,
-        )?;
+            color(i),
+            (i == 0).then_some(&sides[..]),
+        )?);
     }
-    marks_legend(&mut chart)?;
-    legend_box(&mut chart, SeriesLabelPosition::LowerLeft)?;
-    Ok(())
+    Ok(Body {
+        labels,
+        ..Body::new(plot_rect(&chart, root))
+    })
 }
 
-/// A legend entry explaining the frequency dots.
-fn marks_legend<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
-    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
-) -> Draw
+/// Figure 9: `|G|` (log axis) against phase in degrees, frequencies marked along the curves.
+pub fn fig9<DB: DrawingBackend>(fig: &Fig9, root: &DrawingArea<DB, Shift>) -> Drawn
 where
     DB::ErrorType: 'static,
 {
-    let grey = RGBColor(90, 90, 90);
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-        .label(format!(
-            "dots: ω = {} rad/s",
-            MARKED_W.map(|w| w.to_string()).join(", ")
-        ))
-        .legend(move |(x, y)| Circle::new((x + 12, y), 5, grey.filled()));
-    Ok(())
+    let legend = gain_phase_legend(fig.curves.len(), |i| format!("a₁ = {} s", fig.curves[i].a1));
+    const HEAD: [f64; 4] = [1.5, 2.0, 3.0, 4.5];
+    Ok(Layout::one(panel!(root, &legend, HEAD.len(), |a, i| {
+        fig9_body(fig, a, HEAD[i])
+    })))
 }
 
 /// Data of the Nichols chart.
@@ -272,14 +301,26 @@ pub fn nichols_data(n: &Nichols) -> Option<Table> {
     })
 }
 
-/// Nichols chart: dB against phase, with the critical points.
-pub fn nichols<DB: DrawingBackend>(n: &Nichols, root: &DrawingArea<DB, Shift>) -> Draw
+const CRITICAL_RED: RGBColor = RGBColor(200, 30, 30);
+
+/// The marker of a critical point of the Nichols chart.
+fn critical_mark() -> Mark {
+    Mark::open(Shape::Cross, 9, CRITICAL_RED, LINE)
+}
+
+/// The Nichols chart without its legend, `head` room (a share of the dB range) below the curves.
+fn nichols_body<DB: DrawingBackend>(
+    n: &Nichols,
+    root: &DrawingArea<DB, Shift>,
+    head: f64,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
     let all = || n.curves.iter().flat_map(|c| c.points.iter());
     let (x0, x1) = padded(all().map(|p| p.phase_deg), 0.03).unwrap_or((-360.0, 0.0));
     let (y0, y1) = padded(all().map(|p| p.mag_db), 0.05).unwrap_or((-40.0, 40.0));
+    let y0 = y0 - head * (y1 - y0);
     let mut chart = ChartBuilder::on(root)
         .caption(
             format!(
@@ -293,49 +334,53 @@ where
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, y0..y1)?;
     standard_mesh(&mut chart, "phase of E·G  [deg]", "gain of E·G  [dB]")?;
-    chart.draw_series(LineSeries::new(
-        vec![(x0, 0.0), (x1, 0.0)],
-        BLACK.stroke_width(1),
-    ))?;
-    let red = RGBColor(200, 30, 30);
-    let k0 = ((x0 + 180.0) / 360.0).ceil() as i64;
-    let k1 = ((x1 + 180.0) / 360.0).floor() as i64;
-    let crit: Vec<f64> = (k0..=k1).map(|k| -180.0 + 360.0 * k as f64).collect();
-    if !crit.is_empty() {
-        chart
-            .draw_series(
-                crit.iter()
-                    .map(|&x| Cross::new((x, 0.0), 10, red.stroke_width(LINE))),
-            )?
-            .label("critical point (0 dB, -180°)")
-            .legend(move |(x, y)| Cross::new((x + 12, y), 6, red.stroke_width(LINE)));
-    }
+    Stroke::solid(BLACK, 1).draw(&mut chart, vec![(x0, 0.0), (x1, 0.0)])?;
+    chart.draw_series(critical_points(x0, x1).map(|x| critical_mark().at((x, 0.0))))?;
+    let mut labels = Vec::new();
     for (i, c) in n.curves.iter().enumerate() {
-        let col = color(i);
-        let stable = n
-            .margins
-            .get(i)
-            .map(|m| {
-                if m.closed_loop_stable {
-                    "stable"
-                } else {
-                    "unstable"
-                }
-            })
-            .unwrap_or("");
-        let labels = (i == 0).then_some(((7, -3), Pos::new(HPos::Left, VPos::Bottom)));
-        gain_phase_curve(
+        let sides = [Side::UpRight, Side::Right, Side::Up, Side::DownRight];
+        labels.extend(gain_phase_curve(
             &mut chart,
+            root,
             &c.points,
             |p| p.mag_db,
-            col,
-            format!("a₁ = {} s (closed loop {stable})", c.a1),
-            labels,
-        )?;
+            color(i),
+            (i == 0).then_some(&sides[..]),
+        )?);
     }
-    marks_legend(&mut chart)?;
-    legend_box(&mut chart, SeriesLabelPosition::LowerRight)?;
-    Ok(())
+    Ok(Body {
+        labels,
+        ..Body::new(plot_rect(&chart, root))
+    })
+}
+
+/// The phases of the critical points (0 dB, -180 deg + k 360 deg) in `[x0, x1]`.
+fn critical_points(x0: f64, x1: f64) -> impl Iterator<Item = f64> {
+    let k0 = ((x0 + 180.0) / 360.0).ceil() as i64;
+    let k1 = ((x1 + 180.0) / 360.0).floor() as i64;
+    (k0..=k1).map(|k| -180.0 + 360.0 * k as f64)
+}
+
+/// Nichols chart: dB against phase, with the critical points.
+pub fn nichols<DB: DrawingBackend>(n: &Nichols, root: &DrawingArea<DB, Shift>) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let mut legend = gain_phase_legend(n.curves.len(), |i| {
+        let stable = n.margins.get(i).map_or("", |m| {
+            if m.closed_loop_stable {
+                " (closed loop stable)"
+            } else {
+                " (closed loop unstable)"
+            }
+        });
+        format!("a₁ = {} s{stable}", n.curves[i].a1)
+    });
+    legend.add(Key::Mark(critical_mark()), "critical point (0 dB, -180°)");
+    const HEAD: [f64; 4] = [0.0, 0.1, 0.2, 0.35];
+    Ok(Layout::one(panel!(root, &legend, HEAD.len(), |a, i| {
+        nichols_body(n, a, HEAD[i])
+    })))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -355,8 +400,12 @@ pub fn root_locus_data(rl: &RootLocus) -> Option<Table> {
     })
 }
 
-/// Root locus in the complex plane.
-pub fn root_locus<DB: DrawingBackend>(rl: &RootLocus, root: &DrawingArea<DB, Shift>) -> Draw
+/// The root locus without its legend, `head` room (a share of the height) above the roots.
+fn root_locus_body<DB: DrawingBackend>(
+    rl: &RootLocus,
+    root: &DrawingArea<DB, Shift>,
+    head: f64,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -369,7 +418,7 @@ where
     };
     let (x0, x1) = padded(pts().map(|z| z.re), 0.08).unwrap_or((-5.0, 1.0));
     let (y0, y1) = padded(pts().map(|z| z.im), 0.08).unwrap_or((-5.0, 5.0));
-    let ym = y0.abs().max(y1.abs());
+    let ym = y0.abs().max(y1.abs()) * (1.0 + head);
     let x1 = x1.max(0.5);
     let mut chart = ChartBuilder::on(root)
         .caption(
@@ -387,38 +436,38 @@ where
         .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, -ym..ym)?;
     standard_mesh(&mut chart, "real part  [1/s]", "imaginary part  [rad/s]")?;
-    chart.draw_series(LineSeries::new(
-        vec![(0.0, -ym), (0.0, ym)],
-        BLACK.stroke_width(2),
-    ))?;
+    Stroke::solid(BLACK, 2).draw(&mut chart, vec![(0.0, -ym), (0.0, ym)])?;
     for (k, b) in rl.branches.iter().enumerate() {
-        let col = color(k);
-        chart.draw_series(LineSeries::new(
-            b.iter().map(|z| (z.re, z.im)),
-            col.stroke_width(LINE),
-        ))?;
+        Stroke::solid(color(k), LINE).draw(&mut chart, b.iter().map(|z| (z.re, z.im)).collect())?;
     }
+    chart.draw_series(
+        rl.branches
+            .iter()
+            .enumerate()
+            .filter_map(|(k, b)| b.last().map(|z| locus_marks(color(k))[0].at((z.re, z.im)))),
+    )?;
+    let [_, start, end] = locus_marks(BLACK);
+    chart.draw_series(rl.start.iter().map(|z| start.at((z.re, z.im))))?;
+    chart.draw_series(rl.end.iter().map(|z| end.at((z.re, z.im))))?;
+    Ok(Body::new(plot_rect(&chart, root)))
+}
+
+/// Root locus in the complex plane.
+pub fn root_locus<DB: DrawingBackend>(rl: &RootLocus, root: &DrawingArea<DB, Shift>) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
     let a1_max = rl.a1.last().copied().unwrap_or(0.0);
-    chart
-        .draw_series(rl.branches.iter().enumerate().filter_map(|(k, b)| {
-            b.last()
-                .map(|z| Circle::new((z.re, z.im), 6, color(k).filled()))
-        }))?
-        .label(format!("a₁ = {a1_max} s"))
-        .legend(|(x, y)| Circle::new((x + 12, y), 6, BLACK.filled()));
-    chart
-        .draw_series(rl.start.iter().map(|z| {
-            EmptyElement::at((z.re, z.im))
-                + Rectangle::new([(-6, -6), (6, 6)], BLACK.stroke_width(2))
-        }))?
-        .label("a₁ = 0")
-        .legend(|(x, y)| Rectangle::new([(x + 6, y - 6), (x + 18, y + 6)], BLACK.stroke_width(2)));
-    chart
-        .draw_series(rl.end.iter().map(|z| {
-            EmptyElement::at((z.re, z.im)) + Circle::new((0, 0), 9, BLACK.stroke_width(2))
-        }))?
-        .label("a₁ → ∞ (finite ends)")
-        .legend(|(x, y)| Circle::new((x + 12, y), 7, BLACK.stroke_width(2)));
-    legend_box(&mut chart, SeriesLabelPosition::UpperLeft)?;
-    Ok(())
+    let [last, start, end] = locus_marks(BLACK);
+    let mut legend = Legend::new();
+    legend
+        .add(Key::Mark(last), format!("a₁ = {a1_max} s"))
+        .add(Key::Mark(start), "a₁ = 0");
+    if !rl.end.is_empty() {
+        legend.add(Key::Mark(end), "a₁ → ∞ (finite ends)");
+    }
+    const HEAD: [f64; 4] = [0.0, 0.15, 0.3, 0.5];
+    Ok(Layout::one(panel!(root, &legend, HEAD.len(), |a, i| {
+        root_locus_body(rl, a, HEAD[i])
+    })))
 }

@@ -4,11 +4,13 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::format::num;
-use crate::plots::style::{font, legend_box, padded, ramp, standard_mesh, tick, Draw, CAPTION};
-use crate::plots::Table;
+use crate::plots::layout::{pixel, plot_rect, Body, Label, Layout, Side};
+use crate::plots::legend::{Key, Legend};
+use crate::plots::marks::{Mark, Shape, Stroke};
+use crate::plots::style::{font, padded, ramp, standard_mesh, tick, CAPTION};
+use crate::plots::{DrawError, Drawn, Table};
 use dfstab::paper::Fig10Part;
 
 // ---------------------------------------------------------------------------------------------
@@ -71,10 +73,30 @@ pub fn fig10_data(f: &Fig10Part) -> Option<Table> {
 /// Frequencies marked along the `G` curve of figure 10, rad/s.
 const FIG10_MARKED_W: [f64; 6] = [0.4, 0.6, 1.0, 1.5, 2.0, 3.0];
 
-/// Figure 10, part `k`: `|G|` and `|1/N|` (log axis) against phase; lines of constant `w` (dashed
-/// grey) and of constant `sigma` (solid, coloured); the limit cycles where `G` meets the `1/N` line
-/// of the same `w` and `sigma` (filled: stable, open: unstable).
-pub fn fig10<DB: DrawingBackend>(f: &Fig10Part, root: &DrawingArea<DB, Shift>) -> Draw
+const CYCLE_RED: RGBColor = RGBColor(200, 20, 20);
+const OMEGA_GREY: RGBColor = RGBColor(120, 120, 120);
+
+/// The marker of a limit cycle (filled stable, open unstable).
+fn cycle_mark(stable: bool) -> Mark {
+    if stable {
+        Mark::filled(Shape::Circle, 9, CYCLE_RED)
+    } else {
+        Mark::open(Shape::Circle, 9, CYCLE_RED, 3)
+    }
+}
+
+/// The styles of figure 10: `1/N` at constant `w`, `G(jw)`.
+fn fig10_strokes() -> (Stroke, Stroke) {
+    (Stroke::dashed(OMEGA_GREY, 1, 7, 5), Stroke::solid(BLACK, 3))
+}
+
+/// Figure 10 without its legend, `head` room (a factor on the log axis) above the curves; asks
+/// for the labels of the limit cycles, the frequency dots on `G` and the `1/N` lines.
+fn fig10_body<DB: DrawingBackend>(
+    f: &Fig10Part,
+    root: &DrawingArea<DB, Shift>,
+    head: f64,
+) -> Result<Body, DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -91,7 +113,7 @@ where
             .filter(|m| *m > 0.0 && m.is_finite())
             .fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(m), b.max(m)));
     let (m0, m1) = if m0 < m1 {
-        (m0 / 1.4, m1 * 2.2)
+        (m0 / 1.4, m1 * head)
     } else {
         (0.1, 10.0)
     };
@@ -126,39 +148,40 @@ where
         "phase of G, and of 1/N: 180° − ψ₁ − 360°  [deg]",
         "|G| and |1/N|  (log scale)",
     )?;
-    let grey = RGBColor(120, 120, 120);
-    for (i, line) in ov.constant_w.iter().enumerate() {
+    let (omega_s, g_s) = fig10_strokes();
+    let px = |chart: &ChartContext<'_, DB, _>, p| pixel(chart, root, p);
+    let head_of = |run: &[(f64, f64)], share: f64| -> Vec<(f64, f64)> {
+        let k = ((run.len() as f64 * share).ceil() as usize).clamp(1, run.len());
+        run[..k].to_vec()
+    };
+    let mut line_labels = Vec::new();
+    for line in &ov.constant_w {
         let pts: Vec<(f64, f64)> = line
             .points
             .iter()
             .map(|p| (sheet(p.phase_deg), mag(p)))
             .collect();
         for (j, run) in runs(pts).into_iter().enumerate() {
-            let s = chart.draw_series(DashedLineSeries::new(
-                run.clone(),
-                7,
-                5,
-                grey.stroke_width(1),
-            ))?;
-            if i == 0 && j == 0 {
-                s.label("1/N at constant ω (dashed, rad/s)")
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(1))
-                    });
-            }
             if j == 0 {
-                let &(x, y) = run.first().expect("run has points");
-                chart.draw_series(std::iter::once(
-                    EmptyElement::at((x, y))
-                        + Text::new(
-                            format!("ω={}", tick(&line.constant)),
-                            (-4, 4),
-                            font(13)
-                                .color(&RGBColor(80, 80, 80))
-                                .pos(Pos::new(HPos::Right, VPos::Top)),
-                        ),
-                ))?;
+                line_labels.push(
+                    Label::new(
+                        format!("ω={}", tick(&line.constant)),
+                        13,
+                        RGBColor(80, 80, 80),
+                        head_of(&run, 0.4)
+                            .into_iter()
+                            .map(|p| px(&chart, p))
+                            .collect(),
+                    )
+                    .on(&[
+                        Side::DownLeft,
+                        Side::Down,
+                        Side::Left,
+                        Side::DownRight,
+                    ]),
+                );
             }
+            omega_s.draw(&mut chart, run)?;
         }
     }
     let n = ov.constant_sigma.len().max(2) - 1;
@@ -170,34 +193,28 @@ where
             .map(|p| (sheet(p.phase_deg), mag(p)))
             .collect();
         for (j, run) in runs(pts).into_iter().enumerate() {
-            let s = chart.draw_series(LineSeries::new(run.clone(), c.stroke_width(1)))?;
-            if i == 0 && j == 0 {
-                s.label("1/N at constant σ (solid, coloured)")
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2))
-                    });
-            }
             if j == 0 {
-                let &(x, y) = run.first().expect("run has points");
-                chart.draw_series(std::iter::once(
-                    EmptyElement::at((x, y))
-                        + Text::new(
-                            format!("σ={}", tick(&line.constant)),
-                            (3, -2),
-                            font(13).color(&c).pos(Pos::new(HPos::Left, VPos::Bottom)),
-                        ),
-                ))?;
+                line_labels.push(
+                    Label::new(
+                        format!("σ={}", tick(&line.constant)),
+                        13,
+                        c,
+                        head_of(&run, 0.5)
+                            .into_iter()
+                            .map(|p| px(&chart, p))
+                            .collect(),
+                    )
+                    .on(&[Side::UpRight, Side::UpLeft, Side::Up]),
+                );
             }
+            Stroke::solid(c, 1).draw(&mut chart, run)?;
         }
     }
     // G(jw), with frequency dots.
-    chart
-        .draw_series(LineSeries::new(
-            ov.g.iter().map(|p| (p.phase_deg, mag(p))),
-            BLACK.stroke_width(3),
-        ))?
-        .label(format!("G(jω), a₁ = {} s; dots: ω in rad/s", f.a1))
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
+    g_s.draw(
+        &mut chart,
+        ov.g.iter().map(|p| (p.phase_deg, mag(p))).collect(),
+    )?;
     let near_cycle = |w: f64| f.cycles.iter().any(|c| (c.w / w).ln().abs() < 0.08);
     let marks: Vec<(f64, f64, f64)> = FIG10_MARKED_W
         .iter()
@@ -209,59 +226,77 @@ where
                 .map(|p| (w, p.phase_deg, mag(p)))
         })
         .collect();
-    chart.draw_series(marks.iter().map(|&(w, x, y)| {
-        EmptyElement::at((x, y))
-            + Circle::new((0, 0), 4, BLACK.filled())
-            + Text::new(
-                format!("{w}"),
-                (6, 6),
-                font(14).pos(Pos::new(HPos::Left, VPos::Top)),
-            )
-    }))?;
-    // The limit cycles.
-    let red = RGBColor(200, 20, 20);
-    for (i, c) in f.cycles.iter().enumerate() {
+    let dot = Mark::filled(Shape::Circle, 4, BLACK);
+    chart.draw_series(marks.iter().map(|&(_, x, y)| dot.at((x, y))))?;
+    // The limit cycles, labelled first (their labels matter most), then the dots and the lines.
+    let mut labels = Vec::new();
+    for c in &f.cycles {
         let stable = c.stability == dfstab::balance::Stability::Stable;
-        let label = format!(
-            "{}: σ = {}, ω = {} rad/s ({})",
-            if stable { "stable" } else { "unstable" },
-            crate::format::sig(c.sigma, 3),
-            crate::format::sig(c.w, 3),
-            c.branch
+        chart.draw_series(std::iter::once(cycle_mark(stable).at((c.phase_deg, c.mag))))?;
+        let mut l = Label::new(
+            format!(
+                "{}: σ = {}, ω = {} rad/s ({})",
+                if stable { "stable" } else { "unstable" },
+                crate::format::sig(c.sigma, 3),
+                crate::format::sig(c.w, 3),
+                c.branch
+            ),
+            16,
+            CYCLE_RED,
+            vec![px(&chart, (c.phase_deg, c.mag))],
         );
-        let style = if stable {
-            red.filled()
-        } else {
-            red.stroke_width(3)
-        };
-        chart.draw_series(std::iter::once(Circle::new((c.phase_deg, c.mag), 9, style)))?;
-        // Label on a white box, above-left of the point; a second cycle's label goes below-right.
-        let style = font(16).color(&red);
-        let (tw, th) = root.estimate_text_size(&label, &style)?;
-        let (tw, th) = (tw as i32, th as i32);
-        let (dx, dy) = if i % 2 == 0 {
-            (-14 - tw, -12 - th)
-        } else {
-            (14, 12)
-        };
-        let (px, py) = chart.backend_coord(&(c.phase_deg, c.mag));
-        root.draw(&Rectangle::new(
-            [
-                (px + dx - 3, py + dy - 2),
-                (px + dx + tw + 3, py + dy + th + 2),
-            ],
-            WHITE.filled(),
-        ))?;
-        root.draw(&Text::new(
-            label,
-            (px + dx, py + dy),
-            style.pos(Pos::new(HPos::Left, VPos::Top)),
-        ))?;
+        l.gap = 12;
+        labels.push(l.far());
     }
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?
-        .label("limit cycle: filled stable, open unstable")
-        .legend(move |(x, y)| Circle::new((x + 12, y), 6, red.filled()));
-    legend_box(&mut chart, SeriesLabelPosition::UpperLeft)?;
-    Ok(())
+    for &(w, x, y) in &marks {
+        labels.push(
+            Label::new(format!("{w}"), 14, BLACK, vec![px(&chart, (x, y))]).on(&[
+                Side::DownRight,
+                Side::UpRight,
+                Side::DownLeft,
+                Side::UpLeft,
+            ]),
+        );
+    }
+    labels.extend(line_labels);
+    Ok(Body {
+        labels,
+        ..Body::new(plot_rect(&chart, root))
+    })
+}
+
+/// Figure 10, part `k`: `G(jw)` over the `1/N` lines of constant `sigma` and `w`, the limit cycles
+/// marked and labelled, labels and legend where they cover no line.
+pub fn fig10<DB: DrawingBackend>(f: &Fig10Part, root: &DrawingArea<DB, Shift>) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let (omega_s, g_s) = fig10_strokes();
+    let mut legend = Legend::new();
+    legend
+        .add(Key::Line(omega_s), "1/N at constant ω (dashed, rad/s)")
+        .add(
+            Key::Line(Stroke::solid(ramp(0.0), 2)),
+            "1/N at constant σ (solid, dark blue to orange as σ grows)",
+        )
+        .add(
+            Key::LineMark(g_s, Mark::filled(Shape::Circle, 4, BLACK)),
+            format!("G(jω), a₁ = {} s; dots: ω in rad/s", f.a1),
+        );
+    if f.cycles
+        .iter()
+        .any(|c| c.stability == dfstab::balance::Stability::Stable)
+    {
+        legend.add(Key::Mark(cycle_mark(true)), "stable limit cycle");
+    }
+    if f.cycles
+        .iter()
+        .any(|c| c.stability != dfstab::balance::Stability::Stable)
+    {
+        legend.add(Key::Mark(cycle_mark(false)), "unstable limit cycle");
+    }
+    const HEAD: [f64; 5] = [1.5, 1.9, 2.4, 3.0, 4.0];
+    Ok(Layout::one(panel!(root, &legend, HEAD.len(), |a, i| {
+        fig10_body(f, a, HEAD[i])
+    })))
 }
