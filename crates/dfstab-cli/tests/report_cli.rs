@@ -349,9 +349,11 @@ fn report_writes_every_listed_file_and_they_parse() {
     assert!(section.contains("predictions and the simulation disagree"));
     assert!(section.contains("id=\"checkpoint-summary\""));
     assert!(section.contains("median"));
+    // The full table (collapsed under the counts and the worst rows).
     let body = section
-        .split("<tbody>")
+        .split("id=\"checkpoint-table\"")
         .nth(1)
+        .and_then(|t| t.split("<tbody>").nth(1))
         .and_then(|t| t.split("</tbody>").next())
         .expect("checkpoint table body");
     assert_eq!(

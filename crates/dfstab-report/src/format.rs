@@ -43,6 +43,56 @@ pub fn enum_name<T: serde::Serialize>(v: T) -> String {
         .unwrap_or_default()
 }
 
+/// The parameters of a serde value in words: every scalar field as `name = value` (numbers
+/// with up to 6 significant digits, without trailing zeros), those of nested objects in place,
+/// names in alphabetical order; the `kind` fields that name an enum's variant are left out. A
+/// saturation element (`{"kind": "static", "element": {"kind": "saturation", "slope": 1.0,
+/// "breakpoint": 1.0}}`) gives `breakpoint = 1, slope = 1`.
+pub fn fields_text<T: serde::Serialize>(v: &T) -> String {
+    fn walk(v: &serde_json::Value, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, x) in m {
+                    match x {
+                        serde_json::Value::Object(_) => walk(x, out),
+                        serde_json::Value::String(_) if k == "kind" => {}
+                        serde_json::Value::Number(n) => {
+                            let t = n.as_f64().map_or_else(|| n.to_string(), |f| short(f, 6));
+                            out.push(format!("{k} = {t}"));
+                        }
+                        serde_json::Value::String(t) => out.push(format!("{k} = {t}")),
+                        serde_json::Value::Bool(b) => out.push(format!("{k} = {b}")),
+                        serde_json::Value::Null => {}
+                        serde_json::Value::Array(a) => out.push(format!(
+                            "{k} = [{}]",
+                            a.iter()
+                                .map(|x| x.to_string())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )),
+                    }
+                }
+            }
+            other => out.push(other.to_string()),
+        }
+    }
+    let mut out = Vec::new();
+    if let Ok(v) = serde_json::to_value(v) {
+        walk(&v, &mut out);
+    }
+    out.join(", ")
+}
+
+/// `x` with `digits` significant digits, trailing zeros (and a trailing point) removed: `1`,
+/// `0.5`, `2.475`.
+pub fn short(x: f64, digits: usize) -> String {
+    let t = sig(x, digits);
+    if t.contains('e') || !t.contains('.') {
+        return t;
+    }
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// Serializes `value` as pretty JSON followed by a newline.
 ///
 /// # Errors
@@ -108,6 +158,20 @@ mod tests {
         assert_eq!(num_sci(2.5e-6), "2.5e-6");
         assert_eq!(num_sci(0.5), "0.5");
         assert_eq!(num_sci(1e16), "1e16");
+    }
+
+    #[test]
+    fn fields_read_as_words_without_the_variant_names() {
+        let v = serde_json::json!({
+            "kind": "static",
+            "element": {"kind": "saturation", "slope": 1.0, "breakpoint": 0.25}
+        });
+        assert_eq!(fields_text(&v), "breakpoint = 0.25, slope = 1");
+        let e = serde_json::json!({"kind": "engine", "xi": 0.4, "wn": 2.0, "coupling": "sine"});
+        assert_eq!(fields_text(&e), "coupling = sine, wn = 2, xi = 0.4");
+        assert_eq!(short(2.4754144, 4), "2.475");
+        assert_eq!(short(12.0, 6), "12");
+        assert_eq!(short(1.5e-7, 3), "1.50e-7");
     }
 
     #[test]

@@ -37,6 +37,11 @@ pub trait Progress: Sync {
     fn phase(&self, what: &str) {
         let _ = what;
     }
+    /// A step that was not needed (a figure whose data are not in the results): counted like a
+    /// step, but nothing was done.
+    fn skipped(&self, what: &str) {
+        self.step(what);
+    }
 }
 
 impl Progress for () {
@@ -117,7 +122,11 @@ pub fn paper_report(
     let results =
         dfstab::paper::compute_with(&inputs.vehicle, &inputs.params, &inputs.extras, &tick)?;
     progress.phase("analyses done");
-    let rendered = plots::render_all(&plots::paper::registry(), &results, &tick)?;
+    let figs = plots::paper::registry();
+    let rendered = plots::render_all(&figs, &results, &tick)?;
+    plots::left_out(&figs, &rendered)
+        .into_iter()
+        .for_each(|id| progress.skipped(id));
     progress.phase("figures done");
     let index = write_paper(&dir, &results, &rendered)?;
     dir.commit()?;
@@ -148,7 +157,11 @@ pub fn loop_report(
     let tick = |msg: &str| progress.step(msg);
     let rep = dfstab::loop_report::compute(l, params, &tick)?;
     progress.phase("analyses done");
-    let rendered = plots::render_all(&plots::loops::registry(), &rep, &tick)?;
+    let figs = plots::loops::registry();
+    let rendered = plots::render_all(&figs, &rep, &tick)?;
+    plots::left_out(&figs, &rendered)
+        .into_iter()
+        .for_each(|id| progress.skipped(id));
     progress.phase("figures done");
     let index = write_loop(&dir, &rep, &rendered)?;
     dir.commit()?;

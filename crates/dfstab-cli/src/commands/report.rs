@@ -6,7 +6,6 @@
 use std::path::PathBuf;
 
 use dfstab::paper as results;
-use dfstab::paper::checks::Status;
 use dfstab_report::write::{self, PaperInputs};
 
 use crate::common::{self, VehicleArg};
@@ -106,6 +105,11 @@ impl write::Progress for Steps {
         }
         self.record(what);
     }
+    /// A figure not drawn (its analysis is not in the results): the bar moves on, `--timings`
+    /// does not list it.
+    fn skipped(&self, _what: &str) {
+        self.pb.inc(1);
+    }
 }
 
 /// Runs the command.
@@ -128,22 +132,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let done = write::paper_report(&args.out, &inputs, &steps, None)?;
     steps.finish(args.timings)?;
     if !args.quiet {
-        let res = &done.results;
-        let pass = res
-            .checks
-            .iter()
-            .filter(|c| c.status == Status::Pass)
-            .count();
-        let fail = res
-            .checks
-            .iter()
-            .filter(|c| c.status == Status::Fail)
-            .count();
         common::print(&format!(
-            "wrote {} figures, results.json and {} ({pass} checks pass, {fail} fail, {} pending)\n",
+            "wrote {} figures, results.json and {}: {}\n",
             done.figures.len(),
             done.index.display(),
-            res.checks.len() - pass - fail
+            dfstab_report::pages::paper::checks_line(&done.results)
         ))?;
     }
     Ok(())
@@ -175,10 +168,10 @@ fn run_loop(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
     let rep = &done.results;
     if !args.quiet {
         common::print(&format!(
-            "wrote {} figures, results.json and {} ({} limit cycles at {} = {}, {} checked in the time domain)\n",
+            "wrote {} figures, results.json and {} ({} at {} = {}, {} checked in the time domain)\n",
             done.figures.len(),
             done.index.display(),
-            rep.case.limit_cycles.cycles.len(),
+            dfstab_report::pages::count(rep.case.limit_cycles.cycles.len(), "limit cycle"),
             rep.summary.gain_name,
             common::sig(rep.summary.gain, 6),
             rep.verify.len()

@@ -29,7 +29,19 @@ use crate::output::OutFile;
 /// Arguments of `dfstab study`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The study file (TOML; see examples/studies/).
+    /// The study file (TOML). Top level: `name`, `seed`. `[engine]`: `xi`, `wn` (rad/s),
+    /// `beta_limit_deg`. `[gains]`: `a0` (or `mu`, 1/s) and `a1` (s), each a list or
+    /// `{ from, to, count }`. `[analyses]`: `linear`, `limit_cycles`, `verify` (true or false)
+    /// and `amplitude`, the sigma up to which a case must be free of limit cycles.
+    /// `[dispersions]`: `method = "monte-carlo"` with `cases`, or `"corners"`. Each
+    /// `[[dispersion]]`: `parameter` (one of the eight coefficients, a physical parameter, or
+    /// `xi`/`wn`/`beta_limit_deg`), `distribution = "uniform"` or `"normal"` (with `sd`), bounds
+    /// `low` and `high`, `mode = "relative"` (the default) or `"absolute"`. Each `[[condition]]`:
+    /// `time` (s), `name`, and `vehicle = { the eight coefficients }`, `physical = { ... }` or
+    /// `physical_file`, optional `bending`; or, instead of the conditions, `conditions =
+    /// "table.csv"`. Unknown keys are errors naming the key and the line. Examples:
+    /// examples/studies/ (ascent.toml, small.toml); the whole format: the README, section
+    /// "Trade studies: physical data, flight conditions, dispersions".
     #[arg(value_name = "FILE")]
     file: PathBuf,
     /// Output folder (created if missing).
@@ -499,7 +511,7 @@ impl<'a> Final<'a> {
         let p = self.dir.join("index.html");
         write_whole(
             &p,
-            dfstab_report::pages::study::page(&summary, &figures).as_bytes(),
+            dfstab_report::pages::study::page(self.study, &summary, &figures).as_bytes(),
         )?;
         files.push(p);
         Ok((summary, files))

@@ -4,7 +4,10 @@
 //! only format library results and rendered figures.
 //!
 //! A small inline script fills `<pre id="selfcheck">` on `load` with what the browser test checks:
-//! the natural width of every image, the number of comparison rows and any script errors.
+//! the natural width of every image, the number of comparison rows, any script errors, and what
+//! a first-time reader would trip over: raw JSON or empty values in a summary, tables wider than
+//! the page outside their own scroll box, legends outside their plot area (every image carries
+//! its figure's layout, [`crate::plots::Layout`], in `data-layout`).
 
 pub mod exact;
 pub mod loop_page;
@@ -28,16 +31,21 @@ th { background: #f2f2f2; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 tr.pass td.status { background: #d9f2dd; color: #145a1f; font-weight: bold; }
 tr.fail td.status { background: #f9d6d5; color: #8a1410; font-weight: bold; }
+tr.known td.status { background: #fbecc7; color: #6b4a00; font-weight: bold; }
 tr.pending td.status { background: #f0f0f0; color: #666; }
+tr:target td { background: #fff6bf; }
 td.note { font-size: 0.85em; min-width: 15em; }
 #comparison-table td:first-child { min-width: 11em; }
-#worked-verify-table, #checkpoint-table { font-size: 0.8em; }
-.wide { overflow-x: auto; }
+#worked-verify-table, #checkpoint-table, #checkpoint-worst-table { font-size: 0.8em; }
+.wide { overflow-x: auto; max-width: 100%; }
+details { margin: 0.5em 0 1em; }
+details > summary { cursor: pointer; color: #1a4f8a; }
 figure { margin: 1.5em 0 2.5em; }
 figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: 0.92em; color: #444; margin-top: 0.4em; }
 code { background: #f4f4f4; padding: 0 0.2em; }
 .summary { font-weight: bold; }
+.summary-table td, .summary-table th { font-weight: normal; }
 "#;
 
 /// The script that records errors (first thing in `head`).
@@ -46,14 +54,70 @@ window.addEventListener('error', function (e) {
   window.__dfstabErrors.push(String(e.message || (e.target && e.target.src) || e));
 }, true);"#;
 
-/// The self-check script (end of `body`).
+/// The self-check script (end of `body`): the images and their decoded size, the rows of the
+/// comparison and checkpoint tables, script errors, and what a reader would notice at once: a
+/// summary (`.summary`, `[data-summary]`) holding raw JSON or an empty value, a table wider than
+/// the page's body outside a box that scrolls it, a page wider than the window, a figure's legend
+/// outside its plot area (from the layout each image carries in `data-layout`).
 const SELFCHECK: &str = r#"window.addEventListener('load', function () {
   var imgs = Array.prototype.slice.call(document.images).map(function (im) {
     return { id: im.id, naturalWidth: im.naturalWidth, naturalHeight: im.naturalHeight };
   });
   var rows = document.querySelectorAll('#comparison-table tbody tr').length;
   var cps = document.querySelectorAll('#checkpoint-table tbody tr').length;
+  var summaryProblems = [];
+  var summaries = document.querySelectorAll('.summary, [data-summary]');
+  Array.prototype.forEach.call(summaries, function (el) {
+    var text = el.textContent;
+    if (/[{}]|"\w+"\s*:|\b(NaN|undefined|null)\b/.test(text)) {
+      summaryProblems.push((el.id || el.tagName) + ': raw value in "' + text.slice(0, 120) + '"');
+    }
+    Array.prototype.forEach.call(el.querySelectorAll('code, td, th, b, span'), function (c) {
+      if (c.textContent.trim() === '') {
+        summaryProblems.push((el.id || el.tagName) + ': empty ' + c.tagName.toLowerCase());
+      }
+    });
+    if (text.trim() === '') { summaryProblems.push((el.id || el.tagName) + ': empty'); }
+  });
+  var body = document.body.getBoundingClientRect();
+  var cs = getComputedStyle(document.body);
+  var inner = body.width - parseFloat(cs.paddingLeft) - parseFloat(cs.paddingRight);
+  var wideTables = [];
+  Array.prototype.forEach.call(document.querySelectorAll('table'), function (t) {
+    if (t.getBoundingClientRect().width <= inner + 1) { return; }
+    var box = null;
+    for (var p = t.parentElement; p && p !== document.body; p = p.parentElement) {
+      var ov = getComputedStyle(p).overflowX;
+      if (ov === 'auto' || ov === 'scroll') { box = p; break; }
+    }
+    if (!box || box.getBoundingClientRect().width > inner + 1) {
+      wideTables.push((t.id || 'table') + ': ' + Math.round(t.getBoundingClientRect().width) +
+                      ' px in a body of ' + Math.round(inner) + ' px');
+    }
+  });
+  var pageWidth = document.documentElement.scrollWidth;
+  var legendProblems = [];
+  var legends = 0;
+  Array.prototype.forEach.call(document.images, function (im) {
+    var l = im.getAttribute('data-layout');
+    if (!l) { return; }
+    var layout = JSON.parse(l);
+    layout.panels.forEach(function (p, k) {
+      if (!p.legend) { return; }
+      legends += 1;
+      var g = p.legend, a = p.plot;
+      var inside = a && g.x0 >= a.x0 && g.y0 >= a.y0 && g.x1 <= a.x1 && g.y1 <= a.y1;
+      var onImage = g.x0 >= 0 && g.y0 >= 0 && g.x1 <= im.naturalWidth && g.y1 <= im.naturalHeight;
+      if (!inside || !onImage) {
+        legendProblems.push(im.id + ' panel ' + k + ': legend ' + JSON.stringify(g) +
+                            ' not inside the plot ' + JSON.stringify(a));
+      }
+    });
+  });
   var out = { loaded: true, images: imgs, comparisonRows: rows, checkpointRows: cps,
+              summaries: summaries.length, summaryProblems: summaryProblems,
+              wideTables: wideTables, pageWidth: pageWidth, windowWidth: window.innerWidth,
+              legends: legends, legendProblems: legendProblems,
               errors: window.__dfstabErrors };
   document.getElementById('selfcheck').textContent = JSON.stringify(out);
 });"#;
@@ -71,10 +135,26 @@ fn head(title: &str, capacity: usize) -> String {
     o
 }
 
+/// Opens the collapsed section holding the element a link points to (`#cp-12` in the full
+/// checkpoint table, say), on load and on every change of the fragment.
+const OPEN_TARGET: &str = r#"function dfstabOpenTarget() {
+  var id = decodeURIComponent(location.hash.slice(1));
+  var el = id && document.getElementById(id);
+  if (!el) { return; }
+  for (var p = el.parentElement; p; p = p.parentElement) {
+    if (p.tagName === 'DETAILS') { p.open = true; }
+  }
+  el.scrollIntoView();
+}
+window.addEventListener('hashchange', dfstabOpenTarget);
+window.addEventListener('load', dfstabOpenTarget);"#;
+
 /// The end of a report page: the self-check's output element and script.
 fn tail(o: &mut String) {
     o.push_str("<pre id=\"selfcheck\" hidden></pre>\n");
-    o.push_str(&format!("<script>{SELFCHECK}</script>\n</body>\n</html>\n"));
+    o.push_str(&format!(
+        "<script>{OPEN_TARGET}</script>\n<script>{SELFCHECK}</script>\n</body>\n</html>\n"
+    ));
 }
 
 /// A number with 4 significant digits, or a dash.
@@ -96,12 +176,18 @@ pub(super) fn is_exact_figure(f: &Rendered) -> bool {
     f.id.starts_with("exact")
 }
 
+/// The layout of a figure as the value of a `data-layout` attribute (JSON, escaped).
+pub(super) fn layout_attr(l: &crate::plots::Layout) -> String {
+    esc(&serde_json::to_string(l).unwrap_or_else(|_| "{\"panels\":[]}".into()))
+}
+
 /// One figure with its caption and file links.
 pub(super) fn figure_html(f: &Rendered, o: &mut String) {
     let b64 = base64::engine::general_purpose::STANDARD;
     o.push_str(&format!(
         "<figure id=\"fig-{id}\">\n<h3>{title}</h3>\n<img id=\"img-{id}\" alt=\"{title}\" \
-         width=\"{w}\" height=\"{h}\" src=\"data:image/png;base64,{data}\">\n<figcaption>{cap} \
+         width=\"{w}\" height=\"{h}\" data-layout=\"{layout}\" \
+         src=\"data:image/png;base64,{data}\">\n<figcaption>{cap} \
          Files: <a href=\"{id}.svg\">{id}.svg</a>, <a href=\"{id}.png\">{id}.png</a>, \
          <a href=\"{id}.csv\">{id}.csv</a>.</figcaption>\n</figure>\n",
         id = esc(f.id),
@@ -109,8 +195,27 @@ pub(super) fn figure_html(f: &Rendered, o: &mut String) {
         cap = esc(f.caption),
         w = crate::plots::SIZE.0,
         h = crate::plots::SIZE.1,
+        layout = layout_attr(&f.layout),
         data = b64.encode(&f.png),
     ));
+}
+
+/// A page with the reports' style sheet, error hook and self-check around the HTML `body`: for
+/// checking the self-check itself (the browser tests load one with known faults).
+pub fn probe(title: &str, body: &str) -> String {
+    let mut o = head(&esc(title), body.len() + 8192);
+    o.push_str(body);
+    tail(&mut o);
+    o
+}
+
+/// `n` and the noun, plural unless `n` is 1 (`1 limit cycle`, `2 limit cycles`).
+pub fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
 }
 
 pub(super) fn figures(rendered: &[Rendered], o: &mut String) {

@@ -8,26 +8,19 @@
 
 use dfstab::paper::checks::Status;
 use dfstab::paper::Results;
+use dfstab::verify::Agreement as V;
 
 use super::{
     figures, fmt_opt, head, is_exact_figure, median_max_text, pct, poly_text, roots_text, tail,
 };
-use crate::format::{enum_name, esc, sig};
+use crate::format::{enum_name, esc, short, sig};
 use crate::plots::Rendered;
 
 fn comparison(r: &Results, o: &mut String) {
-    let count = |s: Status| r.checks.iter().filter(|c| c.status == s).count();
     o.push_str("<section id=\"comparison\">\n<h2>Comparison with the paper</h2>\n");
     o.push_str(&format!(
-        "<p class=\"summary\">{} pass, {} fail ({} of them known discrepancies, explained in their \
-         note), {} pending (analysis not yet in dfstab).</p>\n",
-        count(Status::Pass),
-        count(Status::Fail),
-        r.checks
-            .iter()
-            .filter(|c| c.status == Status::Fail && c.known_discrepancy)
-            .count(),
-        count(Status::Pending)
+        "<p class=\"summary\" id=\"comparison-summary\">{}</p>\n",
+        esc(&checks_line(r))
     ));
     o.push_str(
         "<p>One row per number the paper states. Difference = (dfstab − paper)/|paper|; a row passes \
@@ -36,7 +29,7 @@ fn comparison(r: &Results, o: &mut String) {
          exactly. Rows marked known discrepancy fail their tolerance for the reason in their note.</p>\n",
     );
     o.push_str(
-        "<table id=\"comparison-table\">\n<thead><tr><th>quantity</th><th>unit</th><th>paper</th>\
+        "<div class=\"wide\"><table id=\"comparison-table\">\n<thead><tr><th>quantity</th><th>unit</th><th>paper</th>\
          <th>dfstab</th><th>difference</th><th>tolerance</th><th>result</th><th>source</th><th>note</th></tr></thead>\n<tbody>\n",
     );
     for c in &r.checks {
@@ -45,7 +38,8 @@ fn comparison(r: &Results, o: &mut String) {
         } else {
             format!("{:.0} %", c.tolerance * 100.0)
         };
-        let status = if c.known_discrepancy && c.status == Status::Fail {
+        let known = c.known_discrepancy && c.status == Status::Fail;
+        let status = if known {
             "fail (known discrepancy)"
         } else {
             c.status.as_str()
@@ -55,7 +49,7 @@ fn comparison(r: &Results, o: &mut String) {
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
              <td class=\"status\">{}</td><td>{}</td><td class=\"note\">{}</td></tr>\n",
             esc(&c.id),
-            c.status.as_str(),
+            if known { "known" } else { c.status.as_str() },
             esc(&c.quantity),
             esc(&c.unit),
             sig(c.paper, 4),
@@ -68,10 +62,47 @@ fn comparison(r: &Results, o: &mut String) {
             esc(&c.note),
         ));
     }
-    o.push_str("</tbody>\n</table>\n</section>\n");
+    o.push_str("</tbody>\n</table></div>\n</section>\n");
 }
 
-/// The section on where the describing-function predictions and the simulation disagree.
+/// The line that sums up the comparison with the paper: how many checks pass, and that the ones
+/// that fail are the known discrepancies explained in their notes (or how many are not).
+pub fn checks_line(r: &Results) -> String {
+    let count = |s: Status| r.checks.iter().filter(|c| c.status == s).count();
+    let (pass, fail, pending) = (
+        count(Status::Pass),
+        count(Status::Fail),
+        count(Status::Pending),
+    );
+    let known = r
+        .checks
+        .iter()
+        .filter(|c| c.status == Status::Fail && c.known_discrepancy)
+        .count();
+    let mut t = format!("{pass} of {} checks pass", r.checks.len());
+    if fail > 0 {
+        t.push_str(&match (fail, known) {
+            (1, 1) => "; 1 fails by a known discrepancy, explained in its note".to_string(),
+            (f, k) if f == k => {
+                format!("; the other {f} fail by known discrepancies, each explained in its note")
+            }
+            (f, 0) => format!("; {} fail{}", f, if f == 1 { "s" } else { "" }),
+            (f, k) => format!(
+                "; {f} fail: {k} by known discrepancies (explained in their notes), {} not",
+                f - k
+            ),
+        });
+    }
+    if pending > 0 {
+        t.push_str(&format!(
+            "; {} pending (analysis not yet in dfstab)",
+            pending
+        ));
+    }
+    t.push('.');
+    t
+}
+
 /// The simulated outcome of a verification row: the run's, or `below / above` the threshold.
 fn outcome_text(v: &dfstab::verify::VerifyRow) -> String {
     v.simulated.as_ref().map_or_else(
@@ -98,6 +129,11 @@ fn orbit_cells(v: &dfstab::verify::VerifyRow) -> (String, String) {
     )
 }
 
+/// A pair of numbers `a, b` (4 significant digits, a dash for a missing one).
+fn pair(a: Option<f64>, b: Option<f64>) -> String {
+    format!("{}, {}", fmt_opt(a), fmt_opt(b))
+}
+
 fn worked_verify(r: &Results, o: &mut String) {
     let Some(rows) = r.worked_verify.as_ref() else {
         return;
@@ -112,16 +148,16 @@ fn worked_verify(r: &Results, o: &mut String) {
          found exactly. The exact periodic orbit (Newton on the Poincaré return map, \
          dfstab::orbit) gives σ, ω without the describing function, and its largest Floquet \
          multiplier ρ the true stability (stable when ρ &lt; 1).</p>\n",
-        sig(p.gain_phase_a0, 4),
-        sig(p.loop_wn, 4),
-        sig(p.loop_xi, 4)
+        short(p.gain_phase_a0, 4),
+        short(p.loop_wn, 4),
+        short(p.loop_xi, 4)
     ));
     o.push_str(
-        "<div class=\"wide\"><table id=\"worked-verify-table\">\n<thead><tr><th>β_l [deg]</th><th>a₁ [s]</th>\
-         <th>DF branch</th><th>predicted</th><th>σ predicted</th><th>ω predicted [rad/s]</th>\
-         <th>simulated outcome</th><th>σ simulated (saddle)</th><th>ω simulated [rad/s]</th>\
-         <th>Δσ/σ</th><th>Δω/ω</th><th>threshold σ</th><th>exact orbit σ, ω</th>\
-         <th>Floquet ρ</th><th>stability agrees</th></tr></thead>\n<tbody>\n",
+        "<div class=\"wide\"><table id=\"worked-verify-table\">\n<thead><tr><th>β_l [deg]</th>\
+         <th>a₁ [s]</th><th>DF branch</th><th>predicted</th><th>σ, ω predicted</th>\
+         <th>simulated outcome</th><th>σ, ω simulated (saddle)</th><th>Δσ/σ, Δω/ω</th>\
+         <th>threshold σ</th><th>exact orbit σ, ω</th><th>Floquet ρ</th><th>stability agrees</th>\
+         </tr></thead>\n<tbody>\n",
     );
     for w in rows {
         let v = &w.row;
@@ -140,19 +176,19 @@ fn worked_verify(r: &Results, o: &mut String) {
         };
         o.push_str(&format!(
             "<tr class=\"{class}\"><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td>\
-             <td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td>\
-             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
-             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+             <td>{}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{}</td>\
+             <td class=\"num\">{}, {}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
              <td>{}</td><td class=\"status\">{}</td></tr>\n",
-            sig(w.beta_limit_deg, 4),
+            short(w.beta_limit_deg, 4),
             sig(pr.a1, 4),
             esc(&v.branch.map_or_else(|| "—".to_string(), |b| b.to_string())),
             if pr.stable { "stable" } else { "unstable" },
-            sig(pr.sigma, 4),
-            sig(pr.w, 4),
+            pair(Some(pr.sigma), Some(pr.w)),
             esc(&outcome),
-            fmt_opt(sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma))),
-            fmt_opt(sim.and_then(|s| s.w).or(saddle.map(|o| o.w))),
+            pair(
+                sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma)),
+                sim.and_then(|s| s.w).or(saddle.map(|o| o.w))
+            ),
             pct(v.sigma_error),
             pct(v.w_error),
             fmt_opt(v.threshold_sigma),
@@ -164,8 +200,134 @@ fn worked_verify(r: &Results, o: &mut String) {
     o.push_str("</tbody>\n</table></div>\n</section>\n");
 }
 
+/// Whether a checkpoint's verdict agrees with the describing function's prediction.
+fn agrees(v: V) -> bool {
+    matches!(
+        v,
+        V::Confirmed | V::ConfirmedNotPeriodic | V::ThresholdFound
+    )
+}
+
+/// The verdicts of the checkpoints in table order, with their names and what they mean.
+const VERDICTS: [(V, &str, &str); 6] = [
+    (
+        V::Confirmed,
+        "confirmed",
+        "stable prediction; the run settles on a cycle within 10 % of the predicted σ and ω",
+    ),
+    (
+        V::ConfirmedNotPeriodic,
+        "confirmed (sustained, not periodic)",
+        "stable prediction; the run oscillates within 10 % without settling exactly",
+    ),
+    (
+        V::Mismatch,
+        "mismatch",
+        "stable prediction; the run oscillates, but σ or ω is off by more than 10 %",
+    ),
+    (
+        V::NotSustained,
+        "not sustained",
+        "stable prediction; the run decays or diverges",
+    ),
+    (
+        V::ThresholdFound,
+        "threshold found",
+        "unstable prediction; the start amplitude has a threshold between decay and growth",
+    ),
+    (
+        V::NoThreshold,
+        "no threshold",
+        "unstable prediction; no threshold of the start amplitude was found",
+    ),
+];
+
+/// How far off a checkpoint is, for ranking the worst rows of a verdict: the larger relative
+/// error in `sigma` and `w`, else the threshold's; `None` without either.
+fn badness(c: &dfstab::paper::Checkpoint) -> Option<f64> {
+    let v = &c.row.row;
+    let e = v
+        .sigma_error
+        .into_iter()
+        .chain(v.w_error)
+        .map(f64::abs)
+        .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+    e.or(c.row.threshold_error.map(f64::abs))
+}
+
+/// The checkpoints shown as the worst of each verdict: per verdict, the (up to) `n` with the
+/// largest [`badness`] (in table order where it is undefined), as indices into `cps`.
+pub fn worst_checkpoints(cps: &[dfstab::paper::Checkpoint], n: usize) -> Vec<usize> {
+    let mut out = Vec::new();
+    for (verdict, _, _) in VERDICTS {
+        let mut idx: Vec<usize> = (0..cps.len())
+            .filter(|&i| cps[i].row.row.verdict == verdict)
+            .collect();
+        idx.sort_by(|&a, &b| {
+            let (ea, eb) = (badness(&cps[a]), badness(&cps[b]));
+            eb.unwrap_or(f64::NEG_INFINITY)
+                .total_cmp(&ea.unwrap_or(f64::NEG_INFINITY))
+                .then(a.cmp(&b))
+        });
+        // For verdicts that agree, the rows worth a look are the ones with the largest errors;
+        // a verdict without any error value shows its first rows.
+        idx.truncate(if agrees(verdict) { n.min(3) } else { n });
+        out.extend(idx);
+    }
+    out
+}
+
+/// One row of a checkpoint table (`id` the row's anchor).
+fn checkpoint_row(c: &dfstab::paper::Checkpoint, id: &str, lead: &str, o: &mut String) {
+    let b = &c.row;
+    let v = &b.row;
+    let p = &v.predicted;
+    let sim = v.simulated.as_ref();
+    let outcome = outcome_text(v);
+    let saddle = v.orbit.as_ref().filter(|_| !p.stable);
+    let (orbit_sw, rho) = orbit_cells(v);
+    let class = if agrees(v.verdict) { "pass" } else { "fail" };
+    let threshold = match (v.threshold_sigma, b.threshold_error) {
+        (Some(t), Some(e)) => format!("{} ({})", sig(t, 4), pct(Some(e))),
+        (Some(t), None) => sig(t, 4),
+        _ => "—".into(),
+    };
+    o.push_str(&format!(
+        "<tr id=\"{id}\" class=\"{class}\">{lead}<td class=\"num\">{}, {}, {}</td>\
+         <td class=\"num\">{}</td><td>{} {}</td><td>{}</td><td class=\"num\">{}</td>\
+         <td class=\"num\">{}, {}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+         <td>{}</td><td class=\"status\">{}</td></tr>\n",
+        short(c.xi, 4),
+        short(b.a0, 4),
+        short(b.wn, 4),
+        sig(p.a1, 4),
+        if p.stable { "stable" } else { "unstable" },
+        pair(Some(p.sigma), Some(p.w)),
+        esc(&outcome),
+        pair(
+            sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma)),
+            sim.and_then(|s| s.w).or(saddle.map(|o| o.w))
+        ),
+        pct(v.sigma_error),
+        pct(v.w_error),
+        threshold,
+        esc(&orbit_sw),
+        esc(&rho),
+        esc(&enum_name(v.verdict).replace('_', " ")),
+    ));
+}
+
+/// The header cells of a checkpoint table (after `lead`).
+fn checkpoint_head(lead: &str) -> String {
+    format!(
+        "<thead><tr>{lead}<th>ξ, a₀, ωₙ [rad/s]</th><th>a₁ [s]</th>\
+         <th>predicted: stability σ, ω</th><th>simulated outcome</th>\
+         <th>σ, ω simulated (saddle)</th><th>Δσ/σ, Δω/ω</th><th>threshold σ (Δ/σ)</th>\
+         <th>exact orbit σ, ω</th><th>Floquet ρ</th><th>verdict</th></tr></thead>\n"
+    )
+}
+
 fn checkpoints(r: &Results, o: &mut String) {
-    use dfstab::verify::Agreement as V;
     let Some(cps) = r.checkpoints.as_ref() else {
         return;
     };
@@ -180,36 +342,9 @@ fn checkpoints(r: &Results, o: &mut String) {
         .map(|x| x.to_string())
         .collect();
     let count = |v: V| cps.iter().filter(|c| c.row.row.verdict == v).count();
-    let confirmed = |c: &&dfstab::paper::Checkpoint| {
-        matches!(c.row.row.verdict, V::Confirmed | V::ConfirmedNotPeriodic)
-    };
-    let sigma_err: Vec<f64> = cps
-        .iter()
-        .filter(confirmed)
-        .filter_map(|c| c.row.row.sigma_error)
-        .collect();
-    let w_err: Vec<f64> = cps
-        .iter()
-        .filter(confirmed)
-        .filter_map(|c| c.row.row.w_error)
-        .collect();
-    let thr_err: Vec<f64> = cps
-        .iter()
-        .filter(|c| c.row.row.verdict == V::ThresholdFound)
-        .filter_map(|c| c.row.threshold_error)
-        .collect();
-    let unstable: Vec<_> = cps.iter().filter(|c| !c.row.row.predicted.stable).collect();
-    let saddles: Vec<_> = unstable
-        .iter()
-        .filter(|c| c.row.row.orbit.is_some())
-        .collect();
-    let saddle_sigma: Vec<f64> = saddles
-        .iter()
-        .filter_map(|c| c.row.row.sigma_error)
-        .collect();
-    let saddle_w: Vec<f64> = saddles.iter().filter_map(|c| c.row.row.w_error).collect();
+    let agreeing = cps.iter().filter(|c| agrees(c.row.row.verdict)).count();
     let with_orbit = cps.iter().filter(|c| c.row.row.orbit.is_some()).count();
-    let agree = cps
+    let stability_agrees = cps
         .iter()
         .filter(|c| c.row.row.stability_agrees == Some(true))
         .count();
@@ -217,48 +352,74 @@ fn checkpoints(r: &Results, o: &mut String) {
         .iter()
         .filter(|c| c.row.row.predicted.stable && c.row.row.stability_agrees == Some(false))
         .count();
-    let verdicts = [
-        (V::Confirmed, "confirmed"),
-        (
-            V::ConfirmedNotPeriodic,
-            "confirmed (sustained, not periodic)",
-        ),
-        (
-            V::Mismatch,
-            "mismatch (oscillates, σ or ω off by more than the tolerance)",
-        ),
-        (V::NotSustained, "not sustained (decays or diverges)"),
-        (V::ThresholdFound, "threshold found"),
-        (V::NoThreshold, "no threshold"),
-    ];
-    let counts: Vec<String> = verdicts
-        .iter()
-        .map(|&(v, label)| format!("{} {label}", count(v)))
-        .collect();
-    let stable = cps.iter().filter(|c| c.row.row.predicted.stable).count();
+    let kinds = |agree: bool| {
+        VERDICTS
+            .iter()
+            .filter(|(v, _, _)| agrees(*v) == agree && count(*v) > 0)
+            .map(|(v, name, _)| format!("{} {name}", count(*v)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let disagreeing = cps.len() - agreeing;
     o.push_str(&format!(
-        "<p class=\"summary\" id=\"checkpoint-summary\">{} checkpoints (ξ = {}; {} stable and {} \
-         unstable predicted limit cycles): {}. Confirmed stable cycles: {}; {}. Unstable cycles: \
-         threshold of the start amplitude against the predicted σ, {}; saddle cycle measured at \
-         the threshold in {} of {}, {}; {}. Exact periodic orbits (Floquet multipliers) found for \
-         {} rows: their stability agrees with the harmonic-balance stability in {}; {} stable \
-         predictions are unstable orbits.</p>\n",
-        cps.len(),
+        "<p class=\"summary\" id=\"checkpoint-summary\">{} along the branches of figures 12-13 \
+         (ξ = {}): {} agree with the describing function's prediction ({}){}. Exact periodic \
+         orbits found for {} rows: their Floquet stability agrees with harmonic balance in {}; {} \
+         stable {} unstable orbits.</p>\n",
+        super::count(cps.len(), "simulation checkpoint"),
         esc(&xis.join(", ")),
-        stable,
-        cps.len() - stable,
-        esc(&counts.join(", ")),
-        median_max_text("|Δσ|/σ", sigma_err),
-        median_max_text("|Δω|/ω", w_err),
-        median_max_text("|threshold error|", thr_err),
-        saddles.len(),
-        unstable.len(),
-        median_max_text("|Δσ|/σ", saddle_sigma),
-        median_max_text("|Δω|/ω", saddle_w),
+        agreeing,
+        esc(&kinds(true)),
+        if disagreeing > 0 {
+            format!(", {disagreeing} do not ({})", esc(&kinds(false)))
+        } else {
+            String::new()
+        },
         with_orbit,
-        agree,
+        stability_agrees,
         stable_but_unstable,
+        if stable_but_unstable == 1 {
+            "prediction is an"
+        } else {
+            "predictions are"
+        },
     ));
+    // Counts and errors by verdict.
+    let errors = |v: V| -> String {
+        let rows = || cps.iter().filter(move |c| c.row.row.verdict == v);
+        let parts: Vec<String> = match v {
+            V::ThresholdFound => vec![median_max_text(
+                "|threshold − σ|/σ",
+                rows().filter_map(|c| c.row.threshold_error).collect(),
+            )],
+            V::Confirmed | V::ConfirmedNotPeriodic | V::Mismatch => vec![
+                median_max_text(
+                    "|Δσ|/σ",
+                    rows().filter_map(|c| c.row.row.sigma_error).collect(),
+                ),
+                median_max_text("|Δω|/ω", rows().filter_map(|c| c.row.row.w_error).collect()),
+            ],
+            V::NotSustained | V::NoThreshold => vec!["—".to_string()],
+        };
+        parts.join("; ")
+    };
+    o.push_str(
+        "<div class=\"wide\"><table id=\"checkpoint-counts\" class=\"summary-table\" \
+         data-summary=\"checkpoint counts\">\n<thead><tr><th>verdict</th><th>rows</th>\
+         <th>meaning</th><th>error (median, max)</th></tr></thead>\n<tbody>\n",
+    );
+    for (v, name, meaning) in VERDICTS {
+        let class = if agrees(v) { "pass" } else { "fail" };
+        o.push_str(&format!(
+            "<tr class=\"{class}\"><td class=\"status\">{}</td><td class=\"num\">{}</td><td>{}</td>\
+             <td>{}</td></tr>\n",
+            esc(name),
+            count(v),
+            esc(meaning),
+            esc(&errors(v)),
+        ));
+    }
+    o.push_str("</tbody>\n</table></div>\n");
     o.push_str(
         "<p>Points along every branch of the nonlinear stability boundaries of figures 12-13 \
          (verify::verify_boundaries, default settings: up to three points per branch, evenly in \
@@ -276,54 +437,40 @@ fn checkpoints(r: &Results, o: &mut String) {
          simulated/predicted − 1. The same rows are in <a href=\"checkpoints.csv\">checkpoints.csv\
          </a> and in results.json (<code>checkpoints</code>).</p>\n",
     );
-    o.push_str(
-        "<div class=\"wide\"><table id=\"checkpoint-table\">\n<thead><tr><th>ξ</th><th>a₀</th><th>ωₙ [rad/s]</th>\
-         <th>a₁ [s]</th><th>σ predicted</th><th>ω predicted [rad/s]</th><th>stability</th>\
-         <th>simulated outcome</th><th>σ simulated (saddle)</th><th>ω simulated [rad/s]</th>\
-         <th>Δσ/σ</th><th>Δω/ω</th><th>threshold σ</th><th>Δ threshold/σ</th>\
-         <th>exact orbit σ, ω</th><th>Floquet ρ</th><th>verdict</th></tr></thead>\n<tbody>\n",
-    );
-    for c in cps {
-        let b = &c.row;
-        let v = &b.row;
-        let p = &v.predicted;
-        let sim = v.simulated.as_ref();
-        let outcome = outcome_text(v);
-        let saddle = v.orbit.as_ref().filter(|_| !p.stable);
-        let sigma_sim = fmt_opt(sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma)));
-        let w_sim = fmt_opt(sim.and_then(|s| s.w).or(saddle.map(|o| o.w)));
-        let (orbit_sw, rho) = orbit_cells(v);
-        let class = match v.verdict {
-            V::Confirmed | V::ConfirmedNotPeriodic | V::ThresholdFound => "pass",
-            V::Mismatch | V::NotSustained | V::NoThreshold => "fail",
-        };
-        o.push_str(&format!(
-            "<tr class=\"{class}\"><td class=\"num\">{}</td><td class=\"num\">{}</td>\
-             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
-             <td class=\"num\">{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td>\
-             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
-             <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
-             <td>{}</td><td class=\"status\">{}</td></tr>\n",
-            sig(c.xi, 4),
-            sig(b.a0, 4),
-            sig(b.wn, 4),
-            sig(p.a1, 4),
-            sig(p.sigma, 4),
-            sig(p.w, 4),
-            if p.stable { "stable" } else { "unstable" },
-            esc(&outcome),
-            sigma_sim,
-            w_sim,
-            pct(v.sigma_error),
-            pct(v.w_error),
-            fmt_opt(v.threshold_sigma),
-            pct(b.threshold_error),
-            esc(&orbit_sw),
-            esc(&rho),
-            esc(&enum_name(v.verdict).replace('_', " ")),
-        ));
+    // The worst rows of each verdict, linked to their row in the full table.
+    let worst = worst_checkpoints(cps, 5);
+    o.push_str(&format!(
+        "<h3 id=\"checkpoint-worst\">The worst rows of each verdict</h3>\n<p>Of the rows that \
+         disagree, up to five per verdict (those off the most first); of those that agree, the \
+         three with the largest errors. {} of {} rows; the row number links to the row in the \
+         full table below.</p>\n",
+        worst.len(),
+        cps.len()
+    ));
+    o.push_str(&format!(
+        "<div class=\"wide\"><table id=\"checkpoint-worst-table\">\n{}<tbody>\n",
+        checkpoint_head("<th>row</th>")
+    ));
+    for &i in &worst {
+        let lead = format!(
+            "<td class=\"num\"><a href=\"#cp-{}\">{}</a></td>",
+            i + 1,
+            i + 1
+        );
+        checkpoint_row(&cps[i], &format!("worst-{}", i + 1), &lead, o);
     }
-    o.push_str("</tbody>\n</table></div>\n</section>\n");
+    o.push_str("</tbody>\n</table></div>\n");
+    o.push_str(&format!(
+        "<details id=\"checkpoint-details\">\n<summary>All {} checkpoints (the table of \
+         checkpoints.csv)</summary>\n<div class=\"wide\"><table id=\"checkpoint-table\">\n{}<tbody>\n",
+        cps.len(),
+        checkpoint_head("<th>row</th>")
+    ));
+    for (i, c) in cps.iter().enumerate() {
+        let lead = format!("<td class=\"num\">{}</td>", i + 1);
+        checkpoint_row(c, &format!("cp-{}", i + 1), &lead, o);
+    }
+    o.push_str("</tbody>\n</table></div>\n</details>\n</section>\n");
 }
 
 fn parameters(r: &Results, o: &mut String) {
@@ -334,7 +481,7 @@ fn parameters(r: &Results, o: &mut String) {
         esc(&r.vehicle.name)
     ));
     o.push_str(
-        "<table id=\"vehicle-table\"><thead><tr><th>coefficient</th><th>value</th><th>unit</th>\
+        "<div class=\"wide\"><table id=\"vehicle-table\"><thead><tr><th>coefficient</th><th>value</th><th>unit</th>\
          <th>meaning</th></tr></thead><tbody>\n",
     );
     for ((key, unit, meaning), v) in dfstab::vehicle::KEYS.iter().zip(r.vehicle.values()) {
@@ -346,7 +493,7 @@ fn parameters(r: &Results, o: &mut String) {
             esc(meaning)
         ));
     }
-    o.push_str("</tbody></table>\n");
+    o.push_str("</tbody></table></div>\n");
     let pl = &r.plant;
     o.push_str(&format!(
         "<p id=\"plant\">Plant θ/γ = A(s)/C(s) (eq. 21, common factors cancelled): A(s) = {}, \
@@ -356,7 +503,7 @@ fn parameters(r: &Results, o: &mut String) {
         esc(&roots_text(&pl.zeros)),
         esc(&roots_text(&pl.poles)),
     ));
-    o.push_str("<h3>Analyses</h3>\n<table id=\"analysis-table\"><tbody>\n");
+    o.push_str("<h3>Analyses</h3>\n<div class=\"wide\"><table id=\"analysis-table\"><tbody>\n");
     let list = |v: &[f64]| {
         v.iter()
             .map(|x| x.to_string())
@@ -414,7 +561,7 @@ fn parameters(r: &Results, o: &mut String) {
             esc(&v)
         ));
     }
-    o.push_str("</tbody></table>\n</section>\n");
+    o.push_str("</tbody></table></div>\n</section>\n");
 }
 
 /// The whole page.
@@ -480,4 +627,78 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
     parameters(r, &mut o);
     tail(&mut o);
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_summary_line_says_the_failures_are_the_known_discrepancies() {
+        let r = crate::plots::checks::paper();
+        assert_eq!(
+            checks_line(r),
+            "8 of 11 checks pass; the other 3 fail by known discrepancies, each explained in \
+             its note."
+        );
+        // Were one of them not a known discrepancy, the line would say so.
+        let mut r2 = r.clone();
+        let c = r2
+            .checks
+            .iter_mut()
+            .find(|c| c.status == Status::Fail)
+            .unwrap();
+        c.known_discrepancy = false;
+        assert_eq!(
+            checks_line(&r2),
+            "8 of 11 checks pass; 3 fail: 2 by known discrepancies (explained in their notes), \
+             1 not."
+        );
+        for c in &mut r2.checks {
+            c.known_discrepancy = false;
+        }
+        r2.checks[0].status = Status::Pending;
+        assert_eq!(
+            checks_line(&r2),
+            "7 of 11 checks pass; 3 fail; 1 pending (analysis not yet in dfstab)."
+        );
+    }
+
+    #[test]
+    fn the_worst_rows_are_the_farthest_off_of_each_verdict() {
+        let cps = crate::plots::checks::paper().checkpoints.as_ref().unwrap();
+        let worst = worst_checkpoints(cps, 5);
+        for (verdict, _, _) in VERDICTS {
+            let all: Vec<usize> = (0..cps.len())
+                .filter(|&i| cps[i].row.row.verdict == verdict)
+                .collect();
+            let shown: Vec<usize> = worst
+                .iter()
+                .copied()
+                .filter(|&i| cps[i].row.row.verdict == verdict)
+                .collect();
+            let cap = if agrees(verdict) { 3 } else { 5 };
+            assert_eq!(shown.len(), all.len().min(cap), "{verdict:?}");
+            // Nothing left out is farther off than what is shown.
+            let least = shown
+                .iter()
+                .filter_map(|&i| badness(&cps[i]))
+                .fold(f64::INFINITY, f64::min);
+            for i in all.iter().filter(|i| !shown.contains(i)) {
+                assert!(
+                    badness(&cps[*i]).is_none_or(|b| b <= least),
+                    "{verdict:?} {i}"
+                );
+            }
+        }
+        // The page links each of them to its row of the full table, which is collapsed.
+        let html = page(crate::plots::checks::paper(), &[]);
+        for &i in &worst {
+            assert!(html.contains(&format!("href=\"#cp-{}\"", i + 1)));
+            assert!(html.contains(&format!("<tr id=\"cp-{}\"", i + 1)));
+        }
+        let details = html.find("<details id=\"checkpoint-details\">").unwrap();
+        assert!(html.find("id=\"checkpoint-table\"").unwrap() > details);
+        assert!(html.find("id=\"checkpoint-worst-table\"").unwrap() < details);
+    }
 }

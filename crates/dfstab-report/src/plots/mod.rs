@@ -258,7 +258,7 @@ pub fn render<R>(fig: &Figure<R>, r: &R) -> Option<Result<Rendered>> {
 
 /// Renders every available figure of `figs` (the paper's [`paper::registry`], or
 /// [`loops::registry`]) in parallel, in registry order; `tick` is called once per figure
-/// rendered.
+/// drawn (not for those whose data are not in the results).
 ///
 /// # Errors
 ///
@@ -270,10 +270,19 @@ pub fn render_all<R: Sync>(
 ) -> Result<Vec<Rendered>> {
     figs.par_iter()
         .filter_map(|f| {
-            let out = render(f, r);
+            let out = render(f, r)?;
             tick(f.id);
-            out
+            Some(out)
         })
+        .collect()
+}
+
+/// The ids of the figures of `figs` that `rendered` leaves out (their data are not in the
+/// results), in registry order.
+pub fn left_out<R>(figs: &[Figure<R>], rendered: &[Rendered]) -> Vec<&'static str> {
+    figs.iter()
+        .map(|f| f.id)
+        .filter(|id| !rendered.iter().any(|r| r.id == *id))
         .collect()
 }
 

@@ -127,8 +127,9 @@ pub fn registry() -> Vec<Figure<LoopReport>> {
     ]
 }
 
-/// `beta_l` (rad) for engine loops, 1 otherwise: amplitude = sigma * scale.
-fn scale(r: &LoopReport) -> f64 {
+/// The amplitude of `e` per unit of a limit cycle's `sigma`: `beta_l` (rad) for engine loops, 1
+/// otherwise.
+pub fn scale(r: &LoopReport) -> f64 {
     match r.summary.element {
         dfstab::nonlinearity::Element::Engine { beta_limit_deg, .. } => beta_limit_deg.to_radians(),
         _ => 1.0,
