@@ -192,3 +192,44 @@ pub fn layout(s: &Summary, c: &ConditionSummary) -> Result<Layout> {
             message,
         })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plots::checks::{study, thrice};
+
+    #[test]
+    fn every_cell_has_one_of_the_four_colours_of_the_legend() {
+        // The map had a fourth colour (a shade of the share) its legend did not show.
+        assert_eq!(class(5, 5, true), 0);
+        assert_eq!(class(4, 5, false), 1);
+        assert_eq!(class(2, 4, false), 2);
+        assert_eq!(class(1, 5, false), 2);
+        assert_eq!(class(0, 5, false), 3);
+        let (_, s) = study();
+        for c in &s.conditions {
+            let t = thrice(SIZE, |a| region(s, c, a));
+            let plot = t.layout.panels[0].plot.unwrap();
+            let (nx, ny) = (s.a1_values.len(), s.axis_values.len());
+            // Cell (i, j) spans a 1/nx of the width; the grid fills the plot but for the head
+            // room above it. Sample each cell a quarter in from its lower left corner (clear of
+            // its count's text).
+            let cell_w = plot.width() as f64 / nx as f64;
+            let bottom = plot.y1 as f64;
+            let top_cell = t.layout.panels[0].legend.unwrap().y1 as f64;
+            let cell_h = (bottom - top_cell) / (ny as f64 + 0.55);
+            for (g, gs) in c.gains.iter().enumerate() {
+                let (i, j) = (g / nx, g % nx);
+                let x = plot.x0 as f64 + (j as f64 + 0.2) * cell_w;
+                let y = bottom - (i as f64 + 0.2) * cell_h;
+                let want = CLASSES[class(gs.cycle_free, gs.cases, gs.in_region)].0;
+                assert_eq!(
+                    t.px(&t.whole, (x as i32, y as i32)),
+                    [want.0, want.1, want.2],
+                    "cell {g} of {}",
+                    c.name
+                );
+            }
+        }
+    }
+}

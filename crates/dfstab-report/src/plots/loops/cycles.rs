@@ -272,7 +272,8 @@ const VERTICAL_GREY: RGBColor = RGBColor(120, 120, 120);
 /// The sweep's cases at a gain where the linearised loop crosses the imaginary axis (within
 /// `1e-9` relative of a linear crossing): there the linear gain balances on its own and every
 /// small amplitude is a solution of harmonic balance, so the search returns a continuum of
-/// indeterminate cycles. Their indices in `sweep`.
+/// indeterminate cycles (drawn as one line; the case's other cycles as usual). Their indices in
+/// `sweep`.
 pub fn at_linear_crossings(sweep: &[LoopCase], linear: &[f64]) -> Vec<usize> {
     sweep
         .iter()
@@ -305,17 +306,18 @@ where
     let val = |sigma: f64, w: f64| if k == 0 { sigma * scale } else { w };
     let linear = bounds.map_or(&[][..], |(_, l)| l);
     let degenerate = at_linear_crossings(sweep, linear);
+    // At a linear crossing the indeterminate cycles are the continuum, drawn as one line.
+    let continuum = |i: usize, l: &dfstab::balance::LimitCycle| {
+        degenerate.contains(&i) && l.stability == Stability::Indeterminate
+    };
     let sweep_pts = || {
-        sweep
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| !degenerate.contains(i))
-            .flat_map(|(_, c)| {
-                c.limit_cycles
-                    .cycles
-                    .iter()
-                    .map(move |l| (c.gain, val(l.sigma, l.w), l.stability))
-            })
+        sweep.iter().enumerate().flat_map(move |(i, c)| {
+            c.limit_cycles
+                .cycles
+                .iter()
+                .filter(move |l| !continuum(i, l))
+                .map(move |l| (c.gain, val(l.sigma, l.w), l.stability))
+        })
     };
     let branch_pts = bounds
         .into_iter()
@@ -372,6 +374,7 @@ where
             .limit_cycles
             .cycles
             .iter()
+            .filter(|l| continuum(i, l))
             .map(|l| val(l.sigma, l.w))
             .filter(|v| v.is_finite());
         let (lo, hi) = vs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
@@ -412,7 +415,9 @@ where
     let degenerate = at_linear_crossings(sweep, linear);
     let has = |s: Stability| {
         sweep.iter().enumerate().any(|(i, c)| {
-            !degenerate.contains(&i) && c.limit_cycles.cycles.iter().any(|l| l.stability == s)
+            c.limit_cycles.cycles.iter().any(|l| {
+                l.stability == s && !(degenerate.contains(&i) && s == Stability::Indeterminate)
+            })
         })
     };
     let mut legend = Legend::new().columns(&[1, 2, 3]);
@@ -810,6 +815,35 @@ mod tests {
         // A last window with a tenth of a period of samples is left out.
         let short: Vec<Sample> = run.iter().copied().filter(|p| p.0 < 3.1 * period).collect();
         assert_eq!(envelope(&short, period).len(), 3);
+    }
+
+    #[test]
+    fn the_continuum_at_a_linear_crossing_is_one_line_not_a_bar_of_points() {
+        // The saturation loop's sweep has k = 6 on its linear crossing (k = 6 - 2e-15): there
+        // harmonic balance returned 48 indeterminate cycles, drawn as a black bar.
+        let r = &crate::plots::checks::loops()[0];
+        let linear = &r.boundaries.as_ref().unwrap().linear_crossings;
+        let at = at_linear_crossings(&r.sweep, linear);
+        assert_eq!(at.len(), 1);
+        let c = &r.sweep[at[0]];
+        assert!((c.gain - 6.0).abs() < 1e-12, "{}", c.gain);
+        // The continuum, and the loop's one stable cycle there.
+        let n = |s: Stability| {
+            c.limit_cycles
+                .cycles
+                .iter()
+                .filter(|l| l.stability == s)
+                .count()
+        };
+        assert!(n(Stability::Indeterminate) > 10);
+        assert_eq!(n(Stability::Stable), 1);
+        // No other gain of the sweep is taken for one.
+        assert!(r
+            .sweep
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !at.contains(i))
+            .all(|(_, c)| linear.iter().all(|k| (c.gain - k).abs() > 1e-6)));
     }
 
     #[test]

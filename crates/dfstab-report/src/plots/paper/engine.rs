@@ -333,7 +333,15 @@ where
                     .map(|p| pixel(&chart, root, p))
                     .collect(),
             )
-            .on(&[Side::UpLeft, Side::Up, Side::UpRight, Side::Left]),
+            .on(&[
+                Side::UpLeft,
+                Side::Up,
+                Side::UpRight,
+                Side::Left,
+                Side::DownLeft,
+                Side::Down,
+                Side::DownRight,
+            ]),
         );
     }
     let others: Vec<(f64, f64)> = f
@@ -364,4 +372,107 @@ where
         FIG5_HEAD.len(),
         |a, i| fig5_body(f, a, FIG5_HEAD[i])
     )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plots::checks::{paper, thrice};
+    use crate::plots::SIZE;
+
+    /// Runs of key-coloured pixels along the middle row of `key` in the whole figure.
+    fn dashes(t: &crate::plots::checks::Thrice, key: crate::plots::layout::Rect) -> usize {
+        let y = (key.y0 + key.y1) / 2;
+        let mut runs = 0;
+        let mut inside = false;
+        for x in key.x0..key.x1 {
+            let p = t.px(&t.whole, (x, y));
+            let ink = p != [255, 255, 255] && p.iter().any(|&c| c < 235);
+            if ink && !inside {
+                runs += 1;
+            }
+            inside = ink;
+        }
+        runs
+    }
+
+    #[test]
+    fn figure_4s_legend_shows_dashed_lines_dashed_and_the_solid_one_solid() {
+        // The legend once showed solid keys for the stops and the forcing, drawn dashed.
+        let w = &paper().fig4[0];
+        let t = thrice(SIZE, |a| fig4(w, a));
+        let legend = fig4_legend(w);
+        let rect = t.layout.panels[0].legend.unwrap();
+        let (_, layout) = crate::plots::bitmap(SIZE, |a| {
+            let cols = [1usize, 2]
+                .into_iter()
+                .find(|&c| {
+                    legend.size(a, c).ok() == Some((rect.width() as u32, rect.height() as u32))
+                })
+                .unwrap_or(1);
+            let keys = legend.key_boxes(a, rect, cols)?;
+            Ok(crate::plots::Layout::one(crate::plots::layout::Panel {
+                labels: keys,
+                ..Default::default()
+            }))
+        })
+        .unwrap();
+        let keys = &layout.panels[0].labels;
+        let styles: Vec<Option<bool>> = legend
+            .entries()
+            .iter()
+            .map(|(k, _)| match k {
+                Key::Line(s) => Some(s.dash.is_some()),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(styles, [Some(true), Some(true), Some(false), Some(true)]);
+        for (key, dashed) in keys.iter().zip(&styles) {
+            let n = dashes(&t, *key);
+            match dashed {
+                Some(true) => assert!(n >= 2, "a dashed key drawn with {n} dash(es) at {key:?}"),
+                _ => assert_eq!(n, 1, "a solid key drawn in {n} pieces at {key:?}"),
+            }
+        }
+        // And the strokes of the keys are those the data are drawn with.
+        let drawn = fig4_strokes();
+        for (i, (k, _)) in legend.entries().iter().enumerate() {
+            assert_eq!(*k, Key::Line(drawn[i]));
+        }
+    }
+
+    #[test]
+    fn figure_5_has_its_labels_apart_and_no_empty_upper_half() {
+        for f in &paper().fig5 {
+            let t = thrice(SIZE, |a| fig5(f, a));
+            let p = &t.layout.panels[0];
+            // One label per line (none dropped for want of room).
+            assert_eq!(
+                p.labels.len(),
+                f.constant_sigma.len() + f.constant_omega.len(),
+                "xi = {}",
+                f.xi
+            );
+            // The data reach up to the legend: at most the legend's height and a margin of
+            // empty plot above the highest line (the y axis once ran to 10 over data below 4.3).
+            let (plot, legend) = (p.plot.unwrap(), p.legend.unwrap());
+            let top = (plot.y0 + 2..plot.y1 - 2)
+                .find(|&y| {
+                    (plot.x0 + 2..plot.x1 - 2).any(|x| {
+                        let px = t.px(&t.no_overlays, (x, y));
+                        !crate::plots::layout::BACKGROUND
+                            .iter()
+                            .any(|b| [b.0, b.1, b.2] == px)
+                    })
+                })
+                .unwrap();
+            assert!(
+                top - plot.y0 <= legend.height() + 60,
+                "xi = {}: {} px empty above the data, legend {} px",
+                f.xi,
+                top - plot.y0,
+                legend.height()
+            );
+        }
+    }
 }

@@ -514,3 +514,22 @@ where
     }
     Ok(Layout { panels })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plots::style::linear_mark;
+
+    #[test]
+    fn every_bifurcation_has_its_own_marker_and_none_is_the_linear_boundarys() {
+        // "flip" and "linear boundary" were both filled triangles.
+        let marks: Vec<Mark> = KINDS.iter().map(|&(k, _)| bifurcation_mark(k)).collect();
+        let looks = |m: &Mark| (m.shape, m.filled);
+        for (i, a) in marks.iter().enumerate() {
+            assert_ne!(looks(a), looks(&linear_mark(BLACK)), "{:?}", KINDS[i].0);
+            for b in &marks[i + 1..] {
+                assert_ne!(looks(a), looks(b), "{a:?} {b:?}");
+            }
+        }
+    }
+}

@@ -461,3 +461,82 @@ where
         |a, i| fig11_body(f, curves, a, FIG11_HEAD[i])
     )))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plots::checks::{paper, thrice};
+    use crate::plots::SIZE;
+
+    #[test]
+    fn figure_11_names_every_band_in_the_legends_words() {
+        // Only three of the seven bands were named, in other words than the legend's.
+        let r = paper();
+        let f = r.fig11.as_ref().unwrap();
+        let bands = fig11_bands(f);
+        assert_eq!(bands.len(), 7, "{bands:?}");
+        let fig = super::super::registry()
+            .into_iter()
+            .find(|f| f.id == "fig11")
+            .unwrap();
+        let t = thrice(SIZE, |a| (fig.draw_png)(r, a));
+        let p = &t.layout.panels[0];
+        assert_eq!(p.names.len(), bands.len());
+        let legend = fig11_legend(true);
+        let words: Vec<&str> = legend.entries().iter().map(|(_, t)| t.as_str()).collect();
+        for (_, _, name) in &bands {
+            let known = words.contains(name) || *name == "decays below the unstable limit cycle";
+            assert!(known, "`{name}` is not in the legend's words {words:?}");
+        }
+        // The names are over the cells, below the legend, apart (the layout checks also hold).
+        let legend_box = p.legend.unwrap();
+        for n in &p.names {
+            assert!(
+                n.y0 >= legend_box.y1,
+                "{n:?} above the legend {legend_box:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn band_names_that_do_not_fit_go_up_a_row_with_a_leader_that_crosses_no_name() {
+        let width = |t: &str| 7 * t.len() as i32;
+        let bands = [
+            (0, 60, "diverges"),
+            (60, 65, "settles on the stable limit cycle"),
+            (65, 285, "decays below the unstable limit cycle"),
+            (285, 296, "decays to equilibrium"),
+            (296, 446, "settles on the stable limit cycle"),
+            (446, 457, "diverges"),
+            (457, 880, "settles on the stable limit cycle"),
+        ];
+        let names = place_band_names(&bands, (0, 880, 300), &width, 18);
+        assert_eq!(names.len(), bands.len());
+        for (i, a) in names.iter().enumerate() {
+            assert!(
+                a.rect.x0 >= 0 && a.rect.x1 <= 880 && a.rect.y1 <= 300,
+                "{a:?}"
+            );
+            for b in &names[i + 1..] {
+                assert!(!a.rect.intersects(&b.rect), "{a:?} {b:?}");
+            }
+            if let Some((from, to)) = a.leader {
+                assert!(a.row > 0 && (a.rect.x0..=a.rect.x1).contains(&from));
+                // The leader goes down to its band, through no name of a lower row.
+                for b in names.iter().filter(|b| b.row < a.row && b.row > 0) {
+                    assert!(
+                        !(b.rect.x0..=b.rect.x1).contains(&from),
+                        "{a:?} crosses {b:?}"
+                    );
+                }
+                assert!(bands.iter().any(|&(l, r, _)| (l + r) / 2 == to));
+            } else {
+                // A name without a leader stands over its own band.
+                assert_eq!(a.row, 0);
+                assert!(bands
+                    .iter()
+                    .any(|&(l, r, t)| t == a.lines.join(" ") && l <= a.rect.x0 && a.rect.x1 <= r));
+            }
+        }
+    }
+}
