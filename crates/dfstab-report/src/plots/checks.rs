@@ -1,6 +1,6 @@
 //! The layout of every figure checked against its own pixels (tests only).
 //!
-//! Each figure of the paper's report, of two loop reports (a saturation loop and a vehicle loop
+//! Each figure of the paper's report (with the exact figures of `--exact`), of two loop reports (a saturation loop and a vehicle loop
 //! with a bending mode) and the region figures of a small study is drawn three times on a bitmap:
 //! whole, without its legends, and without its legends and placed labels. Then, for every panel:
 //!
@@ -29,6 +29,17 @@ pub(crate) fn paper() -> &'static Results {
         let i = crate::write::PaperInputs::paper();
         dfstab::paper::compute_with(&i.vehicle, &i.params, &i.extras, &|_| {})
             .expect("the paper's analyses")
+    })
+}
+
+/// The paper's results with the exact figures 12-13 (`report --exact`), computed once.
+pub(crate) fn paper_exact() -> &'static Results {
+    static R: OnceLock<Results> = OnceLock::new();
+    R.get_or_init(|| {
+        let mut i = crate::write::PaperInputs::paper();
+        i.extras.exact = Some(Default::default());
+        dfstab::paper::compute_with(&i.vehicle, &i.params, &i.extras, &|_| {})
+            .expect("the paper's analyses with the exact figures")
     })
 }
 
@@ -237,6 +248,16 @@ mod tests {
         let n = check_all("paper", &super::super::paper::registry(), paper());
         // Every figure but the exact ones (report --exact) is drawn.
         assert_eq!(n, 24);
+    }
+
+    #[test]
+    fn every_exact_figure_has_its_legend_where_it_covers_no_data() {
+        let figs: Vec<_> = super::super::paper::registry()
+            .into_iter()
+            .filter(|f| f.id.starts_with("exact"))
+            .collect();
+        let n = check_all("paper --exact", &figs, paper_exact());
+        assert_eq!(n, 12);
     }
 
     #[test]
