@@ -12,7 +12,12 @@ use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use crate::bridge::to_py;
-use crate::{bad, err, finite, positive_array, readonly_vec};
+use crate::run::{guarded, interruptible};
+use crate::{bad, err, finite, positive_array, readonly_vec, work};
+
+/// Memory per describing-function point: the complex result and the two inputs, twice (Rust and
+/// numpy), about.
+const BYTES_PER_POINT: u128 = 64;
 
 /// One nonlinear element ([`Element`]), built from its serde JSON (`{"kind": "static", "element":
 /// {"kind": "saturation", ...}}`, `{"kind": "engine", ...}`, `{"kind": "rate-limit", ...}`).
@@ -90,44 +95,67 @@ impl PyElement {
         if !(w.is_finite() && w > 0.0) {
             return Err(bad("w", format!("= {w}: must be a finite number > 0")));
         }
-        df_value(&self.el, amplitude, w).map_err(err)
+        guarded(|| df_value(&self.el, amplitude, w).map_err(err))
     }
 
     /// `N` at equal-length 1-d arrays of amplitudes and frequencies (broadcast in Python), in
-    /// parallel, without the GIL.
+    /// parallel, without the GIL, stoppable by `Ctrl-C`; at most
+    /// [`dfstab::limits::POINTS`] points unless `force`.
+    #[pyo3(signature = (amplitude, w, force=false))]
     fn df_array<'py>(
         &self,
         py: Python<'py>,
         amplitude: PyReadonlyArray1<'py, f64>,
         w: PyReadonlyArray1<'py, f64>,
+        force: bool,
     ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        work(
+            "describing_function points",
+            amplitude.len()? as u128,
+            dfstab::limits::POINTS,
+            BYTES_PER_POINT,
+            force,
+        )?;
         let a = readonly_vec("amplitude", &amplitude)?;
         let w = readonly_vec("w", &w)?;
         if a.len() != w.len() {
             return Err(bad("w", "must have as many values as amplitude"));
         }
         let el = self.el;
-        let out = py
-            .allow_threads(|| {
-                let f = |(x, y): (&f64, &f64)| df_value(&el, *x, *y);
-                if a.len() >= 64 && matches!(el, Element::Engine { .. }) {
-                    a.par_iter().zip(w.par_iter()).map(f).collect()
-                } else {
-                    a.iter().zip(w.iter()).map(f).collect::<Result<Vec<_>, _>>()
-                }
-            })
-            .map_err(err)?;
+        let out = interruptible(py, || {}, || {
+            let f = |(x, y): (&f64, &f64)| {
+                dfstab::cancel::check()?;
+                df_value(&el, *x, *y)
+            };
+            if a.len() >= 64 && matches!(el, Element::Engine { .. }) {
+                a.par_iter().zip(w.par_iter()).map(f).collect()
+            } else {
+                a.iter().zip(w.iter()).map(f).collect::<Result<Vec<_>, _>>()
+            }
+        })?
+        .map_err(err)?;
         Ok(out.into_pyarray(py))
     }
 
     /// The static element's output along a sequence of inputs, starting from `previous` (the
-    /// memory of hysteresis and backlash).
+    /// memory of hysteresis and backlash); at most [`dfstab::limits::POINTS`] inputs unless
+    /// `force`.
+    #[pyo3(signature = (x, previous, force=false))]
     fn output<'py>(
         &self,
         py: Python<'py>,
         x: PyReadonlyArray1<'py, f64>,
         previous: f64,
+        force: bool,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        work(
+            "element output points",
+            x.len()? as u128,
+            dfstab::limits::POINTS,
+            8,
+            force,
+        )?;
+        let previous = finite("previous", previous)?;
         let Element::Static { element } = self.el else {
             return Err(PyValueError::new_err(
                 "only static elements have an output map y(x)",
@@ -135,8 +163,8 @@ impl PyElement {
         };
         let mut prev = previous;
         let mut out = Vec::with_capacity(x.len()?);
-        for &xi in x.as_array().iter() {
-            prev = element.output(finite("x", xi)?, prev).map_err(err)?;
+        for (i, &xi) in x.as_array().iter().enumerate() {
+            prev = guarded(|| element.output(finite(&format!("x[{i}]"), xi)?, prev).map_err(err))?;
             out.push(prev);
         }
         Ok(out.into_pyarray(py))
@@ -214,6 +242,6 @@ pub(crate) fn engine_branches<'py>(
         .with_every_branch();
     positive_array("amplitude", &[sigma])?;
     positive_array("w", &[w])?;
-    let b = py.allow_threads(|| nl.branches(sigma, w)).map_err(err)?;
+    let b = interruptible(py, || {}, || nl.branches(sigma, w))?.map_err(err)?;
     to_py(py, &b)
 }

@@ -21,6 +21,7 @@ mod bridge;
 mod element;
 mod loops;
 mod reports;
+mod run;
 
 use bridge::to_py;
 use dfstab::poly::Poly;
@@ -28,7 +29,7 @@ use dfstab::vehicle::Vehicle;
 use dfstab::Error;
 use numpy::PyReadonlyArray1;
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 create_exception!(
@@ -50,12 +51,47 @@ pub(crate) fn err(e: Error) -> PyErr {
         | Error::InvalidLabel { .. }
         | Error::Vehicle(_)
         | Error::LoopFile { .. }
-        | Error::InputFile { .. }
-        | Error::OverLimit { .. }
-        | Error::OverMemory { .. } => PyValueError::new_err(e.to_string()),
+        | Error::InputFile { .. } => PyValueError::new_err(e.to_string()),
+        Error::OverLimit { .. } => {
+            PyValueError::new_err(format!("{e} (force=True runs it anyway)"))
+        }
+        Error::OverMemory { .. } => {
+            PyValueError::new_err(format!("{e} (force=True allows up to all of it)"))
+        }
         Error::NoConvergence { .. } => ConvergenceError::new_err(e.to_string()),
+        // Only the watcher of `run::interruptible` cancels, and it raises the signal's own
+        // exception: this is for a cancellation seen some other way.
+        Error::Cancelled => PyKeyboardInterrupt::new_err(e.to_string()),
         Error::Numerical { .. } | Error::Context { .. } => PyRuntimeError::new_err(e.to_string()),
     }
+}
+
+/// Refuses `count` units of work above `limit`, or `count * bytes_each` bytes above the memory
+/// allowed, unless `force` ([`dfstab::limits`], the CLI's `--force`): `ValueError` naming the work
+/// (`what`) and the limit.
+pub(crate) fn work(
+    what: &str,
+    count: u128,
+    limit: dfstab::limits::Limit,
+    bytes_each: u128,
+    force: bool,
+) -> PyResult<()> {
+    dfstab::limits::check(what, count, limit, force).map_err(err)?;
+    dfstab::limits::check_memory(what, count, bytes_each, force).map_err(err)
+}
+
+/// The library's limits for work the Python layer counts before it allocates anything
+/// (broadcast arrays): `kind` is `"points"` ([`dfstab::limits::POINTS`]) or `"slow"`
+/// ([`dfstab::limits::SLOW_POINTS`]).
+#[pyfunction]
+#[pyo3(signature = (what, count, kind, bytes_each, force=false))]
+fn check_work(what: &str, count: u128, kind: &str, bytes_each: u128, force: bool) -> PyResult<()> {
+    let limit = match kind {
+        "points" => dfstab::limits::POINTS,
+        "slow" => dfstab::limits::SLOW_POINTS,
+        _ => return Err(bad("kind", format!("`{kind}`: must be points or slow"))),
+    };
+    work(what, count, limit, bytes_each, force)
 }
 
 pub(crate) fn bad(name: &str, detail: impl std::fmt::Display) -> PyErr {
@@ -152,6 +188,11 @@ pub(crate) fn ascending(name: &str, c: &[f64]) -> PyResult<Poly> {
 #[pymodule]
 fn _dfstab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConvergenceError", m.py().get_type::<ConvergenceError>())?;
+    m.add("InternalError", m.py().get_type::<run::InternalError>())?;
+    // numpy's C API is looked up here, once: looked up later, after a signal, the import fails
+    // and the numpy crate panics ("Failed to access NumPy array API capsule").
+    let _ = numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
+    m.add_function(wrap_pyfunction!(check_work, m)?)?;
     m.add_class::<element::PyElement>()?;
     m.add_class::<loops::Core>()?;
     m.add_function(wrap_pyfunction!(vehicle_max_q, m)?)?;

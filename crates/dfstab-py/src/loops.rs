@@ -19,7 +19,10 @@ use serde::Serialize;
 use serde_json::json;
 
 use crate::bridge::to_py;
-use crate::{ascending, bad, descending, err, finite, parse_vehicle, positive_array, readonly_vec};
+use crate::run::{guarded, interruptible};
+use crate::{
+    ascending, bad, descending, err, finite, parse_vehicle, positive_array, readonly_vec, work,
+};
 
 use crate::element::{PyDf, PyElement};
 use crate::reports::write_in_process;
@@ -141,7 +144,7 @@ impl Core {
     ) -> PyResult<Self> {
         let vehicle = parse_vehicle(vehicle)?;
         finite("a1", a1)?;
-        let lp = Loop::lester(&vehicle, a0, a1, xi, wn, beta_limit_deg).map_err(err)?;
+        let lp = guarded(|| Loop::lester(&vehicle, a0, a1, xi, wn, beta_limit_deg).map_err(err))?;
         Ok(Core {
             lp,
             pydf: None,
@@ -165,8 +168,11 @@ impl Core {
         gain_name: &str,
         k: f64,
     ) -> PyResult<Self> {
-        let tf = Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err)?;
-        let lp = Loop::siso(&tf, element.el, gain_name, finite(gain_name, k)?).map_err(err)?;
+        let k = finite(gain_name, k)?;
+        let lp = guarded(|| {
+            let tf = Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err)?;
+            Loop::siso(&tf, element.el, gain_name, k).map_err(err)
+        })?;
         Ok(Core {
             lp,
             lester: None,
@@ -205,15 +211,17 @@ impl Core {
                 ));
             }
         }
-        let ss = dfstab::lti::StateSpace::new(
-            nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]),
-            nalgebra::DVector::from_vec(b),
-            nalgebra::DVector::from_vec(c),
-            finite("d", d)?,
-        )
-        .map_err(err)?;
-        let lp = Loop::from_state_space(&ss, element.el, gain_name, finite(gain_name, k)?)
+        let (d, k) = (finite("d", d)?, finite(gain_name, k)?);
+        let lp = guarded(|| {
+            let ss = dfstab::lti::StateSpace::new(
+                nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]),
+                nalgebra::DVector::from_vec(b),
+                nalgebra::DVector::from_vec(c),
+                d,
+            )
             .map_err(err)?;
+            Loop::from_state_space(&ss, element.el, gain_name, k).map_err(err)
+        })?;
         Ok(Core {
             lp,
             lester: None,
@@ -231,14 +239,15 @@ impl Core {
         gain_name: &str,
         k: f64,
     ) -> PyResult<Self> {
-        let tf = Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err)?;
+        let k = finite(gain_name, k)?;
+        let tf = guarded(|| Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err))?;
         let placeholder = Element::Static {
             element: dfstab::statics::StaticNonlinearity::Saturation {
                 slope: 1.0,
                 breakpoint: 1.0,
             },
         };
-        let lp = Loop::siso(&tf, placeholder, gain_name, finite(gain_name, k)?).map_err(err)?;
+        let lp = guarded(|| Loop::siso(&tf, placeholder, gain_name, k).map_err(err))?;
         Ok(Core {
             lp,
             lester: None,
@@ -257,8 +266,10 @@ impl Core {
     /// The loop of a loop file (the CLI's `--loop FILE`).
     #[staticmethod]
     fn from_toml(path: &str) -> PyResult<Self> {
-        let spec = dfstab::loopfile::read(std::path::Path::new(path)).map_err(err)?;
-        let lp = spec.build().map_err(err)?;
+        let lp = guarded(|| {
+            let spec = dfstab::loopfile::read(std::path::Path::new(path)).map_err(err)?;
+            spec.build().map_err(err)
+        })?;
         Ok(Core {
             lp,
             lester: None,
@@ -269,6 +280,10 @@ impl Core {
     /// The same loop at another value of its gain.
     fn with_gain(&self, k: f64) -> PyResult<Self> {
         let k = finite(&self.lp.gain.name, k)?;
+        if self.lp.a0.is_some() {
+            // A vehicle loop's rate gain a1 (the library's check of loop files and flags).
+            dfstab::error::require_positive(&self.lp.gain.name, k).map_err(err)?;
+        }
         Ok(Core {
             lp: self.lp.with_gain(k),
             lester: self.lester.clone().map(|l| Lester { a1: k, ..l }),
@@ -304,13 +319,34 @@ impl Core {
     }
 
     /// `L(jw)` at the loop's gain.
+    #[pyo3(signature = (w, force=false))]
     fn l_jw<'py>(
         &self,
         py: Python<'py>,
         w: PyReadonlyArray1<'py, f64>,
+        force: bool,
     ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+        work(
+            "frequency_response frequencies",
+            w.len()? as u128,
+            dfstab::limits::POINTS,
+            16,
+            force,
+        )?;
         let w = readonly_vec("w", &w)?;
-        let v: Vec<Complex64> = w.iter().map(|&x| self.lp.l_jw(x)).collect();
+        let v = interruptible(
+            py,
+            || {},
+            || {
+                w.iter()
+                    .map(|&x| {
+                        dfstab::cancel::check()?;
+                        Ok(self.lp.l_jw(x))
+                    })
+                    .collect::<Result<Vec<Complex64>, Error>>()
+            },
+        )?
+        .map_err(err)?;
         Ok(v.into_pyarray(py))
     }
 
@@ -318,7 +354,7 @@ impl Core {
     /// ([`Loop::search_box`]; the paper's for the paper's loop) with any of `sigma_min`,
     /// `sigma_max`, `n_sigma`, `w_min`, `w_max`, `n_w` replaced.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (every_branch, sigma_min=None, sigma_max=None, n_sigma=None, w_min=None, w_max=None, n_w=None))]
+    #[pyo3(signature = (every_branch, sigma_min=None, sigma_max=None, n_sigma=None, w_min=None, w_max=None, n_w=None, force=false))]
     fn limit_cycles<'py>(
         &self,
         py: Python<'py>,
@@ -329,6 +365,7 @@ impl Core {
         w_min: Option<f64>,
         w_max: Option<f64>,
         n_w: Option<usize>,
+        force: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let mut bx = if self.lester.is_some() {
             SearchBox::default()
@@ -342,8 +379,25 @@ impl Core {
         bx.w_max = w_max.unwrap_or(bx.w_max);
         bx.n_w = n_w.unwrap_or(bx.n_w);
         bx.validate().map_err(err)?;
-        let case = py
-            .allow_threads(|| -> Result<LoopCase, Error> {
+        // One describing-function evaluation per node: about a millisecond each for the engine
+        // (and an unknown cost for a Python one), microseconds for the others.
+        let slow = self.pydf.is_some() || matches!(self.lp.element, Element::Engine { .. });
+        work(
+            &format!(
+                "limit_cycles grid amplitude x w = {} x {}",
+                bx.n_sigma, bx.n_w
+            ),
+            dfstab::limits::product(&[bx.n_sigma, bx.n_w]),
+            if slow {
+                dfstab::limits::SLOW_POINTS
+            } else {
+                dfstab::limits::POINTS
+            },
+            // A node's branch values and label, about.
+            128,
+            force,
+        )?;
+        let case = interruptible(py, || {}, || -> Result<LoopCase, Error> {
                 if let Some(p) = &self.lester {
                     // The CLI's `limit-cycles` path, to the bit.
                     let plant = p.vehicle.plant()?;
@@ -372,7 +426,7 @@ impl Core {
                 } else {
                     self.lp.case(bx, every_branch)
                 }
-            })
+            })?
             .map_err(err)?;
         to_py(py, &case)
     }
@@ -389,8 +443,7 @@ impl Core {
             a1_max: gain_max,
             ..ContinuationOptions::default()
         };
-        let (branches, linear_gains) = py
-            .allow_threads(|| -> Result<_, Error> {
+        let (branches, linear_gains) = interruptible(py, || {}, || -> Result<_, Error> {
                 if let Some(p) = &self.lester {
                     // The CLI's `boundaries` path.
                     let plant = p.vehicle.plant()?;
@@ -416,7 +469,7 @@ impl Core {
                 } else {
                     self.lp.boundaries(&opts, false)
                 }
-            })
+            })?
             .map_err(err)?;
         to_py(
             py,
@@ -433,14 +486,14 @@ impl Core {
     /// The exact stable gains of the linearised loop (a `GainStability`).
     fn linear_stability<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("linear stability")?;
-        let g = py.allow_threads(|| self.lp.stable_gains()).map_err(err)?;
+        let g = interruptible(py, || {}, || self.lp.stable_gains())?.map_err(err)?;
         to_py(py, &g)
     }
 
     /// One run of the paper's loop: (result JSON, t, states [y', theta, theta', beta, beta'],
     /// extra [beta_c, on_stop]).
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (t_end, theta0_deg, theta_dot0_deg_s, beta0_deg, beta_dot0_deg_s, y_dot0, near_cycle, sample_dt))]
+    #[pyo3(signature = (t_end, theta0_deg, theta_dot0_deg_s, beta0_deg, beta_dot0_deg_s, y_dot0, near_cycle, sample_dt, force=false))]
     fn simulate_lester<'py>(
         &self,
         py: Python<'py>,
@@ -452,8 +505,10 @@ impl Core {
         y_dot0: f64,
         near_cycle: Option<(f64, f64)>,
         sample_dt: Option<f64>,
+        force: bool,
     ) -> PyResult<History<'py>> {
         let p = self.lester_params()?;
+        check_run(t_end, p.wn, sample_dt, 5 + 3, force)?;
         let start = self.start(
             theta0_deg,
             theta_dot0_deg_s,
@@ -462,8 +517,7 @@ impl Core {
             y_dot0,
             near_cycle,
         )?;
-        let sim = py
-            .allow_threads(|| -> Result<_, Error> {
+        let sim = interruptible(py, || {}, || -> Result<_, Error> {
                 let mut cfg = p.config(t_end);
                 cfg.settings = SimSettings {
                     sample_dt,
@@ -471,7 +525,7 @@ impl Core {
                 };
                 cfg.initial = start.initial(&cfg)?;
                 simulate::simulate(&cfg)
-            })
+            })?
             .map_err(err)?;
         let t: Vec<f64> = sim.history.iter().map(|s| s.t).collect();
         let states: Vec<Vec<f64>> = sim.history.iter().map(|s| s.state.to_vec()).collect();
@@ -489,24 +543,27 @@ impl Core {
     }
 
     /// One run of a general loop: (result JSON, t, states, extra [e, u]).
-    #[pyo3(signature = (t_end, x0, sample_dt))]
+    #[pyo3(signature = (t_end, x0, sample_dt, force=false))]
     fn simulate_general<'py>(
         &self,
         py: Python<'py>,
         t_end: f64,
         x0: Option<Vec<f64>>,
         sample_dt: Option<f64>,
+        force: bool,
     ) -> PyResult<History<'py>> {
         self.no_python("the time domain")?;
-        let tl = self.lp.time_loop().map_err(err)?;
+        let tl = guarded(|| self.lp.time_loop().map_err(err))?;
+        check_run(t_end, self.time_wn(), sample_dt, tl.state_len() + 3, force)?;
         let init = general_initial(&tl, x0)?;
         let settings = dfstab::time::sim::TimeSimSettings {
             sample_dt,
             ..Default::default()
         };
-        let run = py
-            .allow_threads(|| dfstab::time::sim::simulate(&tl, &init, t_end, &settings))
-            .map_err(err)?;
+        let run = interruptible(py, || {}, || {
+            dfstab::time::sim::simulate(&tl, &init, t_end, &settings)
+        })?
+        .map_err(err)?;
         let width = tl.state_len();
         let t: Vec<f64> = run.history.iter().map(|s| s.t).collect();
         let states: Vec<Vec<f64>> = run.history.iter().map(|s| s.state.clone()).collect();
@@ -520,7 +577,7 @@ impl Core {
     }
 
     /// The exact periodic orbit near a run of the paper's loop (the CLI's `orbit`).
-    #[pyo3(signature = (t_end, theta0_deg, near_cycle, tol, rtol))]
+    #[pyo3(signature = (t_end, theta0_deg, near_cycle, tol, rtol, force=false))]
     fn orbit_lester<'py>(
         &self,
         py: Python<'py>,
@@ -529,13 +586,14 @@ impl Core {
         near_cycle: Option<(f64, f64)>,
         tol: f64,
         rtol: f64,
+        force: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let p = self.lester_params()?;
+        check_run(t_end, p.wn, None, 0, force)?;
         let start = self.start(theta0_deg, 0.0, 0.0, 0.0, 0.0, near_cycle)?;
         dfstab::error::require_positive("tol", tol).map_err(err)?;
         dfstab::error::require_positive("rtol", rtol).map_err(err)?;
-        let o = py
-            .allow_threads(|| -> Result<_, Error> {
+        let o = interruptible(py, || {}, || -> Result<_, Error> {
                 let mut cfg = p.config(t_end);
                 cfg.initial = start.initial(&cfg)?;
                 let run = simulate::simulate(&cfg)?;
@@ -545,24 +603,25 @@ impl Core {
                     ..Default::default()
                 };
                 dfstab::orbit::orbit_from_run(&cfg, &run, &settings)
-            })
+            })?
             .map_err(err)?;
         to_py(py, &o)
     }
 
     /// The exact periodic orbit near a run of a general loop (the CLI's `orbit --loop`).
-    #[pyo3(signature = (t_end, x0))]
+    #[pyo3(signature = (t_end, x0, force=false))]
     fn orbit_general<'py>(
         &self,
         py: Python<'py>,
         t_end: f64,
         x0: Option<Vec<f64>>,
+        force: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("the time domain")?;
-        let tl = self.lp.time_loop().map_err(err)?;
+        let tl = guarded(|| self.lp.time_loop().map_err(err))?;
+        check_run(t_end, self.time_wn(), None, 0, force)?;
         let init = general_initial(&tl, x0)?;
-        let o = py
-            .allow_threads(|| -> Result<_, Error> {
+        let o = interruptible(py, || {}, || -> Result<_, Error> {
                 let settings = dfstab::time::sim::TimeSimSettings::default();
                 let run = dfstab::time::sim::simulate(&tl, &init, t_end, &settings)?;
                 dfstab::time::orbit::orbit_from_run(
@@ -570,7 +629,7 @@ impl Core {
                     &run,
                     &dfstab::orbit::OrbitSettings::default(),
                 )
-            })
+            })?
             .map_err(err)?;
         to_py(py, &o)
     }
@@ -579,23 +638,33 @@ impl Core {
     /// domain with its exact orbit: the paper's loop by the CLI's `verify --a1` path (rows
     /// `VerifyRow`), any other loop by [`verify::verify_loop`] (the CLI's `verify --loop`, rows
     /// `LoopVerifyRow`).
+    #[pyo3(signature = (gains, t_end, force=false))]
     fn verify<'py>(
         &self,
         py: Python<'py>,
         gains: Vec<f64>,
         t_end: f64,
+        force: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("the time domain")?;
         positive_array(&self.lp.gain.name, &gains)?;
         dfstab::error::require_positive("t_end", t_end).map_err(err)?;
+        // At least one run per gain (one per predicted cycle), as `verify --a1` counts them.
+        work(
+            &format!("verify {}", self.lp.gain.name),
+            gains.len() as u128,
+            dfstab::limits::CURVES,
+            1_000,
+            force,
+        )?;
+        check_run(t_end, self.time_wn(), None, 0, force)?;
         if let Some(p) = &self.lester {
-            let rows = py
-                .allow_threads(|| {
-                    let mut base = p.config(t_end);
-                    base.a1 = 0.0;
-                    verify::verify_balance(&base, &gains, &verify::VerifySettings::default())
-                })
-                .map_err(err)?;
+            let rows = interruptible(py, || {}, || {
+                let mut base = p.config(t_end);
+                base.a1 = 0.0;
+                verify::verify_balance(&base, &gains, &verify::VerifySettings::default())
+            })?
+            .map_err(err)?;
             return to_py(py, &rows);
         }
         let settings = verify::LoopVerifySettings {
@@ -603,9 +672,10 @@ impl Core {
             threshold_t_end: t_end,
             ..Default::default()
         };
-        let rows = py
-            .allow_threads(|| verify::verify_loop(&self.lp, &gains, &settings))
-            .map_err(err)?;
+        let rows = interruptible(py, || {}, || {
+            verify::verify_loop(&self.lp, &gains, &settings)
+        })?
+        .map_err(err)?;
         to_py(py, &rows)
     }
 
@@ -632,7 +702,58 @@ impl Core {
     }
 }
 
+/// Refuses a run of `t_end` s longer than [`dfstab::limits::SIM_PERIODS`] periods of `wn` and,
+/// with a history sampled every `sample_dt` s, more than [`dfstab::limits::SAMPLES`] rows of
+/// `width` numbers (or more memory than allowed), unless `force`.
+fn check_run(
+    t_end: f64,
+    wn: f64,
+    sample_dt: Option<f64>,
+    width: usize,
+    force: bool,
+) -> PyResult<()> {
+    dfstab::error::require_positive("t_end", t_end).map_err(err)?;
+    if let Some(periods) = dfstab::limits::engine_periods(t_end, wn) {
+        work(
+            &format!("a run of t_end = {t_end} s at wn = {wn} rad/s"),
+            periods,
+            dfstab::limits::SIM_PERIODS,
+            0,
+            force,
+        )?;
+    }
+    if let Some(dt) = sample_dt {
+        dfstab::error::require_positive("sample_dt", dt).map_err(err)?;
+        let samples = t_end / dt;
+        let count = if samples >= 1e30 {
+            u128::MAX
+        } else {
+            samples.ceil() as u128
+        };
+        work(
+            &format!(
+                "history of t_end = {t_end} s sampled every sample_dt = {dt} s (sample_dt=None \
+                 keeps none)"
+            ),
+            count,
+            dfstab::limits::SAMPLES,
+            8 * width as u128,
+            force,
+        )?;
+    }
+    Ok(())
+}
+
 impl Core {
+    /// The rate the run limits count periods of: the engine's `wn`, else 1 rad/s (as the CLI's
+    /// `--loop` runs).
+    fn time_wn(&self) -> f64 {
+        match self.lp.element {
+            Element::Engine { wn, .. } => wn,
+            _ => 1.0,
+        }
+    }
+
     fn no_python(&self, what: &str) -> PyResult<()> {
         if self.pydf.is_some() {
             return Err(PyValueError::new_err(format!(

@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
+use crate::run::interruptible;
 use crate::{err, parse_vehicle};
 
 /// The report writer's error as the Python exception a user expects.
@@ -32,49 +33,16 @@ fn error_chain(e: &dyn std::error::Error) -> String {
     msg
 }
 
-/// Runs the report writer `f` on a thread of its own, without the GIL, while this thread checks
-/// for `Ctrl-C` (and other Python signals) every 50 ms: on one, `f`'s stop flag is set, the
-/// writer stops at its next file (its staging folder removed, the target as it was) and the
-/// signal's exception is raised once it has.
+/// Runs the report writer `f` without the GIL, stoppable by `Ctrl-C` ([`interruptible`]): on a
+/// signal, `f`'s stop flag is set too, the writer stops at its next file (its staging folder
+/// removed, the target as it was) and the signal's exception is raised once it has.
 pub(crate) fn write_in_process<R: Send>(
     py: Python<'_>,
     f: impl FnOnce(Arc<AtomicBool>) -> dfstab_report::Result<R> + Send,
 ) -> PyResult<R> {
-    use std::sync::mpsc::{channel, RecvTimeoutError};
     let stop = Arc::new(AtomicBool::new(false));
-    let (tx, rx) = channel();
-    // Shared with the waits below, which run without the GIL (a receiver is not `Sync`).
-    let rx = std::sync::Mutex::new(rx);
-    let wait = |timeout: Option<std::time::Duration>| {
-        let rx = rx.lock().unwrap_or_else(|e| e.into_inner());
-        match timeout {
-            Some(t) => rx.recv_timeout(t),
-            None => rx.recv().map_err(|_| RecvTimeoutError::Disconnected),
-        }
-    };
-    std::thread::scope(|scope| {
-        let flag = stop.clone();
-        scope.spawn(move || {
-            // The receiver waits for this; a closed one only means nobody is listening.
-            let _ = tx.send(f(flag));
-        });
-        loop {
-            match py.allow_threads(|| wait(Some(std::time::Duration::from_millis(50)))) {
-                Ok(r) => return r.map_err(report_err),
-                Err(RecvTimeoutError::Timeout) => {
-                    if let Err(e) = py.check_signals() {
-                        stop.store(true, Ordering::SeqCst);
-                        // Let the writer remove its staging folder before the exception.
-                        let _ = py.allow_threads(|| wait(None));
-                        return Err(e);
-                    }
-                }
-                Err(RecvTimeoutError::Disconnected) => {
-                    return Err(PyRuntimeError::new_err("the report writer stopped"))
-                }
-            }
-        }
-    })
+    let flag = stop.clone();
+    interruptible(py, || stop.store(true, Ordering::SeqCst), move || f(flag))?.map_err(report_err)
 }
 
 /// Writes the paper's report into the folder `out` (the CLI's `dfstab report`), in-process:

@@ -104,6 +104,9 @@ pub enum Error {
         /// Why it failed.
         detail: String,
     },
+    /// The computation was stopped by its [`crate::cancel::Token`] (`Ctrl-C`).
+    #[error("cancelled")]
+    Cancelled,
 }
 
 /// A value as a user reads it: plain for everyday magnitudes, in exponent form for very large or

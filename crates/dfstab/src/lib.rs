@@ -87,6 +87,7 @@
 
 pub mod actuator;
 pub mod balance;
+pub mod cancel;
 pub mod delay;
 pub mod describing;
 pub mod error;

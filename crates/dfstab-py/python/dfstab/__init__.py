@@ -20,6 +20,18 @@ for the other elements it is the input amplitude in the input's units.
 
 Threads: every call that can take longer than a millisecond releases the GIL, so analyses run in
 parallel from Python threads.
+
+Limits and refusals: every entry point applies the library's limits on work (the CLI's, see
+``dfstab::limits``: e.g. 10^7 describing-function points, 10^5 engine periods of simulated time,
+10^7 samples of history, a quarter of the machine's memory) and refuses more with a
+``ValueError`` naming the work, unless called with ``force=True``. A number given as a string, a
+complex number or a bool is a ``TypeError``; NaN, infinities, values out of range and arrays of the
+wrong shape are a ``ValueError``; both name the parameter, its value and what is allowed.
+python-control systems must be continuous-time and SISO.
+
+Ctrl-C: long calls check for signals every few milliseconds and raise ``KeyboardInterrupt``
+promptly (from the main thread). A failed check inside the library raises ``dfstab.InternalError``
+(a ``RuntimeError``), never a ``BaseException``.
 """
 
 from __future__ import annotations
@@ -27,6 +39,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import numbers
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,13 +49,15 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _dfstab
-from ._dfstab import ConvergenceError
+from ._dfstab import ConvergenceError, InternalError
+from ._checks import _flag, _near_cycle, _positive, _real, _reals, _text, _x0
 from ._record import Record, plain
 
 __version__: str = _dfstab.__version__
 
 __all__ = [
     "ConvergenceError",
+    "InternalError",
     "Nonlinearity",
     "Saturation",
     "DeadZone",
@@ -112,8 +127,10 @@ class Nonlinearity:
         # Checks the parameters at once (ValueError naming the bad one, by its Python name).
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
             v = getattr(self, f.name)
-            if isinstance(v, (int, float)) and not math.isfinite(v):
-                raise ValueError(f"invalid parameter `{f.name}` = {v}: must be a finite number")
+            if f.type in ("str", str):
+                _text(f.name, v)
+            else:
+                object.__setattr__(self, f.name, _real(f.name, v))
         try:
             _ = self._native
         except ValueError as e:
@@ -131,18 +148,18 @@ class Nonlinearity:
         """The describing function ``N(A)`` (complex, per input unit) at amplitude(s) ``A`` > 0 in
         the input's units: a Python ``complex`` for a scalar, a complex ndarray otherwise. NaN where
         it does not exist (a relay with hysteresis that never switches, ``A <= half_width``)."""
-        if isinstance(A, (float, int)):
-            return self._native.df(float(A), 1.0)
+        if isinstance(A, numbers.Real) and not isinstance(A, (bool, np.bool_)):
+            return self._native.df(_real("amplitude", A), 1.0)
         return describing_function(self, A)
 
     def _isstatic(self) -> bool:
         return True
 
-    def __call__(self, x: ArrayLike) -> Any:
+    def __call__(self, x: ArrayLike, *, force: bool = False) -> Any:
         """The element's output ``y(x)`` (static elements; hysteresis and backlash remember their
         last output between calls, as python-control's elements do)."""
-        arr = np.atleast_1d(np.asarray(x, dtype=np.float64)).ravel()
-        y = self._native.output(np.ascontiguousarray(arr), float(self.__dict__.get("_memory", 0.0)))
+        arr = np.atleast_1d(_reals("x", x)).ravel()
+        y = self._native.output(np.ascontiguousarray(arr), float(self.__dict__.get("_memory", 0.0)), _flag("force", force))
         if y.size:
             object.__setattr__(self, "_memory", float(y[-1]))
         if np.ndim(x) == 0:
@@ -267,15 +284,16 @@ class Engine(Nonlinearity):
         """``N(sigma, w)`` of the default (attracting) branch; ``A`` is ``sigma = beta0/beta_l``."""
         if w is None:
             raise ValueError("invalid parameter `w`: the engine's describing function needs the frequency w (rad/s)")
-        if isinstance(A, (float, int)) and isinstance(w, (float, int)):
-            return self._native.df(float(A), float(w))
+        scalar = (numbers.Real,)
+        if isinstance(A, scalar) and isinstance(w, scalar) and not isinstance(A, (bool, np.bool_)) and not isinstance(w, (bool, np.bool_)):
+            return self._native.df(_real("amplitude", A), _real("w", w))
         return describing_function(self, A, w)
 
     def branches(self, sigma: float, w: float) -> List[Dict[str, Any]]:
         """Every coexisting steady state of the engine at ``(sigma, w)`` with its ``N`` (per rad),
         branch label and whether it attracts (the CLI's ``df --all-branches``)."""
         out: List[Dict[str, Any]] = []
-        for b in _dfstab.engine_branches(self.xi, self.wn, self.beta_limit_deg, float(sigma), float(w)):
+        for b in _dfstab.engine_branches(self.xi, self.wn, self.beta_limit_deg, _real("sigma", sigma), _real("w", w)):
             d = b.to_dict()
             d["n"] = complex(d["n"][0], d["n"][1])
             out.append(d)
@@ -284,7 +302,7 @@ class Engine(Nonlinearity):
     def _isstatic(self) -> bool:
         return False
 
-    def __call__(self, x: ArrayLike) -> Any:
+    def __call__(self, x: ArrayLike, *, force: bool = False) -> Any:
         raise TypeError("the engine has dynamics: it has no static output map y(x)")
 
 
@@ -307,23 +325,17 @@ class ControlNonlinearity:
         self.obj = obj
 
     def describing_function(self, A: ArrayLike) -> Any:
-        a = np.asarray(A, dtype=np.float64)
+        a = _reals("amplitude", A)
         out = np.vectorize(self.obj.describing_function, otypes=[complex])(a)
         return out
 
 
-def _check_array(name: str, a: npt.NDArray[Any]) -> FloatArray:
-    try:
-        arr = np.asarray(a, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"invalid parameter `{name}`: not an array of real numbers ({e})") from None
-    if arr.size == 0:
-        raise ValueError(f"invalid parameter `{name}`: is empty")
-    return arr
+# Memory per describing-function point (the result and the inputs, in Rust and numpy), about.
+_BYTES_PER_POINT = 64
 
 
 def describing_function(
-    nonlinearity: Any, amplitude: ArrayLike, w: Optional[ArrayLike] = None
+    nonlinearity: Any, amplitude: ArrayLike, w: Optional[ArrayLike] = None, *, force: bool = False
 ) -> ComplexArray:
     """The describing function ``N`` of ``nonlinearity`` at ``amplitude`` (and ``w`` rad/s for the
     engine), with numpy broadcasting: the result is a C-contiguous complex128 array of the
@@ -334,28 +346,42 @@ def describing_function(
     amplitude and frequency must be finite and > 0 (``ValueError`` naming ``amplitude`` or ``w``).
     NaN marks where ``N`` does not exist (no period-one steady state of the engine; a relay with
     hysteresis that never switches). A python-control ``DescribingFunctionNonlinearity`` is
-    accepted too (evaluated by its own method, one call at a time)."""
-    a = _check_array("amplitude", np.asarray(amplitude))
+    accepted too (evaluated by its own method, one call at a time).
+
+    At most 10^7 points (the broadcast size) unless ``force=True`` (``ValueError``, counted before
+    anything is allocated); ``Ctrl-C`` stops a long evaluation."""
+    force = _flag("force", force)
+    a = _positive("amplitude", amplitude)
     if not isinstance(nonlinearity, Nonlinearity):
         if w is not None:
             raise ValueError("invalid parameter `w`: only dfstab.Engine has a frequency-dependent describing function")
-        if not np.all(np.isfinite(a)) or np.any(a <= 0):
-            raise ValueError("invalid parameter `amplitude`: every value must be a finite number > 0")
+        _dfstab.check_work("describing_function points", a.size, "points", _BYTES_PER_POINT, force)
         return np.ascontiguousarray(ControlNonlinearity(nonlinearity).describing_function(a), dtype=np.complex128)
     if w is None:
         if isinstance(nonlinearity, Engine):
             raise ValueError("invalid parameter `w`: the engine's describing function needs the frequency w (rad/s)")
+        _dfstab.check_work("describing_function points", a.size, "points", _BYTES_PER_POINT, force)
         ab = np.ascontiguousarray(a.ravel())
-        out = nonlinearity._native.df_array(ab, np.ones_like(ab))
+        out = nonlinearity._native.df_array(ab, np.ones_like(ab), force)
         return out.reshape(a.shape)
-    ww = _check_array("w", np.asarray(w))
+    ww = _positive("w", w)
     try:
-        ab, wb = np.broadcast_arrays(a, ww)
+        shape = np.broadcast_shapes(a.shape, ww.shape)
     except ValueError:
         raise ValueError(
             f"invalid parameter `w`: shape {ww.shape} does not broadcast with amplitude's {a.shape}"
         ) from None
-    out = nonlinearity._native.df_array(np.ascontiguousarray(ab).ravel(), np.ascontiguousarray(wb).ravel())
+    # Counted before the broadcast arrays are made (a Python int: no overflow).
+    count = math.prod(int(n) for n in shape)
+    _dfstab.check_work(
+        f"describing_function points amplitude x w = {' x '.join(map(str, shape)) or '1'}",
+        min(count, 2**127),
+        "points",
+        _BYTES_PER_POINT,
+        force,
+    )
+    ab, wb = np.broadcast_arrays(a, ww)
+    out = nonlinearity._native.df_array(np.ascontiguousarray(ab).ravel(), np.ascontiguousarray(wb).ravel(), force)
     return out.reshape(ab.shape)
 
 
@@ -378,6 +404,11 @@ class Vehicle(_Result):
     pitch_stiffness: float
     pitch_damping: float
     control_moment: float
+
+    def __post_init__(self) -> None:
+        _text("name", self.name)
+        for f in dataclasses.fields(self)[1:]:
+            object.__setattr__(self, f.name, _real(f.name, getattr(self, f.name)))
 
     @classmethod
     def max_q(cls) -> "Vehicle":
@@ -422,24 +453,26 @@ from ._results import (  # noqa: E402 (after the elements, as before)
 
 
 def _poly(name: str, c: Any) -> List[float]:
-    arr = np.atleast_1d(np.asarray(c, dtype=np.float64)).ravel()
-    if arr.size == 0:
-        raise ValueError(f"invalid parameter `{name}`: is empty")
-    return [float(x) for x in arr]
+    """Polynomial coefficients: a real scalar or a 1-d array of real numbers (descending powers)."""
+    return [float(x) for x in np.atleast_1d(_reals(name, c, max_ndim=1))]
 
 
 def _ss_data(A: Any, B: Any, C: Any, D: Any) -> Tuple[Any, Any, Any, float]:
-    """``(A, B, C, D)`` checked (SISO, finite) as arrays and a float."""
-    a = np.atleast_2d(np.asarray(A, dtype=np.float64))
-    b = np.asarray(B, dtype=np.float64).reshape(-1, 1)
-    c = np.asarray(C, dtype=np.float64).reshape(1, -1)
-    d = float(np.asarray(D, dtype=np.float64).reshape(-1)[0]) if np.size(D) else 0.0
+    """``(A, B, C, D)`` checked (real, finite, SISO: ``A`` n x n, ``B`` n x 1, ``C`` 1 x n, ``D``
+    1 x 1) as arrays and a float; ``B`` and ``C`` may be 1-d, ``D`` a scalar."""
+    a = np.atleast_2d(_reals("A", A, max_ndim=2))
     n = a.shape[0]
-    if a.shape != (n, n) or b.shape[0] != n or c.shape[1] != n:
-        raise ValueError("invalid parameter `plant`: A must be n x n, B n x 1, C 1 x n (SISO)")
-    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and np.all(np.isfinite(c)) and math.isfinite(d)):
-        raise ValueError("invalid parameter `plant`: A, B, C, D must be finite")
-    return a, b, c, d
+    if a.shape != (n, n):
+        raise ValueError(f"invalid parameter `A`: has shape {a.shape}; must be square (n x n)")
+    b, c = _reals("B", B, max_ndim=2), _reals("C", C, max_ndim=2)
+    if b.shape not in ((n,), (n, 1)):
+        raise ValueError(f"invalid parameter `B`: has shape {b.shape}; must be {n} x 1 (one input: SISO)")
+    if c.shape not in ((n,), (1, n)):
+        raise ValueError(f"invalid parameter `C`: has shape {c.shape}; must be 1 x {n} (one output: SISO)")
+    dd = _reals("D", D, max_ndim=2)
+    if dd.size != 1:
+        raise ValueError(f"invalid parameter `D`: has shape {dd.shape}; must be 1 x 1 (SISO)")
+    return a, b.reshape(n, 1), c.reshape(1, n), float(dd.reshape(-1)[0])
 
 
 def _ss_to_tf(a: Any, b: Any, c: Any, d: float) -> Tuple[List[float], List[float]]:
@@ -459,6 +492,21 @@ def _plant(plant: Any) -> Tuple[Any, ...]:
     if mod.startswith("control"):
         import control  # type: ignore[import-untyped]  # noqa: PLC0415 (optional dependency)
 
+        if not isinstance(plant, (control.StateSpace, control.TransferFunction)):
+            raise TypeError(
+                f"invalid parameter `plant`: a {type(plant).__name__}; must be a control.TransferFunction or "
+                "control.StateSpace (a linear system)"
+            )
+        if plant.ninputs != 1 or plant.noutputs != 1:
+            raise ValueError(
+                f"invalid parameter `plant`: has {plant.ninputs} inputs and {plant.noutputs} outputs; "
+                "must be SISO (one input, one output)"
+            )
+        if plant.isdtime(strict=True):
+            raise ValueError(
+                f"invalid parameter `plant`: is discrete-time (dt = {plant.dt}); must be continuous-time "
+                "(dt = 0 or None)"
+            )
         if isinstance(plant, control.StateSpace):
             A, B, C, D = control.ssdata(plant)
             return ("ss", *_ss_data(A, B, C, D))
@@ -469,13 +517,15 @@ def _plant(plant: Any) -> Tuple[Any, ...]:
             return ("tf", _poly("num", plant[0]), _poly("den", plant[1]))
         if len(plant) == 4:
             return ("ss", *_ss_data(*plant))
-    raise ValueError(
+    raise TypeError(
         "invalid parameter `plant`: expected a control.TransferFunction or control.StateSpace, "
         "(num, den) or (A, B, C, D)"
     )
 
 
 _LESTER_STATES = ("y_dot", "theta", "theta_dot", "beta", "beta_dot")
+
+
 
 
 class Loop:
@@ -509,6 +559,8 @@ class Loop:
         if _core is not None:
             self._core = _core
         else:
+            gain = _real("gain", gain)
+            gain_name = _text("gain_name", gain_name)
             p = _plant(plant)
             if isinstance(nonlinearity, Nonlinearity):
                 if p[0] == "ss":
@@ -528,7 +580,7 @@ class Loop:
                 num, den = _ss_to_tf(*p[1:]) if p[0] == "ss" else (p[1], p[2])
                 obj = nonlinearity.obj if isinstance(nonlinearity, ControlNonlinearity) else nonlinearity
                 if not hasattr(obj, "describing_function"):
-                    raise ValueError(
+                    raise TypeError(
                         "invalid parameter `nonlinearity`: expected a dfstab element or an object with a "
                         "describing_function(A) method (a python-control DescribingFunctionNonlinearity)"
                     )
@@ -552,7 +604,11 @@ class Loop:
         takes the CLI's path for the paper's flags, so its numbers equal ``dfstab ... --format
         json``."""
         v = vehicle if vehicle is not None else Vehicle.max_q()
-        core = _dfstab.Core.lester(v._json(), float(a0), float(a1), float(xi), float(wn), float(beta_limit_deg))
+        if not isinstance(v, Vehicle):
+            raise TypeError(f"invalid parameter `vehicle`: a {type(v).__name__}; must be a dfstab.Vehicle")
+        core = _dfstab.Core.lester(
+            v._json(), _real("a0", a0), _real("a1", a1), _real("xi", xi), _real("wn", wn), _real("beta_limit_deg", beta_limit_deg)
+        )
         return cls(None, Sine(), _core=core)
 
     @classmethod
@@ -617,7 +673,7 @@ class Loop:
 
     def with_gain(self, gain: float) -> "Loop":
         """The same loop at another value of its gain."""
-        new = Loop(None, Sine(), _core=self._core.with_gain(float(gain)))
+        new = Loop(None, Sine(), _core=self._core.with_gain(_real(self.gain_name, gain)))
         new._python_nl = self._python_nl
         return new
 
@@ -631,10 +687,13 @@ class Loop:
             return (num, den)
         return control.tf(num, den)
 
-    def frequency_response(self, w: ArrayLike) -> ComplexArray:
-        """``L(jw)`` at ``w`` rad/s (> 0), with the shape of ``w``."""
-        ww = _check_array("w", np.asarray(w))
-        return self._core.l_jw(np.ascontiguousarray(ww.ravel())).reshape(ww.shape)
+    def frequency_response(self, w: ArrayLike, *, force: bool = False) -> ComplexArray:
+        """``L(jw)`` at ``w`` rad/s (> 0), with the shape of ``w`` (at most 10^7 frequencies unless
+        ``force=True``)."""
+        force = _flag("force", force)
+        ww = _positive("w", w)
+        _dfstab.check_work("frequency_response frequencies", ww.size, "points", 32, force)
+        return self._core.l_jw(np.ascontiguousarray(ww.ravel()), force).reshape(ww.shape)
 
     # -- analyses --------------------------------------------------------------------------------
 
@@ -644,6 +703,7 @@ class Loop:
         *,
         amplitude: Optional[ArrayLike] = None,
         w: Optional[ArrayLike] = None,
+        force: bool = False,
     ) -> LoopCase:
         """Every limit cycle ``1 + N G = 0`` at the loop's gain (eqs. (27)-(28)) with its stability,
         branch and filter-hypothesis ratio, and the figure-11 verdict: a :class:`LoopCase`
@@ -656,16 +716,19 @@ class Loop:
         amplitude around the element's scale with the poles' and zeros' frequency range otherwise.
         ``amplitude`` (``sigma`` for the engine) and ``w`` (rad/s) replace its range and number of
         nodes by those of the given values (as python-control's amplitude list ``A``); cycles
-        outside the box are not found."""
+        outside the box are not found.
+
+        The grid is at most 10^7 nodes (10^5 for the engine and Python describing functions, about
+        a millisecond each) unless ``force=True``; ``Ctrl-C`` stops the search."""
         box: Dict[str, Any] = {}
         for name, vals, lo, hi, n in (("amplitude", amplitude, "sigma_min", "sigma_max", "n_sigma"), ("w", w, "w_min", "w_max", "n_w")):
             if vals is None:
                 continue
-            arr = _check_array(name, np.asarray(vals))
-            if not np.all(np.isfinite(arr)) or np.any(arr <= 0) or arr.size < 2 or arr.min() == arr.max():
+            arr = _positive(name, vals, max_ndim=1)
+            if arr.size < 2 or arr.min() == arr.max():
                 raise ValueError(f"invalid parameter `{name}`: needs at least two different finite values > 0")
             box.update({lo: float(arr.min()), hi: float(arr.max()), n: int(arr.size)})
-        case: LoopCase = self._core.limit_cycles(bool(every_branch), **box)
+        case: LoopCase = self._core.limit_cycles(_flag("every_branch", every_branch), **box, force=_flag("force", force))
         s = self._scale
         for c in case.limit_cycles.cycles:
             # The amplitude in the element input's units, beside the library's sigma.
@@ -689,10 +752,7 @@ class Loop:
         name = "a1" if a1 is not None or a1_max is not None else ("gain" if gain is not None else "a1_max")
         gmax = 80.0
         if given:
-            arr = _check_array(name, np.asarray(given[0]))
-            if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-                raise ValueError(f"invalid parameter `{name}`: every value must be a finite number > 0")
-            gmax = float(np.max(arr))
+            gmax = float(np.max(_positive(name, given[0])))
         b: Boundaries = self._core.boundaries(gmax)
         return b
 
@@ -715,6 +775,7 @@ class Loop:
         near_cycle: Optional[Tuple[float, float]] = None,
         x0: Optional[Sequence[float]] = None,
         sample_dt: Optional[float] = 0.01,
+        force: bool = False,
     ) -> Simulation:
         """An event-exact simulation of the nonlinear closed loop for ``t_end`` s, its outcome and
         the oscillation measured over the last half of the run (the CLI's ``simulate``).
@@ -724,21 +785,29 @@ class Loop:
         w)`` to start on the linearised cycle of a prediction. Other loops: ``x0``, the linear
         part's initial state (the user's states for a state-space plant; default 0.01 in the first
         state, as the CLI). Samples every ``sample_dt`` s plus the states just before and after
-        every event (``None``: no history)."""
-        if sample_dt is not None and not (math.isfinite(sample_dt) and sample_dt > 0):
-            raise ValueError(f"invalid parameter `sample_dt` = {sample_dt}: must be a finite number > 0")
+        every event (``None``: no history).
+
+        At most 10^5 engine periods (of 1 rad/s for other elements) of simulated time and 10^7
+        samples of history unless ``force=True``; ``Ctrl-C`` stops the run."""
+        force = _flag("force", force)
+        t_end = _real("t_end", t_end)
+        if sample_dt is not None:
+            sample_dt = _real("sample_dt", sample_dt)
+            if sample_dt <= 0:
+                raise ValueError(f"invalid parameter `sample_dt` = {sample_dt}: must be a finite number > 0")
         if self.is_lester:
             if x0 is not None:
                 raise ValueError("invalid parameter `x0`: the paper's loop starts from theta0_deg, ... or near_cycle")
             result, t, states, extra = self._core.simulate_lester(
-                float(t_end),
-                float(theta0_deg),
-                float(theta_dot0_deg_s),
-                float(beta0_deg),
-                float(beta_dot0_deg_s),
-                float(y_dot0),
-                None if near_cycle is None else (float(near_cycle[0]), float(near_cycle[1])),
+                t_end,
+                _real("theta0_deg", theta0_deg),
+                _real("theta_dot0_deg_s", theta_dot0_deg_s),
+                _real("beta0_deg", beta0_deg),
+                _real("beta_dot0_deg_s", beta_dot0_deg_s),
+                _real("y_dot0", y_dot0),
+                _near_cycle(near_cycle),
                 sample_dt,
+                force,
             )
             return Simulation(
                 result=result,
@@ -749,9 +818,15 @@ class Loop:
                 scale=self._scale,
                 engine=True,
             )
-        result, t, states, extra = self._core.simulate_general(
-            float(t_end), None if x0 is None else [float(x) for x in x0], sample_dt
+        self._general_only(
+            theta0_deg=(theta0_deg, 5.0),
+            theta_dot0_deg_s=(theta_dot0_deg_s, 0.0),
+            beta0_deg=(beta0_deg, 0.0),
+            beta_dot0_deg_s=(beta_dot0_deg_s, 0.0),
+            y_dot0=(y_dot0, 0.0),
+            near_cycle=(near_cycle, None),
         )
+        result, t, states, extra = self._core.simulate_general(t_end, _x0(x0), sample_dt, force)
         return Simulation(
             result=result,
             t=t,
@@ -771,35 +846,57 @@ class Loop:
         x0: Optional[Sequence[float]] = None,
         tol: float = 1e-9,
         rtol: float = 1e-11,
+        force: bool = False,
     ) -> PeriodicOrbit:
         """The exact periodic orbit near the end of a ``t_end`` s run (the CLI's ``orbit``): Newton
         on the Poincaré return map from the run's last section crossing, with the Floquet
         multipliers (a :class:`PeriodicOrbit`; ``floquet`` gives them as a complex array). A run
         that does not settle wanders around an unstable orbit, which is then the one found.
-        ``ConvergenceError`` when the run diverges or settles to the equilibrium."""
+        ``ConvergenceError`` when the run diverges or settles to the equilibrium. The run is limited
+        as in :meth:`simulate` unless ``force=True``; ``Ctrl-C`` stops it."""
+        force = _flag("force", force)
         if self.is_lester:
+            if x0 is not None:
+                raise ValueError("invalid parameter `x0`: the paper's loop starts from theta0_deg or near_cycle")
             o: PeriodicOrbit = self._core.orbit_lester(
-                float(t_end),
-                float(theta0_deg),
-                None if near_cycle is None else (float(near_cycle[0]), float(near_cycle[1])),
-                float(tol),
-                float(rtol),
+                _real("t_end", t_end),
+                _real("theta0_deg", theta0_deg),
+                _near_cycle(near_cycle),
+                _real("tol", tol),
+                _real("rtol", rtol),
+                force,
             )
             return o
-        og: PeriodicOrbit = self._core.orbit_general(float(t_end), None if x0 is None else [float(x) for x in x0])
+        self._general_only(theta0_deg=(theta0_deg, 5.0), near_cycle=(near_cycle, None), tol=(tol, 1e-9), rtol=(rtol, 1e-11))
+        og: PeriodicOrbit = self._core.orbit_general(_real("t_end", t_end), _x0(x0), force)
         return og
 
-    def verify(self, gains: Optional[ArrayLike] = None, t_end: float = 300.0, *, a1: Optional[ArrayLike] = None) -> List[Record]:
+    def _general_only(self, **given: Tuple[Any, Any]) -> None:
+        """Refuses an argument of the paper's loop given to another loop, where it would be ignored
+        (each as ``(value, default)``)."""
+        for name, (value, default) in given.items():
+            same = value is default or (isinstance(value, numbers.Real) and value == default)
+            if not same:
+                raise ValueError(
+                    f"invalid parameter `{name}` = {value!r}: applies to the paper's loop (Loop.lester) only; "
+                    "this loop starts from x0"
+                )
+
+    def verify(
+        self, gains: Optional[ArrayLike] = None, t_end: float = 300.0, *, a1: Optional[ArrayLike] = None, force: bool = False
+    ) -> List[Record]:
         """Every limit cycle harmonic balance predicts at ``gains`` (``a1`` for vehicle loops;
         default: the loop's gain), checked in the time domain (``t_end`` s runs): stable ones run
         from their linearised cycle, unstable ones bisected for the basin threshold, each with its
         exact orbit. The paper's loop takes the CLI's ``verify --a1`` path (``VerifyRow`` records),
-        any other loop the CLI's ``verify --loop`` (``LoopVerifyRow`` records)."""
+        any other loop the CLI's ``verify --loop`` (``LoopVerifyRow`` records). At most 10^3 gains
+        and runs limited as in :meth:`simulate` unless ``force=True``; ``Ctrl-C`` stops it."""
         if gains is not None and a1 is not None:
             raise ValueError("invalid parameter `a1`: give one of gains, a1")
         g = a1 if a1 is not None else gains
-        vals = [self.gain] if g is None else [float(x) for x in np.atleast_1d(_check_array(self.gain_name, np.asarray(g)))]
-        rows: List[Record] = list(self._core.verify(vals, float(t_end)))
+        name = "a1" if a1 is not None else "gains"
+        vals = [self.gain] if g is None else [float(x) for x in np.atleast_1d(_positive(name, g, max_ndim=1))]
+        rows: List[Record] = list(self._core.verify(vals, _real("t_end", t_end), _flag("force", force)))
         return rows
 
     def report(self, out: Union[str, os.PathLike[str]] = "report/", *, gain_max: Optional[float] = None) -> Path:
@@ -810,7 +907,7 @@ class Loop:
         and ``index.html``. Written in-process (no ``dfstab`` binary), into a staging folder beside
         ``out`` that replaces it whole once complete (a folder holding other files is refused:
         ``ValueError``); ``Ctrl-C`` leaves ``out`` as it was. Returns the path of ``index.html``."""
-        return Path(self._core.report(os.fspath(out), None if gain_max is None else float(gain_max)))
+        return Path(self._core.report(os.fspath(out), None if gain_max is None else _real("gain_max", gain_max)))
 
     def describing(self) -> Union[Nonlinearity, "ControlNonlinearity"]:
         """The loop's element as a dfstab :class:`Nonlinearity` (or the wrapped python-control
@@ -852,8 +949,10 @@ def report(
     that replaces it whole once complete: a folder holding other files is refused
     (``ValueError``), and ``Ctrl-C`` leaves ``out`` as it was. Returns the path of
     ``index.html``."""
+    if vehicle is not None and not isinstance(vehicle, Vehicle):
+        raise TypeError(f"invalid parameter `vehicle`: a {type(vehicle).__name__}; must be a dfstab.Vehicle")
     v = None if vehicle is None else vehicle._json()
-    return Path(_dfstab.report(os.fspath(out), float(beta_limit_deg), bool(exact), v))
+    return Path(_dfstab.report(os.fspath(out), _real("beta_limit_deg", beta_limit_deg), _flag("exact", exact), v))
 
 
 from . import plot  # noqa: E402 (needs the names above; matplotlib is imported only when drawing)

@@ -307,6 +307,7 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
     c.tr.label = *start_label;
     let a_max = ctx.opts.a1_max / A_SCALE;
     loop {
+        crate::cancel::check()?;
         if out.len() >= ctx.opts.max_points {
             return Ok((out, BranchEnd::MaxPoints));
         }

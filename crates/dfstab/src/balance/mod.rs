@@ -390,7 +390,10 @@ impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
             .collect();
         let values = pts
             .par_iter()
-            .map(|&(s, w)| nl.branches(s, w))
+            .map(|&(s, w)| {
+                crate::cancel::check()?;
+                nl.branches(s, w)
+            })
             .collect::<Result<Vec<_>>>()?;
         let mut labels: Vec<BranchLabel> = Vec::new();
         let ids = values

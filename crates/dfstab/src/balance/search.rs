@@ -365,6 +365,7 @@ pub(super) fn find_roots<'n, N: Nonlinearity + ?Sized>(
     let mut roots: Vec<(f64, f64, Tracker<'n, N>)> = Vec::new();
     let mut unconverged = 0;
     for (s, w, label, n_ref) in &cands {
+        crate::cancel::check()?;
         let label = &table.labels[*label as usize];
         match newton(table.nl, lp, &table.bx, (*s, *w), label, *n_ref)? {
             Some((s, w, tr)) if table.bx.contains(s, w) => {

@@ -356,6 +356,7 @@ impl<const N: usize> Dop853<N> {
                 format!("must be > the current time {}", self.t),
             ));
         }
+        crate::cancel::check()?;
         let span = t_end - self.t;
         if self.h_abs <= 0.0 {
             self.h_abs = self.initial_step(sys, span);
