@@ -1,0 +1,147 @@
+"""The Python bad-input corpus (issue 22 item 10): every case raises exactly one typed exception
+(``TypeError`` for a value of the wrong kind, ``ValueError`` for a wrong value, shape or too much
+work) whose message names the parameter; the library's work limits apply, and ``force=True``
+goes past them.
+
+Before this corpus, ``a0='20'`` was read as 20, complex amplitudes lost their imaginary part, a
+discrete-time python-control system was analysed as continuous, a MIMO one was cut to its first
+element, and 5e7 amplitudes aborted the interpreter on a 14.7 GB allocation."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, List, Tuple, Type
+
+import numpy as np
+import pytest
+
+import dfstab
+
+control = pytest.importorskip("control")
+
+PLANT = ([1.0], [1.0, 3.0, 2.0, 0.0])  # 1/(s (s + 1) (s + 2))
+
+
+def lester() -> dfstab.Loop:
+    return dfstab.Loop.lester()
+
+
+def sat_loop() -> dfstab.Loop:
+    return dfstab.Loop(PLANT, dfstab.Saturation(limit=1.0), gain=8.0)
+
+
+# (id, call, exception, text the message must contain)
+CASES: List[Tuple[str, Callable[[], Any], Type[Exception], str]] = [
+    # strings, complex numbers and bools where real numbers belong
+    ("a0 as a string", lambda: dfstab.Loop.lester(a0="20"), TypeError, "`a0`"),  # type: ignore[arg-type]
+    ("a1 complex", lambda: dfstab.Loop.lester(a1=35 + 1j), TypeError, "`a1`"),  # type: ignore[arg-type]
+    ("wn a bool", lambda: dfstab.Loop.lester(wn=True), TypeError, "`wn`"),
+    ("vehicle not a Vehicle", lambda: dfstab.Loop.lester(vehicle="max-q"), TypeError, "`vehicle`"),  # type: ignore[arg-type]
+    ("element field a string", lambda: dfstab.Saturation(limit="1"), TypeError, "`limit`"),  # type: ignore[arg-type]
+    ("engine coupling not text", lambda: dfstab.Engine(coupling=3), TypeError, "`coupling`"),  # type: ignore[arg-type]
+    ("vehicle field a string", lambda: dfstab.Vehicle(**{**dfstab.Vehicle.max_q().to_dict(), "control_force": "1"}), TypeError, "`control_force`"),
+    ("complex amplitudes", lambda: dfstab.describing_function(dfstab.Saturation(), [1 + 1j, 2.0]), TypeError, "`amplitude`"),
+    ("complex scalar amplitude", lambda: dfstab.Saturation().describing_function(2 + 0j), TypeError, "`amplitude`"),
+    ("string amplitudes", lambda: dfstab.describing_function(dfstab.Saturation(), ["1", "2"]), TypeError, "`amplitude`"),
+    ("mixed object amplitudes", lambda: dfstab.describing_function(dfstab.Saturation(), np.array([1.0, "2"], dtype=object)), TypeError, "`amplitude`"),
+    ("a string for amplitude", lambda: dfstab.describing_function(dfstab.Saturation(), "1.5"), TypeError, "`amplitude`"),
+    ("complex w", lambda: dfstab.describing_function(dfstab.Engine(), 0.5, 1 + 2j), TypeError, "`w`"),
+    ("gain a string", lambda: dfstab.Loop(PLANT, dfstab.Saturation(), gain="8"), TypeError, "`gain`"),  # type: ignore[arg-type]
+    ("coefficients as strings", lambda: dfstab.Loop((["1"], ["1", "1"]), dfstab.Saturation()), TypeError, "`num`"),
+    ("complex coefficients", lambda: dfstab.Loop(([1.0], [1.0, 1j]), dfstab.Saturation()), TypeError, "`den`"),
+    ("plant a string", lambda: dfstab.Loop("1/s", dfstab.Saturation()), TypeError, "`plant`"),
+    ("plant a frequency response", lambda: dfstab.Loop(control.frd([1.0, 0.5], [1.0, 2.0]), dfstab.Saturation()), TypeError, "`plant`"),
+    ("nonlinearity without a describing function", lambda: dfstab.Loop(PLANT, object()), TypeError, "`nonlinearity`"),
+    ("t_end a string", lambda: lester().simulate(t_end="300"), TypeError, "`t_end`"),  # type: ignore[arg-type]
+    ("theta0 complex", lambda: lester().simulate(theta0_deg=5j), TypeError, "`theta0_deg`"),  # type: ignore[arg-type]
+    ("every_branch a string", lambda: lester().limit_cycles("yes"), TypeError, "`every_branch`"),  # type: ignore[arg-type]
+    ("force a string", lambda: lester().simulate(force="no"), TypeError, "`force`"),  # type: ignore[arg-type]
+    ("gain None", lambda: lester().with_gain(None), TypeError, "`a1`"),  # type: ignore[arg-type]
+    ("x0 strings", lambda: sat_loop().simulate(x0=["a", "b", "c"]), TypeError, "`x0`"),
+    ("element input a string", lambda: dfstab.Saturation()("1"), TypeError, "`x`"),
+    ("report beta a string", lambda: dfstab.report(beta_limit_deg="90"), TypeError, "`beta_limit_deg`"),  # type: ignore[arg-type]
+    # NaN, infinities, values out of range
+    ("a0 NaN", lambda: dfstab.Loop.lester(a0=float("nan")), ValueError, "`a0`"),
+    ("a0 negative", lambda: dfstab.Loop.lester(a0=-20), ValueError, "`a0`"),
+    ("a1 zero", lambda: dfstab.Loop.lester(a1=0), ValueError, "`a1`"),
+    ("a1 infinite", lambda: dfstab.Loop.lester(a1=float("inf")), ValueError, "`a1`"),
+    ("with_gain a1 zero", lambda: lester().with_gain(0.0), ValueError, "`a1`"),
+    ("element limit NaN", lambda: dfstab.Saturation(limit=float("nan")), ValueError, "`limit`"),
+    ("amplitude NaN", lambda: dfstab.describing_function(dfstab.Saturation(), [1.0, float("nan")]), ValueError, "`amplitude`"),
+    ("amplitude negative", lambda: dfstab.describing_function(dfstab.Saturation(), [1.0, -1.0]), ValueError, "`amplitude`"),
+    ("t_end infinite", lambda: lester().simulate(t_end=float("inf")), ValueError, "`t_end`"),
+    ("t_end negative", lambda: lester().simulate(t_end=-1.0), ValueError, "`t_end`"),
+    ("sample_dt zero", lambda: lester().simulate(sample_dt=0.0), ValueError, "`sample_dt`"),
+    ("engine wn above the describing function's domain", lambda: dfstab.Loop.lester(wn=100.0).limit_cycles(), ValueError, "`wn`"),
+    ("verify gains NaN", lambda: lester().verify([35.0, float("nan")]), ValueError, "`gains`"),
+    # python-control systems: continuous-time SISO only
+    ("discrete-time tf", lambda: dfstab.Loop(control.tf([1.0], [1.0, -0.5], 0.1), dfstab.Saturation()), ValueError, "discrete-time"),
+    ("discrete-time ss", lambda: dfstab.Loop(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], True), dfstab.Saturation()), ValueError, "discrete-time"),
+    ("MIMO ss", lambda: dfstab.Loop(control.ss(-np.eye(2), np.eye(2), np.eye(2), np.zeros((2, 2))), dfstab.Saturation()), ValueError, "SISO"),
+    ("MIMO tf", lambda: dfstab.Loop(control.tf([[[1.0]], [[2.0]]], [[[1.0, 1.0]], [[1.0, 2.0]]]), dfstab.Saturation()), ValueError, "SISO"),
+    # wrong shapes
+    ("num 2-d", lambda: dfstab.Loop(([[1.0, 2.0], [3.0, 4.0]], [1.0, 2.0, 3.0]), dfstab.Saturation()), ValueError, "`num`"),
+    ("A not square", lambda: dfstab.Loop((np.ones((2, 3)), [1.0, 1.0], [1.0, 1.0], 0.0), dfstab.Saturation()), ValueError, "`A`"),
+    ("B two inputs", lambda: dfstab.Loop((-np.eye(2), np.eye(2), [1.0, 0.0], 0.0), dfstab.Saturation()), ValueError, "`B`"),
+    ("D not 1 x 1", lambda: dfstab.Loop((-np.eye(2), [1.0, 0.0], [1.0, 0.0], [0.0, 0.0]), dfstab.Saturation()), ValueError, "`D`"),
+    ("empty den", lambda: dfstab.Loop(([1.0], []), dfstab.Saturation()), ValueError, "`den`"),
+    ("ragged coefficients", lambda: dfstab.Loop(([1.0], [[1.0], [1.0, 2.0]]), dfstab.Saturation()), ValueError, "`den`"),
+    ("x0 2-d", lambda: sat_loop().simulate(x0=np.zeros((3, 1))), ValueError, "`x0`"),
+    ("x0 wrong length", lambda: sat_loop().simulate(x0=[0.1]), ValueError, "`x0`"),
+    ("amplitude grid 2-d", lambda: lester().limit_cycles(amplitude=np.ones((3, 3))), ValueError, "`amplitude`"),
+    ("near_cycle one number", lambda: lester().simulate(near_cycle=(1.0,)), ValueError, "`near_cycle`"),  # type: ignore[arg-type]
+    ("w does not broadcast", lambda: dfstab.describing_function(dfstab.Engine(), np.ones(3), np.ones(4)), ValueError, "`w`"),
+    ("paper-loop start on another loop", lambda: sat_loop().simulate(theta0_deg=1.0), ValueError, "`theta0_deg`"),
+    ("paper-loop x0", lambda: lester().orbit(x0=[0.1]), ValueError, "`x0`"),
+    # work over the library's limits (counted before anything is allocated)
+    ("5e7 amplitudes", lambda: dfstab.describing_function(dfstab.Saturation(), np.broadcast_to(1.0, (5 * 10**7,))), ValueError, "over the limit"),
+    ("broadcast grid of 10^8 points", lambda: dfstab.describing_function(dfstab.Engine(), np.ones((10**4, 1)), np.ones(10**4)), ValueError, "10000 x 10000"),
+    ("element output of 2e7 inputs", lambda: dfstab.Saturation()(np.broadcast_to(0.5, (2 * 10**7,))), ValueError, "over the limit"),
+    ("frequency response of 2e7 points", lambda: sat_loop().frequency_response(np.broadcast_to(1.0, (2 * 10**7,))), ValueError, "over the limit"),
+    ("engine grid of 1.1e7 nodes", lambda: lester().limit_cycles(amplitude=np.geomspace(0.01, 5, 10**5)), ValueError, "limit_cycles grid"),
+    ("simulated time of 5e8 engine periods", lambda: lester().simulate(t_end=1.5e9), ValueError, "engine periods"),
+    ("history of 3e9 samples", lambda: lester().simulate(t_end=3e5, sample_dt=1e-4), ValueError, "samples"),
+    ("orbit of a 1e9 s run", lambda: lester().orbit(t_end=1e9), ValueError, "engine periods"),
+    ("verify at 2000 gains", lambda: lester().verify(np.linspace(1.0, 50.0, 2000)), ValueError, "over the limit"),
+]
+
+
+@pytest.mark.parametrize("call,exc,text", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_bad_input_raises_one_typed_exception_naming_it(call: Callable[[], Any], exc: Type[Exception], text: str) -> None:
+    with pytest.raises(Exception) as info:
+        call()
+    # Exactly the expected type (a ValueError is not a TypeError, nor the reverse).
+    assert type(info.value) is exc, f"{type(info.value).__name__}: {info.value}"
+    msg = str(info.value)
+    assert text in msg, msg
+    assert "\n" not in msg.strip(), msg
+
+
+def test_refusals_over_a_limit_say_how_to_force() -> None:
+    with pytest.raises(ValueError, match=r"force=True"):
+        lester().simulate(t_end=1.5e9)
+
+
+def test_force_goes_past_a_work_limit() -> None:
+    # A python-control describing function costs an unknown time per call, so its grid is held to
+    # the limit of slow points (10^5): 317 x 317 nodes are refused, and run with force=True. The
+    # loop 8/(s (s + 1) (s + 2)) with a unit saturation has its cycle where N(A) = 6/8 (the
+    # phase crossover at w = sqrt(2), |L| = 8/6 there), the same with and without forcing.
+    lp = dfstab.Loop(PLANT, control.saturation_nonlinearity(1.0), gain=8.0)
+    grid = dict(amplitude=np.geomspace(0.05, 50.0, 317), w=np.geomspace(0.1, 10.0, 317))
+    with pytest.raises(ValueError, match="over the limit"):
+        lp.limit_cycles(**grid)
+    case = lp.limit_cycles(**grid, force=True)
+    cycles = list(case)
+    assert len(cycles) == 1
+    assert abs(cycles[0].w - np.sqrt(2.0)) < 1e-6
+    n = complex(dfstab.Saturation(limit=1.0).describing_function(cycles[0].amplitude))
+    assert abs(n.real - 6.0 / 8.0) < 1e-6 and abs(n.imag) < 1e-12
+    assert dfstab.describing_function(dfstab.Saturation(), np.ones(4), force=True).shape == (4,)
+
+
+def test_numpy_scalars_and_integer_arrays_are_real_numbers() -> None:
+    # The checks refuse the wrong kinds of value, not the right ones in another dress.
+    a = dfstab.Loop.lester(a0=np.float32(20.0), a1=np.int64(35), wn=np.array(2.0))
+    assert a.gain == 35.0 and a.a0 == 20.0
+    assert dfstab.describing_function(dfstab.Relay(), np.array([1, 2, 4])).dtype == np.complex128
+    assert dfstab.Loop((np.array([1]), [1, 3, 2, 0]), dfstab.Saturation(), gain=np.float64(8)).gain == 8.0
