@@ -122,7 +122,7 @@ impl PyElement {
             return Err(bad("w", "must have as many values as amplitude"));
         }
         let el = self.el;
-        let out = interruptible(py, || {}, || {
+        let out = interruptible(py, || {
             let f = |(x, y): (&f64, &f64)| {
                 dfstab::cancel::check()?;
                 df_value(&el, *x, *y)
@@ -164,7 +164,11 @@ impl PyElement {
         let mut prev = previous;
         let mut out = Vec::with_capacity(x.len()?);
         for (i, &xi) in x.as_array().iter().enumerate() {
-            prev = guarded(|| element.output(finite(&format!("x[{i}]"), xi)?, prev).map_err(err))?;
+            prev = guarded(|| {
+                element
+                    .output(finite(&format!("x[{i}]"), xi)?, prev)
+                    .map_err(err)
+            })?;
             out.push(prev);
         }
         Ok(out.into_pyarray(py))
@@ -242,6 +246,6 @@ pub(crate) fn engine_branches<'py>(
         .with_every_branch();
     positive_array("amplitude", &[sigma])?;
     positive_array("w", &[w])?;
-    let b = interruptible(py, || {}, || nl.branches(sigma, w))?.map_err(err)?;
+    let b = interruptible(py, || nl.branches(sigma, w))?.map_err(err)?;
     to_py(py, &b)
 }

@@ -240,7 +240,8 @@ impl Core {
         k: f64,
     ) -> PyResult<Self> {
         let k = finite(gain_name, k)?;
-        let tf = guarded(|| Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err))?;
+        let tf =
+            guarded(|| Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err))?;
         let placeholder = Element::Static {
             element: dfstab::statics::StaticNonlinearity::Saturation {
                 slope: 1.0,
@@ -334,18 +335,14 @@ impl Core {
             force,
         )?;
         let w = readonly_vec("w", &w)?;
-        let v = interruptible(
-            py,
-            || {},
-            || {
-                w.iter()
-                    .map(|&x| {
-                        dfstab::cancel::check()?;
-                        Ok(self.lp.l_jw(x))
-                    })
-                    .collect::<Result<Vec<Complex64>, Error>>()
-            },
-        )?
+        let v = interruptible(py, || {
+            w.iter()
+                .map(|&x| {
+                    dfstab::cancel::check()?;
+                    Ok(self.lp.l_jw(x))
+                })
+                .collect::<Result<Vec<Complex64>, Error>>()
+        })?
         .map_err(err)?;
         Ok(v.into_pyarray(py))
     }
@@ -397,37 +394,37 @@ impl Core {
             128,
             force,
         )?;
-        let case = interruptible(py, || {}, || -> Result<LoopCase, Error> {
-                if let Some(p) = &self.lester {
-                    // The CLI's `limit-cycles` path, to the bit.
-                    let plant = p.vehicle.plant()?;
-                    let mut nl = EngineDf::new(p.xi, p.wn, p.beta_limit_deg)?;
-                    if every_branch {
-                        nl = nl.with_every_branch();
-                    }
-                    let table = DfTable::new(&nl, bx)?;
-                    let c = balance::case(&table, &plant, p.xi, p.wn, p.a0, p.a1)?;
-                    Ok(LoopCase {
-                        gain: c.a1,
-                        linearly_stable: Some(c.linearly_stable),
-                        limit_cycles: c.limit_cycles,
-                        verdict: c.verdict,
-                    })
-                } else if let Some(nl) = &self.pydf {
-                    let table = DfTable::new(nl.as_ref(), bx)?;
-                    let lc = balance::limit_cycles(&table, &self.lp.linear)?;
-                    let verdict = balance::verdict(&lc.cycles, false);
-                    Ok(LoopCase {
-                        gain: self.lp.linear.k,
-                        linearly_stable: None,
-                        limit_cycles: lc,
-                        verdict,
-                    })
-                } else {
-                    self.lp.case(bx, every_branch)
+        let case = interruptible(py, || -> Result<LoopCase, Error> {
+            if let Some(p) = &self.lester {
+                // The CLI's `limit-cycles` path, to the bit.
+                let plant = p.vehicle.plant()?;
+                let mut nl = EngineDf::new(p.xi, p.wn, p.beta_limit_deg)?;
+                if every_branch {
+                    nl = nl.with_every_branch();
                 }
-            })?
-            .map_err(err)?;
+                let table = DfTable::new(&nl, bx)?;
+                let c = balance::case(&table, &plant, p.xi, p.wn, p.a0, p.a1)?;
+                Ok(LoopCase {
+                    gain: c.a1,
+                    linearly_stable: Some(c.linearly_stable),
+                    limit_cycles: c.limit_cycles,
+                    verdict: c.verdict,
+                })
+            } else if let Some(nl) = &self.pydf {
+                let table = DfTable::new(nl.as_ref(), bx)?;
+                let lc = balance::limit_cycles(&table, &self.lp.linear)?;
+                let verdict = balance::verdict(&lc.cycles, false);
+                Ok(LoopCase {
+                    gain: self.lp.linear.k,
+                    linearly_stable: None,
+                    limit_cycles: lc,
+                    verdict,
+                })
+            } else {
+                self.lp.case(bx, every_branch)
+            }
+        })?
+        .map_err(err)?;
         to_py(py, &case)
     }
 
@@ -443,34 +440,34 @@ impl Core {
             a1_max: gain_max,
             ..ContinuationOptions::default()
         };
-        let (branches, linear_gains) = interruptible(py, || {}, || -> Result<_, Error> {
-                if let Some(p) = &self.lester {
-                    // The CLI's `boundaries` path.
-                    let plant = p.vehicle.plant()?;
-                    let (xi, bl) = (p.xi, p.beta_limit_deg);
-                    let curves = balance::boundaries(
-                        |wn| EngineDf::new(xi, wn, bl),
-                        &plant,
-                        xi,
-                        &[p.a0],
-                        &[p.wn],
-                        SearchBox::default(),
-                        &opts,
-                        &|| {},
-                    )?;
-                    let c = curves.into_iter().next().ok_or(Error::Numerical {
-                        what: "boundaries",
-                        detail: "no curve".into(),
-                    })?;
-                    Ok((c.branches, c.linear_a1))
-                } else if let Some(nl) = &self.pydf {
-                    let table = DfTable::new(nl.as_ref(), self.lp.search_box())?;
-                    balance::boundary_branches(&table, &self.lp.linear, &[], &opts)
-                } else {
-                    self.lp.boundaries(&opts, false)
-                }
-            })?
-            .map_err(err)?;
+        let (branches, linear_gains) = interruptible(py, || -> Result<_, Error> {
+            if let Some(p) = &self.lester {
+                // The CLI's `boundaries` path.
+                let plant = p.vehicle.plant()?;
+                let (xi, bl) = (p.xi, p.beta_limit_deg);
+                let curves = balance::boundaries(
+                    |wn| EngineDf::new(xi, wn, bl),
+                    &plant,
+                    xi,
+                    &[p.a0],
+                    &[p.wn],
+                    SearchBox::default(),
+                    &opts,
+                    &|| {},
+                )?;
+                let c = curves.into_iter().next().ok_or(Error::Numerical {
+                    what: "boundaries",
+                    detail: "no curve".into(),
+                })?;
+                Ok((c.branches, c.linear_a1))
+            } else if let Some(nl) = &self.pydf {
+                let table = DfTable::new(nl.as_ref(), self.lp.search_box())?;
+                balance::boundary_branches(&table, &self.lp.linear, &[], &opts)
+            } else {
+                self.lp.boundaries(&opts, false)
+            }
+        })?
+        .map_err(err)?;
         to_py(
             py,
             &Boundaries {
@@ -486,7 +483,7 @@ impl Core {
     /// The exact stable gains of the linearised loop (a `GainStability`).
     fn linear_stability<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("linear stability")?;
-        let g = interruptible(py, || {}, || self.lp.stable_gains())?.map_err(err)?;
+        let g = interruptible(py, || self.lp.stable_gains())?.map_err(err)?;
         to_py(py, &g)
     }
 
@@ -517,16 +514,16 @@ impl Core {
             y_dot0,
             near_cycle,
         )?;
-        let sim = interruptible(py, || {}, || -> Result<_, Error> {
-                let mut cfg = p.config(t_end);
-                cfg.settings = SimSettings {
-                    sample_dt,
-                    ..SimSettings::default()
-                };
-                cfg.initial = start.initial(&cfg)?;
-                simulate::simulate(&cfg)
-            })?
-            .map_err(err)?;
+        let sim = interruptible(py, || -> Result<_, Error> {
+            let mut cfg = p.config(t_end);
+            cfg.settings = SimSettings {
+                sample_dt,
+                ..SimSettings::default()
+            };
+            cfg.initial = start.initial(&cfg)?;
+            simulate::simulate(&cfg)
+        })?
+        .map_err(err)?;
         let t: Vec<f64> = sim.history.iter().map(|s| s.t).collect();
         let states: Vec<Vec<f64>> = sim.history.iter().map(|s| s.state.to_vec()).collect();
         let extra: Vec<Vec<f64>> = sim
@@ -560,7 +557,7 @@ impl Core {
             sample_dt,
             ..Default::default()
         };
-        let run = interruptible(py, || {}, || {
+        let run = interruptible(py, || {
             dfstab::time::sim::simulate(&tl, &init, t_end, &settings)
         })?
         .map_err(err)?;
@@ -577,6 +574,7 @@ impl Core {
     }
 
     /// The exact periodic orbit near a run of the paper's loop (the CLI's `orbit`).
+    #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (t_end, theta0_deg, near_cycle, tol, rtol, force=false))]
     fn orbit_lester<'py>(
         &self,
@@ -593,18 +591,18 @@ impl Core {
         let start = self.start(theta0_deg, 0.0, 0.0, 0.0, 0.0, near_cycle)?;
         dfstab::error::require_positive("tol", tol).map_err(err)?;
         dfstab::error::require_positive("rtol", rtol).map_err(err)?;
-        let o = interruptible(py, || {}, || -> Result<_, Error> {
-                let mut cfg = p.config(t_end);
-                cfg.initial = start.initial(&cfg)?;
-                let run = simulate::simulate(&cfg)?;
-                let settings = dfstab::orbit::OrbitSettings {
-                    tol,
-                    rtol,
-                    ..Default::default()
-                };
-                dfstab::orbit::orbit_from_run(&cfg, &run, &settings)
-            })?
-            .map_err(err)?;
+        let o = interruptible(py, || -> Result<_, Error> {
+            let mut cfg = p.config(t_end);
+            cfg.initial = start.initial(&cfg)?;
+            let run = simulate::simulate(&cfg)?;
+            let settings = dfstab::orbit::OrbitSettings {
+                tol,
+                rtol,
+                ..Default::default()
+            };
+            dfstab::orbit::orbit_from_run(&cfg, &run, &settings)
+        })?
+        .map_err(err)?;
         to_py(py, &o)
     }
 
@@ -621,16 +619,12 @@ impl Core {
         let tl = guarded(|| self.lp.time_loop().map_err(err))?;
         check_run(t_end, self.time_wn(), None, 0, force)?;
         let init = general_initial(&tl, x0)?;
-        let o = interruptible(py, || {}, || -> Result<_, Error> {
-                let settings = dfstab::time::sim::TimeSimSettings::default();
-                let run = dfstab::time::sim::simulate(&tl, &init, t_end, &settings)?;
-                dfstab::time::orbit::orbit_from_run(
-                    &tl,
-                    &run,
-                    &dfstab::orbit::OrbitSettings::default(),
-                )
-            })?
-            .map_err(err)?;
+        let o = interruptible(py, || -> Result<_, Error> {
+            let settings = dfstab::time::sim::TimeSimSettings::default();
+            let run = dfstab::time::sim::simulate(&tl, &init, t_end, &settings)?;
+            dfstab::time::orbit::orbit_from_run(&tl, &run, &dfstab::orbit::OrbitSettings::default())
+        })?
+        .map_err(err)?;
         to_py(py, &o)
     }
 
@@ -659,7 +653,7 @@ impl Core {
         )?;
         check_run(t_end, self.time_wn(), None, 0, force)?;
         if let Some(p) = &self.lester {
-            let rows = interruptible(py, || {}, || {
+            let rows = interruptible(py, || {
                 let mut base = p.config(t_end);
                 base.a1 = 0.0;
                 verify::verify_balance(&base, &gains, &verify::VerifySettings::default())
@@ -672,10 +666,8 @@ impl Core {
             threshold_t_end: t_end,
             ..Default::default()
         };
-        let rows = interruptible(py, || {}, || {
-            verify::verify_loop(&self.lp, &gains, &settings)
-        })?
-        .map_err(err)?;
+        let rows =
+            interruptible(py, || verify::verify_loop(&self.lp, &gains, &settings))?.map_err(err)?;
         to_py(py, &rows)
     }
 

@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use crate::run::interruptible;
+use crate::run::watched;
 use crate::{err, parse_vehicle};
 
 /// The report writer's error as the Python exception a user expects.
@@ -33,7 +33,7 @@ fn error_chain(e: &dyn std::error::Error) -> String {
     msg
 }
 
-/// Runs the report writer `f` without the GIL, stoppable by `Ctrl-C` ([`interruptible`]): on a
+/// Runs the report writer `f` without the GIL, stoppable by `Ctrl-C` ([`watched`]): on a
 /// signal, `f`'s stop flag is set too, the writer stops at its next file (its staging folder
 /// removed, the target as it was) and the signal's exception is raised once it has.
 pub(crate) fn write_in_process<R: Send>(
@@ -42,7 +42,7 @@ pub(crate) fn write_in_process<R: Send>(
 ) -> PyResult<R> {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
-    interruptible(py, || stop.store(true, Ordering::SeqCst), move || f(flag))?.map_err(report_err)
+    watched(py, || stop.store(true, Ordering::SeqCst), move || f(flag))?.map_err(report_err)
 }
 
 /// Writes the paper's report into the folder `out` (the CLI's `dfstab report`), in-process:

@@ -1,7 +1,7 @@
 //! The boundary every call into the library crosses: long calls run without the GIL on a thread
 //! of their own while the calling thread watches for `Ctrl-C`, and no Rust panic reaches Python.
 //!
-//! [`interruptible`] runs the work through [`dfstab::cancel::run`] with a fresh
+//! [`interruptible`] (and [`watched`]) runs the work through [`dfstab::cancel::run`] with a fresh
 //! [`dfstab::cancel::Token`] and checks Python's signals ([`Python::check_signals`]) every
 //! [`POLL`]: on a signal the token is cancelled, the library's long loops stop at their next poll
 //! (an ODE step, a describing-function node, a continuation step), and the signal's exception
@@ -50,9 +50,18 @@ pub(crate) fn guarded<R>(f: impl FnOnce() -> PyResult<R>) -> PyResult<R> {
 }
 
 /// Runs `work` without the GIL on a thread of its own, stoppable by `Ctrl-C` (see the module
-/// docs); `on_signal` is called too when a signal arrives (the report writer's own stop flag).
-/// Returns `work`'s value, or the signal's exception, or [`InternalError`] if `work` panicked.
+/// docs). Returns `work`'s value, or the signal's exception, or [`InternalError`] if `work`
+/// panicked.
 pub(crate) fn interruptible<R: Send>(
+    py: Python<'_>,
+    work: impl FnOnce() -> R + Send,
+) -> PyResult<R> {
+    watched(py, || {}, work)
+}
+
+/// [`interruptible`], with `on_signal` called too when a signal arrives (the report writer's own
+/// stop flag).
+pub(crate) fn watched<R: Send>(
     py: Python<'_>,
     on_signal: impl Fn(),
     work: impl FnOnce() -> R + Send,
@@ -68,40 +77,39 @@ pub(crate) fn interruptible<R: Send>(
             None => rx.recv().map_err(|_| RecvTimeoutError::Disconnected),
         }
     };
-    let done = std::thread::scope(|scope| {
-        let t = token.clone();
-        let spawned = std::thread::Builder::new()
-            .name("dfstab-call".into())
-            .spawn_scoped(scope, move || {
-                let r = catch_unwind(AssertUnwindSafe(|| dfstab::cancel::run(&t, work)));
-                // The receiver waits for this; a closed one only means nobody is listening.
-                let _ = tx.send(r);
-            });
-        if let Err(e) = spawned {
-            return Err(PyRuntimeError::new_err(format!(
-                "cannot start a thread for the computation: {e}"
-            )));
-        }
-        loop {
-            match py.allow_threads(|| wait(Some(POLL))) {
-                Ok(r) => return Ok(r),
-                Err(RecvTimeoutError::Timeout) => {
-                    if let Err(e) = py.check_signals() {
-                        token.cancel();
-                        on_signal();
-                        // The work stops at its next poll; its result is dropped.
-                        let _ = py.allow_threads(|| wait(None));
-                        return Err(e);
+    let done =
+        std::thread::scope(|scope| {
+            let t = token.clone();
+            let spawned = std::thread::Builder::new()
+                .name("dfstab-call".into())
+                .spawn_scoped(scope, move || {
+                    let r = catch_unwind(AssertUnwindSafe(|| dfstab::cancel::run(&t, work)));
+                    // The receiver waits for this; a closed one only means nobody is listening.
+                    let _ = tx.send(r);
+                });
+            if let Err(e) = spawned {
+                return Err(PyRuntimeError::new_err(format!(
+                    "cannot start a thread for the computation: {e}"
+                )));
+            }
+            loop {
+                match py.allow_threads(|| wait(Some(POLL))) {
+                    Ok(r) => return Ok(r),
+                    Err(RecvTimeoutError::Timeout) => {
+                        if let Err(e) = py.check_signals() {
+                            token.cancel();
+                            on_signal();
+                            // The work stops at its next poll; its result is dropped.
+                            let _ = py.allow_threads(|| wait(None));
+                            return Err(e);
+                        }
                     }
-                }
-                Err(RecvTimeoutError::Disconnected) => {
-                    return Err(InternalError::new_err(
+                    Err(RecvTimeoutError::Disconnected) => return Err(InternalError::new_err(
                         "internal error in dfstab: the computation's thread ended without a result",
-                    ))
+                    )),
                 }
             }
-        }
-    })?;
+        })?;
     done.map_err(|p| {
         InternalError::new_err(format!(
             "internal error in dfstab: {}",

@@ -96,7 +96,10 @@ def test_bad_parameters_name_the_parameter(tmp_path: Path) -> None:
     cases = [
         (lambda: dfstab.Loop.lester(a0=float("nan")), "a0"),
         (lambda: dfstab.Loop.lester(a1=float("nan")), "a1"),
-        (lambda: dfstab.Loop.lester(xi=1.5), "xi"),
+        # The engine takes 0 <= xi < 10 (linear analyses, time domain); its describing function
+        # needs 0 < xi < 1 (describing::check_domain), so harmonic balance refuses xi = 1.5.
+        (lambda: dfstab.Loop.lester(xi=10.0), "xi"),
+        (lambda: dfstab.Loop.lester(xi=1.5).limit_cycles(), "xi"),
         (lambda: dfstab.Loop.lester(wn=-2.0), "wn"),
         (lambda: dfstab.Loop.lester(beta_limit_deg=120.0), "beta_limit_deg"),
         (lambda: dfstab.Engine(xi=0.4, wn=1, beta_limit_deg=0.0), "beta_limit_deg"),

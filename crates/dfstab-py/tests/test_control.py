@@ -84,7 +84,8 @@ def test_python_control_nonlinearity_in_harmonic_balance() -> None:
     for f in (loop.linear_stability, loop.simulate, loop.orbit):
         with pytest.raises(ValueError, match="`nonlinearity`"):
             f()
-    with pytest.raises(ValueError, match="`nonlinearity`"):
+    # An object with no describing function is the wrong kind of nonlinearity: a TypeError.
+    with pytest.raises(TypeError, match="`nonlinearity`"):
         dfstab.Loop(PLANT, object())
 
 
@@ -110,7 +111,8 @@ def test_plant_forms_give_the_same_loop() -> None:
         c = dfstab.Loop(f, dfstab.Saturation(limit=1)).limit_cycles()[0]
         assert c.amplitude == pytest.approx(base.amplitude, rel=1e-9)
         assert c.w == pytest.approx(base.w, rel=1e-9)
-    with pytest.raises(ValueError, match="plant"):
+    # Not a plant at all: a TypeError (a plant of the wrong shape is a ValueError).
+    with pytest.raises(TypeError, match="plant"):
         dfstab.Loop("not a plant", dfstab.Saturation())
 
 
