@@ -397,6 +397,9 @@ impl Core {
         let case = interruptible(py, || -> Result<LoopCase, Error> {
             if let Some(p) = &self.lester {
                 // The CLI's `limit-cycles` path, to the bit.
+                // The searches' domain of the engine's describing function, as the CLI's paper
+                // flags check it (the describing function alone takes more).
+                dfstab::describing::check_domain(p.xi, p.wn)?;
                 let plant = p.vehicle.plant()?;
                 let mut nl = EngineDf::new(p.xi, p.wn, p.beta_limit_deg)?;
                 if every_branch {
@@ -443,6 +446,9 @@ impl Core {
         let (branches, linear_gains) = interruptible(py, || -> Result<_, Error> {
             if let Some(p) = &self.lester {
                 // The CLI's `boundaries` path.
+                // The searches' domain of the engine's describing function, as the CLI's paper
+                // flags check it (the describing function alone takes more).
+                dfstab::describing::check_domain(p.xi, p.wn)?;
                 let plant = p.vehicle.plant()?;
                 let (xi, bl) = (p.xi, p.beta_limit_deg);
                 let curves = balance::boundaries(
