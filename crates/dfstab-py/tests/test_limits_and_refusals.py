@@ -145,3 +145,11 @@ def test_numpy_scalars_and_integer_arrays_are_real_numbers() -> None:
     assert a.gain == 35.0 and a.a0 == 20.0
     assert dfstab.describing_function(dfstab.Relay(), np.array([1, 2, 4])).dtype == np.complex128
     assert dfstab.Loop((np.array([1]), [1, 3, 2, 0]), dfstab.Saturation(), gain=np.float64(8)).gain == 8.0
+
+
+def test_exceptions_are_ordinary_exceptions() -> None:
+    # A panic inside the library becomes dfstab.InternalError, which `except Exception` catches
+    # (pyo3's PanicException is a BaseException); Ctrl-C stays a KeyboardInterrupt.
+    assert issubclass(dfstab.InternalError, RuntimeError)
+    assert not issubclass(dfstab.InternalError, dfstab.ConvergenceError)
+    assert "InternalError" in dfstab.__all__
