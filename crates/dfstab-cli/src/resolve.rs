@@ -162,6 +162,11 @@ pub struct LoopInputs {
     #[command(flatten)]
     /// `--loop FILE` and `--gain`.
     pub file: LoopFileArg,
+    /// A pure delay in the loop, seconds (exact `e^{-s tau}`, no Pade approximation), between
+    /// the nonlinearity's output and L(s) (the autopilot's output and the engine command for
+    /// vehicle loops). Overrides a loop file's `delay`. 0 <= delay <= 1000.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub delay: Option<f64>,
 }
 
 impl LoopInputs {
@@ -171,14 +176,23 @@ impl LoopInputs {
     ///
     /// Those of [`resolve`].
     pub fn resolve(&self, gains: Gains<'_>, defaults: &Defaults, work: &Work) -> Result<Loops> {
-        resolve(
+        if let Some(tau) = self.delay {
+            dfstab::delay::check_delay(tau)?;
+        }
+        let mut loops = resolve(
             &self.paper,
             &self.vehicle,
             &self.file,
             gains,
             defaults,
             work,
-        )
+        )?;
+        if let Some(tau) = self.delay {
+            for item in &mut loops.items {
+                item.lp = item.lp.with_delay(tau)?;
+            }
+        }
+        Ok(loops)
     }
 }
 
@@ -231,7 +245,7 @@ pub fn is_paper_loop(l: &Loop) -> bool {
 
 /// The loop summary every command prints under `"loop"` (docs/output.md): `gain_name`, `gain`,
 /// `element` (with its parameters), `order` (of `L(s)`), and for vehicle loops `a0` and `plant`
-/// (the rigid vehicle with its modes and filters).
+/// (the rigid vehicle with its modes and filters), and `delay` (s) when the loop has one.
 pub fn summary(l: &Loop) -> serde_json::Value {
     let mut v = serde_json::json!({
         "gain_name": l.gain.name,
@@ -241,6 +255,9 @@ pub fn summary(l: &Loop) -> serde_json::Value {
     });
     if let Some(a0) = l.a0 {
         v["a0"] = a0.into();
+    }
+    if l.delay() > 0.0 {
+        v["delay"] = l.delay().into();
     }
     if let Some(p) = &l.plant {
         v["plant"] = serde_json::to_value(p).unwrap_or(serde_json::Value::Null);

@@ -40,6 +40,10 @@ use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
 use crate::vehicle::Vehicle;
 
+/// Largest number of frequencies of a delayed loop's harmonic-balance grid
+/// ([`Loop::search_box`]).
+pub const MAX_DELAY_GRID: usize = 4000;
+
 /// The parameter a loop sweeps and continues along.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GainPath {
@@ -247,14 +251,25 @@ impl Loop {
     }
 
     /// The loop in the time domain ([`crate::time`]): [`Loop::state_space`] with the element.
+    ///
+    /// # Errors
+    ///
+    /// A loop with a delay ([`Loop::require_undelayed`]: the time domain does not take one yet),
+    /// and the errors of [`Loop::state_space`] and [`crate::time::TimeLoop::new`].
     pub fn time_loop(&self) -> Result<crate::time::TimeLoop> {
+        self.require_undelayed("simulations, orbits, attractors and verification")?;
         crate::time::TimeLoop::new(self.state_space()?, self.element)
     }
 
     /// The exact set of stable gains `k > 0` of the loop closed through its linearisation, with
     /// every gain where a closed-loop root crosses the imaginary axis ([`crate::linear`]'s crossing
     /// method on `P = P0 + k P1`). For the paper's loop this is [`crate::linear::stable_set`].
+    /// With a delay, the certified crossings of `|k| <=` [`Loop::default_gain_bound`]
+    /// ([`Loop::stable_gains_within`]).
     pub fn stable_gains(&self) -> Result<GainStability> {
+        if self.delay() > 0.0 {
+            return Ok(self.stable_gains_within(self.default_gain_bound())?.0);
+        }
         let (p0, p1) = self.char_poly_parts()?;
         let (stable, crossings) = match (self.element, self.a0) {
             (Element::Engine { wn, .. }, Some(_)) => {
@@ -450,6 +465,11 @@ impl Loop {
     pub fn case_in(&self, table: &crate::balance::DfTable<'_, ElementDf>) -> Result<LoopCase> {
         let limit_cycles = crate::balance::limit_cycles(table, &self.linear)?;
         let linearly_stable = match self.char_poly_parts() {
+            // With a delay the count of the quasi-polynomial's right-half-plane roots (a dead
+            // band opens the loop for small motions, and then the delay plays no part).
+            Ok(_) if self.delay() > 0.0 && !self.element.has_dead_band() => {
+                Some(self.delayed_stable()?)
+            }
             Ok((p0, p1)) => Some(crate::linear::small_motions_rest(
                 &(&p0 + &p1.scale(self.linear.k)),
                 self.element.has_dead_band(),
@@ -470,8 +490,22 @@ impl Loop {
     /// ([`crate::balance::SearchBox::default`]); other elements search amplitudes over eight decades
     /// around their own scale (breakpoint, half-width, level or gap) and frequencies from a tenth of
     /// the smallest to ten times the largest non-zero pole or zero magnitude of `L` (0.01-100 rad/s
-    /// when there is none), clamped to `[1e-6, 1e6]` rad/s.
+    /// when there is none), clamped to `[1e-6, 1e6]` rad/s. With a delay `tau`, the frequency
+    /// grid is refined (up to [`MAX_DELAY_GRID`] frequencies) until the delay turns the phase by
+    /// at most a quarter turn from one frequency to the next, so that no crossing of `-180`
+    /// degrees falls between two nodes unseen.
     pub fn search_box(&self) -> crate::balance::SearchBox {
+        let mut bx = self.rational_search_box();
+        let tau = self.delay();
+        if tau > 0.0 {
+            let r = 1.0 + std::f64::consts::FRAC_PI_2 / (tau * bx.w_max);
+            let need = 1.0 + (bx.w_max / bx.w_min).ln() / r.ln();
+            bx.n_w = bx.n_w.max((need.ceil() as usize).min(MAX_DELAY_GRID));
+        }
+        bx
+    }
+
+    fn rational_search_box(&self) -> crate::balance::SearchBox {
         use crate::balance::SearchBox;
         let a_ref = match self.element {
             Element::Engine { .. } => return SearchBox::default(),

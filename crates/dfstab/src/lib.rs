@@ -99,6 +99,7 @@ pub mod limits;
 pub mod linear;
 pub mod loop_report;
 pub mod loopfile;
+pub mod margins;
 pub mod lti;
 pub mod nonlinearity;
 pub mod ode;

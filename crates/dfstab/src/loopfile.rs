@@ -130,6 +130,8 @@ pub enum LoopSpec {
         gain_name: String,
         /// The gain.
         gain: f64,
+        /// A pure delay in the loop, s (`[linear] delay`; 0: none).
+        delay: f64,
     },
     /// A launch vehicle with its engine.
     Vehicle {
@@ -309,6 +311,15 @@ fn no_more(text: &str, t: &Table, section: &str, allowed: &str) -> Result<()> {
     }
 }
 
+/// The optional `delay` key (s): a finite number in `[0, MAX_DELAY]`
+/// ([`crate::delay::check_delay`]), 0 when absent; the error names the key and its line.
+fn delay_key(text: &str, t: &mut Table) -> Result<f64> {
+    let Some(tau) = number(text, t, "delay")? else {
+        return Ok(0.0);
+    };
+    crate::delay::check_delay(tau).map_err(|e| located(text, "delay", e))
+}
+
 /// Highest power first (the file's order) to the ascending [`Poly`].
 fn poly_desc(text: &str, key: &str, c: &[f64]) -> Result<Poly> {
     if c.is_empty() {
@@ -335,8 +346,9 @@ fn matrix(text: &str, t: &mut Table, key: &str) -> Result<Option<Vec<Vec<f64>>>>
         .map(Some)
 }
 
-fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64)> {
+fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64, f64)> {
     let gain = number(text, &mut t, "gain")?.unwrap_or(1.0);
+    let delay = delay_key(text, &mut t)?;
     let gain_name = match t.remove("gain_name") {
         None => "k".to_string(),
         Some(toml::Value::String(s)) if !s.is_empty() => s,
@@ -354,7 +366,12 @@ fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64)> {
     let b = numbers(text, &mut t, "b")?;
     let c = numbers(text, &mut t, "c")?;
     let d = number(text, &mut t, "d")?;
-    no_more(text, &t, "linear", "num, den, a, b, c, d, gain, gain_name")?;
+    no_more(
+        text,
+        &t,
+        "linear",
+        "num, den, a, b, c, d, gain, gain_name, delay",
+    )?;
     let tf = match (num, den, a) {
         (Some(num), Some(den), None) => {
             if b.is_some() || c.is_some() || d.is_some() {
@@ -445,7 +462,7 @@ fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64)> {
             ))
         }
     };
-    Ok((tf, gain_name, gain))
+    Ok((tf, gain_name, gain, delay))
 }
 
 fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
@@ -674,14 +691,20 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
                     "[autopilot] and [engine] belong to a vehicle loop, not to a [linear] one",
                 ));
             }
-            let (tf, gain_name, gain) = linear_section(text, l)?;
+            let (tf, gain_name, gain, delay) = linear_section(text, l)?;
             let element = nonlinearity_section(text, n)?;
-            Ok(LoopSpec::General {
+            let spec = LoopSpec::General {
                 tf,
                 element,
                 gain_name,
                 gain,
-            })
+                delay,
+            };
+            if delay > 0.0 {
+                // A delay needs a strictly proper delayed loop: refused here, at its line.
+                spec.build().map_err(|err| located(text, "delay", err))?;
+            }
+            Ok(spec)
         }
         (None, None, Some(mut v)) => {
             let mut a = autopilot.ok_or_else(|| {
@@ -697,7 +720,8 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
             let a0 = required(text, &mut a, "autopilot", "a0")?;
             let a1 = required(text, &mut a, "autopilot", "a1")?;
             let filters = a.remove("filter");
-            no_more(text, &a, "autopilot", "a0, a1, filter")?;
+            let delay = delay_key(text, &mut a)?;
+            no_more(text, &a, "autopilot", "a0, a1, filter, delay")?;
             let xi = required(text, &mut e, "engine", "xi")?;
             let wn = required(text, &mut e, "engine", "wn")?;
             let beta_limit_deg = number(text, &mut e, "beta_limit_deg")?.unwrap_or(90.0);
@@ -729,6 +753,7 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
                 }
                 other => located(text, "vehicle", other),
             })?;
+            let plant = VehicleLoop { delay, ..plant };
             let spec = LoopSpec::Vehicle {
                 plant,
                 a0,
@@ -828,7 +853,8 @@ impl LoopSpec {
                 element,
                 gain_name,
                 gain,
-            } => Loop::siso(tf, *element, gain_name, *gain),
+                delay,
+            } => Loop::siso(tf, *element, gain_name, *gain)?.with_delay(*delay),
             LoopSpec::Vehicle {
                 plant,
                 a0,
@@ -840,7 +866,7 @@ impl LoopSpec {
                 if plant.is_rigid() {
                     let mut l = Loop::lester(&plant.vehicle, *a0, *a1, *xi, *wn, *beta_limit_deg)?;
                     l.plant = Some(plant.clone());
-                    return Ok(l);
+                    return l.with_delay(plant.delay);
                 }
                 crate::plant::check_gains(*a0, *a1)?;
                 let lin: AffineTf = plant.linear_part(*a0)?;
@@ -851,7 +877,7 @@ impl LoopSpec {
                 )?;
                 l.a0 = Some(*a0);
                 l.plant = Some(plant.clone());
-                Ok(l)
+                l.with_delay(plant.delay)
             }
         }
     }

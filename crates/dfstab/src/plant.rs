@@ -356,6 +356,15 @@ pub struct VehicleLoop {
     /// Mass properties for the slosh model; required when `slosh` is not empty.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass: Option<MassProperties>,
+    /// A pure delay between the autopilot's output and the engine command, s (loop files:
+    /// `[autopilot] delay`; 0: none). The frequency-domain analyses take it exactly
+    /// ([`crate::feedback::Loop::with_delay`]); the time domain does not take one yet.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub delay: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// Reads the rigid body of a loop file: `preset = "max-q"` (and an optional `name`), or the eight
@@ -417,6 +426,7 @@ impl VehicleLoop {
             slosh: Vec::new(),
             filters: Vec::new(),
             mass: None,
+            delay: 0.0,
         }
     }
 
@@ -845,5 +855,6 @@ pub fn example_12th_order() -> VehicleLoop {
         slosh: Vec::new(),
         filters: vec![Filter::low_pass_2(18.0, 0.5), Filter::low_pass_1(50.0)],
         mass: None,
+        delay: 0.0,
     }
 }

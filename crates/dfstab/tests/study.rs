@@ -375,6 +375,7 @@ bending = [{ frequency = 18.0, damping = 0.01, gain = 2.0, slope = -0.05 }]
                 slosh: vec![],
                 filters: vec![],
                 mass: None,
+                delay: 0.0,
             },
             a0: r.a0,
             a1: r.a1,

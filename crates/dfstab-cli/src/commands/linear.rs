@@ -18,10 +18,18 @@ use crate::resolve::{self, Defaults, Gains, LoopInputs, Work};
 /// Vehicle loops add the same intervals in mu = a0/a1 (1/s); the paper's (rigid) vehicle loop also
 /// the largest a0 with any stable a1 for its (xi, wn). Defaults of the paper's flags: --xi 0.7,0.4
 /// --wn 2,3,4,5 --a0 10,20,30,40,50 --beta-limit 90 (the loop is shown at a1 = 35 s).
+///
+/// With --delay there are infinitely many crossings: those with gain <= --gain-max are listed,
+/// all below the frequency bound w_max printed with them (no crossing of a gain up to the bound
+/// lies above it), and each interval's stability is a certified count of right-half-plane roots.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
     inputs: LoopInputs,
+    /// With --delay: the largest gain whose crossings are searched (default: 100 times the
+    /// loop's gain, at least 100). The last stable interval may go on beyond it.
+    #[arg(long, value_name = "GAIN", allow_hyphen_values = true)]
+    gain_max: Option<f64>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -56,7 +64,8 @@ pub fn run(args: &Args) -> Result<()> {
     )?;
     let first = &loops.items[0].lp;
     let vehicle = first.a0.is_some();
-    let paper = resolve::is_paper_loop(first);
+    // max_a0 is the undelayed loop's.
+    let paper = resolve::is_paper_loop(first) && first.delay() == 0.0;
     // The largest stable a0 depends on (vehicle, xi, wn) only: once per pair.
     let mut max_a0: HashMap<(u64, u64), Option<f64>> = HashMap::new();
     if paper {
@@ -94,8 +103,19 @@ pub fn run(args: &Args) -> Result<()> {
         .par_iter()
         .map(|item| {
             let l = &item.lp;
-            let g = l.stable_gains()?;
+            let k_max = args.gain_max.unwrap_or_else(|| l.default_gain_bound());
+            let (g, w_max) = l.stable_gains_within(k_max)?;
             let mut out = LoopOutput::default();
+            if let Some(w_max) = w_max {
+                out.key(
+                    "bound",
+                    serde_json::json!({"gain_max": k_max, "w_max": w_max}),
+                )?;
+                out.notes.push(format!(
+                    "delay {} s: every crossing with gain <= {k_max} (all below w_max = {w_max:.6} rad/s); the last interval may go on above it",
+                    l.delay()
+                ));
+            }
             out.key("stable", &g.stable)?;
             out.key(
                 "crossings",

@@ -346,7 +346,7 @@ impl SearchBox {
     fn sigmas(&self) -> Vec<f64> {
         log_space(self.sigma_min, self.sigma_max, self.n_sigma)
     }
-    fn ws(&self) -> Vec<f64> {
+    pub(crate) fn ws(&self) -> Vec<f64> {
         log_space(self.w_min, self.w_max, self.n_w)
     }
     fn contains(&self, sigma: f64, w: f64) -> bool {
@@ -436,6 +436,10 @@ impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
 /// The paper's loop (eq. (24)) is `G = (a0 + a1 s) A(s)/C(s)`: `p0 = a0`, `p1 = s`, `F = A/C`, gain
 /// `k = a1` ([`LinearPart::paper`]). Any loop `L = (n0 + k n1)/d` of [`crate::lti::AffineTf`] is
 /// `p0 = n0`, `p1 = n1`, `F = 1/d` ([`LinearPart::affine`]).
+///
+/// A pure delay `tau` ([`LinearPart::delay`]) multiplies `G` by the exact `e^{-s tau}`: harmonic
+/// balance then solves `1 + N G(jw) e^{-j w tau} = 0`. With `tau = 0` nothing is multiplied, so
+/// every result is bit for bit that of the undelayed loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearPart {
     /// Gain-independent part of the gain polynomial.
@@ -446,6 +450,9 @@ pub struct LinearPart {
     pub tf: Tf,
     /// The loop gain `k` (`a1`, s, for vehicle loops).
     pub k: f64,
+    /// A pure delay `tau >= 0` in the loop, s (0: none). Checked by
+    /// [`crate::feedback::Loop::with_delay`] ([`crate::delay::check_delay`]).
+    pub delay: f64,
 }
 
 impl LinearPart {
@@ -456,6 +463,7 @@ impl LinearPart {
             p1: Poly::monomial(1.0, 1),
             tf: plant.clone(),
             k: a1,
+            delay: 0.0,
         }
     }
     /// `L = (n0 + k n1)/d` at gain `k`.
@@ -468,6 +476,7 @@ impl LinearPart {
                 den: l.d.clone(),
             },
             k,
+            delay: 0.0,
         }
     }
     /// The same linear part at another gain.
@@ -478,20 +487,37 @@ impl LinearPart {
     pub fn g(&self, w: f64) -> Complex64 {
         self.g_at(self.k, w)
     }
-    /// `G(jw)` at gain `k`.
-    pub(crate) fn g_at(&self, k: f64, w: f64) -> Complex64 {
-        (self.p0.eval_jw(w) + self.p1.eval_jw(w) * k) * self.tf.eval_jw(w)
+    /// The same linear part with a delay `tau` (s; not checked here, see [`LinearPart::delay`]).
+    pub fn with_delay(&self, tau: f64) -> Self {
+        LinearPart {
+            delay: tau,
+            ..self.clone()
+        }
     }
-    /// `G(s)` at a complex `s`.
+    /// `G(jw)` at gain `k`, times `e^{-j w tau}` when there is a delay.
+    pub(crate) fn g_at(&self, k: f64, w: f64) -> Complex64 {
+        let g = (self.p0.eval_jw(w) + self.p1.eval_jw(w) * k) * self.tf.eval_jw(w);
+        if self.delay > 0.0 {
+            g * Complex64::from_polar(1.0, -w * self.delay)
+        } else {
+            g
+        }
+    }
+    /// `G(s)` at a complex `s`, times `e^{-s tau}` when there is a delay.
     pub(crate) fn g_c(&self, s: Complex64) -> Complex64 {
-        (self.p1.eval_c(s) * self.k + self.p0.eval_c(s)) * self.tf.eval_c(s)
+        let g = (self.p1.eval_c(s) * self.k + self.p0.eval_c(s)) * self.tf.eval_c(s);
+        if self.delay > 0.0 {
+            g * (-s * self.delay).exp()
+        } else {
+            g
+        }
     }
     /// `d ln G / dk` at `s = jw` and gain `k`: `p1/(p0 + k p1)`.
     pub(crate) fn dlng_dk(&self, k: f64, w: f64) -> Complex64 {
         let p1 = self.p1.eval_jw(w);
         p1 / (p1 * k + self.p0.eval_jw(w))
     }
-    /// `G` as one transfer function.
+    /// The rational part of `G` as one transfer function (without the delay's `e^{-s tau}`).
     pub fn transfer_function(&self) -> Tf {
         Tf {
             num: &(&self.p0 + &self.p1.scale(self.k)) * &self.tf.num,

@@ -138,11 +138,13 @@
 mod count;
 mod cpoly;
 mod gain;
+mod loops;
 mod margin;
 mod response;
 mod rightmost;
 
 pub use gain::{GainCrossing, GainSegment, GainSweep, MAX_SCAN_PIECES};
+pub use loops::{check_delay, DEFAULT_GAIN_BOUND_FACTOR, MAX_DELAY};
 pub use margin::{Crossover, DelayMargin, DelayMargins};
 pub use response::{DelayedFactored, DelayedTf};
 pub use rightmost::{QuasiRoot, RightmostRoots, MAX_BOX_ROOTS};

@@ -576,6 +576,7 @@ impl Study {
                 slosh: vec![],
                 filters: vec![],
                 mass: None,
+                delay: 0.0,
             };
             plant
                 .validate()

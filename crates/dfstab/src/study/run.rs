@@ -272,6 +272,7 @@ fn fill(
                 slosh: vec![],
                 filters: vec![],
                 mass: None,
+                delay: 0.0,
             },
             a0,
             a1,
