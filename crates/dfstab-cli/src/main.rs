@@ -42,6 +42,9 @@ enum Command {
     GainPhase(commands::gain_phase::Args),
     /// Closed-loop roots of the linear loop as the rate gain a1 varies.
     RootLocus(commands::root_locus::Args),
+    /// Stability margins, linear (gain up and down, phase, delay) and describing-function (the
+    /// gain factor and extra delay at which harmonic balance first has a limit cycle).
+    Margins(commands::margins::Args),
     /// Time simulation of the nonlinear closed loop (the paper's analog computer): outcome and
     /// measured oscillation (sigma, w, bias, time on the stops); optionally the time history.
     Simulate(commands::simulate::Args),
@@ -93,6 +96,7 @@ fn main() {
         Command::Loop(a) => commands::loop_file::run(a),
         Command::GainPhase(a) => commands::gain_phase::run(a),
         Command::RootLocus(a) => commands::root_locus::run(a),
+        Command::Margins(a) => commands::margins::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Orbit(a) => commands::orbit::run(a),
         Command::Attractor(a) => commands::attractor::run(a),

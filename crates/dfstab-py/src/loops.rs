@@ -266,6 +266,27 @@ impl Core {
         })
     }
 
+    /// The same loop with a pure delay `tau` (s) between the element's output and `L(s)`.
+    fn with_delay(&self, tau: f64) -> PyResult<Self> {
+        Ok(Core {
+            lp: self.lp.with_delay(tau).map_err(err)?,
+            lester: self.lester.clone(),
+            pydf: self.pydf.clone(),
+        })
+    }
+
+    /// The linear and describing-function margins (the CLI's `margins`, one loop's JSON keys).
+    fn margins<'py>(&self, py: Python<'py>, amplitude: f64) -> PyResult<Bound<'py, PyAny>> {
+        self.no_python("margins")?;
+        let l = self.lp.clone();
+        let (lin, df) = py
+            .allow_threads(move || -> Result<_, Error> {
+                Ok((l.linear_margins()?, l.df_margins(amplitude)?))
+            })
+            .map_err(err)?;
+        to_py(py, &json!({"linear": lin, "describing_function": df}))
+    }
+
     /// The same loop at another value of its gain.
     fn with_gain(&self, k: f64) -> PyResult<Self> {
         let k = finite(&self.lp.gain.name, k)?;
@@ -288,6 +309,7 @@ impl Core {
                 "a0": l.a0,
                 "element": l.element,
                 "order": l.linear.transfer_function().den.degree(),
+                "delay": l.delay(),
                 "scale": df.map_or(1.0, |d| d.beta_limit_rad()),
                 "lester": self.lester.as_ref().map(|p| json!({
                     "vehicle": p.vehicle, "a0": p.a0, "a1": p.a1, "xi": p.xi, "wn": p.wn,
@@ -586,6 +608,9 @@ impl Core {
         t_end: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("the time domain")?;
+        self.lp
+            .require_undelayed("verification runs")
+            .map_err(err)?;
         positive_array(&self.lp.gain.name, &gains)?;
         dfstab::error::require_positive("t_end", t_end).map_err(err)?;
         if let Some(p) = &self.lester {
@@ -654,6 +679,10 @@ impl Core {
     }
 
     fn lester_params(&self) -> PyResult<Lester> {
+        // The paper's runs (simulate, orbit) go past `Loop::time_loop`: its check here.
+        self.lp
+            .require_undelayed("simulations and orbits")
+            .map_err(err)?;
         self.lester.clone().ok_or_else(|| {
             PyValueError::new_err("this analysis needs the paper's loop (Loop.lester)")
         })

@@ -561,7 +561,7 @@ impl Loop {
         }
     }
 
-    /// `L(jw)` at the loop's gain.
+    /// `L(jw)` at the loop's gain, times `e^{-j w tau}` when the loop has a delay.
     pub fn l_jw(&self, w: f64) -> Complex64 {
         self.linear.g(w)
     }

@@ -606,10 +606,28 @@ pub fn margins(plant: &Tf, p: &LoopParams, a1: f64, w_min: f64, w_max: f64) -> R
 /// polynomial, which the margins alone cannot give.
 pub fn margins_of(l: &Tf, closed_loop_stable: bool, w_min: f64, w_max: f64) -> Result<Margins> {
     let f = l.factored();
+    margins_by(
+        &|w| f.eval_jw(w),
+        &|w| f.phase(w),
+        closed_loop_stable,
+        w_min,
+        w_max,
+    )
+}
+
+/// [`margins_of`] of an open loop given by its value and continuous phase at `jw` (a delayed
+/// loop's, [`crate::delay::DelayedTf::margins`]).
+pub(crate) fn margins_by(
+    value: &dyn Fn(f64) -> Complex64,
+    phase: &dyn Fn(f64) -> f64,
+    closed_loop_stable: bool,
+    w_min: f64,
+    w_max: f64,
+) -> Result<Margins> {
     let ws = log_grid(w_min, w_max, 4000)?;
-    let lmag = |w: f64| f.eval_jw(w).norm().ln();
+    let lmag = |w: f64| value(w).norm().ln();
     let pc = |w: f64| {
-        let ph = f.phase(w) + std::f64::consts::PI;
+        let ph = phase(w) + std::f64::consts::PI;
         // distance to the nearest multiple of 2 pi, signed
         ph - (ph / (2.0 * std::f64::consts::PI)).round() * 2.0 * std::f64::consts::PI
     };
@@ -626,12 +644,12 @@ pub fn margins_of(l: &Tf, closed_loop_stable: bool, w_min: f64, w_max: f64) -> R
         let (a, b) = (win[0], win[1]);
         if lmag(a).signum() != lmag(b).signum() {
             let w = bisect(&lmag, a, b);
-            pm.push((w, wrap(180.0 + f.phase(w).to_degrees())));
+            pm.push((w, wrap(180.0 + phase(w).to_degrees())));
         }
         let (pa, pb) = (pc(a), pc(b));
         if pa.signum() != pb.signum() && (pa - pb).abs() < 1.0 {
             let w = bisect(&pc, a, b);
-            gm.push((w, -20.0 * f.eval_jw(w).norm().log10()));
+            gm.push((w, -20.0 * value(w).norm().log10()));
         }
     }
     Ok(Margins {

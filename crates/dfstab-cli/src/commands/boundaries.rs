@@ -74,6 +74,12 @@ pub fn run(args: &Args) -> Result<()> {
         &DEFAULTS,
         &Work::new("boundaries", limits::CURVES, 100_000),
     )?;
+    if args.exact {
+        // The exact branches are periodic orbits of the time domain.
+        loops.items[0]
+            .lp
+            .require_undelayed("the exact branches of boundaries --exact")?;
+    }
     if args.exact && !resolve::is_paper_loop(&loops.items[0].lp) {
         bail!(
             "--exact works on the paper's loop only (the rigid vehicle with the engine, no modes \

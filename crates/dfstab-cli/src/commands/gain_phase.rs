@@ -3,6 +3,7 @@
 //! element's small-signal linearisation.
 
 use anyhow::Result;
+use dfstab::delay::DelayedTf;
 use dfstab::linear::{gain_phase, is_hurwitz, log_grid, margins_of, Margins};
 use rayon::prelude::*;
 
@@ -99,8 +100,22 @@ pub fn run(args: &Args) -> Result<()> {
         .map(|&(i, k)| {
             let l = loops.items[i].lp.with_gain(k);
             let tf = l.linear.transfer_function();
-            let pts = gain_phase(&tf, &ws);
+            let tau = l.delay();
+            // With a delay: the exact e^{-jw tau} in the response and the margins, and the
+            // closed-loop verdict by the quasi-polynomial's right-half-plane count.
+            let pts = if tau > 0.0 {
+                DelayedTf::new(tf.clone(), tau)?.gain_phase(&ws)
+            } else {
+                gain_phase(&tf, &ws)
+            };
             let m = match l.linearisation() {
+                Ok(lin) if tau > 0.0 => {
+                    let stable = l.delayed_stable()?;
+                    Some(
+                        DelayedTf::new(lin.mul(&tf), tau)?
+                            .margins(stable, args.w_min, args.w_max)?,
+                    )
+                }
                 Ok(lin) => {
                     let (p0, p1) = l.char_poly_parts()?;
                     let stable = is_hurwitz(&(&p0 + &p1.scale(k)));

@@ -63,6 +63,11 @@ pub fn run(args: &Args) -> Result<()> {
         &Work::new("linear", limits::POINTS, 500),
     )?;
     let first = &loops.items[0].lp;
+    if args.gain_max.is_some() && first.delay() == 0.0 {
+        anyhow::bail!(
+            "--gain-max applies to a loop with a delay; without one every crossing is found exactly"
+        );
+    }
     let vehicle = first.a0.is_some();
     // max_a0 is the undelayed loop's.
     let paper = resolve::is_paper_loop(first) && first.delay() == 0.0;

@@ -9,6 +9,7 @@ pub mod gain_phase;
 pub mod limit_cycles;
 pub mod linear;
 pub mod loop_file;
+pub mod margins;
 pub mod merge;
 pub mod orbit;
 pub mod orbit_continue;

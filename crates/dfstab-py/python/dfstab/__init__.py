@@ -489,6 +489,14 @@ class Loop:
     :meth:`orbit`) runs on them, so ``x0`` and the columns of ``states`` are the user's. :meth:`lester`
     builds the paper's loop, :meth:`from_toml` the CLI's loop file.
 
+    ``delay=`` (seconds, ``0 <= delay <= 1000``) puts a pure delay ``e^{-s delay}`` between the
+    element's output and ``L`` (between the autopilot and the engine command for vehicle loops),
+    taken exactly by the frequency-domain analyses (:meth:`frequency_response`,
+    :meth:`linear_stability`, :meth:`limit_cycles`, :meth:`boundaries`, :meth:`margins`); the time
+    domain (:meth:`simulate`, :meth:`orbit`, :meth:`verify`) refuses a delayed loop for now.
+    python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
+    delay is given only with ``delay=``.
+
     ``nonlinearity`` is a dfstab element, or a python-control ``DescribingFunctionNonlinearity``
     (any object with ``describing_function(A)``): that one serves harmonic balance only
     (:meth:`limit_cycles`, :meth:`boundaries`; no linear stability, no time domain), and is called
@@ -504,6 +512,7 @@ class Loop:
         gain: float = 1.0,
         gain_name: str = "k",
         *,
+        delay: float = 0.0,
         _core: Optional[_dfstab.Core] = None,
     ) -> None:
         if _core is not None:
@@ -534,6 +543,8 @@ class Loop:
                     )
                 self._core = _dfstab.Core.siso_python(num, den, obj, gain_name, float(gain))
                 self._python_nl = ControlNonlinearity(obj)
+        if delay != 0.0:
+            self._core = self._core.with_delay(float(delay))
         self._info: Dict[str, Any] = self._core.info()
 
     @classmethod
@@ -545,14 +556,17 @@ class Loop:
         xi: float = 0.4,
         beta_limit_deg: float = 90.0,
         vehicle: Optional[Vehicle] = None,
+        delay: float = 0.0,
     ) -> "Loop":
         """The paper's loop (eqs. (1)-(6)): ``vehicle`` (default :meth:`Vehicle.max_q`), autopilot
         ``a0 + a1 s`` (``a0`` dimensionless, ``a1`` in s), the engine ``(xi, wn rad/s)`` with stops
         at ``beta_limit_deg`` and ``gamma = sin(beta)``. The gain path is ``a1``. Every analysis
         takes the CLI's path for the paper's flags, so its numbers equal ``dfstab ... --format
-        json``."""
+        json``. ``delay`` (s): a delay between the autopilot's output and the engine command."""
         v = vehicle if vehicle is not None else Vehicle.max_q()
         core = _dfstab.Core.lester(v._json(), float(a0), float(a1), float(xi), float(wn), float(beta_limit_deg))
+        if delay != 0.0:
+            core = core.with_delay(float(delay))
         return cls(None, Sine(), _core=core)
 
     @classmethod
@@ -615,6 +629,26 @@ class Loop:
         """What the loop is: gain, element, order, and the paper's parameters for vehicle loops."""
         return dict(self._info)
 
+    @property
+    def delay(self) -> float:
+        """The loop's pure delay, s (0: none)."""
+        return float(self._info["delay"])
+
+    def with_delay(self, delay: float) -> "Loop":
+        """The same loop with the pure delay ``delay`` (s) instead of its own."""
+        new = Loop(None, Sine(), _core=self._core.with_delay(float(delay)))
+        new._python_nl = self._python_nl
+        return new
+
+    def margins(self, amplitude: float = 1.0) -> Dict[str, Any]:
+        """The linear margins (gain margins up and down in dB with their frequencies, the phase
+        margin at every gain crossover, the delay margin) and the describing-function margins (the
+        factor on the linear part and the extra delay at which harmonic balance first has a limit
+        cycle of amplitude ratio ``sigma <= amplitude``): the CLI's ``margins`` keys
+        ``{"linear": ..., "describing_function": ...}``."""
+        m: Dict[str, Any] = self._core.margins(float(amplitude))
+        return m
+
     def with_gain(self, gain: float) -> "Loop":
         """The same loop at another value of its gain."""
         new = Loop(None, Sine(), _core=self._core.with_gain(float(gain)))
@@ -632,7 +666,7 @@ class Loop:
         return control.tf(num, den)
 
     def frequency_response(self, w: ArrayLike) -> ComplexArray:
-        """``L(jw)`` at ``w`` rad/s (> 0), with the shape of ``w``."""
+        """``L(jw) e^{-jw delay}`` at ``w`` rad/s (> 0), with the shape of ``w``."""
         ww = _check_array("w", np.asarray(w))
         return self._core.l_jw(np.ascontiguousarray(ww.ravel())).reshape(ww.shape)
 

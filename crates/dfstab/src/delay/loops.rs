@@ -146,7 +146,7 @@ impl Loop {
                 "delay",
                 self.delay(),
                 format!(
-                    "the time domain does not take a delay yet: {what} needs a loop without one \
+                    "the time domain does not take a delay yet: {what} need a loop without one \
                      (the frequency-domain analyses take it)"
                 ),
             ));

@@ -98,6 +98,32 @@ impl DelayedTf {
     }
 }
 
+impl DelayedTf {
+    /// Gain and phase margins of the open loop `L e^{-s tau}` over `[w_min, w_max]`, as
+    /// [`crate::linear::margins_of`] finds them (crossings on a dense log grid, refined by
+    /// bisection), with the continuous phase of [`DelayedTf::phase`];
+    /// `closed_loop_stable` is the caller's verdict.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`crate::linear::log_grid`].
+    pub fn margins(
+        &self,
+        closed_loop_stable: bool,
+        w_min: f64,
+        w_max: f64,
+    ) -> Result<crate::linear::Margins> {
+        let f = self.factored();
+        crate::linear::margins_by(
+            &|w| f.eval_jw(w),
+            &|w| f.phase(w),
+            closed_loop_stable,
+            w_min,
+            w_max,
+        )
+    }
+}
+
 /// [`Factored`] with a delay: `k prod (s - z_i) / prod (s - p_i) e^{-s tau}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DelayedFactored {

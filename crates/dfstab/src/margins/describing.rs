@@ -222,9 +222,8 @@ impl Loop {
             else {
                 return Ok(None);
             };
-            let f = |ls: f64| -> Result<Option<(f64, f64, f64)>> {
-                Ok(pick(&crossings(ls.exp())?))
-            };
+            let f =
+                |ls: f64| -> Result<Option<(f64, f64, f64)>> { Ok(pick(&crossings(ls.exp())?)) };
             let val = |r: &Option<(f64, f64, f64)>| r.map_or(f64::INFINITY, |v| v.0);
             let (mut a, mut b) = (
                 grid[i.saturating_sub(1)].ln(),
