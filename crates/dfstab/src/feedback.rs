@@ -490,14 +490,16 @@ impl Loop {
     /// ([`crate::balance::SearchBox::default`]); other elements search amplitudes over eight decades
     /// around their own scale (breakpoint, half-width, level or gap) and frequencies from a tenth of
     /// the smallest to ten times the largest non-zero pole or zero magnitude of `L` (0.01-100 rad/s
-    /// when there is none), clamped to `[1e-6, 1e6]` rad/s. With a delay `tau`, the frequency
-    /// grid is refined (up to [`MAX_DELAY_GRID`] frequencies) until the delay turns the phase by
-    /// at most a quarter turn from one frequency to the next, so that no crossing of `-180`
-    /// degrees falls between two nodes unseen.
+    /// when there is none), clamped to `[1e-6, 1e6]` rad/s. With a delay `tau`, the frequencies
+    /// reach at least `2 pi/tau` (the delay alone brings the phase to `-180` degrees at
+    /// `pi/tau`, and a lagging `L` sooner), and the grid is refined (up to [`MAX_DELAY_GRID`]
+    /// frequencies) until the delay turns the phase by at most a quarter turn from one frequency
+    /// to the next, so that no crossing of `-180` degrees falls between two nodes unseen.
     pub fn search_box(&self) -> crate::balance::SearchBox {
         let mut bx = self.rational_search_box();
         let tau = self.delay();
         if tau > 0.0 {
+            bx.w_max = bx.w_max.max((std::f64::consts::TAU / tau).min(1e6));
             let r = 1.0 + std::f64::consts::FRAC_PI_2 / (tau * bx.w_max);
             let need = 1.0 + (bx.w_max / bx.w_min).ln() / r.ln();
             bx.n_w = bx.n_w.max((need.ceil() as usize).min(MAX_DELAY_GRID));
