@@ -208,6 +208,13 @@ const CASES: &[Case] = &[
         relay: false,
     },
     Case {
+        cmd: &["margins"],
+        paper: &["--a1", "35"],
+        file: &["--a1", "35"],
+        other: &[],
+        relay: true,
+    },
+    Case {
         cmd: &["df"],
         paper: &["--w", "1,2", "--sigma", "0.5,1.5"],
         file: &["--w", "1,2", "--sigma", "0.5,1.5"],

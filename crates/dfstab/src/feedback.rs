@@ -491,15 +491,23 @@ impl Loop {
     /// around their own scale (breakpoint, half-width, level or gap) and frequencies from a tenth of
     /// the smallest to ten times the largest non-zero pole or zero magnitude of `L` (0.01-100 rad/s
     /// when there is none), clamped to `[1e-6, 1e6]` rad/s. With a delay `tau`, the frequencies
-    /// reach at least `2 pi/tau` (the delay alone brings the phase to `-180` degrees at
-    /// `pi/tau`, and a lagging `L` sooner), and the grid is refined (up to [`MAX_DELAY_GRID`]
-    /// frequencies) until the delay turns the phase by at most a quarter turn from one frequency
-    /// to the next, so that no crossing of `-180` degrees falls between two nodes unseen.
+    /// of the elements other than the engine reach at least `2 pi/tau` (the delay alone brings
+    /// the phase to `-180` degrees at `pi/tau`, and a lagging `L` sooner), at the same density of
+    /// the log grid (the engine keeps the paper's box, whose top already lies where the engine
+    /// attenuates the loop by orders of magnitude); and the grid is refined (up to
+    /// [`MAX_DELAY_GRID`] frequencies) until the delay turns the phase by at most a quarter turn
+    /// from one frequency to the next, so that no crossing of `-180` degrees falls between two
+    /// nodes unseen.
     pub fn search_box(&self) -> crate::balance::SearchBox {
         let mut bx = self.rational_search_box();
         let tau = self.delay();
         if tau > 0.0 {
-            bx.w_max = bx.w_max.max((std::f64::consts::TAU / tau).min(1e6));
+            let top = (std::f64::consts::TAU / tau).min(1e6);
+            if !matches!(self.element, Element::Engine { .. }) && top > bx.w_max {
+                let grow = (top / bx.w_min).ln() / (bx.w_max / bx.w_min).ln();
+                bx.n_w = (((bx.n_w - 1) as f64 * grow).ceil() as usize + 1).min(MAX_DELAY_GRID);
+                bx.w_max = top;
+            }
             let r = 1.0 + std::f64::consts::FRAC_PI_2 / (tau * bx.w_max);
             let need = 1.0 + (bx.w_max / bx.w_min).ln() / r.ln();
             bx.n_w = bx.n_w.max((need.ceil() as usize).min(MAX_DELAY_GRID));

@@ -9,6 +9,7 @@
 //! num = [10.0]                 # highest power first, as python-control and MATLAB
 //! den = [1.0, 3.0, 2.0, 0.0]   # or: a = [[..], ..], b = [..], c = [..], d = 0.0
 //! gain = 1.0                   # the loop gain k (default 1), the parameter sweeps run along
+//! delay = 0.05                 # optional: a pure delay e^{-s delay} in the loop, s (default 0)
 //! [nonlinearity]
 //! kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | rate-limit | engine
 //! limit = 1.0                  # parameters named as in `dfstab df --nonlinearity`
@@ -26,6 +27,7 @@
 //! [autopilot]
 //! a0 = 20.0
 //! a1 = 12.0
+//! delay = 0.02                 # optional: s, between the autopilot's output and the engine command
 //! [engine]
 //! xi = 0.4
 //! wn = 3.0
@@ -34,6 +36,14 @@
 //!
 //! Every error names the key, and the line where the file shows it: unknown keys, missing keys,
 //! wrong types, improper transfer functions, non-finite numbers.
+//!
+//! **Delays.** `delay` (s, `0 <= delay <=` [`crate::delay::MAX_DELAY`], default 0) is a pure delay
+//! in the loop: in `[linear]` anywhere in the SISO loop (all places are the same loop), in
+//! `[autopilot]` between the autopilot's output and the engine command (a flight computer's
+//! computation and sampling delay; kept in [`VehicleLoop::delay`]). The frequency-domain analyses
+//! take it exactly ([`Loop::with_delay`]); the time domain refuses a delayed loop for now. A delay
+//! needs a strictly proper loop through the element's linearisation (a direct feedthrough makes the
+//! delayed loop of neutral type): refused at the `delay` line.
 
 use crate::balance::LinearPart;
 use crate::error::{Error, Result, VehicleError};
@@ -66,6 +76,7 @@ den = [1.0, 3.0, 2.0, 0.0]   # denominator, highest power first; L must be prope
 # d = 0.0
 gain = 1.0                   # loop gain k (default 1)
 # gain_name = "k"            # how tables and files call it
+# delay = 0.05               # a pure delay in the loop, s (default 0; frequency domain only)
 
 [nonlinearity]
 kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | rate-limit | engine
@@ -106,6 +117,7 @@ slope = 0.1                  # mode slope at the gyros, rad per unit q (or slope
 [autopilot]
 a0 = 20.0                    # attitude gain
 a1 = 12.0                    # rate gain, s
+# delay = 0.02               # s, autopilot output to engine command (default 0; frequency domain only)
 # Any number of cascaded filters, coefficients highest power first:
 # [[autopilot.filter]]
 # num = [400.0]

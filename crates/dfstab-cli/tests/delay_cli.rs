@@ -1,0 +1,160 @@
+//! `--delay` and loop-file delays on the command line (issue 23): `--delay 0` is the undelayed
+//! output byte for byte, the delayed outputs carry their bounds, `margins` has the `{loops: [...]}`
+//! layout, and every time-domain command refuses a delayed loop with one line.
+
+mod common;
+
+use common::{assert_bad, dfstab};
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = dfstab(args);
+    assert!(out.status.success(), "{args:?}: {out:?}");
+    serde_json::from_slice(&out.stdout).expect("json")
+}
+
+const VEHICLE: &str = "[vehicle]\npreset = \"max-q\"\n[autopilot]\na0 = 10.0\na1 = 5.0\ndelay = 0.05\n[engine]\nxi = 0.7\nwn = 5.0\n";
+const RELAY: &str =
+    "[linear]\nnum = [1.0]\nden = [1.0, 1.0]\ndelay = 0.5\n[nonlinearity]\nkind = \"relay\"\n";
+
+#[test]
+fn zero_delay_is_byte_identical() {
+    for args in [
+        vec!["linear", "--xi", "0.4", "--wn", "2,3", "--a0", "10"],
+        vec!["gain-phase", "--points", "50"],
+        vec!["limit-cycles"],
+        vec!["root-locus", "--points", "11"],
+        vec![
+            "margins", "--a0", "10", "--xi", "0.7", "--wn", "5", "--a1", "5",
+        ],
+    ] {
+        for fmt in ["json", "csv"] {
+            let mut plain = args.clone();
+            plain.extend(["--format", fmt]);
+            let mut zero = plain.clone();
+            zero.extend(["--delay", "0"]);
+            let (a, b) = (dfstab(&plain), dfstab(&zero));
+            assert!(a.status.success(), "{plain:?}: {a:?}");
+            assert_eq!(a.stdout, b.stdout, "{plain:?}");
+        }
+    }
+}
+
+#[test]
+fn delayed_commands_state_their_bounds() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "v.toml", VEHICLE);
+    let v = json(&["linear", "--loop", &f, "--format", "json"]);
+    let l = &v["loops"][0];
+    assert_eq!(l["loop"]["delay"], 0.05);
+    assert!(l["bound"]["gain_max"].as_f64().unwrap() > 0.0, "{l}");
+    assert!(l["bound"]["w_max"].as_f64().unwrap() > 0.0, "{l}");
+    for c in l["crossings"].as_array().unwrap() {
+        assert!(c["w"].as_f64().unwrap() <= l["bound"]["w_max"].as_f64().unwrap());
+    }
+    // --delay overrides the file's value; the table says the bound.
+    let out = dfstab(&["linear", "--loop", &f, "--delay", "0.02"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("delay 0.02 s: every crossing with gain <="),
+        "{text}"
+    );
+    let v = json(&["linear", "--loop", &f, "--delay", "0", "--format", "json"]);
+    assert!(v["loops"][0]["bound"].is_null());
+    // root-locus: rightmost roots, each with its error.
+    let v = json(&[
+        "root-locus",
+        "--loop",
+        &f,
+        "--points",
+        "3",
+        "--a1-max",
+        "10",
+        "--format",
+        "json",
+    ]);
+    let r = &v["loops"][0]["rightmost"];
+    assert_eq!(r.as_array().unwrap().len(), 3);
+    assert!(r[1]["roots"][0]["error"].as_f64().unwrap() < 1e-8, "{r}");
+    // Harmonic balance of the relay: w theta + atan(w T) = pi.
+    let g = write(dir.path(), "r.toml", RELAY);
+    let v = json(&["limit-cycles", "--loop", &g, "--format", "json"]);
+    let c = &v["loops"][0]["cases"][0]["limit_cycles"][0];
+    let w = c["w"].as_f64().unwrap();
+    assert!(
+        (0.5 * w + w.atan() - std::f64::consts::PI).abs() < 1e-9,
+        "{c}"
+    );
+}
+
+#[test]
+fn margins_layout() {
+    let v = json(&[
+        "margins", "--a0", "10", "--xi", "0.7", "--wn", "5", "--a1", "5", "--delay", "0.05",
+        "--format", "json",
+    ]);
+    let m = &v["loops"][0]["margins"][0];
+    assert_eq!(m["gain"], 5.0);
+    let lin = &m["linear"];
+    let dm = lin["delay_margin"]["Extra"]["delay"].as_f64().unwrap();
+    let pm = lin["phase_margins"][0]["margin_deg"].as_f64().unwrap();
+    let wc = lin["phase_margins"][0]["w"].as_f64().unwrap();
+    assert!((dm - pm.to_radians() / wc).abs() < 1e-12 * dm, "{lin}");
+    assert!(lin["gain_up"]["db"].as_f64().unwrap() > 0.0);
+    assert!(lin["gain_down"]["db"].as_f64().unwrap() < 0.0);
+    assert!(
+        m["describing_function"]["gain_up"]["db"].as_f64().unwrap() > 0.0,
+        "{m}"
+    );
+    let out = dfstab(&["margins", "--format", "csv"]);
+    assert!(out.status.success());
+    let csv = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        csv.starts_with("loop,gain,kind,margin,value,unit,w,sigma,note"),
+        "{csv}"
+    );
+    assert_bad(&["margins", "--amplitude", "-1"], "amplitude");
+}
+
+#[test]
+fn bad_delays_are_refused() {
+    assert_bad(&["linear", "--delay", "-0.1"], "delay");
+    assert_bad(&["gain-phase", "--delay", "nan"], "delay");
+    assert_bad(&["limit-cycles", "--delay", "1e9"], "delay");
+    assert_bad(&["linear", "--gain-max", "10"], "--gain-max");
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "v.toml", &VEHICLE.replace("0.05", "-1"));
+    assert_bad(&["linear", "--loop", &f], "delay (loop file line 6)");
+}
+
+#[test]
+fn time_domain_refuses_a_delay() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = write(dir.path(), "v.toml", VEHICLE);
+    let r = write(dir.path(), "r.toml", RELAY);
+    const MSG: &str = "the time domain does not take a delay yet";
+    for args in [
+        vec!["simulate", "--loop", &r],
+        vec!["simulate", "--loop", &v],
+        vec!["orbit", "--loop", &v],
+        vec!["verify", "--loop", &v],
+        vec!["orbit", "--continue", "4:6", "--loop", &v],
+        vec!["boundaries", "--exact", "--delay", "0.05", "--a1-max", "40"],
+    ] {
+        assert_bad(&args, MSG);
+    }
+    // --delay is not among the time-domain commands' options.
+    for cmd in ["simulate", "orbit", "verify", "attractor"] {
+        let out = dfstab(&[cmd, "--help"]);
+        assert!(
+            !String::from_utf8_lossy(&out.stdout).contains("--delay"),
+            "{cmd}"
+        );
+    }
+}

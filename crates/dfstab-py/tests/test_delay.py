@@ -1,0 +1,40 @@
+"""A pure delay in a Python loop (issue 23): ``delay=``, the exact frequency response, harmonic
+balance of a relay with a delayed first-order plant against its closed form, ``margins()``, and the
+time domain's refusal."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import dfstab
+
+
+def test_relay_with_delay_matches_the_closed_form() -> None:
+    # e^{-theta s}/(s + 1) with a unit relay: w theta + atan(w) = pi, A = 4/(pi sqrt(1 + w^2)).
+    theta = 0.5
+    loop = dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Relay(), delay=theta)
+    assert loop.delay == theta
+    c = min(loop.limit_cycles(), key=lambda c: c.w)
+    assert c.w * theta + math.atan(c.w) == pytest.approx(math.pi, rel=1e-12)
+    assert c.amplitude == pytest.approx(4.0 / (math.pi * math.sqrt(1.0 + c.w**2)), rel=1e-9)
+    # The frequency response carries the exact e^{-jw theta}.
+    w = np.array([0.5, 2.0])
+    undelayed = dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Relay()).frequency_response(w)
+    np.testing.assert_allclose(loop.frequency_response(w), undelayed * np.exp(-1j * w * theta), rtol=1e-14)
+
+
+def test_margins_and_time_domain_refusal() -> None:
+    loop = dfstab.Loop.lester(a0=10.0, a1=5.0, xi=0.7, wn=5.0, delay=0.02)
+    m = loop.margins()
+    lin = m["linear"]
+    pm = lin["phase_margins"][0]
+    assert lin["delay_margin"]["Extra"]["delay"] == pytest.approx(math.radians(pm["margin_deg"]) / pm["w"], rel=1e-12)
+    assert m["describing_function"]["gain_up"]["db"] > 0.0
+    with pytest.raises(ValueError, match="the time domain does not take a delay yet"):
+        loop.simulate(t_end=10.0)
+    with pytest.raises(ValueError, match="delay"):
+        dfstab.Loop.lester(delay=-1.0)
+    assert loop.with_delay(0.0).delay == 0.0
