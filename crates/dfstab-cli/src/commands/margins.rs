@@ -40,6 +40,7 @@ const HEADER: [&str; 8] = [
     "gain", "kind", "margin", "value", "unit", "w", "sigma", "note",
 ];
 
+#[allow(clippy::too_many_arguments)] // one table row: every column
 fn row(
     k: f64,
     kind: &str,
