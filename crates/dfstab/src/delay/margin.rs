@@ -49,6 +49,23 @@ pub enum DelayMargin {
     },
 }
 
+impl DelayMargin {
+    /// The margin of a loop with `rhp_roots` right-half-plane roots and these gain crossovers:
+    /// unstable, or the smallest extra delay over them, or unlimited without any.
+    pub fn of(rhp_roots: usize, crossovers: &[Crossover]) -> Self {
+        if rhp_roots > 0 {
+            return DelayMargin::Unstable { rhp_roots };
+        }
+        crossovers
+            .iter()
+            .min_by(|x, y| x.extra_delay.total_cmp(&y.extra_delay))
+            .map_or(DelayMargin::Unlimited, |c| DelayMargin::Extra {
+                delay: c.extra_delay,
+                w: c.w,
+            })
+    }
+}
+
 /// The delay margin with every gain crossover ([`DelayLoop::delay_margin`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DelayMargins {
@@ -151,17 +168,7 @@ impl DelayLoop {
     pub fn delay_margin(&self, k: f64) -> Result<DelayMargins> {
         let rhp_roots = self.rhp_roots(k)?;
         let crossovers = self.gain_crossovers(k)?;
-        let margin = if rhp_roots > 0 {
-            DelayMargin::Unstable { rhp_roots }
-        } else {
-            crossovers
-                .iter()
-                .min_by(|x, y| x.extra_delay.total_cmp(&y.extra_delay))
-                .map_or(DelayMargin::Unlimited, |c| DelayMargin::Extra {
-                    delay: c.extra_delay,
-                    w: c.w,
-                })
-        };
+        let margin = DelayMargin::of(rhp_roots, &crossovers);
         Ok(DelayMargins {
             k,
             tau: self.tau,

@@ -147,17 +147,7 @@ impl Loop {
                 extra_delay: c.extra_delay,
             })
             .collect();
-        let delay_margin = if rhp_roots > 0 {
-            DelayMargin::Unstable { rhp_roots }
-        } else {
-            crossovers
-                .iter()
-                .min_by(|x, y| x.extra_delay.total_cmp(&y.extra_delay))
-                .map_or(DelayMargin::Unlimited, |c| DelayMargin::Extra {
-                    delay: c.extra_delay,
-                    w: c.w,
-                })
-        };
+        let delay_margin = DelayMargin::of(rhp_roots, &crossovers);
         Ok(LinearMargins {
             delay: tau,
             rhp_roots,
