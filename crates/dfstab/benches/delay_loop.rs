@@ -9,7 +9,13 @@
 //! example.
 //!
 //! Medians recorded in the session of issue 23 on the shared 2-core machine (load average about
-//! 9, `--warm-up-time 1 --measurement-time 4`): see the report of that session; filled in below.
+//! 9, `--warm-up-time 1 --measurement-time 3`, one run):
+//! `delay_loop_hb_worked_a1_35_undelayed` 16.8 ms, `delay_loop_hb_worked_a1_35_tau_0.02`
+//! **17.6 ms** (1.05x the undelayed loop; target 1.5x), `delay_loop_linear_sweep_worked_a1_80_tau_0.02`
+//! **56.5 us** (target 10 ms), `delay_loop_margins_worked_tau_0.02` **20.4 ms** (the worked
+//! example already has its limit cycle, so the describing-function margins stop at the search),
+//! `delay_loop_margins_a0_10_a1_5_tau_0.02` 227 ms (the full margin search: 48 amplitudes and
+//! three golden-section refinements).
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};
