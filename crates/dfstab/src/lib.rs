@@ -101,6 +101,7 @@ pub mod linear;
 pub mod loop_report;
 pub mod loopfile;
 pub mod lti;
+pub mod margins;
 pub mod nonlinearity;
 pub mod ode;
 pub mod orbit;

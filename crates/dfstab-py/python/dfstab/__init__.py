@@ -539,6 +539,14 @@ class Loop:
     :meth:`orbit`) runs on them, so ``x0`` and the columns of ``states`` are the user's. :meth:`lester`
     builds the paper's loop, :meth:`from_toml` the CLI's loop file.
 
+    ``delay=`` (seconds, ``0 <= delay <= 1000``) puts a pure delay ``e^{-s delay}`` between the
+    element's output and ``L`` (between the autopilot and the engine command for vehicle loops),
+    taken exactly by the frequency-domain analyses (:meth:`frequency_response`,
+    :meth:`linear_stability`, :meth:`limit_cycles`, :meth:`boundaries`, :meth:`margins`); the time
+    domain (:meth:`simulate`, :meth:`orbit`, :meth:`verify`) refuses a delayed loop for now.
+    python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
+    delay is given only with ``delay=``.
+
     ``nonlinearity`` is a dfstab element, or a python-control ``DescribingFunctionNonlinearity``
     (any object with ``describing_function(A)``): that one serves harmonic balance only
     (:meth:`limit_cycles`, :meth:`boundaries`; no linear stability, no time domain), and is called
@@ -554,6 +562,7 @@ class Loop:
         gain: float = 1.0,
         gain_name: str = "k",
         *,
+        delay: float = 0.0,
         _core: Optional[_dfstab.Core] = None,
     ) -> None:
         if _core is not None:
@@ -586,6 +595,9 @@ class Loop:
                     )
                 self._core = _dfstab.Core.siso_python(num, den, obj, gain_name, float(gain))
                 self._python_nl = ControlNonlinearity(obj)
+        d = _real("delay", delay)
+        if d != 0.0:
+            self._core = self._core.with_delay(d)
         self._info: Dict[str, Any] = self._core.info()
 
     @classmethod
@@ -597,18 +609,22 @@ class Loop:
         xi: float = 0.4,
         beta_limit_deg: float = 90.0,
         vehicle: Optional[Vehicle] = None,
+        delay: float = 0.0,
     ) -> "Loop":
         """The paper's loop (eqs. (1)-(6)): ``vehicle`` (default :meth:`Vehicle.max_q`), autopilot
         ``a0 + a1 s`` (``a0`` dimensionless, ``a1`` in s), the engine ``(xi, wn rad/s)`` with stops
         at ``beta_limit_deg`` and ``gamma = sin(beta)``. The gain path is ``a1``. Every analysis
         takes the CLI's path for the paper's flags, so its numbers equal ``dfstab ... --format
-        json``."""
+        json``. ``delay`` (s): a delay between the autopilot's output and the engine command."""
         v = vehicle if vehicle is not None else Vehicle.max_q()
         if not isinstance(v, Vehicle):
             raise TypeError(f"invalid parameter `vehicle`: a {type(v).__name__}; must be a dfstab.Vehicle")
         core = _dfstab.Core.lester(
             v._json(), _real("a0", a0), _real("a1", a1), _real("xi", xi), _real("wn", wn), _real("beta_limit_deg", beta_limit_deg)
         )
+        d = _real("delay", delay)
+        if d != 0.0:
+            core = core.with_delay(d)
         return cls(None, Sine(), _core=core)
 
     @classmethod
@@ -671,6 +687,26 @@ class Loop:
         """What the loop is: gain, element, order, and the paper's parameters for vehicle loops."""
         return dict(self._info)
 
+    @property
+    def delay(self) -> float:
+        """The loop's pure delay, s (0: none)."""
+        return float(self._info["delay"])
+
+    def with_delay(self, delay: float) -> "Loop":
+        """The same loop with the pure delay ``delay`` (s) instead of its own."""
+        new = Loop(None, Sine(), _core=self._core.with_delay(_real("delay", delay)))
+        new._python_nl = self._python_nl
+        return new
+
+    def margins(self, amplitude: float = 1.0) -> Dict[str, Any]:
+        """The linear margins (gain margins up and down in dB with their frequencies, the phase
+        margin at every gain crossover, the delay margin) and the describing-function margins (the
+        factor on the linear part and the extra delay at which harmonic balance first has a limit
+        cycle of amplitude ratio ``sigma <= amplitude``): the CLI's ``margins`` keys
+        ``{"linear": ..., "describing_function": ...}``."""
+        m: Dict[str, Any] = self._core.margins(_real("amplitude", amplitude))
+        return m
+
     def with_gain(self, gain: float) -> "Loop":
         """The same loop at another value of its gain."""
         new = Loop(None, Sine(), _core=self._core.with_gain(_real(self.gain_name, gain)))
@@ -688,8 +724,8 @@ class Loop:
         return control.tf(num, den)
 
     def frequency_response(self, w: ArrayLike, *, force: bool = False) -> ComplexArray:
-        """``L(jw)`` at ``w`` rad/s (> 0), with the shape of ``w`` (at most 10^7 frequencies unless
-        ``force=True``)."""
+        """``L(jw) e^{-jw delay}`` at ``w`` rad/s (> 0), with the shape of ``w`` (at most 10^7
+        frequencies unless ``force=True``)."""
         force = _flag("force", force)
         ww = _positive("w", w)
         _dfstab.check_work("frequency_response frequencies", ww.size, "points", 32, force)
