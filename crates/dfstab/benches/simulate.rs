@@ -12,7 +12,11 @@
 #![allow(missing_docs)]
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use dfstab::feedback::Loop;
 use dfstab::simulate::{simulate, SimConfig};
+use dfstab::time::input::InitialState;
+use dfstab::time::sim::{simulate as simulate_loop, TimeSimSettings};
+use dfstab::vehicle::Vehicle;
 
 fn worked_example(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35");
@@ -23,6 +27,22 @@ fn worked_example(c: &mut Criterion) {
         cfg.t_end = 300.0;
         group.bench_function(format!("beta_l {bl} deg"), |b| {
             b.iter(|| simulate(black_box(&cfg)).expect("simulation"))
+        });
+    }
+    for bl in [90.0, 45.0] {
+        let tl = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, bl)
+            .unwrap()
+            .time_loop()
+            .unwrap();
+        let x0 = InitialState {
+            theta_deg: 5.0,
+            ..Default::default()
+        }
+        .to_state(&tl)
+        .unwrap();
+        let s = TimeSimSettings::default();
+        group.bench_function(format!("general beta_l {bl} deg"), |b| {
+            b.iter(|| simulate_loop(black_box(&tl), &x0, 300.0, &s).expect("simulation"))
         });
     }
     group.finish();

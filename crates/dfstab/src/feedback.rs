@@ -222,9 +222,17 @@ impl Loop {
         }
     }
 
-    /// The loop in the time domain ([`crate::time`]): [`Loop::state_space`] with the element.
+    /// The loop in the time domain ([`crate::time`]): [`Loop::state_space`] with the element;
+    /// for a vehicle loop with the names of its physical states and the inputs of the programmed
+    /// attitude and an external moment ([`crate::time::TimeLoop::with_vehicle`]).
     pub fn time_loop(&self) -> Result<crate::time::TimeLoop> {
-        crate::time::TimeLoop::new(self.state_space()?, self.element)
+        let tl = crate::time::TimeLoop::new(self.state_space()?, self.element)?;
+        match (&self.plant, self.a0) {
+            (Some(p), Some(a0)) => {
+                tl.with_vehicle(p.state_names(), p.disturbance_inputs(a0, self.linear.k)?)
+            }
+            _ => Ok(tl),
+        }
     }
 
     /// The exact set of stable gains `k > 0` of the loop closed through its linearisation, with

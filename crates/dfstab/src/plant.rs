@@ -697,6 +697,96 @@ impl VehicleLoop {
         StateSpace::new(a, b, row, 0.0)
     }
 
+    /// How the two external inputs of the paper's `simulate` enter [`VehicleLoop::state_space`]
+    /// at gains `(a0, a1)`: the programmed attitude `theta_p` (rad), which the autopilot compares
+    /// with the sensed attitude (eq. (5): `beta_c = -F(s) (a0 (theta_sensed - theta_p) + a1
+    /// theta_rate_sensed)`), and an added pitch acceleration `m` (rad/s^2, an external moment over
+    /// the inertia) on the right of eq. (2s), solved with the mass matrix like the control moment.
+    /// With these, `x' = A x + B gamma + attitude_b theta_p + moment_b m` and
+    /// `beta_c = -C x + attitude_d theta_p`; for the rigid vehicle without filters
+    /// `attitude_b = 0`, `attitude_d = a0` and `moment_b` is the unit vector of `theta'`, so
+    /// `beta_c = a0 (theta_p - theta) - a1 theta'` as in the paper.
+    pub fn disturbance_inputs(&self, a0: f64, a1: f64) -> Result<VehicleInputs> {
+        self.validate()?;
+        finite("a0", a0)?;
+        finite("a1", a1)?;
+        let n = self.order();
+        let ns = self.slosh.len();
+        let nb = self.bending.len();
+        let ixi = |j: usize| 3 + 2 * j;
+        let ifl = 3 + 2 * ns + 2 * nb;
+        // The moment: the unit right-hand side of (2s) through the mass matrix.
+        let m = 2 + ns;
+        let mut mm = DMatrix::<f64>::identity(m, m);
+        let mut rhs = DVector::<f64>::zeros(m);
+        rhs[1] = 1.0;
+        if ns > 0 {
+            let mp = self
+                .mass
+                .ok_or_else(|| Error::invalid("mass", f64::NAN, "is required with slosh modes"))?;
+            let r2 = mp.gyration_radius * mp.gyration_radius;
+            for (j, s) in self.slosh.iter().enumerate() {
+                mm[(0, 2 + j)] = s.mass_ratio;
+                mm[(1, 2 + j)] = s.mass_ratio / r2 * s.station;
+                mm[(2 + j, 0)] = 1.0;
+                mm[(2 + j, 1)] = s.station;
+            }
+        }
+        let z = if ns > 0 {
+            mm.lu().solve(&rhs).ok_or_else(|| Error::Numerical {
+                what: "slosh mass matrix",
+                detail: "singular".into(),
+            })?
+        } else {
+            rhs
+        };
+        let mut moment_b = DVector::zeros(n);
+        moment_b[0] = z[0];
+        moment_b[2] = z[1];
+        for j in 0..ns {
+            moment_b[ixi(j) + 1] = z[2 + j];
+        }
+        // The attitude: `-a0 theta_p` beside the sensed combination, through the filters.
+        let mut attitude_b = DVector::zeros(n);
+        let mut coef = -a0;
+        let mut at = ifl;
+        for f in &self.filters {
+            let fs = f.realise()?;
+            let k = fs.order();
+            for i in 0..k {
+                attitude_b[at + i] += fs.b[i] * coef;
+            }
+            coef *= fs.d;
+            at += k;
+        }
+        Ok(VehicleInputs {
+            attitude_b,
+            attitude_d: -coef,
+            moment_b,
+        })
+    }
+
+    /// Names of the states of [`VehicleLoop::state_space`], in order: `y_dot` (in/s), `theta`
+    /// (rad), `theta_dot` (rad/s), `slosh{j}_xi`, `slosh{j}_xi_dot`, `bending{i}_q`,
+    /// `bending{i}_q_dot`, `filter{k}_x{i}`.
+    pub fn state_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = ["y_dot", "theta", "theta_dot"].map(String::from).to_vec();
+        for j in 0..self.slosh.len() {
+            v.push(format!("slosh{j}_xi"));
+            v.push(format!("slosh{j}_xi_dot"));
+        }
+        for i in 0..self.bending.len() {
+            v.push(format!("bending{i}_q"));
+            v.push(format!("bending{i}_q_dot"));
+        }
+        for (k, f) in self.filters.iter().enumerate() {
+            for i in 0..f.order() {
+                v.push(format!("filter{k}_x{i}"));
+            }
+        }
+        v
+    }
+
     /// The state matrix of the whole loop closed through the linear engine
     /// `beta'' = wn^2 (beta_c - beta) - 2 xi wn beta'`, `gamma = beta`, `beta_c = -C x`: states
     /// `[x; beta; beta']` (for checks of stability independent of the polynomial route).
@@ -716,6 +806,18 @@ impl VehicleLoop {
         a[(n + 1, n + 1)] = -2.0 * xi * wn;
         Ok(a)
     }
+}
+
+/// The external inputs of a vehicle loop's state space ([`VehicleLoop::disturbance_inputs`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleInputs {
+    /// How the programmed attitude `theta_p` (rad) enters the state equation (the filters'
+    /// inputs).
+    pub attitude_b: DVector<f64>,
+    /// How it enters the engine command: `beta_c = -C x + attitude_d theta_p`.
+    pub attitude_d: f64,
+    /// How an added pitch acceleration (rad/s^2) enters the state equation.
+    pub moment_b: DVector<f64>,
 }
 
 /// The determinant of the polynomial arrowhead matrix `[[T, U], [W^T, diag(D)]]` with a 2x2 `T`

@@ -148,8 +148,8 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::ops::ControlFlow;
 
-/// Fewest whole cycles in the window for a limit cycle or for a fundamental to be measured.
-pub const MIN_CYCLES: usize = 4;
+pub(crate) use crate::time::measure::{golden_max, GL_W, GL_X};
+pub use crate::time::measure::{Outcome, MIN_CYCLES};
 
 /// The closed loop as an [`EngineSystem`]: state `[y', theta, theta', beta, beta']`, eqs. (1)-(6),
 /// with a constant programmed attitude and a constant added pitch acceleration (one segment of a
@@ -543,20 +543,6 @@ impl SimConfig {
 /// Most samples [`simulate`] collects in memory (`t_end / sample_dt`); [`simulate_observed`]
 /// streams them and has no such limit.
 pub const MAX_COLLECTED_SAMPLES: f64 = 1e7;
-
-/// What the closed loop does (see the module docs for the rules).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    /// The state settles (or visibly decays) to an equilibrium.
-    Equilibrium,
-    /// A periodic oscillation, periodic to `cycle_tol`.
-    LimitCycle,
-    /// A sustained, bounded oscillation that is not periodic to `cycle_tol`.
-    Oscillation,
-    /// `|theta|` or `|beta_c|` beyond its bound.
-    Diverged,
-}
 
 /// The outcome and the measured oscillation (see the module docs). Quantities that could not be
 /// measured (a diverged run, too few cycles) are `None` (JSON `null`).
@@ -955,50 +941,6 @@ pub fn simulate_observed(
 /// serial [`simulate`] of the same configuration.
 pub fn simulate_many(cfgs: &[SimConfig]) -> Vec<Result<Simulation>> {
     cfgs.par_iter().map(simulate).collect()
-}
-
-/// 8-point Gauss–Legendre nodes (positive half) and weights on `[-1, 1]`.
-#[allow(clippy::excessive_precision)]
-pub(crate) const GL_X: [f64; 4] = [
-    0.183_434_642_495_649_8,
-    0.525_532_409_916_329_0,
-    0.796_666_477_413_626_7,
-    0.960_289_856_497_536_3,
-];
-#[allow(clippy::excessive_precision)]
-pub(crate) const GL_W: [f64; 4] = [
-    0.362_683_783_378_362_0,
-    0.313_706_645_877_887_3,
-    0.222_381_034_453_374_5,
-    0.101_228_536_290_376_3,
-];
-
-/// Maximum of `f` on `[a, b]` near the sample maximum, by golden-section search.
-pub(crate) fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut a, mut b) = (a, b);
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..60 {
-        if fc > fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d);
-        }
-        if (b - a).abs() <= 1e-12 * b.abs().max(1.0) {
-            break;
-        }
-    }
-    fc.max(fd).max(f(a)).max(f(b))
 }
 
 /// The stored pieces (in time order) that overlap `[ta, tb]`.

@@ -82,13 +82,13 @@ use crate::hybrid::{Control, HybridSettings};
 use crate::nonlinearity::Element;
 use crate::ode::{DenseStep, OdeSettings};
 use crate::orbit::OrbitSettings;
-use crate::simulate::golden_max;
 use crate::time::element::{Model, Runner};
+use crate::time::measure::{e_range, fundamentals, golden_max, section_crossings, Track};
 use crate::time::orbit::{
     admissible, find_orbit, map_jacobian, return_map_for, scaled_max, section_scales, variables,
     JacobianMethod, LoopOrbit,
 };
-use crate::time::sim::{e_range, fundamentals, section_crossings, start_state, Track};
+use crate::time::sim::start_state;
 use crate::time::{dispatch, TimeLoop};
 
 /// Fewest residences for a trend of the residence times to count.

@@ -50,10 +50,11 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, RunEnd};
+use crate::hybrid::{Control, EngineSystem, EventKind, HybridDriver, HybridSettings, Mode, RunEnd};
 use crate::nonlinearity::{Coupling, Element};
 use crate::ode::{locate_first_event, DenseStep, Direction, Dop853, OdeSystem};
 use crate::statics::StaticNonlinearity;
+use crate::time::measure::StopEvents;
 use crate::time::TimeLoop;
 
 /// The regime of the element (see the module docs for which element uses which).
@@ -110,6 +111,8 @@ pub(crate) struct Model<const N: usize> {
     ax: AxForm<N>,
     /// The nonzero entries `(j, c_j)` of `C`, in the order of `j`.
     c_nz: Vec<(usize, f64)>,
+    /// `B` padded with zeros to `N` entries (the columns form).
+    b_pad: [f64; N],
     /// `-C A` and `-C B`: `e' = -C A x - C B u`.
     pub(crate) ca: Vec<f64>,
     /// The nonzero entries `(j, (-C A)_j)`, in the order of `j`.
@@ -120,6 +123,20 @@ pub(crate) struct Model<const N: usize> {
     pub(crate) beta_limit: f64,
     /// How many element states are in use (0, 1 or 2).
     pub(crate) m: usize,
+    /// The attitude's state index of a vehicle loop.
+    pub(crate) theta: Option<usize>,
+    /// The engine's coupling, for engine loops.
+    coupling: Option<Coupling>,
+    /// `-C` and `-C A` padded with zeros to `N` entries, for the projections of small loops
+    /// ([`Model::e_ca_x`]).
+    neg_c_pad: [f64; N],
+    ca_pad: [f64; N],
+    /// A constant external input over the segment being integrated ([`Model::with_input`]):
+    /// `x' = A x + B u + off_x`, `e = -C x + off_e`; `off_ed = -C off_x` is its part of `e'`.
+    offset: bool,
+    off_x: Vec<f64>,
+    off_e: f64,
+    off_ed: f64,
 }
 
 impl<const N: usize> Model<N> {
@@ -144,7 +161,9 @@ impl<const N: usize> Model<N> {
         let nnz: usize = rows.iter().map(Vec::len).sum();
         // One scalar multiply-add per nonzero entry against `n N / 2` two-wide vector ones
         // over the padded columns.
-        let ax = if 2 * nnz <= n * N {
+        // Small loops (the paper's: 3 states at capacity 8) take the columns whatever their
+        // sparsity: a few fixed-length vector loops cost less than the bookkeeping of the rows.
+        let ax = if 2 * nnz <= n * N && n * N > SMALL {
             AxForm::Sparse(SparseRows::new(rows))
         } else {
             AxForm::Columns(
@@ -163,10 +182,12 @@ impl<const N: usize> Model<N> {
                     .collect(),
             )
         };
+        let ca_pad = std::array::from_fn(|i| if i < n { ca[i] } else { 0.0 });
         Self {
             n,
             a,
             ax,
+            b_pad: std::array::from_fn(|i| if i < n { l.b[i] } else { 0.0 }),
             c_nz,
             ca,
             ca_nz,
@@ -176,7 +197,32 @@ impl<const N: usize> Model<N> {
             element: lp.element,
             beta_limit,
             m: lp.element_states(),
+            theta: lp.vehicle.as_ref().map(|_| crate::time::THETA),
+            coupling: match lp.element {
+                Element::Engine { coupling, .. } => Some(coupling),
+                _ => None,
+            },
+            neg_c_pad: std::array::from_fn(|i| if i < n { -l.c[i] } else { 0.0 }),
+            ca_pad,
+            offset: false,
+            off_x: vec![0.0; n],
+            off_e: 0.0,
+            off_ed: 0.0,
         }
+    }
+
+    /// The loop with a constant external input: `x' = A x + B u + fx`, `e = -C x + fe` (one
+    /// segment of a disturbed run, [`crate::time::input`]). Without an input (`fx = 0`, `fe = 0`)
+    /// it is [`Model::new`], bit for bit.
+    pub(crate) fn with_input(lp: &TimeLoop, fx: &[f64], fe: f64) -> Self {
+        let mut m = Self::new(lp);
+        if fe != 0.0 || fx.iter().any(|&v| v != 0.0) {
+            m.offset = true;
+            m.off_x = fx.to_vec();
+            m.off_e = fe;
+            m.off_ed = -m.c.iter().zip(fx).map(|(c, f)| c * f).sum::<f64>();
+        }
+        m
     }
 
     /// The indices of the active state entries (linear states, then element states).
@@ -201,6 +247,22 @@ impl<const N: usize> Model<N> {
     /// `e = -C x` (the sum over the nonzero entries of `C`, in the order of `j`).
     #[inline]
     pub(crate) fn e(&self, y: &[f64; N]) -> f64 {
+        let e = self.e_linear(y);
+        if self.offset {
+            e + self.off_e
+        } else {
+            e
+        }
+    }
+
+    /// The disturbance segment's constant in `e` (0 without one).
+    pub(crate) fn e_offset(&self) -> f64 {
+        self.off_e
+    }
+
+    /// `-C x` alone, without a disturbance segment's constant (for increments of a state).
+    #[inline]
+    pub(crate) fn e_linear(&self, y: &[f64; N]) -> f64 {
         -sparse_dot(&self.c_nz, y)
     }
 
@@ -208,6 +270,12 @@ impl<const N: usize> Model<N> {
     #[inline]
     pub(crate) fn output_of(&self, mode: ElementMode, e: f64, s: f64) -> f64 {
         use ElementMode as M;
+        // The engine first: it is the paper's, and the hot one.
+        match self.coupling {
+            Some(Coupling::Sine) => return sin_engine(s),
+            Some(Coupling::Identity) => return s,
+            None => {}
+        }
         match (self.element, mode) {
             (Element::Static { element }, mode) => match (element, mode) {
                 (StaticNonlinearity::Saturation { slope, .. }, M::Inner) => slope * e,
@@ -275,15 +343,32 @@ impl<const N: usize> Model<N> {
     ///   12th-order vehicle loop (29 entries, `n N = 192`) the 300 s simulation takes 8-10 % less
     ///   time than with the columns; summed row after row in one loop (a branch on each row's
     ///   length) the same entries gained only 1 %.
-    /// - **Columns** (a dense `A`): `sum_j A[., j] x_j` with the innermost loop over the `N` padded
-    ///   rows of column `j` (contiguous, fixed length, vectorised), `-c_j` in its last entry (row
-    ///   `N - 1` of `A x` is unused: it is the engine rate's slot), the same operations in the same
-    ///   order per row, without a chain of dependent additions per row.
+    /// - **Columns** (a dense `A`, or a small loop: `n N <= 32`): `sum_j A[., j] x_j` with the
+    ///   innermost loop over the `N` padded rows of column `j` (contiguous, fixed length,
+    ///   vectorised), `-c_j` in its last entry (row `N - 1` of `A x` is unused: it is the engine
+    ///   rate's slot), the same operations in the same order per row, without a chain of dependent
+    ///   additions per row; `B u` is added over the `N - 2` padded rows in one fixed-length loop.
+    ///   On the paper's loop (3 states at capacity 8, 9 nonzero entries) the right-hand side
+    ///   costs about half the instructions of the sparse rows' bookkeeping (callgrind).
     ///
     /// The returned `sum_j (-c_j) x_j` is [`Model::e`] (rounding is symmetric in sign), up to the
     /// sign of an exactly zero sum.
     #[inline(always)]
     fn linear_rhs_only(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
+        let e = self.linear_rhs_plain(y, u, dy);
+        if self.offset {
+            for (d, f) in dy.iter_mut().zip(&self.off_x) {
+                *d += f;
+            }
+            e + self.off_e
+        } else {
+            e
+        }
+    }
+
+    /// [`Model::linear_rhs_only`] without the segment's constant input.
+    #[inline(always)]
+    fn linear_rhs_plain(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
         let n = self.n;
         match &self.ax {
             AxForm::Sparse(rows) => {
@@ -305,8 +390,9 @@ impl<const N: usize> Model<N> {
                         ax[i] += col[i] * xj;
                     }
                 }
-                for ((d, b), a) in dy[..n].iter_mut().zip(&self.b).zip(&ax) {
-                    *d = b * u + a;
+                // Rows `n..N - 2` are zero (padding) and the element's slots are left alone.
+                for i in 0..N - 2 {
+                    dy[i] = self.b_pad[i] * u + ax[i];
                 }
                 ax[N - 1]
             }
@@ -331,7 +417,7 @@ impl<const N: usize> Model<N> {
     /// `e'` of a state in `mode`.
     #[inline]
     pub(crate) fn e_dot(&self, mode: ElementMode, y: &[f64; N]) -> f64 {
-        self.ca_x(y) + self.cb * self.output(mode, y)
+        self.e_dot_of(mode, self.ca_x(y), self.e(y), y[N - 2])
     }
 
     /// `-C A x`.
@@ -340,10 +426,33 @@ impl<const N: usize> Model<N> {
         sparse_dot(&self.ca_nz, y)
     }
 
+    /// `(-C x, -C A x)` of a state or an increment (no disturbance constant): at capacity 8 as
+    /// dot products over the padded rows in the order of `j` (the zero entries add `+-0`, which
+    /// leaves the sums of [`Model::e_linear`] and [`Model::ca_x`] unchanged but for the sign of an
+    /// exactly zero sum; no loop bookkeeping for the few entries of a small loop), else those.
+    #[inline(always)]
+    pub(crate) fn e_ca_x(&self, y: &[f64; N]) -> (f64, f64) {
+        if N <= 8 {
+            let (mut e, mut ca) = (-0.0, -0.0);
+            for ((c, a), v) in self.neg_c_pad.iter().zip(&self.ca_pad).zip(y) {
+                e += c * v;
+                ca += a * v;
+            }
+            (e, ca)
+        } else {
+            (self.e_linear(y), self.ca_x(y))
+        }
+    }
+
     /// `e'` from `-C A x`, `e` and the first element state.
     #[inline]
     pub(crate) fn e_dot_of(&self, mode: ElementMode, ca_x: f64, e: f64, s: f64) -> f64 {
-        ca_x + self.cb * self.output_of(mode, e, s)
+        let ed = ca_x + self.cb * self.output_of(mode, e, s);
+        if self.offset {
+            ed + self.off_ed
+        } else {
+            ed
+        }
     }
 
     /// The right-hand side in `mode` for every element (the engine's rows as in
@@ -595,20 +704,18 @@ impl<const N: usize> EngineSystem<N> for Model<N> {
         // The engine's output needs beta only (not e): `output` without computing `e = -C x`,
         // which comes out of the pass over the columns of `A` (row `N - 1`).
         let beta = y[N - 2];
-        let u = match self.element {
-            Element::Engine {
-                coupling: Coupling::Sine,
-                ..
-            } => sin_engine(beta),
-            Element::Engine {
-                coupling: Coupling::Identity,
-                ..
-            } => beta,
-            _ => self.output(ElementMode::Engine(Mode::Free), y),
+        let u = match self.coupling {
+            Some(Coupling::Sine) => sin_engine(beta),
+            Some(Coupling::Identity) => beta,
+            None => self.output(ElementMode::Engine(Mode::Free), y),
         };
         self.linear_rhs_only(y, u, dy)
     }
 }
+
+/// Largest `n N` for which [`Model::new`] takes the columns form of `A x` whatever the
+/// sparsity: the paper's loop (3 states at capacity 8) and every loop of up to 4 states.
+const SMALL: usize = 32;
 
 /// The two forms of `A x` of [`Model::linear_rhs_only`].
 enum AxForm<const N: usize> {
@@ -821,6 +928,36 @@ impl<'a, const N: usize> Runner<'a, N> {
             Runner::Engine(d) => d.counts().ode.accepted,
             Runner::Modes(d) => d.ode.stats().accepted,
         }
+    }
+
+    /// The engine's impacts, touches and releases so far (none for other elements).
+    pub(crate) fn stop_events(&self) -> StopEvents {
+        match self {
+            Runner::Engine(d) => {
+                let c = d.counts();
+                StopEvents {
+                    impacts: c.impacts,
+                    touches: c.touches,
+                    releases: c.releases,
+                }
+            }
+            Runner::Modes(_) => StopEvents::default(),
+        }
+    }
+
+    /// The engine's impacts, touches and releases before `t`.
+    pub(crate) fn stop_events_before(&self, t: f64) -> StopEvents {
+        let mut ev = StopEvents::default();
+        if let Runner::Engine(d) = self {
+            for e in d.events().iter().filter(|e| e.t < t) {
+                match e.kind {
+                    EventKind::Impact { .. } => ev.impacts += 1,
+                    EventKind::Touch { .. } => ev.touches += 1,
+                    EventKind::Release { .. } => ev.releases += 1,
+                }
+            }
+        }
+        ev
     }
 
     /// Times of every event so far.
@@ -1064,6 +1201,18 @@ mod tests {
             Element::Static { element: sat },
         )
         .unwrap();
-        check::<8>(&small, true);
+        check::<8>(&small, false);
+        // Beyond `SMALL` the same sparse loop takes the rows: 5 states, 7 nonzero entries.
+        let tf5 = crate::tf::Tf::new(
+            crate::poly::Poly::new(vec![10.0]),
+            crate::poly::Poly::new(vec![0.0, 2.0, 3.0, 1.0, 0.5, 0.1]),
+        )
+        .unwrap();
+        let five = TimeLoop::new(
+            StateSpace::from_tf(&tf5).unwrap(),
+            Element::Static { element: sat },
+        )
+        .unwrap();
+        check::<8>(&five, true);
     }
 }

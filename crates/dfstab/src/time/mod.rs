@@ -26,8 +26,15 @@
 //!
 //! - [`element`]: the time-domain model of every element (right-hand side, events, resets) and the
 //!   event-driven driver (the engine uses [`crate::hybrid::HybridDriver`] unchanged).
-//! - [`sim`]: [`sim::simulate`], outcome detection ([`crate::simulate::Outcome`]) and the measured
-//!   fundamental of `e` (and of `u`), period, bias, events per period.
+//! - [`input`]: what excites a run: disturbances (a reference added to `e`, an input added to
+//!   `u`; for vehicle loops the programmed attitude and an external moment, as in the paper) and
+//!   vehicle initial states in engineering units.
+//! - [`sim`]: [`sim::simulate_observed`] (and [`sim::simulate`]): one run with its time history,
+//!   divergence bounds (the paper's for engine and vehicle loops).
+//! - [`measure`]: the section, outcome detection ([`measure::Outcome`]), the measured
+//!   fundamental of `e` (and of `u`), period, bias, events per period, and the engine's (`sigma`,
+//!   `beta0_deg`, stop fractions, impacts, per-cycle bias) and the vehicle's (`theta_amp_deg`)
+//!   quantities.
 //! - [`orbit`]: [`orbit::find_orbit`], the exact periodic orbit by Newton on the Poincaré return map
 //!   `e' = 0` falling, with its Floquet multipliers.
 //!
@@ -48,6 +55,8 @@
 pub mod attractor;
 pub mod continuation;
 pub mod element;
+pub mod input;
+pub mod measure;
 pub mod monodromy;
 pub mod orbit;
 pub mod sim;
@@ -69,7 +78,29 @@ pub struct TimeLoop {
     pub linear: StateSpace,
     /// The nonlinear element from `e = -y` to `u`.
     pub element: Element,
+    /// For a vehicle loop ([`crate::feedback::Loop::time_loop`] of a loop with a plant): what its
+    /// physical states are and how the programmed attitude and an external moment enter
+    /// ([`TimeLoop::with_vehicle`]).
+    pub vehicle: Option<VehicleStates>,
 }
+
+/// The vehicle part of a [`TimeLoop`]: the names of the physical states of
+/// [`crate::plant::VehicleLoop::state_space`] (`y_dot`, `theta`, `theta_dot` first) and its
+/// external inputs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleStates {
+    /// Names of the linear states, in order.
+    pub names: Vec<String>,
+    /// How the programmed attitude and an added pitch acceleration enter.
+    pub inputs: crate::plant::VehicleInputs,
+}
+
+/// Index of the attitude `theta` (rad) among a vehicle loop's states.
+pub const THETA: usize = 1;
+/// Index of the pitch rate `theta'` (rad/s) among a vehicle loop's states.
+pub const THETA_DOT: usize = 2;
+/// Index of the normal velocity `y'` (in/s) among a vehicle loop's states.
+pub const Y_DOT: usize = 0;
 
 impl TimeLoop {
     /// Checks the parts: a valid element, a linear part with finite entries, `D = 0` and order
@@ -96,7 +127,72 @@ impl TimeLoop {
                 format!("the linear part must have 1 to {MAX_ORDER} states"),
             ));
         }
-        Ok(Self { linear, element })
+        Ok(Self {
+            linear,
+            element,
+            vehicle: None,
+        })
+    }
+
+    /// The loop as a vehicle loop: its linear states are the physical states named `names`
+    /// (`y_dot`, `theta`, `theta_dot` first, as [`crate::plant::VehicleLoop::state_space`] orders
+    /// them) and `inputs` says how the programmed attitude and an external moment enter.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] when the names or input vectors do not have one entry per
+    /// linear state (at least three).
+    pub fn with_vehicle(
+        mut self,
+        names: Vec<String>,
+        inputs: crate::plant::VehicleInputs,
+    ) -> Result<Self> {
+        let n = self.order();
+        for (what, len) in [
+            ("vehicle state names", names.len()),
+            ("attitude input", inputs.attitude_b.len()),
+            ("moment input", inputs.moment_b.len()),
+        ] {
+            if len != n || n < 3 {
+                return Err(Error::invalid(
+                    what,
+                    len as f64,
+                    format!("must have one entry per linear state ({n}, at least 3)"),
+                ));
+            }
+        }
+        self.vehicle = Some(VehicleStates { names, inputs });
+        Ok(self)
+    }
+
+    /// Names of the entries of a state vector: the vehicle's physical states (or `x0`, `x1`,
+    /// ...), then the element's (`level` of a relay with hysteresis, `u` of backlash and rate
+    /// limiter, `beta` and `beta_dot` of the engine).
+    pub fn state_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = match &self.vehicle {
+            Some(vs) => vs.names.clone(),
+            None => (0..self.order()).map(|i| format!("x{i}")).collect(),
+        };
+        let el: &[&str] = match self.element_states() {
+            0 => &[],
+            2 => &["beta", "beta_dot"],
+            _ => match self.element {
+                Element::Static {
+                    element: StaticNonlinearity::RelayHysteresis { .. },
+                } => &["level"],
+                _ => &["u"],
+            },
+        };
+        v.extend(el.iter().map(|s| s.to_string()));
+        v
+    }
+
+    /// The engine's stop angle `beta_l`, rad, for an engine loop.
+    pub fn beta_limit(&self) -> Option<f64> {
+        match self.element {
+            Element::Engine { beta_limit_deg, .. } => Some(beta_limit_deg.to_radians()),
+            _ => None,
+        }
     }
 
     /// Order `n` of the linear part.

@@ -46,11 +46,14 @@ use crate::hybrid::{Control, HybridSettings};
 use crate::nonlinearity::Element;
 use crate::ode::OdeSettings;
 use crate::orbit::{Multiplier, OrbitSettings, OrbitStability};
-use crate::simulate::Outcome;
 use crate::statics::StaticNonlinearity;
 use crate::time::element::{ElementMode, Model, Runner};
+use crate::time::measure::{
+    e_range, measure, orbit_measures, section_crossings, EngineMeasures, Outcome, StopEvents,
+    Track, VehicleMeasures,
+};
 use crate::time::monodromy::{return_jacobian, Rec};
-use crate::time::sim::{e_range, measure, section_crossings, start_state, TimeSimulation, Track};
+use crate::time::sim::{start_state, TimeSimulation};
 use crate::time::{dispatch, TimeLoop};
 
 /// An exact periodic orbit of the general loop (see the module docs).
@@ -88,6 +91,14 @@ pub struct LoopOrbit {
     pub iterations: usize,
     /// Return-map evaluations.
     pub map_evaluations: usize,
+    /// The engine's quantities over one period (engine loops): `sigma`, `beta0_deg`,
+    /// `sigma_peak`, `mean_deg`, `stop_fraction`, and the impacts, touches and releases of the
+    /// period.
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub engine: Option<EngineMeasures>,
+    /// The vehicle's quantities over one period (vehicle loops): `theta_amp_deg`.
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<VehicleMeasures>,
 }
 
 /// Largest scaled length of the last Newton step for which its Jacobian gives the multipliers.
@@ -108,6 +119,8 @@ pub(crate) struct Ret<const N: usize> {
     pub(crate) end: [f64; N],
     pub(crate) tracks: Vec<Track>,
     pub(crate) events: usize,
+    /// The engine's impacts, touches and releases before the return.
+    pub(crate) stops: StopEvents,
     pub(crate) range: [f64; N],
     /// The exact derivative of the return map in the active coordinates, when asked for.
     pub(crate) jac: Option<DMatrix<f64>>,
@@ -166,6 +179,7 @@ impl<const N: usize> ReturnMap<'_, N> {
             });
         };
         let events = r.event_times().iter().filter(|&&te| te < t).count();
+        let stops = r.stop_events_before(t);
         let jac = if exact {
             Some(return_jacobian(model, &recs, t, &end)?)
         } else {
@@ -176,6 +190,7 @@ impl<const N: usize> ReturnMap<'_, N> {
             end,
             tracks,
             events,
+            stops,
             range,
             jac,
         })
@@ -555,9 +570,11 @@ pub(crate) fn finish<const N: usize>(
     map.exact = exact;
     let last = last?;
     let t = last.t;
-    let (w, amplitude, bias, output_amplitude, output_phase) =
-        measure(model, &last.tracks, 0.0, t, 1);
+    let f = measure(model, &last.tracks, 0.0, t, 1);
+    let amplitude = f.amplitude;
     let (emax, emin) = e_range(&last.tracks, 0.0, t).unwrap_or((0.0, 0.0));
+    let (engine, vehicle) =
+        orbit_measures(model, &last.tracks, t, &f, 0.5 * (emax - emin), last.stops);
     if amplitude <= 1e-9 * big || emax - emin <= 0.0 {
         return Err(no_conv(format!(
             "Newton's method converged to the equilibrium (amplitude {amplitude:.1e}), not to an oscillation"
@@ -567,12 +584,12 @@ pub(crate) fn finish<const N: usize>(
         state: model.unpack(&y),
         mode,
         period: t,
-        w,
+        w: f.w,
         amplitude,
         peak: 0.5 * (emax - emin),
-        bias,
-        output_amplitude,
-        output_phase,
+        bias: f.mean,
+        output_amplitude: f.output_amplitude,
+        output_phase: f.output_phase,
         events: last.events,
         multipliers,
         spectral_radius,
@@ -580,6 +597,8 @@ pub(crate) fn finish<const N: usize>(
         residual: rn,
         iterations,
         map_evaluations: map.evals,
+        engine,
+        vehicle,
     })
 }
 

@@ -1,51 +1,80 @@
-//! Simulation of the general loop, outcome detection and measurement of the settled oscillation.
+//! Simulation of the general loop: one event-exact run from a state, with a disturbance, and the
+//! outcome and measured oscillation of its end ([`crate::time::measure`]).
 //!
 //! # Method
 //!
-//! [`simulate`] integrates a [`TimeLoop`] from a state vector (linear states, then element states)
-//! with DOP853 and the events of [`crate::time::element`] (the engine through
-//! [`crate::hybrid::HybridDriver`]), and analyses the last `window_fraction` of the run with the
-//! rules of [`crate::simulate`], with `e` (the element's input) in the place of `beta_c`:
+//! [`simulate_observed`] integrates a [`TimeLoop`] from a state vector (linear states, then element
+//! states; [`InitialState::to_state`] for a vehicle loop in engineering units) with DOP853 and the
+//! events of [`crate::time::element`] (the engine through [`crate::hybrid::HybridDriver`]). A
+//! [`Disturbance`] with a pulse splits the run into segments, restarted exactly at the pulse's
+//! end ([`crate::time::input`]). The analysis window is the last `window_fraction` of the run,
+//! and never starts before the disturbance has ended (unless it lasts the whole run); its
+//! outcome and measurements follow the rules of [`crate::time::measure`].
 //!
-//! - The Poincaré section is `e' = 0` falling (a maximum of `e`), located on the dense output by
-//!   Brent; a jump of `e'` from positive to non-positive at an event (a relay switch with
-//!   `C B != 0`) also counts, at the event.
-//! - **Diverged**: `|e| > e_limit` or a non-finite state at a step end (the run stops there).
-//! - **Equilibrium**: half the peak-to-peak of `e` over the window at most `equilibrium_tol` times
-//!   the largest `|e|` seen at a step end over the run, or a decaying oscillation (per-cycle
-//!   amplitudes falling over the last cycles, the last below half the first; without cycles, the
-//!   variation of the window's second half below half that of its first half).
-//! - **Limit cycle**: at least [`MIN_CYCLES`] whole cycles and a cycle-to-cycle change at most
-//!   `cycle_tol` over each of the last three pairs of section crossings: the largest change of a
-//!   state component divided by that component's largest magnitude over the window, and
-//!   the relative change of the period.
-//! - **Oscillation**: anything else that stays bounded.
+//! **Diverged** is decided while the run goes, at every step end: `|e|` above the loop's limit
+//! ([`TimeSimSettings::e_limit`]; by default 100 `beta_l` for the engine, the paper's
+//! `|beta_c| > 100 beta_l`, and 1e6 otherwise), a vehicle's `|theta|` above
+//! [`TimeSimSettings::theta_limit_deg`] (45 deg, the paper's), or a non-finite state; the run
+//! stops there.
 //!
-//! Over the whole cycles of the window (`K` cycles between the first and the last crossing):
-//! `w = 2 pi K / (t_K - t_0)`, and by 8-point Gauss–Legendre quadrature on the dense output of
-//! every step the fundamental of `e` (`amplitude`, input units) and of `u` (`output_amplitude`, and
-//! its phase relative to `e`: the measured describing function is
-//! `output_amplitude / amplitude * exp(j output_phase)`), the mean of `e` (`bias`), and `peak`
-//! (half the peak-to-peak of `e`, extremes refined by golden-section search). Only the projections
-//! `e(t)` and the element states of each step are kept (37 numbers a step), so long runs of large
-//! loops stay small.
+//! # The time history
+//!
+//! With `sample_dt`, samples every `sample_dt`, the states just before and just after every
+//! event and the end state ([`TimeSample`]; the engine's angle is clamped to the stops, which the
+//! interpolant can exceed by rounding just before an arrival). [`simulate_observed`] passes them
+//! to a callback as they are produced (no limit on their number), [`simulate`] collects them (at
+//! most [`MAX_COLLECTED_SAMPLES`]).
+//!
+//! # What the paper's worked example does (`a0 = 20`, `wn = 2`, `xi = 0.4`, Appendix B vehicle)
+//!
+//! No `a1` stabilises the linear loop at `a0 = 20`, `wn = 2` (see [`crate::linear`]), so the
+//! equilibrium is always unstable and small disturbances grow. From `theta0 = 5 deg` (rtol
+//! 1e-10, analysis over the second half of a 300 s run):
+//!
+//! | `a1` | `beta_l` | outcome | `sigma` | `w` rad/s | per-cycle bias | what happens |
+//! |------|----------|---------|---------|-----------|----------------|--------------|
+//! | 35 | 45 deg | limit cycle | 1.0674 | 2.1585 | 0 | clean symmetric cycle, touches only (stop fraction 0) |
+//! | 35 | 90 deg | oscillation | 0.92 | 1.93 | up to 20 deg | slow switching between mirror-image one-sided oscillations |
+//! | 12 | 90 deg | oscillation | 0.80 | 1.18 | up to 2 deg | small disturbances: bounded, slowly switching; `theta0 > 3.12 deg` diverges |
+//! | 12 | 45 deg | diverged | - | - | - | every start diverges |
+//!
+//! At `beta_l = 90 deg` the symmetric cycle is unstable (two Floquet multipliers outside the unit
+//! circle, [`crate::time::orbit`]) and the motion switches between mirror-image one-sided
+//! oscillations about every 12 cycles, which is why [`EngineMeasures::cycle_bias_deg`] and
+//! [`EngineMeasures::bias_switches`] are reported: the window mean of `beta_c` averages out.
+//! Harmonic balance ([`crate::balance`]) predicts `sigma = 1.0713`, `w = 2.1566` at 45 deg (0.4 %
+//! and 0.1 % from the run) and `sigma = 0.8918`, `w = 2.0164` at 90 deg, the paper's "sigma ~ 0.9,
+//! w ~ 2", which the switching motion only matches on average.
 //!
 //! # Hazards
 //!
-//! The hazards of [`crate::simulate`] apply (slow transients, coexisting attractors). A relay
-//! loop that slides on `e = 0` is an error ([`Error::Numerical`]), not a result.
+//! - **Slow transients.** A cycle whose Floquet multipliers are close to the unit circle is
+//!   approached slowly; a `t_end` too short for it reports an [`Outcome::Oscillation`] with a small
+//!   `cycle_change`: look at the number, not only the label.
+//! - **Coexisting attractors.** Which motion a run reaches depends on the start; mirror-image
+//!   one-sided oscillations come in pairs.
+//! - **Thresholds depend on the run length.** A run that has not diverged by `t_end` counts as
+//!   bounded ([`crate::time::threshold`]).
+//! - **Memory.** The projections of every step of the analysis window are kept (45 numbers a
+//!   step).
+//! - A relay loop that slides on `e = 0` is an error ([`Error::Numerical`]), not a result.
 
-use std::f64::consts::PI;
+use std::ops::ControlFlow;
 
-use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
 use crate::hybrid::{Control, HybridSettings};
-use crate::ode::{brent_root, DenseStep, OdeSettings};
-use crate::simulate::{golden_max, Outcome, GL_W, GL_X, MIN_CYCLES};
-use crate::time::element::{ElementMode, Model, Runner, Seg};
-use crate::time::{check_state, dispatch, TimeLoop};
+use crate::ode::OdeSettings;
+use crate::time::element::{ElementMode, Model, Runner};
+use crate::time::input::Disturbance;
+use crate::time::measure::{
+    analyse, section_crossings, Analysis, EngineMeasures, Outcome, StopEvents, Track,
+    VehicleMeasures,
+};
+use crate::time::{check_state, dispatch, TimeLoop, THETA};
+
+pub use crate::time::input::InitialState;
 
 /// Tolerances, bounds and options of a simulation of the general loop, in one place.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -80,12 +109,18 @@ pub struct TimeSimSettings {
     pub max_events: usize,
     /// Fraction of the run, at its end, used for the analysis (in (0, 1], default 0.5).
     pub window_fraction: f64,
-    /// Equilibrium threshold, relative to the largest `|e|` of the run (default 1e-6).
+    /// Equilibrium threshold, relative to the loop's scale (default 1e-6; see
+    /// [`crate::time::measure`]).
     pub equilibrium_tol: f64,
     /// Limit cycle: largest relative cycle-to-cycle change (default 1e-6).
     pub cycle_tol: f64,
-    /// Divergence bound on `|e|`, input units (default 1e6).
-    pub e_limit: f64,
+    /// Divergence bound on `|e|`, input units; `None` (the default) takes the loop's own:
+    /// 100 `beta_l` for the engine (the paper's bound on `|beta_c|`), 1e6 otherwise.
+    #[serde(default)]
+    pub e_limit: Option<f64>,
+    /// Divergence bound on a vehicle's `|theta|`, degrees (default 45, the paper's).
+    #[serde(default = "default_theta_limit_deg")]
+    pub theta_limit_deg: f64,
     /// Sample interval of the recorded history, s; `None` records none (default).
     pub sample_dt: Option<f64>,
 }
@@ -102,7 +137,8 @@ impl Default for TimeSimSettings {
             window_fraction: 0.5,
             equilibrium_tol: 1e-6,
             cycle_tol: 1e-6,
-            e_limit: 1e6,
+            e_limit: None,
+            theta_limit_deg: default_theta_limit_deg(),
             sample_dt: None,
         }
     }
@@ -111,6 +147,14 @@ impl Default for TimeSimSettings {
 fn default_max_step_growth() -> f64 {
     1.1
 }
+
+fn default_theta_limit_deg() -> f64 {
+    45.0
+}
+
+/// Most samples [`simulate`] collects in memory (`t_end / sample_dt`); [`simulate_observed`]
+/// streams them and has no such limit.
+pub const MAX_COLLECTED_SAMPLES: f64 = 1e7;
 
 impl TimeSimSettings {
     /// Checks every field; the error names it.
@@ -151,16 +195,26 @@ impl TimeSimSettings {
         }
         require_positive("equilibrium_tol", self.equilibrium_tol)?;
         require_positive("cycle_tol", self.cycle_tol)?;
-        require_positive("e_limit", self.e_limit)?;
+        if let Some(l) = self.e_limit {
+            require_positive("e_limit", l)?;
+        }
+        require_positive("theta_limit_deg", self.theta_limit_deg)?;
         if let Some(dt) = self.sample_dt {
             require_positive("sample_dt", dt)?;
         }
         Ok(())
     }
+
+    /// The divergence bound on `|e|` for `lp` (see [`TimeSimSettings::e_limit`]).
+    pub fn e_limit_for(&self, lp: &TimeLoop) -> f64 {
+        self.e_limit
+            .unwrap_or_else(|| lp.beta_limit().map_or(1e6, |bl| 100.0 * bl))
+    }
 }
 
-/// The outcome and the measured oscillation of a run (see the module docs); what could not be
-/// measured is `None`.
+/// The outcome and the measured oscillation of a run (see [`crate::time::measure`]); what could
+/// not be measured is `None`. Engine loops add the fields of [`EngineMeasures`], vehicle loops
+/// those of [`VehicleMeasures`] (in JSON beside the others; absent for other loops).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TimeSimResult {
     /// What the loop does.
@@ -195,6 +249,12 @@ pub struct TimeSimResult {
     pub t_final: f64,
     /// Start of the analysis window, s.
     pub window_start: f64,
+    /// The engine's quantities (engine loops).
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub engine: Option<EngineMeasures>,
+    /// The vehicle's quantities (vehicle loops).
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<VehicleMeasures>,
 }
 
 /// A sample of the time history.
@@ -202,14 +262,27 @@ pub struct TimeSimResult {
 pub struct TimeSample {
     /// Time, s.
     pub t: f64,
-    /// `e`, the element's input.
+    /// `e`, the element's input (`beta_c` for the engine).
     pub e: f64,
     /// `u`, the element's output.
     pub u: f64,
-    /// The state vector (linear states, then element states).
+    /// The state vector (linear states, then element states; names in
+    /// [`TimeLoop::state_names`]).
     pub state: Vec<f64>,
     /// The element's mode.
     pub mode: ElementMode,
+}
+
+impl TimeSample {
+    /// Whether the engine rests on a stop.
+    pub fn on_stop(&self) -> bool {
+        matches!(
+            self.mode,
+            ElementMode::Engine(
+                crate::hybrid::Mode::OnUpperStop | crate::hybrid::Mode::OnLowerStop
+            )
+        )
+    }
 }
 
 /// A crossing of the section `e' = 0` falling.
@@ -226,170 +299,14 @@ pub struct LoopCrossing {
 pub struct TimeSimulation {
     /// The summary.
     pub result: TimeSimResult,
-    /// Samples every `sample_dt` (empty unless asked for).
+    /// Samples every `sample_dt` and on both sides of every event (empty unless asked for, and
+    /// empty from [`simulate_observed`], which passes them on instead).
     pub history: Vec<TimeSample>,
     /// The final state vector.
     pub final_state: Vec<f64>,
     /// Every crossing of the section over the run (the starting guesses of
     /// [`crate::time::orbit`]).
     pub crossings: Vec<LoopCrossing>,
-}
-
-/// A kept piece: its mode and the projections `(e, -C A x, s0, s1)` of its step.
-pub(crate) struct Track {
-    pub(crate) t0: f64,
-    pub(crate) t1: f64,
-    pub(crate) mode: ElementMode,
-    pub(crate) p: DenseStep<4>,
-}
-
-impl Track {
-    pub(crate) fn of<const N: usize>(model: &Model<N>, s: &Seg<N>) -> Self {
-        let st = s.step;
-        let proj = |y: &[f64; N]| [model.e(y), model.ca_x(y), y[N - 2], y[N - 1]];
-        let mut coef = [[0.0; 4]; 7];
-        for (k, c) in coef.iter_mut().enumerate() {
-            *c = proj(&st.coef[k]);
-        }
-        Track {
-            t0: s.t0,
-            t1: s.t1,
-            mode: s.mode,
-            p: DenseStep {
-                t0: st.t0,
-                t1: st.t1,
-                y0: proj(&st.y0),
-                y1: proj(&st.y1),
-                coef,
-            },
-        }
-    }
-
-    fn e(&self, t: f64) -> f64 {
-        self.p.eval_component(t, 0)
-    }
-
-    /// `e'` at `t` (from the projections: no full state needed; one evaluation of all four gives
-    /// each the bits of [`DenseStep::eval_component`]).
-    fn e_dot<const N: usize>(&self, model: &Model<N>, t: f64) -> f64 {
-        let [e, ca_x, s, _] = self.p.eval(t);
-        model.e_dot_of(self.mode, ca_x, e, s)
-    }
-}
-
-/// The kept pieces (in time order) that overlap `[ta, tb]`.
-fn overlapping(tracks: &[Track], ta: f64, tb: f64) -> &[Track] {
-    let i0 = tracks.partition_point(|p| p.t1 < ta);
-    let i1 = tracks.partition_point(|p| p.t0 <= tb);
-    &tracks[i0..i1.max(i0)]
-}
-
-/// Largest and smallest `e` over `[ta, tb]`: samples, then golden-section search around the best.
-pub(crate) fn e_range(tracks: &[Track], ta: f64, tb: f64) -> Option<(f64, f64)> {
-    const M: usize = 4;
-    let mut hi: Option<(f64, usize, f64, f64)> = None;
-    let mut lo: Option<(f64, usize, f64, f64)> = None;
-    let tr = overlapping(tracks, ta, tb);
-    for (i, p) in tr.iter().enumerate() {
-        let (a, b) = (p.t0.max(ta), p.t1.min(tb));
-        if b < a {
-            continue;
-        }
-        let h = (b - a) / M as f64;
-        for k in 0..=M {
-            let t = if k == M { b } else { a + h * k as f64 };
-            let v = p.e(t);
-            let win = ((t - h).max(a), (t + h).min(b));
-            if hi.is_none_or(|m| v > m.0) {
-                hi = Some((v, i, win.0, win.1));
-            }
-            if lo.is_none_or(|m| v < m.0) {
-                lo = Some((v, i, win.0, win.1));
-            }
-        }
-    }
-    let (vh, ih, ah, bh) = hi?;
-    let (vl, il, al, bl) = lo?;
-    let top = vh.max(golden_max(|t| tr[ih].e(t), ah, bh));
-    let bottom = vl.min(-golden_max(|t| -tr[il].e(t), al, bl));
-    Some((top, bottom))
-}
-
-/// Over `[ta, tb]`: `(int e, int e exp(-j w (t - ta)), int u exp(-j w (t - ta)))` by 8-point
-/// Gauss–Legendre on every piece (the harmonic terms are skipped when `w = 0`).
-pub(crate) fn fundamentals<const N: usize>(
-    model: &Model<N>,
-    tracks: &[Track],
-    ta: f64,
-    tb: f64,
-    w: f64,
-) -> (f64, Complex64, Complex64) {
-    let (mut i0, mut ie, mut iu) = (0.0, Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
-    for p in overlapping(tracks, ta, tb) {
-        let (a, b) = (p.t0.max(ta), p.t1.min(tb));
-        if b <= a {
-            continue;
-        }
-        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
-        for q in 0..4 {
-            for sg in [-1.0, 1.0] {
-                let t = m + sg * h * GL_X[q];
-                let wt = h * GL_W[q];
-                let [e, _, s, _] = p.p.eval(t);
-                i0 += wt * e;
-                if w != 0.0 {
-                    let u = model.output_of(p.mode, e, s);
-                    let (sn, cn) = (w * (t - ta)).sin_cos();
-                    let z = Complex64::new(cn, -sn) * wt;
-                    ie += z * e;
-                    iu += z * u;
-                }
-            }
-        }
-    }
-    (i0, ie, iu)
-}
-
-/// Sub-intervals per piece for the section search.
-const SECTION_SAMPLES: usize = 4;
-
-/// Appends the crossings of `e' = 0` falling inside the piece (its start excluded, except for a
-/// jump of `e'` from `prev > 0` at the end of the previous piece to `<= 0` at this start).
-/// `prev` is updated to the value at the piece's end.
-pub(crate) fn section_crossings<const N: usize>(
-    model: &Model<N>,
-    s: &Seg<N>,
-    track: &Track,
-    prev: &mut Option<f64>,
-    out: &mut Vec<(f64, [f64; N])>,
-) {
-    let st = s.step;
-    let g = |t: f64| track.e_dot(model, t);
-    let mut ta = s.t0;
-    let mut ga = model.e_dot(s.mode, &st.y0);
-    // A piece that starts its step (not the rest of a cut step) follows an event or a step end.
-    #[allow(clippy::float_cmp)]
-    let starts_step = s.t0 == st.t0;
-    if starts_step && prev.is_some_and(|p| p > 0.0) && ga <= 0.0 {
-        out.push((s.t0, st.y0));
-    }
-    let cut = s.t1 < st.t1;
-    let m = SECTION_SAMPLES;
-    for k in 1..=m {
-        let (tb, gb) = if k == m && !cut {
-            (st.t1, model.e_dot(s.mode, &st.y1))
-        } else {
-            let tb = s.t0 + (s.t1 - s.t0) * k as f64 / m as f64;
-            (tb, g(tb))
-        };
-        if ga > 0.0 && gb <= 0.0 {
-            let tc = brent_root(g, ta, tb, ga, gb);
-            out.push((tc, st.eval(tc)));
-        }
-        ta = tb;
-        ga = gb;
-    }
-    *prev = Some(ga);
 }
 
 /// The integrator and event settings of a run.
@@ -433,12 +350,13 @@ pub(crate) fn start_state<const N: usize>(
 }
 
 /// Runs one simulation of the loop from `initial` (linear states, then element states; see
-/// [`TimeLoop::element_states`]) over `[0, t_end]` (see the module docs).
+/// [`TimeLoop::element_states`]) over `[0, t_end]`, without a disturbance
+/// ([`simulate_observed`] has the details).
 ///
 /// ```
 /// use dfstab::lti::StateSpace;
 /// use dfstab::nonlinearity::Element;
-/// use dfstab::simulate::Outcome;
+/// use dfstab::time::measure::Outcome;
 /// use dfstab::statics::StaticNonlinearity;
 /// use dfstab::tf::Tf;
 /// use dfstab::poly::Poly;
@@ -455,261 +373,306 @@ pub(crate) fn start_state<const N: usize>(
 ///
 /// # Errors
 ///
-/// A wrong state length, non-finite entries, a non-positive `t_end`, bad settings
-/// ([`Error::InvalidParameter`]); integrator failures (step budget), too many events, chattering
-/// or relay sliding ([`Error::NoConvergence`], [`Error::Numerical`]).
+/// Those of [`simulate_observed`]; more than [`MAX_COLLECTED_SAMPLES`] samples.
 pub fn simulate(
     lp: &TimeLoop,
     initial: &[f64],
     t_end: f64,
     settings: &TimeSimSettings,
 ) -> Result<TimeSimulation> {
-    require_positive("t_end", t_end)?;
-    settings.validate()?;
+    simulate_disturbed(lp, initial, &Disturbance::None, t_end, settings)
+}
+
+/// [`simulate`] with a disturbance ([`crate::time::input`]), the samples collected.
+///
+/// ```
+/// use dfstab::feedback::Loop;
+/// use dfstab::time::input::{Disturbance, InitialState};
+/// use dfstab::time::measure::Outcome;
+/// use dfstab::time::sim::{simulate_disturbed, TimeSimSettings};
+/// use dfstab::vehicle::Vehicle;
+/// // The paper's loop at a0 = 10, a1 = 14.29 (mu = 0.7), wn = 2, xi = 0.7: linearly stable, so a
+/// // programmed-attitude pulse of 1 deg for 2 s dies out.
+/// let tl = Loop::lester(&Vehicle::max_q(), 10.0, 10.0 / 0.7, 0.7, 2.0, 90.0)?.time_loop()?;
+/// let x0 = InitialState::default().to_state(&tl)?;
+/// let pulse = Disturbance::AttitudePulse { deg: 1.0, seconds: 2.0 };
+/// let run = simulate_disturbed(&tl, &x0, &pulse, 300.0, &TimeSimSettings::default())?;
+/// assert_eq!(run.result.outcome, Outcome::Equilibrium);
+/// # Ok::<(), dfstab::Error>(())
+/// ```
+///
+/// # Errors
+///
+/// Those of [`simulate_observed`]; more than [`MAX_COLLECTED_SAMPLES`] samples.
+pub fn simulate_disturbed(
+    lp: &TimeLoop,
+    initial: &[f64],
+    disturbance: &Disturbance,
+    t_end: f64,
+    settings: &TimeSimSettings,
+) -> Result<TimeSimulation> {
     if let Some(dt) = settings.sample_dt {
-        if t_end / dt > 1e7 {
+        require_positive("t_end", t_end)?;
+        require_positive("sample_dt", dt)?;
+        if t_end / dt > MAX_COLLECTED_SAMPLES {
             return Err(Error::invalid(
                 "sample_dt",
                 dt,
-                format!("gives more than 1e7 samples for t_end = {t_end}"),
+                format!(
+                    "gives more than {MAX_COLLECTED_SAMPLES:e} samples for t_end = {t_end} \
+                     (stream them with simulate_observed)"
+                ),
             ));
         }
     }
-    dispatch!(lp.order(), simulate_n(lp, initial, t_end, settings))
+    let mut history = Vec::new();
+    let mut sim = simulate_observed(lp, initial, disturbance, t_end, settings, &mut |s| {
+        history.push(s.clone());
+        ControlFlow::Continue(())
+    })?;
+    sim.history = history;
+    Ok(sim)
+}
+
+/// One simulation of the loop from `initial` with `disturbance` over `[0, t_end]` (see the
+/// module docs), the time history passed to `on_sample` as it is produced (memory does not grow
+/// with the number of samples). `on_sample` returning [`ControlFlow::Break`] ends the run at the
+/// current step (to stop on a write error or an interrupt); the summary then describes the run
+/// up to that time.
+///
+/// # Errors
+///
+/// A wrong state length, non-finite entries, an engine beyond its stops, a vehicle's attitude
+/// beyond `theta_limit_deg` (`theta0_deg`), a non-positive `t_end`, bad settings or a bad
+/// disturbance ([`Error::InvalidParameter`]); integrator failures (step budget), too many events,
+/// chattering or relay sliding ([`Error::NoConvergence`], [`Error::Numerical`]).
+pub fn simulate_observed(
+    lp: &TimeLoop,
+    initial: &[f64],
+    disturbance: &Disturbance,
+    t_end: f64,
+    settings: &TimeSimSettings,
+    on_sample: &mut dyn FnMut(&TimeSample) -> ControlFlow<()>,
+) -> Result<TimeSimulation> {
+    require_positive("t_end", t_end)?;
+    settings.validate()?;
+    dispatch!(
+        lp.order(),
+        simulate_n(lp, initial, disturbance, t_end, settings, on_sample)
+    )
+}
+
+/// The history's bookkeeping (see the module docs).
+struct History<'a> {
+    dt: Option<f64>,
+    next: usize,
+    sink: &'a mut dyn FnMut(&TimeSample) -> ControlFlow<()>,
+    samples: usize,
+    last_t: f64,
+    stopped: bool,
+    /// The last piece ended at an event (its state after the event is sampled next).
+    after_event: bool,
+}
+
+impl History<'_> {
+    fn emit(&mut self, s: TimeSample) {
+        self.samples += 1;
+        self.last_t = s.t;
+        if !self.stopped && (self.sink)(&s).is_break() {
+            self.stopped = true;
+        }
+    }
 }
 
 fn simulate_n<const N: usize>(
     lp: &TimeLoop,
     initial: &[f64],
+    disturbance: &Disturbance,
     t_end: f64,
     s: &TimeSimSettings,
+    on_sample: &mut dyn FnMut(&TimeSample) -> ControlFlow<()>,
 ) -> Result<TimeSimulation> {
-    let model = Model::<N>::new(lp);
-    let y0 = start_state(&model, lp, initial)?;
-    let window_start = t_end * (1.0 - s.window_fraction);
-    let mut runner = Runner::new(&model, 0.0, y0, hybrid_settings(s))?;
+    let segments = disturbance.segments(lp, t_end)?;
+    let models: Vec<Model<N>> = segments
+        .iter()
+        .map(|g| Model::with_input(lp, &g.fx, g.fe))
+        .collect();
+    let first = &models[0];
+    let mut y = start_state(first, lp, initial)?;
+    let theta_limit = s.theta_limit_deg.to_radians();
+    if let Some(i) = first.theta {
+        if y[i].abs() > theta_limit {
+            return Err(Error::invalid(
+                "theta0_deg",
+                y[i].to_degrees(),
+                format!(
+                    "must satisfy |theta0| <= theta_limit_deg = {}",
+                    s.theta_limit_deg
+                ),
+            ));
+        }
+    }
+    let e_limit = s.e_limit_for(lp);
+    let default_start = t_end * (1.0 - s.window_fraction);
+    let dist_end = disturbance.end();
+    let window_start = if dist_end < t_end {
+        default_start.max(dist_end)
+    } else {
+        default_start
+    };
+    let hs = hybrid_settings(s);
     let mut tracks: Vec<Track> = Vec::new();
     let mut crossings: Vec<(f64, [f64; N])> = Vec::new();
-    let mut history = Vec::new();
-    let mut next_sample = 0usize;
     let mut prev_g = None;
     let mut diverged = false;
-    let mut e_scale: f64 = model.e(&y0).abs();
+    let mut e_scale: f64 = first.e(&y).abs();
     let mut range = [0.0f64; N];
-    let sample = |t: f64, y: &[f64; N], mode: ElementMode| TimeSample {
-        t,
-        e: model.e(y),
-        u: model.output(mode, y),
-        state: model.unpack(y),
-        mode,
+    let mut hist = History {
+        dt: s.sample_dt,
+        next: 0,
+        sink: on_sample,
+        samples: 0,
+        last_t: f64::NEG_INFINITY,
+        stopped: false,
+        after_event: false,
     };
-    runner.run(t_end, |seg| {
-        let st = seg.step;
-        if let Some(dt) = s.sample_dt {
-            loop {
-                let t = next_sample as f64 * dt;
-                if t > seg.t1 || t > t_end {
-                    break;
+    let bl = first.beta_limit;
+    let sample = |model: &Model<N>, t: f64, y: &[f64; N], mode: ElementMode| {
+        let mut y = *y;
+        if bl > 0.0 {
+            y[N - 2] = y[N - 2].clamp(-bl, bl);
+        }
+        TimeSample {
+            t,
+            e: model.e(&y),
+            u: model.output(mode, &y),
+            state: model.unpack(&y),
+            mode,
+        }
+    };
+    let (mut steps, mut ev) = (0usize, StopEvents::default());
+    let mut events: Vec<f64> = Vec::new();
+    let mut t_final = 0.0;
+    let mut last_mode = ElementMode::Inner;
+    for (seg, model) in segments.iter().zip(&models) {
+        let mut runner = Runner::new(model, seg.t0, y, hs)?;
+        runner.run(seg.t1, |p| {
+            let st = p.step;
+            let cut = p.t1 < st.t1;
+            let y1 = if cut { st.eval(p.t1) } else { st.y1 };
+            if let Some(dt) = hist.dt {
+                let start = hist.samples == 0;
+                if hist.after_event || start {
+                    // The state just after an event (or the start).
+                    hist.emit(sample(model, p.t0, &st.y0, p.mode));
                 }
-                if t >= seg.t0 {
-                    history.push(sample(t, &st.eval(t), seg.mode));
+                loop {
+                    let ts = hist.next as f64 * dt;
+                    if ts >= p.t1 {
+                        break;
+                    }
+                    #[allow(clippy::float_cmp)]
+                    let at_start = ts == p.t0;
+                    if ts > p.t0 || (at_start && !(hist.after_event || start)) {
+                        hist.emit(sample(model, ts, &st.eval(ts), p.mode));
+                    }
+                    hist.next += 1;
                 }
-                next_sample += 1;
+                if cut {
+                    // The state just before the event.
+                    hist.emit(sample(model, p.t1, &y1, p.mode));
+                }
+                hist.after_event = cut;
             }
-        }
-        let track = Track::of(&model, seg);
-        section_crossings(&model, seg, &track, &mut prev_g, &mut crossings);
-        let y1 = if seg.t1 < st.t1 {
-            st.eval(seg.t1)
-        } else {
-            st.y1
-        };
-        if seg.t1 > window_start {
-            tracks.push(track);
-            for k in model.active() {
-                range[k] = range[k].max(y1[k].abs());
+            last_mode = p.mode;
+            let track = Track::of(model, p);
+            section_crossings(model, p, &track, &mut prev_g, &mut crossings);
+            if p.t1 > window_start {
+                tracks.push(track);
+                // Every slot (the unused ones stay 0).
+                for (r, v) in range.iter_mut().zip(&y1) {
+                    *r = r.max(v.abs());
+                }
             }
+            let e1 = model.e(&y1);
+            e_scale = e_scale.max(e1.abs());
+            let theta_ok = model.theta.is_none_or(|i| y1[i].abs() <= theta_limit);
+            if !(e1.abs() <= e_limit && theta_ok && y1.iter().all(|v| v.is_finite())) {
+                diverged = true;
+                return Control::Stop;
+            }
+            if hist.stopped {
+                return Control::Stop;
+            }
+            Control::Continue
+        })?;
+        y = runner.state();
+        t_final = runner.t();
+        steps += runner.steps();
+        let e = runner.stop_events();
+        ev.impacts += e.impacts;
+        ev.touches += e.touches;
+        ev.releases += e.releases;
+        events.extend(runner.event_times());
+        if diverged || hist.stopped {
+            break;
         }
-        let e1 = model.e(&y1);
-        e_scale = e_scale.max(e1.abs());
-        if !(e1.abs() <= s.e_limit && model.active().all(|k| y1[k].is_finite())) {
-            diverged = true;
-            return Control::Stop;
-        }
-        Control::Continue
-    })?;
-    let t_final = runner.t();
-    let events = runner.event_times();
-    let mut result = if diverged {
-        blank(Outcome::Diverged, t_final, window_start)
+    }
+    let last = models.last().unwrap_or(first);
+    if hist.dt.is_some() && (hist.samples == 0 || hist.last_t < t_final) {
+        hist.emit(sample(last, t_final, &y, last_mode));
+    }
+    let a = if diverged {
+        Analysis::blank(last, Outcome::Diverged, ev)
     } else {
         analyse(
-            &model,
+            last,
             &tracks,
             &crossings,
             &events,
             &range,
-            s,
+            (s.equilibrium_tol, s.cycle_tol),
             e_scale,
             window_start,
             t_final,
+            ev,
         )
     };
-    result.steps = runner.steps();
-    result.events = events.len();
-    let y = runner.state();
+    let result = TimeSimResult {
+        outcome: a.outcome,
+        amplitude: a.amplitude,
+        peak: a.peak,
+        w: a.w,
+        period: a.period,
+        bias: a.bias,
+        output_amplitude: a.output_amplitude,
+        output_phase: a.output_phase,
+        events_per_period: a.events_per_period,
+        events: events.len(),
+        steps,
+        cycles: a.cycles,
+        cycle_change: a.cycle_change,
+        steadiness: a.steadiness,
+        t_final,
+        window_start,
+        engine: a.engine,
+        vehicle: a.vehicle,
+    };
     Ok(TimeSimulation {
         result,
-        history,
-        final_state: model.unpack(&y),
+        history: Vec::new(),
+        final_state: last.unpack(&y),
         crossings: crossings
             .iter()
             .map(|(t, y)| LoopCrossing {
                 t: *t,
-                state: model.unpack(y),
+                state: last.unpack(y),
             })
             .collect(),
     })
 }
 
-fn blank(outcome: Outcome, t_final: f64, window_start: f64) -> TimeSimResult {
-    TimeSimResult {
-        outcome,
-        amplitude: None,
-        peak: None,
-        w: None,
-        period: None,
-        bias: None,
-        output_amplitude: None,
-        output_phase: None,
-        events_per_period: None,
-        events: 0,
-        steps: 0,
-        cycles: 0,
-        cycle_change: None,
-        steadiness: None,
-        t_final,
-        window_start,
-    }
-}
-
-/// The fundamental measurement over `[ta, tb]` holding `cycles` whole cycles: `(w, amplitude of
-/// e, mean of e, amplitude of u, phase of u relative to e)`.
-pub(crate) fn measure<const N: usize>(
-    model: &Model<N>,
-    tracks: &[Track],
-    ta: f64,
-    tb: f64,
-    cycles: usize,
-) -> (f64, f64, f64, f64, f64) {
-    let span = tb - ta;
-    let w = 2.0 * PI * cycles as f64 / span;
-    let (i0, ie, iu) = fundamentals(model, tracks, ta, tb, w);
-    let phase = if ie.norm() > 0.0 {
-        let q = iu / ie;
-        if q.re.is_finite() && q.im.is_finite() {
-            q.arg()
-        } else {
-            // |ie|^2 underflows for subnormal amplitudes (fuzz target `numerics`): the difference of
-            // the arguments, wrapped to (-pi, pi], is the same angle without the division
-            let d = iu.arg() - ie.arg();
-            d.sin().atan2(d.cos())
-        }
-    } else {
-        0.0
-    };
-    (
-        w,
-        2.0 / span * ie.norm(),
-        i0 / span,
-        2.0 / span * iu.norm(),
-        phase,
-    )
-}
-
-#[allow(clippy::too_many_arguments)]
-fn analyse<const N: usize>(
-    model: &Model<N>,
-    tracks: &[Track],
-    crossings: &[(f64, [f64; N])],
-    events: &[f64],
-    range: &[f64; N],
-    s: &TimeSimSettings,
-    e_scale: f64,
-    ws: f64,
-    t_final: f64,
-) -> TimeSimResult {
-    let mut r = blank(Outcome::Equilibrium, t_final, ws);
-    let Some((emax, emin)) = e_range(tracks, ws, t_final) else {
-        return r;
-    };
-    let half_pp = 0.5 * (emax - emin);
-    r.peak = Some(half_pp);
-    let cs: Vec<&(f64, [f64; N])> = crossings.iter().filter(|c| c.0 >= ws).collect();
-    let cycles = cs.len().saturating_sub(1);
-    if half_pp <= s.equilibrium_tol * e_scale.max(f64::MIN_POSITIVE) {
-        r.bias = Some(fundamentals(model, tracks, ws, t_final, 0.0).0 / (t_final - ws));
-        return r;
-    }
-    if cycles < MIN_CYCLES {
-        let mid = 0.5 * (ws + t_final);
-        let first = e_range(tracks, ws, mid).map(|(a, b)| a - b);
-        let second = e_range(tracks, mid, t_final).map(|(a, b)| a - b);
-        r.outcome = match (first, second) {
-            (Some(f), Some(g)) if g < 0.5 * f => Outcome::Equilibrium,
-            _ => Outcome::Oscillation,
-        };
-        r.bias = Some(fundamentals(model, tracks, ws, t_final, 0.0).0 / (t_final - ws));
-        return r;
-    }
-    let (ta, tb) = (cs[0].0, cs[cycles].0);
-    let (w, amp, mean, uamp, phase) = measure(model, tracks, ta, tb, cycles);
-    let period = (tb - ta) / cycles as f64;
-    r.cycles = cycles;
-    r.w = Some(w);
-    r.period = Some(period);
-    r.amplitude = Some(amp);
-    r.bias = Some(mean);
-    r.output_amplitude = Some(uamp);
-    r.output_phase = Some(phase);
-    let n_ev = events.iter().filter(|&&t| t >= ta && t < tb).count();
-    r.events_per_period = Some(n_ev as f64 / cycles as f64);
-    let amps: Vec<f64> = cs
-        .windows(2)
-        .filter_map(|p| e_range(tracks, p[0].0, p[1].0).map(|(a, b)| 0.5 * (a - b)))
-        .collect();
-    let (amax, amin, asum) = amps.iter().fold((f64::MIN, f64::MAX, 0.0), |acc, &a| {
-        (acc.0.max(a), acc.1.min(a), acc.2 + a)
-    });
-    let amean = asum / amps.len() as f64;
-    r.steadiness = Some(if amean > 0.0 {
-        (amax - amin) / amean
-    } else {
-        0.0
-    });
-    // Cycle-to-cycle change of the section state, component by component relative to its
-    // largest magnitude at the window's step ends.
-    let mut change: f64 = 0.0;
-    let n = cs.len();
-    for k in n.saturating_sub(3).max(2)..n {
-        let (a, b, c) = (cs[k - 2], cs[k - 1], cs[k]);
-        change = change.max(((c.0 - b.0) - (b.0 - a.0)).abs() / period);
-        for i in model.active() {
-            if range[i] > 0.0 {
-                change = change.max((c.1[i] - b.1[i]).abs() / range[i]);
-            }
-        }
-    }
-    r.cycle_change = Some(change);
-    let tail = &amps[amps.len().saturating_sub(MIN_CYCLES)..];
-    let falling = tail.windows(2).all(|p| p[1] < p[0]);
-    let decaying = falling && amps.last().copied().unwrap_or(0.0) < 0.5 * amps[0];
-    r.outcome = if decaying {
-        Outcome::Equilibrium
-    } else if change <= s.cycle_tol {
-        Outcome::LimitCycle
-    } else {
-        Outcome::Oscillation
-    };
-    r
+/// The attitude `theta` of a vehicle loop's state vector, rad.
+pub fn theta_of(lp: &TimeLoop, state: &[f64]) -> Option<f64> {
+    lp.vehicle.as_ref().and_then(|_| state.get(THETA).copied())
 }

@@ -1,0 +1,614 @@
+//! Measurement of a run or an orbit of the general loop: the kept projections of every step, the
+//! Poincaré section, the fundamentals by quadrature, the outcome rules, and the engine's and the
+//! vehicle's own quantities.
+//!
+//! # What is kept of a step
+//!
+//! A [`Track`] keeps the step's dense output projected on five numbers: `e`, `-C A x` (so `e'`
+//! needs no full state), the element's two state slots, and for vehicle loops the attitude
+//! `theta` (45 numbers a step), so long runs of large loops stay small.
+//!
+//! # The section
+//!
+//! `e' = 0` falling (a maximum of the element's input; `beta_c` for the engine), located on the
+//! dense output by Brent; a jump of `e'` from positive to non-positive at an event (a relay
+//! switch with `C B != 0`, the start of a disturbance segment) also counts, at the event.
+//!
+//! # Outcome rules ([`Outcome`]), over the analysis window
+//!
+//! - **Equilibrium**: half the peak-to-peak of `e` at most `equilibrium_tol` times the loop's
+//!   scale (the stop angle `beta_l` for the engine, as in the paper; else the largest `|e|` seen
+//!   at a step end over the run), or a decaying oscillation (per-cycle amplitudes falling over the
+//!   last cycles, the last below half the first; without cycles, the variation of the window's
+//!   second half below half that of its first half).
+//! - **Limit cycle**: at least [`MIN_CYCLES`] whole cycles and a cycle-to-cycle change at most
+//!   `cycle_tol` over each of the last three pairs of section crossings: the largest change of a
+//!   state component divided by that component's largest magnitude over the window, and the
+//!   relative change of the period.
+//! - **Oscillation**: anything else that stays bounded. (**Diverged** is decided while the run
+//!   goes, [`crate::time::sim`].)
+//!
+//! # The measured oscillation
+//!
+//! Over the `K` whole cycles between the window's first and last section crossings:
+//! `w = 2 pi K / (t_K - t_0)`, by 8-point Gauss–Legendre quadrature on every piece the fundamental
+//! of `e` (`amplitude`) and of `u` (`output_amplitude`, its phase relative to `e`), the mean of
+//! `e` (`bias`), and `peak` (half the peak-to-peak of `e` over the window, extremes refined by
+//! golden-section search). Engine loops add ([`EngineMeasures`]) the paper's `sigma =
+//! amplitude / beta_l`, `beta0_deg`, `sigma_peak`, `mean_deg`, the fraction of the time on the
+//! stops, the impacts, touches and releases, and the per-cycle bias of `beta_c` with its sign
+//! changes; vehicle loops ([`VehicleMeasures`]) the attitude amplitude `theta_amp_deg`.
+
+use std::f64::consts::PI;
+
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+use crate::hybrid::Mode;
+use crate::ode::{brent_root, DenseStep};
+use crate::time::element::{ElementMode, Model, Seg};
+
+/// Fewest whole cycles in the window for a limit cycle or for a fundamental to be measured.
+pub const MIN_CYCLES: usize = 4;
+
+/// What the closed loop does (see the module docs for the rules).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The state settles (or visibly decays) to an equilibrium.
+    Equilibrium,
+    /// A periodic oscillation, periodic to `cycle_tol`.
+    LimitCycle,
+    /// A sustained, bounded oscillation that is not periodic to `cycle_tol`.
+    Oscillation,
+    /// Beyond a divergence bound ([`crate::time::sim::TimeSimSettings`]).
+    Diverged,
+}
+
+/// 8-point Gauss–Legendre nodes (positive half) and weights on `[-1, 1]`.
+#[allow(clippy::excessive_precision)]
+pub(crate) const GL_X: [f64; 4] = [
+    0.183_434_642_495_649_8,
+    0.525_532_409_916_329_0,
+    0.796_666_477_413_626_7,
+    0.960_289_856_497_536_3,
+];
+/// The weights of [`GL_X`].
+#[allow(clippy::excessive_precision)]
+pub(crate) const GL_W: [f64; 4] = [
+    0.362_683_783_378_362_0,
+    0.313_706_645_877_887_3,
+    0.222_381_034_453_374_5,
+    0.101_228_536_290_376_3,
+];
+
+/// Maximum of `f` on `[a, b]` near the sample maximum, by golden-section search.
+pub(crate) fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (a, b);
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..60 {
+        if fc > fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = f(d);
+        }
+        if (b - a).abs() <= 1e-12 * b.abs().max(1.0) {
+            break;
+        }
+    }
+    fc.max(fd).max(f(a)).max(f(b))
+}
+
+/// The engine's quantities of a run or an orbit (engine loops only; see the module docs). What
+/// could not be measured is `None`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct EngineMeasures {
+    /// Fundamental amplitude of `beta_c = e` over whole cycles divided by `beta_l` (eq. 7's
+    /// `beta0 / beta_l`).
+    pub sigma: Option<f64>,
+    /// Half the peak-to-peak of `beta_c` divided by `beta_l`.
+    pub sigma_peak: Option<f64>,
+    /// Fundamental amplitude of `beta_c`, degrees.
+    pub beta0_deg: Option<f64>,
+    /// Mean of `beta_c` over the measured cycles (or the window), degrees.
+    pub mean_deg: Option<f64>,
+    /// Fraction of the measured time the engine dwells on a stop.
+    pub stop_fraction: Option<f64>,
+    /// Impacts (arrivals followed by a dwell) over the run (one period for an orbit).
+    pub impacts: usize,
+    /// Touches (arrivals followed by an immediate departure).
+    pub touches: usize,
+    /// Releases from a dwell.
+    pub releases: usize,
+    /// Largest `|mean of beta_c|` over a single cycle of the window, degrees: large for one-sided
+    /// cycles even when they alternate and `mean_deg` averages out (runs only).
+    pub cycle_bias_deg: Option<f64>,
+    /// Sign changes of the per-cycle mean of `beta_c` within the window (cycles whose mean is
+    /// below 1e-3 of `beta_l` are not counted): the switches between mirror-image one-sided
+    /// oscillations (runs only).
+    pub bias_switches: usize,
+}
+
+/// The vehicle's quantities of a run or an orbit (vehicle loops only).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct VehicleMeasures {
+    /// Half the peak-to-peak of the attitude `theta` over the window (or the period), degrees.
+    // Required when read (`null` when not measured), so that a result without it reads back
+    // with no vehicle fields at all.
+    #[serde(deserialize_with = "Option::deserialize")]
+    pub theta_amp_deg: Option<f64>,
+}
+
+/// Impacts, touches and releases.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct StopEvents {
+    pub(crate) impacts: usize,
+    pub(crate) touches: usize,
+    pub(crate) releases: usize,
+}
+
+/// Index of the attitude in a [`Track`]'s projections.
+const P_THETA: usize = 4;
+
+/// A kept piece: its mode and the projections `(e, -C A x, s0, s1, theta)` of its step.
+pub(crate) struct Track {
+    pub(crate) t0: f64,
+    pub(crate) t1: f64,
+    pub(crate) mode: ElementMode,
+    pub(crate) p: DenseStep<5>,
+}
+
+impl Track {
+    pub(crate) fn of<const N: usize>(model: &Model<N>, s: &Seg<N>) -> Self {
+        let st = s.step;
+        let theta = model.theta;
+        // The coefficients are increments from `y0` (see `DenseStep::eval`): they take the
+        // linear part of `e` only, without a disturbance segment's constant.
+        let proj = |y: &[f64; N], off: f64| {
+            let (e, ca) = model.e_ca_x(y);
+            [e + off, ca, y[N - 2], y[N - 1], theta.map_or(0.0, |i| y[i])]
+        };
+        let mut coef = [[0.0; 5]; 7];
+        for (k, c) in coef.iter_mut().enumerate() {
+            *c = proj(&st.coef[k], 0.0);
+        }
+        let off = model.e_offset();
+        Track {
+            t0: s.t0,
+            t1: s.t1,
+            mode: s.mode,
+            p: DenseStep {
+                t0: st.t0,
+                t1: st.t1,
+                y0: proj(&st.y0, off),
+                y1: proj(&st.y1, off),
+                coef,
+            },
+        }
+    }
+
+    /// `e'` at `t` (from the projections: no full state needed).
+    fn e_dot<const N: usize>(&self, model: &Model<N>, t: f64) -> f64 {
+        let p = &self.p;
+        let (e, ca_x, s) = (
+            p.eval_component(t, 0),
+            p.eval_component(t, 1),
+            p.eval_component(t, 2),
+        );
+        model.e_dot_of(self.mode, ca_x, e, s)
+    }
+
+    fn on_stop(&self) -> bool {
+        matches!(
+            self.mode,
+            ElementMode::Engine(Mode::OnUpperStop | Mode::OnLowerStop)
+        )
+    }
+}
+
+/// The kept pieces (in time order) that overlap `[ta, tb]`.
+fn overlapping(tracks: &[Track], ta: f64, tb: f64) -> &[Track] {
+    let i0 = tracks.partition_point(|p| p.t1 < ta);
+    let i1 = tracks.partition_point(|p| p.t0 <= tb);
+    &tracks[i0..i1.max(i0)]
+}
+
+/// Largest and smallest projection `comp` over `[ta, tb]`: samples, then golden-section search
+/// around the best.
+fn range_of(tracks: &[Track], comp: usize, ta: f64, tb: f64) -> Option<(f64, f64)> {
+    const M: usize = 4;
+    let mut hi: Option<(f64, usize, f64, f64)> = None;
+    let mut lo: Option<(f64, usize, f64, f64)> = None;
+    let tr = overlapping(tracks, ta, tb);
+    for (i, p) in tr.iter().enumerate() {
+        let (a, b) = (p.t0.max(ta), p.t1.min(tb));
+        if b < a {
+            continue;
+        }
+        let h = (b - a) / M as f64;
+        for k in 0..=M {
+            let t = if k == M { b } else { a + h * k as f64 };
+            let v = p.p.eval_component(t, comp);
+            let win = ((t - h).max(a), (t + h).min(b));
+            if hi.is_none_or(|m| v > m.0) {
+                hi = Some((v, i, win.0, win.1));
+            }
+            if lo.is_none_or(|m| v < m.0) {
+                lo = Some((v, i, win.0, win.1));
+            }
+        }
+    }
+    let (vh, ih, ah, bh) = hi?;
+    let (vl, il, al, bl) = lo?;
+    let top = vh.max(golden_max(|t| tr[ih].p.eval_component(t, comp), ah, bh));
+    let bottom = vl.min(-golden_max(|t| -tr[il].p.eval_component(t, comp), al, bl));
+    Some((top, bottom))
+}
+
+/// Largest and smallest `e` over `[ta, tb]`: samples, then golden-section search around the best.
+pub(crate) fn e_range(tracks: &[Track], ta: f64, tb: f64) -> Option<(f64, f64)> {
+    range_of(tracks, 0, ta, tb)
+}
+
+/// Time on the engine's stops over `[ta, tb]`.
+fn stop_time(tracks: &[Track], ta: f64, tb: f64) -> f64 {
+    overlapping(tracks, ta, tb)
+        .iter()
+        .filter(|p| p.on_stop())
+        .fold(0.0, |s, p| s + (p.t1.min(tb) - p.t0.max(ta)).max(0.0))
+}
+
+/// Over `[ta, tb]`: `(int e, int e exp(-j w (t - ta)), int u exp(-j w (t - ta)))` by 8-point
+/// Gauss–Legendre on every piece (the harmonic terms are skipped when `w = 0`).
+pub(crate) fn fundamentals<const N: usize>(
+    model: &Model<N>,
+    tracks: &[Track],
+    ta: f64,
+    tb: f64,
+    w: f64,
+) -> (f64, Complex64, Complex64) {
+    let (mut i0, mut ie, mut iu) = (0.0, Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+    for p in overlapping(tracks, ta, tb) {
+        let (a, b) = (p.t0.max(ta), p.t1.min(tb));
+        if b <= a {
+            continue;
+        }
+        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
+        for q in 0..4 {
+            for sg in [-1.0, 1.0] {
+                let t = m + sg * h * GL_X[q];
+                let wt = h * GL_W[q];
+                let e = p.p.eval_component(t, 0);
+                i0 += wt * e;
+                if w != 0.0 {
+                    let u = model.output_of(p.mode, e, p.p.eval_component(t, 2));
+                    let (sn, cn) = (w * (t - ta)).sin_cos();
+                    let z = Complex64::new(cn, -sn) * wt;
+                    ie += z * e;
+                    iu += z * u;
+                }
+            }
+        }
+    }
+    (i0, ie, iu)
+}
+
+/// Sub-intervals per piece for the section search.
+const SECTION_SAMPLES: usize = 4;
+
+/// Appends the crossings of `e' = 0` falling inside the piece (its start excluded, except for a
+/// jump of `e'` from `prev > 0` at the end of the previous piece to `<= 0` at this start).
+/// `prev` is updated to the value at the piece's end.
+pub(crate) fn section_crossings<const N: usize>(
+    model: &Model<N>,
+    s: &Seg<N>,
+    track: &Track,
+    prev: &mut Option<f64>,
+    out: &mut Vec<(f64, [f64; N])>,
+) {
+    let st = s.step;
+    let g = |t: f64| track.e_dot(model, t);
+    let mut ta = s.t0;
+    let mut ga = model.e_dot(s.mode, &st.y0);
+    // A piece that starts its step (not the rest of a cut step) follows an event or a step end.
+    #[allow(clippy::float_cmp)]
+    let starts_step = s.t0 == st.t0;
+    if starts_step && prev.is_some_and(|p| p > 0.0) && ga <= 0.0 {
+        out.push((s.t0, st.y0));
+    }
+    let cut = s.t1 < st.t1;
+    let m = SECTION_SAMPLES;
+    for k in 1..=m {
+        let (tb, gb) = if k == m && !cut {
+            (st.t1, model.e_dot(s.mode, &st.y1))
+        } else {
+            let tb = s.t0 + (s.t1 - s.t0) * k as f64 / m as f64;
+            (tb, g(tb))
+        };
+        if ga > 0.0 && gb <= 0.0 {
+            let tc = brent_root(g, ta, tb, ga, gb);
+            out.push((tc, st.eval(tc)));
+        }
+        ta = tb;
+        ga = gb;
+    }
+    *prev = Some(ga);
+}
+
+/// The fundamental measurement over `[ta, tb]` holding `cycles` whole cycles.
+pub(crate) struct Fundamental {
+    /// Frequency, rad/s.
+    pub(crate) w: f64,
+    /// Fundamental amplitude of `e`.
+    pub(crate) amplitude: f64,
+    /// Mean of `e`.
+    pub(crate) mean: f64,
+    /// Fundamental amplitude of `u`.
+    pub(crate) output_amplitude: f64,
+    /// Phase of the fundamental of `u` relative to that of `e`, rad.
+    pub(crate) output_phase: f64,
+}
+
+/// The fundamental measurement over `[ta, tb]` holding `cycles` whole cycles.
+pub(crate) fn measure<const N: usize>(
+    model: &Model<N>,
+    tracks: &[Track],
+    ta: f64,
+    tb: f64,
+    cycles: usize,
+) -> Fundamental {
+    let span = tb - ta;
+    let w = 2.0 * PI * cycles as f64 / span;
+    let (i0, ie, iu) = fundamentals(model, tracks, ta, tb, w);
+    let phase = if ie.norm() > 0.0 {
+        let q = iu / ie;
+        if q.re.is_finite() && q.im.is_finite() {
+            q.arg()
+        } else {
+            // |ie|^2 underflows for subnormal amplitudes (fuzz target `numerics`): the difference of
+            // the arguments, wrapped to (-pi, pi], is the same angle without the division
+            let d = iu.arg() - ie.arg();
+            d.sin().atan2(d.cos())
+        }
+    } else {
+        0.0
+    };
+    Fundamental {
+        w,
+        amplitude: 2.0 / span * ie.norm(),
+        mean: i0 / span,
+        output_amplitude: 2.0 / span * iu.norm(),
+        output_phase: phase,
+    }
+}
+
+/// The engine's and the vehicle's quantities of one period `[0, t]` of an orbit whose
+/// fundamental is `f` and whose stop events in the period are `ev`.
+pub(crate) fn orbit_measures<const N: usize>(
+    model: &Model<N>,
+    tracks: &[Track],
+    t: f64,
+    f: &Fundamental,
+    peak: f64,
+    ev: StopEvents,
+) -> (Option<EngineMeasures>, Option<VehicleMeasures>) {
+    let engine = (model.beta_limit > 0.0).then(|| {
+        let bl = model.beta_limit;
+        EngineMeasures {
+            sigma: Some(f.amplitude / bl),
+            sigma_peak: Some(peak / bl),
+            beta0_deg: Some(f.amplitude.to_degrees()),
+            mean_deg: Some(f.mean.to_degrees()),
+            stop_fraction: Some(stop_time(tracks, 0.0, t) / t),
+            impacts: ev.impacts,
+            touches: ev.touches,
+            releases: ev.releases,
+            cycle_bias_deg: None,
+            bias_switches: 0,
+        }
+    });
+    let vehicle = model.theta.map(|_| VehicleMeasures {
+        theta_amp_deg: range_of(tracks, P_THETA, 0.0, t).map(|(a, b)| (0.5 * (a - b)).to_degrees()),
+    });
+    (engine, vehicle)
+}
+
+/// What the analysis of a run's window gives (the fields of
+/// [`crate::time::sim::TimeSimResult`] it fills).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Analysis {
+    pub(crate) outcome: Outcome,
+    pub(crate) amplitude: Option<f64>,
+    pub(crate) peak: Option<f64>,
+    pub(crate) w: Option<f64>,
+    pub(crate) period: Option<f64>,
+    pub(crate) bias: Option<f64>,
+    pub(crate) output_amplitude: Option<f64>,
+    pub(crate) output_phase: Option<f64>,
+    pub(crate) events_per_period: Option<f64>,
+    pub(crate) cycles: usize,
+    pub(crate) cycle_change: Option<f64>,
+    pub(crate) steadiness: Option<f64>,
+    pub(crate) engine: Option<EngineMeasures>,
+    pub(crate) vehicle: Option<VehicleMeasures>,
+}
+
+impl Analysis {
+    /// Nothing measured (a diverged run keeps only the engine's event counts).
+    pub(crate) fn blank<const N: usize>(
+        model: &Model<N>,
+        outcome: Outcome,
+        ev: StopEvents,
+    ) -> Self {
+        Analysis {
+            outcome,
+            amplitude: None,
+            peak: None,
+            w: None,
+            period: None,
+            bias: None,
+            output_amplitude: None,
+            output_phase: None,
+            events_per_period: None,
+            cycles: 0,
+            cycle_change: None,
+            steadiness: None,
+            engine: (model.beta_limit > 0.0).then_some(EngineMeasures {
+                impacts: ev.impacts,
+                touches: ev.touches,
+                releases: ev.releases,
+                ..EngineMeasures::default()
+            }),
+            vehicle: model.theta.map(|_| VehicleMeasures::default()),
+        }
+    }
+}
+
+/// The window `[ws, t_final]` of a run that did not diverge, by the rules of the module docs.
+/// `range[k]` is the largest `|y_k|` at the window's step ends, `e_scale` the largest `|e|` at
+/// the run's step ends, `events` the times of every event.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn analyse<const N: usize>(
+    model: &Model<N>,
+    tracks: &[Track],
+    crossings: &[(f64, [f64; N])],
+    events: &[f64],
+    range: &[f64; N],
+    (equilibrium_tol, cycle_tol): (f64, f64),
+    e_scale: f64,
+    ws: f64,
+    t_final: f64,
+    ev: StopEvents,
+) -> Analysis {
+    let mut r = Analysis::blank(model, Outcome::Equilibrium, ev);
+    let Some((emax, emin)) = e_range(tracks, ws, t_final) else {
+        return r;
+    };
+    let bl = model.beta_limit;
+    let half_pp = 0.5 * (emax - emin);
+    r.peak = Some(half_pp);
+    if let Some(v) = r.vehicle.as_mut() {
+        v.theta_amp_deg =
+            range_of(tracks, P_THETA, ws, t_final).map(|(a, b)| (0.5 * (a - b)).to_degrees());
+    }
+    if let Some(e) = r.engine.as_mut() {
+        e.sigma_peak = Some(half_pp / bl);
+    }
+    let window_means = |r: &mut Analysis| {
+        let span = t_final - ws;
+        let mean = fundamentals(model, tracks, ws, t_final, 0.0).0 / span;
+        r.bias = Some(mean);
+        if let Some(e) = r.engine.as_mut() {
+            if span > 0.0 {
+                e.mean_deg = Some(mean.to_degrees());
+                e.stop_fraction = Some(stop_time(tracks, ws, t_final) / span);
+            }
+        }
+    };
+    let cs: Vec<&(f64, [f64; N])> = crossings.iter().filter(|c| c.0 >= ws).collect();
+    let cycles = cs.len().saturating_sub(1);
+    let scale = if bl > 0.0 { bl } else { e_scale };
+    if half_pp <= equilibrium_tol * scale.max(f64::MIN_POSITIVE) {
+        window_means(&mut r);
+        return r;
+    }
+    if cycles < MIN_CYCLES {
+        let mid = 0.5 * (ws + t_final);
+        let first = e_range(tracks, ws, mid).map(|(a, b)| a - b);
+        let second = e_range(tracks, mid, t_final).map(|(a, b)| a - b);
+        r.outcome = match (first, second) {
+            (Some(f), Some(g)) if g < 0.5 * f => Outcome::Equilibrium,
+            _ => Outcome::Oscillation,
+        };
+        window_means(&mut r);
+        return r;
+    }
+    let (ta, tb) = (cs[0].0, cs[cycles].0);
+    let f = measure(model, tracks, ta, tb, cycles);
+    let period = (tb - ta) / cycles as f64;
+    r.cycles = cycles;
+    r.w = Some(f.w);
+    r.period = Some(period);
+    r.amplitude = Some(f.amplitude);
+    r.bias = Some(f.mean);
+    r.output_amplitude = Some(f.output_amplitude);
+    r.output_phase = Some(f.output_phase);
+    let n_ev = events.iter().filter(|&&t| t >= ta && t < tb).count();
+    r.events_per_period = Some(n_ev as f64 / cycles as f64);
+    let amps: Vec<f64> = cs
+        .windows(2)
+        .filter_map(|p| e_range(tracks, p[0].0, p[1].0).map(|(a, b)| 0.5 * (a - b)))
+        .collect();
+    let (amax, amin, asum) = amps.iter().fold((f64::MIN, f64::MAX, 0.0), |acc, &a| {
+        (acc.0.max(a), acc.1.min(a), acc.2 + a)
+    });
+    let amean = asum / amps.len() as f64;
+    r.steadiness = Some(if amean > 0.0 {
+        (amax - amin) / amean
+    } else {
+        0.0
+    });
+    if let Some(e) = r.engine.as_mut() {
+        e.sigma = Some(f.amplitude / bl);
+        e.beta0_deg = Some(f.amplitude.to_degrees());
+        e.mean_deg = Some(f.mean.to_degrees());
+        e.stop_fraction = Some(stop_time(tracks, ta, tb) / (tb - ta));
+        // Per-cycle bias and its sign changes.
+        let means: Vec<f64> = cs
+            .windows(2)
+            .map(|p| fundamentals(model, tracks, p[0].0, p[1].0, 0.0).0 / (p[1].0 - p[0].0))
+            .collect();
+        e.cycle_bias_deg = Some(
+            means
+                .iter()
+                .fold(0.0f64, |m, x| m.max(x.abs()))
+                .to_degrees(),
+        );
+        let mut last_positive: Option<bool> = None;
+        for m in &means {
+            if m.abs() > 1e-3 * bl {
+                let positive = *m > 0.0;
+                if last_positive.is_some_and(|p| p != positive) {
+                    e.bias_switches += 1;
+                }
+                last_positive = Some(positive);
+            }
+        }
+    }
+    // Cycle-to-cycle change of the section state, component by component relative to its
+    // largest magnitude at the window's step ends.
+    let mut change: f64 = 0.0;
+    let n = cs.len();
+    for k in n.saturating_sub(3).max(2)..n {
+        let (a, b, c) = (cs[k - 2], cs[k - 1], cs[k]);
+        change = change.max(((c.0 - b.0) - (b.0 - a.0)).abs() / period);
+        for i in model.active() {
+            if range[i] > 0.0 {
+                change = change.max((c.1[i] - b.1[i]).abs() / range[i]);
+            }
+        }
+    }
+    r.cycle_change = Some(change);
+    let tail = &amps[amps.len().saturating_sub(MIN_CYCLES)..];
+    let falling = tail.windows(2).all(|p| p[1] < p[0]);
+    let decaying = falling && amps.last().copied().unwrap_or(0.0) < 0.5 * amps[0];
+    r.outcome = if decaying {
+        Outcome::Equilibrium
+    } else if change <= cycle_tol {
+        Outcome::LimitCycle
+    } else {
+        Outcome::Oscillation
+    };
+    r
+}

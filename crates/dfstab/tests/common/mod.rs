@@ -1,0 +1,3 @@
+//! Test oracles shared by the integration tests.
+
+pub mod paper_sim;
