@@ -40,15 +40,6 @@ pub struct LoopArgs {
     pub beta_limit: f64,
 }
 
-impl LoopArgs {
-    /// A simulation configuration of this loop (built-in vehicle, default settings).
-    pub fn config(&self) -> dfstab::simulate::SimConfig {
-        let mut c = dfstab::simulate::SimConfig::new(self.xi, self.wn, self.a0, self.a1);
-        c.beta_limit_deg = self.beta_limit;
-        c
-    }
-}
-
 /// The `--vehicle FILE` option, shared by the commands that use the plant.
 #[derive(Debug, Clone, clap::Args)]
 pub struct VehicleArg {

@@ -188,7 +188,11 @@ fn orbit_cells(v: &dfstab::verify::VerifyRow) -> (String, String) {
         || ("—".to_string(), "—".to_string()),
         |o| {
             (
-                format!("{}, {}", sig(o.sigma, 4), sig(o.w, 4)),
+                format!(
+                    "{}, {}",
+                    sig(o.sigma().unwrap_or(f64::NAN), 4),
+                    sig(o.w, 4)
+                ),
                 format!("{} ({})", sig(o.spectral_radius, 4), enum_name(o.stability)),
             )
         },
@@ -203,11 +207,11 @@ fn worked_verify(r: &Results, o: &mut String) {
     o.push_str(&format!(
         "<section id=\"worked-verify\">\n<h2>The worked example against the simulation and the \
          exact orbits</h2>\n<p>a₀ = {}, ωₙ = {} rad/s, ξ = {}: every limit cycle harmonic balance \
-         finds (verify::verify_balance, 300 s runs). A stable prediction is run from its \
+         finds (verify::verify_loop on the paper's loop, 300 s runs). A stable prediction is run from its \
          linearised cycle and its settled oscillation measured; an unstable one is bracketed by \
          bisection on the start amplitude and the saddle cycle between the runs either side \
-         found exactly. The exact periodic orbit (Newton on the Poincaré return map, \
-         dfstab::orbit) gives σ, ω without the describing function, and its largest Floquet \
+         found exactly. The exact periodic orbit (Newton on the Poincaré return map with the \
+         exact monodromy, dfstab::time::orbit) gives σ, ω without the describing function, and its largest Floquet \
          multiplier ρ the true stability (stable when ρ &lt; 1).</p>\n",
         sig(p.gain_phase_a0, 4),
         sig(p.loop_wn, 4),
@@ -222,9 +226,9 @@ fn worked_verify(r: &Results, o: &mut String) {
     );
     for w in rows {
         let v = &w.row;
-        let pr = &v.predicted;
+        let stable = v.predicted_stable;
         let sim = v.simulated.as_ref();
-        let saddle = v.orbit.as_ref().filter(|_| !pr.stable);
+        let saddle = v.orbit.as_ref().filter(|_| !stable);
         let outcome = outcome_text(v);
         let (orbit_sw, rho) = orbit_cells(v);
         let agrees = v
@@ -242,17 +246,17 @@ fn worked_verify(r: &Results, o: &mut String) {
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
              <td>{}</td><td class=\"status\">{}</td></tr>\n",
             sig(w.beta_limit_deg, 4),
-            sig(pr.a1, 4),
+            sig(v.gain, 4),
             esc(&v.branch.map_or_else(|| "—".to_string(), |b| b.to_string())),
-            if pr.stable { "stable" } else { "unstable" },
-            sig(pr.sigma, 4),
-            sig(pr.w, 4),
+            if stable { "stable" } else { "unstable" },
+            sig(v.predicted_ratio(), 4),
+            sig(v.predicted_w, 4),
             esc(&outcome),
-            fmt_opt(sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma))),
+            fmt_opt(sim.and_then(|s| s.sigma()).or(saddle.and_then(|o| o.sigma()))),
             fmt_opt(sim.and_then(|s| s.w).or(saddle.map(|o| o.w))),
-            pct(v.sigma_error),
+            pct(v.amplitude_error),
             pct(v.w_error),
-            fmt_opt(v.threshold_sigma),
+            fmt_opt(v.threshold_sigma()),
             esc(&orbit_sw),
             esc(&rho),
             agrees,
@@ -283,7 +287,7 @@ fn checkpoints(r: &Results, o: &mut String) {
     let sigma_err: Vec<f64> = cps
         .iter()
         .filter(confirmed)
-        .filter_map(|c| c.row.row.sigma_error)
+        .filter_map(|c| c.row.row.amplitude_error)
         .collect();
     let w_err: Vec<f64> = cps
         .iter()
@@ -293,16 +297,16 @@ fn checkpoints(r: &Results, o: &mut String) {
     let thr_err: Vec<f64> = cps
         .iter()
         .filter(|c| c.row.row.verdict == V::ThresholdFound)
-        .filter_map(|c| c.row.threshold_error)
+        .filter_map(|c| c.row.row.threshold_error)
         .collect();
-    let unstable: Vec<_> = cps.iter().filter(|c| !c.row.row.predicted.stable).collect();
+    let unstable: Vec<_> = cps.iter().filter(|c| !c.row.row.predicted_stable).collect();
     let saddles: Vec<_> = unstable
         .iter()
         .filter(|c| c.row.row.orbit.is_some())
         .collect();
     let saddle_sigma: Vec<f64> = saddles
         .iter()
-        .filter_map(|c| c.row.row.sigma_error)
+        .filter_map(|c| c.row.row.amplitude_error)
         .collect();
     let saddle_w: Vec<f64> = saddles.iter().filter_map(|c| c.row.row.w_error).collect();
     let with_orbit = cps.iter().filter(|c| c.row.row.orbit.is_some()).count();
@@ -312,7 +316,7 @@ fn checkpoints(r: &Results, o: &mut String) {
         .count();
     let stable_but_unstable = cps
         .iter()
-        .filter(|c| c.row.row.predicted.stable && c.row.row.stability_agrees == Some(false))
+        .filter(|c| c.row.row.predicted_stable && c.row.row.stability_agrees == Some(false))
         .count();
     let verdicts = [
         (V::Confirmed, "confirmed"),
@@ -332,7 +336,7 @@ fn checkpoints(r: &Results, o: &mut String) {
         .iter()
         .map(|&(v, label)| format!("{} {label}", count(v)))
         .collect();
-    let stable = cps.iter().filter(|c| c.row.row.predicted.stable).count();
+    let stable = cps.iter().filter(|c| c.row.row.predicted_stable).count();
     o.push_str(&format!(
         "<p class=\"summary\" id=\"checkpoint-summary\">{} checkpoints (ξ = {}; {} stable and {} \
          unstable predicted limit cycles): {}. Confirmed stable cycles: {}; {}. Unstable cycles: \
@@ -358,14 +362,14 @@ fn checkpoints(r: &Results, o: &mut String) {
     ));
     o.push_str(
         "<p>Points along every branch of the nonlinear stability boundaries of figures 12-13 \
-         (verify::verify_boundaries, default settings: up to three points per branch, evenly in \
+         (verify::verify_branches on the paper's loop, default settings: up to three points per branch, evenly in \
          arclength, σ ≥ 0.05), each checked by the closed-loop time simulation with the \
          stop-limited engine. A stable prediction is run for 300 s from its linearised cycle and \
          the settled oscillation's σ and ω compared with the prediction (confirmed within 10 %); \
          an unstable one is bracketed by bisection on the start amplitude (runs of 200 s, relative \
          width 1 %), whose threshold should lie near the predicted σ; the saddle cycle between the \
          runs on either side is then found exactly (Newton on the Poincaré return map, \
-         dfstab::orbit; where it is not, the bisection goes on in stages towards 1e-8 and it is \
+         dfstab::time::orbit; where it is not, the bisection goes on in stages towards 1e-8 and it is \
          tried again), which is the simulated σ, ω of that row. Every \
          row also gives the exact periodic orbit of its simulated motion with the largest |Floquet \
          multiplier| ρ (stable when ρ &lt; 1): where a stable prediction oscillates without settling, \
@@ -381,13 +385,12 @@ fn checkpoints(r: &Results, o: &mut String) {
          <th>exact orbit σ, ω</th><th>Floquet ρ</th><th>verdict</th></tr></thead>\n<tbody>\n",
     );
     for c in cps {
-        let b = &c.row;
-        let v = &b.row;
-        let p = &v.predicted;
+        let v = &c.row.row;
+        let stable = v.predicted_stable;
         let sim = v.simulated.as_ref();
         let outcome = outcome_text(v);
-        let saddle = v.orbit.as_ref().filter(|_| !p.stable);
-        let sigma_sim = fmt_opt(sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma)));
+        let saddle = v.orbit.as_ref().filter(|_| !stable);
+        let sigma_sim = fmt_opt(sim.and_then(|s| s.sigma()).or(saddle.and_then(|o| o.sigma())));
         let w_sim = fmt_opt(sim.and_then(|s| s.w).or(saddle.map(|o| o.w)));
         let (orbit_sw, rho) = orbit_cells(v);
         let class = match v.verdict {
@@ -402,19 +405,19 @@ fn checkpoints(r: &Results, o: &mut String) {
              <td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
              <td>{}</td><td class=\"status\">{}</td></tr>\n",
             sig(c.xi, 4),
-            sig(b.a0, 4),
-            sig(b.wn, 4),
-            sig(p.a1, 4),
-            sig(p.sigma, 4),
-            sig(p.w, 4),
-            if p.stable { "stable" } else { "unstable" },
+            sig(c.a0, 4),
+            sig(c.wn, 4),
+            sig(v.gain, 4),
+            sig(v.predicted_ratio(), 4),
+            sig(v.predicted_w, 4),
+            if stable { "stable" } else { "unstable" },
             esc(&outcome),
             sigma_sim,
             w_sim,
-            pct(v.sigma_error),
+            pct(v.amplitude_error),
             pct(v.w_error),
-            fmt_opt(v.threshold_sigma),
-            pct(b.threshold_error),
+            fmt_opt(v.threshold_sigma()),
+            pct(v.threshold_error),
             esc(&orbit_sw),
             esc(&rho),
             esc(&enum_name(v.verdict).replace('_', " ")),
@@ -1002,7 +1005,7 @@ pub fn loop_page(r: &dfstab::loop_report::LoopReport, rendered: &[Rendered]) -> 
             },
             sig(v.predicted_amplitude, 5),
             sig(v.predicted_w, 5),
-            esc(&v.branch.to_string()),
+            esc(&v.branch.map(|b| b.to_string()).unwrap_or_default()),
             esc(&enum_name(v.verdict)),
             esc(&outcome),
             opt_sig(v.threshold_amplitude, 5),

@@ -33,7 +33,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dfstab::feedback::Loop;
-use dfstab::orbit::OrbitSettings;
+use dfstab::time::orbit::OrbitSettings;
 use dfstab::time::continuation::{continue_orbit, ContinuationSettings};
 use dfstab::time::orbit::{find_orbit, orbit_from_run, LoopOrbit};
 use dfstab::time::sim::{simulate, TimeSimSettings};

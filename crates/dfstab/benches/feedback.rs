@@ -48,7 +48,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use dfstab::feedback::Loop;
 use dfstab::loopfile::LoopSpec;
-use dfstab::orbit::OrbitSettings;
+use dfstab::time::orbit::OrbitSettings;
 use dfstab::time::{orbit::find_orbit, orbit::orbit_from_run, sim::simulate, sim::TimeSimSettings};
 
 fn twelfth() -> Loop {

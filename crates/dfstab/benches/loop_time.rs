@@ -24,7 +24,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::Element;
-use dfstab::orbit::OrbitSettings;
+use dfstab::time::orbit::OrbitSettings;
 use dfstab::poly::Poly;
 use dfstab::tf::Tf;
 use dfstab::time::orbit::find_orbit;

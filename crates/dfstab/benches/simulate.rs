@@ -13,22 +13,12 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use dfstab::feedback::Loop;
-use dfstab::simulate::{simulate, SimConfig};
 use dfstab::time::input::InitialState;
 use dfstab::time::sim::{simulate as simulate_loop, TimeSimSettings};
 use dfstab::vehicle::Vehicle;
 
 fn worked_example(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35");
-    for bl in [90.0, 45.0] {
-        let mut cfg = SimConfig::new(0.4, 2.0, 20.0, 35.0);
-        cfg.beta_limit_deg = bl;
-        cfg.initial.theta_deg = 5.0;
-        cfg.t_end = 300.0;
-        group.bench_function(format!("beta_l {bl} deg"), |b| {
-            b.iter(|| simulate(black_box(&cfg)).expect("simulation"))
-        });
-    }
     for bl in [90.0, 45.0] {
         let tl = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, bl)
             .unwrap()
@@ -41,7 +31,7 @@ fn worked_example(c: &mut Criterion) {
         .to_state(&tl)
         .unwrap();
         let s = TimeSimSettings::default();
-        group.bench_function(format!("general beta_l {bl} deg"), |b| {
+        group.bench_function(format!("beta_l {bl} deg"), |b| {
             b.iter(|| simulate_loop(black_box(&tl), &x0, 300.0, &s).expect("simulation"))
         });
     }

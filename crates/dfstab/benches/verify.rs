@@ -1,4 +1,5 @@
-//! Criterion benchmark of [`dfstab::verify::verify_boundaries`] over the full figure-12 set:
+//! Criterion benchmark of the figure-12 checkpoints: [`dfstab::balance::boundaries`] over the full
+//! figure-12 set, then [`dfstab::verify::verify_branches`] on the paper's loop of every curve:
 //! `xi = 0.4`, `a0 = 10..50` step 10, `wn = 2..5`, `a1` up to 80, `beta_l = 90 deg`, default
 //! [`dfstab::verify::BoundaryVerifySettings`] (up to 3 points per branch, 300 s stable runs,
 //! bisection with 200 s runs, relative width 1e-2, at most 12 runs; then, per threshold, the
@@ -18,20 +19,43 @@
 #![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dfstab::simulate::SimConfig;
-use dfstab::verify::{verify_boundaries, BoundaryVerifySettings};
+use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox};
+use dfstab::feedback::Loop;
+use dfstab::vehicle::Vehicle;
+use dfstab::verify::{verify_branches, BoundaryVerifySettings};
+use rayon::prelude::*;
 
 fn bench(c: &mut Criterion) {
-    let base = SimConfig::new(0.4, 2.0, 20.0, 0.0);
     let settings = BoundaryVerifySettings::default();
     let a0s = [10.0, 20.0, 30.0, 40.0, 50.0];
     let wns = [2.0, 3.0, 4.0, 5.0];
+    let v = Vehicle::max_q();
+    let plant = v.plant().unwrap();
     let mut g = c.benchmark_group("verify figure 12");
     g.sample_size(10);
     g.bench_function("xi 0.4 a0 10-50 wn 2-5 a1 to 80", |b| {
         b.iter(|| {
-            let rows = verify_boundaries(&base, &a0s, &wns, &settings, &|_, _| {}).unwrap();
-            assert!(!rows.is_empty());
+            let curves = boundaries(
+                |wn| EngineDf::new(0.4, wn, 90.0),
+                &plant,
+                0.4,
+                &a0s,
+                &wns,
+                SearchBox::default(),
+                &ContinuationOptions::default(),
+                &|| {},
+            )
+            .unwrap();
+            let rows: Vec<usize> = curves
+                .par_iter()
+                .map(|cv| {
+                    let l = Loop::lester(&v, cv.a0, 35.0, 0.4, cv.wn, 90.0).unwrap();
+                    verify_branches(&l, &cv.branches, &settings, &|_, _| {})
+                        .unwrap()
+                        .len()
+                })
+                .collect();
+            assert!(rows.iter().sum::<usize>() > 0);
             rows
         });
     });

@@ -32,7 +32,7 @@ use crate::linear::{gain_phase, log_grid, GainLocus, GainPhasePoint};
 use crate::nonlinearity::{DfPoint, Element};
 use crate::time::orbit::LoopOrbit;
 use crate::time::sim::TimeSimSettings;
-use crate::verify::{verify_loop, LoopVerifyRow, LoopVerifySettings};
+use crate::verify::{verify_loop, VerifyRow, LoopVerifySettings};
 
 /// What the loop report computes; [`LoopReportParameters::for_loop`] picks ranges that fit the loop.
 #[derive(Debug, Clone, Serialize)]
@@ -292,7 +292,7 @@ pub struct LoopReport {
     /// Why [`Self::boundaries`] is absent.
     pub boundaries_note: Option<String>,
     /// Every cycle at the loop's gain checked in the time domain.
-    pub verify: Vec<LoopVerifyRow>,
+    pub verify: Vec<VerifyRow>,
     /// The run and exact orbit of the first checked cycle with an orbit (stable ones first).
     pub simulation: Option<CycleRun>,
 }
@@ -347,7 +347,7 @@ fn sampled(
 
 fn cycle_run(
     l: &Loop,
-    rows: &[LoopVerifyRow],
+    rows: &[VerifyRow],
     par: &LoopReportParameters,
 ) -> Result<Option<CycleRun>> {
     let pick = rows
@@ -363,7 +363,7 @@ fn cycle_run(
     let dt = period / spp;
     let (x0, t_end) = if r.predicted_stable {
         (
-            lk.cycle_start(r.predicted_sigma, r.predicted_w)?,
+            lk.cycle_start(r.predicted_ratio(), r.predicted_w)?,
             par.verify.t_end,
         )
     } else {
@@ -372,7 +372,7 @@ fn cycle_run(
             .map_or(1.0, |t| t / r.predicted_amplitude)
             * (1.0 + 1e-6);
         (
-            lk.cycle_start(k * r.predicted_sigma, r.predicted_w)?,
+            lk.cycle_start(k * r.predicted_ratio(), r.predicted_w)?,
             par.verify.threshold_t_end,
         )
     };

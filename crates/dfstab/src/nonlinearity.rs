@@ -92,7 +92,8 @@ pub enum Element {
     },
     /// The control engine with hard stops (eqs. (3)-(4)) followed by its coupling.
     Engine {
-        /// Damping ratio, in (0, 1).
+        /// Damping ratio, `>= 0` (the time domain takes any; the describing function, whose
+        /// closed form is written for underdamped engines, refuses those outside (0, 1)).
         xi: f64,
         /// Natural frequency, rad/s (> 0).
         wn: f64,
@@ -127,7 +128,7 @@ impl Element {
                 beta_limit_deg,
                 ..
             } => {
-                require_open("xi", xi, 0.0, 1.0)?;
+                crate::error::require_non_negative("xi", xi)?;
                 require_positive("wn", wn)?;
                 require_open_closed("beta_limit_deg", beta_limit_deg, 0.0, 90.0)?;
                 Ok(())

@@ -3,7 +3,7 @@
 //! mirror symmetry of the orbits, and the amplitude band.
 
 use dfstab::feedback::Loop;
-use dfstab::orbit::{OrbitSettings, OrbitStability};
+use dfstab::time::orbit::{OrbitSettings, OrbitStability};
 use dfstab::time::attractor::*;
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::vehicle::Vehicle;

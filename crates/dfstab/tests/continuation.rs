@@ -4,7 +4,7 @@
 use dfstab::feedback::Loop;
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::Element;
-use dfstab::orbit::OrbitSettings;
+use dfstab::time::orbit::OrbitSettings;
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
@@ -334,7 +334,7 @@ fn relay_branch_matches_tsypkin_and_retraces() {
 }
 
 use dfstab::actuator::{all_steady_states, EngineParams};
-use dfstab::orbit::OrbitStability;
+use dfstab::time::orbit::OrbitStability;
 use dfstab::time::continuation::continue_forced_engine;
 
 /// The two folds of the jump band of the forced engine in closed form (Appendix A).

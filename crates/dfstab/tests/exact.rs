@@ -4,7 +4,7 @@
 
 use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox};
 use dfstab::feedback::Loop;
-use dfstab::orbit::OrbitSettings;
+use dfstab::time::orbit::OrbitSettings;
 use dfstab::paper::exact::{exact_curve, exact_curves, ExactSettings};
 use dfstab::time::orbit::orbit_from_run;
 use dfstab::time::sim::{simulate, TimeSimSettings};
@@ -179,7 +179,7 @@ fn verdict_comparison_at_the_worked_example() {
         .map(|b| &b.branch.points[0].orbit)
         .next()
         .unwrap();
-    assert_eq!(o.stability, dfstab::orbit::OrbitStability::Unstable);
+    assert_eq!(o.stability, dfstab::time::orbit::OrbitStability::Unstable);
     assert!(
         (o.spectral_radius - 1.650).abs() < 1e-3,
         "{}",

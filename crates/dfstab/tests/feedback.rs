@@ -168,7 +168,7 @@ fn the_papers_stable_gains_are_linear_stable_set_exactly() {
 /// vehicle builder) equals the paper-loop orbit of `dfstab orbit` (README: 1.067400, 2.158456).
 #[test]
 fn the_papers_orbit_through_the_general_loop() {
-    use dfstab::orbit::OrbitSettings;
+    use dfstab::time::orbit::OrbitSettings;
     use dfstab::time::{orbit::orbit_from_run, sim::simulate, sim::TimeSimSettings};
     let l = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 45.0).unwrap();
     let tl = l.time_loop().unwrap();
@@ -221,7 +221,7 @@ fn vehicle_loop_crossings_are_closed_loop_eigenvalues() {
 /// +0.09 % at 45 degrees).
 #[test]
 fn twelfth_order_orbit_and_harmonic_balance_agree() {
-    use dfstab::orbit::OrbitSettings;
+    use dfstab::time::orbit::OrbitSettings;
     use dfstab::time::{orbit::orbit_from_run, sim::simulate, sim::TimeSimSettings};
     let spec = dfstab::loopfile::LoopSpec::Vehicle {
         plant: dfstab::plant::example_12th_order(),
@@ -264,7 +264,7 @@ fn twelfth_order_orbit_and_harmonic_balance_agree() {
 /// for K < 8; at K = 16 the rate limit bounds the growing motion in a triangle-wave cycle).
 #[test]
 fn rate_limited_loop_balance_and_exact_orbit() {
-    use dfstab::orbit::OrbitSettings;
+    use dfstab::time::orbit::OrbitSettings;
     use dfstab::time::{orbit::orbit_from_run, sim::simulate, sim::TimeSimSettings};
     let tf = Tf::new(Poly::constant(1.0), Poly::new(vec![1.0, 3.0, 3.0, 1.0])).unwrap();
     let l = Loop::siso(&tf, Element::RateLimit { rate: 0.5 }, "k", 16.0).unwrap();
@@ -333,7 +333,7 @@ fn cycle_start_is_on_the_assumed_sine() {
 #[test]
 fn identity_coupling_loop_balance_and_exact_orbit_agree() {
     use dfstab::nonlinearity::Coupling;
-    use dfstab::orbit::OrbitSettings;
+    use dfstab::time::orbit::OrbitSettings;
     use dfstab::time::{orbit::orbit_from_run, sim::simulate, sim::TimeSimSettings};
     let plant = Vehicle::max_q().plant().unwrap();
     let l = plant.mul(&Tf::new(Poly::new(vec![20.0, 35.0]), Poly::constant(1.0)).unwrap());

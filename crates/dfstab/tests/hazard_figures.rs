@@ -223,21 +223,43 @@ fn closed_form_against_integration() {
 
 #[test]
 fn simulation_tolerance() {
-    use dfstab::simulate::{simulate, InitialState, SimConfig};
+    use dfstab::time::input::InitialState;
+    use dfstab::time::sim::{simulate, TimeSimSettings};
+    let tl = dfstab::feedback::Loop::lester(
+        &dfstab::vehicle::Vehicle::max_q(),
+        20.0,
+        35.0,
+        0.4,
+        2.0,
+        90.0,
+    )
+    .unwrap()
+    .time_loop()
+    .unwrap();
+    let x0 = InitialState {
+        theta_deg: 5.0,
+        ..InitialState::default()
+    }
+    .to_state(&tl)
+    .unwrap();
     let mut runs = Vec::new();
     for rtol in [1e-8, 1e-10, 1e-12] {
-        let mut cfg = SimConfig::new(0.4, 2.0, 20.0, 35.0);
-        cfg.initial = InitialState {
-            theta_deg: 5.0,
-            ..InitialState::default()
+        let s = TimeSimSettings {
+            rtol,
+            atol: 1e-12,
+            ..TimeSimSettings::default()
         };
-        cfg.settings.rtol = rtol;
-        let r = simulate(&cfg).unwrap().result;
+        let r = simulate(&tl, &x0, 300.0, &s).unwrap().result;
         println!(
             "rtol {rtol:e}: {:?} sigma {:?} w {:?} steps {} events {} cycle_change {:?}",
-            r.outcome, r.sigma, r.w, r.steps, r.events, r.cycle_change
+            r.outcome,
+            r.sigma(),
+            r.w,
+            r.steps,
+            r.events,
+            r.cycle_change
         );
-        runs.push((r.sigma.expect("sigma"), r.w.expect("w"), r.steps));
+        runs.push((r.sigma().expect("sigma"), r.w.expect("w"), r.steps));
     }
     // The page: 1e-10 against 1e-12 differ by 2.8e-12 (sigma) and 1.2e-11 (w); the steps grow.
     let rel = |a: f64, b: f64| (a / b - 1.0).abs();

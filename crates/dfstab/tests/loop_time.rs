@@ -1,13 +1,13 @@
 //! The time domain of the general loop (`dfstab::time`): exact orbits against closed-form and
 //! independent solutions, multipliers against perturbed runs, the linear range against the
 //! matrix exponential, the rate limiter against its piecewise-exact waveform, the paper's loop
-//! against `dfstab::simulate`/`dfstab::orbit`, and bad input.
+//! against the paper's loop through the vehicle's physical states, and bad input.
 
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::{Coupling, Element};
-use dfstab::orbit::{OrbitSettings, OrbitStability};
+use dfstab::time::orbit::{OrbitSettings, OrbitStability};
 use dfstab::poly::Poly;
-use dfstab::simulate::Outcome;
+use dfstab::time::measure::Outcome;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
 use dfstab::time::orbit::{find_orbit, orbit_from_run};
@@ -547,32 +547,37 @@ fn every_element_runs_and_paper_loop_matches() {
     let orbit = orbit_from_run(&lp, &run, &OrbitSettings::default()).unwrap();
     let sigma = orbit.amplitude / bl;
 
-    let mut cfg = dfstab::simulate::SimConfig::new(0.4, 2.0, a0, a1);
-    cfg.beta_limit_deg = bl_deg;
-    cfg.initial = dfstab::simulate::InitialState {
-        theta_deg: 5.0,
-        ..Default::default()
-    };
-    cfg.t_end = 60.0;
-    let prun = dfstab::simulate::simulate(&cfg).unwrap();
-    let pc = &prun.crossings;
-    let po = dfstab::orbit::find_orbit(
-        &cfg,
-        pc[pc.len() - 1].y,
-        pc[pc.len() - 1].t - pc[pc.len() - 2].t,
-        &OrbitSettings::default(),
+    // The same loop through the vehicle's physical states (`Loop::lester`), from the paper's
+    // start: another realisation, another section point, the same orbit.
+    let l = dfstab::feedback::Loop::lester(
+        &dfstab::vehicle::Vehicle::max_q(),
+        a0,
+        a1,
+        0.4,
+        2.0,
+        bl_deg,
     )
     .unwrap();
+    let ptl = l.time_loop().unwrap();
+    let x0 = dfstab::time::input::InitialState {
+        theta_deg: 5.0,
+        ..Default::default()
+    }
+    .to_state(&ptl)
+    .unwrap();
+    let prun = simulate(&ptl, &x0, 60.0, &TimeSimSettings::default()).unwrap();
+    let po = orbit_from_run(&ptl, &prun, &OrbitSettings::default()).unwrap();
+    let po_sigma = po.sigma().unwrap();
     eprintln!(
         "paper loop: general orbit sigma {sigma:.9}, w {:.9}, rho {:.6}; paper orbit sigma {:.9}, w {:.9}, rho {:.6}; \
          general run sigma {sigma_sim:.7}, w {:.7}",
-        orbit.w, orbit.spectral_radius, po.sigma, po.w, po.spectral_radius, run.result.w.unwrap()
+        orbit.w, orbit.spectral_radius, po_sigma, po.w, po.spectral_radius, run.result.w.unwrap()
     );
-    assert!((sigma - po.sigma).abs() < 1e-6);
+    assert!((sigma - po_sigma).abs() < 1e-6);
     assert!((orbit.w - po.w).abs() < 1e-6);
     assert!((sigma - 1.0674).abs() < 1e-4 && (orbit.w - 2.1585).abs() < 1e-4);
     assert_eq!(orbit.stability, OrbitStability::Stable);
-    assert!((orbit.spectral_radius - po.spectral_radius).abs() < 1e-3);
+    assert!((orbit.spectral_radius - po.spectral_radius).abs() < 1e-6);
     assert!((sigma_sim - 1.0674).abs() < 1e-4);
 }
 

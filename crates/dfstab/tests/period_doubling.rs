@@ -4,7 +4,7 @@
 //! switched onto and continued on the two-return map.
 
 use dfstab::feedback::Loop;
-use dfstab::orbit::{OrbitSettings, OrbitStability};
+use dfstab::time::orbit::{OrbitSettings, OrbitStability};
 use dfstab::time::continuation::{
     continue_orbit, continue_period_doubled_loop, BifurcationKind, ContinuationSettings,
 };

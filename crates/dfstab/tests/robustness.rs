@@ -7,7 +7,10 @@ use std::ops::ControlFlow;
 use dfstab::actuator::{all_steady_states, steady_state, EngineParams, MIN_ENUMERATION_OMEGA};
 use dfstab::error::Error;
 use dfstab::linear::{log_grid, LoopParams, MAX_A0, MAX_GRID_POINTS};
-use dfstab::simulate::{near_cycle_initial, simulate, simulate_observed, SimConfig};
+use dfstab::feedback::Loop;
+use dfstab::time::input::{Disturbance, InitialState};
+use dfstab::time::sim::{simulate, simulate_observed, TimeSimSettings};
+use dfstab::vehicle::Vehicle;
 
 fn invalid_name(e: Error) -> String {
     match e {
@@ -58,10 +61,10 @@ fn gains_beyond_the_supported_range_are_refused() {
 /// `--near-cycle 1e308:1e308` complained about `y_dot0 = NaN`, a value the user never set.
 #[test]
 fn an_overflowing_cycle_start_names_the_cycle() {
-    let cfg = SimConfig::new(0.4, 2.0, 20.0, 35.0);
+    let l = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 90.0).unwrap();
     assert_eq!(
-        invalid_name(near_cycle_initial(&cfg, 1e308, 1e308).unwrap_err()),
-        "sigma"
+        invalid_name(l.cycle_start(1e308, 1e308).unwrap_err()),
+        "amplitude"
     );
 }
 
@@ -69,14 +72,21 @@ fn an_overflowing_cycle_start_names_the_cycle() {
 /// `Break` ends the run early.
 #[test]
 fn streamed_history_is_the_collected_one() {
-    let mut cfg = SimConfig::new(0.4, 2.0, 20.0, 35.0);
-    cfg.beta_limit_deg = 45.0;
-    cfg.t_end = 60.0;
-    cfg.settings.sample_dt = Some(0.05);
-    let collected = simulate(&cfg).unwrap();
+    let tl = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 45.0)
+        .unwrap()
+        .time_loop()
+        .unwrap();
+    let x0 = InitialState::default().to_state(&tl).unwrap();
+    let s = TimeSimSettings {
+        sample_dt: Some(0.05),
+        ..TimeSimSettings::default()
+    };
+    let mut x = x0.clone();
+    x[1] = 0.01;
+    let collected = simulate(&tl, &x, 60.0, &s).unwrap();
     let mut streamed = Vec::new();
-    let sim = simulate_observed(&cfg, &mut |s| {
-        streamed.push(*s);
+    let sim = simulate_observed(&tl, &x, &Disturbance::None, 60.0, &s, &mut |smp| {
+        streamed.push(smp.clone());
         ControlFlow::Continue(())
     })
     .unwrap();
@@ -84,7 +94,7 @@ fn streamed_history_is_the_collected_one() {
     assert_eq!(streamed, collected.history);
     assert_eq!(sim.result, collected.result);
     let mut n = 0;
-    let stopped = simulate_observed(&cfg, &mut |_| {
+    let stopped = simulate_observed(&tl, &x, &Disturbance::None, 60.0, &s, &mut |_| {
         n += 1;
         if n == 100 {
             ControlFlow::Break(())
@@ -94,7 +104,7 @@ fn streamed_history_is_the_collected_one() {
     })
     .unwrap();
     assert_eq!(n, 100);
-    assert!(stopped.result.t_final < cfg.t_end);
+    assert!(stopped.result.t_final < 60.0);
 }
 
 /// A vehicle with `control_moment = 0` was accepted and its report read "0 pass, 0 fail, 11

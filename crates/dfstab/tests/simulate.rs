@@ -1,22 +1,29 @@
-//! Closed-loop simulation (`dfstab::simulate`): validation of the integration path against the
-//! open-loop steady state, invariants, grazing, exact resets, determinism, and the paper's worked
-//! example (`a0 = 20`, `wn = 2`, `xi = 0.4`).
+//! Closed-loop simulation: validation of the integration path against the open-loop steady
+//! state, invariants, grazing, exact resets, determinism, and the paper's worked example
+//! (`a0 = 20`, `wn = 2`, `xi = 0.4`) through the general time domain (`Loop::lester` on
+//! `time::sim`).
 
 // Exact comparisons are what some of these tests check: resets put the engine exactly on the stop,
 // and repeated runs must be bit-identical.
 #![allow(clippy::float_cmp)]
 
+mod common;
+
+use common::paper_sim::LoopSystem;
 use dfstab::actuator::{all_steady_states, EngineParams};
+use dfstab::feedback::Loop;
 use dfstab::hybrid::{
     engine_steady_state, Control, EngineSystem, EventKind, HybridDriver, HybridSettings, Mode,
     SinusoidalEngine, SteadyStateSettings,
 };
 use dfstab::ode::OdeSettings;
-use dfstab::simulate::{
-    bisect_threshold, near_cycle_initial, simulate, simulate_many, Disturbance, InitialState,
-    LoopSystem, Outcome, SimConfig, SimResult,
-};
+use dfstab::time::input::{Disturbance, InitialState};
+use dfstab::time::measure::Outcome;
+use dfstab::time::sim::{simulate, simulate_disturbed, TimeSimResult, TimeSimSettings, TimeSimulation};
+use dfstab::time::threshold::{bisect_threshold, Excitation};
+use dfstab::time::TimeLoop;
 use dfstab::vehicle::Vehicle;
+use dfstab::verify::{Agreement as Verdict, LoopVerifySettings, Prediction};
 use dfstab::Error;
 use std::f64::consts::PI;
 
@@ -169,19 +176,32 @@ fn open_loop_engine_reproduces_the_integrated_steady_state_on_a_grid() {
 #[test]
 fn free_undamped_engine_conserves_its_energy() {
     // xi = 0, a0 = a1 = 0: beta_c = 0, so beta'^2 + wn^2 beta^2 is an invariant of eq. (3); the stops
-    // (90 deg) are not reached from beta = 30 deg. Through the full closed-loop path of `simulate`,
-    // with the vehicle made statically stable so that the open loop stays bounded.
-    let mut cfg = SimConfig::new(0.0, 2.0, 0.0, 0.0);
-    cfg.vehicle.pitch_stiffness = 0.1992;
-    cfg.initial = InitialState {
+    // (90 deg) are not reached from beta = 30 deg. Through the full closed-loop path of the time
+    // domain (the vehicle's state space at a0 = a1 = 0), with the vehicle made statically stable
+    // so that the open loop stays bounded.
+    let mut v = Vehicle::max_q();
+    v.pitch_stiffness = 0.1992;
+    let plant = dfstab::plant::VehicleLoop::rigid(v);
+    let tl = TimeLoop::new(
+        plant.state_space(0.0, 0.0).unwrap(),
+        dfstab::nonlinearity::Element::engine(0.0, 2.0, 90.0).unwrap(),
+    )
+    .unwrap()
+    .with_vehicle(plant.state_names(), plant.disturbance_inputs(0.0, 0.0).unwrap())
+    .unwrap();
+    let x0 = InitialState {
         beta_deg: 30.0,
         ..Default::default()
+    }
+    .to_state(&tl)
+    .unwrap();
+    let settings = TimeSimSettings {
+        sample_dt: Some(0.1),
+        theta_limit_deg: 1e9,
+        e_limit: Some(1e9),
+        ..TimeSimSettings::default()
     };
-    cfg.t_end = 100.0;
-    cfg.settings.sample_dt = Some(0.1);
-    cfg.settings.theta_limit_deg = 1e9;
-    cfg.settings.beta_c_limit = 1e9;
-    let sim = simulate(&cfg).unwrap();
+    let sim = simulate(&tl, &x0, 100.0, &settings).unwrap();
     let wn = 2.0;
     let e0 = (wn * 30f64.to_radians()).powi(2);
     let worst = sim
@@ -290,20 +310,37 @@ fn resets_leave_the_event_function_exactly_zero() {
     assert!(worst_release < 1e-12);
 }
 
-fn worked(a1: f64, bl: f64, theta0: f64, t_end: f64) -> SimConfig {
-    let mut cfg = SimConfig::new(0.4, 2.0, 20.0, a1);
-    cfg.beta_limit_deg = bl;
-    cfg.initial.theta_deg = theta0;
-    cfg.t_end = t_end;
-    cfg
+/// The worked example's loop at `a1`, `beta_l` in the time domain, and its state at
+/// `theta0` degrees.
+fn worked_loop(a1: f64, bl: f64, theta0: f64) -> (Loop, TimeLoop, Vec<f64>) {
+    let l = Loop::lester(&Vehicle::max_q(), 20.0, a1, 0.4, 2.0, bl).unwrap();
+    let tl = l.time_loop().unwrap();
+    let x0 = InitialState {
+        theta_deg: theta0,
+        ..Default::default()
+    }
+    .to_state(&tl)
+    .unwrap();
+    (l, tl, x0)
 }
 
-fn bits(r: &SimResult, y: &[f64; 5]) -> Vec<u64> {
+/// A run of the worked example from `theta0` degrees.
+fn worked(a1: f64, bl: f64, theta0: f64, t_end: f64) -> TimeSimulation {
+    let (_, tl, x0) = worked_loop(a1, bl, theta0);
+    simulate(&tl, &x0, t_end, &TimeSimSettings::default()).unwrap()
+}
+
+fn sigma(r: &TimeSimResult) -> Option<f64> {
+    r.engine.unwrap().sigma
+}
+
+fn bits(r: &TimeSimResult, y: &[f64]) -> Vec<u64> {
+    let e = r.engine.unwrap();
     let mut v: Vec<u64> = [
-        r.sigma,
-        r.sigma_peak,
+        e.sigma,
+        e.sigma_peak,
         r.w,
-        r.mean_deg,
+        e.mean_deg,
         r.steadiness,
         r.cycle_change,
     ]
@@ -318,85 +355,70 @@ fn bits(r: &SimResult, y: &[f64; 5]) -> Vec<u64> {
 
 #[test]
 fn runs_are_bit_identical_on_one_and_two_threads() {
-    let cfgs: Vec<SimConfig> = [(35.0, 45.0), (35.0, 90.0), (12.0, 90.0), (12.0, 45.0)]
-        .iter()
-        .map(|&(a1, bl)| worked(a1, bl, 2.0, 100.0))
-        .collect();
-    let serial: Vec<Vec<u64>> = cfgs
-        .iter()
-        .map(|c| {
-            let s = simulate(c).unwrap();
-            bits(&s.result, &s.final_state)
-        })
-        .collect();
+    use rayon::prelude::*;
+    let cases = [(35.0, 45.0), (35.0, 90.0), (12.0, 90.0), (12.0, 45.0)];
+    let one = |&(a1, bl): &(f64, f64)| {
+        let s = worked(a1, bl, 2.0, 100.0);
+        bits(&s.result, &s.final_state)
+    };
+    let serial: Vec<Vec<u64>> = cases.iter().map(one).collect();
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
-        let par: Vec<Vec<u64>> = pool.install(|| {
-            simulate_many(&cfgs)
-                .into_iter()
-                .map(|s| {
-                    let s = s.unwrap();
-                    bits(&s.result, &s.final_state)
-                })
-                .collect()
-        });
+        let par: Vec<Vec<u64>> = pool.install(|| cases.par_iter().map(one).collect());
         assert_eq!(par, serial, "{threads} threads");
     }
     // And again serially.
-    let again = simulate(&cfgs[1]).unwrap();
-    assert_eq!(bits(&again.result, &again.final_state), serial[1]);
+    assert_eq!(one(&cases[1]), serial[1]);
 }
 
 #[test]
 fn worked_example_a1_35_with_a_45_degree_stop_is_a_clean_limit_cycle() {
     // Measured (600 s, theta0 = 5 deg): sigma 1.0674, w 2.1585 rad/s, period 2.911 s, touching
-    // only (stop fraction 0), cycle change ~1e-14. Harmonic balance predicts sigma ~ 0.9, w ~ 2
-    // (paper, figure 10(a)); the cross-check within 10% waits for balance.rs.
-    let r = simulate(&worked(35.0, 45.0, 5.0, 600.0)).unwrap().result;
+    // only (stop fraction 0), cycle change ~1e-12. Harmonic balance predicts sigma ~ 0.9, w ~ 2
+    // (paper, figure 10(a)).
+    let r = worked(35.0, 45.0, 5.0, 600.0).result;
     println!("a1 35, 45 deg: {r:?}");
     assert_eq!(r.outcome, Outcome::LimitCycle);
-    let (sigma, w) = (r.sigma.unwrap(), r.w.unwrap());
-    assert!(
-        (sigma - 0.9).abs() < 0.25 && (w - 2.0).abs() < 0.25,
-        "{sigma} {w}"
-    );
-    assert!(r.mean_deg.unwrap().abs() < 1e-6);
+    let e = r.engine.unwrap();
+    let (sg, w) = (e.sigma.unwrap(), r.w.unwrap());
+    assert!((sg - 0.9).abs() < 0.25 && (w - 2.0).abs() < 0.25, "{sg} {w}");
+    assert!(e.mean_deg.unwrap().abs() < 1e-6);
     assert!(r.steadiness.unwrap() < 1e-6);
-    assert!((r.beta0_deg.unwrap() - 45.0 * sigma).abs() < 1e-9);
+    assert!((e.beta0_deg.unwrap() - 45.0 * sg).abs() < 1e-9);
     assert!((r.period.unwrap() * w - 2.0 * PI).abs() < 1e-12);
     // Started on the linearised cycle of that prediction, the loop settles to the same cycle.
-    let mut cfg = worked(35.0, 45.0, 0.0, 600.0);
-    cfg.initial = near_cycle_initial(&cfg, sigma, w).unwrap();
-    let r2 = simulate(&cfg).unwrap().result;
+    let (l, tl, _) = worked_loop(35.0, 45.0, 0.0);
+    let x0 = l.cycle_start(sg, w).unwrap();
+    let r2 = simulate(&tl, &x0, 600.0, &TimeSimSettings::default())
+        .unwrap()
+        .result;
     assert_eq!(r2.outcome, Outcome::LimitCycle);
-    assert!((r2.sigma.unwrap() - sigma).abs() < 1e-7 * sigma, "{r2:?}");
+    assert!((sigma(&r2).unwrap() - sg).abs() < 1e-7 * sg, "{r2:?}");
     assert!((r2.w.unwrap() - w).abs() < 1e-7 * w);
 }
 
 #[test]
 fn worked_example_a1_35_with_a_90_degree_stop_does_not_settle() {
-    // Measured (600 s, theta0 = 5 deg): a bounded oscillation with sigma 0.923, w 1.931 rad/s, but
+    // Measured (600 s, theta0 = 5 deg): a bounded oscillation with sigma 0.92, w 1.93 rad/s, but
     // per-cycle amplitudes spread by about 10% and a cycle-to-cycle change of 1e-2 to 1e-1: it
     // switches between mirror-image one-sided oscillations (per-cycle mean of beta_c up to
-    // +-19.8 deg, about 25 switches per 1000 s), so the window mean is only a fraction of a degree.
+    // +-20 deg, about 25 switches per 1000 s), so the window mean is only a fraction of a degree.
     // With 45 degrees the same gains give the clean cycle above.
-    let r = simulate(&worked(35.0, 90.0, 5.0, 600.0)).unwrap().result;
+    let r = worked(35.0, 90.0, 5.0, 600.0).result;
     println!("a1 35, 90 deg: {r:?}");
     assert_eq!(r.outcome, Outcome::Oscillation);
-    let (sigma, w) = (r.sigma.unwrap(), r.w.unwrap());
-    assert!(
-        (sigma - 0.9).abs() < 0.2 && (w - 2.0).abs() < 0.25,
-        "{sigma} {w}"
-    );
+    let e = r.engine.unwrap();
+    let (sg, w) = (e.sigma.unwrap(), r.w.unwrap());
+    assert!((sg - 0.9).abs() < 0.2 && (w - 2.0).abs() < 0.25, "{sg} {w}");
     assert!(r.steadiness.unwrap() > 0.01 && r.cycle_change.unwrap() > 1e-3);
-    assert!(r.cycle_bias_deg.unwrap() > 10.0, "{r:?}");
-    assert!(r.bias_switches >= 3, "{r:?}");
-    assert!(r.mean_deg.unwrap().abs() < 0.5 * r.cycle_bias_deg.unwrap());
+    assert!(e.cycle_bias_deg.unwrap() > 10.0, "{r:?}");
+    assert!(e.bias_switches >= 3, "{r:?}");
+    assert!(e.mean_deg.unwrap().abs() < 0.5 * e.cycle_bias_deg.unwrap());
     // The clean cycle has neither.
-    let clean = simulate(&worked(35.0, 45.0, 5.0, 600.0)).unwrap().result;
+    let clean = worked(35.0, 45.0, 5.0, 600.0).result.engine.unwrap();
     assert!(clean.cycle_bias_deg.unwrap() < 1e-6 && clean.bias_switches == 0);
 }
 
@@ -406,11 +428,21 @@ fn worked_example_a1_12_threshold_between_a_small_cycle_and_divergence() {
     // small initial attitudes grow into a bounded oscillation (sigma ~0.80, w ~1.18 rad/s, not
     // quite periodic: steadiness ~0.02) and large ones diverge; measured threshold (300 s runs):
     // theta0 = 3.119 deg. With beta_l = 45 deg every start diverges (checked down to 0.001 deg).
-    let make = |k: f64| Ok(worked(12.0, 90.0, k, 300.0));
-    let th = bisect_threshold(make, 0.01, 5.0, 1e-3, 40).unwrap();
+    let (_, tl, _) = worked_loop(12.0, 90.0, 0.0);
+    let make = |k: f64| {
+        Ok(Excitation::state(
+            InitialState {
+                theta_deg: k,
+                ..Default::default()
+            }
+            .to_state(&tl)?,
+        ))
+    };
+    let th = bisect_threshold(&tl, make, 0.01, 5.0, 1e-3, 40, 300.0, &TimeSimSettings::default())
+        .unwrap();
     println!(
-        "a1 12, 90 deg: threshold theta0 in [{}, {}] deg, {:?} -> {:?}, {} runs; below: {:?}",
-        th.lower, th.upper, th.below, th.above, th.runs, th.at_lower
+        "a1 12, 90 deg: threshold theta0 in [{}, {}] deg, {:?} -> {:?}, {} runs",
+        th.lower, th.upper, th.below, th.above, th.runs
     );
     assert_eq!(th.above, Outcome::Diverged);
     assert!(matches!(
@@ -419,12 +451,14 @@ fn worked_example_a1_12_threshold_between_a_small_cycle_and_divergence() {
     ));
     assert!(th.lower > 2.5 && th.upper < 4.0, "{th:?}");
     assert!(th.upper - th.lower <= 1e-3 * th.upper);
-    let small = simulate(&worked(12.0, 90.0, 0.1, 300.0)).unwrap().result;
-    assert!((small.sigma.unwrap() - 0.8).abs() < 0.1 && (small.w.unwrap() - 1.18).abs() < 0.1);
+    let small = worked(12.0, 90.0, 0.1, 300.0).result;
+    assert!(
+        (sigma(&small).unwrap() - 0.8).abs() < 0.1 && (small.w.unwrap() - 1.18).abs() < 0.1
+    );
     for theta0 in [0.001, 1.0] {
-        let r = simulate(&worked(12.0, 45.0, theta0, 300.0)).unwrap().result;
+        let r = worked(12.0, 45.0, theta0, 300.0).result;
         assert_eq!(r.outcome, Outcome::Diverged, "theta0 {theta0}");
-        assert!(r.t_final < 300.0 && r.sigma.is_none());
+        assert!(r.t_final < 300.0 && sigma(&r).is_none());
     }
 }
 
@@ -432,7 +466,16 @@ fn worked_example_a1_12_threshold_between_a_small_cycle_and_divergence() {
 fn a_linearly_stable_loop_returns_to_equilibrium_after_disturbances() {
     // a0 = 10, wn = 2, xi = 0.7 is linearly stable for 0.35 <= mu <= 1.2 (paper, figure 8(a));
     // mu = 0.7 gives a1 = 14.29. Small disturbances of every kind die out.
-    let base = SimConfig::new(0.7, 2.0, 10.0, 10.0 / 0.7);
+    let tl = Loop::lester(&Vehicle::max_q(), 10.0, 10.0 / 0.7, 0.7, 2.0, 90.0)
+        .unwrap()
+        .time_loop()
+        .unwrap();
+    let rest = InitialState::default().to_state(&tl).unwrap();
+    let run = |x0: &[f64], d: Disturbance| {
+        simulate_disturbed(&tl, x0, &d, 300.0, &TimeSimSettings::default())
+            .unwrap()
+            .result
+    };
     for dist in [
         Disturbance::AttitudePulse {
             deg: 1.0,
@@ -443,49 +486,30 @@ fn a_linearly_stable_loop_returns_to_equilibrium_after_disturbances() {
             seconds: 1.0,
         },
     ] {
-        let mut cfg = base.clone();
-        cfg.disturbance = dist;
-        let r = simulate(&cfg).unwrap().result;
+        let r = run(&rest, dist);
         assert_eq!(r.outcome, Outcome::Equilibrium, "{dist:?}: {r:?}");
     }
-    let mut cfg = base.clone();
-    cfg.initial.theta_deg = 1.0;
-    let r = simulate(&cfg).unwrap().result;
+    let x0 = InitialState {
+        theta_deg: 1.0,
+        ..Default::default()
+    }
+    .to_state(&tl)
+    .unwrap();
+    let r = run(&x0, Disturbance::None);
     assert_eq!(r.outcome, Outcome::Equilibrium, "{r:?}");
     // A programmed attitude step settles too (to a biased equilibrium).
-    let mut cfg = base;
-    cfg.disturbance = Disturbance::AttitudeStep { deg: 1.0 };
-    let r = simulate(&cfg).unwrap().result;
+    let r = run(&rest, Disturbance::AttitudeStep { deg: 1.0 });
     assert_eq!(r.outcome, Outcome::Equilibrium, "{r:?}");
-    assert!(r.mean_deg.unwrap().abs() > 1e-3);
-}
-
-#[test]
-fn time_history_has_samples_and_both_sides_of_every_event() {
-    let mut cfg = worked(35.0, 45.0, 5.0, 30.0);
-    cfg.settings.sample_dt = Some(0.05);
-    let sim = simulate(&cfg).unwrap();
-    let h = &sim.history;
-    assert!(h.windows(2).all(|p| p[1].t >= p[0].t));
-    assert_eq!(h.first().unwrap().t, 0.0);
-    assert_eq!(h.last().unwrap().t, 30.0);
-    // 601 regular samples plus two per event.
-    assert_eq!(
-        h.len(),
-        601 + 2 * sim.result.events,
-        "{}",
-        sim.result.events
-    );
-    let bl = 45f64.to_radians();
-    assert!(h.iter().all(|s| s.state[3].abs() <= bl));
+    assert!(r.engine.unwrap().mean_deg.unwrap().abs() > 1e-3);
 }
 
 #[test]
 fn outcome_names_and_result_fields_in_json() {
-    let r = simulate(&worked(35.0, 45.0, 5.0, 60.0)).unwrap().result;
+    let r = worked(35.0, 45.0, 5.0, 60.0).result;
     let v = serde_json::to_value(&r).unwrap();
     for key in [
         "outcome",
+        "amplitude",
         "sigma",
         "sigma_peak",
         "beta0_deg",
@@ -509,8 +533,8 @@ fn outcome_names_and_result_fields_in_json() {
     }
 }
 
-fn invalid_name(cfg: &SimConfig) -> String {
-    match simulate(cfg) {
+fn invalid_name<T: std::fmt::Debug>(r: dfstab::Result<T>) -> String {
+    match r {
         Err(Error::InvalidParameter { name, .. }) => name,
         other => panic!("expected an invalid parameter, got {other:?}"),
     }
@@ -518,57 +542,82 @@ fn invalid_name(cfg: &SimConfig) -> String {
 
 #[test]
 fn bad_input_is_a_typed_error_naming_the_parameter() {
-    let base = worked(35.0, 90.0, 5.0, 10.0);
-    let mut c = base.clone();
-    c.beta_limit_deg = 91.0;
-    assert_eq!(invalid_name(&c), "beta_limit_deg");
-    c.beta_limit_deg = 0.0;
-    assert_eq!(invalid_name(&c), "beta_limit_deg");
-    let mut c = base.clone();
-    c.wn = -1.0;
-    assert_eq!(invalid_name(&c), "wn");
-    let mut c = base.clone();
-    c.xi = f64::NAN;
-    assert_eq!(invalid_name(&c), "xi");
-    let mut c = base.clone();
-    c.a1 = f64::INFINITY;
-    assert_eq!(invalid_name(&c), "a1");
-    let mut c = base.clone();
-    c.t_end = 0.0;
-    assert_eq!(invalid_name(&c), "t_end");
-    let mut c = base.clone();
-    c.initial.beta_deg = 95.0;
-    assert_eq!(invalid_name(&c), "beta_init_deg");
-    let mut c = base.clone();
-    c.disturbance = Disturbance::MomentPulse {
-        rad_s2: 1.0,
-        seconds: -1.0,
+    let v = Vehicle::max_q();
+    assert_eq!(
+        invalid_name(Loop::lester(&v, 20.0, 35.0, 0.4, 2.0, 91.0)),
+        "beta_limit_deg"
+    );
+    assert_eq!(
+        invalid_name(Loop::lester(&v, 20.0, 35.0, 0.4, 2.0, 0.0)),
+        "beta_limit_deg"
+    );
+    assert_eq!(invalid_name(Loop::lester(&v, 20.0, 35.0, 0.4, -1.0, 90.0)), "wn");
+    assert_eq!(
+        invalid_name(Loop::lester(&v, 20.0, 35.0, f64::NAN, 2.0, 90.0)),
+        "xi"
+    );
+    assert_eq!(
+        invalid_name(Loop::lester(&v, 20.0, f64::INFINITY, 0.4, 2.0, 90.0)),
+        "a1"
+    );
+    let (l, tl, x0) = worked_loop(35.0, 90.0, 5.0);
+    let s = TimeSimSettings::default();
+    assert_eq!(invalid_name(simulate(&tl, &x0, 0.0, &s)), "t_end");
+    assert_eq!(
+        invalid_name(
+            InitialState {
+                beta_deg: 95.0,
+                ..Default::default()
+            }
+            .to_state(&tl)
+        ),
+        "beta_init_deg"
+    );
+    assert_eq!(
+        invalid_name(simulate_disturbed(
+            &tl,
+            &x0,
+            &Disturbance::MomentPulse {
+                rad_s2: 1.0,
+                seconds: -1.0,
+            },
+            10.0,
+            &s
+        )),
+        "moment-pulse seconds"
+    );
+    let bad = |f: fn(&mut TimeSimSettings)| {
+        let mut b = s;
+        f(&mut b);
+        invalid_name(simulate(&tl, &x0, 10.0, &b))
     };
-    assert_eq!(invalid_name(&c), "moment-pulse seconds");
-    let mut c = base.clone();
-    c.settings.rtol = 0.0;
-    assert_eq!(invalid_name(&c), "rtol");
-    let mut c = base.clone();
-    c.settings.sample_dt = Some(0.0);
-    assert_eq!(invalid_name(&c), "sample_dt");
-    assert!(matches!(
-        near_cycle_initial(&base, -1.0, 2.0),
-        Err(Error::InvalidParameter { name, .. }) if name == "sigma"
-    ));
+    assert_eq!(bad(|b| b.rtol = 0.0), "rtol");
+    assert_eq!(bad(|b| b.sample_dt = Some(0.0)), "sample_dt");
+    assert_eq!(invalid_name(l.cycle_start(-1.0, 2.0)), "amplitude");
     // The same outcome at both ends of a bisection is reported, not guessed.
-    let same = bisect_threshold(|k| Ok(worked(12.0, 45.0, k, 100.0)), 0.5, 1.0, 1e-2, 10);
+    let (_, tl45, _) = worked_loop(12.0, 45.0, 0.0);
+    let make = |k: f64| {
+        Ok(Excitation::state(
+            InitialState {
+                theta_deg: k,
+                ..Default::default()
+            }
+            .to_state(&tl45)?,
+        ))
+    };
+    let same = bisect_threshold(&tl45, make, 0.5, 1.0, 1e-2, 10, 100.0, &s);
     assert!(matches!(same, Err(Error::NoConvergence { .. })), "{same:?}");
 }
 
 /// Harmonic balance `G(jw) N(sigma, w/wn) = -1` (eq. 28) solved by Newton's method with
 /// finite differences from `(sigma, w)`, with the describing function of `describing` (a small
-/// test-local oracle until `balance` lands).
-fn balance_near(cfg: &SimConfig, sigma: f64, w: f64) -> Option<(f64, f64)> {
+/// test-local oracle of `balance`).
+fn balance_near(a1: f64, bl: f64, sigma: f64, w: f64) -> Option<(f64, f64)> {
     use dfstab::describing::describing_function;
     use dfstab::linear::open_loop_g;
-    let g = open_loop_g(&cfg.vehicle.plant().ok()?, cfg.a0, cfg.a1);
+    let g = open_loop_g(&Vehicle::max_q().plant().ok()?, 20.0, a1);
     let f = |s: f64, w: f64| -> Option<num_complex::Complex64> {
-        let n = describing_function(cfg.xi, w / cfg.wn, s, cfg.beta_limit_deg).ok()?;
+        let n = describing_function(0.4, w / 2.0, s, bl).ok()?;
         Some(g.eval_jw(w) * n.n() + 1.0)
     };
     let (mut s, mut w) = (sigma, w);
@@ -598,13 +647,12 @@ fn worked_example_cycles_against_harmonic_balance() {
     // Measured: beta_l = 45 deg, simulated sigma 1.0674, w 2.1585; harmonic balance 1.0713, 2.1566
     // (0.4 % and 0.1 %). beta_l = 90 deg: harmonic balance 0.8918, 2.0164, the paper's "sigma ~0.9,
     // w ~2" (so the paper's figure 10 is drawn for 90 degrees); the simulated (switching) motion's
-    // fundamental over the window is 0.9225, 1.9312 (3 % and 4 % off).
+    // fundamental over the window is 0.92, 1.93 (3 % and 4 % off).
     let mut found = Vec::new();
     for bl in [45.0, 90.0] {
-        let cfg = worked(35.0, bl, 5.0, 600.0);
-        let r = simulate(&cfg).unwrap().result;
-        let (s, w) = (r.sigma.unwrap(), r.w.unwrap());
-        let (hs, hw) = balance_near(&cfg, s, w).expect("harmonic balance");
+        let r = worked(35.0, bl, 5.0, 600.0).result;
+        let (s, w) = (sigma(&r).unwrap(), r.w.unwrap());
+        let (hs, hw) = balance_near(35.0, bl, s, w).expect("harmonic balance");
         println!("beta_l {bl}: simulated sigma {s:.4} w {w:.4}; harmonic balance {hs:.4} {hw:.4}");
         found.push((s, w, hs, hw));
     }
@@ -620,29 +668,25 @@ fn worked_example_cycles_against_harmonic_balance() {
 
 #[test]
 fn verify_confirms_a_stable_cycle_and_brackets_an_unstable_one() {
-    use dfstab::verify::{verify, Agreement as Verdict, PredictedCycle, VerifySettings};
+    use dfstab::verify::verify_predictions;
     // Stable: the 45-degree cycle of a1 = 35 as harmonic balance predicts it (sigma 1.0713,
     // w 2.1566). Unstable: the paper's a1 = 12 intersection (sigma ~1.5, w ~0.8, figure 10(b)),
     // here with beta_l = 90 deg, where small motions stay bounded and large ones diverge.
-    let mut base = worked(35.0, 45.0, 0.0, 300.0);
-    let cycles = [PredictedCycle {
-        a1: 35.0,
-        sigma: 1.0713,
-        w: 2.1566,
-        stable: true,
-    }];
-    let rows = verify(&base, &cycles, &VerifySettings::default()).unwrap();
+    let l45 = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 45.0).unwrap();
+    let p = |gain, sigma, w, stable| Prediction {
+        gain,
+        sigma,
+        w,
+        stable,
+        branch: None,
+    };
+    let s = LoopVerifySettings::default();
+    let rows = verify_predictions(&l45, &[p(35.0, 1.0713, 2.1566, true)], &s).unwrap();
     println!("{:?}", rows[0]);
     assert_eq!(rows[0].verdict, Verdict::Confirmed);
-    assert!(rows[0].sigma_error.unwrap().abs() < 0.01);
-    base.beta_limit_deg = 90.0;
-    let unstable = [PredictedCycle {
-        a1: 12.0,
-        sigma: 1.5,
-        w: 0.8,
-        stable: false,
-    }];
-    let rows = verify(&base, &unstable, &VerifySettings::default()).unwrap();
+    assert!(rows[0].amplitude_error.unwrap().abs() < 0.01);
+    let l90 = Loop::lester(&Vehicle::max_q(), 20.0, 12.0, 0.4, 2.0, 90.0).unwrap();
+    let rows = verify_predictions(&l90, &[p(12.0, 1.5, 0.8, false)], &s).unwrap();
     println!("{:?}", rows[0]);
     assert_eq!(rows[0].verdict, Verdict::ThresholdFound);
     let (below, above) = rows[0].threshold_outcomes.unwrap();
@@ -652,50 +696,48 @@ fn verify_confirms_a_stable_cycle_and_brackets_an_unstable_one() {
 
 #[test]
 fn verify_along_the_harmonic_balance_predictions_of_the_worked_example() {
-    use dfstab::verify::{verify_balance, Agreement as Verdict, VerifySettings};
+    use dfstab::verify::verify_loop;
     // Measured (300 s runs): 45 deg, a1 = 35: predicted 1.0713 / 2.1566 (touch), simulated
     // 1.0674 / 2.1585, confirmed (-0.4 %, +0.1 %). 90 deg, a1 = 35: predicted 0.8918 / 2.0164,
-    // the simulation only on average (switching oscillation, +3.4 % / -4.3 %); a1 = 12: stable
+    // the simulation only on average (switching oscillation, +3 % / -4 %); a1 = 12: stable
     // one-sided 0.8045 / 1.1842 confirmed as a non-periodic oscillation, unstable dwell cycle
     // 2.052 / 0.637 bracketed by bisection on the start amplitude: bounded below sigma = 1.852,
     // divergence above (10 % below the prediction; the start is only the linearised cycle).
-    let rows = verify_balance(
-        &worked(35.0, 45.0, 0.0, 300.0),
-        &[35.0],
-        &VerifySettings::default(),
-    )
-    .unwrap();
+    let s = LoopVerifySettings::default();
+    let l45 = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 45.0).unwrap();
+    let rows = verify_loop(&l45, &[35.0], &s).unwrap();
     for r in &rows {
         println!(
-            "45 deg: {:?} {:?} {:?} {:?} {:?}",
-            r.predicted, r.branch, r.verdict, r.sigma_error, r.w_error
+            "45 deg: {} {:?} {:?} {:?} {:?}",
+            r.predicted_ratio(),
+            r.branch,
+            r.verdict,
+            r.amplitude_error,
+            r.w_error
         );
     }
     assert_eq!(rows.len(), 1);
     assert_eq!(rows[0].verdict, Verdict::Confirmed);
-    assert!(rows[0].sigma_error.unwrap().abs() < 0.01 && rows[0].w_error.unwrap().abs() < 0.01);
-    let rows = verify_balance(
-        &worked(35.0, 90.0, 0.0, 300.0),
-        &[35.0, 12.0],
-        &VerifySettings::default(),
-    )
-    .unwrap();
+    assert!(rows[0].amplitude_error.unwrap().abs() < 0.01 && rows[0].w_error.unwrap().abs() < 0.01);
+    let l90 = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 90.0).unwrap();
+    let rows = verify_loop(&l90, &[35.0, 12.0], &s).unwrap();
     for r in &rows {
         println!(
-            "90 deg: {:?} {:?} {:?} sim {:?} err {:?} {:?} threshold {:?} {:?}",
-            r.predicted,
+            "90 deg: gain {} sigma {} {:?} {:?} sim {:?} err {:?} {:?} threshold {:?} {:?}",
+            r.gain,
+            r.predicted_ratio(),
             r.branch,
             r.verdict,
-            r.simulated.as_ref().map(|s| (s.outcome, s.sigma, s.w)),
-            r.sigma_error,
+            r.simulated.as_ref().map(|s| (s.outcome, s.sigma(), s.w)),
+            r.amplitude_error,
             r.w_error,
-            r.threshold_sigma,
+            r.threshold_sigma(),
             r.threshold_outcomes
         );
     }
     assert!(rows.len() >= 3);
     for r in &rows {
-        if r.predicted.stable {
+        if r.predicted_stable {
             assert!(
                 matches!(
                     r.verdict,
@@ -711,44 +753,34 @@ fn verify_along_the_harmonic_balance_predictions_of_the_worked_example() {
 
 #[test]
 fn boundary_driven_verify_checks_every_branch_of_the_worked_example() {
-    use dfstab::balance::boundaries;
-    use dfstab::verify::{verify_boundaries, Agreement as Verdict, BoundaryVerifySettings};
-    let mut base = SimConfig::new(0.4, 2.0, 20.0, 0.0);
-    base.beta_limit_deg = 45.0;
+    use dfstab::balance::Stability;
+    use dfstab::verify::{verify_boundaries, BoundaryVerifySettings};
+    let l = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 45.0).unwrap();
     let settings = BoundaryVerifySettings::default();
-    let rows = verify_boundaries(&base, &[20.0], &[2.0], &settings, &|_, _| {}).unwrap();
-    let plant = base.vehicle.plant().unwrap();
-    let curves = boundaries(
-        |wn| dfstab::balance::EngineDf::new(0.4, wn, 45.0),
-        &plant,
-        0.4,
-        &[20.0],
-        &[2.0],
-        dfstab::balance::SearchBox::default(),
-        &dfstab::balance::ContinuationOptions::default(),
-        &|| {},
-    )
-    .unwrap();
-    for (bi, b) in curves[0].branches.iter().enumerate() {
-        if b.points.iter().any(|p| {
-            p.sigma >= settings.sigma_min
-                && p.stability != dfstab::balance::Stability::Indeterminate
-        }) {
+    let rows = verify_boundaries(&l, &settings, &|_, _| {}).unwrap();
+    let (branches, _) = l
+        .boundaries(&dfstab::balance::ContinuationOptions::default(), false)
+        .unwrap();
+    for (bi, b) in branches.iter().enumerate() {
+        if b
+            .points
+            .iter()
+            .any(|p| p.sigma >= settings.sigma_min && p.stability != Stability::Indeterminate)
+        {
             assert!(
                 rows.iter().any(|r| r.branch_index == bi),
                 "no row for branch {bi}"
             );
         }
     }
-    // Ordered by branch, then point; every row is on the requested curve.
+    // Ordered by branch, then point.
     for w in rows.windows(2) {
         assert!((w[0].branch_index, w[0].point_index) < (w[1].branch_index, w[1].point_index));
     }
-    assert!(rows.iter().all(|r| r.a0 == 20.0 && r.wn == 2.0));
     // Stable points near a1 = 35 agree with the prediction.
     let near: Vec<_> = rows
         .iter()
-        .filter(|r| r.row.predicted.stable && (r.row.predicted.a1 - 35.0).abs() < 15.0)
+        .filter(|r| r.row.predicted_stable && (r.row.gain - 35.0).abs() < 15.0)
         .collect();
     assert!(!near.is_empty(), "{rows:#?}");
     for r in near {
@@ -759,11 +791,11 @@ fn boundary_driven_verify_checks_every_branch_of_the_worked_example() {
             ),
             "{r:#?}"
         );
-        assert!(r.row.sigma_error.unwrap().abs() < 0.1, "{r:#?}");
+        assert!(r.row.amplitude_error.unwrap().abs() < 0.1, "{r:#?}");
         assert!(r.row.w_error.unwrap().abs() < 0.1, "{r:#?}");
     }
     // Unstable rows: a threshold (or an honest NoThreshold), with the relative difference.
-    for r in rows.iter().filter(|r| !r.row.predicted.stable) {
-        assert_eq!(r.threshold_error.is_some(), r.row.threshold_sigma.is_some());
+    for r in rows.iter().filter(|r| !r.row.predicted_stable) {
+        assert_eq!(r.row.threshold_error.is_some(), r.row.threshold_sigma().is_some());
     }
 }

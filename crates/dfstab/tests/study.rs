@@ -347,6 +347,77 @@ fn a_dispersed_engine_gets_its_own_table_per_sample() {
     assert_eq!(r.cycles, Some(case.limit_cycles.cycles.len() as u32));
 }
 
+/// A study with `verify = true` checks the cases of a vehicle with a bending mode in the time
+/// domain (it said "not_checked: the simulation has the rigid vehicle only" before the paper's
+/// loop ran on the general time domain): the worked example's stable 45-degree cycle with a
+/// light bending mode is confirmed, and the row's verdict is that of `verify_predictions` on the
+/// same loop.
+#[test]
+fn verify_checks_the_cases_of_a_vehicle_with_a_bending_mode() {
+    let text = r#"
+[engine]
+xi = 0.4
+wn = 2.0
+beta_limit_deg = 45.0
+[gains]
+a0 = [20.0]
+a1 = [35.0]
+[analyses]
+verify = true
+[[condition]]
+time = 62.0
+vehicle = { normal_damping = -8.955e-3, normal_attitude = 1036.0, normal_attitude_rate = -6.92, control_force = 42.7, pitch_normal_rate = -9.764e-6, pitch_stiffness = -0.1992, pitch_damping = -2.655e-2, control_moment = 7.29e-2 }
+bending = [{ frequency = 18.0, damping = 0.02, gain = 2.0, slope = -0.002 }]
+"#;
+    let s = Study::parse(text, &reader).unwrap();
+    let r = evaluate_case(&s, 0).unwrap();
+    println!("{r:?}");
+    assert_eq!(r.verdict.as_deref(), Some("stable_limit_cycle"), "{r:?}");
+    let l = dfstab::loopfile::LoopSpec::Vehicle {
+        plant: dfstab::plant::VehicleLoop {
+            vehicle: match &s.conditions[0].base {
+                dfstab::study::Base::Coefficients(v) => v.clone(),
+                dfstab::study::Base::Physical(_) => unreachable!("coefficients given"),
+            },
+            bending: s.conditions[0].bending.clone(),
+            slosh: vec![],
+            filters: vec![],
+            mass: None,
+        },
+        a0: 20.0,
+        a1: 35.0,
+        xi: 0.4,
+        wn: 2.0,
+        beta_limit_deg: 45.0,
+    }
+    .build()
+    .unwrap();
+    assert_eq!(l.time_loop().unwrap().order(), 5);
+    let mut settings = dfstab::verify::LoopVerifySettings::default();
+    settings.verify.find_orbits = false;
+    let rows = dfstab::verify::verify_predictions(
+        &l,
+        &[dfstab::verify::Prediction {
+            gain: 35.0,
+            sigma: r.verdict_sigma.unwrap(),
+            w: r.verdict_w.unwrap(),
+            stable: true,
+            branch: None,
+        }],
+        &settings,
+    )
+    .unwrap();
+    let name = serde_json::to_value(rows[0].verdict).unwrap();
+    assert_eq!(r.verify.as_deref(), name.as_str(), "{r:?} {rows:?}");
+    assert!(
+        matches!(
+            r.verify.as_deref(),
+            Some("confirmed" | "confirmed_not_periodic")
+        ),
+        "{r:?}"
+    );
+}
+
 #[test]
 fn bending_modes_and_csv_tables_of_physical_data() {
     // A condition with a bending mode: the row is the loop built from a loop file's vehicle.

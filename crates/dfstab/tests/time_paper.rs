@@ -15,7 +15,7 @@ use common::paper_sim::{self, SimConfig};
 use dfstab::feedback::Loop;
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::Element;
-use dfstab::orbit::OrbitSettings;
+use dfstab::time::orbit::OrbitSettings;
 use dfstab::plant::{BendingMode, Filter, MassProperties, SloshMode, VehicleLoop};
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
@@ -633,12 +633,12 @@ fn engine_and_vehicle_fields_of_an_orbit_match_the_paper_path() {
     println!("{o:?}");
     let close = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol * b.abs().max(1.0);
     assert!(close(o.period, 3.1207218659037217, 1e-9));
-    assert!(close(e.sigma.unwrap(), 0.8930823899658772, 1e-8));
-    assert!(close(e.beta0_deg.unwrap(), 80.37741509692896, 1e-8));
-    assert!(close(e.sigma_peak.unwrap(), 0.9222043724005607, 1e-8));
+    assert!(close(e.sigma, 0.8930823899658772, 1e-8));
+    assert!(close(e.beta0_deg, 80.37741509692896, 1e-8));
+    assert!(close(e.sigma_peak, 0.9222043724005607, 1e-8));
     assert!(close(v.theta_amp_deg.unwrap(), 1.0838348963563562, 1e-8));
-    assert!(e.mean_deg.unwrap().abs() < 1e-6);
-    assert_eq!(e.stop_fraction, Some(0.0));
+    assert!(e.mean_deg.abs() < 1e-6);
+    assert_eq!(e.stop_fraction, 0.0);
     assert_eq!((e.impacts, e.touches, e.releases), (0, 2, 0));
     assert!(close(o.spectral_radius, 1.6502078983299706, 1e-5));
     // In JSON the engine's and the vehicle's fields sit beside the others.

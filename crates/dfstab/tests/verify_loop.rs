@@ -1,20 +1,23 @@
 //! `verify::verify_loop` on unstable predictions (issue 10): the basin threshold of a general loop
 //! bisected by simulation and the saddle cycle found exactly, checked against independent
-//! references: the paper's own verification path (`verify::verify_balance`, the hybrid engine
-//! simulation of `simulate` and the orbits of `orbit`) on the rigid vehicle loop, and on a
-//! conditionally stable saturation loop the closed-form harmonic balance, runs from just inside and
-//! just outside the saddle, and the saddle's periodicity by a plain simulation.
+//! references: on the rigid vehicle loop the 5-state analog computer the paper's path used
+//! (`tests/common/paper_sim.rs`, the oracle) and the saddle that path found; on a conditionally
+//! stable saturation loop the closed-form harmonic balance, runs from just inside and just
+//! outside the saddle, and the saddle's periodicity by a plain simulation.
 
+mod common;
+
+use common::paper_sim::{self, SimConfig};
 use dfstab::balance::Stability;
 use dfstab::feedback::Loop;
 use dfstab::nonlinearity::Element;
-use dfstab::orbit::OrbitStability;
 use dfstab::poly::Poly;
-use dfstab::simulate::{Outcome, SimConfig};
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
+use dfstab::time::measure::Outcome;
+use dfstab::time::orbit::OrbitStability;
 use dfstab::time::sim::{simulate, TimeSimSettings};
-use dfstab::verify::{verify_balance, verify_loop, Agreement, LoopVerifySettings, VerifySettings};
+use dfstab::verify::{verify_loop, Agreement, LoopVerifySettings};
 
 /// `L = K (s + 1)^2 / s^3` with a unit saturation: the linearised loop is stable for `K > 0.5`,
 /// and harmonic balance has one unstable cycle at `w = 1` (where `L(j) = -2K` exactly) with
@@ -118,49 +121,42 @@ fn saturation_threshold_and_saddle() {
 }
 
 #[test]
-fn vehicle_threshold_and_saddle_agree_with_the_paper_path() {
-    // The worked example's unstable dwell cycle (a0 = 20, a1 = 12, wn = 2, xi = 0.4, 90 deg),
-    // checked through the general loop (time::sim, time::orbit) and through the paper's hybrid
-    // simulation (simulate, orbit): two implementations.
+fn vehicle_threshold_and_saddle_agree_with_the_oracle() {
+    // The worked example's unstable dwell cycle (a0 = 20, a1 = 12, wn = 2, xi = 0.4, 90 deg)
+    // through the general loop, against the oracle: starts on the linearised cycle a relative
+    // 1e-3 below and above the threshold (outside its bracket of 1e-3) have the general
+    // bisection's outcomes in the 5-state analog computer too; and the saddle is the one the
+    // paper's orbit code found with finite differences (sigma 1.1679700, w 0.9482712, rho 1.58411).
     let v = dfstab::vehicle::Vehicle::default();
     let l = Loop::lester(&v, 20.0, 12.0, 0.4, 2.0, 90.0).unwrap();
     let rows = verify_loop(&l, &[12.0], &LoopVerifySettings::default()).unwrap();
-    let mut base = SimConfig::new(0.4, 2.0, 20.0, 12.0);
-    base.beta_limit_deg = 90.0;
-    let paper = verify_balance(&base, &[12.0], &VerifySettings::default()).unwrap();
     let gen = rows
         .iter()
         .find(|r| !r.predicted_stable)
         .expect("unstable row");
-    let old = paper
-        .iter()
-        .find(|r| !r.predicted.stable)
-        .expect("unstable row");
-    assert!((gen.predicted_sigma / old.predicted.sigma - 1.0).abs() < 1e-9);
-    assert!((gen.predicted_w / old.predicted.w - 1.0).abs() < 1e-9);
     assert_eq!(gen.verdict, Agreement::ThresholdFound, "{gen:#?}");
-    assert_eq!(old.verdict, Agreement::ThresholdFound);
-    let bl = 90f64.to_radians();
-    let t_gen = gen.threshold_amplitude.unwrap() / bl;
-    let t_old = old.threshold_sigma.unwrap();
-    assert_eq!(gen.threshold_outcomes, old.threshold_outcomes);
-    let (og, oo) = (gen.orbit.as_ref().unwrap(), old.orbit.as_ref().unwrap());
+    let t = gen.threshold_sigma().unwrap();
+    let (below, above) = gen.threshold_outcomes.unwrap();
+    let mut base = SimConfig::new(0.4, 2.0, 20.0, 12.0);
+    base.beta_limit_deg = 90.0;
+    for (f, want) in [(1.0 - 1e-3, below), (1.0 + 1e-3, above)] {
+        let mut c = base.clone();
+        c.initial = paper_sim::near_cycle_initial(&base, f * t, gen.predicted_w).unwrap();
+        let got = paper_sim::simulate(&c).unwrap().result.outcome;
+        assert_eq!(got, want, "oracle at {} sigma", f * t);
+    }
+    let og = gen.orbit.as_ref().unwrap();
     eprintln!(
-        "vehicle saddle: threshold sigma {t_gen:.6} (general) vs {t_old:.6} (paper path); saddle \
-         sigma {:.7} vs {:.7}, w {:.7} vs {:.7}, rho {:.5} vs {:.5}",
-        og.amplitude / bl,
-        oo.sigma,
+        "vehicle saddle: threshold sigma {t:.6} ({below:?}/{above:?}); saddle sigma {:.7}, w \
+         {:.7}, rho {:.5}",
+        og.sigma().unwrap(),
         og.w,
-        oo.w,
         og.spectral_radius,
-        oo.spectral_radius
     );
-    // The same start family (the linearised cycle scaled), so the same threshold.
-    assert!((t_gen / t_old - 1.0).abs() < 1e-6, "{t_gen} {t_old}");
     assert_eq!(og.stability, OrbitStability::Unstable);
-    assert!((og.amplitude / bl / oo.sigma - 1.0).abs() < 1e-5);
-    assert!((og.w / oo.w - 1.0).abs() < 1e-5);
-    assert!((og.spectral_radius / oo.spectral_radius - 1.0).abs() < 1e-3);
+    assert!((og.sigma().unwrap() / 1.167969978796801 - 1.0).abs() < 1e-7);
+    assert!((og.w / 0.9482712010537346 - 1.0).abs() < 1e-7);
+    assert!((og.spectral_radius / 1.5841066256682845 - 1.0).abs() < 1e-4);
     // The stable prediction of the same gain is checked by a run, as before.
     let st = rows
         .iter()
@@ -172,4 +168,44 @@ fn vehicle_threshold_and_saddle_agree_with_the_paper_path() {
         Agreement::Confirmed | Agreement::ConfirmedNotPeriodic | Agreement::Mismatch
     ));
     let _ = Stability::Stable;
+}
+
+/// A threshold run that the unstable orbit Newton reaches does not pass near is not the saddle
+/// between them. Regression: at `a1 = 63.6` (`a0 = 10`, `wn = 2`, 90 deg, a slow dwell cycle
+/// predicted at `w = 0.098`), the runs either side of the threshold ripple at about 2.5 rad/s,
+/// and Newton from their section crossings converged to the unstable symmetric touch orbit
+/// (`sigma` 1.30, `w` 2.48) that neither run comes near (scaled distance 0.98): it was reported
+/// as the saddle, 2400 % off the prediction. The saddle of the dwell branch at `a1 = 5.62`, which
+/// the runs linger near (distance 7e-4), is still found.
+#[test]
+fn an_unstable_orbit_the_threshold_runs_do_not_pass_near_is_not_their_saddle() {
+    use dfstab::verify::{verify_predictions, Prediction};
+    let v = dfstab::vehicle::Vehicle::default();
+    let settings = LoopVerifySettings {
+        threshold_t_end: 200.0,
+        ..LoopVerifySettings::default()
+    };
+    let row = |a1: f64, sigma: f64, w: f64| {
+        let l = Loop::lester(&v, 10.0, a1, 0.4, 2.0, 90.0).unwrap();
+        let p = Prediction {
+            gain: a1,
+            sigma,
+            w,
+            stable: false,
+            branch: None,
+        };
+        verify_predictions(&l, &[p], &settings).unwrap().remove(0)
+    };
+    let far = row(63.6229569263909, 3.1170694935377723, 0.09837052482081851);
+    assert_eq!(far.verdict, Agreement::ThresholdFound, "{far:#?}");
+    assert!(far.orbit.is_none(), "{far:#?}");
+    let note = far.orbit_note.as_deref().unwrap_or("");
+    assert!(
+        note.contains("passes near") || note.contains("part before"),
+        "{note}"
+    );
+    let near = row(5.6223064255486985, 1.5161445582169604, 0.43452266184093347);
+    let o = near.orbit.as_ref().expect("the saddle of the dwell branch");
+    assert!((o.sigma().unwrap() / 1.3963962364121936 - 1.0).abs() < 1e-6, "{o:?}");
+    assert!((o.w / 0.47600861366635744 - 1.0).abs() < 1e-6, "{o:?}");
 }

@@ -1,19 +1,20 @@
-//! `dfstab attractor`: what the long motion of the paper's loop settles on (issue 11, item 4):
+//! `dfstab attractor`: what the long motion of a loop settles on (issue 11, item 4):
 //! the return map, residence times, the largest Lyapunov exponent by two methods, the period-one
 //! orbits with their multipliers, a classification and the amplitude band to design against
 //! ([`dfstab::time::attractor`]).
 
 use anyhow::{Context, Result};
-use dfstab::feedback::Loop;
 use dfstab::time::attractor::{study, AttractorSettings, AttractorStudy, Band};
 
+use super::time_domain::{self, StartArgs};
 use crate::common::{self, Format, LoopArgs, VehicleArg};
 use crate::limits;
 use crate::output::OutFile;
 
 /// Arguments of `dfstab attractor`.
 ///
-/// Integrates the closed loop from theta = --theta0-deg for --transient + --time s, and analyses
+/// Integrates the closed loop (the paper's, or that of --loop FILE) from its start (as
+/// `simulate`: for vehicle loops theta = --theta0-deg) for --transient + --time s, and analyses
 /// the last --time s: every passage between two maxima of beta_c (the section beta_c' = 0
 /// falling) is one return. Reports the largest Lyapunov exponent (1/s) by Benettin's two nearby
 /// trajectories and by tangent propagation with the exact return-map derivative, each over --time
@@ -28,9 +29,8 @@ use crate::output::OutFile;
 pub struct Args {
     #[command(flatten)]
     lp: LoopArgs,
-    /// Initial attitude theta, degrees (the rest of the state at zero).
-    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
-    theta0_deg: f64,
+    #[command(flatten)]
+    start: StartArgs,
     /// Analysed time after the transient, s.
     #[arg(long, default_value_t = 20000.0, allow_hyphen_values = true)]
     time: f64,
@@ -46,6 +46,8 @@ pub struct Args {
     return_map: Option<std::path::PathBuf>,
     #[command(flatten)]
     vehicle: VehicleArg,
+    #[command(flatten)]
+    looparg: crate::general::LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -62,14 +64,13 @@ fn band_row(name: &str, unit: &str, b: &Band) -> Vec<String> {
     ]
 }
 
-fn table(args: &Args, st: &AttractorStudy) -> String {
+fn table(args: &Args, l: &dfstab::feedback::Loop, st: &AttractorStudy) -> String {
     let u = st.sigma_unit;
     let ly = &st.lyapunov;
     let mut s = format!(
-        "Long motion of the closed loop a0 = {}, a1 = {} s, wn = {} rad/s, xi = {}, beta_l = {} deg \
-         ({} returns over {} s after a {} s transient)\n\n",
-        args.lp.a0, args.lp.a1, args.lp.wn, args.lp.xi, args.lp.beta_limit, st.returns,
-        args.time, args.transient
+        "Long motion of the closed loop at {} = {} (loop 0; {} returns over {} s after a {} s \
+         transient)\n\n",
+        l.gain.name, l.gain.value, st.returns, args.time, args.transient
     );
     s.push_str(&format!(
         "Classification: {}\n  {}\n\n",
@@ -185,20 +186,14 @@ pub fn run(args: &Args) -> Result<()> {
         ..AttractorSettings::default()
     };
     settings.validate()?;
-    dfstab::error::require_finite("theta0-deg", args.theta0_deg)?;
-    limits::check_attractor(args.time, args.transient, args.lp.wn)?;
-    let vehicle = args.vehicle.load()?;
-    let l = Loop::lester(
-        &vehicle,
-        args.lp.a0,
-        args.lp.a1,
-        args.lp.xi,
-        args.lp.wn,
-        args.lp.beta_limit,
-    )?;
+    let r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
+    if r.gains.len() != 1 {
+        anyhow::bail!("attractor studies one gain: give one value of --gain");
+    }
+    let l = r.base;
+    limits::check_attractor(args.time, args.transient, time_domain::wn_of(&l))?;
     let tl = l.time_loop()?;
-    let mut init = vec![0.0; tl.state_len()];
-    init[1] = args.theta0_deg.to_radians();
+    let init = time_domain::start(&l, &tl, &args.start)?;
     // The output file is opened first, so that a path that cannot be written fails at once.
     let context = |path: &std::path::Path| format!("--return-map {}", path.display());
     let file = match &args.return_map {
@@ -215,11 +210,15 @@ pub fn run(args: &Args) -> Result<()> {
         file.finish().with_context(|| context(path))?;
     }
     match args.format {
-        Format::Json => common::print(&common::to_json(&st)?),
+        Format::Json => common::print(&common::to_json(&serde_json::json!({
+            "loops": [{"loop": time_domain::summary(&l), "gain": l.gain.value, "attractor": st}],
+        }))?),
         Format::Csv => {
             let ly = &st.lyapunov;
             let b = &st.bands.sigma;
             let mut header = vec![
+                "loop",
+                "gain",
                 "kind",
                 "lambda_benettin",
                 "lambda_benettin_half",
@@ -235,6 +234,8 @@ pub fn run(args: &Args) -> Result<()> {
                 "sigma_peak_max",
             ];
             let mut row = vec![
+                "0".to_string(),
+                common::num(l.gain.value),
                 common::enum_name(st.classification.kind),
                 common::num(ly.benettin),
                 common::num(ly.benettin_half),
@@ -279,6 +280,6 @@ pub fn run(args: &Args) -> Result<()> {
             }
             common::print(&common::to_csv(&header, &[row])?)
         }
-        Format::Table => common::print(&table(args, &st)),
+        Format::Table => common::print(&table(args, &l, &st)),
     }
 }

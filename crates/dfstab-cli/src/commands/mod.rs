@@ -16,5 +16,6 @@ pub mod root_locus;
 pub mod simulate;
 pub mod static_df;
 pub mod study;
+pub mod time_domain;
 pub mod vehicle;
 pub mod verify;

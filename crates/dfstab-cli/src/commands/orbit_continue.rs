@@ -4,15 +4,15 @@
 
 use anyhow::{bail, Context, Result};
 use dfstab::feedback::Loop;
-use dfstab::orbit::OrbitSettings;
 use dfstab::time::continuation::{
     continue_orbit, continue_period_doubled_loop, BifurcationKind, BranchPoint, Continuation,
     ContinuationSettings,
 };
-use dfstab::time::orbit::{orbit_from_run, orbit_near_cycle, LoopOrbit};
+use dfstab::time::orbit::{orbit_from_run, orbit_near_cycle, LoopOrbit, OrbitSettings};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 
-use crate::common::{self, Format};
+use super::time_domain::{self, Cell, LoopOutput, StartArgs};
+use crate::common::Format;
 
 /// Where the continued branches start.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -21,7 +21,7 @@ pub enum From {
     Simulation,
     /// Every harmonic-balance limit cycle at the start gain.
     Df,
-    /// Every saddle cycle `verify` finds at the start gain (the paper's loop only).
+    /// Every saddle cycle `verify` finds at the start gain.
     Saddle,
 }
 
@@ -44,41 +44,40 @@ pub fn parse_range(s: &str) -> Result<(f64, f64)> {
     Ok((a, b))
 }
 
-fn point_json(name: &str, p: &BranchPoint) -> serde_json::Value {
+/// A branch point as a JSON row: `gain`, `returns` (1, or 2 on a period-doubled branch), the
+/// engine's `sigma` (engine loops), and the orbit's measures with its multipliers.
+fn point_json(p: &BranchPoint, returns: usize) -> serde_json::Value {
     let o = &p.orbit;
-    serde_json::json!({
-        name: p.gain,
-        "sigma": p.sigma,
+    let mut v = serde_json::json!({
+        "gain": p.gain,
+        "returns": returns,
         "amplitude": o.amplitude,
         "w": o.w,
         "period": o.period,
         "bias": o.bias,
         "events": o.events,
-        "multipliers": o.multipliers.iter().map(|m| [m.re, m.im]).collect::<Vec<_>>(),
+        "multipliers": o.multipliers,
         "spectral_radius": o.spectral_radius,
         "stability": o.stability,
-    })
+    });
+    if let Some(s) = p.sigma {
+        v["sigma"] = s.into();
+    }
+    v
 }
 
-/// The start orbits, each with what it started from (JSON), and the starts left out with why.
 type Starts = (Vec<(LoopOrbit, serde_json::Value)>, Vec<String>);
 
 /// The start orbits: the one a warm-up run of `t_end` s settles near, or the exact orbits nearest
 /// every harmonic-balance cycle at the loop's gain (with what each started from; cycles whose
 /// Newton fails are left out, with the reason).
-fn starts(
-    l: &Loop,
-    t_end: f64,
-    from: From,
-    paper: Option<&dfstab::simulate::SimConfig>,
-) -> Result<Starts> {
+fn starts(l: &Loop, start: &StartArgs, t_end: f64, from: From) -> Result<Starts> {
     let name = &l.gain.name;
     let k0 = l.gain.value;
     let tl = l.time_loop()?;
     match from {
         From::Simulation => {
-            let mut init = vec![0.0; tl.state_len()];
-            init[0] = 0.2;
+            let init = time_domain::start(l, &tl, start)?;
             let sim = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
             let start = orbit_from_run(&tl, &sim, &OrbitSettings::default())
                 .with_context(|| format!("exact orbit at {name} = {k0} to start from"))?;
@@ -120,49 +119,34 @@ fn starts(
             Ok((out, skipped))
         }
         From::Saddle => {
-            let Some(cfg) = paper else {
-                bail!("--from saddle works on the paper's loop only, not with --loop");
-            };
-            let rows = dfstab::verify::verify_balance(
-                cfg,
+            // The saddles of the unstable harmonic-balance cycles at the start gain, found by
+            // `verify` on this very loop: they start the branches as they are.
+            let rows = dfstab::verify::verify_loop(
+                l,
                 &[k0],
-                &dfstab::verify::VerifySettings::default(),
+                &dfstab::verify::LoopVerifySettings::default(),
             )?;
-            let bl = cfg.beta_limit_deg.to_radians();
             let mut out = Vec::new();
             let mut skipped = Vec::new();
-            for r in rows.iter().filter(|r| !r.predicted.stable) {
+            for r in rows.iter().filter(|r| !r.predicted_stable) {
                 let Some(s) = &r.orbit else {
                     skipped.push(format!(
-                        "unstable prediction sigma {}: no saddle ({})",
-                        r.predicted.sigma,
+                        "unstable prediction amplitude {}: no saddle ({})",
+                        r.predicted_amplitude,
                         r.orbit_note.as_deref().unwrap_or("none found")
                     ));
                     continue;
                 };
-                // The saddle of the paper-loop orbit code seeds the general loop's Newton; the
-                // orbit it converges to must be that saddle.
-                let what = serde_json::json!({
-                    "from": "saddle", "saddle_sigma": s.sigma, "saddle_w": s.w,
+                let mut what = serde_json::json!({
+                    "from": "saddle", "saddle_amplitude": s.amplitude, "saddle_w": s.w,
                     "saddle_spectral_radius": s.spectral_radius,
-                    "df_sigma": r.predicted.sigma, "df_w": r.predicted.w,
+                    "df_amplitude": r.predicted_amplitude, "df_w": r.predicted_w,
                 });
-                match orbit_near_cycle(l, s.sigma, s.w, &OrbitSettings::default()) {
-                    Ok(o)
-                        if (o.amplitude / bl / s.sigma - 1.0).abs() <= 1e-4
-                            && (o.w / s.w - 1.0).abs() <= 1e-4 =>
-                    {
-                        out.push((o, what))
-                    }
-                    Ok(o) => skipped.push(format!(
-                        "saddle sigma {} w {}: Newton went to another orbit (sigma {}, w {})",
-                        s.sigma,
-                        s.w,
-                        o.amplitude / bl,
-                        o.w
-                    )),
-                    Err(e) => skipped.push(format!("saddle sigma {} w {}: {e}", s.sigma, s.w)),
+                if let (Some(ss), Some(e)) = (s.sigma(), r.engine) {
+                    what["saddle_sigma"] = ss.into();
+                    what["df_sigma"] = e.predicted_sigma.into();
                 }
+                out.push((s.clone(), what));
             }
             if out.is_empty() {
                 bail!(
@@ -179,11 +163,25 @@ fn starts(
     }
 }
 
-/// Runs the continuation of the loop `l` (at its gain) from the start orbits of `from`, up to
-/// `stop` and down to `start`, and prints it in `fmt`.
+/// The CSV and table columns of the branch points (after `loop`).
+const HEADER: [&str; 12] = [
+    "branch",
+    "returns",
+    "gain",
+    "sigma",
+    "amplitude",
+    "w",
+    "period",
+    "bias",
+    "events",
+    "spectral_radius",
+    "stability",
+    "multipliers",
+];
+
 pub fn run(
     l: &Loop,
-    paper: Option<&dfstab::simulate::SimConfig>,
+    start: &StartArgs,
     range: (f64, f64),
     t_end: f64,
     from: From,
@@ -198,7 +196,7 @@ pub fn run(
             range.1
         );
     }
-    let (starts, skipped) = starts(l, t_end, from, paper)?;
+    let (starts, skipped) = starts(l, start, t_end, from)?;
     let settings = ContinuationSettings {
         gain_min: range.0,
         gain_max: range.1,
@@ -235,7 +233,7 @@ pub fn run(
     let mut switch_notes = Vec::new();
     for f in &flips {
         let what =
-            serde_json::json!({"from": "flip", name.as_str(): f.point.gain, "branch": f.branch});
+            serde_json::json!({"from": "flip", "gain": f.point.gain, "branch": f.branch});
         match continue_period_doubled_loop(l, f, &settings) {
             Ok(c) => add(c, &what, &mut all),
             Err(e) => switch_notes.push(format!(
@@ -244,96 +242,82 @@ pub fn run(
             )),
         }
     }
-    match fmt {
-        Format::Json => common::print(&common::to_json(&serde_json::json!({
-            "gain_name": name,
+    let mut out = LoopOutput::default();
+    out.key(
+        "continuation",
+        serde_json::json!({
             "skipped_starts": skipped,
             "period_doubling_notes": switch_notes,
             "branches": all.branches.iter().zip(&origin).map(|(b, what)| serde_json::json!({
                 "started_from": what,
-                "start": point_json(&name, &b.points[0]),
+                "returns": b.returns,
+                "start": point_json(&b.points[0], b.returns),
                 "end": b.end,
                 "detail": b.detail,
-                "returns": b.returns,
-                "points": b.points.iter().map(|p| point_json(&name, p)).collect::<Vec<_>>(),
+                "points": b.points.iter().map(|p| point_json(p, b.returns)).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
-            "bifurcations": all.bifurcations.iter().map(|b| serde_json::json!({
-                "kind": b.kind,
-                name.as_str(): b.point.gain,
-                "sigma": b.point.sigma,
-                "amplitude": b.point.orbit.amplitude,
-                "w": b.point.orbit.w,
-                "branch": b.branch,
-                "gain_bracket": b.gain_bracket,
-            })).collect::<Vec<_>>(),
-        }))?),
-        Format::Csv | Format::Table => {
-            let mut rows = Vec::new();
-            for (i, b) in all.branches.iter().enumerate() {
-                for p in &b.points {
-                    let o = &p.orbit;
-                    let mut r = vec![
-                        i.to_string(),
-                        common::num(p.gain),
-                        p.sigma.map_or(String::new(), common::num),
-                        common::num(o.amplitude),
-                        common::num(o.w),
-                        common::num(o.period),
-                        common::num(o.bias),
-                        o.events.to_string(),
-                        common::num(o.spectral_radius),
-                        common::enum_name(o.stability),
-                    ];
-                    let mu: Vec<String> = o
-                        .multipliers
-                        .iter()
-                        .map(|m| format!("{}{:+}j", common::num(m.re), m.im))
-                        .collect();
-                    r.push(mu.join(" "));
-                    rows.push(r);
+            "bifurcations": all.bifurcations.iter().map(|b| {
+                let mut v = serde_json::json!({
+                    "kind": b.kind,
+                    "gain": b.point.gain,
+                    "amplitude": b.point.orbit.amplitude,
+                    "w": b.point.orbit.w,
+                    "branch": b.branch,
+                    "gain_bracket": b.gain_bracket,
+                });
+                if let Some(s) = b.point.sigma {
+                    v["sigma"] = s.into();
                 }
-            }
-            let header = [
-                "branch",
-                "returns",
-                name.as_str(),
-                "sigma",
-                "amplitude",
-                "w_rad_s",
-                "period_s",
-                "bias",
-                "events",
-                "spectral_radius",
-                "stability",
-                "multipliers",
-            ];
-            if fmt == Format::Csv {
-                return common::print(&common::to_csv(&header, &rows)?);
-            }
-            let mut s = format!(
-                "Exact periodic orbits continued in {name} over {}:{} from {name} = {k0}\n\n",
-                range.0, range.1
-            );
-            s.push_str(&common::to_table(&header, &rows));
-            s.push_str("\nBifurcations\n\n");
-            let brows: Vec<Vec<String>> = all
-                .bifurcations
-                .iter()
-                .map(|b| {
-                    vec![
-                        common::enum_name(b.kind),
-                        common::num(b.point.gain),
-                        b.point.sigma.map_or(String::new(), common::num),
-                        common::num(b.point.orbit.w),
-                        b.branch.to_string(),
-                    ]
-                })
-                .collect();
-            s.push_str(&common::to_table(
-                &["kind", name.as_str(), "sigma", "w_rad_s", "branch"],
-                &brows,
-            ));
-            common::print(&s)
+                v
+            }).collect::<Vec<_>>(),
+        }),
+    )?;
+    for (i, b) in all.branches.iter().enumerate() {
+        for p in &b.points {
+            let o = &p.orbit;
+            out.rows.push(vec![
+                Cell::Int(i),
+                Cell::Int(b.returns),
+                Cell::Num(p.gain),
+                Cell::Opt(p.sigma),
+                Cell::Num(o.amplitude),
+                Cell::Num(o.w),
+                Cell::Num(o.period),
+                Cell::Num(o.bias),
+                Cell::Int(o.events),
+                Cell::Num(o.spectral_radius),
+                Cell::name(o.stability),
+                Cell::Text(time_domain::multipliers_text(&o.multipliers)),
+            ]);
         }
     }
+    let bif: Vec<String> = all
+        .bifurcations
+        .iter()
+        .map(|b| {
+            format!(
+                "  {} at {name} = {} (branch {}, w = {} rad/s)",
+                crate::common::enum_name(b.kind),
+                crate::common::sig(b.point.gain, 8),
+                b.branch,
+                crate::common::sig(b.point.orbit.w, 6)
+            )
+        })
+        .collect();
+    let notes = if bif.is_empty() {
+        "No bifurcations.".to_string()
+    } else {
+        format!("Bifurcations\n{}", bif.join("\n"))
+    };
+    time_domain::print(
+        fmt,
+        &[l],
+        &HEADER,
+        vec![out],
+        &format!(
+            "Exact periodic orbits continued in {name} over {}:{} from {name} = {k0}",
+            range.0, range.1
+        ),
+        &notes,
+    )
 }

@@ -1,18 +1,17 @@
 //! `dfstab simulate`: time simulation of the nonlinear closed loop (the paper's analog computer),
 //! with the outcome and the measured oscillation; optionally the time history as CSV.
 
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::str::FromStr;
 
-use anyhow::Context;
-use std::ops::ControlFlow;
+use anyhow::{bail, Context};
+use dfstab::time::input::Disturbance;
+use dfstab::time::sim::{simulate_observed, TimeSimResult, TimeSimSettings, TimeSimulation};
+use dfstab::time::TimeLoop;
 
-use dfstab::simulate::{
-    near_cycle_initial, simulate, simulate_observed, Disturbance, InitialState, SimResult,
-    SimSettings, Simulation,
-};
-
-use crate::common::{self, Format, LoopArgs, VehicleArg};
+use super::time_domain::{self, Cell, LoopOutput, StartArgs};
+use crate::common::{Format, LoopArgs, VehicleArg};
 use crate::limits;
 use crate::output::OutFile;
 
@@ -56,10 +55,25 @@ impl FromStr for DisturbanceArg {
                 rad_s2: num(acc, "moment-pulse RAD_S2")?,
                 seconds: pos(sec, "moment-pulse SECONDS")?,
             },
+            ["reference-step", v] => Disturbance::ReferenceStep {
+                value: num(v, "reference-step VALUE")?,
+            },
+            ["reference-pulse", v, sec] => Disturbance::ReferencePulse {
+                value: num(v, "reference-pulse VALUE")?,
+                seconds: pos(sec, "reference-pulse SECONDS")?,
+            },
+            ["input-step", v] => Disturbance::InputStep {
+                value: num(v, "input-step VALUE")?,
+            },
+            ["input-pulse", v, sec] => Disturbance::InputPulse {
+                value: num(v, "input-pulse VALUE")?,
+                seconds: pos(sec, "input-pulse SECONDS")?,
+            },
             _ => {
                 return Err(format!(
-                    "`{s}`: expected none, attitude-step:DEG, attitude-pulse:DEG:SECONDS or \
-                     moment-pulse:RAD_S2:SECONDS"
+                    "`{s}`: expected none, attitude-step:DEG, attitude-pulse:DEG:SECONDS, \
+                     moment-pulse:RAD_S2:SECONDS, reference-step:VALUE, \
+                     reference-pulse:VALUE:SECONDS, input-step:VALUE or input-pulse:VALUE:SECONDS"
                 ))
             }
         };
@@ -67,69 +81,28 @@ impl FromStr for DisturbanceArg {
     }
 }
 
-/// The `--near-cycle SIGMA:W` value.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CycleArg {
-    /// Amplitude ratio `beta0 / beta_l`.
-    pub sigma: f64,
-    /// Frequency, rad/s.
-    pub w: f64,
-}
-
-impl FromStr for CycleArg {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let (a, b) = s
-            .split_once(':')
-            .ok_or_else(|| format!("`{s}`: expected SIGMA:W"))?;
-        let parse = |t: &str, what: &str| -> Result<f64, String> {
-            match t.trim().parse::<f64>() {
-                Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-                _ => Err(format!("{what} `{t}` must be a finite number > 0")),
-            }
-        };
-        Ok(CycleArg {
-            sigma: parse(a, "SIGMA")?,
-            w: parse(b, "W")?,
-        })
-    }
-}
-
 /// Arguments of `dfstab simulate`.
 ///
-/// Integrates eqs. (1)-(6) with gamma = sin(beta) and the engine stops of eq. (4) (impact, dwell,
-/// release) at relative tolerance 1e-10, then classifies the end of the run as equilibrium, limit
-/// cycle, (non-periodic) oscillation or divergence and measures the oscillation over the last
-/// half of the run: sigma = fundamental of beta_c / beta_l, its frequency w, the bias of beta_c,
-/// the time on the stops and the attitude amplitude.
+/// Integrates the closed loop event-exactly (the paper's loop: eqs. (1)-(6) with gamma =
+/// sin(beta) and the engine stops of eq. (4): impact, dwell, release; any loop of --loop FILE
+/// likewise) at relative tolerance 1e-10, then classifies the end of the run as equilibrium,
+/// limit cycle, (non-periodic) oscillation or divergence and measures the oscillation over the
+/// last half of the run: the fundamental of the element's input e (beta_c for the engine, with
+/// sigma = fundamental / beta_l), its frequency w, the bias, and for the engine the time on the
+/// stops and the events, for vehicles the attitude amplitude.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
     lp: LoopArgs,
-    /// Initial attitude theta, degrees.
-    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
-    theta0_deg: f64,
-    /// Initial pitch rate theta', deg/s.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    theta_dot0_deg_s: f64,
-    /// Initial engine angle beta, degrees (|beta| <= beta_l).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    beta_init_deg: f64,
-    /// Initial engine rate beta', deg/s.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    beta_dot0_deg_s: f64,
-    /// Initial normal velocity y', in/s.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    y_dot0: f64,
-    /// Start on the linearised limit cycle of a harmonic-balance prediction instead of the initial
-    /// state above: SIGMA:W (amplitude ratio beta0/beta_l, frequency in rad/s).
-    #[arg(long, value_name = "SIGMA:W")]
-    near_cycle: Option<CycleArg>,
-    /// External disturbance from t = 0: `none`; `attitude-step:DEG` (programmed attitude theta_p,
-    /// degrees); `attitude-pulse:DEG:SECONDS` (theta_p = DEG for SECONDS, then 0);
-    /// `moment-pulse:RAD_S2:SECONDS` (external pitching moment, as an added pitch acceleration in
-    /// rad/s^2, for SECONDS; a gust stand-in).
+    #[command(flatten)]
+    start: StartArgs,
+    /// External disturbance from t = 0. Vehicle loops: `attitude-step:DEG` (programmed attitude
+    /// theta_p, degrees, eq. (5)); `attitude-pulse:DEG:SECONDS` (theta_p = DEG for SECONDS, then
+    /// 0); `moment-pulse:RAD_S2:SECONDS` (external pitching moment, as an added pitch
+    /// acceleration in rad/s^2, for SECONDS; a gust stand-in). Any loop: `reference-step:VALUE`,
+    /// `reference-pulse:VALUE:SECONDS` (added to the element's input e),
+    /// `input-step:VALUE`, `input-pulse:VALUE:SECONDS` (added to the element's output u where it
+    /// enters the linear part); `none`.
     #[arg(long, default_value = "none", allow_hyphen_values = true)]
     disturbance: DisturbanceArg,
     /// Simulated time, s.
@@ -144,9 +117,11 @@ pub struct Args {
     /// Fraction of the run, at its end, used for the analysis, in (0, 1].
     #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
     window_fraction: f64,
-    /// Write the time history to FILE as CSV: t [s], y_dot [in/s], theta [rad], theta_dot [rad/s],
-    /// beta [rad], beta_dot [rad/s], beta_c [rad], on_stop (0/1); samples every --sample-dt plus
-    /// the states just before and after every event.
+    /// Write the time history of the run to FILE as CSV: t [s], the state (its names: for the
+    /// paper's loop y_dot [in/s], theta [rad], theta_dot [rad/s], beta [rad], beta_dot [rad/s]),
+    /// then for engine loops beta_c [rad] and on_stop (0/1), for other loops e, u and the
+    /// element's mode; samples every --sample-dt plus the states just before and after every
+    /// event. One run (one gain) only.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
     /// Sample interval of the --csv time history, s.
@@ -154,15 +129,6 @@ pub struct Args {
     sample_dt: f64,
     #[command(flatten)]
     vehicle: VehicleArg,
-    /// With --loop: the initial state of the loop's linear part, one value per state (default:
-    /// 0.01 in the first state, 0 elsewhere; the element starts at rest).
-    #[arg(
-        long,
-        value_name = "LIST",
-        requires = "loop_file",
-        allow_hyphen_values = true
-    )]
-    x0: Option<crate::common::NumList>,
     #[command(flatten)]
     looparg: crate::general::LoopFileArg,
     /// Output format of the summary.
@@ -170,135 +136,201 @@ pub struct Args {
     format: Format,
 }
 
-const HISTORY_HEADER: [&str; 8] = [
-    "t",
-    "y_dot",
-    "theta",
-    "theta_dot",
-    "beta",
-    "beta_dot",
-    "beta_c",
-    "on_stop",
+/// The fields of every run, in the order of the CSV and table columns (after `gain`).
+const FIELDS: [&str; 16] = [
+    "outcome",
+    "amplitude",
+    "peak",
+    "w",
+    "period",
+    "bias",
+    "output_amplitude",
+    "output_phase",
+    "events_per_period",
+    "events",
+    "steps",
+    "cycles",
+    "cycle_change",
+    "steadiness",
+    "t_final",
+    "window_start",
 ];
 
-fn opt(x: Option<f64>) -> String {
-    x.map_or_else(|| "-".into(), |v| common::sig(v, 6))
+/// The engine's fields of a run.
+pub const ENGINE_FIELDS: [&str; 10] = [
+    "sigma",
+    "sigma_peak",
+    "beta0_deg",
+    "mean_deg",
+    "stop_fraction",
+    "impacts",
+    "touches",
+    "releases",
+    "cycle_bias_deg",
+    "bias_switches",
+];
+
+/// The vehicle's fields of a run.
+pub const VEHICLE_FIELDS: [&str; 1] = ["theta_amp_deg"];
+
+/// The cells of one run's row after `gain`, in the order of [`header`].
+fn cells(r: &TimeSimResult) -> Vec<Cell> {
+    let mut v = vec![
+        Cell::name(r.outcome),
+        Cell::Opt(r.amplitude),
+        Cell::Opt(r.peak),
+        Cell::Opt(r.w),
+        Cell::Opt(r.period),
+        Cell::Opt(r.bias),
+        Cell::Opt(r.output_amplitude),
+        Cell::Opt(r.output_phase),
+        Cell::Opt(r.events_per_period),
+        Cell::Int(r.events),
+        Cell::Int(r.steps),
+        Cell::Int(r.cycles),
+        Cell::Opt(r.cycle_change),
+        Cell::Opt(r.steadiness),
+        Cell::Num(r.t_final),
+        Cell::Num(r.window_start),
+    ];
+    if let Some(e) = &r.engine {
+        v.extend([
+            Cell::Opt(e.sigma),
+            Cell::Opt(e.sigma_peak),
+            Cell::Opt(e.beta0_deg),
+            Cell::Opt(e.mean_deg),
+            Cell::Opt(e.stop_fraction),
+            Cell::Int(e.impacts),
+            Cell::Int(e.touches),
+            Cell::Int(e.releases),
+            Cell::Opt(e.cycle_bias_deg),
+            Cell::Int(e.bias_switches),
+        ]);
+    }
+    if let Some(vm) = &r.vehicle {
+        v.push(Cell::Opt(vm.theta_amp_deg));
+    }
+    v
 }
 
-fn summary_rows(r: &SimResult) -> Vec<(&'static str, String, &'static str)> {
-    vec![
-        (
-            "outcome",
-            serde_json::to_value(r.outcome)
-                .ok()
-                .and_then(|v| v.as_str().map(String::from))
-                .unwrap_or_default(),
-            "",
-        ),
-        ("sigma", opt(r.sigma), "fundamental of beta_c / beta_l"),
-        (
-            "sigma_peak",
-            opt(r.sigma_peak),
-            "half peak-to-peak / beta_l",
-        ),
-        ("beta0_deg", opt(r.beta0_deg), "deg, fundamental of beta_c"),
-        ("w", opt(r.w), "rad/s"),
-        ("period", opt(r.period), "s"),
-        ("mean_deg", opt(r.mean_deg), "deg, mean of beta_c"),
-        ("stop_fraction", opt(r.stop_fraction), "time on the stops"),
-        ("theta_amp_deg", opt(r.theta_amp_deg), "deg"),
-        (
-            "steadiness",
-            opt(r.steadiness),
-            "spread of cycle amplitudes",
-        ),
-        ("cycle_change", opt(r.cycle_change), "relative, last cycles"),
-        ("cycles", r.cycles.to_string(), "measured"),
-        (
-            "events",
-            r.events.to_string(),
-            "impacts + touches + releases",
-        ),
-        ("steps", r.steps.to_string(), "accepted"),
-        ("t_final", common::sig(r.t_final, 6), "s"),
-    ]
+/// The CSV and table header of a loop's runs: `gain`, [`FIELDS`], the engine's and the
+/// vehicle's.
+fn header(tl: &TimeLoop) -> Vec<&'static str> {
+    let mut h = vec!["gain"];
+    h.extend(FIELDS);
+    if tl.beta_limit().is_some() {
+        h.extend(ENGINE_FIELDS);
+    }
+    if tl.vehicle.is_some() {
+        h.extend(VEHICLE_FIELDS);
+    }
+    h
 }
 
 /// Runs the simulation with its time history streamed into `file` as CSV (one row per sample,
 /// never the whole history in memory). A write error ends the run; [`OutFile::finish`] reports
 /// it.
 fn stream_history(
-    cfg: &dfstab::simulate::SimConfig,
+    tl: &TimeLoop,
+    init: &[f64],
+    args: &Args,
+    settings: &TimeSimSettings,
     file: &mut OutFile,
-) -> anyhow::Result<Simulation> {
+) -> anyhow::Result<TimeSimulation> {
+    let engine = tl.beta_limit().is_some();
+    let mut head = vec!["t".to_string()];
+    head.extend(tl.state_names());
+    if engine {
+        head.extend(["beta_c".to_string(), "on_stop".to_string()]);
+    } else {
+        head.extend(["e".to_string(), "u".to_string(), "mode".to_string()]);
+    }
     let mut w = csv::Writer::from_writer(Vec::with_capacity(256));
-    w.write_record(HISTORY_HEADER)?;
-    let mut row = String::with_capacity(256);
+    w.write_record(&head)?;
     let header = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
     file.write(&header);
-    let sim = simulate_observed(cfg, &mut |s| {
-        use std::fmt::Write as _;
-        row.clear();
-        let _ = write!(row, "{}", s.t);
-        for x in s.state.iter().chain(std::iter::once(&s.beta_c)) {
-            let _ = write!(row, ",{x}");
-        }
-        row.push_str(if s.on_stop { ",1\n" } else { ",0\n" });
-        if file.write(row.as_bytes()) {
-            ControlFlow::Continue(())
-        } else {
-            ControlFlow::Break(())
-        }
-    })?;
+    let mut row = String::with_capacity(256);
+    let sim = simulate_observed(
+        tl,
+        init,
+        &args.disturbance.0,
+        args.t_end,
+        settings,
+        &mut |s| {
+            use std::fmt::Write as _;
+            row.clear();
+            let _ = write!(row, "{}", s.t);
+            for x in &s.state {
+                let _ = write!(row, ",{x}");
+            }
+            if engine {
+                let _ = write!(row, ",{},{}", s.e, if s.on_stop() { 1 } else { 0 });
+            } else {
+                let _ = write!(
+                    row,
+                    ",{},{},{}",
+                    s.e,
+                    s.u,
+                    crate::common::enum_name(s.mode)
+                );
+            }
+            row.push('\n');
+            if file.write(row.as_bytes()) {
+                ControlFlow::Continue(())
+            } else {
+                ControlFlow::Break(())
+            }
+        },
+    )?;
     Ok(sim)
 }
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(spec) = args
-        .looparg
-        .spec(|| Ok(crate::general::loop_overrides(&args.lp)))?
-    {
-        return crate::general::simulate_loop(
-            &spec,
-            &args.looparg,
-            args.t_end,
-            args.x0.as_ref(),
-            args.format,
-        );
-    }
-    let vehicle = args.vehicle.load()?;
-    let mut cfg = args.lp.config();
-    cfg.vehicle = vehicle;
-    cfg.t_end = args.t_end;
-    cfg.disturbance = args.disturbance.0;
-    cfg.settings = SimSettings {
+    let r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
+    let settings = TimeSimSettings {
         rtol: args.rtol,
         cycle_tol: args.cycle_tol,
         window_fraction: args.window_fraction,
-        sample_dt: args.csv.as_ref().map(|_| args.sample_dt),
-        ..SimSettings::default()
+        ..TimeSimSettings::default()
     };
-    cfg.initial = match args.near_cycle {
-        Some(c) => near_cycle_initial(&cfg, c.sigma, c.w)?,
-        None => InitialState {
-            y_dot: args.y_dot0,
-            theta_deg: args.theta0_deg,
-            theta_dot_deg_s: args.theta_dot0_deg_s,
-            beta_deg: args.beta_init_deg,
-            beta_dot_deg_s: args.beta_dot0_deg_s,
-        },
-    };
-    if args.csv.is_some() {
-        dfstab::error::require_positive("sample_dt", args.sample_dt)?;
-    }
     // Stage 1: every check before any work; the output file is opened (so an unwritable path
     // fails at once) only once the configuration is known to be valid.
-    cfg.validate()?;
-    limits::check_run("t-end", args.t_end, args.lp.wn)?;
-    let sim = match &args.csv {
-        None => simulate(&cfg)?,
+    settings.validate()?;
+    dfstab::error::require_positive("t_end", args.t_end)?;
+    limits::check(
+        &format!("simulate runs ({} gains)", r.gains.len()),
+        r.gains.len() as u128,
+        limits::CURVES,
+    )?;
+    limits::check_run("t-end", args.t_end, time_domain::wn_of(&r.base))?;
+    let mut jobs = Vec::new();
+    for &k in &r.gains {
+        let lk = r.base.with_gain(k);
+        let tl = lk.time_loop()?;
+        let init = time_domain::start(&lk, &tl, &args.start)?;
+        args.disturbance.0.validate(&tl)?;
+        jobs.push((k, tl, init));
+    }
+    let mut runs = Vec::new();
+    match &args.csv {
+        None => {
+            for (k, tl, init) in &jobs {
+                let sim = dfstab::time::sim::simulate_disturbed(
+                    tl,
+                    init,
+                    &args.disturbance.0,
+                    args.t_end,
+                    &settings,
+                )?;
+                runs.push((*k, sim.result));
+            }
+        }
         Some(path) => {
+            dfstab::error::require_positive("sample_dt", args.sample_dt)?;
+            let [(k, tl, init)] = jobs.as_slice() else {
+                bail!("--csv writes the history of one run: give one gain");
+            };
             let samples = args.t_end / args.sample_dt;
             let count = if samples >= 1e30 {
                 u128::MAX
@@ -316,38 +348,49 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             )?;
             let context = || "--csv";
             let mut file = OutFile::create(path).with_context(context)?;
-            let sim = stream_history(&cfg, &mut file)?;
+            let s = TimeSimSettings {
+                sample_dt: Some(args.sample_dt),
+                ..settings
+            };
+            let sim = stream_history(tl, init, args, &s, &mut file)?;
             file.finish().with_context(context)?;
-            sim
-        }
-    };
-    let r = &sim.result;
-    match args.format {
-        Format::Json => common::print(&common::to_json(r)?),
-        Format::Csv => {
-            let rows = summary_rows(r);
-            let header: Vec<&str> = rows.iter().map(|x| x.0).collect();
-            let values: Vec<String> = rows.into_iter().map(|x| x.1).collect();
-            common::print(&common::to_csv(&header, &[values])?)
-        }
-        Format::Table => {
-            let mut s = format!(
-                "Closed loop a0 = {}, a1 = {} s, wn = {} rad/s, xi = {}, beta_l = {} deg, {} s \
-                 (analysis from t = {} s)\n\n",
-                args.lp.a0,
-                args.lp.a1,
-                args.lp.wn,
-                args.lp.xi,
-                args.lp.beta_limit,
-                args.t_end,
-                common::sig(r.window_start, 6)
-            );
-            let rows: Vec<Vec<String>> = summary_rows(r)
-                .into_iter()
-                .map(|(k, v, u)| vec![k.to_string(), v, u.to_string()])
-                .collect();
-            s.push_str(&common::to_table(&["quantity", "value", "meaning"], &rows));
-            common::print(&s)
+            runs.push((*k, sim.result));
         }
     }
+    let tl0 = &jobs[0].1;
+    let mut out = LoopOutput::default();
+    out.key(
+        "runs",
+        runs.iter()
+            .map(|(k, res)| serde_json::json!({"gain": k, "result": res}))
+            .collect::<Vec<_>>(),
+    )?;
+    out.rows = runs
+        .iter()
+        .map(|(k, res)| {
+            let mut row = vec![Cell::Num(*k)];
+            row.extend(cells(res));
+            row
+        })
+        .collect();
+    let title = format!(
+        "Closed loop, {} = {}, {} s (analysis from t = {} s)",
+        r.base.gain.name,
+        r.gains
+            .iter()
+            .map(|g| crate::common::sig(*g, 6))
+            .collect::<Vec<_>>()
+            .join(", "),
+        args.t_end,
+        crate::common::sig(args.t_end * (1.0 - args.window_fraction), 6)
+    );
+    time_domain::print(
+        args.format,
+        &[&r.base],
+        &header(tl0),
+        vec![out],
+        &title,
+        "amplitude, peak, bias: of the element's input e (beta_c for the engine, rad); sigma = \
+         amplitude / beta_l; cycle_change: relative, last cycles.",
+    )
 }

@@ -1,32 +1,34 @@
-//! `dfstab verify`: predicted limit cycles checked by simulation (the paper's analog-computer
+//! `dfstab verify`: predicted limit cycles checked in the time domain (the paper's analog-computer
 //! checkpoints): stable ones simulated from their linearised cycle, unstable ones bracketed by
 //! bisection on the start amplitude, with the saddle cycle measured there; every row with the
 //! exact periodic orbit of the simulated motion and its Floquet stability. By default along every
-//! branch of `dfstab boundaries` (same parameters); with `--a1` or `--cycle`, at the given gains or
-//! predictions.
+//! branch of the loop's stability boundaries in its gain; with `--a1`/`--gain` or `--cycle`, at
+//! the given gains or predictions. Any loop: the paper's (its flags) or a loop file's.
 
 use std::str::FromStr;
 
-use dfstab::simulate::SimConfig;
+use anyhow::{bail, Result};
+use dfstab::feedback::Loop;
 use dfstab::verify::{
-    verify, verify_balance, verify_boundaries, BoundaryVerifyRow, BoundaryVerifySettings,
-    PredictedCycle, VerifyRow, VerifySettings,
+    verify_boundaries, verify_loop, verify_predictions, BoundaryVerifySettings,
+    LoopVerifySettings, Prediction, VerifyRow, VerifySettings,
 };
 
-use crate::common::{self, Format, NumList, VehicleArg};
+use super::time_domain::{self, Cell, LoopOutput};
+use crate::common::{Format, NumList, VehicleArg};
+use crate::general::{given, LoopFileArg};
 use crate::{limits, progress};
-use dfstab::orbit::PeriodicOrbit;
 
-/// The `--cycle A1:SIGMA:W:stable|unstable` value.
+/// The `--cycle GAIN:SIGMA:W:stable|unstable` value.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CycleSpec(pub PredictedCycle);
+pub struct CycleSpec(pub Prediction);
 
 impl FromStr for CycleSpec {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let parts: Vec<&str> = s.split(':').map(str::trim).collect();
-        let [a1, sigma, w, kind] = parts.as_slice() else {
+        let [gain, sigma, w, kind] = parts.as_slice() else {
             return Err(format!("`{s}`: expected A1:SIGMA:W:stable|unstable"));
         };
         let num = |t: &str, what: &str| -> Result<f64, String> {
@@ -40,26 +42,27 @@ impl FromStr for CycleSpec {
             "unstable" => false,
             other => return Err(format!("`{other}`: expected stable or unstable")),
         };
-        Ok(CycleSpec(PredictedCycle {
-            a1: num(a1, "A1")?,
+        Ok(CycleSpec(Prediction {
+            gain: num(gain, "A1")?,
             sigma: num(sigma, "SIGMA")?,
             w: num(w, "W")?,
             stable,
+            branch: None,
         }))
     }
 }
 
-/// Predicted limit cycles checked by simulation.
+/// Predicted limit cycles checked in the time domain.
 ///
-/// Without --a1 and --cycle: traces the stability boundaries exactly as `dfstab boundaries` (same
-/// --xi, --a0, --wn, --a1-max, --beta-limit, --vehicle), picks up to --points-per-branch points
-/// along every branch (evenly in arclength, skipping sigma < 0.05 and points of indeterminate
-/// stability), runs each stable one from its linearised cycle (--stable-t-end s) and bisects each
-/// unstable one on the start amplitude (--threshold-t-end s per run, to a relative width of 1e-9
-/// in at most 52 runs) and finds the saddle cycle between the runs either side. Every row also
-/// gets the exact periodic orbit of its motion and its Floquet multipliers (Newton on the
-/// Poincaré return map; `dfstab orbit`). With --a1 LIST: every limit cycle harmonic balance finds
-/// at those gains, for each (a0, wn), runs of --t-end s. With --cycle: the given predictions.
+/// Without --a1 (--gain) and --cycle: traces the loop's stability boundaries in its gain (as
+/// `dfstab boundaries`, up to --a1-max), picks up to --points-per-branch points along every
+/// branch (evenly in arclength, skipping sigma < 0.05 and points of indeterminate stability),
+/// runs each stable one from its linearised cycle (--stable-t-end s) and bisects each unstable
+/// one on the start amplitude (--threshold-t-end s per run) and finds the saddle cycle between the
+/// runs either side. Every row also gets the exact periodic orbit of its motion and its Floquet
+/// multipliers (Newton on the Poincaré return map; `dfstab orbit`). With --a1 LIST (--gain with
+/// --loop): every limit cycle harmonic balance finds at those gains, runs of --t-end s. With
+/// --cycle: the given predictions. The paper's flags verify the loops of every (a0, wn).
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Attitude gain(s) a0 (dimensionless).
@@ -74,7 +77,7 @@ pub struct Args {
     /// Engine stop angle beta_l, degrees, in (0, 90].
     #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
     beta_limit: f64,
-    /// Largest rate gain a1 of the traced boundaries, s.
+    /// Largest gain (a1, s, for vehicle loops) of the traced boundaries.
     #[arg(long = "a1-max", default_value_t = 80.0, allow_hyphen_values = true)]
     a1_max: f64,
     /// Boundary points checked per branch at most.
@@ -90,73 +93,29 @@ pub struct Args {
     /// predicts for them, for each (a0, wn). Lists: `a,b,c` or `start:stop:step`.
     #[arg(long, allow_hyphen_values = true)]
     a1: Option<NumList>,
-    /// Instead of (or besides) --a1, a given prediction A1:SIGMA:W:stable|unstable (rate gain a1 in
-    /// s, amplitude ratio beta0/beta_l, frequency in rad/s, stability); repeatable; checked for
-    /// each (a0, wn).
+    /// Instead of (or besides) --a1, a given prediction A1:SIGMA:W:stable|unstable (the gain, a1 in
+    /// s for vehicle loops; the amplitude ratio, beta0/beta_l for the engine, the amplitude of e
+    /// otherwise; frequency in rad/s; stability); repeatable; checked on every loop.
     #[arg(long, value_name = "A1:SIGMA:W:KIND")]
     cycle: Vec<CycleSpec>,
     /// With --a1 or --cycle: simulated time per run, s.
     #[arg(long, default_value_t = 300.0, allow_hyphen_values = true)]
     t_end: f64,
-    /// Relative tolerance on sigma and w for a confirmed stable cycle.
+    /// Relative tolerance on the amplitude and w for a confirmed stable cycle.
     #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
     rel_tol: f64,
     #[command(flatten)]
     vehicle: VehicleArg,
     #[command(flatten)]
-    looparg: crate::general::LoopFileArg,
+    looparg: LoopFileArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
 }
 
-fn opt(x: Option<f64>) -> String {
-    x.map_or_else(|| "-".into(), |v| common::sig(v, 5))
-}
-
-fn name<T: serde::Serialize>(v: T) -> String {
-    common::enum_name(v)
-}
-
-/// The rows of `--a1` / `--cycle` mode, with their (a0, wn) context.
-fn explicit_rows(
-    args: &Args,
-    base: &SimConfig,
-    settings: &VerifySettings,
-) -> anyhow::Result<Vec<BoundaryVerifyRow>> {
-    let cycles: Vec<PredictedCycle> = args.cycle.iter().map(|c| c.0).collect();
-    let mut out = Vec::new();
-    for &wn in &args.wn.0 {
-        for &a0 in &args.a0.0 {
-            let mut b = base.clone();
-            b.a0 = a0;
-            b.wn = wn;
-            let mut rows: Vec<VerifyRow> = match &args.a1 {
-                Some(a1s) => verify_balance(&b, &a1s.0, settings)?,
-                None => Vec::new(),
-            };
-            rows.extend(verify(&b, &cycles, settings)?);
-            out.extend(
-                rows.into_iter()
-                    .enumerate()
-                    .map(|(k, row)| BoundaryVerifyRow {
-                        a0,
-                        wn,
-                        branch_index: 0,
-                        point_index: k,
-                        df_branch: row.branch,
-                        threshold_error: row.threshold_sigma.map(|t| t / row.predicted.sigma - 1.0),
-                        row,
-                    }),
-            );
-        }
-    }
-    Ok(out)
-}
-
 /// Stage 1: what the user typed, before any work. Regression: `--a1 0`, a negative `--a1` and
 /// `--points-per-branch 0` were accepted and gave an empty table.
-fn check_args(args: &Args) -> anyhow::Result<()> {
+fn check_args(args: &Args, boundary_mode: bool, n_loops: usize) -> Result<()> {
     use dfstab::error::require_positive;
     if let Some(a1s) = &args.a1 {
         for &a1 in &a1s.0 {
@@ -164,25 +123,24 @@ fn check_args(args: &Args) -> anyhow::Result<()> {
         }
     }
     for c in &args.cycle {
-        require_positive("cycle a1", c.0.a1)?;
+        require_positive("cycle a1", c.0.gain)?;
         require_positive("cycle sigma", c.0.sigma)?;
         require_positive("cycle w", c.0.w)?;
     }
     if args.points_per_branch == 0 {
-        anyhow::bail!("invalid parameter `points-per-branch` = 0: must be >= 1");
+        bail!("invalid parameter `points-per-branch` = 0: must be >= 1");
     }
     require_positive("rel-tol", args.rel_tol)?;
-    let (n_a0, n_wn) = (args.a0.0.len(), args.wn.0.len());
     let wn_max = args.wn.0.iter().copied().fold(0.0, f64::max);
-    if args.a1.is_none() && args.cycle.is_empty() {
+    if boundary_mode {
         limits::check_engine_wn("wn", &args.wn.0)?;
-        // At least one branch per (a0, wn), each with up to points-per-branch verified points.
         let ppb = args.points_per_branch;
         limits::check(
-            &format!("verify boundaries a0 x wn x points-per-branch = {n_a0} x {n_wn} x {ppb}"),
-            limits::product(&[n_a0, n_wn, ppb]),
+            &format!("verify boundaries loops x points-per-branch = {n_loops} x {ppb}"),
+            limits::product(&[n_loops, ppb]),
             limits::CURVES,
         )?;
+        require_positive("a1-max", args.a1_max)?;
         require_positive("stable-t-end", args.stable_t_end)?;
         require_positive("threshold-t-end", args.threshold_t_end)?;
         limits::check_run("stable-t-end", args.stable_t_end, wn_max)?;
@@ -191,10 +149,12 @@ fn check_args(args: &Args) -> anyhow::Result<()> {
         if args.a1.is_some() {
             limits::check_engine_wn("wn", &args.wn.0)?;
         }
-        let per_pair = args.a1.as_ref().map_or(0, |l| l.0.len()) + args.cycle.len();
+        let per_loop = args.a1.as_ref().map_or(0, |l| l.0.len())
+            + args.looparg.gain.as_ref().map_or(0, |l| l.0.len())
+            + args.cycle.len();
         limits::check(
-            &format!("verify runs a0 x wn x (a1 + cycles) = {n_a0} x {n_wn} x {per_pair}"),
-            limits::product(&[n_a0, n_wn, per_pair]),
+            &format!("verify runs loops x (gains + cycles) = {n_loops} x {per_loop}"),
+            limits::product(&[n_loops, per_loop]),
             limits::CURVES,
         )?;
         require_positive("t-end", args.t_end)?;
@@ -203,128 +163,246 @@ fn check_args(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Runs the command.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    if let Some(spec) = args
-        .looparg
-        .spec(|| crate::general::sweep_overrides(&args.a0, args.xi, &args.wn, args.beta_limit))?
-    {
-        return crate::general::verify_loop(
-            &spec,
-            &args.looparg,
-            args.a1.as_ref(),
-            args.t_end,
-            args.rel_tol,
-            args.format,
-        );
-    }
-    check_args(args)?;
-    let mut base = SimConfig::new(args.xi, args.wn.0[0], args.a0.0[0], 0.0);
-    base.vehicle = args.vehicle.load()?;
-    base.beta_limit_deg = args.beta_limit;
-    base.t_end = args.t_end;
-    let settings = VerifySettings {
-        rel_tol: args.rel_tol,
-        ..VerifySettings::default()
+/// The loops of the arguments: one per (wn, a0) of the paper's flags (`wn` outer), or the loop
+/// file's (with single values typed beside it as overrides).
+fn loops(args: &Args) -> Result<Vec<Loop>> {
+    let single = |flag: &str, list: &NumList| -> Result<Option<f64>> {
+        crate::general::single(flag, list)
     };
-    let boundary_mode = args.a1.is_none() && args.cycle.is_empty();
-    let rows = if boundary_mode {
-        let bs = BoundaryVerifySettings {
-            a1_max: args.a1_max,
-            points_per_branch: args.points_per_branch,
-            stable_t_end: args.stable_t_end,
-            threshold_t_end: args.threshold_t_end,
-            verify: VerifySettings {
-                rel_tol: args.rel_tol,
-                ..BoundaryVerifySettings::default().verify
-            },
-            ..BoundaryVerifySettings::default()
+    if args.looparg.loop_file.is_some() {
+        if let (Some(_), Some(_)) = (&args.vehicle.vehicle, &args.looparg.loop_file) {
+            bail!("--vehicle cannot be used with --loop: a loop file names its own vehicle");
+        }
+        if args.a1.is_some() && args.looparg.gain.is_some() {
+            bail!("--a1 and --gain both set the gain: give one");
+        }
+        let o = dfstab::loopfile::Overrides {
+            a0: single("--a0", &args.a0)?,
+            a1: None,
+            xi: crate::general::typed("--xi", args.xi),
+            wn: single("--wn", &args.wn)?,
+            beta_limit_deg: crate::general::typed("--beta-limit", args.beta_limit),
         };
-        let bar = progress::bar(0, "points", false);
-        let tick = |done: usize, total: usize| {
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
-        };
-        let rows = verify_boundaries(&base, &args.a0.0, &args.wn.0, &bs, &tick)?;
-        bar.finish_and_clear();
-        rows
-    } else {
-        explicit_rows(args, &base, &settings)?
-    };
-    if args.format == Format::Json {
-        return common::print(&common::to_json(&rows)?);
+        let spec = args.looparg.spec(|| Ok(o))?.expect("a loop file");
+        if matches!(spec, dfstab::loopfile::LoopSpec::General { .. }) {
+            for flag in ["--a0", "--a1", "--xi", "--wn", "--beta-limit"] {
+                if given(flag) {
+                    bail!(
+                        "{flag} applies to vehicle loops only; a [linear] loop file has its own \
+                         parameters (--gain sets its gain)"
+                    );
+                }
+            }
+        }
+        return Ok(vec![spec.build()?]);
     }
-    let header = [
-        "a0",
-        "wn",
+    let vehicle = dfstab::plant::VehicleLoop::rigid(args.vehicle.load()?);
+    let mut out = Vec::new();
+    for &wn in &args.wn.0 {
+        for &a0 in &args.a0.0 {
+            let a1 = args
+                .a1
+                .as_ref()
+                .and_then(|l| l.0.first().copied())
+                .unwrap_or(time_domain::PAPER_A1);
+            let spec = dfstab::loopfile::LoopSpec::Vehicle {
+                plant: vehicle.clone(),
+                a0,
+                a1,
+                xi: args.xi,
+                wn,
+                beta_limit_deg: args.beta_limit,
+            };
+            out.push(spec.build().map_err(|e| match e {
+                dfstab::Error::InvalidParameter {
+                    name,
+                    value,
+                    allowed,
+                } if name == "beta_limit_deg" => dfstab::Error::invalid("beta_limit", value, allowed),
+                other => other,
+            })?);
+        }
+    }
+    Ok(out)
+}
+
+/// The columns of a row (after `loop`).
+fn header(engine: bool) -> Vec<&'static str> {
+    let mut h = vec![
         "branch",
-        "a1",
+        "point",
+        "gain",
         "df_branch",
         "predicted",
-        "sigma_pred",
-        "w_pred",
-        "verdict",
-        "outcome",
-        "sigma_sim",
-        "w_sim",
-        "sigma_err",
-        "w_err",
-        "threshold_sigma",
-        "threshold_err",
-        "orbit_sigma",
+        "predicted_amplitude",
+    ];
+    if engine {
+        h.push("predicted_sigma");
+    }
+    h.extend(["predicted_w", "verdict", "outcome", "simulated_amplitude"]);
+    if engine {
+        h.push("simulated_sigma");
+    }
+    h.extend([
+        "simulated_w",
+        "amplitude_error",
+        "w_error",
+        "threshold_amplitude",
+    ]);
+    if engine {
+        h.push("threshold_sigma");
+    }
+    h.extend(["threshold_error", "orbit_amplitude"]);
+    if engine {
+        h.push("orbit_sigma");
+    }
+    h.extend([
         "orbit_w",
         "orbit_stability",
         "orbit_rho",
+        "stability_agrees",
+    ]);
+    h
+}
+
+/// One row's cells: the settled run (stable predictions) or the saddle measured at the
+/// threshold (unstable ones) as the simulated motion.
+fn cells(place: Option<(usize, usize)>, r: &VerifyRow, engine: bool) -> Vec<Cell> {
+    let sim = r.simulated.as_ref();
+    let saddle = r.orbit.as_ref().filter(|_| !r.predicted_stable);
+    let outcome = match (sim, r.threshold_outcomes) {
+        (Some(s), _) => crate::common::enum_name(s.outcome),
+        (None, Some((a, b))) => format!(
+            "{}/{}",
+            crate::common::enum_name(a),
+            crate::common::enum_name(b)
+        ),
+        _ => String::new(),
+    };
+    let opt_int = |x: Option<usize>| x.map_or(Cell::Text(String::new()), Cell::Int);
+    let mut v = vec![
+        opt_int(place.map(|p| p.0)),
+        opt_int(place.map(|p| p.1)),
+        Cell::Num(r.gain),
+        Cell::Text(r.branch.map(|b| b.to_string()).unwrap_or_default()),
+        Cell::Text(if r.predicted_stable { "stable" } else { "unstable" }.into()),
+        Cell::Num(r.predicted_amplitude),
     ];
-    let table: Vec<Vec<String>> = rows
-        .iter()
-        .map(|br| {
-            let r = &br.row;
-            let p = &r.predicted;
-            let sim = r.simulated.as_ref();
-            let orbit_if =
-                |cond: bool, f: fn(&PeriodicOrbit) -> f64| r.orbit.as_ref().filter(|_| cond).map(f);
-            vec![
-                common::num(br.a0),
-                common::num(br.wn),
-                if boundary_mode {
-                    br.branch_index.to_string()
-                } else {
-                    "-".into()
+    if engine {
+        v.push(Cell::Num(r.predicted_ratio()));
+    }
+    v.extend([
+        Cell::Num(r.predicted_w),
+        Cell::name(r.verdict),
+        Cell::Text(outcome),
+        Cell::Opt(
+            sim.and_then(|s| s.amplitude)
+                .or(saddle.map(|o| o.amplitude)),
+        ),
+    ]);
+    if engine {
+        v.push(Cell::Opt(
+            sim.and_then(|s| s.sigma()).or(saddle.and_then(|o| o.sigma())),
+        ));
+    }
+    v.extend([
+        Cell::Opt(sim.and_then(|s| s.w).or(saddle.map(|o| o.w))),
+        Cell::Opt(r.amplitude_error),
+        Cell::Opt(r.w_error),
+        Cell::Opt(r.threshold_amplitude),
+    ]);
+    if engine {
+        v.push(Cell::Opt(r.threshold_sigma()));
+    }
+    v.extend([
+        Cell::Opt(r.threshold_error),
+        Cell::Opt(r.orbit.as_ref().map(|o| o.amplitude)),
+    ]);
+    if engine {
+        v.push(Cell::Opt(r.orbit.as_ref().and_then(|o| o.sigma())));
+    }
+    v.extend([
+        Cell::Opt(r.orbit.as_ref().map(|o| o.w)),
+        Cell::Text(
+            r.orbit
+                .as_ref()
+                .map_or(String::new(), |o| crate::common::enum_name(o.stability)),
+        ),
+        Cell::Opt(r.orbit.as_ref().map(|o| o.spectral_radius)),
+        Cell::Text(r.stability_agrees.map_or(String::new(), |a| a.to_string())),
+    ]);
+    v
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> Result<()> {
+    let gains = args.looparg.gain.as_ref().or(args.a1.as_ref());
+    let boundary_mode = gains.is_none() && args.cycle.is_empty();
+    let n_loops = if args.looparg.loop_file.is_some() {
+        1
+    } else {
+        args.a0.0.len() * args.wn.0.len()
+    };
+    check_args(args, boundary_mode, n_loops)?;
+    let loops = loops(args)?;
+    let engine = loops
+        .first()
+        .is_some_and(|l| matches!(l.element, dfstab::nonlinearity::Element::Engine { .. }));
+    let bar = progress::bar(0, "points", false);
+    let mut outs = Vec::new();
+    for l in &loops {
+        let mut out = LoopOutput::default();
+        if boundary_mode {
+            let bs = BoundaryVerifySettings {
+                a1_max: args.a1_max,
+                points_per_branch: args.points_per_branch,
+                stable_t_end: args.stable_t_end,
+                threshold_t_end: args.threshold_t_end,
+                verify: VerifySettings {
+                    rel_tol: args.rel_tol,
+                    ..BoundaryVerifySettings::default().verify
                 },
-                common::sig(p.a1, 5),
-                r.branch.map_or_else(|| "-".into(), |b| b.to_string()),
-                if p.stable { "stable" } else { "unstable" }.into(),
-                common::sig(p.sigma, 5),
-                common::sig(p.w, 5),
-                name(r.verdict),
-                sim.map_or_else(
-                    || {
-                        r.threshold_outcomes
-                            .map_or("-".into(), |(a, b)| format!("{}/{}", name(a), name(b)))
-                    },
-                    |s| name(s.outcome),
-                ),
-                // Unstable rows: the saddle cycle measured at the threshold.
-                opt(sim
-                    .and_then(|s| s.sigma)
-                    .or(orbit_if(!p.stable, |o| o.sigma))),
-                opt(sim.and_then(|s| s.w).or(orbit_if(!p.stable, |o| o.w))),
-                opt(r.sigma_error),
-                opt(r.w_error),
-                opt(r.threshold_sigma),
-                opt(br.threshold_error),
-                opt(r.orbit.as_ref().map(|o| o.sigma)),
-                opt(r.orbit.as_ref().map(|o| o.w)),
-                r.orbit
-                    .as_ref()
-                    .map_or_else(|| "-".into(), |o| name(o.stability)),
-                opt(r.orbit.as_ref().map(|o| o.spectral_radius)),
-            ]
-        })
-        .collect();
-    if args.format == Format::Csv {
-        return common::print(&common::to_csv(&header, &table)?);
+                ..BoundaryVerifySettings::default()
+            };
+            let tick = |done: usize, total: usize| {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+            };
+            let rows = verify_boundaries(l, &bs, &tick)?;
+            out.rows = rows
+                .iter()
+                .map(|b| cells(Some((b.branch_index, b.point_index)), &b.row, engine))
+                .collect();
+            out.key("rows", &rows)?;
+        } else {
+            let mut settings = LoopVerifySettings {
+                t_end: args.t_end,
+                threshold_t_end: args.t_end,
+                ..LoopVerifySettings::default()
+            };
+            settings.verify.rel_tol = args.rel_tol;
+            let mut rows = match gains {
+                Some(g) => verify_loop(l, &g.0, &settings)?,
+                None => Vec::new(),
+            };
+            let cycles: Vec<Prediction> = args.cycle.iter().map(|c| c.0).collect();
+            rows.extend(verify_predictions(l, &cycles, &settings)?);
+            out.rows = rows.iter().map(|r| cells(None, r, engine)).collect();
+            out.key("rows", &rows)?;
+        }
+        outs.push(out);
+    }
+    bar.finish_and_clear();
+    let refs: Vec<&Loop> = loops.iter().collect();
+    let mut varying = Vec::new();
+    if args.looparg.loop_file.is_none() {
+        let per = |f: fn(&Loop) -> f64| loops.iter().map(f).collect::<Vec<f64>>();
+        if args.wn.0.len() > 1 {
+            varying.push(("wn", per(|l| time_domain::wn_of(l))));
+        }
+        if args.a0.0.len() > 1 {
+            varying.push(("a0", per(|l| l.a0.unwrap_or(f64::NAN))));
+        }
     }
     let runs = if boundary_mode {
         format!(
@@ -334,16 +412,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     } else {
         format!("{} s per run", args.t_end)
     };
-    let mut s = format!(
-        "Predicted limit cycles against simulation: xi = {}, beta_l = {} deg, {runs}\n\n",
-        args.xi, args.beta_limit
-    );
-    s.push_str(&common::to_table(&header, &table));
-    s.push_str(
-        "\nsigma_sim, w_sim: the settled run (stable predictions) or the saddle cycle measured at the \
-         threshold (unstable ones); *_err = simulated / predicted - 1. orbit_*: the exact periodic \
-         orbit of the simulated motion (Newton on the return map), its Floquet stability and \
-         spectral radius rho (stable when rho < 1).\n",
-    );
-    common::print(&s)
+    time_domain::print_varying(
+        args.format,
+        &refs,
+        &varying,
+        &header(engine),
+        outs,
+        &format!("Predicted limit cycles against the time domain ({runs})"),
+        "simulated_*: the settled run (stable predictions) or the saddle cycle measured at the \
+         threshold (unstable ones); *_error = simulated / predicted - 1. orbit_*: the exact \
+         periodic orbit of the simulated motion (Newton on the return map), its Floquet stability \
+         and spectral radius rho (stable when rho < 1). Loops: see the JSON output.",
+    )
 }

@@ -5,7 +5,7 @@
 //! computed here.
 
 use dfstab::balance::BoundaryCurves;
-use dfstab::orbit::OrbitStability;
+use dfstab::time::orbit::OrbitStability;
 use dfstab::paper::exact::ExactCurve;
 use dfstab::paper::ExactFigure;
 use dfstab::time::continuation::BifurcationKind;

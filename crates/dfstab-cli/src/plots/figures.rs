@@ -1079,7 +1079,7 @@ where
 
 /// One part of figure 12 or 13: the boundary curves of one `(xi, a0)` (every `wn`, in `wn` order,
 /// from [`dfstab::balance::boundaries`]) with the simulation checkpoints of that `(xi, a0)`
-/// ([`dfstab::verify::verify_boundaries`]).
+/// ([`dfstab::verify::verify_branches`]).
 pub struct BoundaryPart<'a> {
     /// Engine damping ratio.
     pub xi: f64,
@@ -1109,10 +1109,10 @@ fn boundary_checkpoints<'a>(p: &BoundaryPart<'a>) -> Vec<(&'a Checkpoint, f64, O
     p.checkpoints
         .iter()
         .copied()
-        .filter(|c| c.row.row.predicted.stable)
+        .filter(|c| c.row.row.predicted_stable)
         .filter_map(|c| {
             let sim = c.row.row.simulated.as_ref()?;
-            Some((c, sim.sigma?, sim.w))
+            Some((c, sim.sigma()?, sim.w))
         })
         .collect()
 }
@@ -1123,10 +1123,10 @@ fn boundary_saddles<'a>(p: &BoundaryPart<'a>) -> Vec<(&'a Checkpoint, f64, f64)>
     p.checkpoints
         .iter()
         .copied()
-        .filter(|c| !c.row.row.predicted.stable)
+        .filter(|c| !c.row.row.predicted_stable)
         .filter_map(|c| {
             let o = c.row.row.orbit.as_ref()?;
-            Some((c, o.sigma, o.w))
+            Some((c, o.sigma()?, o.w))
         })
         .collect()
 }
@@ -1179,27 +1179,27 @@ pub fn boundary_data(part: &BoundaryPart<'_>) -> Option<Table> {
     for (c, sigma, w) in boundary_checkpoints(part) {
         rows.push(vec![
             num(c.xi),
-            num(c.row.a0),
-            num(c.row.wn),
+            num(c.a0),
+            num(c.wn),
             "checkpoint".into(),
-            num(c.row.row.predicted.a1),
+            num(c.row.row.gain),
             num(sigma),
             w.map_or_else(String::new, num),
             crate::common::enum_name(c.row.row.verdict),
-            c.row.df_branch.map(|b| b.to_string()).unwrap_or_default(),
+            c.row.row.branch.map(|b| b.to_string()).unwrap_or_default(),
         ]);
     }
     for (c, sigma, w) in boundary_saddles(part) {
         rows.push(vec![
             num(c.xi),
-            num(c.row.a0),
-            num(c.row.wn),
+            num(c.a0),
+            num(c.wn),
             "saddle".into(),
-            num(c.row.row.predicted.a1),
+            num(c.row.row.gain),
             num(sigma),
             num(w),
             "unstable".into(),
-            c.row.df_branch.map(|b| b.to_string()).unwrap_or_default(),
+            c.row.row.branch.map(|b| b.to_string()).unwrap_or_default(),
         ]);
     }
     Some(Table {
@@ -1392,11 +1392,11 @@ where
     // Simulation checkpoints of stable predictions at (a1, simulated sigma), coloured by wn.
     let cps = boundary_checkpoints(part);
     for (cp, sigma, _) in &cps {
-        let a1 = cp.row.row.predicted.a1;
+        let a1 = cp.row.row.gain;
         if a1 > x1 || *sigma > y1 {
             continue;
         }
-        let col = wn_color(curves, cp.row.wn);
+        let col = wn_color(curves, cp.wn);
         let style = if checkpoint_confirmed(cp) {
             col.filled()
         } else {
@@ -1411,11 +1411,11 @@ where
     // Saddle cycles found at the thresholds of unstable predictions, at (a1, saddle sigma).
     let saddles = boundary_saddles(part);
     for (cp, sigma, _) in &saddles {
-        let a1 = cp.row.row.predicted.a1;
+        let a1 = cp.row.row.gain;
         if a1 > x1 || *sigma > y1 {
             continue;
         }
-        let col = wn_color(curves, cp.row.wn);
+        let col = wn_color(curves, cp.wn);
         chart.draw_series(std::iter::once(
             EmptyElement::at((a1, *sigma))
                 + Cross::new((0, 0), 7, BLACK.stroke_width(4))
@@ -1702,7 +1702,7 @@ where
 // How far the describing function is off: predicted against exact orbits
 
 /// The checkpoints with an exact orbit: `(checkpoint, orbit)`.
-fn orbit_checkpoints(cps: &[Checkpoint]) -> Vec<(&Checkpoint, &dfstab::orbit::PeriodicOrbit)> {
+fn orbit_checkpoints(cps: &[Checkpoint]) -> Vec<(&Checkpoint, &dfstab::time::orbit::LoopOrbit)> {
     cps.iter()
         .filter_map(|c| Some((c, c.row.row.orbit.as_ref()?)))
         .collect()
@@ -1710,9 +1710,9 @@ fn orbit_checkpoints(cps: &[Checkpoint]) -> Vec<(&Checkpoint, &dfstab::orbit::Pe
 
 /// The three kinds of point of the DF-error figure: stable prediction and stable orbit, stable
 /// prediction and unstable orbit, unstable prediction and its saddle.
-fn orbit_kind(c: &Checkpoint, o: &dfstab::orbit::PeriodicOrbit) -> &'static str {
-    use dfstab::orbit::OrbitStability;
-    match (c.row.row.predicted.stable, o.stability) {
+fn orbit_kind(c: &Checkpoint, o: &dfstab::time::orbit::LoopOrbit) -> &'static str {
+    use dfstab::time::orbit::OrbitStability;
+    match (c.row.row.predicted_stable, o.stability) {
         (true, OrbitStability::Stable) => "stable_confirmed",
         (true, OrbitStability::Unstable) => "stable_predicted_orbit_unstable",
         (false, _) => "saddle",
@@ -1724,16 +1724,21 @@ pub fn df_error_data(cps: &[Checkpoint]) -> Option<Table> {
     let rows = orbit_checkpoints(cps)
         .into_iter()
         .map(|(c, o)| {
-            let p = &c.row.row.predicted;
+            let v = &c.row.row;
             vec![
                 num(c.xi),
-                num(c.row.a0),
-                num(c.row.wn),
-                num(p.a1),
-                if p.stable { "stable" } else { "unstable" }.into(),
-                num(p.sigma),
-                num(p.w),
-                num(o.sigma),
+                num(c.a0),
+                num(c.wn),
+                num(v.gain),
+                if v.predicted_stable {
+                    "stable"
+                } else {
+                    "unstable"
+                }
+                .into(),
+                num(v.predicted_ratio()),
+                num(v.predicted_w),
+                num(o.sigma().unwrap_or(f64::NAN)),
                 num(o.w),
                 crate::common::enum_name(o.stability),
                 num(o.spectral_radius),
@@ -1796,12 +1801,12 @@ where
         ),
     ];
     for (k, (area, xd, yd)) in panels.iter().enumerate() {
-        let val = |c: &Checkpoint, o: &dfstab::orbit::PeriodicOrbit| {
-            let p = &c.row.row.predicted;
+        let val = |c: &Checkpoint, o: &dfstab::time::orbit::LoopOrbit| {
+            let v = &c.row.row;
             if k == 0 {
-                (p.sigma, o.sigma)
+                (v.predicted_ratio(), o.sigma().unwrap_or(f64::NAN))
             } else {
-                (p.w, o.w)
+                (v.predicted_w, o.w)
             }
         };
         let all: Vec<f64> = pts

@@ -86,10 +86,10 @@ const BOUNDARY_CAPTION: &str = "Limit cycles of the loop with the engine with st
      (sign of the harmonic-balance Jacobian); dots: frequency ω in rad/s; triangles on σ = 0: the \
      linear stability boundary (linear::crossings), where the curves start. Curves end at the search \
      box (σ ≤ 5), at σ → 0, or at a jump of the describing function. Circles: simulation checkpoints \
-     of stable predicted cycles (verify::verify_boundaries, 300 s runs from the linearised cycle) \
+     of stable predicted cycles (verify::verify_branches, 300 s runs from the linearised cycle) \
      at (a₁, simulated σ), filled when the simulation confirms the cycle (σ and ω within 10 %), open \
      otherwise; checks that decayed or diverged have no σ and are only in the disagreement table and \
-     checkpoints.csv. Crosses: the saddle cycle found exactly (dfstab::orbit) at the simulated basin \
+     checkpoints.csv. Crosses: the saddle cycle found exactly (dfstab::time::orbit) at the simulated basin \
      threshold of an unstable predicted cycle, at (a₁, saddle σ): how far the dashed curve is from \
      the true unstable cycle.";
 
@@ -132,7 +132,7 @@ fn boundary_part(r: &Results, k: usize, j: usize) -> Option<figures::BoundaryPar
         .as_deref()
         .unwrap_or(&[])
         .iter()
-        .filter(|c| (c.xi - set.xi).abs() < 1e-12 && (c.row.a0 - a0).abs() < 1e-12)
+        .filter(|c| (c.xi - set.xi).abs() < 1e-12 && (c.a0 - a0).abs() < 1e-12)
         .collect();
     Some(figures::BoundaryPart {
         xi: set.xi,
@@ -371,7 +371,7 @@ pub fn registry() -> Vec<Figure> {
             "dferror",
             "How far the describing function is off: predicted against exact orbits",
             "Every simulation checkpoint of figures 12-13 for which the exact periodic orbit was \
-             found (dfstab::orbit: Newton on the Poincaré return map of the nonlinear closed loop, \
+             found (dfstab::time::orbit: Newton on the Poincaré return map of the nonlinear closed loop, \
              with its Floquet multipliers): its amplitude ratio σ (left) and frequency ω (right) \
              against the harmonic-balance prediction, log axes; on the diagonal the describing \
              function is exact. Filled green: a stable prediction whose exact orbit is stable; open \

@@ -85,7 +85,7 @@ pub const CHECKPOINT_HEADER: [&str; 23] = [
 /// The simulation checkpoints as CSV rows ([`CHECKPOINT_HEADER`]); `None` when they were not
 /// computed. The outcome of an unstable point is `below/above` its bisection threshold, and its
 /// simulated `sigma`, `w` are the saddle cycle measured there; `orbit_*` is the exact periodic
-/// orbit of the row ([`dfstab::orbit`]); empty fields are quantities that do not apply or could
+/// orbit of the row ([`dfstab::time::orbit`]); empty fields are quantities that do not apply or could
 /// not be measured.
 pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
     let opt = |v: Option<f64>| v.map_or_else(String::new, num);
@@ -96,9 +96,9 @@ pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
             .map(|c| {
                 let b = &c.row;
                 let v = &b.row;
-                let p = &v.predicted;
+                let stable = v.predicted_stable;
                 let sim = v.simulated.as_ref();
-                let saddle = v.orbit.as_ref().filter(|_| !p.stable);
+                let saddle = v.orbit.as_ref().filter(|_| !stable);
                 let outcome = sim.map_or_else(
                     || {
                         v.threshold_outcomes.map_or_else(String::new, |(lo, hi)| {
@@ -109,24 +109,24 @@ pub fn checkpoint_table(r: &Results) -> Option<Vec<Vec<String>>> {
                 );
                 vec![
                     num(c.xi),
-                    num(b.a0),
-                    num(b.wn),
+                    num(c.a0),
+                    num(c.wn),
                     b.branch_index.to_string(),
                     b.point_index.to_string(),
-                    b.df_branch.map(|b| b.to_string()).unwrap_or_default(),
-                    num(p.a1),
-                    if p.stable { "stable" } else { "unstable" }.into(),
-                    num(p.sigma),
-                    num(p.w),
+                    v.branch.map(|b| b.to_string()).unwrap_or_default(),
+                    num(v.gain),
+                    if stable { "stable" } else { "unstable" }.into(),
+                    num(v.predicted_ratio()),
+                    num(v.predicted_w),
                     outcome,
-                    opt(sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma))),
+                    opt(sim.and_then(|s| s.sigma()).or(saddle.and_then(|o| o.sigma()))),
                     opt(sim.and_then(|s| s.w).or(saddle.map(|o| o.w))),
-                    opt(v.sigma_error),
+                    opt(v.amplitude_error),
                     opt(v.w_error),
-                    opt(v.threshold_sigma),
-                    opt(b.threshold_error),
+                    opt(v.threshold_sigma()),
+                    opt(v.threshold_error),
                     enum_name(v.verdict),
-                    opt(v.orbit.as_ref().map(|o| o.sigma)),
+                    opt(v.orbit.as_ref().and_then(|o| o.sigma())),
                     opt(v.orbit.as_ref().map(|o| o.w)),
                     v.orbit
                         .as_ref()

@@ -72,11 +72,11 @@ use crate::balance::{BoundaryCurves, CurvePoint, Stability, Verdict};
 use crate::error::{require_positive, Result};
 use crate::feedback::Loop;
 use crate::linear::Interval;
-use crate::orbit::{OrbitSettings, OrbitStability};
 use crate::time::continuation::{
     continue_orbit, Bifurcation, BifurcationKind, Branch, BranchEnd, ContinuationSettings,
 };
 use crate::time::orbit::orbit_near_cycle;
+use crate::time::orbit::{OrbitSettings, OrbitStability};
 use crate::vehicle::Vehicle;
 
 /// Knobs of the exact curves (one place).

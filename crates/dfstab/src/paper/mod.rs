@@ -16,17 +16,17 @@ use crate::balance::{
 };
 use crate::describing::{figure5_paper, Figure5};
 use crate::error::{Error, Result};
+use crate::feedback::Loop;
 use crate::hybrid::{engine_steady_state, ResponseKind, SteadyStateSettings};
 use crate::linear::{
     boundary_curve, gain_phase, linear_open_loop, log_grid, margins, max_stable_a0, open_loop_g,
     root_locus, stable_set, BoundaryPoint, GainPhasePoint, LoopParams, Margins, MaxA0, RootLocus,
     StableSet,
 };
-use crate::simulate::SimConfig;
 use crate::vehicle::Vehicle;
 use crate::verify::{
-    verify_balance, verify_boundaries, verify_boundary_curves, BoundaryVerifyRow,
-    BoundaryVerifySettings, VerifyRow, VerifySettings,
+    verify_branches, verify_loop, BoundaryVerifyRow, BoundaryVerifySettings, LoopVerifySettings,
+    VerifyRow,
 };
 use rayon::prelude::*;
 use serde::Serialize;
@@ -401,59 +401,72 @@ fn boundary_set(plant: &crate::tf::Tf, par: &Parameters, xi: f64) -> Result<Boun
     })
 }
 
-/// One simulation checkpoint: a point of the boundaries of figure 12 or 13 checked by the
-/// closed-loop simulation (`verify::verify_boundaries`).
+/// One simulation checkpoint: a point of the boundaries of figure 12 or 13 checked in the time
+/// domain ([`crate::verify::verify_branches`] on the paper's loop of its `(a0, wn)`).
 #[derive(Debug, Clone, Serialize)]
 pub struct Checkpoint {
     /// Engine damping ratio of the boundary set.
     pub xi: f64,
-    /// The check: `(a0, wn, branch)`, prediction, verdict, simulated result, relative differences.
+    /// Attitude gain of the curve.
+    pub a0: f64,
+    /// Engine natural frequency of the curve, rad/s.
+    pub wn: f64,
+    /// The check: branch and point, prediction, verdict, simulated result, relative differences.
     #[serde(flatten)]
     pub row: BoundaryVerifyRow,
 }
 
 /// The checkpoints along the boundaries of `sets` (figures 12-13, traced once): a damping ratio of
-/// `par.checkpoint_xi` without a set is traced again by `verify_boundaries`.
+/// `par.checkpoint_xi` without a set is traced here. Every curve's points are checked on the
+/// paper's loop ([`Loop::lester`]) of its `(a0, wn)`, all in parallel.
 fn checkpoints(
     vehicle: &Vehicle,
     par: &Parameters,
     sets: &[BoundarySet],
 ) -> Result<Vec<Checkpoint>> {
+    let settings = BoundaryVerifySettings {
+        a1_max: par.boundary_a1_max,
+        ..BoundaryVerifySettings::default()
+    };
     let sets = par
         .checkpoint_xi
         .par_iter()
         .map(|&xi| -> Result<Vec<Checkpoint>> {
-            let (Some(&wn), Some(&a0)) = (par.boundary_wn.first(), par.boundary_a0.first()) else {
-                return Ok(Vec::new());
-            };
-            let mut base = SimConfig::new(xi, wn, a0, 0.0);
-            base.vehicle = vehicle.clone();
-            base.beta_limit_deg = par.beta_limit_deg;
-            let settings = BoundaryVerifySettings {
-                a1_max: par.boundary_a1_max,
-                ..BoundaryVerifySettings::default()
-            };
             let traced = sets.iter().find(|s| s.xi.to_bits() == xi.to_bits());
-            let rows = match traced {
-                Some(set) => verify_boundary_curves(&base, &set.curves, &settings, &|_, _| {}),
-                None => verify_boundaries(
-                    &base,
-                    &par.boundary_a0,
-                    &par.boundary_wn,
-                    &settings,
-                    &|_, _| {},
-                ),
-            }
-            .with_context(|| format!("simulation checkpoints for xi = {xi}"))?;
-            Ok(rows.into_iter().map(|row| Checkpoint { xi, row }).collect())
+            let own;
+            let curves = match traced {
+                Some(set) => &set.curves,
+                None => {
+                    own = boundary_set(&vehicle.plant()?, par, xi)?;
+                    &own.curves
+                }
+            };
+            let rows = curves
+                .par_iter()
+                .map(|c| -> Result<Vec<Checkpoint>> {
+                    let l = Loop::lester(vehicle, c.a0, 0.0, xi, c.wn, par.beta_limit_deg)?;
+                    let rows = verify_branches(&l, &c.branches, &settings, &|_, _| {})?;
+                    Ok(rows
+                        .into_iter()
+                        .map(|row| Checkpoint {
+                            xi,
+                            a0: c.a0,
+                            wn: c.wn,
+                            row,
+                        })
+                        .collect())
+                })
+                .collect::<Result<Vec<_>>>()
+                .with_context(|| format!("simulation checkpoints for xi = {xi}"))?;
+            Ok(rows.into_iter().flatten().collect())
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(sets.into_iter().flatten().collect())
 }
 
-/// One row of the worked example checked by simulation: a harmonic-balance cycle of
+/// One row of the worked example checked in the time domain: a harmonic-balance cycle of
 /// `par.worked_cases` with its simulated motion, the saddle or exact orbit, and the differences
-/// (`verify::verify_balance`, default settings, 300 s runs).
+/// ([`crate::verify::verify_loop`] on the paper's loop, default settings, 300 s runs).
 #[derive(Debug, Clone, Serialize)]
 pub struct WorkedVerify {
     /// Stop angle `beta_l`, degrees.
@@ -464,25 +477,24 @@ pub struct WorkedVerify {
 }
 
 fn worked_verify(vehicle: &Vehicle, par: &Parameters) -> Result<Vec<WorkedVerify>> {
-    let sets =
-        par.worked_cases
-            .par_iter()
-            .map(|&(bl, a1)| -> Result<Vec<WorkedVerify>> {
-                let mut base = SimConfig::new(par.loop_xi, par.loop_wn, par.gain_phase_a0, a1);
-                base.vehicle = vehicle.clone();
-                base.beta_limit_deg = bl;
-                let rows = verify_balance(&base, &[a1], &VerifySettings::default()).with_context(
-                    || format!("worked example by simulation, a1 = {a1}, beta_l = {bl}"),
-                )?;
-                Ok(rows
-                    .into_iter()
-                    .map(|row| WorkedVerify {
-                        beta_limit_deg: bl,
-                        row,
-                    })
-                    .collect())
-            })
-            .collect::<Result<Vec<_>>>()?;
+    let sets = par
+        .worked_cases
+        .par_iter()
+        .map(|&(bl, a1)| -> Result<Vec<WorkedVerify>> {
+            let l = Loop::lester(vehicle, par.gain_phase_a0, a1, par.loop_xi, par.loop_wn, bl)?;
+            let rows =
+                verify_loop(&l, &[a1], &LoopVerifySettings::default()).with_context(|| {
+                    format!("worked example by simulation, a1 = {a1}, beta_l = {bl}")
+                })?;
+            Ok(rows
+                .into_iter()
+                .map(|row| WorkedVerify {
+                    beta_limit_deg: bl,
+                    row,
+                })
+                .collect())
+        })
+        .collect::<Result<Vec<_>>>()?;
     Ok(sets.into_iter().flatten().collect())
 }
 

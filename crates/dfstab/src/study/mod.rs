@@ -29,8 +29,9 @@
 //!   an attracting describing-function branch lies at or below the study's `amplitude`. Where the
 //!   filter hypothesis is weak (see [`crate::balance`]: low frequencies, `sigma >> 1`) or the
 //!   engine has coexisting steady states, the verdict is a prediction to check; `verify = true`
-//!   runs the simulation for every predicted stable limit cycle (rigid vehicles only; cases with
-//!   bending say `not_checked`). Unstable cycles (thresholds) are not simulated.
+//!   runs the simulation for every predicted stable limit cycle, on the case's vehicle (rigid or
+//!   with bending modes, in the general time domain). Unstable cycles (thresholds) are not
+//!   simulated.
 //! * Dispersed values are not clipped to physical ranges beyond the bounds given: a relative
 //!   deviation keeps the sign of the nominal value (`low > -1`), an absolute one can cross zero.
 //!   A dispersed vehicle or engine that is degenerate gives a row with its error, counted as the

@@ -331,28 +331,23 @@ fn fill(
                 .any(|lc| lc.df_attracting && lc.sigma <= study.analyses.amplitude);
         if study.analyses.verify {
             row.verify = Some(match case.verdict {
-                Verdict::StableLimitCycle { sigma, w } if cond.bending.is_empty() => {
-                    let mut cfg = crate::simulate::SimConfig::new(xi, wn, a0, a1);
-                    cfg.vehicle = vehicle.clone();
-                    cfg.beta_limit_deg = bl;
-                    let settings = crate::verify::VerifySettings {
-                        find_orbits: false,
-                        ..Default::default()
-                    };
-                    let r = crate::verify::verify(
-                        &cfg,
-                        &[crate::verify::PredictedCycle {
-                            a1,
+                Verdict::StableLimitCycle { sigma, w } => {
+                    // Any vehicle the study builds (rigid or with bending modes) runs in the
+                    // general time domain.
+                    let mut settings = crate::verify::LoopVerifySettings::default();
+                    settings.verify.find_orbits = false;
+                    let r = crate::verify::verify_predictions(
+                        &lp,
+                        &[crate::verify::Prediction {
+                            gain: a1,
                             sigma,
                             w,
                             stable: true,
+                            branch: None,
                         }],
                         &settings,
                     )?;
                     agreement_name(r[0].verdict).to_string()
-                }
-                Verdict::StableLimitCycle { .. } => {
-                    "not_checked: the simulation has the rigid vehicle only".to_string()
                 }
                 _ => "not_checked: no stable limit cycle".to_string(),
             });

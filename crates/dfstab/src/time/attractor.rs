@@ -81,9 +81,9 @@ use crate::feedback::Loop;
 use crate::hybrid::{Control, HybridSettings};
 use crate::nonlinearity::Element;
 use crate::ode::{DenseStep, OdeSettings};
-use crate::orbit::OrbitSettings;
 use crate::time::element::{Model, Runner};
 use crate::time::measure::{e_range, fundamentals, golden_max, section_crossings, Track};
+use crate::time::orbit::OrbitSettings;
 use crate::time::orbit::{
     admissible, find_orbit, map_jacobian, return_map_for, scaled_max, section_scales, variables,
     JacobianMethod, LoopOrbit,
@@ -461,11 +461,11 @@ pub struct MultiReturnOrbit {
     /// Period (the sum of the `K` return times), s.
     pub period: f64,
     /// The non-trivial multipliers (eigenvalues of `DP^K`), largest modulus first.
-    pub multipliers: Vec<crate::orbit::Multiplier>,
+    pub multipliers: Vec<crate::time::orbit::Multiplier>,
     /// Largest modulus of the multipliers.
     pub spectral_radius: f64,
     /// Stable or unstable, from the multipliers.
-    pub stability: crate::orbit::OrbitStability,
+    pub stability: crate::time::orbit::OrbitStability,
     /// Scaled residual `|P^K(y) - y|` at the returned point.
     pub residual: f64,
 }
@@ -591,9 +591,9 @@ fn multi_n<const N: usize>(
     let eig = nalgebra::Schur::try_new(dp, f64::EPSILON, 2000)
         .ok_or_else(|| no_conv("the eigenvalues of DP^K did not converge".into()))?
         .complex_eigenvalues();
-    let mut mu: Vec<crate::orbit::Multiplier> = eig
+    let mut mu: Vec<crate::time::orbit::Multiplier> = eig
         .iter()
-        .map(|z| crate::orbit::Multiplier {
+        .map(|z| crate::time::orbit::Multiplier {
             re: z.re,
             im: z.im,
             abs: z.norm(),
@@ -609,9 +609,9 @@ fn multi_n<const N: usize>(
         multipliers: mu,
         spectral_radius,
         stability: if spectral_radius < 1.0 {
-            crate::orbit::OrbitStability::Stable
+            crate::time::orbit::OrbitStability::Stable
         } else {
-            crate::orbit::OrbitStability::Unstable
+            crate::time::orbit::OrbitStability::Unstable
         },
         residual: rn,
     })

@@ -99,12 +99,12 @@ use crate::error::{require_positive, Error, Result};
 use crate::feedback::Loop;
 use crate::hybrid::{Control, HybridDriver, HybridSettings, SinusoidalEngine};
 use crate::nonlinearity::Element;
-use crate::orbit::{Multiplier, OrbitSettings, OrbitStability};
 use crate::time::element::Model;
 use crate::time::orbit::{
     admissible, check_settings, finish, map_jacobian, return_map_for, variables, JacobianMethod,
     LoopOrbit,
 };
+use crate::time::orbit::{Multiplier, OrbitSettings, OrbitStability};
 use crate::time::sim::start_state;
 use crate::time::{dispatch, TimeLoop};
 

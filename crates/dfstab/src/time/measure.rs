@@ -23,8 +23,12 @@
 //!   second half below half that of its first half).
 //! - **Limit cycle**: at least [`MIN_CYCLES`] whole cycles and a cycle-to-cycle change at most
 //!   `cycle_tol` over each of the last three pairs of section crossings: the largest change of a
-//!   state component divided by that component's largest magnitude over the window, and the
-//!   relative change of the period.
+//!   state component divided by its scale, and the relative change of the period. A component's
+//!   scale is its largest magnitude over the window, except as in the paper's rule for the engine
+//!   (`beta_l` for `beta`, `w beta_l` for `beta'`) and for vehicles (the half peak-to-peak of the
+//!   attitude `theta` for `theta`; the normal velocity `y'` is left out: it acts on the attitude
+//!   only through the tiny `pitch_normal_rate`, and its own slow drift, with a time constant of
+//!   about 100 s for the Appendix B vehicle, is not part of the cycle).
 //! - **Oscillation**: anything else that stays bounded. (**Diverged** is decided while the run
 //!   goes, [`crate::time::sim`].)
 //!
@@ -125,19 +129,40 @@ pub struct EngineMeasures {
     pub mean_deg: Option<f64>,
     /// Fraction of the measured time the engine dwells on a stop.
     pub stop_fraction: Option<f64>,
-    /// Impacts (arrivals followed by a dwell) over the run (one period for an orbit).
+    /// Impacts (arrivals followed by a dwell) over the run.
     pub impacts: usize,
     /// Touches (arrivals followed by an immediate departure).
     pub touches: usize,
     /// Releases from a dwell.
     pub releases: usize,
     /// Largest `|mean of beta_c|` over a single cycle of the window, degrees: large for one-sided
-    /// cycles even when they alternate and `mean_deg` averages out (runs only).
+    /// cycles even when they alternate and `mean_deg` averages out.
     pub cycle_bias_deg: Option<f64>,
     /// Sign changes of the per-cycle mean of `beta_c` within the window (cycles whose mean is
     /// below 1e-3 of `beta_l` are not counted): the switches between mirror-image one-sided
-    /// oscillations (runs only).
+    /// oscillations.
     pub bias_switches: usize,
+}
+
+/// The engine's quantities of one period of an exact orbit (engine loops only).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EngineOrbitMeasures {
+    /// Fundamental amplitude of `beta_c = e` over the period divided by `beta_l`.
+    pub sigma: f64,
+    /// Half the peak-to-peak of `beta_c` divided by `beta_l`.
+    pub sigma_peak: f64,
+    /// Fundamental amplitude of `beta_c`, degrees.
+    pub beta0_deg: f64,
+    /// Mean of `beta_c` over the period, degrees (non-zero for a one-sided orbit).
+    pub mean_deg: f64,
+    /// Fraction of the period the engine dwells on a stop.
+    pub stop_fraction: f64,
+    /// Impacts in one period.
+    pub impacts: usize,
+    /// Touches in one period.
+    pub touches: usize,
+    /// Releases in one period.
+    pub releases: usize,
 }
 
 /// The vehicle's quantities of a run or an orbit (vehicle loops only).
@@ -402,20 +427,18 @@ pub(crate) fn orbit_measures<const N: usize>(
     f: &Fundamental,
     peak: f64,
     ev: StopEvents,
-) -> (Option<EngineMeasures>, Option<VehicleMeasures>) {
+) -> (Option<EngineOrbitMeasures>, Option<VehicleMeasures>) {
     let engine = (model.beta_limit > 0.0).then(|| {
         let bl = model.beta_limit;
-        EngineMeasures {
-            sigma: Some(f.amplitude / bl),
-            sigma_peak: Some(peak / bl),
-            beta0_deg: Some(f.amplitude.to_degrees()),
-            mean_deg: Some(f.mean.to_degrees()),
-            stop_fraction: Some(stop_time(tracks, 0.0, t) / t),
+        EngineOrbitMeasures {
+            sigma: f.amplitude / bl,
+            sigma_peak: peak / bl,
+            beta0_deg: f.amplitude.to_degrees(),
+            mean_deg: f.mean.to_degrees(),
+            stop_fraction: stop_time(tracks, 0.0, t) / t,
             impacts: ev.impacts,
             touches: ev.touches,
             releases: ev.releases,
-            cycle_bias_deg: None,
-            bias_switches: 0,
         }
     });
     let vehicle = model.theta.map(|_| VehicleMeasures {
@@ -587,15 +610,33 @@ pub(crate) fn analyse<const N: usize>(
         }
     }
     // Cycle-to-cycle change of the section state, component by component relative to its
-    // largest magnitude at the window's step ends.
+    // scale (see the module docs).
+    let theta_amp = r
+        .vehicle
+        .and_then(|v| v.theta_amp_deg)
+        .map_or(0.0, f64::to_radians)
+        .max(1e-300);
+    let scale = |i: usize| -> Option<f64> {
+        if model.theta == Some(i) {
+            Some(theta_amp)
+        } else if model.theta.is_some() && i == crate::time::Y_DOT {
+            None
+        } else if bl > 0.0 && i == N - 2 {
+            Some(bl)
+        } else if bl > 0.0 && i == N - 1 {
+            Some(f.w * bl)
+        } else {
+            (range[i] > 0.0).then_some(range[i])
+        }
+    };
     let mut change: f64 = 0.0;
     let n = cs.len();
     for k in n.saturating_sub(3).max(2)..n {
         let (a, b, c) = (cs[k - 2], cs[k - 1], cs[k]);
         change = change.max(((c.0 - b.0) - (b.0 - a.0)).abs() / period);
         for i in model.active() {
-            if range[i] > 0.0 {
-                change = change.max((c.1[i] - b.1[i]).abs() / range[i]);
+            if let Some(sc) = scale(i) {
+                change = change.max((c.1[i] - b.1[i]).abs() / sc);
             }
         }
     }

@@ -60,6 +60,7 @@ pub mod measure;
 pub mod monodromy;
 pub mod orbit;
 pub mod sim;
+pub mod threshold;
 
 use crate::error::{Error, Result};
 use crate::lti::StateSpace;

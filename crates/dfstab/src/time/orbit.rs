@@ -45,16 +45,63 @@ use crate::error::{require_positive, Error, Result};
 use crate::hybrid::{Control, HybridSettings};
 use crate::nonlinearity::Element;
 use crate::ode::OdeSettings;
-use crate::orbit::{Multiplier, OrbitSettings, OrbitStability};
 use crate::statics::StaticNonlinearity;
 use crate::time::element::{ElementMode, Model, Runner};
 use crate::time::measure::{
-    e_range, measure, orbit_measures, section_crossings, EngineMeasures, Outcome, StopEvents,
+    e_range, measure, orbit_measures, section_crossings, EngineOrbitMeasures, Outcome, StopEvents,
     Track, VehicleMeasures,
 };
 use crate::time::monodromy::{return_jacobian, Rec};
 use crate::time::sim::{start_state, TimeSimulation};
 use crate::time::{dispatch, TimeLoop};
+
+/// Settings of the periodic-orbit search.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OrbitSettings {
+    /// Required scaled residual of `P(u) - u` (see the module docs), default 1e-9.
+    pub tol: f64,
+    /// Largest number of Newton iterations, default 30.
+    pub max_iter: usize,
+    /// Relative finite-difference step of the Jacobian, default 1e-6.
+    pub fd_step: f64,
+    /// Longest return time accepted, as a multiple of the guessed period (default 3).
+    pub max_return: f64,
+    /// Relative integration tolerance, default 1e-11 (absolute: 1e-3 of it).
+    pub rtol: f64,
+}
+
+impl Default for OrbitSettings {
+    fn default() -> Self {
+        Self {
+            tol: 1e-9,
+            max_iter: 30,
+            fd_step: 1e-6,
+            max_return: 3.0,
+            rtol: 1e-11,
+        }
+    }
+}
+
+/// How an orbit is classified by its Floquet multipliers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OrbitStability {
+    /// Every multiplier inside the unit circle: nearby motions settle on the orbit.
+    Stable,
+    /// At least one multiplier outside the unit circle: a saddle (or a repeller).
+    Unstable,
+}
+
+/// A Floquet multiplier.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Multiplier {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+    /// Modulus.
+    pub abs: f64,
+}
 
 /// An exact periodic orbit of the general loop (see the module docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -95,10 +142,17 @@ pub struct LoopOrbit {
     /// `sigma_peak`, `mean_deg`, `stop_fraction`, and the impacts, touches and releases of the
     /// period.
     #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
-    pub engine: Option<EngineMeasures>,
+    pub engine: Option<EngineOrbitMeasures>,
     /// The vehicle's quantities over one period (vehicle loops): `theta_amp_deg`.
     #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
     pub vehicle: Option<VehicleMeasures>,
+}
+
+impl LoopOrbit {
+    /// The engine's `sigma` (fundamental of `beta_c` over `beta_l`), for engine loops.
+    pub fn sigma(&self) -> Option<f64> {
+        self.engine.map(|e| e.sigma)
+    }
 }
 
 /// Largest scaled length of the last Newton step for which its Jacobian gives the multipliers.

@@ -257,6 +257,13 @@ pub struct TimeSimResult {
     pub vehicle: Option<VehicleMeasures>,
 }
 
+impl TimeSimResult {
+    /// The engine's `sigma` (fundamental of `beta_c` over `beta_l`), for engine loops.
+    pub fn sigma(&self) -> Option<f64> {
+        self.engine.and_then(|e| e.sigma)
+    }
+}
+
 /// A sample of the time history.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TimeSample {

@@ -1,0 +1,427 @@
+//! What the time-domain commands (`simulate`, `orbit`, `verify`, `attractor`, `orbit
+//! --continue`) share: the loop their arguments resolve into, the start of a run, and their
+//! output layout (docs/output.md): JSON `{"loops": [{"loop": summary, <command key>: [...]}]}`,
+//! CSV and tables with one row per item, a `loop` index column, then the row's fields.
+//!
+//! The paper's flags build the paper's loop ([`LoopSpec::Vehicle`] of the `--vehicle` file or the
+//! built-in vehicle, which [`LoopSpec::build`] makes [`Loop::lester`]); `--loop FILE` reads a loop
+//! file, with the paper's flags typed beside it overriding a vehicle loop's values. Both run the
+//! same code: the paper's flags and the same loop written as a file give the same output.
+
+use anyhow::{bail, Result};
+use dfstab::feedback::Loop;
+use dfstab::loopfile::{LoopSpec, Overrides};
+use dfstab::nonlinearity::Element;
+use dfstab::plant::VehicleLoop;
+use dfstab::time::input::InitialState;
+use dfstab::time::TimeLoop;
+
+use crate::common::{self, Format, LoopArgs, NumList, VehicleArg};
+use crate::general::{given, typed, LoopFileArg};
+
+/// The rate gain the paper's loop is built at when the command sweeps the gain itself
+/// (`verify`'s boundary mode): the worked example's `a1 = 35 s`.
+pub const PAPER_A1: f64 = 35.0;
+
+/// A command's loop and the gains it runs at.
+#[derive(Debug, Clone)]
+pub struct Resolved {
+    /// The loop, at the first gain.
+    pub base: Loop,
+    /// The gains (`--gain` of a loop file, `--a1` of the paper's flags, else the loop's own).
+    pub gains: Vec<f64>,
+}
+
+/// The overrides of a vehicle loop file typed on the command line.
+fn overrides(lp: &LoopArgs) -> Overrides {
+    Overrides {
+        a0: typed("--a0", lp.a0),
+        a1: typed("--a1", lp.a1),
+        xi: typed("--xi", lp.xi),
+        wn: typed("--wn", lp.wn),
+        beta_limit_deg: typed("--beta-limit", lp.beta_limit),
+    }
+}
+
+/// The paper's loop of the flags `lp` with the vehicle of `vehicle`.
+pub fn paper_spec(lp: &LoopArgs, vehicle: &VehicleArg) -> Result<LoopSpec> {
+    Ok(LoopSpec::Vehicle {
+        plant: VehicleLoop::rigid(vehicle.load()?),
+        a0: lp.a0,
+        a1: lp.a1,
+        xi: lp.xi,
+        wn: lp.wn,
+        beta_limit_deg: lp.beta_limit,
+    })
+}
+
+/// The loop of a command's arguments (see the module docs) and its gains.
+///
+/// # Errors
+///
+/// `--vehicle` with `--loop`, a paper flag beside a general loop file, and the library's errors
+/// for the file or a parameter (each naming it).
+pub fn resolve(lp: &LoopArgs, vehicle: &VehicleArg, file: &LoopFileArg) -> Result<Resolved> {
+    if let (Some(_), Some(_)) = (&vehicle.vehicle, &file.loop_file) {
+        bail!("--vehicle cannot be used with --loop: a loop file names its own vehicle");
+    }
+    let spec = match file.spec(|| Ok(overrides(lp)))? {
+        Some(spec) => {
+            if matches!(spec, LoopSpec::General { .. }) {
+                for flag in ["--a0", "--a1", "--xi", "--wn", "--beta-limit"] {
+                    if given(flag) {
+                        bail!(
+                            "{flag} applies to vehicle loops only; a [linear] loop file has its \
+                             own parameters (--gain sets its gain)"
+                        );
+                    }
+                }
+            }
+            spec
+        }
+        None => paper_spec(lp, vehicle)?,
+    };
+    let base = spec.build().map_err(|e| match e {
+        // The flag the user typed for the library's `beta_limit_deg`.
+        dfstab::Error::InvalidParameter {
+            name,
+            value,
+            allowed,
+        } if name == "beta_limit_deg" && file.loop_file.is_none() => {
+            anyhow::Error::from(dfstab::Error::invalid("beta_limit", value, allowed))
+        }
+        other => other.into(),
+    })?;
+    let gains = match &file.gain {
+        Some(g) => g.0.clone(),
+        None => vec![base.gain.value],
+    };
+    for &k in &gains {
+        if !k.is_finite() {
+            bail!("invalid parameter `{}` = {k}: must be a finite number", base.gain.name);
+        }
+    }
+    let base = base.with_gain(gains[0]);
+    Ok(Resolved { base, gains })
+}
+
+/// The largest engine natural frequency of the loop (1 without the engine), for the run-length
+/// limits.
+pub fn wn_of(l: &Loop) -> f64 {
+    match l.element {
+        Element::Engine { wn, .. } => wn,
+        _ => 1.0,
+    }
+}
+
+/// The loop summary every command prints under `"loop"` (docs/output.md): `gain_name`, `gain`,
+/// `element` (with its parameters), `order` (of `L(s)`), and for vehicle loops `a0` and `plant`.
+pub fn summary(l: &Loop) -> serde_json::Value {
+    let mut v = serde_json::json!({
+        "gain_name": l.gain.name,
+        "gain": l.gain.value,
+        "element": l.element,
+        "order": l.linear.transfer_function().den.degree().unwrap_or(0),
+    });
+    if let Some(a0) = l.a0 {
+        v["a0"] = a0.into();
+    }
+    if let Some(p) = &l.plant {
+        v["plant"] = serde_json::to_value(p).unwrap_or(serde_json::Value::Null);
+    }
+    v
+}
+
+/// The `--near-cycle SIGMA:W` value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleArg {
+    /// Amplitude ratio: `beta0 / beta_l` for the engine, the amplitude of `e` otherwise.
+    pub sigma: f64,
+    /// Frequency, rad/s.
+    pub w: f64,
+}
+
+impl std::str::FromStr for CycleArg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (a, b) = s
+            .split_once(':')
+            .ok_or_else(|| format!("`{s}`: expected SIGMA:W"))?;
+        let parse = |t: &str, what: &str| -> Result<f64, String> {
+            match t.trim().parse::<f64>() {
+                Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+                _ => Err(format!("{what} `{t}` must be a finite number > 0")),
+            }
+        };
+        Ok(CycleArg {
+            sigma: parse(a, "SIGMA")?,
+            w: parse(b, "W")?,
+        })
+    }
+}
+
+/// Where a run starts: the vehicle's state in engineering units, a state vector, or the
+/// linearised cycle of a prediction.
+#[derive(Debug, Clone, clap::Args)]
+pub struct StartArgs {
+    /// Vehicle loops: initial attitude theta, degrees.
+    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
+    pub theta0_deg: f64,
+    /// Vehicle loops: initial pitch rate theta', deg/s.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub theta_dot0_deg_s: f64,
+    /// Engine loops: initial engine angle beta, degrees (|beta| <= beta_l).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub beta_init_deg: f64,
+    /// Engine loops: initial engine rate beta', deg/s.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub beta_dot0_deg_s: f64,
+    /// Vehicle loops: initial normal velocity y', in/s.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub y_dot0: f64,
+    /// Start on the linearised limit cycle of a harmonic-balance prediction instead: SIGMA:W
+    /// (amplitude ratio beta0/beta_l for the engine, the amplitude of e otherwise; frequency in
+    /// rad/s).
+    #[arg(long, value_name = "SIGMA:W")]
+    pub near_cycle: Option<CycleArg>,
+    /// The initial state of the loop's linear part, one value per state (vehicle loops: their
+    /// physical states, y_dot, theta, theta_dot first; default for loops without a vehicle: 0.01
+    /// in the first state, 0 elsewhere). The element starts at rest (the engine at
+    /// --beta-init-deg, --beta-dot0-deg-s).
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+    pub x0: Option<NumList>,
+}
+
+/// The flags of [`StartArgs`] that only vehicle loops take.
+const VEHICLE_FLAGS: [&str; 3] = ["--theta0-deg", "--theta-dot0-deg-s", "--y-dot0"];
+
+/// The flags of [`StartArgs`] that only engine loops take.
+const ENGINE_FLAGS: [&str; 2] = ["--beta-init-deg", "--beta-dot0-deg-s"];
+
+/// The start of a run of the loop `l` (at its gain; `tl` its time domain) from `s`.
+///
+/// # Errors
+///
+/// A vehicle's or the engine's flag on a loop without one, a wrong `--x0` length, `--near-cycle`
+/// with `--x0`, and the library's errors for the state (each naming the flag's parameter).
+pub fn start(l: &Loop, tl: &TimeLoop, s: &StartArgs) -> Result<Vec<f64>> {
+    let engine = tl.beta_limit().is_some();
+    if tl.vehicle.is_none() || !engine {
+        if let Some(f) = VEHICLE_FLAGS.iter().find(|f| given(f)) {
+            bail!("{f} applies to vehicle loops only; --x0 sets this loop's states");
+        }
+    }
+    if !engine {
+        if let Some(f) = ENGINE_FLAGS.iter().find(|f| given(f)) {
+            bail!("{f} applies to loops with the engine only");
+        }
+    }
+    if s.x0.is_some() {
+        if let Some(f) = VEHICLE_FLAGS.iter().find(|f| given(f)) {
+            bail!("--x0 and {f} both set the start: give one");
+        }
+    }
+    if let Some(c) = s.near_cycle {
+        if s.x0.is_some() {
+            bail!("--near-cycle and --x0 both set the start: give one");
+        }
+        return Ok(l.cycle_start(c.sigma, c.w)?);
+    }
+    let init = InitialState {
+        y_dot: s.y_dot0,
+        theta_deg: s.theta0_deg,
+        theta_dot_deg_s: s.theta_dot0_deg_s,
+        beta_deg: s.beta_init_deg,
+        beta_dot_deg_s: s.beta_dot0_deg_s,
+    };
+    let n = tl.order();
+    let mut x = match (&s.x0, &tl.vehicle, engine) {
+        (None, Some(_), true) => return Ok(init.to_state(tl)?),
+        (Some(v), _, _) => {
+            if v.0.len() != n {
+                bail!(
+                    "--x0 has {} values; the loop's linear part has {n} states",
+                    v.0.len()
+                );
+            }
+            let mut x = vec![0.0; tl.state_len()];
+            x[..n].copy_from_slice(&v.0);
+            x
+        }
+        (None, _, _) => {
+            let mut x = vec![0.0; tl.state_len()];
+            x[0] = 0.01;
+            x
+        }
+    };
+    if let Some(bl) = tl.beta_limit() {
+        // The engine's angle and rate as in engineering units (checked the same way).
+        let e = InitialState {
+            beta_deg: s.beta_init_deg,
+            beta_dot_deg_s: s.beta_dot0_deg_s,
+            ..InitialState::default()
+        };
+        if !e.beta_deg.is_finite() || e.beta_deg.abs() > bl.to_degrees() {
+            return Err(dfstab::Error::invalid(
+                "beta_init_deg",
+                e.beta_deg,
+                format!("must satisfy |beta| <= beta_limit_deg = {}", bl.to_degrees()),
+            )
+            .into());
+        }
+        if !e.beta_dot_deg_s.is_finite() {
+            return Err(dfstab::Error::invalid(
+                "beta_dot0_deg_s",
+                e.beta_dot_deg_s,
+                "must be a finite number",
+            )
+            .into());
+        }
+        x[n] = e.beta_deg.to_radians().clamp(-bl, bl);
+        x[n + 1] = e.beta_dot_deg_s.to_radians();
+    }
+    Ok(x)
+}
+
+/// One field of a CSV or table row.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    /// A number: shortest round-trip form in CSV, 6 significant digits in tables.
+    Num(f64),
+    /// An optional number: empty when absent.
+    Opt(Option<f64>),
+    /// A count.
+    Int(usize),
+    /// Text (an enum name, a label).
+    Text(String),
+}
+
+impl Cell {
+    /// The serde name of an enum value (`stable`, `limit_cycle`).
+    pub fn name<T: serde::Serialize>(v: T) -> Self {
+        Cell::Text(common::enum_name(v))
+    }
+
+    fn show(&self, csv: bool) -> String {
+        let num = |x: f64| {
+            if csv {
+                common::num(x)
+            } else {
+                common::sig(x, 6)
+            }
+        };
+        match self {
+            Cell::Num(x) => num(*x),
+            Cell::Opt(x) => x.map_or(String::new(), num),
+            Cell::Int(n) => n.to_string(),
+            Cell::Text(s) => s.clone(),
+        }
+    }
+}
+
+/// The result of a command for one loop: its JSON keys and its rows under the command's header.
+#[derive(Debug, Clone, Default)]
+pub struct LoopOutput {
+    /// The command's keys beside `"loop"`.
+    pub keys: serde_json::Map<String, serde_json::Value>,
+    /// Rows under the command's header (without the `loop` column).
+    pub rows: Vec<Vec<Cell>>,
+}
+
+impl LoopOutput {
+    /// Adds a JSON key.
+    pub fn key(&mut self, name: &str, v: impl serde::Serialize) -> Result<()> {
+        self.keys.insert(name.to_string(), serde_json::to_value(v)?);
+        Ok(())
+    }
+}
+
+/// Prints the output of a command on `loops` in `fmt` (see the module docs); a table starts with
+/// `title` and ends with `notes`, and shows a single row one field per line.
+///
+/// # Errors
+///
+/// Serialization or writing errors.
+pub fn print(
+    fmt: Format,
+    loops: &[&Loop],
+    header: &[&str],
+    outs: Vec<LoopOutput>,
+    title: &str,
+    notes: &str,
+) -> Result<()> {
+    print_varying(fmt, loops, &[], header, outs, title, notes)
+}
+
+/// [`print`] with the loop parameters that vary between the loops as columns after `loop`:
+/// `varying` names each and gives its value for every loop.
+///
+/// # Errors
+///
+/// Serialization or writing errors.
+pub fn print_varying(
+    fmt: Format,
+    loops: &[&Loop],
+    varying: &[(&str, Vec<f64>)],
+    header: &[&str],
+    outs: Vec<LoopOutput>,
+    title: &str,
+    notes: &str,
+) -> Result<()> {
+    if fmt == Format::Json {
+        let list: Vec<serde_json::Value> = loops
+            .iter()
+            .zip(outs)
+            .map(|(l, out)| {
+                let mut m = out.keys;
+                m.insert("loop".into(), summary(l));
+                serde_json::Value::Object(m)
+            })
+            .collect();
+        return common::print(&common::to_json(&serde_json::json!({ "loops": list }))?);
+    }
+    let csv = fmt == Format::Csv;
+    let mut head: Vec<&str> = vec!["loop"];
+    head.extend(varying.iter().map(|v| v.0));
+    head.extend(header.iter().copied());
+    let mut rows = Vec::new();
+    for (i, out) in outs.into_iter().enumerate() {
+        for r in out.rows {
+            let mut row = vec![i.to_string()];
+            // The parameters as typed (shortest round-trip form) in tables too.
+            row.extend(varying.iter().map(|v| common::num(v.1[i])));
+            row.extend(r.iter().map(|c| c.show(csv)));
+            rows.push(row);
+        }
+    }
+    if csv {
+        return common::print(&common::to_csv(&head, &rows)?);
+    }
+    let mut s = format!("{title}\n\n");
+    if let [row] = rows.as_slice() {
+        // One row (one loop, one gain): the same columns, one per line.
+        let vertical: Vec<Vec<String>> = head
+            .iter()
+            .zip(row)
+            .map(|(h, v)| vec![h.to_string(), v.clone()])
+            .collect();
+        s.push_str(&common::to_table(&["field", "value"], &vertical));
+    } else {
+        s.push_str(&common::to_table(&head, &rows));
+    }
+    if !notes.is_empty() {
+        s.push('\n');
+        s.push_str(notes);
+        s.push('\n');
+    }
+    common::print(&s)
+}
+
+/// Multipliers as `re+imj` text, largest first (CSV and tables).
+pub fn multipliers_text(m: &[dfstab::time::orbit::Multiplier]) -> String {
+    m.iter()
+        .map(|m| format!("{}{:+}j", common::num(m.re), m.im))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
