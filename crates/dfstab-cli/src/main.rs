@@ -8,10 +8,9 @@ mod common;
 mod general;
 mod limits;
 mod output;
-mod plots;
 mod progress;
-mod report;
-mod report_html;
+mod render;
+mod resolve;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
@@ -77,7 +76,7 @@ enum Command {
 }
 
 fn main() {
-    let cli = match common::numeric_hyphen_values(Cli::command())
+    let cli = match common::vehicle_excludes_loop(common::numeric_hyphen_values(Cli::command()))
         .try_get_matches()
         .and_then(|m| Cli::from_arg_matches(&m))
     {

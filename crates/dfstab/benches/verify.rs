@@ -19,7 +19,8 @@
 #![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox};
+use dfstab::balance::{boundaries, ContinuationOptions, SearchBox};
+use dfstab::describing::EngineDf;
 use dfstab::feedback::Loop;
 use dfstab::vehicle::Vehicle;
 use dfstab::verify::{verify_branches, BoundaryVerifySettings};

@@ -29,11 +29,12 @@ use std::f64::consts::TAU;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::balance::{DfPoint, EngineDf, LinearPart, Nonlinearity};
-use crate::branch::{BranchKind, BranchLabel};
+use crate::balance::LinearPart;
+use crate::describing::EngineDf;
 use crate::error::{require_finite, Error, Result};
+use crate::labels::{BranchKind, BranchLabel, DfPoint};
 use crate::lti::{AffineTf, StateSpace};
-use crate::nonlinearity::Element;
+use crate::nonlinearity::{Element, Nonlinearity};
 use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
@@ -62,6 +63,9 @@ pub struct Loop {
     /// For vehicle loops built from a loop file, the vehicle with its modes and filters (its
     /// physical state-space realisation serves the time domain).
     pub plant: Option<crate::plant::VehicleLoop>,
+    /// For loops built from a state space ([`Loop::from_state_space`]), that realisation of `L/k`:
+    /// the time domain runs on its states, so initial states are the user's.
+    pub realisation: Option<StateSpace>,
 }
 
 impl Loop {
@@ -94,6 +98,7 @@ impl Loop {
             element,
             a0: None,
             plant: None,
+            realisation: None,
         })
     }
 
@@ -108,7 +113,7 @@ impl Loop {
         wn: f64,
         beta_limit_deg: f64,
     ) -> Result<Self> {
-        require_finite("a0", a0)?;
+        crate::plant::check_gains(a0, a1)?;
         let plant = vehicle.plant()?;
         let mut l = Loop::new(
             LinearPart::paper(&plant, a0, a1),
@@ -127,6 +132,20 @@ impl Loop {
             element,
             gain_name,
         )
+    }
+
+    /// `L = k (C (sI - A)^-1 B + D)` with the element `element`; the gain path is `gain_name` at
+    /// `k`. Harmonic balance and linear stability use the transfer function of `ss`; the time
+    /// domain runs on the states of `ss` (an initial state is in its coordinates).
+    pub fn from_state_space(
+        ss: &StateSpace,
+        element: Element,
+        gain_name: &str,
+        k: f64,
+    ) -> Result<Self> {
+        let mut l = Loop::siso(&ss.transfer_function(), element, gain_name, k)?;
+        l.realisation = Some(ss.clone());
+        Ok(l)
     }
 
     /// The same loop at another value of its gain.
@@ -179,7 +198,7 @@ impl Loop {
                         f64::INFINITY,
                         format!(
                             "a {} has no small-signal gain, so the linear loop is not defined",
-                            self.element.kind_name()
+                            self.element.kind().name()
                         ),
                     ))
                 }
@@ -213,11 +232,16 @@ impl Loop {
 
     /// A state-space realisation of `L` at the loop's gain, from the nonlinearity's output `u` to
     /// `y = L u` (so `e = -y`): the vehicle's physical states for vehicle loops
-    /// ([`crate::plant::VehicleLoop::state_space`]), otherwise the controllable canonical form of the
-    /// common-denominator transfer function.
+    /// ([`crate::plant::VehicleLoop::state_space`]), the user's realisation times the gain for loops
+    /// from a state space ([`Loop::from_state_space`]), otherwise the controllable canonical form of
+    /// the common-denominator transfer function.
     pub fn state_space(&self) -> Result<StateSpace> {
-        match (&self.plant, self.a0) {
-            (Some(p), Some(a0)) => p.state_space(a0, self.linear.k),
+        match (&self.plant, self.a0, &self.realisation) {
+            (Some(p), Some(a0), _) => p.state_space(a0, self.linear.k),
+            (_, _, Some(ss)) => {
+                let k = self.linear.k;
+                StateSpace::new(ss.a.clone(), ss.b.clone(), &ss.c * k, ss.d * k)
+            }
             _ => StateSpace::from_tf(&self.linear.transfer_function()),
         }
     }
@@ -344,7 +368,7 @@ impl Nonlinearity for ElementDf {
         match self.element {
             Element::Static { element } => {
                 if let StaticNonlinearity::RelayHysteresis { half_width, .. } = element {
-                    if sigma <= half_width {
+                    if sigma < half_width {
                         // The relay never switches: no describing function, no branch.
                         return Ok(Vec::new());
                     }
@@ -378,7 +402,7 @@ impl Nonlinearity for ElementDf {
         }
         match self.element {
             Element::Static { element } => {
-                if matches!(element, StaticNonlinearity::RelayHysteresis { half_width, .. } if sigma <= half_width)
+                if matches!(element, StaticNonlinearity::RelayHysteresis { half_width, .. } if sigma < half_width)
                 {
                     return Ok(None);
                 }
@@ -399,6 +423,10 @@ impl Nonlinearity for ElementDf {
             None => 1.0,
         }
     }
+
+    fn domain_edge(&self) -> Option<f64> {
+        self.element.domain_edge()
+    }
 }
 
 /// The loop at one gain with a linear verdict: what [`crate::balance::case`] gives for the paper.
@@ -406,7 +434,9 @@ impl Nonlinearity for ElementDf {
 pub struct LoopCase {
     /// The gain.
     pub gain: f64,
-    /// Whether the linearised loop is stable (`None` where the element has no linearisation).
+    /// Whether the linearised loop is stable (`None` where the element has no linearisation); for
+    /// an element with a dead band, whether small motions come to rest
+    /// ([`crate::linear::small_motions_rest`]).
     pub linearly_stable: Option<bool>,
     /// The limit cycles.
     pub limit_cycles: crate::balance::LimitCycles,
@@ -428,7 +458,10 @@ impl Loop {
     pub fn case_in(&self, table: &crate::balance::DfTable<'_, ElementDf>) -> Result<LoopCase> {
         let limit_cycles = crate::balance::limit_cycles(table, &self.linear)?;
         let linearly_stable = match self.char_poly_parts() {
-            Ok((p0, p1)) => Some(crate::linear::is_hurwitz(&(&p0 + &p1.scale(self.linear.k)))),
+            Ok((p0, p1)) => Some(crate::linear::small_motions_rest(
+                &(&p0 + &p1.scale(self.linear.k)),
+                self.element.has_dead_band(),
+            )),
             Err(_) => None,
         };
         let verdict =
@@ -522,7 +555,6 @@ impl Loop {
     /// A frequency at a pole of the state matrix, no describing-function branch at the point, or
     /// the errors of [`Loop::time_loop`].
     pub fn cycle_start(&self, amplitude: f64, w: f64) -> Result<Vec<f64>> {
-        use crate::balance::Nonlinearity;
         crate::error::require_positive("amplitude", amplitude)?;
         crate::error::require_positive("w", w)?;
         let tl = self.time_loop()?;

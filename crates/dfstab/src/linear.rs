@@ -33,7 +33,7 @@
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{require_open, require_open_closed, require_positive, Error, Result};
+use crate::error::{require_open_closed, require_positive, Error, Result};
 use crate::poly::Poly;
 use crate::tf::Tf;
 
@@ -59,16 +59,26 @@ pub struct LoopParams {
 }
 
 impl LoopParams {
-    /// Validated parameters (xi in (0, 10), wn in (0, [`MAX_WN`]], a0 in (0, [`MAX_A0`]], all
+    /// Validated parameters (xi in [0, 10), wn in (0, [`MAX_WN`]], a0 in (0, [`MAX_A0`]], all
     /// finite).
     pub fn new(xi: f64, wn: f64, a0: f64) -> Result<Self> {
-        require_open("xi", xi, 0.0, 10.0)?;
+        require_engine_xi(xi)?;
         // Beyond these the closed-loop polynomial's coefficients (products of wn^2, a0 and the
         // plant's) overflow or lose every digit: `a0 = 1e308` once gave the stable a1 set
         // (0, inf) beside a largest stable a0 of 15.27.
         require_open_closed("wn", wn, 0.0, MAX_WN)?;
         require_open_closed("a0", a0, 0.0, MAX_A0)?;
         Ok(LoopParams { xi, wn, a0 })
+    }
+}
+
+/// The engine's damping ratio for the linear analyses: `0 <= xi < 10` (an undamped engine is a
+/// model the linear loop and the time domain take; the describing function needs `0 < xi < 1`).
+pub(crate) fn require_engine_xi(xi: f64) -> Result<f64> {
+    if xi.is_finite() && (0.0..10.0).contains(&xi) {
+        Ok(xi)
+    } else {
+        Err(Error::invalid("xi", xi, "must be in [0, 10)"))
     }
 }
 
@@ -114,6 +124,32 @@ pub fn char_poly_parts(plant: &Tf, p: &LoopParams) -> (Poly, Poly) {
 pub fn char_poly(plant: &Tf, p: &LoopParams, a1: f64) -> Poly {
     let (p0, p1) = char_poly_parts(plant, p);
     &p0 + &p1.scale(a1)
+}
+
+/// Whether small motions of a loop come to rest, from its characteristic polynomial `p` closed
+/// through the element's small-signal gain ([`crate::feedback::Loop::char_poly_parts`]).
+///
+/// Without a dead band that is [`is_hurwitz`]: small motions decay. With one (`dead_band`: the
+/// element's small-signal gain is zero, a dead zone or a backlash with a gap) the loop is open for
+/// motions inside the band and `p` is the linear part's own denominator. Those motions come to
+/// rest when every root of `p` has a negative real part except at most a simple root at `s = 0`
+/// (an integrator holds a constant inside the band: the loop is at rest there, not diverging). A
+/// double root at 0 drifts out of the band, and a root on the rest of the imaginary axis keeps
+/// oscillating: neither comes to rest.
+pub fn small_motions_rest(p: &Poly, dead_band: bool) -> bool {
+    if !dead_band {
+        return is_hurwitz(p);
+    }
+    let zeros = p.zero_root_multiplicity();
+    if zeros > 1 {
+        return false;
+    }
+    let q = p.deflate_zero_roots(zeros);
+    match q.degree() {
+        None => false,
+        Some(0) => true,
+        Some(_) => is_hurwitz(&q),
+    }
 }
 
 /// Routh-Hurwitz test: true when every root of `p` has a strictly negative real part.
@@ -307,7 +343,7 @@ pub fn stable_gain_intervals(p0: &Poly, p1: &Poly) -> (Vec<Interval>, Vec<Crossi
 }
 
 /// [`stable_gain_intervals`] with an explicit frequency scale (see [`crossings_affine`]).
-pub fn stable_gain_intervals_scaled(
+pub(crate) fn stable_gain_intervals_scaled(
     p0: &Poly,
     p1: &Poly,
     scale: f64,
@@ -382,24 +418,26 @@ fn polish_real_root(f: &Poly, mut x: f64) -> f64 {
 pub fn stable_set(plant: &Tf, p: &LoopParams) -> StableSet {
     let (p0, p1) = char_poly_parts(plant, p);
     let (intervals, cr) = stable_gain_intervals_scaled(&p0, &p1, p.wn.max(1.0));
-    let stable_mu = intervals
-        .iter()
-        .rev()
-        .map(|iv| Interval {
-            lo: iv.hi.map_or(0.0, |h| p.a0 / h),
-            hi: if iv.lo > 0.0 {
-                Some(p.a0 / iv.lo)
-            } else {
-                None
-            },
-        })
-        .collect();
+    let stable_mu = mu_intervals(p.a0, &intervals);
     StableSet {
         params: *p,
         stable_a1: intervals,
         stable_mu,
         crossings: cr,
     }
+}
+
+/// The stable rate gains `a1` as `mu = a0/a1` (1/s): each interval `(lo, hi)` becomes
+/// `(a0/hi, a0/lo)`, ascending in `mu` (`hi = None` where `a1 -> 0`, `lo = 0` where `a1` is
+/// unbounded).
+pub fn mu_intervals(a0: f64, a1: &[Interval]) -> Vec<Interval> {
+    a1.iter()
+        .rev()
+        .map(|iv| Interval {
+            lo: iv.hi.map_or(0.0, |h| a0 / h),
+            hi: if iv.lo > 0.0 { Some(a0 / iv.lo) } else { None },
+        })
+        .collect()
 }
 
 /// A point of the linear stability boundary in the `(a0, a1)` plane, parametrised by the frequency
@@ -442,7 +480,7 @@ pub fn boundary_curve(plant: &Tf, xi: f64, wn: f64, ws: &[f64]) -> Vec<BoundaryP
 /// below it and none just above. Returns `Ok(None)` when no `a0 > 0` is stable at all, and an error
 /// when stable gains exist above every candidate (no upper limit found).
 pub fn max_stable_a0(plant: &Tf, xi: f64, wn: f64) -> Result<Option<f64>> {
-    require_open("xi", xi, 0.0, 10.0)?;
+    require_engine_xi(xi)?;
     require_positive("wn", wn)?;
     // Re Q(w) = -Re(C D conj(A)) / (wn^2 |A|^2) = N(w)/D(w) as polynomials in w.
     let cd = &plant.den * &engine_den(xi, wn);
@@ -560,6 +598,13 @@ pub struct Margins {
 pub fn margins(plant: &Tf, p: &LoopParams, a1: f64, w_min: f64, w_max: f64) -> Result<Margins> {
     require_positive("a1", a1)?;
     let l = linear_open_loop(plant, p, a1);
+    margins_of(&l, is_hurwitz(&char_poly(plant, p, a1)), w_min, w_max)
+}
+
+/// [`margins`] of any linear open loop `l` (for a loop, its linearisation times `L`), searched over
+/// `[w_min, w_max]`; `closed_loop_stable` is the verdict of the closed loop's characteristic
+/// polynomial, which the margins alone cannot give.
+pub fn margins_of(l: &Tf, closed_loop_stable: bool, w_min: f64, w_max: f64) -> Result<Margins> {
     let f = l.factored();
     let ws = log_grid(w_min, w_max, 4000)?;
     let lmag = |w: f64| f.eval_jw(w).norm().ln();
@@ -592,7 +637,7 @@ pub fn margins(plant: &Tf, p: &LoopParams, a1: f64, w_min: f64, w_max: f64) -> R
     Ok(Margins {
         phase_margins: pm,
         gain_margins: gm,
-        closed_loop_stable: is_hurwitz(&char_poly(plant, p, a1)),
+        closed_loop_stable,
     })
 }
 

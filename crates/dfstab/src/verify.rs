@@ -60,10 +60,11 @@ use std::f64::consts::PI;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::balance::{CurvePoint, Nonlinearity, Stability};
-use crate::branch::BranchLabel;
+use crate::balance::{CurvePoint, Stability};
 use crate::error::{require_positive, Error, Result};
 use crate::feedback::Loop;
+use crate::labels::BranchLabel;
+use crate::nonlinearity::Nonlinearity;
 use crate::time::measure::Outcome;
 use crate::time::orbit::{find_orbit, orbit_from_run, LoopOrbit, OrbitSettings, OrbitStability};
 use crate::time::sim::{simulate, LoopCrossing, TimeSimResult, TimeSimSettings};
@@ -225,7 +226,7 @@ pub struct VerifyRow {
     pub predicted_stable: bool,
     /// Describing-function branch of the prediction (`None`, written as an empty string, for one
     /// given by hand).
-    #[serde(serialize_with = "crate::branch::serialize_or_empty")]
+    #[serde(serialize_with = "crate::labels::serialize_or_empty")]
     pub branch: Option<BranchLabel>,
     /// The verdict.
     pub verdict: Agreement,

@@ -4,10 +4,10 @@
 use dfstab::feedback::Loop;
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::Element;
-use dfstab::time::orbit::OrbitSettings;
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
+use dfstab::time::orbit::OrbitSettings;
 use dfstab::time::orbit::{find_orbit, orbit_from_run, return_map, JacobianMethod, LoopOrbit};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::time::TimeLoop;
@@ -334,8 +334,8 @@ fn relay_branch_matches_tsypkin_and_retraces() {
 }
 
 use dfstab::actuator::{all_steady_states, EngineParams};
-use dfstab::time::orbit::OrbitStability;
 use dfstab::time::continuation::continue_forced_engine;
+use dfstab::time::orbit::OrbitStability;
 
 /// The two folds of the jump band of the forced engine in closed form (Appendix A).
 ///
@@ -597,8 +597,8 @@ fn forced_engine_flip_and_period_doubled_branch() {
             .unwrap()
             .into_iter()
             .find(|s| {
-                s.branch.kind == dfstab::branch::BranchKind::OneSided
-                    && s.branch.side == Some(dfstab::actuator::Stop::Upper)
+                s.branch.kind == dfstab::labels::BranchKind::OneSided
+                    && s.branch.side == Some(dfstab::labels::Stop::Upper)
             })
             .expect("a one-sided orbit")
     };

@@ -2,11 +2,12 @@
 //! describing-function branch, against the `orbit` values of the worked example and across
 //! thread counts.
 
-use dfstab::balance::{boundaries, ContinuationOptions, EngineDf, SearchBox};
+use dfstab::balance::{boundaries, ContinuationOptions, SearchBox};
+use dfstab::describing::EngineDf;
 use dfstab::feedback::Loop;
-use dfstab::time::orbit::OrbitSettings;
 use dfstab::paper::exact::{exact_curve, exact_curves, ExactSettings};
 use dfstab::time::orbit::orbit_from_run;
+use dfstab::time::orbit::OrbitSettings;
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::vehicle::Vehicle;
 

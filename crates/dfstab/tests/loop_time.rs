@@ -5,12 +5,12 @@
 
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::{Coupling, Element};
-use dfstab::time::orbit::{OrbitSettings, OrbitStability};
 use dfstab::poly::Poly;
-use dfstab::time::measure::Outcome;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
+use dfstab::time::measure::Outcome;
 use dfstab::time::orbit::{find_orbit, orbit_from_run};
+use dfstab::time::orbit::{OrbitSettings, OrbitStability};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::time::TimeLoop;
 use dfstab::Error;
@@ -512,7 +512,7 @@ fn every_element_runs_and_paper_loop_matches() {
         let r = &run.result;
         eprintln!(
             "{:>16}: {:?}, amplitude {:?}, w {:?}, events/period {:?}, change {:?}",
-            el.kind_name(),
+            el.kind().name(),
             r.outcome,
             r.amplitude,
             r.w,

@@ -4,11 +4,11 @@
 //! switched onto and continued on the two-return map.
 
 use dfstab::feedback::Loop;
-use dfstab::time::orbit::{OrbitSettings, OrbitStability};
 use dfstab::time::continuation::{
     continue_orbit, continue_period_doubled_loop, BifurcationKind, ContinuationSettings,
 };
 use dfstab::time::orbit::{orbit_from_run, return_map, JacobianMethod};
+use dfstab::time::orbit::{OrbitSettings, OrbitStability};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::vehicle::Vehicle;
 

@@ -6,8 +6,8 @@ use std::ops::ControlFlow;
 
 use dfstab::actuator::{all_steady_states, steady_state, EngineParams, MIN_ENUMERATION_OMEGA};
 use dfstab::error::Error;
-use dfstab::linear::{log_grid, LoopParams, MAX_A0, MAX_GRID_POINTS};
 use dfstab::feedback::Loop;
+use dfstab::linear::{log_grid, LoopParams, MAX_A0, MAX_GRID_POINTS};
 use dfstab::time::input::{Disturbance, InitialState};
 use dfstab::time::sim::{simulate, simulate_observed, TimeSimSettings};
 use dfstab::vehicle::Vehicle;

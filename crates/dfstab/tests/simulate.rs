@@ -13,13 +13,16 @@ use common::paper_sim::LoopSystem;
 use dfstab::actuator::{all_steady_states, EngineParams};
 use dfstab::feedback::Loop;
 use dfstab::hybrid::{
-    engine_steady_state, Control, EngineSystem, EventKind, HybridDriver, HybridSettings, Mode,
+    engine_steady_state, Control, EngineSystem, HybridDriver, HybridSettings, Mode,
     SinusoidalEngine, SteadyStateSettings,
 };
+use dfstab::labels::EventKind;
 use dfstab::ode::OdeSettings;
 use dfstab::time::input::{Disturbance, InitialState};
 use dfstab::time::measure::Outcome;
-use dfstab::time::sim::{simulate, simulate_disturbed, TimeSimResult, TimeSimSettings, TimeSimulation};
+use dfstab::time::sim::{
+    simulate, simulate_disturbed, TimeSimResult, TimeSimSettings, TimeSimulation,
+};
 use dfstab::time::threshold::{bisect_threshold, Excitation};
 use dfstab::time::TimeLoop;
 use dfstab::vehicle::Vehicle;
@@ -187,7 +190,10 @@ fn free_undamped_engine_conserves_its_energy() {
         dfstab::nonlinearity::Element::engine(0.0, 2.0, 90.0).unwrap(),
     )
     .unwrap()
-    .with_vehicle(plant.state_names(), plant.disturbance_inputs(0.0, 0.0).unwrap())
+    .with_vehicle(
+        plant.state_names(),
+        plant.disturbance_inputs(0.0, 0.0).unwrap(),
+    )
     .unwrap();
     let x0 = InitialState {
         beta_deg: 30.0,
@@ -298,7 +304,7 @@ fn resets_leave_the_event_function_exactly_zero() {
     for e in ev {
         assert_eq!(e.state[3].abs(), bl, "{e:?}");
         assert_eq!(e.state[4], 0.0, "{e:?}");
-        if let EventKind::Release { .. } = e.kind {
+        if e.kind == EventKind::Release {
             let g = sys.beta_command(e.t, &e.state).abs() - bl;
             worst_release = worst_release.max(g.abs());
         }
@@ -384,7 +390,10 @@ fn worked_example_a1_35_with_a_45_degree_stop_is_a_clean_limit_cycle() {
     assert_eq!(r.outcome, Outcome::LimitCycle);
     let e = r.engine.unwrap();
     let (sg, w) = (e.sigma.unwrap(), r.w.unwrap());
-    assert!((sg - 0.9).abs() < 0.25 && (w - 2.0).abs() < 0.25, "{sg} {w}");
+    assert!(
+        (sg - 0.9).abs() < 0.25 && (w - 2.0).abs() < 0.25,
+        "{sg} {w}"
+    );
     assert!(e.mean_deg.unwrap().abs() < 1e-6);
     assert!(r.steadiness.unwrap() < 1e-6);
     assert!((e.beta0_deg.unwrap() - 45.0 * sg).abs() < 1e-9);
@@ -438,8 +447,17 @@ fn worked_example_a1_12_threshold_between_a_small_cycle_and_divergence() {
             .to_state(&tl)?,
         ))
     };
-    let th = bisect_threshold(&tl, make, 0.01, 5.0, 1e-3, 40, 300.0, &TimeSimSettings::default())
-        .unwrap();
+    let th = bisect_threshold(
+        &tl,
+        make,
+        0.01,
+        5.0,
+        1e-3,
+        40,
+        300.0,
+        &TimeSimSettings::default(),
+    )
+    .unwrap();
     println!(
         "a1 12, 90 deg: threshold theta0 in [{}, {}] deg, {:?} -> {:?}, {} runs",
         th.lower, th.upper, th.below, th.above, th.runs
@@ -452,9 +470,7 @@ fn worked_example_a1_12_threshold_between_a_small_cycle_and_divergence() {
     assert!(th.lower > 2.5 && th.upper < 4.0, "{th:?}");
     assert!(th.upper - th.lower <= 1e-3 * th.upper);
     let small = worked(12.0, 90.0, 0.1, 300.0).result;
-    assert!(
-        (sigma(&small).unwrap() - 0.8).abs() < 0.1 && (small.w.unwrap() - 1.18).abs() < 0.1
-    );
+    assert!((sigma(&small).unwrap() - 0.8).abs() < 0.1 && (small.w.unwrap() - 1.18).abs() < 0.1);
     for theta0 in [0.001, 1.0] {
         let r = worked(12.0, 45.0, theta0, 300.0).result;
         assert_eq!(r.outcome, Outcome::Diverged, "theta0 {theta0}");
@@ -551,7 +567,10 @@ fn bad_input_is_a_typed_error_naming_the_parameter() {
         invalid_name(Loop::lester(&v, 20.0, 35.0, 0.4, 2.0, 0.0)),
         "beta_limit_deg"
     );
-    assert_eq!(invalid_name(Loop::lester(&v, 20.0, 35.0, 0.4, -1.0, 90.0)), "wn");
+    assert_eq!(
+        invalid_name(Loop::lester(&v, 20.0, 35.0, 0.4, -1.0, 90.0)),
+        "wn"
+    );
     assert_eq!(
         invalid_name(Loop::lester(&v, 20.0, 35.0, f64::NAN, 2.0, 90.0)),
         "xi"
@@ -762,8 +781,7 @@ fn boundary_driven_verify_checks_every_branch_of_the_worked_example() {
         .boundaries(&dfstab::balance::ContinuationOptions::default(), false)
         .unwrap();
     for (bi, b) in branches.iter().enumerate() {
-        if b
-            .points
+        if b.points
             .iter()
             .any(|p| p.sigma >= settings.sigma_min && p.stability != Stability::Indeterminate)
         {
@@ -796,6 +814,9 @@ fn boundary_driven_verify_checks_every_branch_of_the_worked_example() {
     }
     // Unstable rows: a threshold (or an honest NoThreshold), with the relative difference.
     for r in rows.iter().filter(|r| !r.row.predicted_stable) {
-        assert_eq!(r.row.threshold_error.is_some(), r.row.threshold_sigma().is_some());
+        assert_eq!(
+            r.row.threshold_error.is_some(),
+            r.row.threshold_sigma().is_some()
+        );
     }
 }

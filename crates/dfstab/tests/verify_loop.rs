@@ -206,6 +206,9 @@ fn an_unstable_orbit_the_threshold_runs_do_not_pass_near_is_not_their_saddle() {
     );
     let near = row(5.6223064255486985, 1.5161445582169604, 0.43452266184093347);
     let o = near.orbit.as_ref().expect("the saddle of the dwell branch");
-    assert!((o.sigma().unwrap() / 1.3963962364121936 - 1.0).abs() < 1e-6, "{o:?}");
+    assert!(
+        (o.sigma().unwrap() / 1.3963962364121936 - 1.0).abs() < 1e-6,
+        "{o:?}"
+    );
     assert!((o.w / 0.47600861366635744 - 1.0).abs() < 1e-6, "{o:?}");
 }

@@ -211,7 +211,7 @@ pub fn run(args: &Args) -> Result<()> {
     }
     match args.format {
         Format::Json => common::print(&common::to_json(&serde_json::json!({
-            "loops": [{"loop": time_domain::summary(&l), "gain": l.gain.value, "attractor": st}],
+            "loops": [{"loop": crate::resolve::summary(&l), "gain": l.gain.value, "attractor": st}],
         }))?),
         Format::Csv => {
             let ly = &st.lyapunov;

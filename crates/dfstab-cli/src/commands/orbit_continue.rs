@@ -232,8 +232,7 @@ pub fn run(
         .collect();
     let mut switch_notes = Vec::new();
     for f in &flips {
-        let what =
-            serde_json::json!({"from": "flip", "gain": f.point.gain, "branch": f.branch});
+        let what = serde_json::json!({"from": "flip", "gain": f.point.gain, "branch": f.branch});
         match continue_period_doubled_loop(l, f, &settings) {
             Ok(c) => add(c, &what, &mut all),
             Err(e) => switch_notes.push(format!(

@@ -266,13 +266,7 @@ fn stream_history(
             if engine {
                 let _ = write!(row, ",{},{}", s.e, if s.on_stop() { 1 } else { 0 });
             } else {
-                let _ = write!(
-                    row,
-                    ",{},{},{}",
-                    s.e,
-                    s.u,
-                    crate::common::enum_name(s.mode)
-                );
+                let _ = write!(row, ",{},{},{}", s.e, s.u, crate::common::enum_name(s.mode));
             }
             row.push('\n');
             if file.write(row.as_bytes()) {

@@ -98,7 +98,10 @@ pub fn resolve(lp: &LoopArgs, vehicle: &VehicleArg, file: &LoopFileArg) -> Resul
     };
     for &k in &gains {
         if !k.is_finite() {
-            bail!("invalid parameter `{}` = {k}: must be a finite number", base.gain.name);
+            bail!(
+                "invalid parameter `{}` = {k}: must be a finite number",
+                base.gain.name
+            );
         }
     }
     let base = base.with_gain(gains[0]);
@@ -112,24 +115,6 @@ pub fn wn_of(l: &Loop) -> f64 {
         Element::Engine { wn, .. } => wn,
         _ => 1.0,
     }
-}
-
-/// The loop summary every command prints under `"loop"` (docs/output.md): `gain_name`, `gain`,
-/// `element` (with its parameters), `order` (of `L(s)`), and for vehicle loops `a0` and `plant`.
-pub fn summary(l: &Loop) -> serde_json::Value {
-    let mut v = serde_json::json!({
-        "gain_name": l.gain.name,
-        "gain": l.gain.value,
-        "element": l.element,
-        "order": l.linear.transfer_function().den.degree().unwrap_or(0),
-    });
-    if let Some(a0) = l.a0 {
-        v["a0"] = a0.into();
-    }
-    if let Some(p) = &l.plant {
-        v["plant"] = serde_json::to_value(p).unwrap_or(serde_json::Value::Null);
-    }
-    v
 }
 
 /// The `--near-cycle SIGMA:W` value.
@@ -266,7 +251,10 @@ pub fn start(l: &Loop, tl: &TimeLoop, s: &StartArgs) -> Result<Vec<f64>> {
             return Err(dfstab::Error::invalid(
                 "beta_init_deg",
                 e.beta_deg,
-                format!("must satisfy |beta| <= beta_limit_deg = {}", bl.to_degrees()),
+                format!(
+                    "must satisfy |beta| <= beta_limit_deg = {}",
+                    bl.to_degrees()
+                ),
             )
             .into());
         }
@@ -375,7 +363,7 @@ pub fn print_varying(
             .zip(outs)
             .map(|(l, out)| {
                 let mut m = out.keys;
-                m.insert("loop".into(), summary(l));
+                m.insert("loop".into(), crate::resolve::summary(l));
                 serde_json::Value::Object(m)
             })
             .collect();

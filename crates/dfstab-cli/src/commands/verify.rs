@@ -10,8 +10,8 @@ use std::str::FromStr;
 use anyhow::{bail, Result};
 use dfstab::feedback::Loop;
 use dfstab::verify::{
-    verify_boundaries, verify_loop, verify_predictions, BoundaryVerifySettings,
-    LoopVerifySettings, Prediction, VerifyRow, VerifySettings,
+    verify_boundaries, verify_loop, verify_predictions, BoundaryVerifySettings, LoopVerifySettings,
+    Prediction, VerifyRow, VerifySettings,
 };
 
 use super::time_domain::{self, Cell, LoopOutput};
@@ -166,9 +166,8 @@ fn check_args(args: &Args, boundary_mode: bool, n_loops: usize) -> Result<()> {
 /// The loops of the arguments: one per (wn, a0) of the paper's flags (`wn` outer), or the loop
 /// file's (with single values typed beside it as overrides).
 fn loops(args: &Args) -> Result<Vec<Loop>> {
-    let single = |flag: &str, list: &NumList| -> Result<Option<f64>> {
-        crate::general::single(flag, list)
-    };
+    let single =
+        |flag: &str, list: &NumList| -> Result<Option<f64>> { crate::general::single(flag, list) };
     if args.looparg.loop_file.is_some() {
         if let (Some(_), Some(_)) = (&args.vehicle.vehicle, &args.looparg.loop_file) {
             bail!("--vehicle cannot be used with --loop: a loop file names its own vehicle");
@@ -218,7 +217,9 @@ fn loops(args: &Args) -> Result<Vec<Loop>> {
                     name,
                     value,
                     allowed,
-                } if name == "beta_limit_deg" => dfstab::Error::invalid("beta_limit", value, allowed),
+                } if name == "beta_limit_deg" => {
+                    dfstab::Error::invalid("beta_limit", value, allowed)
+                }
                 other => other,
             })?);
         }
@@ -285,7 +286,14 @@ fn cells(place: Option<(usize, usize)>, r: &VerifyRow, engine: bool) -> Vec<Cell
         opt_int(place.map(|p| p.1)),
         Cell::Num(r.gain),
         Cell::Text(r.branch.map(|b| b.to_string()).unwrap_or_default()),
-        Cell::Text(if r.predicted_stable { "stable" } else { "unstable" }.into()),
+        Cell::Text(
+            if r.predicted_stable {
+                "stable"
+            } else {
+                "unstable"
+            }
+            .into(),
+        ),
         Cell::Num(r.predicted_amplitude),
     ];
     if engine {
@@ -302,7 +310,8 @@ fn cells(place: Option<(usize, usize)>, r: &VerifyRow, engine: bool) -> Vec<Cell
     ]);
     if engine {
         v.push(Cell::Opt(
-            sim.and_then(|s| s.sigma()).or(saddle.and_then(|o| o.sigma())),
+            sim.and_then(|s| s.sigma())
+                .or(saddle.and_then(|o| o.sigma())),
         ));
     }
     v.extend([

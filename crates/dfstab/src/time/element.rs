@@ -50,7 +50,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::hybrid::{Control, EngineSystem, EventKind, HybridDriver, HybridSettings, Mode, RunEnd};
+use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, RunEnd};
+use crate::labels::EventKind;
 use crate::nonlinearity::{Coupling, Element};
 use crate::ode::{locate_first_event, DenseStep, Direction, Dop853, OdeSystem};
 use crate::statics::StaticNonlinearity;
@@ -951,9 +952,9 @@ impl<'a, const N: usize> Runner<'a, N> {
         if let Runner::Engine(d) = self {
             for e in d.events().iter().filter(|e| e.t < t) {
                 match e.kind {
-                    EventKind::Impact { .. } => ev.impacts += 1,
-                    EventKind::Touch { .. } => ev.touches += 1,
-                    EventKind::Release { .. } => ev.releases += 1,
+                    EventKind::Arrive => ev.impacts += 1,
+                    EventKind::Touch => ev.touches += 1,
+                    EventKind::Release => ev.releases += 1,
                 }
             }
         }
