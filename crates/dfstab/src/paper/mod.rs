@@ -444,7 +444,9 @@ fn checkpoints(
             let rows = curves
                 .par_iter()
                 .map(|c| -> Result<Vec<Checkpoint>> {
-                    let l = Loop::lester(vehicle, c.a0, 0.0, xi, c.wn, par.beta_limit_deg)?;
+                    // Built at a1 = 1 (a loop takes a1 > 0); verify_branches runs each point
+                    // at its own a1.
+                    let l = Loop::lester(vehicle, c.a0, 1.0, xi, c.wn, par.beta_limit_deg)?;
                     let rows = verify_branches(&l, &c.branches, &settings, &|_, _| {})?;
                     Ok(rows
                         .into_iter()
