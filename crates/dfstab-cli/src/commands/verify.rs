@@ -407,7 +407,7 @@ pub fn run(args: &Args) -> Result<()> {
     if args.looparg.loop_file.is_none() {
         let per = |f: fn(&Loop) -> f64| loops.iter().map(f).collect::<Vec<f64>>();
         if args.wn.0.len() > 1 {
-            varying.push(("wn", per(|l| time_domain::wn_of(l))));
+            varying.push(("wn", per(time_domain::wn_of)));
         }
         if args.a0.0.len() > 1 {
             varying.push(("a0", per(|l| l.a0.unwrap_or(f64::NAN))));
