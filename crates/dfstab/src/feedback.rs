@@ -585,18 +585,6 @@ impl Loop {
             detail: format!("jw I - A is singular at w = {w}"),
         })?;
         let xs: Vec<f64> = x.iter().map(|z| z.im).collect();
-        if xs.iter().any(|v| !v.is_finite()) {
-            // Regression: `--near-cycle 1e308:1e308` overflowed to a NaN start reported as a
-            // state the user never set. Name the cycle's own values instead.
-            return Err(Error::invalid(
-                "amplitude",
-                amplitude,
-                format!(
-                    "with w = {} rad/s the start on the linearised cycle overflows (not finite)",
-                    crate::error::show(w)
-                ),
-            ));
-        }
         let s: Vec<f64> = match self.element {
             Element::Engine {
                 xi,
@@ -617,6 +605,18 @@ impl Loop {
                 _ => Vec::new(),
             },
         };
+        if xs.iter().chain(&s).any(|v| !v.is_finite()) {
+            // Regression: `--near-cycle 1e308:1e308` overflowed to a NaN start reported as a
+            // state the user never set. Name the cycle's own values instead.
+            return Err(Error::invalid(
+                "amplitude",
+                amplitude,
+                format!(
+                    "with w = {} rad/s the start on the linearised cycle overflows (not finite)",
+                    crate::error::show(w)
+                ),
+            ));
+        }
         tl.state(&xs, &s)
     }
 }

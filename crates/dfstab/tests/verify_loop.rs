@@ -201,7 +201,11 @@ fn an_unstable_orbit_the_threshold_runs_do_not_pass_near_is_not_their_saddle() {
     assert!(far.orbit.is_none(), "{far:#?}");
     let note = far.orbit_note.as_deref().unwrap_or("");
     assert!(
-        note.contains("passes near") || note.contains("part before"),
+        // The general path's Newton from those runs lands on the equilibrium instead: no saddle
+        // either way.
+        note.contains("passes near")
+            || note.contains("part before")
+            || note.contains("equilibrium"),
         "{note}"
     );
     let near = row(5.6223064255486985, 1.5161445582169604, 0.43452266184093347);
