@@ -26,7 +26,9 @@ fn json_summary_has_every_documented_field() {
         "json",
     ]);
     assert!(out.status.success(), "{out:?}");
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let all: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // One loop, one run: {"loops": [{"loop": .., "runs": [{"gain": .., "result": {..}}]}]}.
+    let v = &all["loops"][0]["runs"][0]["result"];
     for key in [
         "outcome",
         "sigma",
@@ -88,7 +90,11 @@ fn csv_history_is_written_whole_with_its_header() {
     // The summary as CSV: a header and one row.
     let summary = String::from_utf8(out.stdout).unwrap();
     assert_eq!(summary.lines().count(), 2);
-    assert!(summary.starts_with("outcome,sigma,"));
+    assert!(summary.starts_with("loop,gain,outcome,"), "{summary}");
+    assert!(
+        summary.lines().next().unwrap().contains(",sigma,"),
+        "{summary}"
+    );
     // No temporary file is left beside it.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }
@@ -144,7 +150,8 @@ fn near_cycle_start_reaches_the_same_cycle() {
         "json",
     ]);
     assert!(out.status.success(), "{out:?}");
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let all: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = &all["loops"][0]["runs"][0]["result"];
     assert_eq!(v["outcome"], "limit_cycle");
     assert!((v["sigma"].as_f64().unwrap() - 1.0674).abs() < 1e-3);
 }
@@ -168,11 +175,12 @@ fn verify_tables_predicted_against_simulated() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v.as_array().unwrap().len(), 1);
-    let row = &v[0];
+    let rows = &v["loops"][0]["rows"];
+    assert_eq!(rows.as_array().unwrap().len(), 1);
+    let row = &rows[0];
     assert_eq!(row["verdict"], "confirmed");
     assert_eq!(row["simulated"]["outcome"], "limit_cycle");
-    assert!(row["sigma_error"].as_f64().unwrap().abs() < 0.01);
+    assert!(row["amplitude_error"].as_f64().unwrap().abs() < 0.01);
     assert_bad(&["verify", "--cycle", "35:1:2"], "--cycle");
     assert_bad(&["verify", "--a0", "20,x"], "--a0");
     assert_bad(&["verify", "--xi", "1.5", "--a0", "20", "--wn", "2"], "xi");
@@ -195,6 +203,7 @@ fn verify_tables_predicted_against_simulated() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = &v["loops"][0]["rows"];
     assert_eq!(v[0]["branch"], "touch");
     assert_eq!(v[0]["verdict"], "confirmed");
     assert_bad(&["verify", "--cycle", "35:-1:2:stable"], "sigma");
@@ -275,11 +284,11 @@ fn verify_measures_the_saddle_and_the_exact_orbits_of_the_worked_example() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let rows = v.as_array().unwrap();
+    let rows = v["loops"][0]["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 3, "{v}");
     let unstable: Vec<_> = rows
         .iter()
-        .filter(|r| r["predicted"]["stable"] == false)
+        .filter(|r| r["predicted_stable"] == false)
         .collect();
     assert_eq!(unstable.len(), 1);
     let u = unstable[0];
@@ -287,17 +296,17 @@ fn verify_measures_the_saddle_and_the_exact_orbits_of_the_worked_example() {
     assert_eq!(u["orbit"]["stability"], "unstable");
     assert_eq!(u["stability_agrees"], true);
     let saddle_sigma = u["orbit"]["sigma"].as_f64().unwrap();
-    let pred = u["predicted"]["sigma"].as_f64().unwrap();
-    let err = u["sigma_error"].as_f64().unwrap();
+    let pred = u["predicted_sigma"].as_f64().unwrap();
+    let err = u["amplitude_error"].as_f64().unwrap();
     assert!((err - (saddle_sigma / pred - 1.0)).abs() < 1e-12, "{u}");
     // The saddle lies inside the basin boundary the bisection found on the start amplitude.
     assert!(saddle_sigma > 0.5 && saddle_sigma < u["threshold_sigma"].as_f64().unwrap());
     // a1 = 35: the symmetric orbit harmonic balance predicts is there, within 1 %, but unstable.
-    let r35 = rows.iter().find(|r| r["predicted"]["a1"] == 35.0).unwrap();
+    let r35 = rows.iter().find(|r| r["gain"] == 35.0).unwrap();
     assert_eq!(r35["orbit"]["stability"], "unstable");
     assert_eq!(r35["stability_agrees"], false);
     assert!(
-        r35["orbit_sigma_error"].as_f64().unwrap().abs() < 0.01,
+        r35["orbit_amplitude_error"].as_f64().unwrap().abs() < 0.01,
         "{r35}"
     );
     assert!(r35["orbit_w_error"].as_f64().unwrap().abs() < 0.01, "{r35}");
@@ -334,8 +343,10 @@ fn orbit_command_finds_the_cycle_and_its_multipliers() {
         serde_json::from_slice(&out.stdout).unwrap()
     };
     let o = json_of("orbit");
+    let o = &o["loops"][0]["orbits"][0];
     // The same cycle as `simulate` measures (1.0674, 2.1585), stable.
     let s = json_of("simulate");
+    let s = &s["loops"][0]["runs"][0]["result"];
     for key in ["sigma", "w", "period"] {
         let (a, b) = (o[key].as_f64().unwrap(), s[key].as_f64().unwrap());
         assert!((a / b - 1.0).abs() < 1e-7, "{key}: orbit {a} simulate {b}");
@@ -351,7 +362,7 @@ fn orbit_command_finds_the_cycle_and_its_multipliers() {
     let text = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 2, "{text}");
-    assert!(lines[0].contains("multiplier_1_re"));
+    assert!(lines[0].contains("multipliers"), "{text}");
     assert_eq!(lines[0].split(',').count(), lines[1].split(',').count());
     // Bad input and a diverged warm-up run: one line, exit 2.
     assert_bad(&["orbit", "--tol", "-1"], "tol");
