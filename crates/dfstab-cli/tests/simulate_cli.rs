@@ -226,29 +226,28 @@ fn verify_along_the_boundaries_has_rows_with_context() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let rows = v.as_array().unwrap();
+    // The loop's parameters once under "loop"; each row names its branch and point.
+    assert_eq!(v["loops"][0]["loop"]["a0"], 20.0);
+    let rows = v["loops"][0]["rows"].as_array().unwrap();
     assert!(!rows.is_empty());
     for r in rows {
         for key in [
-            "a0",
-            "wn",
             "branch_index",
             "point_index",
-            "df_branch",
-            "predicted",
+            "branch",
+            "gain",
+            "predicted_sigma",
+            "predicted_w",
+            "predicted_stable",
             "verdict",
             "simulated",
-            "sigma_error",
+            "amplitude_error",
             "w_error",
             "threshold_sigma",
             "threshold_outcomes",
             "threshold_error",
         ] {
             assert!(r.get(key).is_some(), "missing `{key}` in {r}");
-        }
-        assert_eq!(r["a0"], 20.0);
-        for key in ["a1", "sigma", "w", "stable"] {
-            assert!(r["predicted"].get(key).is_some(), "missing predicted.{key}");
         }
     }
     assert!(rows
@@ -268,7 +267,10 @@ fn verify_along_the_boundaries_has_rows_with_context() {
     assert!(csv.status.success(), "{csv:?}");
     let text = String::from_utf8_lossy(&csv.stdout);
     assert!(
-        text.lines().next().unwrap().starts_with("a0,wn,branch,a1"),
+        text.lines()
+            .next()
+            .unwrap()
+            .starts_with("loop,branch,point,gain"),
         "{text}"
     );
     assert_eq!(text.lines().count(), rows.len() + 1);

@@ -22,29 +22,27 @@ fn verify_loop_checks_an_unstable_saturation_cycle() {
     let f = dir.path().join("cond.toml");
     std::fs::write(&f, COND).unwrap();
     let f = f.to_str().unwrap();
-    let v = json(&["verify", "--loop", f, "--format", "json"]);
-    let rows = v["rows"].as_array().unwrap();
+    // At the file's gain (without --gain, verify follows the loop's boundary branches).
+    let v = json(&["verify", "--loop", f, "--gain", "2", "--format", "json"]);
+    let rows = v["loops"][0]["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 1, "{v}");
     let r = &rows[0];
-    assert_eq!(r["predicted_stability"], "unstable", "{r}");
+    assert_eq!(r["predicted_stable"], false, "{r}");
     assert_eq!(r["verdict"], "threshold_found", "{r}");
-    assert_eq!(r["orbit_stability"], "unstable", "{r}");
+    assert_eq!(r["orbit"]["stability"], "unstable", "{r}");
     assert_eq!(r["stability_agrees"], true, "{r}");
     let pred = r["predicted_amplitude"].as_f64().unwrap();
     let thr = r["threshold_amplitude"].as_f64().unwrap();
-    let saddle = r["orbit_amplitude"].as_f64().unwrap();
+    let saddle = r["orbit"]["amplitude"].as_f64().unwrap();
     assert!(
         (r["predicted_w"].as_f64().unwrap() - 1.0).abs() < 1e-9,
         "{r}"
     );
     assert!((saddle / pred - 1.0 - r["amplitude_error"].as_f64().unwrap()).abs() < 1e-12);
     assert!(thr > 0.25 * pred && thr < 2.0 * pred, "{r}");
-    assert!(
-        r["outcome"].as_str().unwrap().starts_with("equilibrium/"),
-        "{r}"
-    );
+    assert_eq!(r["threshold_outcomes"][0], "equilibrium", "{r}");
     // The table names the threshold too.
-    let out = dfstab(&["verify", "--loop", f]);
+    let out = dfstab(&["verify", "--loop", f, "--gain", "2"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains("threshold_found") && text.contains("threshold_amplitude"),
@@ -53,9 +51,10 @@ fn verify_loop_checks_an_unstable_saturation_cycle() {
 }
 
 #[test]
-fn verify_loop_on_a_vehicle_loop_matches_the_paper_path() {
-    // The worked example at a1 = 12 as a vehicle loop file: the saddle of the unstable dwell
-    // cycle is the one `dfstab verify` finds on the paper's loop (sigma 1.1680, w 0.9483).
+fn paper_flags_and_the_same_loop_file_give_identical_json() {
+    // The worked example at a1 = 12 as a vehicle loop file and as the paper's flags: one loop,
+    // one code path, so `simulate`, `orbit` and `verify` print the same JSON, key for key. The
+    // saddle of the unstable dwell cycle is the one the paper path found (sigma 1.1680, w 0.9483).
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("v.toml");
     std::fs::write(
@@ -64,33 +63,41 @@ fn verify_loop_on_a_vehicle_loop_matches_the_paper_path() {
     )
     .unwrap();
     let f = f.to_str().unwrap();
-    let v = json(&["verify", "--loop", f, "--format", "json"]);
-    let old = json(&[
-        "verify", "--a0", "20", "--wn", "2", "--xi", "0.4", "--a1", "12", "--format", "json",
-    ]);
-    let gen = v["rows"]
+    let flags = [
+        "--a0",
+        "20",
+        "--wn",
+        "2",
+        "--xi",
+        "0.4",
+        "--beta-limit",
+        "90",
+    ];
+    for (command, extra) in [
+        ("simulate", vec!["--t-end", "100", "--a1", "12"]),
+        // --a1 typed beside the file overrides it, as among the flags.
+        ("orbit", vec!["--t-end", "100", "--a1", "35"]),
+        ("verify", vec!["--a1", "12"]),
+    ] {
+        let mut a = vec![command, "--loop", f, "--format", "json"];
+        a.extend(extra.iter().copied());
+        let mut b = vec![command];
+        b.extend(flags);
+        b.extend(extra.iter().copied());
+        b.extend(["--format", "json"]);
+        let (va, vb) = (json(&a), json(&b));
+        assert_eq!(va, vb, "{command}: file {va}\nflags {vb}");
+    }
+    let v = json(&["verify", "--loop", f, "--a1", "12", "--format", "json"]);
+    let gen = v["loops"][0]["rows"]
         .as_array()
         .unwrap()
         .iter()
-        .find(|r| r["predicted_stability"] == "unstable")
+        .find(|r| r["predicted_stable"] == false)
         .expect("unstable row")
         .clone();
-    let bl = 90f64.to_radians();
-    let old_rows = old
-        .as_array()
-        .or_else(|| old["rows"].as_array())
-        .expect("rows");
-    let o = old_rows
-        .iter()
-        .find(|r| r["predicted"]["stable"] == false)
-        .expect("unstable row of the paper path");
-    let so = o["orbit"]["sigma"].as_f64().unwrap();
-    let wo = o["orbit"]["w"].as_f64().unwrap();
-    let sg = gen["orbit_amplitude"].as_f64().unwrap() / bl;
-    let wg = gen["orbit_w"].as_f64().unwrap();
-    assert!((sg / so - 1.0).abs() < 1e-5, "{sg} {so}");
-    assert!((wg / wo - 1.0).abs() < 1e-5, "{wg} {wo}");
-    let tg = gen["threshold_amplitude"].as_f64().unwrap() / bl;
-    let to = o["threshold_sigma"].as_f64().unwrap();
-    assert!((tg / to - 1.0).abs() < 1e-6, "{tg} {to}");
+    let sg = gen["orbit"]["sigma"].as_f64().unwrap();
+    let wg = gen["orbit"]["w"].as_f64().unwrap();
+    assert!((sg / 1.167969978796801 - 1.0).abs() < 1e-5, "{sg}");
+    assert!((wg / 0.9482712010537346 - 1.0).abs() < 1e-5, "{wg}");
 }
