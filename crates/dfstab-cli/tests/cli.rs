@@ -234,7 +234,9 @@ fn orbit_continue_from_df_starts_at_the_worked_example() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let br = v["branches"].as_array().unwrap();
+    let br = v["loops"][0]["continuation"]["branches"]
+        .as_array()
+        .unwrap();
     assert_eq!(br.len(), 2);
     for b in br {
         assert_eq!(b["started_from"]["from"], "df");
@@ -324,7 +326,9 @@ fn orbit_continue_from_saddle_starts_at_the_verify_saddle() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let br = v["branches"].as_array().unwrap();
+    let br = v["loops"][0]["continuation"]["branches"]
+        .as_array()
+        .unwrap();
     assert!(!br.is_empty());
     for b in br {
         assert_eq!(b["started_from"]["from"], "saddle");
@@ -359,7 +363,9 @@ fn orbit_continue_follows_the_period_doubled_branch() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let br = v["branches"].as_array().unwrap();
+    let br = v["loops"][0]["continuation"]["branches"]
+        .as_array()
+        .unwrap();
     let flip = v["bifurcations"]
         .as_array()
         .unwrap()

@@ -78,7 +78,7 @@ fn saturation_loop_through_every_command() {
     assert!((m - 12.0 / 10f64.sqrt()).abs() < 1e-12, "{m}");
     // simulate and orbit: the exact orbit is near the harmonic-balance cycle and stable.
     let v = json(&["orbit", "--loop", &f, "--t-end", "200", "--format", "json"]);
-    let o = &v["orbits"][0];
+    let o = &v["loops"][0]["orbits"][0];
     assert_eq!(o["stability"], "stable", "{o}");
     assert!(
         (o["w"].as_f64().unwrap() / 2f64.sqrt() - 1.0).abs() < 0.05,
@@ -91,7 +91,10 @@ fn saturation_loop_through_every_command() {
     let v = json(&[
         "simulate", "--loop", &f, "--t-end", "200", "--gain", "12", "--format", "json",
     ]);
-    assert_eq!(v["runs"][0]["result"]["outcome"], "limit_cycle", "{v}");
+    assert_eq!(
+        v["loops"][0]["runs"][0]["result"]["outcome"], "limit_cycle",
+        "{v}"
+    );
     // boundaries: one branch from the linear crossing k = 6 upwards.
     let v = json(&[
         "boundaries",
@@ -119,13 +122,15 @@ fn verify_on_a_loop_file() {
     // linearised cycle: the settled motion is within 5 % and its exact orbit is stable.
     let dir = tempfile::tempdir().unwrap();
     let f = write(dir.path(), "sat.toml", SAT);
-    let v = json(&["verify", "--loop", &f, "--t-end", "200", "--format", "json"]);
-    let r = &v["rows"][0];
+    let v = json(&[
+        "verify", "--loop", &f, "--gain", "12", "--t-end", "200", "--format", "json",
+    ]);
+    let r = &v["loops"][0]["rows"][0];
     assert_eq!(r["verdict"], "confirmed", "{r}");
     assert!(r["amplitude_error"].as_f64().unwrap().abs() < 0.05, "{r}");
     assert!(r["w_error"].as_f64().unwrap().abs() < 0.05, "{r}");
-    assert_eq!(r["orbit_stability"], "stable", "{r}");
-    assert_bad(&["verify", "--loop", &f, "--rel-tol", "0"], "--rel-tol");
+    assert_eq!(r["orbit"]["stability"], "stable", "{r}");
+    assert_bad(&["verify", "--loop", &f, "--rel-tol", "0"], "rel-tol");
 }
 
 #[test]
