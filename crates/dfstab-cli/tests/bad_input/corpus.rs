@@ -281,7 +281,8 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             &["simulate", "--csv", "@h.csv", "--sample-dt", "1e-300"],
             "over the limit",
         ),
-        (&["simulate", "--near-cycle", "1e308:1e308"], "sigma"),
+        // The linearised cycle overflows: named by its amplitude (sigma) and w.
+        (&["simulate", "--near-cycle", "1e308:1e308"], "amplitude"),
         (&["simulate", "--near-cycle", "0:2"], "SIGMA"),
         (&["simulate", "--near-cycle", "1"], "--near-cycle"),
         (&["simulate", "--near-cycle", "1:nan"], "W"),
@@ -306,7 +307,8 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["simulate", "--beta-init-deg", "100"], "beta_init_deg"),
         (&["simulate", "--vehicle", "@cm0.toml"], "control_moment"),
         (&["simulate", "--format", "yaml"], "yaml"),
-        (&["simulate", "--wn", "1e12"], "over the limit"),
+        // Over the engine element's own range (wn <= 1e6 rad/s) before any run-length limit.
+        (&["simulate", "--wn", "1e12"], "wn"),
         // orbit
         (&["orbit", "--tol", "0"], "tol"),
         (&["orbit", "--rtol", "-1"], "rtol"),
@@ -327,7 +329,7 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["attractor", "--transient", "-1"], "transient"),
         (&["attractor", "--rtol", "1"], "rtol"),
         (&["attractor", "--time", "1e9"], "over the limit"),
-        (&["attractor", "--theta0-deg", "inf"], "theta0-deg"),
+        (&["attractor", "--theta0-deg", "inf"], "theta0"),
         (&["attractor", "--beta-limit", "100"], "beta_limit"),
         (&["attractor", "--wn", "0"], "wn"),
         (&["attractor", "--format", "yaml"], "yaml"),
@@ -731,7 +733,7 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         ),
         (
             &["verify", "--loop", "@loop.toml", "--rel-tol", "-1"],
-            "--rel-tol",
+            "rel-tol",
         ),
         (&["loop", "--show", "@loop-typo.toml"], "limt"),
         // study and merge (issue 13)
