@@ -366,7 +366,7 @@ fn orbit_continue_follows_the_period_doubled_branch() {
     let br = v["loops"][0]["continuation"]["branches"]
         .as_array()
         .unwrap();
-    let flip = v["bifurcations"]
+    let flip = v["loops"][0]["continuation"]["bifurcations"]
         .as_array()
         .unwrap()
         .iter()
@@ -376,7 +376,7 @@ fn orbit_continue_follows_the_period_doubled_branch() {
     assert_eq!(doubled.len(), 1);
     let d = doubled[0];
     assert_eq!(d["started_from"]["from"], "flip");
-    assert_eq!(d["started_from"]["a1"], flip["a1"]);
+    assert_eq!(d["started_from"]["gain"], flip["gain"]);
     let p2 = d["start"]["period"].as_f64().unwrap();
     let p1 = 2.0 * std::f64::consts::PI / flip["w"].as_f64().unwrap();
     assert!(

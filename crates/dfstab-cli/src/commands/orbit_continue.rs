@@ -77,7 +77,27 @@ fn starts(l: &Loop, start: &StartArgs, t_end: f64, from: From) -> Result<Starts>
     let tl = l.time_loop()?;
     match from {
         From::Simulation => {
-            let init = time_domain::start(l, &tl, start)?;
+            // Without a start flag the warm-up starts where `orbit --continue` always has: 0.2 in
+            // the loop's first state (the worked example at beta_l 90 deg, a1 = 12 settles on its
+            // flip-unstable orbit from there; from `orbit`'s default theta0 = 5 deg it diverges).
+            let typed = [
+                "--theta0-deg",
+                "--theta-dot0-deg-s",
+                "--beta-init-deg",
+                "--beta-dot0-deg-s",
+                "--y-dot0",
+                "--near-cycle",
+                "--x0",
+            ]
+            .iter()
+            .any(|f| crate::general::given(f));
+            let init = if typed {
+                time_domain::start(l, &tl, start)?
+            } else {
+                let mut x = vec![0.0; tl.state_len()];
+                x[0] = 0.2;
+                x
+            };
             let sim = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
             let start = orbit_from_run(&tl, &sim, &OrbitSettings::default())
                 .with_context(|| format!("exact orbit at {name} = {k0} to start from"))?;
