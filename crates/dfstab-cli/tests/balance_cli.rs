@@ -197,6 +197,7 @@ fn the_cycle_inside_the_jump_band_is_found_by_default() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = &v["loops"][0]["runs"][0]["result"];
     assert_ne!(v["outcome"], "diverged", "{v}");
     assert!((v["sigma"].as_f64().unwrap() - 0.75).abs() < 0.05, "{v}");
 }
