@@ -197,17 +197,18 @@ fn report_writes_every_listed_file_and_they_parse() {
             "wn",
             "branch_index",
             "point_index",
-            "df_branch",
-            "predicted",
+            "branch",
+            "predicted_sigma",
+            "predicted_stable",
             "verdict",
             "simulated",
-            "sigma_error",
+            "amplitude_error",
             "w_error",
             "threshold_sigma",
             "threshold_error",
             "orbit",
             "orbit_note",
-            "orbit_sigma_error",
+            "orbit_amplitude_error",
             "orbit_w_error",
             "stability_agrees",
         ] {
@@ -229,18 +230,15 @@ fn report_writes_every_listed_file_and_they_parse() {
             assert_eq!(o["stability"] == "stable", rho < 1.0, "{c}");
             assert_eq!(
                 c["stability_agrees"].as_bool().unwrap(),
-                (o["stability"] == "stable") == c["predicted"]["stable"].as_bool().unwrap(),
+                (o["stability"] == "stable") == c["predicted_stable"].as_bool().unwrap(),
                 "{c}"
             );
         }
-        for key in ["a1", "sigma", "w", "stable"] {
-            assert!(
-                c["predicted"].get(key).is_some(),
-                "prediction lacks `{key}`: {c}"
-            );
+        for key in ["gain", "predicted_sigma", "predicted_w", "predicted_stable"] {
+            assert!(c.get(key).is_some(), "prediction lacks `{key}`: {c}");
         }
         // Stable predictions are simulated, unstable ones bisected for a threshold.
-        let stable = c["predicted"]["stable"].as_bool().unwrap();
+        let stable = c["predicted_stable"].as_bool().unwrap();
         if stable {
             assert!(c["threshold_sigma"].is_null(), "{c}");
         } else {
@@ -251,13 +249,13 @@ fn report_writes_every_listed_file_and_they_parse() {
         }
         // An unstable row's simulated differences are those of the saddle measured there.
         if !stable && !c["orbit"].is_null() {
-            assert_eq!(c["sigma_error"], c["orbit_sigma_error"], "{c}");
+            assert_eq!(c["amplitude_error"], c["orbit_amplitude_error"], "{c}");
             assert_eq!(c["orbit"]["stability"], "unstable", "{c}");
         }
     }
     assert!(
         cps.iter()
-            .any(|c| !c["predicted"]["stable"].as_bool().unwrap() && !c["orbit"].is_null()),
+            .any(|c| !c["predicted_stable"].as_bool().unwrap() && !c["orbit"].is_null()),
         "no saddle cycle measured"
     );
     assert!(
@@ -275,7 +273,7 @@ fn report_writes_every_listed_file_and_they_parse() {
         .all(|w| w["beta_limit_deg"].is_f64() && w.get("orbit").is_some()));
     let saddle = wv
         .iter()
-        .find(|w| w["predicted"]["stable"] == false)
+        .find(|w| w["predicted_stable"] == false)
         .expect("the unstable a1 = 12 prediction");
     assert_eq!(saddle["orbit"]["stability"], "unstable", "{saddle}");
     let wsec = html
@@ -310,7 +308,7 @@ fn report_writes_every_listed_file_and_they_parse() {
     }
     let saddles = cps
         .iter()
-        .filter(|c| c["predicted"]["stable"] == false && !c["orbit"].is_null())
+        .filter(|c| c["predicted_stable"] == false && !c["orbit"].is_null())
         .count();
     assert!(saddles > 0);
     assert_eq!(saddle_rows, saddles);

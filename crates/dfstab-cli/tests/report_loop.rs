@@ -135,11 +135,17 @@ fn check_report(dir: &Path, name: &str, text: &str, scale: f64) -> BTreeMap<Stri
     }
     assert_eq!(rv["w"], cv["w"], "{name}");
     // The time-domain checks: `verify --loop`.
-    let ver = json(&["verify", "--loop", f, "--format", "json"]);
-    let (a, b) = (
-        r["verify"].as_array().unwrap(),
-        ver["rows"].as_array().unwrap(),
-    );
+    // At the gains the report verified (without --gain, verify follows the boundary branches).
+    let a = r["verify"].as_array().unwrap();
+    let mut gains: Vec<String> = a.iter().map(|x| x["gain"].to_string()).collect();
+    gains.dedup();
+    let gains = gains.join(",");
+    let ver = if gains.is_empty() {
+        json(&["verify", "--loop", f, "--format", "json"])
+    } else {
+        json(&["verify", "--loop", f, "--gain", &gains, "--format", "json"])
+    };
+    let b = ver["loops"][0]["rows"].as_array().unwrap();
     assert_eq!(a.len(), b.len(), "{name}");
     for (x, y) in a.iter().zip(b) {
         close(
