@@ -157,10 +157,14 @@ fn check_report(dir: &Path, name: &str, text: &str, scale: f64) -> BTreeMap<Stri
         if !x["orbit"].is_null() {
             close(
                 f64_of(&x["orbit"]["amplitude"]),
-                f64_of(&y["orbit_amplitude"]),
+                f64_of(&y["orbit"]["amplitude"]),
                 "orbit amplitude",
             );
-            close(f64_of(&x["orbit"]["w"]), f64_of(&y["orbit_w"]), "orbit w");
+            close(
+                f64_of(&x["orbit"]["w"]),
+                f64_of(&y["orbit"]["w"]),
+                "orbit w",
+            );
         }
     }
     // A run and its exact orbit are drawn.
