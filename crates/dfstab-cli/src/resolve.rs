@@ -230,14 +230,6 @@ pub fn is_engine(l: &Loop) -> bool {
     matches!(l.element, Element::Engine { .. })
 }
 
-/// `beta_l` in radians for engine loops (`sigma = amplitude / beta_l`), `None` otherwise.
-pub fn engine_scale(l: &Loop) -> Option<f64> {
-    match l.element {
-        Element::Engine { beta_limit_deg, .. } => Some(beta_limit_deg.to_radians()),
-        _ => None,
-    }
-}
-
 /// Whether the loop is a rigid vehicle with the engine: the paper's loop.
 pub fn is_paper_loop(l: &Loop) -> bool {
     is_engine(l) && l.plant.as_ref().is_some_and(VehicleLoop::is_rigid)

@@ -234,7 +234,9 @@ fn orbit_continue_from_df_starts_at_the_worked_example() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let br = v["branches"].as_array().unwrap();
+    let br = v["loops"][0]["continuation"]["branches"]
+        .as_array()
+        .unwrap();
     assert_eq!(br.len(), 2);
     for b in br {
         assert_eq!(b["started_from"]["from"], "df");
@@ -324,7 +326,9 @@ fn orbit_continue_from_saddle_starts_at_the_verify_saddle() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let br = v["branches"].as_array().unwrap();
+    let br = v["loops"][0]["continuation"]["branches"]
+        .as_array()
+        .unwrap();
     assert!(!br.is_empty());
     for b in br {
         assert_eq!(b["started_from"]["from"], "saddle");
@@ -359,8 +363,10 @@ fn orbit_continue_follows_the_period_doubled_branch() {
     ]);
     assert!(out.status.success(), "{out:?}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let br = v["branches"].as_array().unwrap();
-    let flip = v["bifurcations"]
+    let br = v["loops"][0]["continuation"]["branches"]
+        .as_array()
+        .unwrap();
+    let flip = v["loops"][0]["continuation"]["bifurcations"]
         .as_array()
         .unwrap()
         .iter()
@@ -370,7 +376,7 @@ fn orbit_continue_follows_the_period_doubled_branch() {
     assert_eq!(doubled.len(), 1);
     let d = doubled[0];
     assert_eq!(d["started_from"]["from"], "flip");
-    assert_eq!(d["started_from"]["a1"], flip["a1"]);
+    assert_eq!(d["started_from"]["gain"], flip["gain"]);
     let p2 = d["start"]["period"].as_f64().unwrap();
     let p1 = 2.0 * std::f64::consts::PI / flip["w"].as_f64().unwrap();
     assert!(

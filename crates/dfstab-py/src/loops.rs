@@ -6,8 +6,8 @@ use dfstab::describing::EngineDf;
 use dfstab::feedback::{Loop, LoopCase};
 use dfstab::nonlinearity::Element;
 use dfstab::nonlinearity::Nonlinearity;
-use dfstab::simulate::{self, InitialState, SimConfig, SimSettings};
 use dfstab::tf::Tf;
+use dfstab::time::input::InitialState;
 use dfstab::vehicle::Vehicle;
 use dfstab::verify;
 use dfstab::Error;
@@ -54,16 +54,6 @@ struct Lester {
     beta_limit_deg: f64,
 }
 
-impl Lester {
-    fn config(&self, t_end: f64) -> SimConfig {
-        let mut c = SimConfig::new(self.xi, self.wn, self.a0, self.a1);
-        c.vehicle = self.vehicle.clone();
-        c.beta_limit_deg = self.beta_limit_deg;
-        c.t_end = t_end;
-        c
-    }
-}
-
 /// A feedback loop (the library's [`Loop`]); for [`Loop::lester`] loops also the paper's
 /// parameters, so that every analysis takes the CLI's paper path and its numbers equal the CLI's.
 #[pyclass(frozen, module = "dfstab._dfstab", name = "Core")]
@@ -108,10 +98,11 @@ struct Start {
 }
 
 impl Start {
-    fn initial(&self, cfg: &SimConfig) -> Result<InitialState, Error> {
+    /// The state of the loop `lp` (time domain `tl`) this start names.
+    fn state(&self, lp: &Loop, tl: &dfstab::time::TimeLoop) -> Result<Vec<f64>, Error> {
         match self.near_cycle {
-            Some((s, w)) => simulate::near_cycle_initial(cfg, s, w),
-            None => Ok(self.initial),
+            Some((s, w)) => lp.cycle_start(s, w),
+            None => self.initial.to_state(tl),
         }
     }
 }
@@ -542,27 +533,31 @@ impl Core {
             y_dot0,
             near_cycle,
         )?;
-        let sim = interruptible(py, || -> Result<_, Error> {
-            let mut cfg = p.config(t_end);
-            cfg.settings = SimSettings {
+        let lp = &self.lp;
+        let (width, sim) = interruptible(py, || -> Result<_, Error> {
+            let tl = lp.time_loop()?;
+            let init = start.state(lp, &tl)?;
+            let settings = dfstab::time::sim::TimeSimSettings {
                 sample_dt,
-                ..SimSettings::default()
+                ..Default::default()
             };
-            cfg.initial = start.initial(&cfg)?;
-            simulate::simulate(&cfg)
+            Ok((
+                tl.state_len(),
+                dfstab::time::sim::simulate(&tl, &init, t_end, &settings)?,
+            ))
         })?
         .map_err(err)?;
         let t: Vec<f64> = sim.history.iter().map(|s| s.t).collect();
-        let states: Vec<Vec<f64>> = sim.history.iter().map(|s| s.state.to_vec()).collect();
+        let states: Vec<Vec<f64>> = sim.history.iter().map(|s| s.state.clone()).collect();
         let extra: Vec<Vec<f64>> = sim
             .history
             .iter()
-            .map(|s| vec![s.beta_c, if s.on_stop { 1.0 } else { 0.0 }])
+            .map(|s| vec![s.e, if s.on_stop() { 1.0 } else { 0.0 }])
             .collect();
         Ok((
             to_py(py, &sim.result)?,
             t.into_pyarray(py),
-            rows_2d(states, 5)?.into_pyarray(py),
+            rows_2d(states, width)?.into_pyarray(py),
             rows_2d(extra, 2)?.into_pyarray(py),
         ))
     }
@@ -619,16 +614,22 @@ impl Core {
         let start = self.start(theta0_deg, 0.0, 0.0, 0.0, 0.0, near_cycle)?;
         dfstab::error::require_positive("tol", tol).map_err(err)?;
         dfstab::error::require_positive("rtol", rtol).map_err(err)?;
+        let lp = &self.lp;
         let o = interruptible(py, || -> Result<_, Error> {
-            let mut cfg = p.config(t_end);
-            cfg.initial = start.initial(&cfg)?;
-            let run = simulate::simulate(&cfg)?;
-            let settings = dfstab::orbit::OrbitSettings {
+            let tl = lp.time_loop()?;
+            let init = start.state(lp, &tl)?;
+            let run = dfstab::time::sim::simulate(
+                &tl,
+                &init,
+                t_end,
+                &dfstab::time::sim::TimeSimSettings::default(),
+            )?;
+            let settings = dfstab::time::orbit::OrbitSettings {
                 tol,
                 rtol,
                 ..Default::default()
             };
-            dfstab::orbit::orbit_from_run(&cfg, &run, &settings)
+            dfstab::time::orbit::orbit_from_run(&tl, &run, &settings)
         })?
         .map_err(err)?;
         to_py(py, &o)
@@ -650,7 +651,11 @@ impl Core {
         let o = interruptible(py, || -> Result<_, Error> {
             let settings = dfstab::time::sim::TimeSimSettings::default();
             let run = dfstab::time::sim::simulate(&tl, &init, t_end, &settings)?;
-            dfstab::time::orbit::orbit_from_run(&tl, &run, &dfstab::orbit::OrbitSettings::default())
+            dfstab::time::orbit::orbit_from_run(
+                &tl,
+                &run,
+                &dfstab::time::orbit::OrbitSettings::default(),
+            )
         })?
         .map_err(err)?;
         to_py(py, &o)
@@ -683,15 +688,6 @@ impl Core {
             force,
         )?;
         check_run(t_end, self.time_wn(), None, 0, force)?;
-        if let Some(p) = &self.lester {
-            let rows = interruptible(py, || {
-                let mut base = p.config(t_end);
-                base.a1 = 0.0;
-                verify::verify_balance(&base, &gains, &verify::VerifySettings::default())
-            })?
-            .map_err(err)?;
-            return to_py(py, &rows);
-        }
         let settings = verify::LoopVerifySettings {
             t_end,
             threshold_t_end: t_end,

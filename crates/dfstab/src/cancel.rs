@@ -171,9 +171,22 @@ mod tests {
             std::thread::sleep(std::time::Duration::from_millis(50));
             t2.cancel();
         });
-        let mut cfg = crate::simulate::SimConfig::new(0.4, 2.0, 20.0, 35.0);
-        cfg.t_end = 1e5;
-        let r = run(&token, || crate::simulate::simulate(&cfg));
+        let lp = crate::feedback::Loop::lester(
+            &crate::vehicle::Vehicle::max_q(),
+            20.0,
+            35.0,
+            0.4,
+            2.0,
+            90.0,
+        )
+        .expect("the paper's loop");
+        let tl = lp.time_loop().expect("its time domain");
+        let mut x0 = vec![0.0; tl.state_len()];
+        x0[0] = 0.1;
+        let settings = crate::time::sim::TimeSimSettings::default();
+        let r = run(&token, || {
+            crate::time::sim::simulate(&tl, &x0, 1e5, &settings)
+        });
         stopper.join().expect("the stopper thread");
         assert!(matches!(r, Err(Error::Cancelled)), "{:?}", r.map(|_| ()));
     }

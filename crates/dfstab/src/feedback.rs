@@ -250,7 +250,9 @@ impl Loop {
         }
     }
 
-    /// The loop in the time domain ([`crate::time`]): [`Loop::state_space`] with the element.
+    /// The loop in the time domain ([`crate::time`]): [`Loop::state_space`] with the element;
+    /// for a vehicle loop with the names of its physical states and the inputs of the programmed
+    /// attitude and an external moment ([`crate::time::TimeLoop::with_vehicle`]).
     ///
     /// # Errors
     ///
@@ -258,7 +260,13 @@ impl Loop {
     /// and the errors of [`Loop::state_space`] and [`crate::time::TimeLoop::new`].
     pub fn time_loop(&self) -> Result<crate::time::TimeLoop> {
         self.require_undelayed("simulations, orbits, attractors and verification")?;
-        crate::time::TimeLoop::new(self.state_space()?, self.element)
+        let tl = crate::time::TimeLoop::new(self.state_space()?, self.element)?;
+        match (&self.plant, self.a0) {
+            (Some(p), Some(a0)) => {
+                tl.with_vehicle(p.state_names(), p.disturbance_inputs(a0, self.linear.k)?)
+            }
+            _ => Ok(tl),
+        }
     }
 
     /// The exact set of stable gains `k > 0` of the loop closed through its linearisation, with
@@ -642,6 +650,18 @@ impl Loop {
                 _ => Vec::new(),
             },
         };
+        if xs.iter().chain(&s).any(|v| !v.is_finite()) {
+            // Regression: `--near-cycle 1e308:1e308` overflowed to a NaN start reported as a
+            // state the user never set. Name the cycle's own values instead.
+            return Err(Error::invalid(
+                "amplitude",
+                amplitude,
+                format!(
+                    "with w = {} rad/s the start on the linearised cycle overflows (not finite)",
+                    crate::error::show(w)
+                ),
+            ));
+        }
         tl.state(&xs, &s)
     }
 }

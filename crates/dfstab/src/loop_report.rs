@@ -33,7 +33,7 @@ use crate::linear::{gain_phase, log_grid, GainLocus, GainPhasePoint};
 use crate::nonlinearity::{Element, Nonlinearity};
 use crate::time::orbit::LoopOrbit;
 use crate::time::sim::TimeSimSettings;
-use crate::verify::{verify_loop, LoopVerifyRow, LoopVerifySettings};
+use crate::verify::{verify_loop, LoopVerifySettings, VerifyRow};
 
 /// What the loop report computes; [`LoopReportParameters::for_loop`] picks ranges that fit the loop.
 #[derive(Debug, Clone, Serialize)]
@@ -293,7 +293,7 @@ pub struct LoopReport {
     /// Why [`Self::boundaries`] is absent.
     pub boundaries_note: Option<String>,
     /// Every cycle at the loop's gain checked in the time domain.
-    pub verify: Vec<LoopVerifyRow>,
+    pub verify: Vec<VerifyRow>,
     /// The run and exact orbit of the first checked cycle with an orbit (stable ones first).
     pub simulation: Option<CycleRun>,
 }
@@ -346,11 +346,7 @@ fn sampled(
     crate::time::sim::simulate(&tl, x0, t_end, &s)
 }
 
-fn cycle_run(
-    l: &Loop,
-    rows: &[LoopVerifyRow],
-    par: &LoopReportParameters,
-) -> Result<Option<CycleRun>> {
+fn cycle_run(l: &Loop, rows: &[VerifyRow], par: &LoopReportParameters) -> Result<Option<CycleRun>> {
     let pick = rows
         .iter()
         .filter(|r| r.orbit.is_some())
@@ -364,7 +360,7 @@ fn cycle_run(
     let dt = period / spp;
     let (x0, t_end) = if r.predicted_stable {
         (
-            lk.cycle_start(r.predicted_sigma, r.predicted_w)?,
+            lk.cycle_start(r.predicted_ratio(), r.predicted_w)?,
             par.verify.t_end,
         )
     } else {
@@ -373,7 +369,7 @@ fn cycle_run(
             .map_or(1.0, |t| t / r.predicted_amplitude)
             * (1.0 + 1e-6);
         (
-            lk.cycle_start(k * r.predicted_sigma, r.predicted_w)?,
+            lk.cycle_start(k * r.predicted_ratio(), r.predicted_w)?,
             par.verify.threshold_t_end,
         )
     };

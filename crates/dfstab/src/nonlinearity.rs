@@ -72,7 +72,8 @@ pub enum Element {
     },
     /// The control engine with hard stops (eqs. (3)-(4)) followed by its coupling.
     Engine {
-        /// Damping ratio, in (0, 1).
+        /// Damping ratio, `>= 0` (the time domain takes any; the describing function, whose
+        /// closed form is written for underdamped engines, refuses those outside (0, 1)).
         xi: f64,
         /// Natural frequency, rad/s (> 0).
         wn: f64,

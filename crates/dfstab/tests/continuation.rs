@@ -4,10 +4,10 @@
 use dfstab::feedback::Loop;
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::Element;
-use dfstab::orbit::OrbitSettings;
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
+use dfstab::time::orbit::OrbitSettings;
 use dfstab::time::orbit::{find_orbit, orbit_from_run, return_map, JacobianMethod, LoopOrbit};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::time::TimeLoop;
@@ -334,8 +334,8 @@ fn relay_branch_matches_tsypkin_and_retraces() {
 }
 
 use dfstab::actuator::{all_steady_states, EngineParams};
-use dfstab::orbit::OrbitStability;
 use dfstab::time::continuation::continue_forced_engine;
+use dfstab::time::orbit::OrbitStability;
 
 /// The two folds of the jump band of the forced engine in closed form (Appendix A).
 ///

@@ -5,9 +5,9 @@
 use dfstab::balance::{boundaries, ContinuationOptions, SearchBox};
 use dfstab::describing::EngineDf;
 use dfstab::feedback::Loop;
-use dfstab::orbit::OrbitSettings;
 use dfstab::paper::exact::{exact_curve, exact_curves, ExactSettings};
 use dfstab::time::orbit::orbit_from_run;
+use dfstab::time::orbit::OrbitSettings;
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::vehicle::Vehicle;
 
@@ -180,7 +180,7 @@ fn verdict_comparison_at_the_worked_example() {
         .map(|b| &b.branch.points[0].orbit)
         .next()
         .unwrap();
-    assert_eq!(o.stability, dfstab::orbit::OrbitStability::Unstable);
+    assert_eq!(o.stability, dfstab::time::orbit::OrbitStability::Unstable);
     assert!(
         (o.spectral_radius - 1.650).abs() < 1e-3,
         "{}",

@@ -259,7 +259,7 @@ pub fn page(r: &LoopReport, rendered: &[Rendered]) -> String {
             },
             sig(v.predicted_amplitude, 5),
             sig(v.predicted_w, 5),
-            esc(&v.branch.to_string()),
+            esc(&v.branch.map(|b| b.to_string()).unwrap_or_default()),
             esc(&enum_name(v.verdict).replace('_', " ")),
             esc(&outcome),
             opt_sig(v.threshold_amplitude, 5),

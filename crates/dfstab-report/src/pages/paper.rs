@@ -122,7 +122,7 @@ fn orbit_cells(v: &dfstab::verify::VerifyRow) -> (String, String) {
         || ("—".to_string(), "—".to_string()),
         |o| {
             (
-                format!("{}, {}", sig(o.sigma, 4), sig(o.w, 4)),
+                format!("{}, {}", sig(o.sigma().unwrap_or(f64::NAN), 4), sig(o.w, 4)),
                 format!("{} ({})", sig(o.spectral_radius, 4), enum_name(o.stability)),
             )
         },
@@ -142,11 +142,11 @@ fn worked_verify(r: &Results, o: &mut String) {
     o.push_str(&format!(
         "<section id=\"worked-verify\">\n<h2>The worked example against the simulation and the \
          exact orbits</h2>\n<p>a₀ = {}, ωₙ = {} rad/s, ξ = {}: every limit cycle harmonic balance \
-         finds (verify::verify_balance, 300 s runs). A stable prediction is run from its \
+         finds (verify::verify_loop on the paper's loop, 300 s runs). A stable prediction is run from its \
          linearised cycle and its settled oscillation measured; an unstable one is bracketed by \
          bisection on the start amplitude and the saddle cycle between the runs either side \
-         found exactly. The exact periodic orbit (Newton on the Poincaré return map, \
-         dfstab::orbit) gives σ, ω without the describing function, and its largest Floquet \
+         found exactly. The exact periodic orbit (Newton on the Poincaré return map with the \
+         exact monodromy, dfstab::time::orbit) gives σ, ω without the describing function, and its largest Floquet \
          multiplier ρ the true stability (stable when ρ &lt; 1).</p>\n",
         short(p.gain_phase_a0, 4),
         short(p.loop_wn, 4),
@@ -161,9 +161,9 @@ fn worked_verify(r: &Results, o: &mut String) {
     );
     for w in rows {
         let v = &w.row;
-        let pr = &v.predicted;
+        let stable = v.predicted_stable;
         let sim = v.simulated.as_ref();
-        let saddle = v.orbit.as_ref().filter(|_| !pr.stable);
+        let saddle = v.orbit.as_ref().filter(|_| !stable);
         let outcome = outcome_text(v);
         let (orbit_sw, rho) = orbit_cells(v);
         let agrees = v
@@ -180,18 +180,19 @@ fn worked_verify(r: &Results, o: &mut String) {
              <td class=\"num\">{}, {}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
              <td>{}</td><td class=\"status\">{}</td></tr>\n",
             short(w.beta_limit_deg, 4),
-            sig(pr.a1, 4),
+            sig(v.gain, 4),
             esc(&v.branch.map_or_else(|| "—".to_string(), |b| b.to_string())),
-            if pr.stable { "stable" } else { "unstable" },
-            pair(Some(pr.sigma), Some(pr.w)),
+            if stable { "stable" } else { "unstable" },
+            pair(Some(v.predicted_ratio()), Some(v.predicted_w)),
             esc(&outcome),
             pair(
-                sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma)),
+                sim.and_then(|s| s.sigma())
+                    .or(saddle.and_then(|o| o.sigma())),
                 sim.and_then(|s| s.w).or(saddle.map(|o| o.w))
             ),
-            pct(v.sigma_error),
+            pct(v.amplitude_error),
             pct(v.w_error),
-            fmt_opt(v.threshold_sigma),
+            fmt_opt(v.threshold_sigma()),
             esc(&orbit_sw),
             esc(&rho),
             agrees,
@@ -247,12 +248,12 @@ const VERDICTS: [(V, &str, &str); 6] = [
 fn badness(c: &dfstab::paper::Checkpoint) -> Option<f64> {
     let v = &c.row.row;
     let e = v
-        .sigma_error
+        .amplitude_error
         .into_iter()
         .chain(v.w_error)
         .map(f64::abs)
         .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
-    e.or(c.row.threshold_error.map(f64::abs))
+    e.or(v.threshold_error.map(f64::abs))
 }
 
 /// The checkpoints shown as the worst of each verdict: per verdict, the (up to) `n` with the
@@ -281,13 +282,12 @@ pub fn worst_checkpoints(cps: &[dfstab::paper::Checkpoint], n: usize) -> Vec<usi
 fn checkpoint_row(c: &dfstab::paper::Checkpoint, id: &str, lead: &str, o: &mut String) {
     let b = &c.row;
     let v = &b.row;
-    let p = &v.predicted;
     let sim = v.simulated.as_ref();
     let outcome = outcome_text(v);
-    let saddle = v.orbit.as_ref().filter(|_| !p.stable);
+    let saddle = v.orbit.as_ref().filter(|_| !v.predicted_stable);
     let (orbit_sw, rho) = orbit_cells(v);
     let class = if agrees(v.verdict) { "pass" } else { "fail" };
-    let threshold = match (v.threshold_sigma, b.threshold_error) {
+    let threshold = match (v.threshold_sigma(), v.threshold_error) {
         (Some(t), Some(e)) => format!("{} ({})", sig(t, 4), pct(Some(e))),
         (Some(t), None) => sig(t, 4),
         _ => "—".into(),
@@ -298,17 +298,22 @@ fn checkpoint_row(c: &dfstab::paper::Checkpoint, id: &str, lead: &str, o: &mut S
          <td class=\"num\">{}, {}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
          <td>{}</td><td class=\"status\">{}</td></tr>\n",
         short(c.xi, 4),
-        short(b.a0, 4),
-        short(b.wn, 4),
-        sig(p.a1, 4),
-        if p.stable { "stable" } else { "unstable" },
-        pair(Some(p.sigma), Some(p.w)),
+        short(c.a0, 4),
+        short(c.wn, 4),
+        sig(v.gain, 4),
+        if v.predicted_stable {
+            "stable"
+        } else {
+            "unstable"
+        },
+        pair(Some(v.predicted_ratio()), Some(v.predicted_w)),
         esc(&outcome),
         pair(
-            sim.and_then(|s| s.sigma).or(saddle.map(|o| o.sigma)),
+            sim.and_then(|s| s.sigma())
+                .or(saddle.and_then(|o| o.sigma())),
             sim.and_then(|s| s.w).or(saddle.map(|o| o.w))
         ),
-        pct(v.sigma_error),
+        pct(v.amplitude_error),
         pct(v.w_error),
         threshold,
         esc(&orbit_sw),
@@ -350,7 +355,7 @@ fn checkpoints(r: &Results, o: &mut String) {
         .count();
     let stable_but_unstable = cps
         .iter()
-        .filter(|c| c.row.row.predicted.stable && c.row.row.stability_agrees == Some(false))
+        .filter(|c| c.row.row.predicted_stable && c.row.row.stability_agrees == Some(false))
         .count();
     let kinds = |agree: bool| {
         VERDICTS
@@ -390,12 +395,12 @@ fn checkpoints(r: &Results, o: &mut String) {
         let parts: Vec<String> = match v {
             V::ThresholdFound => vec![median_max_text(
                 "|threshold − σ|/σ",
-                rows().filter_map(|c| c.row.threshold_error).collect(),
+                rows().filter_map(|c| c.row.row.threshold_error).collect(),
             )],
             V::Confirmed | V::ConfirmedNotPeriodic | V::Mismatch => vec![
                 median_max_text(
                     "|Δσ|/σ",
-                    rows().filter_map(|c| c.row.row.sigma_error).collect(),
+                    rows().filter_map(|c| c.row.row.amplitude_error).collect(),
                 ),
                 median_max_text("|Δω|/ω", rows().filter_map(|c| c.row.row.w_error).collect()),
             ],
@@ -422,14 +427,14 @@ fn checkpoints(r: &Results, o: &mut String) {
     o.push_str("</tbody>\n</table></div>\n");
     o.push_str(
         "<p>Points along every branch of the nonlinear stability boundaries of figures 12-13 \
-         (verify::verify_boundaries, default settings: up to three points per branch, evenly in \
+         (verify::verify_branches on the paper's loop, default settings: up to three points per branch, evenly in \
          arclength, σ ≥ 0.05), each checked by the closed-loop time simulation with the \
          stop-limited engine. A stable prediction is run for 300 s from its linearised cycle and \
          the settled oscillation's σ and ω compared with the prediction (confirmed within 10 %); \
          an unstable one is bracketed by bisection on the start amplitude (runs of 200 s, relative \
          width 1 %), whose threshold should lie near the predicted σ; the saddle cycle between the \
          runs on either side is then found exactly (Newton on the Poincaré return map, \
-         dfstab::orbit; where it is not, the bisection goes on in stages towards 1e-8 and it is \
+         dfstab::time::orbit; where it is not, the bisection goes on in stages towards 1e-8 and it is \
          tried again), which is the simulated σ, ω of that row. Every \
          row also gives the exact periodic orbit of its simulated motion with the largest |Floquet \
          multiplier| ρ (stable when ρ &lt; 1): where a stable prediction oscillates without settling, \

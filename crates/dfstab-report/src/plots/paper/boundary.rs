@@ -22,7 +22,7 @@ use dfstab::verify::Agreement as SimVerdict;
 
 /// One part of figure 12 or 13: the boundary curves of one `(xi, a0)` (every `wn`, in `wn` order,
 /// from [`dfstab::balance::boundaries`]) with the simulation checkpoints of that `(xi, a0)`
-/// ([`dfstab::verify::verify_boundaries`]).
+/// ([`dfstab::verify::verify_branches`]).
 pub struct BoundaryPart<'a> {
     /// Engine damping ratio.
     pub xi: f64,
@@ -52,10 +52,10 @@ fn boundary_checkpoints<'a>(p: &BoundaryPart<'a>) -> Vec<(&'a Checkpoint, f64, O
     p.checkpoints
         .iter()
         .copied()
-        .filter(|c| c.row.row.predicted.stable)
+        .filter(|c| c.row.row.predicted_stable)
         .filter_map(|c| {
             let sim = c.row.row.simulated.as_ref()?;
-            Some((c, sim.sigma?, sim.w))
+            Some((c, sim.sigma()?, sim.w))
         })
         .collect()
 }
@@ -66,10 +66,10 @@ fn boundary_saddles<'a>(p: &BoundaryPart<'a>) -> Vec<(&'a Checkpoint, f64, f64)>
     p.checkpoints
         .iter()
         .copied()
-        .filter(|c| !c.row.row.predicted.stable)
+        .filter(|c| !c.row.row.predicted_stable)
         .filter_map(|c| {
             let o = c.row.row.orbit.as_ref()?;
-            Some((c, o.sigma, o.w))
+            Some((c, o.sigma()?, o.w))
         })
         .collect()
 }
@@ -122,27 +122,27 @@ pub fn boundary_data(part: &BoundaryPart<'_>) -> Option<Table> {
     for (c, sigma, w) in boundary_checkpoints(part) {
         rows.push(vec![
             num(c.xi),
-            num(c.row.a0),
-            num(c.row.wn),
+            num(c.a0),
+            num(c.wn),
             "checkpoint".into(),
-            num(c.row.row.predicted.a1),
+            num(c.row.row.gain),
             num(sigma),
             w.map_or_else(String::new, num),
             crate::format::enum_name(c.row.row.verdict),
-            c.row.df_branch.map(|b| b.to_string()).unwrap_or_default(),
+            c.row.row.branch.map(|b| b.to_string()).unwrap_or_default(),
         ]);
     }
     for (c, sigma, w) in boundary_saddles(part) {
         rows.push(vec![
             num(c.xi),
-            num(c.row.a0),
-            num(c.row.wn),
+            num(c.a0),
+            num(c.wn),
             "saddle".into(),
-            num(c.row.row.predicted.a1),
+            num(c.row.row.gain),
             num(sigma),
             num(w),
             "unstable".into(),
-            c.row.df_branch.map(|b| b.to_string()).unwrap_or_default(),
+            c.row.row.branch.map(|b| b.to_string()).unwrap_or_default(),
         ]);
     }
     Some(Table {
@@ -385,11 +385,11 @@ where
     }
     // Simulation checkpoints of stable predictions at (a1, simulated sigma), coloured by wn.
     for (cp, sigma, _) in &boundary_checkpoints(part) {
-        let a1 = cp.row.row.predicted.a1;
+        let a1 = cp.row.row.gain;
         if a1 > x1 || *sigma > y1 {
             continue;
         }
-        let [confirmed, not_confirmed, _] = checkpoint_marks(wn_color(curves, cp.row.wn));
+        let [confirmed, not_confirmed, _] = checkpoint_marks(wn_color(curves, cp.wn));
         let m = if checkpoint_confirmed(cp) {
             confirmed
         } else {
@@ -399,11 +399,11 @@ where
     }
     // Saddle cycles found at the thresholds of unstable predictions, at (a1, saddle sigma).
     for (cp, sigma, _) in &boundary_saddles(part) {
-        let a1 = cp.row.row.predicted.a1;
+        let a1 = cp.row.row.gain;
         if a1 > x1 || *sigma > y1 {
             continue;
         }
-        let [_, _, saddle] = checkpoint_marks(wn_color(curves, cp.row.wn));
+        let [_, _, saddle] = checkpoint_marks(wn_color(curves, cp.wn));
         chart.draw_series(std::iter::once(saddle.at((a1, *sigma))))?;
     }
     Ok(Body {

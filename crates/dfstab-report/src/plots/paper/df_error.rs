@@ -18,7 +18,7 @@ use dfstab::paper::Checkpoint;
 // How far the describing function is off: predicted against exact orbits
 
 /// The checkpoints with an exact orbit: `(checkpoint, orbit)`.
-fn orbit_checkpoints(cps: &[Checkpoint]) -> Vec<(&Checkpoint, &dfstab::orbit::PeriodicOrbit)> {
+fn orbit_checkpoints(cps: &[Checkpoint]) -> Vec<(&Checkpoint, &dfstab::time::orbit::LoopOrbit)> {
     cps.iter()
         .filter_map(|c| Some((c, c.row.row.orbit.as_ref()?)))
         .collect()
@@ -26,9 +26,9 @@ fn orbit_checkpoints(cps: &[Checkpoint]) -> Vec<(&Checkpoint, &dfstab::orbit::Pe
 
 /// The three kinds of point of the DF-error figure: stable prediction and stable orbit, stable
 /// prediction and unstable orbit, unstable prediction and its saddle.
-fn orbit_kind(c: &Checkpoint, o: &dfstab::orbit::PeriodicOrbit) -> &'static str {
-    use dfstab::orbit::OrbitStability;
-    match (c.row.row.predicted.stable, o.stability) {
+fn orbit_kind(c: &Checkpoint, o: &dfstab::time::orbit::LoopOrbit) -> &'static str {
+    use dfstab::time::orbit::OrbitStability;
+    match (c.row.row.predicted_stable, o.stability) {
         (true, OrbitStability::Stable) => "stable_confirmed",
         (true, OrbitStability::Unstable) => "stable_predicted_orbit_unstable",
         (false, _) => "saddle",
@@ -40,16 +40,21 @@ pub fn df_error_data(cps: &[Checkpoint]) -> Option<Table> {
     let rows = orbit_checkpoints(cps)
         .into_iter()
         .map(|(c, o)| {
-            let p = &c.row.row.predicted;
+            let v = &c.row.row;
             vec![
                 num(c.xi),
-                num(c.row.a0),
-                num(c.row.wn),
-                num(p.a1),
-                if p.stable { "stable" } else { "unstable" }.into(),
-                num(p.sigma),
-                num(p.w),
-                num(o.sigma),
+                num(c.a0),
+                num(c.wn),
+                num(v.gain),
+                if v.predicted_stable {
+                    "stable"
+                } else {
+                    "unstable"
+                }
+                .into(),
+                num(v.predicted_ratio()),
+                num(v.predicted_w),
+                num(o.sigma().unwrap_or(f64::NAN)),
                 num(o.w),
                 crate::format::enum_name(o.stability),
                 num(o.spectral_radius),
@@ -107,7 +112,7 @@ fn kind_mark(kind: &str) -> Mark {
 
 /// Panel `k` (0: `sigma`, 1: `w`) of the DF-error figure, without its legend.
 fn df_error_body<DB: DrawingBackend>(
-    pts: &[(&Checkpoint, &dfstab::orbit::PeriodicOrbit)],
+    pts: &[(&Checkpoint, &dfstab::time::orbit::LoopOrbit)],
     area: &DrawingArea<DB, Shift>,
     k: usize,
     head: f64,
@@ -120,12 +125,12 @@ where
     } else {
         ("ω predicted  [rad/s]", "ω of the exact orbit  [rad/s]")
     };
-    let val = |c: &Checkpoint, o: &dfstab::orbit::PeriodicOrbit| {
-        let p = &c.row.row.predicted;
+    let val = |c: &Checkpoint, o: &dfstab::time::orbit::LoopOrbit| {
+        let v = &c.row.row;
         if k == 0 {
-            (p.sigma, o.sigma)
+            (v.predicted_ratio(), o.sigma().unwrap_or(f64::NAN))
         } else {
-            (p.w, o.w)
+            (v.predicted_w, o.w)
         }
     };
     let all: Vec<f64> = pts

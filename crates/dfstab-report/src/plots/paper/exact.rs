@@ -5,10 +5,10 @@
 //! computed here.
 
 use dfstab::balance::BoundaryCurves;
-use dfstab::orbit::OrbitStability;
 use dfstab::paper::exact::ExactCurve;
 use dfstab::paper::ExactFigure;
 use dfstab::time::continuation::BifurcationKind;
+use dfstab::time::orbit::OrbitStability;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -1,150 +1,18 @@
-//! The analog computer: time simulation of the nonlinear closed loop, and measurement of the settled
-//! oscillation.
-//!
-//! # The model
-//!
-//! State `(y', theta, theta', beta, beta')` (in/s, rad, rad/s, rad, rad/s):
-//!
-//! ```text
-//! y''     = normal_damping y' + normal_attitude theta + normal_attitude_rate theta' - control_force gamma   (1)
-//! theta'' = pitch_normal_rate y' - pitch_stiffness theta + pitch_damping theta' + control_moment gamma
-//!           + m(t)                                                                                      (2)
-//! beta''  + 2 xi wn beta' + wn^2 beta = wn^2 beta_c,   |beta| <= beta_l,  beta' = 0 on a stop            (3), (4)
-//! beta_c  = a0 (theta_p(t) - theta) - a1 theta'                                                         (5), (6)
-//! gamma   = sin(beta)
-//! ```
-//!
-//! `m(t)` is an optional external pitching-moment pulse (a gust stand-in, an added angular
-//! acceleration in rad/s^2) and `theta_p(t)` the programmed attitude (zero, a step or a pulse); see
-//! [`Disturbance`]. The stops of eq. (4) (inelastic impact, dwell while the drive pushes outward,
-//! release when it turns) are handled by [`crate::hybrid::HybridDriver`], with [`LoopSystem`] as its
-//! [`EngineSystem`]; the integration is DOP853 at relative tolerance 1e-10 by default
-//! ([`SimSettings`]). A disturbance that ends at time `T` splits the run into segments, and the
-//! integrator restarts exactly at `T`, so no step straddles the discontinuity.
-//!
-//! [`simulate`] runs one [`SimConfig`] and returns a [`Simulation`]: a [`SimResult`] (the outcome and
-//! the measured oscillation, serde with the field names used by the CLI) and, if asked for, a sampled
-//! time history with every event. [`simulate_many`] runs several configurations on the rayon pool,
-//! [`near_cycle_initial`] gives an initial state on the linearised limit cycle of a harmonic-balance
-//! prediction, [`bisect_threshold`] finds the disturbance size at which the outcome changes, and
-//! The checks of predicted cycles against these runs and the exact orbits live in
-//! [`crate::verify`], above this module and [`crate::orbit`].
-//!
-//! # Outcome detection ([`Outcome`])
-//!
-//! The analysis window is the last `window_fraction` (default one half) of the run, and never starts
-//! before the disturbance has ended (unless it lasts the whole run). The Poincaré section is `theta' = 0` falling (a maximum of the
-//! attitude); it is crossed once per cycle by every oscillation met here, also by one-sided ones
-//! whose `beta_c` never changes sign (a `beta_c = 0` section would miss those). In this order:
-//!
-//! 1. **Diverged**: `|theta| > theta_limit_deg` (default 45 deg) or `|beta_c| > beta_c_limit`
-//!    (default 100 `beta_l`) at any step end; the run stops there.
-//! 2. **Equilibrium**: half the peak-to-peak variation of `beta_c` over the window is at most
-//!    `equilibrium_tol * beta_l` (default 1e-6), or the oscillation is decaying: the per-cycle
-//!    amplitude falls monotonically over the last cycles of the window and the last is below half
-//!    the first (or, without cycles, the variation of the window's second half is below half that of
-//!    its first half).
-//! 3. **Limit cycle**: at least [`MIN_CYCLES`] whole cycles in the window and a cycle-to-cycle change
-//!    at most `cycle_tol` (default 1e-6) over each of the last three pairs of section crossings. The
-//!    change of a pair is the largest of `|d theta| / theta_amp`, `|d beta| / beta_l`,
-//!    `|d beta'| / (w beta_l)` and `|d period| / period` (relative measures; `y'` is left out: the lateral
-//!    velocity acts on the attitude only through the tiny `pitch_normal_rate`, and its own slow
-//!    drift is not part of the cycle).
-//! 4. **Oscillation**: anything else that stays bounded (sustained but not periodic to `cycle_tol`).
-//!
-//! # Measurement
-//!
-//! Over the whole cycles of the window (from its first section crossing to its last, `K` cycles):
-//! `w = 2 pi K / (t_K - t_0)`; the fundamental of `beta_c` by 8-point Gauss–Legendre quadrature on
-//! the dense output of every step (exact to rounding for the step polynomials times the harmonic at
-//! these step sizes), `sigma = |fundamental| / beta_l`, `beta0_deg = |fundamental|` in degrees (this is
-//! the quantity the describing function assumes, eq. (7)); the mean of `beta_c` (`mean_deg`, a bias for
-//! one-sided cycles); `sigma_peak = (max beta_c - min beta_c) / (2 beta_l)`; the fraction of the
-//! window spent on the stops; `theta_amp_deg` (half the peak-to-peak of `theta`). `steadiness` is the
-//! spread `(max - min) / mean` of the per-cycle half peak-to-peak amplitudes of `beta_c` (peaks are
-//! refined by golden-section search on the dense output), `cycle_change` the largest cycle-to-cycle
-//! change of the last three pairs (see above).
-//!
-//! # What the worked example does (`a0 = 20`, `wn = 2`, `xi = 0.4`, Appendix B vehicle)
-//!
-//! No `a1` stabilises the linear loop at `a0 = 20`, `wn = 2` (see [`crate::linear`]), so the
-//! equilibrium is always unstable and small disturbances grow. Numbers from `dfstab simulate`
-//! (rtol 1e-10, `theta0 = 5 deg` unless said, analysis over the second half of the run):
-//!
-//! | `a1` | `beta_l` | outcome | `sigma` | `w` rad/s | per-cycle bias | what happens |
-//! |------|----------|---------|---------|-----------|----------------|--------------|
-//! | 35 | 45 deg | limit cycle | 1.0674 | 2.1585 | 0 | clean symmetric cycle, touches only (stop fraction 0), cycle change ~1e-12 after 300 s |
-//! | 35 | 90 deg | oscillation | 0.921-0.925 | 1.932 | up to 19.8 deg | slow switching between mirror-image one-sided oscillations |
-//! | 12 | 90 deg | oscillation | 0.801 | 1.184 | up to 2.0 deg | small disturbances: bounded, slowly switching; `theta0 > 3.12 deg` diverges |
-//! | 12 | 45 deg | diverged | - | - | - | every start diverges (checked from 0.001 deg) |
-//!
-//! - `a1 = 35`, `beta_l = 90 deg` in detail (3000 s run): after the transient the loop spends about
-//!   12 cycles (period 3.26-3.38 s) in a one-sided oscillation whose per-cycle mean of `beta_c` decays
-//!   from +20.5 to +10.7 deg (peaks of `beta_c` +110 / -66 deg), then crosses over in two cycles to
-//!   the mirror image (mean -20.2 deg, peaks +68 / -110 deg), and so on: the pattern repeats every
-//!   25 cycles (81.3 s), 25 bias switches per 1000 s. The window mean of `beta_c` averages out to a
-//!   fraction of a degree, which is why [`SimResult::cycle_bias_deg`] and
-//!   [`SimResult::bias_switches`] are reported; the per-cycle amplitudes spread by 10 %
-//!   (`steadiness` 0.103). The fundamental over the window, `sigma = 0.92`, `w = 1.93`, is an
-//!   average over both halves. The engine touches the stops but never dwells in the settled motion.
-//! - `a1 = 35`, `beta_l = 45 deg`: the same gains give the clean cycle, `sigma = 1.0674`,
-//!   `w = 2.1585 rad/s` (period 2.911 s), also reached from the linearised cycle of
-//!   [`near_cycle_initial`]. Harmonic balance with the describing function of
-//!   [`crate::describing`] (eq. 28, solved by Newton in the tests) gives `sigma = 1.0713`,
-//!   `w = 2.1566` at 45 deg: 0.4 % and 0.1 % from the simulation. At 90 deg it gives
-//!   `sigma = 0.8918`, `w = 2.0164`, the paper's "sigma ~ 0.9, w ~ 2" (figure 10(a) is drawn for
-//!   `beta_l = 90 deg`), which the switching motion only matches on average (3 % and 4 %).
-//! - `a1 = 12`, `beta_l = 90 deg`: small attitudes (0.001 to 3 deg) grow into a bounded oscillation
-//!   of `sigma = 0.80`, `w = 1.18 rad/s` with a small alternating bias; [`bisect_threshold`] on the
-//!   initial attitude (300 s runs) puts the threshold to divergence at `theta0 = 3.117-3.119 deg`.
-//!   With `beta_l = 45 deg` there is no bounded motion at all. Harmonic balance
-//!   ([`crate::balance`], 90 deg) predicts a stable one-sided cycle at `sigma = 0.8045`,
-//!   `w = 1.1842`: the simulated oscillation's fundamental is within 0.5 % and 0.03 % of it
-//!   ([`crate::verify::verify_balance`]); its unstable dwell cycle at `sigma = 2.052`, `w = 0.637` separates the
-//!   basins: starts on that linearised cycle stay bounded below `sigma = 1.852` and diverge above.
-//!   The paper's unstable intersection
-//!   at `a1 = 12` (`sigma = 1.5`, `w = 0.8`, figure 10(b)): [`crate::verify::verify`], bisecting on the amplitude
-//!   of a start on that linearised cycle, finds the boundary between the bounded oscillation and
-//!   divergence at `sigma = 1.528` (90 deg).
-//!
-//! # Numerical hazards
-//!
-//! - **Slow transients.** A cycle whose Floquet multipliers are close to the unit circle is
-//!   approached slowly; a `t_end` too short for it reports an [`Outcome::Oscillation`] with a small
-//!   `cycle_change`: look at the number, not only the label. (The 45-degree worked example is
-//!   periodic to about 1e-11 by 300 s, with a per-cycle amplitude spread of 1e-7 over the window
-//!   150-300 s, still settling at its start.)
-//! - **The flat top of `sin`.** With `beta_l = 90 deg`, `sin(beta)` is flat at the stops: while the
-//!   engine dwells there the control moment barely changes, the unstable rigid-body mode is barely
-//!   controlled, and the loop need not settle (reading notes, "The closed loop need not settle").
-//!   Mirror-image one-sided oscillations (non-zero `mean_deg`) can coexist with the symmetric one.
-//! - **Thresholds depend on the run length.** Near the threshold of [`bisect_threshold`] the run
-//!   passes close to an unstable motion and can linger there; a run that has not diverged by
-//!   `t_end` counts as bounded, so a longer `t_end` can move the threshold. The bisection assumes
-//!   one threshold in `[lo, hi]`; with several it finds one of them.
-//! - **Coexisting attractors.** Which motion a run reaches depends on the start; with `beta_l =
-//!   90 deg` the one-sided oscillations come in mirror-image pairs.
-//! - **Memory.** The dense output of every step in the analysis window is kept for the quadratures
-//!   (about 400 bytes per step, some 8 steps per simulated second here): a window of 10^4 s takes
-//!   about 30 MB.
-//! - **Sampling of peaks.** `sigma_peak` and the per-cycle amplitudes come from samples of the dense
-//!   output refined by golden-section search (to about 1e-10 relative), not from a closed form.
-//!
-//! # References
-//!
-//! H. C. Lester, NASA TN D-3035 (1965), eqs. (1)-(7) and the analog-computer section.
+//! The paper's analog computer as it was before the general time domain took it over: the
+//! 5-state closed loop `(y', theta, theta', beta, beta')` of eqs. (1)-(6) on the engine driver,
+//! with its own outcome rules (Poincaré section `theta' = 0` falling), written for this loop
+//! only. Kept as the test oracle of [`dfstab::time::sim`] (`tests/time_paper.rs`): the general
+//! loop of `Loop::lester` must give the same motions and outcomes.
 
+#![allow(dead_code, clippy::all)]
 // Exact comparisons with the stop angle are intended: resets put `beta` exactly on the stop.
 #![allow(clippy::float_cmp)]
 
-use crate::error::{require_positive, Error, Result};
-use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, Piece};
-use crate::ode::{brent_root, DenseStep, OdeSettings};
-use crate::roots::Bisection;
-use crate::vehicle::Vehicle;
+use dfstab::error::{require_positive, Error, Result};
+use dfstab::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, Piece};
+use dfstab::ode::{brent_root, DenseStep, OdeSettings};
+use dfstab::vehicle::Vehicle;
 use num_complex::Complex64;
-use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::ops::ControlFlow;
 
@@ -209,7 +77,7 @@ impl EngineSystem<5> for LoopSystem {
 }
 
 /// Initial state of the loop, in engineering units.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct InitialState {
     /// Normal velocity `y'`, in/s.
     pub y_dot: f64,
@@ -248,8 +116,7 @@ impl InitialState {
 }
 
 /// An external disturbance starting at `t = 0`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub enum Disturbance {
     /// None (the initial state is the only excitation).
     #[default]
@@ -325,7 +192,7 @@ impl Disturbance {
 }
 
 /// Tolerances, bounds and output options of a simulation, in one place.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimSettings {
     /// Relative tolerance of the integration (default 1e-10).
     pub rtol: f64,
@@ -368,7 +235,7 @@ impl Default for SimSettings {
 }
 
 /// One simulation: loop, initial state, disturbance, duration and settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
     /// The vehicle (eqs. 1-2).
     pub vehicle: Vehicle,
@@ -544,23 +411,11 @@ impl SimConfig {
 /// streams them and has no such limit.
 pub const MAX_COLLECTED_SAMPLES: f64 = 1e7;
 
-/// What the closed loop does (see the module docs for the rules).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    /// The state settles (or visibly decays) to an equilibrium.
-    Equilibrium,
-    /// A periodic oscillation, periodic to `cycle_tol`.
-    LimitCycle,
-    /// A sustained, bounded oscillation that is not periodic to `cycle_tol`.
-    Oscillation,
-    /// `|theta|` or `|beta_c|` beyond its bound.
-    Diverged,
-}
+pub use dfstab::time::measure::Outcome;
 
 /// The outcome and the measured oscillation (see the module docs). Quantities that could not be
 /// measured (a diverged run, too few cycles) are `None` (JSON `null`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SimResult {
     /// What the loop does.
     pub outcome: Outcome,
@@ -611,7 +466,7 @@ pub struct SimResult {
 }
 
 /// A sample of the time history.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
     /// Time, s.
     pub t: f64,
@@ -625,7 +480,7 @@ pub struct Sample {
 
 /// The result of [`simulate`]: the summary and, if `sample_dt` was set, the time history (samples
 /// every `sample_dt`, plus the states just before and just after every event, and the end state).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Simulation {
     /// The summary.
     pub result: SimResult,
@@ -634,22 +489,21 @@ pub struct Simulation {
     /// Final state `[y', theta, theta', beta, beta']`.
     pub final_state: [f64; 5],
     /// Every crossing of the Poincaré section `theta' = 0` falling over the whole run, in time
-    /// order (the starting guesses of [`crate::orbit`]).
-    #[serde(skip)]
+    /// order (the starting guesses of [`dfstab::orbit`]).
     pub crossings: Vec<SectionCrossing>,
 }
 
 /// A stored piece of the window.
-pub(crate) struct Stored {
-    pub(crate) t0: f64,
-    pub(crate) t1: f64,
-    pub(crate) on_stop: bool,
-    pub(crate) theta_p: f64,
-    pub(crate) step: DenseStep<5>,
+pub struct Stored {
+    pub t0: f64,
+    pub t1: f64,
+    pub on_stop: bool,
+    pub theta_p: f64,
+    pub step: DenseStep<5>,
 }
 
 impl Stored {
-    pub(crate) fn command(&self, sys: &LoopSystem, t: f64) -> f64 {
+    pub fn command(&self, sys: &LoopSystem, t: f64) -> f64 {
         let th = self.step.eval_component(t, 1);
         let thd = self.step.eval_component(t, 2);
         sys.a0 * (self.theta_p - th) - sys.a1 * thd
@@ -658,7 +512,7 @@ impl Stored {
 
 /// A crossing of the Poincaré section `theta' = 0` falling (a maximum of the attitude): time and
 /// state (`y[2] = 0` exactly).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SectionCrossing {
     /// Time, s.
     pub t: f64,
@@ -704,7 +558,7 @@ fn sample(sys: &LoopSystem, t: f64, y: &[f64; 5], on_stop: bool) -> Sample {
 
 /// Appends the crossings of the section `theta' = 0` falling within the piece `p` (the start of
 /// the piece excluded: a start on the section is not a crossing).
-pub(crate) fn section_crossings(p: &Piece<5>, out: &mut Vec<SectionCrossing>) {
+pub fn section_crossings(p: &Piece<5>, out: &mut Vec<SectionCrossing>) {
     let st = p.step;
     let cut = p.t1 < st.t1;
     let m = SECTION_SAMPLES;
@@ -951,22 +805,16 @@ pub fn simulate_observed(
     })
 }
 
-/// Runs several simulations on the rayon pool; results in input order, each bit-identical to a
-/// serial [`simulate`] of the same configuration.
-pub fn simulate_many(cfgs: &[SimConfig]) -> Vec<Result<Simulation>> {
-    cfgs.par_iter().map(simulate).collect()
-}
-
 /// 8-point Gauss–Legendre nodes (positive half) and weights on `[-1, 1]`.
 #[allow(clippy::excessive_precision)]
-pub(crate) const GL_X: [f64; 4] = [
+pub const GL_X: [f64; 4] = [
     0.183_434_642_495_649_8,
     0.525_532_409_916_329_0,
     0.796_666_477_413_626_7,
     0.960_289_856_497_536_3,
 ];
 #[allow(clippy::excessive_precision)]
-pub(crate) const GL_W: [f64; 4] = [
+pub const GL_W: [f64; 4] = [
     0.362_683_783_378_362_0,
     0.313_706_645_877_887_3,
     0.222_381_034_453_374_5,
@@ -974,7 +822,7 @@ pub(crate) const GL_W: [f64; 4] = [
 ];
 
 /// Maximum of `f` on `[a, b]` near the sample maximum, by golden-section search.
-pub(crate) fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+pub fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     let g = 0.5 * (5f64.sqrt() - 1.0);
     let (mut a, mut b) = (a, b);
     let mut c = b - g * (b - a);
@@ -1002,7 +850,7 @@ pub(crate) fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
 }
 
 /// The stored pieces (in time order) that overlap `[ta, tb]`.
-pub(crate) fn overlapping(pieces: &[Stored], ta: f64, tb: f64) -> &[Stored] {
+pub fn overlapping(pieces: &[Stored], ta: f64, tb: f64) -> &[Stored] {
     let i0 = pieces.partition_point(|p| p.t1 < ta);
     let i1 = pieces.partition_point(|p| p.t0 <= tb);
     &pieces[i0..i1.max(i0)]
@@ -1010,7 +858,7 @@ pub(crate) fn overlapping(pieces: &[Stored], ta: f64, tb: f64) -> &[Stored] {
 
 /// Extremes `(max, min)` of component `comp` (or of `beta_c` if `comp` is `None`) over the stored
 /// pieces within `[ta, tb]`, refined by golden-section search around the best samples.
-pub(crate) fn extremes(
+pub fn extremes(
     pieces: &[Stored],
     sys: &LoopSystem,
     comp: Option<usize>,
@@ -1058,7 +906,7 @@ pub(crate) fn extremes(
 /// Integrals over `[ta, tb]` of the stored pieces: `(int beta_c, int beta_c cos(w (t - ta)),
 /// int beta_c sin(w (t - ta)), time on the stops)`, by 8-point Gauss–Legendre quadrature on each
 /// piece (the harmonic terms are skipped when `w = 0`).
-pub(crate) fn integrals(
+pub fn integrals(
     pieces: &[Stored],
     sys: &LoopSystem,
     ta: f64,
@@ -1253,7 +1101,7 @@ fn analyse(rec: &Recorder, sys: &LoopSystem, cfg: &SimConfig, t_final: f64) -> S
 /// With `beta_c = beta0 sin(w t)`, `beta0 = sigma beta_l` (eq. 7) and `theta_p = 0`, eqs. (5)-(6)
 /// give the attitude phasor `Theta = -beta0 / (a0 + j a1 w)`; eqs. (1)-(2) then give the normal
 /// velocity phasor `Y' = [(na + nar s) - (cf/cm)(s^2 - pd s + ps)] Theta / (s - nd - cf pnr / cm)` at
-/// `s = j w` (eliminating `gamma`, in the coefficient names of [`crate::vehicle`]); the engine takes the
+/// `s = j w` (eliminating `gamma`, in the coefficient names of [`dfstab::vehicle`]); the engine takes the
 /// linear response `wn^2/(wn^2 - w^2 + 2 j xi wn w) beta0`, put on the stop (at rest) if it lies
 /// beyond it. The state returned is the value of these sinusoids at `t = 0`, where `beta_c` crosses
 /// zero upwards.
@@ -1340,97 +1188,9 @@ pub fn near_cycle_initial(cfg: &SimConfig, sigma: f64, w: f64) -> Result<Initial
             sigma,
             format!(
                 "with w = {} rad/s the start on the linearised cycle overflows (not finite)",
-                crate::error::show(w)
+                w
             ),
         ));
     }
     Ok(start)
-}
-
-/// The result of [`bisect_threshold`]: a bracket `[lower, upper]` of the disturbance size at which
-/// the outcome changes from `below` to `above`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Threshold {
-    /// Largest size seen with outcome `below`.
-    pub lower: f64,
-    /// Smallest size seen with an outcome other than `below`.
-    pub upper: f64,
-    /// Outcome at `lower`.
-    pub below: Outcome,
-    /// Outcome at `upper`.
-    pub above: Outcome,
-    /// Simulations run.
-    pub runs: usize,
-    /// Summary at `lower`.
-    pub at_lower: SimResult,
-    /// Summary at `upper`.
-    pub at_upper: SimResult,
-    /// Section crossings of the run at `lower` (for [`crate::orbit::saddle_between`]).
-    #[serde(skip)]
-    pub lower_crossings: Vec<SectionCrossing>,
-    /// Section crossings of the run at `upper`.
-    #[serde(skip)]
-    pub upper_crossings: Vec<SectionCrossing>,
-}
-
-/// Finds, by bisection on the size `k` of a disturbance, the threshold between two outcomes.
-///
-/// `make(k)` builds the configuration for size `k` (for example an initial attitude of `k` degrees,
-/// or [`Disturbance::scaled`]). The outcomes at `lo` and `hi` must differ; every size whose outcome
-/// equals the one at `lo` moves the lower end, any other outcome the upper end. Stops when
-/// `upper - lower <= rel_tol * upper` or after `max_runs` simulations in all.
-///
-/// # Errors
-///
-/// `lo`, `hi` not finite with `lo < hi`; `rel_tol` not in (0, 1); the same outcome at both ends
-/// ([`Error::NoConvergence`], with the outcome); errors of `make` or [`simulate`].
-pub fn bisect_threshold<F>(
-    make: F,
-    lo: f64,
-    hi: f64,
-    rel_tol: f64,
-    max_runs: usize,
-) -> Result<Threshold>
-where
-    F: Fn(f64) -> Result<SimConfig>,
-{
-    if !(rel_tol > 0.0 && rel_tol < 1.0) {
-        return Err(Error::invalid("rel_tol", rel_tol, "must be in (0, 1)"));
-    }
-    let mut eval = threshold_eval(make);
-    let mut b = Bisection::start("bisect_threshold", &mut eval, lo, hi)?;
-    b.refine(&mut eval, rel_tol, max_runs)?;
-    Ok(Threshold::from(b))
-}
-
-/// What one run of a threshold bisection keeps: its summary and its section crossings.
-pub(crate) type ThresholdRun = (SimResult, Vec<SectionCrossing>);
-
-/// The evaluation of a threshold bisection ([`crate::roots::Bisection`]): the run of `make(k)`,
-/// its outcome, summary and section crossings.
-pub(crate) fn threshold_eval<F>(make: F) -> impl FnMut(f64) -> Result<(Outcome, ThresholdRun)>
-where
-    F: Fn(f64) -> Result<SimConfig>,
-{
-    move |k| {
-        let s = simulate(&make(k)?)?;
-        Ok((s.result.outcome, (s.result, s.crossings)))
-    }
-}
-
-impl From<Bisection<Outcome, ThresholdRun>> for Threshold {
-    fn from(b: Bisection<Outcome, ThresholdRun>) -> Self {
-        let ((at_lower, lower_crossings), (at_upper, upper_crossings)) = (b.at_lower, b.at_upper);
-        Self {
-            lower: b.lower,
-            upper: b.upper,
-            below: b.below,
-            above: b.above,
-            runs: b.runs,
-            at_lower,
-            at_upper,
-            lower_crossings,
-            upper_crossings,
-        }
-    }
 }
