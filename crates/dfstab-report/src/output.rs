@@ -41,6 +41,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use crate::error::{Error, Result};
 
+mod stale;
+
 /// Temporary paths to remove on a signal.
 static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
@@ -238,13 +240,11 @@ impl OutFile {
             }
             Target::Replace(dest) => {
                 let (dir, name) = split(&dest)?;
-                let tmp = dir.join(format!(
-                    ".{}.tmp-{}",
-                    name.to_string_lossy(),
-                    std::process::id()
-                ));
-                // Truncated if it exists: a temporary file of this process id can only be left
-                // by a killed earlier process.
+                // What killed writers left beside it (issue 22 item 15).
+                stale::remove_stale(&dir, &name);
+                let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), stale::id()));
+                // Truncated if it exists: a temporary file of this name can only be left by
+                // this process.
                 let (temp, f) = Temp::create(tmp, |p| {
                     OpenOptions::new()
                         .write(true)
@@ -325,6 +325,17 @@ pub struct StagedDir {
     stage: Temp,
     /// The caller's own stop flag, besides the process's ([`StagedDir::stop_on`]).
     stop: Option<Arc<AtomicBool>>,
+    /// A subfolder of the target whose files the new folder keeps ([`StagedDir::create_for`]).
+    carry: Option<String>,
+}
+
+/// A subfolder of an output folder that a new folder keeps: its name, and which file names it may
+/// hold (hidden names, temporary files of its own writers, are allowed and not kept).
+pub struct Carried<'a> {
+    /// The subfolder's name.
+    pub name: &'a str,
+    /// Which of its file names are its own.
+    pub is_own: &'a dyn Fn(&str) -> bool,
 }
 
 impl StagedDir {
@@ -337,6 +348,24 @@ impl StagedDir {
     /// The target is not a folder, holds other files, or its parent cannot be created or
     /// written; the message names the path.
     pub fn create(dir: &Path, is_output: impl Fn(&str) -> bool) -> Result<Self> {
+        Self::create_for(dir, "report", &is_output, None)
+    }
+
+    /// [`StagedDir::create`] for a folder of `kind` (`study`: refusals say "not a study file")
+    /// that may also hold the subfolder `carried` (a study's `shards/`), whose files the new
+    /// folder keeps: they are linked (or, where links are not possible, copied) into the staging
+    /// folder at [`StagedDir::commit`], so the swap replaces everything else and the subfolder
+    /// is as it was. The subfolder may hold only its own files.
+    ///
+    /// # Errors
+    ///
+    /// As [`StagedDir::create`]; also a carried subfolder that holds other files.
+    pub fn create_for(
+        dir: &Path,
+        kind: &str,
+        is_output: &dyn Fn(&str) -> bool,
+        carried: Option<&Carried<'_>>,
+    ) -> Result<Self> {
         let shown = dir.to_path_buf();
         let s = shown.display();
         let (target, existed) = match std::fs::symlink_metadata(dir) {
@@ -372,9 +401,15 @@ impl StagedDir {
                 let e = e.io_err(|| format!("cannot read {s}"))?;
                 let name = e.file_name().to_string_lossy().into_owned();
                 let regular = e.file_type().is_ok_and(|t| t.is_file());
+                if let Some(c) = carried.filter(|c| c.name == name) {
+                    if e.file_type().is_ok_and(|t| t.is_dir()) {
+                        check_own_files(&e.path(), c)?;
+                        continue;
+                    }
+                }
                 if !regular || !is_output(&name) {
                     return Err(Error::Refused(format!(
-                        "output directory {s} holds `{name}`, which is not a report file; \
+                        "output directory {s} holds `{name}`, which is not a {kind} file; \
                          use a new or empty directory"
                     )));
                 }
@@ -388,12 +423,14 @@ impl StagedDir {
         let (parent, name) = split(&target)?;
         std::fs::create_dir_all(&parent)
             .io_err(|| format!("cannot create output directory {s}"))?;
+        // What killed writers left beside it (issue 22 item 15).
+        stale::remove_stale(&parent, &name);
         let stage = parent.join(format!(
             ".{}.staging-{}",
             name.to_string_lossy(),
-            std::process::id()
+            stale::id()
         ));
-        // A staging folder of this process id can only be left by a killed earlier process.
+        // A staging folder of this name can only be left by this process.
         remove_path(&stage);
         let (stage, ()) = Temp::create(stage, |p| std::fs::create_dir(p))
             .io_err(|| format!("cannot create output directory {s}"))?;
@@ -403,6 +440,7 @@ impl StagedDir {
             existed,
             stage,
             stop: None,
+            carry: carried.map(|c| c.name.to_string()),
         })
     }
 
@@ -444,6 +482,51 @@ impl StagedDir {
             .io_err(|| format!("cannot write {}", shown.display()))
     }
 
+    /// Opens the file `name` in the staging folder for streaming ([`OutFile`]: written whole
+    /// into the staging folder; messages name the file as it will be in the target).
+    ///
+    /// # Errors
+    ///
+    /// An interrupt, or a file that cannot be created.
+    pub fn create_file(&self, name: &str) -> Result<OutFile> {
+        let shown = self.shown.join(name);
+        if self.stopped() {
+            return Err(Error::Interrupted(format!(
+                "interrupted before writing {}",
+                shown.display()
+            )));
+        }
+        let mut f = OutFile::create(&self.stage.path.join(name))?;
+        f.shown = shown;
+        Ok(f)
+    }
+
+    /// Links (or copies) the files of the carried subfolder of the target into the staging
+    /// folder; hidden names are not kept.
+    fn carry_over(&self, name: &str) -> Result<()> {
+        let from = self.target.join(name);
+        if !from.is_dir() {
+            return Ok(());
+        }
+        let to = self.stage.path.join(name);
+        let shown = self.shown.join(name);
+        let s = shown.display();
+        std::fs::create_dir(&to).io_err(|| format!("cannot keep {s}"))?;
+        for e in std::fs::read_dir(&from).io_err(|| format!("cannot read {s}"))? {
+            let e = e.io_err(|| format!("cannot read {s}"))?;
+            let n = e.file_name();
+            if n.to_string_lossy().starts_with('.') || !e.file_type().is_ok_and(|t| t.is_file()) {
+                continue;
+            }
+            let (src, dst) = (e.path(), to.join(&n));
+            if std::fs::hard_link(&src, &dst).is_err() {
+                std::fs::copy(&src, &dst)
+                    .io_err(|| format!("cannot keep {}", shown.join(&n).display()))?;
+            }
+        }
+        Ok(())
+    }
+
     /// Puts the staging folder in place of the target; the old target is removed.
     ///
     /// # Errors
@@ -457,6 +540,10 @@ impl StagedDir {
                 "interrupted before the report in {s} was complete"
             )));
         }
+        // Under the lock: a signal waits, then removes the staging folder with what was kept.
+        if let Some(c) = &self.carry {
+            self.carry_over(c)?;
+        }
         if !self.existed {
             std::fs::rename(&self.stage.path, &self.target)
                 .io_err(|| format!("cannot move the report into {s}"))?;
@@ -469,11 +556,7 @@ impl StagedDir {
             return Ok(());
         }
         let (parent, name) = split(&self.target)?;
-        let old = parent.join(format!(
-            ".{}.old-{}",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
+        let old = parent.join(format!(".{}.old-{}", name.to_string_lossy(), stale::id()));
         std::fs::rename(&self.target, &old).io_err(|| format!("cannot move the old {s} aside"))?;
         list.push(old.clone());
         if let Err(e) = std::fs::rename(&self.stage.path, &self.target) {
@@ -487,6 +570,24 @@ impl StagedDir {
         let _old = Temp { path: old };
         Ok(())
     }
+}
+
+/// Refuses a carried subfolder that holds anything but its own files (hidden names aside).
+fn check_own_files(dir: &Path, c: &Carried<'_>) -> Result<()> {
+    let s = dir.display();
+    for e in std::fs::read_dir(dir).io_err(|| format!("cannot read {s}"))? {
+        let e = e.io_err(|| format!("cannot read {s}"))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') {
+            continue;
+        }
+        if !e.file_type().is_ok_and(|t| t.is_file()) || !(c.is_own)(&name) {
+            return Err(Error::Refused(format!(
+                "{s} holds `{name}`, which is not one of its files; use a new or empty directory"
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Swaps two paths atomically (Linux `renameat2` with `RENAME_EXCHANGE`).

@@ -343,6 +343,46 @@ fn file_err(line: Option<usize>, detail: impl Into<String>) -> Error {
     }
 }
 
+impl RangeFile {
+    /// How many values the range gives, counted without building it.
+    fn len(&self) -> usize {
+        match self {
+            RangeFile::List(v) => v.len(),
+            RangeFile::Range { count, .. } => *count,
+        }
+    }
+}
+
+/// Bytes the summary holds per gain set and flight condition (with the grid's own values), for
+/// the memory estimate of a forced study.
+const BYTES_PER_GAIN_SET: u128 = std::mem::size_of::<run::GainSummary>() as u128 + 16;
+
+/// Refuses a gain grid of `n_second x n_a1` sets, counted before any value is built (issue 22
+/// item 7: `count = 1e9` built 7.8 GB of gains before the case limit refused it, and the largest
+/// integer panicked with "capacity overflow"). The grid is refused above
+/// [`crate::limits::SLOW_POINTS`] unless forced (every unsharded study of that many gain sets is
+/// over the case limit anyway), and when its summary would not fit the memory
+/// ([`crate::limits::check_memory`]). The message names the larger axis's key and line.
+fn check_grid(
+    text: &str,
+    second: (&str, &RangeFile),
+    a1: &RangeFile,
+    force: bool,
+) -> Result<()> {
+    let (n2, n1) = (second.1.len(), a1.len());
+    let (key, n) = if n1 >= n2 { ("a1", n1) } else { (second.0, n2) };
+    let at = key_line(text, key)
+        .map(|l| format!("study file line {l}"))
+        .unwrap_or_else(|| "study file".into());
+    let what = format!(
+        "{at}: `{key}` gives {n} values: gain grid {} x a1 = {n2} x {n1}",
+        second.0
+    );
+    let grid = crate::limits::product(&[n2, n1]);
+    crate::limits::check(&what, grid, crate::limits::SLOW_POINTS, force)?;
+    crate::limits::check_memory(&what, grid, BYTES_PER_GAIN_SET, force)
+}
+
 fn range(text: &str, key: &str, r: RangeFile) -> Result<Vec<f64>> {
     let line = key_line(text, key);
     let v = match r {
@@ -382,6 +422,23 @@ impl Study {
     /// error), empty ranges, dispersions without bounds, unknown parameters, conditions that are
     /// missing or given twice; errors of the files named, with their names.
     pub fn parse(text: &str, read: &dyn Fn(&str) -> Result<String>) -> Result<Study> {
+        Study::parse_with(text, read, false)
+    }
+
+    /// [`Study::parse`], with the work limits lifted when `force` (the command line's
+    /// `--force`): a gain grid of more than [`crate::limits::SLOW_POINTS`] sets is then
+    /// accepted, up to what the machine's memory holds; a study of more than [`MAX_CASES`] cases
+    /// is refused in any case. Every count is taken before anything is built.
+    ///
+    /// # Errors
+    ///
+    /// As [`Study::parse`]; [`Error::OverLimit`] or [`Error::OverMemory`] for a gain grid too
+    /// large, naming the key and the line.
+    pub fn parse_with(
+        text: &str,
+        read: &dyn Fn(&str) -> Result<String>,
+        force: bool,
+    ) -> Result<Study> {
         let f: StudyFile = toml::from_str(text).map_err(|e| {
             file_err(
                 e.span().map(|s| line_of(text, s.start)),
@@ -409,6 +466,11 @@ impl Study {
             },
         )?;
 
+        match (&f.gains.a0, &f.gains.mu) {
+            (Some(r), None) => check_grid(text, ("a0", r), &f.gains.a1, force)?,
+            (None, Some(r)) => check_grid(text, ("mu", r), &f.gains.a1, force)?,
+            _ => {}
+        }
         let a1 = range(text, "a1", f.gains.a1)?;
         if let Some(x) = a1.iter().find(|x| **x <= 0.0) {
             return Err(file_err(
@@ -689,6 +751,17 @@ impl Study {
             dispersions,
             method,
         };
+        // The summary holds every gain set of every condition.
+        crate::limits::check_memory(
+            &format!(
+                "study summary of {} conditions x {} gain sets",
+                study.conditions.len(),
+                study.gains.len()
+            ),
+            study.conditions.len() as u128 * study.gains.len() as u128,
+            BYTES_PER_GAIN_SET,
+            force,
+        )?;
         if study.total_cases_u128() > MAX_CASES {
             return Err(file_err(
                 None,
