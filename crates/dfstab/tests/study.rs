@@ -465,3 +465,55 @@ fn study_files_get_the_same_limits_as_flags_and_loop_files() {
         );
     }
 }
+
+/// Issue 22 item 7: a gain range `{ from, to, count }` was built in memory before the work limit
+/// was checked: `count = 1000000000` took 16 s and 7.8 GB before the case limit refused it,
+/// `count = 10^12` aborted on allocation, and the largest integer panicked with "capacity
+/// overflow". Every count is now taken first: refused (unforced) above the limit, and (forced)
+/// when the summary would not fit the machine's memory, with the key and its line, before any
+/// value is built. A grid without `a0` or `mu` is refused before its `a1` range is built.
+#[test]
+fn gain_ranges_are_counted_before_they_are_built() {
+    let text = std::fs::read_to_string(format!("{DIR}/small.toml")).unwrap();
+    let a1_line = text
+        .lines()
+        .position(|l| l.trim_start().starts_with("a1 ="))
+        .unwrap()
+        + 1;
+    let with = |a1: &str| text.replace("a1 = [6.0, 20.0, 40.0]", a1);
+    for count in ["1000000000", "1000000000000", &i64::MAX.to_string()] {
+        let t = with(&format!("a1 = {{ from = 1.0, to = 80.0, count = {count} }}"));
+        for force in [false, true] {
+            let e = Study::parse_with(&t, &reader, force).unwrap_err();
+            let msg = e.to_string();
+            assert!(
+                matches!(
+                    (&e, force),
+                    (dfstab::Error::OverLimit { .. }, false) | (dfstab::Error::OverMemory { .. }, true)
+                ),
+                "count {count}, force {force}: {msg}"
+            );
+            assert!(
+                msg.contains(&format!("line {a1_line}")) && msg.contains("`a1`"),
+                "count {count}: {msg}"
+            );
+        }
+    }
+    // The second axis counts too (10^6 values of a0 x 3 of a1 are 3e6 gain sets).
+    let t = text.replace(
+        "a0 = [5.0, 20.0]",
+        "a0 = { from = 1.0, to = 80.0, count = 1000000 }",
+    );
+    let e = Study::parse(&t, &reader).unwrap_err().to_string();
+    assert!(e.contains("`a0`") && e.contains("1000000 x 3"), "{e}");
+    // Neither a0 nor mu: refused before the huge a1 range is built.
+    let t = with("a1 = { from = 1.0, to = 80.0, count = 1000000000000 }")
+        .replace("a0 = [5.0, 20.0]\n", "");
+    let e = Study::parse_with(&t, &reader, true).unwrap_err().to_string();
+    assert!(e.contains("exactly one of `a0` or `mu`"), "{e}");
+    // Just at the limit, forced or not, the grid is built (and the case count is the CLI's).
+    let t = with("a1 = { from = 1.0, to = 80.0, count = 50000 }");
+    let s = Study::parse(&t, &reader).unwrap();
+    assert_eq!(s.gains.len(), 100_000);
+    assert_eq!(s.gains.a1[49_999], 80.0);
+}

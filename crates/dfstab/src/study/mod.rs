@@ -467,21 +467,10 @@ impl Study {
                 )
             })?;
 
-        match (&f.gains.a0, &f.gains.mu) {
-            (Some(r), None) => check_grid(text, ("a0", r), &f.gains.a1, force)?,
-            (None, Some(r)) => check_grid(text, ("mu", r), &f.gains.a1, force)?,
-            _ => {}
-        }
-        let a1 = range(text, "a1", f.gains.a1)?;
-        if let Some(x) = a1.iter().find(|x| **x <= 0.0) {
-            return Err(file_err(
-                key_line(text, "a1"),
-                format!("`a1`: value {x} must be > 0"),
-            ));
-        }
-        let (axis, second) = match (f.gains.a0, f.gains.mu) {
-            (Some(r), None) => (GainAxis::A0, range(text, "a0", r)?),
-            (None, Some(r)) => (GainAxis::Mu, range(text, "mu", r)?),
+        // Counted before anything is built (item 7), the axes checked first.
+        let (axis, key, second) = match (f.gains.a0, f.gains.mu) {
+            (Some(r), None) => (GainAxis::A0, "a0", r),
+            (None, Some(r)) => (GainAxis::Mu, "mu", r),
             _ => {
                 return Err(file_err(
                     key_line(text, "gains"),
@@ -489,6 +478,15 @@ impl Study {
                 ))
             }
         };
+        check_grid(text, (key, &second), &f.gains.a1, force)?;
+        let a1 = range(text, "a1", f.gains.a1)?;
+        if let Some(x) = a1.iter().find(|x| **x <= 0.0) {
+            return Err(file_err(
+                key_line(text, "a1"),
+                format!("`a1`: value {x} must be > 0"),
+            ));
+        }
+        let second = range(text, key, second)?;
         // The vehicle loop's gains as every entry point checks them: a0 in (0, 1e12] (mu > 0
         // likewise), a1 > 0 (issue 22 item 9).
         let (key, limit, allowed) = match axis {
