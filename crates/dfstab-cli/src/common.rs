@@ -197,6 +197,14 @@ pub fn to_table(header: &[&str], rows: &[Vec<String>]) -> String {
 
 /// Prints `err` as one line on standard error and exits with status 2.
 pub fn exit_with(err: anyhow::Error) -> ! {
+    // An error that a signal caused (a write refused once the signal arrived): the signal
+    // thread prints its one line and exits with 128 + the signal; this thread waits for it
+    // (issue 22 item 13: an interrupted study exited 2 with two lines on stderr).
+    if crate::output::interrupted() {
+        loop {
+            std::thread::park();
+        }
+    }
     let mut msg = format!("{err}");
     for cause in err.chain().skip(1) {
         // A library error that wraps another shows its text already (`#[from]` is also the

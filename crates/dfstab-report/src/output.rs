@@ -368,53 +368,7 @@ impl StagedDir {
     ) -> Result<Self> {
         let shown = dir.to_path_buf();
         let s = shown.display();
-        let (target, existed) = match std::fs::symlink_metadata(dir) {
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => (dir.to_path_buf(), false),
-            Err(e) => return Err(e).io_err(|| format!("cannot create output directory {s}")),
-            Ok(m) => {
-                let t = if m.file_type().is_symlink() {
-                    std::fs::canonicalize(dir).io_err(|| {
-                        format!("output directory {s} is a symbolic link to nothing that exists")
-                    })?
-                } else {
-                    dir.to_path_buf()
-                };
-                if !std::fs::metadata(&t).is_ok_and(|m| m.is_dir()) {
-                    return Err(Error::Refused(format!(
-                        "output directory {s} exists and is not a directory"
-                    )));
-                }
-                (t, true)
-            }
-        };
-        if existed {
-            // A mount point can only fail the final rename: refused before any work (issue 22
-            // item 16: `report --out` on a mount point failed after 8 s of compute).
-            if is_mount_point(&target) {
-                return Err(Error::Refused(format!(
-                    "output directory {s} is a mount point, which cannot be replaced; name a \
-                     directory inside it"
-                )));
-            }
-            let entries = std::fs::read_dir(&target).io_err(|| format!("cannot read {s}"))?;
-            for e in entries {
-                let e = e.io_err(|| format!("cannot read {s}"))?;
-                let name = e.file_name().to_string_lossy().into_owned();
-                let regular = e.file_type().is_ok_and(|t| t.is_file());
-                if let Some(c) = carried.filter(|c| c.name == name) {
-                    if e.file_type().is_ok_and(|t| t.is_dir()) {
-                        check_own_files(&e.path(), c)?;
-                        continue;
-                    }
-                }
-                if !regular || !is_output(&name) {
-                    return Err(Error::Refused(format!(
-                        "output directory {s} holds `{name}`, which is not a {kind} file; \
-                         use a new or empty directory"
-                    )));
-                }
-            }
-        }
+        let (target, existed) = check_target(dir, kind, is_output, carried)?;
         if target.file_name().is_none() {
             return Err(Error::Refused(format!(
                 "output directory {s} cannot be replaced; name a directory below it"
@@ -570,6 +524,81 @@ impl StagedDir {
         let _old = Temp { path: old };
         Ok(())
     }
+}
+
+/// Checks an output folder as [`StagedDir::create_for`] does, without staging anything: for a
+/// command that writes into a subfolder of it (`study --shard`, into `shards/`), so that a
+/// folder of the user's is refused the same way. A folder that does not exist passes.
+///
+/// # Errors
+///
+/// As [`StagedDir::create_for`].
+pub fn check_output_dir(
+    dir: &Path,
+    kind: &str,
+    is_output: &dyn Fn(&str) -> bool,
+    carried: Option<&Carried<'_>>,
+) -> Result<()> {
+    check_target(dir, kind, is_output, carried).map(|_| ())
+}
+
+/// The target folder of [`StagedDir::create_for`] with its links resolved, and whether it exists,
+/// once checked.
+fn check_target(
+    dir: &Path,
+    kind: &str,
+    is_output: &dyn Fn(&str) -> bool,
+    carried: Option<&Carried<'_>>,
+) -> Result<(PathBuf, bool)> {
+    let s = dir.display();
+    let (target, existed) = match std::fs::symlink_metadata(dir) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => (dir.to_path_buf(), false),
+        Err(e) => return Err(e).io_err(|| format!("cannot create output directory {s}")),
+        Ok(m) => {
+            let t = if m.file_type().is_symlink() {
+                std::fs::canonicalize(dir).io_err(|| {
+                    format!("output directory {s} is a symbolic link to nothing that exists")
+                })?
+            } else {
+                dir.to_path_buf()
+            };
+            if !std::fs::metadata(&t).is_ok_and(|m| m.is_dir()) {
+                return Err(Error::Refused(format!(
+                    "output directory {s} exists and is not a directory"
+                )));
+            }
+            (t, true)
+        }
+    };
+    if existed {
+        // A mount point can only fail the final rename: refused before any work (issue 22
+        // item 16: `report --out` on a mount point failed after 8 s of compute).
+        if is_mount_point(&target) {
+            return Err(Error::Refused(format!(
+                "output directory {s} is a mount point, which cannot be replaced; name a \
+                 directory inside it"
+            )));
+        }
+        let entries = std::fs::read_dir(&target).io_err(|| format!("cannot read {s}"))?;
+        for e in entries {
+            let e = e.io_err(|| format!("cannot read {s}"))?;
+            let name = e.file_name().to_string_lossy().into_owned();
+            let regular = e.file_type().is_ok_and(|t| t.is_file());
+            if let Some(c) = carried.filter(|c| c.name == name) {
+                if e.file_type().is_ok_and(|t| t.is_dir()) {
+                    check_own_files(&e.path(), c)?;
+                    continue;
+                }
+            }
+            if !regular || !is_output(&name) {
+                return Err(Error::Refused(format!(
+                    "output directory {s} holds `{name}`, which is not a {kind} file; \
+                     use a new or empty directory"
+                )));
+            }
+        }
+    }
+    Ok((target, existed))
 }
 
 /// Refuses a carried subfolder that holds anything but its own files (hidden names aside).

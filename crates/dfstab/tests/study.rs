@@ -482,14 +482,17 @@ fn gain_ranges_are_counted_before_they_are_built() {
         + 1;
     let with = |a1: &str| text.replace("a1 = [6.0, 20.0, 40.0]", a1);
     for count in ["1000000000", "1000000000000", &i64::MAX.to_string()] {
-        let t = with(&format!("a1 = {{ from = 1.0, to = 80.0, count = {count} }}"));
+        let t = with(&format!(
+            "a1 = {{ from = 1.0, to = 80.0, count = {count} }}"
+        ));
         for force in [false, true] {
             let e = Study::parse_with(&t, &reader, force).unwrap_err();
             let msg = e.to_string();
             assert!(
                 matches!(
                     (&e, force),
-                    (dfstab::Error::OverLimit { .. }, false) | (dfstab::Error::OverMemory { .. }, true)
+                    (dfstab::Error::OverLimit { .. }, false)
+                        | (dfstab::Error::OverMemory { .. }, true)
                 ),
                 "count {count}, force {force}: {msg}"
             );
@@ -509,7 +512,9 @@ fn gain_ranges_are_counted_before_they_are_built() {
     // Neither a0 nor mu: refused before the huge a1 range is built.
     let t = with("a1 = { from = 1.0, to = 80.0, count = 1000000000000 }")
         .replace("a0 = [5.0, 20.0]\n", "");
-    let e = Study::parse_with(&t, &reader, true).unwrap_err().to_string();
+    let e = Study::parse_with(&t, &reader, true)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("exactly one of `a0` or `mu`"), "{e}");
     // Just at the limit, forced or not, the grid is built (and the case count is the CLI's).
     let t = with("a1 = { from = 1.0, to = 80.0, count = 50000 }");

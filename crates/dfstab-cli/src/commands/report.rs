@@ -9,6 +9,7 @@ use dfstab::paper as results;
 use dfstab::paper::checks::Status;
 use dfstab_report::write::{self, PaperInputs};
 
+use super::study::SummaryFormat;
 use crate::common::{self, VehicleArg};
 use crate::progress;
 
@@ -23,7 +24,7 @@ pub struct Args {
     /// Stop angle beta_l of the control engine, degrees, in (0, 90].
     #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
     beta_limit: f64,
-    /// No progress bar and no summary line.
+    /// No progress bar and no summary line (--format json still prints its document).
     #[arg(long)]
     quiet: bool,
     /// The report for the loop of a loop file (TOML, see `dfstab loop --template`) instead of the
@@ -53,6 +54,50 @@ pub struct Args {
     /// finish).
     #[arg(long)]
     timings: bool,
+    /// What to print on stdout when done: `text` (one line; none with --quiet) or `json`: one
+    /// document with the folder, the page, the figures' files and the counts (the paper's
+    /// checks by status; a loop's limit cycles, verdict and cycles checked in the time domain),
+    /// printed with --quiet too.
+    #[arg(long, value_enum, default_value_t = SummaryFormat::Text)]
+    format: SummaryFormat,
+}
+
+/// `--format json`: what a report wrote.
+#[derive(Debug, serde::Serialize)]
+struct ReportJson<'a> {
+    command: &'static str,
+    out: String,
+    index: String,
+    files: Vec<String>,
+    figures: &'a [dfstab_report::document::FigureFiles],
+    #[serde(flatten)]
+    counts: serde_json::Value,
+}
+
+impl<'a> ReportJson<'a> {
+    fn new<R>(
+        out: &std::path::Path,
+        done: &'a write::Written<R>,
+        counts: serde_json::Value,
+    ) -> Self {
+        let mut files: Vec<String> = std::fs::read_dir(out)
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .filter(|n| !n.starts_with('.'))
+                    .collect()
+            })
+            .unwrap_or_default();
+        files.sort();
+        ReportJson {
+            command: "report",
+            out: out.display().to_string(),
+            index: done.index.display().to_string(),
+            files,
+            figures: &done.figures,
+            counts,
+        }
+    }
 }
 
 /// A progress bar that also records when each step finished, for `--timings`.
@@ -127,24 +172,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let steps = Steps::new(inputs.steps(), args.quiet);
     let done = write::paper_report(&args.out, &inputs, &steps, None)?;
     steps.finish(args.timings)?;
-    if !args.quiet {
-        let res = &done.results;
-        let pass = res
-            .checks
-            .iter()
-            .filter(|c| c.status == Status::Pass)
-            .count();
-        let fail = res
-            .checks
-            .iter()
-            .filter(|c| c.status == Status::Fail)
-            .count();
-        common::print(&format!(
-            "wrote {} figures, results.json and {} ({pass} checks pass, {fail} fail, {} pending)\n",
+    let res = &done.results;
+    let count = |s: Status| res.checks.iter().filter(|c| c.status == s).count();
+    let (pass, fail) = (count(Status::Pass), count(Status::Fail));
+    let pending = res.checks.len() - pass - fail;
+    match args.format {
+        SummaryFormat::Json => {
+            let counts = serde_json::json!({
+                "checks": { "pass": pass, "fail": fail, "pending": pending },
+            });
+            common::print(&common::to_json(&ReportJson::new(&args.out, &done, counts))?)?;
+        }
+        SummaryFormat::Text if !args.quiet => common::print(&format!(
+            "wrote {} figures, results.json and {} ({pass} checks pass, {fail} fail, {pending} pending)\n",
             done.figures.len(),
             done.index.display(),
-            res.checks.len() - pass - fail
-        ))?;
+        ))?,
+        SummaryFormat::Text => {}
     }
     Ok(())
 }
@@ -173,8 +217,18 @@ fn run_loop(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
     let done = write::loop_report(&args.out, &l, &params, &steps, None)?;
     steps.finish(args.timings)?;
     let rep = &done.results;
-    if !args.quiet {
-        common::print(&format!(
+    match args.format {
+        SummaryFormat::Json => {
+            let counts = serde_json::json!({
+                "gain_name": rep.summary.gain_name,
+                "gain": rep.summary.gain,
+                "limit_cycles": rep.case.limit_cycles.cycles.len(),
+                "verdict": rep.case.verdict,
+                "verified": rep.verify.len(),
+            });
+            common::print(&common::to_json(&ReportJson::new(&args.out, &done, counts))?)?;
+        }
+        SummaryFormat::Text if !args.quiet => common::print(&format!(
             "wrote {} figures, results.json and {} ({} limit cycles at {} = {}, {} checked in the time domain)\n",
             done.figures.len(),
             done.index.display(),
@@ -182,7 +236,8 @@ fn run_loop(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
             rep.summary.gain_name,
             common::sig(rep.summary.gain, 6),
             rep.verify.len()
-        ))?;
+        ))?,
+        SummaryFormat::Text => {}
     }
     Ok(())
 }

@@ -2,13 +2,17 @@
 //! and a gain grid ([`dfstab::study`]), in parallel, with tidy output streamed to `DIR`.
 //!
 //! Unsharded, it writes `DIR/cases.csv`, `DIR/cases.parquet` (one row per case), `DIR/summary.json`,
-//! `DIR/region-I.svg` and `.png` per flight condition and `DIR/index.html`, each file atomically.
+//! `DIR/region-I.svg` and `.png` per flight condition and `DIR/index.html` into a staging folder
+//! beside `DIR`, swapped in whole once complete ([`dfstab_report::output::StagedDir`]): an
+//! interrupted run leaves `DIR` as it was, and a `DIR` holding anything but a study's files (and
+//! its `shards/`, which is kept) is refused before any work (issue 22 items 12, 13).
 //! With `--shard K/N` (or a Slurm array task: `K = SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN + 1`,
 //! `N = SLURM_ARRAY_TASK_COUNT`) it writes its share of the rows to `DIR/shards/shard-K-of-N.csv`
-//! and then a manifest `shard-K-of-N.json` (range, row count, size and the study's sources with
-//! their digest); a shard whose manifest and rows are complete is skipped. `dfstab merge DIR`
-//! ([`merge`]) checks the manifests and writes the same files an unsharded run writes, byte for
-//! byte: both stream the same rows through [`Final`].
+//! and then a manifest `shard-K-of-N.json` ([`super::merge`]: range, row count, size and SHA-256
+//! of the rows, the study's sources and their SHA-256); a shard whose manifest and rows are
+//! complete is skipped. `dfstab merge DIR` checks the manifests and the rows' digests and writes
+//! the same files an unsharded run writes, byte for byte: both stream the same rows through
+//! [`Final`].
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -22,17 +26,45 @@ use arrow_array::{
 use arrow_schema::{DataType, Field, Schema};
 use dfstab::study::run::{run_cases, CaseRow, Summary};
 use dfstab::study::Study;
+use dfstab_report::output::{Carried, StagedDir};
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 use crate::output::OutFile;
 
+/// What `study --help` says about the study file and the output.
+const FILE_HELP: &str = "\
+The study file (TOML; the README's section \"Trade studies: physical data, flight conditions,
+dispersions\" describes it in full; examples/studies/ has examples):
+  name = \"...\", seed = 7   optional
+  [engine]        xi, wn (rad/s), beta_limit_deg
+  [gains]         a1 and one of a0 or mu (a0 = mu a1), each a list [5.0, 20.0] or
+                  { from = 4.0, to = 40.0, count = 10 } (at most 10^5 gain sets without --force)
+  [analyses]      linear = true, limit_cycles = true, verify = false, amplitude = 1.0 (the sigma
+                  up to which a case must be free of limit cycles), every_branch = false
+  [[condition]]   time, name, and one of vehicle = { the eight coefficients }, physical = {...}
+                  or physical_file = \"FILE\"; optional bending modes
+                  (or conditions = \"table.csv\", with a [body] of stations and radii)
+  [dispersions]   method = \"monte-carlo\" with cases = N, or \"corners\"
+  [[dispersion]]  parameter (a coefficient, a physical key, xi, wn or beta_limit_deg),
+                  distribution = \"uniform\" or \"normal\" (with sd), low, high,
+                  mode = \"relative\" (default) or \"absolute\"
+Unknown keys, empty ranges and dispersions without bounds are errors naming the key and line.
+
+Output: DIR is created, or replaced whole once the study is complete (its shards/ kept); a DIR
+holding anything else is refused. cases.csv and cases.parquet (one row per case), summary.json,
+region-I.svg and .png per flight condition, index.html. With --shard: shards/shard-K-of-N.csv
+and its manifest shard-K-of-N.json; `dfstab merge DIR` combines them.";
+
 /// Arguments of `dfstab study`.
 #[derive(Debug, clap::Args)]
+#[command(after_long_help = FILE_HELP)]
 pub struct Args {
-    /// The study file (TOML; see examples/studies/).
+    /// The study file (TOML; its format: see `dfstab study --help`).
     #[arg(value_name = "FILE")]
     file: PathBuf,
-    /// Output folder (created if missing).
+    /// Output folder: created if missing, else replaced whole when the study is complete (its
+    /// shards/ kept); a folder holding anything but a study's files is refused.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
     /// Run shard K of N (1 <= K <= N) into DIR/shards/; default: from SLURM_ARRAY_TASK_ID,
@@ -42,18 +74,24 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// What to print on stdout: `text` (the summary), or `json`: one document with the files
+    /// written, the case counts and the region of every flight condition (for a shard: its range
+    /// and files).
+    #[arg(long, value_enum, default_value_t = SummaryFormat::Text)]
+    pub(super) format: SummaryFormat,
 }
 
-/// Arguments of `dfstab merge`.
-#[derive(Debug, clap::Args)]
-pub struct MergeArgs {
-    /// The study's output folder, with the shards in DIR/shards/.
-    #[arg(value_name = "DIR")]
-    dir: PathBuf,
+/// How `study`, `merge` and `report` print what they wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SummaryFormat {
+    /// Lines of text.
+    Text,
+    /// One JSON document.
+    Json,
 }
 
 /// Cases evaluated per parallel chunk (rows are streamed out chunk by chunk).
-const CHUNK: u64 = 256;
+pub(super) const CHUNK: u64 = 256;
 /// Rows per Parquet write (fixed, so that the file does not depend on how rows arrive).
 const PARQUET_BATCH: usize = 4096;
 /// Rows per Parquet row group.
@@ -62,32 +100,36 @@ const ROW_GROUP: usize = 16384;
 /// The texts a study was read from (the study file and every file it names), so that `merge`
 /// can rebuild it and check that every shard ran the same study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct Sources {
+pub(super) struct Sources {
     study: String,
     files: BTreeMap<String, String>,
 }
 
+/// Bytes as lower-case hex.
+pub(super) fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 impl Sources {
-    fn digest(&self) -> String {
-        // FNV-1a, 64 bits, over the study text and each named file (name, then text).
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        let mut eat = |b: &[u8]| {
-            for x in b.iter().chain(&[0xffu8]) {
-                h ^= *x as u64;
-                h = h.wrapping_mul(0x0000_0100_0000_01b3);
-            }
-        };
-        eat(self.study.as_bytes());
+    /// SHA-256 of the study text and of each named file (name, then text), each followed by a
+    /// 0xff byte (which no UTF-8 text holds), in hex.
+    pub(super) fn digest(&self) -> String {
+        let mut h = Sha256::new();
+        h.update(self.study.as_bytes());
+        h.update([0xff]);
         for (k, v) in &self.files {
-            eat(k.as_bytes());
-            eat(v.as_bytes());
+            h.update(k.as_bytes());
+            h.update([0xff]);
+            h.update(v.as_bytes());
+            h.update([0xff]);
         }
-        format!("{h:016x}")
+        hex(&h.finalize())
     }
 
-    fn study(&self) -> Result<Study> {
+    /// The study, parsed again from the recorded texts.
+    pub(super) fn study(&self) -> Result<Study> {
         let files = self.files.clone();
-        Ok(Study::parse(&self.study, &|p: &str| {
+        let read = |p: &str| {
             files
                 .get(p)
                 .cloned()
@@ -96,7 +138,40 @@ impl Sources {
                     line: None,
                     detail: format!("file `{p}` is not among the shard's recorded sources"),
                 })
-        })?)
+        };
+        Ok(Study::parse_with(
+            &self.study,
+            &read,
+            crate::limits::forced(),
+        )?)
+    }
+}
+
+/// The names of a study's files in its output folder.
+pub(super) fn is_study_file(name: &str) -> bool {
+    let region = name
+        .strip_prefix("region-")
+        .and_then(|r| r.strip_suffix(".svg").or_else(|| r.strip_suffix(".png")));
+    matches!(
+        name,
+        "cases.csv" | "cases.parquet" | "summary.json" | "index.html"
+    ) || region.is_some_and(|i| !i.is_empty() && i.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// The names of the files of `DIR/shards/`: `shard-K-of-N.csv` and `.json`.
+pub(super) fn is_shard_file(name: &str) -> bool {
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    name.strip_prefix("shard-")
+        .and_then(|r| r.strip_suffix(".csv").or_else(|| r.strip_suffix(".json")))
+        .and_then(|r| r.split_once("-of-"))
+        .is_some_and(|(k, n)| digits(k) && digits(n))
+}
+
+/// A study's output folder, kept for `shards/`.
+pub(super) fn shards_subfolder() -> Carried<'static> {
+    Carried {
+        name: "shards",
+        is_own: &is_shard_file,
     }
 }
 
@@ -106,7 +181,7 @@ fn read_study(path: &Path) -> Result<(Study, Sources)> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let files = std::cell::RefCell::new(BTreeMap::new());
     let io_error = std::cell::RefCell::new(None);
-    let study = Study::parse(&text, &|p: &str| {
+    let read = |p: &str| {
         let full = dir.join(p);
         match crate::limits::read_input(&full, "file") {
             Ok(t) => {
@@ -123,8 +198,9 @@ fn read_study(path: &Path) -> Result<(Study, Sources)> {
                 })
             }
         }
-    })
-    .with_context(|| format!("study file {}", path.display()))?;
+    };
+    let study = Study::parse_with(&text, &read, crate::limits::forced())
+        .with_context(|| format!("study file {}", path.display()))?;
     Ok((
         study,
         Sources {
@@ -135,7 +211,7 @@ fn read_study(path: &Path) -> Result<(Study, Sources)> {
 }
 
 /// `K/N` from `--shard` or the Slurm array variables.
-fn shard_of(arg: Option<&str>) -> Result<Option<(u64, u64)>> {
+pub(super) fn shard_of(arg: Option<&str>) -> Result<Option<(u64, u64)>> {
     let parse = |s: &str, what: &str| -> Result<u64> {
         s.trim()
             .parse::<u64>()
@@ -229,7 +305,7 @@ fn record(r: &CaseRow) -> Vec<String> {
     v
 }
 
-fn parse_record(rec: &csv::StringRecord, n_values: usize) -> Result<CaseRow> {
+pub(super) fn parse_record(rec: &csv::StringRecord, n_values: usize) -> Result<CaseRow> {
     let want = 16 + n_values;
     if rec.len() != want {
         bail!("{} fields, expected {want}", rec.len());
@@ -286,7 +362,7 @@ fn parse_record(rec: &csv::StringRecord, n_values: usize) -> Result<CaseRow> {
     })
 }
 
-fn csv_bytes(rows: &[CaseRow], header: Option<&[String]>) -> Result<Vec<u8>> {
+pub(super) fn csv_bytes(rows: &[CaseRow], header: Option<&[String]>) -> Result<Vec<u8>> {
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
     if let Some(h) = header {
         w.write_record(h)?;
@@ -393,9 +469,9 @@ fn batch(schema: &Arc<Schema>, rows: &[CaseRow], n_values: usize) -> Result<Reco
 }
 
 /// The files of a finished study, written from rows streamed in case order (by the unsharded run
-/// and by `merge` alike, so that both give the same bytes).
-struct Final<'a> {
-    dir: PathBuf,
+/// and by `merge` alike, so that both give the same bytes) into the staging folder `stage`.
+pub(super) struct Final<'a> {
+    stage: &'a StagedDir,
     study: &'a Study,
     csv: OutFile,
     parquet: parquet::arrow::ArrowWriter<Sink>,
@@ -406,18 +482,18 @@ struct Final<'a> {
 }
 
 impl<'a> Final<'a> {
-    fn create(dir: &Path, study: &'a Study) -> Result<Self> {
-        let mut csv = OutFile::create(&dir.join("cases.csv"))?;
+    pub(super) fn create(stage: &'a StagedDir, study: &'a Study) -> Result<Self> {
+        let mut csv = stage.create_file("cases.csv")?;
         csv.write(&csv_bytes(&[], Some(&header(study)))?);
         let schema = schema(study);
         let props = parquet::file::properties::WriterProperties::builder()
             .set_max_row_group_row_count(Some(ROW_GROUP))
             .build();
-        let sink = Sink(OutFile::create(&dir.join("cases.parquet"))?);
+        let sink = Sink(stage.create_file("cases.parquet")?);
         let parquet = parquet::arrow::ArrowWriter::try_new(sink, schema.clone(), Some(props))
             .context("cannot start cases.parquet")?;
         Ok(Final {
-            dir: dir.to_path_buf(),
+            stage,
             study,
             csv,
             parquet,
@@ -428,7 +504,8 @@ impl<'a> Final<'a> {
         })
     }
 
-    fn push(&mut self, rows: Vec<CaseRow>) -> Result<bool> {
+    /// Adds rows (the next ones in case order); `false` once interrupted or a write failed.
+    pub(super) fn push(&mut self, rows: Vec<CaseRow>) -> Result<bool> {
         for r in &rows {
             if r.case != self.next_case {
                 bail!(
@@ -454,12 +531,12 @@ impl<'a> Final<'a> {
                 self.pending.clear();
             }
         }
-        Ok(!crate::output::interrupted())
+        Ok(!self.stage.stopped())
     }
 
-    /// Closes the row files and writes the summary, the figures and the page; returns the summary
-    /// and the files written.
-    fn finish(mut self) -> Result<(Summary, Vec<PathBuf>)> {
+    /// Closes the row files and writes the summary, the figures and the page into the staging
+    /// folder; returns the summary and the names of the files written (the caller commits).
+    pub(super) fn finish(mut self) -> Result<(Summary, Vec<String>)> {
         if self.next_case != self.study.total_cases() {
             bail!(
                 "only {} of {} cases were written",
@@ -481,35 +558,69 @@ impl<'a> Final<'a> {
         sink.0.finish()?;
         let mut summary = self.summary;
         summary.finish();
-        let mut files = vec![self.dir.join("cases.csv"), self.dir.join("cases.parquet")];
+        let mut files = vec!["cases.csv".to_string(), "cases.parquet".to_string()];
         let json = serde_json::to_string_pretty(&summary)? + "\n";
-        let p = self.dir.join("summary.json");
-        write_whole(&p, json.as_bytes())?;
-        files.push(p);
+        self.stage.write("summary.json", json.as_bytes())?;
+        files.push("summary.json".into());
         let mut figures = Vec::new();
         for c in &summary.conditions {
             let (svg, png) = dfstab_report::plots::study::render(&summary, c)?;
             for (ext, bytes) in [("svg", svg.as_bytes()), ("png", &png[..])] {
-                let p = self.dir.join(format!("region-{}.{ext}", c.index));
-                write_whole(&p, bytes)?;
-                files.push(p);
+                let name = format!("region-{}.{ext}", c.index);
+                self.stage.write(&name, bytes)?;
+                files.push(name);
             }
             figures.push(format!("region-{}", c.index));
         }
-        let p = self.dir.join("index.html");
-        write_whole(
-            &p,
+        self.stage.write(
+            "index.html",
             dfstab_report::pages::study::page(&summary, &figures).as_bytes(),
         )?;
-        files.push(p);
+        files.push("index.html".into());
         Ok((summary, files))
     }
 }
 
-fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+/// The staging folder of a study's output folder `out` (checked, before any work: a folder
+/// holding anything but a study's files and its shards is refused).
+pub(super) fn stage(out: &Path) -> Result<StagedDir> {
+    Ok(StagedDir::create_for(
+        out,
+        "study",
+        &is_study_file,
+        Some(&shards_subfolder()),
+    )?)
+}
+
+/// Writes `bytes` to `path` whole ([`OutFile`]).
+pub(super) fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
     let mut f = OutFile::create(path)?;
     f.write(bytes);
     Ok(f.finish()?)
+}
+
+/// The runs of consecutive `a1` indices of a row of gain sets that are in the region.
+fn region_runs(row: &[dfstab::study::run::GainSummary]) -> Vec<(usize, usize)> {
+    let mut runs = Vec::new();
+    let mut j = 0;
+    while j < row.len() {
+        if row[j].in_region {
+            let k0 = j;
+            while j + 1 < row.len() && row[j + 1].in_region {
+                j += 1;
+            }
+            runs.push((k0, j));
+        }
+        j += 1;
+    }
+    runs
+}
+
+fn axis_name(s: &Summary) -> &'static str {
+    match s.axis {
+        dfstab::study::GainAxis::A0 => "a0",
+        dfstab::study::GainAxis::Mu => "mu",
+    }
 }
 
 /// The lines `study` and `merge` print.
@@ -522,10 +633,7 @@ fn summary_text(s: &Summary, files: &[PathBuf]) -> String {
         s.samples,
         s.conditions.first().map_or(0, |c| c.gains.len())
     );
-    let axis = match s.axis {
-        dfstab::study::GainAxis::A0 => "a0",
-        dfstab::study::GainAxis::Mu => "mu",
-    };
+    let axis = axis_name(s);
     let nx = s.a1_values.len();
     for c in &s.conditions {
         t.push_str(&format!(
@@ -542,24 +650,16 @@ fn summary_text(s: &Summary, files: &[PathBuf]) -> String {
             }
         ));
         for (i, v) in s.axis_values.iter().enumerate() {
-            // Runs of consecutive a1 values in the region.
-            let row = &c.gains[i * nx..(i + 1) * nx];
-            let mut runs = Vec::new();
-            let mut j = 0;
-            while j < nx {
-                if row[j].in_region {
-                    let k0 = j;
-                    while j + 1 < nx && row[j + 1].in_region {
-                        j += 1;
-                    }
-                    runs.push(if k0 == j {
-                        fnum(s.a1_values[k0])
+            let runs: Vec<String> = region_runs(&c.gains[i * nx..(i + 1) * nx])
+                .into_iter()
+                .map(|(a, b)| {
+                    if a == b {
+                        fnum(s.a1_values[a])
                     } else {
-                        format!("{}-{}", fnum(s.a1_values[k0]), fnum(s.a1_values[j]))
-                    });
-                }
-                j += 1;
-            }
+                        format!("{}-{}", fnum(s.a1_values[a]), fnum(s.a1_values[b]))
+                    }
+                })
+                .collect();
             t.push_str(&format!(
                 "    {axis} = {}: a1 {}\n",
                 fnum(*v),
@@ -579,62 +679,95 @@ fn summary_text(s: &Summary, files: &[PathBuf]) -> String {
     t
 }
 
-// ---------------------------------------------------------------------------------------------
-// Shards
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct Manifest {
-    format: String,
-    shard: u64,
-    of: u64,
-    first: u64,
-    end: u64,
-    rows: u64,
-    csv_bytes: u64,
-    digest: String,
-    sources: Sources,
+/// `--format json` of `study` and `merge`: the files written, the counts and the region.
+#[derive(Debug, Serialize)]
+struct StudyJson<'a> {
+    command: &'a str,
+    study: &'a str,
+    out: String,
+    files: Vec<String>,
+    total_cases: u64,
+    conditions: usize,
+    samples: u64,
+    gain_sets: usize,
+    amplitude: f64,
+    axis: &'static str,
+    axis_values: &'a [f64],
+    a1_values: &'a [f64],
+    region: Vec<ConditionJson<'a>>,
 }
 
-const FORMAT: &str = "dfstab-study-shard-1";
-
-fn shard_paths(dir: &Path, k: u64, n: u64) -> (PathBuf, PathBuf) {
-    let s = dir.join("shards");
-    (
-        s.join(format!("shard-{k}-of-{n}.csv")),
-        s.join(format!("shard-{k}-of-{n}.json")),
-    )
+/// The region of one flight condition.
+#[derive(Debug, Serialize)]
+struct ConditionJson<'a> {
+    index: usize,
+    name: &'a str,
+    time: f64,
+    cases: u64,
+    errors: u64,
+    gain_sets: usize,
+    gain_sets_in_region: usize,
+    /// Per value of the second axis, the `a1` intervals `[first, last]` in the region.
+    a1_in_region: Vec<Vec<[f64; 2]>>,
 }
 
-fn read_manifest(path: &Path) -> Result<Manifest> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read shard manifest {}", path.display()))?;
-    let m: Manifest = serde_json::from_str(&text)
-        .with_context(|| format!("shard manifest {} is not valid", path.display()))?;
-    if m.format != FORMAT {
-        bail!(
-            "shard manifest {}: unknown format `{}`",
-            path.display(),
-            m.format
-        );
-    }
-    Ok(m)
+fn summary_json(command: &str, s: &Summary, out: &Path, files: &[PathBuf]) -> Result<String> {
+    let nx = s.a1_values.len();
+    let region = s
+        .conditions
+        .iter()
+        .map(|c| ConditionJson {
+            index: c.index,
+            name: &c.name,
+            time: c.time,
+            cases: c.cases,
+            errors: c.errors,
+            gain_sets: c.gains.len(),
+            gain_sets_in_region: c.gains_in_region,
+            a1_in_region: (0..s.axis_values.len())
+                .map(|i| {
+                    region_runs(&c.gains[i * nx..(i + 1) * nx])
+                        .into_iter()
+                        .map(|(a, b)| [s.a1_values[a], s.a1_values[b]])
+                        .collect()
+                })
+                .collect(),
+        })
+        .collect();
+    crate::common::to_json(&StudyJson {
+        command,
+        study: &s.study,
+        out: out.display().to_string(),
+        files: files.iter().map(|f| f.display().to_string()).collect(),
+        total_cases: s.total_cases,
+        conditions: s.conditions.len(),
+        samples: s.samples,
+        gain_sets: s.conditions.first().map_or(0, |c| c.gains.len()),
+        amplitude: s.amplitude,
+        axis: axis_name(s),
+        axis_values: &s.axis_values,
+        a1_values: &s.a1_values,
+        region,
+    })
 }
 
-/// Whether shard `k/n` is complete for this study (manifest and rows as recorded).
-fn shard_complete(dir: &Path, k: u64, n: u64, digest: &str, range: &std::ops::Range<u64>) -> bool {
-    let (csv, man) = shard_paths(dir, k, n);
-    let Ok(m) = read_manifest(&man) else {
-        return false;
+/// Prints what a finished study (or merge) wrote into `out`, in `format`.
+pub(super) fn print_summary(
+    command: &str,
+    format: SummaryFormat,
+    s: &Summary,
+    out: &Path,
+    names: &[String],
+) -> Result<()> {
+    let files: Vec<PathBuf> = names.iter().map(|n| out.join(n)).collect();
+    let text = match format {
+        SummaryFormat::Text => summary_text(s, &files),
+        SummaryFormat::Json => summary_json(command, s, out, &files)?,
     };
-    m.digest == digest
-        && m.shard == k
-        && m.of == n
-        && m.first == range.start
-        && m.end == range.end
-        && std::fs::metadata(&csv).is_ok_and(|md| md.len() == m.csv_bytes)
+    crate::common::print(&text)
 }
 
-fn progress(total: u64, quiet: bool) -> indicatif::ProgressBar {
+pub(super) fn progress(total: u64, quiet: bool) -> indicatif::ProgressBar {
     let b = crate::progress::bar(total, "cases", quiet);
     b.set_style(
         indicatif::ProgressStyle::with_template(
@@ -654,6 +787,7 @@ fn progress(total: u64, quiet: bool) -> indicatif::ProgressBar {
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
+    // Stage 1: what was typed, the study file and the limits, before any work.
     let shard = shard_of(args.shard.as_deref())?;
     let (study, sources) = read_study(&args.file)?;
     let total = study.total_cases();
@@ -674,209 +808,44 @@ pub fn run(args: &Args) -> Result<()> {
         (range.end - range.start) as u128,
         crate::limits::SLOW_POINTS,
     )?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    if let Some((k, n)) = shard {
+        let job = super::merge::ShardJob {
+            out: &args.out,
+            study: &study,
+            sources,
+            k,
+            n,
+            range,
+        };
+        return super::merge::run_shard(&job, args.quiet, args.format);
+    }
+    // Stage 2: the staging folder beside the target (an unwritable or refused place fails
+    // here, before any work), the rows streamed into it, the summary and figures, the swap.
+    let stage = stage(&args.out)?;
     let bar = progress(range.end - range.start, args.quiet);
-    match shard {
-        None => {
-            let mut fin = Final::create(&args.out, &study)?;
-            let mut err = None;
-            run_cases(&study, range, CHUNK, &mut |rows| {
-                let n = rows.len() as u64;
-                match fin.push(rows) {
-                    Ok(go) => {
-                        bar.inc(n);
-                        Ok(go)
-                    }
-                    Err(e) => {
-                        err = Some(e);
-                        Ok(false)
-                    }
-                }
-            })?;
-            bar.finish_and_clear();
-            if let Some(e) = err {
-                return Err(e);
+    let mut fin = Final::create(&stage, &study)?;
+    let mut err = None;
+    run_cases(&study, range, CHUNK, &mut |rows| {
+        let n = rows.len() as u64;
+        match fin.push(rows) {
+            Ok(go) => {
+                bar.inc(n);
+                Ok(go)
             }
-            if crate::output::interrupted() {
-                bail!("interrupted");
-            }
-            let (summary, files) = fin.finish()?;
-            crate::common::print(&summary_text(&summary, &files))
-        }
-        Some((k, n)) => {
-            let digest = sources.digest();
-            let (csv_path, man_path) = shard_paths(&args.out, k, n);
-            if shard_complete(&args.out, k, n, &digest, &range) {
-                return crate::common::print(&format!(
-                    "shard {k}/{n}: complete in {}, skipped\n",
-                    csv_path.display()
-                ));
-            }
-            std::fs::create_dir_all(args.out.join("shards"))
-                .with_context(|| format!("cannot create {}", args.out.join("shards").display()))?;
-            let mut out = OutFile::create(&csv_path)?;
-            let mut bytes = 0u64;
-            let mut rows_n = 0u64;
-            let mut err = None;
-            run_cases(&study, range.clone(), CHUNK, &mut |rows| {
-                let n = rows.len() as u64;
-                match csv_bytes(&rows, None) {
-                    Ok(b) => {
-                        bytes += b.len() as u64;
-                        rows_n += n;
-                        bar.inc(n);
-                        Ok(out.write(&b))
-                    }
-                    Err(e) => {
-                        err = Some(e);
-                        Ok(false)
-                    }
-                }
-            })?;
-            bar.finish_and_clear();
-            if let Some(e) = err {
-                return Err(e);
-            }
-            if rows_n != range.end - range.start {
-                bail!("shard {k}/{n} interrupted after {rows_n} cases");
-            }
-            out.finish()?;
-            let m = Manifest {
-                format: FORMAT.into(),
-                shard: k,
-                of: n,
-                first: range.start,
-                end: range.end,
-                rows: rows_n,
-                csv_bytes: bytes,
-                digest,
-                sources,
-            };
-            write_whole(
-                &man_path,
-                (serde_json::to_string_pretty(&m)? + "\n").as_bytes(),
-            )?;
-            crate::common::print(&format!(
-                "shard {k}/{n}: cases {}..{} of {total} written to {}\n",
-                range.start,
-                range.end,
-                csv_path.display()
-            ))
-        }
-    }
-}
-
-/// `dfstab merge DIR`: checks the shards' manifests (one study, one N, none missing or
-/// duplicated, every row file complete) and writes the files of an unsharded run.
-pub fn merge(args: &MergeArgs) -> Result<()> {
-    let sdir = args.dir.join("shards");
-    let entries =
-        std::fs::read_dir(&sdir).with_context(|| format!("cannot read {}", sdir.display()))?;
-    let mut manifests: Vec<(PathBuf, Manifest)> = Vec::new();
-    for e in entries {
-        let p = e
-            .with_context(|| format!("cannot read {}", sdir.display()))?
-            .path();
-        if p.extension().is_some_and(|x| x == "json") {
-            let m = read_manifest(&p)?;
-            manifests.push((p, m));
-        }
-    }
-    if manifests.is_empty() {
-        bail!(
-            "no shard manifests (shard-K-of-N.json) in {}",
-            sdir.display()
-        );
-    }
-    manifests.sort_by(|a, b| (a.1.shard, &a.0).cmp(&(b.1.shard, &b.0)));
-    let (d0, n) = (manifests[0].1.digest.clone(), manifests[0].1.of);
-    if let Some((p, m)) = manifests.iter().find(|(_, m)| m.digest != d0) {
-        bail!(
-            "shards of different studies in {}: {} has digest {} where {} has {d0}",
-            sdir.display(),
-            p.display(),
-            m.digest,
-            manifests[0].0.display()
-        );
-    }
-    if let Some((p, m)) = manifests.iter().find(|(_, m)| m.of != n) {
-        bail!(
-            "shards of different splits in {}: {} is shard {}/{} where others are of {n}",
-            sdir.display(),
-            p.display(),
-            m.shard,
-            m.of
-        );
-    }
-    let mut dup = Vec::new();
-    for w in manifests.windows(2) {
-        if w[0].1.shard == w[1].1.shard && !dup.contains(&w[0].1.shard) {
-            dup.push(w[0].1.shard);
-        }
-    }
-    if !dup.is_empty() {
-        bail!(
-            "duplicated shard(s) {} of {n} in {} (one manifest each is expected)",
-            dup.iter()
-                .map(|k| k.to_string())
-                .collect::<Vec<_>>()
-                .join(", "),
-            sdir.display()
-        );
-    }
-    let missing: Vec<u64> = (1..=n)
-        .filter(|k| !manifests.iter().any(|(_, m)| m.shard == *k))
-        .collect();
-    if !missing.is_empty() {
-        bail!(
-            "missing shard(s) {} of {n} in {} (rerun them with --shard K/{n}, or resubmit the array)",
-            missing.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
-            sdir.display()
-        );
-    }
-    let study = manifests[0].1.sources.study()?;
-    for (p, m) in &manifests {
-        let r = study.shard(m.shard, n)?;
-        if (m.first, m.end) != (r.start, r.end) || m.rows != r.end - r.start {
-            bail!(
-                "shard manifest {} does not match the study's split",
-                p.display()
-            );
-        }
-        let (csv, _) = shard_paths(&args.dir, m.shard, n);
-        let len = std::fs::metadata(&csv).map(|md| md.len()).ok();
-        if len != Some(m.csv_bytes) {
-            bail!(
-                "shard {}/{n}: rows file {} is missing or incomplete (rerun the shard)",
-                m.shard,
-                csv.display()
-            );
-        }
-    }
-    let mut fin = Final::create(&args.dir, &study)?;
-    let nv = study.dispersions.len();
-    for (_, m) in &manifests {
-        let (csv_path, _) = shard_paths(&args.dir, m.shard, n);
-        let mut rdr = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .from_path(&csv_path)
-            .with_context(|| format!("cannot read {}", csv_path.display()))?;
-        let mut buf = Vec::with_capacity(CHUNK as usize);
-        for (i, rec) in rdr.records().enumerate() {
-            let rec = rec.with_context(|| format!("{} row {}", csv_path.display(), i + 1))?;
-            buf.push(
-                parse_record(&rec, nv)
-                    .with_context(|| format!("{} row {}", csv_path.display(), i + 1))?,
-            );
-            if buf.len() == CHUNK as usize && !fin.push(std::mem::take(&mut buf))? {
-                bail!("interrupted");
+            Err(e) => {
+                err = Some(e);
+                Ok(false)
             }
         }
-        if !buf.is_empty() && !fin.push(buf)? {
-            bail!("interrupted");
-        }
+    })?;
+    bar.finish_and_clear();
+    if let Some(e) = err {
+        return Err(e);
+    }
+    if stage.stopped() {
+        bail!("interrupted");
     }
     let (summary, files) = fin.finish()?;
-    crate::common::print(&summary_text(&summary, &files))
+    stage.commit()?;
+    print_summary("study", args.format, &summary, &args.out, &files)
 }

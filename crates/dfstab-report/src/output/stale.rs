@@ -41,10 +41,7 @@ impl Writer {
     fn parse(id: &str) -> Option<Writer> {
         let mut it = id.split('-');
         let (pid, start, host) = (it.next()?, it.next()?, it.next()?);
-        if it.next().is_some()
-            || host.len() != 12
-            || !host.bytes().all(|b| b.is_ascii_hexdigit())
-        {
+        if it.next().is_some() || host.len() != 12 || !host.bytes().all(|b| b.is_ascii_hexdigit()) {
             return None;
         }
         Some(Writer {
@@ -228,7 +225,13 @@ mod tests {
         assert!(start_time(std::process::id()).unwrap().is_some());
         assert_eq!(start_time(u32::MAX).unwrap(), None);
         assert_eq!(Writer::parse("12-34-0123456789ab").map(|w| w.pid), Some(12));
-        for bad in ["12", "12-34", "12-34-xyz", "12-34-0123456789ab-1", "-1-2-0123456789ab"] {
+        for bad in [
+            "12",
+            "12-34",
+            "12-34-xyz",
+            "12-34-0123456789ab-1",
+            "-1-2-0123456789ab",
+        ] {
             assert_eq!(Writer::parse(bad), None, "{bad}");
         }
     }

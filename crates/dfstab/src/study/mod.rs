@@ -363,12 +363,7 @@ const BYTES_PER_GAIN_SET: u128 = std::mem::size_of::<run::GainSummary>() as u128
 /// [`crate::limits::SLOW_POINTS`] unless forced (every unsharded study of that many gain sets is
 /// over the case limit anyway), and when its summary would not fit the memory
 /// ([`crate::limits::check_memory`]). The message names the larger axis's key and line.
-fn check_grid(
-    text: &str,
-    second: (&str, &RangeFile),
-    a1: &RangeFile,
-    force: bool,
-) -> Result<()> {
+fn check_grid(text: &str, second: (&str, &RangeFile), a1: &RangeFile, force: bool) -> Result<()> {
     let (n2, n1) = (second.1.len(), a1.len());
     let (key, n) = if n1 >= n2 { ("a1", n1) } else { (second.0, n2) };
     let at = key_line(text, key)
