@@ -20,7 +20,21 @@ const MAX: &str = "18446744073709551615";
 
 #[path = "bad_input/corpus.rs"]
 mod corpus;
-use corpus::{corpus, fixtures};
+#[path = "bad_input/study.rs"]
+mod study_corpus;
+
+/// Every fixture.
+fn fixtures(dir: &Path) {
+    corpus::fixtures(dir);
+    study_corpus::fixtures(dir);
+}
+
+/// Every case.
+fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
+    let mut c = corpus::corpus();
+    c.extend(study_corpus::cases());
+    c
+}
 
 /// Every path below `dir`, recursively (hidden ones included).
 fn listing(dir: &Path) -> BTreeSet<PathBuf> {

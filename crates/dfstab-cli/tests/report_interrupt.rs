@@ -38,6 +38,15 @@ fn entries(dir: &Path) -> Vec<String> {
     v
 }
 
+/// The entry of `dir` whose name starts with `prefix` (a temporary path of a writer).
+fn named(dir: &Path, prefix: &str) -> Option<PathBuf> {
+    std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .find(|e| e.file_name().to_string_lossy().starts_with(prefix))
+        .map(|e| e.path())
+}
+
 fn spawn(args: &[&str], threads: &str) -> Child {
     Command::new(env!("CARGO_BIN_EXE_dfstab"))
         .args(args)
@@ -179,17 +188,22 @@ fn interrupted_reports_leave_the_folder_as_before_or_complete() {
             BTreeMap::new()
         };
         let mut child = report(&out, "2");
-        let stage = tmp.path().join(format!(".r.staging-{}", child.id()));
+        // Named `.r.staging-PID-START-HOST` (issue 22 item 15).
+        let stage_prefix = format!(".r.staging-{}-", child.id());
+        let stage_dir = tmp.path().to_path_buf();
+        let stage = move || named(&stage_dir, &stage_prefix);
         let reached = match moment {
-            Moment::Staged => wait_until(&mut child, || stage.exists()),
+            Moment::Staged => wait_until(&mut child, || stage().is_some()),
             Moment::After(d) => {
                 std::thread::sleep(d);
                 true
             }
             Moment::Files(n) => wait_until(&mut child, || {
-                std::fs::read_dir(&stage).is_ok_and(|d| d.count() >= n)
+                stage().is_some_and(|st| std::fs::read_dir(st).is_ok_and(|d| d.count() >= n))
             }),
-            Moment::Index => wait_until(&mut child, || stage.join("index.html").exists()),
+            Moment::Index => wait_until(&mut child, || {
+                stage().is_some_and(|st| st.join("index.html").exists())
+            }),
             Moment::Swapped => wait_until(&mut child, || {
                 std::fs::read(out.join("index.html")).is_ok_and(|b| b == base["index.html"])
             }),
@@ -248,9 +262,10 @@ fn interrupted_csv_history_leaves_no_temporary_file() {
             ],
             "1",
         );
-        let tmpfile = tmp.path().join(format!(".h.csv.tmp-{}", child.id()));
+        let prefix = format!(".h.csv.tmp-{}-", child.id());
         let reached = wait_until(&mut child, || {
-            std::fs::metadata(&tmpfile).is_ok_and(|m| m.len() > 1 << 20)
+            named(tmp.path(), &prefix)
+                .is_some_and(|f| std::fs::metadata(f).is_ok_and(|m| m.len() > 1 << 20))
         });
         assert!(
             reached,

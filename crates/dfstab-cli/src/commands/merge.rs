@@ -66,16 +66,17 @@ fn shard_paths(dir: &Path, k: u64, n: u64) -> (PathBuf, PathBuf) {
 
 fn read_manifest(path: &Path) -> Result<Manifest> {
     let text = crate::limits::read_input(path, "shard manifest")?;
-    let m: Manifest = serde_json::from_str(&text)
-        .with_context(|| format!("shard manifest {} is not valid", path.display()))?;
-    if m.format != FORMAT {
+    let invalid = || format!("shard manifest {} is not valid", path.display());
+    let v: serde_json::Value = serde_json::from_str(&text).with_context(invalid)?;
+    // The format first, so that a manifest of an older version is named as such.
+    let format = v.get("format").and_then(|f| f.as_str()).unwrap_or("");
+    if format != FORMAT {
         bail!(
-            "shard manifest {}: unknown format `{}` (expected `{FORMAT}`; rerun the shard)",
+            "shard manifest {}: unknown format `{format}` (expected `{FORMAT}`; rerun the shard)",
             path.display(),
-            m.format
         );
     }
-    Ok(m)
+    Ok(serde_json::from_value(v).with_context(invalid)?)
 }
 
 /// The size and SHA-256 (hex) of the file at `path`.

@@ -90,7 +90,7 @@ pub fn fixtures(dir: &Path) {
     }
     w("loop-huge.toml", big.as_bytes());
     // Study files (issue 13): a good one to break.
-    let st = "name = \"s\"\n[engine]\nxi = 0.4\nwn = 3.0\nbeta_limit_deg = 45.0\n[gains]\na0 = [5.0]\na1 = [6.0, 20.0]\n[dispersions]\nmethod = \"corners\"\n[[dispersion]]\nparameter = \"pitch_stiffness\"\ndistribution = \"uniform\"\nlow = -0.2\nhigh = 0.2\n[[condition]]\ntime = 1.0\nvehicle = { normal_damping = -8.955e-3, normal_attitude = 1036.0, normal_attitude_rate = -6.92, control_force = 42.7, pitch_normal_rate = -9.764e-6, pitch_stiffness = -0.1992, pitch_damping = -2.655e-2, control_moment = 7.29e-2 }\n";
+    let st = STUDY;
     w("study.toml", st.as_bytes());
     w(
         "study-typo.toml",
@@ -184,6 +184,9 @@ pub fn fixtures(dir: &Path) {
     w("foreign/notes.txt", b"the user's own file");
 }
 
+/// The good study file that the study fixtures break.
+pub const STUDY: &str = "name = \"s\"\n[engine]\nxi = 0.4\nwn = 3.0\nbeta_limit_deg = 45.0\n[gains]\na0 = [5.0]\na1 = [6.0, 20.0]\n[dispersions]\nmethod = \"corners\"\n[[dispersion]]\nparameter = \"pitch_stiffness\"\ndistribution = \"uniform\"\nlow = -0.2\nhigh = 0.2\n[[condition]]\ntime = 1.0\nvehicle = { normal_damping = -8.955e-3, normal_attitude = 1036.0, normal_attitude_rate = -6.92, control_force = 42.7, pitch_normal_rate = -9.764e-6, pitch_stiffness = -0.1992, pitch_damping = -2.655e-2, control_moment = 7.29e-2 }\n";
+
 /// The corpus: arguments (`@NAME` is the fixture NAME) and a word the message must contain.
 pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
     let c: Vec<(&[&str], &str)> = vec![
@@ -220,7 +223,8 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["linear", "--a0", "nan"], "nan"),
         (&["linear", "--a0", "inf"], "inf"),
         (&["linear", "--a0", "-inf"], "-inf"),
-        (&["linear", "--xi", "0"], "xi"),
+        // 0 <= xi < 10 for the linear analyses (main f972da9b: xi = 0 is answered now).
+        (&["linear", "--xi", "10"], "xi"),
         (&["linear", "--xi", "-0.4"], "xi"),
         (&["linear", "--wn", "0"], "wn"),
         (&["linear", "--wn", "-2"], "wn"),
