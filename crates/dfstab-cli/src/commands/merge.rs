@@ -76,7 +76,7 @@ fn read_manifest(path: &Path) -> Result<Manifest> {
             path.display(),
         );
     }
-    Ok(serde_json::from_value(v).with_context(invalid)?)
+    serde_json::from_value(v).with_context(invalid)
 }
 
 /// The size and SHA-256 (hex) of the file at `path`.
