@@ -16,6 +16,10 @@
 mod common;
 #[path = "../../crates/dfstab-cli/src/limits.rs"]
 mod limits;
+/// What `common.rs` uses of the CLI's `output.rs` (the signal thread, not compiled here).
+mod output {
+    pub use dfstab_report::output::interrupted;
+}
 
 use clap::Parser;
 use libfuzzer_sys::fuzz_target;

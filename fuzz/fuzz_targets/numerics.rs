@@ -9,11 +9,8 @@
 
 use arbitrary::Unstructured;
 use dfstab::feedback::Loop;
-use dfstab::nonlinearity::Element;
 use dfstab::poly::Poly;
 use dfstab::ratelimit::RateLimiter;
-use dfstab::statics::StaticNonlinearity;
-use dfstab::labels::StaticKind;
 use dfstab::tf::Tf;
 use libfuzzer_sys::fuzz_target;
 

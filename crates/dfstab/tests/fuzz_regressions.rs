@@ -253,3 +253,28 @@ fn extreme_element_parameters_give_a_finite_search_box() {
         }
     }
 }
+
+/// Target `python_args`: an element sent from Python as JSON (`Element(spec)` parses
+/// `json.dumps` of a dict with `serde_json`), `{"kind": "rate-limit", "rate":
+/// 9.999298789606946e+299}`, did not read back equal from its own JSON: without serde_json's
+/// `float_roundtrip` its fast float parser is off by an ulp for some numbers (9.999298789606949e299
+/// one way, ...948e299 the other), so a value typed in Python reached the library one bit off. The
+/// library's serde_json takes `float_roundtrip`: JSON numbers parse as `str::parse::<f64>` does, and
+/// the element reads back to the bit.
+#[test]
+fn json_numbers_from_python_read_back_to_the_bit() {
+    use dfstab::nonlinearity::Element;
+    let text = r#"{"kind":"rate-limit","rate":9.999298789606946e+299}"#;
+    let el: Element = serde_json::from_str(text).unwrap();
+    let want = "9.999298789606946e+299".parse::<f64>().unwrap();
+    assert_eq!(el, Element::RateLimit { rate: want });
+    let again: Element = serde_json::from_str(&serde_json::to_string(&el).unwrap()).unwrap();
+    assert_eq!(again, el);
+    // And over many values of every magnitude: shortest round-trip digits parse back exactly.
+    let mut x = 1.2345678901234567e-300_f64;
+    while x < 1e300 {
+        let back: f64 = serde_json::from_str(&serde_json::to_string(&x).unwrap()).unwrap();
+        assert_eq!(back.to_bits(), x.to_bits(), "{x:e}");
+        x *= 1.0009765625e1;
+    }
+}
