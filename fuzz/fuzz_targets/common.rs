@@ -87,4 +87,3 @@ pub fn element(u: &mut Unstructured) -> Option<Element> {
         _ => Element::engine(num(u, 0.0, 1.0), num(u, 0.0, 20.0), num(u, 0.0, 90.0)).ok(),
     }
 }
-

@@ -40,7 +40,11 @@ fuzz_target!(|data: &[u8]| {
     };
     let g = &study.gains;
     assert!(!g.is_empty() && g.len() <= 100_000, "{} gain sets", g.len());
-    assert!(g.a1.iter().chain(&g.second).all(|x| x.is_finite() && *x > 0.0));
+    assert!(g
+        .a1
+        .iter()
+        .chain(&g.second)
+        .all(|x| x.is_finite() && *x > 0.0));
     assert!(!study.conditions.is_empty());
     let total = study.total_cases();
     assert!(total >= 1 && (total as u128) <= MAX_CASES, "{total} cases");
