@@ -151,6 +151,11 @@ impl write::Progress for Steps {
         }
         self.record(what);
     }
+    /// A figure not drawn (its analysis is not in the results): the bar moves on, `--timings`
+    /// does not list it.
+    fn skipped(&self, _what: &str) {
+        self.pb.inc(1);
+    }
 }
 
 /// Runs the command.
@@ -181,12 +186,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             let counts = serde_json::json!({
                 "checks": { "pass": pass, "fail": fail, "pending": pending },
             });
-            common::print(&common::to_json(&ReportJson::new(&args.out, &done, counts))?)?;
+            common::print(&common::to_json(&ReportJson::new(
+                &args.out, &done, counts,
+            ))?)?;
         }
         SummaryFormat::Text if !args.quiet => common::print(&format!(
-            "wrote {} figures, results.json and {} ({pass} checks pass, {fail} fail, {pending} pending)\n",
+            "wrote {} figures, results.json and {}: {}\n",
             done.figures.len(),
             done.index.display(),
+            dfstab_report::pages::paper::checks_line(&done.results)
         ))?,
         SummaryFormat::Text => {}
     }
@@ -229,10 +237,10 @@ fn run_loop(args: &Args, path: &std::path::Path) -> anyhow::Result<()> {
             common::print(&common::to_json(&ReportJson::new(&args.out, &done, counts))?)?;
         }
         SummaryFormat::Text if !args.quiet => common::print(&format!(
-            "wrote {} figures, results.json and {} ({} limit cycles at {} = {}, {} checked in the time domain)\n",
+            "wrote {} figures, results.json and {} ({} at {} = {}, {} checked in the time domain)\n",
             done.figures.len(),
             done.index.display(),
-            rep.case.limit_cycles.cycles.len(),
+            dfstab_report::pages::count(rep.case.limit_cycles.cycles.len(), "limit cycle"),
             rep.summary.gain_name,
             common::sig(rep.summary.gain, 6),
             rep.verify.len()

@@ -60,7 +60,19 @@ and its manifest shard-K-of-N.json; `dfstab merge DIR` combines them.";
 #[derive(Debug, clap::Args)]
 #[command(after_long_help = FILE_HELP)]
 pub struct Args {
-    /// The study file (TOML; its format: see `dfstab study --help`).
+    /// The study file (TOML). Top level: `name`, `seed`. `[engine]`: `xi`, `wn` (rad/s),
+    /// `beta_limit_deg`. `[gains]`: `a0` (or `mu`, 1/s) and `a1` (s), each a list or
+    /// `{ from, to, count }`. `[analyses]`: `linear`, `limit_cycles`, `verify` (true or false)
+    /// and `amplitude`, the sigma up to which a case must be free of limit cycles.
+    /// `[dispersions]`: `method = "monte-carlo"` with `cases`, or `"corners"`. Each
+    /// `[[dispersion]]`: `parameter` (one of the eight coefficients, a physical parameter, or
+    /// `xi`/`wn`/`beta_limit_deg`), `distribution = "uniform"` or `"normal"` (with `sd`), bounds
+    /// `low` and `high`, `mode = "relative"` (the default) or `"absolute"`. Each `[[condition]]`:
+    /// `time` (s), `name`, and `vehicle = { the eight coefficients }`, `physical = { ... }` or
+    /// `physical_file`, optional `bending`; or, instead of the conditions, `conditions =
+    /// "table.csv"`. Unknown keys are errors naming the key and the line. Examples:
+    /// examples/studies/ (ascent.toml, small.toml); the whole format: the README, section
+    /// "Trade studies: physical data, flight conditions, dispersions".
     #[arg(value_name = "FILE")]
     file: PathBuf,
     /// Output folder: created if missing, else replaced whole when the study is complete (its
@@ -574,7 +586,7 @@ impl<'a> Final<'a> {
         }
         self.stage.write(
             "index.html",
-            dfstab_report::pages::study::page(&summary, &figures).as_bytes(),
+            dfstab_report::pages::study::page(self.study, &summary, &figures).as_bytes(),
         )?;
         files.push("index.html".into());
         Ok((summary, files))

@@ -223,8 +223,7 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["linear", "--a0", "nan"], "nan"),
         (&["linear", "--a0", "inf"], "inf"),
         (&["linear", "--a0", "-inf"], "-inf"),
-        // 0 <= xi < 10 for the linear analyses (main f972da9b: xi = 0 is answered now).
-        (&["linear", "--xi", "10"], "xi"),
+        (&["linear", "--xi", "-1e-9"], "xi"),
         (&["linear", "--xi", "-0.4"], "xi"),
         (&["linear", "--wn", "0"], "wn"),
         (&["linear", "--wn", "-2"], "wn"),
