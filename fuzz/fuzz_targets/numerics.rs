@@ -39,10 +39,10 @@ fn check_engine_df(u: &mut Unstructured) {
     if let Ok(df) = dfstab::describing::describing_function(xi, om, sigma, beta) {
         let what =
             format!("engine describing_function({xi:e}, {om:e}, {sigma:e}, {beta:e}) = {df:?}");
-        no_nan(&what, df.n_mag);
-        no_nan(&what, df.n_phase_deg);
-        no_nan(&what, df.inv_mag);
-        no_nan(&what, df.inv_phase_deg);
+        no_nan(&what, df.value.n_mag());
+        no_nan(&what, df.value.n_phase_deg());
+        no_nan(&what, df.inv_mag());
+        no_nan(&what, df.inv_phase_deg());
     }
 }
 
