@@ -43,19 +43,19 @@ def main(out: Path) -> int:
     loop = dfstab.Loop.lester(a0=20, a1=12, wn=2, xi=0.4, beta_limit_deg=90)
     rows = loop.verify(a1=[12, 35])
     for r in rows:
-        p, sim, orb = r.predicted, r.simulated, r.orbit
-        kind = "stable" if p.stable else "unstable"
+        sim, orb = r.simulated, r.orbit
+        kind = "stable" if r.predicted_stable else "unstable"
         seen = sim.sigma if sim is not None else r.threshold_sigma
         print(
-            f"a1 = {p.a1:g}: predicted {kind} sigma = {p.sigma:.4f}, w = {p.w:.4f}; {r.verdict}, "
-            f"simulated/threshold sigma = {seen}; exact orbit sigma = {orb.sigma if orb else None}, "
-            f"{orb.stability if orb else None}"
+            f"a1 = {r.gain:g}: predicted {kind} sigma = {r.predicted_sigma:.4f}, w = {r.predicted_w:.4f}; "
+            f"{r.verdict}, simulated/threshold sigma = {seen}; exact orbit sigma = "
+            f"{orb.sigma if orb else None}, {orb.stability if orb else None}"
         )
     # The describing function places the stable cycles well: the simulated fundamental is close.
     for r in rows:
         sim = r.simulated
-        if r.predicted.stable and sim is not None and sim.sigma is not None:
-            assert abs(sim.sigma / r.predicted.sigma - 1.0) < 0.1, r
+        if r.predicted_stable and sim is not None and sim.sigma is not None:
+            assert abs(sim.sigma / r.predicted_sigma - 1.0) < 0.1, r
     return 0
 
 

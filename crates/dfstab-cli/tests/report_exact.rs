@@ -119,7 +119,8 @@ fn report_exact_adds_the_exact_figures_and_keeps_the_plain_report() {
         Duration::from_secs(300),
     );
     assert!(o.status.success(), "{o:?}");
-    let orbit: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let orbit = &out["loops"][0]["orbits"][0];
     let (so, wo) = (
         orbit["sigma"].as_f64().unwrap(),
         orbit["w"].as_f64().unwrap(),

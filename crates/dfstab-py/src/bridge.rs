@@ -42,9 +42,42 @@ pub fn to_py<'py, T: Serialize + ?Sized>(
     value: &T,
 ) -> PyResult<Bound<'py, PyAny>> {
     value
-        .serialize(Ser { py })
+        .serialize(Ser { py, hint: None })
         .map_err(|e| e.0)?
         .into_object(py)
+}
+
+/// As [`to_py`], for a value (or a sequence of values) of the struct `name` whose fields serde
+/// flattens (`#[serde(flatten)]` makes serde write the struct as a map, without its name): the
+/// record is still of the class `name`.
+///
+/// # Errors
+///
+/// Those of [`to_py`].
+pub fn to_py_named<'py, T: Serialize + ?Sized>(
+    py: Python<'py>,
+    value: &T,
+    name: &'static str,
+) -> PyResult<Bound<'py, PyAny>> {
+    value
+        .serialize(Ser {
+            py,
+            hint: Some(name),
+        })
+        .map_err(|e| e.0)?
+        .into_object(py)
+}
+
+/// The struct a field holds where that struct has flattened fields, so that serde writes it as a
+/// map without its name (the library's `VerifyRow`, `TimeSimResult` and `LoopOrbit`).
+fn flattened_struct_of(field: &str) -> Option<&'static str> {
+    match field {
+        "row" => Some("VerifyRow"),
+        "rows" => Some("VerifyRow"),
+        "simulated" | "result" => Some("TimeSimResult"),
+        "orbit" | "orbits" => Some("LoopOrbit"),
+        _ => None,
+    }
 }
 
 /// A Python error carried through serde.
@@ -97,6 +130,8 @@ impl<'py> Item<'py> {
 #[derive(Clone, Copy)]
 struct Ser<'py> {
     py: Python<'py>,
+    /// The name of the struct being written, when serde writes it as a map (see [`to_py_named`]).
+    hint: Option<&'static str>,
 }
 
 impl<'py> Ser<'py> {
@@ -123,6 +158,8 @@ impl<'py> Ser<'py> {
 /// A sequence or tuple being built.
 struct Seq<'py> {
     py: Python<'py>,
+    /// The struct name its elements take when written as maps.
+    hint: Option<&'static str>,
     items: Vec<Item<'py>>,
     tuple: bool,
     /// For a tuple variant: its name.
@@ -133,6 +170,7 @@ impl<'py> Seq<'py> {
     fn new(py: Python<'py>, len: Option<usize>, tuple: bool) -> Self {
         Seq {
             py,
+            hint: None,
             items: Vec::with_capacity(len.unwrap_or(0)),
             tuple,
             variant: None,
@@ -140,7 +178,10 @@ impl<'py> Seq<'py> {
     }
 
     fn push<T: Serialize + ?Sized>(&mut self, v: &T) -> Res<()> {
-        self.items.push(v.serialize(Ser { py: self.py })?);
+        self.items.push(v.serialize(Ser {
+            py: self.py,
+            hint: self.hint,
+        })?);
         Ok(())
     }
 
@@ -173,7 +214,7 @@ impl<'py> Seq<'py> {
             }
         };
         match self.variant {
-            Some(v) => Ser { py }.tagged(v, item),
+            Some(v) => Ser { py, hint: None }.tagged(v, item),
             None => Ok(item),
         }
     }
@@ -198,6 +239,8 @@ fn rows(items: &[Item<'_>]) -> Option<Array2<f64>> {
 /// A map being built.
 struct Map<'py> {
     py: Python<'py>,
+    /// The struct it is, when serde writes a struct with flattened fields as a map.
+    name: Option<&'static str>,
     dict: Bound<'py, PyDict>,
     key: Option<Bound<'py, PyAny>>,
 }
@@ -227,7 +270,7 @@ impl<'py> Record<'py> {
         })?;
         let rec = make.bind(py).call1((self.name, self.fields))?;
         if self.variant {
-            Ser { py }.tagged(self.name, Item::Obj(rec))
+            Ser { py, hint: None }.tagged(self.name, Item::Obj(rec))
         } else {
             Ok(Item::Obj(rec))
         }
@@ -325,7 +368,9 @@ impl<'py> ser::Serializer for Ser<'py> {
         self.tagged(variant, v)
     }
     fn serialize_seq(self, len: Option<usize>) -> Res<Seq<'py>> {
-        Ok(Seq::new(self.py, len, false))
+        let mut seq = Seq::new(self.py, len, false);
+        seq.hint = self.hint;
+        Ok(seq)
     }
     fn serialize_tuple(self, len: usize) -> Res<Seq<'py>> {
         Ok(Seq::new(self.py, Some(len), true))
@@ -344,9 +389,12 @@ impl<'py> ser::Serializer for Ser<'py> {
         s.variant = Some(variant);
         Ok(s)
     }
-    fn serialize_map(self, _len: Option<usize>) -> Res<Map<'py>> {
+    fn serialize_map(self, len: Option<usize>) -> Res<Map<'py>> {
         Ok(Map {
             py: self.py,
+            // serde writes a struct with flattened fields as a map of unknown length; a real
+            // map (`BTreeMap`, `HashMap`) gives its length and stays a dict.
+            name: if len.is_none() { self.hint } else { None },
             dict: PyDict::new(self.py),
             key: None,
         })
@@ -413,7 +461,13 @@ impl<'py> ser::SerializeMap for Map<'py> {
     type Ok = Item<'py>;
     type Error = BridgeError;
     fn serialize_key<T: Serialize + ?Sized>(&mut self, k: &T) -> Res<()> {
-        self.key = Some(k.serialize(Ser { py: self.py })?.into_object(self.py)?);
+        self.key = Some(
+            k.serialize(Ser {
+                py: self.py,
+                hint: None,
+            })?
+            .into_object(self.py)?,
+        );
         Ok(())
     }
     fn serialize_value<T: Serialize + ?Sized>(&mut self, v: &T) -> Res<()> {
@@ -421,12 +475,32 @@ impl<'py> ser::SerializeMap for Map<'py> {
             .key
             .take()
             .ok_or_else(|| <BridgeError as ser::Error>::custom("a map value without its key"))?;
-        let value = v.serialize(Ser { py: self.py })?.into_object(self.py)?;
+        // The fields of a struct written as a map (flattened) take the hints of struct fields.
+        let hint = match self.name {
+            Some(_) => key
+                .extract::<String>()
+                .ok()
+                .and_then(|k| flattened_struct_of(&k)),
+            None => None,
+        };
+        let value = v
+            .serialize(Ser { py: self.py, hint })?
+            .into_object(self.py)?;
         self.dict.set_item(key, value)?;
         Ok(())
     }
     fn end(self) -> Res<Item<'py>> {
-        Ok(Item::Obj(self.dict.into_any()))
+        match self.name {
+            // A struct with flattened fields: its record, as for any struct.
+            Some(name) => Record {
+                py: self.py,
+                name,
+                fields: self.dict,
+                variant: false,
+            }
+            .finish(),
+            None => Ok(Item::Obj(self.dict.into_any())),
+        }
     }
 }
 
@@ -434,7 +508,12 @@ impl<'py> ser::SerializeStruct for Record<'py> {
     type Ok = Item<'py>;
     type Error = BridgeError;
     fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, v: &T) -> Res<()> {
-        let value = v.serialize(Ser { py: self.py })?.into_object(self.py)?;
+        let value = v
+            .serialize(Ser {
+                py: self.py,
+                hint: flattened_struct_of(key),
+            })?
+            .into_object(self.py)?;
         self.fields.set_item(key, value)?;
         Ok(())
     }

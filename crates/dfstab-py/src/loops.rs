@@ -18,7 +18,7 @@ use pyo3::prelude::*;
 use serde::Serialize;
 use serde_json::json;
 
-use crate::bridge::to_py;
+use crate::bridge::{to_py, to_py_named};
 use crate::run::{guarded, interruptible};
 use crate::{
     ascending, bad, descending, err, finite, parse_vehicle, positive_array, readonly_vec, work,
@@ -555,7 +555,7 @@ impl Core {
             .map(|s| vec![s.e, if s.on_stop() { 1.0 } else { 0.0 }])
             .collect();
         Ok((
-            to_py(py, &sim.result)?,
+            to_py_named(py, &sim.result, "TimeSimResult")?,
             t.into_pyarray(py),
             rows_2d(states, width)?.into_pyarray(py),
             rows_2d(extra, 2)?.into_pyarray(py),
@@ -589,7 +589,7 @@ impl Core {
         let states: Vec<Vec<f64>> = run.history.iter().map(|s| s.state.clone()).collect();
         let extra: Vec<Vec<f64>> = run.history.iter().map(|s| vec![s.e, s.u]).collect();
         Ok((
-            to_py(py, &run.result)?,
+            to_py_named(py, &run.result, "TimeSimResult")?,
             t.into_pyarray(py),
             rows_2d(states, width)?.into_pyarray(py),
             rows_2d(extra, 2)?.into_pyarray(py),
@@ -632,7 +632,7 @@ impl Core {
             dfstab::time::orbit::orbit_from_run(&tl, &run, &settings)
         })?
         .map_err(err)?;
-        to_py(py, &o)
+        to_py_named(py, &o, "LoopOrbit")
     }
 
     /// The exact periodic orbit near a run of a general loop (the CLI's `orbit --loop`).
@@ -658,7 +658,7 @@ impl Core {
             )
         })?
         .map_err(err)?;
-        to_py(py, &o)
+        to_py_named(py, &o, "LoopOrbit")
     }
 
     /// Every limit cycle harmonic balance predicts at the gains `gains`, checked in the time
@@ -695,7 +695,7 @@ impl Core {
         };
         let rows =
             interruptible(py, || verify::verify_loop(&self.lp, &gains, &settings))?.map_err(err)?;
-        to_py(py, &rows)
+        to_py_named(py, &rows, "VerifyRow")
     }
 
     /// Writes the loop's report into the folder `out` (the CLI's `report --loop`), in-process;

@@ -51,7 +51,9 @@ def test_boundaries_match_cli(cli: Callable[..., Any], bl: float) -> None:
 
 @pytest.mark.parametrize("a1,bl", CASES)
 def test_simulate_matches_cli(cli: Callable[..., Any], a1: float, bl: float) -> None:
-    want = cli("simulate", *WORKED, "--a1", str(a1), "--beta-limit", str(bl), "--theta0-deg", "5", "--t-end", "300")
+    want = cli("simulate", *WORKED, "--a1", str(a1), "--beta-limit", str(bl), "--theta0-deg", "5", "--t-end", "300")[
+        "loops"
+    ][0]["runs"][0]["result"]
     # With and without the sampled history: sampling must not change the run.
     for dt in (None, 0.01):
         sim = dfstab.Loop.lester(a0=20, a1=a1, wn=2, xi=0.4, beta_limit_deg=bl).simulate(t_end=300, theta0_deg=5, sample_dt=dt)
@@ -68,8 +70,10 @@ def test_orbit_matches_cli(cli: Callable[..., Any], a1: float, bl: float) -> Non
     assert stable.sigma is not None
     # At a1 = 12 the run from theta0 = 5 deg diverges: start on the predicted cycle, as the CLI can.
     nc = f"{stable.sigma!r}:{stable.w!r}"
-    want = cli("orbit", *WORKED, "--a1", str(a1), "--beta-limit", str(bl), "--near-cycle", nc)
+    want = cli("orbit", *WORKED, "--a1", str(a1), "--beta-limit", str(bl), "--near-cycle", nc)["loops"][0]["orbits"][0]
     got = loop.orbit(near_cycle=(stable.sigma, stable.w))
+    # The CLI's orbit rows carry their gain beside the library's orbit.
+    assert want.pop("gain") == a1
     assert not close(got.to_dict(), want, tol=0.0)
     assert got.stability == want["stability"] and got.period == want["period"]
     assert got.floquet.dtype == np.complex128 and got.floquet.flags.c_contiguous
@@ -92,11 +96,11 @@ def test_orbit_from_a_diverging_run_is_a_convergence_error_as_in_the_cli(cli: Ca
 
 
 def test_verify_matches_cli(cli: Callable[..., Any]) -> None:
-    want = cli("verify", *WORKED, "--a1", "12,35", "--beta-limit", "90")
+    want = cli("verify", *WORKED, "--a1", "12,35", "--beta-limit", "90")["loops"][0]["rows"]
     got = dfstab.Loop.lester(a0=20, a1=12, wn=2, xi=0.4, beta_limit_deg=90).verify(a1=[12, 35])
     assert len(got) == len(want) == 3
     for g, w in zip(got, want):
-        # The CLI's rows carry their (a0, wn) context beside the library's row (serde flatten).
+        # The CLI's rows are the library's rows, with the engine's sigma beside the amplitudes.
         d = g.to_dict()
         assert not close(d, {k: w[k] for k in d}, tol=0.0)
     assert [g.verdict for g in got] == ["confirmed_not_periodic", "threshold_found", "confirmed_not_periodic"]
@@ -125,7 +129,7 @@ def test_loop_file_matches_cli(cli: Callable[..., Any], tmp_path: Path) -> None:
         {k: want["limit_cycles"][0][k] for k in ("amplitude", "w", "stability")},
         tol=0.0,
     )
-    sim_want = cli("simulate", "--loop", str(f), "--t-end", "100")["runs"][0]["result"]
+    sim_want = cli("simulate", "--loop", str(f), "--t-end", "100")["loops"][0]["runs"][0]["result"]
     sim = dfstab.Loop.from_toml(f).simulate(t_end=100)
     assert not close(sim.result.to_dict(), sim_want, tol=0.0)
 
@@ -137,54 +141,19 @@ BENDING = (
 )
 
 
-def _verify_json(r: Any) -> dict[str, Any]:
-    """A library `LoopVerifyRow` in the layout of the CLI's `verify --loop` rows."""
-    d = {
-        "gain": r.gain,
-        "predicted_amplitude": r.predicted_amplitude,
-        "predicted_w": r.predicted_w,
-        "predicted_stability": "stable" if r.predicted_stable else "unstable",
-        "branch": r.branch,
-        "verdict": r.verdict,
-        "amplitude_error": r.amplitude_error,
-        "w_error": r.w_error,
-    }
-    if r.simulated is not None:
-        d.update(outcome=r.simulated.outcome, simulated_amplitude=r.simulated.amplitude, simulated_w=r.simulated.w)
-    if r.threshold_outcomes is not None:
-        lo, hi = r.threshold_outcomes
-        d.update(
-            outcome=f"{lo}/{hi}",
-            threshold_amplitude=r.threshold_amplitude,
-            threshold_error=r.threshold_error,
-            threshold_runs=r.threshold_runs,
-        )
-    if r.orbit is not None:
-        o = r.orbit
-        d.update(
-            orbit_amplitude=o.amplitude,
-            orbit_w=o.w,
-            orbit_stability=o.stability,
-            orbit_rho=o.spectral_radius,
-            orbit_multipliers=[[m.re, m.im] for m in o.multipliers],
-            stability_agrees=r.stability_agrees,
-        )
-    if r.orbit_note is not None:
-        d["orbit_note"] = r.orbit_note
-    return d
-
-
 @pytest.mark.parametrize("text", [SAT, BENDING], ids=["saturation", "bending"])
 def test_loop_file_verify_and_linear_match_cli_to_the_bit(cli: Callable[..., Any], tmp_path: Path, text: str) -> None:
     # verify works for every loop: the library's verify_loop, as `verify --loop`.
     f = tmp_path / "loop.toml"
     f.write_text(text)
     loop = dfstab.Loop.from_toml(f)
-    want = cli("verify", "--loop", str(f))["rows"]
+    # Without --gain the CLI follows the boundary branches; at the file's gain it is `Loop.verify()`.
+    want = cli("verify", "--loop", str(f), "--gain", "12")["loops"][0]["rows"]
     got = loop.verify()
     assert len(got) == len(want) >= 1
     for g, w in zip(got, want):
-        assert not close(plain(_verify_json(g)), w, tol=0.0)
+        d = g.to_dict()
+        assert not close(d, {k: w[k] for k in d}, tol=0.0)
     lin_want = cli("linear", "--loop", str(f))["loops"][0]
     lin = loop.linear_stability()
     assert not close([list(iv) for iv in lin.stable], lin_want["stable"], tol=0.0)

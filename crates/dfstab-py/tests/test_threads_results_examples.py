@@ -103,7 +103,8 @@ def test_results_have_repr_and_to_dict() -> None:
     gains = dfstab.Loop.lester(a0=10, a1=5, wn=4).boundaries(a1_max=50).linear_gains
     assert isinstance(gains, np.ndarray) and gains.dtype == np.float64 and gains.size == 2
     assert gains.tolist() == [lo_hi for iv in lin.stable for lo_hi in iv]  # the same crossings
-    assert isinstance(orb.state, tuple)  # a fixed-size array ([f64; 5]) is a tuple, as serde has it
+    # the state on the section, one value per state of the loop (the vehicle loop's five)
+    assert isinstance(orb.state, np.ndarray) and orb.state.shape == (5,)
     assert repr(LOOP) == "Loop.lester(a0=20.0, a1=35.0, wn=2.0, xi=0.4, beta_limit_deg=90.0)"
     assert LOOP.to_dict()["gain_name"] == "a1"
     assert dfstab.Saturation(limit=2).to_dict()["element"] == {"kind": "saturation", "slope": 1.0, "breakpoint": 2}

@@ -34,6 +34,8 @@
 
 pub mod document;
 pub mod error;
+#[cfg(test)]
+pub(crate) mod figure_checks;
 pub mod format;
 pub mod output;
 pub mod pages;

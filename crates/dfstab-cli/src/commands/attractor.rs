@@ -38,7 +38,7 @@ pub struct Args {
     #[arg(long, default_value_t = 500.0, allow_hyphen_values = true)]
     transient: f64,
     /// Relative integration tolerance.
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
+    #[arg(long, default_value = "1e-10", allow_hyphen_values = true)]
     rtol: f64,
     /// Write the return map (successive biases b_k, b_k+1 of beta_c over a return, / beta_l) to
     /// this CSV file.

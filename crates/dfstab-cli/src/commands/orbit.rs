@@ -33,10 +33,10 @@ pub struct Args {
     #[arg(long, default_value_t = 300.0, allow_hyphen_values = true)]
     t_end: f64,
     /// Required scaled residual of the return map, P(y) - y.
-    #[arg(long, default_value_t = 1e-9, allow_hyphen_values = true)]
+    #[arg(long, default_value = "1e-9", allow_hyphen_values = true)]
     tol: f64,
     /// Relative tolerance of the integration of the return map.
-    #[arg(long, default_value_t = 1e-11, allow_hyphen_values = true)]
+    #[arg(long, default_value = "1e-11", allow_hyphen_values = true)]
     rtol: f64,
     #[command(flatten)]
     vehicle: VehicleArg,

@@ -109,10 +109,10 @@ pub struct Args {
     #[arg(long, default_value_t = 300.0, allow_hyphen_values = true)]
     t_end: f64,
     /// Relative tolerance of the integration.
-    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
+    #[arg(long, default_value = "1e-10", allow_hyphen_values = true)]
     rtol: f64,
     /// Limit cycle when the relative cycle-to-cycle change is at most this.
-    #[arg(long, default_value_t = 1e-6, allow_hyphen_values = true)]
+    #[arg(long, default_value = "1e-6", allow_hyphen_values = true)]
     cycle_tol: f64,
     /// Fraction of the run, at its end, used for the analysis, in (0, 1].
     #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]

@@ -80,6 +80,7 @@ __all__ = [
     "LinearStability",
     "Simulation",
     "PeriodicOrbit",
+    "LoopOrbit",
     "report",
 ]
 
@@ -444,6 +445,7 @@ from ._results import (  # noqa: E402 (after the elements, as before)
     LinearStability,
     LoopCase,
     PeriodicOrbit,
+    LoopOrbit,
     Simulation,
 )
 

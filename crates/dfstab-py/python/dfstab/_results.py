@@ -25,6 +25,7 @@ __all__ = [
     "LinearStability",
     "LoopCase",
     "PeriodicOrbit",
+    "LoopOrbit",
     "Simulation",
 ]
 
@@ -212,3 +213,9 @@ class PeriodicOrbit(Record):
         if isinstance(m, np.ndarray) and m.ndim == 2:
             return np.ascontiguousarray(m[:, 0] + 1j * m[:, 1])
         return np.array([complex(x.re, x.im) if isinstance(x, Record) else complex(x["re"], x["im"]) for x in m], dtype=np.complex128)
+
+
+class LoopOrbit(PeriodicOrbit):
+    """An exact periodic orbit of any loop (the library's ``LoopOrbit``, what :meth:`Loop.orbit`
+    returns): the :class:`PeriodicOrbit` fields, the state on the section, and for an engine loop
+    the engine's measured quantities (``sigma``, ``beta0_deg``, ``stop_fraction``, ...)."""

@@ -285,7 +285,7 @@ mod tests {
 
     #[test]
     fn the_summary_and_the_verdict_read_as_words() {
-        let loops = crate::plots::checks::loops();
+        let loops = crate::figure_checks::loops();
         let sat = summary_line(&loops[0]);
         assert_eq!(
             sat,

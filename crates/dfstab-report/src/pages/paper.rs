@@ -257,7 +257,7 @@ fn badness(c: &dfstab::paper::Checkpoint) -> Option<f64> {
 }
 
 /// The checkpoints shown as the worst of each verdict: per verdict, the (up to) `n` with the
-/// largest [`badness`] (in table order where it is undefined), as indices into `cps`.
+/// largest `badness` (in table order where it is undefined), as indices into `cps`.
 pub fn worst_checkpoints(cps: &[dfstab::paper::Checkpoint], n: usize) -> Vec<usize> {
     let mut out = Vec::new();
     for (verdict, _, _) in VERDICTS {
@@ -640,7 +640,7 @@ mod tests {
 
     #[test]
     fn the_summary_line_says_the_failures_are_the_known_discrepancies() {
-        let r = crate::plots::checks::paper();
+        let r = crate::figure_checks::paper();
         assert_eq!(
             checks_line(r),
             "8 of 11 checks pass; the other 3 fail by known discrepancies, each explained in \
@@ -671,7 +671,7 @@ mod tests {
 
     #[test]
     fn the_worst_rows_are_the_farthest_off_of_each_verdict() {
-        let cps = crate::plots::checks::paper().checkpoints.as_ref().unwrap();
+        let cps = crate::figure_checks::paper().checkpoints.as_ref().unwrap();
         let worst = worst_checkpoints(cps, 5);
         for (verdict, _, _) in VERDICTS {
             let all: Vec<usize> = (0..cps.len())
@@ -697,7 +697,7 @@ mod tests {
             }
         }
         // The page links each of them to its row of the full table, which is collapsed.
-        let html = page(crate::plots::checks::paper(), &[]);
+        let html = page(crate::figure_checks::paper(), &[]);
         for &i in &worst {
             assert!(html.contains(&format!("href=\"#cp-{}\"", i + 1)));
             assert!(html.contains(&format!("<tr id=\"cp-{}\"", i + 1)));

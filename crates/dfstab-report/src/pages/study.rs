@@ -234,7 +234,7 @@ mod tests {
 
     #[test]
     fn the_page_names_what_varied_in_each_worst_case_and_links_it() {
-        let (study, s) = crate::plots::checks::study();
+        let (study, s) = crate::figure_checks::study();
         let html = page(study, s, &["region-0".into(), "region-1".into()]);
         // Every worst case linked from the gain table has its row, saying what was dispersed.
         for c in &s.conditions {

@@ -86,8 +86,6 @@ macro_rules! panel {
     }};
 }
 
-#[cfg(test)]
-pub(crate) mod checks;
 pub mod font;
 pub mod layout;
 pub mod legend;

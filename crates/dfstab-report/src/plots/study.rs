@@ -196,7 +196,7 @@ pub fn layout(s: &Summary, c: &ConditionSummary) -> Result<Layout> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plots::checks::{study, thrice};
+    use crate::figure_checks::{study, thrice};
 
     #[test]
     fn every_cell_has_one_of_the_four_colours_of_the_legend() {

@@ -821,7 +821,7 @@ mod tests {
     fn the_continuum_at_a_linear_crossing_is_one_line_not_a_bar_of_points() {
         // The saturation loop's sweep has k = 6 on its linear crossing (k = 6 - 2e-15): there
         // harmonic balance returned 48 indeterminate cycles, drawn as a black bar.
-        let r = &crate::plots::checks::loops()[0];
+        let r = &crate::figure_checks::loops()[0];
         let linear = &r.boundaries.as_ref().unwrap().linear_crossings;
         let at = at_linear_crossings(&r.sweep, linear);
         assert_eq!(at.len(), 1);

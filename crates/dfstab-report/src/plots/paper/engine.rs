@@ -377,11 +377,11 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plots::checks::{paper, thrice};
+    use crate::figure_checks::{paper, thrice};
     use crate::plots::SIZE;
 
     /// Runs of key-coloured pixels along the middle row of `key` in the whole figure.
-    fn dashes(t: &crate::plots::checks::Thrice, key: crate::plots::layout::Rect) -> usize {
+    fn dashes(t: &crate::figure_checks::Thrice, key: crate::plots::layout::Rect) -> usize {
         let y = (key.y0 + key.y1) / 2;
         let mut runs = 0;
         let mut inside = false;

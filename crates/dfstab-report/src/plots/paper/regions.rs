@@ -465,7 +465,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plots::checks::{paper, thrice};
+    use crate::figure_checks::{paper, thrice};
     use crate::plots::SIZE;
 
     #[test]

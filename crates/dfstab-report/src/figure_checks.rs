@@ -19,8 +19,8 @@ use dfstab::loop_report::LoopReport;
 use dfstab::paper::Results;
 use dfstab::study::run::Summary;
 
-use super::layout::{with_legends_hidden, with_overlays_hidden, Layout, Rect, BACKGROUND};
-use super::{bitmap, Drawn, PngArea, SIZE};
+use crate::plots::layout::{with_legends_hidden, with_overlays_hidden, Layout, Rect, BACKGROUND};
+use crate::plots::{bitmap, Drawn, PngArea, SIZE};
 
 /// The paper's results, computed once for all the tests.
 pub(crate) fn paper() -> &'static Results {
@@ -224,7 +224,7 @@ fn count(t: &Thrice, img: &[u8], r: Rect, keep: impl Fn([u8; 3]) -> bool) -> usi
 mod tests {
     use super::*;
 
-    fn check_all<R: Sync>(what: &str, figs: &[super::super::Figure<R>], r: &R) -> usize {
+    fn check_all<R: Sync>(what: &str, figs: &[crate::plots::Figure<R>], r: &R) -> usize {
         use rayon::prelude::*;
         let found: Vec<(String, Vec<String>)> = figs
             .par_iter()
@@ -245,14 +245,14 @@ mod tests {
 
     #[test]
     fn every_figure_of_the_paper_has_its_legend_and_labels_where_they_cover_no_data() {
-        let n = check_all("paper", &super::super::paper::registry(), paper());
+        let n = check_all("paper", &crate::plots::paper::registry(), paper());
         // Every figure but the exact ones (report --exact) is drawn.
         assert_eq!(n, 24);
     }
 
     #[test]
     fn every_exact_figure_has_its_legend_where_it_covers_no_data() {
-        let figs: Vec<_> = super::super::paper::registry()
+        let figs: Vec<_> = crate::plots::paper::registry()
             .into_iter()
             .filter(|f| f.id.starts_with("exact"))
             .collect();
@@ -263,7 +263,7 @@ mod tests {
     #[test]
     fn every_figure_of_the_loop_reports_has_its_legends_where_they_cover_no_data() {
         for (i, r) in loops().iter().enumerate() {
-            let n = check_all(&format!("loop {i}"), &super::super::loops::registry(), r);
+            let n = check_all(&format!("loop {i}"), &crate::plots::loops::registry(), r);
             assert_eq!(n, 6, "loop {i}");
         }
     }
@@ -273,8 +273,8 @@ mod tests {
         let (_, s) = study();
         assert_eq!(s.conditions.len(), 2);
         for c in &s.conditions {
-            let t = thrice(super::super::study::SIZE, |a| {
-                super::super::study::region(s, c, a)
+            let t = thrice(crate::plots::study::SIZE, |a| {
+                crate::plots::study::region(s, c, a)
             });
             let p = problems(&format!("region {}", c.index), &t);
             assert!(p.is_empty(), "{p:#?}");
@@ -295,9 +295,9 @@ mod tests {
         use plotters::prelude::{Color, PathElement, BLACK, RED};
         let draw = |shift: i32| {
             move |a: &PngArea<'_>| -> Drawn {
-                use super::super::layout::{Body, Fit, Panel};
-                use super::super::legend::{Key, Legend};
-                use super::super::marks::Stroke;
+                use crate::plots::layout::{Body, Fit, Panel};
+                use crate::plots::legend::{Key, Legend};
+                use crate::plots::marks::Stroke;
                 a.draw(&PathElement::new(
                     vec![(0, 50), (200, 50)],
                     BLACK.stroke_width(2),
@@ -311,7 +311,7 @@ mod tests {
                     covered: 0,
                 };
                 let body = Body::new(Rect::at((0, 0), (200, 100)));
-                let mut p: Panel = super::super::layout::finish(a, &fit, &legend, &body)?;
+                let mut p: Panel = crate::plots::layout::finish(a, &fit, &legend, &body)?;
                 p.legend = Some(Rect::at((40, 30), (60, 40)));
                 Ok(Layout::one(p))
             }
