@@ -2,7 +2,42 @@
 //!
 //! `dfstab` implements, and goes beyond, H. C. Lester, *A describing-function analysis of the stability
 //! of a launch vehicle with nonlinear thrust vectoring*, NASA TN D-3035 (1965). A guided tour, in the
-//! order the paper builds its argument:
+//! order the paper builds its argument, follows this first example.
+//!
+//! # Start here: a loop
+//!
+//! Every analysis takes a [`feedback::Loop`]: a linear part affine in one gain and a nonlinear
+//! element, closed with negative feedback. The paper's loop is one constructor of it; a loop file
+//! ([`loopfile`]) or a transfer function ([`feedback::Loop::siso`]) gives any other, and the same
+//! calls follow.
+//!
+//! ```
+//! use dfstab::balance::SearchBox;
+//! use dfstab::feedback::Loop;
+//! use dfstab::time::measure::Outcome;
+//! use dfstab::time::sim::{simulate, TimeSimSettings};
+//! use dfstab::vehicle::Vehicle;
+//!
+//! // The worked example: a0 = 20, a1 = 35 s, the engine xi = 0.4, wn = 2 rad/s, stops at 45 deg.
+//! let l = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, 45.0)?;
+//! // Exact linear stability along the gain path (a1).
+//! let lin = l.stable_gains()?;
+//! assert_eq!(lin.gain, "a1");
+//! // Harmonic balance at a1 = 35 s: one stable limit cycle (sigma 1.0713, w 2.1566 rad/s).
+//! let case = l.case(SearchBox::default(), false)?;
+//! let c = &case.limit_cycles.cycles[0];
+//! assert!((c.sigma - 1.0713).abs() < 1e-3 && (c.w - 2.1566).abs() < 1e-3);
+//! // The same loop in the time domain, started on the predicted cycle (amplitude of beta_c, rad).
+//! let tl = l.time_loop()?;
+//! let x0 = l.cycle_start(c.sigma * 45f64.to_radians(), c.w)?;
+//! let run = simulate(&tl, &x0, 300.0, &TimeSimSettings::default())?;
+//! // It settles on the limit cycle the describing function predicts, to 0.2 % in frequency.
+//! assert_eq!(run.result.outcome, Outcome::LimitCycle);
+//! assert!((run.result.w.unwrap() / c.w - 1.0).abs() < 2e-3);
+//! # Ok::<(), dfstab::Error>(())
+//! ```
+//!
+//! # The paper's argument
 //!
 //! 1. [`vehicle`]: the rigid vehicle in the pitch plane, eqs. (1)-(2), with the Appendix B coefficients
 //!    as the default (`max-q`) vehicle; the plant `theta/gamma = A(s)/C(s)` of eqs. (20)-(21) is derived
@@ -28,15 +63,16 @@
 //!    paper's rule of figure 6), the verdicts and map of figure 11, the overlay of figure 10 and the
 //!    boundaries of figures 12-13 by pseudo-arclength continuation.
 //!
-//! 8. [`simulate`]: the analog computer, a time simulation of the nonlinear closed loop (eqs. (1)-(6)
-//!    with `gamma = sin(beta)` and the stops of eq. (4), through [`hybrid`]'s event-driven DOP853
-//!    driver of [`ode`]), with outcome detection (equilibrium, limit cycle, non-periodic
-//!    oscillation, divergence), the measured fundamental `sigma`, `w` of the engine command, a start
-//!    near a predicted cycle and a threshold bisection; [`verify`] checks predicted cycles against
-//!    them.
-//! 9. [`orbit`]: exact periodic orbits of the nonlinear closed loop (Newton on the Poincaré return
-//!    map) with their Floquet multipliers: how far the describing function is off, without it; the
-//!    saddle cycle that separates two basins at a threshold.
+//! 8. [`time::sim`]: the analog computer, a time simulation of the nonlinear closed loop (eqs.
+//!    (1)-(6) with `gamma = sin(beta)` and the stops of eq. (4), every element's events located
+//!    exactly on the DOP853 dense output of [`ode`]), with outcome detection (equilibrium, limit
+//!    cycle, non-periodic oscillation, divergence), the measured fundamental (`sigma`, `w` of the
+//!    engine command for engine loops), a start near a predicted cycle and a threshold bisection;
+//!    [`verify`] checks predicted cycles against them. The paper's loop runs through it as every
+//!    loop does.
+//! 9. [`time::orbit`]: exact periodic orbits of the nonlinear closed loop (Newton on the Poincaré
+//!    return map, with the exact monodromy) with their Floquet multipliers: how far the describing
+//!    function is off, without it; the saddle cycle that separates two basins at a threshold.
 //! 10. [`ratelimit`]: the ideal rate limiter, its describing function in closed form (it depends on
 //!     `R/(A w)` only), waveform and harmonics, checked against event-exact integration.
 //!

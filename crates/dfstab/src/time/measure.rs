@@ -4,7 +4,7 @@
 //!
 //! # What is kept of a step
 //!
-//! A [`Track`] keeps the step's dense output projected on five numbers: `e`, `-C A x` (so `e'`
+//! A `Track` keeps the step's dense output projected on five numbers: `e`, `-C A x` (so `e'`
 //! needs no full state), the element's two state slots, and for vehicle loops the attitude
 //! `theta` (45 numbers a step), so long runs of large loops stay small.
 //!

@@ -29,7 +29,7 @@
 //!
 //! # Hazards
 //!
-//! Those of [`crate::orbit`]: a piecewise-smooth map (grazing, a new event), several maxima of
+//! The return map is piecewise smooth (grazing, a new event); there may be several maxima of
 //! `e` per period (then the first after half the guessed period is taken), multipliers near 1;
 //! finite differences give the multipliers to about `rtol / fd_step`. A backlash reverses exactly
 //! on the section (see [`crate::time::element`]).

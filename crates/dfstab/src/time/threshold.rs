@@ -10,7 +10,7 @@
 //! and then leave it in opposite directions, so the section crossing where the upper run changes
 //! least while the two runs are still together lies near the saddle; Newton
 //! ([`crate::time::orbit::find_orbit`]) from there converges to it.
-//! [`threshold_and_saddle`] narrows the threshold in stages while the saddle is not found
+//! `threshold_and_saddle` narrows the threshold in stages while the saddle is not found
 //! (closer to the threshold the runs follow the saddle for longer).
 //!
 //! # Hazards
@@ -122,7 +122,7 @@ fn scaled_apart(a: &[f64], b: &[f64]) -> f64 {
 /// while it is within 5 % (scaled) of `below` at the same index (the first two always) are
 /// candidates, in order of least cycle-to-cycle change; the first of at most six from which
 /// Newton ([`find_orbit`], the period guessed from the next crossing) converges to an unstable
-/// orbit that the runs pass near (a section crossing of either within [`PASSES_NEAR`] of its
+/// orbit that the runs pass near (a section crossing of either within `PASSES_NEAR` of its
 /// section point, scaled per component) is returned.
 ///
 /// # Errors
