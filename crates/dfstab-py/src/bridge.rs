@@ -42,7 +42,7 @@ pub fn to_py<'py, T: Serialize + ?Sized>(
     value: &T,
 ) -> PyResult<Bound<'py, PyAny>> {
     value
-        .serialize(Ser { py, hint: None })
+        .serialize(Ser::new(py))
         .map_err(|e| e.0)?
         .into_object(py)
 }
@@ -135,6 +135,20 @@ struct Ser<'py> {
 }
 
 impl<'py> Ser<'py> {
+    /// A serializer for a value that is not a struct written as a map.
+    fn new(py: Python<'py>) -> Self {
+        Ser { py, hint: None }
+    }
+
+    /// A serializer for the value of the struct field `key` (named when it holds a struct with
+    /// flattened fields, [`flattened_struct_of`]).
+    fn for_field(py: Python<'py>, key: &str) -> Self {
+        Ser {
+            py,
+            hint: flattened_struct_of(key),
+        }
+    }
+
     fn obj<T: IntoPyObject<'py>>(self, v: T) -> Res<Item<'py>>
     where
         T::Error: Into<PyErr>,
@@ -214,7 +228,7 @@ impl<'py> Seq<'py> {
             }
         };
         match self.variant {
-            Some(v) => Ser { py, hint: None }.tagged(v, item),
+            Some(v) => Ser::new(py).tagged(v, item),
             None => Ok(item),
         }
     }
@@ -270,7 +284,7 @@ impl<'py> Record<'py> {
         })?;
         let rec = make.bind(py).call1((self.name, self.fields))?;
         if self.variant {
-            Ser { py, hint: None }.tagged(self.name, Item::Obj(rec))
+            Ser::new(py).tagged(self.name, Item::Obj(rec))
         } else {
             Ok(Item::Obj(rec))
         }
@@ -461,13 +475,7 @@ impl<'py> ser::SerializeMap for Map<'py> {
     type Ok = Item<'py>;
     type Error = BridgeError;
     fn serialize_key<T: Serialize + ?Sized>(&mut self, k: &T) -> Res<()> {
-        self.key = Some(
-            k.serialize(Ser {
-                py: self.py,
-                hint: None,
-            })?
-            .into_object(self.py)?,
-        );
+        self.key = Some(k.serialize(Ser::new(self.py))?.into_object(self.py)?);
         Ok(())
     }
     fn serialize_value<T: Serialize + ?Sized>(&mut self, v: &T) -> Res<()> {
@@ -475,17 +483,13 @@ impl<'py> ser::SerializeMap for Map<'py> {
             .key
             .take()
             .ok_or_else(|| <BridgeError as ser::Error>::custom("a map value without its key"))?;
-        // The fields of a struct written as a map (flattened) take the hints of struct fields.
-        let hint = match self.name {
-            Some(_) => key
-                .extract::<String>()
-                .ok()
-                .and_then(|k| flattened_struct_of(&k)),
-            None => None,
+        // The fields of a struct written as a map (flattened) are struct fields; a real map's
+        // values are plain values.
+        let ser = match self.name.and_then(|_| key.extract::<String>().ok()) {
+            Some(k) => Ser::for_field(self.py, &k),
+            None => Ser::new(self.py),
         };
-        let value = v
-            .serialize(Ser { py: self.py, hint })?
-            .into_object(self.py)?;
+        let value = v.serialize(ser)?.into_object(self.py)?;
         self.dict.set_item(key, value)?;
         Ok(())
     }
@@ -509,10 +513,7 @@ impl<'py> ser::SerializeStruct for Record<'py> {
     type Error = BridgeError;
     fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, v: &T) -> Res<()> {
         let value = v
-            .serialize(Ser {
-                py: self.py,
-                hint: flattened_struct_of(key),
-            })?
+            .serialize(Ser::for_field(self.py, key))?
             .into_object(self.py)?;
         self.fields.set_item(key, value)?;
         Ok(())
