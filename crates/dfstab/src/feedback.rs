@@ -250,25 +250,6 @@ impl Loop {
         }
     }
 
-    /// The loop in the time domain ([`crate::time`]): [`Loop::state_space`] with the element;
-    /// for a vehicle loop with the names of its physical states and the inputs of the programmed
-    /// attitude and an external moment ([`crate::time::TimeLoop::with_vehicle`]).
-    ///
-    /// # Errors
-    ///
-    /// A loop with a delay ([`Loop::require_undelayed`]: the time domain does not take one yet),
-    /// and the errors of [`Loop::state_space`] and [`crate::time::TimeLoop::new`].
-    pub fn time_loop(&self) -> Result<crate::time::TimeLoop> {
-        self.require_undelayed("simulations, orbits, attractors and verification")?;
-        let tl = crate::time::TimeLoop::new(self.state_space()?, self.element)?;
-        match (&self.plant, self.a0) {
-            (Some(p), Some(a0)) => {
-                tl.with_vehicle(p.state_names(), p.disturbance_inputs(a0, self.linear.k)?)
-            }
-            _ => Ok(tl),
-        }
-    }
-
     /// The exact set of stable gains `k > 0` of the loop closed through its linearisation, with
     /// every gain where a closed-loop root crosses the imaginary axis ([`crate::linear`]'s crossing
     /// method on `P = P0 + k P1`). For the paper's loop this is [`crate::linear::stable_set`].

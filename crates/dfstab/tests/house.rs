@@ -14,7 +14,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Import edges on a cycle that are known and being removed (issue 21, the time domain's house).
-const KNOWN_CYCLE_EDGES: &[&str] = &["dfstab: feedback -> time", "dfstab: time -> feedback"];
+const KNOWN_CYCLE_EDGES: &[&str] = &[];
 
 /// Source files over 1000 lines that are known and being split (issue 21).
 const KNOWN_LONG_FILES: &[&str] = &[

@@ -300,3 +300,26 @@ pub(crate) fn check_state(name: &str, v: &[f64], len: usize) -> Result<()> {
     }
     Ok(())
 }
+
+/// The time domain's constructor on [`crate::feedback::Loop`], here so that the loop's module
+/// does not import the time domain (the time domain builds on the loop, not the other way round).
+impl crate::feedback::Loop {
+    /// The loop in the time domain (this module): [`crate::feedback::Loop::state_space`] with the element;
+    /// for a vehicle loop with the names of its physical states and the inputs of the programmed
+    /// attitude and an external moment ([`TimeLoop::with_vehicle`]).
+    ///
+    /// # Errors
+    ///
+    /// A loop with a delay ([`crate::feedback::Loop::require_undelayed`]: the time domain does not take one yet),
+    /// and the errors of [`crate::feedback::Loop::state_space`] and [`TimeLoop::new`].
+    pub fn time_loop(&self) -> Result<TimeLoop> {
+        self.require_undelayed("simulations, orbits, attractors and verification")?;
+        let tl = TimeLoop::new(self.state_space()?, self.element)?;
+        match (&self.plant, self.a0) {
+            (Some(p), Some(a0)) => {
+                tl.with_vehicle(p.state_names(), p.disturbance_inputs(a0, self.linear.k)?)
+            }
+            _ => Ok(tl),
+        }
+    }
+}
