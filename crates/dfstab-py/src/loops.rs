@@ -1,13 +1,12 @@
 //! The loop (`Core`): the paper's loop or any SISO loop, and every analysis of it, each
 //! returning the library's result as records ([`crate::bridge`]).
 
-use dfstab::balance::{self, ContinuationOptions, DfTable, SearchBox};
-use dfstab::describing::EngineDf;
+use dfstab::balance::{self, ContinuationOptions, DfTable};
 use dfstab::feedback::{Loop, LoopCase};
 use dfstab::nonlinearity::Element;
 use dfstab::nonlinearity::Nonlinearity;
 use dfstab::tf::Tf;
-use dfstab::time::input::InitialState;
+use dfstab::time::start::RunStart;
 use dfstab::vehicle::Vehicle;
 use dfstab::verify;
 use dfstab::Error;
@@ -66,47 +65,6 @@ pub(crate) struct Core {
 
 /// The initial state of a general-loop run: `x0` for the linear states (default 0.01 in the first,
 /// as the CLI), the element's states at rest.
-fn general_initial(tl: &dfstab::time::TimeLoop, x0: Option<Vec<f64>>) -> PyResult<Vec<f64>> {
-    let mut init = vec![0.0; tl.state_len()];
-    match x0 {
-        None => init[0] = 0.01,
-        Some(v) => {
-            if v.len() != tl.order() {
-                return Err(bad(
-                    "x0",
-                    format!(
-                        "has {} values; the loop's linear part has {} states",
-                        v.len(),
-                        tl.order()
-                    ),
-                ));
-            }
-            for (i, x) in v.iter().enumerate() {
-                finite(&format!("x0[{i}]"), *x)?;
-            }
-            init[..tl.order()].copy_from_slice(&v);
-        }
-    }
-    Ok(init)
-}
-
-/// The start of a paper-loop run.
-#[derive(Clone, Copy)]
-struct Start {
-    initial: InitialState,
-    near_cycle: Option<(f64, f64)>,
-}
-
-impl Start {
-    /// The state of the loop `lp` (time domain `tl`) this start names.
-    fn state(&self, lp: &Loop, tl: &dfstab::time::TimeLoop) -> Result<Vec<f64>, Error> {
-        match self.near_cycle {
-            Some((s, w)) => lp.cycle_start(s, w),
-            None => self.initial.to_state(tl),
-        }
-    }
-}
-
 fn rows_2d(rows: Vec<Vec<f64>>, width: usize) -> PyResult<Array2<f64>> {
     let n = rows.len();
     let flat: Vec<f64> = rows.into_iter().flatten().collect();
@@ -119,6 +77,7 @@ type History<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<f64>>,
+    Vec<String>,
 );
 
 #[pymethods]
@@ -318,6 +277,7 @@ impl Core {
                 "order": l.linear.transfer_function().den.degree(),
                 "delay": l.delay(),
                 "scale": df.map_or(1.0, |d| d.beta_limit_rad()),
+                "vehicle": l.plant.is_some(),
                 "lester": self.lester.as_ref().map(|p| json!({
                     "vehicle": p.vehicle, "a0": p.a0, "a1": p.a1, "xi": p.xi, "wn": p.wn,
                     "beta_limit_deg": p.beta_limit_deg,
@@ -377,11 +337,7 @@ impl Core {
         n_w: Option<usize>,
         force: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let mut bx = if self.lester.is_some() {
-            SearchBox::default()
-        } else {
-            self.lp.search_box()
-        };
+        let mut bx = self.lp.search_box();
         bx.sigma_min = sigma_min.unwrap_or(bx.sigma_min);
         bx.sigma_max = sigma_max.unwrap_or(bx.sigma_max);
         bx.n_sigma = n_sigma.unwrap_or(bx.n_sigma);
@@ -408,25 +364,7 @@ impl Core {
             force,
         )?;
         let case = interruptible(py, || -> Result<LoopCase, Error> {
-            if let Some(p) = &self.lester {
-                // The CLI's `limit-cycles` path, to the bit.
-                // The searches' domain of the engine's describing function, as the CLI's paper
-                // flags check it (the describing function alone takes more).
-                dfstab::describing::check_domain(p.xi, p.wn)?;
-                let plant = p.vehicle.plant()?;
-                let mut nl = EngineDf::new(p.xi, p.wn, p.beta_limit_deg)?;
-                if every_branch {
-                    nl = nl.with_every_branch();
-                }
-                let table = DfTable::new(&nl, bx)?;
-                let c = balance::case(&table, &plant, p.xi, p.wn, p.a0, p.a1)?;
-                Ok(LoopCase {
-                    gain: c.a1,
-                    linearly_stable: Some(c.linearly_stable),
-                    limit_cycles: c.limit_cycles,
-                    verdict: c.verdict,
-                })
-            } else if let Some(nl) = &self.pydf {
+            if let Some(nl) = &self.pydf {
                 let table = DfTable::new(nl.as_ref(), bx)?;
                 let lc = balance::limit_cycles(&table, &self.lp.linear)?;
                 let verdict = balance::verdict(&lc.cycles, false);
@@ -457,29 +395,7 @@ impl Core {
             ..ContinuationOptions::default()
         };
         let (branches, linear_gains) = interruptible(py, || -> Result<_, Error> {
-            if let Some(p) = &self.lester {
-                // The CLI's `boundaries` path.
-                // The searches' domain of the engine's describing function, as the CLI's paper
-                // flags check it (the describing function alone takes more).
-                dfstab::describing::check_domain(p.xi, p.wn)?;
-                let plant = p.vehicle.plant()?;
-                let (xi, bl) = (p.xi, p.beta_limit_deg);
-                let curves = balance::boundaries(
-                    |wn| EngineDf::new(xi, wn, bl),
-                    &plant,
-                    xi,
-                    &[p.a0],
-                    &[p.wn],
-                    SearchBox::default(),
-                    &opts,
-                    &|| {},
-                )?;
-                let c = curves.into_iter().next().ok_or(Error::Numerical {
-                    what: "boundaries",
-                    detail: "no curve".into(),
-                })?;
-                Ok((c.branches, c.linear_a1))
-            } else if let Some(nl) = &self.pydf {
+            if let Some(nl) = &self.pydf {
                 let table = DfTable::new(nl.as_ref(), self.lp.search_box())?;
                 balance::boundary_branches(&table, &self.lp.linear, &[], &opts)
             } else {
@@ -506,117 +422,91 @@ impl Core {
         to_py(py, &g)
     }
 
-    /// One run of the paper's loop: (result JSON, t, states [y', theta, theta', beta, beta'],
-    /// extra [beta_c, on_stop]).
+    /// One run of the loop from `start` (the library's [`RunStart`], as the CLI's `simulate`):
+    /// (result, t, states, extra [e, u, on_stop], state names).
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (t_end, theta0_deg, theta_dot0_deg_s, beta0_deg, beta_dot0_deg_s, y_dot0, near_cycle, sample_dt, force=false))]
-    fn simulate_lester<'py>(
+    #[pyo3(signature = (t_end, theta0_deg, theta_dot0_deg_s, y_dot0, beta_init_deg, beta_dot0_deg_s, x0, near_cycle, sample_dt, force=false))]
+    fn simulate<'py>(
         &self,
         py: Python<'py>,
         t_end: f64,
-        theta0_deg: f64,
-        theta_dot0_deg_s: f64,
-        beta0_deg: f64,
-        beta_dot0_deg_s: f64,
-        y_dot0: f64,
-        near_cycle: Option<(f64, f64)>,
-        sample_dt: Option<f64>,
-        force: bool,
-    ) -> PyResult<History<'py>> {
-        let p = self.lester_params()?;
-        check_run(t_end, p.wn, sample_dt, 5 + 3, force)?;
-        let start = self.start(
-            theta0_deg,
-            theta_dot0_deg_s,
-            beta0_deg,
-            beta_dot0_deg_s,
-            y_dot0,
-            near_cycle,
-        )?;
-        let lp = &self.lp;
-        let (width, sim) = interruptible(py, || -> Result<_, Error> {
-            let tl = lp.time_loop()?;
-            let init = start.state(lp, &tl)?;
-            let settings = dfstab::time::sim::TimeSimSettings {
-                sample_dt,
-                ..Default::default()
-            };
-            Ok((
-                tl.state_len(),
-                dfstab::time::sim::simulate(&tl, &init, t_end, &settings)?,
-            ))
-        })?
-        .map_err(err)?;
-        let t: Vec<f64> = sim.history.iter().map(|s| s.t).collect();
-        let states: Vec<Vec<f64>> = sim.history.iter().map(|s| s.state.clone()).collect();
-        let extra: Vec<Vec<f64>> = sim
-            .history
-            .iter()
-            .map(|s| vec![s.e, if s.on_stop() { 1.0 } else { 0.0 }])
-            .collect();
-        Ok((
-            to_py_named(py, &sim.result, "TimeSimResult")?,
-            t.into_pyarray(py),
-            rows_2d(states, width)?.into_pyarray(py),
-            rows_2d(extra, 2)?.into_pyarray(py),
-        ))
-    }
-
-    /// One run of a general loop: (result JSON, t, states, extra [e, u]).
-    #[pyo3(signature = (t_end, x0, sample_dt, force=false))]
-    fn simulate_general<'py>(
-        &self,
-        py: Python<'py>,
-        t_end: f64,
+        theta0_deg: Option<f64>,
+        theta_dot0_deg_s: Option<f64>,
+        y_dot0: Option<f64>,
+        beta_init_deg: Option<f64>,
+        beta_dot0_deg_s: Option<f64>,
         x0: Option<Vec<f64>>,
+        near_cycle: Option<(f64, f64)>,
         sample_dt: Option<f64>,
         force: bool,
     ) -> PyResult<History<'py>> {
         self.no_python("the time domain")?;
         let tl = guarded(|| self.lp.time_loop().map_err(err))?;
         check_run(t_end, self.time_wn(), sample_dt, tl.state_len() + 3, force)?;
-        let init = general_initial(&tl, x0)?;
+        let start = RunStart {
+            theta0_deg,
+            theta_dot0_deg_s,
+            y_dot0,
+            beta_init_deg,
+            beta_dot0_deg_s,
+            x0,
+            near_cycle,
+        };
+        let lp = &self.lp;
         let settings = dfstab::time::sim::TimeSimSettings {
             sample_dt,
             ..Default::default()
         };
-        let run = interruptible(py, || {
+        let run = interruptible(py, || -> Result<_, Error> {
+            let init = start.state(lp, &tl)?;
             dfstab::time::sim::simulate(&tl, &init, t_end, &settings)
         })?
         .map_err(err)?;
         let width = tl.state_len();
         let t: Vec<f64> = run.history.iter().map(|s| s.t).collect();
         let states: Vec<Vec<f64>> = run.history.iter().map(|s| s.state.clone()).collect();
-        let extra: Vec<Vec<f64>> = run.history.iter().map(|s| vec![s.e, s.u]).collect();
+        let extra: Vec<Vec<f64>> = run
+            .history
+            .iter()
+            .map(|s| vec![s.e, s.u, if s.on_stop() { 1.0 } else { 0.0 }])
+            .collect();
         Ok((
             to_py_named(py, &run.result, "TimeSimResult")?,
             t.into_pyarray(py),
             rows_2d(states, width)?.into_pyarray(py),
-            rows_2d(extra, 2)?.into_pyarray(py),
+            rows_2d(extra, 3)?.into_pyarray(py),
+            tl.state_names(),
         ))
     }
 
-    /// The exact periodic orbit near a run of the paper's loop (the CLI's `orbit`).
+    /// The exact periodic orbit near the end of a run of the loop from `start` (the CLI's
+    /// `orbit`).
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (t_end, theta0_deg, near_cycle, tol, rtol, force=false))]
-    fn orbit_lester<'py>(
+    #[pyo3(signature = (t_end, theta0_deg, x0, near_cycle, tol, rtol, force=false))]
+    fn orbit<'py>(
         &self,
         py: Python<'py>,
         t_end: f64,
-        theta0_deg: f64,
+        theta0_deg: Option<f64>,
+        x0: Option<Vec<f64>>,
         near_cycle: Option<(f64, f64)>,
         tol: f64,
         rtol: f64,
         force: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let p = self.lester_params()?;
-        check_run(t_end, p.wn, None, 0, force)?;
-        let start = self.start(theta0_deg, 0.0, 0.0, 0.0, 0.0, near_cycle)?;
+        self.no_python("the time domain")?;
+        let tl = guarded(|| self.lp.time_loop().map_err(err))?;
+        check_run(t_end, self.time_wn(), None, 0, force)?;
         dfstab::error::require_positive("tol", tol).map_err(err)?;
         dfstab::error::require_positive("rtol", rtol).map_err(err)?;
+        let start = RunStart {
+            theta0_deg,
+            x0,
+            near_cycle,
+            ..RunStart::default()
+        };
         let lp = &self.lp;
         let o = interruptible(py, || -> Result<_, Error> {
-            let tl = lp.time_loop()?;
             let init = start.state(lp, &tl)?;
             let run = dfstab::time::sim::simulate(
                 &tl,
@@ -630,32 +520,6 @@ impl Core {
                 ..Default::default()
             };
             dfstab::time::orbit::orbit_from_run(&tl, &run, &settings)
-        })?
-        .map_err(err)?;
-        to_py_named(py, &o, "LoopOrbit")
-    }
-
-    /// The exact periodic orbit near a run of a general loop (the CLI's `orbit --loop`).
-    #[pyo3(signature = (t_end, x0, force=false))]
-    fn orbit_general<'py>(
-        &self,
-        py: Python<'py>,
-        t_end: f64,
-        x0: Option<Vec<f64>>,
-        force: bool,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        self.no_python("the time domain")?;
-        let tl = guarded(|| self.lp.time_loop().map_err(err))?;
-        check_run(t_end, self.time_wn(), None, 0, force)?;
-        let init = general_initial(&tl, x0)?;
-        let o = interruptible(py, || -> Result<_, Error> {
-            let settings = dfstab::time::sim::TimeSimSettings::default();
-            let run = dfstab::time::sim::simulate(&tl, &init, t_end, &settings)?;
-            dfstab::time::orbit::orbit_from_run(
-                &tl,
-                &run,
-                &dfstab::time::orbit::OrbitSettings::default(),
-            )
         })?
         .map_err(err)?;
         to_py_named(py, &o, "LoopOrbit")
@@ -791,44 +655,5 @@ impl Core {
             }
             _ => 1.0,
         }
-    }
-
-    fn lester_params(&self) -> PyResult<Lester> {
-        // The paper's runs (simulate, orbit) go past `Loop::time_loop`: its check here.
-        self.lp
-            .require_undelayed("simulations and orbits")
-            .map_err(err)?;
-        self.lester.clone().ok_or_else(|| {
-            PyValueError::new_err("this analysis needs the paper's loop (Loop.lester)")
-        })
-    }
-
-    fn start(
-        &self,
-        theta0_deg: f64,
-        theta_dot0_deg_s: f64,
-        beta0_deg: f64,
-        beta_dot0_deg_s: f64,
-        y_dot0: f64,
-        near_cycle: Option<(f64, f64)>,
-    ) -> PyResult<Start> {
-        if let Some((s, w)) = near_cycle {
-            if !(s.is_finite() && s > 0.0) {
-                return Err(bad("near_cycle", format!("sigma = {s}: must be > 0")));
-            }
-            if !(w.is_finite() && w > 0.0) {
-                return Err(bad("near_cycle", format!("w = {w}: must be > 0")));
-            }
-        }
-        Ok(Start {
-            initial: InitialState {
-                y_dot: finite("y_dot0", y_dot0)?,
-                theta_deg: finite("theta0_deg", theta0_deg)?,
-                theta_dot_deg_s: finite("theta_dot0_deg_s", theta_dot0_deg_s)?,
-                beta_deg: finite("beta0_deg", beta0_deg)?,
-                beta_dot_deg_s: finite("beta_dot0_deg_s", beta_dot0_deg_s)?,
-            },
-            near_cycle,
-        })
     }
 }

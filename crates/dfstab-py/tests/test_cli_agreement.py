@@ -184,3 +184,38 @@ def test_state_space_plant_keeps_the_users_states() -> None:
     ref = dfstab.Loop((num, den), dfstab.Saturation(limit=1.0), gain=12.0).limit_cycles()
     mine = tf_loop.limit_cycles()
     assert len(mine) == len(ref) == 1 and mine[0].w == pytest.approx(ref[0].w, rel=1e-9)
+
+
+def test_a_vehicle_loop_file_starts_from_engineering_units_as_the_cli(cli: Callable[..., Any], tmp_path: Path) -> None:
+    # Before, only Loop.lester took theta0_deg: a vehicle loop from a file (here with a bending
+    # mode) could start only from x0. The start is now the library's RunStart for every loop.
+    f = tmp_path / "bending.toml"
+    f.write_text(BENDING)
+    want = cli("simulate", "--loop", str(f), "--theta0-deg", "2", "--theta-dot0-deg-s", "1", "--t-end", "60")["loops"][0]
+    sim = dfstab.Loop.from_toml(f).simulate(t_end=60, theta0_deg=2, theta_dot0_deg_s=1)
+    assert not close(sim.result.to_dict(), want["runs"][0]["result"], tol=0.0)
+    # The physical states are named and the attitude starts where it was asked to.
+    assert sim.state_names[:3] == ("y_dot", "theta", "theta_dot") and sim.state_names[-2:] == ("beta", "beta_dot")
+    assert sim.states.shape[1] == len(sim.state_names) > 5
+    assert sim.states[0, 1] == pytest.approx(np.radians(2.0), rel=1e-15)
+    assert sim.states[0, 2] == pytest.approx(np.radians(1.0), rel=1e-15)
+    assert set(sim.signals) == {"e", "u", "beta_c", "on_stop"}
+
+
+def test_a_start_the_loop_cannot_use_is_refused_naming_it(tmp_path: Path) -> None:
+    sat = dfstab.Loop.from_toml(_write(tmp_path, "sat.toml", SAT))
+    with pytest.raises(ValueError, match="`theta0_deg`"):
+        sat.simulate(t_end=1, theta0_deg=3)
+    with pytest.raises(ValueError, match="`beta_init_deg`"):
+        sat.simulate(t_end=1, beta0_deg=3)
+    paper = dfstab.Loop.lester(a0=20, a1=35, wn=2, xi=0.4, beta_limit_deg=45)
+    with pytest.raises(ValueError, match="both set the start"):
+        paper.simulate(t_end=1, theta0_deg=3, x0=[0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="both set the start"):
+        paper.orbit(t_end=1, theta0_deg=3, near_cycle=(1.0, 2.0))
+
+
+def _write(d: Path, name: str, text: str) -> Path:
+    p = d / name
+    p.write_text(text)
+    return p

@@ -13,7 +13,7 @@ use dfstab::feedback::Loop;
 use dfstab::loopfile::{LoopSpec, Overrides};
 use dfstab::nonlinearity::Element;
 use dfstab::plant::VehicleLoop;
-use dfstab::time::input::InitialState;
+use dfstab::time::start::RunStart;
 use dfstab::time::TimeLoop;
 
 use crate::common::{self, Format, LoopArgs, NumList, VehicleArg};
@@ -151,7 +151,7 @@ impl std::str::FromStr for CycleArg {
 #[derive(Debug, Clone, clap::Args)]
 pub struct StartArgs {
     /// Vehicle loops: initial attitude theta, degrees.
-    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = dfstab::time::start::DEFAULT_THETA0_DEG, allow_hyphen_values = true)]
     pub theta0_deg: f64,
     /// Vehicle loops: initial pitch rate theta', deg/s.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
@@ -178,98 +178,25 @@ pub struct StartArgs {
     pub x0: Option<NumList>,
 }
 
-/// The flags of [`StartArgs`] that only vehicle loops take.
-const VEHICLE_FLAGS: [&str; 3] = ["--theta0-deg", "--theta-dot0-deg-s", "--y-dot0"];
-
-/// The flags of [`StartArgs`] that only engine loops take.
-const ENGINE_FLAGS: [&str; 2] = ["--beta-init-deg", "--beta-dot0-deg-s"];
-
-/// The start of a run of the loop `l` (at its gain; `tl` its time domain) from `s`.
+/// The start of a run of the loop `l` (at its gain; `tl` its time domain) from `s`: the flags
+/// typed on the command line, resolved by the library's [`RunStart`] (the same rules and
+/// refusals as Python's).
 ///
 /// # Errors
 ///
-/// A vehicle's or the engine's flag on a loop without one, a wrong `--x0` length, `--near-cycle`
-/// with `--x0`, and the library's errors for the state (each naming the flag's parameter).
+/// The library's errors for the start (each naming the flag's parameter).
 pub fn start(l: &Loop, tl: &TimeLoop, s: &StartArgs) -> Result<Vec<f64>> {
-    let engine = tl.beta_limit().is_some();
-    if tl.vehicle.is_none() || !engine {
-        if let Some(f) = VEHICLE_FLAGS.iter().find(|f| given(f)) {
-            bail!("{f} applies to vehicle loops only; --x0 sets this loop's states");
-        }
-    }
-    if !engine {
-        if let Some(f) = ENGINE_FLAGS.iter().find(|f| given(f)) {
-            bail!("{f} applies to loops with the engine only");
-        }
-    }
-    if s.x0.is_some() {
-        if let Some(f) = VEHICLE_FLAGS.iter().find(|f| given(f)) {
-            bail!("--x0 and {f} both set the start: give one");
-        }
-    }
-    if let Some(c) = s.near_cycle {
-        if s.x0.is_some() {
-            bail!("--near-cycle and --x0 both set the start: give one");
-        }
-        return Ok(l.cycle_start(c.sigma, c.w)?);
-    }
-    let init = InitialState {
-        y_dot: s.y_dot0,
-        theta_deg: s.theta0_deg,
-        theta_dot_deg_s: s.theta_dot0_deg_s,
-        beta_deg: s.beta_init_deg,
-        beta_dot_deg_s: s.beta_dot0_deg_s,
+    let typed_value = |flag: &str, v: f64| given(flag).then_some(v);
+    let run = RunStart {
+        theta0_deg: typed_value("--theta0-deg", s.theta0_deg),
+        theta_dot0_deg_s: typed_value("--theta-dot0-deg-s", s.theta_dot0_deg_s),
+        y_dot0: typed_value("--y-dot0", s.y_dot0),
+        beta_init_deg: typed_value("--beta-init-deg", s.beta_init_deg),
+        beta_dot0_deg_s: typed_value("--beta-dot0-deg-s", s.beta_dot0_deg_s),
+        x0: s.x0.as_ref().map(|v| v.0.clone()),
+        near_cycle: s.near_cycle.map(|c| (c.sigma, c.w)),
     };
-    let n = tl.order();
-    let mut x = match (&s.x0, &tl.vehicle, engine) {
-        (None, Some(_), true) => return Ok(init.to_state(tl)?),
-        (Some(v), _, _) => {
-            if v.0.len() != n {
-                bail!(
-                    "--x0 has {} values; the loop's linear part has {n} states",
-                    v.0.len()
-                );
-            }
-            let mut x = vec![0.0; tl.state_len()];
-            x[..n].copy_from_slice(&v.0);
-            x
-        }
-        (None, _, _) => {
-            let mut x = vec![0.0; tl.state_len()];
-            x[0] = 0.01;
-            x
-        }
-    };
-    if let Some(bl) = tl.beta_limit() {
-        // The engine's angle and rate as in engineering units (checked the same way).
-        let e = InitialState {
-            beta_deg: s.beta_init_deg,
-            beta_dot_deg_s: s.beta_dot0_deg_s,
-            ..InitialState::default()
-        };
-        if !e.beta_deg.is_finite() || e.beta_deg.abs() > bl.to_degrees() {
-            return Err(dfstab::Error::invalid(
-                "beta_init_deg",
-                e.beta_deg,
-                format!(
-                    "must satisfy |beta| <= beta_limit_deg = {}",
-                    bl.to_degrees()
-                ),
-            )
-            .into());
-        }
-        if !e.beta_dot_deg_s.is_finite() {
-            return Err(dfstab::Error::invalid(
-                "beta_dot0_deg_s",
-                e.beta_dot_deg_s,
-                "must be a finite number",
-            )
-            .into());
-        }
-        x[n] = e.beta_deg.to_radians().clamp(-bl, bl);
-        x[n + 1] = e.beta_dot_deg_s.to_radians();
-    }
-    Ok(x)
+    Ok(run.state(l, tl)?)
 }
 
 /// One field of a CSV or table row.

@@ -50,7 +50,7 @@ import numpy.typing as npt
 
 from . import _dfstab
 from ._dfstab import ConvergenceError, InternalError
-from ._checks import _flag, _near_cycle, _positive, _real, _reals, _text, _x0
+from ._checks import _flag, _near_cycle, _opt_real, _positive, _real, _reals, _text, _x0
 from ._record import Record, plain
 
 __version__: str = _dfstab.__version__
@@ -525,7 +525,6 @@ def _plant(plant: Any) -> Tuple[Any, ...]:
     )
 
 
-_LESTER_STATES = ("y_dot", "theta", "theta_dot", "beta", "beta_dot")
 
 
 
@@ -804,12 +803,12 @@ class Loop:
     def simulate(
         self,
         t_end: float = 300.0,
-        theta0_deg: float = 5.0,
+        theta0_deg: Optional[float] = None,
         *,
-        theta_dot0_deg_s: float = 0.0,
-        beta0_deg: float = 0.0,
-        beta_dot0_deg_s: float = 0.0,
-        y_dot0: float = 0.0,
+        theta_dot0_deg_s: Optional[float] = None,
+        beta0_deg: Optional[float] = None,
+        beta_dot0_deg_s: Optional[float] = None,
+        y_dot0: Optional[float] = None,
         near_cycle: Optional[Tuple[float, float]] = None,
         x0: Optional[Sequence[float]] = None,
         sample_dt: Optional[float] = 0.01,
@@ -818,12 +817,16 @@ class Loop:
         """An event-exact simulation of the nonlinear closed loop for ``t_end`` s, its outcome and
         the oscillation measured over the last half of the run (the CLI's ``simulate``).
 
-        Paper's loop: the initial attitude ``theta0_deg`` (deg), rate ``theta_dot0_deg_s``, engine
-        angle ``beta0_deg`` and rate, normal velocity ``y_dot0`` (in/s), or ``near_cycle=(sigma,
-        w)`` to start on the linearised cycle of a prediction. Other loops: ``x0``, the linear
-        part's initial state (the user's states for a state-space plant; default 0.01 in the first
-        state, as the CLI). Samples every ``sample_dt`` s plus the states just before and after
-        every event (``None``: no history).
+        The start, resolved by the library for every loop as the CLI does: a vehicle loop with the
+        engine (the paper's, or one from a file) starts from the initial attitude ``theta0_deg``
+        (deg; default 5), rate ``theta_dot0_deg_s`` (deg/s) and normal velocity ``y_dot0`` (in/s);
+        any loop from ``x0``, its linear part's state (the user's states for a state-space plant;
+        default 0.01 in the first state for loops without a vehicle), or ``near_cycle=(amplitude,
+        w)`` on the linearised cycle of a prediction; an engine loop's engine at ``beta0_deg`` (deg; errors name it
+        ``beta_init_deg``, as the CLI's ``--beta-init-deg``) and ``beta_dot0_deg_s`` (deg/s). An argument the loop has no use for is refused (``ValueError``), not
+        ignored. Samples every ``sample_dt`` s plus the states just before and after every event
+        (``None``: no history). Signals: ``e`` and ``u`` (``beta_c`` too for vehicle loops, the
+        same as ``e``), and ``on_stop`` for engine loops.
 
         At most 10^5 engine periods (of 1 rad/s for other elements) of simulated time and 10^7
         samples of history unless ``force=True``; ``Ctrl-C`` stops the run."""
@@ -833,44 +836,29 @@ class Loop:
             sample_dt = _real("sample_dt", sample_dt)
             if sample_dt <= 0:
                 raise ValueError(f"invalid parameter `sample_dt` = {sample_dt}: must be a finite number > 0")
-        if self.is_lester:
-            if x0 is not None:
-                raise ValueError("invalid parameter `x0`: the paper's loop starts from theta0_deg, ... or near_cycle")
-            result, t, states, extra = self._core.simulate_lester(
-                t_end,
-                _real("theta0_deg", theta0_deg),
-                _real("theta_dot0_deg_s", theta_dot0_deg_s),
-                _real("beta0_deg", beta0_deg),
-                _real("beta_dot0_deg_s", beta_dot0_deg_s),
-                _real("y_dot0", y_dot0),
-                _near_cycle(near_cycle),
-                sample_dt,
-                force,
-            )
-            return Simulation(
-                result=result,
-                t=t,
-                states=states,
-                state_names=_LESTER_STATES,
-                signals={"beta_c": np.ascontiguousarray(extra[:, 0]), "on_stop": np.ascontiguousarray(extra[:, 1])},
-                scale=self._scale,
-                engine=True,
-            )
-        self._general_only(
-            theta0_deg=(theta0_deg, 5.0),
-            theta_dot0_deg_s=(theta_dot0_deg_s, 0.0),
-            beta0_deg=(beta0_deg, 0.0),
-            beta_dot0_deg_s=(beta_dot0_deg_s, 0.0),
-            y_dot0=(y_dot0, 0.0),
-            near_cycle=(near_cycle, None),
+        result, t, states, extra, names = self._core.simulate(
+            t_end,
+            _opt_real("theta0_deg", theta0_deg),
+            _opt_real("theta_dot0_deg_s", theta_dot0_deg_s),
+            _opt_real("y_dot0", y_dot0),
+            _opt_real("beta0_deg", beta0_deg),
+            _opt_real("beta_dot0_deg_s", beta_dot0_deg_s),
+            _x0(x0),
+            _near_cycle(near_cycle),
+            sample_dt,
+            force,
         )
-        result, t, states, extra = self._core.simulate_general(t_end, _x0(x0), sample_dt, force)
+        signals = {"e": np.ascontiguousarray(extra[:, 0]), "u": np.ascontiguousarray(extra[:, 1])}
+        if self._info["vehicle"]:
+            signals["beta_c"] = signals["e"]
+        if self._engine:
+            signals["on_stop"] = np.ascontiguousarray(extra[:, 2])
         return Simulation(
             result=result,
             t=t,
             states=states,
-            state_names=tuple(f"x{i}" for i in range(states.shape[1])),
-            signals={"e": np.ascontiguousarray(extra[:, 0]), "u": np.ascontiguousarray(extra[:, 1])},
+            state_names=tuple(names),
+            signals=signals,
             scale=self._scale,
             engine=self._engine,
         )
@@ -878,7 +866,7 @@ class Loop:
     def orbit(
         self,
         t_end: float = 300.0,
-        theta0_deg: float = 5.0,
+        theta0_deg: Optional[float] = None,
         *,
         near_cycle: Optional[Tuple[float, float]] = None,
         x0: Optional[Sequence[float]] = None,
@@ -888,37 +876,22 @@ class Loop:
     ) -> PeriodicOrbit:
         """The exact periodic orbit near the end of a ``t_end`` s run (the CLI's ``orbit``): Newton
         on the Poincaré return map from the run's last section crossing, with the Floquet
-        multipliers (a :class:`PeriodicOrbit`; ``floquet`` gives them as a complex array). A run
-        that does not settle wanders around an unstable orbit, which is then the one found.
-        ``ConvergenceError`` when the run diverges or settles to the equilibrium. The run is limited
-        as in :meth:`simulate` unless ``force=True``; ``Ctrl-C`` stops it."""
+        multipliers (a :class:`PeriodicOrbit`; ``floquet`` gives them as a complex array). The run
+        starts as in :meth:`simulate` (``theta0_deg`` for vehicle loops, ``x0`` or ``near_cycle``
+        for any). A run that does not settle wanders around an unstable orbit, which is then the
+        one found. ``ConvergenceError`` when the run diverges or settles to the equilibrium. The
+        run is limited as in :meth:`simulate` unless ``force=True``; ``Ctrl-C`` stops it."""
         force = _flag("force", force)
-        if self.is_lester:
-            if x0 is not None:
-                raise ValueError("invalid parameter `x0`: the paper's loop starts from theta0_deg or near_cycle")
-            o: PeriodicOrbit = self._core.orbit_lester(
-                _real("t_end", t_end),
-                _real("theta0_deg", theta0_deg),
-                _near_cycle(near_cycle),
-                _real("tol", tol),
-                _real("rtol", rtol),
-                force,
-            )
-            return o
-        self._general_only(theta0_deg=(theta0_deg, 5.0), near_cycle=(near_cycle, None), tol=(tol, 1e-9), rtol=(rtol, 1e-11))
-        og: PeriodicOrbit = self._core.orbit_general(_real("t_end", t_end), _x0(x0), force)
-        return og
-
-    def _general_only(self, **given: Tuple[Any, Any]) -> None:
-        """Refuses an argument of the paper's loop given to another loop, where it would be ignored
-        (each as ``(value, default)``)."""
-        for name, (value, default) in given.items():
-            same = value is default or (isinstance(value, numbers.Real) and value == default)
-            if not same:
-                raise ValueError(
-                    f"invalid parameter `{name}` = {value!r}: applies to the paper's loop (Loop.lester) only; "
-                    "this loop starts from x0"
-                )
+        o: PeriodicOrbit = self._core.orbit(
+            _real("t_end", t_end),
+            _opt_real("theta0_deg", theta0_deg),
+            _x0(x0),
+            _near_cycle(near_cycle),
+            _real("tol", tol),
+            _real("rtol", rtol),
+            force,
+        )
+        return o
 
     def verify(
         self, gains: Optional[ArrayLike] = None, t_end: float = 300.0, *, a1: Optional[ArrayLike] = None, force: bool = False

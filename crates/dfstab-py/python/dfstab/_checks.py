@@ -28,6 +28,11 @@ def _real(name: str, v: Any) -> float:
     return x
 
 
+def _opt_real(name: str, v: Any) -> Optional[float]:
+    """``None`` (not given) or ``v`` as by :func:`_real`."""
+    return None if v is None else _real(name, v)
+
+
 def _flag(name: str, v: Any) -> bool:
     """``v`` as a bool: ``True``/``False`` (or a numpy bool) only."""
     if not isinstance(v, (bool, np.bool_)):

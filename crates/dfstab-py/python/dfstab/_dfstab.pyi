@@ -43,7 +43,7 @@ class Element:
     ) -> npt.NDArray[np.complex128]: ...
     def output(self, x: npt.NDArray[np.float64], previous: float, force: bool = False) -> npt.NDArray[np.float64]: ...
 
-_History = Tuple[Record, npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]
+_History = Tuple[Record, npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], List[str]]
 
 @final
 class Core:
@@ -79,31 +79,29 @@ class Core:
     ) -> Any: ...
     def boundaries(self, gain_max: float) -> Any: ...
     def linear_stability(self) -> Any: ...
-    def simulate_lester(
+    def simulate(
         self,
         t_end: float,
-        theta0_deg: float,
-        theta_dot0_deg_s: float,
-        beta0_deg: float,
-        beta_dot0_deg_s: float,
-        y_dot0: float,
+        theta0_deg: Optional[float],
+        theta_dot0_deg_s: Optional[float],
+        y_dot0: Optional[float],
+        beta_init_deg: Optional[float],
+        beta_dot0_deg_s: Optional[float],
+        x0: Optional[List[float]],
         near_cycle: Optional[Tuple[float, float]],
         sample_dt: Optional[float],
         force: bool = False,
     ) -> _History: ...
-    def simulate_general(
-        self, t_end: float, x0: Optional[List[float]], sample_dt: Optional[float], force: bool = False
-    ) -> _History: ...
-    def orbit_lester(
+    def orbit(
         self,
         t_end: float,
-        theta0_deg: float,
+        theta0_deg: Optional[float],
+        x0: Optional[List[float]],
         near_cycle: Optional[Tuple[float, float]],
         tol: float,
         rtol: float,
         force: bool = False,
     ) -> Any: ...
-    def orbit_general(self, t_end: float, x0: Optional[List[float]], force: bool = False) -> Any: ...
     def verify(self, gains: List[float], t_end: float, force: bool = False) -> List[Record]: ...
     def report(self, out: str, gain_max: Optional[float] = None) -> str: ...
 

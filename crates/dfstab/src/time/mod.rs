@@ -31,6 +31,8 @@
 //!   vehicle initial states in engineering units.
 //! - [`sim`]: [`sim::simulate_observed`] (and [`sim::simulate`]): one run with its time history,
 //!   divergence bounds (the paper's for engine and vehicle loops).
+//! - [`start`]: [`start::RunStart`], where a run starts (the vehicle's state in engineering
+//!   units, a state vector or a predicted cycle), resolved the same way for every entry point.
 //! - [`measure`]: the section, outcome detection ([`measure::Outcome`]), the measured
 //!   fundamental of `e` (and of `u`), period, bias, events per period, and the engine's (`sigma`,
 //!   `beta0_deg`, stop fractions, impacts, per-cycle bias) and the vehicle's (`theta_amp_deg`)
@@ -60,6 +62,7 @@ pub mod measure;
 pub mod monodromy;
 pub mod orbit;
 pub mod sim;
+pub mod start;
 pub mod threshold;
 
 use crate::error::{Error, Result};
