@@ -222,6 +222,20 @@ const CASES: &[Case] = &[
         relay: true,
     },
     Case {
+        cmd: &["orbit", "--continue"],
+        paper: &["34:36", "--a1", "35", "--beta-limit", "45"],
+        file: &["34:36", "--a1", "35", "--beta-limit", "45"],
+        other: &["12:13", "--gain", "12"],
+        relay: false,
+    },
+    Case {
+        cmd: &["attractor"],
+        paper: &["--a1", "35", "--beta-limit", "45", "--time", "2000"],
+        file: &["--a1", "35", "--beta-limit", "45", "--time", "2000"],
+        other: &["--time", "2000"],
+        relay: true,
+    },
+    Case {
         cmd: &["loop", "--show"],
         paper: &["--xi", "0.4,0.7"],
         file: &["--xi", "0.4,0.7"],
@@ -244,7 +258,7 @@ fn every_command_prints_the_documented_layout_for_flags_and_files_alike() {
     ];
     for case in CASES {
         let name = case.cmd.join(" ");
-        let section = if name == "loop --show" {
+        let section = if name == "loop --show" || name == "orbit --continue" {
             &name
         } else {
             case.cmd[0]
@@ -264,8 +278,9 @@ fn every_command_prints_the_documented_layout_for_flags_and_files_alike() {
         };
         for fmt in ["json", "csv", "table"] {
             let paper = with(case.paper, fmt);
-            let mut file_args = vec!["--loop", vehicle.as_str()];
-            file_args.extend(case.file);
+            // `--loop FILE` after the case's arguments (`--continue` takes the next word).
+            let mut file_args = case.file.to_vec();
+            file_args.extend(["--loop", vehicle.as_str()]);
             let file = with(&file_args, fmt);
             assert!(
                 paper == file,
@@ -296,8 +311,8 @@ fn every_command_prints_the_documented_layout_for_flags_and_files_alike() {
             if *relay && !case.relay {
                 continue;
             }
-            let mut a = vec!["--loop", f.as_str()];
-            a.extend(case.other);
+            let mut a = case.other.to_vec();
+            a.extend(["--loop", f.as_str()]);
             let v: Value = serde_json::from_slice(&with(&a, "json")).unwrap();
             check_keys(&name, what, &v, &specs, &mut seen);
             let text = String::from_utf8(with(&a, "csv")).unwrap();
