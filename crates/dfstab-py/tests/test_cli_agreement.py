@@ -26,9 +26,10 @@ def test_limit_cycles_match_cli(cli: Callable[..., Any], a1: float, bl: float) -
     want = cli("limit-cycles", *WORKED, "--a1", str(a1), "--beta-limit", str(bl))["loops"][0]["cases"][0]
     got = dfstab.Loop.lester(a0=20, a1=a1, wn=2, xi=0.4, beta_limit_deg=bl).limit_cycles()
     assert got.linearly_stable == want["linearly_stable"]
-    # The CLI's verdict adds the amplitude (sigma beta_l) beside the library's keys.
+    # The verdict has the CLI's keys exactly (the amplitude sigma beta_l beside sigma).
     verdict = plain(got.verdict)
-    assert not close(verdict, {k: want["verdict"][k] for k in verdict}, tol=0.0)
+    assert set(verdict) == set(want["verdict"])
+    assert not close(verdict, want["verdict"], tol=0.0)
     assert len(got) == len(want["limit_cycles"])
     for c, w in zip(got, want["limit_cycles"]):
         keys = ("sigma", "w", "beta0_deg", "stability", "branch", "residual", "harmonic_ratio")
@@ -219,3 +220,17 @@ def _write(d: Path, name: str, text: str) -> Path:
     p = d / name
     p.write_text(text)
     return p
+
+
+def test_a_loop_without_the_engine_has_no_sigma_as_in_the_cli(cli: Callable[..., Any], tmp_path: Path) -> None:
+    # Before, Python's cycles and verdict of a saturation loop carried `sigma` (the amplitude
+    # again) and `beta0_deg` (the amplitude read as radians of an engine angle), which the CLI's
+    # JSON leaves out (issue 25).
+    f = _write(tmp_path, "sat.toml", SAT)
+    want = cli("limit-cycles", "--loop", str(f))["loops"][0]["cases"][0]
+    got = dfstab.Loop.from_toml(f).limit_cycles()
+    assert plain(got.verdict) == want["verdict"] and "sigma" not in want["verdict"]
+    assert len(got) == len(want["limit_cycles"]) == 1
+    for c, w in zip(got, want["limit_cycles"]):
+        assert "sigma" not in c.field_names() and "beta0_deg" not in c.field_names()
+        assert {k: plain(getattr(c, k)) for k in w} == w

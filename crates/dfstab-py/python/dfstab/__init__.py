@@ -744,8 +744,10 @@ class Loop:
     ) -> LoopCase:
         """Every limit cycle ``1 + N G = 0`` at the loop's gain (eqs. (27)-(28)) with its stability,
         branch and filter-hypothesis ratio, and the figure-11 verdict: a :class:`LoopCase`
-        (iterable as its ``LimitCycle`` records, each with ``sigma``, ``amplitude`` = ``sigma *
-        scale`` in the element input's units, ``w``, ``stability``, ``branch``, ...).
+        (iterable as its ``LimitCycle`` records, each with ``amplitude`` in the element input's units,
+        ``w``, ``stability``, ``branch``, ...; engine loops add ``sigma`` = amplitude / ``beta_l``
+        and ``beta0_deg``; the verdict has ``kind`` and, where it names a cycle or a threshold, its
+        ``amplitude`` (and ``sigma``) and ``w``, as the CLI's JSON).
         ``every_branch``: search every coexisting describing-function branch of the engine (slower).
 
         The search runs on a logarithmic grid, then Newton to round-off: by default the paper's box
@@ -770,6 +772,15 @@ class Loop:
         for c in case.limit_cycles.cycles:
             # The amplitude in the element input's units, beside the library's sigma.
             c._fields["amplitude"] = c.sigma * s
+            if not self._engine:
+                # As the CLI's JSON: `sigma` (amplitude / beta_l) and `beta0_deg` are the engine's.
+                del c._fields["sigma"], c._fields["beta0_deg"]
+        v = case.verdict._fields
+        if "sigma" in v:
+            sigma = v.pop("sigma")
+            v["amplitude"] = sigma * s
+            if self._engine:
+                v["sigma"] = sigma
         return case
 
     def boundaries(
