@@ -79,26 +79,6 @@ pub fn check_memory(what: &str, count: u128, bytes_each: u128) -> Result<()> {
     dfstab::limits::check_memory(what, count, bytes_each, forced()).map_err(hint)
 }
 
-/// Refuses an engine natural frequency above [`dfstab::limits::MAX_ENGINE_WN`] before any work
-/// (the engine element refuses it too); `name` is the option.
-///
-/// # Errors
-///
-/// One line naming the option and the supported range.
-pub fn check_engine_wn(name: &str, wns: &[f64]) -> Result<()> {
-    let max = dfstab::limits::MAX_ENGINE_WN;
-    for &wn in wns {
-        if wn.is_finite() && wn > max {
-            bail!(
-                "invalid parameter `{name}` = {}: must be in (0, {max}] rad/s (the engine's \
-                 describing function, see dfstab::limits)",
-                fnum(wn),
-            );
-        }
-    }
-    Ok(())
-}
-
 /// Reads a text input file of at most [`MAX_INPUT_BYTES`], reading no more than that (so that
 /// `/dev/zero` or a huge file fails at once); `what` names it in messages (`vehicle file`).
 ///

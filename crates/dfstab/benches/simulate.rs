@@ -1,15 +1,22 @@
 //! 300 s of the closed loop for the paper's worked example (`a0 = 20`, `a1 = 35`, `wn = 2`,
-//! `xi = 0.4`) at relative tolerance 1e-10, with outcome detection and measurement.
+//! `xi = 0.4`) at relative tolerance 1e-10, with outcome detection and measurement: on the general
+//! time domain (`Loop::lester(..).time_loop()`, what every command runs), and side by side on the
+//! paper-only simulator it replaced, kept as the test oracle (`tests/common/paper_sim.rs`).
 //!
-//! Recorded medians (2 shared cores, load average 4-5): `beta_l` 90 deg 3.48 ms, 45 deg 3.34 ms
-//! (about 2700 and 2450 accepted steps). Target: under 5 ms. CPU time per run measured without
-//! contention (user time over 800 runs): 2.35 ms.
+//! Recorded medians, both groups in the same run (2 cores, load average about 10 from four other
+//! builds; session 28): general 2.29 ms (`beta_l` 90) and 2.45 ms (45), replaced 1.95 ms and
+//! 1.97 ms: the general path is 1.17x and 1.24x the replaced one, above issue 21's 10 %. An
+//! earlier run at the same load gave 6.65/6.59 ms against 5.41/4.34 ms (1.23x, 1.52x). The likely
+//! cost is the padding: the paper's 5 states run at capacity 8 ([`dfstab::time`]'s module docs).
 //!
-//! Session 7, with the Runge-Kutta stages written out one by one (bit-identical): 2.977 ms
-//! (`beta_l` 90, estimate 2.926-3.039 ms; 3.100 ms just before the change, back to back) and
-//! 2.654 ms (45 deg).
+//! Before the unification (paper-only simulator, 2 shared cores, load average 4-5): `beta_l` 90 deg
+//! 3.48 ms, 45 deg 3.34 ms; with the Runge-Kutta stages written out, 2.977 ms and 2.654 ms.
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
+
+#[path = "../tests/common/paper_sim.rs"]
+#[allow(dead_code)]
+mod paper_sim;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use dfstab::feedback::Loop;
@@ -38,5 +45,21 @@ fn worked_example(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, worked_example);
+/// The same runs on the paper-only simulator the general time domain replaced, kept as the test
+/// oracle (`tests/common/paper_sim.rs`): the side-by-side measure of issue 21's "no more than
+/// 10 % slower", in the same minutes and the same binary.
+fn replaced_simulator(c: &mut Criterion) {
+    let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35 (replaced paper simulator)");
+    for bl in [90.0, 45.0] {
+        let mut cfg = paper_sim::SimConfig::new(0.4, 2.0, 20.0, 35.0);
+        cfg.beta_limit_deg = bl;
+        cfg.initial.theta_deg = 5.0;
+        group.bench_function(format!("beta_l {bl} deg"), |b| {
+            b.iter(|| paper_sim::simulate(black_box(&cfg)).expect("simulation"))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, worked_example, replaced_simulator);
 criterion_main!(benches);

@@ -133,7 +133,10 @@ fn check_args(args: &Args, boundary_mode: bool, n_loops: usize) -> Result<()> {
     require_positive("rel-tol", args.rel_tol)?;
     let wn_max = args.wn.0.iter().copied().fold(0.0, f64::max);
     if boundary_mode {
-        limits::check_engine_wn("wn", &args.wn.0)?;
+        args.wn
+            .0
+            .iter()
+            .try_for_each(|&w| dfstab::describing::check_wn(w))?;
         let ppb = args.points_per_branch;
         limits::check(
             &format!("verify boundaries loops x points-per-branch = {n_loops} x {ppb}"),
@@ -147,7 +150,10 @@ fn check_args(args: &Args, boundary_mode: bool, n_loops: usize) -> Result<()> {
         limits::check_run("threshold-t-end", args.threshold_t_end, wn_max)?;
     } else {
         if args.a1.is_some() {
-            limits::check_engine_wn("wn", &args.wn.0)?;
+            args.wn
+                .0
+                .iter()
+                .try_for_each(|&w| dfstab::describing::check_wn(w))?;
         }
         let per_loop = args.a1.as_ref().map_or(0, |l| l.0.len())
             + args.looparg.gain.as_ref().map_or(0, |l| l.0.len())

@@ -50,6 +50,16 @@ pub struct EngineDf {
 /// [`crate::Error::InvalidParameter`] naming `xi` or `wn`.
 pub fn check_domain(xi: f64, wn: f64) -> Result<()> {
     crate::error::require_open("xi", xi, 0.0, 1.0)?;
+    check_wn(wn)
+}
+
+/// The natural-frequency half of [`check_domain`]: `0 < wn <=`
+/// [`crate::limits::MAX_ENGINE_WN`] rad/s.
+///
+/// # Errors
+///
+/// [`crate::error::Error::InvalidParameter`] naming `wn`.
+pub fn check_wn(wn: f64) -> Result<()> {
     if !(wn > 0.0 && wn <= crate::limits::MAX_ENGINE_WN) {
         return Err(crate::error::Error::invalid(
             "wn",

@@ -86,7 +86,7 @@ mod oracle;
 mod quadrature;
 
 pub use branch_map::{branch_map, Band, BranchMap, BranchPoint};
-pub use engine_df::{check_domain, EngineDf, JUMP_SCAN};
+pub use engine_df::{check_domain, check_wn, EngineDf, JUMP_SCAN};
 pub use figure5::{figure5, figure5_paper, Figure5, Figure5Line};
 pub use oracle::by_integration;
 pub use quadrature::{bessel_j1, fundamental, fundamental_of_beta, harmonics};
