@@ -22,7 +22,6 @@ const KNOWN_LONG_FILES: &[&str] = &[
     "crates/dfstab/src/paper/mod.rs",
     "crates/dfstab/src/time/attractor.rs",
     "crates/dfstab/src/time/element.rs",
-    "crates/dfstab/src/time/monodromy.rs",
     "crates/dfstab/tests/common/paper_sim.rs",
 ];
 
