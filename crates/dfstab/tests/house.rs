@@ -18,7 +18,6 @@ const KNOWN_CYCLE_EDGES: &[&str] = &[];
 
 /// Source files over 1000 lines that are known and being split (issue 21).
 const KNOWN_LONG_FILES: &[&str] = &[
-    "crates/dfstab/src/paper/exact.rs",
     "crates/dfstab/src/time/attractor.rs",
     "crates/dfstab/src/time/element.rs",
     "crates/dfstab/tests/common/paper_sim.rs",
