@@ -20,7 +20,6 @@ const KNOWN_CYCLE_EDGES: &[&str] = &[];
 const KNOWN_LONG_FILES: &[&str] = &[
     "crates/dfstab/src/time/attractor.rs",
     "crates/dfstab/src/time/element.rs",
-    "crates/dfstab/tests/common/paper_sim.rs",
 ];
 
 /// Fails naming what is new against `known` and what in `known` is no longer found.
