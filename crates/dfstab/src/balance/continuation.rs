@@ -99,29 +99,7 @@ pub struct CurvePoint {
     pub residual: f64,
 }
 
-/// How a traced branch ends.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum BranchEnd {
-    /// At `sigma -> 0`, on the linear boundary at rate gain `a1`.
-    Linear {
-        /// The rate gain reached.
-        a1: f64,
-    },
-    /// At the edge of the search box (`sigma_max`, `w` range, `a1` in `(0, a1_max]`).
-    SearchBox,
-    /// The branch closes on itself.
-    Closed,
-    /// The describing-function branch ends (its steady state disappears).
-    BranchLost,
-    /// `N` jumps here (the default engine branch switches between coexisting steady states, see
-    /// the module docs); the continuation does not jump between solutions.
-    Jump,
-    /// The step size fell below `h_min` (reported, not hidden).
-    Stalled,
-    /// `max_points` reached.
-    MaxPoints,
-}
+pub use crate::labels::BranchEnd;
 
 /// A traced branch: points in order along the curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -12,6 +12,8 @@
 //!   columns are computed from it by its methods, in one place.
 //! * [`BranchLabel`] and [`BranchKind`]: which of several coexisting steady states (or
 //!   describing-function branches) a value belongs to.
+//! * [`BranchEnd`]: why a branch ended, for the traced describing-function curves and the
+//!   continued exact orbits alike.
 //! * [`Attraction`]: whether a steady state (a branch) attracts.
 //! * [`Stop`] and [`EventKind`]: the engine's two stops and what happens at one (touch, arrival
 //!   with a rest, release), for the closed form ([`crate::actuator`]) and the event-driven
@@ -48,9 +50,11 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 mod branch;
+pub mod branch_end;
 
 pub(crate) use branch::serialize_or_empty;
 pub use branch::{BranchKind, BranchLabel};
+pub use branch_end::BranchEnd;
 
 /// One value of a describing function on one branch (eq. (9)).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

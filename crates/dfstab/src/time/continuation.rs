@@ -259,26 +259,15 @@ pub struct Bifurcation<P = BranchPoint> {
     pub gain_bracket: f64,
 }
 
-/// Why a branch ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum BranchEnd {
-    /// It left the gain interval.
-    GainBound,
-    /// It reached `max_points`.
-    MaxPoints,
-    /// The corrector failed with the step at `ds_min`.
-    CorrectorFailed,
-    /// The orbit shrank to the equilibrium.
-    Equilibrium,
-}
+pub use crate::labels::BranchEnd;
 
 /// A continued branch.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Branch<P = BranchPoint> {
     /// The points in the order of continuation.
     pub points: Vec<P>,
-    /// Why it ended.
+    /// Why it ended (written as its kebab-case name, `"gain-bound"`).
+    #[serde(with = "crate::labels::branch_end::kebab")]
     pub end: BranchEnd,
     /// What the last failure said, when it ended on one.
     pub detail: Option<String>,
