@@ -58,6 +58,7 @@ pub mod element;
 pub mod input;
 pub mod measure;
 pub mod monodromy;
+pub(crate) mod newton;
 pub mod orbit;
 pub mod sim;
 pub mod threshold;

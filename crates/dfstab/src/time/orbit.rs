@@ -52,6 +52,7 @@ use crate::time::measure::{
     Track, VehicleMeasures,
 };
 use crate::time::monodromy::{return_jacobian, Rec};
+use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
 use crate::time::sim::{start_state, TimeSimulation};
 use crate::time::{dispatch, TimeLoop};
 
@@ -505,6 +506,83 @@ pub(crate) fn variables<const N: usize>(model: &Model<N>) -> Vec<usize> {
     (0..model.n).chain((0..cont).map(|k| N - 2 + k)).collect()
 }
 
+/// The orbit search as a [`NewtonProblem`]: `P(y) - y` on the Newton variables `vars`, scaled by
+/// `scale`, with the Jacobian by `method` and states kept admissible.
+struct OrbitNewton<'m, 'a, const N: usize> {
+    map: &'m mut ReturnMap<'a, N>,
+    vars: &'m [usize],
+    scale: &'m [f64],
+    fd_step: f64,
+    method: JacobianMethod,
+    /// The Jacobian of the last direction.
+    dp: Option<DMatrix<f64>>,
+    /// The Jacobian of the last accepted iteration and the scaled length of its step.
+    last_dp: Option<(DMatrix<f64>, f64)>,
+}
+
+/// An iterate of [`OrbitNewton`]: the section point, its run, residual and scaled norm.
+struct OrbitIterate<const N: usize> {
+    y: [f64; N],
+    ret: Ret<N>,
+    r: DVector<f64>,
+    rn: f64,
+}
+
+impl<const N: usize> OrbitNewton<'_, '_, N> {
+    fn iterate(&self, y: [f64; N], ret: Ret<N>) -> OrbitIterate<N> {
+        let r = DVector::from_iterator(
+            self.vars.len(),
+            self.vars.iter().map(|&i| ret.end[i] - y[i]),
+        );
+        let rn = scaled_max(&r, self.scale);
+        OrbitIterate { y, ret, r, rn }
+    }
+}
+
+impl<const N: usize> NewtonProblem for OrbitNewton<'_, '_, N> {
+    type Iterate = OrbitIterate<N>;
+    fn resid(&self, x: &OrbitIterate<N>) -> f64 {
+        x.rn
+    }
+    fn direction(&mut self, x: &OrbitIterate<N>) -> Result<Option<DVector<f64>>> {
+        let k = self.vars.len();
+        let dp = map_jacobian(
+            self.map,
+            self.vars,
+            self.scale,
+            self.fd_step,
+            self.method,
+            &x.y,
+            &x.ret,
+        )?;
+        let a = &dp - DMatrix::identity(k, k);
+        let step = a.lu().solve(&(-&x.r));
+        self.dp = Some(dp);
+        Ok(step)
+    }
+    fn trial(
+        &mut self,
+        x: &OrbitIterate<N>,
+        dx: &DVector<f64>,
+        lambda: f64,
+    ) -> Result<OrbitIterate<N>> {
+        let mut trial = x.y;
+        for (j, &vj) in self.vars.iter().enumerate() {
+            trial[vj] += lambda * dx[j];
+        }
+        let trial = admissible(self.map.model, trial);
+        let tr = self.map.run(trial, false)?;
+        Ok(self.iterate(trial, tr))
+    }
+    fn accepted(&mut self, dx: &DVector<f64>, lambda: f64) {
+        let moved = dx
+            .iter()
+            .zip(self.scale)
+            .fold(0.0f64, |m, (d, s)| m.max((lambda * d / s).abs()));
+        self.last_dp = self.dp.take().map(|dp| (dp, moved));
+    }
+}
+
 fn find_n<const N: usize>(
     lp: &TimeLoop,
     guess: &[f64],
@@ -515,68 +593,45 @@ fn find_n<const N: usize>(
     let model = Model::<N>::new(lp);
     let y0 = start_state(&model, lp, guess)?;
     let mut map = return_map_for(&model, period, settings, method);
-    let no_conv = |detail: String| Error::NoConvergence {
-        solver: "loop periodic orbit",
-        detail,
-    };
     let vars = variables(&model);
-    let k = vars.len();
-    let mut y = admissible(&model, y0);
-    let mut ret = map.run(y, false)?;
+    let y = admissible(&model, y0);
+    let ret = map.run(y, false)?;
     let (big, scale) = section_scales(&vars, &ret.range);
-    let resid = |y: &[f64; N], p: &[f64; N]| -> DVector<f64> {
-        DVector::from_iterator(k, vars.iter().map(|&i| p[i] - y[i]))
+    let mut pr = OrbitNewton {
+        map: &mut map,
+        vars: &vars,
+        scale: &scale,
+        fd_step: settings.fd_step,
+        method,
+        dp: None,
+        last_dp: None,
     };
-    let norm = |r: &DVector<f64>| scaled_max(r, &scale);
-    let mut r = resid(&y, &ret.end);
-    let mut rn = norm(&r);
-    let mut iterations = 0;
-    // The Jacobian of the last iteration and the scaled length of its step.
-    let mut last_dp: Option<(DMatrix<f64>, f64)> = None;
-    while rn > settings.tol {
-        if iterations >= settings.max_iter {
-            return Err(no_conv(format!(
-                "no periodic orbit within {} Newton iterations (scaled residual {rn:.2e})",
-                settings.max_iter
-            )));
-        }
-        iterations += 1;
-        let dp = map_jacobian(&mut map, &vars, &scale, settings.fd_step, method, &y, &ret)?;
-        let a = &dp - DMatrix::identity(k, k);
-        let Some(step) = a.lu().solve(&(-&r)) else {
-            return Err(no_conv(
-                "singular Newton matrix DP - I (a multiplier at 1)".into(),
-            ));
-        };
-        let mut lambda = 1.0;
-        let mut accepted = false;
-        for _ in 0..8 {
-            let mut trial = y;
-            for (j, &vj) in vars.iter().enumerate() {
-                trial[vj] += lambda * step[j];
-            }
-            let trial = admissible(&model, trial);
-            if let Ok(tr) = map.run(trial, false) {
-                let trr = resid(&trial, &tr.end);
-                let tn = norm(&trr);
-                if tn < rn {
-                    let moved = step
-                        .iter()
-                        .zip(&scale)
-                        .fold(0.0f64, |m, (d, s)| m.max((lambda * d / s).abs()));
-                    (y, ret, r, rn, accepted) = (trial, tr, trr, tn, true);
-                    last_dp = Some((dp.clone(), moved));
-                    break;
+    let x0 = pr.iterate(y, ret);
+    let newton_settings = NewtonSettings {
+        tol: settings.tol,
+        max_iter: settings.max_iter,
+        damping: Damping::Backtrack { halvings: 8 },
+        stop_on_stall: false,
+    };
+    let (x, iterations) =
+        newton(&mut pr, x0, &newton_settings)?.map_err(|f| Error::NoConvergence {
+            solver: "loop periodic orbit",
+            detail: match f {
+                NewtonFailure::MaxIterations { resid } => format!(
+                    "no periodic orbit within {} Newton iterations (scaled residual {resid:.2e})",
+                    settings.max_iter
+                ),
+                NewtonFailure::Singular => {
+                    "singular Newton matrix DP - I (a multiplier at 1)".into()
                 }
-            }
-            lambda *= 0.5;
-        }
-        if !accepted {
-            return Err(no_conv(format!(
-                "Newton's method stalled at scaled residual {rn:.2e} (a non-smooth return map?)"
-            )));
-        }
-    }
+                NewtonFailure::NoDecrease { resid } => format!(
+                "Newton's method stalled at scaled residual {resid:.2e} (a non-smooth return map?)"
+            ),
+                other => format!("Newton's method failed: {other:?}"),
+            },
+        })?;
+    let last_dp = pr.last_dp.take();
+    let OrbitIterate { y, ret, rn, .. } = x;
     // Multipliers: DP on the tangent space of the section (exact at the converged point; with
     // finite differences the last iteration's DP if that step was below their error, see the
     // module docs).

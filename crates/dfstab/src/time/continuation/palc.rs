@@ -4,6 +4,7 @@
 #![allow(clippy::float_cmp)]
 
 use super::*;
+use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
 
 // bifurcation detection and location.
 
@@ -91,7 +92,7 @@ pub(super) fn correct<Q: Problem>(
     correct_with(pr, zp, tau, false)
 }
 
-/// [`correct`], giving up early when `stop_on_stall` and the corrector has [`stalled`]: for a
+/// [`correct`], giving up early when `stop_on_stall` and the corrector has [`stalled`](crate::time::newton::stalled): for a
 /// continuation step, which is then retried with half the step (a closer predictor). Locating a
 /// bifurcation keeps every iteration: next to a branch point `DF` is nearly singular and Newton
 /// converges only linearly.
@@ -101,63 +102,71 @@ pub(super) fn correct_with<Q: Problem>(
     tau: &DVector<f64>,
     stop_on_stall: bool,
 ) -> Result<(DVector<f64>, Eval<Q::Data>, usize)> {
-    let k = pr.k();
     let s = pr.settings();
-    let mut z = zp.clone();
-    let mut resids: Vec<f64> = Vec::new();
-    let why = loop {
-        let it = resids.len();
-        let ev = pr.eval(&z)?;
-        if !ev.resid.is_finite() {
-            break "a residual that is not finite".to_string();
-        }
-        if ev.resid <= s.orbit.tol {
-            return Ok((z, ev, it));
-        }
-        if it == s.orbit.max_iter {
-            break format!(
-                "no convergence within {} iterations (scaled residual {:.1e})",
-                s.orbit.max_iter, ev.resid
-            );
-        }
-        if stop_on_stall && stalled(&resids, ev.resid) {
-            break format!(
-                "stalled at scaled residual {:.1e} after {it} iterations",
-                ev.resid
-            );
-        }
-        resids.push(ev.resid);
-        let mut a = DMatrix::zeros(k + 1, k + 1);
-        a.view_mut((0, 0), (k, k + 1)).copy_from(&ev.jf);
-        a.view_mut((k, 0), (1, k + 1)).copy_from(&tau.transpose());
-        let mut rhs = DVector::zeros(k + 1);
-        rhs.rows_mut(0, k).copy_from(&(-&ev.f));
-        rhs[k] = -tau.dot(&(&z - zp));
-        let Some(dz) = a.lu().solve(&rhs) else {
-            break "a singular extended Jacobian".to_string();
-        };
-        if !dz.iter().all(|x| x.is_finite()) || dz.amax() > 0.5 {
-            break format!(
-                "a Newton step of {:.2} (scaled) after {it} iterations",
-                dz.amax()
-            );
-        }
-        z += dz;
+    let mut c = Corrector { pr, zp, tau };
+    let x0 = (zp.clone(), pr.eval(zp)?);
+    let settings = NewtonSettings {
+        tol: s.orbit.tol,
+        max_iter: s.orbit.max_iter,
+        damping: Damping::MaxStep(0.5),
+        stop_on_stall,
     };
-    Err(Error::NoConvergence {
-        solver: "orbit continuation corrector",
-        detail: why,
-    })
+    match newton(&mut c, x0, &settings)? {
+        Ok(((z, ev), it)) => Ok((z, ev, it)),
+        Err(f) => Err(Error::NoConvergence {
+            solver: "orbit continuation corrector",
+            detail: match f {
+                NewtonFailure::NotFinite => "a residual that is not finite".to_string(),
+                NewtonFailure::MaxIterations { resid } => format!(
+                    "no convergence within {} iterations (scaled residual {resid:.1e})",
+                    s.orbit.max_iter
+                ),
+                NewtonFailure::Stalled { resid, iterations } => {
+                    format!("stalled at scaled residual {resid:.1e} after {iterations} iterations")
+                }
+                NewtonFailure::Singular => "a singular extended Jacobian".to_string(),
+                NewtonFailure::StepTooLong { step, iterations } => {
+                    format!("a Newton step of {step:.2} (scaled) after {iterations} iterations")
+                }
+                other => format!("{other:?}"),
+            },
+        }),
+    }
 }
 
-/// Whether a corrector whose earlier residuals were `prev` has stalled at `resid`: after three
-/// iterations it has not halved the least of the last three residuals. Newton with the exact
-/// Jacobian converges quadratically on a smooth stretch; a corrector that cycles, stagnates or
-/// creeps (at a corner of the piecewise-smooth map) would otherwise spend every iteration of
-/// `max_iter` before the step is halved anyway.
-pub(super) fn stalled(prev: &[f64], resid: f64) -> bool {
-    let n = prev.len();
-    n >= 3 && resid > 0.5 * prev[n - 3..].iter().fold(f64::INFINITY, |m, &r| m.min(r))
+/// The corrector as a [`NewtonProblem`]: `F(z) = 0` and `tau^T (z - zp) = 0`.
+struct Corrector<'a, Q: Problem> {
+    pr: &'a Q,
+    zp: &'a DVector<f64>,
+    tau: &'a DVector<f64>,
+}
+
+impl<Q: Problem> NewtonProblem for Corrector<'_, Q> {
+    type Iterate = (DVector<f64>, Eval<Q::Data>);
+    fn resid(&self, x: &Self::Iterate) -> f64 {
+        x.1.resid
+    }
+    fn direction(&mut self, (z, ev): &Self::Iterate) -> Result<Option<DVector<f64>>> {
+        let k = self.pr.k();
+        let mut a = DMatrix::zeros(k + 1, k + 1);
+        a.view_mut((0, 0), (k, k + 1)).copy_from(&ev.jf);
+        a.view_mut((k, 0), (1, k + 1))
+            .copy_from(&self.tau.transpose());
+        let mut rhs = DVector::zeros(k + 1);
+        rhs.rows_mut(0, k).copy_from(&(-&ev.f));
+        rhs[k] = -self.tau.dot(&(z - self.zp));
+        Ok(a.lu().solve(&rhs))
+    }
+    fn trial(
+        &mut self,
+        (z, _): &Self::Iterate,
+        dz: &DVector<f64>,
+        lambda: f64,
+    ) -> Result<Self::Iterate> {
+        let z = z + dz * lambda;
+        let ev = self.pr.eval(&z)?;
+        Ok((z, ev))
+    }
 }
 
 /// The unit tangent at a point with `[D_y F, D_p F] = jf`, oriented along `prev`.
@@ -475,31 +484,4 @@ pub(super) fn tests_of(mu: &[Multiplier]) -> ([f64; 3], [usize; 3]) {
         }
     }
     ([fold, flip, ns.re], config)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::stalled;
-
-    /// The residual histories of the report's exact curves: quadratic and fast linear
-    /// convergence go on; a corrector cycling between two points, stagnating or creeping by less
-    /// than half over three iterations gives up.
-    #[test]
-    fn a_corrector_stalls_only_without_progress() {
-        let go_on = |h: &[f64]| (1..h.len()).all(|n| !stalled(&h[..n], h[n]));
-        assert!(go_on(&[1e-2, 3e-4, 3e-5, 3e-6, 7e-9, 3e-12]));
-        assert!(go_on(&[4e-3, 5e-5, 7e-5, 2e-5, 5e-7, 1e-11]));
-        assert!(go_on(&[2e-4, 7e-5, 3e-5, 1e-5, 4e-6, 2e-6, 6e-7]));
-        // Cycling, stagnating, creeping: stalled at the fourth residual.
-        for h in [
-            [1e-1, 4e-3, 1e-1, 4e-3],
-            [6e-7, 6e-7, 6e-7, 6e-7],
-            [1e-4, 9e-5, 6e-5, 4e-5],
-        ] {
-            assert!(go_on(&h[..3]), "{h:?}");
-            assert!(stalled(&h[..3], h[3]), "{h:?}");
-        }
-        // Never before three iterations.
-        assert!(!stalled(&[1e-3, 1e-3], 1e-3));
-    }
 }
