@@ -18,14 +18,8 @@ const KNOWN_CYCLE_EDGES: &[&str] = &[];
 
 /// Source files over 1000 lines that are known and being split (issue 21).
 const KNOWN_LONG_FILES: &[&str] = &[
-    "crates/dfstab/src/hybrid.rs",
-    "crates/dfstab/src/paper/exact.rs",
-    "crates/dfstab/src/paper/mod.rs",
     "crates/dfstab/src/time/attractor.rs",
-    "crates/dfstab/src/time/continuation.rs",
     "crates/dfstab/src/time/element.rs",
-    "crates/dfstab/src/time/monodromy.rs",
-    "crates/dfstab/tests/common/paper_sim.rs",
 ];
 
 /// Fails naming what is new against `known` and what in `known` is no longer found.
