@@ -108,8 +108,15 @@ pub enum Agreement {
     /// Unstable prediction: a threshold between two outcomes was found by bisection on the start
     /// amplitude.
     ThresholdFound,
-    /// Unstable prediction: the same outcome on both sides (no threshold in the bracket).
+    /// Unstable prediction: the same outcome on both sides (no threshold in the bracket), or a
+    /// change of outcome that is not a basin boundary but has an exact unstable orbit (see
+    /// [`Agreement::NoExactOrbit`]).
     NoThreshold,
+    /// Unstable prediction with no exact counterpart: the outcome of the start family changes
+    /// only at the edge of the element's dead band (below it the element's output vanishes from
+    /// the start and the loop rests; not a basin boundary), and Newton from the prediction and
+    /// neighbouring starts finds no unstable periodic orbit. The row's `orbit_note` says why.
+    NoExactOrbit,
 }
 
 /// Tolerances, bracket and limits of the checks of [`verify_predictions`].
@@ -458,6 +465,36 @@ fn verify_one(
         match threshold_and_saddle(&mut eval, &search, |b| {
             saddle_between(&tl, &b.at_lower, &b.at_upper, &vs.orbit)
         }) {
+            Ok((t, saddle))
+                if !matches!(saddle, Some(Ok(_)))
+                    && t.below == Outcome::Equilibrium
+                    && dead_band_edge(&l.element).is_some_and(|b| {
+                        t.lower * pred_a <= b * EDGE && t.upper * pred_a * EDGE >= b
+                    }) =>
+            {
+                // The outcome changes where the start family's `e` first leaves the dead band:
+                // below it the element's output vanishes from the start and the loop rests.
+                row.threshold_outcomes = Some((t.below, t.above));
+                row.threshold_runs = Some(t.runs);
+                let b = dead_band_edge(&l.element).unwrap_or(0.0);
+                match unstable_orbit_near(l, &tl, sigma, w, &vs.orbit)? {
+                    Ok(o) => {
+                        row.verdict = Agreement::NoThreshold;
+                        record(&mut row, Ok(o));
+                    }
+                    Err(why) => {
+                        row.verdict = Agreement::NoExactOrbit;
+                        row.orbit_note = Some(format!(
+                            "no exact orbit: the start family's outcome changes only at the edge \
+                             of the element's dead band (start amplitude {:.10}, band {b}), where \
+                             the element's output stops vanishing, not at a basin boundary; and \
+                             Newton from the prediction and neighbouring starts finds no unstable \
+                             orbit ({why})",
+                            0.5 * (t.lower + t.upper) * pred_a
+                        ));
+                    }
+                }
+            }
             Ok((t, saddle)) => {
                 row.verdict = Agreement::ThresholdFound;
                 let k = 0.5 * (t.lower + t.upper);
@@ -506,6 +543,67 @@ fn threshold_start(
         *xi = k * bi;
     }
     Ok(x)
+}
+
+/// Relative slack of the test that a threshold's bracket holds the dead band's edge.
+const EDGE: f64 = 1.0 + 1e-9;
+
+/// The half-width of the element's dead band in `e` (dead zone, backlash with a gap; `None`
+/// without one): starts with `|e|` below it and the element's output zero leave that output zero.
+fn dead_band_edge(element: &crate::nonlinearity::Element) -> Option<f64> {
+    use crate::nonlinearity::Element;
+    use crate::statics::StaticNonlinearity as S;
+    match element {
+        Element::Static {
+            element: S::DeadZone { half_width: b, .. } | S::Backlash { half_gap: b, .. },
+        } if *b > 0.0 => Some(*b),
+        _ => None,
+    }
+}
+
+/// Factors of the predicted amplitude from whose linearised cycles Newton looks for the exact
+/// counterpart of an unstable prediction: the prediction and neighbouring starts.
+const NEIGHBOURS: [f64; 7] = [1.0, 0.95, 1.05, 0.9, 1.1, 0.8, 1.25];
+
+/// An unstable periodic orbit found by Newton ([`find_orbit`]) from the linearised cycles of
+/// the prediction `(sigma, w)` and its neighbours ([`NEIGHBOURS`]), or why there is none (what
+/// each start gave). The outer error is a failure other than the search's.
+fn unstable_orbit_near(
+    l: &Loop,
+    tl: &TimeLoop,
+    sigma: f64,
+    w: f64,
+    settings: &OrbitSettings,
+) -> Result<std::result::Result<LoopOrbit, String>> {
+    let mut stable = Vec::new();
+    let mut failed = 0;
+    for f in NEIGHBOURS {
+        let start = match l.cycle_start(f * sigma, w) {
+            Ok(x) => x,
+            Err(Error::Numerical { .. }) => {
+                failed += 1;
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        match find_orbit(tl, &start, 2.0 * PI / w, settings) {
+            Ok(o) if o.stability == OrbitStability::Unstable => return Ok(Ok(o)),
+            Ok(o) => stable.push(o.amplitude),
+            Err(Error::NoConvergence { .. } | Error::Numerical { .. }) => failed += 1,
+            Err(e) => return Err(e),
+        }
+    }
+    let mut why = format!("{failed} of {} starts do not converge", NEIGHBOURS.len());
+    if !stable.is_empty() {
+        stable.sort_by(f64::total_cmp);
+        stable.dedup_by(|a, b| (*a - *b).abs() <= 1e-6 * b.abs());
+        let list: Vec<String> = stable.iter().map(|a| format!("{a:.6}")).collect();
+        why.push_str(&format!(
+            ", the others land on a stable orbit (amplitude {})",
+            list.join(", ")
+        ));
+    }
+    Ok(Err(why))
 }
 
 /// The exact orbit near the start of a run that left its predicted cycle: Newton from its first

@@ -216,3 +216,78 @@ fn an_unstable_orbit_the_threshold_runs_do_not_pass_near_is_not_their_saddle() {
     );
     assert!((o.w / 0.47600861366635744 - 1.0).abs() < 1e-6, "{o:?}");
 }
+
+/// Issue 22 item 3. Backlash (half-gap 1, slope 1) around `5/(s(s+1))`: harmonic balance has an
+/// unstable cycle at `A = 1.0557`, `w = 0.318` and a stable one at `A = 2.02`. The small one has
+/// no periodic orbit: `verify` reported `threshold_found` at 0.99999999764, which is only the gap
+/// (below it the start family's backlash output is zero from the start and the loop rests; above
+/// it the loop goes to the large cycle). The row must say that no exact counterpart exists, with
+/// no threshold. Independently of the verdict's own search, Newton from twenty starts on the
+/// linearised cycles between 1.0 and 1.5 finds no unstable orbit either.
+#[test]
+fn a_threshold_on_the_dead_band_edge_is_not_a_basin_boundary() {
+    let tf = Tf::new(Poly::new(vec![5.0]), Poly::new(vec![0.0, 1.0, 1.0])).unwrap();
+    let bl = Element::Static {
+        element: StaticNonlinearity::Backlash {
+            slope: 1.0,
+            half_gap: 1.0,
+        },
+    };
+    let l = Loop::siso(&tf, bl, "k", 1.0).unwrap();
+    let rows = verify_loop(&l, &[1.0], &LoopVerifySettings::default()).unwrap();
+    assert_eq!(rows.len(), 2, "{rows:#?}");
+    let small = &rows[0];
+    assert!(!small.predicted_stable);
+    assert!(
+        (small.predicted_amplitude - 1.0557).abs() < 1e-3,
+        "{small:#?}"
+    );
+    assert_eq!(small.verdict, Agreement::NoExactOrbit, "{small:#?}");
+    assert_eq!(small.threshold_amplitude, None);
+    assert_eq!(small.threshold_error, None);
+    assert!(small.orbit.is_none());
+    let note = small.orbit_note.as_deref().unwrap_or("");
+    assert!(note.contains("dead band"), "{note}");
+    // The large cycle is confirmed and stable.
+    assert_eq!(rows[1].verdict, Agreement::Confirmed, "{:#?}", rows[1]);
+    // No unstable orbit near the small prediction, by Newton from many starts.
+    let tl = l.time_loop().unwrap();
+    let period = 2.0 * std::f64::consts::PI / small.predicted_w;
+    for i in 0..20 {
+        let a = 1.0 + 0.5 * f64::from(i) / 19.0 + 1e-6;
+        let Ok(x) = l.cycle_start(a, small.predicted_w) else {
+            continue;
+        };
+        if let Ok(o) = dfstab::time::orbit::find_orbit(&tl, &x, period, &Default::default()) {
+            assert_eq!(o.stability, OrbitStability::Stable, "start {a}: {o:#?}");
+            assert!((o.amplitude - 1.9646).abs() < 1e-3, "start {a}: {o:#?}");
+        }
+    }
+}
+
+/// The rule of item 3 does not fire on a real saddle of a dead-band element: the dead zone
+/// (half-width 0.5, slope 2) around `6/(s(s+1)(s+2))` rests below its unstable cycle and diverges
+/// above it, and the saddle between the runs either side is found exactly.
+#[test]
+fn a_dead_zone_saddle_keeps_its_threshold() {
+    let tf = Tf::new(Poly::new(vec![6.0]), Poly::new(vec![0.0, 2.0, 3.0, 1.0])).unwrap();
+    let dz = Element::Static {
+        element: StaticNonlinearity::DeadZone {
+            slope: 2.0,
+            half_width: 0.5,
+        },
+    };
+    let l = Loop::siso(&tf, dz, "k", 1.0).unwrap();
+    let rows = verify_loop(&l, &[1.0], &LoopVerifySettings::default()).unwrap();
+    assert_eq!(rows.len(), 1, "{rows:#?}");
+    let r = &rows[0];
+    assert_eq!(r.verdict, Agreement::ThresholdFound, "{r:#?}");
+    assert_eq!(
+        r.threshold_outcomes,
+        Some((Outcome::Equilibrium, Outcome::Diverged))
+    );
+    let o = r.orbit.as_ref().expect("the saddle");
+    assert_eq!(o.stability, OrbitStability::Unstable);
+    // The saddle is the unstable cycle at w = sqrt(2) (where L(j w) is real), within 2 %.
+    assert!((o.w / 2f64.sqrt() - 1.0).abs() < 0.02, "{o:#?}");
+}

@@ -210,7 +210,7 @@ fn agrees(v: V) -> bool {
 }
 
 /// The verdicts of the checkpoints in table order, with their names and what they mean.
-const VERDICTS: [(V, &str, &str); 6] = [
+const VERDICTS: [(V, &str, &str); 7] = [
     (
         V::Confirmed,
         "confirmed",
@@ -240,6 +240,11 @@ const VERDICTS: [(V, &str, &str); 6] = [
         V::NoThreshold,
         "no threshold",
         "unstable prediction; no threshold of the start amplitude was found",
+    ),
+    (
+        V::NoExactOrbit,
+        "no exact orbit",
+        "unstable prediction; the outcome changes only at the dead band's edge and no unstable orbit exists near it",
     ),
 ];
 
@@ -404,7 +409,7 @@ fn checkpoints(r: &Results, o: &mut String) {
                 ),
                 median_max_text("|Δω|/ω", rows().filter_map(|c| c.row.row.w_error).collect()),
             ],
-            V::NotSustained | V::NoThreshold => vec!["—".to_string()],
+            V::NotSustained | V::NoThreshold | V::NoExactOrbit => vec!["—".to_string()],
         };
         parts.join("; ")
     };

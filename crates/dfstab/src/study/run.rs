@@ -373,6 +373,7 @@ fn agreement_name(a: crate::verify::Agreement) -> &'static str {
         NotSustained => "not_sustained",
         ThresholdFound => "threshold_found",
         NoThreshold => "no_threshold",
+        NoExactOrbit => "no_exact_orbit",
     }
 }
 
