@@ -64,12 +64,12 @@ pub(crate) struct Core {
     pydf: Option<std::sync::Arc<PyDf>>,
 }
 
-/// The initial state of a general-loop run: `x0` for the linear states (default 0.01 in the first,
+/// The initial state of a general-loop run: `x0` for the linear states (default [`dfstab::time::TimeLoop::default_start`],
 /// as the CLI), the element's states at rest.
 fn general_initial(tl: &dfstab::time::TimeLoop, x0: Option<Vec<f64>>) -> PyResult<Vec<f64>> {
-    let mut init = vec![0.0; tl.state_len()];
+    let mut init = tl.default_start();
     match x0 {
-        None => init[0] = 0.01,
+        None => {}
         Some(v) => {
             if v.len() != tl.order() {
                 return Err(bad(

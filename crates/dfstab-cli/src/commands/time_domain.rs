@@ -172,7 +172,7 @@ pub struct StartArgs {
     pub near_cycle: Option<CycleArg>,
     /// The initial state of the loop's linear part, one value per state (vehicle loops: their
     /// physical states, y_dot, theta, theta_dot first; default for loops without a vehicle: 0.01
-    /// in the first state, 0 elsewhere). The element starts at rest (the engine at
+    /// / max(1, |c_1|) in the first state, 0 elsewhere). The element starts at rest (the engine at
     /// --beta-init-deg, --beta-dot0-deg-s).
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     pub x0: Option<NumList>,
@@ -234,11 +234,7 @@ pub fn start(l: &Loop, tl: &TimeLoop, s: &StartArgs) -> Result<Vec<f64>> {
             x[..n].copy_from_slice(&v.0);
             x
         }
-        (None, _, _) => {
-            let mut x = vec![0.0; tl.state_len()];
-            x[0] = 0.01;
-            x
-        }
+        (None, _, _) => tl.default_start(),
     };
     if let Some(bl) = tl.beta_limit() {
         // The engine's angle and rate as in engineering units (checked the same way).

@@ -312,10 +312,6 @@ fn dot<const N: usize>(a: &Vect<N>, b: &Vect<N>) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-fn norm<const N: usize>(a: &Vect<N>) -> f64 {
-    dot(a, a).sqrt()
-}
-
 /// The active coordinates of a capacity-`N` state: `n` linear states, then `m` element states,
 /// as vectors and matrices of capacity `M >= n + m` (see [`return_jacobian`]).
 struct Coords<'a, const N: usize, const M: usize> {
@@ -542,13 +538,15 @@ fn saltation<const N: usize>(
     t: f64,
 ) -> Result<(Mat<N>, f64)> {
     let nf = dot(nv, fm);
-    let scale = norm(nv) * norm(fm);
+    // The size of `n^T f` against its terms (invariant under a diagonal scaling of the states,
+    // unlike `|n| |f|`: a realisation with coefficients near 1e16 is not grazing at n^T f = -1).
+    let scale: f64 = nv.iter().zip(fm).map(|(x, y)| (x * y).abs()).sum();
     if nf.abs() <= 1e-12 * scale || !nf.is_finite() {
         return Err(Error::Numerical {
             what: "exact monodromy",
             detail: format!(
-                "grazing event at t = {t}: the flow is tangent to the event surface (n^T f = {nf:.2e}), \
-                 the saltation matrix is unbounded"
+                "grazing event at t = {t}: the flow is tangent to the event surface (n^T f = {nf:.2e} \
+                 against terms summing to {scale:.2e} in size), the saltation matrix is unbounded"
             ),
         });
     }
@@ -911,7 +909,8 @@ fn return_jacobian_in<const N: usize, const M: usize>(
     let f = c.vec(&model.flow(last_mode, end));
     let g = c.grad_edot(last_mode, end);
     let gf = dot(&g, &f);
-    if gf.abs() <= 1e-14 * norm(&g) * norm(&f) || !gf.is_finite() {
+    let terms: f64 = g.iter().zip(&f).map(|(x, y)| (x * y).abs()).sum();
+    if gf.abs() <= 1e-14 * terms || !gf.is_finite() {
         return Err(Error::Numerical {
             what: "exact monodromy",
             detail: format!(

@@ -210,6 +210,33 @@ impl TimeSimSettings {
         self.e_limit
             .unwrap_or_else(|| lp.beta_limit().map_or(1e6, |bl| 100.0 * bl))
     }
+
+    /// The divergence bound on `|e|` of a run of `lp` that starts at `e0`: [`Self::e_limit_for`],
+    /// and for a loop without the engine and no bound given at least `1e6 |e0|` (a start is never
+    /// a divergence by itself, whatever the realisation's scale).
+    pub fn e_limit_from(&self, lp: &TimeLoop, e0: f64) -> f64 {
+        let l = self.e_limit_for(lp);
+        if self.e_limit.is_none() && lp.beta_limit().is_none() && e0.is_finite() {
+            l.max(1e6 * e0.abs())
+        } else {
+            l
+        }
+    }
+}
+
+impl TimeLoop {
+    /// The default start of a run of a loop without a vehicle (the CLI's and Python's when no
+    /// state is given): the element at rest, every linear state 0 but the first, `0.01 / max(1,
+    /// |c_1|)` with `c_1` the first entry of `C` (so `|e(0)| <= 0.01` however the realisation is
+    /// scaled: in the controllable canonical form of a high-order Padé delay `c_1` is near 1e16,
+    /// and a first state of 0.01 put `e` at 1e14).
+    pub fn default_start(&self) -> Vec<f64> {
+        let mut x = vec![0.0; self.state_len()];
+        if let Some(c) = self.linear.c.iter().next() {
+            x[0] = 0.01 / c.abs().max(1.0);
+        }
+        x
+    }
 }
 
 /// The outcome and the measured oscillation of a run (see [`crate::time::measure`]); what could
@@ -519,7 +546,7 @@ fn simulate_n<const N: usize>(
             ));
         }
     }
-    let e_limit = s.e_limit_for(lp);
+    let e_limit = s.e_limit_from(lp, first.e(&y));
     let default_start = t_end * (1.0 - s.window_fraction);
     let dist_end = disturbance.end();
     let window_start = if dist_end < t_end {
