@@ -1,6 +1,6 @@
 //! Issue 22's edges on the command line: a spurious describing-function cycle without a threshold
 //! (item 3), a badly scaled realisation (item 4). The numbers are the library's, tested against
-//! independent references in `crates/dfstab/tests/verify_loop.rs` and `scale_edges.rs`.
+//! independent references in `crates/dfstab/tests/verify_loop.rs` and `time_edges.rs`.
 
 mod common;
 
@@ -45,7 +45,7 @@ fn verify_names_a_spurious_backlash_cycle() {
 /// Issue 22 item 4: a relay around python-control's `pade(1, 13)` times `1/(s+1)` (denominator
 /// coefficients up to 9.7e16). `simulate` "diverged" at t = 1.5e-17 from the default start,
 /// `orbit` failed, and `orbit --near-cycle` said "grazing ... n^T f = -9.99e-1". Now both find the
-/// stable orbit of period 2.979113280 (Tsypkin's, `scale_edges.rs`).
+/// stable orbit of period 2.979113280 (Tsypkin's, `time_edges.rs`).
 #[test]
 fn orbit_works_on_a_high_order_pade_relay_loop() {
     let dir = tempfile::tempdir().unwrap();
@@ -76,3 +76,71 @@ den = [1.0, 183.0, 16562.0, 977340.0000000002, 41801760.00000001, 1364082720.000
 kind = \"relay\"
 level = 1.0
 ";
+
+/// Issue 22 item 1: a relay with hysteresis (level 1, half-width 0.5) around `2/s`. `orbit` failed
+/// with "the flow is tangent to the section e' = 0" and `verify` had no rows; the motion is a
+/// triangle wave of peak 0.5, fundamental `8h/pi^2 = 4/pi^2`, `w = pi k M/(2h) = 2 pi`.
+#[test]
+fn orbit_and_verify_on_a_relay_with_hysteresis_around_an_integrator() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("hyst.toml");
+    std::fs::write(
+        &f,
+        "[linear]\nnum = [2.0]\nden = [1.0, 0.0]\n[nonlinearity]\nkind = \"relay-hysteresis\"\nlevel = 1.0\nlimit = 0.5\n",
+    )
+    .unwrap();
+    let f = f.to_str().unwrap();
+    let pi = std::f64::consts::PI;
+    let v = json(&["orbit", "--loop", f, "--format", "json"]);
+    let o = &v["loops"][0]["orbits"][0];
+    assert_eq!(o["stability"], "stable", "{v}");
+    assert!((o["amplitude"].as_f64().unwrap() / (4.0 / (pi * pi)) - 1.0).abs() < 1e-9);
+    assert!((o["w"].as_f64().unwrap() / (2.0 * pi) - 1.0).abs() < 1e-9);
+    let v = json(&["verify", "--loop", f, "--gain", "1", "--format", "json"]);
+    let rows = v["loops"][0]["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 1, "{v}");
+    assert_eq!(rows[0]["verdict"], "mismatch", "{v}");
+    assert!((rows[0]["orbit"]["w"].as_f64().unwrap() / (2.0 * pi) - 1.0).abs() < 1e-9);
+}
+
+/// Issue 22 item 6, re-checked: `orbit --continue` over a range crossing a flip (the worked
+/// example at beta_l = 90 deg, a1 = 12; flip at a1 = 11.970, period-two branch `returns` 2). The
+/// period-one rows once lacked `returns`: the table's columns shifted (`a1` showed sigma) and
+/// `--format csv` failed with "found record with 11 fields, but the previous record has 12". Every
+/// CSV record has the header's fields, both branch kinds are there, and in the table the gain
+/// sits under `gain` on every row.
+#[test]
+fn orbit_continue_rows_across_a_flip_have_the_same_fields() {
+    let args = ["orbit", "--continue", "11.5:12.5", "--a1", "12"];
+    let out = dfstab(&[&args[..], &["--format", "csv"]].concat());
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (ret, gain) = (col("returns"), col("gain"));
+    let mut seen = std::collections::BTreeSet::new();
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f.len(), header.len(), "{l}");
+        seen.insert(f[ret].to_string());
+        let g: f64 = f[gain].parse().unwrap();
+        assert!((11.5..=12.5).contains(&g), "{l}");
+    }
+    assert!(seen.contains("1") && seen.contains("2"), "{seen:?}");
+    let out = dfstab(&args);
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut rows = text.lines().skip_while(|l| !l.starts_with("loop"));
+    let head: Vec<&str> = rows.next().unwrap().split_whitespace().collect();
+    assert_eq!(&head[..4], &["loop", "branch", "returns", "gain"], "{text}");
+    let mut n = 0;
+    for l in rows.skip(1).take_while(|l| !l.trim().is_empty()) {
+        let t: Vec<&str> = l.split_whitespace().collect();
+        assert!(t[2] == "1" || t[2] == "2", "{l}");
+        let g: f64 = t[3].parse().unwrap();
+        assert!((11.5..=12.5).contains(&g), "{l}");
+        n += 1;
+    }
+    assert!(n > 100, "{text}");
+}

@@ -25,6 +25,8 @@
 //! |                        |                  | each), `limit-cycles` cases (~3 ms each), study cases          |
 //! | [`CURVES`]             | 10^3             | `boundaries` loops and boundary-mode `verify` (a0, wn) pairs,  |
 //! |                        |                  | and x points-per-branch, `verify --a1/--cycle` runs            |
+//! | [`BRANCH_SCANS`]       | 3 x 10^5         | steady-state scans of an every-branch engine table           |
+//! |                        |                  | (`limit-cycles --all-branches`; grows as `wn`, [`every_branch_work`]) |
 //! | [`SIM_PERIODS`]        | 10^5             | engine periods of one simulated run, `t_end max(wn, 1)/(2 pi)` |
 //! |                        |                  | (`simulate`, `orbit`, `verify` runs; ~3e5 s at wn = 2 rad/s)   |
 //! | [`ATTRACTOR_PERIODS`]  | 3 x 10^4         | engine periods of an `attractor` study, `(transient + time)    |
@@ -71,6 +73,11 @@ pub const CURVES: Limit = Limit {
     max: 1_000,
     unit: "traces or runs",
 };
+/// Steady-state scans of an every-branch engine table ([`every_branch_work`]).
+pub const BRANCH_SCANS: Limit = Limit {
+    max: 300_000,
+    unit: "steady-state scans",
+};
 /// Engine periods of one simulated run.
 pub const SIM_PERIODS: Limit = Limit {
     max: 100_000,
@@ -113,6 +120,71 @@ pub fn check(what: &str, count: u128, limit: Limit, force: bool) -> Result<()> {
         });
     }
     Ok(())
+}
+
+/// The work of tabulating every branch of an engine of natural frequency `wn` (rad/s) on a
+/// search grid of `n_sigma` amplitudes and `n_w` frequencies log-spaced over `[w_min, w_max]`
+/// rad/s: the enumeration of every steady state at a cell scans the free motion for contacts over
+/// a length that grows as `1/Omega = wn/w`, so the count is `n_sigma sum_w max(1, wn/w)` (rounded
+/// up). Measured (CLI `limit-cycles --all-branches`, default box, `xi = 0.27`, the machine at load
+/// 10 on 2 cores): 52,800 scans at `wn = 2` took 9.6 s of CPU, 264,000 at `wn = 10` 29 s; the
+/// fuzzer's `wn = 37.3` (985,000) ran for over 100 s. [`BRANCH_SCANS`] keeps the paper's engines
+/// (`wn` 2-5) and refuses above about `wn = 11` on the default box. `None` for bad input.
+pub fn every_branch_work(
+    wn: f64,
+    n_sigma: usize,
+    n_w: usize,
+    w_min: f64,
+    w_max: f64,
+) -> Option<u128> {
+    if !(wn > 0.0 && wn.is_finite() && w_min > 0.0 && w_max >= w_min && w_max.is_finite()) {
+        return None;
+    }
+    let (la, lb) = (w_min.ln(), w_max.ln());
+    let steps = n_w.saturating_sub(1).max(1) as f64;
+    let per_sigma: f64 = (0..n_w)
+        .map(|i| {
+            let w = (la + (lb - la) * i as f64 / steps).exp();
+            (wn / w).max(1.0)
+        })
+        .sum();
+    let total = (per_sigma * n_sigma as f64).ceil();
+    Some(if total >= u128::MAX as f64 {
+        u128::MAX
+    } else {
+        total as u128
+    })
+}
+
+/// Refuses an every-branch engine table whose [`every_branch_work`] is over [`BRANCH_SCANS`]
+/// (unless forced).
+///
+/// # Errors
+///
+/// [`Error::OverLimit`] naming `wn`; [`Error::InvalidParameter`] for a non-finite `wn` or grid.
+pub fn check_every_branch(
+    wn: f64,
+    n_sigma: usize,
+    n_w: usize,
+    w_min: f64,
+    w_max: f64,
+    force: bool,
+) -> Result<()> {
+    let Some(count) = every_branch_work(wn, n_sigma, n_w, w_min, w_max) else {
+        return Err(Error::invalid(
+            "wn",
+            wn,
+            "must be a finite number > 0 (with a finite frequency range)",
+        ));
+    };
+    check(
+        &format!(
+            "every branch of the engine with wn = {wn} rad/s on a {n_sigma} x {n_w} grid from w = {w_min} rad/s (a scan per cell growing as wn/w)"
+        ),
+        count,
+        BRANCH_SCANS,
+        force,
+    )
 }
 
 /// Engine periods in `t` s, `t max(wn, 1) / (2 pi)` rounded up (`None` when not finite).
@@ -252,6 +324,34 @@ mod tests {
         assert!(check_run("t-end", 4e5, 2.0, false).is_err());
         assert!(check_attractor(9e4, 0.0, 2.0, false).is_ok());
         assert!(check_attractor(9e4, 1e4, 2.0, false).is_err());
+    }
+
+    /// Issue 22 item 5 (`fuzz/README.md`): `limit-cycles --beta-limit 1e-12 --wn 37.297 --xi
+    /// 0.27448 --a0 27.45 --a1 27.45 --all-branches` had not finished after 25 s (over 100 s on
+    /// the loaded machine; the cost is wn's, not the stop's). It is refused at once; the paper's
+    /// engines are not.
+    #[test]
+    fn every_branch_tables_of_fast_engines_are_refused_unless_forced() {
+        let b = crate::balance::SearchBox::default();
+        let work = |wn| every_branch_work(wn, b.n_sigma, b.n_w, b.w_min, b.w_max).unwrap();
+        // At wn below w_min every cell costs one scan.
+        assert_eq!(work(0.01), (b.n_sigma * b.n_w) as u128);
+        // The sum against its integral: n_sigma (n_w - 1)/ln(w_max/w_min) wn (1/w_min - 1/w_max),
+        // within the trapezoid's end correction.
+        let integral = b.n_sigma as f64 * (b.n_w - 1) as f64 / (b.w_max / b.w_min).ln()
+            * 2.0
+            * (1.0 / b.w_min - 1.0 / b.w_max);
+        let w2 = work(2.0) as f64;
+        assert!(w2 > integral && w2 < integral * 1.2, "{w2} vs {integral}");
+        for wn in [2.0, 3.0, 4.0, 5.0, 10.0] {
+            let c = check_every_branch(wn, b.n_sigma, b.n_w, b.w_min, b.w_max, false);
+            assert!(c.is_ok(), "wn {wn}: {c:?}");
+        }
+        let e = check_every_branch(37.297, b.n_sigma, b.n_w, b.w_min, b.w_max, false).unwrap_err();
+        assert!(matches!(e, Error::OverLimit { .. }), "{e}");
+        assert!(e.to_string().contains("wn = 37.297"), "{e}");
+        assert!(check_every_branch(37.297, b.n_sigma, b.n_w, b.w_min, b.w_max, true).is_ok());
+        assert!(check_every_branch(f64::NAN, 2, 2, 1.0, 2.0, true).is_err());
     }
 
     #[test]

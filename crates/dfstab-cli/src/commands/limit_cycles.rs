@@ -109,6 +109,21 @@ pub fn run(args: &Args) -> Result<()> {
         });
         which.push(i);
     }
+    if args.all_branches {
+        for (e, bx) in &keys {
+            if let dfstab::nonlinearity::Element::Engine { wn, .. } = e {
+                dfstab::limits::check_every_branch(
+                    *wn,
+                    bx.n_sigma,
+                    bx.n_w,
+                    bx.w_min,
+                    bx.w_max,
+                    limits::forced(),
+                )
+                .map_err(|e| anyhow::anyhow!("{e} (--force runs it anyway)"))?;
+            }
+        }
+    }
     let dfs = keys
         .iter()
         .map(|(e, _)| ElementDf::new(*e, args.all_branches))

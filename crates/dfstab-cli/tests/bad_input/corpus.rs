@@ -577,6 +577,25 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["limit-cycles", "--beta-limit", "0"], "beta"),
         (&["limit-cycles", "--a1", "-1"], "a1"),
         (&["limit-cycles", "--wn", "0"], "wn"),
+        // Issue 22 item 5 (fuzz/README.md): an every-branch table of a fast engine ran for
+        // over 100 s; refused at once by its steady-state scans (a work limit).
+        (
+            &[
+                "limit-cycles",
+                "--beta-limit",
+                "1e-12",
+                "--wn",
+                "37.297",
+                "--xi",
+                "0.27448",
+                "--a0",
+                "27.45",
+                "--a1",
+                "27.45",
+                "--all-branches",
+            ],
+            "wn = 37.297",
+        ),
         (&["limit-cycles", "--a0", ""], "empty"),
         (&["limit-cycles", "--vehicle", "@nan.toml"], "pitch_damping"),
         // boundaries

@@ -854,7 +854,9 @@ fn return_jacobian_in<const N: usize, const M: usize>(
     let mut last_event: Option<(f64, f64, Vect<M>)> = None;
     let mut prev: Option<&Rec<N>> = None;
     for p in pieces {
-        if p.t0 >= t {
+        // A piece starting at `t` still carries the event there (the crossing may be that
+        // event's jump of e', as a relay with hysteresis switching at its maximum).
+        if p.t0 > t {
             break;
         }
         if let Some(q) = prev {

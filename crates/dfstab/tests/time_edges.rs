@@ -1,4 +1,6 @@
-//! Issue 22 item 4: the time domain on a badly scaled realisation. A relay around a high-order
+//! Issue 22's edges of the time domain. Item 1: a one-state loop whose section crossing is a
+//! switching event (a relay with hysteresis around `k/s`), against the triangle wave's closed
+//! form. Item 4: the time domain on a badly scaled realisation. A relay around a high-order
 //! Padé delay times `1/(s + 1)` has a controllable canonical realisation with entries near 1e16;
 //! the run from the default start, its exact orbit and its Floquet multipliers must work on it,
 //! and agree with the rational loop's exact relay oscillation (Tsypkin's switching condition as a
@@ -12,7 +14,9 @@ use dfstab::tf::Tf;
 use dfstab::time::measure::Outcome;
 use dfstab::time::orbit::{orbit_from_run, OrbitSettings, OrbitStability};
 use dfstab::time::sim::{simulate, TimeSimSettings};
+use dfstab::verify::{verify_loop, Agreement, LoopVerifySettings};
 use num_complex::Complex64;
+use std::f64::consts::PI;
 
 /// The diagonal Padé approximant `e^{-s tau} ~ Q(-s tau)/Q(s tau)` of order `n`:
 /// `Q(x) = sum_j (2n - j)! n! / ((2n)! j! (n - j)!) x^j` (as python-control's `pade`), returned
@@ -151,4 +155,60 @@ fn the_default_start_of_a_well_scaled_loop_is_unchanged() {
         .time_loop()
         .unwrap();
     assert_eq!(tl.default_start(), vec![0.01, 0.0, 0.0]);
+}
+
+/// Issue 22 item 1, time half. A relay with hysteresis (level `M`, half-width `h`) around `k/s`:
+/// `e' = -k u = -+k M` ramps between the switching points `+-h`, so the true motion is a
+/// triangle wave of peak `h` and half-period `2h/(k M)`: `w = pi k M/(2h)`, and its fundamental
+/// (`(8/pi^2)` times the peak of a triangle) is `8h/pi^2`. `orbit` failed on this one-state loop
+/// with "the flow is tangent to the section e' = 0": the section `e' = 0` falling is crossed only
+/// as the jump of `e'` at the switch `e = +h`, and the monodromy left out the event at the
+/// crossing. `verify` returned no rows. Now the orbit is the switching event's, superstable (no
+/// non-trivial multiplier: one state, fixed on the switching surface), and `verify` has a row whose
+/// run and orbit have the closed form to 1e-9 (its verdict `mismatch`: harmonic balance, on its
+/// domain's edge, gives `A = h` and `w = 4kM/(pi h)`, 19 % and 23 % off).
+#[test]
+fn relay_with_hysteresis_around_an_integrator_has_its_triangle_wave() {
+    for (k, m, h) in [
+        (2.0, 1.0, 0.5),
+        (1.0, 1.0, 0.5),
+        (3.0, 2.0, 0.25),
+        (0.5, 0.7, 1.3),
+    ] {
+        let rh = Element::Static {
+            element: StaticNonlinearity::RelayHysteresis {
+                level: m,
+                half_width: h,
+            },
+        };
+        let tf = Tf::new(Poly::new(vec![1.0]), Poly::new(vec![0.0, 1.0])).unwrap();
+        let l = Loop::siso(&tf, rh, "k", k).unwrap();
+        let (w_exact, a_exact) = (PI * k * m / (2.0 * h), 8.0 * h / (PI * PI));
+        let rows = verify_loop(&l, &[k], &LoopVerifySettings::default()).unwrap();
+        assert_eq!(rows.len(), 1, "k {k} M {m} h {h}: {rows:#?}");
+        let r = &rows[0];
+        assert!(r.predicted_stable);
+        assert_eq!(r.verdict, Agreement::Mismatch, "{r:#?}");
+        let sim = r.simulated.as_ref().unwrap();
+        assert_eq!(sim.outcome, Outcome::LimitCycle);
+        let o = r.orbit.as_ref().expect("the exact orbit");
+        assert_eq!(o.stability, OrbitStability::Stable);
+        assert!(o.multipliers.is_empty(), "{o:#?}");
+        assert_eq!(r.stability_agrees, Some(true));
+        for (what, a, w) in [
+            ("run", sim.amplitude.unwrap(), sim.w.unwrap()),
+            ("orbit", o.amplitude, o.w),
+        ] {
+            assert!(
+                (a / a_exact - 1.0).abs() < 1e-9,
+                "k {k} M {m} h {h} {what}: amplitude {a} vs {a_exact}"
+            );
+            assert!(
+                (w / w_exact - 1.0).abs() < 1e-9,
+                "k {k} M {m} h {h} {what}: w {w} vs {w_exact}"
+            );
+        }
+        assert!((o.peak / h - 1.0).abs() < 1e-9, "peak {}", o.peak);
+        assert!((r.predicted_amplitude - h).abs() <= 1e-12 * h);
+    }
 }
