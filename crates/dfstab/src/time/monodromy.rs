@@ -538,8 +538,7 @@ fn saltation<const N: usize>(
     t: f64,
 ) -> Result<(Mat<N>, f64)> {
     let nf = dot(nv, fm);
-    // The size of `n^T f` against its terms (invariant under a diagonal scaling of the states,
-    // unlike `|n| |f|`: a realisation with coefficients near 1e16 is not grazing at n^T f = -1).
+    // Against its terms (invariant under a diagonal scaling of the states, unlike `|n| |f|`).
     let scale: f64 = nv.iter().zip(fm).map(|(x, y)| (x * y).abs()).sum();
     if nf.abs() <= 1e-12 * scale || !nf.is_finite() {
         return Err(Error::Numerical {
@@ -854,8 +853,7 @@ fn return_jacobian_in<const N: usize, const M: usize>(
     let mut last_event: Option<(f64, f64, Vect<M>)> = None;
     let mut prev: Option<&Rec<N>> = None;
     for p in pieces {
-        // A piece starting at `t` still carries the event there (the crossing may be that
-        // event's jump of e', as a relay with hysteresis switching at its maximum).
+        // A piece starting at `t` carries the event there (the crossing may be its jump of e').
         if p.t0 > t {
             break;
         }
