@@ -63,8 +63,6 @@ pub(crate) struct Core {
     pydf: Option<std::sync::Arc<PyDf>>,
 }
 
-/// The initial state of a general-loop run: `x0` for the linear states (default 0.01 in the first,
-/// as the CLI), the element's states at rest.
 fn rows_2d(rows: Vec<Vec<f64>>, width: usize) -> PyResult<Array2<f64>> {
     let n = rows.len();
     let flat: Vec<f64> = rows.into_iter().flatten().collect();

@@ -172,7 +172,7 @@ pub struct StartArgs {
     pub near_cycle: Option<CycleArg>,
     /// The initial state of the loop's linear part, one value per state (vehicle loops: their
     /// physical states, y_dot, theta, theta_dot first; default for loops without a vehicle: 0.01
-    /// in the first state, 0 elsewhere). The element starts at rest (the engine at
+    /// / max(1, |c_1|) in the first state, 0 elsewhere). The element starts at rest (the engine at
     /// --beta-init-deg, --beta-dot0-deg-s).
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     pub x0: Option<NumList>,

@@ -105,7 +105,7 @@ mod mat;
 
 pub(crate) use expm::expm;
 use expm::magnus6;
-use mat::{dot, norm, Mat, Vect};
+use mat::{dot, Mat, Vect};
 
 /// Largest Magnus sub-step in the smooth nonlinear modes, s (the sixth-order step of the module docs).
 ///
@@ -350,13 +350,14 @@ fn saltation<const N: usize>(
     t: f64,
 ) -> Result<(Mat<N>, f64)> {
     let nf = dot(nv, fm);
-    let scale = norm(nv) * norm(fm);
+    // Against its terms (invariant under a diagonal scaling of the states, unlike `|n| |f|`).
+    let scale: f64 = nv.iter().zip(fm).map(|(x, y)| (x * y).abs()).sum();
     if nf.abs() <= 1e-12 * scale || !nf.is_finite() {
         return Err(Error::Numerical {
             what: "exact monodromy",
             detail: format!(
-                "grazing event at t = {t}: the flow is tangent to the event surface (n^T f = {nf:.2e}), \
-                 the saltation matrix is unbounded"
+                "grazing event at t = {t}: the flow is tangent to the event surface (n^T f = {nf:.2e} \
+                 against terms summing to {scale:.2e} in size), the saltation matrix is unbounded"
             ),
         });
     }
@@ -484,7 +485,8 @@ fn return_jacobian_in<const N: usize, const M: usize>(
     let mut last_event: Option<(f64, f64, Vect<M>)> = None;
     let mut prev: Option<&Rec<N>> = None;
     for p in pieces {
-        if p.t0 >= t {
+        // A piece starting at `t` carries the event there (the crossing may be its jump of e').
+        if p.t0 > t {
             break;
         }
         if let Some(q) = prev {
@@ -539,7 +541,8 @@ fn return_jacobian_in<const N: usize, const M: usize>(
     let f = c.vec(&model.flow(last_mode, end));
     let g = c.grad_edot(last_mode, end);
     let gf = dot(&g, &f);
-    if gf.abs() <= 1e-14 * norm(&g) * norm(&f) || !gf.is_finite() {
+    let terms: f64 = g.iter().zip(&f).map(|(x, y)| (x * y).abs()).sum();
+    if gf.abs() <= 1e-14 * terms || !gf.is_finite() {
         return Err(Error::Numerical {
             what: "exact monodromy",
             detail: format!(

@@ -6,7 +6,7 @@
 //! | given | loop | state |
 //! |-------|------|-------|
 //! | nothing | vehicle loop with the engine | `theta = 5 deg`, every other state at rest ([`DEFAULT_THETA0_DEG`]) |
-//! | nothing | any other loop | `0.01` in the first linear state ([`DEFAULT_X0`]), the element at rest |
+//! | nothing | any other loop | [`TimeLoop::default_start`]: `0.01 / max(1, |c_1|)` in the first linear state (so `|e(0)| <= 0.01`), the element at rest |
 //! | `theta0_deg`, `theta_dot0_deg_s`, `y_dot0` | vehicle loop with the engine | [`InitialState::to_state`] |
 //! | `x0` | any | the linear part's states; the engine (if any) at `beta_init_deg`, `beta_dot0_deg_s` |
 //! | `near_cycle = (sigma, w)` | any | [`Loop::cycle_start`] |
@@ -22,9 +22,6 @@ use crate::time::TimeLoop;
 
 /// Attitude of the default start of a vehicle loop, degrees (the paper's runs start there).
 pub const DEFAULT_THETA0_DEG: f64 = 5.0;
-
-/// First linear state of the default start of a loop without a vehicle.
-pub const DEFAULT_X0: f64 = 0.01;
 
 /// The start of a run; `None` is "not given" (see the module docs for the defaults).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -135,11 +132,7 @@ impl RunStart {
                 }
                 .to_state(tl);
             }
-            None => {
-                let mut x = vec![0.0; tl.state_len()];
-                x[0] = DEFAULT_X0;
-                x
-            }
+            None => tl.default_start(),
             Some(v) => {
                 if v.len() != n {
                     return Err(Error::invalid(

@@ -197,6 +197,3 @@ pub(super) fn dot<const N: usize>(a: &Vect<N>, b: &Vect<N>) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-pub(super) fn norm<const N: usize>(a: &Vect<N>) -> f64 {
-    dot(a, a).sqrt()
-}
