@@ -55,6 +55,7 @@ use crate::labels::EventKind;
 use crate::nonlinearity::{Coupling, Element};
 use crate::ode::{locate_first_event, DenseStep, Direction, Dop853, OdeSystem};
 use crate::statics::StaticNonlinearity;
+use crate::time::delayed::{DelayState, DelayedDriver};
 use crate::time::measure::StopEvents;
 use crate::time::TimeLoop;
 
@@ -138,6 +139,9 @@ pub(crate) struct Model<const N: usize> {
     off_x: Vec<f64>,
     off_e: f64,
     off_ed: f64,
+    /// The loop's delay ([`crate::time::delayed`]): the element's input is then the delayed
+    /// `e(t - tau)`, carried in the first element slot.
+    pub(crate) delay: Option<crate::time::history::Delay>,
 }
 
 impl<const N: usize> Model<N> {
@@ -209,6 +213,7 @@ impl<const N: usize> Model<N> {
             off_x: vec![0.0; n],
             off_e: 0.0,
             off_ed: 0.0,
+            delay: lp.delay,
         }
     }
 
@@ -277,6 +282,8 @@ impl<const N: usize> Model<N> {
             Some(Coupling::Identity) => return s,
             None => {}
         }
+        // With a delay the element's input is the delayed `e`, in the first element slot.
+        let e = if self.delay.is_some() { s } else { e };
         match (self.element, mode) {
             (Element::Static { element }, mode) => match (element, mode) {
                 (StaticNonlinearity::Saturation { slope, .. }, M::Inner) => slope * e,
@@ -321,7 +328,7 @@ impl<const N: usize> Model<N> {
 
     /// Writes `A x + B u` into `dy[0..n]` and returns `e' = -C (A x + B u)`.
     #[inline(always)]
-    fn linear_rhs(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
+    pub(crate) fn linear_rhs(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
         self.linear_rhs_only(y, u, dy);
         let mut ed = 0.0;
         for &(j, c) in &self.c_nz {
@@ -879,6 +886,8 @@ pub(crate) struct ModeDriver<'a, const N: usize> {
 pub(crate) enum Runner<'a, const N: usize> {
     Engine(HybridDriver<'a, Model<N>, N>),
     Modes(ModeDriver<'a, N>),
+    /// A loop with a delay ([`crate::time::delayed`]).
+    Delayed(DelayedDriver<'a, N>),
 }
 
 impl<'a, const N: usize> Runner<'a, N> {
@@ -889,6 +898,14 @@ impl<'a, const N: usize> Runner<'a, N> {
         y0: [f64; N],
         settings: HybridSettings,
     ) -> Result<Self> {
+        if let Some(d) = model.delay {
+            return Err(Error::invalid(
+                "delay",
+                d.tau,
+                "is taken by simulations only (periodic orbits, attractors and continuation \
+                 of a delayed loop are not available)",
+            ));
+        }
         if let Element::Engine { .. } = model.element {
             return Ok(Runner::Engine(HybridDriver::new(model, t0, y0, settings)?));
         }
@@ -907,11 +924,37 @@ impl<'a, const N: usize> Runner<'a, N> {
         }))
     }
 
+    /// [`Runner::new`], or for a loop with a delay its driver, continuing `carried` (the
+    /// previous disturbance segment of the run) when given.
+    pub(crate) fn continuing(
+        model: &'a Model<N>,
+        t0: f64,
+        y0: [f64; N],
+        settings: HybridSettings,
+        carried: Option<DelayState>,
+    ) -> Result<Self> {
+        if model.delay.is_some() {
+            return Ok(Runner::Delayed(DelayedDriver::new(
+                model, t0, y0, settings, carried,
+            )?));
+        }
+        Self::new(model, t0, y0, settings)
+    }
+
+    /// What a delayed run's next segment continues (`None` without a delay).
+    pub(crate) fn into_delay_state(self) -> Option<DelayState> {
+        match self {
+            Runner::Delayed(d) => Some(d.into_state()),
+            _ => None,
+        }
+    }
+
     /// Current state.
     pub(crate) fn state(&self) -> [f64; N] {
         match self {
             Runner::Engine(d) => d.state(),
             Runner::Modes(d) => *d.ode.y(),
+            Runner::Delayed(d) => d.state(),
         }
     }
 
@@ -920,6 +963,7 @@ impl<'a, const N: usize> Runner<'a, N> {
         match self {
             Runner::Engine(d) => d.t(),
             Runner::Modes(d) => d.ode.t(),
+            Runner::Delayed(d) => d.t(),
         }
     }
 
@@ -928,6 +972,7 @@ impl<'a, const N: usize> Runner<'a, N> {
         match self {
             Runner::Engine(d) => d.counts().ode.accepted,
             Runner::Modes(d) => d.ode.stats().accepted,
+            Runner::Delayed(d) => d.steps(),
         }
     }
 
@@ -942,7 +987,7 @@ impl<'a, const N: usize> Runner<'a, N> {
                     releases: c.releases,
                 }
             }
-            Runner::Modes(_) => StopEvents::default(),
+            Runner::Modes(_) | Runner::Delayed(_) => StopEvents::default(),
         }
     }
 
@@ -966,6 +1011,7 @@ impl<'a, const N: usize> Runner<'a, N> {
         match self {
             Runner::Engine(d) => d.events().iter().map(|e| e.t).collect(),
             Runner::Modes(d) => d.event_times.clone(),
+            Runner::Delayed(d) => d.event_times().to_vec(),
         }
     }
 
@@ -984,6 +1030,7 @@ impl<'a, const N: usize> Runner<'a, N> {
                 })
             }),
             Runner::Modes(d) => d.run(t_end, observer),
+            Runner::Delayed(d) => d.run(t_end, observer),
         }
     }
 }

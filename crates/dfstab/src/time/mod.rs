@@ -54,7 +54,9 @@
 
 pub mod attractor;
 pub mod continuation;
+pub mod delayed;
 pub mod element;
+pub mod history;
 pub mod input;
 pub mod measure;
 pub mod monodromy;
@@ -83,6 +85,10 @@ pub struct TimeLoop {
     /// physical states are and how the programmed attitude and an external moment enter
     /// ([`TimeLoop::with_vehicle`]).
     pub vehicle: Option<VehicleStates>,
+    /// The delay of the element's input, `u(t) = N(e(t - tau))`, with the input's history
+    /// before the start ([`TimeLoop::with_delay`]; [`delayed`] documents the method). `None`: no
+    /// delay.
+    pub delay: Option<history::Delay>,
 }
 
 /// The vehicle part of a [`TimeLoop`]: the names of the physical states of
@@ -132,7 +138,27 @@ impl TimeLoop {
             linear,
             element,
             vehicle: None,
+            delay: None,
         })
+    }
+
+    /// The loop with its element driven by the delayed input `e(t - tau)`, `e(t)` for `t < 0`
+    /// given by `history` ([`delayed`]). A zero delay is no delay: the loop is returned
+    /// unchanged, and its runs are bit for bit those without one.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] naming `delay` (negative or not finite, or an element that
+    /// takes no delay in the time domain, [`delayed::check_element`]) or `history` (not finite).
+    pub fn with_delay(mut self, tau: f64, history: history::InitialHistory) -> Result<Self> {
+        if tau == 0.0 {
+            self.delay = None;
+            return Ok(self);
+        }
+        let d = history::Delay::new(tau, history)?;
+        delayed::check_element(&self.element, tau)?;
+        self.delay = Some(d);
+        Ok(self)
     }
 
     /// The loop as a vehicle loop: its linear states are the physical states named `names`
@@ -313,7 +339,24 @@ impl crate::feedback::Loop {
     /// A loop with a delay ([`crate::feedback::Loop::require_undelayed`]: the time domain does not take one yet),
     /// and the errors of [`crate::feedback::Loop::state_space`] and [`TimeLoop::new`].
     pub fn time_loop(&self) -> Result<TimeLoop> {
-        self.require_undelayed("simulations, orbits, attractors and verification")?;
+        self.require_undelayed("periodic orbits, attractors and continuation")?;
+        self.undelayed_time_loop()
+    }
+
+    /// The loop in the time domain with its delay, if any ([`TimeLoop::with_delay`], the start
+    /// held before `t = 0`): what simulations take ([`sim`]). Without a delay it is
+    /// [`crate::feedback::Loop::time_loop`].
+    ///
+    /// # Errors
+    ///
+    /// Those of [`crate::feedback::Loop::time_loop`] but the delay's, and of
+    /// [`TimeLoop::with_delay`].
+    pub fn simulation_loop(&self) -> Result<TimeLoop> {
+        self.undelayed_time_loop()?
+            .with_delay(self.delay(), history::InitialHistory::Hold)
+    }
+
+    fn undelayed_time_loop(&self) -> Result<TimeLoop> {
         let tl = TimeLoop::new(self.state_space()?, self.element)?;
         match (&self.plant, self.a0) {
             (Some(p), Some(a0)) => {

@@ -561,8 +561,10 @@ fn simulate_n<const N: usize>(
     let mut events: Vec<f64> = Vec::new();
     let mut t_final = 0.0;
     let mut last_mode = ElementMode::Inner;
+    // A delayed run's history, carried across the disturbance's segments.
+    let mut carried = None;
     for (seg, model) in segments.iter().zip(&models) {
-        let mut runner = Runner::new(model, seg.t0, y, hs)?;
+        let mut runner = Runner::continuing(model, seg.t0, y, hs, carried.take())?;
         runner.run(seg.t1, |p| {
             let st = p.step;
             let cut = p.t1 < st.t1;
@@ -621,6 +623,7 @@ fn simulate_n<const N: usize>(
         ev.touches += e.touches;
         ev.releases += e.releases;
         events.extend(runner.event_times());
+        carried = runner.into_delay_state();
         if diverged || hist.stopped {
             break;
         }

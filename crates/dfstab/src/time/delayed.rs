@@ -1,0 +1,426 @@
+//! The loop with a delay in the time domain: `x' = A x + B u`, `e = -C x`, `u(t) = N(e(t - tau))`,
+//! integrated event-exactly by the method of steps.
+//!
+//! # Method
+//!
+//! - **History.** The dense output of every accepted step, projected on `e`, is kept over the
+//!   last `tau` (and a margin) ([`crate::time::history`]); before the start `e` is the
+//!   [`InitialHistory`] (by default the start held, `e(t) = e(0)`). The right-hand side at `t`
+//!   reads the delayed input `w(t) = e(t - tau)` from it.
+//! - **Steps of at most `tau`.** Every stage of a step `[t0, t0 + h]` with `h <= tau` needs `e` at
+//!   times `<= t0` only, which are known: each step is an ordinary ODE step (the method of steps).
+//! - **Element events on the delayed input.** The element switches when `w` crosses a breakpoint
+//!   (`e(t - tau) = +-d` for saturation and dead zone, `e(t - tau) = 0` for the relay), i.e. at
+//!   `t* + tau` where `t*` is a crossing of `e` itself. Every crossing `t*` is located on the
+//!   dense output of the step that holds it (samples, then Brent) and the switch is scheduled at
+//!   `t* + tau`, where the integrator is stopped, the mode changed and restarted: the switch
+//!   times are as exact as the crossings.
+//! - **Breaking points.** Where `u` jumps or kinks (a switch at `t_s`, the start, the start of a
+//!   disturbance segment), `e'` or a higher derivative jumps, so the delayed input is not smooth
+//!   at `t_s + tau`: the integrator is restarted there too, and at the breaking points these
+//!   propagate to (`t_s + 2 tau`, `t_s + 3 tau`), after which the jump is in the fourth or a
+//!   higher derivative and the step-size control takes care of it.
+//! - **What is reported.** The delayed input `w` is carried in the element's first state slot
+//!   (integrated from `e'(t - tau)` and reset to the history's value at every restart), so that
+//!   the measurements of [`crate::time::measure`] take `u = N(w)` from the state as for the loop
+//!   without a delay; the state vectors reported are the linear states alone.
+//!
+//! # Scope
+//!
+//! The memoryless elements: saturation, dead zone, relay and sine. The elements with a state of
+//! their own (relay with hysteresis, backlash, rate limiter, the engine) are refused with a
+//! delay ([`check_element`]), and so are the periodic orbits, attractors and continuation: only
+//! [`crate::time::sim`] takes a delayed loop.
+//!
+//! # Hazards
+//!
+//! - A crossing of `e` is looked for at 8 samples a step: two crossings of one breakpoint closer
+//!   than a sample interval (a graze) are missed, as for the loop without a delay.
+//! - At exactly a breakpoint at the start, the element is in its inner piece (saturation, dead
+//!   zone) or high (relay) until `e` leaves it.
+
+// Exact comparisons are intended: scheduled times are reached exactly.
+#![allow(clippy::float_cmp)]
+
+use crate::error::{Error, Result};
+use crate::hybrid::{Control, HybridSettings, RunEnd};
+use crate::nonlinearity::Element;
+use crate::ode::{brent_root, DenseStep, Dop853, OdeSystem};
+use crate::statics::StaticNonlinearity;
+use crate::time::element::{ElementMode, Model, Seg};
+use crate::time::history::{InitialHistory, InputHistory};
+
+/// Samples of `e` per step for its crossings of the breakpoints.
+const CROSSING_SAMPLES: usize = 8;
+
+/// How many breaking points a switch propagates to (`t_s + tau`, ..., `t_s + 3 tau`).
+const BREAK_DEPTH: u8 = 3;
+
+/// Checks that `element` can be simulated with a delay (see the module docs).
+///
+/// # Errors
+///
+/// [`Error::InvalidParameter`] naming `delay` for an element with a state of its own.
+pub fn check_element(element: &Element, tau: f64) -> Result<()> {
+    match element {
+        Element::Static {
+            element:
+                StaticNonlinearity::Saturation { .. }
+                | StaticNonlinearity::DeadZone { .. }
+                | StaticNonlinearity::Relay { .. }
+                | StaticNonlinearity::Sine,
+        } => Ok(()),
+        _ => Err(Error::invalid(
+            "delay",
+            tau,
+            "is simulated for the memoryless elements only (saturation, dead zone, relay, sine); \
+             the relay with hysteresis, backlash, rate limiter and engine take no delay in the \
+             time domain yet",
+        )),
+    }
+}
+
+/// What happens at a scheduled time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum What {
+    /// The delayed input crosses a breakpoint: the element enters this mode.
+    Switch(ElementMode),
+    /// A breaking point of the delayed input (its depth: 1 right after a switch).
+    Restart(u8),
+}
+
+/// A scheduled time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sched {
+    t: f64,
+    what: What,
+}
+
+/// What a delayed run carries from one disturbance segment to the next: the history, the
+/// scheduled switches and breaking points, the mode.
+#[derive(Debug, Clone)]
+pub(crate) struct DelayState {
+    hist: InputHistory,
+    queue: Vec<Sched>,
+    mode: ElementMode,
+}
+
+/// The right-hand side of the delayed loop in one mode.
+struct DelayedRhs<'a, const N: usize> {
+    model: &'a Model<N>,
+    mode: ElementMode,
+    hist: &'a InputHistory,
+    tau: f64,
+}
+
+impl<const N: usize> OdeSystem<N> for DelayedRhs<'_, N> {
+    fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N] {
+        let mut dy = [0.0; N];
+        self.rhs_into(t, y, &mut dy);
+        dy
+    }
+
+    #[inline]
+    fn rhs_into(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        *dy = [0.0; N];
+        let (w, wd) = self.hist.eval(t - self.tau);
+        let u = self.model.output_of(self.mode, w, w);
+        self.model.linear_rhs(y, u, dy);
+        dy[N - 2] = wd;
+    }
+}
+
+/// The breakpoints of the element's input: `(level, mode entered rising, mode entered falling)`.
+fn levels(element: &Element) -> Vec<(f64, ElementMode, ElementMode)> {
+    use ElementMode as M;
+    match element {
+        Element::Static {
+            element:
+                StaticNonlinearity::Saturation { breakpoint: d, .. }
+                | StaticNonlinearity::DeadZone { half_width: d, .. },
+        } => vec![(*d, M::Upper, M::Inner), (-*d, M::Inner, M::Lower)],
+        Element::Static {
+            element: StaticNonlinearity::Relay { .. },
+        } => vec![(0.0, M::High, M::Low)],
+        _ => Vec::new(),
+    }
+}
+
+/// The element's mode for the input value `w` (see the module docs for a value on a breakpoint).
+fn mode_of(element: &Element, w: f64) -> ElementMode {
+    use ElementMode as M;
+    match element {
+        Element::Static {
+            element:
+                StaticNonlinearity::Saturation { breakpoint: d, .. }
+                | StaticNonlinearity::DeadZone { half_width: d, .. },
+        } => {
+            if w > *d {
+                M::Upper
+            } else if w < -*d {
+                M::Lower
+            } else {
+                M::Inner
+            }
+        }
+        Element::Static {
+            element: StaticNonlinearity::Relay { .. },
+        } => {
+            if w < 0.0 {
+                M::Low
+            } else {
+                M::High
+            }
+        }
+        _ => M::Inner,
+    }
+}
+
+/// The driver of a loop with a delay (see the module docs).
+pub(crate) struct DelayedDriver<'a, const N: usize> {
+    model: &'a Model<N>,
+    tau: f64,
+    ode: Dop853<N>,
+    state: DelayState,
+    levels: Vec<(f64, ElementMode, ElementMode)>,
+    max_events: usize,
+    event_times: Vec<f64>,
+}
+
+impl<'a, const N: usize> DelayedDriver<'a, N> {
+    /// A driver at `(t0, y0)`, continuing `carried` (the previous disturbance segment's run) or
+    /// starting a run with the loop's initial history.
+    pub(crate) fn new(
+        model: &'a Model<N>,
+        t0: f64,
+        y0: [f64; N],
+        settings: HybridSettings,
+        carried: Option<DelayState>,
+    ) -> Result<Self> {
+        let delay = model
+            .delay
+            .ok_or_else(|| Error::invalid("delay", 0.0, "must be > 0 for the delayed driver"))?;
+        let tau = delay.tau;
+        check_element(&model.element, tau)?;
+        if settings.max_events == 0 {
+            return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
+        }
+        let e0 = model.e(&y0);
+        let levels = levels(&model.element);
+        let mut state = match carried {
+            Some(s) => s,
+            None => {
+                let before = match delay.history {
+                    InitialHistory::Hold => e0,
+                    InitialHistory::Constant(v) => v,
+                };
+                DelayState {
+                    hist: InputHistory::new(t0, before, 2.0 * tau),
+                    queue: Vec::new(),
+                    mode: mode_of(&model.element, before),
+                }
+            }
+        };
+        // The input just before `t0` and at `t0`: a jump across a breakpoint is a crossing at
+        // `t0`, and `e'` jumps there in any case (a breaking point at `t0 + tau`).
+        let prev = state.hist.last();
+        for &(l, up, down) in &levels {
+            if prev < l && e0 >= l {
+                schedule(&mut state.queue, t0 + tau, What::Switch(up));
+            } else if prev > l && e0 <= l {
+                schedule(&mut state.queue, t0 + tau, What::Switch(down));
+            }
+        }
+        schedule(&mut state.queue, t0 + tau, What::Restart(1));
+        let mut y = y0;
+        y[N - 2] = state.hist.eval(t0 - tau).0;
+        let mut ode_settings = settings.ode;
+        ode_settings.h_max = ode_settings.h_max.min(tau);
+        let ode = Dop853::new(
+            &DelayedRhs {
+                model,
+                mode: state.mode,
+                hist: &state.hist,
+                tau,
+            },
+            t0,
+            y,
+            ode_settings,
+        )?;
+        Ok(Self {
+            model,
+            tau,
+            ode,
+            state,
+            levels,
+            max_events: settings.max_events,
+            event_times: Vec::new(),
+        })
+    }
+
+    /// Current state.
+    pub(crate) fn state(&self) -> [f64; N] {
+        *self.ode.y()
+    }
+
+    /// Current time.
+    pub(crate) fn t(&self) -> f64 {
+        self.ode.t()
+    }
+
+    /// Accepted steps so far.
+    pub(crate) fn steps(&self) -> usize {
+        self.ode.stats().accepted
+    }
+
+    /// Times of every switch so far.
+    pub(crate) fn event_times(&self) -> &[f64] {
+        &self.event_times
+    }
+
+    /// What the next disturbance segment continues.
+    pub(crate) fn into_state(self) -> DelayState {
+        self.state
+    }
+
+    /// Applies everything scheduled at or before the current time, and restarts the integrator
+    /// if anything was.
+    fn apply_due(&mut self) -> Result<()> {
+        let now = self.ode.t();
+        let due = self.state.queue.partition_point(|s| s.t <= now);
+        if due == 0 {
+            return Ok(());
+        }
+        let items: Vec<Sched> = self.state.queue.drain(..due).collect();
+        for s in items {
+            match s.what {
+                What::Switch(mode) => {
+                    if self.event_times.len() >= self.max_events {
+                        return Err(Error::NoConvergence {
+                            solver: "delayed loop driver",
+                            detail: format!(
+                                "more than max_events = {} events by t = {now}",
+                                self.max_events
+                            ),
+                        });
+                    }
+                    self.event_times.push(now);
+                    self.state.mode = mode;
+                    schedule(&mut self.state.queue, now + self.tau, What::Restart(1));
+                }
+                What::Restart(d) if d < BREAK_DEPTH => {
+                    schedule(&mut self.state.queue, now + self.tau, What::Restart(d + 1));
+                }
+                What::Restart(_) => {}
+            }
+        }
+        let mut y = *self.ode.y();
+        y[N - 2] = self.state.hist.eval(now - self.tau).0;
+        self.ode.restart(
+            &DelayedRhs {
+                model: self.model,
+                mode: self.state.mode,
+                hist: &self.state.hist,
+                tau: self.tau,
+            },
+            now,
+            y,
+        )
+    }
+
+    /// Schedules the switches of the crossings of `e` through the breakpoints inside `step`.
+    fn crossings(&mut self, step: &DenseStep<N>) {
+        let model = self.model;
+        let m = CROSSING_SAMPLES;
+        let h = step.t1 - step.t0;
+        let ts: Vec<f64> = (0..=m)
+            .map(|k| match k {
+                0 => step.t0,
+                k if k == m => step.t1,
+                k => step.t0 + h * k as f64 / m as f64,
+            })
+            .collect();
+        let es: Vec<f64> = ts
+            .iter()
+            .enumerate()
+            .map(|(k, &t)| match k {
+                0 => model.e(&step.y0),
+                k if k == m => model.e(&step.y1),
+                _ => model.e(&step.eval(t)),
+            })
+            .collect();
+        let mut found: Vec<(f64, ElementMode)> = Vec::new();
+        for &(l, up, down) in &self.levels {
+            for k in 0..m {
+                let (ga, gb) = (es[k] - l, es[k + 1] - l);
+                let mode = if ga < 0.0 && gb >= 0.0 {
+                    up
+                } else if ga > 0.0 && gb <= 0.0 {
+                    down
+                } else {
+                    continue;
+                };
+                let g = |t: f64| model.e(&step.eval(t)) - l;
+                let tc = if gb == 0.0 {
+                    ts[k + 1]
+                } else {
+                    brent_root(g, ts[k], ts[k + 1], ga, gb)
+                };
+                found.push((tc, mode));
+            }
+        }
+        found.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (tc, mode) in found {
+            schedule(&mut self.state.queue, tc + self.tau, What::Switch(mode));
+        }
+    }
+
+    /// Integrates to `t_end`, showing every step to `observer` (which may stop the run).
+    pub(crate) fn run<O>(&mut self, t_end: f64, mut observer: O) -> Result<RunEnd>
+    where
+        O: FnMut(&Seg<N>) -> Control,
+    {
+        let mut step = DenseStep::zeroed();
+        while self.ode.t() < t_end {
+            self.apply_due()?;
+            let target = self.state.queue.first().map_or(t_end, |s| s.t.min(t_end));
+            let mode = self.state.mode;
+            self.ode.step_into(
+                &DelayedRhs {
+                    model: self.model,
+                    mode,
+                    hist: &self.state.hist,
+                    tau: self.tau,
+                },
+                target,
+                &mut step,
+            )?;
+            self.crossings(&step);
+            let model = self.model;
+            self.state.hist.push(
+                &step,
+                step.t0,
+                step.t1,
+                |y| model.e_linear(y),
+                model.e_offset(),
+            );
+            let control = observer(&Seg {
+                t0: step.t0,
+                t1: step.t1,
+                mode,
+                step: &step,
+            });
+            if control == Control::Stop {
+                return Ok(RunEnd::StoppedByObserver);
+            }
+        }
+        self.apply_due()?;
+        Ok(RunEnd::ReachedEnd)
+    }
+}
+
+/// Inserts `what` at `t`, keeping the queue in time order (after what is already at `t`).
+fn schedule(queue: &mut Vec<Sched>, t: f64, what: What) {
+    let i = queue.partition_point(|s| s.t <= t);
+    queue.insert(i, Sched { t, what });
+}

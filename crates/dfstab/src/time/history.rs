@@ -1,0 +1,203 @@
+//! The history of the element's input `e` for a loop with a delay ([`crate::time::delayed`]).
+//!
+//! A delayed loop's element sees `e(t - tau)`: the recent past of `e` is part of the state. It
+//! is kept as the dense output of every accepted step projected on `e` (the order-7 interpolant
+//! of DOP853 is linear in the state, so the projection of its coefficients is the interpolant of
+//! `e`), over the last `tau` and a margin; before the start it is the [`InitialHistory`].
+//!
+//! [`Delay`] is what a [`crate::time::TimeLoop`] carries: the delay and the history before `t = 0`.
+
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::ode::DenseStep;
+
+/// The input's history before the start, `e(t)` for `t < 0`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialHistory {
+    /// The start held: `e(t) = e(0)` for `t < 0` (the default), where `e(0)` is the input at the
+    /// start (with a reference disturbance that acts at `t = 0`, its value included).
+    #[default]
+    Hold,
+    /// A constant `e(t) = value` for `t < 0` (input units). A value other than `e(0)` is a jump
+    /// of the delayed input at `t = tau`.
+    Constant(f64),
+}
+
+/// The delay of a time loop's element input: `u(t) = N(e(t - tau))`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Delay {
+    /// The delay `tau`, s (finite, `> 0`).
+    pub tau: f64,
+    /// `e(t)` for `t < 0`.
+    pub history: InitialHistory,
+}
+
+impl Delay {
+    /// A checked delay: `tau` finite and `> 0`, a constant history finite.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] naming `delay` or `history`.
+    pub fn new(tau: f64, history: InitialHistory) -> Result<Self> {
+        if !(tau.is_finite() && tau > 0.0) {
+            return Err(Error::invalid(
+                "delay",
+                tau,
+                "must be a finite number of seconds > 0 (a zero delay is no delay)",
+            ));
+        }
+        if let InitialHistory::Constant(v) = history {
+            if !v.is_finite() {
+                return Err(Error::invalid("history", v, "must be a finite number"));
+            }
+        }
+        Ok(Self { tau, history })
+    }
+}
+
+/// The interpolant of `e` over one step (or the part of it before an event).
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    /// Where the piece is used: `[ta, tb]` (inside its step's `[t0, t1]`).
+    ta: f64,
+    tb: f64,
+    step: DenseStep<1>,
+}
+
+/// The recorded input `e` over the recent past, and its value before the start.
+#[derive(Debug, Clone)]
+pub(crate) struct InputHistory {
+    /// `e(t)` for `t < start`.
+    before: f64,
+    /// The start of the run.
+    start: f64,
+    /// How far back pieces are kept, s.
+    keep: f64,
+    pieces: VecDeque<Piece>,
+}
+
+impl InputHistory {
+    /// An empty history from `start`, with `e(t) = before` for `t < start`; pieces older than
+    /// `keep` before the latest are dropped.
+    pub(crate) fn new(start: f64, before: f64, keep: f64) -> Self {
+        Self {
+            before,
+            start,
+            keep,
+            pieces: VecDeque::new(),
+        }
+    }
+
+    /// Appends the interpolant of `e` over `[ta, tb]` (the part of `step` in use, `e` its
+    /// projection on the input: `e(y) = e_lin(y) + off`, `e_lin` linear).
+    pub(crate) fn push<const N: usize>(
+        &mut self,
+        step: &DenseStep<N>,
+        ta: f64,
+        tb: f64,
+        e_lin: impl Fn(&[f64; N]) -> f64,
+        off: f64,
+    ) {
+        let mut coef = [[0.0; 1]; 7];
+        for (c, s) in coef.iter_mut().zip(&step.coef) {
+            c[0] = e_lin(s);
+        }
+        let p = DenseStep {
+            t0: step.t0,
+            t1: step.t1,
+            y0: [e_lin(&step.y0) + off],
+            y1: [e_lin(&step.y1) + off],
+            coef,
+        };
+        self.pieces.push_back(Piece { ta, tb, step: p });
+        while self
+            .pieces
+            .front()
+            .is_some_and(|f| f.tb < tb - self.keep && self.pieces.len() > 1)
+        {
+            self.pieces.pop_front();
+        }
+    }
+
+    /// The last recorded value of `e` (at the end of the latest piece), or the value before the
+    /// start when nothing is recorded yet.
+    pub(crate) fn last(&self) -> f64 {
+        self.pieces
+            .back()
+            .map_or(self.before, |p| p.step.eval_component(p.tb, 0))
+    }
+
+    /// `(e(t), e'(t))` from the recorded pieces (`e(t) = before`, `e' = 0` before the start).
+    /// At a time shared by two pieces the later one is used (the value just after an event).
+    pub(crate) fn eval(&self, t: f64) -> (f64, f64) {
+        if t < self.start || self.pieces.is_empty() {
+            return (self.before, 0.0);
+        }
+        // The last piece that starts at or before `t`.
+        let i = self.pieces.partition_point(|p| p.ta <= t);
+        let p = &self.pieces[i.saturating_sub(1)];
+        value_and_slope(&p.step, t)
+    }
+}
+
+/// The value and the time derivative of a one-component interpolant at `t` (the nested form of
+/// [`DenseStep::eval`] differentiated term by term).
+fn value_and_slope(s: &DenseStep<1>, t: f64) -> (f64, f64) {
+    let h = s.t1 - s.t0;
+    let x = (t - s.t0) / h;
+    let x1 = 1.0 - x;
+    let c = &s.coef;
+    let (mut v, mut d) = (c[6][0] * x, c[6][0]);
+    for (k, cc) in c[..6].iter().rev().enumerate() {
+        // k = 0: coefficient 5 (times x1), 1: 4 (times x), ... alternating.
+        let w = v + cc[0];
+        if k % 2 == 0 {
+            d = d * x1 - w;
+            v = w * x1;
+        } else {
+            d = d * x + w;
+            v = w * x;
+        }
+    }
+    (s.y0[0] + v, d / h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The slope of the interpolant against a central difference, and the value against
+    /// [`DenseStep::eval_component`], on a step with arbitrary coefficients.
+    #[test]
+    fn slope_matches_the_interpolant() {
+        let s = DenseStep {
+            t0: 0.5,
+            t1: 0.9,
+            y0: [0.3],
+            y1: [0.0],
+            coef: [[1.0], [-0.7], [0.4], [0.25], [-0.6], [0.15], [0.9]],
+        };
+        for k in 0..=10 {
+            let t = 0.5 + 0.04 * k as f64;
+            let (v, d) = value_and_slope(&s, t);
+            assert!((v - s.eval_component(t, 0)).abs() < 1e-15);
+            let hh = 1e-6;
+            let fd = (s.eval_component(t + hh, 0) - s.eval_component(t - hh, 0)) / (2.0 * hh);
+            assert!((d - fd).abs() < 1e-8, "t = {t}: {d} vs {fd}");
+        }
+    }
+
+    #[test]
+    fn bad_delays_are_refused() {
+        for tau in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = Delay::new(tau, InitialHistory::Hold).unwrap_err();
+            assert!(e.to_string().contains("delay"), "{e}");
+        }
+        let e = Delay::new(0.1, InitialHistory::Constant(f64::NAN)).unwrap_err();
+        assert!(e.to_string().contains("history"), "{e}");
+    }
+}
