@@ -137,24 +137,80 @@ fn bad_delays_are_refused() {
 fn time_domain_refuses_a_delay() {
     let dir = tempfile::tempdir().unwrap();
     let v = write(dir.path(), "v.toml", VEHICLE);
-    let r = write(dir.path(), "r.toml", RELAY);
     const MSG: &str = "the time domain does not take a delay yet";
     for args in [
-        vec!["simulate", "--loop", &r],
-        vec!["simulate", "--loop", &v],
         vec!["orbit", "--loop", &v],
-        vec!["verify", "--loop", &v],
         vec!["orbit", "--continue", "4:6", "--loop", &v],
         vec!["boundaries", "--exact", "--delay", "0.05", "--a1-max", "40"],
     ] {
         assert_bad(&args, MSG);
     }
-    // --delay is not among the time-domain commands' options.
-    for cmd in ["simulate", "orbit", "verify", "attractor"] {
+    // The engine has no delayed time model yet: simulate and verify say so.
+    const ENGINE: &str = "is simulated for the memoryless elements only";
+    for args in [
+        vec!["simulate", "--loop", &v],
+        vec!["verify", "--loop", &v],
+        vec!["simulate", "--delay", "0.02"],
+    ] {
+        assert_bad(&args, ENGINE);
+    }
+    // --delay is among simulate's options only.
+    for (cmd, has) in [
+        ("simulate", true),
+        ("orbit", false),
+        ("verify", false),
+        ("attractor", false),
+    ] {
         let out = dfstab(&[cmd, "--help"]);
-        assert!(
-            !String::from_utf8_lossy(&out.stdout).contains("--delay"),
+        assert_eq!(
+            String::from_utf8_lossy(&out.stdout).contains("--delay"),
+            has,
             "{cmd}"
         );
     }
+}
+
+/// `simulate` of the relay with `e^{-theta s}/(s + 1)` (issue 23): the period is
+/// `2 ln(2 e^theta - 1)` (Tsypkin's closed form, derived in `dfstab/tests/time_delay.rs`), the
+/// peak `1 - e^-theta`; `--delay` overrides the file's; `--delay 0` on a loop file without one is
+/// byte for byte the run without the flag.
+#[test]
+fn simulate_takes_a_delay() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = write(dir.path(), "r.toml", RELAY);
+    for (extra, theta) in [(None, 0.5), (Some("0.3"), 0.3)] {
+        let mut args = vec!["simulate", "--loop", &r, "--t-end", "60", "--rtol", "1e-12"];
+        if let Some(d) = extra {
+            args.extend(["--delay", d]);
+        }
+        args.extend(["--format", "json"]);
+        let out = dfstab(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let lp = &v["loops"][0];
+        assert_eq!(lp["loop"]["delay"], theta);
+        let res = &lp["runs"][0]["result"];
+        assert_eq!(res["outcome"], "limit_cycle");
+        let p = 2.0 * (2.0 * f64::exp(theta) - 1.0).ln();
+        let period = res["period"].as_f64().unwrap();
+        assert!((period / p - 1.0).abs() < 1e-9, "{period} vs {p}");
+        let peak = res["peak"].as_f64().unwrap();
+        assert!(
+            (peak / (1.0 - f64::exp(-theta)) - 1.0).abs() < 1e-9,
+            "{peak}"
+        );
+    }
+    let sat = write(
+        dir.path(),
+        "s.toml",
+        "[linear]\nnum = [10.0]\nden = [1.0, 3.0, 2.0, 0.0]\n[nonlinearity]\nkind = \"saturation\"\nlimit = 1.0\n",
+    );
+    let a = dfstab(&["simulate", "--loop", &sat, "--t-end", "50"]);
+    let b = dfstab(&["simulate", "--loop", &sat, "--t-end", "50", "--delay", "0"]);
+    assert!(a.status.success());
+    assert_eq!(a.stdout, b.stdout);
 }

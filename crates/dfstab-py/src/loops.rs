@@ -535,7 +535,7 @@ impl Core {
         )?;
         let lp = &self.lp;
         let (width, sim) = interruptible(py, || -> Result<_, Error> {
-            let tl = lp.time_loop()?;
+            let tl = lp.simulation_loop()?;
             let init = start.state(lp, &tl)?;
             let settings = dfstab::time::sim::TimeSimSettings {
                 sample_dt,
@@ -573,7 +573,7 @@ impl Core {
         force: bool,
     ) -> PyResult<History<'py>> {
         self.no_python("the time domain")?;
-        let tl = guarded(|| self.lp.time_loop().map_err(err))?;
+        let tl = guarded(|| self.lp.simulation_loop().map_err(err))?;
         check_run(t_end, self.time_wn(), sample_dt, tl.state_len() + 3, force)?;
         let init = general_initial(&tl, x0)?;
         let settings = dfstab::time::sim::TimeSimSettings {

@@ -1,6 +1,6 @@
 """A pure delay in a Python loop (issue 23): ``delay=``, the exact frequency response, harmonic
 balance of a relay with a delayed first-order plant against its closed form, ``margins()``, and the
-time domain's refusal."""
+the delayed relay oscillation simulated against its closed form."""
 
 from __future__ import annotations
 
@@ -33,8 +33,20 @@ def test_margins_and_time_domain_refusal() -> None:
     pm = lin["phase_margins"][0]
     assert lin["delay_margin"]["Extra"]["delay"] == pytest.approx(math.radians(pm["margin_deg"]) / pm["w"], rel=1e-12)
     assert m["describing_function"]["gain_up"]["db"] > 0.0
-    with pytest.raises(ValueError, match="the time domain does not take a delay yet"):
+    # The engine has no delayed time model yet.
+    with pytest.raises(ValueError, match="memoryless elements only"):
         loop.simulate(t_end=10.0)
     with pytest.raises(ValueError, match="delay"):
         dfstab.Loop.lester(delay=-1.0)
     assert loop.with_delay(0.0).delay == 0.0
+
+
+def test_simulated_relay_with_delay_matches_the_closed_form() -> None:
+    # e^{-theta s}/(s + 1) with a unit relay: half period ln(2 e^theta - 1), peak 1 - e^-theta
+    # (derived in crates/dfstab/tests/time_delay.rs).
+    theta = 0.5
+    loop = dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Relay(), delay=theta)
+    r = loop.simulate(t_end=40.0, x0=[0.1], sample_dt=None)
+    assert r.outcome == "limit_cycle"
+    assert r.period == pytest.approx(2.0 * math.log(2.0 * math.exp(theta) - 1.0), rel=1e-8)
+    assert r.peak == pytest.approx(1.0 - math.exp(-theta), rel=1e-8)

@@ -579,11 +579,11 @@ impl Loop {
     /// # Errors
     ///
     /// A frequency at a pole of the state matrix, no describing-function branch at the point, or
-    /// the errors of [`Loop::time_loop`].
+    /// the errors of [`Loop::simulation_loop`].
     pub fn cycle_start(&self, amplitude: f64, w: f64) -> Result<Vec<f64>> {
         crate::error::require_positive("amplitude", amplitude)?;
         crate::error::require_positive("w", w)?;
-        let tl = self.time_loop()?;
+        let tl = self.simulation_loop()?;
         let df = self.describing(false)?;
         let n = df
             .branches(amplitude, w)?
@@ -604,7 +604,12 @@ impl Loop {
                 v
             }
         });
-        let u = n * a_e;
+        // With a delay the element's output lags its input by `w tau`.
+        let u = if self.delay() > 0.0 {
+            n * a_e * Complex64::from_polar(1.0, -w * self.delay())
+        } else {
+            n * a_e
+        };
         let rhs = nalgebra::DVector::from_iterator(k, ss.b.iter().map(|&b| u * b));
         let x = m.lu().solve(&rhs).ok_or_else(|| Error::Numerical {
             what: "linearised cycle",

@@ -377,7 +377,8 @@ fn verify_one(
     settings: &LoopVerifySettings,
 ) -> Result<VerifyRow> {
     let vs = &settings.verify;
-    let tl = l.time_loop()?;
+    // With a delay: the runs take it; the exact orbits do not yet (their note says so).
+    let tl = l.simulation_loop()?;
     let (sigma, w) = (p.sigma, p.w);
     let pred_a = sigma * scale;
     let bl = tl.beta_limit();

@@ -131,6 +131,12 @@ pub struct Args {
     vehicle: VehicleArg,
     #[command(flatten)]
     looparg: crate::general::LoopFileArg,
+    /// A pure delay between the element's input and output, seconds: the element is driven by
+    /// e(t - delay), with e held at its start value before t = 0 (simulated exactly by the
+    /// method of steps; saturation, dead zone, relay and sine). Overrides a loop file's `delay`.
+    /// 0 <= delay <= 1000.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    delay: Option<f64>,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -281,7 +287,11 @@ fn stream_history(
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
+    let mut r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
+    if let Some(tau) = args.delay {
+        dfstab::delay::check_delay(tau)?;
+        r.base = r.base.with_delay(tau)?;
+    }
     let settings = TimeSimSettings {
         rtol: args.rtol,
         cycle_tol: args.cycle_tol,
@@ -301,7 +311,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut jobs = Vec::new();
     for &k in &r.gains {
         let lk = r.base.with_gain(k);
-        let tl = lk.time_loop()?;
+        let tl = lk.simulation_loop()?;
         let init = time_domain::start(&lk, &tl, &args.start)?;
         args.disturbance.0.validate(&tl)?;
         jobs.push((k, tl, init));

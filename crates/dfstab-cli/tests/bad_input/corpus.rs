@@ -58,6 +58,11 @@ pub fn fixtures(dir: &Path) {
     w("loop.toml", lp.as_bytes());
     w("loop-typo.toml", lp.replace("limit", "limt").as_bytes());
     w(
+        "loop-delay.toml",
+        lp.replace("gain = 12.0\n", "gain = 12.0\ndelay = 0.1\n")
+            .as_bytes(),
+    );
+    w(
         "loop-improper.toml",
         lp.replace("num = [1.0]", "num = [1.0, 0.0, 0.0, 0.0, 0.0]")
             .as_bytes(),
@@ -286,6 +291,20 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         ),
         // The linearised cycle overflows: named by its amplitude (sigma) and w.
         (&["simulate", "--near-cycle", "1e308:1e308"], "amplitude"),
+        // Delays in the time domain (issue 23): bad values, an element without a delayed time
+        // model (the paper's engine), and the orbits, which take no delay yet.
+        (&["simulate", "--delay", "-1"], "delay"),
+        (&["simulate", "--delay", "nan"], "delay"),
+        (
+            &["simulate", "--loop", "@loop.toml", "--delay", "inf"],
+            "delay",
+        ),
+        (
+            &["simulate", "--loop", "@loop.toml", "--delay", "1e9"],
+            "delay",
+        ),
+        (&["simulate", "--delay", "0.02"], "delay"),
+        (&["orbit", "--loop", "@loop-delay.toml"], "delay"),
         (&["simulate", "--near-cycle", "0:2"], "SIGMA"),
         (&["simulate", "--near-cycle", "1"], "--near-cycle"),
         (&["simulate", "--near-cycle", "1:nan"], "W"),

@@ -544,8 +544,10 @@ class Loop:
     ``delay=`` (seconds, ``0 <= delay <= 1000``) puts a pure delay ``e^{-s delay}`` between the
     element's output and ``L`` (between the autopilot and the engine command for vehicle loops),
     taken exactly by the frequency-domain analyses (:meth:`frequency_response`,
-    :meth:`linear_stability`, :meth:`limit_cycles`, :meth:`boundaries`, :meth:`margins`); the time
-    domain (:meth:`simulate`, :meth:`orbit`, :meth:`verify`) refuses a delayed loop for now.
+    :meth:`linear_stability`, :meth:`limit_cycles`, :meth:`boundaries`, :meth:`margins`) and by
+    :meth:`simulate` (the element driven by ``e(t - delay)``, ``e`` held at its start value before
+    ``t = 0``, by the method of steps; saturation, dead zone, relay and sine only); :meth:`orbit`
+    and :meth:`verify` refuse a delayed loop for now.
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.
 
