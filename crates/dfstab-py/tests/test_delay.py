@@ -34,7 +34,7 @@ def test_margins_and_time_domain_refusal() -> None:
     assert lin["delay_margin"]["Extra"]["delay"] == pytest.approx(math.radians(pm["margin_deg"]) / pm["w"], rel=1e-12)
     assert m["describing_function"]["gain_up"]["db"] > 0.0
     # The engine has no delayed time model yet.
-    with pytest.raises(ValueError, match="memoryless elements only"):
+    with pytest.raises(ValueError, match="the time domain does not take a delay yet"):
         loop.simulate(t_end=10.0)
     with pytest.raises(ValueError, match="delay"):
         dfstab.Loop.lester(delay=-1.0)
@@ -49,4 +49,4 @@ def test_simulated_relay_with_delay_matches_the_closed_form() -> None:
     r = loop.simulate(t_end=40.0, x0=[0.1], sample_dt=None)
     assert r.outcome == "limit_cycle"
     assert r.period == pytest.approx(2.0 * math.log(2.0 * math.exp(theta) - 1.0), rel=1e-8)
-    assert r.peak == pytest.approx(1.0 - math.exp(-theta), rel=1e-8)
+    assert r.result.peak == pytest.approx(1.0 - math.exp(-theta), rel=1e-8)

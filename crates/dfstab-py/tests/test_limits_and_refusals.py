@@ -102,6 +102,10 @@ CASES: List[Tuple[str, Callable[[], Any], Type[Exception], str]] = [
     ("history of 3e9 samples", lambda: lester().simulate(t_end=3e5, sample_dt=1e-4), ValueError, "samples"),
     ("orbit of a 1e9 s run", lambda: lester().orbit(t_end=1e9), ValueError, "engine periods"),
     ("verify at 2000 gains", lambda: lester().verify(np.linspace(1.0, 50.0, 2000)), ValueError, "over the limit"),
+    # A delay in the time domain (issue 23): elements with a state of their own have no delayed
+    # time model yet, and the orbits take no delay.
+    ("delayed hysteresis simulated", lambda: dfstab.Loop(PLANT, dfstab.RelayHysteresis(), delay=0.1).simulate(t_end=10.0), ValueError, "`delay`"),
+    ("delayed orbit", lambda: dfstab.Loop(PLANT, dfstab.Saturation(limit=1.0), gain=8.0, delay=0.1).orbit(t_end=50.0), ValueError, "`delay`"),
 ]
 
 
