@@ -23,6 +23,11 @@
 //! The gain factor and the extra delay at which harmonic balance first has a solution, a limit
 //! cycle of amplitude ratio `sigma <= amplitude` (see that module).
 //!
+//! # Time-domain margins ([`Loop::time_margins`], [`time`])
+//!
+//! The gain factor and the extra delay at which a simulated response from a state disturbance
+//! stops settling, by bisection on runs (SAVANT's practice; see that module).
+//!
 //! # References
 //!
 //! MATLAB Control System Toolbox, `margin` and `allmargin` (gain margins in both directions, phase
@@ -30,6 +35,7 @@
 //! for the loop with its nonlinearities (issue 23).
 
 pub mod describing;
+pub mod time;
 
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -40,6 +46,7 @@ use crate::feedback::Loop;
 use crate::poly::Poly;
 
 pub use describing::{DfDelay, DfFactor, DfMargins, DfOutcome, MAX_AMPLITUDE_GRID};
+pub use time::{TimeMarginSettings, TimeMargins, TimeSearch};
 
 /// Largest factor on the open loop searched for the upward gain margin with a delay (80 dB):
 /// with a delay the crossings go on without end, so the search needs a bound.
