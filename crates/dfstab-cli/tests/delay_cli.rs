@@ -214,3 +214,50 @@ fn simulate_takes_a_delay() {
     assert!(a.status.success());
     assert_eq!(a.stdout, b.stdout);
 }
+
+/// `margins --time` (issue 23): the time-domain margins of `4/(s (s + 1)(s + 3))` with a
+/// saturation the disturbance never reaches bracket the linear ones (gain factor 3; 300 s runs
+/// place the margins on the safe side: the factor within 1 %, the delay within 3 %), and `time` is `null` without the flag.
+#[test]
+fn margins_time_brackets_the_linear_margins() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(
+        dir.path(),
+        "m.toml",
+        "[linear]\nnum = [4.0]\nden = [1.0, 4.0, 3.0, 0.0]\n[nonlinearity]\nkind = \"saturation\"\nlimit = 10.0\n",
+    );
+    let json = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "margins",
+            "--loop",
+            &f,
+            "--amplitude",
+            "0.05",
+            "--format",
+            "json",
+        ];
+        args.extend(extra);
+        let out = dfstab(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let v = json(&["--time", "--factor-max", "50"]);
+    let m = &v["loops"][0]["margins"][0];
+    let up = &m["time"]["gain_up"];
+    assert_eq!(up["result"], "bracket", "{up}");
+    let g = up["value"].as_f64().unwrap();
+    assert!(g < 3.0 && g > 0.98 * 3.0, "{g}");
+    assert!(up["settles"].as_f64().unwrap() < up["unsettled"].as_f64().unwrap());
+    let dm = m["linear"]["delay_margin"]["Extra"]["delay"]
+        .as_f64()
+        .unwrap();
+    let d = m["time"]["delay"]["value"].as_f64().unwrap();
+    assert!(d < dm && d > 0.96 * dm, "{d} vs {dm}");
+    assert_eq!(m["time"]["gain_down"]["result"], "settles_to_bound");
+    let v = json(&[]);
+    assert!(v["loops"][0]["margins"][0]["time"].is_null());
+}

@@ -1,9 +1,9 @@
-//! `dfstab margins`: the linear and describing-function stability margins of each loop at each
-//! gain, in one table ([`dfstab::margins`]).
+//! `dfstab margins`: the linear, describing-function and (with `--time`) time-domain stability
+//! margins of each loop at each gain, in one table ([`dfstab::margins`]).
 
 use anyhow::Result;
 use dfstab::delay::DelayMargin;
-use dfstab::margins::{DfMargins, LinearMargins};
+use dfstab::margins::{DfMargins, LinearMargins, TimeMarginSettings, TimeMargins, TimeSearch};
 use rayon::prelude::*;
 
 use crate::common::{Format, NumList};
@@ -15,8 +15,11 @@ use crate::resolve::{Defaults, Gains, LoopInputs, Work};
 /// margin at every gain crossover, the delay margin = the smallest extra delay that destabilises)
 /// and describing-function (the gain factor and the extra delay at which harmonic balance first
 /// has a limit cycle with amplitude ratio sigma <= --amplitude). The factor multiplies the whole
-/// linear part, as MATLAB's margin does. Defaults of the paper's flags: --a0 20 --a1 35 --xi 0.4
-/// --wn 2 --beta-limit 90 (the worked example).
+/// linear part, as MATLAB's margin does. With --time also the time-domain margins (SAVANT's
+/// practice): the factor and the extra delay at which a run from the state disturbance
+/// e(0) = --amplitude stops settling, by bisection on runs to --resolution, with the bracket of
+/// runs either side. Defaults of the paper's flags: --a0 20 --a1 35 --xi 0.4 --wn 2
+/// --beta-limit 90 (the worked example).
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
@@ -29,6 +32,25 @@ pub struct Args {
     /// studies: beta0/beta_l for the engine, the element's input amplitude otherwise).
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     amplitude: f64,
+    /// Also the time-domain margins (runs from e(0) = --amplitude, the element's states at 0;
+    /// the delay margin for saturation, dead zone, relay and sine only).
+    #[arg(long)]
+    time: bool,
+    /// Length of each time-domain run, s.
+    #[arg(long, default_value_t = 300.0, allow_hyphen_values = true)]
+    t_end: f64,
+    /// Relative resolution of the time-domain bisection, in [1e-9, 0.5].
+    #[arg(long, default_value = "1e-3", allow_hyphen_values = true)]
+    resolution: f64,
+    /// Largest factor the time-domain search tries upward (its inverse downward), in (1, 1e6].
+    #[arg(long, default_value_t = 1000.0, allow_hyphen_values = true)]
+    factor_max: f64,
+    /// Largest extra delay the time-domain search tries, s, in (0, 1000].
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
+    delay_max: f64,
+    /// Most runs per time-domain margin, in [4, 1000].
+    #[arg(long, default_value_t = 80)]
+    max_runs: usize,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -227,9 +249,92 @@ fn df_rows(k: f64, m: &DfMargins, rows: &mut Vec<Vec<Cell>>) {
     });
 }
 
+fn time_rows(k: f64, m: &TimeMargins, rows: &mut Vec<Vec<Cell>>) {
+    for (name, s, unit) in [
+        ("gain_up", &m.gain_up, "dB"),
+        ("gain_down", &m.gain_down, "dB"),
+        ("delay", &m.delay, "s"),
+    ] {
+        let db = unit == "dB";
+        let (value, note) = match s {
+            TimeSearch::Bracket {
+                value,
+                settles,
+                unsettled,
+                unsettled_outcome,
+                runs,
+            } => {
+                let show = |v: f64| {
+                    if db {
+                        format!("{:.6} dB", 20.0 * v.log10())
+                    } else {
+                        format!("{v:.6} s")
+                    }
+                };
+                (
+                    Cell::Num(if db { 20.0 * value.log10() } else { *value }),
+                    format!(
+                        "settles at {}, {} at {} ({runs} runs)",
+                        show(*settles),
+                        serde_json::to_value(unsettled_outcome)
+                            .ok()
+                            .and_then(|v| v.as_str().map(str::to_string))
+                            .unwrap_or_default(),
+                        show(*unsettled)
+                    ),
+                )
+            }
+            TimeSearch::SettlesToBound { bound, runs } => (
+                Cell::Empty,
+                format!(
+                    "settles up to the bound {} ({runs} runs)",
+                    if db {
+                        format!("{:.6} dB", 20.0 * bound.log10())
+                    } else {
+                        format!("{bound} s")
+                    }
+                ),
+            ),
+            TimeSearch::NominalUnsettled { outcome } => (
+                Cell::Empty,
+                format!(
+                    "the nominal run does not settle ({})",
+                    serde_json::to_value(outcome)
+                        .ok()
+                        .and_then(|v| v.as_str().map(str::to_string))
+                        .unwrap_or_default()
+                ),
+            ),
+            TimeSearch::Unavailable { reason } => (Cell::Empty, reason.clone()),
+        };
+        rows.push(row(
+            k,
+            "time",
+            name,
+            value,
+            unit,
+            Cell::Empty,
+            Cell::Empty,
+            &note,
+        ));
+    }
+}
+
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
     dfstab::error::require_positive("amplitude", args.amplitude)?;
+    let time = TimeMarginSettings {
+        amplitude: args.amplitude,
+        t_end: args.t_end,
+        resolution: args.resolution,
+        factor_max: args.factor_max,
+        delay_max: args.delay_max,
+        max_runs: args.max_runs,
+        ..TimeMarginSettings::default()
+    };
+    if args.time {
+        time.validate()?;
+    }
     let loops = args.inputs.resolve(
         Gains::Listed {
             a1: args.a1.as_ref(),
@@ -237,6 +342,11 @@ pub fn run(args: &Args) -> Result<()> {
         &DEFAULTS,
         &Work::new("margins", limits::CURVES, 10_000),
     )?;
+    if args.time {
+        for item in &loops.items {
+            limits::check_run("t-end", args.t_end, super::time_domain::wn_of(&item.lp))?;
+        }
+    }
     let jobs: Vec<(usize, f64)> = (0..loops.items.len())
         .flat_map(|i| loops.gains.iter().map(move |&k| (i, k)))
         .collect();
@@ -249,7 +359,12 @@ pub fn run(args: &Args) -> Result<()> {
                 Ok(_) => Some(l.linear_margins()?),
                 Err(_) => None,
             };
-            Ok((k, lin, l.df_margins(args.amplitude)?))
+            let tm = if args.time {
+                Some(l.time_margins(&time)?)
+            } else {
+                None
+            };
+            Ok((k, lin, l.df_margins(args.amplitude)?, tm))
         })
         .collect::<dfstab::Result<Vec<_>>>()?;
     let per = loops.gains.len().max(1);
@@ -257,8 +372,8 @@ pub fn run(args: &Args) -> Result<()> {
     for cs in found.chunks(per) {
         let mut out = LoopOutput::default();
         let mut json = Vec::new();
-        for (k, lin, df) in cs {
-            json.push(serde_json::json!({"gain": k, "linear": lin, "describing_function": df}));
+        for (k, lin, df, tm) in cs {
+            json.push(serde_json::json!({"gain": k, "linear": lin, "describing_function": df, "time": tm}));
             match lin {
                 Some(m) => linear_rows(*k, m, &mut out.rows),
                 None => out.rows.push(row(
@@ -273,6 +388,9 @@ pub fn run(args: &Args) -> Result<()> {
                 )),
             }
             df_rows(*k, df, &mut out.rows);
+            if let Some(tm) = tm {
+                time_rows(*k, tm, &mut out.rows);
+            }
         }
         out.key("margins", json)?;
         outs.push(out);
