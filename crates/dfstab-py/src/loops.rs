@@ -278,16 +278,46 @@ impl Core {
         })
     }
 
-    /// The linear and describing-function margins (the CLI's `margins`, one loop's JSON keys).
-    fn margins<'py>(&self, py: Python<'py>, amplitude: f64) -> PyResult<Bound<'py, PyAny>> {
+    /// The linear, describing-function and (with `time`) time-domain margins (the CLI's
+    /// `margins`, one loop's JSON keys). `time`: `(t_end, resolution, factor_max, delay_max,
+    /// max_runs)`, checked by the library.
+    #[pyo3(signature = (amplitude, time=None))]
+    fn margins<'py>(
+        &self,
+        py: Python<'py>,
+        amplitude: f64,
+        time: Option<(f64, f64, f64, f64, usize)>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("margins")?;
         let l = self.lp.clone();
-        let (lin, df) = py
-            .allow_threads(move || -> Result<_, Error> {
-                Ok((l.linear_margins()?, l.df_margins(amplitude)?))
-            })
-            .map_err(err)?;
-        to_py(py, &json!({"linear": lin, "describing_function": df}))
+        let ts = time.map(|(t_end, resolution, factor_max, delay_max, max_runs)| {
+            dfstab::margins::TimeMarginSettings {
+                amplitude,
+                t_end,
+                resolution,
+                factor_max,
+                delay_max,
+                max_runs,
+                ..Default::default()
+            }
+        });
+        if let Some(s) = &ts {
+            s.validate().map_err(err)?;
+            dfstab::limits::check_run("t_end", s.t_end, self.time_wn(), false).map_err(err)?;
+        }
+        let (lin, df, tm) = interruptible(py, move || -> Result<_, Error> {
+            let lin = match l.linearisation() {
+                Ok(_) => Some(l.linear_margins()?),
+                Err(_) => None,
+            };
+            let tm = ts.map(|s| l.time_margins(&s)).transpose()?;
+            Ok((lin, l.df_margins(amplitude)?, tm))
+        })?
+        .map_err(err)?;
+        to_py(
+            py,
+            &json!({"linear": lin, "describing_function": df, "time": tm}),
+        )
     }
 
     /// The same loop at another value of its gain.

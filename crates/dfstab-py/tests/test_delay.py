@@ -50,3 +50,20 @@ def test_simulated_relay_with_delay_matches_the_closed_form() -> None:
     assert r.outcome == "limit_cycle"
     assert r.period == pytest.approx(2.0 * math.log(2.0 * math.exp(theta) - 1.0), rel=1e-8)
     assert r.result.peak == pytest.approx(1.0 - math.exp(-theta), rel=1e-8)
+
+
+def test_time_margins_bracket_the_linear_ones() -> None:
+    # 4/(s (s + 1)(s + 3)) with a saturation the disturbance never reaches: the linear gain
+    # margin is the factor 3; the time-domain runs (300 s) place it on the safe side within 2 %
+    # (how far depends on the realisation the disturbance is put into: 1.5 % here, 0.9 % in the
+    # CLI's loop file).
+    loop = dfstab.Loop(([4.0], [1.0, 4.0, 3.0, 0.0]), dfstab.Saturation(limit=10.0))
+    m = loop.margins(0.05, time=True, factor_max=50.0)
+    up = m["time"]["gain_up"]
+    assert up["result"] == "bracket"
+    assert 0.98 * 3.0 < up["value"] < 3.0
+    assert up["settles"] < up["unsettled"]
+    assert m["time"]["gain_down"]["result"] == "settles_to_bound"
+    assert loop.margins(0.05)["time"] is None
+    with pytest.raises(ValueError, match="factor_max"):
+        loop.margins(0.05, time=True, factor_max=1.0)

@@ -702,13 +702,42 @@ class Loop:
         new._python_nl = self._python_nl
         return new
 
-    def margins(self, amplitude: float = 1.0) -> Dict[str, Any]:
+    def margins(
+        self,
+        amplitude: float = 1.0,
+        *,
+        time: bool = False,
+        t_end: float = 300.0,
+        resolution: float = 1e-3,
+        factor_max: float = 1000.0,
+        delay_max: float = 10.0,
+        max_runs: int = 80,
+    ) -> Dict[str, Any]:
         """The linear margins (gain margins up and down in dB with their frequencies, the phase
         margin at every gain crossover, the delay margin) and the describing-function margins (the
         factor on the linear part and the extra delay at which harmonic balance first has a limit
-        cycle of amplitude ratio ``sigma <= amplitude``): the CLI's ``margins`` keys
-        ``{"linear": ..., "describing_function": ...}``."""
-        m: Dict[str, Any] = self._core.margins(_real("amplitude", amplitude))
+        cycle of amplitude ratio ``sigma <= amplitude``); with ``time=True`` also the time-domain
+        margins (the factor and the extra delay at which a ``t_end`` s run from the state
+        disturbance ``e(0) = amplitude`` stops settling, by bisection on runs to ``resolution``,
+        up to ``factor_max`` and ``delay_max``, at most ``max_runs`` runs a margin): the CLI's
+        ``margins`` keys ``{"linear": ..., "describing_function": ..., "time": ...}`` (``time``
+        is ``None`` unless asked for). ``Ctrl-C`` stops the runs."""
+        a = _real("amplitude", amplitude)
+        if not _flag("time", time):
+            m: Dict[str, Any] = self._core.margins(a)
+            return m
+        if isinstance(max_runs, bool) or not isinstance(max_runs, int):
+            raise TypeError(f"`max_runs` must be an int, not {type(max_runs).__name__}")
+        if max_runs < 0:
+            raise ValueError(f"invalid parameter `max_runs` = {max_runs}: must be in [4, 1000]")
+        settings = (
+            _real("t_end", t_end),
+            _real("resolution", resolution),
+            _real("factor_max", factor_max),
+            _real("delay_max", delay_max),
+            max_runs,
+        )
+        m = self._core.margins(a, settings)
         return m
 
     def with_gain(self, gain: float) -> "Loop":
