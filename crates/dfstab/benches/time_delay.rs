@@ -61,7 +61,13 @@ fn time_margins(c: &mut Criterion) {
     });
     let den =
         &(&Poly::new(vec![0.0, 1.0]) * &Poly::new(vec![1.0, 1.0])) * &Poly::new(vec![3.0, 1.0]);
-    let l = Loop::siso(&Tf::new(Poly::constant(4.0), den).unwrap(), sat(10.0), "k", 1.0).unwrap();
+    let l = Loop::siso(
+        &Tf::new(Poly::constant(4.0), den).unwrap(),
+        sat(10.0),
+        "k",
+        1.0,
+    )
+    .unwrap();
     let s = TimeMarginSettings {
         amplitude: 0.05,
         factor_max: 50.0,

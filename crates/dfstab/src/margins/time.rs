@@ -214,7 +214,7 @@ fn search(
     geometric: bool,
     s: &TimeMarginSettings,
 ) -> Result<TimeSearch> {
-    let beyond = |v: f64| if step > 1.0 { v > bound } else { v < bound };
+    let beyond = |v: f64| if step > 1.0 { v >= bound } else { v <= bound };
     let mut runs = 0usize;
     let mut good = None;
     let mut v = start;
@@ -225,14 +225,15 @@ fn search(
                 detail: format!("max_runs = {} runs bracketed nothing", s.max_runs),
             });
         }
-        let v_run = if beyond(v) { bound } else { v };
+        let at_bound = beyond(v);
+        let v_run = if at_bound { bound } else { v };
         let o = run(v_run)?;
         runs += 1;
         if o != Outcome::Equilibrium {
             break (v_run, o);
         }
         good = Some(v_run);
-        if v_run == bound {
+        if at_bound {
             return Ok(TimeSearch::SettlesToBound { bound, runs });
         }
         v *= step;
