@@ -1,6 +1,6 @@
 """A pure delay in a Python loop (issue 23): ``delay=``, the exact frequency response, harmonic
 balance of a relay with a delayed first-order plant against its closed form, ``margins()``, and the
-time domain's refusal."""
+the delayed relay oscillation simulated against its closed form."""
 
 from __future__ import annotations
 
@@ -33,8 +33,37 @@ def test_margins_and_time_domain_refusal() -> None:
     pm = lin["phase_margins"][0]
     assert lin["delay_margin"]["Extra"]["delay"] == pytest.approx(math.radians(pm["margin_deg"]) / pm["w"], rel=1e-12)
     assert m["describing_function"]["gain_up"]["db"] > 0.0
+    # The engine has no delayed time model yet.
     with pytest.raises(ValueError, match="the time domain does not take a delay yet"):
         loop.simulate(t_end=10.0)
     with pytest.raises(ValueError, match="delay"):
         dfstab.Loop.lester(delay=-1.0)
     assert loop.with_delay(0.0).delay == 0.0
+
+
+def test_simulated_relay_with_delay_matches_the_closed_form() -> None:
+    # e^{-theta s}/(s + 1) with a unit relay: half period ln(2 e^theta - 1), peak 1 - e^-theta
+    # (derived in crates/dfstab/tests/time_delay.rs).
+    theta = 0.5
+    loop = dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Relay(), delay=theta)
+    r = loop.simulate(t_end=40.0, x0=[0.1], sample_dt=None)
+    assert r.outcome == "limit_cycle"
+    assert r.period == pytest.approx(2.0 * math.log(2.0 * math.exp(theta) - 1.0), rel=1e-8)
+    assert r.result.peak == pytest.approx(1.0 - math.exp(-theta), rel=1e-8)
+
+
+def test_time_margins_bracket_the_linear_ones() -> None:
+    # 4/(s (s + 1)(s + 3)) with a saturation the disturbance never reaches: the linear gain
+    # margin is the factor 3; the time-domain runs (300 s) place it on the safe side within 2 %
+    # (how far depends on the realisation the disturbance is put into: 1.5 % here, 0.9 % in the
+    # CLI's loop file).
+    loop = dfstab.Loop(([4.0], [1.0, 4.0, 3.0, 0.0]), dfstab.Saturation(limit=10.0))
+    m = loop.margins(0.05, time=True, factor_max=50.0)
+    up = m["time"]["gain_up"]
+    assert up["result"] == "bracket"
+    assert 0.98 * 3.0 < up["value"] < 3.0
+    assert up["settles"] < up["unsettled"]
+    assert m["time"]["gain_down"]["result"] == "settles_to_bound"
+    assert loop.margins(0.05)["time"] is None
+    with pytest.raises(ValueError, match="factor_max"):
+        loop.margins(0.05, time=True, factor_max=1.0)

@@ -543,8 +543,10 @@ class Loop:
     ``delay=`` (seconds, ``0 <= delay <= 1000``) puts a pure delay ``e^{-s delay}`` between the
     element's output and ``L`` (between the autopilot and the engine command for vehicle loops),
     taken exactly by the frequency-domain analyses (:meth:`frequency_response`,
-    :meth:`linear_stability`, :meth:`limit_cycles`, :meth:`boundaries`, :meth:`margins`); the time
-    domain (:meth:`simulate`, :meth:`orbit`, :meth:`verify`) refuses a delayed loop for now.
+    :meth:`linear_stability`, :meth:`limit_cycles`, :meth:`boundaries`, :meth:`margins`) and by
+    :meth:`simulate` (the element driven by ``e(t - delay)``, ``e`` held at its start value before
+    ``t = 0``, by the method of steps; saturation, dead zone, relay and sine only); :meth:`orbit`
+    and :meth:`verify` refuse a delayed loop for now.
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.
 
@@ -699,13 +701,42 @@ class Loop:
         new._python_nl = self._python_nl
         return new
 
-    def margins(self, amplitude: float = 1.0) -> Dict[str, Any]:
+    def margins(
+        self,
+        amplitude: float = 1.0,
+        *,
+        time: bool = False,
+        t_end: float = 300.0,
+        resolution: float = 1e-3,
+        factor_max: float = 1000.0,
+        delay_max: float = 10.0,
+        max_runs: int = 80,
+    ) -> Dict[str, Any]:
         """The linear margins (gain margins up and down in dB with their frequencies, the phase
         margin at every gain crossover, the delay margin) and the describing-function margins (the
         factor on the linear part and the extra delay at which harmonic balance first has a limit
-        cycle of amplitude ratio ``sigma <= amplitude``): the CLI's ``margins`` keys
-        ``{"linear": ..., "describing_function": ...}``."""
-        m: Dict[str, Any] = self._core.margins(_real("amplitude", amplitude))
+        cycle of amplitude ratio ``sigma <= amplitude``); with ``time=True`` also the time-domain
+        margins (the factor and the extra delay at which a ``t_end`` s run from the state
+        disturbance ``e(0) = amplitude`` stops settling, by bisection on runs to ``resolution``,
+        up to ``factor_max`` and ``delay_max``, at most ``max_runs`` runs a margin): the CLI's
+        ``margins`` keys ``{"linear": ..., "describing_function": ..., "time": ...}`` (``time``
+        is ``None`` unless asked for). ``Ctrl-C`` stops the runs."""
+        a = _real("amplitude", amplitude)
+        if not _flag("time", time):
+            m: Dict[str, Any] = self._core.margins(a)
+            return m
+        if isinstance(max_runs, bool) or not isinstance(max_runs, int):
+            raise TypeError(f"`max_runs` must be an int, not {type(max_runs).__name__}")
+        if max_runs < 0:
+            raise ValueError(f"invalid parameter `max_runs` = {max_runs}: must be in [4, 1000]")
+        settings = (
+            _real("t_end", t_end),
+            _real("resolution", resolution),
+            _real("factor_max", factor_max),
+            _real("delay_max", delay_max),
+            max_runs,
+        )
+        m = self._core.margins(a, settings)
         return m
 
     def with_gain(self, gain: float) -> "Loop":
