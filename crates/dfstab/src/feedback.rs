@@ -196,6 +196,10 @@ impl Loop {
                     k(if half_gap > 0.0 { 0.0 } else { slope })
                 }
                 StaticNonlinearity::Sine => k(1.0),
+                other @ (StaticNonlinearity::Table { .. }
+                | StaticNonlinearity::Polynomial { .. }
+                | StaticNonlinearity::ThreeLevelRelay { .. }
+                | StaticNonlinearity::AsymmetricSaturation { .. }) => k(other.small_signal_gain()?),
                 StaticNonlinearity::Relay { .. } | StaticNonlinearity::RelayHysteresis { .. } => {
                     return Err(Error::invalid(
                         "nonlinearity",
@@ -529,6 +533,7 @@ impl Loop {
                     }
                 }
                 StaticNonlinearity::Sine => 1.0,
+                other => other.amplitude_scale(),
             },
         };
         // Keep the amplitude range finite for extreme element parameters (fuzz target `loop_file`:

@@ -11,7 +11,7 @@
 //! gain = 1.0                   # the loop gain k (default 1), the parameter sweeps run along
 //! delay = 0.05                 # optional: a pure delay e^{-s delay} in the loop, s (default 0)
 //! [nonlinearity]
-//! kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | rate-limit | engine
+//! kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | table | polynomial | three-level-relay | rate-limit | engine
 //! limit = 1.0                  # parameters named as in `dfstab df --nonlinearity`
 //! ```
 //!
@@ -54,6 +54,8 @@ use crate::plant::VehicleLoop;
 use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
+
+mod shapes;
 
 /// Largest order of a loop file's `L(s)` (degree of `den`, size of `a`, or a vehicle loop's
 /// states): [`crate::limits::MAX_LOOP_ORDER`].
@@ -490,6 +492,9 @@ fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
         }
     };
     let sec = "nonlinearity";
+    if let Some(e) = shapes::element(text, &kind, &mut t)? {
+        return Ok(e);
+    }
     let allowed: &[&str] = match kind.as_str() {
         "saturation" | "dead-zone" | "backlash" => &["limit", "slope"],
         "relay" => &["level"],
@@ -591,7 +596,7 @@ fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
             return Err(parse_err(
                 text,
                 Some("kind"),
-                format!("unknown nonlinearity kind `{other}` (allowed: saturation, dead-zone, relay, relay-hysteresis, backlash, sine, rate-limit, engine)"),
+                format!("unknown nonlinearity kind `{other}` (allowed: saturation, dead-zone, relay, relay-hysteresis, backlash, sine, {}, rate-limit, engine)", shapes::KINDS.join(", ")),
             ))
         }
     };

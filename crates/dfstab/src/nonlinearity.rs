@@ -145,6 +145,17 @@ impl Element {
     /// with a gap): small motions inside the band leave the loop open
     /// ([`crate::linear::small_motions_rest`]).
     pub fn has_dead_band(&self) -> bool {
+        if let Element::Static { element } = self {
+            if matches!(
+                element,
+                StaticNonlinearity::Table { .. }
+                    | StaticNonlinearity::Polynomial { .. }
+                    | StaticNonlinearity::ThreeLevelRelay { .. }
+                    | StaticNonlinearity::AsymmetricSaturation { .. }
+            ) {
+                return element.small_signal_gain().is_ok_and(|g| g == 0.0);
+            }
+        }
         matches!(
             self,
             Element::Static {

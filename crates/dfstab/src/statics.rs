@@ -70,7 +70,9 @@
 //!   backward recurrence).
 //! * NIST Digital Library of Mathematical Functions, sections 10.2, 10.12, 10.17 and 10.74(iii).
 
+pub mod dual;
 pub mod quadrature;
+pub mod shapes;
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -443,6 +445,56 @@ pub enum StaticNonlinearity {
     },
     /// The element `y = sin(x)`, see [`sine`].
     Sine,
+    /// Piecewise linear through a table of points, extended by its end slopes
+    /// ([`shapes`]).
+    Table {
+        /// The points `(x, y)`, inputs strictly increasing.
+        points: shapes::Table,
+    },
+    /// The polynomial `sum_k c_k (x + input_offset)^k + output_offset` ([`shapes`]).
+    #[serde(rename_all = "snake_case")]
+    Polynomial {
+        /// `c_0, c_1, ...`, lowest power first.
+        coefficients: shapes::Coefficients,
+        /// Added to the input (default 0).
+        #[serde(default)]
+        input_offset: f64,
+        /// Added to the output (default 0).
+        #[serde(default)]
+        output_offset: f64,
+    },
+    /// Dead zone plus relay: `0` for `|x + input_offset| < half_width`, `+-level` beyond, plus
+    /// `output_offset` ([`shapes`]).
+    #[serde(rename_all = "snake_case")]
+    ThreeLevelRelay {
+        /// Output level `M` (> 0).
+        level: f64,
+        /// Half-width `d` of the dead band (> 0).
+        half_width: f64,
+        /// Added to the input (default 0).
+        #[serde(default)]
+        input_offset: f64,
+        /// Added to the output (default 0).
+        #[serde(default)]
+        output_offset: f64,
+    },
+    /// Saturation with its own lower and upper output limits:
+    /// `clamp(slope (x + input_offset), lower, upper) + output_offset` ([`shapes`]).
+    #[serde(rename_all = "snake_case")]
+    AsymmetricSaturation {
+        /// Slope `k` between the limits (> 0).
+        slope: f64,
+        /// Lower output limit (< `upper`).
+        lower: f64,
+        /// Upper output limit.
+        upper: f64,
+        /// Added to the input (default 0).
+        #[serde(default)]
+        input_offset: f64,
+        /// Added to the output (default 0).
+        #[serde(default)]
+        output_offset: f64,
+    },
 }
 
 impl StaticNonlinearity {
@@ -475,6 +527,21 @@ impl StaticNonlinearity {
                 half_gap: limit,
             },
             StaticKind::Sine => StaticNonlinearity::Sine,
+            StaticKind::ThreeLevelRelay => StaticNonlinearity::ThreeLevelRelay {
+                level,
+                half_width: limit,
+                input_offset: 0.0,
+                output_offset: 0.0,
+            },
+            other => {
+                return Err(Error::invalid(
+                    "kind",
+                    f64::NAN,
+                    format!(
+                        "a {other} element is built from its own parameters (a loop file or the library), not from slope, limit and level"
+                    ),
+                ))
+            }
         };
         nl.validate()?;
         Ok(nl)
@@ -489,6 +556,10 @@ impl StaticNonlinearity {
             StaticNonlinearity::RelayHysteresis { .. } => StaticKind::RelayHysteresis,
             StaticNonlinearity::Backlash { .. } => StaticKind::Backlash,
             StaticNonlinearity::Sine => StaticKind::Sine,
+            StaticNonlinearity::Table { .. } => StaticKind::Table,
+            StaticNonlinearity::Polynomial { .. } => StaticKind::Polynomial,
+            StaticNonlinearity::ThreeLevelRelay { .. } => StaticKind::ThreeLevelRelay,
+            StaticNonlinearity::AsymmetricSaturation { .. } => StaticKind::AsymmetricSaturation,
         }
     }
 
@@ -528,6 +599,7 @@ impl StaticNonlinearity {
                 require_non_negative("half_gap", half_gap)?;
             }
             StaticNonlinearity::Sine => {}
+            _ => self.validate_shape()?,
         }
         Ok(())
     }
@@ -575,6 +647,11 @@ impl StaticNonlinearity {
                 backlash(slope, half_gap, amplitude)
             }
             StaticNonlinearity::Sine => sine(amplitude),
+            _ => {
+                let a = require_positive("amplitude", amplitude)?;
+                self.validate()?;
+                Ok(Complex64::new(self.dual_input(0.0, a)?.gain, 0.0))
+            }
         }
     }
 
@@ -641,6 +718,7 @@ impl StaticNonlinearity {
                     .min(slope * (x + half_gap))
             }
             StaticNonlinearity::Sine => x.sin(),
+            _ => self.shape_value(x),
         }
     }
 

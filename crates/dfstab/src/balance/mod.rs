@@ -564,6 +564,10 @@ pub struct LimitCycle {
     pub jacobian_det: f64,
     /// `max_{k=2..9} |gamma_k G(jkw)| / |gamma_1 G(jw)|`, when the harmonics are known.
     pub harmonic_ratio: Option<f64>,
+    /// The mean of the element's input over the cycle (the dual-input balance of
+    /// [`biased_limit_cycles`]); 0 for a symmetric cycle.
+    #[serde(default)]
+    pub bias: f64,
 }
 
 /// Result of [`limit_cycles`].
@@ -578,12 +582,14 @@ pub struct LimitCycles {
     pub unconverged: usize,
 }
 
+mod biased;
 mod continuation;
 mod overlay;
 mod regions;
 mod search;
 mod stability;
 
+pub use biased::{biased_limit_cycles, BiasedCycle, BIAS_POINTS};
 pub use continuation::{
     boundaries, boundary_branches, boundary_curves, seed_gains, BoundaryCurves, Branch, BranchEnd,
     ContinuationOptions, CurvePoint,

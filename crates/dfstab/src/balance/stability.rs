@@ -64,6 +64,7 @@ pub(super) fn finish<N: Nonlinearity + ?Sized>(
         residual: (Complex64::new(1.0, 0.0) + d.n * g).norm(),
         jacobian_det: det,
         harmonic_ratio,
+        bias: 0.0,
     }))
 }
 

@@ -166,17 +166,29 @@ pub enum StaticKind {
     Backlash,
     /// The element `y = sin(x)`.
     Sine,
+    /// Piecewise linear through a table of points.
+    Table,
+    /// A polynomial.
+    Polynomial,
+    /// Dead zone plus relay.
+    ThreeLevelRelay,
+    /// Saturation with separate lower and upper limits.
+    AsymmetricSaturation,
 }
 
 impl StaticKind {
     /// Every kind, in the order of [`crate::statics`]' table.
-    pub const ALL: [StaticKind; 6] = [
+    pub const ALL: [StaticKind; 10] = [
         StaticKind::Saturation,
         StaticKind::DeadZone,
         StaticKind::Relay,
         StaticKind::RelayHysteresis,
         StaticKind::Backlash,
         StaticKind::Sine,
+        StaticKind::Table,
+        StaticKind::Polynomial,
+        StaticKind::ThreeLevelRelay,
+        StaticKind::AsymmetricSaturation,
     ];
 
     /// The kebab-case name (`saturation`, `dead-zone`, `relay`, `relay-hysteresis`, `backlash`,
@@ -189,6 +201,10 @@ impl StaticKind {
             StaticKind::RelayHysteresis => "relay-hysteresis",
             StaticKind::Backlash => "backlash",
             StaticKind::Sine => "sine",
+            StaticKind::Table => "table",
+            StaticKind::Polynomial => "polynomial",
+            StaticKind::ThreeLevelRelay => "three-level-relay",
+            StaticKind::AsymmetricSaturation => "asymmetric-saturation",
         }
     }
 }

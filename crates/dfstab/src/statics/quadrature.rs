@@ -162,7 +162,12 @@ fn phase_breaks(nl: &StaticNonlinearity, a: f64) -> Vec<f64> {
                 vec![PI - s, 2.0 * PI - s]
             }
         }
-        StaticNonlinearity::Sine => Vec::new(),
+        StaticNonlinearity::Sine | StaticNonlinearity::Polynomial { .. } => Vec::new(),
+        // The shaped piecewise-linear elements: where the input crosses a breakpoint.
+        _ => nl
+            .pieces()
+            .map(|p| p.x[..p.n].iter().flat_map(|&x| crossings(x)).collect())
+            .unwrap_or_default(),
     }
 }
 

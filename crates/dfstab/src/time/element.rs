@@ -86,11 +86,13 @@ pub enum ElementMode {
     SlewDown,
     /// The engine in the given regime of [`crate::hybrid`].
     Engine(Mode),
+    /// A piecewise-linear shaped element on the given piece ([`crate::time::shapes`]).
+    Piece(u8),
 }
 
 /// An event function of a mode.
 #[derive(Debug, Clone, Copy)]
-enum Ev {
+pub(crate) enum Ev {
     /// `e - level`.
     E(f64),
     /// `e' - level`.
@@ -303,6 +305,7 @@ impl<const N: usize> Model<N> {
                 }
                 (StaticNonlinearity::Backlash { .. }, _) => s,
                 (StaticNonlinearity::Sine, _) => e.sin(),
+                (other, mode) => crate::time::shapes::output(&other, mode, e),
             },
             (Element::RateLimit { .. }, M::Tracking) => e,
             (Element::RateLimit { .. }, _) => s,
@@ -531,6 +534,7 @@ impl<const N: usize> Model<N> {
                     ),
                 },
                 StaticNonlinearity::Sine => ([none, none], 0),
+                other => crate::time::shapes::transitions(&other, mode),
             },
             Element::RateLimit { rate } => match mode {
                 M::SlewUp => one((Ev::CatchUp, F, M::Tracking)),
@@ -582,7 +586,7 @@ impl<const N: usize> Model<N> {
                         });
                     }
                 }
-                _ => {}
+                other => return self.enter_shape(&other, from, to, y, t),
             },
             Element::RateLimit { rate } => {
                 y[N - 2] = self.output(from, y);
@@ -658,6 +662,7 @@ impl<const N: usize> Model<N> {
                         M::Free
                     }
                 }
+                other => self.initial_shape_mode(&other, y)?,
             },
             Element::RateLimit { .. } => {
                 let u = y[N - 2];

@@ -59,6 +59,7 @@ pub mod input;
 pub mod measure;
 pub mod monodromy;
 pub mod orbit;
+pub(crate) mod shapes;
 pub mod sim;
 pub mod threshold;
 

@@ -380,6 +380,7 @@ fn output_partials<const N: usize>(
             }
             (StaticNonlinearity::Backlash { .. }, _) => (0.0, [1.0, 0.0]),
             (StaticNonlinearity::Sine, _) => (m.e(y).cos(), [0.0; 2]),
+            (other, mode) => (crate::time::shapes::slope(&other, mode, m.e(y)), [0.0; 2]),
         },
         (Element::RateLimit { .. }, M::Tracking) => (1.0, [0.0; 2]),
         (Element::RateLimit { .. }, _) => (0.0, [1.0, 0.0]),
@@ -396,7 +397,7 @@ fn affine<const N: usize>(m: &Model<N>, mode: ElementMode) -> bool {
         (m.element, mode),
         (
             Element::Static {
-                element: StaticNonlinearity::Sine,
+                element: StaticNonlinearity::Sine | StaticNonlinearity::Polynomial { .. },
             },
             _,
         ) | (
@@ -512,7 +513,8 @@ fn event<const N: usize, const M: usize>(
                     Some((nv, id))
                 }
             },
-            StaticNonlinearity::Sine => None,
+            StaticNonlinearity::Sine | StaticNonlinearity::Polynomial { .. } => None,
+            _ => Some((c.grad_e(), id)),
         },
         Element::RateLimit { .. } => match from {
             Em::Tracking => {
