@@ -457,7 +457,21 @@ impl Loop {
     /// [`Loop::case`] on a table of the element's describing function built once (it does not
     /// depend on the gain: sweeps build it once for every gain).
     pub fn case_in(&self, table: &crate::balance::DfTable<'_, ElementDf>) -> Result<LoopCase> {
-        let limit_cycles = crate::balance::limit_cycles(table, &self.linear)?;
+        let mut limit_cycles = crate::balance::limit_cycles(table, &self.linear)?;
+        // An asymmetric static element's cycles are biased: the dual-input balance finds them
+        // (and the symmetric ones it has too).
+        if let Element::Static { element } = self.element {
+            if !element.is_odd() {
+                limit_cycles.cycles = crate::balance::biased_limit_cycles(
+                    &element,
+                    &self.linear,
+                    table.search_box(),
+                )?
+                .iter()
+                .map(|c| c.to_limit_cycle(&element))
+                .collect();
+            }
+        }
         let linearly_stable = match self.char_poly_parts() {
             // With a delay the count of the quasi-polynomial's right-half-plane roots (a dead
             // band opens the loop for small motions, and then the delay plays no part).

@@ -158,6 +158,7 @@ fn loop_output(
                 let mut j = serde_json::json!({
                     "amplitude": l.sigma * scale, "w": l.w, "stability": l.stability,
                     "branch": l.branch, "residual": l.residual, "harmonic_ratio": l.harmonic_ratio,
+                    "bias": l.bias,
                 });
                 if engine {
                     j["sigma"] = l.sigma.into();

@@ -50,8 +50,9 @@
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use super::{LinearPart, SearchBox, Stability};
+use super::{LimitCycle, LinearPart, SearchBox, Stability};
 use crate::error::{Error, Result};
+use crate::labels::{BranchKind, BranchLabel};
 use crate::statics::StaticNonlinearity;
 
 /// Points of the bias grid at each amplitude.
@@ -79,6 +80,29 @@ pub struct BiasedCycle {
     pub residual: f64,
     /// Whether `|B| > 1e-9 (1 + A)`.
     pub biased: bool,
+    /// `-Im(H_A/H_w)` of the stability rule: positive for a stable cycle.
+    pub stability_margin: f64,
+}
+
+impl BiasedCycle {
+    /// The cycle as a row of [`super::limit_cycles`]' result (`sigma` = the amplitude, the
+    /// element's one branch, `jacobian_det` = [`BiasedCycle::stability_margin`], the paper's
+    /// rule = the stability: they agree for a frequency-independent `N`).
+    pub fn to_limit_cycle(&self, element: &StaticNonlinearity) -> LimitCycle {
+        LimitCycle {
+            sigma: self.amplitude,
+            w: self.w,
+            beta0_deg: self.amplitude.to_degrees(),
+            stability: self.stability,
+            paper_rule: self.stability,
+            branch: BranchLabel::of(BranchKind::Static(element.kind())),
+            df_attracting: true,
+            residual: self.residual,
+            jacobian_det: self.stability_margin,
+            harmonic_ratio: None,
+            bias: self.bias,
+        }
+    }
 }
 
 /// Every biased or symmetric cycle of `element` in the loop `linear` (module docs).
@@ -314,6 +338,7 @@ fn push_unique(
         stability,
         residual,
         biased: b.abs() > 1e-9 * (1.0 + a),
+        stability_margin: -q.im,
     });
     Ok(())
 }
