@@ -66,6 +66,17 @@ CASES: List[Tuple[str, Callable[[], Any], Type[Exception], str]] = [
     ("a1 infinite", lambda: dfstab.Loop.lester(a1=float("inf")), ValueError, "`a1`"),
     ("with_gain a1 zero", lambda: lester().with_gain(0.0), ValueError, "`a1`"),
     ("element limit NaN", lambda: dfstab.Saturation(limit=float("nan")), ValueError, "`limit`"),
+    # shaped elements (issue 24 item 5), each refused naming its key
+    ("table empty", lambda: dfstab.Table(points=[]), ValueError, "`points`"),
+    ("table not increasing", lambda: dfstab.Table(points=[(0, 0), (1, 1), (0.5, 2)]), ValueError, "increasing"),
+    ("table too many points", lambda: dfstab.Table(points=[(i, 0) for i in range(17)]), ValueError, "`points`"),
+    ("table point NaN", lambda: dfstab.Table(points=[(0, float("nan")), (1, 1)]), ValueError, "`points`"),
+    ("polynomial empty", lambda: dfstab.Polynomial(coefficients=[]), ValueError, "`coefficients`"),
+    ("polynomial degree 16", lambda: dfstab.Polynomial(coefficients=[1.0] * 17), ValueError, "`coefficients`"),
+    ("polynomial coefficient inf", lambda: dfstab.Polynomial(coefficients=[0.0, float("inf")]), ValueError, "`coefficients`"),
+    ("asymmetric lower >= upper", lambda: dfstab.AsymmetricSaturation(lower=1.0, upper=0.5), ValueError, "`lower`"),
+    ("three-level half-width 0", lambda: dfstab.ThreeLevelRelay(half_width=0.0), ValueError, "`half_width`"),
+    ("offset NaN", lambda: dfstab.ThreeLevelRelay(input_offset=float("nan")), ValueError, "`input_offset`"),
     ("amplitude NaN", lambda: dfstab.describing_function(dfstab.Saturation(), [1.0, float("nan")]), ValueError, "`amplitude`"),
     ("amplitude negative", lambda: dfstab.describing_function(dfstab.Saturation(), [1.0, -1.0]), ValueError, "`amplitude`"),
     ("t_end infinite", lambda: lester().simulate(t_end=float("inf")), ValueError, "`t_end`"),
@@ -153,3 +164,18 @@ def test_exceptions_are_ordinary_exceptions() -> None:
     assert issubclass(dfstab.InternalError, RuntimeError)
     assert not issubclass(dfstab.InternalError, dfstab.ConvergenceError)
     assert "InternalError" in dfstab.__all__
+
+
+def test_shaped_elements_match_the_library() -> None:
+    # A table through a saturation's corners is that saturation; the biased cycle carries its bias.
+    import math
+
+    t = dfstab.Table(points=[(-2, -1), (-1, -1), (1, 1), (2, 1)])
+    for a in (0.5, 1.5, 4.0):
+        assert abs(t.describing_function(a) - dfstab.Saturation().describing_function(a)) < 1e-12
+    r = dfstab.ThreeLevelRelay(level=1.5, half_width=0.4)
+    assert abs(r.describing_function(2.0).real - 4 * 1.5 / (math.pi * 2.0) * math.sqrt(1 - 0.04)) < 1e-13
+    assert abs(dfstab.Polynomial([0, 0, 0, 1]).describing_function(2.0).real - 3.0) < 1e-13
+    lp = dfstab.Loop(([7.0], [1.0, 3.0, 2.0, 0.0]), dfstab.AsymmetricSaturation(lower=-0.5, upper=1.0))
+    rows = list(lp.limit_cycles())
+    assert len(rows) == 1 and abs(rows[0].bias + 0.0574875784) < 1e-8

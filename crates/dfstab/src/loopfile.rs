@@ -81,8 +81,13 @@ gain = 1.0                   # loop gain k (default 1)
 # delay = 0.05               # a pure delay in the loop, s (default 0; frequency domain only)
 
 [nonlinearity]
-kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | rate-limit | engine
-limit = 1.0                  # saturation breakpoint, dead-zone half-width, hysteresis half-width, backlash half-gap
+kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | table | polynomial | three-level-relay | rate-limit | engine
+limit = 1.0                  # saturation breakpoint, dead-zone half-width, hysteresis half-width, backlash half-gap, three-level-relay dead band
+# lower = -0.5, upper = 1.0  # saturation: asymmetric output limits instead of limit
+# points = [[-1.0, -1.0], [1.0, 1.0]]   # table: [input, output], 2 to 16, inputs increasing; end slopes extend it
+# coefficients = [0.0, 1.0]  # polynomial: c0, c1, ... (lowest power first, degree <= 15)
+# input_offset = 0.0         # saturation, dead-zone, table, polynomial, three-level-relay: added to the input
+# output_offset = 0.0        # ... added to the output
 # slope = 1.0                # saturation, dead-zone, backlash (default 1)
 # level = 1.0                # relay, relay-hysteresis output level (default 1)
 # rate = 1.0                 # rate-limit: largest output rate, input units per second

@@ -53,7 +53,7 @@ fn header(engine: bool) -> Vec<&'static str> {
     if engine {
         h.push("beta0_deg");
     }
-    h.extend(["stability", "branch", "residual", "harmonic_ratio"]);
+    h.extend(["stability", "branch", "residual", "harmonic_ratio", "bias"]);
     h
 }
 
@@ -178,7 +178,7 @@ fn loop_output(
         let head = || vec![Cell::Num(c.gain), lin.clone(), verdict.clone()];
         if c.limit_cycles.cycles.is_empty() {
             let mut row = head();
-            let blanks = if engine { 8 } else { 6 };
+            let blanks = if engine { 9 } else { 7 };
             row.extend(std::iter::repeat_n(Cell::Empty, blanks));
             out.rows.push(row);
         }
@@ -197,6 +197,7 @@ fn loop_output(
                 Cell::text(l.branch.to_string()),
                 Cell::Num(l.residual),
                 Cell::Opt(l.harmonic_ratio),
+                Cell::Num(l.bias),
             ]);
             out.rows.push(row);
         }

@@ -65,6 +65,10 @@ __all__ = [
     "RelayHysteresis",
     "Backlash",
     "Sine",
+    "Table",
+    "Polynomial",
+    "ThreeLevelRelay",
+    "AsymmetricSaturation",
     "RateLimit",
     "Engine",
     "ControlNonlinearity",
@@ -130,6 +134,9 @@ class Nonlinearity:
             v = getattr(self, f.name)
             if f.type in ("str", str):
                 _text(f.name, v)
+            elif isinstance(v, tuple):
+                # Points and coefficients: checked by the library (named `points`, `coefficients`).
+                pass
             else:
                 object.__setattr__(self, f.name, _real(f.name, v))
         try:
@@ -242,6 +249,105 @@ class Sine(Nonlinearity):
 
     def _spec(self) -> Dict[str, Any]:
         return {"kind": "static", "element": {"kind": "sine"}}
+
+
+def _tuple(name: str, v: Any, depth: int) -> Any:
+    # A sequence of reals (depth 1) or of pairs of reals (depth 2), as nested tuples.
+    if isinstance(v, (str, bytes)) or not hasattr(v, "__iter__"):
+        raise TypeError(f"invalid parameter `{name}`: {type(v).__name__}; must be a sequence")
+    if depth == 1:
+        return tuple(_real(name, x) for x in v)
+    return tuple(_tuple(name, x, 1) for x in v)
+
+
+@dataclass(frozen=True)
+class Table(Nonlinearity):
+    """Piecewise linear through ``points`` (``(input, output)`` pairs, inputs strictly increasing,
+    2 to 16 of them), extended beyond the first and last points by the end segments' slopes: a
+    measured actuator curve. Offsets: move the points."""
+
+    points: Any = ((-1.0, -1.0), (1.0, 1.0))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", _tuple("points", self.points, 2))
+        super().__post_init__()
+
+    def _spec(self) -> Dict[str, Any]:
+        return {"kind": "static", "element": {"kind": "table", "points": [list(p) for p in self.points]}}
+
+
+@dataclass(frozen=True)
+class Polynomial(Nonlinearity):
+    """``y = sum_k coefficients[k] * (x + input_offset)**k + output_offset`` (lowest power first,
+    degree at most 15): ``Polynomial([0, 0, 0, 1])`` is the Van der Pol element ``x**3``."""
+
+    coefficients: Any = (0.0, 1.0)
+    input_offset: float = 0.0
+    output_offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "coefficients", _tuple("coefficients", self.coefficients, 1))
+        super().__post_init__()
+
+    def _spec(self) -> Dict[str, Any]:
+        return {
+            "kind": "static",
+            "element": {
+                "kind": "polynomial",
+                "coefficients": list(self.coefficients),
+                "input_offset": self.input_offset,
+                "output_offset": self.output_offset,
+            },
+        }
+
+
+@dataclass(frozen=True)
+class ThreeLevelRelay(Nonlinearity):
+    """Dead zone plus relay: 0 for ``|x + input_offset| < half_width``, ``+-level`` beyond, plus
+    ``output_offset``."""
+
+    level: float = 1.0
+    half_width: float = 0.1
+    input_offset: float = 0.0
+    output_offset: float = 0.0
+
+    def _spec(self) -> Dict[str, Any]:
+        return {
+            "kind": "static",
+            "element": {
+                "kind": "three-level-relay",
+                "level": self.level,
+                "half_width": self.half_width,
+                "input_offset": self.input_offset,
+                "output_offset": self.output_offset,
+            },
+        }
+
+
+@dataclass(frozen=True)
+class AsymmetricSaturation(Nonlinearity):
+    """Saturation with its own output limits: ``clip(slope * (x + input_offset), lower, upper) +
+    output_offset`` (``lower < upper``). Its limit cycles are biased: the rows of
+    :meth:`Loop.limit_cycles` carry the input's mean ``bias``."""
+
+    lower: float = -1.0
+    upper: float = 1.0
+    slope: float = 1.0
+    input_offset: float = 0.0
+    output_offset: float = 0.0
+
+    def _spec(self) -> Dict[str, Any]:
+        return {
+            "kind": "static",
+            "element": {
+                "kind": "asymmetric-saturation",
+                "slope": self.slope,
+                "lower": self.lower,
+                "upper": self.upper,
+                "input_offset": self.input_offset,
+                "output_offset": self.output_offset,
+            },
+        }
 
 
 @dataclass(frozen=True)
@@ -970,6 +1076,16 @@ class Loop:
             return RelayHysteresis(level=s["level"], half_width=s["half_width"])
         if k == "backlash":
             return Backlash(half_gap=s["half_gap"], slope=s["slope"])
+        if k == "table":
+            return Table(points=s["points"])
+        if k == "polynomial":
+            return Polynomial(coefficients=s["coefficients"], input_offset=s["input_offset"], output_offset=s["output_offset"])
+        if k == "three-level-relay":
+            return ThreeLevelRelay(level=s["level"], half_width=s["half_width"], input_offset=s["input_offset"], output_offset=s["output_offset"])
+        if k == "asymmetric-saturation":
+            return AsymmetricSaturation(
+                lower=s["lower"], upper=s["upper"], slope=s["slope"], input_offset=s["input_offset"], output_offset=s["output_offset"]
+            )
         return Sine()
 
 
