@@ -20,6 +20,8 @@ const MAX: &str = "18446744073709551615";
 
 #[path = "bad_input/corpus.rs"]
 mod corpus;
+#[path = "bad_input/shapes.rs"]
+mod shapes_corpus;
 #[path = "bad_input/study.rs"]
 mod study_corpus;
 
@@ -27,12 +29,14 @@ mod study_corpus;
 fn fixtures(dir: &Path) {
     corpus::fixtures(dir);
     study_corpus::fixtures(dir);
+    shapes_corpus::fixtures(dir);
 }
 
 /// Every case.
 fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
     let mut c = corpus::corpus();
     c.extend(study_corpus::cases());
+    c.extend(shapes_corpus::cases());
     c
 }
 

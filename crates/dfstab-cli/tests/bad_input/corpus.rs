@@ -84,52 +84,6 @@ pub fn fixtures(dir: &Path) {
         )
         .as_bytes(),
     );
-    // Issue 24 item 5: shaped elements, each refused naming its key.
-    let shaped = |name: &str, body: &str| {
-        w(
-            name,
-            lp.replace("kind = \"saturation\"\nlimit = 1.0\n", body)
-                .as_bytes(),
-        )
-    };
-    shaped("loop-table-empty.toml", "kind = \"table\"\npoints = []\n");
-    shaped(
-        "loop-table-order.toml",
-        "kind = \"table\"\npoints = [[0.0, 0.0], [1.0, 1.0], [0.5, 2.0]]\n",
-    );
-    shaped(
-        "loop-table-many.toml",
-        &format!(
-            "kind = \"table\"\npoints = [{}]\n",
-            (0..17)
-                .map(|i| format!("[{i}.0, 0.0]"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    );
-    shaped(
-        "loop-poly-degree.toml",
-        &format!(
-            "kind = \"polynomial\"\ncoefficients = [{}]\n",
-            ["1.0"; 17].join(", ")
-        ),
-    );
-    shaped(
-        "loop-poly-empty.toml",
-        "kind = \"polynomial\"\ncoefficients = []\n",
-    );
-    shaped(
-        "loop-asym.toml",
-        "kind = \"saturation\"\nlower = 1.0\nupper = 0.5\n",
-    );
-    shaped(
-        "loop-three-level.toml",
-        "kind = \"three-level-relay\"\nlimit = -0.2\n",
-    );
-    shaped(
-        "loop-offset-sine.toml",
-        "kind = \"sine\"\ninput_offset = 0.1\n",
-    );
     let mut big = lp.to_string();
     while big.len() <= (1 << 20) {
         big.push_str("# padding to make the file larger than the 1 MiB input limit\n");
@@ -785,32 +739,6 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             "rel-tol",
         ),
         (&["loop", "--show", "@loop-typo.toml"], "limt"),
-        (
-            &["limit-cycles", "--loop", "@loop-table-empty.toml"],
-            "points",
-        ),
-        (
-            &["limit-cycles", "--loop", "@loop-table-order.toml"],
-            "increasing",
-        ),
-        (
-            &["limit-cycles", "--loop", "@loop-table-many.toml"],
-            "points",
-        ),
-        (
-            &["simulate", "--loop", "@loop-poly-degree.toml"],
-            "coefficients",
-        ),
-        (
-            &["limit-cycles", "--loop", "@loop-poly-empty.toml"],
-            "coefficients",
-        ),
-        (&["limit-cycles", "--loop", "@loop-asym.toml"], "lower"),
-        (&["simulate", "--loop", "@loop-three-level.toml"], "limit"),
-        (
-            &["limit-cycles", "--loop", "@loop-offset-sine.toml"],
-            "input_offset",
-        ),
         // study and merge (issue 13)
         (&["study", "@study-typo.toml", "--out", "o"], "wm"),
         (&["study", "@study-empty-range.toml", "--out", "o"], "a1"),

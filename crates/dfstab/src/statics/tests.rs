@@ -167,8 +167,20 @@ fn scale(nl: &StaticNonlinearity, a: f64) -> f64 {
         StaticNonlinearity::Relay { level } | StaticNonlinearity::RelayHysteresis { level, .. } => {
             level / a
         }
-        StaticNonlinearity::Sine => 1.0,
+        StaticNonlinearity::ThreeLevelRelay { level, .. } => level / a,
+        _ => 1.0,
     }
+}
+
+/// The kinds [`StaticNonlinearity::from_kind`] builds from `slope`, `limit` and `level` (the
+/// table, polynomial and asymmetric saturation have their own parameters: `tests/shapes.rs`).
+fn from_kind_kinds() -> impl Iterator<Item = StaticKind> {
+    StaticKind::ALL.into_iter().filter(|k| {
+        !matches!(
+            k,
+            StaticKind::Table | StaticKind::Polynomial | StaticKind::AsymmetricSaturation
+        )
+    })
 }
 
 /// `|closed form - quadrature| / scale` at amplitude `a`.
@@ -187,7 +199,7 @@ fn element(kind: StaticKind, slope: f64, limit: f64, level: f64) -> StaticNonlin
 /// below the 1e-9 asked of the proptests.
 #[test]
 fn closed_forms_match_quadrature_on_a_scan() {
-    for kind in StaticKind::ALL {
+    for kind in from_kind_kinds() {
         let nl = element(kind, 1.7, 0.8, 2.3);
         let mut worst: f64 = 0.0;
         for i in 0..=240 {
@@ -256,7 +268,7 @@ proptest! {
     /// The hysteretic elements lag (negative phase), the others do not shift the phase at all.
     #[test]
     fn only_hysteretic_elements_lag(w in log_uniform(0.01, 10.0), r in log_uniform(1.0 + 1e-6, 1e3)) {
-        for kind in StaticKind::ALL {
+        for kind in from_kind_kinds() {
             let nl = element(kind, 1.0, w, 1.0);
             let n = nl.describing_function(r * w).unwrap();
             if nl.has_memory() {
@@ -271,7 +283,7 @@ proptest! {
     #[test]
     fn periodic_response_is_half_wave_antisymmetric(w in log_uniform(0.01, 10.0),
                                                      r in log_uniform(1.0 + 1e-6, 1e2)) {
-        for kind in StaticKind::ALL {
+        for kind in from_kind_kinds() {
             let nl = element(kind, 1.3, w, 0.7);
             let pts = nl.periodic_response(r * w, 64).unwrap();
             prop_assert_eq!(pts.len(), 65);
