@@ -4,7 +4,9 @@
 //! asymmetric saturation `lower = -0.5`, `upper = 1` before `7/(s (s + 1) (s + 2))` (the loop of
 //! `tests/biased_balance.rs`) in the loop's own search box.
 //!
-//! Medians: see the report of the session that added them (shared 2-core machine under load).
+//! Medians recorded 2026-12-24 on the shared 2-core machine under a load average of about 9 (other
+//! helpers building): table_df_paper_grid 26.5 us (0.27 us a value), biased_balance_one_gain
+//! 2.66 ms.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};

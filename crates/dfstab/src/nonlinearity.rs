@@ -57,6 +57,11 @@ pub enum Coupling {
 }
 
 /// The nonlinear element of a loop, with its parameters (units of the element's input unless said).
+///
+/// The static variant is the large one (a table holds up to
+/// [`crate::statics::shapes::MAX_TABLE_POINTS`] points inline): kept inline so that elements stay
+/// `Copy`, as every analysis takes them by value.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Element {

@@ -297,11 +297,11 @@ fn rk4_relay(
     let e_of = |x: &[f64]| -(0..n).map(|j| ss.c[j] * x[j]).sum::<f64>();
     let level = |e: f64| {
         if e + c_in >= d {
-            1.0
+            1
         } else if e + c_in <= -d {
-            -1.0
+            -1
         } else {
-            0.0
+            0
         }
     };
     let step = |x: &[f64], u: f64, h: f64| -> Vec<f64> {
@@ -326,7 +326,7 @@ fn rk4_relay(
     let mut t = 0.0;
     while t < t_end - 1e-12 {
         let hh = h.min(t_end - t);
-        let y = step(&x, m * lev, hh);
+        let y = step(&x, m * f64::from(lev), hh);
         if level(e_of(&y)) == lev {
             x = y;
             t += hh;
@@ -335,13 +335,13 @@ fn rk4_relay(
         let (mut lo, mut hi) = (0.0, hh);
         for _ in 0..80 {
             let mid = 0.5 * (lo + hi);
-            if level(e_of(&step(&x, m * lev, mid))) == lev {
+            if level(e_of(&step(&x, m * f64::from(lev), mid))) == lev {
                 lo = mid;
             } else {
                 hi = mid;
             }
         }
-        x = step(&x, m * lev, hi);
+        x = step(&x, m * f64::from(lev), hi);
         t += hi;
         lev = level(e_of(&x));
     }
@@ -435,7 +435,7 @@ fn bad_shapes_are_refused_naming_the_key() {
     assert_eq!(name(poly(&[])), "coefficients");
     assert_eq!(name(poly(&[1.0, f64::INFINITY])), "coefficients");
     assert_eq!(
-        name(poly(&vec![1.0; MAX_POLYNOMIAL_DEGREE + 2])),
+        name(poly(&[1.0; MAX_POLYNOMIAL_DEGREE + 2])),
         "coefficients"
     );
     let asym = |lower, upper| {

@@ -31,8 +31,8 @@ pub(super) fn element(text: &str, kind: &str, t: &mut Toml) -> Result<Option<Ele
     let sec = "nonlinearity";
     let shaped_keys = ["lower", "upper", "input_offset", "output_offset"];
     let takes_offsets = matches!(kind, "saturation" | "dead-zone");
-    if !KINDS.contains(&kind) && !(takes_offsets && shaped_keys.iter().any(|k| t.contains_key(*k)))
-    {
+    let shaped = takes_offsets && shaped_keys.iter().any(|k| t.contains_key(*k));
+    if !(KINDS.contains(&kind) || shaped) {
         if let Some(k) = shaped_keys.iter().find(|k| t.contains_key(**k)) {
             return Err(parse_err(
                 text,

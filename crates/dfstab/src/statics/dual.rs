@@ -9,6 +9,9 @@
 //! The hysteretic elements (relay with hysteresis, backlash) have no dual-input describing
 //! function here (refused by name).
 
+// Exact comparisons are intended: oddness and kinks are properties of the exact parameters.
+#![allow(clippy::float_cmp)]
+
 use std::f64::consts::PI;
 
 use super::shapes::{
