@@ -4,7 +4,7 @@
 //!
 //! Closed forms ([`super::shapes`]) for every piecewise-linear element (saturation, dead zone,
 //! relay, three-level relay, asymmetric saturation, table) and the polynomial; the sine element
-//! by composite Gauss–Legendre quadrature ([`super::quadrature::gauss_legendre`], panels of at
+//! by composite Gauss–Legendre quadrature ([`super::quadrature`]'s rule, panels of at
 //! most `min(0.5, 4/A)` rad, accurate to about `1e-15` relative since the integrand is analytic).
 //! The hysteretic elements (relay with hysteresis, backlash) have no dual-input describing
 //! function here (refused by name).

@@ -86,7 +86,8 @@ pub enum ElementMode {
     SlewDown,
     /// The engine in the given regime of [`crate::hybrid`].
     Engine(Mode),
-    /// A piecewise-linear shaped element on the given piece ([`crate::time::shapes`]).
+    /// A piecewise-linear shaped element ([`crate::statics::shapes`]) on piece `i`, between its
+    /// breakpoints `i - 1` and `i`.
     Piece(u8),
 }
 
