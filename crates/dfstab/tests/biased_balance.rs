@@ -11,7 +11,6 @@ use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::time::TimeLoop;
-use std::f64::consts::PI;
 
 const K: f64 = 7.0;
 
@@ -29,59 +28,12 @@ fn plant() -> Tf {
     Tf::new(Poly::new(vec![K]), Poly::new(vec![0.0, 2.0, 3.0, 1.0])).unwrap()
 }
 
-/// Mean and fundamental gain of `clamp(B + A sin theta, -0.5, 1)` by Gauss-Legendre quadrature
-/// (16 points, 40 panels on each piece between the phases where the input crosses a limit).
+#[path = "didf_oracle/mod.rs"]
+mod didf_oracle;
+
+/// Mean and fundamental gain of `clamp(B + A sin theta, -0.5, 1)` by the test's quadrature.
 fn didf(b: f64, a: f64) -> (f64, f64) {
-    let f = |x: f64| x.clamp(-0.5, 1.0);
-    let mut edges = vec![0.0, 2.0 * PI];
-    for x in [-0.5, 1.0] {
-        let u = (x - b) / a;
-        if u.abs() < 1.0 {
-            let s = u.asin();
-            for t in [s, PI - s, s + 2.0 * PI] {
-                if t > 0.0 && t < 2.0 * PI {
-                    edges.push(t);
-                }
-            }
-        }
-    }
-    edges.sort_by(f64::total_cmp);
-    const X: [f64; 8] = [
-        0.095_012_509_837_637_44,
-        0.281_603_550_779_258_9,
-        0.458_016_777_657_227_4,
-        0.617_876_244_402_643_7,
-        0.755_404_408_355_003,
-        0.865_631_202_387_831_8,
-        0.944_575_023_073_232_6,
-        0.989_400_934_991_649_9,
-    ];
-    const W: [f64; 8] = [
-        0.189_450_610_455_068_5,
-        0.182_603_415_044_923_6,
-        0.169_156_519_395_002_5,
-        0.149_595_988_816_576_7,
-        0.124_628_971_255_533_9,
-        0.095_158_511_682_492_78,
-        0.062_253_523_938_647_89,
-        0.027_152_459_411_754_09,
-    ];
-    let (mut m, mut g) = (0.0, 0.0);
-    for p in edges.windows(2) {
-        let n = 40;
-        let h = (p[1] - p[0]) / n as f64;
-        for i in 0..n {
-            let mid = p[0] + (i as f64 + 0.5) * h;
-            for (x, w) in X.iter().zip(&W) {
-                for t in [mid - 0.5 * h * x, mid + 0.5 * h * x] {
-                    let y = f(b + a * t.sin());
-                    m += 0.5 * h * w * y;
-                    g += 0.5 * h * w * y * t.sin();
-                }
-            }
-        }
-    }
-    (m / (2.0 * PI), g / (PI * a))
+    didf_oracle::didf_quadrature(&|x: f64| x.clamp(-0.5, 1.0), &[-0.5, 1.0], b, a)
 }
 
 /// Bisection for a sign change of `f` on `[lo, hi]`.
