@@ -11,7 +11,7 @@
 //! gain = 1.0                   # the loop gain k (default 1), the parameter sweeps run along
 //! delay = 0.05                 # optional: a pure delay e^{-s delay} in the loop, s (default 0)
 //! [nonlinearity]
-//! kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | rate-limit | engine
+//! kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | table | polynomial | three-level-relay | rate-limit | engine
 //! limit = 1.0                  # parameters named as in `dfstab df --nonlinearity`
 //! ```
 //!
@@ -55,6 +55,8 @@ use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
 
+mod shapes;
+
 /// Largest order of a loop file's `L(s)` (degree of `den`, size of `a`, or a vehicle loop's
 /// states): [`crate::limits::MAX_LOOP_ORDER`].
 pub const MAX_ORDER: usize = crate::limits::MAX_LOOP_ORDER;
@@ -79,8 +81,13 @@ gain = 1.0                   # loop gain k (default 1)
 # delay = 0.05               # a pure delay in the loop, s (default 0; frequency domain only)
 
 [nonlinearity]
-kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | rate-limit | engine
-limit = 1.0                  # saturation breakpoint, dead-zone half-width, hysteresis half-width, backlash half-gap
+kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | table | polynomial | three-level-relay | rate-limit | engine
+limit = 1.0                  # saturation breakpoint, dead-zone half-width, hysteresis half-width, backlash half-gap, three-level-relay dead band
+# lower = -0.5, upper = 1.0  # saturation: asymmetric output limits instead of limit
+# points = [[-1.0, -1.0], [1.0, 1.0]]   # table: [input, output], 2 to 16, inputs increasing; end slopes extend it
+# coefficients = [0.0, 1.0]  # polynomial: c0, c1, ... (lowest power first, degree <= 15)
+# input_offset = 0.0         # saturation, dead-zone, table, polynomial, three-level-relay: added to the input
+# output_offset = 0.0        # ... added to the output
 # slope = 1.0                # saturation, dead-zone, backlash (default 1)
 # level = 1.0                # relay, relay-hysteresis output level (default 1)
 # rate = 1.0                 # rate-limit: largest output rate, input units per second
@@ -490,6 +497,9 @@ fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
         }
     };
     let sec = "nonlinearity";
+    if let Some(e) = shapes::element(text, &kind, &mut t)? {
+        return Ok(e);
+    }
     let allowed: &[&str] = match kind.as_str() {
         "saturation" | "dead-zone" | "backlash" => &["limit", "slope"],
         "relay" => &["level"],
@@ -591,7 +601,7 @@ fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
             return Err(parse_err(
                 text,
                 Some("kind"),
-                format!("unknown nonlinearity kind `{other}` (allowed: saturation, dead-zone, relay, relay-hysteresis, backlash, sine, rate-limit, engine)"),
+                format!("unknown nonlinearity kind `{other}` (allowed: saturation, dead-zone, relay, relay-hysteresis, backlash, sine, {}, rate-limit, engine)", shapes::KINDS.join(", ")),
             ))
         }
     };

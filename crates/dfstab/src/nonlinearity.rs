@@ -57,6 +57,11 @@ pub enum Coupling {
 }
 
 /// The nonlinear element of a loop, with its parameters (units of the element's input unless said).
+///
+/// The static variant is the large one (a table holds up to
+/// [`crate::statics::shapes::MAX_TABLE_POINTS`] points inline): kept inline so that elements stay
+/// `Copy`, as every analysis takes them by value.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Element {
@@ -145,6 +150,17 @@ impl Element {
     /// with a gap): small motions inside the band leave the loop open
     /// ([`crate::linear::small_motions_rest`]).
     pub fn has_dead_band(&self) -> bool {
+        if let Element::Static { element } = self {
+            if matches!(
+                element,
+                StaticNonlinearity::Table { .. }
+                    | StaticNonlinearity::Polynomial { .. }
+                    | StaticNonlinearity::ThreeLevelRelay { .. }
+                    | StaticNonlinearity::AsymmetricSaturation { .. }
+            ) {
+                return element.small_signal_gain().is_ok_and(|g| g == 0.0);
+            }
+        }
         matches!(
             self,
             Element::Static {

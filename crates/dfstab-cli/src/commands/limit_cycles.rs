@@ -53,7 +53,7 @@ fn header(engine: bool) -> Vec<&'static str> {
     if engine {
         h.push("beta0_deg");
     }
-    h.extend(["stability", "branch", "residual", "harmonic_ratio"]);
+    h.extend(["stability", "branch", "residual", "harmonic_ratio", "bias"]);
     h
 }
 
@@ -173,6 +173,7 @@ fn loop_output(
                 let mut j = serde_json::json!({
                     "amplitude": l.sigma * scale, "w": l.w, "stability": l.stability,
                     "branch": l.branch, "residual": l.residual, "harmonic_ratio": l.harmonic_ratio,
+                    "bias": l.bias,
                 });
                 if engine {
                     j["sigma"] = l.sigma.into();
@@ -192,7 +193,7 @@ fn loop_output(
         let head = || vec![Cell::Num(c.gain), lin.clone(), verdict.clone()];
         if c.limit_cycles.cycles.is_empty() {
             let mut row = head();
-            let blanks = if engine { 8 } else { 6 };
+            let blanks = if engine { 9 } else { 7 };
             row.extend(std::iter::repeat_n(Cell::Empty, blanks));
             out.rows.push(row);
         }
@@ -211,6 +212,7 @@ fn loop_output(
                 Cell::text(l.branch.to_string()),
                 Cell::Num(l.residual),
                 Cell::Opt(l.harmonic_ratio),
+                Cell::Num(l.bias),
             ]);
             out.rows.push(row);
         }

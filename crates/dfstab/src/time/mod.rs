@@ -64,6 +64,7 @@ pub mod measure;
 pub mod monodromy;
 pub(crate) mod newton;
 pub mod orbit;
+pub(crate) mod shapes;
 pub mod sim;
 pub mod start;
 pub mod threshold;
