@@ -22,6 +22,8 @@ const MAX: &str = "18446744073709551615";
 mod corpus;
 #[path = "bad_input/shapes.rs"]
 mod shapes_corpus;
+#[path = "bad_input/start.rs"]
+mod start_corpus;
 #[path = "bad_input/study.rs"]
 mod study_corpus;
 
@@ -37,6 +39,7 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
     let mut c = corpus::corpus();
     c.extend(study_corpus::cases());
     c.extend(shapes_corpus::cases());
+    c.extend(start_corpus::cases());
     c
 }
 

@@ -391,6 +391,12 @@ impl Core {
             128,
             force,
         )?;
+        if let (true, Element::Engine { wn, .. }) = (every_branch, self.lp.element) {
+            // Every coexisting branch costs steady-state scans growing with wn (as the CLI's
+            // `limit-cycles --all-branches`).
+            dfstab::limits::check_every_branch(wn, bx.n_sigma, bx.n_w, bx.w_min, bx.w_max, force)
+                .map_err(err)?;
+        }
         let case = interruptible(py, || -> Result<LoopCase, Error> {
             if let Some(nl) = &self.pydf {
                 let table = DfTable::new(nl.as_ref(), bx)?;

@@ -34,7 +34,7 @@ def test_margins_and_time_domain_refusal() -> None:
     assert lin["delay_margin"]["Extra"]["delay"] == pytest.approx(math.radians(pm["margin_deg"]) / pm["w"], rel=1e-12)
     assert m["describing_function"]["gain_up"]["db"] > 0.0
     # The engine has no delayed time model yet.
-    with pytest.raises(ValueError, match="the time domain does not take a delay yet"):
+    with pytest.raises(ValueError, match="take no delay in the time domain yet"):
         loop.simulate(t_end=10.0)
     with pytest.raises(ValueError, match="delay"):
         dfstab.Loop.lester(delay=-1.0)

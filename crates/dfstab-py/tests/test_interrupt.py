@@ -24,8 +24,9 @@ import dfstab
 
 call = {
     # Every branch of the engine on a 300 x 300 grid: minutes of work.
+    # (force=True: past the work limit on every-branch scans, which refuses it at once.)
     "limit_cycles": lambda: dfstab.Loop.lester().limit_cycles(
-        True, amplitude=np.geomspace(0.01, 5, 300), w=np.geomspace(0.05, 20, 300)
+        True, amplitude=np.geomspace(0.01, 5, 300), w=np.geomspace(0.05, 20, 300), force=True
     ),
     # 3e5 s of the paper's loop with a history every 0.05 s: several seconds.
     "simulate": lambda: dfstab.Loop.lester().simulate(t_end=3e5, sample_dt=0.05),

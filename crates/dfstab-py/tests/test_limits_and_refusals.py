@@ -113,6 +113,9 @@ CASES: List[Tuple[str, Callable[[], Any], Type[Exception], str]] = [
     ("history of 3e9 samples", lambda: lester().simulate(t_end=3e5, sample_dt=1e-4), ValueError, "samples"),
     ("orbit of a 1e9 s run", lambda: lester().orbit(t_end=1e9), ValueError, "engine periods"),
     ("verify at 2000 gains", lambda: lester().verify(np.linspace(1.0, 50.0, 2000)), ValueError, "over the limit"),
+    # Every coexisting engine branch costs steady-state scans growing with wn (issue 22 item 16's
+    # fuzz input: `--all-branches` at a large wn ran for minutes); refused as the CLI does.
+    ("every branch of a fast engine", lambda: dfstab.Loop.lester(a0=20, a1=35, wn=20, xi=0.4, beta_limit_deg=90).limit_cycles(every_branch=True), ValueError, "steady-state scans"),
     # A delay in the time domain (issue 23): elements with a state of their own have no delayed
     # time model yet, and the orbits take no delay.
     ("delayed hysteresis simulated", lambda: dfstab.Loop(PLANT, dfstab.RelayHysteresis(), delay=0.1).simulate(t_end=10.0), ValueError, "`delay`"),
@@ -183,3 +186,14 @@ def test_shaped_elements_match_the_library() -> None:
     lp = dfstab.Loop(([7.0], [1.0, 3.0, 2.0, 0.0]), dfstab.AsymmetricSaturation(lower=-0.5, upper=1.0))
     rows = list(lp.limit_cycles())
     assert len(rows) == 1 and abs(rows[0].bias + 0.0574875784) < 1e-8
+
+
+def test_the_default_start_is_scaled_to_the_loop() -> None:
+    # A realisation with a large output matrix (as a high-order Pade delay's companion form, whose
+    # C is near 1e16) put e(0) at 0.01 |c_1| from the old fixed start x0 = 0.01 (issue 22 item 4):
+    # the default start is now the library's TimeLoop::default_start, |e(0)| = 0.01.
+    control = pytest.importorskip("control")
+    sys = control.ss([[0.0, 1.0], [-2.0, -3.0]], [[0.0], [1.0]], [[1e6, 0.0]], [[0.0]])
+    sim = dfstab.Loop(sys, dfstab.Saturation(limit=1.0), gain=1.0).simulate(t_end=1.0)
+    assert sim.states[0, 0] == pytest.approx(0.01 / 1e6, rel=1e-15)
+    assert abs(sim.signals["e"][0]) == pytest.approx(0.01, rel=1e-15)

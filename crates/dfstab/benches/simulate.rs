@@ -14,9 +14,13 @@
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 
-#[path = "../tests/common/paper_sim.rs"]
-#[allow(dead_code)]
-mod paper_sim;
+/// The test oracle's folder (an inline module, so that `paper_sim`'s own files resolve under it).
+#[path = "../tests/common"]
+#[allow(dead_code, unused_imports)]
+mod oracle {
+    pub mod paper_sim;
+}
+use oracle::paper_sim;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use dfstab::feedback::Loop;

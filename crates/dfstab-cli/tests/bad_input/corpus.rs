@@ -766,28 +766,6 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             &["simulate", "--loop", "@loop.toml", "--a1", "3"],
             "vehicle loop",
         ),
-        // The start is resolved by the library's `RunStart` (as Python's): its refusals name the key.
-        (&["simulate", "--loop", "@loop.toml", "--x0", "1"], "`x0`"),
-        (
-            &["simulate", "--loop", "@loop.toml", "--theta0-deg", "3"],
-            "`theta0_deg`",
-        ),
-        (
-            &["simulate", "--loop", "@loop.toml", "--beta-init-deg", "3"],
-            "`beta_init_deg`",
-        ),
-        (
-            &["simulate", "--x0", "0,0,0", "--theta0-deg", "3"],
-            "both set the start",
-        ),
-        (
-            &["orbit", "--near-cycle", "1:2", "--theta0-deg", "3"],
-            "both set the start",
-        ),
-        (
-            &["simulate", "--near-cycle", "1:2", "--x0", "0,0,0"],
-            "both set the start",
-        ),
         (
             &["simulate", "--loop", "@loop.toml", "--t-end", "1e300"],
             "t-end",

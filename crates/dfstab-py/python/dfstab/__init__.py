@@ -842,8 +842,8 @@ class Loop:
             _real("delay_max", delay_max),
             max_runs,
         )
-        m = self._core.margins(a, settings)
-        return m
+        mt: Dict[str, Any] = self._core.margins(a, settings)
+        return mt
 
     def with_gain(self, gain: float) -> "Loop":
         """The same loop at another value of its gain."""

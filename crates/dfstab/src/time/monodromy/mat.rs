@@ -196,4 +196,3 @@ impl<const N: usize> Mat<N> {
 pub(super) fn dot<const N: usize>(a: &Vect<N>, b: &Vect<N>) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
-
