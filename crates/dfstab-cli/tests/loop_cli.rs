@@ -267,7 +267,7 @@ fn bad_loop_files_are_one_line_and_exit_2() {
     assert_bad(&["simulate", "--loop", &f, "--a1", "3"], "vehicle loop");
     assert_bad(
         &["simulate", "--loop", &f, "--x0", "1,2"],
-        "--x0 has 2 values",
+        "`x0` = 2: must have one value per state",
     );
     assert_bad(&["linear", "--gain", "3"], "required");
     let relay = write(
