@@ -6,7 +6,8 @@
 //! Recorded medians, both groups in the same run (2 cores, load average about 10 from four other
 //! builds; session 28): general 2.29 ms (`beta_l` 90) and 2.45 ms (45), replaced 1.95 ms and
 //! 1.97 ms: the general path is 1.17x and 1.24x the replaced one, above issue 21's 10 %. An
-//! earlier run at the same load gave 6.65/6.59 ms against 5.41/4.34 ms (1.23x, 1.52x). The likely
+//! earlier run at the same load gave 6.65/6.59 ms against 5.41/4.34 ms (1.23x, 1.52x); on the idle
+//! machine (load average 1.8) 2.67/2.76 ms against 2.26/2.09 ms (1.18x, 1.32x). The likely
 //! cost is the padding: the paper's 5 states run at capacity 8 ([`dfstab::time`]'s module docs).
 //!
 //! Before the unification (paper-only simulator, 2 shared cores, load average 4-5): `beta_l` 90 deg
