@@ -181,3 +181,42 @@ fn band_contains_the_settled_orbit() {
         sym.peak / bl
     );
 }
+
+/// A saturation loop, `12/(s(s+1)(s+2))` around a unit saturation, settles on its stable
+/// symmetric cycle (one return per period). Before, the classification was `undetermined` ("no
+/// period of at most 200 returns found"): in the companion form one state is `e'`'s and vanishes
+/// at every maximum of `e`, and its points were compared to 1e-6 of their own rounding noise.
+#[test]
+fn a_saturation_loop_settles_on_a_period_one_orbit() {
+    use dfstab::nonlinearity::Element;
+    use dfstab::poly::Poly;
+    use dfstab::statics::StaticNonlinearity;
+    let tf =
+        dfstab::tf::Tf::new(Poly::new(vec![1.0]), Poly::new(vec![0.0, 2.0, 3.0, 1.0])).unwrap();
+    let sat = Element::Static {
+        element: StaticNonlinearity::Saturation {
+            slope: 1.0,
+            breakpoint: 1.0,
+        },
+    };
+    let l = Loop::siso(&tf, sat, "k", 12.0).unwrap();
+    let tl = l.time_loop().unwrap();
+    let s = AttractorSettings {
+        time: 2000.0,
+        ..AttractorSettings::default()
+    };
+    let st = study(&l, &tl.default_start(), &s).unwrap();
+    assert_eq!(
+        st.classification.kind,
+        AttractorKind::Periodic,
+        "{:?}",
+        st.classification
+    );
+    assert_eq!(st.classification.returns_per_period, Some(1));
+    let o = st.settled.as_ref().unwrap();
+    assert_eq!(o.returns, 1);
+    assert_eq!(o.stability, OrbitStability::Stable);
+    // The exponent is the settled orbit's ln(rho)/period (the bound of the tests above).
+    let known = o.spectral_radius.ln() / o.period;
+    assert!((st.lyapunov.tangent - known).abs() <= 3.0 / st.lyapunov.time);
+}

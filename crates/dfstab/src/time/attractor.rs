@@ -755,13 +755,16 @@ fn repeat_period(points: &[Vec<f64>], max_k: usize, tol: f64) -> Option<usize> {
     let n = points.len();
     let last = points.last()?;
     let m = last.len();
-    let scale: Vec<f64> = (0..m)
-        .map(|i| {
-            points
-                .iter()
-                .fold(0.0f64, |a, p| a.max(p[i].abs()))
-                .max(f64::MIN_POSITIVE)
-        })
+    let largest: Vec<f64> = (0..m)
+        .map(|i| points.iter().fold(0.0f64, |a, p| a.max(p[i].abs())))
+        .collect();
+    // A coordinate that vanishes on the section (the state that is `e'` in a companion form,
+    // zero to rounding at every maximum of `e`) would be compared to 1e-6 of its own rounding
+    // noise: its scale is floored at 1e-3 of the largest coordinate's.
+    let floor = 1e-3 * largest.iter().fold(0.0f64, |a, &b| a.max(b));
+    let scale: Vec<f64> = largest
+        .iter()
+        .map(|&s| s.max(floor).max(f64::MIN_POSITIVE))
         .collect();
     (1..=max_k.min(n.saturating_sub(1))).find(|&k| {
         let p = &points[n - 1 - k];
