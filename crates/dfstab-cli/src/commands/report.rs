@@ -47,7 +47,7 @@ pub struct Args {
     /// describing function's relative error in sigma and w along them (exacterr12, exacterr13),
     /// and the gain intervals where its verdict (decays, stable cycle, diverges) is wrong
     /// (verdict_errors.csv; results.json keys exact_fig12, exact_fig13, verdict_errors). Slower:
-    /// about 6.4 s on two idle cores against 2.3-2.7 s for the plain report (more under load).
+    /// about 6.4 s on two idle cores against 2.3-2.8 s for the plain report (more under load).
     #[arg(long, conflicts_with = "loop_file")]
     exact: bool,
     /// Print the wall time of each analysis and figure on standard error (in the order they
