@@ -234,3 +234,24 @@ def test_a_loop_without_the_engine_has_no_sigma_as_in_the_cli(cli: Callable[...,
     for c, w in zip(got, want["limit_cycles"]):
         assert "sigma" not in c.field_names() and "beta0_deg" not in c.field_names()
         assert {k: plain(getattr(c, k)) for k in w} == w
+
+
+def test_edge_cases_of_issue_22_from_python_as_from_the_cli(cli: Callable[..., Any], tmp_path: Path) -> None:
+    # Item 3: backlash (half-gap 1) around 5/(s(s+1)). The small harmonic-balance cycle has no
+    # periodic orbit; `verify` once reported a threshold at the gap (0.99999999764). Python gets
+    # the library's row: no exact orbit, no threshold, as the CLI.
+    f = _write(tmp_path, "backlash.toml", '[linear]\nnum = [5.0]\nden = [1.0, 1.0, 0.0]\ngain = 1.0\n\n[nonlinearity]\nkind = "backlash"\nslope = 1.0\nlimit = 1.0\n')
+    want = cli("verify", "--loop", str(f), "--gain", "1")["loops"][0]["rows"]
+    got = dfstab.Loop.from_toml(f).verify()
+    assert [r.verdict for r in got] == [w["verdict"] for w in want] == ["no_exact_orbit", "confirmed"]
+    assert got[0].threshold_amplitude is None and got[0].orbit is None
+    # Item 1: a relay with hysteresis (M = 1, h = 0.5) around k/s with k = 2 moves on a triangle
+    # wave of peak h: e' = -k u ramps at k M between the switching points, half period 2h/(k M),
+    # so w = pi k M/(2h) and the fundamental amplitude is 8h/pi^2. The exact orbit from Python
+    # has them to 1e-9 (before, `orbit` failed on this one-state loop: "the flow is tangent").
+    k, m, h = 2.0, 1.0, 0.5
+    loop = dfstab.Loop(([k], [1.0, 0.0]), dfstab.RelayHysteresis(level=m, half_width=h), gain=1.0)
+    o = loop.orbit(t_end=50.0)
+    assert o.w == pytest.approx(np.pi * k * m / (2 * h), rel=1e-9)
+    assert o.amplitude == pytest.approx(8 * h / np.pi**2, rel=1e-9)
+    assert o.peak == pytest.approx(h, rel=1e-9)
