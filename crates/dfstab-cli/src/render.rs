@@ -41,7 +41,8 @@ impl Cell {
         Cell::Text(common::enum_name(v))
     }
 
-    fn show(&self, csv: bool) -> String {
+    /// The cell as CSV (`csv`) or table text.
+    pub(crate) fn show(&self, csv: bool) -> String {
         let num = |x: f64| {
             if csv {
                 common::num(x)

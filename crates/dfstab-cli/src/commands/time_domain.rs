@@ -199,58 +199,7 @@ pub fn start(l: &Loop, tl: &TimeLoop, s: &StartArgs) -> Result<Vec<f64>> {
     Ok(run.state(l, tl)?)
 }
 
-/// One field of a CSV or table row.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Cell {
-    /// A number: shortest round-trip form in CSV, 6 significant digits in tables.
-    Num(f64),
-    /// An optional number: empty when absent.
-    Opt(Option<f64>),
-    /// A count.
-    Int(usize),
-    /// Text (an enum name, a label).
-    Text(String),
-}
-
-impl Cell {
-    /// The serde name of an enum value (`stable`, `limit_cycle`).
-    pub fn name<T: serde::Serialize>(v: T) -> Self {
-        Cell::Text(common::enum_name(v))
-    }
-
-    fn show(&self, csv: bool) -> String {
-        let num = |x: f64| {
-            if csv {
-                common::num(x)
-            } else {
-                common::sig(x, 6)
-            }
-        };
-        match self {
-            Cell::Num(x) => num(*x),
-            Cell::Opt(x) => x.map_or(String::new(), num),
-            Cell::Int(n) => n.to_string(),
-            Cell::Text(s) => s.clone(),
-        }
-    }
-}
-
-/// The result of a command for one loop: its JSON keys and its rows under the command's header.
-#[derive(Debug, Clone, Default)]
-pub struct LoopOutput {
-    /// The command's keys beside `"loop"`.
-    pub keys: serde_json::Map<String, serde_json::Value>,
-    /// Rows under the command's header (without the `loop` column).
-    pub rows: Vec<Vec<Cell>>,
-}
-
-impl LoopOutput {
-    /// Adds a JSON key.
-    pub fn key(&mut self, name: &str, v: impl serde::Serialize) -> Result<()> {
-        self.keys.insert(name.to_string(), serde_json::to_value(v)?);
-        Ok(())
-    }
-}
+pub use crate::render::{Cell, LoopOutput};
 
 /// Prints the output of a command on `loops` in `fmt` (see the module docs); a table starts with
 /// `title` and ends with `notes`, and shows a single row one field per line.
