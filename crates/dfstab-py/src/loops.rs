@@ -262,19 +262,12 @@ impl Core {
             s.validate().map_err(err)?;
             dfstab::limits::check_run("t_end", s.t_end, self.time_wn(), false).map_err(err)?;
         }
-        let (lin, df, tm) = interruptible(py, move || -> Result<_, Error> {
-            let lin = match l.linearisation() {
-                Ok(_) => Some(l.linear_margins()?),
-                Err(_) => None,
-            };
-            let tm = ts.map(|s| l.time_margins(&s)).transpose()?;
-            Ok((lin, l.df_margins(amplitude)?, tm))
-        })?
-        .map_err(err)?;
-        to_py(
-            py,
-            &json!({"linear": lin, "describing_function": df, "time": tm}),
-        )
+        let settings = match ts {
+            Some(t) => dfstab::margins::MarginSettings::new(amplitude).with_time(t),
+            None => dfstab::margins::MarginSettings::new(amplitude),
+        };
+        let m = interruptible(py, move || l.margins(&settings))?.map_err(err)?;
+        to_py(py, &m)
     }
 
     /// The same loop at another value of its gain.

@@ -3,7 +3,9 @@
 
 use anyhow::Result;
 use dfstab::delay::DelayMargin;
-use dfstab::margins::{DfMargins, LinearMargins, TimeMarginSettings, TimeMargins, TimeSearch};
+use dfstab::margins::{
+    DfMargins, LinearMargins, MarginSettings, TimeMarginSettings, TimeMargins, TimeSearch,
+};
 use rayon::prelude::*;
 
 use crate::common::{Format, NumList};
@@ -350,34 +352,27 @@ pub fn run(args: &Args) -> Result<()> {
     let jobs: Vec<(usize, f64)> = (0..loops.items.len())
         .flat_map(|i| loops.gains.iter().map(move |&k| (i, k)))
         .collect();
+    let settings = if args.time {
+        MarginSettings::new(args.amplitude).with_time(time)
+    } else {
+        MarginSettings::new(args.amplitude)
+    };
     let found = jobs
         .par_iter()
-        .map(|&(i, k)| {
-            let l = loops.items[i].lp.with_gain(k);
-            // Relays have no linearisation: their linear margins are undefined (null).
-            let lin = match l.linearisation() {
-                Ok(_) => Some(l.linear_margins()?),
-                Err(_) => None,
-            };
-            let tm = if args.time {
-                Some(l.time_margins(&time)?)
-            } else {
-                None
-            };
-            Ok((k, lin, l.df_margins(args.amplitude)?, tm))
-        })
+        .map(|&(i, k)| loops.items[i].lp.with_gain(k).margins(&settings))
         .collect::<dfstab::Result<Vec<_>>>()?;
     let per = loops.gains.len().max(1);
     let mut outs = Vec::new();
     for cs in found.chunks(per) {
         let mut out = LoopOutput::default();
         let mut json = Vec::new();
-        for (k, lin, df, tm) in cs {
-            json.push(serde_json::json!({"gain": k, "linear": lin, "describing_function": df, "time": tm}));
-            match lin {
-                Some(m) => linear_rows(*k, m, &mut out.rows),
+        for m in cs {
+            let k = m.gain;
+            json.push(serde_json::to_value(m)?);
+            match &m.linear {
+                Some(l) => linear_rows(k, l, &mut out.rows),
                 None => out.rows.push(row(
-                    *k,
+                    k,
                     "linear",
                     "none",
                     Cell::Empty,
@@ -387,9 +382,9 @@ pub fn run(args: &Args) -> Result<()> {
                     "the element has no small-signal gain",
                 )),
             }
-            df_rows(*k, df, &mut out.rows);
-            if let Some(tm) = tm {
-                time_rows(*k, tm, &mut out.rows);
+            df_rows(k, &m.describing_function, &mut out.rows);
+            if let Some(tm) = &m.time {
+                time_rows(k, tm, &mut out.rows);
             }
         }
         out.key("margins", json)?;

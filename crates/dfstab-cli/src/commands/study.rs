@@ -266,6 +266,8 @@ pub(super) fn shard_of(arg: Option<&str>) -> Result<Option<(u64, u64)>> {
 /// A float as written: shortest round-trip digits, exponent form outside [1e-5, 1e16).
 use dfstab_report::format::num_sci as fnum;
 
+use dfstab::study::margins::{CaseMargins, COLUMNS as MARGIN_COLUMNS};
+
 fn header(study: &Study) -> Vec<String> {
     let mut h: Vec<String> = ["case", "condition", "time", "sample", "a0", "a1"]
         .iter()
@@ -283,11 +285,12 @@ fn header(study: &Study) -> Vec<String> {
             "verdict_w",
             "cycle_free",
             "verify",
-            "error",
         ]
         .iter()
         .map(|s| s.to_string()),
     );
+    h.extend(MARGIN_COLUMNS.iter().map(|s| s.to_string()));
+    h.push("error".into());
     h
 }
 
@@ -312,13 +315,14 @@ fn record(r: &CaseRow) -> Vec<String> {
         of(r.verdict_w),
         r.cycle_free.to_string(),
         r.verify.clone().unwrap_or_default(),
-        r.error.clone().unwrap_or_default(),
     ]);
+    v.extend(r.margins.values().map(of));
+    v.push(r.error.clone().unwrap_or_default());
     v
 }
 
 pub(super) fn parse_record(rec: &csv::StringRecord, n_values: usize) -> Result<CaseRow> {
-    let want = 16 + n_values;
+    let want = 16 + MARGIN_COLUMNS.len() + n_values;
     if rec.len() != want {
         bail!("{} fields, expected {want}", rec.len());
     }
@@ -370,7 +374,14 @@ pub(super) fn parse_record(rec: &csv::StringRecord, n_values: usize) -> Result<C
         verdict_w: of(k + 6)?,
         cycle_free: ob(k + 7)?.unwrap_or(false),
         verify: os(k + 8),
-        error: os(k + 9),
+        margins: CaseMargins::from_values({
+            let mut m = [None; MARGIN_COLUMNS.len()];
+            for (j, slot) in m.iter_mut().enumerate() {
+                *slot = of(k + 9 + j)?;
+            }
+            m
+        }),
+        error: os(k + 9 + MARGIN_COLUMNS.len()),
     })
 }
 
@@ -429,8 +440,13 @@ fn schema(study: &Study) -> Arc<Schema> {
         Field::new("verdict_w", DataType::Float64, true),
         Field::new("cycle_free", DataType::Boolean, false),
         Field::new("verify", DataType::Utf8, true),
-        Field::new("error", DataType::Utf8, true),
     ]);
+    f.extend(
+        MARGIN_COLUMNS
+            .iter()
+            .map(|c| Field::new(*c, DataType::Float64, true)),
+    );
+    f.push(Field::new("error", DataType::Utf8, true));
     Arc::new(Schema::new(f))
 }
 
@@ -475,8 +491,11 @@ fn batch(schema: &Arc<Schema>, rows: &[CaseRow], n_values: usize) -> Result<Reco
                 .collect::<BooleanArray>(),
         ) as ArrayRef,
         strs(&|r| r.verify.clone()),
-        strs(&|r| r.error.clone()),
     ]);
+    for j in 0..MARGIN_COLUMNS.len() {
+        cols.push(of64(&|r| r.margins.values()[j]));
+    }
+    cols.push(strs(&|r| r.error.clone()));
     Ok(RecordBatch::try_new(schema.clone(), cols)?)
 }
 

@@ -35,6 +35,7 @@
 //! for the loop with its nonlinearities (issue 23).
 
 pub mod describing;
+pub mod set;
 pub mod time;
 
 use num_complex::Complex64;
@@ -46,6 +47,7 @@ use crate::feedback::Loop;
 use crate::poly::Poly;
 
 pub use describing::{DfDelay, DfFactor, DfMargins, DfOutcome, MAX_AMPLITUDE_GRID};
+pub use set::{MarginSet, MarginSettings, MarginSummary};
 pub use time::{TimeMarginSettings, TimeMargins, TimeSearch};
 
 /// Largest factor on the open loop searched for the upward gain margin with a delay (80 dB):

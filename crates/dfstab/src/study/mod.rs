@@ -21,7 +21,9 @@
 //!    ([`crate::verify`]). [`Study::shard`] splits the cases into `N` contiguous, deterministic
 //!    shares.
 //! 4. [`run::Summary`]: per flight condition and gain, how many dispersed cases are linearly stable
-//!    and free of limit cycles up to the study's amplitude, and the worst dispersed case.
+//!    and free of limit cycles up to the study's amplitude, and the worst dispersed case; with
+//!    `margins = true` each case's margins ([`margins`]: linear, describing function and, with
+//!    `time_margins = true`, time domain) and the worst dispersed value of each.
 //!
 //! # Hazards
 //!
@@ -50,6 +52,7 @@ use crate::plant::BendingMode;
 use crate::vehicle::{Vehicle, KEYS};
 
 pub mod dispersion;
+pub mod margins;
 pub mod run;
 
 pub use dispersion::{Dispersion, Distribution, Method, Mode, Target};
@@ -117,6 +120,10 @@ struct AnalysesFile {
     amplitude: f64,
     #[serde(default)]
     every_branch: bool,
+    #[serde(default)]
+    margins: bool,
+    #[serde(default)]
+    time_margins: bool,
 }
 
 impl Default for AnalysesFile {
@@ -127,6 +134,8 @@ impl Default for AnalysesFile {
             verify: false,
             amplitude: 1.0,
             every_branch: false,
+            margins: false,
+            time_margins: false,
         }
     }
 }
@@ -280,6 +289,13 @@ pub struct Analyses {
     pub amplitude: f64,
     /// Every coexisting branch of the engine's describing function.
     pub every_branch: bool,
+    /// The linear and describing-function margins of every case ([`margins`]).
+    #[serde(default)]
+    pub margins: bool,
+    /// Also the time-domain margins (runs from `e(0) = amplitude`, the defaults of
+    /// [`crate::margins::TimeMarginSettings`]); needs `margins`.
+    #[serde(default)]
+    pub time_margins: bool,
 }
 
 /// A checked study.
@@ -517,12 +533,20 @@ impl Study {
                 "`verify` checks predicted limit cycles: it needs `limit_cycles = true`",
             ));
         }
+        if a.time_margins && !a.margins {
+            return Err(file_err(
+                key_line(text, "time_margins"),
+                "`time_margins` adds the time-domain margins to the others: it needs `margins = true`",
+            ));
+        }
         let analyses = Analyses {
             linear: a.linear,
             limit_cycles: a.limit_cycles,
             verify: a.verify,
             amplitude: a.amplitude,
             every_branch: a.every_branch,
+            margins: a.margins,
+            time_margins: a.time_margins,
         };
 
         // Conditions.

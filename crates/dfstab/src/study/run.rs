@@ -57,6 +57,9 @@ pub struct CaseRow {
     /// Verification by simulation of a stable limit cycle ([`crate::verify::Agreement`],
     /// snake_case), or `not_checked: ...`.
     pub verify: Option<String>,
+    /// The margins (`[analyses] margins = true`; every field empty otherwise).
+    #[serde(flatten)]
+    pub margins: super::margins::CaseMargins,
     /// Why the case failed, if it did.
     pub error: Option<String>,
 }
@@ -209,6 +212,7 @@ fn evaluate(study: &Study, c: u64, tables: &Tables<'_>) -> CaseRow {
         verdict_w: None,
         cycle_free: false,
         verify: None,
+        margins: Default::default(),
         error: None,
     };
     if let Err(e) = fill(study, key.sample, cond, tables, &mut row) {
@@ -359,6 +363,13 @@ fn fill(
     if !study.analyses.limit_cycles && !study.analyses.linear {
         cycle_free = false;
     }
+    if study.analyses.margins {
+        let mut s = crate::margins::MarginSettings::new(study.analyses.amplitude);
+        if study.analyses.time_margins {
+            s = s.with_time(crate::margins::TimeMarginSettings::default());
+        }
+        row.margins = super::margins::CaseMargins::of(&lp.margins(&s)?);
+    }
     row.linear_stable = linear_stable;
     row.cycle_free = cycle_free;
     Ok(())
@@ -421,6 +432,10 @@ pub struct GainSummary {
     pub in_region: bool,
     /// The worst case.
     pub worst: Option<WorstCase>,
+    /// The worst value of each margin column over the cases (`[analyses] margins = true`;
+    /// [`super::margins`]), in column order; empty without margins.
+    #[serde(default)]
+    pub worst_margins: Vec<super::margins::WorstMargin>,
     #[serde(skip)]
     worst_key: Option<(u8, f64)>,
 }
@@ -533,6 +548,7 @@ impl Summary {
                             cycle_free: 0,
                             in_region: false,
                             worst: None,
+                            worst_margins: Vec::new(),
                             worst_key: None,
                         }
                     })
@@ -563,6 +579,7 @@ impl Summary {
         }
         let g = &mut c.gains[key.gain];
         g.cases += 1;
+        super::margins::fold_worst(&mut g.worst_margins, r.case, &r.margins);
         if r.cycle_free {
             g.cycle_free += 1;
         }
