@@ -30,6 +30,12 @@ pub fn fixtures(dir: &Path) {
             .replace("a0 = [5.0]\n", "")
             .as_bytes(),
     );
+    // Issue 23: the time-domain margins add to the others.
+    w(
+        "study-time-margins-alone.toml",
+        st.replace("[dispersions]", "[analyses]\ntime_margins = true\n[dispersions]")
+            .as_bytes(),
+    );
     // Issue 22 item 14: a manifest of the format before the rows' digest.
     std::fs::create_dir_all(dir.join("old-study/shards")).unwrap();
     w(
@@ -65,6 +71,10 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
         (
             &["--force", "study", "@study-no-axis-huge.toml", "--out", "o"],
             "exactly one of `a0` or `mu`",
+        ),
+        (
+            &["study", "@study-time-margins-alone.toml", "--out", "o"],
+            "line 10: `time_margins`",
         ),
         // Issue 22 item 12: a folder holding other files is refused, sharded or not, before
         // any work; so is `/`.
