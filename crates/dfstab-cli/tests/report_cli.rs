@@ -16,7 +16,7 @@ fn run_report(dir: &Path) -> serde_json::Value {
 }
 
 /// The figures whose analyses are on main; later figures add to this list.
-const EXPECTED_FIGURES: [&str; 23] = [
+const EXPECTED_FIGURES: [&str; 24] = [
     "fig04a",
     "fig04b",
     "fig04c",
@@ -38,6 +38,7 @@ const EXPECTED_FIGURES: [&str; 23] = [
     "fig13c",
     "fig13d",
     "fig13e",
+    "margins",
     "nichols",
     "rootlocus",
 ];
@@ -359,6 +360,102 @@ fn report_writes_every_listed_file_and_they_parse() {
         cps.len(),
         "one table row per checkpoint"
     );
+    margins_section(&doc, &html);
+}
+
+/// The margins section (issue 23): one row per design and kind, each design's margins those of
+/// `dfstab margins --time` for it (as the section says), the worked example's describing-function
+/// outcome its harmonic-balance cycle, and a stable design's linear gain margins the edges of the
+/// exact stable interval of the scaled gains.
+fn margins_section(doc: &serde_json::Value, html: &str) {
+    let ds = doc["margins"].as_array().expect("margins");
+    assert_eq!(
+        ds.len(),
+        doc["parameters"]["margin_designs"]
+            .as_array()
+            .unwrap()
+            .len()
+    );
+    let worked = &ds[0];
+    assert_eq!(worked["a1"], 35.0);
+    assert!(worked["margins"]["linear"]["gain_up"].is_null());
+    let cycle = &doc["worked"][0]["case"]["limit_cycles"]["cycles"][0];
+    assert_eq!(
+        worked["margins"]["describing_function"]["nominal"]["sigma"],
+        cycle["sigma"]
+    );
+    let d = &ds[1];
+    let f = |k: &str| d[k].as_f64().unwrap();
+    let (lo, hi) = (
+        d["a1_interval"][0].as_f64().unwrap(),
+        d["a1_interval"][1].as_f64().unwrap(),
+    );
+    assert!((f("a1") - (lo * hi).sqrt()).abs() < 1e-12);
+    let arg = |k: &str| dfstab_report::format::num(f(k));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dfstab"))
+        .args([
+            "margins",
+            "--time",
+            "--format",
+            "json",
+            "--xi",
+            &arg("xi"),
+            "--a0",
+            &arg("a0"),
+            "--wn",
+            &arg("wn"),
+            "--a1",
+            &arg("a1"),
+            "--beta-limit",
+            "90",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let cli: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(cli["loops"][0]["margins"][0], d["margins"]);
+    let holds = |g: f64| {
+        dfstab::feedback::Loop::lester(
+            &dfstab::vehicle::Vehicle::max_q(),
+            g * f("a0"),
+            g * f("a1"),
+            f("xi"),
+            f("wn"),
+            90.0,
+        )
+        .unwrap()
+        .stable_gains()
+        .unwrap()
+        .stable
+        .iter()
+        .any(|iv| iv.contains(g * f("a1")))
+    };
+    for dir in ["gain_up", "gain_down"] {
+        let g = d["margins"]["linear"][dir]["factor"].as_f64().unwrap();
+        let inside = if g > 1.0 { 1.0 - 1e-7 } else { 1.0 + 1e-7 };
+        assert!(holds(g * inside) && !holds(g / inside), "{dir}: {g}");
+    }
+    let section = html
+        .split("<section id=\"margins\">")
+        .nth(1)
+        .expect("margins section")
+        .split("</section>")
+        .next()
+        .unwrap();
+    let rows: usize = ds
+        .iter()
+        .map(|d| {
+            if d["margins"]["linear"].is_null() {
+                2
+            } else {
+                3
+            }
+        })
+        .sum();
+    // One row per design and kind, under the header row.
+    assert_eq!(section.matches("<tr>").count(), rows + 1, "{section}");
+    assert!(section.contains("#1") && section.contains("unstable: 2 roots"));
+    assert!(html.contains("href=\"#margins\""));
 }
 
 #[test]

@@ -33,7 +33,7 @@ fn the_report_line_explains_its_failures_and_timings_list_only_drawn_figures() {
         .iter()
         .map(|f| f["id"].as_str().unwrap())
         .collect();
-    assert_eq!(ids.len(), 24);
+    assert_eq!(ids.len(), 25);
     // Every line is `   t s  what`; the figures among them are exactly the drawn ones.
     let listed: Vec<&str> = stderr
         .lines()

@@ -247,7 +247,7 @@ mod tests {
     fn every_figure_of_the_paper_has_its_legend_and_labels_where_they_cover_no_data() {
         let n = check_all("paper", &crate::plots::paper::registry(), paper());
         // Every figure but the exact ones (report --exact) is drawn.
-        assert_eq!(n, 24);
+        assert_eq!(n, 25);
     }
 
     #[test]

@@ -33,8 +33,11 @@ pub fn fixtures(dir: &Path) {
     // Issue 23: the time-domain margins add to the others.
     w(
         "study-time-margins-alone.toml",
-        st.replace("[dispersions]", "[analyses]\ntime_margins = true\n[dispersions]")
-            .as_bytes(),
+        st.replace(
+            "[dispersions]",
+            "[analyses]\ntime_margins = true\n[dispersions]",
+        )
+        .as_bytes(),
     );
     // Issue 22 item 14: a manifest of the format before the rows' digest.
     std::fs::create_dir_all(dir.join("old-study/shards")).unwrap();

@@ -11,6 +11,7 @@
 
 pub mod exact;
 pub mod loop_page;
+pub mod margins;
 pub mod paper;
 pub mod study;
 

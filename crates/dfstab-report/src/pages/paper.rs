@@ -606,6 +606,9 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
              simulation disagree</a></li>\n",
         );
     }
+    if let Some(entry) = super::margins::nav(r) {
+        o.push_str(&entry);
+    }
     if r.verdict_errors.is_some() {
         o.push_str(
             "<li><a href=\"#exact\">The exact figures 12-13: where the describing function is \
@@ -632,6 +635,7 @@ pub fn page(r: &Results, rendered: &[Rendered]) -> String {
     comparison(r, &mut o);
     worked_verify(r, &mut o);
     checkpoints(r, &mut o);
+    super::margins::section(r, &mut o);
     super::exact::section(r, rendered, &mut o);
     figures(rendered, &mut o);
     parameters(r, &mut o);

@@ -35,6 +35,7 @@ pub mod checks;
 pub mod exact;
 mod exact_figures;
 mod figures;
+pub mod margins;
 
 pub use exact_figures::{exact_figures, verdict_errors, ExactFigure, VerdictError};
 use figures::{
@@ -113,6 +114,12 @@ pub struct Parameters {
     pub fig11_a1: (f64, f64, usize),
     /// Figure 11: amplitude ratios `(first, last, count)`, uniform.
     pub fig11_sigma: (f64, f64, usize),
+    /// The margins section ([`margins`]): `(xi, a0, wn, a1)` of each design, `a1 = None` for the
+    /// geometric middle of the stable interval of `a1`.
+    pub margin_designs: Vec<(f64, f64, f64, Option<f64>)>,
+    /// The margins section: the largest amplitude ratio of the describing-function margins and
+    /// the runs' start `e(0)/beta_l`.
+    pub margin_amplitude: f64,
 }
 
 impl Parameters {
@@ -146,6 +153,14 @@ impl Parameters {
             fig11_case: (0.4, 3.0, 20.0),
             fig11_a1: (0.5, 80.0, 160),
             fig11_sigma: (0.025, 5.0, 200),
+            margin_designs: vec![
+                (0.4, 20.0, 2.0, Some(35.0)),
+                (0.4, 10.0, 2.0, None),
+                (0.4, 20.0, 3.0, None),
+                (0.4, 20.0, 5.0, None),
+                (0.7, 20.0, 3.0, None),
+            ],
+            margin_amplitude: 1.0,
         }
     }
 }
@@ -188,6 +203,8 @@ pub struct Results {
     /// The worked example (`par.worked_cases`) checked by simulation, with the saddle cycle of the
     /// unstable prediction and the exact orbit of every row.
     pub worked_verify: Option<Vec<WorkedVerify>>,
+    /// The margins of the worked example and of stable designs by every kind (`par.margin_designs`).
+    pub margins: Option<Vec<margins::DesignMargins>>,
     /// The comparison with the numbers the paper states, one row each.
     pub checks: Vec<Check>,
     /// The exact figure 12 (`report --exact` only; absent from `results.json` otherwise).
@@ -246,7 +263,7 @@ pub fn compute_with(
 
     let (
         ((fig8, (fig4, fig5)), (fig9, (nichols, rl))),
-        ((worked, fig10), (((bounds, exact), ckpts), (fig11, worked_ver))),
+        ((worked, fig10), (((bounds, exact), ckpts), (fig11, (worked_ver, margins_r)))),
     ) = rayon::join(
         || {
             rayon::join(
@@ -405,7 +422,16 @@ pub fn compute_with(
                                     tick("figure 11: regions");
                                     r
                                 },
-                                || worked_verify(vehicle, par),
+                                || {
+                                    rayon::join(
+                                        || worked_verify(vehicle, par),
+                                        || {
+                                            let r = margins::design_margins(vehicle, par);
+                                            tick("margins: worked example and stable designs");
+                                            r
+                                        },
+                                    )
+                                },
                             )
                         },
                     )
@@ -435,6 +461,7 @@ pub fn compute_with(
         fig11: Some(fig11?),
         checkpoints: Some(ckpts?),
         worked_verify: Some(worked_ver?),
+        margins: Some(margins_r?),
         checks: Vec::new(),
         exact_fig12: None,
         exact_fig13: None,
@@ -456,7 +483,7 @@ pub fn compute_with(
 }
 
 /// Number of `tick` calls [`compute`] makes.
-pub const ANALYSES: u64 = 11;
+pub const ANALYSES: u64 = 12;
 
 /// Adds what was being computed to an error (the message the CLI prints).
 trait Context<T> {

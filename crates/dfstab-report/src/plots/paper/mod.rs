@@ -2,13 +2,14 @@
 //! order, with their titles and captions; the modules draw them by kind ([`engine`]: figures 4-5,
 //! [`linear`]: figures 8-9, the Nichols chart and the root locus, [`overlay`]: figure 10,
 //! [`regions`]: figure 11, [`boundary`]: figures 12-13, [`df_error`]: the describing function
-//! against the exact orbits, [`exact`]: the exact figures of `report --exact`).
+//! against the exact orbits, [`margins`]: the margins section's figure, [`exact`]: the exact figures of `report --exact`).
 
 pub mod boundary;
 pub mod df_error;
 pub mod engine;
 pub mod exact;
 pub mod linear;
+pub mod margins;
 pub mod overlay;
 pub mod regions;
 
@@ -293,6 +294,21 @@ pub fn registry() -> Vec<Figure<Results>> {
              simulated basin threshold.",
             |r| df_error::df_error_data(r.checkpoints.as_deref()?),
             |r, a| df_error::df_error(r.checkpoints.as_deref().unwrap_or(&[]), a)
+        ),
+        figure!(
+            "margins",
+            "Stability margins with the stops: linear, describing function, time domain",
+            "The margins of the worked example and of linearly stable designs (the margins \
+             section's table; dfstab::margins): left, the gain margins in dB, the factor on the \
+             whole open loop at which the loop loses stability upward (above 0 dB) and downward \
+             (below); right, the delay margin, the smallest extra delay between the autopilot and \
+             the engine command that destabilises. Circles: the linear loop (the engine without its \
+             stops, exact crossings); squares: the describing function (the first limit cycle \
+             with σ ≤ 1); triangles: the time domain (bisection on 300 s runs from e(0) = β_l, \
+             SAVANT's practice). A kind without a finite margin has no mark: the worked example \
+             (first column) is linearly unstable and has its limit cycle instead.",
+            |r| margins::margins_data(r.margins.as_deref()?),
+            |r, a| margins::margins(r.margins.as_deref().unwrap_or(&[]), a)
         ),
         figure!(
             "exact12a",

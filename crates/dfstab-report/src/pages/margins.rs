@@ -1,0 +1,150 @@
+//! The paper page's margins section (issue 23): every kind of margin of the worked example and of
+//! linearly stable designs, side by side ([`dfstab::paper::margins`]).
+
+use dfstab::margins::{MarginSummary, TimeSearch};
+use dfstab::paper::margins::DesignMargins;
+use dfstab::paper::Results;
+
+use crate::format::{esc, short, sig};
+
+/// The section's id (the contents entry links to it).
+pub const ID: &str = "margins";
+
+/// The contents entry, when the section is there.
+pub fn nav(r: &Results) -> Option<String> {
+    r.margins.as_ref().map(|_| {
+        format!(
+            "<li><a href=\"#{ID}\">Stability margins with the stops: linear, describing function, \
+             time domain</a></li>\n"
+        )
+    })
+}
+
+fn cell(x: Option<f64>, digits: usize) -> String {
+    x.map_or_else(|| "—".to_string(), |v| sig(v, digits))
+}
+
+/// Why a design has no finite margin of a kind, if it has none at all.
+fn why_none(d: &DesignMargins, k: &MarginSummary) -> Option<String> {
+    if k.gain_up_db.is_some() || k.gain_down_db.is_some() || k.delay_s.is_some() {
+        return None;
+    }
+    let m = &d.margins;
+    Some(match k.kind {
+        "linear" => match &m.linear {
+            Some(l) if l.rhp_roots > 0 => {
+                format!("unstable: {} roots in the right half-plane", l.rhp_roots)
+            }
+            _ => "no finite margin".into(),
+        },
+        "describing_function" => match m.describing_function.nominal {
+            Some(c) => format!(
+                "a limit cycle at the design itself (σ = {}, ω = {} rad/s)",
+                sig(c.sigma, 4),
+                sig(c.w, 4)
+            ),
+            None => format!(
+                "no limit cycle with σ ≤ {}",
+                short(m.describing_function.amplitude, 3)
+            ),
+        },
+        _ => match m.time.as_ref().map(|t| &t.gain_up) {
+            Some(TimeSearch::NominalUnsettled { outcome }) => format!(
+                "the run at the design does not settle ({})",
+                crate::format::enum_name(outcome)
+            ),
+            _ => "no unsettled run up to the bounds".into(),
+        },
+    })
+}
+
+/// Why the time-domain delay margin is absent, when the search could not run.
+fn time_delay_note(d: &DesignMargins) -> Option<String> {
+    match d.margins.time.as_ref().map(|t| &t.delay) {
+        Some(TimeSearch::Unavailable { reason }) => Some(reason.clone()),
+        Some(TimeSearch::SettlesToBound { bound, .. }) => {
+            Some(format!("settles up to the bound {} s", short(*bound, 4)))
+        }
+        _ => None,
+    }
+}
+
+fn kind_name(k: &str) -> &'static str {
+    match k {
+        "linear" => "linear",
+        "describing_function" => "describing function",
+        _ => "time domain",
+    }
+}
+
+/// The section.
+pub fn section(r: &Results, o: &mut String) {
+    let Some(designs) = r.margins.as_ref() else {
+        return;
+    };
+    let p = &r.parameters;
+    o.push_str(&format!(
+        "<section id=\"{ID}\">\n<h2>Stability margins with the stops: linear, describing function, \
+         time domain</h2>\n<p>How much gain and delay each design takes, as launch-vehicle \
+         programmes state their requirements (dfstab::margins). A factor g multiplies the whole \
+         open loop; the delay is an extra pure delay between the autopilot and the engine \
+         command. <b>Linear</b>: the loop closed through the engine without its stops (exact \
+         crossings: the gain margins up and down, the delay margin PM/ω_c). <b>Describing \
+         function</b>: the factor and the extra delay at which harmonic balance first has a limit \
+         cycle with σ ≤ {amp} (the stops make the loop's effective gain fall with amplitude, so \
+         its downward margin is smaller in magnitude than the linear one when the design is \
+         conditionally stable). <b>Time domain</b> (SAVANT's practice): the factor and the extra \
+         delay at which a 300 s run from the start e(0)/β_l = {amp} stops settling, by bisection on runs to \
+         1e-3 relative; runs count a decay too slow to show within 300 s as unsettled, so these \
+         margins lie on the safe side. Designs: the worked example (a₁ = 35 s, linearly \
+         unstable at a₀ = 20, ωₙ = 2 rad/s: it has no margin, only its limit cycle) and stable \
+         designs at the geometric middle of their stable a₁ interval, β_l = {bl} deg. Each row is \
+         <code>dfstab margins --time --xi XI --a0 A0 --wn WN --a1 A1 --beta-limit {bl}</code>.</p>\n",
+        amp = short(p.margin_amplitude, 3),
+        bl = short(p.beta_limit_deg, 4),
+    ));
+    o.push_str(
+        "<div class=\"wide\"><table id=\"margins-table\">\n<thead><tr><th>#</th><th>ξ</th><th>a₀</th>\
+         <th>ωₙ [rad/s]</th><th>a₁ [s]</th><th>stable a₁ interval [s]</th><th>kind</th>\
+         <th>gain up [dB]</th><th>gain down [dB]</th><th>delay [s]</th><th>note</th></tr></thead>\n\
+         <tbody>\n",
+    );
+    for (number, d) in designs.iter().enumerate() {
+        let kinds = d.margins.summary();
+        for (i, k) in kinds.iter().enumerate() {
+            let lead = if i == 0 {
+                format!(
+                    "<td class=\"num\" rowspan=\"{n}\">#{}</td>\
+                     <td class=\"num\" rowspan=\"{n}\">{}</td><td class=\"num\" rowspan=\"{n}\">{}</td>\
+                     <td class=\"num\" rowspan=\"{n}\">{}</td><td class=\"num\" rowspan=\"{n}\">{}</td>\
+                     <td class=\"num\" rowspan=\"{n}\">{}</td>",
+                    number + 1,
+                    short(d.xi, 3),
+                    short(d.a0, 4),
+                    short(d.wn, 4),
+                    sig(d.a1, 5),
+                    d.a1_interval.map_or_else(
+                        || "given".to_string(),
+                        |(lo, hi)| format!("{} – {}", sig(lo, 5), sig(hi, 5))
+                    ),
+                    n = kinds.len()
+                )
+            } else {
+                String::new()
+            };
+            let note = why_none(d, k)
+                .or_else(|| (k.kind == "time").then(|| time_delay_note(d)).flatten())
+                .unwrap_or_default();
+            o.push_str(&format!(
+                "<tr>{lead}<td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+                 <td class=\"num\">{}</td><td>{}</td></tr>\n",
+                kind_name(k.kind),
+                cell(k.gain_up_db, 4),
+                cell(k.gain_down_db, 4),
+                cell(k.delay_s, 4),
+                esc(&note)
+            ));
+        }
+    }
+    o.push_str("</tbody>\n</table></div>\n</section>\n");
+}
