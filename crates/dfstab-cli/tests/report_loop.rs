@@ -167,6 +167,23 @@ fn check_report(dir: &Path, name: &str, text: &str, scale: f64) -> BTreeMap<Stri
             );
         }
     }
+    // The margins: `margins --time --loop` (the report's settings are the command's defaults).
+    let m = json(&["margins", "--time", "--loop", f, "--format", "json"]);
+    assert_eq!(r["margins"], m["loops"][0]["margins"][0], "{name}");
+    assert!(r["margins_note"].is_null(), "{name}");
+    let section = html
+        .split("<section id=\"margins\">")
+        .nth(1)
+        .expect("margins section")
+        .split("</section>")
+        .next()
+        .unwrap();
+    let kinds = 2 + usize::from(!r["margins"]["linear"].is_null());
+    assert_eq!(
+        section.matches("<tr>").count(),
+        kinds + 1,
+        "{name}: {section}"
+    );
     // A run and its exact orbit are drawn.
     let sim = &r["simulation"];
     assert!(sim["run"].as_array().unwrap().len() > 100, "{name}");

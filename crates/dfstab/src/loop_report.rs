@@ -58,6 +58,9 @@ pub struct LoopReportParameters {
     pub verify: LoopVerifySettings,
     /// Samples per period of the drawn run and orbit.
     pub samples_per_period: usize,
+    /// The margins section ([`Loop::margins`]; default: amplitude 1, time-domain margins with
+    /// [`crate::margins::TimeMarginSettings`]'s defaults).
+    pub margins: crate::margins::MarginSettings,
 }
 
 impl LoopReportParameters {
@@ -100,6 +103,8 @@ impl LoopReportParameters {
             root_locus_points: 301,
             verify: LoopVerifySettings::default(),
             samples_per_period: 100,
+            margins: crate::margins::MarginSettings::new(1.0)
+                .with_time(crate::margins::TimeMarginSettings::default()),
         }
     }
 }
@@ -296,10 +301,15 @@ pub struct LoopReport {
     pub verify: Vec<VerifyRow>,
     /// The run and exact orbit of the first checked cycle with an orbit (stable ones first).
     pub simulation: Option<CycleRun>,
+    /// Every kind of margin at the loop's gain (`None` with the reason in
+    /// [`Self::margins_note`]).
+    pub margins: Option<crate::margins::MarginSet>,
+    /// Why [`Self::margins`] is absent.
+    pub margins_note: Option<String>,
 }
 
 /// Number of `tick` calls [`compute`] makes.
-pub const LOOP_ANALYSES: u64 = 6;
+pub const LOOP_ANALYSES: u64 = 7;
 
 fn df_lines(l: &Loop, par: &LoopReportParameters) -> Result<Vec<DfLine>> {
     let df = l.describing(true)?;
@@ -458,7 +468,7 @@ pub fn compute(
     let summary = summary(l)?;
     let (w0, w1, nw) = par.w_range;
     let ws = log_grid(w0, w1, nw)?;
-    let ((lin, (gp, dfs)), (cases, (bounds, ver))) = rayon::join(
+    let ((lin, (gp, dfs)), (cases, ((bounds, margins), ver))) = rayon::join(
         || {
             rayon::join(
                 || -> Result<(Option<GainStability>, Option<String>, Option<GainLocus>)> {
@@ -513,22 +523,36 @@ pub fn compute(
                 || {
                     rayon::join(
                         || {
-                            let opts = crate::balance::ContinuationOptions {
-                                a1_max: par.gain_max,
-                                ..Default::default()
-                            };
-                            let r = match l.boundaries(&opts, false) {
-                                Ok((branches, linear_crossings)) => (
-                                    Some(LoopBoundaries {
-                                        branches,
-                                        linear_crossings,
-                                    }),
-                                    None,
-                                ),
-                                Err(e) => (None, Some(e.to_string())),
-                            };
-                            tick("boundaries");
-                            r
+                            rayon::join(
+                                || {
+                                    let opts = crate::balance::ContinuationOptions {
+                                        a1_max: par.gain_max,
+                                        ..Default::default()
+                                    };
+                                    let r = match l.boundaries(&opts, false) {
+                                        Ok((branches, linear_crossings)) => (
+                                            Some(LoopBoundaries {
+                                                branches,
+                                                linear_crossings,
+                                            }),
+                                            None,
+                                        ),
+                                        Err(e) => (None, Some(e.to_string())),
+                                    };
+                                    tick("boundaries");
+                                    r
+                                },
+                                || {
+                                    // A loop whose margins cannot be computed (no time domain,
+                                    // a run that fails) has the reason in the report instead.
+                                    let r = match l.margins(&par.margins) {
+                                        Ok(m) => (Some(m), None),
+                                        Err(e) => (None, Some(e.to_string())),
+                                    };
+                                    tick("margins");
+                                    r
+                                },
+                            )
                         },
                         || {
                             let r = verify_loop(l, &[l.gain.value], &par.verify).and_then(|rows| {
@@ -595,6 +619,8 @@ pub fn compute(
         boundaries_note: bounds.1,
         verify,
         simulation,
+        margins: margins.0,
+        margins_note: margins.1,
     })
 }
 

@@ -117,6 +117,7 @@ pub fn page(r: &LoopReport, rendered: &[Rendered]) -> String {
     ));
     o.push_str("<nav><h2>Contents</h2><ul>\n<li><a href=\"#loop\">The loop</a></li>\n");
     o.push_str("<li><a href=\"#cycles\">Limit cycles and their checks</a></li>\n");
+    o.push_str("<li><a href=\"#margins\">Stability margins</a></li>\n");
     o.push_str("<li><a href=\"#figures\">Figures</a><ul>\n");
     for f in rendered {
         o.push_str(&format!(
@@ -274,6 +275,7 @@ pub fn page(r: &LoopReport, rendered: &[Rendered]) -> String {
         o.push_str("<tr><td colspan=\"12\">no limit cycle at this gain</td></tr>\n");
     }
     o.push_str("</tbody>\n</table></div>\n</section>\n");
+    super::margins::loop_section(r.margins.as_ref(), r.margins_note.as_deref(), &mut o);
     figures(rendered, &mut o);
     tail(&mut o);
     o

@@ -1,8 +1,7 @@
 //! The paper page's margins section (issue 23): every kind of margin of the worked example and of
 //! linearly stable designs, side by side ([`dfstab::paper::margins`]).
 
-use dfstab::margins::{MarginSummary, TimeSearch};
-use dfstab::paper::margins::DesignMargins;
+use dfstab::margins::{MarginSet, MarginSummary, TimeSearch};
 use dfstab::paper::Results;
 
 use crate::format::{esc, short, sig};
@@ -24,12 +23,11 @@ fn cell(x: Option<f64>, digits: usize) -> String {
     x.map_or_else(|| "—".to_string(), |v| sig(v, digits))
 }
 
-/// Why a design has no finite margin of a kind, if it has none at all.
-fn why_none(d: &DesignMargins, k: &MarginSummary) -> Option<String> {
+/// Why a loop has no finite margin of a kind, if it has none at all.
+fn why_none(m: &MarginSet, k: &MarginSummary) -> Option<String> {
     if k.gain_up_db.is_some() || k.gain_down_db.is_some() || k.delay_s.is_some() {
         return None;
     }
-    let m = &d.margins;
     Some(match k.kind {
         "linear" => match &m.linear {
             Some(l) if l.rhp_roots > 0 => {
@@ -59,14 +57,63 @@ fn why_none(d: &DesignMargins, k: &MarginSummary) -> Option<String> {
 }
 
 /// Why the time-domain delay margin is absent, when the search could not run.
-fn time_delay_note(d: &DesignMargins) -> Option<String> {
-    match d.margins.time.as_ref().map(|t| &t.delay) {
+fn time_delay_note(m: &MarginSet) -> Option<String> {
+    match m.time.as_ref().map(|t| &t.delay) {
         Some(TimeSearch::Unavailable { reason }) => Some(reason.clone()),
         Some(TimeSearch::SettlesToBound { bound, .. }) => {
             Some(format!("settles up to the bound {} s", short(*bound, 4)))
         }
         _ => None,
     }
+}
+
+/// The cells of one kind's row: its name, the three margins and the note.
+fn kind_cells(m: &MarginSet, k: &MarginSummary) -> String {
+    let note = why_none(m, k)
+        .or_else(|| (k.kind == "time").then(|| time_delay_note(m)).flatten())
+        .unwrap_or_default();
+    format!(
+        "<td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
+         <td>{}</td>",
+        kind_name(k.kind),
+        cell(k.gain_up_db, 4),
+        cell(k.gain_down_db, 4),
+        cell(k.delay_s, 4),
+        esc(&note)
+    )
+}
+
+/// The loop page's margins section (`report --loop`): every kind at the loop's gain, or why they
+/// could not be computed.
+pub fn loop_section(m: Option<&MarginSet>, note: Option<&str>, o: &mut String) {
+    o.push_str(&format!(
+        "<section id=\"{ID}\">\n<h2>Stability margins</h2>\n<p>How much gain and delay the loop \
+         takes with its nonlinearity, by every kind (dfstab::margins; as <code>dfstab margins \
+         --time --loop FILE</code>): a factor on the whole linear part up and down, and an extra \
+         pure delay. Linear: the loop closed through the element's small-signal gain (exact \
+         crossings). Describing function: where harmonic balance first has a limit cycle of \
+         amplitude ratio at most the amplitude. Time domain: where a run from the state \
+         disturbance of that amplitude stops settling (bisection on runs; on the safe side by the \
+         decay a run is too short to show).</p>\n"
+    ));
+    match m {
+        Some(m) => {
+            o.push_str(
+                "<div class=\"wide\"><table id=\"margins-table\">\n<thead><tr><th>kind</th>\
+                 <th>gain up [dB]</th><th>gain down [dB]</th><th>delay [s]</th><th>note</th></tr>\
+                 </thead>\n<tbody>\n",
+            );
+            for k in m.summary() {
+                o.push_str(&format!("<tr>{}</tr>\n", kind_cells(m, &k)));
+            }
+            o.push_str("</tbody>\n</table></div>\n");
+        }
+        None => o.push_str(&format!(
+            "<p class=\"note\">Not computed: {}</p>\n",
+            esc(note.unwrap_or("no reason given"))
+        )),
+    }
+    o.push_str("</section>\n");
 }
 
 fn kind_name(k: &str) -> &'static str {
@@ -132,18 +179,7 @@ pub fn section(r: &Results, o: &mut String) {
             } else {
                 String::new()
             };
-            let note = why_none(d, k)
-                .or_else(|| (k.kind == "time").then(|| time_delay_note(d)).flatten())
-                .unwrap_or_default();
-            o.push_str(&format!(
-                "<tr>{lead}<td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
-                 <td class=\"num\">{}</td><td>{}</td></tr>\n",
-                kind_name(k.kind),
-                cell(k.gain_up_db, 4),
-                cell(k.gain_down_db, 4),
-                cell(k.delay_s, 4),
-                esc(&note)
-            ));
+            o.push_str(&format!("<tr>{lead}{}</tr>\n", kind_cells(&d.margins, k)));
         }
     }
     o.push_str("</tbody>\n</table></div>\n</section>\n");
