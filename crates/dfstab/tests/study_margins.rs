@@ -1,5 +1,6 @@
 //! The margin columns of studies (`[analyses] margins = true`, issue 23): each case's margins
 //! against an independent computation, and the summary's worst dispersed margins against the rows.
+#![allow(clippy::float_cmp)] // rows and summaries are compared exactly: the summary holds the rows' values
 
 use dfstab::feedback::Loop;
 use dfstab::study::run::{run_cases, CaseRow, Summary};

@@ -157,6 +157,7 @@ impl Loop {
 }
 
 #[cfg(test)]
+#[allow(clippy::float_cmp)] // the set must hold the kinds' own values, bit for bit
 mod tests {
     use super::*;
     use crate::vehicle::Vehicle;

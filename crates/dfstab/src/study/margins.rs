@@ -151,7 +151,7 @@ pub fn fold_worst(worst: &mut Vec<WorstMargin>, case: u64, m: &CaseMargins) {
         let column = COLUMNS[k];
         match worst.iter_mut().find(|w| w.column == column) {
             Some(w) => {
-                if worse(k, v, w.value) || (v == w.value && case < w.case) {
+                if worse(k, v, w.value) || (v.total_cmp(&w.value).is_eq() && case < w.case) {
                     (w.value, w.case) = (v, case);
                 }
             }
