@@ -99,6 +99,11 @@ pub trait EngineSystem<const N: usize> {
         self.other_rhs(t, y, dy);
         self.beta_command(t, y)
     }
+    /// The components the integrator's error norm averages over ([`OdeSystem::norm_len`]).
+    #[inline]
+    fn norm_len(&self) -> usize {
+        N
+    }
 }
 
 /// Which regime the engine is in.
@@ -211,7 +216,7 @@ impl<S: EngineSystem<N>, const N: usize> OdeSystem<N> for ModeRhs<'_, S> {
         dy
     }
 
-    #[inline]
+    #[inline(always)]
     fn rhs_into(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
         *dy = [0.0; N];
         match self.mode {
@@ -228,6 +233,11 @@ impl<S: EngineSystem<N>, const N: usize> OdeSystem<N> for ModeRhs<'_, S> {
                 dy[S::BETA_DOT] = 0.0;
             }
         }
+    }
+
+    #[inline]
+    fn norm_len(&self) -> usize {
+        self.sys.norm_len()
     }
 }
 

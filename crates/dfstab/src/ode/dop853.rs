@@ -210,13 +210,14 @@ pub struct Dop853<const N: usize> {
     last_rejected: bool,
 }
 
-pub(super) fn rms_norm<const N: usize>(v: &[f64; N], scale: &[f64; N]) -> f64 {
+/// The weighted RMS norm of `v`, averaged over `len` components ([`OdeSystem::norm_len`]).
+pub(super) fn rms_norm<const N: usize>(v: &[f64; N], scale: &[f64; N], len: usize) -> f64 {
     let mut s = 0.0;
     for i in 0..N {
         let r = v[i] / scale[i];
         s += r * r;
     }
-    (s / N.max(1) as f64).sqrt()
+    (s / len.max(1) as f64).sqrt()
 }
 
 impl<const N: usize> Dop853<N> {
@@ -307,8 +308,9 @@ impl<const N: usize> Dop853<N> {
 
     pub(super) fn initial_step<S: OdeSystem<N>>(&mut self, sys: &S, span: f64) -> f64 {
         let scale = self.scale(&self.y, &self.y);
-        let d0 = rms_norm(&self.y, &scale);
-        let d1 = rms_norm(&self.f, &scale);
+        let len = sys.norm_len();
+        let d0 = rms_norm(&self.y, &scale, len);
+        let d1 = rms_norm(&self.f, &scale, len);
         let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
             1e-6
         } else {
@@ -322,7 +324,7 @@ impl<const N: usize> Dop853<N> {
         for i in 0..N {
             df[i] = f1[i] - self.f[i];
         }
-        let d2 = rms_norm(&df, &scale) / h0;
+        let d2 = rms_norm(&df, &scale, len) / h0;
         let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
             (h0 * 1e-3).max(1e-6)
         } else {
@@ -424,7 +426,7 @@ impl<const N: usize> Dop853<N> {
                 if e5 == 0.0 && e3 == 0.0 {
                     0.0
                 } else {
-                    h * e5 / ((e5 + 0.01 * e3) * N as f64).sqrt()
+                    h * e5 / ((e5 + 0.01 * e3) * sys.norm_len() as f64).sqrt()
                 }
             } else {
                 f64::INFINITY

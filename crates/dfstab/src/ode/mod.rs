@@ -189,6 +189,15 @@ pub trait OdeSystem<const N: usize> {
     fn rhs_into(&self, t: f64, y: &[f64; N], out: &mut [f64; N]) {
         *out = self.rhs(t, y);
     }
+
+    /// The number of components the error norm of [`Dop853`] averages over (default `N`, every
+    /// component). A system held in a padded array whose unused components stay zero can give a
+    /// fixed count, so that its steps do not depend on the array's length (the general loop's
+    /// state is padded, [`crate::time`]'s *Capacity*).
+    #[inline]
+    fn norm_len(&self) -> usize {
+        N
+    }
 }
 
 impl<F, const N: usize> OdeSystem<N> for F

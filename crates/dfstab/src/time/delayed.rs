@@ -128,6 +128,11 @@ impl<const N: usize> OdeSystem<N> for DelayedRhs<'_, N> {
         self.model.linear_rhs(y, u, dy);
         dy[N - 2] = wd;
     }
+
+    #[inline]
+    fn norm_len(&self) -> usize {
+        self.model.norm_len
+    }
 }
 
 /// The breakpoints of the element's input: `(level, mode entered rising, mode entered falling)`.

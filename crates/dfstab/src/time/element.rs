@@ -145,6 +145,9 @@ pub(crate) struct Model<const N: usize> {
     /// The loop's delay ([`crate::time::delayed`]): the element's input is then the delayed
     /// `e(t - tau)`, carried in the first element slot.
     pub(crate) delay: Option<crate::time::history::Delay>,
+    /// The components the integrator's error norm averages over: the loop's norm capacity
+    /// ([`crate::time`]'s *Capacity*), whatever `N`.
+    pub(crate) norm_len: usize,
 }
 
 impl<const N: usize> Model<N> {
@@ -217,6 +220,7 @@ impl<const N: usize> Model<N> {
             off_e: 0.0,
             off_ed: 0.0,
             delay: lp.delay,
+            norm_len: crate::time::norm_capacity(n),
         }
     }
 
@@ -383,18 +387,7 @@ impl<const N: usize> Model<N> {
     fn linear_rhs_plain(&self, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
         let n = self.n;
         match &self.ax {
-            AxForm::Sparse(rows) => {
-                let b = &self.b;
-                sum_rows(&rows.r0, y, b, u, dy);
-                sum_rows(&rows.r1, y, b, u, dy);
-                sum_rows(&rows.r2, y, b, u, dy);
-                sum_rows(&rows.r3, y, b, u, dy);
-                sum_rows(&rows.r4, y, b, u, dy);
-                for (i, r) in &rows.long {
-                    dy[i % N] = self.b[*i] * u + sparse_dot(r, y);
-                }
-                sparse_dot(&rows.e, y)
-            }
+            AxForm::Sparse(rows) => self.sparse_rhs(rows, y, u, dy),
             AxForm::Columns(cols) => {
                 let mut ax = [-0.0f64; N];
                 for (col, &xj) in cols.iter().zip(&y[..n]) {
@@ -409,6 +402,28 @@ impl<const N: usize> Model<N> {
                 ax[N - 1]
             }
         }
+    }
+
+    /// The sparse form of [`Model::linear_rhs_plain`] (out of line: the right-hand side is
+    /// inlined into every stage of the integrator, this path's loops need not be).
+    #[inline(never)]
+    fn sparse_rhs(&self, rows: &SparseRows, y: &[f64; N], u: f64, dy: &mut [f64; N]) -> f64 {
+        let b = &self.b;
+        sum_rows(&rows.r0, y, b, u, dy);
+        sum_rows(&rows.r1, y, b, u, dy);
+        sum_rows(&rows.r2, y, b, u, dy);
+        sum_rows(&rows.r3, y, b, u, dy);
+        sum_rows(&rows.r4, y, b, u, dy);
+        for (i, r) in &rows.long {
+            dy[i % N] = self.b[*i] * u + sparse_dot(r, y);
+        }
+        sparse_dot(&rows.e, y)
+    }
+
+    /// [`Model::output`], out of line.
+    #[inline(never)]
+    fn output_out_of_line(&self, mode: ElementMode, y: &[f64; N]) -> f64 {
+        self.output(mode, y)
     }
 
     /// [`Model::linear_rhs`] as row-by-row dot products: the obvious form, kept to test the fast
@@ -459,7 +474,13 @@ impl<const N: usize> Model<N> {
     /// `e'` from `-C A x`, `e` and the first element state.
     #[inline]
     pub(crate) fn e_dot_of(&self, mode: ElementMode, ca_x: f64, e: f64, s: f64) -> f64 {
-        let ed = ca_x + self.cb * self.output_of(mode, e, s);
+        // The engine's output inline (it is [`Model::output_of`]'s first case).
+        let u = match self.coupling {
+            Some(Coupling::Sine) => sin_engine(s),
+            Some(Coupling::Identity) => s,
+            None => self.output_of(mode, e, s),
+        };
+        let ed = ca_x + self.cb * u;
         if self.offset {
             ed + self.off_ed
         } else {
@@ -713,7 +734,9 @@ impl<const N: usize> EngineSystem<N> for Model<N> {
     fn other_rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
         self.other_rhs_and_command(t, y, dy);
     }
-    #[inline]
+    // Inlined into every stage of the integrator (no call per stage); the bulky paths (sparse
+    // rows, other elements) stay out of line.
+    #[inline(always)]
     fn other_rhs_and_command(&self, _t: f64, y: &[f64; N], dy: &mut [f64; N]) -> f64 {
         // The engine's output needs beta only (not e): `output` without computing `e = -C x`,
         // which comes out of the pass over the columns of `A` (row `N - 1`).
@@ -721,9 +744,13 @@ impl<const N: usize> EngineSystem<N> for Model<N> {
         let u = match self.coupling {
             Some(Coupling::Sine) => sin_engine(beta),
             Some(Coupling::Identity) => beta,
-            None => self.output(ElementMode::Engine(Mode::Free), y),
+            None => self.output_out_of_line(ElementMode::Engine(Mode::Free), y),
         };
         self.linear_rhs_only(y, u, dy)
+    }
+    #[inline]
+    fn norm_len(&self) -> usize {
+        self.norm_len
     }
 }
 
@@ -868,6 +895,11 @@ impl<const N: usize> OdeSystem<N> for ModeRhs<'_, N> {
     #[inline]
     fn rhs_into(&self, _t: f64, y: &[f64; N], dy: &mut [f64; N]) {
         self.model.rhs_mode_into(self.mode, y, dy);
+    }
+
+    #[inline]
+    fn norm_len(&self) -> usize {
+        self.model.norm_len
     }
 }
 

@@ -226,11 +226,13 @@ impl Track {
     /// `e'` at `t` (from the projections: no full state needed).
     fn e_dot<const N: usize>(&self, model: &Model<N>, t: f64) -> f64 {
         let p = &self.p;
-        let (e, ca_x, s) = (
-            p.eval_component(t, 0),
-            p.eval_component(t, 1),
-            p.eval_component(t, 2),
-        );
+        // The engine's output is a function of `beta` alone: `e` is not needed.
+        let e = if model.beta_limit > 0.0 {
+            0.0
+        } else {
+            p.eval_component(t, 0)
+        };
+        let (ca_x, s) = (p.eval_component(t, 1), p.eval_component(t, 2));
         model.e_dot_of(self.mode, ca_x, e, s)
     }
 
@@ -244,28 +246,110 @@ impl Track {
 
 /// The kept pieces (in time order) that overlap `[ta, tb]`.
 fn overlapping(tracks: &[Track], ta: f64, tb: f64) -> &[Track] {
+    let (i0, i1) = overlapping_range(tracks, ta, tb);
+    &tracks[i0..i1]
+}
+
+/// The indices `i0..i1` of [`overlapping`].
+fn overlapping_range(tracks: &[Track], ta: f64, tb: f64) -> (usize, usize) {
     let i0 = tracks.partition_point(|p| p.t1 < ta);
     let i1 = tracks.partition_point(|p| p.t0 <= tb);
-    &tracks[i0..i1.max(i0)]
+    (i0, i1.max(i0))
+}
+
+/// Samples per piece of [`range_of`] (the sub-intervals; both ends are sampled).
+const RANGE_SAMPLES: usize = 4;
+
+/// The largest and smallest of the samples of [`range_of`] over one whole piece, each with
+/// the first sample index that attains it (what the scan of [`range_of`] keeps of a piece).
+#[derive(Clone, Copy)]
+pub(crate) struct PieceExtremes {
+    hi: (f64, usize),
+    lo: (f64, usize),
+}
+
+/// The sample times of [`range_of`] on `[a, b]`: `(t_k, h)`.
+#[inline]
+fn range_sample(a: f64, b: f64, k: usize) -> (f64, f64) {
+    let h = (b - a) / RANGE_SAMPLES as f64;
+    let t = if k == RANGE_SAMPLES {
+        b
+    } else {
+        a + h * k as f64
+    };
+    (t, h)
+}
+
+/// [`PieceExtremes`] of projection `comp` over every piece of `tracks` (computed once for the
+/// several ranges taken over the same pieces: the window's, then every cycle's).
+pub(crate) fn piece_extremes(tracks: &[Track], comp: usize) -> Vec<PieceExtremes> {
+    tracks
+        .iter()
+        .map(|p| {
+            let mut hi = (f64::NAN, usize::MAX);
+            let mut lo = (f64::NAN, usize::MAX);
+            for k in 0..=RANGE_SAMPLES {
+                let v = p.p.eval_component(range_sample(p.t0, p.t1, k).0, comp);
+                if hi.1 == usize::MAX || v > hi.0 {
+                    hi = (v, k);
+                }
+                if lo.1 == usize::MAX || v < lo.0 {
+                    lo = (v, k);
+                }
+            }
+            PieceExtremes { hi, lo }
+        })
+        .collect()
 }
 
 /// Largest and smallest projection `comp` over `[ta, tb]`: samples, then golden-section search
 /// around the best.
 fn range_of(tracks: &[Track], comp: usize, ta: f64, tb: f64) -> Option<(f64, f64)> {
-    const M: usize = 4;
+    range_with(tracks, comp, ta, tb, None)
+}
+
+/// [`range_of`], the samples of the pieces inside `[ta, tb]` taken from `cache` (the
+/// [`piece_extremes`] of `comp` over `tracks`) when given: the same scan, the same result to
+/// the bit (a piece's first sample that beats the running extreme is its own first extreme).
+fn range_with(
+    tracks: &[Track],
+    comp: usize,
+    ta: f64,
+    tb: f64,
+    cache: Option<&[PieceExtremes]>,
+) -> Option<(f64, f64)> {
+    const M: usize = RANGE_SAMPLES;
     let mut hi: Option<(f64, usize, f64, f64)> = None;
     let mut lo: Option<(f64, usize, f64, f64)> = None;
-    let tr = overlapping(tracks, ta, tb);
+    let (i0, i1) = overlapping_range(tracks, ta, tb);
+    let tr = &tracks[i0..i1];
+    let window = |a: f64, b: f64, k: usize| {
+        let (t, h) = range_sample(a, b, k);
+        ((t - h).max(a), (t + h).min(b))
+    };
     for (i, p) in tr.iter().enumerate() {
         let (a, b) = (p.t0.max(ta), p.t1.min(tb));
         if b < a {
             continue;
         }
-        let h = (b - a) / M as f64;
+        #[allow(clippy::float_cmp)]
+        let whole = a == p.t0 && b == p.t1;
+        if let (true, Some(c)) = (whole, cache) {
+            let x = c[i0 + i];
+            if hi.is_none_or(|m| x.hi.0 > m.0) {
+                let w = window(a, b, x.hi.1);
+                hi = Some((x.hi.0, i, w.0, w.1));
+            }
+            if lo.is_none_or(|m| x.lo.0 < m.0) {
+                let w = window(a, b, x.lo.1);
+                lo = Some((x.lo.0, i, w.0, w.1));
+            }
+            continue;
+        }
         for k in 0..=M {
-            let t = if k == M { b } else { a + h * k as f64 };
+            let (t, _) = range_sample(a, b, k);
             let v = p.p.eval_component(t, comp);
-            let win = ((t - h).max(a), (t + h).min(b));
+            let win = window(a, b, k);
             if hi.is_none_or(|m| v > m.0) {
                 hi = Some((v, i, win.0, win.1));
             }
@@ -332,24 +416,46 @@ pub(crate) fn fundamentals<const N: usize>(
 /// Sub-intervals per piece for the section search.
 const SECTION_SAMPLES: usize = 4;
 
+/// What [`section_crossings`] keeps of the end of the previous piece: `e'` there, and the
+/// state, mode and model (a disturbance segment has its own) it was computed from when the piece
+/// ended its step (then the next step starts from that state, unless an event reset it, and `e'`
+/// there need not be computed again).
+pub(crate) struct SectionEnd<const N: usize> {
+    g: f64,
+    step_end: Option<([f64; N], ElementMode, *const Model<N>)>,
+}
+
 /// Appends the crossings of `e' = 0` falling inside the piece (its start excluded, except for a
 /// jump of `e'` from `prev > 0` at the end of the previous piece to `<= 0` at this start).
-/// `prev` is updated to the value at the piece's end.
+/// `prev` is updated to the end of this piece.
 pub(crate) fn section_crossings<const N: usize>(
     model: &Model<N>,
     s: &Seg<N>,
     track: &Track,
-    prev: &mut Option<f64>,
+    prev: &mut Option<SectionEnd<N>>,
     out: &mut Vec<(f64, [f64; N])>,
 ) {
     let st = s.step;
     let g = |t: f64| track.e_dot(model, t);
     let mut ta = s.t0;
-    let mut ga = model.e_dot(s.mode, &st.y0);
     // A piece that starts its step (not the rest of a cut step) follows an event or a step end.
     #[allow(clippy::float_cmp)]
     let starts_step = s.t0 == st.t0;
-    if starts_step && prev.is_some_and(|p| p > 0.0) && ga <= 0.0 {
+    // The same state in the same mode as the previous step's end: the same `e'`, bit for bit.
+    let same = |p: &SectionEnd<N>| {
+        p.step_end.is_some_and(|(y, mode, m)| {
+            mode == s.mode
+                && std::ptr::eq(m, model)
+                && y.iter()
+                    .zip(&st.y0)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+        })
+    };
+    let mut ga = match prev {
+        Some(p) if starts_step && same(p) => p.g,
+        _ => model.e_dot(s.mode, &st.y0),
+    };
+    if starts_step && prev.as_ref().is_some_and(|p| p.g > 0.0) && ga <= 0.0 {
         out.push((s.t0, st.y0));
     }
     let cut = s.t1 < st.t1;
@@ -368,7 +474,10 @@ pub(crate) fn section_crossings<const N: usize>(
         ta = tb;
         ga = gb;
     }
-    *prev = Some(ga);
+    *prev = Some(SectionEnd {
+        g: ga,
+        step_end: (!cut).then_some((st.y1, s.mode, model as *const Model<N>)),
+    });
 }
 
 /// The fundamental measurement over `[ta, tb]` holding `cycles` whole cycles.
@@ -515,7 +624,9 @@ pub(crate) fn analyse<const N: usize>(
     ev: StopEvents,
 ) -> Analysis {
     let mut r = Analysis::blank(model, Outcome::Equilibrium, ev);
-    let Some((emax, emin)) = e_range(tracks, ws, t_final) else {
+    // The samples of `e` on every piece, for the window's range and every cycle's.
+    let e_ext = piece_extremes(tracks, 0);
+    let Some((emax, emin)) = range_with(tracks, 0, ws, t_final, Some(&e_ext)) else {
         return r;
     };
     let bl = model.beta_limit;
@@ -571,7 +682,9 @@ pub(crate) fn analyse<const N: usize>(
     r.events_per_period = Some(n_ev as f64 / cycles as f64);
     let amps: Vec<f64> = cs
         .windows(2)
-        .filter_map(|p| e_range(tracks, p[0].0, p[1].0).map(|(a, b)| 0.5 * (a - b)))
+        .filter_map(|p| {
+            range_with(tracks, 0, p[0].0, p[1].0, Some(&e_ext)).map(|(a, b)| 0.5 * (a - b))
+        })
         .collect();
     let (amax, amin, asum) = amps.iter().fold((f64::MIN, f64::MAX, 0.0), |acc, &a| {
         (acc.0.max(a), acc.1.min(a), acc.2 + a)

@@ -43,11 +43,15 @@
 //! # Capacity
 //!
 //! [`crate::ode::Dop853`] works on fixed-size arrays. The loop is integrated in a state of
-//! capacity 8, 16 or 32 (the smallest with `n + 2` entries; the last two slots hold the element
+//! capacity 5, 8, 16 or 32 (the smallest with `n + 2` entries; the last two slots hold the element
 //! states); unused slots have derivative zero and are left out of everything reported. The
-//! integrator's error norm averages over the whole capacity, so padding loosens the effective
-//! tolerance by at most `sqrt(capacity / (n + 2))` (at most 1.6 at `n = 1`): immaterial at the
-//! default `rtol` of 1e-10. Linear parts of more than 30 states are rejected.
+//! integrator's error norm averages over the loop's *norm capacity*, 8, 16 or 32 (the smallest
+//! of those with `n + 2` entries), whatever the array's length: the unused slots add exactly zero
+//! to the norm, so a loop's steps and results are the same to the bit at every capacity (the
+//! paper's loop, 5 states, runs at capacity 5 with the steps it had at capacity 8; the test
+//! `capacity_leaves_every_bit_of_a_run`). The padding of the norm loosens the effective tolerance by at most
+//! `sqrt(8 / (n + 2))` (at most 1.6 at `n = 1`): immaterial at the default `rtol` of 1e-10.
+//! Linear parts of more than 30 states are rejected.
 //!
 //! # References
 //!
@@ -290,6 +294,7 @@ impl TimeLoop {
 /// The integration capacity for `n` linear states (see the module docs).
 pub(crate) fn capacity(n: usize) -> Result<usize> {
     match n + 2 {
+        k if k <= 5 => Ok(5),
         k if k <= 8 => Ok(8),
         k if k <= 16 => Ok(16),
         k if k <= 32 => Ok(32),
@@ -301,10 +306,21 @@ pub(crate) fn capacity(n: usize) -> Result<usize> {
     }
 }
 
+/// The number of components the integrator's error norm averages over for `n` linear states:
+/// 8, 16 or 32, the smallest with `n + 2` entries (see the module docs), whatever the capacity.
+pub(crate) fn norm_capacity(n: usize) -> usize {
+    match n + 2 {
+        k if k <= 8 => 8,
+        k if k <= 16 => 16,
+        _ => 32,
+    }
+}
+
 /// Calls the const-generic function `$f::<N>` with the capacity chosen for `$order`.
 macro_rules! dispatch {
     ($order:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
         match $crate::time::capacity($order)? {
+            5 => $f::<5>($($arg),*),
             8 => $f::<8>($($arg),*),
             16 => $f::<16>($($arg),*),
             _ => $f::<32>($($arg),*),

@@ -713,3 +713,74 @@ fn simulate_n<const N: usize>(
 pub fn theta_of(lp: &TimeLoop, state: &[f64]) -> Option<f64> {
     lp.vehicle.as_ref().and_then(|_| state.get(THETA).copied())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::feedback::Loop;
+    use crate::vehicle::Vehicle;
+
+    /// The capacity of the integration array does not change a bit of a run (the error norm
+    /// averages over the norm capacity, [`crate::time`]'s *Capacity*): the paper's loop (5
+    /// states, run at capacity 5, formerly at 8) at capacities 5, 8 and 16, at both stop angles (touches only at 45 deg; impacts, dwells and the switching
+    /// motion at 90 deg), and the same result as the dispatched run.
+    #[test]
+    fn capacity_leaves_every_bit_of_a_run() {
+        for bl in [45.0, 90.0] {
+            let tl = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, bl)
+                .unwrap()
+                .time_loop()
+                .unwrap();
+            let x0 = InitialState {
+                theta_deg: 5.0,
+                ..Default::default()
+            }
+            .to_state(&tl)
+            .unwrap();
+            let s = TimeSimSettings {
+                sample_dt: Some(0.7),
+                ..TimeSimSettings::default()
+            };
+            let run = |f: fn(
+                &TimeLoop,
+                &[f64],
+                &Disturbance,
+                f64,
+                &TimeSimSettings,
+                &mut dyn FnMut(&TimeSample) -> ControlFlow<()>,
+            ) -> Result<TimeSimulation>| {
+                let mut h = Vec::new();
+                let mut sim = f(&tl, &x0, &Disturbance::None, 100.0, &s, &mut |x| {
+                    h.push(x.clone());
+                    ControlFlow::Continue(())
+                })
+                .unwrap();
+                sim.history = h;
+                sim
+            };
+            let c5 = run(simulate_n::<5>);
+            assert!(c5.result.events > 10 && c5.history.len() > 100);
+            let bits = |r: &TimeSimulation| -> Vec<u64> {
+                let mut v: Vec<u64> = r.final_state.iter().map(|x| x.to_bits()).collect();
+                v.extend(
+                    r.history
+                        .iter()
+                        .flat_map(|h| h.state.iter().map(|x| x.to_bits())),
+                );
+                v.extend(r.crossings.iter().map(|c| c.t.to_bits()));
+                v.extend(
+                    [r.result.amplitude, r.result.w, r.result.sigma()]
+                        .iter()
+                        .map(|x| x.unwrap().to_bits()),
+                );
+                v
+            };
+            for other in [run(simulate_n::<8>), run(simulate_n::<16>)] {
+                assert_eq!(other.result, c5.result, "beta_l {bl}");
+                assert_eq!(bits(&other), bits(&c5), "beta_l {bl}");
+            }
+            let dispatched = simulate(&tl, &x0, 100.0, &s).unwrap();
+            assert_eq!(bits(&dispatched), bits(&c5));
+        }
+    }
+}
