@@ -26,6 +26,15 @@
 //! coupling alone is 15 %. The 1.5 s aim needs about a third less CPU: the checkpoints' orbits on
 //! the exact monodromy (their multipliers would move by about 1e-4, so the digest is re-blessed)
 //! and fewer bisection runs.
+//!
+//! Session 4 (helper perf; no idle machine this stop, load average 7-11 from three other
+//! helpers' builds): `dfstab report` 13.2-15.5 s wall, 4.5-5.6 s of CPU in four runs after the
+//! simulator's bit-identical speed-ups (5.9 s of CPU in one run before them): the wall time under
+//! this load says nothing about the idle 2.5 s target, which is not shown met. By CPU (perf, one
+//! run before the speed-ups): DOP853 steps with the engine's right-hand side and `sin` 37 %, the
+//! exact monodromy (5 x 5 products, Padé exponentials of the Magnus steps) 15 %, the measurement
+//! of runs (projections, section, ranges, quadratures) 9 %, the closed-form engine of figure 5
+//! and the describing-function tables 5 %; drawing and writing under 4 %.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

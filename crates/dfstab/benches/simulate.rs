@@ -10,6 +10,22 @@
 //! machine (load average 1.8) 2.67/2.76 ms against 2.26/2.09 ms (1.18x, 1.32x). The likely
 //! cost is the padding: the paper's 5 states run at capacity 8 ([`dfstab::time`]'s module docs).
 //!
+//! Session 4 (helper perf): the paper's loop at capacity 5 instead of 8 with the same bits (the
+//! error norm averages over the norm capacity, not the array), its right-hand side inlined into
+//! the stages, `e'` at a piece's start reused from the previous step's end, the per-piece samples
+//! of `e` computed once for the window's and the cycles' ranges; every result bit-identical
+//! (the test `capacity_leaves_every_bit_of_a_run`, the digest). The 8 vs 5 padding was not
+//! where the time went (at capacity 5 alone the ratio hardly moved): the general loop's section
+//! `e' = 0` needs `sin(beta)` at 4 samples of every step (the replaced simulator's `theta' = 0`
+//! needs none) and its right-hand side is the generic one. Medians under load average 8.5-9.7
+//! (three other helpers building; idle figures not available this stop): general 5.92/5.58 ms,
+//! replaced 5.83/5.43 ms (1.02x, 1.03x) in one run, 5.50/5.16 against 5.44/5.60 ms (1.01x,
+//! 0.92x) in the next; the groups run one after the other in alternation: general 5.99/5.06
+//! against replaced 6.04/4.97 ms (0.99x, 1.02x), then 5.91/5.58 against 4.05/3.94 ms (a load
+//! drop between the groups). Paired runs of 20 simulations alternating 20 times (a probe
+//! outside the repository): median ratio 1.067x (`beta_l` 90) and 1.045x (45). Within 10 % in
+//! every paired figure but the one spoilt by the load drop; to be confirmed on an idle machine.
+//!
 //! Before the unification (paper-only simulator, 2 shared cores, load average 4-5): `beta_l` 90 deg
 //! 3.48 ms, 45 deg 3.34 ms; with the Runge-Kutta stages written out, 2.977 ms and 2.654 ms.
 // criterion_group! generates an undocumented function.

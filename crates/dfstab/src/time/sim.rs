@@ -720,6 +720,16 @@ mod tests {
     use crate::feedback::Loop;
     use crate::vehicle::Vehicle;
 
+    /// [`simulate_n`] at one capacity.
+    type RunAt = fn(
+        &TimeLoop,
+        &[f64],
+        &Disturbance,
+        f64,
+        &TimeSimSettings,
+        &mut dyn FnMut(&TimeSample) -> ControlFlow<()>,
+    ) -> Result<TimeSimulation>;
+
     /// The capacity of the integration array does not change a bit of a run (the error norm
     /// averages over the norm capacity, [`crate::time`]'s *Capacity*): the paper's loop (5
     /// states, run at capacity 5, formerly at 8) at capacities 5, 8 and 16, at both stop angles (touches only at 45 deg; impacts, dwells and the switching
@@ -741,14 +751,7 @@ mod tests {
                 sample_dt: Some(0.7),
                 ..TimeSimSettings::default()
             };
-            let run = |f: fn(
-                &TimeLoop,
-                &[f64],
-                &Disturbance,
-                f64,
-                &TimeSimSettings,
-                &mut dyn FnMut(&TimeSample) -> ControlFlow<()>,
-            ) -> Result<TimeSimulation>| {
+            let run = |f: RunAt| {
                 let mut h = Vec::new();
                 let mut sim = f(&tl, &x0, &Disturbance::None, 100.0, &s, &mut |x| {
                     h.push(x.clone());
