@@ -31,10 +31,10 @@
 //! helpers' builds): `dfstab report` 13.2-15.5 s wall, 4.5-5.6 s of CPU in four runs after the
 //! simulator's bit-identical speed-ups (5.9 s of CPU in one run before them): the wall time under
 //! this load says nothing about the idle 2.5 s target, which is not shown met. By CPU (perf, one
-//! run before the speed-ups): DOP853 steps with the engine's right-hand side and `sin` 37 %, the
+//! run before the speed-ups): DOP853 steps with the engine's right-hand side and `sin` 34 %, the
 //! exact monodromy (5 x 5 products, Padé exponentials of the Magnus steps) 15 %, the measurement
-//! of runs (projections, section, ranges, quadratures) 9 %, the closed-form engine of figure 5
-//! and the describing-function tables 5 %; drawing and writing under 4 %.
+//! of runs (projections, section, ranges, quadratures) 7 % (and part of the 10 % in `sin_cos`
+//! and `cos`), the closed-form engine's contact search 4 %; drawing and writing about 2 %.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
