@@ -33,9 +33,10 @@ def test_margins_and_time_domain_refusal() -> None:
     pm = lin["phase_margins"][0]
     assert lin["delay_margin"]["Extra"]["delay"] == pytest.approx(math.radians(pm["margin_deg"]) / pm["w"], rel=1e-12)
     assert m["describing_function"]["gain_up"]["db"] > 0.0
-    # The engine has no delayed time model yet.
+    # The engine is simulated with its command delayed; a shaped element is not.
+    assert loop.simulate(t_end=10.0).result.t_final == pytest.approx(10.0)
     with pytest.raises(ValueError, match="take no delay in the time domain yet"):
-        loop.simulate(t_end=10.0)
+        dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Table(), delay=0.1).simulate(t_end=10.0)
     with pytest.raises(ValueError, match="delay"):
         dfstab.Loop.lester(delay=-1.0)
     assert loop.with_delay(0.0).delay == 0.0

@@ -250,19 +250,21 @@ fn zero_delay_runs_are_bit_identical() {
     assert_eq!(l.simulation_loop().unwrap(), l.time_loop().unwrap());
 }
 
-/// Elements with a state of their own, and the orbits, refuse a delay with one line naming it.
+/// The shaped elements, and the orbits, refuse a delay with one line naming it.
 #[test]
 fn what_takes_no_delay_says_so() {
-    let hyst = first_order(
+    let table = first_order(
         1.0,
         1.0,
         1.0,
-        StaticNonlinearity::RelayHysteresis {
+        StaticNonlinearity::ThreeLevelRelay {
             level: 1.0,
             half_width: 0.1,
+            input_offset: 0.0,
+            output_offset: 0.0,
         },
     );
-    let e = hyst.with_delay(0.1, InitialHistory::Hold).unwrap_err();
+    let e = table.with_delay(0.1, InitialHistory::Hold).unwrap_err();
     assert!(e.to_string().contains("delay"), "{e}");
     let relay = first_order(1.0, 1.0, 1.0, StaticNonlinearity::Relay { level: 1.0 });
     for tau in [-0.1, f64::NAN, f64::INFINITY] {

@@ -32,8 +32,9 @@
 //! - A factor so small that the loop decays more slowly than a run can show (an integrator's
 //!   closed-loop pole near 0) counts as unsettled: the downward search of a loop that is stable
 //!   down to a zero factor stops there unless `factor_max` bounds it first.
-//! - Only the memoryless elements take a delay in the time domain: the delay margin of other
-//!   loops is [`TimeSearch::Unavailable`].
+//! - The shaped elements take no delay in the time domain
+//!   ([`crate::time::delayed::check_element`]): their delay margin is
+//!   [`TimeSearch::Unavailable`].
 
 use serde::{Deserialize, Serialize};
 

@@ -27,10 +27,12 @@
 //!
 //! # Scope
 //!
-//! The memoryless elements: saturation, dead zone, relay and sine. The elements with a state of
-//! their own (relay with hysteresis, backlash, rate limiter, the engine) are refused with a
-//! delay ([`check_element`]), and so are the periodic orbits, attractors and continuation: only
-//! [`crate::time::sim`] takes a delayed loop.
+//! Every element but the shaped ones ([`check_element`]): the memoryless saturation, dead
+//! zone, relay and sine here; the relay with hysteresis, the backlash and the rate limiter
+//! ([`modes`]: their events are located on the delayed input read from the history); the
+//! engine ([`engine`]: the delayed command, the stops on its own states). Only
+//! [`crate::time::sim`] takes a delayed loop: the periodic orbits, attractors and continuation
+//! refuse one.
 //!
 //! # Hazards
 //!
@@ -56,11 +58,14 @@ const CROSSING_SAMPLES: usize = 8;
 /// How many breaking points a switch propagates to (`t_s + tau`, ..., `t_s + 3 tau`).
 const BREAK_DEPTH: u8 = 3;
 
+mod engine;
+mod modes;
+
 /// Checks that `element` can be simulated with a delay (see the module docs).
 ///
 /// # Errors
 ///
-/// [`Error::InvalidParameter`] naming `delay` for an element with a state of its own.
+/// [`Error::InvalidParameter`] naming `delay` for a shaped element.
 pub fn check_element(element: &Element, tau: f64) -> Result<()> {
     match element {
         Element::Static {
@@ -68,16 +73,31 @@ pub fn check_element(element: &Element, tau: f64) -> Result<()> {
                 StaticNonlinearity::Saturation { .. }
                 | StaticNonlinearity::DeadZone { .. }
                 | StaticNonlinearity::Relay { .. }
-                | StaticNonlinearity::Sine,
-        } => Ok(()),
+                | StaticNonlinearity::Sine
+                | StaticNonlinearity::RelayHysteresis { .. }
+                | StaticNonlinearity::Backlash { .. },
+        }
+        | Element::RateLimit { .. }
+        | Element::Engine { .. } => Ok(()),
         _ => Err(Error::invalid(
             "delay",
             tau,
-            "is simulated for the memoryless elements only (saturation, dead zone, relay, sine); \
-             the relay with hysteresis, backlash, rate limiter and engine take no delay in the \
+            "is simulated for saturation, dead zone, relay (with or without hysteresis), sine, \
+             backlash, rate limiter and the engine; the shaped elements take no delay in the \
              time domain yet",
         )),
     }
+}
+
+/// Whether the element keeps a state of its own (the relay with hysteresis, backlash, rate
+/// limiter: [`modes`]).
+fn has_state(element: &Element) -> bool {
+    matches!(
+        element,
+        Element::Static {
+            element: StaticNonlinearity::RelayHysteresis { .. } | StaticNonlinearity::Backlash { .. },
+        } | Element::RateLimit { .. }
+    )
 }
 
 /// What happens at a scheduled time.
@@ -176,15 +196,14 @@ fn mode_of(element: &Element, w: f64) -> ElementMode {
     }
 }
 
-/// The driver of a loop with a delay (see the module docs).
-pub(crate) struct DelayedDriver<'a, const N: usize> {
-    model: &'a Model<N>,
-    tau: f64,
-    ode: Dop853<N>,
-    state: DelayState,
-    levels: Vec<(f64, ElementMode, ElementMode)>,
-    max_events: usize,
-    event_times: Vec<f64>,
+/// The driver of a loop with a delay (see the module docs): one for each kind of element.
+pub(crate) enum DelayedDriver<'a, const N: usize> {
+    /// The memoryless elements.
+    Static(StaticDriver<'a, N>),
+    /// The elements with a state ([`modes`]).
+    Modes(modes::ModesDriver<'a, N>),
+    /// The engine ([`engine`]).
+    Engine(engine::EngineDriver<'a, N>),
 }
 
 impl<'a, const N: usize> DelayedDriver<'a, N> {
@@ -200,11 +219,115 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
         let delay = model
             .delay
             .ok_or_else(|| Error::invalid("delay", 0.0, "must be > 0 for the delayed driver"))?;
-        let tau = delay.tau;
-        check_element(&model.element, tau)?;
+        check_element(&model.element, delay.tau)?;
         if settings.max_events == 0 {
             return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
         }
+        let (tau, history) = (delay.tau, delay.history);
+        Ok(if let Element::Engine { .. } = model.element {
+            DelayedDriver::Engine(engine::EngineDriver::new(
+                model, tau, history, t0, y0, settings, carried,
+            )?)
+        } else if has_state(&model.element) {
+            DelayedDriver::Modes(modes::ModesDriver::new(
+                model, tau, history, t0, y0, settings, carried,
+            )?)
+        } else {
+            DelayedDriver::Static(StaticDriver::new(model, t0, y0, settings, carried)?)
+        })
+    }
+
+    /// Current state.
+    pub(crate) fn state(&self) -> [f64; N] {
+        match self {
+            DelayedDriver::Static(d) => d.state(),
+            DelayedDriver::Modes(d) => d.state(),
+            DelayedDriver::Engine(d) => d.state(),
+        }
+    }
+
+    /// Current time.
+    pub(crate) fn t(&self) -> f64 {
+        match self {
+            DelayedDriver::Static(d) => d.t(),
+            DelayedDriver::Modes(d) => d.t(),
+            DelayedDriver::Engine(d) => d.t(),
+        }
+    }
+
+    /// Accepted steps so far.
+    pub(crate) fn steps(&self) -> usize {
+        match self {
+            DelayedDriver::Static(d) => d.steps(),
+            DelayedDriver::Modes(d) => d.steps(),
+            DelayedDriver::Engine(d) => d.steps(),
+        }
+    }
+
+    /// Times of every switch (the engine: every stop event) so far.
+    pub(crate) fn event_times(&self) -> Vec<f64> {
+        match self {
+            DelayedDriver::Static(d) => d.event_times().to_vec(),
+            DelayedDriver::Modes(d) => d.event_times().to_vec(),
+            DelayedDriver::Engine(d) => d.event_times(),
+        }
+    }
+
+    /// The engine's impacts, touches and releases so far (none for other elements).
+    pub(crate) fn stop_events(&self) -> crate::time::measure::StopEvents {
+        match self {
+            DelayedDriver::Engine(d) => d.stop_events(),
+            _ => crate::time::measure::StopEvents::default(),
+        }
+    }
+
+    /// What the next disturbance segment continues.
+    pub(crate) fn into_state(self) -> DelayState {
+        match self {
+            DelayedDriver::Static(d) => d.into_state(),
+            DelayedDriver::Modes(d) => d.into_state(),
+            DelayedDriver::Engine(d) => d.into_state(),
+        }
+    }
+
+    /// Integrates to `t_end`, showing every step to `observer` (which may stop the run).
+    pub(crate) fn run<O>(&mut self, t_end: f64, observer: O) -> Result<RunEnd>
+    where
+        O: FnMut(&Seg<N>) -> Control,
+    {
+        match self {
+            DelayedDriver::Static(d) => d.run(t_end, observer),
+            DelayedDriver::Modes(d) => d.run(t_end, observer),
+            DelayedDriver::Engine(d) => d.run(t_end, observer),
+        }
+    }
+}
+
+/// The driver of a loop with a memoryless element and a delay (see the module docs).
+pub(crate) struct StaticDriver<'a, const N: usize> {
+    model: &'a Model<N>,
+    tau: f64,
+    ode: Dop853<N>,
+    state: DelayState,
+    levels: Vec<(f64, ElementMode, ElementMode)>,
+    max_events: usize,
+    event_times: Vec<f64>,
+}
+
+impl<'a, const N: usize> StaticDriver<'a, N> {
+    /// A driver at `(t0, y0)`, continuing `carried` (the previous disturbance segment's run) or
+    /// starting a run with the loop's initial history.
+    fn new(
+        model: &'a Model<N>,
+        t0: f64,
+        y0: [f64; N],
+        settings: HybridSettings,
+        carried: Option<DelayState>,
+    ) -> Result<Self> {
+        let delay = model
+            .delay
+            .ok_or_else(|| Error::invalid("delay", 0.0, "must be > 0 for the delayed driver"))?;
+        let tau = delay.tau;
         let e0 = model.e(&y0);
         let levels = levels(&model.element);
         let mut state = match carried {

@@ -285,7 +285,11 @@ impl<const N: usize> Model<N> {
             Some(Coupling::Identity) => return s,
             None => {}
         }
-        // With a delay the element's input is the delayed `e`, in the first element slot.
+        // With a delay the element's input is the delayed `e`, in the first element slot; an
+        // element with a state has its output there ([`crate::time::delayed`]).
+        if self.delay.is_some() && self.m == 1 {
+            return s;
+        }
         let e = if self.delay.is_some() { s } else { e };
         match (self.element, mode) {
             (Element::Static { element }, mode) => match (element, mode) {
@@ -511,7 +515,7 @@ impl<const N: usize> Model<N> {
     }
 
     /// The events that end `mode`: (function, direction, next mode); at most two.
-    fn transitions(&self, mode: ElementMode) -> ([(Ev, Direction, ElementMode); 2], usize) {
+    pub(crate) fn transitions(&self, mode: ElementMode) -> ([(Ev, Direction, ElementMode); 2], usize) {
         use Direction::{Falling as F, Rising as R};
         use ElementMode as M;
         let none = (Ev::E(0.0), F, M::Inner);
@@ -993,7 +997,8 @@ impl<'a, const N: usize> Runner<'a, N> {
                     releases: c.releases,
                 }
             }
-            Runner::Modes(_) | Runner::Delayed(_) => StopEvents::default(),
+            Runner::Delayed(d) => d.stop_events(),
+            Runner::Modes(_) => StopEvents::default(),
         }
     }
 
@@ -1017,7 +1022,7 @@ impl<'a, const N: usize> Runner<'a, N> {
         match self {
             Runner::Engine(d) => d.events().iter().map(|e| e.t).collect(),
             Runner::Modes(d) => d.event_times.clone(),
-            Runner::Delayed(d) => d.event_times().to_vec(),
+            Runner::Delayed(d) => d.event_times(),
         }
     }
 

@@ -154,7 +154,7 @@ impl TimeLoop {
     /// # Errors
     ///
     /// [`Error::InvalidParameter`] naming `delay` (negative or not finite, or an element that
-    /// takes no delay in the time domain, [`delayed::check_element`]) or `history` (not finite).
+    /// takes no delay in the time domain, a shaped one: [`delayed::check_element`]) or `history` (not finite).
     pub fn with_delay(mut self, tau: f64, history: history::InitialHistory) -> Result<Self> {
         if tau == 0.0 {
             self.delay = None;

@@ -1,0 +1,226 @@
+//! The control engine in the delayed time domain: the delay sits between the autopilot's
+//! output and the engine command, `beta_c(t) = e(t - tau)`.
+//!
+//! # Method
+//!
+//! The engine's states are driven by the delayed command read from the history's dense output
+//! ([`crate::time::history`]); its stops are events on its own states, handled by the
+//! undelayed loop's [`HybridDriver`] unchanged (impact, dwell, release: eqs. (3)-(4)), on an
+//! [`EngineSystem`] whose command is the history's value at `t - tau`. The steps are at most
+//! `tau` long (the method of steps), and every accepted piece is appended to the history.
+//!
+//! Breaking points: an impact or a release at `t_s` kinks `u = sin(beta)` (the rate is reset),
+//! so the command is not smooth at `t_s + tau` (and, less, at `t_s + 2 tau`, ...). The driver
+//! stops there and restarts ([`HybridDriver::reset`], which also settles a dwell whose command
+//! has jumped: a constant history other than the start, or a disturbance's step, reaches the
+//! engine `tau` later as a jump of its command).
+
+use std::cell::RefCell;
+
+use super::{schedule, DelayState, Sched, What, BREAK_DEPTH};
+use crate::error::Result;
+use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, RunEnd};
+use crate::labels::EventKind;
+use crate::time::element::{ElementMode, Model, Seg};
+use crate::time::history::{InitialHistory, InputHistory};
+use crate::time::measure::StopEvents;
+
+/// The loop's engine with the delayed command.
+struct Sys<'a, const N: usize> {
+    model: &'a Model<N>,
+    hist: RefCell<InputHistory>,
+    tau: f64,
+}
+
+impl<const N: usize> EngineSystem<N> for Sys<'_, N> {
+    const BETA: usize = N - 2;
+    const BETA_DOT: usize = N - 1;
+    fn wn(&self) -> f64 {
+        self.model.wn()
+    }
+    fn xi(&self) -> f64 {
+        self.model.xi()
+    }
+    fn beta_limit(&self) -> f64 {
+        self.model.beta_limit
+    }
+    #[inline]
+    fn beta_command(&self, t: f64, _y: &[f64; N]) -> f64 {
+        self.hist.borrow().eval(t - self.tau).0
+    }
+    #[inline]
+    fn other_rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        self.model.other_rhs(t, y, dy);
+    }
+}
+
+/// The driver of a delayed engine loop (module docs).
+pub(crate) struct EngineDriver<'a, const N: usize> {
+    model: &'a Model<N>,
+    tau: f64,
+    t: f64,
+    y: [f64; N],
+    settings: HybridSettings,
+    state: DelayState,
+    steps: usize,
+    events: Vec<(f64, EventKind)>,
+}
+
+impl<'a, const N: usize> EngineDriver<'a, N> {
+    /// A driver at `(t0, y0)`, continuing `carried` or starting with the loop's history.
+    pub(super) fn new(
+        model: &'a Model<N>,
+        tau: f64,
+        history: InitialHistory,
+        t0: f64,
+        y0: [f64; N],
+        settings: HybridSettings,
+        carried: Option<DelayState>,
+    ) -> Result<Self> {
+        let mut state = carried.unwrap_or_else(|| {
+            let before = match history {
+                InitialHistory::Hold => model.e(&y0),
+                InitialHistory::Constant(v) => v,
+            };
+            DelayState {
+                hist: InputHistory::new(t0, before, 2.0 * tau),
+                queue: Vec::new(),
+                mode: ElementMode::Engine(Mode::Free),
+            }
+        });
+        schedule(&mut state.queue, t0 + tau, What::Restart(1));
+        let mut settings = settings;
+        settings.ode.h_max = settings.ode.h_max.min(tau);
+        // The checks of the engine and of the start, once.
+        let sys = Sys {
+            model,
+            hist: RefCell::new(state.hist.clone()),
+            tau,
+        };
+        HybridDriver::new(&sys, t0, y0, settings)?;
+        Ok(Self {
+            model,
+            tau,
+            t: t0,
+            y: y0,
+            settings,
+            state,
+            steps: 0,
+            events: Vec::new(),
+        })
+    }
+
+    pub(super) fn state(&self) -> [f64; N] {
+        self.y
+    }
+
+    pub(super) fn t(&self) -> f64 {
+        self.t
+    }
+
+    pub(super) fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Times of every stop event so far.
+    pub(super) fn event_times(&self) -> Vec<f64> {
+        self.events.iter().map(|e| e.0).collect()
+    }
+
+    /// The impacts, touches and releases so far.
+    pub(super) fn stop_events(&self) -> StopEvents {
+        let mut ev = StopEvents::default();
+        for (_, k) in &self.events {
+            match k {
+                EventKind::Arrive => ev.impacts += 1,
+                EventKind::Touch => ev.touches += 1,
+                EventKind::Release => ev.releases += 1,
+            }
+        }
+        ev
+    }
+
+    pub(super) fn into_state(self) -> DelayState {
+        self.state
+    }
+
+    /// Integrates to `t_end`, showing every piece to `observer` (which may stop the run).
+    pub(super) fn run<O>(&mut self, t_end: f64, mut observer: O) -> Result<RunEnd>
+    where
+        O: FnMut(&Seg<N>) -> Control,
+    {
+        let placeholder = InputHistory::new(0.0, 0.0, 0.0);
+        let sys = Sys {
+            model: self.model,
+            hist: RefCell::new(std::mem::replace(&mut self.state.hist, placeholder)),
+            tau: self.tau,
+        };
+        let out = self.run_with(&sys, t_end, &mut observer);
+        self.state.hist = sys.hist.into_inner();
+        out
+    }
+
+    fn run_with<O>(&mut self, sys: &Sys<'_, N>, t_end: f64, observer: &mut O) -> Result<RunEnd>
+    where
+        O: FnMut(&Seg<N>) -> Control,
+    {
+        let model = self.model;
+        let mut drv = HybridDriver::new(sys, self.t, self.y, self.settings)?;
+        let mut end = RunEnd::ReachedEnd;
+        loop {
+            let now = drv.t();
+            let due = self.state.queue.partition_point(|s| s.t <= now);
+            if due > 0 {
+                let items: Vec<Sched> = self.state.queue.drain(..due).collect();
+                for s in items {
+                    if let What::Restart(d) = s.what {
+                        if d < BREAK_DEPTH {
+                            schedule(&mut self.state.queue, now + self.tau, What::Restart(d + 1));
+                        }
+                    }
+                }
+                self.collect(&drv);
+                drv.reset(now, drv.state())?;
+            }
+            if now >= t_end {
+                break;
+            }
+            let target = self.state.queue.first().map_or(t_end, |s| s.t.min(t_end));
+            let before = drv.events().len();
+            let r = drv.run(target, |p| {
+                sys.hist.borrow_mut().push(
+                    p.step,
+                    p.t0,
+                    p.t1,
+                    |y| model.e_linear(y),
+                    model.e_offset(),
+                );
+                observer(&Seg {
+                    t0: p.t0,
+                    t1: p.t1,
+                    mode: ElementMode::Engine(p.mode),
+                    step: p.step,
+                })
+            })?;
+            for ev in &drv.events()[before..] {
+                schedule(&mut self.state.queue, ev.t + self.tau, What::Restart(1));
+            }
+            if r == RunEnd::StoppedByObserver {
+                end = r;
+                break;
+            }
+        }
+        self.collect(&drv);
+        self.t = drv.t();
+        self.y = drv.state();
+        self.state.mode = ElementMode::Engine(drv.mode());
+        Ok(end)
+    }
+
+    /// Adds the driver's events and steps (before a reset clears them).
+    fn collect(&mut self, drv: &HybridDriver<'_, Sys<'_, N>, N>) {
+        self.events
+            .extend(drv.events().iter().map(|e| (e.t, e.kind)));
+        self.steps += drv.counts().ode.accepted;
+    }
+}

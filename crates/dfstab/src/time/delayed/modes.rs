@@ -1,0 +1,411 @@
+//! The elements with a state of their own in the delayed time domain: the relay with
+//! hysteresis, the backlash and the rate limiter, driven by the delayed input `w(t) = e(t - tau)`.
+//!
+//! # Method
+//!
+//! The element's state (the hysteresis level, the backlash's or the rate limiter's output `u`)
+//! is in the first element slot, as without a delay; `w` and `w'` are read from the history's
+//! dense output ([`crate::time::history`]) at `t - tau`, which the steps of at most `tau` have
+//! recorded already (the method of steps). The modes and their events are those of
+//! [`crate::time::element`] with `w` in place of `e`: an event function is evaluated at the
+//! dense output's state and at `w(t)`, `w'(t)` of the same time, located by
+//! [`locate_first_event`] (samples, then Brent) and the integrator restarted there. The state
+//! is set to the element's output exactly at every switch (the output is continuous), so
+//! the reported `u` (the state, [`Model::output_of`] with a delay) is the output.
+//!
+//! Breaking points: a switch at `t_s` kinks or jumps `u`, so `w` is not smooth at `t_s + tau`
+//! (and, less, at `t_s + 2 tau`, ...): the integrator is restarted there, as for the memoryless
+//! elements ([`super`]).
+//!
+//! # Hazards
+//!
+//! - The rate limiter's switch to slewing is `w'` crossing `+-rate`, and the backlash's
+//!   reversal `w'` crossing 0: `w'` is the derivative of the history's interpolant, continuous
+//!   within a step and continuous to the integration tolerance across steps.
+//! - On entering `Tracking` with `|w'| > rate` the limiter slews at once, as without a delay.
+
+// Exact comparisons are intended: scheduled times are reached exactly, states set exactly.
+#![allow(clippy::float_cmp)]
+
+use super::{schedule, DelayState, Sched, What, BREAK_DEPTH};
+use crate::error::{Error, Result};
+use crate::hybrid::{Control, HybridSettings, RunEnd};
+use crate::nonlinearity::Element;
+use crate::ode::{locate_first_event, DenseStep, Dop853, OdeSystem};
+use crate::statics::StaticNonlinearity;
+use crate::time::element::{ElementMode, Ev, Model, Seg};
+use crate::time::history::{InitialHistory, InputHistory};
+
+/// The element's output in `mode` from the delayed input `w` and its state `s`.
+fn output(element: &Element, mode: ElementMode, w: f64, s: f64) -> f64 {
+    use ElementMode as M;
+    match (element, mode) {
+        (
+            Element::Static {
+                element: StaticNonlinearity::RelayHysteresis { level, .. },
+            },
+            mode,
+        ) => {
+            if mode == M::High {
+                *level
+            } else {
+                -*level
+            }
+        }
+        (
+            Element::Static {
+                element: StaticNonlinearity::Backlash { slope, half_gap },
+            },
+            mode,
+        ) => match mode {
+            M::EngagedUp => slope * (w - half_gap),
+            M::EngagedDown => slope * (w + half_gap),
+            _ => s,
+        },
+        (Element::RateLimit { .. }, M::Tracking) => w,
+        _ => s,
+    }
+}
+
+/// The rate of the element's state in `mode` (`w'` the delayed input's).
+fn state_rate(element: &Element, mode: ElementMode, wd: f64) -> f64 {
+    use ElementMode as M;
+    match (element, mode) {
+        (
+            Element::Static {
+                element: StaticNonlinearity::Backlash { slope, .. },
+            },
+            M::EngagedUp | M::EngagedDown,
+        ) => slope * wd,
+        (Element::RateLimit { .. }, M::Tracking) => wd,
+        (Element::RateLimit { rate }, M::SlewUp) => *rate,
+        (Element::RateLimit { rate }, M::SlewDown) => -*rate,
+        _ => 0.0,
+    }
+}
+
+/// The right-hand side in one mode.
+struct Rhs<'a, const N: usize> {
+    model: &'a Model<N>,
+    mode: ElementMode,
+    hist: &'a InputHistory,
+    tau: f64,
+}
+
+impl<const N: usize> OdeSystem<N> for Rhs<'_, N> {
+    fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N] {
+        let mut dy = [0.0; N];
+        self.rhs_into(t, y, &mut dy);
+        dy
+    }
+
+    #[inline]
+    fn rhs_into(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        *dy = [0.0; N];
+        let (w, wd) = self.hist.eval(t - self.tau);
+        let el = &self.model.element;
+        let u = output(el, self.mode, w, y[N - 2]);
+        self.model.linear_rhs(y, u, dy);
+        dy[N - 2] = state_rate(el, self.mode, wd);
+    }
+}
+
+/// The mode a run starts in, from the delayed input `(w, w')` at the start and the element's
+/// state (adjusted: the hysteresis level exact, the backlash's output clamped into its gap).
+fn initial_mode<const N: usize>(model: &Model<N>, w: f64, wd: f64, y: &mut [f64; N]) -> ElementMode {
+    use ElementMode as M;
+    match model.element {
+        Element::Static {
+            element: StaticNonlinearity::RelayHysteresis { level, half_width },
+        } => {
+            let high = if w >= half_width {
+                true
+            } else if w <= -half_width {
+                false
+            } else {
+                y[N - 2] >= 0.0
+            };
+            y[N - 2] = if high { level } else { -level };
+            if high {
+                M::High
+            } else {
+                M::Low
+            }
+        }
+        Element::Static {
+            element: StaticNonlinearity::Backlash { slope, half_gap },
+        } => {
+            let (lo, hi) = (slope * (w - half_gap), slope * (w + half_gap));
+            let u = y[N - 2].max(lo).min(hi);
+            y[N - 2] = u;
+            if u == lo && wd > 0.0 {
+                M::EngagedUp
+            } else if u == hi && wd < 0.0 {
+                M::EngagedDown
+            } else {
+                M::Free
+            }
+        }
+        Element::RateLimit { rate } => {
+            let u = y[N - 2];
+            if u == w {
+                tracking_or_slewing(rate, wd)
+            } else if u < w {
+                M::SlewUp
+            } else {
+                M::SlewDown
+            }
+        }
+        _ => M::Inner,
+    }
+}
+
+/// `Tracking`, or slewing at once when `|w'| > rate`.
+fn tracking_or_slewing(rate: f64, wd: f64) -> ElementMode {
+    if wd > rate {
+        ElementMode::SlewUp
+    } else if wd < -rate {
+        ElementMode::SlewDown
+    } else {
+        ElementMode::Tracking
+    }
+}
+
+/// The driver of a delayed loop whose element has a state (module docs).
+pub(crate) struct ModesDriver<'a, const N: usize> {
+    model: &'a Model<N>,
+    tau: f64,
+    ode: Dop853<N>,
+    state: DelayState,
+    settings: HybridSettings,
+    event_times: Vec<f64>,
+}
+
+impl<'a, const N: usize> ModesDriver<'a, N> {
+    /// A driver at `(t0, y0)`, continuing `carried` or starting with the loop's history.
+    pub(super) fn new(
+        model: &'a Model<N>,
+        tau: f64,
+        history: InitialHistory,
+        t0: f64,
+        y0: [f64; N],
+        settings: HybridSettings,
+        carried: Option<DelayState>,
+    ) -> Result<Self> {
+        let mut y = y0;
+        let state = match carried {
+            Some(mut s) => {
+                schedule(&mut s.queue, t0 + tau, What::Restart(1));
+                s
+            }
+            None => {
+                let before = match history {
+                    InitialHistory::Hold => model.e(&y0),
+                    InitialHistory::Constant(v) => v,
+                };
+                let hist = InputHistory::new(t0, before, 2.0 * tau);
+                let (w, wd) = hist.eval(t0 - tau);
+                let mode = initial_mode(model, w, wd, &mut y);
+                let mut queue = Vec::new();
+                schedule(&mut queue, t0 + tau, What::Restart(1));
+                DelayState { hist, queue, mode }
+            }
+        };
+        let mut ode_settings = settings.ode;
+        ode_settings.h_max = ode_settings.h_max.min(tau);
+        let ode = Dop853::new(
+            &Rhs {
+                model,
+                mode: state.mode,
+                hist: &state.hist,
+                tau,
+            },
+            t0,
+            y,
+            ode_settings,
+        )?;
+        Ok(Self {
+            model,
+            tau,
+            ode,
+            state,
+            settings,
+            event_times: Vec::new(),
+        })
+    }
+
+    pub(super) fn state(&self) -> [f64; N] {
+        *self.ode.y()
+    }
+
+    pub(super) fn t(&self) -> f64 {
+        self.ode.t()
+    }
+
+    pub(super) fn steps(&self) -> usize {
+        self.ode.stats().accepted
+    }
+
+    pub(super) fn event_times(&self) -> &[f64] {
+        &self.event_times
+    }
+
+    pub(super) fn into_state(self) -> DelayState {
+        self.state
+    }
+
+    /// The event function `ev` at `(t, y)` with the delayed input.
+    fn event_value(&self, ev: Ev, t: f64, y: &[f64; N]) -> f64 {
+        let (w, wd) = self.state.hist.eval(t - self.tau);
+        match ev {
+            Ev::E(l) => w - l,
+            Ev::EDot(l) => wd - l,
+            Ev::Edge(k, b) => k * (w - b) - y[N - 2],
+            Ev::CatchUp => w - y[N - 2],
+        }
+    }
+
+    /// Enters `to` from `from` at `(t, y)`: the state set to the output exactly, the rate
+    /// limiter's entry rule.
+    fn enter(&self, from: ElementMode, to: ElementMode, t: f64, y: &mut [f64; N]) -> ElementMode {
+        let (w, wd) = self.state.hist.eval(t - self.tau);
+        let el = &self.model.element;
+        match el {
+            Element::Static {
+                element: StaticNonlinearity::RelayHysteresis { .. },
+            } => {
+                y[N - 2] = output(el, to, w, y[N - 2]);
+                to
+            }
+            Element::RateLimit { rate } => {
+                y[N - 2] = output(el, from, w, y[N - 2]);
+                if to == ElementMode::Tracking {
+                    tracking_or_slewing(*rate, wd)
+                } else {
+                    to
+                }
+            }
+            _ => {
+                y[N - 2] = output(el, from, w, y[N - 2]);
+                to
+            }
+        }
+    }
+
+    /// Applies the breaking points due at the current time (restarting the integrator).
+    fn apply_due(&mut self) -> Result<()> {
+        let now = self.ode.t();
+        let due = self.state.queue.partition_point(|s| s.t <= now);
+        if due == 0 {
+            return Ok(());
+        }
+        let items: Vec<Sched> = self.state.queue.drain(..due).collect();
+        for s in items {
+            if let What::Restart(d) = s.what {
+                if d < BREAK_DEPTH {
+                    schedule(&mut self.state.queue, now + self.tau, What::Restart(d + 1));
+                }
+            }
+        }
+        self.restart(now, *self.ode.y())
+    }
+
+    fn restart(&mut self, t: f64, y: [f64; N]) -> Result<()> {
+        self.ode.restart(
+            &Rhs {
+                model: self.model,
+                mode: self.state.mode,
+                hist: &self.state.hist,
+                tau: self.tau,
+            },
+            t,
+            y,
+        )
+    }
+
+    /// Integrates to `t_end`, showing every step (or its part before a switch) to `observer`.
+    pub(super) fn run<O>(&mut self, t_end: f64, mut observer: O) -> Result<RunEnd>
+    where
+        O: FnMut(&Seg<N>) -> Control,
+    {
+        let model = self.model;
+        let mut step = DenseStep::zeroed();
+        let mut same_time = 0usize;
+        let mut last_event = f64::NEG_INFINITY;
+        while self.ode.t() < t_end {
+            self.apply_due()?;
+            let target = self.state.queue.first().map_or(t_end, |s| s.t.min(t_end));
+            let mode = self.state.mode;
+            self.ode.step_into(
+                &Rhs {
+                    model,
+                    mode,
+                    hist: &self.state.hist,
+                    tau: self.tau,
+                },
+                target,
+                &mut step,
+            )?;
+            let (tr, k) = model.transitions(mode);
+            let hit = if k == 0 {
+                None
+            } else {
+                let dirs = [tr[0].1, tr[1].1];
+                locate_first_event(
+                    &step,
+                    &dirs[..k],
+                    |i, t, y: &[f64; N]| self.event_value(tr[i].0, t, y),
+                    &self.settings.events,
+                )
+            };
+            let t1 = hit.map_or(step.t1, |h| h.t);
+            if t1 > step.t0 {
+                self.state
+                    .hist
+                    .push(&step, step.t0, t1, |y| model.e_linear(y), model.e_offset());
+            }
+            let control = if t1 > step.t0 {
+                observer(&Seg {
+                    t0: step.t0,
+                    t1,
+                    mode,
+                    step: &step,
+                })
+            } else {
+                Control::Continue
+            };
+            if let Some(h) = hit {
+                if self.event_times.len() >= self.settings.max_events {
+                    return Err(Error::NoConvergence {
+                        solver: "delayed loop driver",
+                        detail: format!(
+                            "more than max_events = {} events by t = {}",
+                            self.settings.max_events, h.t
+                        ),
+                    });
+                }
+                if h.t - last_event <= 8.0 * f64::EPSILON * h.t.abs().max(1.0) {
+                    same_time += 1;
+                    if same_time > 16 {
+                        return Err(Error::Numerical {
+                            what: "delayed loop driver",
+                            detail: format!("chattering: more than 16 events at t = {}", h.t),
+                        });
+                    }
+                } else {
+                    same_time = 0;
+                }
+                last_event = h.t;
+                self.event_times.push(h.t);
+                let mut y = step.eval(h.t);
+                self.state.mode = self.enter(mode, tr[h.index].2, h.t, &mut y);
+                schedule(&mut self.state.queue, h.t + self.tau, What::Restart(1));
+                self.restart(h.t, y)?;
+            }
+            if control == Control::Stop {
+                return Ok(RunEnd::StoppedByObserver);
+            }
+        }
+        Ok(RunEnd::ReachedEnd)
+    }
+}
