@@ -145,14 +145,18 @@ fn time_domain_refuses_a_delay() {
     ] {
         assert_bad(&args, MSG);
     }
-    // The engine has no delayed time model yet: simulate and verify say so.
-    const ENGINE: &str = "is simulated for the memoryless elements only";
+    // The engine is simulated with its command delayed: simulate and verify run.
     for args in [
         vec!["simulate", "--loop", &v],
         vec!["verify", "--loop", &v],
         vec!["simulate", "--delay", "0.02"],
     ] {
-        assert_bad(&args, ENGINE);
+        let out = dfstab(&args);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     // --delay is among simulate's options only.
     for (cmd, has) in [

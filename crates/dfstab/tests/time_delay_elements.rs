@@ -55,7 +55,12 @@ fn grid(h: &[TimeSample], dt: f64) -> Vec<(f64, f64)> {
 
 /// The largest difference of `e` between two runs' grids.
 fn worst(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
-    assert!(a.len() > 10 && a.len() == b.len(), "{} vs {}", a.len(), b.len());
+    assert!(
+        a.len() > 10 && a.len() == b.len(),
+        "{} vs {}",
+        a.len(),
+        b.len()
+    );
     a.iter()
         .zip(b)
         .map(|(p, q)| {
@@ -75,7 +80,10 @@ fn converges_at_first_order(tl: &TimeLoop, x0: &[f64], t_end: f64, what: &str) {
         .iter()
         .map(|&tau| {
             let d = tl.clone().with_delay(tau, InitialHistory::Hold).unwrap();
-            worst(&grid(&simulate(&d, x0, t_end, &s).unwrap().history, dt), &base)
+            worst(
+                &grid(&simulate(&d, x0, t_end, &s).unwrap().history, dt),
+                &base,
+            )
         })
         .collect();
     eprintln!("{what}: differences {diffs:?}");
@@ -100,7 +108,11 @@ fn delayed_engine_loop_tends_to_the_undelayed_one() {
     let mut x0: Vec<f64> = c.iter().map(|ci| -ci / c.norm_squared() * amp).collect();
     x0.extend([0.0, 0.0]);
     let run = simulate(&tl, &x0, 10.0, &tight(None)).unwrap();
-    assert!(run.result.events > 4, "the run must use the stops: {:?}", run.result);
+    assert!(
+        run.result.events > 4,
+        "the run must use the stops: {:?}",
+        run.result
+    );
     converges_at_first_order(&tl, &x0, 10.0, "engine");
 }
 
@@ -208,7 +220,11 @@ fn delayed_linear_range_engine_matches_the_method_of_steps() {
 /// `h = 0`). The simulated period and peak agree to 1e-9.
 #[test]
 fn delayed_hysteresis_relay_matches_the_closed_form() {
-    for (t_c, theta, m, h) in [(1.0, 0.5, 1.0, 0.2), (0.5, 0.2, 2.0, 0.5), (2.0, 1.5, 0.3, 0.1)] {
+    for (t_c, theta, m, h) in [
+        (1.0, 0.5, 1.0, 0.2),
+        (0.5, 0.2, 2.0, 0.5),
+        (2.0, 1.5, 0.3, 0.1),
+    ] {
         let el = Element::Static {
             element: StaticNonlinearity::RelayHysteresis {
                 level: m,
@@ -269,7 +285,10 @@ fn stateful_elements_reduce_to_the_memoryless_driver() {
                 .unwrap()
                 .with_delay(tau, InitialHistory::Hold)
                 .unwrap();
-            grid(&simulate(&tl, x0, 20.0, &tight(Some(dt))).unwrap().history, dt)
+            grid(
+                &simulate(&tl, x0, 20.0, &tight(Some(dt))).unwrap().history,
+                dt,
+            )
         };
         let a = run(stateful, &[0.3, 0.0, -0.3]);
         let b = run(memoryless, &[0.3, 0.0]);

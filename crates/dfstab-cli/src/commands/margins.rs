@@ -33,7 +33,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     amplitude: f64,
     /// Also the time-domain margins (runs from e(0) = --amplitude, the element's states at 0;
-    /// the delay margin for saturation, dead zone, relay and sine only).
+    /// the delay margin for every element but the shaped ones).
     #[arg(long)]
     time: bool,
     /// Length of each time-domain run, s.

@@ -651,7 +651,7 @@ class Loop:
     taken exactly by the frequency-domain analyses (:meth:`frequency_response`,
     :meth:`linear_stability`, :meth:`limit_cycles`, :meth:`boundaries`, :meth:`margins`) and by
     :meth:`simulate` (the element driven by ``e(t - delay)``, ``e`` held at its start value before
-    ``t = 0``, by the method of steps; saturation, dead zone, relay and sine only); :meth:`orbit`
+    ``t = 0``, by the method of steps; every element but the shaped ones); :meth:`orbit`
     and :meth:`verify` refuse a delayed loop for now.
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.

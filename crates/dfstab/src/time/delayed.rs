@@ -95,7 +95,8 @@ fn has_state(element: &Element) -> bool {
     matches!(
         element,
         Element::Static {
-            element: StaticNonlinearity::RelayHysteresis { .. } | StaticNonlinearity::Backlash { .. },
+            element: StaticNonlinearity::RelayHysteresis { .. }
+                | StaticNonlinearity::Backlash { .. },
         } | Element::RateLimit { .. }
     )
 }

@@ -515,7 +515,10 @@ impl<const N: usize> Model<N> {
     }
 
     /// The events that end `mode`: (function, direction, next mode); at most two.
-    pub(crate) fn transitions(&self, mode: ElementMode) -> ([(Ev, Direction, ElementMode); 2], usize) {
+    pub(crate) fn transitions(
+        &self,
+        mode: ElementMode,
+    ) -> ([(Ev, Direction, ElementMode); 2], usize) {
         use Direction::{Falling as F, Rising as R};
         use ElementMode as M;
         let none = (Ev::E(0.0), F, M::Inner);
