@@ -6,11 +6,20 @@
 //!   `beta_l = 90 deg`; its nominal run does not settle, so one run decides), and the full
 //!   search (factor up and down, extra delay; resolution 1e-3, 300 s runs) of
 //!   `4/(s (s + 1)(s + 3))` with an inactive saturation.
+//! - the engine loop `a0 = 10`, `a1 = 5`, `xi = 0.7`, `wn = 5`, `beta_l = 1 deg` (with margins)
+//!   from `e(0) = 3 beta_l`, 300 s without and with a 20 ms command delay; and its three kinds of
+//!   margin with the delay (linear, describing function at `sigma <= 1`, the time domain's full
+//!   search with the delay margin), as `margins --time` computes them.
 //!
 //! Recorded medians (2 shared cores, under load from other builds): 300 s of the saturation loop
 //! 1.67 ms without the delay, 6.00 ms with 0.1 s (steps of at most the delay: 3.6 x); the worked
 //! example's time margins 3.93 ms (one run), the full search 137 ms (issue target for all margin
 //! kinds: under 2 s).
+//! Delayed engine (dde2, load 10 on 2 cores, same run): 300 s 0.216 ms without the delay (the
+//! run settles early), 1.87 ms with 20 ms (steps of at most the delay); the saturation loop
+//! 3.99 ms / 8.27 ms, the worked example's time margins 7.09 ms, the full search 269 ms in the
+//! same run; the delayed engine loop's three kinds of margin 1.10 s (target for all four kinds:
+//! under 2 s; the exact kind is not there yet).
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 
@@ -48,6 +57,24 @@ fn delayed_simulation(c: &mut Criterion) {
             b.iter(|| simulate(black_box(&tl), &[0.1, 0.0, 0.0], 300.0, &s).expect("run"))
         });
     }
+    // The engine loop with its command delayed (a0 = 10, a1 = 5, xi = 0.7, wn = 5, beta_l =
+    // 1 deg), from e(0) = 3 beta_l (impacts and dwells), without and with 20 ms.
+    for tau in [0.0, 0.02] {
+        let tl = Loop::lester(&Vehicle::max_q(), 10.0, 5.0, 0.7, 5.0, 1.0)
+            .unwrap()
+            .with_delay(tau)
+            .unwrap()
+            .simulation_loop()
+            .unwrap();
+        let c = &tl.linear.c;
+        let amp = 3f64.to_radians();
+        let mut x0: Vec<f64> = c.iter().map(|ci| -ci / c.norm_squared() * amp).collect();
+        x0.extend([0.0, 0.0]);
+        let s = TimeSimSettings::default();
+        group.bench_function(format!("engine, delay {tau} s"), |b| {
+            b.iter(|| simulate(black_box(&tl), &x0, 300.0, &s).expect("run"))
+        });
+    }
     group.finish();
 }
 
@@ -75,6 +102,23 @@ fn time_margins(c: &mut Criterion) {
     };
     group.bench_function("4/(s(s+1)(s+3)) full search", |b| {
         b.iter(|| l.time_margins(black_box(&s)).expect("margins"))
+    });
+    // The engine loop with margins and a 20 ms delay: the linear, describing-function and
+    // time-domain margins (the full search, the delay margin included), as `margins --time`.
+    let engine = Loop::lester(&Vehicle::max_q(), 10.0, 5.0, 0.7, 5.0, 1.0)
+        .unwrap()
+        .with_delay(0.02)
+        .unwrap();
+    let s = TimeMarginSettings::default();
+    group.bench_function("delayed engine loop, three kinds", |b| {
+        b.iter(|| {
+            let e = black_box(&engine);
+            (
+                e.linear_margins().expect("linear"),
+                e.df_margins(1.0).expect("df"),
+                e.time_margins(&s).expect("time"),
+            )
+        })
     });
     group.finish();
 }
