@@ -86,7 +86,6 @@ fn converges_at_first_order(tl: &TimeLoop, x0: &[f64], t_end: f64, what: &str) {
             )
         })
         .collect();
-    eprintln!("{what}: differences {diffs:?}");
     for w in diffs.windows(2) {
         let r = w[0] / w[1];
         assert!((1.8..=2.2).contains(&r), "{what}: differences {diffs:?}");
@@ -204,7 +203,6 @@ fn delayed_linear_range_engine_matches_the_method_of_steps() {
         let k = (t / dt).round() as usize;
         w = w.max((e - fine[2 * k]).abs());
     }
-    eprintln!("engine vs rk4: {w:e}, rk4 own {own:e}");
     assert!(w < 1e-8 * x0[0], "worst {w:e}");
     // The delay matters: without it the response differs at the percent level.
     let plain = TimeLoop::new(second_order(), el).unwrap();
@@ -242,7 +240,6 @@ fn delayed_hysteresis_relay_matches_the_closed_form() {
         assert_eq!(r.outcome, Outcome::LimitCycle, "{r:?}");
         let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
         let (rp, rk) = (r.period.unwrap(), r.peak.unwrap());
-        eprintln!("hyst: {:e} {:e}", rel(rp, p), rel(rk, peak));
         assert!(rel(rp, p) < 1e-9, "period {rp} vs {p}");
         assert!(rel(rk, peak) < 1e-9, "peak {rk} vs {peak}");
     }
@@ -293,7 +290,6 @@ fn stateful_elements_reduce_to_the_memoryless_driver() {
         let a = run(stateful, &[0.3, 0.0, -0.3]);
         let b = run(memoryless, &[0.3, 0.0]);
         let d = worst(&a, &b);
-        eprintln!("reduce: {d:e}");
         assert!(d < tol, "{stateful:?}: {d:e}");
     }
 }
@@ -318,4 +314,89 @@ fn delayed_stateful_elements_tend_to_the_undelayed_ones() {
         let tl = TimeLoop::new(second_order(), el).unwrap();
         converges_at_first_order(&tl, &[0.5, 0.0, 0.0], 8.0, what);
     }
+}
+
+/// A constant history other than the start reaches the element `tau` later as a jump of its
+/// input, which the event search inside a step cannot see. The relay with hysteresis
+/// (`M = 1`, `h = 0.2`) around `1/(s + 1)` with `e = +1` before the start holds `+M` over
+/// `[0, tau]` (where `x' = -x + 1` keeps `x = 1`); at `tau` its input jumps to `e(0) = -1` and it
+/// switches to `-M`: `x = -1 + 2 exp(-(t - tau))` over `[tau, 2 tau]` (its input `-1` there). A
+/// rate limiter (rate 0.5) tracking `e = 0` before the start slews from `tau` on towards
+/// `e(0) = 1`: its output is `0.5 (t - tau)` over `[tau, 2 tau]`, not a jump to 1.
+#[test]
+fn a_jump_of_the_delayed_input_switches_the_element() {
+    let tau = 0.5;
+    let hyst = Element::Static {
+        element: StaticNonlinearity::RelayHysteresis {
+            level: 1.0,
+            half_width: 0.2,
+        },
+    };
+    let tl = first_order(1.0, 1.0, 1.0, hyst)
+        .with_delay(tau, InitialHistory::Constant(1.0))
+        .unwrap();
+    let run = simulate(&tl, &[1.0, 1.0], 2.0 * tau, &tight(Some(tau / 10.0))).unwrap();
+    let mut checked = 0;
+    for smp in &run.history {
+        let want = if smp.t <= tau {
+            1.0
+        } else {
+            -1.0 + 2.0 * (-(smp.t - tau)).exp()
+        };
+        assert!(
+            (smp.state[0] - want).abs() < 1e-10,
+            "t = {}: {smp:?}",
+            smp.t
+        );
+        checked += 1;
+    }
+    assert!(checked >= 10);
+    let rate = Element::RateLimit { rate: 0.5 };
+    // x' = -x + u with e = -x: x0 = -1 gives e(0) = 1; u(0) = 0 tracks the history.
+    let tl = first_order(1.0, 1.0, 1.0, rate)
+        .with_delay(tau, InitialHistory::Constant(0.0))
+        .unwrap();
+    let run = simulate(&tl, &[-1.0, 0.0], 2.0 * tau, &tight(Some(tau / 10.0))).unwrap();
+    for smp in run.history.iter().filter(|s| s.t > tau) {
+        let want = 0.5 * (smp.t - tau);
+        assert!((smp.u - want).abs() < 1e-10, "t = {}: {smp:?}", smp.t);
+    }
+}
+
+/// The engine dwelling on its upper stop under a constant history `e = 5 beta_l` is released
+/// exactly when the jump of its command to `e(0) = -5 beta_l` arrives, at `t = tau` (the
+/// release is seen at the breaking point, not searched for inside a step).
+#[test]
+fn a_jump_of_the_delayed_command_releases_the_engine() {
+    let tau = 0.3;
+    let bl = 1f64.to_radians();
+    let el = Element::Engine {
+        xi: 0.5,
+        wn: 6.0,
+        beta_limit_deg: 1.0,
+        coupling: Coupling::Identity,
+    };
+    let tl = TimeLoop::new(second_order(), el)
+        .unwrap()
+        .with_delay(tau, InitialHistory::Constant(5.0 * bl))
+        .unwrap();
+    let run = simulate(
+        &tl,
+        &[5.0 * bl, 0.0, bl, 0.0],
+        2.0 * tau,
+        &tight(Some(0.01)),
+    )
+    .unwrap();
+    let (mut before, mut after) = (0, 0);
+    for smp in &run.history {
+        if smp.t < tau - 1e-9 {
+            assert!((smp.state[2] - bl).abs() == 0.0, "t = {}: {smp:?}", smp.t);
+            before += 1;
+        } else if smp.t > tau + 0.02 {
+            assert!(smp.state[2] < bl, "t = {}: {smp:?}", smp.t);
+            after += 1;
+        }
+    }
+    assert!(before > 20 && after > 20, "{before} {after}");
+    assert!(run.result.engine.unwrap().releases >= 1);
 }

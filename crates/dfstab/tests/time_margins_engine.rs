@@ -83,7 +83,10 @@ fn engine_time_delay_margin_is_the_linear_one_when_off_the_stops() {
     };
     assert!(settles <= dm * (1.0 + 1e-3), "{settles} vs {dm}");
     assert!(unsettled >= settles);
-    assert!((value / dm - 1.0).abs() <= 2.0 * s.resolution, "{value} vs {dm}");
+    assert!(
+        (value / dm - 1.0).abs() <= 2.0 * s.resolution,
+        "{value} vs {dm}"
+    );
     let big = l
         .time_margins(&TimeMarginSettings {
             amplitude: 1.0,

@@ -144,6 +144,34 @@ impl InputHistory {
     }
 }
 
+impl InputHistory {
+    /// [`InputHistory::eval`] from the left: at a time shared by two pieces (to a few rounding
+    /// errors) the earlier one, and at the start the value before it. A step that ends where
+    /// the delayed input jumps (a breaking point `tau` after a jump of `e`) evaluates its last
+    /// stage and its events there from the left: the jump belongs to the next step.
+    pub(crate) fn eval_left(&self, t: f64) -> (f64, f64) {
+        let tol = 8.0 * f64::EPSILON * t.abs().max(1.0);
+        if t <= self.start + tol || self.pieces.is_empty() {
+            return (self.before, 0.0);
+        }
+        let i = self.pieces.partition_point(|p| p.ta < t - tol);
+        let p = &self.pieces[i.saturating_sub(1)];
+        value_and_slope(&p.step, t)
+    }
+
+    /// The delayed input at `t - tau` in a step that ends at `edge`: from the left there
+    /// ([`InputHistory::eval_left`]), else [`InputHistory::eval`].
+    #[inline]
+    pub(crate) fn delayed(&self, t: f64, tau: f64, edge: f64) -> (f64, f64) {
+        #[allow(clippy::float_cmp)]
+        if t == edge {
+            self.eval_left(t - tau)
+        } else {
+            self.eval(t - tau)
+        }
+    }
+}
+
 /// The value and the time derivative of a one-component interpolant at `t` (the nested form of
 /// [`DenseStep::eval`] differentiated term by term).
 fn value_and_slope(s: &DenseStep<1>, t: f64) -> (f64, f64) {

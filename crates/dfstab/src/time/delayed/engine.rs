@@ -15,7 +15,7 @@
 //! has jumped: a constant history other than the start, or a disturbance's step, reaches the
 //! engine `tau` later as a jump of its command).
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 
 use super::{schedule, DelayState, Sched, What, BREAK_DEPTH};
 use crate::error::Result;
@@ -30,6 +30,8 @@ struct Sys<'a, const N: usize> {
     model: &'a Model<N>,
     hist: RefCell<InputHistory>,
     tau: f64,
+    /// The end of the run being taken (a breaking point): the command from the left there.
+    edge: Cell<f64>,
 }
 
 impl<const N: usize> EngineSystem<N> for Sys<'_, N> {
@@ -46,7 +48,7 @@ impl<const N: usize> EngineSystem<N> for Sys<'_, N> {
     }
     #[inline]
     fn beta_command(&self, t: f64, _y: &[f64; N]) -> f64 {
-        self.hist.borrow().eval(t - self.tau).0
+        self.hist.borrow().delayed(t, self.tau, self.edge.get()).0
     }
     #[inline]
     fn other_rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
@@ -96,6 +98,7 @@ impl<'a, const N: usize> EngineDriver<'a, N> {
             model,
             hist: RefCell::new(state.hist.clone()),
             tau,
+            edge: Cell::new(f64::INFINITY),
         };
         HybridDriver::new(&sys, t0, y0, settings)?;
         Ok(Self {
@@ -154,6 +157,7 @@ impl<'a, const N: usize> EngineDriver<'a, N> {
             model: self.model,
             hist: RefCell::new(std::mem::replace(&mut self.state.hist, placeholder)),
             tau: self.tau,
+            edge: Cell::new(f64::INFINITY),
         };
         let out = self.run_with(&sys, t_end, &mut observer);
         self.state.hist = sys.hist.into_inner();
@@ -180,13 +184,20 @@ impl<'a, const N: usize> EngineDriver<'a, N> {
                     }
                 }
                 self.collect(&drv);
+                sys.edge.set(f64::INFINITY);
+                let was = drv.mode();
                 drv.reset(now, drv.state())?;
+                // A dwell the command's jump has ended is a release.
+                if was != Mode::Free && drv.mode() == Mode::Free {
+                    self.events.push((now, EventKind::Release));
+                }
             }
             if now >= t_end {
                 break;
             }
             let target = self.state.queue.first().map_or(t_end, |s| s.t.min(t_end));
             let before = drv.events().len();
+            sys.edge.set(target);
             let r = drv.run(target, |p| {
                 sys.hist.borrow_mut().push(
                     p.step,

@@ -15,7 +15,9 @@
 //!
 //! Breaking points: a switch at `t_s` kinks or jumps `u`, so `w` is not smooth at `t_s + tau`
 //! (and, less, at `t_s + 2 tau`, ...): the integrator is restarted there, as for the memoryless
-//! elements ([`super`]).
+//! elements ([`super`]). A jump of `w` (a constant history other than the start, a disturbance's
+//! step) arrives at such a point: a mode whose event function the jump has carried past its
+//! surface is left there.
 //!
 //! # Hazards
 //!
@@ -31,7 +33,7 @@ use super::{schedule, DelayState, Sched, What, BREAK_DEPTH};
 use crate::error::{Error, Result};
 use crate::hybrid::{Control, HybridSettings, RunEnd};
 use crate::nonlinearity::Element;
-use crate::ode::{locate_first_event, DenseStep, Dop853, OdeSystem};
+use crate::ode::{locate_first_event, DenseStep, Direction, Dop853, OdeSystem};
 use crate::statics::StaticNonlinearity;
 use crate::time::element::{ElementMode, Ev, Model, Seg};
 use crate::time::history::{InitialHistory, InputHistory};
@@ -90,6 +92,8 @@ struct Rhs<'a, const N: usize> {
     mode: ElementMode,
     hist: &'a InputHistory,
     tau: f64,
+    /// The end of the step being taken: the delayed input from the left there.
+    edge: f64,
 }
 
 impl<const N: usize> OdeSystem<N> for Rhs<'_, N> {
@@ -102,7 +106,7 @@ impl<const N: usize> OdeSystem<N> for Rhs<'_, N> {
     #[inline]
     fn rhs_into(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
         *dy = [0.0; N];
-        let (w, wd) = self.hist.eval(t - self.tau);
+        let (w, wd) = self.hist.delayed(t, self.tau, self.edge);
         let el = &self.model.element;
         let u = output(el, self.mode, w, y[N - 2]);
         self.model.linear_rhs(y, u, dy);
@@ -224,6 +228,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
                 mode: state.mode,
                 hist: &state.hist,
                 tau,
+                edge: f64::INFINITY,
             },
             t0,
             y,
@@ -259,9 +264,10 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
         self.state
     }
 
-    /// The event function `ev` at `(t, y)` with the delayed input.
-    fn event_value(&self, ev: Ev, t: f64, y: &[f64; N]) -> f64 {
-        let (w, wd) = self.state.hist.eval(t - self.tau);
+    /// The event function `ev` at `(t, y)` with the delayed input (from the left at the end
+    /// `edge` of the step).
+    fn event_value(&self, ev: Ev, t: f64, y: &[f64; N], edge: f64) -> f64 {
+        let (w, wd) = self.state.hist.delayed(t, self.tau, edge);
         match ev {
             Ev::E(l) => w - l,
             Ev::EDot(l) => wd - l,
@@ -312,7 +318,51 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
                 }
             }
         }
-        self.restart(now, *self.ode.y())
+        let mut y = *self.ode.y();
+        self.settle_jump(now, &mut y)?;
+        self.restart(now, y)
+    }
+
+    /// At a breaking point the delayed input may have jumped (a constant history other than the
+    /// start, or a disturbance's step in `e`, arrives `tau` later): a jump across an event
+    /// surface, or one that would make the output jump where it cannot (a rate limiter
+    /// tracking, a backlash engaged and pulled back), is a switch now, which the search inside
+    /// a step cannot see. The mode is then taken afresh from `w`, `w'` and the state, as at a
+    /// start.
+    fn settle_jump(&mut self, t: f64, y: &mut [f64; N]) -> Result<()> {
+        let (w, wd) = self.state.hist.eval(t - self.tau);
+        let mode = self.state.mode;
+        let s = y[N - 2];
+        let u = output(&self.model.element, mode, w, s);
+        let output_jumps = (u - s).abs() > 1e-9 * (1.0 + u.abs().max(s.abs()));
+        let (tr, k) = self.model.transitions(mode);
+        let past = tr[..k].iter().any(|(ev, dir, _)| {
+            let v = self.event_value(*ev, t, y, f64::INFINITY);
+            match dir {
+                Direction::Rising => v > 0.0,
+                Direction::Falling => v < 0.0,
+                Direction::Either => false,
+            }
+        });
+        if !(output_jumps || past) {
+            return Ok(());
+        }
+        let new = initial_mode(self.model, w, wd, y);
+        if new != mode {
+            if self.event_times.len() >= self.settings.max_events {
+                return Err(Error::NoConvergence {
+                    solver: "delayed loop driver",
+                    detail: format!(
+                        "more than max_events = {} events by t = {t}",
+                        self.settings.max_events
+                    ),
+                });
+            }
+            self.event_times.push(t);
+            schedule(&mut self.state.queue, t + self.tau, What::Restart(1));
+        }
+        self.state.mode = new;
+        Ok(())
     }
 
     fn restart(&mut self, t: f64, y: [f64; N]) -> Result<()> {
@@ -322,6 +372,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
                 mode: self.state.mode,
                 hist: &self.state.hist,
                 tau: self.tau,
+                edge: f64::INFINITY,
             },
             t,
             y,
@@ -347,6 +398,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
                     mode,
                     hist: &self.state.hist,
                     tau: self.tau,
+                    edge: target,
                 },
                 target,
                 &mut step,
@@ -359,7 +411,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
                 locate_first_event(
                     &step,
                     &dirs[..k],
-                    |i, t, y: &[f64; N]| self.event_value(tr[i].0, t, y),
+                    |i, t, y: &[f64; N]| self.event_value(tr[i].0, t, y, target),
                     &self.settings.events,
                 )
             };
