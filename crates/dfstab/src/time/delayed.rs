@@ -101,6 +101,67 @@ fn has_state(element: &Element) -> bool {
     )
 }
 
+/// The switches of a delayed run: their times, the budget `max_events` and the guard against
+/// chattering (more than 16 events at one time), as the undelayed drivers apply them.
+#[derive(Debug, Clone)]
+pub(crate) struct EventLog {
+    max: usize,
+    times: Vec<f64>,
+    same_time: usize,
+}
+
+impl EventLog {
+    fn new(max: usize) -> Self {
+        Self {
+            max,
+            times: Vec::new(),
+            same_time: 0,
+        }
+    }
+
+    /// Records an event at `t`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NoConvergence`] past the budget, [`Error::Numerical`] when chattering.
+    fn push(&mut self, t: f64) -> Result<()> {
+        if self.times.len() >= self.max {
+            return Err(Error::NoConvergence {
+                solver: "delayed loop driver",
+                detail: format!("more than max_events = {} events by t = {t}", self.max),
+            });
+        }
+        let last = self.times.last().copied().unwrap_or(f64::NEG_INFINITY);
+        if t - last <= 8.0 * f64::EPSILON * t.abs().max(1.0) {
+            self.same_time += 1;
+            if self.same_time > 16 {
+                return Err(Error::Numerical {
+                    what: "delayed loop driver",
+                    detail: format!("chattering: more than 16 events at t = {t}"),
+                });
+            }
+        } else {
+            self.same_time = 0;
+        }
+        self.times.push(t);
+        Ok(())
+    }
+
+    fn times(&self) -> &[f64] {
+        &self.times
+    }
+}
+
+/// A run's history from `t0` on, with `e(t)` before it from `history` (`e0` the input at the
+/// start), kept over the last `2 tau`.
+fn fresh_history(history: InitialHistory, e0: f64, t0: f64, tau: f64) -> InputHistory {
+    let before = match history {
+        InitialHistory::Hold => e0,
+        InitialHistory::Constant(v) => v,
+    };
+    InputHistory::new(t0, before, 2.0 * tau)
+}
+
 /// What happens at a scheduled time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum What {
@@ -234,7 +295,9 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
                 model, tau, history, t0, y0, settings, carried,
             )?)
         } else {
-            DelayedDriver::Static(StaticDriver::new(model, t0, y0, settings, carried)?)
+            DelayedDriver::Static(StaticDriver::new(
+                model, tau, history, t0, y0, settings, carried,
+            )?)
         })
     }
 
@@ -311,8 +374,7 @@ pub(crate) struct StaticDriver<'a, const N: usize> {
     ode: Dop853<N>,
     state: DelayState,
     levels: Vec<(f64, ElementMode, ElementMode)>,
-    max_events: usize,
-    event_times: Vec<f64>,
+    events: EventLog,
 }
 
 impl<'a, const N: usize> StaticDriver<'a, N> {
@@ -320,28 +382,23 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
     /// starting a run with the loop's initial history.
     fn new(
         model: &'a Model<N>,
+        tau: f64,
+        history: InitialHistory,
         t0: f64,
         y0: [f64; N],
         settings: HybridSettings,
         carried: Option<DelayState>,
     ) -> Result<Self> {
-        let delay = model
-            .delay
-            .ok_or_else(|| Error::invalid("delay", 0.0, "must be > 0 for the delayed driver"))?;
-        let tau = delay.tau;
         let e0 = model.e(&y0);
         let levels = levels(&model.element);
         let mut state = match carried {
             Some(s) => s,
             None => {
-                let before = match delay.history {
-                    InitialHistory::Hold => e0,
-                    InitialHistory::Constant(v) => v,
-                };
+                let hist = fresh_history(history, e0, t0, tau);
                 DelayState {
-                    hist: InputHistory::new(t0, before, 2.0 * tau),
+                    mode: mode_of(&model.element, hist.last()),
+                    hist,
                     queue: Vec::new(),
-                    mode: mode_of(&model.element, before),
                 }
             }
         };
@@ -377,8 +434,7 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
             ode,
             state,
             levels,
-            max_events: settings.max_events,
-            event_times: Vec::new(),
+            events: EventLog::new(settings.max_events),
         })
     }
 
@@ -399,7 +455,7 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
 
     /// Times of every switch so far.
     pub(crate) fn event_times(&self) -> &[f64] {
-        &self.event_times
+        self.events.times()
     }
 
     /// What the next disturbance segment continues.
@@ -419,16 +475,7 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
         for s in items {
             match s.what {
                 What::Switch(mode) => {
-                    if self.event_times.len() >= self.max_events {
-                        return Err(Error::NoConvergence {
-                            solver: "delayed loop driver",
-                            detail: format!(
-                                "more than max_events = {} events by t = {now}",
-                                self.max_events
-                            ),
-                        });
-                    }
-                    self.event_times.push(now);
+                    self.events.push(now)?;
                     self.state.mode = mode;
                     schedule(&mut self.state.queue, now + self.tau, What::Restart(1));
                 }

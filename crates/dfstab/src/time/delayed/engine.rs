@@ -17,7 +17,7 @@
 
 use std::cell::{Cell, RefCell};
 
-use super::{schedule, DelayState, Sched, What, BREAK_DEPTH};
+use super::{fresh_history, schedule, DelayState, Sched, What, BREAK_DEPTH};
 use crate::error::Result;
 use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, RunEnd};
 use crate::labels::EventKind;
@@ -79,16 +79,10 @@ impl<'a, const N: usize> EngineDriver<'a, N> {
         settings: HybridSettings,
         carried: Option<DelayState>,
     ) -> Result<Self> {
-        let mut state = carried.unwrap_or_else(|| {
-            let before = match history {
-                InitialHistory::Hold => model.e(&y0),
-                InitialHistory::Constant(v) => v,
-            };
-            DelayState {
-                hist: InputHistory::new(t0, before, 2.0 * tau),
-                queue: Vec::new(),
-                mode: ElementMode::Engine(Mode::Free),
-            }
+        let mut state = carried.unwrap_or_else(|| DelayState {
+            hist: fresh_history(history, model.e(&y0), t0, tau),
+            queue: Vec::new(),
+            mode: ElementMode::Engine(Mode::Free),
         });
         schedule(&mut state.queue, t0 + tau, What::Restart(1));
         let mut settings = settings;

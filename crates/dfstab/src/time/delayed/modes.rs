@@ -29,8 +29,8 @@
 // Exact comparisons are intended: scheduled times are reached exactly, states set exactly.
 #![allow(clippy::float_cmp)]
 
-use super::{schedule, DelayState, Sched, What, BREAK_DEPTH};
-use crate::error::{Error, Result};
+use super::{fresh_history, schedule, DelayState, EventLog, Sched, What, BREAK_DEPTH};
+use crate::error::Result;
 use crate::hybrid::{Control, HybridSettings, RunEnd};
 use crate::nonlinearity::Element;
 use crate::ode::{locate_first_event, DenseStep, Direction, Dop853, OdeSystem};
@@ -187,7 +187,7 @@ pub(crate) struct ModesDriver<'a, const N: usize> {
     ode: Dop853<N>,
     state: DelayState,
     settings: HybridSettings,
-    event_times: Vec<f64>,
+    events: EventLog,
 }
 
 impl<'a, const N: usize> ModesDriver<'a, N> {
@@ -208,11 +208,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
                 s
             }
             None => {
-                let before = match history {
-                    InitialHistory::Hold => model.e(&y0),
-                    InitialHistory::Constant(v) => v,
-                };
-                let hist = InputHistory::new(t0, before, 2.0 * tau);
+                let hist = fresh_history(history, model.e(&y0), t0, tau);
                 let (w, wd) = hist.eval(t0 - tau);
                 let mode = initial_mode(model, w, wd, &mut y);
                 let mut queue = Vec::new();
@@ -240,7 +236,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
             ode,
             state,
             settings,
-            event_times: Vec::new(),
+            events: EventLog::new(settings.max_events),
         })
     }
 
@@ -257,7 +253,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
     }
 
     pub(super) fn event_times(&self) -> &[f64] {
-        &self.event_times
+        self.events.times()
     }
 
     pub(super) fn into_state(self) -> DelayState {
@@ -349,16 +345,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
         }
         let new = initial_mode(self.model, w, wd, y);
         if new != mode {
-            if self.event_times.len() >= self.settings.max_events {
-                return Err(Error::NoConvergence {
-                    solver: "delayed loop driver",
-                    detail: format!(
-                        "more than max_events = {} events by t = {t}",
-                        self.settings.max_events
-                    ),
-                });
-            }
-            self.event_times.push(t);
+            self.events.push(t)?;
             schedule(&mut self.state.queue, t + self.tau, What::Restart(1));
         }
         self.state.mode = new;
@@ -386,8 +373,6 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
     {
         let model = self.model;
         let mut step = DenseStep::zeroed();
-        let mut same_time = 0usize;
-        let mut last_event = f64::NEG_INFINITY;
         while self.ode.t() < t_end {
             self.apply_due()?;
             let target = self.state.queue.first().map_or(t_end, |s| s.t.min(t_end));
@@ -432,28 +417,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
                 Control::Continue
             };
             if let Some(h) = hit {
-                if self.event_times.len() >= self.settings.max_events {
-                    return Err(Error::NoConvergence {
-                        solver: "delayed loop driver",
-                        detail: format!(
-                            "more than max_events = {} events by t = {}",
-                            self.settings.max_events, h.t
-                        ),
-                    });
-                }
-                if h.t - last_event <= 8.0 * f64::EPSILON * h.t.abs().max(1.0) {
-                    same_time += 1;
-                    if same_time > 16 {
-                        return Err(Error::Numerical {
-                            what: "delayed loop driver",
-                            detail: format!("chattering: more than 16 events at t = {}", h.t),
-                        });
-                    }
-                } else {
-                    same_time = 0;
-                }
-                last_event = h.t;
-                self.event_times.push(h.t);
+                self.events.push(h.t)?;
                 let mut y = step.eval(h.t);
                 self.state.mode = self.enter(mode, tr[h.index].2, h.t, &mut y);
                 schedule(&mut self.state.queue, h.t + self.tau, What::Restart(1));
