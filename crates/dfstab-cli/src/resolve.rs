@@ -24,7 +24,6 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use dfstab::feedback::Loop;
 use dfstab::loopfile::{LoopSpec, Overrides};
-use dfstab::nonlinearity::Element;
 use dfstab::plant::VehicleLoop;
 
 use crate::common::{NumList, VehicleArg};
@@ -227,7 +226,7 @@ impl Loops {
 
 /// Whether the loop's element is the engine with stops.
 pub fn is_engine(l: &Loop) -> bool {
-    matches!(l.element, Element::Engine { .. })
+    l.element.is_engine()
 }
 
 /// Whether the loop is a rigid vehicle with the engine: the paper's loop.

@@ -375,7 +375,7 @@ impl Core {
         bx.validate().map_err(err)?;
         // One describing-function evaluation per node: about a millisecond each for the engine
         // (and an unknown cost for a Python one), microseconds for the others.
-        let slow = self.pydf.is_some() || matches!(self.lp.element, Element::Engine { .. });
+        let slow = self.pydf.is_some() || self.lp.element.is_engine();
         work(
             &format!(
                 "limit_cycles grid amplitude x w = {} x {}",
@@ -391,7 +391,7 @@ impl Core {
             128,
             force,
         )?;
-        if let (true, Element::Engine { wn, .. }) = (every_branch, self.lp.element) {
+        if let (true, Some(Element::Engine { wn, .. })) = (every_branch, self.lp.element.single()) {
             // Every coexisting branch costs steady-state scans growing with wn (as the CLI's
             // `limit-cycles --all-branches`).
             dfstab::limits::check_every_branch(wn, bx.n_sigma, bx.n_w, bx.w_min, bx.w_max, force)
@@ -665,8 +665,8 @@ impl Core {
     /// The rate the run limits count periods of: the engine's `wn`, else 1 rad/s (as the CLI's
     /// `--loop` runs).
     fn time_wn(&self) -> f64 {
-        match self.lp.element {
-            Element::Engine { wn, .. } => wn,
+        match self.lp.element.single() {
+            Some(Element::Engine { wn, .. }) => wn,
             _ => 1.0,
         }
     }
@@ -683,8 +683,8 @@ impl Core {
 
     /// The amplitude scale: `beta_l` in rad for engine loops, 1 otherwise.
     fn scale(&self) -> f64 {
-        match self.lp.element {
-            Element::Engine { beta_limit_deg, .. } if self.pydf.is_none() => {
+        match self.lp.element.single() {
+            Some(Element::Engine { beta_limit_deg, .. }) if self.pydf.is_none() => {
                 beta_limit_deg.to_radians()
             }
             _ => 1.0,

@@ -3,7 +3,8 @@
 //! # The loop
 //!
 //! ```text
-//!   u = N(e)            the nonlinearity (an [`Element`]): engine with stops + sin, saturation, relay, ...
+//!   u = N(e)            the nonlinearity (a [`Chain`] of elements; most often one [`Element`]):
+//!                       engine with stops + sin, saturation, relay, rate limiter, ...
 //!   e = -L(s) u         the linear part, L = (p0(s) + k p1(s)) F(s), affine in the gain k
 //! ```
 //!
@@ -34,7 +35,7 @@ use crate::describing::EngineDf;
 use crate::error::{require_finite, Error, Result};
 use crate::labels::{BranchKind, BranchLabel, DfPoint};
 use crate::lti::{AffineTf, StateSpace};
-use crate::nonlinearity::{Element, Nonlinearity};
+use crate::nonlinearity::{Chain, Element, Nonlinearity};
 use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
@@ -58,8 +59,9 @@ pub struct GainPath {
 pub struct Loop {
     /// The linear part at the gain [`Loop::gain`].
     pub linear: LinearPart,
-    /// The nonlinearity.
-    pub element: Element,
+    /// The nonlinearity: a chain of elements and linear blocks from `e` to `u`, a single element
+    /// being a chain of one ([`crate::nonlinearity::chain`]).
+    pub element: Chain,
     /// The gain path.
     pub gain: GainPath,
     /// For vehicle loops, the attitude gain `a0` (kept for reports; the gain path is `a1`).
@@ -73,8 +75,9 @@ pub struct Loop {
 }
 
 impl Loop {
-    /// A loop from its parts; checks the element, the gain and that `L` is proper.
-    pub fn new(linear: LinearPart, element: Element, gain_name: &str) -> Result<Self> {
+    /// A loop from its parts; checks the element (or chain), the gain and that `L` is proper.
+    pub fn new(linear: LinearPart, element: impl Into<Chain>, gain_name: &str) -> Result<Self> {
+        let element = element.into();
         element.validate()?;
         require_finite(gain_name, linear.k)?;
         let tf = linear.transfer_function();
@@ -130,7 +133,7 @@ impl Loop {
     }
 
     /// `L = k num/den` with the element `element`; the gain path is `gain_name` at `k`.
-    pub fn siso(tf: &Tf, element: Element, gain_name: &str, k: f64) -> Result<Self> {
+    pub fn siso(tf: &Tf, element: impl Into<Chain>, gain_name: &str, k: f64) -> Result<Self> {
         Loop::new(
             LinearPart::affine(&AffineTf::gain_times(tf)?, k),
             element,
@@ -143,7 +146,7 @@ impl Loop {
     /// domain runs on the states of `ss` (an initial state is in its coordinates).
     pub fn from_state_space(
         ss: &StateSpace,
-        element: Element,
+        element: impl Into<Chain>,
         gain_name: &str,
         k: f64,
     ) -> Result<Self> {
@@ -170,55 +173,23 @@ impl Loop {
         }
     }
 
-    /// The small-signal linearisation `Nlin(s)` of the element (its describing function as the
-    /// amplitude tends to zero): the engine's `wn^2/(s^2 + 2 xi wn s + wn^2)` (times `cos 0 = 1` for
-    /// `sin`), the slope of saturation and backlash without gap, 0 for a dead zone or a backlash with
-    /// a gap (the loop is open for small signals), 1 for `sin x` and the rate limiter.
+    /// The small-signal linearisation `Nlin(s)` of the loop's nonlinearity: the product of its
+    /// stages' ([`Chain::linearisation`], [`Element::linearisation`]); for a single element the
+    /// element's own.
     ///
     /// # Errors
     ///
     /// The relays have no small-signal gain (infinite at zero amplitude): linear stability is not
     /// defined for them.
     pub fn linearisation(&self) -> Result<Tf> {
-        let k = |g: f64| Tf {
-            num: Poly::constant(g),
-            den: Poly::constant(1.0),
-        };
-        Ok(match self.element {
-            Element::Engine { xi, wn, .. } => crate::linear::engine_tf(xi, wn),
-            Element::RateLimit { .. } => k(1.0),
-            Element::Static { element } => match element {
-                StaticNonlinearity::Saturation { slope, .. } => k(slope),
-                StaticNonlinearity::DeadZone { slope, half_width } => {
-                    k(if half_width > 0.0 { 0.0 } else { slope })
-                }
-                StaticNonlinearity::Backlash { slope, half_gap } => {
-                    k(if half_gap > 0.0 { 0.0 } else { slope })
-                }
-                StaticNonlinearity::Sine => k(1.0),
-                other @ (StaticNonlinearity::Table { .. }
-                | StaticNonlinearity::Polynomial { .. }
-                | StaticNonlinearity::ThreeLevelRelay { .. }
-                | StaticNonlinearity::AsymmetricSaturation { .. }) => k(other.small_signal_gain()?),
-                StaticNonlinearity::Relay { .. } | StaticNonlinearity::RelayHysteresis { .. } => {
-                    return Err(Error::invalid(
-                        "nonlinearity",
-                        f64::INFINITY,
-                        format!(
-                            "a {} has no small-signal gain, so the linear loop is not defined",
-                            self.element.kind().name()
-                        ),
-                    ))
-                }
-            },
-        })
+        self.element.linearisation()
     }
 
     /// The characteristic polynomial `P = P0 + k P1` of the loop closed through
     /// [`Loop::linearisation`].
     pub fn char_poly_parts(&self) -> Result<(Poly, Poly)> {
         let lp = &self.linear;
-        if let Element::Engine { xi, wn, .. } = self.element {
+        if let Some(Element::Engine { xi, wn, .. }) = self.element.single() {
             if lp.p1 == Poly::monomial(1.0, 1) && lp.p0.degree().unwrap_or(0) == 0 {
                 // The paper's form (a0 + a1 s) A/C: the same polynomials as `linear`, bit for bit.
                 let p = crate::linear::LoopParams {
@@ -235,7 +206,7 @@ impl Loop {
     /// The describing function of the element, as harmonic balance takes it; `every_branch` asks for
     /// every coexisting steady state of the engine.
     pub fn describing(&self, every_branch: bool) -> Result<ElementDf> {
-        ElementDf::new(self.element, every_branch)
+        ElementDf::new(self.element.element("harmonic balance")?, every_branch)
     }
 
     /// A state-space realisation of `L` at the loop's gain, from the nonlinearity's output `u` to
@@ -264,8 +235,8 @@ impl Loop {
             return Ok(self.stable_gains_within(self.default_gain_bound())?.0);
         }
         let (p0, p1) = self.char_poly_parts()?;
-        let (stable, crossings) = match (self.element, self.a0) {
-            (Element::Engine { wn, .. }, Some(_)) => {
+        let (stable, crossings) = match (self.element.single(), self.a0) {
+            (Some(Element::Engine { wn, .. }), Some(_)) => {
                 crate::linear::stable_gain_intervals_scaled(&p0, &p1, wn.max(1.0))
             }
             _ => crate::linear::stable_gain_intervals(&p0, &p1),
@@ -460,7 +431,7 @@ impl Loop {
         let mut limit_cycles = crate::balance::limit_cycles(table, &self.linear)?;
         // An asymmetric static element's cycles are biased: the dual-input balance finds them
         // (and the symmetric ones it has too).
-        if let Element::Static { element } = self.element {
+        if let Some(Element::Static { element }) = self.element.single() {
             if !element.is_odd() {
                 limit_cycles.cycles = crate::balance::biased_limit_cycles(
                     &element,
@@ -511,7 +482,7 @@ impl Loop {
         let tau = self.delay();
         if tau > 0.0 {
             let top = (std::f64::consts::TAU / tau).min(1e6);
-            if !matches!(self.element, Element::Engine { .. }) && top > bx.w_max {
+            if !self.element.is_engine() && top > bx.w_max {
                 let grow = (top / bx.w_min).ln() / (bx.w_max / bx.w_min).ln();
                 bx.n_w = (((bx.n_w - 1) as f64 * grow).ceil() as usize + 1).min(MAX_DELAY_GRID);
                 bx.w_max = top;
@@ -525,7 +496,16 @@ impl Loop {
 
     fn rational_search_box(&self) -> crate::balance::SearchBox {
         use crate::balance::SearchBox;
-        let a_ref = match self.element {
+        // A chain with the engine keeps the paper's box; another chain's amplitude is its first
+        // element's input's, and that element sets the scale.
+        let first = self.element.stages().iter().find_map(|s| match s {
+            crate::nonlinearity::Stage::Element(e) => Some(*e),
+            crate::nonlinearity::Stage::Linear(_) => None,
+        });
+        let (Some(first), None) = (first, self.element.engine()) else {
+            return SearchBox::default();
+        };
+        let a_ref = match first {
             Element::Engine { .. } => return SearchBox::default(),
             Element::RateLimit { .. } => 1.0,
             Element::Static { element } => match element {
@@ -635,7 +615,7 @@ impl Loop {
             detail: format!("jw I - A is singular at w = {w}"),
         })?;
         let xs: Vec<f64> = x.iter().map(|z| z.im).collect();
-        let s: Vec<f64> = match self.element {
+        let s: Vec<f64> = match self.element.element("the linearised cycle")? {
             Element::Engine {
                 xi,
                 wn,

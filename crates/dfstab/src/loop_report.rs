@@ -81,8 +81,8 @@ impl LoopReportParameters {
         let gain_max = (4.0 * k).max(1.5 * first_crossing).max(1e-9);
         let bx = l.search_box();
         let wm = (bx.w_min * bx.w_max).sqrt();
-        let df_w = match l.element {
-            Element::Static { .. } => vec![wm],
+        let df_w = match l.element.single() {
+            Some(Element::Static { .. }) => vec![wm],
             _ => vec![wm / 3.0, wm, 3.0 * wm],
         };
         let mut gains = vec![0.5 * k, k, 2.0 * k];
@@ -114,7 +114,7 @@ pub struct LoopSummary {
     /// Vehicle loops: the attitude gain.
     pub a0: Option<f64>,
     /// The nonlinearity.
-    pub element: Element,
+    pub element: crate::nonlinearity::Chain,
     /// Its kind (`saturation`, `engine`, ...).
     pub kind: String,
     /// Whether the loop is a vehicle's (rigid body, modes, filters, engine).
@@ -418,8 +418,8 @@ fn summary(l: &Loop) -> Result<LoopSummary> {
         gain_name: l.gain.name.clone(),
         gain: l.gain.value,
         a0: l.a0,
-        element: l.element,
-        kind: l.element.kind().name().to_string(),
+        element: l.element.clone(),
+        kind: l.element.kind_name(),
         vehicle: l.plant.is_some(),
         modes: l
             .plant

@@ -49,12 +49,13 @@ use crate::balance::LinearPart;
 use crate::error::{Error, Result, VehicleError};
 use crate::feedback::Loop;
 use crate::lti::{AffineTf, StateSpace};
-use crate::nonlinearity::{Coupling, Element};
+use crate::nonlinearity::{Chain, Coupling, Element};
 use crate::plant::VehicleLoop;
 use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
 
+mod chain;
 mod shapes;
 
 /// Largest order of a loop file's `L(s)` (degree of `den`, size of `a`, or a vehicle loop's
@@ -143,8 +144,8 @@ pub enum LoopSpec {
     General {
         /// `L(s)` (without the gain).
         tf: Tf,
-        /// The element.
-        element: Element,
+        /// The element, or a chain of elements (`[[nonlinearity]]` entries).
+        element: Chain,
         /// The gain's name.
         gain_name: String,
         /// The gain.
@@ -694,7 +695,7 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
         detail: e.message().trim().replace('\n', " "),
     })?;
     let linear = take_table(text, &mut top, "linear")?;
-    let nonlinearity = take_table(text, &mut top, "nonlinearity")?;
+    let nonlinearity = chain::take(text, &mut top)?;
     let vehicle = take_table(text, &mut top, "vehicle")?;
     let autopilot = take_table(text, &mut top, "autopilot")?;
     let engine = take_table(text, &mut top, "engine")?;
@@ -714,7 +715,7 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
                 ));
             }
             let (tf, gain_name, gain, delay) = linear_section(text, l)?;
-            let element = nonlinearity_section(text, n)?;
+            let element = n;
             let spec = LoopSpec::General {
                 tf,
                 element,
@@ -743,11 +744,18 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
             let a1 = required(text, &mut a, "autopilot", "a1")?;
             let filters = a.remove("filter");
             let delay = delay_key(text, &mut a)?;
-            no_more(text, &a, "autopilot", "a0, a1, filter, delay")?;
+            let command_limit_deg = number(text, &mut a, "command_limit_deg")?;
+            no_more(text, &a, "autopilot", "a0, a1, filter, delay, command_limit_deg")?;
             let xi = required(text, &mut e, "engine", "xi")?;
             let wn = required(text, &mut e, "engine", "wn")?;
             let beta_limit_deg = number(text, &mut e, "beta_limit_deg")?.unwrap_or(90.0);
-            no_more(text, &e, "engine", "xi, wn, beta_limit_deg")?;
+            let rate_limit_deg_s = number(text, &mut e, "rate_limit_deg_s")?;
+            no_more(text, &e, "engine", "xi, wn, beta_limit_deg, rate_limit_deg_s")?;
+            let actuator = crate::nonlinearity::chain::ActuatorLimits {
+                command_limit_deg,
+                rate_limit_deg_s,
+            };
+            actuator.validate().map_err(|err| located(text, "engine", err))?;
             check_numbers(text, "vehicle", &toml::Value::Table(v.clone()))?;
             if let Some(f) = &filters {
                 check_numbers(text, "autopilot.filter", f)?;
@@ -775,7 +783,11 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
                 }
                 other => located(text, "vehicle", other),
             })?;
-            let plant = VehicleLoop { delay, ..plant };
+            let plant = VehicleLoop {
+                delay,
+                actuator,
+                ..plant
+            };
             let spec = LoopSpec::Vehicle {
                 plant,
                 a0,
@@ -876,7 +888,7 @@ impl LoopSpec {
                 gain_name,
                 gain,
                 delay,
-            } => Loop::siso(tf, *element, gain_name, *gain)?.with_delay(*delay),
+            } => Loop::siso(tf, element.clone(), gain_name, *gain)?.with_delay(*delay),
             LoopSpec::Vehicle {
                 plant,
                 a0,
@@ -887,6 +899,12 @@ impl LoopSpec {
             } => {
                 if plant.is_rigid() {
                     let mut l = Loop::lester(&plant.vehicle, *a0, *a1, *xi, *wn, *beta_limit_deg)?;
+                    if !plant.actuator.is_none() {
+                        l.element =
+                            plant
+                                .actuator
+                                .chain(Element::engine(*xi, *wn, *beta_limit_deg)?)?;
+                    }
                     l.plant = Some(plant.clone());
                     return l.with_delay(plant.delay);
                 }
@@ -894,7 +912,9 @@ impl LoopSpec {
                 let lin: AffineTf = plant.linear_part(*a0)?;
                 let mut l = Loop::new(
                     LinearPart::affine(&lin, *a1),
-                    Element::engine(*xi, *wn, *beta_limit_deg)?,
+                    plant
+                        .actuator
+                        .chain(Element::engine(*xi, *wn, *beta_limit_deg)?)?,
                     "a1",
                 )?;
                 l.a0 = Some(*a0);

@@ -8,12 +8,21 @@
 //!
 //! [`Nonlinearity`] is what harmonic balance asks of an element: its describing function with
 //! every branch, each a [`DfPoint`] ([`crate::labels`]), at an amplitude and a frequency.
+//!
+//! A loop's nonlinearity is a [`Chain`] of elements and linear blocks ([`chain`]); a single
+//! element is a chain of one.
+
+pub mod chain;
+
+pub use chain::{Chain, LinearBlock, Stage};
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_open_closed, require_positive, Result};
 use crate::labels::{BranchLabel, DfPoint, ElementKind};
+use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
+use crate::tf::Tf;
 
 /// An amplitude- and frequency-dependent describing function `N(beta0, w)` with branches (eq. (25)).
 ///
@@ -181,5 +190,49 @@ impl Element {
             Element::RateLimit { .. } => ElementKind::RateLimit,
             Element::Engine { .. } => ElementKind::Engine,
         }
+    }
+
+    /// The small-signal linearisation `Nlin(s)` of the element (its describing function as the
+    /// amplitude tends to zero): the engine's `wn^2/(s^2 + 2 xi wn s + wn^2)` (times `cos 0 = 1` for
+    /// `sin`), the slope of saturation and backlash without gap, 0 for a dead zone or a backlash with
+    /// a gap (the loop is open for small signals), 1 for `sin x` and the rate limiter.
+    ///
+    /// # Errors
+    ///
+    /// The relays have no small-signal gain (infinite at zero amplitude): linear stability is not
+    /// defined for them.
+    pub fn linearisation(&self) -> Result<Tf> {
+        let k = |g: f64| Tf {
+            num: Poly::constant(g),
+            den: Poly::constant(1.0),
+        };
+        Ok(match *self {
+            Element::Engine { xi, wn, .. } => crate::linear::engine_tf(xi, wn),
+            Element::RateLimit { .. } => k(1.0),
+            Element::Static { element } => match element {
+                StaticNonlinearity::Saturation { slope, .. } => k(slope),
+                StaticNonlinearity::DeadZone { slope, half_width } => {
+                    k(if half_width > 0.0 { 0.0 } else { slope })
+                }
+                StaticNonlinearity::Backlash { slope, half_gap } => {
+                    k(if half_gap > 0.0 { 0.0 } else { slope })
+                }
+                StaticNonlinearity::Sine => k(1.0),
+                other @ (StaticNonlinearity::Table { .. }
+                | StaticNonlinearity::Polynomial { .. }
+                | StaticNonlinearity::ThreeLevelRelay { .. }
+                | StaticNonlinearity::AsymmetricSaturation { .. }) => k(other.small_signal_gain()?),
+                StaticNonlinearity::Relay { .. } | StaticNonlinearity::RelayHysteresis { .. } => {
+                    return Err(crate::error::Error::invalid(
+                        "nonlinearity",
+                        f64::INFINITY,
+                        format!(
+                            "a {} has no small-signal gain, so the linear loop is not defined",
+                            self.kind().name()
+                        ),
+                    ))
+                }
+            },
+        })
     }
 }

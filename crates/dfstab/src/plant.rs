@@ -361,6 +361,14 @@ pub struct VehicleLoop {
     /// ([`crate::feedback::Loop::with_delay`]); the time domain does not take one yet.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub delay: f64,
+    /// Limits before the engine (loop files: `[autopilot] command_limit_deg`, `[engine]
+    /// rate_limit_deg_s`): the loop's nonlinearity is then a chain ending in the engine
+    /// ([`crate::nonlinearity::chain::ActuatorLimits`]).
+    #[serde(
+        default,
+        skip_serializing_if = "crate::nonlinearity::chain::ActuatorLimits::is_none"
+    )]
+    pub actuator: crate::nonlinearity::chain::ActuatorLimits,
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -427,6 +435,7 @@ impl VehicleLoop {
             filters: Vec::new(),
             mass: None,
             delay: 0.0,
+            actuator: Default::default(),
         }
     }
 
@@ -958,5 +967,6 @@ pub fn example_12th_order() -> VehicleLoop {
         filters: vec![Filter::low_pass_2(18.0, 0.5), Filter::low_pass_1(50.0)],
         mass: None,
         delay: 0.0,
+        actuator: Default::default(),
     }
 }

@@ -469,15 +469,22 @@ fn verify_one(
             Ok((t, saddle))
                 if !matches!(saddle, Some(Ok(_)))
                     && t.below == Outcome::Equilibrium
-                    && dead_band_edge(&l.element).is_some_and(|b| {
-                        t.lower * pred_a <= b * EDGE && t.upper * pred_a * EDGE >= b
-                    }) =>
+                    && l.element
+                        .single()
+                        .and_then(|e| dead_band_edge(&e))
+                        .is_some_and(|b| {
+                            t.lower * pred_a <= b * EDGE && t.upper * pred_a * EDGE >= b
+                        }) =>
             {
                 // The outcome changes where the start family's `e` first leaves the dead band:
                 // below it the element's output vanishes from the start and the loop rests.
                 row.threshold_outcomes = Some((t.below, t.above));
                 row.threshold_runs = Some(t.runs);
-                let b = dead_band_edge(&l.element).unwrap_or(0.0);
+                let b = l
+                    .element
+                    .single()
+                    .and_then(|e| dead_band_edge(&e))
+                    .unwrap_or(0.0);
                 match unstable_orbit_near(l, &tl, sigma, w, &vs.orbit)? {
                     Ok(o) => {
                         row.verdict = Agreement::NoThreshold;

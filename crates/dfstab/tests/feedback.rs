@@ -353,11 +353,11 @@ fn identity_coupling_loop_balance_and_exact_orbit_agree() {
     let spec = dfstab::loopfile::parse(&text).unwrap();
     let lp = spec.build().unwrap();
     assert!(matches!(
-        lp.element,
-        Element::Engine {
+        lp.element.single(),
+        Some(Element::Engine {
             coupling: Coupling::Identity,
             ..
-        }
+        })
     ));
     let case = lp.case(lp.search_box(), false).unwrap();
     let hb = case

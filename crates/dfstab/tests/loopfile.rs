@@ -14,13 +14,13 @@ fn both_templates_build() {
     let g = parse(TEMPLATE_GENERAL).unwrap().build().unwrap();
     assert_eq!(g.gain.name, "k");
     assert_eq!(
-        g.element,
-        Element::Static {
+        g.element.single(),
+        Some(Element::Static {
             element: StaticNonlinearity::Saturation {
                 slope: 1.0,
                 breakpoint: 1.0
             }
-        }
+        })
     );
     // L = 10/(s^3 + 3 s^2 + 2 s): at s = j, 10/(-j - 3 + 2 j) = 10/(-3 + j).
     let l = g.l_jw(1.0);
@@ -53,7 +53,9 @@ fn a_vehicle_without_modes_is_the_papers_loop() {
         .build()
         .unwrap();
     assert_eq!(l2.gain.value, 12.0);
-    assert!(matches!(l2.element, Element::Engine { beta_limit_deg, .. } if beta_limit_deg == 90.0));
+    assert!(
+        matches!(l2.element.single(), Some(Element::Engine { beta_limit_deg, .. }) if beta_limit_deg == 90.0)
+    );
     // ... and are refused for a general loop.
     let err = parse(TEMPLATE_GENERAL)
         .unwrap()

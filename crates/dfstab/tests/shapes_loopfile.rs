@@ -8,7 +8,11 @@ use dfstab::statics::StaticNonlinearity;
 
 fn element(body: &str) -> dfstab::Result<Element> {
     let text = format!("[linear]\nnum = [7.0]\nden = [1.0, 3.0, 2.0, 0.0]\n[nonlinearity]\n{body}");
-    Ok(parse(&text)?.build()?.element)
+    Ok(parse(&text)?
+        .build()?
+        .element
+        .single()
+        .expect("one element"))
 }
 
 fn stat(e: StaticNonlinearity) -> Element {

@@ -349,6 +349,7 @@ fn rich_vehicle() -> VehicleLoop {
             axial_acceleration: 500.0,
         }),
         delay: 0.0,
+        actuator: Default::default(),
     }
 }
 

@@ -113,15 +113,15 @@ pub fn run(args: &Args) -> Result<()> {
         for (item, (branches, crossings, _)) in loops.items.iter().zip(&traced) {
             let l = &item.lp;
             let (
-                dfstab::nonlinearity::Element::Engine {
+                Some(dfstab::nonlinearity::Element::Engine {
                     xi,
                     wn,
                     beta_limit_deg,
                     ..
-                },
+                }),
                 Some(a0),
                 Some(plant),
-            ) = (l.element, l.a0, &l.plant)
+            ) = (l.element.single(), l.a0, &l.plant)
             else {
                 bail!("--exact works on the paper's loop only");
             };

@@ -96,11 +96,11 @@ pub fn run(args: &Args) -> Result<()> {
     if args.sigma.is_some() && !engine {
         bail!(
             "--sigma is the engine's amplitude ratio; the {} of this loop takes --amplitude",
-            first.element.kind().name()
+            first.element.kind_name()
         );
     }
     // The engine's and the static elements' branches cost about a millisecond a point.
-    if engine || matches!(first.element, Element::Static { .. }) {
+    if engine || matches!(first.element.single(), Some(Element::Static { .. })) {
         limits::check(
             "df amplitudes x frequencies of every loop",
             per_loop.saturating_mul(loops.items.len() as u128),
@@ -111,8 +111,8 @@ pub fn run(args: &Args) -> Result<()> {
     for item in &loops.items {
         let df = item.lp.describing(true)?;
         let scale = df.beta_limit_rad();
-        let wn = match item.lp.element {
-            Element::Engine { wn, .. } => Some(wn),
+        let wn = match item.lp.element.single() {
+            Some(Element::Engine { wn, .. }) => Some(wn),
             _ => None,
         };
         let mut out = LoopOutput::default();

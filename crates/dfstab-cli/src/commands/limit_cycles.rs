@@ -99,10 +99,10 @@ pub fn run(args: &Args) -> Result<()> {
     let engine = loops.engine();
     // One describing-function table per distinct (element, search box): it does not depend on
     // the gain or on a0.
-    let mut keys: Vec<(dfstab::nonlinearity::Element, dfstab::balance::SearchBox)> = Vec::new();
+    let mut keys: Vec<(dfstab::nonlinearity::Chain, dfstab::balance::SearchBox)> = Vec::new();
     let mut which = Vec::with_capacity(loops.items.len());
     for item in &loops.items {
-        let k = (item.lp.element, item.lp.search_box());
+        let k = (item.lp.element.clone(), item.lp.search_box());
         let i = keys.iter().position(|x| *x == k).unwrap_or_else(|| {
             keys.push(k);
             keys.len() - 1
@@ -111,9 +111,9 @@ pub fn run(args: &Args) -> Result<()> {
     }
     if args.all_branches {
         for (e, bx) in &keys {
-            if let dfstab::nonlinearity::Element::Engine { wn, .. } = e {
+            if let Some(dfstab::nonlinearity::Element::Engine { wn, .. }) = e.single() {
                 dfstab::limits::check_every_branch(
-                    *wn,
+                    wn,
                     bx.n_sigma,
                     bx.n_w,
                     bx.w_min,
@@ -126,7 +126,7 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let dfs = keys
         .iter()
-        .map(|(e, _)| ElementDf::new(*e, args.all_branches))
+        .map(|(e, _)| ElementDf::new(e.element("harmonic balance")?, args.all_branches))
         .collect::<dfstab::Result<Vec<_>>>()?;
     let tables = dfs
         .par_iter()

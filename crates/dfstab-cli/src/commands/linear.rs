@@ -82,8 +82,8 @@ pub fn run(args: &Args) -> Result<()> {
         let pairs: Vec<(f64, f64)> = loops
             .items
             .iter()
-            .filter_map(|i| match i.lp.element {
-                dfstab::nonlinearity::Element::Engine { xi, wn, .. } => Some((xi, wn)),
+            .filter_map(|i| match i.lp.element.single() {
+                Some(dfstab::nonlinearity::Element::Engine { xi, wn, .. }) => Some((xi, wn)),
                 _ => None,
             })
             .collect();
@@ -133,8 +133,8 @@ pub fn run(args: &Args) -> Result<()> {
             if let Some(mu) = &mu {
                 out.key("stable_mu", mu)?;
             }
-            let top = match l.element {
-                dfstab::nonlinearity::Element::Engine { xi, wn, .. } if paper => {
+            let top = match l.element.single() {
+                Some(dfstab::nonlinearity::Element::Engine { xi, wn, .. }) if paper => {
                     max_a0.get(&(xi.to_bits(), wn.to_bits())).copied()
                 }
                 _ => None,

@@ -111,8 +111,8 @@ pub fn resolve(lp: &LoopArgs, vehicle: &VehicleArg, file: &LoopFileArg) -> Resul
 /// The largest engine natural frequency of the loop (1 without the engine), for the run-length
 /// limits.
 pub fn wn_of(l: &Loop) -> f64 {
-    match l.element {
-        Element::Engine { wn, .. } => wn,
+    match l.element.engine() {
+        Some(Element::Engine { wn, .. }) => wn,
         _ => 1.0,
     }
 }

@@ -360,9 +360,7 @@ pub fn run(args: &Args) -> Result<()> {
     };
     check_args(args, boundary_mode, n_loops)?;
     let loops = loops(args)?;
-    let engine = loops
-        .first()
-        .is_some_and(|l| matches!(l.element, dfstab::nonlinearity::Element::Engine { .. }));
+    let engine = loops.first().is_some_and(|l| l.element.is_engine());
     let bar = progress::bar(0, "points", false);
     let mut outs = Vec::new();
     for l in &loops {

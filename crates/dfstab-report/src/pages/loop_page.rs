@@ -39,7 +39,7 @@ pub fn verdict_text(v: &Verdict, engine: bool) -> String {
 /// the verdict, and what the time domain says of them.
 pub fn summary_line(r: &LoopReport) -> String {
     let s = &r.summary;
-    let engine = matches!(s.element, dfstab::nonlinearity::Element::Engine { .. });
+    let engine = s.element.is_engine();
     let lin = match r.case.linearly_stable {
         Some(true) => "the linearised loop is stable",
         Some(false) => "the linearised loop is unstable",
@@ -213,7 +213,7 @@ pub fn page(r: &LoopReport, rendered: &[Rendered]) -> String {
         },
         esc(&verdict_text(
             &r.case.verdict,
-            matches!(s.element, dfstab::nonlinearity::Element::Engine { .. })
+            s.element.is_engine()
         )),
     ));
     o.push_str(

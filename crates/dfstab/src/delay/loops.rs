@@ -80,7 +80,7 @@ impl Loop {
     pub fn delay_loop(&self) -> Result<DelayLoop> {
         let lin = self.linearisation()?;
         let lp = &self.linear;
-        if let crate::nonlinearity::Element::Engine { xi, wn, .. } = self.element {
+        if let Some(crate::nonlinearity::Element::Engine { xi, wn, .. }) = self.element.single() {
             if lp.p1 == crate::poly::Poly::monomial(1.0, 1) && lp.p0.degree().unwrap_or(0) == 0 {
                 let p = crate::linear::LoopParams {
                     xi,

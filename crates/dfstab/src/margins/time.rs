@@ -328,7 +328,11 @@ impl Loop {
         }
         let gain_up = search(|g| r.outcome(g, 0.0), 2.0, 2.0, s.factor_max, true, s)?;
         let gain_down = search(|g| r.outcome(g, 0.0), 0.5, 0.5, 1.0 / s.factor_max, true, s)?;
-        let delay = match crate::time::delayed::check_element(&self.element, 1.0) {
+        let delay = match self
+            .element
+            .element("the time-domain delay margin")
+            .and_then(|e| crate::time::delayed::check_element(&e, 1.0))
+        {
             Err(e) => TimeSearch::Unavailable {
                 reason: e.to_string(),
             },

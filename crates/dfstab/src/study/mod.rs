@@ -633,6 +633,7 @@ impl Study {
                 filters: vec![],
                 mass: None,
                 delay: 0.0,
+                actuator: Default::default(),
             };
             plant
                 .validate()

@@ -273,6 +273,7 @@ fn fill(
                 filters: vec![],
                 mass: None,
                 delay: 0.0,
+                actuator: Default::default(),
             },
             a0,
             a1,

@@ -854,8 +854,8 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
             ),
         });
     }
-    let unit = match lp.element {
-        Element::Engine { beta_limit_deg, .. } => beta_limit_deg.to_radians(),
+    let unit = match lp.element.single() {
+        Some(Element::Engine { beta_limit_deg, .. }) => beta_limit_deg.to_radians(),
         _ => 1.0,
     };
     let mean_return = run.returns.iter().map(|r| r.duration).sum::<f64>() / n as f64;
@@ -956,7 +956,7 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
         .iter()
         .map(|r| 0.5 * (r.e_max - r.e_min) / unit)
         .collect();
-    let engine = matches!(lp.element, Element::Engine { .. });
+    let engine = lp.element.is_engine();
     let beta: Vec<f64> = run
         .returns
         .iter()

@@ -362,7 +362,10 @@ impl crate::feedback::Loop {
     }
 
     fn undelayed_time_loop(&self) -> Result<TimeLoop> {
-        let tl = TimeLoop::new(self.state_space()?, self.element)?;
+        let tl = TimeLoop::new(
+            self.state_space()?,
+            self.element.element("the time domain")?,
+        )?;
         match (&self.plant, self.a0) {
             (Some(p), Some(a0)) => {
                 tl.with_vehicle(p.state_names(), p.disturbance_inputs(a0, self.linear.k)?)

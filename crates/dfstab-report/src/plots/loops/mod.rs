@@ -130,8 +130,10 @@ pub fn registry() -> Vec<Figure<LoopReport>> {
 /// The amplitude of `e` per unit of a limit cycle's `sigma`: `beta_l` (rad) for engine loops, 1
 /// otherwise.
 pub fn scale(r: &LoopReport) -> f64 {
-    match r.summary.element {
-        dfstab::nonlinearity::Element::Engine { beta_limit_deg, .. } => beta_limit_deg.to_radians(),
+    match r.summary.element.single() {
+        Some(dfstab::nonlinearity::Element::Engine { beta_limit_deg, .. }) => {
+            beta_limit_deg.to_radians()
+        }
         _ => 1.0,
     }
 }

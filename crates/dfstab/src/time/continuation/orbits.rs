@@ -206,8 +206,8 @@ pub(super) fn loop_ctx<'a, const N: usize>(
         .map(|&i| ret.range[i].max(1e-6 * big).max(f64::MIN_POSITIVE))
         .collect();
     let p0 = lp.gain.value;
-    let beta_limit = match lp.element {
-        Element::Engine { beta_limit_deg, .. } => Some(beta_limit_deg.to_radians()),
+    let beta_limit = match lp.element.single() {
+        Some(Element::Engine { beta_limit_deg, .. }) => Some(beta_limit_deg.to_radians()),
         _ => None,
     };
     let ctx = Ctx::<N> {
