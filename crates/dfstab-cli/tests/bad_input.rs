@@ -18,6 +18,8 @@ use std::time::Duration;
 
 const MAX: &str = "18446744073709551615";
 
+#[path = "bad_input/chain.rs"]
+mod chain_corpus;
 #[path = "bad_input/corpus.rs"]
 mod corpus;
 #[path = "bad_input/shapes.rs"]
@@ -32,6 +34,7 @@ fn fixtures(dir: &Path) {
     corpus::fixtures(dir);
     study_corpus::fixtures(dir);
     shapes_corpus::fixtures(dir);
+    chain_corpus::fixtures(dir);
 }
 
 /// Every case.
@@ -40,6 +43,7 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
     c.extend(study_corpus::cases());
     c.extend(shapes_corpus::cases());
     c.extend(start_corpus::cases());
+    c.extend(chain_corpus::cases());
     c
 }
 
