@@ -107,19 +107,20 @@ impl Core {
         })
     }
 
-    /// `L = k num/den` (descending coefficients) with `element`.
+    /// `L = k num/den` (descending coefficients) with the chain `element` (one entry: a single
+    /// element).
     #[staticmethod]
     fn siso(
         num: Vec<f64>,
         den: Vec<f64>,
-        element: &PyElement,
+        element: Vec<PyRef<'_, PyElement>>,
         gain_name: &str,
         k: f64,
     ) -> PyResult<Self> {
         let k = finite(gain_name, k)?;
         let lp = guarded(|| {
             let tf = Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err)?;
-            Loop::siso(&tf, element.el, gain_name, k).map_err(err)
+            Loop::siso(&tf, chain_of(&element)?, gain_name, k).map_err(err)
         })?;
         Ok(Core {
             lp,
@@ -137,7 +138,7 @@ impl Core {
         b: Vec<f64>,
         c: Vec<f64>,
         d: f64,
-        element: &PyElement,
+        element: Vec<PyRef<'_, PyElement>>,
         gain_name: &str,
         k: f64,
     ) -> PyResult<Self> {
@@ -160,6 +161,7 @@ impl Core {
             }
         }
         let (d, k) = (finite("d", d)?, finite(gain_name, k)?);
+        let chain = chain_of(&element)?;
         let lp = guarded(|| {
             let ss = dfstab::lti::StateSpace::new(
                 nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]),
@@ -168,7 +170,7 @@ impl Core {
                 d,
             )
             .map_err(err)?;
-            Loop::from_state_space(&ss, element.el, gain_name, k).map_err(err)
+            Loop::from_state_space(&ss, chain.clone(), gain_name, k).map_err(err)
         })?;
         Ok(Core {
             lp,
@@ -659,6 +661,18 @@ fn check_run(
         )?;
     }
     Ok(())
+}
+
+/// The chain of the Python elements, in order (checked by the library: an empty list, or a bad
+/// element named by its index).
+fn chain_of(elements: &[PyRef<'_, PyElement>]) -> PyResult<dfstab::nonlinearity::Chain> {
+    dfstab::nonlinearity::Chain::new(
+        elements
+            .iter()
+            .map(|e| dfstab::nonlinearity::Stage::Element(e.el))
+            .collect(),
+    )
+    .map_err(err)
 }
 
 impl Core {

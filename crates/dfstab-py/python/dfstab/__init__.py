@@ -656,7 +656,10 @@ class Loop:
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.
 
-    ``nonlinearity`` is a dfstab element, or a python-control ``DescribingFunctionNonlinearity``
+    ``nonlinearity`` is a dfstab element, a list of them (a chain, each element's output the next
+    one's input: ``Loop(plant, [RateLimit(1), Saturation(1)])``; a list of one is that element,
+    and the analyses that do not take a longer chain yet refuse it naming ``nonlinearity``), or a
+    python-control ``DescribingFunctionNonlinearity``
     (any object with ``describing_function(A)``): that one serves harmonic balance only
     (:meth:`limit_cycles`, :meth:`boundaries`; no linear stability, no time domain), and is called
     back with the GIL held, one call at a time (see :class:`ControlNonlinearity`).
@@ -667,7 +670,7 @@ class Loop:
     def __init__(
         self,
         plant: Any,
-        nonlinearity: Union[Nonlinearity, "ControlNonlinearity", Any],
+        nonlinearity: Union[Nonlinearity, Sequence[Nonlinearity], "ControlNonlinearity", Any],
         gain: float = 1.0,
         gain_name: str = "k",
         *,
@@ -680,7 +683,19 @@ class Loop:
             gain = _real("gain", gain)
             gain_name = _text("gain_name", gain_name)
             p = _plant(plant)
-            if isinstance(nonlinearity, Nonlinearity):
+            if isinstance(nonlinearity, (list, tuple)):
+                for i, x in enumerate(nonlinearity):
+                    if not isinstance(x, Nonlinearity):
+                        raise TypeError(
+                            f"invalid parameter `nonlinearity[{i}]`: a chain's entries must be dfstab "
+                            f"elements, got {type(x).__name__}"
+                        )
+                chain = [x._native for x in nonlinearity]
+            elif isinstance(nonlinearity, Nonlinearity):
+                chain = [nonlinearity._native]
+            else:
+                chain = None
+            if chain is not None:
                 if p[0] == "ss":
                     _, a, b, c, d = p
                     self._core = _dfstab.Core.state_space(
@@ -688,12 +703,12 @@ class Loop:
                         [float(x) for x in b.ravel()],
                         [float(x) for x in c.ravel()],
                         float(d),
-                        nonlinearity._native,
+                        chain,
                         gain_name,
                         float(gain),
                     )
                 else:
-                    self._core = _dfstab.Core.siso(p[1], p[2], nonlinearity._native, gain_name, float(gain))
+                    self._core = _dfstab.Core.siso(p[1], p[2], chain, gain_name, float(gain))
             else:
                 num, den = _ss_to_tf(*p[1:]) if p[0] == "ss" else (p[1], p[2])
                 obj = nonlinearity.obj if isinstance(nonlinearity, ControlNonlinearity) else nonlinearity
@@ -762,13 +777,12 @@ class Loop:
         return None if a0 is None else float(a0)
 
     @property
-    def element(self) -> Dict[str, Any]:
+    def element(self) -> Any:
         """The nonlinear element, as the library describes it (``{"kind": "python", ...}`` for a
-        python-control nonlinearity)."""
+        python-control nonlinearity; a list of the stages for a chain)."""
         if self._python_nl is not None:
             return {"kind": "python", "object": repr(self._python_nl.obj)}
-        e: Dict[str, Any] = self._info["element"]
-        return e
+        return self._info["element"]
 
     @property
     def is_lester(self) -> bool:
