@@ -4,6 +4,9 @@
 //! actuator limits build the chain `command saturation > rate limit > engine`, and the analyses
 //! that do not take a longer chain yet refuse it by name.
 
+// Exact comparisons are intended: the limits are the file's degrees converted by `to_radians`.
+#![allow(clippy::float_cmp)]
+
 use dfstab::loopfile::parse;
 use dfstab::nonlinearity::{Chain, Element, Stage};
 use dfstab::statics::StaticNonlinearity;

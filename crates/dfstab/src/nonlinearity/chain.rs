@@ -92,7 +92,9 @@ impl LinearBlock {
     }
 }
 
-/// One stage of a chain.
+/// One stage of a chain. The element variant is the large one (an [`Element`] holds a table
+/// inline, to stay `Copy`); chains are short, so stages are kept unboxed.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Stage {
     /// A nonlinear element.
@@ -121,6 +123,7 @@ impl Stage {
 }
 
 /// The serialised form of a stage (see the module docs).
+#[allow(clippy::large_enum_variant)]
 #[derive(Serialize, Deserialize)]
 #[serde(untagged)]
 enum StageRepr {
@@ -414,6 +417,7 @@ impl Serialize for Chain {
     }
 }
 
+#[allow(clippy::large_enum_variant)]
 #[derive(Deserialize)]
 #[serde(untagged)]
 enum ChainRepr {
