@@ -15,6 +15,9 @@
 //! limit = 1.0                  # parameters named as in `dfstab df --nonlinearity`
 //! ```
 //!
+//! `[[nonlinearity]]` entries instead make a chain of elements (and linear blocks) at one place
+//! ([`crate::nonlinearity::chain`]; the file's form in `loopfile/chain.rs`).
+//!
 //! ```toml
 //! # a launch vehicle: rigid body, bending and slosh modes, autopilot filters, engine with stops
 //! [vehicle]
@@ -32,7 +35,12 @@
 //! xi = 0.4
 //! wn = 3.0
 //! beta_limit_deg = 90.0
+//! rate_limit_deg_s = 30.0      # optional: a rate limit on the engine's command (before eq. (3))
 //! ```
+//!
+//! `[autopilot] command_limit_deg` (optional) saturates the command `beta_c`; with either limit
+//! the vehicle's nonlinearity is the chain `command saturation > rate limit > engine`
+//! ([`crate::nonlinearity::chain::ActuatorLimits`]).
 //!
 //! Every error names the key, and the line where the file shows it: unknown keys, missing keys,
 //! wrong types, improper transfer functions, non-finite numbers.
@@ -94,6 +102,9 @@ limit = 1.0                  # saturation breakpoint, dead-zone half-width, hyst
 # rate = 1.0                 # rate-limit: largest output rate, input units per second
 # engine (kind = "engine"): xi, wn (rad/s), beta_limit_deg (default 90) and
 # coupling = "sine"          # u = sin(beta) (default), or "identity": u = beta
+# A chain of elements instead (each output the next one's input): [[nonlinearity]] entries in
+# place of the one [nonlinearity] table, with kind = "linear", num = [..], den = [..] for a
+# proper linear block between two elements.
 "#;
 
 /// A commented launch-vehicle loop file.
@@ -126,6 +137,7 @@ slope = 0.1                  # mode slope at the gyros, rad per unit q (or slope
 a0 = 20.0                    # attitude gain
 a1 = 12.0                    # rate gain, s
 # delay = 0.02               # s, autopilot output to engine command (default 0; frequency domain only)
+# command_limit_deg = 10.0   # a saturation of the command beta_c, degrees (default none)
 # Any number of cascaded filters, coefficients highest power first:
 # [[autopilot.filter]]
 # num = [400.0]
@@ -135,6 +147,7 @@ a1 = 12.0                    # rate gain, s
 xi = 0.4                     # damping ratio, (0, 1)
 wn = 3.0                     # natural frequency, rad/s
 beta_limit_deg = 90.0        # stop angle, degrees in (0, 90]
+# rate_limit_deg_s = 30.0    # a rate limit on the engine's command, deg/s, before eq. (3) (default none)
 "#;
 
 /// A loop file read and checked, before the loop is built.
