@@ -107,19 +107,20 @@ impl Core {
         })
     }
 
-    /// `L = k num/den` (descending coefficients) with `element`.
+    /// `L = k num/den` (descending coefficients) with the chain `element` (one entry: a single
+    /// element).
     #[staticmethod]
     fn siso(
         num: Vec<f64>,
         den: Vec<f64>,
-        element: &PyElement,
+        element: Vec<PyRef<'_, PyElement>>,
         gain_name: &str,
         k: f64,
     ) -> PyResult<Self> {
         let k = finite(gain_name, k)?;
         let lp = guarded(|| {
             let tf = Tf::new(ascending("num", &num)?, ascending("den", &den)?).map_err(err)?;
-            Loop::siso(&tf, element.el, gain_name, k).map_err(err)
+            Loop::siso(&tf, chain_of(&element)?, gain_name, k).map_err(err)
         })?;
         Ok(Core {
             lp,
@@ -137,7 +138,7 @@ impl Core {
         b: Vec<f64>,
         c: Vec<f64>,
         d: f64,
-        element: &PyElement,
+        element: Vec<PyRef<'_, PyElement>>,
         gain_name: &str,
         k: f64,
     ) -> PyResult<Self> {
@@ -160,6 +161,7 @@ impl Core {
             }
         }
         let (d, k) = (finite("d", d)?, finite(gain_name, k)?);
+        let chain = chain_of(&element)?;
         let lp = guarded(|| {
             let ss = dfstab::lti::StateSpace::new(
                 nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]),
@@ -168,7 +170,7 @@ impl Core {
                 d,
             )
             .map_err(err)?;
-            Loop::from_state_space(&ss, element.el, gain_name, k).map_err(err)
+            Loop::from_state_space(&ss, chain.clone(), gain_name, k).map_err(err)
         })?;
         Ok(Core {
             lp,
@@ -368,7 +370,7 @@ impl Core {
         bx.validate().map_err(err)?;
         // One describing-function evaluation per node: about a millisecond each for the engine
         // (and an unknown cost for a Python one), microseconds for the others.
-        let slow = self.pydf.is_some() || matches!(self.lp.element, Element::Engine { .. });
+        let slow = self.pydf.is_some() || self.lp.element.is_engine();
         work(
             &format!(
                 "limit_cycles grid amplitude x w = {} x {}",
@@ -384,7 +386,7 @@ impl Core {
             128,
             force,
         )?;
-        if let (true, Element::Engine { wn, .. }) = (every_branch, self.lp.element) {
+        if let (true, Some(Element::Engine { wn, .. })) = (every_branch, self.lp.element.single()) {
             // Every coexisting branch costs steady-state scans growing with wn (as the CLI's
             // `limit-cycles --all-branches`).
             dfstab::limits::check_every_branch(wn, bx.n_sigma, bx.n_w, bx.w_min, bx.w_max, force)
@@ -654,12 +656,24 @@ fn check_run(
     Ok(())
 }
 
+/// The chain of the Python elements, in order (checked by the library: an empty list, or a bad
+/// element named by its index).
+fn chain_of(elements: &[PyRef<'_, PyElement>]) -> PyResult<dfstab::nonlinearity::Chain> {
+    dfstab::nonlinearity::Chain::new(
+        elements
+            .iter()
+            .map(|e| dfstab::nonlinearity::Stage::Element(e.el))
+            .collect(),
+    )
+    .map_err(err)
+}
+
 impl Core {
     /// The rate the run limits count periods of: the engine's `wn`, else 1 rad/s (as the CLI's
     /// `--loop` runs).
     fn time_wn(&self) -> f64 {
-        match self.lp.element {
-            Element::Engine { wn, .. } => wn,
+        match self.lp.element.single() {
+            Some(Element::Engine { wn, .. }) => wn,
             _ => 1.0,
         }
     }
@@ -676,8 +690,8 @@ impl Core {
 
     /// The amplitude scale: `beta_l` in rad for engine loops, 1 otherwise.
     fn scale(&self) -> f64 {
-        match self.lp.element {
-            Element::Engine { beta_limit_deg, .. } if self.pydf.is_none() => {
+        match self.lp.element.single() {
+            Some(Element::Engine { beta_limit_deg, .. }) if self.pydf.is_none() => {
                 beta_limit_deg.to_radians()
             }
             _ => 1.0,
