@@ -83,6 +83,7 @@ use crate::nonlinearity::Element;
 use crate::ode::{DenseStep, OdeSettings};
 use crate::time::element::{Model, Runner};
 use crate::time::measure::{e_range, fundamentals, golden_max, section_crossings, Track};
+use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
 use crate::time::orbit::OrbitSettings;
 use crate::time::orbit::{
     admissible, find_orbit, map_jacobian, return_map_for, scaled_max, section_scales, variables,
@@ -525,6 +526,70 @@ fn compose<const N: usize>(
     Ok((x, m, t))
 }
 
+/// Newton on `P^K(y) - y` as a [`NewtonProblem`]: every evaluation composes the `K` returns
+/// and their exact derivatives ([`compose`]), so the direction at an iterate needs no further run.
+struct MultiNewton<'m, 'a, const N: usize> {
+    map: &'m mut crate::time::orbit::ReturnMap<'a, N>,
+    vars: &'m [usize],
+    scale: &'m [f64],
+    fd_step: f64,
+    returns: usize,
+}
+
+/// An iterate of [`MultiNewton`]: the section point, `DP^K` there, the total time, the
+/// residual and its scaled norm.
+struct MultiIterate<const N: usize> {
+    y: [f64; N],
+    dp: nalgebra::DMatrix<f64>,
+    t: f64,
+    r: nalgebra::DVector<f64>,
+    rn: f64,
+}
+
+impl<const N: usize> MultiNewton<'_, '_, N> {
+    fn eval(&mut self, y: [f64; N]) -> Result<MultiIterate<N>> {
+        let (p, dp, t) = compose(
+            self.map,
+            self.vars,
+            self.scale,
+            self.fd_step,
+            y,
+            self.returns,
+        )?;
+        let r = nalgebra::DVector::from_iterator(
+            self.vars.len(),
+            self.vars.iter().map(|&i| p[i] - y[i]),
+        );
+        let rn = scaled_max(&r, self.scale);
+        Ok(MultiIterate { y, dp, t, r, rn })
+    }
+}
+
+impl<const N: usize> NewtonProblem for MultiNewton<'_, '_, N> {
+    type Iterate = MultiIterate<N>;
+    fn resid(&self, x: &MultiIterate<N>) -> f64 {
+        x.rn
+    }
+    fn direction(&mut self, x: &MultiIterate<N>) -> Result<Option<nalgebra::DVector<f64>>> {
+        let k = self.vars.len();
+        let a = &x.dp - nalgebra::DMatrix::identity(k, k);
+        Ok(a.lu().solve(&(-&x.r)))
+    }
+    fn trial(
+        &mut self,
+        x: &MultiIterate<N>,
+        dx: &nalgebra::DVector<f64>,
+        lambda: f64,
+    ) -> Result<MultiIterate<N>> {
+        let mut trial = x.y;
+        for (j, &vj) in self.vars.iter().enumerate() {
+            trial[vj] += lambda * dx[j];
+        }
+        let trial = admissible(self.map.model, trial);
+        self.eval(trial)
+    }
+}
+
 fn multi_n<const N: usize>(
     tl: &TimeLoop,
     guess: &[f64],
@@ -532,62 +597,43 @@ fn multi_n<const N: usize>(
     returns: usize,
     s: &OrbitSettings,
 ) -> Result<MultiReturnOrbit> {
-    use nalgebra::{DMatrix, DVector};
     let model = Model::<N>::new(tl);
-    let mut y = admissible(&model, start_state(&model, tl, guess)?);
+    let y = admissible(&model, start_state(&model, tl, guess)?);
     let mut map = return_map_for(&model, period, s, JacobianMethod::Exact);
     let vars = variables(&model);
-    let k = vars.len();
     let (_, scale) = section_scales(&vars, &map.run(y, false)?.range);
-    let resid = |y: &[f64; N], p: &[f64; N]| -> DVector<f64> {
-        DVector::from_iterator(k, vars.iter().map(|&i| p[i] - y[i]))
-    };
-    let norm = |r: &DVector<f64>| scaled_max(r, &scale);
     let no_conv = |detail: String| Error::NoConvergence {
         solver: "multi-return periodic orbit",
         detail,
     };
-    let (mut p, mut dp, mut t) = compose(&mut map, &vars, &scale, s.fd_step, y, returns)?;
-    let mut r = resid(&y, &p);
-    let mut rn = norm(&r);
-    let mut it = 0;
-    while rn > s.tol {
-        if it >= s.max_iter {
-            return Err(no_conv(format!(
-                "no {returns}-return orbit within {} Newton iterations (scaled residual {rn:.2e})",
+    let mut pr = MultiNewton {
+        map: &mut map,
+        vars: &vars,
+        scale: &scale,
+        fd_step: s.fd_step,
+        returns,
+    };
+    let x0 = pr.eval(y)?;
+    let settings = NewtonSettings {
+        tol: s.tol,
+        max_iter: s.max_iter,
+        damping: Damping::Backtrack { halvings: 8 },
+        stop_on_stall: false,
+    };
+    let (x, _) = newton(&mut pr, x0, &settings)?.map_err(|f| {
+        no_conv(match f {
+            NewtonFailure::MaxIterations { resid } => format!(
+                "no {returns}-return orbit within {} Newton iterations (scaled residual {resid:.2e})",
                 s.max_iter
-            )));
-        }
-        it += 1;
-        let a = &dp - DMatrix::identity(k, k);
-        let Some(step) = a.lu().solve(&(-&r)) else {
-            return Err(no_conv("singular Newton matrix DP^K - I".into()));
-        };
-        let mut lambda = 1.0;
-        let mut accepted = false;
-        for _ in 0..8 {
-            let mut trial = y;
-            for (j, &vj) in vars.iter().enumerate() {
-                trial[vj] += lambda * step[j];
+            ),
+            NewtonFailure::Singular => "singular Newton matrix DP^K - I".into(),
+            NewtonFailure::NoDecrease { resid } => {
+                format!("Newton's method stalled at scaled residual {resid:.2e}")
             }
-            let trial = admissible(&model, trial);
-            if let Ok((tp, tdp, tt)) = compose(&mut map, &vars, &scale, s.fd_step, trial, returns) {
-                let tr = resid(&trial, &tp);
-                let tn = norm(&tr);
-                if tn < rn {
-                    (y, p, dp, t, r, rn, accepted) = (trial, tp, tdp, tt, tr, tn, true);
-                    break;
-                }
-            }
-            lambda *= 0.5;
-        }
-        if !accepted {
-            return Err(no_conv(format!(
-                "Newton's method stalled at scaled residual {rn:.2e}"
-            )));
-        }
-    }
-    let _ = p;
+            other => format!("Newton's method failed: {other:?}"),
+        })
+    })?;
+    let MultiIterate { y, dp, t, rn, .. } = x;
     let eig = nalgebra::Schur::try_new(dp, f64::EPSILON, 2000)
         .ok_or_else(|| no_conv("the eigenvalues of DP^K did not converge".into()))?
         .complex_eigenvalues();
