@@ -122,6 +122,7 @@
 //! thrust vectoring", NASA Technical Note D-3035, Langley Research Center, 1965.
 
 pub mod actuator;
+pub(crate) mod arclength;
 pub mod balance;
 pub mod cancel;
 pub mod delay;

@@ -2,6 +2,7 @@
 //! `(ln sigma, ln w, gain)`, seeded at the linear crossings and by the global search.
 
 use super::*;
+use crate::arclength::{follow, Arclength, Flow, StepControl};
 
 /// Knobs of the boundary continuation (one place).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -268,7 +269,112 @@ pub(super) struct TraceCtx<'a> {
     pub(super) opts: &'a ContinuationOptions,
 }
 
-/// Traces one direction from a converged point; returns points (excluding the start) and the end.
+/// One direction of a boundary branch as an [`Arclength`] problem: the current point is
+/// `(y, DF(y), t)`, the predictor `y + h t`, the corrector [`correct`] on the hyperplane normal to
+/// `t` (refused when it lands more than `2h` from `y`, and the tracked label restored); the branch
+/// ends at the search box, on the linear boundary (`sigma` below the floor), at a describing-
+/// function branch's end ([`label_end`]), where it closes onto its start, or stalls.
+struct Direction<'c, 'a, N: Nonlinearity + ?Sized> {
+    c: &'c mut Cont<'a, N>,
+    ctx: &'c TraceCtx<'c>,
+    y0: [f64; 3],
+    out: Vec<CurvePoint>,
+    saved: (BranchLabel, Complex64),
+}
+
+/// A point of [`Direction`]: `y`, its Jacobian and its unit tangent.
+type DirPoint = ([f64; 3], [Complex64; 3], [f64; 3]);
+
+impl<N: Nonlinearity + ?Sized> Arclength for Direction<'_, '_, N> {
+    type Point = DirPoint;
+    type Pred = [f64; 3];
+    type Reject = ();
+    type End = BranchEnd;
+    fn before_step(&mut self, _: &DirPoint) -> Result<Option<BranchEnd>> {
+        crate::cancel::check()?;
+        Ok((self.out.len() >= self.ctx.opts.max_points).then_some(BranchEnd::MaxPoints))
+    }
+    fn predict(&self, (y, _, t): &DirPoint, h: f64) -> [f64; 3] {
+        [y[0] + h * t[0], y[1] + h * t[1], y[2] + h * t[2]]
+    }
+    fn correct(
+        &mut self,
+        (y, _, t): &DirPoint,
+        yp: [f64; 3],
+        h: f64,
+    ) -> Result<std::result::Result<(DirPoint, usize), ()>> {
+        self.saved = (self.c.tr.label, self.c.tr.n_ref);
+        let res = correct(self.c, yp, *t, None)?;
+        let ok = res.filter(|(yn, _, _)| {
+            let d: f64 = (0..3).map(|k| (yn[k] - y[k]).powi(2)).sum::<f64>().sqrt();
+            d <= 2.0 * h
+        });
+        Ok(match ok {
+            Some((yn, jn, its)) => Ok(((yn, jn, *t), its)),
+            None => {
+                self.c.tr.label = self.saved.0;
+                self.c.tr.n_ref = self.saved.1;
+                Err(())
+            }
+        })
+    }
+    fn accept(
+        &mut self,
+        (_, _, t): &DirPoint,
+        (yn, jn, _): DirPoint,
+    ) -> Result<Flow<DirPoint, BranchEnd>> {
+        let (ctx, c) = (self.ctx, &mut *self.c);
+        let a_max = ctx.opts.a1_max / A_SCALE;
+        let (s, w, a) = (yn[0].exp(), yn[1].exp(), yn[2]);
+        if s > ctx.bx.sigma_max || w < ctx.bx.w_min || w > ctx.bx.w_max || a > a_max || a <= 0.0 {
+            return Ok(Flow::End(BranchEnd::SearchBox));
+        }
+        if s < ctx.opts.sigma_floor {
+            // close onto sigma -> 0: hold sigma at a tiny value, solve for (w, a1)
+            let yl = [(1e-9f64).ln(), yn[1], yn[2]];
+            if let Some((yl, jl, _)) = correct(c, yl, *t, Some(0))? {
+                let f = c.f(yl)?.map_or(f64::NAN, |f| f.norm());
+                let label = c.tr.label;
+                self.out.push(point_of(yn, &jn, &label, 0.0));
+                self.out.push(point_of(yl, &jl, &label, f));
+                return Ok(Flow::End(BranchEnd::Linear {
+                    a1: yl[2] * A_SCALE,
+                }));
+            }
+            return Ok(Flow::End(BranchEnd::Stalled));
+        }
+        let f = c.f(yn)?.map_or(f64::NAN, |f| f.norm());
+        let label = c.tr.label;
+        self.out.push(point_of(yn, &jn, &label, f));
+        let mut tn = tangent(&jn);
+        if tn[0] * t[0] + tn[1] * t[1] + tn[2] * t[2] < 0.0 {
+            tn = [-tn[0], -tn[1], -tn[2]];
+        }
+        Ok(Flow::Go((yn, jn, tn)))
+    }
+    fn after_step(&mut self, (y, _, _): &DirPoint, h: f64) -> Result<Option<BranchEnd>> {
+        let y0 = self.y0;
+        let d0: f64 = (0..3).map(|k| (y[k] - y0[k]).powi(2)).sum::<f64>().sqrt();
+        Ok((self.out.len() > 8 && d0 < 1.5 * h).then_some(BranchEnd::Closed))
+    }
+    fn rejected(&mut self, (y, _, t): &DirPoint, h: f64, _: ()) -> Result<Option<BranchEnd>> {
+        label_end(self.c, *y, *t, h)
+    }
+    fn exhausted(&mut self, (y, j, t): &DirPoint, _: f64) -> Result<BranchEnd> {
+        // distinguish a describing-function branch that ends, or jumps, from a stall
+        let d = 10.0 * self.ctx.opts.h_min;
+        let yd = [y[0] + d * t[0], y[1] + d * t[1], y[2] + d * t[2]];
+        let jn = j.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        Ok(match self.c.f(yd)? {
+            None => BranchEnd::BranchLost,
+            Some(f) if f.norm() > 100.0 * d * jn => BranchEnd::Jump,
+            Some(_) => BranchEnd::Stalled,
+        })
+    }
+}
+
+/// Traces one direction from a converged point ([`follow`] on a [`Direction`]); returns points
+/// (excluding the start) and the end.
 pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
     c: &mut Cont<'_, N>,
     ctx: &TraceCtx<'_>,
@@ -277,85 +383,26 @@ pub(super) fn trace_dir<N: Nonlinearity + ?Sized>(
     dir: f64,
     start_label: &BranchLabel,
 ) -> Result<(Vec<CurvePoint>, BranchEnd)> {
-    let mut out = Vec::new();
-    let (mut y, mut j) = (y0, j0);
-    let mut t = tangent(&j);
-    t = [t[0] * dir, t[1] * dir, t[2] * dir];
-    let mut h = ctx.opts.h_max * 0.25;
+    let t = tangent(&j0);
+    let t = [t[0] * dir, t[1] * dir, t[2] * dir];
     c.tr.label = *start_label;
-    let a_max = ctx.opts.a1_max / A_SCALE;
-    loop {
-        crate::cancel::check()?;
-        if out.len() >= ctx.opts.max_points {
-            return Ok((out, BranchEnd::MaxPoints));
-        }
-        let saved = (c.tr.label, c.tr.n_ref);
-        let yp = [y[0] + h * t[0], y[1] + h * t[1], y[2] + h * t[2]];
-        let res = correct(c, yp, t, None)?;
-        let ok = res.filter(|(yn, _, _)| {
-            let d: f64 = (0..3).map(|k| (yn[k] - y[k]).powi(2)).sum::<f64>().sqrt();
-            d <= 2.0 * h
-        });
-        let Some((yn, jn, its)) = ok else {
-            c.tr.label = saved.0;
-            c.tr.n_ref = saved.1;
-            if let Some(end) = label_end(c, y, t, h)? {
-                return Ok((out, end));
-            }
-            h *= 0.5;
-            if h < ctx.opts.h_min {
-                // distinguish a describing-function branch that ends, or jumps, from a stall
-                let d = 10.0 * ctx.opts.h_min;
-                let yd = [y[0] + d * t[0], y[1] + d * t[1], y[2] + d * t[2]];
-                let jn = j.iter().map(|z| z.norm()).fold(0.0, f64::max);
-                let end = match c.f(yd)? {
-                    None => BranchEnd::BranchLost,
-                    Some(f) if f.norm() > 100.0 * d * jn => BranchEnd::Jump,
-                    Some(_) => BranchEnd::Stalled,
-                };
-                return Ok((out, end));
-            }
-            continue;
-        };
-        let (s, w, a) = (yn[0].exp(), yn[1].exp(), yn[2]);
-        if s > ctx.bx.sigma_max || w < ctx.bx.w_min || w > ctx.bx.w_max || a > a_max || a <= 0.0 {
-            return Ok((out, BranchEnd::SearchBox));
-        }
-        if s < ctx.opts.sigma_floor {
-            // close onto sigma -> 0: hold sigma at a tiny value, solve for (w, a1)
-            let yl = [(1e-9f64).ln(), yn[1], yn[2]];
-            if let Some((yl, jl, _)) = correct(c, yl, t, Some(0))? {
-                let f = c.f(yl)?.map_or(f64::NAN, |f| f.norm());
-                let label = c.tr.label;
-                out.push(point_of(yn, &jn, &label, 0.0));
-                out.push(point_of(yl, &jl, &label, f));
-                return Ok((
-                    out,
-                    BranchEnd::Linear {
-                        a1: yl[2] * A_SCALE,
-                    },
-                ));
-            }
-            return Ok((out, BranchEnd::Stalled));
-        }
-        let f = c.f(yn)?.map_or(f64::NAN, |f| f.norm());
-        let label = c.tr.label;
-        out.push(point_of(yn, &jn, &label, f));
-        let mut tn = tangent(&jn);
-        if tn[0] * t[0] + tn[1] * t[1] + tn[2] * t[2] < 0.0 {
-            tn = [-tn[0], -tn[1], -tn[2]];
-        }
-        y = yn;
-        j = jn;
-        t = tn;
-        if its <= 3 {
-            h = (h * 1.5).min(ctx.opts.h_max);
-        }
-        let d0: f64 = (0..3).map(|k| (y[k] - y0[k]).powi(2)).sum::<f64>().sqrt();
-        if out.len() > 8 && d0 < 1.5 * h {
-            return Ok((out, BranchEnd::Closed));
-        }
-    }
+    let saved = (c.tr.label, c.tr.n_ref);
+    let ctl = StepControl {
+        initial: ctx.opts.h_max * 0.25,
+        min: ctx.opts.h_min,
+        max: ctx.opts.h_max,
+        grow_within: 3,
+        shrink_beyond: None,
+    };
+    let mut d = Direction {
+        c,
+        ctx,
+        y0,
+        out: Vec::new(),
+        saved,
+    };
+    let end = follow(&mut d, (y0, j0, t), &ctl)?;
+    Ok((d.out, end))
 }
 
 /// After a failed step of length `h` from `y` along `t`: if the tracked label is missing at the

@@ -4,6 +4,7 @@
 #![allow(clippy::float_cmp)]
 
 use super::*;
+use crate::arclength::{follow, Arclength, Flow, StepControl};
 use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
 
 // bifurcation detection and location.
@@ -218,106 +219,141 @@ pub(super) fn trace<Q: Problem>(
     trace_from(pr, first)
 }
 
-/// Follows the branch from its first point `first` along its tangent.
+/// A branch of exact orbits as an [`Arclength`] problem: the predictor `z + ds tau`, the
+/// corrector [`correct_with`] (giving up once it stalls) and the point refused when its tangent
+/// turns by more than 30 degrees (accepted at steps of at most 1e-4: a corner of a
+/// piecewise-smooth branch); the branch ends at the equilibrium, at a gain bound (its last point
+/// corrected onto the bound), at the point cap, or when the corrector fails at the least step.
+/// The bifurcations between accepted points are located on the way.
+struct Tracer<'a, Q: Problem> {
+    pr: &'a Q,
+    pts: Vec<Pt<Q::Point>>,
+    bifs: Vec<Bifurcation<Q::Point>>,
+    detail: Option<String>,
+}
+
+impl<Q: Problem> Arclength for Tracer<'_, Q> {
+    type Point = Pt<Q::Point>;
+    type Pred = DVector<f64>;
+    type Reject = String;
+    type End = BranchEnd;
+    fn before_step(&mut self, _: &Pt<Q::Point>) -> Result<Option<BranchEnd>> {
+        let max = self.pr.settings().max_points;
+        Ok((self.pts.len() >= max).then_some(BranchEnd::MaxPoints))
+    }
+    fn predict(&self, cur: &Pt<Q::Point>, ds: f64) -> DVector<f64> {
+        &cur.z + &cur.tau * ds
+    }
+    fn correct(
+        &mut self,
+        cur: &Pt<Q::Point>,
+        zp: DVector<f64>,
+        ds: f64,
+    ) -> Result<std::result::Result<(Pt<Q::Point>, usize), String>> {
+        let pr = self.pr;
+        let next = correct_with(pr, &zp, &cur.tau, true)
+            .and_then(|(z, ev, it)| make(pr, z, ev, &cur.tau).map(|p| (p, it)));
+        Ok(match next {
+            // A sharper turn is accepted at small steps: a corner of a piecewise-smooth branch.
+            Ok((p, it)) if p.tau.dot(&cur.tau) >= 0.866 || ds <= 1e-4 => Ok((p, it)),
+            Ok(_) => Err("the tangent turned by more than 30 degrees".into()),
+            Err(e) => Err(e.to_string()),
+        })
+    }
+    fn accept(
+        &mut self,
+        cur: &Pt<Q::Point>,
+        mut p: Pt<Q::Point>,
+    ) -> Result<Flow<Pt<Q::Point>, BranchEnd>> {
+        let pr = self.pr;
+        let s = pr.settings();
+        let k = pr.k();
+        if p.tau.dot(&cur.tau) < 0.866 && p.tau.dot(&(&p.z - &cur.z)) < 0.0 {
+            // Past a corner (grazing) the branch may turn by more than 90 degrees: the
+            // tangent is oriented along the secant, away from the corner.
+            p.tau = -p.tau;
+            p.point.flip_tangent();
+        }
+        let g = p.point.gain();
+        if pr.equilibrium(&p.point) {
+            return Ok(Flow::End(BranchEnd::Equilibrium));
+        }
+        if !(s.gain_min..=s.gain_max).contains(&g) {
+            // The last point exactly on the bound: corrected at fixed gain from the
+            // chord's crossing of the bound.
+            let bound = if g > s.gain_max {
+                s.gain_max
+            } else {
+                s.gain_min
+            };
+            let (g0, g1) = (cur.point.gain(), g);
+            let frac = ((bound - g0) / (g1 - g0)).clamp(0.0, 1.0);
+            let mut zb = &cur.z + (&p.z - &cur.z) * frac;
+            zb[k] = bound / pr.rp();
+            let mut e_b = DVector::zeros(k + 1);
+            e_b[k] = 1.0;
+            let last = correct(pr, &zb, &e_b).and_then(|(z, ev, _)| make(pr, z, ev, &cur.tau));
+            if let Ok(mut last) = last {
+                last.point.set_gain(bound);
+                if s.detect {
+                    let mut found = Vec::new();
+                    locate_all(pr, cur, &p, self.pts.len() - 1, &mut found);
+                    found.retain(|b| (b.point.gain() - bound) * (b.point.gain() - g0) <= 0.0);
+                    self.bifs.extend(found);
+                }
+                self.pts.push(last);
+            }
+            return Ok(Flow::End(BranchEnd::GainBound));
+        }
+        if s.detect {
+            locate_all(pr, cur, &p, self.pts.len() - 1, &mut self.bifs);
+        }
+        self.pts.push(p.clone());
+        Ok(Flow::Go(p))
+    }
+    fn rejected(&mut self, _: &Pt<Q::Point>, _: f64, why: String) -> Result<Option<BranchEnd>> {
+        self.detail = Some(why);
+        Ok(None)
+    }
+    fn exhausted(&mut self, _: &Pt<Q::Point>, _: f64) -> Result<BranchEnd> {
+        Ok(BranchEnd::CorrectorFailed)
+    }
+}
+
+/// Follows the branch from its first point `first` along its tangent ([`follow`] on a
+/// [`Tracer`]).
 pub(super) fn trace_from<Q: Problem>(
     pr: &Q,
     first: Pt<Q::Point>,
 ) -> Result<Continuation<Q::Point>> {
     let s = pr.settings();
-    let k = pr.k();
-    let mut pts = vec![first];
-    let mut bifs = Vec::new();
-    let mut ds = s.ds;
-    let mut end = BranchEnd::MaxPoints;
-    let mut detail = None;
-    while pts.len() < s.max_points {
-        let cur = pts.last().cloned().ok_or_else(|| Error::Numerical {
-            what: "orbit continuation",
-            detail: "empty branch".into(),
-        })?;
-        let zp = &cur.z + &cur.tau * ds;
-        let next = correct_with(pr, &zp, &cur.tau, true)
-            .and_then(|(z, ev, it)| make(pr, z, ev, &cur.tau).map(|p| (p, it)));
-        match next {
-            // A sharper turn is accepted at small steps: a corner of a piecewise-smooth branch.
-            Ok((mut p, it)) if p.tau.dot(&cur.tau) >= 0.866 || ds <= 1e-4 => {
-                if p.tau.dot(&cur.tau) < 0.866 && p.tau.dot(&(&p.z - &cur.z)) < 0.0 {
-                    // Past a corner (grazing) the branch may turn by more than 90 degrees: the
-                    // tangent is oriented along the secant, away from the corner.
-                    p.tau = -p.tau;
-                    p.point.flip_tangent();
-                }
-                let g = p.point.gain();
-                if pr.equilibrium(&p.point) {
-                    end = BranchEnd::Equilibrium;
-                    break;
-                }
-                if !(s.gain_min..=s.gain_max).contains(&g) {
-                    // The last point exactly on the bound: corrected at fixed gain from the
-                    // chord's crossing of the bound.
-                    let bound = if g > s.gain_max {
-                        s.gain_max
-                    } else {
-                        s.gain_min
-                    };
-                    let (g0, g1) = (cur.point.gain(), g);
-                    let frac = ((bound - g0) / (g1 - g0)).clamp(0.0, 1.0);
-                    let mut zb = &cur.z + (&p.z - &cur.z) * frac;
-                    zb[k] = bound / pr.rp();
-                    let mut e_b = DVector::zeros(k + 1);
-                    e_b[k] = 1.0;
-                    let last =
-                        correct(pr, &zb, &e_b).and_then(|(z, ev, _)| make(pr, z, ev, &cur.tau));
-                    if let Ok(mut last) = last {
-                        last.point.set_gain(bound);
-                        if s.detect {
-                            let mut found = Vec::new();
-                            locate_all(pr, &cur, &p, pts.len() - 1, &mut found);
-                            found.retain(|b| {
-                                (b.point.gain() - bound) * (b.point.gain() - g0) <= 0.0
-                            });
-                            bifs.extend(found);
-                        }
-                        pts.push(last);
-                    }
-                    end = BranchEnd::GainBound;
-                    break;
-                }
-                if s.detect {
-                    locate_all(pr, &cur, &p, pts.len() - 1, &mut bifs);
-                }
-                pts.push(p);
-                if it <= 3 {
-                    ds = (ds * 1.5).min(s.ds_max);
-                } else if it > 5 {
-                    ds *= 0.7;
-                }
-            }
-            other => {
-                if let Err(e) = other {
-                    detail = Some(e.to_string());
-                } else {
-                    detail = Some("the tangent turned by more than 30 degrees".into());
-                }
-                ds *= 0.5;
-                if ds < s.ds_min {
-                    end = BranchEnd::CorrectorFailed;
-                    break;
-                }
-            }
-        }
-    }
-    if matches!(end, BranchEnd::MaxPoints | BranchEnd::GainBound) {
-        detail = None;
-    }
+    let ctl = StepControl {
+        initial: s.ds,
+        min: s.ds_min,
+        max: s.ds_max,
+        grow_within: 3,
+        shrink_beyond: Some((5, 0.7)),
+    };
+    let mut tr = Tracer {
+        pr,
+        pts: vec![first.clone()],
+        bifs: Vec::new(),
+        detail: None,
+    };
+    let end = follow(&mut tr, first, &ctl)?;
+    let detail = if matches!(end, BranchEnd::MaxPoints | BranchEnd::GainBound) {
+        None
+    } else {
+        tr.detail
+    };
     Ok(Continuation {
         branches: vec![Branch {
-            points: pts.into_iter().map(|p| p.point).collect(),
+            points: tr.pts.into_iter().map(|p| p.point).collect(),
             end,
             detail,
             returns: pr.returns(),
         }],
-        bifurcations: bifs,
+        bifurcations: tr.bifs,
     })
 }
 
