@@ -11,6 +11,7 @@ use serde_json::{Map, Value};
 
 use crate::common::{self, Format};
 use crate::resolve::{summary, Loops};
+use dfstab::feedback::Loop;
 
 /// One field of a table or CSV row.
 #[derive(Debug, Clone, PartialEq)]
@@ -95,14 +96,45 @@ pub fn print(fmt: Format, loops: &Loops, header: &[&str], outs: Vec<LoopOutput>)
 ///
 /// Serialization errors.
 pub fn text(fmt: Format, loops: &Loops, header: &[&str], outs: Vec<LoopOutput>) -> Result<String> {
+    let items: Vec<(&Loop, &[f64])> = loops
+        .items
+        .iter()
+        .map(|i| (&i.lp, i.params.as_slice()))
+        .collect();
+    layout(fmt, &items, &loops.varying, header, outs, None)
+}
+
+/// How the time-domain commands frame a table: a title above, a single row shown one field per
+/// line, and notes after (in place of the loops' own notes).
+#[derive(Debug, Clone, Copy)]
+pub struct Frame<'a> {
+    /// The line above the table.
+    pub title: &'a str,
+    /// The text after it (none when empty).
+    pub notes: &'a str,
+}
+
+/// The output of a command on `items` (each loop with the values of the `varying` parameters) in
+/// `fmt`: the JSON of the module docs, or CSV or a table, framed by `frame` when given.
+///
+/// # Errors
+///
+/// Serialization errors.
+pub fn layout(
+    fmt: Format,
+    items: &[(&Loop, &[f64])],
+    varying: &[&str],
+    header: &[&str],
+    outs: Vec<LoopOutput>,
+    frame: Option<Frame<'_>>,
+) -> Result<String> {
     if fmt == Format::Json {
-        let list: Vec<Value> = loops
-            .items
+        let list: Vec<Value> = items
             .iter()
             .zip(outs)
-            .map(|(item, out)| {
+            .map(|((lp, _), out)| {
                 let mut m = out.keys;
-                m.insert("loop".into(), summary(&item.lp));
+                m.insert("loop".into(), summary(lp));
                 Value::Object(m)
             })
             .collect();
@@ -110,20 +142,20 @@ pub fn text(fmt: Format, loops: &Loops, header: &[&str], outs: Vec<LoopOutput>) 
     }
     let csv = fmt == Format::Csv;
     let mut head: Vec<&str> = vec!["loop"];
-    head.extend(loops.varying.iter().copied());
+    head.extend(varying.iter().copied());
     head.extend(header.iter().copied());
     let mut rows = Vec::new();
     let mut notes = Vec::new();
-    for (i, (item, out)) in loops.items.iter().zip(outs).enumerate() {
+    for (i, ((_, params), out)) in items.iter().zip(outs).enumerate() {
         for r in out.rows {
             let mut row = vec![i.to_string()];
             // The parameters as typed (shortest round-trip form) in tables too.
-            row.extend(item.params.iter().map(|p| common::num(*p)));
+            row.extend(params.iter().map(|p| common::num(*p)));
             row.extend(r.iter().map(|c| c.show(csv)));
             rows.push(row);
         }
         notes.extend(out.notes.into_iter().map(|n| {
-            if loops.items.len() > 1 {
+            if items.len() > 1 {
                 format!("loop {i}: {n}")
             } else {
                 n
@@ -133,13 +165,33 @@ pub fn text(fmt: Format, loops: &Loops, header: &[&str], outs: Vec<LoopOutput>) 
     if csv {
         return common::to_csv(&head, &rows);
     }
-    let mut s = common::to_table(&head, &rows);
-    if !notes.is_empty() {
-        s.push('\n');
-        for n in notes {
-            s.push_str(&n);
+    let Some(frame) = frame else {
+        let mut s = common::to_table(&head, &rows);
+        if !notes.is_empty() {
             s.push('\n');
+            for n in notes {
+                s.push_str(&n);
+                s.push('\n');
+            }
         }
+        return Ok(s);
+    };
+    let mut s = format!("{}\n\n", frame.title);
+    if let [row] = rows.as_slice() {
+        // One row (one loop, one gain): the same columns, one per line.
+        let vertical: Vec<Vec<String>> = head
+            .iter()
+            .zip(row)
+            .map(|(h, v)| vec![h.to_string(), v.clone()])
+            .collect();
+        s.push_str(&common::to_table(&["field", "value"], &vertical));
+    } else {
+        s.push_str(&common::to_table(&head, &rows));
+    }
+    if !frame.notes.is_empty() {
+        s.push('\n');
+        s.push_str(frame.notes);
+        s.push('\n');
     }
     Ok(s)
 }

@@ -233,53 +233,24 @@ pub fn print_varying(
     title: &str,
     notes: &str,
 ) -> Result<()> {
-    if fmt == Format::Json {
-        let list: Vec<serde_json::Value> = loops
-            .iter()
-            .zip(outs)
-            .map(|(l, out)| {
-                let mut m = out.keys;
-                m.insert("loop".into(), crate::resolve::summary(l));
-                serde_json::Value::Object(m)
-            })
-            .collect();
-        return common::print(&common::to_json(&serde_json::json!({ "loops": list }))?);
-    }
-    let csv = fmt == Format::Csv;
-    let mut head: Vec<&str> = vec!["loop"];
-    head.extend(varying.iter().map(|v| v.0));
-    head.extend(header.iter().copied());
-    let mut rows = Vec::new();
-    for (i, out) in outs.into_iter().enumerate() {
-        for r in out.rows {
-            let mut row = vec![i.to_string()];
-            // The parameters as typed (shortest round-trip form) in tables too.
-            row.extend(varying.iter().map(|v| common::num(v.1[i])));
-            row.extend(r.iter().map(|c| c.show(csv)));
-            rows.push(row);
-        }
-    }
-    if csv {
-        return common::print(&common::to_csv(&head, &rows)?);
-    }
-    let mut s = format!("{title}\n\n");
-    if let [row] = rows.as_slice() {
-        // One row (one loop, one gain): the same columns, one per line.
-        let vertical: Vec<Vec<String>> = head
-            .iter()
-            .zip(row)
-            .map(|(h, v)| vec![h.to_string(), v.clone()])
-            .collect();
-        s.push_str(&common::to_table(&["field", "value"], &vertical));
-    } else {
-        s.push_str(&common::to_table(&head, &rows));
-    }
-    if !notes.is_empty() {
-        s.push('\n');
-        s.push_str(notes);
-        s.push('\n');
-    }
-    common::print(&s)
+    let names: Vec<&str> = varying.iter().map(|v| v.0).collect();
+    let params: Vec<Vec<f64>> = (0..loops.len())
+        .map(|i| varying.iter().map(|v| v.1[i]).collect())
+        .collect();
+    let items: Vec<(&Loop, &[f64])> = loops
+        .iter()
+        .zip(&params)
+        .map(|(l, p)| (*l, p.as_slice()))
+        .collect();
+    let frame = crate::render::Frame { title, notes };
+    common::print(&crate::render::layout(
+        fmt,
+        &items,
+        &names,
+        header,
+        outs,
+        Some(frame),
+    )?)
 }
 
 /// Multipliers as `re+imj` text, largest first (CSV and tables).
