@@ -413,7 +413,12 @@ impl Core {
             }
         })?
         .map_err(err)?;
-        to_py(py, &case)
+        let scale = self
+            .lp
+            .describing(false)
+            .map_or(1.0, |d| d.beta_limit_rad());
+        let engine = matches!(self.lp.element, Element::Engine { .. });
+        to_py(py, &CaseOut::of(&case, scale, engine))
     }
 
     /// The boundary branches along the gain up to `gain_max` (a `Boundaries`).
@@ -688,6 +693,47 @@ impl Core {
                 beta_limit_deg.to_radians()
             }
             _ => 1.0,
+        }
+    }
+}
+
+/// `Loop.limit_cycles`' result: the library's [`LoopCase`] with its cycles and verdict as the
+/// CLI's JSON reports them ([`balance::LimitCycleRow`], [`balance::VerdictRow`]); the serde names
+/// are Python's record classes.
+#[derive(Serialize)]
+#[serde(rename = "LoopCase")]
+struct CaseOut {
+    gain: f64,
+    linearly_stable: Option<bool>,
+    limit_cycles: CyclesOut,
+    verdict: balance::VerdictRow,
+}
+
+/// The cycles of [`CaseOut`] with the search's counts.
+#[derive(Serialize)]
+#[serde(rename = "LimitCycles")]
+struct CyclesOut {
+    cycles: Vec<balance::LimitCycleRow>,
+    candidates: usize,
+    unconverged: usize,
+}
+
+impl CaseOut {
+    fn of(c: &LoopCase, scale: f64, engine: bool) -> Self {
+        let lc = &c.limit_cycles;
+        CaseOut {
+            gain: c.gain,
+            linearly_stable: c.linearly_stable,
+            limit_cycles: CyclesOut {
+                cycles: lc
+                    .cycles
+                    .iter()
+                    .map(|l| balance::LimitCycleRow::of(l, scale, engine))
+                    .collect(),
+                candidates: lc.candidates,
+                unconverged: lc.unconverged,
+            },
+            verdict: balance::VerdictRow::of(&c.verdict, scale, engine),
         }
     }
 }

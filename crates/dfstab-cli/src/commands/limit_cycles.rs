@@ -2,11 +2,10 @@
 //! (27)-(28), figure 10 for the paper's loop), its stability and the figure-11 verdict.
 
 use anyhow::Result;
-use dfstab::balance::{DfTable, Verdict};
+use dfstab::balance::{DfTable, LimitCycleRow, VerdictRow};
 use dfstab::feedback::ElementDf;
 use dfstab::nonlinearity::Nonlinearity;
 use rayon::prelude::*;
-use serde_json::Value;
 
 use crate::common::{Format, NumList};
 use crate::render::{self, Cell, LoopOutput};
@@ -55,36 +54,6 @@ fn header(engine: bool) -> Vec<&'static str> {
     }
     h.extend(["stability", "branch", "residual", "harmonic_ratio", "bias"]);
     h
-}
-
-/// The verdict with its amplitude in the element's units (and `sigma` for engine loops).
-pub fn verdict_json(v: &Verdict, scale: f64, engine: bool) -> Value {
-    let mut j = serde_json::json!({ "kind": verdict_kind(v) });
-    let (sigma, w) = match *v {
-        Verdict::StableBelow { sigma } => (Some(sigma), None),
-        Verdict::StableLimitCycle { sigma, w } => (Some(sigma), Some(w)),
-        Verdict::Stable | Verdict::Divergent => (None, None),
-    };
-    if let Some(s) = sigma {
-        j["amplitude"] = (s * scale).into();
-        if engine {
-            j["sigma"] = s.into();
-        }
-    }
-    if let Some(w) = w {
-        j["w"] = w.into();
-    }
-    j
-}
-
-/// The verdict's name (its JSON `kind`).
-pub fn verdict_kind(v: &Verdict) -> &'static str {
-    match v {
-        Verdict::Stable => "stable",
-        Verdict::StableBelow { .. } => "stable_below",
-        Verdict::StableLimitCycle { .. } => "stable_limit_cycle",
-        Verdict::Divergent => "divergent",
-    }
 }
 
 /// Runs the command.
@@ -165,31 +134,21 @@ fn loop_output(
     let mut out = LoopOutput::default();
     let mut json = Vec::new();
     for c in cases {
-        let cycles: Vec<Value> = c
+        let cycles: Vec<LimitCycleRow> = c
             .limit_cycles
             .cycles
             .iter()
-            .map(|l| {
-                let mut j = serde_json::json!({
-                    "amplitude": l.sigma * scale, "w": l.w, "stability": l.stability,
-                    "branch": l.branch, "residual": l.residual, "harmonic_ratio": l.harmonic_ratio,
-                    "bias": l.bias,
-                });
-                if engine {
-                    j["sigma"] = l.sigma.into();
-                    j["beta0_deg"] = l.beta0_deg.into();
-                }
-                j
-            })
+            .map(|l| LimitCycleRow::of(l, scale, engine))
             .collect();
+        let verdict = VerdictRow::of(&c.verdict, scale, engine);
         json.push(serde_json::json!({
             "gain": c.gain, "linearly_stable": c.linearly_stable,
-            "verdict": verdict_json(&c.verdict, scale, engine), "limit_cycles": cycles,
+            "verdict": verdict, "limit_cycles": &cycles,
         }));
         let lin = c
             .linearly_stable
             .map_or(Cell::text("undefined"), Cell::Bool);
-        let verdict = Cell::text(verdict_kind(&c.verdict));
+        let verdict = Cell::name(verdict.kind);
         let head = || vec![Cell::Num(c.gain), lin.clone(), verdict.clone()];
         if c.limit_cycles.cycles.is_empty() {
             let mut row = head();
@@ -197,16 +156,12 @@ fn loop_output(
             row.extend(std::iter::repeat_n(Cell::Empty, blanks));
             out.rows.push(row);
         }
-        for l in &c.limit_cycles.cycles {
+        for l in &cycles {
             let mut row = head();
-            row.push(Cell::Num(l.sigma * scale));
-            if engine {
-                row.push(Cell::Num(l.sigma));
-            }
+            row.push(Cell::Num(l.amplitude));
+            row.extend(l.sigma.map(Cell::Num));
             row.push(Cell::Num(l.w));
-            if engine {
-                row.push(Cell::Num(l.beta0_deg));
-            }
+            row.extend(l.beta0_deg.map(Cell::Num));
             row.extend([
                 Cell::name(l.stability),
                 Cell::text(l.branch.to_string()),

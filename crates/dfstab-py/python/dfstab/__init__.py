@@ -905,19 +905,6 @@ class Loop:
                 raise ValueError(f"invalid parameter `{name}`: needs at least two different finite values > 0")
             box.update({lo: float(arr.min()), hi: float(arr.max()), n: int(arr.size)})
         case: LoopCase = self._core.limit_cycles(_flag("every_branch", every_branch), **box, force=_flag("force", force))
-        s = self._scale
-        for c in case.limit_cycles.cycles:
-            # The amplitude in the element input's units, beside the library's sigma.
-            c._fields["amplitude"] = c.sigma * s
-            if not self._engine:
-                # As the CLI's JSON: `sigma` (amplitude / beta_l) and `beta0_deg` are the engine's.
-                del c._fields["sigma"], c._fields["beta0_deg"]
-        v = case.verdict._fields
-        if "sigma" in v:
-            sigma = v.pop("sigma")
-            v["amplitude"] = sigma * s
-            if self._engine:
-                v["sigma"] = sigma
         return case
 
     def boundaries(

@@ -586,6 +586,7 @@ mod biased;
 mod continuation;
 mod overlay;
 mod regions;
+mod rows;
 mod search;
 mod stability;
 
@@ -596,6 +597,7 @@ pub use continuation::{
 };
 pub use overlay::{overlay, Overlay, OverlayLine, OverlayPoint};
 pub use regions::{case, fate, region_map, verdict, Case, Fate, RegionMap, Verdict};
+pub use rows::{LimitCycleRow, VerdictKind, VerdictRow};
 pub use search::{brute_force_limit_cycles, limit_cycles};
 pub use stability::growth_rate;
 // Shared by the sibling modules through `use super::*`.
