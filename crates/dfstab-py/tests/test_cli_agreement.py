@@ -32,8 +32,9 @@ def test_limit_cycles_match_cli(cli: Callable[..., Any], a1: float, bl: float) -
     assert not close(verdict, want["verdict"], tol=0.0)
     assert len(got) == len(want["limit_cycles"])
     for c, w in zip(got, want["limit_cycles"]):
-        keys = ("sigma", "w", "beta0_deg", "stability", "branch", "residual", "harmonic_ratio")
-        assert not close({k: plain(getattr(c, k)) for k in keys}, {k: w[k] for k in keys}, tol=0.0)
+        # One row type (the library's LimitCycleRow) for both: the CLI's keys exactly, bit for bit.
+        assert set(c.field_names()) == set(w)
+        assert not close(plain(c), w, tol=0.0)
         assert c.amplitude == pytest.approx(c.sigma * np.radians(bl), rel=1e-15)
 
 
@@ -233,6 +234,7 @@ def test_a_loop_without_the_engine_has_no_sigma_as_in_the_cli(cli: Callable[...,
     assert len(got) == len(want["limit_cycles"]) == 1
     for c, w in zip(got, want["limit_cycles"]):
         assert "sigma" not in c.field_names() and "beta0_deg" not in c.field_names()
+        assert set(c.field_names()) == set(w)
         assert {k: plain(getattr(c, k)) for k in w} == w
 
 

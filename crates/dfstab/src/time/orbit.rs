@@ -506,6 +506,22 @@ pub(crate) fn variables<const N: usize>(model: &Model<N>) -> Vec<usize> {
     (0..model.n).chain((0..cont).map(|k| N - 2 + k)).collect()
 }
 
+/// `y + lambda dx` on the Newton variables `vars`, kept admissible: a Newton trial of the orbit
+/// searches.
+pub(crate) fn stepped<const N: usize>(
+    model: &Model<N>,
+    y: &[f64; N],
+    vars: &[usize],
+    dx: &DVector<f64>,
+    lambda: f64,
+) -> [f64; N] {
+    let mut trial = *y;
+    for (j, &vj) in vars.iter().enumerate() {
+        trial[vj] += lambda * dx[j];
+    }
+    admissible(model, trial)
+}
+
 /// The orbit search as a [`NewtonProblem`]: `P(y) - y` on the Newton variables `vars`, scaled by
 /// `scale`, with the Jacobian by `method` and states kept admissible.
 struct OrbitNewton<'m, 'a, const N: usize> {
@@ -566,11 +582,7 @@ impl<const N: usize> NewtonProblem for OrbitNewton<'_, '_, N> {
         dx: &DVector<f64>,
         lambda: f64,
     ) -> Result<OrbitIterate<N>> {
-        let mut trial = x.y;
-        for (j, &vj) in self.vars.iter().enumerate() {
-            trial[vj] += lambda * dx[j];
-        }
-        let trial = admissible(self.map.model, trial);
+        let trial = stepped(self.map.model, &x.y, self.vars, dx, lambda);
         let tr = self.map.run(trial, false)?;
         Ok(self.iterate(trial, tr))
     }

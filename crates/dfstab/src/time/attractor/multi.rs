@@ -8,7 +8,7 @@ use crate::feedback::Loop;
 use crate::time::element::Model;
 use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
 use crate::time::orbit::{
-    admissible, map_jacobian, return_map_for, scaled_max, section_scales, variables,
+    admissible, map_jacobian, return_map_for, scaled_max, section_scales, stepped, variables,
     JacobianMethod, OrbitSettings,
 };
 use crate::time::sim::start_state;
@@ -144,11 +144,7 @@ impl<const N: usize> NewtonProblem for MultiNewton<'_, '_, N> {
         dx: &nalgebra::DVector<f64>,
         lambda: f64,
     ) -> Result<MultiIterate<N>> {
-        let mut trial = x.y;
-        for (j, &vj) in self.vars.iter().enumerate() {
-            trial[vj] += lambda * dx[j];
-        }
-        let trial = admissible(self.map.model, trial);
+        let trial = stepped(self.map.model, &x.y, self.vars, dx, lambda);
         self.eval(trial)
     }
 }
