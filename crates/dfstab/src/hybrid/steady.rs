@@ -1,5 +1,13 @@
 //! The settled periodic response of the forced engine by Newton's method on its period map
 //! ([`engine_steady_state`], the oracle of the closed form of Appendix A).
+//!
+//! The search is not on the time domain's shared Newton solver (`time::newton`, which `hybrid`
+//! could not import without a `hybrid <-> time` cycle anyway): each of its iterations chooses
+//! between a plain period, a chord step with a reused finite-difference (or exact free-engine)
+//! Jacobian and a restart from the transient, and switches the integration tolerance once on the
+//! way (see [`engine_steady_state`]'s method). That solver's iteration is one Newton direction per
+//! step with a line search or a step bound; the plain periods, which are most of the iterations
+//! here (after a dwell the map's Jacobian vanishes), have no place in it.
 
 #![allow(clippy::float_cmp)]
 
