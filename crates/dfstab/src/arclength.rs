@@ -46,6 +46,14 @@ impl StepControl {
     }
 }
 
+/// What the corrector of [`Arclength::correct`] gives.
+pub(crate) enum Step<P, R> {
+    /// A converged, acceptable point and the corrector's iterations.
+    Accepted(P, usize),
+    /// Why the point is refused (the step is then halved).
+    Refused(R),
+}
+
 /// What [`Arclength::accept`] makes of an accepted point.
 pub(crate) enum Flow<P, E> {
     /// Go on from this point.
@@ -73,7 +81,7 @@ pub(crate) trait Arclength {
     /// The predictor from `cur` by the step `ds`.
     fn predict(&self, cur: &Self::Point, ds: f64) -> Self::Pred;
     /// The corrector from the predicted `zp`: the converged point and its iterations, or why it
-    /// is refused (the step is then halved).
+    /// is refused.
     ///
     /// # Errors
     ///
@@ -83,7 +91,7 @@ pub(crate) trait Arclength {
         cur: &Self::Point,
         zp: Self::Pred,
         ds: f64,
-    ) -> Result<std::result::Result<(Self::Point, usize), Self::Reject>>;
+    ) -> Result<Step<Self::Point, Self::Reject>>;
     /// An accepted point after `cur`: recorded (with its tangent) and gone on from, or an end.
     ///
     /// # Errors
@@ -140,7 +148,7 @@ pub(crate) fn follow<A: Arclength>(
         }
         let zp = pr.predict(&cur, ds);
         match pr.correct(&cur, zp, ds)? {
-            Ok((next, iterations)) => {
+            Step::Accepted(next, iterations) => {
                 match pr.accept(&cur, next)? {
                     Flow::Go(p) => cur = p,
                     Flow::End(end) => return Ok(end),
@@ -150,7 +158,7 @@ pub(crate) fn follow<A: Arclength>(
                     return Ok(end);
                 }
             }
-            Err(why) => {
+            Step::Refused(why) => {
                 if let Some(end) = pr.rejected(&cur, ds, why)? {
                     return Ok(end);
                 }
@@ -190,18 +198,13 @@ mod tests {
             // The tangent of the counter-clockwise circle at p.
             [p[0] - ds * p[1], p[1] + ds * p[0]]
         }
-        fn correct(
-            &mut self,
-            _: &[f64; 2],
-            zp: [f64; 2],
-            ds: f64,
-        ) -> Result<std::result::Result<([f64; 2], usize), ()>> {
+        fn correct(&mut self, _: &[f64; 2], zp: [f64; 2], ds: f64) -> Result<Step<[f64; 2], ()>> {
             self.steps.push(ds);
             if ds > self.refuse_above {
-                return Ok(Err(()));
+                return Ok(Step::Refused(()));
             }
             let r = zp[0].hypot(zp[1]);
-            Ok(Ok(([zp[0] / r, zp[1] / r], self.iterations)))
+            Ok(Step::Accepted([zp[0] / r, zp[1] / r], self.iterations))
         }
         fn accept(
             &mut self,

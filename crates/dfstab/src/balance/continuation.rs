@@ -2,7 +2,7 @@
 //! `(ln sigma, ln w, gain)`, seeded at the linear crossings and by the global search.
 
 use super::*;
-use crate::arclength::{follow, Arclength, Flow, StepControl};
+use crate::arclength::{follow, Arclength, Flow, Step, StepControl};
 
 /// Knobs of the boundary continuation (one place).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -302,7 +302,7 @@ impl<N: Nonlinearity + ?Sized> Arclength for Direction<'_, '_, N> {
         (y, _, t): &DirPoint,
         yp: [f64; 3],
         h: f64,
-    ) -> Result<std::result::Result<(DirPoint, usize), ()>> {
+    ) -> Result<Step<DirPoint, ()>> {
         self.saved = (self.c.tr.label, self.c.tr.n_ref);
         let res = correct(self.c, yp, *t, None)?;
         let ok = res.filter(|(yn, _, _)| {
@@ -310,11 +310,11 @@ impl<N: Nonlinearity + ?Sized> Arclength for Direction<'_, '_, N> {
             d <= 2.0 * h
         });
         Ok(match ok {
-            Some((yn, jn, its)) => Ok(((yn, jn, *t), its)),
+            Some((yn, jn, its)) => Step::Accepted((yn, jn, *t), its),
             None => {
                 self.c.tr.label = self.saved.0;
                 self.c.tr.n_ref = self.saved.1;
-                Err(())
+                Step::Refused(())
             }
         })
     }

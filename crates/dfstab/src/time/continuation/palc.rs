@@ -4,7 +4,7 @@
 #![allow(clippy::float_cmp)]
 
 use super::*;
-use crate::arclength::{follow, Arclength, Flow, StepControl};
+use crate::arclength::{follow, Arclength, Flow, Step, StepControl};
 use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
 
 // bifurcation detection and location.
@@ -249,15 +249,15 @@ impl<Q: Problem> Arclength for Tracer<'_, Q> {
         cur: &Pt<Q::Point>,
         zp: DVector<f64>,
         ds: f64,
-    ) -> Result<std::result::Result<(Pt<Q::Point>, usize), String>> {
+    ) -> Result<Step<Pt<Q::Point>, String>> {
         let pr = self.pr;
         let next = correct_with(pr, &zp, &cur.tau, true)
             .and_then(|(z, ev, it)| make(pr, z, ev, &cur.tau).map(|p| (p, it)));
         Ok(match next {
             // A sharper turn is accepted at small steps: a corner of a piecewise-smooth branch.
-            Ok((p, it)) if p.tau.dot(&cur.tau) >= 0.866 || ds <= 1e-4 => Ok((p, it)),
-            Ok(_) => Err("the tangent turned by more than 30 degrees".into()),
-            Err(e) => Err(e.to_string()),
+            Ok((p, it)) if p.tau.dot(&cur.tau) >= 0.866 || ds <= 1e-4 => Step::Accepted(p, it),
+            Ok(_) => Step::Refused("the tangent turned by more than 30 degrees".into()),
+            Err(e) => Step::Refused(e.to_string()),
         })
     }
     fn accept(
