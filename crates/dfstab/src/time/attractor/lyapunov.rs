@@ -35,7 +35,7 @@ pub struct Lyapunov {
 }
 
 /// The largest Lyapunov exponent of the motion of `lp` from the section point `start` (a state
-/// vector at a maximum of `e`, e.g. a point of [`LongRun::section_points`]) over `time` s, by
+/// vector at a maximum of `e`, e.g. a point of [`LongRun::section_points`](super::LongRun::section_points)) over `time` s, by
 /// both methods of the module docs; `period` is a guess of the return time (half of it is the
 /// shortest return accepted).
 ///

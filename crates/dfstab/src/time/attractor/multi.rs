@@ -40,7 +40,7 @@ pub struct MultiReturnOrbit {
 /// its multipliers: the eigenvalues of `DP^K` at the fixed point without the one of smallest
 /// modulus (the flow direction, which every `DP` maps to zero; the Floquet multiplier 1 of the
 /// flow is thus removed). `period` is a guess of one return time. For `K = 1` this is
-/// [`find_orbit`]'s orbit.
+/// [`find_orbit`](crate::time::orbit::find_orbit)'s orbit.
 ///
 /// # Errors
 ///

@@ -92,7 +92,8 @@ fn max_abs<const N: usize>(
 ///
 /// # Errors
 ///
-/// Bad settings or start ([`Error::InvalidParameter`]); integration failures.
+/// Bad settings or start ([`Error::InvalidParameter`](crate::Error::InvalidParameter)); integration
+/// failures.
 pub fn long_run(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result<LongRun> {
     settings.validate()?;
     let tl = lp.time_loop()?;
