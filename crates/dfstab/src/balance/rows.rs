@@ -9,12 +9,11 @@ use serde::{Deserialize, Serialize};
 use super::{LimitCycle, Stability, Verdict};
 use crate::labels::BranchLabel;
 
-/// One limit cycle as reported (the serde name is `LimitCycle`: Python's record class).
+/// One limit cycle as reported (the serde name is `LimitCycle`: Python's record class; the
+/// field order is its `repr`'s, the CLI's JSON sorts the keys).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "LimitCycle")]
 pub struct LimitCycleRow {
-    /// Amplitude of the element's input (`sigma` times the scale).
-    pub amplitude: f64,
     /// The engine's amplitude ratio `sigma = beta0/beta_l` (engine loops only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma: Option<f64>,
@@ -33,6 +32,8 @@ pub struct LimitCycleRow {
     pub harmonic_ratio: Option<f64>,
     /// The mean of the element's input over the cycle.
     pub bias: f64,
+    /// Amplitude of the element's input (`sigma` times the scale).
+    pub amplitude: f64,
 }
 
 impl LimitCycleRow {
@@ -40,7 +41,6 @@ impl LimitCycleRow {
     /// engine, else 1); `engine` keeps the engine's `sigma` and `beta0_deg`.
     pub fn of(c: &LimitCycle, scale: f64, engine: bool) -> Self {
         LimitCycleRow {
-            amplitude: c.sigma * scale,
             sigma: engine.then_some(c.sigma),
             w: c.w,
             beta0_deg: engine.then_some(c.beta0_deg),
@@ -49,6 +49,7 @@ impl LimitCycleRow {
             residual: c.residual,
             harmonic_ratio: c.harmonic_ratio,
             bias: c.bias,
+            amplitude: c.sigma * scale,
         }
     }
 }
@@ -75,15 +76,15 @@ pub enum VerdictKind {
 pub struct VerdictRow {
     /// Which verdict.
     pub kind: VerdictKind,
+    /// The cycle's frequency, rad/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w: Option<f64>,
     /// The threshold's or the cycle's amplitude in the element input's units.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub amplitude: Option<f64>,
     /// Its `sigma` (engine loops only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma: Option<f64>,
-    /// The cycle's frequency, rad/s.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub w: Option<f64>,
 }
 
 impl VerdictRow {
@@ -99,9 +100,9 @@ impl VerdictRow {
         };
         VerdictRow {
             kind,
+            w,
             amplitude: sigma.map(|s| s * scale),
             sigma: sigma.filter(|_| engine),
-            w,
         }
     }
 }
@@ -116,12 +117,12 @@ mod tests {
         let e = serde_json::to_string(&VerdictRow::of(&v, 0.5, true)).unwrap();
         assert_eq!(
             e,
-            r#"{"kind":"stable_limit_cycle","amplitude":0.75,"sigma":1.5,"w":2.0}"#
+            r#"{"kind":"stable_limit_cycle","w":2.0,"amplitude":0.75,"sigma":1.5}"#
         );
         let o = serde_json::to_string(&VerdictRow::of(&v, 1.0, false)).unwrap();
         assert_eq!(
             o,
-            r#"{"kind":"stable_limit_cycle","amplitude":1.5,"w":2.0}"#
+            r#"{"kind":"stable_limit_cycle","w":2.0,"amplitude":1.5}"#
         );
         let d = serde_json::to_string(&VerdictRow::of(&Verdict::Divergent, 0.5, true)).unwrap();
         assert_eq!(d, r#"{"kind":"divergent"}"#);
