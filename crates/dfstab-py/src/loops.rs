@@ -269,7 +269,16 @@ impl Core {
             None => dfstab::margins::MarginSettings::new(amplitude),
         };
         let m = interruptible(py, move || l.margins(&settings))?.map_err(err)?;
-        to_py(py, &m)
+        // A dict with the keys of the CLI's `margins[]` entries (the documented schema).
+        to_py(
+            py,
+            &serde_json::to_value(&m).map_err(|e| {
+                err(dfstab::Error::Numerical {
+                    what: "margins",
+                    detail: e.to_string(),
+                })
+            })?,
+        )
     }
 
     /// The same loop at another value of its gain.

@@ -330,7 +330,9 @@ fn bad_delays_are_refused() {
     assert!(bx.n_w > l.search_box().n_w);
 }
 
-/// The time domain refuses a delayed loop with one line.
+/// The undelayed time domain (`Loop::time_loop`: orbits, attractors, continuation) refuses a
+/// delayed loop with one line; the simulation's start does not (the delayed simulation takes
+/// the engine, issue 23).
 #[test]
 fn time_domain_refuses_a_delay() {
     let l = Loop::lester(&Vehicle::max_q(), 10.0, 5.0, 0.7, 5.0, 90.0)
@@ -343,7 +345,7 @@ fn time_domain_refuses_a_delay() {
             .contains("the time domain does not take a delay yet"),
         "{e}"
     );
-    assert!(l.cycle_start(0.5, 1.0).is_err());
+    assert!(l.cycle_start(0.5, 1.0).is_ok());
     assert!(l.with_delay(0.0).unwrap().time_loop().is_ok());
 }
 

@@ -795,7 +795,9 @@ class Loop:
 
     @property
     def _engine(self) -> bool:
-        return self.element.get("kind") == "engine"
+        # A chain's element is a list of stages: never the engine alone.
+        e = self.element
+        return isinstance(e, dict) and bool(e.get("kind") == "engine")
 
     def __repr__(self) -> str:
         if self.is_lester:
