@@ -114,7 +114,7 @@ pub struct Parameters {
     pub fig11_a1: (f64, f64, usize),
     /// Figure 11: amplitude ratios `(first, last, count)`, uniform.
     pub fig11_sigma: (f64, f64, usize),
-    /// The margins section ([`margins`]): `(xi, a0, wn, a1)` of each design, `a1 = None` for the
+    /// The margins section ([`mod@margins`]): `(xi, a0, wn, a1)` of each design, `a1 = None` for the
     /// geometric middle of the stable interval of `a1`.
     pub margin_designs: Vec<(f64, f64, f64, Option<f64>)>,
     /// The margins section: the largest amplitude ratio of the describing-function margins and

@@ -29,8 +29,8 @@
 //!
 //! Every element but the shaped ones ([`check_element`]): the memoryless saturation, dead
 //! zone, relay and sine here; the relay with hysteresis, the backlash and the rate limiter
-//! ([`modes`]: their events are located on the delayed input read from the history); the
-//! engine ([`engine`]: the delayed command, the stops on its own states). Only
+//! (`modes`: their events are located on the delayed input read from the history); the
+//! engine (`engine`: the delayed command, the stops on its own states). Only
 //! [`crate::time::sim`] takes a delayed loop: the periodic orbits, attractors and continuation
 //! refuse one.
 //!
