@@ -24,7 +24,10 @@
 //! against replaced 6.04/4.97 ms (0.99x, 1.02x), then 5.91/5.58 against 4.05/3.94 ms (a load
 //! drop between the groups). Paired runs of 20 simulations alternating 20 times (a probe
 //! outside the repository): median ratio 1.067x (`beta_l` 90) and 1.045x (45). Within 10 % in
-//! every paired figure but the one spoilt by the load drop; to be confirmed on an idle machine.
+//! every paired figure but the one spoilt by the load drop. On the idle machine after the merge
+//! (load average 0.5-1.0, two runs): general 2.23/1.86 ms against replaced 1.97/1.74 ms (1.13x,
+//! 1.07x), then 2.04/1.95 against 1.86/1.81 ms (1.10x, 1.08x): `beta_l` 45 is within 10 %,
+//! `beta_l` 90 on the edge of it or just above.
 //!
 //! Before the unification (paper-only simulator, 2 shared cores, load average 4-5): `beta_l` 90 deg
 //! 3.48 ms, 45 deg 3.34 ms; with the Runge-Kutta stages written out, 2.977 ms and 2.654 ms.
