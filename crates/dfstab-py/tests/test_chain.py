@@ -7,6 +7,7 @@ analyses that do not take a longer chain yet are refused with a ``ValueError`` n
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -46,3 +47,23 @@ def test_bad_chains_are_refused_by_name() -> None:
         loop.limit_cycles()
     with pytest.raises(ValueError, match="single element"):
         loop.simulate()
+
+
+def test_vehicle_actuator_limits_from_a_loop_file(tmp_path: Path) -> None:
+    # `[autopilot] command_limit_deg` and `[engine] rate_limit_deg_s` build the chain saturation of
+    # beta_c > rate limit > engine, in signal order; bad values are refused naming the key, as
+    # the CLI refuses them (crates/dfstab-cli/tests/bad_input/chain.rs).
+    head = '[vehicle]\npreset = "max-q"\n[autopilot]\na0 = 20.0\na1 = 12.0\n'
+    good = tmp_path / "good.toml"
+    good.write_text(head + "command_limit_deg = 10.0\n[engine]\nxi = 0.4\nwn = 3.0\nrate_limit_deg_s = 30.0\n")
+    loop = dfstab.Loop.from_toml(good)
+    kinds = [e["kind"] for e in loop.element]
+    assert kinds == ["static", "rate-limit", "engine"], loop.element
+    for body, key in [
+        ("[engine]\nxi = 0.4\nwn = 3.0\nrate_limit_deg_s = -30.0\n", "rate_limit_deg_s"),
+        ("command_limit_deg = 0.0\n[engine]\nxi = 0.4\nwn = 3.0\n", "command_limit_deg"),
+    ]:
+        bad = tmp_path / f"{key}.toml"
+        bad.write_text(head + body)
+        with pytest.raises(ValueError, match=key):
+            dfstab.Loop.from_toml(bad)
