@@ -615,7 +615,7 @@ fn nonlinearity_section(text: &str, mut t: Table) -> Result<Element> {
             return Err(parse_err(
                 text,
                 Some("kind"),
-                format!("unknown nonlinearity kind `{other}` (allowed: saturation, dead-zone, relay, relay-hysteresis, backlash, sine, {}, rate-limit, engine)", shapes::KINDS.join(", ")),
+                format!("unknown nonlinearity kind `{other}` (allowed: saturation, dead-zone, relay, relay-hysteresis, backlash, sine, {}, rate-limit, engine; and linear, with num and den, between the elements of a [[nonlinearity]] chain)", shapes::KINDS.join(", ")),
             ))
         }
     };

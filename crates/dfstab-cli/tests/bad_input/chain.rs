@@ -55,11 +55,16 @@ pub fn fixtures(dir: &Path) {
 
 /// The cases: the invocation and a word its one-line message must contain.
 pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
-    let c: [(&[&'static str], &'static str); 10] = [
+    let c: [(&[&'static str], &'static str); 11] = [
         (&["linear", "--loop", "@chain-empty.toml"], "empty chain"),
         (
             &["linear", "--loop", "@chain-unknown.toml"],
             "nonlinearity[1]",
+        ),
+        // The allowed kinds name the chain's linear block too.
+        (
+            &["linear", "--loop", "@chain-unknown.toml"],
+            "linear, with num and den",
         ),
         (&["linear", "--loop", "@chain-improper.toml"], "proper"),
         (
