@@ -11,7 +11,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::delay::DelayMargin;
 use crate::margins::MarginSet;
 
 /// The names of the margin columns, in order ([`CaseMargins::values`]).
@@ -59,33 +58,25 @@ impl CaseMargins {
     /// The columns of `m`.
     pub fn of(m: &MarginSet) -> Self {
         let mut c = CaseMargins::default();
-        if let Some(l) = &m.linear {
-            c.gm_up_db = l.gain_up.map(|g| g.db);
-            c.gm_down_db = l.gain_down.map(|g| g.db);
-            if l.rhp_roots == 0 {
-                c.pm_deg = l
-                    .phase_margins
+        for s in m.summary() {
+            let three = (s.gain_up_db, s.gain_down_db, s.delay_s);
+            match s.kind {
+                "linear" => (c.gm_up_db, c.gm_down_db, c.dm_s) = three,
+                "describing_function" => (c.df_gm_up_db, c.df_gm_down_db, c.df_dm_s) = three,
+                _ => (c.time_gm_up_db, c.time_gm_down_db, c.time_dm_s) = three,
+            }
+        }
+        // The phase margin is the one column the summary does not reduce.
+        c.pm_deg = m
+            .linear
+            .as_ref()
+            .filter(|l| l.rhp_roots == 0)
+            .and_then(|l| {
+                l.phase_margins
                     .iter()
                     .map(|p| p.margin_deg)
-                    .min_by(|a, b| a.abs().total_cmp(&b.abs()));
-            }
-            if let DelayMargin::Extra { delay, .. } = l.delay_margin {
-                c.dm_s = Some(delay);
-            }
-        }
-        for s in m.summary() {
-            match s.kind {
-                "describing_function" => {
-                    (c.df_gm_up_db, c.df_gm_down_db, c.df_dm_s) =
-                        (s.gain_up_db, s.gain_down_db, s.delay_s)
-                }
-                "time" => {
-                    (c.time_gm_up_db, c.time_gm_down_db, c.time_dm_s) =
-                        (s.gain_up_db, s.gain_down_db, s.delay_s)
-                }
-                _ => {}
-            }
-        }
+                    .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+            });
         c
     }
 

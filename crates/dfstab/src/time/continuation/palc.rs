@@ -377,37 +377,26 @@ pub(super) fn locate_all<Q: Problem>(
             kinds.push((BifurcationKind::Fold, 4));
         }
         kinds.push((BifurcationKind::Grazing, 4));
-        for (kind, test) in kinds {
-            if let Some((point, bracket)) = locate(pr, a, b, test) {
-                out.push(Bifurcation {
-                    kind,
-                    branch: 0,
-                    after,
-                    point,
-                    gain_bracket: bracket,
-                });
-            }
+    } else {
+        let out_a: usize = a.config.iter().sum();
+        let out_b: usize = b.config.iter().sum();
+        let flips = |t: usize| a.tests[t].signum() != b.tests[t].signum();
+        if fold {
+            kinds.push((BifurcationKind::Fold, 3));
+        } else if out_a != out_b && flips(0) {
+            let kind = if a.point.symmetric() {
+                BifurcationKind::SymmetryBreaking
+            } else {
+                BifurcationKind::BranchPoint
+            };
+            kinds.push((kind, 0));
         }
-        return;
-    }
-    let out_a: usize = a.config.iter().sum();
-    let out_b: usize = b.config.iter().sum();
-    let flips = |t: usize| a.tests[t].signum() != b.tests[t].signum();
-    if fold {
-        kinds.push((BifurcationKind::Fold, 3));
-    } else if out_a != out_b && flips(0) {
-        let kind = if a.point.symmetric() {
-            BifurcationKind::SymmetryBreaking
-        } else {
-            BifurcationKind::BranchPoint
-        };
-        kinds.push((kind, 0));
-    }
-    if out_a != out_b && flips(1) {
-        kinds.push((BifurcationKind::Flip, 1));
-    }
-    if out_a != out_b && flips(2) && a.config[2] + b.config[2] > 0 {
-        kinds.push((BifurcationKind::NeimarkSacker, 2));
+        if out_a != out_b && flips(1) {
+            kinds.push((BifurcationKind::Flip, 1));
+        }
+        if out_a != out_b && flips(2) && a.config[2] + b.config[2] > 0 {
+            kinds.push((BifurcationKind::NeimarkSacker, 2));
+        }
     }
     for (kind, test) in kinds {
         if let Some((point, bracket)) = locate(pr, a, b, test) {
