@@ -60,6 +60,7 @@ const BREAK_DEPTH: u8 = 3;
 
 mod engine;
 mod modes;
+pub mod orbit;
 
 /// Checks that `element` can be simulated with a delay (see the module docs).
 ///

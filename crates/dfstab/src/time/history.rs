@@ -8,6 +8,7 @@
 //! [`Delay`] is what a [`crate::time::TimeLoop`] carries: the delay and the history before `t = 0`.
 
 use std::collections::VecDeque;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -68,11 +69,82 @@ struct Piece {
     step: DenseStep<1>,
 }
 
+/// A history given on nodes: the polynomial through `(t_j, e_j)` (barycentric form), `e(t)`
+/// for `t` in `[t_min, t_max]` of the nodes, held at the end values outside (the periodic
+/// orbits' discretised history, [`crate::time::delayed`]'s `orbit`).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct NodeHistory {
+    t: Vec<f64>,
+    v: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl NodeHistory {
+    /// The polynomial through `(t[j], v[j])` (distinct times, at least one) with the
+    /// barycentric weights `w` (`w[j] = prod_{i != j} 1 / (t_j - t_i)` up to a common factor).
+    pub(crate) fn new(t: Vec<f64>, v: Vec<f64>, w: Vec<f64>) -> Self {
+        Self { t, v, w }
+    }
+
+    /// `(e(t), e'(t))` (outside the nodes' span the end value, with slope 0).
+    #[allow(clippy::float_cmp)]
+    pub(crate) fn eval(&self, t: f64) -> (f64, f64) {
+        let (lo, hi) = self
+            .t
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        if !(lo..=hi).contains(&t) {
+            return (self.eval(t.clamp(lo, hi)).0, 0.0);
+        }
+        if let Some(k) = self.t.iter().position(|&x| x == t) {
+            // At a node: the value, and the row of the differentiation matrix.
+            let (tk, vk, wk) = (self.t[k], self.v[k], self.w[k]);
+            let d: f64 = (0..self.t.len())
+                .filter(|&j| j != k)
+                .map(|j| self.w[j] / wk * (self.v[j] - vk) / (tk - self.t[j]))
+                .sum();
+            return (vk, d);
+        }
+        let (mut num, mut den) = (0.0, 0.0);
+        for ((&x, &v), &w) in self.t.iter().zip(&self.v).zip(&self.w) {
+            let c = w / (t - x);
+            num += c * v;
+            den += c;
+        }
+        let p = num / den;
+        let mut dn = 0.0;
+        for ((&x, &v), &w) in self.t.iter().zip(&self.v).zip(&self.w) {
+            dn += w * (p - v) / ((t - x) * (t - x));
+        }
+        (p, dn / den)
+    }
+}
+
+/// `e(t)` before the start of a run.
+#[derive(Debug, Clone)]
+enum Before {
+    /// A constant.
+    Constant(f64),
+    /// A function on nodes.
+    Nodes(Arc<NodeHistory>),
+}
+
+impl Before {
+    fn eval(&self, t: f64) -> (f64, f64) {
+        match self {
+            Before::Constant(v) => (*v, 0.0),
+            Before::Nodes(h) => h.eval(t),
+        }
+    }
+}
+
 /// The recorded input `e` over the recent past, and its value before the start.
 #[derive(Debug, Clone)]
 pub(crate) struct InputHistory {
     /// `e(t)` for `t < start`.
-    before: f64,
+    before: Before,
     /// The start of the run.
     start: f64,
     /// How far back pieces are kept, s.
@@ -85,7 +157,17 @@ impl InputHistory {
     /// `keep` before the latest are dropped.
     pub(crate) fn new(start: f64, before: f64, keep: f64) -> Self {
         Self {
-            before,
+            before: Before::Constant(before),
+            start,
+            keep,
+            pieces: VecDeque::new(),
+        }
+    }
+
+    /// An empty history from `start`, with `e(t)` for `t < start` the polynomial `before`.
+    pub(crate) fn with_nodes(start: f64, before: NodeHistory, keep: f64) -> Self {
+        Self {
+            before: Before::Nodes(Arc::new(before)),
             start,
             keep,
             pieces: VecDeque::new(),
@@ -126,16 +208,17 @@ impl InputHistory {
     /// The last recorded value of `e` (at the end of the latest piece), or the value before the
     /// start when nothing is recorded yet.
     pub(crate) fn last(&self) -> f64 {
-        self.pieces
-            .back()
-            .map_or(self.before, |p| p.step.eval_component(p.tb, 0))
+        self.pieces.back().map_or_else(
+            || self.before.eval(self.start).0,
+            |p| p.step.eval_component(p.tb, 0),
+        )
     }
 
     /// `(e(t), e'(t))` from the recorded pieces (`e(t) = before`, `e' = 0` before the start).
     /// At a time shared by two pieces the later one is used (the value just after an event).
     pub(crate) fn eval(&self, t: f64) -> (f64, f64) {
         if t < self.start || self.pieces.is_empty() {
-            return (self.before, 0.0);
+            return self.before.eval(t.min(self.start));
         }
         // The last piece that starts at or before `t`.
         let i = self.pieces.partition_point(|p| p.ta <= t);
@@ -152,7 +235,7 @@ impl InputHistory {
     pub(crate) fn eval_left(&self, t: f64) -> (f64, f64) {
         let tol = 8.0 * f64::EPSILON * t.abs().max(1.0);
         if t <= self.start + tol || self.pieces.is_empty() {
-            return (self.before, 0.0);
+            return self.before.eval(t.min(self.start));
         }
         let i = self.pieces.partition_point(|p| p.ta < t - tol);
         let p = &self.pieces[i.saturating_sub(1)];

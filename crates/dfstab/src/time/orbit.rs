@@ -295,6 +295,11 @@ pub fn find_orbit_with(
     settings: &OrbitSettings,
     method: JacobianMethod,
 ) -> Result<LoopOrbit> {
+    if lp.delay.is_some() {
+        // The history is part of the state: [`crate::time::delayed::orbit`] (finite differences).
+        return crate::time::delayed::orbit::find_delayed_orbit(lp, guess, period, settings)
+            .map(|d| d.orbit);
+    }
     check_settings(settings)?;
     require_positive("period", period)?;
     dispatch!(lp.order(), find_n(lp, guess, period, settings, method))

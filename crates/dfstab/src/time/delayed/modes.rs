@@ -116,7 +116,7 @@ impl<const N: usize> OdeSystem<N> for Rhs<'_, N> {
 
 /// The mode a run starts in, from the delayed input `(w, w')` at the start and the element's
 /// state (adjusted: the hysteresis level exact, the backlash's output clamped into its gap).
-fn initial_mode<const N: usize>(
+pub(super) fn initial_mode<const N: usize>(
     model: &Model<N>,
     w: f64,
     wd: f64,

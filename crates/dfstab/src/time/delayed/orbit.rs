@@ -1,0 +1,663 @@
+//! Exact periodic orbits of a loop with a delay, with their Floquet multipliers.
+//!
+//! # Method
+//!
+//! With a delay the state at the Poincaré section (`e' = 0` falling, as without one:
+//! [`crate::time::orbit`]) is the state vector `y` *and* the input's history `e(t + s)`,
+//! `s` in `[-tau, 0]`. The history is discretised on the `M + 1` Chebyshev points of the
+//! second kind `s_j = -tau (1 - cos(j pi / M)) / 2` (`s_0 = 0`, `s_M = -tau`) and taken
+//! between them as their interpolating polynomial (barycentric form); `e(s_0) = e(y)` is
+//! the state's own, so the unknowns are `y` (its Newton variables, those of the undelayed
+//! search) and the `M` values `e(s_1..s_M)`.
+//!
+//! The return map `P` runs the delayed loop ([`super`]) from `y` with that history to the
+//! first section crossing after half the guessed period `t_r`, and returns the state there with
+//! the new history's node values `e(t_r + s_j)`, read from the run's dense output (or, for
+//! `t_r + s_j < 0`, from the history it started with). A periodic orbit is a fixed point,
+//! found by Newton's method with the Jacobian `DP` from one-sided finite differences (step
+//! `fd_step` times each unknown's largest magnitude over the period) and a halving line
+//! search ([`crate::time::newton`]). `DP` maps every state onto the section, so it has the
+//! eigenvalue 0 along the flow and `DP - I` stays regular, as without a delay.
+//!
+//! **Floquet multipliers** are the eigenvalues of the discretised `DP` (an `(k + M)`-square
+//! matrix): the loop with a delay has infinitely many, accumulating at 0; the discretisation
+//! resolves the leading ones. The search is made twice, with `M` and `2 M` nodes (the second
+//! from the first's orbit), and the multipliers of the finer one are reported; the **stated
+//! accuracy** ([`DelayedOrbit::multiplier_change`]) is the largest distance between a
+//! reported multiplier and the nearest one of the coarser discretisation (refinement). Those
+//! of modulus below [`MULTIPLIER_FLOOR`] are not reported (the trivial 0 of the flow direction
+//! is among them).
+//!
+//! Where the orbit's history over `[-tau, 0]` is smooth (no switch of the element in the last
+//! `tau` before the section, e.g. a relay whose half period exceeds its delay), the
+//! polynomial converges spectrally and the orbit is exact to the integration tolerance; a
+//! switch inside the window (a kink in `e'` or a higher derivative) slows the convergence to
+//! algebraic, which the refinement shows.
+//!
+//! # Hazards
+//!
+//! As for the undelayed orbits (a piecewise-smooth return map, grazing); the finite
+//! differences give the multipliers to about `rtol / fd_step` besides the discretisation's
+//! error; the engine's stop events are counted over the whole last run (a step past the
+//! return may hold one more).
+
+// Exact comparisons are intended: a node time is looked up exactly.
+#![allow(clippy::float_cmp)]
+
+use std::f64::consts::PI;
+
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+use super::{levels, mode_of, DelayState, DelayedDriver, What};
+use crate::error::{require_positive, Error, Result};
+use crate::hybrid::{Control, HybridSettings, Mode};
+use crate::nonlinearity::Element;
+use crate::ode::{brent_root, DenseStep, OdeSettings};
+use crate::time::element::{ElementMode, Model};
+use crate::time::history::{InputHistory, NodeHistory};
+use crate::time::measure::{
+    e_range, measure, orbit_measures, section_crossings, StopEvents, Track,
+};
+use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
+use crate::time::orbit::{
+    admissible, check_settings, scaled_max, variables, LoopOrbit, Multiplier, OrbitSettings,
+    OrbitStability,
+};
+use crate::time::sim::start_state;
+use crate::time::{dispatch, TimeLoop};
+
+/// History nodes of the coarser discretisation (the finer has twice as many).
+pub const HISTORY_NODES: usize = 12;
+
+/// Multipliers of smaller modulus are not reported (module docs).
+pub const MULTIPLIER_FLOOR: f64 = 1e-3;
+
+/// Most multipliers reported.
+const MAX_MULTIPLIERS: usize = 8;
+
+/// Returns of the warm-up that gives a state guess its history.
+const WARM_UP: usize = 2;
+
+/// An exact periodic orbit of a loop with a delay, with the accuracy of its multipliers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DelayedOrbit {
+    /// The orbit, as for a loop without a delay (the multipliers those of the finer
+    /// discretisation of the history).
+    pub orbit: LoopOrbit,
+    /// History nodes of the finer discretisation (`M` past the section point's own).
+    pub nodes: usize,
+    /// The largest distance of a reported multiplier to the nearest of the discretisation with
+    /// half the nodes: the multipliers' stated accuracy.
+    pub multiplier_change: f64,
+    /// The coarser discretisation's multipliers (modulus at least [`MULTIPLIER_FLOOR`]).
+    pub coarse_multipliers: Vec<Multiplier>,
+    /// The change of the period between the two discretisations, s.
+    pub period_change: f64,
+    /// The history at the section point: `(s, e(s))` at the finer nodes, `s` in `[-tau, 0]`.
+    pub history: Vec<(f64, f64)>,
+}
+
+/// The Chebyshev discretisation of the history window (module docs).
+#[derive(Debug, Clone)]
+struct Disc {
+    /// `s_j`, `j = 0..=M` (`s_0 = 0`).
+    s: Vec<f64>,
+    /// Barycentric weights.
+    w: Vec<f64>,
+}
+
+impl Disc {
+    fn new(tau: f64, m: usize) -> Self {
+        let s = (0..=m)
+            .map(|j| match j {
+                0 => 0.0,
+                j if j == m => -tau,
+                j => -0.5 * tau * (1.0 - (PI * j as f64 / m as f64).cos()),
+            })
+            .collect();
+        let w = (0..=m)
+            .map(|j| {
+                let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+                if j == 0 || j == m {
+                    0.5 * sign
+                } else {
+                    sign
+                }
+            })
+            .collect();
+        Self { s, w }
+    }
+
+    fn nodes(&self) -> usize {
+        self.s.len() - 1
+    }
+
+    /// The history with node values `vals` (`M + 1`, `vals[0]` at `s = 0`) at the start `t0`.
+    fn history(&self, t0: f64, vals: &[f64]) -> NodeHistory {
+        NodeHistory::new(
+            self.s.iter().map(|s| t0 + s).collect(),
+            vals.to_vec(),
+            self.w.clone(),
+        )
+    }
+}
+
+/// One return of the delayed map.
+struct DRet<const N: usize> {
+    t: f64,
+    end: [f64; N],
+    /// `e(t_r + s_j)`, `j = 1..=M`.
+    nodes: Vec<f64>,
+    tracks: Vec<Track>,
+    events: usize,
+    stops: StopEvents,
+    range: [f64; N],
+    /// Largest `|e|` over the return.
+    e_range: f64,
+    /// The element's mode at the start.
+    mode: ElementMode,
+}
+
+/// The delayed return map on `(Newton variables, history nodes)`.
+struct DelayedMap<'a, const N: usize> {
+    model: &'a Model<N>,
+    tau: f64,
+    hs: HybridSettings,
+    t_min: f64,
+    max_time: f64,
+    evals: usize,
+    disc: Disc,
+    vars: Vec<usize>,
+    /// The state's entries that are not Newton variables (a relay's level with hysteresis).
+    base: [f64; N],
+}
+
+impl<const N: usize> DelayedMap<'_, N> {
+    fn state_of(&self, z: &DVector<f64>) -> [f64; N] {
+        let mut y = self.base;
+        for (j, &v) in self.vars.iter().enumerate() {
+            y[v] = z[j];
+        }
+        admissible(self.model, y)
+    }
+
+    fn unknowns(&self, y: &[f64; N], nodes: &[f64]) -> DVector<f64> {
+        DVector::from_iterator(
+            self.vars.len() + nodes.len(),
+            self.vars.iter().map(|&v| y[v]).chain(nodes.iter().copied()),
+        )
+    }
+
+    /// The run's start: the history, the element's mode and the switches it has scheduled.
+    fn start(&self, y: &mut [f64; N], hist: InputHistory) -> DelayState {
+        let model = self.model;
+        let tau = self.tau;
+        let (w, wd) = hist.eval(-tau);
+        let mut queue = Vec::new();
+        let mode = match model.element {
+            Element::Engine { .. } => ElementMode::Engine(Mode::Free),
+            _ if super::has_state(&model.element) => super::modes::initial_mode(model, w, wd, y),
+            el => {
+                // The history's crossings of the breakpoints switch the element `tau` later.
+                let m = 8 * self.disc.nodes();
+                let g = |s: f64| hist.eval(s).0;
+                for (l, up, down) in levels(&el) {
+                    let mut sa = -tau;
+                    let mut ga = g(sa) - l;
+                    for k in 1..=m {
+                        let sb = -tau + tau * k as f64 / m as f64;
+                        let sb = if k == m { 0.0 } else { sb };
+                        let gb = g(sb) - l;
+                        let to = if ga < 0.0 && gb >= 0.0 {
+                            Some(up)
+                        } else if ga > 0.0 && gb <= 0.0 {
+                            Some(down)
+                        } else {
+                            None
+                        };
+                        if let Some(to) = to {
+                            let sc = if gb == 0.0 {
+                                sb
+                            } else {
+                                brent_root(|s| g(s) - l, sa, sb, ga, gb)
+                            };
+                            if sc < 0.0 {
+                                super::schedule(&mut queue, sc + tau, What::Switch(to));
+                            }
+                        }
+                        sa = sb;
+                        ga = gb;
+                    }
+                }
+                mode_of(&el, w)
+            }
+        };
+        DelayState { hist, queue, mode }
+    }
+
+    fn run(&mut self, z: &DVector<f64>, keep: bool) -> Result<DRet<N>> {
+        self.evals += 1;
+        let model = self.model;
+        let k = self.vars.len();
+        let mut y = self.state_of(z);
+        let mut vals = vec![model.e(&y)];
+        vals.extend(z.iter().skip(k));
+        let before = self.disc.history(0.0, &vals);
+        let hist = InputHistory::with_nodes(0.0, before.clone(), 2.0 * self.tau);
+        let state = self.start(&mut y, hist);
+        let mut mode = state.mode;
+        let mut first = true;
+        let mut drv = DelayedDriver::new(model, 0.0, y, self.hs, Some(state))?;
+        let mut found: Vec<(f64, [f64; N])> = Vec::new();
+        let mut steps: Vec<(f64, f64, DenseStep<N>)> = Vec::new();
+        let mut tracks = Vec::new();
+        let mut prev = None;
+        let mut range = [0.0f64; N];
+        let mut e_max = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut bad = false;
+        let t_min = self.t_min;
+        drv.run(self.max_time, |seg| {
+            steps.push((seg.t0, seg.t1, *seg.step));
+            if first {
+                mode = seg.mode;
+                first = false;
+            }
+            let mut track = Track::of(model, seg);
+            section_crossings(model, seg, &track, &mut prev, &mut found);
+            found.retain(|c| c.0 >= t_min);
+            if keep {
+                track.t1 = found.first().map_or(seg.t1, |c| c.0);
+                tracks.push(track);
+            }
+            for k in model.active() {
+                range[k] = range[k].max(seg.step.y1[k].abs());
+                bad |= !seg.step.y1[k].is_finite();
+            }
+            e_max = e_max.max(model.e(&seg.step.y1).abs());
+            if bad || !found.is_empty() {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        })?;
+        let Some(&(t, end)) = found.first() else {
+            return Err(Error::NoConvergence {
+                solver: "delayed periodic orbit",
+                detail: if bad {
+                    "the motion diverged before returning to the section e' = 0".into()
+                } else {
+                    format!(
+                        "no return to the section e' = 0 within {:.3} s",
+                        self.max_time
+                    )
+                },
+            });
+        };
+        let nodes = self.disc.s[1..]
+            .iter()
+            .map(|&s| {
+                let ts = t + s;
+                if ts < 0.0 {
+                    return before.eval(ts).0;
+                }
+                let i = steps.partition_point(|p| p.0 <= ts).saturating_sub(1);
+                model.e(&steps[i].2.eval(ts))
+            })
+            .collect();
+        let events = drv.event_times().iter().filter(|&&te| te < t).count();
+        Ok(DRet {
+            t,
+            end,
+            nodes,
+            tracks,
+            events,
+            stops: drv.stop_events(),
+            range,
+            e_range: e_max,
+            mode,
+        })
+    }
+
+    /// The scales of the unknowns over a return.
+    fn scales(&self, ret: &DRet<N>) -> (f64, Vec<f64>) {
+        let big = self
+            .vars
+            .iter()
+            .fold(ret.e_range, |m, &i| m.max(ret.range[i]));
+        let floor = (1e-9 * big).max(f64::MIN_POSITIVE);
+        let scale = self
+            .vars
+            .iter()
+            .map(|&i| ret.range[i])
+            .chain(std::iter::repeat_n(ret.e_range, self.disc.nodes()))
+            .map(|r| r.max(floor))
+            .collect();
+        (big, scale)
+    }
+}
+
+/// An iterate: the unknowns, their return, residual and its scaled norm.
+struct It<const N: usize> {
+    z: DVector<f64>,
+    ret: DRet<N>,
+    r: DVector<f64>,
+    rn: f64,
+}
+
+struct OrbitNewton<'m, 'a, const N: usize> {
+    map: &'m mut DelayedMap<'a, N>,
+    scale: Vec<f64>,
+    fd_step: f64,
+}
+
+impl<const N: usize> OrbitNewton<'_, '_, N> {
+    fn iterate(&self, z: DVector<f64>, ret: DRet<N>) -> It<N> {
+        let p = self.map.unknowns(&ret.end, &ret.nodes);
+        let r = &p - &z;
+        let rn = scaled_max(&r, &self.scale);
+        It { z, ret, r, rn }
+    }
+
+    /// `DP` at `x` by one-sided differences (an engine on a stop perturbed inward).
+    fn jacobian(&mut self, x: &It<N>) -> Result<DMatrix<f64>> {
+        let map = &mut *self.map;
+        let n = x.z.len();
+        let p = map.unknowns(&x.ret.end, &x.ret.nodes);
+        let bl = map.model.beta_limit;
+        let y = map.state_of(&x.z);
+        let mut m = DMatrix::zeros(n, n);
+        for j in 0..n {
+            let mut h = self.fd_step * self.scale[j];
+            let on_stop = j < map.vars.len()
+                && bl > 0.0
+                && y[N - 2].abs() == bl
+                && (map.vars[j] == N - 2 || map.vars[j] == N - 1);
+            if on_stop {
+                h = -h.copysign(y[N - 2]);
+            }
+            let mut z = x.z.clone();
+            z[j] += h;
+            let r = map.run(&z, false)?;
+            let pz = map.unknowns(&r.end, &r.nodes);
+            m.set_column(j, &((pz - &p) / h));
+        }
+        Ok(m)
+    }
+}
+
+impl<const N: usize> NewtonProblem for OrbitNewton<'_, '_, N> {
+    type Iterate = It<N>;
+    fn resid(&self, x: &It<N>) -> f64 {
+        x.rn
+    }
+    fn direction(&mut self, x: &It<N>) -> Result<Option<DVector<f64>>> {
+        let dp = self.jacobian(x)?;
+        let n = dp.nrows();
+        Ok((dp - DMatrix::identity(n, n)).lu().solve(&(-&x.r)))
+    }
+    fn trial(&mut self, x: &It<N>, dx: &DVector<f64>, lambda: f64) -> Result<It<N>> {
+        let z = &x.z + dx * lambda;
+        // Keep an engine state admissible.
+        let y = self.map.state_of(&z);
+        let mut z = z;
+        for (j, &v) in self.map.vars.iter().enumerate() {
+            z[j] = y[v];
+        }
+        let ret = self.map.run(&z, false)?;
+        Ok(self.iterate(z, ret))
+    }
+}
+
+/// One discretisation's converged orbit.
+struct Solved<const N: usize> {
+    z: DVector<f64>,
+    ret: DRet<N>,
+    rn: f64,
+    iterations: usize,
+    multipliers: Vec<Multiplier>,
+    big: f64,
+}
+
+fn no_conv(detail: String) -> Error {
+    Error::NoConvergence {
+        solver: "delayed periodic orbit",
+        detail,
+    }
+}
+
+/// Newton from `z0` on the map's discretisation.
+fn solve<const N: usize>(
+    map: &mut DelayedMap<N>,
+    z0: DVector<f64>,
+    settings: &OrbitSettings,
+) -> Result<Solved<N>> {
+    let ret = map.run(&z0, false)?;
+    let (big, scale) = map.scales(&ret);
+    let mut pr = OrbitNewton {
+        map,
+        scale,
+        fd_step: settings.fd_step,
+    };
+    let x0 = pr.iterate(z0, ret);
+    let ns = NewtonSettings {
+        tol: settings.tol,
+        max_iter: settings.max_iter,
+        damping: Damping::Backtrack { halvings: 8 },
+        stop_on_stall: false,
+    };
+    let (x, iterations) = newton(&mut pr, x0, &ns)?.map_err(|f| {
+        no_conv(match f {
+            NewtonFailure::MaxIterations { resid } => format!(
+                "no periodic orbit within {} Newton iterations (scaled residual {resid:.2e})",
+                settings.max_iter
+            ),
+            NewtonFailure::Singular => "singular Newton matrix DP - I (a multiplier at 1)".into(),
+            NewtonFailure::NoDecrease { resid } => format!(
+                "Newton's method stalled at scaled residual {resid:.2e} (a non-smooth return map?)"
+            ),
+            other => format!("Newton's method failed: {other:?}"),
+        })
+    })?;
+    let dp = pr.jacobian(&x)?;
+    let multipliers = eigen(dp).ok_or_else(|| {
+        no_conv("the eigenvalues of the return-map Jacobian did not converge".into())
+    })?;
+    Ok(Solved {
+        z: x.z,
+        ret: x.ret,
+        rn: x.rn,
+        iterations,
+        multipliers,
+        big,
+    })
+}
+
+/// The eigenvalues of `dp` of modulus at least [`MULTIPLIER_FLOOR`], largest first (at most
+/// [`MAX_MULTIPLIERS`]).
+fn eigen(dp: DMatrix<f64>) -> Option<Vec<Multiplier>> {
+    let eig = nalgebra::Schur::try_new(dp, f64::EPSILON, 4000)?.complex_eigenvalues();
+    let mut out: Vec<Multiplier> = eig
+        .iter()
+        .map(|z: &Complex64| Multiplier {
+            re: z.re,
+            im: z.im,
+            abs: z.norm(),
+        })
+        .filter(|m| m.abs >= MULTIPLIER_FLOOR)
+        .collect();
+    out.sort_by(|a, b| b.abs.total_cmp(&a.abs));
+    out.truncate(MAX_MULTIPLIERS);
+    Some(out)
+}
+
+/// The largest distance of a multiplier of `fine` to the nearest of `coarse` (and the other
+/// way round for those of `coarse` above the floor by a margin, so a lost one counts).
+fn change(fine: &[Multiplier], coarse: &[Multiplier]) -> f64 {
+    let dist = |a: &Multiplier, set: &[Multiplier]| {
+        set.iter()
+            .map(|b| (a.re - b.re).hypot(a.im - b.im))
+            .fold(f64::INFINITY, f64::min)
+            .min(a.abs)
+    };
+    let one = fine.iter().map(|a| dist(a, coarse)).fold(0.0, f64::max);
+    let two = coarse
+        .iter()
+        .filter(|a| a.abs >= 2.0 * MULTIPLIER_FLOOR)
+        .map(|a| dist(a, fine))
+        .fold(0.0, f64::max);
+    one.max(two)
+}
+
+/// The exact periodic orbit of the delayed loop `lp` through the section point nearest
+/// `guess` (a state vector near a maximum of `e`), with `period` the guessed period: the
+/// history before `guess` is made by [`WARM_UP`] returns of the map from `guess` with the
+/// history held, then Newton with [`HISTORY_NODES`] and twice as many nodes (module docs).
+///
+/// # Errors
+///
+/// A loop without a delay, bad `guess`, `period` or settings ([`Error::InvalidParameter`]);
+/// those of the undelayed search ([`Error::NoConvergence`]).
+pub fn find_delayed_orbit(
+    lp: &TimeLoop,
+    guess: &[f64],
+    period: f64,
+    settings: &OrbitSettings,
+) -> Result<DelayedOrbit> {
+    check_settings(settings)?;
+    require_positive("period", period)?;
+    if lp.delay.is_none() {
+        return Err(Error::invalid(
+            "delay",
+            0.0,
+            "must be > 0 for a delayed periodic orbit (the loop has no delay)",
+        ));
+    }
+    dispatch!(lp.order(), find_n(lp, guess, period, settings))
+}
+
+fn find_n<const N: usize>(
+    lp: &TimeLoop,
+    guess: &[f64],
+    period: f64,
+    settings: &OrbitSettings,
+) -> Result<DelayedOrbit> {
+    let model = Model::<N>::new(lp);
+    let tau = lp.delay.map_or(0.0, |d| d.tau);
+    let y0 = admissible(&model, start_state(&model, lp, guess)?);
+    let hs = HybridSettings {
+        ode: OdeSettings {
+            rtol: settings.rtol,
+            atol: settings.rtol * 1e-3,
+            h_max: 0.25,
+            ..OdeSettings::default()
+        },
+        ..HybridSettings::default()
+    };
+    let vars = variables(&model);
+    let mut coarse = DelayedMap {
+        model: &model,
+        tau,
+        hs,
+        t_min: 0.5 * period,
+        max_time: settings.max_return * period,
+        evals: 0,
+        disc: Disc::new(tau, HISTORY_NODES),
+        vars: vars.clone(),
+        base: y0,
+    };
+    // The warm-up: the held history, then the map's own.
+    let e0 = model.e(&y0);
+    let mut z = coarse.unknowns(&y0, &vec![e0; HISTORY_NODES]);
+    for _ in 0..WARM_UP {
+        let r = coarse.run(&z, false)?;
+        z = coarse.unknowns(&r.end, &r.nodes);
+    }
+    let c = solve(&mut coarse, z, settings)?;
+    // The finer discretisation from the coarse orbit's history.
+    let k = vars.len();
+    let yc = coarse.state_of(&c.z);
+    let mut vals = vec![model.e(&yc)];
+    vals.extend(c.z.iter().skip(k));
+    let hc = coarse.disc.history(0.0, &vals);
+    let mut fine = DelayedMap {
+        disc: Disc::new(tau, 2 * HISTORY_NODES),
+        t_min: 0.5 * c.ret.t,
+        max_time: settings.max_return * c.ret.t,
+        evals: 0,
+        base: yc,
+        ..coarse
+    };
+    let fine_nodes: Vec<f64> = fine.disc.s[1..].iter().map(|&s| hc.eval(s).0).collect();
+    let z = fine.unknowns(&yc, &fine_nodes);
+    let f = solve(&mut fine, z, settings)?;
+    let multiplier_change = change(&f.multipliers, &c.multipliers);
+    let y = fine.state_of(&f.z);
+    let mut hist = vec![(0.0, model.e(&y))];
+    hist.extend(
+        fine.disc.s[1..]
+            .iter()
+            .copied()
+            .zip(f.z.iter().skip(k).copied()),
+    );
+    let evals = coarse.evals + fine.evals;
+    let orbit = finish(&model, &mut fine, &f, y, evals)?;
+    Ok(DelayedOrbit {
+        period_change: (orbit.period - c.ret.t).abs(),
+        orbit,
+        nodes: 2 * HISTORY_NODES,
+        multiplier_change,
+        coarse_multipliers: c.multipliers,
+        history: hist,
+    })
+}
+
+/// The orbit record of the converged fine discretisation.
+fn finish<const N: usize>(
+    model: &Model<N>,
+    map: &mut DelayedMap<N>,
+    s: &Solved<N>,
+    y: [f64; N],
+    evals: usize,
+) -> Result<LoopOrbit> {
+    let last = map.run(&s.z, true)?;
+    let t = last.t;
+    let f = measure(model, &last.tracks, 0.0, t, 1);
+    let (emax, emin) = e_range(&last.tracks, 0.0, t).unwrap_or((0.0, 0.0));
+    let peak = 0.5 * (emax - emin);
+    let (engine, vehicle) = orbit_measures(model, &last.tracks, t, &f, peak, last.stops);
+    if f.amplitude <= 1e-9 * s.big || emax - emin <= 0.0 {
+        return Err(no_conv(format!(
+            "Newton's method converged to the equilibrium (amplitude {:.1e}), not to an \
+             oscillation",
+            f.amplitude
+        )));
+    }
+    let mode = last.mode;
+    let spectral_radius = s.multipliers.first().map_or(0.0, |m| m.abs);
+    Ok(LoopOrbit {
+        state: model.unpack(&y),
+        mode,
+        period: t,
+        w: f.w,
+        amplitude: f.amplitude,
+        peak,
+        bias: f.mean,
+        output_amplitude: f.output_amplitude,
+        output_phase: f.output_phase,
+        events: last.events,
+        multipliers: s.multipliers.clone(),
+        spectral_radius,
+        stability: if spectral_radius < 1.0 {
+            OrbitStability::Stable
+        } else {
+            OrbitStability::Unstable
+        },
+        residual: s.rn,
+        iterations: s.iterations,
+        map_evaluations: evals + map.evals,
+        engine,
+        vehicle,
+    })
+}
