@@ -1,6 +1,7 @@
 //! `--delay` and loop-file delays on the command line (issue 23): `--delay 0` is the undelayed
 //! output byte for byte, the delayed outputs carry their bounds, `margins` has the `{loops: [...]}`
-//! layout, and every time-domain command refuses a delayed loop with one line.
+//! layout, `orbit` gives the delayed relay's exact orbit, and the time-domain commands that take
+//! no delay yet refuse a delayed loop with one line.
 
 mod common;
 
@@ -139,13 +140,14 @@ fn time_domain_refuses_a_delay() {
     let v = write(dir.path(), "v.toml", VEHICLE);
     const MSG: &str = "the time domain does not take a delay yet";
     for args in [
-        vec!["orbit", "--loop", &v],
         vec!["orbit", "--continue", "4:6", "--loop", &v],
         vec!["boundaries", "--exact", "--delay", "0.05", "--a1-max", "40"],
     ] {
         assert_bad(&args, MSG);
     }
-    // The engine is simulated with its command delayed: simulate and verify run.
+    // The engine is simulated with its command delayed: simulate and verify run, and orbit
+    // looks for the exact orbit (this loop settles: it says so).
+    assert_bad(&["orbit", "--loop", &v], "settles to the equilibrium");
     for args in [
         vec!["simulate", "--loop", &v],
         vec!["verify", "--loop", &v],
@@ -172,6 +174,24 @@ fn time_domain_refuses_a_delay() {
             "{cmd}"
         );
     }
+}
+
+/// `orbit` of the relay with `e^{-theta s}/(s + 1)` (issue 23): the exact orbit's period is
+/// `2 ln(2 e^theta - 1)` to 1e-9 (the closed form derived in `dfstab/tests/delay_orbit.rs`), and
+/// its JSON carries the multipliers' accuracy from the refined history.
+#[test]
+fn orbit_takes_a_delay() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = write(dir.path(), "r.toml", RELAY);
+    let v = json(&["orbit", "--loop", &r, "--format", "json"]);
+    let o = &v["loops"][0]["orbits"][0];
+    let p = 2.0 * (2.0 * 0.5f64.exp() - 1.0).ln();
+    assert!((o["period"].as_f64().unwrap() - p).abs() < 1e-9 * p, "{o}");
+    assert!(o["multiplier_accuracy"].as_f64().unwrap() < 1e-6, "{o}");
+    let plain = json(&["orbit", "--format", "json"]);
+    assert!(plain["loops"][0]["orbits"][0]
+        .get("multiplier_accuracy")
+        .is_none());
 }
 
 /// `simulate` of the relay with `e^{-theta s}/(s + 1)` (issue 23): the period is

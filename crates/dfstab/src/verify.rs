@@ -384,7 +384,7 @@ fn verify_one(
     settings: &LoopVerifySettings,
 ) -> Result<VerifyRow> {
     let vs = &settings.verify;
-    // With a delay: the runs take it; the exact orbits do not yet (their note says so).
+    // With a delay: the runs take it, and so do the exact orbits (the history in their state).
     let tl = l.simulation_loop()?;
     let (sigma, w) = (p.sigma, p.w);
     let pred_a = sigma * scale;

@@ -250,22 +250,9 @@ fn zero_delay_runs_are_bit_identical() {
     assert_eq!(l.simulation_loop().unwrap(), l.time_loop().unwrap());
 }
 
-/// The shaped elements, and the orbits, refuse a delay with one line naming it.
+/// Bad delays and histories are refused with one line naming them.
 #[test]
-fn what_takes_no_delay_says_so() {
-    let table = first_order(
-        1.0,
-        1.0,
-        1.0,
-        StaticNonlinearity::ThreeLevelRelay {
-            level: 1.0,
-            half_width: 0.1,
-            input_offset: 0.0,
-            output_offset: 0.0,
-        },
-    );
-    let e = table.with_delay(0.1, InitialHistory::Hold).unwrap_err();
-    assert!(e.to_string().contains("delay"), "{e}");
+fn bad_delays_say_so() {
     let relay = first_order(1.0, 1.0, 1.0, StaticNonlinearity::Relay { level: 1.0 });
     for tau in [-0.1, f64::NAN, f64::INFINITY] {
         let e = relay
@@ -279,8 +266,4 @@ fn what_takes_no_delay_says_so() {
         .with_delay(0.1, InitialHistory::Constant(f64::NAN))
         .unwrap_err();
     assert!(e.to_string().contains("history"), "{e}");
-    let delayed = relay.with_delay(0.5, InitialHistory::Hold).unwrap();
-    let settings = dfstab::time::orbit::OrbitSettings::default();
-    let e = dfstab::time::orbit::find_orbit(&delayed, &[0.3], 4.0, &settings).unwrap_err();
-    assert!(e.to_string().contains("delay"), "{e}");
 }

@@ -181,7 +181,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut jobs = Vec::new();
     for &k in &r.gains {
         let lk = r.base.with_gain(k);
-        let tl = lk.time_loop()?;
+        // With a delay the history is part of the orbit's state (dfstab::time::delayed::orbit).
+        let tl = lk.simulation_loop()?;
         let init = time_domain::start(&lk, &tl, &args.start)?;
         jobs.push((k, tl, init));
     }

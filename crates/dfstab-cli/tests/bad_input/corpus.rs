@@ -62,16 +62,6 @@ pub fn fixtures(dir: &Path) {
         lp.replace("gain = 12.0\n", "gain = 12.0\ndelay = 0.1\n")
             .as_bytes(),
     );
-    // A shaped element has no delayed time model.
-    w(
-        "loop-table-delay.toml",
-        lp.replace("gain = 12.0\n", "gain = 12.0\ndelay = 0.1\n")
-            .replace(
-                "\"saturation\"\nlimit = 1.0",
-                "\"table\"\npoints = [[-1.0, -1.0], [1.0, 1.0]]",
-            )
-            .as_bytes(),
-    );
     w(
         "loop-improper.toml",
         lp.replace("num = [1.0]", "num = [1.0, 0.0, 0.0, 0.0, 0.0]")
@@ -301,8 +291,8 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         ),
         // The linearised cycle overflows: named by its amplitude (sigma) and w.
         (&["simulate", "--near-cycle", "1e308:1e308"], "amplitude"),
-        // Delays in the time domain (issue 23): bad values, an element without a delayed time
-        // model (a shaped one), and the orbits, which take no delay yet.
+        // Delays in the time domain (issue 23): bad values, and the continued orbits, which
+        // take no delay yet.
         (&["simulate", "--delay", "-1"], "delay"),
         (&["simulate", "--delay", "nan"], "delay"),
         (
@@ -313,8 +303,7 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             &["simulate", "--loop", "@loop.toml", "--delay", "1e9"],
             "delay",
         ),
-        (&["simulate", "--loop", "@loop-table-delay.toml"], "delay"),
-        (&["orbit", "--loop", "@loop-delay.toml"], "delay"),
+        (&["orbit", "--continue", "4:20", "--loop", "@loop-delay.toml"], "delay"),
         // The time-domain margins' bounds (issue 23): a search needs them.
         (&["margins", "--time", "--factor-max", "1"], "factor_max"),
         (&["margins", "--time", "--factor-max", "inf"], "factor_max"),

@@ -27,12 +27,13 @@
 //!
 //! # Scope
 //!
-//! Every element but the shaped ones ([`check_element`]): the memoryless saturation, dead
-//! zone, relay and sine here; the relay with hysteresis, the backlash and the rate limiter
+//! Every element ([`check_element`]): the memoryless saturation, dead zone, relay, sine and
+//! the shaped elements (table, polynomial, three-level relay, asymmetric saturation, with
+//! their offsets: one mode per piece, [`crate::time::shapes`], the breakpoints the levels) here; the relay with hysteresis, the backlash and the rate limiter
 //! (`modes`: their events are located on the delayed input read from the history); the
-//! engine (`engine`: the delayed command, the stops on its own states). Only
-//! [`crate::time::sim`] takes a delayed loop: the periodic orbits, attractors and continuation
-//! refuse one.
+//! engine (`engine`: the delayed command, the stops on its own states). The simulations
+//! ([`crate::time::sim`]) and the exact periodic orbits ([`orbit`]: the history is part of the
+//! state) take a delayed loop; attractors and continuation refuse one.
 //!
 //! # Hazards
 //!
@@ -62,32 +63,37 @@ mod engine;
 mod modes;
 pub mod orbit;
 
-/// Checks that `element` can be simulated with a delay (see the module docs).
+/// Checks that `element` can be simulated with the delay `tau` (see the module docs): every
+/// element can (the match makes a new kind of element decide), the delay must be finite and
+/// `> 0`.
 ///
 /// # Errors
 ///
-/// [`Error::InvalidParameter`] naming `delay` for a shaped element.
+/// [`Error::InvalidParameter`] naming `delay`.
 pub fn check_element(element: &Element, tau: f64) -> Result<()> {
-    match element {
-        Element::Static {
-            element:
-                StaticNonlinearity::Saturation { .. }
-                | StaticNonlinearity::DeadZone { .. }
-                | StaticNonlinearity::Relay { .. }
-                | StaticNonlinearity::Sine
-                | StaticNonlinearity::RelayHysteresis { .. }
-                | StaticNonlinearity::Backlash { .. },
-        }
-        | Element::RateLimit { .. }
-        | Element::Engine { .. } => Ok(()),
-        _ => Err(Error::invalid(
+    if !(tau.is_finite() && tau > 0.0) {
+        return Err(Error::invalid(
             "delay",
             tau,
-            "is simulated for saturation, dead zone, relay (with or without hysteresis), sine, \
-             backlash, rate limiter and the engine; the shaped elements take no delay in the \
-             time domain yet",
-        )),
+            "must be a finite number of seconds > 0",
+        ));
     }
+    match element {
+        Element::Static { .. } | Element::RateLimit { .. } | Element::Engine { .. } => Ok(()),
+    }
+}
+
+/// Whether the element is one of the shaped ones ([`crate::time::shapes`]: one mode per piece).
+fn is_shaped(element: &Element) -> bool {
+    matches!(
+        element,
+        Element::Static {
+            element: StaticNonlinearity::Table { .. }
+                | StaticNonlinearity::Polynomial { .. }
+                | StaticNonlinearity::ThreeLevelRelay { .. }
+                | StaticNonlinearity::AsymmetricSaturation { .. },
+        }
+    )
 }
 
 /// Whether the element keeps a state of its own (the relay with hysteresis, backlash, rate
@@ -219,9 +225,9 @@ impl<const N: usize> OdeSystem<N> for DelayedRhs<'_, N> {
 }
 
 /// The breakpoints of the element's input: `(level, mode entered rising, mode entered falling)`.
-fn levels(element: &Element) -> Vec<(f64, ElementMode, ElementMode)> {
+fn levels(el: &Element) -> Vec<(f64, ElementMode, ElementMode)> {
     use ElementMode as M;
-    match element {
+    match el {
         Element::Static {
             element:
                 StaticNonlinearity::Saturation { breakpoint: d, .. }
@@ -230,6 +236,16 @@ fn levels(element: &Element) -> Vec<(f64, ElementMode, ElementMode)> {
         Element::Static {
             element: StaticNonlinearity::Relay { .. },
         } => vec![(0.0, M::High, M::Low)],
+        // The shaped elements: piece `i` below the breakpoint `x[i]`, `i + 1` above it (the
+        // polynomial has no pieces).
+        Element::Static { element } if is_shaped(el) => element
+            .pieces()
+            .map(|p| {
+                (0..p.n)
+                    .map(|i| (p.x[i], M::Piece((i + 1) as u8), M::Piece(i as u8)))
+                    .collect()
+            })
+            .unwrap_or_default(),
         _ => Vec::new(),
     }
 }
@@ -259,6 +275,9 @@ fn mode_of(element: &Element, w: f64) -> ElementMode {
             } else {
                 M::High
             }
+        }
+        Element::Static { element: st } if is_shaped(element) => {
+            st.pieces().map_or(M::Inner, |p| M::Piece(p.index(w) as u8))
         }
         _ => M::Inner,
     }

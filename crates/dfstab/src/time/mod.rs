@@ -357,10 +357,11 @@ impl crate::feedback::Loop {
     ///
     /// # Errors
     ///
-    /// A loop with a delay ([`crate::feedback::Loop::require_undelayed`]: the time domain does not take one yet),
+    /// A loop with a delay ([`crate::feedback::Loop::require_undelayed`]: attractors and continuation do not take one yet;
+    /// simulations and periodic orbits take [`crate::feedback::Loop::simulation_loop`]),
     /// and the errors of [`crate::feedback::Loop::state_space`] and [`TimeLoop::new`].
     pub fn time_loop(&self) -> Result<TimeLoop> {
-        self.require_undelayed("periodic orbits, attractors and continuation")?;
+        self.require_undelayed("attractors and continuation")?;
         self.undelayed_time_loop()
     }
 

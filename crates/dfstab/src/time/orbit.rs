@@ -139,6 +139,10 @@ pub struct LoopOrbit {
     pub iterations: usize,
     /// Return-map evaluations.
     pub map_evaluations: usize,
+    /// A loop with a delay: the multipliers' accuracy, their change when the discretised
+    /// history is refined ([`crate::time::delayed::orbit`]); `None` without a delay.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multiplier_accuracy: Option<f64>,
     /// The engine's quantities over one period (engine loops): `sigma`, `beta0_deg`,
     /// `sigma_peak`, `mean_deg`, `stop_fraction`, and the impacts, touches and releases of the
     /// period.
@@ -723,6 +727,7 @@ pub(crate) fn finish<const N: usize>(
         residual: rn,
         iterations,
         map_evaluations: map.evals,
+        multiplier_accuracy: None,
         engine,
         vehicle,
     })

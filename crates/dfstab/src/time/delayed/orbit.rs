@@ -602,7 +602,8 @@ fn find_n<const N: usize>(
             .zip(f.z.iter().skip(k).copied()),
     );
     let evals = coarse.evals + fine.evals;
-    let orbit = finish(&model, &mut fine, &f, y, evals)?;
+    let mut orbit = finish(&model, &mut fine, &f, y, evals)?;
+    orbit.multiplier_accuracy = Some(multiplier_change);
     Ok(DelayedOrbit {
         period_change: (orbit.period - c.ret.t).abs(),
         orbit,
@@ -657,6 +658,7 @@ fn finish<const N: usize>(
         residual: s.rn,
         iterations: s.iterations,
         map_evaluations: evals + map.evals,
+        multiplier_accuracy: None,
         engine,
         vehicle,
     })
