@@ -538,7 +538,8 @@ impl Core {
         force: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("the time domain")?;
-        let tl = guarded(|| self.lp.time_loop().map_err(err))?;
+        // With a delay the history is part of the orbit's state (dfstab::time::delayed::orbit).
+        let tl = guarded(|| self.lp.simulation_loop().map_err(err))?;
         check_run(t_end, self.time_wn(), None, 0, force)?;
         dfstab::error::require_positive("tol", tol).map_err(err)?;
         dfstab::error::require_positive("rtol", rtol).map_err(err)?;

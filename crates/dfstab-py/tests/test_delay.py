@@ -33,10 +33,10 @@ def test_margins_and_time_domain_refusal() -> None:
     pm = lin["phase_margins"][0]
     assert lin["delay_margin"]["Extra"]["delay"] == pytest.approx(math.radians(pm["margin_deg"]) / pm["w"], rel=1e-12)
     assert m["describing_function"]["gain_up"]["db"] > 0.0
-    # The engine is simulated with its command delayed; a shaped element is not.
+    # The engine is simulated with its command delayed, and so is a shaped element.
     assert loop.simulate(t_end=10.0).result.t_final == pytest.approx(10.0)
-    with pytest.raises(ValueError, match="take no delay in the time domain yet"):
-        dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Table(), delay=0.1).simulate(t_end=10.0)
+    shaped = dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Table(), delay=0.1).simulate(t_end=10.0)
+    assert shaped.result.t_final == pytest.approx(10.0)
     with pytest.raises(ValueError, match="delay"):
         dfstab.Loop.lester(delay=-1.0)
     assert loop.with_delay(0.0).delay == 0.0
@@ -51,6 +51,14 @@ def test_simulated_relay_with_delay_matches_the_closed_form() -> None:
     assert r.outcome == "limit_cycle"
     assert r.period == pytest.approx(2.0 * math.log(2.0 * math.exp(theta) - 1.0), rel=1e-8)
     assert r.result.peak == pytest.approx(1.0 - math.exp(-theta), rel=1e-8)
+
+
+def test_exact_orbit_of_the_delayed_relay_matches_the_closed_form() -> None:
+    # The exact orbit (the history over [-theta, 0] in its state): period 2 ln(2 e^theta - 1).
+    theta = 0.5
+    loop = dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Relay(), delay=theta)
+    o = loop.orbit(t_end=40.0, x0=[0.1])
+    assert o.period == pytest.approx(2.0 * math.log(2.0 * math.exp(theta) - 1.0), rel=1e-9)
 
 
 def test_time_margins_bracket_the_linear_ones() -> None:

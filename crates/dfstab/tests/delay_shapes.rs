@@ -48,7 +48,12 @@ fn grid(h: &[TimeSample], dt: f64) -> Vec<(f64, f64)> {
 }
 
 fn worst(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
-    assert!(a.len() > 10 && a.len() == b.len(), "{} vs {}", a.len(), b.len());
+    assert!(
+        a.len() > 10 && a.len() == b.len(),
+        "{} vs {}",
+        a.len(),
+        b.len()
+    );
     a.iter()
         .zip(b)
         .map(|(x, y)| {
@@ -90,7 +95,10 @@ fn shapes_equal_to_the_saturation_run_as_it_does() {
         let (e, p) = run(el);
         let d = worst(&reference, &e);
         assert!(d < 1e-9, "{el:?}: {d}");
-        assert!((p - period).abs() < 1e-9 * period, "{el:?}: {p} vs {period}");
+        assert!(
+            (p - period).abs() < 1e-9 * period,
+            "{el:?}: {p} vs {period}"
+        );
     }
 }
 
@@ -169,7 +177,10 @@ fn delayed_polynomial_matches_an_rk4_method_of_steps() {
     };
     let (coarse, fine) = (worst(&ours, &rk4(30)), worst(&ours, &rk4(60)));
     assert!(fine < 1e-8, "{coarse} {fine}");
-    assert!(coarse / fine > 10.0, "{coarse} / {fine}: not the RK4's fourth order");
+    assert!(
+        coarse / fine > 10.0,
+        "{coarse} / {fine}: not the RK4's fourth order"
+    );
 }
 
 /// A three-level relay whose dead band is 1e-10 wide around `e^{-theta s}/(s + 1)` oscillates
@@ -201,7 +212,16 @@ fn three_level_relay_with_a_vanishing_band_is_the_relay() {
     let r = simulate(&tl, &[0.1], 40.0, &tight(None)).unwrap();
     let half = (2.0 * theta.exp() - 1.0).ln();
     let period = r.result.period.unwrap();
-    assert!((period - 2.0 * half).abs() < 1e-8, "{period} vs {}", 2.0 * half);
+    assert!(
+        (period - 2.0 * half).abs() < 1e-8,
+        "{period} vs {}",
+        2.0 * half
+    );
     let o = orbit_from_run(&tl, &r, &OrbitSettings::default()).unwrap();
-    assert!((o.period - 2.0 * half).abs() < 1e-8, "{} vs {}", o.period, 2.0 * half);
+    assert!(
+        (o.period - 2.0 * half).abs() < 1e-8,
+        "{} vs {}",
+        o.period,
+        2.0 * half
+    );
 }

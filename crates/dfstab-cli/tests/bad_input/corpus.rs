@@ -303,7 +303,10 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             &["simulate", "--loop", "@loop.toml", "--delay", "1e9"],
             "delay",
         ),
-        (&["orbit", "--continue", "4:20", "--loop", "@loop-delay.toml"], "delay"),
+        (
+            &["orbit", "--continue", "4:20", "--loop", "@loop-delay.toml"],
+            "delay",
+        ),
         // The time-domain margins' bounds (issue 23): a search needs them.
         (&["margins", "--time", "--factor-max", "1"], "factor_max"),
         (&["margins", "--time", "--factor-max", "inf"], "factor_max"),

@@ -194,12 +194,34 @@ pub(crate) struct DelayState {
     mode: ElementMode,
 }
 
-/// The right-hand side of the delayed loop in one mode.
+/// The right-hand side of the delayed loop in one mode, for every element but the engine
+/// (whose [`crate::hybrid::EngineSystem`] is in `engine`): the delayed input `w`, `w'` from the
+/// history (from the left at the end `edge` of the step being taken), the element's output from
+/// `w` (memoryless) or from its state (`modes`), and the rate of the element slot (`w'`, or the
+/// state's rate).
 struct DelayedRhs<'a, const N: usize> {
     model: &'a Model<N>,
     mode: ElementMode,
     hist: &'a InputHistory,
     tau: f64,
+    /// The end of the step being taken (`f64::INFINITY`: none).
+    edge: f64,
+    /// Whether the element has a state of its own ([`has_state`]).
+    stateful: bool,
+}
+
+impl<'a, const N: usize> DelayedRhs<'a, N> {
+    /// The right-hand side of `model` in `mode` with the history `hist`, no step edge.
+    fn new(model: &'a Model<N>, mode: ElementMode, hist: &'a InputHistory, tau: f64) -> Self {
+        Self {
+            model,
+            mode,
+            hist,
+            tau,
+            edge: f64::INFINITY,
+            stateful: has_state(&model.element),
+        }
+    }
 }
 
 impl<const N: usize> OdeSystem<N> for DelayedRhs<'_, N> {
@@ -212,15 +234,73 @@ impl<const N: usize> OdeSystem<N> for DelayedRhs<'_, N> {
     #[inline]
     fn rhs_into(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
         *dy = [0.0; N];
-        let (w, wd) = self.hist.eval(t - self.tau);
-        let u = self.model.output_of(self.mode, w, w);
-        self.model.linear_rhs(y, u, dy);
-        dy[N - 2] = wd;
+        let (w, wd) = self.hist.delayed(t, self.tau, self.edge);
+        if self.stateful {
+            let el = &self.model.element;
+            let u = modes::output(el, self.mode, w, y[N - 2]);
+            self.model.linear_rhs(y, u, dy);
+            dy[N - 2] = modes::state_rate(el, self.mode, wd);
+        } else {
+            let u = self.model.output_of(self.mode, w, w);
+            self.model.linear_rhs(y, u, dy);
+            dy[N - 2] = wd;
+        }
     }
 
     #[inline]
     fn norm_len(&self) -> usize {
         self.model.norm_len
+    }
+}
+
+/// The integrator's settings of a delayed run: steps of at most `tau` (the method of steps).
+fn capped(settings: &HybridSettings, tau: f64) -> crate::ode::OdeSettings {
+    let mut ode = settings.ode;
+    ode.h_max = ode.h_max.min(tau);
+    ode
+}
+
+impl DelayState {
+    /// The state a run starts from at `t0`: `carried` (the previous disturbance segment's), or
+    /// a fresh history from `history` (`e0` the input at the start) in the mode `init` gives
+    /// from it; with the breaking point at `t0 + tau` (`e'` jumps at a start).
+    fn begin(
+        carried: Option<DelayState>,
+        history: InitialHistory,
+        (e0, t0, tau): (f64, f64, f64),
+        init: impl FnOnce(&InputHistory) -> ElementMode,
+    ) -> Self {
+        let mut state = carried.unwrap_or_else(|| {
+            let hist = fresh_history(history, e0, t0, tau);
+            DelayState {
+                mode: init(&hist),
+                hist,
+                queue: Vec::new(),
+            }
+        });
+        schedule(&mut state.queue, t0 + tau, What::Restart(1));
+        state
+    }
+
+    /// Takes what is scheduled at or before `now` off the queue: the breaking points propagate
+    /// `tau` later (to [`BREAK_DEPTH`]); the switches due are returned, in order.
+    fn due(&mut self, now: f64, tau: f64) -> Option<Vec<ElementMode>> {
+        let due = self.queue.partition_point(|s| s.t <= now);
+        if due == 0 {
+            return None;
+        }
+        let items: Vec<Sched> = self.queue.drain(..due).collect();
+        let mut switches = Vec::new();
+        for s in items {
+            match s.what {
+                What::Switch(mode) => switches.push(mode),
+                What::Restart(d) if d < BREAK_DEPTH => {
+                    schedule(&mut self.queue, now + tau, What::Restart(d + 1));
+                }
+                What::Restart(_) => {}
+            }
+        }
+        Some(switches)
     }
 }
 
@@ -416,19 +496,11 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
     ) -> Result<Self> {
         let e0 = model.e(&y0);
         let levels = levels(&model.element);
-        let mut state = match carried {
-            Some(s) => s,
-            None => {
-                let hist = fresh_history(history, e0, t0, tau);
-                DelayState {
-                    mode: mode_of(&model.element, hist.last()),
-                    hist,
-                    queue: Vec::new(),
-                }
-            }
-        };
+        let mut state = DelayState::begin(carried, history, (e0, t0, tau), |h| {
+            mode_of(&model.element, h.last())
+        });
         // The input just before `t0` and at `t0`: a jump across a breakpoint is a crossing at
-        // `t0`, and `e'` jumps there in any case (a breaking point at `t0 + tau`).
+        // `t0`, and `e'` jumps there in any case (the breaking point at `t0 + tau`, scheduled).
         let prev = state.hist.last();
         for &(l, up, down) in &levels {
             if prev < l && e0 >= l {
@@ -437,21 +509,13 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
                 schedule(&mut state.queue, t0 + tau, What::Switch(down));
             }
         }
-        schedule(&mut state.queue, t0 + tau, What::Restart(1));
         let mut y = y0;
         y[N - 2] = state.hist.eval(t0 - tau).0;
-        let mut ode_settings = settings.ode;
-        ode_settings.h_max = ode_settings.h_max.min(tau);
         let ode = Dop853::new(
-            &DelayedRhs {
-                model,
-                mode: state.mode,
-                hist: &state.hist,
-                tau,
-            },
+            &DelayedRhs::new(model, state.mode, &state.hist, tau),
             t0,
             y,
-            ode_settings,
+            capped(&settings, tau),
         )?;
         Ok(Self {
             model,
@@ -492,33 +556,18 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
     /// if anything was.
     fn apply_due(&mut self) -> Result<()> {
         let now = self.ode.t();
-        let due = self.state.queue.partition_point(|s| s.t <= now);
-        if due == 0 {
+        let Some(switches) = self.state.due(now, self.tau) else {
             return Ok(());
-        }
-        let items: Vec<Sched> = self.state.queue.drain(..due).collect();
-        for s in items {
-            match s.what {
-                What::Switch(mode) => {
-                    self.events.push(now)?;
-                    self.state.mode = mode;
-                    schedule(&mut self.state.queue, now + self.tau, What::Restart(1));
-                }
-                What::Restart(d) if d < BREAK_DEPTH => {
-                    schedule(&mut self.state.queue, now + self.tau, What::Restart(d + 1));
-                }
-                What::Restart(_) => {}
-            }
+        };
+        for mode in switches {
+            self.events.push(now)?;
+            self.state.mode = mode;
+            schedule(&mut self.state.queue, now + self.tau, What::Restart(1));
         }
         let mut y = *self.ode.y();
         y[N - 2] = self.state.hist.eval(now - self.tau).0;
         self.ode.restart(
-            &DelayedRhs {
-                model: self.model,
-                mode: self.state.mode,
-                hist: &self.state.hist,
-                tau: self.tau,
-            },
+            &DelayedRhs::new(self.model, self.state.mode, &self.state.hist, self.tau),
             now,
             y,
         )
@@ -582,12 +631,7 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
             let target = self.state.queue.first().map_or(t_end, |s| s.t.min(t_end));
             let mode = self.state.mode;
             self.ode.step_into(
-                &DelayedRhs {
-                    model: self.model,
-                    mode,
-                    hist: &self.state.hist,
-                    tau: self.tau,
-                },
+                &DelayedRhs::new(self.model, mode, &self.state.hist, self.tau),
                 target,
                 &mut step,
             )?;

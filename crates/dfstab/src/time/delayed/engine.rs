@@ -17,7 +17,7 @@
 
 use std::cell::{Cell, RefCell};
 
-use super::{fresh_history, schedule, DelayState, Sched, What, BREAK_DEPTH};
+use super::{capped, DelayState};
 use crate::error::Result;
 use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, RunEnd};
 use crate::labels::EventKind;
@@ -79,14 +79,11 @@ impl<'a, const N: usize> EngineDriver<'a, N> {
         settings: HybridSettings,
         carried: Option<DelayState>,
     ) -> Result<Self> {
-        let mut state = carried.unwrap_or_else(|| DelayState {
-            hist: fresh_history(history, model.e(&y0), t0, tau),
-            queue: Vec::new(),
-            mode: ElementMode::Engine(Mode::Free),
+        let state = DelayState::begin(carried, history, (model.e(&y0), t0, tau), |_| {
+            ElementMode::Engine(Mode::Free)
         });
-        schedule(&mut state.queue, t0 + tau, What::Restart(1));
         let mut settings = settings;
-        settings.ode.h_max = settings.ode.h_max.min(tau);
+        settings.ode = capped(&settings, tau);
         // The checks of the engine and of the start, once.
         let sys = Sys {
             model,
@@ -167,16 +164,7 @@ impl<'a, const N: usize> EngineDriver<'a, N> {
         let mut end = RunEnd::ReachedEnd;
         loop {
             let now = drv.t();
-            let due = self.state.queue.partition_point(|s| s.t <= now);
-            if due > 0 {
-                let items: Vec<Sched> = self.state.queue.drain(..due).collect();
-                for s in items {
-                    if let What::Restart(d) = s.what {
-                        if d < BREAK_DEPTH {
-                            schedule(&mut self.state.queue, now + self.tau, What::Restart(d + 1));
-                        }
-                    }
-                }
+            if self.state.due(now, self.tau).is_some() {
                 self.collect(&drv);
                 sys.edge.set(f64::INFINITY);
                 let was = drv.mode();
@@ -208,7 +196,11 @@ impl<'a, const N: usize> EngineDriver<'a, N> {
                 })
             })?;
             for ev in &drv.events()[before..] {
-                schedule(&mut self.state.queue, ev.t + self.tau, What::Restart(1));
+                super::schedule(
+                    &mut self.state.queue,
+                    ev.t + self.tau,
+                    super::What::Restart(1),
+                );
             }
             if r == RunEnd::StoppedByObserver {
                 end = r;

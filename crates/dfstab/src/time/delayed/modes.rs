@@ -29,17 +29,17 @@
 // Exact comparisons are intended: scheduled times are reached exactly, states set exactly.
 #![allow(clippy::float_cmp)]
 
-use super::{fresh_history, schedule, DelayState, EventLog, Sched, What, BREAK_DEPTH};
+use super::{capped, schedule, DelayState, DelayedRhs, EventLog, What};
 use crate::error::Result;
 use crate::hybrid::{Control, HybridSettings, RunEnd};
 use crate::nonlinearity::Element;
-use crate::ode::{locate_first_event, DenseStep, Direction, Dop853, OdeSystem};
+use crate::ode::{locate_first_event, DenseStep, Direction, Dop853};
 use crate::statics::StaticNonlinearity;
 use crate::time::element::{ElementMode, Ev, Model, Seg};
-use crate::time::history::{InitialHistory, InputHistory};
+use crate::time::history::InitialHistory;
 
 /// The element's output in `mode` from the delayed input `w` and its state `s`.
-fn output(element: &Element, mode: ElementMode, w: f64, s: f64) -> f64 {
+pub(super) fn output(element: &Element, mode: ElementMode, w: f64, s: f64) -> f64 {
     use ElementMode as M;
     match (element, mode) {
         (
@@ -70,7 +70,7 @@ fn output(element: &Element, mode: ElementMode, w: f64, s: f64) -> f64 {
 }
 
 /// The rate of the element's state in `mode` (`w'` the delayed input's).
-fn state_rate(element: &Element, mode: ElementMode, wd: f64) -> f64 {
+pub(super) fn state_rate(element: &Element, mode: ElementMode, wd: f64) -> f64 {
     use ElementMode as M;
     match (element, mode) {
         (
@@ -83,34 +83,6 @@ fn state_rate(element: &Element, mode: ElementMode, wd: f64) -> f64 {
         (Element::RateLimit { rate }, M::SlewUp) => *rate,
         (Element::RateLimit { rate }, M::SlewDown) => -*rate,
         _ => 0.0,
-    }
-}
-
-/// The right-hand side in one mode.
-struct Rhs<'a, const N: usize> {
-    model: &'a Model<N>,
-    mode: ElementMode,
-    hist: &'a InputHistory,
-    tau: f64,
-    /// The end of the step being taken: the delayed input from the left there.
-    edge: f64,
-}
-
-impl<const N: usize> OdeSystem<N> for Rhs<'_, N> {
-    fn rhs(&self, t: f64, y: &[f64; N]) -> [f64; N] {
-        let mut dy = [0.0; N];
-        self.rhs_into(t, y, &mut dy);
-        dy
-    }
-
-    #[inline]
-    fn rhs_into(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
-        *dy = [0.0; N];
-        let (w, wd) = self.hist.delayed(t, self.tau, self.edge);
-        let el = &self.model.element;
-        let u = output(el, self.mode, w, y[N - 2]);
-        self.model.linear_rhs(y, u, dy);
-        dy[N - 2] = state_rate(el, self.mode, wd);
     }
 }
 
@@ -202,33 +174,15 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
         carried: Option<DelayState>,
     ) -> Result<Self> {
         let mut y = y0;
-        let state = match carried {
-            Some(mut s) => {
-                schedule(&mut s.queue, t0 + tau, What::Restart(1));
-                s
-            }
-            None => {
-                let hist = fresh_history(history, model.e(&y0), t0, tau);
-                let (w, wd) = hist.eval(t0 - tau);
-                let mode = initial_mode(model, w, wd, &mut y);
-                let mut queue = Vec::new();
-                schedule(&mut queue, t0 + tau, What::Restart(1));
-                DelayState { hist, queue, mode }
-            }
-        };
-        let mut ode_settings = settings.ode;
-        ode_settings.h_max = ode_settings.h_max.min(tau);
+        let state = DelayState::begin(carried, history, (model.e(&y0), t0, tau), |h| {
+            let (w, wd) = h.eval(t0 - tau);
+            initial_mode(model, w, wd, &mut y)
+        });
         let ode = Dop853::new(
-            &Rhs {
-                model,
-                mode: state.mode,
-                hist: &state.hist,
-                tau,
-                edge: f64::INFINITY,
-            },
+            &DelayedRhs::new(model, state.mode, &state.hist, tau),
             t0,
             y,
-            ode_settings,
+            capped(&settings, tau),
         )?;
         Ok(Self {
             model,
@@ -302,17 +256,8 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
     /// Applies the breaking points due at the current time (restarting the integrator).
     fn apply_due(&mut self) -> Result<()> {
         let now = self.ode.t();
-        let due = self.state.queue.partition_point(|s| s.t <= now);
-        if due == 0 {
+        if self.state.due(now, self.tau).is_none() {
             return Ok(());
-        }
-        let items: Vec<Sched> = self.state.queue.drain(..due).collect();
-        for s in items {
-            if let What::Restart(d) = s.what {
-                if d < BREAK_DEPTH {
-                    schedule(&mut self.state.queue, now + self.tau, What::Restart(d + 1));
-                }
-            }
         }
         let mut y = *self.ode.y();
         self.settle_jump(now, &mut y)?;
@@ -354,13 +299,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
 
     fn restart(&mut self, t: f64, y: [f64; N]) -> Result<()> {
         self.ode.restart(
-            &Rhs {
-                model: self.model,
-                mode: self.state.mode,
-                hist: &self.state.hist,
-                tau: self.tau,
-                edge: f64::INFINITY,
-            },
+            &DelayedRhs::new(self.model, self.state.mode, &self.state.hist, self.tau),
             t,
             y,
         )
@@ -378,12 +317,9 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
             let target = self.state.queue.first().map_or(t_end, |s| s.t.min(t_end));
             let mode = self.state.mode;
             self.ode.step_into(
-                &Rhs {
-                    model,
-                    mode,
-                    hist: &self.state.hist,
-                    tau: self.tau,
+                &DelayedRhs {
                     edge: target,
+                    ..DelayedRhs::new(model, mode, &self.state.hist, self.tau)
                 },
                 target,
                 &mut step,
