@@ -10,6 +10,10 @@
 //!   from `e(0) = 3 beta_l`, 300 s without and with a 20 ms command delay; and its three kinds of
 //!   margin with the delay (linear, describing function at `sigma <= 1`, the time domain's full
 //!   search with the delay margin), as `margins --time` computes them.
+//! - `orbit delayed`: the exact orbit of the saturation loop above (Newton from a settled run's
+//!   last section crossing: the history on 12 then 24 Chebyshev nodes, finite-difference
+//!   Jacobians, [`dfstab::time::delayed::orbit`]), beside the same loop without a delay (the
+//!   exact monodromy).
 //!
 //! Recorded medians (2 shared cores, under load from other builds): 300 s of the saturation loop
 //! 1.67 ms without the delay, 6.00 ms with 0.1 s (steps of at most the delay: 3.6 x); the worked
@@ -30,6 +34,7 @@ use dfstab::nonlinearity::Element;
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
+use dfstab::time::orbit::{find_orbit, OrbitSettings};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::vehicle::Vehicle;
 
@@ -123,5 +128,29 @@ fn time_margins(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, delayed_simulation, time_margins);
+fn delayed_orbit(c: &mut Criterion) {
+    let mut group = c.benchmark_group("orbit delayed");
+    group.sample_size(20);
+    let tf = Tf::new(Poly::new(vec![10.0]), Poly::new(vec![0.0, 2.0, 3.0, 1.0])).unwrap();
+    for tau in [0.0, 0.1] {
+        let tl = Loop::siso(&tf, sat(1.0), "k", 1.0)
+            .unwrap()
+            .with_delay(tau)
+            .unwrap()
+            .simulation_loop()
+            .unwrap();
+        let run = simulate(&tl, &[0.1, 0.0, 0.0], 300.0, &TimeSimSettings::default()).unwrap();
+        let (a, b) = (
+            &run.crossings[run.crossings.len() - 2],
+            &run.crossings[run.crossings.len() - 1],
+        );
+        let s = OrbitSettings::default();
+        group.bench_function(format!("saturation, delay {tau} s"), |bch| {
+            bch.iter(|| find_orbit(black_box(&tl), &b.state, b.t - a.t, &s).expect("orbit"))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, delayed_simulation, time_margins, delayed_orbit);
 criterion_main!(benches);

@@ -217,3 +217,40 @@ fn orbit_from_run_takes_a_delayed_loop() {
     assert!(matches!(e, Error::InvalidParameter { .. }), "{e}");
     assert!(e.to_string().contains("delay"), "{e}");
 }
+
+/// The worked example's engine loop with `beta_l = 45` deg (a stable orbit touching the
+/// stops): with a delay of 4, 2 and 1 ms between the autopilot and the engine, the exact
+/// orbit's period and leading multiplier tend to the undelayed orbit's at first order in the
+/// delay (differences halving with the delay).
+#[test]
+fn delayed_engine_orbit_tends_to_the_undelayed_one() {
+    let v = dfstab::vehicle::Vehicle::max_q();
+    let lp = dfstab::feedback::Loop::lester(&v, 20.0, 35.0, 0.4, 2.0, 45.0).unwrap();
+    let orbit = |l: &dfstab::feedback::Loop| {
+        let tl = l.simulation_loop().unwrap();
+        let x0 = l.cycle_start(1.0, 2.1).unwrap();
+        let run = simulate(&tl, &x0, 200.0, &TimeSimSettings::default()).unwrap();
+        orbit_from_run(&tl, &run, &OrbitSettings::default()).unwrap()
+    };
+    let base = orbit(&lp);
+    assert_eq!(base.multiplier_accuracy, None);
+    let diffs: Vec<(f64, f64)> = [4e-3, 2e-3, 1e-3]
+        .iter()
+        .map(|&tau| {
+            let o = orbit(&lp.with_delay(tau).unwrap());
+            assert_eq!(o.stability, OrbitStability::Stable, "{o:?}");
+            assert!(o.multiplier_accuracy.unwrap() < 1e-3, "{o:?}");
+            (
+                o.period - base.period,
+                o.spectral_radius - base.spectral_radius,
+            )
+        })
+        .collect();
+    for w in diffs.windows(2) {
+        for (a, b) in [(w[0].0, w[1].0), (w[0].1, w[1].1)] {
+            let r = a / b;
+            assert!((1.7..2.3).contains(&r), "not first order: {diffs:?}");
+        }
+    }
+    assert!(diffs[2].0.abs() < 1e-2 * base.period, "{diffs:?}");
+}

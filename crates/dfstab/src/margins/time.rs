@@ -32,8 +32,8 @@
 //! - A factor so small that the loop decays more slowly than a run can show (an integrator's
 //!   closed-loop pole near 0) counts as unsettled: the downward search of a loop that is stable
 //!   down to a zero factor stops there unless `factor_max` bounds it first.
-//! - The shaped elements take no delay in the time domain
-//!   ([`crate::time::delayed::check_element`]): their delay margin is
+//! - A chain of several elements has no delayed time model yet
+//!   ([`crate::time::delayed::check_element`] takes one element): its delay margin is
 //!   [`TimeSearch::Unavailable`].
 
 use serde::{Deserialize, Serialize};
