@@ -16,7 +16,7 @@
 //! `t_r + s_j < 0`, from the history it started with). A periodic orbit is a fixed point,
 //! found by Newton's method with the Jacobian `DP` from one-sided finite differences (step
 //! `fd_step` times each unknown's largest magnitude over the period) and a halving line
-//! search ([`crate::time::newton`]). `DP` maps every state onto the section, so it has the
+//! search (the time domain's one Newton iteration, as for the undelayed orbits). `DP` maps every state onto the section, so it has the
 //! eigenvalue 0 along the flow and `DP - I` stays regular, as without a delay.
 //!
 //! **Floquet multipliers** are the eigenvalues of the discretised `DP` (an `(k + M)`-square
@@ -512,7 +512,7 @@ fn change(fine: &[Multiplier], coarse: &[Multiplier]) -> f64 {
 
 /// The exact periodic orbit of the delayed loop `lp` through the section point nearest
 /// `guess` (a state vector near a maximum of `e`), with `period` the guessed period: the
-/// history before `guess` is made by [`WARM_UP`] returns of the map from `guess` with the
+/// history before `guess` is made by two returns of the map from `guess` with the
 /// history held, then Newton with [`HISTORY_NODES`] and twice as many nodes (module docs).
 ///
 /// # Errors
@@ -569,7 +569,7 @@ fn find_n<const N: usize>(
     };
     // The warm-up: the held history, then the map's own.
     let e0 = model.e(&y0);
-    let mut z = coarse.unknowns(&y0, &vec![e0; HISTORY_NODES]);
+    let mut z = coarse.unknowns(&y0, &[e0; HISTORY_NODES]);
     for _ in 0..WARM_UP {
         let r = coarse.run(&z, false)?;
         z = coarse.unknowns(&r.end, &r.nodes);
