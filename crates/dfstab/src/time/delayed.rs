@@ -29,9 +29,9 @@
 //!
 //! Every element ([`check_element`]): the memoryless saturation, dead zone, relay, sine and
 //! the shaped elements (table, polynomial, three-level relay, asymmetric saturation, with
-//! their offsets: one mode per piece, [`crate::time::shapes`], the breakpoints the levels) here; the relay with hysteresis, the backlash and the rate limiter
-//! (`modes`: their events are located on the delayed input read from the history); the
-//! engine (`engine`: the delayed command, the stops on its own states). The simulations
+//! their offsets: one mode per piece, `time::shapes`, the breakpoints the levels) here; the
+//! relay with hysteresis, the backlash and the rate limiter (`modes`: their events are
+//! located on the delayed input read from the history); the engine (`engine`: the delayed command, the stops on its own states). The simulations
 //! ([`crate::time::sim`]) and the exact periodic orbits ([`orbit`]: the history is part of the
 //! state) take a delayed loop; attractors and continuation refuse one.
 //!
