@@ -24,6 +24,9 @@
 //! 3.99 ms / 8.27 ms, the worked example's time margins 7.09 ms, the full search 269 ms in the
 //! same run; the delayed engine loop's three kinds of margin 1.10 s (target for all four kinds:
 //! under 2 s; the exact kind is not there yet).
+//! Delayed orbits (dde3, 2 shared cores under load): 93.2 us without the delay (exact
+//! monodromy, Newton from a settled crossing), 6.61 ms with 0.1 s (two discretisations of the
+//! history, 12 and 24 nodes, finite-difference Jacobians of 15 and 27 unknowns: 71 x).
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 

@@ -302,6 +302,39 @@ mod tests {
         }
     }
 
+    /// The polynomial through 6 Chebyshev points of a quintic is the quintic: its value and
+    /// slope at the nodes and between them, and the end values held outside.
+    #[test]
+    fn node_history_is_the_interpolating_polynomial() {
+        let f = |t: f64| 0.3 - 1.2 * t + 0.5 * t.powi(3) - 0.2 * t.powi(5);
+        let df = |t: f64| -1.2 + 1.5 * t * t - t.powi(4);
+        let m = 5;
+        let t: Vec<f64> = (0..=m)
+            .map(|j| -0.5 * (1.0 - (std::f64::consts::PI * j as f64 / m as f64).cos()))
+            .collect();
+        let w: Vec<f64> = (0..=m)
+            .map(|j| {
+                let s = if j % 2 == 0 { 1.0 } else { -1.0 };
+                if j == 0 || j == m {
+                    0.5 * s
+                } else {
+                    s
+                }
+            })
+            .collect();
+        let h = NodeHistory::new(t.clone(), t.iter().map(|&x| f(x)).collect(), w);
+        for x in t.iter().copied().chain([-0.9, -0.55, -0.123, -0.01]) {
+            let (v, d) = h.eval(x);
+            assert!((v - f(x)).abs() < 1e-13, "{x}: {v} vs {}", f(x));
+            assert!((d - df(x)).abs() < 1e-11, "{x}: {d} vs {}", df(x));
+        }
+        let (v, d) = h.eval(-2.0);
+        assert!((v - f(-1.0)).abs() < 1e-15 && d.abs() < 1e-300, "{v} {d}");
+        let hist = InputHistory::with_nodes(0.0, h, 1.0);
+        assert!((hist.last() - f(0.0)).abs() < 1e-15);
+        assert!((hist.eval(-0.3).0 - f(-0.3)).abs() < 1e-13);
+    }
+
     #[test]
     fn bad_delays_are_refused() {
         for tau in [0.0, -1.0, f64::NAN, f64::INFINITY] {
