@@ -72,6 +72,9 @@ pub struct Loop {
     /// For loops built from a state space ([`Loop::from_state_space`]), that realisation of `L/k`:
     /// the time domain runs on its states, so initial states are the user's.
     pub realisation: Option<StateSpace>,
+    /// For loops built from a ring of several nonlinear blocks ([`crate::ring`]), the ring (the
+    /// linear part is its closing link, the element its chain from the first place on).
+    pub ring: Option<crate::nonlinearity::Ring>,
 }
 
 impl Loop {
@@ -106,6 +109,7 @@ impl Loop {
             a0: None,
             plant: None,
             realisation: None,
+            ring: None,
         })
     }
 
@@ -443,7 +447,21 @@ impl Loop {
                 .collect();
             }
         }
-        let linearly_stable = match self.char_poly_parts() {
+        let linearly_stable = self.linear_verdict()?;
+        let verdict =
+            crate::balance::verdict(&limit_cycles.cycles, linearly_stable.unwrap_or(false));
+        Ok(LoopCase {
+            gain: self.linear.k,
+            linearly_stable,
+            limit_cycles,
+            verdict,
+        })
+    }
+
+    /// Whether the loop closed through its nonlinearity's linearisation is stable (`None` where
+    /// the nonlinearity has none); with a dead band, whether small motions come to rest.
+    pub fn linear_verdict(&self) -> Result<Option<bool>> {
+        Ok(match self.char_poly_parts() {
             // With a delay the count of the quasi-polynomial's right-half-plane roots (a dead
             // band opens the loop for small motions, and then the delay plays no part).
             Ok(_) if self.delay() > 0.0 && !self.element.has_dead_band() => {
@@ -454,14 +472,6 @@ impl Loop {
                 self.element.has_dead_band(),
             )),
             Err(_) => None,
-        };
-        let verdict =
-            crate::balance::verdict(&limit_cycles.cycles, linearly_stable.unwrap_or(false));
-        Ok(LoopCase {
-            gain: self.linear.k,
-            linearly_stable,
-            limit_cycles,
-            verdict,
         })
     }
 

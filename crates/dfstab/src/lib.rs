@@ -147,6 +147,7 @@ pub mod plant;
 pub mod poly;
 pub mod quasistatic;
 pub mod ratelimit;
+pub mod ring;
 pub mod roots;
 pub mod statics;
 pub mod study;

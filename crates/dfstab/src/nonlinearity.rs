@@ -13,8 +13,10 @@
 //! element is a chain of one.
 
 pub mod chain;
+pub mod ring;
 
 pub use chain::{Chain, LinearBlock, Stage};
+pub use ring::{Block, Ring};
 
 use serde::{Deserialize, Serialize};
 

@@ -171,12 +171,15 @@ impl<'de> Deserialize<'de> for Stage {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chain {
     stages: Vec<Stage>,
+    /// Whether the chain is a ring's, read from its first place ([`crate::nonlinearity::ring`]).
+    ring: bool,
 }
 
 impl From<Element> for Chain {
     fn from(e: Element) -> Self {
         Chain {
             stages: vec![Stage::Element(e)],
+            ring: false,
         }
     }
 }
@@ -184,9 +187,22 @@ impl From<Element> for Chain {
 impl Chain {
     /// A chain of the given stages, checked ([`Chain::validate`]).
     pub fn new(stages: Vec<Stage>) -> Result<Self> {
-        let c = Chain { stages };
+        let c = Chain {
+            stages,
+            ring: false,
+        };
         c.validate()?;
         Ok(c)
+    }
+
+    /// The chain marked as a ring's (its refusals name `block`).
+    pub fn into_ring(self) -> Self {
+        Chain { ring: true, ..self }
+    }
+
+    /// Whether the chain is a ring's of several places ([`crate::nonlinearity::ring`]).
+    pub fn is_ring(&self) -> bool {
+        self.ring
     }
 
     /// The stages, from the loop's `e` to its `u`.
@@ -219,6 +235,16 @@ impl Chain {
     ///
     /// [`Error::InvalidParameter`] naming `nonlinearity` for a longer chain.
     pub fn element(&self, what: &str) -> Result<Element> {
+        if self.ring {
+            return Err(Error::invalid(
+                "block",
+                self.stages.len() as f64,
+                format!(
+                    "a ring of several nonlinear blocks ({}): {what} takes a loop with one nonlinear block so far (rings: limit-cycles and the linear analyses)",
+                    self.kind_name()
+                ),
+            ));
+        }
         self.single().ok_or_else(|| {
             Error::invalid(
                 "nonlinearity",

@@ -1,0 +1,337 @@
+//! The ring's equivalent describing function, its limit cycles with every element's amplitude,
+//! the stability rule and the continuation in the gain (see [`crate::ring`]).
+
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+use crate::balance::{DfTable, LimitCycle, LinearPart, SearchBox, Stability, Verdict};
+use crate::error::{Error, Result};
+use crate::feedback::{ElementDf, Loop};
+use crate::labels::DfPoint;
+use crate::nonlinearity::ring::at_block;
+use crate::nonlinearity::{Nonlinearity, Ring};
+use crate::tf::Tf;
+
+/// Relative step of the difference quotients of the stability rule.
+const H_REL: f64 = 1e-6;
+
+/// The ring's equivalent describing function `N_eq(A_0, w)` from the first place's input to the
+/// last place's output ([`crate::ring`]), as harmonic balance takes it: `sigma` is the first
+/// element's amplitude ratio (its amplitude over [`Nonlinearity::beta_limit_rad`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingDf {
+    places: Vec<ElementDf>,
+    links: Vec<Tf>,
+}
+
+impl RingDf {
+    /// The describing function of `ring`: every place must be a single element.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] naming `block[i]` for a place that is a chain of several
+    /// stages (its describing function is not available to rings yet), and the elements' own
+    /// describing-function checks.
+    pub fn new(ring: &Ring) -> Result<Self> {
+        let p = ring.places()?;
+        let mut places = Vec::with_capacity(p.places.len());
+        for (c, &i) in p.places.iter().zip(&p.block_index) {
+            let e = c
+                .single()
+                .ok_or_else(|| {
+                    Error::invalid(
+                        &format!("block[{i}]"),
+                        c.len() as f64,
+                        format!(
+                            "a chain at one place of a ring ({}): the ring's harmonic balance takes one element at each place so far (put a linear block between the elements)",
+                            c.kind_name()
+                        ),
+                    )
+                })?;
+            places.push(ElementDf::new(e, false).map_err(|err| at_block(i, err))?);
+        }
+        Ok(RingDf {
+            places,
+            links: p.links,
+        })
+    }
+
+    /// The number of places.
+    pub fn n_places(&self) -> usize {
+        self.places.len()
+    }
+
+    /// `N_i(A, w)` of place `i` on its default branch, `None` where it has none.
+    fn n_at(&self, i: usize, a: f64, w: f64) -> Result<Option<DfPoint>> {
+        let df = &self.places[i];
+        Ok(df.branches(a / df.beta_limit_rad(), w)?.into_iter().next())
+    }
+
+    /// The propagation around the ring at `s = sig + j w` (module docs of [`crate::ring`]):
+    /// `N_eq`, the amplitude every place sees, and the first place's point; `None` where a place
+    /// has no describing function. With `sig != 0` the links are taken at `s` and each `N_i` is
+    /// continued to first order, `N_i - j sig dN_i/dw`.
+    fn propagate(
+        &self,
+        a0: f64,
+        w: f64,
+        sig: f64,
+    ) -> Result<Option<(Complex64, Vec<f64>, DfPoint)>> {
+        let m = self.places.len();
+        let s = Complex64::new(sig, w);
+        let mut e = Complex64::new(a0, 0.0);
+        let mut amps = Vec::with_capacity(m);
+        let mut first: Option<DfPoint> = None;
+        for i in 0..m {
+            let a = e.norm();
+            if !(a > 0.0 && a.is_finite()) {
+                return Ok(None);
+            }
+            amps.push(a);
+            let Some(d) = self.n_at(i, a, w)? else {
+                return Ok(None);
+            };
+            let mut n = d.n;
+            if sig != 0.0 {
+                let h = H_REL * w;
+                let (Some(p), Some(q)) = (self.n_at(i, a, w + h)?, self.n_at(i, a, w - h)?) else {
+                    return Ok(None);
+                };
+                n -= Complex64::i() * sig * (p.n - q.n) / (2.0 * h);
+            }
+            if i == 0 {
+                first = Some(d);
+            }
+            let u = n * e;
+            e = if i + 1 < m {
+                if sig == 0.0 {
+                    self.links[i].eval_jw(w) * u
+                } else {
+                    self.links[i].eval_c(s) * u
+                }
+            } else {
+                u
+            };
+        }
+        Ok(first.map(|d| (e / a0, amps, d)))
+    }
+
+    /// The amplitude each place's input has when the first place's is `a0` at `w` (in each
+    /// element's input units).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Numerical`] where a place has no describing function.
+    pub fn amplitudes(&self, a0: f64, w: f64) -> Result<Vec<f64>> {
+        self.propagate(a0, w, 0.0)?
+            .map(|p| p.1)
+            .ok_or_else(|| Error::Numerical {
+                what: "ring harmonic balance",
+                detail: format!("a place has no describing function at A_0 = {a0}, w = {w}"),
+            })
+    }
+
+    /// The ring's loop function `R(A_0, w, sig)` with the linear part `lp` closing it.
+    fn loop_fn(&self, lp: &LinearPart, a0: f64, w: f64, sig: f64) -> Result<Complex64> {
+        let Some((n, _, _)) = self.propagate(a0, w, sig)? else {
+            return Err(Error::Numerical {
+                what: "ring stability",
+                detail: format!("a place has no describing function near A_0 = {a0}, w = {w}"),
+            });
+        };
+        let l = if sig == 0.0 {
+            lp.g(w)
+        } else {
+            lp.g_c(Complex64::new(sig, w))
+        };
+        Ok(n * l)
+    }
+
+    /// `sigma/dA` of the stability rule (module docs of [`crate::ring`]) at a cycle `(a0, w)`
+    /// of the loop closed by `lp`: negative for a stable cycle.
+    ///
+    /// # Errors
+    ///
+    /// A place without a describing function next to the cycle.
+    pub fn growth(&self, lp: &LinearPart, a0: f64, w: f64) -> Result<f64> {
+        let (ha, hw, hs) = (H_REL * a0, H_REL * w, H_REL * w);
+        let d_a =
+            (self.loop_fn(lp, a0 + ha, w, 0.0)? - self.loop_fn(lp, a0 - ha, w, 0.0)?) / (2.0 * ha);
+        let d_w =
+            (self.loop_fn(lp, a0, w + hw, 0.0)? - self.loop_fn(lp, a0, w - hw, 0.0)?) / (2.0 * hw);
+        let d_s = (self.loop_fn(lp, a0, w, hs)? - self.loop_fn(lp, a0, w, -hs)?) / (2.0 * hs);
+        let num = (d_w.conj() * d_a).im;
+        let den = (d_w.conj() * d_s).im;
+        Ok(-num / den)
+    }
+}
+
+impl Nonlinearity for RingDf {
+    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
+        let a0 = sigma * self.places[0].beta_limit_rad();
+        Ok(match self.propagate(a0, w, 0.0)? {
+            Some((n, _, d)) => vec![DfPoint {
+                n,
+                branch: d.branch,
+                attracting: d.attracting,
+            }],
+            None => Vec::new(),
+        })
+    }
+
+    fn harmonics(
+        &self,
+        _sigma: f64,
+        _w: f64,
+        _branch: &crate::labels::BranchLabel,
+        _k_max: usize,
+    ) -> Result<Option<Vec<f64>>> {
+        // Each place's harmonics pass through the links to the next place, which takes only the
+        // fundamental: no filter ratio for the ring (module docs).
+        Ok(None)
+    }
+
+    fn beta_limit_rad(&self) -> f64 {
+        self.places[0].beta_limit_rad()
+    }
+
+    fn domain_edge(&self) -> Option<f64> {
+        self.places[0].domain_edge()
+    }
+}
+
+/// One limit cycle of a ring.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RingCycle {
+    /// The cycle as harmonic balance reports it (`sigma` the first element's amplitude ratio;
+    /// `stability` by the ring's rule).
+    pub cycle: LimitCycle,
+    /// The amplitude of every place's input, in ring order from the first place (element input
+    /// units).
+    pub amplitudes: Vec<f64>,
+    /// `sigma/dA` of the ring's stability rule, 1/(s unit): negative for a stable cycle.
+    pub growth: f64,
+}
+
+/// A ring at one gain: its limit cycles with the linear verdict, as
+/// [`crate::feedback::LoopCase`] for one element.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RingCase {
+    /// The gain.
+    pub gain: f64,
+    /// Whether the loop closed through every element's linearisation is stable (`None` where an
+    /// element has none).
+    pub linearly_stable: Option<bool>,
+    /// The limit cycles, ascending in the first element's amplitude.
+    pub cycles: Vec<RingCycle>,
+    /// The figure-11 verdict (an undefined linear verdict taken as unstable).
+    pub verdict: Verdict,
+}
+
+/// The search box of a ring's loop: [`Loop::search_box`] (the first element's amplitudes), its
+/// frequencies widened to a tenth of the smallest and ten times the largest pole or zero
+/// magnitude of every link, at the same density of the log grid (at most 400 frequencies).
+pub fn ring_search_box(l: &Loop, ring: &Ring) -> Result<SearchBox> {
+    let mut bx = l.search_box();
+    let p = ring.places()?;
+    let mags: Vec<f64> = p
+        .links
+        .iter()
+        .flat_map(|t| t.poles().into_iter().chain(t.zeros()))
+        .map(|r| r.norm())
+        .filter(|m| m.is_finite() && *m > 1e-9)
+        .collect();
+    if let (Some(lo), Some(hi)) = (
+        mags.iter().copied().reduce(f64::min),
+        mags.iter().copied().reduce(f64::max),
+    ) {
+        let (lo, hi) = ((0.1 * lo).clamp(1e-6, 1e6), (10.0 * hi).clamp(1e-6, 1e6));
+        let decades = (bx.w_max / bx.w_min).ln();
+        let (w_min, w_max) = (bx.w_min.min(lo), bx.w_max.max(hi));
+        let grow = (w_max / w_min).ln() / decades;
+        bx.n_w = ((((bx.n_w - 1) as f64) * grow).ceil() as usize + 1).min(400);
+        bx.w_min = w_min;
+        bx.w_max = w_max;
+    }
+    Ok(bx)
+}
+
+impl Loop {
+    /// The ring of a loop built by [`Loop::from_ring`] from several places.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] naming `block` for a loop that is not such a ring.
+    pub fn ring_of(&self) -> Result<&Ring> {
+        self.ring.as_ref().ok_or_else(|| {
+            Error::invalid(
+                "block",
+                1.0,
+                "the loop is not a ring of several nonlinear blocks (a ring of one is the ordinary loop)",
+            )
+        })
+    }
+
+    /// The ring's describing function ([`RingDf`]) and search box ([`ring_search_box`]).
+    pub fn ring_describing(&self) -> Result<(RingDf, SearchBox)> {
+        let ring = self.ring_of()?;
+        Ok((RingDf::new(ring)?, ring_search_box(self, ring)?))
+    }
+
+    /// The ring's limit cycles at the loop's gain, with the linear verdict ([`crate::ring`]).
+    pub fn ring_case(&self) -> Result<RingCase> {
+        let (df, bx) = self.ring_describing()?;
+        let table = DfTable::new(&df, bx)?;
+        self.ring_case_in(&table)
+    }
+
+    /// [`Loop::ring_case`] on a table of the ring's describing function built once (it does
+    /// not depend on the gain).
+    pub fn ring_case_in(&self, table: &DfTable<'_, RingDf>) -> Result<RingCase> {
+        let df = table.nonlinearity();
+        let found = crate::balance::limit_cycles(table, &self.linear)?;
+        let mut cycles = Vec::with_capacity(found.cycles.len());
+        for mut c in found.cycles {
+            let a0 = c.sigma * df.beta_limit_rad();
+            let growth = df.growth(&self.linear, a0, c.w)?;
+            c.stability = if !growth.is_finite() {
+                Stability::Indeterminate
+            } else if growth < 0.0 {
+                Stability::Stable
+            } else {
+                Stability::Unstable
+            };
+            cycles.push(RingCycle {
+                amplitudes: df.amplitudes(a0, c.w)?,
+                cycle: c,
+                growth,
+            });
+        }
+        let linearly_stable = self.linear_verdict()?;
+        let plain: Vec<LimitCycle> = cycles.iter().map(|c| c.cycle.clone()).collect();
+        let verdict = crate::balance::verdict(&plain, linearly_stable.unwrap_or(false));
+        Ok(RingCase {
+            gain: self.linear.k,
+            linearly_stable,
+            cycles,
+            verdict,
+        })
+    }
+
+    /// The ring's limit cycles continued in the gain up to `opts.a1_max`
+    /// ([`crate::balance::boundary_branches`] on [`RingDf`]): from the linear crossings of the
+    /// loop closed through every element's linearisation and from every cycle the global
+    /// search finds; each point's stability there is the Jacobian's of the log residual.
+    pub fn ring_boundaries(
+        &self,
+        opts: &crate::balance::ContinuationOptions,
+    ) -> Result<(Vec<crate::balance::Branch>, Vec<f64>)> {
+        let (df, bx) = self.ring_describing()?;
+        let table = DfTable::new(&df, bx)?;
+        let cr = match self.stable_gains() {
+            Ok(g) => g.crossings,
+            Err(_) => Vec::new(),
+        };
+        crate::balance::boundary_branches(&table, &self.linear, &cr, opts)
+    }
+}
