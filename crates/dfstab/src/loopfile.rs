@@ -64,6 +64,7 @@ use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
 
 mod chain;
+mod ring;
 mod shapes;
 
 /// Largest order of a loop file's `L(s)` (degree of `den`, size of `a`, or a vehicle loop's
@@ -165,6 +166,9 @@ pub enum LoopSpec {
         gain: f64,
         /// A pure delay in the loop, s (`[linear] delay`; 0: none).
         delay: f64,
+        /// For a ring of several nonlinear blocks (`[[block]]` entries, `loopfile/ring.rs`), the
+        /// ring (`tf` is then its closing link, `element` its chain from the first place on).
+        ring: Option<crate::nonlinearity::Ring>,
     },
     /// A launch vehicle with its engine.
     Vehicle {
@@ -712,6 +716,12 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
     let vehicle = take_table(text, &mut top, "vehicle")?;
     let autopilot = take_table(text, &mut top, "autopilot")?;
     let engine = take_table(text, &mut top, "engine")?;
+    let others = [&linear, &vehicle, &autopilot, &engine]
+        .iter()
+        .any(|t| t.is_some());
+    if let Some(spec) = ring::spec(text, &mut top, others || nonlinearity.is_some())? {
+        return Ok(spec);
+    }
     no_more(
         text,
         &top,
@@ -735,6 +745,7 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
                 gain_name,
                 gain,
                 delay,
+                ring: None,
             };
             if delay > 0.0 {
                 // A delay needs a strictly proper delayed loop: refused here, at its line.
@@ -896,11 +907,18 @@ impl LoopSpec {
     pub fn build(&self) -> Result<Loop> {
         match self {
             LoopSpec::General {
+                ring: Some(r),
+                gain_name,
+                gain,
+                ..
+            } => Loop::from_ring(r, gain_name, *gain),
+            LoopSpec::General {
                 tf,
                 element,
                 gain_name,
                 gain,
                 delay,
+                ring: None,
             } => Loop::siso(tf, element.clone(), gain_name, *gain)?.with_delay(*delay),
             LoopSpec::Vehicle {
                 plant,

@@ -98,10 +98,7 @@ impl Ring {
             ));
         }
         for (i, b) in self.blocks.iter().enumerate() {
-            match b {
-                Block::Linear(tf) => check_linear(tf).map_err(|e| at_block(i, e))?,
-                Block::Nonlinear(c) => c.validate().map_err(|e| at_block(i, e))?,
-            }
+            check_block(b).map_err(|e| at_block(i, e))?;
         }
         let order: usize = self
             .blocks
@@ -232,8 +229,17 @@ fn chain_of(stages: Vec<Stage>) -> Result<Chain> {
     })
 }
 
+/// One block's checks: a linear block's ([`check_linear`]) or the chain's own
+/// ([`Chain::validate`]); the error names the parameter (not yet the block).
+pub fn check_block(b: &Block) -> Result<()> {
+    match b {
+        Block::Linear(tf) => check_linear(tf),
+        Block::Nonlinear(c) => c.validate(),
+    }
+}
+
 /// A linear block's checks: finite coefficients, a nonzero denominator, proper.
-fn check_linear(tf: &Tf) -> Result<()> {
+pub fn check_linear(tf: &Tf) -> Result<()> {
     for (name, p) in [("num", &tf.num), ("den", &tf.den)] {
         if let Some(c) = p.coeffs().iter().find(|c| !c.is_finite()) {
             return Err(Error::invalid(
