@@ -22,6 +22,8 @@ const MAX: &str = "18446744073709551615";
 mod chain_corpus;
 #[path = "bad_input/corpus.rs"]
 mod corpus;
+#[path = "bad_input/ring.rs"]
+mod ring_corpus;
 #[path = "bad_input/shapes.rs"]
 mod shapes_corpus;
 #[path = "bad_input/start.rs"]
@@ -35,6 +37,7 @@ fn fixtures(dir: &Path) {
     study_corpus::fixtures(dir);
     shapes_corpus::fixtures(dir);
     chain_corpus::fixtures(dir);
+    ring_corpus::fixtures(dir);
 }
 
 /// Every case.
@@ -44,6 +47,7 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
     c.extend(shapes_corpus::cases());
     c.extend(start_corpus::cases());
     c.extend(chain_corpus::cases());
+    c.extend(ring_corpus::cases());
     c
 }
 

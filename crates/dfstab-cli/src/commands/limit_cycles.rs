@@ -2,7 +2,7 @@
 //! (27)-(28), figure 10 for the paper's loop), its stability and the figure-11 verdict.
 
 use anyhow::Result;
-use dfstab::balance::{DfTable, LimitCycleRow, VerdictRow};
+use dfstab::balance::{DfTable, LimitCycleRow, Verdict, VerdictRow};
 use dfstab::feedback::ElementDf;
 use dfstab::nonlinearity::Nonlinearity;
 use rayon::prelude::*;
@@ -52,7 +52,14 @@ fn header(engine: bool) -> Vec<&'static str> {
     if engine {
         h.push("beta0_deg");
     }
-    h.extend(["stability", "branch", "residual", "harmonic_ratio", "bias"]);
+    h.extend([
+        "stability",
+        "branch",
+        "residual",
+        "harmonic_ratio",
+        "bias",
+        "amplitudes",
+    ]);
     h
 }
 
@@ -66,6 +73,10 @@ pub fn run(args: &Args) -> Result<()> {
         &Work::new("limit-cycles", limits::SLOW_POINTS, 1_000),
     )?;
     let engine = loops.engine();
+    if loops.items.iter().any(|i| i.lp.ring.is_some()) {
+        let outs = super::ring_cycles::outputs(&loops, engine)?;
+        return render::print(args.format, &loops, &header(engine), outs);
+    }
     // One describing-function table per distinct (element, search box): it does not depend on
     // the gain or on a0.
     let mut keys: Vec<(dfstab::nonlinearity::Chain, dfstab::balance::SearchBox)> = Vec::new();
@@ -121,38 +132,42 @@ pub fn run(args: &Args) -> Result<()> {
         .iter()
         .zip(cases.chunks(per_loop.max(1)))
         .zip(&which)
-        .map(|((_, cs), &t)| loop_output(cs, dfs[t].beta_limit_rad(), engine))
+        .map(|((_, cs), &t)| {
+            let scale = dfs[t].beta_limit_rad();
+            let cases = cs.iter().map(|c| {
+                let rows = c.limit_cycles.cycles.iter();
+                let rows = rows.map(|l| LimitCycleRow::of(l, scale, engine));
+                (c.gain, c.linearly_stable, &c.verdict, rows.collect())
+            });
+            loop_output(cases, scale, engine)
+        })
         .collect::<Result<Vec<_>>>()?;
     render::print(args.format, &loops, &header(engine), outs)
 }
 
-fn loop_output(
-    cases: &[dfstab::feedback::LoopCase],
+/// One case as reported: the gain, the linear verdict, the figure-11 verdict and the rows.
+pub(super) type CaseRows<'a> = (f64, Option<bool>, &'a Verdict, Vec<LimitCycleRow>);
+
+/// The output of one loop's cases (`scale` and `engine` as in [`VerdictRow::of`]).
+pub(super) fn loop_output<'a>(
+    cases: impl Iterator<Item = CaseRows<'a>>,
     scale: f64,
     engine: bool,
 ) -> Result<LoopOutput> {
     let mut out = LoopOutput::default();
     let mut json = Vec::new();
-    for c in cases {
-        let cycles: Vec<LimitCycleRow> = c
-            .limit_cycles
-            .cycles
-            .iter()
-            .map(|l| LimitCycleRow::of(l, scale, engine))
-            .collect();
-        let verdict = VerdictRow::of(&c.verdict, scale, engine);
+    for (gain, linearly_stable, verdict, cycles) in cases {
+        let verdict = VerdictRow::of(verdict, scale, engine);
         json.push(serde_json::json!({
-            "gain": c.gain, "linearly_stable": c.linearly_stable,
+            "gain": gain, "linearly_stable": linearly_stable,
             "verdict": verdict, "limit_cycles": &cycles,
         }));
-        let lin = c
-            .linearly_stable
-            .map_or(Cell::text("undefined"), Cell::Bool);
+        let lin = linearly_stable.map_or(Cell::text("undefined"), Cell::Bool);
         let verdict = Cell::name(verdict.kind);
-        let head = || vec![Cell::Num(c.gain), lin.clone(), verdict.clone()];
-        if c.limit_cycles.cycles.is_empty() {
+        let head = || vec![Cell::Num(gain), lin.clone(), verdict.clone()];
+        if cycles.is_empty() {
             let mut row = head();
-            let blanks = if engine { 9 } else { 7 };
+            let blanks = if engine { 10 } else { 8 };
             row.extend(std::iter::repeat_n(Cell::Empty, blanks));
             out.rows.push(row);
         }
@@ -168,6 +183,7 @@ fn loop_output(
                 Cell::Num(l.residual),
                 Cell::Opt(l.harmonic_ratio),
                 Cell::Num(l.bias),
+                super::ring_cycles::amplitudes_cell(&l.amplitudes),
             ]);
             out.rows.push(row);
         }

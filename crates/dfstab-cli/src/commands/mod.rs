@@ -14,6 +14,7 @@ pub mod merge;
 pub mod orbit;
 pub mod orbit_continue;
 pub mod report;
+mod ring_cycles;
 pub mod root_locus;
 pub mod simulate;
 pub mod static_df;

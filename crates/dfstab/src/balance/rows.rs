@@ -34,6 +34,10 @@ pub struct LimitCycleRow {
     pub bias: f64,
     /// Amplitude of the element's input (`sigma` times the scale).
     pub amplitude: f64,
+    /// The input amplitude of every nonlinear element around the loop, from the first
+    /// ([`crate::ring`]); `[amplitude]` for a loop of one element.
+    #[serde(default)]
+    pub amplitudes: Vec<f64>,
 }
 
 impl LimitCycleRow {
@@ -50,6 +54,7 @@ impl LimitCycleRow {
             harmonic_ratio: c.harmonic_ratio,
             bias: c.bias,
             amplitude: c.sigma * scale,
+            amplitudes: vec![c.sigma * scale],
         }
     }
 }

@@ -1,0 +1,50 @@
+//! `dfstab limit-cycles` for rings of several nonlinear blocks (issue 24 item 2): the ring's
+//! harmonic balance ([`dfstab::ring`]) at each gain, in the command's one schema, with every
+//! element's amplitude in `amplitudes`.
+
+use anyhow::Result;
+use dfstab::balance::{DfTable, LimitCycleRow};
+use dfstab::nonlinearity::Nonlinearity;
+use rayon::prelude::*;
+
+use crate::render::{Cell, LoopOutput};
+use crate::resolve::Loops;
+
+/// The `amplitudes` cell: every element's input amplitude, `;`-separated (shortest round-trip
+/// form).
+pub(super) fn amplitudes_cell(a: &[f64]) -> Cell {
+    Cell::text(
+        a.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(";"),
+    )
+}
+
+/// Every loop's output (rings and, should a list mix them, none else: a loop that is not a ring
+/// is refused by [`dfstab::feedback::Loop::ring_of`], naming `block`).
+pub(super) fn outputs(loops: &Loops, engine: bool) -> Result<Vec<LoopOutput>> {
+    let mut outs = Vec::with_capacity(loops.items.len());
+    for item in &loops.items {
+        let (df, bx) = item.lp.ring_describing()?;
+        let table = DfTable::new(&df, bx)?;
+        let cases = loops
+            .gains
+            .par_iter()
+            .map(|&k| item.lp.with_gain(k).ring_case_in(&table))
+            .collect::<dfstab::Result<Vec<_>>>()?;
+        let scale = df.beta_limit_rad();
+        outs.push(super::limit_cycles::loop_output(
+            cases.iter().map(|c| {
+                let rows = c.cycles.iter().map(|r| LimitCycleRow {
+                    amplitudes: r.amplitudes.clone(),
+                    ..LimitCycleRow::of(&r.cycle, scale, engine)
+                });
+                (c.gain, c.linearly_stable, &c.verdict, rows.collect())
+            }),
+            scale,
+            engine,
+        )?);
+    }
+    Ok(outs)
+}
