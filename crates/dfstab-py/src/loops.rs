@@ -401,6 +401,11 @@ impl Core {
             dfstab::limits::check_every_branch(wn, bx.n_sigma, bx.n_w, bx.w_min, bx.w_max, force)
                 .map_err(err)?;
         }
+        if self.lp.ring.is_some() {
+            // A ring of several nonlinear blocks: the ring's harmonic balance (dfstab::ring).
+            let rc = interruptible(py, || self.lp.ring_case())?.map_err(err)?;
+            return to_py(py, &CaseOut::of_ring(&rc));
+        }
         let case = interruptible(py, || -> Result<LoopCase, Error> {
             if let Some(nl) = &self.pydf {
                 let table = DfTable::new(nl.as_ref(), bx)?;
@@ -735,6 +740,24 @@ struct CyclesOut {
 }
 
 impl CaseOut {
+    /// A ring's case: every element's amplitude in `amplitudes` (the first element's scale).
+    fn of_ring(c: &dfstab::ring::RingCase) -> Self {
+        let cycles = c.cycles.iter().map(|r| balance::LimitCycleRow {
+            amplitudes: r.amplitudes.clone(),
+            ..balance::LimitCycleRow::of(&r.cycle, c.scale, false)
+        });
+        CaseOut {
+            gain: c.gain,
+            linearly_stable: c.linearly_stable,
+            limit_cycles: CyclesOut {
+                cycles: cycles.collect(),
+                candidates: c.candidates,
+                unconverged: c.unconverged,
+            },
+            verdict: balance::VerdictRow::of(&c.verdict, c.scale, false),
+        }
+    }
+
     fn of(c: &LoopCase, scale: f64, engine: bool) -> Self {
         let lc = &c.limit_cycles;
         CaseOut {

@@ -4,7 +4,10 @@
 //! included ([`dfstab::feedback::Loop::ring_case`]); `ring_case_in_one_gain` reuses a table built
 //! once (as `limit-cycles` does for a list of gains).
 //!
-//! Medians: see the commit that records them (README's benchmark table).
+//! Medians recorded 2026-12-24 on the shared 2-core machine at a load average of about 6.4 (other
+//! helpers building): `ring_case_in_one_gain` 0.92 ms (the 5 ms target met for the balance on a
+//! table built once), `ring_case_one_gain` 13.6 ms (the table of 97 x 127 nodes, two describing
+//! functions a node, is most of it: above the 5 ms target for the whole call).
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};

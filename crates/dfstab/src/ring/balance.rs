@@ -226,6 +226,13 @@ pub struct RingCase {
     pub cycles: Vec<RingCycle>,
     /// The figure-11 verdict (an undefined linear verdict taken as unstable).
     pub verdict: Verdict,
+    /// The first element's amplitude scale (`amplitude = sigma * scale`: `beta_l` in rad for the
+    /// engine, else 1).
+    pub scale: f64,
+    /// Candidate cells of the global search ([`crate::balance::LimitCycles::candidates`]).
+    pub candidates: usize,
+    /// Candidates whose Newton iteration did not converge or left the box.
+    pub unconverged: usize,
 }
 
 /// The search box of a ring's loop: [`Loop::search_box`] (the first element's amplitudes), its
@@ -291,7 +298,7 @@ impl Loop {
         let df = table.nonlinearity();
         let found = crate::balance::limit_cycles(table, &self.linear)?;
         let mut cycles = Vec::with_capacity(found.cycles.len());
-        for mut c in found.cycles {
+        for mut c in found.cycles.iter().cloned() {
             let a0 = c.sigma * df.beta_limit_rad();
             let growth = df.growth(&self.linear, a0, c.w)?;
             c.stability = if !growth.is_finite() {
@@ -315,6 +322,9 @@ impl Loop {
             linearly_stable,
             cycles,
             verdict,
+            scale: df.beta_limit_rad(),
+            candidates: found.candidates,
+            unconverged: found.unconverged,
         })
     }
 
