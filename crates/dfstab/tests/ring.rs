@@ -100,8 +100,8 @@ fn settled_amplitude(f0: impl Fn(f64) -> f64, f1: impl Fn(f64) -> f64, k: f64, y
         let k2 = rhs(add(s, k1, 0.5 * dt));
         let k3 = rhs(add(s, k2, 0.5 * dt));
         let k4 = rhs(add(s, k3, dt));
-        for j in 0..3 {
-            s[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        for (j, x) in s.iter_mut().enumerate() {
+            *x += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
         if (i as f64) * dt > t_end - 20.0 {
             peak = peak.max(s[1].abs());
@@ -219,11 +219,8 @@ fn a_dead_zone_then_a_saturation_has_a_threshold_and_a_stable_cycle() {
     assert_eq!(case.linearly_stable, Some(true));
     let below = settled_amplitude(dz(d), clamp(s), k, 0.7 * lo);
     let above = settled_amplitude(dz(d), clamp(s), k, 1.5 * lo);
-    let moving = |a: f64| a > 1.01 * d;
-    assert!(
-        !moving(below) || below < 0.2 * hi,
-        "below the threshold: {below}"
-    );
+    // Below it the motion comes to rest with e0 inside the dead band.
+    assert!(below <= d * (1.0 + 1e-9), "below the threshold: {below}");
     assert!((above - hi).abs() < 0.1 * hi, "above: {above} against {hi}");
 }
 

@@ -40,7 +40,7 @@ impl RingDf {
                 .single()
                 .ok_or_else(|| {
                     Error::invalid(
-                        &format!("block[{i}]"),
+                        format!("block[{i}]"),
                         c.len() as f64,
                         format!(
                             "a chain at one place of a ring ({}): the ring's harmonic balance takes one element at each place so far (put a linear block between the elements)",
