@@ -65,8 +65,11 @@ fn limit_cycles_of_a_ring_in_the_one_schema() {
     let l = dfstab::loopfile::parse(RING).unwrap().build().unwrap();
     let lib = l.ring_case().unwrap();
     let r = &lib.cycles[0];
-    assert_eq!(c["w"].as_f64().unwrap(), r.cycle.w);
-    assert_eq!(c["amplitude"].as_f64().unwrap(), r.cycle.sigma);
+    assert_eq!(c["w"].as_f64().unwrap().to_bits(), r.cycle.w.to_bits());
+    assert_eq!(
+        c["amplitude"].as_f64().unwrap().to_bits(),
+        r.cycle.sigma.to_bits()
+    );
     let amps: Vec<f64> = c["amplitudes"]
         .as_array()
         .unwrap()

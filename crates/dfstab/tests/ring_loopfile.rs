@@ -27,7 +27,7 @@ fn a_ring_file_builds_the_ring() {
     let l = parse(TWO_SATURATIONS).unwrap().build().unwrap();
     let ring = l.ring.as_ref().expect("a ring of two places");
     assert_eq!(ring.n_places(), 2);
-    assert_eq!(l.gain.value, 10.0);
+    assert_eq!(l.gain.value.to_bits(), 10f64.to_bits());
     assert_eq!(l.element.kind_name(), "saturation > linear > saturation");
     let c = l.ring_case().unwrap();
     assert_eq!(c.cycles.len(), 1);
