@@ -240,7 +240,7 @@ fn orbit_continue_from_df_starts_at_the_worked_example() {
     assert_eq!(br.len(), 2);
     for b in br {
         assert_eq!(b["started_from"]["from"], "df");
-        assert_eq!(b["end"], "gain-bound");
+        assert_eq!(b["end"]["kind"], "gain_bound");
         let s = b["start"]["sigma"].as_f64().unwrap();
         let w = b["start"]["w"].as_f64().unwrap();
         assert!(

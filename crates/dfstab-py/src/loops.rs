@@ -540,8 +540,12 @@ impl Core {
         self.no_python("the time domain")?;
         let tl = guarded(|| self.lp.time_loop().map_err(err))?;
         check_run(t_end, self.time_wn(), None, 0, force)?;
-        dfstab::error::require_positive("tol", tol).map_err(err)?;
-        dfstab::error::require_positive("rtol", rtol).map_err(err)?;
+        let settings = dfstab::time::orbit::OrbitSettings {
+            tol,
+            tolerances: dfstab::ode::Tolerances::relative(rtol),
+            ..Default::default()
+        };
+        settings.validate().map_err(err)?;
         let start = RunStart {
             theta0_deg,
             x0,
@@ -557,11 +561,6 @@ impl Core {
                 t_end,
                 &dfstab::time::sim::TimeSimSettings::default(),
             )?;
-            let settings = dfstab::time::orbit::OrbitSettings {
-                tol,
-                rtol,
-                ..Default::default()
-            };
             dfstab::time::orbit::orbit_from_run(&tl, &run, &settings)
         })?
         .map_err(err)?;

@@ -58,7 +58,7 @@ use crate::error::{require_positive, Error, Result};
 use crate::labels::{EventKind, Stop};
 use crate::ode::{
     locate_first_event, DenseStep, Direction, Dop853, EventSettings, OdeSettings, OdeStats,
-    OdeSystem,
+    OdeSystem, Tolerances,
 };
 use serde::{Deserialize, Serialize};
 
@@ -68,6 +68,7 @@ mod steady;
 pub use forced::{
     Harmonic, IntegratedOrbit, OrbitEvent, ResponseKind, SinusoidalEngine, SteadyStateSettings,
 };
+pub(crate) use forced::{GL_W, GL_X};
 pub use steady::engine_steady_state;
 
 /// A system containing the control engine of eqs. (3)-(4).
@@ -148,8 +149,7 @@ impl Default for HybridSettings {
     fn default() -> Self {
         Self {
             ode: OdeSettings {
-                rtol: 1e-12,
-                atol: 1e-14,
+                tolerances: Tolerances::new(1e-12, 1e-14),
                 ..OdeSettings::default()
             },
             events: EventSettings::default(),

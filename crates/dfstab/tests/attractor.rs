@@ -161,7 +161,13 @@ fn band_contains_the_settled_orbit() {
     let bl = 90f64.to_radians();
     let c = &run.crossings;
     assert!(c.len() >= 25);
-    let b = st.bands.sigma;
+    let b = st.bands.sigma.expect("an engine loop has the sigma band");
+    let amp = st.bands.amplitude;
+    assert_eq!(
+        [amp.min / bl, amp.p01 / bl, amp.p99 / bl, amp.max / bl],
+        [b.min, b.p01, b.p99, b.max],
+        "the engine's sigma band is its amplitude band over beta_l"
+    );
     for w in c.windows(2).take(25) {
         let e: Vec<f64> = run
             .history
@@ -219,4 +225,20 @@ fn a_saturation_loop_settles_on_a_period_one_orbit() {
     // The exponent is the settled orbit's ln(rho)/period (the bound of the tests above).
     let known = o.spectral_radius.ln() / o.period;
     assert!((st.lyapunov.tangent - known).abs() <= 3.0 / st.lyapunov.time);
+    // The band of a loop without the engine is its amplitude (input units), never a `sigma`:
+    // settled on the cycle, the band is the symmetric orbit's half peak-to-peak.
+    assert!(st.bands.sigma.is_none() && st.bands.beta_deg.is_none());
+    let peak = st.symmetric[0].peak;
+    let b = st.bands.amplitude;
+    for x in [b.min, b.max] {
+        assert!(
+            (x - peak).abs() < 1e-3 * peak,
+            "band {b:?}, orbit half peak-to-peak {peak}"
+        );
+    }
+    let json = serde_json::to_value(st.bands).unwrap();
+    assert!(
+        json.get("sigma").is_none() && json.get("amplitude").is_some(),
+        "{json}"
+    );
 }

@@ -4,6 +4,7 @@
 use dfstab::feedback::Loop;
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::Element;
+use dfstab::ode::Tolerances;
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
@@ -38,7 +39,7 @@ fn rel_diff(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>) -> f64 {
 /// integration at rtol 1e-12) at the section point of the orbit.
 fn check_monodromy(name: &str, lp: &TimeLoop, orbit: &LoopOrbit) -> f64 {
     let s = OrbitSettings {
-        rtol: 1e-12,
+        tolerances: Tolerances::relative(1e-12),
         fd_step: 1e-4,
         ..OrbitSettings::default()
     };
@@ -454,7 +455,7 @@ fn forced_engine_folds_of_the_jump_band() {
     let settings = |gain_min: f64, gain_max: f64| ContinuationSettings {
         orbit: OrbitSettings {
             tol: 1e-11,
-            rtol: 1e-12,
+            tolerances: Tolerances::relative(1e-12),
             max_iter: 12,
             ..OrbitSettings::default()
         },
@@ -618,7 +619,7 @@ fn forced_engine_flip_and_period_doubled_branch() {
     let settings = ContinuationSettings {
         orbit: OrbitSettings {
             tol: 1e-11,
-            rtol: 1e-12,
+            tolerances: Tolerances::relative(1e-12),
             max_iter: 12,
             ..OrbitSettings::default()
         },

@@ -9,6 +9,7 @@ use dfstab::describing::{all_branches, by_integration, describing_function};
 use dfstab::feedback::Loop;
 use dfstab::linear::{char_poly, stable_set, LoopParams};
 use dfstab::nonlinearity::Element;
+use dfstab::ode::Tolerances;
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
@@ -245,8 +246,7 @@ fn simulation_tolerance() {
     let mut runs = Vec::new();
     for rtol in [1e-8, 1e-10, 1e-12] {
         let s = TimeSimSettings {
-            rtol,
-            atol: 1e-12,
+            tolerances: Tolerances::new(rtol, 1e-12),
             ..TimeSimSettings::default()
         };
         let r = simulate(&tl, &x0, 300.0, &s).unwrap().result;

@@ -108,8 +108,8 @@ fn linear_mode_matches_eqs_a9_to_a11() {
         for (tau, d) in o.sample_delta(7) {
             let exact = a * (2.0 * PI * tau - phi2).sin();
             assert!((d - exact).abs() < 1e-10, "tau {tau}: {d} vs {exact}");
-            let g = (bl * sigma * exact).sin();
-            assert!((o.gamma_at(tau + 3.0) - g).abs() < 1e-10);
+            // One period later (the orbit's phase wraps), delta is the same.
+            assert!((o.delta_at(tau + 3.0) - exact).abs() < 1e-10);
         }
     }
     println!("linear mode: worst amplitude/phase error {worst:e}");
@@ -253,7 +253,11 @@ fn dwell_orbit_paper_figure_4a() {
     for h in o.gamma_harmonics.iter().filter(|h| h.order % 2 == 0) {
         assert!(h.amplitude < 1e-11, "{h:?}");
     }
-    let big = o.largest_gamma_harmonic().unwrap();
+    let big = o
+        .gamma_harmonics
+        .iter()
+        .max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
+        .unwrap();
     assert_eq!(big.order, 3);
     assert_eq!(o.monodromy_radius, Some(0.0));
     assert!(o.periodicity_residual <= 1e-12);
@@ -760,8 +764,8 @@ fn fourier_coefficients_are_converged_in_the_tolerance() {
     // Self-convergence for impacting orbits (no closed form in this module): tightening rtol from
     // 1e-12 to 1e-14 changes the fundamentals and the third harmonic of gamma by far less than 1e-10.
     let mut fine = SteadyStateSettings::default();
-    fine.hybrid.ode.rtol = 1e-14;
-    fine.hybrid.ode.atol = 1e-16;
+    fine.hybrid.ode.tolerances.rtol = 1e-14;
+    fine.hybrid.ode.tolerances.atol = 1e-16;
     fine.periodic_tol = 1e-13;
     let mut worst: f64 = 0.0;
     for &(xi, om, sigma) in &[(0.4, 1.2, 2.0), (0.2, 0.6, 1.0), (0.2, 1.0, 0.5)] {

@@ -5,6 +5,7 @@
 
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::{Coupling, Element};
+use dfstab::ode::Tolerances;
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
@@ -141,7 +142,7 @@ fn saturation_orbit_stable_and_multipliers_match_perturbed_run() {
     let run = simulate(&lp, &[0.1, 0.0, 0.0], 200.0, &TimeSimSettings::default()).unwrap();
     assert_eq!(run.result.outcome, Outcome::LimitCycle);
     let os = OrbitSettings {
-        rtol: 1e-12,
+        tolerances: Tolerances::relative(1e-12),
         fd_step: 1e-5,
         ..OrbitSettings::default()
     };
@@ -162,8 +163,7 @@ fn saturation_orbit_stable_and_multipliers_match_perturbed_run() {
         .map(|(i, v)| v + 1e-3 * scale * [1.0, -0.5, 0.3][i])
         .collect();
     let s = TimeSimSettings {
-        rtol: 1e-13,
-        atol: 1e-15,
+        tolerances: Tolerances::new(1e-13, 1e-15),
         ..TimeSimSettings::default()
     };
     let pert = simulate(&lp, &start, 12.0 * orbit.period, &s).unwrap();
@@ -239,8 +239,7 @@ fn twelfth_order_engine_loop_matches_linear_closed_loop() {
         *v = 1e-3 * ((i as f64) * 0.7).sin();
     }
     let s = TimeSimSettings {
-        rtol: 1e-12,
-        atol: 1e-15,
+        tolerances: Tolerances::new(1e-12, 1e-15),
         sample_dt: Some(0.25),
         ..TimeSimSettings::default()
     };
@@ -322,8 +321,7 @@ fn twelfth_order_default_tolerances_match_a_tight_reference() {
     x0[tl.order()] = 0.05;
     let run = simulate(&tl, &x0, 300.0, &TimeSimSettings::default()).unwrap();
     let tight = TimeSimSettings {
-        rtol: 1e-13,
-        atol: 1e-15,
+        tolerances: Tolerances::new(1e-13, 1e-15),
         ..TimeSimSettings::default()
     };
     let reference = simulate(&tl, &x0, 300.0, &tight).unwrap();
@@ -390,8 +388,7 @@ fn rate_limiter_fundamental_matches_exact_waveform() {
     .unwrap();
     let lp = TimeLoop::new(osc, Element::RateLimit { rate }).unwrap();
     let s = TimeSimSettings {
-        rtol: 1e-12,
-        atol: 1e-14,
+        tolerances: Tolerances::new(1e-12, 1e-14),
         ..TimeSimSettings::default()
     };
     let run = simulate(&lp, &[0.0, 1.0, 0.0], 40.0 * PI, &s).unwrap();

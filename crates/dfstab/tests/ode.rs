@@ -6,6 +6,7 @@
 
 use dfstab::ode::{
     locate_first_event, DenseStep, Direction, Dop853, EventSettings, OdeSettings, OdeSystem, Sense,
+    Tolerances,
 };
 use proptest::prelude::*;
 
@@ -18,8 +19,7 @@ fn oscillator(_t: f64, y: &[f64; 2]) -> [f64; 2] {
 /// rejected, h_init = h_max = h).
 fn fixed_step_error(h: f64, t_end: f64) -> f64 {
     let settings = OdeSettings {
-        rtol: 0.5,
-        atol: 1e3,
+        tolerances: Tolerances::new(1e-3, 1e3),
         h_init: h,
         h_max: h,
         ..OdeSettings::default()
@@ -56,8 +56,7 @@ fn nonautonomous(t: f64, y: &[f64; 1]) -> [f64; 1] {
 fn order_of_convergence_nonautonomous() {
     let run = |h: f64| {
         let s = OdeSettings {
-            rtol: 0.5,
-            atol: 1e3,
+            tolerances: Tolerances::new(1e-3, 1e3),
             h_init: h,
             h_max: h,
             ..OdeSettings::default()
@@ -79,8 +78,7 @@ fn dense_output_is_order_seven_between_steps() {
     // The local interpolation error over one step of length h scales like h^8 (order-7 dense output).
     let local = |h: f64| {
         let s = OdeSettings {
-            rtol: 0.5,
-            atol: 1e3,
+            tolerances: Tolerances::new(1e-3, 1e3),
             h_init: h,
             h_max: h,
             ..OdeSettings::default()
@@ -108,8 +106,7 @@ fn dense_output_is_order_seven_between_steps() {
 #[test]
 fn dense_output_accuracy_at_tight_tolerance() {
     let s = OdeSettings {
-        rtol: 1e-12,
-        atol: 1e-14,
+        tolerances: Tolerances::new(1e-12, 1e-14),
         ..OdeSettings::default()
     };
     let mut ode = Dop853::new(&oscillator, 0.0, [0.0, 1.0], s).unwrap();
@@ -135,8 +132,7 @@ fn exponential_decay_closed_form() {
     let lambda = -3.0;
     let f = move |_t: f64, y: &[f64; 1]| [lambda * y[0]];
     let s = OdeSettings {
-        rtol: 1e-11,
-        atol: 1e-16,
+        tolerances: Tolerances::new(1e-11, 1e-16),
         ..OdeSettings::default()
     };
     let mut ode = Dop853::new(&f, 0.0, [2.0], s).unwrap();
@@ -151,7 +147,7 @@ fn exponential_decay_closed_form() {
 #[test]
 fn bad_settings_are_errors_naming_the_field() {
     let bad = OdeSettings {
-        rtol: -1.0,
+        tolerances: Tolerances::new(-1.0, 1e-12),
         ..OdeSettings::default()
     };
     let e = Dop853::new(&oscillator, 0.0, [0.0, 1.0], bad).unwrap_err();
@@ -253,8 +249,7 @@ fn bouncing_ball_impact_times_closed_form() {
     let e = 0.8;
     let (x0, v0) = (1.0, 0.0);
     let s = OdeSettings {
-        rtol: 1e-12,
-        atol: 1e-14,
+        tolerances: Tolerances::new(1e-12, 1e-14),
         ..OdeSettings::default()
     };
     let ev = EventSettings::default();
@@ -301,8 +296,7 @@ fn zero_at_start_after_reset_neither_retriggers_nor_hides_next_crossing() {
     // crossing at pi inside the same (long) step must be found.
     let f = |t: f64, _y: &[f64; 1]| [t.cos()];
     let s = OdeSettings {
-        rtol: 1e-12,
-        atol: 1e-14,
+        tolerances: Tolerances::new(1e-12, 1e-14),
         h_init: 4.0,
         h_max: 4.0,
         ..OdeSettings::default()
@@ -338,8 +332,7 @@ fn zero_at_start_with_flat_start_uses_later_samples() {
     // and curvature, then negative, crossing rising at t = 1.
     let f = |t: f64, _y: &[f64; 1]| [4.0 * t * t * t - 3.0 * t * t];
     let s = OdeSettings {
-        rtol: 1e-12,
-        atol: 1e-15,
+        tolerances: Tolerances::new(1e-12, 1e-15),
         h_init: 2.0,
         h_max: 2.0,
         ..OdeSettings::default()
@@ -364,8 +357,7 @@ fn grazing_dip_inside_one_step_is_found() {
     let tc = 0.53;
     let f = move |t: f64, _y: &[f64; 1]| [2.0 * (t - tc)];
     let s = OdeSettings {
-        rtol: 1e-12,
-        atol: 1e-15,
+        tolerances: Tolerances::new(1e-12, 1e-15),
         h_init: 1.0,
         h_max: 1.0,
         ..OdeSettings::default()
@@ -441,7 +433,7 @@ fn earliest_of_several_events_wins() {
 fn runs_are_bit_identical() {
     let run = || {
         let s = OdeSettings {
-            rtol: 1e-11,
+            tolerances: Tolerances::new(1e-11, 1e-12),
             ..OdeSettings::default()
         };
         let f = |t: f64, y: &[f64; 3]| [y[1], -y[0] - 0.1 * y[1] + t.sin(), y[0] * y[1]];
@@ -461,7 +453,7 @@ proptest! {
     #[test]
     fn oscillator_closed_form(w in 0.2f64..5.0, phase in 0.0f64..std::f64::consts::TAU) {
         let f = move |_t: f64, y: &[f64; 2]| [y[1], -w * w * y[0]];
-        let s = OdeSettings { rtol: 1e-11, atol: 1e-13, ..OdeSettings::default() };
+        let s = OdeSettings { tolerances: Tolerances::new(1e-11, 1e-13), ..OdeSettings::default() };
         let mut ode = Dop853::new(&f, 0.0, [phase.sin(), w * phase.cos()], s).unwrap();
         let mut worst: f64 = 0.0;
         while ode.t() < 3.0 {
@@ -505,7 +497,7 @@ fn brent_returns_the_point_after_the_crossing() {
 fn component_range_encloses_the_interpolant() {
     let f = |t: f64, y: &[f64; 2]| [y[1], -4.0 * y[0] + (3.0 * t).sin()];
     let s = OdeSettings {
-        rtol: 1e-6,
+        tolerances: Tolerances::new(1e-6, 1e-12),
         ..OdeSettings::default()
     };
     let mut ode = Dop853::new(&f, 0.0, [0.3, -1.0], s).unwrap();

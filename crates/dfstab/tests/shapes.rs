@@ -4,6 +4,7 @@
 
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::Element;
+use dfstab::ode::Tolerances;
 use dfstab::poly::Poly;
 use dfstab::statics::quadrature;
 use dfstab::statics::shapes::{Coefficients, Table, MAX_POLYNOMIAL_DEGREE, MAX_TABLE_POINTS};
@@ -334,8 +335,7 @@ fn asymmetric_elements_in_time_against_fine_step_integration() {
             &x0,
             t_end,
             &TimeSimSettings {
-                rtol: 1e-12,
-                atol: 1e-12,
+                tolerances: Tolerances::new(1e-12, 1e-12),
                 ..TimeSimSettings::default()
             },
         )

@@ -18,6 +18,7 @@ use dfstab::hybrid::{
 };
 use dfstab::labels::EventKind;
 use dfstab::ode::OdeSettings;
+use dfstab::ode::Tolerances;
 use dfstab::time::input::{Disturbance, InitialState};
 use dfstab::time::measure::Outcome;
 use dfstab::time::sim::{
@@ -34,8 +35,7 @@ use std::f64::consts::PI;
 fn sim_settings() -> HybridSettings {
     HybridSettings {
         ode: OdeSettings {
-            rtol: 1e-10,
-            atol: 1e-12,
+            tolerances: Tolerances::new(1e-10, 1e-12),
             h_max: 0.25,
             ..OdeSettings::default()
         },
@@ -610,7 +610,7 @@ fn bad_input_is_a_typed_error_naming_the_parameter() {
         f(&mut b);
         invalid_name(simulate(&tl, &x0, 10.0, &b))
     };
-    assert_eq!(bad(|b| b.rtol = 0.0), "rtol");
+    assert_eq!(bad(|b| b.tolerances.rtol = 0.0), "rtol");
     assert_eq!(bad(|b| b.sample_dt = Some(0.0)), "sample_dt");
     assert_eq!(invalid_name(l.cycle_start(-1.0, 2.0)), "amplitude");
     // The same outcome at both ends of a bisection is reported, not guessed.

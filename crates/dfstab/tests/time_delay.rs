@@ -2,6 +2,7 @@
 //! the relay oscillation of a delayed first-order plant, and a delayed first-order linear loop
 //! solved by the method of steps in closed form; a zero delay leaves every run bit for bit.
 
+use dfstab::ode::Tolerances;
 use std::f64::consts::PI;
 
 use nalgebra::{DMatrix, DVector};
@@ -30,8 +31,7 @@ fn first_order(a: f64, b: f64, c: f64, element: StaticNonlinearity) -> TimeLoop 
 
 fn tight() -> TimeSimSettings {
     TimeSimSettings {
-        rtol: 1e-12,
-        atol: 1e-14,
+        tolerances: Tolerances::new(1e-12, 1e-14),
         ..TimeSimSettings::default()
     }
 }

@@ -3,6 +3,7 @@
 //! forms, an independent method-of-steps integration, the memoryless elements' driver and the
 //! undelayed loop as the delay goes to 0.
 
+use dfstab::ode::Tolerances;
 use nalgebra::{DMatrix, DVector};
 
 use dfstab::lti::StateSpace;
@@ -38,8 +39,7 @@ fn second_order() -> StateSpace {
 
 fn tight(sample_dt: Option<f64>) -> TimeSimSettings {
     TimeSimSettings {
-        rtol: 1e-12,
-        atol: 1e-14,
+        tolerances: Tolerances::new(1e-12, 1e-14),
         sample_dt,
         ..TimeSimSettings::default()
     }

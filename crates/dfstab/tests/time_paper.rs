@@ -9,6 +9,7 @@
 
 mod common;
 
+use dfstab::ode::Tolerances;
 use std::collections::HashMap;
 
 use common::paper_sim::{self, SimConfig};
@@ -96,7 +97,7 @@ fn run_general(cfg: &SimConfig, settings: &TimeSimSettings) -> dfstab::time::sim
 /// step growth), sampled every `dt`.
 fn like_oracle(dt: f64) -> TimeSimSettings {
     TimeSimSettings {
-        atol: 1e-12,
+        tolerances: Tolerances::new(1e-10, 1e-12),
         max_step_growth: 10.0,
         sample_dt: Some(dt),
         ..TimeSimSettings::default()

@@ -4,6 +4,7 @@
 //! ([`dfstab::time::attractor`]).
 
 use anyhow::{Context, Result};
+use dfstab::ode::Tolerances;
 use dfstab::time::attractor::{study, AttractorSettings, AttractorStudy, Band};
 
 use super::time_domain::{self, StartArgs};
@@ -23,8 +24,8 @@ use crate::output::OutFile;
 /// (its number of returns, period and multipliers); the residence times on either side (sign of
 /// the mean of beta_c over a return); the classification (periodic, heteroclinic cycle,
 /// quasi-periodic, chaotic) with its reason; and the band of the per-return half peak-to-peak of
-/// beta_c over beta_l (sigma), of the largest |beta| and |theta| (deg): minimum, 1st and 99th
-/// percentiles, maximum.
+/// e (amplitude, input units; for the engine also over beta_l, sigma), of the largest |beta| and
+/// |theta| (deg): minimum, 1st and 99th percentiles, maximum.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
@@ -40,8 +41,8 @@ pub struct Args {
     /// Relative integration tolerance.
     #[arg(long, default_value = "1e-10", allow_hyphen_values = true)]
     rtol: f64,
-    /// Write the return map (successive biases b_k, b_k+1 of beta_c over a return, / beta_l) to
-    /// this CSV file.
+    /// Write the return map (successive biases b_k, b_k+1 of e over a return; for the engine
+    /// over beta_l) to this CSV file.
     #[arg(long, value_name = "FILE.csv")]
     return_map: Option<std::path::PathBuf>,
     #[command(flatten)]
@@ -137,12 +138,18 @@ fn table(args: &Args, l: &dfstab::feedback::Loop, st: &AttractorStudy) -> String
             ]
         })
         .collect();
+    let engine = l.element.is_engine();
+    let [amplitude, peak, bias] = if engine {
+        ["sigma", "sigma_peak", "bias_sigma"]
+    } else {
+        ["amplitude", "peak", "bias"]
+    };
     s.push_str(&common::to_table(
         &[
             "kind",
-            "sigma",
-            "sigma_peak",
-            "bias_sigma",
+            amplitude,
+            peak,
+            bias,
             "w_rad_s",
             "spectral_radius",
             "multipliers",
@@ -160,10 +167,17 @@ fn table(args: &Args, l: &dfstab::feedback::Loop, st: &AttractorStudy) -> String
     }
     s.push_str("\n\nBand to design against (per return, after the transient)\n\n");
     let mut rows = vec![band_row(
-        "sigma_peak",
-        "half peak-to-peak of beta_c / beta_l",
-        &st.bands.sigma,
+        "amplitude_peak",
+        "half peak-to-peak of e, input units",
+        &st.bands.amplitude,
     )];
+    if let Some(b) = &st.bands.sigma {
+        rows.push(band_row(
+            "sigma_peak",
+            "half peak-to-peak of beta_c / beta_l",
+            b,
+        ));
+    }
     if let Some(b) = &st.bands.beta_deg {
         rows.push(band_row("beta_max_deg", "largest |beta|, deg", b));
     }
@@ -182,7 +196,7 @@ pub fn run(args: &Args) -> Result<()> {
     let settings = AttractorSettings {
         time: args.time,
         transient: args.transient,
-        rtol: args.rtol,
+        tolerances: Tolerances::relative(args.rtol),
         ..AttractorSettings::default()
     };
     settings.validate()?;
@@ -202,7 +216,11 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let st = study(&l, &init, &settings)?;
     if let (Some(mut file), Some(path)) = (file, &args.return_map) {
-        let mut text = String::from("k,bias_sigma_k,bias_sigma_k1\n");
+        let mut text = String::from(if l.element.is_engine() {
+            "k,bias_sigma_k,bias_sigma_k1\n"
+        } else {
+            "k,bias_k,bias_k1\n"
+        });
         for (k, [a, b]) in st.return_map.iter().enumerate() {
             text.push_str(&format!("{k},{a},{b}\n"));
         }
@@ -215,7 +233,7 @@ pub fn run(args: &Args) -> Result<()> {
         }))?),
         Format::Csv => {
             let ly = &st.lyapunov;
-            let b = &st.bands.sigma;
+            let b = &st.bands.amplitude;
             let mut header = vec![
                 "loop",
                 "gain",
@@ -228,10 +246,10 @@ pub fn run(args: &Args) -> Result<()> {
                 "settled_returns",
                 "settled_period_s",
                 "settled_spectral_radius",
-                "sigma_peak_min",
-                "sigma_peak_p01",
-                "sigma_peak_p99",
-                "sigma_peak_max",
+                "amplitude_peak_min",
+                "amplitude_peak_p01",
+                "amplitude_peak_p99",
+                "amplitude_peak_max",
             ];
             let mut row = vec![
                 "0".to_string(),
@@ -256,25 +274,37 @@ pub fn run(args: &Args) -> Result<()> {
                 common::num(b.p99),
                 common::num(b.max),
             ];
-            for (name, band) in [
-                ("beta_max_deg", &st.bands.beta_deg),
-                ("theta_max_deg", &st.bands.theta_deg),
+            for (names, band) in [
+                (
+                    [
+                        "sigma_peak_min",
+                        "sigma_peak_p01",
+                        "sigma_peak_p99",
+                        "sigma_peak_max",
+                    ],
+                    &st.bands.sigma,
+                ),
+                (
+                    [
+                        "beta_max_deg_min",
+                        "beta_max_deg_p01",
+                        "beta_max_deg_p99",
+                        "beta_max_deg_max",
+                    ],
+                    &st.bands.beta_deg,
+                ),
+                (
+                    [
+                        "theta_max_deg_min",
+                        "theta_max_deg_p01",
+                        "theta_max_deg_p99",
+                        "theta_max_deg_max",
+                    ],
+                    &st.bands.theta_deg,
+                ),
             ] {
                 if let Some(b) = band {
-                    header.extend(match name {
-                        "beta_max_deg" => [
-                            "beta_max_deg_min",
-                            "beta_max_deg_p01",
-                            "beta_max_deg_p99",
-                            "beta_max_deg_max",
-                        ],
-                        _ => [
-                            "theta_max_deg_min",
-                            "theta_max_deg_p01",
-                            "theta_max_deg_p99",
-                            "theta_max_deg_max",
-                        ],
-                    });
+                    header.extend(names);
                     row.extend([b.min, b.p01, b.p99, b.max].map(common::num));
                 }
             }

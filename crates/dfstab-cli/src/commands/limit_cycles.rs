@@ -42,17 +42,76 @@ pub struct Args {
 
 const DEFAULTS: Defaults = Defaults::worked(&[12.0, 35.0]);
 
+/// A column of a cycle's part of the row: its name, whether only engine loops have it, and its
+/// cell from the row type.
+struct CycleColumn {
+    name: &'static str,
+    engine_only: bool,
+    cell: fn(&LimitCycleRow) -> Cell,
+}
+
+/// The columns after `gain linearly_stable verdict`, one per field of [`LimitCycleRow`] shown
+/// (docs/output.md). A case without cycles has an empty cell in each: the header and every row
+/// follow from this one list.
+const CYCLE_COLUMNS: [CycleColumn; 9] = [
+    CycleColumn {
+        name: "amplitude",
+        engine_only: false,
+        cell: |l| Cell::Num(l.amplitude),
+    },
+    CycleColumn {
+        name: "sigma",
+        engine_only: true,
+        cell: |l| Cell::Opt(l.sigma),
+    },
+    CycleColumn {
+        name: "w",
+        engine_only: false,
+        cell: |l| Cell::Num(l.w),
+    },
+    CycleColumn {
+        name: "beta0_deg",
+        engine_only: true,
+        cell: |l| Cell::Opt(l.beta0_deg),
+    },
+    CycleColumn {
+        name: "stability",
+        engine_only: false,
+        cell: |l| Cell::name(l.stability),
+    },
+    CycleColumn {
+        name: "branch",
+        engine_only: false,
+        cell: |l| Cell::text(l.branch.to_string()),
+    },
+    CycleColumn {
+        name: "residual",
+        engine_only: false,
+        cell: |l| Cell::Num(l.residual),
+    },
+    CycleColumn {
+        name: "harmonic_ratio",
+        engine_only: false,
+        cell: |l| Cell::Opt(l.harmonic_ratio),
+    },
+    CycleColumn {
+        name: "bias",
+        engine_only: false,
+        cell: |l| Cell::Num(l.bias),
+    },
+];
+
+/// The cycle columns of a loop with (`engine`) or without the engine.
+fn cycle_columns(engine: bool) -> impl Iterator<Item = &'static CycleColumn> {
+    CYCLE_COLUMNS
+        .iter()
+        .filter(move |c| engine || !c.engine_only)
+}
+
 /// The row fields of `limit-cycles` (docs/output.md).
 fn header(engine: bool) -> Vec<&'static str> {
-    let mut h = vec!["gain", "linearly_stable", "verdict", "amplitude"];
-    if engine {
-        h.push("sigma");
-    }
-    h.push("w");
-    if engine {
-        h.push("beta0_deg");
-    }
-    h.extend(["stability", "branch", "residual", "harmonic_ratio", "bias"]);
+    let mut h = vec!["gain", "linearly_stable", "verdict"];
+    h.extend(cycle_columns(engine).map(|c| c.name));
     h
 }
 
@@ -152,23 +211,12 @@ fn loop_output(
         let head = || vec![Cell::Num(c.gain), lin.clone(), verdict.clone()];
         if c.limit_cycles.cycles.is_empty() {
             let mut row = head();
-            let blanks = if engine { 9 } else { 7 };
-            row.extend(std::iter::repeat_n(Cell::Empty, blanks));
+            row.extend(cycle_columns(engine).map(|_| Cell::Empty));
             out.rows.push(row);
         }
         for l in &cycles {
             let mut row = head();
-            row.push(Cell::Num(l.amplitude));
-            row.extend(l.sigma.map(Cell::Num));
-            row.push(Cell::Num(l.w));
-            row.extend(l.beta0_deg.map(Cell::Num));
-            row.extend([
-                Cell::name(l.stability),
-                Cell::text(l.branch.to_string()),
-                Cell::Num(l.residual),
-                Cell::Opt(l.harmonic_ratio),
-                Cell::Num(l.bias),
-            ]);
+            row.extend(cycle_columns(engine).map(|col| (col.cell)(l)));
             out.rows.push(row);
         }
     }

@@ -3,6 +3,7 @@
 //! approximation).
 
 use anyhow::Context;
+use dfstab::ode::Tolerances;
 use dfstab::time::orbit::{orbit_from_run, LoopOrbit, OrbitSettings};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::time::TimeLoop;
@@ -165,12 +166,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let settings = OrbitSettings {
         tol: args.tol,
-        rtol: args.rtol,
+        tolerances: Tolerances::relative(args.rtol),
         ..OrbitSettings::default()
     };
     // Checked before the warm-up run, so that a bad value fails at once.
-    dfstab::error::require_positive("tol", args.tol)?;
-    dfstab::error::require_positive("rtol", args.rtol)?;
+    settings.validate()?;
     dfstab::error::require_positive("t_end", args.t_end)?;
     limits::check(
         &format!("orbit runs ({} gains)", r.gains.len()),

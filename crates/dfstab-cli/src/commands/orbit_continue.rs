@@ -271,7 +271,7 @@ pub fn run(
                 "started_from": what,
                 "returns": b.returns,
                 "start": point_json(&b.points[0], b.returns),
-                "end": b.end.kebab_name(),
+                "end": b.end,
                 "detail": b.detail,
                 "points": b.points.iter().map(|p| point_json(p, b.returns)).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::str::FromStr;
 
 use anyhow::{bail, Context};
+use dfstab::ode::Tolerances;
 use dfstab::time::input::Disturbance;
 use dfstab::time::sim::{simulate_observed, TimeSimResult, TimeSimSettings, TimeSimulation};
 use dfstab::time::TimeLoop;
@@ -293,7 +294,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         r.base = r.base.with_delay(tau)?;
     }
     let settings = TimeSimSettings {
-        rtol: args.rtol,
+        tolerances: Tolerances {
+            rtol: args.rtol,
+            ..TimeSimSettings::default().tolerances
+        },
         cycle_tol: args.cycle_tol,
         window_fraction: args.window_fraction,
         ..TimeSimSettings::default()

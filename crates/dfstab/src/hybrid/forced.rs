@@ -167,11 +167,6 @@ impl IntegratedOrbit {
         }
     }
 
-    /// `gamma(tau) = sin(beta_l sigma delta(tau))` on the orbit.
-    pub fn gamma_at(&self, tau: f64) -> f64 {
-        (self.beta_limit_rad * self.sigma * self.delta_at(tau)).sin()
-    }
-
     /// `(tau, delta(tau))` at `n` equally spaced phases `tau = k / n`, `k = 0..n`.
     pub fn sample_delta(&self, n: usize) -> Vec<(f64, f64)> {
         (0..n)
@@ -181,26 +176,20 @@ impl IntegratedOrbit {
             })
             .collect()
     }
-
-    /// The largest of the harmonics 2 to 9 of `gamma`.
-    pub fn largest_gamma_harmonic(&self) -> Option<Harmonic> {
-        self.gamma_harmonics
-            .iter()
-            .copied()
-            .max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
-    }
 }
 
-/// 8-point Gauss–Legendre nodes on `[-1, 1]` (positive half) and weights.
+/// 8-point Gauss–Legendre nodes on `[-1, 1]` (positive half) and weights: the one table of the
+/// rule, also that of the time domain's measurements ([`crate::time::measure`]).
 #[allow(clippy::excessive_precision)]
-const GL_X: [f64; 4] = [
+pub(crate) const GL_X: [f64; 4] = [
     0.183_434_642_495_649_8,
     0.525_532_409_916_329_0,
     0.796_666_477_413_626_7,
     0.960_289_856_497_536_3,
 ];
+/// The weights of [`GL_X`].
 #[allow(clippy::excessive_precision)]
-const GL_W: [f64; 4] = [
+pub(crate) const GL_W: [f64; 4] = [
     0.362_683_783_378_362_0,
     0.313_706_645_877_887_3,
     0.222_381_034_453_374_5,

@@ -229,9 +229,10 @@ pub fn engine_steady_state(
     // Keeps the 8-point Gauss–Legendre quadrature of the 9th harmonic exact to rounding.
     tight.ode.h_max = tight.ode.h_max.min(1.0 / 16.0);
     let mut loose = tight;
-    loose.ode.rtol = settings.transient_rtol.max(tight.ode.rtol);
-    loose.ode.atol = tight.ode.atol * (loose.ode.rtol / tight.ode.rtol);
-    let use_loose = loose.ode.rtol > tight.ode.rtol;
+    let (lt, tt) = (&mut loose.ode.tolerances, tight.ode.tolerances);
+    lt.rtol = settings.transient_rtol.max(tt.rtol);
+    lt.atol = tt.atol * (lt.rtol / tt.rtol);
+    let use_loose = lt.rtol > tt.rtol;
     let mut driver = HybridDriver::new(&sys, 0.0, start, tight)?;
     let mut driver_loose = HybridDriver::new(&sys, 0.0, start, loose)?;
     let h0 = (1.0f64 / 64.0).min(settings.hybrid.ode.h_max);

@@ -1,15 +1,11 @@
 //! Why a branch ended: one vocabulary for the traced describing-function curves
 //! ([`crate::balance`]) and the continued exact orbits ([`crate::time::continuation`]).
 //!
-//! # Wire forms
+//! # Wire form
 //!
-//! Both forms are those the two branch records have always written, so JSON files and the report's
-//! digest do not change:
-//!
-//! - the type's own serde form, used by the harmonic-balance curves, is internally tagged,
-//!   `{"kind": "linear", "a1": 3.2}`, `{"kind": "search_box"}`;
-//! - the continuation's records write the end as a bare kebab-case string, `"gain-bound"`,
-//!   through the field adapter [`kebab`] (`#[serde(with = "crate::labels::branch_end::kebab")]`).
+//! One form for both: internally tagged with snake_case names, `{"kind": "linear", "a1": 3.2}`,
+//! `{"kind": "search_box"}`, `{"kind": "gain_bound"}` (`docs/output.md`, `boundaries` and
+//! `orbit --continue`). [`BranchEnd::name`] is the tag alone, for table and CSV cells.
 
 use serde::{Deserialize, Serialize};
 
@@ -50,33 +46,30 @@ pub enum BranchEnd {
 }
 
 impl BranchEnd {
-    /// The continuation's kebab-case name of a variant without data (`"gain-bound"`), `None` for
-    /// [`BranchEnd::Linear`].
-    pub fn kebab_name(self) -> Option<&'static str> {
-        Some(match self {
-            Self::Linear { .. } => return None,
-            Self::SearchBox => "search-box",
+    /// The variant's name, as in the `kind` tag of its serde form (`"gain_bound"`): the label
+    /// of a table or CSV cell.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Linear { .. } => "linear",
+            Self::SearchBox => "search_box",
             Self::Closed => "closed",
-            Self::BranchLost => "branch-lost",
+            Self::BranchLost => "branch_lost",
             Self::Jump => "jump",
             Self::Stalled => "stalled",
-            Self::MaxPoints => "max-points",
-            Self::GainBound => "gain-bound",
-            Self::CorrectorFailed => "corrector-failed",
+            Self::MaxPoints => "max_points",
+            Self::GainBound => "gain_bound",
+            Self::CorrectorFailed => "corrector_failed",
             Self::Equilibrium => "equilibrium",
-        })
+        }
     }
 }
 
-/// The serde field adapter of the continuation's records: a [`BranchEnd`] as its bare kebab-case
-/// name ([`BranchEnd::kebab_name`]).
-pub mod kebab {
-    use super::BranchEnd;
-    use serde::de::Error as _;
-    use serde::ser::Error as _;
-    use serde::{Deserialize, Deserializer, Serializer};
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-    pub(super) const ALL: [BranchEnd; 9] = [
+    const ALL: [BranchEnd; 10] = [
+        BranchEnd::Linear { a1: 2.5 },
         BranchEnd::SearchBox,
         BranchEnd::Closed,
         BranchEnd::BranchLost,
@@ -88,77 +81,24 @@ pub mod kebab {
         BranchEnd::Equilibrium,
     ];
 
-    /// Writes the kebab-case name; a [`BranchEnd::Linear`] (which carries a gain) is an error.
-    pub fn serialize<S: Serializer>(end: &BranchEnd, s: S) -> Result<S::Ok, S::Error> {
-        match end.kebab_name() {
-            Some(name) => s.serialize_str(name),
-            None => Err(S::Error::custom(
-                "a branch end with a gain (linear) has no kebab-case name",
-            )),
-        }
-    }
-
-    /// Reads a kebab-case name back.
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<BranchEnd, D::Error> {
-        let name = String::deserialize(d)?;
-        ALL.into_iter()
-            .find(|e| e.kebab_name() == Some(name.as_str()))
-            .ok_or_else(|| {
-                D::Error::custom(format!(
-                    "unknown branch end '{name}': expected one of search-box, closed, \
-                     branch-lost, jump, stalled, max-points, gain-bound, corrector-failed, \
-                     equilibrium"
-                ))
-            })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[derive(Debug, PartialEq, Serialize, Deserialize)]
-    struct Continued {
-        #[serde(with = "kebab")]
-        end: BranchEnd,
-    }
-
-    /// The two wire forms are those the balance and continuation records wrote before the two
-    /// enums became one (issue 21): the digest of the report's JSON must not move.
+    /// One wire form for the traced describing-function curves and the continued exact orbits
+    /// (issue 21: the continuation wrote a bare kebab-case string beside the curves' tagged
+    /// form). The curves' form is the one the report's digest holds, so it must not move.
     #[test]
-    fn both_wire_forms_are_unchanged_and_read_back() {
-        let tagged = serde_json::to_string(&BranchEnd::Linear { a1: 2.5 }).unwrap();
-        assert_eq!(tagged, r#"{"kind":"linear","a1":2.5}"#);
+    fn one_tagged_wire_form_reads_back_and_names_every_variant() {
         assert_eq!(
-            serde_json::to_string(&BranchEnd::SearchBox).unwrap(),
-            r#"{"kind":"search_box"}"#
+            serde_json::to_string(&BranchEnd::Linear { a1: 2.5 }).unwrap(),
+            r#"{"kind":"linear","a1":2.5}"#
         );
-        for e in kebab::ALL {
-            let json = serde_json::to_string(&Continued { end: e }).unwrap();
-            let back: Continued = serde_json::from_str(&json).unwrap();
-            assert_eq!(back.end, e, "{json}");
-            let tagged: BranchEnd =
-                serde_json::from_str(&serde_json::to_string(&e).unwrap()).unwrap();
-            assert_eq!(tagged, e);
+        assert_eq!(
+            serde_json::to_string(&BranchEnd::GainBound).unwrap(),
+            r#"{"kind":"gain_bound"}"#
+        );
+        for e in ALL {
+            let v = serde_json::to_value(e).unwrap();
+            assert_eq!(v["kind"], e.name(), "{v}");
+            assert_eq!(serde_json::from_value::<BranchEnd>(v).unwrap(), e);
         }
-        assert_eq!(
-            serde_json::to_string(&Continued {
-                end: BranchEnd::GainBound
-            })
-            .unwrap(),
-            r#"{"end":"gain-bound"}"#
-        );
-        assert_eq!(
-            serde_json::to_string(&Continued {
-                end: BranchEnd::CorrectorFailed
-            })
-            .unwrap(),
-            r#"{"end":"corrector-failed"}"#
-        );
-        assert!(serde_json::to_string(&Continued {
-            end: BranchEnd::Linear { a1: 1.0 }
-        })
-        .is_err());
-        assert!(serde_json::from_str::<Continued>(r#"{"end":"gain_bound"}"#).is_err());
+        assert!(serde_json::from_str::<BranchEnd>(r#""gain-bound""#).is_err());
     }
 }

@@ -50,7 +50,7 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 mod branch;
-pub mod branch_end;
+mod branch_end;
 
 pub(crate) use branch::serialize_or_empty;
 pub use branch::{BranchKind, BranchLabel};

@@ -296,9 +296,10 @@ impl<const N: usize> Dop853<N> {
     }
 
     pub(super) fn scale(&self, y0: &[f64; N], y1: &[f64; N]) -> [f64; N] {
+        let tol = self.settings.tolerances;
         let mut s = [0.0; N];
         for i in 0..N {
-            s[i] = self.settings.atol + self.settings.rtol * y0[i].abs().max(y1[i].abs());
+            s[i] = tol.atol + tol.rtol * y0[i].abs().max(y1[i].abs());
             if s[i] == 0.0 {
                 s[i] = f64::MIN_POSITIVE;
             }

@@ -54,7 +54,8 @@
 //! # Layout
 //!
 //! This file holds the settings, the system trait and the statistics; `dop853` the method and its
-//! step control, `dense` the interpolant of a step, `events` the event location.
+//! step control, `dense` the interpolant of a step, `events` the event location, `tolerances` the
+//! one tolerance type of every settings struct that integrates.
 //!
 //! # References
 //!
@@ -74,12 +75,14 @@ use serde::{Deserialize, Serialize};
 mod dense;
 mod dop853;
 mod events;
+mod tolerances;
 
 pub use dense::DenseStep;
 pub use dop853::Dop853;
 pub use events::{
     brent_root, locate_first_event, Direction, EventHit, EventSettings, Sense, MAX_SAMPLES,
 };
+pub use tolerances::{Tolerances, ATOL_PER_RTOL, RTOL_MAX, RTOL_MIN};
 
 #[allow(unused_imports)]
 use {dop853::*, events::*};
@@ -87,10 +90,9 @@ use {dop853::*, events::*};
 /// Step-size control and limits of the integrator, in one place.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OdeSettings {
-    /// Relative tolerance (per component, weighted RMS norm). Must be in `[1e-15, 1)`.
-    pub rtol: f64,
-    /// Absolute tolerance. Must be `>= 0`, and `rtol` or `atol` must be positive.
-    pub atol: f64,
+    /// Relative and absolute tolerance (per component, weighted RMS norm; keys `rtol`, `atol`).
+    #[serde(flatten)]
+    pub tolerances: Tolerances,
     /// First step size; `0` selects it automatically (Hairer's estimate).
     pub h_init: f64,
     /// Largest step size (`f64::INFINITY` for no limit).
@@ -113,8 +115,7 @@ fn default_max_growth() -> f64 {
 impl Default for OdeSettings {
     fn default() -> Self {
         Self {
-            rtol: 1e-10,
-            atol: 1e-12,
+            tolerances: Tolerances::new(1e-10, 1e-12),
             h_init: 0.0,
             h_max: f64::INFINITY,
             h_min: 0.0,
@@ -128,16 +129,7 @@ impl Default for OdeSettings {
 impl OdeSettings {
     /// Checks every field; the error names the offending field.
     pub fn validate(&self) -> Result<()> {
-        if !(self.rtol.is_finite() && self.rtol >= 1e-15 && self.rtol < 1.0) {
-            return Err(Error::invalid("rtol", self.rtol, "must be in [1e-15, 1)"));
-        }
-        if !(self.atol.is_finite() && self.atol >= 0.0) {
-            return Err(Error::invalid(
-                "atol",
-                self.atol,
-                "must be a finite number >= 0",
-            ));
-        }
+        self.tolerances.validate()?;
         if !(self.h_init.is_finite() && self.h_init >= 0.0) {
             return Err(Error::invalid(
                 "h_init",

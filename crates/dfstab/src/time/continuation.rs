@@ -101,8 +101,7 @@ use crate::hybrid::{Control, HybridDriver, HybridSettings, SinusoidalEngine};
 use crate::nonlinearity::Element;
 use crate::time::element::Model;
 use crate::time::orbit::{
-    admissible, check_settings, finish, map_jacobian, return_map_for, variables, JacobianMethod,
-    LoopOrbit,
+    admissible, finish, map_jacobian, return_map_for, variables, JacobianMethod, LoopOrbit,
 };
 use crate::time::orbit::{Multiplier, OrbitSettings, OrbitStability};
 use crate::time::sim::start_state;
@@ -170,7 +169,7 @@ impl Default for ContinuationSettings {
 impl ContinuationSettings {
     /// Checks every field; the error names it.
     pub fn validate(&self) -> Result<()> {
-        check_settings(&self.orbit)?;
+        self.orbit.validate()?;
         require_positive("ds", self.ds)?;
         require_positive("ds_min", self.ds_min)?;
         require_positive("ds_max", self.ds_max)?;
@@ -266,8 +265,7 @@ pub use crate::labels::BranchEnd;
 pub struct Branch<P = BranchPoint> {
     /// The points in the order of continuation.
     pub points: Vec<P>,
-    /// Why it ended (written as its kebab-case name, `"gain-bound"`).
-    #[serde(with = "crate::labels::branch_end::kebab")]
+    /// Why it ended (`{"kind": "gain_bound"}`, [`BranchEnd`]'s one serde form).
     pub end: BranchEnd,
     /// What the last failure said, when it ended on one.
     pub detail: Option<String>,

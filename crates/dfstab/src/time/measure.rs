@@ -69,22 +69,8 @@ pub enum Outcome {
     Diverged,
 }
 
-/// 8-point Gauss–Legendre nodes (positive half) and weights on `[-1, 1]`.
-#[allow(clippy::excessive_precision)]
-pub(crate) const GL_X: [f64; 4] = [
-    0.183_434_642_495_649_8,
-    0.525_532_409_916_329_0,
-    0.796_666_477_413_626_7,
-    0.960_289_856_497_536_3,
-];
-/// The weights of [`GL_X`].
-#[allow(clippy::excessive_precision)]
-pub(crate) const GL_W: [f64; 4] = [
-    0.362_683_783_378_362_0,
-    0.313_706_645_877_887_3,
-    0.222_381_034_453_374_5,
-    0.101_228_536_290_376_3,
-];
+/// The 8-point Gauss–Legendre rule of the forced engine's harmonics, the one table of it.
+pub(crate) use crate::hybrid::{GL_W, GL_X};
 
 /// Maximum of `f` on `[a, b]` near the sample maximum, by golden-section search.
 pub(crate) fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {

@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{require_positive, Error, Result};
 use crate::hybrid::{Control, HybridSettings};
 use crate::nonlinearity::Element;
-use crate::ode::OdeSettings;
+use crate::ode::{OdeSettings, Tolerances};
 use crate::statics::StaticNonlinearity;
 use crate::time::element::{ElementMode, Model, Runner};
 use crate::time::measure::{
@@ -67,8 +67,9 @@ pub struct OrbitSettings {
     pub fd_step: f64,
     /// Longest return time accepted, as a multiple of the guessed period (default 3).
     pub max_return: f64,
-    /// Relative integration tolerance, default 1e-11 (absolute: 1e-3 of it).
-    pub rtol: f64,
+    /// Integration tolerances (keys `rtol`, `atol`), default [`Tolerances::relative`] of 1e-11.
+    #[serde(flatten)]
+    pub tolerances: Tolerances,
 }
 
 impl Default for OrbitSettings {
@@ -78,8 +79,32 @@ impl Default for OrbitSettings {
             max_iter: 30,
             fd_step: 1e-6,
             max_return: 3.0,
-            rtol: 1e-11,
+            tolerances: Tolerances::relative(1e-11),
         }
+    }
+}
+
+impl OrbitSettings {
+    /// Checks every field; the error names it.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("tol", self.tol)?;
+        require_positive("fd_step", self.fd_step)?;
+        self.tolerances.validate()?;
+        if self.max_iter == 0 || self.max_iter > 1000 {
+            return Err(Error::invalid(
+                "max_iter",
+                self.max_iter as f64,
+                "must be in [1, 1000]",
+            ));
+        }
+        if !(self.max_return.is_finite() && self.max_return > 1.0) {
+            return Err(Error::invalid(
+                "max_return",
+                self.max_return,
+                "must be a finite number > 1",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -295,7 +320,7 @@ pub fn find_orbit_with(
     settings: &OrbitSettings,
     method: JacobianMethod,
 ) -> Result<LoopOrbit> {
-    check_settings(settings)?;
+    settings.validate()?;
     require_positive("period", period)?;
     dispatch!(lp.order(), find_n(lp, guess, period, settings, method))
 }
@@ -327,7 +352,7 @@ pub fn return_map(
     settings: &OrbitSettings,
     method: JacobianMethod,
 ) -> Result<ReturnMapValue> {
-    check_settings(settings)?;
+    settings.validate()?;
     require_positive("period", period)?;
     dispatch!(lp.order(), return_map_n(lp, y, period, settings, method))
 }
@@ -365,8 +390,7 @@ pub(crate) fn return_map_for<'a, const N: usize>(
         model,
         hs: HybridSettings {
             ode: OdeSettings {
-                rtol: settings.rtol,
-                atol: settings.rtol * 1e-3,
+                tolerances: settings.tolerances,
                 h_max: 0.25,
                 ..OdeSettings::default()
             },
@@ -465,34 +489,6 @@ pub(crate) fn map_jacobian<const N: usize>(
         }
     }
     Ok(m)
-}
-
-/// Checks the settings used by the orbit search.
-pub(crate) fn check_settings(settings: &OrbitSettings) -> Result<()> {
-    require_positive("tol", settings.tol)?;
-    require_positive("fd_step", settings.fd_step)?;
-    if !(settings.rtol.is_finite() && (1e-14..1e-2).contains(&settings.rtol)) {
-        return Err(Error::invalid(
-            "rtol",
-            settings.rtol,
-            "must be in [1e-14, 1e-2)",
-        ));
-    }
-    if settings.max_iter == 0 || settings.max_iter > 1000 {
-        return Err(Error::invalid(
-            "max_iter",
-            settings.max_iter as f64,
-            "must be in [1, 1000]",
-        ));
-    }
-    if !(settings.max_return.is_finite() && settings.max_return > 1.0) {
-        return Err(Error::invalid(
-            "max_return",
-            settings.max_return,
-            "must be a finite number > 1",
-        ));
-    }
-    Ok(())
 }
 
 /// The indices of the Newton variables: linear states and continuous element states.

@@ -65,27 +65,27 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
 use crate::hybrid::{Control, HybridSettings};
-use crate::ode::OdeSettings;
+use crate::ode::{OdeSettings, Tolerances};
 use crate::time::element::{ElementMode, Model, Runner};
 use crate::time::input::Disturbance;
 use crate::time::measure::{
     analyse, section_crossings, Analysis, EngineMeasures, Outcome, StopEvents, Track,
     VehicleMeasures,
 };
-use crate::time::{check_state, dispatch, TimeLoop, THETA};
+use crate::time::{check_state, dispatch, TimeLoop};
 
 pub use crate::time::input::InitialState;
 
 /// Tolerances, bounds and options of a simulation of the general loop, in one place.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TimeSimSettings {
-    /// Relative tolerance of the integration (default 1e-10).
-    pub rtol: f64,
-    /// Absolute tolerance (default 1e-10: the states of a loop are of order 1e-3 and more in any
-    /// motion worth measuring; the test `twelfth_order_default_tolerances_match_a_tight_reference`
-    /// shows the 12th-order loop's measured oscillation unchanged to 4e-12 against rtol 1e-13,
-    /// atol 1e-15, in 40 % fewer steps than with atol 1e-12).
-    pub atol: f64,
+    /// Relative and absolute tolerance of the integration (keys `rtol`, `atol`; default both
+    /// 1e-10: the states of a loop are of order 1e-3 and more in any motion worth measuring; the
+    /// test `twelfth_order_default_tolerances_match_a_tight_reference` shows the 12th-order loop's
+    /// measured oscillation unchanged to 4e-12 against rtol 1e-13, atol 1e-15, in 40 % fewer steps
+    /// than with atol 1e-12).
+    #[serde(flatten)]
+    pub tolerances: Tolerances,
     /// Largest step, s (default 0.25).
     pub h_max: f64,
     /// Largest factor by which a step may exceed the last accepted one, `> 1` (default 1.1).
@@ -128,8 +128,7 @@ pub struct TimeSimSettings {
 impl Default for TimeSimSettings {
     fn default() -> Self {
         Self {
-            rtol: 1e-10,
-            atol: 1e-10,
+            tolerances: Tolerances::new(1e-10, 1e-10),
             h_max: 0.25,
             max_step_growth: default_max_step_growth(),
             max_steps: 10_000_000,
@@ -166,14 +165,7 @@ impl TimeSimSettings {
                 "must be a finite number > 1",
             ));
         }
-        if !(self.rtol.is_finite() && (1e-14..1e-2).contains(&self.rtol)) {
-            return Err(Error::invalid(
-                "rtol",
-                self.rtol,
-                "must be in [1e-14, 1e-2)",
-            ));
-        }
-        require_positive("atol", self.atol)?;
+        self.tolerances.validate()?;
         require_positive("h_max", self.h_max)?;
         if self.max_steps == 0 || self.max_steps > 100_000_000 {
             return Err(Error::invalid(
@@ -347,8 +339,7 @@ pub struct TimeSimulation {
 pub(crate) fn hybrid_settings(s: &TimeSimSettings) -> HybridSettings {
     HybridSettings {
         ode: OdeSettings {
-            rtol: s.rtol,
-            atol: s.atol,
+            tolerances: s.tolerances,
             h_max: s.h_max,
             max_steps: s.max_steps,
             max_growth: s.max_step_growth,
@@ -707,11 +698,6 @@ fn simulate_n<const N: usize>(
             })
             .collect(),
     })
-}
-
-/// The attitude `theta` of a vehicle loop's state vector, rad.
-pub fn theta_of(lp: &TimeLoop, state: &[f64]) -> Option<f64> {
-    lp.vehicle.as_ref().and_then(|_| state.get(THETA).copied())
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@
 
 use dfstab::error::{require_positive, Error, Result};
 use dfstab::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, Piece};
-use dfstab::ode::{brent_root, DenseStep, OdeSettings};
+use dfstab::ode::{brent_root, DenseStep, OdeSettings, Tolerances};
 use dfstab::vehicle::Vehicle;
 use num_complex::Complex64;
 use std::f64::consts::PI;

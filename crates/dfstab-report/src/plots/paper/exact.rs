@@ -147,7 +147,7 @@ pub fn exact_data(p: &ExactPart<'_>) -> Option<Table> {
                     num(q.orbit.spectral_radius),
                     q.orbit.events.to_string(),
                     if i + 1 == n {
-                        enum_name(eb.branch.end)
+                        eb.branch.end.name().to_string()
                     } else {
                         String::new()
                     },

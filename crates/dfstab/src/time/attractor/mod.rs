@@ -47,8 +47,9 @@
 //!   and `T` against `T/2`) and the motion stays bounded; `QuasiPeriodic` when it is within its
 //!   uncertainty of zero.
 //! - **The band** ([`Band`]): minimum, 1st and 99th percentiles and maximum over the returns after
-//!   the transient of the per-return half peak-to-peak of `e` (as `sigma`, i.e. over `beta_l`),
-//!   of the largest `|beta|` (deg) and of the largest `|theta|` (deg).
+//!   the transient of the per-return half peak-to-peak of `e` (`amplitude`, in the element
+//!   input's units; engine loops add it over `beta_l` as `sigma`), of the largest `|beta|` (deg)
+//!   and of the largest `|theta|` (deg).
 //!
 //! # Hazards
 //!
@@ -80,7 +81,7 @@ use crate::error::{require_positive, Error, Result};
 use crate::feedback::Loop;
 use crate::hybrid::HybridSettings;
 use crate::nonlinearity::Element;
-use crate::ode::OdeSettings;
+use crate::ode::{OdeSettings, Tolerances};
 use crate::time::orbit::{LoopOrbit, OrbitSettings};
 
 mod lyapunov;
@@ -103,8 +104,9 @@ pub struct AttractorSettings {
     pub time: f64,
     /// Transient left out at the start, s (default 500).
     pub transient: f64,
-    /// Relative integration tolerance (default 1e-10; absolute 1e-3 of it).
-    pub rtol: f64,
+    /// Integration tolerances (keys `rtol`, `atol`), default [`Tolerances::relative`] of 1e-10.
+    #[serde(flatten)]
+    pub tolerances: Tolerances,
     /// Initial separation `d0` of the Benettin pair, scaled coordinates (default 1e-7).
     pub separation: f64,
 }
@@ -114,7 +116,7 @@ impl Default for AttractorSettings {
         Self {
             time: 20_000.0,
             transient: 500.0,
-            rtol: 1e-10,
+            tolerances: Tolerances::relative(1e-10),
             separation: 1e-7,
         }
     }
@@ -131,13 +133,7 @@ impl AttractorSettings {
                 "must be a finite number >= 0",
             ));
         }
-        if !(self.rtol.is_finite() && (1e-13..1e-4).contains(&self.rtol)) {
-            return Err(Error::invalid(
-                "rtol",
-                self.rtol,
-                "must be in [1e-13, 1e-4)",
-            ));
-        }
+        self.tolerances.validate()?;
         if !(self.separation.is_finite() && (1e-12..=1e-3).contains(&self.separation)) {
             return Err(Error::invalid(
                 "separation",
@@ -151,8 +147,7 @@ impl AttractorSettings {
     fn hybrid(&self) -> HybridSettings {
         HybridSettings {
             ode: OdeSettings {
-                rtol: self.rtol,
-                atol: self.rtol * 1e-3,
+                tolerances: self.tolerances,
                 h_max: 0.25,
                 max_steps: 100_000_000,
                 ..OdeSettings::default()
@@ -164,7 +159,7 @@ impl AttractorSettings {
 
     fn orbit(&self) -> OrbitSettings {
         OrbitSettings {
-            rtol: self.rtol,
+            tolerances: self.tolerances,
             ..OrbitSettings::default()
         }
     }
@@ -369,10 +364,10 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
             ),
         )
     };
-    let sig: Vec<f64> = run
+    let amp: Vec<f64> = run
         .returns
         .iter()
-        .map(|r| 0.5 * (r.e_max - r.e_min) / unit)
+        .map(|r| 0.5 * (r.e_max - r.e_min))
         .collect();
     let engine = lp.element.is_engine();
     let beta: Vec<f64> = run
@@ -386,10 +381,16 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
         .map(|r| r.theta_max_abs.map(f64::to_degrees))
         .collect();
     let bands = Bands {
-        sigma: Band::of(&sig).ok_or_else(|| Error::Numerical {
+        amplitude: Band::of(&amp).ok_or_else(|| Error::Numerical {
             what: "attractor study",
             detail: "non-finite amplitudes".into(),
         })?,
+        sigma: if engine {
+            let sig: Vec<f64> = amp.iter().map(|a| a / unit).collect();
+            Band::of(&sig)
+        } else {
+            None
+        },
         beta_deg: if engine { Band::of(&beta) } else { None },
         theta_deg: theta.as_deref().and_then(Band::of),
     };

@@ -61,7 +61,7 @@ pub fn find_multi_return_orbit(
             "must be in [1, 10000]",
         ));
     }
-    crate::time::orbit::check_settings(settings)?;
+    settings.validate()?;
     let tl = lp.time_loop()?;
     dispatch!(tl.order(), multi_n(&tl, guess, period, returns, settings))
 }

@@ -53,8 +53,7 @@ pub fn orbits_at(
             &mirror,
             0.9 * o.period,
             &crate::time::sim::TimeSimSettings {
-                rtol: settings.rtol,
-                atol: settings.rtol * 1e-3,
+                tolerances: settings.tolerances,
                 ..crate::time::sim::TimeSimSettings::default()
             },
         )?;

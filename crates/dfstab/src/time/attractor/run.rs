@@ -235,9 +235,12 @@ impl Band {
 /// The amplitude bands over the returns after the transient.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Bands {
-    /// Half the peak-to-peak of `e` per return, over `beta_l` for the engine (the paper's
-    /// `sigma` measure of `beta_c`), else in input units.
-    pub sigma: Band,
+    /// Half the peak-to-peak of `e` per return, in the element input's units (every loop).
+    pub amplitude: Band,
+    /// The same over `beta_l`, the paper's `sigma` measure of `beta_c` (engine loops only; absent
+    /// from the JSON of other loops, as every engine field).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma: Option<Band>,
     /// Largest `|beta|` per return, deg (engine loops).
     pub beta_deg: Option<Band>,
     /// Largest `|theta|` per return, deg (vehicle loops).

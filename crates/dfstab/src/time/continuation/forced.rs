@@ -98,8 +98,7 @@ impl<'a> Forced<'a> {
         phase: f64,
     ) -> Self {
         let mut hs = HybridSettings::default();
-        hs.ode.rtol = settings.orbit.rtol;
-        hs.ode.atol = settings.orbit.rtol * 1e-3;
+        hs.ode.tolerances = settings.orbit.tolerances;
         hs.ode.h_max = 1.0 / 16.0;
         Forced {
             xi,

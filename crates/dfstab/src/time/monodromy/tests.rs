@@ -3,6 +3,7 @@
 use super::{expm, magnus6, return_jacobian_in, Mat, Rec};
 use crate::feedback::Loop;
 use crate::nonlinearity::Element;
+use crate::ode::Tolerances;
 use crate::poly::Poly;
 use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
@@ -174,8 +175,7 @@ fn magnus6_is_of_order_six() {
         id[4 * i] = 1.0;
     }
     let settings = crate::ode::OdeSettings {
-        rtol: 1e-14,
-        atol: 1e-16,
+        tolerances: Tolerances::new(1e-14, 1e-16),
         ..crate::ode::OdeSettings::default()
     };
     let mut ode = crate::ode::Dop853::new(&Var, 0.0, id, settings).unwrap();

@@ -318,8 +318,7 @@ pub fn simulate_observed(
     let s = &cfg.settings;
     let hs = HybridSettings {
         ode: OdeSettings {
-            rtol: s.rtol,
-            atol: s.atol,
+            tolerances: Tolerances::new(s.rtol, s.atol),
             h_max: s.h_max,
             max_steps: s.max_steps,
             ..OdeSettings::default()
