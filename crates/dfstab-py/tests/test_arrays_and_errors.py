@@ -109,6 +109,9 @@ def test_bad_parameters_name_the_parameter(tmp_path: Path) -> None:
         (lambda: dfstab.Loop.lester().simulate(t_end=-1.0), "t_end"),
         (lambda: dfstab.Loop.lester().simulate(theta0_deg=float("nan")), "theta0_deg"),
         (lambda: dfstab.Loop.lester().simulate(sample_dt=0.0), "sample_dt"),
+        # The one tolerance range of every integration (ode::Tolerances), checked before the run.
+        (lambda: dfstab.Loop.lester().orbit(rtol=0.05), "rtol"),
+        (lambda: dfstab.Loop.lester().orbit(tol=0.0), "tol"),
         (lambda: dfstab.Loop.lester().boundaries(a1=[10.0, float("nan")]), "a1"),
         (lambda: dfstab.Loop.lester().boundaries(a1=[-5.0]), "a1"),
         (lambda: dfstab.Loop.lester().verify(a1=[-12.0]), "a1"),

@@ -287,6 +287,8 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["simulate", "--t-end", "nan"], "t_end"),
         (&["simulate", "--rtol", "0"], "rtol"),
         (&["simulate", "--rtol", "-1e-10"], "rtol"),
+        // One range of every integration tolerance (ode::Tolerances): [1e-14, 1e-2).
+        (&["simulate", "--rtol", "1e-2"], "rtol"),
         (
             &["simulate", "--csv", "@h.csv", "--sample-dt", "0"],
             "sample_dt",
@@ -353,6 +355,8 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         // orbit
         (&["orbit", "--tol", "0"], "tol"),
         (&["orbit", "--rtol", "-1"], "rtol"),
+        // Positive but outside the one tolerance range: refused before the warm-up run.
+        (&["orbit", "--rtol", "0.05"], "rtol"),
         (&["orbit", "--t-end", "0"], "t_end"),
         (&["orbit", "--t-end", "1e12"], "over the limit"),
         (&["orbit", "--near-cycle", "0:0"], "SIGMA"),
@@ -369,6 +373,7 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["attractor", "--time", "nan"], "time"),
         (&["attractor", "--transient", "-1"], "transient"),
         (&["attractor", "--rtol", "1"], "rtol"),
+        (&["attractor", "--rtol", "1e-15"], "rtol"),
         (&["attractor", "--time", "1e9"], "over the limit"),
         (&["attractor", "--theta0-deg", "inf"], "theta0"),
         (&["attractor", "--beta-limit", "100"], "beta_limit"),
