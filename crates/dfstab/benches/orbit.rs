@@ -8,6 +8,12 @@
 //! Recorded medians of the paper's orbit code it replaced (finite-difference Jacobian, section
 //! `theta' = 0`; 2 cores, load average about 2): 482 us (stable, 45 deg), 1.05 ms (unstable,
 //! 90 deg), 833 us (the saddle).
+//!
+//! Session 5 (helper house4), main's bench binary and this branch's alternated twice, 3 s
+//! measurements, load average 7-8: stable 45 deg 592/849 us (main) against 914/793 us (branch),
+//! unstable 90 deg 2.28/2.40 ms against 2.19/1.94 ms, the saddle 971 us/1.20 ms against
+//! 1.10/1.02 ms: no difference beyond the load's noise (the branch does not touch the orbit
+//! search's arithmetic), within the 10 % of main.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

@@ -35,6 +35,21 @@
 //! exact monodromy (5 x 5 products, Padé exponentials of the Magnus steps) 15 %, the measurement
 //! of runs (projections, section, ranges, quadratures) 7 % (and part of the 10 % in `sin_cos`
 //! and `cos`), the closed-form engine's contact search 4 %; drawing and writing about 2 %.
+//!
+//! Session 5 (helper house4; load average 7-9 throughout, no idle minute): `dfstab report`
+//! (`/usr/bin/time`, main's binary and this branch's alternated three times): main 13.33, 13.38,
+//! 14.34 s wall (5.85-6.36 s CPU), branch 12.97, 14.89, 14.50 s (5.63-6.39 s CPU), the same
+//! `results.json` byte for byte. Which section costs what, by CPU (one thread,
+//! `RAYON_NUM_THREADS=1 dfstab report --timings`, main's binary, 5.4 s CPU under that load): the
+//! simulation checkpoints 4.96 s of 9.0 s of analyses (55 %), figure 5 1.49 s (17 %), the
+//! margins section 1.23 s (14 %), figures 12-13 1.02 s (11 %), figure 11 0.16 s, the rest
+//! (figures 4, 8, 9, 10, the Nichols chart, the root locus, the worked example) 0.13 s; the 40
+//! figures 0.6 s and the files 0.1 s after. By symbol (perf, 2 threads): DOP853 steps 14 %,
+//! `sin` 12 %, `sin_cos`/`cos` 10 %, the exact monodromy's 5 x 5 products, solves and axpys 12 %,
+//! the measurement of runs (`e'`, projections, ranges, fundamentals, section) 8 %, the delayed
+//! loops' input history (`InputHistory::eval`) 2.3 %. The 1.5 s aim is not met;
+//! what would reach it is in the checkpoints (fewer bisection runs of their unstable points, 200
+//! s each, up to 12), which moves the digest's checkpoint values: not taken this stop.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

@@ -29,6 +29,14 @@
 //! 1.07x), then 2.04/1.95 against 1.86/1.81 ms (1.10x, 1.08x): `beta_l` 45 is within 10 %,
 //! `beta_l` 90 on the edge of it or just above.
 //!
+//! Session 5 (helper house4: one tolerance type, no change to the integration; every number
+//! bit-identical, the plain report's `results.json` byte for byte). Main's bench binary and this
+//! branch's alternated, 4 s measurements, load average 8-9 (four helpers building): general
+//! 6.58/5.59 ms (main) against 6.46/5.19 ms (branch), then 5.76/5.88 against 6.14/6.15 ms; the
+//! replaced simulator in the same runs 5.58/5.53, 5.22/4.08, 5.82/5.28, 5.04/4.38 ms. The branch
+//! is main within the noise of this load; the general/replaced ratio (0.99-1.27x here) cannot be
+//! told from 1.10x at this load, and was not worked on this stop.
+//!
 //! Before the unification (paper-only simulator, 2 shared cores, load average 4-5): `beta_l` 90 deg
 //! 3.48 ms, 45 deg 3.34 ms; with the Runge-Kutta stages written out, 2.977 ms and 2.654 ms.
 // criterion_group! generates an undocumented function.

@@ -164,8 +164,8 @@ fn band_contains_the_settled_orbit() {
     let b = st.bands.sigma.expect("an engine loop has the sigma band");
     let amp = st.bands.amplitude;
     assert_eq!(
-        [amp.min / bl, amp.p01 / bl, amp.p99 / bl, amp.max / bl],
-        [b.min, b.p01, b.p99, b.max],
+        [amp.min / bl, amp.p01 / bl, amp.p99 / bl, amp.max / bl].map(f64::to_bits),
+        [b.min, b.p01, b.p99, b.max].map(f64::to_bits),
         "the engine's sigma band is its amplitude band over beta_l"
     );
     for w in c.windows(2).take(25) {

@@ -42,76 +42,31 @@ pub struct Args {
 
 const DEFAULTS: Defaults = Defaults::worked(&[12.0, 35.0]);
 
-/// A column of a cycle's part of the row: its name, whether only engine loops have it, and its
-/// cell from the row type.
-struct CycleColumn {
-    name: &'static str,
-    engine_only: bool,
-    cell: fn(&LimitCycleRow) -> Cell,
-}
-
 /// The columns after `gain linearly_stable verdict`, one per field of [`LimitCycleRow`] shown
-/// (docs/output.md). A case without cycles has an empty cell in each: the header and every row
-/// follow from this one list.
+/// (docs/output.md): its name, whether only engine loops have it, and its cell. A case without
+/// cycles has an empty cell in each: the header and every row follow from this one list.
+type CycleColumn = (&'static str, bool, fn(&LimitCycleRow) -> Cell);
 const CYCLE_COLUMNS: [CycleColumn; 9] = [
-    CycleColumn {
-        name: "amplitude",
-        engine_only: false,
-        cell: |l| Cell::Num(l.amplitude),
-    },
-    CycleColumn {
-        name: "sigma",
-        engine_only: true,
-        cell: |l| Cell::Opt(l.sigma),
-    },
-    CycleColumn {
-        name: "w",
-        engine_only: false,
-        cell: |l| Cell::Num(l.w),
-    },
-    CycleColumn {
-        name: "beta0_deg",
-        engine_only: true,
-        cell: |l| Cell::Opt(l.beta0_deg),
-    },
-    CycleColumn {
-        name: "stability",
-        engine_only: false,
-        cell: |l| Cell::name(l.stability),
-    },
-    CycleColumn {
-        name: "branch",
-        engine_only: false,
-        cell: |l| Cell::text(l.branch.to_string()),
-    },
-    CycleColumn {
-        name: "residual",
-        engine_only: false,
-        cell: |l| Cell::Num(l.residual),
-    },
-    CycleColumn {
-        name: "harmonic_ratio",
-        engine_only: false,
-        cell: |l| Cell::Opt(l.harmonic_ratio),
-    },
-    CycleColumn {
-        name: "bias",
-        engine_only: false,
-        cell: |l| Cell::Num(l.bias),
-    },
+    ("amplitude", false, |l| Cell::Num(l.amplitude)),
+    ("sigma", true, |l| Cell::Opt(l.sigma)),
+    ("w", false, |l| Cell::Num(l.w)),
+    ("beta0_deg", true, |l| Cell::Opt(l.beta0_deg)),
+    ("stability", false, |l| Cell::name(l.stability)),
+    ("branch", false, |l| Cell::text(l.branch.to_string())),
+    ("residual", false, |l| Cell::Num(l.residual)),
+    ("harmonic_ratio", false, |l| Cell::Opt(l.harmonic_ratio)),
+    ("bias", false, |l| Cell::Num(l.bias)),
 ];
 
 /// The cycle columns of a loop with (`engine`) or without the engine.
 fn cycle_columns(engine: bool) -> impl Iterator<Item = &'static CycleColumn> {
-    CYCLE_COLUMNS
-        .iter()
-        .filter(move |c| engine || !c.engine_only)
+    CYCLE_COLUMNS.iter().filter(move |c| engine || !c.1)
 }
 
 /// The row fields of `limit-cycles` (docs/output.md).
 fn header(engine: bool) -> Vec<&'static str> {
     let mut h = vec!["gain", "linearly_stable", "verdict"];
-    h.extend(cycle_columns(engine).map(|c| c.name));
+    h.extend(cycle_columns(engine).map(|c| c.0));
     h
 }
 
@@ -216,7 +171,7 @@ fn loop_output(
         }
         for l in &cycles {
             let mut row = head();
-            row.extend(cycle_columns(engine).map(|col| (col.cell)(l)));
+            row.extend(cycle_columns(engine).map(|col| (col.2)(l)));
             out.rows.push(row);
         }
     }

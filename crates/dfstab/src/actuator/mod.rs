@@ -216,11 +216,6 @@ impl EngineParams {
         Ok(())
     }
 
-    /// `Omega_d = Omega / sqrt(1 - xi^2)` (eq. (A4)).
-    pub fn omega_d(&self) -> f64 {
-        self.omega_ratio / (1.0 - self.xi * self.xi).sqrt()
-    }
-
     /// Linear amplitude ratio `A` of eq. (A10).
     pub fn linear_amplitude(&self) -> f64 {
         let w = self.omega_ratio;
@@ -241,11 +236,6 @@ impl EngineParams {
     /// `tau_0 = asin(1/sigma)/(2 pi)` (eq. (A23)); `None` for `sigma <= 1`.
     pub fn tau0(&self) -> Option<f64> {
         (self.sigma > 1.0).then(|| self.limit().asin() / TAU)
-    }
-
-    /// Release time from the upper stop `tau_2 = 1/2 - tau_0` (eq. (A24)); `None` for `sigma <= 1`.
-    pub fn release_tau(&self) -> Option<f64> {
-        self.tau0().map(|t0| 0.5 - t0)
     }
 }
 
