@@ -546,8 +546,12 @@ impl Core {
         // With a delay the history is part of the orbit's state (dfstab::time::delayed::orbit).
         let tl = guarded(|| self.lp.simulation_loop().map_err(err))?;
         check_run(t_end, self.time_wn(), None, 0, force)?;
-        dfstab::error::require_positive("tol", tol).map_err(err)?;
-        dfstab::error::require_positive("rtol", rtol).map_err(err)?;
+        let settings = dfstab::time::orbit::OrbitSettings {
+            tol,
+            tolerances: dfstab::ode::Tolerances::relative(rtol),
+            ..Default::default()
+        };
+        settings.validate().map_err(err)?;
         let start = RunStart {
             theta0_deg,
             x0,
@@ -563,11 +567,6 @@ impl Core {
                 t_end,
                 &dfstab::time::sim::TimeSimSettings::default(),
             )?;
-            let settings = dfstab::time::orbit::OrbitSettings {
-                tol,
-                rtol,
-                ..Default::default()
-            };
             dfstab::time::orbit::orbit_from_run(&tl, &run, &settings)
         })?
         .map_err(err)?;

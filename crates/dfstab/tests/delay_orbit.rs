@@ -9,6 +9,7 @@ use nalgebra::{DMatrix, DVector};
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::Element;
 use dfstab::ode::brent_root;
+use dfstab::ode::Tolerances;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::time::delayed::orbit::{find_delayed_orbit, DelayedOrbit};
 use dfstab::time::history::InitialHistory;
@@ -33,8 +34,7 @@ fn lp(a: Vec<f64>, b: Vec<f64>, c: Vec<f64>, element: StaticNonlinearity, tau: f
 
 fn tight() -> TimeSimSettings {
     TimeSimSettings {
-        rtol: 1e-12,
-        atol: 1e-14,
+        tolerances: Tolerances::new(1e-12, 1e-14),
         ..TimeSimSettings::default()
     }
 }

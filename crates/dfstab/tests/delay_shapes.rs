@@ -8,6 +8,7 @@ use nalgebra::{DMatrix, DVector};
 
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::Element;
+use dfstab::ode::Tolerances;
 use dfstab::statics::shapes::{Coefficients, Table};
 use dfstab::statics::StaticNonlinearity;
 use dfstab::time::history::InitialHistory;
@@ -32,8 +33,7 @@ fn second_order(element: StaticNonlinearity, tau: f64) -> TimeLoop {
 
 fn tight(sample_dt: Option<f64>) -> TimeSimSettings {
     TimeSimSettings {
-        rtol: 1e-12,
-        atol: 1e-14,
+        tolerances: Tolerances::new(1e-12, 1e-14),
         sample_dt,
         ..TimeSimSettings::default()
     }

@@ -42,24 +42,34 @@ pub struct Args {
 
 const DEFAULTS: Defaults = Defaults::worked(&[12.0, 35.0]);
 
+/// The columns after `gain linearly_stable verdict`, one per field of [`LimitCycleRow`] shown
+/// (docs/output.md): its name, whether only engine loops have it, and its cell. A case without
+/// cycles has an empty cell in each: the header and every row follow from this one list.
+type CycleColumn = (&'static str, bool, fn(&LimitCycleRow) -> Cell);
+const CYCLE_COLUMNS: [CycleColumn; 10] = [
+    ("amplitude", false, |l| Cell::Num(l.amplitude)),
+    ("sigma", true, |l| Cell::Opt(l.sigma)),
+    ("w", false, |l| Cell::Num(l.w)),
+    ("beta0_deg", true, |l| Cell::Opt(l.beta0_deg)),
+    ("stability", false, |l| Cell::name(l.stability)),
+    ("branch", false, |l| Cell::text(l.branch.to_string())),
+    ("residual", false, |l| Cell::Num(l.residual)),
+    ("harmonic_ratio", false, |l| Cell::Opt(l.harmonic_ratio)),
+    ("bias", false, |l| Cell::Num(l.bias)),
+    ("amplitudes", false, |l| {
+        super::ring_cycles::amplitudes_cell(&l.amplitudes)
+    }),
+];
+
+/// The cycle columns of a loop with (`engine`) or without the engine.
+fn cycle_columns(engine: bool) -> impl Iterator<Item = &'static CycleColumn> {
+    CYCLE_COLUMNS.iter().filter(move |c| engine || !c.1)
+}
+
 /// The row fields of `limit-cycles` (docs/output.md).
 fn header(engine: bool) -> Vec<&'static str> {
-    let mut h = vec!["gain", "linearly_stable", "verdict", "amplitude"];
-    if engine {
-        h.push("sigma");
-    }
-    h.push("w");
-    if engine {
-        h.push("beta0_deg");
-    }
-    h.extend([
-        "stability",
-        "branch",
-        "residual",
-        "harmonic_ratio",
-        "bias",
-        "amplitudes",
-    ]);
+    let mut h = vec!["gain", "linearly_stable", "verdict"];
+    h.extend(cycle_columns(engine).map(|c| c.0));
     h
 }
 
@@ -167,24 +177,12 @@ pub(super) fn loop_output<'a>(
         let head = || vec![Cell::Num(gain), lin.clone(), verdict.clone()];
         if cycles.is_empty() {
             let mut row = head();
-            let blanks = if engine { 10 } else { 8 };
-            row.extend(std::iter::repeat_n(Cell::Empty, blanks));
+            row.extend(cycle_columns(engine).map(|_| Cell::Empty));
             out.rows.push(row);
         }
         for l in &cycles {
             let mut row = head();
-            row.push(Cell::Num(l.amplitude));
-            row.extend(l.sigma.map(Cell::Num));
-            row.push(Cell::Num(l.w));
-            row.extend(l.beta0_deg.map(Cell::Num));
-            row.extend([
-                Cell::name(l.stability),
-                Cell::text(l.branch.to_string()),
-                Cell::Num(l.residual),
-                Cell::Opt(l.harmonic_ratio),
-                Cell::Num(l.bias),
-                super::ring_cycles::amplitudes_cell(&l.amplitudes),
-            ]);
+            row.extend(cycle_columns(engine).map(|col| (col.2)(l)));
             out.rows.push(row);
         }
     }

@@ -345,6 +345,7 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         // orbit
         (&["orbit", "--tol", "0"], "tol"),
         (&["orbit", "--rtol", "-1"], "rtol"),
+        (&["orbit", "--rtol", "0.05"], "rtol"), // the one range [1e-14, 1e-2), before the run
         (&["orbit", "--t-end", "0"], "t_end"),
         (&["orbit", "--t-end", "1e12"], "over the limit"),
         (&["orbit", "--near-cycle", "0:0"], "SIGMA"),
@@ -361,6 +362,7 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["attractor", "--time", "nan"], "time"),
         (&["attractor", "--transient", "-1"], "transient"),
         (&["attractor", "--rtol", "1"], "rtol"),
+        (&["attractor", "--rtol", "1e-15"], "rtol"),
         (&["attractor", "--time", "1e9"], "over the limit"),
         (&["attractor", "--theta0-deg", "inf"], "theta0"),
         (&["attractor", "--beta-limit", "100"], "beta_limit"),

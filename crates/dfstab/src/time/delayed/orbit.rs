@@ -62,8 +62,7 @@ use crate::time::measure::{
 };
 use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
 use crate::time::orbit::{
-    admissible, check_settings, scaled_max, variables, LoopOrbit, Multiplier, OrbitSettings,
-    OrbitStability,
+    admissible, scaled_max, variables, LoopOrbit, Multiplier, OrbitSettings, OrbitStability,
 };
 use crate::time::sim::start_state;
 use crate::time::{dispatch, TimeLoop};
@@ -525,7 +524,7 @@ pub fn find_delayed_orbit(
     period: f64,
     settings: &OrbitSettings,
 ) -> Result<DelayedOrbit> {
-    check_settings(settings)?;
+    settings.validate()?;
     require_positive("period", period)?;
     if lp.delay.is_none() {
         return Err(Error::invalid(
@@ -548,8 +547,7 @@ fn find_n<const N: usize>(
     let y0 = admissible(&model, start_state(&model, lp, guess)?);
     let hs = HybridSettings {
         ode: OdeSettings {
-            rtol: settings.rtol,
-            atol: settings.rtol * 1e-3,
+            tolerances: settings.tolerances,
             h_max: 0.25,
             ..OdeSettings::default()
         },
