@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 const KNOWN_CYCLE_EDGES: &[&str] = &[];
 
 /// Source files over 1000 lines that are known and being split (issue 21).
-const KNOWN_LONG_FILES: &[&str] = &["crates/dfstab/src/time/element.rs"];
+const KNOWN_LONG_FILES: &[&str] = &[];
 
 /// Fails naming what is new against `known` and what in `known` is no longer found.
 fn ratchet(what: &str, found: &[String], known: &[&str]) {

@@ -1,0 +1,285 @@
+//! The event-driven driver of [`Model`]: [`ModeDriver`] for the non-engine elements, and
+//! [`Runner`], which chooses it, [`HybridDriver`] for the engine or the delayed driver.
+
+use super::{ElementMode, Model};
+use crate::error::{Error, Result};
+use crate::hybrid::{Control, HybridDriver, HybridSettings, RunEnd};
+use crate::labels::EventKind;
+use crate::nonlinearity::Element;
+use crate::ode::{locate_first_event, DenseStep, Dop853, OdeSystem};
+use crate::time::delayed::{DelayState, DelayedDriver};
+use crate::time::measure::StopEvents;
+
+/// The right-hand side of a non-engine loop in one mode.
+struct ModeRhs<'a, const N: usize> {
+    model: &'a Model<N>,
+    mode: ElementMode,
+}
+
+impl<const N: usize> OdeSystem<N> for ModeRhs<'_, N> {
+    #[inline]
+    fn rhs(&self, _t: f64, y: &[f64; N]) -> [f64; N] {
+        self.model.rhs_mode(self.mode, y)
+    }
+
+    #[inline]
+    fn rhs_into(&self, _t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        self.model.rhs_mode_into(self.mode, y, dy);
+    }
+
+    #[inline]
+    fn norm_len(&self) -> usize {
+        self.model.norm_len
+    }
+}
+
+/// One accepted step, or its part before an event, as shown to an observer.
+pub(crate) struct Seg<'a, const N: usize> {
+    pub(crate) t0: f64,
+    pub(crate) t1: f64,
+    pub(crate) mode: ElementMode,
+    pub(crate) step: &'a DenseStep<N>,
+}
+
+/// The driver of the non-engine elements.
+pub(crate) struct ModeDriver<'a, const N: usize> {
+    model: &'a Model<N>,
+    ode: Dop853<N>,
+    mode: ElementMode,
+    settings: HybridSettings,
+    event_times: Vec<f64>,
+}
+
+/// The driver of a loop: [`HybridDriver`] for the engine, [`ModeDriver`] for the others.
+pub(crate) enum Runner<'a, const N: usize> {
+    Engine(HybridDriver<'a, Model<N>, N>),
+    Modes(ModeDriver<'a, N>),
+    /// A loop with a delay ([`crate::time::delayed`]).
+    Delayed(DelayedDriver<'a, N>),
+}
+
+impl<'a, const N: usize> Runner<'a, N> {
+    /// A driver at `(t0, y0)`; the mode follows from the state.
+    pub(crate) fn new(
+        model: &'a Model<N>,
+        t0: f64,
+        y0: [f64; N],
+        settings: HybridSettings,
+    ) -> Result<Self> {
+        if let Some(d) = model.delay {
+            return Err(Error::invalid(
+                "delay",
+                d.tau,
+                "is taken by simulations only (periodic orbits, attractors and continuation \
+                 of a delayed loop are not available)",
+            ));
+        }
+        if let Element::Engine { .. } = model.element {
+            return Ok(Runner::Engine(HybridDriver::new(model, t0, y0, settings)?));
+        }
+        if settings.max_events == 0 {
+            return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
+        }
+        let mut y = y0;
+        let mode = model.initial_mode(&mut y)?;
+        let ode = Dop853::new(&ModeRhs { model, mode }, t0, y, settings.ode)?;
+        Ok(Runner::Modes(ModeDriver {
+            model,
+            ode,
+            mode,
+            settings,
+            event_times: Vec::new(),
+        }))
+    }
+
+    /// [`Runner::new`], or for a loop with a delay its driver, continuing `carried` (the
+    /// previous disturbance segment of the run) when given.
+    pub(crate) fn continuing(
+        model: &'a Model<N>,
+        t0: f64,
+        y0: [f64; N],
+        settings: HybridSettings,
+        carried: Option<DelayState>,
+    ) -> Result<Self> {
+        if model.delay.is_some() {
+            return Ok(Runner::Delayed(DelayedDriver::new(
+                model, t0, y0, settings, carried,
+            )?));
+        }
+        Self::new(model, t0, y0, settings)
+    }
+
+    /// What a delayed run's next segment continues (`None` without a delay).
+    pub(crate) fn into_delay_state(self) -> Option<DelayState> {
+        match self {
+            Runner::Delayed(d) => Some(d.into_state()),
+            _ => None,
+        }
+    }
+
+    /// Current state.
+    pub(crate) fn state(&self) -> [f64; N] {
+        match self {
+            Runner::Engine(d) => d.state(),
+            Runner::Modes(d) => *d.ode.y(),
+            Runner::Delayed(d) => d.state(),
+        }
+    }
+
+    /// Current time.
+    pub(crate) fn t(&self) -> f64 {
+        match self {
+            Runner::Engine(d) => d.t(),
+            Runner::Modes(d) => d.ode.t(),
+            Runner::Delayed(d) => d.t(),
+        }
+    }
+
+    /// Accepted steps so far.
+    pub(crate) fn steps(&self) -> usize {
+        match self {
+            Runner::Engine(d) => d.counts().ode.accepted,
+            Runner::Modes(d) => d.ode.stats().accepted,
+            Runner::Delayed(d) => d.steps(),
+        }
+    }
+
+    /// The engine's impacts, touches and releases so far (none for other elements).
+    pub(crate) fn stop_events(&self) -> StopEvents {
+        match self {
+            Runner::Engine(d) => {
+                let c = d.counts();
+                StopEvents {
+                    impacts: c.impacts,
+                    touches: c.touches,
+                    releases: c.releases,
+                }
+            }
+            Runner::Delayed(d) => d.stop_events(),
+            Runner::Modes(_) => StopEvents::default(),
+        }
+    }
+
+    /// The engine's impacts, touches and releases before `t`.
+    pub(crate) fn stop_events_before(&self, t: f64) -> StopEvents {
+        let mut ev = StopEvents::default();
+        if let Runner::Engine(d) = self {
+            for e in d.events().iter().filter(|e| e.t < t) {
+                match e.kind {
+                    EventKind::Arrive => ev.impacts += 1,
+                    EventKind::Touch => ev.touches += 1,
+                    EventKind::Release => ev.releases += 1,
+                }
+            }
+        }
+        ev
+    }
+
+    /// Times of every event so far.
+    pub(crate) fn event_times(&self) -> Vec<f64> {
+        match self {
+            Runner::Engine(d) => d.events().iter().map(|e| e.t).collect(),
+            Runner::Modes(d) => d.event_times.clone(),
+            Runner::Delayed(d) => d.event_times(),
+        }
+    }
+
+    /// Integrates to `t_end`, showing every piece to `observer` (which may stop the run).
+    pub(crate) fn run<O>(&mut self, t_end: f64, mut observer: O) -> Result<RunEnd>
+    where
+        O: FnMut(&Seg<N>) -> Control,
+    {
+        match self {
+            Runner::Engine(d) => d.run(t_end, |p| {
+                observer(&Seg {
+                    t0: p.t0,
+                    t1: p.t1,
+                    mode: ElementMode::Engine(p.mode),
+                    step: p.step,
+                })
+            }),
+            Runner::Modes(d) => d.run(t_end, observer),
+            Runner::Delayed(d) => d.run(t_end, observer),
+        }
+    }
+}
+
+impl<const N: usize> ModeDriver<'_, N> {
+    fn run<O>(&mut self, t_end: f64, mut observer: O) -> Result<RunEnd>
+    where
+        O: FnMut(&Seg<N>) -> Control,
+    {
+        let model = self.model;
+        let mut same_time = 0usize;
+        let mut last_event = f64::NEG_INFINITY;
+        // One interpolant, refilled by every step (as in `HybridDriver::run`).
+        let mut step = DenseStep::zeroed();
+        while self.ode.t() < t_end {
+            let mode = self.mode;
+            self.ode
+                .step_into(&ModeRhs { model, mode }, t_end, &mut step)?;
+            let st = &step;
+            let (tr, k) = model.transitions(mode);
+            let hit = if k == 0 {
+                None
+            } else {
+                let dirs = [tr[0].1, tr[1].1];
+                locate_first_event(
+                    st,
+                    &dirs[..k],
+                    |i, _t, y: &[f64; N]| model.event_value(tr[i].0, mode, y),
+                    &self.settings.events,
+                )
+            };
+            let t1 = hit.map_or(st.t1, |h| h.t);
+            let control = if t1 > st.t0 {
+                observer(&Seg {
+                    t0: st.t0,
+                    t1,
+                    mode,
+                    step: st,
+                })
+            } else {
+                Control::Continue
+            };
+            if let Some(h) = hit {
+                if self.event_times.len() >= self.settings.max_events {
+                    return Err(Error::NoConvergence {
+                        solver: "loop driver",
+                        detail: format!(
+                            "more than max_events = {} events by t = {}",
+                            self.settings.max_events, h.t
+                        ),
+                    });
+                }
+                if h.t - last_event <= 8.0 * f64::EPSILON * h.t.abs().max(1.0) {
+                    same_time += 1;
+                    if same_time > 16 {
+                        return Err(Error::Numerical {
+                            what: "loop driver",
+                            detail: format!("chattering: more than 16 events at t = {}", h.t),
+                        });
+                    }
+                } else {
+                    same_time = 0;
+                }
+                last_event = h.t;
+                self.event_times.push(h.t);
+                let mut y = st.eval(h.t);
+                self.mode = model.enter(mode, tr[h.index].2, &mut y, h.t)?;
+                self.ode.restart(
+                    &ModeRhs {
+                        model,
+                        mode: self.mode,
+                    },
+                    h.t,
+                    y,
+                )?;
+            }
+            if control == Control::Stop {
+                return Ok(RunEnd::StoppedByObserver);
+            }
+        }
+        Ok(RunEnd::ReachedEnd)
+    }
+}
