@@ -2,7 +2,7 @@
 //! (same loop, same results, bit for bit), a longer chain's linear analysis closes the loop through
 //! the product of its stages' linearisations (checked against Routh's closed form), vehicle loops'
 //! actuator limits build the chain `command saturation > rate limit > engine`, and the analyses
-//! that do not take a longer chain yet refuse it by name.
+//! that do not take a longer chain yet refuse it by name (simulations take it: tests/chain_time.rs).
 
 // Exact comparisons are intended: the limits are the file's degrees converted by `to_radians`.
 #![allow(clippy::float_cmp)]
@@ -126,9 +126,12 @@ fn analyses_that_take_one_element_refuse_a_longer_chain_by_name() {
         .build()
         .unwrap();
     let l = dfstab::feedback::Loop { element: c, ..l };
+    // The time domain's simulations take the chain (tests/chain_time.rs); periodic orbits,
+    // attractors and continuation do not yet.
+    assert!(l.simulation_loop().unwrap().chain.is_some());
     for msg in [
         l.describing(false).unwrap_err().to_string(),
-        l.simulation_loop().unwrap_err().to_string(),
+        l.time_loop().unwrap_err().to_string(),
     ] {
         assert!(
             msg.contains("nonlinearity") && msg.contains("rate-limit > saturation"),

@@ -48,7 +48,6 @@ use std::f64::consts::PI;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::hybrid::Mode;
 use crate::ode::{brent_root, DenseStep};
 use crate::time::element::{ElementMode, Model, Seg};
 
@@ -200,13 +199,14 @@ impl Track {
         let theta = model.theta;
         // The coefficients are increments from `y0` (see `DenseStep::eval`): they take the
         // linear part of `e` only, without a disturbance segment's constant.
-        let proj = |y: &[f64; N], off: f64| {
+        let proj = |y: &[f64; N], off: f64, inc: bool| {
             let (e, ca) = model.e_ca_x(y);
-            [e + off, ca, y[N - 2], y[N - 1], theta.map_or(0.0, |i| y[i])]
+            let s2 = model.track_s(s.mode, y, inc);
+            [e + off, ca, s2, y[N - 1], theta.map_or(0.0, |i| y[i])]
         };
         let mut coef = [[0.0; 5]; 7];
         for (k, c) in coef.iter_mut().enumerate() {
-            *c = proj(&st.coef[k], 0.0);
+            *c = proj(&st.coef[k], 0.0, true);
         }
         let off = model.e_offset();
         Track {
@@ -216,8 +216,8 @@ impl Track {
             p: DenseStep {
                 t0: st.t0,
                 t1: st.t1,
-                y0: proj(&st.y0, off),
-                y1: proj(&st.y1, off),
+                y0: proj(&st.y0, off, false),
+                y1: proj(&st.y1, off, false),
                 coef,
             },
         }
@@ -237,10 +237,7 @@ impl Track {
     }
 
     fn on_stop(&self) -> bool {
-        matches!(
-            self.mode,
-            ElementMode::Engine(Mode::OnUpperStop | Mode::OnLowerStop)
-        )
+        self.mode.on_engine_stop()
     }
 }
 

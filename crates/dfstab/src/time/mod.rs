@@ -59,6 +59,7 @@
 //! Systems*, Cambridge University Press 1984 (the exact relay oscillation used in the tests).
 
 pub mod attractor;
+pub mod chain;
 pub mod continuation;
 pub mod delayed;
 pub mod element;
@@ -98,6 +99,9 @@ pub struct TimeLoop {
     /// before the start ([`TimeLoop::with_delay`]; [`delayed`] documents the method). `None`: no
     /// delay.
     pub delay: Option<history::Delay>,
+    /// The loop's nonlinearity when it is a chain of more than one stage ([`chain`]; `element`
+    /// is then the chain's last element); `None` for a single element.
+    pub chain: Option<crate::nonlinearity::Chain>,
 }
 
 /// The vehicle part of a [`TimeLoop`]: the names of the physical states of
@@ -148,7 +152,70 @@ impl TimeLoop {
             element,
             vehicle: None,
             delay: None,
+            chain: None,
         })
+    }
+
+    /// The loop closed around a chain ([`chain`]): a chain of one is its element
+    /// ([`TimeLoop::new`], the same loop bit for bit); a longer one is checked
+    /// ([`chain`]'s module docs list what it takes so far).
+    ///
+    /// # Errors
+    ///
+    /// Those of [`TimeLoop::new`], and [`Error::InvalidParameter`] naming `nonlinearity[i]` for
+    /// a stage the chain's time domain does not take.
+    pub fn with_chain(
+        linear: StateSpace,
+        nonlinearity: crate::nonlinearity::Chain,
+    ) -> Result<Self> {
+        if let Some(e) = nonlinearity.single() {
+            return Self::new(linear, e);
+        }
+        nonlinearity.validate()?;
+        chain::check(&nonlinearity)?;
+        let last = nonlinearity
+            .stages()
+            .iter()
+            .rev()
+            .find_map(|s| match s {
+                crate::nonlinearity::Stage::Element(e) => Some(*e),
+                _ => None,
+            })
+            .ok_or_else(|| {
+                Error::invalid(
+                    "nonlinearity",
+                    nonlinearity.len() as f64,
+                    "a chain needs at least one nonlinear element",
+                )
+            })?;
+        let mut tl = Self::new(linear, last)?;
+        chain::layout(&nonlinearity)?;
+        tl.chain = Some(nonlinearity);
+        capacity(tl.integration_order())?;
+        Ok(tl)
+    }
+
+    /// The order the integration capacity is chosen for ([`capacity`]): `n`, plus the states of
+    /// a chain's stages but the last ([`chain`]'s *The state*).
+    pub(crate) fn integration_order(&self) -> usize {
+        self.order()
+            + self
+                .chain
+                .as_ref()
+                .and_then(|c| chain::layout(c).ok())
+                .map_or(0, |(pre, _)| pre)
+    }
+
+    /// Refuses a chain of more than one stage for `what` (an analysis that takes one element).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] naming `nonlinearity`.
+    pub fn require_single(&self, what: &str) -> Result<()> {
+        match &self.chain {
+            Some(c) => c.element(what).map(|_| ()),
+            None => Ok(()),
+        }
     }
 
     /// The loop with its element driven by the delayed input `e(t - tau)`, `e(t)` for `t < 0`
@@ -164,6 +231,7 @@ impl TimeLoop {
             self.delay = None;
             return Ok(self);
         }
+        self.require_single("a delay in the time domain")?;
         let d = history::Delay::new(tau, history)?;
         delayed::check_element(&self.element, tau)?;
         self.delay = Some(d);
@@ -209,6 +277,10 @@ impl TimeLoop {
             Some(vs) => vs.names.clone(),
             None => (0..self.order()).map(|i| format!("x{i}")).collect(),
         };
+        if let Some(names) = self.chain.as_ref().and_then(|c| chain::state_names(c).ok()) {
+            v.extend(names);
+            return v;
+        }
         let el: &[&str] = match self.element_states() {
             0 => &[],
             2 => &["beta", "beta_dot"],
@@ -240,6 +312,9 @@ impl TimeLoop {
     /// 0 for saturation, dead zone, sine and relay; 1 for relay with hysteresis (its level),
     /// backlash and rate limiter (their output `u`); 2 for the engine (`beta`, `beta'`).
     pub fn element_states(&self) -> usize {
+        if let Some((pre, last)) = self.chain.as_ref().and_then(|c| chain::layout(c).ok()) {
+            return pre + last;
+        }
         match self.element {
             Element::Static { element } => match element {
                 StaticNonlinearity::RelayHysteresis { .. }
@@ -361,6 +436,8 @@ impl crate::feedback::Loop {
     /// and the errors of [`crate::feedback::Loop::state_space`] and [`TimeLoop::new`].
     pub fn time_loop(&self) -> Result<TimeLoop> {
         self.require_undelayed("periodic orbits, attractors and continuation")?;
+        self.element
+            .element("periodic orbits, attractors and continuation")?;
         self.undelayed_time_loop()
     }
 
@@ -378,10 +455,7 @@ impl crate::feedback::Loop {
     }
 
     fn undelayed_time_loop(&self) -> Result<TimeLoop> {
-        let tl = TimeLoop::new(
-            self.state_space()?,
-            self.element.element("the time domain")?,
-        )?;
+        let tl = TimeLoop::with_chain(self.state_space()?, self.element.clone())?;
         match (&self.plant, self.a0) {
             (Some(p), Some(a0)) => {
                 tl.with_vehicle(p.state_names(), p.disturbance_inputs(a0, self.linear.k)?)

@@ -310,12 +310,7 @@ pub struct TimeSample {
 impl TimeSample {
     /// Whether the engine rests on a stop.
     pub fn on_stop(&self) -> bool {
-        matches!(
-            self.mode,
-            ElementMode::Engine(
-                crate::hybrid::Mode::OnUpperStop | crate::hybrid::Mode::OnLowerStop
-            )
-        )
+        self.mode.on_engine_stop()
     }
 }
 
@@ -491,7 +486,7 @@ pub fn simulate_observed(
     require_positive("t_end", t_end)?;
     settings.validate()?;
     dispatch!(
-        lp.order(),
+        lp.integration_order(),
         simulate_n(lp, initial, disturbance, t_end, settings, on_sample)
     )
 }

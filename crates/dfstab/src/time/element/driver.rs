@@ -7,6 +7,7 @@ use crate::hybrid::{Control, HybridDriver, HybridSettings, RunEnd};
 use crate::labels::EventKind;
 use crate::nonlinearity::Element;
 use crate::ode::{locate_first_event, DenseStep, Dop853, OdeSystem};
+use crate::time::chain::driver::ChainDriver;
 use crate::time::delayed::{DelayState, DelayedDriver};
 use crate::time::measure::StopEvents;
 
@@ -56,6 +57,8 @@ pub(crate) enum Runner<'a, const N: usize> {
     Modes(ModeDriver<'a, N>),
     /// A loop with a delay ([`crate::time::delayed`]).
     Delayed(DelayedDriver<'a, N>),
+    /// A loop whose nonlinearity is a chain of more than one stage ([`crate::time::chain`]).
+    Chain(ChainDriver<'a, N>),
 }
 
 impl<'a, const N: usize> Runner<'a, N> {
@@ -73,6 +76,19 @@ impl<'a, const N: usize> Runner<'a, N> {
                 "is taken by simulations only (periodic orbits, attractors and continuation \
                  of a delayed loop are not available)",
             ));
+        }
+        match &model.chain {
+            Some(Ok(c)) => {
+                return Ok(Runner::Chain(ChainDriver::new(model, c, t0, y0, settings)?));
+            }
+            Some(Err(why)) => {
+                return Err(Error::invalid(
+                    "nonlinearity",
+                    model.pre as f64,
+                    why.clone(),
+                ));
+            }
+            None => {}
         }
         if let Element::Engine { .. } = model.element {
             return Ok(Runner::Engine(HybridDriver::new(model, t0, y0, settings)?));
@@ -123,6 +139,7 @@ impl<'a, const N: usize> Runner<'a, N> {
             Runner::Engine(d) => d.state(),
             Runner::Modes(d) => *d.ode.y(),
             Runner::Delayed(d) => d.state(),
+            Runner::Chain(d) => d.state(),
         }
     }
 
@@ -132,6 +149,7 @@ impl<'a, const N: usize> Runner<'a, N> {
             Runner::Engine(d) => d.t(),
             Runner::Modes(d) => d.ode.t(),
             Runner::Delayed(d) => d.t(),
+            Runner::Chain(d) => d.t(),
         }
     }
 
@@ -141,6 +159,7 @@ impl<'a, const N: usize> Runner<'a, N> {
             Runner::Engine(d) => d.counts().ode.accepted,
             Runner::Modes(d) => d.ode.stats().accepted,
             Runner::Delayed(d) => d.steps(),
+            Runner::Chain(d) => d.steps(),
         }
     }
 
@@ -157,12 +176,16 @@ impl<'a, const N: usize> Runner<'a, N> {
             }
             Runner::Delayed(d) => d.stop_events(),
             Runner::Modes(_) => StopEvents::default(),
+            Runner::Chain(d) => d.stop_events_before(f64::INFINITY),
         }
     }
 
     /// The engine's impacts, touches and releases before `t`.
     pub(crate) fn stop_events_before(&self, t: f64) -> StopEvents {
         let mut ev = StopEvents::default();
+        if let Runner::Chain(d) = self {
+            return d.stop_events_before(t);
+        }
         if let Runner::Engine(d) = self {
             for e in d.events().iter().filter(|e| e.t < t) {
                 match e.kind {
@@ -181,6 +204,7 @@ impl<'a, const N: usize> Runner<'a, N> {
             Runner::Engine(d) => d.events().iter().map(|e| e.t).collect(),
             Runner::Modes(d) => d.event_times.clone(),
             Runner::Delayed(d) => d.event_times(),
+            Runner::Chain(d) => d.event_times(),
         }
     }
 
@@ -200,6 +224,7 @@ impl<'a, const N: usize> Runner<'a, N> {
             }),
             Runner::Modes(d) => d.run(t_end, observer),
             Runner::Delayed(d) => d.run(t_end, observer),
+            Runner::Chain(d) => d.run(t_end, observer),
         }
     }
 }

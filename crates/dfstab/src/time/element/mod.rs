@@ -55,6 +55,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::hybrid::Mode;
 use crate::nonlinearity::{Coupling, Element};
+use crate::time::chain::ChainModel;
 use crate::time::TimeLoop;
 
 pub(crate) use driver::{Runner, Seg};
@@ -91,6 +92,19 @@ pub enum ElementMode {
     /// A piecewise-linear shaped element ([`crate::statics::shapes`]) on piece `i`, between its
     /// breakpoints `i - 1` and `i`.
     Piece(u8),
+    /// A chain of more than one stage ([`crate::time::chain`]): the mode of every stage.
+    Chain(crate::time::chain::ChainModes),
+}
+
+impl ElementMode {
+    /// Whether the engine (of a chain, its engine) rests on a stop.
+    pub fn on_engine_stop(&self) -> bool {
+        match self {
+            ElementMode::Engine(m) => matches!(m, Mode::OnUpperStop | Mode::OnLowerStop),
+            ElementMode::Chain(c) => c.on_engine_stop(),
+            _ => false,
+        }
+    }
 }
 
 /// An event function of a mode.
@@ -149,6 +163,11 @@ pub(crate) struct Model<const N: usize> {
     /// The components the integrator's error norm averages over: the loop's norm capacity
     /// ([`crate::time`]'s *Capacity*), whatever `N`.
     pub(crate) norm_len: usize,
+    /// A chain of more than one stage ([`crate::time::chain`]), or why its model could not be
+    /// built at this capacity; `None` for a single element.
+    pub(crate) chain: Option<std::result::Result<ChainModel, String>>,
+    /// The chain's states in the slots `n..n + pre` (0 for a single element).
+    pub(crate) pre: usize,
 }
 
 impl<const N: usize> Model<N> {
@@ -156,6 +175,14 @@ impl<const N: usize> Model<N> {
         let n = lp.order();
         let l = &lp.linear;
         let a = (0..n * n).map(|k| l.a[(k / n, k % n)]).collect();
+        let chain = lp
+            .chain
+            .as_ref()
+            .map(|c| ChainModel::new(c, n, N).map_err(|e| e.to_string()));
+        let pre = match &chain {
+            Some(Ok(c)) => c.pre,
+            _ => 0,
+        };
         let beta_limit = match lp.element {
             Element::Engine { beta_limit_deg, .. } => beta_limit_deg.to_radians(),
             _ => 0.0,
@@ -208,10 +235,12 @@ impl<const N: usize> Model<N> {
             c: l.c.iter().copied().collect(),
             element: lp.element,
             beta_limit,
-            m: lp.element_states(),
+            m: chain.as_ref().map_or(lp.element_states(), |c| {
+                c.as_ref().map_or(0, |c: &ChainModel| c.last)
+            }),
             theta: lp.vehicle.as_ref().map(|_| crate::time::THETA),
             coupling: match lp.element {
-                Element::Engine { coupling, .. } => Some(coupling),
+                Element::Engine { coupling, .. } if chain.is_none() => Some(coupling),
                 _ => None,
             },
             neg_c_pad: std::array::from_fn(|i| if i < n { -l.c[i] } else { 0.0 }),
@@ -221,7 +250,9 @@ impl<const N: usize> Model<N> {
             off_e: 0.0,
             off_ed: 0.0,
             delay: lp.delay,
-            norm_len: crate::time::norm_capacity(n),
+            norm_len: crate::time::norm_capacity(n + pre),
+            chain,
+            pre,
         }
     }
 
@@ -241,7 +272,9 @@ impl<const N: usize> Model<N> {
 
     /// The indices of the active state entries (linear states, then element states).
     pub(crate) fn active(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..self.n).chain((0..self.m).map(|k| N - 2 + k))
+        (0..self.n)
+            .chain((0..self.m).map(|k| N - 2 + k))
+            .chain(self.n..self.n + self.pre)
     }
 
     /// A capacity-`N` state from a state vector of `n + m` entries.

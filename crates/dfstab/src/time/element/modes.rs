@@ -25,6 +25,9 @@ impl<const N: usize> Model<N> {
             Some(Coupling::Identity) => return s,
             None => {}
         }
+        if let M::Chain(_) = mode {
+            return self.chain_track_output(s);
+        }
         // With a delay the element's input is the delayed `e`, in the first element slot; an
         // element with a state has its output there ([`crate::time::delayed`]).
         if self.delay.is_some() && self.m == 1 {
@@ -71,7 +74,68 @@ impl<const N: usize> Model<N> {
     /// The element output `u` of a state in `mode`.
     #[inline]
     pub(crate) fn output(&self, mode: ElementMode, y: &[f64; N]) -> f64 {
+        if let ElementMode::Chain(m) = mode {
+            return self.chain_output(&m, y);
+        }
         self.output_of(mode, self.e(y), y[N - 2])
+    }
+
+    /// The output `u` of a chain in modes `m` (0 for a loop without a usable chain, which no
+    /// driver runs: [`super::Runner::new`] refuses it).
+    fn chain_output(&self, m: &crate::time::chain::ChainModes, y: &[f64; N]) -> f64 {
+        match &self.chain {
+            Some(Ok(c)) => c.values(m, y, self.e(y))[c.stages.len()],
+            _ => 0.0,
+        }
+    }
+
+    /// A chain's `u` from its tracked coordinate `s` ([`Model::track_s`]): `sin(beta)` (or
+    /// `beta`) of a last engine, else `s` is `u` itself.
+    fn chain_track_output(&self, s: f64) -> f64 {
+        match &self.chain {
+            Some(Ok(c)) if c.engine_last => match self.element {
+                crate::nonlinearity::Element::Engine {
+                    coupling: Coupling::Identity,
+                    ..
+                } => s,
+                _ => s.sin(),
+            },
+            _ => s,
+        }
+    }
+
+    /// The element coordinate the measurements track ([`crate::time::measure`]'s projections)
+    /// of a state (`increment = false`) or of an increment of one (`true`) in `mode`: the first
+    /// element slot, except for a chain without a last engine, where it is `u` (affine in the
+    /// state within a mode, so the projection of the dense output is exact).
+    #[inline]
+    pub(crate) fn track_s(&self, mode: ElementMode, y: &[f64; N], increment: bool) -> f64 {
+        match (&self.chain, mode) {
+            (Some(Ok(c)), ElementMode::Chain(m)) if !c.engine_last => {
+                if increment {
+                    let mut ge = [0.0; N];
+                    for (j, cj) in self.c.iter().enumerate() {
+                        ge[j] = -cj;
+                    }
+                    let g = c.output_gradient(&m, y, ge);
+                    g.iter().zip(y).map(|(a, b)| a * b).sum()
+                } else {
+                    self.chain_output(&m, y)
+                }
+            }
+            _ => y[N - 2],
+        }
+    }
+
+    /// `e'` of a state whose element output is `u`.
+    #[inline]
+    pub(crate) fn e_dot_from_u(&self, y: &[f64; N], u: f64) -> f64 {
+        let ed = self.ca_x(y) + self.cb * u;
+        if self.offset {
+            ed + self.off_ed
+        } else {
+            ed
+        }
     }
 
     /// [`Model::output`], out of line.
@@ -83,6 +147,9 @@ impl<const N: usize> Model<N> {
     /// `e'` of a state in `mode`.
     #[inline]
     pub(crate) fn e_dot(&self, mode: ElementMode, y: &[f64; N]) -> f64 {
+        if let ElementMode::Chain(m) = mode {
+            return self.e_dot_from_u(y, self.chain_output(&m, y));
+        }
         self.e_dot_of(mode, self.ca_x(y), self.e(y), y[N - 2])
     }
 
