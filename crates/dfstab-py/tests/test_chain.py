@@ -1,8 +1,8 @@
 """Chains of elements from Python (issue 24 item 1): ``Loop(plant, [RateLimit(1), Saturation(1)])``.
 A list of one element is that element (same results, bit for bit); a longer chain's linear
-stability closes the loop through the product of its stages' linearisations; bad chains and the
-analyses that do not take a longer chain yet are refused with a ``ValueError`` naming
-``nonlinearity``."""
+stability closes the loop through the product of its stages' linearisations; a chain simulates
+(the library's chain time domain); bad chains and the analyses that do not take a longer chain
+yet are refused with a ``ValueError`` naming ``nonlinearity``."""
 
 from __future__ import annotations
 
@@ -46,7 +46,27 @@ def test_bad_chains_are_refused_by_name() -> None:
     with pytest.raises(ValueError, match="single element"):
         loop.limit_cycles()
     with pytest.raises(ValueError, match="single element"):
-        loop.simulate()
+        loop.orbit()
+    # What the chain's time domain does not take yet is named by its stage.
+    with pytest.raises(ValueError, match=r"nonlinearity\[0\]"):
+        dfstab.Loop(PLANT, [dfstab.Sine(), dfstab.Saturation(limit=1.0)], gain=2.0).simulate(10.0)
+
+
+def test_a_chain_simulates_and_a_far_rate_limit_leaves_the_saturations_cycle() -> None:
+    # A rate limit far above any reachable rate before a unit saturation around
+    # 10/(s (s + 1) (s + 2)): the saturation's stable cycle near w = sqrt(2) (the library's test,
+    # tests/chain_time.rs, holds the runs to 1e-9 from the same full state; here the limiter
+    # starts at rest and catches its input within 1e-6 s).
+    one = dfstab.Loop(PLANT3, dfstab.Saturation(limit=1.0), gain=10.0)
+    chain = dfstab.Loop(PLANT3, [dfstab.RateLimit(1e6), dfstab.Saturation(limit=1.0)], gain=10.0)
+    a = one.simulate(200.0, x0=[0.2, 0.0, 0.0], sample_dt=None)
+    b = chain.simulate(200.0, x0=[0.2, 0.0, 0.0])
+    assert a.outcome == b.outcome == "limit_cycle"
+    assert abs(a.amplitude - b.amplitude) < 1e-8 * a.amplitude
+    assert abs(a.w - b.w) < 1e-8 * a.w
+    assert b.state_names == ("x0", "x1", "x2", "u0")
+    assert b.states.shape[1] == 4
+    assert set(b.signals) == {"e", "u"}
 
 
 def test_vehicle_actuator_limits_from_a_loop_file(tmp_path: Path) -> None:

@@ -285,4 +285,12 @@ fn a_rate_limit_then_a_saturation_matches_a_fine_fixed_step_run() {
     assert!(worst < 1e-6, "worst |e - e_fine| = {worst:e}");
     // And the run does something: the limiter slews, the saturation saturates.
     assert!(run.result.events >= 4, "{:?}", run.result);
+    // The samples' modes name every stage's (the CSV history's `mode` column), and read back.
+    let m = run.history.iter().find(|h| h.t > 0.4).unwrap().mode;
+    let json = serde_json::to_string(&m).unwrap();
+    assert_eq!(json, r#""slew-up > lower""#);
+    assert_eq!(
+        serde_json::from_str::<dfstab::time::ElementMode>(&json).unwrap(),
+        m
+    );
 }

@@ -1,6 +1,7 @@
 //! The bad-input corpus's cases of issue 24 item 1 (chains of elements): an empty chain, an
 //! unknown kind in a chain, an improper linear block, a bad element inside a chain (named by its
-//! index) and bad vehicle actuator limits, each refused with one line naming the entry.
+//! index), bad vehicle actuator limits and the stages a chain's time domain does not take yet,
+//! each refused with one line naming the entry.
 //! Fixtures and cases, appended to [`super::corpus`]'s.
 
 use std::path::Path;
@@ -35,6 +36,14 @@ pub fn fixtures(dir: &Path) {
         "[[nonlinearity]]\nkind = \"rate-limit\"\nrate = 1.0\n[[nonlinearity]]\nkind = \"saturation\"\nlimit = 1.0\n",
     );
     w(
+        "chain-sine.toml",
+        "[[nonlinearity]]\nkind = \"sine\"\n[[nonlinearity]]\nkind = \"saturation\"\nlimit = 1.0\n",
+    );
+    w(
+        "chain-engine-first.toml",
+        "[[nonlinearity]]\nkind = \"engine\"\nxi = 0.5\nwn = 5.0\nbeta_limit_deg = 30.0\n[[nonlinearity]]\nkind = \"saturation\"\nlimit = 1.0\n",
+    );
+    w(
         "chain-only-linear.toml",
         "[[nonlinearity]]\nkind = \"linear\"\nnum = [1.0]\nden = [1.0, 1.0]\n",
     );
@@ -55,7 +64,7 @@ pub fn fixtures(dir: &Path) {
 
 /// The cases: the invocation and a word its one-line message must contain.
 pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
-    let c: [(&[&'static str], &'static str); 11] = [
+    let c: [(&[&'static str], &'static str); 14] = [
         (&["linear", "--loop", "@chain-empty.toml"], "empty chain"),
         (
             &["linear", "--loop", "@chain-unknown.toml"],
@@ -88,7 +97,17 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
             &["limit-cycles", "--loop", "@chain-ok.toml"],
             "single element",
         ),
-        (&["simulate", "--loop", "@chain-ok.toml"], "single element"),
+        (&["orbit", "--loop", "@chain-ok.toml"], "single element"),
+        (&["verify", "--loop", "@chain-ok.toml"], "single element"),
+        // What the chain's time domain does not take yet, named by the stage.
+        (
+            &["simulate", "--loop", "@chain-sine.toml"],
+            "nonlinearity[0]",
+        ),
+        (
+            &["simulate", "--loop", "@chain-engine-first.toml"],
+            "last stage",
+        ),
         (
             &["simulate", "--loop", "@chain-bad-element.toml"],
             "nonlinearity[1].limit",

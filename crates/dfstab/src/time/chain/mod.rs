@@ -58,8 +58,59 @@ use crate::statics::StaticNonlinearity;
 
 /// The modes of a chain's stages, one code per stage in stage order (unused entries 0); the
 /// codes are those of [`crate::time::ElementMode`]'s regimes, stage by stage (the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ChainModes(pub [u8; MAX_STAGES]);
+/// Serialised as the stages' mode names joined by ` > ` (`slew-up > upper`), as the CSV
+/// history's `mode` column shows them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ChainModes(pub [u8; MAX_STAGES], pub u8);
+
+/// The names of the mode codes ([`code`]), in code order.
+const MODE_NAMES: [&str; 14] = [
+    "inner",
+    "upper",
+    "lower",
+    "high",
+    "low",
+    "engaged-up",
+    "engaged-down",
+    "free",
+    "tracking",
+    "slew-up",
+    "slew-down",
+    "engine-free",
+    "on-upper-stop",
+    "on-lower-stop",
+];
+
+impl Serialize for ChainModes {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        let names: Vec<&str> = self.0[..usize::from(self.1).min(MAX_STAGES)]
+            .iter()
+            .map(|&c| MODE_NAMES.get(usize::from(c)).copied().unwrap_or("?"))
+            .collect();
+        s.serialize_str(&names.join(" > "))
+    }
+}
+
+impl<'de> Deserialize<'de> for ChainModes {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let text = String::deserialize(d)?;
+        let mut m = [0u8; MAX_STAGES];
+        let parts: Vec<&str> = text.split(" > ").collect();
+        if parts.len() > MAX_STAGES {
+            return Err(serde::de::Error::custom(
+                "more modes than stages of a chain",
+            ));
+        }
+        for (k, p) in parts.iter().enumerate() {
+            let c = MODE_NAMES
+                .iter()
+                .position(|n| n == p)
+                .ok_or_else(|| serde::de::Error::custom(format!("unknown chain mode `{p}`")))?;
+            m[k] = c as u8;
+        }
+        Ok(ChainModes(m, parts.len() as u8))
+    }
+}
 
 /// The mode codes of [`ChainModes`].
 pub(crate) mod code {

@@ -232,7 +232,7 @@ impl ChainModel {
         model: &Model<N>,
         y: &mut [f64; N],
     ) -> Result<ChainModes> {
-        let mut m = ChainModes([0; MAX_STAGES]);
+        let mut m = ChainModes([0; MAX_STAGES], self.stages.len() as u8);
         for (i, k) in self.stages.iter().enumerate() {
             m.0[i] = match *k {
                 Kind::Relay { .. } => HIGH,

@@ -92,7 +92,9 @@ pub enum ElementMode {
     /// A piecewise-linear shaped element ([`crate::statics::shapes`]) on piece `i`, between its
     /// breakpoints `i - 1` and `i`.
     Piece(u8),
-    /// A chain of more than one stage ([`crate::time::chain`]): the mode of every stage.
+    /// A chain of more than one stage ([`crate::time::chain`]): the mode of every stage
+    /// (serialised as their names, `slew-up > upper`).
+    #[serde(untagged)]
     Chain(crate::time::chain::ChainModes),
 }
 
