@@ -1,0 +1,225 @@
+//! The describing function of a chain from its exact periodic steady state under
+//! `v_0 = A sin(w t)` (issue 24 item 1): the chain's own time domain ([`super::driver`]) driven
+//! by the sinusoid instead of the loop, so that there is one chain integrator.
+//!
+//! # Method
+//!
+//! The sinusoid is the output of an undamped oscillator put where the loop's linear part is
+//! (`x_0' = w x_1`, `x_1' = -w x_0`, `x = (0, A)` at `t = 0`, `e = x_0 = A sin(w t)`; its input
+//! vector is zero, so the chain's output does not feed back). The chain starts at rest (every
+//! stage state 0) and is integrated period by period, every stage's switch an event; over each
+//! period `[k T, (k + 1) T]` the fundamentals `V_i = (2 / T) int v_i e^{-j w t} dt` of every
+//! stage's input (and of the output `u`) are summed by 8-point Gauss-Legendre quadrature on every
+//! piece between events (exact to rounding for the piecewise-polynomial signals of the dense
+//! output). The steady state is reached when two consecutive periods' fundamentals agree to
+//! [`ChainDfSettings::tol`] relative to the input's amplitude; the describing function is then
+//! `N = j V_len / A` (the fundamental of `u` over that of `A sin(w t)`).
+//!
+//! The branch is the one reached from rest; a chain whose steady state depends on where it starts
+//! (a hysteresis wider than the amplitude, an engine with coexisting steady states) shows the
+//! branch reached from rest only. A chain with a block that has no steady state (a pole on the
+//! imaginary axis or in the right half-plane) does not settle and is reported as not converged.
+
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{require_positive, Error, Result};
+use crate::hybrid::{Control, HybridSettings};
+use crate::lti::StateSpace;
+use crate::nonlinearity::chain::MAX_STAGES;
+use crate::nonlinearity::Chain;
+use crate::time::element::{ElementMode, Model, Runner};
+use crate::time::TimeLoop;
+
+/// How [`chain_describing_function`] settles and integrates.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ChainDfSettings {
+    /// Steady state: consecutive periods' fundamentals agree to `tol` times the amplitude.
+    pub tol: f64,
+    /// Largest number of periods integrated.
+    pub max_periods: usize,
+    /// Relative tolerance of the integrator (absolute: `1e-3 rtol` times the amplitude).
+    pub rtol: f64,
+}
+
+impl Default for ChainDfSettings {
+    fn default() -> Self {
+        Self {
+            tol: 1e-11,
+            max_periods: 400,
+            rtol: 1e-12,
+        }
+    }
+}
+
+/// The describing function of a chain at one amplitude and frequency.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChainDfPoint {
+    /// The amplitude `A` of the chain's input `A sin(w t)`.
+    pub amplitude: f64,
+    /// The frequency, rad/s.
+    pub w: f64,
+    /// Real part of `N`.
+    pub re: f64,
+    /// Imaginary part of `N`.
+    pub im: f64,
+    /// The fundamental amplitude of every stage's input (the first is `A`), then of the chain's
+    /// output `u`.
+    pub stage_amplitudes: Vec<f64>,
+    /// Periods integrated until the steady state.
+    pub periods: usize,
+}
+
+impl ChainDfPoint {
+    /// `N` as a complex number.
+    pub fn n(&self) -> Complex64 {
+        Complex64::new(self.re, self.im)
+    }
+}
+
+/// Eight-point Gauss-Legendre nodes and weights on `[-1, 1]` (the positive half).
+const GL_X: [f64; 4] = [
+    0.183_434_642_495_649_8,
+    0.525_532_409_916_329,
+    0.796_666_477_413_626_7,
+    0.960_289_856_497_536_3,
+];
+const GL_W: [f64; 4] = [
+    0.362_683_783_378_362,
+    0.313_706_645_877_887_3,
+    0.222_381_034_453_374_5,
+    0.101_228_536_290_376_3,
+];
+
+/// The describing function of `chain` at input amplitude `amplitude` and frequency `w` from its
+/// exact periodic steady state (see the module docs). A chain of one stage runs through the same
+/// time domain as a single element ([`crate::time::element`]).
+///
+/// # Errors
+///
+/// [`Error::InvalidParameter`] naming `amplitude`, `w` or the chain's stage (what its time domain
+/// does not take, [`super`]); [`Error::NoConvergence`] when the steady state is not reached in
+/// [`ChainDfSettings::max_periods`] periods; the integrator's errors.
+pub fn chain_describing_function(
+    chain: &Chain,
+    amplitude: f64,
+    w: f64,
+    settings: &ChainDfSettings,
+) -> Result<ChainDfPoint> {
+    require_positive("amplitude", amplitude)?;
+    require_positive("w", w)?;
+    require_positive("tol", settings.tol)?;
+    require_positive("rtol", settings.rtol)?;
+    chain.validate()?;
+    let osc = StateSpace::new(
+        nalgebra::DMatrix::from_row_slice(2, 2, &[0.0, w, -w, 0.0]),
+        nalgebra::DVector::from_vec(vec![0.0, 0.0]),
+        nalgebra::DVector::from_vec(vec![-1.0, 0.0]),
+        0.0,
+    )?;
+    let tl = TimeLoop::with_chain(osc, chain.clone())?;
+    let mut x0 = vec![0.0; tl.state_len()];
+    x0[1] = amplitude;
+    crate::time::dispatch!(
+        tl.integration_order(),
+        steady_n(&tl, &x0, amplitude, w, settings)
+    )
+}
+
+fn steady_n<const N: usize>(
+    tl: &TimeLoop,
+    x0: &[f64],
+    amplitude: f64,
+    w: f64,
+    settings: &ChainDfSettings,
+) -> Result<ChainDfPoint> {
+    let model = Model::<N>::new(tl);
+    let mut hs = HybridSettings::default();
+    hs.ode.rtol = settings.rtol;
+    hs.ode.atol = 1e-3 * settings.rtol * amplitude;
+    hs.max_events = usize::MAX;
+    let mut runner = Runner::new(&model, 0.0, model.pack(x0), hs)?;
+    let period = 2.0 * std::f64::consts::PI / w;
+    let stages = tl.chain.as_ref().map_or(1, Chain::len);
+    let mut prev: Option<Vec<Complex64>> = None;
+    for k in 0..settings.max_periods {
+        let (ta, tb) = (k as f64 * period, (k + 1) as f64 * period);
+        let mut sums = vec![Complex64::new(0.0, 0.0); stages + 1];
+        let mut failed = None;
+        runner.run(tb, |seg| {
+            let (a, b) = (seg.t0.max(ta), seg.t1.min(tb));
+            if b <= a {
+                return Control::Continue;
+            }
+            let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
+            for q in 0..4 {
+                for sg in [-1.0, 1.0] {
+                    let t = m + sg * h * GL_X[q];
+                    let y = seg.step.eval(t);
+                    let v = signals(&model, seg.mode, &y, stages);
+                    let (sn, cn) = (w * t).sin_cos();
+                    let z = Complex64::new(cn, -sn) * (h * GL_W[q]);
+                    for (s, vi) in sums.iter_mut().zip(&v) {
+                        *s += z * *vi;
+                    }
+                    if v.iter().any(|x| !x.is_finite()) {
+                        failed = Some(t);
+                    }
+                }
+            }
+            Control::Continue
+        })?;
+        if let Some(t) = failed {
+            return Err(Error::Numerical {
+                what: "chain describing function",
+                detail: format!("a stage's signal is not finite at t = {t}"),
+            });
+        }
+        let fund: Vec<Complex64> = sums.iter().map(|s| s * (2.0 / period)).collect();
+        if let Some(p) = &prev {
+            let change = fund
+                .iter()
+                .zip(p)
+                .map(|(a, b)| (a - b).norm())
+                .fold(0.0, f64::max);
+            if change <= settings.tol * amplitude {
+                let n = Complex64::new(0.0, 1.0) * fund[stages] / amplitude;
+                return Ok(ChainDfPoint {
+                    amplitude,
+                    w,
+                    re: n.re,
+                    im: n.im,
+                    stage_amplitudes: fund.iter().map(|f| f.norm()).collect(),
+                    periods: k + 1,
+                });
+            }
+        }
+        prev = Some(fund);
+    }
+    Err(Error::NoConvergence {
+        solver: "chain describing function",
+        detail: format!(
+            "the chain's response to A sin(w t) (A = {amplitude}, w = {w}) did not settle to a \
+             periodic steady state in {} periods (a block without a steady state, or a slow \
+             transient)",
+            settings.max_periods
+        ),
+    })
+}
+
+/// `v_0 = e, ..., v_len = u` at `y` in `mode`: every stage's input and the output (for a chain
+/// of one, `e` and the element's output).
+fn signals<const N: usize>(
+    model: &Model<N>,
+    mode: ElementMode,
+    y: &[f64; N],
+    stages: usize,
+) -> Vec<f64> {
+    match (&model.chain, mode) {
+        (Some(Ok(c)), ElementMode::Chain(m)) => {
+            let v: [f64; MAX_STAGES + 1] = c.values(&m, y, model.e(y));
+            v[..=stages].to_vec()
+        }
+        _ => vec![model.e(y), model.output(mode, y)],
+    }
+}

@@ -1,0 +1,183 @@
+//! The describing function of a chain from its exact periodic steady state
+//! (`dfstab::time::chain::df`): a rate limiter then a saturation against a fine fixed-step run of
+//! the chain written here (to 1e-6), and chains that reduce to one element against that element's
+//! closed form (the saturation's, the rate limiter's) to 1e-9.
+
+use dfstab::nonlinearity::{Chain, Element, Stage};
+use dfstab::ratelimit::RateLimiter;
+use dfstab::statics::StaticNonlinearity;
+use dfstab::time::chain::df::{chain_describing_function, ChainDfSettings};
+use num_complex::Complex64;
+
+fn sat(limit: f64) -> Element {
+    Element::Static {
+        element: StaticNonlinearity::Saturation {
+            slope: 1.0,
+            breakpoint: limit,
+        },
+    }
+}
+
+fn chain(stages: &[Element]) -> Chain {
+    Chain::new(stages.iter().map(|e| Stage::Element(*e)).collect()).unwrap()
+}
+
+/// The ideal rate limiter's output after `dt` from `s0`, its input linear from `e0` to `e1`
+/// (as in tests/chain_time.rs): slewing at `rate` towards the input until it catches it, then
+/// tracking it if the input's slope is within the rate, else slewing on.
+fn limiter_step(s0: f64, e0: f64, e1: f64, rate: f64, dt: f64) -> f64 {
+    let g = (e1 - e0) / dt;
+    let d0 = e0 - s0;
+    let after_catch = |tc: f64| {
+        if g.abs() <= rate {
+            e1
+        } else {
+            e0 + g * tc + g.signum() * rate * (dt - tc)
+        }
+    };
+    if d0 == 0.0 {
+        return after_catch(0.0);
+    }
+    let dir = d0.signum();
+    let closing = rate - dir * g;
+    if closing > 0.0 {
+        let tc = dir * d0 / closing;
+        if tc < dt {
+            return after_catch(tc);
+        }
+    }
+    s0 + dir * rate * dt
+}
+
+/// The fundamental of `sat(limit, rate_limit(rate, A sin wt))` over `u`'s fundamental of `A sin`,
+/// by `m` fixed steps a period: the limiter by [`limiter_step`] on the sampled input, run from
+/// rest for `periods` periods, the last one's fundamental by the trapezoidal rule on the samples
+/// (exact for the trigonometric polynomials of a periodic signal up to its aliasing; the kinks
+/// of the limiter's and saturation's output make it second order in `1/m`).
+fn fine_df(amplitude: f64, w: f64, rate: f64, limit: f64, m: usize, periods: usize) -> Complex64 {
+    let period = 2.0 * std::f64::consts::PI / w;
+    let dt = period / m as f64;
+    let mut s = 0.0;
+    let mut acc = Complex64::new(0.0, 0.0);
+    let mut e_prev = 0.0;
+    for k in 1..=periods * m {
+        let t = k as f64 * dt;
+        let e = amplitude * (w * t).sin();
+        s = limiter_step(s, e_prev, e, rate, dt);
+        e_prev = e;
+        if k > (periods - 1) * m {
+            let u = s.clamp(-limit, limit);
+            acc += Complex64::new((w * t).cos(), -(w * t).sin()) * u;
+        }
+    }
+    // (2/T) sum u e^{-jwt} dt, times j / A.
+    Complex64::new(0.0, 1.0) * acc * (2.0 * dt / period) / amplitude
+}
+
+#[test]
+fn a_rate_limit_then_a_saturation_matches_a_fine_fixed_step_run() {
+    let c = chain(&[Element::RateLimit { rate: 1.0 }, sat(0.8)]);
+    for (a, w) in [(1.5, 1.0), (3.0, 0.5), (1.0, 2.0), (0.9, 0.3)] {
+        let p = chain_describing_function(&c, a, w, &ChainDfSettings::default()).unwrap();
+        let m = 400_000;
+        let fine = fine_df(a, w, 1.0, 0.8, m, 12);
+        let coarse = fine_df(a, w, 1.0, 0.8, m / 2, 12);
+        let err = (p.n() - fine).norm();
+        eprintln!(
+            "A {a} w {w}: N = {:.12} {:+.12}j, |N - fine| = {err:.2e}, |fine - coarse| = {:.2e}, periods {}",
+            p.re,
+            p.im,
+            (fine - coarse).norm(),
+            p.periods
+        );
+        assert!(err < 1e-6, "A {a} w {w}: {} vs {fine} ({err:e})", p.n());
+        // The stages' input amplitudes: A, the limiter's output's, the saturation's output's.
+        assert_eq!(p.stage_amplitudes.len(), 3);
+        assert!((p.stage_amplitudes[0] - a).abs() < 1e-9 * a);
+        assert!((p.stage_amplitudes[2] - p.n().norm() * a).abs() < 1e-12 * a);
+    }
+}
+
+#[test]
+fn chains_that_reduce_to_one_element_give_its_closed_form() {
+    let s = ChainDfSettings::default();
+    // A saturation behind a rate limit far above any reachable rate: the saturation's closed
+    // form, real.
+    for a in [0.5, 1.3, 4.0] {
+        let p = chain_describing_function(
+            &chain(&[Element::RateLimit { rate: 1e6 }, sat(1.0)]),
+            a,
+            1.0,
+            &s,
+        )
+        .unwrap();
+        let exact = StaticNonlinearity::Saturation {
+            slope: 1.0,
+            breakpoint: 1.0,
+        }
+        .describing_function(a)
+        .unwrap();
+        assert!((p.n() - exact).norm() < 1e-9, "A {a}: {} vs {exact}", p.n());
+    }
+    // A rate limiter behind a saturation far above any reachable amplitude: the rate
+    // limiter's closed form (amplitude- and frequency-dependent, complex).
+    let rl = RateLimiter::new(1.0).unwrap();
+    for (a, w) in [(2.0, 1.0), (5.0, 0.7), (0.8, 3.0)] {
+        let p = chain_describing_function(
+            &chain(&[sat(1e6), Element::RateLimit { rate: 1.0 }]),
+            a,
+            w,
+            &s,
+        )
+        .unwrap();
+        let exact = rl.describing_function(a, w).unwrap();
+        assert!(
+            (p.n() - exact).norm() < 1e-9,
+            "A {a} w {w}: {} vs {exact}",
+            p.n()
+        );
+        assert!(p.im < 0.0, "a rate limit lags");
+    }
+    // A chain of one is its element's time domain: the same closed form.
+    let p = chain_describing_function(&Chain::from(Element::RateLimit { rate: 1.0 }), 2.0, 1.0, &s)
+        .unwrap();
+    assert!((p.n() - rl.describing_function(2.0, 1.0).unwrap()).norm() < 1e-9);
+}
+
+#[test]
+fn a_block_without_a_steady_state_and_bad_input_are_refused() {
+    let s = ChainDfSettings::default();
+    let c = chain(&[Element::RateLimit { rate: 1.0 }, sat(1.0)]);
+    for (a, w, name) in [
+        (0.0, 1.0, "amplitude"),
+        (1.0, -1.0, "w"),
+        (f64::NAN, 1.0, "amplitude"),
+    ] {
+        let e = chain_describing_function(&c, a, w, &s)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(name), "{e}");
+    }
+    // An unstable block `1/(s - 1)` between the stages: the response grows, no periodic
+    // steady state.
+    let integ = Chain::new(vec![
+        Stage::Element(sat(1.0)),
+        Stage::Linear(
+            dfstab::nonlinearity::LinearBlock::new(
+                dfstab::poly::Poly::new(vec![1.0]),
+                dfstab::poly::Poly::new(vec![-1.0, 1.0]),
+            )
+            .unwrap(),
+        ),
+        Stage::Element(sat(1.0)),
+    ])
+    .unwrap();
+    let few = ChainDfSettings {
+        max_periods: 20,
+        ..s
+    };
+    let e = chain_describing_function(&integ, 2.0, 1.0, &few)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("steady state"), "{e}");
+}
