@@ -181,3 +181,45 @@ fn a_block_without_a_steady_state_and_bad_input_are_refused() {
         .to_string();
     assert!(e.contains("steady state"), "{e}");
 }
+
+/// The spacing's error of [`ChainDfTable::interpolate`] as its module docs state it: at the
+/// centres of the cells of a 41 x 41 logarithmic grid, against the describing function
+/// computed there.
+#[test]
+fn interpolation_error_is_what_the_docs_say() {
+    use dfstab::time::chain::table::ChainDfTable;
+    let c = chain(&[Element::RateLimit { rate: 1.0 }, sat(0.8)]);
+    let s = ChainDfSettings::default();
+    let n = 41;
+    let log =
+        |lo: f64, hi: f64, k: usize| (lo.ln() + (hi / lo).ln() * k as f64 / (n - 1) as f64).exp();
+    let amps: Vec<f64> = (0..n).map(|k| log(0.2, 5.0, k)).collect();
+    let ws: Vec<f64> = (0..n).map(|k| log(0.1, 10.0, k)).collect();
+    let t = ChainDfTable::new(&c, &amps, &ws, &s).unwrap();
+    // Every node is the direct value.
+    let p = chain_describing_function(&c, amps[7], ws[11], &s).unwrap();
+    assert!((t.interpolate(amps[7], ws[11]).unwrap() - p.n()).norm() < 1e-14);
+    // Cell centres: every fourth cell each way (100 cells).
+    let mut errs = Vec::new();
+    for i in (0..n - 1).step_by(4) {
+        for j in (0..n - 1).step_by(4) {
+            let (a, w) = ((amps[i] * amps[i + 1]).sqrt(), (ws[j] * ws[j + 1]).sqrt());
+            let d = chain_describing_function(&c, a, w, &s).unwrap().n();
+            errs.push((t.interpolate(a, w).unwrap() - d).norm());
+        }
+    }
+    errs.sort_by(f64::total_cmp);
+    let (worst, median) = (errs[errs.len() - 1], errs[errs.len() / 2]);
+    eprintln!("interpolation error: worst {worst:.2e}, median {median:.2e}");
+    assert!(
+        worst < 2e-2 && median < 5e-4,
+        "worst {worst:e} median {median:e}"
+    );
+    // Outside the range: refused by name.
+    let e = t.interpolate(0.1, 1.0).unwrap_err().to_string();
+    assert!(e.contains("amplitude"), "{e}");
+    let e = ChainDfTable::new(&c, &[1.0, 0.5], &ws, &s)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("amplitudes[1]"), "{e}");
+}

@@ -34,7 +34,9 @@ use crate::time::TimeLoop;
 /// How [`chain_describing_function`] settles and integrates.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ChainDfSettings {
-    /// Steady state: consecutive periods' fundamentals agree to `tol` times the amplitude.
+    /// Steady state: consecutive periods' fundamentals agree to `tol` times the amplitude
+    /// (default `1e-10`). Near the onset of the rate limiter's triangle regime the transient
+    /// decays slowly (thousands of periods), hence the default `max_periods` of 20 000.
     pub tol: f64,
     /// Largest number of periods integrated.
     pub max_periods: usize,
@@ -45,8 +47,8 @@ pub struct ChainDfSettings {
 impl Default for ChainDfSettings {
     fn default() -> Self {
         Self {
-            tol: 1e-11,
-            max_periods: 400,
+            tol: 1e-10,
+            max_periods: 20_000,
             rtol: 1e-12,
         }
     }

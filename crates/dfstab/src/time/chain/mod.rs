@@ -48,6 +48,7 @@
 pub mod df;
 pub(crate) mod driver;
 mod stages;
+pub mod table;
 
 use serde::{Deserialize, Serialize};
 

@@ -1,0 +1,56 @@
+//! Benchmarks of a chain's describing function from its exact steady state
+//! (`dfstab::time::chain::df`): one point, and the table on a 41 x 41 grid of `(A, w)` in
+//! parallel (rayon), for a rate limit (1) then a saturation (0.8). Quoted as criterion medians.
+
+// criterion_group! generates an undocumented public function
+#![allow(missing_docs)]
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use dfstab::nonlinearity::{Chain, Element, Stage};
+use dfstab::statics::StaticNonlinearity;
+use dfstab::time::chain::df::{chain_describing_function, ChainDfSettings};
+use dfstab::time::chain::table::ChainDfTable;
+
+fn chain() -> Chain {
+    Chain::new(vec![
+        Stage::Element(Element::RateLimit { rate: 1.0 }),
+        Stage::Element(Element::Static {
+            element: StaticNonlinearity::Saturation {
+                slope: 1.0,
+                breakpoint: 0.8,
+            },
+        }),
+    ])
+    .unwrap()
+}
+
+fn point(c: &mut Criterion) {
+    let ch = chain();
+    let s = ChainDfSettings::default();
+    let mut g = c.benchmark_group("chain_df_point");
+    for (name, a, w) in [("slewing_A1.5_w1", 1.5, 1.0), ("triangle_A1_w2", 1.0, 2.0)] {
+        g.bench_function(name, |b| {
+            b.iter(|| chain_describing_function(&ch, black_box(a), black_box(w), &s).unwrap())
+        });
+    }
+    g.finish();
+}
+
+fn table(c: &mut Criterion) {
+    let ch = chain();
+    let s = ChainDfSettings::default();
+    let n = 41;
+    let log =
+        |lo: f64, hi: f64, k: usize| (lo.ln() + (hi / lo).ln() * k as f64 / (n - 1) as f64).exp();
+    let amps: Vec<f64> = (0..n).map(|k| log(0.2, 5.0, k)).collect();
+    let ws: Vec<f64> = (0..n).map(|k| log(0.1, 10.0, k)).collect();
+    let mut g = c.benchmark_group("chain_df_table");
+    g.sample_size(10);
+    g.bench_function("grid_41x41_parallel", |b| {
+        b.iter(|| ChainDfTable::new(&ch, &amps, &ws, &s).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, point, table);
+criterion_main!(benches);
