@@ -1,6 +1,12 @@
 //! Benchmarks of a chain's describing function from its exact steady state
 //! (`dfstab::time::chain::df`): one point, and the table on a 41 x 41 grid of `(A, w)` in
 //! parallel (rayon), for a rate limit (1) then a saturation (0.8). Quoted as criterion medians.
+//!
+//! Target (issue 24): a chain's table for the paper's grid under 1 s on 2 cores. Medians on the
+//! shared 2-core machine (load 6-7, other helpers building): one point 0.44 ms (slewing,
+//! `A = 1.5`, `w = 1`, 3 periods) and 0.55 ms (triangle, `A = 1`, `w = 2`, 7 periods); the
+//! 41 x 41 table 3.47 s, not under the target: its cost is the nodes near the onset of the
+//! limiter's triangle regime, whose transient from rest takes thousands of periods to settle.
 
 // criterion_group! generates an undocumented public function
 #![allow(missing_docs)]

@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::hybrid::{Control, HybridSettings, RunEnd};
 use crate::nonlinearity::chain::MAX_STAGES;
 use crate::ode::{locate_first_event, DenseStep, Direction, Dop853, OdeSystem};
-use crate::time::element::{ElementMode, Model, Seg};
+use crate::time::element::{ElementMode, EventGuard, Model, Seg};
 use crate::time::measure::StopEvents;
 
 /// The right-hand side of a chain loop in one combination of modes.
@@ -132,8 +132,7 @@ impl<'a, const N: usize> ChainDriver<'a, N> {
         O: FnMut(&Seg<N>) -> Control,
     {
         let (model, chain) = (self.model, self.chain);
-        let mut same_time = 0usize;
-        let mut last_event = f64::NEG_INFINITY;
+        let mut guard = EventGuard::new("chain loop driver", 4 * MAX_STAGES);
         let mut step = DenseStep::zeroed();
         while self.ode.t() < t_end {
             let modes = self.modes;
@@ -168,31 +167,7 @@ impl<'a, const N: usize> ChainDriver<'a, N> {
                 Control::Continue
             };
             if let Some(h) = hit {
-                if self.event_times.len() >= self.settings.max_events {
-                    return Err(Error::NoConvergence {
-                        solver: "chain loop driver",
-                        detail: format!(
-                            "more than max_events = {} events by t = {}",
-                            self.settings.max_events, h.t
-                        ),
-                    });
-                }
-                if h.t - last_event <= 8.0 * f64::EPSILON * h.t.abs().max(1.0) {
-                    same_time += 1;
-                    if same_time > 4 * MAX_STAGES {
-                        return Err(Error::Numerical {
-                            what: "chain loop driver",
-                            detail: format!(
-                                "chattering: more than {} events at t = {}",
-                                4 * MAX_STAGES,
-                                h.t
-                            ),
-                        });
-                    }
-                } else {
-                    same_time = 0;
-                }
-                last_event = h.t;
+                guard.check(h.t, self.event_times.len(), self.settings.max_events)?;
                 self.event_times.push(h.t);
                 let mut y = st.eval(h.t);
                 let (j, _, _, to) = tr[h.index];

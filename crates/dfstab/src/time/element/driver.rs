@@ -235,8 +235,7 @@ impl<const N: usize> ModeDriver<'_, N> {
         O: FnMut(&Seg<N>) -> Control,
     {
         let model = self.model;
-        let mut same_time = 0usize;
-        let mut last_event = f64::NEG_INFINITY;
+        let mut guard = EventGuard::new("loop driver", 16);
         // One interpolant, refilled by every step (as in `HybridDriver::run`).
         let mut step = DenseStep::zeroed();
         while self.ode.t() < t_end {
@@ -268,27 +267,7 @@ impl<const N: usize> ModeDriver<'_, N> {
                 Control::Continue
             };
             if let Some(h) = hit {
-                if self.event_times.len() >= self.settings.max_events {
-                    return Err(Error::NoConvergence {
-                        solver: "loop driver",
-                        detail: format!(
-                            "more than max_events = {} events by t = {}",
-                            self.settings.max_events, h.t
-                        ),
-                    });
-                }
-                if h.t - last_event <= 8.0 * f64::EPSILON * h.t.abs().max(1.0) {
-                    same_time += 1;
-                    if same_time > 16 {
-                        return Err(Error::Numerical {
-                            what: "loop driver",
-                            detail: format!("chattering: more than 16 events at t = {}", h.t),
-                        });
-                    }
-                } else {
-                    same_time = 0;
-                }
-                last_event = h.t;
+                guard.check(h.t, self.event_times.len(), self.settings.max_events)?;
                 self.event_times.push(h.t);
                 let mut y = st.eval(h.t);
                 self.mode = model.enter(mode, tr[h.index].2, &mut y, h.t)?;
@@ -306,5 +285,57 @@ impl<const N: usize> ModeDriver<'_, N> {
             }
         }
         Ok(RunEnd::ReachedEnd)
+    }
+}
+
+/// A driver's event budget and chattering guard (the element's driver and the chain's,
+/// [`crate::time::chain::driver`]).
+pub(crate) struct EventGuard {
+    what: &'static str,
+    max_same_time: usize,
+    same_time: usize,
+    last_event: f64,
+}
+
+impl EventGuard {
+    /// A guard for the driver named `what` that allows `max_same_time` events at one time.
+    pub(crate) fn new(what: &'static str, max_same_time: usize) -> Self {
+        EventGuard {
+            what,
+            max_same_time,
+            same_time: 0,
+            last_event: f64::NEG_INFINITY,
+        }
+    }
+
+    /// Checks an event at `t` after `count` events so far.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NoConvergence`] at `max_events` events; [`Error::Numerical`] (chattering) at more
+    /// than `max_same_time` events at one time.
+    pub(crate) fn check(&mut self, t: f64, count: usize, max_events: usize) -> Result<()> {
+        if count >= max_events {
+            return Err(Error::NoConvergence {
+                solver: self.what,
+                detail: format!("more than max_events = {max_events} events by t = {t}"),
+            });
+        }
+        if t - self.last_event <= 8.0 * f64::EPSILON * t.abs().max(1.0) {
+            self.same_time += 1;
+            if self.same_time > self.max_same_time {
+                return Err(Error::Numerical {
+                    what: self.what,
+                    detail: format!(
+                        "chattering: more than {} events at t = {t}",
+                        self.max_same_time
+                    ),
+                });
+            }
+        } else {
+            self.same_time = 0;
+        }
+        self.last_event = t;
+        Ok(())
     }
 }
