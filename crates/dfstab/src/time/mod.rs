@@ -26,6 +26,10 @@
 //!
 //! - [`element`]: the time-domain model of every element (right-hand side, events, resets) and the
 //!   event-driven driver (the engine uses [`crate::hybrid::HybridDriver`] unchanged).
+//! - [`chain`]: the time domain of a chain of more than one stage (every stage's state and
+//!   events, its driver behind the same runner as [`element`]'s), and the chain's
+//!   describing function from its exact periodic steady state ([`chain::df`]), tabulated
+//!   ([`chain::table`]).
 //! - [`input`]: what excites a run: disturbances (a reference added to `e`, an input added to
 //!   `u`; for vehicle loops the programmed attitude and an external moment, as in the paper) and
 //!   vehicle initial states in engineering units.

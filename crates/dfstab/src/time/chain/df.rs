@@ -1,5 +1,5 @@
 //! The describing function of a chain from its exact periodic steady state under
-//! `v_0 = A sin(w t)` (issue 24 item 1): the chain's own time domain ([`super::driver`]) driven
+//! `v_0 = A sin(w t)` (issue 24 item 1): the chain's own time domain ([`super`]) driven
 //! by the sinusoid instead of the loop, so that there is one chain integrator.
 //!
 //! # Method

@@ -1,5 +1,6 @@
 //! The time domain of a chain of stages (issue 24 item 1): every stage's state and events,
-//! simulated event-exactly by [`driver::ChainDriver`].
+//! simulated event-exactly by the chain's driver (`driver.rs`), behind the same runner as one
+//! element's.
 //!
 //! # The chain in the loop
 //!
@@ -32,14 +33,15 @@
 //! engine at the end of the chain has `beta`, `beta'` where an engine loop has them, and every
 //! engine measurement applies), then the other stages' states in stage order. In the integration
 //! array the last stage's states sit in the last two slots (as a single element's) and the others
-//! right after the linear states; the capacity takes `n + ` [`ChainModel::pre`] `+ 2` entries.
+//! right after the linear states; the capacity takes `n + pre + 2` entries (`pre` the states of
+//! the stages but the last).
 //!
 //! # One path
 //!
 //! A chain of one stage never comes here: it is its element ([`Chain::single`]) and runs the
 //! element's own code, bit for bit. What a longer chain does not take yet is refused by name:
 //! shaped elements, the `sin x` element and an engine before the last stage
-//! ([`ChainModel::new`]), a delay, and the analyses built on the single element's saltation
+//! (refused when the loop is built, [`crate::time::TimeLoop::with_chain`]), a delay, and the analyses built on the single element's saltation
 //! (periodic orbits, attractors and continuation).
 
 // Exact comparisons are intended: resets put the state exactly on the event surfaces.

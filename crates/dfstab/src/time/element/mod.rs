@@ -12,7 +12,7 @@
 //! - **Relay** `u = M sign e`: `High` to `Low` when `e` falls through 0, back when it rises. If
 //!   after a switch `e'` (with the new level) points back across `e = 0`, the motion would slide
 //!   along the switching surface (infinitely many switches in finite time): an
-//!   [`Error::Numerical`] rather than chattering.
+//!   [`Error::Numerical`](crate::error::Error::Numerical) rather than chattering.
 //! - **Relay with hysteresis** (state: the level `+-M`): `High` to `Low` when `e` falls through
 //!   `-h`; `Low` to `High` when `e` rises through `+h`.
 //! - **Backlash** (state `u`): `EngagedUp` (`u = k (e - b)`, the state follows with `u' = k e'`)
