@@ -172,6 +172,10 @@ impl TimeLoop {
         linear: StateSpace,
         nonlinearity: crate::nonlinearity::Chain,
     ) -> Result<Self> {
+        if nonlinearity.is_ring() {
+            // A ring's blocks are not a chain at one place: refused naming `block`.
+            nonlinearity.element("the time domain (simulate, verify, orbit)")?;
+        }
         if let Some(e) = nonlinearity.single() {
             return Self::new(linear, e);
         }

@@ -325,6 +325,7 @@ pub fn find_orbit_with(
     method: JacobianMethod,
 ) -> Result<LoopOrbit> {
     settings.validate()?;
+    lp.require_single("periodic orbits")?;
     if lp.delay.is_some() {
         // The history is part of the state: [`crate::time::delayed::orbit`] (finite differences).
         return crate::time::delayed::orbit::find_delayed_orbit(lp, guess, period, settings)
@@ -790,6 +791,7 @@ pub fn orbit_from_run(
     run: &TimeSimulation,
     settings: &OrbitSettings,
 ) -> Result<LoopOrbit> {
+    lp.require_single("periodic orbits")?;
     let no = |detail: &str| Error::NoConvergence {
         solver: "loop periodic orbit",
         detail: detail.into(),
