@@ -73,8 +73,8 @@ impl<'a, const N: usize> Runner<'a, N> {
             return Err(Error::invalid(
                 "delay",
                 d.tau,
-                "is taken by simulations only (periodic orbits, attractors and continuation \
-                 of a delayed loop are not available)",
+                "is taken by simulations and periodic orbits (through the delayed driver); \
+                 attractors and continuation of a delayed loop are not available",
             ));
         }
         match &model.chain {
