@@ -586,9 +586,6 @@ impl Core {
         force: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("the time domain")?;
-        self.lp
-            .require_undelayed("verification runs")
-            .map_err(err)?;
         positive_array(&self.lp.gain.name, &gains)?;
         dfstab::error::require_positive("t_end", t_end).map_err(err)?;
         // At least one run per gain (one per predicted cycle), as `verify --a1` counts them.

@@ -257,3 +257,16 @@ def test_edge_cases_of_issue_22_from_python_as_from_the_cli(cli: Callable[..., A
     assert o.w == pytest.approx(np.pi * k * m / (2 * h), rel=1e-9)
     assert o.amplitude == pytest.approx(8 * h / np.pi**2, rel=1e-9)
     assert o.peak == pytest.approx(h, rel=1e-9)
+
+
+def test_verify_of_a_delayed_loop_is_the_clis(cli: Callable[..., Any], tmp_path: Path) -> None:
+    # `verify --loop` takes a delay (the runs and the exact orbits carry the history); Python's
+    # `Loop.verify` goes through the same library call and gives the same rows, key for key
+    # (before, Python refused the delay that the CLI takes).
+    f = _write(tmp_path, "sat_delay.toml", '[linear]\nnum = [10.0]\nden = [1.0, 3.0, 2.0, 0.0]\ngain = 1.0\ndelay = 0.1\n\n[nonlinearity]\nkind = "saturation"\nlimit = 1.0\n')
+    want = cli("verify", "--loop", str(f), "--gain", "1")["loops"][0]["rows"]
+    got = dfstab.Loop.from_toml(f).verify()
+    assert len(got) == len(want) >= 1
+    for r, w in zip(got, want):
+        assert set(r.field_names()) == set(w)
+        assert {k: plain(getattr(r, k)) for k in w} == w

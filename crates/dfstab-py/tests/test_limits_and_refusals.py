@@ -116,8 +116,6 @@ CASES: List[Tuple[str, Callable[[], Any], Type[Exception], str]] = [
     # Every coexisting engine branch costs steady-state scans growing with wn (issue 22 item 16's
     # fuzz input: `--all-branches` at a large wn ran for minutes); refused as the CLI does.
     ("every branch of a fast engine", lambda: dfstab.Loop.lester(a0=20, a1=35, wn=20, xi=0.4, beta_limit_deg=90).limit_cycles(every_branch=True), ValueError, "steady-state scans"),
-    # A delay in the time domain (issue 23): Python's verification runs take none yet.
-    ("delayed verification", lambda: dfstab.Loop(PLANT, dfstab.Saturation(limit=1.0), gain=8.0, delay=0.1).verify([8.0]), ValueError, "`delay`"),
 ]
 
 

@@ -651,8 +651,9 @@ class Loop:
     taken exactly by the frequency-domain analyses (:meth:`frequency_response`,
     :meth:`linear_stability`, :meth:`limit_cycles`, :meth:`boundaries`, :meth:`margins`) and by
     :meth:`simulate` (the element driven by ``e(t - delay)``, ``e`` held at its start value before
-    ``t = 0``, by the method of steps; every element but the shaped ones); :meth:`orbit`
-    and :meth:`verify` refuse a delayed loop for now.
+    ``t = 0``, by the method of steps; every element, the shaped ones included), :meth:`orbit`
+    (the exact periodic orbit with the history over ``[-delay, 0]`` in its state) and
+    :meth:`verify`; :meth:`attractor` and the exact continuation refuse a delayed loop for now.
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.
 
