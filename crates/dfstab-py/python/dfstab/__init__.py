@@ -653,7 +653,7 @@ class Loop:
     :meth:`simulate` (the element driven by ``e(t - delay)``, ``e`` held at its start value before
     ``t = 0``, by the method of steps; every element, the shaped ones included), :meth:`orbit`
     (the exact periodic orbit with the history over ``[-delay, 0]`` in its state) and
-    :meth:`verify`; :meth:`attractor` and the exact continuation refuse a delayed loop for now.
+    :meth:`verify` (the CLI's `attractor`, `orbit --continue` and `boundaries --exact` refuse one for now).
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.
 
