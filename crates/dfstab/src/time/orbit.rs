@@ -46,10 +46,10 @@ use crate::hybrid::{Control, HybridSettings};
 use crate::nonlinearity::Element;
 use crate::ode::{OdeSettings, Tolerances};
 use crate::statics::StaticNonlinearity;
-use crate::time::element::{ElementMode, Model, Runner};
+use crate::time::element::{ElementMode, Model, Runner, Seg};
 use crate::time::measure::{
-    e_range, measure, orbit_measures, section_crossings, EngineOrbitMeasures, Outcome, StopEvents,
-    Track, VehicleMeasures,
+    e_range, measure, orbit_measures, section_crossings, EngineOrbitMeasures, Outcome, SectionEnd,
+    StopEvents, Track, VehicleMeasures,
 };
 use crate::time::monodromy::{return_jacobian, Rec};
 use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
@@ -210,19 +210,77 @@ pub(crate) struct Ret<const N: usize> {
     pub(crate) jac: Option<DMatrix<f64>>,
 }
 
+/// What a return-map run watches on each of its segments (the undelayed and the delayed map
+/// alike): the returns to the section `e' = 0` after `t_min`, the run's tracks up to the first
+/// return (when kept), each state's largest magnitude and whether the motion diverged.
+pub(crate) struct SectionWatch<const N: usize> {
+    pub(crate) found: Vec<(f64, [f64; N])>,
+    pub(crate) tracks: Vec<Track>,
+    pub(crate) range: [f64; N],
+    prev: Option<SectionEnd<N>>,
+    bad: bool,
+    t_min: f64,
+    keep: bool,
+}
+
+impl<const N: usize> SectionWatch<N> {
+    pub(crate) fn new(t_min: f64, keep: bool) -> Self {
+        SectionWatch {
+            found: Vec::new(),
+            tracks: Vec::new(),
+            range: [0.0; N],
+            prev: None,
+            bad: false,
+            t_min,
+            keep,
+        }
+    }
+
+    /// Takes one segment; stops the run at the first return or at divergence.
+    pub(crate) fn observe(&mut self, model: &Model<N>, seg: &Seg<N>) -> Control {
+        let mut track = Track::of(model, seg);
+        section_crossings(model, seg, &track, &mut self.prev, &mut self.found);
+        let t_min = self.t_min;
+        self.found.retain(|c| c.0 >= t_min);
+        if self.keep {
+            track.t1 = self.found.first().map_or(seg.t1, |c| c.0);
+            self.tracks.push(track);
+        }
+        for k in model.active() {
+            self.range[k] = self.range[k].max(seg.step.y1[k].abs());
+            self.bad |= !seg.step.y1[k].is_finite();
+        }
+        if self.bad || !self.found.is_empty() {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    }
+
+    /// The first return (time and state), or why there is none within `max_time`.
+    pub(crate) fn first(&self, solver: &'static str, max_time: f64) -> Result<(f64, [f64; N])> {
+        self.found
+            .first()
+            .copied()
+            .ok_or_else(|| Error::NoConvergence {
+                solver,
+                detail: if self.bad {
+                    "the motion diverged before returning to the section e' = 0".into()
+                } else {
+                    format!("no return to the section e' = 0 within {max_time:.3} s")
+                },
+            })
+    }
+}
+
 impl<const N: usize> ReturnMap<'_, N> {
     pub(crate) fn run(&mut self, y0: [f64; N], keep: bool) -> Result<Ret<N>> {
         self.evals += 1;
         let model = self.model;
         let mut r = Runner::new(model, 0.0, y0, self.hs)?;
-        let mut found: Vec<(f64, [f64; N])> = Vec::new();
         let mut recs: Vec<Rec<N>> = Vec::new();
         let exact = self.exact;
-        let mut tracks = Vec::new();
-        let mut prev = None;
-        let mut range = [0.0f64; N];
-        let mut bad = false;
-        let t_min = self.t_min;
+        let mut watch = SectionWatch::new(self.t_min, keep);
         r.run(self.max_time, |seg| {
             if exact {
                 recs.push(Rec {
@@ -232,36 +290,10 @@ impl<const N: usize> ReturnMap<'_, N> {
                     step: *seg.step,
                 });
             }
-            let mut track = Track::of(model, seg);
-            section_crossings(model, seg, &track, &mut prev, &mut found);
-            found.retain(|c| c.0 >= t_min);
-            if keep {
-                track.t1 = found.first().map_or(seg.t1, |c| c.0);
-                tracks.push(track);
-            }
-            for k in model.active() {
-                range[k] = range[k].max(seg.step.y1[k].abs());
-                bad |= !seg.step.y1[k].is_finite();
-            }
-            if bad || !found.is_empty() {
-                Control::Stop
-            } else {
-                Control::Continue
-            }
+            watch.observe(model, seg)
         })?;
-        let Some(&(t, end)) = found.first() else {
-            return Err(Error::NoConvergence {
-                solver: "loop periodic orbit",
-                detail: if bad {
-                    "the motion diverged before returning to the section e' = 0".into()
-                } else {
-                    format!(
-                        "no return to the section e' = 0 within {:.3} s",
-                        self.max_time
-                    )
-                },
-            });
-        };
+        let (t, end) = watch.first("loop periodic orbit", self.max_time)?;
+        let SectionWatch { tracks, range, .. } = watch;
         let events = r.event_times().iter().filter(|&&te| te < t).count();
         let stops = r.stop_events_before(t);
         let jac = if exact {

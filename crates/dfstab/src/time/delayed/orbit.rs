@@ -52,17 +52,16 @@ use serde::{Deserialize, Serialize};
 
 use super::{levels, mode_of, DelayState, DelayedDriver, What};
 use crate::error::{require_positive, Error, Result};
-use crate::hybrid::{Control, HybridSettings, Mode};
+use crate::hybrid::{HybridSettings, Mode};
 use crate::nonlinearity::Element;
 use crate::ode::{brent_root, DenseStep, OdeSettings};
 use crate::time::element::{ElementMode, Model};
 use crate::time::history::{InputHistory, NodeHistory};
-use crate::time::measure::{
-    e_range, measure, orbit_measures, section_crossings, StopEvents, Track,
-};
+use crate::time::measure::{e_range, measure, orbit_measures, StopEvents, Track};
 use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
 use crate::time::orbit::{
     admissible, scaled_max, variables, LoopOrbit, Multiplier, OrbitSettings, OrbitStability,
+    SectionWatch,
 };
 use crate::time::sim::start_state;
 use crate::time::{dispatch, TimeLoop};
@@ -249,51 +248,20 @@ impl<const N: usize> DelayedMap<'_, N> {
         let mut mode = state.mode;
         let mut first = true;
         let mut drv = DelayedDriver::new(model, 0.0, y, self.hs, Some(state))?;
-        let mut found: Vec<(f64, [f64; N])> = Vec::new();
         let mut steps: Vec<(f64, f64, DenseStep<N>)> = Vec::new();
-        let mut tracks = Vec::new();
-        let mut prev = None;
-        let mut range = [0.0f64; N];
+        let mut watch = SectionWatch::new(self.t_min, keep);
         let mut e_max = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let mut bad = false;
-        let t_min = self.t_min;
         drv.run(self.max_time, |seg| {
             steps.push((seg.t0, seg.t1, *seg.step));
             if first {
                 mode = seg.mode;
                 first = false;
             }
-            let mut track = Track::of(model, seg);
-            section_crossings(model, seg, &track, &mut prev, &mut found);
-            found.retain(|c| c.0 >= t_min);
-            if keep {
-                track.t1 = found.first().map_or(seg.t1, |c| c.0);
-                tracks.push(track);
-            }
-            for k in model.active() {
-                range[k] = range[k].max(seg.step.y1[k].abs());
-                bad |= !seg.step.y1[k].is_finite();
-            }
             e_max = e_max.max(model.e(&seg.step.y1).abs());
-            if bad || !found.is_empty() {
-                Control::Stop
-            } else {
-                Control::Continue
-            }
+            watch.observe(model, seg)
         })?;
-        let Some(&(t, end)) = found.first() else {
-            return Err(Error::NoConvergence {
-                solver: "delayed periodic orbit",
-                detail: if bad {
-                    "the motion diverged before returning to the section e' = 0".into()
-                } else {
-                    format!(
-                        "no return to the section e' = 0 within {:.3} s",
-                        self.max_time
-                    )
-                },
-            });
-        };
+        let (t, end) = watch.first("delayed periodic orbit", self.max_time)?;
+        let SectionWatch { tracks, range, .. } = watch;
         let nodes = self.disc.s[1..]
             .iter()
             .map(|&s| {
