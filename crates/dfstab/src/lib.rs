@@ -145,6 +145,7 @@ pub mod paper;
 pub mod physical;
 pub mod plant;
 pub mod poly;
+pub mod quadrature;
 pub mod quasistatic;
 pub mod ratelimit;
 pub mod ring;

@@ -245,7 +245,7 @@ pub fn check_attractor(time: f64, transient: f64, wn: f64, force: bool) -> Resul
 }
 
 /// The machine's memory, bytes (`MemTotal` of `/proc/meminfo`; 4 GiB if unknown).
-pub fn total_memory() -> u128 {
+fn total_memory() -> u128 {
     std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|s| {

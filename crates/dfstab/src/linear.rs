@@ -770,36 +770,3 @@ pub struct MaxA0 {
     /// Largest `a0` with a stable `a1`, or `None` if no `a0 > 0` is stable.
     pub a0: Option<f64>,
 }
-
-/// The figure-8 analysis over a grid of `(xi, wn, a0)`: stable sets and largest stable `a0`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LinearAnalysis {
-    /// One stable set per `(xi, wn, a0)`, in input order (`xi` outermost, then `wn`, then `a0`).
-    pub cases: Vec<StableSet>,
-    /// One entry per `(xi, wn)`.
-    pub max_a0: Vec<MaxA0>,
-}
-
-/// Runs [`stable_set`] and [`max_stable_a0`] over every combination, in parallel (rayon); the
-/// result does not depend on the number of threads.
-pub fn analyze(plant: &Tf, xis: &[f64], wns: &[f64], a0s: &[f64]) -> Result<LinearAnalysis> {
-    use rayon::prelude::*;
-    let mut params = Vec::with_capacity(xis.len() * wns.len() * a0s.len());
-    for &xi in xis {
-        for &wn in wns {
-            for &a0 in a0s {
-                params.push(LoopParams::new(xi, wn, a0)?);
-            }
-        }
-    }
-    let cases: Vec<StableSet> = params.par_iter().map(|p| stable_set(plant, p)).collect();
-    let pairs: Vec<(f64, f64)> = xis
-        .iter()
-        .flat_map(|&xi| wns.iter().map(move |&wn| (xi, wn)))
-        .collect();
-    let max_a0 = pairs
-        .par_iter()
-        .map(|&(xi, wn)| max_stable_a0(plant, xi, wn).map(|a0| MaxA0 { xi, wn, a0 }))
-        .collect::<Result<Vec<_>>>()?;
-    Ok(LinearAnalysis { cases, max_a0 })
-}

@@ -116,14 +116,6 @@ impl AffineTf {
         let p1 = &lin.num * &self.n1;
         (p0, p1)
     }
-
-    /// Whether `L` is strictly proper for every gain (no direct feedthrough).
-    pub fn is_strictly_proper(&self) -> bool {
-        let dd = self.d.degree().unwrap_or(0);
-        [&self.n0, &self.n1]
-            .iter()
-            .all(|p| p.degree().is_none_or(|dn| dn < dd))
-    }
 }
 
 /// Largest magnitude of a state-space entry [`StateSpace::new`] accepts: sums of squares of up to

@@ -52,7 +52,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::plant::{BendingMode, VehicleLoop};
+use crate::plant::BendingMode;
 use crate::vehicle::Vehicle;
 
 /// One inch in metres (exact): the coefficients are in the paper's inch units.
@@ -324,14 +324,6 @@ impl PhysicalData {
         };
         vehicle.validate()?;
         Ok(vehicle)
-    }
-
-    /// The vehicle with this condition's bending modes, as loops take it.
-    pub fn vehicle_loop(&self) -> Result<VehicleLoop> {
-        let mut vl = VehicleLoop::rigid(self.vehicle()?);
-        vl.bending = self.bending.clone();
-        vl.validate()?;
-        Ok(vl)
     }
 }
 

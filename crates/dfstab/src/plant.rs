@@ -241,12 +241,12 @@ impl Filter {
     }
 
     /// Numerator as a [`Poly`] (ascending powers).
-    pub fn num_poly(&self) -> Poly {
+    fn num_poly(&self) -> Poly {
         Poly::new(self.num.iter().rev().copied().collect())
     }
 
     /// Denominator as a [`Poly`] (ascending powers).
-    pub fn den_poly(&self) -> Poly {
+    fn den_poly(&self) -> Poly {
         Poly::new(self.den.iter().rev().copied().collect())
     }
 
@@ -852,26 +852,6 @@ impl VehicleLoop {
             }
         }
         v
-    }
-
-    /// The state matrix of the whole loop closed through the linear engine
-    /// `beta'' = wn^2 (beta_c - beta) - 2 xi wn beta'`, `gamma = beta`, `beta_c = -C x`: states
-    /// `[x; beta; beta']` (for checks of stability independent of the polynomial route).
-    pub fn closed_loop_matrix(&self, a0: f64, a1: f64, xi: f64, wn: f64) -> Result<DMatrix<f64>> {
-        positive("xi", xi)?;
-        positive("wn", wn)?;
-        let ss = self.state_space(a0, a1)?;
-        let n = ss.order();
-        let mut a = DMatrix::zeros(n + 2, n + 2);
-        a.view_mut((0, 0), (n, n)).copy_from(&ss.a);
-        for i in 0..n {
-            a[(i, n)] = ss.b[i];
-            a[(n + 1, i)] = -wn * wn * ss.c[i];
-        }
-        a[(n, n + 1)] = 1.0;
-        a[(n + 1, n)] = -wn * wn;
-        a[(n + 1, n + 1)] = -2.0 * xi * wn;
-        Ok(a)
     }
 }
 

@@ -90,7 +90,7 @@ pub(crate) fn branch_label(p: &EngineParams) -> BranchLabel {
 ///
 /// None in practice (the Gauss-Legendre rule is fixed); typed as the rule's constructor is.
 pub fn clipped_sine_harmonics(y: f64, beta_l_rad: f64, k_max: usize) -> Result<Vec<f64>> {
-    let (x, w) = crate::statics::quadrature::gauss_legendre(NODES)?;
+    let (x, w) = crate::quadrature::gauss_legendre(NODES)?;
     let uc = if y > 1.0 { (1.0 / y).asin() } else { FRAC_PI_2 };
     // Enough subintervals that each holds at most about a quarter wave of sin(k u).
     let m = (k_max / 2).max(2);

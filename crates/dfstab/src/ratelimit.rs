@@ -145,8 +145,9 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_finite, require_positive, Error, Result};
+use crate::quadrature::gauss_legendre;
 use crate::roots::brent;
-use crate::statics::quadrature::{gauss_legendre, GAUSS_POINTS};
+use crate::statics::quadrature::GAUSS_POINTS;
 
 /// `rho_t = 2/sqrt(4 + pi^2)`, the value of `rho = R/(A w)` below which the steady state is a pure
 /// triangle wave ([`Regime::Triangle`]) and above which (up to 1) it tracks part of each half-period

@@ -563,14 +563,6 @@ impl StaticNonlinearity {
         }
     }
 
-    /// Whether the output depends on the input's history (relay with hysteresis, backlash).
-    pub fn has_memory(&self) -> bool {
-        matches!(
-            self,
-            StaticNonlinearity::RelayHysteresis { .. } | StaticNonlinearity::Backlash { .. }
-        )
-    }
-
     /// Checks the parameters: slopes, breakpoint and levels finite and `> 0`; half-widths and the
     /// half-gap finite and `>= 0`.
     ///

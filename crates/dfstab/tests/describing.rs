@@ -4,8 +4,8 @@ use std::f64::consts::PI;
 
 use dfstab::actuator::{all_steady_states, steady_state, EngineParams, SteadyKind};
 use dfstab::describing::{
-    all_branches, bessel_j1, branch_map, describing_function, describing_function_dimensioned,
-    fundamental, harmonics, of_state, Quadrature, DEFAULT_BETA_LIMIT_DEG,
+    all_branches, bessel_j1, branch_map, describing_function, fundamental, harmonics, of_state,
+    Quadrature,
 };
 use dfstab::Error;
 use num_complex::Complex64;
@@ -81,14 +81,6 @@ fn n_depends_on_beta_limit_not_only_sigma() {
     let d = describing_function(0.4, 1.2, 2.0, 2e-3).unwrap();
     assert!((c.n() - d.n()).norm() < 1e-9);
     assert_eq!(a.mode, SteadyKind::Dwell);
-}
-
-#[test]
-fn dimensioned_form_matches() {
-    let a = describing_function(0.4, 1.2, 2.0, 45.0).unwrap();
-    let b = describing_function_dimensioned(30.0, 0.4, 90.0, 36.0, 45.0).unwrap();
-    assert!((a.n() - b.n()).norm() < 1e-14);
-    assert!((DEFAULT_BETA_LIMIT_DEG - 90.0).abs() < 1e-15);
 }
 
 #[test]
@@ -209,24 +201,6 @@ fn bad_input_names_the_parameter() {
         "omega-ratio"
     );
     assert_eq!(name(describing_function(0.4, 1.2, 0.0, 90.0)), "sigma");
-    assert_eq!(
-        name(describing_function_dimensioned(0.0, 0.4, 1.0, 1.0, 90.0)),
-        "wn"
-    );
-    assert_eq!(
-        name(describing_function_dimensioned(1.0, 0.4, -1.0, 1.0, 90.0)),
-        "beta0"
-    );
-    assert_eq!(
-        name(describing_function_dimensioned(
-            1.0,
-            0.4,
-            1.0,
-            f64::NAN,
-            90.0
-        )),
-        "w"
-    );
 }
 
 #[test]

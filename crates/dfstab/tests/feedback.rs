@@ -1,6 +1,9 @@
 //! The general loop in the frequency domain: the paper's loop as one constructor, and loops with
 //! closed-form limit cycles (relay and saturation), issue 10.
 
+#[path = "common/closed_loop.rs"]
+mod closed_loop;
+use closed_loop::closed_loop_matrix;
 use dfstab::balance::{self, DfTable, Stability};
 use dfstab::feedback::Loop;
 use dfstab::nonlinearity::Element;
@@ -205,7 +208,7 @@ fn vehicle_loop_crossings_are_closed_loop_eigenvalues() {
         let g = l.stable_gains().unwrap();
         assert!(!g.crossings.is_empty());
         for c in g.crossings.iter().filter(|c| c.w.is_finite()) {
-            let m = plant.closed_loop_matrix(a0, c.a1, xi, wn).unwrap();
+            let m = closed_loop_matrix(&plant, a0, c.a1, xi, wn);
             let ev = eigenvalues(&m).unwrap();
             let best = ev
                 .iter()

@@ -413,7 +413,7 @@ fn rate_limiter_fundamental_matches_exact_waveform() {
         sign * if t < t2 { slew(t) } else { amp * (w * t).sin() }
     };
     // Gauss-Legendre (20 points) on 40 sub-intervals of each smooth piece.
-    let (gx, gw) = gauss_legendre_20();
+    let (gx, gw) = dfstab::quadrature::gauss_legendre(20).unwrap();
     let mut z = num_complex::Complex64::new(0.0, 0.0);
     let pieces = [t1, t2, t1 + half, t2 + half, t1 + 2.0 * half];
     for p in pieces.windows(2) {
@@ -444,33 +444,6 @@ fn rate_limiter_fundamental_matches_exact_waveform() {
     assert!((r.amplitude.unwrap() - amp).abs() < 1e-9);
     assert!((r.w.unwrap() - w).abs() < 1e-9);
     assert_eq!(r.events_per_period, Some(4.0));
-}
-
-/// 20-point Gauss–Legendre nodes and weights on [-1, 1], by Newton on the Legendre polynomial.
-fn gauss_legendre_20() -> (Vec<f64>, Vec<f64>) {
-    let n = 20;
-    let (mut xs, mut ws) = (Vec::new(), Vec::new());
-    for i in 0..n {
-        let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-        let mut dp = 1.0;
-        for _ in 0..100 {
-            let (mut p0, mut p1) = (1.0, x);
-            for k in 2..=n {
-                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
-                p0 = p1;
-                p1 = p2;
-            }
-            dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
-            let dx = p1 / dp;
-            x -= dx;
-            if dx.abs() < 1e-16 {
-                break;
-            }
-        }
-        xs.push(x);
-        ws.push(2.0 / ((1.0 - x * x) * dp * dp));
-    }
-    (xs, ws)
 }
 
 /// Every element runs in a loop; the paper's engine loop (`sin(beta)` coupling, `a0 = 20`,

@@ -4,6 +4,9 @@
 //! input is rejected with the field named.
 #![allow(clippy::float_cmp)] // exact values are intended: inert parts must reproduce the bits
 
+#[path = "common/closed_loop.rs"]
+mod closed_loop;
+use closed_loop::closed_loop_matrix;
 use dfstab::error::Error;
 use dfstab::linear::{
     engine_tf, is_hurwitz, stable_gain_intervals, stable_set, Crossing, Interval, LoopParams,
@@ -201,7 +204,7 @@ fn crossings_put_a_closed_loop_eigenvalue_on_the_imaginary_axis() {
                 );
                 let (_, cr) = stable_gain_intervals(&p0, &p1);
                 for c in cr.iter().filter(|c| c.w.is_finite()) {
-                    let m = l.closed_loop_matrix(a0, c.a1, xi, wn).unwrap();
+                    let m = closed_loop_matrix(&l, a0, c.a1, xi, wn);
                     let ev = eigenvalues(&m).unwrap();
                     let target = Complex64::new(0.0, c.w);
                     let best = ev
@@ -262,7 +265,7 @@ fn hurwitz_verdicts_equal_eigenvalue_verdicts() {
                     samples.push(0.5 * (w[0].a1 + w[1].a1));
                 }
                 for a1 in samples.into_iter().filter(|&x| !near_crossing(&cr, x)) {
-                    let ev = eigenvalues(&l.closed_loop_matrix(a0, a1, xi, wn).unwrap()).unwrap();
+                    let ev = eigenvalues(&closed_loop_matrix(&l, a0, a1, xi, wn)).unwrap();
                     let by_eig = ev.iter().all(|z| z.re < 0.0);
                     let by_set = inside(&iv, a1);
                     assert_eq!(by_eig, by_set, "{what} xi {xi} wn {wn} a0 {a0} a1 {a1}");
@@ -383,9 +386,8 @@ fn example_12th_order_is_twelfth_order_and_strictly_proper() {
     assert_eq!(l.order(), 12);
     let lp: AffineTf = l.linear_part(20.0).unwrap();
     assert_eq!(lp.d.degree(), Some(12));
-    assert!(lp.is_strictly_proper());
-    let m = l.closed_loop_matrix(20.0, 12.0, 0.4, 3.0).unwrap();
-    assert_eq!(m.nrows(), 14);
+    assert!(lp.n0.degree().unwrap_or(0) < 12 && lp.n1.degree().unwrap_or(0) < 12);
+    assert_eq!(closed_loop_matrix(&l, 20.0, 12.0, 0.4, 3.0).nrows(), 14);
 }
 
 #[test]
@@ -508,18 +510,10 @@ fn bad_input_is_rejected_with_the_field_named() {
         assert_eq!(field_of(l.validate().unwrap_err()), field);
         assert_eq!(field_of(l.linear_part(20.0).unwrap_err()), field);
         assert_eq!(field_of(l.state_space(20.0, 12.0).unwrap_err()), field);
-        assert_eq!(
-            field_of(l.closed_loop_matrix(20.0, 12.0, 0.4, 3.0).unwrap_err()),
-            field
-        );
     }
     let l = example_12th_order();
     assert_eq!(field_of(l.linear_part(f64::NAN).unwrap_err()), "a0");
     assert_eq!(field_of(l.state_space(20.0, f64::NAN).unwrap_err()), "a1");
-    assert_eq!(
-        field_of(l.closed_loop_matrix(20.0, 12.0, 0.4, -3.0).unwrap_err()),
-        "wn"
-    );
     let mut bad = l.clone();
     bad.vehicle.control_moment = f64::NAN;
     assert!(matches!(bad.validate(), Err(Error::Vehicle(_))));

@@ -138,7 +138,6 @@ fn bending_modes_go_along() {
     .unwrap()
         + "\n[[bending]]\nfrequency = 18.0\ndamping = 0.01\ngain = 2.0\nslope = -0.05\n";
     let p = PhysicalData::from_toml_str(&text).unwrap();
-    let vl = p.vehicle_loop().unwrap();
-    assert_eq!(vl.bending.len(), 1);
-    assert_eq!(vl.vehicle, p.vehicle().unwrap());
+    assert_eq!(p.bending.len(), 1);
+    assert!((p.bending[0].frequency - 18.0).abs() < 1e-15);
 }

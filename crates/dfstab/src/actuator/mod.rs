@@ -232,11 +232,6 @@ impl EngineParams {
     pub fn limit(&self) -> f64 {
         1.0 / self.sigma
     }
-
-    /// `tau_0 = asin(1/sigma)/(2 pi)` (eq. (A23)); `None` for `sigma <= 1`.
-    pub fn tau0(&self) -> Option<f64> {
-        (self.sigma > 1.0).then(|| self.limit().asin() / TAU)
-    }
 }
 
 /// Kind of steady state (serde names `linear`, `touch`, `dwell`, `one-sided`, `multi-impact`,

@@ -379,18 +379,6 @@ impl DelayLoop {
         (p, dp)
     }
 
-    /// The open loop `(B/A) e^{-s tau}` at gain `k` (the loop with the element's linearisation):
-    /// its gain crossovers are where the delay can move a root onto the axis.
-    pub fn open_loop(&self, k: f64) -> DelayedTf {
-        DelayedTf {
-            tf: Tf {
-                num: self.b_at(k),
-                den: self.a.clone(),
-            },
-            tau: self.tau,
-        }
-    }
-
     /// The exact stable gains `k > 0` and every crossing, in the form of
     /// [`crate::linear::stable_gain_intervals`].
     ///

@@ -336,22 +336,6 @@ fn quasi_static(p: &EngineParams, beta_limit_deg: f64) -> Result<DescribingFunct
     ))
 }
 
-/// The same in dimensioned form: engine natural frequency `wn_rad_s`, command amplitude `beta0_deg`,
-/// command frequency `w_rad_s` (eq. (7)); `sigma = beta0/beta_l`, `Omega = w/wn` (eq. (10)).
-pub fn describing_function_dimensioned(
-    wn_rad_s: f64,
-    xi: f64,
-    beta0_deg: f64,
-    w_rad_s: f64,
-    beta_limit_deg: f64,
-) -> Result<DescribingFunction> {
-    require_positive("wn", wn_rad_s)?;
-    require_positive("beta0", beta0_deg)?;
-    require_positive("w", w_rad_s)?;
-    let bl = validate_beta_limit(beta_limit_deg)?;
-    describing_function(xi, w_rad_s / wn_rad_s, beta0_deg / bl, bl)
-}
-
 /// One describing-function value per coexisting periodic steady state (see
 /// [`actuator::all_steady_states`]), attracting or not, each labelled.
 pub fn all_branches(

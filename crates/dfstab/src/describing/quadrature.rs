@@ -20,38 +20,21 @@ pub fn bessel_j1(c: f64) -> f64 {
     sum
 }
 
-pub(super) fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
-    let mut out = Vec::with_capacity(n);
-    for i in 0..n {
-        let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-        let mut dp = 1.0;
-        for _ in 0..100 {
-            let (mut p0, mut p1) = (1.0, x);
-            for k in 2..=n {
-                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
-                p0 = p1;
-                p1 = p2;
-            }
-            let pn = if n == 1 { x } else { p1 };
-            let pnm1 = if n == 1 { 1.0 } else { p0 };
-            dp = n as f64 * (x * pn - pnm1) / (x * x - 1.0);
-            let dx = pn / dp;
-            x -= dx;
-            if dx.abs() < 1e-16 {
-                break;
-            }
-        }
-        out.push((x, 2.0 / ((1.0 - x * x) * dp * dp)));
-    }
-    out
-}
-
+/// The `n`-point Gauss–Legendre rule ([`crate::quadrature`]) as `(node, weight)` pairs, largest
+/// node first (the symmetric node factors of [`integrate_pieces`] take the first half); the
+/// default 12-point rule is built once.
 pub(super) fn nodes(n: usize) -> std::borrow::Cow<'static, [(f64, f64)]> {
     static DEFAULT: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
+    let rule = |n: usize| -> Vec<(f64, f64)> {
+        // Newton converges for every n the callers pass (2..=64, `crate::quadrature`'s tests).
+        let (x, w) = crate::quadrature::gauss_legendre(n.max(1))
+            .expect("the Gauss-Legendre rule converges for n <= 64");
+        x.into_iter().zip(w).rev().collect()
+    };
     if n == 12 {
-        std::borrow::Cow::Borrowed(DEFAULT.get_or_init(|| gauss_legendre(12)).as_slice())
+        std::borrow::Cow::Borrowed(DEFAULT.get_or_init(|| rule(12)).as_slice())
     } else {
-        std::borrow::Cow::Owned(gauss_legendre(n))
+        std::borrow::Cow::Owned(rule(n))
     }
 }
 

@@ -178,8 +178,9 @@ impl IntegratedOrbit {
     }
 }
 
-/// 8-point Gauss–Legendre nodes on `[-1, 1]` (positive half) and weights: the one table of the
-/// rule, also that of the time domain's measurements ([`crate::time::measure`]).
+/// 8-point Gauss–Legendre nodes on `[-1, 1]` (positive half) and weights: the rule of
+/// [`crate::quadrature`] as a constant table (the tests check the two agree), also that of the
+/// time domain's measurements ([`crate::time::measure`]).
 #[allow(clippy::excessive_precision)]
 pub(crate) const GL_X: [f64; 4] = [
     0.183_434_642_495_649_8,
@@ -280,19 +281,24 @@ pub(super) fn harmonic(order: usize, c: f64, s: f64) -> Harmonic {
 mod tests {
     use super::*;
 
+    /// The table is the 8-point rule of the one generator ([`crate::quadrature`], where its
+    /// exactness to degree 15 is tested), to a unit in the last place.
     #[test]
-    fn gauss_legendre_8_is_exact_to_degree_15() {
-        // int_0^1 x^k dx = 1/(k+1).
-        for k in 0..16 {
-            let mut acc = 0.0;
-            for q in 0..4 {
-                for sgn in [-1.0, 1.0] {
-                    let x = 0.5 + 0.5 * sgn * GL_X[q];
-                    acc += 0.5 * GL_W[q] * x.powi(k);
-                }
-            }
-            let exact = 1.0 / (k as f64 + 1.0);
-            assert!((acc - exact).abs() < 2e-16, "degree {k}: {acc} vs {exact}");
+    fn the_8_point_table_is_the_generators_rule() {
+        let (x, w) = crate::quadrature::gauss_legendre(8).unwrap();
+        for q in 0..4 {
+            assert!(
+                (GL_X[q] - x[4 + q]).abs() < 2e-16,
+                "node {q}: {} vs {}",
+                GL_X[q],
+                x[4 + q]
+            );
+            assert!(
+                (GL_W[q] - w[4 + q]).abs() < 2e-16,
+                "weight {q}: {} vs {}",
+                GL_W[q],
+                w[4 + q]
+            );
         }
     }
 

@@ -378,7 +378,7 @@ fn sine_dual(b: f64, a: f64) -> Result<DualInput> {
             ),
         ));
     }
-    let (nodes, weights) = super::quadrature::gauss_legendre(super::quadrature::GAUSS_POINTS)?;
+    let (nodes, weights) = crate::quadrature::gauss_legendre(super::quadrature::GAUSS_POINTS)?;
     let panels = (2.0 * PI / 0.5f64.min(4.0 / a)).ceil() as usize;
     let width = 2.0 * PI / panels as f64;
     let (mut m, mut g) = (0.0, 0.0);

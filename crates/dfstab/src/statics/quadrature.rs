@@ -19,8 +19,7 @@
 //! # References
 //!
 //! G. H. Golub and J. H. Welsch, "Calculation of Gauss quadrature rules", Math. Comp. 23 (1969) for
-//! the rule; the nodes here come from Newton's method on the Legendre recurrence (A&S 22.7.10,
-//! 25.4.29).
+//! the rule ([`crate::quadrature`]).
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -28,6 +27,7 @@ use num_complex::Complex64;
 
 use super::StaticNonlinearity;
 use crate::error::{require_positive, Error, Result};
+use crate::quadrature::gauss_legendre;
 
 /// Gauss–Legendre nodes per panel. The rule is exact for polynomials of degree `2 * 20 - 1`.
 pub const GAUSS_POINTS: usize = 20;
@@ -53,71 +53,6 @@ impl Fundamental {
     pub fn describing_function(&self, amplitude: f64) -> Complex64 {
         Complex64::new(self.b1, self.a1) / amplitude
     }
-}
-
-/// Nodes (ascending) and weights of the `n`-point Gauss–Legendre rule on `[-1, 1]`, by Newton's
-/// method on the three-term recurrence of the Legendre polynomials.
-///
-/// # Errors
-///
-/// [`Error::InvalidParameter`] naming `points` if `n == 0`; [`Error::NoConvergence`] if Newton's
-/// method fails (not seen for `n <= 200`).
-pub(crate) fn gauss_legendre(n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
-    if n == 0 {
-        return Err(Error::invalid("points", 0.0, "must be at least 1"));
-    }
-    let nf = n as f64;
-    let mut nodes = vec![0.0; n];
-    let mut weights = vec![0.0; n];
-    for i in 0..n.div_ceil(2) {
-        // Tricomi's first guess for the i-th largest root.
-        let mut t = (PI * (i as f64 + 0.75) / (nf + 0.5)).cos();
-        let mut deriv = 0.0;
-        let mut converged = false;
-        for _ in 0..100 {
-            let (p, dp) = legendre_with_derivative(n, t);
-            deriv = dp;
-            let dt = p / dp;
-            t -= dt;
-            if dt.abs() <= 1e-16 * t.abs().max(1.0) {
-                let (_, dp) = legendre_with_derivative(n, t);
-                deriv = dp;
-                converged = true;
-                break;
-            }
-        }
-        if !converged {
-            return Err(Error::NoConvergence {
-                solver: "Gauss-Legendre nodes (Newton)",
-                detail: format!("root {i} of P_{n}"),
-            });
-        }
-        let w = 2.0 / ((1.0 - t * t) * deriv * deriv);
-        nodes[i] = -t;
-        nodes[n - 1 - i] = t;
-        weights[i] = w;
-        weights[n - 1 - i] = w;
-    }
-    if n % 2 == 1 {
-        nodes[n / 2] = 0.0;
-    }
-    Ok((nodes, weights))
-}
-
-/// `P_n(t)` and `P_n'(t)` by the recurrence `(k+1) P_(k+1) = (2k+1) t P_k - k P_(k-1)`.
-fn legendre_with_derivative(n: usize, t: f64) -> (f64, f64) {
-    let mut p0 = 1.0;
-    let mut p1 = t;
-    for k in 1..n {
-        let kf = k as f64;
-        let p2 = ((2.0 * kf + 1.0) * t * p1 - kf * p0) / (kf + 1.0);
-        p0 = p1;
-        p1 = p2;
-    }
-    let p = if n == 0 { 1.0 } else { p1 };
-    // P_n' = n (t P_n - P_(n-1)) / (t^2 - 1)
-    let dp = (n as f64) * (t * p - p0) / (t * t - 1.0);
-    (p, dp)
 }
 
 /// Phases in `(pi/2, 5 pi/2)` where the output of `nl` driven by `A sin(theta)` (in its periodic

@@ -7,6 +7,14 @@ use proptest::prelude::*;
 use super::quadrature;
 use super::*;
 
+/// Whether the output depends on the input's history (relay with hysteresis, backlash).
+fn has_memory(nl: &StaticNonlinearity) -> bool {
+    matches!(
+        nl,
+        StaticNonlinearity::RelayHysteresis { .. } | StaticNonlinearity::Backlash { .. }
+    )
+}
+
 /// `J1(x)` to 20 digits (mpmath 1.3, 30-digit arithmetic, for the exact binary value of `x`).
 // The values are quoted to the digits computed, more than f64 holds, so they can be checked.
 #[allow(clippy::excessive_precision)]
@@ -141,22 +149,6 @@ proptest! {
     }
 }
 
-#[test]
-fn gauss_legendre_rule_is_exact_to_degree_39() {
-    let (t, w) = quadrature::gauss_legendre(quadrature::GAUSS_POINTS).unwrap();
-    assert!(t.windows(2).all(|p| p[0] < p[1]), "nodes ascending");
-    let total: f64 = w.iter().sum();
-    assert!((total - 2.0).abs() < 1e-14);
-    for deg in [2_i32, 10, 38] {
-        let got: f64 = t.iter().zip(&w).map(|(x, w)| w * x.powi(deg)).sum();
-        let want = 2.0 / f64::from(deg + 1);
-        assert!((got - want).abs() < 1e-14, "x^{deg}: {got} vs {want}");
-    }
-    assert!(quadrature::gauss_legendre(0).is_err());
-    let (t1, w1) = quadrature::gauss_legendre(1).unwrap();
-    assert!(t1[0].abs() < 1e-300 && (w1[0] - 2.0).abs() < 1e-15);
-}
-
 /// The scale against which an element's describing function is compared: its slope, `M/A` for the
 /// relays, 1 for the sine element.
 fn scale(nl: &StaticNonlinearity, a: f64) -> f64 {
@@ -271,7 +263,7 @@ proptest! {
         for kind in from_kind_kinds() {
             let nl = element(kind, 1.0, w, 1.0);
             let n = nl.describing_function(r * w).unwrap();
-            if nl.has_memory() {
+            if has_memory(&nl) {
                 prop_assert!(n.im < 0.0, "{} at A = {}: {}", kind, r * w, n);
             } else {
                 prop_assert!(n.im.abs() <= 0.0, "{} at A = {}: {}", kind, r * w, n);

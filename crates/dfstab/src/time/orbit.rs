@@ -349,7 +349,7 @@ pub enum JacobianMethod {
 /// # Errors
 ///
 /// Those of [`find_orbit`].
-pub fn find_orbit_with(
+fn find_orbit_with(
     lp: &TimeLoop,
     guess: &[f64],
     period: f64,

@@ -198,7 +198,7 @@ impl TimeSimSettings {
     }
 
     /// The divergence bound on `|e|` for `lp` (see [`TimeSimSettings::e_limit`]).
-    pub fn e_limit_for(&self, lp: &TimeLoop) -> f64 {
+    fn e_limit_for(&self, lp: &TimeLoop) -> f64 {
         self.e_limit
             .unwrap_or_else(|| lp.beta_limit().map_or(1e6, |bl| 100.0 * bl))
     }
@@ -206,7 +206,7 @@ impl TimeSimSettings {
     /// The divergence bound on `|e|` of a run of `lp` that starts at `e0`: [`Self::e_limit_for`],
     /// and for a loop without the engine and no bound given at least `1e6 |e0|` (a start is never
     /// a divergence by itself, whatever the realisation's scale).
-    pub fn e_limit_from(&self, lp: &TimeLoop, e0: f64) -> f64 {
+    fn e_limit_from(&self, lp: &TimeLoop, e0: f64) -> f64 {
         let l = self.e_limit_for(lp);
         if self.e_limit.is_none() && lp.beta_limit().is_none() && e0.is_finite() {
             l.max(1e6 * e0.abs())
