@@ -35,7 +35,7 @@ use crate::hybrid::{Control, HybridSettings, RunEnd};
 use crate::nonlinearity::Element;
 use crate::ode::{locate_first_event, DenseStep, Direction, Dop853};
 use crate::statics::StaticNonlinearity;
-use crate::time::element::{ElementMode, Ev, Model, Seg};
+use crate::time::element::{backlash_start, hysteresis_start, ElementMode, Ev, Model, Seg};
 use crate::time::history::InitialHistory;
 
 /// The element's output in `mode` from the delayed input `w` and its state `s`.
@@ -98,34 +98,13 @@ pub(super) fn initial_mode<const N: usize>(
     match model.element {
         Element::Static {
             element: StaticNonlinearity::RelayHysteresis { level, half_width },
-        } => {
-            let high = if w >= half_width {
-                true
-            } else if w <= -half_width {
-                false
-            } else {
-                y[N - 2] >= 0.0
-            };
-            y[N - 2] = if high { level } else { -level };
-            if high {
-                M::High
-            } else {
-                M::Low
-            }
-        }
+        } => hysteresis_start(level, half_width, w, &mut y[N - 2]),
         Element::Static {
             element: StaticNonlinearity::Backlash { slope, half_gap },
         } => {
-            let (lo, hi) = (slope * (w - half_gap), slope * (w + half_gap));
-            let u = y[N - 2].max(lo).min(hi);
+            let (u, m) = backlash_start(slope, half_gap, w, y[N - 2], |_, _| wd);
             y[N - 2] = u;
-            if u == lo && wd > 0.0 {
-                M::EngagedUp
-            } else if u == hi && wd < 0.0 {
-                M::EngagedDown
-            } else {
-                M::Free
-            }
+            m
         }
         Element::RateLimit { rate } => {
             let u = y[N - 2];

@@ -50,6 +50,7 @@ mod driver;
 mod engine;
 mod linear;
 mod modes;
+pub(crate) use modes::{backlash_start, hysteresis_start};
 
 use serde::{Deserialize, Serialize};
 

@@ -350,31 +350,15 @@ impl<const N: usize> Model<N> {
                     }
                 }
                 StaticNonlinearity::RelayHysteresis { level, half_width } => {
-                    let high = if e >= half_width {
-                        true
-                    } else if e <= -half_width {
-                        false
-                    } else {
-                        y[N - 2] >= 0.0
-                    };
-                    y[N - 2] = if high { level } else { -level };
-                    if high {
-                        M::High
-                    } else {
-                        M::Low
-                    }
+                    hysteresis_start(level, half_width, e, &mut y[N - 2])
                 }
                 StaticNonlinearity::Backlash { slope, half_gap } => {
-                    let (lo, hi) = (slope * (e - half_gap), slope * (e + half_gap));
-                    let u = y[N - 2].max(lo).min(hi);
+                    let (u, m) = backlash_start(slope, half_gap, e, y[N - 2], |m, u| {
+                        y[N - 2] = u;
+                        self.e_dot(m, y)
+                    });
                     y[N - 2] = u;
-                    if u == lo && self.e_dot(M::EngagedUp, y) > 0.0 {
-                        M::EngagedUp
-                    } else if u == hi && self.e_dot(M::EngagedDown, y) < 0.0 {
-                        M::EngagedDown
-                    } else {
-                        M::Free
-                    }
+                    m
                 }
                 other => self.initial_shape_mode(&other, y)?,
             },
@@ -391,4 +375,45 @@ impl<const N: usize> Model<N> {
             Element::Engine { .. } => M::Engine(Mode::Free),
         })
     }
+}
+
+/// The relay with hysteresis at a run's start, input `e`: high above `half_width`, low below
+/// `-half_width`, inside the band the side the output `out` is on; `out` set to the exact level.
+pub(crate) fn hysteresis_start(level: f64, half_width: f64, e: f64, out: &mut f64) -> ElementMode {
+    let high = if e >= half_width {
+        true
+    } else if e <= -half_width {
+        false
+    } else {
+        *out >= 0.0
+    };
+    *out = if high { level } else { -level };
+    if high {
+        ElementMode::High
+    } else {
+        ElementMode::Low
+    }
+}
+
+/// The backlash at a run's start, input `e`: the output `out` clamped into its gap
+/// `[slope (e - half_gap), slope (e + half_gap)]`, engaged on the side the input's rate
+/// `rate(mode, clamped)` (the input's derivative were the run in `mode`) drives it, free
+/// otherwise. Returns the clamped output and the mode.
+pub(crate) fn backlash_start(
+    slope: f64,
+    half_gap: f64,
+    e: f64,
+    out: f64,
+    mut rate: impl FnMut(ElementMode, f64) -> f64,
+) -> (f64, ElementMode) {
+    let (lo, hi) = (slope * (e - half_gap), slope * (e + half_gap));
+    let u = out.max(lo).min(hi);
+    let m = if u == lo && rate(ElementMode::EngagedUp, u) > 0.0 {
+        ElementMode::EngagedUp
+    } else if u == hi && rate(ElementMode::EngagedDown, u) < 0.0 {
+        ElementMode::EngagedDown
+    } else {
+        ElementMode::Free
+    };
+    (u, m)
 }
