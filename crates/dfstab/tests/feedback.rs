@@ -208,7 +208,7 @@ fn vehicle_loop_crossings_are_closed_loop_eigenvalues() {
         let g = l.stable_gains().unwrap();
         assert!(!g.crossings.is_empty());
         for c in g.crossings.iter().filter(|c| c.w.is_finite()) {
-            let m = closed_loop_matrix(&plant, a0, c.a1, xi, wn);
+            let m = closed_loop_matrix(&plant.state_space(a0, c.a1).unwrap(), xi, wn);
             let ev = eigenvalues(&m).unwrap();
             let best = ev
                 .iter()

@@ -3,6 +3,9 @@
 //! matrix exponential, the rate limiter against its piecewise-exact waveform, the paper's loop
 //! against the paper's loop through the vehicle's physical states, and bad input.
 
+#[path = "common/closed_loop.rs"]
+mod closed_loop;
+use closed_loop::closed_loop_matrix;
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::{Coupling, Element};
 use dfstab::ode::Tolerances;
@@ -246,15 +249,7 @@ fn twelfth_order_engine_loop_matches_linear_closed_loop() {
     let run = simulate(&lp, &x0, 20.0, &s).unwrap();
     assert_eq!(run.result.events, 0, "the engine must stay off the stops");
     // Closed loop: x' = A x + B beta, beta'' = wn^2 (-C x - beta) - 2 xi wn beta'.
-    let mut acl = DMatrix::zeros(n + 2, n + 2);
-    acl.view_mut((0, 0), (n, n)).copy_from(&ss.a);
-    for i in 0..n {
-        acl[(i, n)] = ss.b[i];
-        acl[(n + 1, i)] = -wn * wn * ss.c[i];
-    }
-    acl[(n, n + 1)] = 1.0;
-    acl[(n + 1, n)] = -wn * wn;
-    acl[(n + 1, n + 1)] = -2.0 * xi * wn;
+    let acl = closed_loop_matrix(&ss, xi, wn);
     let x0v = DVector::from_vec(x0.clone());
     let mut worst: f64 = 0.0;
     let mut emax: f64 = 0.0;

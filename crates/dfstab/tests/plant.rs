@@ -204,7 +204,7 @@ fn crossings_put_a_closed_loop_eigenvalue_on_the_imaginary_axis() {
                 );
                 let (_, cr) = stable_gain_intervals(&p0, &p1);
                 for c in cr.iter().filter(|c| c.w.is_finite()) {
-                    let m = closed_loop_matrix(&l, a0, c.a1, xi, wn);
+                    let m = closed_loop_matrix(&l.state_space(a0, c.a1).unwrap(), xi, wn);
                     let ev = eigenvalues(&m).unwrap();
                     let target = Complex64::new(0.0, c.w);
                     let best = ev
@@ -265,7 +265,9 @@ fn hurwitz_verdicts_equal_eigenvalue_verdicts() {
                     samples.push(0.5 * (w[0].a1 + w[1].a1));
                 }
                 for a1 in samples.into_iter().filter(|&x| !near_crossing(&cr, x)) {
-                    let ev = eigenvalues(&closed_loop_matrix(&l, a0, a1, xi, wn)).unwrap();
+                    let ev =
+                        eigenvalues(&closed_loop_matrix(&l.state_space(a0, a1).unwrap(), xi, wn))
+                            .unwrap();
                     let by_eig = ev.iter().all(|z| z.re < 0.0);
                     let by_set = inside(&iv, a1);
                     assert_eq!(by_eig, by_set, "{what} xi {xi} wn {wn} a0 {a0} a1 {a1}");
@@ -387,7 +389,10 @@ fn example_12th_order_is_twelfth_order_and_strictly_proper() {
     let lp: AffineTf = l.linear_part(20.0).unwrap();
     assert_eq!(lp.d.degree(), Some(12));
     assert!(lp.n0.degree().unwrap_or(0) < 12 && lp.n1.degree().unwrap_or(0) < 12);
-    assert_eq!(closed_loop_matrix(&l, 20.0, 12.0, 0.4, 3.0).nrows(), 14);
+    assert_eq!(
+        closed_loop_matrix(&l.state_space(20.0, 12.0).unwrap(), 0.4, 3.0).nrows(),
+        14
+    );
 }
 
 #[test]

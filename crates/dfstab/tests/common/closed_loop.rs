@@ -1,14 +1,13 @@
-//! Test oracle: the state matrix of a vehicle loop closed through the linear engine, for checks of
-//! stability independent of the polynomial route.
+//! Test oracle: the state matrix of a loop closed through the linear engine, for checks of
+//! stability and of time responses independent of the polynomial route and of the simulator.
 
-use dfstab::plant::VehicleLoop;
+use dfstab::lti::StateSpace;
 use nalgebra::DMatrix;
 
-/// The state matrix of `l` closed through the linear engine
-/// `beta'' = wn^2 (beta_c - beta) - 2 xi wn beta'`, `gamma = beta`, `beta_c = -C x`: states
-/// `[x; beta; beta']`.
-pub fn closed_loop_matrix(l: &VehicleLoop, a0: f64, a1: f64, xi: f64, wn: f64) -> DMatrix<f64> {
-    let ss = l.state_space(a0, a1).unwrap();
+/// The state matrix of the plant `ss` (`x' = A x + B gamma`, output `C x`) closed through the
+/// linear engine `beta'' = wn^2 (beta_c - beta) - 2 xi wn beta'`, `gamma = beta`,
+/// `beta_c = -C x`: states `[x; beta; beta']`.
+pub fn closed_loop_matrix(ss: &StateSpace, xi: f64, wn: f64) -> DMatrix<f64> {
     let n = ss.a.nrows();
     let mut a = DMatrix::zeros(n + 2, n + 2);
     a.view_mut((0, 0), (n, n)).copy_from(&ss.a);
