@@ -14,6 +14,11 @@
 //! unstable 90 deg 2.28/2.40 ms against 2.19/1.94 ms, the saddle 971 us/1.20 ms against
 //! 1.10/1.02 ms: no difference beyond the load's noise (the branch does not touch the orbit
 //! search's arithmetic), within the 10 % of main.
+//!
+//! Session 6 (helper house5; nothing in the orbit search changed), main's bench binary and this
+//! branch's alternated twice, 3 s measurements, load average 7-8: stable 45 deg 1.14 ms/965 us
+//! (main) against 1.12/1.09 ms (branch), unstable 90 deg 3.03/3.17 ms against 2.50/3.37 ms, the
+//! saddle 1.27/1.30 ms against 1.40/1.15 ms: main within the noise, within 10 %.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

@@ -50,6 +50,15 @@
 //! loops' input history (`InputHistory::eval`) 2.3 %. The 1.5 s aim is not met;
 //! what would reach it is in the checkpoints (fewer bisection runs of their unstable points, 200
 //! s each, up to 12), which moves the digest's checkpoint values: not taken this stop.
+//!
+//! Session 6 (helper house5; load average 9.1-9.7 throughout, no idle minute): `dfstab report`
+//! (`/usr/bin/time`, main's binary and this branch's alternated three times): main 11.03, 13.12,
+//! 11.27 s wall (6.0-6.3 s CPU), branch 12.89, 12.90, 11.65 s (5.6-6.4 s CPU), `results.json`
+//! byte for byte. `--timings` under that load: figures 12-13 done at 2.6 s, figure 5 at 3.5 s,
+//! figure 11 at 4.1 s, the margins at 8.0 s, the simulation checkpoints at 11.9 s (still the
+//! critical path; they start when figures 12-13 end, and every independent section already runs
+//! in `rayon::join`). The 1.5 s aim and the idle 2.5 s check were not reached or re-measured this
+//! stop: the lever is still the checkpoints' runs (in `verify`, which this helper does not own).
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

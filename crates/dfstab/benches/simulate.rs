@@ -37,6 +37,19 @@
 //! is main within the noise of this load; the general/replaced ratio (0.99-1.27x here) cannot be
 //! told from 1.10x at this load, and was not worked on this stop.
 //!
+//! Session 6 (helper house5: dead public items, one Gauss-Legendre generator, one start-mode rule
+//! for hysteresis and backlash; the integration and the measurement untouched, the plain report's
+//! `results.json` byte for byte). Main's bench binary and this branch's alternated twice, 4 s
+//! measurements, load average 7-8 (four helpers building): general 4.69/5.57 ms (main, `beta_l`
+//! 90/45) against 4.45/5.34 ms (branch), then 5.80/5.08 against 5.23/5.29 ms; the replaced
+//! simulator in the same runs 4.12/4.35, 5.33/5.00, 4.94/3.12, 5.08/4.44 ms. The branch is main
+//! within the noise. Not worked on this stop: the general/replaced ratio (1.10-1.13x at `beta_l`
+//! 90 on the idle machine) cannot be told at this load (0.83-1.63x within one run). Where the time
+//! goes (perf, main's binary, `beta_l` 90): DOP853 steps 36 %, `sin` 17 % (the engine coupling at
+//! 12 stages a step, and `sin(beta)` at the 3 interior samples of `e' = 0` per step in
+//! `time::measure::section_crossings`), the measurement (`Track::e_dot`, `fundamentals`,
+//! `range_with`, `Track::of`, `section_crossings`) 20 %, `sin_cos` 5 %, event location 2 %.
+//!
 //! Before the unification (paper-only simulator, 2 shared cores, load average 4-5): `beta_l` 90 deg
 //! 3.48 ms, 45 deg 3.34 ms; with the Runge-Kutta stages written out, 2.977 ms and 2.654 ms.
 // criterion_group! generates an undocumented function.
