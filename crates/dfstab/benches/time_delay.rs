@@ -32,7 +32,7 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use dfstab::feedback::Loop;
-use dfstab::margins::TimeMarginSettings;
+use dfstab::margins::{ExactMarginSettings, MarginSettings, TimeMarginSettings};
 use dfstab::nonlinearity::Element;
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
@@ -128,6 +128,21 @@ fn time_margins(c: &mut Criterion) {
             )
         })
     });
+    // All four kinds as `margins --time --exact` computes them: the worked example, a stable
+    // design of the report (a0 = 10, wn = 2, a1 = 9.35, beta_l = 45) and the delayed engine loop.
+    let all = MarginSettings::new(1.0)
+        .with_time(TimeMarginSettings::default())
+        .with_exact(ExactMarginSettings::default());
+    let design = Loop::lester(&Vehicle::max_q(), 10.0, 9.35, 0.4, 2.0, 45.0).unwrap();
+    for (name, l) in [
+        ("worked example, four kinds", &worked),
+        ("design a0 10 wn 2, four kinds", &design),
+        ("delayed engine loop, four kinds", &engine),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| black_box(l).margins(&all).expect("margins"))
+        });
+    }
     group.finish();
 }
 

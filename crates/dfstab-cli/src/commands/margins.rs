@@ -4,7 +4,8 @@
 use anyhow::Result;
 use dfstab::delay::DelayMargin;
 use dfstab::margins::{
-    DfMargins, LinearMargins, MarginSettings, TimeMarginSettings, TimeMargins, TimeSearch,
+    DfMargins, ExactMarginSettings, ExactMargins, ExactSearch, LinearMargins, MarginSettings,
+    TimeMarginSettings, TimeMargins, TimeSearch,
 };
 use rayon::prelude::*;
 
@@ -38,6 +39,13 @@ pub struct Args {
     /// the delay margin for every element but the shaped ones).
     #[arg(long)]
     time: bool,
+    /// Also the exact margins: the factor and the extra delay where the exact picture changes
+    /// (the equilibrium's crossing, or the fold, period doubling, torus or amplitude bound of the
+    /// exact periodic orbit nearest the nominal point, by continuing the exact orbits found from
+    /// runs beyond the describing-function margin and the crossing; --t-end, --resolution,
+    /// --factor-max and --delay-max apply to it too).
+    #[arg(long)]
+    exact: bool,
     /// Length of each time-domain run, s.
     #[arg(long, default_value_t = 300.0, allow_hyphen_values = true)]
     t_end: f64,
@@ -322,6 +330,72 @@ fn time_rows(k: f64, m: &TimeMargins, rows: &mut Vec<Vec<Cell>>) {
     }
 }
 
+fn exact_rows(k: f64, m: &ExactMargins, rows: &mut Vec<Vec<Cell>>) {
+    for (name, s, unit) in [
+        ("gain_up", &m.gain_up, "dB"),
+        ("gain_down", &m.gain_down, "dB"),
+        ("delay", &m.delay, "s"),
+    ] {
+        let db = unit == "dB";
+        let shown = |v: f64| if db { 20.0 * v.log10() } else { v };
+        let (value, w, sigma, note) = match s {
+            ExactSearch::Event {
+                value,
+                event,
+                bracket,
+                orbit,
+                orbits,
+            } => (
+                Cell::Num(shown(*value)),
+                orbit.as_ref().map_or(Cell::Empty, |o| Cell::Num(o.w)),
+                orbit
+                    .as_ref()
+                    .map_or(Cell::Empty, |o| Cell::Num(o.amplitude)),
+                format!(
+                    "{} (to {bracket:.1e}{}, {orbits} orbits)",
+                    event.name(),
+                    if db { " in ln g" } else { " s" }
+                ),
+            ),
+            ExactSearch::NoneToBound { bound, orbits } => (
+                Cell::Empty,
+                Cell::Empty,
+                Cell::Empty,
+                format!(
+                    "none found up to the bound {} ({orbits} orbits)",
+                    if db {
+                        format!("{:.6} dB", 20.0 * bound.log10())
+                    } else {
+                        format!("{bound} s")
+                    }
+                ),
+            ),
+            ExactSearch::NominalUnstable { rhp_roots } => (
+                Cell::Empty,
+                Cell::Empty,
+                Cell::Empty,
+                format!("the equilibrium is unstable: {rhp_roots} roots in the right half-plane"),
+            ),
+            ExactSearch::NominalOrbit { orbit } => (
+                Cell::Empty,
+                Cell::Num(orbit.w),
+                Cell::Num(orbit.amplitude),
+                "the loop has an exact orbit within the amplitude at its own gain and delay".into(),
+            ),
+            ExactSearch::Unresolved { at, reason } => (
+                Cell::Empty,
+                Cell::Empty,
+                Cell::Empty,
+                format!("unresolved at {}: {reason}", shown(*at)),
+            ),
+            ExactSearch::Unavailable { reason } => {
+                (Cell::Empty, Cell::Empty, Cell::Empty, reason.clone())
+            }
+        };
+        rows.push(row(k, "exact", name, value, unit, w, sigma, &note));
+    }
+}
+
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
     dfstab::error::require_positive("amplitude", args.amplitude)?;
@@ -334,8 +408,15 @@ pub fn run(args: &Args) -> Result<()> {
         max_runs: args.max_runs,
         ..TimeMarginSettings::default()
     };
+    let exact = ExactMarginSettings {
+        runs: time,
+        ..ExactMarginSettings::default()
+    };
     if args.time {
         time.validate()?;
+    }
+    if args.exact {
+        exact.validate()?;
     }
     let loops = args.inputs.resolve(
         Gains::Listed {
@@ -344,7 +425,7 @@ pub fn run(args: &Args) -> Result<()> {
         &DEFAULTS,
         &Work::new("margins", limits::CURVES, 10_000),
     )?;
-    if args.time {
+    if args.time || args.exact {
         for item in &loops.items {
             limits::check_run("t-end", args.t_end, super::time_domain::wn_of(&item.lp))?;
         }
@@ -352,11 +433,13 @@ pub fn run(args: &Args) -> Result<()> {
     let jobs: Vec<(usize, f64)> = (0..loops.items.len())
         .flat_map(|i| loops.gains.iter().map(move |&k| (i, k)))
         .collect();
-    let settings = if args.time {
-        MarginSettings::new(args.amplitude).with_time(time)
-    } else {
-        MarginSettings::new(args.amplitude)
-    };
+    let mut settings = MarginSettings::new(args.amplitude);
+    if args.time {
+        settings = settings.with_time(time);
+    }
+    if args.exact {
+        settings = settings.with_exact(exact);
+    }
     let found = jobs
         .par_iter()
         .map(|&(i, k)| loops.items[i].lp.with_gain(k).margins(&settings))
@@ -385,6 +468,9 @@ pub fn run(args: &Args) -> Result<()> {
             df_rows(k, &m.describing_function, &mut out.rows);
             if let Some(tm) = &m.time {
                 time_rows(k, tm, &mut out.rows);
+            }
+            if let Some(x) = &m.exact {
+                exact_rows(k, x, &mut out.rows);
             }
         }
         out.key("margins", json)?;

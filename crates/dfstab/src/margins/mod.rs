@@ -28,6 +28,13 @@
 //! The gain factor and the extra delay at which a simulated response from a state disturbance
 //! stops settling, by bisection on runs (SAVANT's practice; see that module).
 //!
+//! # Exact margins ([`Loop::exact_margins`], [`exact`])
+//!
+//! The gain factor and the extra delay at which the exact picture changes: the equilibrium's
+//! crossing, or the end (fold, period doubling, torus) or amplitude bound of the exact periodic
+//! orbit's branch nearest the nominal point, found by continuing the exact orbits in the factor
+//! and in the delay (see that module).
+//!
 //! # References
 //!
 //! MATLAB Control System Toolbox, `margin` and `allmargin` (gain margins in both directions, phase
@@ -35,6 +42,7 @@
 //! for the loop with its nonlinearities (issue 23).
 
 pub mod describing;
+pub mod exact;
 pub mod set;
 pub mod time;
 
@@ -47,6 +55,7 @@ use crate::feedback::Loop;
 use crate::poly::Poly;
 
 pub use describing::{DfDelay, DfFactor, DfMargins, DfOutcome, MAX_AMPLITUDE_GRID};
+pub use exact::{EndOrbit, ExactEvent, ExactMarginSettings, ExactMargins, ExactSearch};
 pub use set::{MarginSet, MarginSettings, MarginSummary};
 pub use time::{TimeMarginSettings, TimeMargins, TimeSearch};
 

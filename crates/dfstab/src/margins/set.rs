@@ -13,7 +13,10 @@ use crate::delay::DelayMargin;
 use crate::error::Result;
 use crate::feedback::Loop;
 
-use super::{DfMargins, LinearMargins, TimeMarginSettings, TimeMargins, TimeSearch};
+use super::{
+    DfMargins, ExactMarginSettings, ExactMargins, LinearMargins, TimeMarginSettings, TimeMargins,
+    TimeSearch,
+};
 
 /// Which margins [`Loop::margins`] computes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -23,6 +26,10 @@ pub struct MarginSettings {
     /// The time-domain margins' settings (their disturbance is [`Self::amplitude`] too), or
     /// `None` for no time-domain margins.
     pub time: Option<TimeMarginSettings>,
+    /// The exact margins' settings (their amplitude becomes [`Self::amplitude`]), or `None` for
+    /// no exact margins.
+    #[serde(default)]
+    pub exact: Option<ExactMarginSettings>,
 }
 
 impl MarginSettings {
@@ -31,7 +38,20 @@ impl MarginSettings {
         MarginSettings {
             amplitude,
             time: None,
+            exact: None,
         }
+    }
+
+    /// The same with the exact margins of `exact` (whose amplitude becomes this one).
+    pub fn with_exact(mut self, exact: ExactMarginSettings) -> Self {
+        self.exact = Some(ExactMarginSettings {
+            runs: TimeMarginSettings {
+                amplitude: self.amplitude,
+                ..exact.runs
+            },
+            ..exact
+        });
+        self
     }
 
     /// The same with the time-domain margins of `time` (whose amplitude becomes this one).
@@ -46,8 +66,11 @@ impl MarginSettings {
     /// Checks the settings; the error names the first bad field.
     pub fn validate(&self) -> Result<()> {
         crate::error::require_positive("amplitude", self.amplitude)?;
-        match &self.time {
-            Some(t) => t.validate(),
+        if let Some(t) = &self.time {
+            t.validate()?;
+        }
+        match &self.exact {
+            Some(x) => x.validate(),
             None => Ok(()),
         }
     }
@@ -64,6 +87,8 @@ pub struct MarginSet {
     pub describing_function: DfMargins,
     /// The time-domain margins, when asked for.
     pub time: Option<TimeMargins>,
+    /// The exact margins, when asked for.
+    pub exact: Option<ExactMargins>,
 }
 
 /// One kind of margin reduced to three numbers ([`MarginSet::summary`]); `None` where the kind
@@ -71,7 +96,7 @@ pub struct MarginSet {
 /// the bound, no delay simulation).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MarginSummary {
-    /// `linear`, `describing_function` or `time`.
+    /// `linear`, `describing_function`, `time` or `exact`.
     pub kind: &'static str,
     /// The upward gain margin, dB (> 0).
     pub gain_up_db: Option<f64>,
@@ -93,9 +118,9 @@ fn bracket(s: &TimeSearch) -> Option<f64> {
 }
 
 impl MarginSet {
-    /// Each kind computed, in the order linear, describing function, time (module docs).
+    /// Each kind computed, in the order linear, describing function, time, exact (module docs).
     pub fn summary(&self) -> Vec<MarginSummary> {
-        let mut out = Vec::with_capacity(3);
+        let mut out = Vec::with_capacity(4);
         if let Some(m) = &self.linear {
             out.push(MarginSummary {
                 kind: "linear",
@@ -120,6 +145,14 @@ impl MarginSet {
                 gain_up_db: bracket(&t.gain_up).map(db),
                 gain_down_db: bracket(&t.gain_down).map(db),
                 delay_s: bracket(&t.delay),
+            });
+        }
+        if let Some(x) = &self.exact {
+            out.push(MarginSummary {
+                kind: "exact",
+                gain_up_db: x.gain_up.value().map(db),
+                gain_down_db: x.gain_down.value().map(db),
+                delay_s: x.delay.value(),
             });
         }
         out
@@ -147,11 +180,27 @@ impl Loop {
             })?),
             None => None,
         };
+        let describing_function = self.df_margins(s.amplitude)?;
+        let exact = match &s.exact {
+            Some(x) => Some(self.exact_margins(
+                linear.as_ref(),
+                &describing_function,
+                &ExactMarginSettings {
+                    runs: TimeMarginSettings {
+                        amplitude: s.amplitude,
+                        ..x.runs
+                    },
+                    ..*x
+                },
+            )?),
+            None => None,
+        };
         Ok(MarginSet {
             gain: self.linear.k,
             linear,
-            describing_function: self.df_margins(s.amplitude)?,
+            describing_function,
             time,
+            exact,
         })
     }
 }

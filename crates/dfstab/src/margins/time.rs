@@ -190,15 +190,35 @@ struct Runner<'a> {
     x0: Vec<f64>,
 }
 
+/// The loop `base` (without a delay) with the factor `g` on its linear part and the delay
+/// `tau + d`, the start held before `t = 0`.
+pub(super) fn scaled_loop(base: &TimeLoop, tau: f64, g: f64, d: f64) -> Result<TimeLoop> {
+    let mut tl = base.clone();
+    tl.linear.b *= g;
+    if tau + d > 0.0 {
+        tl.with_delay(tau + d, InitialHistory::Hold)
+    } else {
+        Ok(tl)
+    }
+}
+
+/// The loop in the time domain without its delay, and the state disturbance of the module docs
+/// (`e(0) = amplitude`, times `beta_l` for the engine).
+pub(super) fn disturbed_start(lp: &Loop, amplitude: f64) -> Result<(TimeLoop, Vec<f64>)> {
+    let base = lp
+        .simulation_loop()?
+        .with_delay(0.0, InitialHistory::Hold)?;
+    let scale = base.beta_limit().unwrap_or(1.0);
+    let c = &base.linear.c;
+    let c2 = c.norm_squared();
+    let mut x0: Vec<f64> = c.iter().map(|ci| -ci / c2 * amplitude * scale).collect();
+    x0.extend(std::iter::repeat_n(0.0, base.element_states()));
+    Ok((base, x0))
+}
+
 impl Runner<'_> {
     fn outcome(&self, g: f64, d: f64) -> Result<Outcome> {
-        let mut tl = self.base.clone();
-        tl.linear.b *= g;
-        let tl = if self.tau + d > 0.0 {
-            tl.with_delay(self.tau + d, InitialHistory::Hold)?
-        } else {
-            tl
-        };
+        let tl = scaled_loop(self.base, self.tau, g, d)?;
         Ok(simulate(&tl, &self.x0, self.s.t_end, &self.s.sim)?
             .result
             .outcome)
@@ -300,14 +320,7 @@ impl Loop {
     pub fn time_margins(&self, s: &TimeMarginSettings) -> Result<TimeMargins> {
         s.validate()?;
         let tau = self.delay();
-        let base = self
-            .simulation_loop()?
-            .with_delay(0.0, InitialHistory::Hold)?;
-        let scale = base.beta_limit().unwrap_or(1.0);
-        let c = &base.linear.c;
-        let c2 = c.norm_squared();
-        let mut x0: Vec<f64> = c.iter().map(|ci| -ci / c2 * s.amplitude * scale).collect();
-        x0.extend(std::iter::repeat_n(0.0, base.element_states()));
+        let (base, x0) = disturbed_start(self, s.amplitude)?;
         let r = Runner {
             base: &base,
             tau,
