@@ -27,6 +27,10 @@
 //! Delayed orbits (dde3, 2 shared cores under load): 93.2 us without the delay (exact
 //! monodromy, Newton from a settled crossing), 6.61 ms with 0.1 s (two discretisations of the
 //! history, 12 and 24 nodes, finite-difference Jacobians of 15 and 27 unknowns: 71 x).
+//! All four kinds (margin4, `Loop::margins` with `--time --exact`'s settings, load average about 7
+//! on the 2 shared cores): the worked example 22.4 ms (nominally unstable: one run, no
+//! continuation), the stable design `a0 = 10, wn = 2, a1 = 9.35, beta_l = 45` 797 ms, the delayed
+//! engine loop 1.32 s (issue target: under 2 s).
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 

@@ -169,3 +169,27 @@ fn time_margins_need_margins() {
         "{e}"
     );
 }
+
+#[test]
+fn exact_margin_columns_are_the_loops_exact_margins() {
+    // The study's `exact_*` columns are the exact kind's summary of `Loop::margins` for the
+    // case's loop; with a small disturbance the upward margin is the equilibrium's crossing, the
+    // linear column, exactly.
+    let s = Study::parse(
+        &study("margins = true\nexact_margins = true\namplitude = 0.01\nlimit_cycles = false"),
+        &no_files,
+    )
+    .unwrap();
+    let r = dfstab::study::run::evaluate_case(&s, 1).unwrap();
+    assert_eq!(r.linear_stable, Some(true), "{r:?}");
+    assert_eq!(r.margins.exact_gm_up_db, r.margins.gm_up_db, "{r:?}");
+    assert_eq!(r.margins.exact_dm_s, r.margins.dm_s, "{r:?}");
+    assert!(r.margins.time_gm_up_db.is_none());
+    let e = Study::parse(&study("exact_margins = true"), &no_files)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("exact_margins") && e.contains("margins = true") && e.contains("line"),
+        "{e}"
+    );
+}

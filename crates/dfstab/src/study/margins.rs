@@ -1,4 +1,5 @@
-//! The margin columns of a study (`[analyses] margins = true`, `time_margins = true`): each
+//! The margin columns of a study (`[analyses] margins = true`, `time_margins = true`,
+//! `exact_margins = true`): each
 //! case's margins by every kind asked ([`crate::feedback::Loop::margins`]), reduced to the numbers
 //! a requirement states ([`crate::margins::MarginSet::summary`]), and per flight condition and gain
 //! set the worst dispersed case of each.
@@ -14,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::margins::MarginSet;
 
 /// The names of the margin columns, in order ([`CaseMargins::values`]).
-pub const COLUMNS: [&str; 10] = [
+pub const COLUMNS: [&str; 13] = [
     "gm_up_db",
     "gm_down_db",
     "pm_deg",
@@ -25,6 +26,9 @@ pub const COLUMNS: [&str; 10] = [
     "time_gm_up_db",
     "time_gm_down_db",
     "time_dm_s",
+    "exact_gm_up_db",
+    "exact_gm_down_db",
+    "exact_dm_s",
 ];
 
 /// One case's margins (every field `None` when the study asks for none).
@@ -52,6 +56,12 @@ pub struct CaseMargins {
     pub time_gm_down_db: Option<f64>,
     /// Time-domain delay margin, s.
     pub time_dm_s: Option<f64>,
+    /// Exact upward gain margin, dB.
+    pub exact_gm_up_db: Option<f64>,
+    /// Exact downward gain margin, dB.
+    pub exact_gm_down_db: Option<f64>,
+    /// Exact delay margin, s.
+    pub exact_dm_s: Option<f64>,
 }
 
 impl CaseMargins {
@@ -63,7 +73,8 @@ impl CaseMargins {
             match s.kind {
                 "linear" => (c.gm_up_db, c.gm_down_db, c.dm_s) = three,
                 "describing_function" => (c.df_gm_up_db, c.df_gm_down_db, c.df_dm_s) = three,
-                _ => (c.time_gm_up_db, c.time_gm_down_db, c.time_dm_s) = three,
+                "time" => (c.time_gm_up_db, c.time_gm_down_db, c.time_dm_s) = three,
+                _ => (c.exact_gm_up_db, c.exact_gm_down_db, c.exact_dm_s) = three,
             }
         }
         // The phase margin is the one column the summary does not reduce.
@@ -81,7 +92,7 @@ impl CaseMargins {
     }
 
     /// The values in [`COLUMNS`] order.
-    pub fn values(&self) -> [Option<f64>; 10] {
+    pub fn values(&self) -> [Option<f64>; 13] {
         [
             self.gm_up_db,
             self.gm_down_db,
@@ -93,11 +104,14 @@ impl CaseMargins {
             self.time_gm_up_db,
             self.time_gm_down_db,
             self.time_dm_s,
+            self.exact_gm_up_db,
+            self.exact_gm_down_db,
+            self.exact_dm_s,
         ]
     }
 
     /// The inverse of [`Self::values`].
-    pub fn from_values(v: [Option<f64>; 10]) -> Self {
+    pub fn from_values(v: [Option<f64>; 13]) -> Self {
         CaseMargins {
             gm_up_db: v[0],
             gm_down_db: v[1],
@@ -109,6 +123,9 @@ impl CaseMargins {
             time_gm_up_db: v[7],
             time_gm_down_db: v[8],
             time_dm_s: v[9],
+            exact_gm_up_db: v[10],
+            exact_gm_down_db: v[11],
+            exact_dm_s: v[12],
         }
     }
 }
@@ -181,6 +198,7 @@ mod tests {
             gm_down_db: Some(-12.0),
             dm_s: Some(0.3),
             time_dm_s: Some(0.1),
+            exact_dm_s: Some(0.2),
             ..Default::default()
         };
         assert_eq!(CaseMargins::from_values(b.values()), b);
@@ -200,7 +218,7 @@ mod tests {
         // In column order, only the columns with a value.
         assert_eq!(
             x.iter().map(|w| w.column.as_str()).collect::<Vec<_>>(),
-            ["gm_up_db", "gm_down_db", "dm_s", "time_dm_s"]
+            ["gm_up_db", "gm_down_db", "dm_s", "time_dm_s", "exact_dm_s"]
         );
     }
 }

@@ -23,7 +23,7 @@
 //! 4. [`run::Summary`]: per flight condition and gain, how many dispersed cases are linearly stable
 //!    and free of limit cycles up to the study's amplitude, and the worst dispersed case; with
 //!    `margins = true` each case's margins ([`margins`]: linear, describing function and, with
-//!    `time_margins = true`, time domain) and the worst dispersed value of each.
+//!    `time_margins = true`, time domain; `exact_margins = true`, exact) and the worst dispersed value of each.
 //!
 //! # Hazards
 //!
@@ -124,6 +124,8 @@ struct AnalysesFile {
     margins: bool,
     #[serde(default)]
     time_margins: bool,
+    #[serde(default)]
+    exact_margins: bool,
 }
 
 impl Default for AnalysesFile {
@@ -136,6 +138,7 @@ impl Default for AnalysesFile {
             every_branch: false,
             margins: false,
             time_margins: false,
+            exact_margins: false,
         }
     }
 }
@@ -296,6 +299,10 @@ pub struct Analyses {
     /// [`crate::margins::TimeMarginSettings`]); needs `margins`.
     #[serde(default)]
     pub time_margins: bool,
+    /// Also the exact margins (the defaults of [`crate::margins::ExactMarginSettings`]); needs
+    /// `margins`.
+    #[serde(default)]
+    pub exact_margins: bool,
 }
 
 /// A checked study.
@@ -539,6 +546,12 @@ impl Study {
                 "`time_margins` adds the time-domain margins to the others: it needs `margins = true`",
             ));
         }
+        if a.exact_margins && !a.margins {
+            return Err(file_err(
+                key_line(text, "exact_margins"),
+                "`exact_margins` adds the exact margins to the others: it needs `margins = true`",
+            ));
+        }
         let analyses = Analyses {
             linear: a.linear,
             limit_cycles: a.limit_cycles,
@@ -547,6 +560,7 @@ impl Study {
             every_branch: a.every_branch,
             margins: a.margins,
             time_margins: a.time_margins,
+            exact_margins: a.exact_margins,
         };
 
         // Conditions.

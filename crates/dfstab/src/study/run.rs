@@ -369,6 +369,9 @@ fn fill(
         if study.analyses.time_margins {
             s = s.with_time(crate::margins::TimeMarginSettings::default());
         }
+        if study.analyses.exact_margins {
+            s = s.with_exact(crate::margins::ExactMarginSettings::default());
+        }
         row.margins = super::margins::CaseMargins::of(&lp.margins(&s)?);
     }
     row.linear_stable = linear_stable;
