@@ -316,6 +316,11 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         (&["margins", "--time", "--max-runs", "2"], "max_runs"),
         (&["margins", "--time", "--t-end", "-1"], "t_end"),
         (&["margins", "--time", "--t-end", "1e308"], "t_end"),
+        // The exact margins' bounds and seed runs (issue 23): the same checks.
+        (&["margins", "--exact", "--factor-max", "1"], "factor_max"),
+        (&["margins", "--exact", "--delay-max", "nan"], "delay_max"),
+        (&["margins", "--exact", "--resolution", "0.9"], "resolution"),
+        (&["margins", "--exact", "--t-end", "-1"], "t_end"),
         (&["simulate", "--near-cycle", "0:2"], "SIGMA"),
         (&["simulate", "--near-cycle", "1"], "--near-cycle"),
         (&["simulate", "--near-cycle", "1:nan"], "W"),

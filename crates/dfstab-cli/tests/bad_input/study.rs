@@ -39,6 +39,14 @@ pub fn fixtures(dir: &Path) {
         )
         .as_bytes(),
     );
+    w(
+        "study-exact-margins-alone.toml",
+        st.replace(
+            "[dispersions]",
+            "[analyses]\nexact_margins = true\n[dispersions]",
+        )
+        .as_bytes(),
+    );
     // Issue 22 item 14: a manifest of the format before the rows' digest.
     std::fs::create_dir_all(dir.join("old-study/shards")).unwrap();
     w(
@@ -78,6 +86,10 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
         (
             &["study", "@study-time-margins-alone.toml", "--out", "o"],
             "line 10: `time_margins`",
+        ),
+        (
+            &["study", "@study-exact-margins-alone.toml", "--out", "o"],
+            "line 10: `exact_margins`",
         ),
         // Issue 22 item 12: a folder holding other files is refused, sharded or not, before
         // any work; so is `/`.
