@@ -160,10 +160,10 @@ fn time_domain_refuses_a_delay() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    // --delay is among simulate's options only.
+    // --delay is among simulate's and orbit's options only.
     for (cmd, has) in [
         ("simulate", true),
-        ("orbit", false),
+        ("orbit", true),
         ("verify", false),
         ("attractor", false),
     ] {
@@ -192,6 +192,27 @@ fn orbit_takes_a_delay() {
     assert!(plain["loops"][0]["orbits"][0]
         .get("multiplier_accuracy")
         .is_none());
+    // `--delay` overrides the file's: the same delay gives the same orbit, another one the
+    // closed form's period at that delay; the CSV's last column is the multipliers' accuracy.
+    let same = json(&["orbit", "--loop", &r, "--delay", "0.5", "--format", "json"]);
+    assert_eq!(same["loops"][0]["orbits"], v["loops"][0]["orbits"]);
+    let other = json(&["orbit", "--loop", &r, "--delay", "0.3", "--format", "json"]);
+    let p3 = 2.0 * (2.0 * 0.3f64.exp() - 1.0).ln();
+    let o3 = &other["loops"][0]["orbits"][0];
+    assert!(
+        (o3["period"].as_f64().unwrap() - p3).abs() < 1e-9 * p3,
+        "{o3}"
+    );
+    let out = dfstab(&["orbit", "--loop", &r, "--format", "csv"]);
+    assert!(out.status.success(), "{out:?}");
+    let csv = String::from_utf8_lossy(&out.stdout);
+    let header = csv.lines().next().unwrap();
+    assert!(header.ends_with(",multiplier_accuracy"), "{header}");
+    let row = csv.lines().nth(1).unwrap();
+    let acc: f64 = row.rsplit(',').next().unwrap().parse().unwrap();
+    let j = o["multiplier_accuracy"].as_f64().unwrap();
+    assert!((acc - j).abs() <= 1e-6 * j, "{acc} vs {j}");
+    assert_bad(&["orbit", "--delay", "-1"], "delay");
 }
 
 /// `simulate` of the relay with `e^{-theta s}/(s + 1)` (issue 23): the period is

@@ -364,7 +364,7 @@ fn report_writes_every_listed_file_and_they_parse() {
 }
 
 /// The margins section (issue 23): one row per design and kind, each design's margins those of
-/// `dfstab margins --time` for it (as the section says), the worked example's describing-function
+/// `dfstab margins --time --exact` for it (as the section says), the worked example's describing-function
 /// outcome its harmonic-balance cycle, and a stable design's linear gain margins the edges of the
 /// exact stable interval of the scaled gains.
 fn margins_section(doc: &serde_json::Value, html: &str) {
@@ -396,6 +396,7 @@ fn margins_section(doc: &serde_json::Value, html: &str) {
         .args([
             "margins",
             "--time",
+            "--exact",
             "--format",
             "json",
             "--xi",

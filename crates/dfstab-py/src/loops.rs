@@ -237,15 +237,17 @@ impl Core {
         })
     }
 
-    /// The linear, describing-function and (with `time`) time-domain margins (the CLI's
-    /// `margins`, one loop's JSON keys). `time`: `(t_end, resolution, factor_max, delay_max,
-    /// max_runs)`, checked by the library.
-    #[pyo3(signature = (amplitude, time=None))]
+    /// The linear, describing-function, (with `time`) time-domain and (with `exact`) exact
+    /// margins (the CLI's `margins`, one loop's JSON keys). `time`: `(t_end, resolution,
+    /// factor_max, delay_max, max_runs)`; `exact`: `(t_end, resolution, factor_max, delay_max)`;
+    /// both checked by the library.
+    #[pyo3(signature = (amplitude, time=None, exact=None))]
     fn margins<'py>(
         &self,
         py: Python<'py>,
         amplitude: f64,
         time: Option<(f64, f64, f64, f64, usize)>,
+        exact: Option<(f64, f64, f64, f64)>,
     ) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("margins")?;
         let l = self.lp.clone();
@@ -264,10 +266,30 @@ impl Core {
             s.validate().map_err(err)?;
             dfstab::limits::check_run("t_end", s.t_end, self.time_wn(), false).map_err(err)?;
         }
-        let settings = match ts {
-            Some(t) => dfstab::margins::MarginSettings::new(amplitude).with_time(t),
-            None => dfstab::margins::MarginSettings::new(amplitude),
-        };
+        let xs = exact.map(|(t_end, resolution, factor_max, delay_max)| {
+            dfstab::margins::ExactMarginSettings {
+                runs: dfstab::margins::TimeMarginSettings {
+                    amplitude,
+                    t_end,
+                    resolution,
+                    factor_max,
+                    delay_max,
+                    ..Default::default()
+                },
+                ..Default::default()
+            }
+        });
+        if let Some(s) = &xs {
+            s.validate().map_err(err)?;
+            dfstab::limits::check_run("t_end", s.runs.t_end, self.time_wn(), false).map_err(err)?;
+        }
+        let mut settings = dfstab::margins::MarginSettings::new(amplitude);
+        if let Some(t) = ts {
+            settings = settings.with_time(t);
+        }
+        if let Some(x) = xs {
+            settings = settings.with_exact(x);
+        }
         let m = interruptible(py, move || l.margins(&settings))?.map_err(err)?;
         // A dict with the keys of the CLI's `margins[]` entries (the documented schema).
         to_py(

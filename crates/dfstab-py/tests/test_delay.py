@@ -76,3 +76,23 @@ def test_time_margins_bracket_the_linear_ones() -> None:
     assert loop.margins(0.05)["time"] is None
     with pytest.raises(ValueError, match="factor_max"):
         loop.margins(0.05, time=True, factor_max=1.0)
+
+
+def test_exact_margins_are_the_crossings_when_the_element_is_inactive() -> None:
+    # The same loop: the exact margins are the equilibrium's crossings, the linear margins
+    # themselves (the saturation is never reached within the amplitude), with a delay too; the
+    # dict is the CLI's `margins --exact` entry.
+    for tau in (0.0, 0.1):
+        loop = dfstab.Loop(([4.0], [1.0, 4.0, 3.0, 0.0]), dfstab.Saturation(limit=10.0), delay=tau)
+        m = loop.margins(1.0, exact=True, t_end=600.0)
+        lin, ex = m["linear"], m["exact"]
+        assert ex["gain_up"]["result"] == "event"
+        assert ex["gain_up"]["event"] == "crossing"
+        assert ex["gain_up"]["value"] == lin["gain_up"]["factor"]
+        assert ex["delay"]["event"] == "crossing"
+        assert ex["delay"]["value"] == lin["delay_margin"]["Extra"]["delay"]
+        assert ex["gain_down"]["result"] == "none_to_bound"
+        assert m["time"] is None
+    assert loop.margins(1.0)["exact"] is None
+    with pytest.raises(ValueError, match="resolution"):
+        loop.margins(1.0, exact=True, resolution=0.9)

@@ -43,6 +43,12 @@ pub struct Args {
     vehicle: VehicleArg,
     #[command(flatten)]
     looparg: crate::general::LoopFileArg,
+    /// A pure delay between the element's input and output, seconds (as `simulate --delay`):
+    /// the orbit's state then holds the history over [-delay, 0] on Chebyshev nodes, refined from
+    /// 12 to 24 (`multiplier_accuracy` is the multipliers' change). Overrides a loop file's
+    /// `delay`. 0 <= delay <= 1000. Not with --continue (continuation refuses a delay).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    delay: Option<f64>,
     /// Continue the exact orbit in the gain (a1, or the loop file's gain) over START:STOP by
     /// pseudo-arclength from the orbit at --a1 (or the loop's gain), with its bifurcations
     /// (fold, flip, Neimark-Sacker, grazing, symmetry breaking). At every flip the period-doubled
@@ -102,6 +108,9 @@ pub fn header(tl: &TimeLoop) -> Vec<&'static str> {
     if tl.vehicle.is_some() {
         h.push("theta_amp_deg");
     }
+    if tl.delay.is_some() {
+        h.push("multiplier_accuracy");
+    }
     h
 }
 
@@ -139,6 +148,9 @@ pub fn cells(k: f64, o: &LoopOrbit) -> Vec<Cell> {
     if let Some(vm) = &o.vehicle {
         v.push(Cell::Opt(vm.theta_amp_deg));
     }
+    if o.multiplier_accuracy.is_some() {
+        v.push(Cell::Opt(o.multiplier_accuracy));
+    }
     v
 }
 
@@ -152,7 +164,11 @@ pub fn json(k: f64, o: &LoopOrbit) -> anyhow::Result<serde_json::Value> {
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
+    let mut r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
+    if let Some(tau) = args.delay {
+        dfstab::delay::check_delay(tau)?;
+        r.base = r.base.with_delay(tau)?;
+    }
     if let Some(range) = &args.continue_range {
         let range = super::orbit_continue::parse_range(range)?;
         return super::orbit_continue::run(

@@ -834,6 +834,7 @@ class Loop:
         factor_max: float = 1000.0,
         delay_max: float = 10.0,
         max_runs: int = 80,
+        exact: bool = False,
     ) -> Dict[str, Any]:
         """The linear margins (gain margins up and down in dB with their frequencies, the phase
         margin at every gain crossover, the delay margin) and the describing-function margins (the
@@ -843,10 +844,23 @@ class Loop:
         disturbance ``e(0) = amplitude`` stops settling, by bisection on runs to ``resolution``,
         up to ``factor_max`` and ``delay_max``, at most ``max_runs`` runs a margin): the CLI's
         ``margins`` keys ``{"linear": ..., "describing_function": ..., "time": ...}`` (``time``
-        is ``None`` unless asked for). ``Ctrl-C`` stops the runs."""
+        is ``None`` unless asked for); with ``exact=True`` also the exact margins (key ``exact``:
+        the factor and the extra delay where the exact picture changes, the equilibrium's crossing
+        or the end of the exact orbit's branch nearest the nominal point, with the event that
+        bounds the region; ``t_end``, ``resolution``, ``factor_max`` and ``delay_max`` apply to
+        its seed runs and its continuation; the CLI's ``margins --exact``). ``Ctrl-C`` stops the
+        runs."""
         a = _real("amplitude", amplitude)
+        ex = None
+        if _flag("exact", exact):
+            ex = (
+                _real("t_end", t_end),
+                _real("resolution", resolution),
+                _real("factor_max", factor_max),
+                _real("delay_max", delay_max),
+            )
         if not _flag("time", time):
-            m: Dict[str, Any] = self._core.margins(a)
+            m: Dict[str, Any] = self._core.margins(a, None, ex)
             return m
         if isinstance(max_runs, bool) or not isinstance(max_runs, int):
             raise TypeError(f"`max_runs` must be an int, not {type(max_runs).__name__}")
@@ -859,7 +873,7 @@ class Loop:
             _real("delay_max", delay_max),
             max_runs,
         )
-        mt: Dict[str, Any] = self._core.margins(a, settings)
+        mt: Dict[str, Any] = self._core.margins(a, settings, ex)
         return mt
 
     def with_gain(self, gain: float) -> "Loop":

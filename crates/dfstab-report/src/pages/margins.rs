@@ -1,7 +1,7 @@
 //! The paper page's margins section (issue 23): every kind of margin of the worked example and of
 //! linearly stable designs, side by side ([`dfstab::paper::margins`]).
 
-use dfstab::margins::{MarginSet, MarginSummary, TimeSearch};
+use dfstab::margins::{ExactSearch, MarginSet, MarginSummary, TimeSearch};
 use dfstab::paper::Results;
 
 use crate::format::{esc, short, sig};
@@ -14,7 +14,7 @@ pub fn nav(r: &Results) -> Option<String> {
     r.margins.as_ref().map(|_| {
         format!(
             "<li><a href=\"#{ID}\">Stability margins with the stops: linear, describing function, \
-             time domain</a></li>\n"
+             time domain, exact</a></li>\n"
         )
     })
 }
@@ -46,6 +46,17 @@ fn why_none(m: &MarginSet, k: &MarginSummary) -> Option<String> {
                 short(m.describing_function.amplitude, 3)
             ),
         },
+        "exact" => match m.exact.as_ref().map(|x| &x.gain_up) {
+            Some(ExactSearch::NominalUnstable { rhp_roots }) => {
+                format!("the equilibrium is unstable: {rhp_roots} roots in the right half-plane")
+            }
+            Some(ExactSearch::NominalOrbit { orbit }) => format!(
+                "an exact periodic orbit at the design itself (amplitude {}, ω = {} rad/s)",
+                sig(orbit.amplitude, 4),
+                sig(orbit.w, 4)
+            ),
+            _ => "no event up to the bounds".into(),
+        },
         _ => match m.time.as_ref().map(|t| &t.gain_up) {
             Some(TimeSearch::NominalUnsettled { outcome }) => format!(
                 "the run at the design does not settle ({})",
@@ -71,6 +82,7 @@ fn time_delay_note(m: &MarginSet) -> Option<String> {
 fn kind_cells(m: &MarginSet, k: &MarginSummary) -> String {
     let note = why_none(m, k)
         .or_else(|| (k.kind == "time").then(|| time_delay_note(m)).flatten())
+        .or_else(|| (k.kind == "exact").then(|| exact_note(m)).flatten())
         .unwrap_or_default();
     format!(
         "<td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>\
@@ -120,8 +132,30 @@ fn kind_name(k: &str) -> &'static str {
     match k {
         "linear" => "linear",
         "describing_function" => "describing function",
+        "exact" => "exact",
         _ => "time domain",
     }
+}
+
+/// What bounds each exact margin (`crossing`, `fold`, ...), when the kind is there.
+fn exact_note(m: &MarginSet) -> Option<String> {
+    let x = m.exact.as_ref()?;
+    let name = |s: &ExactSearch| match s {
+        ExactSearch::Event { event, .. } => Some(event.name().replace('_', " ")),
+        ExactSearch::NoneToBound { .. } => Some("none to the bound".into()),
+        ExactSearch::Unresolved { .. } => Some("unresolved".into()),
+        ExactSearch::Unavailable { .. } => Some("unavailable".into()),
+        _ => None,
+    };
+    let parts: Vec<String> = [
+        ("up", &x.gain_up),
+        ("down", &x.gain_down),
+        ("delay", &x.delay),
+    ]
+    .into_iter()
+    .filter_map(|(k, s)| name(s).map(|n| format!("{k}: {n}")))
+    .collect();
+    (!parts.is_empty()).then(|| parts.join(", "))
 }
 
 /// The section.
@@ -132,7 +166,7 @@ pub fn section(r: &Results, o: &mut String) {
     let p = &r.parameters;
     o.push_str(&format!(
         "<section id=\"{ID}\">\n<h2>Stability margins with the stops: linear, describing function, \
-         time domain</h2>\n<p>How much gain and delay each design takes, as launch-vehicle \
+         time domain, exact</h2>\n<p>How much gain and delay each design takes, as launch-vehicle \
          programmes state their requirements (dfstab::margins). A factor g multiplies the whole \
          open loop; the delay is an extra pure delay between the autopilot and the engine \
          command. <b>Linear</b>: the loop closed through the engine without its stops (exact \
@@ -143,10 +177,14 @@ pub fn section(r: &Results, o: &mut String) {
          conditionally stable). <b>Time domain</b> (SAVANT's practice): the factor and the extra \
          delay at which a 300 s run from the start e(0)/β_l = {amp} stops settling, by bisection on runs to \
          1e-3 relative; runs count a decay too slow to show within 300 s as unsettled, so these \
-         margins lie on the safe side. Designs: the worked example (a₁ = 35 s, linearly \
+         margins lie on the safe side. <b>Exact</b>: the factor and the extra delay where the \
+         exact picture changes: the equilibrium's crossing, or the fold (or other end) of the \
+         exact periodic orbit's branch nearest the design, or where that orbit's amplitude reaches \
+         σ = {amp} (exact orbits continued in the factor and the delay; the note names the event). \
+         Designs: the worked example (a₁ = 35 s, linearly \
          unstable at a₀ = 20, ωₙ = 2 rad/s: it has no margin, only its limit cycle) and stable \
          designs at the geometric middle of their stable a₁ interval, β_l = {bl} deg. Each row is \
-         <code>dfstab margins --time --xi XI --a0 A0 --wn WN --a1 A1 --beta-limit {bl}</code>.</p>\n",
+         <code>dfstab margins --time --exact --xi XI --a0 A0 --wn WN --a1 A1 --beta-limit {bl}</code>.</p>\n",
         amp = short(p.margin_amplitude, 3),
         bl = short(p.beta_limit_deg, 4),
     ));

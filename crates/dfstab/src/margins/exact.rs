@@ -276,16 +276,15 @@ fn named_by(ms: &[Multiplier]) -> Option<ExactEvent> {
         .filter(|m| m.im.abs() > 1e-9)
         .map(|m| (m.abs - 1.0).abs())
         .fold(f64::INFINITY, f64::min);
-    let best = plus.min(minus).min(ring);
-    if best > UNIT_CIRCLE {
-        None
-    } else if best == plus {
-        Some(ExactEvent::Fold)
-    } else if best == minus {
-        Some(ExactEvent::PeriodDoubling)
-    } else {
-        Some(ExactEvent::Torus)
-    }
+    [
+        (plus, ExactEvent::Fold),
+        (minus, ExactEvent::PeriodDoubling),
+        (ring, ExactEvent::Torus),
+    ]
+    .into_iter()
+    .filter(|(d, _)| *d <= UNIT_CIRCLE)
+    .min_by(|a, b| a.0.total_cmp(&b.0))
+    .map(|(_, e)| e)
 }
 
 struct Searcher<'a> {

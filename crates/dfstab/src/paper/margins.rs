@@ -1,19 +1,19 @@
 //! The report's margins section (issue 23): the margins of the paper's loop with its stops by
-//! every kind ([`crate::margins`]: linear, describing function, time domain) for the worked
+//! every kind ([`crate::margins`]: linear, describing function, time domain, exact) for the worked
 //! example and a few linearly stable designs of the figure-12 grid, side by side.
 //!
 //! Each design is `(xi, a0, wn)` at the report's stop angle, with its rate gain `a1` given
 //! (the worked example, `a1 = 35`) or at the geometric middle of the stable `a1` interval of that
 //! `(a0, wn)` (so that its margins up and down are comparable). The settings are those of
-//! `dfstab margins --time` (amplitude 1: `sigma <= 1` for the describing function, the start
+//! `dfstab margins --time --exact` (amplitude 1: `sigma <= 1` for the describing function, the start
 //! `e(0) = beta_l` for the runs): every row is reproduced by
-//! `dfstab margins --time --xi XI --a0 A0 --wn WN --a1 A1 --beta-limit BL`.
+//! `dfstab margins --time --exact --xi XI --a0 A0 --wn WN --a1 A1 --beta-limit BL`.
 
 use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::feedback::Loop;
-use crate::margins::{MarginSet, MarginSettings, TimeMarginSettings};
+use crate::margins::{ExactMarginSettings, MarginSet, MarginSettings, TimeMarginSettings};
 use crate::vehicle::Vehicle;
 
 use super::Parameters;
@@ -66,8 +66,9 @@ fn rate_gain(
 /// The margins of every design of `par.margin_designs` (in parallel).
 pub(super) fn design_margins(vehicle: &Vehicle, par: &Parameters) -> Result<Vec<DesignMargins>> {
     use rayon::prelude::*;
-    let settings =
-        MarginSettings::new(par.margin_amplitude).with_time(TimeMarginSettings::default());
+    let settings = MarginSettings::new(par.margin_amplitude)
+        .with_time(TimeMarginSettings::default())
+        .with_exact(ExactMarginSettings::default());
     par.margin_designs
         .par_iter()
         .map(|&(xi, a0, wn, a1)| {
@@ -107,12 +108,13 @@ mod tests {
         );
         assert!((d[0].a1 - (lo * hi).sqrt()).abs() < 1e-12);
         let kinds: Vec<&str> = d[0].margins.summary().iter().map(|k| k.kind).collect();
-        assert_eq!(kinds, ["linear", "describing_function", "time"]);
+        assert_eq!(kinds, ["linear", "describing_function", "time", "exact"]);
         // The worked example is linearly unstable: no linear margin, and the runs do not settle.
         assert_eq!(d[1].a1_interval, None);
         let s = d[1].margins.summary();
         assert_eq!((s[0].gain_up_db, s[0].delay_s), (None, None));
         assert_eq!((s[2].gain_up_db, s[2].delay_s), (None, None));
+        assert_eq!((s[3].gain_up_db, s[3].delay_s), (None, None));
         // A design without a stable interval is refused, naming it.
         par.margin_designs = vec![(0.4, 20.0, 2.0, None)];
         let e = design_margins(&Vehicle::max_q(), &par).unwrap_err();

@@ -15,14 +15,20 @@ use dfstab::paper::margins::DesignMargins;
 
 /// The kinds in drawing order, with their marks and their offsets along x (so that the kinds of
 /// one design sit side by side).
-const KINDS: [(&str, &str, f64); 3] = [
-    ("linear", "linear", -0.18),
-    ("describing_function", "describing function", 0.0),
-    ("time", "time domain", 0.18),
+const KINDS: [(&str, &str, f64); 4] = [
+    ("linear", "linear", -0.24),
+    ("describing_function", "describing function", -0.08),
+    ("time", "time domain", 0.08),
+    ("exact", "exact", 0.24),
 ];
 
 fn mark(k: usize) -> Mark {
-    let shape = [Shape::Circle, Shape::Square, Shape::Triangle][k];
+    let shape = [
+        Shape::Circle,
+        Shape::Square,
+        Shape::Triangle,
+        Shape::Diamond,
+    ][k];
     Mark::filled(shape, 6, color(k))
 }
 
