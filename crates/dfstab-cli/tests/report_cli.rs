@@ -446,10 +446,11 @@ fn margins_section(doc: &serde_json::Value, html: &str) {
     let rows: usize = ds
         .iter()
         .map(|d| {
+            // linear (when the element has one), describing function, time, exact
             if d["margins"]["linear"].is_null() {
-                2
-            } else {
                 3
+            } else {
+                4
             }
         })
         .sum();
