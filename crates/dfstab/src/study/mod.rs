@@ -107,24 +107,17 @@ struct GainsFile {
     a1: RangeFile,
 }
 
+/// A missing key takes its value from [`AnalysesFile::default`].
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 struct AnalysesFile {
-    #[serde(default = "yes")]
     linear: bool,
-    #[serde(default = "yes")]
     limit_cycles: bool,
-    #[serde(default)]
     verify: bool,
-    #[serde(default = "one")]
     amplitude: f64,
-    #[serde(default)]
     every_branch: bool,
-    #[serde(default)]
     margins: bool,
-    #[serde(default)]
     time_margins: bool,
-    #[serde(default)]
     exact_margins: bool,
 }
 
@@ -141,13 +134,6 @@ impl Default for AnalysesFile {
             exact_margins: false,
         }
     }
-}
-
-fn yes() -> bool {
-    true
-}
-fn one() -> f64 {
-    1.0
 }
 
 #[derive(Debug, Deserialize)]
@@ -299,8 +285,7 @@ pub struct Analyses {
     /// [`crate::margins::TimeMarginSettings`]); needs `margins`.
     #[serde(default)]
     pub time_margins: bool,
-    /// Also the exact margins (the defaults of [`crate::margins::ExactMarginSettings`]); needs
-    /// `margins`.
+    /// Also the exact margins ([`crate::margins::ExactMarginSettings`]'s defaults); needs `margins`.
     #[serde(default)]
     pub exact_margins: bool,
 }
@@ -540,17 +525,18 @@ impl Study {
                 "`verify` checks predicted limit cycles: it needs `limit_cycles = true`",
             ));
         }
-        if a.time_margins && !a.margins {
-            return Err(file_err(
-                key_line(text, "time_margins"),
-                "`time_margins` adds the time-domain margins to the others: it needs `margins = true`",
-            ));
-        }
-        if a.exact_margins && !a.margins {
-            return Err(file_err(
-                key_line(text, "exact_margins"),
-                "`exact_margins` adds the exact margins to the others: it needs `margins = true`",
-            ));
+        for (on, key, kind) in [
+            (a.time_margins, "time_margins", "time-domain"),
+            (a.exact_margins, "exact_margins", "exact"),
+        ] {
+            if on && !a.margins {
+                return Err(file_err(
+                    key_line(text, key),
+                    format!(
+                        "`{key}` adds the {kind} margins to the others: it needs `margins = true`"
+                    ),
+                ));
+            }
         }
         let analyses = Analyses {
             linear: a.linear,
