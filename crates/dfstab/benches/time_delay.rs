@@ -27,12 +27,16 @@
 //! Delayed orbits (dde3, 2 shared cores under load): 93.2 us without the delay (exact
 //! monodromy, Newton from a settled crossing), 6.61 ms with 0.1 s (two discretisations of the
 //! history, 12 and 24 nodes, finite-difference Jacobians of 15 and 27 unknowns: 71 x).
+//! All four kinds (margin4, `Loop::margins` with `--time --exact`'s settings, load average about 7
+//! on the 2 shared cores): the worked example 22.4 ms (nominally unstable: one run, no
+//! continuation), the stable design `a0 = 10, wn = 2, a1 = 9.35, beta_l = 45` 797 ms, the delayed
+//! engine loop 1.32 s (issue target: under 2 s).
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use dfstab::feedback::Loop;
-use dfstab::margins::TimeMarginSettings;
+use dfstab::margins::{ExactMarginSettings, MarginSettings, TimeMarginSettings};
 use dfstab::nonlinearity::Element;
 use dfstab::poly::Poly;
 use dfstab::statics::StaticNonlinearity;
@@ -128,6 +132,21 @@ fn time_margins(c: &mut Criterion) {
             )
         })
     });
+    // All four kinds as `margins --time --exact` computes them: the worked example, a stable
+    // design of the report (a0 = 10, wn = 2, a1 = 9.35, beta_l = 45) and the delayed engine loop.
+    let all = MarginSettings::new(1.0)
+        .with_time(TimeMarginSettings::default())
+        .with_exact(ExactMarginSettings::default());
+    let design = Loop::lester(&Vehicle::max_q(), 10.0, 9.35, 0.4, 2.0, 45.0).unwrap();
+    for (name, l) in [
+        ("worked example, four kinds", &worked),
+        ("design a0 10 wn 2, four kinds", &design),
+        ("delayed engine loop, four kinds", &engine),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| black_box(l).margins(&all).expect("margins"))
+        });
+    }
     group.finish();
 }
 

@@ -23,7 +23,7 @@
 //! 4. [`run::Summary`]: per flight condition and gain, how many dispersed cases are linearly stable
 //!    and free of limit cycles up to the study's amplitude, and the worst dispersed case; with
 //!    `margins = true` each case's margins ([`margins`]: linear, describing function and, with
-//!    `time_margins = true`, time domain) and the worst dispersed value of each.
+//!    `time_margins = true`, time domain; `exact_margins = true`, exact) and the worst dispersed value of each.
 //!
 //! # Hazards
 //!
@@ -107,23 +107,18 @@ struct GainsFile {
     a1: RangeFile,
 }
 
+/// A missing key takes its value from [`AnalysesFile::default`].
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 struct AnalysesFile {
-    #[serde(default = "yes")]
     linear: bool,
-    #[serde(default = "yes")]
     limit_cycles: bool,
-    #[serde(default)]
     verify: bool,
-    #[serde(default = "one")]
     amplitude: f64,
-    #[serde(default)]
     every_branch: bool,
-    #[serde(default)]
     margins: bool,
-    #[serde(default)]
     time_margins: bool,
+    exact_margins: bool,
 }
 
 impl Default for AnalysesFile {
@@ -136,15 +131,9 @@ impl Default for AnalysesFile {
             every_branch: false,
             margins: false,
             time_margins: false,
+            exact_margins: false,
         }
     }
-}
-
-fn yes() -> bool {
-    true
-}
-fn one() -> f64 {
-    1.0
 }
 
 #[derive(Debug, Deserialize)]
@@ -296,6 +285,9 @@ pub struct Analyses {
     /// [`crate::margins::TimeMarginSettings`]); needs `margins`.
     #[serde(default)]
     pub time_margins: bool,
+    /// Also the exact margins ([`crate::margins::ExactMarginSettings`]'s defaults); needs `margins`.
+    #[serde(default)]
+    pub exact_margins: bool,
 }
 
 /// A checked study.
@@ -533,11 +525,18 @@ impl Study {
                 "`verify` checks predicted limit cycles: it needs `limit_cycles = true`",
             ));
         }
-        if a.time_margins && !a.margins {
-            return Err(file_err(
-                key_line(text, "time_margins"),
-                "`time_margins` adds the time-domain margins to the others: it needs `margins = true`",
-            ));
+        for (on, key, kind) in [
+            (a.time_margins, "time_margins", "time-domain"),
+            (a.exact_margins, "exact_margins", "exact"),
+        ] {
+            if on && !a.margins {
+                return Err(file_err(
+                    key_line(text, key),
+                    format!(
+                        "`{key}` adds the {kind} margins to the others: it needs `margins = true`"
+                    ),
+                ));
+            }
         }
         let analyses = Analyses {
             linear: a.linear,
@@ -547,6 +546,7 @@ impl Study {
             every_branch: a.every_branch,
             margins: a.margins,
             time_margins: a.time_margins,
+            exact_margins: a.exact_margins,
         };
 
         // Conditions.
