@@ -4,10 +4,15 @@
 //! included ([`dfstab::feedback::Loop::ring_case`]); `ring_case_in_one_gain` reuses a table built
 //! once (as `limit-cycles` does for a list of gains).
 //!
-//! Medians recorded 2026-12-24 on the shared 2-core machine at a load average of about 6.4 (other
-//! helpers building): `ring_case_in_one_gain` 0.92 ms (the 5 ms target met for the balance on a
-//! table built once), `ring_case_one_gain` 13.6 ms (the table of 97 x 127 nodes, two describing
-//! functions a node, is most of it: above the 5 ms target for the whole call).
+//! `ring_df_table` is the table alone. The table depends on the ring, not on the gain: the
+//! ring's tabulation ([`dfstab::ring::RingDf`], `tabulate`) takes the links once per frequency
+//! and a static first place once per amplitude, and `limit-cycles` and `boundaries` build it once
+//! for every gain.
+//!
+//! Medians (2026-12-24, the shared 2-core machine, load average about 6 with other helpers
+//! building): before the ring's own tabulation `ring_case_one_gain` 12.98 ms and
+//! `ring_case_in_one_gain` 1.70 ms; with it `ring_case_one_gain` 5.73 ms, `ring_df_table`
+//! 3.69 ms, `ring_case_in_one_gain` 1.47 ms.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -46,6 +51,9 @@ fn bench(c: &mut Criterion) {
     assert_eq!(l.ring_case().unwrap().cycles.len(), 1);
     c.bench_function("ring_case_one_gain", |b| b.iter(|| l.ring_case().unwrap()));
     let (df, bx) = l.ring_describing().unwrap();
+    c.bench_function("ring_df_table", |b| {
+        b.iter(|| DfTable::new(&df, bx).unwrap())
+    });
     let table = DfTable::new(&df, bx).unwrap();
     c.bench_function("ring_case_in_one_gain", |b| {
         b.iter(|| l.ring_case_in(&table).unwrap())

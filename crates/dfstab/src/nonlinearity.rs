@@ -53,6 +53,20 @@ pub trait Nonlinearity: Sync {
     fn domain_edge(&self) -> Option<f64> {
         None
     }
+    /// [`Nonlinearity::branches`] at every node of the grid `sigmas x ws`, row by row
+    /// (`out[i * ws.len() + j]` at `(sigmas[i], ws[j])`), in parallel: what
+    /// [`crate::balance::DfTable`] tabulates. A nonlinearity whose work separates by axis
+    /// overrides it with the same values ([`crate::ring::RingDf`]).
+    fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<Vec<Vec<DfPoint>>> {
+        use rayon::prelude::*;
+        (0..sigmas.len() * ws.len())
+            .into_par_iter()
+            .map(|n| {
+                crate::cancel::check()?;
+                self.branches(sigmas[n / ws.len()], ws[n % ws.len()])
+            })
+            .collect()
+    }
 }
 
 /// How the engine angle `beta` becomes the control input `u` of the linear part.

@@ -80,6 +80,7 @@
 //! each taken at the sinusoid it sees).
 
 mod balance;
+mod table;
 
 pub use balance::{ring_search_box, RingCase, RingCycle, RingDf};
 

@@ -380,39 +380,28 @@ pub struct DfTable<'a, N: Nonlinearity + ?Sized> {
 impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
     /// Tabulates `nl` on the grid of `bx` (in parallel).
     pub fn new(nl: &'a N, bx: SearchBox) -> Result<Self> {
-        use rayon::prelude::*;
         bx.validate()?;
         let sigmas = bx.sigmas();
         let ws = bx.ws();
-        let pts: Vec<(f64, f64)> = sigmas
-            .iter()
-            .flat_map(|&s| ws.iter().map(move |&w| (s, w)))
-            .collect();
-        let values = pts
-            .par_iter()
-            .map(|&(s, w)| {
-                crate::cancel::check()?;
-                nl.branches(s, w)
-            })
-            .collect::<Result<Vec<_>>>()?;
+        let values = nl.tabulate(&sigmas, &ws)?;
+        // Labels in order of first appearance, then every node's ids (in parallel).
         let mut labels: Vec<BranchLabel> = Vec::new();
-        let ids = values
-            .iter()
-            .map(|bs| {
-                bs.iter()
-                    .map(|d| {
-                        let k = labels
-                            .iter()
-                            .position(|l| *l == d.branch)
-                            .unwrap_or_else(|| {
-                                labels.push(d.branch);
-                                labels.len() - 1
-                            });
-                        k as u32
-                    })
-                    .collect()
-            })
-            .collect();
+        for d in values.iter().flatten() {
+            if !labels.contains(&d.branch) {
+                labels.push(d.branch);
+            }
+        }
+        let ids = {
+            use rayon::prelude::*;
+            values
+                .par_iter()
+                .map(|bs| {
+                    bs.iter()
+                        .map(|d| labels.iter().position(|l| *l == d.branch).unwrap_or(0) as u32)
+                        .collect()
+                })
+                .collect()
+        };
         Ok(DfTable {
             nl,
             bx,

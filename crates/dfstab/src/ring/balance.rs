@@ -9,7 +9,8 @@ use crate::error::{Error, Result};
 use crate::feedback::{ElementDf, Loop};
 use crate::labels::DfPoint;
 use crate::nonlinearity::ring::at_block;
-use crate::nonlinearity::{Nonlinearity, Ring};
+use crate::nonlinearity::{Element, Nonlinearity, Ring};
+use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
 
 /// Relative step of the difference quotients of the stability rule.
@@ -22,6 +23,10 @@ const H_REL: f64 = 1e-6;
 pub struct RingDf {
     places: Vec<ElementDf>,
     links: Vec<Tf>,
+    /// For each place, its static element when its describing function depends on the amplitude
+    /// only and has no domain edge (every static element but the relay with hysteresis): taken
+    /// directly, as [`ElementDf`]'s `branches` would give it, without its `Vec`.
+    statics: Vec<Option<StaticNonlinearity>>,
 }
 
 impl RingDf {
@@ -50,10 +55,32 @@ impl RingDf {
                 })?;
             places.push(ElementDf::new(e, false).map_err(|err| at_block(i, err))?);
         }
+        let statics = places
+            .iter()
+            .map(|d| match *d.element() {
+                Element::Static { element }
+                    if !matches!(element, StaticNonlinearity::RelayHysteresis { .. }) =>
+                {
+                    Some(element)
+                }
+                _ => None,
+            })
+            .collect();
         Ok(RingDf {
             places,
             links: p.links,
+            statics,
         })
+    }
+
+    /// The links `G_0, ..., G_{m-2}` between the places (without the closing one).
+    pub(super) fn inner_links(&self) -> &[Tf] {
+        &self.links[..self.places.len() - 1]
+    }
+
+    /// Whether place `i`'s describing function depends on the amplitude only.
+    pub(super) fn is_static(&self, i: usize) -> bool {
+        self.statics[i].is_some()
     }
 
     /// The number of places.
@@ -62,7 +89,11 @@ impl RingDf {
     }
 
     /// `N_i(A, w)` of place `i` on its default branch, `None` where it has none.
-    fn n_at(&self, i: usize, a: f64, w: f64) -> Result<Option<DfPoint>> {
+    pub(super) fn n_at(&self, i: usize, a: f64, w: f64) -> Result<Option<DfPoint>> {
+        if let Some(el) = &self.statics[i] {
+            // `beta_limit_rad` is 1 for every element but the engine.
+            return Ok(Some(el.df_point(a)?));
+        }
         let df = &self.places[i];
         Ok(df.branches(a / df.beta_limit_rad(), w)?.into_iter().next())
     }
@@ -169,14 +200,12 @@ impl RingDf {
 impl Nonlinearity for RingDf {
     fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
         let a0 = sigma * self.places[0].beta_limit_rad();
-        Ok(match self.propagate(a0, w, 0.0)? {
-            Some((n, _, d)) => vec![DfPoint {
-                n,
-                branch: d.branch,
-                attracting: d.attracting,
-            }],
-            None => Vec::new(),
-        })
+        let links: Vec<Complex64> = self.inner_links().iter().map(|t| t.eval_jw(w)).collect();
+        Ok(self.n_eq(a0, w, &links, None)?.into_iter().collect())
+    }
+
+    fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<Vec<Vec<DfPoint>>> {
+        self.tabulate_grid(sigmas, ws)
     }
 
     fn harmonics(
