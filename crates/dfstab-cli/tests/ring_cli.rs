@@ -1,4 +1,4 @@
-//! `dfstab limit-cycles` on a ring of blocks (issue 24 item 2): the command's one schema (the
+//! `dfstab limit-cycles` and `boundaries` on a ring of blocks (issue 24 item 2): the command's one schema (the
 //! same JSON keys and CSV columns as a loop of one element, docs/output.md), every element's
 //! amplitude, and the same numbers as the library's ring harmonic balance.
 
@@ -93,4 +93,117 @@ fn limit_cycles_of_a_ring_in_the_one_schema() {
             .contains(&format!("{};{}", amps[0], amps[1])),
         "{hr}"
     );
+}
+
+#[test]
+fn boundaries_of_a_ring_in_the_one_schema() {
+    let ring = write("ring-b.toml", RING);
+    let plain = write("plain-b.toml", PLAIN);
+    let args = |f: &str| {
+        vec![
+            "boundaries".to_string(),
+            "--loop".into(),
+            f.into(),
+            "--a1-max".into(),
+            "30".into(),
+            "--format".into(),
+            "json".into(),
+        ]
+    };
+    let go = |f: &std::path::Path| -> Value {
+        let a = args(f.to_str().unwrap());
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        serde_json::from_str(&run(&a)).unwrap()
+    };
+    let (j, p) = (go(&ring), go(&plain));
+    let (mut kr, mut kp) = (BTreeSet::new(), BTreeSet::new());
+    keys(&j, &mut kr, "");
+    keys(&p, &mut kp, "");
+    assert_eq!(
+        kr, kp,
+        "a ring's boundaries have the keys of a loop of one element"
+    );
+    // Against the library's continuation of the ring, point for point, with the ring's rule.
+    let l = dfstab::loopfile::parse(RING).unwrap().build().unwrap();
+    let opts = dfstab::balance::ContinuationOptions {
+        a1_max: 30.0,
+        ..Default::default()
+    };
+    let (branches, crossings) = l.ring_boundaries(&opts).unwrap();
+    let lp = &j["loops"][0];
+    assert_eq!(
+        lp["linear_crossings"].as_array().unwrap().len(),
+        crossings.len()
+    );
+    let pts: Vec<&Value> = lp["branches"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|b| b["points"].as_array().unwrap())
+        .collect();
+    let lib: Vec<_> = branches.iter().flat_map(|b| &b.points).collect();
+    assert_eq!(pts.len(), lib.len());
+    assert!(lib.len() > 10);
+    for (c, r) in pts.iter().zip(&lib) {
+        assert_eq!(c["gain"].as_f64().unwrap().to_bits(), r.a1.to_bits());
+        assert_eq!(
+            c["amplitude"].as_f64().unwrap().to_bits(),
+            r.sigma.to_bits()
+        );
+        assert_eq!(c["w"].as_f64().unwrap().to_bits(), r.w.to_bits());
+        // The two-saturation ring's cycle is stable all along (tests/ring.rs), but where both
+        // saturations are in their linear range (the linear crossing): neutral there.
+        let want = if r.sigma <= 1.0 && r.sigma / 3f64.sqrt() <= 0.5 {
+            "indeterminate"
+        } else {
+            "stable"
+        };
+        assert_eq!(
+            c["stability"], want,
+            "at gain {}, amplitude {}",
+            r.a1, r.sigma
+        );
+    }
+}
+
+/// The JSON of `cmd --loop FILE --format json` with `extra` arguments.
+fn json_of(cmd: &str, f: &std::path::Path, extra: &[&str]) -> Value {
+    let mut a = vec![cmd, "--loop", f.to_str().unwrap()];
+    a.extend(extra);
+    a.extend(["--format", "json"]);
+    serde_json::from_str(&run(&a)).unwrap()
+}
+
+#[test]
+fn simulate_of_a_ring_in_the_one_schema() {
+    let ring = write("ring-t.toml", RING);
+    let plain = write("plain-t.toml", PLAIN);
+    let extra = ["--t-end", "200"];
+    let (j, p) = (
+        json_of("simulate", &ring, &extra),
+        json_of("simulate", &plain, &extra),
+    );
+    let (mut kr, mut kp) = (BTreeSet::new(), BTreeSet::new());
+    keys(&j, &mut kr, "");
+    keys(&p, &mut kp, "");
+    assert_eq!(kr, kp, "a ring's run has the keys of a loop of one element");
+    // The run settles on the ring's cycle, near harmonic balance (tests/ring_time.rs: the
+    // describing function's error there is about 2 %).
+    let r = &j["loops"][0]["runs"][0]["result"];
+    assert_eq!(r["outcome"], "limit_cycle", "{r}");
+    let a = r["amplitude"].as_f64().unwrap();
+    assert!((a / 1.6597483 - 1.0).abs() < 0.05, "{a}");
+    // The CSV history names every stage's mode.
+    let hist = ring.with_extension("csv");
+    run(&[
+        "simulate",
+        "--loop",
+        ring.to_str().unwrap(),
+        "--t-end",
+        "20",
+        "--csv",
+        hist.to_str().unwrap(),
+    ]);
+    let csv = std::fs::read_to_string(&hist).unwrap();
+    assert!(csv.contains(" > "), "{}", &csv[..csv.len().min(400)]);
 }

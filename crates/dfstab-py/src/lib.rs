@@ -11,7 +11,7 @@
 //!
 //! The modules: [`bridge`] (results to Python objects), [`element`] (nonlinear elements and their
 //! describing functions), [`loops`] (the loop and its analyses), [`reports`] (the reports,
-//! in-process); this file holds the argument checks, the vehicles and the module.
+//! in-process), [`ring`] (rings of blocks); this file holds the argument checks, the vehicles and the module.
 //!
 //! Errors: [`dfstab::Error::InvalidParameter`], vehicle and loop-file errors become `ValueError`
 //! (the message names the parameter), [`dfstab::Error::NoConvergence`] becomes
@@ -21,6 +21,7 @@ mod bridge;
 mod element;
 mod loops;
 mod reports;
+mod ring;
 mod run;
 
 use bridge::to_py;
@@ -200,6 +201,7 @@ fn _dfstab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(vehicle_plant, m)?)?;
     m.add_function(wrap_pyfunction!(element::engine_branches, m)?)?;
     m.add_function(wrap_pyfunction!(reports::report, m)?)?;
+    m.add_function(wrap_pyfunction!(ring::ring_core, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

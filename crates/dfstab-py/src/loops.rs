@@ -78,6 +78,17 @@ type History<'py> = (
     Vec<String>,
 );
 
+impl Core {
+    /// A loop built by the library (no paper parameters, no Python describing function).
+    pub(crate) fn of_loop(lp: Loop) -> Self {
+        Core {
+            lp,
+            lester: None,
+            pydf: None,
+        }
+    }
+}
+
 #[pymethods]
 impl Core {
     /// The paper's loop (eqs. (1)-(6)).
@@ -446,6 +457,9 @@ impl Core {
             if let Some(nl) = &self.pydf {
                 let table = DfTable::new(nl.as_ref(), self.lp.search_box())?;
                 balance::boundary_branches(&table, &self.lp.linear, &[], &opts)
+            } else if self.lp.ring.is_some() {
+                // A ring of several nonlinear blocks: the ring's own continuation and rule.
+                self.lp.ring_boundaries(&opts)
             } else {
                 self.lp.boundaries(&opts, false)
             }
@@ -706,6 +720,13 @@ impl Core {
 
     /// The amplitude scale: `beta_l` in rad for engine loops, 1 otherwise.
     fn scale(&self) -> f64 {
+        if self.lp.ring.is_some() {
+            // A ring's amplitudes are its first element's.
+            return self
+                .lp
+                .ring_describing()
+                .map_or(1.0, |(d, _)| d.beta_limit_rad());
+        }
         match self.lp.element.single() {
             Some(Element::Engine { beta_limit_deg, .. }) if self.pydf.is_none() => {
                 beta_limit_deg.to_radians()

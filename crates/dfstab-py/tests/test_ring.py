@@ -63,4 +63,83 @@ def test_what_does_not_take_a_ring_names_the_block(tmp_path: Path) -> None:
     f.write_text(RING)
     loop = dfstab.Loop.from_toml(f)
     with pytest.raises(ValueError, match="block"):
-        loop.simulate()
+        loop.orbit()
+    with pytest.raises(ValueError, match="block"):
+        loop.verify()
+
+
+def test_a_rings_run_equals_the_clis(tmp_path: Path, cli: Callable[..., Any]) -> None:
+    # The ring's time domain (its chain closed by the last link): the run settles on the
+    # ring's cycle, the same numbers as the CLI's simulate.
+    f = tmp_path / "ring.toml"
+    f.write_text(RING)
+    got = dfstab.Loop.ring(_blocks(), gain=10.0).simulate(t_end=200.0)
+    want = cli("simulate", "--loop", str(f), "--t-end", "200")["loops"][0]["runs"][0]["result"]
+    assert got.outcome == want["outcome"] == "limit_cycle"
+    assert abs(got.amplitude / want["amplitude"] - 1.0) < 1e-12
+    assert abs(got.amplitude / 1.6597483 - 1.0) < 0.05
+
+
+def _blocks() -> list[Any]:
+    return [
+        dfstab.Saturation(limit=1.0),
+        dfstab.Linear([1.0], [1.0, 1.0]),
+        dfstab.Saturation(limit=0.5),
+        dfstab.Linear([1.0], [1.0, 2.0, 0.0]),
+    ]
+
+
+def test_loop_ring_is_the_ring_file(tmp_path: Path) -> None:
+    # Loop.ring builds the loop file's ring: the same cycles, bit for bit.
+    f = tmp_path / "ring.toml"
+    f.write_text(RING)
+    a = dfstab.Loop.ring(_blocks(), gain=10.0).limit_cycles()
+    b = dfstab.Loop.from_toml(f).limit_cycles()
+    assert len(a) == len(b) == 1
+    assert a[0].amplitude == b[0].amplitude and a[0].w == b[0].w
+    assert list(a[0].amplitudes) == list(b[0].amplitudes)
+    assert a[0].stability == "stable"
+
+
+def test_linear_blocks_by_state_space_and_python_control() -> None:
+    # 1/(s+1) as (A, B, C, D) and as a python-control system: the same cycle (w = sqrt 2).
+    control = pytest.importorskip("control")
+    base = dfstab.Loop.ring(_blocks(), gain=10.0).limit_cycles()[0]
+    for first in (dfstab.Linear([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), control.tf([1.0], [1.0, 1.0])):
+        blocks = _blocks()
+        blocks[1] = first
+        c = dfstab.Loop.ring(blocks, gain=10.0).limit_cycles()[0]
+        assert abs(c.w - math.sqrt(2.0)) < 1e-9
+        assert abs(c.amplitude - base.amplitude) < 1e-9 * base.amplitude
+
+
+def test_ring_boundaries_equal_the_clis(tmp_path: Path, cli: Callable[..., Any]) -> None:
+    f = tmp_path / "ring.toml"
+    f.write_text(RING)
+    got = dfstab.Loop.ring(_blocks(), gain=10.0).boundaries(gain_max=30.0)
+    want = cli("boundaries", "--loop", str(f), "--a1-max", "30")["loops"][0]
+    pts = [p for b in want["branches"] for p in b["points"]]
+    mine = [p for b in got.branches for p in b.points]
+    assert len(mine) == len(pts) > 10
+    for p, q in zip(mine, pts):
+        assert p.a1 == q["gain"] and p.sigma == q["amplitude"] and p.w == q["w"]
+        # Stable all along but at the linear crossing (both saturations linear: neutral).
+        assert p.stability == q["stability"] == ("indeterminate" if p.sigma <= 1.0 else "stable")
+
+
+@pytest.mark.parametrize(
+    "blocks,error,needle",
+    [
+        ([dfstab.Linear([1.0], [1.0, 1.0])], ValueError, "nonlinear block"),
+        (
+            [dfstab.Saturation(limit=1.0), dfstab.Linear([1.0, 0.0, 0.0], [1.0, 1.0])],
+            ValueError,
+            r"block\[1\]\.num",
+        ),
+        ([dfstab.Saturation(limit=1.0), "1/(s+1)"], TypeError, r"block\[1\]"),
+        ([], ValueError, "nonlinear block"),
+    ],
+)
+def test_bad_ring_blocks_are_refused_naming_the_entry(blocks: list[Any], error: type, needle: str) -> None:
+    with pytest.raises(error, match=needle):
+        dfstab.Loop.ring(blocks, gain=10.0)

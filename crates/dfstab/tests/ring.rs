@@ -338,3 +338,51 @@ fn analyses_that_take_one_element_refuse_a_ring_naming_block() {
     let m = l.ring_case().unwrap_err().to_string();
     assert!(m.contains("block[0]") && m.contains("chain"), "{m}");
 }
+
+#[test]
+fn the_continued_ring_carries_the_ring_rule() {
+    // Dead zone 0.5 then saturation 1: the branch of cycles folds (no linear crossing: the
+    // linearisation has the dead zone's zero slope). At every point the stability is the ring
+    // rule's at that point's gain, and next to k = 10 the two cycles of `ring_case` are on it
+    // with their stabilities.
+    let l = Loop::from_ring(&ring(dead_zone(0.5), sat(1.0)), "k", 10.0).unwrap();
+    let opts = dfstab::balance::ContinuationOptions {
+        a1_max: 30.0,
+        ..Default::default()
+    };
+    let (branches, _) = l.ring_boundaries(&opts).unwrap();
+    let (df, _) = l.ring_describing().unwrap();
+    let pts: Vec<_> = branches.iter().flat_map(|b| &b.points).collect();
+    assert!(pts.len() > 10);
+    let mut kinds = std::collections::BTreeSet::new();
+    for p in &pts {
+        let g = df.growth(&l.linear.with_gain(p.a1), p.sigma, p.w).unwrap();
+        let want = if g < 0.0 {
+            Stability::Stable
+        } else {
+            Stability::Unstable
+        };
+        assert_eq!(p.stability, want, "at k {}: growth {g}", p.a1);
+        kinds.insert(format!("{:?}", p.stability));
+    }
+    assert_eq!(kinds.len(), 2, "both stabilities on the fold: {kinds:?}");
+    let case = l.ring_case().unwrap();
+    for c in &case.cycles {
+        let near = pts
+            .iter()
+            .filter(|p| (p.a1 - 10.0).abs() < 0.5)
+            .min_by(|a, b| {
+                (a.sigma - c.cycle.sigma)
+                    .abs()
+                    .total_cmp(&(b.sigma - c.cycle.sigma).abs())
+            })
+            .unwrap();
+        assert!(
+            (near.sigma - c.cycle.sigma).abs() < 0.05 * c.cycle.sigma,
+            "{} against {}",
+            near.sigma,
+            c.cycle.sigma
+        );
+        assert_eq!(near.stability, c.cycle.stability);
+    }
+}

@@ -97,8 +97,14 @@ pub fn run(args: &Args) -> Result<()> {
         .par_iter()
         .map(|item| {
             let l = &item.lp;
-            let (branches, crossings) = l.boundaries(&opts, false)?;
-            let scale = l.describing(false)?.beta_limit_rad();
+            let (branches, crossings, scale) = if l.ring.is_some() {
+                // A ring of several nonlinear blocks: its own describing function and rule.
+                let (b, c) = l.ring_boundaries(&opts)?;
+                (b, c, l.ring_describing()?.0.beta_limit_rad())
+            } else {
+                let (b, c) = l.boundaries(&opts, false)?;
+                (b, c, l.describing(false)?.beta_limit_rad())
+            };
             bar.inc(1);
             Ok((branches, crossings, scale))
         })

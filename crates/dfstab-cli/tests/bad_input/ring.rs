@@ -42,7 +42,7 @@ pub fn fixtures(dir: &Path) {
 
 /// The cases: the invocation and a word its one-line message must contain.
 pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
-    let c: [(&[&'static str], &'static str); 8] = [
+    let c: [(&[&'static str], &'static str); 7] = [
         (
             &["limit-cycles", "--loop", "@ring-only-linear.toml"],
             "nonlinear block",
@@ -61,9 +61,8 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
         ),
         (&["limit-cycles", "--loop", "@ring-bad-key.toml"], "[ring]"),
         // A ring that a command does not take yet is refused naming `block`.
-        (&["simulate", "--loop", "@ring-ok.toml"], "block"),
-        (&["boundaries", "--loop", "@ring-ok.toml"], "block"),
         (&["orbit", "--loop", "@ring-ok.toml"], "block"),
+        (&["verify", "--loop", "@ring-ok.toml"], "block"),
     ];
     c.iter().map(|(a, w)| (a.to_vec(), *w)).collect()
 }

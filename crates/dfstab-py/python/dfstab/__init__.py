@@ -75,6 +75,7 @@ __all__ = [
     "describing_function",
     "Vehicle",
     "Loop",
+    "Linear",
     "Record",
     "LoopCase",
     "LimitCycles",
@@ -635,6 +636,59 @@ def _plant(plant: Any) -> Tuple[Any, ...]:
 
 
 
+class Linear:
+    """A linear block of a ring (:meth:`Loop.ring`): ``Linear(num, den)`` (descending powers),
+    ``Linear(A, B, C, D)`` (SISO, taken as its transfer function ``C (sI - A)^-1 B + D``) or
+    ``Linear(system)`` with a python-control ``TransferFunction`` or ``StateSpace``. It must be
+    proper; the library checks it when the ring is built, naming the block (``block[i].num``)."""
+
+    def __init__(self, *system: Any) -> None:
+        if len(system) == 1:
+            p = _plant(system[0])
+        elif len(system) in (2, 4):
+            p = _plant(tuple(system))
+        else:
+            raise TypeError(
+                f"invalid parameter `Linear`: {len(system)} arguments; give num, den, or A, B, C, D, "
+                "or one python-control system"
+            )
+        if p[0] == "tf":
+            self._entry: Tuple[Any, ...] = ("tf", list(p[1]), list(p[2]))
+        else:
+            _, a, b, c, d = p
+            self._entry = (
+                "ss",
+                [[float(x) for x in row] for row in a],
+                [float(x) for x in b.ravel()],
+                [float(x) for x in c.ravel()],
+                float(d),
+            )
+
+    def __repr__(self) -> str:
+        if self._entry[0] == "tf":
+            return f"Linear({self._entry[1]!r}, {self._entry[2]!r})"
+        return f"Linear(A={self._entry[1]!r}, B={self._entry[2]!r}, C={self._entry[3]!r}, D={self._entry[4]!r})"
+
+
+def _ring_entry(i: int, b: Any) -> Tuple[Any, ...]:
+    """Block ``i`` of a ring as the native module takes it (see :meth:`Loop.ring`)."""
+    if isinstance(b, Nonlinearity):
+        return ("nonlinear", [b._native])
+    if isinstance(b, Linear):
+        return b._entry
+    if isinstance(b, (list, tuple)) and b and all(isinstance(x, Nonlinearity) for x in b):
+        return ("nonlinear", [x._native for x in b])
+    if (type(b).__module__ or "").startswith("control"):
+        try:
+            return Linear(b)._entry
+        except (TypeError, ValueError) as e:
+            raise type(e)(f"block[{i}]: {e}") from None
+    raise TypeError(
+        f"invalid parameter `block[{i}]`: a {type(b).__name__}; a ring's blocks are dfstab elements, lists of "
+        "them (a chain at one place), dfstab.Linear blocks or python-control systems"
+    )
+
+
 class Loop:
     """A feedback loop ``e = -L(s) u``, ``u = N(e)``: a linear part ``L`` affine in a gain and a
     nonlinear element ``N``.
@@ -644,7 +698,8 @@ class Loop:
     ``control.ssdata``; control is not a hard dependency), ``(num, den)`` (descending powers) or
     ``(A, B, C, D)``. A state space keeps its states: the time domain (:meth:`simulate`,
     :meth:`orbit`) runs on them, so ``x0`` and the columns of ``states`` are the user's. :meth:`lester`
-    builds the paper's loop, :meth:`from_toml` the CLI's loop file.
+    builds the paper's loop, :meth:`from_toml` the CLI's loop file, :meth:`ring` a ring of
+    linear and nonlinear blocks.
 
     ``delay=`` (seconds, ``0 <= delay <= 1000``) puts a pure delay ``e^{-s delay}`` between the
     element's output and ``L`` (between the autopilot and the engine command for vehicle loops),
@@ -750,6 +805,25 @@ class Loop:
         d = _real("delay", delay)
         if d != 0.0:
             core = core.with_delay(d)
+        return cls(None, Sine(), _core=core)
+
+    @classmethod
+    def ring(cls, blocks: Sequence[Any], gain: float = 1.0, gain_name: str = "k") -> "Loop":
+        """A ring of blocks in signal order, closed with negative feedback (a loop file's
+        ``[[block]]`` entries): each a dfstab element, a list of elements (a chain at one place),
+        a :class:`Linear` block or a python-control system. The gain ``gain`` (named
+        ``gain_name``) multiplies the linear blocks that close the ring into its first nonlinear
+        block. ``Loop.ring([Saturation(1), Linear([1], [1, 1]), Saturation(0.5), Linear([1],
+        [1, 2, 0])], gain=10)``. A ring of one nonlinear place is the ordinary loop; a longer one
+        takes :meth:`limit_cycles` and :meth:`boundaries` (the ring's harmonic balance: each
+        element's input amplitude in ``amplitudes``; stability by Loeb's rule on the ring) and
+        :meth:`linear_stability`; the time domain refuses it naming ``block``. Bad blocks (no
+        nonlinear block, an improper linear block, a bad element) are refused naming
+        ``block[i]``."""
+        if isinstance(blocks, (str, bytes)) or not isinstance(blocks, Sequence):
+            raise TypeError(f"invalid parameter `block`: a {type(blocks).__name__}; must be a list of blocks")
+        entries = [_ring_entry(i, b) for i, b in enumerate(blocks)]
+        core = _dfstab.ring_core(entries, _text("gain_name", gain_name), _real("gain", gain))
         return cls(None, Sine(), _core=core)
 
     @classmethod

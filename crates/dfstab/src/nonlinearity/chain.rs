@@ -240,7 +240,7 @@ impl Chain {
                 "block",
                 self.stages.len() as f64,
                 format!(
-                    "a ring of several nonlinear blocks ({}): {what} takes a loop with one nonlinear block so far (rings: limit-cycles and the linear analyses)",
+                    "a ring of several nonlinear blocks ({}): {what} takes a loop with one nonlinear block so far (rings: limit-cycles, boundaries, simulate and the linear analyses)",
                     self.kind_name()
                 ),
             ));

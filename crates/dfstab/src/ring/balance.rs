@@ -330,13 +330,7 @@ impl Loop {
         for mut c in found.cycles.iter().cloned() {
             let a0 = c.sigma * df.beta_limit_rad();
             let growth = df.growth(&self.linear, a0, c.w)?;
-            c.stability = if !growth.is_finite() {
-                Stability::Indeterminate
-            } else if growth < 0.0 {
-                Stability::Stable
-            } else {
-                Stability::Unstable
-            };
+            c.stability = stability_of(growth, a0, c.w);
             cycles.push(RingCycle {
                 amplitudes: df.amplitudes(a0, c.w)?,
                 cycle: c,
@@ -358,9 +352,11 @@ impl Loop {
     }
 
     /// The ring's limit cycles continued in the gain up to `opts.a1_max`
-    /// ([`crate::balance::boundary_branches`] on [`RingDf`]): from the linear crossings of the
-    /// loop closed through every element's linearisation and from every cycle the global
-    /// search finds; each point's stability there is the Jacobian's of the log residual.
+    /// ([`crate::balance::boundary_branches`] on [`RingDf`], its table built once for every
+    /// gain): from the linear crossings of the loop closed through every element's
+    /// linearisation and from every cycle the global search finds. Each point's stability is
+    /// the ring's rule at its own gain ([`RingDf::growth`], as [`Loop::ring_case`] gives it;
+    /// indeterminate where a place has no describing function next to the point).
     pub fn ring_boundaries(
         &self,
         opts: &crate::balance::ContinuationOptions,
@@ -371,6 +367,30 @@ impl Loop {
             Ok(g) => g.crossings,
             Err(_) => Vec::new(),
         };
-        crate::balance::boundary_branches(&table, &self.linear, &cr, opts)
+        let (mut branches, crossings) =
+            crate::balance::boundary_branches(&table, &self.linear, &cr, opts)?;
+        let scale = df.beta_limit_rad();
+        for p in branches.iter_mut().flat_map(|b| b.points.iter_mut()) {
+            let lp = self.linear.with_gain(p.a1);
+            p.stability = match df.growth(&lp, p.sigma * scale, p.w) {
+                Ok(g) => stability_of(g, p.sigma * scale, p.w),
+                Err(_) => Stability::Indeterminate,
+            };
+        }
+        Ok((branches, crossings))
+    }
+}
+
+/// The ring's stability from `sigma/dA` ([`RingDf::growth`]) at a cycle `(a0, w)`: stable where
+/// a larger amplitude decays; indeterminate where the rule is neutral to rounding, the relative
+/// growth `|sigma/dA| a0/w` below `1e-9` (every place in its linear range, as at a linear
+/// crossing: the describing functions do not change with the amplitude there).
+fn stability_of(growth: f64, a0: f64, w: f64) -> Stability {
+    if !growth.is_finite() || (growth * a0 / w).abs() < 1e-9 {
+        Stability::Indeterminate
+    } else if growth < 0.0 {
+        Stability::Stable
+    } else {
+        Stability::Unstable
     }
 }

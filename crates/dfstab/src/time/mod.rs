@@ -172,10 +172,8 @@ impl TimeLoop {
         linear: StateSpace,
         nonlinearity: crate::nonlinearity::Chain,
     ) -> Result<Self> {
-        if nonlinearity.is_ring() {
-            // A ring's blocks are not a chain at one place: refused naming `block`.
-            nonlinearity.element("the time domain (simulate, verify, orbit)")?;
-        }
+        // A ring of several places ([`crate::nonlinearity::ring`]) is its chain
+        // `P_0 > G_0 > ... > P_{m-1}` closed by `k G_{m-1}`: the same loop, run as a chain.
         if let Some(e) = nonlinearity.single() {
             return Self::new(linear, e);
         }
