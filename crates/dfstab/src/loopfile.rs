@@ -56,7 +56,7 @@
 use crate::balance::LinearPart;
 use crate::error::{Error, Result, VehicleError};
 use crate::feedback::Loop;
-use crate::lti::{AffineTf, StateSpace};
+use crate::lti::AffineTf;
 use crate::nonlinearity::{Chain, Coupling, Element};
 use crate::plant::VehicleLoop;
 use crate::poly::Poly;
@@ -66,6 +66,9 @@ use crate::tf::Tf;
 mod chain;
 mod ring;
 mod shapes;
+mod state_space;
+
+use state_space::state_space_tf;
 
 /// Largest order of a loop file's `L(s)` (degree of `den`, size of `a`, or a vehicle loop's
 /// states): [`crate::limits::MAX_LOOP_ORDER`].
@@ -446,44 +449,7 @@ fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64, f64)> {
             }
             Tf::new(n, dd)?
         }
-        (None, None, Some(a)) => {
-            let n = a.len();
-            if n > MAX_ORDER {
-                return Err(parse_err(
-                    text,
-                    Some("a"),
-                    format!("`a` is {n} x {n}, above the largest order of L(s), {MAX_ORDER}"),
-                ));
-            }
-            if n == 0 || a.iter().any(|r| r.len() != n) {
-                return Err(parse_err(
-                    text,
-                    Some("a"),
-                    "`a` must be a non-empty square matrix",
-                ));
-            }
-            let (Some(b), Some(c)) = (b, c) else {
-                return Err(parse_err(
-                    text,
-                    Some("a"),
-                    "the state-space form needs `a`, `b` and `c` (and optionally `d`)",
-                ));
-            };
-            if b.len() != n || c.len() != n {
-                return Err(parse_err(
-                    text,
-                    Some(if b.len() != n { "b" } else { "c" }),
-                    format!("`b` and `c` must have {n} entries, one per row of `a`"),
-                ));
-            }
-            let ss = StateSpace::new(
-                nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]),
-                nalgebra::DVector::from_vec(b),
-                nalgebra::DVector::from_vec(c),
-                d.unwrap_or(0.0),
-            )?;
-            ss.transfer_function()
-        }
+        (None, None, Some(a)) => state_space_tf(text, a, b, c, d)?,
         (None, None, None) => {
             return Err(parse_err(
                 text,

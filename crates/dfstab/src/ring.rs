@@ -64,6 +64,21 @@
 //! change, `d ln A_i/d sigma = d arg(G_0 ... G_{i-1})/dw`, besides the links' own. The test
 //! `tests/ring.rs` checks the rule against runs of the ring in the time domain.
 //!
+//! The table is built with the work that depends on one axis done once
+//! ([`RingDf`]'s [`crate::nonlinearity::Nonlinearity::tabulate`]): every link `G_i(jw)` once per
+//! frequency, a first place whose describing function depends on the amplitude only once per
+//! amplitude; the values are those of `N_eq` at each node bit for bit. `limit-cycles` and
+//! [`Loop::ring_boundaries`] build it once for every gain ([`Loop::ring_case_in`]).
+//!
+//! # Time domain
+//!
+//! A ring of several places is the loop `u = P_{m-1}(G_{m-2}(... P_0(e)))`, `e = -k G_{m-1} u`:
+//! its chain from the first place on ([`Ring::parts`]) closed by the last link, so it runs in
+//! the chain's time domain ([`crate::time::chain`]: every block's states, every element's events
+//! located as for a chain). `tests/ring_time.rs` checks it against a fixed-step run of the ring
+//! written in the test. Periodic orbits (`orbit`) and `verify` (which starts its runs on the
+//! linearised cycle of one element) refuse a ring naming `block`.
+//!
 //! # Numerical hazards
 //!
 //! * **Filter hypothesis, place by place.** Each place is assumed to see a sinusoid: the links

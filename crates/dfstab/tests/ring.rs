@@ -1,67 +1,16 @@
 //! Rings of several nonlinearities (issue 24 item 2): harmonic balance around a ring against
-//! closed forms, the stability rule against runs of the ring in the time domain (written here:
-//! the library's time domain does not run rings yet), and a ring of one place against the
-//! ordinary loop.
+//! closed forms, the stability rule against runs of the ring in the time domain (written here;
+//! tests/ring_time.rs runs the library's), and a ring of one place against the ordinary loop.
 
-use std::f64::consts::PI;
+#[path = "ring_common/mod.rs"]
+mod ring_common;
 
 use dfstab::balance::Stability;
 use dfstab::feedback::Loop;
-use dfstab::nonlinearity::{Block, Chain, Element, Ring};
+use dfstab::nonlinearity::{Element, Ring};
 use dfstab::poly::Poly;
-use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
-
-fn sat(d: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::Saturation {
-            slope: 1.0,
-            breakpoint: d,
-        },
-    }
-}
-
-fn dead_zone(d: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::DeadZone {
-            slope: 1.0,
-            half_width: d,
-        },
-    }
-}
-
-fn nl(e: Element) -> Block {
-    Block::Nonlinear(Chain::from(e))
-}
-
-/// `num/den`, coefficients ascending.
-fn lin(num: &[f64], den: &[f64]) -> Block {
-    Block::Linear(Tf {
-        num: Poly::new(num.to_vec()),
-        den: Poly::new(den.to_vec()),
-    })
-}
-
-/// The closed-form describing function of a unit-slope saturation at `d`.
-fn n_sat(d: f64, a: f64) -> f64 {
-    if a <= d {
-        1.0
-    } else {
-        let r = d / a;
-        2.0 / PI * (r.asin() + r * (1.0 - r * r).sqrt())
-    }
-}
-
-/// The ring `e0 -> first -> 1/(s+1) -> second -> k/(s (s+2)) -> -e0`.
-fn ring(first: Element, second: Element) -> Ring {
-    Ring::new(vec![
-        nl(first),
-        lin(&[1.0], &[1.0, 1.0]),
-        nl(second),
-        lin(&[1.0], &[0.0, 2.0, 1.0]),
-    ])
-    .unwrap()
-}
+use ring_common::*;
 
 /// Bisection of a sign change of `f` on `[a, b]` to the last bit.
 fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {

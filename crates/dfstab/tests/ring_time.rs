@@ -6,57 +6,15 @@
 //! its stability against runs from either side; a dead zone then a saturation, whose smaller
 //! cycle is a threshold, against runs below and above it.
 
-use std::f64::consts::PI;
+#[path = "ring_common/mod.rs"]
+mod ring_common;
 
 use dfstab::balance::Stability;
 use dfstab::feedback::Loop;
-use dfstab::nonlinearity::{Block, Chain, Element, Ring};
 use dfstab::ode::Tolerances;
-use dfstab::poly::Poly;
-use dfstab::statics::StaticNonlinearity;
-use dfstab::tf::Tf;
 use dfstab::time::measure::Outcome;
 use dfstab::time::sim::{simulate, TimeSimResult, TimeSimSettings};
-
-fn sat(d: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::Saturation {
-            slope: 1.0,
-            breakpoint: d,
-        },
-    }
-}
-
-fn dead_zone(d: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::DeadZone {
-            slope: 1.0,
-            half_width: d,
-        },
-    }
-}
-
-fn nl(e: Element) -> Block {
-    Block::Nonlinear(Chain::from(e))
-}
-
-fn lin(num: &[f64], den: &[f64]) -> Block {
-    Block::Linear(Tf {
-        num: Poly::new(num.to_vec()),
-        den: Poly::new(den.to_vec()),
-    })
-}
-
-/// The ring `e0 -> first -> 1/(s+1) -> second -> k/(s (s+2)) -> -e0`.
-fn ring(first: Element, second: Element) -> Ring {
-    Ring::new(vec![
-        nl(first),
-        lin(&[1.0], &[1.0, 1.0]),
-        nl(second),
-        lin(&[1.0], &[0.0, 2.0, 1.0]),
-    ])
-    .unwrap()
-}
+use ring_common::*;
 
 /// A run of the ring's loop from rest but for `e0` (the closing link's output), `t_end` s.
 fn run(l: &Loop, e0: f64, t_end: f64) -> TimeSimResult {
@@ -111,15 +69,6 @@ fn rk4_ring(
     }
     let period = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
     (peak, period)
-}
-
-fn n_sat(d: f64, a: f64) -> f64 {
-    if a <= d {
-        1.0
-    } else {
-        let r = d / a;
-        2.0 / PI * (r.asin() + r * (1.0 - r * r).sqrt())
-    }
 }
 
 #[test]

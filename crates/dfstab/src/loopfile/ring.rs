@@ -32,7 +32,6 @@ use super::{
     matrix, no_more, nonlinearity_section, number, numbers, parse_err, poly_desc, LoopSpec, Table,
 };
 use crate::error::{Error, Result};
-use crate::lti::StateSpace;
 use crate::nonlinearity::chain::{LinearBlock, MAX_STAGES};
 use crate::nonlinearity::ring::{at_block, check_block, MAX_BLOCKS};
 use crate::nonlinearity::{Block, Chain, Ring, Stage};
@@ -204,23 +203,7 @@ fn linear(text: &str, mut t: Table) -> Result<Tf> {
             };
             Ok(tf)
         }
-        (None, None, Some(a), Some(b), Some(c)) => {
-            let n = a.len();
-            if n == 0 || a.iter().any(|r| r.len() != n) || b.len() != n || c.len() != n {
-                return Err(parse_err(
-                    text,
-                    Some("a"),
-                    format!("a linear block's `a` must be square and `b`, `c` have one entry per row of `a` ({n})"),
-                ));
-            }
-            let ss = StateSpace::new(
-                nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]),
-                nalgebra::DVector::from_vec(b),
-                nalgebra::DVector::from_vec(c),
-                d.unwrap_or(0.0),
-            )?;
-            Ok(ss.transfer_function())
-        }
+        (None, None, Some(a), b @ Some(_), c @ Some(_)) => super::state_space_tf(text, a, b, c, d),
         _ => Err(parse_err(
             text,
             Some("kind"),

@@ -54,42 +54,52 @@ impl LinearBlock {
 
     /// Checks the block (see [`LinearBlock::new`]).
     pub fn validate(&self) -> Result<()> {
-        for (name, p) in [("num", &self.tf.num), ("den", &self.tf.den)] {
-            if let Some(c) = p.coeffs().iter().find(|c| !c.is_finite()) {
-                return Err(Error::invalid(
-                    name,
-                    *c,
-                    "the coefficients of a linear block must be finite",
-                ));
-            }
-        }
-        let Some(dd) = self.tf.den.degree().filter(|_| !self.tf.den.is_zero()) else {
-            return Err(Error::invalid(
-                "den",
-                0.0,
-                "a linear block's denominator must not be the zero polynomial",
-            ));
-        };
-        if dd > MAX_BLOCK_ORDER {
-            return Err(Error::invalid(
-                "den",
-                dd as f64,
-                format!("a linear block's denominator degree must be at most {MAX_BLOCK_ORDER}"),
-            ));
-        }
-        if let Some(dn) = self.tf.num.degree().filter(|_| !self.tf.num.is_zero()) {
-            if dn > dd {
-                return Err(Error::invalid(
-                    "num",
-                    dn as f64,
-                    format!(
-                        "a linear block must be proper: numerator degree at most the denominator degree {dd}"
-                    ),
-                ));
-            }
-        }
-        Ok(())
+        check_linear(&self.tf, Some(MAX_BLOCK_ORDER))
     }
+}
+
+/// A linear block's checks, for a chain's and a ring's alike: finite coefficients, a nonzero
+/// denominator, a denominator degree of at most `max_order` (when given), proper.
+///
+/// # Errors
+///
+/// [`Error::InvalidParameter`] naming `num` or `den`.
+pub fn check_linear(tf: &Tf, max_order: Option<usize>) -> Result<()> {
+    for (name, p) in [("num", &tf.num), ("den", &tf.den)] {
+        if let Some(c) = p.coeffs().iter().find(|c| !c.is_finite()) {
+            return Err(Error::invalid(
+                name,
+                *c,
+                "the coefficients of a linear block must be finite",
+            ));
+        }
+    }
+    let Some(dd) = tf.den.degree().filter(|_| !tf.den.is_zero()) else {
+        return Err(Error::invalid(
+            "den",
+            0.0,
+            "a linear block's denominator must not be the zero polynomial",
+        ));
+    };
+    if let Some(max) = max_order.filter(|&m| dd > m) {
+        return Err(Error::invalid(
+            "den",
+            dd as f64,
+            format!("a linear block's denominator degree must be at most {max}"),
+        ));
+    }
+    if let Some(dn) = tf.num.degree().filter(|_| !tf.num.is_zero()) {
+        if dn > dd {
+            return Err(Error::invalid(
+                "num",
+                dn as f64,
+                format!(
+                    "a linear block must be proper: numerator degree at most the denominator degree {dd}"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// One stage of a chain. The element variant is the large one (an [`Element`] holds a table

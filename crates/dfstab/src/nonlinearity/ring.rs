@@ -24,7 +24,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::limits::MAX_LOOP_ORDER;
-use crate::nonlinearity::chain::{LinearBlock, Stage, MAX_STAGES};
+use crate::nonlinearity::chain::{check_linear, LinearBlock, Stage, MAX_STAGES};
 use crate::nonlinearity::Chain;
 use crate::poly::Poly;
 use crate::tf::Tf;
@@ -229,44 +229,14 @@ fn chain_of(stages: Vec<Stage>) -> Result<Chain> {
     })
 }
 
-/// One block's checks: a linear block's ([`check_linear`]) or the chain's own
+/// One block's checks: a linear block's ([`check_linear`], without the chain's order bound:
+/// the closing link may be of any order up to the loop's) or the chain's own
 /// ([`Chain::validate`]); the error names the parameter (not yet the block).
 pub fn check_block(b: &Block) -> Result<()> {
     match b {
-        Block::Linear(tf) => check_linear(tf),
+        Block::Linear(tf) => check_linear(tf, None),
         Block::Nonlinear(c) => c.validate(),
     }
-}
-
-/// A linear block's checks: finite coefficients, a nonzero denominator, proper.
-pub fn check_linear(tf: &Tf) -> Result<()> {
-    for (name, p) in [("num", &tf.num), ("den", &tf.den)] {
-        if let Some(c) = p.coeffs().iter().find(|c| !c.is_finite()) {
-            return Err(Error::invalid(
-                name,
-                *c,
-                "the coefficients of a linear block must be finite",
-            ));
-        }
-    }
-    if tf.den.is_zero() {
-        return Err(Error::invalid(
-            "den",
-            0.0,
-            "a linear block's denominator must not be the zero polynomial",
-        ));
-    }
-    let dd = tf.den.degree().unwrap_or(0);
-    if let Some(dn) = tf.num.degree().filter(|_| !tf.num.is_zero()) {
-        if dn > dd {
-            return Err(Error::invalid(
-                "num",
-                dn as f64,
-                format!("a linear block must be proper: numerator degree at most the denominator degree {dd}"),
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// A block's error under its place in the ring: `block[i].name`.
