@@ -116,7 +116,7 @@ def test_linear_blocks_by_state_space_and_python_control() -> None:
 def test_ring_boundaries_equal_the_clis(tmp_path: Path, cli: Callable[..., Any]) -> None:
     f = tmp_path / "ring.toml"
     f.write_text(RING)
-    got = dfstab.Loop.ring(_blocks(), gain=10.0).boundaries(gain_max=30.0)
+    got = dfstab.Loop.ring(_blocks(), gain=10.0).boundaries(a1_max=30.0)
     want = cli("boundaries", "--loop", str(f), "--a1-max", "30")["loops"][0]
     pts = [p for b in want["branches"] for p in b["points"]]
     mine = [p for b in got.branches for p in b.points]
@@ -124,7 +124,8 @@ def test_ring_boundaries_equal_the_clis(tmp_path: Path, cli: Callable[..., Any])
     for p, q in zip(mine, pts):
         assert p.a1 == q["gain"] and p.sigma == q["amplitude"] and p.w == q["w"]
         # Stable all along but at the linear crossing (both saturations linear: neutral).
-        assert p.stability == q["stability"] == ("indeterminate" if p.sigma <= 1.0 else "stable")
+        linear = p.sigma <= 1.0 and p.sigma / math.sqrt(3.0) <= 0.5
+        assert p.stability == q["stability"] == ("indeterminate" if linear else "stable")
 
 
 @pytest.mark.parametrize(
