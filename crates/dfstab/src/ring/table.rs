@@ -42,7 +42,8 @@ impl RingDf {
                 head = Some(d);
             }
             let u = d.n * e;
-            e = if i + 1 < m { links[i] * u } else { u };
+            // `links` holds the m - 1 inner links: none after the last place.
+            e = links.get(i).map_or(u, |g| *g * u);
         }
         Ok(head.map(|d| DfPoint {
             n: e / a0,
