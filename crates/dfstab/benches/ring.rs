@@ -12,7 +12,10 @@
 //! Medians (2026-12-24, the shared 2-core machine, load average about 6 with other helpers
 //! building): before the ring's own tabulation `ring_case_one_gain` 12.98 ms and
 //! `ring_case_in_one_gain` 1.70 ms; with it `ring_case_one_gain` 5.73 ms, `ring_df_table`
-//! 3.69 ms, `ring_case_in_one_gain` 1.47 ms.
+//! 3.69 ms, `ring_case_in_one_gain` 1.47 ms; again on the final branch (load 4-6):
+//! `ring_case_one_gain` 5.90 ms, `ring_df_table` 3.21 ms, `ring_case_in_one_gain` 0.94 ms. The
+//! issue's 5 ms for the whole call at one gain is not met on this loaded machine (the table's
+//! 12 319 nodes are most of it); the balance at each further gain, on the table built once, is.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};
