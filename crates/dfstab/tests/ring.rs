@@ -1,67 +1,16 @@
 //! Rings of several nonlinearities (issue 24 item 2): harmonic balance around a ring against
-//! closed forms, the stability rule against runs of the ring in the time domain (written here:
-//! the library's time domain does not run rings yet), and a ring of one place against the
-//! ordinary loop.
+//! closed forms, the stability rule against runs of the ring in the time domain (written here;
+//! tests/ring_time.rs runs the library's), and a ring of one place against the ordinary loop.
 
-use std::f64::consts::PI;
+#[path = "ring_common/mod.rs"]
+mod ring_common;
 
 use dfstab::balance::Stability;
 use dfstab::feedback::Loop;
-use dfstab::nonlinearity::{Block, Chain, Element, Ring};
+use dfstab::nonlinearity::{Element, Ring};
 use dfstab::poly::Poly;
-use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
-
-fn sat(d: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::Saturation {
-            slope: 1.0,
-            breakpoint: d,
-        },
-    }
-}
-
-fn dead_zone(d: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::DeadZone {
-            slope: 1.0,
-            half_width: d,
-        },
-    }
-}
-
-fn nl(e: Element) -> Block {
-    Block::Nonlinear(Chain::from(e))
-}
-
-/// `num/den`, coefficients ascending.
-fn lin(num: &[f64], den: &[f64]) -> Block {
-    Block::Linear(Tf {
-        num: Poly::new(num.to_vec()),
-        den: Poly::new(den.to_vec()),
-    })
-}
-
-/// The closed-form describing function of a unit-slope saturation at `d`.
-fn n_sat(d: f64, a: f64) -> f64 {
-    if a <= d {
-        1.0
-    } else {
-        let r = d / a;
-        2.0 / PI * (r.asin() + r * (1.0 - r * r).sqrt())
-    }
-}
-
-/// The ring `e0 -> first -> 1/(s+1) -> second -> k/(s (s+2)) -> -e0`.
-fn ring(first: Element, second: Element) -> Ring {
-    Ring::new(vec![
-        nl(first),
-        lin(&[1.0], &[1.0, 1.0]),
-        nl(second),
-        lin(&[1.0], &[0.0, 2.0, 1.0]),
-    ])
-    .unwrap()
-}
+use ring_common::*;
 
 /// Bisection of a sign change of `f` on `[a, b]` to the last bit.
 fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
@@ -337,4 +286,52 @@ fn analyses_that_take_one_element_refuse_a_ring_naming_block() {
     let l = Loop::from_ring(&r, "k", 10.0).unwrap();
     let m = l.ring_case().unwrap_err().to_string();
     assert!(m.contains("block[0]") && m.contains("chain"), "{m}");
+}
+
+#[test]
+fn the_continued_ring_carries_the_ring_rule() {
+    // Dead zone 0.5 then saturation 1: the branch of cycles folds (no linear crossing: the
+    // linearisation has the dead zone's zero slope). At every point the stability is the ring
+    // rule's at that point's gain, and next to k = 10 the two cycles of `ring_case` are on it
+    // with their stabilities.
+    let l = Loop::from_ring(&ring(dead_zone(0.5), sat(1.0)), "k", 10.0).unwrap();
+    let opts = dfstab::balance::ContinuationOptions {
+        a1_max: 30.0,
+        ..Default::default()
+    };
+    let (branches, _) = l.ring_boundaries(&opts).unwrap();
+    let (df, _) = l.ring_describing().unwrap();
+    let pts: Vec<_> = branches.iter().flat_map(|b| &b.points).collect();
+    assert!(pts.len() > 10);
+    let mut kinds = std::collections::BTreeSet::new();
+    for p in &pts {
+        let g = df.growth(&l.linear.with_gain(p.a1), p.sigma, p.w).unwrap();
+        let want = if g < 0.0 {
+            Stability::Stable
+        } else {
+            Stability::Unstable
+        };
+        assert_eq!(p.stability, want, "at k {}: growth {g}", p.a1);
+        kinds.insert(format!("{:?}", p.stability));
+    }
+    assert_eq!(kinds.len(), 2, "both stabilities on the fold: {kinds:?}");
+    let case = l.ring_case().unwrap();
+    for c in &case.cycles {
+        let near = pts
+            .iter()
+            .filter(|p| (p.a1 - 10.0).abs() < 0.5)
+            .min_by(|a, b| {
+                (a.sigma - c.cycle.sigma)
+                    .abs()
+                    .total_cmp(&(b.sigma - c.cycle.sigma).abs())
+            })
+            .unwrap();
+        assert!(
+            (near.sigma - c.cycle.sigma).abs() < 0.05 * c.cycle.sigma,
+            "{} against {}",
+            near.sigma,
+            c.cycle.sigma
+        );
+        assert_eq!(near.stability, c.cycle.stability);
+    }
 }

@@ -75,6 +75,7 @@ __all__ = [
     "describing_function",
     "Vehicle",
     "Loop",
+    "Linear",
     "Record",
     "LoopCase",
     "LimitCycles",
@@ -631,8 +632,7 @@ def _plant(plant: Any) -> Tuple[Any, ...]:
     )
 
 
-
-
+from ._ring import Linear, _ring_entry  # noqa: E402 (uses the elements and _plant above)
 
 
 class Loop:
@@ -644,7 +644,8 @@ class Loop:
     ``control.ssdata``; control is not a hard dependency), ``(num, den)`` (descending powers) or
     ``(A, B, C, D)``. A state space keeps its states: the time domain (:meth:`simulate`,
     :meth:`orbit`) runs on them, so ``x0`` and the columns of ``states`` are the user's. :meth:`lester`
-    builds the paper's loop, :meth:`from_toml` the CLI's loop file.
+    builds the paper's loop, :meth:`from_toml` the CLI's loop file, :meth:`ring` a ring of
+    linear and nonlinear blocks.
 
     ``delay=`` (seconds, ``0 <= delay <= 1000``) puts a pure delay ``e^{-s delay}`` between the
     element's output and ``L`` (between the autopilot and the engine command for vehicle loops),
@@ -750,6 +751,25 @@ class Loop:
         d = _real("delay", delay)
         if d != 0.0:
             core = core.with_delay(d)
+        return cls(None, Sine(), _core=core)
+
+    @classmethod
+    def ring(cls, blocks: Sequence[Any], gain: float = 1.0, gain_name: str = "k") -> "Loop":
+        """A ring of blocks in signal order, closed with negative feedback (a loop file's
+        ``[[block]]`` entries): each a dfstab element, a list of elements (a chain at one place),
+        a :class:`Linear` block or a python-control system. The gain ``gain`` (named
+        ``gain_name``) multiplies the linear blocks that close the ring into its first nonlinear
+        block. ``Loop.ring([Saturation(1), Linear([1], [1, 1]), Saturation(0.5), Linear([1],
+        [1, 2, 0])], gain=10)``. A ring of one nonlinear place is the ordinary loop; a longer one
+        takes :meth:`limit_cycles` and :meth:`boundaries` (the ring's harmonic balance: each
+        element's input amplitude in ``amplitudes``; stability by Loeb's rule on the ring) and
+        :meth:`linear_stability`; the time domain refuses it naming ``block``. Bad blocks (no
+        nonlinear block, an improper linear block, a bad element) are refused naming
+        ``block[i]``."""
+        if isinstance(blocks, (str, bytes)) or not isinstance(blocks, Sequence):
+            raise TypeError(f"invalid parameter `block`: a {type(blocks).__name__}; must be a list of blocks")
+        entries = [_ring_entry(i, b) for i, b in enumerate(blocks)]
+        core = _dfstab.ring_core(entries, _text("gain_name", gain_name), _real("gain", gain))
         return cls(None, Sine(), _core=core)
 
     @classmethod

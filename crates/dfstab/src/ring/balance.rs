@@ -9,7 +9,8 @@ use crate::error::{Error, Result};
 use crate::feedback::{ElementDf, Loop};
 use crate::labels::DfPoint;
 use crate::nonlinearity::ring::at_block;
-use crate::nonlinearity::{Nonlinearity, Ring};
+use crate::nonlinearity::{Element, Nonlinearity, Ring};
+use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
 
 /// Relative step of the difference quotients of the stability rule.
@@ -22,6 +23,10 @@ const H_REL: f64 = 1e-6;
 pub struct RingDf {
     places: Vec<ElementDf>,
     links: Vec<Tf>,
+    /// For each place, its static element when its describing function depends on the amplitude
+    /// only and has no domain edge (every static element but the relay with hysteresis): taken
+    /// directly, as [`ElementDf`]'s `branches` would give it, without its `Vec`.
+    statics: Vec<Option<StaticNonlinearity>>,
 }
 
 impl RingDf {
@@ -50,10 +55,32 @@ impl RingDf {
                 })?;
             places.push(ElementDf::new(e, false).map_err(|err| at_block(i, err))?);
         }
+        let statics = places
+            .iter()
+            .map(|d| match *d.element() {
+                Element::Static { element }
+                    if !matches!(element, StaticNonlinearity::RelayHysteresis { .. }) =>
+                {
+                    Some(element)
+                }
+                _ => None,
+            })
+            .collect();
         Ok(RingDf {
             places,
             links: p.links,
+            statics,
         })
+    }
+
+    /// The links `G_0, ..., G_{m-2}` between the places (without the closing one).
+    pub(super) fn inner_links(&self) -> &[Tf] {
+        &self.links[..self.places.len() - 1]
+    }
+
+    /// Whether place `i`'s describing function depends on the amplitude only.
+    pub(super) fn is_static(&self, i: usize) -> bool {
+        self.statics[i].is_some()
     }
 
     /// The number of places.
@@ -62,7 +89,11 @@ impl RingDf {
     }
 
     /// `N_i(A, w)` of place `i` on its default branch, `None` where it has none.
-    fn n_at(&self, i: usize, a: f64, w: f64) -> Result<Option<DfPoint>> {
+    pub(super) fn n_at(&self, i: usize, a: f64, w: f64) -> Result<Option<DfPoint>> {
+        if let Some(el) = &self.statics[i] {
+            // `beta_limit_rad` is 1 for every element but the engine.
+            return Ok(Some(el.df_point(a)?));
+        }
         let df = &self.places[i];
         Ok(df.branches(a / df.beta_limit_rad(), w)?.into_iter().next())
     }
@@ -169,14 +200,12 @@ impl RingDf {
 impl Nonlinearity for RingDf {
     fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
         let a0 = sigma * self.places[0].beta_limit_rad();
-        Ok(match self.propagate(a0, w, 0.0)? {
-            Some((n, _, d)) => vec![DfPoint {
-                n,
-                branch: d.branch,
-                attracting: d.attracting,
-            }],
-            None => Vec::new(),
-        })
+        let links: Vec<Complex64> = self.inner_links().iter().map(|t| t.eval_jw(w)).collect();
+        Ok(self.n_eq(a0, w, &links, None)?.into_iter().collect())
+    }
+
+    fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<Vec<Vec<DfPoint>>> {
+        self.tabulate_grid(sigmas, ws)
     }
 
     fn harmonics(
@@ -301,13 +330,7 @@ impl Loop {
         for mut c in found.cycles.iter().cloned() {
             let a0 = c.sigma * df.beta_limit_rad();
             let growth = df.growth(&self.linear, a0, c.w)?;
-            c.stability = if !growth.is_finite() {
-                Stability::Indeterminate
-            } else if growth < 0.0 {
-                Stability::Stable
-            } else {
-                Stability::Unstable
-            };
+            c.stability = stability_of(growth, a0, c.w);
             cycles.push(RingCycle {
                 amplitudes: df.amplitudes(a0, c.w)?,
                 cycle: c,
@@ -329,9 +352,11 @@ impl Loop {
     }
 
     /// The ring's limit cycles continued in the gain up to `opts.a1_max`
-    /// ([`crate::balance::boundary_branches`] on [`RingDf`]): from the linear crossings of the
-    /// loop closed through every element's linearisation and from every cycle the global
-    /// search finds; each point's stability there is the Jacobian's of the log residual.
+    /// ([`crate::balance::boundary_branches`] on [`RingDf`], its table built once for every
+    /// gain): from the linear crossings of the loop closed through every element's
+    /// linearisation and from every cycle the global search finds. Each point's stability is
+    /// the ring's rule at its own gain ([`RingDf::growth`], as [`Loop::ring_case`] gives it;
+    /// indeterminate where a place has no describing function next to the point).
     pub fn ring_boundaries(
         &self,
         opts: &crate::balance::ContinuationOptions,
@@ -342,6 +367,30 @@ impl Loop {
             Ok(g) => g.crossings,
             Err(_) => Vec::new(),
         };
-        crate::balance::boundary_branches(&table, &self.linear, &cr, opts)
+        let (mut branches, crossings) =
+            crate::balance::boundary_branches(&table, &self.linear, &cr, opts)?;
+        let scale = df.beta_limit_rad();
+        for p in branches.iter_mut().flat_map(|b| b.points.iter_mut()) {
+            let lp = self.linear.with_gain(p.a1);
+            p.stability = match df.growth(&lp, p.sigma * scale, p.w) {
+                Ok(g) => stability_of(g, p.sigma * scale, p.w),
+                Err(_) => Stability::Indeterminate,
+            };
+        }
+        Ok((branches, crossings))
+    }
+}
+
+/// The ring's stability from `sigma/dA` ([`RingDf::growth`]) at a cycle `(a0, w)`: stable where
+/// a larger amplitude decays; indeterminate where the rule is neutral to rounding, the relative
+/// growth `|sigma/dA| a0/w` below `1e-9` (every place in its linear range, as at a linear
+/// crossing: the describing functions do not change with the amplitude there).
+fn stability_of(growth: f64, a0: f64, w: f64) -> Stability {
+    if !growth.is_finite() || (growth * a0 / w).abs() < 1e-9 {
+        Stability::Indeterminate
+    } else if growth < 0.0 {
+        Stability::Stable
+    } else {
+        Stability::Unstable
     }
 }
