@@ -40,6 +40,9 @@ pub enum BranchKind {
     RateLimit,
     /// A describing function supplied from Python (the `dfstab` Python package).
     Python,
+    /// The periodic steady state of a chain of several stages reached from rest
+    /// ([`crate::time::chain::balance`]).
+    Chain,
 }
 
 /// A branch label (see the module docs for its printed form). Not to be confused with
@@ -90,6 +93,7 @@ impl fmt::Display for BranchKind {
             BranchKind::Static(k) => f.write_str(k.name()),
             BranchKind::RateLimit => f.write_str("rate-limit"),
             BranchKind::Python => f.write_str("python"),
+            BranchKind::Chain => f.write_str("chain"),
         }
     }
 }
@@ -158,6 +162,7 @@ impl FromStr for BranchLabel {
             ("saturated".into(), BranchKind::Saturated, None),
             ("rate-limit".into(), BranchKind::RateLimit, None),
             ("python".into(), BranchKind::Python, None),
+            ("chain".into(), BranchKind::Chain, None),
         ];
         fixed.extend(
             StaticKind::ALL
@@ -301,6 +306,7 @@ mod tests {
             ),
             (BranchLabel::of(BranchKind::RateLimit), "rate-limit"),
             (BranchLabel::of(BranchKind::Python), "python"),
+            (BranchLabel::of(BranchKind::Chain), "chain"),
         ];
         for (b, s) in cases {
             assert_eq!(b.to_string(), s);

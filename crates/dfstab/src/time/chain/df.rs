@@ -142,63 +142,45 @@ fn steady_n<const N: usize>(
     let rule = Tolerances::relative(settings.rtol);
     hs.ode.tolerances = Tolerances::new(rule.rtol, rule.atol * amplitude);
     hs.max_events = usize::MAX;
-    let mut runner = Runner::new(&model, 0.0, model.pack(x0), hs)?;
+    let y0 = model.pack(x0);
+    let mut runner = Runner::new(&model, 0.0, y0, hs)?;
     let period = 2.0 * std::f64::consts::PI / w;
     let stages = tl.chain.as_ref().map_or(1, Chain::len);
+    let point = |fund: &[Complex64], periods: usize| {
+        let n = Complex64::new(0.0, 1.0) * fund[stages] / amplitude;
+        ChainDfPoint {
+            amplitude,
+            w,
+            re: n.re,
+            im: n.im,
+            stage_amplitudes: fund.iter().map(|f| f.norm()).collect(),
+            periods,
+        }
+    };
+    let slots = continuous_slots(&model);
+    // Two periods from the same integration cannot agree closer than its own noise.
+    let floor = settling_floor(settings) * amplitude;
     let mut prev: Option<Vec<Complex64>> = None;
     for k in 0..settings.max_periods {
         let (ta, tb) = (k as f64 * period, (k + 1) as f64 * period);
-        let mut sums = vec![Complex64::new(0.0, 0.0); stages + 1];
-        let mut failed = None;
-        runner.run(tb, |seg| {
-            let (a, b) = (seg.t0.max(ta), seg.t1.min(tb));
-            if b <= a {
-                return Control::Continue;
-            }
-            let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
-            for q in 0..4 {
-                for sg in [-1.0, 1.0] {
-                    let t = m + sg * h * GL_X[q];
-                    let y = seg.step.eval(t);
-                    let v = signals(&model, seg.mode, &y, stages);
-                    let (sn, cn) = (w * t).sin_cos();
-                    let z = Complex64::new(cn, -sn) * (h * GL_W[q]);
-                    for (s, vi) in sums.iter_mut().zip(&v) {
-                        *s += z * *vi;
-                    }
-                    if v.iter().any(|x| !x.is_finite()) {
-                        failed = Some(t);
-                    }
-                }
-            }
-            Control::Continue
-        })?;
-        if let Some(t) = failed {
-            return Err(Error::Numerical {
-                what: "chain describing function",
-                detail: format!("a stage's signal is not finite at t = {t}"),
-            });
-        }
-        let fund: Vec<Complex64> = sums.iter().map(|s| s * (2.0 / period)).collect();
+        let fund = period_fundamentals(&model, &mut runner, ta, tb, w, stages)?;
         if let Some(p) = &prev {
-            let change = fund
-                .iter()
-                .zip(p)
-                .map(|(a, b)| (a - b).norm())
-                .fold(0.0, f64::max);
-            if change <= settings.tol * amplitude {
-                let n = Complex64::new(0.0, 1.0) * fund[stages] / amplitude;
-                return Ok(ChainDfPoint {
-                    amplitude,
-                    w,
-                    re: n.re,
-                    im: n.im,
-                    stage_amplitudes: fund.iter().map(|f| f.norm()).collect(),
-                    periods: k + 1,
-                });
+            if change(&fund, p) <= floor {
+                return Ok(point(&fund, k + 1));
             }
         }
         prev = Some(fund);
+        // After the first periods from rest, a chain with continuous states solves for its
+        // periodic state by shooting (module docs); where Newton does not converge the periods
+        // go on from where they are.
+        if k + 1 == SHOOT_AFTER && !slots.is_empty() {
+            let start = runner.state();
+            if let Some((fund, periods)) =
+                shoot(&model, start, &slots, amplitude, w, hs, stages, settings)?
+            {
+                return Ok(point(&fund, k + 1 + periods));
+            }
+        }
     }
     Err(Error::NoConvergence {
         solver: "chain describing function",
@@ -209,6 +191,192 @@ fn steady_n<const N: usize>(
             settings.max_periods
         ),
     })
+}
+
+/// Periods integrated from rest before shooting.
+const SHOOT_AFTER: usize = 2;
+
+/// How far below 1 the period map's spectral radius must be for the shooting's periodic state
+/// to count as the attracting one (well above the forward differences' noise, about `1e-5`).
+const CONTRACTION_MARGIN: f64 = 1e-4;
+
+/// Newton iterations of the shooting.
+const SHOOT_ITERATIONS: usize = 12;
+
+/// The settling tolerance relative to the amplitude: [`ChainDfSettings::tol`], but not below
+/// the integration's own noise, `10 rtol`.
+fn settling_floor(settings: &ChainDfSettings) -> f64 {
+    settings.tol.max(10.0 * settings.rtol)
+}
+
+/// The largest change between two sets of fundamentals.
+fn change(a: &[Complex64], b: &[Complex64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max)
+}
+
+/// The slots of the chain's continuous states in the integration array: a rate limiter's and a
+/// backlash's output, a linear block's states, the engine's `beta`, `beta'` (a hysteretic
+/// relay's level is discrete and is left to the periods). Empty for a single element.
+fn continuous_slots<const N: usize>(model: &Model<N>) -> Vec<usize> {
+    let Some(Ok(c)) = &model.chain else {
+        return Vec::new();
+    };
+    let mut v = Vec::new();
+    for k in &c.stages {
+        match *k {
+            super::Kind::Rate { slot, .. } | super::Kind::Backlash { slot, .. } => v.push(slot),
+            super::Kind::Engine { slot, .. } => v.extend([slot, slot + 1]),
+            super::Kind::Linear { slot, ord, .. } => v.extend(slot..slot + ord),
+            _ => {}
+        }
+    }
+    v
+}
+
+/// One period `[ta, tb]` of `runner`: the fundamentals of every stage's input and of the output.
+fn period_fundamentals<const N: usize>(
+    model: &Model<N>,
+    runner: &mut Runner<'_, N>,
+    ta: f64,
+    tb: f64,
+    w: f64,
+    stages: usize,
+) -> Result<Vec<Complex64>> {
+    let mut sums = vec![Complex64::new(0.0, 0.0); stages + 1];
+    let mut failed = None;
+    runner.run(tb, |seg| {
+        let (a, b) = (seg.t0.max(ta), seg.t1.min(tb));
+        if b <= a {
+            return Control::Continue;
+        }
+        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
+        for q in 0..4 {
+            for sg in [-1.0, 1.0] {
+                let t = m + sg * h * GL_X[q];
+                let y = seg.step.eval(t);
+                let v = signals(model, seg.mode, &y, stages);
+                let (sn, cn) = (w * t).sin_cos();
+                let z = Complex64::new(cn, -sn) * (h * GL_W[q]);
+                for (s, vi) in sums.iter_mut().zip(&v) {
+                    *s += z * *vi;
+                }
+                if v.iter().any(|x| !x.is_finite()) {
+                    failed = Some(t);
+                }
+            }
+        }
+        Control::Continue
+    })?;
+    if let Some(t) = failed {
+        return Err(Error::Numerical {
+            what: "chain describing function",
+            detail: format!("a stage's signal is not finite at t = {t}"),
+        });
+    }
+    Ok(sums
+        .iter()
+        .map(|s| s * (w / std::f64::consts::PI))
+        .collect())
+}
+
+/// The period map from `y` at `t = 0` (the oscillator put back exactly on `(0, A)`): the state
+/// one period later and the period's fundamentals.
+fn period_map<const N: usize>(
+    model: &Model<N>,
+    mut y: [f64; N],
+    amplitude: f64,
+    w: f64,
+    hs: HybridSettings,
+    stages: usize,
+) -> Result<([f64; N], Vec<Complex64>)> {
+    y[0] = 0.0;
+    y[1] = amplitude;
+    let mut r = Runner::new(model, 0.0, y, hs)?;
+    let fund = period_fundamentals(
+        model,
+        &mut r,
+        0.0,
+        2.0 * std::f64::consts::PI / w,
+        w,
+        stages,
+    )?;
+    Ok((r.state(), fund))
+}
+
+/// The periodic steady state by shooting: Newton on `P(s) - s = 0` for the continuous states
+/// `s` at `t = 0 (mod T)` (forward-difference Jacobian, one period per column), from `start`.
+/// `Some` (the fundamentals, periods integrated) once the period map's residual at the new state
+/// is below `max(10 rtol, tol)` of the amplitude (the integration's own noise); `None` when
+/// Newton does not get there in [`SHOOT_ITERATIONS`] steps (non-smooth period map, a state
+/// leaving its mode's range), so that the caller goes on period by period.
+#[allow(clippy::too_many_arguments)]
+fn shoot<const N: usize>(
+    model: &Model<N>,
+    start: [f64; N],
+    slots: &[usize],
+    amplitude: f64,
+    w: f64,
+    hs: HybridSettings,
+    stages: usize,
+    settings: &ChainDfSettings,
+) -> Result<Option<(Vec<Complex64>, usize)>> {
+    let m = slots.len();
+    let mut y = start;
+    let mut periods = 0;
+    let floor = settling_floor(settings) * amplitude;
+    let (mut py, _) = period_map(model, y, amplitude, w, hs, stages)?;
+    periods += 1;
+    for _ in 0..SHOOT_ITERATIONS {
+        let f: Vec<f64> = slots.iter().map(|&i| py[i] - y[i]).collect();
+        let mut jac = nalgebra::DMatrix::<f64>::zeros(m, m);
+        for (c, &i) in slots.iter().enumerate() {
+            let h = 1e-7 * y[i].abs().max(amplitude);
+            let mut yp = y;
+            yp[i] += h;
+            let (q, _) = period_map(model, yp, amplitude, w, hs, stages)?;
+            periods += 1;
+            for (r, &j) in slots.iter().enumerate() {
+                let d = (q[j] - yp[j]) - f[r];
+                jac[(r, c)] = d / h;
+            }
+        }
+        // Only an attracting periodic state is the steady state reached from rest: the period
+        // map's Jacobian `jac + I` must contract (an unstable block's repelling periodic state,
+        // or the neutral family of an integrator's, is not one).
+        let dp = &jac + nalgebra::DMatrix::<f64>::identity(m, m);
+        let radius = dp
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        if !(radius < 1.0 - CONTRACTION_MARGIN) {
+            return Ok(None);
+        }
+        let rhs = nalgebra::DVector::from_iterator(m, f.iter().map(|v| -v));
+        let Some(step) = jac.lu().solve(&rhs) else {
+            return Ok(None);
+        };
+        if !step.iter().all(|v| v.is_finite()) {
+            return Ok(None);
+        }
+        for (c, &i) in slots.iter().enumerate() {
+            y[i] += step[c];
+        }
+        let (ny, nf) = period_map(model, y, amplitude, w, hs, stages)?;
+        periods += 1;
+        let resid = slots
+            .iter()
+            .map(|&i| (ny[i] - y[i]).abs())
+            .fold(0.0, f64::max);
+        py = ny;
+        if resid <= floor {
+            return Ok(Some((nf, periods)));
+        }
+    }
+    Ok(None)
 }
 
 /// `v_0 = e, ..., v_len = u` at `y` in `mode`: every stage's input and the output (for a chain

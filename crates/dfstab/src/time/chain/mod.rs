@@ -47,6 +47,7 @@
 // Exact comparisons are intended: resets put the state exactly on the event surfaces.
 #![allow(clippy::float_cmp)]
 
+pub mod balance;
 pub mod df;
 pub(crate) mod driver;
 mod stages;

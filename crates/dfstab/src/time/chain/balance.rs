@@ -1,0 +1,300 @@
+//! Harmonic balance for a loop whose nonlinearity is a chain of several stages (issue 24
+//! item 1): the chain's describing function from its exact periodic steady state
+//! ([`super::df`]) behind the [`Nonlinearity`] trait, so that the one global search and the
+//! one continuation of [`crate::balance`] find and trace its limit cycles.
+//!
+//! # Where it sits
+//!
+//! [`crate::feedback`] and [`crate::balance`] do not import the time domain, so the chain's
+//! describing function is built here, by the caller of harmonic balance ([`Loop::chain_describing`],
+//! used by the CLI's `limit-cycles` and `boundaries`, Python and the loop report), and handed to
+//! [`crate::balance::limit_cycles`] and [`crate::balance::boundary_branches`] as a
+//! [`Nonlinearity`]. A chain of one stage never comes here: it is its element and keeps the
+//! element's closed forms ([`Loop::describing`]), bit for bit.
+//!
+//! # The table and the cycles' accuracy
+//!
+//! The global search tabulates `N` on its grid ([`crate::balance::DfTable`]); each node of that
+//! table is the exact steady state's `N` ([`ChainDf::branches`] runs [`chain_describing_function`]
+//! at every call), and Newton's method, the stability rule and the continuation evaluate the
+//! exact `N` off the grid as well. Nothing is interpolated: a cycle solves the balance with the
+//! exact steady state's `N` to `|Q| < 1e-11` (the search's Newton tolerance), so its accuracy is
+//! that of the steady state (the chain's periodic state solved by shooting, or its fundamentals
+//! settled, to `1e-11` of the amplitude, the integrator at `rtol = 1e-12`: about `1e-11` in `N`, measured in tests/chain_df.rs
+//! against a fine fixed-step run). The bilinear table of [`super::table`] is not used by
+//! harmonic balance: its interpolation error (up to `1e-2` on a kink of `N`) would be the
+//! cycles' error.
+//!
+//! # Branches
+//!
+//! The chain's steady state is the one reached from rest (every stage state 0) under
+//! `A sin(w t)`: one branch, labelled `chain`. For chains of saturations, dead zones, relays,
+//! backlash and rate limiters with the input's amplitude above every hysteresis width, that
+//! steady state is the only one (each stage's steady state under a periodic input forgets its
+//! start: a rate limiter's and a backlash's output difference from two starts never grows and
+//! vanishes at the first tracking or engaged interval); a chain whose steady state depends on
+//! where it starts (an engine with coexisting steady states at the end of the chain, a
+//! hysteresis wider than the amplitude) shows the branch reached from rest only.
+//!
+//! # Search box
+//!
+//! The loop's own box ([`Loop::search_box`]: the first element's amplitudes over eight decades,
+//! the frequencies of `L`; the paper's box for a chain that ends in the engine) at a coarser
+//! grid, [`CHAIN_GRID`] nodes a side at most, since every node is a steady state (about a
+//! millisecond) and not a closed form. Where two roots fall in one cell the range test can
+//! miss them, as for any describing function; the coarser grid makes the cells larger.
+
+use serde::{Deserialize, Serialize};
+
+use super::df::{chain_describing_function, ChainDfPoint, ChainDfSettings};
+use crate::balance::{DfTable, LimitCycle, LimitCycles, SearchBox, Verdict};
+use crate::error::{Error, Result};
+use crate::feedback::Loop;
+use crate::labels::{BranchKind, BranchLabel, DfPoint};
+use crate::nonlinearity::{Chain, Element, Nonlinearity, Stage};
+
+/// Largest number of nodes of each axis of a chain's search grid (see the module docs).
+pub const CHAIN_GRID: usize = 49;
+
+/// The steady state's settling tolerance used by harmonic balance: `1e-11` of the amplitude
+/// (tighter than the default of [`ChainDfSettings`], and at the integration's own noise
+/// `10 rtol`, so that Newton reaches `|Q| < 1e-11` on the exact `N`).
+pub const CHAIN_HB_TOL: f64 = 1e-11;
+
+/// A chain's describing function from its exact steady state, as harmonic balance takes it
+/// (see the module docs): `sigma` is the chain's input amplitude over
+/// [`Nonlinearity::beta_limit_rad`] (the engine's stop angle, rad, for a chain ending in the
+/// engine; else 1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainDf {
+    chain: Chain,
+    settings: ChainDfSettings,
+    scale: f64,
+}
+
+impl ChainDf {
+    /// The describing function of `chain` settled with `settings`.
+    ///
+    /// # Errors
+    ///
+    /// The chain's own checks ([`Chain::validate`]), a ring's chain (named `block`: rings have
+    /// their own harmonic balance, [`crate::ring`]) and the settings' (`tol`, `rtol`).
+    pub fn new(chain: &Chain, settings: ChainDfSettings) -> Result<Self> {
+        chain.validate()?;
+        if chain.is_ring() {
+            return Err(Error::invalid(
+                "block",
+                chain.len() as f64,
+                "a ring of several nonlinear blocks has its own harmonic balance (crate::ring), not a chain's",
+            ));
+        }
+        crate::error::require_positive("tol", settings.tol)?;
+        crate::ode::Tolerances::relative(settings.rtol).validate()?;
+        let scale = match chain.engine() {
+            Some(Element::Engine { beta_limit_deg, .. }) => beta_limit_deg.to_radians(),
+            _ => 1.0,
+        };
+        Ok(ChainDf {
+            chain: chain.clone(),
+            settings,
+            scale,
+        })
+    }
+
+    /// The settings harmonic balance uses: [`ChainDfSettings::default`] with the settling
+    /// tolerance [`CHAIN_HB_TOL`].
+    pub fn hb_settings() -> ChainDfSettings {
+        ChainDfSettings {
+            tol: CHAIN_HB_TOL,
+            ..ChainDfSettings::default()
+        }
+    }
+
+    /// The chain.
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// The steady state at amplitude ratio `sigma` and frequency `w`.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`chain_describing_function`].
+    pub fn point(&self, sigma: f64, w: f64) -> Result<ChainDfPoint> {
+        chain_describing_function(&self.chain, sigma * self.scale, w, &self.settings)
+    }
+
+    /// The fundamental amplitude of every element's input (the linear blocks' left out) at
+    /// `(sigma, w)`, in each element's input units, from the first element.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`chain_describing_function`].
+    pub fn element_amplitudes(&self, sigma: f64, w: f64) -> Result<Vec<f64>> {
+        let p = self.point(sigma, w)?;
+        Ok(self
+            .chain
+            .stages()
+            .iter()
+            .zip(&p.stage_amplitudes)
+            .filter(|(s, _)| matches!(s, Stage::Element(_)))
+            .map(|(_, a)| *a)
+            .collect())
+    }
+}
+
+impl Nonlinearity for ChainDf {
+    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
+        let p = self.point(sigma, w)?;
+        let n = p.n();
+        if !(n.re.is_finite() && n.im.is_finite()) {
+            return Err(Error::Numerical {
+                what: "chain describing function",
+                detail: format!("N is not finite at sigma = {sigma}, w = {w}"),
+            });
+        }
+        Ok(vec![DfPoint {
+            n,
+            branch: BranchLabel::of(BranchKind::Chain),
+            attracting: true,
+        }])
+    }
+
+    fn harmonics(
+        &self,
+        _sigma: f64,
+        _w: f64,
+        _branch: &BranchLabel,
+        _k_max: usize,
+    ) -> Result<Option<Vec<f64>>> {
+        // The steady state's higher harmonics are not summed (only the fundamentals of every
+        // stage's input): a chain's cycle reports no filter ratio (`harmonic_ratio` null).
+        Ok(None)
+    }
+
+    fn beta_limit_rad(&self) -> f64 {
+        self.scale
+    }
+}
+
+/// One limit cycle of a chain loop with every element's input amplitude.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChainCycle {
+    /// The cycle as harmonic balance reports it (`sigma` of the chain's input).
+    pub cycle: LimitCycle,
+    /// The fundamental amplitude of every element's input, from the first (the chain's input,
+    /// `sigma` times the scale), in each element's input units.
+    pub amplitudes: Vec<f64>,
+}
+
+/// A chain loop at one gain: its limit cycles with the linear verdict, as
+/// [`crate::feedback::LoopCase`] for one element.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChainCase {
+    /// The gain.
+    pub gain: f64,
+    /// Whether the loop closed through the chain's linearisation is stable (`None` where a stage
+    /// has none).
+    pub linearly_stable: Option<bool>,
+    /// The limit cycles, ascending in amplitude.
+    pub cycles: Vec<ChainCycle>,
+    /// The figure-11 verdict (an undefined linear verdict taken as unstable).
+    pub verdict: Verdict,
+    /// The amplitude scale (`amplitude = sigma * scale`).
+    pub scale: f64,
+    /// Candidate cells of the global search.
+    pub candidates: usize,
+    /// Candidates whose Newton iteration did not converge or left the box.
+    pub unconverged: usize,
+}
+
+/// The search box of a chain loop: [`Loop::search_box`] with each axis at most [`CHAIN_GRID`]
+/// nodes (module docs).
+pub fn chain_search_box(l: &Loop) -> SearchBox {
+    let mut bx = l.search_box();
+    bx.n_sigma = bx.n_sigma.min(CHAIN_GRID);
+    bx.n_w = bx.n_w.min(CHAIN_GRID);
+    bx
+}
+
+impl Loop {
+    /// The chain's describing function for harmonic balance ([`ChainDf`] with
+    /// [`ChainDf::hb_settings`]) and its search box ([`chain_search_box`]).
+    ///
+    /// # Errors
+    ///
+    /// Those of [`ChainDf::new`].
+    pub fn chain_describing(&self) -> Result<(ChainDf, SearchBox)> {
+        Ok((
+            ChainDf::new(&self.element, ChainDf::hb_settings())?,
+            chain_search_box(self),
+        ))
+    }
+
+    /// The chain loop's limit cycles at its gain ([`Loop::chain_case_in`] on a table built here).
+    ///
+    /// # Errors
+    ///
+    /// Those of [`Loop::chain_describing`] and of the steady states.
+    pub fn chain_case(&self) -> Result<ChainCase> {
+        let (df, bx) = self.chain_describing()?;
+        let table = DfTable::new(&df, bx)?;
+        self.chain_case_in(&table)
+    }
+
+    /// The chain loop's limit cycles at its gain on a table of the chain's describing function
+    /// built once (it does not depend on the gain), with every element's amplitude.
+    ///
+    /// # Errors
+    ///
+    /// The steady states' errors.
+    pub fn chain_case_in(&self, table: &DfTable<'_, ChainDf>) -> Result<ChainCase> {
+        let df = table.nonlinearity();
+        let LimitCycles {
+            cycles,
+            candidates,
+            unconverged,
+        } = crate::balance::limit_cycles(table, &self.linear)?;
+        let linearly_stable = self.linear_verdict()?;
+        let verdict = crate::balance::verdict(&cycles, linearly_stable.unwrap_or(false));
+        let cycles = cycles
+            .into_iter()
+            .map(|c| {
+                Ok(ChainCycle {
+                    amplitudes: df.element_amplitudes(c.sigma, c.w)?,
+                    cycle: c,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(ChainCase {
+            gain: self.linear.k,
+            linearly_stable,
+            cycles,
+            verdict,
+            scale: df.beta_limit_rad(),
+            candidates,
+            unconverged,
+        })
+    }
+
+    /// The chain loop's boundary branches `amplitude(k)` up to `opts.a1_max`
+    /// ([`crate::balance::boundary_branches`] on [`ChainDf`]), from the linear crossings of the
+    /// loop closed through the chain's linearisation and from every cycle the global search
+    /// finds.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`Loop::chain_describing`], of the steady states and of the continuation.
+    pub fn chain_boundaries(
+        &self,
+        opts: &crate::balance::ContinuationOptions,
+    ) -> Result<(Vec<crate::balance::Branch>, Vec<f64>)> {
+        let (df, bx) = self.chain_describing()?;
+        let table = DfTable::new(&df, bx)?;
+        let cr = match self.stable_gains() {
+            Ok(g) => g.crossings,
+            Err(_) => Vec::new(),
+        };
+        crate::balance::boundary_branches(&table, &self.linear, &cr, opts)
+    }
+}

@@ -1,0 +1,204 @@
+//! Harmonic balance for chains (`dfstab::time::chain::balance`): a rate limit then a saturation
+//! before `K/(s(s+1))` has two cycles, the smaller unstable (a basin threshold) and the larger
+//! stable; runs of the chain's time domain either side of the threshold come to rest or grow to
+//! the stable cycle; each cycle solves the balance with the describing function of a fine
+//! fixed-step run written independently (tests/common/chain_fine.rs); a rate limit far above any
+//! reachable rate gives the saturation's own cycle.
+
+use dfstab::balance::{SearchBox, Stability};
+use dfstab::feedback::Loop;
+use dfstab::nonlinearity::{Chain, Element, Stage};
+use dfstab::poly::Poly;
+use dfstab::statics::StaticNonlinearity;
+use dfstab::tf::Tf;
+use dfstab::time::measure::Outcome;
+use dfstab::time::sim::{simulate, TimeSimSettings};
+
+#[path = "common/chain_fine.rs"]
+mod chain_fine;
+use chain_fine::fine_df;
+
+fn sat(limit: f64) -> Element {
+    Element::Static {
+        element: StaticNonlinearity::Saturation {
+            slope: 1.0,
+            breakpoint: limit,
+        },
+    }
+}
+
+fn chain(stages: &[Element]) -> Chain {
+    Chain::new(stages.iter().map(|e| Stage::Element(*e)).collect()).unwrap()
+}
+
+/// `1/(s (s + 1))`.
+fn plant2() -> Tf {
+    Tf::new(Poly::new(vec![1.0]), Poly::new(vec![0.0, 1.0, 1.0])).unwrap()
+}
+
+/// The rate limit (0.5) then the saturation (1) before `2/(s (s + 1))`.
+fn two_cycle_loop() -> Loop {
+    Loop::siso(
+        &plant2(),
+        chain(&[Element::RateLimit { rate: 0.5 }, sat(1.0)]),
+        "k",
+        2.0,
+    )
+    .unwrap()
+}
+
+/// A run from rest but for `e(0) = a0` (the linear state scaled so), the rate limiter's output
+/// at 0.
+fn run_from(l: &Loop, a0: f64) -> dfstab::time::sim::TimeSimResult {
+    let tl = l.simulation_loop().unwrap();
+    let mut x = vec![0.0; tl.order()];
+    x[0] = 1.0;
+    x[0] = a0 / tl.error_signal(&x);
+    x.resize(tl.state_len(), 0.0);
+    simulate(&tl, &x, 400.0, &TimeSimSettings::default())
+        .unwrap()
+        .result
+}
+
+#[test]
+fn a_rate_limit_then_a_saturation_has_an_unstable_and_a_stable_cycle() {
+    let l = two_cycle_loop();
+    let case = l.chain_case().unwrap();
+    assert_eq!(case.cycles.len(), 2, "{case:?}");
+    let (small, large) = (&case.cycles[0], &case.cycles[1]);
+    assert_eq!(small.cycle.stability, Stability::Unstable);
+    assert_eq!(large.cycle.stability, Stability::Stable);
+    assert!(small.cycle.sigma < large.cycle.sigma);
+    // The loop closed through the linearisation (gain 1) is stable for every K: small motions
+    // rest, the unstable cycle is the basin's edge.
+    assert_eq!(case.linearly_stable, Some(true));
+    // Every element's input amplitude: the chain's input, then the saturation's input (the
+    // limiter's output), below the input (the limiter slews).
+    for c in [small, large] {
+        assert_eq!(c.amplitudes.len(), 2);
+        assert!((c.amplitudes[0] - c.cycle.sigma).abs() < 1e-9 * c.cycle.sigma);
+        assert!(c.amplitudes[1] < c.amplitudes[0]);
+        // The balance with the describing function of the fine fixed-step run: the cycle solves
+        // it to the oracle's own accuracy.
+        let (a, w) = (c.cycle.sigma, c.cycle.w);
+        let fine = fine_df(a, w, 0.5, 1.0, 200_000, 40);
+        let resid = (1.0 + fine * l.l_jw(w)).norm();
+        let n =
+            dfstab::nonlinearity::Nonlinearity::branches(&l.chain_describing().unwrap().0, a, w)
+                .unwrap()[0]
+                .n;
+        eprintln!(
+            "cycle A {a:.10} w {w:.10} {:?}: |1 + N_fine L| = {resid:.2e}, |N - N_fine| = {:.2e}, amplitudes {:?}",
+            c.cycle.stability,
+            (n - fine).norm(),
+            c.amplitudes
+        );
+        assert!(resid < 1e-6, "A {a} w {w}: {resid:e}");
+        assert!(c.cycle.residual < 1e-9);
+    }
+    // Scaling: the rate and the limit doubled double every amplitude at the same frequencies.
+    let l2 = Loop::siso(
+        &plant2(),
+        chain(&[Element::RateLimit { rate: 1.0 }, sat(2.0)]),
+        "k",
+        2.0,
+    )
+    .unwrap();
+    let c2 = l2.chain_case().unwrap();
+    assert_eq!(c2.cycles.len(), 2);
+    for (p, q) in case.cycles.iter().zip(&c2.cycles) {
+        assert!((2.0 * p.cycle.sigma - q.cycle.sigma).abs() < 1e-9 * q.cycle.sigma);
+        assert!((p.cycle.w - q.cycle.w).abs() < 1e-9 * p.cycle.w);
+    }
+}
+
+#[test]
+fn runs_either_side_of_the_threshold_rest_or_reach_the_stable_cycle() {
+    let l = two_cycle_loop();
+    let case = l.chain_case().unwrap();
+    let (threshold, stable) = (&case.cycles[0].cycle, &case.cycles[1].cycle);
+    // Below the unstable cycle the run comes to rest; above it, it grows to the stable cycle.
+    let below = run_from(&l, 0.9 * threshold.sigma);
+    assert_eq!(below.outcome, Outcome::Equilibrium, "{below:?}");
+    let above = run_from(&l, 1.1 * threshold.sigma);
+    assert_eq!(above.outcome, Outcome::LimitCycle, "{above:?}");
+    let (amp, w) = (above.amplitude.unwrap(), above.w.unwrap());
+    let (ea, ew) = ((stable.sigma - amp).abs() / amp, (stable.w - w).abs() / w);
+    eprintln!(
+        "threshold A {:.4}; stable cycle: harmonic balance A {:.4} w {:.4}, run A {amp:.4} w {w:.4} \
+         (errors {:.1} % and {:.1} %)",
+        threshold.sigma,
+        stable.sigma,
+        stable.w,
+        100.0 * ea,
+        100.0 * ew
+    );
+    // The describing function's own error on this weakly filtering plant (measured: 13 % in
+    // amplitude, 9 % in frequency).
+    assert!(ea < 0.2 && ew < 0.15, "{ea} {ew}");
+    // And from far above, the same cycle.
+    let far = run_from(&l, 3.0 * stable.sigma);
+    assert_eq!(far.outcome, Outcome::LimitCycle);
+    assert!((far.amplitude.unwrap() - amp).abs() < 1e-3 * amp);
+}
+
+#[test]
+fn a_far_rate_limit_gives_the_saturations_own_cycle() {
+    // K/(s (s + 1) (s + 2)) with K = 10: the saturation's cycle at w = sqrt 2 where
+    // N(A) = 6/K (the closed form), through the saturation's own closed-form harmonic balance
+    // and through the chain's steady states.
+    let tf = Tf::new(Poly::new(vec![1.0]), Poly::new(vec![0.0, 2.0, 3.0, 1.0])).unwrap();
+    let single = Loop::siso(&tf, sat(1.0), "k", 10.0).unwrap();
+    let lc = single
+        .case(single.search_box(), false)
+        .unwrap()
+        .limit_cycles
+        .cycles;
+    assert_eq!(lc.len(), 1);
+    let far = Loop::siso(
+        &tf,
+        chain(&[Element::RateLimit { rate: 1e6 }, sat(1.0)]),
+        "k",
+        10.0,
+    )
+    .unwrap();
+    let c = far.chain_case().unwrap();
+    assert_eq!(c.cycles.len(), 1, "{c:?}");
+    let (p, q) = (&lc[0], &c.cycles[0].cycle);
+    eprintln!(
+        "saturation A {} w {}; chain A {} w {} (differences {:.1e}, {:.1e})",
+        p.sigma,
+        p.w,
+        q.sigma,
+        q.w,
+        (p.sigma - q.sigma).abs(),
+        (p.w - q.w).abs()
+    );
+    assert!((p.sigma - q.sigma).abs() < 1e-9 * p.sigma);
+    assert!((p.w - q.w).abs() < 1e-9 && (q.w - 2f64.sqrt()).abs() < 1e-9);
+    assert_eq!(p.stability, q.stability);
+    // The limiter never slews: the saturation's input amplitude is the chain's.
+    assert!((c.cycles[0].amplitudes[1] - q.sigma).abs() < 1e-9 * q.sigma);
+}
+
+#[test]
+fn bad_chains_are_refused_by_name() {
+    // A ring's chain has its own harmonic balance.
+    let ring = dfstab::nonlinearity::Ring::new(vec![
+        dfstab::nonlinearity::ring::Block::Nonlinear(Chain::from(sat(1.0))),
+        dfstab::nonlinearity::ring::Block::Linear(plant2()),
+        dfstab::nonlinearity::ring::Block::Nonlinear(Chain::from(sat(0.5))),
+        dfstab::nonlinearity::ring::Block::Linear(plant2()),
+    ])
+    .unwrap();
+    let l = Loop::from_ring(&ring, "k", 1.0).unwrap();
+    let e = l.chain_describing().unwrap_err().to_string();
+    assert!(e.contains("block"), "{e}");
+    // A box outside the chain's steady states' reach is the search box's own error.
+    let bad = SearchBox {
+        n_sigma: 1,
+        ..SearchBox::default()
+    };
+    let (df, _) = two_cycle_loop().chain_describing().unwrap();
+    assert!(dfstab::balance::DfTable::new(&df, bad).is_err());
+}
