@@ -369,7 +369,14 @@ impl Core {
         n_w: Option<usize>,
         force: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let mut bx = self.lp.search_box();
+        // A chain of several stages: harmonic balance on its exact steady state
+        // (dfstab::time::chain::balance), in the chain's coarser box by default.
+        let chain = self.lp.ring.is_none() && self.lp.element.single().is_none();
+        let mut bx = if chain {
+            dfstab::time::chain::balance::chain_search_box(&self.lp)
+        } else {
+            self.lp.search_box()
+        };
         bx.sigma_min = sigma_min.unwrap_or(bx.sigma_min);
         bx.sigma_max = sigma_max.unwrap_or(bx.sigma_max);
         bx.n_sigma = n_sigma.unwrap_or(bx.n_sigma);
@@ -379,7 +386,7 @@ impl Core {
         bx.validate().map_err(err)?;
         // One describing-function evaluation per node: about a millisecond each for the engine
         // (and an unknown cost for a Python one), microseconds for the others.
-        let slow = self.pydf.is_some() || self.lp.element.is_engine();
+        let slow = self.pydf.is_some() || self.lp.element.is_engine() || chain;
         work(
             &format!(
                 "limit_cycles grid amplitude x w = {} x {}",
@@ -405,6 +412,14 @@ impl Core {
             // A ring of several nonlinear blocks: the ring's harmonic balance (dfstab::ring).
             let rc = interruptible(py, || self.lp.ring_case())?.map_err(err)?;
             return to_py(py, &CaseOut::of_ring(&rc));
+        }
+        if chain && self.pydf.is_none() {
+            let cc = interruptible(py, || {
+                let (df, _) = self.lp.chain_describing()?;
+                self.lp.chain_case_in(&DfTable::new(&df, bx)?)
+            })?
+            .map_err(err)?;
+            return to_py(py, &CaseOut::of_chain(&cc));
         }
         let case = interruptible(py, || -> Result<LoopCase, Error> {
             if let Some(nl) = &self.pydf {
@@ -446,6 +461,8 @@ impl Core {
             if let Some(nl) = &self.pydf {
                 let table = DfTable::new(nl.as_ref(), self.lp.search_box())?;
                 balance::boundary_branches(&table, &self.lp.linear, &[], &opts)
+            } else if self.lp.ring.is_none() && self.lp.element.single().is_none() {
+                self.lp.chain_boundaries(&opts)
             } else {
                 self.lp.boundaries(&opts, false)
             }
@@ -706,6 +723,13 @@ impl Core {
 
     /// The amplitude scale: `beta_l` in rad for engine loops, 1 otherwise.
     fn scale(&self) -> f64 {
+        if self.pydf.is_none() && self.lp.ring.is_none() && self.lp.element.single().is_none() {
+            // A chain's amplitude ratio is of its input over the engine's stop angle, if any.
+            return match self.lp.element.engine() {
+                Some(Element::Engine { beta_limit_deg, .. }) => beta_limit_deg.to_radians(),
+                _ => 1.0,
+            };
+        }
         match self.lp.element.single() {
             Some(Element::Engine { beta_limit_deg, .. }) if self.pydf.is_none() => {
                 beta_limit_deg.to_radians()
@@ -739,6 +763,24 @@ struct CyclesOut {
 impl CaseOut {
     /// A ring's case: every element's amplitude in `amplitudes` (the first element's scale).
     fn of_ring(c: &dfstab::ring::RingCase) -> Self {
+        let cycles = c.cycles.iter().map(|r| balance::LimitCycleRow {
+            amplitudes: r.amplitudes.clone(),
+            ..balance::LimitCycleRow::of(&r.cycle, c.scale, false)
+        });
+        CaseOut {
+            gain: c.gain,
+            linearly_stable: c.linearly_stable,
+            limit_cycles: CyclesOut {
+                cycles: cycles.collect(),
+                candidates: c.candidates,
+                unconverged: c.unconverged,
+            },
+            verdict: balance::VerdictRow::of(&c.verdict, c.scale, false),
+        }
+    }
+
+    /// A chain's case: every element's input amplitude in `amplitudes`.
+    fn of_chain(c: &dfstab::time::chain::balance::ChainCase) -> Self {
         let cycles = c.cycles.iter().map(|r| balance::LimitCycleRow {
             amplitudes: r.amplitudes.clone(),
             ..balance::LimitCycleRow::of(&r.cycle, c.scale, false)

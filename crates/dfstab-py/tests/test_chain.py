@@ -43,8 +43,9 @@ def test_bad_chains_are_refused_by_name() -> None:
     with pytest.raises(TypeError, match=r"nonlinearity\[1\]"):
         dfstab.Loop(PLANT, [dfstab.RateLimit(1.0), "saturation"])  # type: ignore[list-item]
     loop = dfstab.Loop(PLANT, [dfstab.RateLimit(1.0), dfstab.Saturation(limit=1.0)], gain=2.0)
-    with pytest.raises(ValueError, match="single element"):
-        loop.limit_cycles()
+    # Harmonic balance runs the chain's time domain: what that does not take is named by stage.
+    with pytest.raises(ValueError, match=r"nonlinearity\[0\]"):
+        dfstab.Loop(PLANT, [dfstab.Sine(), dfstab.Saturation(limit=1.0)], gain=2.0).limit_cycles()
     with pytest.raises(ValueError, match="single element"):
         loop.orbit()
     # What the chain's time domain does not take yet is named by its stage.
@@ -87,3 +88,22 @@ def test_vehicle_actuator_limits_from_a_loop_file(tmp_path: Path) -> None:
         bad.write_text(head + body)
         with pytest.raises(ValueError, match=key):
             dfstab.Loop.from_toml(bad)
+
+
+def test_a_chains_limit_cycles_are_the_librarys() -> None:
+    # Rate limit 0.5 then saturation 1 before 2/(s (s + 1)): the unstable cycle (the basin's
+    # threshold) and the stable one of the library's test (crates/dfstab/tests/chain_balance.rs),
+    # with every element's input amplitude.
+    loop = dfstab.Loop(PLANT, [dfstab.RateLimit(0.5), dfstab.Saturation(limit=1.0)], gain=2.0)
+    case = loop.limit_cycles()
+    cycles = list(case)
+    assert [c.stability for c in cycles] == ["unstable", "stable"]
+    assert abs(cycles[0].amplitude - 1.6099457599) < 1e-8
+    assert abs(cycles[1].w - 0.3979981208) < 1e-8
+    for c in cycles:
+        assert len(c.amplitudes) == 2
+        assert abs(c.amplitudes[0] - c.amplitude) < 1e-9 * c.amplitude
+        assert c.amplitudes[1] < c.amplitudes[0]
+        assert c.branch == "chain"
+    b = loop.boundaries(gain_max=4.0)
+    assert len(b.branches) >= 1

@@ -3,7 +3,6 @@
 
 use anyhow::{bail, Result};
 use dfstab::balance::{BoundaryCurves, BranchEnd, ContinuationOptions};
-use dfstab::nonlinearity::Nonlinearity;
 use rayon::prelude::*;
 use serde_json::Value;
 
@@ -97,10 +96,9 @@ pub fn run(args: &Args) -> Result<()> {
         .par_iter()
         .map(|item| {
             let l = &item.lp;
-            let (branches, crossings) = l.boundaries(&opts, false)?;
-            let scale = l.describing(false)?.beta_limit_rad();
+            let traced = super::chain_cycles::boundaries(l, &opts)?;
             bar.inc(1);
-            Ok((branches, crossings, scale))
+            Ok(traced)
         })
         .collect::<dfstab::Result<Vec<_>>>()?;
     bar.finish_and_clear();

@@ -87,6 +87,14 @@ pub fn run(args: &Args) -> Result<()> {
         let outs = super::ring_cycles::outputs(&loops, engine)?;
         return render::print(args.format, &loops, &header(engine), outs);
     }
+    if loops
+        .items
+        .iter()
+        .any(|i| super::chain_cycles::is_chain(&i.lp))
+    {
+        let outs = super::chain_cycles::outputs(&loops, engine)?;
+        return render::print(args.format, &loops, &header(engine), outs);
+    }
     // One describing-function table per distinct (element, search box): it does not depend on
     // the gain or on a0.
     let mut keys: Vec<(dfstab::nonlinearity::Chain, dfstab::balance::SearchBox)> = Vec::new();

@@ -3,6 +3,7 @@
 pub mod actuator;
 pub mod attractor;
 pub mod boundaries;
+mod chain_cycles;
 pub mod df;
 pub mod element_df;
 pub mod gain_phase;

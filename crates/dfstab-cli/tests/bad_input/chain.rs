@@ -93,9 +93,15 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
             "command_limit_deg",
         ),
         // A chain that an analysis does not take yet is refused by name, not run as one element.
+        // Harmonic balance of a chain runs its time domain's steady state: what that does not
+        // take is named by the stage.
         (
-            &["limit-cycles", "--loop", "@chain-ok.toml"],
-            "single element",
+            &["limit-cycles", "--loop", "@chain-sine.toml"],
+            "nonlinearity[0]",
+        ),
+        (
+            &["boundaries", "--loop", "@chain-sine.toml"],
+            "nonlinearity[0]",
         ),
         (&["orbit", "--loop", "@chain-ok.toml"], "single element"),
         (&["verify", "--loop", "@chain-ok.toml"], "single element"),

@@ -1,0 +1,63 @@
+//! `dfstab limit-cycles` and `dfstab boundaries` for loops whose nonlinearity is a chain of
+//! several stages (issue 24 item 1): harmonic balance on the chain's describing function from its
+//! exact steady state ([`dfstab::time::chain::balance`]), in the commands' one schema, with every
+//! element's input amplitude in `amplitudes`.
+
+use anyhow::Result;
+use dfstab::balance::{DfTable, LimitCycleRow};
+use dfstab::feedback::Loop;
+use dfstab::nonlinearity::Nonlinearity;
+use rayon::prelude::*;
+
+use crate::render::LoopOutput;
+use crate::resolve::Loops;
+
+/// Whether the loop's nonlinearity is a chain of several stages (not a ring's): its harmonic
+/// balance runs here. A single element keeps its closed forms.
+pub(super) fn is_chain(l: &Loop) -> bool {
+    l.ring.is_none() && l.element.single().is_none()
+}
+
+/// Every loop's `limit-cycles` output: the chain's describing function tabulated once per loop
+/// (it does not depend on the gain), the cases at every gain in parallel. In a list that mixes
+/// chains and single elements, a single element runs as a chain of one (its time domain's
+/// steady state, not its closed form).
+pub(super) fn outputs(loops: &Loops, engine: bool) -> Result<Vec<LoopOutput>> {
+    let mut outs = Vec::with_capacity(loops.items.len());
+    for item in &loops.items {
+        let (df, bx) = item.lp.chain_describing()?;
+        let table = DfTable::new(&df, bx)?;
+        let cases = loops
+            .gains
+            .par_iter()
+            .map(|&k| item.lp.with_gain(k).chain_case_in(&table))
+            .collect::<dfstab::Result<Vec<_>>>()?;
+        let scale = df.beta_limit_rad();
+        outs.push(super::limit_cycles::loop_output(
+            cases.iter().map(|c| {
+                let rows = c.cycles.iter().map(|r| LimitCycleRow {
+                    amplitudes: r.amplitudes.clone(),
+                    ..LimitCycleRow::of(&r.cycle, scale, engine)
+                });
+                (c.gain, c.linearly_stable, &c.verdict, rows.collect())
+            }),
+            scale,
+            engine,
+        )?);
+    }
+    Ok(outs)
+}
+
+/// A loop's boundary branches, linear crossings and amplitude scale: the chain's continuation
+/// for a chain ([`Loop::chain_boundaries`]), else the element's ([`Loop::boundaries`]).
+pub(super) fn boundaries(
+    l: &Loop,
+    opts: &dfstab::balance::ContinuationOptions,
+) -> dfstab::Result<(Vec<dfstab::balance::Branch>, Vec<f64>, f64)> {
+    if is_chain(l) {
+        let (b, c) = l.chain_boundaries(opts)?;
+        return Ok((b, c, l.chain_describing()?.0.beta_limit_rad()));
+    }
+    let (b, c) = l.boundaries(opts, false)?;
+    Ok((b, c, l.describing(false)?.beta_limit_rad()))
+}
