@@ -105,5 +105,5 @@ def test_a_chains_limit_cycles_are_the_librarys() -> None:
         assert abs(c.amplitudes[0] - c.amplitude) < 1e-9 * c.amplitude
         assert c.amplitudes[1] < c.amplitudes[0]
         assert c.branch == "chain"
-    b = loop.boundaries(gain_max=4.0)
+    b = loop.boundaries(gain=[4.0])
     assert len(b.branches) >= 1

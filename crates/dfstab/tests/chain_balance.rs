@@ -202,3 +202,61 @@ fn bad_chains_are_refused_by_name() {
     let (df, _) = two_cycle_loop().chain_describing().unwrap();
     assert!(dfstab::balance::DfTable::new(&df, bad).is_err());
 }
+
+/// The paper's vehicle (Appendix B, `xi = 0.4`, `wn = 2`, `beta_l = 90`, `a0 = 20`) with a rate
+/// limit of 100 deg/s on the engine's command, at rate gain `a1`.
+fn rate_limited_vehicle(a1: f64) -> Loop {
+    dfstab::loopfile::parse(&format!(
+        "[vehicle]\npreset = \"max-q\"\n[autopilot]\na0 = 20.0\na1 = {a1}\n[engine]\nxi = 0.4\n\
+         wn = 2.0\nbeta_limit_deg = 90.0\nrate_limit_deg_s = 100.0\n"
+    ))
+    .unwrap()
+    .build()
+    .unwrap()
+}
+
+#[test]
+fn the_rate_limited_vehicle_along_a_figure_12_curve_against_runs() {
+    // Figure 12's curve a0 = 20, wn = 2 (no a1 is linearly stable): small motions grow to the
+    // stable cycle. With the rate limit the describing function's stable cycle moves to a
+    // larger command amplitude and a lower frequency; runs of the chain (rate limit > engine
+    // with stops and sin) from a small start settle on it. Measured (the command `beta_c`'s
+    // amplitude, rad): a1 = 25: harmonic balance A = 1.2508, w = 1.6834 against the run's
+    // 1.2493, 1.6841 (0.1 %, 0.04 %); a1 = 35: 1.7702, 1.5724 against 1.7009, 1.6347 (4.1 %,
+    // 3.8 %). Elsewhere on the curve the describing function does worse, and this test does
+    // not hold it there: at a1 = 30 the run does not settle on a periodic cycle (an
+    // oscillation, cycle-to-cycle change 2 %); at a1 = 50 harmonic balance gives 6.2775 at
+    // w = 0.5357 against the run's 4.3566 at 0.8900 (44 %, 40 %); at a1 = 20 it finds no
+    // stable cycle.
+    for (a1, tol) in [(25.0, 0.01), (35.0, 0.06)] {
+        let l = rate_limited_vehicle(a1);
+        assert_eq!(l.element.kind_name(), "rate-limit > engine");
+        let case = l.chain_case().unwrap();
+        let stable: Vec<_> = case
+            .cycles
+            .iter()
+            .filter(|c| c.cycle.stability == Stability::Stable)
+            .collect();
+        assert_eq!(stable.len(), 1, "a1 = {a1}: {case:?}");
+        let c = &stable[0].cycle;
+        let scale = 90f64.to_radians();
+        let (a_hb, w_hb) = (c.sigma * scale, c.w);
+        let tl = l.simulation_loop().unwrap();
+        let mut x = vec![0.0; tl.state_len()];
+        x[0] = 0.01;
+        let run = simulate(&tl, &x, 300.0, &TimeSimSettings::default())
+            .unwrap()
+            .result;
+        assert_eq!(run.outcome, Outcome::LimitCycle, "a1 = {a1}: {run:?}");
+        let (a, w) = (run.amplitude.unwrap(), run.w.unwrap());
+        let (ea, ew) = ((a_hb - a).abs() / a, (w_hb - w).abs() / w);
+        eprintln!(
+            "a1 = {a1}: harmonic balance A = {a_hb:.4} rad, w = {w_hb:.4}; run A = {a:.4}, w = {w:.4} \
+             (errors {:.1} %, {:.1} %); engine input amplitude {:.4}",
+            100.0 * ea,
+            100.0 * ew,
+            stable[0].amplitudes[1]
+        );
+        assert!(ea < tol && ew < tol, "a1 = {a1}: {ea} {ew}");
+    }
+}

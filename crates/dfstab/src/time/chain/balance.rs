@@ -34,7 +34,11 @@
 //! start: a rate limiter's and a backlash's output difference from two starts never grows and
 //! vanishes at the first tracking or engaged interval); a chain whose steady state depends on
 //! where it starts (an engine with coexisting steady states at the end of the chain, a
-//! hysteresis wider than the amplitude) shows the branch reached from rest only.
+//! hysteresis wider than the amplitude) shows the branch reached from rest only. Where the
+//! response does not settle to a periodic steady state of the input's period in
+//! [`CHAIN_HB_PERIODS`] periods (a subharmonic or aperiodic response, met with an engine on
+//! its stops behind a rate limit), `N` has no branch there: the search skips that node and
+//! [`ChainCase::unsettled`] counts such points.
 //!
 //! # Search box
 //!
@@ -43,6 +47,8 @@
 //! grid, [`CHAIN_GRID`] nodes a side at most, since every node is a steady state (about a
 //! millisecond) and not a closed form. Where two roots fall in one cell the range test can
 //! miss them, as for any describing function; the coarser grid makes the cells larger.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde::{Deserialize, Serialize};
 
@@ -61,15 +67,23 @@ pub const CHAIN_GRID: usize = 49;
 /// `10 rtol`, so that Newton reaches `|Q| < 1e-11` on the exact `N`).
 pub const CHAIN_HB_TOL: f64 = 1e-11;
 
+/// The most periods harmonic balance integrates at one point when shooting does not converge
+/// (settling; module docs of [`super::df`]): a point that has not settled by then has no
+/// describing function ([`ChainDf::unsettled`]).
+pub const CHAIN_HB_PERIODS: usize = 400;
+
 /// A chain's describing function from its exact steady state, as harmonic balance takes it
 /// (see the module docs): `sigma` is the chain's input amplitude over
 /// [`Nonlinearity::beta_limit_rad`] (the engine's stop angle, rad, for a chain ending in the
 /// engine; else 1).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug)]
 pub struct ChainDf {
     chain: Chain,
     settings: ChainDfSettings,
     scale: f64,
+    /// Points asked for where the chain's response did not settle to a periodic steady state
+    /// of the input's period (no describing function there).
+    unsettled: AtomicUsize,
 }
 
 impl ChainDf {
@@ -98,6 +112,7 @@ impl ChainDf {
             chain: chain.clone(),
             settings,
             scale,
+            unsettled: AtomicUsize::new(0),
         })
     }
 
@@ -106,8 +121,15 @@ impl ChainDf {
     pub fn hb_settings() -> ChainDfSettings {
         ChainDfSettings {
             tol: CHAIN_HB_TOL,
+            max_periods: CHAIN_HB_PERIODS,
             ..ChainDfSettings::default()
         }
+    }
+
+    /// How many of the points asked for so far had no periodic steady state of the input's
+    /// period within the settings' periods (see [`Nonlinearity::branches`] of [`ChainDf`]).
+    pub fn unsettled(&self) -> usize {
+        self.unsettled.load(Ordering::Relaxed)
     }
 
     /// The chain.
@@ -144,8 +166,18 @@ impl ChainDf {
 }
 
 impl Nonlinearity for ChainDf {
+    /// The steady state's `N` on the one branch `chain`; no branch where the chain's response
+    /// does not settle to a periodic steady state of the input's period (a subharmonic or
+    /// aperiodic response: no describing function there), counted by [`ChainDf::unsettled`].
     fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
-        let p = self.point(sigma, w)?;
+        let p = match self.point(sigma, w) {
+            Ok(p) => p,
+            Err(Error::NoConvergence { .. }) => {
+                self.unsettled.fetch_add(1, Ordering::Relaxed);
+                return Ok(Vec::new());
+            }
+            Err(e) => return Err(e),
+        };
         let n = p.n();
         if !(n.re.is_finite() && n.im.is_finite()) {
             return Err(Error::Numerical {
@@ -206,6 +238,9 @@ pub struct ChainCase {
     pub candidates: usize,
     /// Candidates whose Newton iteration did not converge or left the box.
     pub unconverged: usize,
+    /// Points of the table and the search where the chain had no periodic steady state of the
+    /// input's period ([`ChainDf::unsettled`], counted over the table's life).
+    pub unsettled: usize,
 }
 
 /// The search box of a chain loop: [`Loop::search_box`] with each axis at most [`CHAIN_GRID`]
@@ -274,6 +309,7 @@ impl Loop {
             scale: df.beta_limit_rad(),
             candidates,
             unconverged,
+            unsettled: df.unsettled(),
         })
     }
 

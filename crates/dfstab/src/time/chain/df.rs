@@ -11,14 +11,28 @@
 //! period `[k T, (k + 1) T]` the fundamentals `V_i = (2 / T) int v_i e^{-j w t} dt` of every
 //! stage's input (and of the output `u`) are summed by 8-point Gauss-Legendre quadrature on every
 //! piece between events (exact to rounding for the piecewise-polynomial signals of the dense
-//! output). The steady state is reached when two consecutive periods' fundamentals agree to
-//! [`ChainDfSettings::tol`] relative to the input's amplitude; the describing function is then
-//! `N = j V_len / A` (the fundamental of `u` over that of `A sin(w t)`).
+//! output). The describing function is `N = j V_len / A` (the fundamental of `u` over that of
+//! `A sin(w t)`) over one period of the periodic steady state, found in two ways:
 //!
-//! The branch is the one reached from rest; a chain whose steady state depends on where it starts
-//! (a hysteresis wider than the amplitude, an engine with coexisting steady states) shows the
-//! branch reached from rest only. A chain with a block that has no steady state (a pole on the
-//! imaginary axis or in the right half-plane) does not settle and is reported as not converged.
+//! * **Shooting** (chains with continuous stage states: rate limiters, backlash, linear blocks,
+//!   the engine). After one period from rest, Newton's method on the period map `P(s) - s = 0`
+//!   of those states `s` at `t = 0 (mod T)` (the oscillator put back exactly on `(0, A)`), with a
+//!   forward-difference Jacobian (one period per state); done when the period map's residual is
+//!   below `max(tol, 10 rtol)` of the amplitude (the integration's own noise). The periodic
+//!   state must attract: the period map's Jacobian must have its spectral radius below
+//!   `1 - 1e-4` (a repelling periodic state of an unstable block, or the neutral family of an
+//!   integrator's, is not the steady state). About 3 to 9 periods, where settling from rest
+//!   took up to thousands near the onset of the rate limiter's triangle regime (and stalled at
+//!   the integrator's noise when asked for more than `10 rtol`).
+//! * **Settling**, where the chain has no continuous state or Newton does not converge in 12
+//!   steps (a non-smooth period map): period by period until two consecutive periods'
+//!   fundamentals agree to `max(tol, 10 rtol)` relative to the input's amplitude.
+//!
+//! The branch is the attracting one reached from rest (shooting starts from the state one
+//! period after rest); a chain whose steady state depends on where it starts (a hysteresis
+//! wider than the amplitude, an engine with coexisting steady states) shows that branch only. A
+//! chain with a block that has no steady state (a pole on the imaginary axis or in the right
+//! half-plane) does not settle and is reported as not converged.
 
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -35,9 +49,10 @@ use crate::time::TimeLoop;
 /// How [`chain_describing_function`] settles and integrates.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ChainDfSettings {
-    /// Steady state: consecutive periods' fundamentals agree to `tol` times the amplitude
-    /// (default `1e-10`). Near the onset of the rate limiter's triangle regime the transient
-    /// decays slowly (thousands of periods), hence the default `max_periods` of 20 000.
+    /// Steady state: the period map's residual (shooting) or consecutive periods' change
+    /// (settling) below `max(tol, 10 rtol)` times the amplitude (default `tol = 1e-10`; module
+    /// docs). Settling near the onset of the rate limiter's triangle regime decays slowly
+    /// (thousands of periods), hence the default `max_periods` of 20 000.
     pub tol: f64,
     /// Largest number of periods integrated.
     pub max_periods: usize,
@@ -170,7 +185,7 @@ fn steady_n<const N: usize>(
             }
         }
         prev = Some(fund);
-        // After the first periods from rest, a chain with continuous states solves for its
+        // After the first period from rest, a chain with continuous states solves for its
         // periodic state by shooting (module docs); where Newton does not converge the periods
         // go on from where they are.
         if k + 1 == SHOOT_AFTER && !slots.is_empty() {
@@ -193,8 +208,8 @@ fn steady_n<const N: usize>(
     })
 }
 
-/// Periods integrated from rest before shooting.
-const SHOOT_AFTER: usize = 2;
+/// Periods integrated from rest before shooting (the state after it is Newton's start).
+const SHOOT_AFTER: usize = 1;
 
 /// How far below 1 the period map's spectral radius must be for the shooting's periodic state
 /// to count as the attracting one (well above the forward differences' noise, about `1e-5`).
@@ -327,8 +342,12 @@ fn shoot<const N: usize>(
     let mut y = start;
     let mut periods = 0;
     let floor = settling_floor(settings) * amplitude;
-    let (mut py, _) = period_map(model, y, amplitude, w, hs, stages)?;
+    let (mut py, f0) = period_map(model, y, amplitude, w, hs, stages)?;
     periods += 1;
+    if slots.iter().all(|&i| (py[i] - y[i]).abs() <= floor) {
+        // Already periodic (a chain that never leaves its linear range from rest).
+        return Ok(Some((f0, periods)));
+    }
     for _ in 0..SHOOT_ITERATIONS {
         let f: Vec<f64> = slots.iter().map(|&i| py[i] - y[i]).collect();
         let mut jac = nalgebra::DMatrix::<f64>::zeros(m, m);
