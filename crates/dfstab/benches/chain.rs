@@ -58,5 +58,36 @@ fn table(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, point, table);
+/// The table harmonic balance builds ([`dfstab::time::chain::balance`]): the chain's steady
+/// state at every node of its search box (49 x 49), rate limit 0.5 then saturation 1 before
+/// `2/(s (s + 1))`.
+fn hb_table(c: &mut Criterion) {
+    use dfstab::balance::DfTable;
+    let tf = dfstab::tf::Tf::new(
+        dfstab::poly::Poly::new(vec![1.0]),
+        dfstab::poly::Poly::new(vec![0.0, 1.0, 1.0]),
+    )
+    .unwrap();
+    let ch = Chain::new(vec![
+        Stage::Element(Element::RateLimit { rate: 0.5 }),
+        Stage::Element(Element::Static {
+            element: StaticNonlinearity::Saturation {
+                slope: 1.0,
+                breakpoint: 1.0,
+            },
+        }),
+    ])
+    .unwrap();
+    let l = dfstab::feedback::Loop::siso(&tf, ch, "k", 2.0).unwrap();
+    let (df, bx) = l.chain_describing().unwrap();
+    let mut g = c.benchmark_group("chain_hb");
+    g.sample_size(10);
+    g.bench_function("table_49x49_parallel", |b| {
+        b.iter(|| DfTable::new(&df, bx).unwrap())
+    });
+    g.bench_function("case_at_one_gain", |b| b.iter(|| l.chain_case().unwrap()));
+    g.finish();
+}
+
+criterion_group!(benches, point, table, hb_table);
 criterion_main!(benches);

@@ -250,7 +250,7 @@ impl Chain {
                 "nonlinearity",
                 self.stages.len() as f64,
                 format!(
-                    "a chain of {} stages ({}): {what} takes a single element so far (a chain runs in simulate and the linear analyses)",
+                    "a chain of {} stages ({}): {what} takes a single element so far (a chain runs in simulate, limit-cycles, boundaries and the linear analyses)",
                     self.stages.len(),
                     self.kind_name()
                 ),

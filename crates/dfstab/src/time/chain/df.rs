@@ -371,7 +371,7 @@ fn shoot<const N: usize>(
             .iter()
             .map(|z| z.norm())
             .fold(0.0, f64::max);
-        if !(radius < 1.0 - CONTRACTION_MARGIN) {
+        if radius.is_nan() || radius >= 1.0 - CONTRACTION_MARGIN {
             return Ok(None);
         }
         let rhs = nalgebra::DVector::from_iterator(m, f.iter().map(|v| -v));
