@@ -3,10 +3,14 @@
 //! parallel (rayon), for a rate limit (1) then a saturation (0.8). Quoted as criterion medians.
 //!
 //! Target (issue 24): a chain's table for the paper's grid under 1 s on 2 cores. Medians on the
-//! shared 2-core machine (load 6-7, other helpers building): one point 0.44 ms (slewing,
-//! `A = 1.5`, `w = 1`, 3 periods) and 0.55 ms (triangle, `A = 1`, `w = 2`, 7 periods); the
-//! 41 x 41 table 3.47 s, not under the target: its cost is the nodes near the onset of the
-//! limiter's triangle regime, whose transient from rest takes thousands of periods to settle.
+//! shared 2-core machine: before the shooting steady state (load 6-7) one point 0.44 ms
+//! (slewing, `A = 1.5`, `w = 1`, 3 periods) and 0.55 ms (triangle, `A = 1`, `w = 2`, 7
+//! periods), the 41 x 41 table 3.47 s (nodes near the onset of the limiter's triangle regime
+//! settled over thousands of periods). With the periodic state solved by shooting
+//! (`dfstab::time::chain::df`, at most 8 periods at every node of this grid; load 6): the
+//! 41 x 41 table **688 ms** (646-732 ms), the 49 x 49 table of harmonic balance for the rate
+//! limit 0.5 then saturation 1 before `2/(s (s + 1))` 1.07 s. Serially (one thread, load 7) the
+//! 41 x 41 grid takes 0.78 s: 1062 nodes in 2 periods, 271 in 6, 341 in 8.
 
 // criterion_group! generates an undocumented public function
 #![allow(missing_docs)]
