@@ -217,34 +217,9 @@ fn fine_run(
     out
 }
 
-/// The ideal rate limiter's output after `dt` from `s0`, its input linear from `e0` to `e1`:
-/// slewing at `rate` towards the input until it catches it, then tracking it if the input's
-/// slope is within the rate, else slewing on in the input's direction.
-fn limiter_step(s0: f64, e0: f64, e1: f64, rate: f64, dt: f64) -> f64 {
-    let g = (e1 - e0) / dt;
-    let d0 = e0 - s0;
-    let after_catch = |tc: f64| {
-        let sc = e0 + g * tc;
-        if g.abs() <= rate {
-            e1
-        } else {
-            sc + g.signum() * rate * (dt - tc)
-        }
-    };
-    if d0 == 0.0 {
-        return after_catch(0.0);
-    }
-    let dir = d0.signum();
-    // The gap `dir (e - s)` closes at `rate - dir g` while slewing towards the input.
-    let closing = rate - dir * g;
-    if closing > 0.0 {
-        let tc = dir * d0 / closing;
-        if tc < dt {
-            return after_catch(tc);
-        }
-    }
-    s0 + dir * rate * dt
-}
+#[path = "common/chain_fine.rs"]
+mod chain_fine;
+use chain_fine::limiter_step;
 
 #[test]
 fn a_rate_limit_then_a_saturation_matches_a_fine_fixed_step_run() {

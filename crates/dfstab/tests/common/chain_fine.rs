@@ -36,6 +36,7 @@ pub fn limiter_step(s0: f64, e0: f64, e1: f64, rate: f64, dt: f64) -> f64 {
 /// rest for `periods` periods, the last one's fundamental by the trapezoidal rule on the samples
 /// (exact for the trigonometric polynomials of a periodic signal up to its aliasing; the kinks
 /// of the limiter's and saturation's output make it second order in `1/m`).
+#[allow(dead_code)] // tests/chain_time.rs takes the limiter step only
 pub fn fine_df(
     amplitude: f64,
     w: f64,
