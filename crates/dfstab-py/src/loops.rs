@@ -804,39 +804,43 @@ struct CyclesOut {
 }
 
 impl CaseOut {
-    /// A ring's case: every element's amplitude in `amplitudes` (the first element's scale).
+    /// A ring's case (every element's amplitude in `amplitudes`, the first element's scale).
     fn of_ring(c: &dfstab::ring::RingCase) -> Self {
-        let cycles = c.cycles.iter().map(|r| balance::LimitCycleRow {
-            amplitudes: r.amplitudes.clone(),
-            ..balance::LimitCycleRow::of(&r.cycle, c.scale, false)
-        });
-        CaseOut {
-            gain: c.gain,
-            linearly_stable: c.linearly_stable,
-            limit_cycles: CyclesOut {
-                cycles: cycles.collect(),
-                candidates: c.candidates,
-                unconverged: c.unconverged,
-            },
-            verdict: balance::VerdictRow::of(&c.verdict, c.scale, false),
-        }
+        let rows = c.cycles.iter().map(|r| (&r.cycle, &r.amplitudes));
+        let counts = (c.candidates, c.unconverged);
+        Self::of_elements(c.gain, c.linearly_stable, rows, counts, &c.verdict, c.scale)
     }
 
-    /// A chain's case: every element's input amplitude in `amplitudes`.
+    /// A chain's case (every element's input amplitude in `amplitudes`).
     fn of_chain(c: &dfstab::time::chain::balance::ChainCase) -> Self {
-        let cycles = c.cycles.iter().map(|r| balance::LimitCycleRow {
-            amplitudes: r.amplitudes.clone(),
-            ..balance::LimitCycleRow::of(&r.cycle, c.scale, false)
+        let rows = c.cycles.iter().map(|r| (&r.cycle, &r.amplitudes));
+        let counts = (c.candidates, c.unconverged);
+        Self::of_elements(c.gain, c.linearly_stable, rows, counts, &c.verdict, c.scale)
+    }
+
+    /// A case of several elements: each cycle with every element's amplitude, the search's
+    /// candidate and unconverged counts.
+    fn of_elements<'a>(
+        gain: f64,
+        linearly_stable: Option<bool>,
+        cycles: impl Iterator<Item = (&'a balance::LimitCycle, &'a Vec<f64>)>,
+        (candidates, unconverged): (usize, usize),
+        verdict: &balance::Verdict,
+        scale: f64,
+    ) -> Self {
+        let cycles = cycles.map(|(cycle, amplitudes)| balance::LimitCycleRow {
+            amplitudes: amplitudes.clone(),
+            ..balance::LimitCycleRow::of(cycle, scale, false)
         });
         CaseOut {
-            gain: c.gain,
-            linearly_stable: c.linearly_stable,
+            gain,
+            linearly_stable,
             limit_cycles: CyclesOut {
                 cycles: cycles.collect(),
-                candidates: c.candidates,
-                unconverged: c.unconverged,
+                candidates,
+                unconverged,
             },
-            verdict: balance::VerdictRow::of(&c.verdict, c.scale, false),
+            verdict: balance::VerdictRow::of(verdict, scale, false),
         }
     }
 

@@ -7,29 +7,15 @@
 
 use dfstab::balance::{SearchBox, Stability};
 use dfstab::feedback::Loop;
-use dfstab::nonlinearity::{Chain, Element, Stage};
+use dfstab::nonlinearity::{Chain, Element};
 use dfstab::poly::Poly;
-use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
 use dfstab::time::measure::Outcome;
 use dfstab::time::sim::{simulate, TimeSimSettings};
 
 #[path = "common/chain_fine.rs"]
 mod chain_fine;
-use chain_fine::fine_df;
-
-fn sat(limit: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::Saturation {
-            slope: 1.0,
-            breakpoint: limit,
-        },
-    }
-}
-
-fn chain(stages: &[Element]) -> Chain {
-    Chain::new(stages.iter().map(|e| Stage::Element(*e)).collect()).unwrap()
-}
+use chain_fine::{chain, fine_df, sat};
 
 /// `1/(s (s + 1))`.
 fn plant2() -> Tf {

@@ -10,20 +10,7 @@ use dfstab::time::chain::df::{chain_describing_function, ChainDfSettings};
 
 #[path = "common/chain_fine.rs"]
 mod chain_fine;
-use chain_fine::fine_df;
-
-fn sat(limit: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::Saturation {
-            slope: 1.0,
-            breakpoint: limit,
-        },
-    }
-}
-
-fn chain(stages: &[Element]) -> Chain {
-    Chain::new(stages.iter().map(|e| Stage::Element(*e)).collect()).unwrap()
-}
+use chain_fine::{chain, fine_df, sat};
 
 #[test]
 fn a_rate_limit_then_a_saturation_matches_a_fine_fixed_step_run() {

@@ -4,31 +4,17 @@
 //! a saturation before `K/(s(s+1))` against a fine fixed-step simulation written here.
 
 use dfstab::feedback::Loop;
-use dfstab::nonlinearity::{Chain, Element, Stage};
+use dfstab::nonlinearity::Element;
 use dfstab::ode::Tolerances;
 use dfstab::poly::Poly;
-use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
 use dfstab::time::measure::Outcome;
 use dfstab::time::sim::{simulate, TimeSimResult, TimeSimSettings, TimeSimulation};
 use dfstab::time::TimeLoop;
 use dfstab::vehicle::Vehicle;
 
-fn sat(limit: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::Saturation {
-            slope: 1.0,
-            breakpoint: limit,
-        },
-    }
-}
-
 fn rate(r: f64) -> Element {
     Element::RateLimit { rate: r }
-}
-
-fn chain(stages: &[Element]) -> Chain {
-    Chain::new(stages.iter().map(|e| Stage::Element(*e)).collect()).unwrap()
 }
 
 fn plant3() -> Tf {
@@ -219,7 +205,7 @@ fn fine_run(
 
 #[path = "common/chain_fine.rs"]
 mod chain_fine;
-use chain_fine::limiter_step;
+use chain_fine::{chain, limiter_step, sat};
 
 #[test]
 fn a_rate_limit_then_a_saturation_matches_a_fine_fixed_step_run() {

@@ -3,47 +3,14 @@
 //! linear delay margin `PM / w_c`.
 
 use dfstab::delay::DelayMargin;
-use dfstab::feedback::Loop;
 use dfstab::margins::{TimeMarginSettings, TimeSearch};
-use dfstab::nonlinearity::Element;
-use dfstab::poly::Poly;
-use dfstab::statics::StaticNonlinearity;
-use dfstab::tf::Tf;
 use dfstab::time::history::InitialHistory;
 use dfstab::time::measure::Outcome;
 use dfstab::time::sim::{simulate, TimeSimSettings};
 
-/// `L = 4/(s (s + 1)(s + 3)) e^{-s tau}` with a saturation at 10.
-fn inactive(tau: f64) -> Loop {
-    let den =
-        &(&Poly::new(vec![0.0, 1.0]) * &Poly::new(vec![1.0, 1.0])) * &Poly::new(vec![3.0, 1.0]);
-    Loop::siso(
-        &Tf::new(Poly::constant(4.0), den).unwrap(),
-        Element::Static {
-            element: StaticNonlinearity::Saturation {
-                slope: 1.0,
-                breakpoint: 10.0,
-            },
-        },
-        "k",
-        1.0,
-    )
-    .unwrap()
-    .with_delay(tau)
-    .unwrap()
-}
-
-fn bracket(s: &TimeSearch) -> (f64, f64, f64) {
-    match s {
-        TimeSearch::Bracket {
-            value,
-            settles,
-            unsettled,
-            ..
-        } => (*value, *settles, *unsettled),
-        other => panic!("{other:?}"),
-    }
-}
+#[path = "common/inactive.rs"]
+mod inactive;
+use inactive::{bracket, inactive};
 
 /// A run just below the linear delay margin `PM / w_c` settles and just above it does not
 /// (the delayed simulation against the frequency domain's exact margin).

@@ -4,10 +4,9 @@
 //! element's input amplitude in `amplitudes`.
 
 use anyhow::Result;
-use dfstab::balance::{DfTable, LimitCycleRow};
+use dfstab::balance::LimitCycleRow;
 use dfstab::feedback::Loop;
 use dfstab::nonlinearity::Nonlinearity;
-use rayon::prelude::*;
 
 use crate::render::LoopOutput;
 use crate::resolve::Loops;
@@ -23,29 +22,19 @@ pub(super) fn is_chain(l: &Loop) -> bool {
 /// chains and single elements, a single element runs as a chain of one (its time domain's
 /// steady state, not its closed form).
 pub(super) fn outputs(loops: &Loops, engine: bool) -> Result<Vec<LoopOutput>> {
-    let mut outs = Vec::with_capacity(loops.items.len());
-    for item in &loops.items {
-        let (df, bx) = item.lp.chain_describing()?;
-        let table = DfTable::new(&df, bx)?;
-        let cases = loops
-            .gains
-            .par_iter()
-            .map(|&k| item.lp.with_gain(k).chain_case_in(&table))
-            .collect::<dfstab::Result<Vec<_>>>()?;
-        let scale = df.beta_limit_rad();
-        outs.push(super::limit_cycles::loop_output(
-            cases.iter().map(|c| {
-                let rows = c.cycles.iter().map(|r| LimitCycleRow {
-                    amplitudes: r.amplitudes.clone(),
-                    ..LimitCycleRow::of(&r.cycle, scale, engine)
-                });
-                (c.gain, c.linearly_stable, &c.verdict, rows.collect())
-            }),
-            scale,
-            engine,
-        )?);
-    }
-    Ok(outs)
+    super::ring_cycles::tabulated_outputs(
+        loops,
+        engine,
+        Loop::chain_describing,
+        |l, t| l.chain_case_in(t),
+        |c, scale| {
+            let rows = c.cycles.iter().map(|r| LimitCycleRow {
+                amplitudes: r.amplitudes.clone(),
+                ..LimitCycleRow::of(&r.cycle, scale, engine)
+            });
+            (c.gain, c.linearly_stable, &c.verdict, rows.collect())
+        },
+    )
 }
 
 /// A loop's boundary branches, linear crossings and amplitude scale: the ring's continuation and

@@ -2,7 +2,24 @@
 //! independently of the library's event-exact chain (tests/chain_df.rs, tests/chain_balance.rs):
 //! the oracle of the chain's describing function.
 
+use dfstab::nonlinearity::{Chain, Element, Stage};
+use dfstab::statics::StaticNonlinearity;
 use num_complex::Complex64;
+
+/// A unit-slope saturation at `limit`.
+pub fn sat(limit: f64) -> Element {
+    Element::Static {
+        element: StaticNonlinearity::Saturation {
+            slope: 1.0,
+            breakpoint: limit,
+        },
+    }
+}
+
+/// The chain of `stages`, each an element.
+pub fn chain(stages: &[Element]) -> Chain {
+    Chain::new(stages.iter().map(|e| Stage::Element(*e)).collect()).unwrap()
+}
 
 /// The ideal rate limiter's output after `dt` from `s0`, its input linear from `e0` to `e1`
 /// (as in tests/chain_time.rs): slewing at `rate` towards the input until it catches it, then
