@@ -167,8 +167,11 @@ fn check_report(dir: &Path, name: &str, text: &str, scale: f64) -> BTreeMap<Stri
             );
         }
     }
-    // The margins: `margins --time --loop` (the report's settings are the command's defaults).
-    let m = json(&["margins", "--time", "--loop", f, "--format", "json"]);
+    // The margins: `margins --time --exact --loop` (the report's settings are the command's
+    // defaults).
+    let m = json(&[
+        "margins", "--time", "--exact", "--loop", f, "--format", "json",
+    ]);
     assert_eq!(r["margins"], m["loops"][0]["margins"][0], "{name}");
     assert!(r["margins_note"].is_null(), "{name}");
     let section = html
@@ -178,7 +181,8 @@ fn check_report(dir: &Path, name: &str, text: &str, scale: f64) -> BTreeMap<Stri
         .split("</section>")
         .next()
         .unwrap();
-    let kinds = 2 + usize::from(!r["margins"]["linear"].is_null());
+    let kinds = 3 + usize::from(!r["margins"]["linear"].is_null());
+    assert!(!r["margins"]["exact"].is_null(), "{name}");
     assert_eq!(
         section.matches("<tr>").count(),
         kinds + 1,

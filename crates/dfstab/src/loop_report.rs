@@ -58,8 +58,9 @@ pub struct LoopReportParameters {
     pub verify: LoopVerifySettings,
     /// Samples per period of the drawn run and orbit.
     pub samples_per_period: usize,
-    /// The margins section ([`Loop::margins`]; default: amplitude 1, time-domain margins with
-    /// [`crate::margins::TimeMarginSettings`]'s defaults).
+    /// The margins section ([`Loop::margins`]; default: amplitude 1, time-domain and exact
+    /// margins with [`crate::margins::TimeMarginSettings`]'s and
+    /// [`crate::margins::ExactMarginSettings`]'s defaults, as `dfstab margins --time --exact`).
     pub margins: crate::margins::MarginSettings,
 }
 
@@ -104,7 +105,8 @@ impl LoopReportParameters {
             verify: LoopVerifySettings::default(),
             samples_per_period: 100,
             margins: crate::margins::MarginSettings::new(1.0)
-                .with_time(crate::margins::TimeMarginSettings::default()),
+                .with_time(crate::margins::TimeMarginSettings::default())
+                .with_exact(crate::margins::ExactMarginSettings::default()),
         }
     }
 }

@@ -101,12 +101,15 @@ pub fn loop_section(m: Option<&MarginSet>, note: Option<&str>, o: &mut String) {
     o.push_str(&format!(
         "<section id=\"{ID}\">\n<h2>Stability margins</h2>\n<p>How much gain and delay the loop \
          takes with its nonlinearity, by every kind (dfstab::margins; as <code>dfstab margins \
-         --time --loop FILE</code>): a factor on the whole linear part up and down, and an extra \
+         --time --exact --loop FILE</code>): a factor on the whole linear part up and down, and an extra \
          pure delay. Linear: the loop closed through the element's small-signal gain (exact \
          crossings). Describing function: where harmonic balance first has a limit cycle of \
          amplitude ratio at most the amplitude. Time domain: where a run from the state \
          disturbance of that amplitude stops settling (bisection on runs; on the safe side by the \
-         decay a run is too short to show).</p>\n"
+         decay a run is too short to show). Exact: where the exact picture changes (the \
+         equilibrium's crossing, or the end of the exact periodic orbit's branch nearest the \
+         loop's gain: a fold or other bifurcation, or where the orbit's amplitude reaches the \
+         amplitude; the note names the event).</p>\n"
     ));
     match m {
         Some(m) => {
