@@ -77,24 +77,26 @@ pub(crate) struct NodeHistory {
     t: Vec<f64>,
     v: Vec<f64>,
     w: Vec<f64>,
+    /// The nodes' span `[min t, max t]` (computed once: every evaluation needs it).
+    span: (f64, f64),
 }
 
 impl NodeHistory {
     /// The polynomial through `(t[j], v[j])` (distinct times, at least one) with the
     /// barycentric weights `w` (`w[j] = prod_{i != j} 1 / (t_j - t_i)` up to a common factor).
     pub(crate) fn new(t: Vec<f64>, v: Vec<f64>, w: Vec<f64>) -> Self {
-        Self { t, v, w }
+        let span = t
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        Self { t, v, w, span }
     }
 
     /// `(e(t), e'(t))` (outside the nodes' span the end value, with slope 0).
     #[allow(clippy::float_cmp)]
     pub(crate) fn eval(&self, t: f64) -> (f64, f64) {
-        let (lo, hi) = self
-            .t
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                (a.min(x), b.max(x))
-            });
+        let (lo, hi) = self.span;
         if !(lo..=hi).contains(&t) {
             return (self.eval(t.clamp(lo, hi)).0, 0.0);
         }
