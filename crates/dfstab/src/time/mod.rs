@@ -321,15 +321,7 @@ impl TimeLoop {
         if let Some((pre, last)) = self.chain.as_ref().and_then(|c| chain::layout(c).ok()) {
             return pre + last;
         }
-        match self.element {
-            Element::Static { element } => match element {
-                StaticNonlinearity::RelayHysteresis { .. }
-                | StaticNonlinearity::Backlash { .. } => 1,
-                _ => 0,
-            },
-            Element::RateLimit { .. } => 1,
-            Element::Engine { .. } => 2,
-        }
+        states_of(&self.element)
     }
 
     /// Length of a state vector of this loop: `order() + element_states()`.
@@ -469,5 +461,18 @@ impl crate::feedback::Loop {
             }
             _ => Ok(tl),
         }
+    }
+}
+
+/// The number of states one element has in the time domain (a relay with hysteresis and the
+/// backlash 1, the rate limiter 1, the engine 2, other static elements none).
+pub(crate) fn states_of(element: &Element) -> usize {
+    match element {
+        Element::Static { element } => match element {
+            StaticNonlinearity::RelayHysteresis { .. } | StaticNonlinearity::Backlash { .. } => 1,
+            _ => 0,
+        },
+        Element::RateLimit { .. } => 1,
+        Element::Engine { .. } => 2,
     }
 }

@@ -221,15 +221,7 @@ pub(crate) struct ChainModel {
 fn stage_states(s: &Stage) -> Result<usize> {
     Ok(match s {
         Stage::Linear(b) => StateSpace::from_tf(&b.tf)?.order(),
-        Stage::Element(e) => match e {
-            Element::Static { element } => match element {
-                StaticNonlinearity::RelayHysteresis { .. }
-                | StaticNonlinearity::Backlash { .. } => 1,
-                _ => 0,
-            },
-            Element::RateLimit { .. } => 1,
-            Element::Engine { .. } => 2,
-        },
+        Stage::Element(e) => super::states_of(e),
     })
 }
 
