@@ -7,6 +7,7 @@
 //!
 //! [`Delay`] is what a [`crate::time::TimeLoop`] carries: the delay and the history before `t = 0`.
 
+use std::cell::Cell;
 use std::collections::VecDeque;
 use std::sync::Arc;
 
@@ -152,6 +153,11 @@ pub(crate) struct InputHistory {
     /// How far back pieces are kept, s.
     keep: f64,
     pieces: VecDeque<Piece>,
+    /// The index of the piece the last evaluation used: the delayed input is asked for at
+    /// nearly increasing times (the stages of a step, then the next step), so the piece sought
+    /// is almost always this one or a neighbour, and the binary search is skipped
+    /// ([`InputHistory::last_where`]).
+    hint: Cell<usize>,
 }
 
 impl InputHistory {
@@ -163,6 +169,7 @@ impl InputHistory {
             start,
             keep,
             pieces: VecDeque::new(),
+            hint: Cell::new(0),
         }
     }
 
@@ -173,6 +180,7 @@ impl InputHistory {
             start,
             keep,
             pieces: VecDeque::new(),
+            hint: Cell::new(0),
         }
     }
 
@@ -204,6 +212,7 @@ impl InputHistory {
             .is_some_and(|f| f.tb < tb - self.keep && self.pieces.len() > 1)
         {
             self.pieces.pop_front();
+            self.hint.set(self.hint.get().saturating_sub(1));
         }
     }
 
@@ -223,9 +232,31 @@ impl InputHistory {
             return self.before.eval(t.min(self.start));
         }
         // The last piece that starts at or before `t`.
-        let i = self.pieces.partition_point(|p| p.ta <= t);
-        let p = &self.pieces[i.saturating_sub(1)];
+        let p = &self.pieces[self.last_where(|p| p.ta <= t)];
         value_and_slope(&p.step, t)
+    }
+
+    /// `partition_point(pred).saturating_sub(1)` over the pieces (`pred` true on a prefix of
+    /// them): the last piece where `pred` holds, or the first when it holds on none. The hint
+    /// and its two neighbours are tried first; each is the answer exactly when the predicate
+    /// says so (it holds there and not on the next piece, or it is the first piece and holds
+    /// nowhere), so the result is the binary search's, to the index.
+    fn last_where(&self, pred: impl Fn(&Piece) -> bool) -> usize {
+        let n = self.pieces.len();
+        let h = self.hint.get();
+        let is_answer = |j: usize| {
+            if pred(&self.pieces[j]) {
+                j + 1 == n || !pred(&self.pieces[j + 1])
+            } else {
+                j == 0
+            }
+        };
+        let found = [h, h + 1, h.wrapping_sub(1)]
+            .into_iter()
+            .find(|&j| j < n && is_answer(j))
+            .unwrap_or_else(|| self.pieces.partition_point(&pred).saturating_sub(1));
+        self.hint.set(found);
+        found
     }
 }
 
@@ -239,8 +270,7 @@ impl InputHistory {
         if t <= self.start + tol || self.pieces.is_empty() {
             return self.before.eval(t.min(self.start));
         }
-        let i = self.pieces.partition_point(|p| p.ta < t - tol);
-        let p = &self.pieces[i.saturating_sub(1)];
+        let p = &self.pieces[self.last_where(|p| p.ta < t - tol)];
         value_and_slope(&p.step, t)
     }
 
@@ -335,6 +365,43 @@ mod tests {
         let hist = InputHistory::with_nodes(0.0, h, 1.0);
         assert!((hist.last() - f(0.0)).abs() < 1e-15);
         assert!((hist.eval(-0.3).0 - f(-0.3)).abs() < 1e-13);
+    }
+
+    /// The hinted search finds the binary search's piece for every time, in any order of the
+    /// asks (forwards, backwards, jumps, ties at a piece's start, before the first and after the
+    /// last), while old pieces are dropped.
+    #[test]
+    fn hinted_search_is_the_binary_search() {
+        let step = |t0: f64, t1: f64| DenseStep {
+            t0,
+            t1,
+            y0: [t0],
+            y1: [t1],
+            coef: [[0.0]; 7],
+        };
+        let mut h = InputHistory::new(0.0, 0.0, 3.0);
+        // Piece starts 0, 0.1, ..., with a zero-length piece (an event) at 1.0.
+        let mut ends: Vec<f64> = (1..=40).map(|k| 0.1 * k as f64).collect();
+        ends.insert(10, ends[9]);
+        let mut ta = 0.0;
+        let mut asks = 0;
+        for &tb in &ends {
+            h.push(&step(ta, tb), ta, tb, |y: &[f64; 1]| y[0], 0.0);
+            ta = tb;
+            let back = h.pieces.back().map_or(0.0, |p| p.tb);
+            let times = [back, back - 0.05, back - 0.31, 1.0, back - 2.9, -1.0, back + 1.0];
+            for &t in times.iter().chain(&[back - 0.01, back - 0.02, back - 0.15]) {
+                for pred in [
+                    &(|p: &Piece| p.ta <= t) as &dyn Fn(&Piece) -> bool,
+                    &(|p: &Piece| p.ta < t - 1e-12),
+                ] {
+                    let want = h.pieces.partition_point(pred).saturating_sub(1);
+                    assert_eq!(h.last_where(pred), want, "t = {t}");
+                    asks += 1;
+                }
+            }
+        }
+        assert!(asks > 500 && h.pieces.front().is_some_and(|p| p.ta > 0.5));
     }
 
     #[test]

@@ -438,25 +438,60 @@ pub(crate) fn return_jacobian<const N: usize>(
     t: f64,
     end: &[f64; N],
 ) -> Result<DMatrix<f64>> {
+    let full = dispatch_capacity(model, pieces, t, end, true)?;
+    full.ok_or_else(|| Error::Numerical {
+        what: "exact monodromy",
+        detail: "no matrix from the full pass".into(),
+    })
+}
+
+/// Whether [`return_jacobian`] of the same run succeeds, without computing it: the same walk
+/// over the pieces and the same checks in the same order (no recorded motion, a grazing event,
+/// a flow tangent to the section), the same error, but no matrix exponential, Magnus step or
+/// product. A return-map run checks this at once and leaves the matrix to when a Newton step
+/// asks for it ([`crate::time::orbit`]): a trial point the line search rejects never needs it.
+pub(crate) fn check_return_jacobian<const N: usize>(
+    model: &Model<N>,
+    pieces: &[Rec<N>],
+    t: f64,
+    end: &[f64; N],
+) -> Result<()> {
+    dispatch_capacity(model, pieces, t, end, false).map(|_| ())
+}
+
+/// [`return_jacobian_in`] at the smallest capacity that holds the active coordinates.
+fn dispatch_capacity<const N: usize>(
+    model: &Model<N>,
+    pieces: &[Rec<N>],
+    t: f64,
+    end: &[f64; N],
+    full: bool,
+) -> Result<Option<DMatrix<f64>>> {
     match model.n + model.m {
-        k if k <= 5 && N > 5 => return_jacobian_in::<N, 5>(model, pieces, t, end),
-        k if k <= 8 && N > 8 => return_jacobian_in::<N, 8>(model, pieces, t, end),
-        _ => return_jacobian_in::<N, N>(model, pieces, t, end),
+        k if k <= 5 && N > 5 => return_jacobian_in::<N, 5>(model, pieces, t, end, full),
+        k if k <= 8 && N > 8 => return_jacobian_in::<N, 8>(model, pieces, t, end, full),
+        _ => return_jacobian_in::<N, N>(model, pieces, t, end, full),
     }
 }
 
-/// [`return_jacobian`] with matrices of capacity `M >= n + m`.
+/// [`return_jacobian`] with matrices of capacity `M >= n + m`; with `full` false only its checks
+/// ([`check_return_jacobian`]), `None`.
 fn return_jacobian_in<const N: usize, const M: usize>(
     model: &Model<N>,
     pieces: &[Rec<N>],
     t: f64,
     end: &[f64; N],
-) -> Result<DMatrix<f64>> {
+    full: bool,
+) -> Result<Option<DMatrix<f64>>> {
     let c = Coords::<N, M>::new(model);
     let k = c.k;
     let n = model.n;
     let mut phi = Mat::<M>::identity(k);
-    let bal = Balance::new(&balance::<N, M>(model, pieces), k);
+    let bal = if full {
+        Balance::new(&balance::<N, M>(model, pieces), k)
+    } else {
+        Balance::new(&[1.0; M], k)
+    };
     let Some(first) = pieces.first() else {
         return Err(Error::Numerical {
             what: "exact monodromy",
@@ -477,7 +512,7 @@ fn return_jacobian_in<const N: usize, const M: usize>(
     let mut pending_j: Option<Mat<M>> = None;
     let flush = |phi: &mut Mat<M>, pending: &mut f64, pj: &mut Option<Mat<M>>| {
         if let Some(j) = pj.take() {
-            if *pending > 0.0 {
+            if full && *pending > 0.0 {
                 *phi = bal.expm(&j.scaled(*pending)).mul(phi);
             }
         }
@@ -504,8 +539,12 @@ fn return_jacobian_in<const N: usize, const M: usize>(
                     let fm = c.vec(&model.flow(q.mode, &ym));
                     let fp = c.vec(&model.flow(p.mode, &yp));
                     let (s, nf) = saltation(&nv, &r, &fm, &fp, p.t0)?;
-                    last_event = Some((p.t0, nf, phi.vec_mul(&nv)));
-                    phi = s.mul(&phi);
+                    if full {
+                        last_event = Some((p.t0, nf, phi.vec_mul(&nv)));
+                        phi = s.mul(&phi);
+                    } else {
+                        last_event = Some((p.t0, nf, [0.0; M]));
+                    }
                 }
             }
         }
@@ -514,7 +553,9 @@ fn return_jacobian_in<const N: usize, const M: usize>(
         if t1 <= p.t0 {
             continue;
         }
-        if affine(model, p.mode) {
+        if !full {
+            // The checks need no matrix of the flow.
+        } else if affine(model, p.mode) {
             if pending_j.is_none() {
                 pending_j = Some(jacobian(model, p.mode, &p.step.y0));
             }
@@ -537,7 +578,7 @@ fn return_jacobian_in<const N: usize, const M: usize>(
         if *te == t {
             let fp = c.vec(&model.flow(last_mode, end));
             phi.add_outer(-1.0 / *nf, &fp, n_phi);
-            return Ok(phi.to_dmatrix());
+            return Ok(full.then(|| phi.to_dmatrix()));
         }
     }
     let f = c.vec(&model.flow(last_mode, end));
@@ -552,9 +593,12 @@ fn return_jacobian_in<const N: usize, const M: usize>(
             ),
         });
     }
+    if !full {
+        return Ok(None);
+    }
     let g_phi = phi.vec_mul(&g);
     phi.add_outer(-1.0 / gf, &f, &g_phi);
-    Ok(phi.to_dmatrix())
+    Ok(Some(phi.to_dmatrix()))
 }
 
 #[cfg(test)]

@@ -51,7 +51,7 @@ use crate::time::measure::{
     e_range, measure, orbit_measures, section_crossings, EngineOrbitMeasures, Outcome, SectionEnd,
     StopEvents, Track, VehicleMeasures,
 };
-use crate::time::monodromy::{return_jacobian, Rec};
+use crate::time::monodromy::{check_return_jacobian, return_jacobian, Rec};
 use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
 use crate::time::sim::{start_state, TimeSimulation};
 use crate::time::{dispatch, TimeLoop};
@@ -206,8 +206,10 @@ pub(crate) struct Ret<const N: usize> {
     /// The engine's impacts, touches and releases before the return.
     pub(crate) stops: StopEvents,
     pub(crate) range: [f64; N],
-    /// The exact derivative of the return map in the active coordinates, when asked for.
-    pub(crate) jac: Option<DMatrix<f64>>,
+    /// The recorded pieces of an exact run (checked by [`check_return_jacobian`]), from which
+    /// [`map_jacobian`] computes the exact derivative when a Newton step asks for it (a trial
+    /// point the line search rejects never needs it); `None` for a plain run.
+    pub(crate) recs: Option<Vec<Rec<N>>>,
 }
 
 /// What a return-map run watches on each of its segments (the undelayed and the delayed map
@@ -296,8 +298,10 @@ impl<const N: usize> ReturnMap<'_, N> {
         let SectionWatch { tracks, range, .. } = watch;
         let events = r.event_times().iter().filter(|&&te| te < t).count();
         let stops = r.stop_events_before(t);
-        let jac = if exact {
-            Some(return_jacobian(model, &recs, t, &end)?)
+        let recs = if exact {
+            // The errors of the exact derivative are raised here, as if it were computed.
+            check_return_jacobian(model, &recs, t, &end)?;
+            Some(recs)
         } else {
             None
         };
@@ -308,7 +312,7 @@ impl<const N: usize> ReturnMap<'_, N> {
             events,
             stops,
             range,
-            jac,
+            recs,
         })
     }
 }
@@ -489,12 +493,13 @@ pub(crate) fn map_jacobian<const N: usize>(
     let k = vars.len();
     let bl = model.beta_limit;
     if method == JacobianMethod::Exact {
-        let Some(full) = &ret.jac else {
+        let Some(recs) = &ret.recs else {
             return Err(Error::Numerical {
                 what: "exact monodromy",
                 detail: "the run was made without the variational equations".into(),
             });
         };
+        let full = return_jacobian(model, recs, ret.t, &ret.end)?;
         let pos = |i: usize| {
             if i < model.n {
                 i

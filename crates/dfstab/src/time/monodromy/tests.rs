@@ -1,6 +1,6 @@
 //! Tests of the exact monodromy: against finite differences, closed forms and the capacity.
 
-use super::{expm, magnus6, return_jacobian_in, Mat, Rec};
+use super::{check_return_jacobian, expm, magnus6, return_jacobian_in, Mat, Rec};
 use crate::feedback::Loop;
 use crate::nonlinearity::Element;
 use crate::ode::Tolerances;
@@ -13,7 +13,8 @@ use nalgebra::DMatrix;
 
 /// The capacity of the monodromy's matrices does not change a bit of the result: the
 /// paper's engine loop (5 active coordinates in a capacity-8 state, 10 s with stop events at
-/// `beta_l = 45`) and a 3-state saturation loop, at matrix capacities 5, 6 and 8.
+/// `beta_l = 45`) and a 3-state saturation loop, at matrix capacities 5, 6 and 8; and
+/// [`check_return_jacobian`] agrees with the full pass on success and on an error.
 #[test]
 fn matrix_capacity_leaves_every_bit() {
     fn pieces<const N: usize>(model: &Model<N>, y0: [f64; N], t_end: f64) -> Vec<Rec<N>> {
@@ -37,11 +38,22 @@ fn matrix_capacity_leaves_every_bit() {
         assert!(recs.windows(2).any(|w| w[0].mode != w[1].mode), "no event");
         let last = recs.last().unwrap();
         let (t, end) = (last.t1, last.step.y1);
-        let m8 = return_jacobian_in::<N, 8>(&model, &recs, t, &end).unwrap();
+        let full = |t: f64, end: &[f64; N]| {
+            return_jacobian_in::<N, 8>(&model, &recs, t, end, true).map(Option::unwrap)
+        };
+        let m8 = full(t, &end).unwrap();
+        // The checks alone pass where the full pass does, and fail with its error where it
+        // fails (at the equilibrium the flow is tangent to every section).
+        assert_eq!(check_return_jacobian(&model, &recs, t, &end), Ok(()));
+        let at_rest = [0.0; N];
+        let err = full(t, &at_rest).unwrap_err();
+        assert!(err.to_string().contains("tangent to the section"), "{err}");
+        assert_eq!(check_return_jacobian(&model, &recs, t, &at_rest), Err(err));
         for m in [
-            return_jacobian_in::<N, 5>(&model, &recs, t, &end).unwrap(),
-            return_jacobian_in::<N, 6>(&model, &recs, t, &end).unwrap(),
+            return_jacobian_in::<N, 5>(&model, &recs, t, &end, true).unwrap(),
+            return_jacobian_in::<N, 6>(&model, &recs, t, &end, true).unwrap(),
         ] {
+            let m = m.unwrap();
             assert_eq!(m.shape(), m8.shape());
             for (a, b) in m.iter().zip(m8.iter()) {
                 assert_eq!(a.to_bits(), b.to_bits(), "{a:e} vs {b:e}");
