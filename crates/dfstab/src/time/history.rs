@@ -389,7 +389,15 @@ mod tests {
             h.push(&step(ta, tb), ta, tb, |y: &[f64; 1]| y[0], 0.0);
             ta = tb;
             let back = h.pieces.back().map_or(0.0, |p| p.tb);
-            let times = [back, back - 0.05, back - 0.31, 1.0, back - 2.9, -1.0, back + 1.0];
+            let times = [
+                back,
+                back - 0.05,
+                back - 0.31,
+                1.0,
+                back - 2.9,
+                -1.0,
+                back + 1.0,
+            ];
             for &t in times.iter().chain(&[back - 0.01, back - 0.02, back - 0.15]) {
                 for pred in [
                     &(|p: &Piece| p.ta <= t) as &dyn Fn(&Piece) -> bool,

@@ -438,7 +438,11 @@ pub(crate) fn return_jacobian<const N: usize>(
     t: f64,
     end: &[f64; N],
 ) -> Result<DMatrix<f64>> {
-    let full = dispatch_capacity(model, pieces, t, end, true)?;
+    let full = match model.n + model.m {
+        k if k <= 5 && N > 5 => return_jacobian_in::<N, 5>(model, pieces, t, end, true),
+        k if k <= 8 && N > 8 => return_jacobian_in::<N, 8>(model, pieces, t, end, true),
+        _ => return_jacobian_in::<N, N>(model, pieces, t, end, true),
+    }?;
     full.ok_or_else(|| Error::Numerical {
         what: "exact monodromy",
         detail: "no matrix from the full pass".into(),
@@ -448,30 +452,16 @@ pub(crate) fn return_jacobian<const N: usize>(
 /// Whether [`return_jacobian`] of the same run succeeds, without computing it: the same walk
 /// over the pieces and the same checks in the same order (no recorded motion, a grazing event,
 /// a flow tangent to the section), the same error, but no matrix exponential, Magnus step or
-/// product. A return-map run checks this at once and leaves the matrix to when a Newton step
-/// asks for it ([`crate::time::orbit`]): a trial point the line search rejects never needs it.
+/// product (at the capacity `N`: the checks do not depend on it). A return-map run checks this
+/// at once and leaves the matrix to when a Newton step asks for it ([`crate::time::orbit`]): a
+/// trial point the line search rejects never needs it.
 pub(crate) fn check_return_jacobian<const N: usize>(
     model: &Model<N>,
     pieces: &[Rec<N>],
     t: f64,
     end: &[f64; N],
 ) -> Result<()> {
-    dispatch_capacity(model, pieces, t, end, false).map(|_| ())
-}
-
-/// [`return_jacobian_in`] at the smallest capacity that holds the active coordinates.
-fn dispatch_capacity<const N: usize>(
-    model: &Model<N>,
-    pieces: &[Rec<N>],
-    t: f64,
-    end: &[f64; N],
-    full: bool,
-) -> Result<Option<DMatrix<f64>>> {
-    match model.n + model.m {
-        k if k <= 5 && N > 5 => return_jacobian_in::<N, 5>(model, pieces, t, end, full),
-        k if k <= 8 && N > 8 => return_jacobian_in::<N, 8>(model, pieces, t, end, full),
-        _ => return_jacobian_in::<N, N>(model, pieces, t, end, full),
-    }
+    return_jacobian_in::<N, N>(model, pieces, t, end, false).map(drop)
 }
 
 /// [`return_jacobian`] with matrices of capacity `M >= n + m`; with `full` false only its checks

@@ -341,10 +341,9 @@ pub fn find_orbit(
 pub enum JacobianMethod {
     /// Variational equations with saltation matrices ([`crate::time::monodromy`]): one run.
     Exact,
-    /// One-sided finite differences (step `fd_step` scaled): `k + 1` runs; the oracle.
+    /// One-sided finite differences (step `fd_step` scaled): `k + 1` runs; the oracle (the
+    /// tests' central differences are built on [`return_map`] in `tests/continuation.rs`).
     FiniteDifferences,
-    /// Central finite differences: `2 k + 1` runs; the oracle of the tests.
-    CentralDifferences,
 }
 
 /// [`find_orbit`] with the derivative of the return map taken by `method` (the
@@ -522,17 +521,8 @@ pub(crate) fn map_jacobian<const N: usize>(
         let mut v = *y;
         v[vj] += h;
         let pv = map.run(admissible(model, v), false)?.end;
-        if method == JacobianMethod::CentralDifferences && !on_stop {
-            let mut w = *y;
-            w[vj] -= h;
-            let pw = map.run(admissible(model, w), false)?.end;
-            for (i, &vi) in vars.iter().enumerate() {
-                m[(i, j)] = (pv[vi] - pw[vi]) / (2.0 * h);
-            }
-        } else {
-            for (i, &vi) in vars.iter().enumerate() {
-                m[(i, j)] = (pv[vi] - p[vi]) / h;
-            }
+        for (i, &vi) in vars.iter().enumerate() {
+            m[(i, j)] = (pv[vi] - p[vi]) / h;
         }
     }
     Ok(m)

@@ -21,7 +21,7 @@ mod measure;
 mod run;
 
 pub use dfstab::time::measure::Outcome;
-pub use measure::{extremes, golden_max, integrals, near_cycle_initial, overlapping, GL_W, GL_X};
+pub use measure::{extremes, integrals, near_cycle_initial, overlapping};
 pub use run::{
     section_crossings, simulate, simulate_observed, Sample, SectionCrossing, SimResult, Simulation,
     Stored, MAX_COLLECTED_SAMPLES,

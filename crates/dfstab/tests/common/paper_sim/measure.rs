@@ -1,51 +1,38 @@
 //! The oracle's measurement: quadrature, extremes, the outcome and oscillation of a recorded run,
 //! and the initial state near a predicted cycle.
 
+use std::sync::OnceLock;
+
 use super::run::Recorder;
 use super::*;
 
-/// 8-point Gauss–Legendre nodes (positive half) and weights on `[-1, 1]`.
-#[allow(clippy::excessive_precision)]
-pub const GL_X: [f64; 4] = [
-    0.183_434_642_495_649_8,
-    0.525_532_409_916_329_0,
-    0.796_666_477_413_626_7,
-    0.960_289_856_497_536_3,
-];
-#[allow(clippy::excessive_precision)]
-pub const GL_W: [f64; 4] = [
-    0.362_683_783_378_362_0,
-    0.313_706_645_877_887_3,
-    0.222_381_034_453_374_5,
-    0.101_228_536_290_376_3,
-];
+/// The 8-point Gauss–Legendre rule on `[-1, 1]` (nodes ascending, weights) of the library's one
+/// generator ([`dfstab::quadrature::gauss_legendre`]), built once.
+fn gauss8() -> &'static (Vec<f64>, Vec<f64>) {
+    static RULE: OnceLock<(Vec<f64>, Vec<f64>)> = OnceLock::new();
+    RULE.get_or_init(|| dfstab::quadrature::gauss_legendre(8).expect("8 points"))
+}
 
-/// Maximum of `f` on `[a, b]` near the sample maximum, by golden-section search.
-pub fn golden_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut a, mut b) = (a, b);
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..60 {
-        if fc > fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d);
-        }
-        if (b - a).abs() <= 1e-12 * b.abs().max(1.0) {
-            break;
-        }
+/// Maximum of `f` on `[a, b]` near the sample maximum: the larger end, or where the slope of
+/// `f` (a central difference) falls through zero inside, located by Brent's root finder
+/// ([`dfstab::roots::brent`]). At a maximum the value is insensitive to the location, so the
+/// difference quotient's error does not reach it. (The library refines by golden-section
+/// search; this is the oracle's own way.)
+pub fn interval_max(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let ends = f(a).max(f(b));
+    if !(b > a) {
+        return ends;
     }
-    fc.max(fd).max(f(a)).max(f(b))
+    let d = 1e-6 * (b - a);
+    let slope = |t: f64| (f(t + d) - f(t - d)) / (2.0 * d);
+    let (sa, sb) = (slope(a), slope(b));
+    if !(sa > 0.0 && sb < 0.0) {
+        return ends;
+    }
+    match dfstab::roots::brent(slope, a, b, sa, sb, 1e-12 * (b - a)) {
+        Ok(t) => ends.max(f(t)),
+        Err(_) => ends,
+    }
 }
 
 /// The stored pieces (in time order) that overlap `[ta, tb]`.
@@ -56,7 +43,7 @@ pub fn overlapping(pieces: &[Stored], ta: f64, tb: f64) -> &[Stored] {
 }
 
 /// Extremes `(max, min)` of component `comp` (or of `beta_c` if `comp` is `None`) over the stored
-/// pieces within `[ta, tb]`, refined by golden-section search around the best samples.
+/// pieces within `[ta, tb]`, refined by [`interval_max`] around the best samples.
 pub fn extremes(
     pieces: &[Stored],
     sys: &LoopSystem,
@@ -97,8 +84,8 @@ pub fn extremes(
     let (mn, imn, amn, bmn) = best_min?;
     let pmx = &pieces[imx];
     let pmn = &pieces[imn];
-    let mx = mx.max(golden_max(|t| val(pmx, t), amx, bmx));
-    let mn = mn.min(-golden_max(|t| -val(pmn, t), amn, bmn));
+    let mx = mx.max(interval_max(|t| val(pmx, t), amx, bmx));
+    let mn = mn.min(-interval_max(|t| -val(pmn, t), amn, bmn));
     Some((mx, mn))
 }
 
@@ -124,17 +111,16 @@ pub fn integrals(
         }
         let m = 0.5 * (a + b);
         let h = 0.5 * (b - a);
-        for q in 0..4 {
-            for sg in [-1.0, 1.0] {
-                let t = m + sg * h * GL_X[q];
-                let wt = h * GL_W[q];
-                let v = p.command(sys, t);
-                i0 += wt * v;
-                if w != 0.0 {
-                    let (sn, cn) = (w * (t - ta)).sin_cos();
-                    ic += wt * v * cn;
-                    is += wt * v * sn;
-                }
+        let (nodes, weights) = gauss8();
+        for (x, wq) in nodes.iter().zip(weights) {
+            let t = m + h * x;
+            let wt = h * wq;
+            let v = p.command(sys, t);
+            i0 += wt * v;
+            if w != 0.0 {
+                let (sn, cn) = (w * (t - ta)).sin_cos();
+                ic += wt * v * cn;
+                is += wt * v * sn;
             }
         }
     }
