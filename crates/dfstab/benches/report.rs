@@ -59,6 +59,23 @@
 //! critical path; they start when figures 12-13 end, and every independent section already runs
 //! in `rayon::join`). The 1.5 s aim and the idle 2.5 s check were not reached or re-measured this
 //! stop: the lever is still the checkpoints' runs (in `verify`, which this helper does not own).
+//!
+//! Session 8 (helper house6; load average 7-10 throughout, no idle minute). Two changes, every
+//! number of `results.json` and every CSV byte for byte: the exact return map computes its
+//! monodromy only when a Newton step asks for it (the line search's rejected trials, up to 8 per
+//! iteration of a failing saddle search, no longer pay for the Magnus steps and products; a
+//! check pass keeps their errors where they were raised), and the delayed input history looks
+//! for its piece from the last one used. `dfstab report` (`/usr/bin/time`, main's binary and
+//! this branch's alternated three times): main 15.71, 17.07, 15.97 s wall (6.96, 7.56, 7.15 s
+//! CPU), branch 14.37, 13.89, 13.18 s (6.22, 6.05, 5.83 s CPU): 16 % less CPU. One thread
+//! (`RAYON_NUM_THREADS=1 --timings`, same load): the simulation checkpoints 7.9 -> 5.8 s, the
+//! margins section (with the worked example's check) 4.1 -> 3.1 s, figure 5 1.8 s and figures
+//! 12-13 1.5 s unchanged; in all 15.7 -> 13.8 s. Scaled to the idle machine's last figure
+//! (main 3.0 s wall, 5.7-6.1 s CPU) that is about 2.5 s wall: on the line, not clearly
+//! under it, and not measured idle. By CPU (perf, one thread): the checkpoints 40 % (threshold
+//! runs 18 %, the saddles' Newton 10 %, was 19 %), the margins 25 % (the exact ones' delayed
+//! orbits with finite-difference Jacobians 12 %), figure 5's enumeration of every steady state
+//! 13 %, figures 12-13 10 %, drawing 7 %.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
