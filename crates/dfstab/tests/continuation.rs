@@ -73,6 +73,8 @@ fn central_differences(
             .end
     };
     let beta = lp.order();
+    // On a stop the engine's angle is the stop angle exactly (the drivers clamp it there).
+    #[allow(clippy::float_cmp)]
     let on_stop = lp.beta_limit().is_some_and(|bl| y[beta].abs() == bl);
     nalgebra::DMatrix::from_columns(
         &(0..k)
