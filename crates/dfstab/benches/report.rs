@@ -67,7 +67,8 @@
 //! check pass keeps their errors where they were raised), and the delayed input history looks
 //! for its piece from the last one used. `dfstab report` (`/usr/bin/time`, main's binary and
 //! this branch's alternated three times): main 15.71, 17.07, 15.97 s wall (6.96, 7.56, 7.15 s
-//! CPU), branch 14.37, 13.89, 13.18 s (6.22, 6.05, 5.83 s CPU): 16 % less CPU. One thread
+//! CPU), branch 14.37, 13.89, 13.18 s (6.22, 6.05, 5.83 s CPU); four more pairs at load 5-7: mean
+//! 6.49 s CPU (main) against 5.45 s (branch): 16 % less CPU in both sets. One thread
 //! (`RAYON_NUM_THREADS=1 --timings`, same load): the simulation checkpoints 7.9 -> 5.8 s, the
 //! margins section (with the worked example's check) 4.1 -> 3.1 s, figure 5 1.8 s and figures
 //! 12-13 1.5 s unchanged; in all 15.7 -> 13.8 s. Scaled to the idle machine's last figure
