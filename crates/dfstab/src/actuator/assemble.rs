@@ -174,7 +174,7 @@ pub(super) fn dwell_orbits(p: &EngineParams, d: &Dyn) -> Result<Vec<SteadyState>
     // Only a rest that ends at t_rel + pi (lower) or t_rel + 2 pi (upper) closes an orbit, and both
     // arrive before their release, so the chain need not be followed past t_rel + 2 pi (the 1e-6
     // keeps an arrival at the release phase itself, to round-off, inside the window).
-    let chain = d.chain(Stop::Upper, t_rel, t_rel + TAU + 1e-6, true)?;
+    let chain = d.chain(Stop::Upper, t_rel, t_rel + TAU + 1e-6, true, MAX_CHAIN)?;
     let Some(last) = chain.last() else {
         return Ok(Vec::new());
     };

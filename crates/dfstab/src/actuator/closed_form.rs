@@ -254,17 +254,23 @@ impl Dyn {
         }
     }
 
-    /// Event chain from leaving `stop` at rest at phase `t`, up to phase `t_end`.
+    /// Event chain from leaving `stop` at rest at phase `t`, up to phase `t_end` or `max_contacts`
+    /// contacts, whichever comes first (the contacts found are those of the unlimited chain: each
+    /// depends only on the ones before it).
     pub(super) fn chain(
         &self,
         stop: Stop,
         t: f64,
         t_end: f64,
         stop_at_rest: bool,
+        max_contacts: usize,
     ) -> Result<Vec<Contact>> {
         let (mut t, mut stop) = (t, stop);
         let mut out = Vec::new();
         for _ in 0..MAX_CHAIN {
+            if out.len() >= max_contacts {
+                return Ok(out);
+            }
             let f = self.depart(t, stop);
             match self.next_contact(&f, stop, t_end)? {
                 None => return Ok(out),

@@ -19,8 +19,15 @@ pub(super) struct Target {
 }
 
 impl ChainEval {
+    /// The chain's first [`MAX_CONTACTS_PER_PERIOD`] contacts: all that any [`Target`] looks at.
     pub(super) fn new(d: &Dyn, u: f64) -> Result<Self> {
-        let contacts = d.chain(Stop::Upper, u, u + TAU + 0.5, true)?;
+        Self::up_to(d, u, MAX_CONTACTS_PER_PERIOD)
+    }
+
+    /// The chain's first `k` contacts (those of one target: its residual and shape read no
+    /// further, so a root search of that target follows the chain no further).
+    pub(super) fn up_to(d: &Dyn, u: f64, k: usize) -> Result<Self> {
+        let contacts = d.chain(Stop::Upper, u, u + TAU + 0.5, true, k)?;
         Ok(Self { u, contacts })
     }
 
@@ -130,7 +137,10 @@ pub(super) fn solve_cell(
 ) -> Result<Option<f64>> {
     let mut shape_lost = false;
     let u = brent(
-        |u| match ChainEval::new(d, u).ok().and_then(|e| e.residual(tg)) {
+        |u| match ChainEval::up_to(d, u, tg.k)
+            .ok()
+            .and_then(|e| e.residual(tg))
+        {
             Some(r) => r,
             None => {
                 shape_lost = true;
@@ -152,7 +162,7 @@ pub(super) fn solve_cell(
                     return Ok(None);
                 }
                 let m = 0.5 * (ua + ub);
-                let em = ChainEval::new(d, m)?;
+                let em = ChainEval::up_to(d, m, tg.k)?;
                 if let Some(rm) = em.residual(tg) {
                     if rm.signum() != ra.signum() {
                         return solve_cell(d, ua, m, ra, rm, tg, depth - 1);
@@ -164,7 +174,7 @@ pub(super) fn solve_cell(
             return Err(e);
         }
     };
-    let e = ChainEval::new(d, u)?;
+    let e = ChainEval::up_to(d, u, tg.k)?;
     match e.residual(tg) {
         Some(r) if r.abs() <= FIXED_POINT_RESIDUAL => Ok(Some(u)),
         // a jump of the residual through zero (discontinuity), not a fixed point
@@ -179,7 +189,7 @@ pub(super) fn touch_state(
     u: f64,
     tg: Target,
 ) -> Result<Option<SteadyState>> {
-    let e = ChainEval::new(d, u)?;
+    let e = ChainEval::up_to(d, u, tg.k)?;
     let cs = &e.contacts[..tg.k];
     // every contact is a touch (the last one arrives at phase u + span, itself a touch phase; allow
     // round-off at the rest boundary)
