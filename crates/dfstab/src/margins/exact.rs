@@ -243,7 +243,11 @@ impl Axis {
     }
 }
 
+mod arclength;
+use arclength::{TraceEnd, Traced};
+
 /// One point of a followed branch.
+#[derive(Clone)]
 struct Tracked {
     u: f64,
     orbit: LoopOrbit,
@@ -364,8 +368,30 @@ impl Searcher<'_> {
             }))
     }
 
-    /// Follows the branch of `seed` towards `u = 0` (module docs); the points in order, and
-    /// whether the last one is the nominal point.
+    /// Follows the branch of `seed` towards `u = 0`: by pseudo-arclength in the factor of a
+    /// loop without a delay ([`arclength`]), else by natural continuation (module docs).
+    /// `far` bounds the pseudo-arclength trace in `u` (the trace falls back on natural
+    /// continuation when its corrector fails at the seed).
+    fn branch(&mut self, axis: Axis, seed: Tracked, far: f64) -> Result<Traced> {
+        if self.arclength_applies(axis) {
+            if let Some(t) = self.follow_arclength(axis, &seed, far)? {
+                return Ok(t);
+            }
+        }
+        let (pts, nominal) = self.follow(axis, seed)?;
+        Ok(Traced {
+            pts,
+            folds: Vec::new(),
+            end: if nominal {
+                TraceEnd::Nominal
+            } else {
+                TraceEnd::Open
+            },
+        })
+    }
+
+    /// Follows the branch of `seed` towards `u = 0` by natural continuation (module docs); the
+    /// points in order, and whether the last one is the nominal point.
     fn follow(&mut self, axis: Axis, seed: Tracked) -> Result<(Vec<Tracked>, bool)> {
         let dir = -seed.u.signum();
         let span = seed.u.abs();
@@ -375,13 +401,7 @@ impl Searcher<'_> {
         let mut pts = vec![seed];
         loop {
             if self.orbits >= self.s.max_orbits {
-                return Err(Error::NoConvergence {
-                    solver: "exact margin",
-                    detail: format!(
-                        "max_orbits = {} orbits computed before the branch ended",
-                        self.s.max_orbits
-                    ),
-                });
+                return Err(self.over_budget());
             }
             let last = &pts[pts.len() - 1];
             let mut u = last.u + dir * h;
@@ -446,6 +466,13 @@ impl Searcher<'_> {
     ) -> Result<ExactSearch> {
         self.orbits = 0;
         let bound_value = axis.param(bound);
+        // The traces need not go past the crossing (it bounds the region) nor the seeds.
+        let far_of = |u: f64| (u.abs() * (1.0 + 2.0 * BEYOND)).min(bound.abs()) * bound.signum();
+        let far = match (crossing, df) {
+            (Some(c), Some(d)) => far_of(c.abs().max(d.0.abs())),
+            (Some(c), None) => far_of(c),
+            _ => bound,
+        };
         let mut branch = None;
         // The harmonic-balance cycle first (it may be a saddle), then runs beyond it and beyond
         // the crossing.
@@ -453,7 +480,7 @@ impl Searcher<'_> {
             let beyond = u * (1.0 + BEYOND);
             if beyond.abs() <= bound.abs() {
                 if let Some(t) = self.seed_df(axis, beyond, axis.param(u), amplitude, w)? {
-                    branch = Some(self.follow(axis, t)?);
+                    branch = Some(self.branch(axis, t, far)?);
                 }
             }
         }
@@ -466,7 +493,7 @@ impl Searcher<'_> {
                 continue;
             }
             if let Some(t) = self.seed(axis, beyond)? {
-                branch = Some(self.follow(axis, t)?);
+                branch = Some(self.branch(axis, t, far)?);
                 break;
             }
         }
@@ -483,36 +510,39 @@ impl Searcher<'_> {
                 orbits,
             },
         };
-        let Some((pts, reached_nominal)) = branch else {
+        let Some(tr) = branch else {
             return Ok(cross(self.orbits, None, 0.0));
         };
         let amp_bound = self.s.runs.amplitude;
+        let pts = &tr.pts;
         let last = &pts[pts.len() - 1];
-        if reached_nominal && last.amp <= amp_bound {
+        if tr.end == TraceEnd::Nominal && last.amp <= amp_bound {
             return Ok(ExactSearch::NominalOrbit {
                 orbit: end_orbit(last),
             });
         }
         let span = pts[0].u.abs();
         let res = self.s.runs.resolution * span;
-        // The point nearest the nominal point with an orbit inside the bound: the branch's end,
-        // or where its amplitude passes the bound.
-        let mut nearest: Option<(f64, ExactEvent, Option<EndOrbit>, f64)> = None;
+        // The points of the branch nearest the nominal point with an orbit inside the bound:
+        // where its amplitude passes the bound, its folds inside the bound, and its end.
+        let mut found: Vec<(f64, ExactEvent, Option<EndOrbit>, f64)> = Vec::new();
         for w in pts.windows(2) {
             let (a, b) = (&w[0], &w[1]);
             if (a.amp <= amp_bound) != (b.amp <= amp_bound) {
-                let f = (amp_bound - a.amp) / (b.amp - a.amp);
-                let u = a.u + f * (b.u - a.u);
-                let inside = if a.amp <= amp_bound { a } else { b };
-                nearest = Some((
+                let (u, inside, bracket) = self.amplitude_crossing(axis, a, b, amp_bound)?;
+                found.push((
                     u,
                     ExactEvent::AmplitudeBound,
-                    Some(end_orbit(inside)),
-                    (b.u - a.u).abs(),
+                    Some(end_orbit(&inside)),
+                    bracket,
                 ));
             }
         }
-        if last.amp <= amp_bound && !reached_nominal {
+        for (f, bracket) in tr.folds.iter().filter(|(f, _)| f.amp <= amp_bound) {
+            found.push((f.u, ExactEvent::Fold, Some(end_orbit(f)), *bracket));
+        }
+        let nearest_found = found.iter().map(|f| f.0.abs()).fold(f64::INFINITY, f64::min);
+        if last.amp <= amp_bound && tr.end == TraceEnd::Open {
             let near_crossing = crossing.is_some_and(|c| (last.u - c).abs() <= 10.0 * res);
             let ev = if near_crossing {
                 Some(ExactEvent::Crossing)
@@ -520,9 +550,11 @@ impl Searcher<'_> {
                 named_by(&last.orbit.multipliers)
             };
             match ev {
-                Some(ev) => nearest = Some((last.u, ev, Some(end_orbit(last)), res)),
+                Some(ev) => found.push((last.u, ev, Some(end_orbit(last)), res)),
                 None => {
-                    if crossing.is_none_or(|c| last.u.abs() < c.abs()) {
+                    if crossing.is_none_or(|c| last.u.abs() < c.abs())
+                        && last.u.abs() < nearest_found
+                    {
                         return Ok(ExactSearch::Unresolved {
                             at: axis.param(last.u),
                             reason: format!(
@@ -535,6 +567,9 @@ impl Searcher<'_> {
                 }
             }
         }
+        let nearest = found
+            .into_iter()
+            .min_by(|a, b| a.0.abs().total_cmp(&b.0.abs()));
         Ok(match (nearest, crossing) {
             (Some((u, ev, orbit, bracket)), c)
                 if c.is_none_or(|c| u.abs() < c.abs() - 2.0 * res) =>

@@ -114,7 +114,7 @@ mod palc;
 
 pub use doubled::continue_period_doubled_loop;
 pub use forced::{continue_forced_engine, continue_period_doubled, ForcedPoint};
-use orbits::continue_n;
+use orbits::{continue_at, continue_n};
 pub use orbits::switch_branch;
 
 /// Tolerances, step bounds and limits of a continuation, in one place.
@@ -299,6 +299,37 @@ pub fn continue_orbit(
     check_direction(direction)?;
     let tl = lp.time_loop()?;
     dispatch!(tl.order(), continue_n(lp, &tl, start, direction, settings))
+}
+
+/// [`continue_orbit`] in a parameter of the caller's instead of the gain: `at(p)` is the time
+/// loop (without a delay) at `p`, `start` its orbit at `p0`; the gain interval of `settings`
+/// bounds `p` (the exact margins' factor on the linear part, [`crate::margins::exact`]).
+///
+/// # Errors
+///
+/// Those of [`continue_orbit`].
+pub(crate) fn continue_orbit_in(
+    lp: &Loop,
+    at: &dyn Fn(f64) -> Result<TimeLoop>,
+    p0: f64,
+    start: &LoopOrbit,
+    direction: f64,
+    settings: &ContinuationSettings,
+) -> Result<Continuation> {
+    settings.validate()?;
+    check_direction(direction)?;
+    let tl = at(p0)?;
+    if tl.delay.is_some() {
+        return Err(Error::invalid(
+            "delay",
+            tl.delay.map_or(0.0, |d| d.tau),
+            "must be 0 for this continuation (its return map is the undelayed one)",
+        ));
+    }
+    dispatch!(
+        tl.order(),
+        continue_at(lp, &tl, (at, p0), start, direction, settings)
+    )
 }
 
 fn check_direction(direction: f64) -> Result<()> {

@@ -21,7 +21,12 @@ pub(super) struct Ctx<'a, const N: usize> {
     /// the corrector failed).
     pub(super) period: std::cell::Cell<f64>,
     pub(super) beta_limit: Option<f64>,
+    /// The time loop at a parameter value, when the parameter is not the loop's gain path.
+    pub(super) at: Option<At<'a>>,
 }
+
+/// The time loop at a value of the continuation's parameter ([`super::continue_orbit_in`]).
+pub(super) type At<'a> = &'a dyn Fn(f64) -> Result<TimeLoop>;
 
 impl<const N: usize> Ctx<'_, N> {
     pub(super) fn gain(&self, z: &DVector<f64>) -> f64 {
@@ -35,7 +40,10 @@ impl<const N: usize> Ctx<'_, N> {
         y
     }
     pub(super) fn time_loop(&self, p: f64) -> Result<TimeLoop> {
-        self.lp.with_gain(p).time_loop()
+        match self.at {
+            Some(at) => at(p),
+            None => self.lp.with_gain(p).time_loop(),
+        }
     }
     /// The return map of `model` from the last recorded period, its derivative by `method`.
     pub(super) fn map_for<'m>(
@@ -188,6 +196,17 @@ pub(super) fn loop_ctx<'a, const N: usize>(
     start: &LoopOrbit,
     s: &'a ContinuationSettings,
 ) -> Result<(Ctx<'a, N>, DVector<f64>)> {
+    loop_ctx_at(lp, tl, start, s, None)
+}
+
+/// [`loop_ctx`] in the parameter of `at` (the time loop there, and the start's value).
+pub(super) fn loop_ctx_at<'a, const N: usize>(
+    lp: &'a Loop,
+    tl: &TimeLoop,
+    start: &LoopOrbit,
+    s: &'a ContinuationSettings,
+    at: Option<(At<'a>, f64)>,
+) -> Result<(Ctx<'a, N>, DVector<f64>)> {
     let model = Model::<N>::new(tl);
     let y0 = start_state(&model, tl, &start.state)?;
     let vars = variables(&model);
@@ -205,7 +224,7 @@ pub(super) fn loop_ctx<'a, const N: usize>(
         .iter()
         .map(|&i| ret.range[i].max(1e-6 * big).max(f64::MIN_POSITIVE))
         .collect();
-    let p0 = lp.gain.value;
+    let p0 = at.map_or(lp.gain.value, |a| a.1);
     let beta_limit = match lp.element.single() {
         Some(Element::Engine { beta_limit_deg, .. }) => Some(beta_limit_deg.to_radians()),
         _ => None,
@@ -219,6 +238,7 @@ pub(super) fn loop_ctx<'a, const N: usize>(
         base: y0,
         period: std::cell::Cell::new(start.period),
         beta_limit,
+        at: at.map(|a| a.0),
     };
     let mut z0 = DVector::zeros(k + 1);
     for j in 0..k {
@@ -236,6 +256,21 @@ pub(super) fn continue_n<const N: usize>(
     s: &ContinuationSettings,
 ) -> Result<Continuation> {
     let (ctx, z0) = loop_ctx::<N>(lp, tl, start, s)?;
+    let mut e_p = DVector::zeros(z0.len());
+    e_p[z0.len() - 1] = direction.signum();
+    trace(&ctx, &z0, &e_p)
+}
+
+/// [`continue_n`] in the parameter of `at` ([`super::continue_orbit_in`]).
+pub(super) fn continue_at<'a, const N: usize>(
+    lp: &'a Loop,
+    tl: &TimeLoop,
+    at: (At<'a>, f64),
+    start: &LoopOrbit,
+    direction: f64,
+    s: &'a ContinuationSettings,
+) -> Result<Continuation> {
+    let (ctx, z0) = loop_ctx_at::<N>(lp, tl, start, s, Some(at))?;
     let mut e_p = DVector::zeros(z0.len());
     e_p[z0.len() - 1] = direction.signum();
     trace(&ctx, &z0, &e_p)

@@ -1,0 +1,231 @@
+//! The exact margins' branch in the factor by pseudo-arclength (the one driver,
+//! [`crate::arclength`], through [`crate::time::continuation`]): it turns round folds and
+//! locates them, where natural continuation ([`Searcher::follow`]) stops short of them; and
+//! the point where the orbit's amplitude passes the bound, located by regula falsi on exact
+//! orbits at fixed factor.
+
+use super::{measure, Axis, Searcher, Tracked};
+use crate::error::{Error, Result};
+use crate::labels::BranchEnd;
+use crate::time::continuation::{continue_orbit_in, BifurcationKind, ContinuationSettings};
+use crate::time::orbit::find_orbit;
+
+use super::super::time::scaled_loop;
+
+/// How a followed branch ended (towards the nominal point).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum TraceEnd {
+    /// At the nominal point (its last point there).
+    Nominal,
+    /// At the far bound of the search.
+    Bound,
+    /// Elsewhere: the corrector failed, the orbit shrank to the equilibrium, or (natural
+    /// continuation) the step fell below the resolution.
+    Open,
+}
+
+/// A followed branch: its points in order, its located folds (with their brackets in `u`) and
+/// its end.
+pub(super) struct Traced {
+    pub(super) pts: Vec<Tracked>,
+    pub(super) folds: Vec<(Tracked, f64)>,
+    pub(super) end: TraceEnd,
+}
+
+/// One trace's points, located folds (with their brackets in `u`) and end.
+type Branchlet = (Vec<Tracked>, Vec<(Tracked, f64)>, TraceEnd);
+
+/// Regula falsi iterations locating the amplitude bound on a branch.
+const BOUND_ITERATIONS: usize = 30;
+
+impl Searcher<'_> {
+    /// Whether the branch is followed by pseudo-arclength: in the factor of a loop without a
+    /// delay (the continuation's return map is the undelayed one).
+    pub(super) fn arclength_applies(&self, axis: Axis) -> bool {
+        axis != Axis::Delay && self.tau == 0.0
+    }
+
+    /// Follows the branch of `seed` in the factor towards the nominal point `g = 1` by
+    /// pseudo-arclength, round its folds, until it reaches `g = 1` or the far bound, shrinks
+    /// to the equilibrium or its corrector fails (module docs of [`super`]). A seed whose
+    /// amplitude is beyond the bound (the describing function's cycle was not exact) is
+    /// followed away from the nominal point too: its orbits may come inside the bound there.
+    ///
+    /// `far` bounds the search in `u` (the crossing's, or the search's bound); `None` when the
+    /// continuation cannot start from the seed (its corrector fails there).
+    pub(super) fn follow_arclength(
+        &mut self,
+        axis: Axis,
+        seed: &Tracked,
+        far: f64,
+    ) -> Result<Option<Traced>> {
+        let g0 = axis.param(seed.u);
+        let towards = if g0 > 1.0 { -1.0 } else { 1.0 };
+        let Some((pts, mut folds, end)) = self.trace(axis, seed, towards, far)? else {
+            return Ok(None);
+        };
+        if seed.amp <= self.s.runs.amplitude {
+            return Ok(Some(Traced { pts, folds, end }));
+        }
+        let Some((away, away_folds, _)) = self.trace(axis, seed, -towards, far)? else {
+            return Ok(Some(Traced { pts, folds, end }));
+        };
+        folds.extend(away_folds);
+        let mut all: Vec<Tracked> = away.into_iter().rev().collect();
+        all.extend(pts.into_iter().skip(1));
+        Ok(Some(Traced {
+            pts: all,
+            folds,
+            end,
+        }))
+    }
+
+    /// One pseudo-arclength trace of the branch of `seed` towards decreasing (`direction < 0`)
+    /// or increasing factors within the search's interval: its points (the seed first), its
+    /// located folds and its end; `None` when its corrector fails at the seed.
+    fn trace(
+        &mut self,
+        axis: Axis,
+        seed: &Tracked,
+        direction: f64,
+        far: f64,
+    ) -> Result<Option<Branchlet>> {
+        let far = axis.param(far);
+        let (lo, hi) = if axis == Axis::Up {
+            (1.0, far)
+        } else {
+            (far, 1.0)
+        };
+        let g0 = axis.param(seed.u);
+        let budget = self.s.max_orbits.saturating_sub(self.orbits);
+        if budget < 2 {
+            return Err(self.over_budget());
+        }
+        let cs = ContinuationSettings {
+            max_points: budget,
+            gain_min: lo,
+            gain_max: hi,
+            ..ContinuationSettings::default()
+        };
+        let base = &self.base;
+        let at = |g: f64| scaled_loop(base, 0.0, g, 0.0);
+        self.orbits += 1;
+        let Ok(c) = continue_orbit_in(self.lp, &at, g0, &seed.orbit, direction, &cs) else {
+            return Ok(None);
+        };
+        let Some(branch) = c.branches.into_iter().next() else {
+            return Ok(None);
+        };
+        self.orbits += branch.points.len() + c.bifurcations.len();
+        if branch.end == BranchEnd::MaxPoints {
+            return Err(self.over_budget());
+        }
+        let track = |gain: f64, orbit| Tracked {
+            u: axis.coord(gain),
+            amp: measure(&orbit),
+            orbit,
+        };
+        let folds = c
+            .bifurcations
+            .into_iter()
+            .filter(|b| b.kind == BifurcationKind::Fold)
+            .map(|b| {
+                let g = b.point.gain;
+                (track(g, b.point.orbit), b.gain_bracket / g)
+            })
+            .collect();
+        let end = match branch.end {
+            BranchEnd::GainBound if branch.points.last().is_some_and(|p| p.gain == 1.0) => {
+                TraceEnd::Nominal
+            }
+            BranchEnd::GainBound => TraceEnd::Bound,
+            _ => TraceEnd::Open,
+        };
+        let pts = branch
+            .points
+            .into_iter()
+            .map(|p| track(p.gain, p.orbit))
+            .collect();
+        Ok(Some((pts, folds, end)))
+    }
+
+    /// The error of a search that computed `max_orbits` orbits.
+    pub(super) fn over_budget(&self) -> Error {
+        Error::NoConvergence {
+            solver: "exact margin",
+            detail: format!(
+                "max_orbits = {} orbits computed before the branch ended",
+                self.s.max_orbits
+            ),
+        }
+    }
+
+    /// Where the amplitude passes `bound` between the branch's consecutive points `a` and `b`
+    /// (on opposite sides of it): `u` there, the orbit there, and the bracket in `u`. Regula
+    /// falsi (Illinois) in `u` on exact orbits at fixed `u`, each from the state interpolated
+    /// between the bracket's ends; a trial that fails, or leaves the amplitudes' interval (the
+    /// orbit of another branch), ends it with the chord's crossing and the bracket so far.
+    pub(super) fn amplitude_crossing(
+        &mut self,
+        axis: Axis,
+        a: &Tracked,
+        b: &Tracked,
+        bound: f64,
+    ) -> Result<(f64, Tracked, f64)> {
+        let (mut lo, mut hi) = (a.clone(), b.clone());
+        let (mut flo, mut fhi) = (lo.amp - bound, hi.amp - bound);
+        let (amin, amax) = (a.amp.min(b.amp), a.amp.max(b.amp));
+        let mut side = 0i32;
+        let chord = |lo: &Tracked, hi: &Tracked, flo: f64, fhi: f64| {
+            let f = flo / (flo - fhi);
+            lo.u + f * (hi.u - lo.u)
+        };
+        for _ in 0..BOUND_ITERATIONS {
+            let u = chord(&lo, &hi, flo, fhi);
+            if (hi.u - lo.u).abs() <= 1e-12 * u.abs().max(1e-12) || self.orbits >= self.s.max_orbits
+            {
+                break;
+            }
+            let f = (u - lo.u) / (hi.u - lo.u);
+            let guess: Vec<f64> = lo
+                .orbit
+                .state
+                .iter()
+                .zip(&hi.orbit.state)
+                .map(|(x, y)| x + f * (y - x))
+                .collect();
+            let period = lo.orbit.period + f * (hi.orbit.period - lo.orbit.period);
+            self.orbits += 1;
+            let tl = self.at(axis, u)?;
+            let Some(orbit) = find_orbit(&tl, &guess, period, &self.s.orbit).ok() else {
+                break;
+            };
+            let amp = measure(&orbit);
+            if !(amin..=amax).contains(&amp) {
+                break;
+            }
+            let fm = amp - bound;
+            let t = Tracked { u, orbit, amp };
+            if fm.abs() <= 1e-12 * bound {
+                let br = (hi.u - lo.u).abs();
+                return Ok((u, t, br));
+            }
+            if fm.signum() == flo.signum() {
+                (lo, flo) = (t, fm);
+                if side == -1 {
+                    fhi *= 0.5;
+                }
+                side = -1;
+            } else {
+                (hi, fhi) = (t, fm);
+                if side == 1 {
+                    flo *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        let u = chord(&lo, &hi, flo, fhi);
+        let inside = if lo.amp <= bound { lo.clone() } else { hi.clone() };
+        Ok((u, inside, (hi.u - lo.u).abs()))
+    }
+}
