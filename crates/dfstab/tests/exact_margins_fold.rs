@@ -123,7 +123,10 @@ fn the_amplitude_bound_bounds_the_upward_margin() {
         orbit.amplitude, orbit.multipliers[0].abs
     );
     assert!(DF_FOLD < g && g < 10.0, "{g}");
-    assert!(orbit.multipliers[0].abs > 1.0, "the orbit below the crossing is unstable");
+    assert!(
+        orbit.multipliers[0].abs > 1.0,
+        "the orbit below the crossing is unstable"
+    );
     // Afresh: Newton at the factor from the describing function's cycle of amplitude `bound`.
     let l = rising(g);
     let w = 3f64.sqrt();
@@ -137,8 +140,13 @@ fn the_amplitude_bound_bounds_the_upward_margin() {
     )
     .unwrap();
     let c = &sim.crossings[0];
-    let fresh = find_orbit(&tl, &c.state, std::f64::consts::TAU / w, &OrbitSettings::default())
-        .unwrap();
+    let fresh = find_orbit(
+        &tl,
+        &c.state,
+        std::f64::consts::TAU / w,
+        &OrbitSettings::default(),
+    )
+    .unwrap();
     println!("fresh orbit amplitude {:.12}", fresh.amplitude);
     assert!(
         (fresh.amplitude - bound).abs() < 1e-8 * bound,

@@ -541,7 +541,10 @@ impl Searcher<'_> {
         for (f, bracket) in tr.folds.iter().filter(|(f, _)| f.amp <= amp_bound) {
             found.push((f.u, ExactEvent::Fold, Some(end_orbit(f)), *bracket));
         }
-        let nearest_found = found.iter().map(|f| f.0.abs()).fold(f64::INFINITY, f64::min);
+        let nearest_found = found
+            .iter()
+            .map(|f| f.0.abs())
+            .fold(f64::INFINITY, f64::min);
         if last.amp <= amp_bound && tr.end == TraceEnd::Open {
             let near_crossing = crossing.is_some_and(|c| (last.u - c).abs() <= 10.0 * res);
             let ev = if near_crossing {

@@ -107,15 +107,18 @@ use crate::time::orbit::{Multiplier, OrbitSettings, OrbitStability};
 use crate::time::sim::start_state;
 use crate::time::{dispatch, TimeLoop};
 
+mod delayed;
 mod doubled;
 mod forced;
 mod orbits;
 mod palc;
 
+use delayed::continue_delayed_n;
+pub use delayed::ContinuationParameter;
 pub use doubled::continue_period_doubled_loop;
 pub use forced::{continue_forced_engine, continue_period_doubled, ForcedPoint};
-use orbits::{continue_at, continue_n};
 pub use orbits::switch_branch;
+use orbits::{continue_at, continue_n};
 
 /// Tolerances, step bounds and limits of a continuation, in one place.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -297,12 +300,77 @@ pub fn continue_orbit(
 ) -> Result<Continuation> {
     settings.validate()?;
     check_direction(direction)?;
+    if lp.delay() > 0.0 {
+        // The delayed return map ([`delayed`]).
+        return continue_orbit_by(lp, ContinuationParameter::Gain, start, direction, settings);
+    }
     let tl = lp.time_loop()?;
     dispatch!(tl.order(), continue_n(lp, &tl, start, direction, settings))
 }
 
+/// [`continue_orbit`] in `parameter`: the gain (as [`continue_orbit`]), or the delay of a loop
+/// with one (the gain interval of `settings` then bounds the delay, within `[0, 1000]` s; the
+/// branch ends before the delay reaches 0). With a delay the orbits are those of
+/// [`crate::time::delayed::orbit`], continued on its finer discretisation of the history
+/// ([`delayed`]), each with its multipliers' accuracy.
+///
+/// # Errors
+///
+/// Those of [`continue_orbit`]; the delay as the parameter of a loop without one, or a delay
+/// interval outside `[0, 1000]` s, named `delay`.
+pub fn continue_orbit_by(
+    lp: &Loop,
+    parameter: ContinuationParameter,
+    start: &LoopOrbit,
+    direction: f64,
+    settings: &ContinuationSettings,
+) -> Result<Continuation> {
+    settings.validate()?;
+    check_direction(direction)?;
+    let tau = lp.delay();
+    match parameter {
+        ContinuationParameter::Gain if tau == 0.0 => continue_orbit(lp, start, direction, settings),
+        ContinuationParameter::Gain => {
+            let at = |k: f64| lp.with_gain(k).simulation_loop();
+            let tl = at(lp.gain.value)?;
+            dispatch!(
+                tl.order(),
+                continue_delayed_n(lp, &at, lp.gain.value, start, direction, settings)
+            )
+        }
+        ContinuationParameter::Delay => {
+            if tau == 0.0 {
+                return Err(Error::invalid(
+                    "delay",
+                    tau,
+                    "must be > 0 to continue the orbits in the delay",
+                ));
+            }
+            let max = crate::delay::MAX_DELAY;
+            if !(0.0..=max).contains(&settings.gain_min) {
+                return Err(Error::invalid(
+                    "delay",
+                    settings.gain_min,
+                    format!("the delay interval must lie in [0, {max}] s"),
+                ));
+            }
+            let s = ContinuationSettings {
+                gain_min: settings.gain_min.max(1e-9 * tau),
+                gain_max: settings.gain_max.min(max),
+                ..*settings
+            };
+            let at = |d: f64| lp.with_delay(d)?.simulation_loop();
+            let tl = at(tau)?;
+            dispatch!(
+                tl.order(),
+                continue_delayed_n(lp, &at, tau, start, direction, &s)
+            )
+        }
+    }
+}
+
 /// [`continue_orbit`] in a parameter of the caller's instead of the gain: `at(p)` is the time
-/// loop (without a delay) at `p`, `start` its orbit at `p0`; the gain interval of `settings`
+/// loop at `p` (with a delay: [`delayed`]), `start` its orbit at `p0`; the gain interval of `settings`
 /// bounds `p` (the exact margins' factor on the linear part, [`crate::margins::exact`]).
 ///
 /// # Errors
@@ -320,11 +388,10 @@ pub(crate) fn continue_orbit_in(
     check_direction(direction)?;
     let tl = at(p0)?;
     if tl.delay.is_some() {
-        return Err(Error::invalid(
-            "delay",
-            tl.delay.map_or(0.0, |d| d.tau),
-            "must be 0 for this continuation (its return map is the undelayed one)",
-        ));
+        return dispatch!(
+            tl.order(),
+            continue_delayed_n(lp, at, p0, start, direction, settings)
+        );
     }
     dispatch!(
         tl.order(),

@@ -225,7 +225,11 @@ impl Searcher<'_> {
             }
         }
         let u = chord(&lo, &hi, flo, fhi);
-        let inside = if lo.amp <= bound { lo.clone() } else { hi.clone() };
+        let inside = if lo.amp <= bound {
+            lo.clone()
+        } else {
+            hi.clone()
+        };
         Ok((u, inside, (hi.u - lo.u).abs()))
     }
 }

@@ -99,7 +99,7 @@ pub struct DelayedOrbit {
 
 /// The Chebyshev discretisation of the history window (module docs).
 #[derive(Debug, Clone)]
-struct Disc {
+pub(crate) struct Disc {
     /// `s_j`, `j = 0..=M` (`s_0 = 0`).
     s: Vec<f64>,
     /// Barycentric weights.
@@ -107,7 +107,7 @@ struct Disc {
 }
 
 impl Disc {
-    fn new(tau: f64, m: usize) -> Self {
+    pub(crate) fn new(tau: f64, m: usize) -> Self {
         let s = (0..=m)
             .map(|j| match j {
                 0 => 0.0,
@@ -143,11 +143,11 @@ impl Disc {
 }
 
 /// One return of the delayed map.
-struct DRet<const N: usize> {
-    t: f64,
-    end: [f64; N],
+pub(crate) struct DRet<const N: usize> {
+    pub(crate) t: f64,
+    pub(crate) end: [f64; N],
     /// `e(t_r + s_j)`, `j = 1..=M`.
-    nodes: Vec<f64>,
+    pub(crate) nodes: Vec<f64>,
     tracks: Vec<Track>,
     events: usize,
     stops: StopEvents,
@@ -159,21 +159,79 @@ struct DRet<const N: usize> {
 }
 
 /// The delayed return map on `(Newton variables, history nodes)`.
-struct DelayedMap<'a, const N: usize> {
-    model: &'a Model<N>,
+pub(crate) struct DelayedMap<'a, const N: usize> {
+    pub(crate) model: &'a Model<N>,
     tau: f64,
     hs: HybridSettings,
     t_min: f64,
     max_time: f64,
-    evals: usize,
+    pub(crate) evals: usize,
     disc: Disc,
-    vars: Vec<usize>,
+    pub(crate) vars: Vec<usize>,
     /// The state's entries that are not Newton variables (a relay's level with hysteresis).
     base: [f64; N],
 }
 
+/// The integration settings of the delayed orbits.
+fn orbit_hybrid(settings: &OrbitSettings) -> HybridSettings {
+    HybridSettings {
+        ode: OdeSettings {
+            tolerances: settings.tolerances,
+            h_max: 0.25,
+            ..OdeSettings::default()
+        },
+        ..HybridSettings::default()
+    }
+}
+
+impl<'a, const N: usize> DelayedMap<'a, N> {
+    /// The map of `model` (delay `tau`) with `nodes` history nodes, the section crossing looked
+    /// for after half of `period`; `base` holds the entries that are not Newton variables.
+    pub(crate) fn new(
+        model: &'a Model<N>,
+        tau: f64,
+        nodes: usize,
+        period: f64,
+        settings: &OrbitSettings,
+        base: [f64; N],
+    ) -> Self {
+        DelayedMap {
+            model,
+            tau,
+            hs: orbit_hybrid(settings),
+            t_min: 0.5 * period,
+            max_time: settings.max_return * period,
+            evals: 0,
+            disc: Disc::new(tau, nodes),
+            vars: variables(model),
+            base,
+        }
+    }
+
+    /// The unknowns of `other` (another discretisation of the window, of the same model or
+    /// another delay: the nodes are at the same fractions of the window) for the unknowns `z`
+    /// of this one: the history's interpolant at its nodes.
+    pub(crate) fn transfer(&self, z: &DVector<f64>, other: &DelayedMap<N>) -> DVector<f64> {
+        let y = self.state_of(z);
+        let k = self.vars.len();
+        let mut vals = vec![self.model.e(&y)];
+        vals.extend(z.iter().skip(k));
+        let h = self.disc.history(0.0, &vals);
+        let scale = if self.tau > 0.0 {
+            self.tau / other.tau
+        } else {
+            1.0
+        };
+        let nodes: Vec<f64> = other.disc.s[1..]
+            .iter()
+            .map(|&s| h.eval(s * scale).0)
+            .collect();
+        other.unknowns(&y, &nodes)
+    }
+}
+
 impl<const N: usize> DelayedMap<'_, N> {
-    fn state_of(&self, z: &DVector<f64>) -> [f64; N] {
+    pub(crate) fn state_of(&self, z: &DVector<f64>) -> [f64; N] {
         let mut y = self.base;
         for (j, &v) in self.vars.iter().enumerate() {
             y[v] = z[j];
@@ -181,7 +239,7 @@ impl<const N: usize> DelayedMap<'_, N> {
         admissible(self.model, y)
     }
 
-    fn unknowns(&self, y: &[f64; N], nodes: &[f64]) -> DVector<f64> {
+    pub(crate) fn unknowns(&self, y: &[f64; N], nodes: &[f64]) -> DVector<f64> {
         DVector::from_iterator(
             self.vars.len() + nodes.len(),
             self.vars.iter().map(|&v| y[v]).chain(nodes.iter().copied()),
@@ -235,7 +293,7 @@ impl<const N: usize> DelayedMap<'_, N> {
         DelayState { hist, queue, mode }
     }
 
-    fn run(&mut self, z: &DVector<f64>, keep: bool) -> Result<DRet<N>> {
+    pub(crate) fn run(&mut self, z: &DVector<f64>, keep: bool) -> Result<DRet<N>> {
         self.evals += 1;
         let model = self.model;
         let k = self.vars.len();
@@ -288,7 +346,7 @@ impl<const N: usize> DelayedMap<'_, N> {
     }
 
     /// The scales of the unknowns over a return.
-    fn scales(&self, ret: &DRet<N>) -> (f64, Vec<f64>) {
+    pub(crate) fn scales(&self, ret: &DRet<N>) -> (f64, Vec<f64>) {
         let big = self
             .vars
             .iter()
@@ -329,29 +387,40 @@ impl<const N: usize> OrbitNewton<'_, '_, N> {
 
     /// `DP` at `x` by one-sided differences (an engine on a stop perturbed inward).
     fn jacobian(&mut self, x: &It<N>) -> Result<DMatrix<f64>> {
-        let map = &mut *self.map;
-        let n = x.z.len();
-        let p = map.unknowns(&x.ret.end, &x.ret.nodes);
-        let bl = map.model.beta_limit;
-        let y = map.state_of(&x.z);
-        let mut m = DMatrix::zeros(n, n);
-        for j in 0..n {
-            let mut h = self.fd_step * self.scale[j];
-            let on_stop = j < map.vars.len()
-                && bl > 0.0
-                && y[N - 2].abs() == bl
-                && (map.vars[j] == N - 2 || map.vars[j] == N - 1);
-            if on_stop {
-                h = -h.copysign(y[N - 2]);
-            }
-            let mut z = x.z.clone();
-            z[j] += h;
-            let r = map.run(&z, false)?;
-            let pz = map.unknowns(&r.end, &r.nodes);
-            m.set_column(j, &((pz - &p) / h));
-        }
-        Ok(m)
+        fd_jacobian(self.map, &x.z, &x.ret, &self.scale, self.fd_step)
     }
+}
+
+/// `DP` of `map` at `z` (whose return is `ret`) by one-sided differences of steps `fd_step`
+/// times `scale` (an engine on a stop perturbed inward).
+pub(crate) fn fd_jacobian<const N: usize>(
+    map: &mut DelayedMap<N>,
+    z0: &DVector<f64>,
+    ret: &DRet<N>,
+    scale: &[f64],
+    fd_step: f64,
+) -> Result<DMatrix<f64>> {
+    let n = z0.len();
+    let p = map.unknowns(&ret.end, &ret.nodes);
+    let bl = map.model.beta_limit;
+    let y = map.state_of(z0);
+    let mut m = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let mut h = fd_step * scale[j];
+        let on_stop = j < map.vars.len()
+            && bl > 0.0
+            && y[N - 2].abs() == bl
+            && (map.vars[j] == N - 2 || map.vars[j] == N - 1);
+        if on_stop {
+            h = -h.copysign(y[N - 2]);
+        }
+        let mut z = z0.clone();
+        z[j] += h;
+        let r = map.run(&z, false)?;
+        let pz = map.unknowns(&r.end, &r.nodes);
+        m.set_column(j, &((pz - &p) / h));
+    }
+    Ok(m)
 }
 
 impl<const N: usize> NewtonProblem for OrbitNewton<'_, '_, N> {
@@ -378,13 +447,13 @@ impl<const N: usize> NewtonProblem for OrbitNewton<'_, '_, N> {
 }
 
 /// One discretisation's converged orbit.
-struct Solved<const N: usize> {
-    z: DVector<f64>,
-    ret: DRet<N>,
-    rn: f64,
-    iterations: usize,
-    multipliers: Vec<Multiplier>,
-    big: f64,
+pub(crate) struct Solved<const N: usize> {
+    pub(crate) z: DVector<f64>,
+    pub(crate) ret: DRet<N>,
+    pub(crate) rn: f64,
+    pub(crate) iterations: usize,
+    pub(crate) multipliers: Vec<Multiplier>,
+    pub(crate) big: f64,
 }
 
 fn no_conv(detail: String) -> Error {
@@ -443,7 +512,7 @@ fn solve<const N: usize>(
 
 /// The eigenvalues of `dp` of modulus at least [`MULTIPLIER_FLOOR`], largest first (at most
 /// [`MAX_MULTIPLIERS`]).
-fn eigen(dp: DMatrix<f64>) -> Option<Vec<Multiplier>> {
+pub(crate) fn eigen(dp: DMatrix<f64>) -> Option<Vec<Multiplier>> {
     let eig = nalgebra::Schur::try_new(dp, f64::EPSILON, 4000)?.complex_eigenvalues();
     let mut out: Vec<Multiplier> = eig
         .iter()
@@ -461,7 +530,7 @@ fn eigen(dp: DMatrix<f64>) -> Option<Vec<Multiplier>> {
 
 /// The largest distance of a multiplier of `fine` to the nearest of `coarse` (and the other
 /// way round for those of `coarse` above the floor by a margin, so a lost one counts).
-fn change(fine: &[Multiplier], coarse: &[Multiplier]) -> f64 {
+pub(crate) fn change(fine: &[Multiplier], coarse: &[Multiplier]) -> f64 {
     let dist = |a: &Multiplier, set: &[Multiplier]| {
         set.iter()
             .map(|b| (a.re - b.re).hypot(a.im - b.im))
@@ -513,26 +582,8 @@ fn find_n<const N: usize>(
     let model = Model::<N>::new(lp);
     let tau = lp.delay.map_or(0.0, |d| d.tau);
     let y0 = admissible(&model, start_state(&model, lp, guess)?);
-    let hs = HybridSettings {
-        ode: OdeSettings {
-            tolerances: settings.tolerances,
-            h_max: 0.25,
-            ..OdeSettings::default()
-        },
-        ..HybridSettings::default()
-    };
-    let vars = variables(&model);
-    let mut coarse = DelayedMap {
-        model: &model,
-        tau,
-        hs,
-        t_min: 0.5 * period,
-        max_time: settings.max_return * period,
-        evals: 0,
-        disc: Disc::new(tau, HISTORY_NODES),
-        vars: vars.clone(),
-        base: y0,
-    };
+    let mut coarse = DelayedMap::new(&model, tau, HISTORY_NODES, period, settings, y0);
+    let vars = coarse.vars.clone();
     // The warm-up: the held history, then the map's own.
     let e0 = model.e(&y0);
     let mut z = coarse.unknowns(&y0, &[e0; HISTORY_NODES]);
@@ -581,7 +632,7 @@ fn find_n<const N: usize>(
 }
 
 /// The orbit record of the converged fine discretisation.
-fn finish<const N: usize>(
+pub(crate) fn finish<const N: usize>(
     model: &Model<N>,
     map: &mut DelayedMap<N>,
     s: &Solved<N>,
