@@ -139,12 +139,21 @@ fn time_domain_refuses_a_delay() {
     let dir = tempfile::tempdir().unwrap();
     let v = write(dir.path(), "v.toml", VEHICLE);
     const MSG: &str = "the time domain does not take a delay yet";
-    for args in [
-        vec!["orbit", "--continue", "4:6", "--loop", &v],
-        vec!["boundaries", "--exact", "--delay", "0.05", "--a1-max", "40"],
-    ] {
+    for args in [vec![
+        "boundaries",
+        "--exact",
+        "--delay",
+        "0.05",
+        "--a1-max",
+        "40",
+    ]] {
         assert_bad(&args, MSG);
     }
+    // `orbit --continue` takes the delay (this loop settles: no orbit to start from).
+    assert_bad(
+        &["orbit", "--continue", "4:6", "--loop", &v],
+        "settles to the equilibrium",
+    );
     // The engine is simulated with its command delayed: simulate and verify run, and orbit
     // looks for the exact orbit (this loop settles: it says so).
     assert_bad(&["orbit", "--loop", &v], "settles to the equilibrium");
@@ -213,6 +222,75 @@ fn orbit_takes_a_delay() {
     let j = o["multiplier_accuracy"].as_f64().unwrap();
     assert!((acc - j).abs() <= 1e-6 * j, "{acc} vs {j}");
     assert_bad(&["orbit", "--delay", "-1"], "delay");
+}
+
+/// `orbit --continue` of the relay with `e^{-theta s}/(s + 1)` (issue 23): in the delay
+/// (`--in delay`) every point's period is the closed form `2 ln(2 e^theta - 1)` at its delay, in
+/// the gain it stays the closed form at `theta = 0.5` (the gain scales the amplitude only, which
+/// grows in proportion); every point carries its multipliers' accuracy, in the JSON and as the
+/// CSV's last column.
+#[test]
+fn orbit_continues_a_delayed_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = write(dir.path(), "r.toml", RELAY);
+    let closed = |theta: f64| 2.0 * (2.0 * theta.exp() - 1.0).ln();
+    for (range, param) in [("0.3:0.8", "delay"), ("0.5:2", "gain")] {
+        let v = json(&[
+            "orbit",
+            "--continue",
+            range,
+            "--in",
+            param,
+            "--loop",
+            &r,
+            "--format",
+            "json",
+        ]);
+        let c = &v["loops"][0]["continuation"];
+        assert_eq!(c["parameter"], param);
+        let mut n = 0;
+        for b in c["branches"].as_array().unwrap() {
+            assert_eq!(b["end"]["kind"], "gain_bound", "{}", b["detail"]);
+            for p in b["points"].as_array().unwrap() {
+                let g = p["gain"].as_f64().unwrap();
+                let theta = if param == "delay" { g } else { 0.5 };
+                let period = p["period"].as_f64().unwrap();
+                assert!(
+                    (period - closed(theta)).abs() < 1e-8 * period,
+                    "{param} {g}: {period} vs {}",
+                    closed(theta)
+                );
+                if param == "gain" {
+                    let a = p["amplitude"].as_f64().unwrap();
+                    let a1 = c["branches"][0]["points"][0]["amplitude"].as_f64().unwrap();
+                    assert!((a / g - a1).abs() < 1e-8 * a1, "{a} at {g}, {a1} at 1");
+                }
+                assert!(p["multiplier_accuracy"].as_f64().unwrap() < 1e-4, "{p}");
+                n += 1;
+            }
+        }
+        assert!(n >= 10, "{param}: {n} points");
+    }
+    let out = dfstab(&[
+        "orbit",
+        "--continue",
+        "0.3:0.8",
+        "--in",
+        "delay",
+        "--loop",
+        &r,
+        "--format",
+        "csv",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let csv = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .ends_with(",multiplier_accuracy"),
+        "{csv}"
+    );
 }
 
 /// `simulate` of the relay with `e^{-theta s}/(s + 1)` (issue 23): the period is

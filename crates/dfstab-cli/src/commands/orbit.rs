@@ -46,7 +46,8 @@ pub struct Args {
     /// A pure delay between the element's input and output, seconds (as `simulate --delay`):
     /// the orbit's state then holds the history over [-delay, 0] on Chebyshev nodes, refined from
     /// 12 to 24 (`multiplier_accuracy` is the multipliers' change). Overrides a loop file's
-    /// `delay`. 0 <= delay <= 1000. Not with --continue (continuation refuses a delay).
+    /// `delay`. 0 <= delay <= 1000. With --continue the branch's orbits are the delayed ones,
+    /// each with its `multiplier_accuracy`.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     delay: Option<f64>,
     /// Continue the exact orbit in the gain (a1, or the loop file's gain) over START:STOP by
@@ -63,6 +64,11 @@ pub struct Args {
     /// either side).
     #[arg(long, value_enum, default_value_t = super::orbit_continue::From::Simulation, requires = "continue_range")]
     from: super::orbit_continue::From,
+    /// With --continue: the parameter continued in. `gain`: the loop's gain (a1, or the loop
+    /// file's gain); `delay`: the loop's delay, s (the loop needs one: --delay or the loop
+    /// file's), START:STOP then a delay range within [0, 1000] containing the delay.
+    #[arg(long = "in", value_enum, default_value_t = super::orbit_continue::In::Gain, requires = "continue_range")]
+    parameter: super::orbit_continue::In,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -177,6 +183,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             range,
             args.t_end,
             args.from,
+            args.parameter,
             args.format,
         );
     }

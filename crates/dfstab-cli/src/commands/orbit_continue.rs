@@ -1,12 +1,12 @@
 //! `dfstab orbit --continue START:STOP`: the exact periodic orbit continued in the loop's gain
-//! (`a1` for the paper's loop) by pseudo-arclength, with its bifurcations
-//! ([`dfstab::time::continuation`]).
+//! (`a1` for the paper's loop), or with `--in delay` in its delay, by pseudo-arclength, with its
+//! bifurcations ([`dfstab::time::continuation`]).
 
 use anyhow::{bail, Context, Result};
 use dfstab::feedback::Loop;
 use dfstab::time::continuation::{
-    continue_orbit, continue_period_doubled_loop, BifurcationKind, BranchPoint, Continuation,
-    ContinuationSettings,
+    continue_orbit_by, continue_period_doubled_loop, BifurcationKind, BranchPoint, Continuation,
+    ContinuationParameter, ContinuationSettings,
 };
 use dfstab::time::orbit::{orbit_from_run, orbit_near_cycle, LoopOrbit, OrbitSettings};
 use dfstab::time::sim::{simulate, TimeSimSettings};
@@ -23,6 +23,24 @@ pub enum From {
     Df,
     /// Every saddle cycle `verify` finds at the start gain.
     Saddle,
+}
+
+/// The parameter continued in (`--in`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum In {
+    /// The loop's gain.
+    Gain,
+    /// The loop's delay.
+    Delay,
+}
+
+impl In {
+    fn parameter(self) -> ContinuationParameter {
+        match self {
+            In::Gain => ContinuationParameter::Gain,
+            In::Delay => ContinuationParameter::Delay,
+        }
+    }
 }
 
 /// A gain range `START:STOP`.
@@ -63,6 +81,9 @@ fn point_json(p: &BranchPoint, returns: usize) -> serde_json::Value {
     if let Some(s) = p.sigma {
         v["sigma"] = s.into();
     }
+    if let Some(a) = o.multiplier_accuracy {
+        v["multiplier_accuracy"] = a.into();
+    }
     v
 }
 
@@ -74,7 +95,8 @@ type Starts = (Vec<(LoopOrbit, serde_json::Value)>, Vec<String>);
 fn starts(l: &Loop, start: &StartArgs, t_end: f64, from: From) -> Result<Starts> {
     let name = &l.gain.name;
     let k0 = l.gain.value;
-    let tl = l.time_loop()?;
+    // With a delay the warm-up and the orbit are the delayed ones.
+    let tl = l.simulation_loop()?;
     match from {
         From::Simulation => {
             // Without a start flag the warm-up starts where `orbit --continue` always has: 0.2 in
@@ -205,13 +227,16 @@ pub fn run(
     range: (f64, f64),
     t_end: f64,
     from: From,
+    parameter: In,
     fmt: Format,
 ) -> Result<()> {
-    let name = l.gain.name.clone();
-    let k0 = l.gain.value;
+    let (name, k0) = match parameter {
+        In::Gain => (l.gain.name.clone(), l.gain.value),
+        In::Delay => ("delay".to_string(), l.delay()),
+    };
     if !(range.0 <= k0 && k0 <= range.1) {
         bail!(
-            "the start gain {name} = {k0} must lie in the --continue range {}:{}",
+            "the start value {name} = {k0} must lie in the --continue range {}:{}",
             range.0,
             range.1
         );
@@ -239,7 +264,11 @@ pub fn run(
     };
     for (start, what) in &starts {
         for dir in [1.0, -1.0] {
-            add(continue_orbit(l, start, dir, &settings)?, what, &mut all);
+            add(
+                continue_orbit_by(l, parameter.parameter(), start, dir, &settings)?,
+                what,
+                &mut all,
+            );
         }
     }
     // Every flip of a period-one branch: the period-doubled branch, switched onto and continued
@@ -261,10 +290,16 @@ pub fn run(
             )),
         }
     }
+    let delayed = l.delay() > 0.0;
+    let mut header = HEADER.to_vec();
+    if delayed {
+        header.push("multiplier_accuracy");
+    }
     let mut out = LoopOutput::default();
     out.key(
         "continuation",
         serde_json::json!({
+            "parameter": parameter.parameter().name(),
             "skipped_starts": skipped,
             "period_doubling_notes": switch_notes,
             "branches": all.branches.iter().zip(&origin).map(|(b, what)| serde_json::json!({
@@ -308,6 +343,9 @@ pub fn run(
                 Cell::name(o.stability),
                 Cell::Text(time_domain::multipliers_text(&o.multipliers)),
             ]);
+            if let Some(row) = out.rows.last_mut().filter(|_| delayed) {
+                row.push(Cell::Opt(o.multiplier_accuracy));
+            }
         }
     }
     let bif: Vec<String> = all
@@ -331,7 +369,7 @@ pub fn run(
     time_domain::print(
         fmt,
         &[l],
-        &HEADER,
+        &header,
         vec![out],
         &format!(
             "Exact periodic orbits continued in {name} over {}:{} from {name} = {k0}",

@@ -291,8 +291,9 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
         ),
         // The linearised cycle overflows: named by its amplitude (sigma) and w.
         (&["simulate", "--near-cycle", "1e308:1e308"], "amplitude"),
-        // Delays in the time domain (issue 23): bad values, and the continued orbits, which
-        // take no delay yet.
+        // Delays in the time domain (issue 23): bad values; the continuation in the delay of a
+        // loop without one, or over negative delays; the attractor and the exact boundaries,
+        // which take no delay yet.
         (&["simulate", "--delay", "-1"], "delay"),
         (&["simulate", "--delay", "nan"], "delay"),
         (
@@ -304,7 +305,32 @@ pub fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
             "delay",
         ),
         (
-            &["orbit", "--continue", "4:20", "--loop", "@loop-delay.toml"],
+            &[
+                "orbit",
+                "--continue",
+                "0:1",
+                "--in",
+                "delay",
+                "--loop",
+                "@loop.toml",
+            ],
+            "delay",
+        ),
+        (
+            &[
+                "orbit",
+                "--continue",
+                "-1:1",
+                "--in",
+                "delay",
+                "--loop",
+                "@loop-delay.toml",
+            ],
+            "delay",
+        ),
+        (&["attractor", "--loop", "@loop-delay.toml"], "delay"),
+        (
+            &["boundaries", "--exact", "--loop", "@loop-delay.toml"],
             "delay",
         ),
         // The time-domain margins' bounds (issue 23): a search needs them.

@@ -378,8 +378,10 @@ impl Searcher<'_> {
                 return Ok(t);
             }
         }
+        let seed_u = seed.u;
         let (pts, nominal) = self.follow(axis, seed)?;
         Ok(Traced {
+            seed_u,
             pts,
             folds: Vec::new(),
             end: if nominal {
@@ -521,7 +523,7 @@ impl Searcher<'_> {
                 orbit: end_orbit(last),
             });
         }
-        let span = pts[0].u.abs();
+        let span = tr.seed_u.abs();
         let res = self.s.runs.resolution * span;
         // The points of the branch nearest the nominal point with an orbit inside the bound:
         // where its amplitude passes the bound, its folds inside the bound, and its end.

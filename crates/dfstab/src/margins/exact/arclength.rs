@@ -27,6 +27,9 @@ pub(super) enum TraceEnd {
 /// A followed branch: its points in order, its located folds (with their brackets in `u`) and
 /// its end.
 pub(super) struct Traced {
+    /// The seed's `u` (the branch's resolution is relative to its distance from the nominal
+    /// point).
+    pub(super) seed_u: f64,
     pub(super) pts: Vec<Tracked>,
     pub(super) folds: Vec<(Tracked, f64)>,
     pub(super) end: TraceEnd,
@@ -65,15 +68,26 @@ impl Searcher<'_> {
             return Ok(None);
         };
         if seed.amp <= self.s.runs.amplitude {
-            return Ok(Some(Traced { pts, folds, end }));
+            return Ok(Some(Traced {
+                seed_u: seed.u,
+                pts,
+                folds,
+                end,
+            }));
         }
         let Some((away, away_folds, _)) = self.trace(axis, seed, -towards, far)? else {
-            return Ok(Some(Traced { pts, folds, end }));
+            return Ok(Some(Traced {
+                seed_u: seed.u,
+                pts,
+                folds,
+                end,
+            }));
         };
         folds.extend(away_folds);
         let mut all: Vec<Tracked> = away.into_iter().rev().collect();
         all.extend(pts.into_iter().skip(1));
         Ok(Some(Traced {
+            seed_u: seed.u,
             pts: all,
             folds,
             end,
