@@ -626,6 +626,58 @@ impl Core {
         to_py_named(py, &o, "LoopOrbit")
     }
 
+    /// The exact orbit a `t_end` s run from 0.2 in the first state settles near, continued in
+    /// `parameter` (`"gain"` or `"delay"`, checked by the library) over `[start, stop]` both ways
+    /// from the loop's value (the CLI's `orbit --continue START:STOP --in PARAMETER`): a
+    /// `Continuation` (its branches' points are `BranchPoint` records).
+    #[pyo3(signature = (start, stop, parameter, t_end, force=false))]
+    fn continue_orbit<'py>(
+        &self,
+        py: Python<'py>,
+        start: f64,
+        stop: f64,
+        parameter: &str,
+        t_end: f64,
+        force: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        use dfstab::time::continuation::{
+            continue_orbit_by, Continuation, ContinuationParameter, ContinuationSettings,
+        };
+        self.no_python("the time domain")?;
+        let parameter: ContinuationParameter = parameter.parse().map_err(err)?;
+        parameter.check(&self.lp).map_err(err)?;
+        let tl = guarded(|| self.lp.simulation_loop().map_err(err))?;
+        check_run(t_end, self.time_wn(), None, 0, force)?;
+        let settings = ContinuationSettings {
+            gain_min: start,
+            gain_max: stop,
+            ..ContinuationSettings::default()
+        };
+        settings.validate().map_err(err)?;
+        let lp = &self.lp;
+        let c = interruptible(py, || -> Result<_, Error> {
+            let mut init = vec![0.0; tl.state_len()];
+            init[0] = 0.2;
+            let run = dfstab::time::sim::simulate(
+                &tl,
+                &init,
+                t_end,
+                &dfstab::time::sim::TimeSimSettings::default(),
+            )?;
+            let o = dfstab::time::orbit::orbit_from_run(&tl, &run, &Default::default())?;
+            let mut all = Continuation {
+                branches: Vec::new(),
+                bifurcations: Vec::new(),
+            };
+            for dir in [1.0, -1.0] {
+                all.extend(continue_orbit_by(lp, parameter, &o, dir, &settings)?);
+            }
+            Ok(all)
+        })?
+        .map_err(err)?;
+        to_py_named(py, &c, "Continuation")
+    }
+
     /// Every limit cycle harmonic balance predicts at the gains `gains`, checked in the time
     /// domain with its exact orbit: the paper's loop by the CLI's `verify --a1` path (rows
     /// `VerifyRow`), any other loop by [`verify::verify_loop`] (the CLI's `verify --loop`, rows

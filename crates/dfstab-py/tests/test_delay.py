@@ -61,6 +61,28 @@ def test_exact_orbit_of_the_delayed_relay_matches_the_closed_form() -> None:
     assert o.period == pytest.approx(2.0 * math.log(2.0 * math.exp(theta) - 1.0), rel=1e-9)
 
 
+def test_delayed_orbits_continued_in_the_delay_follow_the_closed_form() -> None:
+    # The relay with e^{-theta s}/(s + 1): every point's period is 2 ln(2 e^theta - 1) at its delay.
+    loop = dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Relay(), delay=0.5)
+    c = loop.continue_orbit(0.3, 0.8, parameter="delay", t_end=40.0)
+    n = 0
+    for b in c.branches:
+        assert b.end.kind == "gain_bound"
+        for p in b.points:
+            assert p.orbit.period == pytest.approx(2.0 * math.log(2.0 * math.exp(p.gain) - 1.0), rel=1e-8)
+            assert p.orbit.multiplier_accuracy < 1e-4
+            n += 1
+    assert n >= 10
+    # In the gain the period stays the one at theta = 0.5.
+    g = loop.continue_orbit(0.5, 2.0, t_end=40.0)
+    for p in g.branches[0].points:
+        assert p.orbit.period == pytest.approx(2.0 * math.log(2.0 * math.exp(0.5) - 1.0), rel=1e-8)
+    with pytest.raises(ValueError, match="parameter"):
+        loop.continue_orbit(0.3, 0.8, parameter="tau")
+    with pytest.raises(ValueError, match="delay"):
+        dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Relay()).continue_orbit(0.0, 1.0, parameter="delay", t_end=40.0)
+
+
 def test_time_margins_bracket_the_linear_ones() -> None:
     # 4/(s (s + 1)(s + 3)) with a saturation the disturbance never reaches: the linear gain
     # margin is the factor 3; the time-domain runs (300 s) place it on the safe side within 2 %

@@ -241,6 +241,7 @@ pub fn run(
             range.1
         );
     }
+    parameter.parameter().check(l)?;
     let (starts, skipped) = starts(l, start, t_end, from)?;
     let settings = ContinuationSettings {
         gain_min: range.0,
@@ -253,14 +254,8 @@ pub fn run(
     };
     let mut origin = Vec::new();
     let mut add = |c: Continuation, what: &serde_json::Value, all: &mut Continuation| {
-        let offset = all.branches.len();
         origin.extend(c.branches.iter().map(|_| what.clone()));
-        all.branches.extend(c.branches);
-        all.bifurcations
-            .extend(c.bifurcations.into_iter().map(|mut b| {
-                b.branch += offset;
-                b
-            }));
+        all.extend(c);
     };
     for (start, what) in &starts {
         for dir in [1.0, -1.0] {

@@ -653,8 +653,9 @@ class Loop:
     :meth:`linear_stability`, :meth:`limit_cycles`, :meth:`boundaries`, :meth:`margins`) and by
     :meth:`simulate` (the element driven by ``e(t - delay)``, ``e`` held at its start value before
     ``t = 0``, by the method of steps; every element, the shaped ones included), :meth:`orbit`
-    (the exact periodic orbit with the history over ``[-delay, 0]`` in its state) and
-    :meth:`verify` (the CLI's `attractor`, `orbit --continue` and `boundaries --exact` refuse one for now).
+    (the exact periodic orbit with the history over ``[-delay, 0]`` in its state),
+    :meth:`continue_orbit` (in the gain or in the delay) and :meth:`verify` (the CLI's `attractor`
+    and `boundaries --exact` refuse one for now).
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.
 
@@ -1078,6 +1079,32 @@ class Loop:
             force,
         )
         return o
+
+    def continue_orbit(
+        self,
+        start: float,
+        stop: float,
+        *,
+        parameter: str = "gain",
+        t_end: float = 300.0,
+        force: bool = False,
+    ) -> Record:
+        """The exact periodic orbit a ``t_end`` s run settles near, continued by pseudo-arclength
+        in ``parameter`` (``"gain"``, or ``"delay"`` for a loop with a delay) over ``[start, stop]``
+        both ways from the loop's own value (the CLI's ``orbit --continue START:STOP --in
+        PARAMETER``): a ``Continuation`` record with ``branches`` (each with ``points``: the
+        parameter's value as ``gain``, and the exact ``orbit``, a :class:`LoopOrbit` with its
+        ``multiplier_accuracy`` when the loop has a delay; and ``end``) and the located
+        ``bifurcations``. Runs are limited as in :meth:`simulate` unless ``force=True``; ``Ctrl-C``
+        stops it."""
+        c: Record = self._core.continue_orbit(
+            _real("start", start),
+            _real("stop", stop),
+            _text("parameter", parameter),
+            _real("t_end", t_end),
+            _flag("force", force),
+        )
+        return c
 
     def verify(
         self, gains: Optional[ArrayLike] = None, t_end: float = 300.0, *, a1: Optional[ArrayLike] = None, force: bool = False

@@ -24,25 +24,40 @@
 //! describing-function margin and just beyond the crossing (the same step, in `ln g` or in `d`),
 //! whichever first ends in an oscillation: [`crate::time::orbit::orbit_from_run`] gives its
 //! exact orbit (Newton on the return map; with a
-//! delay on the discretised history, [`crate::time::delayed::orbit`]). That orbit is continued
-//! towards the nominal point in the parameter (`ln g` or `d`): secant predictor on the section
-//! point and the period, Newton corrector ([`crate::time::orbit::find_orbit`]); a failed or
-//! jumping step (amplitude changed by more than a third) is halved, an accepted one grows by 1.5.
-//! The branch ends when the step falls below `resolution` times the seed's distance from the
-//! nominal point; the end's event is read off the last orbit's multipliers (within
-//! [`UNIT_CIRCLE`] of `+1`, `-1` or the unit circle). An end within the resolution of the
-//! crossing is the crossing (the orbit is born there). An end with no multiplier near the unit
-//! circle is **unresolved** ([`ExactSearch::Unresolved`]): the search does not guess.
+//! delay on the discretised history, [`crate::time::delayed::orbit`]). That orbit's branch is
+//! followed towards the nominal point:
+//!
+//! - **In the factor of a loop without a delay, by pseudo-arclength** ([`crate::arclength`]'s
+//!   one driver through [`crate::time::continuation`], in `g` within `[1, far]` or `[far, 1]`,
+//!   `far` just beyond the crossing and the seeds): the branch is followed round its folds,
+//!   which are located (the zero of the tangent's factor component, to 1e-10 relative), until
+//!   it reaches `g = 1` or `far`, shrinks to the equilibrium or its corrector fails. A seed whose
+//!   amplitude is beyond the bound is followed away from the nominal point too. The region's
+//!   bound is the nearest to `g = 1` of: a located fold whose orbit is inside the amplitude
+//!   bound (**fold**), the point where the orbit's amplitude passes the bound (located by regula
+//!   falsi on exact orbits at fixed factor: **amplitude bound**), and the branch's open end.
+//! - **In the delay, and in the factor of a loop with a delay, by natural continuation**
+//!   (`ln g` or `d`): secant predictor on the section point and the period, Newton corrector
+//!   ([`crate::time::orbit::find_orbit`]); a failed or jumping step (amplitude changed by more
+//!   than a third) is halved, an accepted one grows by 1.5. The branch ends when the step falls
+//!   below `resolution` times the seed's distance from the nominal point.
+//!
+//! An open end's event is read off the last orbit's multipliers (within [`UNIT_CIRCLE`] of `+1`,
+//! `-1` or the unit circle). An end within the resolution of the crossing is the crossing (the
+//! orbit is born there). An open end with no multiplier near the unit circle, nearer than every
+//! other candidate, is **unresolved** ([`ExactSearch::Unresolved`]): the search does not guess.
 //!
 //! # Hazards
 //!
-//! - Natural-parameter continuation does not turn round a fold: the unstable orbits beyond a fold
-//!   are not followed, so an unstable orbit of amplitude `<= amplitude` reached only through a
-//!   fold of larger amplitude is not found (the answer is then the fold if it is nearer, else
-//!   the crossing).
-//! - Only the branch reached by the seed runs is followed; orbits no run from the disturbance
-//!   reaches (saddles far from both seeds) are not searched.
-//! - Resolution: the end of a branch is located to `resolution` relative (the last step).
+//! - Natural-parameter continuation (the delay, and delayed loops) does not turn round a fold:
+//!   the unstable orbits beyond a fold are not followed there, so an unstable orbit of amplitude
+//!   `<= amplitude` reached only through a fold of larger amplitude is not found (the answer is
+//!   then the fold if it is nearer, else the crossing).
+//! - Only the branch reached by the seeds is followed; orbits no seed reaches (saddles far from
+//!   both seeds, other branches) are not searched.
+//! - Resolution: a fold is located to 1e-10 relative, the amplitude bound to the orbits'
+//!   tolerance; the end of a naturally continued branch to `resolution` relative (the last
+//!   step).
 
 use serde::{Deserialize, Serialize};
 

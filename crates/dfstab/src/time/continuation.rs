@@ -285,6 +285,20 @@ pub struct Continuation<P = BranchPoint> {
     pub bifurcations: Vec<Bifurcation<P>>,
 }
 
+impl<P> Continuation<P> {
+    /// Appends the branches and bifurcations of `other` (its bifurcations' branch indices moved
+    /// past this one's branches).
+    pub fn extend(&mut self, other: Continuation<P>) {
+        let offset = self.branches.len();
+        self.branches.extend(other.branches);
+        self.bifurcations
+            .extend(other.bifurcations.into_iter().map(|mut b| {
+                b.branch += offset;
+                b
+            }));
+    }
+}
+
 /// Continues the orbit `start` of `lp` (at the loop's gain `lp.gain.value`) in the gain, towards
 /// increasing gain if `direction > 0` else decreasing, within the gain interval of `settings`.
 ///
@@ -327,6 +341,7 @@ pub fn continue_orbit_by(
 ) -> Result<Continuation> {
     settings.validate()?;
     check_direction(direction)?;
+    parameter.check(lp)?;
     let tau = lp.delay();
     match parameter {
         ContinuationParameter::Gain if tau == 0.0 => continue_orbit(lp, start, direction, settings),
@@ -339,13 +354,6 @@ pub fn continue_orbit_by(
             )
         }
         ContinuationParameter::Delay => {
-            if tau == 0.0 {
-                return Err(Error::invalid(
-                    "delay",
-                    tau,
-                    "must be > 0 to continue the orbits in the delay",
-                ));
-            }
             let max = crate::delay::MAX_DELAY;
             if !(0.0..=max).contains(&settings.gain_min) {
                 return Err(Error::invalid(

@@ -33,11 +33,45 @@ pub enum ContinuationParameter {
 }
 
 impl ContinuationParameter {
+    /// Checks that the loop `lp` can be continued in this parameter (the delay needs a loop
+    /// with one); the error names `delay`.
+    ///
+    /// # Errors
+    ///
+    /// The delay as the parameter of a loop without one ([`Error::InvalidParameter`]).
+    pub fn check(self, lp: &Loop) -> Result<()> {
+        if self == ContinuationParameter::Delay && lp.delay() == 0.0 {
+            return Err(Error::invalid(
+                "delay",
+                0.0,
+                "must be > 0 to continue the orbits in the delay",
+            ));
+        }
+        Ok(())
+    }
+
     /// The name in tables and JSON.
     pub fn name(self) -> &'static str {
         match self {
             ContinuationParameter::Gain => "gain",
             ContinuationParameter::Delay => "delay",
+        }
+    }
+}
+
+impl std::str::FromStr for ContinuationParameter {
+    type Err = Error;
+
+    /// `gain` or `delay` (the one check of the CLI's `--in` and Python's `parameter`).
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "gain" => Ok(ContinuationParameter::Gain),
+            "delay" => Ok(ContinuationParameter::Delay),
+            _ => Err(Error::InvalidLabel {
+                name: "parameter",
+                label: s.to_string(),
+                allowed: "`gain` or `delay`".into(),
+            }),
         }
     }
 }
