@@ -22,6 +22,8 @@ const MAX: &str = "18446744073709551615";
 mod chain_corpus;
 #[path = "bad_input/corpus.rs"]
 mod corpus;
+#[path = "bad_input/delay.rs"]
+mod delay_corpus;
 #[path = "bad_input/ring.rs"]
 mod ring_corpus;
 #[path = "bad_input/shapes.rs"]
@@ -48,6 +50,7 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
     c.extend(start_corpus::cases());
     c.extend(chain_corpus::cases());
     c.extend(ring_corpus::cases());
+    c.extend(delay_corpus::cases());
     c
 }
 
