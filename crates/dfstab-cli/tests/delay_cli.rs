@@ -139,16 +139,10 @@ fn time_domain_refuses_a_delay() {
     let dir = tempfile::tempdir().unwrap();
     let v = write(dir.path(), "v.toml", VEHICLE);
     const MSG: &str = "the time domain does not take a delay yet";
-    for args in [vec![
-        "boundaries",
-        "--exact",
-        "--delay",
-        "0.05",
-        "--a1-max",
-        "40",
-    ]] {
-        assert_bad(&args, MSG);
-    }
+    assert_bad(
+        &["boundaries", "--exact", "--delay", "0.05", "--a1-max", "40"],
+        MSG,
+    );
     // `orbit --continue` takes the delay (this loop settles: no orbit to start from).
     assert_bad(
         &["orbit", "--continue", "4:6", "--loop", &v],

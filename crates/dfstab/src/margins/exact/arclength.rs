@@ -149,7 +149,13 @@ impl Searcher<'_> {
             })
             .collect();
         let end = match branch.end {
-            BranchEnd::GainBound if branch.points.last().is_some_and(|p| p.gain == 1.0) => {
+            // The last point is corrected exactly onto the bound it crossed.
+            BranchEnd::GainBound
+                if branch
+                    .points
+                    .last()
+                    .is_some_and(|p| (p.gain - 1.0).abs() <= 1e-12) =>
+            {
                 TraceEnd::Nominal
             }
             BranchEnd::GainBound => TraceEnd::Bound,
