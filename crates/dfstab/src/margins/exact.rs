@@ -27,7 +27,7 @@
 //! delay on the discretised history, [`crate::time::delayed::orbit`]). That orbit's branch is
 //! followed towards the nominal point:
 //!
-//! - **In the factor of a loop without a delay, by pseudo-arclength** ([`crate::arclength`]'s
+//! - **In the factor of a loop without a delay, by pseudo-arclength** (`crate::arclength`'s
 //!   one driver through [`crate::time::continuation`], in `g` within `[1, far]` or `[far, 1]`,
 //!   `far` just beyond the crossing and the seeds): the branch is followed round its folds,
 //!   which are located (the zero of the tangent's factor component, to 1e-10 relative), until

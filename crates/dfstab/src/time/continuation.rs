@@ -326,7 +326,7 @@ pub fn continue_orbit(
 /// with one (the gain interval of `settings` then bounds the delay, within `[0, 1000]` s; the
 /// branch ends before the delay reaches 0). With a delay the orbits are those of
 /// [`crate::time::delayed::orbit`], continued on its finer discretisation of the history
-/// ([`delayed`]), each with its multipliers' accuracy.
+/// (`time/continuation/delayed.rs`), each with its multipliers' accuracy.
 ///
 /// # Errors
 ///
@@ -378,7 +378,7 @@ pub fn continue_orbit_by(
 }
 
 /// [`continue_orbit`] in a parameter of the caller's instead of the gain: `at(p)` is the time
-/// loop at `p` (with a delay: [`delayed`]), `start` its orbit at `p0`; the gain interval of `settings`
+/// loop at `p` (with a delay, on the delayed return map), `start` its orbit at `p0`; the gain interval of `settings`
 /// bounds `p` (the exact margins' factor on the linear part, [`crate::margins::exact`]).
 ///
 /// # Errors
