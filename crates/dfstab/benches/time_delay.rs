@@ -30,7 +30,8 @@
 //! All four kinds (margin4, `Loop::margins` with `--time --exact`'s settings, load average about 7
 //! on the 2 shared cores): the worked example 22.4 ms (nominally unstable: one run, no
 //! continuation), the stable design `a0 = 10, wn = 2, a1 = 9.35, beta_l = 45` 797 ms, the delayed
-//! engine loop 1.32 s (issue target: under 2 s).
+//! engine loop 1.32 s (issue target: under 2 s). With the exact search's pseudo-arclength in the
+//! factor (margin5, load average about 5.5, not side by side with main): 17.3 ms, 507 ms, 491 ms.
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 

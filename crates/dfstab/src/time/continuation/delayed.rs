@@ -16,7 +16,8 @@
 
 use std::cell::Cell;
 
-use super::palc::{tests_of, trace, Eval, Problem};
+use super::orbits::branch_point;
+use super::palc::{trace, Eval, Problem};
 use super::*;
 use crate::time::delayed::orbit::{
     change, eigen, fd_jacobian, find_delayed_orbit, finish, DelayedMap, Solved, HISTORY_NODES,
@@ -207,20 +208,7 @@ impl<const N: usize> Problem for DCtx<'_, N> {
         let mut orbit = finish(&model, &mut fine, &solved, y, 0)?;
         orbit.multiplier_accuracy = Some(accuracy);
         self.period.set(orbit.period);
-        let sigma = self.beta_limit.map(|bl| orbit.amplitude / bl);
-        let symmetric = orbit.bias.abs() <= 1e-7 * orbit.amplitude;
-        let (tests, config) = tests_of(&orbit.multipliers);
-        Ok((
-            BranchPoint {
-                gain: p,
-                sigma,
-                symmetric,
-                tangent_gain: tau[self.k],
-                orbit,
-            },
-            tests,
-            config,
-        ))
+        Ok(branch_point(p, orbit, self.beta_limit, tau[self.k]))
     }
 
     fn equilibrium(&self, p: &BranchPoint) -> bool {

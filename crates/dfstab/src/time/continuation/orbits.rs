@@ -167,25 +167,36 @@ impl<const N: usize> Problem for Ctx<'_, N> {
         let model = Model::<N>::new(&tl);
         let orbit = self.orbit_of(&model, &ev.jf, ev.data, ev.resid)?;
         self.period.set(orbit.period);
-        let sigma = self.beta_limit.map(|bl| orbit.amplitude / bl);
-        let symmetric = orbit.bias.abs() <= 1e-7 * orbit.amplitude;
-        let (tests, config) = tests_of(&orbit.multipliers);
-        Ok((
-            BranchPoint {
-                gain: p,
-                sigma,
-                symmetric,
-                tangent_gain: tau[k],
-                orbit,
-            },
-            tests,
-            config,
-        ))
+        Ok(branch_point(p, orbit, self.beta_limit, tau[k]))
     }
 
     fn equilibrium(&self, p: &BranchPoint) -> bool {
         p.orbit.amplitude <= 1e-7 * self.r.iter().fold(0.0f64, |m, &x| m.max(x))
     }
+}
+
+/// The point record of the orbit `orbit` at the parameter `p` (the engine's `beta_l` in rad,
+/// the tangent's parameter component), its test values and counts outside the unit circle.
+pub(super) fn branch_point(
+    p: f64,
+    orbit: LoopOrbit,
+    beta_limit: Option<f64>,
+    tangent_gain: f64,
+) -> (BranchPoint, [f64; 3], [usize; 3]) {
+    let sigma = beta_limit.map(|bl| orbit.amplitude / bl);
+    let symmetric = orbit.bias.abs() <= 1e-7 * orbit.amplitude;
+    let (tests, config) = tests_of(&orbit.multipliers);
+    (
+        BranchPoint {
+            gain: p,
+            sigma,
+            symmetric,
+            tangent_gain,
+            orbit,
+        },
+        tests,
+        config,
+    )
 }
 
 /// The working context of a loop continuation from `start` (scales from its period) and its
