@@ -24,25 +24,40 @@
 //! describing-function margin and just beyond the crossing (the same step, in `ln g` or in `d`),
 //! whichever first ends in an oscillation: [`crate::time::orbit::orbit_from_run`] gives its
 //! exact orbit (Newton on the return map; with a
-//! delay on the discretised history, [`crate::time::delayed::orbit`]). That orbit is continued
-//! towards the nominal point in the parameter (`ln g` or `d`): secant predictor on the section
-//! point and the period, Newton corrector ([`crate::time::orbit::find_orbit`]); a failed or
-//! jumping step (amplitude changed by more than a third) is halved, an accepted one grows by 1.5.
-//! The branch ends when the step falls below `resolution` times the seed's distance from the
-//! nominal point; the end's event is read off the last orbit's multipliers (within
-//! [`UNIT_CIRCLE`] of `+1`, `-1` or the unit circle). An end within the resolution of the
-//! crossing is the crossing (the orbit is born there). An end with no multiplier near the unit
-//! circle is **unresolved** ([`ExactSearch::Unresolved`]): the search does not guess.
+//! delay on the discretised history, [`crate::time::delayed::orbit`]). That orbit's branch is
+//! followed towards the nominal point:
+//!
+//! - **In the factor of a loop without a delay, by pseudo-arclength** (`crate::arclength`'s
+//!   one driver through [`crate::time::continuation`], in `g` within `[1, far]` or `[far, 1]`,
+//!   `far` just beyond the crossing and the seeds): the branch is followed round its folds,
+//!   which are located (the zero of the tangent's factor component, to 1e-10 relative), until
+//!   it reaches `g = 1` or `far`, shrinks to the equilibrium or its corrector fails. A seed whose
+//!   amplitude is beyond the bound is followed away from the nominal point too. The region's
+//!   bound is the nearest to `g = 1` of: a located fold whose orbit is inside the amplitude
+//!   bound (**fold**), the point where the orbit's amplitude passes the bound (located by regula
+//!   falsi on exact orbits at fixed factor: **amplitude bound**), and the branch's open end.
+//! - **In the delay, and in the factor of a loop with a delay, by natural continuation**
+//!   (`ln g` or `d`): secant predictor on the section point and the period, Newton corrector
+//!   ([`crate::time::orbit::find_orbit`]); a failed or jumping step (amplitude changed by more
+//!   than a third) is halved, an accepted one grows by 1.5. The branch ends when the step falls
+//!   below `resolution` times the seed's distance from the nominal point.
+//!
+//! An open end's event is read off the last orbit's multipliers (within [`UNIT_CIRCLE`] of `+1`,
+//! `-1` or the unit circle). An end within the resolution of the crossing is the crossing (the
+//! orbit is born there). An open end with no multiplier near the unit circle, nearer than every
+//! other candidate, is **unresolved** ([`ExactSearch::Unresolved`]): the search does not guess.
 //!
 //! # Hazards
 //!
-//! - Natural-parameter continuation does not turn round a fold: the unstable orbits beyond a fold
-//!   are not followed, so an unstable orbit of amplitude `<= amplitude` reached only through a
-//!   fold of larger amplitude is not found (the answer is then the fold if it is nearer, else
-//!   the crossing).
-//! - Only the branch reached by the seed runs is followed; orbits no run from the disturbance
-//!   reaches (saddles far from both seeds) are not searched.
-//! - Resolution: the end of a branch is located to `resolution` relative (the last step).
+//! - Natural-parameter continuation (the delay, and delayed loops) does not turn round a fold:
+//!   the unstable orbits beyond a fold are not followed there, so an unstable orbit of amplitude
+//!   `<= amplitude` reached only through a fold of larger amplitude is not found (the answer is
+//!   then the fold if it is nearer, else the crossing).
+//! - Only the branch reached by the seeds is followed; orbits no seed reaches (saddles far from
+//!   both seeds, other branches) are not searched.
+//! - Resolution: a fold is located to 1e-10 relative, the amplitude bound to the orbits'
+//!   tolerance; the end of a naturally continued branch to `resolution` relative (the last
+//!   step).
 
 use serde::{Deserialize, Serialize};
 
@@ -243,7 +258,11 @@ impl Axis {
     }
 }
 
+mod arclength;
+use arclength::{TraceEnd, Traced};
+
 /// One point of a followed branch.
+#[derive(Clone)]
 struct Tracked {
     u: f64,
     orbit: LoopOrbit,
@@ -364,8 +383,32 @@ impl Searcher<'_> {
             }))
     }
 
-    /// Follows the branch of `seed` towards `u = 0` (module docs); the points in order, and
-    /// whether the last one is the nominal point.
+    /// Follows the branch of `seed` towards `u = 0`: by pseudo-arclength in the factor of a
+    /// loop without a delay ([`arclength`]), else by natural continuation (module docs).
+    /// `far` bounds the pseudo-arclength trace in `u` (the trace falls back on natural
+    /// continuation when its corrector fails at the seed).
+    fn branch(&mut self, axis: Axis, seed: Tracked, far: f64) -> Result<Traced> {
+        if self.arclength_applies(axis) {
+            if let Some(t) = self.follow_arclength(axis, &seed, far)? {
+                return Ok(t);
+            }
+        }
+        let seed_u = seed.u;
+        let (pts, nominal) = self.follow(axis, seed)?;
+        Ok(Traced {
+            seed_u,
+            pts,
+            folds: Vec::new(),
+            end: if nominal {
+                TraceEnd::Nominal
+            } else {
+                TraceEnd::Open
+            },
+        })
+    }
+
+    /// Follows the branch of `seed` towards `u = 0` by natural continuation (module docs); the
+    /// points in order, and whether the last one is the nominal point.
     fn follow(&mut self, axis: Axis, seed: Tracked) -> Result<(Vec<Tracked>, bool)> {
         let dir = -seed.u.signum();
         let span = seed.u.abs();
@@ -375,13 +418,7 @@ impl Searcher<'_> {
         let mut pts = vec![seed];
         loop {
             if self.orbits >= self.s.max_orbits {
-                return Err(Error::NoConvergence {
-                    solver: "exact margin",
-                    detail: format!(
-                        "max_orbits = {} orbits computed before the branch ended",
-                        self.s.max_orbits
-                    ),
-                });
+                return Err(self.over_budget());
             }
             let last = &pts[pts.len() - 1];
             let mut u = last.u + dir * h;
@@ -446,6 +483,13 @@ impl Searcher<'_> {
     ) -> Result<ExactSearch> {
         self.orbits = 0;
         let bound_value = axis.param(bound);
+        // The traces need not go past the crossing (it bounds the region) nor the seeds.
+        let far_of = |u: f64| (u.abs() * (1.0 + 2.0 * BEYOND)).min(bound.abs()) * bound.signum();
+        let far = match (crossing, df) {
+            (Some(c), Some(d)) => far_of(c.abs().max(d.0.abs())),
+            (Some(c), None) => far_of(c),
+            _ => bound,
+        };
         let mut branch = None;
         // The harmonic-balance cycle first (it may be a saddle), then runs beyond it and beyond
         // the crossing.
@@ -453,7 +497,7 @@ impl Searcher<'_> {
             let beyond = u * (1.0 + BEYOND);
             if beyond.abs() <= bound.abs() {
                 if let Some(t) = self.seed_df(axis, beyond, axis.param(u), amplitude, w)? {
-                    branch = Some(self.follow(axis, t)?);
+                    branch = Some(self.branch(axis, t, far)?);
                 }
             }
         }
@@ -466,7 +510,7 @@ impl Searcher<'_> {
                 continue;
             }
             if let Some(t) = self.seed(axis, beyond)? {
-                branch = Some(self.follow(axis, t)?);
+                branch = Some(self.branch(axis, t, far)?);
                 break;
             }
         }
@@ -483,36 +527,42 @@ impl Searcher<'_> {
                 orbits,
             },
         };
-        let Some((pts, reached_nominal)) = branch else {
+        let Some(tr) = branch else {
             return Ok(cross(self.orbits, None, 0.0));
         };
         let amp_bound = self.s.runs.amplitude;
+        let pts = &tr.pts;
         let last = &pts[pts.len() - 1];
-        if reached_nominal && last.amp <= amp_bound {
+        if tr.end == TraceEnd::Nominal && last.amp <= amp_bound {
             return Ok(ExactSearch::NominalOrbit {
                 orbit: end_orbit(last),
             });
         }
-        let span = pts[0].u.abs();
+        let span = tr.seed_u.abs();
         let res = self.s.runs.resolution * span;
-        // The point nearest the nominal point with an orbit inside the bound: the branch's end,
-        // or where its amplitude passes the bound.
-        let mut nearest: Option<(f64, ExactEvent, Option<EndOrbit>, f64)> = None;
+        // The points of the branch nearest the nominal point with an orbit inside the bound:
+        // where its amplitude passes the bound, its folds inside the bound, and its end.
+        let mut found: Vec<(f64, ExactEvent, Option<EndOrbit>, f64)> = Vec::new();
         for w in pts.windows(2) {
             let (a, b) = (&w[0], &w[1]);
             if (a.amp <= amp_bound) != (b.amp <= amp_bound) {
-                let f = (amp_bound - a.amp) / (b.amp - a.amp);
-                let u = a.u + f * (b.u - a.u);
-                let inside = if a.amp <= amp_bound { a } else { b };
-                nearest = Some((
+                let (u, inside, bracket) = self.amplitude_crossing(axis, a, b, amp_bound)?;
+                found.push((
                     u,
                     ExactEvent::AmplitudeBound,
-                    Some(end_orbit(inside)),
-                    (b.u - a.u).abs(),
+                    Some(end_orbit(&inside)),
+                    bracket,
                 ));
             }
         }
-        if last.amp <= amp_bound && !reached_nominal {
+        for (f, bracket) in tr.folds.iter().filter(|(f, _)| f.amp <= amp_bound) {
+            found.push((f.u, ExactEvent::Fold, Some(end_orbit(f)), *bracket));
+        }
+        let nearest_found = found
+            .iter()
+            .map(|f| f.0.abs())
+            .fold(f64::INFINITY, f64::min);
+        if last.amp <= amp_bound && tr.end == TraceEnd::Open {
             let near_crossing = crossing.is_some_and(|c| (last.u - c).abs() <= 10.0 * res);
             let ev = if near_crossing {
                 Some(ExactEvent::Crossing)
@@ -520,9 +570,11 @@ impl Searcher<'_> {
                 named_by(&last.orbit.multipliers)
             };
             match ev {
-                Some(ev) => nearest = Some((last.u, ev, Some(end_orbit(last)), res)),
+                Some(ev) => found.push((last.u, ev, Some(end_orbit(last)), res)),
                 None => {
-                    if crossing.is_none_or(|c| last.u.abs() < c.abs()) {
+                    if crossing.is_none_or(|c| last.u.abs() < c.abs())
+                        && last.u.abs() < nearest_found
+                    {
                         return Ok(ExactSearch::Unresolved {
                             at: axis.param(last.u),
                             reason: format!(
@@ -535,6 +587,9 @@ impl Searcher<'_> {
                 }
             }
         }
+        let nearest = found
+            .into_iter()
+            .min_by(|a, b| a.0.abs().total_cmp(&b.0.abs()));
         Ok(match (nearest, crossing) {
             (Some((u, ev, orbit, bracket)), c)
                 if c.is_none_or(|c| u.abs() < c.abs() - 2.0 * res) =>

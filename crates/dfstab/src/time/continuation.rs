@@ -107,15 +107,18 @@ use crate::time::orbit::{Multiplier, OrbitSettings, OrbitStability};
 use crate::time::sim::start_state;
 use crate::time::{dispatch, TimeLoop};
 
+mod delayed;
 mod doubled;
 mod forced;
 mod orbits;
 mod palc;
 
+use delayed::continue_delayed_n;
+pub use delayed::ContinuationParameter;
 pub use doubled::continue_period_doubled_loop;
 pub use forced::{continue_forced_engine, continue_period_doubled, ForcedPoint};
-use orbits::continue_n;
 pub use orbits::switch_branch;
+use orbits::{continue_at, continue_n};
 
 /// Tolerances, step bounds and limits of a continuation, in one place.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -282,6 +285,20 @@ pub struct Continuation<P = BranchPoint> {
     pub bifurcations: Vec<Bifurcation<P>>,
 }
 
+impl<P> Continuation<P> {
+    /// Appends the branches and bifurcations of `other` (its bifurcations' branch indices moved
+    /// past this one's branches).
+    pub fn extend(&mut self, other: Continuation<P>) {
+        let offset = self.branches.len();
+        self.branches.extend(other.branches);
+        self.bifurcations
+            .extend(other.bifurcations.into_iter().map(|mut b| {
+                b.branch += offset;
+                b
+            }));
+    }
+}
+
 /// Continues the orbit `start` of `lp` (at the loop's gain `lp.gain.value`) in the gain, towards
 /// increasing gain if `direction > 0` else decreasing, within the gain interval of `settings`.
 ///
@@ -297,8 +314,97 @@ pub fn continue_orbit(
 ) -> Result<Continuation> {
     settings.validate()?;
     check_direction(direction)?;
+    if lp.delay() > 0.0 {
+        // The delayed return map ([`delayed`]).
+        return continue_orbit_by(lp, ContinuationParameter::Gain, start, direction, settings);
+    }
     let tl = lp.time_loop()?;
     dispatch!(tl.order(), continue_n(lp, &tl, start, direction, settings))
+}
+
+/// [`continue_orbit`] in `parameter`: the gain (as [`continue_orbit`]), or the delay of a loop
+/// with one (the gain interval of `settings` then bounds the delay, within `[0, 1000]` s; the
+/// branch ends before the delay reaches 0). With a delay the orbits are those of
+/// [`crate::time::delayed::orbit`], continued on its finer discretisation of the history
+/// (`time/continuation/delayed.rs`), each with its multipliers' accuracy.
+///
+/// # Errors
+///
+/// Those of [`continue_orbit`]; the delay as the parameter of a loop without one, or a delay
+/// interval outside `[0, 1000]` s, named `delay`.
+pub fn continue_orbit_by(
+    lp: &Loop,
+    parameter: ContinuationParameter,
+    start: &LoopOrbit,
+    direction: f64,
+    settings: &ContinuationSettings,
+) -> Result<Continuation> {
+    settings.validate()?;
+    check_direction(direction)?;
+    parameter.check(lp)?;
+    let tau = lp.delay();
+    match parameter {
+        ContinuationParameter::Gain if tau == 0.0 => continue_orbit(lp, start, direction, settings),
+        ContinuationParameter::Gain => {
+            let at = |k: f64| lp.with_gain(k).simulation_loop();
+            let tl = at(lp.gain.value)?;
+            dispatch!(
+                tl.order(),
+                continue_delayed_n(lp, &at, lp.gain.value, start, direction, settings)
+            )
+        }
+        ContinuationParameter::Delay => {
+            let max = crate::delay::MAX_DELAY;
+            if !(0.0..=max).contains(&settings.gain_min) {
+                return Err(Error::invalid(
+                    "delay",
+                    settings.gain_min,
+                    format!("the delay interval must lie in [0, {max}] s"),
+                ));
+            }
+            let s = ContinuationSettings {
+                gain_min: settings.gain_min.max(1e-9 * tau),
+                gain_max: settings.gain_max.min(max),
+                ..*settings
+            };
+            let at = |d: f64| lp.with_delay(d)?.simulation_loop();
+            let tl = at(tau)?;
+            dispatch!(
+                tl.order(),
+                continue_delayed_n(lp, &at, tau, start, direction, &s)
+            )
+        }
+    }
+}
+
+/// [`continue_orbit`] in a parameter of the caller's instead of the gain: `at(p)` is the time
+/// loop at `p` (with a delay, on the delayed return map), `start` its orbit at `p0`; the gain interval of `settings`
+/// bounds `p` (the exact margins' factor on the linear part, [`crate::margins::exact`]).
+///
+/// # Errors
+///
+/// Those of [`continue_orbit`].
+pub(crate) fn continue_orbit_in(
+    lp: &Loop,
+    at: &dyn Fn(f64) -> Result<TimeLoop>,
+    p0: f64,
+    start: &LoopOrbit,
+    direction: f64,
+    settings: &ContinuationSettings,
+) -> Result<Continuation> {
+    settings.validate()?;
+    check_direction(direction)?;
+    let tl = at(p0)?;
+    if tl.delay.is_some() {
+        return dispatch!(
+            tl.order(),
+            continue_delayed_n(lp, at, p0, start, direction, settings)
+        );
+    }
+    dispatch!(
+        tl.order(),
+        continue_at(lp, &tl, (at, p0), start, direction, settings)
+    )
 }
 
 fn check_direction(direction: f64) -> Result<()> {

@@ -21,7 +21,12 @@ pub(super) struct Ctx<'a, const N: usize> {
     /// the corrector failed).
     pub(super) period: std::cell::Cell<f64>,
     pub(super) beta_limit: Option<f64>,
+    /// The time loop at a parameter value, when the parameter is not the loop's gain path.
+    pub(super) at: Option<At<'a>>,
 }
+
+/// The time loop at a value of the continuation's parameter ([`super::continue_orbit_in`]).
+pub(super) type At<'a> = &'a dyn Fn(f64) -> Result<TimeLoop>;
 
 impl<const N: usize> Ctx<'_, N> {
     pub(super) fn gain(&self, z: &DVector<f64>) -> f64 {
@@ -35,7 +40,10 @@ impl<const N: usize> Ctx<'_, N> {
         y
     }
     pub(super) fn time_loop(&self, p: f64) -> Result<TimeLoop> {
-        self.lp.with_gain(p).time_loop()
+        match self.at {
+            Some(at) => at(p),
+            None => self.lp.with_gain(p).time_loop(),
+        }
     }
     /// The return map of `model` from the last recorded period, its derivative by `method`.
     pub(super) fn map_for<'m>(
@@ -159,25 +167,36 @@ impl<const N: usize> Problem for Ctx<'_, N> {
         let model = Model::<N>::new(&tl);
         let orbit = self.orbit_of(&model, &ev.jf, ev.data, ev.resid)?;
         self.period.set(orbit.period);
-        let sigma = self.beta_limit.map(|bl| orbit.amplitude / bl);
-        let symmetric = orbit.bias.abs() <= 1e-7 * orbit.amplitude;
-        let (tests, config) = tests_of(&orbit.multipliers);
-        Ok((
-            BranchPoint {
-                gain: p,
-                sigma,
-                symmetric,
-                tangent_gain: tau[k],
-                orbit,
-            },
-            tests,
-            config,
-        ))
+        Ok(branch_point(p, orbit, self.beta_limit, tau[k]))
     }
 
     fn equilibrium(&self, p: &BranchPoint) -> bool {
         p.orbit.amplitude <= 1e-7 * self.r.iter().fold(0.0f64, |m, &x| m.max(x))
     }
+}
+
+/// The point record of the orbit `orbit` at the parameter `p` (the engine's `beta_l` in rad,
+/// the tangent's parameter component), its test values and counts outside the unit circle.
+pub(super) fn branch_point(
+    p: f64,
+    orbit: LoopOrbit,
+    beta_limit: Option<f64>,
+    tangent_gain: f64,
+) -> (BranchPoint, [f64; 3], [usize; 3]) {
+    let sigma = beta_limit.map(|bl| orbit.amplitude / bl);
+    let symmetric = orbit.bias.abs() <= 1e-7 * orbit.amplitude;
+    let (tests, config) = tests_of(&orbit.multipliers);
+    (
+        BranchPoint {
+            gain: p,
+            sigma,
+            symmetric,
+            tangent_gain,
+            orbit,
+        },
+        tests,
+        config,
+    )
 }
 
 /// The working context of a loop continuation from `start` (scales from its period) and its
@@ -187,6 +206,17 @@ pub(super) fn loop_ctx<'a, const N: usize>(
     tl: &TimeLoop,
     start: &LoopOrbit,
     s: &'a ContinuationSettings,
+) -> Result<(Ctx<'a, N>, DVector<f64>)> {
+    loop_ctx_at(lp, tl, start, s, None)
+}
+
+/// [`loop_ctx`] in the parameter of `at` (the time loop there, and the start's value).
+pub(super) fn loop_ctx_at<'a, const N: usize>(
+    lp: &'a Loop,
+    tl: &TimeLoop,
+    start: &LoopOrbit,
+    s: &'a ContinuationSettings,
+    at: Option<(At<'a>, f64)>,
 ) -> Result<(Ctx<'a, N>, DVector<f64>)> {
     let model = Model::<N>::new(tl);
     let y0 = start_state(&model, tl, &start.state)?;
@@ -205,7 +235,7 @@ pub(super) fn loop_ctx<'a, const N: usize>(
         .iter()
         .map(|&i| ret.range[i].max(1e-6 * big).max(f64::MIN_POSITIVE))
         .collect();
-    let p0 = lp.gain.value;
+    let p0 = at.map_or(lp.gain.value, |a| a.1);
     let beta_limit = match lp.element.single() {
         Some(Element::Engine { beta_limit_deg, .. }) => Some(beta_limit_deg.to_radians()),
         _ => None,
@@ -219,6 +249,7 @@ pub(super) fn loop_ctx<'a, const N: usize>(
         base: y0,
         period: std::cell::Cell::new(start.period),
         beta_limit,
+        at: at.map(|a| a.0),
     };
     let mut z0 = DVector::zeros(k + 1);
     for j in 0..k {
@@ -236,6 +267,21 @@ pub(super) fn continue_n<const N: usize>(
     s: &ContinuationSettings,
 ) -> Result<Continuation> {
     let (ctx, z0) = loop_ctx::<N>(lp, tl, start, s)?;
+    let mut e_p = DVector::zeros(z0.len());
+    e_p[z0.len() - 1] = direction.signum();
+    trace(&ctx, &z0, &e_p)
+}
+
+/// [`continue_n`] in the parameter of `at` ([`super::continue_orbit_in`]).
+pub(super) fn continue_at<'a, const N: usize>(
+    lp: &'a Loop,
+    tl: &TimeLoop,
+    at: (At<'a>, f64),
+    start: &LoopOrbit,
+    direction: f64,
+    s: &'a ContinuationSettings,
+) -> Result<Continuation> {
+    let (ctx, z0) = loop_ctx_at::<N>(lp, tl, start, s, Some(at))?;
     let mut e_p = DVector::zeros(z0.len());
     e_p[z0.len() - 1] = direction.signum();
     trace(&ctx, &z0, &e_p)
