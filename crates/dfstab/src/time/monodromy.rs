@@ -135,8 +135,18 @@ impl<'a, const N: usize, const M: usize> Coords<'a, N, M> {
     fn new(model: &'a Model<N>) -> Self {
         Self {
             model,
-            k: model.n + model.m,
+            k: model.n + model.m + model.pre,
         }
+    }
+    /// A matrix over the full state (rows) in the active coordinates.
+    fn mat(&self, rows: &crate::time::chain::monodromy::Rows<N>) -> Mat<M> {
+        let mut j = Mat::zeros(self.k);
+        for (r, a) in self.model.active().enumerate() {
+            for (c, b) in self.model.active().enumerate() {
+                j.set(r, c, rows[a][b]);
+            }
+        }
+        j
     }
     fn vec(&self, y: &[f64; N]) -> Vect<M> {
         let mut v = [0.0; M];
@@ -156,6 +166,9 @@ impl<'a, const N: usize, const M: usize> Coords<'a, N, M> {
     /// The gradient of `e' = -C A x - C B u` in `mode`.
     fn grad_edot(&self, mode: ElementMode, y: &[f64; N]) -> Vect<M> {
         let m = self.model;
+        if let Some((ch, cm)) = chain_of(m, mode) {
+            return self.vec(&ch.grad_edot(m, &cm, y));
+        }
         let (ue, us) = output_partials(m, mode, y);
         let mut g = [0.0; M];
         for ((gi, ca), c) in g.iter_mut().zip(&m.ca).zip(&m.c) {
@@ -167,6 +180,28 @@ impl<'a, const N: usize, const M: usize> Coords<'a, N, M> {
         g
     }
 }
+/// The chain model and modes of a chain loop's `mode` ([`crate::time::chain::monodromy`]).
+fn chain_of<const N: usize>(
+    m: &Model<N>,
+    mode: ElementMode,
+) -> Option<(
+    &crate::time::chain::ChainModel,
+    crate::time::chain::ChainModes,
+)> {
+    match (&m.chain, mode) {
+        (Some(Ok(c)), ElementMode::Chain(cm)) => Some((c, cm)),
+        _ => None,
+    }
+}
+
+/// The vector field of `mode` (a chain's from its stages).
+fn flow<const N: usize>(m: &Model<N>, mode: ElementMode, y: &[f64; N]) -> [f64; N] {
+    match chain_of(m, mode) {
+        Some((ch, cm)) => ch.flow(m, &cm, y),
+        None => m.flow(mode, y),
+    }
+}
+
 /// `(du/de, [du/ds0, du/ds1])` of the element output in `mode`.
 fn output_partials<const N: usize>(
     m: &Model<N>,
@@ -201,6 +236,9 @@ fn output_partials<const N: usize>(
 
 /// Whether the Jacobian of `mode` is constant (the mode's field is affine).
 fn affine<const N: usize>(m: &Model<N>, mode: ElementMode) -> bool {
+    if let Some((ch, cm)) = chain_of(m, mode) {
+        return ch.affine(&cm);
+    }
     !matches!(
         (m.element, mode),
         (
@@ -224,6 +262,9 @@ fn jacobian<const N: usize, const M: usize>(
     mode: ElementMode,
     y: &[f64; N],
 ) -> Mat<M> {
+    if let Some((ch, cm)) = chain_of(m, mode) {
+        return Coords::<N, M>::new(m).mat(&ch.jacobian(m, &cm, y));
+    }
     let (n, k) = (m.n, m.n + m.m);
     let mut j = Mat::zeros(k);
     let (ue, us) = output_partials(m, mode, y);
@@ -266,8 +307,26 @@ fn jacobian<const N: usize, const M: usize>(
     j
 }
 
-/// The surface normal and reset Jacobian of the event from `from` to `to` at `y-`, or `None`
-/// when the two fields agree there (the saltation matrix is `I`).
+/// The surface normal and reset Jacobian of the event from `from` (at `y-`) to `to` (at
+/// `y+`, time `t`), or `None` when the two fields agree there (the saltation matrix is `I`);
+/// a chain's from its stages ([`crate::time::chain::monodromy`]).
+fn event_at<const N: usize, const M: usize>(
+    c: &Coords<N, M>,
+    from: ElementMode,
+    to: ElementMode,
+    ym: &[f64; N],
+    yp: &[f64; N],
+    t: f64,
+) -> Result<Option<(Vect<M>, Mat<M>)>> {
+    match (chain_of(c.model, from), chain_of(c.model, to)) {
+        (Some((ch, a)), Some((_, b))) => Ok(ch
+            .event(c.model, &a, &b, ym, yp, t)?
+            .map(|(nv, r)| (c.vec(&nv), c.mat(&r)))),
+        _ => Ok(event(c, from, to, ym)),
+    }
+}
+
+/// [`event_at`] of a single element.
 fn event<const N: usize, const M: usize>(
     c: &Coords<N, M>,
     from: ElementMode,
@@ -439,8 +498,8 @@ pub(crate) fn return_jacobian<const N: usize>(
     end: &[f64; N],
 ) -> Result<DMatrix<f64>> {
     match model.n + model.m {
-        k if k <= 5 && N > 5 => return_jacobian_in::<N, 5>(model, pieces, t, end),
-        k if k <= 8 && N > 8 => return_jacobian_in::<N, 8>(model, pieces, t, end),
+        k if k + model.pre <= 5 && N > 5 => return_jacobian_in::<N, 5>(model, pieces, t, end),
+        k if k + model.pre <= 8 && N > 8 => return_jacobian_in::<N, 8>(model, pieces, t, end),
         _ => return_jacobian_in::<N, N>(model, pieces, t, end),
     }
 }
@@ -463,10 +522,12 @@ fn return_jacobian_in<const N: usize, const M: usize>(
             detail: "no recorded motion".into(),
         });
     };
-    if matches!(
-        first.mode,
-        ElementMode::Engine(Mode::OnUpperStop | Mode::OnLowerStop)
-    ) {
+    if let Some((ch, cm)) = chain_of(model, first.mode) {
+        if let Some(p) = ch.start_projection(model, &cm, &first.step.y0) {
+            phi = c.mat(&p);
+        }
+    }
+    if first.mode.on_engine_stop() {
         for r in 0..k {
             phi.set(r, n, 0.0);
             phi.set(r, n + 1, 0.0);
@@ -500,9 +561,9 @@ fn return_jacobian_in<const N: usize, const M: usize>(
                 .any(|i| (ym[i] - yp[i]).abs() > 1e-12 * (1.0 + ym[i].abs()));
             if cut || q.mode != p.mode || jump {
                 flush(&mut phi, &mut pending, &mut pending_j);
-                if let Some((nv, r)) = event(&c, q.mode, p.mode, &ym) {
-                    let fm = c.vec(&model.flow(q.mode, &ym));
-                    let fp = c.vec(&model.flow(p.mode, &yp));
+                if let Some((nv, r)) = event_at(&c, q.mode, p.mode, &ym, &yp, p.t0)? {
+                    let fm = c.vec(&flow(model, q.mode, &ym));
+                    let fp = c.vec(&flow(model, p.mode, &yp));
                     let (s, nf) = saltation(&nv, &r, &fm, &fp, p.t0)?;
                     last_event = Some((p.t0, nf, phi.vec_mul(&nv)));
                     phi = s.mul(&phi);
@@ -535,12 +596,12 @@ fn return_jacobian_in<const N: usize, const M: usize>(
     // The crossing is a jump of e' at an event: the return time is the event's.
     if let Some((te, nf, n_phi)) = &last_event {
         if *te == t {
-            let fp = c.vec(&model.flow(last_mode, end));
+            let fp = c.vec(&flow(model, last_mode, end));
             phi.add_outer(-1.0 / *nf, &fp, n_phi);
             return Ok(phi.to_dmatrix());
         }
     }
-    let f = c.vec(&model.flow(last_mode, end));
+    let f = c.vec(&flow(model, last_mode, end));
     let g = c.grad_edot(last_mode, end);
     let gf = dot(&g, &f);
     let terms: f64 = g.iter().zip(&f).map(|(x, y)| (x * y).abs()).sum();

@@ -357,14 +357,16 @@ fn find_orbit_with(
     method: JacobianMethod,
 ) -> Result<LoopOrbit> {
     settings.validate()?;
-    lp.require_single("periodic orbits")?;
     if lp.delay.is_some() {
         // The history is part of the state: [`crate::time::delayed::orbit`] (finite differences).
         return crate::time::delayed::orbit::find_delayed_orbit(lp, guess, period, settings)
             .map(|d| d.orbit);
     }
     require_positive("period", period)?;
-    dispatch!(lp.order(), find_n(lp, guess, period, settings, method))
+    dispatch!(
+        lp.integration_order(),
+        find_n(lp, guess, period, settings, method)
+    )
 }
 
 /// The return map at a state and its derivative (see [`return_map`]).
@@ -396,7 +398,10 @@ pub fn return_map(
 ) -> Result<ReturnMapValue> {
     settings.validate()?;
     require_positive("period", period)?;
-    dispatch!(lp.order(), return_map_n(lp, y, period, settings, method))
+    dispatch!(
+        lp.integration_order(),
+        return_map_n(lp, y, period, settings, method)
+    )
 }
 
 fn return_map_n<const N: usize>(
@@ -495,15 +500,13 @@ pub(crate) fn map_jacobian<const N: usize>(
                 detail: "the run was made without the variational equations".into(),
             });
         };
-        let pos = |i: usize| {
-            if i < model.n {
-                i
-            } else {
-                model.n + i - (N - 2)
-            }
-        };
+        // The position of each state slot among the active coordinates.
+        let mut pos = [0usize; N];
+        for (p, i) in model.active().enumerate() {
+            pos[i] = p;
+        }
         return Ok(DMatrix::from_fn(k, k, |r, c| {
-            full[(pos(vars[r]), pos(vars[c]))]
+            full[(pos[vars[r]], pos[vars[c]])]
         }));
     }
     let p = &ret.end;
@@ -535,6 +538,9 @@ pub(crate) fn map_jacobian<const N: usize>(
 
 /// The indices of the Newton variables: linear states and continuous element states.
 pub(crate) fn variables<const N: usize>(model: &Model<N>) -> Vec<usize> {
+    if let Some(v) = crate::time::chain::orbit::variables(model) {
+        return v;
+    }
     let cont = match model.element {
         Element::Static {
             element: StaticNonlinearity::RelayHysteresis { .. },
@@ -713,7 +719,8 @@ pub(crate) fn finish<const N: usize>(
         detail,
     };
     let mut ys = y;
-    let mode = model.initial_mode(&mut ys)?;
+    let mode = crate::time::chain::orbit::start_mode(model, &mut ys)
+        .unwrap_or_else(|| model.initial_mode(&mut ys))?;
     let multipliers = section_multipliers(model, vars, scale, mode, &ys, dp).ok_or_else(|| {
         no_conv("the eigenvalues of the return-map Jacobian did not converge".into())
     })?;
@@ -823,7 +830,6 @@ pub fn orbit_from_run(
     run: &TimeSimulation,
     settings: &OrbitSettings,
 ) -> Result<LoopOrbit> {
-    lp.require_single("periodic orbits")?;
     let no = |detail: &str| Error::NoConvergence {
         solver: "loop periodic orbit",
         detail: detail.into(),

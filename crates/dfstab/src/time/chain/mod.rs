@@ -50,6 +50,8 @@
 pub mod balance;
 pub mod df;
 pub(crate) mod driver;
+pub(crate) mod monodromy;
+pub mod orbit;
 mod stages;
 pub mod table;
 
