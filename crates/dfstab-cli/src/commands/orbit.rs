@@ -4,6 +4,7 @@
 
 use anyhow::Context;
 use dfstab::ode::Tolerances;
+use dfstab::time::chain::orbit::element_amplitudes;
 use dfstab::time::orbit::{orbit_from_run, LoopOrbit, OrbitSettings};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::time::TimeLoop;
@@ -69,7 +70,7 @@ pub struct Args {
 }
 
 /// The fields of every orbit, in the order of the CSV and table columns (after `gain`).
-pub const FIELDS: [&str; 14] = [
+pub const FIELDS: [&str; 15] = [
     "stability",
     "spectral_radius",
     "multipliers",
@@ -84,6 +85,7 @@ pub const FIELDS: [&str; 14] = [
     "residual",
     "iterations",
     "map_evaluations",
+    "amplitudes",
 ];
 
 /// The engine's fields of an orbit.
@@ -114,8 +116,9 @@ pub fn header(tl: &TimeLoop) -> Vec<&'static str> {
     h
 }
 
-/// One orbit's row: `gain`, then the fields of [`header`].
-pub fn cells(k: f64, o: &LoopOrbit) -> Vec<Cell> {
+/// One orbit's row: `gain`, then the fields of [`header`]; `amplitudes` is every element's
+/// input amplitude ([`element_amplitudes`]).
+pub fn cells(k: f64, o: &LoopOrbit, amplitudes: &[f64]) -> Vec<Cell> {
     let mut v = vec![
         Cell::Num(k),
         Cell::name(o.stability),
@@ -132,6 +135,7 @@ pub fn cells(k: f64, o: &LoopOrbit) -> Vec<Cell> {
         Cell::Num(o.residual),
         Cell::Int(o.iterations),
         Cell::Int(o.map_evaluations),
+        super::ring_cycles::amplitudes_cell(amplitudes),
     ];
     if let Some(e) = &o.engine {
         v.extend([
@@ -155,10 +159,11 @@ pub fn cells(k: f64, o: &LoopOrbit) -> Vec<Cell> {
 }
 
 /// An orbit as a JSON row: `gain` and every field of [`LoopOrbit`] (the engine's and the
-/// vehicle's beside the others; multipliers as `{re, im, abs}`).
-pub fn json(k: f64, o: &LoopOrbit) -> anyhow::Result<serde_json::Value> {
+/// vehicle's beside the others; multipliers as `{re, im, abs}`), and `amplitudes`.
+pub fn json(k: f64, o: &LoopOrbit, amplitudes: &[f64]) -> anyhow::Result<serde_json::Value> {
     let mut v = serde_json::to_value(o)?;
     v["gain"] = k.into();
+    v["amplitudes"] = serde_json::to_value(amplitudes)?;
     Ok(v)
 }
 
@@ -207,17 +212,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let run = simulate(tl, init, args.t_end, &TimeSimSettings::default())?;
         let o = orbit_from_run(tl, &run, &settings)
             .with_context(|| format!("exact orbit at {} = {k}", r.base.gain.name))?;
-        orbits.push((*k, o));
+        let amps = element_amplitudes(tl, &o, &settings)?;
+        orbits.push((*k, o, amps));
     }
     let mut out = LoopOutput::default();
     out.key(
         "orbits",
         orbits
             .iter()
-            .map(|(k, o)| json(*k, o))
+            .map(|(k, o, a)| json(*k, o, a))
             .collect::<anyhow::Result<Vec<_>>>()?,
     )?;
-    out.rows = orbits.iter().map(|(k, o)| cells(*k, o)).collect();
+    out.rows = orbits.iter().map(|(k, o, a)| cells(*k, o, a)).collect();
     let title = format!(
         "Periodic orbit of the closed loop at {} = {} (Newton from the last section crossing of \
          a {} s run)",
@@ -236,6 +242,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         vec![out],
         &title,
         "multipliers: the non-trivial Floquet multipliers, largest first (stable when all lie \
-         inside the unit circle); residual: scaled |P(y) - y|; sigma = amplitude / beta_l.",
+         inside the unit circle); residual: scaled |P(y) - y|; sigma = amplitude / beta_l; \
+         amplitudes: every element's input amplitude, from the first.",
     )
 }

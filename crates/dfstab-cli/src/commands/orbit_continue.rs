@@ -74,7 +74,8 @@ type Starts = (Vec<(LoopOrbit, serde_json::Value)>, Vec<String>);
 fn starts(l: &Loop, start: &StartArgs, t_end: f64, from: From) -> Result<Starts> {
     let name = &l.gain.name;
     let k0 = l.gain.value;
-    let tl = l.time_loop()?;
+    // A chain's (and a ring's) orbits continue through the chain's driver.
+    let tl = l.exact_loop()?;
     match from {
         From::Simulation => {
             // Without a start flag the warm-up starts where `orbit --continue` always has: 0.2 in

@@ -297,8 +297,11 @@ pub fn continue_orbit(
 ) -> Result<Continuation> {
     settings.validate()?;
     check_direction(direction)?;
-    let tl = lp.time_loop()?;
-    dispatch!(tl.order(), continue_n(lp, &tl, start, direction, settings))
+    let tl = lp.exact_loop()?;
+    dispatch!(
+        tl.integration_order(),
+        continue_n(lp, &tl, start, direction, settings)
+    )
 }
 
 fn check_direction(direction: f64) -> Result<()> {

@@ -171,8 +171,8 @@ pub fn continue_period_doubled_loop(
         return Err(Error::invalid("flip.kind", 0.0, "must be a flip"));
     }
     let l = lp.with_gain(flip.point.gain);
-    let tl = l.time_loop()?;
-    dispatch!(tl.order(), doubled_n(&l, &tl, flip, settings))
+    let tl = l.exact_loop()?;
+    dispatch!(tl.integration_order(), doubled_n(&l, &tl, flip, settings))
 }
 
 pub(super) fn doubled_n<const N: usize>(

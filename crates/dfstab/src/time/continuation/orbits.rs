@@ -35,7 +35,7 @@ impl<const N: usize> Ctx<'_, N> {
         y
     }
     pub(super) fn time_loop(&self, p: f64) -> Result<TimeLoop> {
-        self.lp.with_gain(p).time_loop()
+        self.lp.with_gain(p).exact_loop()
     }
     /// The return map of `model` from the last recorded period, its derivative by `method`.
     pub(super) fn map_for<'m>(
@@ -270,8 +270,8 @@ pub fn switch_branch(
         ));
     }
     let l = lp.with_gain(bif.point.gain);
-    let tl = l.time_loop()?;
-    dispatch!(tl.order(), switch_n(&l, &tl, bif, settings))
+    let tl = l.exact_loop()?;
+    dispatch!(tl.integration_order(), switch_n(&l, &tl, bif, settings))
 }
 
 pub(super) fn switch_n<const N: usize>(
