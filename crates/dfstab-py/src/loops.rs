@@ -620,7 +620,11 @@ impl Core {
                 t_end,
                 &dfstab::time::sim::TimeSimSettings::default(),
             )?;
-            dfstab::time::orbit::orbit_from_run(&tl, &run, &settings)
+            let orbit = dfstab::time::orbit::orbit_from_run(&tl, &run, &settings)?;
+            // Every element's input amplitude (a chain's, a ring's), as the CLI's `amplitudes`.
+            let amplitudes =
+                dfstab::time::chain::orbit::element_amplitudes(&tl, &orbit, &settings)?;
+            Ok(OrbitOut { orbit, amplitudes })
         })?
         .map_err(err)?;
         to_py_named(py, &o, "LoopOrbit")
@@ -861,4 +865,13 @@ impl CaseOut {
             verdict: balance::VerdictRow::of(&c.verdict, scale, engine),
         }
     }
+}
+
+/// An exact orbit with every element's input amplitude: the record `Loop.orbit` returns (the
+/// CLI's `orbit` row).
+#[derive(serde::Serialize)]
+struct OrbitOut {
+    #[serde(flatten)]
+    orbit: dfstab::time::orbit::LoopOrbit,
+    amplitudes: Vec<f64>,
 }

@@ -592,6 +592,10 @@ impl Loop {
     pub fn cycle_start(&self, amplitude: f64, w: f64) -> Result<Vec<f64>> {
         crate::error::require_positive("amplitude", amplitude)?;
         crate::error::require_positive("w", w)?;
+        if self.element.single().is_none() {
+            // A chain's or a ring's stages from their steady state under the sine.
+            return self.chain_cycle_start(amplitude, w);
+        }
         let tl = self.simulation_loop()?;
         let df = self.describing(false)?;
         let n = df

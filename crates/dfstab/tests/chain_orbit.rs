@@ -24,8 +24,8 @@ use dfstab::tf::Tf;
 use dfstab::time::chain::orbit::element_amplitudes;
 use dfstab::time::measure::Outcome;
 use dfstab::time::orbit::{
-    find_orbit, orbit_from_run, return_map, JacobianMethod, LoopOrbit, OrbitSettings,
-    OrbitStability,
+    find_orbit, orbit_from_run, orbit_near_cycle, return_map, JacobianMethod, LoopOrbit,
+    OrbitSettings, OrbitStability,
 };
 use dfstab::time::sim::{simulate, TimeSimResult, TimeSimSettings, TimeSimulation};
 use dfstab::time::TimeLoop;
@@ -244,4 +244,41 @@ fn a_far_rate_limit_gives_the_saturation_loops_exact_orbit() {
         assert!((a.abs - b.abs).abs() < 1e-7, "{os:?}\n{oc:?}");
     }
     assert_eq!(os.stability, oc.stability);
+}
+
+/// The start from a harmonic-balance cycle builds every stage's state (the stages driven by
+/// the cycle's sine to their steady state): from each cycle Newton finds an exact orbit, the
+/// stable cycles' the orbits the long runs settle on.
+#[test]
+fn harmonic_balance_cycles_of_chains_and_rings_lead_to_their_exact_orbits() {
+    let l = rate_sat(0.5);
+    let case = l.chain_case().unwrap();
+    let tl = l.simulation_loop().unwrap();
+    let (settled, _) = orbit(&tl, 2.5, 800.0);
+    for c in &case.cycles {
+        let o = orbit_near_cycle(&l, c.cycle.sigma, c.cycle.w, &settings()).unwrap();
+        eprintln!(
+            "rate+sat: harmonic balance A {:.5} w {:.5} ({:?}) -> exact A {:.6} w {:.6} rho {:.4} ({:?})",
+            c.cycle.sigma, c.cycle.w, c.cycle.stability, o.amplitude, o.w, o.spectral_radius, o.stability
+        );
+        if c.cycle.stability == dfstab::balance::Stability::Stable {
+            assert!((o.amplitude - settled.amplitude).abs() < 1e-8 * o.amplitude);
+            assert_eq!(o.stability, OrbitStability::Stable);
+        } else {
+            // The basin's edge: a saddle orbit.
+            assert_eq!(o.stability, OrbitStability::Unstable);
+            assert!(o.amplitude < settled.amplitude);
+        }
+    }
+    let r = two_saturations();
+    let case = r.ring_case().unwrap();
+    let tl = r.simulation_loop().unwrap();
+    let (settled, _) = orbit(&tl, 1.0, 600.0);
+    let c = &case.cycles[0].cycle;
+    let o = orbit_near_cycle(&r, c.sigma, c.w, &settings()).unwrap();
+    eprintln!(
+        "ring: harmonic balance A {:.5} w {:.5} -> exact A {:.6} w {:.6}",
+        c.sigma, c.w, o.amplitude, o.w
+    );
+    assert!((o.amplitude - settled.amplitude).abs() < 1e-8 * o.amplitude);
 }

@@ -1062,7 +1062,10 @@ class Loop:
     ) -> PeriodicOrbit:
         """The exact periodic orbit near the end of a ``t_end`` s run (the CLI's ``orbit``): Newton
         on the Poincaré return map from the run's last section crossing, with the Floquet
-        multipliers (a :class:`PeriodicOrbit`; ``floquet`` gives them as a complex array). The run
+        multipliers (a :class:`PeriodicOrbit`; ``floquet`` gives them as a complex array), and
+        ``amplitudes``, every element's input amplitude (one per element of a chain or a ring,
+        whose orbits are found through the chain's driver with a saltation matrix at every
+        stage's event; ``[amplitude]`` for one element). The run
         starts as in :meth:`simulate` (``theta0_deg`` for vehicle loops, ``x0`` or ``near_cycle``
         for any). A run that does not settle wanders around an unstable orbit, which is then the
         one found. ``ConvergenceError`` when the run diverges or settles to the equilibrium. The

@@ -877,7 +877,7 @@ pub fn orbit_near_cycle(
 ) -> Result<LoopOrbit> {
     require_positive("amplitude", amplitude)?;
     require_positive("w", w)?;
-    let tl = lp.time_loop()?;
+    let tl = lp.exact_loop()?;
     let init = lp.cycle_start(amplitude, w)?;
     let period = std::f64::consts::TAU / w;
     let run = crate::time::sim::simulate(

@@ -53,6 +53,7 @@ pub(crate) mod driver;
 pub(crate) mod monodromy;
 pub mod orbit;
 mod stages;
+mod start;
 pub mod table;
 
 use serde::{Deserialize, Serialize};
