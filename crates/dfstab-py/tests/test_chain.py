@@ -1,12 +1,15 @@
 """Chains of elements from Python (issue 24 item 1): ``Loop(plant, [RateLimit(1), Saturation(1)])``.
 A list of one element is that element (same results, bit for bit); a longer chain's linear
 stability closes the loop through the product of its stages' linearisations; a chain simulates
-(the library's chain time domain); bad chains and the analyses that do not take a longer chain
-yet are refused with a ``ValueError`` naming ``nonlinearity``."""
+(the library's chain time domain); a chain's exact periodic orbit (the chain's driver, a saltation
+matrix at every stage's event) is the CLI's, with every element's amplitude; bad chains and the
+analyses that do not take a longer chain yet are refused with a ``ValueError`` naming
+``nonlinearity``."""
 
 from __future__ import annotations
 
 import math
+from typing import Any, Callable
 from pathlib import Path
 
 import pytest
@@ -47,7 +50,7 @@ def test_bad_chains_are_refused_by_name() -> None:
     with pytest.raises(ValueError, match=r"nonlinearity\[0\]"):
         dfstab.Loop(PLANT, [dfstab.Sine(), dfstab.Saturation(limit=1.0)], gain=2.0).limit_cycles()
     with pytest.raises(ValueError, match="single element"):
-        loop.orbit()
+        loop.with_delay(0.5).simulate(10.0)
     # What the chain's time domain does not take yet is named by its stage.
     with pytest.raises(ValueError, match=r"nonlinearity\[0\]"):
         dfstab.Loop(PLANT, [dfstab.Sine(), dfstab.Saturation(limit=1.0)], gain=2.0).simulate(10.0)
@@ -107,3 +110,24 @@ def test_a_chains_limit_cycles_are_the_librarys() -> None:
         assert c.branch == "chain"
     b = loop.boundaries(gain=[4.0])
     assert len(b.branches) >= 1
+
+
+def test_a_chains_exact_orbit_is_the_clis(tmp_path: Path, cli: Callable[..., Any]) -> None:
+    # Rate limit 0.5 then saturation 1 before 2/(s (s + 1)): from e(0) = 2.5 the run settles on
+    # the stable orbit (A = 4.707521, w = 0.435554, multiplier 0.5423; tests/chain_orbit.rs).
+    loop = dfstab.Loop(PLANT, [dfstab.RateLimit(0.5), dfstab.Saturation(limit=1.0)], gain=2.0)
+    o = loop.orbit(300.0, x0=[-2.5, 0.0])
+    assert o.stability == "stable"
+    assert abs(o.amplitude - 4.707521) < 1e-5
+    assert abs(o.w - 0.435554) < 1e-5
+    assert abs(o.spectral_radius - 0.5423) < 1e-3
+    assert len(o.amplitudes) == 2 and abs(o.amplitudes[0] - o.amplitude) < 1e-9 * o.amplitude
+    f = tmp_path / "chain.toml"
+    f.write_text(
+        '[linear]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\ngain = 2.0\n'
+        '[[nonlinearity]]\nkind = "rate-limit"\nrate = 0.5\n'
+        '[[nonlinearity]]\nkind = "saturation"\nlimit = 1.0\n'
+    )
+    want = cli("orbit", "--loop", str(f), "--x0=-2.5,0")["loops"][0]["orbits"][0]
+    assert o.amplitude == want["amplitude"] and o.w == want["w"]
+    assert list(o.amplitudes) == want["amplitudes"]

@@ -63,9 +63,26 @@ def test_what_does_not_take_a_ring_names_the_block(tmp_path: Path) -> None:
     f.write_text(RING)
     loop = dfstab.Loop.from_toml(f)
     with pytest.raises(ValueError, match="block"):
-        loop.orbit()
-    with pytest.raises(ValueError, match="block"):
-        loop.verify()
+        loop.with_delay(0.5).simulate(10.0)
+
+
+def test_a_rings_exact_orbit_and_verify(tmp_path: Path) -> None:
+    # The ring's exact orbit (its chain's driver and monodromy): the long run's cycle
+    # (A = 1.623660, w = 1.433353, multiplier 0.0845; tests/chain_orbit.rs), both places'
+    # amplitudes; verify checks the harmonic-balance cycle (A 1.65975, w 1.41421) against the
+    # run and the exact orbit.
+    f = tmp_path / "ring.toml"
+    f.write_text(RING)
+    loop = dfstab.Loop.from_toml(f)
+    o = loop.orbit()
+    assert o.stability == "stable"
+    assert abs(o.amplitude - 1.623660) < 1e-5 and abs(o.w - 1.433353) < 1e-5
+    assert len(o.amplitudes) == 2
+    rows = loop.verify()
+    assert len(rows) == 1
+    r = rows[0].to_dict()
+    assert r["verdict"] == "confirmed"
+    assert abs(r["orbit"]["amplitude"] - 1.623660) < 1e-5
 
 
 def test_a_rings_run_equals_the_clis(tmp_path: Path, cli: Callable[..., Any]) -> None:

@@ -64,7 +64,6 @@ use crate::balance::{CurvePoint, Stability};
 use crate::error::{require_positive, Error, Result};
 use crate::feedback::Loop;
 use crate::labels::BranchLabel;
-use crate::nonlinearity::Nonlinearity;
 use crate::time::measure::Outcome;
 use crate::time::orbit::{find_orbit, orbit_from_run, LoopOrbit, OrbitSettings, OrbitStability};
 use crate::time::sim::{simulate, LoopCrossing, TimeSimResult, TimeSimSettings};
@@ -72,6 +71,8 @@ use crate::time::threshold::{
     saddle_between, threshold_and_saddle, threshold_eval, Excitation, SaddleSearch,
 };
 use crate::time::TimeLoop;
+
+mod chain;
 
 /// A limit cycle predicted by harmonic balance (eq. 28), to be checked in the time domain.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -318,7 +319,7 @@ pub fn verify_predictions(
     for p in predictions {
         check_prediction(l, p)?;
     }
-    let scale = l.describing(false)?.beta_limit_rad();
+    let scale = chain::scale(l)?;
     predictions
         .par_iter()
         .map(|p| verify_one(&l.with_gain(p.gain), p, scale, settings))
@@ -352,6 +353,9 @@ pub fn verify_loop(
 ) -> Result<Vec<VerifyRow>> {
     use crate::balance::DfTable;
     settings.validate()?;
+    if let Some(p) = chain::predictions(l, gains)? {
+        return verify_predictions(l, &p, settings);
+    }
     let df = l.describing(false)?;
     let table = DfTable::new(&df, l.search_box())?;
     let mut predictions = Vec::new();
@@ -767,7 +771,7 @@ pub fn verify_branches(
 ) -> Result<Vec<BoundaryVerifyRow>> {
     let ls = settings.loop_settings();
     ls.validate()?;
-    let scale = l.describing(false)?.beta_limit_rad();
+    let scale = chain::scale(l)?;
     let mut jobs = Vec::new();
     for (bi, b) in branches.iter().enumerate() {
         for pi in pick_points(&b.points, settings.sigma_min, settings.points_per_branch) {
@@ -815,6 +819,6 @@ pub fn verify_boundaries(
         a1_max: settings.a1_max,
         ..crate::balance::ContinuationOptions::default()
     };
-    let (branches, _) = l.boundaries(&opts, false)?;
+    let branches = chain::boundaries(l, &opts)?;
     verify_branches(l, &branches, settings, progress)
 }

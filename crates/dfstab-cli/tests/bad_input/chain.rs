@@ -103,8 +103,12 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
             &["boundaries", "--loop", "@chain-sine.toml"],
             "nonlinearity[0]",
         ),
-        (&["orbit", "--loop", "@chain-ok.toml"], "single element"),
-        (&["verify", "--loop", "@chain-ok.toml"], "single element"),
+        // Exact orbits and verify take chains; attractors and a delay do not yet.
+        (&["attractor", "--loop", "@chain-ok.toml"], "single element"),
+        (
+            &["orbit", "--loop", "@chain-ok.toml", "--delay", "0.5"],
+            "single element",
+        ),
         // What the chain's time domain does not take yet, named by the stage.
         (
             &["simulate", "--loop", "@chain-sine.toml"],

@@ -61,8 +61,12 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
         ),
         (&["limit-cycles", "--loop", "@ring-bad-key.toml"], "[ring]"),
         // A ring that a command does not take yet is refused naming `block`.
-        (&["orbit", "--loop", "@ring-ok.toml"], "block"),
-        (&["verify", "--loop", "@ring-ok.toml"], "block"),
+        // Exact orbits and verify take rings; attractors and a delay do not yet.
+        (&["attractor", "--loop", "@ring-ok.toml"], "block"),
+        (
+            &["orbit", "--loop", "@ring-ok.toml", "--delay", "0.5"],
+            "block",
+        ),
     ];
     c.iter().map(|(a, w)| (a.to_vec(), *w)).collect()
 }
