@@ -1,0 +1,110 @@
+//! `dfstab orbit` and `verify` on a ring and a chain (issue 24 item 3): the orbit's one schema
+//! (the JSON keys of a loop of one element, `amplitudes` with every element's), the library's
+//! orbit to the bit, and `verify --gain` checking a chain's cycles with their exact orbits.
+
+mod common;
+
+use std::collections::BTreeSet;
+
+use serde_json::Value;
+
+const RING: &str = "[ring]\ngain = 10.0\n[[block]]\nkind = \"saturation\"\nlimit = 1.0\n[[block]]\nkind = \"linear\"\nnum = [1.0]\nden = [1.0, 1.0]\n[[block]]\nkind = \"saturation\"\nlimit = 0.5\n[[block]]\nkind = \"linear\"\nnum = [1.0]\nden = [1.0, 2.0, 0.0]\n";
+
+const PLAIN: &str = "[linear]\nnum = [1.0]\nden = [1.0, 3.0, 2.0, 0.0]\ngain = 10.0\n[nonlinearity]\nkind = \"saturation\"\nlimit = 1.0\n";
+
+const CHAIN: &str = "[linear]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\ngain = 2.0\n[[nonlinearity]]\nkind = \"rate-limit\"\nrate = 0.5\n[[nonlinearity]]\nkind = \"saturation\"\nlimit = 1.0\n";
+
+fn write(dir: &std::path::Path, name: &str, body: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, body).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = common::dfstab(args);
+    assert!(out.status.success(), "{args:?}: {out:?}");
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn orbit_keys(v: &Value) -> BTreeSet<String> {
+    v["loops"][0]["orbits"][0]
+        .as_object()
+        .unwrap()
+        .keys()
+        .cloned()
+        .collect()
+}
+
+#[test]
+fn a_rings_orbit_in_the_one_schema() {
+    let dir = tempfile::tempdir().unwrap();
+    let ring = write(dir.path(), "ring.toml", RING);
+    let plain = write(dir.path(), "plain.toml", PLAIN);
+    let r = json(&["orbit", "--loop", &ring, "--format", "json"]);
+    let p = json(&["orbit", "--loop", &plain, "--format", "json"]);
+    assert_eq!(orbit_keys(&r), orbit_keys(&p));
+    let o = &r["loops"][0]["orbits"][0];
+    assert_eq!(o["stability"], "stable");
+    assert!((o["amplitude"].as_f64().unwrap() - 1.623660).abs() < 1e-5);
+    assert!((o["w"].as_f64().unwrap() - 1.433353).abs() < 1e-5);
+    let amps = o["amplitudes"].as_array().unwrap();
+    assert_eq!(amps.len(), 2);
+    assert_eq!(amps[0].as_f64().unwrap(), {
+        let a = o["amplitude"].as_f64().unwrap();
+        // The first element's input is e: the same fundamental to rounding.
+        let b = amps[0].as_f64().unwrap();
+        assert!((a - b).abs() < 1e-9 * a);
+        b
+    });
+    // One element: `amplitudes` is `[amplitude]`.
+    let q = &p["loops"][0]["orbits"][0];
+    assert_eq!(q["amplitudes"].as_array().unwrap().len(), 1);
+    assert_eq!(q["amplitudes"][0], q["amplitude"]);
+    // The CSV has the column.
+    let out = common::dfstab(&["orbit", "--loop", &ring, "--format", "csv"]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .any(|c| c == "amplitudes"));
+}
+
+#[test]
+fn verify_checks_a_chains_cycles_with_exact_orbits() {
+    let dir = tempfile::tempdir().unwrap();
+    let chain = write(dir.path(), "chain.toml", CHAIN);
+    let v = json(&[
+        "verify", "--loop", &chain, "--gain", "2", "--format", "json",
+    ]);
+    let rows = v["loops"][0]["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0]["verdict"], "threshold_found");
+    assert_eq!(rows[0]["orbit"]["stability"], "unstable");
+    assert_eq!(rows[1]["orbit"]["stability"], "stable");
+    assert!((rows[1]["orbit"]["amplitude"].as_f64().unwrap() - 4.707521).abs() < 1e-5);
+    // `orbit --continue` continues the chain's stable orbit from a run (--x0 above the
+    // threshold) down in the gain to its fold with the saddle (measured: k = 1.77441,
+    // A = 2.36675, w = 0.61935), below which the loop has no oscillation.
+    let c = json(&[
+        "orbit",
+        "--loop",
+        &chain,
+        "--continue",
+        "1.5:2.5",
+        "--x0=-2.5,0",
+        "--format",
+        "json",
+    ]);
+    let c = &c["loops"][0]["continuation"];
+    assert_eq!(c["branches"].as_array().unwrap().len(), 2);
+    let fold = c["bifurcations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["kind"] == "fold")
+        .expect("a fold");
+    let k = fold["gain"].as_f64().unwrap();
+    assert!((k - 1.77441).abs() < 1e-4, "{fold}");
+}
