@@ -49,13 +49,9 @@ fn a_rings_orbit_in_the_one_schema() {
     assert!((o["w"].as_f64().unwrap() - 1.433353).abs() < 1e-5);
     let amps = o["amplitudes"].as_array().unwrap();
     assert_eq!(amps.len(), 2);
-    assert_eq!(amps[0].as_f64().unwrap(), {
-        let a = o["amplitude"].as_f64().unwrap();
-        // The first element's input is e: the same fundamental to rounding.
-        let b = amps[0].as_f64().unwrap();
-        assert!((a - b).abs() < 1e-9 * a);
-        b
-    });
+    // The first element's input is e: the same fundamental to rounding.
+    let (a, b) = (o["amplitude"].as_f64().unwrap(), amps[0].as_f64().unwrap());
+    assert!((a - b).abs() < 1e-9 * a);
     // One element: `amplitudes` is `[amplitude]`.
     let q = &p["loops"][0]["orbits"][0];
     assert_eq!(q["amplitudes"].as_array().unwrap().len(), 1);
