@@ -607,28 +607,13 @@ impl Loop {
                 detail: format!("no describing-function branch at amplitude {amplitude}, w {w}"),
             })?;
         let a_e = amplitude * df.beta_limit_rad();
-        let ss = &tl.linear;
-        let k = ss.order();
-        let m = nalgebra::DMatrix::from_fn(k, k, |i, j| {
-            let v = Complex64::new(-ss.a[(i, j)], 0.0);
-            if i == j {
-                v + Complex64::new(0.0, w)
-            } else {
-                v
-            }
-        });
         // With a delay the element's output lags its input by `w tau`.
         let u = if self.delay() > 0.0 {
             n * a_e * Complex64::from_polar(1.0, -w * self.delay())
         } else {
             n * a_e
         };
-        let rhs = nalgebra::DVector::from_iterator(k, ss.b.iter().map(|&b| u * b));
-        let x = m.lu().solve(&rhs).ok_or_else(|| Error::Numerical {
-            what: "linearised cycle",
-            detail: format!("jw I - A is singular at w = {w}"),
-        })?;
-        let xs: Vec<f64> = x.iter().map(|z| z.im).collect();
+        let xs = forced_state(&tl.linear, w, u)?;
         let s: Vec<f64> = match self.element.element("the linearised cycle")? {
             Element::Engine {
                 xi,
@@ -663,4 +648,29 @@ impl Loop {
         }
         tl.state(&xs, &s)
     }
+}
+
+/// The linear part's state at `t = 0` of its forced response to the input `u(t) = Im(U e^{jwt})`:
+/// `x = Im((jwI - A)^-1 B U)` ([`Loop::cycle_start`], and a chain's,
+/// [`crate::time::chain`]'s start).
+///
+/// # Errors
+///
+/// [`Error::Numerical`] when `jw I - A` is singular.
+pub(crate) fn forced_state(ss: &StateSpace, w: f64, u: Complex64) -> Result<Vec<f64>> {
+    let k = ss.order();
+    let m = nalgebra::DMatrix::from_fn(k, k, |i, j| {
+        let v = Complex64::new(-ss.a[(i, j)], 0.0);
+        if i == j {
+            v + Complex64::new(0.0, w)
+        } else {
+            v
+        }
+    });
+    let rhs = nalgebra::DVector::from_iterator(k, ss.b.iter().map(|&b| u * b));
+    let x = m.lu().solve(&rhs).ok_or_else(|| Error::Numerical {
+        what: "linearised cycle",
+        detail: format!("jw I - A is singular at w = {w}"),
+    })?;
+    Ok(x.iter().map(|z| z.im).collect())
 }

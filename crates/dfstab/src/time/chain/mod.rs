@@ -41,8 +41,9 @@
 //! A chain of one stage never comes here: it is its element ([`Chain::single`]) and runs the
 //! element's own code, bit for bit. What a longer chain does not take yet is refused by name:
 //! shaped elements, the `sin x` element and an engine before the last stage
-//! (refused when the loop is built, [`crate::time::TimeLoop::with_chain`]), a delay, and the analyses built on the single element's saltation
-//! (periodic orbits, attractors and continuation).
+//! (refused when the loop is built, [`crate::time::TimeLoop::with_chain`]), a delay, and the
+//! attractors. Periodic orbits and their continuation take the chain ([`orbit`]: the chain's
+//! driver, with the exact monodromy of [`monodromy`], a saltation matrix at every stage's event).
 
 // Exact comparisons are intended: resets put the state exactly on the event surfaces.
 #![allow(clippy::float_cmp)]
@@ -592,53 +593,64 @@ impl ChainModel {
         y: &[f64; N],
         ge: [f64; N],
     ) -> [f64; N] {
-        use code::*;
         let mut g = ge;
+        for (i, k) in self.stages.iter().enumerate() {
+            g = Self::stage_gradient(k, m.0[i], &g, y);
+        }
+        g
+    }
+
+    /// The gradient of a stage's output in mode `mi` from the gradient `g` of its input (the
+    /// step of [`ChainModel::output_gradient`], and of the chain's monodromy).
+    pub(crate) fn stage_gradient<const N: usize>(
+        k: &Kind,
+        mi: u8,
+        g: &[f64; N],
+        y: &[f64; N],
+    ) -> [f64; N] {
+        use code::*;
+        let g = *g;
         let unit = |slot: usize| {
             let mut u = [0.0; N];
             u[slot] = 1.0;
             u
         };
         let scale = |g: [f64; N], k: f64| g.map(|x| k * x);
-        for (i, k) in self.stages.iter().enumerate() {
-            let mi = m.0[i];
-            g = match *k {
-                Kind::Saturation { k, .. } => scale(g, if mi == INNER { k } else { 0.0 }),
-                Kind::DeadZone { k, .. } => scale(g, if mi == INNER { 0.0 } else { k }),
-                Kind::Relay { .. } | Kind::Hysteresis { .. } => [0.0; N],
-                Kind::Backlash { k, slot, .. } => {
-                    if mi == FREE {
-                        unit(slot)
-                    } else {
-                        scale(g, k)
-                    }
+        match *k {
+            Kind::Saturation { k, .. } => scale(g, if mi == INNER { k } else { 0.0 }),
+            Kind::DeadZone { k, .. } => scale(g, if mi == INNER { 0.0 } else { k }),
+            Kind::Relay { .. } | Kind::Hysteresis { .. } => [0.0; N],
+            Kind::Backlash { k, slot, .. } => {
+                if mi == FREE {
+                    unit(slot)
+                } else {
+                    scale(g, k)
                 }
-                Kind::Rate { slot, .. } => {
-                    if mi == TRACKING {
-                        g
-                    } else {
-                        unit(slot)
-                    }
+            }
+            Kind::Rate { slot, .. } => {
+                if mi == TRACKING {
+                    g
+                } else {
+                    unit(slot)
                 }
-                Kind::Engine { sine, slot, .. } => {
-                    scale(unit(slot), if sine { y[slot].cos() } else { 1.0 })
+            }
+            Kind::Engine { sine, slot, .. } => {
+                scale(unit(slot), if sine { y[slot].cos() } else { 1.0 })
+            }
+            Kind::Linear {
+                ord,
+                ref c,
+                d,
+                slot,
+                ..
+            } => {
+                let mut h = scale(g, d);
+                for q in 0..ord {
+                    h[slot + q] += c[q];
                 }
-                Kind::Linear {
-                    ord,
-                    ref c,
-                    d,
-                    slot,
-                    ..
-                } => {
-                    let mut h = scale(g, d);
-                    for q in 0..ord {
-                        h[slot + q] += c[q];
-                    }
-                    h
-                }
-            };
+                h
+            }
         }
-        g
     }
 }
 

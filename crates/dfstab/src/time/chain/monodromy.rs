@@ -86,43 +86,7 @@ impl ChainModel {
             gv[0][j] = -c;
         }
         for (i, k) in self.stages.iter().enumerate() {
-            let mi = m.0[i];
-            let g = &gv[i];
-            gv[i + 1] = match *k {
-                Kind::Saturation { k, .. } => scale(g, if mi == INNER { k } else { 0.0 }),
-                Kind::DeadZone { k, .. } => scale(g, if mi == INNER { 0.0 } else { k }),
-                Kind::Relay { .. } | Kind::Hysteresis { .. } => [0.0; N],
-                Kind::Backlash { k, slot, .. } => {
-                    if mi == FREE {
-                        unit(slot)
-                    } else {
-                        scale(g, k)
-                    }
-                }
-                Kind::Rate { slot, .. } => {
-                    if mi == TRACKING {
-                        *g
-                    } else {
-                        unit(slot)
-                    }
-                }
-                Kind::Engine { sine, slot, .. } => {
-                    scale(&unit(slot), if sine { y[slot].cos() } else { 1.0 })
-                }
-                Kind::Linear {
-                    ord,
-                    ref c,
-                    d,
-                    slot,
-                    ..
-                } => {
-                    let mut h = scale(g, d);
-                    for q in 0..ord {
-                        h[slot + q] += c[q];
-                    }
-                    h
-                }
-            };
+            gv[i + 1] = Self::stage_gradient(k, m.0[i], &gv[i], y);
         }
         let mut gvd = vec![[0.0; N]; len + 1];
         for (j, ca) in model.ca.iter().enumerate() {

@@ -15,10 +15,10 @@
 
 use super::{ChainModes, Kind};
 use crate::error::{Error, Result};
-use crate::hybrid::{Control, HybridSettings};
-use crate::ode::{DenseStep, OdeSettings};
+use crate::hybrid::Control;
+use crate::ode::DenseStep;
 use crate::time::element::{ElementMode, Model, Runner};
-use crate::time::orbit::{LoopOrbit, OrbitSettings};
+use crate::time::orbit::{return_map_for, JacobianMethod, LoopOrbit, OrbitSettings};
 use crate::time::{dispatch, TimeLoop};
 
 /// The Newton variables of a chain loop: every active state but a relay's level (a discrete
@@ -96,14 +96,8 @@ fn amplitudes_n<const N: usize>(
     let Some(Ok(c)) = &model.chain else {
         return Ok(Vec::new());
     };
-    let hs = HybridSettings {
-        ode: OdeSettings {
-            tolerances: settings.tolerances,
-            h_max: 0.25,
-            ..OdeSettings::default()
-        },
-        ..HybridSettings::default()
-    };
+    // The return map's own integration settings.
+    let hs = return_map_for(&model, period, settings, JacobianMethod::FiniteDifferences).hs;
     let (x, wq) = crate::quadrature::gauss_legendre(NODES)?;
     let w = std::f64::consts::TAU / period;
     let len = c.stages.len();

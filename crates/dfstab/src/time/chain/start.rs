@@ -81,22 +81,7 @@ impl Loop {
         )?;
         let driven = TimeLoop::with_chain(osc, self.element.clone())?;
         let (stages, u) = dispatch!(driven.integration_order(), steady_n(&driven, a, w))?;
-        let ss = &tl.linear;
-        let k = ss.order();
-        let m = DMatrix::from_fn(k, k, |i, j| {
-            let v = Complex64::new(-ss.a[(i, j)], 0.0);
-            if i == j {
-                v + Complex64::new(0.0, w)
-            } else {
-                v
-            }
-        });
-        let rhs = DVector::from_iterator(k, ss.b.iter().map(|&b| u * b));
-        let x = m.lu().solve(&rhs).ok_or_else(|| Error::Numerical {
-            what: "linearised cycle",
-            detail: format!("jw I - A is singular at w = {w}"),
-        })?;
-        let xs: Vec<f64> = x.iter().map(|z| z.im).collect();
+        let xs = crate::feedback::forced_state(&tl.linear, w, u)?;
         if xs.iter().chain(&stages).any(|v| !v.is_finite()) {
             return Err(Error::invalid(
                 "amplitude",
