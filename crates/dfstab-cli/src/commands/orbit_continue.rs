@@ -95,7 +95,8 @@ type Starts = (Vec<(LoopOrbit, serde_json::Value)>, Vec<String>);
 fn starts(l: &Loop, start: &StartArgs, t_end: f64, from: From) -> Result<Starts> {
     let name = &l.gain.name;
     let k0 = l.gain.value;
-    // With a delay the warm-up and the orbit are the delayed ones.
+    // The warm-up and the orbit are the delayed ones with a delay, and a chain's (and a ring's)
+    // run through the chain's driver.
     let tl = l.simulation_loop()?;
     match from {
         From::Simulation => {

@@ -318,8 +318,11 @@ pub fn continue_orbit(
         // The delayed return map ([`delayed`]).
         return continue_orbit_by(lp, ContinuationParameter::Gain, start, direction, settings);
     }
-    let tl = lp.time_loop()?;
-    dispatch!(tl.order(), continue_n(lp, &tl, start, direction, settings))
+    let tl = lp.exact_loop()?;
+    dispatch!(
+        tl.integration_order(),
+        continue_n(lp, &tl, start, direction, settings)
+    )
 }
 
 /// [`continue_orbit`] in `parameter`: the gain (as [`continue_orbit`]), or the delay of a loop
@@ -402,7 +405,7 @@ pub(crate) fn continue_orbit_in(
         );
     }
     dispatch!(
-        tl.order(),
+        tl.integration_order(),
         continue_at(lp, &tl, (at, p0), start, direction, settings)
     )
 }

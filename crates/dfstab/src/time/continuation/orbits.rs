@@ -42,7 +42,7 @@ impl<const N: usize> Ctx<'_, N> {
     pub(super) fn time_loop(&self, p: f64) -> Result<TimeLoop> {
         match self.at {
             Some(at) => at(p),
-            None => self.lp.with_gain(p).time_loop(),
+            None => self.lp.with_gain(p).exact_loop(),
         }
     }
     /// The return map of `model` from the last recorded period, its derivative by `method`.
@@ -316,8 +316,8 @@ pub fn switch_branch(
         ));
     }
     let l = lp.with_gain(bif.point.gain);
-    let tl = l.time_loop()?;
-    dispatch!(tl.order(), switch_n(&l, &tl, bif, settings))
+    let tl = l.exact_loop()?;
+    dispatch!(tl.integration_order(), switch_n(&l, &tl, bif, settings))
 }
 
 pub(super) fn switch_n<const N: usize>(
