@@ -59,6 +59,21 @@ fn table(c: &mut Criterion) {
     g.bench_function("grid_41x41_parallel", |b| {
         b.iter(|| ChainDfTable::new(&ch, &amps, &ws, &s).unwrap())
     });
+    // The paper's grid (the default search box, the one figure 12 uses): 72 amplitudes over
+    // [0.01, 5], 110 frequencies over [0.05, 20], log-spaced.
+    let bx = dfstab::balance::SearchBox::default();
+    let logn = |lo: f64, hi: f64, n: usize, k: usize| {
+        (lo.ln() + (hi / lo).ln() * k as f64 / (n - 1) as f64).exp()
+    };
+    let pa: Vec<f64> = (0..bx.n_sigma)
+        .map(|k| logn(bx.sigma_min, bx.sigma_max, bx.n_sigma, k))
+        .collect();
+    let pw: Vec<f64> = (0..bx.n_w)
+        .map(|k| logn(bx.w_min, bx.w_max, bx.n_w, k))
+        .collect();
+    g.bench_function("paper_grid_72x110_parallel", |b| {
+        b.iter(|| ChainDfTable::new(&ch, &pa, &pw, &s).unwrap())
+    });
     g.finish();
 }
 

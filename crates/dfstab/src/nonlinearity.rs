@@ -13,9 +13,11 @@
 //! element is a chain of one.
 
 pub mod chain;
+mod grid;
 pub mod ring;
 
 pub use chain::{Chain, LinearBlock, Stage};
+pub use grid::DfGrid;
 pub use ring::{Block, Ring};
 
 use serde::{Deserialize, Serialize};
@@ -53,19 +55,28 @@ pub trait Nonlinearity: Sync {
     fn domain_edge(&self) -> Option<f64> {
         None
     }
-    /// [`Nonlinearity::branches`] at every node of the grid `sigmas x ws`, row by row
-    /// (`out[i * ws.len() + j]` at `(sigmas[i], ws[j])`), in parallel: what
+    /// [`Nonlinearity::branches`] at every node of the grid `sigmas x ws`, row by row (node
+    /// `i * ws.len() + j` at `(sigmas[i], ws[j])`), rows in parallel: what
     /// [`crate::balance::DfTable`] tabulates. A nonlinearity whose work separates by axis
     /// overrides it with the same values ([`crate::ring::RingDf`]).
-    fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<Vec<Vec<DfPoint>>> {
+    fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<DfGrid> {
         use rayon::prelude::*;
-        (0..sigmas.len() * ws.len())
-            .into_par_iter()
-            .map(|n| {
-                crate::cancel::check()?;
-                self.branches(sigmas[n / ws.len()], ws[n % ws.len()])
+        let rows = sigmas
+            .par_iter()
+            .map(|&sigma| {
+                let mut row = DfGrid::with_capacity(ws.len());
+                for &w in ws {
+                    crate::cancel::check()?;
+                    row.push(self.branches(sigma, w)?);
+                }
+                Ok(row)
             })
-            .collect()
+            .collect::<Result<Vec<DfGrid>>>()?;
+        let mut grid = DfGrid::with_capacity(sigmas.len() * ws.len());
+        for r in &rows {
+            grid.append(r);
+        }
+        Ok(grid)
     }
 }
 

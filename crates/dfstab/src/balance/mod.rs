@@ -370,10 +370,10 @@ pub struct DfTable<'a, N: Nonlinearity + ?Sized> {
     bx: SearchBox,
     sigmas: Vec<f64>,
     ws: Vec<f64>,
-    /// `values[i * n_w + j]` = branches at `(sigmas[i], ws[j])`.
-    values: Vec<Vec<DfPoint>>,
-    /// Interned labels: `ids[i * n_w + j][k]` is the index in `labels` of `values[..][k].branch`.
-    ids: Vec<Vec<u32>>,
+    /// Node `i * n_w + j` holds the branches at `(sigmas[i], ws[j])`.
+    values: crate::nonlinearity::DfGrid,
+    /// Interned labels: `ids[p]` is the index in `labels` of `values.points()[p].branch`.
+    ids: Vec<u32>,
     labels: Vec<BranchLabel>,
 }
 
@@ -384,24 +384,19 @@ impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
         let sigmas = bx.sigmas();
         let ws = bx.ws();
         let values = nl.tabulate(&sigmas, &ws)?;
-        // Labels in order of first appearance, then every node's ids (in parallel).
+        // Labels in order of first appearance, then every point's id.
         let mut labels: Vec<BranchLabel> = Vec::new();
-        for d in values.iter().flatten() {
-            if !labels.contains(&d.branch) {
-                labels.push(d.branch);
-            }
-        }
-        let ids = {
-            use rayon::prelude::*;
-            values
-                .par_iter()
-                .map(|bs| {
-                    bs.iter()
-                        .map(|d| labels.iter().position(|l| *l == d.branch).unwrap_or(0) as u32)
-                        .collect()
-                })
-                .collect()
-        };
+        let ids = values
+            .points()
+            .iter()
+            .map(|d| match labels.iter().position(|l| *l == d.branch) {
+                Some(k) => k as u32,
+                None => {
+                    labels.push(d.branch);
+                    (labels.len() - 1) as u32
+                }
+            })
+            .collect();
         Ok(DfTable {
             nl,
             bx,
@@ -411,6 +406,15 @@ impl<'a, N: Nonlinearity + ?Sized> DfTable<'a, N> {
             ids,
             labels,
         })
+    }
+    /// The branches at node `c`.
+    fn node(&self, c: usize) -> &[DfPoint] {
+        self.values.node(c)
+    }
+    /// The label ids of the branches at node `c`.
+    fn ids_at(&self, c: usize) -> &[u32] {
+        let o = self.values.offset(c);
+        &self.ids[o..o + self.values.node(c).len()]
     }
     /// The search box.
     pub fn search_box(&self) -> &SearchBox {

@@ -24,14 +24,15 @@ pub(super) fn pick<'p>(
 /// `Q = ln(N G) - j pi`, imaginary part in (-pi, pi].
 pub(super) fn q_of(n: Complex64, g: Complex64) -> Option<Complex64> {
     let v = n * g;
-    if v.norm() <= 0.0 || !v.re.is_finite() || !v.im.is_finite() {
+    let r = v.norm();
+    if r <= 0.0 || !v.re.is_finite() || !v.im.is_finite() {
         return None;
     }
     let mut ph = v.arg() - PI;
     if ph <= -PI {
         ph += TAU;
     }
-    Some(Complex64::new(v.norm().ln(), ph))
+    Some(Complex64::new(r.ln(), ph))
 }
 
 /// Evaluation of `Q` on a tracked branch.
@@ -273,14 +274,11 @@ pub(super) fn find_roots<'n, N: Nonlinearity + ?Sized>(
     let (ns, nw) = (table.sigmas.len(), table.ws.len());
     let gs: Vec<Complex64> = table.ws.iter().map(|&w| lp.g(w)).collect();
     // Q at every node and branch
-    let mut offs = Vec::with_capacity(table.values.len() + 1);
-    let mut qflat = Vec::with_capacity(table.values.len());
-    for (k, bs) in table.values.iter().enumerate() {
-        offs.push(qflat.len());
-        qflat.extend(bs.iter().map(|d| q_of(d.n, gs[k % nw])));
+    let mut qflat = Vec::with_capacity(table.values.points().len());
+    for k in 0..table.values.len() {
+        qflat.extend(table.node(k).iter().map(|d| q_of(d.n, gs[k % nw])));
     }
-    offs.push(qflat.len());
-    let qn = |c: usize, k: usize| qflat[offs[c] + k];
+    let qn = |c: usize, k: usize| qflat[table.values.offset(c) + k];
     let m = table.bx.margin;
     let mut cands: Vec<(f64, f64, u32, Complex64)> = Vec::new();
     let mut labels: Vec<u32> = Vec::new();
@@ -292,10 +290,10 @@ pub(super) fn find_roots<'n, N: Nonlinearity + ?Sized>(
                 i * nw + j + 1,
                 (i + 1) * nw + j + 1,
             ];
-            let single = corners.iter().all(|&c| table.ids[c].len() == 1)
+            let single = corners.iter().all(|&c| table.ids_at(c).len() == 1)
                 && corners
                     .iter()
-                    .all(|&c| table.ids[c][0] == table.ids[corners[0]][0]);
+                    .all(|&c| table.ids_at(c)[0] == table.ids_at(corners[0])[0]);
             if single {
                 // fast path: one branch, same label at all corners
                 let mut qs = [Complex64::default(); 4];
@@ -312,15 +310,15 @@ pub(super) fn find_roots<'n, N: Nonlinearity + ?Sized>(
                     cands.push((
                         s,
                         w,
-                        table.ids[corners[0]][0],
-                        table.values[corners[0]][0].n,
+                        table.ids_at(corners[0])[0],
+                        table.node(corners[0])[0].n,
                     ));
                 }
                 continue;
             }
             labels.clear();
             for &c in &corners {
-                for &id in &table.ids[c] {
+                for &id in table.ids_at(c) {
                     if !labels.contains(&id) {
                         labels.push(id);
                     }
@@ -331,10 +329,11 @@ pub(super) fn find_roots<'n, N: Nonlinearity + ?Sized>(
                 let mut qs = [Complex64::default(); 4];
                 let mut ok = true;
                 for (slot, &c) in corners.iter().enumerate() {
-                    let k = match table.ids[c].iter().position(|&id| id == label) {
+                    let k = match table.ids_at(c).iter().position(|&id| id == label) {
                         Some(k) => Some(k),
                         None => reference.and_then(|r| {
-                            table.values[c]
+                            table
+                                .node(c)
                                 .iter()
                                 .enumerate()
                                 .min_by(|a, b| (a.1.n - r).norm().total_cmp(&(b.1.n - r).norm()))
@@ -342,7 +341,7 @@ pub(super) fn find_roots<'n, N: Nonlinearity + ?Sized>(
                         }),
                     };
                     let Some(q) = k.and_then(|k| {
-                        reference = Some(table.values[c][k].n);
+                        reference = Some(table.node(c)[k].n);
                         qn(c, k)
                     }) else {
                         ok = false;

@@ -204,7 +204,7 @@ impl Nonlinearity for RingDf {
         Ok(self.n_eq(a0, w, &links, None)?.into_iter().collect())
     }
 
-    fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<Vec<Vec<DfPoint>>> {
+    fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<crate::nonlinearity::DfGrid> {
         self.tabulate_grid(sigmas, ws)
     }
 

@@ -9,6 +9,7 @@ use rayon::prelude::*;
 use super::RingDf;
 use crate::error::Result;
 use crate::labels::DfPoint;
+use crate::nonlinearity::DfGrid;
 
 impl RingDf {
     /// `N_eq(a0, w)` on the default branches ([`crate::ring`]: `U_{m-1}/A_0` at `s = jw`), with
@@ -54,7 +55,7 @@ impl RingDf {
 
     /// [`crate::nonlinearity::Nonlinearity::tabulate`] for the ring: rows in parallel, the
     /// links once per frequency, a static first place once per row.
-    pub(super) fn tabulate_grid(&self, sigmas: &[f64], ws: &[f64]) -> Result<Vec<Vec<DfPoint>>> {
+    pub(super) fn tabulate_grid(&self, sigmas: &[f64], ws: &[f64]) -> Result<DfGrid> {
         let nl = self.inner_links().len();
         let links: Vec<Complex64> = ws
             .iter()
@@ -71,17 +72,17 @@ impl RingDf {
                 } else {
                     None
                 };
-                ws.iter()
-                    .enumerate()
-                    .map(|(j, &w)| {
-                        Ok(self
-                            .n_eq(a0, w, &links[j * nl..(j + 1) * nl], first)?
-                            .into_iter()
-                            .collect())
-                    })
-                    .collect::<Result<Vec<Vec<DfPoint>>>>()
+                let mut row = DfGrid::with_capacity(ws.len());
+                for (j, &w) in ws.iter().enumerate() {
+                    row.push(self.n_eq(a0, w, &links[j * nl..(j + 1) * nl], first)?);
+                }
+                Ok(row)
             })
-            .collect::<Result<Vec<_>>>()?;
-        Ok(rows.into_iter().flatten().collect())
+            .collect::<Result<Vec<DfGrid>>>()?;
+        let mut grid = DfGrid::with_capacity(sigmas.len() * ws.len());
+        for r in &rows {
+            grid.append(r);
+        }
+        Ok(grid)
     }
 }
