@@ -161,3 +161,54 @@ fn interpolation_error_is_what_the_docs_say() {
         .to_string();
     assert!(e.contains("amplitudes[1]"), "{e}");
 }
+
+/// The table's sweep seeds every node's shooting with the node before it (its periodic state
+/// and a Broyden-updated Jacobian): the steady states must be those found from rest, node by
+/// node, to the settling tolerance, in fewer periods. Chains with one continuous state (a rate
+/// limiter) and with three (a rate limiter, a second-order linear block).
+#[test]
+fn a_seeded_sweep_gives_the_steady_states_found_from_rest() {
+    use dfstab::nonlinearity::LinearBlock;
+    use dfstab::poly::Poly;
+    use dfstab::time::chain::df::chain_describing_function_seeded;
+    let s = ChainDfSettings::default();
+    let lin = LinearBlock::new(Poly::new(vec![4.0]), Poly::new(vec![4.0, 2.0, 1.0])).unwrap();
+    let chains = [
+        chain(&[Element::RateLimit { rate: 1.0 }, sat(0.8)]),
+        Chain::new(vec![
+            Stage::Element(Element::RateLimit { rate: 1.0 }),
+            Stage::Linear(lin),
+            Stage::Element(sat(0.8)),
+        ])
+        .unwrap(),
+    ];
+    let logs = |lo: f64, hi: f64, n: usize| -> Vec<f64> {
+        (0..n)
+            .map(|k| (lo.ln() + (hi / lo).ln() * k as f64 / (n - 1) as f64).exp())
+            .collect()
+    };
+    for c in &chains {
+        let (mut seeded, mut rest, mut worst) = (0, 0, 0.0f64);
+        for &a in &logs(0.05, 5.0, 8) {
+            let mut seed = None;
+            for &w in &logs(0.05, 20.0, 30) {
+                let (p, next) =
+                    chain_describing_function_seeded(c, a, w, &s, seed.as_ref()).unwrap();
+                seed = next;
+                let q = chain_describing_function(c, a, w, &s).unwrap();
+                worst = worst.max((p.n() - q.n()).norm());
+                for (x, y) in p.stage_amplitudes.iter().zip(&q.stage_amplitudes) {
+                    assert!((x - y).abs() < 1e-9 * a, "A {a} w {w}: {x} vs {y}");
+                }
+                seeded += p.periods;
+                rest += q.periods;
+            }
+        }
+        eprintln!(
+            "{}: |N seeded - N from rest| <= {worst:.2e}; periods {seeded} vs {rest}",
+            c.kind_name()
+        );
+        assert!(worst < 1e-9, "{worst:e}");
+        assert!(seeded < rest, "{seeded} periods seeded vs {rest} from rest");
+    }
+}

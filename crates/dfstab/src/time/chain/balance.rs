@@ -57,7 +57,7 @@ use crate::balance::{DfTable, LimitCycle, LimitCycles, SearchBox, Verdict};
 use crate::error::{Error, Result};
 use crate::feedback::Loop;
 use crate::labels::{BranchKind, BranchLabel, DfPoint};
-use crate::nonlinearity::{Chain, Element, Nonlinearity, Stage};
+use crate::nonlinearity::{Chain, DfGrid, Element, Nonlinearity, Stage};
 
 /// Largest number of nodes of each axis of a chain's search grid (see the module docs).
 pub const CHAIN_GRID: usize = 49;
@@ -165,16 +165,14 @@ impl ChainDf {
     }
 }
 
-impl Nonlinearity for ChainDf {
-    /// The steady state's `N` on the one branch `chain`; no branch where the chain's response
-    /// does not settle to a periodic steady state of the input's period (a subharmonic or
-    /// aperiodic response: no describing function there), counted by [`ChainDf::unsettled`].
-    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
-        let p = match self.point(sigma, w) {
+impl ChainDf {
+    /// A steady state as a branch: none where it did not settle (counted), else `chain`.
+    fn branch_of(&self, p: Result<ChainDfPoint>, sigma: f64, w: f64) -> Result<Option<DfPoint>> {
+        let p = match p {
             Ok(p) => p,
             Err(Error::NoConvergence { .. }) => {
                 self.unsettled.fetch_add(1, Ordering::Relaxed);
-                return Ok(Vec::new());
+                return Ok(None);
             }
             Err(e) => return Err(e),
         };
@@ -185,11 +183,38 @@ impl Nonlinearity for ChainDf {
                 detail: format!("N is not finite at sigma = {sigma}, w = {w}"),
             });
         }
-        Ok(vec![DfPoint {
+        Ok(Some(DfPoint {
             n,
             branch: BranchLabel::of(BranchKind::Chain),
             attracting: true,
-        }])
+        }))
+    }
+}
+
+impl Nonlinearity for ChainDf {
+    /// The steady state's `N` on the one branch `chain`; no branch where the chain's response
+    /// does not settle to a periodic steady state of the input's period (a subharmonic or
+    /// aperiodic response: no describing function there), counted by [`ChainDf::unsettled`].
+    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
+        Ok(self
+            .branch_of(self.point(sigma, w), sigma, w)?
+            .into_iter()
+            .collect())
+    }
+
+    /// Every node's steady state with the rows of amplitudes in parallel, each swept in `w`
+    /// from the node before ([`super::table::sweep`]): the same steady states as
+    /// [`ChainDf::branches`] to the settling tolerance.
+    fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<DfGrid> {
+        let amps: Vec<f64> = sigmas.iter().map(|s| s * self.scale).collect();
+        let rows = super::table::sweep(&self.chain, &amps, ws, &self.settings, |p| Ok(p))?;
+        let mut grid = DfGrid::with_capacity(sigmas.len() * ws.len());
+        for (row, &sigma) in rows.into_iter().zip(sigmas) {
+            for (p, &w) in row.into_iter().zip(ws) {
+                grid.push(self.branch_of(p, sigma, w)?);
+            }
+        }
+        Ok(grid)
     }
 
     fn harmonics(

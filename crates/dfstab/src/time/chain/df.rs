@@ -124,6 +124,42 @@ pub fn chain_describing_function(
     w: f64,
     settings: &ChainDfSettings,
 ) -> Result<ChainDfPoint> {
+    Ok(chain_describing_function_seeded(chain, amplitude, w, settings, None)?.0)
+}
+
+/// A periodic steady state's continuous stage states at `t = 0 (mod T)` and the period map's
+/// Jacobian there (when one was computed), handed from one node of a table to the next
+/// ([`chain_describing_function_seeded`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainSeed {
+    states: Vec<f64>,
+    jac: Option<nalgebra::DMatrix<f64>>,
+}
+
+/// [`chain_describing_function`], its shooting started from `seed` (a neighbouring node's
+/// periodic state, [`ChainSeed`]) when one is given and the chain has no engine; returns the
+/// point and the seed for the next node (`None` where the steady state was settled period by
+/// period, a chain without continuous states).
+///
+/// From a seed, Newton's method on the period map starts at the seed's states with the seed's
+/// Jacobian, updated by Broyden's rule from the periods it integrates (one period per step,
+/// against one per state and step with forward differences), and the periodic state it finds
+/// must attract as from rest: the Jacobian's spectral radius below `0.99`, or, when it is not,
+/// a forward-difference Jacobian's below `1 - 1e-4`. Where that fails, or Newton does not
+/// converge, the node is solved from rest as [`chain_describing_function`] does. A chain with
+/// the engine (whose steady states coexist) is always solved from rest: a seed could carry a
+/// neighbour's branch over.
+///
+/// # Errors
+///
+/// Those of [`chain_describing_function`].
+pub fn chain_describing_function_seeded(
+    chain: &Chain,
+    amplitude: f64,
+    w: f64,
+    settings: &ChainDfSettings,
+    seed: Option<&ChainSeed>,
+) -> Result<(ChainDfPoint, Option<ChainSeed>)> {
     require_positive("amplitude", amplitude)?;
     require_positive("w", w)?;
     require_positive("tol", settings.tol)?;
@@ -138,9 +174,10 @@ pub fn chain_describing_function(
     let tl = TimeLoop::with_chain(osc, chain.clone())?;
     let mut x0 = vec![0.0; tl.state_len()];
     x0[1] = amplitude;
+    let seed = seed.filter(|_| chain.engine().is_none());
     crate::time::dispatch!(
         tl.integration_order(),
-        steady_n(&tl, &x0, amplitude, w, settings)
+        steady_n(&tl, &x0, amplitude, w, settings, seed)
     )
 }
 
@@ -150,7 +187,8 @@ fn steady_n<const N: usize>(
     amplitude: f64,
     w: f64,
     settings: &ChainDfSettings,
-) -> Result<ChainDfPoint> {
+    seed: Option<&ChainSeed>,
+) -> Result<(ChainDfPoint, Option<ChainSeed>)> {
     let model = Model::<N>::new(tl);
     let mut hs = HybridSettings::default();
     // The rule of `Tolerances::relative`, with the absolute part scaled by the amplitude.
@@ -175,13 +213,37 @@ fn steady_n<const N: usize>(
     let slots = continuous_slots(&model);
     // Two periods from the same integration cannot agree closer than its own noise.
     let floor = settling_floor(settings) * amplitude;
+    let seed_of = |y: &[f64; N], jac: Option<nalgebra::DMatrix<f64>>| {
+        Some(ChainSeed {
+            states: slots.iter().map(|&i| y[i]).collect(),
+            jac,
+        })
+    };
+    if let Some(sd) = seed.filter(|sd| !slots.is_empty() && sd.states.len() == slots.len()) {
+        let mut start = y0;
+        for (&i, v) in slots.iter().zip(&sd.states) {
+            start[i] = *v;
+        }
+        let sh = Shooting {
+            model: &model,
+            slots: &slots,
+            amplitude,
+            w,
+            hs,
+            stages,
+            floor,
+        };
+        if let Some(shot) = sh.solve(start, &y0, sd.jac.clone())? {
+            return Ok((point(&shot.fund, shot.periods), seed_of(&shot.y, shot.jac)));
+        }
+    }
     let mut prev: Option<Vec<Complex64>> = None;
     for k in 0..settings.max_periods {
         let (ta, tb) = (k as f64 * period, (k + 1) as f64 * period);
         let fund = period_fundamentals(&model, &mut runner, ta, tb, w, stages)?;
         if let Some(p) = &prev {
             if change(&fund, p) <= floor {
-                return Ok(point(&fund, k + 1));
+                return Ok((point(&fund, k + 1), None));
             }
         }
         prev = Some(fund);
@@ -190,10 +252,26 @@ fn steady_n<const N: usize>(
         // go on from where they are.
         if k + 1 == SHOOT_AFTER && !slots.is_empty() {
             let start = runner.state();
-            if let Some((fund, periods)) =
-                shoot(&model, start, &slots, amplitude, w, hs, stages, settings)?
-            {
-                return Ok(point(&fund, k + 1 + periods));
+            // Back on its start (rest) after one period: that period is the steady state (a
+            // chain that stays in its linear range, or returns to rest, from rest).
+            if slots.iter().all(|&i| (start[i] - y0[i]).abs() <= floor) {
+                let fund = prev.take().unwrap_or_default();
+                return Ok((point(&fund, k + 1), seed_of(&y0, None)));
+            }
+            let sh = Shooting {
+                model: &model,
+                slots: &slots,
+                amplitude,
+                w,
+                hs,
+                stages,
+                floor,
+            };
+            if let Some(shot) = sh.solve_from_rest(start)? {
+                return Ok((
+                    point(&shot.fund, k + 1 + shot.periods),
+                    seed_of(&shot.y, shot.jac),
+                ));
             }
         }
     }
@@ -321,81 +399,200 @@ fn period_map<const N: usize>(
     Ok((r.state(), fund))
 }
 
-/// The periodic steady state by shooting: Newton on `P(s) - s = 0` for the continuous states
-/// `s` at `t = 0 (mod T)` (forward-difference Jacobian, one period per column), from `start`.
-/// `Some` (the fundamentals, periods integrated) once the period map's residual at the new state
-/// is below `max(10 rtol, tol)` of the amplitude (the integration's own noise); `None` when
-/// Newton does not get there in [`SHOOT_ITERATIONS`] steps (non-smooth period map, a state
-/// leaving its mode's range), so that the caller goes on period by period.
-#[allow(clippy::too_many_arguments)]
-fn shoot<const N: usize>(
-    model: &Model<N>,
-    start: [f64; N],
-    slots: &[usize],
+/// The shooting problem of one node: Newton on `P(s) - s = 0` for the continuous states `s`
+/// at `t = 0 (mod T)`, done once the period map's residual at the new state is below `floor`
+/// (`max(10 rtol, tol)` of the amplitude, the integration's own noise).
+struct Shooting<'a, const N: usize> {
+    model: &'a Model<N>,
+    slots: &'a [usize],
     amplitude: f64,
     w: f64,
     hs: HybridSettings,
     stages: usize,
-    settings: &ChainDfSettings,
-) -> Result<Option<(Vec<Complex64>, usize)>> {
-    let m = slots.len();
-    let mut y = start;
-    let mut periods = 0;
-    let floor = settling_floor(settings) * amplitude;
-    let (mut py, f0) = period_map(model, y, amplitude, w, hs, stages)?;
-    periods += 1;
-    if slots.iter().all(|&i| (py[i] - y[i]).abs() <= floor) {
-        // Already periodic (a chain that never leaves its linear range from rest).
-        return Ok(Some((f0, periods)));
+    floor: f64,
+}
+
+/// A periodic state found by [`Shooting`]: the period's fundamentals, the periods integrated,
+/// the state at `t = 0` and the period map's Jacobian there (`P' - I`, the last one used).
+struct Shot<const N: usize> {
+    fund: Vec<Complex64>,
+    periods: usize,
+    y: [f64; N],
+    jac: Option<nalgebra::DMatrix<f64>>,
+}
+
+/// The spectral radius of `jac + I` (the period map's Jacobian).
+fn radius(jac: &nalgebra::DMatrix<f64>) -> f64 {
+    let m = jac.nrows();
+    (jac + nalgebra::DMatrix::<f64>::identity(m, m))
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+}
+
+/// The spectral radius below which a Broyden Jacobian's periodic state counts as attracting
+/// without a forward-difference check ([`chain_describing_function_seeded`]).
+const BROYDEN_RADIUS: f64 = 0.99;
+
+impl<const N: usize> Shooting<'_, N> {
+    fn map(&self, y: [f64; N]) -> Result<([f64; N], Vec<Complex64>)> {
+        period_map(self.model, y, self.amplitude, self.w, self.hs, self.stages)
     }
-    for _ in 0..SHOOT_ITERATIONS {
-        let f: Vec<f64> = slots.iter().map(|&i| py[i] - y[i]).collect();
+
+    fn residual(&self, y: &[f64; N], py: &[f64; N]) -> Vec<f64> {
+        self.slots.iter().map(|&i| py[i] - y[i]).collect()
+    }
+
+    /// The forward-difference Jacobian of `P(s) - s` at `y` (residual `f`): one period per state.
+    fn fd_jacobian(&self, y: &[f64; N], f: &[f64]) -> Result<nalgebra::DMatrix<f64>> {
+        let m = self.slots.len();
         let mut jac = nalgebra::DMatrix::<f64>::zeros(m, m);
-        for (c, &i) in slots.iter().enumerate() {
-            let h = 1e-7 * y[i].abs().max(amplitude);
-            let mut yp = y;
+        for (c, &i) in self.slots.iter().enumerate() {
+            let h = 1e-7 * y[i].abs().max(self.amplitude);
+            let mut yp = *y;
             yp[i] += h;
-            let (q, _) = period_map(model, yp, amplitude, w, hs, stages)?;
-            periods += 1;
-            for (r, &j) in slots.iter().enumerate() {
-                let d = (q[j] - yp[j]) - f[r];
-                jac[(r, c)] = d / h;
+            let (q, _) = self.map(yp)?;
+            for (r, &j) in self.slots.iter().enumerate() {
+                jac[(r, c)] = ((q[j] - yp[j]) - f[r]) / h;
             }
         }
-        // Only an attracting periodic state is the steady state reached from rest: the period
-        // map's Jacobian `jac + I` must contract (an unstable block's repelling periodic state,
-        // or the neutral family of an integrator's, is not one).
-        let dp = &jac + nalgebra::DMatrix::<f64>::identity(m, m);
-        let radius = dp
-            .complex_eigenvalues()
-            .iter()
-            .map(|z| z.norm())
-            .fold(0.0, f64::max);
-        if radius.is_nan() || radius >= 1.0 - CONTRACTION_MARGIN {
-            return Ok(None);
-        }
-        let rhs = nalgebra::DVector::from_iterator(m, f.iter().map(|v| -v));
-        let Some(step) = jac.lu().solve(&rhs) else {
-            return Ok(None);
-        };
-        if !step.iter().all(|v| v.is_finite()) {
-            return Ok(None);
-        }
-        for (c, &i) in slots.iter().enumerate() {
-            y[i] += step[c];
-        }
-        let (ny, nf) = period_map(model, y, amplitude, w, hs, stages)?;
-        periods += 1;
-        let resid = slots
-            .iter()
-            .map(|&i| (ny[i] - y[i]).abs())
-            .fold(0.0, f64::max);
-        py = ny;
-        if resid <= floor {
-            return Ok(Some((nf, periods)));
-        }
+        Ok(jac)
     }
-    Ok(None)
+
+    /// The Newton step `-jac^{-1} f`, `None` where it is singular or not finite.
+    fn step(jac: &nalgebra::DMatrix<f64>, f: &[f64]) -> Option<nalgebra::DVector<f64>> {
+        let rhs = nalgebra::DVector::from_iterator(f.len(), f.iter().map(|v| -v));
+        let step = jac.clone().lu().solve(&rhs)?;
+        step.iter().all(|v| v.is_finite()).then_some(step)
+    }
+
+    /// From the state one period after rest, with a forward-difference Jacobian at every step
+    /// (whose radius must stay below `1 - 1e-4`); `None` when Newton does not converge in
+    /// [`SHOOT_ITERATIONS`] steps (non-smooth period map, a state leaving its mode's range) or
+    /// the periodic state repels, so that the caller goes on period by period.
+    fn solve_from_rest(&self, start: [f64; N]) -> Result<Option<Shot<N>>> {
+        let mut y = start;
+        let (mut py, f0) = self.map(y)?;
+        let mut periods = 1;
+        if self
+            .slots
+            .iter()
+            .all(|&i| (py[i] - y[i]).abs() <= self.floor)
+        {
+            // Already periodic (a chain that never leaves its linear range from rest).
+            return Ok(Some(Shot {
+                fund: f0,
+                periods,
+                y,
+                jac: None,
+            }));
+        }
+        for _ in 0..SHOOT_ITERATIONS {
+            let f = self.residual(&y, &py);
+            let jac = self.fd_jacobian(&y, &f)?;
+            periods += self.slots.len();
+            // Only an attracting periodic state is the steady state reached from rest: the
+            // period map's Jacobian `jac + I` must contract (an unstable block's repelling
+            // periodic state, or the neutral family of an integrator's, is not one).
+            let r = radius(&jac);
+            if r.is_nan() || r >= 1.0 - CONTRACTION_MARGIN {
+                return Ok(None);
+            }
+            let Some(step) = Self::step(&jac, &f) else {
+                return Ok(None);
+            };
+            for (c, &i) in self.slots.iter().enumerate() {
+                y[i] += step[c];
+            }
+            let (ny, nf) = self.map(y)?;
+            periods += 1;
+            py = ny;
+            if self
+                .slots
+                .iter()
+                .all(|&i| (py[i] - y[i]).abs() <= self.floor)
+            {
+                return Ok(Some(Shot {
+                    fund: nf,
+                    periods,
+                    y,
+                    jac: Some(jac),
+                }));
+            }
+        }
+        Ok(None)
+    }
+
+    /// From a neighbour's periodic state and Jacobian (`jac`, or forward differences where
+    /// there is none), updated by Broyden's rule after every step (module docs of
+    /// [`chain_describing_function_seeded`]); `None` where it does not converge in
+    /// [`SHOOT_ITERATIONS`] steps or the periodic state does not attract.
+    fn solve(
+        &self,
+        start: [f64; N],
+        rest: &[f64; N],
+        jac: Option<nalgebra::DMatrix<f64>>,
+    ) -> Result<Option<Shot<N>>> {
+        let m = self.slots.len();
+        let mut y = start;
+        let (py, mut fund) = self.map(y)?;
+        let mut periods = 1;
+        let mut f = self.residual(&y, &py);
+        let mut jac = jac.filter(|j| j.nrows() == m && j.ncols() == m);
+        for _ in 0..=SHOOT_ITERATIONS {
+            if f.iter().all(|v| v.abs() <= self.floor) {
+                let at_rest = self.slots.iter().all(|&i| y[i] == rest[i]);
+                let attracting = match &jac {
+                    // Periodic at rest itself: the first period from rest is the steady state.
+                    None if at_rest => true,
+                    Some(j) if radius(j) < BROYDEN_RADIUS => true,
+                    _ => {
+                        let jf = self.fd_jacobian(&y, &f)?;
+                        periods += m;
+                        radius(&jf) < 1.0 - CONTRACTION_MARGIN
+                    }
+                };
+                if !attracting {
+                    return Ok(None);
+                }
+                return Ok(Some(Shot {
+                    fund,
+                    periods,
+                    y,
+                    jac,
+                }));
+            }
+            let j = match jac.take() {
+                Some(j) => j,
+                None => {
+                    periods += m;
+                    self.fd_jacobian(&y, &f)?
+                }
+            };
+            let Some(step) = Self::step(&j, &f) else {
+                return Ok(None);
+            };
+            for (c, &i) in self.slots.iter().enumerate() {
+                y[i] += step[c];
+            }
+            let (py, nf) = self.map(y)?;
+            periods += 1;
+            let nfv = self.residual(&y, &py);
+            // Broyden's update: `J += (df - J dy) dy^T / (dy^T dy)`.
+            let df = nalgebra::DVector::from_iterator(m, nfv.iter().zip(&f).map(|(a, b)| a - b));
+            let dy2 = step.dot(&step);
+            let mut jn = j;
+            if dy2 > 0.0 {
+                let u = (&df - &jn * &step) / dy2;
+                jn += u * step.transpose();
+            }
+            jac = Some(jn).filter(|j| j.iter().all(|v| v.is_finite()));
+            f = nfv;
+            fund = nf;
+        }
+        Ok(None)
+    }
 }
 
 /// `v_0 = e, ..., v_len = u` at `y` in `mode`: every stage's input and the output (for a chain

@@ -1,5 +1,7 @@
 //! A chain's describing function tabulated on a grid of amplitudes and frequencies
-//! ([`super::df`] at every node, in parallel), interpolated bilinearly in `(ln A, ln w)`.
+//! ([`super::df`] at every node; the rows of amplitudes in parallel, each swept in `w` with every
+//! node's shooting started from the node before, [`sweep`]), interpolated bilinearly in
+//! `(ln A, ln w)`.
 //!
 //! # Accuracy
 //!
@@ -15,7 +17,7 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::df::{chain_describing_function, ChainDfSettings};
+use super::df::{chain_describing_function_seeded, ChainDfPoint, ChainDfSettings, ChainSeed};
 use crate::error::{Error, Result};
 use crate::nonlinearity::Chain;
 
@@ -65,14 +67,10 @@ impl ChainDfTable {
     ) -> Result<Self> {
         check_axis("amplitudes", amplitudes)?;
         check_axis("ws", ws)?;
-        let nodes: Vec<(f64, f64)> = amplitudes
-            .iter()
-            .flat_map(|&a| ws.iter().map(move |&w| (a, w)))
+        let values = sweep(chain, amplitudes, ws, settings, |p| p.map(|p| (p.re, p.im)))?
+            .into_iter()
+            .flatten()
             .collect();
-        let values = nodes
-            .par_iter()
-            .map(|&(a, w)| chain_describing_function(chain, a, w, settings).map(|p| (p.re, p.im)))
-            .collect::<Result<Vec<_>>>()?;
         Ok(ChainDfTable {
             amplitudes: amplitudes.to_vec(),
             ws: ws.to_vec(),
@@ -98,6 +96,47 @@ impl ChainDfTable {
             + at(i, j + 1) * ((1.0 - fa) * fw)
             + at(i + 1, j + 1) * (fa * fw))
     }
+}
+
+/// Every node's steady state ([`chain_describing_function_seeded`]) on the grid
+/// `amplitudes x ws`, each through `each` (which turns a node's result into the caller's value
+/// or error): the rows of amplitudes in parallel, each row swept in increasing `w` with every
+/// node's shooting seeded by the periodic state of the node before (a node without one, or
+/// whose steady state was not found, seeds nothing). Returns the rows.
+///
+/// # Errors
+///
+/// The first error `each` returns; [`crate::Error::Cancelled`].
+pub(crate) fn sweep<T: Send>(
+    chain: &Chain,
+    amplitudes: &[f64],
+    ws: &[f64],
+    settings: &ChainDfSettings,
+    each: impl Fn(Result<ChainDfPoint>) -> Result<T> + Sync,
+) -> Result<Vec<Vec<T>>> {
+    amplitudes
+        .par_iter()
+        .map(|&a| {
+            let mut seed: Option<ChainSeed> = None;
+            let mut row = Vec::with_capacity(ws.len());
+            for &w in ws {
+                crate::cancel::check()?;
+                let r = chain_describing_function_seeded(chain, a, w, settings, seed.as_ref());
+                let r = match r {
+                    Ok((p, next)) => {
+                        seed = next;
+                        Ok(p)
+                    }
+                    Err(e) => {
+                        seed = None;
+                        Err(e)
+                    }
+                };
+                row.push(each(r)?);
+            }
+            Ok(row)
+        })
+        .collect()
 }
 
 /// The cell `[v[i], v[i + 1]]` holding `x` and the fraction of `ln x` across it.
