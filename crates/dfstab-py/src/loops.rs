@@ -504,12 +504,20 @@ impl Core {
             }
         })?
         .map_err(err)?;
+        let scale = self.scale();
+        let mut branches = branches;
+        if self.lp.ring.is_none() && self.lp.element.single().is_some() {
+            // One element: its one amplitude (rings and chains carry every element's).
+            for p in branches.iter_mut().flat_map(|b| b.points.iter_mut()) {
+                p.amplitudes = vec![p.sigma * scale];
+            }
+        }
         to_py(
             py,
             &Boundaries {
                 gain_name: self.lp.gain.name.clone(),
                 gain_max,
-                scale: self.scale(),
+                scale,
                 branches,
                 linear_gains,
             },

@@ -107,3 +107,13 @@ def test_a_chains_limit_cycles_are_the_librarys() -> None:
         assert c.branch == "chain"
     b = loop.boundaries(gain=[4.0])
     assert len(b.branches) >= 1
+    # Every boundary point carries every element's amplitude (the chain's steady state there).
+    for p in (p for br in b.branches for p in br.points):
+        assert len(p.amplitudes) == 2
+        assert abs(p.amplitudes[0] - p.sigma) < 1e-9 * p.sigma
+    # One element: its one amplitude.
+    one = dfstab.Loop(PLANT3, dfstab.Saturation(limit=1.0), gain=8.0).boundaries(gain=[10.0])
+    pts = [p for br in one.branches for p in br.points]
+    assert pts
+    for p in pts:
+        assert p.amplitudes == [p.sigma * one.scale]

@@ -126,6 +126,9 @@ def test_ring_boundaries_equal_the_clis(tmp_path: Path, cli: Callable[..., Any])
         # Stable all along but at the linear crossing (both saturations linear: neutral).
         linear = p.sigma <= 1.0 and p.sigma / math.sqrt(3.0) <= 0.5
         assert p.stability == q["stability"] == ("indeterminate" if linear else "stable")
+        # Every place's input amplitude, as the CLI gives it.
+        assert len(p.amplitudes) == 2 and p.amplitudes == q["amplitudes"]
+        assert p.amplitudes[0] == p.sigma
 
 
 @pytest.mark.parametrize(

@@ -246,3 +246,36 @@ fn the_rate_limited_vehicle_along_a_figure_12_curve_against_runs() {
         assert!(ea < tol && ew < tol, "a1 = {a1}: {ea} {ew}");
     }
 }
+
+#[test]
+fn boundary_points_carry_every_elements_amplitude() {
+    // Rate limit 0.5 then saturation 1 before `2/(s(s+1))`, continued in the gain: at every
+    // point the first element's amplitude is the point's own, and the saturation's input (the
+    // rate limiter's output) has the fundamental of the rate limiter's closed-form describing
+    // function at the point's amplitude and `w`.
+    let l = two_cycle_loop();
+    let opts = dfstab::balance::ContinuationOptions {
+        a1_max: 4.0,
+        ..Default::default()
+    };
+    let (branches, _) = l.chain_boundaries(&opts).unwrap();
+    let rl = dfstab::ratelimit::RateLimiter::new(0.5).unwrap();
+    let pts: Vec<_> = branches.iter().flat_map(|b| &b.points).collect();
+    assert!(pts.len() > 5, "{} points", pts.len());
+    for p in pts {
+        let a = p.sigma;
+        assert_eq!(p.amplitudes.len(), 2, "at k {}", p.a1);
+        assert!(
+            (p.amplitudes[0] - a).abs() < 1e-9 * a,
+            "{:?} vs {a}",
+            p.amplitudes
+        );
+        let second = rl.describing_function(a, p.w).unwrap().norm() * a;
+        assert!(
+            (p.amplitudes[1] - second).abs() < 1e-8 * second,
+            "at k {}: {:?} vs {second}",
+            p.a1,
+            p.amplitudes
+        );
+    }
+}

@@ -257,6 +257,18 @@ fn the_ring_is_continued_in_the_gain() {
         let lhs = n_sat(d1, p.sigma) * n_sat(d2, a1) * p.a1 / 6.0;
         assert!((p.w - 2f64.sqrt()).abs() < 1e-6, "w {}", p.w);
         assert!((lhs - 1.0).abs() < 1e-6, "at k {}: {lhs}", p.a1);
+        // Every element's amplitude on the point: the first's is the point's own, the second's
+        // the first saturation's fundamental through `1/(s + 1)` at the point's `w` (closed
+        // form).
+        let second = n_sat(d1, p.sigma) * p.sigma / (1.0 + p.w * p.w).sqrt();
+        assert_eq!(p.amplitudes.len(), 2, "at k {}", p.a1);
+        assert!((p.amplitudes[0] - p.sigma).abs() <= 1e-15 * p.sigma);
+        assert!(
+            (p.amplitudes[1] - second).abs() < 1e-12 * second,
+            "at k {}: {:?} vs {second}",
+            p.a1,
+            p.amplitudes
+        );
         top = top.max(p.a1);
     }
     assert!(top > 29.0, "reached k = {top}");

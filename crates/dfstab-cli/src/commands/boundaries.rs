@@ -55,7 +55,18 @@ fn header(engine: bool, exact: bool) -> Vec<&'static str> {
     if exact {
         h.push("source");
     }
+    h.push("amplitudes");
     h
+}
+
+/// Every element's input amplitude at a point: the ring's or chain's ([`dfstab::balance::CurvePoint::amplitudes`]),
+/// else the one element's `[amplitude]`.
+fn amplitudes_of(p: &dfstab::balance::CurvePoint, scale: f64) -> Vec<f64> {
+    if p.amplitudes.is_empty() {
+        vec![p.sigma * scale]
+    } else {
+        p.amplitudes.clone()
+    }
 }
 
 /// A branch end with its gain named `gain` (the library's `a1`).
@@ -155,6 +166,7 @@ pub fn run(args: &Args) -> Result<()> {
                         let mut j = serde_json::json!({
                             "gain": p.a1, "amplitude": p.sigma * scale, "w": p.w,
                             "stability": p.stability, "branch": p.branch,
+                            "amplitudes": amplitudes_of(p, *scale),
                         });
                         if engine {
                             j["sigma"] = p.sigma.into();
@@ -179,6 +191,9 @@ pub fn run(args: &Args) -> Result<()> {
                 if args.exact {
                     row.push(Cell::text("df"));
                 }
+                row.push(super::ring_cycles::amplitudes_cell(&amplitudes_of(
+                    p, *scale,
+                )));
                 out.rows.push(row);
             }
         }
@@ -195,6 +210,7 @@ pub fn run(args: &Args) -> Result<()> {
                         Cell::name(p.orbit.stability),
                         Cell::Empty,
                         Cell::text("exact"),
+                        Cell::Empty,
                     ]);
                 }
             }

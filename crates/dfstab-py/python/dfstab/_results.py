@@ -77,8 +77,11 @@ class LoopCase(Record):
 
 class Branch(Record):
     """One branch of limit cycles along the gain (the library's ``Branch``): its continuation
-    ``points`` (records with ``a1`` = the gain, ``sigma``, ``w``, ``stability``, ``branch``) and how
-    it ``start``s and ``end``s; the columns as arrays through the properties."""
+    ``points`` (records with ``a1`` = the gain, ``sigma``, ``w``, ``stability``, ``branch`` and
+    ``amplitudes``, every nonlinear element's input amplitude: ``[sigma * scale]`` for one element,
+    one per place for a ring, every element along a chain; empty where a ring's place has no
+    describing function or a chain no periodic steady state there) and how it ``start``s and
+    ``end``s; the columns as arrays through the properties."""
 
     @property
     def gain(self) -> FloatArray:

@@ -98,6 +98,11 @@ pub struct CurvePoint {
     pub branch: BranchLabel,
     /// `|Q|` (log form of eq. (28)) at the point.
     pub residual: f64,
+    /// The input amplitude of every nonlinear element, from the first, for a ring
+    /// ([`crate::ring`]) or a chain ([`crate::time::chain::balance`]); empty for a single
+    /// element (whose one amplitude is `sigma` times the scale) and not serialised then.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub amplitudes: Vec<f64>,
 }
 
 pub use crate::labels::BranchEnd;
@@ -207,6 +212,7 @@ pub(super) fn point_of(
         stability: classify(det, j[0].norm() * j[1].norm()),
         branch: *label,
         residual: res,
+        amplitudes: Vec::new(),
     }
 }
 

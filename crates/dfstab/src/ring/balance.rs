@@ -356,7 +356,8 @@ impl Loop {
     /// gain): from the linear crossings of the loop closed through every element's
     /// linearisation and from every cycle the global search finds. Each point's stability is
     /// the ring's rule at its own gain ([`RingDf::growth`], as [`Loop::ring_case`] gives it;
-    /// indeterminate where a place has no describing function next to the point).
+    /// indeterminate where a place has no describing function next to the point), and every
+    /// point carries every place's input amplitude ([`RingDf::amplitudes`]).
     pub fn ring_boundaries(
         &self,
         opts: &crate::balance::ContinuationOptions,
@@ -376,6 +377,8 @@ impl Loop {
                 Ok(g) => stability_of(g, p.sigma * scale, p.w),
                 Err(_) => Stability::Indeterminate,
             };
+            // Empty where a place has no describing function next to the point.
+            p.amplitudes = df.amplitudes(p.sigma * scale, p.w).unwrap_or_default();
         }
         Ok((branches, crossings))
     }

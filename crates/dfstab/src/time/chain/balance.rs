@@ -341,7 +341,9 @@ impl Loop {
     /// The chain loop's boundary branches `amplitude(k)` up to `opts.a1_max`
     /// ([`crate::balance::boundary_branches`] on [`ChainDf`]), from the linear crossings of the
     /// loop closed through the chain's linearisation and from every cycle the global search
-    /// finds.
+    /// finds. Every point carries every element's input amplitude
+    /// ([`ChainDf::element_amplitudes`]; empty where the chain has no periodic steady state
+    /// there).
     ///
     /// # Errors
     ///
@@ -356,6 +358,21 @@ impl Loop {
             Ok(g) => g.crossings,
             Err(_) => Vec::new(),
         };
-        crate::balance::boundary_branches(&table, &self.linear, &cr, opts)
+        let (mut branches, crossings) =
+            crate::balance::boundary_branches(&table, &self.linear, &cr, opts)?;
+        use rayon::prelude::*;
+        branches
+            .par_iter_mut()
+            .flat_map(|b| b.points.par_iter_mut())
+            .try_for_each(|p| -> Result<()> {
+                p.amplitudes = match df.element_amplitudes(p.sigma, p.w) {
+                    Ok(a) => a,
+                    // No periodic steady state of the input's period there: no amplitudes.
+                    Err(Error::NoConvergence { .. }) => Vec::new(),
+                    Err(e) => return Err(e),
+                };
+                Ok(())
+            })?;
+        Ok((branches, crossings))
     }
 }
