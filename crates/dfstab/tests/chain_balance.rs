@@ -279,3 +279,54 @@ fn boundary_points_carry_every_elements_amplitude() {
         );
     }
 }
+
+#[test]
+fn a_chains_harmonic_ratio_is_the_single_elements_definition() {
+    // A rate limit far above any reachable rate before a saturation 1, around
+    // `8/(s(s+1)(s+2))`: the chain's `harmonic_ratio` (the output's harmonics 2..9 through L
+    // over the fundamental, from the chain's steady state) against the clipped sine's
+    // harmonics in closed form, derived here: with `sin(theta) = d/A` and `k` odd,
+    // `b_k = (4/pi) [(A/2)(sin((k-1) theta)/(k-1) - sin((k+1) theta)/(k+1)) + d cos(k theta)/k]`
+    // (quarter-wave symmetry; even harmonics vanish). The single element's own ratio (a
+    // 2048-sample trapezoidal rule on the kinked waveform) is within 2e-6 of it.
+    let plant3 = Tf::new(Poly::new(vec![1.0]), Poly::new(vec![0.0, 2.0, 3.0, 1.0])).unwrap();
+    let one = Loop::siso(&plant3, Chain::from(sat(1.0)), "k", 8.0).unwrap();
+    let ch = Loop::siso(
+        &plant3,
+        chain(&[Element::RateLimit { rate: 1e6 }, sat(1.0)]),
+        "k",
+        8.0,
+    )
+    .unwrap();
+    let want = one.case(one.search_box(), false).unwrap();
+    let got = ch.chain_case().unwrap();
+    assert_eq!(want.limit_cycles.cycles.len(), 1);
+    assert_eq!(got.cycles.len(), 1);
+    let (a, b) = (&want.limit_cycles.cycles[0], &got.cycles[0].cycle);
+    assert!((a.sigma - b.sigma).abs() < 1e-8 * a.sigma);
+    let (amp, w, d) = (b.sigma, b.w, 1.0f64);
+    let th = (d / amp).asin();
+    let pi = std::f64::consts::PI;
+    let bk = |k: f64| {
+        4.0 / pi
+            * (0.5
+                * amp
+                * (((k - 1.0) * th).sin() / (k - 1.0) - ((k + 1.0) * th).sin() / (k + 1.0))
+                + d * (k * th).cos() / k)
+    };
+    let b1 = 4.0 / pi * (0.5 * amp * (th - (2.0 * th).sin() / 2.0) + d * th.cos());
+    let g = |x: f64| plant3.eval_jw(x).norm();
+    let exact = [3.0, 5.0, 7.0, 9.0]
+        .iter()
+        .map(|&k| bk(k).abs() * g(k * w))
+        .fold(0.0, f64::max)
+        / (b1 * g(w));
+    let (ha, hb) = (a.harmonic_ratio.unwrap(), b.harmonic_ratio.unwrap());
+    eprintln!("harmonic ratio: closed form {exact:.12}, chain {hb:.12}, saturation alone {ha:.12}");
+    assert!(exact > 1e-3, "{exact}");
+    assert!((hb - exact).abs() < 1e-8 * exact, "chain {hb} vs {exact}");
+    assert!(
+        (ha - exact).abs() < 2e-6 * exact,
+        "saturation {ha} vs {exact}"
+    );
+}

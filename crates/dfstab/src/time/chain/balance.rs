@@ -207,7 +207,7 @@ impl Nonlinearity for ChainDf {
     /// [`ChainDf::branches`] to the settling tolerance.
     fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<DfGrid> {
         let amps: Vec<f64> = sigmas.iter().map(|s| s * self.scale).collect();
-        let rows = super::table::sweep(&self.chain, &amps, ws, &self.settings, |p| Ok(p))?;
+        let rows = super::table::sweep(&self.chain, &amps, ws, &self.settings, Ok)?;
         let mut grid = DfGrid::with_capacity(sigmas.len() * ws.len());
         for (row, &sigma) in rows.into_iter().zip(sigmas) {
             for (p, &w) in row.into_iter().zip(ws) {
@@ -217,16 +217,27 @@ impl Nonlinearity for ChainDf {
         Ok(grid)
     }
 
+    /// The harmonics of the chain's output over its steady state's period
+    /// ([`super::df::chain_output_harmonics`]), for the filter hypothesis's `harmonic_ratio`
+    /// as for one element; `None` where the chain has no periodic steady state there.
     fn harmonics(
         &self,
-        _sigma: f64,
-        _w: f64,
+        sigma: f64,
+        w: f64,
         _branch: &BranchLabel,
-        _k_max: usize,
+        k_max: usize,
     ) -> Result<Option<Vec<f64>>> {
-        // The steady state's higher harmonics are not summed (only the fundamentals of every
-        // stage's input): a chain's cycle reports no filter ratio (`harmonic_ratio` null).
-        Ok(None)
+        match super::df::chain_output_harmonics(
+            &self.chain,
+            sigma * self.scale,
+            w,
+            &self.settings,
+            k_max,
+        ) {
+            Ok(h) => Ok(Some(h)),
+            Err(Error::NoConvergence { .. }) => Ok(None),
+            Err(e) => Err(e),
+        }
     }
 
     fn beta_limit_rad(&self) -> f64 {

@@ -165,20 +165,119 @@ pub fn chain_describing_function_seeded(
     require_positive("tol", settings.tol)?;
     Tolerances::relative(settings.rtol).validate()?;
     chain.validate()?;
-    let osc = StateSpace::new(
-        nalgebra::DMatrix::from_row_slice(2, 2, &[0.0, w, -w, 0.0]),
-        nalgebra::DVector::from_vec(vec![0.0, 0.0]),
-        nalgebra::DVector::from_vec(vec![-1.0, 0.0]),
-        0.0,
-    )?;
-    let tl = TimeLoop::with_chain(osc, chain.clone())?;
+    let tl = TimeLoop::with_chain(oscillator(w)?, chain.clone())?;
     let mut x0 = vec![0.0; tl.state_len()];
     x0[1] = amplitude;
     let seed = seed.filter(|_| chain.engine().is_none());
     crate::time::dispatch!(
         tl.integration_order(),
-        steady_n(&tl, &x0, amplitude, w, settings, seed)
+        steady_seeded(&tl, &x0, amplitude, w, settings, seed)
     )
+}
+
+fn steady_seeded<const N: usize>(
+    tl: &TimeLoop,
+    x0: &[f64],
+    amplitude: f64,
+    w: f64,
+    settings: &ChainDfSettings,
+    seed: Option<&ChainSeed>,
+) -> Result<(ChainDfPoint, Option<ChainSeed>)> {
+    let (p, s, _) = steady_n::<N>(tl, x0, amplitude, w, settings, seed)?;
+    Ok((p, s))
+}
+
+/// The amplitudes `gamma_k`, `k = 1..=k_max`, of the harmonics of the chain's output over one
+/// period of its periodic steady state under `A sin(w t)` (the state [`chain_describing_function`]
+/// finds, then one more period with every harmonic summed by the same quadrature): what the
+/// filter hypothesis's `harmonic_ratio` takes, as for a single element.
+///
+/// # Errors
+///
+/// Those of [`chain_describing_function`]; [`Error::InvalidParameter`] naming `k_max` for 0.
+pub fn chain_output_harmonics(
+    chain: &Chain,
+    amplitude: f64,
+    w: f64,
+    settings: &ChainDfSettings,
+    k_max: usize,
+) -> Result<Vec<f64>> {
+    if k_max == 0 {
+        return Err(Error::invalid("k_max", 0.0, "must be at least 1"));
+    }
+    require_positive("amplitude", amplitude)?;
+    require_positive("w", w)?;
+    require_positive("tol", settings.tol)?;
+    Tolerances::relative(settings.rtol).validate()?;
+    chain.validate()?;
+    let tl = TimeLoop::with_chain(oscillator(w)?, chain.clone())?;
+    let mut x0 = vec![0.0; tl.state_len()];
+    x0[1] = amplitude;
+    crate::time::dispatch!(
+        tl.integration_order(),
+        harmonics_n(&tl, &x0, amplitude, w, settings, k_max)
+    )
+}
+
+fn harmonics_n<const N: usize>(
+    tl: &TimeLoop,
+    x0: &[f64],
+    amplitude: f64,
+    w: f64,
+    settings: &ChainDfSettings,
+    k_max: usize,
+) -> Result<Vec<f64>> {
+    let (_, _, mut y) = steady_n::<N>(tl, x0, amplitude, w, settings, None)?;
+    let model = Model::<N>::new(tl);
+    let stages = tl.chain.as_ref().map_or(1, Chain::len);
+    y[0] = 0.0;
+    y[1] = amplitude;
+    let mut runner = Runner::new(&model, 0.0, y, hs_for(settings, amplitude))?;
+    let tb = 2.0 * std::f64::consts::PI / w;
+    let mut sums = vec![Complex64::new(0.0, 0.0); k_max];
+    runner.run(tb, |seg| {
+        let (a, b) = (seg.t0.max(0.0), seg.t1.min(tb));
+        if b <= a {
+            return Control::Continue;
+        }
+        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
+        for q in 0..4 {
+            for sg in [-1.0, 1.0] {
+                let t = m + sg * h * GL_X[q];
+                let yt = seg.step.eval(t);
+                let u = signals(&model, seg.mode, &yt, stages)[stages];
+                for (k, s) in sums.iter_mut().enumerate() {
+                    let (sn, cn) = ((k + 1) as f64 * w * t).sin_cos();
+                    *s += Complex64::new(cn, -sn) * (h * GL_W[q] * u);
+                }
+            }
+        }
+        Control::Continue
+    })?;
+    Ok(sums
+        .iter()
+        .map(|s| (s * (w / std::f64::consts::PI)).norm())
+        .collect())
+}
+
+/// The sinusoid's oscillator (module docs): `x_0' = w x_1`, `x_1' = -w x_0`, `e = x_0`.
+fn oscillator(w: f64) -> Result<StateSpace> {
+    StateSpace::new(
+        nalgebra::DMatrix::from_row_slice(2, 2, &[0.0, w, -w, 0.0]),
+        nalgebra::DVector::from_vec(vec![0.0, 0.0]),
+        nalgebra::DVector::from_vec(vec![-1.0, 0.0]),
+        0.0,
+    )
+}
+
+/// The integration's settings: the rule of `Tolerances::relative`, with the absolute part
+/// scaled by the amplitude.
+fn hs_for(settings: &ChainDfSettings, amplitude: f64) -> HybridSettings {
+    let mut hs = HybridSettings::default();
+    let rule = Tolerances::relative(settings.rtol);
+    hs.ode.tolerances = Tolerances::new(rule.rtol, rule.atol * amplitude);
+    hs.max_events = usize::MAX;
+    hs
 }
 
 fn steady_n<const N: usize>(
@@ -188,13 +287,9 @@ fn steady_n<const N: usize>(
     w: f64,
     settings: &ChainDfSettings,
     seed: Option<&ChainSeed>,
-) -> Result<(ChainDfPoint, Option<ChainSeed>)> {
+) -> Result<(ChainDfPoint, Option<ChainSeed>, [f64; N])> {
     let model = Model::<N>::new(tl);
-    let mut hs = HybridSettings::default();
-    // The rule of `Tolerances::relative`, with the absolute part scaled by the amplitude.
-    let rule = Tolerances::relative(settings.rtol);
-    hs.ode.tolerances = Tolerances::new(rule.rtol, rule.atol * amplitude);
-    hs.max_events = usize::MAX;
+    let hs = hs_for(settings, amplitude);
     let y0 = model.pack(x0);
     let mut runner = Runner::new(&model, 0.0, y0, hs)?;
     let period = 2.0 * std::f64::consts::PI / w;
@@ -234,7 +329,11 @@ fn steady_n<const N: usize>(
             floor,
         };
         if let Some(shot) = sh.solve(start, &y0, sd.jac.clone())? {
-            return Ok((point(&shot.fund, shot.periods), seed_of(&shot.y, shot.jac)));
+            return Ok((
+                point(&shot.fund, shot.periods),
+                seed_of(&shot.y, shot.jac),
+                shot.y,
+            ));
         }
     }
     let mut prev: Option<Vec<Complex64>> = None;
@@ -243,7 +342,7 @@ fn steady_n<const N: usize>(
         let fund = period_fundamentals(&model, &mut runner, ta, tb, w, stages)?;
         if let Some(p) = &prev {
             if change(&fund, p) <= floor {
-                return Ok((point(&fund, k + 1), None));
+                return Ok((point(&fund, k + 1), None, runner.state()));
             }
         }
         prev = Some(fund);
@@ -256,7 +355,7 @@ fn steady_n<const N: usize>(
             // chain that stays in its linear range, or returns to rest, from rest).
             if slots.iter().all(|&i| (start[i] - y0[i]).abs() <= floor) {
                 let fund = prev.take().unwrap_or_default();
-                return Ok((point(&fund, k + 1), seed_of(&y0, None)));
+                return Ok((point(&fund, k + 1), seed_of(&y0, None), y0));
             }
             let sh = Shooting {
                 model: &model,
@@ -271,6 +370,7 @@ fn steady_n<const N: usize>(
                 return Ok((
                     point(&shot.fund, k + 1 + shot.periods),
                     seed_of(&shot.y, shot.jac),
+                    shot.y,
                 ));
             }
         }
