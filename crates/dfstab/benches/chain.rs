@@ -11,6 +11,18 @@
 //! 41 x 41 table **688 ms** (646-732 ms), the 49 x 49 table of harmonic balance for the rate
 //! limit 0.5 then saturation 1 before `2/(s (s + 1))` 1.07 s. Serially (one thread, load 7) the
 //! 41 x 41 grid takes 0.78 s: 1062 nodes in 2 periods, 271 in 6, 341 in 8.
+//!
+//! The paper's grid (`paper_grid_72x110_parallel`: the default search box of figure 12, 72
+//! amplitudes over `[0.01, 5]`, 110 frequencies over `[0.05, 20]`), 2026-12-25 at load 6-7:
+//! main's binary **2.78 s**; with a node back at rest after its first period taken as steady
+//! (one period, not two) and every row swept in `w` with each node's shooting seeded by the
+//! node before (its periodic state and a Broyden-updated Jacobian,
+//! `chain_describing_function_seeded`) **1.85 s** (1.73-1.97 s). Serially 4.5 s -> 1.64 s:
+//! the nodes took 6213 x 2 + 14 x 4 + 843 x 6 + 850 x 8 = 24 340 periods, now 5647 x 1 +
+//! 140 x 2 + 658 x 3 + 1475 x 4 (about 11 800). The 1 s on 2 cores is not met at this
+//! load (about 135 us per period at load 7; the 5647 nodes in the chain's linear range are 0.76
+//! s of the serial 1.64 s). In the same run: the 41 x 41 table 362 ms (was 688 ms at load 6),
+//! the 49 x 49 harmonic-balance table 638 ms, `case_at_one_gain` 915 ms.
 
 // criterion_group! generates an undocumented public function
 #![allow(missing_docs)]

@@ -16,6 +16,14 @@
 //! `ring_case_one_gain` 5.90 ms, `ring_df_table` 3.21 ms, `ring_case_in_one_gain` 0.94 ms. The
 //! issue's 5 ms for the whole call at one gain is not met on this loaded machine (the table's
 //! 12 319 nodes are most of it); the balance at each further gain, on the table built once, is.
+//!
+//! Profiled (perf, 2026-12-25): a third of the call was `malloc`/`free` of one `Vec` per node
+//! (the table's branches and their label ids) and the table's drop; `hypot` twice per node in
+//! the residual. With the table stored flat ([`dfstab::nonlinearity::DfGrid`]) and `|N G|`
+//! taken once, main's and this binary alternated in the same minutes (load 5-6):
+//! `ring_case_one_gain` 5.83 / 7.44 ms (main) against **4.44 / 2.45 ms**, `ring_df_table`
+//! 5.10 / 3.97 ms against 1.69 / 1.81 ms, `ring_case_in_one_gain` 1.27 / 1.15 ms against
+//! 1.54 / 1.17 ms (unchanged: the search itself). Under 5 ms at one cold gain in both runs.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -16,7 +16,8 @@
 //!
 //! The global search tabulates `N` on its grid ([`crate::balance::DfTable`]); each node of that
 //! table is the exact steady state's `N` ([`ChainDf::branches`] runs [`chain_describing_function`]
-//! at every call), and Newton's method, the stability rule and the continuation evaluate the
+//! at every call; the table sweeps each row in `w` with every node's shooting seeded by the node
+//! before, [`super::table`], the same steady states to the settling tolerance), and Newton's method, the stability rule and the continuation evaluate the
 //! exact `N` off the grid as well. Nothing is interpolated: a cycle solves the balance with the
 //! exact steady state's `N` to `|Q| < 1e-11` (the search's Newton tolerance), so its accuracy is
 //! that of the steady state (the chain's periodic state solved by shooting, or its fundamentals
