@@ -116,4 +116,4 @@ def test_a_chains_limit_cycles_are_the_librarys() -> None:
     pts = [p for br in one.branches for p in br.points]
     assert pts
     for p in pts:
-        assert p.amplitudes == [p.sigma * one.scale]
+        assert list(p.amplitudes) == [p.sigma * one.scale]

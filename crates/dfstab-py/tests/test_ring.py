@@ -127,7 +127,7 @@ def test_ring_boundaries_equal_the_clis(tmp_path: Path, cli: Callable[..., Any])
         linear = p.sigma <= 1.0 and p.sigma / math.sqrt(3.0) <= 0.5
         assert p.stability == q["stability"] == ("indeterminate" if linear else "stable")
         # Every place's input amplitude, as the CLI gives it.
-        assert len(p.amplitudes) == 2 and p.amplitudes == q["amplitudes"]
+        assert len(p.amplitudes) == 2 and list(p.amplitudes) == q["amplitudes"]
         assert p.amplitudes[0] == p.sigma
 
 

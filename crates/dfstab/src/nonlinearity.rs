@@ -72,11 +72,7 @@ pub trait Nonlinearity: Sync {
                 Ok(row)
             })
             .collect::<Result<Vec<DfGrid>>>()?;
-        let mut grid = DfGrid::with_capacity(sigmas.len() * ws.len());
-        for r in &rows {
-            grid.append(r);
-        }
-        Ok(grid)
+        Ok(DfGrid::concat(&rows))
     }
 }
 

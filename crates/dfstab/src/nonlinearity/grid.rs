@@ -39,6 +39,16 @@ impl DfGrid {
         }
     }
 
+    /// The nodes of `parts` one after the other (the rows of a table).
+    pub fn concat(parts: &[DfGrid]) -> Self {
+        let nodes = parts.iter().map(DfGrid::len).sum();
+        let mut grid = DfGrid::with_capacity(nodes);
+        for p in parts {
+            grid.append(p);
+        }
+        grid
+    }
+
     /// The number of nodes.
     pub fn len(&self) -> usize {
         self.offsets.len().saturating_sub(1)
@@ -113,5 +123,6 @@ mod tests {
             .into_iter()
             .collect();
         assert_eq!(f, g);
+        assert_eq!(DfGrid::concat(&[g.clone(), g]), h);
     }
 }

@@ -160,14 +160,7 @@ pub fn chain_describing_function_seeded(
     settings: &ChainDfSettings,
     seed: Option<&ChainSeed>,
 ) -> Result<(ChainDfPoint, Option<ChainSeed>)> {
-    require_positive("amplitude", amplitude)?;
-    require_positive("w", w)?;
-    require_positive("tol", settings.tol)?;
-    Tolerances::relative(settings.rtol).validate()?;
-    chain.validate()?;
-    let tl = TimeLoop::with_chain(oscillator(w)?, chain.clone())?;
-    let mut x0 = vec![0.0; tl.state_len()];
-    x0[1] = amplitude;
+    let (tl, x0) = driven(chain, amplitude, w, settings)?;
     let seed = seed.filter(|_| chain.engine().is_none());
     crate::time::dispatch!(
         tl.integration_order(),
@@ -205,14 +198,7 @@ pub fn chain_output_harmonics(
     if k_max == 0 {
         return Err(Error::invalid("k_max", 0.0, "must be at least 1"));
     }
-    require_positive("amplitude", amplitude)?;
-    require_positive("w", w)?;
-    require_positive("tol", settings.tol)?;
-    Tolerances::relative(settings.rtol).validate()?;
-    chain.validate()?;
-    let tl = TimeLoop::with_chain(oscillator(w)?, chain.clone())?;
-    let mut x0 = vec![0.0; tl.state_len()];
-    x0[1] = amplitude;
+    let (tl, x0) = driven(chain, amplitude, w, settings)?;
     crate::time::dispatch!(
         tl.integration_order(),
         harmonics_n(&tl, &x0, amplitude, w, settings, k_max)
@@ -258,6 +244,25 @@ fn harmonics_n<const N: usize>(
         .iter()
         .map(|s| (s * (w / std::f64::consts::PI)).norm())
         .collect())
+}
+
+/// The chain driven by `A sin(w t)` (checked: `amplitude`, `w`, the settings, the chain) and
+/// its start: the oscillator on `(0, A)`, every stage at rest.
+fn driven(
+    chain: &Chain,
+    amplitude: f64,
+    w: f64,
+    settings: &ChainDfSettings,
+) -> Result<(TimeLoop, Vec<f64>)> {
+    require_positive("amplitude", amplitude)?;
+    require_positive("w", w)?;
+    require_positive("tol", settings.tol)?;
+    Tolerances::relative(settings.rtol).validate()?;
+    chain.validate()?;
+    let tl = TimeLoop::with_chain(oscillator(w)?, chain.clone())?;
+    let mut x0 = vec![0.0; tl.state_len()];
+    x0[1] = amplitude;
+    Ok((tl, x0))
 }
 
 /// The sinusoid's oscillator (module docs): `x_0' = w x_1`, `x_1' = -w x_0`, `e = x_0`.
