@@ -16,7 +16,8 @@
 //!
 //! The global search tabulates `N` on its grid ([`crate::balance::DfTable`]); each node of that
 //! table is the exact steady state's `N` ([`ChainDf::branches`] runs [`chain_describing_function`]
-//! at every call), and Newton's method, the stability rule and the continuation evaluate the
+//! at every call; the table sweeps each row in `w` with every node's shooting seeded by the node
+//! before, [`super::table`], the same steady states to the settling tolerance), and Newton's method, the stability rule and the continuation evaluate the
 //! exact `N` off the grid as well. Nothing is interpolated: a cycle solves the balance with the
 //! exact steady state's `N` to `|Q| < 1e-11` (the search's Newton tolerance), so its accuracy is
 //! that of the steady state (the chain's periodic state solved by shooting, or its fundamentals
@@ -57,7 +58,7 @@ use crate::balance::{DfTable, LimitCycle, LimitCycles, SearchBox, Verdict};
 use crate::error::{Error, Result};
 use crate::feedback::Loop;
 use crate::labels::{BranchKind, BranchLabel, DfPoint};
-use crate::nonlinearity::{Chain, Element, Nonlinearity, Stage};
+use crate::nonlinearity::{Chain, DfGrid, Element, Nonlinearity, Stage};
 
 /// Largest number of nodes of each axis of a chain's search grid (see the module docs).
 pub const CHAIN_GRID: usize = 49;
@@ -165,16 +166,14 @@ impl ChainDf {
     }
 }
 
-impl Nonlinearity for ChainDf {
-    /// The steady state's `N` on the one branch `chain`; no branch where the chain's response
-    /// does not settle to a periodic steady state of the input's period (a subharmonic or
-    /// aperiodic response: no describing function there), counted by [`ChainDf::unsettled`].
-    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
-        let p = match self.point(sigma, w) {
+impl ChainDf {
+    /// A steady state as a branch: none where it did not settle (counted), else `chain`.
+    fn branch_of(&self, p: Result<ChainDfPoint>, sigma: f64, w: f64) -> Result<Option<DfPoint>> {
+        let p = match p {
             Ok(p) => p,
             Err(Error::NoConvergence { .. }) => {
                 self.unsettled.fetch_add(1, Ordering::Relaxed);
-                return Ok(Vec::new());
+                return Ok(None);
             }
             Err(e) => return Err(e),
         };
@@ -185,23 +184,61 @@ impl Nonlinearity for ChainDf {
                 detail: format!("N is not finite at sigma = {sigma}, w = {w}"),
             });
         }
-        Ok(vec![DfPoint {
+        Ok(Some(DfPoint {
             n,
             branch: BranchLabel::of(BranchKind::Chain),
             attracting: true,
-        }])
+        }))
+    }
+}
+
+impl Nonlinearity for ChainDf {
+    /// The steady state's `N` on the one branch `chain`; no branch where the chain's response
+    /// does not settle to a periodic steady state of the input's period (a subharmonic or
+    /// aperiodic response: no describing function there), counted by [`ChainDf::unsettled`].
+    fn branches(&self, sigma: f64, w: f64) -> Result<Vec<DfPoint>> {
+        Ok(self
+            .branch_of(self.point(sigma, w), sigma, w)?
+            .into_iter()
+            .collect())
     }
 
+    /// Every node's steady state with the rows of amplitudes in parallel, each swept in `w`
+    /// from the node before ([`super::table::sweep`]): the same steady states as
+    /// [`ChainDf::branches`] to the settling tolerance.
+    fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<DfGrid> {
+        let amps: Vec<f64> = sigmas.iter().map(|s| s * self.scale).collect();
+        let rows = super::table::sweep(&self.chain, &amps, ws, &self.settings, Ok)?;
+        let mut grid = DfGrid::with_capacity(sigmas.len() * ws.len());
+        for (row, &sigma) in rows.into_iter().zip(sigmas) {
+            for (p, &w) in row.into_iter().zip(ws) {
+                grid.push(self.branch_of(p, sigma, w)?);
+            }
+        }
+        Ok(grid)
+    }
+
+    /// The harmonics of the chain's output over its steady state's period
+    /// ([`super::df::chain_output_harmonics`]), for the filter hypothesis's `harmonic_ratio`
+    /// as for one element; `None` where the chain has no periodic steady state there.
     fn harmonics(
         &self,
-        _sigma: f64,
-        _w: f64,
+        sigma: f64,
+        w: f64,
         _branch: &BranchLabel,
-        _k_max: usize,
+        k_max: usize,
     ) -> Result<Option<Vec<f64>>> {
-        // The steady state's higher harmonics are not summed (only the fundamentals of every
-        // stage's input): a chain's cycle reports no filter ratio (`harmonic_ratio` null).
-        Ok(None)
+        match super::df::chain_output_harmonics(
+            &self.chain,
+            sigma * self.scale,
+            w,
+            &self.settings,
+            k_max,
+        ) {
+            Ok(h) => Ok(Some(h)),
+            Err(Error::NoConvergence { .. }) => Ok(None),
+            Err(e) => Err(e),
+        }
     }
 
     fn beta_limit_rad(&self) -> f64 {
@@ -316,7 +353,9 @@ impl Loop {
     /// The chain loop's boundary branches `amplitude(k)` up to `opts.a1_max`
     /// ([`crate::balance::boundary_branches`] on [`ChainDf`]), from the linear crossings of the
     /// loop closed through the chain's linearisation and from every cycle the global search
-    /// finds.
+    /// finds. Every point carries every element's input amplitude
+    /// ([`ChainDf::element_amplitudes`]; empty where the chain has no periodic steady state
+    /// there).
     ///
     /// # Errors
     ///
@@ -331,6 +370,21 @@ impl Loop {
             Ok(g) => g.crossings,
             Err(_) => Vec::new(),
         };
-        crate::balance::boundary_branches(&table, &self.linear, &cr, opts)
+        let (mut branches, crossings) =
+            crate::balance::boundary_branches(&table, &self.linear, &cr, opts)?;
+        use rayon::prelude::*;
+        branches
+            .par_iter_mut()
+            .flat_map(|b| b.points.par_iter_mut())
+            .try_for_each(|p| -> Result<()> {
+                p.amplitudes = match df.element_amplitudes(p.sigma, p.w) {
+                    Ok(a) => a,
+                    // No periodic steady state of the input's period there: no amplitudes.
+                    Err(Error::NoConvergence { .. }) => Vec::new(),
+                    Err(e) => return Err(e),
+                };
+                Ok(())
+            })?;
+        Ok((branches, crossings))
     }
 }
