@@ -77,6 +77,17 @@
 //! runs 18 %, the saddles' Newton 10 %, was 19 %), the margins 25 % (the exact ones' delayed
 //! orbits with finite-difference Jacobians 12 %), figure 5's enumeration of every steady state
 //! 13 %, figures 12-13 10 %, drawing 7 %.
+//!
+//! Session 9 (helper perf7; load average 8.1-8.3 throughout). The actuator's enumeration of
+//! every steady state (figure 5, `all_branches` at each of 1896 points; `describing_function`
+//! there takes 2.7 ms in all, it never reaches its full-enumeration fallback on these grids)
+//! followed each touch chain to 48 contacts or the end of its window, while the targets read at
+//! most 4 (the scan) or `k` (one target's root search and state): now it stops there, the same
+//! contacts bit for bit. `figure5_paper` on one thread 1.52 -> 1.08 s. `dfstab report`
+//! (`/usr/bin/time`, main's binary and this branch's alternated three times): main 15.89, 15.45,
+//! 15.58 s wall (7.69, 7.47, 7.37 s CPU), branch 14.07, 13.69, 13.50 s (6.74, 6.56, 6.58 s CPU):
+//! 11 % less CPU than main; every file of the report byte for byte the same as main's. The
+//! idle 2.5 s check is still not measured (no idle minute).
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
