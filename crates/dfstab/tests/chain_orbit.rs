@@ -16,6 +16,9 @@
 #[allow(dead_code)]
 mod ring_common;
 
+#[path = "common/central.rs"]
+mod central;
+use central::central_differences;
 use dfstab::feedback::Loop;
 use dfstab::nonlinearity::{Chain, Element};
 use dfstab::ode::Tolerances;
@@ -93,24 +96,17 @@ fn check_monodromy(tl: &TimeLoop, o: &LoopOrbit, what: &str) -> f64 {
     let s = settings();
     let ex = return_map(tl, &o.state, o.period, &s, JacobianMethod::Exact).unwrap();
     let fd = OrbitSettings { fd_step: 1e-5, ..s };
-    let cd = return_map(
-        tl,
-        &o.state,
-        o.period,
-        &fd,
-        JacobianMethod::CentralDifferences,
-    )
-    .unwrap();
+    let cd = central_differences(tl, o, &fd, 1e-5);
     let big = ex.jacobian.amax();
-    let diff = (&ex.jacobian - &cd.jacobian).amax();
+    let diff = (&ex.jacobian - &cd).amax();
     eprintln!("{what}: exact DP vs central differences: {diff:.2e} of {big:.2e}");
     assert!(
         diff < 1e-5 * big,
         "{what}: {}\n{}",
         ex.jacobian,
-        cd.jacobian
+        cd
     );
-    let (a, b) = (eigs(&ex.jacobian), eigs(&cd.jacobian));
+    let (a, b) = (eigs(&ex.jacobian), eigs(&cd));
     for (x, y) in a.iter().zip(&b) {
         assert!((x - y).norm() < 1e-5, "{what}: eigenvalues {a:?} vs {b:?}");
     }

@@ -10,6 +10,9 @@
 //! and held to what it is (measured: a1 = 25 A 0.1 %, w 0.04 %; a1 = 35 4 %, 4 %; a1 = 50 the
 //! run settles far from the prediction, see tests/chain_balance.rs).
 
+#[path = "common/central.rs"]
+mod central;
+use central::central_differences;
 use dfstab::balance::Stability;
 use dfstab::feedback::Loop;
 use dfstab::ode::Tolerances;
@@ -64,16 +67,9 @@ fn exact_orbits_of_the_rate_limited_vehicle_against_harmonic_balance() {
         // The exact DP (Magnus in the free engine's modes) against central differences.
         let ex = return_map(&tl, &o.state, o.period, &s, JacobianMethod::Exact).unwrap();
         let fd = OrbitSettings { fd_step: 1e-5, ..s };
-        let cd = return_map(
-            &tl,
-            &o.state,
-            o.period,
-            &fd,
-            JacobianMethod::CentralDifferences,
-        )
-        .unwrap();
+        let cd = central_differences(&tl, &o, &fd, 1e-5);
         let big = ex.jacobian.amax();
-        let diff = (&ex.jacobian - &cd.jacobian).amax();
+        let diff = (&ex.jacobian - &cd).amax();
         // Harmonic balance's stable cycle against the exact orbit.
         let case = l.chain_case().unwrap();
         let c = case

@@ -1,6 +1,9 @@
 //! Exact monodromy (variational equations with saltation matrices) against finite differences,
 //! continuation of exact orbits in the gain, and bifurcation detection (issue 11).
 
+#[path = "common/central.rs"]
+mod central;
+use central::central_differences;
 use dfstab::feedback::Loop;
 use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::Element;
@@ -33,70 +36,6 @@ fn settled(lp: &TimeLoop, t_end: f64) -> LoopOrbit {
 /// Largest entry of `a - b` relative to the largest entry of `b` (at least 1).
 fn rel_diff(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>) -> f64 {
     (a - b).amax() / b.amax().max(1.0)
-}
-
-/// The derivative of the return map of `lp` at the section point `y` by central differences
-/// of the public return map (the test oracle of the exact one): column `j` from the map at
-/// `y +- h_j e_j`, `h_j = step` times the largest `|y_j|` over one period of the orbit (at least
-/// 1e-9 of the largest), one-sided into the admissible set for the engine's two states when it
-/// rests on a stop. Every state entry is a Newton variable of the loops checked here (no
-/// hysteresis level).
-fn central_differences(
-    lp: &TimeLoop,
-    orbit: &LoopOrbit,
-    s: &OrbitSettings,
-    step: f64,
-) -> nalgebra::DMatrix<f64> {
-    let y = &orbit.state;
-    let k = y.len();
-    let run = simulate(
-        lp,
-        y,
-        orbit.period,
-        &TimeSimSettings {
-            sample_dt: Some(orbit.period / 200.0),
-            ..TimeSimSettings::default()
-        },
-    )
-    .unwrap();
-    let range: Vec<f64> = (0..k)
-        .map(|j| {
-            run.history
-                .iter()
-                .fold(0.0f64, |m, h| m.max(h.state[j].abs()))
-        })
-        .collect();
-    let big = range.iter().fold(0.0f64, |m, &r| m.max(r));
-    let map = |v: &[f64]| {
-        return_map(lp, v, orbit.period, s, JacobianMethod::FiniteDifferences)
-            .unwrap()
-            .end
-    };
-    let beta = lp.order();
-    // On a stop the engine's angle is the stop angle exactly (the drivers clamp it there).
-    #[allow(clippy::float_cmp)]
-    let on_stop = lp.beta_limit().is_some_and(|bl| y[beta].abs() == bl);
-    nalgebra::DMatrix::from_columns(
-        &(0..k)
-            .map(|j| {
-                let mut h = step * range[j].max(1e-9 * big);
-                let one_sided = on_stop && (j == beta || j == beta + 1);
-                if one_sided {
-                    h = -h.copysign(y[beta]);
-                }
-                let mut up = y.clone();
-                up[j] += h;
-                let pu = map(&up);
-                let mut down = y.clone();
-                if !one_sided {
-                    down[j] -= h;
-                }
-                let pd = map(&down);
-                let width = if one_sided { h } else { 2.0 * h };
-                nalgebra::DVector::from_iterator(k, (0..k).map(|i| (pu[i] - pd[i]) / width))
-            })
-            .collect::<Vec<_>>(),
-    )
 }
 
 /// The exact derivative of the return map agrees with central finite differences (step 1e-4,
