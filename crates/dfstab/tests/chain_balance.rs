@@ -5,6 +5,8 @@
 //! fixed-step run written independently (tests/common/chain_fine.rs); a rate limit far above any
 //! reachable rate gives the saturation's own cycle.
 
+#[path = "common/rate_limited.rs"]
+mod rate_limited;
 use dfstab::balance::{SearchBox, Stability};
 use dfstab::feedback::Loop;
 use dfstab::nonlinearity::{Chain, Element};
@@ -12,6 +14,7 @@ use dfstab::poly::Poly;
 use dfstab::tf::Tf;
 use dfstab::time::measure::Outcome;
 use dfstab::time::sim::{simulate, TimeSimSettings};
+use rate_limited::rate_limited_vehicle;
 
 #[path = "common/chain_fine.rs"]
 mod chain_fine;
@@ -187,18 +190,6 @@ fn bad_chains_are_refused_by_name() {
     };
     let (df, _) = two_cycle_loop().chain_describing().unwrap();
     assert!(dfstab::balance::DfTable::new(&df, bad).is_err());
-}
-
-/// The paper's vehicle (Appendix B, `xi = 0.4`, `wn = 2`, `beta_l = 90`, `a0 = 20`) with a rate
-/// limit of 100 deg/s on the engine's command, at rate gain `a1`.
-fn rate_limited_vehicle(a1: f64) -> Loop {
-    dfstab::loopfile::parse(&format!(
-        "[vehicle]\npreset = \"max-q\"\n[autopilot]\na0 = 20.0\na1 = {a1}\n[engine]\nxi = 0.4\n\
-         wn = 2.0\nbeta_limit_deg = 90.0\nrate_limit_deg_s = 100.0\n"
-    ))
-    .unwrap()
-    .build()
-    .unwrap()
 }
 
 #[test]

@@ -100,12 +100,7 @@ fn check_monodromy(tl: &TimeLoop, o: &LoopOrbit, what: &str) -> f64 {
     let big = ex.jacobian.amax();
     let diff = (&ex.jacobian - &cd).amax();
     eprintln!("{what}: exact DP vs central differences: {diff:.2e} of {big:.2e}");
-    assert!(
-        diff < 1e-5 * big,
-        "{what}: {}\n{}",
-        ex.jacobian,
-        cd
-    );
+    assert!(diff < 1e-5 * big, "{what}: {}\n{}", ex.jacobian, cd);
     let (a, b) = (eigs(&ex.jacobian), eigs(&cd));
     for (x, y) in a.iter().zip(&b) {
         assert!((x - y).norm() < 1e-5, "{what}: eigenvalues {a:?} vs {b:?}");

@@ -12,25 +12,17 @@
 
 #[path = "common/central.rs"]
 mod central;
+#[path = "common/rate_limited.rs"]
+mod rate_limited;
 use central::central_differences;
 use dfstab::balance::Stability;
-use dfstab::feedback::Loop;
 use dfstab::ode::Tolerances;
 use dfstab::time::measure::Outcome;
 use dfstab::time::orbit::{
     orbit_from_run, return_map, JacobianMethod, OrbitSettings, OrbitStability,
 };
 use dfstab::time::sim::{simulate, TimeSimSettings};
-
-fn rate_limited_vehicle(a1: f64) -> Loop {
-    dfstab::loopfile::parse(&format!(
-        "[vehicle]\npreset = \"max-q\"\n[autopilot]\na0 = 20.0\na1 = {a1}\n[engine]\nxi = 0.4\n\
-         wn = 2.0\nbeta_limit_deg = 90.0\nrate_limit_deg_s = 100.0\n"
-    ))
-    .unwrap()
-    .build()
-    .unwrap()
-}
+use rate_limited::rate_limited_vehicle;
 
 #[test]
 fn exact_orbits_of_the_rate_limited_vehicle_against_harmonic_balance() {

@@ -440,6 +440,19 @@ impl crate::feedback::Loop {
         self.undelayed_time_loop()
     }
 
+    /// The loop in the time domain for the exact orbits and their continuation without a delay:
+    /// a single element's or a chain's (and so a ring's). [`crate::feedback::Loop::time_loop`]
+    /// refuses a chain for the attractors, which take one element; a delayed loop's orbits and
+    /// continuation take [`crate::feedback::Loop::simulation_loop`] and the delayed return map.
+    ///
+    /// # Errors
+    ///
+    /// A loop with a delay, and those of [`crate::feedback::Loop::simulation_loop`].
+    pub fn exact_loop(&self) -> Result<TimeLoop> {
+        self.require_undelayed("attractors and continuation")?;
+        self.simulation_loop()
+    }
+
     /// The loop in the time domain with its delay, if any ([`TimeLoop::with_delay`], the start
     /// held before `t = 0`): what simulations take ([`sim`]). Without a delay it is
     /// [`crate::feedback::Loop::time_loop`].

@@ -132,18 +132,3 @@ fn amplitudes_n<const N: usize>(
         .map(|(_, (a, b))| 2.0 / period * a.hypot(*b))
         .collect())
 }
-
-impl crate::feedback::Loop {
-    /// The loop in the time domain for the exact orbits' continuation: a single element's or a
-    /// chain's (and so a ring's), without a delay ([`crate::feedback::Loop::time_loop`] refuses a
-    /// chain for the attractors, which take one element).
-    ///
-    /// # Errors
-    ///
-    /// A loop with a delay (continuation does not take one yet), and those of
-    /// [`crate::feedback::Loop::simulation_loop`].
-    pub fn exact_loop(&self) -> Result<TimeLoop> {
-        self.require_undelayed("attractors and continuation")?;
-        self.simulation_loop()
-    }
-}
