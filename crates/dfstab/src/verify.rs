@@ -80,7 +80,7 @@ pub struct Prediction {
     /// The loop's gain (`a1` for vehicle loops).
     pub gain: f64,
     /// Predicted amplitude ratio: the amplitude of `e` over the describing function's scale
-    /// ([`Nonlinearity::beta_limit_rad`]: the engine's `sigma = beta0 / beta_l`, the amplitude
+    /// ([`crate::nonlinearity::Nonlinearity::beta_limit_rad`]: the engine's `sigma = beta0 / beta_l`, the amplitude
     /// itself for other elements).
     pub sigma: f64,
     /// Predicted frequency, rad/s.

@@ -204,7 +204,7 @@ impl Nonlinearity for ChainDf {
     }
 
     /// Every node's steady state with the rows of amplitudes in parallel, each swept in `w`
-    /// from the node before ([`super::table::sweep`]): the same steady states as
+    /// from the node before (`table.rs`'s `sweep`): the same steady states as
     /// [`ChainDf::branches`] to the settling tolerance.
     fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<DfGrid> {
         let amps: Vec<f64> = sigmas.iter().map(|s| s * self.scale).collect();

@@ -43,7 +43,7 @@
 //! shaped elements, the `sin x` element and an engine before the last stage
 //! (refused when the loop is built, [`crate::time::TimeLoop::with_chain`]), a delay, and the
 //! attractors. Periodic orbits and their continuation take the chain ([`orbit`]: the chain's
-//! driver, with the exact monodromy of [`monodromy`], a saltation matrix at every stage's event).
+//! driver, with the exact monodromy of `monodromy.rs`, a saltation matrix at every stage's event).
 
 // Exact comparisons are intended: resets put the state exactly on the event surfaces.
 #![allow(clippy::float_cmp)]

@@ -2,9 +2,9 @@
 //! [`crate::time::orbit`].
 //!
 //! The orbit search is the single element's, unchanged: Newton on the Poincaré return map
-//! (`e' = 0` falling), whose runs go through the chain's driver ([`super::driver`]), with the
+//! (`e' = 0` falling), whose runs go through the chain's driver (`driver.rs`), with the
 //! exact derivative of [`crate::time::monodromy`] taking the chain's fields, Jacobians and
-//! events from [`super::monodromy`]. What belongs to the chain is here: the Newton variables
+//! events from `monodromy.rs`. What belongs to the chain is here: the Newton variables
 //! (every continuous state of every stage, not a relay's level), the modes a section point
 //! starts in, and every element's input amplitude over the orbit ([`element_amplitudes`]), the
 //! `amplitudes` that `limit-cycles` reports for a chain's harmonic-balance cycles.
@@ -65,7 +65,7 @@ const NODES: usize = 8;
 /// first (the chain's input `e`), in each element's input units: the quantity `limit-cycles`
 /// reports as `amplitudes` for a chain. One period is integrated from the orbit's section point
 /// through the chain's driver, and each element's input `v_i` is projected onto `cos w t` and
-/// `sin w t` by Gauss–Legendre quadrature on every piece ([`NODES`]). A loop of one element gives
+/// `sin w t` by Gauss–Legendre quadrature on every piece (`NODES`). A loop of one element gives
 /// `[orbit.amplitude]`.
 ///
 /// # Errors

@@ -1,6 +1,6 @@
 //! A chain's describing function tabulated on a grid of amplitudes and frequencies
 //! ([`super::df`] at every node; the rows of amplitudes in parallel, each swept in `w` with every
-//! node's shooting started from the node before, [`sweep`]), interpolated bilinearly in
+//! node's shooting started from the node before, `sweep`), interpolated bilinearly in
 //! `(ln A, ln w)`.
 //!
 //! # Accuracy
@@ -58,7 +58,7 @@ impl ChainDfTable {
     /// # Errors
     ///
     /// [`Error::InvalidParameter`] naming `amplitudes[i]` or `ws[j]` (not finite, not positive or
-    /// not increasing, fewer than 2); those of [`chain_describing_function`] at a node.
+    /// not increasing, fewer than 2); those of [`super::df::chain_describing_function`] at a node.
     pub fn new(
         chain: &Chain,
         amplitudes: &[f64],
