@@ -299,12 +299,18 @@ fn boundaries_exact_adds_the_exact_branches() {
     ]);
     assert!(csv.status.success());
     let text = String::from_utf8(csv.stdout).unwrap();
-    assert!(text.lines().next().unwrap().ends_with(",source"));
+    // The `source` column (before every element's `amplitudes`).
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    assert_eq!(&header[header.len() - 2..], ["source", "amplitudes"]);
+    let source = |l: &str| l.split(',').nth(header.len() - 2).unwrap_or("").to_string();
     assert_eq!(
-        text.lines().filter(|l| l.ends_with(",exact")).count(),
+        text.lines()
+            .skip(1)
+            .filter(|l| source(l) == "exact")
+            .count(),
         n_exact
     );
-    assert!(text.lines().any(|l| l.ends_with(",df")));
+    assert!(text.lines().skip(1).any(|l| source(l) == "df"));
 }
 
 /// `orbit --continue --from saddle` at a1 = 12 (a0 20, wn 2, beta_l 90): `verify` finds the saddle
