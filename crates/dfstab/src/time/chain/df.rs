@@ -45,6 +45,8 @@ use crate::nonlinearity::Chain;
 use crate::ode::Tolerances;
 use crate::time::element::{ElementMode, Model, Runner};
 use crate::time::TimeLoop;
+// The eight-point Gauss-Legendre rule (positive half) of the time domain's measurements.
+use crate::hybrid::{GL_W, GL_X};
 
 /// How [`chain_describing_function`] settles and integrates.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -94,20 +96,6 @@ impl ChainDfPoint {
         Complex64::new(self.re, self.im)
     }
 }
-
-/// Eight-point Gauss-Legendre nodes and weights on `[-1, 1]` (the positive half).
-const GL_X: [f64; 4] = [
-    0.183_434_642_495_649_8,
-    0.525_532_409_916_329,
-    0.796_666_477_413_626_7,
-    0.960_289_856_497_536_3,
-];
-const GL_W: [f64; 4] = [
-    0.362_683_783_378_362,
-    0.313_706_645_877_887_3,
-    0.222_381_034_453_374_5,
-    0.101_228_536_290_376_3,
-];
 
 /// The describing function of `chain` at input amplitude `amplitude` and frequency `w` from its
 /// exact periodic steady state (see the module docs). A chain of one stage runs through the same
