@@ -622,13 +622,7 @@ impl Core {
         let lp = &self.lp;
         let o = interruptible(py, || -> Result<_, Error> {
             let init = start.state(lp, &tl)?;
-            let run = dfstab::time::sim::simulate(
-                &tl,
-                &init,
-                t_end,
-                &dfstab::time::sim::TimeSimSettings::default(),
-            )?;
-            let orbit = dfstab::time::orbit::orbit_from_run(&tl, &run, &settings)?;
+            let orbit = dfstab::time::orbit::orbit_after_run(&tl, &init, t_end, &settings)?;
             // Every element's input amplitude (a chain's, a ring's), as the CLI's `amplitudes`.
             let amplitudes =
                 dfstab::time::chain::orbit::element_amplitudes(&tl, &orbit, &settings)?;
@@ -668,15 +662,9 @@ impl Core {
         settings.validate().map_err(err)?;
         let lp = &self.lp;
         let c = interruptible(py, || -> Result<_, Error> {
-            let mut init = vec![0.0; tl.state_len()];
-            init[0] = 0.2;
-            let run = dfstab::time::sim::simulate(
-                &tl,
-                &init,
-                t_end,
-                &dfstab::time::sim::TimeSimSettings::default(),
-            )?;
-            let o = dfstab::time::orbit::orbit_from_run(&tl, &run, &Default::default())?;
+            // The warm-up of the CLI's `orbit --continue` without a start flag.
+            let init = dfstab::time::orbit::warm_up_start(&tl);
+            let o = dfstab::time::orbit::orbit_after_run(&tl, &init, t_end, &Default::default())?;
             let mut all = Continuation {
                 branches: Vec::new(),
                 bifurcations: Vec::new(),

@@ -5,8 +5,7 @@
 use anyhow::Context;
 use dfstab::ode::Tolerances;
 use dfstab::time::chain::orbit::element_amplitudes;
-use dfstab::time::orbit::{orbit_from_run, LoopOrbit, OrbitSettings};
-use dfstab::time::sim::{simulate, TimeSimSettings};
+use dfstab::time::orbit::{orbit_after_run, LoopOrbit, OrbitSettings};
 use dfstab::time::TimeLoop;
 
 use super::time_domain::{self, Cell, LoopOutput, StartArgs};
@@ -216,8 +215,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let mut orbits = Vec::new();
     for (k, tl, init) in &jobs {
-        let run = simulate(tl, init, args.t_end, &TimeSimSettings::default())?;
-        let o = orbit_from_run(tl, &run, &settings)
+        let o = orbit_after_run(tl, init, args.t_end, &settings)
             .with_context(|| format!("exact orbit at {} = {k}", r.base.gain.name))?;
         let amps = element_amplitudes(tl, &o, &settings)?;
         orbits.push((*k, o, amps));

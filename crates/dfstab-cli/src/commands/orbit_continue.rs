@@ -8,8 +8,9 @@ use dfstab::time::continuation::{
     continue_orbit_by, continue_period_doubled_loop, BifurcationKind, BranchPoint, Continuation,
     ContinuationParameter, ContinuationSettings,
 };
-use dfstab::time::orbit::{orbit_from_run, orbit_near_cycle, LoopOrbit, OrbitSettings};
-use dfstab::time::sim::{simulate, TimeSimSettings};
+use dfstab::time::orbit::{
+    orbit_after_run, orbit_near_cycle, warm_up_start, LoopOrbit, OrbitSettings,
+};
 
 use super::time_domain::{self, Cell, LoopOutput, StartArgs};
 use crate::common::Format;
@@ -100,9 +101,8 @@ fn starts(l: &Loop, start: &StartArgs, t_end: f64, from: From) -> Result<Starts>
     let tl = l.simulation_loop()?;
     match from {
         From::Simulation => {
-            // Without a start flag the warm-up starts where `orbit --continue` always has: 0.2 in
-            // the loop's first state (the worked example at beta_l 90 deg, a1 = 12 settles on its
-            // flip-unstable orbit from there; from `orbit`'s default theta0 = 5 deg it diverges).
+            // Without a start flag the warm-up starts where `orbit --continue` always has
+            // (`warm_up_start`).
             let typed = [
                 "--theta0-deg",
                 "--theta-dot0-deg-s",
@@ -117,12 +117,9 @@ fn starts(l: &Loop, start: &StartArgs, t_end: f64, from: From) -> Result<Starts>
             let init = if typed {
                 time_domain::start(l, &tl, start)?
             } else {
-                let mut x = vec![0.0; tl.state_len()];
-                x[0] = 0.2;
-                x
+                warm_up_start(&tl)
             };
-            let sim = simulate(&tl, &init, t_end, &TimeSimSettings::default())?;
-            let start = orbit_from_run(&tl, &sim, &OrbitSettings::default())
+            let start = orbit_after_run(&tl, &init, t_end, &OrbitSettings::default())
                 .with_context(|| format!("exact orbit at {name} = {k0} to start from"))?;
             Ok((
                 vec![(

@@ -813,6 +813,37 @@ fn section_multipliers<const N: usize>(
     Some(out)
 }
 
+/// The orbit a run of `t_end` s from `init` settles near (default simulation settings):
+/// [`crate::time::sim::simulate`], then [`orbit_from_run`]. What `orbit`, `orbit --continue`
+/// and Python's `Loop.orbit` / `Loop.continue_orbit` start from.
+///
+/// # Errors
+///
+/// Those of the run and of [`orbit_from_run`].
+pub fn orbit_after_run(
+    lp: &TimeLoop,
+    init: &[f64],
+    t_end: f64,
+    settings: &OrbitSettings,
+) -> Result<LoopOrbit> {
+    let run = crate::time::sim::simulate(
+        lp,
+        init,
+        t_end,
+        &crate::time::sim::TimeSimSettings::default(),
+    )?;
+    orbit_from_run(lp, &run, settings)
+}
+
+/// The state the warm-up run of a continuation starts from when no start is given: 0.2 in the
+/// loop's first state, the rest 0 (the worked example at `beta_l` 90 deg, `a1` = 12 settles on
+/// its flip-unstable orbit from there; from `orbit`'s default `theta0` = 5 deg it diverges).
+pub fn warm_up_start(lp: &TimeLoop) -> Vec<f64> {
+    let mut x = vec![0.0; lp.state_len()];
+    x[0] = 0.2;
+    x
+}
+
 /// The orbit near the end of a run: Newton from its last section crossing, with the interval
 /// between its last two crossings as the period guess.
 ///
