@@ -27,17 +27,21 @@
 //! delay on the discretised history, [`crate::time::delayed::orbit`]). That orbit's branch is
 //! followed towards the nominal point:
 //!
-//! - **In the factor of a loop without a delay, by pseudo-arclength** (`crate::arclength`'s
-//!   one driver through [`crate::time::continuation`], in `g` within `[1, far]` or `[far, 1]`,
-//!   `far` just beyond the crossing and the seeds): the branch is followed round its folds,
-//!   which are located (the zero of the tangent's factor component, to 1e-10 relative), until
-//!   it reaches `g = 1` or `far`, shrinks to the equilibrium or its corrector fails. A seed whose
-//!   amplitude is beyond the bound is followed away from the nominal point too. The region's
-//!   bound is the nearest to `g = 1` of: a located fold whose orbit is inside the amplitude
-//!   bound (**fold**), the point where the orbit's amplitude passes the bound (located by regula
-//!   falsi on exact orbits at fixed factor: **amplitude bound**), and the branch's open end.
-//! - **In the delay, and in the factor of a loop with a delay, by natural continuation**
-//!   (`ln g` or `d`): secant predictor on the section point and the period, Newton corrector
+//! - **By pseudo-arclength**, on every axis, with or without a delay (`crate::arclength`'s one
+//!   driver through [`crate::time::continuation`]; a loop with a delay, or the extra delay of
+//!   one without, on the delayed return map's palc core, `time/continuation/delayed.rs`, the
+//!   history on 24 Chebyshev nodes), in `g` within `[1, far]` or `[far, 1]`, or in `d` within
+//!   `[0, far]` (from `1e-9 far` when the loop has no delay of its own: the continuation
+//!   needs one), `far` just beyond the crossing and the seeds: the branch is followed round
+//!   its folds, which are located (the zero of the tangent's parameter component, to 1e-10
+//!   relative), until it reaches the nominal point or `far`, shrinks to the equilibrium or its
+//!   corrector fails. A seed whose amplitude is beyond the bound is followed away from the
+//!   nominal point too. The region's bound is the nearest to the nominal point of: a located
+//!   fold whose orbit is inside the amplitude bound (**fold**), the point where the orbit's
+//!   amplitude passes the bound (located by regula falsi on exact orbits at fixed factor or
+//!   delay: **amplitude bound**), and the branch's open end.
+//! - **By natural continuation** (`ln g` or `d`) only when the pseudo-arclength corrector fails
+//!   at the seed: secant predictor on the section point and the period, Newton corrector
 //!   ([`crate::time::orbit::find_orbit`]); a failed or jumping step (amplitude changed by more
 //!   than a third) is halved, an accepted one grows by 1.5. The branch ends when the step falls
 //!   below `resolution` times the seed's distance from the nominal point.
@@ -49,15 +53,19 @@
 //!
 //! # Hazards
 //!
-//! - Natural-parameter continuation (the delay, and delayed loops) does not turn round a fold:
-//!   the unstable orbits beyond a fold are not followed there, so an unstable orbit of amplitude
-//!   `<= amplitude` reached only through a fold of larger amplitude is not found (the answer is
-//!   then the fold if it is nearer, else the crossing).
+//! - Natural-parameter continuation (the fallback when the arclength corrector fails at the
+//!   seed) does not turn round a fold: the unstable orbits beyond a fold are not followed
+//!   there, so an unstable orbit of amplitude `<= amplitude` reached only through a fold of
+//!   larger amplitude is not found (the answer is then the fold if it is nearer, else the
+//!   crossing).
+//! - A delayed branch's orbits are on the 24-node history (their multipliers' accuracy is
+//!   that of [`crate::time::continuation::continue_orbit_by`]); the seeds' and the amplitude
+//!   bound's orbits on [`crate::time::delayed::orbit`]'s.
 //! - Only the branch reached by the seeds is followed; orbits no seed reaches (saddles far from
 //!   both seeds, other branches) are not searched.
 //! - Resolution: a fold is located to 1e-10 relative, the amplitude bound to the orbits'
-//!   tolerance; the end of a naturally continued branch to `resolution` relative (the last
-//!   step).
+//!   tolerance; the end of a naturally continued branch (the fallback) to `resolution`
+//!   relative (the last step).
 
 use serde::{Deserialize, Serialize};
 
@@ -383,15 +391,12 @@ impl Searcher<'_> {
             }))
     }
 
-    /// Follows the branch of `seed` towards `u = 0`: by pseudo-arclength in the factor of a
-    /// loop without a delay ([`arclength`]), else by natural continuation (module docs).
-    /// `far` bounds the pseudo-arclength trace in `u` (the trace falls back on natural
-    /// continuation when its corrector fails at the seed).
+    /// Follows the branch of `seed` towards `u = 0` by pseudo-arclength ([`arclength`]), or
+    /// by natural continuation when its corrector fails at the seed (module docs). `far`
+    /// bounds the pseudo-arclength trace in `u`.
     fn branch(&mut self, axis: Axis, seed: Tracked, far: f64) -> Result<Traced> {
-        if self.arclength_applies(axis) {
-            if let Some(t) = self.follow_arclength(axis, &seed, far)? {
-                return Ok(t);
-            }
+        if let Some(t) = self.follow_arclength(axis, &seed, far)? {
+            return Ok(t);
         }
         let seed_u = seed.u;
         let (pts, nominal) = self.follow(axis, seed)?;

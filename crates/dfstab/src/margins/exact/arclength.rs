@@ -1,10 +1,11 @@
-//! The exact margins' branch in the factor by pseudo-arclength (the one driver,
-//! [`crate::arclength`], through [`crate::time::continuation`]): it turns round folds and
-//! locates them, where natural continuation ([`Searcher::follow`]) stops short of them; and
-//! the point where the orbit's amplitude passes the bound, located by regula falsi on exact
-//! orbits at fixed factor.
+//! The exact margins' branch by pseudo-arclength (the one driver, [`crate::arclength`], through
+//! [`crate::time::continuation`]), in the factor and in the delay, with or without a delay (a
+//! delayed loop on the delayed return map's palc core, `time/continuation/delayed.rs`): it
+//! turns round folds and locates them, where natural continuation ([`Searcher::follow`]) stops
+//! short of them; and the point where the orbit's amplitude passes the bound, located by regula
+//! falsi on exact orbits at fixed factor or delay.
 
-use super::{measure, Axis, Searcher, Tracked};
+use super::{measure, Axis, Searcher, Tracked, BEYOND};
 use crate::error::{Error, Result};
 use crate::labels::BranchEnd;
 use crate::time::continuation::{continue_orbit_in, BifurcationKind, ContinuationSettings};
@@ -38,18 +39,16 @@ pub(super) struct Traced {
 /// One trace's points, located folds (with their brackets in `u`) and end.
 type Branchlet = (Vec<Tracked>, Vec<(Tracked, f64)>, TraceEnd);
 
+/// The nearest extra delay a trace in the delay of a loop without one reaches, relative to the
+/// search's far end (the delayed continuation needs a delay; the end there is open).
+pub(super) const MIN_EXTRA_DELAY: f64 = 1e-9;
+
 /// Regula falsi iterations locating the amplitude bound on a branch.
 const BOUND_ITERATIONS: usize = 30;
 
 impl Searcher<'_> {
-    /// Whether the branch is followed by pseudo-arclength: in the factor of a loop without a
-    /// delay (the continuation's return map is the undelayed one).
-    pub(super) fn arclength_applies(&self, axis: Axis) -> bool {
-        axis != Axis::Delay && self.tau == 0.0
-    }
-
-    /// Follows the branch of `seed` in the factor towards the nominal point `g = 1` by
-    /// pseudo-arclength, round its folds, until it reaches `g = 1` or the far bound, shrinks
+    /// Follows the branch of `seed` towards the nominal point (`g = 1`, or no extra delay) by
+    /// pseudo-arclength, round its folds, until it reaches the nominal point or the far bound, shrinks
     /// to the equilibrium or its corrector fails (module docs of [`super`]). A seed whose
     /// amplitude is beyond the bound (the describing function's cycle was not exact) is
     /// followed away from the nominal point too: its orbits may come inside the bound there.
@@ -62,12 +61,32 @@ impl Searcher<'_> {
         seed: &Tracked,
         far: f64,
     ) -> Result<Option<Traced>> {
-        let g0 = axis.param(seed.u);
-        let towards = if g0 > 1.0 { -1.0 } else { 1.0 };
-        let Some((pts, mut folds, end)) = self.trace(axis, seed, towards, far)? else {
+        // Towards the nominal point `u = 0` (seeds lie at `u != 0`), first no farther out
+        // than just beyond the seed: a branch that turns back there after a fold inside the
+        // bound has its margin (everything beyond the seed is farther from the nominal point).
+        let towards = -seed.u.signum();
+        let amp_bound = self.s.runs.amplitude;
+        let near_far = if seed.u.abs() * (1.0 + BEYOND) < far.abs() {
+            seed.u * (1.0 + BEYOND)
+        } else {
+            far
+        };
+        let Some((mut pts, mut folds, mut end)) = self.trace(axis, seed, towards, near_far)? else {
             return Ok(None);
         };
-        if seed.amp <= self.s.runs.amplitude {
+        if end == TraceEnd::Bound
+            && near_far != far
+            && !folds.iter().any(|(f, _)| f.amp <= amp_bound)
+        {
+            // Turned back past the seed with no fold inside the bound: on to `far`.
+            let last = pts[pts.len() - 1].clone();
+            if let Some((more, more_folds, more_end)) = self.trace(axis, &last, -towards, far)? {
+                pts.extend(more.into_iter().skip(1));
+                folds.extend(more_folds);
+                end = more_end;
+            }
+        }
+        if seed.amp <= amp_bound {
             return Ok(Some(Traced {
                 seed_u: seed.u,
                 pts,
@@ -95,8 +114,11 @@ impl Searcher<'_> {
     }
 
     /// One pseudo-arclength trace of the branch of `seed` towards decreasing (`direction < 0`)
-    /// or increasing factors within the search's interval: its points (the seed first), its
-    /// located folds and its end; `None` when its corrector fails at the seed.
+    /// or increasing parameter (the factor, or the extra delay) within the search's interval
+    /// (between the nominal point and `far`; in the delay of a loop without one, from
+    /// [`MIN_EXTRA_DELAY`] times `far`: the continuation needs a delay): its points (the seed
+    /// first), its located folds (their brackets in `u`) and its end; `None` when its corrector
+    /// fails at the seed.
     fn trace(
         &mut self,
         axis: Axis,
@@ -105,26 +127,38 @@ impl Searcher<'_> {
         far: f64,
     ) -> Result<Option<Branchlet>> {
         let far = axis.param(far);
-        let (lo, hi) = if axis == Axis::Up {
-            (1.0, far)
-        } else {
-            (far, 1.0)
+        // The nominal end of the interval: `g = 1` or no extra delay (`MIN_EXTRA_DELAY far` for
+        // a loop without a delay of its own, where the branch's orbit is the nominal loop's
+        // to within that delay).
+        let near = match axis {
+            Axis::Delay if self.tau == 0.0 => MIN_EXTRA_DELAY * far,
+            _ => axis.param(0.0),
         };
-        let g0 = axis.param(seed.u);
+        let (lo, hi) = if far > near { (near, far) } else { (far, near) };
+        let p0 = axis.param(seed.u);
         let budget = self.s.max_orbits.saturating_sub(self.orbits);
         if budget < 2 {
             return Err(self.over_budget());
         }
+        let delayed = self.tau > 0.0 || axis == Axis::Delay;
+        let d = ContinuationSettings::default();
         let cs = ContinuationSettings {
             max_points: budget,
             gain_min: lo,
             gain_max: hi,
-            ..ContinuationSettings::default()
+            // On the delayed map the corrector takes 4-5 iterations (finite-difference
+            // Jacobians), so the step would never grow from the default first one: start at
+            // the largest (the 30-degree tangent test still refuses sharper turns).
+            ds: if delayed { d.ds_max } else { d.ds },
+            ..d
         };
-        let base = &self.base;
-        let at = |g: f64| scaled_loop(base, 0.0, g, 0.0);
+        let (base, tau) = (&self.base, self.tau);
+        let at = |p: f64| {
+            let (g, d) = axis.factor_delay(axis.coord(p));
+            scaled_loop(base, tau, g, d)
+        };
         self.orbits += 1;
-        let Ok(c) = continue_orbit_in(self.lp, &at, g0, &seed.orbit, direction, &cs) else {
+        let Ok(c) = continue_orbit_in(self.lp, &at, p0, &seed.orbit, direction, &cs) else {
             return Ok(None);
         };
         let Some(branch) = c.branches.into_iter().next() else {
@@ -134,6 +168,11 @@ impl Searcher<'_> {
         if branch.end == BranchEnd::MaxPoints {
             return Err(self.over_budget());
         }
+        // A fold's bracket in `u`: relative in the factor, in s in the delay.
+        let in_u = |p: f64, bracket: f64| match axis {
+            Axis::Delay => bracket,
+            _ => bracket / p,
+        };
         let track = |gain: f64, orbit| Tracked {
             u: axis.coord(gain),
             amp: measure(&orbit),
@@ -145,7 +184,7 @@ impl Searcher<'_> {
             .filter(|b| b.kind == BifurcationKind::Fold)
             .map(|b| {
                 let g = b.point.gain;
-                (track(g, b.point.orbit), b.gain_bracket / g)
+                (track(g, b.point.orbit), in_u(g, b.gain_bracket))
             })
             .collect();
         let end = match branch.end {
@@ -154,7 +193,7 @@ impl Searcher<'_> {
                 if branch
                     .points
                     .last()
-                    .is_some_and(|p| (p.gain - 1.0).abs() <= 1e-12) =>
+                    .is_some_and(|p| (p.gain - near).abs() <= 1e-12 * near.abs().max(1.0)) =>
             {
                 TraceEnd::Nominal
             }

@@ -13,6 +13,9 @@
 //! largest change of a multiplier when the history's discretisation is halved
 //! ([`crate::time::delayed::orbit::DelayedOrbit::multiplier_change`]; here the Jacobian of the
 //! coarser map at the point's orbit, without a second Newton solve).
+//!
+//! A branch ends at the equilibrium when its amplitude falls below [`EQUILIBRIUM`] of the
+//! start orbit's (what the finite-difference map resolves), not the undelayed map's `1e-7`.
 
 use std::cell::Cell;
 
@@ -77,6 +80,14 @@ impl std::str::FromStr for ContinuationParameter {
     }
 }
 
+/// A delayed branch ends at the equilibrium when its orbit's amplitude falls below this
+/// fraction of the start orbit's. The undelayed map's `1e-7` of the start's largest range is
+/// below what the delayed map resolves: with its finite-difference Jacobians the corrector
+/// follows noise there (a design's Hopf branch in the delay, from amplitude 0.27: the tangent's
+/// parameter component is smooth down to amplitude 6e-4, then turns from -0.004 to -0.9 over
+/// four points and wanders at amplitude 3e-5 for thirty more).
+const EQUILIBRIUM: f64 = 2e-3;
+
 struct DCtx<'a, const N: usize> {
     at: &'a dyn Fn(f64) -> Result<TimeLoop>,
     s: &'a ContinuationSettings,
@@ -86,6 +97,8 @@ struct DCtx<'a, const N: usize> {
     base: [f64; N],
     period: Cell<f64>,
     beta_limit: Option<f64>,
+    /// The start orbit's amplitude.
+    amplitude: f64,
 }
 
 impl<const N: usize> DCtx<'_, N> {
@@ -211,8 +224,10 @@ impl<const N: usize> Problem for DCtx<'_, N> {
         Ok(branch_point(p, orbit, self.beta_limit, tau[self.k]))
     }
 
+    /// The orbit has shrunk to the equilibrium: its amplitude below [`EQUILIBRIUM`] of the
+    /// start orbit's.
     fn equilibrium(&self, p: &BranchPoint) -> bool {
-        p.orbit.amplitude <= 1e-7 * self.r.iter().fold(0.0f64, |m, &x| m.max(x))
+        p.orbit.amplitude <= EQUILIBRIUM * self.amplitude
     }
 }
 
@@ -248,6 +263,7 @@ pub(super) fn continue_delayed_n<const N: usize>(
         base: y0,
         period: Cell::new(d.orbit.period),
         beta_limit,
+        amplitude: d.orbit.amplitude,
         r,
     };
     let mut z0 = DVector::zeros(k + 1);
