@@ -43,6 +43,12 @@ type Branchlet = (Vec<Tracked>, Vec<(Tracked, f64)>, TraceEnd);
 /// search's far end (the delayed continuation needs a delay; the end there is open).
 pub(super) const MIN_EXTRA_DELAY: f64 = 1e-9;
 
+/// The first and largest step (scaled arclength) of a trace on the delayed map. A design's
+/// Hopf branch in the delay (amplitude 0.27 to the equilibrium): 54 points at the default
+/// steps (0.02 growing to 0.1), 19 at 0.3, 12 at 0.5 (as many as natural continuation took),
+/// each ending at the same delay to 4e-9 s.
+const DELAYED_STEP: f64 = 0.5;
+
 /// Regula falsi iterations locating the amplitude bound on a branch.
 const BOUND_ITERATIONS: usize = 30;
 
@@ -146,10 +152,12 @@ impl Searcher<'_> {
             max_points: budget,
             gain_min: lo,
             gain_max: hi,
-            // On the delayed map the corrector takes 4-5 iterations (finite-difference
-            // Jacobians), so the step would never grow from the default first one: start at
-            // the largest (the 30-degree tangent test still refuses sharper turns).
-            ds: if delayed { d.ds_max } else { d.ds },
+            // On the delayed map the unknowns are the section state and 24 history nodes,
+            // each scaled to O(1): a branch is several times longer in scaled arclength than
+            // the undelayed one, so the steps are [`DELAYED_STEP`] from the start (the
+            // 30-degree tangent test still refuses sharper turns).
+            ds: if delayed { DELAYED_STEP } else { d.ds },
+            ds_max: if delayed { DELAYED_STEP } else { d.ds_max },
             ..d
         };
         let (base, tau) = (&self.base, self.tau);
