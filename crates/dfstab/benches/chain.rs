@@ -23,6 +23,13 @@
 //! load (about 135 us per period at load 7; the 5647 nodes in the chain's linear range are 0.76
 //! s of the serial 1.64 s). In the same run: the 41 x 41 table 362 ms (was 688 ms at load 6),
 //! the 49 x 49 harmonic-balance table 638 ms, `case_at_one_gain` 915 ms.
+//!
+//! With every node below the limiter's rate decided from closed forms
+//! (`dfstab::time::chain::linear_range`: the 5647 nodes with `A w < 1`, the saturation's closed
+//! form past its breakpoint, nothing integrated), 2026-12-25 03:27 UTC at load 8.6-9.8, main's
+//! binary and this one alternated: `paper_grid_72x110_parallel` main **2.29 s / 2.37 s**, now
+//! **1.33 s / 1.50 s** (0.60x). The 1 s on 2 cores is not shown at this load (the machine
+//! has 2 cores for about 9 runnable jobs); what is left is the 2273 nodes past the rate.
 
 // criterion_group! generates an undocumented public function
 #![allow(missing_docs)]

@@ -41,8 +41,9 @@ use crate::error::{require_positive, Error, Result};
 use crate::hybrid::{Control, HybridSettings};
 use crate::lti::StateSpace;
 use crate::nonlinearity::chain::MAX_STAGES;
-use crate::nonlinearity::Chain;
+use crate::nonlinearity::{Chain, Element, Stage};
 use crate::ode::Tolerances;
+use crate::statics::StaticNonlinearity;
 use crate::time::element::{ElementMode, Model, Runner};
 use crate::time::TimeLoop;
 // The eight-point Gauss-Legendre rule (positive half) of the time domain's measurements.
@@ -122,6 +123,37 @@ pub fn chain_describing_function(
 pub struct ChainSeed {
     states: Vec<f64>,
     jac: Option<nalgebra::DMatrix<f64>>,
+}
+
+impl ChainSeed {
+    /// The seed the shooting hands on from a node whose steady state is the rest state's own
+    /// first period (every continuous state back at 0, no Jacobian computed): what a node in the
+    /// chain's linear range gives ([`super::linear_range`]) when the chain's continuous states
+    /// are rate limiters' only (from rest they track a sinusoid through zero from `t = 0`).
+    /// `None` for a chain of one (its steady state is settled, not shot) and for a chain with
+    /// another continuous state (a linear block's, a backlash's, the engine's): the next node
+    /// is then solved from rest.
+    pub(crate) fn at_rest(chain: &Chain) -> Option<ChainSeed> {
+        if chain.len() < 2 {
+            return None;
+        }
+        let mut n = 0;
+        for s in chain.stages() {
+            match s {
+                Stage::Element(Element::RateLimit { .. }) => n += 1,
+                Stage::Element(Element::Static {
+                    element: StaticNonlinearity::Backlash { .. },
+                }) => return None,
+                Stage::Element(Element::Static { .. }) => {}
+                Stage::Linear(b) if b.tf.den.degree() == Some(0) => {}
+                _ => return None,
+            }
+        }
+        (n > 0).then(|| ChainSeed {
+            states: vec![0.0; n],
+            jac: None,
+        })
+    }
 }
 
 /// [`chain_describing_function`], its shooting started from `seed` (a neighbouring node's

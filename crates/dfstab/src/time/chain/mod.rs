@@ -51,6 +51,7 @@
 pub mod balance;
 pub mod df;
 pub(crate) mod driver;
+pub mod linear_range;
 pub(crate) mod monodromy;
 pub mod orbit;
 mod stages;

@@ -18,6 +18,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::df::{chain_describing_function_seeded, ChainDfPoint, ChainDfSettings, ChainSeed};
+use super::linear_range::linear_range_point;
 use crate::error::{Error, Result};
 use crate::nonlinearity::Chain;
 
@@ -102,7 +103,10 @@ impl ChainDfTable {
 /// `amplitudes x ws`, each through `each` (which turns a node's result into the caller's value
 /// or error): the rows of amplitudes in parallel, each row swept in increasing `w` with every
 /// node's shooting seeded by the periodic state of the node before (a node without one, or
-/// whose steady state was not found, seeds nothing). Returns the rows.
+/// whose steady state was not found, seeds nothing). A node whose steady state stays in every
+/// stage's linear range is decided by [`linear_range_point`] instead, with nothing integrated
+/// (`periods` 0; its `N` is the chain's frequency response, equal to the shooting's to its
+/// settling tolerance). Returns the rows.
 ///
 /// # Errors
 ///
@@ -121,6 +125,14 @@ pub(crate) fn sweep<T: Send>(
             let mut row = Vec::with_capacity(ws.len());
             for &w in ws {
                 crate::cancel::check()?;
+                // A node in every stage's linear range is the chain's frequency response
+                // (closed forms, no integration); its seed is the one the shooting would hand
+                // on (the rest state, `ChainSeed::at_rest`).
+                if let Some(p) = linear_range_point(chain, a, w) {
+                    seed = ChainSeed::at_rest(chain);
+                    row.push(each(Ok(p))?);
+                    continue;
+                }
                 let r = chain_describing_function_seeded(chain, a, w, settings, seed.as_ref());
                 let r = match r {
                     Ok((p, next)) => {
