@@ -207,3 +207,59 @@ fn simulate_of_a_ring_in_the_one_schema() {
     let csv = std::fs::read_to_string(&hist).unwrap();
     assert!(csv.contains(" > "), "{}", &csv[..csv.len().min(400)]);
 }
+
+/// `unsettled` (the table's nodes without a periodic steady state, docs/output.md) on every
+/// loop's `limit-cycles` cases: a ring's and one element's 0 (closed forms), a chain's the
+/// library's `ChainCase::unsettled`; the same value in the JSON, the CSV and the table column.
+#[test]
+fn limit_cycles_report_unsettled_nodes_for_every_loop() {
+    const CHAIN: &str = "[linear]\nnum = [2.0]\nden = [1.0, 1.0, 0.0]\ngain = 1.0\n[[nonlinearity]]\nkind = \"rate-limit\"\nrate = 0.5\n[[nonlinearity]]\nkind = \"saturation\"\nlimit = 1.0\n";
+    let chain_lib = {
+        let tf = dfstab::tf::Tf::new(
+            dfstab::poly::Poly::new(vec![2.0]),
+            dfstab::poly::Poly::new(vec![0.0, 1.0, 1.0]),
+        )
+        .unwrap();
+        let ch = dfstab::nonlinearity::Chain::new(vec![
+            dfstab::nonlinearity::Stage::Element(dfstab::nonlinearity::Element::RateLimit {
+                rate: 0.5,
+            }),
+            dfstab::nonlinearity::Stage::Element(dfstab::nonlinearity::Element::Static {
+                element: dfstab::statics::StaticNonlinearity::Saturation {
+                    slope: 1.0,
+                    breakpoint: 1.0,
+                },
+            }),
+        ])
+        .unwrap();
+        dfstab::feedback::Loop::siso(&tf, ch, "k", 1.0)
+            .unwrap()
+            .chain_case()
+            .unwrap()
+            .unsettled
+    };
+    for (name, body, want) in [
+        ("ring-u.toml", RING, 0),
+        ("plain-u.toml", PLAIN, 0),
+        ("chain-u.toml", CHAIN, chain_lib),
+    ] {
+        let f = write(name, body);
+        let f = f.to_str().unwrap();
+        let j: Value =
+            serde_json::from_str(&run(&["limit-cycles", "--loop", f, "--format", "json"])).unwrap();
+        let case = &j["loops"][0]["cases"][0];
+        assert_eq!(
+            case["unsettled"].as_u64(),
+            Some(want as u64),
+            "{name}: {case}"
+        );
+        let csv = run(&["limit-cycles", "--loop", f, "--format", "csv"]);
+        let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let col = head.iter().position(|h| *h == "unsettled").expect("column");
+        assert_eq!(head[col - 1], "verdict", "{head:?}");
+        let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+        assert_eq!(row[col], want.to_string(), "{name}: {csv}");
+        let table = run(&["limit-cycles", "--loop", f]);
+        assert!(table.contains("unsettled"), "{table}");
+    }
+}

@@ -844,6 +844,8 @@ struct CaseOut {
     linearly_stable: Option<bool>,
     limit_cycles: CyclesOut,
     verdict: balance::VerdictRow,
+    /// The table's nodes without a periodic steady state (a chain's; 0 for closed forms).
+    unsettled: usize,
 }
 
 /// The cycles of [`CaseOut`] with the search's counts.
@@ -859,24 +861,24 @@ impl CaseOut {
     /// A ring's case (every element's amplitude in `amplitudes`, the first element's scale).
     fn of_ring(c: &dfstab::ring::RingCase) -> Self {
         let rows = c.cycles.iter().map(|r| (&r.cycle, &r.amplitudes));
-        let counts = (c.candidates, c.unconverged);
+        let counts = (c.candidates, c.unconverged, c.unsettled);
         Self::of_elements(c.gain, c.linearly_stable, rows, counts, &c.verdict, c.scale)
     }
 
     /// A chain's case (every element's input amplitude in `amplitudes`).
     fn of_chain(c: &dfstab::time::chain::balance::ChainCase) -> Self {
         let rows = c.cycles.iter().map(|r| (&r.cycle, &r.amplitudes));
-        let counts = (c.candidates, c.unconverged);
+        let counts = (c.candidates, c.unconverged, c.unsettled);
         Self::of_elements(c.gain, c.linearly_stable, rows, counts, &c.verdict, c.scale)
     }
 
     /// A case of several elements: each cycle with every element's amplitude, the search's
-    /// candidate and unconverged counts.
+    /// candidate and unconverged counts and the table's unsettled nodes.
     fn of_elements<'a>(
         gain: f64,
         linearly_stable: Option<bool>,
         cycles: impl Iterator<Item = (&'a balance::LimitCycle, &'a Vec<f64>)>,
-        (candidates, unconverged): (usize, usize),
+        (candidates, unconverged, unsettled): (usize, usize, usize),
         verdict: &balance::Verdict,
         scale: f64,
     ) -> Self {
@@ -893,6 +895,7 @@ impl CaseOut {
                 unconverged,
             },
             verdict: balance::VerdictRow::of(verdict, scale, false),
+            unsettled,
         }
     }
 
@@ -911,6 +914,8 @@ impl CaseOut {
                 unconverged: lc.unconverged,
             },
             verdict: balance::VerdictRow::of(&c.verdict, scale, engine),
+            // A single element's describing function is a closed form: every node has one.
+            unsettled: 0,
         }
     }
 }

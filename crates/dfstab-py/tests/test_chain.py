@@ -141,3 +141,24 @@ def test_a_chains_exact_orbit_is_the_clis(tmp_path: Path, cli: Callable[..., Any
     want = cli("orbit", "--loop", str(f), "--x0=-2.5,0")["loops"][0]["orbits"][0]
     assert o.amplitude == want["amplitude"] and o.w == want["w"]
     assert list(o.amplitudes) == want["amplitudes"]
+
+
+def test_a_chains_unsettled_nodes_are_counted(tmp_path: Path) -> None:
+    # A dead zone (half-width 1), the undamped block 1/(s^2 + 1), a saturation: past the dead
+    # zone the block's free oscillation never dies, so the nodes with amplitude > 1 have no
+    # periodic steady state of the input's period (tests/chain_balance_unsettled.rs counts them
+    # one by one); below it the block stays at rest.
+    f = tmp_path / "undamped.toml"
+    f.write_text(
+        '[linear]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\ngain = 2.0\n'
+        '[[nonlinearity]]\nkind = "dead-zone"\nlimit = 1.0\n'
+        '[[nonlinearity]]\nkind = "linear"\nnum = [1.0]\nden = [1.0, 0.0, 1.0]\n'
+        '[[nonlinearity]]\nkind = "saturation"\nlimit = 1.0\n'
+    )
+    amps = [0.1, 0.4, 1.6, 4.0]
+    case = dfstab.Loop.from_toml(f).limit_cycles(amplitude=amps, w=[0.3, 0.95, 3.0])
+    assert case.unsettled == 2 * 3
+    # A single element and a chain that settles everywhere: none.
+    assert dfstab.Loop(PLANT, dfstab.Saturation(limit=1.0), gain=2.0).limit_cycles().unsettled == 0
+    ok = dfstab.Loop(PLANT, [dfstab.RateLimit(0.5), dfstab.Saturation(limit=1.0)], gain=2.0)
+    assert ok.limit_cycles(amplitude=amps, w=[0.3, 0.95, 3.0]).unsettled == 0

@@ -68,7 +68,7 @@ fn cycle_columns(engine: bool) -> impl Iterator<Item = &'static CycleColumn> {
 
 /// The row fields of `limit-cycles` (docs/output.md).
 fn header(engine: bool) -> Vec<&'static str> {
-    let mut h = vec!["gain", "linearly_stable", "verdict"];
+    let mut h = vec!["gain", "linearly_stable", "verdict", "unsettled"];
     h.extend(cycle_columns(engine).map(|c| c.0));
     h
 }
@@ -155,7 +155,8 @@ pub fn run(args: &Args) -> Result<()> {
             let cases = cs.iter().map(|c| {
                 let rows = c.limit_cycles.cycles.iter();
                 let rows = rows.map(|l| LimitCycleRow::of(l, scale, engine));
-                (c.gain, c.linearly_stable, &c.verdict, rows.collect())
+                // A single element's describing function is a closed form: every node has one.
+                (c.gain, c.linearly_stable, &c.verdict, 0, rows.collect())
             });
             loop_output(cases, scale, engine)
         })
@@ -163,8 +164,9 @@ pub fn run(args: &Args) -> Result<()> {
     render::print(args.format, &loops, &header(engine), outs)
 }
 
-/// One case as reported: the gain, the linear verdict, the figure-11 verdict and the rows.
-pub(super) type CaseRows<'a> = (f64, Option<bool>, &'a Verdict, Vec<LimitCycleRow>);
+/// One case as reported: the gain, the linear verdict, the figure-11 verdict, the table's nodes
+/// without a periodic steady state (`unsettled`: a chain's, 0 for closed forms) and the rows.
+pub(super) type CaseRows<'a> = (f64, Option<bool>, &'a Verdict, usize, Vec<LimitCycleRow>);
 
 /// The output of one loop's cases (`scale` and `engine` as in [`VerdictRow::of`]).
 pub(super) fn loop_output<'a>(
@@ -174,15 +176,22 @@ pub(super) fn loop_output<'a>(
 ) -> Result<LoopOutput> {
     let mut out = LoopOutput::default();
     let mut json = Vec::new();
-    for (gain, linearly_stable, verdict, cycles) in cases {
+    for (gain, linearly_stable, verdict, unsettled, cycles) in cases {
         let verdict = VerdictRow::of(verdict, scale, engine);
         json.push(serde_json::json!({
             "gain": gain, "linearly_stable": linearly_stable,
-            "verdict": verdict, "limit_cycles": &cycles,
+            "verdict": verdict, "unsettled": unsettled, "limit_cycles": &cycles,
         }));
         let lin = linearly_stable.map_or(Cell::text("undefined"), Cell::Bool);
         let verdict = Cell::name(verdict.kind);
-        let head = || vec![Cell::Num(gain), lin.clone(), verdict.clone()];
+        let head = || {
+            vec![
+                Cell::Num(gain),
+                lin.clone(),
+                verdict.clone(),
+                Cell::Int(unsettled),
+            ]
+        };
         if cycles.is_empty() {
             let mut row = head();
             row.extend(cycle_columns(engine).map(|_| Cell::Empty));

@@ -67,7 +67,13 @@ pub(super) fn outputs(loops: &Loops, engine: bool) -> Result<Vec<LoopOutput>> {
                 amplitudes: r.amplitudes.clone(),
                 ..LimitCycleRow::of(&r.cycle, scale, engine)
             });
-            (c.gain, c.linearly_stable, &c.verdict, rows.collect())
+            (
+                c.gain,
+                c.linearly_stable,
+                &c.verdict,
+                c.unsettled,
+                rows.collect(),
+            )
         },
     )
 }

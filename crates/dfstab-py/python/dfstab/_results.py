@@ -54,7 +54,9 @@ class LimitCycles(Record):
 class LoopCase(Record):
     """Harmonic balance at one gain (the library's ``LoopCase``): ``gain``, ``linearly_stable``
     (``None`` where the element has no linearisation), the figure-11 ``verdict`` (a record with its
-    ``kind``: ``stable``, ``stable_below``, ``stable_limit_cycle``, ``divergent``) and
+    ``kind``: ``stable``, ``stable_below``, ``stable_limit_cycle``, ``divergent``),
+    ``unsettled`` (the nodes of the search's table where a chain had no periodic steady state of
+    the input's period, so no describing function; 0 for a single element and a ring) and
     ``limit_cycles`` (:class:`LimitCycles`). Iterable and indexable as the list of cycles."""
 
     @property

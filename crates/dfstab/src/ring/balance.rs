@@ -262,6 +262,10 @@ pub struct RingCase {
     pub candidates: usize,
     /// Candidates whose Newton iteration did not converge or left the box.
     pub unconverged: usize,
+    /// Nodes of the search's table without a describing function for want of a periodic steady
+    /// state, as a chain's case counts them (its `unsettled`): always 0 for a ring,
+    /// whose places are single elements with closed-form describing functions.
+    pub unsettled: usize,
 }
 
 /// The search box of a ring's loop: [`Loop::search_box`] (the first element's amplitudes), its
@@ -348,6 +352,7 @@ impl Loop {
             scale: df.beta_limit_rad(),
             candidates: found.candidates,
             unconverged: found.unconverged,
+            unsettled: 0,
         })
     }
 

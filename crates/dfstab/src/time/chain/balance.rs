@@ -39,7 +39,7 @@
 //! response does not settle to a periodic steady state of the input's period in
 //! [`CHAIN_HB_PERIODS`] periods (a subharmonic or aperiodic response, met with an engine on
 //! its stops behind a rate limit), `N` has no branch there: the search skips that node and
-//! [`ChainCase::unsettled`] counts such points.
+//! [`ChainCase::unsettled`] counts such nodes of the table (the CLI's and Python's `unsettled`).
 //!
 //! # Search box
 //!
@@ -85,6 +85,8 @@ pub struct ChainDf {
     /// Points asked for where the chain's response did not settle to a periodic steady state
     /// of the input's period (no describing function there).
     unsettled: AtomicUsize,
+    /// Such points among the nodes of the last table built ([`ChainDf::table_unsettled`]).
+    table_unsettled: AtomicUsize,
 }
 
 impl ChainDf {
@@ -114,6 +116,7 @@ impl ChainDf {
             settings,
             scale,
             unsettled: AtomicUsize::new(0),
+            table_unsettled: AtomicUsize::new(0),
         })
     }
 
@@ -131,6 +134,14 @@ impl ChainDf {
     /// period within the settings' periods (see [`Nonlinearity::branches`] of [`ChainDf`]).
     pub fn unsettled(&self) -> usize {
         self.unsettled.load(Ordering::Relaxed)
+    }
+
+    /// How many nodes of the last table built on this describing function
+    /// ([`Nonlinearity::tabulate`], what [`DfTable::new`] calls) had no periodic steady state of
+    /// the input's period: a count of the grid alone, the same whatever was asked before or
+    /// since (unlike [`ChainDf::unsettled`], which the cases at every gain add to).
+    pub fn table_unsettled(&self) -> usize {
+        self.table_unsettled.load(Ordering::Relaxed)
     }
 
     /// The chain.
@@ -210,11 +221,14 @@ impl Nonlinearity for ChainDf {
         let amps: Vec<f64> = sigmas.iter().map(|s| s * self.scale).collect();
         let rows = super::table::sweep(&self.chain, &amps, ws, &self.settings, Ok)?;
         let mut grid = DfGrid::with_capacity(sigmas.len() * ws.len());
+        let mut unsettled = 0;
         for (row, &sigma) in rows.into_iter().zip(sigmas) {
             for (p, &w) in row.into_iter().zip(ws) {
+                unsettled += usize::from(matches!(p, Err(Error::NoConvergence { .. })));
                 grid.push(self.branch_of(p, sigma, w)?);
             }
         }
+        self.table_unsettled.store(unsettled, Ordering::Relaxed);
         Ok(grid)
     }
 
@@ -275,8 +289,10 @@ pub struct ChainCase {
     pub candidates: usize,
     /// Candidates whose Newton iteration did not converge or left the box.
     pub unconverged: usize,
-    /// Points of the table and the search where the chain had no periodic steady state of the
-    /// input's period ([`ChainDf::unsettled`], counted over the table's life).
+    /// Nodes of the search's table where the chain had no periodic steady state of the input's
+    /// period in [`CHAIN_HB_PERIODS`] periods ([`ChainDf::table_unsettled`]): nodes without a
+    /// describing function, which the search skips (a cycle there is not found). A count of the
+    /// grid, the same at every gain on one table.
     pub unsettled: usize,
 }
 
@@ -346,7 +362,7 @@ impl Loop {
             scale: df.beta_limit_rad(),
             candidates,
             unconverged,
-            unsettled: df.unsettled(),
+            unsettled: df.table_unsettled(),
         })
     }
 

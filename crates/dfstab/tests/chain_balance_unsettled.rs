@@ -1,0 +1,101 @@
+//! `ChainCase::unsettled`: the nodes of a chain's harmonic-balance table without a periodic
+//! steady state of the input's period. A chain with an undamped block `1/(s^2 + 1)` (its free
+//! oscillation, excited from rest, never dies: no steady state of the input's period wherever the
+//! block's input is not zero) behind a dead zone (zero input, so a steady state at rest, below
+//! its half-width): the count against the nodes counted one by one here, the same at two gains;
+//! a chain that settles everywhere counts 0.
+
+use dfstab::balance::{DfTable, SearchBox};
+use dfstab::feedback::Loop;
+use dfstab::nonlinearity::{Chain, Element, LinearBlock, Stage};
+use dfstab::poly::Poly;
+use dfstab::statics::StaticNonlinearity;
+use dfstab::tf::Tf;
+use dfstab::time::chain::balance::ChainDf;
+use dfstab::time::chain::df::chain_describing_function;
+
+fn plant() -> Tf {
+    Tf::new(Poly::new(vec![1.0]), Poly::new(vec![0.0, 1.0, 1.0])).unwrap()
+}
+
+fn small_box() -> SearchBox {
+    SearchBox {
+        sigma_min: 0.1,
+        sigma_max: 4.0,
+        n_sigma: 4,
+        w_min: 0.3,
+        w_max: 3.0,
+        n_w: 3,
+        ..SearchBox::default()
+    }
+}
+
+fn logs(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|k| (lo.ln() + (hi / lo).ln() * k as f64 / (n - 1) as f64).exp())
+        .collect()
+}
+
+#[test]
+fn a_chain_with_an_undamped_block_counts_its_unsettled_nodes() {
+    let undamped = LinearBlock::new(Poly::new(vec![1.0]), Poly::new(vec![1.0, 0.0, 1.0])).unwrap();
+    let dz = Element::Static {
+        element: StaticNonlinearity::DeadZone {
+            slope: 1.0,
+            half_width: 1.0,
+        },
+    };
+    let chain = Chain::new(vec![
+        Stage::Element(dz),
+        Stage::Linear(undamped),
+        Stage::Element(Element::Static {
+            element: StaticNonlinearity::Saturation {
+                slope: 1.0,
+                breakpoint: 1.0,
+            },
+        }),
+    ])
+    .unwrap();
+    let bx = small_box();
+    // Counted here: every node whose steady state is not found in the harmonic-balance periods.
+    let s = ChainDf::hb_settings();
+    let mut expected = 0;
+    for &a in &logs(bx.sigma_min, bx.sigma_max, bx.n_sigma) {
+        for &w in &logs(bx.w_min, bx.w_max, bx.n_w) {
+            match chain_describing_function(&chain, a, w, &s) {
+                Ok(_) => assert!(a < 1.0, "A {a} w {w} settled past the dead zone"),
+                Err(dfstab::Error::NoConvergence { .. }) => expected += 1,
+                Err(e) => panic!("A {a} w {w}: {e}"),
+            }
+        }
+    }
+    // The two amplitudes past the dead zone's half-width, at every frequency.
+    assert_eq!(expected, 2 * bx.n_w);
+    let l = Loop::siso(&plant(), chain, "k", 2.0).unwrap();
+    let df = ChainDf::new(&l.element, s).unwrap();
+    let table = DfTable::new(&df, bx).unwrap();
+    for k in [2.0, 5.0] {
+        let c = l.with_gain(k).chain_case_in(&table).unwrap();
+        assert_eq!(c.unsettled, expected, "gain {k}");
+    }
+    assert_eq!(df.table_unsettled(), expected);
+}
+
+#[test]
+fn a_chain_that_settles_everywhere_counts_none() {
+    let chain = Chain::new(vec![
+        Stage::Element(Element::RateLimit { rate: 0.5 }),
+        Stage::Element(Element::Static {
+            element: StaticNonlinearity::Saturation {
+                slope: 1.0,
+                breakpoint: 1.0,
+            },
+        }),
+    ])
+    .unwrap();
+    let l = Loop::siso(&plant(), chain, "k", 2.0).unwrap();
+    let df = ChainDf::new(&l.element, ChainDf::hb_settings()).unwrap();
+    let table = DfTable::new(&df, small_box()).unwrap();
+    let c = l.chain_case_in(&table).unwrap();
+    assert_eq!(c.unsettled, 0);
+}
