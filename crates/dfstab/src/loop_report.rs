@@ -35,6 +35,10 @@ use crate::time::orbit::LoopOrbit;
 use crate::time::sim::TimeSimSettings;
 use crate::verify::{verify_loop, LoopVerifySettings, VerifyRow};
 
+mod chain;
+pub mod rate_limit;
+pub use rate_limit::{RateCycle, RateLimitPoint, RateLimitSection};
+
 /// What the loop report computes; [`LoopReportParameters::for_loop`] picks ranges that fit the loop.
 #[derive(Debug, Clone, Serialize)]
 pub struct LoopReportParameters {
@@ -62,6 +66,10 @@ pub struct LoopReportParameters {
     /// margins with [`crate::margins::TimeMarginSettings`]'s and
     /// [`crate::margins::ExactMarginSettings`]'s defaults, as `dfstab margins --time --exact`).
     pub margins: crate::margins::MarginSettings,
+    /// The gains of the rate-limit section ([`rate_limit`]; default
+    /// [`rate_limit::default_gains`]: none unless the nonlinearity has a rate limiter).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rate_limit_gains: Vec<f64>,
 }
 
 impl LoopReportParameters {
@@ -107,6 +115,7 @@ impl LoopReportParameters {
             margins: crate::margins::MarginSettings::new(1.0)
                 .with_time(crate::margins::TimeMarginSettings::default())
                 .with_exact(crate::margins::ExactMarginSettings::default()),
+            rate_limit_gains: rate_limit::default_gains(l),
         }
     }
 }
@@ -308,13 +317,24 @@ pub struct LoopReport {
     pub margins: Option<crate::margins::MarginSet>,
     /// Why [`Self::margins`] is absent.
     pub margins_note: Option<String>,
+    /// A loop whose nonlinearity has a rate limiter: the limit cycles with and without it, by
+    /// describing function and exactly ([`rate_limit`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate_limit: Option<RateLimitSection>,
 }
 
 /// Number of `tick` calls [`compute`] makes.
 pub const LOOP_ANALYSES: u64 = 7;
 
 fn df_lines(l: &Loop, par: &LoopReportParameters) -> Result<Vec<DfLine>> {
-    let df = l.describing(true)?;
+    if l.element.single().is_some() {
+        df_lines_of(&l.describing(true)?, par)
+    } else {
+        df_lines_of(&l.chain_describing()?.0, par)
+    }
+}
+
+fn df_lines_of(df: &impl Nonlinearity, par: &LoopReportParameters) -> Result<Vec<DfLine>> {
     let scale = df.beta_limit_rad();
     let (s0, s1, n) = par.sigma_range;
     let sigmas = log_grid(s0, s1, n)?;
@@ -350,7 +370,11 @@ fn sampled(
     dt: f64,
     sim: &TimeSimSettings,
 ) -> Result<crate::time::sim::TimeSimulation> {
-    let tl = l.time_loop()?;
+    let tl = if l.element.single().is_some() {
+        l.time_loop()?
+    } else {
+        l.exact_loop()?
+    };
     let s = TimeSimSettings {
         sample_dt: Some(dt),
         ..*sim
@@ -470,7 +494,7 @@ pub fn compute(
     let summary = summary(l)?;
     let (w0, w1, nw) = par.w_range;
     let ws = log_grid(w0, w1, nw)?;
-    let ((lin, (gp, dfs)), (cases, ((bounds, margins), ver))) = rayon::join(
+    let ((lin, (gp, dfs)), (cases, ((bounds, (margins, rate)), ver))) = rayon::join(
         || {
             rayon::join(
                 || -> Result<(Option<GainStability>, Option<String>, Option<GainLocus>)> {
@@ -511,10 +535,15 @@ pub fn compute(
         || {
             rayon::join(
                 || -> Result<(LoopCase, Vec<LoopCase>)> {
+                    let gains = uniform_gains(par.gain_max, par.sweep_points);
+                    if l.element.single().is_none() {
+                        let r = chain::cases(l, &gains)?;
+                        tick("limit cycles");
+                        return Ok(r);
+                    }
                     let df = l.describing(false)?;
                     let table = DfTable::new(&df, l.search_box())?;
                     let case = l.case_in(&table)?;
-                    let gains = uniform_gains(par.gain_max, par.sweep_points);
                     let sweep = gains
                         .par_iter()
                         .map(|&k| l.with_gain(k).case_in(&table))
@@ -531,7 +560,7 @@ pub fn compute(
                                         a1_max: par.gain_max,
                                         ..Default::default()
                                     };
-                                    let r = match l.boundaries(&opts, false) {
+                                    let r = match chain::boundaries(l, &opts) {
                                         Ok((branches, linear_crossings)) => (
                                             Some(LoopBoundaries {
                                                 branches,
@@ -545,14 +574,20 @@ pub fn compute(
                                     r
                                 },
                                 || {
-                                    // A loop whose margins cannot be computed (no time domain,
-                                    // a run that fails) has the reason in the report instead.
-                                    let r = match l.margins(&par.margins) {
-                                        Ok(m) => (Some(m), None),
-                                        Err(e) => (None, Some(e.to_string())),
-                                    };
-                                    tick("margins");
-                                    r
+                                    rayon::join(
+                                        || {
+                                            // A loop whose margins cannot be computed (no
+                                            // time domain, a run that fails) has the reason in
+                                            // the report instead.
+                                            let r = match l.margins(&par.margins) {
+                                                Ok(m) => (Some(m), None),
+                                                Err(e) => (None, Some(e.to_string())),
+                                            };
+                                            tick("margins");
+                                            r
+                                        },
+                                        || rate_limit::compute(l, par),
+                                    )
                                 },
                             )
                         },
@@ -572,7 +607,7 @@ pub fn compute(
     let (linear, linear_note, root_locus) = lin?;
     let (case, sweep) = cases?;
     let describing = dfs?;
-    let scale = l.describing(false)?.beta_limit_rad();
+    let scale = chain::scale(l)?;
     let drawn = gp
         .iter()
         .min_by(|a, b| {
@@ -623,6 +658,7 @@ pub fn compute(
         simulation,
         margins: margins.0,
         margins_note: margins.1,
+        rate_limit: rate?,
     })
 }
 

@@ -118,6 +118,7 @@ pub fn page(r: &LoopReport, rendered: &[Rendered]) -> String {
     o.push_str("<nav><h2>Contents</h2><ul>\n<li><a href=\"#loop\">The loop</a></li>\n");
     o.push_str("<li><a href=\"#cycles\">Limit cycles and their checks</a></li>\n");
     o.push_str("<li><a href=\"#margins\">Stability margins</a></li>\n");
+    o.push_str(&super::rate_limit::nav(r.rate_limit.as_ref()));
     o.push_str("<li><a href=\"#figures\">Figures</a><ul>\n");
     for f in rendered {
         o.push_str(&format!(
@@ -276,6 +277,7 @@ pub fn page(r: &LoopReport, rendered: &[Rendered]) -> String {
     }
     o.push_str("</tbody>\n</table></div>\n</section>\n");
     super::margins::loop_section(r.margins.as_ref(), r.margins_note.as_deref(), &mut o);
+    super::rate_limit::section(r.rate_limit.as_ref(), &s.gain_name, &mut o);
     figures(rendered, &mut o);
     tail(&mut o);
     o

@@ -13,6 +13,7 @@ pub mod exact;
 pub mod loop_page;
 pub mod margins;
 pub mod paper;
+pub mod rate_limit;
 pub mod study;
 
 use base64::Engine as _;

@@ -232,7 +232,7 @@ pub fn cycles_data(
 
 /// Runs of one stability along a branch as `(gain, value)`; the point where it changes belongs
 /// to both runs.
-fn runs_by_stability(
+pub(super) fn runs_by_stability(
     pts: &[dfstab::balance::CurvePoint],
     y: impl Fn(&dfstab::balance::CurvePoint) -> f64,
 ) -> Vec<(bool, Vec<(f64, f64)>)> {

@@ -7,11 +7,13 @@
 
 pub mod cycles;
 pub mod linear;
+pub mod rate_limit;
 
 use dfstab::loop_report::LoopReport;
 
 use super::Figure;
 use cycles::{cycles, cycles_data, df, df_data, sim, sim_data};
+use rate_limit::{rate, rate_data};
 use linear::{bode, bode_data, gain_phase, gain_phase_data, root_locus, root_locus_data};
 
 /// The figures of the loop report, in page order; a figure whose data are absent (no
@@ -124,13 +126,39 @@ pub fn registry() -> Vec<Figure<LoopReport>> {
             |r| sim_data(r.simulation.as_ref()?),
             |r, a| sim(r.simulation.as_ref(), a)
         ),
+        figure!(
+            "looprate",
+            "The rate limit's effect on the limit cycles",
+            "A loop whose nonlinearity has a rate limiter (loop_report::rate_limit): amplitude \
+                      of e (top) and frequency (bottom) of the limit cycles against the gain, \
+                      by describing function without the rate limit (grey: for the paper's \
+                      vehicle, figure 12's curve) and with it (blue: the chain's describing \
+                      function from its exact steady state), solid stable, dashed unstable \
+                      (Loop::boundaries, Loop::chain_boundaries); red diamonds: the exact \
+                      periodic orbits with the rate limit (time::orbit, the attractor reached \
+                      from the stable predicted cycle). The page's table gives harmonic \
+                      balance's error against them.",
+            |r| {
+                let s = r.rate_limit.as_ref()?;
+                rate_data(s, with_branches(r), scale(r))
+            },
+            |r, a| match r.rate_limit.as_ref() {
+                Some(s) => rate(s, with_branches(r), scale(r), &r.summary.gain_name, a),
+                None => Err(crate::plots::DrawError("no rate-limit section".into())),
+            }
+        ),
     ]
 }
 
-/// The amplitude of `e` per unit of a limit cycle's `sigma`: `beta_l` (rad) for engine loops, 1
-/// otherwise.
+/// The boundary branches of the report (with the rate limit, for the rate-limit figure).
+fn with_branches(r: &LoopReport) -> &[dfstab::balance::Branch] {
+    r.boundaries.as_ref().map_or(&[], |b| b.branches.as_slice())
+}
+
+/// The amplitude of `e` per unit of a limit cycle's `sigma`: `beta_l` (rad) for loops whose
+/// nonlinearity is or ends in the engine, 1 otherwise.
 pub fn scale(r: &LoopReport) -> f64 {
-    match r.summary.element.single() {
+    match r.summary.element.engine() {
         Some(dfstab::nonlinearity::Element::Engine { beta_limit_deg, .. }) => {
             beta_limit_deg.to_radians()
         }
