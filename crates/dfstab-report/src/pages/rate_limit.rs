@@ -13,7 +13,9 @@ pub const ID: &str = "rate-limit";
 /// The contents entry, when the section is there.
 pub fn nav(s: Option<&RateLimitSection>) -> String {
     s.map_or_else(String::new, |_| {
-        format!("<li><a href=\"#{ID}\">The rate limit: describing function and exact orbits</a></li>\n")
+        format!(
+            "<li><a href=\"#{ID}\">The rate limit: describing function and exact orbits</a></li>\n"
+        )
     })
 }
 
@@ -59,7 +61,12 @@ pub fn section(s: Option<&RateLimitSection>, gain_name: &str, o: &mut String) {
     ));
     for p in &s.points {
         let (orbit, rho) = p.orbit.as_ref().map_or_else(
-            || (p.orbit_note.clone().unwrap_or_else(|| "–".into()), "–".into()),
+            || {
+                (
+                    p.orbit_note.clone().unwrap_or_else(|| "–".into()),
+                    "–".into(),
+                )
+            },
             |ob| {
                 (
                     format!(

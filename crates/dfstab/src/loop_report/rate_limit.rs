@@ -127,7 +127,10 @@ fn point(l: &Loop, l0: &Loop, k: f64, par: &LoopReportParameters) -> Result<Rate
         .find(|c| c.stability == Stability::Stable)
         .cloned();
     let (orbit, orbit_note) = match &stable {
-        None => (None, Some("no stable predicted cycle with the limit".to_string())),
+        None => (
+            None,
+            Some("no stable predicted cycle with the limit".to_string()),
+        ),
         Some(c) => {
             let r = lk.cycle_start(c.sigma, c.w).and_then(|x0| {
                 let tl = lk.exact_loop()?;

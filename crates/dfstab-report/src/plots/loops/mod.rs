@@ -13,8 +13,8 @@ use dfstab::loop_report::LoopReport;
 
 use super::Figure;
 use cycles::{cycles, cycles_data, df, df_data, sim, sim_data};
-use rate_limit::{rate, rate_data};
 use linear::{bode, bode_data, gain_phase, gain_phase_data, root_locus, root_locus_data};
+use rate_limit::{rate, rate_data};
 
 /// The figures of the loop report, in page order; a figure whose data are absent (no
 /// linearisation, no cycle with an exact orbit) is left out.
@@ -143,7 +143,13 @@ pub fn registry() -> Vec<Figure<LoopReport>> {
                 rate_data(s, with_branches(r), scale(r))
             },
             |r, a| match r.rate_limit.as_ref() {
-                Some(s) => rate(s, with_branches(r), scale(r), &r.summary.gain_name, a),
+                Some(s) => rate(
+                    s,
+                    with_branches(r),
+                    scale(r),
+                    (&r.summary.gain_name, r.summary.vehicle),
+                    a,
+                ),
                 None => Err(crate::plots::DrawError("no rate-limit section".into())),
             }
         ),

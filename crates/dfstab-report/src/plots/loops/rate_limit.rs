@@ -27,7 +27,10 @@ fn exact_mark() -> Mark {
 /// Data of the figure: every point of both sets of branches and every exact orbit.
 pub fn rate_data(s: &RateLimitSection, with: &[Branch], scale: f64) -> Option<Table> {
     let mut rows = Vec::new();
-    for (kind, set) in [("without_limit", &s.without_limit[..]), ("with_limit", with)] {
+    for (kind, set) in [
+        ("without_limit", &s.without_limit[..]),
+        ("with_limit", with),
+    ] {
         for (i, b) in set.iter().enumerate() {
             for p in &b.points {
                 rows.push(vec![
@@ -62,7 +65,7 @@ fn rate_body<DB: DrawingBackend>(
     s: &RateLimitSection,
     with: &[Branch],
     scale: f64,
-    (gain_name, x1): (&str, f64),
+    (gain_name, x1, vehicle): (&str, f64, bool),
     k: usize,
     area: &DrawingArea<DB, Shift>,
     head: f64,
@@ -106,8 +109,10 @@ where
     standard_mesh(
         &mut chart,
         format!("gain {gain_name}"),
-        if k == 0 {
-            "amplitude  [e's units]"
+        if k == 0 && vehicle {
+            "amplitude of βc  [rad]"
+        } else if k == 0 {
+            "amplitude of e"
         } else {
             "ω  [rad/s]"
         },
@@ -126,12 +131,12 @@ where
 
 /// Amplitude (top) and frequency (bottom) against the gain: the branches without the rate limit
 /// (grey) and with it (blue), solid stable, dashed unstable; the exact orbits with the limit
-/// (red diamonds).
+/// (red diamonds). A vehicle's rate (rad/s of the command) is shown in deg/s.
 pub fn rate<DB: DrawingBackend>(
     s: &RateLimitSection,
     with: &[Branch],
     scale: f64,
-    gain_name: &str,
+    (gain_name, vehicle): (&str, bool),
     root: &DrawingArea<DB, Shift>,
 ) -> Drawn
 where
@@ -155,7 +160,14 @@ where
     );
     legend.add(
         Key::Line(branch_stroke(WITH, true)),
-        format!("describing function, rate limit {}/s", sig(s.rate, 4)),
+        if vehicle {
+            format!(
+                "describing function, rate limit {} deg/s",
+                sig(s.rate.to_degrees(), 4)
+            )
+        } else {
+            format!("describing function, rate limit {}/s", sig(s.rate, 4))
+        },
     );
     legend.add(Key::Line(branch_stroke(WITH, false)), "dashed: unstable");
     if s.points.iter().any(|p| p.orbit.is_some()) {
@@ -164,10 +176,10 @@ where
     let none = Legend::new();
     const HEAD: [f64; 5] = [1.15, 1.35, 1.6, 1.9, 2.3];
     let t = panel!(&top, &legend, HEAD.len(), |a, i| {
-        rate_body(s, with, scale, (gain_name, x1), 0, a, HEAD[i])
+        rate_body(s, with, scale, (gain_name, x1, vehicle), 0, a, HEAD[i])
     });
     let b = panel!(&bottom, &none, 1, |a, _i| {
-        rate_body(s, with, scale, (gain_name, x1), 1, a, 1.15)
+        rate_body(s, with, scale, (gain_name, x1, vehicle), 1, a, 1.15)
     });
     Ok(Layout { panels: vec![t, b] })
 }
