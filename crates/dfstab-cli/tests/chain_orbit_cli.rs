@@ -103,4 +103,45 @@ fn verify_checks_a_chains_cycles_with_exact_orbits() {
         .expect("a fold");
     let k = fold["gain"].as_f64().unwrap();
     assert!((k - 1.77441).abs() < 1e-4, "{fold}");
+    // Every point has both elements' input amplitudes (the first is the orbit's own), and a
+    // point's are those of the orbit found directly at its gain (`orbit --gain`, the same
+    // element_amplitudes on an orbit converged independently).
+    let branches = c["branches"].as_array().unwrap();
+    for b in branches {
+        for p in b["points"].as_array().unwrap() {
+            let a: Vec<f64> = p["amplitudes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            let amp = p["amplitude"].as_f64().unwrap();
+            assert_eq!(a.len(), 2, "{p}");
+            assert!((a[0] - amp).abs() < 1e-9 * amp, "{a:?} vs {amp}");
+            assert!(a[1] > 0.0 && a[1] < a[0], "{a:?}");
+        }
+    }
+    let last = branches[0]["points"].as_array().unwrap().last().unwrap();
+    let g = last["gain"].as_f64().unwrap();
+    let o = json(&[
+        "orbit",
+        "--loop",
+        &chain,
+        "--gain",
+        &g.to_string(),
+        "--x0=-2.5,0",
+        "--format",
+        "json",
+    ]);
+    let want = &o["loops"][0]["orbits"][0]["amplitudes"];
+    for i in 0..2 {
+        let (x, y) = (
+            last["amplitudes"][i].as_f64().unwrap(),
+            want[i].as_f64().unwrap(),
+        );
+        assert!(
+            (x - y).abs() < 1e-7 * y,
+            "gain {g}: element {i}: {x} vs {y}"
+        );
+    }
 }

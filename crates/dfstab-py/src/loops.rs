@@ -672,6 +672,13 @@ impl Core {
             for dir in [1.0, -1.0] {
                 all.extend(continue_orbit_by(lp, parameter, &o, dir, &settings)?);
             }
+            // Every element's input amplitude on every point, as the CLI's `amplitudes`.
+            dfstab::time::chain::orbit::fill_amplitudes(
+                lp,
+                parameter,
+                &mut all,
+                &Default::default(),
+            )?;
             Ok(all)
         })?
         .map_err(err)?;

@@ -164,3 +164,18 @@ def test_ring_boundaries_equal_the_clis(tmp_path: Path, cli: Callable[..., Any])
 def test_bad_ring_blocks_are_refused_naming_the_entry(blocks: list[Any], error: type, needle: str) -> None:
     with pytest.raises(error, match=needle):
         dfstab.Loop.ring(blocks, gain=10.0)
+
+
+def test_a_rings_continued_orbits_carry_every_elements_amplitude() -> None:
+    # The ring at gain 10 (its equilibrium unstable above the Hopf point at 6; the warm-up run
+    # from 0.2 in the first state settles on the stable orbit, A = 1.623660), continued over
+    # 9.9:10.1: every point's `amplitudes` has both saturations' input amplitudes, the first
+    # the orbit's own (the CLI's orbit --continue).
+    c = dfstab.Loop.ring(_blocks(), gain=10.0).continue_orbit(9.9, 10.1)
+    points = [p for b in c.branches for p in b.points]
+    assert points
+    for p in points:
+        a = list(p.amplitudes)
+        assert len(a) == 2
+        assert abs(a[0] - p.orbit.amplitude) < 1e-9 * p.orbit.amplitude
+        assert a[1] > 0.0

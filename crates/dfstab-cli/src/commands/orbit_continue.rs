@@ -78,6 +78,7 @@ fn point_json(p: &BranchPoint, returns: usize) -> serde_json::Value {
         "multipliers": o.multipliers,
         "spectral_radius": o.spectral_radius,
         "stability": o.stability,
+        "amplitudes": p.amplitudes,
     });
     if let Some(s) = p.sigma {
         v["sigma"] = s.into();
@@ -204,7 +205,7 @@ fn starts(l: &Loop, start: &StartArgs, t_end: f64, from: From) -> Result<Starts>
 }
 
 /// The CSV and table columns of the branch points (after `loop`).
-const HEADER: [&str; 12] = [
+const HEADER: [&str; 13] = [
     "branch",
     "returns",
     "gain",
@@ -217,6 +218,7 @@ const HEADER: [&str; 12] = [
     "spectral_radius",
     "stability",
     "multipliers",
+    "amplitudes",
 ];
 
 pub fn run(
@@ -283,6 +285,13 @@ pub fn run(
             )),
         }
     }
+    // Every element's input amplitude on every point, as on `orbit`'s rows.
+    dfstab::time::chain::orbit::fill_amplitudes(
+        l,
+        parameter.parameter(),
+        &mut all,
+        &OrbitSettings::default(),
+    )?;
     let delayed = l.delay() > 0.0;
     let mut header = HEADER.to_vec();
     if delayed {
@@ -335,6 +344,7 @@ pub fn run(
                 Cell::Num(o.spectral_radius),
                 Cell::name(o.stability),
                 Cell::Text(time_domain::multipliers_text(&o.multipliers)),
+                super::ring_cycles::amplitudes_cell(&p.amplitudes),
             ]);
             if let Some(row) = out.rows.last_mut().filter(|_| delayed) {
                 row.push(Cell::Opt(o.multiplier_accuracy));

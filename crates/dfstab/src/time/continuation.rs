@@ -223,6 +223,12 @@ pub struct BranchPoint {
     pub symmetric: bool,
     /// The gain component of the unit tangent (scaled coordinates); its sign change is a fold.
     pub tangent_gain: f64,
+    /// Every nonlinear element's input amplitude over the orbit, from the first (a chain's or
+    /// a ring's; `[amplitude]` for one element), once filled by
+    /// [`crate::time::chain::orbit::fill_amplitudes`] (`orbit --continue`, Python's
+    /// `Loop.continue_orbit`); empty, and not serialised, until then.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub amplitudes: Vec<f64>,
 }
 
 /// What kind of bifurcation (see the module docs).

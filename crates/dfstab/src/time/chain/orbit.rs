@@ -15,8 +15,10 @@
 
 use super::{ChainModes, Kind};
 use crate::error::{Error, Result};
+use crate::feedback::Loop;
 use crate::hybrid::Control;
 use crate::ode::DenseStep;
+use crate::time::continuation::{BranchPoint, Continuation, ContinuationParameter};
 use crate::time::element::{ElementMode, Model, Runner};
 use crate::time::orbit::{return_map_for, JacobianMethod, LoopOrbit, OrbitSettings};
 use crate::time::{dispatch, TimeLoop};
@@ -83,6 +85,37 @@ pub fn element_amplitudes(
         lp.integration_order(),
         amplitudes_n(lp, &orbit.state, orbit.period, settings)
     )
+}
+
+/// Fills [`BranchPoint::amplitudes`] of every point of `c` (and of its bifurcations), a
+/// continuation of `l` in `parameter`: [`element_amplitudes`] of each orbit on the loop at that
+/// point's value of the parameter (its gain, or its delay).
+///
+/// # Errors
+///
+/// Those of [`Loop::with_delay`], [`Loop::simulation_loop`] and [`element_amplitudes`].
+pub fn fill_amplitudes(
+    l: &Loop,
+    parameter: ContinuationParameter,
+    c: &mut Continuation,
+    settings: &OrbitSettings,
+) -> Result<()> {
+    use rayon::prelude::*;
+    let fill = |p: &mut BranchPoint| -> Result<()> {
+        let lp = match parameter {
+            ContinuationParameter::Gain => l.with_gain(p.gain),
+            ContinuationParameter::Delay => l.with_delay(p.gain)?,
+        };
+        p.amplitudes = element_amplitudes(&lp.simulation_loop()?, &p.orbit, settings)?;
+        Ok(())
+    };
+    c.branches
+        .par_iter_mut()
+        .flat_map(|b| b.points.par_iter_mut())
+        .try_for_each(fill)?;
+    c.bifurcations
+        .par_iter_mut()
+        .try_for_each(|b| fill(&mut b.point))
 }
 
 fn amplitudes_n<const N: usize>(

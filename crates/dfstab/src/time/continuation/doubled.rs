@@ -118,6 +118,7 @@ impl<const N: usize> Problem for Ctx2<'_, N> {
                 symmetric: false,
                 tangent_gain: tau[k],
                 orbit,
+                amplitudes: Vec::new(),
             },
             tests,
             config,

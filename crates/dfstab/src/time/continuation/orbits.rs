@@ -193,6 +193,7 @@ pub(super) fn branch_point(
             symmetric,
             tangent_gain,
             orbit,
+            amplitudes: Vec::new(),
         },
         tests,
         config,
