@@ -209,6 +209,42 @@ impl Track {
         }
     }
 
+    /// [`Track::of`] with only what [`section_crossings`] reads of it, for the steps before the
+    /// analysis window (half a run by default): `-C A x` and the element's first state slot of
+    /// an engine loop, whose `e'` needs no `e`, the other projections left 0; a loop without
+    /// stops takes all of [`Track::of`]. The crossings found are the same bit for bit.
+    pub(crate) fn for_section<const N: usize>(model: &Model<N>, s: &Seg<N>) -> Self {
+        if model.beta_limit <= 0.0 {
+            return Self::of(model, s);
+        }
+        let st = s.step;
+        let proj = |y: &[f64; N], inc: bool| {
+            [
+                0.0,
+                model.ca_x_as_paired(y),
+                model.track_s(s.mode, y, inc),
+                0.0,
+                0.0,
+            ]
+        };
+        let mut coef = [[0.0; 5]; 7];
+        for (k, c) in coef.iter_mut().enumerate() {
+            *c = proj(&st.coef[k], true);
+        }
+        Track {
+            t0: s.t0,
+            t1: s.t1,
+            mode: s.mode,
+            p: DenseStep {
+                t0: st.t0,
+                t1: st.t1,
+                y0: proj(&st.y0, false),
+                y1: proj(&st.y1, false),
+                coef,
+            },
+        }
+    }
+
     /// `e'` at `t` (from the projections: no full state needed).
     fn e_dot<const N: usize>(&self, model: &Model<N>, t: f64) -> f64 {
         let p = &self.p;

@@ -607,9 +607,15 @@ fn simulate_n<const N: usize>(
                 hist.after_event = cut;
             }
             last_mode = p.mode;
-            let track = Track::of(model, p);
+            // Before the window only the section's projections are needed.
+            let in_window = p.t1 > window_start;
+            let track = if in_window {
+                Track::of(model, p)
+            } else {
+                Track::for_section(model, p)
+            };
             section_crossings(model, p, &track, &mut prev_g, &mut crossings);
-            if p.t1 > window_start {
+            if in_window {
                 tracks.push(track);
                 // Every slot (the unused ones stay 0).
                 for (r, v) in range.iter_mut().zip(&y1) {
@@ -765,6 +771,61 @@ mod tests {
             }
             let dispatched = simulate(&tl, &x0, 100.0, &s).unwrap();
             assert_eq!(bits(&dispatched), bits(&c5));
+        }
+    }
+
+    /// The steps before the analysis window keep only the section's projections
+    /// (`Track::for_section`): the section crossings of the whole run are the same bit for bit
+    /// as with every step fully projected (a window of the whole run), for the paper's loop at
+    /// both stop angles and a loop without stops (a saturation, which takes the full track).
+    #[test]
+    fn the_section_before_the_window_is_bit_identical() {
+        let lester = |bl| {
+            Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, bl)
+                .unwrap()
+                .time_loop()
+                .unwrap()
+        };
+        let saturated = {
+            let l = crate::tf::Tf::new(
+                crate::poly::Poly::new(vec![10.0]),
+                crate::poly::Poly::new(vec![0.0, 2.0, 3.0, 1.0]),
+            )
+            .unwrap();
+            let element = crate::nonlinearity::Element::Static {
+                element: crate::statics::StaticNonlinearity::Saturation {
+                    slope: 1.0,
+                    breakpoint: 1.0,
+                },
+            };
+            TimeLoop::new(crate::lti::StateSpace::from_tf(&l).unwrap(), element).unwrap()
+        };
+        for tl in [lester(45.0), lester(90.0), saturated] {
+            let x0 = if tl.state_len() == 3 {
+                vec![0.1, 0.0, 0.0]
+            } else {
+                InitialState {
+                    theta_deg: 5.0,
+                    ..Default::default()
+                }
+                .to_state(&tl)
+                .unwrap()
+            };
+            let bits = |wf: f64| -> Vec<u64> {
+                let s = TimeSimSettings {
+                    window_fraction: wf,
+                    ..TimeSimSettings::default()
+                };
+                let r = simulate(&tl, &x0, 150.0, &s).unwrap();
+                r.crossings
+                    .iter()
+                    .flat_map(|c| std::iter::once(c.t).chain(c.state.iter().copied()))
+                    .map(f64::to_bits)
+                    .collect()
+            };
+            let (half, whole) = (bits(0.5), bits(1.0));
+            assert!(half.len() > 50, "{} numbers", half.len());
+            assert_eq!(half, whole);
         }
     }
 }

@@ -111,6 +111,21 @@ impl<const N: usize> Model<N> {
         sparse_dot(&self.ca_nz, y)
     }
 
+    /// The `-C A x` of [`Model::e_ca_x`] alone, bit for bit (the same sum in the same order,
+    /// without `-C x`): what the section search reads of the steps before the analysis window.
+    #[inline(always)]
+    pub(crate) fn ca_x_as_paired(&self, y: &[f64; N]) -> f64 {
+        if N <= 8 {
+            let mut ca = -0.0;
+            for (a, v) in self.ca_pad.iter().zip(y) {
+                ca += a * v;
+            }
+            ca
+        } else {
+            self.ca_x(y)
+        }
+    }
+
     /// `(-C x, -C A x)` of a state or an increment (no disturbance constant): at capacity 8 as
     /// dot products over the padded rows in the order of `j` (the zero entries add `+-0`, which
     /// leaves the sums of [`Model::e_linear`] and [`Model::ca_x`] unchanged but for the sign of an
