@@ -17,6 +17,79 @@ pub(crate) struct Dyn {
     pub(super) asin_lim: Option<f64>,
     /// Sampling step for contact detection.
     pub(super) step: f64,
+    /// The rotation of one `step` ([`Rotor`]): `sin_cos(step)`, `sin_cos(wd step)` and
+    /// `exp(-a step)`.
+    turn: ((f64, f64), (f64, f64), f64),
+}
+
+/// Uniform samples of a flight rotated from one `step` to the next before a fresh start.
+const ROTOR_RESEED: usize = 32;
+
+/// The phases of a flight at a sample: `sin_cos(t - phi2)` of the particular solution,
+/// `sin_cos(wd s)` and `exp(-a s)` of the free motion (`s = t - t0`), advanced by one `step` by
+/// the rotation [`Dyn`] keeps. Each advance adds a few units in the last place to each.
+#[derive(Debug, Clone, Copy)]
+struct Rotor {
+    p: (f64, f64),
+    w: (f64, f64),
+    e: f64,
+    turn: ((f64, f64), (f64, f64), f64),
+}
+
+impl Rotor {
+    /// The phases at `t`, directly.
+    fn at(d: &Dyn, f: &Flight, t: f64) -> Self {
+        let s = t - f.t0;
+        Rotor {
+            p: (t - d.phi2).sin_cos(),
+            w: (d.wd * s).sin_cos(),
+            e: (-d.a * s).exp(),
+            turn: d.turn,
+        }
+    }
+
+    /// The phases one `step` later.
+    #[inline]
+    fn advanced(self) -> Self {
+        let rot = |(s, c): (f64, f64), (sh, ch): (f64, f64)| (s * ch + c * sh, c * ch - s * sh);
+        let ((p1, w1, e1), t) = (self.turn, self.turn);
+        Rotor {
+            p: rot(self.p, p1),
+            w: rot(self.w, w1),
+            e: self.e * e1,
+            turn: t,
+        }
+    }
+
+    /// Position and velocity of the flight ([`Dyn::xv`]'s formula on these phases).
+    #[inline]
+    fn xv(&self, d: &Dyn, f: &Flight) -> (f64, f64) {
+        let (sn, cs) = self.w;
+        let (p, dp) = (d.amp * self.p.0, d.amp * self.p.1);
+        let e = self.e;
+        let x = p + e * (f.c1 * cs + f.c2 * sn);
+        let v = dp + e * ((d.wd * f.c2 - d.a * f.c1) * cs - (d.a * f.c2 + d.wd * f.c1) * sn);
+        (x, v)
+    }
+}
+
+/// How far rotated samples may be from the direct ones, in position and in velocity: the
+/// scales of the terms of `x`, `v` and `v'` ([`Dyn::rotation_margin`]).
+#[derive(Debug, Clone, Copy)]
+struct Margin {
+    x: f64,
+    v: f64,
+    acc: f64,
+}
+
+impl Margin {
+    /// `(position, velocity)` margins at phase `t`: `1e-9` of the scale, plus `1e-13 |t|` times
+    /// the next derivative's scale for the rounding of the sample time itself.
+    #[inline]
+    fn at(&self, t: f64) -> (f64, f64) {
+        let r = 1e-13 * t.abs();
+        (1e-9 * self.x + r * self.v, 1e-9 * self.v + r * self.acc)
+    }
 }
 
 /// A free flight from a stop: `x = p(theta) + e^{-a s}(c1 cos wd s + c2 sin wd s)`, `s = theta - t0`.
@@ -41,6 +114,7 @@ impl Dyn {
     pub(crate) fn new(p: &EngineParams) -> Self {
         let lim = p.limit();
         let wd = (1.0 - p.xi * p.xi).sqrt() / p.omega_ratio;
+        let step = (TAU / 10.0).min(TAU / wd / 10.0);
         Self {
             lim,
             a: p.xi / p.omega_ratio,
@@ -49,7 +123,26 @@ impl Dyn {
             amp: p.linear_amplitude(),
             phi2: p.linear_phase(),
             asin_lim: (lim < 1.0).then(|| lim.asin()),
-            step: (TAU / 10.0).min(TAU / wd / 10.0),
+            step,
+            turn: (
+                step.sin_cos(),
+                (wd * step).sin_cos(),
+                (-(p.xi / p.omega_ratio) * step).exp(),
+            ),
+        }
+    }
+
+    /// The scales of the margin of the rotated samples ([`Rotor`]). After at most
+    /// [`ROTOR_RESEED`] advances a rotated phase is off by a few units in the last place per
+    /// advance, about `1e-14` of the scale of each term of `x` and `v`; the margin is `1e-9` of
+    /// it, with the rounding of the sample time (`ulp(t)` times the next derivative) on top.
+    fn rotation_margin(&self, f: &Flight) -> Margin {
+        let c = f.c1.abs() + f.c2.abs();
+        let r = self.wd + self.a;
+        Margin {
+            x: self.amp.abs() + c + self.lim,
+            v: self.amp.abs() + r * c,
+            acc: self.amp.abs() + r * r * c,
         }
     }
 
@@ -143,11 +236,32 @@ impl Dyn {
     }
 
     /// The first contact after leaving `from` at rest (flight `f`), up to phase `t_max`.
+    ///
+    /// The flight is sampled every `step` (after geometric samples where a quick return is
+    /// possible) and each sub-interval where a stop is reached, or the velocity changes sign, is
+    /// refined by Brent. The uniform samples are advanced by rotating the phases (`Rotor`)
+    /// instead of evaluating `exp`, `sin` and `cos` at each; a sample whose rotated values are
+    /// within a safe margin of a sign change is evaluated directly, together with the start of its
+    /// sub-interval, and every decision and every Brent search is taken on the direct values: the
+    /// contacts are those of the sampling on direct values alone, bit for bit (the test
+    /// `rotated_scan_finds_the_sampled_contacts_bit_for_bit`).
+    #[inline]
     pub(super) fn next_contact(
         &self,
         f: &Flight,
         from: Stop,
         t_max: f64,
+    ) -> Result<Option<(f64, Stop, f64)>> {
+        self.next_contact_scan(f, from, t_max, true)
+    }
+
+    /// [`Dyn::next_contact`], with the uniform samples rotated (`rotate`) or evaluated directly.
+    fn next_contact_scan(
+        &self,
+        f: &Flight,
+        from: Stop,
+        t_max: f64,
+        rotate: bool,
     ) -> Result<Option<(f64, Stop, f64)>> {
         let lim = self.lim;
         // Acceleration on leaving; exactly zero at a release (sin t0 = +-L to round-off).
@@ -195,16 +309,50 @@ impl Dyn {
             Stop::Upper => ua = ua.min(-f64::MIN_POSITIVE),
             Stop::Lower => la = la.min(-f64::MIN_POSITIVE),
         }
+        // Whether `(ua, la, va)` are the direct values at `ta` (else rotated ones), and the
+        // rotated phases at `ta` with the uniform steps since they were last evaluated directly.
+        let mut direct_at_a = true;
+        let mut rotor: Option<(Rotor, usize)> = None;
+        let margin = self.rotation_margin(f);
         loop {
             // geometric steps first where a quick return is possible, then uniform
-            let tb = match geometric {
+            let (tb, uniform) = match geometric {
                 Some(s) if s < self.step => {
                     geometric = Some(4.0 * s);
-                    f.t0 + s
+                    (f.t0 + s, false)
                 }
-                _ => ta + self.step,
+                _ => (ta + self.step, true),
+            };
+            let tb_clamped = tb.min(t_max);
+            #[allow(clippy::float_cmp)]
+            let whole = uniform && tb_clamped == tb;
+            let tb = tb_clamped;
+            if rotate && whole {
+                // `tb - f.t0 >= step > near`: the direct `dist(tb)` takes `x - sL` too.
+                let (r, n) = match rotor.take() {
+                    Some((r, n)) if n < ROTOR_RESEED => (r, n),
+                    _ => (Rotor::at(self, f, ta), 0),
+                };
+                let r = r.advanced();
+                let (x, v) = r.xv(self, f);
+                rotor = Some((r, n + 1));
+                let (ub, lb) = (x - lim, -x - lim);
+                let (mx, mv) = margin.at(tb);
+                let clear = ub < -mx && lb < -mx && ((va > mv && v > mv) || (va < -mv && v < -mv));
+                if clear && tb < t_max {
+                    // No stop reached and no turn inside: by the direct values too.
+                    ta = tb;
+                    (ua, la, va) = (ub, lb, v);
+                    direct_at_a = false;
+                    continue;
+                }
+            } else {
+                rotor = None;
             }
-            .min(t_max);
+            if !direct_at_a {
+                (ua, la, va) = dist(ta);
+                direct_at_a = true;
+            }
             let (ub, lb, vb) = dist(tb);
             let mut best: Option<(f64, Stop)> = None;
             // upper: crossing or tangential maximum
@@ -319,5 +467,57 @@ mod tests {
             let f0 = d.rest_accel(1.0, Stop::Upper);
             assert!((direct - d.dx_from_start(&f, f0, 1.0 + s)).abs() < 1e-13);
         }
+    }
+
+    /// The rotated scan of [`Dyn::next_contact`] finds the contacts of the scan on direct values
+    /// (its oracle, `next_contact_scan(.., false)`) bit for bit: time, stop and velocity (or no
+    /// contact, or the same error), over damping ratios from 0.01 to 0.9, frequency ratios from 0.05
+    /// to 8, amplitude ratios from 0.5 to 20, departures from both stops over a period, and
+    /// windows of one to six periods, including long flights (low damping, many samples between
+    /// reseeds) and quick returns.
+    #[test]
+    fn rotated_scan_finds_the_sampled_contacts_bit_for_bit() {
+        let (mut cases, mut hits, mut long) = (0, 0, 0);
+        for &xi in &[0.01, 0.05, 0.2, 0.4, 0.7, 0.9] {
+            for &om in &[0.05, 0.3, 0.8, 1.0, 1.3, 2.5, 8.0] {
+                for &sg in &[0.5, 0.99, 1.01, 1.5, 3.0, 20.0] {
+                    let d = Dyn::new(&EngineParams::new(xi, om, sg).unwrap());
+                    for k in 0..12 {
+                        let t0 = TAU * k as f64 / 12.0 + 0.1;
+                        for stop in [Stop::Upper, Stop::Lower] {
+                            for periods in [1.0, 6.0] {
+                                let f = d.depart(t0, stop);
+                                let t_max = t0 + periods * TAU;
+                                let fast = d.next_contact_scan(&f, stop, t_max, true);
+                                let slow = d.next_contact_scan(&f, stop, t_max, false);
+                                let bits = |r: &Result<Option<(f64, Stop, f64)>>| match r {
+                                    Ok(Some((t, s, v))) => {
+                                        format!("{} {s:?} {}", t.to_bits(), v.to_bits())
+                                    }
+                                    Ok(None) => "none".into(),
+                                    Err(e) => format!("error {e}"),
+                                };
+                                assert_eq!(
+                                    bits(&fast),
+                                    bits(&slow),
+                                    "xi {xi} Omega {om} sigma {sg} t0 {t0} {stop:?}"
+                                );
+                                cases += 1;
+                                if let Ok(Some((t, ..))) = slow {
+                                    hits += 1;
+                                    if t - t0 > 40.0 * d.step {
+                                        long += 1;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            hits > cases / 3 && long > 20,
+            "{cases} cases, {hits} hits, {long} long"
+        );
     }
 }
