@@ -261,159 +261,165 @@ pub fn compute_with(
     let plant = vehicle.plant()?;
     let loop_p = LoopParams::new(par.loop_xi, par.loop_wn, par.gain_phase_a0)?;
 
+    // The longest chain first: the boundaries of figures 12-13, then the simulation checkpoints
+    // (and the exact curves) that start from them; everything else is left to the other
+    // thread(s) to take. Each analysis is independent: the order changes no number.
     let (
-        ((fig8, (fig4, fig5)), (fig9, (nichols, rl))),
-        ((worked, fig10), (((bounds, exact), ckpts), (fig11, (worked_ver, margins_r)))),
+        ((bounds, exact), ckpts),
+        (
+            ((fig8, (fig4, fig5)), (fig9, (nichols, rl))),
+            ((worked, fig10), (fig11, (worked_ver, margins_r))),
+        ),
     ) = rayon::join(
         || {
-            rayon::join(
-                || {
-                    rayon::join(
-                        || {
-                            let r = par
-                                .fig8_xi
-                                .par_iter()
-                                .map(|&xi| fig8_part(&plant, par, xi))
-                                .collect::<Result<Vec<_>>>();
-                            tick("figure 8: linear stability boundaries");
-                            r
-                        },
-                        || {
-                            rayon::join(
-                                || {
-                                    let r = par
-                                        .fig4_cases
-                                        .par_iter()
-                                        .map(|&(xi, om, sg)| {
-                                            engine_waveform(
-                                                xi,
-                                                om,
-                                                sg,
-                                                par.beta_limit_deg,
-                                                par.fig4_samples,
-                                            )
-                                        })
-                                        .collect::<Result<Vec<_>>>();
-                                    tick("figure 4: engine waveforms");
-                                    r
-                                },
-                                || {
-                                    let r = figure5_paper(par.beta_limit_deg)
-                                        .context("figure 5: inverse describing function");
-                                    tick("figure 5: inverse describing function");
-                                    r
-                                },
-                            )
-                        },
-                    )
-                },
-                || {
-                    rayon::join(
-                        || -> Result<Fig9> {
-                            let (w0, w1, n) = par.gain_phase_w_range;
-                            let ws = log_grid(w0, w1, n)?;
-                            let curves = par
-                                .gain_phase_a1
-                                .iter()
-                                .map(|&a1| GainPhaseCurve {
-                                    a1,
-                                    points: gain_phase(
-                                        &open_loop_g(&plant, par.gain_phase_a0, a1),
-                                        &ws,
-                                    ),
-                                })
-                                .collect();
-                            tick("figure 9: gain-phase of G");
-                            Ok(Fig9 {
-                                a0: par.gain_phase_a0,
-                                curves,
-                            })
-                        },
-                        || {
-                            rayon::join(
-                                || -> Result<Nichols> {
-                                    let (w0, w1, n) = par.gain_phase_w_range;
-                                    let ws = log_grid(w0, w1, n)?;
-                                    let mut curves = Vec::new();
-                                    let mut ms = Vec::new();
-                                    for &a1 in &par.gain_phase_a1 {
-                                        let eg = linear_open_loop(&plant, &loop_p, a1);
-                                        curves.push(GainPhaseCurve {
-                                            a1,
-                                            points: gain_phase(&eg, &ws),
-                                        });
-                                        ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
-                                    }
-                                    tick("Nichols chart of E G");
-                                    Ok(Nichols {
-                                        params: loop_p,
-                                        curves,
-                                        margins: ms,
-                                    })
-                                },
-                                || -> Result<RootLocus> {
-                                    let (a1_max, n) = par.root_locus_a1;
-                                    let r = root_locus(&plant, &loop_p, a1_max, n)?;
-                                    tick("root locus");
-                                    Ok(r)
-                                },
-                            )
-                        },
-                    )
-                },
-            )
+            let r = par
+                .boundary_xi
+                .par_iter()
+                .map(|&xi| boundary_set(&plant, par, xi))
+                .collect::<Result<Vec<_>>>();
+            tick("figures 12-13: nonlinear stability boundaries");
+            // The checkpoints and the exact curves start from these curves: traced once, not
+            // again.
+            let (c, e) = match &r {
+                Ok(sets) => rayon::join(
+                    || {
+                        let c = checkpoints(vehicle, par, sets);
+                        tick("simulation checkpoints");
+                        c
+                    },
+                    || {
+                        extras
+                            .exact
+                            .as_ref()
+                            .map(|s| exact_figures(vehicle, par, sets, s, tick))
+                    },
+                ),
+                Err(_) => {
+                    tick("simulation checkpoints");
+                    (Ok(Vec::new()), None)
+                }
+            };
+            ((r, e), c)
         },
         || {
             rayon::join(
                 || {
                     rayon::join(
                         || {
-                            let r = worked_cases(&plant, par);
-                            tick("harmonic balance: worked example");
-                            r
+                            rayon::join(
+                                || {
+                                    let r = par
+                                        .fig8_xi
+                                        .par_iter()
+                                        .map(|&xi| fig8_part(&plant, par, xi))
+                                        .collect::<Result<Vec<_>>>();
+                                    tick("figure 8: linear stability boundaries");
+                                    r
+                                },
+                                || {
+                                    rayon::join(
+                                        || {
+                                            let r = par
+                                                .fig4_cases
+                                                .par_iter()
+                                                .map(|&(xi, om, sg)| {
+                                                    engine_waveform(
+                                                        xi,
+                                                        om,
+                                                        sg,
+                                                        par.beta_limit_deg,
+                                                        par.fig4_samples,
+                                                    )
+                                                })
+                                                .collect::<Result<Vec<_>>>();
+                                            tick("figure 4: engine waveforms");
+                                            r
+                                        },
+                                        || {
+                                            let r = figure5_paper(par.beta_limit_deg)
+                                                .context("figure 5: inverse describing function");
+                                            tick("figure 5: inverse describing function");
+                                            r
+                                        },
+                                    )
+                                },
+                            )
                         },
                         || {
-                            let r = par
-                                .fig10_a1
-                                .par_iter()
-                                .map(|&a1| fig10_part(&plant, par, a1))
-                                .collect::<Result<Vec<_>>>();
-                            tick("figure 10: gain-phase construction");
-                            r
+                            rayon::join(
+                                || -> Result<Fig9> {
+                                    let (w0, w1, n) = par.gain_phase_w_range;
+                                    let ws = log_grid(w0, w1, n)?;
+                                    let curves = par
+                                        .gain_phase_a1
+                                        .iter()
+                                        .map(|&a1| GainPhaseCurve {
+                                            a1,
+                                            points: gain_phase(
+                                                &open_loop_g(&plant, par.gain_phase_a0, a1),
+                                                &ws,
+                                            ),
+                                        })
+                                        .collect();
+                                    tick("figure 9: gain-phase of G");
+                                    Ok(Fig9 {
+                                        a0: par.gain_phase_a0,
+                                        curves,
+                                    })
+                                },
+                                || {
+                                    rayon::join(
+                                        || -> Result<Nichols> {
+                                            let (w0, w1, n) = par.gain_phase_w_range;
+                                            let ws = log_grid(w0, w1, n)?;
+                                            let mut curves = Vec::new();
+                                            let mut ms = Vec::new();
+                                            for &a1 in &par.gain_phase_a1 {
+                                                let eg = linear_open_loop(&plant, &loop_p, a1);
+                                                curves.push(GainPhaseCurve {
+                                                    a1,
+                                                    points: gain_phase(&eg, &ws),
+                                                });
+                                                ms.push(margins(&plant, &loop_p, a1, w0, w1)?);
+                                            }
+                                            tick("Nichols chart of E G");
+                                            Ok(Nichols {
+                                                params: loop_p,
+                                                curves,
+                                                margins: ms,
+                                            })
+                                        },
+                                        || -> Result<RootLocus> {
+                                            let (a1_max, n) = par.root_locus_a1;
+                                            let r = root_locus(&plant, &loop_p, a1_max, n)?;
+                                            tick("root locus");
+                                            Ok(r)
+                                        },
+                                    )
+                                },
+                            )
                         },
                     )
                 },
                 || {
                     rayon::join(
                         || {
-                            let r = par
-                                .boundary_xi
-                                .par_iter()
-                                .map(|&xi| boundary_set(&plant, par, xi))
-                                .collect::<Result<Vec<_>>>();
-                            tick("figures 12-13: nonlinear stability boundaries");
-                            // The checkpoints and the exact curves start from these curves:
-                            // traced once, not again.
-                            let (c, e) = match &r {
-                                Ok(sets) => rayon::join(
-                                    || {
-                                        let c = checkpoints(vehicle, par, sets);
-                                        tick("simulation checkpoints");
-                                        c
-                                    },
-                                    || {
-                                        extras
-                                            .exact
-                                            .as_ref()
-                                            .map(|s| exact_figures(vehicle, par, sets, s, tick))
-                                    },
-                                ),
-                                Err(_) => {
-                                    tick("simulation checkpoints");
-                                    (Ok(Vec::new()), None)
-                                }
-                            };
-                            ((r, e), c)
+                            rayon::join(
+                                || {
+                                    let r = worked_cases(&plant, par);
+                                    tick("harmonic balance: worked example");
+                                    r
+                                },
+                                || {
+                                    let r = par
+                                        .fig10_a1
+                                        .par_iter()
+                                        .map(|&a1| fig10_part(&plant, par, a1))
+                                        .collect::<Result<Vec<_>>>();
+                                    tick("figure 10: gain-phase construction");
+                                    r
+                                },
+                            )
                         },
                         || {
                             rayon::join(
