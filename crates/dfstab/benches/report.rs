@@ -88,6 +88,22 @@
 //! 15.58 s wall (7.69, 7.47, 7.37 s CPU), branch 14.07, 13.69, 13.50 s (6.74, 6.56, 6.58 s CPU):
 //! 11 % less CPU than main; every file of the report byte for byte the same as main's. The
 //! idle 2.5 s check is still not measured (no idle minute).
+//!
+//! Session 10 (helper perf8; load average 10-14 throughout, no quiet minute). Three changes, every
+//! file of the plain report byte for byte the same as main's (`diff -rq`): the closed-form
+//! engine's contact search (figure 5 and every steady state of the describing functions) advances
+//! its uniform samples by rotating the phases instead of calling `exp`, `sin` and `cos` at each,
+//! and evaluates directly only where a rotated sample is within a margin of a sign change (the
+//! test `rotated_scan_finds_the_sampled_contacts_bit_for_bit` holds it to the direct scan); the
+//! simulation's steps before the analysis window keep only the section's projections; and the
+//! boundaries of figures 12-13 with the checkpoints after them, the longest chain, start first.
+//! One thread (perf): `Dyn::next_contact` 19.4 % -> 16.8 % of the samples (its Brent refinements
+//! are now half of it). `dfstab report` (`/usr/bin/time`, main's binary and this branch's
+//! alternated three times, load 12.0-13.6): main 15.48, 15.06, 15.91 s wall (5.53, 5.49, 5.89 s
+//! CPU), branch 14.01, 15.36, 15.70 s (5.14, 5.42, 5.73 s CPU), about 4 % less CPU. The idle
+//! 2.5 s check is not measured (no quiet minute). Leads: the contact scan's samples where the
+//! velocity changes sign far from both stops (a bound `h^2/8 max|x''|` on the chord would clear
+//! most of them without a direct evaluation); the checkpoints' threshold runs.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

@@ -50,6 +50,24 @@
 //! `time::measure::section_crossings`), the measurement (`Track::e_dot`, `fundamentals`,
 //! `range_with`, `Track::of`, `section_crossings`) 20 %, `sin_cos` 5 %, event location 2 %.
 //!
+//! Session 10 (helper perf8; load average 10-12 throughout, no quiet minute). The steps before
+//! the analysis window keep only the projections the section search reads (`-C A x` and the
+//! engine's `beta`; `Track::for_section`), bit for bit (the test
+//! `the_section_before_the_window_is_bit_identical`; the plain report byte for byte). Main's
+//! bench binary and this branch's alternated twice, 4 s measurements: general 8.81/5.94 ms
+//! (main, `beta_l` 90/45) against 6.12/5.56 ms (branch), then 7.25/6.61 against 6.28/6.49 ms;
+//! the replaced simulator in the same runs 6.21/5.17, 6.18/5.89, 5.47/5.17, 6.39/5.49 ms. At this
+//! load the ratio to the replaced simulator (main 1.15-1.42x, branch 0.94-1.18x) cannot be told
+//! from 1.10x. Tried and not kept: the fast `sin_engine` extended to `|beta| <= 3 pi/4` (fdlibm's
+//! cosine kernel on the reduced quadrant, within one ulp of libm on 4 million points). It moves
+//! 6904 numbers of the plain report's `results.json`, 94 of them by more than 1e-6, outside
+//! issue 21's rule: the worst is checkpoint 147 (xi 0.4, a0 50, wn 5, the touch branch at a1
+//! 71.98, a run that is not periodic next to a flip, multiplier -1.0029): `cycle_bias_deg` 7.81
+//! -> 3.27, `bias_switches` 2 -> 0, `steadiness` 0.089 -> 0.026, `events` 235 -> 237; and the
+//! exact gain-up margin of design 1 takes 26 orbits instead of 27. The 300 s runs of the
+//! checkpoints amplify a one-ulp change of `sin` past any tolerance; only a bit-identical speed-up
+//! of the simulation is open.
+//!
 //! Before the unification (paper-only simulator, 2 shared cores, load average 4-5): `beta_l` 90 deg
 //! 3.48 ms, 45 deg 3.34 ms; with the Runge-Kutta stages written out, 2.977 ms and 2.654 ms.
 // criterion_group! generates an undocumented function.
