@@ -100,7 +100,8 @@
 //! One thread (perf): `Dyn::next_contact` 19.4 % -> 16.8 % of the samples (its Brent refinements
 //! are now half of it). `dfstab report` (`/usr/bin/time`, main's binary and this branch's
 //! alternated three times, load 12.0-13.6): main 15.48, 15.06, 15.91 s wall (5.53, 5.49, 5.89 s
-//! CPU), branch 14.01, 15.36, 15.70 s (5.14, 5.42, 5.73 s CPU), about 4 % less CPU. The idle
+//! CPU), branch 14.01, 15.36, 15.70 s (5.14, 5.42, 5.73 s CPU); two more pairs at load 8.2: main
+//! 14.94, 11.84 s (6.25, 5.57 s CPU), branch 11.10, 11.51 s (5.23, 5.39 s CPU): 4-8 % less CPU. The idle
 //! 2.5 s check is not measured (no quiet minute). Leads: the contact scan's samples where the
 //! velocity changes sign far from both stops (a bound `h^2/8 max|x''|` on the chord would clear
 //! most of them without a direct evaluation); the checkpoints' threshold runs.
