@@ -297,7 +297,7 @@ fn oscillator(w: f64) -> Result<StateSpace> {
 
 /// The integration's settings: the rule of `Tolerances::relative`, with the absolute part
 /// scaled by the amplitude.
-fn hs_for(settings: &ChainDfSettings, amplitude: f64) -> HybridSettings {
+pub(super) fn hs_for(settings: &ChainDfSettings, amplitude: f64) -> HybridSettings {
     let mut hs = HybridSettings::default();
     let rule = Tolerances::relative(settings.rtol);
     hs.ode.tolerances = Tolerances::new(rule.rtol, rule.atol * amplitude);
@@ -423,7 +423,7 @@ const SHOOT_ITERATIONS: usize = 12;
 
 /// The settling tolerance relative to the amplitude: [`ChainDfSettings::tol`], but not below
 /// the integration's own noise, `10 rtol`.
-fn settling_floor(settings: &ChainDfSettings) -> f64 {
+pub(super) fn settling_floor(settings: &ChainDfSettings) -> f64 {
     settings.tol.max(10.0 * settings.rtol)
 }
 
@@ -722,7 +722,7 @@ impl<const N: usize> Shooting<'_, N> {
 
 /// `v_0 = e, ..., v_len = u` at `y` in `mode`: every stage's input and the output (for a chain
 /// of one, `e` and the element's output).
-fn signals<const N: usize>(
+pub(super) fn signals<const N: usize>(
     model: &Model<N>,
     mode: ElementMode,
     y: &[f64; N],

@@ -49,6 +49,7 @@
 #![allow(clippy::float_cmp)]
 
 pub mod balance;
+pub mod biased;
 pub mod df;
 pub(crate) mod driver;
 pub mod linear_range;
