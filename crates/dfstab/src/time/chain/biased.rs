@@ -16,8 +16,8 @@
 //! # The loop's equations
 //!
 //! With `e = -L(s) u` and `u ~ F_0 + Re(N_A A e^{j w t})`-like fundamentals, the fundamental and
-//! the mean balance separately (Gelb and Vander Velde, ch. 6; [`crate::balance::biased`] for
-//! memoryless elements):
+//! the mean balance separately (Gelb and Vander Velde, ch. 6;
+//! [`crate::balance::biased_limit_cycles`] for memoryless elements):
 //!
 //! ```text
 //! fundamental:  1 + N_A(B, A, w) L(jw) = 0
