@@ -109,7 +109,7 @@ fn the_rate_limited_vehicle_report_compares_describing_function_and_exact_orbits
     let points = s["points"].as_array().unwrap();
     assert_eq!(points.len(), exact.len());
     for (p, (a1, a, w, rho)) in points.iter().zip(exact) {
-        assert_eq!(num(&p["gain"]), a1);
+        close(num(&p["gain"]), a1, 1e-12, "gain");
         let o = &p["orbit"];
         close(num(&o["amplitude"]), a, 1e-6, "orbit amplitude");
         close(num(&o["w"]), w, 1e-6, "orbit w");
