@@ -32,6 +32,10 @@
 //! continuation), the stable design `a0 = 10, wn = 2, a1 = 9.35, beta_l = 45` 797 ms, the delayed
 //! engine loop 1.32 s (issue target: under 2 s). With the exact search's pseudo-arclength in the
 //! factor (margin5, load average about 5.5, not side by side with main): 17.3 ms, 507 ms, 491 ms.
+//! With every axis by pseudo-arclength (margin6: the delay axis and delayed loops on the delayed
+//! palc core), main's bench binary and this one alternated, load average 12-14 on the 2 shared
+//! cores (so only side by side): main 58.1 / 44.9 ms, 2.54 / 2.13 s, 3.25 / 3.39 s; margin6
+//! 69.6 / 66.0 ms, 1.72 / 2.30 s, 2.48 / 2.10 s (equal within the load's spread).
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 

@@ -72,18 +72,12 @@ impl Searcher<'_> {
         // bound has its margin (everything beyond the seed is farther from the nominal point).
         let towards = -seed.u.signum();
         let amp_bound = self.s.runs.amplitude;
-        let near_far = if seed.u.abs() * (1.0 + BEYOND) < far.abs() {
-            seed.u * (1.0 + BEYOND)
-        } else {
-            far
-        };
+        let short = seed.u.abs() * (1.0 + BEYOND) < far.abs();
+        let near_far = if short { seed.u * (1.0 + BEYOND) } else { far };
         let Some((mut pts, mut folds, mut end)) = self.trace(axis, seed, towards, near_far)? else {
             return Ok(None);
         };
-        if end == TraceEnd::Bound
-            && near_far != far
-            && !folds.iter().any(|(f, _)| f.amp <= amp_bound)
-        {
+        if end == TraceEnd::Bound && short && !folds.iter().any(|(f, _)| f.amp <= amp_bound) {
             // Turned back past the seed with no fold inside the bound: on to `far`.
             let last = pts[pts.len() - 1].clone();
             if let Some((more, more_folds, more_end)) = self.trace(axis, &last, -towards, far)? {
