@@ -236,7 +236,8 @@ pub fn is_paper_loop(l: &Loop) -> bool {
 
 /// The loop summary every command prints under `"loop"` (docs/output.md): `gain_name`, `gain`,
 /// `element` (with its parameters), `order` (of `L(s)`), and for vehicle loops `a0` and `plant`
-/// (the rigid vehicle with its modes and filters), and `delay` (s) when the loop has one.
+/// (the rigid vehicle with its modes and filters), `delay` (s) when the loop has one, and
+/// `history` when it has an initial history other than the start held.
 pub fn summary(l: &Loop) -> serde_json::Value {
     let mut v = serde_json::json!({
         "gain_name": l.gain.name,
@@ -249,6 +250,9 @@ pub fn summary(l: &Loop) -> serde_json::Value {
     }
     if l.delay() > 0.0 {
         v["delay"] = l.delay().into();
+    }
+    if !l.history.is_hold() {
+        v["history"] = serde_json::to_value(&l.history).unwrap_or(serde_json::Value::Null);
     }
     if let Some(p) = &l.plant {
         v["plant"] = serde_json::to_value(p).unwrap_or(serde_json::Value::Null);

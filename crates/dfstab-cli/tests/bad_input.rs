@@ -24,6 +24,8 @@ mod chain_corpus;
 mod corpus;
 #[path = "bad_input/delay.rs"]
 mod delay_corpus;
+#[path = "bad_input/history.rs"]
+mod history_corpus;
 #[path = "bad_input/ring.rs"]
 mod ring_corpus;
 #[path = "bad_input/shapes.rs"]
@@ -40,6 +42,7 @@ fn fixtures(dir: &Path) {
     shapes_corpus::fixtures(dir);
     chain_corpus::fixtures(dir);
     ring_corpus::fixtures(dir);
+    history_corpus::fixtures(dir);
 }
 
 /// Every case.
@@ -51,6 +54,7 @@ fn corpus() -> Vec<(Vec<&'static str>, &'static str)> {
     c.extend(chain_corpus::cases());
     c.extend(ring_corpus::cases());
     c.extend(delay_corpus::cases());
+    c.extend(history_corpus::cases());
     c
 }
 

@@ -248,6 +248,61 @@ impl Core {
         })
     }
 
+    /// The same loop with the user's initial history of its delayed signal (input units; rad of
+    /// the engine command for vehicle loops): samples `(t, v)`, interpolated piecewise linearly
+    /// ([`dfstab::initial_history`]), or, with `f`, the callable sampled by
+    /// [`dfstab::initial_history::HistorySamples::from_fn`] (called here, with the GIL, before
+    /// any run: no callback during the integration). Checked by the library (`history`).
+    #[pyo3(signature = (t=None, v=None, f=None))]
+    fn with_history(
+        &self,
+        py: Python<'_>,
+        t: Option<Vec<f64>>,
+        v: Option<Vec<f64>>,
+        f: Option<Py<PyAny>>,
+    ) -> PyResult<Self> {
+        use dfstab::initial_history::{HistorySamples, InitialHistory};
+        let samples = match (t, v, f) {
+            (Some(t), Some(v), None) => HistorySamples::new(t, v).map_err(err)?,
+            (None, None, Some(f)) => {
+                let mut raised: Option<PyErr> = None;
+                let r = HistorySamples::from_fn(self.lp.delay(), |x| {
+                    match f.call1(py, (x,)).and_then(|r| r.extract::<f64>(py)) {
+                        Ok(y) => Ok(y),
+                        Err(e) => {
+                            let msg = e.to_string();
+                            raised = Some(e);
+                            Err(Error::invalid(
+                                "history",
+                                x,
+                                format!("the history function failed at this time: {msg}"),
+                            ))
+                        }
+                    }
+                });
+                match (r, raised) {
+                    (Ok(s), _) => s,
+                    (Err(_), Some(e)) => return Err(e),
+                    (Err(e), None) => return Err(err(e)),
+                }
+            }
+            _ => {
+                return Err(bad(
+                    "history",
+                    "give samples (t, v) or a callable f, not both",
+                ))
+            }
+        };
+        Ok(Core {
+            lp: self
+                .lp
+                .with_history(InitialHistory::Samples(samples))
+                .map_err(err)?,
+            lester: self.lester.clone(),
+            pydf: self.pydf.clone(),
+        })
+    }
+
     /// The linear, describing-function, (with `time`) time-domain and (with `exact`) exact
     /// margins (the CLI's `margins`, one loop's JSON keys). `time`: `(t_end, resolution,
     /// factor_max, delay_max, max_runs)`; `exact`: `(t_end, resolution, factor_max, delay_max)`;
@@ -261,6 +316,9 @@ impl Core {
         exact: Option<(f64, f64, f64, f64)>,
     ) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("margins")?;
+        if time.is_some() || exact.is_some() {
+            self.lp.require_default_history("margins").map_err(err)?;
+        }
         let l = self.lp.clone();
         let ts = time.map(|(t_end, resolution, factor_max, delay_max, max_runs)| {
             dfstab::margins::TimeMarginSettings {
@@ -341,6 +399,7 @@ impl Core {
                 "element": l.element,
                 "order": l.linear.transfer_function().den.degree(),
                 "delay": l.delay(),
+                "history": l.history,
                 "scale": df.map_or(1.0, |d| d.beta_limit_rad()),
                 "vehicle": l.plant.is_some(),
                 "lester": self.lester.as_ref().map(|p| json!({

@@ -75,6 +75,9 @@ pub struct Loop {
     /// For loops built from a ring of several nonlinear blocks ([`crate::ring`]), the ring (the
     /// linear part is its closing link, the element its chain from the first place on).
     pub ring: Option<crate::nonlinearity::Ring>,
+    /// For a loop with a delay, the delayed signal before the start of a time-domain run
+    /// ([`crate::initial_history`]; the start held by default; set by `Loop::with_history`).
+    pub history: crate::initial_history::InitialHistory,
 }
 
 impl Loop {
@@ -110,6 +113,7 @@ impl Loop {
             plant: None,
             realisation: None,
             ring: None,
+            history: Default::default(),
         })
     }
 

@@ -132,6 +132,7 @@ pub mod feedback;
 #[doc = include_str!("hazards.md")]
 pub mod hazards {}
 pub mod hybrid;
+pub mod initial_history;
 pub mod labels;
 pub mod limits;
 pub mod linear;

@@ -460,6 +460,7 @@ pub fn compute(
     tick: &(dyn Fn(&str) + Sync),
 ) -> Result<LoopReport> {
     crate::error::require_positive("gain_max", par.gain_max)?;
+    l.require_default_history("report --loop")?;
     if par.gain_phase_gains.iter().any(|g| !g.is_finite()) {
         return Err(Error::invalid(
             "gain_phase_gains",

@@ -49,7 +49,8 @@
 //! in the loop: in `[linear]` anywhere in the SISO loop (all places are the same loop), in
 //! `[autopilot]` between the autopilot's output and the engine command (a flight computer's
 //! computation and sampling delay; kept in [`VehicleLoop::delay`]). The frequency-domain analyses
-//! take it exactly ([`Loop::with_delay`]); the time domain refuses a delayed loop for now. A delay
+//! take it exactly ([`Loop::with_delay`]), the time domain by the method of steps, from the start
+//! held or from `history` (`loopfile/history.rs`: samples, degrees in `[autopilot]`). A delay
 //! needs a strictly proper loop through the element's linearisation (a direct feedthrough makes the
 //! delayed loop of neutral type): refused at the `delay` line.
 
@@ -64,6 +65,7 @@ use crate::statics::StaticNonlinearity;
 use crate::tf::Tf;
 
 mod chain;
+mod history;
 mod ring;
 mod shapes;
 mod state_space;
@@ -91,7 +93,8 @@ den = [1.0, 3.0, 2.0, 0.0]   # denominator, highest power first; L must be prope
 # d = 0.0
 gain = 1.0                   # loop gain k (default 1)
 # gain_name = "k"            # how tables and files call it
-# delay = 0.05               # a pure delay in the loop, s (default 0; frequency domain only)
+# delay = 0.05               # a pure delay in the loop, s (default 0)
+# history = { t = [-0.05, 0.0], value = [0.0, 0.2] }   # e(t) before the start, t from -delay to 0 (default: e(0) held)
 
 [nonlinearity]
 kind = "saturation"          # saturation | dead-zone | relay | relay-hysteresis | backlash | sine | table | polynomial | three-level-relay | rate-limit | engine
@@ -140,7 +143,8 @@ slope = 0.1                  # mode slope at the gyros, rad per unit q (or slope
 [autopilot]
 a0 = 20.0                    # attitude gain
 a1 = 12.0                    # rate gain, s
-# delay = 0.02               # s, autopilot output to engine command (default 0; frequency domain only)
+# delay = 0.02               # s, autopilot output to engine command (default 0)
+# history = { t = [-0.02, 0.0], value_deg = [0.0, 1.0] }   # beta_c before the start, deg (default: held)
 # command_limit_deg = 10.0   # a saturation of the command beta_c, degrees (default none)
 # Any number of cascaded filters, coefficients highest power first:
 # [[autopilot.filter]]
@@ -169,6 +173,8 @@ pub enum LoopSpec {
         gain: f64,
         /// A pure delay in the loop, s (`[linear] delay`; 0: none).
         delay: f64,
+        /// The delayed signal before the start (`[linear] history`, `loopfile/history.rs`).
+        history: crate::initial_history::InitialHistory,
         /// For a ring of several nonlinear blocks (`[[block]]` entries, `loopfile/ring.rs`), the
         /// ring (`tf` is then its closing link, `element` its chain from the first place on).
         ring: Option<crate::nonlinearity::Ring>,
@@ -410,7 +416,7 @@ fn linear_section(text: &str, mut t: Table) -> Result<(Tf, String, f64, f64)> {
         text,
         &t,
         "linear",
-        "num, den, a, b, c, d, gain, gain_name, delay",
+        "num, den, a, b, c, d, gain, gain_name, delay, history",
     )?;
     let tf = match (num, den, a) {
         (Some(num), Some(den), None) => {
@@ -703,6 +709,8 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
                     "[autopilot] and [engine] belong to a vehicle loop, not to a [linear] one",
                 ));
             }
+            let mut l = l;
+            let history = history::history_key(text, &mut l, history::Units::Input)?;
             let (tf, gain_name, gain, delay) = linear_section(text, l)?;
             let element = n;
             let spec = LoopSpec::General {
@@ -711,8 +719,12 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
                 gain_name,
                 gain,
                 delay,
+                history,
                 ring: None,
             };
+            if let LoopSpec::General { history, .. } = &spec {
+                history.check(delay).map_err(|e| located(text, "history", e))?;
+            }
             if delay > 0.0 {
                 // A delay needs a strictly proper delayed loop: refused here, at its line.
                 spec.build().map_err(|err| located(text, "delay", err))?;
@@ -734,8 +746,10 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
             let a1 = required(text, &mut a, "autopilot", "a1")?;
             let filters = a.remove("filter");
             let delay = delay_key(text, &mut a)?;
+            let history = history::history_key(text, &mut a, history::Units::Degrees)?;
+            history.check(delay).map_err(|e| located(text, "history", e))?;
             let command_limit_deg = number(text, &mut a, "command_limit_deg")?;
-            no_more(text, &a, "autopilot", "a0, a1, filter, delay, command_limit_deg")?;
+            no_more(text, &a, "autopilot", "a0, a1, filter, delay, history, command_limit_deg")?;
             let xi = required(text, &mut e, "engine", "xi")?;
             let wn = required(text, &mut e, "engine", "wn")?;
             let beta_limit_deg = number(text, &mut e, "beta_limit_deg")?.unwrap_or(90.0);
@@ -775,6 +789,7 @@ pub fn parse(text: &str) -> Result<LoopSpec> {
             })?;
             let plant = VehicleLoop {
                 delay,
+                history,
                 actuator,
                 ..plant
             };
@@ -884,8 +899,11 @@ impl LoopSpec {
                 gain_name,
                 gain,
                 delay,
+                history,
                 ring: None,
-            } => Loop::siso(tf, element.clone(), gain_name, *gain)?.with_delay(*delay),
+            } => Loop::siso(tf, element.clone(), gain_name, *gain)?
+                .with_delay(*delay)?
+                .with_history(history.clone()),
             LoopSpec::Vehicle {
                 plant,
                 a0,
@@ -903,7 +921,9 @@ impl LoopSpec {
                                 .chain(Element::engine(*xi, *wn, *beta_limit_deg)?)?;
                     }
                     l.plant = Some(plant.clone());
-                    return l.with_delay(plant.delay);
+                    return l
+                        .with_delay(plant.delay)?
+                        .with_history(plant.history.clone());
                 }
                 crate::plant::check_gains(*a0, *a1)?;
                 let lin: AffineTf = plant.linear_part(*a0)?;
@@ -916,7 +936,8 @@ impl LoopSpec {
                 )?;
                 l.a0 = Some(*a0);
                 l.plant = Some(plant.clone());
-                l.with_delay(plant.delay)
+                l.with_delay(plant.delay)?
+                    .with_history(plant.history.clone())
             }
         }
     }

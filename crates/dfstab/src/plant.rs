@@ -361,6 +361,11 @@ pub struct VehicleLoop {
     /// ([`crate::feedback::Loop::with_delay`]); the time domain does not take one yet.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub delay: f64,
+    /// The engine command before the start of a time-domain run, rad (loop files: `[autopilot]
+    /// history`, in degrees; [`crate::initial_history`]). The start held by default. Not part
+    /// of the plant's JSON: the loop summary shows the loop's `history`.
+    #[serde(skip)]
+    pub history: crate::initial_history::InitialHistory,
     /// Limits before the engine (loop files: `[autopilot] command_limit_deg`, `[engine]
     /// rate_limit_deg_s`): the loop's nonlinearity is then a chain ending in the engine
     /// ([`crate::nonlinearity::chain::ActuatorLimits`]).
@@ -435,6 +440,7 @@ impl VehicleLoop {
             filters: Vec::new(),
             mass: None,
             delay: 0.0,
+            history: Default::default(),
             actuator: Default::default(),
         }
     }
@@ -947,6 +953,7 @@ pub fn example_12th_order() -> VehicleLoop {
         filters: vec![Filter::low_pass_2(18.0, 0.5), Filter::low_pass_1(50.0)],
         mass: None,
         delay: 0.0,
+        history: Default::default(),
         actuator: Default::default(),
     }
 }

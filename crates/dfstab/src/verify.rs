@@ -316,6 +316,7 @@ pub fn verify_predictions(
     settings: &LoopVerifySettings,
 ) -> Result<Vec<VerifyRow>> {
     settings.validate()?;
+    l.require_default_history("verify")?;
     for p in predictions {
         check_prediction(l, p)?;
     }
@@ -353,6 +354,7 @@ pub fn verify_loop(
 ) -> Result<Vec<VerifyRow>> {
     use crate::balance::DfTable;
     settings.validate()?;
+    l.require_default_history("verify")?;
     if let Some(p) = chain::predictions(l, gains)? {
         return verify_predictions(l, &p, settings);
     }

@@ -350,6 +350,7 @@ fn rich_vehicle() -> VehicleLoop {
             axial_acceleration: 500.0,
         }),
         delay: 0.0,
+        history: Default::default(),
         actuator: Default::default(),
     }
 }

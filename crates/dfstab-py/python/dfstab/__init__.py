@@ -635,6 +635,22 @@ def _plant(plant: Any) -> Tuple[Any, ...]:
 from ._ring import Linear, _ring_entry  # noqa: E402 (uses the elements and _plant above)
 
 
+def _with_history(core: "_dfstab.Core", history: Any) -> "_dfstab.Core":
+    """``core`` with ``history``: a callable (sampled in Rust) or samples ``(t, v)``."""
+    if callable(history):
+        return core.with_history(f=history)
+    try:
+        t, v = history
+        ts = [float(x) for x in np.asarray(t, dtype=float).ravel()]
+        vs = [float(x) for x in np.asarray(v, dtype=float).ravel()]
+    except (TypeError, ValueError) as e:
+        raise ValueError(
+            "invalid parameter `history`: give samples (t, v) of equal length or a callable f(t)"
+            f" ({e})"
+        ) from None
+    return core.with_history(t=ts, v=vs)
+
+
 class Loop:
     """A feedback loop ``e = -L(s) u``, ``u = N(e)``: a linear part ``L`` affine in a gain and a
     nonlinear element ``N``.
@@ -659,6 +675,17 @@ class Loop:
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.
 
+    ``history=`` (with a delay) is the delayed signal ``e(t)`` over ``[-delay, 0]`` before a
+    time-domain run, instead of ``e(0)`` held: samples ``(t, v)`` (``t`` increasing, from
+    ``-delay`` or earlier to 0, interpolated piecewise linearly) or a callable ``f(t)``, sampled
+    in Rust before the run on ``2^j + 1`` equally spaced times until the piecewise-linear
+    interpolant is within 1e-9 (relative) of ``f`` at every midpoint (``h^2 |f''| / 8``, the
+    interpolation error of a smooth ``f``; a jump or a kink is refused: give it as samples).
+    :meth:`simulate` runs from it, :meth:`orbit` and :meth:`continue_orbit` start their first
+    run from it; ``margins(time=..., exact=...)`` and :meth:`verify` refuse it (their runs start
+    from states of their own). Units: the element's input (for :meth:`lester`, the engine
+    command in rad).
+
     ``nonlinearity`` is a dfstab element, a list of them (a chain, each element's output the next
     one's input: ``Loop(plant, [RateLimit(1), Saturation(1)])``; a list of one is that element,
     and the analyses that do not take a longer chain yet refuse it naming ``nonlinearity``), or a
@@ -678,6 +705,7 @@ class Loop:
         gain_name: str = "k",
         *,
         delay: float = 0.0,
+        history: Any = None,
         _core: Optional[_dfstab.Core] = None,
     ) -> None:
         if _core is not None:
@@ -725,6 +753,8 @@ class Loop:
         d = _real("delay", delay)
         if d != 0.0:
             self._core = self._core.with_delay(d)
+        if history is not None:
+            self._core = _with_history(self._core, history)
         self._info: Dict[str, Any] = self._core.info()
 
     @classmethod
@@ -737,12 +767,14 @@ class Loop:
         beta_limit_deg: float = 90.0,
         vehicle: Optional[Vehicle] = None,
         delay: float = 0.0,
+        history: Any = None,
     ) -> "Loop":
         """The paper's loop (eqs. (1)-(6)): ``vehicle`` (default :meth:`Vehicle.max_q`), autopilot
         ``a0 + a1 s`` (``a0`` dimensionless, ``a1`` in s), the engine ``(xi, wn rad/s)`` with stops
         at ``beta_limit_deg`` and ``gamma = sin(beta)``. The gain path is ``a1``. Every analysis
         takes the CLI's path for the paper's flags, so its numbers equal ``dfstab ... --format
-        json``. ``delay`` (s): a delay between the autopilot's output and the engine command."""
+        json``. ``delay`` (s): a delay between the autopilot's output and the engine command;
+        ``history``: the engine command (rad) over ``[-delay, 0]``, as for :class:`Loop`."""
         v = vehicle if vehicle is not None else Vehicle.max_q()
         if not isinstance(v, Vehicle):
             raise TypeError(f"invalid parameter `vehicle`: a {type(v).__name__}; must be a dfstab.Vehicle")
@@ -752,6 +784,8 @@ class Loop:
         d = _real("delay", delay)
         if d != 0.0:
             core = core.with_delay(d)
+        if history is not None:
+            core = _with_history(core, history)
         return cls(None, Sine(), _core=core)
 
     @classmethod
@@ -838,6 +872,13 @@ class Loop:
     def delay(self) -> float:
         """The loop's pure delay, s (0: none)."""
         return float(self._info["delay"])
+
+    def with_history(self, history: Any) -> "Loop":
+        """The same loop with the initial history ``history`` (samples ``(t, v)`` or a callable,
+        as ``Loop(..., history=...)``) of its delayed signal."""
+        new = Loop(None, Sine(), _core=_with_history(self._core, history))
+        new._python_nl = self._python_nl
+        return new
 
     def with_delay(self, delay: float) -> "Loop":
         """The same loop with the pure delay ``delay`` (s) instead of its own."""

@@ -3,7 +3,7 @@ in Rust from the library's serde structs (``dfstab._record.Record`` instances, o
 struct, with numpy arrays for numeric sequences) and numpy arrays; ``dfstab/__init__.py`` is the
 API over them."""
 
-from typing import Any, Dict, Optional, Tuple, List, final
+from typing import Any, Callable, Dict, Optional, Tuple, List, final
 
 from ._record import Record
 
@@ -63,6 +63,12 @@ class Core:
     def is_python(self) -> bool: ...
     def with_gain(self, k: float) -> "Core": ...
     def with_delay(self, tau: float) -> "Core": ...
+    def with_history(
+        self,
+        t: Optional[List[float]] = None,
+        v: Optional[List[float]] = None,
+        f: Optional[Callable[[float], float]] = None,
+    ) -> "Core": ...
     def margins(
         self,
         amplitude: float,

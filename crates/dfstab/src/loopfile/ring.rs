@@ -62,6 +62,7 @@ pub(super) fn spec(text: &str, top: &mut Table, others: bool) -> Result<Option<L
         gain_name,
         gain,
         delay: 0.0,
+        history: Default::default(),
         ring: several.then_some(r),
     };
     spec.build()?;

@@ -657,6 +657,7 @@ impl Study {
                 filters: vec![],
                 mass: None,
                 delay: 0.0,
+                history: Default::default(),
                 actuator: Default::default(),
             };
             plant

@@ -277,6 +277,7 @@ fn fill(
                 filters: vec![],
                 mass: None,
                 delay: 0.0,
+                history: Default::default(),
                 actuator: Default::default(),
             },
             a0,

@@ -5,8 +5,14 @@
 //!
 //! - **History.** The dense output of every accepted step, projected on `e`, is kept over the
 //!   last `tau` (and a margin) ([`crate::time::history`]); before the start `e` is the
-//!   [`InitialHistory`] (by default the start held, `e(t) = e(0)`). The right-hand side at `t`
-//!   reads the delayed input `w(t) = e(t - tau)` from it.
+//!   [`InitialHistory`] (by default the start held, `e(t) = e(0)`; or a constant, or the user's
+//!   samples over `[-tau, 0]`, interpolated piecewise linearly: [`crate::initial_history`]). The
+//!   right-hand side at `t` reads the delayed input `w(t) = e(t - tau)` from it.
+//! - **The user's samples.** Their crossings of the element's breakpoints are switches at the
+//!   crossing plus `tau` (exact on each linear segment), and each kink `t_i` is a breaking point
+//!   at `t_i + tau` (the delayed input's slope jumps there, as after a switch); the run starts
+//!   in the mode of `w(0) = e(-tau)`. The elements with a state locate their events on `w` read
+//!   from the samples, as from the recorded history.
 //! - **Steps of at most `tau`.** Every stage of a step `[t0, t0 + h]` with `h <= tau` needs `e` at
 //!   times `<= t0` only, which are known: each step is an ordinary ODE step (the method of steps).
 //! - **Element events on the delayed input.** The element switches when `w` crosses a breakpoint
@@ -161,12 +167,26 @@ impl EventLog {
 
 /// A run's history from `t0` on, with `e(t)` before it from `history` (`e0` the input at the
 /// start), kept over the last `2 tau`.
-fn fresh_history(history: InitialHistory, e0: f64, t0: f64, tau: f64) -> InputHistory {
+fn fresh_history(history: &InitialHistory, e0: f64, t0: f64, tau: f64) -> InputHistory {
     let before = match history {
         InitialHistory::Hold => e0,
-        InitialHistory::Constant(v) => v,
+        InitialHistory::Constant(v) => *v,
+        InitialHistory::Samples(s) => {
+            return InputHistory::with_samples(t0, std::sync::Arc::new(s.clone()), 2.0 * tau)
+        }
     };
     InputHistory::new(t0, before, 2.0 * tau)
+}
+
+/// The user's samples when a run starts afresh from them (not continuing a segment).
+fn fresh_samples<'h>(
+    carried: &Option<DelayState>,
+    history: &'h InitialHistory,
+) -> Option<&'h crate::initial_history::HistorySamples> {
+    match (carried, history) {
+        (None, InitialHistory::Samples(s)) => Some(s),
+        _ => None,
+    }
 }
 
 /// What happens at a scheduled time.
@@ -263,13 +283,16 @@ fn capped(settings: &HybridSettings, tau: f64) -> crate::ode::OdeSettings {
 impl DelayState {
     /// The state a run starts from at `t0`: `carried` (the previous disturbance segment's), or
     /// a fresh history from `history` (`e0` the input at the start) in the mode `init` gives
-    /// from it; with the breaking point at `t0 + tau` (`e'` jumps at a start).
+    /// from it; with the breaking point at `t0 + tau` (`e'` jumps at a start), and for the
+    /// user's samples one at `t_i + tau` for each kink `t_i` inside `(-tau, 0)` (the delayed
+    /// input's slope jumps there, as after a switch).
     fn begin(
         carried: Option<DelayState>,
-        history: InitialHistory,
+        history: &InitialHistory,
         (e0, t0, tau): (f64, f64, f64),
         init: impl FnOnce(&InputHistory) -> ElementMode,
     ) -> Self {
+        let kinks = fresh_samples(&carried, history).map(|s| s.kinks(-tau, 0.0));
         let mut state = carried.unwrap_or_else(|| {
             let hist = fresh_history(history, e0, t0, tau);
             DelayState {
@@ -279,6 +302,9 @@ impl DelayState {
             }
         });
         schedule(&mut state.queue, t0 + tau, What::Restart(1));
+        for k in kinks.unwrap_or_default() {
+            schedule(&mut state.queue, t0 + k + tau, What::Restart(1));
+        }
         state
     }
 
@@ -385,12 +411,13 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
     ) -> Result<Self> {
         let delay = model
             .delay
+            .as_ref()
             .ok_or_else(|| Error::invalid("delay", 0.0, "must be > 0 for the delayed driver"))?;
         check_element(&model.element, delay.tau)?;
         if settings.max_events == 0 {
             return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
         }
-        let (tau, history) = (delay.tau, delay.history);
+        let (tau, history) = (delay.tau, &delay.history);
         Ok(if let Element::Engine { .. } = model.element {
             DelayedDriver::Engine(engine::EngineDriver::new(
                 model, tau, history, t0, y0, settings, carried,
@@ -488,7 +515,7 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
     fn new(
         model: &'a Model<N>,
         tau: f64,
-        history: InitialHistory,
+        history: &InitialHistory,
         t0: f64,
         y0: [f64; N],
         settings: HybridSettings,
@@ -496,9 +523,24 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
     ) -> Result<Self> {
         let e0 = model.e(&y0);
         let levels = levels(&model.element);
+        let samples = fresh_samples(&carried, history);
         let mut state = DelayState::begin(carried, history, (e0, t0, tau), |h| {
-            mode_of(&model.element, h.last())
+            mode_of(&model.element, h.eval(t0 - tau).0)
         });
+        // The user's history crosses breakpoints before the start: each crossing `t*` is a
+        // switch at `t* + tau` (exact on the samples' linear segments).
+        if let Some(s) = samples {
+            let mut found: Vec<(f64, ElementMode)> = Vec::new();
+            for &(l, up, down) in &levels {
+                for (tc, rising) in s.crossings(l, -tau, 0.0) {
+                    found.push((t0 + tc + tau, if rising { up } else { down }));
+                }
+            }
+            found.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for (t, mode) in found {
+                schedule(&mut state.queue, t, What::Switch(mode));
+            }
+        }
         // The input just before `t0` and at `t0`: a jump across a breakpoint is a crossing at
         // `t0`, and `e'` jumps there in any case (the breaking point at `t0 + tau`, scheduled).
         let prev = state.hist.last();

@@ -14,23 +14,11 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+pub use crate::initial_history::{HistorySamples, InitialHistory};
 use crate::ode::DenseStep;
 
-/// The input's history before the start, `e(t)` for `t < 0`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum InitialHistory {
-    /// The start held: `e(t) = e(0)` for `t < 0` (the default), where `e(0)` is the input at the
-    /// start (with a reference disturbance that acts at `t = 0`, its value included).
-    #[default]
-    Hold,
-    /// A constant `e(t) = value` for `t < 0` (input units). A value other than `e(0)` is a jump
-    /// of the delayed input at `t = tau`.
-    Constant(f64),
-}
-
 /// The delay of a time loop's element input: `u(t) = N(e(t - tau))`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Delay {
     /// The delay `tau`, s (finite, `> 0`).
     pub tau: f64,
@@ -39,7 +27,8 @@ pub struct Delay {
 }
 
 impl Delay {
-    /// A checked delay: `tau` finite and `> 0`, a constant history finite.
+    /// A checked delay: `tau` finite and `> 0`, the history checked for it
+    /// ([`InitialHistory::check`]: a constant finite, samples covering `[-tau, 0]`).
     ///
     /// # Errors
     ///
@@ -52,12 +41,49 @@ impl Delay {
                 "must be a finite number of seconds > 0 (a zero delay is no delay)",
             ));
         }
-        if let InitialHistory::Constant(v) = history {
-            if !v.is_finite() {
-                return Err(Error::invalid("history", v, "must be a finite number"));
-            }
-        }
+        history.check(tau)?;
         Ok(Self { tau, history })
+    }
+}
+
+impl crate::feedback::Loop {
+    /// The loop with `history` as the delayed signal before the start of its time-domain runs
+    /// ([`InitialHistory`]; units of the element's input, rad for the engine's command),
+    /// checked against the loop's delay. [`crate::feedback::Loop::simulation_loop`] runs it;
+    /// a later change of the delay is checked again there.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] naming `history` ([`InitialHistory::check`]: no delay,
+    /// samples not covering `[-delay, 0]`, a value not finite).
+    pub fn with_history(&self, history: InitialHistory) -> Result<Self> {
+        history.check(self.delay())?;
+        let mut l = self.clone();
+        l.history = history;
+        Ok(l)
+    }
+
+    /// Refuses a user's initial history for `what`, an analysis whose runs start from states of
+    /// its own (periodic orbits' histories are part of their unknown, margins start from their
+    /// disturbance with the start held, verification from the predicted cycle).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] naming `history` when the loop has one but the default.
+    pub fn require_default_history(&self, what: &str) -> Result<()> {
+        let n = match &self.history {
+            InitialHistory::Hold => return Ok(()),
+            InitialHistory::Constant(_) => 1,
+            InitialHistory::Samples(s) => s.times().len(),
+        };
+        Err(Error::invalid(
+            "history",
+            n as f64,
+            format!(
+                "{what} does not take an initial history (the value is its number of samples): \
+                 it applies to simulations (simulate, and the start run of orbit)"
+            ),
+        ))
     }
 }
 
@@ -132,13 +158,18 @@ enum Before {
     Constant(f64),
     /// A function on nodes.
     Nodes(Arc<NodeHistory>),
+    /// The user's samples, their time 0 at `start` ([`HistorySamples`]).
+    Samples { h: Arc<HistorySamples>, start: f64 },
 }
 
 impl Before {
-    fn eval(&self, t: f64) -> (f64, f64) {
+    /// `(e(t), e'(t))`; at a kink of samples the segment after it (from the left, `left`: the
+    /// one before it).
+    fn eval(&self, t: f64, left: bool) -> (f64, f64) {
         match self {
             Before::Constant(v) => (*v, 0.0),
             Before::Nodes(h) => h.eval(t),
+            Before::Samples { h, start } => h.eval(t - start, left),
         }
     }
 }
@@ -166,6 +197,18 @@ impl InputHistory {
     pub(crate) fn new(start: f64, before: f64, keep: f64) -> Self {
         Self {
             before: Before::Constant(before),
+            start,
+            keep,
+            pieces: VecDeque::new(),
+            hint: Cell::new(0),
+        }
+    }
+
+    /// An empty history from `start`, with `e(t)` for `t < start` the user's samples (their
+    /// time 0 at `start`).
+    pub(crate) fn with_samples(start: f64, before: Arc<HistorySamples>, keep: f64) -> Self {
+        Self {
+            before: Before::Samples { h: before, start },
             start,
             keep,
             pieces: VecDeque::new(),
@@ -220,7 +263,7 @@ impl InputHistory {
     /// start when nothing is recorded yet.
     pub(crate) fn last(&self) -> f64 {
         self.pieces.back().map_or_else(
-            || self.before.eval(self.start).0,
+            || self.before.eval(self.start, true).0,
             |p| p.step.eval_component(p.tb, 0),
         )
     }
@@ -229,7 +272,7 @@ impl InputHistory {
     /// At a time shared by two pieces the later one is used (the value just after an event).
     pub(crate) fn eval(&self, t: f64) -> (f64, f64) {
         if t < self.start || self.pieces.is_empty() {
-            return self.before.eval(t.min(self.start));
+            return self.before.eval(t.min(self.start), false);
         }
         // The last piece that starts at or before `t`.
         let p = &self.pieces[self.last_where(|p| p.ta <= t)];
@@ -268,7 +311,7 @@ impl InputHistory {
     pub(crate) fn eval_left(&self, t: f64) -> (f64, f64) {
         let tol = 8.0 * f64::EPSILON * t.abs().max(1.0);
         if t <= self.start + tol || self.pieces.is_empty() {
-            return self.before.eval(t.min(self.start));
+            return self.before.eval(t.min(self.start), true);
         }
         let p = &self.pieces[self.last_where(|p| p.ta < t - tol)];
         value_and_slope(&p.step, t)

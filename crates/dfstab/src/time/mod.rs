@@ -231,9 +231,12 @@ impl TimeLoop {
     /// # Errors
     ///
     /// [`Error::InvalidParameter`] naming `delay` (negative or not finite, or an element that
-    /// takes no delay in the time domain, a shaped one: [`delayed::check_element`]) or `history` (not finite).
+    /// takes no delay in the time domain, a shaped one: [`delayed::check_element`]) or `history`
+    /// ([`history::InitialHistory::check`]: not finite, samples not covering `[-tau, 0]`, or a
+    /// history other than the default without a delay).
     pub fn with_delay(mut self, tau: f64, history: history::InitialHistory) -> Result<Self> {
         if tau == 0.0 {
+            history.check(tau)?;
             self.delay = None;
             return Ok(self);
         }
@@ -453,9 +456,9 @@ impl crate::feedback::Loop {
         self.simulation_loop()
     }
 
-    /// The loop in the time domain with its delay, if any ([`TimeLoop::with_delay`], the start
-    /// held before `t = 0`): what simulations take ([`sim`]). Without a delay it is
-    /// [`crate::feedback::Loop::time_loop`].
+    /// The loop in the time domain with its delay, if any ([`TimeLoop::with_delay`], with the
+    /// loop's initial history, by default the start held before `t = 0`): what simulations take
+    /// ([`sim`]). Without a delay it is [`crate::feedback::Loop::time_loop`].
     ///
     /// # Errors
     ///
@@ -463,7 +466,7 @@ impl crate::feedback::Loop {
     /// [`TimeLoop::with_delay`].
     pub fn simulation_loop(&self) -> Result<TimeLoop> {
         self.undelayed_time_loop()?
-            .with_delay(self.delay(), history::InitialHistory::Hold)
+            .with_delay(self.delay(), self.history.clone())
     }
 
     fn undelayed_time_loop(&self) -> Result<TimeLoop> {

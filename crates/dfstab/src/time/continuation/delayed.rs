@@ -96,7 +96,7 @@ impl<const N: usize> DCtx<'_, N> {
         DVector::from_iterator(self.k, (0..self.k).map(|j| z[j] * self.r[j]))
     }
     fn map<'m>(&self, model: &'m Model<N>, tl: &TimeLoop, nodes: usize) -> DelayedMap<'m, N> {
-        let tau = tl.delay.map_or(0.0, |d| d.tau);
+        let tau = tl.delay.as_ref().map_or(0.0, |d| d.tau);
         DelayedMap::new(
             model,
             tau,

@@ -146,7 +146,7 @@ impl<'a, const N: usize> ModesDriver<'a, N> {
     pub(super) fn new(
         model: &'a Model<N>,
         tau: f64,
-        history: InitialHistory,
+        history: &InitialHistory,
         t0: f64,
         y0: [f64; N],
         settings: HybridSettings,

@@ -580,7 +580,7 @@ fn find_n<const N: usize>(
     settings: &OrbitSettings,
 ) -> Result<DelayedOrbit> {
     let model = Model::<N>::new(lp);
-    let tau = lp.delay.map_or(0.0, |d| d.tau);
+    let tau = lp.delay.as_ref().map_or(0.0, |d| d.tau);
     let y0 = admissible(&model, start_state(&model, lp, guess)?);
     let mut coarse = DelayedMap::new(&model, tau, HISTORY_NODES, period, settings, y0);
     let vars = coarse.vars.clone();

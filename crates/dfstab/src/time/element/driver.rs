@@ -69,7 +69,7 @@ impl<'a, const N: usize> Runner<'a, N> {
         y0: [f64; N],
         settings: HybridSettings,
     ) -> Result<Self> {
-        if let Some(d) = model.delay {
+        if let Some(d) = &model.delay {
             return Err(Error::invalid(
                 "delay",
                 d.tau,

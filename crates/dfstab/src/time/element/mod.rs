@@ -252,7 +252,7 @@ impl<const N: usize> Model<N> {
             off_x: vec![0.0; n],
             off_e: 0.0,
             off_ed: 0.0,
-            delay: lp.delay,
+            delay: lp.delay.clone(),
             norm_len: crate::time::norm_capacity(n + pre),
             chain,
             pre,
