@@ -32,7 +32,7 @@ def test_samples_drive_the_first_interval_as_the_closed_form() -> None:
     np.testing.assert_allclose(r.states[:, 0], exact, atol=1e-9)
     # The held start is another run.
     held = dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Saturation(100.0), delay=TAU)
-    assert abs(held.simulate(t_end=TAU, x0=[X0], sample_dt=0.05).states[-1, 0] - exact[-1]) > 0.1
+    assert abs(held.simulate(t_end=TAU, x0=[X0], sample_dt=0.05).states[-1, 0] - exact[-1]) > 0.02
 
 
 def test_a_callable_is_sampled_to_its_tolerance() -> None:

@@ -817,6 +817,7 @@ pub fn verify_boundaries(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<BoundaryVerifyRow>> {
     require_positive("a1_max", settings.a1_max)?;
+    l.require_default_history("verify")?;
     let opts = crate::balance::ContinuationOptions {
         a1_max: settings.a1_max,
         ..crate::balance::ContinuationOptions::default()

@@ -14,6 +14,19 @@ use dfstab::statics::StaticNonlinearity;
 use dfstab::time::sim::{simulate, TimeSimSettings};
 use dfstab::time::TimeLoop;
 
+/// The paper's worked example (a0 20, a1 35, xi 0.4, wn 2, stops at 45 deg).
+fn worked_example() -> dfstab::feedback::Loop {
+    dfstab::feedback::Loop::lester(
+        &dfstab::vehicle::Vehicle::max_q(),
+        20.0,
+        35.0,
+        0.4,
+        2.0,
+        45.0,
+    )
+    .unwrap()
+}
+
 fn samples(t: &[f64], v: &[f64]) -> InitialHistory {
     InitialHistory::Samples(HistorySamples::new(t.to_vec(), v.to_vec()).unwrap())
 }
@@ -313,17 +326,7 @@ fn a_constant_as_samples_is_the_constant_bit_for_bit() {
         assert_eq!(format!("{a:?}"), format!("{b:?}"), "{element:?}");
     }
     // The engine, through the loop (the history of the engine command, rad).
-    let l = dfstab::feedback::Loop::lester(
-        &dfstab::vehicle::Vehicle::max_q(),
-        20.0,
-        35.0,
-        0.4,
-        2.0,
-        45.0,
-    )
-    .unwrap()
-    .with_delay(0.02)
-    .unwrap();
+    let l = worked_example().with_delay(0.02).unwrap();
     let tl = l.simulation_loop().unwrap();
     let mut x0 = vec![0.0; tl.order() + tl.element_states()];
     x0[dfstab::time::THETA] = 0.02;
@@ -401,15 +404,7 @@ fn bad_histories_say_so() {
         let e = tl.clone().with_delay(tau, h).unwrap_err();
         assert!(e.to_string().contains("history"), "{e}");
     }
-    let l = dfstab::feedback::Loop::lester(
-        &dfstab::vehicle::Vehicle::max_q(),
-        20.0,
-        35.0,
-        0.4,
-        2.0,
-        45.0,
-    )
-    .unwrap();
+    let l = worked_example();
     let e = l.with_history(short.clone()).unwrap_err();
     assert!(e.to_string().contains("needs a delay"), "{e}");
     let l = l.with_delay(0.4).unwrap();
