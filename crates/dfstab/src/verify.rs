@@ -316,6 +316,7 @@ pub fn verify_predictions(
     settings: &LoopVerifySettings,
 ) -> Result<Vec<VerifyRow>> {
     settings.validate()?;
+    l.require_default_history("verify")?;
     for p in predictions {
         check_prediction(l, p)?;
     }
@@ -353,6 +354,7 @@ pub fn verify_loop(
 ) -> Result<Vec<VerifyRow>> {
     use crate::balance::DfTable;
     settings.validate()?;
+    l.require_default_history("verify")?;
     if let Some(p) = chain::predictions(l, gains)? {
         return verify_predictions(l, &p, settings);
     }
@@ -815,6 +817,7 @@ pub fn verify_boundaries(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<BoundaryVerifyRow>> {
     require_positive("a1_max", settings.a1_max)?;
+    l.require_default_history("verify")?;
     let opts = crate::balance::ContinuationOptions {
         a1_max: settings.a1_max,
         ..crate::balance::ContinuationOptions::default()
