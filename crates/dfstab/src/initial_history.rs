@@ -292,6 +292,9 @@ impl HistorySamples {
 
     /// The kinks inside `(from, to)`: the interior sample times where the slope changes (a
     /// collinear sample is none).
+    // Exact: only an exactly collinear sample is skipped; a nearly collinear one is a harmless
+    // breaking point.
+    #[allow(clippy::float_cmp)]
     pub fn kinks(&self, from: f64, to: f64) -> Vec<f64> {
         let slope = |i: usize| (self.value[i + 1] - self.value[i]) / (self.t[i + 1] - self.t[i]);
         (1..self.t.len() - 1)
