@@ -145,3 +145,41 @@ fn verify_checks_a_chains_cycles_with_exact_orbits() {
         );
     }
 }
+
+#[test]
+fn a_chains_continuation_starts_from_its_df_cycles_and_saddles() {
+    // The rate limit 0.5 then saturation 1 before 2/(s (s + 1)) at gain 2: harmonic balance's
+    // unstable cycle (A 1.60995, w 0.78812) leads Newton to the saddle at the basin's edge
+    // (A = 1.463144, w = 0.820256, multiplier 2.50; tests/chain_orbit.rs), and so does `verify`'s
+    // saddle: `--from df` and `--from saddle` both continue it.
+    let dir = tempfile::tempdir().unwrap();
+    let chain = write(dir.path(), "chain.toml", CHAIN);
+    for from in ["df", "saddle"] {
+        let c = json(&[
+            "orbit",
+            "--loop",
+            &chain,
+            "--gain",
+            "2",
+            "--continue",
+            "1.95:2.05",
+            "--from",
+            from,
+            "--format",
+            "json",
+        ]);
+        let branches = c["loops"][0]["continuation"]["branches"]
+            .as_array()
+            .unwrap()
+            .clone();
+        let saddle = branches
+            .iter()
+            .map(|b| &b["start"])
+            .find(|s| (s["amplitude"].as_f64().unwrap() - 1.463144).abs() < 1e-5)
+            .unwrap_or_else(|| panic!("--from {from}: no saddle start in {branches:?}"));
+        assert_eq!(saddle["stability"], "unstable", "--from {from}");
+        assert!((saddle["w"].as_f64().unwrap() - 0.820256).abs() < 1e-5);
+        assert!((saddle["spectral_radius"].as_f64().unwrap() - 2.5023).abs() < 1e-3);
+        assert_eq!(saddle["amplitudes"].as_array().unwrap().len(), 2);
+    }
+}

@@ -316,9 +316,6 @@ impl Core {
         exact: Option<(f64, f64, f64, f64)>,
     ) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("margins")?;
-        if time.is_some() || exact.is_some() {
-            self.lp.require_default_history("margins").map_err(err)?;
-        }
         let l = self.lp.clone();
         let ts = time.map(|(t_end, resolution, factor_max, delay_max, max_runs)| {
             dfstab::margins::TimeMarginSettings {

@@ -134,9 +134,13 @@ fn interpolation_error_is_what_the_docs_say() {
     let amps: Vec<f64> = (0..n).map(|k| log(0.2, 5.0, k)).collect();
     let ws: Vec<f64> = (0..n).map(|k| log(0.1, 10.0, k)).collect();
     let t = ChainDfTable::new(&c, &amps, &ws, &s).unwrap();
-    // Every node is the direct value.
+    // Every node is the direct value: this one lies in the chain's linear range (A w < 1,
+    // A < 0.8), where the table takes the closed form (N = 1) and the direct value is the
+    // shooting's, equal to it within the steady state's settling (chain_df_linear.rs).
     let p = chain_describing_function(&c, amps[7], ws[11], &s).unwrap();
-    assert!((t.interpolate(amps[7], ws[11]).unwrap() - p.n()).norm() < 1e-14);
+    let node = t.interpolate(amps[7], ws[11]).unwrap();
+    assert!((node - p.n()).norm() < 1e-11, "{node} vs {}", p.n());
+    assert_eq!(node, num_complex::Complex64::new(1.0, 0.0));
     // Cell centres: every fourth cell each way (100 cells).
     let mut errs = Vec::new();
     for i in (0..n - 1).step_by(4) {

@@ -427,7 +427,6 @@ pub fn run(args: &Args) -> Result<()> {
     )?;
     if args.time || args.exact {
         for item in &loops.items {
-            item.lp.require_default_history("margins --time/--exact")?;
             limits::check_run("t-end", args.t_end, super::time_domain::wn_of(&item.lp))?;
         }
     }

@@ -91,6 +91,23 @@ fn point_json(p: &BranchPoint, returns: usize) -> serde_json::Value {
 
 type Starts = (Vec<(LoopOrbit, serde_json::Value)>, Vec<String>);
 
+/// Every harmonic-balance cycle of the loop at its gain: the element's (its first engine
+/// branch, as `limit-cycles --loop`), a chain's ([`Loop::chain_case`]) or a ring's
+/// ([`Loop::ring_case`]).
+fn df_cycles(l: &Loop) -> Result<Vec<dfstab::balance::LimitCycle>> {
+    Ok(if l.ring.is_some() {
+        l.ring_case()?.cycles.into_iter().map(|c| c.cycle).collect()
+    } else if l.element.single().is_none() {
+        l.chain_case()?
+            .cycles
+            .into_iter()
+            .map(|c| c.cycle)
+            .collect()
+    } else {
+        l.case(l.search_box(), false)?.limit_cycles.cycles
+    })
+}
+
 /// The start orbits: the one a warm-up run of `t_end` s settles near, or the exact orbits nearest
 /// every harmonic-balance cycle at the loop's gain (with what each started from; cycles whose
 /// Newton fails are left out, with the reason).
@@ -131,10 +148,9 @@ fn starts(l: &Loop, start: &StartArgs, t_end: f64, from: From) -> Result<Starts>
             ))
         }
         From::Df => {
-            let case = l.case(l.search_box(), false)?;
             let mut out = Vec::new();
             let mut skipped = Vec::new();
-            for c in &case.limit_cycles.cycles {
+            for c in &df_cycles(l)? {
                 let what = serde_json::json!({
                     "from": "df", "df_sigma": c.sigma, "df_w": c.w,
                     "df_stability": c.stability, "df_branch": c.branch,

@@ -620,7 +620,8 @@ impl Loop {
     /// # Errors
     ///
     /// Bad settings (naming the field), a loop without a time domain, a seed run that fails,
-    /// more than `max_orbits` orbits for one margin ([`Error::NoConvergence`]).
+    /// more than `max_orbits` orbits for one margin ([`Error::NoConvergence`]), a user's
+    /// initial history (naming `history`, as [`Loop::time_margins`]).
     pub fn exact_margins(
         &self,
         linear: Option<&LinearMargins>,
@@ -628,6 +629,7 @@ impl Loop {
         s: &ExactMarginSettings,
     ) -> Result<ExactMargins> {
         s.validate()?;
+        self.require_default_history("margins --time/--exact")?;
         let out = |up, down, delay| ExactMargins {
             amplitude: s.runs.amplitude,
             resolution: s.runs.resolution,

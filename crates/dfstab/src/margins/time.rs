@@ -316,9 +316,11 @@ impl Loop {
     ///
     /// Bad settings ([`Error::InvalidParameter`] naming the field), a loop without a time
     /// domain, a run that fails ([`crate::time::sim::simulate`]'s errors), more than
-    /// `max_runs` runs for one margin ([`Error::NoConvergence`]).
+    /// `max_runs` runs for one margin ([`Error::NoConvergence`]), a user's initial history
+    /// (the runs start from the disturbance with the start held; naming `history`).
     pub fn time_margins(&self, s: &TimeMarginSettings) -> Result<TimeMargins> {
         s.validate()?;
+        self.require_default_history("margins --time/--exact")?;
         let tau = self.delay();
         let (base, x0) = disturbed_start(self, s.amplitude)?;
         let r = Runner {

@@ -181,52 +181,22 @@ pub(crate) struct Track {
 
 impl Track {
     pub(crate) fn of<const N: usize>(model: &Model<N>, s: &Seg<N>) -> Self {
-        let st = s.step;
         let theta = model.theta;
         // The coefficients are increments from `y0` (see `DenseStep::eval`): they take the
         // linear part of `e` only, without a disturbance segment's constant.
-        let proj = |y: &[f64; N], off: f64, inc: bool| {
+        let off = model.e_offset();
+        Self::projected(s, |y, inc| {
             let (e, ca) = model.e_ca_x(y);
             let s2 = model.track_s(s.mode, y, inc);
+            let off = if inc { 0.0 } else { off };
             [e + off, ca, s2, y[N - 1], theta.map_or(0.0, |i| y[i])]
-        };
-        let mut coef = [[0.0; 5]; 7];
-        for (k, c) in coef.iter_mut().enumerate() {
-            *c = proj(&st.coef[k], 0.0, true);
-        }
-        let off = model.e_offset();
-        Track {
-            t0: s.t0,
-            t1: s.t1,
-            mode: s.mode,
-            p: DenseStep {
-                t0: st.t0,
-                t1: st.t1,
-                y0: proj(&st.y0, off, false),
-                y1: proj(&st.y1, off, false),
-                coef,
-            },
-        }
+        })
     }
 
-    /// [`Track::of`] with only what [`section_crossings`] reads of it, for the steps before the
-    /// analysis window (half a run by default): `-C A x` and the element's first state slot of
-    /// an engine loop, whose `e'` needs no `e`, the other projections left 0; a loop without
-    /// stops takes all of [`Track::of`]. The crossings found are the same bit for bit.
-    pub(crate) fn for_section<const N: usize>(model: &Model<N>, s: &Seg<N>) -> Self {
-        if model.beta_limit <= 0.0 {
-            return Self::of(model, s);
-        }
+    /// The piece of `s` with its step's end points and coefficients projected by `proj` (`inc`:
+    /// a coefficient, an increment from `y0`, rather than a state).
+    fn projected<const N: usize>(s: &Seg<N>, proj: impl Fn(&[f64; N], bool) -> [f64; 5]) -> Self {
         let st = s.step;
-        let proj = |y: &[f64; N], inc: bool| {
-            [
-                0.0,
-                model.ca_x_as_paired(y),
-                model.track_s(s.mode, y, inc),
-                0.0,
-                0.0,
-            ]
-        };
         let mut coef = [[0.0; 5]; 7];
         for (k, c) in coef.iter_mut().enumerate() {
             *c = proj(&st.coef[k], true);
@@ -243,6 +213,25 @@ impl Track {
                 coef,
             },
         }
+    }
+
+    /// [`Track::of`] with only what [`section_crossings`] reads of it, for the steps before the
+    /// analysis window (half a run by default): `-C A x` and the element's first state slot of
+    /// an engine loop, whose `e'` needs no `e`, the other projections left 0; a loop without
+    /// stops takes all of [`Track::of`]. The crossings found are the same bit for bit.
+    pub(crate) fn for_section<const N: usize>(model: &Model<N>, s: &Seg<N>) -> Self {
+        if model.beta_limit <= 0.0 {
+            return Self::of(model, s);
+        }
+        Self::projected(s, |y, inc| {
+            [
+                0.0,
+                model.ca_x_as_paired(y),
+                model.track_s(s.mode, y, inc),
+                0.0,
+                0.0,
+            ]
+        })
     }
 
     /// `e'` at `t` (from the projections: no full state needed).
