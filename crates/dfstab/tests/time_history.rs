@@ -427,6 +427,7 @@ fn hs() -> HistorySamples {
 
 /// Values and slopes of the interpolant, from the right and from the left at a sample.
 #[test]
+#[allow(clippy::float_cmp)] // the samples' values and slopes are exact in binary
 fn piecewise_linear_values_and_slopes() {
     let h = hs();
     assert_eq!(h.eval(-0.75, false), (0.5, 2.0));
