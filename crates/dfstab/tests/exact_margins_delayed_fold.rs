@@ -7,13 +7,13 @@
 //! function's fold near it.
 
 use dfstab::margins::{
-    EndOrbit, ExactEvent, ExactMarginSettings, ExactSearch, MarginSet, MarginSettings,
-    TimeMarginSettings, TimeSearch,
+    EndOrbit, ExactEvent, ExactMarginSettings, MarginSet, MarginSettings, TimeMarginSettings,
+    TimeSearch,
 };
 
 #[path = "common/rising.rs"]
 mod rising;
-use rising::rising;
+use rising::{event, rising};
 
 /// The loop's own delay, s.
 const TAU: f64 = 0.1;
@@ -21,19 +21,6 @@ const TAU: f64 = 0.1;
 /// The extra delays searched (the linear delay margin, near 2.9 s, lies beyond: the delay
 /// axis's trace ends at this bound, not at the crossing).
 const DELAY_MAX: f64 = 1.0;
-
-fn event(s: &ExactSearch) -> (f64, ExactEvent, EndOrbit, f64) {
-    match s {
-        ExactSearch::Event {
-            value,
-            event,
-            orbit: Some(o),
-            bracket,
-            ..
-        } => (*value, *event, o.clone(), *bracket),
-        other => panic!("{other:?}"),
-    }
-}
 
 fn distance_to_one(o: &EndOrbit) -> f64 {
     o.multipliers

@@ -3,31 +3,17 @@
 //! exact orbits are born in a fold of the gain, below the equilibrium's crossing.
 
 use dfstab::margins::{
-    EndOrbit, ExactEvent, ExactMarginSettings, ExactSearch, MarginSettings, TimeMarginSettings,
-    TimeSearch,
+    ExactEvent, ExactMarginSettings, MarginSettings, TimeMarginSettings, TimeSearch,
 };
 use dfstab::time::orbit::{find_orbit, OrbitSettings};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 
 #[path = "common/rising.rs"]
 mod rising;
-use rising::rising;
+use rising::{event, rising};
 
 /// The describing function's fold: `g = 1 / max N`.
 const DF_FOLD: f64 = 1.0 / 0.55;
-
-fn event(s: &ExactSearch) -> (f64, ExactEvent, EndOrbit, f64) {
-    match s {
-        ExactSearch::Event {
-            value,
-            event,
-            orbit: Some(o),
-            bracket,
-            ..
-        } => (*value, *event, o.clone(), *bracket),
-        other => panic!("{other:?}"),
-    }
-}
 
 /// With the amplitude bound above the fold's orbit, the upward margin is the fold: located by
 /// the arclength search (natural continuation would stop short of it), named by its multiplier

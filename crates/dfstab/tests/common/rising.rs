@@ -2,6 +2,7 @@
 //! margins' fold tests, with and without a delay).
 
 use dfstab::feedback::Loop;
+use dfstab::margins::{EndOrbit, ExactEvent, ExactSearch};
 use dfstab::nonlinearity::Element;
 use dfstab::poly::Poly;
 use dfstab::statics::shapes::Coefficients;
@@ -30,4 +31,19 @@ pub fn rising(g: f64) -> Loop {
         1.0,
     )
     .unwrap()
+}
+
+/// The value, event, end orbit and bracket of a search that ended at an event with an orbit
+/// (panics otherwise: the fold tests expect one).
+pub fn event(s: &ExactSearch) -> (f64, ExactEvent, EndOrbit, f64) {
+    match s {
+        ExactSearch::Event {
+            value,
+            event,
+            orbit: Some(o),
+            bracket,
+            ..
+        } => (*value, *event, o.clone(), *bracket),
+        other => panic!("{other:?}"),
+    }
 }

@@ -60,7 +60,6 @@ use crate::feedback::Loop;
 use crate::hybrid::{Control, GL_W, GL_X};
 use crate::lti::StateSpace;
 use crate::nonlinearity::Chain;
-use crate::ode::Tolerances;
 use crate::time::element::{Model, Runner};
 use crate::time::TimeLoop;
 
@@ -106,20 +105,14 @@ pub fn biased_chain_df(
     if !bias.is_finite() {
         return Err(Error::invalid("bias", bias, "must be a finite number"));
     }
-    require_positive("amplitude", amplitude)?;
     require_positive("w", w)?;
-    require_positive("tol", settings.tol)?;
-    Tolerances::relative(settings.rtol).validate()?;
-    chain.validate()?;
     let osc = StateSpace::new(
         nalgebra::DMatrix::from_row_slice(3, 3, &[0.0, w, 0.0, -w, 0.0, 0.0, 0.0, 0.0, 0.0]),
         nalgebra::DVector::from_vec(vec![0.0, 0.0, 0.0]),
         nalgebra::DVector::from_vec(vec![-1.0, 0.0, -1.0]),
         0.0,
     )?;
-    let tl = TimeLoop::with_chain(osc, chain.clone())?;
-    let mut x0 = vec![0.0; tl.state_len()];
-    x0[1] = amplitude;
+    let (tl, mut x0) = super::df::driven_by(chain, osc, amplitude, settings)?;
     x0[2] = bias;
     crate::time::dispatch!(
         tl.integration_order(),

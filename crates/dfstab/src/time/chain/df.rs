@@ -274,12 +274,23 @@ fn driven(
     w: f64,
     settings: &ChainDfSettings,
 ) -> Result<(TimeLoop, Vec<f64>)> {
-    require_positive("amplitude", amplitude)?;
     require_positive("w", w)?;
+    driven_by(chain, oscillator(w)?, amplitude, settings)
+}
+
+/// The chain driven by the oscillator `osc` (its state 1 starting at `amplitude`, the others
+/// at 0), with the amplitude, tolerances and chain checked.
+pub(super) fn driven_by(
+    chain: &Chain,
+    osc: StateSpace,
+    amplitude: f64,
+    settings: &ChainDfSettings,
+) -> Result<(TimeLoop, Vec<f64>)> {
+    require_positive("amplitude", amplitude)?;
     require_positive("tol", settings.tol)?;
     Tolerances::relative(settings.rtol).validate()?;
     chain.validate()?;
-    let tl = TimeLoop::with_chain(oscillator(w)?, chain.clone())?;
+    let tl = TimeLoop::with_chain(osc, chain.clone())?;
     let mut x0 = vec![0.0; tl.state_len()];
     x0[1] = amplitude;
     Ok((tl, x0))
