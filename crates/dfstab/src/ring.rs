@@ -97,7 +97,7 @@
 mod balance;
 mod table;
 
-pub use balance::{ring_search_box, RingCase, RingCycle, RingDf};
+pub use balance::{ring_search_box, CyclesCase, RingCase, RingCycle, RingDf};
 
 use crate::error::Result;
 use crate::feedback::Loop;

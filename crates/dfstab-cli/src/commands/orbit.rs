@@ -10,7 +10,6 @@ use dfstab::time::TimeLoop;
 
 use super::time_domain::{self, Cell, LoopOutput, StartArgs};
 use crate::common::{Format, LoopArgs, VehicleArg};
-use crate::limits;
 
 /// Arguments of `dfstab orbit`.
 ///
@@ -93,24 +92,12 @@ pub const FIELDS: [&str; 15] = [
     "amplitudes",
 ];
 
-/// The engine's fields of an orbit.
-pub const ENGINE_FIELDS: [&str; 8] = [
-    "sigma",
-    "sigma_peak",
-    "beta0_deg",
-    "mean_deg",
-    "stop_fraction",
-    "impacts",
-    "touches",
-    "releases",
-];
-
 /// The CSV and table header of a loop's orbits.
 pub fn header(tl: &TimeLoop) -> Vec<&'static str> {
     let mut h = vec!["gain"];
     h.extend(FIELDS);
     if tl.beta_limit().is_some() {
-        h.extend(ENGINE_FIELDS);
+        h.extend(time_domain::ENGINE_FIELDS);
     }
     if tl.vehicle.is_some() {
         h.push("theta_amp_deg");
@@ -142,17 +129,8 @@ pub fn cells(k: f64, o: &LoopOrbit, amplitudes: &[f64]) -> Vec<Cell> {
         Cell::Int(o.map_evaluations),
         super::ring_cycles::amplitudes_cell(amplitudes),
     ];
-    if let Some(e) = &o.engine {
-        v.extend([
-            Cell::Num(e.sigma),
-            Cell::Num(e.sigma_peak),
-            Cell::Num(e.beta0_deg),
-            Cell::Num(e.mean_deg),
-            Cell::Num(e.stop_fraction),
-            Cell::Int(e.impacts),
-            Cell::Int(e.touches),
-            Cell::Int(e.releases),
-        ]);
+    if let Some(e) = o.engine {
+        v.extend(time_domain::engine_cells(&e.into()));
     }
     if let Some(vm) = &o.vehicle {
         v.push(Cell::Opt(vm.theta_amp_deg));
@@ -198,21 +176,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     // Checked before the warm-up run, so that a bad value fails at once.
     settings.validate()?;
-    dfstab::error::require_positive("t_end", args.t_end)?;
-    limits::check(
-        &format!("orbit runs ({} gains)", r.gains.len()),
-        r.gains.len() as u128,
-        limits::CURVES,
-    )?;
-    limits::check_run("t-end", args.t_end, time_domain::wn_of(&r.base))?;
-    let mut jobs = Vec::new();
-    for &k in &r.gains {
-        let lk = r.base.with_gain(k);
-        // With a delay the history is part of the orbit's state (dfstab::time::delayed::orbit).
-        let tl = lk.simulation_loop()?;
-        let init = time_domain::start(&lk, &tl, &args.start)?;
-        jobs.push((k, tl, init));
-    }
+    // With a delay the history is part of the orbit's state (dfstab::time::delayed::orbit).
+    let jobs = time_domain::runs("orbit", &r, args.t_end, &args.start, |_| Ok(()))?;
     let mut orbits = Vec::new();
     for (k, tl, init) in &jobs {
         let o = orbit_after_run(tl, init, args.t_end, &settings)

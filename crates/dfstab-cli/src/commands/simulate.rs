@@ -163,19 +163,8 @@ const FIELDS: [&str; 16] = [
     "window_start",
 ];
 
-/// The engine's fields of a run.
-pub const ENGINE_FIELDS: [&str; 10] = [
-    "sigma",
-    "sigma_peak",
-    "beta0_deg",
-    "mean_deg",
-    "stop_fraction",
-    "impacts",
-    "touches",
-    "releases",
-    "cycle_bias_deg",
-    "bias_switches",
-];
+/// The engine's fields of a run after [`time_domain::ENGINE_FIELDS`] (those an orbit has too).
+pub const ENGINE_FIELDS: [&str; 2] = ["cycle_bias_deg", "bias_switches"];
 
 /// The vehicle's fields of a run.
 pub const VEHICLE_FIELDS: [&str; 1] = ["theta_amp_deg"];
@@ -201,18 +190,8 @@ fn cells(r: &TimeSimResult) -> Vec<Cell> {
         Cell::Num(r.window_start),
     ];
     if let Some(e) = &r.engine {
-        v.extend([
-            Cell::Opt(e.sigma),
-            Cell::Opt(e.sigma_peak),
-            Cell::Opt(e.beta0_deg),
-            Cell::Opt(e.mean_deg),
-            Cell::Opt(e.stop_fraction),
-            Cell::Int(e.impacts),
-            Cell::Int(e.touches),
-            Cell::Int(e.releases),
-            Cell::Opt(e.cycle_bias_deg),
-            Cell::Int(e.bias_switches),
-        ]);
+        v.extend(time_domain::engine_cells(e));
+        v.extend([Cell::Opt(e.cycle_bias_deg), Cell::Int(e.bias_switches)]);
     }
     if let Some(vm) = &r.vehicle {
         v.push(Cell::Opt(vm.theta_amp_deg));
@@ -226,6 +205,7 @@ fn header(tl: &TimeLoop) -> Vec<&'static str> {
     let mut h = vec!["gain"];
     h.extend(FIELDS);
     if tl.beta_limit().is_some() {
+        h.extend(time_domain::ENGINE_FIELDS);
         h.extend(ENGINE_FIELDS);
     }
     if tl.vehicle.is_some() {
@@ -305,21 +285,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // Stage 1: every check before any work; the output file is opened (so an unwritable path
     // fails at once) only once the configuration is known to be valid.
     settings.validate()?;
-    dfstab::error::require_positive("t_end", args.t_end)?;
-    limits::check(
-        &format!("simulate runs ({} gains)", r.gains.len()),
-        r.gains.len() as u128,
-        limits::CURVES,
-    )?;
-    limits::check_run("t-end", args.t_end, time_domain::wn_of(&r.base))?;
-    let mut jobs = Vec::new();
-    for &k in &r.gains {
-        let lk = r.base.with_gain(k);
-        let tl = lk.simulation_loop()?;
-        let init = time_domain::start(&lk, &tl, &args.start)?;
-        args.disturbance.0.validate(&tl)?;
-        jobs.push((k, tl, init));
-    }
+    let jobs = time_domain::runs("simulate", &r, args.t_end, &args.start, |tl| {
+        Ok(args.disturbance.0.validate(tl)?)
+    })?;
     let mut runs = Vec::new();
     match &args.csv {
         None => {

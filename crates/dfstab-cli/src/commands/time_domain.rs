@@ -199,6 +199,68 @@ pub fn start(l: &Loop, tl: &TimeLoop, s: &StartArgs) -> Result<Vec<f64>> {
     Ok(run.state(l, tl)?)
 }
 
+/// The runs of a time-domain command at every gain of `r` (`what`: the command, for the limit's
+/// message): each gain, its loop in the time domain and its start from `s`, after the checks of
+/// `t_end`, of the number of runs and of the run's length, and `check` of each loop.
+///
+/// # Errors
+///
+/// The first check that fails; the library's errors for a loop or a start; those of `check`.
+pub fn runs(
+    what: &str,
+    r: &Resolved,
+    t_end: f64,
+    s: &StartArgs,
+    check: impl Fn(&TimeLoop) -> Result<()>,
+) -> Result<Vec<(f64, TimeLoop, Vec<f64>)>> {
+    dfstab::error::require_positive("t_end", t_end)?;
+    crate::limits::check(
+        &format!("{what} runs ({} gains)", r.gains.len()),
+        r.gains.len() as u128,
+        crate::limits::CURVES,
+    )?;
+    crate::limits::check_run("t-end", t_end, wn_of(&r.base))?;
+    let mut jobs = Vec::new();
+    for &k in &r.gains {
+        let lk = r.base.with_gain(k);
+        // With a delay the history is part of the state (dfstab::time::delayed).
+        let tl = lk.simulation_loop()?;
+        let init = start(&lk, &tl, s)?;
+        check(&tl)?;
+        jobs.push((k, tl, init));
+    }
+    Ok(jobs)
+}
+
+/// The engine's fields that a run and an orbit share (the CSV and table header's names of
+/// [`engine_cells`]).
+pub const ENGINE_FIELDS: [&str; 8] = [
+    "sigma",
+    "sigma_peak",
+    "beta0_deg",
+    "mean_deg",
+    "stop_fraction",
+    "impacts",
+    "touches",
+    "releases",
+];
+
+/// The cells of the engine's fields that a run's row and an orbit's share: `sigma`,
+/// `sigma_peak`, `beta0_deg`, `mean_deg`, `stop_fraction`, `impacts`, `touches`, `releases`
+/// (an orbit's through `EngineMeasures::from`; a measured value shows as a number).
+pub fn engine_cells(e: &dfstab::time::measure::EngineMeasures) -> [Cell; 8] {
+    [
+        Cell::Opt(e.sigma),
+        Cell::Opt(e.sigma_peak),
+        Cell::Opt(e.beta0_deg),
+        Cell::Opt(e.mean_deg),
+        Cell::Opt(e.stop_fraction),
+        Cell::Int(e.impacts),
+        Cell::Int(e.touches),
+        Cell::Int(e.releases),
+    ]
+}
+
 pub use crate::render::{Cell, LoopOutput};
 
 /// Prints the output of a command on `loops` in `fmt` (see the module docs); a table starts with

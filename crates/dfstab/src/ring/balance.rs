@@ -242,31 +242,37 @@ pub struct RingCycle {
     pub growth: f64,
 }
 
-/// A ring at one gain: its limit cycles with the linear verdict, as
+/// A loop of several nonlinear elements at one gain (a ring's, or a chain's,
+/// [`crate::time::chain::balance::ChainCase`]): its limit cycles `C` with the linear verdict, as
 /// [`crate::feedback::LoopCase`] for one element.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RingCase {
+pub struct CyclesCase<C> {
     /// The gain.
     pub gain: f64,
-    /// Whether the loop closed through every element's linearisation is stable (`None` where an
-    /// element has none).
+    /// Whether the loop closed through every element's linearisation is stable (`None` where
+    /// an element has none).
     pub linearly_stable: Option<bool>,
-    /// The limit cycles, ascending in the first element's amplitude.
-    pub cycles: Vec<RingCycle>,
+    /// The limit cycles, ascending in the (first) element's amplitude.
+    pub cycles: Vec<C>,
     /// The figure-11 verdict (an undefined linear verdict taken as unstable).
     pub verdict: Verdict,
-    /// The first element's amplitude scale (`amplitude = sigma * scale`: `beta_l` in rad for the
-    /// engine, else 1).
+    /// The (first) element's amplitude scale (`amplitude = sigma * scale`: `beta_l` in rad for
+    /// the engine, else 1).
     pub scale: f64,
     /// Candidate cells of the global search ([`crate::balance::LimitCycles::candidates`]).
     pub candidates: usize,
     /// Candidates whose Newton iteration did not converge or left the box.
     pub unconverged: usize,
-    /// Nodes of the search's table without a describing function for want of a periodic steady
-    /// state, as a chain's case counts them (its `unsettled`): always 0 for a ring,
-    /// whose places are single elements with closed-form describing functions.
+    /// Nodes of the search's table where a chain had no periodic steady state of the input's
+    /// period in [`crate::time::chain::balance::CHAIN_HB_PERIODS`] periods ([`crate::time::chain::balance::ChainDf::table_unsettled`]): nodes without a
+    /// describing function, which the search skips (a cycle there is not found). A count of the
+    /// grid, the same at every gain on one table; always 0 for a ring, whose places are single
+    /// elements with closed-form describing functions.
     pub unsettled: usize,
 }
+
+/// A ring at one gain: its limit cycles with the linear verdict.
+pub type RingCase = CyclesCase<RingCycle>;
 
 /// The search box of a ring's loop: [`Loop::search_box`] (the first element's amplitudes), its
 /// frequencies widened to a tenth of the smallest and ten times the largest pole or zero

@@ -150,6 +150,25 @@ pub struct EngineOrbitMeasures {
     pub releases: usize,
 }
 
+impl From<EngineOrbitMeasures> for EngineMeasures {
+    /// An orbit's quantities where a run's are read: every one measured, the per-cycle bias
+    /// (a run's) not.
+    fn from(o: EngineOrbitMeasures) -> Self {
+        EngineMeasures {
+            sigma: Some(o.sigma),
+            sigma_peak: Some(o.sigma_peak),
+            beta0_deg: Some(o.beta0_deg),
+            mean_deg: Some(o.mean_deg),
+            stop_fraction: Some(o.stop_fraction),
+            impacts: o.impacts,
+            touches: o.touches,
+            releases: o.releases,
+            cycle_bias_deg: None,
+            bias_switches: 0,
+        }
+    }
+}
+
 /// The vehicle's quantities of a run or an orbit (vehicle loops only).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct VehicleMeasures {

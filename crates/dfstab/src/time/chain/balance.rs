@@ -39,7 +39,7 @@
 //! response does not settle to a periodic steady state of the input's period in
 //! [`CHAIN_HB_PERIODS`] periods (a subharmonic or aperiodic response, met with an engine on
 //! its stops behind a rate limit), `N` has no branch there: the search skips that node and
-//! [`ChainCase::unsettled`] counts such nodes of the table (the CLI's and Python's `unsettled`).
+//! [`crate::ring::CyclesCase::unsettled`] counts such nodes of the table (the CLI's and Python's `unsettled`).
 //!
 //! # Search box
 //!
@@ -54,11 +54,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use serde::{Deserialize, Serialize};
 
 use super::df::{chain_describing_function, ChainDfPoint, ChainDfSettings};
-use crate::balance::{DfTable, LimitCycle, LimitCycles, SearchBox, Verdict};
+use crate::balance::{DfTable, LimitCycle, LimitCycles, SearchBox};
 use crate::error::{Error, Result};
 use crate::feedback::Loop;
 use crate::labels::{BranchKind, BranchLabel, DfPoint};
 use crate::nonlinearity::{Chain, DfGrid, Element, Nonlinearity, Stage};
+use crate::ring::CyclesCase;
 
 /// Largest number of nodes of each axis of a chain's search grid (see the module docs).
 pub const CHAIN_GRID: usize = 49;
@@ -270,31 +271,8 @@ pub struct ChainCycle {
     pub amplitudes: Vec<f64>,
 }
 
-/// A chain loop at one gain: its limit cycles with the linear verdict, as
-/// [`crate::feedback::LoopCase`] for one element.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ChainCase {
-    /// The gain.
-    pub gain: f64,
-    /// Whether the loop closed through the chain's linearisation is stable (`None` where a stage
-    /// has none).
-    pub linearly_stable: Option<bool>,
-    /// The limit cycles, ascending in amplitude.
-    pub cycles: Vec<ChainCycle>,
-    /// The figure-11 verdict (an undefined linear verdict taken as unstable).
-    pub verdict: Verdict,
-    /// The amplitude scale (`amplitude = sigma * scale`).
-    pub scale: f64,
-    /// Candidate cells of the global search.
-    pub candidates: usize,
-    /// Candidates whose Newton iteration did not converge or left the box.
-    pub unconverged: usize,
-    /// Nodes of the search's table where the chain had no periodic steady state of the input's
-    /// period in [`CHAIN_HB_PERIODS`] periods ([`ChainDf::table_unsettled`]): nodes without a
-    /// describing function, which the search skips (a cycle there is not found). A count of the
-    /// grid, the same at every gain on one table.
-    pub unsettled: usize,
-}
+/// A chain loop at one gain: its limit cycles with the linear verdict.
+pub type ChainCase = CyclesCase<ChainCycle>;
 
 /// The search box of a chain loop: [`Loop::search_box`] with each axis at most [`CHAIN_GRID`]
 /// nodes (module docs).

@@ -54,10 +54,9 @@
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use super::df::{hs_for, settling_floor, signals, ChainDfSettings};
+use super::df::{gauss_nodes, hs_for, settling_floor, signals, ChainDfSettings};
 use crate::error::{require_positive, Error, Result};
 use crate::feedback::Loop;
-use crate::hybrid::{Control, GL_W, GL_X};
 use crate::lti::StateSpace;
 use crate::nonlinearity::Chain;
 use crate::time::element::{Model, Runner};
@@ -138,23 +137,12 @@ fn settle<const N: usize>(
         let (ta, tb) = (k as f64 * period, (k + 1) as f64 * period);
         let (mut fund, mut mean) = (Complex64::new(0.0, 0.0), 0.0);
         let mut bad = false;
-        runner.run(tb, |seg| {
-            let (a, b) = (seg.t0.max(ta), seg.t1.min(tb));
-            if b <= a {
-                return Control::Continue;
-            }
-            let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
-            for q in 0..4 {
-                for sg in [-1.0, 1.0] {
-                    let t = m + sg * h * GL_X[q];
-                    let u = signals(&model, seg.mode, &seg.step.eval(t), stages)[stages];
-                    bad |= !u.is_finite();
-                    let (sn, cn) = (w * t).sin_cos();
-                    fund += Complex64::new(cn, -sn) * (h * GL_W[q] * u);
-                    mean += h * GL_W[q] * u;
-                }
-            }
-            Control::Continue
+        gauss_nodes(&mut runner, ta, tb, |t, wt, seg| {
+            let u = signals(&model, seg.mode, &seg.step.eval(t), stages)[stages];
+            bad |= !u.is_finite();
+            let (sn, cn) = (w * t).sin_cos();
+            fund += Complex64::new(cn, -sn) * (wt * u);
+            mean += wt * u;
         })?;
         if bad {
             return Err(Error::Numerical {

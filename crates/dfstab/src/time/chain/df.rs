@@ -44,7 +44,7 @@ use crate::nonlinearity::chain::MAX_STAGES;
 use crate::nonlinearity::{Chain, Element, Stage};
 use crate::ode::Tolerances;
 use crate::statics::StaticNonlinearity;
-use crate::time::element::{ElementMode, Model, Runner};
+use crate::time::element::{ElementMode, Model, Runner, Seg};
 use crate::time::TimeLoop;
 // The eight-point Gauss-Legendre rule (positive half) of the time domain's measurements.
 use crate::hybrid::{GL_W, GL_X};
@@ -241,24 +241,12 @@ fn harmonics_n<const N: usize>(
     let mut runner = Runner::new(&model, 0.0, y, hs_for(settings, amplitude))?;
     let tb = 2.0 * std::f64::consts::PI / w;
     let mut sums = vec![Complex64::new(0.0, 0.0); k_max];
-    runner.run(tb, |seg| {
-        let (a, b) = (seg.t0.max(0.0), seg.t1.min(tb));
-        if b <= a {
-            return Control::Continue;
+    gauss_nodes(&mut runner, 0.0, tb, |t, wt, seg| {
+        let u = signals(&model, seg.mode, &seg.step.eval(t), stages)[stages];
+        for (k, s) in sums.iter_mut().enumerate() {
+            let (sn, cn) = ((k + 1) as f64 * w * t).sin_cos();
+            *s += Complex64::new(cn, -sn) * (wt * u);
         }
-        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
-        for q in 0..4 {
-            for sg in [-1.0, 1.0] {
-                let t = m + sg * h * GL_X[q];
-                let yt = seg.step.eval(t);
-                let u = signals(&model, seg.mode, &yt, stages)[stages];
-                for (k, s) in sums.iter_mut().enumerate() {
-                    let (sn, cn) = ((k + 1) as f64 * w * t).sin_cos();
-                    *s += Complex64::new(cn, -sn) * (h * GL_W[q] * u);
-                }
-            }
-        }
-        Control::Continue
     })?;
     Ok(sums
         .iter()
@@ -476,28 +464,16 @@ fn period_fundamentals<const N: usize>(
 ) -> Result<Vec<Complex64>> {
     let mut sums = vec![Complex64::new(0.0, 0.0); stages + 1];
     let mut failed = None;
-    runner.run(tb, |seg| {
-        let (a, b) = (seg.t0.max(ta), seg.t1.min(tb));
-        if b <= a {
-            return Control::Continue;
+    gauss_nodes(runner, ta, tb, |t, wt, seg| {
+        let v = signals(model, seg.mode, &seg.step.eval(t), stages);
+        let (sn, cn) = (w * t).sin_cos();
+        let z = Complex64::new(cn, -sn) * wt;
+        for (s, vi) in sums.iter_mut().zip(&v) {
+            *s += z * *vi;
         }
-        let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
-        for q in 0..4 {
-            for sg in [-1.0, 1.0] {
-                let t = m + sg * h * GL_X[q];
-                let y = seg.step.eval(t);
-                let v = signals(model, seg.mode, &y, stages);
-                let (sn, cn) = (w * t).sin_cos();
-                let z = Complex64::new(cn, -sn) * (h * GL_W[q]);
-                for (s, vi) in sums.iter_mut().zip(&v) {
-                    *s += z * *vi;
-                }
-                if v.iter().any(|x| !x.is_finite()) {
-                    failed = Some(t);
-                }
-            }
+        if v.iter().any(|x| !x.is_finite()) {
+            failed = Some(t);
         }
-        Control::Continue
     })?;
     if let Some(t) = failed {
         return Err(Error::Numerical {
@@ -509,6 +485,30 @@ fn period_fundamentals<const N: usize>(
         .iter()
         .map(|s| s * (w / std::f64::consts::PI))
         .collect())
+}
+
+/// Runs `runner` to `tb`, calling `node(t, weight, piece)` at the 8 Gauss–Legendre nodes of
+/// every piece's part inside `[ta, tb]` (the weight `h w_q`, `h` the part's half length): the
+/// quadrature of a period's signals.
+pub(super) fn gauss_nodes<const N: usize>(
+    runner: &mut Runner<'_, N>,
+    ta: f64,
+    tb: f64,
+    mut node: impl FnMut(f64, f64, &Seg<N>),
+) -> Result<()> {
+    runner.run(tb, |seg| {
+        let (a, b) = (seg.t0.max(ta), seg.t1.min(tb));
+        if b > a {
+            let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
+            for q in 0..4 {
+                for sg in [-1.0, 1.0] {
+                    node(m + sg * h * GL_X[q], h * GL_W[q], seg);
+                }
+            }
+        }
+        Control::Continue
+    })?;
+    Ok(())
 }
 
 /// The period map from `y` at `t = 0` (the oscillator put back exactly on `(0, A)`): the state

@@ -1,14 +1,15 @@
-//! The event-driven driver of a chain loop: integrates the modes' smooth flow with
-//! [`Dop853`], locates the first event of any stage on the dense output, resets and restarts
-//! (as [`crate::time::element`]'s driver does for one element).
+//! The event-driven driver of a chain loop: the chain's stages as a [`Switched`] loop, whose
+//! modes' smooth flow [`Switching`] integrates with [`crate::ode::Dop853`], locating the first
+//! event of any stage on the dense output, resetting and restarting (the event loop of
+//! [`crate::time::element`]'s driver for one element).
 
 use super::stages::{EngineEvent, Transition};
 use super::{ChainModel, ChainModes};
-use crate::error::{Error, Result};
-use crate::hybrid::{Control, HybridSettings, RunEnd};
+use crate::error::Result;
+use crate::hybrid::HybridSettings;
 use crate::nonlinearity::chain::MAX_STAGES;
-use crate::ode::{locate_first_event, DenseStep, Direction, Dop853, OdeSystem};
-use crate::time::element::{ElementMode, EventGuard, Model, Seg};
+use crate::ode::{locate_first_event, DenseStep, Direction, EventSettings, OdeSystem};
+use crate::time::element::{ElementMode, Model, Switched, Switching};
 use crate::time::measure::StopEvents;
 
 /// The right-hand side of a chain loop in one combination of modes.
@@ -45,77 +46,96 @@ impl<const N: usize> OdeSystem<N> for ChainRhs<'_, N> {
     }
 }
 
-/// The driver of a loop whose nonlinearity is a chain of more than one stage.
-pub(crate) struct ChainDriver<'a, const N: usize> {
+/// A chain loop as a [`Switched`] loop, with the engine's events.
+pub(crate) struct ChainLoop<'a, const N: usize> {
     model: &'a Model<N>,
     chain: &'a ChainModel,
-    ode: Dop853<N>,
-    modes: ChainModes,
-    settings: HybridSettings,
-    event_times: Vec<f64>,
     /// `(t, what)` of the engine's events.
     engine_events: Vec<(f64, EngineEvent)>,
 }
 
-impl<'a, const N: usize> ChainDriver<'a, N> {
-    /// A driver at `(t0, y0)`; the modes follow from the state.
-    pub(crate) fn new(
-        model: &'a Model<N>,
-        chain: &'a ChainModel,
-        t0: f64,
-        y0: [f64; N],
-        settings: HybridSettings,
-    ) -> Result<Self> {
-        if settings.max_events == 0 {
-            return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
-        }
-        let mut y = y0;
-        let modes = chain.initial(model, &mut y)?;
-        let ode = Dop853::new(
-            &ChainRhs {
-                model,
-                chain,
-                modes,
-            },
-            t0,
-            y,
-            settings.ode,
-        )?;
-        Ok(ChainDriver {
-            model,
-            chain,
-            ode,
+impl<const N: usize> Switched<N> for ChainLoop<'_, N> {
+    type Mode = ChainModes;
+    /// The stage and the mode it enters.
+    type To = (usize, u8);
+
+    fn initial(&self, y: &mut [f64; N]) -> Result<ChainModes> {
+        self.chain.initial(self.model, y)
+    }
+
+    fn flow(&self, modes: ChainModes) -> impl OdeSystem<N> + '_ {
+        ChainRhs {
+            model: self.model,
+            chain: self.chain,
             modes,
+        }
+    }
+
+    fn first_event(
+        &self,
+        modes: ChainModes,
+        step: &DenseStep<N>,
+        settings: &EventSettings,
+    ) -> Option<(f64, (usize, u8))> {
+        let (model, chain) = (self.model, self.chain);
+        let tr: Vec<Transition> = chain.transitions(&modes);
+        if tr.is_empty() {
+            return None;
+        }
+        let dirs: Vec<Direction> = tr.iter().map(|x| x.2).collect();
+        locate_first_event(
+            step,
+            &dirs,
+            |i, _t, y: &[f64; N]| chain.event_value(model, tr[i].0, tr[i].1, &modes, y),
             settings,
-            event_times: Vec::new(),
-            engine_events: Vec::new(),
-        })
+        )
+        .map(|h| (h.t, (tr[h.index].0, tr[h.index].3)))
     }
 
-    /// Current state.
-    pub(crate) fn state(&self) -> [f64; N] {
-        *self.ode.y()
+    fn enter(
+        &mut self,
+        modes: ChainModes,
+        (j, to): (usize, u8),
+        y: &mut [f64; N],
+        t: f64,
+    ) -> Result<ChainModes> {
+        let mut next = modes;
+        let what = self.chain.enter(self.model, &mut next, j, to, y, t)?;
+        if what != EngineEvent::None {
+            self.engine_events.push((t, what));
+        }
+        Ok(next)
     }
 
-    /// Current time.
-    pub(crate) fn t(&self) -> f64 {
-        self.ode.t()
+    fn shown(modes: ChainModes) -> ElementMode {
+        ElementMode::Chain(modes)
     }
+}
 
-    /// Accepted steps so far.
-    pub(crate) fn steps(&self) -> usize {
-        self.ode.stats().accepted
-    }
+/// The driver of a loop whose nonlinearity is a chain of more than one stage.
+pub(crate) type ChainDriver<'a, const N: usize> = Switching<ChainLoop<'a, N>, N>;
 
-    /// Times of every event so far.
-    pub(crate) fn event_times(&self) -> Vec<f64> {
-        self.event_times.clone()
-    }
+/// A driver of the chain loop at `(t0, y0)`; the modes follow from the state.
+pub(crate) fn chain_driver<'a, const N: usize>(
+    model: &'a Model<N>,
+    chain: &'a ChainModel,
+    t0: f64,
+    y0: [f64; N],
+    settings: HybridSettings,
+) -> Result<ChainDriver<'a, N>> {
+    let sys = ChainLoop {
+        model,
+        chain,
+        engine_events: Vec::new(),
+    };
+    Switching::new(sys, t0, y0, settings, ("chain loop driver", 4 * MAX_STAGES))
+}
 
+impl<const N: usize> ChainDriver<'_, N> {
     /// The engine's impacts, touches and releases before `t`.
     pub(crate) fn stop_events_before(&self, t: f64) -> StopEvents {
         let mut ev = StopEvents::default();
-        for &(_, what) in self.engine_events.iter().filter(|e| e.0 < t) {
+        for &(_, what) in self.sys.engine_events.iter().filter(|e| e.0 < t) {
             match what {
                 EngineEvent::Impact => ev.impacts += 1,
                 EngineEvent::Touch => ev.touches += 1,
@@ -124,73 +144,5 @@ impl<'a, const N: usize> ChainDriver<'a, N> {
             }
         }
         ev
-    }
-
-    /// Integrates to `t_end`, showing every piece to `observer` (which may stop the run).
-    pub(crate) fn run<O>(&mut self, t_end: f64, mut observer: O) -> Result<RunEnd>
-    where
-        O: FnMut(&Seg<N>) -> Control,
-    {
-        let (model, chain) = (self.model, self.chain);
-        let mut guard = EventGuard::new("chain loop driver", 4 * MAX_STAGES);
-        let mut step = DenseStep::zeroed();
-        while self.ode.t() < t_end {
-            let modes = self.modes;
-            let rhs = ChainRhs {
-                model,
-                chain,
-                modes,
-            };
-            self.ode.step_into(&rhs, t_end, &mut step)?;
-            let st = &step;
-            let tr: Vec<Transition> = chain.transitions(&modes);
-            let dirs: Vec<Direction> = tr.iter().map(|x| x.2).collect();
-            let hit = if tr.is_empty() {
-                None
-            } else {
-                locate_first_event(
-                    st,
-                    &dirs,
-                    |i, _t, y: &[f64; N]| chain.event_value(model, tr[i].0, tr[i].1, &modes, y),
-                    &self.settings.events,
-                )
-            };
-            let t1 = hit.map_or(st.t1, |h| h.t);
-            let control = if t1 > st.t0 {
-                observer(&Seg {
-                    t0: st.t0,
-                    t1,
-                    mode: ElementMode::Chain(modes),
-                    step: st,
-                })
-            } else {
-                Control::Continue
-            };
-            if let Some(h) = hit {
-                guard.check(h.t, self.event_times.len(), self.settings.max_events)?;
-                self.event_times.push(h.t);
-                let mut y = st.eval(h.t);
-                let (j, _, _, to) = tr[h.index];
-                let mut next = self.modes;
-                let what = chain.enter(model, &mut next, j, to, &mut y, h.t)?;
-                if what != EngineEvent::None {
-                    self.engine_events.push((h.t, what));
-                }
-                self.modes = next;
-                self.ode.restart(
-                    &ChainRhs {
-                        model,
-                        chain,
-                        modes: next,
-                    },
-                    h.t,
-                    y,
-                )?;
-            }
-            if control == Control::Stop {
-                return Ok(RunEnd::StoppedByObserver);
-            }
-        }
-        Ok(RunEnd::ReachedEnd)
     }
 }

@@ -1,13 +1,15 @@
-//! The event-driven driver of [`Model`]: [`ModeDriver`] for the non-engine elements, and
-//! [`Runner`], which chooses it, [`HybridDriver`] for the engine or the delayed driver.
+//! The event-driven driver of [`Model`]: [`Switching`], the event loop of a loop integrated
+//! mode by mode ([`Switched`]: the non-engine elements here, a chain's stages in
+//! [`crate::time::chain::driver`]), and [`Runner`], which chooses it, [`HybridDriver`] for the
+//! engine or the delayed driver.
 
 use super::{ElementMode, Model};
 use crate::error::{Error, Result};
 use crate::hybrid::{Control, HybridDriver, HybridSettings, RunEnd};
 use crate::labels::EventKind;
 use crate::nonlinearity::Element;
-use crate::ode::{locate_first_event, DenseStep, Dop853, OdeSystem};
-use crate::time::chain::driver::ChainDriver;
+use crate::ode::{locate_first_event, DenseStep, Dop853, EventSettings, OdeSystem};
+use crate::time::chain::driver::{chain_driver, ChainDriver};
 use crate::time::delayed::{DelayState, DelayedDriver};
 use crate::time::measure::StopEvents;
 
@@ -42,14 +44,107 @@ pub(crate) struct Seg<'a, const N: usize> {
     pub(crate) step: &'a DenseStep<N>,
 }
 
-/// The driver of the non-engine elements.
-pub(crate) struct ModeDriver<'a, const N: usize> {
-    model: &'a Model<N>,
+/// A loop integrated mode by mode: within a mode a smooth flow, between modes events located
+/// on the dense output, where the state is reset (what [`Switching`] drives).
+pub(crate) trait Switched<const N: usize> {
+    /// The regime: the element's mode, or every stage's of a chain.
+    type Mode: Copy;
+    /// What an event enters.
+    type To: Copy;
+    /// The mode of a start at `y` (which it may settle onto the mode's surfaces).
+    fn initial(&self, y: &mut [f64; N]) -> Result<Self::Mode>;
+    /// The right-hand side in `mode`.
+    fn flow(&self, mode: Self::Mode) -> impl OdeSystem<N> + '_;
+    /// The first event of `step` in `mode`: its time and what it enters.
+    fn first_event(
+        &self,
+        mode: Self::Mode,
+        step: &DenseStep<N>,
+        settings: &EventSettings,
+    ) -> Option<(f64, Self::To)>;
+    /// Enters `to` from `mode` at `(t, y)`, resetting `y`; the new mode.
+    fn enter(
+        &mut self,
+        mode: Self::Mode,
+        to: Self::To,
+        y: &mut [f64; N],
+        t: f64,
+    ) -> Result<Self::Mode>;
+    /// The mode as an observer sees it.
+    fn shown(mode: Self::Mode) -> ElementMode;
+}
+
+/// The event-driven driver of a [`Switched`] loop: steps in the current mode, cuts a step at
+/// its first event, shows the piece before it to the observer, enters the new mode and
+/// restarts the integrator there (the event budget and the chattering guard of
+/// [`EventGuard`]).
+pub(crate) struct Switching<S: Switched<N>, const N: usize> {
+    /// The loop.
+    pub(crate) sys: S,
     ode: Dop853<N>,
-    mode: ElementMode,
+    mode: S::Mode,
     settings: HybridSettings,
     event_times: Vec<f64>,
+    /// The driver's name and the events it allows at one time ([`EventGuard::new`]).
+    guard: (&'static str, usize),
 }
+
+/// The single element of a loop as a [`Switched`] loop.
+pub(crate) struct Single<'a, const N: usize>(&'a Model<N>);
+
+impl<const N: usize> Switched<N> for Single<'_, N> {
+    type Mode = ElementMode;
+    type To = ElementMode;
+
+    fn initial(&self, y: &mut [f64; N]) -> Result<ElementMode> {
+        self.0.initial_mode(y)
+    }
+
+    fn flow(&self, mode: ElementMode) -> impl OdeSystem<N> + '_ {
+        ModeRhs {
+            model: self.0,
+            mode,
+        }
+    }
+
+    fn first_event(
+        &self,
+        mode: ElementMode,
+        step: &DenseStep<N>,
+        settings: &EventSettings,
+    ) -> Option<(f64, ElementMode)> {
+        let model = self.0;
+        let (tr, k) = model.transitions(mode);
+        if k == 0 {
+            return None;
+        }
+        let dirs = [tr[0].1, tr[1].1];
+        locate_first_event(
+            step,
+            &dirs[..k],
+            |i, _t, y: &[f64; N]| model.event_value(tr[i].0, mode, y),
+            settings,
+        )
+        .map(|h| (h.t, tr[h.index].2))
+    }
+
+    fn enter(
+        &mut self,
+        mode: ElementMode,
+        to: ElementMode,
+        y: &mut [f64; N],
+        t: f64,
+    ) -> Result<ElementMode> {
+        self.0.enter(mode, to, y, t)
+    }
+
+    fn shown(mode: ElementMode) -> ElementMode {
+        mode
+    }
+}
+
+/// The driver of the non-engine elements.
+pub(crate) type ModeDriver<'a, const N: usize> = Switching<Single<'a, N>, N>;
 
 /// The driver of a loop: [`HybridDriver`] for the engine, [`ModeDriver`] for the others.
 pub(crate) enum Runner<'a, const N: usize> {
@@ -79,7 +174,7 @@ impl<'a, const N: usize> Runner<'a, N> {
         }
         match &model.chain {
             Some(Ok(c)) => {
-                return Ok(Runner::Chain(ChainDriver::new(model, c, t0, y0, settings)?));
+                return Ok(Runner::Chain(chain_driver(model, c, t0, y0, settings)?));
             }
             Some(Err(why)) => {
                 return Err(Error::invalid(
@@ -93,19 +188,13 @@ impl<'a, const N: usize> Runner<'a, N> {
         if let Element::Engine { .. } = model.element {
             return Ok(Runner::Engine(HybridDriver::new(model, t0, y0, settings)?));
         }
-        if settings.max_events == 0 {
-            return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
-        }
-        let mut y = y0;
-        let mode = model.initial_mode(&mut y)?;
-        let ode = Dop853::new(&ModeRhs { model, mode }, t0, y, settings.ode)?;
-        Ok(Runner::Modes(ModeDriver {
-            model,
-            ode,
-            mode,
+        Ok(Runner::Modes(Switching::new(
+            Single(model),
+            t0,
+            y0,
             settings,
-            event_times: Vec::new(),
-        }))
+            ("loop driver", 16),
+        )?))
     }
 
     /// [`Runner::new`], or for a loop with a delay its driver, continuing `carried` (the
@@ -137,7 +226,7 @@ impl<'a, const N: usize> Runner<'a, N> {
     pub(crate) fn state(&self) -> [f64; N] {
         match self {
             Runner::Engine(d) => d.state(),
-            Runner::Modes(d) => *d.ode.y(),
+            Runner::Modes(d) => d.state(),
             Runner::Delayed(d) => d.state(),
             Runner::Chain(d) => d.state(),
         }
@@ -147,7 +236,7 @@ impl<'a, const N: usize> Runner<'a, N> {
     pub(crate) fn t(&self) -> f64 {
         match self {
             Runner::Engine(d) => d.t(),
-            Runner::Modes(d) => d.ode.t(),
+            Runner::Modes(d) => d.t(),
             Runner::Delayed(d) => d.t(),
             Runner::Chain(d) => d.t(),
         }
@@ -157,7 +246,7 @@ impl<'a, const N: usize> Runner<'a, N> {
     pub(crate) fn steps(&self) -> usize {
         match self {
             Runner::Engine(d) => d.counts().ode.accepted,
-            Runner::Modes(d) => d.ode.stats().accepted,
+            Runner::Modes(d) => d.steps(),
             Runner::Delayed(d) => d.steps(),
             Runner::Chain(d) => d.steps(),
         }
@@ -202,7 +291,7 @@ impl<'a, const N: usize> Runner<'a, N> {
     pub(crate) fn event_times(&self) -> Vec<f64> {
         match self {
             Runner::Engine(d) => d.events().iter().map(|e| e.t).collect(),
-            Runner::Modes(d) => d.event_times.clone(),
+            Runner::Modes(d) => d.event_times(),
             Runner::Delayed(d) => d.event_times(),
             Runner::Chain(d) => d.event_times(),
         }
@@ -229,56 +318,82 @@ impl<'a, const N: usize> Runner<'a, N> {
     }
 }
 
-impl<const N: usize> ModeDriver<'_, N> {
-    fn run<O>(&mut self, t_end: f64, mut observer: O) -> Result<RunEnd>
+impl<S: Switched<N>, const N: usize> Switching<S, N> {
+    /// A driver of `sys` at `(t0, y0)`; the mode follows from the state. `guard`: the driver's
+    /// name and the events it allows at one time ([`EventGuard::new`]).
+    pub(crate) fn new(
+        sys: S,
+        t0: f64,
+        y0: [f64; N],
+        settings: HybridSettings,
+        guard: (&'static str, usize),
+    ) -> Result<Self> {
+        if settings.max_events == 0 {
+            return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
+        }
+        let mut y = y0;
+        let mode = sys.initial(&mut y)?;
+        let ode = Dop853::new(&sys.flow(mode), t0, y, settings.ode)?;
+        Ok(Switching {
+            sys,
+            ode,
+            mode,
+            settings,
+            event_times: Vec::new(),
+            guard,
+        })
+    }
+
+    /// Current state.
+    pub(crate) fn state(&self) -> [f64; N] {
+        *self.ode.y()
+    }
+
+    /// Current time.
+    pub(crate) fn t(&self) -> f64 {
+        self.ode.t()
+    }
+
+    /// Accepted steps so far.
+    pub(crate) fn steps(&self) -> usize {
+        self.ode.stats().accepted
+    }
+
+    /// Times of every event so far.
+    pub(crate) fn event_times(&self) -> Vec<f64> {
+        self.event_times.clone()
+    }
+
+    /// Integrates to `t_end`, showing every piece to `observer` (which may stop the run).
+    pub(crate) fn run<O>(&mut self, t_end: f64, mut observer: O) -> Result<RunEnd>
     where
         O: FnMut(&Seg<N>) -> Control,
     {
-        let model = self.model;
-        let mut guard = EventGuard::new("loop driver", 16);
+        let mut guard = EventGuard::new(self.guard.0, self.guard.1);
         // One interpolant, refilled by every step (as in `HybridDriver::run`).
         let mut step = DenseStep::zeroed();
         while self.ode.t() < t_end {
             let mode = self.mode;
-            self.ode
-                .step_into(&ModeRhs { model, mode }, t_end, &mut step)?;
+            self.ode.step_into(&self.sys.flow(mode), t_end, &mut step)?;
             let st = &step;
-            let (tr, k) = model.transitions(mode);
-            let hit = if k == 0 {
-                None
-            } else {
-                let dirs = [tr[0].1, tr[1].1];
-                locate_first_event(
-                    st,
-                    &dirs[..k],
-                    |i, _t, y: &[f64; N]| model.event_value(tr[i].0, mode, y),
-                    &self.settings.events,
-                )
-            };
-            let t1 = hit.map_or(st.t1, |h| h.t);
+            let hit = self.sys.first_event(mode, st, &self.settings.events);
+            let t1 = hit.map_or(st.t1, |h| h.0);
             let control = if t1 > st.t0 {
                 observer(&Seg {
                     t0: st.t0,
                     t1,
-                    mode,
+                    mode: S::shown(mode),
                     step: st,
                 })
             } else {
                 Control::Continue
             };
-            if let Some(h) = hit {
-                guard.check(h.t, self.event_times.len(), self.settings.max_events)?;
-                self.event_times.push(h.t);
-                let mut y = st.eval(h.t);
-                self.mode = model.enter(mode, tr[h.index].2, &mut y, h.t)?;
-                self.ode.restart(
-                    &ModeRhs {
-                        model,
-                        mode: self.mode,
-                    },
-                    h.t,
-                    y,
-                )?;
+            if let Some((t, to)) = hit {
+                guard.check(t, self.event_times.len(), self.settings.max_events)?;
+                self.event_times.push(t);
+                let mut y = st.eval(t);
+                self.mode = self.sys.enter(mode, to, &mut y, t)?;
+                self.ode.restart(&self.sys.flow(self.mode), t, y)?;
             }
             if control == Control::Stop {
                 return Ok(RunEnd::StoppedByObserver);
@@ -288,9 +403,9 @@ impl<const N: usize> ModeDriver<'_, N> {
     }
 }
 
-/// A driver's event budget and chattering guard (the element's driver and the chain's,
-/// [`crate::time::chain::driver`]).
-pub(crate) struct EventGuard {
+/// A driver's event budget and chattering guard ([`Switching`]: the element's driver and the
+/// chain's, [`crate::time::chain::driver`]).
+struct EventGuard {
     what: &'static str,
     max_same_time: usize,
     same_time: usize,
@@ -299,7 +414,7 @@ pub(crate) struct EventGuard {
 
 impl EventGuard {
     /// A guard for the driver named `what` that allows `max_same_time` events at one time.
-    pub(crate) fn new(what: &'static str, max_same_time: usize) -> Self {
+    fn new(what: &'static str, max_same_time: usize) -> Self {
         EventGuard {
             what,
             max_same_time,
@@ -314,7 +429,7 @@ impl EventGuard {
     ///
     /// [`Error::NoConvergence`] at `max_events` events; [`Error::Numerical`] (chattering) at more
     /// than `max_same_time` events at one time.
-    pub(crate) fn check(&mut self, t: f64, count: usize, max_events: usize) -> Result<()> {
+    fn check(&mut self, t: f64, count: usize, max_events: usize) -> Result<()> {
         if count >= max_events {
             return Err(Error::NoConvergence {
                 solver: self.what,
