@@ -10,13 +10,14 @@
 //! millisecond: harmonic balance, continuation, simulations, orbits and array evaluations.
 //!
 //! The modules: [`bridge`] (results to Python objects), [`element`] (nonlinear elements and their
-//! describing functions), [`loops`] (the loop and its analyses), [`reports`] (the reports,
+//! describing functions), [`biased`] (the dual-input describing function), [`loops`] (the loop and its analyses), [`reports`] (the reports,
 //! in-process), [`ring`] (rings of blocks); this file holds the argument checks, the vehicles and the module.
 //!
 //! Errors: [`dfstab::Error::InvalidParameter`], vehicle and loop-file errors become `ValueError`
 //! (the message names the parameter), [`dfstab::Error::NoConvergence`] becomes
 //! `dfstab.ConvergenceError` (a `RuntimeError`), other numerical failures `RuntimeError`.
 
+mod biased;
 mod bridge;
 mod element;
 mod loops;
@@ -200,6 +201,7 @@ fn _dfstab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(vehicle_from_toml, m)?)?;
     m.add_function(wrap_pyfunction!(vehicle_plant, m)?)?;
     m.add_function(wrap_pyfunction!(element::engine_branches, m)?)?;
+    m.add_function(wrap_pyfunction!(biased::biased_df_array, m)?)?;
     m.add_function(wrap_pyfunction!(reports::report, m)?)?;
     m.add_function(wrap_pyfunction!(ring::ring_core, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

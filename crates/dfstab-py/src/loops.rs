@@ -842,7 +842,7 @@ fn check_run(
 
 /// The chain of the Python elements, in order (checked by the library: an empty list, or a bad
 /// element named by its index).
-fn chain_of(elements: &[PyRef<'_, PyElement>]) -> PyResult<dfstab::nonlinearity::Chain> {
+pub(crate) fn chain_of(elements: &[PyRef<'_, PyElement>]) -> PyResult<dfstab::nonlinearity::Chain> {
     dfstab::nonlinearity::Chain::new(
         elements
             .iter()

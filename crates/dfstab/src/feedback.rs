@@ -190,7 +190,8 @@ impl Loop {
     /// The relays have no small-signal gain (infinite at zero amplitude): linear stability is not
     /// defined for them.
     pub fn linearisation(&self) -> Result<Tf> {
-        self.element.linearisation()
+        // A ring's stage errors name its blocks.
+        self.element.linearisation().map_err(|e| self.ring_error(e))
     }
 
     /// The characteristic polynomial `P = P0 + k P1` of the loop closed through

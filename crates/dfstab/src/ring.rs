@@ -99,7 +99,7 @@ mod table;
 
 pub use balance::{ring_search_box, RingCase, RingCycle, RingDf};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::feedback::Loop;
 use crate::nonlinearity::Ring;
 
@@ -116,10 +116,20 @@ impl Loop {
         ring.validate()?;
         let (closing, chain) = ring.parts()?;
         let several = chain.is_ring();
-        let mut l = Loop::siso(&closing, chain, gain_name, k)?;
+        let mut l = Loop::siso(&closing, chain, gain_name, k).map_err(|e| ring.name_error(e))?;
         if several {
             l.ring = Some(ring.clone());
         }
         Ok(l)
+    }
+
+    /// `err` from an analysis of the loop's chain, under the ring's block names when the loop
+    /// is a ring of several places ([`Ring::name_error`]: `block[i]`, not the chain's stage
+    /// `nonlinearity[j]`); unchanged otherwise.
+    pub fn ring_error(&self, err: Error) -> Error {
+        match &self.ring {
+            Some(r) => r.name_error(err),
+            None => err,
+        }
     }
 }

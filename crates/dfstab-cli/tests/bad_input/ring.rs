@@ -1,7 +1,9 @@
 //! The bad-input corpus's cases of issue 24 item 2 (rings of blocks): a ring without a
 //! nonlinear block, an improper linear block, an unknown kind, a bad element and a bad `[ring]`
 //! key, each refused with one line naming the entry; a valid ring refused by the commands that
-//! do not take it yet, naming `block`. Fixtures and cases, appended to [`super::corpus`]'s.
+//! do not take it yet, naming `block`; what the ring's time domain does not take (a table, a
+//! chain block's polynomial stage, an engine before the last place) refused naming the block,
+//! `block[i]` or `block[i].stage[j]`, not the chain's stage. Fixtures and cases, appended to [`super::corpus`]'s.
 
 use std::path::Path;
 
@@ -38,11 +40,38 @@ pub fn fixtures(dir: &Path) {
         "ring-bad-key.toml",
         &RING.replace("gain = 10.0", "gain = 10.0\ndelay = 0.1"),
     );
+    // Rings read from block 1 (block 0 is the closing link's), so that a stage of the ring's
+    // chain and its block have different indices: what the time domain refuses names the block.
+    let from1 = |third: &str| {
+        format!(
+            "[ring]\ngain = 2.0\n[[block]]\nkind = \"linear\"\nnum = [1.0]\nden = [1.0, 2.0, 0.0]\n\
+             [[block]]\nkind = \"saturation\"\nlimit = 1.0\n[[block]]\nkind = \"linear\"\nnum = [1.0]\n\
+             den = [1.0, 1.0]\n{third}"
+        )
+    };
+    w(
+        "ring-time-table.toml",
+        &from1("[[block]]\nkind = \"table\"\npoints = [[-1.0, -1.0], [1.0, 1.0]]\n"),
+    );
+    w(
+        "ring-time-stage.toml",
+        &from1(
+            "[[block]]\nkind = \"chain\"\n[[block.stage]]\nkind = \"saturation\"\nlimit = 2.0\n\
+             [[block.stage]]\nkind = \"polynomial\"\ncoefficients = [0.0, 1.0, 0.0, -0.1]\n",
+        ),
+    );
+    w(
+        "ring-time-engine.toml",
+        &from1("[[block]]\nkind = \"saturation\"\nlimit = 0.5\n").replace(
+            "kind = \"saturation\"\nlimit = 1.0",
+            "kind = \"engine\"\nxi = 0.4\nwn = 2.0\nbeta_limit_deg = 90.0",
+        ),
+    );
 }
 
 /// The cases: the invocation and a word its one-line message must contain.
 pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
-    let c: [(&[&'static str], &'static str); 7] = [
+    let c: [(&[&'static str], &'static str); 10] = [
         (
             &["limit-cycles", "--loop", "@ring-only-linear.toml"],
             "nonlinear block",
@@ -67,6 +96,14 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
             &["orbit", "--loop", "@ring-ok.toml", "--delay", "0.5"],
             "block",
         ),
+        // What the time domain does not take is named by its block (the ring's chain's stage
+        // 2 is block 3, stage 3 is block 3's stage 1, stage 0 is block 1), as at load.
+        (&["simulate", "--loop", "@ring-time-table.toml"], "block[3]"),
+        (
+            &["simulate", "--loop", "@ring-time-stage.toml"],
+            "block[3].stage[1]",
+        ),
+        (&["orbit", "--loop", "@ring-time-engine.toml"], "block[1]"),
     ];
     c.iter().map(|(a, w)| (a.to_vec(), *w)).collect()
 }

@@ -43,7 +43,7 @@ import numbers
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, ClassVar, Dict, List, NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -73,6 +73,8 @@ __all__ = [
     "Engine",
     "ControlNonlinearity",
     "describing_function",
+    "biased_describing_function",
+    "BiasedDf",
     "Vehicle",
     "Loop",
     "Linear",
@@ -491,6 +493,92 @@ def describing_function(
     ab, wb = np.broadcast_arrays(a, ww)
     out = nonlinearity._native.df_array(np.ascontiguousarray(ab).ravel(), np.ascontiguousarray(wb).ravel(), force)
     return out.reshape(ab.shape)
+
+
+class BiasedDf(NamedTuple):
+    """The dual-input describing function at every point (:func:`biased_describing_function`):
+    ``n``, the output's fundamental over the input's amplitude ``A`` (complex128), and ``mean``,
+    the output's mean ``F0`` (float64), each of the broadcast shape of the inputs."""
+
+    n: ComplexArray
+    mean: FloatArray
+
+
+# Memory per dual-input point (the two results and the three inputs, in Rust and numpy), about.
+_BYTES_PER_BIASED_POINT = 96
+
+
+def biased_describing_function(
+    nonlinearity: Union[Nonlinearity, Sequence[Nonlinearity]],
+    bias: ArrayLike,
+    amplitude: ArrayLike,
+    w: Optional[ArrayLike] = None,
+    *,
+    force: bool = False,
+) -> BiasedDf:
+    """The dual-input (biased) describing function of an element or a chain of elements (a list,
+    each one's output the next one's input) under the input ``bias + amplitude sin(w t)``, with
+    numpy broadcasting of ``bias``, ``amplitude`` and ``w``: ``BiasedDf(n, mean)``, ``n`` the
+    output's fundamental over ``amplitude`` (complex: its imaginary part is the cosine
+    component, negative for a lagging output) and ``mean`` the output's mean, as the biased
+    harmonic balance of ``Loop.limit_cycles`` takes them.
+
+    A single memoryless static element (saturation, dead zone, relay, ``sin x``, table,
+    polynomial, three-level relay, asymmetric saturation) takes its closed form (``w`` is not
+    needed and not used); every other element and every chain of several takes the chain's exact
+    periodic steady state reached from rest (``w`` rad/s needed; ``ConvergenceError`` where it
+    does not settle to the input's period), each point about a millisecond. For a chain with the
+    :class:`Engine` ``bias`` and ``amplitude`` are over ``beta_l`` (as ``sigma``) and ``n`` is per
+    radian. ``amplitude`` and ``w`` must be finite and > 0, ``bias`` finite (``ValueError``
+    naming them). At most 10^7 points for the closed forms, 10^5 for steady states, unless
+    ``force=True``; ``Ctrl-C`` stops a long evaluation."""
+    force = _flag("force", force)
+    elements = list(nonlinearity) if isinstance(nonlinearity, (list, tuple)) else [nonlinearity]
+    for i, x in enumerate(elements):
+        if not isinstance(x, Nonlinearity):
+            raise TypeError(
+                f"invalid parameter `nonlinearity[{i}]`: a chain's entries must be dfstab elements, "
+                f"got {type(x).__name__}"
+            )
+    if not elements:
+        raise ValueError("invalid parameter `nonlinearity`: a chain must have at least one stage")
+    b = _reals("bias", bias)
+    a = _positive("amplitude", amplitude)
+    # The hysteretic elements, the rate limit and the engine are not static: they have memory.
+    memoryless = len(elements) == 1 and elements[0]._isstatic()
+    if w is None:
+        if not memoryless:
+            raise ValueError(
+                "invalid parameter `w`: the dual-input describing function of an element with memory "
+                "or of a chain needs the frequency w (rad/s)"
+            )
+        ww = np.ones(())
+    else:
+        ww = _positive("w", w)
+    try:
+        shape = np.broadcast_shapes(b.shape, a.shape, ww.shape)
+    except ValueError:
+        raise ValueError(
+            f"invalid parameter `w`: the shapes of bias {b.shape}, amplitude {a.shape} and w {ww.shape} "
+            "do not broadcast"
+        ) from None
+    count = math.prod(int(n) for n in shape)
+    _dfstab.check_work(
+        f"biased_describing_function points {' x '.join(map(str, shape)) or '1'}",
+        min(count, 2**127),
+        "points" if memoryless else "slow",
+        _BYTES_PER_BIASED_POINT,
+        force,
+    )
+    bb, ab, wb = np.broadcast_arrays(b, a, ww)
+    n, mean = _dfstab.biased_df_array(
+        [x._native for x in elements],
+        np.ascontiguousarray(bb, dtype=np.float64).ravel(),
+        np.ascontiguousarray(ab, dtype=np.float64).ravel(),
+        np.ascontiguousarray(wb, dtype=np.float64).ravel(),
+        force,
+    )
+    return BiasedDf(n.reshape(shape), mean.reshape(shape))
 
 
 # ------------------------------------------------------------------------------------------------

@@ -20,6 +20,7 @@ __all__ = [
     "vehicle_from_toml",
     "vehicle_plant",
     "engine_branches",
+    "biased_df_array",
     "report",
     "ring_core",
     "__version__",
@@ -43,6 +44,14 @@ class Element:
         self, amplitude: npt.NDArray[np.float64], w: npt.NDArray[np.float64], force: bool = False
     ) -> npt.NDArray[np.complex128]: ...
     def output(self, x: npt.NDArray[np.float64], previous: float, force: bool = False) -> npt.NDArray[np.float64]: ...
+
+def biased_df_array(
+    element: List[Element],
+    bias: npt.NDArray[np.float64],
+    amplitude: npt.NDArray[np.float64],
+    w: npt.NDArray[np.float64],
+    force: bool = False,
+) -> Tuple[npt.NDArray[np.complex128], npt.NDArray[np.float64]]: ...
 
 _History = Tuple[Record, npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], List[str]]
 

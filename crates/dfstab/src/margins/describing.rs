@@ -18,6 +18,18 @@
 //! When the nominal loop already has a limit cycle with `sigma <= amplitude`
 //! ([`Loop::case`] in the loop's search box) there is no margin: [`DfMargins::nominal`] gives it.
 //!
+//! # Chains and rings
+//!
+//! A chain of several stages takes its own describing function from its exact steady state
+//! ([`Loop::chain_describing`]: the chain's search box, each amplitude's row of `N` swept in `w`,
+//! the crossings bisected on the exact steady state), and its nominal cycles are the chain's
+//! harmonic balance ([`Loop::chain_case_in`]); a ring of several nonlinear blocks its ring
+//! function `N_eq` ([`crate::ring`]: `H = N_eq k G_{m-1}`, the factor on the closing link, as
+//! the time-domain margins put it) and the ring's harmonic balance. `sigma` is then the chain's
+//! (the first place's) input amplitude over its scale. Where the chain stays in every stage's
+//! linear range at every amplitude up to `amplitude` its `N` is the product of the stages'
+//! gains and the margins are the linear ones (tests/margins_chain.rs).
+//!
 //! # Hazards
 //!
 //! The frequency grid is that of the limit-cycle search: crossovers closer together than one
@@ -30,9 +42,12 @@ use std::f64::consts::{PI, TAU};
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
+use rayon::prelude::*;
+
+use crate::balance::{DfTable, LimitCycle, SearchBox};
 use crate::error::{require_positive, Result};
 use crate::feedback::Loop;
-use crate::nonlinearity::Nonlinearity;
+use crate::nonlinearity::{DfGrid, Nonlinearity};
 
 /// Amplitude ratios on the margin search's grid.
 pub const MAX_AMPLITUDE_GRID: usize = 48;
@@ -113,38 +128,84 @@ fn bisect(f: &dyn Fn(f64) -> Option<f64>, mut a: f64, mut b: f64) -> Option<f64>
     Some(0.5 * (a + b))
 }
 
+/// The nominal loop's smallest cycle with `sigma <= amplitude` (then there is no margin).
+fn smallest<'a>(cycles: impl Iterator<Item = &'a LimitCycle>, amplitude: f64) -> Option<DfOutcome> {
+    cycles
+        .filter(|c| c.sigma <= amplitude)
+        .min_by(|a, b| a.sigma.total_cmp(&b.sigma))
+        .map(|c| DfOutcome {
+            sigma: c.sigma,
+            w: c.w,
+        })
+}
+
+/// The margins with no solution: the nominal loop has a cycle (`nominal`).
+fn no_margins(amplitude: f64, nominal: DfOutcome) -> DfMargins {
+    DfMargins {
+        amplitude,
+        nominal: Some(nominal),
+        gain_up: None,
+        gain_down: None,
+        delay: None,
+    }
+}
+
+/// Which crossings one objective needs: the factors (`H < 0`) or the delays (`|H| = 1`).
+#[derive(Clone, Copy, PartialEq)]
+enum Want {
+    Factors,
+    Delays,
+    Both,
+}
+
 impl Loop {
     /// The describing-function margins of the loop for amplitude ratios up to `amplitude`
-    /// (module docs).
+    /// (module docs): on the element's describing function ([`Loop::describing`]), a chain's
+    /// from its exact steady state ([`Loop::chain_describing`]) or a ring's ([`crate::ring`]),
+    /// the nominal cycles by the same harmonic balance as `limit-cycles`.
     ///
     /// # Errors
     ///
     /// `amplitude` not positive and finite (`amplitude`); the errors of the describing function
-    /// and of [`Loop::case`].
+    /// and of [`Loop::case`] ([`Loop::chain_case_in`], [`Loop::ring_case_in`]).
     pub fn df_margins(&self, amplitude: f64) -> Result<DfMargins> {
         require_positive("amplitude", amplitude)?;
-        let bx = self.search_box();
-        let nominal = self
-            .case(bx, false)?
-            .limit_cycles
-            .cycles
-            .iter()
-            .filter(|c| c.sigma <= amplitude)
-            .min_by(|a, b| a.sigma.total_cmp(&b.sigma))
-            .map(|c| DfOutcome {
-                sigma: c.sigma,
-                w: c.w,
-            });
-        if nominal.is_some() {
-            return Ok(DfMargins {
-                amplitude,
-                nominal,
-                gain_up: None,
-                gain_down: None,
-                delay: None,
-            });
+        if self.ring.is_some() {
+            let (df, bx) = self.ring_describing()?;
+            let table = DfTable::new(&df, bx)?;
+            let case = self.ring_case_in(&table)?;
+            return match smallest(case.cycles.iter().map(|c| &c.cycle), amplitude) {
+                Some(n) => Ok(no_margins(amplitude, n)),
+                None => self.df_margins_of(&df, &bx, amplitude),
+            };
         }
-        let df = self.describing(false)?;
+        if self.element.single().is_none() {
+            let (df, bx) = self.chain_describing()?;
+            let table = DfTable::new(&df, bx)?;
+            let case = self.chain_case_in(&table)?;
+            return match smallest(case.cycles.iter().map(|c| &c.cycle), amplitude) {
+                Some(n) => Ok(no_margins(amplitude, n)),
+                None => self.df_margins_of(&df, &bx, amplitude),
+            };
+        }
+        let bx = self.search_box();
+        let case = self.case(bx, false)?;
+        match smallest(case.limit_cycles.cycles.iter(), amplitude) {
+            Some(n) => Ok(no_margins(amplitude, n)),
+            None => self.df_margins_of(&self.describing(false)?, &bx, amplitude),
+        }
+    }
+
+    /// The margins' search (module docs) on the describing function `df` in the box `bx`, the
+    /// nominal loop having no cycle up to `amplitude`. Each amplitude's row of `N` on the box's
+    /// frequencies is [`Nonlinearity::tabulate`] (the element's own values, a chain's swept
+    /// steady states), the crossings bisected on [`Nonlinearity::branches`].
+    fn df_margins_of<N: Nonlinearity>(
+        &self,
+        df: &N,
+        bx: &SearchBox,
+        amplitude: f64,
+    ) -> Result<DfMargins> {
         let ws = bx.ws();
         let h = |sigma: f64, w: f64| -> Result<Option<Complex64>> {
             Ok(df
@@ -152,11 +213,16 @@ impl Loop {
                 .first()
                 .map(|d| d.n * self.linear.g(w)))
         };
-        let crossings = |sigma: f64| -> Result<Crossings> {
-            let hs = ws
-                .iter()
-                .map(|&w| h(sigma, w))
-                .collect::<Result<Vec<_>>>()?;
+        let row = |grid: &DfGrid, i: usize| -> Vec<Option<Complex64>> {
+            (0..ws.len())
+                .map(|j| {
+                    grid.node(i * ws.len() + j)
+                        .first()
+                        .map(|d| d.n * self.linear.g(ws[j]))
+                })
+                .collect()
+        };
+        let crossings = |sigma: f64, hs: &[Option<Complex64>], want: Want| -> Result<Crossings> {
             let im = |w: f64| h(sigma, w).ok().flatten().map(|v| v.im);
             let lnm = |w: f64| h(sigma, w).ok().flatten().map(|v| v.norm().ln());
             let mut out = Crossings::default();
@@ -164,14 +230,17 @@ impl Loop {
                 let (Some(a), Some(b)) = (hs[j], hs[j + 1]) else {
                     continue;
                 };
-                if a.im.signum() != b.im.signum() && (a.re < 0.0 || b.re < 0.0) {
+                if want != Want::Delays
+                    && a.im.signum() != b.im.signum()
+                    && (a.re < 0.0 || b.re < 0.0)
+                {
                     if let Some(w) = bisect(&im, ws[j], ws[j + 1]) {
                         if let Some(v) = h(sigma, w)?.filter(|v| v.re < 0.0) {
                             out.factors.push((1.0 / v.norm(), w));
                         }
                     }
                 }
-                if (a.norm().ln()).signum() != (b.norm().ln()).signum() {
+                if want != Want::Factors && (a.norm().ln()).signum() != (b.norm().ln()).signum() {
                     if let Some(w) = bisect(&lnm, ws[j], ws[j + 1]) {
                         if let Some(v) = h(sigma, w)? {
                             out.delays.push(((PI + v.arg()).rem_euclid(TAU) / w, w));
@@ -181,15 +250,22 @@ impl Loop {
             }
             Ok(out)
         };
+        // One amplitude off the grid: its row, then its crossings.
+        let at = |sigma: f64, want: Want| -> Result<Crossings> {
+            let grid = df.tabulate(&[sigma], &ws)?;
+            crossings(sigma, &row(&grid, 0), want)
+        };
         let lo = bx.sigma_min.min(1e-2 * amplitude).ln();
         let hi = amplitude.ln();
         let n = MAX_AMPLITUDE_GRID;
         let grid: Vec<f64> = (0..n)
             .map(|i| (lo + (hi - lo) * i as f64 / (n - 1) as f64).exp())
             .collect();
+        let table = df.tabulate(&grid, &ws)?;
         let all = grid
-            .iter()
-            .map(|&s| crossings(s))
+            .par_iter()
+            .enumerate()
+            .map(|(i, &s)| crossings(s, &row(&table, i), Want::Both))
             .collect::<Result<Vec<_>>>()?;
         // The three objectives at one amplitude: (value to minimise, w, reported value).
         type Pick = fn(&Crossings) -> Option<(f64, f64, f64)>;
@@ -213,7 +289,7 @@ impl Loop {
                 .map(|&(d, w)| (d, w, d))
                 .min_by(|a, b| a.0.total_cmp(&b.0))
         };
-        let best = |pick: Pick| -> Result<Option<(f64, f64, f64)>> {
+        let best = |pick: Pick, want: Want| -> Result<Option<(f64, f64, f64)>> {
             let Some((i, _)) = all
                 .iter()
                 .enumerate()
@@ -222,8 +298,7 @@ impl Loop {
             else {
                 return Ok(None);
             };
-            let f =
-                |ls: f64| -> Result<Option<(f64, f64, f64)>> { Ok(pick(&crossings(ls.exp())?)) };
+            let f = |ls: f64| -> Result<Option<(f64, f64, f64)>> { Ok(pick(&at(ls.exp(), want)?)) };
             let val = |r: &Option<(f64, f64, f64)>| r.map_or(f64::INFINITY, |v| v.0);
             let (mut a, mut b) = (
                 grid[i.saturating_sub(1)].ln(),
@@ -263,12 +338,17 @@ impl Loop {
                 w,
             })
         };
+        // The three refinements are independent: in parallel.
+        let ((up, down), delay) = rayon::join(
+            || rayon::join(|| best(up, Want::Factors), || best(down, Want::Factors)),
+            || best(delay, Want::Delays),
+        );
         Ok(DfMargins {
             amplitude,
             nominal: None,
-            gain_up: factor(best(up)?),
-            gain_down: factor(best(down)?),
-            delay: best(delay)?.map(|(sigma, w, d)| DfDelay {
+            gain_up: factor(up?),
+            gain_down: factor(down?),
+            delay: delay?.map(|(sigma, w, d)| DfDelay {
                 extra_delay: d,
                 sigma,
                 w,

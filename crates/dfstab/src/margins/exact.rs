@@ -678,15 +678,9 @@ impl Loop {
                 .map(|g| (Axis::Down.coord(g.factor), g.sigma, g.w)),
             -fmax.ln(),
         )?;
-        let delay = match self
-            .element
-            .element("the exact delay margin")
-            .and_then(|e| crate::time::delayed::check_element(&e, 1.0))
-        {
-            Err(e) => ExactSearch::Unavailable {
-                reason: e.to_string(),
-            },
-            Ok(()) => sr.axis(
+        let delay = match self.delay_unavailable("the exact delay margin") {
+            Some(reason) => ExactSearch::Unavailable { reason },
+            None => sr.axis(
                 Axis::Delay,
                 match lin.delay_margin {
                     DelayMargin::Extra { delay, .. } if delay <= s.runs.delay_max => Some(delay),

@@ -32,9 +32,11 @@
 //! - A factor so small that the loop decays more slowly than a run can show (an integrator's
 //!   closed-loop pole near 0) counts as unsettled: the downward search of a loop that is stable
 //!   down to a zero factor stops there unless `factor_max` bounds it first.
-//! - A chain of several elements has no delayed time model yet
-//!   ([`crate::time::delayed::check_element`] takes one element): its delay margin is
-//!   [`TimeSearch::Unavailable`].
+//! - A chain of several stages (and a ring of several nonlinear blocks, which runs as its
+//!   chain) has no delayed time model yet ([`crate::time::TimeLoop::with_delay`] takes one
+//!   element): its delay margin is [`TimeSearch::Unavailable`] with a reason naming `delay`;
+//!   its gain margins are searched by runs of the chain's own time domain
+//!   ([`crate::time::chain`]), as for one element.
 
 use serde::{Deserialize, Serialize};
 
@@ -344,15 +346,9 @@ impl Loop {
         }
         let gain_up = search(|g| r.outcome(g, 0.0), 2.0, 2.0, s.factor_max, true, s)?;
         let gain_down = search(|g| r.outcome(g, 0.0), 0.5, 0.5, 1.0 / s.factor_max, true, s)?;
-        let delay = match self
-            .element
-            .element("the time-domain delay margin")
-            .and_then(|e| crate::time::delayed::check_element(&e, 1.0))
-        {
-            Err(e) => TimeSearch::Unavailable {
-                reason: e.to_string(),
-            },
-            Ok(()) => search(
+        let delay = match self.delay_unavailable("the time-domain delay margin") {
+            Some(reason) => TimeSearch::Unavailable { reason },
+            None => search(
                 |d| r.outcome(1.0, d),
                 s.delay_max / 1024.0,
                 2.0,

@@ -215,6 +215,82 @@ impl Ring {
     }
 }
 
+impl Ring {
+    /// The block each stage of the ring's chain ([`Ring::parts`]) comes from, as errors name it:
+    /// `block[i]` for an element's block, `block[i].stage[j]` for stage `j` of a chain block of
+    /// several stages, and for a link (the linear blocks between two places multiplied into one
+    /// stage) its first block. Empty for a ring of one place (its chain is not a ring's).
+    ///
+    /// # Errors
+    ///
+    /// Those of [`Ring::places`].
+    pub fn stage_names(&self) -> Result<Vec<String>> {
+        let p = self.places()?;
+        let m = p.places.len();
+        if m == 1 {
+            return Ok(Vec::new());
+        }
+        let n = self.blocks.len();
+        let mut names = Vec::new();
+        for (k, &first) in p.block_index.iter().enumerate() {
+            // The place's nonlinear blocks, in order from its first, until a linear one.
+            let mut i = first;
+            while let Block::Nonlinear(c) = &self.blocks[i] {
+                if c.len() == 1 {
+                    names.push(format!("block[{i}]"));
+                } else {
+                    names.extend((0..c.len()).map(|j| format!("block[{i}].stage[{j}]")));
+                }
+                i = (i + 1) % n;
+                if i == p.block_index[0] {
+                    // Read round to the first place: the ring's reading ends here.
+                    break;
+                }
+            }
+            if k + 1 < m {
+                // The link to the next place starts at the linear block where the place ends.
+                names.push(format!("block[{i}]"));
+            }
+        }
+        Ok(names)
+    }
+
+    /// `err` from an analysis of the ring's chain ([`Ring::parts`]), with a stage's name
+    /// (`nonlinearity[i]...`, as [`crate::nonlinearity::chain::at_stage`] and the time domain's
+    /// checks name a stage of a chain) turned into its block's ([`Ring::stage_names`]) and
+    /// `nonlinearity` itself into `block`: every error from a ring's block names the block.
+    pub fn name_error(&self, err: Error) -> Error {
+        let Error::InvalidParameter {
+            name,
+            value,
+            allowed,
+        } = err
+        else {
+            return err;
+        };
+        let renamed = match name.strip_prefix("nonlinearity") {
+            Some("") => "block".to_string(),
+            Some(rest) => match rest
+                .strip_prefix('[')
+                .and_then(|r| r.split_once(']'))
+                .and_then(|(i, tail)| Some((i.parse::<usize>().ok()?, tail)))
+            {
+                Some((i, tail)) => match self.stage_names().ok().and_then(|v| v.get(i).cloned()) {
+                    Some(block) => format!("{block}{tail}"),
+                    None => name,
+                },
+                None => name,
+            },
+            None => name,
+        };
+        Error::InvalidParameter {
+            name: renamed,
+            value,
+            allowed,
+        }
+    }
+}
+
 fn unit() -> Tf {
     Tf {
         num: Poly::constant(1.0),
@@ -231,7 +307,8 @@ fn chain_of(stages: Vec<Stage>) -> Result<Chain> {
 
 /// One block's checks: a linear block's ([`check_linear`], without the chain's order bound:
 /// the closing link may be of any order up to the loop's) or the chain's own
-/// ([`Chain::validate`]); the error names the parameter (not yet the block).
+/// ([`Chain::validate`]); the error names the parameter, [`at_block`] puts it under its
+/// block.
 pub fn check_block(b: &Block) -> Result<()> {
     match b {
         Block::Linear(tf) => check_linear(tf, None),

@@ -470,7 +470,9 @@ impl crate::feedback::Loop {
     }
 
     fn undelayed_time_loop(&self) -> Result<TimeLoop> {
-        let tl = TimeLoop::with_chain(self.state_space()?, self.element.clone())?;
+        // A ring's stage errors name its blocks.
+        let tl = TimeLoop::with_chain(self.state_space()?, self.element.clone())
+            .map_err(|e| self.ring_error(e))?;
         match (&self.plant, self.a0) {
             (Some(p), Some(a0)) => {
                 tl.with_vehicle(p.state_names(), p.disturbance_inputs(a0, self.linear.k)?)

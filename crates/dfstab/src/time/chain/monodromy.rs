@@ -38,9 +38,14 @@
 //! output before the event (`R_y`'s row of the state is `grad v_{j+1}` in the old modes), a
 //! relay with hysteresis sets its level (a zero row), an impact or touch of the engine zeroes
 //! the rows of `beta` and `beta'`; a release (and an impact from rest) has `S = I`, both fields
-//! agreeing there. A relay's jump that resets a later stage's state (a backlash clamped, an
-//! engine put on a stop by the jump) is refused by name: it does not occur in the loops this was
-//! built for, and its reset Jacobian is another stage's.
+//! agreeing there. A relay's jump that resets a later stage's state has that stage's rows too,
+//! in signal order over the reset so far (`y+ = R(y-)`, chain rule): a later relay with
+//! hysteresis switched by the jump sets its level (a zero row); a backlash clamped by the jump
+//! sets its state to its edge `k (v_i -+ b)` at its new input, the row `k grad v_i` (in the new
+//! modes, at the state after the event) composed with the rows before it. A test checks the
+//! monodromy of a relay with hysteresis, a proper block and a backlash (the jump clamps the
+//! backlash at every switch) against central differences of the return map. Any other later
+//! stage moved by an event is refused by name (an engine's states do not jump with its input).
 
 // Exact comparisons are intended: the driver puts states exactly on surfaces and stops.
 #![allow(clippy::float_cmp)]
@@ -314,13 +319,21 @@ impl ChainModel {
         let Some(j) = trigger else {
             return Ok(None);
         };
-        if let Some(i) = (j + 1..len).find(|&i| moved(i)) {
+        // The later stages the event reset (a relay's jump clamping a backlash, or switching
+        // a later relay with hysteresis): their reset rows follow `r`'s below.
+        let later: Vec<usize> = (j + 1..len).filter(|&i| moved(i)).collect();
+        if let Some(&i) = later.iter().find(|&&i| {
+            !matches!(
+                self.stages[i],
+                Kind::Backlash { .. } | Kind::Hysteresis { .. }
+            )
+        }) {
             return Err(Error::Numerical {
                 what: "exact monodromy",
                 detail: format!(
-                    "at t = {t} the event of stage {j} of the chain reset the state of stage {i} \
-                     (a jump of a relay's output clamping a later stage): its saltation matrix \
-                     is not taken"
+                    "at t = {t} the event of stage {j} of the chain reset the state of stage {i}: \
+                     its saltation matrix is not taken (only a backlash's or a relay's with \
+                     hysteresis)"
                 ),
             });
         }
@@ -368,6 +381,29 @@ impl ChainModel {
                 r[slot + 1] = [0.0; N];
             }
             _ => {}
+        }
+        if !later.is_empty() {
+            // A later stage reset by the jump: a relay with hysteresis sets its level (a zero
+            // row); a backlash clamped sets its state to its edge `k (v_i -+ b)` at its new
+            // input, whose gradient over the state after the event (the new modes, at `yp`) is
+            // `k grad v_i`, composed with the rows of the reset before it (chain rule over
+            // `y+ = R(y-)`, stage by stage in signal order).
+            let to_g = self.grads(model, to, yp);
+            for i in later {
+                match self.stages[i] {
+                    Kind::Hysteresis { slot, .. } => r[slot] = [0.0; N],
+                    Kind::Backlash { k, slot, .. } => {
+                        let mut row = [0.0; N];
+                        for (s, c) in to_g.gv[i].iter().enumerate() {
+                            if *c != 0.0 {
+                                axpy(&mut row, k * c, &r[s]);
+                            }
+                        }
+                        r[slot] = row;
+                    }
+                    _ => {}
+                }
+            }
         }
         Ok(Some((nv, r)))
     }
