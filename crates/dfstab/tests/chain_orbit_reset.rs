@@ -60,8 +60,9 @@ fn a_relay_jump_clamping_a_backlash_has_its_saltation_matrix() {
     let names = tl.state_names();
     let level = names.iter().position(|n| n.starts_with("level")).unwrap();
     let mut x = vec![0.0; tl.state_len()];
-    x[1] = 1.0;
-    x[1] = 0.5 / tl.error_signal(&x);
+    let j = (0..tl.order()).find(|&j| tl.linear.c[j] != 0.0).unwrap();
+    x[j] = 1.0;
+    x[j] = 0.5 / tl.error_signal(&x);
     let run = simulate(
         &tl,
         &x,
@@ -96,6 +97,9 @@ fn a_relay_jump_clamping_a_backlash_has_its_saltation_matrix() {
         down[vars[c]] -= h;
         (map(&up)[vars[r]] - map(&down)[vars[r]]) / (2.0 * h)
     });
+    // The jump clamps the backlash at every switch: the return map forgets its state.
+    let u = vars.iter().position(|&j| names[j].starts_with('u')).unwrap();
+    assert!(cd.column(u).amax() < 1e-6, "{cd}");
     let scale = ex.jacobian.amax();
     let diff = (&ex.jacobian - &cd).amax();
     eprintln!(
