@@ -173,24 +173,30 @@ pub fn loop_report(
     })
 }
 
-/// Writes the SVG, PNG and CSV file of every figure into the staging folder, in parallel.
+/// Writes the SVG, PNG and CSV file of every figure into the staging folder, all at once
+/// ([`StagedDir::write_all`]).
 fn write_figures(dir: &StagedDir, rendered: &[Rendered], files: &[FigureFiles]) -> Result<()> {
-    use rayon::prelude::*;
-    rendered
-        .par_iter()
+    let list: Vec<(&str, &[u8])> = rendered
+        .iter()
         .zip(files)
-        .try_for_each(|(r, f)| -> Result<()> {
-            dir.write(&f.svg, r.svg.as_bytes())?;
-            dir.write(&f.png, &r.png)?;
-            dir.write(&f.csv, r.csv.as_bytes())
+        .flat_map(|(r, f)| {
+            [
+                (f.svg.as_str(), r.svg.as_bytes()),
+                (f.png.as_str(), r.png.as_slice()),
+                (f.csv.as_str(), r.csv.as_bytes()),
+            ]
         })
+        .collect();
+    dir.write_all(&list)
 }
 
 /// Writes every file of the paper's report into the staging folder `dir`, `index.html` last; the
 /// caller swaps it in ([`StagedDir::commit`]). Returns the path `index.html` will have.
 ///
-/// `results.json` and `index.html` are put together while the figures' files are written (each
-/// file is still synced before the folder is swapped in).
+/// `results.json`, the tables and `index.html` are put together while the figures' files are
+/// written; the files are written many at once ([`StagedDir::write_all`]: their syncs overlap),
+/// the figures' first, then the tables and `results.json`, then `index.html` (each file is synced
+/// before the folder is swapped in).
 ///
 /// # Errors
 ///
@@ -200,29 +206,34 @@ pub fn write_paper(dir: &StagedDir, results: &Results, rendered: &[Rendered]) ->
         results,
         figures: figure_files(rendered),
     };
-    let (written, (json, html)) = rayon::join(
+    let tables = || -> Result<_> {
+        let csv =
+            |rows: Option<Vec<_>>, header: &[&str]| rows.map(|r| to_csv(header, &r)).transpose();
+        Ok((
+            csv(checkpoint_table(results), &CHECKPOINT_HEADER)?,
+            csv(verdict_table(results), &VERDICT_HEADER)?,
+        ))
+    };
+    let (written, ((json, tables), html)) = rayon::join(
         || write_figures(dir, rendered, &doc.figures),
         || {
             rayon::join(
-                || to_json(&doc),
+                || (to_json(&doc), tables()),
                 || crate::pages::paper::page(results, rendered),
             )
         },
     );
     written?;
-    if let Some(rows) = checkpoint_table(results) {
-        dir.write(
-            "checkpoints.csv",
-            to_csv(&CHECKPOINT_HEADER, &rows)?.as_bytes(),
-        )?;
+    let (json, (checkpoints, verdicts)) = (json?, tables?);
+    let mut rest: Vec<(&str, &[u8])> = Vec::new();
+    if let Some(c) = &checkpoints {
+        rest.push(("checkpoints.csv", c.as_bytes()));
     }
-    if let Some(rows) = verdict_table(results) {
-        dir.write(
-            "verdict_errors.csv",
-            to_csv(&VERDICT_HEADER, &rows)?.as_bytes(),
-        )?;
+    if let Some(v) = &verdicts {
+        rest.push(("verdict_errors.csv", v.as_bytes()));
     }
-    dir.write("results.json", json?.as_bytes())?;
+    rest.push(("results.json", json.as_bytes()));
+    dir.write_all(&rest)?;
     dir.write("index.html", html.as_bytes())?;
     Ok(dir.target_path().join("index.html"))
 }
