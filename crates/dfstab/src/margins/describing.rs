@@ -25,7 +25,10 @@
 //! describing-function branch; coexisting engine branches are not searched. The margins share
 //! the describing function's filter hypothesis ([`crate::balance`]).
 
+use std::cell::RefCell;
+use std::collections::HashMap;
 use std::f64::consts::{PI, TAU};
+use std::rc::Rc;
 
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -89,12 +92,23 @@ pub struct DfMargins {
 }
 
 /// Every phase and gain crossover of `H = N G e^{-j w tau}` at one amplitude ratio.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Crossings {
     /// `(g = 1/|H|, w)` where `H < 0`.
     factors: Vec<(f64, f64)>,
     /// `(d tau, w)` where `|H| = 1`.
     delays: Vec<(f64, f64)>,
+    /// Whether `factors` were looked for (a golden-section search looks for one kind only).
+    has_factors: bool,
+    /// Whether `delays` were looked for.
+    has_delays: bool,
+}
+
+/// The kind of crossover: of the phase (a factor), of the gain (an extra delay).
+#[derive(Clone, Copy)]
+enum Kind {
+    Factor,
+    Delay,
 }
 
 fn bisect(f: &dyn Fn(f64) -> Option<f64>, mut a: f64, mut b: f64) -> Option<f64> {
@@ -122,6 +136,13 @@ impl Loop {
     /// `amplitude` not positive and finite (`amplitude`); the errors of the describing function
     /// and of [`Loop::case`].
     pub fn df_margins(&self, amplitude: f64) -> Result<DfMargins> {
+        self.df_margins_by(amplitude, true)
+    }
+
+    /// [`Loop::df_margins`]; with `shared` the golden-section searches look for their own kind
+    /// of crossover only and share the `sigma` they meet, else each evaluation finds every
+    /// crossover afresh (the plain path, which the test holds the shared one to bit for bit).
+    fn df_margins_by(&self, amplitude: f64, shared: bool) -> Result<DfMargins> {
         require_positive("amplitude", amplitude)?;
         let bx = self.search_box();
         let nominal = self
@@ -152,34 +173,77 @@ impl Loop {
                 .first()
                 .map(|d| d.n * self.linear.g(w)))
         };
-        let crossings = |sigma: f64| -> Result<Crossings> {
-            let hs = ws
-                .iter()
-                .map(|&w| h(sigma, w))
-                .collect::<Result<Vec<_>>>()?;
+        // `H` on the frequency grid at `sigma`, then the crossovers of the kinds asked for.
+        let on_grid = |sigma: f64| -> Result<Vec<Option<Complex64>>> {
+            ws.iter().map(|&w| h(sigma, w)).collect()
+        };
+        let crossovers = |sigma: f64, hs: &[Option<Complex64>], kind: Kind| -> Result<_> {
             let im = |w: f64| h(sigma, w).ok().flatten().map(|v| v.im);
             let lnm = |w: f64| h(sigma, w).ok().flatten().map(|v| v.norm().ln());
-            let mut out = Crossings::default();
+            let mut out = Vec::new();
             for j in 0..ws.len() - 1 {
                 let (Some(a), Some(b)) = (hs[j], hs[j + 1]) else {
                     continue;
                 };
-                if a.im.signum() != b.im.signum() && (a.re < 0.0 || b.re < 0.0) {
-                    if let Some(w) = bisect(&im, ws[j], ws[j + 1]) {
-                        if let Some(v) = h(sigma, w)?.filter(|v| v.re < 0.0) {
-                            out.factors.push((1.0 / v.norm(), w));
+                match kind {
+                    Kind::Factor => {
+                        if a.im.signum() != b.im.signum() && (a.re < 0.0 || b.re < 0.0) {
+                            if let Some(w) = bisect(&im, ws[j], ws[j + 1]) {
+                                if let Some(v) = h(sigma, w)?.filter(|v| v.re < 0.0) {
+                                    out.push((1.0 / v.norm(), w));
+                                }
+                            }
                         }
                     }
-                }
-                if (a.norm().ln()).signum() != (b.norm().ln()).signum() {
-                    if let Some(w) = bisect(&lnm, ws[j], ws[j + 1]) {
-                        if let Some(v) = h(sigma, w)? {
-                            out.delays.push(((PI + v.arg()).rem_euclid(TAU) / w, w));
+                    Kind::Delay => {
+                        if (a.norm().ln()).signum() != (b.norm().ln()).signum() {
+                            if let Some(w) = bisect(&lnm, ws[j], ws[j + 1]) {
+                                if let Some(v) = h(sigma, w)? {
+                                    out.push(((PI + v.arg()).rem_euclid(TAU) / w, w));
+                                }
+                            }
                         }
                     }
                 }
             }
             Ok(out)
+        };
+        let crossings = |sigma: f64| -> Result<Crossings> {
+            let hs = on_grid(sigma)?;
+            Ok(Crossings {
+                factors: crossovers(sigma, &hs, Kind::Factor)?,
+                delays: crossovers(sigma, &hs, Kind::Delay)?,
+                has_factors: true,
+                has_delays: true,
+            })
+        };
+        // The golden-section searches need only their own kind of crossover; a `sigma` met by
+        // more than one of them (their brackets coincide) is evaluated once. The values are
+        // those of `crossings` at each `sigma`, bit for bit.
+        let memo: RefCell<HashMap<u64, (Rc<[Option<Complex64>]>, Crossings)>> = RefCell::default();
+        let crossings_of = |sigma: f64, kind: Kind| -> Result<Crossings> {
+            if !shared {
+                return crossings(sigma);
+            }
+            let known = memo.borrow().get(&sigma.to_bits()).cloned();
+            let (hs, mut c) = match known {
+                Some(k) => k,
+                None => (on_grid(sigma)?.into(), Crossings::default()),
+            };
+            let done = match kind {
+                Kind::Factor => c.has_factors,
+                Kind::Delay => c.has_delays,
+            };
+            if !done {
+                let found = crossovers(sigma, &hs, kind)?;
+                match kind {
+                    Kind::Factor => (c.factors, c.has_factors) = (found, true),
+                    Kind::Delay => (c.delays, c.has_delays) = (found, true),
+                }
+                memo.borrow_mut()
+                    .insert(sigma.to_bits(), (hs.clone(), c.clone()));
+            }
+            Ok(c)
         };
         let lo = bx.sigma_min.min(1e-2 * amplitude).ln();
         let hi = amplitude.ln();
@@ -213,7 +277,7 @@ impl Loop {
                 .map(|&(d, w)| (d, w, d))
                 .min_by(|a, b| a.0.total_cmp(&b.0))
         };
-        let best = |pick: Pick| -> Result<Option<(f64, f64, f64)>> {
+        let best = |pick: Pick, kind: Kind| -> Result<Option<(f64, f64, f64)>> {
             let Some((i, _)) = all
                 .iter()
                 .enumerate()
@@ -222,8 +286,9 @@ impl Loop {
             else {
                 return Ok(None);
             };
-            let f =
-                |ls: f64| -> Result<Option<(f64, f64, f64)>> { Ok(pick(&crossings(ls.exp())?)) };
+            let f = |ls: f64| -> Result<Option<(f64, f64, f64)>> {
+                Ok(pick(&crossings_of(ls.exp(), kind)?))
+            };
             let val = |r: &Option<(f64, f64, f64)>| r.map_or(f64::INFINITY, |v| v.0);
             let (mut a, mut b) = (
                 grid[i.saturating_sub(1)].ln(),
@@ -266,13 +331,38 @@ impl Loop {
         Ok(DfMargins {
             amplitude,
             nominal: None,
-            gain_up: factor(best(up)?),
-            gain_down: factor(best(down)?),
-            delay: best(delay)?.map(|(sigma, w, d)| DfDelay {
+            gain_up: factor(best(up, Kind::Factor)?),
+            gain_down: factor(best(down, Kind::Factor)?),
+            delay: best(delay, Kind::Delay)?.map(|(sigma, w, d)| DfDelay {
                 extra_delay: d,
                 sigma,
                 w,
             }),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::feedback::Loop;
+    use crate::vehicle::Vehicle;
+
+    /// The shared golden-section searches give the plain path's margins bit for bit, on designs
+    /// of the report's margins section with all three margins (`PartialEq` compares every `f64`
+    /// exactly).
+    #[test]
+    fn shared_searches_give_the_plain_margins_bit_for_bit() {
+        let v = Vehicle::max_q();
+        for (a0, wn, a1) in [(10.0, 2.0, 9.35), (20.0, 3.0, 13.1)] {
+            let l = Loop::lester(&v, a0, a1, 0.4, wn, 90.0).unwrap();
+            let shared = l.df_margins_by(1.0, true).unwrap();
+            let plain = l.df_margins_by(1.0, false).unwrap();
+            assert_eq!(shared, plain);
+            assert!(shared.nominal.is_none(), "{shared:?}");
+            assert!(
+                shared.gain_up.is_some() && shared.delay.is_some(),
+                "{shared:?}"
+            );
+        }
     }
 }
