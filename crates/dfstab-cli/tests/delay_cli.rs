@@ -20,6 +20,8 @@ fn json(args: &[&str]) -> serde_json::Value {
 }
 
 const VEHICLE: &str = "[vehicle]\npreset = \"max-q\"\n[autopilot]\na0 = 10.0\na1 = 5.0\ndelay = 0.05\n[engine]\nxi = 0.7\nwn = 5.0\n";
+/// The bad-input corpus's `loop.toml`: a saturation before `1/(s (s + 1)(s + 2))`, gain 12.
+const SATURATION: &str = "[linear]\nnum = [1.0]\nden = [1.0, 3.0, 2.0, 0.0]\ngain = 12.0\n[nonlinearity]\nkind = \"saturation\"\nlimit = 1.0\n";
 const RELAY: &str =
     "[linear]\nnum = [1.0]\nden = [1.0, 1.0]\ndelay = 0.5\n[nonlinearity]\nkind = \"relay\"\n";
 
@@ -163,12 +165,12 @@ fn time_domain_refuses_a_delay() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    // --delay is among simulate's and orbit's options only.
+    // --delay is among simulate's, orbit's and attractor's options only.
     for (cmd, has) in [
         ("simulate", true),
         ("orbit", true),
         ("verify", false),
-        ("attractor", false),
+        ("attractor", true),
     ] {
         let out = dfstab(&[cmd, "--help"]);
         assert_eq!(
@@ -377,4 +379,65 @@ fn margins_time_brackets_the_linear_margins() {
     assert_eq!(m["time"]["gain_down"]["result"], "settles_to_bound");
     let v = json(&[]);
     assert!(v["loops"][0]["margins"][0]["time"].is_null());
+}
+
+/// `attractor` without a delay is the study it was before it took one (issue 23: a zero
+/// delay is no delay): its JSON, with and without `--delay 0`, equals the fixture the binary
+/// wrote before (`attractor --time 200 --transient 50 --format json` on the paper's loop and
+/// on the saturation loop below: fixtures/attractor_undelayed.json). The delayed relay's study
+/// is periodic with the closed-form period `2 ln(2 e^theta - 1)` to 1e-9, its exponents those
+/// of the return map with the history on 24 nodes; a negative delay is refused naming `delay`.
+#[test]
+fn attractor_takes_a_delay_and_is_unchanged_without_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let sat = write(dir.path(), "s.toml", SATURATION);
+    let fixture: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/fixtures/attractor_undelayed.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let base = [
+        "attractor",
+        "--time",
+        "200",
+        "--transient",
+        "50",
+        "--format",
+        "json",
+    ];
+    for (key, extra) in [("paper", vec![]), ("loop", vec!["--loop", sat.as_str()])] {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend(&extra);
+        assert_eq!(json(&args), fixture[key], "{args:?}");
+        args.extend(["--delay", "0"]);
+        assert_eq!(json(&args), fixture[key], "{args:?}");
+    }
+    let r = write(dir.path(), "r.toml", RELAY);
+    let relay = [
+        "attractor",
+        "--loop",
+        &r,
+        "--time",
+        "40",
+        "--transient",
+        "10",
+    ];
+    let v = json(&[&relay[..], &["--format", "json"]].concat());
+    let l = &v["loops"][0];
+    assert_eq!(l["loop"]["delay"], 0.5);
+    let st = &l["attractor"];
+    assert_eq!(st["classification"]["kind"], "periodic", "{st}");
+    let p = 2.0 * (2.0 * 0.5f64.exp() - 1.0).ln();
+    let period = st["settled"]["period"].as_f64().unwrap();
+    assert!((period - p).abs() < 1e-9 * p, "{period} vs {p}");
+    assert_eq!(st["lyapunov"]["history_nodes"], 24);
+    assert!(st["lyapunov"]["tangent"].as_f64().unwrap() < 0.0, "{st}");
+    let out = dfstab(&relay);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("with a delay of 0.5 s"), "{text}");
+    assert!(text.contains("on 24 Chebyshev nodes"), "{text}");
+    assert_bad(&["attractor", "--delay", "-0.1"], "delay");
 }

@@ -9,7 +9,7 @@
 //! The GIL is released ([`Python::allow_threads`]) around every call that can take longer than a
 //! millisecond: harmonic balance, continuation, simulations, orbits and array evaluations.
 //!
-//! The modules: [`bridge`] (results to Python objects), [`element`] (nonlinear elements and their
+//! The modules: [`attractor`] (the attractor study of a loop), [`bridge`] (results to Python objects), [`element`] (nonlinear elements and their
 //! describing functions), [`loops`] (the loop and its analyses), [`reports`] (the reports,
 //! in-process), [`ring`] (rings of blocks); this file holds the argument checks, the vehicles and the module.
 //!
@@ -17,6 +17,7 @@
 //! (the message names the parameter), [`dfstab::Error::NoConvergence`] becomes
 //! `dfstab.ConvergenceError` (a `RuntimeError`), other numerical failures `RuntimeError`.
 
+mod attractor;
 mod bridge;
 mod element;
 mod loops;
@@ -202,6 +203,7 @@ fn _dfstab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(element::engine_branches, m)?)?;
     m.add_function(wrap_pyfunction!(reports::report, m)?)?;
     m.add_function(wrap_pyfunction!(ring::ring_core, m)?)?;
+    m.add_function(wrap_pyfunction!(attractor::loop_attractor, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -57,7 +57,7 @@ struct Lester {
 /// parameters, so that every analysis takes the CLI's paper path and its numbers equal the CLI's.
 #[pyclass(frozen, module = "dfstab._dfstab", name = "Core")]
 pub(crate) struct Core {
-    lp: Loop,
+    pub(crate) lp: Loop,
     lester: Option<Lester>,
     /// A Python describing function in place of the loop's element (harmonic balance only).
     pydf: Option<std::sync::Arc<PyDf>>,
@@ -855,14 +855,14 @@ fn chain_of(elements: &[PyRef<'_, PyElement>]) -> PyResult<dfstab::nonlinearity:
 impl Core {
     /// The rate the run limits count periods of: the engine's `wn`, else 1 rad/s (as the CLI's
     /// `--loop` runs).
-    fn time_wn(&self) -> f64 {
+    pub(crate) fn time_wn(&self) -> f64 {
         match self.lp.element.single() {
             Some(Element::Engine { wn, .. }) => wn,
             _ => 1.0,
         }
     }
 
-    fn no_python(&self, what: &str) -> PyResult<()> {
+    pub(crate) fn no_python(&self, what: &str) -> PyResult<()> {
         if self.pydf.is_some() {
             return Err(PyValueError::new_err(format!(
                 "invalid parameter `nonlinearity`: {what} needs a dfstab element (a Python \

@@ -25,7 +25,9 @@ use crate::output::OutFile;
 /// the mean of beta_c over a return); the classification (periodic, heteroclinic cycle,
 /// quasi-periodic, chaotic) with its reason; and the band of the per-return half peak-to-peak of
 /// e (amplitude, input units; for the engine also over beta_l, sigma), of the largest |beta| and
-/// |theta| (deg): minimum, 1st and 99th percentiles, maximum.
+/// |theta| (deg): minimum, 1st and 99th percentiles, maximum. With a delay (--delay, or the loop
+/// file's) the run is the delayed one, and the orbits and the Lyapunov exponent are those of the
+/// return map with the history over [-delay, 0] on Chebyshev nodes (see --delay).
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
@@ -49,6 +51,14 @@ pub struct Args {
     vehicle: VehicleArg,
     #[command(flatten)]
     looparg: crate::general::LoopFileArg,
+    /// A pure delay between the element's input and output, seconds (as `simulate --delay`):
+    /// the long run by the method of steps from the loop's initial history; the orbits with the
+    /// history over [-delay, 0] in their state (Chebyshev nodes, refined from 12 to 24:
+    /// `multiplier_accuracy`); the Lyapunov exponent of the return map with the history on 24
+    /// nodes (`history_nodes`; `node_change`, its change from 12 nodes, is part of its
+    /// uncertainty). Overrides a loop file's `delay`. 0 <= delay <= 1000.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    delay: Option<f64>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -69,9 +79,18 @@ fn table(args: &Args, l: &dfstab::feedback::Loop, st: &AttractorStudy) -> String
     let u = st.sigma_unit;
     let ly = &st.lyapunov;
     let mut s = format!(
-        "Long motion of the closed loop at {} = {} (loop 0; {} returns over {} s after a {} s \
+        "Long motion of the closed loop at {} = {}{} (loop 0; {} returns over {} s after a {} s \
          transient)\n\n",
-        l.gain.name, l.gain.value, st.returns, args.time, args.transient
+        l.gain.name,
+        l.gain.value,
+        if l.delay() > 0.0 {
+            format!(" with a delay of {} s", l.delay())
+        } else {
+            String::new()
+        },
+        st.returns,
+        args.time,
+        args.transient
     );
     s.push_str(&format!(
         "Classification: {}\n  {}\n\n",
@@ -88,18 +107,31 @@ fn table(args: &Args, l: &dfstab::feedback::Loop, st: &AttractorStudy) -> String
                 common::sig(ly.benettin_half, 7),
             ],
             vec![
-                "tangent (exact saltation)".into(),
+                if ly.history_nodes.is_some() {
+                    "tangent (discretised map)".into()
+                } else {
+                    "tangent (exact saltation)".into()
+                },
                 common::sig(ly.tangent, 7),
                 common::sig(ly.tangent_half, 7),
             ],
         ],
     ));
     s.push_str(&format!(
-        "  {} returns over {} s; uncertainty {:.2e} 1/s\n\n",
+        "  {} returns over {} s; uncertainty {:.2e} 1/s\n",
         ly.returns,
         common::sig(ly.time, 7),
         ly.uncertainty
     ));
+    if let (Some(m), Some(dm)) = (ly.history_nodes, ly.node_change) {
+        s.push_str(&format!(
+            "  of the return map with the history on {m} Chebyshev nodes (tangent method: \
+             derivative by finite differences); change from {} nodes {:.2e} 1/s\n",
+            m / 2,
+            dm
+        ));
+    }
+    s.push('\n');
     if let Some(o) = &st.settled {
         let mu: Vec<String> = o
             .multipliers
@@ -107,12 +139,14 @@ fn table(args: &Args, l: &dfstab::feedback::Loop, st: &AttractorStudy) -> String
             .map(|m| format!("{}{:+.3e}j", common::sig(m.re, 7), m.im))
             .collect();
         s.push_str(&format!(
-            "Settled orbit: {} returns, period {} s, spectral radius {} ({}), multipliers {}\n\n",
+            "Settled orbit: {} returns, period {} s, spectral radius {} ({}), multipliers {}{}\n\n",
             o.returns,
             common::sig(o.period, 9),
             common::sig(o.spectral_radius, 7),
             common::enum_name(o.stability),
-            mu.join(" ")
+            mu.join(" "),
+            o.multiplier_accuracy
+                .map_or(String::new(), |a| format!(" (accuracy {a:.1e})"))
         ));
     }
     s.push_str("Period-one orbits found from the run\n\n");
@@ -200,13 +234,17 @@ pub fn run(args: &Args) -> Result<()> {
         ..AttractorSettings::default()
     };
     settings.validate()?;
-    let r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
+    let mut r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
+    if let Some(tau) = args.delay {
+        dfstab::delay::check_delay(tau)?;
+        r.base = r.base.with_delay(tau)?;
+    }
     if r.gains.len() != 1 {
         anyhow::bail!("attractor studies one gain: give one value of --gain");
     }
     let l = r.base;
     limits::check_attractor(args.time, args.transient, time_domain::wn_of(&l))?;
-    let tl = l.time_loop()?;
+    let tl = dfstab::time::attractor::study_loop(&l)?;
     let init = time_domain::start(&l, &tl, &args.start)?;
     // The output file is opened first, so that a path that cannot be written fails at once.
     let context = |path: &std::path::Path| format!("--return-map {}", path.display());

@@ -1,14 +1,14 @@
 //! The bad-input corpus of issue 23 (delays and margins): bad delays, the continuation in the
-//! delay of a loop without one or over negative delays, the attractor and the exact boundaries
-//! (which take no delay yet), and the time-domain and exact margins' bounds. Its fixtures
+//! delay of a loop without one or over negative delays, the attractor's negative delay, the
+//! exact boundaries (which take no delay yet), and the time-domain and exact margins' bounds. Its fixtures
 //! (`loop.toml`, `loop-delay.toml`) are the main corpus's.
 
 /// The cases: the invocation and a word its one-line message must contain.
 pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
     let c: &[(&[&'static str], &'static str)] = &[
         // Delays in the time domain (issue 23): bad values; the continuation in the delay of a
-        // loop without one, or over negative delays; the attractor and the exact boundaries,
-        // which take no delay yet.
+        // loop without one, or over negative delays; the attractor's negative delay; the exact
+        // boundaries, which take no delay yet.
         (&["simulate", "--delay", "-1"], "delay"),
         (&["simulate", "--delay", "nan"], "delay"),
         (
@@ -43,7 +43,10 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
             ],
             "delay",
         ),
-        (&["attractor", "--loop", "@loop-delay.toml"], "delay"),
+        (
+            &["attractor", "--loop", "@loop-delay.toml", "--delay", "-1"],
+            "delay",
+        ),
         (
             &["boundaries", "--exact", "--loop", "@loop-delay.toml"],
             "delay",

@@ -670,8 +670,9 @@ class Loop:
     :meth:`simulate` (the element driven by ``e(t - delay)``, ``e`` held at its start value before
     ``t = 0``, by the method of steps; every element, the shaped ones included), :meth:`orbit`
     (the exact periodic orbit with the history over ``[-delay, 0]`` in its state),
-    :meth:`continue_orbit` (in the gain or in the delay) and :meth:`verify` (the CLI's `attractor`
-    and `boundaries --exact` refuse one for now).
+    :meth:`continue_orbit` (in the gain or in the delay), :meth:`attractor` (the delayed run,
+    orbits and the Lyapunov exponent of the discretised return map) and :meth:`verify` (the
+    CLI's `boundaries --exact` refuses one for now).
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.
 
@@ -681,8 +682,8 @@ class Loop:
     in Rust before the run on ``2^j + 1`` equally spaced times until the piecewise-linear
     interpolant is within 1e-9 (relative) of ``f`` at every midpoint (``h^2 |f''| / 8``, the
     interpolation error of a smooth ``f``; a jump or a kink is refused: give it as samples).
-    :meth:`simulate` runs from it, :meth:`orbit` and :meth:`continue_orbit` start their first
-    run from it; ``margins(time=..., exact=...)`` and :meth:`verify` refuse it (their runs start
+    :meth:`simulate` and :meth:`attractor`'s long run start from it, :meth:`orbit` and
+    :meth:`continue_orbit` start their first run from it; ``margins(time=..., exact=...)`` and :meth:`verify` refuse it (their runs start
     from states of their own). Units: the element's input (for :meth:`lester`, the engine
     command in rad).
 
@@ -1149,6 +1150,42 @@ class Loop:
             _flag("force", force),
         )
         return c
+
+    def attractor(
+        self,
+        time: float = 20000.0,
+        transient: float = 500.0,
+        theta0_deg: Optional[float] = None,
+        *,
+        x0: Optional[Sequence[float]] = None,
+        near_cycle: Optional[Tuple[float, float]] = None,
+        rtol: float = 1e-10,
+        force: bool = False,
+    ) -> Record:
+        """What the long motion settles on (the CLI's ``attractor``, its JSON key ``attractor``):
+        an ``AttractorStudy`` record with the ``classification`` (``kind``: periodic,
+        heteroclinic-cycle, quasi-periodic, chaotic, diverged, undetermined; ``reason``), the
+        largest ``lyapunov`` exponent (1/s) by Benettin's pair and by tangent propagation over
+        ``time`` s and its first half, the ``settled`` orbit, the period-one orbits found
+        (``symmetric``, ``one_sided``), the ``return_map``, ``residences`` and amplitude
+        ``bands``, from a run of ``transient + time`` s started as in :meth:`simulate`. With a
+        delay the run is the delayed one (from the loop's ``history``), the orbits carry the
+        history on Chebyshev nodes (``multiplier_accuracy``) and the exponents are those of the
+        return map with the history on ``lyapunov.history_nodes`` nodes (``node_change``: their
+        change from half as many, part of ``uncertainty``). A single element only (a chain or a
+        ring is refused naming ``nonlinearity`` or ``block``). Limited as the CLI's run unless
+        ``force=True``; ``Ctrl-C`` stops it."""
+        st: Record = _dfstab.loop_attractor(
+            self._core,
+            _real("time", time),
+            _real("transient", transient),
+            _real("rtol", rtol),
+            _opt_real("theta0_deg", theta0_deg),
+            _x0(x0),
+            _near_cycle(near_cycle),
+            _flag("force", force),
+        )
+        return st
 
     def verify(
         self, gains: Optional[ArrayLike] = None, t_end: float = 300.0, *, a1: Optional[ArrayLike] = None, force: bool = False

@@ -22,6 +22,7 @@ __all__ = [
     "engine_branches",
     "report",
     "ring_core",
+    "loop_attractor",
     "__version__",
 ]
 
@@ -126,3 +127,13 @@ def vehicle_plant(vehicle: str) -> Tuple[List[float], List[float]]: ...
 def engine_branches(xi: float, wn: float, beta_limit_deg: float, sigma: float, w: float) -> List[Record]: ...
 def report(out: str, beta_limit_deg: float = 90.0, exact: bool = False, vehicle: Optional[str] = None) -> str: ...
 def ring_core(blocks: List[Tuple[Any, ...]], gain_name: str, k: float) -> Core: ...
+def loop_attractor(
+    core: Core,
+    time: float,
+    transient: float,
+    rtol: float,
+    theta0_deg: Optional[float],
+    x0: Optional[List[float]],
+    near_cycle: Optional[Tuple[float, float]],
+    force: bool = False,
+) -> Record: ...

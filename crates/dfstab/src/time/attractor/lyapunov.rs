@@ -1,5 +1,6 @@
 //! The largest Lyapunov exponent of a loop's motion by Benettin's pair and by tangent
-//! propagation with the exact return-map derivative.
+//! propagation with the exact return-map derivative (a loop with a delay: on its discretised
+//! return map, [`super::delayed`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -30,8 +31,18 @@ pub struct Lyapunov {
     /// Time spanned by the chain, s.
     pub time: f64,
     /// The uncertainty `delta`: the larger of `|benettin - tangent|` and the `T` against `T/2`
-    /// spreads.
+    /// spreads (and, with a delay, [`Lyapunov::node_change`]).
     pub uncertainty: f64,
+    /// A loop with a delay: the exponents are those of the return map with the history
+    /// discretised on this many Chebyshev nodes past the section point's own (the delayed
+    /// orbits' finer discretisation, [`crate::time::delayed::orbit`]); `None` (absent from the
+    /// JSON) without a delay.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub history_nodes: Option<usize>,
+    /// A loop with a delay: the change of the tangent exponent from half as many nodes to
+    /// [`Lyapunov::history_nodes`], 1/s (the discretisation's error); `None` without a delay.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub node_change: Option<f64>,
 }
 
 /// The largest Lyapunov exponent of the motion of `lp` from the section point `start` (a state
@@ -53,7 +64,7 @@ pub fn lyapunov(
     settings.validate()?;
     require_positive("period", period)?;
     require_positive("time", time)?;
-    let tl = lp.time_loop()?;
+    let tl = super::study_loop(lp)?;
     dispatch!(tl.order(), lyapunov_n(&tl, start, period, time, settings))
 }
 
@@ -69,6 +80,10 @@ fn lyapunov_n<const N: usize>(
         max_return: 3.0,
         ..s.orbit()
     };
+    if tl.delay.is_some() {
+        // The history is part of the state: the discretised map ([`super::delayed`]).
+        return super::delayed::exponents(&model, tl, start, (period, time), s, &os);
+    }
     let mut exact = return_map_for(&model, period, &os, JacobianMethod::Exact);
     let mut plain = return_map_for(&model, period, &os, JacobianMethod::FiniteDifferences);
     let vars = variables(&model);
@@ -141,5 +156,7 @@ fn lyapunov_n<const N: usize>(
         returns,
         time: t,
         uncertainty,
+        history_nodes: None,
+        node_change: None,
     })
 }

@@ -46,6 +46,22 @@
 //!   uncertainty (`lambda > 3 delta`, `delta` the larger of the two spreads, method against method
 //!   and `T` against `T/2`) and the motion stays bounded; `QuasiPeriodic` when it is within its
 //!   uncertainty of zero.
+//! - **A loop with a delay** ([`study_loop`]: the loop's delay and initial history): the long
+//!   run, the return map, the residences and the band are measured as above on the delayed
+//!   driver ([`crate::time::delayed`], the method of steps, from the loop's initial history).
+//!   Its state at the section is the state vector *and* the input's history over `[-tau, 0]`:
+//!   the orbits are the delayed orbits ([`crate::time::delayed::orbit`]: Newton on the return
+//!   map with the history on Chebyshev nodes, refined from 12 to 24, the multipliers with their
+//!   `multiplier_accuracy`; orbits of one return only so far), and the Lyapunov exponent is
+//!   that of the same discretised return map with 24 nodes ([`Lyapunov::history_nodes`]),
+//!   started from the first section point after the transient with its history held and
+//!   warmed up by two returns (as the delayed orbits start): Benettin's pair is two
+//!   trajectories of that map, the tangent method propagates with its finite-difference
+//!   Jacobian (the derivative whose eigenvalues are the orbits' multipliers; no saltation
+//!   matrices). The tangent method runs again with 12 nodes: the change,
+//!   [`Lyapunov::node_change`], is part of the uncertainty. It costs `M + k + 2` runs of one
+//!   return per return (`k` the Newton variables, `M` = 24; and `12 + k + 1` more for the
+//!   coarse chain) against one for a loop without a delay.
 //! - **The band** ([`Band`]): minimum, 1st and 99th percentiles and maximum over the returns after
 //!   the transient of the per-return half peak-to-peak of `e` (`amplitude`, in the element
 //!   input's units; engine loops add it over `beta_l` as `sigma`), of the largest `|beta|` (deg)
@@ -82,8 +98,11 @@ use crate::feedback::Loop;
 use crate::hybrid::HybridSettings;
 use crate::nonlinearity::Element;
 use crate::ode::{OdeSettings, Tolerances};
+use crate::time::delayed::orbit::MULTIPLIER_FLOOR;
 use crate::time::orbit::{LoopOrbit, OrbitSettings};
+use crate::time::TimeLoop;
 
+mod delayed;
 mod lyapunov;
 mod multi;
 mod orbits;
@@ -93,6 +112,20 @@ pub use lyapunov::{lyapunov, Lyapunov};
 pub use multi::{find_multi_return_orbit, MultiReturnOrbit};
 pub use orbits::{one_sided_branch, orbits_at};
 pub use run::{long_run, residences, Band, Bands, LongRun, Residence, SectionReturn};
+
+/// The loop's time domain for an attractor study: [`Loop::simulation_loop`], with the loop's
+/// delay and initial history if it has them (a zero delay is no delay: the loop of
+/// [`Loop::time_loop`], bit for bit).
+///
+/// # Errors
+///
+/// A chain or a ring ([`Error::InvalidParameter`] naming `nonlinearity` or `block`: the
+/// attractors take a single element so far), and those of [`Loop::simulation_loop`] (a bad
+/// `delay`, a `history` without a delay).
+pub fn study_loop(lp: &Loop) -> Result<TimeLoop> {
+    lp.element.element("attractors")?;
+    lp.simulation_loop()
+}
 
 /// Fewest residences for a trend of the residence times to count.
 pub const MIN_RESIDENCES: usize = 8;
@@ -281,20 +314,21 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
     )?;
     let (symmetric, one_sided) = orbits_at(lp, &run, settings)?;
     let k = repeat_period(&run.section_points, 200, 1e-6);
-    let settled = match k {
-        Some(k) => {
-            let last = n - 1;
-            find_multi_return_orbit(
-                lp,
-                &run.section_points[last],
-                mean_return,
-                k,
-                &settings.orbit(),
-            )
-            .ok()
-        }
-        None => None,
+    let found = k.map(|k| {
+        find_multi_return_orbit(
+            lp,
+            &run.section_points[n - 1],
+            mean_return,
+            k,
+            &settings.orbit(),
+        )
+    });
+    // A delayed loop's orbit search says why it found none (e.g. several returns).
+    let why_not = match &found {
+        Some(Err(e)) if lp.delay() > 0.0 => format!(" ({e})"),
+        _ => String::new(),
     };
+    let settled = found.and_then(Result::ok);
     let res = residences(&run.returns);
     let done = &res[..res.len().saturating_sub(1)];
     let residence_means = (done.len() >= 2).then(|| {
@@ -314,17 +348,35 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
             AttractorKind::Periodic,
             format!(
                 "the section point repeats after {} returns (period {:.6} s); Newton on the \
-                 {}-return map converges (residual {:.1e}) to a stable orbit, spectral radius \
-                 {:.6}, ln(rho)/period = {:.6} 1/s against the Lyapunov exponent {:.6} 1/s \
-                 (Benettin {:.6})",
+                 {}-return map converges (residual {:.1e}) to a stable orbit, {} against the \
+                 Lyapunov exponent {:.6} 1/s (Benettin {:.6}){}",
                 o.returns,
                 o.period,
                 o.returns,
                 o.residual,
-                o.spectral_radius,
-                o.spectral_radius.ln() / o.period,
+                if o.multipliers.is_empty() && o.multiplier_accuracy.is_some() {
+                    // A delayed orbit reports the multipliers above a floor only.
+                    format!(
+                        "every multiplier below {MULTIPLIER_FLOOR:e} (ln(rho)/period below \
+                         {:.6} 1/s)",
+                        MULTIPLIER_FLOOR.ln() / o.period
+                    )
+                } else {
+                    format!(
+                        "spectral radius {:.6}, ln(rho)/period = {:.6} 1/s",
+                        o.spectral_radius,
+                        o.spectral_radius.ln() / o.period
+                    )
+                },
                 lam,
-                lyap.benettin
+                lyap.benettin,
+                match (lyap.history_nodes, o.multiplier_accuracy) {
+                    (Some(m), Some(acc)) => format!(
+                        "; the delayed loop's return map with the history on {m} Chebyshev \
+                         nodes (multipliers to {acc:.1e})"
+                    ),
+                    _ => String::new(),
+                }
             ),
         )
     } else if let Some([a, b]) =
@@ -358,10 +410,16 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
     } else {
         (
             AttractorKind::Undetermined,
-            format!(
-                "exponent {lam:.6} 1/s, but no period of at most 200 returns found and no \
-                 growing residences"
-            ),
+            match k {
+                Some(k) if !why_not.is_empty() => format!(
+                    "exponent {lam:.6} 1/s; the section point repeats after {k} returns, but \
+                     no orbit was found there{why_not}"
+                ),
+                _ => format!(
+                    "exponent {lam:.6} 1/s, but no period of at most 200 returns found and no \
+                     growing residences"
+                ),
+            },
         )
     };
     let amp: Vec<f64> = run

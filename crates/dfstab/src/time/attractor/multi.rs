@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{require_positive, Error, Result};
 use crate::feedback::Loop;
+use crate::time::delayed::orbit::find_delayed_orbit;
 use crate::time::element::Model;
 use crate::time::newton::{newton, Damping, NewtonFailure, NewtonProblem, NewtonSettings};
 use crate::time::orbit::{
@@ -32,6 +33,11 @@ pub struct MultiReturnOrbit {
     pub stability: crate::time::orbit::OrbitStability,
     /// Scaled residual `|P^K(y) - y|` at the returned point.
     pub residual: f64,
+    /// A loop with a delay: the multipliers' accuracy, their change when the discretised
+    /// history is refined ([`crate::time::delayed::orbit`]); `None` (absent from the JSON)
+    /// without a delay.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multiplier_accuracy: Option<f64>,
 }
 
 /// The orbit of `K = returns` returns through the section point nearest `guess` by Newton's
@@ -62,8 +68,48 @@ pub fn find_multi_return_orbit(
         ));
     }
     settings.validate()?;
-    let tl = lp.time_loop()?;
+    let tl = super::study_loop(lp)?;
+    if tl.delay.is_some() {
+        return delayed_orbit(&tl, guess, period, returns, settings);
+    }
     dispatch!(tl.order(), multi_n(&tl, guess, period, returns, settings))
+}
+
+/// The orbit of a loop with a delay: Newton on its discretised one-return map
+/// ([`find_delayed_orbit`]: the history on Chebyshev nodes, refined from
+/// [`HISTORY_NODES`](crate::time::delayed::orbit::HISTORY_NODES) to twice as many), its
+/// multipliers those of the finer discretisation with their accuracy.
+///
+/// # Errors
+///
+/// `returns` above 1 ([`Error::InvalidParameter`]: the delayed orbits are fixed points of the
+/// one-return map), and those of [`find_delayed_orbit`].
+fn delayed_orbit(
+    tl: &TimeLoop,
+    guess: &[f64],
+    period: f64,
+    returns: usize,
+    settings: &OrbitSettings,
+) -> Result<MultiReturnOrbit> {
+    if returns != 1 {
+        return Err(Error::invalid(
+            "returns",
+            returns as f64,
+            "must be 1 for a loop with a delay: its orbits are found on the one-return map so far",
+        ));
+    }
+    let d = find_delayed_orbit(tl, guess, period, settings)?;
+    let o = d.orbit;
+    Ok(MultiReturnOrbit {
+        returns,
+        state: o.state,
+        period: o.period,
+        multipliers: o.multipliers,
+        spectral_radius: o.spectral_radius,
+        stability: o.stability,
+        residual: o.residual,
+        multiplier_accuracy: Some(d.multiplier_change),
+    })
 }
 
 /// `P^K(y)`, `DP^K(y)` on the variables, and the total time.
@@ -219,5 +265,6 @@ fn multi_n<const N: usize>(
             crate::time::orbit::OrbitStability::Unstable
         },
         residual: rn,
+        multiplier_accuracy: None,
     })
 }

@@ -17,10 +17,19 @@ fn same(a: &LoopOrbit, b: &LoopOrbit) -> bool {
         && (a.period - b.period).abs() <= 1e-6 * a.period
 }
 
+/// Whether the section point `y` is within 1e-4 of the orbit's section state `x` (relative to
+/// its largest entry).
+fn near(x: &[f64], y: &[f64]) -> bool {
+    let s = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    x.len() == y.len() && x.iter().zip(y).all(|(a, b)| (a - b).abs() <= 1e-4 * s)
+}
+
 /// The period-one orbits of `lp` that Newton reaches from up to 40 section points of `run`
 /// (evenly spaced), split into symmetric ones and one-sided ones (each with its mirror image,
 /// from the mirrored section point: a minimum of `e` of the mirror orbit, run on to its next
-/// maximum).
+/// maximum). A loop with a delay: the delayed orbits ([`crate::time::delayed::orbit`], each
+/// from the section point with its history held, as [`find_orbit`] takes one), a section point
+/// already on a found orbit skipped.
 ///
 /// # Errors
 ///
@@ -30,14 +39,21 @@ pub fn orbits_at(
     run: &LongRun,
     settings: &AttractorSettings,
 ) -> Result<(Vec<LoopOrbit>, Vec<LoopOrbit>)> {
-    let tl = lp.time_loop()?;
+    let tl = super::study_loop(lp)?;
     let os = settings.orbit();
     let n = run.returns.len();
     let mut sym: Vec<LoopOrbit> = Vec::new();
     let mut one: Vec<LoopOrbit> = Vec::new();
     let step = (n / 40).max(1);
+    let delayed = tl.delay.is_some();
     for i in (0..n).step_by(step) {
-        let Ok(o) = find_orbit(&tl, &run.section_points[i], run.returns[i].duration, &os) else {
+        let y = &run.section_points[i];
+        // A delayed orbit's search costs a Newton on the discretised history twice over: a
+        // section point already on a found orbit (to 1e-4 of its largest state) is not tried.
+        if delayed && sym.iter().chain(&one).any(|p| near(&p.state, y)) {
+            continue;
+        }
+        let Ok(o) = find_orbit(&tl, y, run.returns[i].duration, &os) else {
             continue;
         };
         if sym.iter().chain(&one).any(|p| same(p, &o)) {

@@ -96,7 +96,7 @@ fn max_abs<const N: usize>(
 /// failures.
 pub fn long_run(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result<LongRun> {
     settings.validate()?;
-    let tl = lp.time_loop()?;
+    let tl = super::study_loop(lp)?;
     let theta = theta_index(lp);
     dispatch!(tl.order(), long_run_n(&tl, theta, initial, settings))
 }
@@ -109,7 +109,8 @@ fn long_run_n<const N: usize>(
 ) -> Result<LongRun> {
     let model = Model::<N>::new(tl);
     let y0 = start_state(&model, tl, initial)?;
-    let mut runner = Runner::new(&model, 0.0, y0, s.hybrid())?;
+    // A delayed loop's driver starts from the loop's initial history ([`crate::time::delayed`]).
+    let mut runner = Runner::continuing(&model, 0.0, y0, s.hybrid(), None)?;
     let mut tracks: Vec<Track> = Vec::new();
     let mut steps: Vec<Piece<N>> = Vec::new();
     let mut prev = None;

@@ -239,6 +239,16 @@ impl<const N: usize> DelayedMap<'_, N> {
         admissible(self.model, y)
     }
 
+    /// The unknowns `z` with their state entries made admissible (an engine state on or
+    /// inside its stops: [`admissible`]).
+    pub(crate) fn projected(&self, mut z: DVector<f64>) -> DVector<f64> {
+        let y = self.state_of(&z);
+        for (j, &v) in self.vars.iter().enumerate() {
+            z[j] = y[v];
+        }
+        z
+    }
+
     pub(crate) fn unknowns(&self, y: &[f64; N], nodes: &[f64]) -> DVector<f64> {
         DVector::from_iterator(
             self.vars.len() + nodes.len(),
@@ -345,6 +355,22 @@ impl<const N: usize> DelayedMap<'_, N> {
         })
     }
 
+    /// The unknowns after the warm-up from the state `y0`: the history held at `e(y0)`, then
+    /// [`WARM_UP`] returns of the map, which give the state its own history.
+    ///
+    /// # Errors
+    ///
+    /// Those of a return ([`DelayedMap::run`]).
+    pub(crate) fn warmed(&mut self, y0: &[f64; N]) -> Result<DVector<f64>> {
+        let e0 = self.model.e(y0);
+        let mut z = self.unknowns(y0, &vec![e0; self.disc.nodes()]);
+        for _ in 0..WARM_UP {
+            let r = self.run(&z, false)?;
+            z = self.unknowns(&r.end, &r.nodes);
+        }
+        Ok(z)
+    }
+
     /// The scales of the unknowns over a return.
     pub(crate) fn scales(&self, ret: &DRet<N>) -> (f64, Vec<f64>) {
         let big = self
@@ -434,13 +460,7 @@ impl<const N: usize> NewtonProblem for OrbitNewton<'_, '_, N> {
         Ok((dp - DMatrix::identity(n, n)).lu().solve(&(-&x.r)))
     }
     fn trial(&mut self, x: &It<N>, dx: &DVector<f64>, lambda: f64) -> Result<It<N>> {
-        let z = &x.z + dx * lambda;
-        // Keep an engine state admissible.
-        let y = self.map.state_of(&z);
-        let mut z = z;
-        for (j, &v) in self.map.vars.iter().enumerate() {
-            z[j] = y[v];
-        }
+        let z = self.map.projected(&x.z + dx * lambda);
         let ret = self.map.run(&z, false)?;
         Ok(self.iterate(z, ret))
     }
@@ -584,13 +604,7 @@ fn find_n<const N: usize>(
     let y0 = admissible(&model, start_state(&model, lp, guess)?);
     let mut coarse = DelayedMap::new(&model, tau, HISTORY_NODES, period, settings, y0);
     let vars = coarse.vars.clone();
-    // The warm-up: the held history, then the map's own.
-    let e0 = model.e(&y0);
-    let mut z = coarse.unknowns(&y0, &[e0; HISTORY_NODES]);
-    for _ in 0..WARM_UP {
-        let r = coarse.run(&z, false)?;
-        z = coarse.unknowns(&r.end, &r.nodes);
-    }
+    let z = coarse.warmed(&y0)?;
     let c = solve(&mut coarse, z, settings)?;
     // The finer discretisation from the coarse orbit's history.
     let k = vars.len();
