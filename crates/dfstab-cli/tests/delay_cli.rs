@@ -33,6 +33,8 @@ fn zero_delay_is_byte_identical() {
         vec![
             "margins", "--a0", "10", "--xi", "0.7", "--wn", "5", "--a1", "5",
         ],
+        // The exact branches with `--delay 0` are the undelayed ones (no delayed map).
+        vec!["boundaries", "--exact", "--a0", "20", "--wn", "2"],
     ] {
         for fmt in ["json", "csv"] {
             let mut plain = args.clone();
@@ -134,15 +136,87 @@ fn bad_delays_are_refused() {
     assert_bad(&["linear", "--loop", &f], "delay (loop file line 6)");
 }
 
+/// `boundaries --exact --delay` (issue 23): the exact branches of the delayed loop, each point
+/// and bifurcation with its multipliers' accuracy (JSON, and the table's and CSV's last column,
+/// empty on the describing-function rows); a negative delay and a user's history are refused
+/// with one line naming them. Figure 12's curve a0 40, wn 4 up to a1 = 40 (the stable branch
+/// from the upper linear crossing, seeded at 35).
+#[test]
+fn boundaries_exact_takes_a_delay() {
+    let args = [
+        "boundaries",
+        "--exact",
+        "--a0",
+        "40",
+        "--wn",
+        "4",
+        "--a1-max",
+        "40",
+        "--delay",
+        "0.02",
+    ];
+    let mut a = args.to_vec();
+    a.extend(["--format", "json"]);
+    let v = json(&a);
+    let l = &v["loops"][0];
+    assert_eq!(l["loop"]["delay"], 0.02);
+    assert!(!l["branches"].as_array().unwrap().is_empty());
+    let ex = &l["exact"];
+    let branches = ex["branches"].as_array().unwrap();
+    assert!(!branches.is_empty(), "{ex}");
+    let mut n = 0;
+    for b in branches {
+        for p in b["points"].as_array().unwrap() {
+            let acc = p["multiplier_accuracy"].as_f64().unwrap();
+            assert!((0.0..1e-2).contains(&acc), "{p}");
+            n += 1;
+        }
+    }
+    for b in ex["bifurcations"].as_array().unwrap() {
+        assert!(b["multiplier_accuracy"].as_f64().is_some(), "{b}");
+    }
+    let mut a = args.to_vec();
+    a.extend(["--format", "csv"]);
+    let out = dfstab(&a);
+    assert!(out.status.success(), "{out:?}");
+    let csv = String::from_utf8(out.stdout).unwrap();
+    let mut lines = csv.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .ends_with(",source,amplitudes,multiplier_accuracy"));
+    let (mut df, mut exact) = (0, 0);
+    for row in lines {
+        let last = row.rsplit(',').next().unwrap();
+        if row.contains(",exact,") {
+            exact += 1;
+            assert!(last.parse::<f64>().is_ok(), "{row}");
+        } else {
+            df += 1;
+            assert!(last.is_empty(), "{row}");
+        }
+    }
+    assert_eq!(exact, n);
+    assert!(df > 0);
+    assert_bad(&["boundaries", "--exact", "--delay", "-0.02"], "delay");
+    // A periodic orbit does not depend on the initial history: refused, named.
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(
+        dir.path(),
+        "h.toml",
+        "[vehicle]\npreset = \"max-q\"\n[autopilot]\na0 = 20.0\na1 = 35.0\ndelay = 0.02\n\
+         history = { t = [-0.02, 0.0], value_deg = [0.0, 1.0] }\n[engine]\nxi = 0.4\nwn = 2.0\n",
+    );
+    assert_bad(
+        &["boundaries", "--exact", "--loop", &f, "--a1-max", "20"],
+        "history",
+    );
+}
+
 #[test]
 fn time_domain_refuses_a_delay() {
     let dir = tempfile::tempdir().unwrap();
     let v = write(dir.path(), "v.toml", VEHICLE);
-    const MSG: &str = "the time domain does not take a delay yet";
-    assert_bad(
-        &["boundaries", "--exact", "--delay", "0.05", "--a1-max", "40"],
-        MSG,
-    );
     // `orbit --continue` takes the delay (this loop settles: no orbit to start from).
     assert_bad(
         &["orbit", "--continue", "4:6", "--loop", &v],

@@ -6,6 +6,7 @@ use dfstab::balance::{boundaries, ContinuationOptions, SearchBox};
 use dfstab::describing::EngineDf;
 use dfstab::feedback::Loop;
 use dfstab::paper::exact::{exact_curve, exact_curves, ExactSettings};
+use dfstab::time::continuation::ContinuationSettings;
 use dfstab::time::orbit::orbit_from_run;
 use dfstab::time::orbit::OrbitSettings;
 use dfstab::time::sim::{simulate, TimeSimSettings};
@@ -186,4 +187,172 @@ fn verdict_comparison_at_the_worked_example() {
         "{}",
         o.spectral_radius
     );
+}
+
+/// Where [`fold_of_a0_40`] seeds (the default seed gain).
+const SEED: f64 = 35.0;
+
+/// The exact curve of figure 12's `(a0 40, wn 4)` (xi 0.4, beta_l 90) with the delay `tau`,
+/// seeded at `a1 = 35` on the describing-function branch through it (the stable cycles grown
+/// from the upper linear crossing; the delayed loop's own, as `boundaries --exact --delay` takes
+/// them) and continued over `(0, 56]` (200 points at most: at 0.005 s the branch takes 145 to
+/// its fold), with its one located fold of a finite amplitude. (The delayed branch shrinking to
+/// the equilibrium at the crossing may also report a fold there, at `sigma` about 1e-3 where the
+/// delayed map's finite differences reach their noise floor: at 0.005 s, a1 33.786.)
+fn fold_of_a0_40(tau: f64) -> (Loop, dfstab::paper::exact::ExactCurve, usize) {
+    use dfstab::balance::BoundaryCurves;
+    use dfstab::paper::exact::exact_curve_of;
+    use dfstab::time::continuation::BifurcationKind;
+    let d = ExactSettings::default();
+    let settings = ExactSettings {
+        seed_gains: vec![SEED],
+        a1_max: 56.0,
+        continuation: ContinuationSettings {
+            max_points: 200,
+            ..d.continuation
+        },
+        ..d
+    };
+    let base = Loop::lester(&Vehicle::max_q(), 40.0, SEED, 0.4, 4.0, 90.0)
+        .unwrap()
+        .with_delay(tau)
+        .unwrap();
+    let opts = ContinuationOptions {
+        a1_max: settings.a1_max,
+        ..ContinuationOptions::default()
+    };
+    let (branches, linear_a1) = base.boundaries(&opts, false).unwrap();
+    let through = |b: &dfstab::balance::Branch| {
+        b.points
+            .windows(2)
+            .any(|w| (w[0].a1 - SEED) * (w[1].a1 - SEED) <= 0.0)
+    };
+    let df = BoundaryCurves {
+        xi: 0.4,
+        a0: 40.0,
+        wn: 4.0,
+        branches: branches.into_iter().filter(through).collect(),
+        linear_a1,
+    };
+    assert!(!df.branches.is_empty());
+    let t = std::time::Instant::now();
+    let c = exact_curve_of(&base, &df, &settings).unwrap();
+    eprintln!(
+        "tau {tau}: {:?} points, ends {:?}, bifurcations {:?}, failed {:?}, {:.2} s",
+        c.branches
+            .iter()
+            .map(|b| b.branch.points.len())
+            .collect::<Vec<_>>(),
+        c.branches.iter().map(|b| b.branch.end).collect::<Vec<_>>(),
+        c.bifurcations
+            .iter()
+            .map(|b| (b.kind, b.point.gain, b.point.sigma, b.gain_bracket))
+            .collect::<Vec<_>>(),
+        c.failed_seeds,
+        t.elapsed().as_secs_f64()
+    );
+    let folds: Vec<usize> = (0..c.bifurcations.len())
+        .filter(|&i| {
+            let b = &c.bifurcations[i];
+            b.kind == BifurcationKind::Fold && b.point.sigma.is_some_and(|s| s > 0.1)
+        })
+        .collect();
+    assert_eq!(folds.len(), 1, "{:?}", c.bifurcations);
+    let f = folds[0];
+    (base, c, f)
+}
+
+/// `boundaries --exact --delay` (issue 23): figure 12's curve `a0 = 40, wn = 4` has a stable
+/// exact branch born at the upper linear crossing, which ends at a fold (52.459 without a delay,
+/// as `boundaries --exact` finds it from a1 = 35). With a delay of 0.02 s the fold (the delayed
+/// return map's orbits, continued by the delayed continuation, with their multipliers'
+/// accuracy) is checked by runs of the delayed loop from the fold orbit's section state 1 %
+/// either side in a1: below it the run settles on a stable orbit of the branch (its sigma
+/// between the branch's neighbouring points), above it the motion leaves the branch (it reaches the
+/// stops, which no orbit of the branch does, and does not settle). The fold
+/// moves continuously with the delay: at 0.005 s it lies between the undelayed and the 0.02 s
+/// one.
+#[test]
+fn delayed_fold_of_figure_12_is_checked_by_runs() {
+    use dfstab::time::measure::Outcome;
+    use dfstab::time::orbit::OrbitStability;
+    let (_, c0, f0) = fold_of_a0_40(0.0);
+    let (_, c1, f1) = fold_of_a0_40(0.005);
+    let (base, c2, f2) = fold_of_a0_40(0.02);
+    let (g0, g1, g2) = (
+        c0.bifurcations[f0].point.gain,
+        c1.bifurcations[f1].point.gain,
+        c2.bifurcations[f2].point.gain,
+    );
+    eprintln!("fold a1: {g0} (no delay), {g1} (0.005 s), {g2} (0.02 s)");
+    assert!((g0 - 52.458993).abs() < 1e-5, "{g0}");
+    assert!(g2 < g1 && g1 < g0, "{g0} {g1} {g2}");
+    assert!(g0 - g2 < 0.1 * g0, "{g0} {g2}");
+    assert!(c0.bifurcations[f0]
+        .point
+        .orbit
+        .multiplier_accuracy
+        .is_none());
+    let fold = &c2.bifurcations[f2];
+    let acc = fold.point.orbit.multiplier_accuracy.unwrap();
+    let sf = fold.point.sigma.unwrap();
+    eprintln!(
+        "0.02 s fold: sigma {sf}, w {}, multiplier accuracy {acc:.1e}",
+        fold.point.orbit.w
+    );
+    assert!(acc < 1e-3, "{acc}");
+    assert_eq!(fold.point.orbit.events, 0);
+    let bl = 90f64.to_radians();
+    let branch = &c2.branches[fold.branch].branch.points;
+    for (k, inside) in [(0.99, true), (1.01, false)] {
+        let a1 = k * g2;
+        let tl = base.with_gain(a1).simulation_loop().unwrap();
+        let t = std::time::Instant::now();
+        let run = simulate(
+            &tl,
+            &fold.point.orbit.state,
+            600.0,
+            &TimeSimSettings::default(),
+        )
+        .unwrap();
+        eprintln!(
+            "a1 {a1}: {:?}, sigma {:?}, w {:?}, events/period {:?}, change {:?}, until {} s ({:.2} s)",
+            run.result.outcome,
+            run.result.amplitude.map(|a| a / bl),
+            run.result.w,
+            run.result.events_per_period,
+            run.result.cycle_change,
+            run.result.t_final,
+            t.elapsed().as_secs_f64()
+        );
+        if !inside {
+            // The branch's orbits never reach the stops; this motion does, and does not
+            // settle on any periodic orbit.
+            assert_eq!(run.result.outcome, Outcome::Oscillation);
+            assert!(run.result.events_per_period.is_some_and(|e| e > 0.0));
+            continue;
+        }
+        assert!(matches!(
+            run.result.outcome,
+            Outcome::LimitCycle | Outcome::Oscillation
+        ));
+        let o = orbit_from_run(&tl, &run, &OrbitSettings::default()).unwrap();
+        let so = o.amplitude / bl;
+        assert_eq!(o.stability, OrbitStability::Stable);
+        // The stable points of the branch either side of a1 bracket the settled orbit's sigma.
+        let stable: Vec<_> = branch
+            .iter()
+            .filter(|p| p.orbit.stability == OrbitStability::Stable)
+            .collect();
+        let bracket = stable
+            .windows(2)
+            .find(|w| (w[0].gain - a1) * (w[1].gain - a1) <= 0.0)
+            .expect("stable points either side");
+        let (lo, hi) = (
+            bracket[0].sigma.unwrap().min(bracket[1].sigma.unwrap()),
+            bracket[0].sigma.unwrap().max(bracket[1].sigma.unwrap()),
+        );
+        eprintln!("settled sigma {so} in the branch's [{lo}, {hi}] (fold {sf})");
+        assert!(lo <= so && so <= hi && so < sf, "{so} [{lo}, {hi}]");
+    }
 }

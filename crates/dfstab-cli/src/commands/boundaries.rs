@@ -29,7 +29,9 @@ pub struct Args {
     /// periodic orbits of the nonlinear loop seeded on every describing-function branch (at
     /// a1 = 35 where it passes, else mid-branch) and continued in a1, with their stability from
     /// the Floquet multipliers, their bifurcations (fold, flip, Neimark-Sacker, grazing, symmetry
-    /// breaking) and the describing function's relative error in sigma and w along them.
+    /// breaking) and the describing function's relative error in sigma and w along them. With a
+    /// delay (--delay or the loop file's) the orbits are those of the delayed loop, the history
+    /// over [-delay, 0] in their state, each with its multiplier_accuracy.
     #[arg(long)]
     exact: bool,
     /// Output format.
@@ -45,8 +47,9 @@ const DEFAULTS: Defaults = Defaults {
     a1: &[resolve::PAPER_A1],
 };
 
-/// The row fields of `boundaries` (docs/output.md).
-fn header(engine: bool, exact: bool) -> Vec<&'static str> {
+/// The row fields of `boundaries` (docs/output.md); `delayed`: the exact rows' multipliers'
+/// accuracy last.
+fn header(engine: bool, exact: bool, delayed: bool) -> Vec<&'static str> {
     let mut h = vec!["branch", "gain", "amplitude"];
     if engine {
         h.push("sigma");
@@ -56,6 +59,9 @@ fn header(engine: bool, exact: bool) -> Vec<&'static str> {
         h.push("source");
     }
     h.push("amplitudes");
+    if exact && delayed {
+        h.push("multiplier_accuracy");
+    }
     h
 }
 
@@ -84,12 +90,6 @@ pub fn run(args: &Args) -> Result<()> {
         &DEFAULTS,
         &Work::new("boundaries", limits::CURVES, 100_000),
     )?;
-    if args.exact {
-        // The exact branches are periodic orbits of the time domain.
-        loops.items[0]
-            .lp
-            .require_undelayed("the exact branches of boundaries --exact")?;
-    }
     if args.exact && !resolve::is_paper_loop(&loops.items[0].lp) {
         bail!(
             "--exact works on the paper's loop only (the rigid vehicle with the engine, no modes \
@@ -113,42 +113,39 @@ pub fn run(args: &Args) -> Result<()> {
         })
         .collect::<dfstab::Result<Vec<_>>>()?;
     bar.finish_and_clear();
+    let delayed = loops.items.iter().any(|item| item.lp.delay() > 0.0);
     let exact = if args.exact {
         let settings = dfstab::paper::exact::ExactSettings {
             a1_max: args.a1_max,
             ..Default::default()
         };
-        let mut all = Vec::new();
-        for (item, (branches, crossings, _)) in loops.items.iter().zip(&traced) {
-            let l = &item.lp;
-            let (
-                Some(dfstab::nonlinearity::Element::Engine {
+        // One curve a task (each sequential: the result does not depend on the threads).
+        let bar = progress::bar(loops.items.len() as u64, "exact curves", false);
+        let all = loops
+            .items
+            .par_iter()
+            .zip(&traced)
+            .map(|(item, (branches, crossings, _))| {
+                let l = &item.lp;
+                let (Some(dfstab::nonlinearity::Element::Engine { xi, wn, .. }), Some(a0)) =
+                    (l.element.single(), l.a0)
+                else {
+                    bail!("--exact works on the paper's loop only");
+                };
+                let curve = BoundaryCurves {
                     xi,
+                    a0,
                     wn,
-                    beta_limit_deg,
-                    ..
-                }),
-                Some(a0),
-                Some(plant),
-            ) = (l.element.single(), l.a0, &l.plant)
-            else {
-                bail!("--exact works on the paper's loop only");
-            };
-            let curve = BoundaryCurves {
-                xi,
-                a0,
-                wn,
-                branches: branches.clone(),
-                linear_a1: crossings.clone(),
-            };
-            let mut found = dfstab::paper::exact::exact_curves(
-                &plant.vehicle,
-                &[curve],
-                beta_limit_deg,
-                &settings,
-            )?;
-            all.push(found.pop());
-        }
+                    branches: branches.clone(),
+                    linear_a1: crossings.clone(),
+                };
+                // The loop itself: its vehicle, stop angle and delay (one source).
+                let c = dfstab::paper::exact::exact_curve_of(l, &curve, &settings)?;
+                bar.inc(1);
+                Ok(Some(c))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        bar.finish_and_clear();
         Some(all)
     } else {
         None
@@ -194,6 +191,9 @@ pub fn run(args: &Args) -> Result<()> {
                 row.push(super::ring_cycles::amplitudes_cell(&amplitudes_of(
                     p, *scale,
                 )));
+                if args.exact && delayed {
+                    row.push(Cell::Empty);
+                }
                 out.rows.push(row);
             }
         }
@@ -201,7 +201,7 @@ pub fn run(args: &Args) -> Result<()> {
             out.key("exact", exact_json(ex, *scale))?;
             for (k, b) in ex.branches.iter().enumerate() {
                 for p in &b.branch.points {
-                    out.rows.push(vec![
+                    let mut row = vec![
                         Cell::Int(k),
                         Cell::Num(p.gain),
                         Cell::Opt(p.sigma.map(|s| s * scale)),
@@ -211,18 +211,27 @@ pub fn run(args: &Args) -> Result<()> {
                         Cell::Empty,
                         Cell::text("exact"),
                         Cell::Empty,
-                    ]);
+                    ];
+                    if delayed {
+                        row.push(Cell::Opt(p.orbit.multiplier_accuracy));
+                    }
+                    out.rows.push(row);
                 }
             }
         }
         outs.push(out);
     }
-    render::print(args.format, &loops, &header(engine, args.exact), outs)
+    render::print(
+        args.format,
+        &loops,
+        &header(engine, args.exact, delayed),
+        outs,
+    )
 }
 
 /// The JSON of one loop's exact curve: branches (points with `gain`, `amplitude`, `sigma`, `w`,
-/// period, stability, spectral radius, events; the seed; the end; the describing function's
-/// error), bifurcations and failed seeds.
+/// period, stability, spectral radius, events, and with a delay `multiplier_accuracy`; the
+/// seed; the end; the describing function's error), bifurcations and failed seeds.
 fn exact_json(c: &dfstab::paper::exact::ExactCurve, scale: f64) -> Value {
     serde_json::json!({
         "branches": c.branches.iter().map(|b| serde_json::json!({
@@ -231,18 +240,30 @@ fn exact_json(c: &dfstab::paper::exact::ExactCurve, scale: f64) -> Value {
                      "df_w": b.seed.df_w},
             "end": b.branch.end,
             "detail": b.branch.detail,
-            "points": b.branch.points.iter().map(|p| serde_json::json!({
-                "gain": p.gain, "amplitude": p.sigma.map(|s| s * scale), "sigma": p.sigma,
-                "w": p.orbit.w, "period": p.orbit.period,
-                "stability": p.orbit.stability, "spectral_radius": p.orbit.spectral_radius,
-                "events": p.orbit.events,
-            })).collect::<Vec<_>>(),
+            "points": b.branch.points.iter().map(|p| {
+                let mut j = serde_json::json!({
+                    "gain": p.gain, "amplitude": p.sigma.map(|s| s * scale), "sigma": p.sigma,
+                    "w": p.orbit.w, "period": p.orbit.period,
+                    "stability": p.orbit.stability, "spectral_radius": p.orbit.spectral_radius,
+                    "events": p.orbit.events,
+                });
+                if let Some(a) = p.orbit.multiplier_accuracy {
+                    j["multiplier_accuracy"] = a.into();
+                }
+                j
+            }).collect::<Vec<_>>(),
             "df_error": b.df_error,
         })).collect::<Vec<_>>(),
-        "bifurcations": c.bifurcations.iter().map(|b| serde_json::json!({
-            "kind": b.kind, "gain": b.point.gain, "sigma": b.point.sigma, "w": b.point.orbit.w,
-            "branch": b.branch, "gain_bracket": b.gain_bracket,
-        })).collect::<Vec<_>>(),
+        "bifurcations": c.bifurcations.iter().map(|b| {
+            let mut j = serde_json::json!({
+                "kind": b.kind, "gain": b.point.gain, "sigma": b.point.sigma,
+                "w": b.point.orbit.w, "branch": b.branch, "gain_bracket": b.gain_bracket,
+            });
+            if let Some(a) = b.point.orbit.multiplier_accuracy {
+                j["multiplier_accuracy"] = a.into();
+            }
+            j
+        }).collect::<Vec<_>>(),
         "failed_seeds": c.failed_seeds,
     })
 }

@@ -63,7 +63,8 @@
 //!
 //! Those of [`crate::time::continuation`]: branches end at grazing corners the corrector cannot
 //! turn, where orbits stop returning to the section, or at `max_points`; an exact branch that
-//! no describing-function branch comes near is not found.
+//! no describing-function branch comes near is not found. With a delay, also where an impact on
+//! a stop passes through the section (the crate's hazards page, "Exact curves with a delay").
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -185,7 +186,8 @@ fn df_at(points: &[CurvePoint], a1: f64) -> Option<(f64, f64)> {
 }
 
 /// The exact curves for one describing-function curve `df` of the paper's loop with `vehicle`
-/// and stop angle `beta_limit_deg` (see the module docs).
+/// and stop angle `beta_limit_deg`, without a delay (see the module docs): [`exact_curve_of`]
+/// on [`Loop::lester`].
 ///
 /// # Errors
 ///
@@ -198,6 +200,46 @@ pub fn exact_curve(
     settings: &ExactSettings,
 ) -> Result<ExactCurve> {
     require_positive("a1_max", settings.a1_max)?;
+    let base = Loop::lester(
+        vehicle,
+        df.a0,
+        settings.a1_max,
+        df.xi,
+        df.wn,
+        beta_limit_deg,
+    )?;
+    exact_curve_of(&base, df, settings)
+}
+
+/// The exact curves for one describing-function curve `df` of the paper's loop `base` (its
+/// vehicle, stop angle and delay; its gain `a1` is replaced by each seed's), see the module
+/// docs. With a delay (`base.delay() > 0`) the orbits are those of the delayed return map
+/// ([`crate::time::delayed::orbit`], the history over `[-tau, 0]` part of the state) and their
+/// continuation the delayed one ([`crate::time::continuation::continue_orbit`] dispatches to
+/// it); each point carries its multipliers' accuracy ([`LoopOrbit::multiplier_accuracy`]).
+///
+/// # Errors
+///
+/// Bad settings ([`crate::Error::InvalidParameter`]); a loop that is not an engine loop
+/// (`element`); a user's initial history (named `history`: periodic orbits do not depend on
+/// it, the search starts from the linearised cycles). Seeds that fail are listed, not errors.
+///
+/// [`LoopOrbit::multiplier_accuracy`]: crate::time::orbit::LoopOrbit::multiplier_accuracy
+pub fn exact_curve_of(
+    base: &Loop,
+    df: &BoundaryCurves,
+    settings: &ExactSettings,
+) -> Result<ExactCurve> {
+    require_positive("a1_max", settings.a1_max)?;
+    base.require_default_history("the exact branches (boundaries --exact)")?;
+    let Some(crate::nonlinearity::Element::Engine { beta_limit_deg, .. }) = base.element.single()
+    else {
+        return Err(crate::Error::invalid(
+            "element",
+            0.0,
+            "the exact curves of figures 12-13 need the paper's loop (one engine with stops)",
+        ));
+    };
     let cs = ContinuationSettings {
         gain_min: 1e-3 * settings.a1_max,
         gain_max: settings.a1_max,
@@ -241,7 +283,7 @@ pub fn exact_curve(
             if !(seed.a1 > cs.gain_min && seed.a1 <= cs.gain_max) {
                 continue;
             }
-            let l = Loop::lester(vehicle, df.a0, seed.a1, df.xi, df.wn, beta_limit_deg)?;
+            let l = base.with_gain(seed.a1);
             let orbit =
                 match orbit_near_cycle(&l, seed.df_sigma, seed.df_w, &OrbitSettings::default()) {
                     Ok(o) => o,

@@ -887,7 +887,10 @@ pub fn orbit_from_run(
 /// saddle) is hardly left in a quarter period, so Newton can converge to the saddle orbit too.
 /// It lets a step grow by up to 10 times (not [`TimeSimSettings`]'s 1.1, which pays off only
 /// over long runs): its section point, and so every exact curve of `dfstab report --exact` that
-/// is continued from it, stays what it was before that default.
+/// is continued from it, stays what it was before that default. With a delay the loop is
+/// [`crate::feedback::Loop::simulation_loop`] (the run starts from the loop's initial history)
+/// and Newton that of [`crate::time::delayed::orbit`] (the history in the state), as
+/// [`find_orbit`] takes it.
 ///
 /// [`TimeSimSettings`]: crate::time::sim::TimeSimSettings
 ///
@@ -903,7 +906,7 @@ pub fn orbit_near_cycle(
 ) -> Result<LoopOrbit> {
     require_positive("amplitude", amplitude)?;
     require_positive("w", w)?;
-    let tl = lp.exact_loop()?;
+    let tl = lp.simulation_loop()?;
     let init = lp.cycle_start(amplitude, w)?;
     let period = std::f64::consts::TAU / w;
     let run = crate::time::sim::simulate(
