@@ -68,6 +68,36 @@
 //! checkpoints amplify a one-ulp change of `sin` past any tolerance; only a bit-identical speed-up
 //! of the simulation is open.
 //!
+//! Session 11 (helper sim9; load average 7-14 throughout, four other helpers building, no quiet
+//! minute). The branch removes code written twice (the drivers' event loop, the chain's
+//! period quadrature, the CLI's run set-up); the integration and the measurement are untouched
+//! and every output is main's (the plain report's folder `diff -r` identical). Main's bench
+//! binary and the branch's alternated, 1 s measurements, load average 8.6-8.9: general
+//! `beta_l` 90 8.40/8.45/8.58 ms (main) against 8.33/8.15/8.47 ms (branch), the replaced
+//! simulator 7.47/7.33/7.69 against 7.49/7.57/7.82 ms (1.12x, 1.15x, 1.12x main; 1.11x, 1.08x,
+//! 1.08x branch); 3 s measurements at load 12-14, `beta_l` 90/45: general 16.97/18.12 and
+//! 16.87/18.10 ms (main) against 17.75/17.84 and 19.49/19.22 ms (branch), replaced
+//! 16.39/15.70, 16.55/18.18, 16.61/15.79, 17.46/16.13 ms: 1.00-1.19x either binary. Where the
+//! time goes, counted (callgrind, 7 runs of `beta_l` 90 in each group of main's binary): the
+//! general path 155.9 M instructions, 16 751 steps (7.4 k instructions a step), the replaced
+//! simulator 152.4 M, 18 802 steps (6.1 k a step; its analysis alone 37.2 M against about 20 M
+//! for the general one's): the general path takes 11 % fewer steps (`max_step_growth` 1.1) and
+//! executes 2 % more instructions, so the 10 % left is in the cost of a step's instructions,
+//! not in their number.
+//!
+//! Tried and not kept (session 11): deciding the sign of `e'` on a whole piece from rigorous
+//! bounds (the enclosure of the dense output's projections `-C A x` and `beta`, and Taylor
+//! bounds of `sin` on `[-pi/2, pi/2]`), so that the section search evaluates no sample of a
+//! piece away from `e' = 0`: the same crossings bit for bit on 150 s at both stop angles, with a
+//! disturbance's offsets and with the coupling `u = beta`, half the pieces decided, but 1 % fewer
+//! instructions in all (`Track::e_dot` 5.06 M -> 2.58 M, the bounds +2.1 M), and its binary
+//! measured 1.32x slower (11.1 against 8.4 ms, three alternations) with the integrator's
+//! instruction count identical to the last instruction (66 683 561 in `Dop853::step_into`, its
+//! share of the samples 36 % -> 51 %): a code or data layout effect on the integrator, the same
+//! code run slower. At this machine's noise a change of the general path can move the ratio by
+//! more than the 10 % it is held to without changing a computed number; a timing taken on one
+//! build is not evidence of a speed-up.
+//!
 //! Before the unification (paper-only simulator, 2 shared cores, load average 4-5): `beta_l` 90 deg
 //! 3.48 ms, 45 deg 3.34 ms; with the Runge-Kutta stages written out, 2.977 ms and 2.654 ms.
 // criterion_group! generates an undocumented function.

@@ -56,7 +56,7 @@ use crate::hybrid::{Control, HybridSettings, RunEnd};
 use crate::nonlinearity::Element;
 use crate::ode::{brent_root, DenseStep, Dop853, OdeSystem};
 use crate::statics::StaticNonlinearity;
-use crate::time::element::{ElementMode, Model, Seg};
+use crate::time::element::{require_events, ElementMode, Model, Seg};
 use crate::time::history::{InitialHistory, InputHistory};
 
 /// Samples of `e` per step for its crossings of the breakpoints.
@@ -274,6 +274,24 @@ impl<const N: usize> OdeSystem<N> for DelayedRhs<'_, N> {
 }
 
 /// The integrator's settings of a delayed run: steps of at most `tau` (the method of steps).
+/// A delayed driver's integrator at `(t0, y)` in the mode of `state`, with its history, its steps
+/// at most `tau` ([`capped`]).
+fn integrator<const N: usize>(
+    model: &Model<N>,
+    state: &DelayState,
+    tau: f64,
+    t0: f64,
+    y: [f64; N],
+    settings: &HybridSettings,
+) -> Result<Dop853<N>> {
+    Dop853::new(
+        &DelayedRhs::new(model, state.mode, &state.hist, tau),
+        t0,
+        y,
+        capped(settings, tau),
+    )
+}
+
 fn capped(settings: &HybridSettings, tau: f64) -> crate::ode::OdeSettings {
     let mut ode = settings.ode;
     ode.h_max = ode.h_max.min(tau);
@@ -389,6 +407,19 @@ fn mode_of(element: &Element, w: f64) -> ElementMode {
     }
 }
 
+/// Where a delayed driver of each kind starts: `(model, tau, history, t0, y0, settings,
+/// carried)`, the loop, its delay and initial history, the time and state, the settings, and
+/// the previous disturbance segment's state when the run continues one.
+struct Start<'a, 'h, const N: usize>(
+    &'a Model<N>,
+    f64,
+    &'h InitialHistory,
+    f64,
+    [f64; N],
+    HybridSettings,
+    Option<DelayState>,
+);
+
 /// The driver of a loop with a delay (see the module docs): one for each kind of element.
 pub(crate) enum DelayedDriver<'a, const N: usize> {
     /// The memoryless elements.
@@ -414,22 +445,14 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
             .as_ref()
             .ok_or_else(|| Error::invalid("delay", 0.0, "must be > 0 for the delayed driver"))?;
         check_element(&model.element, delay.tau)?;
-        if settings.max_events == 0 {
-            return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
-        }
-        let (tau, history) = (delay.tau, &delay.history);
+        require_events(&settings)?;
+        let start = Start(model, delay.tau, &delay.history, t0, y0, settings, carried);
         Ok(if let Element::Engine { .. } = model.element {
-            DelayedDriver::Engine(engine::EngineDriver::new(
-                model, tau, history, t0, y0, settings, carried,
-            )?)
+            DelayedDriver::Engine(engine::EngineDriver::new(start)?)
         } else if has_state(&model.element) {
-            DelayedDriver::Modes(modes::ModesDriver::new(
-                model, tau, history, t0, y0, settings, carried,
-            )?)
+            DelayedDriver::Modes(modes::ModesDriver::new(start)?)
         } else {
-            DelayedDriver::Static(StaticDriver::new(
-                model, tau, history, t0, y0, settings, carried,
-            )?)
+            DelayedDriver::Static(StaticDriver::new(start)?)
         })
     }
 
@@ -512,15 +535,8 @@ pub(crate) struct StaticDriver<'a, const N: usize> {
 impl<'a, const N: usize> StaticDriver<'a, N> {
     /// A driver at `(t0, y0)`, continuing `carried` (the previous disturbance segment's run) or
     /// starting a run with the loop's initial history.
-    fn new(
-        model: &'a Model<N>,
-        tau: f64,
-        history: &InitialHistory,
-        t0: f64,
-        y0: [f64; N],
-        settings: HybridSettings,
-        carried: Option<DelayState>,
-    ) -> Result<Self> {
+    fn new(start: Start<'a, '_, N>) -> Result<Self> {
+        let Start(model, tau, history, t0, y0, settings, carried) = start;
         let e0 = model.e(&y0);
         let levels = levels(&model.element);
         let samples = fresh_samples(&carried, history);
@@ -553,12 +569,7 @@ impl<'a, const N: usize> StaticDriver<'a, N> {
         }
         let mut y = y0;
         y[N - 2] = state.hist.eval(t0 - tau).0;
-        let ode = Dop853::new(
-            &DelayedRhs::new(model, state.mode, &state.hist, tau),
-            t0,
-            y,
-            capped(&settings, tau),
-        )?;
+        let ode = integrator(model, &state, tau, t0, y, &settings)?;
         Ok(Self {
             model,
             tau,

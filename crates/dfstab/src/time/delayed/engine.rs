@@ -17,12 +17,12 @@
 
 use std::cell::{Cell, RefCell};
 
-use super::{capped, DelayState};
+use super::{capped, DelayState, Start};
 use crate::error::Result;
 use crate::hybrid::{Control, EngineSystem, HybridDriver, HybridSettings, Mode, RunEnd};
 use crate::labels::EventKind;
 use crate::time::element::{ElementMode, Model, Seg};
-use crate::time::history::{InitialHistory, InputHistory};
+use crate::time::history::InputHistory;
 use crate::time::measure::StopEvents;
 
 /// The loop's engine with the delayed command.
@@ -70,15 +70,8 @@ pub(crate) struct EngineDriver<'a, const N: usize> {
 
 impl<'a, const N: usize> EngineDriver<'a, N> {
     /// A driver at `(t0, y0)`, continuing `carried` or starting with the loop's history.
-    pub(super) fn new(
-        model: &'a Model<N>,
-        tau: f64,
-        history: &InitialHistory,
-        t0: f64,
-        y0: [f64; N],
-        settings: HybridSettings,
-        carried: Option<DelayState>,
-    ) -> Result<Self> {
+    pub(super) fn new(start: Start<'a, '_, N>) -> Result<Self> {
+        let Start(model, tau, history, t0, y0, settings, carried) = start;
         let state = DelayState::begin(carried, history, (model.e(&y0), t0, tau), |_| {
             ElementMode::Engine(Mode::Free)
         });

@@ -29,14 +29,13 @@
 // Exact comparisons are intended: scheduled times are reached exactly, states set exactly.
 #![allow(clippy::float_cmp)]
 
-use super::{capped, schedule, DelayState, DelayedRhs, EventLog, What};
+use super::{integrator, schedule, DelayState, DelayedRhs, EventLog, Start, What};
 use crate::error::Result;
 use crate::hybrid::{Control, HybridSettings, RunEnd};
 use crate::nonlinearity::Element;
 use crate::ode::{locate_first_event, DenseStep, Direction, Dop853};
 use crate::statics::StaticNonlinearity;
 use crate::time::element::{backlash_start, hysteresis_start, ElementMode, Ev, Model, Seg};
-use crate::time::history::InitialHistory;
 
 /// The element's output in `mode` from the delayed input `w` and its state `s`.
 pub(super) fn output(element: &Element, mode: ElementMode, w: f64, s: f64) -> f64 {
@@ -143,26 +142,14 @@ pub(crate) struct ModesDriver<'a, const N: usize> {
 
 impl<'a, const N: usize> ModesDriver<'a, N> {
     /// A driver at `(t0, y0)`, continuing `carried` or starting with the loop's history.
-    pub(super) fn new(
-        model: &'a Model<N>,
-        tau: f64,
-        history: &InitialHistory,
-        t0: f64,
-        y0: [f64; N],
-        settings: HybridSettings,
-        carried: Option<DelayState>,
-    ) -> Result<Self> {
+    pub(super) fn new(start: Start<'a, '_, N>) -> Result<Self> {
+        let Start(model, tau, history, t0, y0, settings, carried) = start;
         let mut y = y0;
         let state = DelayState::begin(carried, history, (model.e(&y0), t0, tau), |h| {
             let (w, wd) = h.eval(t0 - tau);
             initial_mode(model, w, wd, &mut y)
         });
-        let ode = Dop853::new(
-            &DelayedRhs::new(model, state.mode, &state.hist, tau),
-            t0,
-            y,
-            capped(&settings, tau),
-        )?;
+        let ode = integrator(model, &state, tau, t0, y, &settings)?;
         Ok(Self {
             model,
             tau,

@@ -328,9 +328,7 @@ impl<S: Switched<N>, const N: usize> Switching<S, N> {
         settings: HybridSettings,
         guard: (&'static str, usize),
     ) -> Result<Self> {
-        if settings.max_events == 0 {
-            return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
-        }
+        require_events(&settings)?;
         let mut y = y0;
         let mode = sys.initial(&mut y)?;
         let ode = Dop853::new(&sys.flow(mode), t0, y, settings.ode)?;
@@ -401,6 +399,19 @@ impl<S: Switched<N>, const N: usize> Switching<S, N> {
         }
         Ok(RunEnd::ReachedEnd)
     }
+}
+
+/// Refuses an event budget of 0 (the start of every event-driven driver of the general loop:
+/// [`Switching`]'s and the delayed one, [`crate::time::delayed`]).
+///
+/// # Errors
+///
+/// [`Error::InvalidParameter`] naming `max_events`.
+pub(crate) fn require_events(settings: &HybridSettings) -> Result<()> {
+    if settings.max_events == 0 {
+        return Err(Error::invalid("max_events", 0.0, "must be >= 1"));
+    }
+    Ok(())
 }
 
 /// A driver's event budget and chattering guard ([`Switching`]: the element's driver and the

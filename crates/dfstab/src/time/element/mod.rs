@@ -59,7 +59,7 @@ use crate::nonlinearity::{Coupling, Element};
 use crate::time::chain::ChainModel;
 use crate::time::TimeLoop;
 
-pub(crate) use driver::{Runner, Seg, Switched, Switching};
+pub(crate) use driver::{require_events, Runner, Seg, Switched, Switching};
 use linear::{nonzero, sparse_dot, AxForm, SparseRows, SMALL};
 
 /// The regime of the element (see the module docs for which element uses which).
