@@ -186,6 +186,6 @@ mod tests {
         assert_eq!(f.constant_sigma, by_sigma);
         assert_eq!(f.constant_omega, by_omega);
         // The jump region of figure 5 (a) is met: the sharing carries the other branches too.
-        assert!(f.constant_sigma[1].other_attracting.len() > 0);
+        assert!(!f.constant_sigma[1].other_attracting.is_empty());
     }
 }

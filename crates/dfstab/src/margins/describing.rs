@@ -104,6 +104,10 @@ struct Crossings {
     has_delays: bool,
 }
 
+/// What the shared golden-section searches have met, by the bits of `sigma`: `H` on the frequency
+/// grid there and the crossings looked for so far.
+type SigmaMemo = HashMap<u64, (Rc<[Option<Complex64>]>, Crossings)>;
+
 /// The kind of crossover: of the phase (a factor), of the gain (an extra delay).
 #[derive(Clone, Copy)]
 enum Kind {
@@ -220,7 +224,7 @@ impl Loop {
         // The golden-section searches need only their own kind of crossover; a `sigma` met by
         // more than one of them (their brackets coincide) is evaluated once. The values are
         // those of `crossings` at each `sigma`, bit for bit.
-        let memo: RefCell<HashMap<u64, (Rc<[Option<Complex64>]>, Crossings)>> = RefCell::default();
+        let memo: RefCell<SigmaMemo> = RefCell::default();
         let crossings_of = |sigma: f64, kind: Kind| -> Result<Crossings> {
             if !shared {
                 return crossings(sigma);
