@@ -105,6 +105,29 @@
 //! 2.5 s check is not measured (no quiet minute). Leads: the contact scan's samples where the
 //! velocity changes sign far from both stops (a bound `h^2/8 max|x''|` on the chord would clear
 //! most of them without a direct evaluation); the checkpoints' threshold runs.
+//!
+//! Session 11 (helper perf9; load average 8-14 throughout from the other helpers' builds, no
+//! quiet minute). Where the time went (main, one thread, `--timings` and perf, load 1.4-2 at the
+//! start of the stop): the analyses 4.66 s of CPU (checkpoints 2.09 s, the margins section with
+//! the worked example's check 1.28 s, figure 5 0.72 s, figures 12-13 0.46 s), the figures 0.34 s,
+//! the files 0.33 s. The files were nearly all waiting: 78 `fsync`s one after the other (0.2-0.37
+//! s of wall; `to_json` and the page are 13 ms of CPU). Per-thread scheduler statistics
+//! (`/proc/PID/task/*/schedstat`: run, run-queue wait, the rest asleep) showed the two rayon
+//! threads asleep 0.29 s in all, nearly all of it in the files phase: the analyses keep both
+//! cores busy, so their CPU is what sets the wall time. Three changes, every file of the plain
+//! report byte for byte main's (`diff -r`, six pairs of runs): the files written many at once
+//! (`StagedDir::write_all`, up to 16 threads; the 78 syncs 0.37 s in a row, about 0.03 s
+//! concurrently on this disk); figure 5's 72 points per damping ratio that lie on lines of both
+//! families computed once (7.6 % of its `all_branches` calls); the describing-function margins'
+//! golden-section searches looking for their own kind of crossover only and sharing the `sigma`
+//! they meet (`df_margins` 516.8 M -> 434.0 M instructions, callgrind, for the design `xi 0.4,
+//! a0 20, wn 3`). Under this load neither wall nor CPU time separates main and branch (one
+//! thread: main 6.06, 5.80 s CPU, branch 5.76, 5.60 s; two threads: main 5.44, 5.35, 5.63 s,
+//! branch 5.47, 5.70, 5.32 s, wall 28-42 s both); expected idle: about 0.1 s less in the files
+//! phase and 0.1 s less CPU (0.05 s of wall). The idle 2.5 s check is not measured, and the
+//! change is not enough to promise it: the CPU is in the simulations (DOP853 steps with the
+//! engine's `sin` 30 %) of the checkpoints' threshold bisections and saddles and of the margins'
+//! runs and delayed orbits.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
