@@ -203,15 +203,13 @@ fn fold_of_a0_40(tau: f64) -> (Loop, dfstab::paper::exact::ExactCurve, usize) {
     use dfstab::balance::BoundaryCurves;
     use dfstab::paper::exact::exact_curve_of;
     use dfstab::time::continuation::BifurcationKind;
-    let d = ExactSettings::default();
     let settings = ExactSettings {
         seed_gains: vec![SEED],
         a1_max: 56.0,
         continuation: ContinuationSettings {
             max_points: 200,
-            ..d.continuation
+            ..ExactSettings::default().continuation
         },
-        ..d
     };
     let base = Loop::lester(&Vehicle::max_q(), 40.0, SEED, 0.4, 4.0, 90.0)
         .unwrap()
