@@ -671,7 +671,7 @@ class Loop:
     ``t = 0``, by the method of steps; every element, the shaped ones included), :meth:`orbit`
     (the exact periodic orbit with the history over ``[-delay, 0]`` in its state),
     :meth:`continue_orbit` (in the gain or in the delay) and :meth:`verify` (the CLI's `attractor`
-    and `boundaries --exact` refuse one for now).
+    refuses one for now; its `boundaries --exact` takes it).
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.
 
