@@ -760,7 +760,7 @@ class Loop:
     (the exact periodic orbit with the history over ``[-delay, 0]`` in its state),
     :meth:`continue_orbit` (in the gain or in the delay), :meth:`attractor` (the delayed run,
     orbits and the Lyapunov exponent of the discretised return map) and :meth:`verify` (the
-    CLI's `boundaries --exact` refuses one for now).
+    CLI's `boundaries --exact` takes one too).
     python-control's ``TransferFunction`` and ``StateSpace`` carry no delay attribute, so a
     delay is given only with ``delay=``.
 
