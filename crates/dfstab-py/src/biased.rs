@@ -54,6 +54,9 @@ fn point(chain: &Chain, scale: f64, b: f64, a: f64, w: f64) -> Result<(Complex64
     Ok((p.n(), p.mean))
 }
 
+/// The two arrays returned: `N_A` and `F_0`.
+type BiasedArrays<'py> = (Bound<'py, PyArray1<Complex64>>, Bound<'py, PyArray1<f64>>);
+
 /// `(N_A, F_0)` of the chain `element` (one entry: a single element) at equal-length 1-d arrays
 /// of biases, amplitudes and frequencies (broadcast in Python), in parallel without the GIL,
 /// stoppable by `Ctrl-C`; at most [`dfstab::limits::SLOW_POINTS`] points unless `force` (each
@@ -67,7 +70,7 @@ pub(crate) fn biased_df_array<'py>(
     amplitude: PyReadonlyArray1<'py, f64>,
     w: PyReadonlyArray1<'py, f64>,
     force: bool,
-) -> PyResult<(Bound<'py, PyArray1<Complex64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<BiasedArrays<'py>> {
     let chain = crate::loops::chain_of(&element)?;
     let n = amplitude.len()?;
     let limit = match memoryless(&chain) {

@@ -84,8 +84,8 @@ def test_a_chain_is_its_fixed_step_run() -> None:
 
 def test_a_chain_of_one_memoryless_element_by_its_steady_state_is_the_closed_form() -> None:
     # A rate limit far above any reachable rate before the saturation: the steady state's value
-    # is the saturation's closed form to the settling tolerance.
-    sat = dfstab.AsymmetricSaturation(lower=-0.5, upper=1.0)
+    # is the saturation's closed form (biased) to the settling tolerance.
+    sat = dfstab.Saturation(limit=1.0)
     far = dfstab.biased_describing_function([dfstab.RateLimit(1e6), sat], 0.2, 2.0, 1.0)
     closed = dfstab.biased_describing_function(sat, 0.2, 2.0)
     assert abs(complex(far.n) - complex(closed.n)) < 1e-8
