@@ -98,7 +98,10 @@ fn a_relay_jump_clamping_a_backlash_has_its_saltation_matrix() {
         (map(&up)[vars[r]] - map(&down)[vars[r]]) / (2.0 * h)
     });
     // The jump clamps the backlash at every switch: the return map forgets its state.
-    let u = vars.iter().position(|&j| names[j].starts_with('u')).unwrap();
+    let u = vars
+        .iter()
+        .position(|&j| names[j].starts_with('u'))
+        .unwrap();
     assert!(cd.column(u).amax() < 1e-6, "{cd}");
     let scale = ex.jacobian.amax();
     let diff = (&ex.jacobian - &cd).amax();

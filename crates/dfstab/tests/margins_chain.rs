@@ -28,6 +28,10 @@ use dfstab::time::measure::Outcome;
 use dfstab::time::orbit::{find_orbit, OrbitSettings};
 use dfstab::time::sim::{simulate, TimeSimSettings};
 
+#[path = "common/inactive.rs"]
+mod inactive;
+use inactive::{bracket, inactive};
+
 fn sat(limit: f64) -> Element {
     Element::Static {
         element: StaticNonlinearity::Saturation {
@@ -56,18 +60,6 @@ fn all_kinds(amplitude: f64, t_end: f64) -> MarginSettings {
             runs: t,
             ..ExactMarginSettings::default()
         })
-}
-
-fn bracket(s: &TimeSearch) -> (f64, f64, f64) {
-    match s {
-        TimeSearch::Bracket {
-            value,
-            settles,
-            unsettled,
-            ..
-        } => (*value, *settles, *unsettled),
-        other => panic!("{other:?}"),
-    }
 }
 
 fn event(s: &ExactSearch) -> (f64, ExactEvent) {
@@ -100,15 +92,12 @@ fn delay_refused(m: &MarginSet) {
 
 #[test]
 fn a_chain_never_reaching_its_limits_has_the_single_elements_margins() {
-    let den =
-        &(&Poly::new(vec![0.0, 1.0]) * &Poly::new(vec![1.0, 1.0])) * &Poly::new(vec![3.0, 1.0]);
-    let plant = Tf::new(Poly::constant(4.0), den).unwrap();
-    let single = Loop::siso(&plant, sat(10.0), "k", 1.0).unwrap();
-    let ch = Loop::siso(
-        &plant,
+    // 4/(s (s + 1)(s + 3)) with the saturation 10 alone, and behind a rate limit 100.
+    let single = inactive(0.0);
+    let ch = Loop::new(
+        single.linear.clone(),
         chain(&[Element::RateLimit { rate: 100.0 }, sat(10.0)]),
         "k",
-        1.0,
     )
     .unwrap();
     let s = all_kinds(1.0, 300.0);

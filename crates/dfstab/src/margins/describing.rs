@@ -139,17 +139,6 @@ fn smallest<'a>(cycles: impl Iterator<Item = &'a LimitCycle>, amplitude: f64) ->
         })
 }
 
-/// The margins with no solution: the nominal loop has a cycle (`nominal`).
-fn no_margins(amplitude: f64, nominal: DfOutcome) -> DfMargins {
-    DfMargins {
-        amplitude,
-        nominal: Some(nominal),
-        gain_up: None,
-        gain_down: None,
-        delay: None,
-    }
-}
-
 /// Which crossings one objective needs: the factors (`H < 0`) or the delays (`|H| = 1`).
 #[derive(Clone, Copy, PartialEq)]
 enum Want {
@@ -172,40 +161,41 @@ impl Loop {
         require_positive("amplitude", amplitude)?;
         if self.ring.is_some() {
             let (df, bx) = self.ring_describing()?;
-            let table = DfTable::new(&df, bx)?;
-            let case = self.ring_case_in(&table)?;
-            return match smallest(case.cycles.iter().map(|c| &c.cycle), amplitude) {
-                Some(n) => Ok(no_margins(amplitude, n)),
-                None => self.df_margins_of(&df, &bx, amplitude),
-            };
+            let case = self.ring_case_in(&DfTable::new(&df, bx)?)?;
+            let nominal = smallest(case.cycles.iter().map(|c| &c.cycle), amplitude);
+            return self.df_margins_of(&df, &bx, nominal, amplitude);
         }
         if self.element.single().is_none() {
             let (df, bx) = self.chain_describing()?;
-            let table = DfTable::new(&df, bx)?;
-            let case = self.chain_case_in(&table)?;
-            return match smallest(case.cycles.iter().map(|c| &c.cycle), amplitude) {
-                Some(n) => Ok(no_margins(amplitude, n)),
-                None => self.df_margins_of(&df, &bx, amplitude),
-            };
+            let case = self.chain_case_in(&DfTable::new(&df, bx)?)?;
+            let nominal = smallest(case.cycles.iter().map(|c| &c.cycle), amplitude);
+            return self.df_margins_of(&df, &bx, nominal, amplitude);
         }
         let bx = self.search_box();
-        let case = self.case(bx, false)?;
-        match smallest(case.limit_cycles.cycles.iter(), amplitude) {
-            Some(n) => Ok(no_margins(amplitude, n)),
-            None => self.df_margins_of(&self.describing(false)?, &bx, amplitude),
-        }
+        let nominal = smallest(self.case(bx, false)?.limit_cycles.cycles.iter(), amplitude);
+        self.df_margins_of(&self.describing(false)?, &bx, nominal, amplitude)
     }
 
-    /// The margins' search (module docs) on the describing function `df` in the box `bx`, the
-    /// nominal loop having no cycle up to `amplitude`. Each amplitude's row of `N` on the box's
+    /// The margins' search (module docs) on the describing function `df` in the box `bx`, none
+    /// when the nominal loop has a cycle up to `amplitude` (`nominal`). Each amplitude's row of `N` on the box's
     /// frequencies is [`Nonlinearity::tabulate`] (the element's own values, a chain's swept
     /// steady states), the crossings bisected on [`Nonlinearity::branches`].
     fn df_margins_of<N: Nonlinearity>(
         &self,
         df: &N,
         bx: &SearchBox,
+        nominal: Option<DfOutcome>,
         amplitude: f64,
     ) -> Result<DfMargins> {
+        if let Some(nominal) = nominal {
+            return Ok(DfMargins {
+                amplitude,
+                nominal: Some(nominal),
+                gain_up: None,
+                gain_down: None,
+                delay: None,
+            });
+        }
         let ws = bx.ws();
         let h = |sigma: f64, w: f64| -> Result<Option<Complex64>> {
             Ok(df
