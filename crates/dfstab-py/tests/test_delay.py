@@ -118,3 +118,22 @@ def test_exact_margins_are_the_crossings_when_the_element_is_inactive() -> None:
     assert loop.margins(1.0)["exact"] is None
     with pytest.raises(ValueError, match="resolution"):
         loop.margins(1.0, exact=True, resolution=0.9)
+
+
+def test_attractor_of_the_delayed_relay_is_periodic_with_the_closed_form_period() -> None:
+    # Loop.attractor takes the delay (the CLI's `attractor --delay`): the settled orbit's period
+    # is 2 ln(2 e^theta - 1), the exponents those of the return map with the history on 24 nodes;
+    # a chain runs too (its exponent with the chain's exact monodromy).
+    theta = 0.5
+    loop = dfstab.Loop(([1.0], [1.0, 1.0]), dfstab.Relay(), delay=theta)
+    st = loop.attractor(time=40.0, transient=10.0, x0=[0.1])
+    assert st.classification.kind == "periodic"
+    assert st.settled.period == pytest.approx(2.0 * math.log(2.0 * math.exp(theta) - 1.0), rel=1e-9)
+    assert st.lyapunov.history_nodes == 24
+    assert st.lyapunov.tangent < 0.0
+    with pytest.raises(ValueError, match="time"):
+        loop.attractor(time=-1.0)
+    chain = dfstab.Loop(([1.0], [1.0, 1.0, 0.0]), [dfstab.RateLimit(0.5), dfstab.Saturation(1.0)], gain=2.0)
+    st = chain.attractor(time=300.0, transient=300.0, near_cycle=(4.7, 0.4356))
+    assert st.classification.kind == "periodic"
+    assert st.settled.period == pytest.approx(14.425742575, rel=1e-8)

@@ -126,8 +126,8 @@ fn analyses_that_take_one_element_refuse_a_longer_chain_by_name() {
         .build()
         .unwrap();
     let l = dfstab::feedback::Loop { element: c, ..l };
-    // The time domain's simulations take the chain (tests/chain_time.rs); periodic orbits,
-    // attractors and continuation do not yet.
+    // The time domain's simulations, orbits and attractors take the chain (tests/chain_time.rs,
+    // tests/attractor_chain.rs); the single-element time domain (`Loop::time_loop`) does not.
     assert!(l.simulation_loop().unwrap().chain.is_some());
     for msg in [
         l.describing(false).unwrap_err().to_string(),

@@ -27,7 +27,9 @@ use crate::output::OutFile;
 /// e (amplitude, input units; for the engine also over beta_l, sigma), of the largest |beta| and
 /// |theta| (deg): minimum, 1st and 99th percentiles, maximum. With a delay (--delay, or the loop
 /// file's) the run is the delayed one, and the orbits and the Lyapunov exponent are those of the
-/// return map with the history over [-delay, 0] on Chebyshev nodes (see --delay).
+/// return map with the history over [-delay, 0] on Chebyshev nodes (see --delay). A chain of
+/// elements or a ring of blocks runs on the chain's driver, its tangent exponent with the
+/// chain's exact monodromy.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]

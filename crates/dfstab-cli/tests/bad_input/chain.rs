@@ -103,8 +103,11 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
             &["boundaries", "--loop", "@chain-sine.toml"],
             "nonlinearity[0]",
         ),
-        // Exact orbits and verify take chains; attractors and a delay do not yet.
-        (&["attractor", "--loop", "@chain-ok.toml"], "single element"),
+        // Exact orbits, verify and attractors take chains; a delay does not yet.
+        (
+            &["attractor", "--loop", "@chain-ok.toml", "--delay", "0.5"],
+            "single element",
+        ),
         (
             &["orbit", "--loop", "@chain-ok.toml", "--delay", "0.5"],
             "single element",

@@ -61,8 +61,11 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
         ),
         (&["limit-cycles", "--loop", "@ring-bad-key.toml"], "[ring]"),
         // A ring that a command does not take yet is refused naming `block`.
-        // Exact orbits and verify take rings; attractors and a delay do not yet.
-        (&["attractor", "--loop", "@ring-ok.toml"], "block"),
+        // Exact orbits, verify and attractors take rings; a delay does not yet.
+        (
+            &["attractor", "--loop", "@ring-ok.toml", "--delay", "0.5"],
+            "block",
+        ),
         (
             &["orbit", "--loop", "@ring-ok.toml", "--delay", "0.5"],
             "block",

@@ -1172,8 +1172,8 @@ class Loop:
         delay the run is the delayed one (from the loop's ``history``), the orbits carry the
         history on Chebyshev nodes (``multiplier_accuracy``) and the exponents are those of the
         return map with the history on ``lyapunov.history_nodes`` nodes (``node_change``: their
-        change from half as many, part of ``uncertainty``). A single element only (a chain or a
-        ring is refused naming ``nonlinearity`` or ``block``). Limited as the CLI's run unless
+        change from half as many, part of ``uncertainty``). A chain or a ring runs on the chain's
+        driver (its exponent's tangent with the chain's exact monodromy). Limited as the CLI's run unless
         ``force=True``; ``Ctrl-C`` stops it."""
         st: Record = _dfstab.loop_attractor(
             self._core,

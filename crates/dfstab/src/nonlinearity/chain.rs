@@ -250,7 +250,7 @@ impl Chain {
                 "block",
                 self.stages.len() as f64,
                 format!(
-                    "a ring of several nonlinear blocks ({}): {what} takes a loop with one nonlinear block so far (rings: limit-cycles, boundaries, simulate, orbit, verify and the linear analyses)",
+                    "a ring of several nonlinear blocks ({}): {what} takes a loop with one nonlinear block so far (rings: limit-cycles, boundaries, simulate, orbit, verify, attractor and the linear analyses)",
                     self.kind_name()
                 ),
             ));
@@ -260,7 +260,7 @@ impl Chain {
                 "nonlinearity",
                 self.stages.len() as f64,
                 format!(
-                    "a chain of {} stages ({}): {what} takes a single element so far (a chain runs in simulate, limit-cycles, boundaries, orbit, verify and the linear analyses)",
+                    "a chain of {} stages ({}): {what} takes a single element so far (a chain runs in simulate, limit-cycles, boundaries, orbit, verify, attractor and the linear analyses)",
                     self.stages.len(),
                     self.kind_name()
                 ),

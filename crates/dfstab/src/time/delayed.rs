@@ -39,7 +39,7 @@
 //! relay with hysteresis, the backlash and the rate limiter (`modes`: their events are
 //! located on the delayed input read from the history); the engine (`engine`: the delayed command, the stops on its own states). The simulations
 //! ([`crate::time::sim`]) and the exact periodic orbits ([`orbit`]: the history is part of the
-//! state) take a delayed loop; attractors and continuation refuse one.
+//! state), their continuation and the attractors take a delayed loop.
 //!
 //! # Hazards
 //!

@@ -433,26 +433,28 @@ impl crate::feedback::Loop {
     ///
     /// # Errors
     ///
-    /// A loop with a delay ([`crate::feedback::Loop::require_undelayed`]: attractors and continuation do not take one yet;
-    /// simulations and periodic orbits take [`crate::feedback::Loop::simulation_loop`]),
-    /// and the errors of [`crate::feedback::Loop::state_space`] and [`TimeLoop::new`].
+    /// A loop with a delay ([`crate::feedback::Loop::require_undelayed`]; simulations, periodic
+    /// orbits, their continuation and attractors take [`crate::feedback::Loop::simulation_loop`]
+    /// or [`crate::feedback::Loop::exact_loop`]), a chain of several stages, and the errors of
+    /// [`crate::feedback::Loop::state_space`] and [`TimeLoop::new`].
     pub fn time_loop(&self) -> Result<TimeLoop> {
-        self.require_undelayed("attractors and continuation")?;
+        self.require_undelayed("the single-element undelayed time domain (Loop::time_loop)")?;
         self.element
-            .element("periodic orbits, attractors and continuation")?;
+            .element("the single-element time domain (Loop::time_loop)")?;
         self.undelayed_time_loop()
     }
 
     /// The loop in the time domain for the exact orbits and their continuation without a delay:
     /// a single element's or a chain's (and so a ring's). [`crate::feedback::Loop::time_loop`]
-    /// refuses a chain for the attractors, which take one element; a delayed loop's orbits and
-    /// continuation take [`crate::feedback::Loop::simulation_loop`] and the delayed return map.
+    /// refuses a chain; a delayed loop's orbits and continuation take
+    /// [`crate::feedback::Loop::simulation_loop`] and the delayed return map, and so do the
+    /// attractors ([`crate::time::attractor::study_loop`]).
     ///
     /// # Errors
     ///
     /// A loop with a delay, and those of [`crate::feedback::Loop::simulation_loop`].
     pub fn exact_loop(&self) -> Result<TimeLoop> {
-        self.require_undelayed("attractors and continuation")?;
+        self.require_undelayed("the undelayed exact orbits (Loop::exact_loop)")?;
         self.simulation_loop()
     }
 

@@ -65,7 +65,10 @@ pub fn lyapunov(
     require_positive("period", period)?;
     require_positive("time", time)?;
     let tl = super::study_loop(lp)?;
-    dispatch!(tl.order(), lyapunov_n(&tl, start, period, time, settings))
+    dispatch!(
+        tl.integration_order(),
+        lyapunov_n(&tl, start, period, time, settings)
+    )
 }
 
 fn lyapunov_n<const N: usize>(

@@ -62,6 +62,11 @@
 //!   [`Lyapunov::node_change`], is part of the uncertainty. It costs `M + k + 2` runs of one
 //!   return per return (`k` the Newton variables, `M` = 24; and `12 + k + 1` more for the
 //!   coarse chain) against one for a loop without a delay.
+//! - **A chain or a ring** ([`crate::time::chain`]; a ring runs as its chain): the long run on
+//!   the chain's driver (every stage's state and events), the orbits by Newton on its return
+//!   map and the tangent method with its exact monodromy (a saltation matrix at every event of
+//!   every stage, [`crate::time::chain::monodromy`]); the state vectors hold every stage's
+//!   states.
 //! - **The band** ([`Band`]): minimum, 1st and 99th percentiles and maximum over the returns after
 //!   the transient of the per-return half peak-to-peak of `e` (`amplitude`, in the element
 //!   input's units; engine loops add it over `beta_l` as `sigma`), of the largest `|beta|` (deg)
@@ -115,15 +120,14 @@ pub use run::{long_run, residences, Band, Bands, LongRun, Residence, SectionRetu
 
 /// The loop's time domain for an attractor study: [`Loop::simulation_loop`], with the loop's
 /// delay and initial history if it has them (a zero delay is no delay: the loop of
-/// [`Loop::time_loop`], bit for bit).
+/// [`Loop::time_loop`], bit for bit), and a chain's or a ring's stages ([`crate::time::chain`]:
+/// a ring runs as its chain, [`Loop::exact_loop`]).
 ///
 /// # Errors
 ///
-/// A chain or a ring ([`Error::InvalidParameter`] naming `nonlinearity` or `block`: the
-/// attractors take a single element so far), and those of [`Loop::simulation_loop`] (a bad
-/// `delay`, a `history` without a delay).
+/// Those of [`Loop::simulation_loop`] (a bad `delay`, a `history` without a delay, a delayed
+/// chain, a stage the chain's time domain does not take).
 pub fn study_loop(lp: &Loop) -> Result<TimeLoop> {
-    lp.element.element("attractors")?;
     lp.simulation_loop()
 }
 

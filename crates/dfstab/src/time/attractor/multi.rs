@@ -72,7 +72,10 @@ pub fn find_multi_return_orbit(
     if tl.delay.is_some() {
         return delayed_orbit(&tl, guess, period, returns, settings);
     }
-    dispatch!(tl.order(), multi_n(&tl, guess, period, returns, settings))
+    dispatch!(
+        tl.integration_order(),
+        multi_n(&tl, guess, period, returns, settings)
+    )
 }
 
 /// The orbit of a loop with a delay: Newton on its discretised one-return map

@@ -98,7 +98,10 @@ pub fn long_run(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Res
     settings.validate()?;
     let tl = super::study_loop(lp)?;
     let theta = theta_index(lp);
-    dispatch!(tl.order(), long_run_n(&tl, theta, initial, settings))
+    dispatch!(
+        tl.integration_order(),
+        long_run_n(&tl, theta, initial, settings)
+    )
 }
 
 fn long_run_n<const N: usize>(

@@ -74,7 +74,7 @@ impl<'a, const N: usize> Runner<'a, N> {
                 "delay",
                 d.tau,
                 "is taken by simulations and periodic orbits (through the delayed driver); \
-                 attractors and continuation of a delayed loop are not available",
+                 a run of a delayed loop starts through Runner::continuing",
             ));
         }
         match &model.chain {
