@@ -65,7 +65,7 @@
 //! - **A chain or a ring** ([`crate::time::chain`]; a ring runs as its chain): the long run on
 //!   the chain's driver (every stage's state and events), the orbits by Newton on its return
 //!   map and the tangent method with its exact monodromy (a saltation matrix at every event of
-//!   every stage, [`crate::time::chain::monodromy`]); the state vectors hold every stage's
+//!   every stage, `time::chain::monodromy`); the state vectors hold every stage's
 //!   states.
 //! - **The band** ([`Band`]): minimum, 1st and 99th percentiles and maximum over the returns after
 //!   the transient of the per-return half peak-to-peak of `e` (`amplitude`, in the element
