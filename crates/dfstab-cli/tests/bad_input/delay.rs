@@ -1,14 +1,14 @@
 //! The bad-input corpus of issue 23 (delays and margins): bad delays, the continuation in the
 //! delay of a loop without one or over negative delays, the attractor's negative delay, the
-//! exact boundaries (which take no delay yet), and the time-domain and exact margins' bounds. Its fixtures
+//! exact boundaries' negative delay, and the time-domain and exact margins' bounds. Its fixtures
 //! (`loop.toml`, `loop-delay.toml`) are the main corpus's.
 
 /// The cases: the invocation and a word its one-line message must contain.
 pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
     let c: &[(&[&'static str], &'static str)] = &[
         // Delays in the time domain (issue 23): bad values; the continuation in the delay of a
-        // loop without one, or over negative delays; the attractor's negative delay; the exact
-        // boundaries, which take no delay yet.
+        // loop without one, or over negative delays; the attractor's and the exact boundaries'
+        // negative delays.
         (&["simulate", "--delay", "-1"], "delay"),
         (&["simulate", "--delay", "nan"], "delay"),
         (
@@ -47,10 +47,7 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
             &["attractor", "--loop", "@loop-delay.toml", "--delay", "-1"],
             "delay",
         ),
-        (
-            &["boundaries", "--exact", "--loop", "@loop-delay.toml"],
-            "delay",
-        ),
+        (&["boundaries", "--exact", "--delay", "-1"], "delay"),
         // The time-domain margins' bounds (issue 23): a search needs them.
         (&["margins", "--time", "--factor-max", "1"], "factor_max"),
         (&["margins", "--time", "--factor-max", "inf"], "factor_max"),

@@ -533,13 +533,15 @@ def biased_describing_function(
     naming them). At most 10^7 points for the closed forms, 10^5 for steady states, unless
     ``force=True``; ``Ctrl-C`` stops a long evaluation."""
     force = _flag("force", force)
-    elements = list(nonlinearity) if isinstance(nonlinearity, (list, tuple)) else [nonlinearity]
-    for i, x in enumerate(elements):
+    given = list(nonlinearity) if isinstance(nonlinearity, (list, tuple)) else [nonlinearity]
+    elements: list[Nonlinearity] = []
+    for i, x in enumerate(given):
         if not isinstance(x, Nonlinearity):
             raise TypeError(
                 f"invalid parameter `nonlinearity[{i}]`: a chain's entries must be dfstab elements, "
                 f"got {type(x).__name__}"
             )
+        elements.append(x)
     if not elements:
         raise ValueError("invalid parameter `nonlinearity`: a chain must have at least one stage")
     b = _reals("bias", bias)
