@@ -128,6 +128,14 @@
 //! change is not enough to promise it: the CPU is in the simulations (DOP853 steps with the
 //! engine's `sin` 30 %) of the checkpoints' threshold bisections and saddles and of the margins'
 //! runs and delayed orbits.
+//!
+//! At the merge (lead): helper ring3 rewrote `margins/describing.rs` for chains and rings in the
+//! same stop, with each golden-section search looking for its own kind of crossover and the
+//! three searches run in parallel; that version landed and perf9's shared-`sigma` memo did not
+//! (the searches now run at once, so there is little to share). Idle after the merge (load
+//! average 1.8), main's binary and the merged one alternated, 3 runs each: main 3.26, 2.67,
+//! 2.80 s wall (6.16, 5.13, 5.42 s CPU), merged 2.68, 2.71, 2.66 s (5.26, 5.31, 5.17 s CPU);
+//! `results.json` and every other file byte-identical. Still above 2.5 s.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]

@@ -100,6 +100,13 @@
 //!
 //! Before the unification (paper-only simulator, 2 shared cores, load average 4-5): `beta_l` 90 deg
 //! 3.48 ms, 45 deg 3.34 ms; with the Runge-Kutta stages written out, 2.977 ms and 2.654 ms.
+//!
+//! At the merge (lead; idle, load average 1.4-1.8, two runs of 4 s measurements one minute
+//! apart, the merged tree): general 3.30/2.94 ms (`beta_l` 90/45) against replaced 2.99 ms
+//! (`beta_l` 90; 45 not captured) in the first, 1.10x; general 2.98/2.81 ms against replaced
+//! 2.11/2.17 ms in the second, 1.41x/1.30x. The replaced simulator's own time moved by 40 %
+//! between the runs with no change of code, the same layout or frequency effect sim9 saw: on
+//! this machine the ratio is not measured to 10 %, and issue 21's figure stays open.
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 

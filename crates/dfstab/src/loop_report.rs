@@ -370,11 +370,8 @@ fn sampled(
     dt: f64,
     sim: &TimeSimSettings,
 ) -> Result<crate::time::sim::TimeSimulation> {
-    let tl = if l.element.single().is_some() {
-        l.time_loop()?
-    } else {
-        l.exact_loop()?
-    };
+    // The loop's own time domain: its chain, its delay (none: the undelayed loop, bit for bit).
+    let tl = l.simulation_loop()?;
     let s = TimeSimSettings {
         sample_dt: Some(dt),
         ..*sim

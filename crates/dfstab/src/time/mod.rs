@@ -438,9 +438,9 @@ impl crate::feedback::Loop {
     /// or [`crate::feedback::Loop::exact_loop`]), a chain of several stages, and the errors of
     /// [`crate::feedback::Loop::state_space`] and [`TimeLoop::new`].
     pub fn time_loop(&self) -> Result<TimeLoop> {
-        self.require_undelayed("the single-element undelayed time domain (Loop::time_loop)")?;
+        self.require_undelayed("this analysis (it takes one element without a delay)")?;
         self.element
-            .element("the single-element time domain (Loop::time_loop)")?;
+            .element("this analysis (it takes one element without a delay)")?;
         self.undelayed_time_loop()
     }
 
@@ -454,7 +454,9 @@ impl crate::feedback::Loop {
     ///
     /// A loop with a delay, and those of [`crate::feedback::Loop::simulation_loop`].
     pub fn exact_loop(&self) -> Result<TimeLoop> {
-        self.require_undelayed("the undelayed exact orbits (Loop::exact_loop)")?;
+        self.require_undelayed(
+            "this continuation of exact orbits (it takes a loop without a delay)",
+        )?;
         self.simulation_loop()
     }
 
