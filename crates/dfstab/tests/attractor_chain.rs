@@ -1,13 +1,15 @@
 //! The attractor study of a chain loop (issue 24): the long run on the chain's driver, the
 //! orbits by Newton on its return map, the tangent Lyapunov exponent with its exact monodromy.
 
+#[path = "common/rate_limited.rs"]
+mod rate_limited;
+
 use dfstab::feedback::Loop;
-use dfstab::nonlinearity::{Chain, Element, Stage};
 use dfstab::poly::Poly;
-use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
 use dfstab::time::attractor::{study, study_loop, AttractorKind, AttractorSettings};
 use dfstab::time::orbit::{orbit_after_run, OrbitSettings, OrbitStability};
+use rate_limited::rate_limit_then_saturation;
 
 /// A rate limit 0.5 then a saturation 1 before `2/(s (s + 1))` (README's chains section) settles
 /// from `e(0) = 2.5` on its stable exact orbit (A = 4.7074, w = 0.4356: tests/chain_orbit.rs).
@@ -17,16 +19,7 @@ use dfstab::time::orbit::{orbit_after_run, OrbitSettings, OrbitStability};
 /// periods (3 / time, as in tests/attractor.rs).
 #[test]
 fn rate_limit_then_saturation_settles_on_its_exact_orbit() {
-    let c = Chain::new(vec![
-        Stage::Element(Element::RateLimit { rate: 0.5 }),
-        Stage::Element(Element::Static {
-            element: StaticNonlinearity::Saturation {
-                slope: 1.0,
-                breakpoint: 1.0,
-            },
-        }),
-    ])
-    .unwrap();
+    let c = rate_limit_then_saturation(0.5, 1.0);
     let tf = Tf::new(Poly::new(vec![1.0]), Poly::new(vec![0.0, 1.0, 1.0])).unwrap();
     let l = Loop::siso(&tf, c, "k", 2.0).unwrap();
     let tl = study_loop(&l).unwrap();

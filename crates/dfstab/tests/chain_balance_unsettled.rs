@@ -5,6 +5,9 @@
 //! its half-width): the count against the nodes counted one by one here, the same at two gains;
 //! a chain that settles everywhere counts 0.
 
+#[path = "common/rate_limited.rs"]
+mod rate_limited;
+
 use dfstab::balance::{DfTable, SearchBox};
 use dfstab::feedback::Loop;
 use dfstab::nonlinearity::{Chain, Element, LinearBlock, Stage};
@@ -13,6 +16,7 @@ use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
 use dfstab::time::chain::balance::ChainDf;
 use dfstab::time::chain::df::chain_describing_function;
+use rate_limited::rate_limit_then_saturation;
 
 fn plant() -> Tf {
     Tf::new(Poly::new(vec![1.0]), Poly::new(vec![0.0, 1.0, 1.0])).unwrap()
@@ -83,16 +87,7 @@ fn a_chain_with_an_undamped_block_counts_its_unsettled_nodes() {
 
 #[test]
 fn a_chain_that_settles_everywhere_counts_none() {
-    let chain = Chain::new(vec![
-        Stage::Element(Element::RateLimit { rate: 0.5 }),
-        Stage::Element(Element::Static {
-            element: StaticNonlinearity::Saturation {
-                slope: 1.0,
-                breakpoint: 1.0,
-            },
-        }),
-    ])
-    .unwrap();
+    let chain = rate_limit_then_saturation(0.5, 1.0);
     let l = Loop::siso(&plant(), chain, "k", 2.0).unwrap();
     let df = ChainDf::new(&l.element, ChainDf::hb_settings()).unwrap();
     let table = DfTable::new(&df, small_box()).unwrap();
