@@ -53,7 +53,14 @@ VPY="$VENV/bin/python"
 step "build and install the wheel (maturin build --release)"
 WHEELS="$ROOT/target/wheels"
 rm -f "$WHEELS"/dfstab-*.whl
-"$VENV/bin/maturin" build --release --manifest-path crates/dfstab-py/Cargo.toml --out "$WHEELS" --interpreter "$VPY"
+# The wheel's build reuses the library the tests' build compiled (crates/dfstab-py/Cargo.toml asks
+# for the workspace's features); if a dependency change breaks that, say so (it costs minutes).
+MATURIN_LOG="$(mktemp)"
+"$VENV/bin/maturin" build --release --manifest-path crates/dfstab-py/Cargo.toml --out "$WHEELS" --interpreter "$VPY" 2>&1 | tee "$MATURIN_LOG"
+if grep -qE 'Compiling dfstab(-report)? v' "$MATURIN_LOG"; then
+    echo "note: the wheel's build compiled dfstab again: its features differ from the workspace's (see the feature list in crates/dfstab-py/Cargo.toml)" >&2
+fi
+rm -f "$MATURIN_LOG"
 "$VPY" -m pip install --quiet --force-reinstall --no-deps "$WHEELS"/dfstab-*.whl
 
 step "pytest crates/dfstab-py/tests"
