@@ -89,7 +89,10 @@ CONF
 export SLURM_CONF="$W/slurm.conf"
 
 echo "slurm-test: building dfstab"
-cargo build --release -q -p dfstab-cli
+# The build of the workspace's tests (which makes target/release/dfstab), not `cargo build -p
+# dfstab-cli`: the CLI alone resolves its dependencies' features apart from the workspace's tests,
+# so CI (this script, then scripts/test-all.sh) compiled the library twice in release.
+cargo test --workspace --release --no-run -q
 bin="$repo/target/release/dfstab"
 study="$repo/examples/studies/small.toml"
 
