@@ -2,9 +2,10 @@
 A list of one element is that element (same results, bit for bit); a longer chain's linear
 stability closes the loop through the product of its stages' linearisations; a chain simulates
 (the library's chain time domain); a chain's exact periodic orbit (the chain's driver, a saltation
-matrix at every stage's event) is the CLI's, with every element's amplitude; bad chains and the
-analyses that do not take a longer chain yet are refused with a ``ValueError`` naming
-``nonlinearity``."""
+matrix at every stage's event) is the CLI's, with every element's amplitude; a chain with a delay
+simulates and has its exact orbit (the delayed chain's time domain, the delay before the first
+stage); bad chains and the analyses that do not take a longer chain yet are refused with a
+``ValueError`` naming ``nonlinearity``."""
 
 from __future__ import annotations
 
@@ -49,8 +50,8 @@ def test_bad_chains_are_refused_by_name() -> None:
     # Harmonic balance runs the chain's time domain: what that does not take is named by stage.
     with pytest.raises(ValueError, match=r"nonlinearity\[0\]"):
         dfstab.Loop(PLANT, [dfstab.Sine(), dfstab.Saturation(limit=1.0)], gain=2.0).limit_cycles()
-    with pytest.raises(ValueError, match="single element"):
-        loop.with_delay(0.5).simulate(10.0)
+    with pytest.raises(ValueError, match="delay"):
+        loop.with_delay(-0.5)
     # What the chain's time domain does not take yet is named by its stage.
     with pytest.raises(ValueError, match=r"nonlinearity\[0\]"):
         dfstab.Loop(PLANT, [dfstab.Sine(), dfstab.Saturation(limit=1.0)], gain=2.0).simulate(10.0)
@@ -162,3 +163,20 @@ def test_a_chains_unsettled_nodes_are_counted(tmp_path: Path) -> None:
     assert dfstab.Loop(PLANT, dfstab.Saturation(limit=1.0), gain=2.0).limit_cycles().unsettled == 0
     ok = dfstab.Loop(PLANT, [dfstab.RateLimit(0.5), dfstab.Saturation(limit=1.0)], gain=2.0)
     assert ok.limit_cycles(amplitude=amps, w=[0.3, 0.95, 3.0]).unsettled == 0
+
+
+def test_a_delayed_chain_with_a_far_rate_limit_is_the_delayed_saturation() -> None:
+    # 2 e^{-0.8 s}/(s (s + 1)) with a unit saturation, alone and behind a rate limit of 1e6 that
+    # the loop never reaches: the same delayed cycle by runs and by exact orbits (the library's
+    # test, crates/dfstab/tests/time_delay_chain.rs, holds them to 1e-9 from the same state).
+    one = dfstab.Loop(PLANT, dfstab.Saturation(limit=1.0), gain=2.0, delay=0.8)
+    chain = dfstab.Loop(PLANT, [dfstab.RateLimit(1e6), dfstab.Saturation(limit=1.0)], gain=2.0, delay=0.8)
+    a = one.simulate(60.0, x0=[0.5, 0.0])
+    b = chain.simulate(60.0, x0=[0.5, 0.0, -0.5])
+    assert a.outcome == b.outcome == "limit_cycle"
+    assert abs(a.amplitude - b.amplitude) < 1e-8 * a.amplitude
+    assert abs(a.w - b.w) < 1e-8 * a.w
+    oa, ob = one.orbit(60.0, x0=[0.5, 0.0]), chain.orbit(60.0, x0=[0.5, 0.0, -0.5])
+    assert abs(oa.period - ob.period) < 1e-8 * oa.period
+    assert ob.multiplier_accuracy is not None and ob.multiplier_accuracy < 1e-3
+    assert len(ob.amplitudes) == 2

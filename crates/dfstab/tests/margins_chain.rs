@@ -2,8 +2,8 @@
 //! describing-function margins through the chain's own harmonic balance (its describing
 //! function from its exact steady state), the time-domain gain margins by runs of the chain's
 //! time domain and the exact gain margins by the chain's exact orbits continued in the factor;
-//! the delay margins by runs and exact orbits refused naming `delay` (no delayed chain time
-//! model).
+//! the delay margins by runs and by exact orbits of the delayed chain's time domain (the delay
+//! before the chain's first stage).
 //!
 //! - A rate limit (100) and a saturation (10) the disturbance never reaches, before
 //!   `4/(s (s + 1)(s + 3))`: every margin is the single saturation's (which is the linear one).
@@ -69,25 +69,16 @@ fn event(s: &ExactSearch) -> (f64, ExactEvent) {
     }
 }
 
-/// The delay margins by runs and by exact orbits are refused naming `delay`.
-fn delay_refused(m: &MarginSet) {
-    let t = m.time.as_ref().unwrap();
-    let x = m.exact.as_ref().unwrap();
-    for reason in [
-        match &t.delay {
-            TimeSearch::Unavailable { reason } => reason,
-            other => panic!("{other:?}"),
-        },
-        match &x.delay {
-            ExactSearch::Unavailable { reason } => reason,
-            other => panic!("{other:?}"),
-        },
-    ] {
-        assert!(
-            reason.starts_with("`delay` refused") && reason.contains("delayed time model"),
-            "{reason}"
-        );
-    }
+/// The delay margins by runs (value, settles, unsettled) and by exact orbits (value, event),
+/// with the delay before the chain's first stage (the delayed chain's time domain), printed.
+fn delay_margins(m: &MarginSet, what: &str) -> ((f64, f64, f64), (f64, ExactEvent)) {
+    let t = bracket(&m.time.as_ref().unwrap().delay);
+    let x = event(&m.exact.as_ref().unwrap().delay);
+    println!(
+        "{what}: delay margin by runs {:.6} s [{:.6}, {:.6}], exact {:.6} s ({:?})",
+        t.0, t.1, t.2, x.0, x.1
+    );
+    (t, x)
 }
 
 #[test]
@@ -159,7 +150,16 @@ fn a_chain_never_reaching_its_limits_has_the_single_elements_margins() {
         "exact gain_up",
     );
     close(xa, up, "exact gain_up vs linear");
-    delay_refused(&m);
+    // The delay margins: the single saturation's, by runs (the same outcomes, so the same
+    // bracket) and exactly (the crossing, the linear delay margin).
+    let ((tv, ts, tu), (xv, xe)) = delay_margins(&m, "rate 100 > sat 10");
+    let ((sv, ss, su), (yv, ye)) = delay_margins(&one, "sat 10");
+    close(tv, sv, "time delay");
+    close(ts, ss, "time delay settles");
+    close(tu, su, "time delay unsettled");
+    assert_eq!((xe, ye), (ExactEvent::Crossing, ExactEvent::Crossing));
+    close(xv, yv, "exact delay");
+    close(xv, lb.phase_margins[0].extra_delay, "exact delay vs linear");
 }
 
 #[test]
@@ -230,7 +230,16 @@ fn a_rate_limit_then_a_saturation_has_its_exact_gain_margin_at_the_saddle_orbit(
     // fundamental amplitude is 1 (the start is not on the orbit).
     assert!((df.db - db(*g)).abs() < 0.5);
     assert!(tv > *g);
-    delay_refused(&m);
+    // The delay margins: the runs' bracket holds the exact margin (the linear crossing, the
+    // limits inactive at its small cycle) on their safe side.
+    let lin_delay = lin.phase_margins[0].extra_delay;
+    let ((_, ts, tu), (xv, xe)) = delay_margins(&m, "rate 0.5 > sat 1");
+    println!("rate 0.5 > sat 1: linear delay margin {lin_delay:.6} s");
+    assert!(xv <= lin_delay * (1.0 + 1e-9), "{xv} vs {lin_delay}");
+    if xe == ExactEvent::Crossing {
+        assert!((xv - lin_delay).abs() <= 1e-9 * lin_delay, "{xv}");
+    }
+    assert!(ts <= xv * (1.0 + 1e-3) && tu >= ts, "[{ts}, {tu}] vs {xv}");
 }
 
 #[test]
@@ -262,5 +271,10 @@ fn a_linearly_stable_ring_has_the_crossings_margins() {
     // The runs lie on the safe side, within 2 % (the slow decay next to the crossing).
     let (v, _, hi) = bracket(&m.time.as_ref().unwrap().gain_up);
     assert!(hi <= 1.5 * (1.0 + 1e-3) && v > 1.5 * 0.98, "{v}");
-    delay_refused(&m);
+    // The delay margins: the linear crossing's, exactly and by runs on the safe side.
+    let d = lin.phase_margins[0].extra_delay;
+    let ((tv, _, tu), (xv, xe)) = delay_margins(&m, "ring");
+    assert_eq!(xe, ExactEvent::Crossing);
+    assert!((xv - d).abs() <= 1e-9 * d, "{xv} vs {d}");
+    assert!(tu <= d * (1.0 + 1e-3) && tv > d * 0.98, "{tv} vs {d}");
 }

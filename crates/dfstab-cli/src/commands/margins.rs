@@ -315,7 +315,6 @@ fn time_rows(k: f64, m: &TimeMargins, rows: &mut Vec<Vec<Cell>>) {
                         .unwrap_or_default()
                 ),
             ),
-            TimeSearch::Unavailable { reason } => (Cell::Empty, reason.clone()),
         };
         rows.push(row(
             k,

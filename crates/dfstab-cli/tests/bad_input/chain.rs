@@ -103,14 +103,11 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
             &["boundaries", "--loop", "@chain-sine.toml"],
             "nonlinearity[0]",
         ),
-        // Exact orbits, verify and attractors take chains; a delay does not yet.
+        // Exact orbits, verify and attractors take chains, with a delay too; a bad delay is
+        // refused by name.
         (
-            &["attractor", "--loop", "@chain-ok.toml", "--delay", "0.5"],
-            "single element",
-        ),
-        (
-            &["orbit", "--loop", "@chain-ok.toml", "--delay", "0.5"],
-            "single element",
+            &["orbit", "--loop", "@chain-ok.toml", "--delay", "-0.5"],
+            "delay",
         ),
         // What the chain's time domain does not take yet, named by the stage.
         (

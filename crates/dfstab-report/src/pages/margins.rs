@@ -67,10 +67,9 @@ fn why_none(m: &MarginSet, k: &MarginSummary) -> Option<String> {
     })
 }
 
-/// Why the time-domain delay margin is absent, when the search could not run.
+/// Why the time-domain delay margin is absent: every run settled up to the bound.
 fn time_delay_note(m: &MarginSet) -> Option<String> {
     match m.time.as_ref().map(|t| &t.delay) {
-        Some(TimeSearch::Unavailable { reason }) => Some(reason.clone()),
         Some(TimeSearch::SettlesToBound { bound, .. }) => {
             Some(format!("settles up to the bound {} s", short(*bound, 4)))
         }

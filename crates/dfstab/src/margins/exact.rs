@@ -678,18 +678,15 @@ impl Loop {
                 .map(|g| (Axis::Down.coord(g.factor), g.sigma, g.w)),
             -fmax.ln(),
         )?;
-        let delay = match self.delay_unavailable("the exact delay margin") {
-            Some(reason) => ExactSearch::Unavailable { reason },
-            None => sr.axis(
-                Axis::Delay,
-                match lin.delay_margin {
-                    DelayMargin::Extra { delay, .. } if delay <= s.runs.delay_max => Some(delay),
-                    _ => None,
-                },
-                df.delay.map(|d| (d.extra_delay, d.sigma, d.w)),
-                s.runs.delay_max,
-            )?,
-        };
+        let delay = sr.axis(
+            Axis::Delay,
+            match lin.delay_margin {
+                DelayMargin::Extra { delay, .. } if delay <= s.runs.delay_max => Some(delay),
+                _ => None,
+            },
+            df.delay.map(|d| (d.extra_delay, d.sigma, d.w)),
+            s.runs.delay_max,
+        )?;
         Ok(out(up, down, delay))
     }
 }

@@ -116,27 +116,6 @@ pub struct LinearMargins {
 }
 
 impl Loop {
-    /// Why the loop has no `what` (the time-domain or the exact delay margin), `None` when it
-    /// has one: a chain of several stages, and so a ring of several nonlinear blocks, has no
-    /// delayed time model (a delay in the time domain takes one element,
-    /// [`crate::time::TimeLoop::with_delay`]), so its extra delay cannot be simulated; its gain
-    /// margins are given.
-    pub(crate) fn delay_unavailable(&self, what: &str) -> Option<String> {
-        if self.element.single().is_some() {
-            return None;
-        }
-        let of = if self.ring.is_some() {
-            "a ring of several nonlinear blocks"
-        } else {
-            "a chain of several stages"
-        };
-        Some(format!(
-            "`delay` refused: {what} of {of} ({}) needs a delayed time model of the chain, which \
-             dfstab does not have yet (its gain margins are given)",
-            self.element.kind_name()
-        ))
-    }
-
     /// The linear margins of the loop (module docs).
     ///
     /// # Errors

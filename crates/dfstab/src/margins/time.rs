@@ -33,10 +33,8 @@
 //!   closed-loop pole near 0) counts as unsettled: the downward search of a loop that is stable
 //!   down to a zero factor stops there unless `factor_max` bounds it first.
 //! - A chain of several stages (and a ring of several nonlinear blocks, which runs as its
-//!   chain) has no delayed time model yet ([`crate::time::TimeLoop::with_delay`] takes one
-//!   element): its delay margin is [`TimeSearch::Unavailable`] with a reason naming `delay`;
-//!   its gain margins are searched by runs of the chain's own time domain
-//!   ([`crate::time::chain`]), as for one element.
+//!   chain) is searched by runs of the chain's own time domain ([`crate::time::chain`]), its
+//!   delay margin with the delay before the chain's first stage, as for one element.
 
 use serde::{Deserialize, Serialize};
 
@@ -157,11 +155,6 @@ pub enum TimeSearch {
     NominalUnsettled {
         /// The nominal run's outcome.
         outcome: Outcome,
-    },
-    /// The margin cannot be found by simulation (why).
-    Unavailable {
-        /// Why.
-        reason: String,
     },
 }
 
@@ -346,17 +339,14 @@ impl Loop {
         }
         let gain_up = search(|g| r.outcome(g, 0.0), 2.0, 2.0, s.factor_max, true, s)?;
         let gain_down = search(|g| r.outcome(g, 0.0), 0.5, 0.5, 1.0 / s.factor_max, true, s)?;
-        let delay = match self.delay_unavailable("the time-domain delay margin") {
-            Some(reason) => TimeSearch::Unavailable { reason },
-            None => search(
-                |d| r.outcome(1.0, d),
-                s.delay_max / 1024.0,
-                2.0,
-                s.delay_max,
-                false,
-                s,
-            )?,
-        };
+        let delay = search(
+            |d| r.outcome(1.0, d),
+            s.delay_max / 1024.0,
+            2.0,
+            s.delay_max,
+            false,
+            s,
+        )?;
         Ok(TimeMargins {
             amplitude: s.amplitude,
             t_end: s.t_end,

@@ -358,7 +358,7 @@ pub fn continue_orbit_by(
             let at = |k: f64| lp.with_gain(k).simulation_loop();
             let tl = at(lp.gain.value)?;
             dispatch!(
-                tl.order(),
+                tl.integration_order(),
                 continue_delayed_n(lp, &at, lp.gain.value, start, direction, settings)
             )
         }
@@ -379,7 +379,7 @@ pub fn continue_orbit_by(
             let at = |d: f64| lp.with_delay(d)?.simulation_loop();
             let tl = at(tau)?;
             dispatch!(
-                tl.order(),
+                tl.integration_order(),
                 continue_delayed_n(lp, &at, tau, start, direction, &s)
             )
         }
@@ -406,7 +406,7 @@ pub(crate) fn continue_orbit_in(
     let tl = at(p0)?;
     if tl.delay.is_some() {
         return dispatch!(
-            tl.order(),
+            tl.integration_order(),
             continue_delayed_n(lp, at, p0, start, direction, settings)
         );
     }

@@ -37,7 +37,9 @@
 //! the shaped elements (table, polynomial, three-level relay, asymmetric saturation, with
 //! their offsets: one mode per piece, `time::shapes`, the breakpoints the levels) here; the
 //! relay with hysteresis, the backlash and the rate limiter (`modes`: their events are
-//! located on the delayed input read from the history); the engine (`engine`: the delayed command, the stops on its own states). The simulations
+//! located on the delayed input read from the history); the engine (`engine`: the delayed command, the stops on its own states);
+//! a chain of several stages, and so a ring (on the driver of `modes`, the chain's first stage
+//! fed by the delayed input: [`crate::time::chain`]'s *The delay*). The simulations
 //! ([`crate::time::sim`]) and the exact periodic orbits ([`orbit`]: the history is part of the
 //! state), their continuation and the attractors take a delayed loop.
 //!
@@ -56,6 +58,7 @@ use crate::hybrid::{Control, HybridSettings, RunEnd};
 use crate::nonlinearity::Element;
 use crate::ode::{brent_root, DenseStep, Dop853, OdeSystem};
 use crate::statics::StaticNonlinearity;
+use crate::time::chain::delayed::DelayedChain;
 use crate::time::element::{require_events, ElementMode, Model, Seg};
 use crate::time::history::{InitialHistory, InputHistory};
 
@@ -66,7 +69,7 @@ const CROSSING_SAMPLES: usize = 8;
 const BREAK_DEPTH: u8 = 3;
 
 mod engine;
-mod modes;
+pub(crate) mod modes;
 pub mod orbit;
 
 /// Checks that `element` can be simulated with the delay `tau` (see the module docs): every
@@ -214,11 +217,10 @@ pub(crate) struct DelayState {
     mode: ElementMode,
 }
 
-/// The right-hand side of the delayed loop in one mode, for every element but the engine
-/// (whose [`crate::hybrid::EngineSystem`] is in `engine`): the delayed input `w`, `w'` from the
-/// history (from the left at the end `edge` of the step being taken), the element's output from
-/// `w` (memoryless) or from its state (`modes`), and the rate of the element slot (`w'`, or the
-/// state's rate).
+/// The right-hand side of the delayed loop in one mode, for the memoryless elements (those
+/// with a state and chains: `modes`; the engine: `engine`): the delayed input `w`, `w'` from
+/// the history (from the left at the end `edge` of the step being taken), the element's output
+/// from `w`, and `w'` as the rate of the element slot that carries `w`.
 struct DelayedRhs<'a, const N: usize> {
     model: &'a Model<N>,
     mode: ElementMode,
@@ -226,8 +228,6 @@ struct DelayedRhs<'a, const N: usize> {
     tau: f64,
     /// The end of the step being taken (`f64::INFINITY`: none).
     edge: f64,
-    /// Whether the element has a state of its own ([`has_state`]).
-    stateful: bool,
 }
 
 impl<'a, const N: usize> DelayedRhs<'a, N> {
@@ -239,7 +239,6 @@ impl<'a, const N: usize> DelayedRhs<'a, N> {
             hist,
             tau,
             edge: f64::INFINITY,
-            stateful: has_state(&model.element),
         }
     }
 }
@@ -255,16 +254,9 @@ impl<const N: usize> OdeSystem<N> for DelayedRhs<'_, N> {
     fn rhs_into(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
         *dy = [0.0; N];
         let (w, wd) = self.hist.delayed(t, self.tau, self.edge);
-        if self.stateful {
-            let el = &self.model.element;
-            let u = modes::output(el, self.mode, w, y[N - 2]);
-            self.model.linear_rhs(y, u, dy);
-            dy[N - 2] = modes::state_rate(el, self.mode, wd);
-        } else {
-            let u = self.model.output_of(self.mode, w, w);
-            self.model.linear_rhs(y, u, dy);
-            dy[N - 2] = wd;
-        }
+        let u = self.model.output_of(self.mode, w, w);
+        self.model.linear_rhs(y, u, dy);
+        dy[N - 2] = wd;
     }
 
     #[inline]
@@ -425,9 +417,11 @@ pub(crate) enum DelayedDriver<'a, const N: usize> {
     /// The memoryless elements.
     Static(StaticDriver<'a, N>),
     /// The elements with a state ([`modes`]).
-    Modes(modes::ModesDriver<'a, N>),
+    Modes(modes::ModesDriver<modes::Stateful<'a, N>, N>),
     /// The engine ([`engine`]).
     Engine(engine::EngineDriver<'a, N>),
+    /// A chain of more than one stage ([`crate::time::chain`], on the driver of [`modes`]).
+    Chain(modes::ModesDriver<DelayedChain<'a, N>, N>),
 }
 
 impl<'a, const N: usize> DelayedDriver<'a, N> {
@@ -447,10 +441,24 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
         check_element(&model.element, delay.tau)?;
         require_events(&settings)?;
         let start = Start(model, delay.tau, &delay.history, t0, y0, settings, carried);
+        match &model.chain {
+            Some(Ok(c)) => {
+                let sys = DelayedChain::new(model, c)?;
+                return Ok(DelayedDriver::Chain(modes::ModesDriver::new(sys, start)?));
+            }
+            Some(Err(why)) => {
+                return Err(Error::invalid(
+                    "nonlinearity",
+                    model.pre as f64,
+                    why.clone(),
+                ))
+            }
+            None => {}
+        }
         Ok(if let Element::Engine { .. } = model.element {
             DelayedDriver::Engine(engine::EngineDriver::new(start)?)
         } else if has_state(&model.element) {
-            DelayedDriver::Modes(modes::ModesDriver::new(start)?)
+            DelayedDriver::Modes(modes::ModesDriver::new(modes::Stateful(model), start)?)
         } else {
             DelayedDriver::Static(StaticDriver::new(start)?)
         })
@@ -462,6 +470,7 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
             DelayedDriver::Static(d) => d.state(),
             DelayedDriver::Modes(d) => d.state(),
             DelayedDriver::Engine(d) => d.state(),
+            DelayedDriver::Chain(d) => d.state(),
         }
     }
 
@@ -471,6 +480,7 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
             DelayedDriver::Static(d) => d.t(),
             DelayedDriver::Modes(d) => d.t(),
             DelayedDriver::Engine(d) => d.t(),
+            DelayedDriver::Chain(d) => d.t(),
         }
     }
 
@@ -480,6 +490,7 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
             DelayedDriver::Static(d) => d.steps(),
             DelayedDriver::Modes(d) => d.steps(),
             DelayedDriver::Engine(d) => d.steps(),
+            DelayedDriver::Chain(d) => d.steps(),
         }
     }
 
@@ -489,6 +500,7 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
             DelayedDriver::Static(d) => d.event_times().to_vec(),
             DelayedDriver::Modes(d) => d.event_times().to_vec(),
             DelayedDriver::Engine(d) => d.event_times(),
+            DelayedDriver::Chain(d) => d.event_times().to_vec(),
         }
     }
 
@@ -496,6 +508,7 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
     pub(crate) fn stop_events(&self) -> crate::time::measure::StopEvents {
         match self {
             DelayedDriver::Engine(d) => d.stop_events(),
+            DelayedDriver::Chain(d) => d.sys.stop_events(),
             _ => crate::time::measure::StopEvents::default(),
         }
     }
@@ -506,6 +519,7 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
             DelayedDriver::Static(d) => d.into_state(),
             DelayedDriver::Modes(d) => d.into_state(),
             DelayedDriver::Engine(d) => d.into_state(),
+            DelayedDriver::Chain(d) => d.into_state(),
         }
     }
 
@@ -518,6 +532,7 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
             DelayedDriver::Static(d) => d.run(t_end, observer),
             DelayedDriver::Modes(d) => d.run(t_end, observer),
             DelayedDriver::Engine(d) => d.run(t_end, observer),
+            DelayedDriver::Chain(d) => d.run(t_end, observer),
         }
     }
 }

@@ -202,36 +202,26 @@ impl TimeLoop {
     }
 
     /// The order the integration capacity is chosen for ([`capacity`]): `n`, plus the states of
-    /// a chain's stages but the last ([`chain`]'s *The state*).
+    /// a chain's stages but the last ([`chain`]'s *The state*), plus with a delay the slot of a
+    /// chain's delayed input ([`chain`]'s *The delay*).
     pub(crate) fn integration_order(&self) -> usize {
         self.order()
             + self
                 .chain
                 .as_ref()
                 .and_then(|c| chain::layout(c).ok())
-                .map_or(0, |(pre, _)| pre)
+                .map_or(0, |(pre, _)| pre + usize::from(self.delay.is_some()))
     }
 
-    /// Refuses a chain of more than one stage for `what` (an analysis that takes one element).
-    ///
-    /// # Errors
-    ///
-    /// [`Error::InvalidParameter`] naming `nonlinearity`.
-    pub fn require_single(&self, what: &str) -> Result<()> {
-        match &self.chain {
-            Some(c) => c.element(what).map(|_| ()),
-            None => Ok(()),
-        }
-    }
-
-    /// The loop with its element driven by the delayed input `e(t - tau)`, `e(t)` for `t < 0`
-    /// given by `history` ([`delayed`]). A zero delay is no delay: the loop is returned
+    /// The loop with its element (a chain's first stage: [`chain`]'s *The delay*) driven by the
+    /// delayed input `e(t - tau)`, `e(t)` for `t < 0` given by `history` ([`delayed`]). A zero delay is no delay: the loop is returned
     /// unchanged, and its runs are bit for bit those without one.
     ///
     /// # Errors
     ///
-    /// [`Error::InvalidParameter`] naming `delay` (negative or not finite, or an element that
-    /// takes no delay in the time domain, a shaped one: [`delayed::check_element`]) or `history`
+    /// [`Error::InvalidParameter`] naming `delay` (negative or not finite:
+    /// [`delayed::check_element`]), `order` (a chain whose states and delayed input do not fit
+    /// [`MAX_ORDER`]) or `history`
     /// ([`history::InitialHistory::check`]: not finite, samples not covering `[-tau, 0]`, or a
     /// history other than the default without a delay).
     pub fn with_delay(mut self, tau: f64, history: history::InitialHistory) -> Result<Self> {
@@ -240,10 +230,11 @@ impl TimeLoop {
             self.delay = None;
             return Ok(self);
         }
-        self.require_single("a delay in the time domain")?;
         let d = history::Delay::new(tau, history)?;
         delayed::check_element(&self.element, tau)?;
         self.delay = Some(d);
+        // A chain's delayed input takes a slot of its own ([`chain`]'s *The delay*).
+        capacity(self.integration_order())?;
         Ok(self)
     }
 

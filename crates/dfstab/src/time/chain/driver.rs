@@ -3,7 +3,7 @@
 //! event of any stage on the dense output, resetting and restarting (the event loop of
 //! [`crate::time::element`]'s driver for one element).
 
-use super::stages::{EngineEvent, Transition};
+use super::stages::{EngineEvent, Feed, Transition};
 use super::{ChainModel, ChainModes};
 use crate::error::Result;
 use crate::hybrid::HybridSettings;
@@ -60,7 +60,7 @@ impl<const N: usize> Switched<N> for ChainLoop<'_, N> {
     type To = (usize, u8);
 
     fn initial(&self, y: &mut [f64; N]) -> Result<ChainModes> {
-        self.chain.initial(self.model, y)
+        self.chain.initial(self.model, y, Feed::Own)
     }
 
     fn flow(&self, modes: ChainModes) -> impl OdeSystem<N> + '_ {
@@ -86,7 +86,9 @@ impl<const N: usize> Switched<N> for ChainLoop<'_, N> {
         locate_first_event(
             step,
             &dirs,
-            |i, _t, y: &[f64; N]| chain.event_value(model, tr[i].0, tr[i].1, &modes, y),
+            |i, _t, y: &[f64; N]| {
+                chain.event_value(model, (tr[i].0, tr[i].1), &modes, y, Feed::Own)
+            },
             settings,
         )
         .map(|h| (h.t, (tr[h.index].0, tr[h.index].3)))
@@ -100,7 +102,9 @@ impl<const N: usize> Switched<N> for ChainLoop<'_, N> {
         t: f64,
     ) -> Result<ChainModes> {
         let mut next = modes;
-        let what = self.chain.enter(self.model, &mut next, j, to, y, t)?;
+        let what = self
+            .chain
+            .enter((self.model, Feed::Own), &mut next, (j, to), y, t)?;
         if what != EngineEvent::None {
             self.engine_events.push((t, what));
         }

@@ -36,20 +36,38 @@
 //! right after the linear states; the capacity takes `n + pre + 2` entries (`pre` the states of
 //! the stages but the last).
 //!
+//! # The delay
+//!
+//! A loop `L(s) e^{-s tau}` with a chain has its delay where one element's is
+//! ([`crate::time::delayed`]: `u(t) = N(e(t - tau))`): on the linear part's output, so the
+//! chain's first stage sees `v_0 = w(t) = e(t - tau)` and the stages after it follow without a
+//! delay. The chain's rules are unchanged with `w`, `w'` read from the history's dense output in
+//! place of `e`, `e'` (`delayed.rs`, on the delayed driver of the elements with a state: one
+//! event loop, the steps of at most `tau`, the breaking points a delay after every stage's event,
+//! a jump of `w` there settled as at a start). Every stage's event is located on the step's dense
+//! output with `w` of the same time, so the first stage's switches are as exact as the crossings
+//! of `e` they follow. `w` is also carried in a slot of its own after the stages' states
+//! (`n + pre`, reset to the history's value at every restart; the capacity takes one entry more),
+//! so that the measurements read the chain's output from the state; the state vectors reported
+//! are the linear part's and the stages' states, as without a delay. The exact orbits are the
+//! delayed ones ([`crate::time::delayed::orbit`]: the history in the state, the multipliers'
+//! accuracy by refinement), and the delayed continuation, margins and attractors follow.
+//!
 //! # One path
 //!
 //! A chain of one stage never comes here: it is its element ([`Chain::single`]) and runs the
-//! element's own code, bit for bit. What a longer chain does not take yet is refused by name:
-//! shaped elements, the `sin x` element and an engine before the last stage
-//! (refused when the loop is built, [`crate::time::TimeLoop::with_chain`]), a delay, and the
-//! attractors. Periodic orbits and their continuation take the chain ([`orbit`]: the chain's
-//! driver, with the exact monodromy of `monodromy.rs`, a saltation matrix at every stage's event).
+//! element's own code, bit for bit (with a delay too). What a longer chain does not take yet is
+//! refused by name: shaped elements, the `sin x` element and an engine before the last stage
+//! (refused when the loop is built, [`crate::time::TimeLoop::with_chain`]). Periodic orbits and
+//! their continuation take the chain ([`orbit`]: the chain's driver, with the exact monodromy of
+//! `monodromy.rs`, a saltation matrix at every stage's event; with a delay the delayed orbits).
 
 // Exact comparisons are intended: resets put the state exactly on the event surfaces.
 #![allow(clippy::float_cmp)]
 
 pub mod balance;
 pub mod biased;
+pub(crate) mod delayed;
 pub mod df;
 pub(crate) mod driver;
 pub mod linear_range;
@@ -66,6 +84,7 @@ use crate::lti::StateSpace;
 use crate::nonlinearity::chain::MAX_STAGES;
 use crate::nonlinearity::{Chain, Coupling, Element, Stage};
 use crate::statics::StaticNonlinearity;
+use crate::time::element::Model;
 
 /// The modes of a chain's stages, one code per stage in stage order (unused entries 0); the
 /// codes are those of [`crate::time::ElementMode`]'s regimes, stage by stage (the module docs).
@@ -221,6 +240,9 @@ pub(crate) struct ChainModel {
     pub(crate) last: usize,
     /// The last stage is the engine.
     pub(crate) engine_last: bool,
+    /// With a delay, the slot `n + pre` (after the stages' states) carrying the delayed input
+    /// `w = e(t - tau)` the first stage sees (the module docs' *The delay*); `None` without one.
+    pub(crate) input_slot: Option<usize>,
 }
 
 /// The number of states a stage of a chain has in the time domain.
@@ -318,11 +340,12 @@ pub(crate) fn check(chain: &Chain) -> Result<()> {
 }
 
 impl ChainModel {
-    /// The chain for a loop of order `n` integrated at capacity `cap` (checked by [`check`]).
-    pub(crate) fn new(chain: &Chain, n: usize, cap: usize) -> Result<Self> {
+    /// The chain for a loop of order `n` integrated at capacity `cap` (checked by [`check`]),
+    /// with the slot of the delayed input when `delayed` (the module docs' *The delay*).
+    pub(crate) fn new(chain: &Chain, n: usize, cap: usize, delayed: bool) -> Result<Self> {
         check(chain)?;
         let (pre, last) = layout(chain)?;
-        if n + pre + 2 > cap {
+        if n + pre + usize::from(delayed) + 2 > cap {
             return Err(Error::invalid(
                 "nonlinearity",
                 (n + pre) as f64,
@@ -399,7 +422,18 @@ impl ChainModel {
             pre,
             last,
             engine_last: matches!(stages_last(chain), Some(Element::Engine { .. })),
+            input_slot: delayed.then_some(n + pre),
         })
+    }
+
+    /// The first stage's input `v_0` of a state: `e = -C x`, or with a delay the delayed input
+    /// carried in its slot.
+    #[inline]
+    pub(crate) fn input<const N: usize>(&self, model: &Model<N>, y: &[f64; N]) -> f64 {
+        match self.input_slot {
+            Some(s) => y[s],
+            None => model.e(y),
+        }
     }
 
     /// The output of stage `i` of kind `k` in mode `m` from its input `v`.

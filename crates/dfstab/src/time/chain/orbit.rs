@@ -47,7 +47,10 @@ pub(crate) fn start_mode<const N: usize>(
     y: &mut [f64; N],
 ) -> Option<Result<ElementMode>> {
     match &model.chain {
-        Some(Ok(c)) => Some(c.initial(model, y).map(ElementMode::Chain)),
+        Some(Ok(c)) => Some(
+            c.initial(model, y, super::stages::Feed::Own)
+                .map(ElementMode::Chain),
+        ),
         Some(Err(why)) => Some(Err(Error::invalid(
             "nonlinearity",
             model.pre as f64,

@@ -44,16 +44,42 @@ pub(crate) enum EngineEvent {
 
 type Signals = [f64; MAX_STAGES + 1];
 
+/// What drives a chain's first stage: its input `v_0` and the rate `v_0'`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Feed {
+    /// The loop's own `e = -C x`, its rate `e'` from the chain's output (no delay).
+    Own,
+    /// The delayed input `w = e(t - tau)` and its rate `w'`, read from the history
+    /// ([`crate::time::delayed`]): they do not depend on the state.
+    Delayed(f64, f64),
+}
+
+impl Feed {
+    /// The first stage's input at `y`.
+    #[inline]
+    pub(crate) fn input<const N: usize>(self, model: &Model<N>, y: &[f64; N]) -> f64 {
+        match self {
+            Feed::Own => model.e(y),
+            Feed::Delayed(w, _) => w,
+        }
+    }
+}
+
 impl ChainModel {
-    /// The stages' inputs and their rates at `y` in modes `m`: `(v, v')`, `v_0 = e`.
+    /// The stages' inputs and their rates at `y` in modes `m` fed by `feed`: `(v, v')`, `v_0 = e`
+    /// (or the delayed `w`).
     pub(crate) fn signals<const N: usize>(
         &self,
         model: &Model<N>,
         m: &ChainModes,
         y: &[f64; N],
+        feed: Feed,
     ) -> (Signals, Signals) {
-        let v = self.values(m, y, model.e(y));
-        let ed = model.e_dot_from_u(y, v[self.stages.len()]);
+        let v = self.values(m, y, feed.input(model, y));
+        let ed = match feed {
+            Feed::Own => model.e_dot_from_u(y, v[self.stages.len()]),
+            Feed::Delayed(_, wd) => wd,
+        };
         let vd = self.rates(m, y, &v, ed);
         (v, vd)
     }
@@ -112,23 +138,60 @@ impl ChainModel {
         t
     }
 
-    /// The value of event function `ev` of stage `i` at `y` in modes `m`.
+    /// The value of event function `ev` of stage `i` at `y` in modes `m` fed by `feed`.
     pub(crate) fn event_value<const N: usize>(
         &self,
         model: &Model<N>,
-        i: usize,
-        ev: ChainEv,
+        (i, ev): (usize, ChainEv),
         m: &ChainModes,
         y: &[f64; N],
+        feed: Feed,
     ) -> f64 {
         let slot = self.slot(i);
+        let e = feed.input(model, y);
         match ev {
-            ChainEv::V(l) => self.values(m, y, model.e(y))[i] - l,
-            ChainEv::VDot(l) => self.signals(model, m, y).1[i] - l,
-            ChainEv::Edge(k, b) => k * (self.values(m, y, model.e(y))[i] - b) - y[slot],
-            ChainEv::CatchUp => self.values(m, y, model.e(y))[i] - y[slot],
+            ChainEv::V(l) => self.values(m, y, e)[i] - l,
+            ChainEv::VDot(l) => self.signals(model, m, y, feed).1[i] - l,
+            ChainEv::Edge(k, b) => k * (self.values(m, y, e)[i] - b) - y[slot],
+            ChainEv::CatchUp => self.values(m, y, e)[i] - y[slot],
             ChainEv::Beta(l) => y[slot] - l,
         }
+    }
+
+    /// Whether the modes `m` no longer fit the state `y` fed by `feed`, after a jump of the
+    /// delayed input at a breaking point ([`crate::time::delayed`]): an event function of `m`
+    /// strictly past its surface, or a stage whose output follows its input in its mode (a rate
+    /// limiter tracking, a backlash engaged) away from its state. The modes are then taken
+    /// afresh ([`ChainModel::initial`]), as for one element.
+    pub(crate) fn jumped<const N: usize>(
+        &self,
+        model: &Model<N>,
+        m: &ChainModes,
+        y: &[f64; N],
+        feed: Feed,
+    ) -> bool {
+        let v = self.values(m, y, feed.input(model, y));
+        let off = |a: f64, b: f64| (a - b).abs() > 1e-9 * (1.0 + a.abs().max(b.abs()));
+        let follows_away = self
+            .stages
+            .iter()
+            .enumerate()
+            .any(|(i, k)| match (k, m.0[i]) {
+                (Kind::Rate { slot, .. }, TRACKING)
+                | (Kind::Backlash { slot, .. }, ENGAGED_UP | ENGAGED_DOWN) => {
+                    off(v[i + 1], y[*slot])
+                }
+                _ => false,
+            });
+        follows_away
+            || self.transitions(m).iter().any(|&(i, ev, dir, _)| {
+                let g = self.event_value(model, (i, ev), m, y, feed);
+                match dir {
+                    Direction::Rising => g > 0.0,
+                    Direction::Falling => g < 0.0,
+                    Direction::Either => false,
+                }
+            })
     }
 
     /// The slot of stage `i`'s first state (0 for a stage without one).
@@ -143,26 +206,26 @@ impl ChainModel {
         }
     }
 
-    /// Enters mode `to` of stage `j` at an event at `y`, time `t`: resets the stage's state, applies
-    /// the entry rules, and settles the stages after a jump of the stage's output.
+    /// Enters mode `to` of stage `j` at an event at `y`, time `t` (the chain fed by `feed`):
+    /// resets the stage's state, applies the entry rules, and settles the stages after a jump of
+    /// the stage's output.
     pub(crate) fn enter<const N: usize>(
         &self,
-        model: &Model<N>,
+        (model, feed): (&Model<N>, Feed),
         m: &mut ChainModes,
-        j: usize,
-        to: u8,
+        (j, to): (usize, u8),
         y: &mut [f64; N],
         t: f64,
     ) -> Result<EngineEvent> {
         let from = *m;
-        let (v, _) = self.signals(model, &from, y);
+        let (v, _) = self.signals(model, &from, y, feed);
         let mut what = EngineEvent::None;
         match self.stages[j] {
             Kind::Saturation { .. } | Kind::DeadZone { .. } => m.0[j] = to,
             Kind::Relay { .. } => {
                 m.0[j] = to;
-                self.settle(model, m, j + 1, y, t)?;
-                let vd = self.signals(model, m, y).1[j];
+                self.settle((model, feed), m, j + 1, y, t)?;
+                let vd = self.signals(model, m, y, feed).1[j];
                 let back = if to == HIGH { vd < 0.0 } else { vd > 0.0 };
                 if back {
                     return Err(Error::Numerical {
@@ -178,7 +241,7 @@ impl ChainModel {
             Kind::Hysteresis { m: lvl, slot, .. } => {
                 m.0[j] = to;
                 y[slot] = if to == HIGH { lvl } else { -lvl };
-                self.settle(model, m, j + 1, y, t)?;
+                self.settle((model, feed), m, j + 1, y, t)?;
             }
             Kind::Backlash { slot, .. } => {
                 y[slot] = v[j + 1];
@@ -188,7 +251,7 @@ impl ChainModel {
                 y[slot] = v[j + 1];
                 m.0[j] = to;
                 if to == TRACKING {
-                    let vd = self.signals(model, m, y).1[j];
+                    let vd = self.signals(model, m, y, feed).1[j];
                     m.0[j] = if vd > r {
                         SLEW_UP
                     } else if vd < -r {
@@ -226,11 +289,13 @@ impl ChainModel {
         Ok(what)
     }
 
-    /// The modes a run starts in at `y` (may adjust the stages' states: clamping, exact levels).
+    /// The modes a run starts in at `y` fed by `feed` (may adjust the stages' states: clamping,
+    /// exact levels).
     pub(crate) fn initial<const N: usize>(
         &self,
         model: &Model<N>,
         y: &mut [f64; N],
+        feed: Feed,
     ) -> Result<ChainModes> {
         let mut m = ChainModes([0; MAX_STAGES], self.stages.len() as u8);
         for (i, k) in self.stages.iter().enumerate() {
@@ -249,21 +314,21 @@ impl ChainModel {
                 _ => INNER,
             };
         }
-        self.settle(model, &mut m, 0, y, 0.0)?;
+        self.settle((model, feed), &mut m, 0, y, 0.0)?;
         Ok(m)
     }
 
     /// Gives the stages `from..` the modes their inputs at `y` give them (see the module docs).
     fn settle<const N: usize>(
         &self,
-        model: &Model<N>,
+        (model, feed): (&Model<N>, Feed),
         m: &mut ChainModes,
         from: usize,
         y: &mut [f64; N],
         t: f64,
     ) -> Result<()> {
         for i in from..self.stages.len() {
-            let (v, vd) = self.signals(model, m, y);
+            let (v, vd) = self.signals(model, m, y, feed);
             let (x, xd) = (v[i], vd[i]);
             m.0[i] = match self.stages[i] {
                 Kind::Saturation { d, .. } | Kind::DeadZone { w: d, .. } => {
@@ -284,12 +349,12 @@ impl ChainModel {
                         // On the switching surface: the level that moves `v` away from 0.
                         let mut hi = *m;
                         hi.0[i] = HIGH;
-                        if self.signals(model, &hi, y).1[i] >= 0.0 {
+                        if self.signals(model, &hi, y, feed).1[i] >= 0.0 {
                             HIGH
                         } else {
                             let mut lo = *m;
                             lo.0[i] = LOW;
-                            if self.signals(model, &lo, y).1[i] > 0.0 {
+                            if self.signals(model, &lo, y, feed).1[i] > 0.0 {
                                 return Err(Error::Numerical {
                                     what: "chain loop",
                                     detail: format!(

@@ -158,6 +158,19 @@ pub(crate) struct DRet<const N: usize> {
     mode: ElementMode,
 }
 
+/// The events of one period `[0, t]` of an orbit from the times `times` of a return: those
+/// inside, and one for an event at the section itself, whether the run met it at the start
+/// (a memoryless element's switch scheduled from the history) or at the return (a chain's
+/// stage switching on the section: a relay's switch is the peak of `e` it follows).
+fn events_per_period(times: &[f64], t: f64) -> usize {
+    let tol = 1e-8 * t;
+    let inside = times.iter().filter(|&&te| te > tol && te < t - tol).count();
+    let at_section = times
+        .iter()
+        .any(|&te| te.abs() <= tol || (te - t).abs() <= tol);
+    inside + usize::from(at_section)
+}
+
 /// The delayed return map on `(Newton variables, history nodes)`.
 pub(crate) struct DelayedMap<'a, const N: usize> {
     pub(crate) model: &'a Model<N>,
@@ -257,11 +270,19 @@ impl<const N: usize> DelayedMap<'_, N> {
     }
 
     /// The run's start: the history, the element's mode and the switches it has scheduled.
-    fn start(&self, y: &mut [f64; N], hist: InputHistory) -> DelayState {
+    fn start(&self, y: &mut [f64; N], hist: InputHistory) -> Result<DelayState> {
         let model = self.model;
         let tau = self.tau;
         let (w, wd) = hist.eval(-tau);
         let mut queue = Vec::new();
+        // A chain's stages locate their events on the history itself (`time::chain::delayed`).
+        if let Some(mode) = crate::time::chain::delayed::start_mode(model, y, (w, wd)) {
+            return Ok(DelayState {
+                hist,
+                queue,
+                mode: mode?,
+            });
+        }
         let mode = match model.element {
             Element::Engine { .. } => ElementMode::Engine(Mode::Free),
             _ if super::has_state(&model.element) => super::modes::initial_mode(model, w, wd, y),
@@ -300,7 +321,7 @@ impl<const N: usize> DelayedMap<'_, N> {
                 mode_of(&el, w)
             }
         };
-        DelayState { hist, queue, mode }
+        Ok(DelayState { hist, queue, mode })
     }
 
     pub(crate) fn run(&mut self, z: &DVector<f64>, keep: bool) -> Result<DRet<N>> {
@@ -312,7 +333,7 @@ impl<const N: usize> DelayedMap<'_, N> {
         vals.extend(z.iter().skip(k));
         let before = self.disc.history(0.0, &vals);
         let hist = InputHistory::with_nodes(0.0, before.clone(), 2.0 * self.tau);
-        let state = self.start(&mut y, hist);
+        let state = self.start(&mut y, hist)?;
         let mut mode = state.mode;
         let mut first = true;
         let mut drv = DelayedDriver::new(model, 0.0, y, self.hs, Some(state))?;
@@ -341,7 +362,7 @@ impl<const N: usize> DelayedMap<'_, N> {
                 model.e(&steps[i].2.eval(ts))
             })
             .collect();
-        let events = drv.event_times().iter().filter(|&&te| te < t).count();
+        let events = events_per_period(&drv.event_times(), t);
         Ok(DRet {
             t,
             end,
@@ -590,7 +611,7 @@ pub fn find_delayed_orbit(
             "must be > 0 for a delayed periodic orbit (the loop has no delay)",
         ));
     }
-    dispatch!(lp.order(), find_n(lp, guess, period, settings))
+    dispatch!(lp.integration_order(), find_n(lp, guess, period, settings))
 }
 
 fn find_n<const N: usize>(

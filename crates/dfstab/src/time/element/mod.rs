@@ -181,7 +181,7 @@ impl<const N: usize> Model<N> {
         let chain = lp
             .chain
             .as_ref()
-            .map(|c| ChainModel::new(c, n, N).map_err(|e| e.to_string()));
+            .map(|c| ChainModel::new(c, n, N, lp.delay.is_some()).map_err(|e| e.to_string()));
         let pre = match &chain {
             Some(Ok(c)) => c.pre,
             _ => 0,
@@ -253,7 +253,7 @@ impl<const N: usize> Model<N> {
             off_e: 0.0,
             off_ed: 0.0,
             delay: lp.delay.clone(),
-            norm_len: crate::time::norm_capacity(n + pre),
+            norm_len: crate::time::norm_capacity(lp.integration_order()),
             chain,
             pre,
         }

@@ -84,7 +84,7 @@ impl<const N: usize> Model<N> {
     /// driver runs: [`super::Runner::new`] refuses it).
     fn chain_output(&self, m: &crate::time::chain::ChainModes, y: &[f64; N]) -> f64 {
         match &self.chain {
-            Some(Ok(c)) => c.values(m, y, self.e(y))[c.stages.len()],
+            Some(Ok(c)) => c.values(m, y, c.input(self, y))[c.stages.len()],
             _ => 0.0,
         }
     }
@@ -114,8 +114,14 @@ impl<const N: usize> Model<N> {
             (Some(Ok(c)), ElementMode::Chain(m)) if !c.engine_last => {
                 if increment {
                     let mut ge = [0.0; N];
-                    for (j, cj) in self.c.iter().enumerate() {
-                        ge[j] = -cj;
+                    match c.input_slot {
+                        // With a delay the chain's input is the carried `w`.
+                        Some(s) => ge[s] = 1.0,
+                        None => {
+                            for (j, cj) in self.c.iter().enumerate() {
+                                ge[j] = -cj;
+                            }
+                        }
                     }
                     let g = c.output_gradient(&m, y, ge);
                     g.iter().zip(y).map(|(a, b)| a * b).sum()
