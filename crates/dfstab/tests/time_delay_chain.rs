@@ -17,6 +17,7 @@ use dfstab::lti::StateSpace;
 use dfstab::nonlinearity::{Chain, Element, Stage};
 use dfstab::ode::Tolerances;
 use dfstab::statics::StaticNonlinearity;
+use dfstab::time::chain::orbit::element_amplitudes;
 use dfstab::time::delayed::orbit::{find_delayed_orbit, DelayedOrbit};
 use dfstab::time::history::InitialHistory;
 use dfstab::time::measure::Outcome;
@@ -152,6 +153,17 @@ fn a_rate_limit_never_reached_gives_the_delayed_saturation() {
         oa.orbit.period
     );
     assert!(rel(ob.orbit.amplitude, oa.orbit.amplitude) < 1e-9);
+    // Every element's input amplitude over the orbit (the delayed chain's run of one period
+    // from the orbit's history): both the delayed `e`'s, the single orbit's amplitude.
+    let amps = element_amplitudes(&ch, &ob.orbit, &orbit_settings()).unwrap();
+    assert_eq!(amps.len(), 2);
+    for a in &amps {
+        assert!(
+            rel(*a, oa.orbit.amplitude) < 1e-8,
+            "{amps:?} vs {}",
+            oa.orbit.amplitude
+        );
+    }
     let (ma, mb) = (oa.orbit.multipliers[0], ob.orbit.multipliers[0]);
     assert!((ma.abs - mb.abs).abs() < 1e-4, "{ma:?} vs {mb:?}");
     eprintln!(

@@ -138,13 +138,21 @@ fn amplitudes_n<const N: usize>(
     let w = std::f64::consts::TAU / period;
     let len = c.stages.len();
     let mut sums = vec![(0.0f64, 0.0f64); len];
-    let mut r = Runner::new(&model, 0.0, y0, hs)?;
+    // With a delay, the orbit's history is found again with it (the delayed orbit from its
+    // section point), and the period run from both.
+    let delayed = match lp.delay {
+        Some(_) => Some(crate::time::delayed::orbit::find_delayed_orbit(
+            lp, state, period, settings,
+        )?),
+        None => None,
+    };
+    let period = delayed.as_ref().map_or(period, |d| d.orbit.period);
     let mut add = |t0: f64, t1: f64, m: &ChainModes, step: &DenseStep<N>| {
         let (mid, half) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
         for (xi, wi) in x.iter().zip(&wq) {
             let t = mid + half * xi;
             let y = step.eval(t);
-            let v = c.values(m, &y, model.e(&y));
+            let v = c.values(m, &y, c.input(&model, &y));
             let (s, co) = (w * t).sin_cos();
             for (acc, vi) in sums.iter_mut().zip(&v[..len]) {
                 acc.0 += wi * half * vi * co;
@@ -152,7 +160,7 @@ fn amplitudes_n<const N: usize>(
             }
         }
     };
-    r.run(period, |seg| {
+    let observe = |seg: &crate::time::element::Seg<N>| {
         if let ElementMode::Chain(m) = seg.mode {
             let t1 = seg.t1.min(period);
             if t1 > seg.t0 {
@@ -160,7 +168,13 @@ fn amplitudes_n<const N: usize>(
             }
         }
         Control::Continue
-    })?;
+    };
+    match &delayed {
+        Some(d) => crate::time::delayed::orbit::run_period(&model, d, settings, observe)?,
+        None => {
+            Runner::new(&model, 0.0, y0, hs)?.run(period, observe)?;
+        }
+    }
     Ok(c.stages
         .iter()
         .zip(&sums)

@@ -715,3 +715,29 @@ pub(crate) fn finish<const N: usize>(
         vehicle,
     })
 }
+
+/// Runs one period of the delayed orbit `d` of `model` from its section point with its history
+/// on its nodes, showing every piece to `observer`: what a chain's element amplitudes integrate
+/// ([`crate::time::chain::orbit::element_amplitudes`]).
+///
+/// # Errors
+///
+/// Those of the run.
+pub(crate) fn run_period<const N: usize, O>(
+    model: &Model<N>,
+    d: &DelayedOrbit,
+    settings: &OrbitSettings,
+    observer: O,
+) -> Result<()>
+where
+    O: FnMut(&crate::time::element::Seg<N>) -> crate::hybrid::Control,
+{
+    let tau = model.delay.as_ref().map_or(0.0, |x| x.tau);
+    let mut y = admissible(model, model.pack(&d.orbit.state));
+    let map = DelayedMap::new(model, tau, d.nodes, d.orbit.period, settings, y);
+    let vals: Vec<f64> = d.history.iter().map(|p| p.1).collect();
+    let hist = InputHistory::with_nodes(0.0, map.disc.history(0.0, &vals), 2.0 * tau);
+    let state = map.start(&mut y, hist)?;
+    DelayedDriver::new(model, 0.0, y, map.hs, Some(state))?.run(d.orbit.period, observer)?;
+    Ok(())
+}
