@@ -64,7 +64,7 @@ pub fn fixtures(dir: &Path) {
 
 /// The cases: the invocation and a word its one-line message must contain.
 pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
-    let c: [(&[&'static str], &'static str); 15] = [
+    let c: [(&[&'static str], &'static str); 14] = [
         (&["linear", "--loop", "@chain-empty.toml"], "empty chain"),
         (
             &["linear", "--loop", "@chain-unknown.toml"],
