@@ -171,12 +171,12 @@ def test_a_delayed_chain_with_a_far_rate_limit_is_the_delayed_saturation() -> No
     # test, crates/dfstab/tests/time_delay_chain.rs, holds them to 1e-9 from the same state).
     one = dfstab.Loop(PLANT, dfstab.Saturation(limit=1.0), gain=2.0, delay=0.8)
     chain = dfstab.Loop(PLANT, [dfstab.RateLimit(1e6), dfstab.Saturation(limit=1.0)], gain=2.0, delay=0.8)
-    a = one.simulate(60.0, x0=[0.5, 0.0])
-    b = chain.simulate(60.0, x0=[0.5, 0.0, -0.5])
+    a = one.simulate(200.0, x0=[0.5, 0.0])
+    b = chain.simulate(200.0, x0=[0.5, 0.0])
     assert a.outcome == b.outcome == "limit_cycle"
     assert abs(a.amplitude - b.amplitude) < 1e-8 * a.amplitude
     assert abs(a.w - b.w) < 1e-8 * a.w
-    oa, ob = one.orbit(60.0, x0=[0.5, 0.0]), chain.orbit(60.0, x0=[0.5, 0.0, -0.5])
+    oa, ob = one.orbit(60.0, x0=[0.5, 0.0]), chain.orbit(60.0, x0=[0.5, 0.0])
     assert abs(oa.period - ob.period) < 1e-8 * oa.period
     assert ob.multiplier_accuracy is not None and ob.multiplier_accuracy < 1e-3
     assert len(ob.amplitudes) == 2

@@ -71,7 +71,7 @@ pub fn fixtures(dir: &Path) {
 
 /// The cases: the invocation and a word its one-line message must contain.
 pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
-    let c: [(&[&'static str], &'static str); 10] = [
+    let c: [(&[&'static str], &'static str); 9] = [
         (
             &["limit-cycles", "--loop", "@ring-only-linear.toml"],
             "nonlinear block",
@@ -89,15 +89,11 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
             "block[2].limit",
         ),
         (&["limit-cycles", "--loop", "@ring-bad-key.toml"], "[ring]"),
-        // A ring that a command does not take yet is refused naming `block`.
-        // Exact orbits, verify and attractors take rings; a delay does not yet.
+        // Exact orbits, verify and attractors take rings, with a delay too (a ring runs as its
+        // chain); a bad delay is refused by name.
         (
-            &["attractor", "--loop", "@ring-ok.toml", "--delay", "0.5"],
-            "block",
-        ),
-        (
-            &["orbit", "--loop", "@ring-ok.toml", "--delay", "0.5"],
-            "block",
+            &["orbit", "--loop", "@ring-ok.toml", "--delay", "-0.5"],
+            "delay",
         ),
         // What the time domain does not take is named by its block (the ring's chain's stage
         // 2 is block 3, stage 3 is block 3's stage 1, stage 0 is block 1), as at load.
