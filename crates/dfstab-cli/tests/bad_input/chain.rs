@@ -64,7 +64,7 @@ pub fn fixtures(dir: &Path) {
 
 /// The cases: the invocation and a word its one-line message must contain.
 pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
-    let c: [(&[&'static str], &'static str); 15] = [
+    let c: [(&[&'static str], &'static str); 14] = [
         (&["linear", "--loop", "@chain-empty.toml"], "empty chain"),
         (
             &["linear", "--loop", "@chain-unknown.toml"],
@@ -103,14 +103,11 @@ pub fn cases() -> Vec<(Vec<&'static str>, &'static str)> {
             &["boundaries", "--loop", "@chain-sine.toml"],
             "nonlinearity[0]",
         ),
-        // Exact orbits, verify and attractors take chains; a delay does not yet.
+        // Exact orbits, verify and attractors take chains, with a delay too; a bad delay is
+        // refused by name.
         (
-            &["attractor", "--loop", "@chain-ok.toml", "--delay", "0.5"],
-            "single element",
-        ),
-        (
-            &["orbit", "--loop", "@chain-ok.toml", "--delay", "0.5"],
-            "single element",
+            &["orbit", "--loop", "@chain-ok.toml", "--delay", "-0.5"],
+            "delay",
         ),
         // What the chain's time domain does not take yet, named by the stage.
         (
