@@ -118,15 +118,29 @@ mod oracle {
 }
 use oracle::paper_sim;
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use std::time::{Duration, Instant};
+
+use criterion::{black_box, criterion_group, Criterion};
 use dfstab::feedback::Loop;
 use dfstab::time::input::InitialState;
 use dfstab::time::sim::{simulate as simulate_loop, TimeSimSettings};
+use dfstab::time::TimeLoop;
 use dfstab::vehicle::Vehicle;
 
-fn worked_example(c: &mut Criterion) {
-    let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35");
-    for bl in [90.0, 45.0] {
+/// The stop angles of every group, degrees.
+const STOP_ANGLES: [f64; 2] = [90.0, 45.0];
+
+/// The 300 s run of the worked example at stop angle `bl` on both simulators: the general time
+/// domain's loop and start, and the replaced simulator's configuration.
+struct Pair {
+    tl: TimeLoop,
+    x0: Vec<f64>,
+    settings: TimeSimSettings,
+    cfg: paper_sim::SimConfig,
+}
+
+impl Pair {
+    fn new(bl: f64) -> Self {
         let tl = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, bl)
             .unwrap()
             .time_loop()
@@ -137,10 +151,45 @@ fn worked_example(c: &mut Criterion) {
         }
         .to_state(&tl)
         .unwrap();
-        let s = TimeSimSettings::default();
-        group.bench_function(format!("beta_l {bl} deg"), |b| {
-            b.iter(|| simulate_loop(black_box(&tl), &x0, 300.0, &s).expect("simulation"))
-        });
+        let mut cfg = paper_sim::SimConfig::new(0.4, 2.0, 20.0, 35.0);
+        cfg.beta_limit_deg = bl;
+        cfg.initial.theta_deg = 5.0;
+        Pair {
+            tl,
+            x0,
+            settings: TimeSimSettings::default(),
+            cfg,
+        }
+    }
+
+    /// One run on the general time domain.
+    #[inline(never)]
+    fn general(&self) {
+        black_box(
+            simulate_loop(black_box(&self.tl), &self.x0, 300.0, &self.settings)
+                .expect("simulation"),
+        );
+    }
+
+    /// One run on the replaced paper-only simulator.
+    #[inline(never)]
+    fn replaced(&self) {
+        black_box(paper_sim::simulate(black_box(&self.cfg)).expect("simulation"));
+    }
+}
+
+/// How long `f` takes.
+fn timed(f: impl FnOnce()) -> Duration {
+    let t = Instant::now();
+    f();
+    t.elapsed()
+}
+
+fn worked_example(c: &mut Criterion) {
+    let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35");
+    for bl in STOP_ANGLES {
+        let p = Pair::new(bl);
+        group.bench_function(format!("beta_l {bl} deg"), |b| b.iter(|| p.general()));
     }
     group.finish();
 }
@@ -150,16 +199,90 @@ fn worked_example(c: &mut Criterion) {
 /// 10 % slower", in the same minutes and the same binary.
 fn replaced_simulator(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35 (replaced paper simulator)");
-    for bl in [90.0, 45.0] {
-        let mut cfg = paper_sim::SimConfig::new(0.4, 2.0, 20.0, 35.0);
-        cfg.beta_limit_deg = bl;
-        cfg.initial.theta_deg = 5.0;
-        group.bench_function(format!("beta_l {bl} deg"), |b| {
-            b.iter(|| paper_sim::simulate(black_box(&cfg)).expect("simulation"))
-        });
+    for bl in STOP_ANGLES {
+        let p = Pair::new(bl);
+        group.bench_function(format!("beta_l {bl} deg"), |b| b.iter(|| p.replaced()));
     }
     group.finish();
 }
 
-criterion_group!(benches, worked_example, replaced_simulator);
-criterion_main!(benches);
+/// The load-proof ratio: every iteration runs the general simulation and the replaced one back
+/// to back (in alternating order, so neither always runs first), and the ratio of the two times
+/// is kept pair by pair. Criterion's figure is the general run's time within the pairs; the
+/// line printed after the group is the median of the pairs' ratios general/replaced, with its
+/// quartiles: a load swing slower than one pair (a few milliseconds) moves both runs of a pair
+/// alike and leaves their ratio.
+fn paired(c: &mut Criterion) {
+    let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35 (paired general/replaced)");
+    for bl in STOP_ANGLES {
+        let p = Pair::new(bl);
+        let mut ratios: Vec<f64> = Vec::new();
+        let mut flip = false;
+        group.bench_function(format!("beta_l {bl} deg"), |b| {
+            b.iter_custom(|iters| {
+                let mut general = Duration::ZERO;
+                for _ in 0..iters {
+                    flip = !flip;
+                    let (g, r) = if flip {
+                        let g = timed(|| p.general());
+                        (g, timed(|| p.replaced()))
+                    } else {
+                        let r = timed(|| p.replaced());
+                        (timed(|| p.general()), r)
+                    };
+                    general += g;
+                    ratios.push(g.as_secs_f64() / r.as_secs_f64());
+                }
+                general
+            })
+        });
+        if !ratios.is_empty() {
+            ratios.sort_by(f64::total_cmp);
+            let q = |f: f64| ratios[((ratios.len() - 1) as f64 * f).round() as usize];
+            println!(
+                "paired beta_l {bl} deg: general/replaced median {:.4}x (quartiles {:.4}x-{:.4}x, {} pairs)",
+                q(0.5),
+                q(0.25),
+                q(0.75),
+                ratios.len()
+            );
+        }
+    }
+    group.finish();
+}
+
+/// The counting mode for callgrind (see the header): `DFSTAB_SIM_ONLY=general` (or `replaced`)
+/// runs `DFSTAB_SIM_RUNS` (default 7) simulations at `DFSTAB_SIM_BETA` (default 90) degrees in
+/// [`counted`], and no benchmark.
+fn count_mode() -> bool {
+    let Ok(which) = std::env::var("DFSTAB_SIM_ONLY") else {
+        return false;
+    };
+    let num = |k: &str, d: f64| std::env::var(k).ok().map_or(d, |v| v.parse().expect(k));
+    let p = Pair::new(num("DFSTAB_SIM_BETA", 90.0));
+    let runs = num("DFSTAB_SIM_RUNS", 7.0) as usize;
+    counted(&p, which == "general", runs);
+    true
+}
+
+/// The runs callgrind counts (`--toggle-collect='*counted*'`).
+#[inline(never)]
+fn counted(p: &Pair, general: bool, runs: usize) {
+    for _ in 0..runs {
+        if general {
+            p.general();
+        } else {
+            p.replaced();
+        }
+    }
+}
+
+criterion_group!(benches, worked_example, replaced_simulator, paired);
+
+fn main() {
+    if count_mode() {
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -37,20 +37,10 @@ impl<const N: usize> DenseStep<N> {
 
     /// The interpolated state at `t`.
     pub fn eval(&self, t: f64) -> [f64; N] {
-        let h = self.t1 - self.t0;
-        let x = (t - self.t0) / h;
-        let x1 = 1.0 - x;
+        let (x, x1) = self.abscissa(t);
         let mut y = [0.0; N];
-        for i in 0..N {
-            let c = &self.coef;
-            let mut v = c[6][i] * x;
-            v = (v + c[5][i]) * x1;
-            v = (v + c[4][i]) * x;
-            v = (v + c[3][i]) * x1;
-            v = (v + c[2][i]) * x;
-            v = (v + c[1][i]) * x1;
-            v = (v + c[0][i]) * x;
-            y[i] = self.y0[i] + v;
+        for (i, v) in y.iter_mut().enumerate() {
+            *v = self.component_at(x, x1, i);
         }
         y
     }
@@ -68,10 +58,31 @@ impl<const N: usize> DenseStep<N> {
     }
 
     /// One component of the interpolated state at `t` (cheaper than [`DenseStep::eval`]).
+    #[inline]
     pub fn eval_component(&self, t: f64, i: usize) -> f64 {
+        let (x, x1) = self.abscissa(t);
+        self.component_at(x, x1, i)
+    }
+
+    /// Components `i` and `j` of the interpolated state at `t`, each bit for bit
+    /// [`DenseStep::eval_component`] (the abscissa computed once).
+    #[inline]
+    pub fn eval_components(&self, t: f64, i: usize, j: usize) -> (f64, f64) {
+        let (x, x1) = self.abscissa(t);
+        (self.component_at(x, x1, i), self.component_at(x, x1, j))
+    }
+
+    /// The step's abscissa `x = (t - t0) / h` of `t` and `1 - x`.
+    #[inline(always)]
+    fn abscissa(&self, t: f64) -> (f64, f64) {
         let h = self.t1 - self.t0;
         let x = (t - self.t0) / h;
-        let x1 = 1.0 - x;
+        (x, 1.0 - x)
+    }
+
+    /// Component `i` of the interpolant at the abscissa `(x, 1 - x)`.
+    #[inline(always)]
+    fn component_at(&self, x: f64, x1: f64, i: usize) -> f64 {
         let c = &self.coef;
         let mut v = c[6][i] * x;
         v = (v + c[5][i]) * x1;

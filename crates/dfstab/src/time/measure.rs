@@ -262,7 +262,7 @@ impl Track {
         } else {
             p.eval_component(t, 0)
         };
-        let (ca_x, s) = (p.eval_component(t, 1), p.eval_component(t, 2));
+        let (ca_x, s) = p.eval_components(t, 1, 2);
         model.e_dot_of(self.mode, ca_x, e, s)
     }
 
@@ -313,20 +313,55 @@ pub(crate) fn piece_extremes(tracks: &[Track], comp: usize) -> Vec<PieceExtremes
     tracks
         .iter()
         .map(|p| {
-            let mut hi = (f64::NAN, usize::MAX);
-            let mut lo = (f64::NAN, usize::MAX);
+            let mut x = PieceExtremes::new();
             for k in 0..=RANGE_SAMPLES {
-                let v = p.p.eval_component(range_sample(p.t0, p.t1, k).0, comp);
-                if hi.1 == usize::MAX || v > hi.0 {
-                    hi = (v, k);
-                }
-                if lo.1 == usize::MAX || v < lo.0 {
-                    lo = (v, k);
-                }
+                x.take(p.p.eval_component(range_sample(p.t0, p.t1, k).0, comp), k);
             }
-            PieceExtremes { hi, lo }
+            x
         })
         .collect()
+}
+
+/// [`piece_extremes`] of projections `i` and `j` at once (each the same to the bit; the
+/// samples' abscissae computed once).
+fn piece_extremes2(
+    tracks: &[Track],
+    i: usize,
+    j: usize,
+) -> (Vec<PieceExtremes>, Vec<PieceExtremes>) {
+    tracks
+        .iter()
+        .map(|p| {
+            let (mut xi, mut xj) = (PieceExtremes::new(), PieceExtremes::new());
+            for k in 0..=RANGE_SAMPLES {
+                let (vi, vj) = p.p.eval_components(range_sample(p.t0, p.t1, k).0, i, j);
+                xi.take(vi, k);
+                xj.take(vj, k);
+            }
+            (xi, xj)
+        })
+        .unzip()
+}
+
+impl PieceExtremes {
+    /// No sample yet.
+    fn new() -> Self {
+        PieceExtremes {
+            hi: (f64::NAN, usize::MAX),
+            lo: (f64::NAN, usize::MAX),
+        }
+    }
+
+    /// Takes sample `k` of value `v` (the first sample that attains an extreme is kept).
+    #[inline]
+    fn take(&mut self, v: f64, k: usize) {
+        if self.hi.1 == usize::MAX || v > self.hi.0 {
+            self.hi = (v, k);
+        }
+        if self.lo.1 == usize::MAX || v < self.lo.0 {
+            self.lo = (v, k);
+        }
+    }
 }
 
 /// Largest and smallest projection `comp` over `[ta, tb]`: samples, then golden-section search
@@ -414,27 +449,74 @@ pub(crate) fn fundamentals<const N: usize>(
     tb: f64,
     w: f64,
 ) -> (f64, Complex64, Complex64) {
+    fundamentals_with(model, tracks, ta, tb, w, GlTerms::None)
+}
+
+/// The quadrature terms `w_q e(t_q)` of [`fundamentals`] on a whole piece, in the order they
+/// are summed, indexed like the pieces.
+type PieceTerms = [f64; 2 * GL_X.len()];
+
+/// What [`fundamentals_with`] does with the terms of whole pieces: nothing, keep them (the
+/// harmonic pass over the measured cycles), or add the kept ones instead of evaluating them
+/// again (the per-cycle means: the same products added in the same order, the same sum to the
+/// bit; a piece whole in a cycle is whole in the cycles' span).
+enum GlTerms<'a> {
+    None,
+    Keep(&'a mut Vec<PieceTerms>),
+    Reuse(&'a [PieceTerms]),
+}
+
+/// [`fundamentals`], the terms of whole pieces kept or reused as `terms` says.
+fn fundamentals_with<const N: usize>(
+    model: &Model<N>,
+    tracks: &[Track],
+    ta: f64,
+    tb: f64,
+    w: f64,
+    mut terms: GlTerms,
+) -> (f64, Complex64, Complex64) {
     let (mut i0, mut ie, mut iu) = (0.0, Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
-    for p in overlapping(tracks, ta, tb) {
+    if let GlTerms::Keep(v) = &mut terms {
+        v.clear();
+        v.resize(tracks.len(), [f64::NAN; 2 * GL_X.len()]);
+    }
+    let (j0, j1) = overlapping_range(tracks, ta, tb);
+    for (j, p) in tracks[j0..j1].iter().enumerate() {
         let (a, b) = (p.t0.max(ta), p.t1.min(tb));
         if b <= a {
             continue;
         }
+        #[allow(clippy::float_cmp)]
+        let whole = a == p.t0 && b == p.t1;
+        if let (true, GlTerms::Reuse(kept)) = (whole && w == 0.0, &terms) {
+            for x in kept[j0 + j] {
+                i0 += x;
+            }
+            continue;
+        }
+        let mut piece = [0.0; 2 * GL_X.len()];
         let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
         for q in 0..4 {
-            for sg in [-1.0, 1.0] {
+            for (k, sg) in [-1.0, 1.0].into_iter().enumerate() {
                 let t = m + sg * h * GL_X[q];
                 let wt = h * GL_W[q];
-                let e = p.p.eval_component(t, 0);
-                i0 += wt * e;
-                if w != 0.0 {
-                    let u = model.output_of(p.mode, e, p.p.eval_component(t, 2));
+                if w == 0.0 {
+                    i0 += wt * p.p.eval_component(t, 0);
+                } else {
+                    let (e, s) = p.p.eval_components(t, 0, 2);
+                    let term = wt * e;
+                    piece[2 * q + k] = term;
+                    i0 += term;
+                    let u = model.output_of(p.mode, e, s);
                     let (sn, cn) = (w * (t - ta)).sin_cos();
                     let z = Complex64::new(cn, -sn) * wt;
                     ie += z * e;
                     iu += z * u;
                 }
             }
+        }
+        if let (true, GlTerms::Keep(v)) = (whole && w != 0.0, &mut terms) {
+            v[j0 + j] = piece;
         }
     }
     (i0, ie, iu)
@@ -529,9 +611,21 @@ pub(crate) fn measure<const N: usize>(
     tb: f64,
     cycles: usize,
 ) -> Fundamental {
+    measure_with(model, tracks, ta, tb, cycles, GlTerms::None)
+}
+
+/// [`measure`], the quadrature terms of whole pieces kept or reused as `terms` says.
+fn measure_with<const N: usize>(
+    model: &Model<N>,
+    tracks: &[Track],
+    ta: f64,
+    tb: f64,
+    cycles: usize,
+    terms: GlTerms,
+) -> Fundamental {
     let span = tb - ta;
     let w = 2.0 * PI * cycles as f64 / span;
-    let (i0, ie, iu) = fundamentals(model, tracks, ta, tb, w);
+    let (i0, ie, iu) = fundamentals_with(model, tracks, ta, tb, w, terms);
     let phase = if ie.norm() > 0.0 {
         let q = iu / ie;
         if q.re.is_finite() && q.im.is_finite() {
@@ -652,7 +746,13 @@ pub(crate) fn analyse<const N: usize>(
 ) -> Analysis {
     let mut r = Analysis::blank(model, Outcome::Equilibrium, ev);
     // The samples of `e` on every piece, for the window's range and every cycle's.
-    let e_ext = piece_extremes(tracks, 0);
+    let (e_ext, theta_ext) = match model.theta {
+        Some(_) => {
+            let (e, th) = piece_extremes2(tracks, 0, P_THETA);
+            (e, Some(th))
+        }
+        None => (piece_extremes(tracks, 0), None),
+    };
     let Some((emax, emin)) = range_with(tracks, 0, ws, t_final, Some(&e_ext)) else {
         return r;
     };
@@ -660,8 +760,8 @@ pub(crate) fn analyse<const N: usize>(
     let half_pp = 0.5 * (emax - emin);
     r.peak = Some(half_pp);
     if let Some(v) = r.vehicle.as_mut() {
-        v.theta_amp_deg =
-            range_of(tracks, P_THETA, ws, t_final).map(|(a, b)| (0.5 * (a - b)).to_degrees());
+        v.theta_amp_deg = range_with(tracks, P_THETA, ws, t_final, theta_ext.as_deref())
+            .map(|(a, b)| (0.5 * (a - b)).to_degrees());
     }
     if let Some(e) = r.engine.as_mut() {
         e.sigma_peak = Some(half_pp / bl);
@@ -696,7 +796,9 @@ pub(crate) fn analyse<const N: usize>(
         return r;
     }
     let (ta, tb) = (cs[0].0, cs[cycles].0);
-    let f = measure(model, tracks, ta, tb, cycles);
+    // The quadrature terms of the cycles' pieces, for the per-cycle means below.
+    let mut terms = Vec::new();
+    let f = measure_with(model, tracks, ta, tb, cycles, GlTerms::Keep(&mut terms));
     let period = (tb - ta) / cycles as f64;
     r.cycles = cycles;
     r.w = Some(f.w);
@@ -730,7 +832,10 @@ pub(crate) fn analyse<const N: usize>(
         // Per-cycle bias and its sign changes.
         let means: Vec<f64> = cs
             .windows(2)
-            .map(|p| fundamentals(model, tracks, p[0].0, p[1].0, 0.0).0 / (p[1].0 - p[0].0))
+            .map(|p| {
+                let (a, b) = (p[0].0, p[1].0);
+                fundamentals_with(model, tracks, a, b, 0.0, GlTerms::Reuse(&terms)).0 / (b - a)
+            })
             .collect();
         e.cycle_bias_deg = Some(
             means

@@ -16,15 +16,20 @@ use super::engine::sin_engine;
 
 impl<const N: usize> Model<N> {
     /// The element output `u` in `mode` from `e` and the first element state.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn output_of(&self, mode: ElementMode, e: f64, s: f64) -> f64 {
-        use ElementMode as M;
-        // The engine first: it is the paper's, and the hot one.
+        // The engine inline: it is the paper's, and the hot one (the measurement's quadrature
+        // and section search call it at every sample); the other elements out of line.
         match self.coupling {
-            Some(Coupling::Sine) => return sin_engine(s),
-            Some(Coupling::Identity) => return s,
-            None => {}
+            Some(Coupling::Sine) => sin_engine(s),
+            Some(Coupling::Identity) => s,
+            None => self.output_other(mode, e, s),
         }
+    }
+
+    /// [`Model::output_of`] of every element but a single engine.
+    fn output_other(&self, mode: ElementMode, e: f64, s: f64) -> f64 {
+        use ElementMode as M;
         if let M::Chain(_) = mode {
             return self.chain_track_output(s);
         }
@@ -108,8 +113,16 @@ impl<const N: usize> Model<N> {
     /// of a state (`increment = false`) or of an increment of one (`true`) in `mode`: the first
     /// element slot, except for a chain without a last engine, where it is `u` (affine in the
     /// state within a mode, so the projection of the dense output is exact).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn track_s(&self, mode: ElementMode, y: &[f64; N], increment: bool) -> f64 {
+        if self.chain.is_none() {
+            return y[N - 2];
+        }
+        self.chain_track_s(mode, y, increment)
+    }
+
+    /// [`Model::track_s`] of a loop with a chain.
+    fn chain_track_s(&self, mode: ElementMode, y: &[f64; N], increment: bool) -> f64 {
         match (&self.chain, mode) {
             (Some(Ok(c)), ElementMode::Chain(m)) if !c.engine_last => {
                 if increment {
@@ -156,12 +169,7 @@ impl<const N: usize> Model<N> {
     /// `e'` from `-C A x`, `e` and the first element state.
     #[inline]
     pub(crate) fn e_dot_of(&self, mode: ElementMode, ca_x: f64, e: f64, s: f64) -> f64 {
-        // The engine's output inline (it is [`Model::output_of`]'s first case).
-        let u = match self.coupling {
-            Some(Coupling::Sine) => sin_engine(s),
-            Some(Coupling::Identity) => s,
-            None => self.output_of(mode, e, s),
-        };
+        let u = self.output_of(mode, e, s);
         let ed = ca_x + self.cb * u;
         if self.offset {
             ed + self.off_ed
