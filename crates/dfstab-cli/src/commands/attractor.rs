@@ -8,7 +8,7 @@ use dfstab::ode::Tolerances;
 use dfstab::time::attractor::{study, AttractorSettings, AttractorStudy, Band};
 
 use super::time_domain::{self, StartArgs};
-use crate::common::{self, Format, LoopArgs, VehicleArg};
+use crate::common::{self, Format, LoopArgs};
 use crate::limits;
 use crate::output::OutFile;
 
@@ -31,6 +31,8 @@ use crate::output::OutFile;
 /// elements or a ring of blocks runs on the chain's driver, its tangent exponent with the
 /// chain's exact monodromy.
 #[derive(Debug, clap::Args)]
+// The shared --delay (`time_domain::LoopSource`) with what a delay does to the long motion.
+#[command(mut_arg("delay", |a| a.help(DELAY_HELP)))]
 pub struct Args {
     #[command(flatten)]
     lp: LoopArgs,
@@ -50,21 +52,19 @@ pub struct Args {
     #[arg(long, value_name = "FILE.csv")]
     return_map: Option<std::path::PathBuf>,
     #[command(flatten)]
-    vehicle: VehicleArg,
-    #[command(flatten)]
-    looparg: crate::general::LoopFileArg,
-    /// A pure delay between the element's input and output, seconds (as `simulate --delay`):
-    /// the long run by the method of steps from the loop's initial history; the orbits with the
-    /// history over [-delay, 0] in their state (Chebyshev nodes, refined from 12 to 24:
-    /// `multiplier_accuracy`); the Lyapunov exponent of the return map with the history on 24
-    /// nodes (`history_nodes`; `node_change`, its change from 12 nodes, is part of its
-    /// uncertainty). Overrides a loop file's `delay`. 0 <= delay <= 1000.
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
-    delay: Option<f64>,
+    source: time_domain::LoopSource,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
 }
+
+/// The help of `attractor --delay`.
+const DELAY_HELP: &str = "A pure delay between the element's input and output, seconds (as \
+    `simulate --delay`): the long run by the method of steps from the loop's initial history; \
+    the orbits with the history over [-delay, 0] in their state (Chebyshev nodes, refined from \
+    12 to 24: `multiplier_accuracy`); the Lyapunov exponent of the return map with the history \
+    on 24 nodes (`history_nodes`; `node_change`, its change from 12 nodes, is part of its \
+    uncertainty). Overrides a loop file's `delay`. 0 <= delay <= 1000";
 
 fn band_row(name: &str, unit: &str, b: &Band) -> Vec<String> {
     vec![
@@ -236,11 +236,7 @@ pub fn run(args: &Args) -> Result<()> {
         ..AttractorSettings::default()
     };
     settings.validate()?;
-    let mut r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
-    if let Some(tau) = args.delay {
-        dfstab::delay::check_delay(tau)?;
-        r.base = r.base.with_delay(tau)?;
-    }
+    let r = args.source.resolve(&args.lp)?;
     if r.gains.len() != 1 {
         anyhow::bail!("attractor studies one gain: give one value of --gain");
     }

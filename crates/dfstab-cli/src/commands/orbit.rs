@@ -9,7 +9,7 @@ use dfstab::time::orbit::{orbit_after_run, LoopOrbit, OrbitSettings};
 use dfstab::time::TimeLoop;
 
 use super::time_domain::{self, Cell, LoopOutput, StartArgs};
-use crate::common::{Format, LoopArgs, VehicleArg};
+use crate::common::{Format, LoopArgs};
 
 /// Arguments of `dfstab orbit`.
 ///
@@ -24,6 +24,8 @@ use crate::common::{Format, LoopArgs, VehicleArg};
 /// symmetric orbit (multipliers 1.65, 1.20, 0.20), while the motion settles only later, on a
 /// stable 25-return orbit (`dfstab attractor`).
 #[derive(Debug, clap::Args)]
+// The shared --delay (`time_domain::LoopSource`) with what a delay does to an orbit.
+#[command(mut_arg("delay", |a| a.help(DELAY_HELP)))]
 pub struct Args {
     #[command(flatten)]
     lp: LoopArgs,
@@ -39,16 +41,7 @@ pub struct Args {
     #[arg(long, default_value = "1e-11", allow_hyphen_values = true)]
     rtol: f64,
     #[command(flatten)]
-    vehicle: VehicleArg,
-    #[command(flatten)]
-    looparg: crate::general::LoopFileArg,
-    /// A pure delay between the element's input and output, seconds (as `simulate --delay`):
-    /// the orbit's state then holds the history over [-delay, 0] on Chebyshev nodes, refined from
-    /// 12 to 24 (`multiplier_accuracy` is the multipliers' change). Overrides a loop file's
-    /// `delay`. 0 <= delay <= 1000. With --continue the branch's orbits are the delayed ones,
-    /// each with its `multiplier_accuracy`.
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
-    delay: Option<f64>,
+    source: time_domain::LoopSource,
     /// Continue the exact orbit in the gain (a1, or the loop file's gain) over START:STOP by
     /// pseudo-arclength from the orbit at --a1 (or the loop's gain), with its bifurcations
     /// (fold, flip, Neimark-Sacker, grazing, symmetry breaking). At every flip the period-doubled
@@ -73,18 +66,19 @@ pub struct Args {
     format: Format,
 }
 
-/// The fields of every orbit, in the order of the CSV and table columns (after `gain`).
-pub const FIELDS: [&str; 15] = [
-    "stability",
-    "spectral_radius",
-    "multipliers",
-    "amplitude",
-    "peak",
-    "w",
-    "period",
-    "bias",
-    "output_amplitude",
-    "output_phase",
+/// The help of `orbit --delay`.
+const DELAY_HELP: &str = "A pure delay between the element's input and output, seconds (as \
+    `simulate --delay`): the orbit's state then holds the history over [-delay, 0] on Chebyshev \
+    nodes, refined from 12 to 24 (`multiplier_accuracy` is the multipliers' change). Overrides a \
+    loop file's `delay`. 0 <= delay <= 1000. With --continue the branch's orbits are the delayed \
+    ones, each with its `multiplier_accuracy`";
+
+/// The fields of every orbit, in the order of the CSV and table columns (after `gain`): these,
+/// [`time_domain::OSCILLATION_FIELDS`], then [`FIELDS_AFTER`].
+pub const FIELDS: [&str; 3] = ["stability", "spectral_radius", "multipliers"];
+
+/// The fields of every orbit after [`time_domain::OSCILLATION_FIELDS`].
+pub const FIELDS_AFTER: [&str; 5] = [
     "events",
     "residual",
     "iterations",
@@ -96,6 +90,8 @@ pub const FIELDS: [&str; 15] = [
 pub fn header(tl: &TimeLoop) -> Vec<&'static str> {
     let mut h = vec!["gain"];
     h.extend(FIELDS);
+    h.extend(time_domain::OSCILLATION_FIELDS);
+    h.extend(FIELDS_AFTER);
     if tl.beta_limit().is_some() {
         h.extend(time_domain::ENGINE_FIELDS);
     }
@@ -116,19 +112,24 @@ pub fn cells(k: f64, o: &LoopOrbit, amplitudes: &[f64]) -> Vec<Cell> {
         Cell::name(o.stability),
         Cell::Num(o.spectral_radius),
         Cell::Text(time_domain::multipliers_text(&o.multipliers)),
-        Cell::Num(o.amplitude),
-        Cell::Num(o.peak),
-        Cell::Num(o.w),
-        Cell::Num(o.period),
-        Cell::Num(o.bias),
-        Cell::Num(o.output_amplitude),
-        Cell::Num(o.output_phase),
+    ];
+    let osc = [
+        o.amplitude,
+        o.peak,
+        o.w,
+        o.period,
+        o.bias,
+        o.output_amplitude,
+        o.output_phase,
+    ];
+    v.extend(time_domain::oscillation_cells(osc.map(Some)));
+    v.extend([
         Cell::Int(o.events),
         Cell::Num(o.residual),
         Cell::Int(o.iterations),
         Cell::Int(o.map_evaluations),
         super::ring_cycles::amplitudes_cell(amplitudes),
-    ];
+    ]);
     if let Some(e) = o.engine {
         v.extend(time_domain::engine_cells(&e.into()));
     }
@@ -152,11 +153,7 @@ pub fn json(k: f64, o: &LoopOrbit, amplitudes: &[f64]) -> anyhow::Result<serde_j
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let mut r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
-    if let Some(tau) = args.delay {
-        dfstab::delay::check_delay(tau)?;
-        r.base = r.base.with_delay(tau)?;
-    }
+    let r = args.source.resolve(&args.lp)?;
     if let Some(range) = &args.continue_range {
         let range = super::orbit_continue::parse_range(range)?;
         return super::orbit_continue::run(

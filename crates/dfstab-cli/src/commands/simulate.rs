@@ -12,7 +12,7 @@ use dfstab::time::sim::{simulate_observed, TimeSimResult, TimeSimSettings, TimeS
 use dfstab::time::TimeLoop;
 
 use super::time_domain::{self, Cell, LoopOutput, StartArgs};
-use crate::common::{Format, LoopArgs, VehicleArg};
+use crate::common::{Format, LoopArgs};
 use crate::limits;
 use crate::output::OutFile;
 
@@ -129,30 +129,15 @@ pub struct Args {
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     sample_dt: f64,
     #[command(flatten)]
-    vehicle: VehicleArg,
-    #[command(flatten)]
-    looparg: crate::general::LoopFileArg,
-    /// A pure delay between the element's input and output, seconds: the element is driven by
-    /// e(t - delay), with e held at its start value before t = 0 (simulated exactly by the
-    /// method of steps; saturation, dead zone, relay and sine). Overrides a loop file's `delay`.
-    /// 0 <= delay <= 1000.
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
-    delay: Option<f64>,
+    source: time_domain::LoopSource,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
 }
 
-/// The fields of every run, in the order of the CSV and table columns (after `gain`).
-const FIELDS: [&str; 16] = [
-    "outcome",
-    "amplitude",
-    "peak",
-    "w",
-    "period",
-    "bias",
-    "output_amplitude",
-    "output_phase",
+/// The fields of every run after `outcome` and [`time_domain::OSCILLATION_FIELDS`], in the
+/// order of the CSV and table columns.
+const FIELDS: [&str; 8] = [
     "events_per_period",
     "events",
     "steps",
@@ -171,15 +156,18 @@ pub const VEHICLE_FIELDS: [&str; 1] = ["theta_amp_deg"];
 
 /// The cells of one run's row after `gain`, in the order of [`header`].
 fn cells(r: &TimeSimResult) -> Vec<Cell> {
-    let mut v = vec![
-        Cell::name(r.outcome),
-        Cell::Opt(r.amplitude),
-        Cell::Opt(r.peak),
-        Cell::Opt(r.w),
-        Cell::Opt(r.period),
-        Cell::Opt(r.bias),
-        Cell::Opt(r.output_amplitude),
-        Cell::Opt(r.output_phase),
+    let osc = [
+        r.amplitude,
+        r.peak,
+        r.w,
+        r.period,
+        r.bias,
+        r.output_amplitude,
+        r.output_phase,
+    ];
+    let mut v = vec![Cell::name(r.outcome)];
+    v.extend(time_domain::oscillation_cells(osc));
+    v.extend([
         Cell::Opt(r.events_per_period),
         Cell::Int(r.events),
         Cell::Int(r.steps),
@@ -188,7 +176,7 @@ fn cells(r: &TimeSimResult) -> Vec<Cell> {
         Cell::Opt(r.steadiness),
         Cell::Num(r.t_final),
         Cell::Num(r.window_start),
-    ];
+    ]);
     if let Some(e) = &r.engine {
         v.extend(time_domain::engine_cells(e));
         v.extend([Cell::Opt(e.cycle_bias_deg), Cell::Int(e.bias_switches)]);
@@ -199,10 +187,11 @@ fn cells(r: &TimeSimResult) -> Vec<Cell> {
     v
 }
 
-/// The CSV and table header of a loop's runs: `gain`, [`FIELDS`], the engine's and the
-/// vehicle's.
+/// The CSV and table header of a loop's runs: `gain`, `outcome`, the oscillation's fields,
+/// [`FIELDS`], the engine's and the vehicle's.
 fn header(tl: &TimeLoop) -> Vec<&'static str> {
-    let mut h = vec!["gain"];
+    let mut h = vec!["gain", "outcome"];
+    h.extend(time_domain::OSCILLATION_FIELDS);
     h.extend(FIELDS);
     if tl.beta_limit().is_some() {
         h.extend(time_domain::ENGINE_FIELDS);
@@ -268,11 +257,7 @@ fn stream_history(
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let mut r = time_domain::resolve(&args.lp, &args.vehicle, &args.looparg)?;
-    if let Some(tau) = args.delay {
-        dfstab::delay::check_delay(tau)?;
-        r.base = r.base.with_delay(tau)?;
-    }
+    let r = args.source.resolve(&args.lp)?;
     let settings = TimeSimSettings {
         tolerances: Tolerances {
             rtol: args.rtol,

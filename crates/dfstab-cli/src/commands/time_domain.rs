@@ -55,6 +55,39 @@ pub fn paper_spec(lp: &LoopArgs, vehicle: &VehicleArg) -> Result<LoopSpec> {
     })
 }
 
+/// The loop flags of `simulate`, `orbit` and `attractor` beside the paper's: the vehicle file,
+/// the loop file with its gains, and the delay (each command's help says what a delay does to
+/// its own analysis).
+#[derive(Debug, clap::Args)]
+pub struct LoopSource {
+    #[command(flatten)]
+    vehicle: VehicleArg,
+    #[command(flatten)]
+    looparg: LoopFileArg,
+    /// A pure delay between the element's input and output, seconds: the element is driven by
+    /// e(t - delay), with e held at its start value before t = 0 (simulated exactly by the
+    /// method of steps; saturation, dead zone, relay and sine). Overrides a loop file's `delay`.
+    /// 0 <= delay <= 1000.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    delay: Option<f64>,
+}
+
+impl LoopSource {
+    /// The loop of the paper's flags `lp` and these ([`resolve`]), with the delay given.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`resolve`]; a delay outside `[0, 1000]`.
+    pub fn resolve(&self, lp: &LoopArgs) -> Result<Resolved> {
+        let mut r = resolve(lp, &self.vehicle, &self.looparg)?;
+        if let Some(tau) = self.delay {
+            dfstab::delay::check_delay(tau)?;
+            r.base = r.base.with_delay(tau)?;
+        }
+        Ok(r)
+    }
+}
+
 /// The loop of a command's arguments (see the module docs) and its gains.
 ///
 /// # Errors
@@ -230,6 +263,25 @@ pub fn runs(
         jobs.push((k, tl, init));
     }
     Ok(jobs)
+}
+
+/// The measured oscillation's fields that a run and an orbit share, in their column order (the
+/// CSV and table header's names of [`oscillation_cells`]).
+pub const OSCILLATION_FIELDS: [&str; 7] = [
+    "amplitude",
+    "peak",
+    "w",
+    "period",
+    "bias",
+    "output_amplitude",
+    "output_phase",
+];
+
+/// The cells of [`OSCILLATION_FIELDS`]: `amplitude`, `peak`, `w`, `period`, `bias`,
+/// `output_amplitude`, `output_phase` (a run's are empty where not measured; a measured value
+/// shows as a number).
+pub fn oscillation_cells(v: [Option<f64>; 7]) -> [Cell; 7] {
+    v.map(Cell::Opt)
 }
 
 /// The engine's fields that a run and an orbit share (the CSV and table header's names of
