@@ -3,6 +3,24 @@
 //! time domain (`Loop::lester(..).time_loop()`, what every command runs), and side by side on the
 //! paper-only simulator it replaced, kept as the test oracle (`tests/common/paper_sim.rs`).
 //!
+//! # Measuring issue 21's ratio (general / replaced, at most 1.10)
+//!
+//! The two groups above run one after the other, so a load swing between them moves their ratio
+//! by tens of percent (the records below). Two measures that the load does not move:
+//!
+//! - **Paired** (the group `paired general/replaced`): every iteration runs the general
+//!   simulation and the replaced one back to back, alternating which runs first, each timed by
+//!   the thread's time on a CPU (`/proc/thread-self/schedstat`, so the time it waits while
+//!   other processes run is left out), and the bench prints the median of the per-pair ratios
+//!   with its quartiles: `cargo bench -p dfstab --bench simulate -- paired --warm-up-time 1
+//!   --measurement-time 4` (the line `paired beta_l 90 deg: general/replaced median ...`).
+//! - **Instructions** (callgrind): the bench binary's counting mode runs a few simulations of
+//!   one simulator and no benchmark; count only them:
+//!   `DFSTAB_SIM_ONLY=general DFSTAB_SIM_RUNS=7 DFSTAB_SIM_BETA=90 valgrind --tool=callgrind
+//!   --toggle-collect='*counted*' target/release/deps/simulate-<hash>` (then
+//!   `DFSTAB_SIM_ONLY=replaced`; `callgrind_annotate` for where they go; the binary is the one
+//!   `cargo bench -p dfstab --bench simulate --no-run` names).
+//!
 //! Recorded medians, both groups in the same run (2 cores, load average about 10 from four other
 //! builds; session 28): general 2.29 ms (`beta_l` 90) and 2.45 ms (45), replaced 1.95 ms and
 //! 1.97 ms: the general path is 1.17x and 1.24x the replaced one, above issue 21's 10 %. An
@@ -178,40 +196,57 @@ impl Pair {
     }
 }
 
-/// How long `f` takes.
+/// The time this thread has spent on a CPU, from Linux's `/proc/thread-self/schedstat` (its
+/// first field, nanoseconds; the scheduler's own accounting): the time a run is descheduled
+/// while other processes run is not in it. `None` where the file cannot be read.
+fn on_cpu() -> Option<Duration> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(Duration::from_nanos(ns))
+}
+
+/// How long `f` takes on the CPU ([`on_cpu`]; the wall-clock time where that is not available).
 fn timed(f: impl FnOnce()) -> Duration {
-    let t = Instant::now();
+    let (c, t) = (on_cpu(), Instant::now());
     f();
-    t.elapsed()
+    match (c, on_cpu()) {
+        (Some(a), Some(b)) => b.saturating_sub(a),
+        _ => t.elapsed(),
+    }
+}
+
+/// One group of the 300 s runs at both stop angles, each run by `run`.
+fn runs_of(c: &mut Criterion, name: &str, run: fn(&Pair)) {
+    let mut group = c.benchmark_group(name);
+    for bl in STOP_ANGLES {
+        let p = Pair::new(bl);
+        group.bench_function(format!("beta_l {bl} deg"), |b| b.iter(|| run(&p)));
+    }
+    group.finish();
 }
 
 fn worked_example(c: &mut Criterion) {
-    let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35");
-    for bl in STOP_ANGLES {
-        let p = Pair::new(bl);
-        group.bench_function(format!("beta_l {bl} deg"), |b| b.iter(|| p.general()));
-    }
-    group.finish();
+    runs_of(c, "simulate 300 s a0 20 a1 35", Pair::general);
 }
 
 /// The same runs on the paper-only simulator the general time domain replaced, kept as the test
 /// oracle (`tests/common/paper_sim.rs`): the side-by-side measure of issue 21's "no more than
 /// 10 % slower", in the same minutes and the same binary.
 fn replaced_simulator(c: &mut Criterion) {
-    let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35 (replaced paper simulator)");
-    for bl in STOP_ANGLES {
-        let p = Pair::new(bl);
-        group.bench_function(format!("beta_l {bl} deg"), |b| b.iter(|| p.replaced()));
-    }
-    group.finish();
+    runs_of(
+        c,
+        "simulate 300 s a0 20 a1 35 (replaced paper simulator)",
+        Pair::replaced,
+    );
 }
 
 /// The load-proof ratio: every iteration runs the general simulation and the replaced one back
-/// to back (in alternating order, so neither always runs first), and the ratio of the two times
-/// is kept pair by pair. Criterion's figure is the general run's time within the pairs; the
-/// line printed after the group is the median of the pairs' ratios general/replaced, with its
-/// quartiles: a load swing slower than one pair (a few milliseconds) moves both runs of a pair
-/// alike and leaves their ratio.
+/// to back (in alternating order, so neither always runs first), each timed by the time the
+/// thread spent on a CPU ([`timed`]: the time it waits while other processes run is left out),
+/// and the ratio of the two times is kept pair by pair. Criterion's figure is the general run's
+/// CPU time within the pairs; the line printed after the group is the median of the pairs'
+/// ratios general/replaced, with its quartiles: a load swing slower than one pair (a few
+/// milliseconds) moves both runs of a pair alike and leaves their ratio.
 fn paired(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35 (paired general/replaced)");
     for bl in STOP_ANGLES {

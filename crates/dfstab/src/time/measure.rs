@@ -611,40 +611,41 @@ pub(crate) fn measure<const N: usize>(
     tb: f64,
     cycles: usize,
 ) -> Fundamental {
-    measure_with(model, tracks, ta, tb, cycles, GlTerms::None)
+    let w = Fundamental::frequency(ta, tb, cycles);
+    Fundamental::of(ta, tb, w, fundamentals(model, tracks, ta, tb, w))
 }
 
-/// [`measure`], the quadrature terms of whole pieces kept or reused as `terms` says.
-fn measure_with<const N: usize>(
-    model: &Model<N>,
-    tracks: &[Track],
-    ta: f64,
-    tb: f64,
-    cycles: usize,
-    terms: GlTerms,
-) -> Fundamental {
-    let span = tb - ta;
-    let w = 2.0 * PI * cycles as f64 / span;
-    let (i0, ie, iu) = fundamentals_with(model, tracks, ta, tb, w, terms);
-    let phase = if ie.norm() > 0.0 {
-        let q = iu / ie;
-        if q.re.is_finite() && q.im.is_finite() {
-            q.arg()
+impl Fundamental {
+    /// The frequency of `cycles` whole cycles over `[ta, tb]`, rad/s.
+    fn frequency(ta: f64, tb: f64, cycles: usize) -> f64 {
+        2.0 * PI * cycles as f64 / (tb - ta)
+    }
+
+    /// The measurement over `[ta, tb]` at frequency `w` from the integrals `(i0, ie, iu)` of
+    /// [`fundamentals`] there.
+    fn of(ta: f64, tb: f64, w: f64, (i0, ie, iu): (f64, Complex64, Complex64)) -> Self {
+        let span = tb - ta;
+        let phase = if ie.norm() > 0.0 {
+            let q = iu / ie;
+            if q.re.is_finite() && q.im.is_finite() {
+                q.arg()
+            } else {
+                // |ie|^2 underflows for subnormal amplitudes (fuzz target `numerics`): the
+                // difference of the arguments, wrapped to (-pi, pi], is the same angle without
+                // the division
+                let d = iu.arg() - ie.arg();
+                d.sin().atan2(d.cos())
+            }
         } else {
-            // |ie|^2 underflows for subnormal amplitudes (fuzz target `numerics`): the difference of
-            // the arguments, wrapped to (-pi, pi], is the same angle without the division
-            let d = iu.arg() - ie.arg();
-            d.sin().atan2(d.cos())
+            0.0
+        };
+        Fundamental {
+            w,
+            amplitude: 2.0 / span * ie.norm(),
+            mean: i0 / span,
+            output_amplitude: 2.0 / span * iu.norm(),
+            output_phase: phase,
         }
-    } else {
-        0.0
-    };
-    Fundamental {
-        w,
-        amplitude: 2.0 / span * ie.norm(),
-        mean: i0 / span,
-        output_amplitude: 2.0 / span * iu.norm(),
-        output_phase: phase,
     }
 }
 
@@ -798,7 +799,9 @@ pub(crate) fn analyse<const N: usize>(
     let (ta, tb) = (cs[0].0, cs[cycles].0);
     // The quadrature terms of the cycles' pieces, for the per-cycle means below.
     let mut terms = Vec::new();
-    let f = measure_with(model, tracks, ta, tb, cycles, GlTerms::Keep(&mut terms));
+    let w = Fundamental::frequency(ta, tb, cycles);
+    let integrals = fundamentals_with(model, tracks, ta, tb, w, GlTerms::Keep(&mut terms));
+    let f = Fundamental::of(ta, tb, w, integrals);
     let period = (tb - ta) / cycles as f64;
     r.cycles = cycles;
     r.w = Some(f.w);
