@@ -10,9 +10,9 @@
 //!
 //! - **Paired** (the group `paired general/replaced`): every iteration runs the general
 //!   simulation and the replaced one back to back, alternating which runs first, each timed by
-//!   the thread's time on a CPU (`/proc/thread-self/schedstat`, so the time it waits while
-//!   other processes run is left out), and the bench prints the median of the per-pair ratios
-//!   with its quartiles: `cargo bench -p dfstab --bench simulate -- paired --warm-up-time 1
+//!   the wall clock, and keeps the pairs whose two runs were never descheduled (the switch
+//!   count of `/proc/thread-self/schedstat` unchanged), and the bench prints the median of their
+//!   ratios with its quartiles: `cargo bench -p dfstab --bench simulate -- paired --warm-up-time 1
 //!   --measurement-time 4` (the line `paired beta_l 90 deg: general/replaced median ...`).
 //! - **Instructions** (callgrind): the bench binary's counting mode runs a few simulations of
 //!   one simulator and no benchmark; count only them:
@@ -125,6 +125,29 @@
 //! 2.11/2.17 ms in the second, 1.41x/1.30x. The replaced simulator's own time moved by 40 %
 //! between the runs with no change of code, the same layout or frequency effect sim9 saw: on
 //! this machine the ratio is not measured to 10 %, and issue 21's figure stays open.
+//!
+//! Session 12 (helper sim10; load average 10-15 throughout, four other helpers building). The
+//! measurement's work cut with every bit unchanged (the tests `capacity_leaves_every_bit_of_a_run`
+//! and `the_section_before_the_window_is_bit_identical`, the digest, the plain report's folder
+//! `diff -r` identical to main's binary): the engine's output inline at every quadrature node and
+//! section sample, two components of a piece at one abscissa, the per-cycle means adding the
+//! quadrature terms the harmonic pass computed, the attitude's extremes sampled with `e`'s.
+//! Instructions (callgrind, 7 runs each, the counting mode above): general 155.52 M (main) ->
+//! 149.99 M at `beta_l` 90 and 141.49 M -> 137.17 M at 45; the replaced simulator 151.80 M and
+//! 144.08 M in main's build, 153.17 M and 146.06 M in this one (it shares the integrator, the
+//! event search and the dense output, whose code layout moved): general/replaced 1.025 -> 0.979
+//! at 90 and 0.982 -> 0.939 at 45 in the same binary. The exact orbit (`dfstab orbit --t-end 60
+//! --format json`, `find_orbit` inclusive): 5.668 M -> 5.655 M at 45, 13.093 M -> 13.049 M at 90
+//! (`cargo bench --bench orbit` at load 7-10: 3.77 / 8.49 / 4.39 ms, no main build to alternate
+//! with this stop). Paired wall-clock medians with every pair kept were no measure at load 15
+//! (single runs of 2.5 ms took 11-27 ms, quartiles 0.07x-15x), nor the scheduler's CPU time
+//! (updated at ticks: a run often read 0), hence the filter on switches. Paired, this branch,
+//! load average 4-8, three runs: general/replaced median 1.0445x (quartiles 1.018-1.067, 317
+//! pairs kept), 1.0436x (354), 1.0285x (1.007-1.051, 1190) at `beta_l` 90; 1.0326x (409),
+//! 1.0580x (12 pairs only), 1.0394x (1.013-1.063, 1106) at 45: within 5 % in all but the run of
+//! 12 pairs, though the general run executes 2-6 % fewer instructions (its `sin` and `sin_cos`
+//! calls and its larger pieces cost more cycles an instruction). Main's build was not measured
+//! with this filter (no main bench binary with it this stop).
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 
@@ -196,23 +219,22 @@ impl Pair {
     }
 }
 
-/// The time this thread has spent on a CPU, from Linux's `/proc/thread-self/schedstat` (its
-/// first field, nanoseconds; the scheduler's own accounting): the time a run is descheduled
-/// while other processes run is not in it. `None` where the file cannot be read.
-fn on_cpu() -> Option<Duration> {
+/// How many times this thread has been switched onto a CPU (the third field of Linux's
+/// `/proc/thread-self/schedstat`); `None` where the file cannot be read.
+fn switches() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
-    Some(Duration::from_nanos(ns))
+    s.split_whitespace().nth(2)?.parse().ok()
 }
 
-/// How long `f` takes on the CPU ([`on_cpu`]; the wall-clock time where that is not available).
-fn timed(f: impl FnOnce()) -> Duration {
-    let (c, t) = (on_cpu(), Instant::now());
+/// How long `f` takes (wall clock), and whether it ran without being descheduled (the
+/// thread's switch count unchanged; always `true` where it cannot be read). The scheduler's
+/// own CPU time (the first field of the same file) is not used: it is updated only at ticks and
+/// switches, so a run of a few milliseconds often reads as 0.
+fn timed(f: impl FnOnce()) -> (Duration, bool) {
+    let (n, t) = (switches(), Instant::now());
     f();
-    match (c, on_cpu()) {
-        (Some(a), Some(b)) => b.saturating_sub(a),
-        _ => t.elapsed(),
-    }
+    let d = t.elapsed();
+    (d, n == switches())
 }
 
 /// One group of the 300 s runs at both stop angles, each run by `run`.
@@ -241,24 +263,24 @@ fn replaced_simulator(c: &mut Criterion) {
 }
 
 /// The load-proof ratio: every iteration runs the general simulation and the replaced one back
-/// to back (in alternating order, so neither always runs first), each timed by the time the
-/// thread spent on a CPU ([`timed`]: the time it waits while other processes run is left out),
-/// and the ratio of the two times is kept pair by pair. Criterion's figure is the general run's
-/// CPU time within the pairs; the line printed after the group is the median of the pairs'
-/// ratios general/replaced, with its quartiles: a load swing slower than one pair (a few
-/// milliseconds) moves both runs of a pair alike and leaves their ratio.
+/// to back (in alternating order, so neither always runs first), and the ratio of the two times
+/// is kept for the pairs whose two runs were never descheduled ([`timed`]: the time a run
+/// waits while other processes run is then in neither). Criterion's figure is the general
+/// run's time within the pairs; the line printed after the group is the median of the kept
+/// pairs' ratios general/replaced, with its quartiles and how many pairs were left out.
 fn paired(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35 (paired general/replaced)");
     for bl in STOP_ANGLES {
         let p = Pair::new(bl);
         let mut ratios: Vec<f64> = Vec::new();
         let mut flip = false;
+        let mut interrupted = 0usize;
         group.bench_function(format!("beta_l {bl} deg"), |b| {
             b.iter_custom(|iters| {
                 let mut general = Duration::ZERO;
                 for _ in 0..iters {
                     flip = !flip;
-                    let (g, r) = if flip {
+                    let ((g, gc), (r, rc)) = if flip {
                         let g = timed(|| p.general());
                         (g, timed(|| p.replaced()))
                     } else {
@@ -266,7 +288,11 @@ fn paired(c: &mut Criterion) {
                         (timed(|| p.general()), r)
                     };
                     general += g;
-                    ratios.push(g.as_secs_f64() / r.as_secs_f64());
+                    if gc && rc {
+                        ratios.push(g.as_secs_f64() / r.as_secs_f64());
+                    } else {
+                        interrupted += 1;
+                    }
                 }
                 general
             })
@@ -275,7 +301,8 @@ fn paired(c: &mut Criterion) {
             ratios.sort_by(f64::total_cmp);
             let q = |f: f64| ratios[((ratios.len() - 1) as f64 * f).round() as usize];
             println!(
-                "paired beta_l {bl} deg: general/replaced median {:.4}x (quartiles {:.4}x-{:.4}x, {} pairs)",
+                "paired beta_l {bl} deg: general/replaced median {:.4}x (quartiles {:.4}x-{:.4}x, \
+                 {} pairs run without a switch, {interrupted} left out)",
                 q(0.5),
                 q(0.25),
                 q(0.75),
