@@ -3,6 +3,24 @@
 //! time domain (`Loop::lester(..).time_loop()`, what every command runs), and side by side on the
 //! paper-only simulator it replaced, kept as the test oracle (`tests/common/paper_sim.rs`).
 //!
+//! # Measuring issue 21's ratio (general / replaced, at most 1.10)
+//!
+//! The two groups above run one after the other, so a load swing between them moves their ratio
+//! by tens of percent (the records below). Two measures that the load does not move:
+//!
+//! - **Paired** (the group `paired general/replaced`): every iteration runs the general
+//!   simulation and the replaced one back to back, alternating which runs first, each timed by
+//!   the wall clock, and keeps the pairs whose two runs were never descheduled (the switch
+//!   count of `/proc/thread-self/schedstat` unchanged), and the bench prints the median of their
+//!   ratios with its quartiles: `cargo bench -p dfstab --bench simulate -- paired --warm-up-time 1
+//!   --measurement-time 4` (the line `paired beta_l 90 deg: general/replaced median ...`).
+//! - **Instructions** (callgrind): the bench binary's counting mode runs a few simulations of
+//!   one simulator and no benchmark; count only them:
+//!   `DFSTAB_SIM_ONLY=general DFSTAB_SIM_RUNS=7 DFSTAB_SIM_BETA=90 valgrind --tool=callgrind
+//!   --toggle-collect='*counted*' target/release/deps/simulate-<hash>` (then
+//!   `DFSTAB_SIM_ONLY=replaced`; `callgrind_annotate` for where they go; the binary is the one
+//!   `cargo bench -p dfstab --bench simulate --no-run` names).
+//!
 //! Recorded medians, both groups in the same run (2 cores, load average about 10 from four other
 //! builds; session 28): general 2.29 ms (`beta_l` 90) and 2.45 ms (45), replaced 1.95 ms and
 //! 1.97 ms: the general path is 1.17x and 1.24x the replaced one, above issue 21's 10 %. An
@@ -107,6 +125,29 @@
 //! 2.11/2.17 ms in the second, 1.41x/1.30x. The replaced simulator's own time moved by 40 %
 //! between the runs with no change of code, the same layout or frequency effect sim9 saw: on
 //! this machine the ratio is not measured to 10 %, and issue 21's figure stays open.
+//!
+//! Session 12 (helper sim10; load average 10-15 throughout, four other helpers building). The
+//! measurement's work cut with every bit unchanged (the tests `capacity_leaves_every_bit_of_a_run`
+//! and `the_section_before_the_window_is_bit_identical`, the digest, the plain report's folder
+//! `diff -r` identical to main's binary): the engine's output inline at every quadrature node and
+//! section sample, two components of a piece at one abscissa, the per-cycle means adding the
+//! quadrature terms the harmonic pass computed, the attitude's extremes sampled with `e`'s.
+//! Instructions (callgrind, 7 runs each, the counting mode above): general 155.52 M (main) ->
+//! 149.99 M at `beta_l` 90 and 141.49 M -> 137.17 M at 45; the replaced simulator 151.80 M and
+//! 144.08 M in main's build, 153.17 M and 146.06 M in this one (it shares the integrator, the
+//! event search and the dense output, whose code layout moved): general/replaced 1.025 -> 0.979
+//! at 90 and 0.982 -> 0.939 at 45 in the same binary. The exact orbit (`dfstab orbit --t-end 60
+//! --format json`, `find_orbit` inclusive): 5.668 M -> 5.655 M at 45, 13.093 M -> 13.049 M at 90
+//! (`cargo bench --bench orbit` at load 7-10: 3.77 / 8.49 / 4.39 ms, no main build to alternate
+//! with this stop). Paired wall-clock medians with every pair kept were no measure at load 15
+//! (single runs of 2.5 ms took 11-27 ms, quartiles 0.07x-15x), nor the scheduler's CPU time
+//! (updated at ticks: a run often read 0), hence the filter on switches. Paired, this branch,
+//! load average 4-8, three runs: general/replaced median 1.0445x (quartiles 1.018-1.067, 317
+//! pairs kept), 1.0436x (354), 1.0285x (1.007-1.051, 1190) at `beta_l` 90; 1.0326x (409),
+//! 1.0580x (12 pairs only), 1.0394x (1.013-1.063, 1106) at 45: within 5 % in all but the run of
+//! 12 pairs, though the general run executes 2-6 % fewer instructions (its `sin` and `sin_cos`
+//! calls and its larger pieces cost more cycles an instruction). Main's build was not measured
+//! with this filter (no main bench binary with it this stop).
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 
@@ -118,15 +159,29 @@ mod oracle {
 }
 use oracle::paper_sim;
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use std::time::{Duration, Instant};
+
+use criterion::{black_box, criterion_group, Criterion};
 use dfstab::feedback::Loop;
 use dfstab::time::input::InitialState;
 use dfstab::time::sim::{simulate as simulate_loop, TimeSimSettings};
+use dfstab::time::TimeLoop;
 use dfstab::vehicle::Vehicle;
 
-fn worked_example(c: &mut Criterion) {
-    let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35");
-    for bl in [90.0, 45.0] {
+/// The stop angles of every group, degrees.
+const STOP_ANGLES: [f64; 2] = [90.0, 45.0];
+
+/// The 300 s run of the worked example at stop angle `bl` on both simulators: the general time
+/// domain's loop and start, and the replaced simulator's configuration.
+struct Pair {
+    tl: TimeLoop,
+    x0: Vec<f64>,
+    settings: TimeSimSettings,
+    cfg: paper_sim::SimConfig,
+}
+
+impl Pair {
+    fn new(bl: f64) -> Self {
         let tl = Loop::lester(&Vehicle::max_q(), 20.0, 35.0, 0.4, 2.0, bl)
             .unwrap()
             .time_loop()
@@ -137,29 +192,159 @@ fn worked_example(c: &mut Criterion) {
         }
         .to_state(&tl)
         .unwrap();
-        let s = TimeSimSettings::default();
-        group.bench_function(format!("beta_l {bl} deg"), |b| {
-            b.iter(|| simulate_loop(black_box(&tl), &x0, 300.0, &s).expect("simulation"))
-        });
+        let mut cfg = paper_sim::SimConfig::new(0.4, 2.0, 20.0, 35.0);
+        cfg.beta_limit_deg = bl;
+        cfg.initial.theta_deg = 5.0;
+        Pair {
+            tl,
+            x0,
+            settings: TimeSimSettings::default(),
+            cfg,
+        }
+    }
+
+    /// One run on the general time domain.
+    #[inline(never)]
+    fn general(&self) {
+        black_box(
+            simulate_loop(black_box(&self.tl), &self.x0, 300.0, &self.settings)
+                .expect("simulation"),
+        );
+    }
+
+    /// One run on the replaced paper-only simulator.
+    #[inline(never)]
+    fn replaced(&self) {
+        black_box(paper_sim::simulate(black_box(&self.cfg)).expect("simulation"));
+    }
+}
+
+/// How many times this thread has been switched onto a CPU (the third field of Linux's
+/// `/proc/thread-self/schedstat`); `None` where the file cannot be read.
+fn switches() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().nth(2)?.parse().ok()
+}
+
+/// How long `f` takes (wall clock), and whether it ran without being descheduled (the
+/// thread's switch count unchanged; always `true` where it cannot be read). The scheduler's
+/// own CPU time (the first field of the same file) is not used: it is updated only at ticks and
+/// switches, so a run of a few milliseconds often reads as 0.
+fn timed(f: impl FnOnce()) -> (Duration, bool) {
+    let (n, t) = (switches(), Instant::now());
+    f();
+    let d = t.elapsed();
+    (d, n == switches())
+}
+
+/// One group of the 300 s runs at both stop angles, each run by `run`.
+fn runs_of(c: &mut Criterion, name: &str, run: fn(&Pair)) {
+    let mut group = c.benchmark_group(name);
+    for bl in STOP_ANGLES {
+        let p = Pair::new(bl);
+        group.bench_function(format!("beta_l {bl} deg"), |b| b.iter(|| run(&p)));
     }
     group.finish();
+}
+
+fn worked_example(c: &mut Criterion) {
+    runs_of(c, "simulate 300 s a0 20 a1 35", Pair::general);
 }
 
 /// The same runs on the paper-only simulator the general time domain replaced, kept as the test
 /// oracle (`tests/common/paper_sim.rs`): the side-by-side measure of issue 21's "no more than
 /// 10 % slower", in the same minutes and the same binary.
 fn replaced_simulator(c: &mut Criterion) {
-    let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35 (replaced paper simulator)");
-    for bl in [90.0, 45.0] {
-        let mut cfg = paper_sim::SimConfig::new(0.4, 2.0, 20.0, 35.0);
-        cfg.beta_limit_deg = bl;
-        cfg.initial.theta_deg = 5.0;
+    runs_of(
+        c,
+        "simulate 300 s a0 20 a1 35 (replaced paper simulator)",
+        Pair::replaced,
+    );
+}
+
+/// The load-proof ratio: every iteration runs the general simulation and the replaced one back
+/// to back (in alternating order, so neither always runs first), and the ratio of the two times
+/// is kept for the pairs whose two runs were never descheduled ([`timed`]: the time a run
+/// waits while other processes run is then in neither). Criterion's figure is the general
+/// run's time within the pairs; the line printed after the group is the median of the kept
+/// pairs' ratios general/replaced, with its quartiles and how many pairs were left out.
+fn paired(c: &mut Criterion) {
+    let mut group = c.benchmark_group("simulate 300 s a0 20 a1 35 (paired general/replaced)");
+    for bl in STOP_ANGLES {
+        let p = Pair::new(bl);
+        let mut ratios: Vec<f64> = Vec::new();
+        let mut flip = false;
+        let mut interrupted = 0usize;
         group.bench_function(format!("beta_l {bl} deg"), |b| {
-            b.iter(|| paper_sim::simulate(black_box(&cfg)).expect("simulation"))
+            b.iter_custom(|iters| {
+                let mut general = Duration::ZERO;
+                for _ in 0..iters {
+                    flip = !flip;
+                    let ((g, gc), (r, rc)) = if flip {
+                        let g = timed(|| p.general());
+                        (g, timed(|| p.replaced()))
+                    } else {
+                        let r = timed(|| p.replaced());
+                        (timed(|| p.general()), r)
+                    };
+                    general += g;
+                    if gc && rc {
+                        ratios.push(g.as_secs_f64() / r.as_secs_f64());
+                    } else {
+                        interrupted += 1;
+                    }
+                }
+                general
+            })
         });
+        if !ratios.is_empty() {
+            ratios.sort_by(f64::total_cmp);
+            let q = |f: f64| ratios[((ratios.len() - 1) as f64 * f).round() as usize];
+            println!(
+                "paired beta_l {bl} deg: general/replaced median {:.4}x (quartiles {:.4}x-{:.4}x, \
+                 {} pairs run without a switch, {interrupted} left out)",
+                q(0.5),
+                q(0.25),
+                q(0.75),
+                ratios.len()
+            );
+        }
     }
     group.finish();
 }
 
-criterion_group!(benches, worked_example, replaced_simulator);
-criterion_main!(benches);
+/// The counting mode for callgrind (see the header): `DFSTAB_SIM_ONLY=general` (or `replaced`)
+/// runs `DFSTAB_SIM_RUNS` (default 7) simulations at `DFSTAB_SIM_BETA` (default 90) degrees in
+/// [`counted`], and no benchmark.
+fn count_mode() -> bool {
+    let Ok(which) = std::env::var("DFSTAB_SIM_ONLY") else {
+        return false;
+    };
+    let num = |k: &str, d: f64| std::env::var(k).ok().map_or(d, |v| v.parse().expect(k));
+    let p = Pair::new(num("DFSTAB_SIM_BETA", 90.0));
+    let runs = num("DFSTAB_SIM_RUNS", 7.0) as usize;
+    counted(&p, which == "general", runs);
+    true
+}
+
+/// The runs callgrind counts (`--toggle-collect='*counted*'`).
+#[inline(never)]
+fn counted(p: &Pair, general: bool, runs: usize) {
+    for _ in 0..runs {
+        if general {
+            p.general();
+        } else {
+            p.replaced();
+        }
+    }
+}
+
+criterion_group!(benches, worked_example, replaced_simulator, paired);
+
+fn main() {
+    if count_mode() {
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
