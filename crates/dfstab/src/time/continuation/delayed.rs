@@ -23,7 +23,7 @@ use super::orbits::branch_point;
 use super::palc::{trace, Eval, Problem};
 use super::*;
 use crate::time::delayed::orbit::{
-    change, eigen, fd_jacobian, find_delayed_orbit, finish, DelayedMap, Solved, HISTORY_NODES,
+    change, eigen, fd_jacobian, find_delayed_orbit, finish, DRet, DelayedMap, Solved, HISTORY_NODES,
 };
 
 /// The parameter of a delayed continuation.
@@ -132,14 +132,16 @@ impl<const N: usize> DCtx<'_, N> {
     }
 }
 
-/// The data of an evaluation: the unscaled unknowns and the unscaled `DP`.
-struct Data {
+/// The data of an evaluation: the unscaled unknowns, the unscaled `DP` and the return of the
+/// fine map from the unknowns (which [`Problem::record`] takes instead of running it again).
+struct Data<const N: usize> {
     zu: DVector<f64>,
     dp: DMatrix<f64>,
+    ret: Cell<Option<DRet<N>>>,
 }
 
 impl<const N: usize> Problem for DCtx<'_, N> {
-    type Data = Data;
+    type Data = Data<N>;
     type Point = BranchPoint;
 
     fn settings(&self) -> &ContinuationSettings {
@@ -152,7 +154,7 @@ impl<const N: usize> Problem for DCtx<'_, N> {
         self.rp
     }
 
-    fn eval(&self, z: &DVector<f64>) -> Result<Eval<Data>> {
+    fn eval(&self, z: &DVector<f64>) -> Result<Eval<Data<N>>> {
         let p = self.p(z);
         let zu = self.unscaled(z);
         let tl = self.time_loop(p)?;
@@ -181,14 +183,18 @@ impl<const N: usize> Problem for DCtx<'_, N> {
             f,
             jf,
             resid,
-            data: Data { zu, dp },
+            data: Data {
+                zu,
+                dp,
+                ret: Cell::new(Some(ret)),
+            },
         })
     }
 
     fn record(
         &self,
         z: &DVector<f64>,
-        ev: &Eval<Data>,
+        ev: &Eval<Data<N>>,
         tau: &DVector<f64>,
     ) -> Result<(BranchPoint, [f64; 3], [usize; 3])> {
         let p = self.p(z);
@@ -207,7 +213,12 @@ impl<const N: usize> Problem for DCtx<'_, N> {
         let (_, sc) = coarse.scales(&rc);
         let dpc = fd_jacobian(&mut coarse, &zc, &rc, &sc, self.s.orbit.fd_step)?;
         let accuracy = change(&multipliers, &eigen(dpc).ok_or_else(no)?);
-        let ret = fine.run(&ev.data.zu, false)?;
+        // The fine map's return from the point is the one `eval` made (the same map: the same
+        // loop, nodes and period guess, which only `record` changes), taken once.
+        let (ret, reused) = match ev.data.ret.take() {
+            Some(r) => (r, 1),
+            None => (fine.run(&ev.data.zu, false)?, 0),
+        };
         let big = self.r.iter().fold(0.0f64, |m, &x| m.max(x));
         let y = fine.state_of(&ev.data.zu);
         let solved = Solved {
@@ -218,7 +229,8 @@ impl<const N: usize> Problem for DCtx<'_, N> {
             multipliers,
             big,
         };
-        let mut orbit = finish(&model, &mut fine, &solved, y, 0)?;
+        // The evaluations of the fine map: `eval`'s (when taken) and `finish`'s.
+        let mut orbit = finish(&model, &mut fine, &solved, y, reused)?;
         orbit.multiplier_accuracy = Some(accuracy);
         self.period.set(orbit.period);
         Ok(branch_point(p, orbit, self.beta_limit, tau[self.k]))
@@ -240,6 +252,21 @@ pub(super) fn continue_delayed_n<const N: usize>(
     direction: f64,
     s: &ContinuationSettings,
 ) -> Result<Continuation> {
+    let (ctx, z0) = context::<N>(lp, at, p0, start, s)?;
+    let mut e_p = DVector::zeros(ctx.k + 1);
+    e_p[ctx.k] = direction.signum();
+    trace(&ctx, &z0, &e_p)
+}
+
+/// The continuation's problem from the orbit `start` of `at(p0)`, and the start's scaled
+/// unknowns.
+fn context<'a, const N: usize>(
+    lp: &Loop,
+    at: &'a dyn Fn(f64) -> Result<TimeLoop>,
+    p0: f64,
+    start: &LoopOrbit,
+    s: &'a ContinuationSettings,
+) -> Result<(DCtx<'a, N>, DVector<f64>)> {
     let tl = at(p0)?;
     let d = find_delayed_orbit(&tl, &start.state, start.period, &s.orbit)?;
     let model = Model::<N>::new(&tl);
@@ -271,7 +298,65 @@ pub(super) fn continue_delayed_n<const N: usize>(
         z0[j] = zu[j] / ctx.r[j];
     }
     z0[k] = p0 / ctx.rp;
-    let mut e_p = DVector::zeros(k + 1);
-    e_p[k] = direction.signum();
-    trace(&ctx, &z0, &e_p)
+    Ok((ctx, z0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::poly::Poly;
+    use crate::statics::StaticNonlinearity;
+    use crate::tf::Tf;
+    use crate::time::orbit::{orbit_from_run, OrbitSettings};
+    use crate::time::sim::{simulate, TimeSimSettings};
+
+    /// `record` at a point, once on `eval`'s return of the fine map and once running that map
+    /// again (the second time the return is already taken: the path before the reuse), with the
+    /// same period guess.
+    fn record_both_ways<const N: usize>(
+        lp: &Loop,
+        at: &dyn Fn(f64) -> Result<TimeLoop>,
+        p0: f64,
+        start: &LoopOrbit,
+        s: &ContinuationSettings,
+    ) -> Result<(String, String)> {
+        let (ctx, z0) = context::<N>(lp, at, p0, start, s)?;
+        let ev = ctx.eval(&z0)?;
+        let mut tau = DVector::zeros(ctx.k + 1);
+        tau[ctx.k] = 1.0;
+        let period = ctx.period.get();
+        let reused = ctx.record(&z0, &ev, &tau)?;
+        ctx.period.set(period);
+        let fresh = ctx.record(&z0, &ev, &tau)?;
+        Ok((format!("{reused:?}"), format!("{fresh:?}")))
+    }
+
+    /// The recorded point on `eval`'s return is the point recorded from a fresh run of the
+    /// fine map, bit for bit (the orbit, its multipliers and their accuracy, the count of map
+    /// evaluations): the relay around a delayed first-order plant.
+    #[test]
+    fn record_on_evals_return_is_the_record_of_a_fresh_run() {
+        let tf = Tf::new(Poly::constant(1.0), Poly::new(vec![1.0, 1.0])).unwrap();
+        let element = Element::Static {
+            element: StaticNonlinearity::Relay { level: 1.0 },
+        };
+        let l = Loop::siso(&tf, element, "k", 1.0)
+            .unwrap()
+            .with_delay(0.5)
+            .unwrap();
+        let tl = l.simulation_loop().unwrap();
+        let run = simulate(&tl, &[0.1], 40.0, &TimeSimSettings::default()).unwrap();
+        let start = orbit_from_run(&tl, &run, &OrbitSettings::default()).unwrap();
+        let at = |k: f64| l.with_gain(k).simulation_loop();
+        let s = ContinuationSettings::default();
+        let both = || -> Result<(String, String)> {
+            dispatch!(
+                tl.order(),
+                record_both_ways(&l, &at, l.gain.value, &start, &s)
+            )
+        };
+        let (reused, fresh) = both().unwrap();
+        assert!(reused.contains("map_evaluations"), "{reused}");
+        assert_eq!(reused, fresh);
+    }
 }
