@@ -136,6 +136,31 @@
 //! average 1.8), main's binary and the merged one alternated, 3 runs each: main 3.26, 2.67,
 //! 2.80 s wall (6.16, 5.13, 5.42 s CPU), merged 2.68, 2.71, 2.66 s (5.26, 5.31, 5.17 s CPU);
 //! `results.json` and every other file byte-identical. Still above 2.5 s.
+//!
+//! Session 12 (helper perf10; load average 11-15 throughout from five helpers' builds, no quiet
+//! minute). One change, every file of the plain report byte for byte main's (`diff -r`): the
+//! exact margins' delayed continuation records a point on `eval`'s return of the fine map
+//! instead of running it again (callgrind, one thread: `dfstab margins --exact --xi 0.4 --a0 20
+//! --wn 3 --a1 20` 1,680.2 M -> 1,675.1 M instructions, -0.3 %). `dfstab report`
+//! (`/usr/bin/time`, main's binary and this branch's alternated five times, load 12.2-15.2):
+//! main median 26.62 s wall, 6.67 s CPU (5.65-7.41), branch 25.30 s wall, 6.24 s CPU
+//! (6.07-7.45): the difference is the load's noise, not the change (about 0.1 % of the report).
+//! Not reached: the 2.5 s target idle and the 4 s CPU aim. Where the CPU is (perf, one thread,
+//! main, load 1.4 at the start of the stop, 6.3 s sampled): the checkpoints' `verify_one` 49 %
+//! (threshold bisection runs 19 %, saddle searches 12 %, the stable points' runs and orbits the
+//! rest), figure 5 12 % (`all_branches`: the contact scans), figures 12-13 10 %, the margins
+//! section 17 % (time margins 6 %, the exact margins' delayed finite-difference Jacobians 7.5 %,
+//! describing-function margins 3 %). Tried and dropped: ending a bisection run early once a
+//! Lyapunov function of the loop between its stops certifies that it settles (sound, and the
+//! report byte for byte the same), but it almost never fires: a run counts as settled either
+//! when `e` over the window (100-200 s) is within 1e-6 of the stop, which needs a decay by 1e-8
+//! before 100 s that a certificate with half the slowest rate of the linearised loop rarely
+//! shows, or by the falling per-cycle amplitudes of a slow decay near the linear boundary, which
+//! no such bound decides; `dfstab verify --a0 10,20 --wn 2,5` took 4,952.8 M instructions
+//! against main's 4,917.2 M. What is left needs a change of method (and a re-blessed digest):
+//! the thresholds' saddle stages (30 of 72 thresholds run 19-21 more bisection runs to 1e-8,
+//! 582 of the 1328 bisection runs, and 26 of them still find no saddle), and the delayed
+//! Jacobian reused between corrector iterations.
 
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
