@@ -40,29 +40,44 @@ fn close(a: f64, b: f64, tol: f64, what: &str) {
     );
 }
 
-/// The cycles `(amplitude, w, stability)` of `limit-cycles --loop` of `text`.
-fn limit_cycles(dir: &std::path::Path, name: &str, text: &str) -> Vec<(f64, f64, String)> {
+/// The cycles `(amplitude, w, stability)` of `limit-cycles --loop` of `text` at every gain of
+/// `a1` (one run: a chain's describing-function table is built once for all its gains).
+fn limit_cycles(
+    dir: &std::path::Path,
+    name: &str,
+    text: &str,
+    a1: &str,
+) -> Vec<Vec<(f64, f64, String)>> {
     let f = dir.join(name);
     std::fs::write(&f, text).unwrap();
     let o = dfstab(&[
         "limit-cycles",
         "--loop",
         f.to_str().unwrap(),
+        "--a1",
+        a1,
         "--format",
         "json",
     ]);
     assert!(o.status.success(), "{o:?}");
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    v["loops"][0]["cases"][0]["limit_cycles"]
+    v["loops"][0]["cases"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|c| {
-            (
-                num(&c["amplitude"]),
-                num(&c["w"]),
-                c["stability"].as_str().unwrap().to_string(),
-            )
+        .map(|case| {
+            case["limit_cycles"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|c| {
+                    (
+                        num(&c["amplitude"]),
+                        num(&c["w"]),
+                        c["stability"].as_str().unwrap().to_string(),
+                    )
+                })
+                .collect()
         })
         .collect()
 }
@@ -108,19 +123,32 @@ fn the_rate_limited_vehicle_report_compares_describing_function_and_exact_orbits
     ];
     let points = s["points"].as_array().unwrap();
     assert_eq!(points.len(), exact.len());
-    for (p, (a1, a, w, rho)) in points.iter().zip(exact) {
+    // Harmonic balance with and without the limit at both gains: limit-cycles' own.
+    let hb: Vec<_> = [("with_limit", true), ("without_limit", false)]
+        .into_iter()
+        .map(|(key, rate)| {
+            let cases = limit_cycles(
+                dir.path(),
+                &format!("{key}.toml"),
+                &vehicle(25.0, rate),
+                "25,35",
+            );
+            assert_eq!(cases.len(), exact.len(), "{key}");
+            (key, cases)
+        })
+        .collect();
+    for (i, (p, (a1, a, w, rho))) in points.iter().zip(exact).enumerate() {
         close(num(&p["gain"]), a1, 1e-12, "gain");
         let o = &p["orbit"];
         close(num(&o["amplitude"]), a, 1e-6, "orbit amplitude");
         close(num(&o["w"]), w, 1e-6, "orbit w");
         close(num(&o["spectral_radius"]), rho, 1e-3, "orbit rho");
         assert_eq!(o["stability"], "stable");
-        // Harmonic balance with and without the limit: limit-cycles' own.
-        for (key, rate) in [("with_limit", true), ("without_limit", false)] {
-            let want = limit_cycles(dir.path(), &format!("{key}{a1}.toml"), &vehicle(a1, rate));
-            let got = p[key].as_array().unwrap();
+        for (key, cases) in &hb {
+            let want = &cases[i];
+            let got = p[*key].as_array().unwrap();
             assert_eq!(got.len(), want.len(), "a1 = {a1} {key}");
-            for (g, (wa, ww, ws)) in got.iter().zip(&want) {
+            for (g, (wa, ww, ws)) in got.iter().zip(want) {
                 close(num(&g["amplitude"]), *wa, 1e-12, key);
                 close(num(&g["w"]), *ww, 1e-12, key);
                 assert_eq!(g["stability"].as_str().unwrap(), ws);

@@ -129,12 +129,16 @@ fn boundaries_of_a_ring_in_the_one_schema() {
         a1_max: 30.0,
         ..Default::default()
     };
-    let (branches, crossings) = l.ring_boundaries(&opts).unwrap();
+    let b = l.ring_boundaries(&opts).unwrap();
+    let (branches, crossings) = (b.branches, b.linear_crossings);
     let lp = &j["loops"][0];
     assert_eq!(
         lp["linear_crossings"].as_array().unwrap().len(),
         crossings.len()
     );
+    // A ring's places are closed forms: no unsettled node, in the JSON as in the library.
+    assert_eq!(lp["unsettled"], 0);
+    assert_eq!(b.unsettled, 0);
     let pts: Vec<&Value> = lp["branches"]
         .as_array()
         .unwrap()

@@ -40,6 +40,10 @@ struct Boundaries {
     branches: Vec<balance::Branch>,
     /// The gains of the linear crossings in `(0, gain_max]`.
     linear_gains: Vec<f64>,
+    /// The nodes of the search's table where a chain had no periodic steady state of the
+    /// input's period ([`dfstab::ring::CyclesBoundaries::unsettled`]; 0 for one element and a
+    /// ring), the CLI's `unsettled`.
+    unsettled: usize,
 }
 
 /// The paper's loop with its parameters, analysed exactly as the CLI does without `--loop`.
@@ -546,18 +550,21 @@ impl Core {
             a1_max: gain_max,
             ..ContinuationOptions::default()
         };
-        let (branches, linear_gains) = interruptible(py, || -> Result<_, Error> {
-            if let Some(nl) = &self.pydf {
+        let (branches, linear_gains, unsettled) = interruptible(py, || -> Result<_, Error> {
+            let traced = if let Some(nl) = &self.pydf {
                 let table = DfTable::new(nl.as_ref(), self.lp.search_box())?;
-                balance::boundary_branches(&table, &self.lp.linear, &[], &opts)
+                balance::boundary_branches(&table, &self.lp.linear, &[], &opts)?
             } else if self.lp.ring.is_some() {
                 // A ring of several nonlinear blocks: the ring's own continuation and rule.
-                self.lp.ring_boundaries(&opts)
+                let b = self.lp.ring_boundaries(&opts)?;
+                (b.branches, b.linear_crossings)
             } else if self.lp.element.single().is_none() {
-                self.lp.chain_boundaries(&opts)
+                let b = self.lp.chain_boundaries(&opts)?;
+                return Ok((b.branches, b.linear_crossings, b.unsettled));
             } else {
-                self.lp.boundaries(&opts, false)
-            }
+                self.lp.boundaries(&opts, false)?
+            };
+            Ok((traced.0, traced.1, 0))
         })?
         .map_err(err)?;
         let scale = self.scale();
@@ -576,6 +583,7 @@ impl Core {
                 scale,
                 branches,
                 linear_gains,
+                unsettled,
             },
         )
     }

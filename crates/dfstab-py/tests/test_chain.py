@@ -110,6 +110,9 @@ def test_a_chains_limit_cycles_are_the_librarys() -> None:
         assert c.branch == "chain"
     b = loop.boundaries(gain=[4.0])
     assert len(b.branches) >= 1
+    # The chain settles at every node of its table (tests/chain_balance_unsettled.rs counts a
+    # chain that does not).
+    assert b.unsettled == 0
     # Every boundary point carries every element's amplitude (the chain's steady state there).
     for p in (p for br in b.branches for p in br.points):
         assert len(p.amplitudes) == 2
@@ -117,7 +120,7 @@ def test_a_chains_limit_cycles_are_the_librarys() -> None:
     # One element: its one amplitude.
     one = dfstab.Loop(PLANT3, dfstab.Saturation(limit=1.0), gain=8.0).boundaries(gain=[10.0])
     pts = [p for br in one.branches for p in br.points]
-    assert pts
+    assert pts and one.unsettled == 0
     for p in pts:
         assert list(p.amplitudes) == [p.sigma * one.scale]
 

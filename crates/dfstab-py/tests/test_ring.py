@@ -138,6 +138,7 @@ def test_ring_boundaries_equal_the_clis(tmp_path: Path, cli: Callable[..., Any])
     pts = [p for b in want["branches"] for p in b["points"]]
     mine = [p for b in got.branches for p in b.points]
     assert len(mine) == len(pts) > 10
+    assert got.unsettled == want["unsettled"] == 0
     for p, q in zip(mine, pts):
         assert p.a1 == q["gain"] and p.sigma == q["amplitude"] and p.w == q["w"]
         # Stable all along but at the linear crossing (both saturations linear: neutral).

@@ -37,6 +37,7 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use dfstab::nonlinearity::{Chain, Element, Stage};
 use dfstab::statics::StaticNonlinearity;
+use dfstab::time::chain::balance::clear_table_memo;
 use dfstab::time::chain::df::{chain_describing_function, ChainDfSettings};
 use dfstab::time::chain::table::ChainDfTable;
 
@@ -120,10 +121,19 @@ fn hb_table(c: &mut Criterion) {
     let (df, bx) = l.chain_describing().unwrap();
     let mut g = c.benchmark_group("chain_hb");
     g.sample_size(10);
+    // Each iteration builds the table node by node (not from the process's memo).
     g.bench_function("table_49x49_parallel", |b| {
-        b.iter(|| DfTable::new(&df, bx).unwrap())
+        b.iter(|| {
+            clear_table_memo();
+            DfTable::new(&df, bx).unwrap()
+        })
     });
-    g.bench_function("case_at_one_gain", |b| b.iter(|| l.chain_case().unwrap()));
+    g.bench_function("case_at_one_gain", |b| {
+        b.iter(|| {
+            clear_table_memo();
+            l.chain_case().unwrap()
+        })
+    });
     g.finish();
 }
 

@@ -267,11 +267,27 @@ impl Loop {
     ) -> Result<(Vec<crate::balance::Branch>, Vec<f64>)> {
         let df = self.describing(every_branch)?;
         let table = crate::balance::DfTable::new(&df, self.search_box())?;
+        self.boundaries_on(&table, opts)
+    }
+
+    /// The boundary branches on a table of the loop's describing function, whatever it is (an
+    /// element's, a chain's, a ring's): [`crate::balance::boundary_branches`] from the crossings
+    /// of the loop closed through its linearisation (none where it has none) and from every
+    /// cycle the global search finds on `table`; with the linear crossings' gains.
+    ///
+    /// # Errors
+    ///
+    /// Those of the continuation.
+    pub fn boundaries_on<N: crate::nonlinearity::Nonlinearity + ?Sized>(
+        &self,
+        table: &crate::balance::DfTable<'_, N>,
+        opts: &crate::balance::ContinuationOptions,
+    ) -> Result<(Vec<crate::balance::Branch>, Vec<f64>)> {
         let cr = match self.stable_gains() {
             Ok(g) => g.crossings,
             Err(_) => Vec::new(),
         };
-        crate::balance::boundary_branches(&table, &self.linear, &cr, opts)
+        crate::balance::boundary_branches(table, &self.linear, &cr, opts)
     }
 }
 

@@ -492,6 +492,7 @@ pub fn compute(
     let summary = summary(l)?;
     let (w0, w1, nw) = par.w_range;
     let ws = log_grid(w0, w1, nw)?;
+    chain::warm_table(l);
     let ((lin, (gp, dfs)), (cases, ((bounds, (margins, rate)), ver))) = rayon::join(
         || {
             rayon::join(

@@ -97,7 +97,7 @@
 mod balance;
 mod table;
 
-pub use balance::{ring_search_box, CyclesCase, RingCase, RingCycle, RingDf};
+pub use balance::{ring_search_box, CyclesBoundaries, CyclesCase, RingCase, RingCycle, RingDf};
 
 use crate::error::{Error, Result};
 use crate::feedback::Loop;

@@ -249,7 +249,10 @@ fn boundary_points_carry_every_elements_amplitude() {
         a1_max: 4.0,
         ..Default::default()
     };
-    let (branches, _) = l.chain_boundaries(&opts).unwrap();
+    let traced = l.chain_boundaries(&opts).unwrap();
+    // The chain settles at every node of its table: no node unsettled.
+    assert_eq!(traced.unsettled, 0);
+    let branches = traced.branches;
     let rl = dfstab::ratelimit::RateLimiter::new(0.5).unwrap();
     let pts: Vec<_> = branches.iter().flat_map(|b| &b.points).collect();
     assert!(pts.len() > 5, "{} points", pts.len());

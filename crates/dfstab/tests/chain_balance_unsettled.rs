@@ -40,8 +40,8 @@ fn logs(lo: f64, hi: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-#[test]
-fn a_chain_with_an_undamped_block_counts_its_unsettled_nodes() {
+/// A dead zone (half-width 1), the undamped block `1/(s^2 + 1)`, a saturation 1.
+fn undamped_chain() -> Chain {
     let undamped = LinearBlock::new(Poly::new(vec![1.0]), Poly::new(vec![1.0, 0.0, 1.0])).unwrap();
     let dz = Element::Static {
         element: StaticNonlinearity::DeadZone {
@@ -49,7 +49,7 @@ fn a_chain_with_an_undamped_block_counts_its_unsettled_nodes() {
             half_width: 1.0,
         },
     };
-    let chain = Chain::new(vec![
+    Chain::new(vec![
         Stage::Element(dz),
         Stage::Linear(undamped),
         Stage::Element(Element::Static {
@@ -59,7 +59,12 @@ fn a_chain_with_an_undamped_block_counts_its_unsettled_nodes() {
             },
         }),
     ])
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn a_chain_with_an_undamped_block_counts_its_unsettled_nodes() {
+    let chain = undamped_chain();
     let bx = small_box();
     // Counted here: every node whose steady state is not found in the harmonic-balance periods.
     let s = ChainDf::hb_settings();
@@ -93,4 +98,29 @@ fn a_chain_that_settles_everywhere_counts_none() {
     let table = DfTable::new(&df, small_box()).unwrap();
     let c = l.chain_case_in(&table).unwrap();
     assert_eq!(c.unsettled, 0);
+}
+
+/// `boundaries` of a chain says how many nodes of its search table had no steady state
+/// (`CyclesBoundaries::unsettled`, issue 24: a branch seeded only there was silently missing),
+/// the count `limit-cycles` gives on the same table, against the nodes counted one by one in
+/// the first test. No branch is traced (the dead zone's zero slope leaves no linear crossing,
+/// and below its half-width `N = 0`): without the count the output would be an empty boundary
+/// and nothing more. (On the loop's own 49 x 49 box the count is 1150 of 2401 nodes and takes
+/// about 85 s of CPU, 400 periods at every unsettled node: too slow for a test. The README
+/// chain, which settles everywhere, counts 0 in tests/chain_balance.rs.)
+#[test]
+fn a_chains_boundaries_count_the_unsettled_nodes_of_their_table() {
+    let l = Loop::siso(&plant(), undamped_chain(), "k", 2.0).unwrap();
+    let opts = dfstab::balance::ContinuationOptions {
+        a1_max: 4.0,
+        ..Default::default()
+    };
+    let df = ChainDf::new(&l.element, ChainDf::hb_settings()).unwrap();
+    let table = DfTable::new(&df, small_box()).unwrap();
+    let b = l.chain_boundaries_in(&table, &opts).unwrap();
+    // The two amplitudes of the box past the half-width, at its three frequencies.
+    assert_eq!(b.unsettled, 2 * 3);
+    assert_eq!(b.unsettled, l.chain_case_in(&table).unwrap().unsettled);
+    assert!(b.branches.is_empty(), "{:?}", b.branches);
+    assert!(b.linear_crossings.is_empty());
 }

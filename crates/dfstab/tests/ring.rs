@@ -244,7 +244,9 @@ fn the_ring_is_continued_in_the_gain() {
         a1_max: 30.0,
         ..Default::default()
     };
-    let (branches, crossings) = l.ring_boundaries(&opts).unwrap();
+    let b = l.ring_boundaries(&opts).unwrap();
+    assert_eq!(b.unsettled, 0);
+    let (branches, crossings) = (b.branches, b.linear_crossings);
     assert!(
         crossings.iter().any(|c| (c - 6.0).abs() < 1e-9),
         "{crossings:?}"
@@ -311,7 +313,7 @@ fn the_continued_ring_carries_the_ring_rule() {
         a1_max: 30.0,
         ..Default::default()
     };
-    let (branches, _) = l.ring_boundaries(&opts).unwrap();
+    let branches = l.ring_boundaries(&opts).unwrap().branches;
     let (df, _) = l.ring_describing().unwrap();
     let pts: Vec<_> = branches.iter().flat_map(|b| &b.points).collect();
     assert!(pts.len() > 10);

@@ -29,7 +29,7 @@ use crate::output::OutFile;
 /// file's) the run is the delayed one, and the orbits and the Lyapunov exponent are those of the
 /// return map with the history over [-delay, 0] on Chebyshev nodes (see --delay). A chain of
 /// elements or a ring of blocks runs on the chain's driver, its tangent exponent with the
-/// chain's exact monodromy.
+/// chain's exact monodromy, and its settled orbit lists every element's input amplitude.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
@@ -141,14 +141,20 @@ fn table(args: &Args, l: &dfstab::feedback::Loop, st: &AttractorStudy) -> String
             .map(|m| format!("{}{:+.3e}j", common::sig(m.re, 7), m.im))
             .collect();
         s.push_str(&format!(
-            "Settled orbit: {} returns, period {} s, spectral radius {} ({}), multipliers {}{}\n\n",
+            "Settled orbit: {} returns, period {} s, spectral radius {} ({}), multipliers {}{}{}\n\n",
             o.returns,
             common::sig(o.period, 9),
             common::sig(o.spectral_radius, 7),
             common::enum_name(o.stability),
             mu.join(" "),
             o.multiplier_accuracy
-                .map_or(String::new(), |a| format!(" (accuracy {a:.1e})"))
+                .map_or(String::new(), |a| format!(" (accuracy {a:.1e})")),
+            if o.amplitudes.is_empty() {
+                String::new()
+            } else {
+                let a: Vec<String> = o.amplitudes.iter().map(|a| common::sig(*a, 7)).collect();
+                format!("\n  every element's input amplitude, from the first: {}", a.join("; "))
+            }
         ));
     }
     s.push_str("Period-one orbits found from the run\n\n");
@@ -286,6 +292,7 @@ pub fn run(args: &Args) -> Result<()> {
                 "settled_returns",
                 "settled_period_s",
                 "settled_spectral_radius",
+                "settled_amplitudes",
                 "amplitude_peak_min",
                 "amplitude_peak_p01",
                 "amplitude_peak_p99",
@@ -309,6 +316,9 @@ pub fn run(args: &Args) -> Result<()> {
                 st.settled
                     .as_ref()
                     .map_or(String::new(), |o| common::num(o.spectral_radius)),
+                st.settled.as_ref().map_or(String::new(), |o| {
+                    super::ring_cycles::amplitudes_cell(&o.amplitudes).show(true)
+                }),
                 common::num(b.min),
                 common::num(b.p01),
                 common::num(b.p99),

@@ -47,8 +47,8 @@ const DEFAULTS: Defaults = Defaults {
     a1: &[resolve::PAPER_A1],
 };
 
-/// The row fields of `boundaries` (docs/output.md); `delayed`: the exact rows' multipliers'
-/// accuracy last.
+/// The row fields of `boundaries` (docs/output.md): `unsettled` is the loop's count on every
+/// describing-function row; `delayed`: the exact rows' multipliers' accuracy last.
 fn header(engine: bool, exact: bool, delayed: bool) -> Vec<&'static str> {
     let mut h = vec!["branch", "gain", "amplitude"];
     if engine {
@@ -58,7 +58,7 @@ fn header(engine: bool, exact: bool, delayed: bool) -> Vec<&'static str> {
     if exact {
         h.push("source");
     }
-    h.push("amplitudes");
+    h.extend(["unsettled", "amplitudes"]);
     if exact && delayed {
         h.push("multiplier_accuracy");
     }
@@ -125,7 +125,7 @@ pub fn run(args: &Args) -> Result<()> {
             .items
             .par_iter()
             .zip(&traced)
-            .map(|(item, (branches, crossings, _))| {
+            .map(|(item, (traced, _))| {
                 let l = &item.lp;
                 let (Some(dfstab::nonlinearity::Element::Engine { xi, wn, .. }), Some(a0)) =
                     (l.element.single(), l.a0)
@@ -136,8 +136,8 @@ pub fn run(args: &Args) -> Result<()> {
                     xi,
                     a0,
                     wn,
-                    branches: branches.clone(),
-                    linear_a1: crossings.clone(),
+                    branches: traced.branches.clone(),
+                    linear_a1: traced.linear_crossings.clone(),
                 };
                 // The loop itself: its vehicle, stop angle and delay (one source).
                 let c = dfstab::paper::exact::exact_curve_of(l, &curve, &settings)?;
@@ -151,9 +151,18 @@ pub fn run(args: &Args) -> Result<()> {
         None
     };
     let mut outs = Vec::new();
-    for (i, (branches, crossings, scale)) in traced.iter().enumerate() {
+    for (i, (traced, scale)) in traced.iter().enumerate() {
+        let (branches, unsettled) = (&traced.branches, traced.unsettled);
         let mut out = LoopOutput::default();
-        out.key("linear_crossings", crossings)?;
+        out.key("linear_crossings", &traced.linear_crossings)?;
+        out.key("unsettled", unsettled)?;
+        if unsettled > 0 {
+            out.notes.push(format!(
+                "unsettled: {unsettled} nodes of the search's table where the chain has no \
+                 periodic steady state of the input's period (no describing function: a branch \
+                 seeded only there is not traced)"
+            ));
+        }
         let json: Vec<Value> = branches
             .iter()
             .map(|b| {
@@ -188,6 +197,7 @@ pub fn run(args: &Args) -> Result<()> {
                 if args.exact {
                     row.push(Cell::text("df"));
                 }
+                row.push(Cell::Int(unsettled));
                 row.push(super::ring_cycles::amplitudes_cell(&amplitudes_of(
                     p, *scale,
                 )));
@@ -210,6 +220,7 @@ pub fn run(args: &Args) -> Result<()> {
                         Cell::name(p.orbit.stability),
                         Cell::Empty,
                         Cell::text("exact"),
+                        Cell::Empty,
                         Cell::Empty,
                     ];
                     if delayed {

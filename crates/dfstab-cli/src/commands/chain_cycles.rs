@@ -7,6 +7,7 @@ use anyhow::Result;
 use dfstab::balance::LimitCycleRow;
 use dfstab::feedback::Loop;
 use dfstab::nonlinearity::Nonlinearity;
+use dfstab::ring::CyclesBoundaries;
 
 use crate::render::LoopOutput;
 use crate::resolve::Loops;
@@ -43,21 +44,31 @@ pub(super) fn outputs(loops: &Loops, engine: bool) -> Result<Vec<LoopOutput>> {
     )
 }
 
-/// A loop's boundary branches, linear crossings and amplitude scale: the ring's continuation and
-/// rule for a ring of several nonlinear blocks ([`Loop::ring_boundaries`]), the chain's for a
-/// chain ([`Loop::chain_boundaries`]), else the element's ([`Loop::boundaries`]).
+/// A loop's boundary branches, linear crossings and unsettled nodes, and its amplitude scale:
+/// the ring's continuation and rule for a ring of several nonlinear blocks
+/// ([`Loop::ring_boundaries`]), the chain's for a chain ([`Loop::chain_boundaries`]), else the
+/// element's ([`Loop::boundaries`], no unsettled node: its describing function is a closed form).
 pub(super) fn boundaries(
     l: &Loop,
     opts: &dfstab::balance::ContinuationOptions,
-) -> dfstab::Result<(Vec<dfstab::balance::Branch>, Vec<f64>, f64)> {
+) -> dfstab::Result<(CyclesBoundaries, f64)> {
     if l.ring.is_some() {
-        let (b, c) = l.ring_boundaries(opts)?;
-        return Ok((b, c, l.ring_describing()?.0.beta_limit_rad()));
+        return Ok((
+            l.ring_boundaries(opts)?,
+            l.ring_describing()?.0.beta_limit_rad(),
+        ));
     }
     if is_chain(l) {
-        let (b, c) = l.chain_boundaries(opts)?;
-        return Ok((b, c, l.chain_describing()?.0.beta_limit_rad()));
+        return Ok((
+            l.chain_boundaries(opts)?,
+            l.chain_describing()?.0.beta_limit_rad(),
+        ));
     }
-    let (b, c) = l.boundaries(opts, false)?;
-    Ok((b, c, l.describing(false)?.beta_limit_rad()))
+    let (branches, linear_crossings) = l.boundaries(opts, false)?;
+    let b = CyclesBoundaries {
+        branches,
+        linear_crossings,
+        unsettled: 0,
+    };
+    Ok((b, l.describing(false)?.beta_limit_rad()))
 }

@@ -111,8 +111,10 @@ class Branch(Record):
 class Boundaries(Record):
     """Nonlinear stability boundaries (figures 12-13): every :class:`Branch` of limit cycles for
     gains in ``(0, gain_max]`` by pseudo-arclength continuation, the linear crossings
-    ``linear_gains`` (where branches start at ``sigma -> 0``) and the amplitude ``scale``
-    (amplitude = ``sigma * scale``). Iterable as the branches."""
+    ``linear_gains`` (where branches start at ``sigma -> 0``), the amplitude ``scale``
+    (amplitude = ``sigma * scale``) and ``unsettled`` (the nodes of the search's table where a
+    chain had no periodic steady state of the input's period: the search that seeds the branches
+    skips them; 0 for a single element and a ring). Iterable as the branches."""
 
     def __iter__(self) -> Iterator[Branch]:
         it: Iterator[Branch] = iter(self.branches)

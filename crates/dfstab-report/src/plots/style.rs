@@ -74,6 +74,35 @@ where
     Ok(())
 }
 
+/// A panel's chart on `area` as the loop report's two-panel figures draw it (the limit cycles,
+/// the rate limit, the Bode plot): `caption` in the panel's caption size, the house margins and
+/// label areas, the axes `x` and `y`, and the standard mesh with `x_desc` and `y_desc`.
+pub(crate) fn panel_chart<'a, DB, X>(
+    area: &'a DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    (x, y): (X, std::ops::Range<f64>),
+    x_desc: impl Into<String>,
+    y_desc: &str,
+) -> Result<
+    ChartContext<'a, DB, Cartesian2d<X::CoordDescType, plotters::coord::types::RangedCoordf64>>,
+    super::DrawError,
+>
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+    X: plotters::coord::ranged1d::AsRangedCoord<Value = f64>,
+    X::CoordDescType: plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, font(CAPTION - 4))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x, y)?;
+    standard_mesh(&mut chart, x_desc, y_desc)?;
+    Ok(chart)
+}
+
 /// The line style of a limit-cycle branch of colour `col`: solid when stable, dashed when not.
 pub(crate) fn branch_stroke(col: RGBColor, stable: bool) -> Stroke {
     if stable {

@@ -69,7 +69,8 @@ pub(super) fn boundaries(l: &Loop, opts: &ContinuationOptions) -> Result<(Vec<Br
     if l.element.single().is_some() {
         l.boundaries(opts, false)
     } else {
-        l.chain_boundaries(opts)
+        let b = l.chain_boundaries(opts)?;
+        Ok((b.branches, b.linear_crossings))
     }
 }
 
@@ -84,5 +85,18 @@ pub(super) fn scale(l: &Loop) -> Result<f64> {
         Ok(l.describing(false)?.beta_limit_rad())
     } else {
         Ok(l.chain_describing()?.0.beta_limit_rad())
+    }
+}
+
+/// Builds a chain loop's describing-function table once, before the report's analyses run in
+/// parallel, so that its limit cycles, boundaries, margins, time-domain checks and rate-limit
+/// section take it from the process's memo ([`crate::time::chain::balance`]) instead of each
+/// building it at once. Nothing for one element or a ring; a table that fails is left to the
+/// analyses, which report it as they would.
+pub(super) fn warm_table(l: &Loop) {
+    if l.ring.is_none() && l.element.single().is_none() {
+        if let Ok((df, bx)) = l.chain_describing() {
+            let _ = DfTable::new(&df, bx);
+        }
     }
 }

@@ -274,6 +274,38 @@ pub struct CyclesCase<C> {
 /// A ring at one gain: its limit cycles with the linear verdict.
 pub type RingCase = CyclesCase<RingCycle>;
 
+impl<C> CyclesCase<C> {
+    /// The case of `l` at its gain: its `cycles` (`plain` gives each one's [`LimitCycle`], for
+    /// the figure-11 verdict), the linear verdict of `l`, the amplitude `scale`, the global
+    /// search's counts `found` (its cycles are not read) and the table's `unsettled` nodes.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`Loop::linear_verdict`].
+    pub(crate) fn of(
+        l: &Loop,
+        cycles: Vec<C>,
+        plain: impl Fn(&C) -> &LimitCycle,
+        scale: f64,
+        found: &crate::balance::LimitCycles,
+        unsettled: usize,
+    ) -> Result<Self> {
+        let linearly_stable = l.linear_verdict()?;
+        let plain: Vec<LimitCycle> = cycles.iter().map(|c| plain(c).clone()).collect();
+        let verdict = crate::balance::verdict(&plain, linearly_stable.unwrap_or(false));
+        Ok(CyclesCase {
+            gain: l.linear.k,
+            linearly_stable,
+            cycles,
+            verdict,
+            scale,
+            candidates: found.candidates,
+            unconverged: found.unconverged,
+            unsettled,
+        })
+    }
+}
+
 /// The search box of a ring's loop: [`Loop::search_box`] (the first element's amplitudes), its
 /// frequencies widened to a tenth of the smallest and ten times the largest pole or zero
 /// magnitude of every link, at the same density of the log grid (at most 400 frequencies).
@@ -347,40 +379,28 @@ impl Loop {
                 growth,
             });
         }
-        let linearly_stable = self.linear_verdict()?;
-        let plain: Vec<LimitCycle> = cycles.iter().map(|c| c.cycle.clone()).collect();
-        let verdict = crate::balance::verdict(&plain, linearly_stable.unwrap_or(false));
-        Ok(RingCase {
-            gain: self.linear.k,
-            linearly_stable,
-            cycles,
-            verdict,
-            scale: df.beta_limit_rad(),
-            candidates: found.candidates,
-            unconverged: found.unconverged,
-            unsettled: 0,
-        })
+        RingCase::of(self, cycles, |c| &c.cycle, df.beta_limit_rad(), &found, 0)
     }
 
     /// The ring's limit cycles continued in the gain up to `opts.a1_max`
-    /// ([`crate::balance::boundary_branches`] on [`RingDf`], its table built once for every
-    /// gain): from the linear crossings of the loop closed through every element's
-    /// linearisation and from every cycle the global search finds. Each point's stability is
-    /// the ring's rule at its own gain ([`RingDf::growth`], as [`Loop::ring_case`] gives it;
-    /// indeterminate where a place has no describing function next to the point), and every
-    /// point carries every place's input amplitude ([`RingDf::amplitudes`]).
+    /// ([`Loop::boundaries_on`] on [`RingDf`], its table built once for every gain): from the
+    /// linear crossings of the loop closed through every element's linearisation and from
+    /// every cycle the global search finds. Each point's stability is the ring's rule at its
+    /// own gain ([`RingDf::growth`], as [`Loop::ring_case`] gives it; indeterminate where a
+    /// place has no describing function next to the point), and every point carries every
+    /// place's input amplitude ([`RingDf::amplitudes`]); `unsettled` is 0 (the places' describing
+    /// functions are closed forms).
+    ///
+    /// # Errors
+    ///
+    /// Those of [`Loop::ring_describing`] and of the continuation.
     pub fn ring_boundaries(
         &self,
         opts: &crate::balance::ContinuationOptions,
-    ) -> Result<(Vec<crate::balance::Branch>, Vec<f64>)> {
+    ) -> Result<CyclesBoundaries> {
         let (df, bx) = self.ring_describing()?;
         let table = DfTable::new(&df, bx)?;
-        let cr = match self.stable_gains() {
-            Ok(g) => g.crossings,
-            Err(_) => Vec::new(),
-        };
-        let (mut branches, crossings) =
-            crate::balance::boundary_branches(&table, &self.linear, &cr, opts)?;
+        let (mut branches, linear_crossings) = self.boundaries_on(&table, opts)?;
         let scale = df.beta_limit_rad();
         for p in branches.iter_mut().flat_map(|b| b.points.iter_mut()) {
             let lp = self.linear.with_gain(p.a1);
@@ -391,8 +411,29 @@ impl Loop {
             // Empty where a place has no describing function next to the point.
             p.amplitudes = df.amplitudes(p.sigma * scale, p.w).unwrap_or_default();
         }
-        Ok((branches, crossings))
+        Ok(CyclesBoundaries {
+            branches,
+            linear_crossings,
+            unsettled: 0,
+        })
     }
+}
+
+/// The boundary branches of a loop along its gain ([`Loop::ring_boundaries`],
+/// [`Loop::chain_boundaries`]): what `boundaries` prints of a ring or a chain.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CyclesBoundaries {
+    /// The branches of limit cycles, each point with every element's input amplitude (a ring's
+    /// or chain's; empty for one element).
+    pub branches: Vec<crate::balance::Branch>,
+    /// The gains in `(0, a1_max]` where a branch meets amplitude 0 (the linear boundary).
+    pub linear_crossings: Vec<f64>,
+    /// Nodes of the search's table where a chain had no periodic steady state of the input's
+    /// period ([`CyclesCase::unsettled`], the same count as the chain's `limit-cycles`): the
+    /// global search that seeds the branches skips them, so a branch seeded only there is not
+    /// traced (a branch that runs into such a region ends `branch_lost`). 0 for one element
+    /// and for a ring.
+    pub unsettled: usize,
 }
 
 /// The ring's stability from `sigma/dA` ([`RingDf::growth`]) at a cycle `(a0, w)`: stable where

@@ -89,10 +89,10 @@ pub(super) fn boundaries(
     opts: &crate::balance::ContinuationOptions,
 ) -> Result<Vec<crate::balance::Branch>> {
     if l.ring.is_some() {
-        return Ok(l.ring_boundaries(opts)?.0);
+        return Ok(l.ring_boundaries(opts)?.branches);
     }
     if is_chain(l) {
-        return Ok(l.chain_boundaries(opts)?.0);
+        return Ok(l.chain_boundaries(opts)?.branches);
     }
     Ok(l.boundaries(opts, false)?.0)
 }

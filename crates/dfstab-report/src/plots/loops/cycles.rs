@@ -13,7 +13,8 @@ use crate::plots::layout::{plot_rect, Body, Layout};
 use crate::plots::legend::{Key, Legend};
 use crate::plots::marks::{Mark, Shape, Stroke};
 use crate::plots::style::{
-    branch_stroke, color, font, linear_mark, padded, standard_mesh, tick, CAPTION, LINE,
+    branch_stroke, color, font, linear_mark, padded, panel_chart, standard_mesh, tick, CAPTION,
+    LINE,
 };
 use crate::plots::{DrawError, Drawn, Table};
 
@@ -256,6 +257,28 @@ pub(super) fn runs_by_stability(
     out
 }
 
+/// One boundary branch in colour `col` up to the gain `x1`, `y` of each point: solid where
+/// stable, dashed where not ([`runs_by_stability`]).
+pub(super) fn draw_branch<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    b: &Branch,
+    col: RGBColor,
+    y: impl Fn(&dfstab::balance::CurvePoint) -> f64,
+    x1: f64,
+) -> Result<(), DrawError>
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+    X: plotters::coord::ranged1d::Ranged<ValueType = f64>,
+    Y: plotters::coord::ranged1d::Ranged<ValueType = f64>,
+{
+    for (stable, run) in runs_by_stability(&b.points, y) {
+        let run: Vec<(f64, f64)> = run.into_iter().filter(|p| p.0 <= x1).collect();
+        branch_stroke(col, stable).draw(chart, run)?;
+    }
+    Ok(())
+}
+
 /// The marker of a limit cycle of the sweep by its stability: filled circle stable, open circle
 /// unstable, grey cross indeterminate (the harmonic-balance Jacobian vanishes).
 pub fn cycle_mark(s: Stability) -> Mark {
@@ -331,21 +354,14 @@ where
         .filter(|v| v.is_finite())
         .fold(0.0f64, f64::max);
     let y1 = if top_v > 0.0 { top_v * head } else { 1.0 };
-    let mut chart = ChartBuilder::on(area)
-        .caption(
-            if k == 0 {
-                "Limit cycles: amplitude of e"
-            } else {
-                "frequency"
-            },
-            font(CAPTION - 4),
-        )
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..x1, -0.03 * y1..y1)?;
-    standard_mesh(
-        &mut chart,
+    let mut chart = panel_chart(
+        area,
+        if k == 0 {
+            "Limit cycles: amplitude of e"
+        } else {
+            "frequency"
+        },
+        (0.0..x1, -0.03 * y1..y1),
         format!("gain {gain_name}"),
         if k == 0 { "amplitude" } else { "ω  [rad/s]" },
     )?;
@@ -353,10 +369,7 @@ where
         .draw(&mut chart, vec![(gain, -0.03 * y1), (gain, y1)])?;
     if let Some((branches, linear)) = bounds {
         for (i, b) in branches.iter().enumerate() {
-            for (stable, run) in runs_by_stability(&b.points, |p| val(p.sigma, p.w)) {
-                let run: Vec<(f64, f64)> = run.into_iter().filter(|p| p.0 <= x1).collect();
-                branch_stroke(color(i), stable).draw(&mut chart, run)?;
-            }
+            draw_branch(&mut chart, b, color(i), |p| val(p.sigma, p.w), x1)?;
         }
         if k == 0 {
             chart.draw_series(

@@ -13,7 +13,9 @@ use crate::format::{enum_name, num, sig};
 use crate::plots::layout::{pixel, plot_rect, Body, Label, Layout};
 use crate::plots::legend::{Key, Legend};
 use crate::plots::marks::{Mark, Shape, Stroke};
-use crate::plots::style::{color, font, locus_marks, padded, standard_mesh, CAPTION, LINE};
+use crate::plots::style::{
+    color, font, locus_marks, padded, panel_chart, standard_mesh, CAPTION, LINE,
+};
 use crate::plots::{DrawError, Drawn, Table};
 
 // ---------------------------------------------------------------------------------------------
@@ -417,21 +419,14 @@ where
     let (y0, y1) =
         padded(gp.iter().flat_map(|c| c.points.iter()).map(y), 0.05).unwrap_or((-1.0, 1.0));
     let y1 = y1 + head * (y1 - y0);
-    let mut chart = ChartBuilder::on(area)
-        .caption(
-            if k == 0 {
-                "Bode plot of L(jω): gain"
-            } else {
-                "phase"
-            },
-            font(CAPTION - 4),
-        )
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d((w0..w1).log_scale(), y0..y1)?;
-    standard_mesh(
-        &mut chart,
+    let mut chart = panel_chart(
+        area,
+        if k == 0 {
+            "Bode plot of L(jω): gain"
+        } else {
+            "phase"
+        },
+        ((w0..w1).log_scale(), y0..y1),
         "frequency ω  [rad/s]",
         if k == 0 { "gain  [dB]" } else { "phase  [deg]" },
     )?;

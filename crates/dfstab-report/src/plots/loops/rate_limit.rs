@@ -8,12 +8,12 @@ use dfstab::loop_report::RateLimitSection;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::cycles::runs_by_stability;
+use super::cycles::draw_branch;
 use crate::format::{enum_name, num, sig};
 use crate::plots::layout::{plot_rect, Body, Layout};
 use crate::plots::legend::{Key, Legend};
 use crate::plots::marks::{Mark, Shape};
-use crate::plots::style::{branch_stroke, font, standard_mesh, CAPTION};
+use crate::plots::style::{branch_stroke, panel_chart};
 use crate::plots::{DrawError, Drawn, Table};
 
 const WITHOUT: RGBColor = RGBColor(120, 120, 120);
@@ -93,21 +93,14 @@ where
         .filter(|v| v.is_finite())
         .fold(0.0f64, f64::max);
     let y1 = if top > 0.0 { top * head } else { 1.0 };
-    let mut chart = ChartBuilder::on(area)
-        .caption(
-            if k == 0 {
-                "Limit cycles with and without the rate limit: amplitude of e"
-            } else {
-                "frequency"
-            },
-            font(CAPTION - 4),
-        )
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..x1, 0.0..y1)?;
-    standard_mesh(
-        &mut chart,
+    let mut chart = panel_chart(
+        area,
+        if k == 0 {
+            "Limit cycles with and without the rate limit: amplitude of e"
+        } else {
+            "frequency"
+        },
+        (0.0..x1, 0.0..y1),
         format!("gain {gain_name}"),
         if k == 0 && vehicle {
             "amplitude of βc  [rad]"
@@ -119,10 +112,7 @@ where
     )?;
     for (col, set) in [(WITHOUT, &s.without_limit[..]), (WITH, with)] {
         for b in set {
-            for (stable, run) in runs_by_stability(&b.points, |p| val(p.sigma, p.w)) {
-                let run: Vec<(f64, f64)> = run.into_iter().filter(|p| p.0 <= x1).collect();
-                branch_stroke(col, stable).draw(&mut chart, run)?;
-            }
+            draw_branch(&mut chart, b, col, |p| val(p.sigma, p.w), x1)?;
         }
     }
     chart.draw_series(exact.iter().map(|&p| exact_mark().at(p)))?;

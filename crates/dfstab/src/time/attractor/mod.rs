@@ -112,11 +112,13 @@ mod lyapunov;
 mod multi;
 mod orbits;
 mod run;
+mod settled;
 
 pub use lyapunov::{lyapunov, Lyapunov};
 pub use multi::{find_multi_return_orbit, MultiReturnOrbit};
 pub use orbits::{one_sided_branch, orbits_at};
 pub use run::{long_run, residences, Band, Bands, LongRun, Residence, SectionReturn};
+pub use settled::SettledOrbit;
 
 /// The loop's time domain for an attractor study: [`Loop::simulation_loop`], with the loop's
 /// delay and initial history if it has them (a zero delay is no delay: the loop of
@@ -244,8 +246,9 @@ pub struct AttractorStudy {
     pub symmetric: Vec<LoopOrbit>,
     /// The one-sided period-one orbits found, each followed by its mirror image.
     pub one_sided: Vec<LoopOrbit>,
-    /// The stable orbit the run settles on, when it does.
-    pub settled: Option<MultiReturnOrbit>,
+    /// The stable orbit the run settles on, when it does (with every element's input
+    /// amplitude for a chain or a ring).
+    pub settled: Option<SettledOrbit>,
     /// The return map: successive biases `(b_k, b_{k+1})` in `sigma` units.
     pub return_map: Vec<[f64; 2]>,
     /// The residences on either side.
@@ -332,7 +335,10 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
         Some(Err(e)) if lp.delay() > 0.0 => format!(" ({e})"),
         _ => String::new(),
     };
-    let settled = found.and_then(Result::ok);
+    let settled = found
+        .and_then(Result::ok)
+        .map(|o| SettledOrbit::of(&study_loop(lp)?, o, settings))
+        .transpose()?;
     let res = residences(&run.returns);
     let done = &res[..res.len().saturating_sub(1)];
     let residence_means = (done.len() >= 2).then(|| {

@@ -41,6 +41,19 @@
 //! its stops behind a rate limit), `N` has no branch there: the search skips that node and
 //! [`crate::ring::CyclesCase::unsettled`] counts such nodes of the table (the CLI's and Python's `unsettled`).
 //!
+//! # One table per chain and grid
+//!
+//! The table depends on the chain, the settings and the grid, not on the loop's gain or linear
+//! part, and every node is a steady state (the rate-limited vehicle's 49 x 49 table takes about
+//! 10 s of CPU: the engine's nodes are all shot from rest). A loop report asks for it from its
+//! limit cycles, boundaries, margins, time-domain checks and rate-limit section, a study at
+//! every condition, so the process keeps the last [`TABLE_MEMO`] tables built
+//! ([`Nonlinearity::tabulate`] of [`ChainDf`]): a table asked for again with the same chain,
+//! settings and grid (compared exactly) is the one built before, bit for bit (the sweep is
+//! deterministic), with its unsettled count. Two callers asking at once both build it (no one
+//! waits on a lock while it is built, so rayon's work stealing cannot deadlock on it).
+//! [`clear_table_memo`] forgets them.
+//!
 //! # Search box
 //!
 //! The loop's own box ([`Loop::search_box`]: the first element's amplitudes over eight decades,
@@ -50,16 +63,17 @@
 //! miss them, as for any describing function; the coarser grid makes the cells larger.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
 
 use super::df::{chain_describing_function, ChainDfPoint, ChainDfSettings};
-use crate::balance::{DfTable, LimitCycle, LimitCycles, SearchBox};
+use crate::balance::{DfTable, LimitCycle, SearchBox};
 use crate::error::{Error, Result};
 use crate::feedback::Loop;
 use crate::labels::{BranchKind, BranchLabel, DfPoint};
 use crate::nonlinearity::{Chain, DfGrid, Element, Nonlinearity, Stage};
-use crate::ring::CyclesCase;
+use crate::ring::{CyclesBoundaries, CyclesCase};
 
 /// Largest number of nodes of each axis of a chain's search grid (see the module docs).
 pub const CHAIN_GRID: usize = 49;
@@ -179,6 +193,23 @@ impl ChainDf {
 }
 
 impl ChainDf {
+    /// [`Nonlinearity::tabulate`] without the memo: every node's steady state, the rows in
+    /// parallel.
+    fn tabulate_now(&self, sigmas: &[f64], ws: &[f64]) -> Result<DfGrid> {
+        let amps: Vec<f64> = sigmas.iter().map(|s| s * self.scale).collect();
+        let rows = super::table::sweep(&self.chain, &amps, ws, &self.settings, Ok)?;
+        let mut grid = DfGrid::with_capacity(sigmas.len() * ws.len());
+        let mut unsettled = 0;
+        for (row, &sigma) in rows.into_iter().zip(sigmas) {
+            for (p, &w) in row.into_iter().zip(ws) {
+                unsettled += usize::from(matches!(p, Err(Error::NoConvergence { .. })));
+                grid.push(self.branch_of(p, sigma, w)?);
+            }
+        }
+        self.table_unsettled.store(unsettled, Ordering::Relaxed);
+        Ok(grid)
+    }
+
     /// A steady state as a branch: none where it did not settle (counted), else `chain`.
     fn branch_of(&self, p: Result<ChainDfPoint>, sigma: f64, w: f64) -> Result<Option<DfPoint>> {
         let p = match p {
@@ -217,19 +248,23 @@ impl Nonlinearity for ChainDf {
 
     /// Every node's steady state with the rows of amplitudes in parallel, each swept in `w`
     /// from the node before (`table.rs`'s `sweep`): the same steady states as
-    /// [`ChainDf::branches`] to the settling tolerance.
+    /// [`ChainDf::branches`] to the settling tolerance. A grid this process has tabulated for
+    /// the same chain and settings is taken from the memo instead (module docs), bit for bit.
     fn tabulate(&self, sigmas: &[f64], ws: &[f64]) -> Result<DfGrid> {
-        let amps: Vec<f64> = sigmas.iter().map(|s| s * self.scale).collect();
-        let rows = super::table::sweep(&self.chain, &amps, ws, &self.settings, Ok)?;
-        let mut grid = DfGrid::with_capacity(sigmas.len() * ws.len());
-        let mut unsettled = 0;
-        for (row, &sigma) in rows.into_iter().zip(sigmas) {
-            for (p, &w) in row.into_iter().zip(ws) {
-                unsettled += usize::from(matches!(p, Err(Error::NoConvergence { .. })));
-                grid.push(self.branch_of(p, sigma, w)?);
-            }
+        let key = TableKey {
+            chain: self.chain.clone(),
+            settings: self.settings,
+            scale: self.scale,
+            sigmas: sigmas.to_vec(),
+            ws: ws.to_vec(),
+        };
+        if let Some((grid, unsettled)) = memo_lookup(&key) {
+            self.table_unsettled.store(unsettled, Ordering::Relaxed);
+            self.unsettled.fetch_add(unsettled, Ordering::Relaxed);
+            return Ok(grid);
         }
-        self.table_unsettled.store(unsettled, Ordering::Relaxed);
+        let grid = self.tabulate_now(sigmas, ws)?;
+        memo_store(key, &grid, self.table_unsettled());
         Ok(grid)
     }
 
@@ -259,6 +294,56 @@ impl Nonlinearity for ChainDf {
     fn beta_limit_rad(&self) -> f64 {
         self.scale
     }
+}
+
+/// What a memoised table was built from ([`ChainDf`]'s `tabulate`; module docs).
+#[derive(Debug, Clone, PartialEq)]
+struct TableKey {
+    chain: Chain,
+    settings: ChainDfSettings,
+    scale: f64,
+    sigmas: Vec<f64>,
+    ws: Vec<f64>,
+}
+
+/// A memoised table: its key, its grid and its unsettled nodes.
+type Memo = (TableKey, DfGrid, usize);
+
+/// The tables kept ([`TABLE_MEMO`] at most, the newest last).
+static TABLES: Mutex<Vec<Memo>> = Mutex::new(Vec::new());
+
+/// How many chain tables the process keeps (module docs).
+pub const TABLE_MEMO: usize = 8;
+
+fn tables() -> std::sync::MutexGuard<'static, Vec<Memo>> {
+    // A panic elsewhere while the lock was held leaves a list that is still whole.
+    TABLES
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn memo_lookup(key: &TableKey) -> Option<(DfGrid, usize)> {
+    tables()
+        .iter()
+        .find(|(k, _, _)| k == key)
+        .map(|(_, g, u)| (g.clone(), *u))
+}
+
+fn memo_store(key: TableKey, grid: &DfGrid, unsettled: usize) {
+    let mut t = tables();
+    if t.iter().any(|(k, _, _)| *k == key) {
+        return;
+    }
+    if t.len() == TABLE_MEMO {
+        t.remove(0);
+    }
+    t.push((key, grid.clone(), unsettled));
+}
+
+/// Forgets every memoised chain table (module docs): the next table is built node by node (what
+/// a benchmark of the table measures).
+pub fn clear_table_memo() {
+    tables().clear();
 }
 
 /// One limit cycle of a chain loop with every element's input amplitude.
@@ -316,40 +401,29 @@ impl Loop {
     /// The steady states' errors.
     pub fn chain_case_in(&self, table: &DfTable<'_, ChainDf>) -> Result<ChainCase> {
         let df = table.nonlinearity();
-        let LimitCycles {
-            cycles,
-            candidates,
-            unconverged,
-        } = crate::balance::limit_cycles(table, &self.linear)?;
-        let linearly_stable = self.linear_verdict()?;
-        let verdict = crate::balance::verdict(&cycles, linearly_stable.unwrap_or(false));
-        let cycles = cycles
-            .into_iter()
+        let found = crate::balance::limit_cycles(table, &self.linear)?;
+        let cycles = found
+            .cycles
+            .iter()
             .map(|c| {
                 Ok(ChainCycle {
                     amplitudes: df.element_amplitudes(c.sigma, c.w)?,
-                    cycle: c,
+                    cycle: c.clone(),
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(ChainCase {
-            gain: self.linear.k,
-            linearly_stable,
+        ChainCase::of(
+            self,
             cycles,
-            verdict,
-            scale: df.beta_limit_rad(),
-            candidates,
-            unconverged,
-            unsettled: df.table_unsettled(),
-        })
+            |c| &c.cycle,
+            df.beta_limit_rad(),
+            &found,
+            df.table_unsettled(),
+        )
     }
 
     /// The chain loop's boundary branches `amplitude(k)` up to `opts.a1_max`
-    /// ([`crate::balance::boundary_branches`] on [`ChainDf`]), from the linear crossings of the
-    /// loop closed through the chain's linearisation and from every cycle the global search
-    /// finds. Every point carries every element's input amplitude
-    /// ([`ChainDf::element_amplitudes`]; empty where the chain has no periodic steady state
-    /// there).
+    /// ([`Loop::chain_boundaries_in`] on a table built here on the loop's search box).
     ///
     /// # Errors
     ///
@@ -357,15 +431,29 @@ impl Loop {
     pub fn chain_boundaries(
         &self,
         opts: &crate::balance::ContinuationOptions,
-    ) -> Result<(Vec<crate::balance::Branch>, Vec<f64>)> {
+    ) -> Result<CyclesBoundaries> {
         let (df, bx) = self.chain_describing()?;
-        let table = DfTable::new(&df, bx)?;
-        let cr = match self.stable_gains() {
-            Ok(g) => g.crossings,
-            Err(_) => Vec::new(),
-        };
-        let (mut branches, crossings) =
-            crate::balance::boundary_branches(&table, &self.linear, &cr, opts)?;
+        self.chain_boundaries_in(&DfTable::new(&df, bx)?, opts)
+    }
+
+    /// The chain loop's boundary branches up to `opts.a1_max` ([`Loop::boundaries_on`]) on a
+    /// table of the chain's describing function built once: from the linear crossings of the
+    /// loop closed through the chain's linearisation and from every cycle the global search
+    /// finds on `table`. Every point carries every element's input amplitude
+    /// ([`ChainDf::element_amplitudes`]; empty where the chain has no periodic steady state
+    /// there), and `unsettled` counts the nodes of the table without one
+    /// ([`ChainDf::table_unsettled`], as the chain's [`ChainCase::unsettled`]).
+    ///
+    /// # Errors
+    ///
+    /// The steady states' errors and those of the continuation.
+    pub fn chain_boundaries_in(
+        &self,
+        table: &DfTable<'_, ChainDf>,
+        opts: &crate::balance::ContinuationOptions,
+    ) -> Result<CyclesBoundaries> {
+        let df = table.nonlinearity();
+        let (mut branches, linear_crossings) = self.boundaries_on(table, opts)?;
         use rayon::prelude::*;
         branches
             .par_iter_mut()
@@ -379,6 +467,10 @@ impl Loop {
                 };
                 Ok(())
             })?;
-        Ok((branches, crossings))
+        Ok(CyclesBoundaries {
+            branches,
+            linear_crossings,
+            unsettled: df.table_unsettled(),
+        })
     }
 }

@@ -118,7 +118,7 @@ pub fn fill_amplitudes(
         .try_for_each(|b| fill(&mut b.point))
 }
 
-fn amplitudes_n<const N: usize>(
+pub(crate) fn amplitudes_n<const N: usize>(
     lp: &TimeLoop,
     state: &[f64],
     period: f64,
