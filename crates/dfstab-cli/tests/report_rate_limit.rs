@@ -9,9 +9,12 @@
 //!   are its values to seven digits), and their multipliers those of that test.
 //! - The errors are the predicted cycle's over the orbit's, minus 1.
 //!
-//! The report takes about 55 s of CPU (2 min 15 s of wall at a load of 9 on 2 cores): the
-//! chain's describing function from its exact steady state at every table node, the verify
-//! rows' bisections and the chain's boundaries dominate.
+//! The report takes about 48 s of CPU (85 s of wall at a load of 10-12 on 2 cores; 65 s of CPU
+//! before the chain's table was built once per process, `dfstab::time::chain::balance`'s memo,
+//! the files byte for byte the same): the chain's describing function from its exact steady
+//! state at every table node, the verify rows' bisections and the chain's boundaries dominate.
+//! The harmonic balance to compare with runs `limit-cycles` once per loop file at both gains
+//! (one table, not one per gain); the whole test took 52.9 s of CPU, 109 s of wall, at load 11.
 
 mod common;
 

@@ -31,6 +31,12 @@
 //! **1.33 s / 1.50 s** (0.60x). The 1 s on 2 cores is not shown at this load (the machine
 //! has 2 cores for about 9 runnable jobs); what is left is the 2273 nodes past the rate.
 
+//! The lead's idle run before this stop's merge (2026-12-25 09:36 UTC, load 1.2):
+//! `paper_grid_72x110_parallel` **356 ms** (294-419 ms): the 1 s on 2 cores is met on an
+//! idle machine. Since then the tables of harmonic balance (`table_49x49_parallel`,
+//! `case_at_one_gain`) are memoised per process (`dfstab::time::chain::balance`); these benches
+//! clear the memo at every iteration, so they still measure the table built node by node.
+
 // criterion_group! generates an undocumented public function
 #![allow(missing_docs)]
 

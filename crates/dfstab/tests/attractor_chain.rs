@@ -17,130 +17,95 @@ use dfstab::time::orbit::{orbit_after_run, OrbitSettings, OrbitStability};
 use rate_limited::rate_limit_then_saturation;
 use ring_common::{ring, sat};
 
+/// The study of `l` from rest but for `e(0) = e0` (every stage's state 0, as
+/// tests/chain_orbit.rs starts) over `transient + time` s: classified periodic, its settled
+/// orbit of one return stable and equal to `orbit`'s (the same Newton from another section
+/// point, after a run of `t_orbit` s) to 1e-9 in period and state; every element's input
+/// amplitude over it (issue 24 item 4) `orbit`'s of the same orbit to 1e-9, the first one
+/// `orbit`'s own fundamental of `e` (a separate measurement); both exponents equal `ln rho / T`
+/// of that orbit's multipliers within their uncertainty plus the bound of a chain that is not a
+/// whole number of periods (3 / time, as in tests/attractor.rs). Returns the settled
+/// amplitudes and `orbit`'s `(amplitude, w)`.
+fn settles_on_its_exact_orbit(
+    l: &Loop,
+    e0: f64,
+    (time, transient, t_orbit): (f64, f64, f64),
+) -> (Vec<f64>, (f64, f64)) {
+    let tl = study_loop(l).unwrap();
+    let mut x0 = vec![0.0; tl.state_len()];
+    let j = (0..tl.order()).find(|&j| tl.linear.c[j] != 0.0).unwrap();
+    x0[j] = 1.0;
+    x0[j] = e0 / tl.error_signal(&x0);
+    let s = AttractorSettings {
+        time,
+        transient,
+        ..AttractorSettings::default()
+    };
+    let st = study(l, &x0, &s).unwrap();
+    eprintln!("{:?}\n{:?}", st.classification, st.lyapunov);
+    assert_eq!(st.classification.kind, AttractorKind::Periodic, "{st:?}");
+    let o = st.settled.as_ref().unwrap();
+    assert_eq!(o.returns, 1);
+    assert_eq!(o.stability, OrbitStability::Stable);
+    let os = OrbitSettings {
+        tolerances: s.tolerances,
+        ..OrbitSettings::default()
+    };
+    let r = orbit_after_run(&tl, &x0, t_orbit, &os).unwrap();
+    eprintln!("settled {o:?}\norbit {r:?}");
+    assert!((o.period - r.period).abs() < 1e-9 * r.period);
+    let scale = r.state.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (a, b) in o.state.iter().zip(&r.state) {
+        assert!(
+            (a - b).abs() < 1e-9 * scale,
+            "{:?} vs {:?}",
+            o.state,
+            r.state
+        );
+    }
+    let amps = element_amplitudes(&tl, &r, &os).unwrap();
+    eprintln!("settled amplitudes {:?}, orbit's {amps:?}", o.amplitudes);
+    assert_eq!(o.amplitudes.len(), amps.len());
+    for (a, b) in o.amplitudes.iter().zip(&amps) {
+        assert!((a - b).abs() < 1e-9 * b, "{:?} vs {amps:?}", o.amplitudes);
+    }
+    assert!((o.amplitudes[0] - r.amplitude).abs() < 1e-9 * r.amplitude);
+    let known = r.spectral_radius.ln() / r.period;
+    let ly = &st.lyapunov;
+    let bound = ly.uncertainty + 3.0 / ly.time;
+    eprintln!("ln(rho)/T = {known:.8}; {ly:?}; bound {bound:.2e}");
+    for (what, lam) in [("tangent", ly.tangent), ("benettin", ly.benettin)] {
+        assert!(
+            (lam - known).abs() <= bound,
+            "{what} {lam} vs ln(rho)/T {known} (bound {bound})"
+        );
+    }
+    (o.amplitudes.clone(), (r.amplitude, r.w))
+}
+
 /// A rate limit 0.5 then a saturation 1 before `2/(s (s + 1))` (README's chains section) settles
-/// from `e(0) = 2.5` on its stable exact orbit (A = 4.7074, w = 0.4356: tests/chain_orbit.rs).
-/// The study classifies it periodic; its settled orbit is `orbit`'s (the same Newton from
-/// another section point) to 1e-9, and both exponents equal `ln rho / T` of that orbit's
-/// multipliers within their uncertainty plus the bound of a chain that is not a whole number of
-/// periods (3 / time, as in tests/attractor.rs).
+/// from `e(0) = 2.5` on its stable exact orbit (A = 4.7074, w = 0.4356: tests/chain_orbit.rs),
+/// as [`settles_on_its_exact_orbit`] checks.
 #[test]
 fn rate_limit_then_saturation_settles_on_its_exact_orbit() {
     let c = rate_limit_then_saturation(0.5, 1.0);
     let tf = Tf::new(Poly::new(vec![1.0]), Poly::new(vec![0.0, 1.0, 1.0])).unwrap();
     let l = Loop::siso(&tf, c, "k", 2.0).unwrap();
-    let tl = study_loop(&l).unwrap();
-    // At rest but for e(0) = 2.5 (every stage's state 0), as tests/chain_orbit.rs starts.
-    let mut x0 = vec![0.0; tl.state_len()];
-    let j = (0..tl.order()).find(|&j| tl.linear.c[j] != 0.0).unwrap();
-    x0[j] = 1.0;
-    x0[j] = 2.5 / tl.error_signal(&x0);
-    let s = AttractorSettings {
-        time: 600.0,
-        transient: 400.0,
-        ..AttractorSettings::default()
-    };
-    let st = study(&l, &x0, &s).unwrap();
-    eprintln!("{:?}\n{:?}", st.classification, st.lyapunov);
-    assert_eq!(st.classification.kind, AttractorKind::Periodic, "{st:?}");
-    let o = st.settled.as_ref().unwrap();
-    assert_eq!(o.returns, 1);
-    assert_eq!(o.stability, OrbitStability::Stable);
-    let os = OrbitSettings {
-        tolerances: s.tolerances,
-        ..OrbitSettings::default()
-    };
-    let r = orbit_after_run(&tl, &x0, 800.0, &os).unwrap();
-    eprintln!("settled {o:?}\norbit {r:?}");
-    assert!((r.amplitude - 4.7074).abs() < 5e-4 && (r.w - 0.4356).abs() < 5e-4);
-    assert!((o.period - r.period).abs() < 1e-9 * r.period);
-    let scale = r.state.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    for (a, b) in o.state.iter().zip(&r.state) {
-        assert!(
-            (a - b).abs() < 1e-9 * scale,
-            "{:?} vs {:?}",
-            o.state,
-            r.state
-        );
-    }
-    // Every element's input amplitude over the settled orbit (issue 24 item 4): `orbit`'s of the
-    // same orbit, and the first one `orbit`'s own fundamental of `e` (a separate measurement).
-    let amps = element_amplitudes(&tl, &r, &os).unwrap();
-    eprintln!("settled amplitudes {:?}, orbit's {amps:?}", o.amplitudes);
-    assert_eq!(o.amplitudes.len(), 2);
-    for (a, b) in o.amplitudes.iter().zip(&amps) {
-        assert!((a - b).abs() < 1e-9 * b, "{:?} vs {amps:?}", o.amplitudes);
-    }
-    assert!((o.amplitudes[0] - r.amplitude).abs() < 1e-9 * r.amplitude);
+    let (amps, (a, w)) = settles_on_its_exact_orbit(&l, 2.5, (600.0, 400.0, 800.0));
+    assert!((a - 4.7074).abs() < 5e-4 && (w - 0.4356).abs() < 5e-4);
+    assert_eq!(amps.len(), 2);
     // The saturation's input is the rate limiter's output: below its own input's amplitude.
-    assert!(o.amplitudes[1] < o.amplitudes[0]);
-    let known = r.spectral_radius.ln() / r.period;
-    let ly = st.lyapunov;
-    let bound = ly.uncertainty + 3.0 / ly.time;
-    eprintln!("ln(rho)/T = {known:.8}; {ly:?}; bound {bound:.2e}");
-    for (what, lam) in [("tangent", ly.tangent), ("benettin", ly.benettin)] {
-        assert!(
-            (lam - known).abs() <= bound,
-            "{what} {lam} vs ln(rho)/T {known} (bound {bound})"
-        );
-    }
+    assert!(amps[1] < amps[0]);
 }
 
 /// The README's ring (saturation 1, `1/(s+1)`, saturation 0.5, `10/(s(s+2))` closing) settles
 /// from `e(0) = 1` on its stable exact orbit (tests/chain_orbit.rs: the same orbit against a long
-/// run to 1e-6). The study classifies it periodic; its settled orbit is `orbit`'s to 1e-9 (period,
-/// state, every element's input amplitude, the first `orbit`'s fundamental of `e`); the
-/// exponents equal `ln rho / T` within their uncertainty plus `3 / time`.
+/// run to 1e-6; the README's long run A = 1.62366 at w = 1.43335), as
+/// [`settles_on_its_exact_orbit`] checks.
 #[test]
 fn the_readme_ring_settles_on_its_exact_orbit() {
     let l = Loop::from_ring(&ring(sat(1.0), sat(0.5)), "k", 10.0).unwrap();
-    let tl = study_loop(&l).unwrap();
-    let mut x0 = vec![0.0; tl.state_len()];
-    let j = (0..tl.order()).find(|&j| tl.linear.c[j] != 0.0).unwrap();
-    x0[j] = 1.0;
-    x0[j] = 1.0 / tl.error_signal(&x0);
-    let s = AttractorSettings {
-        time: 300.0,
-        transient: 100.0,
-        ..AttractorSettings::default()
-    };
-    let st = study(&l, &x0, &s).unwrap();
-    eprintln!("{:?}\n{:?}", st.classification, st.lyapunov);
-    assert_eq!(st.classification.kind, AttractorKind::Periodic, "{st:?}");
-    let o = st.settled.as_ref().unwrap();
-    assert_eq!(o.returns, 1);
-    assert_eq!(o.stability, OrbitStability::Stable);
-    let os = OrbitSettings {
-        tolerances: s.tolerances,
-        ..OrbitSettings::default()
-    };
-    let r = orbit_after_run(&tl, &x0, 400.0, &os).unwrap();
-    eprintln!("settled {o:?}\norbit {r:?}");
-    // The README's long run of the ring: A = 1.62366 at w = 1.43335.
-    assert!((r.amplitude - 1.62366).abs() < 1e-5 && (r.w - 1.43335).abs() < 1e-5);
-    assert!((o.period - r.period).abs() < 1e-9 * r.period);
-    let scale = r.state.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    for (a, b) in o.state.iter().zip(&r.state) {
-        assert!(
-            (a - b).abs() < 1e-9 * scale,
-            "{:?} vs {:?}",
-            o.state,
-            r.state
-        );
-    }
-    let amps = element_amplitudes(&tl, &r, &os).unwrap();
-    assert_eq!(o.amplitudes.len(), 2);
-    for (a, b) in o.amplitudes.iter().zip(&amps) {
-        assert!((a - b).abs() < 1e-9 * b, "{:?} vs {amps:?}", o.amplitudes);
-    }
-    assert!((o.amplitudes[0] - r.amplitude).abs() < 1e-9 * r.amplitude);
-    let known = r.spectral_radius.ln() / r.period;
-    let ly = st.lyapunov;
-    let bound = ly.uncertainty + 3.0 / ly.time;
-    eprintln!("ln(rho)/T = {known:.8}; {ly:?}; bound {bound:.2e}");
-    for (what, lam) in [("tangent", ly.tangent), ("benettin", ly.benettin)] {
-        assert!(
-            (lam - known).abs() <= bound,
-            "{what} {lam} vs ln(rho)/T {known} (bound {bound})"
-        );
-    }
+    let (amps, (a, w)) = settles_on_its_exact_orbit(&l, 1.0, (300.0, 100.0, 400.0));
+    assert!((a - 1.62366).abs() < 1e-5 && (w - 1.43335).abs() < 1e-5);
+    assert_eq!(amps.len(), 2);
 }

@@ -124,3 +124,34 @@ fn a_chains_boundaries_count_the_unsettled_nodes_of_their_table() {
     assert!(b.branches.is_empty(), "{:?}", b.branches);
     assert!(b.linear_crossings.is_empty());
 }
+
+/// The process's memo of chain tables (`dfstab::time::chain::balance`'s module docs): a table
+/// asked for again on a fresh `ChainDf` is the one built before (the cases on it equal, bit for
+/// bit, and its unsettled count restored), and after `clear_table_memo` it is built node by node
+/// again, the same. For the undamped chain (6 unsettled nodes) and the README chain (its
+/// unstable cycle at A = 1.6099, w = 0.7881 lies in the box).
+#[test]
+fn a_chain_table_asked_for_again_is_the_same() {
+    use dfstab::time::chain::balance::clear_table_memo;
+    for (chain, unsettled) in [
+        (undamped_chain(), 6),
+        (rate_limit_then_saturation(0.5, 1.0), 0),
+    ] {
+        let l = Loop::siso(&plant(), chain, "k", 2.0).unwrap();
+        let case = |clear: bool| {
+            if clear {
+                clear_table_memo();
+            }
+            let df = ChainDf::new(&l.element, ChainDf::hb_settings()).unwrap();
+            let table = DfTable::new(&df, small_box()).unwrap();
+            (l.chain_case_in(&table).unwrap(), df.table_unsettled())
+        };
+        let (built, again, rebuilt) = (case(true), case(false), case(true));
+        assert_eq!(built.1, unsettled);
+        assert_eq!(built, again);
+        assert_eq!(built, rebuilt);
+        if unsettled == 0 {
+            assert!(!built.0.cycles.is_empty(), "{:?}", built.0);
+        }
+    }
+}

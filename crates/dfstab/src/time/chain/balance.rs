@@ -44,10 +44,11 @@
 //! # One table per chain and grid
 //!
 //! The table depends on the chain, the settings and the grid, not on the loop's gain or linear
-//! part, and every node is a steady state (the rate-limited vehicle's 49 x 49 table takes about
-//! 10 s of CPU: the engine's nodes are all shot from rest). A loop report asks for it from its
-//! limit cycles, boundaries, margins, time-domain checks and rate-limit section, a study at
-//! every condition, so the process keeps the last [`TABLE_MEMO`] tables built
+//! part, and every node is a steady state (a chain ending in the engine has every node shot
+//! from rest). A loop report asks for it from its limit cycles, boundaries, margins,
+//! time-domain checks and rate-limit section (the rate-limited vehicle's report: 65.5 s of CPU
+//! without the memo, 48.4 s with it, the same files byte for byte, at a load of 10-14 on 2
+//! cores), so the process keeps the last [`TABLE_MEMO`] tables built
 //! ([`Nonlinearity::tabulate`] of [`ChainDf`]): a table asked for again with the same chain,
 //! settings and grid (compared exactly) is the one built before, bit for bit (the sweep is
 //! deterministic), with its unsettled count. Two callers asking at once both build it (no one
