@@ -6,6 +6,7 @@
 mod commands;
 mod common;
 mod general;
+mod history_arg;
 mod limits;
 mod output;
 mod progress;

@@ -515,3 +515,142 @@ fn attractor_takes_a_delay_and_is_unchanged_without_one() {
     assert!(text.contains("on 24 Chebyshev nodes"), "{text}");
     assert_bad(&["attractor", "--delay", "-0.1"], "delay");
 }
+
+/// `--history FILE.csv` (issue 23: "a constant initial history by default, or one given by the
+/// user") gives the JSON of the same history written in the loop file, byte for byte (a vehicle
+/// loop in degrees, a general loop in the element's units; `simulate` and `orbit`), and is
+/// refused as a loop file's history is: the wrong column, samples not covering the delay, no
+/// delay, a malformed line, each naming `history`. About 1 s in release.
+#[test]
+fn history_file_equals_the_loop_files_history() {
+    let dir = tempfile::tempdir().unwrap();
+    let vehicle =
+        "[vehicle]\npreset = \"max-q\"\n[autopilot]\na0 = 20.0\na1 = 35.0\ndelay = 0.02\n\
+                   HISTORY[engine]\nxi = 0.4\nwn = 2.0\nbeta_limit_deg = 45.0\n";
+    let in_file = write(
+        dir.path(),
+        "vh.toml",
+        &vehicle.replace(
+            "HISTORY",
+            "history = { t = [-0.02, -0.01, 0.0], value_deg = [0.0, 1.5, 0.5] }\n",
+        ),
+    );
+    let bare = write(dir.path(), "v.toml", &vehicle.replace("HISTORY", ""));
+    let deg = write(
+        dir.path(),
+        "deg.csv",
+        "# beta_c before the start\nt,value_deg\n-0.02,0.0\n-0.01,1.5\n\n0.0,0.5\n",
+    );
+    let run = ["simulate", "--t-end", "30", "--format", "json"];
+    let want = dfstab(&[&run[..], &["--loop", &in_file]].concat());
+    let got = dfstab(&[&run[..], &["--loop", &bare, "--history", &deg]].concat());
+    assert!(want.status.success(), "{want:?}");
+    assert_eq!(got.stdout, want.stdout);
+    let v: serde_json::Value = serde_json::from_slice(&got.stdout).unwrap();
+    assert!(v["loops"][0]["loop"].get("history").is_some(), "{v}");
+    // The paper's flags with --delay take it too (columns in either order).
+    let swapped = write(
+        dir.path(),
+        "swapped.csv",
+        "value_deg,t\n0.0,-0.02\n1.5,-0.01\n0.5,0.0\n",
+    );
+    let flags = [
+        "--a0",
+        "20",
+        "--a1",
+        "35",
+        "--xi",
+        "0.4",
+        "--wn",
+        "2",
+        "--beta-limit",
+        "45",
+        "--delay",
+        "0.02",
+        "--history",
+        &swapped,
+    ];
+    assert_eq!(dfstab(&[&run[..], &flags].concat()).stdout, want.stdout);
+
+    // A general loop: the element's input, column `value`; `orbit` starts its first run from it.
+    let general = SATURATION.replace("gain = 12.0\n", "gain = 12.0\ndelay = 0.1\n");
+    let g_in = write(
+        dir.path(),
+        "gh.toml",
+        &general.replace(
+            "delay = 0.1\n",
+            "delay = 0.1\nhistory = { t = [-0.1, -0.05, 0.0], value = [0.0, 0.5, 0.2] }\n",
+        ),
+    );
+    let g_bare = write(dir.path(), "g.toml", &general);
+    let val = write(
+        dir.path(),
+        "val.csv",
+        "t,value\n-0.1,0.0\n-0.05,0.5\n0.0,0.2\n",
+    );
+    for cmd in [
+        &["simulate", "--t-end", "30"][..],
+        &["orbit", "--t-end", "60"][..],
+    ] {
+        let a = dfstab(&[cmd, &["--format", "json", "--loop", &g_in]].concat());
+        let b = dfstab(
+            &[
+                cmd,
+                &["--format", "json", "--loop", &g_bare, "--history", &val],
+            ]
+            .concat(),
+        );
+        assert!(a.status.success(), "{cmd:?}: {a:?}");
+        assert_eq!(a.stdout, b.stdout, "{cmd:?}");
+    }
+
+    // Refusals, one line naming `history`.
+    assert_bad(&["simulate", "--loop", &bare, "--history", &val], "history");
+    assert_bad(
+        &["simulate", "--loop", &g_bare, "--history", &deg],
+        "history",
+    );
+    let short = write(dir.path(), "short.csv", "t,value\n-0.05,0.0\n0.0,0.2\n");
+    assert_bad(
+        &["simulate", "--loop", &g_bare, "--history", &short],
+        "history",
+    );
+    assert_bad(
+        &[
+            "simulate",
+            "--loop",
+            &write(dir.path(), "nodelay.toml", SATURATION),
+            "--history",
+            &val,
+        ],
+        "history",
+    );
+    let broken = write(
+        dir.path(),
+        "broken.csv",
+        "t,value\n-0.1,0.0\n-0.05,x\n0.0,0.2\n",
+    );
+    assert_bad(
+        &["attractor", "--loop", &g_bare, "--history", &broken],
+        "history",
+    );
+    let extra = write(
+        dir.path(),
+        "extra.csv",
+        "t,value,w\n-0.1,0.0,1\n0.0,0.2,1\n",
+    );
+    assert_bad(
+        &["orbit", "--loop", &g_bare, "--history", &extra],
+        "history",
+    );
+    assert_bad(
+        &[
+            "simulate",
+            "--loop",
+            &g_bare,
+            "--history",
+            &dir.path().join("missing.csv").to_string_lossy(),
+        ],
+        "missing.csv",
+    );
+}

@@ -21,6 +21,7 @@
 mod attractor;
 mod biased;
 mod bridge;
+mod curves;
 mod element;
 mod loops;
 mod reports;
@@ -207,6 +208,7 @@ fn _dfstab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(reports::report, m)?)?;
     m.add_function(wrap_pyfunction!(ring::ring_core, m)?)?;
     m.add_function(wrap_pyfunction!(attractor::loop_attractor, m)?)?;
+    m.add_function(wrap_pyfunction!(curves::loop_boundaries, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

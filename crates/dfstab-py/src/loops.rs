@@ -1,7 +1,7 @@
 //! The loop (`Core`): the paper's loop or any SISO loop, and every analysis of it, each
 //! returning the library's result as records ([`crate::bridge`]).
 
-use dfstab::balance::{self, ContinuationOptions, DfTable};
+use dfstab::balance::{self, DfTable};
 use dfstab::feedback::{Loop, LoopCase};
 use dfstab::nonlinearity::Element;
 use dfstab::nonlinearity::Nonlinearity;
@@ -26,22 +26,6 @@ use crate::{
 use crate::element::{PyDf, PyElement};
 use crate::reports::write_in_process;
 
-/// The boundaries of a loop as Python sees them: every branch of limit cycles along the gain up
-/// to `gain_max`, the linear crossings, and the amplitude scale of `sigma`.
-#[derive(Serialize)]
-struct Boundaries {
-    /// The gain path's name.
-    gain_name: String,
-    /// The largest gain traced.
-    gain_max: f64,
-    /// `beta_l` (rad) for engine loops, 1 otherwise: amplitude = `sigma * scale`.
-    scale: f64,
-    /// The branches.
-    branches: Vec<balance::Branch>,
-    /// The gains of the linear crossings in `(0, gain_max]`.
-    linear_gains: Vec<f64>,
-}
-
 /// The paper's loop with its parameters, analysed exactly as the CLI does without `--loop`.
 #[derive(Clone)]
 struct Lester {
@@ -60,7 +44,7 @@ pub(crate) struct Core {
     pub(crate) lp: Loop,
     lester: Option<Lester>,
     /// A Python describing function in place of the loop's element (harmonic balance only).
-    pydf: Option<std::sync::Arc<PyDf>>,
+    pub(crate) pydf: Option<std::sync::Arc<PyDf>>,
 }
 
 fn rows_2d(rows: Vec<Vec<f64>>, width: usize) -> PyResult<Array2<f64>> {
@@ -534,52 +518,6 @@ impl Core {
         to_py(py, &CaseOut::of(&case, scale, engine))
     }
 
-    /// The boundary branches along the gain up to `gain_max` (a `Boundaries`).
-    fn boundaries<'py>(&self, py: Python<'py>, gain_max: f64) -> PyResult<Bound<'py, PyAny>> {
-        if !(gain_max.is_finite() && gain_max > 0.0) {
-            return Err(bad(
-                &self.lp.gain.name,
-                format!("largest value {gain_max}: must be a finite number > 0"),
-            ));
-        }
-        let opts = ContinuationOptions {
-            a1_max: gain_max,
-            ..ContinuationOptions::default()
-        };
-        let (branches, linear_gains) = interruptible(py, || -> Result<_, Error> {
-            if let Some(nl) = &self.pydf {
-                let table = DfTable::new(nl.as_ref(), self.lp.search_box())?;
-                balance::boundary_branches(&table, &self.lp.linear, &[], &opts)
-            } else if self.lp.ring.is_some() {
-                // A ring of several nonlinear blocks: the ring's own continuation and rule.
-                self.lp.ring_boundaries(&opts)
-            } else if self.lp.element.single().is_none() {
-                self.lp.chain_boundaries(&opts)
-            } else {
-                self.lp.boundaries(&opts, false)
-            }
-        })?
-        .map_err(err)?;
-        let scale = self.scale();
-        let mut branches = branches;
-        if self.lp.ring.is_none() && self.lp.element.single().is_some() {
-            // One element: its one amplitude (rings and chains carry every element's).
-            for p in branches.iter_mut().flat_map(|b| b.points.iter_mut()) {
-                p.amplitudes = vec![p.sigma * scale];
-            }
-        }
-        to_py(
-            py,
-            &Boundaries {
-                gain_name: self.lp.gain.name.clone(),
-                gain_max,
-                scale,
-                branches,
-                linear_gains,
-            },
-        )
-    }
-
     /// The exact stable gains of the linearised loop (a `GainStability`).
     fn linear_stability<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.no_python("linear stability")?;
@@ -873,7 +811,7 @@ impl Core {
     }
 
     /// The amplitude scale: `beta_l` in rad for engine loops, 1 otherwise.
-    fn scale(&self) -> f64 {
+    pub(crate) fn scale(&self) -> f64 {
         if self.lp.ring.is_some() {
             // A ring's amplitudes are its first element's.
             return self

@@ -1,15 +1,19 @@
 """A pure delay in a Python loop (issue 23): ``delay=``, the exact frequency response, harmonic
 balance of a relay with a delayed first-order plant against its closed form, ``margins()``, and the
-the delayed relay oscillation simulated against its closed form."""
+the delayed relay oscillation simulated against its closed form, and the exact boundaries of the
+delayed paper's loop against the CLI's."""
 
 from __future__ import annotations
 
 import math
+from typing import Any, Callable, Dict
 
 import numpy as np
 import pytest
 
 import dfstab
+from conftest import close
+from dfstab._record import plain
 
 
 def test_relay_with_delay_matches_the_closed_form() -> None:
@@ -137,3 +141,94 @@ def test_attractor_of_the_delayed_relay_is_periodic_with_the_closed_form_period(
     st = chain.attractor(time=300.0, transient=300.0, near_cycle=(4.7, 0.4356))
     assert st.classification.kind == "periodic"
     assert st.settled.period == pytest.approx(14.425742575, rel=1e-8)
+
+
+def _exact_as_cli(ex: Any) -> Dict[str, Any]:
+    """Python's exact curve (the library's ``ExactCurve`` record) in the layout of the CLI's JSON
+    key ``exact`` (crates/dfstab-cli/src/commands/boundaries.rs: `exact_json`, scale beta_l)."""
+    scale = math.radians(ex.beta_limit_deg)
+
+    def point(p: Any) -> Dict[str, Any]:
+        o = p.orbit
+        d = {
+            "gain": p.gain,
+            "amplitude": None if p.sigma is None else p.sigma * scale,
+            "sigma": p.sigma,
+            "w": o.w,
+            "period": o.period,
+            "stability": o.stability,
+            "spectral_radius": o.spectral_radius,
+            "events": o.events,
+        }
+        if o.multiplier_accuracy is not None:
+            d["multiplier_accuracy"] = o.multiplier_accuracy
+        return d
+
+    def bifurcation(b: Any) -> Dict[str, Any]:
+        d = {
+            "kind": b.kind,
+            "gain": b.point.gain,
+            "sigma": b.point.sigma,
+            "w": b.point.orbit.w,
+            "branch": b.branch,
+            "gain_bracket": b.gain_bracket,
+        }
+        if b.point.orbit.multiplier_accuracy is not None:
+            d["multiplier_accuracy"] = b.point.orbit.multiplier_accuracy
+        return d
+
+    return {
+        "branches": [
+            {
+                "seed": {
+                    "df_branch": b.seed.df_branch,
+                    "gain": b.seed.a1,
+                    "df_amplitude": b.seed.df_sigma * scale,
+                    "df_sigma": b.seed.df_sigma,
+                    "df_w": b.seed.df_w,
+                },
+                "end": plain(b.branch.end),
+                "detail": b.branch.detail,
+                "points": [point(p) for p in b.branch.points],
+                "df_error": plain(b.df_error),
+            }
+            for b in ex.branches
+        ],
+        "bifurcations": [bifurcation(b) for b in ex.bifurcations],
+        "failed_seeds": list(ex.failed_seeds),
+    }
+
+
+def test_exact_boundaries_with_a_delay_match_the_cli(cli: Callable[..., Any]) -> None:
+    # Python's `boundaries(exact=True)` is the CLI's `boundaries --exact`, delay included: one
+    # curve (a0 = 50, wn = 5, beta_l = 90, from its linear crossing at a1 = 9.96) up to a1 = 30
+    # with a 10 ms delay, every number bit for bit (tol 0); about 5 s of CPU on each side. The
+    # exact branches are the delayed loop's (each point with the multipliers' accuracy from the
+    # refined history), and their `w` and stability are the branch's columns.
+    args = ["--xi", "0.4", "--a0", "50", "--wn", "5", "--a1-max", "30"]
+    want = cli("boundaries", *args, "--exact", "--delay", "0.01")["loops"][0]
+    loop = dfstab.Loop.lester(a0=50, a1=35, wn=5, xi=0.4, delay=0.01)
+    got = loop.boundaries(a1_max=30, exact=True)
+    assert got.exact is not None and loop.boundaries(a1_max=30).exact is None
+    mine = _exact_as_cli(got.exact)
+    assert mine["branches"], want["exact"]
+    assert not close(mine, want["exact"], tol=0.0)
+    pts = [p for b in got.exact.branches for p in b.branch.points]
+    assert pts and all(p.orbit.multiplier_accuracy is not None for p in pts)
+    b0 = got.exact.branches[0].branch
+    np.testing.assert_array_equal(b0.w, [p.orbit.w for p in b0.points])
+    assert b0.stability == tuple(p.orbit.stability for p in b0.points)
+    # The describing-function branches are unchanged by `exact`.
+    assert not close(plain(got.branches), plain(loop.boundaries(a1_max=30).branches), tol=0.0)
+
+
+def test_exact_boundaries_refuse_as_the_cli() -> None:
+    # Not the paper's loop: refused naming the element, as `boundaries --exact --loop FILE`.
+    with pytest.raises(ValueError, match="element"):
+        dfstab.Loop(([1.0], [1.0, 3.0, 2.0, 0.0]), dfstab.Saturation(), gain=5.0).boundaries(gain=[5.0], exact=True)
+    # An initial history: a periodic orbit does not depend on it.
+    hist = dfstab.Loop.lester(delay=0.02, history=([-0.02, 0.0], [0.0, 0.01]))
+    with pytest.raises(ValueError, match="history"):
+        hist.boundaries(a1_max=12, exact=True)
+    with pytest.raises(TypeError, match="exact"):
+        dfstab.Loop.lester().boundaries(a1_max=12, exact="yes")

@@ -61,6 +61,8 @@ pub struct Args {
     /// uncertainty). Overrides a loop file's `delay`. 0 <= delay <= 1000.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     delay: Option<f64>,
+    #[command(flatten)]
+    history: crate::history_arg::HistoryArg,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -241,6 +243,7 @@ pub fn run(args: &Args) -> Result<()> {
         dfstab::delay::check_delay(tau)?;
         r.base = r.base.with_delay(tau)?;
     }
+    r.base = args.history.apply(r.base)?;
     if r.gains.len() != 1 {
         anyhow::bail!("attractor studies one gain: give one value of --gain");
     }

@@ -2,7 +2,7 @@
 //! paper's loop), traced by pseudo-arclength continuation of the limit cycles along the gain.
 
 use anyhow::{bail, Result};
-use dfstab::balance::{BoundaryCurves, BranchEnd, ContinuationOptions};
+use dfstab::balance::{BranchEnd, ContinuationOptions};
 use rayon::prelude::*;
 use serde_json::Value;
 
@@ -126,21 +126,11 @@ pub fn run(args: &Args) -> Result<()> {
             .par_iter()
             .zip(&traced)
             .map(|(item, (branches, crossings, _))| {
-                let l = &item.lp;
-                let (Some(dfstab::nonlinearity::Element::Engine { xi, wn, .. }), Some(a0)) =
-                    (l.element.single(), l.a0)
-                else {
-                    bail!("--exact works on the paper's loop only");
-                };
-                let curve = BoundaryCurves {
-                    xi,
-                    a0,
-                    wn,
-                    branches: branches.clone(),
-                    linear_a1: crossings.clone(),
-                };
-                // The loop itself: its vehicle, stop angle and delay (one source).
-                let c = dfstab::paper::exact::exact_curve_of(l, &curve, &settings)?;
+                // The loop itself: its vehicle, stop angle and delay (one source, shared with
+                // Python's `Loop.boundaries(exact=True)`).
+                let c = dfstab::paper::exact::exact_boundaries(
+                    &item.lp, branches, crossings, &settings,
+                )?;
                 bar.inc(1);
                 Ok(Some(c))
             })

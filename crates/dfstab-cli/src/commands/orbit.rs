@@ -49,6 +49,8 @@ pub struct Args {
     /// each with its `multiplier_accuracy`.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     delay: Option<f64>,
+    #[command(flatten)]
+    history: crate::history_arg::HistoryArg,
     /// Continue the exact orbit in the gain (a1, or the loop file's gain) over START:STOP by
     /// pseudo-arclength from the orbit at --a1 (or the loop's gain), with its bifurcations
     /// (fold, flip, Neimark-Sacker, grazing, symmetry breaking). At every flip the period-doubled
@@ -157,6 +159,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         dfstab::delay::check_delay(tau)?;
         r.base = r.base.with_delay(tau)?;
     }
+    r.base = args.history.apply(r.base)?;
     if let Some(range) = &args.continue_range {
         let range = super::orbit_continue::parse_range(range)?;
         return super::orbit_continue::run(

@@ -138,6 +138,8 @@ pub struct Args {
     /// 0 <= delay <= 1000.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     delay: Option<f64>,
+    #[command(flatten)]
+    history: crate::history_arg::HistoryArg,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -273,6 +275,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         dfstab::delay::check_delay(tau)?;
         r.base = r.base.with_delay(tau)?;
     }
+    r.base = args.history.apply(r.base)?;
     let settings = TimeSimSettings {
         tolerances: Tolerances {
             rtol: args.rtol,

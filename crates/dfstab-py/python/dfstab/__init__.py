@@ -1097,11 +1097,25 @@ class Loop:
         *,
         gain: Optional[ArrayLike] = None,
         a1_max: Optional[float] = None,
+        exact: bool = False,
     ) -> Boundaries:
         """Nonlinear stability boundaries (figures 12-13): every branch of limit cycles for gains in
         ``(0, max]`` by pseudo-arclength continuation, where the largest gain is ``max(a1)`` (or
         ``max(gain)``, or ``a1_max``; default 80). The branches carry their own continuation points
-        (they fold back, so they are not sampled at the given gains)."""
+        (they fold back, so they are not sampled at the given gains).
+
+        ``exact=True`` (the paper's loop only, :meth:`lester` or a vehicle loop of the rigid
+        vehicle; the CLI's ``boundaries --exact``) adds ``exact``, the exact curves beside the
+        branches (otherwise ``None``): the exact periodic orbits seeded on every branch (at
+        ``a1 = 35`` where it passes, else mid-branch) and continued in ``a1`` up to the largest
+        gain, an ``ExactCurve`` record with ``branches`` (each with its ``seed``, its continued
+        ``branch`` of points ``gain``, ``sigma``, ``orbit`` (``w``, ``period``, ``stability``,
+        ``spectral_radius``, ``events``, ``multipliers`` and, with a delay, the history over
+        ``[-delay, 0]`` in the state, ``multiplier_accuracy``), its ``end``, and ``df_error``,
+        the describing function's relative error in ``sigma`` and ``w`` along it),
+        ``bifurcations`` (``kind``, ``point``, ``branch``, ``gain_bracket``) and ``failed_seeds``.
+        The numbers are the CLI's JSON key ``exact``, bit for bit. Slow with a delay (seconds
+        per curve); an initial ``history`` is refused (a periodic orbit does not depend on it)."""
         given = [x for x in (a1, gain, a1_max) if x is not None]
         if len(given) > 1:
             raise ValueError("invalid parameter `a1`: give one of a1, gain, a1_max")
@@ -1109,7 +1123,7 @@ class Loop:
         gmax = 80.0
         if given:
             gmax = float(np.max(_positive(name, given[0])))
-        b: Boundaries = self._core.boundaries(gmax)
+        b: Boundaries = _dfstab.loop_boundaries(self._core, gmax, _flag("exact", exact))
         return b
 
     def linear_stability(self) -> GainStability:

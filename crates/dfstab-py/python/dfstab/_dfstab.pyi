@@ -24,6 +24,7 @@ __all__ = [
     "report",
     "ring_core",
     "loop_attractor",
+    "loop_boundaries",
     "__version__",
 ]
 
@@ -99,7 +100,6 @@ class Core:
         n_w: Optional[int] = None,
         force: bool = False,
     ) -> Any: ...
-    def boundaries(self, gain_max: float) -> Any: ...
     def linear_stability(self) -> Any: ...
     def simulate(
         self,
@@ -146,3 +146,4 @@ def loop_attractor(
     near_cycle: Optional[Tuple[float, float]],
     force: bool = False,
 ) -> Record: ...
+def loop_boundaries(core: Core, gain_max: float, exact: bool = False) -> Any: ...

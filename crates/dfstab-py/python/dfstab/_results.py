@@ -77,35 +77,46 @@ class LoopCase(Record):
         return c
 
 
+def _of_point(p: Any, name: str) -> Any:
+    """A column of a branch point: its own field, else its exact orbit's (``orbit.w``,
+    ``orbit.stability`` on the points of an exact branch)."""
+    if name in p.field_names():
+        return getattr(p, name)
+    return getattr(p.orbit, name)
+
+
 class Branch(Record):
     """One branch of limit cycles along the gain (the library's ``Branch``): its continuation
     ``points`` (records with ``a1`` = the gain, ``sigma``, ``w``, ``stability``, ``branch`` and
     ``amplitudes``, every nonlinear element's input amplitude: ``[sigma * scale]`` for one element,
     one per place for a ring, every element along a chain; empty where a ring's place has no
     describing function or a chain no periodic steady state there) and how it ``start``s and
-    ``end``s; the columns as arrays through the properties."""
+    ``end``s; the columns as arrays through the properties. A branch of exact orbits
+    (:meth:`Loop.continue_orbit`, ``Loop.boundaries(exact=True).exact``) has the same class:
+    its points carry ``gain``, ``sigma`` (``None``, ``nan`` in the column, where the element
+    has none) and the ``orbit``, whose ``w`` and ``stability`` are the columns."""
 
     @property
     def gain(self) -> FloatArray:
         """The gain of every point (``a1`` for vehicle loops)."""
-        return np.array([p.a1 for p in self.points], dtype=np.float64)
+        return np.array([p.a1 if "a1" in p.field_names() else p.gain for p in self.points], dtype=np.float64)
 
     a1 = gain
 
     @property
     def sigma(self) -> FloatArray:
         """``sigma = amplitude/scale`` of every point."""
-        return np.array([p.sigma for p in self.points], dtype=np.float64)
+        return np.array([np.nan if p.sigma is None else p.sigma for p in self.points], dtype=np.float64)
 
     @property
     def w(self) -> FloatArray:
         """The frequency of every point, rad/s."""
-        return np.array([p.w for p in self.points], dtype=np.float64)
+        return np.array([_of_point(p, "w") for p in self.points], dtype=np.float64)
 
     @property
     def stability(self) -> Tuple[str, ...]:
         """The stability of every point."""
-        return tuple(p.stability for p in self.points)
+        return tuple(str(_of_point(p, "stability")) for p in self.points)
 
 
 class Boundaries(Record):

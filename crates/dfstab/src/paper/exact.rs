@@ -211,6 +211,46 @@ pub fn exact_curve(
     exact_curve_of(&base, df, settings)
 }
 
+/// The exact curves of the paper's loop `base` (the rigid vehicle with one engine, any stop
+/// angle and delay) beside its describing-function boundary `branches` and linear crossings
+/// `linear_a1` ([`Loop::boundaries`]): [`exact_curve_of`] on the curve they make with the loop's
+/// `xi`, `a0` and `wn`. The one entry of `dfstab boundaries --exact` and Python's
+/// `Loop.boundaries(exact=True)`, so that both refuse the same loops.
+///
+/// # Errors
+///
+/// A loop that is not the paper's (`element`: not one engine, or a vehicle with bending or
+/// slosh modes or filters, or no attitude gain); those of [`exact_curve_of`].
+pub fn exact_boundaries(
+    base: &Loop,
+    branches: &[crate::balance::Branch],
+    linear_a1: &[f64],
+    settings: &ExactSettings,
+) -> Result<ExactCurve> {
+    let rigid = base
+        .plant
+        .as_ref()
+        .is_some_and(crate::plant::VehicleLoop::is_rigid);
+    let (Some(crate::nonlinearity::Element::Engine { xi, wn, .. }), Some(a0), true) =
+        (base.element.single(), base.a0, rigid)
+    else {
+        return Err(crate::Error::invalid(
+            "element",
+            0.0,
+            "the exact branches need the paper's loop (the rigid vehicle with one engine with \
+             stops; no modes or filters)",
+        ));
+    };
+    let curve = BoundaryCurves {
+        xi,
+        a0,
+        wn,
+        branches: branches.to_vec(),
+        linear_a1: linear_a1.to_vec(),
+    };
+    exact_curve_of(base, &curve, settings)
+}
+
 /// The exact curves for one describing-function curve `df` of the paper's loop `base` (its
 /// vehicle, stop angle and delay; its gain `a1` is replaced by each seed's), see the module
 /// docs. With a delay (`base.delay() > 0`) the orbits are those of the delayed return map

@@ -87,6 +87,113 @@ impl crate::feedback::Loop {
     }
 }
 
+/// The units of a history's values: the element's input, or for a vehicle loop the engine
+/// command in degrees (as a loop file's `[linear] history` and `[autopilot] history`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HistoryUnits {
+    /// The element's input in its own units (CSV column `value`).
+    Input,
+    /// The engine command `beta_c` in degrees (CSV column `value_deg`), stored in rad.
+    Degrees,
+}
+
+impl HistoryUnits {
+    /// The units of `l`'s history: degrees for a vehicle loop (one with a plant, the paper's
+    /// included), the element's input otherwise.
+    pub fn of(l: &crate::feedback::Loop) -> Self {
+        if l.plant.is_some() {
+            HistoryUnits::Degrees
+        } else {
+            HistoryUnits::Input
+        }
+    }
+
+    /// The column of the values (`value` or `value_deg`).
+    pub fn column(self) -> &'static str {
+        match self {
+            HistoryUnits::Input => "value",
+            HistoryUnits::Degrees => "value_deg",
+        }
+    }
+}
+
+/// An initial history read from CSV text (the CLI's `--history FILE.csv`): a header naming the
+/// columns `t` (s) and `units.column()` (`value`, or `value_deg` for a vehicle loop), in either
+/// order and nothing else, then one sample a line; blank lines and lines starting with `#` are
+/// skipped. The samples are checked as a loop file's ([`HistorySamples::new`]); the check
+/// against the loop's delay is [`crate::feedback::Loop::with_history`]'s.
+///
+/// # Errors
+///
+/// [`Error::InvalidParameter`] naming `history`: a missing, repeated or unknown column, a line
+/// with the wrong number of fields or a field that is not a finite number (the value is the
+/// line's number), and the errors of [`HistorySamples::new`].
+pub fn history_from_csv(text: &str, units: HistoryUnits) -> Result<InitialHistory> {
+    let want = units.column();
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let bad = |line: usize, what: String| Error::invalid("history", line as f64, what);
+    let Some((hl, header)) = lines.next() else {
+        return Err(bad(
+            0,
+            format!("the CSV is empty: it needs a header `t,{want}` and the samples"),
+        ));
+    };
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let col = |name: &str| names.iter().position(|&n| n == name);
+    let (Some(it), Some(iv)) = (col("t"), col(want)) else {
+        return Err(bad(
+            hl,
+            format!(
+                "line {hl}: the header `{header}` needs the columns `t` (s) and `{want}` \
+                 (the value is the line's number)"
+            ),
+        ));
+    };
+    if names.len() != 2 {
+        return Err(bad(
+            hl,
+            format!(
+                "line {hl}: the header `{header}` must have exactly the columns `t` and \
+                 `{want}` (the value is the line's number)"
+            ),
+        ));
+    }
+    let (mut t, mut v) = (Vec::new(), Vec::new());
+    let scale = match units {
+        HistoryUnits::Input => 1.0,
+        HistoryUnits::Degrees => 1f64.to_radians(),
+    };
+    for (n, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != 2 {
+            return Err(bad(
+                n,
+                format!(
+                    "line {n}: {} fields, the header has 2 (the value is the line's number)",
+                    fields.len()
+                ),
+            ));
+        }
+        let num = |k: usize| match fields[k].parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            _ => Err(bad(
+                n,
+                format!(
+                    "line {n}: `{}` is not a finite number (the value is the line's number)",
+                    fields[k]
+                ),
+            )),
+        };
+        t.push(num(it)?);
+        v.push(num(iv)? * scale);
+    }
+    HistorySamples::new(t, v).map(InitialHistory::Samples)
+}
+
 /// The interpolant of `e` over one step (or the part of it before an event).
 #[derive(Debug, Clone, Copy)]
 struct Piece {
