@@ -7,12 +7,15 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any, List, Optional, Tuple
+from typing import Any, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 FloatArray = npt.NDArray[np.float64]
+ComplexArray = npt.NDArray[np.complex128]
+# A number, a sequence of numbers or an array (the arguments the checks below take).
+ArrayLike = Union[float, Sequence[float], npt.NDArray[Any]]
 
 
 def _real(name: str, v: Any) -> float:

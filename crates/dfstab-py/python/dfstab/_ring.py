@@ -4,7 +4,8 @@ as the native module takes it (``("nonlinear", [Element, ...])``, ``("tf", num, 
 
 from typing import Any, Tuple
 
-from . import Nonlinearity, _plant
+from ._elements import Nonlinearity
+from ._plant import _plant
 
 
 class Linear:
