@@ -70,20 +70,25 @@ pub struct LoopSource {
     /// 0 <= delay <= 1000.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     delay: Option<f64>,
+    #[command(flatten)]
+    history: crate::history_arg::HistoryArg,
 }
 
 impl LoopSource {
-    /// The loop of the paper's flags `lp` and these ([`resolve`]), with the delay given.
+    /// The loop of the paper's flags `lp` and these ([`resolve`]), with the delay given and then
+    /// the history file (checked against that delay).
     ///
     /// # Errors
     ///
-    /// Those of [`resolve`]; a delay outside `[0, 1000]`.
+    /// Those of [`resolve`]; a delay outside `[0, 1000]`; those of
+    /// [`crate::history_arg::HistoryArg::apply`].
     pub fn resolve(&self, lp: &LoopArgs) -> Result<Resolved> {
         let mut r = resolve(lp, &self.vehicle, &self.looparg)?;
         if let Some(tau) = self.delay {
             dfstab::delay::check_delay(tau)?;
             r.base = r.base.with_delay(tau)?;
         }
+        r.base = self.history.apply(r.base)?;
         Ok(r)
     }
 }
