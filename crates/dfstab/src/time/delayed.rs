@@ -441,19 +441,9 @@ impl<'a, const N: usize> DelayedDriver<'a, N> {
         check_element(&model.element, delay.tau)?;
         require_events(&settings)?;
         let start = Start(model, delay.tau, &delay.history, t0, y0, settings, carried);
-        match &model.chain {
-            Some(Ok(c)) => {
-                let sys = DelayedChain::new(model, c)?;
-                return Ok(DelayedDriver::Chain(modes::ModesDriver::new(sys, start)?));
-            }
-            Some(Err(why)) => {
-                return Err(Error::invalid(
-                    "nonlinearity",
-                    model.pre as f64,
-                    why.clone(),
-                ))
-            }
-            None => {}
+        if let Some(c) = model.chain_model()? {
+            let sys = DelayedChain::new(model, c)?;
+            return Ok(DelayedDriver::Chain(modes::ModesDriver::new(sys, start)?));
         }
         Ok(if let Element::Engine { .. } = model.element {
             DelayedDriver::Engine(engine::EngineDriver::new(start)?)

@@ -11,10 +11,10 @@
 //! its slot of the state ([`super::ChainModel::input_slot`], reset to the history's value at
 //! every restart), so that the measurements take the chain's output from the state alone.
 
-use super::stages::{EngineEvent, Feed, Transition};
+use super::stages::{EngineEvent, Feed};
 use super::{ChainModel, ChainModes};
 use crate::error::{Error, Result};
-use crate::ode::{locate_first_event, DenseStep, Direction, EventSettings};
+use crate::ode::{DenseStep, EventSettings};
 use crate::time::delayed::modes::DelayedSwitched;
 use crate::time::element::{ElementMode, Model};
 use crate::time::measure::StopEvents;
@@ -105,22 +105,12 @@ impl<const N: usize> DelayedSwitched<N> for DelayedChain<'_, N> {
         input: &dyn Fn(f64) -> (f64, f64),
         settings: &EventSettings,
     ) -> Option<(f64, (usize, u8))> {
-        let (model, chain, m) = (self.model, self.chain, modes_of(mode));
-        let tr: Vec<Transition> = chain.transitions(&m);
-        if tr.is_empty() {
-            return None;
-        }
-        let dirs: Vec<Direction> = tr.iter().map(|x| x.2).collect();
-        locate_first_event(
-            step,
-            &dirs,
-            |i, t, y: &[f64; N]| {
-                let (w, wd) = input(t);
-                chain.event_value(model, (tr[i].0, tr[i].1), &m, y, Feed::Delayed(w, wd))
-            },
-            settings,
-        )
-        .map(|h| (h.t, (tr[h.index].0, tr[h.index].3)))
+        let feed = |t| {
+            let (w, wd) = input(t);
+            Feed::Delayed(w, wd)
+        };
+        self.chain
+            .first_event(self.model, &modes_of(mode), step, feed, settings)
     }
 
     fn enter(
@@ -159,16 +149,5 @@ pub(crate) fn start_mode<const N: usize>(
     y: &mut [f64; N],
     (w, wd): (f64, f64),
 ) -> Option<Result<ElementMode>> {
-    match &model.chain {
-        Some(Ok(c)) => Some(
-            c.initial(model, y, Feed::Delayed(w, wd))
-                .map(ElementMode::Chain),
-        ),
-        Some(Err(why)) => Some(Err(Error::invalid(
-            "nonlinearity",
-            model.pre as f64,
-            why.clone(),
-        ))),
-        None => None,
-    }
+    super::orbit::start_mode_fed(model, y, Feed::Delayed(w, wd))
 }

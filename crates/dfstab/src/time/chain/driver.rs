@@ -3,12 +3,12 @@
 //! event of any stage on the dense output, resetting and restarting (the event loop of
 //! [`crate::time::element`]'s driver for one element).
 
-use super::stages::{EngineEvent, Feed, Transition};
+use super::stages::{EngineEvent, Feed};
 use super::{ChainModel, ChainModes};
 use crate::error::Result;
 use crate::hybrid::HybridSettings;
 use crate::nonlinearity::chain::MAX_STAGES;
-use crate::ode::{locate_first_event, DenseStep, Direction, EventSettings, OdeSystem};
+use crate::ode::{DenseStep, EventSettings, OdeSystem};
 use crate::time::element::{ElementMode, Model, Switched, Switching};
 use crate::time::measure::StopEvents;
 
@@ -77,21 +77,8 @@ impl<const N: usize> Switched<N> for ChainLoop<'_, N> {
         step: &DenseStep<N>,
         settings: &EventSettings,
     ) -> Option<(f64, (usize, u8))> {
-        let (model, chain) = (self.model, self.chain);
-        let tr: Vec<Transition> = chain.transitions(&modes);
-        if tr.is_empty() {
-            return None;
-        }
-        let dirs: Vec<Direction> = tr.iter().map(|x| x.2).collect();
-        locate_first_event(
-            step,
-            &dirs,
-            |i, _t, y: &[f64; N]| {
-                chain.event_value(model, (tr[i].0, tr[i].1), &modes, y, Feed::Own)
-            },
-            settings,
-        )
-        .map(|h| (h.t, (tr[h.index].0, tr[h.index].3)))
+        self.chain
+            .first_event(self.model, &modes, step, |_| Feed::Own, settings)
     }
 
     fn enter(

@@ -14,7 +14,7 @@
 //! the closing one's.
 
 use super::{ChainModes, Kind};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::feedback::Loop;
 use crate::hybrid::Control;
 use crate::ode::DenseStep;
@@ -46,17 +46,20 @@ pub(crate) fn start_mode<const N: usize>(
     model: &Model<N>,
     y: &mut [f64; N],
 ) -> Option<Result<ElementMode>> {
-    match &model.chain {
-        Some(Ok(c)) => Some(
-            c.initial(model, y, super::stages::Feed::Own)
-                .map(ElementMode::Chain),
-        ),
-        Some(Err(why)) => Some(Err(Error::invalid(
-            "nonlinearity",
-            model.pre as f64,
-            why.clone(),
-        ))),
-        None => None,
+    start_mode_fed(model, y, super::stages::Feed::Own)
+}
+
+/// [`start_mode`] with the chain's first stage fed by `feed` (the loop's own `e`, or the
+/// delayed input: [`super::delayed::start_mode`]).
+pub(crate) fn start_mode_fed<const N: usize>(
+    model: &Model<N>,
+    y: &mut [f64; N],
+    feed: super::stages::Feed,
+) -> Option<Result<ElementMode>> {
+    match model.chain_model() {
+        Ok(Some(c)) => Some(c.initial(model, y, feed).map(ElementMode::Chain)),
+        Ok(None) => None,
+        Err(e) => Some(Err(e)),
     }
 }
 
@@ -75,7 +78,7 @@ const NODES: usize = 8;
 ///
 /// # Errors
 ///
-/// A state of the wrong length ([`Error::InvalidParameter`]); a failed run.
+/// A state of the wrong length ([`crate::Error::InvalidParameter`]); a failed run.
 pub fn element_amplitudes(
     lp: &TimeLoop,
     orbit: &LoopOrbit,

@@ -8,7 +8,7 @@ use super::code::*;
 use super::{ChainModel, ChainModes, Kind};
 use crate::error::{Error, Result};
 use crate::nonlinearity::chain::MAX_STAGES;
-use crate::ode::Direction;
+use crate::ode::{locate_first_event, DenseStep, Direction, EventSettings};
 use crate::time::element::Model;
 
 /// An event function of a stage, on its input `v`, its rate `v'`, its state `s` or `beta`.
@@ -136,6 +136,31 @@ impl ChainModel {
             }
         }
         t
+    }
+
+    /// The first event of `step` in modes `m`, the first stage fed by `feed(t)` (the loop's own
+    /// `e`, or the delayed input at `t`): its time and the stage and mode it enters. One search
+    /// for the undelayed driver (`driver.rs`) and the delayed one (`delayed.rs`).
+    pub(crate) fn first_event<const N: usize>(
+        &self,
+        model: &Model<N>,
+        m: &ChainModes,
+        step: &DenseStep<N>,
+        feed: impl Fn(f64) -> Feed,
+        settings: &EventSettings,
+    ) -> Option<(f64, (usize, u8))> {
+        let tr: Vec<Transition> = self.transitions(m);
+        if tr.is_empty() {
+            return None;
+        }
+        let dirs: Vec<Direction> = tr.iter().map(|x| x.2).collect();
+        locate_first_event(
+            step,
+            &dirs,
+            |i, t, y: &[f64; N]| self.event_value(model, (tr[i].0, tr[i].1), m, y, feed(t)),
+            settings,
+        )
+        .map(|h| (h.t, (tr[h.index].0, tr[h.index].3)))
     }
 
     /// The value of event function `ev` of stage `i` at `y` in modes `m` fed by `feed`.

@@ -172,18 +172,8 @@ impl<'a, const N: usize> Runner<'a, N> {
                  a run of a delayed loop starts through Runner::continuing",
             ));
         }
-        match &model.chain {
-            Some(Ok(c)) => {
-                return Ok(Runner::Chain(chain_driver(model, c, t0, y0, settings)?));
-            }
-            Some(Err(why)) => {
-                return Err(Error::invalid(
-                    "nonlinearity",
-                    model.pre as f64,
-                    why.clone(),
-                ));
-            }
-            None => {}
+        if let Some(c) = model.chain_model()? {
+            return Ok(Runner::Chain(chain_driver(model, c, t0, y0, settings)?));
         }
         if let Element::Engine { .. } = model.element {
             return Ok(Runner::Engine(HybridDriver::new(model, t0, y0, settings)?));

@@ -174,6 +174,26 @@ pub(crate) struct Model<const N: usize> {
 }
 
 impl<const N: usize> Model<N> {
+    /// The chain's model of a loop whose nonlinearity is a chain of several stages, `None` for a
+    /// single element: one refusal for every driver and start (the undelayed runner, the delayed
+    /// driver, the chain's start modes).
+    ///
+    /// # Errors
+    ///
+    /// [`crate::Error::InvalidParameter`] naming `nonlinearity` when the chain's model could not
+    /// be built at this capacity (the reason kept in [`Model::chain`]).
+    pub(crate) fn chain_model(&self) -> crate::error::Result<Option<&ChainModel>> {
+        match &self.chain {
+            Some(Ok(c)) => Ok(Some(c)),
+            Some(Err(why)) => Err(crate::error::Error::invalid(
+                "nonlinearity",
+                self.pre as f64,
+                why.clone(),
+            )),
+            None => Ok(None),
+        }
+    }
+
     pub(crate) fn new(lp: &TimeLoop) -> Self {
         let n = lp.order();
         let l = &lp.linear;
