@@ -299,10 +299,14 @@ fn boundaries_exact_adds_the_exact_branches() {
     ]);
     assert!(csv.status.success());
     let text = String::from_utf8(csv.stdout).unwrap();
-    // The `source` column (before every element's `amplitudes`).
+    // The `source` column (before the loop's `unsettled` count and every element's
+    // `amplitudes`, docs/output.md).
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-    assert_eq!(&header[header.len() - 2..], ["source", "amplitudes"]);
-    let source = |l: &str| l.split(',').nth(header.len() - 2).unwrap_or("").to_string();
+    assert_eq!(
+        &header[header.len() - 3..],
+        ["source", "unsettled", "amplitudes"]
+    );
+    let source = |l: &str| l.split(',').nth(header.len() - 3).unwrap_or("").to_string();
     assert_eq!(
         text.lines()
             .skip(1)

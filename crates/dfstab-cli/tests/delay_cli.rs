@@ -186,7 +186,7 @@ fn boundaries_exact_takes_a_delay() {
     assert!(lines
         .next()
         .unwrap()
-        .ends_with(",source,amplitudes,multiplier_accuracy"));
+        .ends_with(",source,unsettled,amplitudes,multiplier_accuracy"));
     let (mut df, mut exact) = (0, 0);
     for row in lines {
         let last = row.rsplit(',').next().unwrap();
