@@ -125,7 +125,9 @@ fn boundaries_json_and_csv() {
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        text.starts_with("loop,branch,gain,amplitude,sigma,w,stability,df_branch,amplitudes\n"),
+        text.starts_with(
+            "loop,branch,gain,amplitude,sigma,w,stability,df_branch,unsettled,amplitudes\n"
+        ),
         "{text}"
     );
 }
