@@ -58,12 +58,20 @@ def test_a_ring_without_a_nonlinear_block(tmp_path: Path) -> None:
         dfstab.Loop.from_toml(f)
 
 
-def test_what_does_not_take_a_ring_names_the_block(tmp_path: Path) -> None:
+def test_a_delayed_ring_simulates_as_the_cli_and_a_bad_delay_names_the_key(
+    tmp_path: Path, cli: Callable[..., Any]
+) -> None:
+    # A ring runs as its chain, and a delayed chain has its own driver (tests/time_delay_chain.rs):
+    # the delayed ring's run equals the CLI's to the bit; a negative delay is refused naming `delay`.
     f = tmp_path / "ring.toml"
     f.write_text(RING)
     loop = dfstab.Loop.from_toml(f)
-    with pytest.raises(ValueError, match="block"):
-        loop.with_delay(0.5).simulate(10.0)
+    r = loop.with_delay(0.5).simulate(10.0)
+    want = cli("simulate", "--loop", str(f), "--delay", "0.5", "--t-end", "10")["loops"][0]["runs"][0]["result"]
+    assert r.outcome == want["outcome"] and r.peak == want["peak"] and r.bias == want["bias"]
+    assert r.steps == want["steps"] and r.steps > 0
+    with pytest.raises(ValueError, match="delay"):
+        loop.with_delay(-0.5)
 
 
 def test_a_rings_exact_orbit_and_verify(tmp_path: Path) -> None:

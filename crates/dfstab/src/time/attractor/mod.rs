@@ -118,7 +118,6 @@ pub use lyapunov::{lyapunov, Lyapunov};
 pub use multi::{find_multi_return_orbit, MultiReturnOrbit};
 pub use orbits::{one_sided_branch, orbits_at};
 pub use run::{long_run, residences, Band, Bands, LongRun, Residence, SectionReturn};
-pub use settled::SettledOrbit;
 
 /// The loop's time domain for an attractor study: [`Loop::simulation_loop`], with the loop's
 /// delay and initial history if it has them (a zero delay is no delay: the loop of
@@ -248,7 +247,7 @@ pub struct AttractorStudy {
     pub one_sided: Vec<LoopOrbit>,
     /// The stable orbit the run settles on, when it does (with every element's input
     /// amplitude for a chain or a ring).
-    pub settled: Option<SettledOrbit>,
+    pub settled: Option<MultiReturnOrbit>,
     /// The return map: successive biases `(b_k, b_{k+1})` in `sigma` units.
     pub return_map: Vec<[f64; 2]>,
     /// The residences on either side.
@@ -337,7 +336,7 @@ pub fn study(lp: &Loop, initial: &[f64], settings: &AttractorSettings) -> Result
     };
     let settled = found
         .and_then(Result::ok)
-        .map(|o| SettledOrbit::of(&study_loop(lp)?, o, settings))
+        .map(|o| settled::with_amplitudes(&study_loop(lp)?, o, settings))
         .transpose()?;
     let res = residences(&run.returns);
     let done = &res[..res.len().saturating_sub(1)];

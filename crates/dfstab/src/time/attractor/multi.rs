@@ -38,6 +38,13 @@ pub struct MultiReturnOrbit {
     /// without a delay.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub multiplier_accuracy: Option<f64>,
+    /// The settled orbit of an attractor study of a chain or a ring (the study's `settled`,
+    /// [`super::settled`]): the fundamental amplitude of every element's input over the
+    /// orbit's period, from the first (the chain's input `e`), in each element's input units, as
+    /// `orbit` reports them ([`crate::time::chain::orbit::element_amplitudes`]); empty (absent
+    /// from the JSON) otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub amplitudes: Vec<f64>,
 }
 
 /// The orbit of `K = returns` returns through the section point nearest `guess` by Newton's
@@ -112,6 +119,7 @@ fn delayed_orbit(
         stability: o.stability,
         residual: o.residual,
         multiplier_accuracy: Some(d.multiplier_change),
+        amplitudes: Vec::new(),
     })
 }
 
@@ -269,5 +277,6 @@ fn multi_n<const N: usize>(
         },
         residual: rn,
         multiplier_accuracy: None,
+        amplitudes: Vec::new(),
     })
 }
