@@ -68,8 +68,9 @@ def test_a_delayed_ring_simulates_as_the_cli_and_a_bad_delay_names_the_key(
     loop = dfstab.Loop.from_toml(f)
     r = loop.with_delay(0.5).simulate(10.0)
     want = cli("simulate", "--loop", str(f), "--delay", "0.5", "--t-end", "10")["loops"][0]["runs"][0]["result"]
-    assert r.outcome == want["outcome"] and r.peak == want["peak"] and r.bias == want["bias"]
-    assert r.steps == want["steps"] and r.steps > 0
+    got = r.result
+    assert got.outcome == want["outcome"] and got.peak == want["peak"] and got.bias == want["bias"]
+    assert got.steps == want["steps"] and got.steps > 0 and got.t_final == 10.0
     with pytest.raises(ValueError, match="delay"):
         loop.with_delay(-0.5)
 
