@@ -24,6 +24,8 @@
 //! `ring_case_one_gain` 5.83 / 7.44 ms (main) against **4.44 / 2.45 ms**, `ring_df_table`
 //! 5.10 / 3.97 ms against 1.69 / 1.81 ms, `ring_case_in_one_gain` 1.27 / 1.15 ms against
 //! 1.54 / 1.17 ms (unchanged: the search itself). Under 5 ms at one cold gain in both runs.
+//! Idle (load 1-5, the lead, session 12, main b9b165a5): `ring_case_one_gain` 1.09 ms,
+//! `ring_df_table` 0.74 ms, `ring_case_in_one_gain` 0.76 ms.
 #![allow(missing_docs)] // criterion_group! generates an undocumented function
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -148,6 +148,13 @@
 //! 12 pairs, though the general run executes 2-6 % fewer instructions (its `sin` and `sin_cos`
 //! calls and its larger pieces cost more cycles an instruction). Main's build was not measured
 //! with this filter (no main bench binary with it this stop).
+//!
+//! The lead, idle (load 0.5-1.8) after the merge of session 12: the paired medians 1.0644x
+//! (`beta_l` 90, quartiles 1.036-1.101) and 1.0770x (45, 1.050-1.108), ~1900 pairs each, then
+//! 1.0615x and 1.0947x a minute later (within the 10 % in every paired run; the 45 figure above
+//! the 1.05 aim); the plain groups in the same run general 3.06 / 3.15 ms against replaced
+//! 3.00 / 2.58 ms. Before sim10's change (main b9b165a5, the plain groups, load 1.0): general
+//! 2.22 / 2.10 ms against replaced 2.38 / 2.34 ms.
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 

@@ -36,6 +36,8 @@
 //! palc core), main's bench binary and this one alternated, load average 12-14 on the 2 shared
 //! cores (so only side by side): main 58.1 / 44.9 ms, 2.54 / 2.13 s, 3.25 / 3.39 s; margin6
 //! 69.6 / 66.0 ms, 1.72 / 2.30 s, 2.48 / 2.10 s (equal within the load's spread).
+//! Idle (load 0.5-0.8, the lead, session 12 after the merge): the four kinds 8.13 ms (worked
+//! example), 311 ms (the design), 399 ms (the delayed engine loop): under the 2 s.
 // criterion_group! generates an undocumented function.
 #![allow(missing_docs)]
 
