@@ -38,8 +38,8 @@ pub struct MultiReturnOrbit {
     /// without a delay.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub multiplier_accuracy: Option<f64>,
-    /// The settled orbit of an attractor study of a chain or a ring (the study's `settled`,
-    /// [`super::settled`]): the fundamental amplitude of every element's input over the
+    /// The settled orbit of an attractor study of a chain or a ring
+    /// ([`super::AttractorStudy::settled`]): the fundamental amplitude of every element's input over the
     /// orbit's period, from the first (the chain's input `e`), in each element's input units, as
     /// `orbit` reports them ([`crate::time::chain::orbit::element_amplitudes`]); empty (absent
     /// from the JSON) otherwise.
