@@ -20,9 +20,8 @@ use dfstab::margins::{
     ExactEvent, ExactMarginSettings, ExactSearch, MarginSet, MarginSettings, TimeMarginSettings,
     TimeSearch,
 };
-use dfstab::nonlinearity::{Chain, Element, Ring, Stage};
+use dfstab::nonlinearity::{Chain, Element, Ring};
 use dfstab::poly::Poly;
-use dfstab::statics::StaticNonlinearity;
 use dfstab::tf::Tf;
 use dfstab::time::measure::Outcome;
 use dfstab::time::orbit::{find_orbit, OrbitSettings};
@@ -32,18 +31,9 @@ use dfstab::time::sim::{simulate, TimeSimSettings};
 mod inactive;
 use inactive::{bracket, inactive};
 
-fn sat(limit: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::Saturation {
-            slope: 1.0,
-            breakpoint: limit,
-        },
-    }
-}
-
-fn chain(stages: &[Element]) -> Chain {
-    Chain::new(stages.iter().map(|e| Stage::Element(*e)).collect()).unwrap()
-}
+#[path = "common/stages.rs"]
+mod stages;
+use stages::{chain, sat};
 
 fn all_kinds(amplitude: f64, t_end: f64) -> MarginSettings {
     all_kinds_to(amplitude, t_end, TimeMarginSettings::default().delay_max)

@@ -14,7 +14,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use dfstab::lti::StateSpace;
-use dfstab::nonlinearity::{Chain, Element, Stage};
+use dfstab::nonlinearity::{Chain, Element};
 use dfstab::ode::Tolerances;
 use dfstab::statics::StaticNonlinearity;
 use dfstab::time::chain::orbit::element_amplitudes;
@@ -41,18 +41,9 @@ fn double_integrator_lag() -> StateSpace {
     ss(&[0.0, 1.0, 0.0, -1.0], &[0.0, 2.0], &[1.0, 0.0])
 }
 
-fn sat(limit: f64) -> Element {
-    Element::Static {
-        element: StaticNonlinearity::Saturation {
-            slope: 1.0,
-            breakpoint: limit,
-        },
-    }
-}
-
-fn chain(stages: &[Element]) -> Chain {
-    Chain::new(stages.iter().map(|e| Stage::Element(*e)).collect()).unwrap()
-}
+#[path = "common/stages.rs"]
+mod stages;
+use stages::{chain, sat};
 
 fn tight() -> TimeSimSettings {
     TimeSimSettings {
